@@ -1,0 +1,83 @@
+//! Errors as values. Every error a user can cause carries the place in the input
+//! that caused it, and prints as one line: `scene.ray:12:7: unknown surface 'chrom'`.
+
+use std::fmt;
+use std::sync::Arc;
+
+/// A position in a scene file: 1-based line and column (columns count characters).
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct SourceLocation {
+    pub file: Arc<str>,
+    pub line: u32,
+    pub column: u32,
+}
+
+impl SourceLocation {
+    pub fn new(file: impl Into<Arc<str>>, line: u32, column: u32) -> SourceLocation {
+        SourceLocation {
+            file: file.into(),
+            line,
+            column,
+        }
+    }
+}
+
+impl fmt::Display for SourceLocation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}:{}", self.file, self.line, self.column)
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// Bad scene input, at a place in a scene file.
+    #[error("{location}: {message}")]
+    Scene {
+        location: SourceLocation,
+        message: String,
+    },
+    /// A file that could not be read or written, with no place in a scene to blame.
+    #[error("{path}: {message}")]
+    File { path: String, message: String },
+    /// Options that do not make sense together, or out of range.
+    #[error("{0}")]
+    Usage(String),
+}
+
+impl Error {
+    pub fn scene(location: &SourceLocation, message: impl Into<String>) -> Error {
+        Error::Scene {
+            location: location.clone(),
+            message: message.into(),
+        }
+    }
+
+    pub fn file(path: impl fmt::Display, message: impl fmt::Display) -> Error {
+        Error::File {
+            path: path.to_string(),
+            message: message.to_string(),
+        }
+    }
+
+    /// True for errors caused by the input or the command line (exit code 2),
+    /// as opposed to a failure while rendering or writing (exit code 1).
+    pub fn is_bad_input(&self) -> bool {
+        matches!(self, Error::Scene { .. } | Error::Usage(_))
+    }
+}
+
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// A problem that does not stop the render (a degenerate triangle that is
+/// dropped, a texture option that has no effect), reported with its place.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Warning {
+    pub location: SourceLocation,
+    pub message: String,
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: warning: {}", self.location, self.message)
+    }
+}

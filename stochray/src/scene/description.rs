@@ -1,0 +1,282 @@
+//! The plain-data description of a scene: what a front end (the Rayshade parser,
+//! or a program using the library) produces, and what [`super::build`] turns into
+//! a render-ready [`super::Scene`]. Nothing here knows about syntax or about BVHs.
+//!
+//! Coordinates are world space. File names are already resolved against the
+//! folder of the scene file that named them.
+
+use std::path::PathBuf;
+
+use crate::error::SourceLocation;
+use crate::math::{Color, Vec2, Vec3};
+use crate::shading::Surface;
+
+#[derive(Clone, Debug)]
+pub struct SceneDescription {
+    pub camera: CameraDesc,
+    pub render: RenderSettings,
+    /// Rayshade's `light I ambient`: the colour that multiplies every surface's
+    /// ambient coefficient. Default white.
+    pub ambient: Color,
+    /// With no lights at all, Rayshade adds one directional light; the builder
+    /// does that, so this list holds only what the file said.
+    pub lights: Vec<LightDesc>,
+    /// Every surface, named or inline, indexed by [`SurfaceId`].
+    pub surfaces: Vec<NamedSurface>,
+    /// The objects of the world, in file order.
+    pub objects: Vec<ObjectDesc>,
+}
+
+impl Default for SceneDescription {
+    fn default() -> SceneDescription {
+        SceneDescription {
+            camera: CameraDesc::default(),
+            render: RenderSettings::default(),
+            ambient: Color::ONE,
+            lights: Vec::new(),
+            surfaces: Vec::new(),
+            objects: Vec::new(),
+        }
+    }
+}
+
+impl SceneDescription {
+    /// Adds a surface and returns its id.
+    pub fn add_surface(&mut self, surface: NamedSurface) -> SurfaceId {
+        self.surfaces.push(surface);
+        SurfaceId(self.surfaces.len() as u32 - 1)
+    }
+
+    pub fn surface(&self, id: SurfaceId) -> &Surface {
+        &self.surfaces[id.0 as usize].surface
+    }
+}
+
+/// Index into [`SceneDescription::surfaces`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct SurfaceId(pub u32);
+
+#[derive(Clone, Debug)]
+pub struct NamedSurface {
+    /// `None` for an inline surface.
+    pub name: Option<String>,
+    pub surface: Surface,
+    pub location: SourceLocation,
+}
+
+/// Rayshade's viewing parameters (User's Guide ch. 3).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CameraDesc {
+    pub eye: Vec3,
+    pub look: Vec3,
+    pub up: Vec3,
+    /// Horizontal field of view in degrees.
+    pub hfov: f32,
+    /// Vertical field of view in degrees; `None` derives it from the aspect ratio.
+    pub vfov: Option<f32>,
+    /// Rayshade's `aperture`: the radius of the lens; 0 is a pinhole.
+    pub aperture: f32,
+    /// Distance to the plane in focus; `None` means the distance from eye to look point.
+    pub focal_dist: Option<f32>,
+}
+
+impl Default for CameraDesc {
+    fn default() -> CameraDesc {
+        CameraDesc {
+            eye: Vec3::new(0.0, -10.0, 0.0),
+            look: Vec3::ZERO,
+            up: Vec3::Z,
+            hfov: 45.0,
+            vfov: None,
+            aperture: 0.0,
+            focal_dist: None,
+        }
+    }
+}
+
+/// Render options that a scene file may set and the command line may override.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderSettings {
+    pub width: u32,
+    pub height: u32,
+    /// N of Rayshade's `samples N`: N×N samples per pixel.
+    pub samples: u32,
+    /// `jitter` (default) or `nojitter`: whether samples are jittered in their strata.
+    pub jitter: bool,
+    pub background: Color,
+    pub max_depth: u32,
+    /// Rays whose contribution falls below this in every channel are not traced.
+    pub cutoff: Color,
+    /// Rayshade's `outfile`, used when the command line names no output.
+    pub outfile: Option<String>,
+}
+
+impl Default for RenderSettings {
+    fn default() -> RenderSettings {
+        RenderSettings {
+            width: 512,
+            height: 512,
+            samples: 3,
+            jitter: true,
+            background: Color::ZERO,
+            max_depth: 5,
+            cutoff: Color::splat(0.002),
+            outfile: None,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct LightDesc {
+    pub color: Color,
+    pub kind: LightKind,
+    /// False after `noshadow`: the light casts no shadows.
+    pub casts_shadows: bool,
+    pub location: SourceLocation,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum LightKind {
+    Point {
+        position: Vec3,
+    },
+    /// Light from infinitely far away; `direction` points from the scene toward the light.
+    Directional {
+        direction: Vec3,
+    },
+    /// A sphere of light: soft shadows.
+    Extended {
+        position: Vec3,
+        radius: f32,
+    },
+    /// A point light shining toward `target`, falling off as `cos^exponent`, with an
+    /// optional smooth edge between `inner` and `outer` (degrees).
+    Spot {
+        position: Vec3,
+        target: Vec3,
+        exponent: f32,
+        cone: Option<(f32, f32)>,
+    },
+    /// A parallelogram `corner + s*u_edge + t*v_edge`, Rayshade's grid of
+    /// `u_samples × v_samples` jittered point lights.
+    Area {
+        corner: Vec3,
+        u_edge: Vec3,
+        u_samples: u32,
+        v_edge: Vec3,
+        v_samples: u32,
+    },
+}
+
+/// One object of the world.
+///
+/// The whole-language issue extends this (transforms, aggregates, instances, CSG)
+/// by adding variants to [`ShapeDesc`] and fields here, not by changing the builder's shape.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjectDesc {
+    pub shape: ShapeDesc,
+    /// `None`: the object takes the surface of the enclosing object, or Rayshade's default.
+    pub surface: Option<SurfaceId>,
+    /// Applied in order at every hit.
+    pub textures: Vec<TextureDesc>,
+    pub location: SourceLocation,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum ShapeDesc {
+    Sphere {
+        center: Vec3,
+        radius: f32,
+    },
+    /// A triangle, flat (`normals: None`) or Phong-shaded; `uvs` from `triangleuv`.
+    Triangle {
+        vertices: [Vec3; 3],
+        normals: Option<[Vec3; 3]>,
+        uvs: Option<[Vec2; 3]>,
+    },
+    /// A planar polygon of three or more vertices.
+    Polygon {
+        vertices: Vec<Vec3>,
+    },
+    Plane {
+        point: Vec3,
+        normal: Vec3,
+    },
+    Disc {
+        center: Vec3,
+        normal: Vec3,
+        radius: f32,
+    },
+    /// An axis-aligned box between two opposite corners.
+    Box {
+        corner_a: Vec3,
+        corner_b: Vec3,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct TextureDesc {
+    pub kind: TextureKind,
+    pub location: SourceLocation,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum TextureKind {
+    Image(ImageTextureDesc),
+    /// stochray extension: `brick MortarSurf W H M`.
+    Brick {
+        mortar: SurfaceId,
+        brick_width: f32,
+        brick_height: f32,
+        mortar_width: f32,
+        mapping: Mapping,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImageTextureDesc {
+    pub file: PathBuf,
+    /// `component C`: the one surface property the image drives; `None` modulates
+    /// ambient, diffuse and specular colour (Rayshade's default).
+    pub component: Option<SurfaceComponent>,
+    /// `range lo hi`: how an image value maps to a scalar component.
+    pub range: (f32, f32),
+    /// `smooth`: interpolate between texels (Rayshade's meaning).
+    pub smooth: bool,
+    /// `textsurf S`: the surface used outside the tiled region.
+    pub textsurf: Option<SurfaceId>,
+    /// `tile U V`: repeat count; 0 repeats forever.
+    pub tile: (f32, f32),
+    pub mapping: Mapping,
+    /// stochray extension `mode modulate|replace`.
+    pub mode: TextureMode,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SurfaceComponent {
+    Ambient,
+    Diffuse,
+    Specular,
+    Specpow,
+    Reflect,
+    Transp,
+    Body,
+    Index,
+    /// Rayshade's `bump`: the image perturbs the normal.
+    Bump,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum TextureMode {
+    #[default]
+    Modulate,
+    Replace,
+}
+
+/// How a hit point becomes texture coordinates.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub enum Mapping {
+    /// The primitive's own (u, v): barycentric for `triangleuv`.
+    #[default]
+    Uv,
+}
