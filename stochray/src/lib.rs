@@ -6,9 +6,17 @@
 //! warps) → [`light`], [`texture`], [`shading`] (the illumination model) →
 //! [`render`] (cameras, tiles, threads) → [`image_io`] (files).
 
+pub mod accel;
 pub mod error;
+pub mod geometry;
+pub mod image_io;
+pub mod lang;
+pub mod light;
 pub mod math;
+pub mod render;
+pub mod sampling;
 pub mod scene;
 pub mod shading;
+pub mod texture;
 
 pub use error::{Error, Result, SourceLocation, Warning};
