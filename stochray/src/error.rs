@@ -39,6 +39,9 @@ pub enum Error {
     /// A file that could not be read or written, with no place in a scene to blame.
     #[error("{path}: {message}")]
     File { path: String, message: String },
+    /// An input file (the scene itself) that could not be read: bad input, not a failure.
+    #[error("{path}: {message}")]
+    Input { path: String, message: String },
     /// Options that do not make sense together, or out of range.
     #[error("{0}")]
     Usage(String),
@@ -62,7 +65,7 @@ impl Error {
     /// True for errors caused by the input or the command line (exit code 2),
     /// as opposed to a failure while rendering or writing (exit code 1).
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, Error::Scene { .. } | Error::Usage(_))
+        matches!(self, Error::Scene { .. } | Error::Input { .. } | Error::Usage(_))
     }
 }
 

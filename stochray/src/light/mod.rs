@@ -1,1 +1,110 @@
-//! (in progress)
+//! Light sources, Rayshade's five kinds. A light answers one question per shading
+//! point and sample: from which direction does it shine on `point`, how strongly,
+//! and along which shadow ray must the way be clear ([`LightSample`]).
+//!
+//! Light does not fall off with distance (Rayshade semantics), and lights are
+//! never seen by camera rays.
+
+mod area;
+mod directional;
+mod extended;
+mod point;
+mod spot;
+
+pub use area::AreaLight;
+pub use directional::DirectionalLight;
+pub use extended::ExtendedLight;
+pub use point::PointLight;
+pub use spot::SpotLight;
+
+use crate::math::{Color, Vec2, Vec3};
+use crate::scene::description::{LightDesc, LightKind};
+
+/// How one light reaches one point, for one sample of the light's 2-D dimension.
+#[derive(Clone, Copy, Debug)]
+pub struct LightSample {
+    /// Unit direction from the point toward the light, used for shading.
+    pub direction: Vec3,
+    /// Unit direction of the shadow ray. Equal to `direction` except for extended
+    /// lights, whose sample point only decides visibility (Rayshade semantics).
+    pub shadow_direction: Vec3,
+    /// Length of the shadow ray (`f32::INFINITY` for directional lights).
+    pub shadow_distance: f32,
+    /// Intensity arriving at the point (spot attenuation included).
+    pub intensity: Color,
+}
+
+#[derive(Clone, Debug)]
+pub enum LightShape {
+    Point(PointLight),
+    Directional(DirectionalLight),
+    Extended(ExtendedLight),
+    Spot(SpotLight),
+    Area(AreaLight),
+}
+
+#[derive(Clone, Debug)]
+pub struct Light {
+    pub shape: LightShape,
+    pub intensity: Color,
+    pub casts_shadows: bool,
+}
+
+impl Light {
+    /// The render-ready light for a description. `Err` carries a message for an
+    /// invalid light (zero-length direction, negative radius, ...).
+    pub fn from_desc(desc: &LightDesc) -> Result<Light, String> {
+        let shape = match desc.kind {
+            LightKind::Point { position } => LightShape::Point(PointLight::new(position)?),
+            LightKind::Directional { direction } => {
+                LightShape::Directional(DirectionalLight::new(direction)?)
+            }
+            LightKind::Extended { position, radius } => {
+                LightShape::Extended(ExtendedLight::new(position, radius)?)
+            }
+            LightKind::Spot { position, target, exponent, cone } => {
+                LightShape::Spot(SpotLight::new(position, target, exponent, cone)?)
+            }
+            LightKind::Area { corner, u_edge, v_edge, .. } => {
+                LightShape::Area(AreaLight::new(corner, u_edge, v_edge)?)
+            }
+        };
+        if !(desc.color.is_finite() && desc.color.min_component() >= 0.0) {
+            return Err("light intensity must be finite and not negative".into());
+        }
+        Ok(Light { shape, intensity: desc.color, casts_shadows: desc.casts_shadows })
+    }
+
+    /// Whether this light's answer depends on the sample `u` (if not, one shadow
+    /// ray per point would do; the integrator still draws one per sample).
+    pub fn is_soft(&self) -> bool {
+        matches!(self.shape, LightShape::Extended(_) | LightShape::Area(_))
+    }
+
+    /// How the light reaches `point`; `None` where it does not (outside a spot's cone).
+    #[inline]
+    pub fn sample(&self, point: Vec3, u: Vec2) -> Option<LightSample> {
+        let mut s = match &self.shape {
+            LightShape::Point(l) => l.sample(point),
+            LightShape::Directional(l) => l.sample(),
+            LightShape::Extended(l) => l.sample(point, u),
+            LightShape::Spot(l) => l.sample(point)?,
+            LightShape::Area(l) => l.sample(point, u),
+        };
+        s.intensity = s.intensity * self.intensity;
+        Some(s)
+    }
+}
+
+/// Unit direction and distance from `from` to `to`; a point on the light itself
+/// gets an arbitrary direction and zero distance rather than NaN.
+#[inline]
+fn direction_and_distance(from: Vec3, to: Vec3) -> (Vec3, f32) {
+    let d = to - from;
+    let dist = d.length();
+    if dist > 0.0 {
+        (d * (1.0 / dist), dist)
+    } else {
+        (Vec3::Z, 0.0)
+    }
+}

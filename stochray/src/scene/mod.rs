@@ -1,3 +1,53 @@
-//! The scene: its plain description, and the builder that makes it render-ready.
+//! The scene: its plain description, and the render-ready form the builder makes of it.
 
+mod builder;
 pub mod description;
+
+pub use builder::{build, default_object_surface};
+
+use crate::accel::Accelerator;
+use crate::light::Light;
+use crate::math::Color;
+use crate::render::Camera;
+use crate::scene::description::RenderSettings;
+use crate::shading::Surface;
+use crate::texture::Texture;
+
+/// What a hit shape looks like: a surface and the textures that vary it.
+pub struct Material {
+    pub surface: Surface,
+    pub textures: Vec<Texture>,
+}
+
+impl Material {
+    /// Blocks shadow rays outright (Rayshade tests the untextured transparency).
+    pub fn is_opaque(&self) -> bool {
+        self.surface.transp <= TRANSPARENCY_EPSILON
+    }
+}
+
+/// Rayshade's EPSILON for "is this surface transparent at all".
+pub const TRANSPARENCY_EPSILON: f32 = 1e-5;
+
+/// The immutable, render-ready scene. Built once, shared by every thread.
+pub struct Scene {
+    pub camera: Camera,
+    pub settings: RenderSettings,
+    pub ambient: Color,
+    pub lights: Vec<Light>,
+    pub geometry: Accelerator,
+    pub materials: Vec<Material>,
+    /// Material of each shape, in the order of `geometry.shapes()`.
+    pub shape_material: Vec<u32>,
+    /// Whether each shape blocks shadow rays outright.
+    pub shape_opaque: Vec<bool>,
+    /// True if any shape lets light through (shadow rays must then look further).
+    pub has_transparency: bool,
+}
+
+impl Scene {
+    #[inline]
+    pub fn material_of(&self, shape: u32) -> &Material {
+        &self.materials[self.shape_material[shape as usize] as usize]
+    }
+}

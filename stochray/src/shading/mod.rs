@@ -1,5 +1,9 @@
-//! Shading: surfaces and Rayshade's illumination model.
+//! Shading: surfaces and Rayshade's illumination model, traced Cook-style.
 
+mod integrator;
+mod medium;
 mod surface;
 
+pub use integrator::{refract, Integrator, RayStats, SampleRef, PATH_DIMS_START};
+pub use medium::MediumStack;
 pub use surface::{Surface, DEFAULT_PHONG_EXPONENT};

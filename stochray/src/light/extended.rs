@@ -1,0 +1,93 @@
+//! `light I extended R x y z`: a sphere of light of radius R, for soft shadows.
+//!
+//! Rayshade semantics: the light is shaded as a point light at its centre, and a
+//! point on the sphere decides only whether it is visible. An unoccluded extended
+//! light therefore lights a surface exactly as the point light at its centre
+//! does; a partly hidden one is scaled by the visible fraction of the sphere.
+//!
+//! The visibility point is drawn uniformly by solid angle over the cone the
+//! sphere subtends (pbrt-v4 §12.2.3 on sampling spheres), so the expected
+//! visibility is the unoccluded fraction of the light's disc as seen from the
+//! point — not Rayshade's jittered square in the plane through the centre, which
+//! overweights the sphere's rim and its corners outside the sphere.
+
+use super::{direction_and_distance, LightSample};
+use crate::math::{Color, Vec2, Vec3};
+use crate::sampling::{sample_uniform_cone, Frame};
+
+#[derive(Clone, Debug)]
+pub struct ExtendedLight {
+    pub center: Vec3,
+    pub radius: f32,
+}
+
+impl ExtendedLight {
+    pub fn new(center: Vec3, radius: f32) -> Result<ExtendedLight, String> {
+        if !center.is_finite() || !radius.is_finite() {
+            return Err("extended light parameters are not finite".into());
+        }
+        if radius < 0.0 {
+            return Err(format!("extended light radius {radius} is negative"));
+        }
+        Ok(ExtendedLight { center, radius })
+    }
+
+    /// Cosine of the half-angle of the cone the sphere subtends from a point
+    /// at distance `dist` from its centre (0 when the point is inside).
+    #[inline]
+    pub fn cos_cone_half_angle(&self, dist: f32) -> f32 {
+        if dist <= self.radius {
+            return 0.0;
+        }
+        let sin2 = (self.radius / dist) * (self.radius / dist);
+        (1.0 - sin2).max(0.0).sqrt()
+    }
+
+    #[inline]
+    pub fn sample(&self, point: Vec3, u: Vec2) -> LightSample {
+        let (direction, dist) = direction_and_distance(point, self.center);
+        let mut sample = LightSample {
+            direction,
+            shadow_direction: direction,
+            shadow_distance: dist,
+            intensity: Color::ONE,
+        };
+        if self.radius == 0.0 || dist <= self.radius {
+            // A point light, or a point inside the light: nothing can hide it
+            // but what lies between the point and the centre.
+            return sample;
+        }
+        let cos_max = self.cos_cone_half_angle(dist);
+        let local = sample_uniform_cone(u, cos_max);
+        let shadow_dir = Frame::from_axis(direction).to_world(local).normalize();
+        // Distance to the near side of the sphere along the sampled direction:
+        // solve |p + t d - c|² = r² for the smaller root.
+        let b = shadow_dir.dot(direction) * dist;
+        let disc = (b * b - (dist * dist - self.radius * self.radius)).max(0.0);
+        sample.shadow_direction = shadow_dir;
+        sample.shadow_distance = (b - disc.sqrt()).max(0.0);
+        sample
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shadow_rays_end_on_the_sphere_and_stay_in_its_cone() {
+        let light = ExtendedLight::new(Vec3::new(0.0, 0.0, 10.0), 2.0).unwrap();
+        let p = Vec3::ZERO;
+        let cos_max = light.cos_cone_half_angle(10.0);
+        for i in 0..64 {
+            for j in 0..64 {
+                let u = Vec2::new((i as f32 + 0.5) / 64.0, (j as f32 + 0.5) / 64.0);
+                let s = light.sample(p, u);
+                assert_eq!(s.direction, Vec3::Z, "shading uses the centre");
+                assert!(s.shadow_direction.dot(Vec3::Z) >= cos_max - 1e-5);
+                let end = p + s.shadow_direction * s.shadow_distance;
+                assert!(((end - light.center).length() - 2.0).abs() < 1e-3);
+            }
+        }
+    }
+}

@@ -1,0 +1,158 @@
+//! Rayshade's pinhole-or-thin-lens camera (its viewing.c semantics, reimplemented):
+//! the screen is a plane at the look point, `hfov` wide, row 0 at the top; an open
+//! `aperture` moves the ray origin over a disc of that radius in the screen's
+//! plane and aims it at the point `focaldist` along the pinhole ray.
+
+use crate::math::{Ray, Vec2, Vec3};
+use crate::sampling::sample_concentric_disk;
+use crate::scene::description::CameraDesc;
+
+#[derive(Clone, Debug)]
+pub struct Camera {
+    eye: Vec3,
+    /// From the eye to the top-left corner of the screen.
+    corner: Vec3,
+    /// One pixel to the right and one pixel down, on the screen.
+    pixel_x: Vec3,
+    pixel_y: Vec3,
+    /// Unit right and up vectors of the screen (the lens plane).
+    right: Vec3,
+    up: Vec3,
+    aperture: f32,
+    focal_dist: f32,
+    /// Angle one pixel subtends at the centre of the screen (for ray cones).
+    pixel_angle: f32,
+}
+
+impl Camera {
+    pub fn new(desc: &CameraDesc, width: u32, height: u32) -> Result<Camera, String> {
+        let view = desc.look - desc.eye;
+        let look_dist = view.length();
+        if !(look_dist > 0.0 && look_dist.is_finite()) {
+            return Err("the eye and look points coincide".into());
+        }
+        let dir = view / look_dist;
+        let right = dir
+            .cross(desc.up)
+            .try_normalize()
+            .ok_or("the view and up directions are parallel")?;
+        let up = right.cross(dir);
+        if !(desc.hfov > 0.0 && desc.hfov < 180.0) {
+            return Err(format!("field of view {} must be between 0 and 180 degrees", desc.hfov));
+        }
+        // Rayshade derives the vertical field of view linearly from the aspect
+        // ratio (not through the tangent); we keep that so framing matches.
+        let vfov = desc.vfov.unwrap_or(desc.hfov * height as f32 / width as f32);
+        if !(vfov > 0.0 && vfov < 180.0) {
+            return Err(format!("vertical field of view {vfov} must be between 0 and 180 degrees"));
+        }
+        let half_w = look_dist * (0.5 * desc.hfov).to_radians().tan();
+        let half_h = look_dist * (0.5 * vfov).to_radians().tan();
+        let pixel_x = right * (2.0 * half_w / width as f32);
+        let pixel_y = up * (-2.0 * half_h / height as f32);
+        let corner = view - pixel_x * (0.5 * width as f32) - pixel_y * (0.5 * height as f32);
+        let focal_dist = desc.focal_dist.unwrap_or(look_dist);
+        if desc.aperture < 0.0 || !desc.aperture.is_finite() {
+            return Err(format!("aperture {} must not be negative", desc.aperture));
+        }
+        if !(focal_dist > 0.0 && focal_dist.is_finite()) {
+            return Err(format!("focal distance {focal_dist} must be positive"));
+        }
+        Ok(Camera {
+            eye: desc.eye,
+            corner,
+            pixel_x,
+            pixel_y,
+            right,
+            up,
+            aperture: desc.aperture,
+            focal_dist,
+            pixel_angle: 2.0 * half_w / width as f32 / look_dist,
+        })
+    }
+
+    /// The camera ray through continuous screen position (x, y) in pixels
+    /// (x to the right, y down from the top-left corner), through lens point `lens` in [0,1)².
+    #[inline]
+    pub fn generate_ray(&self, x: f32, y: f32, lens: Vec2) -> Ray {
+        let dir = (self.corner + self.pixel_x * x + self.pixel_y * y).normalize();
+        if self.aperture <= 0.0 {
+            return Ray::new(self.eye, dir);
+        }
+        let disk = sample_concentric_disk(lens);
+        let offset = self.right * (self.aperture * disk.x) + self.up * (self.aperture * disk.y);
+        let focus = dir * self.focal_dist;
+        Ray::new(self.eye + offset, (focus - offset).normalize())
+    }
+
+    /// Angle subtended by one pixel: the spread of a ray cone per pixel.
+    pub fn pixel_angle(&self) -> f32 {
+        self.pixel_angle
+    }
+
+    pub fn has_lens(&self) -> bool {
+        self.aperture > 0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn camera(width: u32, height: u32) -> Camera {
+        Camera::new(&CameraDesc::default(), width, height).unwrap()
+    }
+
+    #[test]
+    fn centre_ray_looks_at_the_look_point() {
+        let c = camera(512, 512);
+        let r = c.generate_ray(256.0, 256.0, Vec2::new(0.5, 0.5));
+        assert!((r.dir - Vec3::Y).length() < 1e-6);
+        assert_eq!(r.origin, Vec3::new(0.0, -10.0, 0.0));
+    }
+
+    #[test]
+    fn corners_span_the_horizontal_field_of_view() {
+        let c = camera(512, 512);
+        // Default: eye on -y looking at +y, up +z; right is +x.
+        let left = c.generate_ray(0.0, 256.0, Vec2::new(0.5, 0.5)).dir;
+        let right = c.generate_ray(512.0, 256.0, Vec2::new(0.5, 0.5)).dir;
+        let angle = left.dot(right).acos().to_degrees();
+        assert!((angle - 45.0).abs() < 1e-3, "angle {angle}");
+        assert!(right.x > 0.0 && left.x < 0.0);
+        let top = c.generate_ray(256.0, 0.0, Vec2::new(0.5, 0.5)).dir;
+        assert!(top.z > 0.0, "row 0 is the top");
+    }
+
+    #[test]
+    fn lens_rays_converge_on_the_focal_point() {
+        let desc = CameraDesc { aperture: 0.5, focal_dist: Some(7.0), ..CameraDesc::default() };
+        let c = Camera::new(&desc, 64, 64).unwrap();
+        let pinhole = Camera::new(&CameraDesc::default(), 64, 64).unwrap();
+        let p = pinhole.generate_ray(10.3, 40.7, Vec2::new(0.5, 0.5));
+        let focus = p.at(7.0);
+        for lens in [Vec2::new(0.1, 0.9), Vec2::new(0.8, 0.3), Vec2::new(0.5, 0.05)] {
+            let r = c.generate_ray(10.3, 40.7, lens);
+            assert!((r.origin - p.origin).length() <= 0.5 + 1e-5);
+            let t = (focus - r.origin).length();
+            assert!((r.at(t) - focus).length() < 1e-4);
+        }
+    }
+
+    #[test]
+    fn vertical_fov_follows_rayshade_linear_rule() {
+        // 2:1 image: vfov = hfov / 2 = 22.5 degrees.
+        let c = camera(512, 256);
+        let top = c.generate_ray(256.0, 0.0, Vec2::new(0.5, 0.5)).dir;
+        let bottom = c.generate_ray(256.0, 256.0, Vec2::new(0.5, 0.5)).dir;
+        assert!((top.dot(bottom).acos().to_degrees() - 22.5).abs() < 1e-3);
+    }
+
+    #[test]
+    fn degenerate_views_are_rejected() {
+        let same = CameraDesc { look: Vec3::new(0.0, -10.0, 0.0), ..CameraDesc::default() };
+        assert!(Camera::new(&same, 8, 8).is_err());
+        let parallel = CameraDesc { up: Vec3::Y, ..CameraDesc::default() };
+        assert!(Camera::new(&parallel, 8, 8).is_err());
+    }
+}

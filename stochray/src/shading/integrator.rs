@@ -1,0 +1,448 @@
+//! Rayshade's illumination model (its shade.c semantics), traced the Cook way:
+//! each pixel sample follows one camera ray; at every hit one shadow ray per light
+//! (to one point of an extended or area light), one reflected and one refracted
+//! ray, each perturbed by its own stratified sample dimension (`glossy`,
+//! `frosted`). Recursion is bounded by `maxdepth` and the `cutoff` contribution,
+//! and nothing here allocates.
+//!
+//! Sample dimensions: 0 pixel position, 1 lens, 2 time, then for every vertex of
+//! the ray tree `dims_per_vertex` more (one per light, then gloss, then frosting).
+//! Vertices are numbered as a binary tree (root 1, reflected child 2n, refracted
+//! child 2n+1), so every dimension of every ray is its own stratified pattern.
+
+use crate::light::{Light, LightSample};
+use crate::math::{ray_epsilon, Color, Ray, Vec3};
+use crate::sampling::{sample_lobe_about, PixelSampler};
+use crate::scene::{Scene, TRANSPARENCY_EPSILON};
+use crate::shading::{MediumStack, Surface};
+use crate::texture::TextureContext;
+
+/// First sample dimension used by ray-tree vertices (0–2: pixel, lens, time).
+pub const PATH_DIMS_START: u32 = 3;
+
+/// Rayshade's EPSILON for "is this colour channel non-zero".
+const EPSILON: f32 = 1e-5;
+
+/// At most this many transparent surfaces are walked through by one shadow ray.
+const MAX_SHADOW_LAYERS: u32 = 64;
+
+/// Counts of rays traced, by kind.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RayStats {
+    pub camera: u64,
+    pub shadow: u64,
+    pub reflected: u64,
+    pub refracted: u64,
+}
+
+impl RayStats {
+    pub fn total(&self) -> u64 {
+        self.camera + self.shadow + self.reflected + self.refracted
+    }
+
+    pub fn add(&mut self, o: &RayStats) {
+        self.camera += o.camera;
+        self.shadow += o.shadow;
+        self.reflected += o.reflected;
+        self.refracted += o.refracted;
+    }
+}
+
+/// A ray cone (Akenine-Möller et al., "Texture Level of Detail Strategies for
+/// Real-Time Ray Tracing", 2019): footprint width at the origin and its growth per
+/// unit distance. Surfaces are treated as flat, so reflection keeps the spread.
+#[derive(Clone, Copy, Debug)]
+struct RayCone {
+    width: f32,
+    spread: f32,
+}
+
+/// Where a ray sits in the ray tree of one sample.
+#[derive(Clone, Copy, Debug)]
+struct TreeState {
+    depth: u32,
+    node: u32,
+    /// This ray's weight in the pixel (Rayshade's `contrib`).
+    contrib: Color,
+    media: MediumStack,
+    cone: RayCone,
+}
+
+/// The sample a ray tree draws its numbers from.
+#[derive(Clone, Copy)]
+pub struct SampleRef<'a> {
+    pub sampler: &'a PixelSampler,
+    pub index: u32,
+}
+
+pub struct Integrator<'a> {
+    scene: &'a Scene,
+    shadows: bool,
+    dims_per_vertex: u32,
+}
+
+enum Transmission {
+    Traced(Color),
+    TotalInternalReflection,
+}
+
+impl<'a> Integrator<'a> {
+    /// `shadows: false` is Rayshade's `-n`: no shadow rays at all.
+    pub fn new(scene: &'a Scene, shadows: bool) -> Integrator<'a> {
+        Integrator { scene, shadows, dims_per_vertex: scene.lights.len() as u32 + 2 }
+    }
+
+    /// The colour seen along a camera ray whose footprint spreads by
+    /// `cone_spread` radians.
+    pub fn camera_ray(&self, ray: &Ray, cone_spread: f32, s: SampleRef, stats: &mut RayStats) -> Color {
+        stats.camera += 1;
+        let state = TreeState {
+            depth: 0,
+            node: 1,
+            contrib: Color::ONE,
+            media: MediumStack::default(),
+            cone: RayCone { width: 0.0, spread: cone_spread },
+        };
+        self.trace(ray, &state, s, stats).0
+    }
+
+    #[inline]
+    fn dim(&self, node: u32, slot: u32) -> u32 {
+        PATH_DIMS_START.wrapping_add(node.wrapping_mul(self.dims_per_vertex)).wrapping_add(slot)
+    }
+
+    /// Colour along `ray` and the distance to what it hit (infinite on a miss).
+    fn trace(&self, ray: &Ray, state: &TreeState, s: SampleRef, stats: &mut RayStats) -> (Color, f32) {
+        match self.scene.geometry.closest_hit(ray, 0.0, f32::INFINITY) {
+            None => (self.scene.settings.background, f32::INFINITY),
+            Some((shape, hit)) => {
+                let color = self.shade(ray, shape, &hit, state, s, stats);
+                (color, hit.t)
+            }
+        }
+    }
+
+    fn shade(
+        &self,
+        ray: &Ray,
+        shape_index: u32,
+        hit: &crate::geometry::ShapeHit,
+        state: &TreeState,
+        s: SampleRef,
+        stats: &mut RayStats,
+    ) -> Color {
+        let scene = self.scene;
+        let shape = &scene.geometry.shapes()[shape_index as usize];
+        let geom = shape.hit_geometry(ray, hit);
+        let material = scene.material_of(shape_index);
+        let mut surf = material.surface.clone();
+
+        // Normals face the incoming ray; `enter` says whether the ray enters the
+        // body (only transparent surfaces care which way their normal points).
+        let mut gn = geom.geometric_normal;
+        let mut n = geom.shading_normal;
+        let enter = ray.dir.dot(gn) <= 0.0;
+        if !enter {
+            gn = -gn;
+            n = -n;
+        }
+        let width = state.cone.width + state.cone.spread * hit.t;
+        if !material.textures.is_empty() {
+            // The footprint stretches by 1/cos on a tilted surface; clamp the
+            // stretch so a grazing hit does not blur to the whole texture.
+            let cos = ray.dir.dot(gn).abs().max(0.05);
+            let ctx = TextureContext {
+                point: geom.point,
+                normal: n,
+                uv: geom.uv,
+                dpdu: geom.dpdu,
+                dpdv: geom.dpdv,
+                footprint: width / cos,
+            };
+            for texture in &material.textures {
+                texture.apply(&ctx, &mut surf, &mut n);
+            }
+        }
+        let p = geom.point;
+        let smooth = n != gn;
+
+        let mut color = surf.ambient * scene.ambient;
+        let k = -ray.dir.dot(n);
+        let mirror = ray.dir + n * (2.0 * k);
+
+        for (slot, light) in scene.lights.iter().enumerate() {
+            let u = if light.is_soft() {
+                s.sampler.sample_2d(s.index, self.dim(state.node, slot as u32))
+            } else {
+                Default::default()
+            };
+            let Some(ls) = light.sample(p, u) else { continue };
+            let mut cos_theta = ls.direction.dot(n);
+            if smooth {
+                // Where the shading normal says "self-shadowed" but the true
+                // surface faces the light, trust the true surface (Rayshade).
+                let cos_geometric = ls.direction.dot(gn);
+                if cos_theta <= 0.0 && cos_geometric > 0.0 {
+                    cos_theta = cos_geometric;
+                }
+            }
+            if cos_theta <= 0.0 {
+                // The light is behind the surface: only translucency lets it through.
+                if surf.translucency < EPSILON {
+                    continue;
+                }
+                let Some(lcolor) = self.light_reaching(p, gn, ray.time, &ls, light, &surf, stats) else {
+                    continue;
+                };
+                let cos_alpha = -mirror.dot(ls.direction);
+                color += phong(
+                    -cos_theta,
+                    cos_alpha,
+                    lcolor,
+                    surf.translu_color,
+                    surf.body,
+                    surf.translu_exponent,
+                ) * surf.translucency;
+            } else {
+                let Some(lcolor) = self.light_reaching(p, gn, ray.time, &ls, light, &surf, stats) else {
+                    continue;
+                };
+                color += phong(cos_theta, mirror.dot(ls.direction), lcolor, surf.diffuse, surf.specular, surf.specpow);
+            }
+        }
+
+        if state.depth >= scene.settings.max_depth {
+            return color;
+        }
+        let cutoff = scene.settings.cutoff;
+        let mut reflectivity = surf.specular * surf.reflect;
+
+        if surf.transp > TRANSPARENCY_EPSILON {
+            let intens = surf.body * surf.transp;
+            let contrib = intens * state.contrib;
+            if exceeds(contrib, cutoff) {
+                let child = TreeState {
+                    depth: state.depth + 1,
+                    node: state.node.wrapping_mul(2).wrapping_add(1),
+                    contrib,
+                    media: state.media,
+                    cone: RayCone { width, spread: state.cone.spread },
+                };
+                match self.transmit(ray, p, n, gn, k, &surf, enter, state, child, s, stats) {
+                    Transmission::Traced(c) => color += c * intens,
+                    // Rayshade adds the transmitted weight to the reflected one.
+                    Transmission::TotalInternalReflection => reflectivity += intens,
+                }
+            }
+        }
+
+        if reflectivity.max_component() > EPSILON {
+            let contrib = reflectivity * state.contrib;
+            if exceeds(contrib, cutoff) {
+                let node = state.node.wrapping_mul(2);
+                let dir = match surf.gloss_exponent() {
+                    Some(exponent) => {
+                        let u = s.sampler.sample_2d(s.index, self.dim(state.node, self.dims_per_vertex - 2));
+                        sample_lobe_about(mirror, gn, exponent, u)
+                    }
+                    None => keep_on_side(mirror, gn),
+                };
+                stats.reflected += 1;
+                let child = TreeState {
+                    depth: state.depth + 1,
+                    node,
+                    contrib,
+                    media: state.media,
+                    cone: RayCone { width, spread: state.cone.spread },
+                };
+                let r = Ray { origin: offset_origin(p, gn, dir), dir, time: ray.time };
+                color += self.trace(&r, &child, s, stats).0 * reflectivity;
+            }
+        }
+        color
+    }
+
+    /// Traces the refracted ray (Rayshade's TransmitRay): Snell's law between the
+    /// current medium and the body entered or left, perturbed by `frosted`, and
+    /// attenuated by the new medium's `extinct` over the distance travelled.
+    #[allow(clippy::too_many_arguments)]
+    fn transmit(
+        &self,
+        ray: &Ray,
+        p: Vec3,
+        n: Vec3,
+        gn: Vec3,
+        cos_incident: f32,
+        surf: &Surface,
+        enter: bool,
+        state: &TreeState,
+        mut child: TreeState,
+        s: SampleRef,
+        stats: &mut RayStats,
+    ) -> Transmission {
+        let (from, to, media) = if enter {
+            (state.media.index(), surf.index, state.media.pushed(surf.index, surf.statten))
+        } else {
+            let outer = state.media.popped();
+            (surf.index, outer.index(), outer)
+        };
+        let Some(refracted) = refract(ray.dir, n, cos_incident, from / to) else {
+            return Transmission::TotalInternalReflection;
+        };
+        let dir = match surf.frosted {
+            Some(exponent) => {
+                let u = s.sampler.sample_2d(s.index, self.dim(state.node, self.dims_per_vertex - 1));
+                sample_lobe_about(refracted, -gn, exponent, u)
+            }
+            None => keep_on_side(refracted, -gn),
+        };
+        child.media = media;
+        stats.refracted += 1;
+        let r = Ray { origin: offset_origin(p, gn, dir), dir, time: ray.time };
+        let (mut c, dist) = self.trace(&r, &child, s, stats);
+        let statten = media.statten();
+        if statten != 1.0 {
+            c *= if dist.is_finite() { statten.powf(dist) } else { 0.0 };
+        }
+        Transmission::Traced(c)
+    }
+
+    /// The light's intensity at `p` after its shadow ray, or `None` if blocked.
+    /// Shadow rays pass through transparent surfaces, filtered by `transp × body`
+    /// and by `extinct` inside bodies (Rayshade's shadowtransp default).
+    #[allow(clippy::too_many_arguments)]
+    fn light_reaching(
+        &self,
+        p: Vec3,
+        gn: Vec3,
+        time: f32,
+        ls: &LightSample,
+        light: &Light,
+        surf: &Surface,
+        stats: &mut RayStats,
+    ) -> Option<Color> {
+        if !self.shadows || !light.casts_shadows || surf.noshadow {
+            return Some(ls.intensity);
+        }
+        stats.shadow += 1;
+        let scene = self.scene;
+        let dir = ls.shadow_direction;
+        let ray = Ray { origin: offset_origin(p, gn, dir), dir, time };
+        let t_max = ls.shadow_distance;
+        if !scene.has_transparency {
+            return (!scene.geometry.any_hit(&ray, 0.0, t_max, |_| true)).then_some(ls.intensity);
+        }
+        if scene.geometry.any_hit(&ray, 0.0, t_max, |i| scene.shape_opaque[i as usize]) {
+            return None;
+        }
+        // Only transparent surfaces lie in the way: walk through them in order.
+        let mut result = ls.intensity;
+        let mut t_min = 0.0;
+        let mut inside_statten: Option<f32> = None;
+        for _ in 0..MAX_SHADOW_LAYERS {
+            let Some((i, hit)) = scene.geometry.closest_hit(&ray, t_min, t_max) else {
+                return Some(result);
+            };
+            let surface = &scene.material_of(i).surface;
+            if let Some(statten) = inside_statten {
+                if statten != 1.0 {
+                    result *= statten.powf(hit.t - t_min);
+                }
+            }
+            let g = scene.geometry.shapes()[i as usize].hit_geometry(&ray, &hit).geometric_normal;
+            inside_statten = (ray.dir.dot(g) < 0.0).then_some(surface.statten);
+            result = result * surface.body * surface.transp;
+            if result.max_component() < EPSILON {
+                return None;
+            }
+            t_min = hit.t + ray_epsilon(ray.at(hit.t));
+        }
+        None
+    }
+}
+
+/// Rayshade's `Lighting`: diffuse `cos θ` plus a Phong highlight `cos^e α`.
+#[inline]
+fn phong(cos_theta: f32, cos_alpha: f32, light: Color, diffuse: Color, specular: Color, exponent: f32) -> Color {
+    let mut c = diffuse * light * cos_theta;
+    if exponent >= EPSILON && cos_alpha > 0.0 {
+        c += specular * light * cos_alpha.powf(exponent);
+    }
+    c
+}
+
+/// Whether a ray of this weight is worth tracing (any channel above the cutoff).
+#[inline]
+fn exceeds(contrib: Color, cutoff: Color) -> bool {
+    contrib.x > cutoff.x || contrib.y > cutoff.y || contrib.z > cutoff.z
+}
+
+/// Snell's law: the refracted direction of unit `dir` at unit normal `n` facing
+/// it (`cos_i = -dir·n`), for relative index `eta = n_from / n_to`; `None` on
+/// total internal reflection.
+#[inline]
+pub fn refract(dir: Vec3, n: Vec3, cos_i: f32, eta: f32) -> Option<Vec3> {
+    let sin2_t = eta * eta * (1.0 - cos_i * cos_i).max(0.0);
+    if sin2_t > 1.0 {
+        return None;
+    }
+    let cos_t = (1.0 - sin2_t).sqrt();
+    (dir * eta + n * (eta * cos_i - cos_t)).try_normalize()
+}
+
+/// A direction that must leave on the `side` of the surface: mirrored across the
+/// surface plane if it does not (a shading normal can tilt a mirror ray inward).
+#[inline]
+fn keep_on_side(dir: Vec3, side: Vec3) -> Vec3 {
+    let d = dir.dot(side);
+    if d > 0.0 {
+        dir
+    } else {
+        (dir - side * (2.0 * d)).try_normalize().unwrap_or(side)
+    }
+}
+
+/// Start a secondary ray just off the surface, on the side it travels to.
+#[inline]
+fn offset_origin(p: Vec3, gn: Vec3, dir: Vec3) -> Vec3 {
+    let eps = ray_epsilon(p);
+    if dir.dot(gn) >= 0.0 {
+        p + gn * eps
+    } else {
+        p - gn * eps
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn refraction_obeys_snell() {
+        let n = Vec3::Z;
+        let theta_i = 30f32.to_radians();
+        let dir = Vec3::new(theta_i.sin(), 0.0, -theta_i.cos());
+        let t = refract(dir, n, -dir.dot(n), 1.0 / 1.5).unwrap();
+        let sin_t = t.x;
+        assert!((sin_t - theta_i.sin() / 1.5).abs() < 1e-5);
+        assert!(t.z < 0.0);
+    }
+
+    #[test]
+    fn total_internal_reflection_past_critical_angle() {
+        let n = Vec3::Z;
+        let theta_i = 60f32.to_radians(); // critical angle for 1.5 → 1 is 41.8°
+        let dir = Vec3::new(theta_i.sin(), 0.0, -theta_i.cos());
+        assert!(refract(dir, n, -dir.dot(n), 1.5).is_none());
+        assert!(refract(dir, n, -dir.dot(n), 1.0).is_some());
+    }
+
+    #[test]
+    fn keep_on_side_mirrors_inward_directions() {
+        let d = keep_on_side(Vec3::new(1.0, 0.0, -0.1).normalize(), Vec3::Z);
+        assert!(d.z > 0.0);
+        assert!((d.length() - 1.0).abs() < 1e-6);
+        let same = Vec3::new(0.0, 0.6, 0.8);
+        assert_eq!(keep_on_side(same, Vec3::Z), same);
+    }
+}
