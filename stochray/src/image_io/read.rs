@@ -1,0 +1,384 @@
+//! Reading images for textures and heightfields.
+//!
+//! Integer samples map linearly to [0,1] (`v / max`), with no gamma change:
+//! that is what Rayshade did with its RLE images, so old scenes keep their look.
+//! Float formats (EXR, HDR) are returned as stored.
+
+use std::fs::File;
+use std::io::{BufReader, Read, Seek, SeekFrom};
+use std::panic::{self, AssertUnwindSafe};
+use std::path::Path;
+
+use image::{DynamicImage, ImageDecoder, ImageFormat, ImageReader, Limits};
+
+use super::{rle, RgbImage};
+use crate::error::{Error, Result};
+use crate::math::Color;
+
+/// The largest image we agree to decode (2^28 pixels = 3 GiB as float RGB).
+/// Checked against the header before any pixel memory is allocated.
+pub const MAX_PIXELS: u64 = 1 << 28;
+
+const KNOWN_INPUT_FORMATS: &str = "PPM/PGM, PNG, JPEG, OpenEXR, Radiance HDR or Utah RLE";
+
+/// Read PPM/PGM (P2, P3, P5, P6, including 16-bit), PNG (8/16-bit, grey; alpha
+/// ignored), JPEG, OpenEXR, Radiance HDR and Utah RLE. 8/16-bit values map to
+/// [0,1] with no gamma change (Rayshade semantics); EXR/HDR as stored.
+///
+/// Errors are [`Error::File`] with a clear message (missing file, unknown
+/// format, corrupt or truncated data); absurd sizes are refused before
+/// allocating.
+pub fn read_image(path: &Path) -> Result<RgbImage> {
+    let fail = |message: String| Error::file(path.display(), message);
+    let file = File::open(path).map_err(|e| fail(format!("cannot open image: {e}")))?;
+    let mut reader = BufReader::new(file);
+
+    let mut magic = [0u8; 2];
+    let magic_len = read_up_to(&mut reader, &mut magic).map_err(|e| fail(e.to_string()))?;
+    reader
+        .seek(SeekFrom::Start(0))
+        .map_err(|e| fail(e.to_string()))?;
+    if magic_len == 2 && rle::is_rle(magic) {
+        let mut bytes = Vec::new();
+        reader
+            .read_to_end(&mut bytes)
+            .map_err(|e| fail(format!("cannot read image: {e}")))?;
+        return rle::decode(&bytes).map_err(fail);
+    }
+
+    let image_reader = ImageReader::new(reader)
+        .with_guessed_format()
+        .map_err(|e| fail(format!("cannot read image: {e}")))?;
+    let mut image_reader = match image_reader.format() {
+        Some(_) => image_reader,
+        None => {
+            // Content not recognised: a file that lies about nothing but is just
+            // unusual (say ASCII PGM with a leading comment) may still decode by
+            // its extension.
+            let by_extension = ImageFormat::from_path(path).ok().filter(|f| {
+                matches!(
+                    f,
+                    ImageFormat::Pnm
+                        | ImageFormat::Png
+                        | ImageFormat::Jpeg
+                        | ImageFormat::OpenExr
+                        | ImageFormat::Hdr
+                )
+            });
+            match by_extension {
+                Some(format) => {
+                    let mut r = image_reader;
+                    r.set_format(format);
+                    r
+                }
+                None => {
+                    return Err(fail(format!(
+                        "unknown image format (expected {KNOWN_INPUT_FORMATS})"
+                    )))
+                }
+            }
+        }
+    };
+    if image_reader.format() == Some(ImageFormat::Jpeg)
+        && !jpeg_is_complete(path).map_err(|e| fail(format!("cannot read image: {e}")))?
+    {
+        return Err(fail(
+            "truncated JPEG image (no end-of-image marker)".to_owned(),
+        ));
+    }
+    let mut limits = Limits::default();
+    // Our own pixel limit below is the one that matters; keep the decoders'
+    // allocation limit out of its way (the largest decode buffer is RGBA f32).
+    limits.max_alloc = Some(MAX_PIXELS * 16 + (64 << 20));
+    image_reader.limits(limits);
+
+    // Decoders are third-party code reading hostile input: a panic inside one
+    // must become an error, not a crash.
+    let decoded = panic::catch_unwind(AssertUnwindSafe(|| decode_checked(image_reader)));
+    match decoded {
+        Ok(Ok(image)) => Ok(image),
+        Ok(Err(message)) => Err(fail(message)),
+        Err(_) => Err(fail("the image decoder failed on corrupt data".to_owned())),
+    }
+}
+
+fn read_up_to(reader: &mut impl Read, buffer: &mut [u8]) -> std::io::Result<usize> {
+    let mut filled = 0;
+    while filled < buffer.len() {
+        match reader.read(&mut buffer[filled..])? {
+            0 => break,
+            n => filled += n,
+        }
+    }
+    Ok(filled)
+}
+
+fn decode_checked(
+    image_reader: ImageReader<BufReader<File>>,
+) -> std::result::Result<RgbImage, String> {
+    let decoder = image_reader
+        .into_decoder()
+        .map_err(|e| format!("corrupt or unsupported image: {e}"))?;
+    let (width, height) = decoder.dimensions();
+    check_size(width, height)?;
+    let dynamic =
+        DynamicImage::from_decoder(decoder).map_err(|e| format!("corrupt image data: {e}"))?;
+    Ok(to_rgb_image(dynamic))
+}
+
+/// Refuses empty and absurdly large images.
+pub(super) fn check_size(width: u32, height: u32) -> std::result::Result<(), String> {
+    if width == 0 || height == 0 {
+        return Err(format!("the image is empty ({width}x{height})"));
+    }
+    if u64::from(width) * u64::from(height) > MAX_PIXELS {
+        return Err(format!(
+            "the image is too large ({width}x{height}; at most {MAX_PIXELS} pixels)"
+        ));
+    }
+    Ok(())
+}
+
+fn to_rgb_image(dynamic: DynamicImage) -> RgbImage {
+    let (width, height) = (dynamic.width(), dynamic.height());
+    let from_8bit = |v: u8| f32::from(v) / 255.0;
+    let from_16bit = |v: u16| f32::from(v) / 65535.0;
+    let pixels: Vec<Color> = match dynamic {
+        DynamicImage::ImageLuma8(b) => b.pixels().map(|p| Color::splat(from_8bit(p[0]))).collect(),
+        DynamicImage::ImageLumaA8(b) => b.pixels().map(|p| Color::splat(from_8bit(p[0]))).collect(),
+        DynamicImage::ImageRgb8(b) => b
+            .pixels()
+            .map(|p| Color::new(from_8bit(p[0]), from_8bit(p[1]), from_8bit(p[2])))
+            .collect(),
+        DynamicImage::ImageRgba8(b) => b
+            .pixels()
+            .map(|p| Color::new(from_8bit(p[0]), from_8bit(p[1]), from_8bit(p[2])))
+            .collect(),
+        DynamicImage::ImageLuma16(b) => {
+            b.pixels().map(|p| Color::splat(from_16bit(p[0]))).collect()
+        }
+        DynamicImage::ImageLumaA16(b) => {
+            b.pixels().map(|p| Color::splat(from_16bit(p[0]))).collect()
+        }
+        DynamicImage::ImageRgb16(b) => b
+            .pixels()
+            .map(|p| Color::new(from_16bit(p[0]), from_16bit(p[1]), from_16bit(p[2])))
+            .collect(),
+        DynamicImage::ImageRgba16(b) => b
+            .pixels()
+            .map(|p| Color::new(from_16bit(p[0]), from_16bit(p[1]), from_16bit(p[2])))
+            .collect(),
+        DynamicImage::ImageRgb32F(b) => b.pixels().map(|p| Color::new(p[0], p[1], p[2])).collect(),
+        DynamicImage::ImageRgba32F(b) => b.pixels().map(|p| Color::new(p[0], p[1], p[2])).collect(),
+        // Layouts a future `image` may add: its own conversion (also linear).
+        other => other
+            .into_rgb32f()
+            .pixels()
+            .map(|p| Color::new(p[0], p[1], p[2]))
+            .collect(),
+    };
+    RgbImage {
+        width,
+        height,
+        pixels,
+    }
+}
+
+/// JPEG decoders conceal truncation (they fill the missing blocks with grey).
+/// A complete JPEG has an end-of-image marker (FF D9) after the start of its
+/// last scan (FF DA); inside entropy-coded data FF is always followed by 00 or
+/// a restart marker, so markers found there are real.
+fn jpeg_is_complete(path: &Path) -> std::io::Result<bool> {
+    let mut reader = BufReader::new(File::open(path)?);
+    let mut chunk = [0u8; 64 * 1024];
+    let mut previous = 0u8;
+    let mut seen_scan = false;
+    let mut ended_after_last_scan = false;
+    loop {
+        let n = reader.read(&mut chunk)?;
+        if n == 0 {
+            return Ok(seen_scan && ended_after_last_scan);
+        }
+        for &byte in &chunk[..n] {
+            if previous == 0xFF {
+                match byte {
+                    0xDA => {
+                        seen_scan = true;
+                        ended_after_last_scan = false;
+                    }
+                    0xD9 => ended_after_last_scan = true,
+                    _ => {}
+                }
+            }
+            previous = byte;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::fs;
+    use std::path::PathBuf;
+    use std::sync::atomic::{AtomicU32, Ordering};
+
+    struct Scratch(PathBuf);
+
+    impl Scratch {
+        fn new(label: &str) -> Scratch {
+            static N: AtomicU32 = AtomicU32::new(0);
+            let dir = std::env::temp_dir().join(format!(
+                "stochray-read-{label}-{}-{}",
+                std::process::id(),
+                N.fetch_add(1, Ordering::Relaxed)
+            ));
+            fs::create_dir_all(&dir).unwrap();
+            Scratch(dir)
+        }
+
+        fn file(&self, name: &str, bytes: &[u8]) -> PathBuf {
+            let path = self.0.join(name);
+            fs::write(&path, bytes).unwrap();
+            path
+        }
+    }
+
+    impl Drop for Scratch {
+        fn drop(&mut self) {
+            let _ = fs::remove_dir_all(&self.0);
+        }
+    }
+
+    fn expect_file_error(result: Result<RgbImage>, needle: &str) {
+        match result {
+            Err(Error::File { message, .. }) => {
+                assert!(message.contains(needle), "'{message}' lacks '{needle}'")
+            }
+            other => panic!("expected a file error containing '{needle}', got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn ascii_and_binary_pnm_variants_map_linearly() {
+        let scratch = Scratch::new("pnm");
+        // P2: grey, maxval 255, two pixels.
+        let p2 = read_image(&scratch.file("a.pgm", b"P2\n2 1\n255\n0 51\n")).unwrap();
+        assert_eq!(p2.pixels, vec![Color::ZERO, Color::splat(0.2)]);
+        // P3: colour.
+        let p3 = read_image(&scratch.file("b.ppm", b"P3\n1 1\n255\n255 0 102\n")).unwrap();
+        assert_eq!(p3.pixels, vec![Color::new(1.0, 0.0, 0.4)]);
+        // P5: binary grey, two rows: row 0 at the top.
+        let p5 = read_image(&scratch.file("c.pgm", b"P5\n1 2\n255\n\xff\x00")).unwrap();
+        assert_eq!(p5.pixels, vec![Color::ONE, Color::ZERO]);
+        // P6, 16-bit big-endian samples.
+        let p6 = read_image(&scratch.file("d.ppm", b"P6\n1 1\n65535\n\xff\xff\x80\x00\x00\x00"))
+            .unwrap();
+        let expected = Color::new(1.0, 32768.0 / 65535.0, 0.0);
+        assert!((p6.pixels[0] - expected).abs().max_component() < 1e-6);
+    }
+
+    #[test]
+    fn png_grey_sixteen_bit_and_alpha() {
+        use image::{ImageBuffer, Luma, LumaA, Rgba};
+        let scratch = Scratch::new("png");
+        let grey16: ImageBuffer<Luma<u16>, Vec<u16>> =
+            ImageBuffer::from_raw(2, 1, vec![0u16, 13107]).unwrap();
+        let path = scratch.0.join("g16.png");
+        grey16.save(&path).unwrap();
+        let image = read_image(&path).unwrap();
+        assert!((image.pixels[1] - Color::splat(0.2)).abs().max_component() < 1e-6);
+
+        // Alpha is ignored: colour comes through unscaled.
+        let rgba: ImageBuffer<Rgba<u8>, Vec<u8>> =
+            ImageBuffer::from_raw(1, 1, vec![255, 0, 51, 0]).unwrap();
+        let path = scratch.0.join("rgba.png");
+        rgba.save(&path).unwrap();
+        assert_eq!(
+            read_image(&path).unwrap().pixels,
+            vec![Color::new(1.0, 0.0, 0.2)]
+        );
+
+        let grey_alpha: ImageBuffer<LumaA<u8>, Vec<u8>> =
+            ImageBuffer::from_raw(1, 1, vec![102, 7]).unwrap();
+        let path = scratch.0.join("la.png");
+        grey_alpha.save(&path).unwrap();
+        assert_eq!(read_image(&path).unwrap().pixels, vec![Color::splat(0.4)]);
+    }
+
+    #[test]
+    fn radiance_hdr_keeps_values_above_one() {
+        use image::codecs::hdr::HdrEncoder;
+        use image::Rgb;
+        let scratch = Scratch::new("hdr");
+        let path = scratch.0.join("a.hdr");
+        let file = fs::File::create(&path).unwrap();
+        let pixels = [Rgb([4.0f32, 0.5, 0.0]), Rgb([0.0, 1.0, 16.0])];
+        HdrEncoder::new(file).encode(&pixels, 2, 1).unwrap();
+        let image = read_image(&path).unwrap();
+        // RGBE keeps 8 bits of mantissa: these values are exact in it.
+        assert_eq!(
+            image.pixels,
+            vec![Color::new(4.0, 0.5, 0.0), Color::new(0.0, 1.0, 16.0)]
+        );
+    }
+
+    #[test]
+    fn missing_file_is_a_clean_error() {
+        let scratch = Scratch::new("missing");
+        expect_file_error(read_image(&scratch.0.join("nope.png")), "cannot open");
+    }
+
+    #[test]
+    fn garbage_is_an_unknown_format() {
+        let scratch = Scratch::new("garbage");
+        let path = scratch.file("junk.dat", b"this is not an image at all, just text\n");
+        expect_file_error(read_image(&path), "unknown image format");
+        let empty = scratch.file("empty.bin", b"");
+        expect_file_error(read_image(&empty), "unknown image format");
+    }
+
+    #[test]
+    fn garbage_with_an_image_extension_is_corrupt_not_a_crash() {
+        let scratch = Scratch::new("garbage-ext");
+        for name in ["junk.png", "junk.jpg", "junk.exr", "junk.hdr", "junk.ppm"] {
+            let path = scratch.file(name, b"\x00\x01\x02 definitely not what the name says");
+            assert!(
+                matches!(read_image(&path), Err(Error::File { .. })),
+                "{name}"
+            );
+        }
+    }
+
+    #[test]
+    fn truncated_files_are_clean_errors() {
+        use crate::image_io::write_image;
+        let scratch = Scratch::new("truncated");
+        let mut image = RgbImage::new(64, 64, Color::ZERO);
+        for (i, p) in image.pixels.iter_mut().enumerate() {
+            *p = Color::new((i % 7) as f32 / 7.0, (i % 13) as f32 / 13.0, 0.5);
+        }
+        for name in ["t.png", "t.jpg", "t.exr", "t.ppm"] {
+            let full = scratch.0.join(name);
+            write_image(&full, &image, 1.0).unwrap();
+            let bytes = fs::read(&full).unwrap();
+            for keep in [bytes.len() / 2, bytes.len() - 10, 20] {
+                let cut = scratch.file(&format!("cut-{keep}-{name}"), &bytes[..keep]);
+                assert!(
+                    matches!(read_image(&cut), Err(Error::File { .. })),
+                    "{name} cut at {keep} bytes was accepted"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn absurd_sizes_are_refused_before_decoding() {
+        let scratch = Scratch::new("huge");
+        // A header claiming 100000 x 100000 pixels, and no data.
+        let path = scratch.file("huge.ppm", b"P6\n100000 100000\n255\n\x00\x00\x00");
+        expect_file_error(read_image(&path), "too large");
+        assert!(check_size(1 << 14, 1 << 14).is_ok());
+        assert!(check_size(1 << 15, 1 << 14).is_err());
+        assert!(check_size(0, 5).is_err());
+    }
+}

@@ -1,0 +1,360 @@
+//! Utah Raster Toolkit RLE images: the texture and heightfield format of
+//! Rayshade-era scenes.
+//!
+//! The format (Spencer W. Thomas, "Design of the Utah RLE Format", 1987): a
+//! little-endian header, optional background colour, colour map and comments,
+//! then a stream of two-byte instructions (`SkipLines`, `SetColor`,
+//! `SkipPixels`, `ByteData`, `RunData`, `EOF`; bit 0x40 marks a 16-bit operand)
+//! that paint scanlines from the BOTTOM of the picture upward, one channel at a
+//! time. Only 8-bit pixels exist in practice; that is all we accept.
+
+use super::read::check_size;
+use super::RgbImage;
+use crate::math::Color;
+
+/// First two bytes of every RLE file: 0xCC52 stored little-endian.
+const MAGIC: [u8; 2] = [0x52, 0xCC];
+
+const FLAG_CLEAR_FIRST: u8 = 0x1;
+const FLAG_NO_BACKGROUND: u8 = 0x2;
+const FLAG_COMMENT: u8 = 0x8;
+
+const OP_SKIP_LINES: u8 = 1;
+const OP_SET_COLOR: u8 = 2;
+const OP_SKIP_PIXELS: u8 = 3;
+const OP_BYTE_DATA: u8 = 5;
+const OP_RUN_DATA: u8 = 6;
+const OP_EOF: u8 = 7;
+const LONG_OPERAND: u8 = 0x40;
+
+/// The channel number `SetColor` uses for alpha.
+const ALPHA_CHANNEL: usize = 255;
+
+pub(super) fn is_rle(first_bytes: [u8; 2]) -> bool {
+    first_bytes == MAGIC
+}
+
+/// A cursor over the file's bytes that reports truncation instead of panicking.
+struct Bytes<'a> {
+    data: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Bytes<'a> {
+    fn u8(&mut self) -> Result<u8, String> {
+        let b = *self.data.get(self.at).ok_or_else(truncated)?;
+        self.at += 1;
+        Ok(b)
+    }
+
+    fn u16(&mut self) -> Result<u16, String> {
+        Ok(u16::from(self.u8()?) | u16::from(self.u8()?) << 8)
+    }
+
+    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+        let end = self.at.checked_add(n).ok_or_else(truncated)?;
+        let slice = self.data.get(self.at..end).ok_or_else(truncated)?;
+        self.at = end;
+        Ok(slice)
+    }
+
+    fn at_end(&self) -> bool {
+        self.at >= self.data.len()
+    }
+}
+
+fn truncated() -> String {
+    "truncated RLE image".to_owned()
+}
+
+/// Decodes a whole RLE file into an image with row 0 at the top.
+pub(super) fn decode(data: &[u8]) -> Result<RgbImage, String> {
+    let mut bytes = Bytes { data, at: 0 };
+    if bytes.take(2)? != MAGIC {
+        return Err("not an RLE image".to_owned());
+    }
+    // The picture's position on the original frame buffer does not matter here.
+    let _x_origin = bytes.u16()?;
+    let _y_origin = bytes.u16()?;
+    let width = bytes.u16()?;
+    let height = bytes.u16()?;
+    let flags = bytes.u8()?;
+    let channel_count = usize::from(bytes.u8()?);
+    let pixel_bits = bytes.u8()?;
+    let colormap_channels = usize::from(bytes.u8()?);
+    let colormap_length_log2 = bytes.u8()?;
+    check_size(u32::from(width), u32::from(height))?;
+    if pixel_bits != 8 {
+        return Err(format!(
+            "RLE images with {pixel_bits} bits per pixel are not supported"
+        ));
+    }
+    if channel_count == 0 || channel_count > 254 {
+        return Err(format!("RLE image with {channel_count} colour channels"));
+    }
+    if colormap_length_log2 > 16 {
+        return Err("corrupt RLE colour map size".to_owned());
+    }
+
+    // The 15-byte header plus the background block always has even length.
+    let background = if flags & FLAG_NO_BACKGROUND == 0 {
+        let block = bytes.take(channel_count / 2 * 2 + 1)?;
+        block[..channel_count].to_vec()
+    } else {
+        bytes.take(1)?;
+        vec![0; channel_count]
+    };
+    let colormap_length = 1usize << colormap_length_log2;
+    let mut colormap = Vec::with_capacity(colormap_channels.min(3));
+    for _ in 0..colormap_channels {
+        let mut channel = Vec::with_capacity(colormap_length.min(data.len()));
+        for _ in 0..colormap_length {
+            channel.push(bytes.u16()?);
+        }
+        colormap.push(channel);
+    }
+    if flags & FLAG_COMMENT != 0 {
+        let length = usize::from(bytes.u16()?);
+        bytes.take(length + (length & 1))?;
+    }
+
+    // Decode into one plane per channel, rows from the bottom, as the file does.
+    let (w, h) = (usize::from(width), usize::from(height));
+    let fill = |c: usize| {
+        if flags & FLAG_CLEAR_FIRST != 0 {
+            background[c]
+        } else {
+            0
+        }
+    };
+    let mut planes: Vec<Vec<u8>> = (0..channel_count.min(3))
+        .map(|c| vec![fill(c); w * h])
+        .collect();
+
+    let mut row = 0usize; // counted from the bottom, relative to y_origin
+    let mut channel = 0usize;
+    let mut x = 0usize; // relative to x_origin
+    loop {
+        if bytes.at_end() {
+            // Tolerate a missing EOF instruction once every row has been reached.
+            if row + 1 >= h {
+                break;
+            }
+            return Err(truncated());
+        }
+        let opcode = bytes.u8()?;
+        let short_operand = bytes.u8()?;
+        let operand = if opcode & LONG_OPERAND != 0 {
+            usize::from(bytes.u16()?)
+        } else {
+            usize::from(short_operand)
+        };
+        match opcode & !LONG_OPERAND {
+            OP_SKIP_LINES => {
+                row = row.saturating_add(operand);
+                x = 0;
+            }
+            OP_SET_COLOR => {
+                channel = operand;
+                x = 0;
+            }
+            OP_SKIP_PIXELS => x = x.saturating_add(operand),
+            OP_BYTE_DATA => {
+                let count = operand + 1;
+                let values = bytes.take(count + (count & 1))?;
+                paint(&mut planes, channel, row, x, w, h, &values[..count]);
+                x = x.saturating_add(count);
+            }
+            OP_RUN_DATA => {
+                let count = operand + 1;
+                let value = (bytes.u16()? & 0xFF) as u8;
+                paint_run(&mut planes, channel, row, x, w, h, value, count);
+                x = x.saturating_add(count);
+            }
+            OP_EOF => break,
+            other => return Err(format!("corrupt RLE image (unknown instruction {other})")),
+        }
+    }
+
+    let map = |c: usize, v: u8| -> f32 {
+        // Colour-map entries keep the value in their high byte.
+        let v = match colormap.get(c) {
+            Some(channel_map) => channel_map
+                .get(usize::from(v))
+                .map_or(v, |e| (e >> 8) as u8),
+            None => v,
+        };
+        f32::from(v) / 255.0
+    };
+    let mut pixels = Vec::with_capacity(w * h);
+    for top_row in 0..h {
+        let file_row = h - 1 - top_row;
+        for column in 0..w {
+            let i = file_row * w + column;
+            let color = if planes.len() >= 3 {
+                Color::new(
+                    map(0, planes[0][i]),
+                    map(1, planes[1][i]),
+                    map(2, planes[2][i]),
+                )
+            } else if colormap.len() >= 3 {
+                // A grey index into a colour map: pseudo-colour.
+                let v = planes[0][i];
+                Color::new(map(0, v), map(1, v), map(2, v))
+            } else {
+                Color::splat(map(0, planes[0][i]))
+            };
+            pixels.push(color);
+        }
+    }
+    Ok(RgbImage {
+        width: u32::from(width),
+        height: u32::from(height),
+        pixels,
+    })
+}
+
+/// Writes `values` into one row of a plane, ignoring alpha, extra channels and
+/// anything outside the picture (the format allows it; we just drop it).
+fn paint(
+    planes: &mut [Vec<u8>],
+    channel: usize,
+    row: usize,
+    x: usize,
+    width: usize,
+    height: usize,
+    values: &[u8],
+) {
+    if channel == ALPHA_CHANNEL || channel >= planes.len() || row >= height || x >= width {
+        return;
+    }
+    let n = values.len().min(width - x);
+    let start = row * width + x;
+    planes[channel][start..start + n].copy_from_slice(&values[..n]);
+}
+
+#[allow(clippy::too_many_arguments)]
+fn paint_run(
+    planes: &mut [Vec<u8>],
+    channel: usize,
+    row: usize,
+    x: usize,
+    width: usize,
+    height: usize,
+    value: u8,
+    count: usize,
+) {
+    if channel == ALPHA_CHANNEL || channel >= planes.len() || row >= height || x >= width {
+        return;
+    }
+    let n = count.min(width - x);
+    let start = row * width + x;
+    planes[channel][start..start + n].fill(value);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A minimal RLE writer for the tests: per row, per channel, either one
+    /// run (when the row is constant) or byte data.
+    fn encode(width: u16, height: u16, channels: &[Vec<u8>], long_ops: bool) -> Vec<u8> {
+        let mut out = MAGIC.to_vec();
+        for v in [0u16, 0, width, height] {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        out.extend_from_slice(&[FLAG_NO_BACKGROUND, channels.len() as u8, 8, 0, 0]);
+        out.push(0); // filler for the absent background
+        let op = |out: &mut Vec<u8>, code: u8, operand: usize| {
+            if long_ops {
+                out.extend_from_slice(&[code | LONG_OPERAND, 0]);
+                out.extend_from_slice(&(operand as u16).to_le_bytes());
+            } else {
+                out.extend_from_slice(&[code, operand as u8]);
+            }
+        };
+        for row in 0..usize::from(height) {
+            for (c, plane) in channels.iter().enumerate() {
+                op(&mut out, OP_SET_COLOR, c);
+                let w = usize::from(width);
+                let line = &plane[row * w..(row + 1) * w];
+                if line.iter().all(|&v| v == line[0]) {
+                    op(&mut out, OP_RUN_DATA, w - 1);
+                    out.extend_from_slice(&[line[0], 0]);
+                } else {
+                    op(&mut out, OP_BYTE_DATA, w - 1);
+                    out.extend_from_slice(line);
+                    if w % 2 == 1 {
+                        out.push(0);
+                    }
+                }
+            }
+            if row + 1 < usize::from(height) {
+                op(&mut out, OP_SKIP_LINES, 1);
+            }
+        }
+        op(&mut out, OP_EOF, 0);
+        out
+    }
+
+    #[test]
+    fn decodes_rows_bottom_up_into_a_top_down_image() {
+        // Bottom row (file row 0) is red ramp 0, 51; top row constant 255.
+        let r = vec![0, 51, 255, 255];
+        let g = vec![0, 0, 255, 255];
+        let b = vec![0, 0, 102, 102];
+        for long_ops in [false, true] {
+            let image =
+                decode(&encode(2, 2, &[r.clone(), g.clone(), b.clone()], long_ops)).unwrap();
+            assert_eq!((image.width, image.height), (2, 2));
+            assert_eq!(image.pixel(0, 0), Color::new(1.0, 1.0, 0.4));
+            assert_eq!(image.pixel(1, 0), Color::new(1.0, 1.0, 0.4));
+            assert_eq!(image.pixel(0, 1), Color::ZERO);
+            assert_eq!(image.pixel(1, 1), Color::new(0.2, 0.0, 0.0));
+        }
+    }
+
+    #[test]
+    fn grey_images_fill_all_three_channels() {
+        let image = decode(&encode(3, 1, &[vec![0, 102, 255]], false)).unwrap();
+        assert_eq!(
+            image.pixels,
+            vec![Color::ZERO, Color::splat(0.4), Color::ONE]
+        );
+    }
+
+    #[test]
+    fn truncation_and_garbage_are_errors_not_panics() {
+        let full = encode(5, 4, &[vec![7; 20], (0..20).collect(), vec![1; 20]], false);
+        for keep in 0..full.len() - 2 {
+            // A cut before the last row is an error (the last row may lack its
+            // EOF instruction, as the toolkit itself tolerates); none may panic.
+            let result = decode(&full[..keep]);
+            if keep < full.len() - 24 {
+                assert!(
+                    result.is_err(),
+                    "accepted a file cut at {keep} of {}",
+                    full.len()
+                );
+            }
+        }
+        let mut corrupt = full.clone();
+        let header_end = 16;
+        corrupt[header_end] = 0x3F; // not an instruction
+        assert!(decode(&corrupt).is_err());
+        // Flipping every byte after the header must never panic.
+        for i in header_end..full.len() {
+            let mut bytes = full.clone();
+            bytes[i] ^= 0xA5;
+            let _ = decode(&bytes);
+        }
+    }
+
+    #[test]
+    fn header_sizes_are_checked() {
+        let mut empty = encode(1, 1, &[vec![0]], false);
+        empty[6] = 0; // width 0
+        empty[7] = 0;
+        assert!(decode(&empty).unwrap_err().contains("empty"));
+    }
+}

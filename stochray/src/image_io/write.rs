@@ -1,0 +1,361 @@
+//! Writing images. A file is written to a temporary name beside its destination
+//! and renamed over it only when complete, so a failed or interrupted render never
+//! leaves a truncated image where a good one was expected.
+
+use std::fs::{self, File, OpenOptions};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU32, Ordering};
+
+use image::codecs::jpeg::JpegEncoder;
+use image::codecs::png::PngEncoder;
+use image::{ExtendedColorType, ImageEncoder};
+
+use super::{OutputFormat, RgbImage};
+use crate::error::{Error, Result};
+
+const JPEG_QUALITY: u8 = 95;
+
+/// Write `image`; 8-bit formats clamp to [0,1] after applying Rayshade's gamma
+/// (`value^(1/gamma)`, gamma default 1) and round; EXR stores linear f32 RGB, no
+/// gamma. Writes to a temporary file in the same folder and renames it over
+/// `path`, so a failure never leaves a truncated or partial file (and the
+/// temporary is removed on failure). JPEG quality 95.
+pub fn write_image(path: &Path, image: &RgbImage, gamma: f32) -> Result<()> {
+    let format = OutputFormat::from_path(path)?;
+    if !(gamma.is_finite() && gamma > 0.0) {
+        return Err(Error::Usage(format!(
+            "gamma must be a positive number, not {gamma}"
+        )));
+    }
+    let pixel_count = image.width as usize * image.height as usize;
+    if image.width == 0 || image.height == 0 || image.pixels.len() != pixel_count {
+        return Err(Error::file(
+            path.display(),
+            format!(
+                "cannot write a {}x{} image holding {} pixels",
+                image.width,
+                image.height,
+                image.pixels.len()
+            ),
+        ));
+    }
+
+    let temporary = temporary_path_beside(path);
+    let file = OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&temporary)
+        .map_err(|e| Error::file(path.display(), format!("cannot create file: {e}")))?;
+
+    let written = encode(file, format, image, gamma)
+        .and_then(|()| fs::rename(&temporary, path).map_err(|e| e.to_string()));
+    match written {
+        Ok(()) => Ok(()),
+        Err(message) => {
+            // Best effort: the temporary is ours and useless now.
+            let _ = fs::remove_file(&temporary);
+            Err(Error::file(
+                path.display(),
+                format!("cannot write image: {message}"),
+            ))
+        }
+    }
+}
+
+/// A fresh name in the destination's folder, so the final rename stays on one
+/// file system (and is therefore atomic).
+fn temporary_path_beside(path: &Path) -> PathBuf {
+    static COUNTER: AtomicU32 = AtomicU32::new(0);
+    let unique = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "image".to_owned());
+    let temporary_name = format!(".{name}.{}.{unique}.tmp", std::process::id());
+    match path.parent() {
+        Some(parent) if !parent.as_os_str().is_empty() => parent.join(temporary_name),
+        _ => PathBuf::from(temporary_name),
+    }
+}
+
+fn encode(
+    file: File,
+    format: OutputFormat,
+    image: &RgbImage,
+    gamma: f32,
+) -> std::result::Result<(), String> {
+    let mut writer = BufWriter::new(file);
+    match format {
+        OutputFormat::Ppm => {
+            write!(writer, "P6\n{} {}\n255\n", image.width, image.height)
+                .map_err(|e| e.to_string())?;
+            writer
+                .write_all(&to_8bit(image, gamma))
+                .map_err(|e| e.to_string())?;
+        }
+        OutputFormat::Png => PngEncoder::new(&mut writer)
+            .write_image(
+                &to_8bit(image, gamma),
+                image.width,
+                image.height,
+                ExtendedColorType::Rgb8,
+            )
+            .map_err(|e| e.to_string())?,
+        OutputFormat::Jpeg => JpegEncoder::new_with_quality(&mut writer, JPEG_QUALITY)
+            .write_image(
+                &to_8bit(image, gamma),
+                image.width,
+                image.height,
+                ExtendedColorType::Rgb8,
+            )
+            .map_err(|e| e.to_string())?,
+        OutputFormat::Exr => write_exr(&mut writer, image)?,
+    }
+    let file = writer.into_inner().map_err(|e| e.error().to_string())?;
+    // The rename must not overtake the data on its way to the disk.
+    file.sync_all().map_err(|e| e.to_string())
+}
+
+fn write_exr(writer: &mut BufWriter<File>, image: &RgbImage) -> std::result::Result<(), String> {
+    use exr::prelude::{Encoding, Image, SpecificChannels, Vec2, WritableImage};
+    let width = image.width as usize;
+    let channels = SpecificChannels::rgb(|position: Vec2<usize>| {
+        let c = image.pixels[position.y() * width + position.x()];
+        (c.x, c.y, c.z)
+    });
+    Image::from_encoded_channels(
+        (width, image.height as usize),
+        Encoding::SMALL_LOSSLESS,
+        channels,
+    )
+    .write()
+    .to_buffered(writer)
+    .map_err(|e| e.to_string())
+}
+
+/// Interleaved 8-bit RGB with Rayshade's display gamma.
+fn to_8bit(image: &RgbImage, gamma: f32) -> Vec<u8> {
+    let inverse_gamma = 1.0 / gamma;
+    image
+        .pixels
+        .iter()
+        .flat_map(|c| [c.x, c.y, c.z])
+        .map(|v| encode_channel(v, inverse_gamma))
+        .collect()
+}
+
+#[inline]
+fn encode_channel(value: f32, inverse_gamma: f32) -> u8 {
+    // NaN and negatives are black; pow of a negative base would be NaN.
+    let v = if value > 0.0 { value } else { 0.0 };
+    let v = if inverse_gamma == 1.0 {
+        v
+    } else {
+        v.powf(inverse_gamma)
+    };
+    (v.min(1.0) * 255.0).round() as u8
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::image_io::read_image;
+    use crate::math::Color;
+
+    /// A private folder under the system's temporary folder, removed on drop.
+    struct ScratchDir(PathBuf);
+
+    impl ScratchDir {
+        fn new(label: &str) -> ScratchDir {
+            static N: AtomicU32 = AtomicU32::new(0);
+            let dir = std::env::temp_dir().join(format!(
+                "stochray-{label}-{}-{}",
+                std::process::id(),
+                N.fetch_add(1, Ordering::Relaxed)
+            ));
+            fs::create_dir_all(&dir).unwrap();
+            ScratchDir(dir)
+        }
+
+        fn entries(&self) -> Vec<String> {
+            let mut names: Vec<String> = fs::read_dir(&self.0)
+                .unwrap()
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect();
+            names.sort();
+            names
+        }
+    }
+
+    impl Drop for ScratchDir {
+        fn drop(&mut self) {
+            let _ = fs::remove_dir_all(&self.0);
+        }
+    }
+
+    /// A small image with every kind of value: a ramp, out-of-range values, NaN.
+    fn test_image() -> RgbImage {
+        let (width, height) = (7u32, 5u32);
+        let mut pixels = Vec::new();
+        for y in 0..height {
+            for x in 0..width {
+                let t = (y * width + x) as f32 / (width * height - 1) as f32;
+                pixels.push(Color::new(t, 1.0 - t, (t * 7.3).fract()));
+            }
+        }
+        RgbImage {
+            width,
+            height,
+            pixels,
+        }
+    }
+
+    #[test]
+    fn eight_bit_formats_round_trip_within_rounding() {
+        let scratch = ScratchDir::new("roundtrip8");
+        let image = test_image();
+        for name in ["a.ppm", "a.png"] {
+            let path = scratch.0.join(name);
+            write_image(&path, &image, 1.0).unwrap();
+            let back = read_image(&path).unwrap();
+            assert_eq!((back.width, back.height), (image.width, image.height));
+            for (a, b) in image.pixels.iter().zip(&back.pixels) {
+                for i in 0..3 {
+                    assert!(
+                        (a[i] - b[i]).abs() <= 0.5 / 255.0 + 1e-6,
+                        "{name}: {a:?} vs {b:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn jpeg_round_trips_approximately() {
+        let scratch = ScratchDir::new("roundtripjpg");
+        // Smooth content: JPEG's error at quality 95 stays small there.
+        let mut image = RgbImage::new(32, 16, Color::ZERO);
+        for y in 0..16 {
+            for x in 0..32 {
+                *image.pixel_mut(x, y) = Color::new(x as f32 / 31.0, y as f32 / 15.0, 0.5);
+            }
+        }
+        let path = scratch.0.join("a.jpg");
+        write_image(&path, &image, 1.0).unwrap();
+        let back = read_image(&path).unwrap();
+        assert_eq!((back.width, back.height), (32, 16));
+        let mean_error: f32 = image
+            .pixels
+            .iter()
+            .zip(&back.pixels)
+            .map(|(a, b)| (*a - *b).abs().average())
+            .sum::<f32>()
+            / image.pixels.len() as f32;
+        assert!(mean_error < 0.02, "mean error {mean_error}");
+    }
+
+    #[test]
+    fn exr_round_trip_is_bit_exact_and_keeps_out_of_range_values() {
+        let scratch = ScratchDir::new("roundtripexr");
+        let mut image = test_image();
+        image.pixels[0] = Color::new(1234.5678, -0.25, 1e-30);
+        image.pixels[1] = Color::new(std::f32::consts::PI, 0.1, 65504.0 * 3.0);
+        let path = scratch.0.join("a.exr");
+        // Gamma must not touch EXR.
+        write_image(&path, &image, 2.2).unwrap();
+        let back = read_image(&path).unwrap();
+        assert_eq!((back.width, back.height), (image.width, image.height));
+        for (a, b) in image.pixels.iter().zip(&back.pixels) {
+            for i in 0..3 {
+                assert_eq!(a[i].to_bits(), b[i].to_bits(), "{a:?} vs {b:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn gamma_applies_to_eight_bit_output_only() {
+        let scratch = ScratchDir::new("gamma");
+        let image = RgbImage::new(2, 1, Color::new(0.25, 0.5, 1.0));
+        let path = scratch.0.join("g.ppm");
+        write_image(&path, &image, 2.0).unwrap();
+        let bytes = fs::read(&path).unwrap();
+        let header = b"P6\n2 1\n255\n";
+        assert_eq!(&bytes[..header.len()], header);
+        // 0.25^(1/2) = 0.5 → 127.5 → 128; 0.5^(1/2) = 0.7071 → 180.3 → 180.
+        assert_eq!(&bytes[header.len()..], &[128, 180, 255, 128, 180, 255]);
+    }
+
+    #[test]
+    fn eight_bit_output_clamps_and_blackens_nan() {
+        let scratch = ScratchDir::new("clamp");
+        let image = RgbImage {
+            width: 2,
+            height: 1,
+            pixels: vec![Color::new(-3.0, 7.0, f32::NAN), Color::new(0.5, 1.0, 0.0)],
+        };
+        let path = scratch.0.join("c.ppm");
+        write_image(&path, &image, 1.0).unwrap();
+        let bytes = fs::read(&path).unwrap();
+        assert_eq!(&bytes[bytes.len() - 6..], &[0, 255, 0, 128, 255, 0]);
+    }
+
+    #[test]
+    fn no_temporary_files_are_left_behind() {
+        let scratch = ScratchDir::new("notemp");
+        let image = test_image();
+        for name in ["a.ppm", "a.png", "a.jpg", "a.exr"] {
+            write_image(&scratch.0.join(name), &image, 1.0).unwrap();
+            // Overwriting an existing file replaces it in place.
+            write_image(&scratch.0.join(name), &image, 1.0).unwrap();
+        }
+        assert_eq!(scratch.entries(), ["a.exr", "a.jpg", "a.png", "a.ppm"]);
+    }
+
+    #[test]
+    fn a_failed_write_leaves_no_file_and_keeps_the_old_one() {
+        let scratch = ScratchDir::new("failwrite");
+        let good = test_image();
+        let path = scratch.0.join("keep.png");
+        write_image(&path, &good, 1.0).unwrap();
+        let before = fs::read(&path).unwrap();
+        // An image whose pixel count does not match its size cannot be written.
+        let broken = RgbImage {
+            width: 4,
+            height: 4,
+            pixels: vec![Color::ONE; 3],
+        };
+        assert!(matches!(
+            write_image(&path, &broken, 1.0),
+            Err(Error::File { .. })
+        ));
+        assert_eq!(fs::read(&path).unwrap(), before);
+        assert_eq!(scratch.entries(), ["keep.png"]);
+    }
+
+    #[test]
+    fn writing_into_a_missing_folder_fails_cleanly() {
+        let scratch = ScratchDir::new("missingdir");
+        let path = scratch.0.join("no/such/folder/out.png");
+        match write_image(&path, &test_image(), 1.0) {
+            Err(Error::File { path: p, message }) => {
+                assert!(p.ends_with("out.png"), "{p}");
+                assert!(message.contains("cannot create"), "{message}");
+            }
+            other => panic!("expected a file error, got {other:?}"),
+        }
+        assert!(scratch.entries().is_empty());
+    }
+
+    #[test]
+    fn bad_gamma_is_a_usage_error() {
+        let scratch = ScratchDir::new("badgamma");
+        for gamma in [0.0, -1.0, f32::NAN] {
+            assert!(matches!(
+                write_image(&scratch.0.join("x.png"), &test_image(), gamma),
+                Err(Error::Usage(_))
+            ));
+        }
+        assert!(scratch.entries().is_empty());
+    }
+}
