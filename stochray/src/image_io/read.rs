@@ -49,27 +49,37 @@ pub fn read_image(path: &Path) -> Result<RgbImage> {
     let image_reader = ImageReader::new(reader)
         .with_guessed_format()
         .map_err(|e| fail(format!("cannot read image: {e}")))?;
+    let supported = |f: &ImageFormat| {
+        matches!(
+            f,
+            ImageFormat::Pnm
+                | ImageFormat::Png
+                | ImageFormat::Jpeg
+                | ImageFormat::OpenExr
+                | ImageFormat::Hdr
+        )
+    };
     let mut image_reader = match image_reader.format() {
-        Some(_) => image_reader,
+        Some(format) if supported(&format) => image_reader,
+        Some(format) => {
+            return Err(fail(format!(
+                "unsupported image format {} (expected {KNOWN_INPUT_FORMATS})",
+                format
+                    .extensions_str()
+                    .first()
+                    .unwrap_or(&"?")
+                    .to_uppercase()
+            )))
+        }
         None => {
-            // Content not recognised: a file that lies about nothing but is just
-            // unusual (say ASCII PGM with a leading comment) may still decode by
-            // its extension.
-            let by_extension = ImageFormat::from_path(path).ok().filter(|f| {
-                matches!(
-                    f,
-                    ImageFormat::Pnm
-                        | ImageFormat::Png
-                        | ImageFormat::Jpeg
-                        | ImageFormat::OpenExr
-                        | ImageFormat::Hdr
-                )
-            });
-            match by_extension {
+            // Content not recognised. If the name says what the file should be,
+            // let that decoder explain what is wrong with it ("corrupt PNG" says
+            // more than "unknown format").
+            match ImageFormat::from_path(path).ok().filter(supported) {
                 Some(format) => {
-                    let mut r = image_reader;
-                    r.set_format(format);
-                    r
+                    let mut by_extension = image_reader;
+                    by_extension.set_format(format);
+                    by_extension
                 }
                 None => {
                     return Err(fail(format!(
@@ -335,6 +345,13 @@ mod tests {
         expect_file_error(read_image(&path), "unknown image format");
         let empty = scratch.file("empty.bin", b"");
         expect_file_error(read_image(&empty), "unknown image format");
+    }
+
+    #[test]
+    fn other_known_formats_are_named_as_unsupported() {
+        let scratch = Scratch::new("gif");
+        let path = scratch.file("a.gif", b"GIF89a\x01\x00\x01\x00\x00\x00\x00;");
+        expect_file_error(read_image(&path), "unsupported image format GIF");
     }
 
     #[test]
