@@ -1,1 +1,450 @@
-//! (in progress)
+//! Textures: what changes a surface from point to point.
+//!
+//! One file per kind: [`image`] (Rayshade's image texture, mip-mapped by
+//! [`mipmap`]) and [`brick`] (stochray's analytically antialiased brick wall).
+//! Textures are resolved once, when the scene is built, by [`TextureLoader`];
+//! at a hit the renderer calls [`Texture::apply`], which neither allocates nor
+//! dispatches dynamically.
+//!
+//! Both kinds filter by the ray's footprint: the world-space width of the
+//! pixel's (or the ray cone's) cross-section at the hit, turned into texture
+//! space by the surface's parametric derivatives ([`footprint_in_uv`]).
+
+mod brick;
+mod image;
+mod mipmap;
+
+pub use brick::{brick_image, BrickTexture};
+pub use image::ImageTexture;
+pub use mipmap::MipMap;
+
+use std::collections::HashMap;
+use std::io;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use crate::error::{Error, Result};
+use crate::image_io::read_image;
+use crate::math::{Vec2, Vec3};
+use crate::scene::description::{SurfaceId, TextureDesc, TextureKind};
+use crate::shading::Surface;
+
+/// What a texture needs to know about a hit.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TextureContext {
+    pub point: Vec3,
+    pub normal: Vec3,
+    pub uv: Vec2,
+    /// ∂P/∂u and ∂P/∂v: how far the point moves in the world per unit of u, v.
+    pub dpdu: Vec3,
+    pub dpdv: Vec3,
+    /// Width of the ray's footprint at the hit (world units; from ray cones/differentials). 0 = point sample.
+    pub footprint: f32,
+}
+
+#[derive(Clone, Debug)]
+pub enum Texture {
+    Image(ImageTexture),
+    Brick(BrickTexture),
+}
+
+impl Texture {
+    /// Modify the surface (and possibly the shading normal) at the hit, Rayshade-style.
+    #[inline]
+    pub fn apply(&self, ctx: &TextureContext, surface: &mut Surface, normal: &mut Vec3) {
+        match self {
+            Texture::Image(texture) => texture.apply(ctx, surface, normal),
+            Texture::Brick(texture) => texture.apply(ctx, surface),
+        }
+    }
+}
+
+/// The footprint's widths in texture space, (along u, along v): the world
+/// width divided by |∂P/∂u| and |∂P/∂v|. A direction whose derivative is
+/// unknown (zero) is point-sampled.
+#[inline]
+pub fn footprint_in_uv(ctx: &TextureContext) -> (f32, f32) {
+    if !ctx.footprint.is_finite() || ctx.footprint <= 0.0 {
+        return (0.0, 0.0);
+    }
+    let along = |dp: Vec3| {
+        let speed = dp.length();
+        let width = ctx.footprint / speed;
+        if speed > 0.0 && width.is_finite() {
+            width
+        } else {
+            0.0
+        }
+    };
+    (along(ctx.dpdu), along(ctx.dpdv))
+}
+
+/// Mixes `other` into `surface` with weight `other_weight` (and `surface`'s own
+/// weight `1 − other_weight`), every coefficient linearly, as Rayshade's
+/// `SurfaceBlend` does. The blend casts a shadow unless both surfaces are
+/// `noshadow`. For the distribution extensions, exponents blend when both
+/// surfaces have one, and otherwise the heavier surface decides.
+pub fn blend_surfaces(surface: &mut Surface, other: &Surface, other_weight: f32) {
+    let q = other_weight.clamp(0.0, 1.0);
+    // Rayshade's threshold: a negligible weight leaves the surface as it is.
+    const NEGLIGIBLE: f32 = 1e-6;
+    if q.is_nan() || q < NEGLIGIBLE {
+        return;
+    }
+    if q > 1.0 - NEGLIGIBLE {
+        *surface = other.clone();
+        return;
+    }
+    let p = 1.0 - q;
+    let mix = |a: f32, b: f32| a * p + b * q;
+    let s = surface;
+    s.ambient = s.ambient * p + other.ambient * q;
+    s.diffuse = s.diffuse * p + other.diffuse * q;
+    s.specular = s.specular * p + other.specular * q;
+    s.translu_color = s.translu_color * p + other.translu_color * q;
+    s.body = s.body * p + other.body * q;
+    s.specpow = mix(s.specpow, other.specpow);
+    s.translu_exponent = mix(s.translu_exponent, other.translu_exponent);
+    s.reflect = mix(s.reflect, other.reflect);
+    s.transp = mix(s.transp, other.transp);
+    s.translucency = mix(s.translucency, other.translucency);
+    s.statten = mix(s.statten, other.statten);
+    s.index = mix(s.index, other.index);
+    s.noshadow = s.noshadow && other.noshadow;
+    let other_dominates = q > 0.5;
+    s.glossy = match (s.gloss_exponent(), other.gloss_exponent()) {
+        (Some(a), Some(b)) => Some(Some(mix(a, b))),
+        _ if other_dominates => other.glossy,
+        _ => s.glossy,
+    };
+    s.frosted = match (s.frosted, other.frosted) {
+        (Some(a), Some(b)) => Some(mix(a, b)),
+        _ if other_dominates => other.frosted,
+        (own, _) => own,
+    };
+}
+
+/// Caches decoded, mip-mapped images by canonical path so a file is loaded once per scene.
+#[derive(Default)]
+pub struct TextureLoader {
+    images: HashMap<PathBuf, Arc<MipMap>>,
+}
+
+impl TextureLoader {
+    /// Build a texture from its description; `surface_of` resolves SurfaceIds (textsurf, brick mortar).
+    /// A missing/unreadable image is Error::Scene at desc.location: "cannot read texture 'FILE': reason".
+    pub fn load(
+        &mut self,
+        desc: &TextureDesc,
+        surface_of: &dyn Fn(SurfaceId) -> Surface,
+    ) -> Result<Texture> {
+        let location = &desc.location;
+        match &desc.kind {
+            TextureKind::Image(image_desc) => {
+                let (tile_u, tile_v) = image_desc.tile;
+                let (low, high) = image_desc.range;
+                if !(tile_u.is_finite() && tile_v.is_finite()) {
+                    return Err(Error::scene(location, "texture 'tile' must be finite"));
+                }
+                if !(low.is_finite() && high.is_finite()) {
+                    return Err(Error::scene(location, "texture 'range' must be finite"));
+                }
+                let image = self.image(&image_desc.file).map_err(|reason| {
+                    Error::scene(
+                        location,
+                        format!(
+                            "cannot read texture '{}': {reason}",
+                            image_desc.file.display()
+                        ),
+                    )
+                })?;
+                let textsurf = image_desc.textsurf.map(surface_of);
+                Ok(Texture::Image(ImageTexture::new(
+                    image, image_desc, textsurf,
+                )))
+            }
+            TextureKind::Brick {
+                mortar,
+                brick_width,
+                brick_height,
+                mortar_width,
+                mapping: _,
+            } => {
+                let positive = |x: f32| x.is_finite() && x > 0.0;
+                if !positive(*brick_width) || !positive(*brick_height) {
+                    return Err(Error::scene(
+                        location,
+                        format!("brick size must be positive, not {brick_width} x {brick_height}"),
+                    ));
+                }
+                if !(mortar_width.is_finite() && *mortar_width >= 0.0) {
+                    return Err(Error::scene(
+                        location,
+                        format!("brick mortar width must be zero or more, not {mortar_width}"),
+                    ));
+                }
+                Ok(Texture::Brick(BrickTexture::new(
+                    surface_of(*mortar),
+                    *brick_width,
+                    *brick_height,
+                    *mortar_width,
+                )))
+            }
+        }
+    }
+
+    /// The mip-mapped image in `file`, decoded on first use.
+    fn image(&mut self, file: &Path) -> std::result::Result<Arc<MipMap>, String> {
+        let canonical = std::fs::canonicalize(file).map_err(|e| describe_io_error(&e))?;
+        if let Some(image) = self.images.get(&canonical) {
+            return Ok(Arc::clone(image));
+        }
+        let image = read_image(&canonical).map_err(|e| match e {
+            Error::File { message, .. } => message,
+            other => other.to_string(),
+        })?;
+        let mipmap = Arc::new(MipMap::new(&image));
+        self.images.insert(canonical, Arc::clone(&mipmap));
+        Ok(mipmap)
+    }
+}
+
+fn describe_io_error(error: &io::Error) -> String {
+    match error.kind() {
+        io::ErrorKind::NotFound => "no such file".to_owned(),
+        io::ErrorKind::PermissionDenied => "permission denied".to_owned(),
+        _ => error.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::SourceLocation;
+    use crate::image_io::{write_image, RgbImage};
+    use crate::math::Color;
+    use crate::scene::description::{ImageTextureDesc, Mapping, TextureMode};
+    use std::fs;
+
+    fn image_desc(file: PathBuf) -> TextureDesc {
+        TextureDesc {
+            kind: TextureKind::Image(ImageTextureDesc {
+                file,
+                component: None,
+                range: (0.0, 1.0),
+                smooth: false,
+                textsurf: None,
+                tile: (0.0, 0.0),
+                mapping: Mapping::Uv,
+                mode: TextureMode::Modulate,
+            }),
+            location: SourceLocation::new("scene.ray", 12, 7),
+        }
+    }
+
+    fn no_surfaces(_: SurfaceId) -> Surface {
+        Surface::default()
+    }
+
+    fn scratch(label: &str) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("stochray-texture-{label}-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn a_missing_file_is_an_error_at_the_texture() {
+        let mut loader = TextureLoader::default();
+        let desc = image_desc(PathBuf::from("no/such/bricks.png"));
+        match loader.load(&desc, &no_surfaces) {
+            Err(Error::Scene { location, message }) => {
+                assert_eq!(location, SourceLocation::new("scene.ray", 12, 7));
+                assert_eq!(
+                    message,
+                    "cannot read texture 'no/such/bricks.png': no such file"
+                );
+            }
+            other => panic!("expected a located scene error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn an_unreadable_file_says_why() {
+        let dir = scratch("corrupt");
+        let path = dir.join("broken.png");
+        fs::write(&path, b"\x89PNG\r\n\x1a\n and then nothing useful").unwrap();
+        let mut loader = TextureLoader::default();
+        let result = loader.load(&image_desc(path), &no_surfaces);
+        fs::remove_dir_all(&dir).unwrap();
+        match result {
+            Err(Error::Scene { message, .. }) => {
+                assert!(message.starts_with("cannot read texture '"), "{message}");
+                assert!(message.contains("broken.png': "), "{message}");
+            }
+            other => panic!("expected a scene error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn an_image_is_decoded_once_per_canonical_path() {
+        let dir = scratch("cache");
+        let path = dir.join("b.png");
+        write_image(&path, &brick_image(16, 16), 1.0).unwrap();
+        let mut loader = TextureLoader::default();
+        let first = loader
+            .load(&image_desc(path.clone()), &no_surfaces)
+            .unwrap();
+        // The same file by another spelling of its path.
+        let other_spelling = dir.join(".").join("b.png");
+        let second = loader
+            .load(&image_desc(other_spelling), &no_surfaces)
+            .unwrap();
+        fs::remove_dir_all(&dir).unwrap();
+        match (first, second) {
+            (Texture::Image(a), Texture::Image(b)) => {
+                assert!(Arc::ptr_eq(a.image(), b.image()));
+                assert_eq!((a.image().width(), a.image().height()), (16, 16));
+            }
+            _ => panic!("expected image textures"),
+        }
+    }
+
+    #[test]
+    fn textsurf_and_mortar_resolve_through_the_callback() {
+        let dir = scratch("resolve");
+        let path = dir.join("white.ppm");
+        write_image(&path, &RgbImage::new(2, 2, Color::ONE), 1.0).unwrap();
+        let marked = |id: SurfaceId| Surface {
+            diffuse: Color::splat(id.0 as f32 / 10.0),
+            ..Surface::default()
+        };
+        let mut desc = image_desc(path);
+        if let TextureKind::Image(d) = &mut desc.kind {
+            d.textsurf = Some(SurfaceId(3));
+        }
+        let mut loader = TextureLoader::default();
+        let texture = loader.load(&desc, &marked).unwrap();
+        fs::remove_dir_all(&dir).unwrap();
+        let ctx = TextureContext {
+            uv: Vec2::new(0.5, 0.5),
+            ..TextureContext::default()
+        };
+        let mut surface = Surface::default();
+        let mut normal = Vec3::Z;
+        texture.apply(&ctx, &mut surface, &mut normal);
+        assert_eq!(surface.diffuse, Color::splat(0.3));
+
+        let brick = TextureDesc {
+            kind: TextureKind::Brick {
+                mortar: SurfaceId(7),
+                brick_width: 2.0,
+                brick_height: 1.0,
+                mortar_width: 0.2,
+                mapping: Mapping::Uv,
+            },
+            location: SourceLocation::new("scene.ray", 3, 1),
+        };
+        let texture = loader.load(&brick, &marked).unwrap();
+        let ctx = TextureContext {
+            uv: Vec2::new(0.0, 0.5), // a head joint
+            ..TextureContext::default()
+        };
+        let mut surface = Surface::default();
+        texture.apply(&ctx, &mut surface, &mut normal);
+        assert_eq!(surface.diffuse, Color::splat(0.7));
+    }
+
+    #[test]
+    fn bad_brick_sizes_are_located_errors() {
+        let mut loader = TextureLoader::default();
+        for (w, h, m) in [
+            (0.0, 1.0, 0.1),
+            (1.0, -1.0, 0.1),
+            (1.0, 1.0, -0.1),
+            (f32::NAN, 1.0, 0.1),
+        ] {
+            let desc = TextureDesc {
+                kind: TextureKind::Brick {
+                    mortar: SurfaceId(0),
+                    brick_width: w,
+                    brick_height: h,
+                    mortar_width: m,
+                    mapping: Mapping::Uv,
+                },
+                location: SourceLocation::new("wall.ray", 4, 9),
+            };
+            match loader.load(&desc, &no_surfaces) {
+                Err(Error::Scene { location, .. }) => {
+                    assert_eq!(location, SourceLocation::new("wall.ray", 4, 9))
+                }
+                other => panic!("expected an error for {w} {h} {m}, got {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn footprint_converts_by_the_parametric_speed() {
+        let ctx = TextureContext {
+            dpdu: Vec3::new(0.0, 4.0, 0.0),
+            dpdv: Vec3::new(0.5, 0.0, 0.0),
+            footprint: 2.0,
+            ..TextureContext::default()
+        };
+        assert_eq!(footprint_in_uv(&ctx), (0.5, 4.0));
+        let unknown = TextureContext {
+            footprint: 2.0,
+            ..TextureContext::default()
+        };
+        assert_eq!(footprint_in_uv(&unknown), (0.0, 0.0));
+        let point = TextureContext {
+            footprint: 0.0,
+            ..ctx
+        };
+        assert_eq!(footprint_in_uv(&point), (0.0, 0.0));
+    }
+
+    #[test]
+    fn blending_is_linear_in_every_coefficient() {
+        let a = Surface {
+            ambient: Color::splat(0.2),
+            diffuse: Color::new(1.0, 0.0, 0.0),
+            specpow: 10.0,
+            reflect: 0.0,
+            index: 1.0,
+            glossy: Some(Some(100.0)),
+            ..Surface::default()
+        };
+        let b = Surface {
+            ambient: Color::splat(0.6),
+            diffuse: Color::new(0.0, 1.0, 0.0),
+            specpow: 30.0,
+            reflect: 1.0,
+            index: 2.0,
+            glossy: Some(None), // = specpow 30
+            noshadow: true,
+            ..Surface::default()
+        };
+        let mut blended = a.clone();
+        blend_surfaces(&mut blended, &b, 0.25);
+        assert!((blended.ambient - Color::splat(0.3)).abs().max_component() < 1e-6);
+        assert!(
+            (blended.diffuse - Color::new(0.75, 0.25, 0.0))
+                .abs()
+                .max_component()
+                < 1e-6
+        );
+        assert!((blended.specpow - 15.0).abs() < 1e-5);
+        assert!((blended.reflect - 0.25).abs() < 1e-6);
+        assert!((blended.index - 1.25).abs() < 1e-6);
+        assert_eq!(blended.glossy, Some(Some(82.5)));
+        assert!(!blended.noshadow);
+
+        let mut untouched = a.clone();
+        blend_surfaces(&mut untouched, &b, 0.0);
+        assert_eq!(untouched, a);
+        let mut replaced = a.clone();
+        blend_surfaces(&mut replaced, &b, 1.0);
+        assert_eq!(replaced, b);
+    }
+}

@@ -1,0 +1,453 @@
+//! A mip-map pyramid (Williams, "Pyramidal Parametrics", SIGGRAPH 1983) and its
+//! filtered lookups: nearest or bilinear magnification, trilinear minification.
+//!
+//! Texture space is the unit square, periodic in both directions (Rayshade's
+//! image textures repeat), with v = 0 at the BOTTOM of the picture: Rayshade
+//! read its images with the Utah toolkit, whose scanline 0 is the bottom one.
+//! Levels are therefore stored bottom row first.
+
+use std::fmt;
+
+use crate::image_io::RgbImage;
+use crate::math::Color;
+
+/// One level of the pyramid, row 0 at v = 0 (the bottom of the picture).
+struct MipLevel {
+    width: u32,
+    height: u32,
+    texels: Vec<Color>,
+}
+
+impl MipLevel {
+    /// Wraps integer texel coordinates into the level (the texture repeats).
+    #[inline]
+    fn wrap(&self, x: i64, y: i64) -> (usize, usize) {
+        (
+            x.rem_euclid(i64::from(self.width)) as usize,
+            y.rem_euclid(i64::from(self.height)) as usize,
+        )
+    }
+
+    #[inline]
+    fn at(&self, x: usize, y: usize) -> Color {
+        self.texels[y * self.width as usize + x]
+    }
+
+    /// The texel at integer coordinates, wrapped into the level.
+    #[inline]
+    fn texel(&self, x: i64, y: i64) -> Color {
+        let (x, y) = self.wrap(x, y);
+        self.at(x, y)
+    }
+
+    #[inline]
+    fn nearest(&self, u: f32, v: f32) -> Color {
+        // `as i64` saturates and maps NaN to 0: no coordinate can index out of bounds.
+        let x = (u * self.width as f32).floor() as i64;
+        let y = (v * self.height as f32).floor() as i64;
+        self.texel(x, y)
+    }
+
+    /// Bilinear interpolation between the four texel centres around (u, v);
+    /// texel (i, j) has its centre at ((i + ½)/w, (j + ½)/h).
+    #[inline]
+    fn bilinear(&self, u: f32, v: f32) -> Color {
+        let fx = u * self.width as f32 - 0.5;
+        let fy = v * self.height as f32 - 0.5;
+        let x0 = fx.floor();
+        let y0 = fy.floor();
+        let tx = fx - x0;
+        let ty = fy - y0;
+        // Wrap before stepping to the neighbour: `x0 + 1` could overflow for
+        // absurd coordinates (the casts saturate).
+        let (x0, y0) = self.wrap(x0 as i64, y0 as i64);
+        let x1 = if x0 + 1 == self.width as usize {
+            0
+        } else {
+            x0 + 1
+        };
+        let y1 = if y0 + 1 == self.height as usize {
+            0
+        } else {
+            y0 + 1
+        };
+        let bottom = self.at(x0, y0).lerp(self.at(x1, y0), tx);
+        let top = self.at(x0, y1).lerp(self.at(x1, y1), tx);
+        bottom.lerp(top, ty)
+    }
+}
+
+/// A decoded image with all its box-filtered reductions, down to 1×1.
+pub struct MipMap {
+    levels: Vec<MipLevel>,
+}
+
+impl fmt::Debug for MipMap {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("MipMap")
+            .field("width", &self.width())
+            .field("height", &self.height())
+            .field("levels", &self.levels.len())
+            .finish()
+    }
+}
+
+impl MipMap {
+    /// Builds the pyramid of `image` (row 0 at the top, as every [`RgbImage`]).
+    /// An empty image becomes a single black texel.
+    pub fn new(image: &RgbImage) -> MipMap {
+        let (width, height) = (image.width as usize, image.height as usize);
+        let base = if width == 0 || height == 0 || image.pixels.len() != width * height {
+            MipLevel {
+                width: 1,
+                height: 1,
+                texels: vec![Color::ZERO],
+            }
+        } else {
+            // Flip: our row 0 is v = 0, the bottom of the picture.
+            let texels = image
+                .pixels
+                .chunks_exact(width)
+                .rev()
+                .flatten()
+                .copied()
+                .collect();
+            MipLevel {
+                width: image.width,
+                height: image.height,
+                texels,
+            }
+        };
+        let mut levels = vec![base];
+        loop {
+            let last = levels.last().expect("the base level exists");
+            if last.width == 1 && last.height == 1 {
+                break;
+            }
+            let next = downsample(last);
+            levels.push(next);
+        }
+        MipMap { levels }
+    }
+
+    pub fn width(&self) -> u32 {
+        self.levels[0].width
+    }
+
+    pub fn height(&self) -> u32 {
+        self.levels[0].height
+    }
+
+    pub fn level_count(&self) -> usize {
+        self.levels.len()
+    }
+
+    /// Size of a level.
+    pub fn level_size(&self, level: usize) -> (u32, u32) {
+        (self.levels[level].width, self.levels[level].height)
+    }
+
+    /// Texel `(x, y)` of a level, counting rows from v = 0 (the bottom), wrapping.
+    pub fn texel(&self, level: usize, x: i64, y: i64) -> Color {
+        self.levels[level].texel(x, y)
+    }
+
+    /// The texel of `level` that contains (u, v).
+    pub fn nearest(&self, level: usize, u: f32, v: f32) -> Color {
+        self.levels[level].nearest(u, v)
+    }
+
+    /// Bilinear interpolation of `level` at (u, v).
+    pub fn bilinear(&self, level: usize, u: f32, v: f32) -> Color {
+        self.levels[level].bilinear(u, v)
+    }
+
+    /// The filtered colour at (u, v) for a footprint `footprint_texels` wide,
+    /// measured in texels of the full-resolution image.
+    ///
+    /// Footprints up to one texel magnify: bilinear when `smooth`, else the
+    /// nearest texel (Rayshade's hard-edged look). Wider ones blend the two
+    /// levels around `log2(footprint_texels)` (trilinear); for unsmoothed
+    /// textures the finest level is sampled nearest, so the look changes
+    /// continuously as a surface recedes.
+    #[inline]
+    pub fn lookup(&self, u: f32, v: f32, footprint_texels: f32, smooth: bool) -> Color {
+        let base = &self.levels[0];
+        // Point-sample when the footprint is small or unknown.
+        if footprint_texels.is_nan() || footprint_texels <= 1.0 {
+            return if smooth {
+                base.bilinear(u, v)
+            } else {
+                base.nearest(u, v)
+            };
+        }
+        let level = footprint_texels.log2();
+        let coarsest = self.levels.len() - 1;
+        if level >= coarsest as f32 {
+            return self.levels[coarsest].bilinear(u, v);
+        }
+        let fine = level.floor() as usize;
+        let t = level - fine as f32;
+        let fine_colour = if fine == 0 && !smooth {
+            base.nearest(u, v)
+        } else {
+            self.levels[fine].bilinear(u, v)
+        };
+        fine_colour.lerp(self.levels[fine + 1].bilinear(u, v), t)
+    }
+}
+
+/// Halves a level with an exact box filter. An odd size n shrinks to ⌊n/2⌋
+/// texels, each the area-weighted mean of the n/⌊n/2⌋ input texels it covers,
+/// so every level keeps the image's mean exactly (up to rounding).
+fn downsample(level: &MipLevel) -> MipLevel {
+    let (w, h) = (level.width as usize, level.height as usize);
+    let (new_w, new_h) = ((w / 2).max(1), (h / 2).max(1));
+    let across = box_weights(w, new_w);
+    let down = box_weights(h, new_h);
+
+    // Horizontal pass in f64, then vertical, then back to f32.
+    let mut rows = vec![[0f64; 3]; new_w * h];
+    for y in 0..h {
+        let src = &level.texels[y * w..(y + 1) * w];
+        for (x, taps) in across.iter().enumerate() {
+            let mut sum = [0f64; 3];
+            for &(i, weight) in taps {
+                let c = src[i];
+                sum[0] += weight * f64::from(c.x);
+                sum[1] += weight * f64::from(c.y);
+                sum[2] += weight * f64::from(c.z);
+            }
+            rows[y * new_w + x] = sum;
+        }
+    }
+    let mut texels = Vec::with_capacity(new_w * new_h);
+    for taps in &down {
+        for x in 0..new_w {
+            let mut sum = [0f64; 3];
+            for &(j, weight) in taps {
+                let c = rows[j * new_w + x];
+                sum[0] += weight * c[0];
+                sum[1] += weight * c[1];
+                sum[2] += weight * c[2];
+            }
+            texels.push(Color::new(sum[0] as f32, sum[1] as f32, sum[2] as f32));
+        }
+    }
+    MipLevel {
+        width: new_w as u32,
+        height: new_h as u32,
+        texels,
+    }
+}
+
+/// For each of `m` output texels, the input texels (of `n`) it overlaps and
+/// their weights: output i covers [i·n/m, (i+1)·n/m) in input texel units.
+/// Working in units of 1/m keeps the overlaps exact integers.
+fn box_weights(n: usize, m: usize) -> Vec<Vec<(usize, f64)>> {
+    (0..m)
+        .map(|i| {
+            let (start, end) = (i * n, (i + 1) * n);
+            (start / m..end.div_ceil(m))
+                .filter_map(|j| {
+                    let overlap = end.min((j + 1) * m).saturating_sub(start.max(j * m));
+                    (overlap > 0).then_some((j, overlap as f64 / n as f64))
+                })
+                .collect()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An image whose every texel differs, in all three channels.
+    fn varied_image(width: u32, height: u32) -> RgbImage {
+        let mut image = RgbImage::new(width, height, Color::ZERO);
+        for y in 0..height {
+            for x in 0..width {
+                let k = (x * 7 + y * 13) as f32;
+                *image.pixel_mut(x, y) = Color::new(
+                    (k * 0.37).sin().abs(),
+                    (x as f32 * 0.1).fract(),
+                    (y as f32 * 0.29).fract(),
+                );
+            }
+        }
+        image
+    }
+
+    fn mean(colors: impl Iterator<Item = Color>) -> [f64; 3] {
+        let mut sum = [0f64; 3];
+        let mut n = 0usize;
+        for c in colors {
+            sum[0] += f64::from(c.x);
+            sum[1] += f64::from(c.y);
+            sum[2] += f64::from(c.z);
+            n += 1;
+        }
+        sum.map(|s| s / n as f64)
+    }
+
+    fn level_mean(mipmap: &MipMap, level: usize) -> [f64; 3] {
+        let (w, h) = mipmap.level_size(level);
+        mean(
+            (0..h)
+                .flat_map(|y| (0..w).map(move |x| (x, y)))
+                .map(|(x, y)| mipmap.texel(level, i64::from(x), i64::from(y))),
+        )
+    }
+
+    fn assert_close(a: Color, b: Color, tolerance: f32) {
+        assert!(
+            (a - b).abs().max_component() <= tolerance,
+            "{a:?} differs from {b:?}"
+        );
+    }
+
+    #[test]
+    fn every_level_keeps_the_image_mean_for_odd_and_even_sizes() {
+        for (w, h) in [(8, 8), (7, 5), (13, 1), (1, 6), (31, 17)] {
+            let image = varied_image(w, h);
+            let expected = mean(image.pixels.iter().copied());
+            let mipmap = MipMap::new(&image);
+            assert_eq!(mipmap.level_size(mipmap.level_count() - 1), (1, 1));
+            for level in 0..mipmap.level_count() {
+                let got = level_mean(&mipmap, level);
+                for c in 0..3 {
+                    assert!(
+                        (got[c] - expected[c]).abs() < 1e-5 * (1.0 + expected[c].abs()),
+                        "{w}x{h} level {level}: {got:?} vs {expected:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn box_weights_of_an_odd_size_cover_each_input_equally() {
+        let weights = box_weights(7, 3);
+        let mut per_input = [0f64; 7];
+        for taps in &weights {
+            let total: f64 = taps.iter().map(|t| t.1).sum();
+            assert!((total - 1.0).abs() < 1e-12);
+            for &(j, w) in taps {
+                per_input[j] += w;
+            }
+        }
+        for w in per_input {
+            assert!((w - 3.0 / 7.0).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn a_footprint_covering_the_whole_image_returns_its_mean() {
+        let image = varied_image(12, 9);
+        let m = mean(image.pixels.iter().copied());
+        let expected = Color::new(m[0] as f32, m[1] as f32, m[2] as f32);
+        let mipmap = MipMap::new(&image);
+        for (u, v) in [(0.1, 0.2), (0.77, 0.5), (-3.3, 8.9)] {
+            for smooth in [false, true] {
+                assert_close(mipmap.lookup(u, v, 12.0, smooth), expected, 1e-5);
+                assert_close(mipmap.lookup(u, v, 1e6, smooth), expected, 1e-5);
+            }
+        }
+    }
+
+    #[test]
+    fn bilinear_returns_texels_at_centres_and_averages_midway() {
+        let image = varied_image(5, 4);
+        let mipmap = MipMap::new(&image);
+        let centre = |x: u32, y: u32| ((x as f32 + 0.5) / 5.0, (y as f32 + 0.5) / 4.0);
+        for y in 0..4 {
+            for x in 0..5 {
+                let (u, v) = centre(x, y);
+                // Row y counted from the bottom is image row 3 - y.
+                assert_close(mipmap.bilinear(0, u, v), image.pixel(x, 3 - y), 1e-6);
+            }
+        }
+        // Midway between two horizontal neighbours, and among four.
+        let (u, v) = centre(1, 2);
+        let right = image.pixel(2, 1);
+        let here = image.pixel(1, 1);
+        assert_close(mipmap.bilinear(0, u + 0.1, v), (here + right) * 0.5, 1e-6);
+        let above = image.pixel(1, 0);
+        let diagonal = image.pixel(2, 0);
+        assert_close(
+            mipmap.bilinear(0, u + 0.1, v + 0.125),
+            (here + right + above + diagonal) * 0.25,
+            1e-6,
+        );
+    }
+
+    #[test]
+    fn bilinear_wraps_across_the_edges() {
+        let image = varied_image(4, 3);
+        let mipmap = MipMap::new(&image);
+        // u = 0 lies midway between the last column's centre and the first's.
+        let left = image.pixel(0, 2);
+        let right = image.pixel(3, 2);
+        assert_close(
+            mipmap.bilinear(0, 0.0, 0.5 / 3.0),
+            (left + right) * 0.5,
+            1e-6,
+        );
+        // Whole periods away, the same value.
+        assert_close(
+            mipmap.bilinear(0, 0.3 + 5.0, 0.4 - 2.0),
+            mipmap.bilinear(0, 0.3, 0.4),
+            1e-5,
+        );
+    }
+
+    #[test]
+    fn nearest_is_constant_within_a_texel_and_smooth_is_not() {
+        let image = varied_image(4, 4);
+        let mipmap = MipMap::new(&image);
+        let texel = image.pixel(2, 3); // column 2, bottom row
+        for (u, v) in [(0.51, 0.01), (0.6, 0.2), (0.74, 0.24)] {
+            assert_eq!(mipmap.lookup(u, v, 0.0, false), texel);
+        }
+        let a = mipmap.lookup(0.51, 0.01, 0.0, true);
+        let b = mipmap.lookup(0.74, 0.24, 0.0, true);
+        assert!((a - b).abs().max_component() > 1e-3);
+        // At the texel centre both filters agree.
+        assert_close(mipmap.lookup(0.625, 0.125, 0.0, true), texel, 1e-6);
+    }
+
+    #[test]
+    fn minification_blends_levels_continuously() {
+        let image = varied_image(16, 16);
+        let mipmap = MipMap::new(&image);
+        let (u, v) = (0.3, 0.6);
+        // At a footprint of exactly 2^k texels, the lookup is level k alone.
+        assert_close(
+            mipmap.lookup(u, v, 4.0, true),
+            mipmap.bilinear(2, u, v),
+            1e-6,
+        );
+        // Halfway in log2 between levels 1 and 2: their average.
+        let between = mipmap.lookup(u, v, 2f32.powf(1.5), true);
+        assert_close(
+            between,
+            (mipmap.bilinear(1, u, v) + mipmap.bilinear(2, u, v)) * 0.5,
+            1e-5,
+        );
+        // Continuous at one texel for the unsmoothed look.
+        let just_above = mipmap.lookup(u, v, 1.0001, false);
+        assert_close(just_above, mipmap.nearest(0, u, v), 1e-3);
+    }
+
+    #[test]
+    fn odd_inputs_never_panic() {
+        let mipmap = MipMap::new(&RgbImage::new(0, 0, Color::ONE));
+        assert_eq!(mipmap.lookup(0.5, 0.5, 0.0, false), Color::ZERO);
+        let mipmap = MipMap::new(&varied_image(3, 2));
+        for x in [f32::NAN, f32::INFINITY, -f32::INFINITY, 1e30, -1e30] {
+            let _ = mipmap.lookup(x, 0.5, 0.0, false);
+            let _ = mipmap.lookup(0.5, x, 3.0, true);
+            let _ = mipmap.lookup(0.5, 0.5, x, true);
+        }
+    }
+}
