@@ -1,0 +1,553 @@
+//! Numbers: Rayshade's `Float` (a literal with an optional sign) and
+//! `ParenExpr` (a parenthesised expression), read through one place so every
+//! number of the language accepts both; and `define NAME value`.
+//!
+//! Expressions follow `yacc.y`: `+ -` bind loosest, then `* / %`, then unary
+//! minus and plus, then right-associative `^`. `%` is C's remainder of the two
+//! operands truncated to integers, as Rayshade's `ModExpr`. Names are
+//! variables from `define`, the constants `pi`, `dtor`, `rtod` (and `rotd`,
+//! the spelling in stochray's spec), and the functions `sin cos tan asin acos
+//! atan sqrt` (one argument, radians) and `hypot` (two). `time`, `frame` and
+//! `linear` animate values and wait for animation support.
+
+use super::keywords::{did_you_mean, is_rayshade_keyword, suggestion_suffix};
+use super::parser::{not_supported, Parser};
+use super::token::{Token, TokenKind, TokenSource};
+use crate::error::{Error, Result, SourceLocation};
+
+/// Deeper nesting than this is surely not a scene, and must not overflow the stack.
+const MAX_EXPRESSION_DEPTH: u32 = 200;
+
+const ADDITIVE: u8 = 1;
+const MULTIPLICATIVE: u8 = 2;
+const UNARY: u8 = 3;
+const POWER: u8 = 4;
+
+const CONSTANTS: &[(&str, f64)] = &[
+    ("pi", std::f64::consts::PI),
+    ("dtor", std::f64::consts::PI / 180.0),
+    ("rtod", 180.0 / std::f64::consts::PI),
+    ("rotd", 180.0 / std::f64::consts::PI),
+];
+
+const ANIMATION_NAMES: &[&str] = &["time", "frame", "linear"];
+
+const FUNCTIONS: &[(&str, usize)] = &[
+    ("sin", 1),
+    ("cos", 1),
+    ("tan", 1),
+    ("asin", 1),
+    ("acos", 1),
+    ("atan", 1),
+    ("sqrt", 1),
+    ("hypot", 2),
+];
+
+impl<S: TokenSource> Parser<S> {
+    /// One number of the language, as f32, for `what` ("the sphere's radius");
+    /// `expected` says what was expected there ("a number", "3 numbers").
+    pub(super) fn number_or_error(
+        &mut self,
+        expected: &str,
+        what: &str,
+    ) -> Result<(f32, SourceLocation)> {
+        let (value, location) = self.number_value(expected, what)?;
+        Ok((value as f32, location))
+    }
+
+    /// One number as f64, finite and within f32's range.
+    fn number_value(&mut self, expected: &str, what: &str) -> Result<(f64, SourceLocation)> {
+        let token = self.advance()?;
+        let location = token.location.clone();
+        let value = match token.kind {
+            TokenKind::Number(value) => value,
+            TokenKind::Symbol(sign @ ('-' | '+')) => {
+                // Rayshade's `Float` is a sign and a literal; stochray also takes
+                // a sign before a parenthesised expression.
+                let next = self.advance()?;
+                let magnitude = match next.kind {
+                    TokenKind::Number(value) => value,
+                    TokenKind::Symbol('(') => self.parse_parenthesised(&next.location)?,
+                    other => return Err(expected_error(&next.location, expected, what, &other)),
+                };
+                if sign == '-' {
+                    -magnitude
+                } else {
+                    magnitude
+                }
+            }
+            TokenKind::Symbol('(') => self.parse_parenthesised(&location)?,
+            other => return Err(expected_error(&location, expected, what, &other)),
+        };
+        if !value.is_finite() || value.abs() > f32::MAX as f64 {
+            return Err(Error::scene(
+                &location,
+                format!("{what} is not a finite number ({value})"),
+            ));
+        }
+        Ok((value, location))
+    }
+
+    /// The rest of `( expr )`, the `(` at `open` already consumed.
+    fn parse_parenthesised(&mut self, open: &SourceLocation) -> Result<f64> {
+        let value = self.parse_expression(ADDITIVE)?;
+        self.split_path_token()?;
+        let close = self.advance()?;
+        if !close.is_symbol(')') {
+            return Err(Error::scene(
+                &close.location,
+                format!(
+                    "expected ')' to close the '(' at {}:{}, found {}",
+                    open.line, open.column, close.kind
+                ),
+            ));
+        }
+        Ok(value)
+    }
+
+    /// Operators of at least `min_precedence` (precedence climbing).
+    fn parse_expression(&mut self, min_precedence: u8) -> Result<f64> {
+        let location = self.peek()?.location.clone();
+        self.expression_depth += 1;
+        if self.expression_depth > MAX_EXPRESSION_DEPTH {
+            return Err(Error::scene(&location, "expression nested too deeply"));
+        }
+        let result = self.parse_operators(min_precedence);
+        self.expression_depth -= 1;
+        result
+    }
+
+    fn parse_operators(&mut self, min_precedence: u8) -> Result<f64> {
+        let mut left = self.parse_operand()?;
+        loop {
+            self.split_path_token()?;
+            let operator = self.peek()?.clone();
+            let TokenKind::Symbol(symbol) = operator.kind else {
+                break;
+            };
+            let (precedence, right_associative) = match symbol {
+                '+' | '-' => (ADDITIVE, false),
+                '*' | '/' | '%' => (MULTIPLICATIVE, false),
+                '^' => (POWER, true),
+                _ => break,
+            };
+            if precedence < min_precedence {
+                break;
+            }
+            self.advance()?;
+            let next_min = if right_associative {
+                precedence
+            } else {
+                precedence + 1
+            };
+            let right = self.parse_expression(next_min)?;
+            left = apply_binary(symbol, left, right, &operator.location)?;
+        }
+        Ok(left)
+    }
+
+    fn parse_operand(&mut self) -> Result<f64> {
+        self.split_path_token()?;
+        let token = self.advance()?;
+        match token.kind {
+            TokenKind::Number(value) => Ok(value),
+            TokenKind::Symbol('-') => Ok(-self.parse_expression(UNARY)?),
+            TokenKind::Symbol('+') => self.parse_expression(UNARY),
+            TokenKind::Symbol('(') => self.parse_parenthesised(&token.location),
+            TokenKind::Word(name) => {
+                if self.peek()?.is_symbol('(') {
+                    self.parse_call(&name, &token.location)
+                } else {
+                    self.variable_value(&name, &token.location)
+                }
+            }
+            other => Err(Error::scene(
+                &token.location,
+                format!("expected a number, a name or '(' in the expression, found {other}"),
+            )),
+        }
+    }
+
+    fn variable_value(&self, name: &str, location: &SourceLocation) -> Result<f64> {
+        if let Some(value) = self.variables.get(name) {
+            return Ok(*value);
+        }
+        if let Some((_, value)) = CONSTANTS.iter().find(|(n, _)| *n == name) {
+            return Ok(*value);
+        }
+        if ANIMATION_NAMES.contains(&name) {
+            return Err(not_supported(location, name));
+        }
+        if FUNCTIONS.iter().any(|(n, _)| *n == name) {
+            return Err(Error::scene(
+                location,
+                format!("'{name}' is a function: write {name}(...)"),
+            ));
+        }
+        let candidates = self
+            .variables
+            .keys()
+            .map(String::as_str)
+            .chain(CONSTANTS.iter().map(|(n, _)| *n));
+        let mut message = format!(
+            "undefined variable '{name}'{}",
+            suggestion_suffix(did_you_mean(name, candidates))
+        );
+        // Rayshade's words may contain '-', so `(a-1)` names the variable "a-1".
+        if let Some((head, _)) = name.split_once('-') {
+            if self.variables.contains_key(head) || CONSTANTS.iter().any(|(n, _)| *n == head) {
+                message.push_str(&format!(
+                    "; '-' is part of a name in Rayshade, so put spaces around it: '{head} - ...'"
+                ));
+            }
+        }
+        Err(Error::scene(location, message))
+    }
+
+    /// `name(arguments)`, the name already consumed and `(` next.
+    fn parse_call(&mut self, name: &str, location: &SourceLocation) -> Result<f64> {
+        let arity = match FUNCTIONS.iter().find(|(n, _)| *n == name) {
+            Some((_, arity)) => *arity,
+            None if ANIMATION_NAMES.contains(&name) => return Err(not_supported(location, name)),
+            None => {
+                let suggestion = did_you_mean(name, FUNCTIONS.iter().map(|(n, _)| *n));
+                return Err(Error::scene(
+                    location,
+                    format!("unknown function '{name}'{}", suggestion_suffix(suggestion)),
+                ));
+            }
+        };
+        let open = self.advance()?.location;
+        let mut arguments = Vec::with_capacity(arity);
+        loop {
+            arguments.push(self.parse_expression(ADDITIVE)?);
+            self.split_path_token()?;
+            let separator = self.advance()?;
+            match separator.kind {
+                TokenKind::Symbol(',') => {}
+                TokenKind::Symbol(')') => break,
+                other => {
+                    return Err(Error::scene(
+                        &separator.location,
+                        format!(
+                            "expected ',' or ')' in the call of '{name}' at {}:{}, found {other}",
+                            open.line, open.column
+                        ),
+                    ))
+                }
+            }
+        }
+        if arguments.len() != arity {
+            let plural = if arity == 1 { "" } else { "s" };
+            return Err(Error::scene(
+                location,
+                format!(
+                    "'{name}' takes {arity} argument{plural}, not {}",
+                    arguments.len()
+                ),
+            ));
+        }
+        let x = arguments[0];
+        Ok(match name {
+            "sin" => x.sin(),
+            "cos" => x.cos(),
+            "tan" => x.tan(),
+            "asin" => x.asin(),
+            "acos" => x.acos(),
+            "atan" => x.atan(),
+            "sqrt" => x.sqrt(),
+            "hypot" => x.hypot(arguments[1]),
+            _ => unreachable!("FUNCTIONS lists {name}"),
+        })
+    }
+
+    /// In Rayshade's lexer `x/y` is a file name; inside an expression it can
+    /// only mean division, so split it back into words and `/` symbols.
+    fn split_path_token(&mut self) -> Result<()> {
+        let token = self.peek()?;
+        let TokenKind::Path(path) = &token.kind else {
+            return Ok(());
+        };
+        let location = token.location.clone();
+        let path = path.clone();
+        self.advance()?;
+        let mut tokens = Vec::new();
+        let mut column = location.column;
+        let at = |column: u32| SourceLocation {
+            column,
+            ..location.clone()
+        };
+        for (index, segment) in path.split('/').enumerate() {
+            if index > 0 {
+                tokens.push(Token {
+                    kind: TokenKind::Symbol('/'),
+                    location: at(column),
+                });
+                column = column.saturating_add(1);
+            }
+            if segment.is_empty() {
+                continue;
+            }
+            if segment.starts_with('.') {
+                // `.` and `..` components: not part of any expression.
+                for _ in segment.chars() {
+                    tokens.push(Token {
+                        kind: TokenKind::Symbol('.'),
+                        location: at(column),
+                    });
+                    column = column.saturating_add(1);
+                }
+            } else {
+                tokens.push(Token {
+                    kind: TokenKind::Word(segment.to_string()),
+                    location: at(column),
+                });
+                column = column.saturating_add(segment.chars().count() as u32);
+            }
+        }
+        self.push_front(tokens);
+        Ok(())
+    }
+
+    /// Rayshade's `define NAME value`.
+    pub(super) fn parse_define(&mut self) -> Result<()> {
+        let token = self.advance()?;
+        let name = match token.kind {
+            TokenKind::Word(name) if !is_rayshade_keyword(&name) => name,
+            other => {
+                return Err(Error::scene(
+                    &token.location,
+                    format!("expected a name to define, found {other}"),
+                ))
+            }
+        };
+        let is_builtin = CONSTANTS.iter().any(|(n, _)| *n == name)
+            || FUNCTIONS.iter().any(|(n, _)| *n == name)
+            || ANIMATION_NAMES.contains(&name.as_str());
+        if is_builtin || self.variables.contains_key(&name) {
+            return Err(Error::scene(
+                &token.location,
+                format!("'{name}' is already defined"),
+            ));
+        }
+        let (value, _) = self.number_value("a number", &format!("the value of '{name}'"))?;
+        self.variables.insert(name, value);
+        Ok(())
+    }
+}
+
+fn apply_binary(operator: char, left: f64, right: f64, location: &SourceLocation) -> Result<f64> {
+    Ok(match operator {
+        '+' => left + right,
+        '-' => left - right,
+        '*' => left * right,
+        '/' => left / right,
+        '^' => left.powf(right),
+        '%' => {
+            let as_int = |v: f64| {
+                let t = v.trunc();
+                (t >= i32::MIN as f64 && t <= i32::MAX as f64).then_some(t as i32)
+            };
+            match (as_int(left), as_int(right)) {
+                (Some(a), Some(b)) => match a.checked_rem(b) {
+                    Some(r) => r as f64,
+                    None => return Err(Error::scene(location, "remainder by zero")),
+                },
+                _ => return Err(Error::scene(location, "operands of '%' are out of range")),
+            }
+        }
+        _ => unreachable!("not a binary operator: {operator}"),
+    })
+}
+
+pub(super) fn expected_error(
+    location: &SourceLocation,
+    expected: &str,
+    what: &str,
+    found: &TokenKind,
+) -> Error {
+    Error::scene(
+        location,
+        format!("expected {expected} for {what}, found {found}"),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::parse_str;
+    use std::path::Path;
+
+    /// The radius of a sphere whose radius is written `text`.
+    fn eval(text: &str) -> Result<f32, String> {
+        let scene = parse_str(&format!("sphere {text} 0 0 0"), "e.ray", Path::new(""))
+            .map_err(|e| e.to_string())?;
+        match &scene.objects[0].shape {
+            crate::scene::description::ShapeDesc::Sphere { radius, .. } => Ok(*radius),
+            other => panic!("not a sphere: {other:?}"),
+        }
+    }
+
+    fn eval_with(prelude: &str, text: &str) -> Result<f32, String> {
+        let source = format!("{prelude}\nsphere {text} 0 0 0");
+        let scene = parse_str(&source, "e.ray", Path::new("")).map_err(|e| e.to_string())?;
+        match &scene.objects[0].shape {
+            crate::scene::description::ShapeDesc::Sphere { radius, .. } => Ok(*radius),
+            other => panic!("not a sphere: {other:?}"),
+        }
+    }
+
+    fn close(a: f32, b: f64) -> bool {
+        (a as f64 - b).abs() <= 1e-6 * b.abs().max(1.0)
+    }
+
+    #[test]
+    fn precedence_and_associativity() {
+        assert_eq!(eval("(1 + 2 * 3)"), Ok(7.0));
+        assert_eq!(eval("((1 + 2) * 3)"), Ok(9.0));
+        assert_eq!(eval("(10 - 4 - 3)"), Ok(3.0));
+        assert_eq!(eval("(64 / 4 / 2)"), Ok(8.0));
+        assert_eq!(eval("(2 ^ 3 ^ 2)"), Ok(512.0));
+        // Unary minus binds looser than '^', as in yacc.y.
+        assert_eq!(eval("(0 - -2 ^ 2)"), Ok(4.0));
+        assert_eq!(eval("(2 ^ -1)"), Ok(0.5));
+        assert_eq!(eval("(+3)"), Ok(3.0));
+        // stochray also accepts a sign before a parenthesis.
+        assert_eq!(eval("+(1 + 1)"), Ok(2.0));
+    }
+
+    #[test]
+    fn remainder_truncates_like_c() {
+        assert_eq!(eval("(7 % 3)"), Ok(1.0));
+        assert_eq!(eval("(7.9 % 3.5)"), Ok(1.0));
+        assert_eq!(eval("(10 + (0 - 7) % 3)"), Ok(9.0));
+        let err = eval("(1 % 0)").unwrap_err();
+        assert_eq!(err, "e.ray:1:11: remainder by zero");
+    }
+
+    #[test]
+    fn constants_and_functions() {
+        assert!(close(eval("(pi)").unwrap(), std::f64::consts::PI));
+        assert!(close(
+            eval("(90 * dtor)").unwrap(),
+            std::f64::consts::FRAC_PI_2
+        ));
+        assert!(close(eval("(pi * rtod)").unwrap(), 180.0));
+        assert!(close(eval("(pi * rotd)").unwrap(), 180.0));
+        assert!(close(eval("(sin(30 * dtor))").unwrap(), 0.5));
+        assert!(close(eval("(cos(0))").unwrap(), 1.0));
+        assert!(close(eval("(tan(45*dtor))").unwrap(), 1.0));
+        assert!(close(
+            eval("(asin(1))").unwrap(),
+            std::f64::consts::FRAC_PI_2
+        ));
+        assert!(close(
+            eval("(acos(0))").unwrap(),
+            std::f64::consts::FRAC_PI_2
+        ));
+        assert!(close(
+            eval("(atan(1))").unwrap(),
+            std::f64::consts::FRAC_PI_4
+        ));
+        assert_eq!(eval("(sqrt(16))"), Ok(4.0));
+        assert_eq!(eval("(hypot(3, 4))"), Ok(5.0));
+    }
+
+    #[test]
+    fn slashes_between_names_divide() {
+        // The lexer reads `pi/2` as one file name; inside parentheses it divides.
+        assert!(close(eval("(pi/pi)").unwrap(), 1.0));
+        assert!(close(
+            eval("(2/pi/pi)").unwrap(),
+            2.0 / std::f64::consts::PI.powi(2)
+        ));
+    }
+
+    #[test]
+    fn define_names_a_value() {
+        assert_eq!(
+            eval_with("define r 2.5", "r_is_not_bare"),
+            Err("e.ray:2:8: unknown surface 'r_is_not_bare'".into())
+        );
+        assert_eq!(eval_with("define r 2.5", "(r * 2)"), Ok(5.0));
+        assert_eq!(
+            eval_with("define r (1 + 1) define s (r ^ 3)", "(s)"),
+            Ok(8.0)
+        );
+        assert_eq!(eval_with("define r -2", "(-r)"), Ok(2.0));
+    }
+
+    #[test]
+    fn expression_errors_are_located() {
+        assert_eq!(
+            eval("(1 + )").unwrap_err(),
+            "e.ray:1:13: expected a number, a name or '(' in the expression, found ')'"
+        );
+        assert_eq!(
+            eval("(1 2)").unwrap_err(),
+            "e.ray:1:11: expected ')' to close the '(' at 1:8, found number 2"
+        );
+        assert_eq!(
+            eval("(1/0)").unwrap_err(),
+            "e.ray:1:8: the sphere's radius is not a finite number (inf)"
+        );
+        assert_eq!(
+            eval("(sqrt(0-1))").unwrap_err(),
+            "e.ray:1:8: the sphere's radius is not a finite number (NaN)"
+        );
+        assert_eq!(
+            eval("(radius)").unwrap_err(),
+            "e.ray:1:9: undefined variable 'radius'"
+        );
+        assert_eq!(
+            eval("(sine(1))").unwrap_err(),
+            "e.ray:1:9: unknown function 'sine' (did you mean 'sin'?)"
+        );
+        assert_eq!(
+            eval("(hypot(1))").unwrap_err(),
+            "e.ray:1:9: 'hypot' takes 2 arguments, not 1"
+        );
+        assert_eq!(
+            eval("(sin)").unwrap_err(),
+            "e.ray:1:9: 'sin' is a function: write sin(...)"
+        );
+        assert_eq!(
+            eval("(time)").unwrap_err(),
+            "e.ray:1:9: 'time' is not supported yet"
+        );
+        assert_eq!(
+            eval("(linear(0, 1, 1, 2))").unwrap_err(),
+            "e.ray:1:9: 'linear' is not supported yet"
+        );
+        assert_eq!(
+            eval_with("define a 1", "(a-1)").unwrap_err(),
+            "e.ray:2:9: undefined variable 'a-1'; '-' is part of a name in Rayshade, so put spaces around it: 'a - ...'"
+        );
+        assert_eq!(
+            eval_with("define pi 3", "1").unwrap_err(),
+            "e.ray:1:8: 'pi' is already defined"
+        );
+        assert_eq!(
+            eval_with("define a 1 define a 2", "1").unwrap_err(),
+            "e.ray:1:19: 'a' is already defined"
+        );
+        assert_eq!(
+            eval_with("define sphere 1", "1").unwrap_err(),
+            "e.ray:1:8: expected a name to define, found 'sphere'"
+        );
+    }
+
+    #[test]
+    fn deep_nesting_is_an_error_not_a_crash() {
+        let deep = format!("{}1{}", "(".repeat(100_000), ")".repeat(100_000));
+        assert!(eval(&deep)
+            .unwrap_err()
+            .contains("expression nested too deeply"));
+        let minus_chain = format!("({}1)", "-".repeat(100_000));
+        assert!(eval(&minus_chain)
+            .unwrap_err()
+            .contains("nested too deeply"));
+        // Reasonable nesting is fine.
+        let fine = format!("{}2{}", "(".repeat(50), ")".repeat(50));
+        assert_eq!(eval(&fine), Ok(2.0));
+    }
+}

@@ -1,0 +1,151 @@
+//! Lights (`yacc.y`: `Light`, `LightType`, `Lightdef`).
+//!
+//! ```text
+//! light I ambient
+//! light I point X Y Z                          [noshadow]
+//! light I directional DX DY DZ                 [noshadow]   (toward the light)
+//! light I extended RADIUS X Y Z                [noshadow]
+//! light I spot FROM TO EXPONENT [INNER OUTER]  [noshadow]   (angles in degrees)
+//! light I area CORNER UPOINT USAMPLES VPOINT VSAMPLES [noshadow]
+//! ```
+//!
+//! `I` is one number or three. The area light's second and third points are
+//! the ends of its two edges from the corner (Rayshade's `AreaLightCreate`
+//! subtracts the corner); the description stores the edges.
+
+use super::keywords::{did_you_mean, suggestion_suffix};
+use super::parser::Parser;
+use super::token::TokenSource;
+use crate::error::{Error, Result, SourceLocation};
+use crate::scene::description::{LightDesc, LightKind};
+
+const LIGHT_TYPES: &[&str] = &[
+    "ambient",
+    "point",
+    "directional",
+    "extended",
+    "spot",
+    "area",
+];
+
+/// Each area light sample is a fully shaded light; this keeps it bounded.
+const MAX_AREA_SAMPLES: u32 = 256;
+
+impl<S: TokenSource> Parser<S> {
+    pub(super) fn parse_light(&mut self, location: SourceLocation) -> Result<()> {
+        let color = self.expect_intensity("the light's intensity")?;
+        let type_token = self.advance()?;
+        let light_type = type_token.word().unwrap_or_default().to_string();
+        let kind = match light_type.as_str() {
+            "ambient" => {
+                self.scene.ambient = color;
+                return Ok(());
+            }
+            "point" => LightKind::Point {
+                position: self.expect_vector("the light's position")?,
+            },
+            "directional" => {
+                let (direction, at) = self.expect_vector_at("the light's direction")?;
+                if direction.length_squared() == 0.0 {
+                    return Err(Error::scene(
+                        &at,
+                        "a directional light needs a nonzero direction",
+                    ));
+                }
+                LightKind::Directional { direction }
+            }
+            "extended" => {
+                let radius = self.expect_non_negative("the light's radius")?;
+                let position = self.expect_vector("the light's position")?;
+                LightKind::Extended { position, radius }
+            }
+            "spot" => self.parse_spot_light()?,
+            "area" => self.parse_area_light()?,
+            _ => {
+                let suggestion = type_token
+                    .word()
+                    .and_then(|w| did_you_mean(w, LIGHT_TYPES.iter().copied()));
+                return Err(Error::scene(
+                    &type_token.location,
+                    format!(
+                        "expected a light type (point, directional, extended, spot, area or \
+                         ambient), found {}{}",
+                        type_token.kind,
+                        suggestion_suffix(suggestion)
+                    ),
+                ));
+            }
+        };
+        let casts_shadows = !self.eat_word("noshadow")?;
+        self.scene.lights.push(LightDesc {
+            color,
+            kind,
+            casts_shadows,
+            location,
+        });
+        Ok(())
+    }
+
+    fn parse_spot_light(&mut self) -> Result<LightKind> {
+        let (position, at) = self.expect_vector_at("the spotlight's position")?;
+        let target = self.expect_vector("the spotlight's target")?;
+        if target == position {
+            return Err(Error::scene(
+                &at,
+                "a spotlight cannot point at its own position",
+            ));
+        }
+        let exponent = self.expect_number("the spotlight's exponent")?;
+        let cone = if self.next_starts_number()? {
+            let (inner, at) = self.expect_number_at("the spotlight's inner angle")?;
+            let outer = self.expect_number("the spotlight's outer angle")?;
+            if inner > outer {
+                return Err(Error::scene(
+                    &at,
+                    format!(
+                        "the spotlight's inner angle ({inner}) exceeds its outer angle ({outer})"
+                    ),
+                ));
+            }
+            Some((inner, outer))
+        } else {
+            None
+        };
+        Ok(LightKind::Spot {
+            position,
+            target,
+            exponent,
+            cone,
+        })
+    }
+
+    fn parse_area_light(&mut self) -> Result<LightKind> {
+        let corner = self.expect_vector("the area light's corner")?;
+        let (u_end, u_at) = self.expect_vector_at("the end of the area light's first edge")?;
+        let u_samples =
+            self.expect_count("the samples along the first edge", 1, MAX_AREA_SAMPLES)?;
+        let (v_end, v_at) = self.expect_vector_at("the end of the area light's second edge")?;
+        let v_samples =
+            self.expect_count("the samples along the second edge", 1, MAX_AREA_SAMPLES)?;
+        let u_edge = u_end - corner;
+        let v_edge = v_end - corner;
+        for (edge, at) in [(u_edge, &u_at), (v_edge, &v_at)] {
+            if !edge.is_finite() {
+                return Err(Error::scene(at, "the area light's edge is out of range"));
+            }
+            if edge.length_squared() == 0.0 {
+                return Err(Error::scene(
+                    at,
+                    "degenerate area light: an edge has zero length",
+                ));
+            }
+        }
+        Ok(LightKind::Area {
+            corner,
+            u_edge,
+            u_samples,
+            v_edge,
+            v_samples,
+        })
+    }
+}

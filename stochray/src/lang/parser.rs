@@ -1,0 +1,325 @@
+//! The parser's core: the token cursor, the statement loop, numbers, vectors
+//! and colours, and the checks made once the whole file is read. The
+//! statements themselves live beside it, one file per family: `view.rs`
+//! (camera and render options), `lights.rs`, `surfaces.rs`, `objects.rs`,
+//! `textures.rs`, `expr.rs` (numbers, expressions and `define`).
+//!
+//! The grammar is Rayshade 4.0's (`yacc.y`); every construct's file says which
+//! rule it follows. Errors are values located at the token that caused them.
+
+use std::collections::{HashMap, VecDeque};
+use std::path::{Path, PathBuf};
+
+use super::keywords::{
+    did_you_mean, is_rayshade_keyword, suggestion_suffix, SUPPORTED_STATEMENTS, SURFACE_PROPERTIES,
+    UNSUPPORTED_STATEMENTS,
+};
+use super::token::{Token, TokenKind, TokenSource};
+use crate::error::{Error, Result, SourceLocation};
+use crate::math::{Color, Vec3};
+use crate::scene::description::{SceneDescription, SurfaceId};
+
+pub struct Parser<S: TokenSource> {
+    source: S,
+    /// Tokens read from `source` but not consumed yet.
+    lookahead: VecDeque<Token>,
+    base_dir: PathBuf,
+    pub(super) scene: SceneDescription,
+    /// Named surfaces; a redefinition replaces the name's entry (Rayshade
+    /// warns and uses the newest), earlier uses keep the old surface.
+    pub(super) surface_names: HashMap<String, SurfaceId>,
+    /// Rayshade's `CurSurf` stack, set by `applysurf`: the surface of objects
+    /// that name none. One level until aggregates (`list ... end`) exist.
+    pub(super) applied_surfaces: Vec<Option<SurfaceId>>,
+    /// Rayshade's `DefaultSurface`, added to the scene the first time
+    /// `cursurf` needs it as a surface of its own.
+    pub(super) default_surface: Option<SurfaceId>,
+    /// Variables from `define`.
+    pub(super) variables: HashMap<String, f64>,
+    /// Nesting of parenthesised expressions, bounded so no input overflows the stack.
+    pub(super) expression_depth: u32,
+    /// The last `eyep`, `lookp` or `up`, blamed if the view is degenerate.
+    pub(super) camera_location: Option<SourceLocation>,
+}
+
+impl<S: TokenSource> Parser<S> {
+    pub fn new(source: S, base_dir: &Path) -> Parser<S> {
+        Parser {
+            source,
+            lookahead: VecDeque::new(),
+            base_dir: base_dir.to_path_buf(),
+            scene: SceneDescription::default(),
+            surface_names: HashMap::new(),
+            applied_surfaces: vec![None],
+            default_surface: None,
+            variables: HashMap::new(),
+            expression_depth: 0,
+            camera_location: None,
+        }
+    }
+
+    /// Rayshade's `Items`: statements up to the end of the input.
+    pub fn parse_scene(mut self) -> Result<SceneDescription> {
+        while self.peek()?.kind != TokenKind::Eof {
+            self.parse_statement()?;
+        }
+        let end = self.peek()?.location.clone();
+        self.check_scene(&end)?;
+        Ok(self.scene)
+    }
+
+    // ----- the token cursor -----
+
+    /// The token `ahead` positions past the next one (0 = the next one).
+    pub(super) fn peek_nth(&mut self, ahead: usize) -> Result<&Token> {
+        while self.lookahead.len() <= ahead {
+            let token = self.source.next_token()?;
+            self.lookahead.push_back(token);
+        }
+        Ok(&self.lookahead[ahead])
+    }
+
+    pub(super) fn peek(&mut self) -> Result<&Token> {
+        self.peek_nth(0)
+    }
+
+    pub(super) fn advance(&mut self) -> Result<Token> {
+        self.peek()?;
+        Ok(self
+            .lookahead
+            .pop_front()
+            .expect("peek filled the lookahead"))
+    }
+
+    /// Puts tokens back in front of the stream (used to split a file-name token
+    /// inside an expression).
+    pub(super) fn push_front(&mut self, tokens: Vec<Token>) {
+        for token in tokens.into_iter().rev() {
+            self.lookahead.push_front(token);
+        }
+    }
+
+    /// The next token's text if it is a word, without consuming it.
+    pub(super) fn peek_word(&mut self) -> Result<Option<String>> {
+        Ok(self.peek()?.word().map(str::to_string))
+    }
+
+    /// Consumes the next token if it is the word `word`.
+    pub(super) fn eat_word(&mut self, word: &str) -> Result<bool> {
+        if self.peek()?.is_word(word) {
+            self.advance()?;
+            Ok(true)
+        } else {
+            Ok(false)
+        }
+    }
+
+    pub(super) fn next_starts_number(&mut self) -> Result<bool> {
+        Ok(self.peek()?.starts_number())
+    }
+
+    // ----- statements -----
+
+    fn parse_statement(&mut self) -> Result<()> {
+        let token = self.advance()?;
+        let location = token.location.clone();
+        let word = match token.kind {
+            TokenKind::Word(word) => word,
+            TokenKind::Symbol('#') => return Err(self.preprocessor_error(&location)),
+            TokenKind::Path(path) if path.starts_with("//") => {
+                return Err(Error::scene(
+                    &location,
+                    "'//' does not start a comment in Rayshade; use /* ... */",
+                ))
+            }
+            TokenKind::Number(_) => {
+                return Err(Error::scene(
+                    &location,
+                    format!(
+                    "expected a statement, found {} (too many numbers for the statement before?)",
+                    token.kind
+                ),
+                ))
+            }
+            other => {
+                return Err(Error::scene(
+                    &location,
+                    format!("expected a statement, found {other}"),
+                ))
+            }
+        };
+        match word.as_str() {
+            "eyep" => self.parse_eyep(location),
+            "lookp" => self.parse_lookp(location),
+            "up" => self.parse_up(location),
+            "fov" => self.parse_fov(),
+            "screen" | "resolution" => self.parse_screen(),
+            "aperture" => self.parse_aperture(),
+            "focaldist" => self.parse_focaldist(),
+            "sample" | "samples" => self.parse_samples(),
+            "background" => self.parse_background(),
+            "maxdepth" => self.parse_maxdepth(),
+            "cutoff" => self.parse_cutoff(),
+            "outfile" => self.parse_outfile(),
+            "light" => self.parse_light(location),
+            "surface" => self.parse_surface_definition(location),
+            "applysurf" => self.parse_applysurf(),
+            "define" => self.parse_define(),
+            "sphere" | "triangle" | "triangleuv" | "poly" | "polygon" | "plane" | "disc"
+            | "box" => self.parse_object(&word, location),
+            "texture" => Err(Error::scene(
+                &location,
+                "'texture' must follow the object it applies to",
+            )),
+            "end" => Err(Error::scene(
+                &location,
+                "'end' without a list, grid or CSG object to close",
+            )),
+            w if UNSUPPORTED_STATEMENTS.contains(&w) => Err(not_supported(&location, w)),
+            w if SURFACE_PROPERTIES.contains(&w) => Err(Error::scene(
+                &location,
+                format!(
+                    "'{w}' cannot start a statement; surface properties follow \
+                     'surface NAME' or an object's keyword"
+                ),
+            )),
+            w if is_rayshade_keyword(w) => Err(Error::scene(
+                &location,
+                format!("'{w}' cannot start a statement"),
+            )),
+            w => {
+                let candidates = SUPPORTED_STATEMENTS.iter().chain(UNSUPPORTED_STATEMENTS);
+                let suggestion = did_you_mean(w, candidates.copied());
+                Err(Error::scene(
+                    &location,
+                    format!("unknown keyword '{w}'{}", suggestion_suffix(suggestion)),
+                ))
+            }
+        }
+    }
+
+    /// `#include` and friends belong to the preprocessor, which comes later.
+    fn preprocessor_error(&mut self, location: &SourceLocation) -> Error {
+        let directive = match self.peek() {
+            Ok(token) if token.location.line == location.line => token.word().map(str::to_string),
+            _ => None,
+        };
+        match directive {
+            Some(directive) => not_supported(location, &format!("#{directive}")),
+            None => not_supported(location, "#"),
+        }
+    }
+
+    // ----- numbers, vectors, colours -----
+
+    /// Rayshade's `Expr`: one number, with its location.
+    pub(super) fn expect_number_at(&mut self, what: &str) -> Result<(f32, SourceLocation)> {
+        self.number_or_error("a number", what)
+    }
+
+    pub(super) fn expect_number(&mut self, what: &str) -> Result<f32> {
+        Ok(self.expect_number_at(what)?.0)
+    }
+
+    /// A number that must not be negative (radii, apertures).
+    pub(super) fn expect_non_negative(&mut self, what: &str) -> Result<f32> {
+        let (value, location) = self.expect_number_at(what)?;
+        if value < 0.0 {
+            return Err(Error::scene(
+                &location,
+                format!("{what} must not be negative (got {value})"),
+            ));
+        }
+        Ok(value)
+    }
+
+    /// Rayshade's `IExpr` (a number truncated toward zero, as C's `(int)`)
+    /// checked to lie in `min..=max`.
+    pub(super) fn expect_count(&mut self, what: &str, min: u32, max: u32) -> Result<u32> {
+        let (value, location) = self.expect_number_at(what)?;
+        let truncated = value.trunc();
+        if truncated < min as f32 || truncated > max as f32 {
+            return Err(Error::scene(
+                &location,
+                format!("{what} must be between {min} and {max} (got {value})"),
+            ));
+        }
+        Ok(truncated as u32)
+    }
+
+    /// Rayshade's `Vector`: three numbers.
+    pub(super) fn expect_vector_at(&mut self, what: &str) -> Result<(Vec3, SourceLocation)> {
+        let (x, location) = self.number_or_error("3 numbers", what)?;
+        let (y, _) = self.number_or_error("3 numbers", what)?;
+        let (z, _) = self.number_or_error("3 numbers", what)?;
+        Ok((Vec3::new(x, y, z), location))
+    }
+
+    pub(super) fn expect_vector(&mut self, what: &str) -> Result<Vec3> {
+        Ok(self.expect_vector_at(what)?.0)
+    }
+
+    /// Rayshade's `Color`: three numbers.
+    pub(super) fn expect_color(&mut self, what: &str) -> Result<Color> {
+        self.expect_vector(what)
+    }
+
+    /// Rayshade's `Intensity`: one number for grey, or three.
+    pub(super) fn expect_intensity(&mut self, what: &str) -> Result<Color> {
+        let (first, _) = self.number_or_error("1 or 3 numbers", what)?;
+        if !self.next_starts_number()? {
+            return Ok(Color::splat(first));
+        }
+        let (second, _) = self.number_or_error("1 or 3 numbers", what)?;
+        let (third, _) = self.number_or_error("1 or 3 numbers", what)?;
+        Ok(Color::new(first, second, third))
+    }
+
+    /// Rayshade's `Filename`: a word or a path, resolved against the scene's folder.
+    pub(super) fn expect_file_name(&mut self, what: &str) -> Result<(String, SourceLocation)> {
+        let token = self.advance()?;
+        match token.kind {
+            TokenKind::Word(name) | TokenKind::Path(name) => Ok((name, token.location)),
+            other => Err(Error::scene(
+                &token.location,
+                format!("expected a file name for {what}, found {other}"),
+            )),
+        }
+    }
+
+    pub(super) fn resolve_path(&self, name: &str) -> PathBuf {
+        self.base_dir.join(name)
+    }
+
+    // ----- whole-scene checks -----
+
+    fn check_scene(&self, end: &SourceLocation) -> Result<()> {
+        if self.scene.objects.is_empty() {
+            return Err(Error::scene(end, "no objects in scene"));
+        }
+        let camera = &self.scene.camera;
+        if let Some(location) = &self.camera_location {
+            let view = camera.look - camera.eye;
+            if view.length_squared() == 0.0 {
+                return Err(Error::scene(
+                    location,
+                    "the eye point and the look point are the same",
+                ));
+            }
+            let sine = view.normalize().cross(camera.up.normalize()).length();
+            if camera.up.length_squared() == 0.0 || sine.is_nan() || sine <= 1e-6 {
+                return Err(Error::scene(
+                    location,
+                    "the up vector is parallel to the viewing direction",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The error for constructs of the wider Rayshade language that stochray does
+/// not read yet.
+pub(super) fn not_supported(location: &SourceLocation, what: &str) -> Error {
+    Error::scene(location, format!("'{what}' is not supported yet"))
+}

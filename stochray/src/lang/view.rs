@@ -1,0 +1,121 @@
+//! Viewing and render options (`yacc.y`: `Eyep Lookp Up Fov Screen Aperture
+//! Focaldist Sample Background Maxdepth Cutoff Outfile`).
+//!
+//! ```text
+//! eyep X Y Z            lookp X Y Z           up X Y Z
+//! fov H [V]             screen W H            (resolution is a synonym)
+//! aperture A            focaldist D
+//! sample N [jitter|nojitter]                  (stochray also reads 'samples')
+//! background R G B      maxdepth N            cutoff C | cutoff R G B
+//! outfile NAME
+//! ```
+//!
+//! Integers are Rayshade's `IExpr`: any number, truncated toward zero.
+
+use super::parser::Parser;
+use super::token::TokenSource;
+use crate::error::{Error, Result, SourceLocation};
+
+/// Limits that keep a malformed file from asking for absurd amounts of memory or
+/// time; far beyond any real scene.
+const MAX_RESOLUTION: u32 = 32768;
+const MAX_SAMPLES: u32 = 256;
+const MAX_DEPTH: u32 = 1000;
+
+impl<S: TokenSource> Parser<S> {
+    pub(super) fn parse_eyep(&mut self, location: SourceLocation) -> Result<()> {
+        self.scene.camera.eye = self.expect_vector("the eye position")?;
+        self.camera_location = Some(location);
+        Ok(())
+    }
+
+    pub(super) fn parse_lookp(&mut self, location: SourceLocation) -> Result<()> {
+        self.scene.camera.look = self.expect_vector("the look point")?;
+        self.camera_location = Some(location);
+        Ok(())
+    }
+
+    pub(super) fn parse_up(&mut self, location: SourceLocation) -> Result<()> {
+        self.scene.camera.up = self.expect_vector("the up vector")?;
+        self.camera_location = Some(location);
+        Ok(())
+    }
+
+    pub(super) fn parse_fov(&mut self) -> Result<()> {
+        self.scene.camera.hfov = self.expect_angle("the horizontal field of view")?;
+        self.scene.camera.vfov = if self.next_starts_number()? {
+            Some(self.expect_angle("the vertical field of view")?)
+        } else {
+            None
+        };
+        Ok(())
+    }
+
+    fn expect_angle(&mut self, what: &str) -> Result<f32> {
+        let (degrees, location) = self.expect_number_at(what)?;
+        if !(degrees > 0.0 && degrees < 180.0) {
+            return Err(Error::scene(
+                &location,
+                format!("{what} must be between 0 and 180 degrees (got {degrees})"),
+            ));
+        }
+        Ok(degrees)
+    }
+
+    pub(super) fn parse_screen(&mut self) -> Result<()> {
+        let width = self.expect_count("the image width", 1, MAX_RESOLUTION)?;
+        let height = self.expect_count("the image height", 1, MAX_RESOLUTION)?;
+        self.scene.render.width = width;
+        self.scene.render.height = height;
+        Ok(())
+    }
+
+    pub(super) fn parse_aperture(&mut self) -> Result<()> {
+        self.scene.camera.aperture = self.expect_non_negative("the aperture")?;
+        Ok(())
+    }
+
+    pub(super) fn parse_focaldist(&mut self) -> Result<()> {
+        let (distance, location) = self.expect_number_at("the focal distance")?;
+        if distance <= 0.0 {
+            return Err(Error::scene(
+                &location,
+                format!("the focal distance must be positive (got {distance})"),
+            ));
+        }
+        self.scene.camera.focal_dist = Some(distance);
+        Ok(())
+    }
+
+    pub(super) fn parse_samples(&mut self) -> Result<()> {
+        self.scene.render.samples = self.expect_count("the number of samples", 1, MAX_SAMPLES)?;
+        if self.eat_word("jitter")? {
+            self.scene.render.jitter = true;
+        } else if self.eat_word("nojitter")? {
+            self.scene.render.jitter = false;
+        }
+        Ok(())
+    }
+
+    pub(super) fn parse_background(&mut self) -> Result<()> {
+        self.scene.render.background = self.expect_color("the background colour")?;
+        Ok(())
+    }
+
+    pub(super) fn parse_maxdepth(&mut self) -> Result<()> {
+        self.scene.render.max_depth = self.expect_count("the maximum depth", 0, MAX_DEPTH)?;
+        Ok(())
+    }
+
+    pub(super) fn parse_cutoff(&mut self) -> Result<()> {
+        self.scene.render.cutoff = self.expect_intensity("the cutoff")?;
+        Ok(())
+    }
+
+    pub(super) fn parse_outfile(&mut self) -> Result<()> {
+        // Written where the renderer runs, as Rayshade does: not resolved.
+        let (name, _) = self.expect_file_name("the output file")?;
+        self.scene.render.outfile = Some(name);
+        Ok(())
+    }
+}
