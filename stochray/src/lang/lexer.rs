@@ -21,7 +21,8 @@ use super::token::{Token, TokenKind, TokenSource};
 use crate::error::{Error, Result, SourceLocation};
 
 pub struct Lexer {
-    chars: Vec<char>,
+    source: String,
+    /// Byte offset of the next character.
     pos: usize,
     line: u32,
     column: u32,
@@ -29,9 +30,11 @@ pub struct Lexer {
 }
 
 impl Lexer {
-    pub fn new(source: &str, file: Arc<str>) -> Lexer {
+    /// The lexer owns its text, so a preprocessor can hold lexers of several
+    /// files at once.
+    pub fn new(source: impl Into<String>, file: Arc<str>) -> Lexer {
         Lexer {
-            chars: source.chars().collect(),
+            source: source.into(),
             pos: 0,
             line: 1,
             column: 1,
@@ -39,13 +42,21 @@ impl Lexer {
         }
     }
 
-    fn peek_char(&self, ahead: usize) -> Option<char> {
-        self.chars.get(self.pos + ahead).copied()
+    /// The byte `ahead` bytes on. Every character of the syntax is ASCII, so
+    /// looking at bytes is enough; a byte of a multibyte character never
+    /// equals an ASCII one.
+    fn byte(&self, ahead: usize) -> Option<u8> {
+        self.source.as_bytes().get(self.pos + ahead).copied()
     }
 
+    fn byte_at(&self, index: usize) -> Option<u8> {
+        self.source.as_bytes().get(index).copied()
+    }
+
+    /// Consumes one whole character.
     fn bump(&mut self) -> Option<char> {
-        let c = self.peek_char(0)?;
-        self.pos += 1;
+        let c = self.source[self.pos..].chars().next()?;
+        self.pos += c.len_utf8();
         if c == '\n' {
             self.line = self.line.saturating_add(1);
             self.column = 1;
@@ -55,10 +66,10 @@ impl Lexer {
         Some(c)
     }
 
-    fn bump_n(&mut self, n: usize) {
-        for _ in 0..n {
-            self.bump();
-        }
+    /// Consumes `n` bytes of ASCII text.
+    fn bump_ascii(&mut self, n: usize) {
+        self.pos += n;
+        self.column = self.column.saturating_add(n as u32);
     }
 
     fn location(&self) -> SourceLocation {
@@ -69,24 +80,20 @@ impl Lexer {
         }
     }
 
-    fn text(&self, start: usize, end: usize) -> String {
-        self.chars[start..end].iter().collect()
-    }
-
     /// Skips white space and comments.
     fn skip_blanks(&mut self) -> Result<()> {
         loop {
-            match self.peek_char(0) {
-                Some(' ' | '\t' | '\n' | '\r' | '\x0b' | '\x0c') => {
+            match self.byte(0) {
+                Some(b' ' | b'\t' | b'\n' | b'\r' | b'\x0b' | b'\x0c') => {
                     self.bump();
                 }
-                Some('/') if self.peek_char(1) == Some('*') => {
+                Some(b'/') if self.byte(1) == Some(b'*') => {
                     let start = self.location();
-                    self.bump_n(2);
+                    self.bump_ascii(2);
                     loop {
                         match self.bump() {
-                            Some('*') if self.peek_char(0) == Some('/') => {
-                                self.bump();
+                            Some('*') if self.byte(0) == Some(b'/') => {
+                                self.bump_ascii(1);
                                 break;
                             }
                             Some(_) => {}
@@ -103,21 +110,21 @@ impl Lexer {
     /// `.` followed by a digit.
     fn scan_number(&mut self, location: SourceLocation) -> Result<Token> {
         let start = self.pos;
-        let mut end = start;
         let digit_at =
-            |lexer: &Lexer, i: usize| lexer.chars.get(i).is_some_and(char::is_ascii_digit);
+            |lexer: &Lexer, i: usize| lexer.byte_at(i).is_some_and(|b| b.is_ascii_digit());
+        let mut end = start;
         while digit_at(self, end) {
             end += 1;
         }
-        if self.chars.get(end) == Some(&'.') {
+        if self.byte_at(end) == Some(b'.') {
             end += 1;
             while digit_at(self, end) {
                 end += 1;
             }
         }
         // An exponent only counts when digits follow: `1e` is `1` then the word `e`.
-        if matches!(self.chars.get(end), Some('e' | 'E')) {
-            let digits_from = if matches!(self.chars.get(end + 1), Some('+' | '-')) {
+        if matches!(self.byte_at(end), Some(b'e' | b'E')) {
+            let digits_from = if matches!(self.byte_at(end + 1), Some(b'+' | b'-')) {
                 end + 2
             } else {
                 end + 1
@@ -129,31 +136,34 @@ impl Lexer {
                 }
             }
         }
-        let text = self.text(start, end);
-        self.bump_n(end - start);
-        match text.parse::<f64>() {
-            Ok(value) if value.is_finite() && value <= f32::MAX as f64 => Ok(Token {
+        let text = &self.source[start..end];
+        let parsed = text.parse::<f64>();
+        let error = || {
+            let shown = if text.len() > 40 { &text[..40] } else { text };
+            Error::scene(&location, format!("number {shown} is out of range"))
+        };
+        let token = match parsed {
+            Ok(value) if value.is_finite() && value <= f32::MAX as f64 => Token {
                 kind: TokenKind::Number(value),
-                location,
-            }),
-            _ => Err(Error::scene(
-                &location,
-                format!("number {text} is out of range"),
-            )),
-        }
+                location: location.clone(),
+            },
+            _ => return Err(error()),
+        };
+        self.bump_ascii(end - start);
+        Ok(token)
     }
 
-    /// Length of the Rayshade `{string}` starting `at`, 0 if none starts there.
+    /// Length in bytes of the Rayshade `{string}` starting at byte `at`, 0 if
+    /// none starts there.
     fn word_length_at(&self, at: usize) -> usize {
-        match self.chars.get(at) {
-            Some(c) if c.is_ascii_alphabetic() || *c == '_' => {}
+        match self.byte_at(at) {
+            Some(b) if b.is_ascii_alphabetic() || b == b'_' => {}
             _ => return 0,
         }
         let mut end = at + 1;
         while self
-            .chars
-            .get(end)
-            .is_some_and(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-'))
+            .byte_at(end)
+            .is_some_and(|b| b.is_ascii_alphanumeric() || matches!(b, b'.' | b'_' | b'-'))
         {
             end += 1;
         }
@@ -161,12 +171,12 @@ impl Lexer {
     }
 
     /// Longest word or file name starting at the current position, as
-    /// `(length, has_slash)`; `None` if neither starts here.
+    /// `(length in bytes, has_slash)`; `None` if neither starts here.
     fn scan_word_or_path(&self) -> Option<(usize, bool)> {
         let start = self.pos;
         let mut i = start;
         let mut leading_slashes = 0;
-        while leading_slashes < 2 && self.chars.get(i) == Some(&'/') {
+        while leading_slashes < 2 && self.byte_at(i) == Some(b'/') {
             i += 1;
             leading_slashes += 1;
         }
@@ -176,19 +186,15 @@ impl Lexer {
             let word = self.word_length_at(i);
             if word > 0 {
                 longest = Some(i + word);
-                if self.chars.get(i + word) == Some(&'/') {
+                if self.byte_at(i + word) == Some(b'/') {
                     i += word + 1;
                     continue;
                 }
                 break;
             }
-            let dots = match (
-                self.chars.get(i),
-                self.chars.get(i + 1),
-                self.chars.get(i + 2),
-            ) {
-                (Some('.'), Some('.'), Some('/')) => 3,
-                (Some('.'), Some('/'), _) => 2,
+            let dots = match (self.byte_at(i), self.byte_at(i + 1), self.byte_at(i + 2)) {
+                (Some(b'.'), Some(b'.'), Some(b'/')) => 3,
+                (Some(b'.'), Some(b'/'), _) => 2,
                 _ => 0,
             };
             if dots == 0 {
@@ -197,7 +203,7 @@ impl Lexer {
             i += dots;
         }
         let end = longest?;
-        let has_slash = self.chars[start..end].contains(&'/');
+        let has_slash = self.source.as_bytes()[start..end].contains(&b'/');
         Some((end - start, has_slash))
     }
 }
@@ -206,20 +212,20 @@ impl TokenSource for Lexer {
     fn next_token(&mut self) -> Result<Token> {
         self.skip_blanks()?;
         let location = self.location();
-        let Some(c) = self.peek_char(0) else {
+        let Some(b) = self.byte(0) else {
             return Ok(Token {
                 kind: TokenKind::Eof,
                 location,
             });
         };
-        let next_is_digit = self.peek_char(1).is_some_and(|d| d.is_ascii_digit());
-        if c.is_ascii_digit() || (c == '.' && next_is_digit) {
+        let next_is_digit = self.byte(1).is_some_and(|d| d.is_ascii_digit());
+        if b.is_ascii_digit() || (b == b'.' && next_is_digit) {
             return self.scan_number(location);
         }
-        if c.is_ascii_alphabetic() || matches!(c, '_' | '/' | '.') {
+        if b.is_ascii_alphabetic() || matches!(b, b'_' | b'/' | b'.') {
             if let Some((length, has_slash)) = self.scan_word_or_path() {
-                let text = self.text(self.pos, self.pos + length);
-                self.bump_n(length);
+                let text = self.source[self.pos..self.pos + length].to_string();
+                self.bump_ascii(length);
                 let kind = if has_slash {
                     TokenKind::Path(text)
                 } else {
@@ -227,14 +233,14 @@ impl TokenSource for Lexer {
                 };
                 return Ok(Token { kind, location });
             }
-            if c == '/' && self.peek_char(1) == Some('/') {
+            if b == b'/' && self.byte(1) == Some(b'/') {
                 return Err(Error::scene(
                     &location,
                     "'//' does not start a comment in Rayshade; use /* ... */",
                 ));
             }
         }
-        self.bump();
+        let c = self.bump().expect("a byte is there, so a character is");
         Ok(Token {
             kind: TokenKind::Symbol(c),
             location,

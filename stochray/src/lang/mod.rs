@@ -43,14 +43,19 @@ pub use surfaces::rayshade_default_surface;
 pub fn parse_file(path: &Path) -> Result<SceneDescription> {
     let bytes = std::fs::read(path).map_err(|e| Error::file(path.display(), e))?;
     // Old scene files carry Latin-1 in their comments; that must not stop them.
-    let source = String::from_utf8_lossy(&bytes);
+    let source = String::from_utf8(bytes)
+        .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned());
     let base_dir = path.parent().unwrap_or(Path::new(""));
-    parse_str(&source, &path.display().to_string(), base_dir)
+    parse_source(source, &path.display().to_string(), base_dir)
 }
 
 /// Parses scene text. `file_name` is what error messages print; relative file
 /// names (textures) resolve against `base_dir`.
 pub fn parse_str(source: &str, file_name: &str, base_dir: &Path) -> Result<SceneDescription> {
+    parse_source(source.to_string(), file_name, base_dir)
+}
+
+fn parse_source(source: String, file_name: &str, base_dir: &Path) -> Result<SceneDescription> {
     let lexer = lexer::Lexer::new(source, Arc::from(file_name));
     parser::Parser::new(lexer, base_dir).parse_scene()
 }

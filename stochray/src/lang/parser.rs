@@ -176,6 +176,10 @@ impl<S: TokenSource> Parser<S> {
                 "'end' without a list, grid or CSG object to close",
             )),
             w if UNSUPPORTED_STATEMENTS.contains(&w) => Err(not_supported(&location, w)),
+            "noshadow" => Err(Error::scene(
+                &location,
+                "'noshadow' must end a light (other than an ambient one) or be a surface property",
+            )),
             w if SURFACE_PROPERTIES.contains(&w) => Err(Error::scene(
                 &location,
                 format!(

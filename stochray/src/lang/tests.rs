@@ -624,6 +624,10 @@ fn invalid_values_are_located() {
         ("sphere 1 0 0 0 texture brick diffuse 1 1 1 0 1 0.1", "t.ray:1:44: the brick width must be positive (got 0)"),
         ("texture image a.ppm", "t.ray:1:1: 'texture' must follow the object it applies to"),
         ("end", "t.ray:1:1: 'end' without a list, grid or CSG object to close"),
+        (
+            "light 1 ambient noshadow",
+            "t.ray:1:17: 'noshadow' must end a light (other than an ambient one) or be a surface property",
+        ),
         ("sphere 1 0 0 0 eyep 0 0 0 lookp 0 0 0", "t.ray:1:27: the eye point and the look point are the same"),
         ("sphere 1 0 0 0 eyep 0 0 -5 lookp 0 0 0", "t.ray:1:28: the up vector is parallel to the viewing direction"),
         ("sphere 1 0 0 0 /* never closed", "t.ray:1:16: unterminated comment"),
@@ -988,6 +992,36 @@ proptest! {
             let message = e.to_string();
             prop_assert!(message.starts_with("p.ray:"), "{}", message);
             prop_assert!(!message.contains('\n'), "{}", message);
+        }
+    }
+
+    /// Random edits of the full scene reach every statement with broken input.
+    #[test]
+    fn mutated_scene_never_panics(
+        edits in proptest::collection::vec(
+            (any::<proptest::sample::Index>(), 0..3u8, proptest::sample::select(VOCABULARY)),
+            1..6,
+        ),
+    ) {
+        let original = std::fs::read_to_string(fixture_path()).unwrap();
+        let mut words: Vec<String> = original.split_whitespace().map(str::to_string).collect();
+        for (index, action, replacement) in edits {
+            if words.is_empty() {
+                break;
+            }
+            let i = index.index(words.len());
+            match action {
+                0 => {
+                    words.remove(i);
+                }
+                1 => words.insert(i, replacement.to_string()),
+                _ => words[i] = replacement.to_string(),
+            }
+        }
+        let text = words.join(" ");
+        if let Err(e) = parse_str(&text, "m.ray", Path::new("")) {
+            let is_scene_error = matches!(e, Error::Scene { .. });
+            prop_assert!(is_scene_error, "not a scene error: {:?}", e);
         }
     }
 
