@@ -67,6 +67,9 @@ impl<S: TokenSource> Parser<S> {
             },
             _ => unreachable!("parse_statement only sends primitives here, not {keyword}"),
         };
+        // Rayshade's `TransTextObj`: the object's transforms come here, then
+        // its textures. Transforms are not read yet; `translate` and friends
+        // are reported where they stand by the statement loop.
         let textures = self.parse_textures()?;
         self.scene.objects.push(ObjectDesc {
             shape,
