@@ -109,7 +109,7 @@ fn undefined_surface_name_suggests_the_nearest() {
 fn missing_texture_file() {
     let e = expect_bad_input(
         "texture",
-        "surface s diffuse 1 1 1\nsphere s 1 0 0 0\n  texture image \"nowhere.png\"\n",
+        "surface s diffuse 1 1 1\nsphere s 1 0 0 0\n  texture image nowhere.png\n",
         3,
         3,
     );

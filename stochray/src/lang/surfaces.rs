@@ -35,18 +35,7 @@ use crate::math::Color;
 use crate::scene::description::{NamedSurface, SurfaceId};
 use crate::shading::Surface;
 
-/// Rayshade's `DefaultSurface` (`surfdef.c`): the surface of an object for
-/// which neither it nor any enclosing object names one.
-pub fn rayshade_default_surface() -> Surface {
-    Surface {
-        ambient: Color::splat(0.1),
-        diffuse: Color::splat(0.6),
-        specular: Color::splat(0.5),
-        specpow: 12.0,
-        translu_exponent: 12.0,
-        ..Surface::default()
-    }
-}
+pub use crate::shading::rayshade_default_surface;
 
 /// Below this, Rayshade treats a surface as opaque (its `EPSILON`).
 const OPAQUE_TRANSPARENCY: f32 = 1e-5;

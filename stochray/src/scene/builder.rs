@@ -14,19 +14,8 @@ use crate::light::Light;
 use crate::math::{Color, Vec3};
 use crate::render::Camera;
 use crate::scene::description::LightDesc;
-use crate::shading::Surface;
+use crate::shading::{rayshade_default_surface, Surface};
 use crate::texture::TextureLoader;
-
-/// The surface of an object that names none and inherits none (Rayshade's
-/// default surface: a dull white).
-pub fn default_object_surface() -> Surface {
-    Surface {
-        ambient: Color::splat(0.1),
-        diffuse: Color::splat(0.8),
-        specular: Color::ZERO,
-        ..Surface::default()
-    }
-}
 
 /// Builds the render-ready scene. Warnings (dropped degenerate shapes, ...) are
 /// returned beside it for the caller to print.
@@ -114,7 +103,7 @@ pub fn build(desc: &SceneDescription) -> Result<(Scene, Vec<Warning>)> {
 }
 
 fn surface_for(desc: &SceneDescription, id: Option<SurfaceId>) -> Surface {
-    id.map(|id| desc.surface(id).clone()).unwrap_or_else(default_object_surface)
+    id.map(|id| desc.surface(id).clone()).unwrap_or_else(rayshade_default_surface)
 }
 
 fn build_lights(desc: &SceneDescription) -> Result<Vec<Light>> {

@@ -239,11 +239,13 @@ pub struct ImageTextureDesc {
     /// `component C`: the one surface property the image drives; `None` modulates
     /// ambient, diffuse and specular colour (Rayshade's default).
     pub component: Option<SurfaceComponent>,
-    /// `range lo hi`: how an image value maps to a scalar component.
+    /// `(low, high)`: how an image value maps to a scalar component (the file says
+    /// `range high low`; the parser swaps them). Default (0, 1).
     pub range: (f32, f32),
     /// `smooth`: interpolate between texels (Rayshade's meaning).
     pub smooth: bool,
-    /// `textsurf S`: the surface used outside the tiled region.
+    /// `textsurf S`: the surface the image colour multiplies (Rayshade's imagetext.c),
+    /// instead of the object's own, for the default (colour) component.
     pub textsurf: Option<SurfaceId>,
     /// `tile U V`: repeat count; 0 repeats forever.
     pub tile: (f32, f32),

@@ -3,7 +3,7 @@
 mod builder;
 pub mod description;
 
-pub use builder::{build, default_object_surface};
+pub use builder::build;
 
 use crate::accel::Accelerator;
 use crate::light::Light;

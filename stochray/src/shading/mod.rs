@@ -6,4 +6,4 @@ mod surface;
 
 pub use integrator::{refract, Integrator, RayStats, SampleRef, PATH_DIMS_START};
 pub use medium::MediumStack;
-pub use surface::{Surface, DEFAULT_PHONG_EXPONENT};
+pub use surface::{rayshade_default_surface, Surface, DEFAULT_PHONG_EXPONENT};

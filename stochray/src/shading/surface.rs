@@ -30,7 +30,7 @@ pub struct Surface {
     /// Transmission per unit distance inside the body (`extinct`): light that
     /// travels `d` inside is scaled by `statten^d` (1 = no attenuation).
     pub statten: f32,
-    /// The surface casts no shadows (`noshadow`).
+    /// `noshadow`: points on this surface are never in shadow (no shadow rays are cast from it).
     pub noshadow: bool,
     /// `glossy [E]`: reflected rays follow a Phong lobe of this exponent about the
     /// mirror direction. `Some(None)` means "use `specpow`".
@@ -68,5 +68,18 @@ impl Surface {
     /// The exponent of the glossy reflection lobe, if the surface is glossy.
     pub fn gloss_exponent(&self) -> Option<f32> {
         self.glossy.map(|e| e.unwrap_or(self.specpow))
+    }
+}
+
+/// Rayshade's `DefaultSurface` (`surfdef.c`): the surface of an object for
+/// which neither it nor any enclosing object names one.
+pub fn rayshade_default_surface() -> Surface {
+    Surface {
+        ambient: Color::splat(0.1),
+        diffuse: Color::splat(0.6),
+        specular: Color::splat(0.5),
+        specpow: 12.0,
+        translu_exponent: 12.0,
+        ..Surface::default()
     }
 }
