@@ -1,0 +1,721 @@
+//! Per-pixel sample patterns: Cook's scheme of one stratified pattern per
+//! stochastic dimension, each shuffled independently so the dimensions are
+//! decorrelated (Cook, Porter & Carpenter 1984; Cook 1986, "Stochastic sampling
+//! in computer graphics").
+//!
+//! Nothing is stored: sample `index` of dimension `dim` in a pixel is a pure
+//! function of `(pixel, seed, dim, index)`. The shuffles are hash-keyed
+//! permutations evaluated pointwise ([`permute`]: a small Feistel network with
+//! cycle walking), so any sample can be computed in any order on any thread and
+//! gives the same bits.
+//!
+//! A stratified 2-D pattern is correlated multi-jittered in the sense of
+//! Kensler (2013, "Correlated Multi-Jittered Sampling", Pixar Technical Memo 13-01):
+//! sample `index` lands in coarse cell `perm_dim(index)` of the n×n grid, and
+//! inside that cell in one of n×n sub-cells chosen so that the n² samples also
+//! occupy each of the n² columns and each of the n² rows exactly once (the
+//! N-rooks property of Chiu, Shirley & Wang 1994, "Multi-jittered sampling").
+//! That costs two more permutations (of length n) per sample and makes the 1-D
+//! projections (e.g. the time or the lens radius alone) as well stratified as a
+//! 1-D pattern of n² strata.
+
+use super::rng::{hash3, hash4_64, mix32, unit_f32, unit_pair, ONE_MINUS_EPSILON};
+use crate::math::Vec2;
+
+/// How a [`PixelSampler`] places its samples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SamplerKind {
+    /// One jittered (or centred) sample per stratum, strata shuffled per dimension.
+    Stratified,
+    /// Independent uniform samples: the baseline stratification is measured against.
+    Independent,
+}
+
+/// Strata per axis are capped so that n² ≤ 2²⁴: stratum indices then stay exact
+/// in `f32`, and n² fits a `u32` with room for rounds of further samples.
+pub const MAX_STRATA_PER_AXIS: u32 = 4096;
+
+/// Purpose tags that separate the hashes drawn for one (pixel, dimension, round),
+/// so the 1-D and 2-D patterns of one dimension number are independent too.
+const TAG_CELL_ORDER_2D: u32 = 0;
+const TAG_CELL_ORDER_1D: u32 = 1;
+const TAG_JITTER_2D: u32 = 2;
+const TAG_JITTER_1D: u32 = 3;
+const TAG_INDEPENDENT_2D: u32 = 4;
+const TAG_INDEPENDENT_1D: u32 = 5;
+
+/// The sample patterns of one pixel. Cheap to build (one hash) and `Copy`.
+#[derive(Clone, Copy, Debug)]
+pub struct PixelSampler {
+    kind: SamplerKind,
+    strata_per_axis: u32,
+    strata: u32,
+    pixel_key: u32,
+    jitter: bool,
+}
+
+impl PixelSampler {
+    /// `n`: strata per axis (N of Rayshade's `samples N`); samples per pixel = n*n.
+    /// `n` is clamped to 1..=[`MAX_STRATA_PER_AXIS`]. `jitter` false puts each
+    /// stratified sample at its stratum's centre (Rayshade's `nojitter`); it does
+    /// not affect [`SamplerKind::Independent`].
+    pub fn new(
+        kind: SamplerKind,
+        px: u32,
+        py: u32,
+        seed: u32,
+        n: u32,
+        jitter: bool,
+    ) -> PixelSampler {
+        let strata_per_axis = n.clamp(1, MAX_STRATA_PER_AXIS);
+        PixelSampler {
+            kind,
+            strata_per_axis,
+            strata: strata_per_axis * strata_per_axis,
+            pixel_key: hash3(px, py, seed),
+            jitter,
+        }
+    }
+
+    #[inline]
+    pub fn samples_per_pixel(&self) -> u32 {
+        self.strata
+    }
+
+    #[inline]
+    pub fn kind(&self) -> SamplerKind {
+        self.kind
+    }
+
+    #[inline]
+    pub fn strata_per_axis(&self) -> u32 {
+        self.strata_per_axis
+    }
+
+    /// Point in [0,1)² for sample `index` of dimension `dim` (any u32).
+    ///
+    /// Indices 0..n² form one stratified, multi-jittered pattern; each further
+    /// block of n² indices (a "round") is another such pattern, shuffled afresh,
+    /// so adaptive refinement can keep drawing well-distributed samples.
+    #[inline]
+    pub fn sample_2d(&self, index: u32, dim: u32) -> Vec2 {
+        match self.kind {
+            SamplerKind::Independent => {
+                let (x, y) = unit_pair(hash4_64(self.pixel_key, dim, index, TAG_INDEPENDENT_2D));
+                Vec2::new(x, y)
+            }
+            SamplerKind::Stratified => self.stratified_2d(index, dim),
+        }
+    }
+
+    /// Value in [0,1) for sample `index` of dimension `dim`, stratified over n*n
+    /// 1-D strata (each round of n² indices hits each stratum once).
+    #[inline]
+    pub fn sample_1d(&self, index: u32, dim: u32) -> f32 {
+        match self.kind {
+            SamplerKind::Independent => {
+                unit_f32((hash4_64(self.pixel_key, dim, index, TAG_INDEPENDENT_1D) >> 32) as u32)
+            }
+            SamplerKind::Stratified => {
+                let (round, local) = (index / self.strata, index % self.strata);
+                let order_seed =
+                    (hash4_64(self.pixel_key, dim, round, TAG_CELL_ORDER_1D) >> 32) as u32;
+                let stratum = permute(local, self.strata, order_seed);
+                let offset = if self.jitter {
+                    unit_f32((hash4_64(self.pixel_key, dim, index, TAG_JITTER_1D) >> 32) as u32)
+                } else {
+                    0.5
+                };
+                point_in_stratum(stratum, offset, self.strata)
+            }
+        }
+    }
+
+    fn stratified_2d(&self, index: u32, dim: u32) -> Vec2 {
+        let n = self.strata_per_axis;
+        let (round, local) = (index / self.strata, index % self.strata);
+        // One 64-bit hash gives the seeds of the cell order and of the column
+        // sub-stratum permutation; a third seed (row sub-strata) comes from
+        // re-hashing. All depend on (pixel, dim, round) only, never on `index`.
+        let seeds = hash4_64(self.pixel_key, dim, round, TAG_CELL_ORDER_2D);
+        let cell = permute(local, self.strata, (seeds >> 32) as u32);
+        let (column, row) = (cell % n, cell / n);
+        if !self.jitter {
+            return Vec2::new(
+                point_in_stratum(column, 0.5, n),
+                point_in_stratum(row, 0.5, n),
+            );
+        }
+        // Correlated multi-jitter (Kensler 2013, §4): the sub-column used inside
+        // a cell depends only on the cell's row and the sub-row only on its
+        // column, each through a permutation of 0..n. Hence within any column
+        // the n cells use n distinct sub-columns, and the n² x-values fall in n²
+        // distinct fine strata (likewise for y).
+        let sub_column = permute(row, n, seeds as u32);
+        let sub_row = permute(column, n, hash3(seeds as u32, (seeds >> 32) as u32, dim));
+        let (jx, jy) = unit_pair(hash4_64(self.pixel_key, dim, index, TAG_JITTER_2D));
+        Vec2::new(
+            point_in_stratum(column * n + sub_column, jx, self.strata),
+            point_in_stratum(row * n + sub_row, jy, self.strata),
+        )
+    }
+}
+
+/// `(stratum + offset) / count`, clamped below 1: f32 rounding of the top
+/// stratum plus an offset near 1 would otherwise give exactly 1.0.
+#[inline]
+fn point_in_stratum(stratum: u32, offset: f32, count: u32) -> f32 {
+    ((stratum as f32 + offset) / count as f32).min(ONE_MINUS_EPSILON)
+}
+
+/// Rounds of the Feistel network in [`permute`]. Four make a pseudo-random
+/// permutation of a large domain (Luby & Rackoff 1988); the tiny domains of
+/// sample strata (2–12 bits) need more before pairs of positions become
+/// uniformly distributed, and eight was the smallest count that passed the
+/// pair tests below for every length up to 64.
+const FEISTEL_ROUNDS: u32 = 8;
+
+/// A pseudo-random permutation of 0..len, selected by `seed`, evaluated at `index`
+/// without storing it; `len` ≤ 2³¹.
+///
+/// A Feistel network on the k-bit indices (k = bits of len − 1, split into
+/// halves of ⌈k/2⌉ and ⌊k/2⌋ bits, alternately xor-ing one half with a hash of
+/// the other keyed by seed and round) is a bijection of 0..2^k for any round
+/// function (Luby & Rackoff 1988, "How to construct pseudorandom permutations
+/// from pseudorandom functions"). "Cycle walking" — re-applying it until the
+/// value falls below `len` — restricts it to a permutation of 0..len (Black &
+/// Rogaway 2002, "Ciphers with arbitrary finite domains"); as 2^k < 2·len it
+/// runs fewer than two times on average. A final seeded rotation makes every
+/// position exactly uniform over seeds.
+///
+/// Measured quality (tests below): for every length tested up to 64, the
+/// image of any two indices is uniform over pairs, and so is the pairing of
+/// two seeds' orderings (what decorrelates two dimensions). All len!
+/// orderings occur, uniformly for lengths 3 and 4; from length 5 on they are
+/// not all equally likely (about ±10% at length 5: Feistel rounds on halves of
+/// two or more bits are even permutations), which no sampling use can see.
+///
+/// This replaces Kensler's hash permutation ("Correlated Multi-Jittered
+/// Sampling", 2013), which is cheaper but, on the small lengths strata have,
+/// reaches few of the possible orderings (8 of the 24 for length 4) and makes
+/// the orderings of two dimensions visibly correlated.
+#[inline]
+pub fn permute(index: u32, len: u32, seed: u32) -> u32 {
+    debug_assert!(len > 0 && len <= 1 << 31 && index < len);
+    if len <= 1 {
+        return 0;
+    }
+    let bits = 32 - (len - 1).leading_zeros();
+    // Three-bit domains (lengths 5–8) mix measurably worse than four-bit ones
+    // under cycle walking, so walk over 16 values there.
+    let bits = if bits == 3 { 4 } else { bits };
+    let low_bits = bits / 2;
+    let high_bits = bits - low_bits; // ≥ 1
+    let low_mask = (1u32 << low_bits) - 1;
+    let mut i = index;
+    loop {
+        let (mut high, mut low) = (i >> low_bits, i & low_mask);
+        let mut round_key = seed;
+        for _ in 0..FEISTEL_ROUNDS / 2 {
+            round_key = round_key.wrapping_add(GOLDEN_RATIO_32);
+            high ^= mix32(low ^ round_key) >> (32 - high_bits);
+            round_key = round_key.wrapping_add(GOLDEN_RATIO_32);
+            if low_bits > 0 {
+                low ^= mix32(high ^ round_key) >> (32 - low_bits);
+            }
+        }
+        i = (high << low_bits) | low;
+        if i < len {
+            break;
+        }
+    }
+    // Rotate by a seeded offset in 0..len (multiply-shift range reduction).
+    let offset = ((u64::from(mix32(seed ^ ROTATION_KEY)) * u64::from(len)) >> 32) as u32;
+    let rotated = i + offset;
+    if rotated >= len {
+        rotated - len
+    } else {
+        rotated
+    }
+}
+
+/// 2³²/φ, the usual Weyl-sequence increment: makes the round keys distinct.
+const GOLDEN_RATIO_32: u32 = 0x9e37_79b9;
+/// Separates the rotation's hash from the round keys' (the fractional part of √7).
+const ROTATION_KEY: u32 = 0x6a5b_a0fa;
+
+/// Dimension numbers for the stochastic decisions of one camera path, so every
+/// caller draws from a distinct, decorrelated pattern (Cook's scheme: "each
+/// dimension gets its own pattern"). Per-bounce decisions are keyed by depth so
+/// the gloss of the first bounce is not correlated with the gloss of the second.
+pub mod dimension {
+    /// Position inside the pixel (2-D).
+    pub const PIXEL: u32 = 0;
+    /// Point on the lens (2-D).
+    pub const LENS: u32 = 1;
+    /// Time within the shutter interval (1-D).
+    pub const TIME: u32 = 2;
+    /// Adaptive-refinement or other per-pixel decisions a caller may need.
+    pub const PIXEL_EXTRA: u32 = 3;
+
+    const PER_DEPTH_BASE: u32 = 16;
+    const GLOSS: u32 = 0;
+    const FROST: u32 = 1;
+    const LIGHT_BASE: u32 = 2;
+
+    /// The 2-D pattern that distributes the reflected ray at `depth` (0 = hit of the camera ray).
+    #[inline]
+    pub fn gloss(depth: u32) -> u32 {
+        per_depth(depth, GLOSS)
+    }
+
+    /// The 2-D pattern that distributes the refracted ray at `depth`.
+    #[inline]
+    pub fn frost(depth: u32) -> u32 {
+        per_depth(depth, FROST)
+    }
+
+    /// The 2-D pattern of points on light number `light` (or sub-light of an
+    /// area light, numbered by the caller) for the shadow ray at `depth`.
+    #[inline]
+    pub fn light_point(depth: u32, light: u32) -> u32 {
+        per_depth(depth, LIGHT_BASE.wrapping_add(light))
+    }
+
+    /// Depth in the top byte, purpose below: distinct for depth < 256 and
+    /// fewer than 2²⁴ − 2 lights; beyond that numbers wrap, which only costs
+    /// decorrelation, never correctness.
+    #[inline]
+    fn per_depth(depth: u32, purpose: u32) -> u32 {
+        PER_DEPTH_BASE
+            .wrapping_add(depth << 24)
+            .wrapping_add(purpose & 0x00ff_ffff)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::chi2::{pooled_chi2, sidak_significance};
+
+    const STRATIFIED: SamplerKind = SamplerKind::Stratified;
+    const INDEPENDENT: SamplerKind = SamplerKind::Independent;
+
+    fn cell_of(p: Vec2, n: u32) -> u32 {
+        let (cx, cy) = ((p.x * n as f32) as u32, (p.y * n as f32) as u32);
+        assert!(cx < n && cy < n, "{p:?} outside [0,1)²");
+        cy * n + cx
+    }
+
+    #[test]
+    fn permute_is_a_permutation_for_many_lengths_and_seeds() {
+        for len in (1..=70).chain([127, 128, 129, 1000, 4096]) {
+            for seed in [0, 1, 0xdead_beef, 0x8000_0000, u32::MAX] {
+                let mut hit = vec![false; len as usize];
+                for i in 0..len {
+                    let j = permute(i, len, seed);
+                    assert!(j < len);
+                    assert!(!hit[j as usize], "len {len} seed {seed}: {j} twice");
+                    hit[j as usize] = true;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn permute_picks_small_permutations_uniformly() {
+        // Over hashed seeds, each of the len! orderings should be equally
+        // likely; a chi-square test on the counts of the 6 and 24 orderings
+        // checks the shuffle has no favourites. (From length 5 on the
+        // orderings are only approximately uniform — see `permute` — and the
+        // pair test below checks what sampling needs.)
+        for len in [3u32, 4] {
+            let factorial: u32 = (1..=len).product();
+            let mut counts = std::collections::HashMap::new();
+            let trials = 60_000u32;
+            for t in 0..trials {
+                let seed = hash3(t, len, 99);
+                let order: Vec<u32> = (0..len).map(|i| permute(i, len, seed)).collect();
+                *counts.entry(order).or_insert(0.0f64) += 1.0;
+            }
+            assert_eq!(counts.len() as u32, factorial, "some orderings never occur");
+            let observed: Vec<f64> = counts.values().copied().collect();
+            let expected = vec![f64::from(trials) / f64::from(factorial); observed.len()];
+            let outcome = pooled_chi2(&observed, &expected, 5.0);
+            assert!(
+                outcome.p_value > sidak_significance(0.01, 3),
+                "len {len}: {outcome:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn permuted_pairs_are_uniform() {
+        // For a uniformly random permutation π, (π(0), π(1)) is uniform over the
+        // len·(len − 1) ordered pairs of distinct values. So is (σ(0), σ(1)) for
+        // the relative permutation σ = π₂ ∘ π₁⁻¹ of two seeds, which is what
+        // pairs the strata of two dimensions: structure there (say σ(1) = σ(0)
+        // + 1 too often) would correlate dimensions even though each alone is
+        // perfectly stratified. Kensler's permutation fails both at most of
+        // these lengths.
+        let lengths = [2u32, 3, 4, 5, 6, 7, 8, 9, 10, 12, 16, 25, 36, 64];
+        let level = sidak_significance(0.01, 2 * lengths.len() as u32);
+        for len in lengths {
+            let trials = 30_000u32;
+            let mut pairs = vec![0.0f64; (len * len) as usize];
+            let mut relative_pairs = vec![0.0f64; (len * len) as usize];
+            for t in 0..trials {
+                let (seed_a, seed_b) = (hash3(t, len, 1), hash3(t, len, 2));
+                pairs[(permute(0, len, seed_a) * len + permute(1, len, seed_a)) as usize] += 1.0;
+                // π₁⁻¹(0) and π₁⁻¹(1), then σ(v) = π₂(π₁⁻¹(v)).
+                let mut inverse = [0u32; 2];
+                for i in 0..len {
+                    let v = permute(i, len, seed_a);
+                    if v < 2 {
+                        inverse[v as usize] = i;
+                    }
+                }
+                let (s0, s1) = (
+                    permute(inverse[0], len, seed_b),
+                    permute(inverse[1], len, seed_b),
+                );
+                relative_pairs[(s0 * len + s1) as usize] += 1.0;
+            }
+            let per_pair = f64::from(trials) / f64::from(len * (len - 1));
+            let expected: Vec<f64> = (0..len * len)
+                .map(|c| if c / len == c % len { 0.0 } else { per_pair })
+                .collect();
+            for (what, observed) in [("π pairs", &pairs), ("σ pairs", &relative_pairs)] {
+                let outcome = pooled_chi2(observed, &expected, 5.0);
+                assert!(
+                    outcome.hits_where_none_expected == 0.0,
+                    "len {len}: not a permutation"
+                );
+                assert!(outcome.p_value > level, "len {len}, {what}: {outcome:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn every_2d_cell_is_hit_exactly_once_per_dimension() {
+        for n in [1, 2, 3, 5, 8, 16] {
+            for dim in [0, 1, 2, 7, 1000, u32::MAX] {
+                for (px, py) in [(0, 0), (13, 7)] {
+                    let sampler = PixelSampler::new(STRATIFIED, px, py, 42, n, true);
+                    for round in 0..2 {
+                        let mut hits = vec![0u32; (n * n) as usize];
+                        for i in 0..n * n {
+                            let p = sampler.sample_2d(round * n * n + i, dim);
+                            hits[cell_of(p, n) as usize] += 1;
+                        }
+                        assert!(hits.iter().all(|&h| h == 1), "n {n} dim {dim}: {hits:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn stratified_2d_patterns_are_multi_jittered() {
+        // Each of the n² columns and each of the n² rows holds exactly one sample.
+        for n in [2, 3, 4, 7, 8] {
+            for dim in [0, 5, 99] {
+                let sampler = PixelSampler::new(STRATIFIED, 3, 4, 1, n, true);
+                let fine = n * n;
+                let mut columns = vec![0u32; fine as usize];
+                let mut rows = vec![0u32; fine as usize];
+                for i in 0..fine {
+                    let p = sampler.sample_2d(i, dim);
+                    columns[(p.x * fine as f32) as usize] += 1;
+                    rows[(p.y * fine as f32) as usize] += 1;
+                }
+                assert!(
+                    columns.iter().all(|&h| h == 1),
+                    "n {n}: columns {columns:?}"
+                );
+                assert!(rows.iter().all(|&h| h == 1), "n {n}: rows {rows:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn every_1d_stratum_is_hit_exactly_once_per_dimension() {
+        for n in [1, 2, 3, 4, 8, 11] {
+            for dim in [0, 1, 3, 64, u32::MAX] {
+                let sampler = PixelSampler::new(STRATIFIED, 9, 2, 7, n, true);
+                let strata = n * n;
+                for round in 0..3 {
+                    let mut hits = vec![0u32; strata as usize];
+                    for i in 0..strata {
+                        let u = sampler.sample_1d(round * strata + i, dim);
+                        assert!((0.0..1.0).contains(&u));
+                        hits[(u * strata as f32) as usize] += 1;
+                    }
+                    assert!(hits.iter().all(|&h| h == 1), "n {n} dim {dim}: {hits:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn unjittered_samples_sit_at_stratum_centres() {
+        let n = 4;
+        let sampler = PixelSampler::new(STRATIFIED, 1, 2, 3, n, false);
+        for i in 0..n * n {
+            let p = sampler.sample_2d(i, 5);
+            for c in [p.x, p.y] {
+                let scaled = c * n as f32;
+                assert!((scaled - scaled.floor() - 0.5).abs() < 1e-6, "{p:?}");
+            }
+            let u = sampler.sample_1d(i, 5) * (n * n) as f32;
+            assert!((u - u.floor() - 0.5).abs() < 1e-5, "{u}");
+        }
+    }
+
+    /// Mean number of sample indices (per pixel) at which two patterns put
+    /// their samples in the same stratum, over `pixels`² pixels.
+    fn mean_coincidences(
+        n: u32,
+        pixels: u32,
+        stratum: impl Fn(&PixelSampler, u32) -> (u32, u32),
+    ) -> f64 {
+        let mut coincidences = 0u64;
+        for px in 0..pixels {
+            for py in 0..pixels {
+                let sampler = PixelSampler::new(STRATIFIED, px, py, 5, n, true);
+                for i in 0..n * n {
+                    let (a, b) = stratum(&sampler, i);
+                    coincidences += u64::from(a == b);
+                }
+            }
+        }
+        coincidences as f64 / f64::from(pixels * pixels)
+    }
+
+    #[test]
+    fn dimensions_are_decorrelated() {
+        // If dimension 1 were a fixed function of dimension 0 (e.g. the same
+        // permutation), the strata would coincide at every index. For two
+        // independent random permutations the number of coinciding indices per
+        // pixel is the number of fixed points of a random permutation: mean 1,
+        // variance 1, so over 4096 pixels the mean is 1 ± 0.016 (σ), i.e. the
+        // fraction of equal pairs is ≈ 1/n².
+        for n in [2, 4, 8] {
+            let two_d = mean_coincidences(n, 64, |s, i| {
+                (cell_of(s.sample_2d(i, 0), n), cell_of(s.sample_2d(i, 1), n))
+            });
+            assert!(
+                (two_d - 1.0).abs() < 0.08,
+                "n {n}: 2-D dims share {two_d} strata"
+            );
+            let strata = (n * n) as f32;
+            let one_d = mean_coincidences(n, 64, |s, i| {
+                (
+                    (s.sample_1d(i, 2) * strata) as u32,
+                    (s.sample_1d(i, 3) * strata) as u32,
+                )
+            });
+            assert!(
+                (one_d - 1.0).abs() < 0.08,
+                "n {n}: 1-D dims share {one_d} strata"
+            );
+            // The 1-D and 2-D patterns of the same dimension number are independent too.
+            let mixed = mean_coincidences(n, 64, |s, i| {
+                (
+                    cell_of(s.sample_2d(i, 4), n),
+                    (s.sample_1d(i, 4) * strata) as u32,
+                )
+            });
+            assert!(
+                (mixed - 1.0).abs() < 0.08,
+                "n {n}: 1-D vs 2-D share {mixed}"
+            );
+        }
+    }
+
+    #[test]
+    fn pixels_get_different_patterns() {
+        // Same reasoning across pixels: sample 0..n² of neighbouring pixels
+        // should coincide in stratum about once per pixel pair, not always.
+        let n = 4;
+        let mut coincidences = 0u32;
+        let pixels = 4096;
+        for p in 0..pixels {
+            let a = PixelSampler::new(STRATIFIED, p, 0, 0, n, true);
+            let b = PixelSampler::new(STRATIFIED, p + 1, 0, 0, n, true);
+            for i in 0..n * n {
+                coincidences +=
+                    u32::from(cell_of(a.sample_2d(i, 0), n) == cell_of(b.sample_2d(i, 0), n));
+            }
+        }
+        let mean = f64::from(coincidences) / f64::from(pixels);
+        assert!(
+            (mean - 1.0).abs() < 0.08,
+            "neighbouring pixels share {mean} strata"
+        );
+    }
+
+    #[test]
+    fn samples_are_pure_functions_of_their_coordinates() {
+        let make = || PixelSampler::new(STRATIFIED, 17, 4, 1234, 3, true);
+        let (dims, count) = (6u32, 3 * 9u32);
+        let mut forward = Vec::new();
+        let a = make();
+        for i in 0..count {
+            for d in 0..dims {
+                forward.push((a.sample_2d(i, d), a.sample_1d(i, d)));
+            }
+        }
+        // A fresh sampler, visiting dimension-major and backwards, then a
+        // scattered order, must reproduce every bit.
+        let b = make();
+        for d in (0..dims).rev() {
+            for i in (0..count).rev() {
+                let (p, u) = forward[(i * dims + d) as usize];
+                let (q, v) = (b.sample_2d(i, d), b.sample_1d(i, d));
+                assert_eq!(
+                    (p.x.to_bits(), p.y.to_bits(), u.to_bits()),
+                    (q.x.to_bits(), q.y.to_bits(), v.to_bits())
+                );
+            }
+        }
+        for k in 0..count * dims {
+            let j = permute(k, count * dims, 77);
+            let (i, d) = (j / dims, j % dims);
+            assert_eq!(forward[j as usize].0, b.sample_2d(i, d));
+        }
+        // And the pattern really depends on the seed and the pixel.
+        let other_seed = PixelSampler::new(STRATIFIED, 17, 4, 1235, 3, true);
+        let other_pixel = PixelSampler::new(STRATIFIED, 18, 4, 1234, 3, true);
+        assert_ne!(forward[0].0, other_seed.sample_2d(0, 0));
+        assert_ne!(forward[0].0, other_pixel.sample_2d(0, 0));
+    }
+
+    #[test]
+    fn independent_samples_are_deterministic_too() {
+        let a = PixelSampler::new(INDEPENDENT, 1, 1, 9, 4, true);
+        let b = PixelSampler::new(INDEPENDENT, 1, 1, 9, 4, false);
+        for i in (0..40).rev() {
+            assert_eq!(a.sample_2d(i, 3), b.sample_2d(i, 3));
+            assert_eq!(a.sample_1d(i, 3).to_bits(), b.sample_1d(i, 3).to_bits());
+        }
+    }
+
+    #[test]
+    fn samples_stay_below_one_even_in_the_top_stratum() {
+        for count in [1, 2, 3, 7, 9, 100, 255, 256, 1000, 4095 * 4095, 4096 * 4096] {
+            let top = point_in_stratum(count - 1, ONE_MINUS_EPSILON, count);
+            assert!(top < 1.0, "count {count}: {top}");
+        }
+        for kind in [STRATIFIED, INDEPENDENT] {
+            for n in [1, 3, 8, 64] {
+                let s = PixelSampler::new(kind, 0, 0, 0, n, true);
+                for i in 0..20_000 {
+                    let p = s.sample_2d(i, i % 5);
+                    let u = s.sample_1d(i, i % 5);
+                    assert!(
+                        (0.0..1.0).contains(&p.x)
+                            && (0.0..1.0).contains(&p.y)
+                            && (0.0..1.0).contains(&u)
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn one_dimensional_samples_have_the_moments_of_u01() {
+        for kind in [STRATIFIED, INDEPENDENT] {
+            let (mut sum, mut sum_sq, mut count) = (0.0f64, 0.0f64, 0u32);
+            for px in 0..100 {
+                let s = PixelSampler::new(kind, px, 3, 1, 5, true);
+                for i in 0..2 * s.samples_per_pixel() {
+                    let u = f64::from(s.sample_1d(i, px % 3));
+                    sum += u;
+                    sum_sq += u * u;
+                    count += 1;
+                }
+            }
+            let mean = sum / f64::from(count);
+            let var = sum_sq / f64::from(count) - mean * mean;
+            // n = 5000: standard errors 0.0041 (mean) and 0.0011 (variance) for
+            // independent samples; stratified ones are far tighter.
+            assert!((mean - 0.5).abs() < 0.016, "{kind:?} mean {mean}");
+            assert!((var - 1.0 / 12.0).abs() < 0.0045, "{kind:?} variance {var}");
+        }
+    }
+
+    /// RMS error, over `pixels` pixels, of the n×n-sample estimate of the
+    /// integral of cos(x + 2y) over the unit square.
+    fn rms_error_2d(kind: SamplerKind, n: u32, pixels: u32) -> f64 {
+        // ∫₀¹∫₀¹ cos(x + 2y) dx dy = (cos 1 + cos 2 − cos 3 − 1) / 2.
+        let exact = (1f64.cos() + 2f64.cos() - 3f64.cos() - 1.0) / 2.0;
+        let mut sum_sq = 0.0;
+        for p in 0..pixels {
+            let s = PixelSampler::new(kind, p % 61, p / 61, 8, n, true);
+            let spp = s.samples_per_pixel();
+            let mut estimate = 0.0;
+            for i in 0..spp {
+                let u = s.sample_2d(i, 2);
+                estimate += (f64::from(u.x) + 2.0 * f64::from(u.y)).cos();
+            }
+            let error = estimate / f64::from(spp) - exact;
+            sum_sq += error * error;
+        }
+        (sum_sq / f64::from(pixels)).sqrt()
+    }
+
+    #[test]
+    fn stratification_beats_independent_sampling_and_converges_faster() {
+        let pixels = 3000;
+        let strat: Vec<f64> = [2, 4, 8]
+            .iter()
+            .map(|&n| rms_error_2d(STRATIFIED, n, pixels))
+            .collect();
+        let indep: Vec<f64> = [2, 4, 8]
+            .iter()
+            .map(|&n| rms_error_2d(INDEPENDENT, n, pixels))
+            .collect();
+        // Jittered sampling of a smooth 2-D integrand has variance ∝ spp⁻² (RMS
+        // ∝ spp⁻¹), independent sampling ∝ spp⁻¹ (RMS ∝ spp^-½). Slopes of log
+        // RMS against log spp over 4 → 64 spp:
+        let slope = |e: &[f64]| (e[0] / e[2]).ln() / 16f64.ln();
+        assert!(
+            slope(&indep) > 0.4 && slope(&indep) < 0.6,
+            "independent slope {}",
+            slope(&indep)
+        );
+        assert!(
+            slope(&strat) > 0.85,
+            "stratified slope {} (errors {strat:?})",
+            slope(&strat)
+        );
+        // At 64 spp the theory predicts a ratio of about 1/8 times a constant;
+        // demand a clear factor of 4.
+        assert!(
+            strat[2] * 4.0 < indep[2],
+            "stratified {strat:?} vs independent {indep:?}"
+        );
+    }
+
+    #[test]
+    fn dimension_numbers_are_distinct() {
+        let mut all = vec![
+            dimension::PIXEL,
+            dimension::LENS,
+            dimension::TIME,
+            dimension::PIXEL_EXTRA,
+        ];
+        for depth in 0..8 {
+            all.push(dimension::gloss(depth));
+            all.push(dimension::frost(depth));
+            for light in 0..20 {
+                all.push(dimension::light_point(depth, light));
+            }
+        }
+        let count = all.len();
+        all.sort_unstable();
+        all.dedup();
+        assert_eq!(all.len(), count);
+    }
+}
