@@ -203,16 +203,18 @@ mod tests {
     use std::f32::consts::PI;
 
     /// Chi-square tests in this module, for the multiple-testing correction.
-    const CHI2_TESTS_IN_SUITE: u32 = 14;
+    const CHI2_TESTS_IN_SUITE: u32 = 15;
 
-    fn sphere_test(frame: Frame, cos_theta_min: f32) -> SphereChi2 {
+    /// A test binned about `frame.n`; `seed` makes the inputs of each test in
+    /// the suite independent, as the Šidák correction assumes.
+    fn sphere_test(frame: Frame, cos_theta_min: f32, seed: u32) -> SphereChi2 {
         SphereChi2 {
             frame,
             cos_theta_min,
             cos_theta_bins: 24,
             phi_bins: 48,
             samples: 1_000_000,
-            seed: 2024,
+            seed,
             tests_in_suite: CHI2_TESTS_IN_SUITE,
             ..SphereChi2::default()
         }
@@ -240,10 +242,10 @@ mod tests {
 
     #[test]
     fn phong_lobe_matches_its_pdf() {
-        for exponent in [1.0f32, 10.0, 30.0, 200.0] {
+        for (test, exponent) in [1.0f32, 10.0, 30.0, 200.0].into_iter().enumerate() {
             // Bin the cap that holds all but 0.1% of the lobe finely; cos^(e+1) is the cdf.
             let cos_min = 0.001f32.powf(1.0 / (exponent + 1.0));
-            let report = sphere_test(Frame::from_axis(Vec3::Z), cos_min).run(
+            let report = sphere_test(Frame::from_axis(Vec3::Z), cos_min, 100 + test as u32).run(
                 |u| sample_phong_lobe(u, exponent),
                 |d| phong_lobe_pdf(d.z, exponent),
             );
@@ -253,7 +255,7 @@ mod tests {
 
     #[test]
     fn phong_lobe_of_exponent_zero_is_the_uniform_hemisphere() {
-        let report = sphere_test(Frame::from_axis(Vec3::Z), -1.0).run(
+        let report = sphere_test(Frame::from_axis(Vec3::Z), -1.0, 200).run(
             |u| sample_phong_lobe(u, 0.0),
             |d| if d.z > 0.0 { 1.0 / TAU } else { 0.0 },
         );
@@ -321,8 +323,8 @@ mod tests {
 
     #[test]
     fn uniform_cone_matches_its_pdf() {
-        for cos_max in [0.99f32, 0.9, 0.5, 0.0, -0.6] {
-            let report = sphere_test(Frame::from_axis(Vec3::Z), cos_max).run(
+        for (test, cos_max) in [0.99f32, 0.9, 0.5, 0.0, -0.6].into_iter().enumerate() {
+            let report = sphere_test(Frame::from_axis(Vec3::Z), cos_max, 300 + test as u32).run(
                 |u| sample_uniform_cone(u, cos_max),
                 |d| {
                     if d.z >= cos_max {
@@ -396,15 +398,16 @@ mod tests {
 
     #[test]
     fn lobe_cut_by_the_surface_matches_the_folded_pdf() {
-        // Axes at grazing angles (80° and 88° from the normal) so a large part
-        // of the lobe is folded; bin about the normal so the plane is a cell
+        // Axes at grazing angles (80° and 88° from the normal, and a wide lobe
+        // at 60°) so a large part of the lobe is folded; bin about the normal so the plane is a cell
         // boundary and the wrong side is the tail cell (expected 0).
         let normal = Vec3::new(0.2, -0.3, 0.9).normalize();
         let frame = Frame::from_axis(normal);
-        for (degrees, exponent) in [(80.0f32, 10.0f32), (88.0, 30.0), (60.0, 1.0)] {
+        let cases = [(80.0f32, 10.0f32), (88.0, 30.0), (60.0, 1.0)];
+        for (test, (degrees, exponent)) in cases.into_iter().enumerate() {
             let theta = degrees.to_radians();
             let axis = frame.to_world(Vec3::new(theta.sin(), 0.0, theta.cos()));
-            let report = sphere_test(frame, 0.0).run(
+            let report = sphere_test(frame, 0.0, 400 + test as u32).run(
                 |u| sample_lobe_about(axis, normal, exponent, u),
                 |d| folded_lobe_pdf(d, axis, normal, exponent),
             );
@@ -421,7 +424,7 @@ mod tests {
         let normal = Vec3::Z;
         let theta = 110f32.to_radians();
         let axis = Vec3::new(theta.sin(), 0.0, theta.cos());
-        let report = sphere_test(Frame::from_axis(normal), 0.0).run(
+        let report = sphere_test(Frame::from_axis(normal), 0.0, 500).run(
             |u| sample_lobe_about(axis, normal, 5.0, u),
             |d| folded_lobe_pdf(d, axis, normal, 5.0),
         );
