@@ -673,6 +673,12 @@ mod tests {
         assert_eq!(outcome.hits_where_none_expected, 0.0);
         let outcome = pooled_chi2(&[3.0, 997.0], &[0.0, 1000.0], 5.0);
         assert_eq!(outcome.hits_where_none_expected, 3.0);
+        // By hand: (60 − 50)²/50 + (40 − 50)²/50 = 4 with 1 dof, and
+        // P[χ²₁ ≥ 4] = erfc(√2) = 0.0455003.
+        let outcome = pooled_chi2(&[60.0, 40.0], &[50.0, 50.0], 5.0);
+        assert!((outcome.statistic - 4.0).abs() < 1e-12);
+        assert_eq!(outcome.degrees_of_freedom, 1);
+        assert!((outcome.p_value - 0.045_500_3).abs() < 1e-6, "{outcome:?}");
     }
 
     #[test]
