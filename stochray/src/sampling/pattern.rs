@@ -5,9 +5,10 @@
 //!
 //! Nothing is stored: sample `index` of dimension `dim` in a pixel is a pure
 //! function of `(pixel, seed, dim, index)`. The shuffles are hash-keyed
-//! permutations evaluated pointwise ([`permute`]: a small Feistel network with
-//! cycle walking), so any sample can be computed in any order on any thread and
-//! gives the same bits.
+//! permutations evaluated pointwise — [`permute_square`] (a Feistel network on
+//! the n×n grid of strata) for the order of the strata, Kensler's [`permute`]
+//! for the sub-strata — so any sample can be computed in any order on any thread
+//! and gives the same bits.
 //!
 //! A stratified 2-D pattern is correlated multi-jittered in the sense of
 //! Kensler (2013, "Correlated Multi-Jittered Sampling", Pixar Technical Memo 13-01):
@@ -15,7 +16,7 @@
 //! inside that cell in one of n×n sub-cells chosen so that the n² samples also
 //! occupy each of the n² columns and each of the n² rows exactly once (the
 //! N-rooks property of Chiu, Shirley & Wang 1994, "Multi-jittered sampling").
-//! That costs two more permutations (of length n) per sample and makes the 1-D
+//! That costs two more (cheap, length-n) permutations per sample and makes the 1-D
 //! projections (e.g. the time or the lens radius alone) as well stratified as a
 //! 1-D pattern of n² strata.
 
@@ -43,6 +44,8 @@ const TAG_JITTER_2D: u32 = 2;
 const TAG_JITTER_1D: u32 = 3;
 const TAG_INDEPENDENT_2D: u32 = 4;
 const TAG_INDEPENDENT_1D: u32 = 5;
+/// Derives the row sub-strata seed from the column one (the fractional part of √11).
+const SUB_ROW_KEY: u32 = 0x510e_527f;
 
 /// The sample patterns of one pixel. Cheap to build (one hash) and `Copy`.
 #[derive(Clone, Copy, Debug)]
@@ -120,7 +123,7 @@ impl PixelSampler {
                 let (round, local) = (index / self.strata, index % self.strata);
                 let order_seed =
                     (hash4_64(self.pixel_key, dim, round, TAG_CELL_ORDER_1D) >> 32) as u32;
-                let stratum = permute(local, self.strata, order_seed);
+                let stratum = permute_square(local, self.strata_per_axis, order_seed);
                 let offset = if self.jitter {
                     unit_f32((hash4_64(self.pixel_key, dim, index, TAG_JITTER_1D) >> 32) as u32)
                 } else {
@@ -135,10 +138,11 @@ impl PixelSampler {
         let n = self.strata_per_axis;
         let (round, local) = (index / self.strata, index % self.strata);
         // One 64-bit hash gives the seeds of the cell order and of the column
-        // sub-stratum permutation; a third seed (row sub-strata) comes from
-        // re-hashing. All depend on (pixel, dim, round) only, never on `index`.
+        // sub-stratum permutation; the row sub-strata's seed is the latter
+        // re-mixed (a bijection, so a different but equally random seed). All
+        // depend on (pixel, dim, round) only, never on `index`.
         let seeds = hash4_64(self.pixel_key, dim, round, TAG_CELL_ORDER_2D);
-        let cell = permute(local, self.strata, (seeds >> 32) as u32);
+        let cell = permute_square(local, n, (seeds >> 32) as u32);
         let (column, row) = (cell % n, cell / n);
         if !self.jitter {
             return Vec2::new(
@@ -150,9 +154,10 @@ impl PixelSampler {
         // a cell depends only on the cell's row and the sub-row only on its
         // column, each through a permutation of 0..n. Hence within any column
         // the n cells use n distinct sub-columns, and the n² x-values fall in n²
-        // distinct fine strata (likewise for y).
+        // distinct fine strata (likewise for y). Any permutation gives that
+        // property, so the cheap one will do here.
         let sub_column = permute(row, n, seeds as u32);
-        let sub_row = permute(column, n, hash3(seeds as u32, (seeds >> 32) as u32, dim));
+        let sub_row = permute(column, n, mix32(seeds as u32 ^ SUB_ROW_KEY));
         let (jx, jy) = unit_pair(hash4_64(self.pixel_key, dim, index, TAG_JITTER_2D));
         Vec2::new(
             point_in_stratum(column * n + sub_column, jx, self.strata),
@@ -168,70 +173,64 @@ fn point_in_stratum(stratum: u32, offset: f32, count: u32) -> f32 {
     ((stratum as f32 + offset) / count as f32).min(ONE_MINUS_EPSILON)
 }
 
-/// Rounds of the Feistel network in [`permute`]. Four make a pseudo-random
-/// permutation of a large domain (Luby & Rackoff 1988); the tiny domains of
-/// sample strata (2–12 bits) need more before pairs of positions become
-/// uniformly distributed, and eight was the smallest count that passed the
-/// pair tests below for every length up to 64.
+/// Rounds of the Feistel network in [`permute_square`]. Four make a
+/// pseudo-random permutation of a large domain (Luby & Rackoff 1988); strata
+/// grids have halves of 2–64 values, where six still left pairs of positions
+/// measurably non-uniform (n = 3) and eight passed every test below.
 const FEISTEL_ROUNDS: u32 = 8;
 
-/// A pseudo-random permutation of 0..len, selected by `seed`, evaluated at `index`
-/// without storing it; `len` ≤ 2³¹.
-///
-/// A Feistel network on the k-bit indices (k = bits of len − 1, split into
-/// halves of ⌈k/2⌉ and ⌊k/2⌋ bits, alternately xor-ing one half with a hash of
-/// the other keyed by seed and round) is a bijection of 0..2^k for any round
-/// function (Luby & Rackoff 1988, "How to construct pseudorandom permutations
-/// from pseudorandom functions"). "Cycle walking" — re-applying it until the
-/// value falls below `len` — restricts it to a permutation of 0..len (Black &
-/// Rogaway 2002, "Ciphers with arbitrary finite domains"); as 2^k < 2·len it
-/// runs fewer than two times on average. A final seeded rotation makes every
-/// position exactly uniform over seeds.
-///
-/// Measured quality (tests below): for every length tested up to 64, the
-/// image of any two indices is uniform over pairs, and so is the pairing of
-/// two seeds' orderings (what decorrelates two dimensions). All len!
-/// orderings occur, uniformly for lengths 3 and 4; from length 5 on they are
-/// not all equally likely (about ±10% at length 5: Feistel rounds on halves of
-/// two or more bits are even permutations), which no sampling use can see.
-///
-/// This replaces Kensler's hash permutation ("Correlated Multi-Jittered
-/// Sampling", 2013), which is cheaper but, on the small lengths strata have,
-/// reaches few of the possible orderings (8 of the 24 for length 4) and makes
-/// the orderings of two dimensions visibly correlated.
+/// 2³²/φ, the usual Weyl-sequence increment: makes successive round keys distinct.
+const GOLDEN_RATIO_32: u32 = 0x9e37_79b9;
+/// Separates the final rotation's hash from the round keys' (the fractional part of √7).
+const ROTATION_KEY: u32 = 0xa54f_f53a;
+
+/// A uniform integer in 0..n from 32 random bits (multiply-shift range
+/// reduction: bias below n/2³², no division).
 #[inline]
-pub fn permute(index: u32, len: u32, seed: u32) -> u32 {
-    debug_assert!(len > 0 && len <= 1 << 31 && index < len);
-    if len <= 1 {
-        return 0;
-    }
-    let bits = 32 - (len - 1).leading_zeros();
-    // Three-bit domains (lengths 5–8) mix measurably worse than four-bit ones
-    // under cycle walking, so walk over 16 values there.
-    let bits = if bits == 3 { 4 } else { bits };
-    let low_bits = bits / 2;
-    let high_bits = bits - low_bits; // ≥ 1
-    let low_mask = (1u32 << low_bits) - 1;
-    let mut i = index;
-    loop {
-        let (mut high, mut low) = (i >> low_bits, i & low_mask);
-        let mut round_key = seed;
-        for _ in 0..FEISTEL_ROUNDS / 2 {
-            round_key = round_key.wrapping_add(GOLDEN_RATIO_32);
-            high ^= mix32(low ^ round_key) >> (32 - high_bits);
-            round_key = round_key.wrapping_add(GOLDEN_RATIO_32);
-            if low_bits > 0 {
-                low ^= mix32(high ^ round_key) >> (32 - low_bits);
-            }
+fn below(bits: u32, n: u32) -> u32 {
+    ((u64::from(bits) * u64::from(n)) >> 32) as u32
+}
+
+/// A pseudo-random permutation of 0..n², selected by `seed`, evaluated at
+/// `index`: the order in which the strata of one dimension are visited.
+///
+/// An index is a pair (a, b) ∈ Z_n × Z_n (index = a·n + b), and each Feistel
+/// round adds to one half, modulo n, a hash of the other half and the round
+/// key. Every round is a bijection whatever the hash, so the network is a
+/// permutation (Luby & Rackoff 1988, "How to construct pseudorandom
+/// permutations from pseudorandom functions"; the modular-addition form for
+/// arbitrary radix is that of the FFX/FF1 format-preserving ciphers, Bellare,
+/// Rogaway & Spies 2010). Because the domain is exactly n², unlike a binary
+/// Feistel network it needs no cycle walking. A final seeded rotation makes
+/// every position exactly uniform over seeds.
+///
+/// Quality matters here because the same sample index is used in every
+/// dimension: the pairing between two dimensions' strata is σ = π₂ ∘ π₁⁻¹, and
+/// if σ had structure the dimensions would be correlated although each is
+/// perfectly stratified. Tests check that (π(0), π(1)) and (σ(0), σ(1)) are
+/// uniform over pairs for n = 2…8, and all 24 orderings equally likely for n = 2.
+/// Kensler's hash permutation ([`permute`]) fails those tests for most n ≤ 5
+/// (for n = 2 it reaches only 8 of the 24 orderings), which is why it is not
+/// used for stratum orders.
+#[inline]
+pub fn permute_square(index: u32, n: u32, seed: u32) -> u32 {
+    debug_assert!(n > 0 && n <= MAX_STRATA_PER_AXIS && index < n * n);
+    let (mut high, mut low) = (index / n, index % n);
+    let mut round_key = seed;
+    for _ in 0..FEISTEL_ROUNDS / 2 {
+        round_key = round_key.wrapping_add(GOLDEN_RATIO_32);
+        high += below(mix32(low ^ round_key), n);
+        if high >= n {
+            high -= n;
         }
-        i = (high << low_bits) | low;
-        if i < len {
-            break;
+        round_key = round_key.wrapping_add(GOLDEN_RATIO_32);
+        low += below(mix32(high ^ round_key), n);
+        if low >= n {
+            low -= n;
         }
     }
-    // Rotate by a seeded offset in 0..len (multiply-shift range reduction).
-    let offset = ((u64::from(mix32(seed ^ ROTATION_KEY)) * u64::from(len)) >> 32) as u32;
-    let rotated = i + offset;
+    let len = n * n;
+    let rotated = high * n + low + below(mix32(seed ^ ROTATION_KEY), len);
     if rotated >= len {
         rotated - len
     } else {
@@ -239,10 +238,57 @@ pub fn permute(index: u32, len: u32, seed: u32) -> u32 {
     }
 }
 
-/// 2³²/φ, the usual Weyl-sequence increment: makes the round keys distinct.
-const GOLDEN_RATIO_32: u32 = 0x9e37_79b9;
-/// Separates the rotation's hash from the round keys' (the fractional part of √7).
-const ROTATION_KEY: u32 = 0x6a5b_a0fa;
+/// A pseudo-random permutation of 0..len, selected by `seed`, evaluated at
+/// `index` without storing it (Kensler 2013, "Correlated Multi-Jittered
+/// Sampling", listing 3; the multipliers and shifts are the paper's, found by
+/// its search for good avalanche).
+///
+/// Every step is a bijection on the low k bits (k = bits of `len − 1`) whose low
+/// bits depend only on lower bits: xor with a constant, multiplication by an odd
+/// number, `x ^= (x & mask) >> s`. The composition is therefore a permutation of
+/// 0..2^k, and cycle walking (re-applying it until the value falls below `len`)
+/// restricts it to 0..len in fewer than two passes on average.
+///
+/// Cheap (about a third of [`permute_square`]), but on small lengths it reaches
+/// few orderings and its orderings for two seeds are correlated; it is used
+/// where any permutation will do (the sub-strata of multi-jittering).
+#[inline]
+pub fn permute(index: u32, len: u32, seed: u32) -> u32 {
+    debug_assert!(len > 0 && index < len);
+    let mut mask = len - 1;
+    mask |= mask >> 1;
+    mask |= mask >> 2;
+    mask |= mask >> 4;
+    mask |= mask >> 8;
+    mask |= mask >> 16;
+    let p = seed;
+    let mut i = index;
+    loop {
+        i ^= p;
+        i = i.wrapping_mul(0xe170_893d);
+        i ^= p >> 16;
+        i ^= (i & mask) >> 4;
+        i ^= p >> 8;
+        i = i.wrapping_mul(0x0929_eb3f);
+        i ^= p >> 23;
+        i ^= (i & mask) >> 1;
+        i = i.wrapping_mul(1 | (p >> 27));
+        i = i.wrapping_mul(0x6935_fa69);
+        i ^= (i & mask) >> 11;
+        i = i.wrapping_mul(0x74dc_b303);
+        i ^= (i & mask) >> 2;
+        i = i.wrapping_mul(0x9e50_1cc3);
+        i ^= (i & mask) >> 2;
+        i = i.wrapping_mul(0xc860_a3df);
+        i &= mask;
+        i ^= i >> 5;
+        if i < len {
+            break;
+        }
+    }
+    // (i + p) mod len, without overflow of i + p.
+    ((u64::from(i) + u64::from(p)) % u64::from(len)) as u32
+}
 
 /// Dimension numbers for the stochastic decisions of one camera path, so every
 /// caller draws from a distinct, decorrelated pattern (Cook's scheme: "each
@@ -323,30 +369,40 @@ mod tests {
     }
 
     #[test]
-    fn permute_picks_small_permutations_uniformly() {
-        // Over hashed seeds, each of the len! orderings should be equally
-        // likely; a chi-square test on the counts of the 6 and 24 orderings
-        // checks the shuffle has no favourites. (From length 5 on the
-        // orderings are only approximately uniform — see `permute` — and the
-        // pair test below checks what sampling needs.)
-        for len in [3u32, 4] {
-            let factorial: u32 = (1..=len).product();
-            let mut counts = std::collections::HashMap::new();
-            let trials = 60_000u32;
-            for t in 0..trials {
-                let seed = hash3(t, len, 99);
-                let order: Vec<u32> = (0..len).map(|i| permute(i, len, seed)).collect();
-                *counts.entry(order).or_insert(0.0f64) += 1.0;
+    fn permute_square_is_a_permutation_for_many_sizes_and_seeds() {
+        for n in (1..=40).chain([63, 64, 65, 300]) {
+            for seed in [0, 1, 0xdead_beef, 0x8000_0000, u32::MAX] {
+                let len = n * n;
+                let mut hit = vec![false; len as usize];
+                for i in 0..len {
+                    let j = permute_square(i, n, seed);
+                    assert!(j < len);
+                    assert!(!hit[j as usize], "n {n} seed {seed}: {j} twice");
+                    hit[j as usize] = true;
+                }
             }
-            assert_eq!(counts.len() as u32, factorial, "some orderings never occur");
-            let observed: Vec<f64> = counts.values().copied().collect();
-            let expected = vec![f64::from(trials) / f64::from(factorial); observed.len()];
-            let outcome = pooled_chi2(&observed, &expected, 5.0);
-            assert!(
-                outcome.p_value > sidak_significance(0.01, 3),
-                "len {len}: {outcome:?}"
-            );
         }
+        // The largest grid: no overflow, values in range.
+        let n = MAX_STRATA_PER_AXIS;
+        for i in [0, 1, n * n / 2, n * n - 1] {
+            assert!(permute_square(i, n, 12345) < n * n);
+        }
+    }
+
+    #[test]
+    fn permute_square_picks_the_24_orderings_of_four_uniformly() {
+        let mut counts = std::collections::HashMap::new();
+        let trials = 60_000u32;
+        for t in 0..trials {
+            let seed = hash3(t, 4, 99);
+            let order: Vec<u32> = (0..4).map(|i| permute_square(i, 2, seed)).collect();
+            *counts.entry(order).or_insert(0.0f64) += 1.0;
+        }
+        assert_eq!(counts.len(), 24, "some orderings never occur");
+        let observed: Vec<f64> = counts.values().copied().collect();
+        let expected = vec![f64::from(trials) / 24.0; 24];
+        let outcome = pooled_chi2(&observed, &expected, 5.0);
+        assert!(outcome.p_value > 0.01, "{outcome:?}");
     }
 
     #[test]
@@ -356,42 +412,40 @@ mod tests {
         // the relative permutation σ = π₂ ∘ π₁⁻¹ of two seeds, which is what
         // pairs the strata of two dimensions: structure there (say σ(1) = σ(0)
         // + 1 too often) would correlate dimensions even though each alone is
-        // perfectly stratified. Kensler's permutation fails both at most of
-        // these lengths.
-        let lengths = [2u32, 3, 4, 5, 6, 7, 8, 9, 10, 12, 16, 25, 36, 64];
-        let level = sidak_significance(0.01, 2 * lengths.len() as u32);
-        for len in lengths {
-            let trials = 30_000u32;
+        // perfectly stratified.
+        let sizes = [2u32, 3, 4, 5, 6, 7, 8];
+        let level = sidak_significance(0.01, 2 * sizes.len() as u32);
+        for n in sizes {
+            let len = n * n;
+            let trials = 40 * len * (len - 1);
             let mut pairs = vec![0.0f64; (len * len) as usize];
             let mut relative_pairs = vec![0.0f64; (len * len) as usize];
             for t in 0..trials {
                 let (seed_a, seed_b) = (hash3(t, len, 1), hash3(t, len, 2));
-                pairs[(permute(0, len, seed_a) * len + permute(1, len, seed_a)) as usize] += 1.0;
+                let first = permute_square(0, n, seed_a);
+                pairs[(first * len + permute_square(1, n, seed_a)) as usize] += 1.0;
                 // π₁⁻¹(0) and π₁⁻¹(1), then σ(v) = π₂(π₁⁻¹(v)).
                 let mut inverse = [0u32; 2];
                 for i in 0..len {
-                    let v = permute(i, len, seed_a);
+                    let v = permute_square(i, n, seed_a);
                     if v < 2 {
                         inverse[v as usize] = i;
                     }
                 }
-                let (s0, s1) = (
-                    permute(inverse[0], len, seed_b),
-                    permute(inverse[1], len, seed_b),
-                );
+                let s0 = permute_square(inverse[0], n, seed_b);
+                let s1 = permute_square(inverse[1], n, seed_b);
                 relative_pairs[(s0 * len + s1) as usize] += 1.0;
             }
-            let per_pair = f64::from(trials) / f64::from(len * (len - 1));
             let expected: Vec<f64> = (0..len * len)
-                .map(|c| if c / len == c % len { 0.0 } else { per_pair })
+                .map(|c| if c / len == c % len { 0.0 } else { 40.0 })
                 .collect();
             for (what, observed) in [("π pairs", &pairs), ("σ pairs", &relative_pairs)] {
                 let outcome = pooled_chi2(observed, &expected, 5.0);
                 assert!(
                     outcome.hits_where_none_expected == 0.0,
-                    "len {len}: not a permutation"
+                    "n {n}: not a permutation"
                 );
-                assert!(outcome.p_value > level, "len {len}, {what}: {outcome:?}");
+                assert!(outcome.p_value > level, "n {n}, {what}: {outcome:?}");
             }
         }
     }

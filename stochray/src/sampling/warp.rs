@@ -58,13 +58,18 @@ fn sanitize_exponent(exponent: f32) -> f32 {
 /// glossy perturbation; Phong 1975 / Lafortune & Willems 1994 sampling). Its
 /// density is [`phong_lobe_pdf`]. Exponent 0 gives the uniform hemisphere
 /// (density 1/(2π)), exponent 1 the cosine-weighted hemisphere, and large
-/// exponents concentrate about the axis (1e6: within ~0.1° for 99% of samples).
+/// exponents concentrate about the axis (1e6: within 0.17° for 99% of samples).
 ///
-/// cos θ is computed as exp(ln u.x / (e+1)) and 1 − cos θ with `exp_m1`, so sin θ
-/// keeps full relative precision for the tiny angles of huge exponents.
+/// u.x enters as 1 − u.x, uniform on (0, 1] for the [0, 1) inputs of
+/// [`crate::sampling::rng::unit_f32`]: the same distribution, but never ln 0, so
+/// no input throws a sharp lobe's sample onto the horizon (with e = 1e6 every
+/// sample is within 0.33° of the axis). cos θ is computed as exp(ln v / (e+1))
+/// and 1 − cos θ with `exp_m1`, so sin θ keeps full relative precision for the
+/// tiny angles of huge exponents.
 #[inline]
 pub fn sample_phong_lobe(u: Vec2, exponent: f32) -> Vec3 {
-    let log_cos = u.x.ln() / (sanitize_exponent(exponent) + 1.0); // ≤ 0; −∞ at u.x = 0
+    // ≤ 0; −∞ only for u.x = 1, which unit inputs never reach.
+    let log_cos = (1.0 - u.x).ln() / (sanitize_exponent(exponent) + 1.0);
     let cos_theta = log_cos.exp();
     let one_minus_cos = -log_cos.exp_m1();
     let sin_theta = (one_minus_cos * (1.0 + cos_theta)).max(0.0).sqrt();
@@ -285,18 +290,20 @@ mod tests {
             let u = random_u(i, 3);
             let d = sample_phong_lobe(u, 1e6);
             assert!(d.is_finite() && (d.length() - 1.0).abs() < 1e-5);
-            // 99.9% of the lobe lies within acos(0.001^(1/(1e6+1))) ≈ 0.21°.
-            assert!(d.z > 0.999_99, "{d:?}");
+            // cos θ ≥ (2⁻²⁴)^(1/(1e6+1)) = 1 − 1.66e-5 for every input.
+            assert!(d.z > 1.0 - 1.7e-5, "{d:?}");
             let d = sample_phong_lobe(u, f32::INFINITY);
             assert!(d.is_finite() && d.z > 0.999_99);
             let d = sample_phong_lobe(u, f32::NAN);
             assert!(d.is_finite() && d.z >= 0.0);
         }
-        // The corners of the unit square are fine too.
+        // The corners of the unit square are fine too, and so is u.x = 1,
+        // outside the [0, 1) contract (it gives the horizon, not NaN).
         for u in [
             Vec2::new(0.0, 0.0),
-            Vec2::new(0.0, 0.999),
-            Vec2::new(0.999_999_9, 0.5),
+            Vec2::new(0.0, ONE),
+            Vec2::new(ONE, 0.5),
+            Vec2::new(1.0, 1.0),
         ] {
             for e in [0.0, 1.0, 1e6] {
                 let d = sample_phong_lobe(u, e);
@@ -310,10 +317,10 @@ mod tests {
 
     #[test]
     fn huge_exponent_keeps_small_angles_accurate() {
-        // θ² ≈ 2 (1 − cos θ) = −2 ln(u)/(e+1) for small θ: check sin θ to 1%.
-        let (u, e) = (0.5f32, 1e6f32);
+        // θ² ≈ 2 (1 − cos θ) ≈ −2 ln(1 − u)/(e+1) for small θ: check sin θ to 1%.
+        let (u, e) = (0.75f32, 1e6f32);
         let d = sample_phong_lobe(Vec2::new(u, 0.0), e);
-        let expected_theta = (-2.0 * u.ln() / (e + 1.0)).sqrt();
+        let expected_theta = (-2.0 * (1.0 - u).ln() / (e + 1.0)).sqrt();
         let sin_theta = (d.x * d.x + d.y * d.y).sqrt();
         assert!(
             (sin_theta / expected_theta - 1.0).abs() < 0.01,
