@@ -1,1 +1,419 @@
-//! (in progress)
+//! Geometric primitives: where a ray meets them, and what the surface is like there.
+//!
+//! One file per primitive. Each knows three things:
+//! - `intersect`: the nearest `t` in `(t_min, t_max)` where a ray meets it. This is
+//!   the renderer's hot path: `f32`, no allocation, everything it needs precomputed.
+//! - `hit_geometry`: point, normals, texture coordinates and their derivatives at a
+//!   hit; computed once per ray that hits, so it may take its time.
+//! - `bounds`: the box the BVH in [`crate::accel`] sorts it by (`None`: unbounded).
+//!
+//! [`Shape`] dispatches over the primitives with a `match`, never a trait object.
+//! Normals and texture coordinates follow Rayshade 4.0 (`sphere.c`, `triangle.c`,
+//! `poly.c`, `plane.c`, `disc.c`, `box.c`); each file says where and why it differs.
+//!
+//! Rays' directions are unit length, so `t` is a distance.
+
+mod axis_box;
+mod disc;
+mod plane;
+mod polygon;
+mod sphere;
+mod triangle;
+
+use std::fmt;
+
+pub use axis_box::AxisBox;
+pub use disc::Disc;
+pub use plane::Plane;
+pub use polygon::Polygon;
+pub use sphere::Sphere;
+pub use triangle::Triangle;
+
+use crate::math::{Aabb, Ray, Vec2, Vec3};
+use crate::scene::description::ShapeDesc;
+
+/// A render-ready primitive.
+#[derive(Clone, Debug)]
+pub enum Shape {
+    Sphere(Sphere),
+    Triangle(Triangle),
+    Polygon(Polygon),
+    Plane(Plane),
+    Disc(Disc),
+    Box(AxisBox),
+}
+
+/// Where a ray meets a shape: the distance, and whatever the shape needs to
+/// finish the job in [`Shape::hit_geometry`] without intersecting again.
+///
+/// `param` is shape-specific: the barycentric coordinates `(b1, b2)` of vertices 1
+/// and 2 for a triangle; the face that was hit for a box (see [`AxisBox`]); unused
+/// (zero) otherwise.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShapeHit {
+    pub t: f32,
+    pub param: Vec2,
+}
+
+/// The surface at a hit point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HitGeometry {
+    pub point: Vec3,
+    /// Unit. Spheres and boxes: outward. Triangles, polygons, discs and planes:
+    /// the normal they were defined with (right-handed vertex order for triangles
+    /// and polygons; for Phong triangles, turned to agree with the first vertex
+    /// normal, as Rayshade does). Never flipped toward the ray.
+    pub geometric_normal: Vec3,
+    /// Unit. Interpolated vertex normals for Phong triangles, else the geometric normal.
+    pub shading_normal: Vec3,
+    /// Texture coordinates, as each primitive's documentation defines them.
+    pub uv: Vec2,
+    /// dP/du and dP/dv: true derivatives (not unit vectors), so texture footprints
+    /// can be measured with them; non-zero wherever the parameterisation allows.
+    pub dpdu: Vec3,
+    pub dpdv: Vec3,
+}
+
+/// Why a shape description cannot become a shape.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GeometryError {
+    NegativeRadius,
+    ZeroRadius,
+    /// Zero area, zero thickness, a zero normal, …; the text says which.
+    Degenerate(&'static str),
+    /// A coordinate is infinite or NaN (or so large that the shape's bounds are).
+    NonFinite,
+}
+
+impl fmt::Display for GeometryError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            GeometryError::NegativeRadius => f.write_str("negative radius"),
+            GeometryError::ZeroRadius => f.write_str("zero radius"),
+            GeometryError::Degenerate(what) => f.write_str(what),
+            GeometryError::NonFinite => f.write_str("coordinate is infinite or not a number"),
+        }
+    }
+}
+
+impl std::error::Error for GeometryError {}
+
+impl Shape {
+    /// Validates a description and precomputes what intersection needs.
+    pub fn from_desc(desc: &ShapeDesc) -> Result<Shape, GeometryError> {
+        Ok(match desc {
+            ShapeDesc::Sphere { center, radius } => Shape::Sphere(Sphere::new(*center, *radius)?),
+            ShapeDesc::Triangle {
+                vertices,
+                normals,
+                uvs,
+            } => Shape::Triangle(Triangle::new(*vertices, *normals, *uvs)?),
+            ShapeDesc::Polygon { vertices } => Shape::Polygon(Polygon::new(vertices)?),
+            ShapeDesc::Plane { point, normal } => Shape::Plane(Plane::new(*point, *normal)?),
+            ShapeDesc::Disc {
+                center,
+                normal,
+                radius,
+            } => Shape::Disc(Disc::new(*center, *normal, *radius)?),
+            ShapeDesc::Box { corner_a, corner_b } => {
+                Shape::Box(AxisBox::new(*corner_a, *corner_b)?)
+            }
+        })
+    }
+
+    /// The nearest hit with `t_min < t < t_max`, if any.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
+        match self {
+            Shape::Sphere(s) => s.intersect(ray, t_min, t_max),
+            Shape::Triangle(s) => s.intersect(ray, t_min, t_max),
+            Shape::Polygon(s) => s.intersect(ray, t_min, t_max),
+            Shape::Plane(s) => s.intersect(ray, t_min, t_max),
+            Shape::Disc(s) => s.intersect(ray, t_min, t_max),
+            Shape::Box(s) => s.intersect(ray, t_min, t_max),
+        }
+    }
+
+    /// The surface at a hit that [`Shape::intersect`] returned for the same ray.
+    pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
+        match self {
+            Shape::Sphere(s) => s.hit_geometry(ray, hit),
+            Shape::Triangle(s) => s.hit_geometry(ray, hit),
+            Shape::Polygon(s) => s.hit_geometry(ray, hit),
+            Shape::Plane(s) => s.hit_geometry(ray, hit),
+            Shape::Disc(s) => s.hit_geometry(ray, hit),
+            Shape::Box(s) => s.hit_geometry(ray, hit),
+        }
+    }
+
+    /// A box containing every point the shape can be hit at; `None` if unbounded.
+    pub fn bounds(&self) -> Option<Aabb> {
+        match self {
+            Shape::Sphere(s) => Some(s.bounds()),
+            Shape::Triangle(s) => Some(s.bounds()),
+            Shape::Polygon(s) => Some(s.bounds()),
+            Shape::Plane(_) => None,
+            Shape::Disc(s) => Some(s.bounds()),
+            Shape::Box(s) => Some(s.bounds()),
+        }
+    }
+}
+
+/// Rejects NaN and infinite coordinates.
+fn check_finite(v: Vec3) -> Result<(), GeometryError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(GeometryError::NonFinite)
+    }
+}
+
+fn check_radius(radius: f32) -> Result<(), GeometryError> {
+    if radius.is_nan() || radius.is_infinite() {
+        Err(GeometryError::NonFinite)
+    } else if radius < 0.0 {
+        Err(GeometryError::NegativeRadius)
+    } else if radius == 0.0 {
+        Err(GeometryError::ZeroRadius)
+    } else {
+        Ok(())
+    }
+}
+
+/// Bounds must be finite for the BVH's surface areas to mean anything.
+fn check_bounds(b: Aabb) -> Result<Aabb, GeometryError> {
+    if b.min.is_finite() && b.max.is_finite() {
+        Ok(b)
+    } else {
+        Err(GeometryError::NonFinite)
+    }
+}
+
+/// Grows a box computed with rounding (centre ± radius) by a few ulps, so that it
+/// surely contains every point the shape's own intersection test can report.
+fn pad_bounds(b: Aabb) -> Aabb {
+    let scale = b.min.abs().max(b.max.abs()).max_component();
+    let pad = Vec3::splat(scale * 4.0 * f32::EPSILON);
+    Aabb {
+        min: b.min - pad,
+        max: b.max + pad,
+    }
+}
+
+/// The offset `d` of the plane `n·p = d` through `point`, in double precision so that
+/// a plane far from its defining point (a huge ground triangle's vertex at 1e4) is
+/// still accurate where rays actually meet it.
+fn plane_offset(normal: Vec3, point: Vec3) -> f32 {
+    (normal.x as f64 * point.x as f64
+        + normal.y as f64 * point.y as f64
+        + normal.z as f64 * point.z as f64) as f32
+}
+
+/// Moves a point computed as `origin + t * dir` onto the plane `n·p = d` (unit `n`):
+/// removes the rounding error of `t` along the normal, which is what self-shadowing
+/// offsets care about.
+#[inline]
+fn project_onto_plane(p: Vec3, normal: Vec3, d: f32) -> Vec3 {
+    p - normal * (normal.dot(p) - d)
+}
+
+/// Rayshade's `VecCoordSys`: two unit axes `u`, `v` with `u × v = n` (unit `n`),
+/// `u` horizontal (perpendicular to z) when it can be. Planes and discs measure
+/// their texture coordinates along these.
+fn rayshade_coord_sys(n: Vec3) -> (Vec3, Vec3) {
+    let u = Vec3::new(-n.y, n.x, 0.0)
+        .try_normalize()
+        .or_else(|| Vec3::new(n.z, 0.0, -n.x).try_normalize())
+        .unwrap_or(Vec3::X);
+    let v = n.cross(u).normalize();
+    (u, v)
+}
+
+/// `atan2(y, x) / 2π` in `[0, 1)`: the fraction of a turn from the +x axis toward +y.
+fn turn_fraction(y: f32, x: f32) -> f32 {
+    let u = y.atan2(x) * (0.5 / std::f32::consts::PI);
+    // `+ 0.0` turns -0.0 into 0.0.
+    if u < 0.0 {
+        u + 1.0
+    } else {
+        u + 0.0
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod test_util {
+    use super::*;
+
+    pub fn ray(origin: [f32; 3], dir: [f32; 3]) -> Ray {
+        Ray::new(
+            Vec3::new(origin[0], origin[1], origin[2]),
+            Vec3::new(dir[0], dir[1], dir[2]).normalize(),
+        )
+    }
+
+    pub fn v(x: f32, y: f32, z: f32) -> Vec3 {
+        Vec3::new(x, y, z)
+    }
+
+    pub fn assert_close(a: f32, b: f32, tol: f32) {
+        assert!((a - b).abs() <= tol, "{a} vs {b} (tolerance {tol})");
+    }
+
+    pub fn assert_vec_close(a: Vec3, b: Vec3, tol: f32) {
+        assert!((a - b).length() <= tol, "{a:?} vs {b:?} (tolerance {tol})");
+    }
+
+    /// dP/du and dP/dv checked against finite differences of `point_at(u, v)`.
+    pub fn assert_derivatives(
+        geometry: &HitGeometry,
+        point_at: impl Fn(f32, f32) -> Vec3,
+        tol: f32,
+    ) {
+        let h = 1e-3;
+        let (u, v) = (geometry.uv.x, geometry.uv.y);
+        let du = (point_at(u + h, v) - point_at(u - h, v)) / (2.0 * h);
+        let dv = (point_at(u, v + h) - point_at(u, v - h)) / (2.0 * h);
+        assert_vec_close(geometry.dpdu, du, tol);
+        assert_vec_close(geometry.dpdv, dv, tol);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::test_util::*;
+    use super::*;
+
+    #[test]
+    fn from_desc_builds_each_kind_and_dispatches() {
+        let descs = [
+            ShapeDesc::Sphere {
+                center: v(0.0, 0.0, 0.0),
+                radius: 1.0,
+            },
+            ShapeDesc::Triangle {
+                vertices: [v(-1.0, -1.0, 0.0), v(1.0, -1.0, 0.0), v(0.0, 1.0, 0.0)],
+                normals: None,
+                uvs: None,
+            },
+            ShapeDesc::Polygon {
+                vertices: vec![
+                    v(-1.0, -1.0, 0.0),
+                    v(1.0, -1.0, 0.0),
+                    v(1.0, 1.0, 0.0),
+                    v(-1.0, 1.0, 0.0),
+                ],
+            },
+            ShapeDesc::Plane {
+                point: v(0.0, 0.0, 0.0),
+                normal: v(0.0, 0.0, 2.0),
+            },
+            ShapeDesc::Disc {
+                center: v(0.0, 0.0, 0.0),
+                normal: v(0.0, 0.0, 1.0),
+                radius: 1.0,
+            },
+            ShapeDesc::Box {
+                corner_a: v(-1.0, -1.0, -1.0),
+                corner_b: v(1.0, 1.0, 0.0),
+            },
+        ];
+        // Every shape above has a surface at z = 0 over the origin, facing +z.
+        let down = ray([0.1, 0.2, 5.0], [0.0, 0.0, -1.0]);
+        for desc in &descs {
+            let shape = Shape::from_desc(desc).unwrap();
+            let hit = shape.intersect(&down, 0.0, f32::INFINITY).unwrap();
+            let expected_t = if matches!(desc, ShapeDesc::Sphere { .. }) {
+                5.0 - (1.0f32 - 0.05).sqrt()
+            } else {
+                5.0
+            };
+            assert_close(hit.t, expected_t, 1e-5);
+            let g = shape.hit_geometry(&down, &hit);
+            assert!(g.geometric_normal.z > 0.0, "{desc:?}");
+            assert_close(g.geometric_normal.length(), 1.0, 1e-5);
+            assert_eq!(shape.bounds().is_none(), matches!(shape, Shape::Plane(_)));
+        }
+    }
+
+    #[test]
+    fn degenerate_descriptions_are_rejected() {
+        let cases = [
+            (
+                ShapeDesc::Sphere {
+                    center: Vec3::ZERO,
+                    radius: -1.0,
+                },
+                GeometryError::NegativeRadius,
+            ),
+            (
+                ShapeDesc::Disc {
+                    center: Vec3::ZERO,
+                    normal: Vec3::Z,
+                    radius: 0.0,
+                },
+                GeometryError::ZeroRadius,
+            ),
+            (
+                ShapeDesc::Sphere {
+                    center: v(f32::NAN, 0.0, 0.0),
+                    radius: 1.0,
+                },
+                GeometryError::NonFinite,
+            ),
+        ];
+        for (desc, err) in cases {
+            assert_eq!(Shape::from_desc(&desc).unwrap_err(), err);
+        }
+        let flat_triangle = ShapeDesc::Triangle {
+            vertices: [v(0.0, 0.0, 0.0), v(1.0, 1.0, 1.0), v(2.0, 2.0, 2.0)],
+            normals: None,
+            uvs: None,
+        };
+        assert!(matches!(
+            Shape::from_desc(&flat_triangle),
+            Err(GeometryError::Degenerate(_))
+        ));
+    }
+
+    #[test]
+    fn error_messages_are_short_phrases() {
+        assert_eq!(GeometryError::NegativeRadius.to_string(), "negative radius");
+        assert_eq!(GeometryError::ZeroRadius.to_string(), "zero radius");
+        assert_eq!(
+            GeometryError::Degenerate("zero-area triangle").to_string(),
+            "zero-area triangle"
+        );
+    }
+
+    #[test]
+    fn coord_sys_is_right_handed_and_matches_rayshade_for_z() {
+        let (u, v) = rayshade_coord_sys(Vec3::Z);
+        assert_vec_close(u, Vec3::X, 1e-6);
+        assert_vec_close(v, Vec3::Y, 1e-6);
+        for n in [
+            Vec3::new(1.0, 2.0, 3.0).normalize(),
+            -Vec3::Z,
+            Vec3::X,
+            Vec3::new(0.0, -1.0, 0.0),
+        ] {
+            let (u, v) = rayshade_coord_sys(n);
+            assert_vec_close(u.cross(v), n, 1e-5);
+            assert_close(u.dot(n), 0.0, 1e-6);
+        }
+    }
+
+    #[test]
+    fn turn_fraction_covers_unit_interval() {
+        assert_eq!(turn_fraction(0.0, 1.0), 0.0);
+        assert_eq!(turn_fraction(-0.0, 1.0).to_bits(), 0.0f32.to_bits());
+        assert_close(turn_fraction(1.0, 0.0), 0.25, 1e-6);
+        assert_close(turn_fraction(0.0, -1.0), 0.5, 1e-6);
+        assert_close(turn_fraction(-1.0, 0.0), 0.75, 1e-6);
+    }
+
+    #[test]
+    fn shape_is_compact() {
+        // The BVH streams shapes through the cache; keep the enum to one line.
+        assert!(std::mem::size_of::<Shape>() <= 64, "{}", std::mem::size_of::<Shape>());
+    }
+}

@@ -1,0 +1,265 @@
+//! Axis-aligned boxes between two corners (Rayshade's `box`): a closed solid, so a
+//! ray from inside meets the face where it leaves.
+//!
+//! `ShapeHit::param.x` is the face that was hit: `2 × axis + 1` for the face at the
+//! box's maximum along that axis (normal `+axis`), `2 × axis` for the minimum face.
+//!
+//! Rayshade gives boxes no texture coordinates. Here each face maps its own unit
+//! square: on a face across axis `a`, `u` runs along axis `(a + 1) mod 3` and `v`
+//! along `(a + 2) mod 3`, both from 0 at the box's minimum to 1 at its maximum (for
+//! the ±x faces u follows y and v follows z; ±y: z and x; ±z: x and y).
+//! dP/du and dP/dv are those axes scaled by the box's size along them.
+
+use super::{check_finite, GeometryError, HitGeometry, ShapeHit};
+use crate::math::{Aabb, Ray, Vec2, Vec3};
+
+#[derive(Clone, Debug)]
+pub struct AxisBox {
+    min: Vec3,
+    max: Vec3,
+}
+
+fn axis_unit(axis: usize) -> Vec3 {
+    match axis {
+        0 => Vec3::X,
+        1 => Vec3::Y,
+        _ => Vec3::Z,
+    }
+}
+
+fn with_component(mut v: Vec3, axis: usize, value: f32) -> Vec3 {
+    match axis {
+        0 => v.x = value,
+        1 => v.y = value,
+        _ => v.z = value,
+    }
+    v
+}
+
+impl AxisBox {
+    pub fn new(corner_a: Vec3, corner_b: Vec3) -> Result<AxisBox, GeometryError> {
+        check_finite(corner_a)?;
+        check_finite(corner_b)?;
+        let b = AxisBox {
+            min: corner_a.min(corner_b),
+            max: corner_a.max(corner_b),
+        };
+        let size = b.max - b.min;
+        if !size.is_finite() {
+            return Err(GeometryError::NonFinite);
+        }
+        if size.min_component() <= 0.0 {
+            return Err(GeometryError::Degenerate("box has zero thickness"));
+        }
+        Ok(b)
+    }
+
+    /// Slab test that remembers which face each of entry and exit went through.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
+        let mut entry = f32::NEG_INFINITY;
+        let mut entry_face = 0;
+        let mut exit = f32::INFINITY;
+        let mut exit_face = 0;
+        for axis in 0..3 {
+            let (o, d) = (ray.origin[axis], ray.dir[axis]);
+            let (lo, hi) = (self.min[axis], self.max[axis]);
+            if d == 0.0 {
+                // Parallel to this slab: inside it for ever or never.
+                if o < lo || o > hi {
+                    return None;
+                }
+                continue;
+            }
+            let inv = 1.0 / d;
+            let (t_lo, t_hi) = ((lo - o) * inv, (hi - o) * inv);
+            let (near, near_face, far, far_face) = if d > 0.0 {
+                (t_lo, 2 * axis, t_hi, 2 * axis + 1)
+            } else {
+                (t_hi, 2 * axis + 1, t_lo, 2 * axis)
+            };
+            if near > entry {
+                entry = near;
+                entry_face = near_face;
+            }
+            if far < exit {
+                exit = far;
+                exit_face = far_face;
+            }
+        }
+        if entry > exit {
+            return None;
+        }
+        let (t, face) = if entry > t_min {
+            (entry, entry_face)
+        } else if exit > t_min {
+            (exit, exit_face)
+        } else {
+            return None;
+        };
+        (t < t_max).then_some(ShapeHit {
+            t,
+            param: Vec2::new(face as f32, 0.0),
+        })
+    }
+
+    pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
+        let face = (hit.param.x as usize).min(5);
+        let axis = face / 2;
+        let on_max = face % 2 == 1;
+        let face_value = if on_max {
+            self.max[axis]
+        } else {
+            self.min[axis]
+        };
+        // Put the point exactly on its face, inside the face's rectangle.
+        let point = with_component(ray.at(hit.t), axis, face_value)
+            .max(self.min)
+            .min(self.max);
+        let normal = if on_max {
+            axis_unit(axis)
+        } else {
+            -axis_unit(axis)
+        };
+        let (u_axis, v_axis) = ((axis + 1) % 3, (axis + 2) % 3);
+        let size = self.max - self.min;
+        let uv = Vec2::new(
+            (point[u_axis] - self.min[u_axis]) / size[u_axis],
+            (point[v_axis] - self.min[v_axis]) / size[v_axis],
+        );
+        HitGeometry {
+            point,
+            geometric_normal: normal,
+            shading_normal: normal,
+            uv,
+            dpdu: axis_unit(u_axis) * size[u_axis],
+            dpdv: axis_unit(v_axis) * size[v_axis],
+        }
+    }
+
+    pub fn bounds(&self) -> Aabb {
+        Aabb {
+            min: self.min,
+            max: self.max,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_util::*;
+    use super::*;
+
+    fn cube() -> AxisBox {
+        AxisBox::new(v(1.0, 1.0, 1.0), v(-1.0, -1.0, -1.0)).unwrap()
+    }
+
+    fn geometry(b: &AxisBox, r: &Ray, t_min: f32) -> (ShapeHit, HitGeometry) {
+        let hit = b.intersect(r, t_min, f32::INFINITY).unwrap();
+        (hit, b.hit_geometry(r, &hit))
+    }
+
+    #[test]
+    fn hit_each_face_with_outward_normal() {
+        let b = cube();
+        for axis in 0..3 {
+            for sign in [1.0f32, -1.0] {
+                let n = axis_unit(axis) * sign;
+                let origin = with_component(v(0.1, 0.2, 0.3), axis, 5.0 * sign);
+                let r = Ray::new(origin, -n);
+                let (hit, g) = geometry(&b, &r, 0.0);
+                assert_close(hit.t, 4.0, 1e-6);
+                assert_vec_close(g.geometric_normal, n, 0.0);
+                assert_close(g.point[axis], sign, 0.0);
+            }
+        }
+    }
+
+    #[test]
+    fn oblique_hit_at_analytic_distance() {
+        let b = AxisBox::new(v(0.0, 0.0, 0.0), v(2.0, 3.0, 4.0)).unwrap();
+        // From (-1, 1, 1) along (1, 1, 0)/√2: enters x = 0 at t = √2.
+        let r = ray([-1.0, 1.0, 1.0], [1.0, 1.0, 0.0]);
+        let (hit, g) = geometry(&b, &r, 0.0);
+        assert_close(hit.t, 2.0f32.sqrt(), 1e-6);
+        assert_vec_close(g.geometric_normal, -Vec3::X, 0.0);
+    }
+
+    #[test]
+    fn misses_beside_behind_and_beyond_t_max() {
+        let b = cube();
+        let beside = ray([1.5, 0.0, 5.0], [0.0, 0.0, -1.0]);
+        assert!(b.intersect(&beside, 0.0, f32::INFINITY).is_none());
+        let behind = ray([0.0, 0.0, 5.0], [0.0, 0.0, 1.0]);
+        assert!(b.intersect(&behind, 0.0, f32::INFINITY).is_none());
+        let toward = ray([0.0, 0.0, 5.0], [0.0, 0.0, -1.0]);
+        assert!(b.intersect(&toward, 0.0, 4.0).is_none());
+        assert!(b.intersect(&toward, 0.0, 4.01).is_some());
+        // Diagonal that passes by a corner.
+        let by_corner = ray([3.0, 0.0, 0.0], [-1.0, 1.0, 0.0]);
+        assert!(b.intersect(&by_corner, 0.0, f32::INFINITY).is_none());
+    }
+
+    #[test]
+    fn from_inside_meets_the_exit_face() {
+        let b = cube();
+        let r = ray([0.5, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        let (hit, g) = geometry(&b, &r, 1e-4);
+        assert_close(hit.t, 1.0, 1e-6);
+        assert_vec_close(g.geometric_normal, Vec3::Y, 0.0);
+        // Starting on a face and going in: the far face.
+        let r = ray([-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]);
+        let (hit, g) = geometry(&b, &r, 1e-4);
+        assert_close(hit.t, 2.0, 1e-6);
+        assert_vec_close(g.geometric_normal, Vec3::X, 0.0);
+    }
+
+    #[test]
+    fn ray_sliding_along_a_face_counts_as_inside_that_slab() {
+        // dir.x = 0 with the origin on the x = 1 face: the slab is inclusive.
+        let b = cube();
+        let r = ray([1.0, -5.0, 0.0], [0.0, 1.0, 0.0]);
+        let (hit, g) = geometry(&b, &r, 0.0);
+        assert_close(hit.t, 4.0, 1e-6);
+        assert_vec_close(g.geometric_normal, -Vec3::Y, 0.0);
+    }
+
+    #[test]
+    fn face_uv_and_derivatives() {
+        let b = AxisBox::new(v(0.0, 0.0, 0.0), v(2.0, 4.0, 8.0)).unwrap();
+        // +x face at (2, 1, 6): u along y = 1/4, v along z = 6/8.
+        let r = ray([5.0, 1.0, 6.0], [-1.0, 0.0, 0.0]);
+        let (_, g) = geometry(&b, &r, 0.0);
+        assert_close(g.uv.x, 0.25, 1e-6);
+        assert_close(g.uv.y, 0.75, 1e-6);
+        assert_vec_close(g.dpdu, v(0.0, 4.0, 0.0), 0.0);
+        assert_vec_close(g.dpdv, v(0.0, 0.0, 8.0), 0.0);
+        // -y face at (1, 0, 2): u along z = 1/4, v along x = 1/2.
+        let r = ray([1.0, -3.0, 2.0], [0.0, 1.0, 0.0]);
+        let (_, g) = geometry(&b, &r, 0.0);
+        assert_close(g.uv.x, 0.25, 1e-6);
+        assert_close(g.uv.y, 0.5, 1e-6);
+        assert_vec_close(g.geometric_normal, -Vec3::Y, 0.0);
+        // +z face at (0.5, 3, 8): u along x, v along y.
+        let r = ray([0.5, 3.0, 10.0], [0.0, 0.0, -1.0]);
+        let (_, g) = geometry(&b, &r, 0.0);
+        assert_close(g.uv.x, 0.25, 1e-6);
+        assert_close(g.uv.y, 0.75, 1e-6);
+    }
+
+    #[test]
+    fn degenerate_boxes_are_rejected() {
+        assert_eq!(
+            AxisBox::new(v(0.0, 0.0, 0.0), v(1.0, 0.0, 1.0)).unwrap_err(),
+            GeometryError::Degenerate("box has zero thickness")
+        );
+        assert_eq!(
+            AxisBox::new(v(0.0, 0.0, 0.0), v(1.0, f32::NAN, 1.0)).unwrap_err(),
+            GeometryError::NonFinite
+        );
+        assert_eq!(
+            AxisBox::new(v(-3e38, 0.0, 0.0), v(3e38, 1.0, 1.0)).unwrap_err(),
+            GeometryError::NonFinite
+        );
+    }
+}

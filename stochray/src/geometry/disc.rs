@@ -1,0 +1,218 @@
+//! Discs: the points of a plane within a radius of a centre; hit from both sides,
+//! the rim included.
+//!
+//! Texture coordinates follow Rayshade's `DiscUV`: `v` is the distance from the
+//! centre over the radius (0 at the centre, 1 on the rim) and `u` the angle about
+//! the normal as a fraction of a turn in `[0, 1)`. Rayshade measures that angle from
+//! the world x axis toward y and, by an oversight, from the world origin rather than
+//! the centre; we measure from the centre, in the frame of Rayshade's `VecCoordSys`
+//! for the normal turned to point up (z ≥ 0). For a disc facing ±z that frame is
+//! x, y, so a disc centred at the origin maps exactly as in Rayshade.
+
+use std::f32::consts::PI;
+
+use super::{check_bounds, check_finite, check_radius, pad_bounds, plane_offset};
+use super::{project_onto_plane, rayshade_coord_sys, turn_fraction};
+use super::{GeometryError, HitGeometry, ShapeHit};
+use crate::math::{Aabb, Ray, Vec2, Vec3};
+
+#[derive(Clone, Debug)]
+pub struct Disc {
+    center: Vec3,
+    /// Unit normal of the disc's plane `normal·p = plane_d`.
+    normal: Vec3,
+    plane_d: f32,
+    radius: f32,
+    radius_sq: f32,
+}
+
+impl Disc {
+    pub fn new(center: Vec3, normal: Vec3, radius: f32) -> Result<Disc, GeometryError> {
+        check_finite(center)?;
+        check_finite(normal)?;
+        check_radius(radius)?;
+        let normal = normal
+            .try_normalize()
+            .ok_or(GeometryError::Degenerate("zero disc normal"))?;
+        let radius_sq = radius * radius;
+        if !radius_sq.is_finite() || radius_sq == 0.0 {
+            return Err(GeometryError::NonFinite);
+        }
+        let disc = Disc {
+            center,
+            normal,
+            plane_d: plane_offset(normal, center),
+            radius,
+            radius_sq,
+        };
+        check_bounds(disc.bounds())?;
+        Ok(disc)
+    }
+
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
+        let t = (self.plane_d - self.normal.dot(ray.origin)) / self.normal.dot(ray.dir);
+        // Rejects NaN and ±∞ from rays parallel to the disc.
+        if !(t > t_min && t < t_max) {
+            return None;
+        }
+        let from_center = ray.at(t) - self.center;
+        (from_center.length_squared() <= self.radius_sq).then_some(ShapeHit {
+            t,
+            param: Vec2::default(),
+        })
+    }
+
+    pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
+        let point = project_onto_plane(ray.at(hit.t), self.normal, self.plane_d);
+        let up = if self.normal.z < 0.0 {
+            -self.normal
+        } else {
+            self.normal
+        };
+        let (x_axis, y_axis) = rayshade_coord_sys(up);
+        let from_center = point - self.center;
+        let (x, y) = (from_center.dot(x_axis), from_center.dot(y_axis));
+        let distance = (x * x + y * y).sqrt();
+        let (uv, radial) = if distance > 0.0 {
+            let uv = Vec2::new(turn_fraction(y, x), distance / self.radius);
+            (uv, (x_axis * x + y_axis * y) / distance)
+        } else {
+            (Vec2::new(0.0, 0.0), x_axis)
+        };
+        // P(u, v) = c + v r (cos 2πu x̂ + sin 2πu ŷ). At the centre dP/du vanishes;
+        // a floor on the distance keeps its direction.
+        let dpdv = radial * self.radius;
+        let dpdu = up.cross(radial) * (2.0 * PI * distance.max(1e-6 * self.radius));
+        HitGeometry {
+            point,
+            geometric_normal: self.normal,
+            shading_normal: self.normal,
+            uv,
+            dpdu,
+            dpdv,
+        }
+    }
+
+    pub fn bounds(&self) -> Aabb {
+        // The disc's extent along axis i is r √(1 - n_i²).
+        let n = self.normal;
+        let extent = Vec3::new(
+            (1.0 - n.x * n.x).max(0.0).sqrt(),
+            (1.0 - n.y * n.y).max(0.0).sqrt(),
+            (1.0 - n.z * n.z).max(0.0).sqrt(),
+        ) * self.radius;
+        pad_bounds(Aabb::new(self.center - extent, self.center + extent))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_util::*;
+    use super::*;
+
+    fn down_at(x: f32, y: f32) -> Ray {
+        ray([x, y, 5.0], [0.0, 0.0, -1.0])
+    }
+
+    #[test]
+    fn hit_inside_rim_included_miss_outside() {
+        let d = Disc::new(v(0.0, 0.0, 1.0), Vec3::Z, 2.0).unwrap();
+        assert_close(
+            d.intersect(&down_at(0.5, 0.5), 0.0, f32::INFINITY).unwrap().t,
+            4.0,
+            1e-6,
+        );
+        assert!(d.intersect(&down_at(2.0, 0.0), 0.0, f32::INFINITY).is_some());
+        assert!(d.intersect(&down_at(1.5, 1.5), 0.0, f32::INFINITY).is_none());
+        let behind = ray([0.0, 0.0, 5.0], [0.0, 0.0, 1.0]);
+        assert!(d.intersect(&behind, 0.0, f32::INFINITY).is_none());
+        let edge_on = ray([-5.0, 0.0, 1.0], [1.0, 0.0, 0.0]);
+        assert!(d.intersect(&edge_on, 0.0, f32::INFINITY).is_none());
+        assert!(d.intersect(&down_at(0.0, 0.0), 0.0, 4.0).is_none());
+    }
+
+    #[test]
+    fn tilted_disc_hit_at_analytic_distance() {
+        let n = v(0.0, 1.0, 1.0).normalize();
+        let d = Disc::new(v(0.0, 0.0, 0.0), n, 1.0).unwrap();
+        // Plane y + z = 0; the ray down from (0.5, 0.25, 5) meets it at z = -0.25.
+        let hit = d.intersect(&down_at(0.5, 0.25), 0.0, f32::INFINITY).unwrap();
+        assert_close(hit.t, 5.25, 1e-6);
+        let g = d.hit_geometry(&down_at(0.5, 0.25), &hit);
+        assert_vec_close(g.geometric_normal, n, 1e-6);
+        assert_vec_close(g.point, v(0.5, 0.25, -0.25), 1e-6);
+    }
+
+    #[test]
+    fn uv_matches_rayshade_for_a_disc_at_the_origin() {
+        for normal in [Vec3::Z, -Vec3::Z] {
+            let d = Disc::new(Vec3::ZERO, normal, 2.0).unwrap();
+            // (x, y) → (u, v): angle from +x toward +y, radius over 2.
+            for (x, y, u, vv) in [
+                (1.0, 0.0, 0.0, 0.5),
+                (0.0, 1.0, 0.25, 0.5),
+                (-2.0, 0.0, 0.5, 1.0),
+                (0.0, -0.5, 0.75, 0.25),
+            ] {
+                let r = down_at(x, y);
+                let g = d.hit_geometry(&r, &d.intersect(&r, 0.0, f32::INFINITY).unwrap());
+                assert_close(g.uv.x, u, 1e-5);
+                assert_close(g.uv.y, vv, 1e-5);
+                assert_vec_close(g.geometric_normal, normal, 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn uv_is_measured_from_the_centre_and_derivatives_are_true() {
+        let c = v(3.0, -1.0, 2.0);
+        let d = Disc::new(c, Vec3::Z, 2.0).unwrap();
+        let r = down_at(3.0, 0.0);
+        let g = d.hit_geometry(&r, &d.intersect(&r, 0.0, f32::INFINITY).unwrap());
+        assert_close(g.uv.x, 0.25, 1e-5);
+        assert_close(g.uv.y, 0.5, 1e-5);
+        let p_at = |u: f32, vv: f32| {
+            let a = 2.0 * PI * u;
+            c + v(a.cos(), a.sin(), 0.0) * (2.0 * vv)
+        };
+        assert_derivatives(&g, p_at, 1e-3);
+        // At the centre uv is (0, 0) and the derivatives still point somewhere.
+        let r = down_at(3.0, -1.0);
+        let g = d.hit_geometry(&r, &d.intersect(&r, 0.0, f32::INFINITY).unwrap());
+        assert_eq!(g.uv, Vec2::new(0.0, 0.0));
+        assert!(g.dpdu.length() > 0.0 && g.dpdv.length() > 0.0);
+    }
+
+    #[test]
+    fn bounds_are_tight_and_contain_the_rim() {
+        let d = Disc::new(v(1.0, 2.0, 3.0), Vec3::Z, 2.0).unwrap();
+        let b = d.bounds();
+        assert!(b.min.x <= -1.0 && b.max.x >= 3.0 && b.min.y <= 0.0 && b.max.y >= 4.0);
+        assert!(b.max.z - b.min.z < 1e-5);
+        let tilted = Disc::new(Vec3::ZERO, v(1.0, 0.0, 1.0), 1.0).unwrap();
+        let b = tilted.bounds();
+        assert_close(b.max.x, 0.5f32.sqrt(), 1e-5);
+        assert_close(b.max.y, 1.0, 1e-5);
+    }
+
+    #[test]
+    fn degenerate_discs_are_rejected() {
+        assert_eq!(
+            Disc::new(Vec3::ZERO, Vec3::Z, -1.0).unwrap_err(),
+            GeometryError::NegativeRadius
+        );
+        assert_eq!(
+            Disc::new(Vec3::ZERO, Vec3::Z, 0.0).unwrap_err(),
+            GeometryError::ZeroRadius
+        );
+        assert_eq!(
+            Disc::new(Vec3::ZERO, Vec3::ZERO, 1.0).unwrap_err(),
+            GeometryError::Degenerate("zero disc normal")
+        );
+        assert_eq!(
+            Disc::new(Vec3::ZERO, v(0.0, f32::NAN, 1.0), 1.0).unwrap_err(),
+            GeometryError::NonFinite
+        );
+    }
+}

@@ -1,0 +1,355 @@
+//! Planar polygons of three or more vertices, convex or concave.
+//!
+//! The plane comes from Newell's method (the normal is right-handed with the vertex
+//! order, as in Rayshade's `PolygonCreate`), which also gives a sensible best-fit
+//! plane when the vertices are not quite coplanar. Containment is decided in the
+//! projection that drops the normal's dominant axis, by a signed crossing test
+//! that computes the winding number (Sunday, "Inclusion of a point in a polygon",
+//! 2001): a point is inside when the winding number is non-zero, Rayshade's rule,
+//! so the middle of a self-intersecting star is inside. Boundary points follow the
+//! crossing test's half-open rule: two polygons sharing an edge do not both claim it.
+//!
+//! Texture coordinates as Rayshade's `PolygonUV`: `u = x`, `v = y` of the hit point.
+//! dP/du and dP/dv are the true derivatives of that mapping restricted to the plane,
+//! `(1, 0, -n.x/n.z)` and `(0, 1, -n.y/n.z)` (Rayshade's unit x and y are not
+//! tangent to a tilted polygon). For a polygon nearly parallel to z, `n.z` is
+//! clamped away from 0 so they stay finite.
+
+use std::sync::Arc;
+
+use super::{check_finite, project_onto_plane, GeometryError, HitGeometry, ShapeHit};
+use crate::math::{Aabb, Ray, Vec2, Vec3};
+
+#[derive(Clone, Debug)]
+pub struct Polygon {
+    /// Unit normal of the plane `normal·p = plane_d`.
+    normal: Vec3,
+    plane_d: f32,
+    /// The axis dropped by the projection (the normal's largest component).
+    dropped_axis: usize,
+    data: Arc<PolygonData>,
+}
+
+#[derive(Debug)]
+struct PolygonData {
+    vertices: Box<[Vec3]>,
+    /// The vertices with `dropped_axis` removed, as (axis + 1, axis + 2) mod 3.
+    projected: Box<[Vec2]>,
+    bounds: Aabb,
+}
+
+#[inline]
+fn project(p: Vec3, dropped_axis: usize) -> Vec2 {
+    match dropped_axis {
+        0 => Vec2::new(p.y, p.z),
+        1 => Vec2::new(p.z, p.x),
+        _ => Vec2::new(p.x, p.y),
+    }
+}
+
+/// Positive when `p` is left of the directed line `a → b`.
+#[inline]
+fn side(a: Vec2, b: Vec2, p: Vec2) -> f32 {
+    (b.x - a.x) * (p.y - a.y) - (p.x - a.x) * (b.y - a.y)
+}
+
+impl Polygon {
+    pub fn new(vertices: &[Vec3]) -> Result<Polygon, GeometryError> {
+        if vertices.len() < 3 {
+            return Err(GeometryError::Degenerate(
+                "polygon needs at least three vertices",
+            ));
+        }
+        for &v in vertices {
+            check_finite(v)?;
+        }
+        // Newell's normal, in double precision and relative to the first vertex
+        // (the formula is translation-invariant; this keeps the products small).
+        let origin = vertices[0];
+        let rel = |v: Vec3| {
+            let d = v - origin;
+            [d.x as f64, d.y as f64, d.z as f64]
+        };
+        let mut n = [0.0f64; 3];
+        let mut extent_sq = 0.0f64;
+        let mut prev = rel(vertices[vertices.len() - 1]);
+        for &v in vertices {
+            let cur = rel(v);
+            n[0] += (prev[1] - cur[1]) * (prev[2] + cur[2]);
+            n[1] += (prev[2] - cur[2]) * (prev[0] + cur[0]);
+            n[2] += (prev[0] - cur[0]) * (prev[1] + cur[1]);
+            extent_sq = extent_sq.max(cur[0] * cur[0] + cur[1] * cur[1] + cur[2] * cur[2]);
+            prev = cur;
+        }
+        let n_len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        if !(n_len > 1e-9 * extent_sq) {
+            return Err(GeometryError::Degenerate("collinear polygon"));
+        }
+        let n = n.map(|c| c / n_len);
+        let normal = Vec3::new(n[0] as f32, n[1] as f32, n[2] as f32);
+        // The plane through the vertices' mean height along the normal.
+        let heights: Vec<f64> = vertices
+            .iter()
+            .map(|v| n[0] * v.x as f64 + n[1] * v.y as f64 + n[2] * v.z as f64)
+            .collect();
+        let plane_d = heights.iter().sum::<f64>() / heights.len() as f64;
+        let deviation = heights
+            .iter()
+            .map(|h| (h - plane_d).abs())
+            .fold(0.0f64, f64::max) as f32;
+
+        let abs = normal.abs();
+        let dropped_axis = abs.max_axis();
+        let vertex_box = vertices
+            .iter()
+            .fold(Aabb::EMPTY, |b, &v| b.grow(v));
+        // Hits lie on the fitted plane, which leaves the vertices' box by at most
+        // the deviation of a non-planar polygon.
+        let pad = Vec3::splat(deviation * 1.01);
+        let bounds = Aabb {
+            min: vertex_box.min - pad,
+            max: vertex_box.max + pad,
+        };
+        if !(bounds.min.is_finite() && bounds.max.is_finite()) {
+            return Err(GeometryError::NonFinite);
+        }
+        Ok(Polygon {
+            normal,
+            plane_d: plane_d as f32,
+            dropped_axis,
+            data: Arc::new(PolygonData {
+                vertices: vertices.into(),
+                projected: vertices.iter().map(|&v| project(v, dropped_axis)).collect(),
+                bounds,
+            }),
+        })
+    }
+
+    pub fn vertices(&self) -> &[Vec3] {
+        &self.data.vertices
+    }
+
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
+        let t = (self.plane_d - self.normal.dot(ray.origin)) / self.normal.dot(ray.dir);
+        // Rejects NaN and ±∞ from rays parallel to the polygon.
+        if !(t > t_min && t < t_max) {
+            return None;
+        }
+        let p = project(ray.at(t), self.dropped_axis);
+        let points = &self.data.projected;
+        let mut winding = 0i32;
+        let mut prev = points[points.len() - 1];
+        for &cur in points.iter() {
+            if prev.y <= p.y {
+                if cur.y > p.y && side(prev, cur, p) > 0.0 {
+                    winding += 1; // upward crossing, point to the left
+                }
+            } else if cur.y <= p.y && side(prev, cur, p) < 0.0 {
+                winding -= 1; // downward crossing, point to the right
+            }
+            prev = cur;
+        }
+        (winding != 0).then_some(ShapeHit {
+            t,
+            param: Vec2::default(),
+        })
+    }
+
+    pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
+        let point = project_onto_plane(ray.at(hit.t), self.normal, self.plane_d);
+        let n = self.normal;
+        let nz = if n.z.abs() >= 1e-3 {
+            n.z
+        } else {
+            1e-3f32.copysign(n.z)
+        };
+        HitGeometry {
+            point,
+            geometric_normal: n,
+            shading_normal: n,
+            uv: Vec2::new(point.x, point.y),
+            dpdu: Vec3::new(1.0, 0.0, -n.x / nz),
+            dpdv: Vec3::new(0.0, 1.0, -n.y / nz),
+        }
+    }
+
+    pub fn bounds(&self) -> Aabb {
+        self.data.bounds
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_util::*;
+    use super::*;
+
+    fn down_at(x: f32, y: f32) -> Ray {
+        ray([x, y, 5.0], [0.0, 0.0, -1.0])
+    }
+
+    fn hits(p: &Polygon, x: f32, y: f32) -> bool {
+        p.intersect(&down_at(x, y), 0.0, f32::INFINITY).is_some()
+    }
+
+    /// An L: the unit square [0,2]² without its [1,2]×[1,2] corner, counter-clockwise.
+    fn l_shape() -> Polygon {
+        Polygon::new(&[
+            v(0.0, 0.0, 1.0),
+            v(2.0, 0.0, 1.0),
+            v(2.0, 1.0, 1.0),
+            v(1.0, 1.0, 1.0),
+            v(1.0, 2.0, 1.0),
+            v(0.0, 2.0, 1.0),
+        ])
+        .unwrap()
+    }
+
+    #[test]
+    fn concave_polygon_hits_its_arms_and_misses_its_notch() {
+        let l = l_shape();
+        let hit = l.intersect(&down_at(0.5, 0.5), 0.0, f32::INFINITY).unwrap();
+        assert_close(hit.t, 4.0, 1e-6);
+        assert!(hits(&l, 1.5, 0.5));
+        assert!(hits(&l, 0.5, 1.5));
+        assert!(!hits(&l, 1.5, 1.5), "the notch");
+        assert!(!hits(&l, 2.5, 0.5));
+        assert!(!hits(&l, -0.5, 0.5));
+        // Behind the origin, parallel and beyond t_max.
+        let up = ray([0.5, 0.5, 5.0], [0.0, 0.0, 1.0]);
+        assert!(l.intersect(&up, 0.0, f32::INFINITY).is_none());
+        let in_plane = ray([-1.0, 0.5, 1.0], [1.0, 0.0, 0.0]);
+        assert!(l.intersect(&in_plane, 0.0, f32::INFINITY).is_none());
+        assert!(l.intersect(&down_at(0.5, 0.5), 0.0, 4.0).is_none());
+    }
+
+    #[test]
+    fn self_intersecting_star_uses_the_nonzero_rule() {
+        // A pentagram: every second vertex of a regular pentagon.
+        let corner = |k: usize| {
+            let a = std::f32::consts::FRAC_PI_2 + k as f32 * 2.0 * std::f32::consts::PI / 5.0;
+            v(a.cos(), a.sin(), 0.0)
+        };
+        let star = Polygon::new(&[corner(0), corner(2), corner(4), corner(1), corner(3)]).unwrap();
+        assert!(hits(&star, 0.0, 0.0), "centre: winding number 2");
+        assert!(hits(&star, 0.0, 0.8), "a point of the star");
+        assert!(!hits(&star, 0.0, -0.6), "between two points");
+    }
+
+    #[test]
+    fn polygons_in_every_projection() {
+        // A square in each coordinate plane, in both windings.
+        for axis in 0..3 {
+            let lift = |a: f32, b: f32| match axis {
+                0 => v(3.0, a, b),
+                1 => v(b, 3.0, a),
+                _ => v(a, b, 3.0),
+            };
+            let square = [lift(0.0, 0.0), lift(1.0, 0.0), lift(1.0, 1.0), lift(0.0, 1.0)];
+            let reversed: Vec<Vec3> = square.iter().rev().copied().collect();
+            for (vertices, sign) in [(square.to_vec(), 1.0), (reversed, -1.0)] {
+                let p = Polygon::new(&vertices).unwrap();
+                let mut origin = lift(0.25, 0.75);
+                let mut normal = Vec3::ZERO;
+                match axis {
+                    0 => {
+                        origin.x = 0.0;
+                        normal.x = 1.0
+                    }
+                    1 => {
+                        origin.y = 0.0;
+                        normal.y = 1.0
+                    }
+                    _ => {
+                        origin.z = 0.0;
+                        normal.z = 1.0
+                    }
+                }
+                let r = Ray::new(origin, normal);
+                let hit = p.intersect(&r, 0.0, f32::INFINITY).unwrap();
+                assert_close(hit.t, 3.0, 1e-6);
+                let g = p.hit_geometry(&r, &hit);
+                assert_vec_close(g.geometric_normal, normal * sign, 1e-6);
+                let outside = Ray::new(lift(1.25, 0.5) - normal * 3.0, normal);
+                assert!(p.intersect(&outside, 0.0, f32::INFINITY).is_none());
+            }
+        }
+    }
+
+    #[test]
+    fn uv_is_world_xy_and_derivatives_are_tangent() {
+        let l = l_shape();
+        let r = down_at(0.25, 1.5);
+        let g = l.hit_geometry(&r, &l.intersect(&r, 0.0, f32::INFINITY).unwrap());
+        assert_eq!(g.uv, Vec2::new(0.25, 1.5));
+        assert_vec_close(g.geometric_normal, Vec3::Z, 1e-6);
+        assert_vec_close(g.dpdu, Vec3::X, 1e-6);
+        assert_vec_close(g.dpdv, Vec3::Y, 1e-6);
+
+        // Tilted: z = 0.5 x, normal ∝ (-0.5, 0, 1); moving u = x by 1 climbs 0.5 in z.
+        let tilted = Polygon::new(&[
+            v(0.0, 0.0, 0.0),
+            v(2.0, 0.0, 1.0),
+            v(2.0, 2.0, 1.0),
+            v(0.0, 2.0, 0.0),
+        ])
+        .unwrap();
+        let r = down_at(1.0, 1.0);
+        let hit = tilted.intersect(&r, 0.0, f32::INFINITY).unwrap();
+        assert_close(hit.t, 4.5, 1e-6);
+        let g = tilted.hit_geometry(&r, &hit);
+        assert_vec_close(g.dpdu, v(1.0, 0.0, 0.5), 1e-6);
+        assert_vec_close(g.dpdv, v(0.0, 1.0, 0.0), 1e-6);
+        assert_vec_close(g.geometric_normal, v(-0.5, 0.0, 1.0).normalize(), 1e-6);
+    }
+
+    #[test]
+    fn vertical_polygon_has_finite_derivatives() {
+        let wall = Polygon::new(&[
+            v(0.0, 0.0, 0.0),
+            v(1.0, 0.0, 0.0),
+            v(1.0, 0.0, 1.0),
+            v(0.0, 0.0, 1.0),
+        ])
+        .unwrap();
+        let r = ray([0.5, -3.0, 0.5], [0.0, 1.0, 0.0]);
+        let g = wall.hit_geometry(&r, &wall.intersect(&r, 0.0, f32::INFINITY).unwrap());
+        assert!(g.dpdu.is_finite() && g.dpdv.is_finite());
+        assert!(g.dpdu.length() > 0.0 && g.dpdv.length() > 0.0);
+        assert_close(g.uv.x, 0.5, 1e-6);
+    }
+
+    #[test]
+    fn non_planar_polygon_bounds_cover_the_fitted_plane() {
+        let warped = Polygon::new(&[
+            v(0.0, 0.0, 0.0),
+            v(1.0, 0.0, 0.1),
+            v(1.0, 1.0, 0.0),
+            v(0.0, 1.0, 0.1),
+        ])
+        .unwrap();
+        let r = down_at(0.5, 0.5);
+        let hit = warped.intersect(&r, 0.0, f32::INFINITY).unwrap();
+        let p = r.at(hit.t);
+        let b = warped.bounds();
+        assert!(p.z >= b.min.z && p.z <= b.max.z);
+        assert_close(p.z, 0.05, 1e-6);
+    }
+
+    #[test]
+    fn degenerate_polygons_are_rejected() {
+        assert_eq!(
+            Polygon::new(&[v(0.0, 0.0, 0.0), v(1.0, 0.0, 0.0)]).unwrap_err(),
+            GeometryError::Degenerate("polygon needs at least three vertices")
+        );
+        assert_eq!(
+            Polygon::new(&[v(0.0, 0.0, 0.0), v(1.0, 1.0, 0.0), v(3.0, 3.0, 0.0), v(2.0, 2.0, 0.0)])
+                .unwrap_err(),
+            GeometryError::Degenerate("collinear polygon")
+        );
+        assert_eq!(
+            Polygon::new(&[v(0.0, 0.0, 0.0), v(1.0, 0.0, f32::NAN), v(0.0, 1.0, 0.0)]).unwrap_err(),
+            GeometryError::NonFinite
+        );
+    }
+}

@@ -1,0 +1,299 @@
+//! Spheres.
+//!
+//! Texture coordinates as Rayshade's `SphereUV`: `v` runs from 0 at the south pole
+//! (−z) to 1 at the north pole, `u` is the longitude as a fraction of a turn from +x
+//! toward +y, in `[0, 1)`. At the poles `u` is 0.
+
+use std::f32::consts::PI;
+
+use super::{check_bounds, check_finite, check_radius, pad_bounds, GeometryError};
+use super::{HitGeometry, ShapeHit};
+use crate::math::{Aabb, Ray, Vec2, Vec3};
+
+#[derive(Clone, Debug)]
+pub struct Sphere {
+    center: Vec3,
+    radius: f32,
+    radius_sq: f32,
+}
+
+impl Sphere {
+    pub fn new(center: Vec3, radius: f32) -> Result<Sphere, GeometryError> {
+        check_finite(center)?;
+        check_radius(radius)?;
+        let sphere = Sphere {
+            center,
+            radius,
+            radius_sq: radius * radius,
+        };
+        if !sphere.radius_sq.is_finite() || sphere.radius_sq == 0.0 {
+            return Err(GeometryError::NonFinite);
+        }
+        check_bounds(sphere.bounds())?;
+        Ok(sphere)
+    }
+
+    pub fn center(&self) -> Vec3 {
+        self.center
+    }
+
+    pub fn radius(&self) -> f32 {
+        self.radius
+    }
+
+    /// A ray from inside meets the far side. A ray exactly tangent (discriminant
+    /// exactly zero) touches the sphere at one point and counts as a hit there.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
+        // Roots of |o + t d - c|² = r² with |d| = 1. The discriminant is taken as
+        // r² - |perpendicular offset|², not b² - c, and the smaller-magnitude root
+        // from c / q: both avoid cancellation for distant or small spheres
+        // (Haines et al., "Precision Improvements for Ray/Sphere Intersection",
+        // Ray Tracing Gems, 2019, ch. 7).
+        let to_center = self.center - ray.origin;
+        let b = to_center.dot(ray.dir);
+        let perpendicular = to_center - ray.dir * b;
+        let discriminant = self.radius_sq - perpendicular.length_squared();
+        if discriminant < 0.0 {
+            return None;
+        }
+        let c = to_center.length_squared() - self.radius_sq;
+        let q = b + discriminant.sqrt().copysign(b);
+        let (near, far) = if q == 0.0 {
+            // Tangent at the origin itself: a double root at 0.
+            (0.0, 0.0)
+        } else {
+            let (r0, r1) = (c / q, q);
+            if r0 <= r1 {
+                (r0, r1)
+            } else {
+                (r1, r0)
+            }
+        };
+        let t = if near > t_min {
+            near
+        } else if far > t_min {
+            far
+        } else {
+            return None;
+        };
+        (t < t_max).then_some(ShapeHit {
+            t,
+            param: Vec2::default(),
+        })
+    }
+
+    pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
+        let offset = ray.at(hit.t) - self.center;
+        let normal = offset.try_normalize().unwrap_or(Vec3::Z);
+        // Put the point back on the sphere: removes the rounding of `t`.
+        let point = self.center + normal * self.radius;
+
+        // Latitude from the south pole: acos(-z) / π.
+        let v = (-normal.z.clamp(-1.0, 1.0)).acos() / PI;
+        let ring = (normal.x * normal.x + normal.y * normal.y).sqrt();
+        let (cos_phi, sin_phi) = if ring > 0.0 {
+            (normal.x / ring, normal.y / ring)
+        } else {
+            (1.0, 0.0)
+        };
+        let u = if ring > 0.0 {
+            super::turn_fraction(normal.y, normal.x)
+        } else {
+            0.0
+        };
+        // P(u, v) = c + r (sinθ cosφ, sinθ sinφ, -cosθ) with φ = 2πu, θ = πv.
+        // At the poles dP/du vanishes; a tiny ring radius keeps it a usable direction.
+        let ring_for_dpdu = ring.max(1e-6);
+        let dpdu = Vec3::new(-sin_phi, cos_phi, 0.0) * (2.0 * PI * self.radius * ring_for_dpdu);
+        let cos_theta = -normal.z;
+        let dpdv = Vec3::new(cos_theta * cos_phi, cos_theta * sin_phi, ring) * (PI * self.radius);
+        HitGeometry {
+            point,
+            geometric_normal: normal,
+            shading_normal: normal,
+            uv: Vec2::new(u, v),
+            dpdu,
+            dpdv,
+        }
+    }
+
+    pub fn bounds(&self) -> Aabb {
+        let r = Vec3::splat(self.radius);
+        pad_bounds(Aabb::new(self.center - r, self.center + r))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_util::*;
+    use super::*;
+
+    fn unit_sphere_at(c: Vec3) -> Sphere {
+        Sphere::new(c, 1.0).unwrap()
+    }
+
+    #[test]
+    fn hit_at_analytic_distance() {
+        let s = Sphere::new(v(0.0, 5.0, 0.0), 2.0).unwrap();
+        let r = ray([0.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        assert_close(s.intersect(&r, 0.0, f32::INFINITY).unwrap().t, 3.0, 1e-6);
+        // Off-centre: the ray at x = 1 meets the circle of radius 2 at y = 5 - √3.
+        let r = ray([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        let t = s.intersect(&r, 0.0, f32::INFINITY).unwrap().t;
+        assert_close(t, 5.0 - 3.0f32.sqrt(), 1e-5);
+    }
+
+    #[test]
+    fn miss_and_behind_origin() {
+        let s = unit_sphere_at(v(0.0, 5.0, 0.0));
+        assert!(s
+            .intersect(&ray([1.5, 0.0, 0.0], [0.0, 1.0, 0.0]), 0.0, f32::INFINITY)
+            .is_none());
+        assert!(s
+            .intersect(&ray([0.0, 0.0, 0.0], [0.0, -1.0, 0.0]), 0.0, f32::INFINITY)
+            .is_none());
+    }
+
+    #[test]
+    fn tangent_ray_touches_once_and_a_hair_outside_misses() {
+        let s = unit_sphere_at(Vec3::ZERO);
+        let tangent = ray([1.0, -5.0, 0.0], [0.0, 1.0, 0.0]);
+        let hit = s.intersect(&tangent, 0.0, f32::INFINITY).unwrap();
+        assert_close(hit.t, 5.0, 1e-6);
+        let g = s.hit_geometry(&tangent, &hit);
+        assert_vec_close(g.geometric_normal, Vec3::X, 1e-6);
+        let outside = ray([1.0001, -5.0, 0.0], [0.0, 1.0, 0.0]);
+        assert!(s.intersect(&outside, 0.0, f32::INFINITY).is_none());
+        let inside = ray([0.9999, -5.0, 0.0], [0.0, 1.0, 0.0]);
+        assert!(s.intersect(&inside, 0.0, f32::INFINITY).is_some());
+    }
+
+    #[test]
+    fn from_inside_returns_the_far_root_with_outward_normal() {
+        let s = Sphere::new(Vec3::ZERO, 2.0).unwrap();
+        let r = ray([0.5, 0.0, 0.0], [1.0, 0.0, 0.0]);
+        let hit = s.intersect(&r, 1e-4, f32::INFINITY).unwrap();
+        assert_close(hit.t, 1.5, 1e-6);
+        let g = s.hit_geometry(&r, &hit);
+        assert_vec_close(g.geometric_normal, Vec3::X, 1e-6);
+        assert_vec_close(g.point, v(2.0, 0.0, 0.0), 1e-6);
+    }
+
+    #[test]
+    fn t_limits_are_exclusive_and_respected() {
+        let s = unit_sphere_at(v(0.0, 5.0, 0.0));
+        let r = ray([0.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        assert!(s.intersect(&r, 0.0, 3.9).is_none());
+        assert!(s.intersect(&r, 0.0, 4.0).is_none(), "t_max is exclusive");
+        assert_close(s.intersect(&r, 0.0, 4.1).unwrap().t, 4.0, 1e-6);
+        // Skipping the near root by t_min gives the far one.
+        assert_close(s.intersect(&r, 4.5, 100.0).unwrap().t, 6.0, 1e-6);
+        assert!(s.intersect(&r, 6.5, 100.0).is_none());
+    }
+
+    #[test]
+    fn far_away_small_sphere_is_accurate() {
+        // b² - c would lose all digits here; the perpendicular form does not.
+        let s = Sphere::new(v(0.0, 1e4, 0.0), 0.01).unwrap();
+        let r = ray([0.005, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        let t = s.intersect(&r, 0.0, f32::INFINITY).unwrap().t;
+        let expected = 1e4 - (0.01f64 * 0.01 - 0.005 * 0.005).sqrt();
+        assert!(((t as f64) - expected).abs() < 2e-3, "{t} vs {expected}");
+        // The ray 0.011 off axis misses.
+        let r = ray([0.011, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        assert!(s.intersect(&r, 0.0, f32::INFINITY).is_none());
+    }
+
+    #[test]
+    fn uv_at_known_points_follow_rayshade() {
+        let s = Sphere::new(v(1.0, 2.0, 3.0), 2.0).unwrap();
+        let toward_center = |from: Vec3| {
+            let d = (s.center() - from).normalize();
+            let r = Ray::new(from, d);
+            let hit = s.intersect(&r, 0.0, f32::INFINITY).unwrap();
+            s.hit_geometry(&r, &hit)
+        };
+        let c = s.center();
+        // (direction from centre, u, v)
+        let cases = [
+            (v(1.0, 0.0, 0.0), 0.0, 0.5),
+            (v(0.0, 1.0, 0.0), 0.25, 0.5),
+            (v(-1.0, 0.0, 0.0), 0.5, 0.5),
+            (v(0.0, -1.0, 0.0), 0.75, 0.5),
+            (v(0.0, 0.0, -1.0), 0.0, 0.0),
+            (v(0.0, 0.0, 1.0), 0.0, 1.0),
+            (v(1.0, 0.0, 1.0), 0.0, 0.75),
+        ];
+        for (dir, u, vv) in cases {
+            let g = toward_center(c + dir.normalize() * 10.0);
+            assert_close(g.uv.x, u, 1e-5);
+            assert_close(g.uv.y, vv, 1e-5);
+            assert_vec_close(g.geometric_normal, dir.normalize(), 1e-5);
+            assert_vec_close(g.point, c + dir.normalize() * 2.0, 1e-5);
+        }
+    }
+
+    #[test]
+    fn derivatives_match_finite_differences() {
+        let s = Sphere::new(v(1.0, 2.0, 3.0), 2.0).unwrap();
+        let point_at = |u: f32, vv: f32| {
+            let (phi, theta) = (2.0 * PI * u, PI * vv);
+            s.center()
+                + v(
+                    theta.sin() * phi.cos(),
+                    theta.sin() * phi.sin(),
+                    -theta.cos(),
+                ) * s.radius()
+        };
+        let dir = v(0.3, 0.5, -0.4).normalize();
+        let r = Ray::new(s.center() + dir * 10.0, -dir);
+        let hit = s.intersect(&r, 0.0, f32::INFINITY).unwrap();
+        let g = s.hit_geometry(&r, &hit);
+        assert_derivatives(&g, point_at, 2e-2);
+        // u increases counter-clockwise seen from +z, v toward the north pole:
+        // dP/du × dP/dv points outward.
+        assert!(g.dpdu.cross(g.dpdv).dot(g.geometric_normal) > 0.0);
+    }
+
+    #[test]
+    fn derivatives_at_poles_are_not_zero() {
+        let s = unit_sphere_at(Vec3::ZERO);
+        let r = ray([0.0, 0.0, 5.0], [0.0, 0.0, -1.0]);
+        let g = s.hit_geometry(&r, &s.intersect(&r, 0.0, f32::INFINITY).unwrap());
+        assert!(g.dpdu.length() > 0.0 && g.dpdv.length() > 0.0);
+    }
+
+    #[test]
+    fn degenerate_spheres_are_rejected() {
+        assert_eq!(
+            Sphere::new(Vec3::ZERO, -1.0).unwrap_err(),
+            GeometryError::NegativeRadius
+        );
+        assert_eq!(
+            Sphere::new(Vec3::ZERO, 0.0).unwrap_err(),
+            GeometryError::ZeroRadius
+        );
+        assert_eq!(
+            Sphere::new(Vec3::ZERO, f32::INFINITY).unwrap_err(),
+            GeometryError::NonFinite
+        );
+        assert_eq!(
+            Sphere::new(v(0.0, f32::NAN, 0.0), 1.0).unwrap_err(),
+            GeometryError::NonFinite
+        );
+        assert_eq!(
+            Sphere::new(Vec3::ZERO, 1e30).unwrap_err(),
+            GeometryError::NonFinite,
+            "radius² overflows"
+        );
+    }
+
+    #[test]
+    fn bounds_contain_the_sphere() {
+        let s = Sphere::new(v(1.0, -2.0, 3.0), 0.5).unwrap();
+        let b = s.bounds();
+        assert!(b.min.x <= 0.5 && b.max.x >= 1.5 && b.min.z <= 2.5 && b.max.z >= 3.5);
+        assert!(b.max.x < 1.5001 && b.min.y > -2.5001);
+    }
+}
