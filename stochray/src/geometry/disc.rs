@@ -119,12 +119,18 @@ mod tests {
     fn hit_inside_rim_included_miss_outside() {
         let d = Disc::new(v(0.0, 0.0, 1.0), Vec3::Z, 2.0).unwrap();
         assert_close(
-            d.intersect(&down_at(0.5, 0.5), 0.0, f32::INFINITY).unwrap().t,
+            d.intersect(&down_at(0.5, 0.5), 0.0, f32::INFINITY)
+                .unwrap()
+                .t,
             4.0,
             1e-6,
         );
-        assert!(d.intersect(&down_at(2.0, 0.0), 0.0, f32::INFINITY).is_some());
-        assert!(d.intersect(&down_at(1.5, 1.5), 0.0, f32::INFINITY).is_none());
+        assert!(d
+            .intersect(&down_at(2.0, 0.0), 0.0, f32::INFINITY)
+            .is_some());
+        assert!(d
+            .intersect(&down_at(1.5, 1.5), 0.0, f32::INFINITY)
+            .is_none());
         let behind = ray([0.0, 0.0, 5.0], [0.0, 0.0, 1.0]);
         assert!(d.intersect(&behind, 0.0, f32::INFINITY).is_none());
         let edge_on = ray([-5.0, 0.0, 1.0], [1.0, 0.0, 0.0]);
@@ -137,7 +143,9 @@ mod tests {
         let n = v(0.0, 1.0, 1.0).normalize();
         let d = Disc::new(v(0.0, 0.0, 0.0), n, 1.0).unwrap();
         // Plane y + z = 0; the ray down from (0.5, 0.25, 5) meets it at z = -0.25.
-        let hit = d.intersect(&down_at(0.5, 0.25), 0.0, f32::INFINITY).unwrap();
+        let hit = d
+            .intersect(&down_at(0.5, 0.25), 0.0, f32::INFINITY)
+            .unwrap();
         assert_close(hit.t, 5.25, 1e-6);
         let g = d.hit_geometry(&down_at(0.5, 0.25), &hit);
         assert_vec_close(g.geometric_normal, n, 1e-6);

@@ -414,6 +414,10 @@ mod tests {
     #[test]
     fn shape_is_compact() {
         // The BVH streams shapes through the cache; keep the enum to one line.
-        assert!(std::mem::size_of::<Shape>() <= 64, "{}", std::mem::size_of::<Shape>());
+        assert!(
+            std::mem::size_of::<Shape>() <= 64,
+            "{}",
+            std::mem::size_of::<Shape>()
+        );
     }
 }

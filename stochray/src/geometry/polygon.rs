@@ -82,7 +82,7 @@ impl Polygon {
             prev = cur;
         }
         let n_len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-        if !(n_len > 1e-9 * extent_sq) {
+        if n_len <= 1e-9 * extent_sq {
             return Err(GeometryError::Degenerate("collinear polygon"));
         }
         let n = n.map(|c| c / n_len);
@@ -100,9 +100,7 @@ impl Polygon {
 
         let abs = normal.abs();
         let dropped_axis = abs.max_axis();
-        let vertex_box = vertices
-            .iter()
-            .fold(Aabb::EMPTY, |b, &v| b.grow(v));
+        let vertex_box = vertices.iter().fold(Aabb::EMPTY, |b, &v| b.grow(v));
         // Hits lie on the fitted plane, which leaves the vertices' box by at most
         // the deviation of a non-planar polygon.
         let pad = Vec3::splat(deviation * 1.01);
@@ -245,7 +243,12 @@ mod tests {
                 1 => v(b, 3.0, a),
                 _ => v(a, b, 3.0),
             };
-            let square = [lift(0.0, 0.0), lift(1.0, 0.0), lift(1.0, 1.0), lift(0.0, 1.0)];
+            let square = [
+                lift(0.0, 0.0),
+                lift(1.0, 0.0),
+                lift(1.0, 1.0),
+                lift(0.0, 1.0),
+            ];
             let reversed: Vec<Vec3> = square.iter().rev().copied().collect();
             for (vertices, sign) in [(square.to_vec(), 1.0), (reversed, -1.0)] {
                 let p = Polygon::new(&vertices).unwrap();
@@ -343,8 +346,13 @@ mod tests {
             GeometryError::Degenerate("polygon needs at least three vertices")
         );
         assert_eq!(
-            Polygon::new(&[v(0.0, 0.0, 0.0), v(1.0, 1.0, 0.0), v(3.0, 3.0, 0.0), v(2.0, 2.0, 0.0)])
-                .unwrap_err(),
+            Polygon::new(&[
+                v(0.0, 0.0, 0.0),
+                v(1.0, 1.0, 0.0),
+                v(3.0, 3.0, 0.0),
+                v(2.0, 2.0, 0.0)
+            ])
+            .unwrap_err(),
             GeometryError::Degenerate("collinear polygon")
         );
         assert_eq!(

@@ -120,10 +120,12 @@ impl Triangle {
         let e2 = sub(p2, p0);
         let n = cross(e1, e2);
         let n_len_sq = dot(n, n);
-        let longest_edge_sq = dot(e1, e1).max(dot(e2, e2)).max(dot(sub(p2, p1), sub(p2, p1)));
+        let longest_edge_sq = dot(e1, e1)
+            .max(dot(e2, e2))
+            .max(dot(sub(p2, p1), sub(p2, p1)));
         // Twice the area against the longest edge squared: the sine of the flattest
         // angle, roughly. Only (numerically) collinear vertices fall below this.
-        if !(n_len_sq.sqrt() > 1e-9 * longest_edge_sq) {
+        if n_len_sq.sqrt() <= 1e-9 * longest_edge_sq {
             return Err(GeometryError::Degenerate("zero-area triangle"));
         }
         let b1_axis = scale(cross(e2, n), 1.0 / n_len_sq);
@@ -252,7 +254,7 @@ fn uv_derivatives(vertices: [Vec3; 3], uvs: [Vec2; 3]) -> Option<(Vec3, Vec3)> {
     let (du2, dv2) = ((uvs[2].x - uvs[0].x) as f64, (uvs[2].y - uvs[0].y) as f64);
     let det = du1 * dv2 - dv1 * du2;
     let uv_scale = du1.abs().max(dv1.abs()).max(du2.abs()).max(dv2.abs());
-    if !(det.abs() > 1e-9 * uv_scale * uv_scale) {
+    if det.abs() <= 1e-9 * uv_scale * uv_scale {
         return None;
     }
     let dpdu = to_vec3(scale(sub(scale(e1, dv2), scale(e2, dv1)), 1.0 / det));
@@ -282,7 +284,9 @@ mod tests {
     #[test]
     fn hit_at_analytic_distance_with_barycentrics() {
         let tri = xy_triangle();
-        let hit = tri.intersect(&down_at(0.5, 0.25), 0.0, f32::INFINITY).unwrap();
+        let hit = tri
+            .intersect(&down_at(0.5, 0.25), 0.0, f32::INFINITY)
+            .unwrap();
         assert_close(hit.t, 3.0, 1e-6);
         assert_close(hit.param.x, 0.25, 1e-6);
         assert_close(hit.param.y, 0.125, 1e-6);
@@ -295,9 +299,15 @@ mod tests {
     #[test]
     fn misses_outside_and_behind() {
         let tri = xy_triangle();
-        assert!(tri.intersect(&down_at(1.5, 1.5), 0.0, f32::INFINITY).is_none());
-        assert!(tri.intersect(&down_at(-0.1, 0.5), 0.0, f32::INFINITY).is_none());
-        assert!(tri.intersect(&down_at(0.5, -0.1), 0.0, f32::INFINITY).is_none());
+        assert!(tri
+            .intersect(&down_at(1.5, 1.5), 0.0, f32::INFINITY)
+            .is_none());
+        assert!(tri
+            .intersect(&down_at(-0.1, 0.5), 0.0, f32::INFINITY)
+            .is_none());
+        assert!(tri
+            .intersect(&down_at(0.5, -0.1), 0.0, f32::INFINITY)
+            .is_none());
         let away = ray([0.5, 0.5, 3.0], [0.0, 0.0, 1.0]);
         assert!(tri.intersect(&away, 0.0, f32::INFINITY).is_none());
         // From below, facing it: triangles are hit from both sides.
@@ -380,7 +390,11 @@ mod tests {
             tri.hit_geometry(&r, &tri.intersect(&r, 0.0, f32::INFINITY).unwrap())
         };
         // At a vertex: that vertex's normal.
-        assert_vec_close(at(2.0, 0.0).shading_normal, v(1.0, 0.0, 1.0).normalize(), 1e-5);
+        assert_vec_close(
+            at(2.0, 0.0).shading_normal,
+            v(1.0, 0.0, 1.0).normalize(),
+            1e-5,
+        );
         // Midway between v1 and v2: the normalised blend of their unit normals.
         let mid = at(1.0, 1.0).shading_normal;
         let expected = (v(1.0, 0.0, 1.0).normalize() + v(0.0, 1.0, 1.0).normalize()).normalize();
@@ -429,7 +443,11 @@ mod tests {
     #[test]
     fn triangleuv_interpolates_and_has_consistent_derivatives() {
         let vertices = [v(1.0, 0.0, 0.0), v(3.0, 0.0, 1.0), v(1.0, 2.0, 0.0)];
-        let uvs = [Vec2::new(0.0, 0.0), Vec2::new(4.0, 0.0), Vec2::new(0.0, 8.0)];
+        let uvs = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(4.0, 0.0),
+            Vec2::new(0.0, 8.0),
+        ];
         let tri = Triangle::new(vertices, Some([Vec3::Z; 3]), Some(uvs)).unwrap();
         // Aim at b = (0.5, 0.25, 0.25): p = (1.5, 0.5, 0.25).
         let target = v(1.5, 0.5, 0.25);
@@ -470,7 +488,11 @@ mod tests {
             zero_normal.unwrap_err(),
             GeometryError::Degenerate("zero vertex normal")
         );
-        let nan = Triangle::new([v(f32::NAN, 0.0, 0.0), vertices[1], vertices[2]], None, None);
+        let nan = Triangle::new(
+            [v(f32::NAN, 0.0, 0.0), vertices[1], vertices[2]],
+            None,
+            None,
+        );
         assert_eq!(nan.unwrap_err(), GeometryError::NonFinite);
         let bad_uv = Triangle::new(vertices, None, Some([Vec2::new(f32::INFINITY, 0.0); 3]));
         assert_eq!(bad_uv.unwrap_err(), GeometryError::NonFinite);

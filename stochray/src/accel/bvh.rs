@@ -1,0 +1,319 @@
+//! A bounding volume hierarchy: binned SAH build and the flattened node array.
+//!
+//! Build: top-down; at each node the primitives' centroids are sorted into
+//! [`BIN_COUNT`] bins along each axis and the split between bins with the lowest
+//! surface area heuristic cost is taken (Wald, "On fast Construction of SAH-based
+//! Bounding Volume Hierarchies", 2007). A node with at most [`MAX_LEAF_SIZE`]
+//! primitives becomes a leaf when splitting would not be cheaper. Where the SAH
+//! cannot split (all centroids equal) or the tree is already [`SAH_DEPTH_LIMIT`]
+//! deep, the primitives are halved at their median, so no tree is deeper than
+//! [`MAX_DEPTH`] whatever the input, and traversal can use a fixed-size stack.
+//!
+//! Layout: depth-first; an interior node's first child follows it in the array and
+//! `offset` names the second. The first child holds the smaller coordinates along
+//! the node's split axis, so traversal visits the near child first by the sign of
+//! the ray's direction on that axis.
+
+use crate::math::{Aabb, Vec3};
+
+/// Most primitives in a leaf.
+pub const MAX_LEAF_SIZE: usize = 4;
+/// Deepest a tree can be: [`SAH_DEPTH_LIMIT`] levels of SAH splits, then at most
+/// 32 median halvings of a `u32` count of primitives.
+pub const MAX_DEPTH: usize = SAH_DEPTH_LIMIT + 33;
+
+const BIN_COUNT: usize = 16;
+const SAH_DEPTH_LIMIT: usize = 30;
+/// Cost of visiting a node relative to testing one primitive.
+const TRAVERSAL_COST: f32 = 1.0;
+
+/// 32 bytes: two nodes to a cache line.
+#[derive(Clone, Copy, Debug)]
+#[repr(C)]
+pub struct BvhNode {
+    pub bounds: Aabb,
+    /// Leaf: index of the first primitive in the tree's primitive order.
+    /// Interior: index of the second child.
+    pub offset: u32,
+    /// Number of primitives in a leaf; 0 marks an interior node.
+    pub count: u16,
+    /// Interior: the split axis (0, 1, 2).
+    pub axis: u16,
+}
+
+const _: () = assert!(std::mem::size_of::<BvhNode>() == 32);
+
+pub struct Bvh {
+    pub nodes: Vec<BvhNode>,
+    /// `order[k]` is the index (in the caller's list) of the k-th primitive in leaf order.
+    pub order: Vec<u32>,
+}
+
+#[derive(Clone, Copy)]
+struct BuildPrimitive {
+    bounds: Aabb,
+    centroid: Vec3,
+    index: u32,
+}
+
+/// Builds a tree over `(index, bounds)` pairs; bounds must be finite and non-empty.
+pub fn build(items: &[(u32, Aabb)]) -> Bvh {
+    build_limited(items, SAH_DEPTH_LIMIT)
+}
+
+/// [`build`] with SAH splits only down to `sah_depth_limit`, median splits below.
+fn build_limited(items: &[(u32, Aabb)], sah_depth_limit: usize) -> Bvh {
+    let mut prims: Vec<BuildPrimitive> = items
+        .iter()
+        .map(|&(index, bounds)| BuildPrimitive {
+            bounds,
+            // Halves first: no overflow for bounds near f32::MAX.
+            centroid: bounds.min * 0.5 + bounds.max * 0.5,
+            index,
+        })
+        .collect();
+    let mut nodes = Vec::with_capacity(2 * prims.len().div_ceil(2).max(1));
+    if !prims.is_empty() {
+        build_node(&mut prims, 0, 0, sah_depth_limit, &mut nodes);
+    }
+    Bvh {
+        nodes,
+        order: prims.iter().map(|p| p.index).collect(),
+    }
+}
+
+fn build_node(
+    prims: &mut [BuildPrimitive],
+    first: usize,
+    depth: usize,
+    sah_depth_limit: usize,
+    nodes: &mut Vec<BvhNode>,
+) {
+    let node_index = nodes.len();
+    let bounds = prims.iter().fold(Aabb::EMPTY, |b, p| b.union(p.bounds));
+    let leaf = BvhNode {
+        bounds,
+        offset: first as u32,
+        count: prims.len() as u16,
+        axis: 0,
+    };
+    nodes.push(leaf);
+    if prims.len() == 1 {
+        return;
+    }
+    let centroid_bounds = prims.iter().fold(Aabb::EMPTY, |b, p| b.grow(p.centroid));
+
+    let sah = if depth < sah_depth_limit {
+        best_sah_split(prims, &centroid_bounds)
+    } else {
+        None
+    };
+    let leaf_cost = prims.len() as f32 * bounds.surface_area();
+    let (axis, mid) = match sah {
+        Some(split)
+            if prims.len() > MAX_LEAF_SIZE
+                || TRAVERSAL_COST * bounds.surface_area() + split.cost < leaf_cost =>
+        {
+            let mid = partition(prims, |p| split.bin_of(p.centroid) <= split.last_left_bin);
+            (split.axis, mid)
+        }
+        _ if prims.len() <= MAX_LEAF_SIZE => return,
+        _ => median_split(prims, &centroid_bounds),
+    };
+
+    build_node(&mut prims[..mid], first, depth + 1, sah_depth_limit, nodes);
+    let second_child = nodes.len();
+    build_node(
+        &mut prims[mid..],
+        first + mid,
+        depth + 1,
+        sah_depth_limit,
+        nodes,
+    );
+    nodes[node_index] = BvhNode {
+        bounds,
+        offset: second_child as u32,
+        count: 0,
+        axis: axis as u16,
+    };
+}
+
+struct SahSplit {
+    axis: usize,
+    /// Bins `0..=last_left_bin` go to the first child.
+    last_left_bin: usize,
+    axis_min: f32,
+    bins_per_unit: f32,
+    /// Σ area × count over both children (the SAH without the constant factors).
+    cost: f32,
+}
+
+impl SahSplit {
+    #[inline]
+    fn bin_of(&self, centroid: Vec3) -> usize {
+        bin_index(centroid[self.axis], self.axis_min, self.bins_per_unit)
+    }
+}
+
+#[inline]
+fn bin_index(coordinate: f32, axis_min: f32, bins_per_unit: f32) -> usize {
+    // `as usize` saturates (and maps NaN to 0), so this never leaves the bins.
+    (((coordinate - axis_min) * bins_per_unit) as usize).min(BIN_COUNT - 1)
+}
+
+/// The cheapest split between bins over all three axes; `None` if no axis has
+/// centroids spread over more than one bin.
+fn best_sah_split(prims: &[BuildPrimitive], centroid_bounds: &Aabb) -> Option<SahSplit> {
+    let mut best: Option<SahSplit> = None;
+    for axis in 0..3 {
+        let axis_min = centroid_bounds.min[axis];
+        let extent = centroid_bounds.max[axis] - axis_min;
+        if extent <= 0.0 || extent.is_nan() {
+            continue;
+        }
+        let bins_per_unit = BIN_COUNT as f32 / extent;
+        if !bins_per_unit.is_finite() {
+            continue;
+        }
+        let mut counts = [0u32; BIN_COUNT];
+        let mut boxes = [Aabb::EMPTY; BIN_COUNT];
+        for p in prims {
+            let b = bin_index(p.centroid[axis], axis_min, bins_per_unit);
+            counts[b] += 1;
+            boxes[b] = boxes[b].union(p.bounds);
+        }
+        // Sweep from the right for the cost of each right-hand side, then from the left.
+        let mut right_cost = [0.0f32; BIN_COUNT];
+        let (mut right_box, mut right_count) = (Aabb::EMPTY, 0u32);
+        for i in (1..BIN_COUNT).rev() {
+            right_box = right_box.union(boxes[i]);
+            right_count += counts[i];
+            right_cost[i - 1] = if right_count == 0 {
+                f32::INFINITY
+            } else {
+                right_box.surface_area() * right_count as f32
+            };
+        }
+        let (mut left_box, mut left_count) = (Aabb::EMPTY, 0u32);
+        for i in 0..BIN_COUNT - 1 {
+            left_box = left_box.union(boxes[i]);
+            left_count += counts[i];
+            if left_count == 0 {
+                continue;
+            }
+            let cost = left_box.surface_area() * left_count as f32 + right_cost[i];
+            if cost < best.as_ref().map_or(f32::INFINITY, |b| b.cost) {
+                best = Some(SahSplit {
+                    axis,
+                    last_left_bin: i,
+                    axis_min,
+                    bins_per_unit,
+                    cost,
+                });
+            }
+        }
+    }
+    best
+}
+
+/// Halves the primitives at the median centroid along the widest axis (by position
+/// in the list if all centroids coincide). Always makes two non-empty halves.
+fn median_split(prims: &mut [BuildPrimitive], centroid_bounds: &Aabb) -> (usize, usize) {
+    let axis = centroid_bounds.diagonal().max_axis();
+    let mid = prims.len() / 2;
+    prims.select_nth_unstable_by(mid, |a, b| a.centroid[axis].total_cmp(&b.centroid[axis]));
+    (axis, mid)
+}
+
+/// Moves the elements satisfying `goes_left` to the front; returns how many there are.
+fn partition(prims: &mut [BuildPrimitive], goes_left: impl Fn(&BuildPrimitive) -> bool) -> usize {
+    let mut mid = 0;
+    for i in 0..prims.len() {
+        if goes_left(&prims[i]) {
+            prims.swap(i, mid);
+            mid += 1;
+        }
+    }
+    mid
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit_box_at(x: f32, y: f32, z: f32) -> Aabb {
+        Aabb::new(Vec3::new(x, y, z), Vec3::new(x + 1.0, y + 1.0, z + 1.0))
+    }
+
+    #[test]
+    fn two_clusters_split_between_them() {
+        // Four overlapping boxes near x = 0 and four near x = 100: the root splits
+        // on x, with the low cluster in the first child, and splitting a cluster
+        // further would not pay.
+        let mut items = Vec::new();
+        for i in 0..4 {
+            items.push((i, unit_box_at(0.0, i as f32 * 0.01, 0.0)));
+            items.push((i + 4, unit_box_at(100.0, i as f32 * 0.01, 0.0)));
+        }
+        let bvh = build(&items);
+        let root = bvh.nodes[0];
+        assert_eq!(root.count, 0);
+        assert_eq!(root.axis, 0);
+        let first = bvh.nodes[1];
+        let second = bvh.nodes[root.offset as usize];
+        assert!(first.bounds.max.x <= 1.0 && second.bounds.min.x >= 100.0);
+        assert_eq!(bvh.nodes.len(), 3, "each cluster of four is one leaf");
+        let mut order = bvh.order.clone();
+        order.sort();
+        assert_eq!(order, (0..8).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn small_sets_become_one_leaf() {
+        let items: Vec<_> = (0..3)
+            .map(|i| (i, unit_box_at(i as f32 * 0.1, 0.0, 0.0)))
+            .collect();
+        let bvh = build(&items);
+        assert_eq!(bvh.nodes.len(), 1);
+        assert_eq!(bvh.nodes[0].count, 3);
+    }
+
+    #[test]
+    fn coincident_primitives_still_split_into_small_leaves() {
+        let items: Vec<_> = (0..1000).map(|i| (i, unit_box_at(0.0, 0.0, 0.0))).collect();
+        let bvh = build(&items);
+        assert!(bvh.nodes.iter().all(|n| n.count as usize <= MAX_LEAF_SIZE));
+        assert_eq!(bvh.order.len(), 1000);
+    }
+
+    fn depth(nodes: &[BvhNode], index: usize) -> usize {
+        let node = nodes[index];
+        if node.count > 0 {
+            return 0;
+        }
+        1 + depth(nodes, index + 1).max(depth(nodes, node.offset as usize))
+    }
+
+    #[test]
+    fn below_the_sah_depth_limit_nodes_are_halved() {
+        // With a limit of 2 SAH levels, the rest of the tree over 10 000 boxes is
+        // made of median splits: depth 2 + ⌈log2(10 000 / 4)⌉ at most.
+        let mut state = 1u32;
+        let mut next = || {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (state >> 8) as f32 / (1 << 24) as f32 * 100.0
+        };
+        let items: Vec<_> = (0..10_000)
+            .map(|i| (i, unit_box_at(next(), next(), next())))
+            .collect();
+        let bvh = build_limited(&items, 2);
+        let d = depth(&bvh.nodes, 0);
+        assert!(d <= 2 + 12, "{d}");
+        assert!(bvh.nodes.iter().all(|n| n.count as usize <= MAX_LEAF_SIZE));
+        let mut order = bvh.order.clone();
+        order.sort_unstable();
+        assert_eq!(order, (0..10_000).collect::<Vec<_>>());
+        // The full SAH build of the same boxes is shallower than the median one.
+        assert!(depth(&build(&items).nodes, 0) < 40);
+    }
+}
