@@ -31,7 +31,6 @@ use super::keywords::{
 use super::parser::Parser;
 use super::token::{TokenKind, TokenSource};
 use crate::error::{Error, Result, SourceLocation};
-use crate::math::Color;
 use crate::scene::description::{NamedSurface, SurfaceId};
 use crate::shading::Surface;
 
