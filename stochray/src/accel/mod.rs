@@ -1,10 +1,13 @@
 //! Ray–scene intersection: a BVH over the bounded shapes, and a short list of
 //! unbounded ones (planes) tested one by one.
 //!
-//! The hot loop: a fixed-size stack on the stack, the ray's reciprocal direction
-//! computed once, near child first by the sign of the direction on the node's split
-//! axis, and shapes stored in leaf order so a leaf's primitives sit side by side in
-//! memory. No allocation and no dynamic dispatch per ray.
+//! The hot loop: the ray's reciprocal direction computed once; at an interior node
+//! both children's boxes are tested, and the near one (by the sign of the ray's
+//! direction on the node's split axis) is visited first while the far one waits on
+//! a fixed-size stack on the stack, with the distance at which the ray enters it,
+//! so that it is skipped if a closer hit turns up meanwhile. Shapes are stored in
+//! leaf order, so a leaf's primitives sit side by side in memory. No allocation and
+//! no dynamic dispatch per ray.
 
 mod bvh;
 
@@ -90,19 +93,37 @@ impl Accelerator {
             return best;
         }
         let slabs = SlabRay::new(ray);
-        let mut stack = [0u32; MAX_DEPTH];
+        if slabs.entry(&self.nodes[0].bounds, t_min, closest).is_none() {
+            return best;
+        }
+        // Pending subtrees with the distance at which the ray enters them.
+        let mut stack = [(0u32, 0.0f32); MAX_DEPTH];
         let mut stack_len = 0;
         let mut node_index = 0usize;
-        loop {
+        'visit: loop {
             let node = &self.nodes[node_index];
-            if slabs.hits(&node.bounds, t_min, closest) {
-                if node.count == 0 {
-                    let (near, far) = slabs.children_near_first(node, node_index);
-                    stack[stack_len] = far;
-                    stack_len += 1;
-                    node_index = near as usize;
-                    continue;
+            if node.count == 0 {
+                let (near, far) = slabs.children_near_first(node, node_index);
+                let near_entry = slabs.entry(&self.nodes[near as usize].bounds, t_min, closest);
+                let far_entry = slabs.entry(&self.nodes[far as usize].bounds, t_min, closest);
+                match (near_entry, far_entry) {
+                    (Some(_), Some(far_t)) => {
+                        stack[stack_len] = (far, far_t);
+                        stack_len += 1;
+                        node_index = near as usize;
+                        continue;
+                    }
+                    (Some(_), None) => {
+                        node_index = near as usize;
+                        continue;
+                    }
+                    (None, Some(_)) => {
+                        node_index = far as usize;
+                        continue;
+                    }
+                    (None, None) => {}
                 }
+            } else {
                 let start = node.offset as usize;
                 for k in start..start + node.count as usize {
                     if let Some(hit) = self.ordered[k].intersect(ray, t_min, closest) {
@@ -111,11 +132,17 @@ impl Accelerator {
                     }
                 }
             }
-            if stack_len == 0 {
-                return best;
+            // Resume the most recent pending subtree that the ray enters before
+            // the closest hit found so far.
+            while stack_len > 0 {
+                stack_len -= 1;
+                let (index, entry) = stack[stack_len];
+                if entry <= closest {
+                    node_index = index as usize;
+                    continue 'visit;
+                }
             }
-            stack_len -= 1;
-            node_index = stack[stack_len] as usize;
+            return best;
         }
     }
 
@@ -134,19 +161,36 @@ impl Accelerator {
             return false;
         }
         let slabs = SlabRay::new(ray);
+        if slabs.entry(&self.nodes[0].bounds, t_min, t_max).is_none() {
+            return false;
+        }
         let mut stack = [0u32; MAX_DEPTH];
         let mut stack_len = 0;
         let mut node_index = 0usize;
         loop {
             let node = &self.nodes[node_index];
-            if slabs.hits(&node.bounds, t_min, t_max) {
-                if node.count == 0 {
-                    let (near, far) = slabs.children_near_first(node, node_index);
-                    stack[stack_len] = far;
-                    stack_len += 1;
-                    node_index = near as usize;
-                    continue;
+            if node.count == 0 {
+                let (near, far) = slabs.children_near_first(node, node_index);
+                let near_hit = slabs.entry(&self.nodes[near as usize].bounds, t_min, t_max);
+                let far_hit = slabs.entry(&self.nodes[far as usize].bounds, t_min, t_max);
+                match (near_hit.is_some(), far_hit.is_some()) {
+                    (true, true) => {
+                        stack[stack_len] = far;
+                        stack_len += 1;
+                        node_index = near as usize;
+                        continue;
+                    }
+                    (true, false) => {
+                        node_index = near as usize;
+                        continue;
+                    }
+                    (false, true) => {
+                        node_index = far as usize;
+                        continue;
+                    }
+                    (false, false) => {}
                 }
+            } else {
                 let start = node.offset as usize;
                 for k in start..start + node.count as usize {
                     if self.ordered[k].intersect(ray, t_min, t_max).is_some()
@@ -222,9 +266,9 @@ impl SlabRay {
         }
     }
 
-    /// Whether the ray passes through `b` somewhere in `[t_min, t_max]`.
+    /// Where the ray enters `b`, if it passes through it within `[t_min, t_max]`.
     #[inline(always)]
-    fn hits(&self, b: &Aabb, t_min: f32, t_max: f32) -> bool {
+    fn entry(&self, b: &Aabb, t_min: f32, t_max: f32) -> Option<f32> {
         let t0 = (b.min - self.origin).mul_elem(self.inv_dir);
         let t1 = (b.max - self.origin).mul_elem(self.inv_dir);
         let near = max(
@@ -232,7 +276,7 @@ impl SlabRay {
             max(min(t0.z, t1.z), t_min),
         );
         let far = min(min(max(t0.x, t1.x), max(t0.y, t1.y)), max(t0.z, t1.z));
-        near <= min(far * SLAB_ROUNDING, t_max)
+        (near <= min(far * SLAB_ROUNDING, t_max)).then_some(near)
     }
 
     /// The children of an interior node, the one nearer along the ray first.
