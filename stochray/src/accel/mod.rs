@@ -209,6 +209,13 @@ impl Accelerator {
     }
 }
 
+/// The renderer shares one accelerator between its threads.
+#[allow(dead_code)]
+fn accelerator_is_shareable_between_threads() {
+    fn check<T: Send + Sync>() {}
+    check::<Accelerator>();
+}
+
 /// A ray prepared for slab tests against many boxes.
 struct SlabRay {
     origin: Vec3,

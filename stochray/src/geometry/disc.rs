@@ -11,7 +11,9 @@
 
 use std::f32::consts::PI;
 
-use super::{check_bounds, check_finite, check_radius, pad_bounds, plane_offset};
+use super::{
+    check_bounds, check_finite, check_radius, check_radius_squared, pad_bounds, plane_offset,
+};
 use super::{project_onto_plane, rayshade_coord_sys, turn_fraction};
 use super::{GeometryError, HitGeometry, ShapeHit};
 use crate::math::{Aabb, Ray, Vec2, Vec3};
@@ -35,9 +37,7 @@ impl Disc {
             .try_normalize()
             .ok_or(GeometryError::Degenerate("zero disc normal"))?;
         let radius_sq = radius * radius;
-        if !radius_sq.is_finite() || radius_sq == 0.0 {
-            return Err(GeometryError::NonFinite);
-        }
+        check_radius_squared(radius_sq)?;
         let disc = Disc {
             center,
             normal,

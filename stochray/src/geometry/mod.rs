@@ -180,6 +180,17 @@ fn check_radius(radius: f32) -> Result<(), GeometryError> {
     }
 }
 
+/// r² must neither overflow nor underflow to zero.
+fn check_radius_squared(radius_sq: f32) -> Result<(), GeometryError> {
+    if !radius_sq.is_finite() {
+        Err(GeometryError::NonFinite)
+    } else if radius_sq == 0.0 {
+        Err(GeometryError::ZeroRadius)
+    } else {
+        Ok(())
+    }
+}
+
 /// Bounds must be finite for the BVH's surface areas to mean anything.
 fn check_bounds(b: Aabb) -> Result<Aabb, GeometryError> {
     if b.min.is_finite() && b.max.is_finite() {

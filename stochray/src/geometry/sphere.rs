@@ -6,7 +6,9 @@
 
 use std::f32::consts::PI;
 
-use super::{check_bounds, check_finite, check_radius, pad_bounds, GeometryError};
+use super::{
+    check_bounds, check_finite, check_radius, check_radius_squared, pad_bounds, GeometryError,
+};
 use super::{HitGeometry, ShapeHit};
 use crate::math::{Aabb, Ray, Vec2, Vec3};
 
@@ -26,9 +28,7 @@ impl Sphere {
             radius,
             radius_sq: radius * radius,
         };
-        if !sphere.radius_sq.is_finite() || sphere.radius_sq == 0.0 {
-            return Err(GeometryError::NonFinite);
-        }
+        check_radius_squared(sphere.radius_sq)?;
         check_bounds(sphere.bounds())?;
         Ok(sphere)
     }
@@ -286,6 +286,11 @@ mod tests {
             Sphere::new(Vec3::ZERO, 1e30).unwrap_err(),
             GeometryError::NonFinite,
             "radius² overflows"
+        );
+        assert_eq!(
+            Sphere::new(Vec3::ZERO, 1e-30).unwrap_err(),
+            GeometryError::ZeroRadius,
+            "radius² underflows"
         );
     }
 
