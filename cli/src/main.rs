@@ -106,7 +106,11 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => run_render(args),
-        Command::Texture { kind: TextureArg::Brick, output, size } => run_texture(&output, size),
+        Command::Texture {
+            kind: TextureArg::Brick,
+            output,
+            size,
+        } => run_texture(&output, size),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -119,7 +123,9 @@ fn main() -> ExitCode {
 
 fn run_texture(output: &Path, size: u32) -> Result<(), Error> {
     if size == 0 || size > 8192 {
-        return Err(Error::Usage(format!("texture size {size} must be between 1 and 8192")));
+        return Err(Error::Usage(format!(
+            "texture size {size} must be between 1 and 8192"
+        )));
     }
     OutputFormat::from_path(output)?;
     write_image(output, &stochray::texture::brick_image(size, size), 1.0)
@@ -127,7 +133,10 @@ fn run_texture(output: &Path, size: u32) -> Result<(), Error> {
 
 fn run_render(args: RenderArgs) -> Result<(), Error> {
     if !(args.gamma > 0.0 && args.gamma.is_finite()) {
-        return Err(Error::Usage(format!("gamma {} must be positive", args.gamma)));
+        return Err(Error::Usage(format!(
+            "gamma {} must be positive",
+            args.gamma
+        )));
     }
     let start = Instant::now();
     let mut desc = stochray::lang::parse_file(&args.scene).map_err(|e| match e {
@@ -172,7 +181,10 @@ fn run_render(args: RenderArgs) -> Result<(), Error> {
         shadows: !args.no_shadows,
     };
 
-    let bar = progress_bar(args.quiet, scene.settings.width as u64 * scene.settings.height as u64);
+    let bar = progress_bar(
+        args.quiet,
+        scene.settings.width as u64 * scene.settings.height as u64,
+    );
     let render_start = Instant::now();
     let report = |p: Progress| {
         bar.set_position(p.pixels_done);

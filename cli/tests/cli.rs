@@ -25,7 +25,14 @@ const TINY: &str = "screen 24 16\nsamples 2\neyep 0 -6 2\nlookp 0 0 0.5\n\
 fn render(dir: &Path, scene: &str, out: &str) -> Output {
     let path = dir.join("scene.ray");
     std::fs::write(&path, scene).unwrap();
-    stochray().arg("render").arg(&path).arg("-o").arg(dir.join(out)).arg("-q").output().unwrap()
+    stochray()
+        .arg("render")
+        .arg(&path)
+        .arg("-o")
+        .arg(dir.join(out))
+        .arg("-q")
+        .output()
+        .unwrap()
 }
 
 #[test]
@@ -33,7 +40,11 @@ fn renders_every_output_format() {
     let dir = scratch("formats");
     for out in ["a.png", "a.ppm", "a.jpg", "a.exr"] {
         let o = render(&dir, TINY, out);
-        assert!(o.status.success(), "{out}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "{out}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         let img = image::open(dir.join(out)).unwrap_or_else(|e| panic!("{out} decodes: {e}"));
         assert_eq!((img.width(), img.height()), (24, 16));
     }
@@ -47,7 +58,13 @@ fn command_line_overrides_resolution() {
     let path = dir.join("scene.ray");
     std::fs::write(&path, TINY).unwrap();
     let out = dir.join("o.png");
-    let o = stochray().args(["render", "-q", "-R", "10", "7", "-S", "1"]).arg(&path).arg("-o").arg(&out).output().unwrap();
+    let o = stochray()
+        .args(["render", "-q", "-R", "10", "7", "-S", "1"])
+        .arg(&path)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let img = image::open(&out).unwrap();
     assert_eq!((img.width(), img.height()), (10, 7));
@@ -57,7 +74,19 @@ fn command_line_overrides_resolution() {
 fn help_explains_every_option() {
     let o = stochray().args(["render", "--help"]).output().unwrap();
     let help = String::from_utf8_lossy(&o.stdout);
-    for flag in ["-o", "-S", "-R", "-D", "-p", "-n", "-G", "--threads", "--seed", "--quiet", "--sampler"] {
+    for flag in [
+        "-o",
+        "-S",
+        "-R",
+        "-D",
+        "-p",
+        "-n",
+        "-G",
+        "--threads",
+        "--seed",
+        "--quiet",
+        "--sampler",
+    ] {
         assert!(help.contains(flag), "help mentions {flag}:\n{help}");
     }
 }
@@ -67,13 +96,28 @@ fn expect_bad_input(name: &str, scene: &str, line: u32, column: u32) -> String {
     let dir = scratch(name);
     let o = render(&dir, scene, "out.png");
     let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert_eq!(o.status.code(), Some(2), "{name}: exit code, stderr: {stderr}");
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{name}: exit code, stderr: {stderr}"
+    );
     assert!(!stderr.contains("panicked"), "{name}: {stderr}");
     let location = format!("scene.ray:{line}:{column}: ");
-    assert!(stderr.contains(&location), "{name}: expected '{location}' in: {stderr}");
-    assert_eq!(stderr.trim_end().lines().count(), 1, "{name}: one line: {stderr}");
+    assert!(
+        stderr.contains(&location),
+        "{name}: expected '{location}' in: {stderr}"
+    );
+    assert_eq!(
+        stderr.trim_end().lines().count(),
+        1,
+        "{name}: one line: {stderr}"
+    );
     assert!(!dir.join("out.png").exists(), "{name}: no image written");
-    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "{name}: nothing but the scene");
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        1,
+        "{name}: nothing but the scene"
+    );
     stderr
 }
 
@@ -137,7 +181,15 @@ fn unknown_output_format_is_a_usage_error() {
 
 #[test]
 fn missing_scene_file() {
-    let o = stochray().args(["render", "-q", "no-such-scene.ray"]).output().unwrap();
-    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = stochray()
+        .args(["render", "-q", "no-such-scene.ray"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert!(String::from_utf8_lossy(&o.stderr).contains("no-such-scene.ray"));
 }

@@ -65,7 +65,10 @@ impl Error {
     /// True for errors caused by the input or the command line (exit code 2),
     /// as opposed to a failure while rendering or writing (exit code 1).
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, Error::Scene { .. } | Error::Input { .. } | Error::Usage(_))
+        matches!(
+            self,
+            Error::Scene { .. } | Error::Input { .. } | Error::Usage(_)
+        )
     }
 }
 

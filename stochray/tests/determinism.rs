@@ -34,9 +34,27 @@ fn one_and_two_threads_give_identical_images() {
         location: here(),
     });
     desc.objects.push(floor(grey));
-    desc.objects.push(object(ShapeDesc::Sphere { center: Vec3::new(-1.0, 0.0, 1.0), radius: 1.0 }, chrome));
-    desc.objects.push(object(ShapeDesc::Sphere { center: Vec3::new(1.2, 0.0, 1.0), radius: 1.0 }, glass));
-    desc.lights.push(light(0.8, LightKind::Extended { position: Vec3::new(3.0, -4.0, 8.0), radius: 1.5 }));
+    desc.objects.push(object(
+        ShapeDesc::Sphere {
+            center: Vec3::new(-1.0, 0.0, 1.0),
+            radius: 1.0,
+        },
+        chrome,
+    ));
+    desc.objects.push(object(
+        ShapeDesc::Sphere {
+            center: Vec3::new(1.2, 0.0, 1.0),
+            radius: 1.0,
+        },
+        glass,
+    ));
+    desc.lights.push(light(
+        0.8,
+        LightKind::Extended {
+            position: Vec3::new(3.0, -4.0, 8.0),
+            radius: 1.5,
+        },
+    ));
     desc.camera = CameraDesc {
         eye: Vec3::new(0.0, -8.0, 3.0),
         look: Vec3::new(0.0, 0.0, 1.0),
@@ -49,10 +67,14 @@ fn one_and_two_threads_give_identical_images() {
     let one = render_desc(&desc, 1);
     let two = render_desc(&desc, 2);
     let bits = |img: &stochray::image_io::RgbImage| {
-        img.pixels.iter().flat_map(|c| [c.x.to_bits(), c.y.to_bits(), c.z.to_bits()]).collect::<Vec<_>>()
+        img.pixels
+            .iter()
+            .flat_map(|c| [c.x.to_bits(), c.y.to_bits(), c.z.to_bits()])
+            .collect::<Vec<_>>()
     };
     assert_eq!(bits(&one), bits(&two));
     // And the image is not trivially constant (the test would pass on a black image).
-    let distinct: std::collections::HashSet<u32> = one.pixels.iter().map(|c| c.x.to_bits()).collect();
+    let distinct: std::collections::HashSet<u32> =
+        one.pixels.iter().map(|c| c.x.to_bits()).collect();
     assert!(distinct.len() > 100);
 }

@@ -25,7 +25,13 @@ fn lit_floor_scene(kind: LightKind) -> SceneDescription {
 fn unoccluded_extended_light_equals_point_light_at_its_centre() {
     let centre = Vec3::new(1.0, -2.0, 6.0);
     let point = render_desc(&lit_floor_scene(LightKind::Point { position: centre }), 2);
-    let extended = render_desc(&lit_floor_scene(LightKind::Extended { position: centre, radius: 2.5 }), 2);
+    let extended = render_desc(
+        &lit_floor_scene(LightKind::Extended {
+            position: centre,
+            radius: 2.5,
+        }),
+        2,
+    );
     // Nothing can hide the light from the floor, so the light's sample point never
     // matters: the images are equal exactly, not merely within noise.
     assert_eq!(point.pixels, extended.pixels);
@@ -35,7 +41,10 @@ fn unoccluded_extended_light_equals_point_light_at_its_centre() {
 fn floor_under_a_light_is_lit_by_cosine_without_falloff() {
     // One centred sample per pixel: each pixel is the shading of one known point.
     let centre = Vec3::new(0.0, 0.0, 5.0);
-    let mut desc = lit_floor_scene(LightKind::Extended { position: centre, radius: 1.0 });
+    let mut desc = lit_floor_scene(LightKind::Extended {
+        position: centre,
+        radius: 1.0,
+    });
     desc.render.samples = 1;
     desc.render.jitter = false;
     desc.ambient = stochray::math::Color::ZERO;
@@ -49,7 +58,10 @@ fn floor_under_a_light_is_lit_by_cosine_without_falloff() {
         let to_light = centre - Vec3::new(x, y, 0.0);
         let expected = to_light.z / to_light.length();
         let got = image.pixels[(py * w + px) as usize].x;
-        assert!((got - expected).abs() < 1e-4, "pixel ({px},{py}): {got} vs {expected}");
+        assert!(
+            (got - expected).abs() < 1e-4,
+            "pixel ({px},{py}): {got} vs {expected}"
+        );
     }
 }
 
@@ -88,7 +100,10 @@ fn cap_formula_matches_quadrature() {
     for (alpha, beta) in [(0.3f64, 0.0f64), (0.3, 0.1), (0.2, 0.15), (0.5, 0.45)] {
         let a = cap_beyond_plane(alpha, beta);
         let b = cap_beyond_plane_numerically(alpha, beta);
-        assert!((a - b).abs() < 1e-4 * (2.0 * std::f64::consts::PI * (1.0 - alpha.cos())), "α={alpha} β={beta}: {a} vs {b}");
+        assert!(
+            (a - b).abs() < 1e-4 * (2.0 * std::f64::consts::PI * (1.0 - alpha.cos())),
+            "α={alpha} β={beta}: {a} vs {b}"
+        );
     }
 }
 
@@ -116,7 +131,13 @@ fn wall_hides_the_analytic_fraction_of_a_sphere_light() {
         },
         grey,
     ));
-    desc.lights.push(light(1.0, LightKind::Extended { position: centre, radius }));
+    desc.lights.push(light(
+        1.0,
+        LightKind::Extended {
+            position: centre,
+            radius,
+        },
+    ));
     // A 1×1 image with a tiny field of view: the pixel sees P and nothing else.
     desc.camera = top_view(p, 1.0, 0.001);
     desc.render.width = 1;
@@ -135,8 +156,14 @@ fn wall_hides_the_analytic_fraction_of_a_sphere_light() {
     // Independent sampling would have σ = sqrt(f(1−f)/1024) ≈ 0.014 of the light;
     // 32×32 strata cut by one straight edge leave ~32 mixed strata, σ ≈ 0.5·√32/1024 ≈ 0.003.
     // 0.01 is three times that: a wrong pdf (e.g. area-uniform on the disc) fails it.
-    assert!((0.1..0.6).contains(&visible), "the test geometry cuts the light: {visible}");
-    assert!((got - expected).abs() < 0.01 * cos_theta, "got {got}, expected {expected} (visible {visible})");
+    assert!(
+        (0.1..0.6).contains(&visible),
+        "the test geometry cuts the light: {visible}"
+    );
+    assert!(
+        (got - expected).abs() < 0.01 * cos_theta,
+        "got {got}, expected {expected} (visible {visible})"
+    );
 }
 
 /// Width in pixels of the ramp from 10% to 90% of full light across a shadow edge.
@@ -158,9 +185,14 @@ fn penumbra_width(radius: f32) -> f32 {
         grey,
     ));
     let kind = if radius > 0.0 {
-        LightKind::Extended { position: Vec3::new(0.0, 0.0, 10.0), radius }
+        LightKind::Extended {
+            position: Vec3::new(0.0, 0.0, 10.0),
+            radius,
+        }
     } else {
-        LightKind::Point { position: Vec3::new(0.0, 0.0, 10.0) }
+        LightKind::Point {
+            position: Vec3::new(0.0, 0.0, 10.0),
+        }
     };
     desc.lights.push(light(1.0, kind));
     desc.camera = top_view(Vec3::ZERO, 1.9, 90.0); // sees x in [-1.9, 1.9] below the occluder
@@ -176,12 +208,21 @@ fn penumbra_width(radius: f32) -> f32 {
 
 #[test]
 fn penumbra_shrinks_to_a_hard_edge_as_the_radius_goes_to_zero() {
-    let widths: Vec<f32> = [1.0f32, 0.5, 0.25, 0.0].iter().map(|&r| penumbra_width(r)).collect();
+    let widths: Vec<f32> = [1.0f32, 0.5, 0.25, 0.0]
+        .iter()
+        .map(|&r| penumbra_width(r))
+        .collect();
     // Similar triangles: light at height 10, occluder edge at 2, floor at 0 → the full
     // penumbra is 2R·2/8 = R/2 wide on the floor (26 pixels for R = 1). We check the
     // ordering, the proportionality to R, and the hard-edge limit.
-    assert!(widths[0] > widths[1] && widths[1] > widths[2] && widths[2] > widths[3], "{widths:?}");
+    assert!(
+        widths[0] > widths[1] && widths[1] > widths[2] && widths[2] > widths[3],
+        "{widths:?}"
+    );
     let ratio = widths[0] / widths[1];
     assert!((1.5..2.6).contains(&ratio), "width ∝ radius: {widths:?}");
-    assert!(widths[3] <= 1.0, "a point light's shadow edge is within one pixel: {widths:?}");
+    assert!(
+        widths[3] <= 1.0,
+        "a point light's shadow edge is within one pixel: {widths:?}"
+    );
 }

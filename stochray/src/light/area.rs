@@ -21,7 +21,11 @@ impl AreaLight {
         if u_edge.cross(v_edge).length_squared() == 0.0 {
             return Err("area light has zero area".into());
         }
-        Ok(AreaLight { corner, u_edge, v_edge })
+        Ok(AreaLight {
+            corner,
+            u_edge,
+            v_edge,
+        })
     }
 
     #[inline]

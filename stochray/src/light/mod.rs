@@ -62,17 +62,27 @@ impl Light {
             LightKind::Extended { position, radius } => {
                 LightShape::Extended(ExtendedLight::new(position, radius)?)
             }
-            LightKind::Spot { position, target, exponent, cone } => {
-                LightShape::Spot(SpotLight::new(position, target, exponent, cone)?)
-            }
-            LightKind::Area { corner, u_edge, v_edge, .. } => {
-                LightShape::Area(AreaLight::new(corner, u_edge, v_edge)?)
-            }
+            LightKind::Spot {
+                position,
+                target,
+                exponent,
+                cone,
+            } => LightShape::Spot(SpotLight::new(position, target, exponent, cone)?),
+            LightKind::Area {
+                corner,
+                u_edge,
+                v_edge,
+                ..
+            } => LightShape::Area(AreaLight::new(corner, u_edge, v_edge)?),
         };
         if !(desc.color.is_finite() && desc.color.min_component() >= 0.0) {
             return Err("light intensity must be finite and not negative".into());
         }
-        Ok(Light { shape, intensity: desc.color, casts_shadows: desc.casts_shadows })
+        Ok(Light {
+            shape,
+            intensity: desc.color,
+            casts_shadows: desc.casts_shadows,
+        })
     }
 
     /// Whether this light's answer depends on the sample `u` (if not, one shadow
@@ -91,7 +101,7 @@ impl Light {
             LightShape::Spot(l) => l.sample(point)?,
             LightShape::Area(l) => l.sample(point, u),
         };
-        s.intensity = s.intensity * self.intensity;
+        s.intensity *= self.intensity;
         Some(s)
     }
 }

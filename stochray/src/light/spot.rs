@@ -38,7 +38,12 @@ impl SpotLight {
             Some((inner, outer)) => Some((inner.to_radians().cos(), outer.to_radians().cos())),
             None => None,
         };
-        Ok(SpotLight { position, axis, exponent, cos_cone })
+        Ok(SpotLight {
+            position,
+            axis,
+            exponent,
+            cos_cone,
+        })
     }
 
     /// Attenuation for light leaving along unit `dir_from_light`.
@@ -100,7 +105,11 @@ mod tests {
     fn soft_edge_ramps_between_inner_and_outer() {
         let s = SpotLight::new(Vec3::ZERO, -Vec3::Z, 0.0, Some((10.0, 20.0))).unwrap();
         let at = |deg: f32| {
-            s.attenuation(Vec3::new(deg.to_radians().sin(), 0.0, -deg.to_radians().cos()))
+            s.attenuation(Vec3::new(
+                deg.to_radians().sin(),
+                0.0,
+                -deg.to_radians().cos(),
+            ))
         };
         assert_eq!(at(5.0), 1.0);
         assert_eq!(at(25.0), 0.0);

@@ -38,13 +38,20 @@ impl Camera {
             .ok_or("the view and up directions are parallel")?;
         let up = right.cross(dir);
         if !(desc.hfov > 0.0 && desc.hfov < 180.0) {
-            return Err(format!("field of view {} must be between 0 and 180 degrees", desc.hfov));
+            return Err(format!(
+                "field of view {} must be between 0 and 180 degrees",
+                desc.hfov
+            ));
         }
         // Rayshade derives the vertical field of view linearly from the aspect
         // ratio (not through the tangent); we keep that so framing matches.
-        let vfov = desc.vfov.unwrap_or(desc.hfov * height as f32 / width as f32);
+        let vfov = desc
+            .vfov
+            .unwrap_or(desc.hfov * height as f32 / width as f32);
         if !(vfov > 0.0 && vfov < 180.0) {
-            return Err(format!("vertical field of view {vfov} must be between 0 and 180 degrees"));
+            return Err(format!(
+                "vertical field of view {vfov} must be between 0 and 180 degrees"
+            ));
         }
         let half_w = look_dist * (0.5 * desc.hfov).to_radians().tan();
         let half_h = look_dist * (0.5 * vfov).to_radians().tan();
@@ -126,12 +133,20 @@ mod tests {
 
     #[test]
     fn lens_rays_converge_on_the_focal_point() {
-        let desc = CameraDesc { aperture: 0.5, focal_dist: Some(7.0), ..CameraDesc::default() };
+        let desc = CameraDesc {
+            aperture: 0.5,
+            focal_dist: Some(7.0),
+            ..CameraDesc::default()
+        };
         let c = Camera::new(&desc, 64, 64).unwrap();
         let pinhole = Camera::new(&CameraDesc::default(), 64, 64).unwrap();
         let p = pinhole.generate_ray(10.3, 40.7, Vec2::new(0.5, 0.5));
         let focus = p.at(7.0);
-        for lens in [Vec2::new(0.1, 0.9), Vec2::new(0.8, 0.3), Vec2::new(0.5, 0.05)] {
+        for lens in [
+            Vec2::new(0.1, 0.9),
+            Vec2::new(0.8, 0.3),
+            Vec2::new(0.5, 0.05),
+        ] {
             let r = c.generate_ray(10.3, 40.7, lens);
             assert!((r.origin - p.origin).length() <= 0.5 + 1e-5);
             let t = (focus - r.origin).length();
@@ -150,9 +165,15 @@ mod tests {
 
     #[test]
     fn degenerate_views_are_rejected() {
-        let same = CameraDesc { look: Vec3::new(0.0, -10.0, 0.0), ..CameraDesc::default() };
+        let same = CameraDesc {
+            look: Vec3::new(0.0, -10.0, 0.0),
+            ..CameraDesc::default()
+        };
         assert!(Camera::new(&same, 8, 8).is_err());
-        let parallel = CameraDesc { up: Vec3::Y, ..CameraDesc::default() };
+        let parallel = CameraDesc {
+            up: Vec3::Y,
+            ..CameraDesc::default()
+        };
         assert!(Camera::new(&parallel, 8, 8).is_err());
     }
 }

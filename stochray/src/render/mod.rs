@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use crate::error::{Error, Result};
 use crate::image_io::RgbImage;
 use crate::math::Color;
-use crate::sampling::{PixelSampler, SamplerKind};
+use crate::sampling::{PatternCache, PixelSampler, SamplerKind};
 use crate::scene::Scene;
 use crate::shading::{Integrator, RayStats, SampleRef};
 
@@ -34,7 +34,12 @@ pub struct RenderConfig {
 
 impl Default for RenderConfig {
     fn default() -> RenderConfig {
-        RenderConfig { threads: 0, seed: 0, sampler: SamplerKind::Stratified, shadows: true }
+        RenderConfig {
+            threads: 0,
+            seed: 0,
+            sampler: SamplerKind::Stratified,
+            shadows: true,
+        }
     }
 }
 
@@ -52,7 +57,11 @@ pub struct Progress {
 }
 
 /// Renders the whole image. `progress` is called from worker threads after each tile.
-pub fn render(scene: &Scene, config: &RenderConfig, progress: &(dyn Fn(Progress) + Sync)) -> Result<RenderOutput> {
+pub fn render(
+    scene: &Scene,
+    config: &RenderConfig,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<RenderOutput> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(config.threads)
         .build()
@@ -67,12 +76,21 @@ struct Tile {
     y1: u32,
 }
 
-fn render_in_pool(scene: &Scene, config: &RenderConfig, progress: &(dyn Fn(Progress) + Sync)) -> RenderOutput {
+fn render_in_pool(
+    scene: &Scene,
+    config: &RenderConfig,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> RenderOutput {
     let (width, height) = (scene.settings.width, scene.settings.height);
     let mut tiles = Vec::new();
     for y0 in (0..height).step_by(TILE_SIZE as usize) {
         for x0 in (0..width).step_by(TILE_SIZE as usize) {
-            tiles.push(Tile { x0, y0, x1: (x0 + TILE_SIZE).min(width), y1: (y0 + TILE_SIZE).min(height) });
+            tiles.push(Tile {
+                x0,
+                y0,
+                x1: (x0 + TILE_SIZE).min(width),
+                y1: (y0 + TILE_SIZE).min(height),
+            });
         }
     }
     let done = AtomicU64::new(0);
@@ -93,7 +111,11 @@ fn render_in_pool(scene: &Scene, config: &RenderConfig, progress: &(dyn Fn(Progr
         })
         .collect();
 
-    let mut image = RgbImage { width, height, pixels: vec![Color::ZERO; (width * height) as usize] };
+    let mut image = RgbImage {
+        width,
+        height,
+        pixels: vec![Color::ZERO; (width * height) as usize],
+    };
     let mut stats = RayStats::default();
     for (tile, (pixels, tile_stats)) in tiles.iter().zip(&rendered) {
         let tile_width = (tile.x1 - tile.x0) as usize;
@@ -107,24 +129,41 @@ fn render_in_pool(scene: &Scene, config: &RenderConfig, progress: &(dyn Fn(Progr
     RenderOutput { image, stats }
 }
 
-fn render_tile(scene: &Scene, integrator: &Integrator, config: &RenderConfig, tile: &Tile) -> (Vec<Color>, RayStats) {
+fn render_tile(
+    scene: &Scene,
+    integrator: &Integrator,
+    config: &RenderConfig,
+    tile: &Tile,
+) -> (Vec<Color>, RayStats) {
     let n = scene.settings.samples;
     let spp = n * n;
     let weight = 1.0 / spp as f32;
     // Each of the N×N samples covers 1/N of the pixel: its cone starts that wide.
     let cone_spread = scene.camera.pixel_angle() / n as f32;
     let mut stats = RayStats::default();
+    let mut cache = PatternCache::default();
     let mut pixels = Vec::with_capacity(((tile.x1 - tile.x0) * (tile.y1 - tile.y0)) as usize);
     for y in tile.y0..tile.y1 {
         for x in tile.x0..tile.x1 {
-            let sampler = PixelSampler::new(config.sampler, x, y, config.seed, n, scene.settings.jitter);
+            let sampler =
+                PixelSampler::new(config.sampler, x, y, config.seed, n, scene.settings.jitter);
             let mut sum = Color::ZERO;
             for index in 0..spp {
-                let offset = sampler.sample_2d(index, 0);
-                let lens = if scene.camera.has_lens() { sampler.sample_2d(index, 1) } else { offset };
-                let ray = scene.camera.generate_ray(x as f32 + offset.x, y as f32 + offset.y, lens);
-                let s = SampleRef { sampler: &sampler, index };
-                sum += integrator.camera_ray(&ray, cone_spread, s, &mut stats);
+                let offset = sampler.sample_2d_cached(&mut cache, index, 0);
+                let lens = if scene.camera.has_lens() {
+                    sampler.sample_2d_cached(&mut cache, index, 1)
+                } else {
+                    offset
+                };
+                let ray = scene
+                    .camera
+                    .generate_ray(x as f32 + offset.x, y as f32 + offset.y, lens);
+                let mut s = SampleRef {
+                    sampler: &sampler,
+                    cache: &mut cache,
+                    index,
+                };
+                sum += integrator.camera_ray(&ray, cone_spread, &mut s, &mut stats);
             }
             pixels.push(sum * weight);
         }

@@ -3,12 +3,16 @@
 //! decorrelated (Cook, Porter & Carpenter 1984; Cook 1986, "Stochastic sampling
 //! in computer graphics").
 //!
-//! Nothing is stored: sample `index` of dimension `dim` in a pixel is a pure
-//! function of `(pixel, seed, dim, index)`. The shuffles are hash-keyed
-//! permutations evaluated pointwise — [`permute_square`] (a Feistel network on
-//! the n×n grid of strata) for the order of the strata, Kensler's [`permute`]
-//! for the sub-strata — so any sample can be computed in any order on any thread
-//! and gives the same bits.
+//! Sample `index` of dimension `dim` in a pixel is a pure function of
+//! `(pixel, seed, dim, index)`, so any sample can be computed in any order on
+//! any thread and gives the same bits. For n ≤ [`MAX_TABLED_STRATA_PER_AXIS`]
+//! the shuffles are Fisher–Yates shuffles driven by a counter-based hash of
+//! (pixel, dim, round, position): exactly uniform over permutations (up to the
+//! hash), and cheap when a [`PatternCache`] keeps each dimension's shuffle for
+//! the pixel being rendered (a few ns per sample instead of a whole shuffle).
+//! Larger n (thousands of strata) use hash-keyed permutations evaluated
+//! pointwise instead: [`permute_square`] (a Feistel network on the n×n grid of
+//! strata) for the order of the strata, Kensler's [`permute`] for the sub-strata.
 //!
 //! A stratified 2-D pattern is correlated multi-jittered in the sense of
 //! Kensler (2013, "Correlated Multi-Jittered Sampling", Pixar Technical Memo 13-01):
@@ -20,7 +24,7 @@
 //! projections (e.g. the time or the lens radius alone) as well stratified as a
 //! 1-D pattern of n² strata.
 
-use super::rng::{hash3, hash4_64, mix32, unit_f32, unit_pair, ONE_MINUS_EPSILON};
+use super::rng::{hash2, hash3, hash4_64, mix32, unit_f32, unit_pair, ONE_MINUS_EPSILON};
 use crate::math::Vec2;
 
 /// How a [`PixelSampler`] places its samples.
@@ -35,6 +39,13 @@ pub enum SamplerKind {
 /// Strata per axis are capped so that n² ≤ 2²⁴: stratum indices then stay exact
 /// in `f32`, and n² fits a `u32` with room for rounds of further samples.
 pub const MAX_STRATA_PER_AXIS: u32 = 4096;
+
+/// Up to this many strata per axis (4096 strata), stratum orders are
+/// Fisher–Yates shuffles (tables of n² + 2n entries); above, pointwise permutations.
+pub const MAX_TABLED_STRATA_PER_AXIS: u32 = 64;
+
+/// Dimensions 0..CACHED_DIMS keep their shuffles in a [`PatternCache`].
+pub const CACHED_DIMS: u32 = 64;
 
 /// Purpose tags that separate the hashes drawn for one (pixel, dimension, round),
 /// so the 1-D and 2-D patterns of one dimension number are independent too.
@@ -54,6 +65,8 @@ pub struct PixelSampler {
     strata_per_axis: u32,
     strata: u32,
     pixel_key: u32,
+    /// (px, py, seed): what a [`PatternCache`] checks to know whose tables it holds.
+    pixel: (u32, u32, u32),
     jitter: bool,
 }
 
@@ -76,6 +89,7 @@ impl PixelSampler {
             strata_per_axis,
             strata: strata_per_axis * strata_per_axis,
             pixel_key: hash3(px, py, seed),
+            pixel: (px, py, seed),
             jitter,
         }
     }
@@ -120,49 +134,229 @@ impl PixelSampler {
                 unit_f32((hash4_64(self.pixel_key, dim, index, TAG_INDEPENDENT_1D) >> 32) as u32)
             }
             SamplerKind::Stratified => {
-                let (round, local) = (index / self.strata, index % self.strata);
-                let order_seed =
-                    (hash4_64(self.pixel_key, dim, round, TAG_CELL_ORDER_1D) >> 32) as u32;
-                let stratum = permute_square(local, self.strata_per_axis, order_seed);
-                let offset = if self.jitter {
-                    unit_f32((hash4_64(self.pixel_key, dim, index, TAG_JITTER_1D) >> 32) as u32)
+                let local = index % self.strata;
+                let stratum = if self.is_tabled() {
+                    let mut table = [0u16; TABLE_CAPACITY];
+                    let table = &mut table[..self.strata as usize];
+                    self.fill_order_1d(index / self.strata, dim, table);
+                    u32::from(table[local as usize])
                 } else {
-                    0.5
+                    self.pointwise_order_1d(index, dim)
                 };
-                point_in_stratum(stratum, offset, self.strata)
+                self.place_1d(stratum, index, dim)
             }
         }
+    }
+
+    /// [`Self::sample_2d`], with the shuffles of dimensions below [`CACHED_DIMS`]
+    /// kept in `cache` (which follows the pixel: give it samples of another
+    /// pixel and it starts afresh). The values are identical.
+    #[inline]
+    pub fn sample_2d_cached(&self, cache: &mut PatternCache, index: u32, dim: u32) -> Vec2 {
+        if self.kind != SamplerKind::Stratified
+            || !self.is_tabled()
+            || dim >= CACHED_DIMS
+            || index >= self.strata
+        {
+            return self.sample_2d(index, dim);
+        }
+        let tables = cache.tables_2d(self, dim);
+        let n = self.strata_per_axis as usize;
+        let cell = u32::from(tables[index as usize]);
+        let (column, row) = (cell % self.strata_per_axis, cell / self.strata_per_axis);
+        let sub_column = u32::from(tables[n * n + row as usize]);
+        let sub_row = u32::from(tables[n * n + n + column as usize]);
+        self.place_2d(column, row, sub_column, sub_row, index, dim)
+    }
+
+    /// [`Self::sample_1d`], with cached shuffles as in [`Self::sample_2d_cached`].
+    #[inline]
+    pub fn sample_1d_cached(&self, cache: &mut PatternCache, index: u32, dim: u32) -> f32 {
+        if self.kind != SamplerKind::Stratified
+            || !self.is_tabled()
+            || dim >= CACHED_DIMS
+            || index >= self.strata
+        {
+            return self.sample_1d(index, dim);
+        }
+        let stratum = u32::from(cache.table_1d(self, dim)[index as usize]);
+        self.place_1d(stratum, index, dim)
+    }
+
+    #[inline]
+    fn is_tabled(&self) -> bool {
+        self.strata_per_axis <= MAX_TABLED_STRATA_PER_AXIS
+    }
+
+    fn pointwise_order_1d(&self, index: u32, dim: u32) -> u32 {
+        let (round, local) = (index / self.strata, index % self.strata);
+        let order_seed = (hash4_64(self.pixel_key, dim, round, TAG_CELL_ORDER_1D) >> 32) as u32;
+        permute_square(local, self.strata_per_axis, order_seed)
+    }
+
+    #[inline]
+    fn place_1d(&self, stratum: u32, index: u32, dim: u32) -> f32 {
+        let offset = if self.jitter {
+            unit_f32((hash4_64(self.pixel_key, dim, index, TAG_JITTER_1D) >> 32) as u32)
+        } else {
+            0.5
+        };
+        point_in_stratum(stratum, offset, self.strata)
+    }
+
+    /// The order of the n² 1-D strata for `round` of `dim`: a Fisher–Yates shuffle.
+    fn fill_order_1d(&self, round: u32, dim: u32, table: &mut [u16]) {
+        let seed = (hash4_64(self.pixel_key, dim, round, TAG_CELL_ORDER_1D) >> 32) as u32;
+        shuffle(table, seed);
+    }
+
+    /// The tables of one 2-D pattern: cell order (n²), then the sub-column of
+    /// each row (n), then the sub-row of each column (n).
+    fn fill_tables_2d(&self, round: u32, dim: u32, tables: &mut [u16]) {
+        let n = self.strata_per_axis as usize;
+        let seeds = hash4_64(self.pixel_key, dim, round, TAG_CELL_ORDER_2D);
+        let (order, subs) = tables.split_at_mut(n * n);
+        let (sub_columns, sub_rows) = subs.split_at_mut(n);
+        shuffle(order, (seeds >> 32) as u32);
+        shuffle(sub_columns, seeds as u32);
+        shuffle(sub_rows, mix32(seeds as u32 ^ SUB_ROW_KEY));
     }
 
     fn stratified_2d(&self, index: u32, dim: u32) -> Vec2 {
         let n = self.strata_per_axis;
         let (round, local) = (index / self.strata, index % self.strata);
-        // One 64-bit hash gives the seeds of the cell order and of the column
-        // sub-stratum permutation; the row sub-strata's seed is the latter
-        // re-mixed (a bijection, so a different but equally random seed). All
-        // depend on (pixel, dim, round) only, never on `index`.
-        let seeds = hash4_64(self.pixel_key, dim, round, TAG_CELL_ORDER_2D);
-        let cell = permute_square(local, n, (seeds >> 32) as u32);
-        let (column, row) = (cell % n, cell / n);
+        let (column, row, sub_column, sub_row) = if self.is_tabled() {
+            let mut tables = [0u16; TABLE_CAPACITY];
+            let nu = n as usize;
+            let tables = &mut tables[..nu * nu + 2 * nu];
+            self.fill_tables_2d(round, dim, tables);
+            let cell = u32::from(tables[local as usize]);
+            let (column, row) = (cell % n, cell / n);
+            (
+                column,
+                row,
+                u32::from(tables[nu * nu + row as usize]),
+                u32::from(tables[nu * nu + nu + column as usize]),
+            )
+        } else {
+            // One 64-bit hash gives the seeds of the cell order and of the column
+            // sub-stratum permutation; the row sub-strata's seed is the latter
+            // re-mixed (a bijection, so a different but equally random seed). All
+            // depend on (pixel, dim, round) only, never on `index`.
+            let seeds = hash4_64(self.pixel_key, dim, round, TAG_CELL_ORDER_2D);
+            let cell = permute_square(local, n, (seeds >> 32) as u32);
+            let (column, row) = (cell % n, cell / n);
+            (
+                column,
+                row,
+                permute(row, n, seeds as u32),
+                permute(column, n, mix32(seeds as u32 ^ SUB_ROW_KEY)),
+            )
+        };
+        self.place_2d(column, row, sub_column, sub_row, index, dim)
+    }
+
+    /// The point of sample `index` in cell (column, row), given the sub-strata.
+    ///
+    /// Correlated multi-jitter (Kensler 2013, §4): the sub-column used inside a
+    /// cell depends only on the cell's row and the sub-row only on its column,
+    /// each through a permutation of 0..n. Hence within any column the n cells
+    /// use n distinct sub-columns, and the n² x-values fall in n² distinct fine
+    /// strata (likewise for y).
+    #[inline]
+    fn place_2d(
+        &self,
+        column: u32,
+        row: u32,
+        sub_column: u32,
+        sub_row: u32,
+        index: u32,
+        dim: u32,
+    ) -> Vec2 {
+        let n = self.strata_per_axis;
         if !self.jitter {
             return Vec2::new(
                 point_in_stratum(column, 0.5, n),
                 point_in_stratum(row, 0.5, n),
             );
         }
-        // Correlated multi-jitter (Kensler 2013, §4): the sub-column used inside
-        // a cell depends only on the cell's row and the sub-row only on its
-        // column, each through a permutation of 0..n. Hence within any column
-        // the n cells use n distinct sub-columns, and the n² x-values fall in n²
-        // distinct fine strata (likewise for y). Any permutation gives that
-        // property, so the cheap one will do here.
-        let sub_column = permute(row, n, seeds as u32);
-        let sub_row = permute(column, n, mix32(seeds as u32 ^ SUB_ROW_KEY));
         let (jx, jy) = unit_pair(hash4_64(self.pixel_key, dim, index, TAG_JITTER_2D));
         Vec2::new(
             point_in_stratum(column * n + sub_column, jx, self.strata),
             point_in_stratum(row * n + sub_row, jy, self.strata),
         )
+    }
+}
+
+/// Room for the tables of one 2-D pattern at the largest tabled n.
+const TABLE_CAPACITY: usize = (MAX_TABLED_STRATA_PER_AXIS * MAX_TABLED_STRATA_PER_AXIS
+    + 2 * MAX_TABLED_STRATA_PER_AXIS) as usize;
+
+/// Fills `table` with a permutation of 0..len: Fisher–Yates (Knuth's Algorithm
+/// P), position i drawing from the hash of (seed, i), so it is a pure function
+/// of `seed`. With an ideal hash every permutation is equally likely.
+fn shuffle(table: &mut [u16], seed: u32) {
+    for (i, slot) in table.iter_mut().enumerate() {
+        *slot = i as u16;
+    }
+    for i in (1..table.len()).rev() {
+        let j = below(hash2(seed, i as u32), i as u32 + 1) as usize;
+        table.swap(i, j);
+    }
+}
+
+/// The shuffles of the first [`CACHED_DIMS`] dimensions of one pixel, computed
+/// when first asked for. One per thread, reused from pixel to pixel: it never
+/// allocates after the first pixel of a sample count.
+#[derive(Default)]
+pub struct PatternCache {
+    /// The pixel, seed and n the tables belong to.
+    owner: Option<((u32, u32, u32), u32)>,
+    stride_2d: usize,
+    stride_1d: usize,
+    tables_2d: Vec<u16>,
+    tables_1d: Vec<u16>,
+    valid_2d: u64,
+    valid_1d: u64,
+}
+
+impl PatternCache {
+    fn follow(&mut self, sampler: &PixelSampler) {
+        let owner = Some((sampler.pixel, sampler.strata_per_axis));
+        if self.owner != owner {
+            let n = sampler.strata_per_axis as usize;
+            self.owner = owner;
+            self.stride_2d = n * n + 2 * n;
+            self.stride_1d = n * n;
+            self.tables_2d
+                .resize(self.stride_2d * CACHED_DIMS as usize, 0);
+            self.tables_1d
+                .resize(self.stride_1d * CACHED_DIMS as usize, 0);
+            self.valid_2d = 0;
+            self.valid_1d = 0;
+        }
+    }
+
+    #[inline]
+    fn tables_2d(&mut self, sampler: &PixelSampler, dim: u32) -> &[u16] {
+        self.follow(sampler);
+        let range = dim as usize * self.stride_2d..(dim as usize + 1) * self.stride_2d;
+        if self.valid_2d & (1 << dim) == 0 {
+            sampler.fill_tables_2d(0, dim, &mut self.tables_2d[range.clone()]);
+            self.valid_2d |= 1 << dim;
+        }
+        &self.tables_2d[range]
+    }
+
+    #[inline]
+    fn table_1d(&mut self, sampler: &PixelSampler, dim: u32) -> &[u16] {
+        self.follow(sampler);
+        let range = dim as usize * self.stride_1d..(dim as usize + 1) * self.stride_1d;
+        if self.valid_1d & (1 << dim) == 0 {
+            sampler.fill_order_1d(0, dim, &mut self.tables_1d[range.clone()]);
+            self.valid_1d |= 1 << dim;
+        }
+        &self.tables_1d[range]
     }
 }
 
@@ -463,6 +657,33 @@ mod tests {
                             hits[cell_of(p, n) as usize] += 1;
                         }
                         assert!(hits.iter().all(|&h| h == 1), "n {n} dim {dim}: {hits:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn cached_samples_equal_pure_samples() {
+        // The cache is only a memo: same bits for every (pixel, n, dim, index),
+        // also when pixels alternate and when dimensions lie beyond the cache.
+        let mut cache = PatternCache::default();
+        for n in [1, 2, 3, 8, 16] {
+            for round in 0..2 {
+                for (px, py) in [(0, 0), (5, 1), (0, 0), (7, 7)] {
+                    let sampler = PixelSampler::new(STRATIFIED, px, py, 3, n, true);
+                    for dim in [0, 1, 2, 17, 63, 64, 1000] {
+                        for local in 0..n * n {
+                            let index = round * n * n + local;
+                            assert_eq!(
+                                sampler.sample_2d_cached(&mut cache, index, dim),
+                                sampler.sample_2d(index, dim)
+                            );
+                            assert_eq!(
+                                sampler.sample_1d_cached(&mut cache, index, dim).to_bits(),
+                                sampler.sample_1d(index, dim).to_bits()
+                            );
+                        }
                     }
                 }
             }

@@ -64,7 +64,10 @@ pub fn build(desc: &SceneDescription) -> Result<(Scene, Vec<Warning>)> {
         };
         let material = if object.textures.is_empty() {
             *plain_material.entry(object.surface).or_insert_with(|| {
-                materials.push(Material { surface: surface_for(desc, object.surface), textures: Vec::new() });
+                materials.push(Material {
+                    surface: surface_for(desc, object.surface),
+                    textures: Vec::new(),
+                });
                 materials.len() as u32 - 1
             })
         } else {
@@ -73,14 +76,20 @@ pub fn build(desc: &SceneDescription) -> Result<(Scene, Vec<Warning>)> {
                 .iter()
                 .map(|t| loader.load(t, &surface_of))
                 .collect::<Result<Vec<_>>>()?;
-            materials.push(Material { surface: surface_for(desc, object.surface), textures });
+            materials.push(Material {
+                surface: surface_for(desc, object.surface),
+                textures,
+            });
             materials.len() as u32 - 1
         };
         shapes.push(shape);
         shape_material.push(material);
     }
     if shapes.is_empty() {
-        return Err(Error::scene(&first_location(), "the scene has no objects to render"));
+        return Err(Error::scene(
+            &first_location(),
+            "the scene has no objects to render",
+        ));
     }
 
     let shape_opaque: Vec<bool> = shape_material
@@ -103,7 +112,8 @@ pub fn build(desc: &SceneDescription) -> Result<(Scene, Vec<Warning>)> {
 }
 
 fn surface_for(desc: &SceneDescription, id: Option<SurfaceId>) -> Surface {
-    id.map(|id| desc.surface(id).clone()).unwrap_or_else(rayshade_default_surface)
+    id.map(|id| desc.surface(id).clone())
+        .unwrap_or_else(rayshade_default_surface)
 }
 
 fn build_lights(desc: &SceneDescription) -> Result<Vec<Light>> {
@@ -111,11 +121,15 @@ fn build_lights(desc: &SceneDescription) -> Result<Vec<Light>> {
         // Rayshade: with no light at all, one directional light toward (1, -1, 1).
         let default = LightDesc {
             color: Color::ONE,
-            kind: LightKind::Directional { direction: Vec3::new(1.0, -1.0, 1.0) },
+            kind: LightKind::Directional {
+                direction: Vec3::new(1.0, -1.0, 1.0),
+            },
             casts_shadows: true,
             location: SourceLocation::new("<default light>", 1, 1),
         };
-        return Ok(vec![Light::from_desc(&default).expect("the default light is valid")]);
+        return Ok(vec![
+            Light::from_desc(&default).expect("the default light is valid")
+        ]);
     }
     desc.lights
         .iter()

@@ -5,14 +5,15 @@
 //! `frosted`). Recursion is bounded by `maxdepth` and the `cutoff` contribution,
 //! and nothing here allocates.
 //!
-//! Sample dimensions: 0 pixel position, 1 lens, 2 time, then for every vertex of
-//! the ray tree `dims_per_vertex` more (one per light, then gloss, then frosting).
-//! Vertices are numbered as a binary tree (root 1, reflected child 2n, refracted
-//! child 2n+1), so every dimension of every ray is its own stratified pattern.
+//! Sample dimensions: 0 pixel position, 1 lens, 2 time, then for every depth of
+//! the ray tree `dims_per_vertex` more (one per light, then gloss, then frosting),
+//! so every decision at every depth has its own stratified pattern. (The
+//! reflected and refracted subtrees of one hit share the patterns of their
+//! depth; each is still stratified, only the two estimates are correlated.)
 
 use crate::light::{Light, LightSample};
 use crate::math::{ray_epsilon, Color, Ray, Vec3};
-use crate::sampling::{sample_lobe_about, PixelSampler};
+use crate::sampling::{sample_lobe_about, PatternCache, PixelSampler};
 use crate::scene::{Scene, TRANSPARENCY_EPSILON};
 use crate::shading::{MediumStack, Surface};
 use crate::texture::TextureContext;
@@ -61,7 +62,6 @@ struct RayCone {
 #[derive(Clone, Copy, Debug)]
 struct TreeState {
     depth: u32,
-    node: u32,
     /// This ray's weight in the pixel (Rayshade's `contrib`).
     contrib: Color,
     media: MediumStack,
@@ -69,10 +69,17 @@ struct TreeState {
 }
 
 /// The sample a ray tree draws its numbers from.
-#[derive(Clone, Copy)]
 pub struct SampleRef<'a> {
     pub sampler: &'a PixelSampler,
+    pub cache: &'a mut PatternCache,
     pub index: u32,
+}
+
+impl SampleRef<'_> {
+    #[inline]
+    fn get_2d(&mut self, dim: u32) -> crate::math::Vec2 {
+        self.sampler.sample_2d_cached(self.cache, self.index, dim)
+    }
 }
 
 pub struct Integrator<'a> {
@@ -89,30 +96,50 @@ enum Transmission {
 impl<'a> Integrator<'a> {
     /// `shadows: false` is Rayshade's `-n`: no shadow rays at all.
     pub fn new(scene: &'a Scene, shadows: bool) -> Integrator<'a> {
-        Integrator { scene, shadows, dims_per_vertex: scene.lights.len() as u32 + 2 }
+        Integrator {
+            scene,
+            shadows,
+            dims_per_vertex: scene.lights.len() as u32 + 2,
+        }
     }
 
     /// The colour seen along a camera ray whose footprint spreads by
     /// `cone_spread` radians.
-    pub fn camera_ray(&self, ray: &Ray, cone_spread: f32, s: SampleRef, stats: &mut RayStats) -> Color {
+    pub fn camera_ray(
+        &self,
+        ray: &Ray,
+        cone_spread: f32,
+        s: &mut SampleRef,
+        stats: &mut RayStats,
+    ) -> Color {
         stats.camera += 1;
         let state = TreeState {
             depth: 0,
-            node: 1,
             contrib: Color::ONE,
             media: MediumStack::default(),
-            cone: RayCone { width: 0.0, spread: cone_spread },
+            cone: RayCone {
+                width: 0.0,
+                spread: cone_spread,
+            },
         };
         self.trace(ray, &state, s, stats).0
     }
 
     #[inline]
-    fn dim(&self, node: u32, slot: u32) -> u32 {
-        PATH_DIMS_START.wrapping_add(node.wrapping_mul(self.dims_per_vertex)).wrapping_add(slot)
+    fn dim(&self, depth: u32, slot: u32) -> u32 {
+        PATH_DIMS_START
+            .wrapping_add(depth.wrapping_mul(self.dims_per_vertex))
+            .wrapping_add(slot)
     }
 
     /// Colour along `ray` and the distance to what it hit (infinite on a miss).
-    fn trace(&self, ray: &Ray, state: &TreeState, s: SampleRef, stats: &mut RayStats) -> (Color, f32) {
+    fn trace(
+        &self,
+        ray: &Ray,
+        state: &TreeState,
+        s: &mut SampleRef,
+        stats: &mut RayStats,
+    ) -> (Color, f32) {
         match self.scene.geometry.closest_hit(ray, 0.0, f32::INFINITY) {
             None => (self.scene.settings.background, f32::INFINITY),
             Some((shape, hit)) => {
@@ -128,7 +155,7 @@ impl<'a> Integrator<'a> {
         shape_index: u32,
         hit: &crate::geometry::ShapeHit,
         state: &TreeState,
-        s: SampleRef,
+        s: &mut SampleRef,
         stats: &mut RayStats,
     ) -> Color {
         let scene = self.scene;
@@ -172,11 +199,13 @@ impl<'a> Integrator<'a> {
 
         for (slot, light) in scene.lights.iter().enumerate() {
             let u = if light.is_soft() {
-                s.sampler.sample_2d(s.index, self.dim(state.node, slot as u32))
+                s.get_2d(self.dim(state.depth, slot as u32))
             } else {
                 Default::default()
             };
-            let Some(ls) = light.sample(p, u) else { continue };
+            let Some(ls) = light.sample(p, u) else {
+                continue;
+            };
             let mut cos_theta = ls.direction.dot(n);
             if smooth {
                 // Where the shading normal says "self-shadowed" but the true
@@ -191,7 +220,8 @@ impl<'a> Integrator<'a> {
                 if surf.translucency < EPSILON {
                     continue;
                 }
-                let Some(lcolor) = self.light_reaching(p, gn, ray.time, &ls, light, &surf, stats) else {
+                let Some(lcolor) = self.light_reaching(p, gn, ray.time, &ls, light, &surf, stats)
+                else {
                     continue;
                 };
                 let cos_alpha = -mirror.dot(ls.direction);
@@ -204,10 +234,18 @@ impl<'a> Integrator<'a> {
                     surf.translu_exponent,
                 ) * surf.translucency;
             } else {
-                let Some(lcolor) = self.light_reaching(p, gn, ray.time, &ls, light, &surf, stats) else {
+                let Some(lcolor) = self.light_reaching(p, gn, ray.time, &ls, light, &surf, stats)
+                else {
                     continue;
                 };
-                color += phong(cos_theta, mirror.dot(ls.direction), lcolor, surf.diffuse, surf.specular, surf.specpow);
+                color += phong(
+                    cos_theta,
+                    mirror.dot(ls.direction),
+                    lcolor,
+                    surf.diffuse,
+                    surf.specular,
+                    surf.specpow,
+                );
             }
         }
 
@@ -223,10 +261,12 @@ impl<'a> Integrator<'a> {
             if exceeds(contrib, cutoff) {
                 let child = TreeState {
                     depth: state.depth + 1,
-                    node: state.node.wrapping_mul(2).wrapping_add(1),
                     contrib,
                     media: state.media,
-                    cone: RayCone { width, spread: state.cone.spread },
+                    cone: RayCone {
+                        width,
+                        spread: state.cone.spread,
+                    },
                 };
                 match self.transmit(ray, p, n, gn, k, &surf, enter, state, child, s, stats) {
                     Transmission::Traced(c) => color += c * intens,
@@ -239,10 +279,9 @@ impl<'a> Integrator<'a> {
         if reflectivity.max_component() > EPSILON {
             let contrib = reflectivity * state.contrib;
             if exceeds(contrib, cutoff) {
-                let node = state.node.wrapping_mul(2);
                 let dir = match surf.gloss_exponent() {
                     Some(exponent) => {
-                        let u = s.sampler.sample_2d(s.index, self.dim(state.node, self.dims_per_vertex - 2));
+                        let u = s.get_2d(self.dim(state.depth, self.dims_per_vertex - 2));
                         sample_lobe_about(mirror, gn, exponent, u)
                     }
                     None => keep_on_side(mirror, gn),
@@ -250,12 +289,18 @@ impl<'a> Integrator<'a> {
                 stats.reflected += 1;
                 let child = TreeState {
                     depth: state.depth + 1,
-                    node,
                     contrib,
                     media: state.media,
-                    cone: RayCone { width, spread: state.cone.spread },
+                    cone: RayCone {
+                        width,
+                        spread: state.cone.spread,
+                    },
                 };
-                let r = Ray { origin: offset_origin(p, gn, dir), dir, time: ray.time };
+                let r = Ray {
+                    origin: offset_origin(p, gn, dir),
+                    dir,
+                    time: ray.time,
+                };
                 color += self.trace(&r, &child, s, stats).0 * reflectivity;
             }
         }
@@ -277,11 +322,15 @@ impl<'a> Integrator<'a> {
         enter: bool,
         state: &TreeState,
         mut child: TreeState,
-        s: SampleRef,
+        s: &mut SampleRef,
         stats: &mut RayStats,
     ) -> Transmission {
         let (from, to, media) = if enter {
-            (state.media.index(), surf.index, state.media.pushed(surf.index, surf.statten))
+            (
+                state.media.index(),
+                surf.index,
+                state.media.pushed(surf.index, surf.statten),
+            )
         } else {
             let outer = state.media.popped();
             (surf.index, outer.index(), outer)
@@ -291,18 +340,26 @@ impl<'a> Integrator<'a> {
         };
         let dir = match surf.frosted {
             Some(exponent) => {
-                let u = s.sampler.sample_2d(s.index, self.dim(state.node, self.dims_per_vertex - 1));
+                let u = s.get_2d(self.dim(state.depth, self.dims_per_vertex - 1));
                 sample_lobe_about(refracted, -gn, exponent, u)
             }
             None => keep_on_side(refracted, -gn),
         };
         child.media = media;
         stats.refracted += 1;
-        let r = Ray { origin: offset_origin(p, gn, dir), dir, time: ray.time };
+        let r = Ray {
+            origin: offset_origin(p, gn, dir),
+            dir,
+            time: ray.time,
+        };
         let (mut c, dist) = self.trace(&r, &child, s, stats);
         let statten = media.statten();
         if statten != 1.0 {
-            c *= if dist.is_finite() { statten.powf(dist) } else { 0.0 };
+            c *= if dist.is_finite() {
+                statten.powf(dist)
+            } else {
+                0.0
+            };
         }
         Transmission::Traced(c)
     }
@@ -327,12 +384,19 @@ impl<'a> Integrator<'a> {
         stats.shadow += 1;
         let scene = self.scene;
         let dir = ls.shadow_direction;
-        let ray = Ray { origin: offset_origin(p, gn, dir), dir, time };
+        let ray = Ray {
+            origin: offset_origin(p, gn, dir),
+            dir,
+            time,
+        };
         let t_max = ls.shadow_distance;
         if !scene.has_transparency {
             return (!scene.geometry.any_hit(&ray, 0.0, t_max, |_| true)).then_some(ls.intensity);
         }
-        if scene.geometry.any_hit(&ray, 0.0, t_max, |i| scene.shape_opaque[i as usize]) {
+        if scene
+            .geometry
+            .any_hit(&ray, 0.0, t_max, |i| scene.shape_opaque[i as usize])
+        {
             return None;
         }
         // Only transparent surfaces lie in the way: walk through them in order.
@@ -349,9 +413,11 @@ impl<'a> Integrator<'a> {
                     result *= statten.powf(hit.t - t_min);
                 }
             }
-            let g = scene.geometry.shapes()[i as usize].hit_geometry(&ray, &hit).geometric_normal;
+            let g = scene.geometry.shapes()[i as usize]
+                .hit_geometry(&ray, &hit)
+                .geometric_normal;
             inside_statten = (ray.dir.dot(g) < 0.0).then_some(surface.statten);
-            result = result * surface.body * surface.transp;
+            result *= surface.body * surface.transp;
             if result.max_component() < EPSILON {
                 return None;
             }
@@ -363,9 +429,16 @@ impl<'a> Integrator<'a> {
 
 /// Rayshade's `Lighting`: diffuse `cos θ` plus a Phong highlight `cos^e α`.
 #[inline]
-fn phong(cos_theta: f32, cos_alpha: f32, light: Color, diffuse: Color, specular: Color, exponent: f32) -> Color {
+fn phong(
+    cos_theta: f32,
+    cos_alpha: f32,
+    light: Color,
+    diffuse: Color,
+    specular: Color,
+    exponent: f32,
+) -> Color {
     let mut c = diffuse * light * cos_theta;
-    if exponent >= EPSILON && cos_alpha > 0.0 {
+    if exponent >= EPSILON && cos_alpha > 0.0 && specular.max_component() > 0.0 {
         c += specular * light * cos_alpha.powf(exponent);
     }
     c

@@ -17,11 +17,17 @@ pub struct MediumStack {
     len: u8,
 }
 
-const AIR: Medium = Medium { index: 1.0, statten: 1.0 };
+const AIR: Medium = Medium {
+    index: 1.0,
+    statten: 1.0,
+};
 
 impl Default for MediumStack {
     fn default() -> MediumStack {
-        MediumStack { media: [AIR; MAX_NESTING], len: 0 }
+        MediumStack {
+            media: [AIR; MAX_NESTING],
+            len: 0,
+        }
     }
 }
 

@@ -17,21 +17,40 @@ pub fn here() -> SourceLocation {
 pub fn diffuse_surface(desc: &mut SceneDescription, grey: f32) -> SurfaceId {
     desc.add_surface(NamedSurface {
         name: None,
-        surface: Surface { diffuse: Color::splat(grey), ..Surface::default() },
+        surface: Surface {
+            diffuse: Color::splat(grey),
+            ..Surface::default()
+        },
         location: here(),
     })
 }
 
 pub fn object(shape: ShapeDesc, surface: SurfaceId) -> ObjectDesc {
-    ObjectDesc { shape, surface: Some(surface), textures: Vec::new(), location: here() }
+    ObjectDesc {
+        shape,
+        surface: Some(surface),
+        textures: Vec::new(),
+        location: here(),
+    }
 }
 
 pub fn light(color: f32, kind: LightKind) -> LightDesc {
-    LightDesc { color: Color::splat(color), kind, casts_shadows: true, location: here() }
+    LightDesc {
+        color: Color::splat(color),
+        kind,
+        casts_shadows: true,
+        location: here(),
+    }
 }
 
 pub fn floor(surface: SurfaceId) -> ObjectDesc {
-    object(ShapeDesc::Plane { point: Vec3::ZERO, normal: Vec3::Z }, surface)
+    object(
+        ShapeDesc::Plane {
+            point: Vec3::ZERO,
+            normal: Vec3::Z,
+        },
+        surface,
+    )
 }
 
 /// A camera high above `target` looking straight down, with +x to the right
@@ -48,6 +67,9 @@ pub fn top_view(target: Vec3, height: f32, hfov: f32) -> CameraDesc {
 
 pub fn render_desc(desc: &SceneDescription, threads: usize) -> RgbImage {
     let (scene, _) = stochray::scene::build(desc).expect("test scene builds");
-    let config = RenderConfig { threads, ..RenderConfig::default() };
+    let config = RenderConfig {
+        threads,
+        ..RenderConfig::default()
+    };
     render(&scene, &config, &|_| {}).expect("render runs").image
 }
