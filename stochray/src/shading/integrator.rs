@@ -393,13 +393,9 @@ impl<'a> Integrator<'a> {
         if !scene.has_transparency {
             return (!scene.geometry.any_hit(&ray, 0.0, t_max, |_| true)).then_some(ls.intensity);
         }
-        if scene
-            .geometry
-            .any_hit(&ray, 0.0, t_max, |i| scene.shape_opaque[i as usize])
-        {
-            return None;
-        }
-        // Only transparent surfaces lie in the way: walk through them in order.
+        // Transparent surfaces may lie in the way: walk the hits in order
+        // (Rayshade's shadow.c). Most shadow rays hit nothing, and then this is
+        // a single traversal.
         let mut result = ls.intensity;
         let mut t_min = 0.0;
         let mut inside_statten: Option<f32> = None;
@@ -407,6 +403,9 @@ impl<'a> Integrator<'a> {
             let Some((i, hit)) = scene.geometry.closest_hit(&ray, t_min, t_max) else {
                 return Some(result);
             };
+            if scene.shape_opaque[i as usize] {
+                return None;
+            }
             let surface = &scene.material_of(i).surface;
             if let Some(statten) = inside_statten {
                 if statten != 1.0 {
