@@ -9,8 +9,8 @@ use std::time::Instant;
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use stochray::image_io::{write_image, OutputFormat};
-use stochray::render::{render, Progress, RenderConfig};
+use stochray::image_io::{merge_films, read_film, write_film, write_image, OutputFormat, PartInfo};
+use stochray::render::{render, Progress, Region, RenderConfig};
 use stochray::sampling::SamplerKind;
 use stochray::Error;
 
@@ -32,6 +32,19 @@ struct Cli {
 enum Command {
     /// Render a Rayshade scene file to an image.
     Render(RenderArgs),
+    /// Combine film files (EXR parts rendered with --crop or --samples-from/-to)
+    /// into the image one render would have made, byte for byte.
+    Merge {
+        /// The parts: EXR files written by `stochray render -o PART.exr`.
+        #[arg(required = true)]
+        parts: Vec<PathBuf>,
+        /// The merged image; format by extension.
+        #[arg(short = 'o', long = "output", value_name = "FILE")]
+        output: PathBuf,
+        /// Display gamma for 8-bit output.
+        #[arg(short = 'G', long = "gamma", default_value_t = 1.0)]
+        gamma: f32,
+    },
     /// Write a procedural texture image (used by the example scenes).
     Texture {
         /// Which texture to draw.
@@ -97,6 +110,15 @@ struct RenderArgs {
     /// How the samples of each dimension are placed.
     #[arg(long, value_enum, default_value_t = SamplerArg::Stratified)]
     sampler: SamplerArg,
+    /// Render only pixels X0 ≤ x < X1, Y0 ≤ y < Y1 (a part to merge later).
+    #[arg(long, num_args = 4, value_names = ["X0", "X1", "Y0", "Y1"])]
+    crop: Option<Vec<u32>>,
+    /// Render only samples FROM.. of each pixel's N×N (a pass to merge later).
+    #[arg(long, value_name = "FROM")]
+    samples_from: Option<u32>,
+    /// Render only samples ..TO (exclusive) of each pixel's N×N.
+    #[arg(long, value_name = "TO")]
+    samples_to: Option<u32>,
     /// No progress bar and no summary line.
     #[arg(short = 'q', long = "quiet")]
     quiet: bool,
@@ -106,6 +128,11 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => run_render(args),
+        Command::Merge {
+            parts,
+            output,
+            gamma,
+        } => run_merge(&parts, &output, gamma),
         Command::Texture {
             kind: TextureArg::Brick,
             output,
@@ -118,6 +145,20 @@ fn main() -> ExitCode {
             eprintln!("stochray: {e}");
             ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
         }
+    }
+}
+
+fn run_merge(parts: &[PathBuf], output: &Path, gamma: f32) -> Result<(), Error> {
+    let format = OutputFormat::from_path(output)?;
+    let films = parts
+        .iter()
+        .map(|p| read_film(p).map(|(film, info)| (film, info, p.display().to_string())))
+        .collect::<Result<Vec<_>, Error>>()?;
+    let (film, info) = merge_films(&films)?;
+    if format == OutputFormat::Exr {
+        write_film(output, &film, &info)
+    } else {
+        write_image(output, &film.to_image(), gamma)
     }
 }
 
@@ -168,6 +209,7 @@ fn run_render(args: RenderArgs) -> Result<(), Error> {
     OutputFormat::from_path(&output)?;
 
     let (scene, warnings) = stochray::scene::build(&desc)?;
+    let n_total = scene.settings.samples * scene.settings.samples;
     for w in &warnings {
         eprintln!("stochray: {w}");
     }
@@ -179,7 +221,24 @@ fn run_render(args: RenderArgs) -> Result<(), Error> {
             SamplerArg::Independent => SamplerKind::Independent,
         },
         shadows: !args.no_shadows,
+        region: args.crop.as_ref().map(|c| Region {
+            x0: c[0],
+            x1: c[1],
+            y0: c[2],
+            y1: c[3],
+        }),
+        sample_range: match (args.samples_from, args.samples_to) {
+            (None, None) => None,
+            (from, to) => Some((from.unwrap_or(0), to.unwrap_or(n_total))),
+        },
     };
+    let fingerprint = stochray::scene::fingerprint(
+        &desc,
+        &format!(
+            "seed {} sampler {:?} shadows {}",
+            config.seed, config.sampler, config.shadows
+        ),
+    );
 
     let bar = progress_bar(
         args.quiet,
@@ -195,7 +254,24 @@ fn run_render(args: RenderArgs) -> Result<(), Error> {
     bar.finish_and_clear();
     let render_secs = render_start.elapsed().as_secs_f64();
 
-    write_image(&output, &out.image, args.gamma)?;
+    let region = config
+        .region
+        .unwrap_or(Region::full(scene.settings.width, scene.settings.height));
+    if OutputFormat::from_path(&output)? == OutputFormat::Exr {
+        let info = PartInfo {
+            scene_hash: fingerprint,
+            width: scene.settings.width,
+            height: scene.settings.height,
+            samples_per_axis: scene.settings.samples,
+            region,
+            sample_range: config.sample_range.unwrap_or((0, n_total)),
+        };
+        write_film(&output, &out.film, &info)?;
+    } else if config.region.is_some() {
+        write_image(&output, &out.film.crop_image(&region), args.gamma)?;
+    } else {
+        write_image(&output, &out.image, args.gamma)?;
+    }
     if !args.quiet {
         let rays = out.stats.total();
         let n = scene.settings.samples;

@@ -7,10 +7,12 @@
 //! - [`read_image`]: PPM/PGM, PNG, JPEG, OpenEXR, Radiance HDR and Utah RLE,
 //!   recognised by their contents (the extension is only a fallback).
 
+mod part;
 mod read;
 mod rle;
 mod write;
 
+pub use part::{merge_films, read_film, write_film, PartInfo};
 pub use read::{read_image, MAX_PIXELS};
 pub use write::write_image;
 

@@ -41,6 +41,17 @@ pub fn write_image(path: &Path, image: &RgbImage, gamma: f32) -> Result<()> {
         ));
     }
 
+    write_atomically(path, |file| encode(file, format, image, gamma))
+}
+
+/// Creates `path` through a temporary file in the same folder that `write`
+/// fills and that is renamed over `path` only once complete and synced, so a
+/// failure (or a crash) never leaves a truncated file; on failure the
+/// temporary is removed and any old file at `path` is kept.
+pub(crate) fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(File) -> std::result::Result<(), String>,
+) -> Result<()> {
     let temporary = temporary_path_beside(path);
     let file = OpenOptions::new()
         .write(true)
@@ -48,8 +59,8 @@ pub fn write_image(path: &Path, image: &RgbImage, gamma: f32) -> Result<()> {
         .open(&temporary)
         .map_err(|e| Error::file(path.display(), format!("cannot create file: {e}")))?;
 
-    let written = encode(file, format, image, gamma)
-        .and_then(|()| fs::rename(&temporary, path).map_err(|e| e.to_string()));
+    let written =
+        write(file).and_then(|()| fs::rename(&temporary, path).map_err(|e| e.to_string()));
     match written {
         Ok(()) => Ok(()),
         Err(message) => {

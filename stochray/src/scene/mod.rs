@@ -13,6 +13,18 @@ use crate::scene::description::RenderSettings;
 use crate::shading::Surface;
 use crate::texture::Texture;
 
+/// A fingerprint of everything that decides a render's sample values: the
+/// whole description (with its render settings) and `options` (seed, sampler,
+/// ... as the caller spells them). Parts of one render share it; `stochray
+/// merge` refuses parts whose fingerprints differ. FNV-1a over the
+/// description's debug form: stable from run to run of one build.
+pub fn fingerprint(desc: &description::SceneDescription, options: &str) -> u64 {
+    let text = format!("{desc:?}|{options}");
+    text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
 /// What a hit shape looks like: a surface and the textures that vary it.
 pub struct Material {
     pub surface: Surface,

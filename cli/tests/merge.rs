@@ -1,0 +1,227 @@
+//! Partial renders merge exactly: four crops, and four sample passes, give the
+//! single render's image byte for byte; parts of another scene, overlapping
+//! parts, gaps and damaged files are refused with a clear message.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn stochray() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_stochray"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("stochray-merge-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Soft shadows, glossy reflection, frosted glass and depth of field: every
+/// sample dimension is exercised, so a sampling that depended on the split
+/// would show.
+const SCENE: &str = "screen 37 29\nsamples 4\neyep 0 -7 2.5\nlookp 0 0 0.8\naperture 0.05\n\
+    light 1 extended 1.5 4 -5 8\n\
+    surface red ambient 0.1 0.02 0.02 diffuse 0.8 0.1 0.1 specular 0.4 0.4 0.4 specpow 30\n\
+    surface chrome specular 0.9 0.9 0.9 specpow 20 reflect 0.9 glossy\n\
+    surface glass specular 0.3 0.3 0.3 transp 0.9 index 1.5 frosted 40\n\
+    surface floor ambient 0.1 0.1 0.1 diffuse 0.7 0.7 0.7\n\
+    sphere red 1 -1.5 0 1\nsphere chrome 0.8 1.2 0.5 0.8\nsphere glass 0.6 0 -1.5 0.6\n\
+    plane floor 0 0 0 0 0 1\n";
+
+fn run(args: &[&str], dir: &Path) -> std::process::Output {
+    let o = stochray().current_dir(dir).args(args).output().unwrap();
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
+    o
+}
+
+fn ok(args: &[&str], dir: &Path) {
+    let o = run(args, dir);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+fn setup(name: &str) -> PathBuf {
+    let dir = scratch(name);
+    std::fs::write(dir.join("s.ray"), SCENE).unwrap();
+    ok(&["render", "-q", "s.ray", "-o", "full.exr"], &dir);
+    ok(&["render", "-q", "s.ray", "-o", "full.png"], &dir);
+    dir
+}
+
+fn same_bytes(dir: &Path, a: &str, b: &str) {
+    let (x, y) = (
+        std::fs::read(dir.join(a)).unwrap(),
+        std::fs::read(dir.join(b)).unwrap(),
+    );
+    assert!(x == y, "{a} and {b} differ");
+}
+
+#[test]
+fn four_crops_merge_into_the_single_render() {
+    let dir = setup("crops");
+    // Uneven cuts across tile borders (tiles are 16 pixels).
+    for (i, crop) in [
+        ["0", "20", "0", "13"],
+        ["20", "37", "0", "13"],
+        ["0", "9", "13", "29"],
+        ["9", "37", "13", "29"],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let out = format!("c{i}.exr");
+        let mut args = vec!["render", "-q", "s.ray", "-o", &out, "--crop"];
+        args.extend(crop.iter().copied());
+        ok(&args, &dir);
+    }
+    ok(
+        &[
+            "merge", "c0.exr", "c1.exr", "c2.exr", "c3.exr", "-o", "m.exr",
+        ],
+        &dir,
+    );
+    ok(
+        &[
+            "merge", "c3.exr", "c1.exr", "c0.exr", "c2.exr", "-o", "m.png",
+        ],
+        &dir,
+    );
+    same_bytes(&dir, "m.exr", "full.exr");
+    same_bytes(&dir, "m.png", "full.png");
+}
+
+#[test]
+fn four_sample_passes_merge_into_the_single_render() {
+    let dir = setup("passes");
+    for (i, (from, to)) in [("0", "3"), ("3", "8"), ("8", "9"), ("9", "16")]
+        .iter()
+        .enumerate()
+    {
+        let out = format!("p{i}.exr");
+        ok(
+            &[
+                "render",
+                "-q",
+                "s.ray",
+                "-o",
+                &out,
+                "--samples-from",
+                from,
+                "--samples-to",
+                to,
+            ],
+            &dir,
+        );
+    }
+    ok(
+        &[
+            "merge", "p2.exr", "p0.exr", "p3.exr", "p1.exr", "-o", "m.exr",
+        ],
+        &dir,
+    );
+    ok(
+        &[
+            "merge", "p0.exr", "p1.exr", "p2.exr", "p3.exr", "-o", "m.png",
+        ],
+        &dir,
+    );
+    same_bytes(&dir, "m.exr", "full.exr");
+    same_bytes(&dir, "m.png", "full.png");
+}
+
+fn refused(dir: &Path, args: &[&str], needle: &str) {
+    let o = run(args, dir);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
+    assert!(
+        stderr.contains(needle),
+        "{args:?}: expected '{needle}' in {stderr}"
+    );
+    assert!(!dir.join("bad.png").exists());
+}
+
+#[test]
+fn bad_merges_are_refused() {
+    let dir = setup("refused");
+    ok(
+        &[
+            "render", "-q", "s.ray", "-o", "left.exr", "--crop", "0", "20", "0", "29",
+        ],
+        &dir,
+    );
+    ok(
+        &[
+            "render",
+            "-q",
+            "s.ray",
+            "-o",
+            "right.exr",
+            "--crop",
+            "20",
+            "37",
+            "0",
+            "29",
+        ],
+        &dir,
+    );
+    ok(
+        &[
+            "render", "-q", "s.ray", "-o", "wide.exr", "--crop", "10", "37", "0", "29",
+        ],
+        &dir,
+    );
+    std::fs::write(
+        dir.join("t.ray"),
+        SCENE.replace("samples 4", "samples 4\nbackground 0 0 1"),
+    )
+    .unwrap();
+    ok(
+        &[
+            "render",
+            "-q",
+            "t.ray",
+            "-o",
+            "other.exr",
+            "--crop",
+            "20",
+            "37",
+            "0",
+            "29",
+        ],
+        &dir,
+    );
+    refused(
+        &dir,
+        &["merge", "left.exr", "other.exr", "-o", "bad.png"],
+        "another render",
+    );
+    refused(
+        &dir,
+        &["merge", "left.exr", "wide.exr", "-o", "bad.png"],
+        "overlaps",
+    );
+    refused(&dir, &["merge", "left.exr", "-o", "bad.png"], "gap");
+    let bytes = std::fs::read(dir.join("right.exr")).unwrap();
+    std::fs::write(dir.join("cut.exr"), &bytes[..bytes.len() / 2]).unwrap();
+    refused(
+        &dir,
+        &["merge", "left.exr", "cut.exr", "-o", "bad.png"],
+        "cut.exr",
+    );
+    // A plain EXR from elsewhere is not a film.
+    let image = image::Rgb32FImage::new(4, 4);
+    image::DynamicImage::ImageRgb32F(image)
+        .save(dir.join("plain.exr"))
+        .unwrap();
+    refused(
+        &dir,
+        &["merge", "plain.exr", "-o", "bad.png"],
+        "not a stochray film",
+    );
+    // And the good pair still works.
+    ok(&["merge", "left.exr", "right.exr", "-o", "good.png"], &dir);
+    same_bytes(&dir, "good.png", "full.png");
+}

@@ -1,0 +1,254 @@
+//! Film files: an OpenEXR image whose R, G, B channels are the pixel means (any
+//! EXR viewer shows the render), plus the exact film — per pixel the sample count
+//! (`stochray.count`, u32) and the fixed-point sums (`stochray.sum.{R,G,B}.{0..3}`,
+//! the four little-endian 32-bit words of each `i128`) — and, as layer
+//! attributes, what the samples belong to (`stochray.*`: the scene's fingerprint,
+//! the frame size, N, the crop and the sample range). `stochray merge` adds such
+//! files into exactly the film one render would have made.
+
+use std::collections::HashMap;
+use std::io::BufWriter;
+use std::path::Path;
+
+use exr::prelude::*;
+
+use super::write::write_atomically;
+use crate::error::{Error, Result};
+use crate::render::{Film, PixelSum, Region};
+
+/// What a film file's samples are: which scene, and which part of its samples.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PartInfo {
+    /// Fingerprint of everything that decides the samples' values.
+    pub scene_hash: u64,
+    pub width: u32,
+    pub height: u32,
+    /// N of `samples N`.
+    pub samples_per_axis: u32,
+    pub region: Region,
+    /// Sample indices `from..to` of each pixel's N×N.
+    pub sample_range: (u32, u32),
+}
+
+const COUNT: &str = "stochray.count";
+const PART_ATTRIBUTE: &str = "stochray.part";
+const CHANNELS: [&str; 3] = ["R", "G", "B"];
+
+fn sum_channel(c: usize, word: usize) -> String {
+    format!("stochray.sum.{}.{word}", CHANNELS[c])
+}
+
+/// Writes `film` and `info` to `path` (atomically, like every image).
+pub fn write_film(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
+    let size = (film.width as usize, film.height as usize);
+    let mut channels: Vec<AnyChannel<FlatSamples>> = Vec::new();
+    let means: Vec<_> = film.pixels.iter().map(PixelSum::mean).collect();
+    for (c, name) in CHANNELS.iter().enumerate() {
+        let values = means.iter().map(|m| [m.x, m.y, m.z][c]).collect();
+        channels.push(AnyChannel::new(*name, FlatSamples::F32(values)));
+        for word in 0..4 {
+            let values = film
+                .pixels
+                .iter()
+                .map(|p| (p.sum[c] as u128 >> (32 * word)) as u32)
+                .collect();
+            channels.push(AnyChannel::new(
+                sum_channel(c, word).as_str(),
+                FlatSamples::U32(values),
+            ));
+        }
+    }
+    let counts = film.pixels.iter().map(|p| p.count).collect();
+    channels.push(AnyChannel::new(COUNT, FlatSamples::U32(counts)));
+
+    let mut attributes = LayerAttributes::named("stochray film");
+    let r = &info.region;
+    // One attribute holds every field: the EXR writer emits custom attributes in
+    // hash-map order, and a single one keeps the file's bytes deterministic.
+    let fields = [
+        format!("stochray.scene={:016x}", info.scene_hash),
+        format!("stochray.size={} {}", info.width, info.height),
+        format!("stochray.samples={}", info.samples_per_axis),
+        format!("stochray.crop={} {} {} {}", r.x0, r.x1, r.y0, r.y1),
+        format!(
+            "stochray.range={} {}",
+            info.sample_range.0, info.sample_range.1
+        ),
+    ];
+    attributes.other.insert(
+        Text::from(PART_ATTRIBUTE),
+        AttributeValue::Text(Text::from(fields.join(";").as_str())),
+    );
+    let layer = Layer::new(
+        size,
+        attributes,
+        Encoding::SMALL_LOSSLESS,
+        AnyChannels::sort(channels.into()),
+    );
+    let image = Image::from_layer(layer);
+    write_atomically(path, |file| {
+        let mut writer = BufWriter::new(file);
+        image
+            .write()
+            .to_buffered(&mut writer)
+            .map_err(|e| e.to_string())?;
+        let file = writer.into_inner().map_err(|e| e.error().to_string())?;
+        file.sync_all().map_err(|e| e.to_string())
+    })
+}
+
+/// Reads a film file written by [`write_film`]. Any other EXR, or a damaged
+/// one, is a clear error naming the file.
+pub fn read_film(path: &Path) -> Result<(Film, PartInfo)> {
+    let bad = |m: String| Error::Input {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .map_err(|e| bad(format!("cannot read film: {e}")))?;
+    let layer = &image.layer_data;
+    let part = match layer.attributes.other.get(&Text::from(PART_ATTRIBUTE)) {
+        Some(AttributeValue::Text(t)) => t.to_string(),
+        _ => {
+            return Err(bad(format!(
+                "not a stochray film (no '{PART_ATTRIBUTE}' attribute)"
+            )))
+        }
+    };
+    let text: HashMap<String, String> = part
+        .split(';')
+        .filter_map(|f| f.split_once('='))
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    let field = |key: &str| -> Result<Vec<u64>> {
+        let value = text
+            .get(key)
+            .ok_or_else(|| bad(format!("not a stochray film (no '{key}' attribute)")))?;
+        let parse = |w: &str| {
+            if key == "stochray.scene" {
+                u64::from_str_radix(w, 16)
+            } else {
+                w.parse()
+            }
+        };
+        value
+            .split_whitespace()
+            .map(|w| parse(w).map_err(|_| bad(format!("bad '{key}' attribute '{value}'"))))
+            .collect()
+    };
+    let (scene, size, samples, crop, range) = (
+        field("stochray.scene")?,
+        field("stochray.size")?,
+        field("stochray.samples")?,
+        field("stochray.crop")?,
+        field("stochray.range")?,
+    );
+    let shape_ok = scene.len() == 1
+        && size.len() == 2
+        && samples.len() == 1
+        && crop.len() == 4
+        && range.len() == 2;
+    let small = |v: &[u64]| v.iter().all(|&x| x <= u64::from(u32::MAX));
+    if !shape_ok || !small(&size) || !small(&samples) || !small(&crop) || !small(&range) {
+        return Err(bad("malformed stochray attributes".into()));
+    }
+    let info = PartInfo {
+        scene_hash: scene[0],
+        width: size[0] as u32,
+        height: size[1] as u32,
+        samples_per_axis: samples[0] as u32,
+        region: Region {
+            x0: crop[0] as u32,
+            x1: crop[1] as u32,
+            y0: crop[2] as u32,
+            y1: crop[3] as u32,
+        },
+        sample_range: (range[0] as u32, range[1] as u32),
+    };
+    let layer_size = layer.size;
+    if (layer_size.width(), layer_size.height()) != (info.width as usize, info.height as usize) {
+        return Err(bad("the film's size does not match its attributes".into()));
+    }
+    let channel = |name: &str| -> Result<&[u32]> {
+        layer
+            .channel_data
+            .list
+            .iter()
+            .find(|c| c.name.to_string() == name)
+            .and_then(|c| match &c.sample_data {
+                FlatSamples::U32(v) => Some(v.as_slice()),
+                _ => None,
+            })
+            .ok_or_else(|| bad(format!("not a stochray film (no u32 channel '{name}')")))
+    };
+    let mut film = Film::new(info.width, info.height);
+    let counts = channel(COUNT)?;
+    for (p, &count) in film.pixels.iter_mut().zip(counts) {
+        p.count = count;
+    }
+    for c in 0..3 {
+        for word in 0..4 {
+            let values = channel(&sum_channel(c, word))?;
+            for (p, &v) in film.pixels.iter_mut().zip(values) {
+                p.sum[c] = (p.sum[c] as u128 | (u128::from(v) << (32 * word))) as i128;
+            }
+        }
+    }
+    Ok((film, info))
+}
+
+/// Adds parts of one render into its whole film, refusing parts of another
+/// scene (or size, or sample count), parts that overlap, and gaps.
+pub fn merge_films(parts: &[(Film, PartInfo, String)]) -> Result<(Film, PartInfo)> {
+    let Some((first_film, first, first_name)) = parts.first() else {
+        return Err(Error::Usage("merge needs at least one part".into()));
+    };
+    let mut film = Film::new(first_film.width, first_film.height);
+    for (i, (part, info, name)) in parts.iter().enumerate() {
+        if (
+            info.scene_hash,
+            info.width,
+            info.height,
+            info.samples_per_axis,
+        ) != (
+            first.scene_hash,
+            first.width,
+            first.height,
+            first.samples_per_axis,
+        ) {
+            return Err(Error::Usage(format!(
+                "{name} is a part of another render than {first_name} (scene, size or samples differ)"
+            )));
+        }
+        for (_, other_info, other_name) in &parts[..i] {
+            let ranges_overlap = info.sample_range.0 < other_info.sample_range.1
+                && other_info.sample_range.0 < info.sample_range.1;
+            if ranges_overlap && info.region.overlaps(&other_info.region) {
+                return Err(Error::Usage(format!(
+                    "{name} overlaps {other_name}: they share samples"
+                )));
+            }
+        }
+        film.merge(part);
+    }
+    let spp = first.samples_per_axis * first.samples_per_axis;
+    if let Some(i) = film.pixels.iter().position(|p| p.count != spp) {
+        let (x, y) = (i as u32 % film.width, i as u32 / film.width);
+        return Err(Error::Usage(format!(
+            "the parts leave a gap: pixel ({x}, {y}) has {} of its {spp} samples",
+            film.pixels[i].count
+        )));
+    }
+    let info = PartInfo {
+        region: Region::full(first.width, first.height),
+        sample_range: (0, spp),
+        ..first.clone()
+    };
+    Ok((film, info))
+}
