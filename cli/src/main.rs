@@ -4,13 +4,19 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use signal_hook::consts::{SIGINT, SIGTERM};
 
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use stochray::image_io::{merge_films, read_film, write_film, write_image, OutputFormat, PartInfo};
-use stochray::render::{render, Progress, Region, RenderConfig};
+use stochray::render::{
+    render_resumable, CheckpointFn, Film, Progress, Region, RenderConfig, RenderHooks,
+};
 use stochray::sampling::SamplerKind;
 use stochray::Error;
 
@@ -44,6 +50,18 @@ enum Command {
         /// Display gamma for 8-bit output.
         #[arg(short = 'G', long = "gamma", default_value_t = 1.0)]
         gamma: f32,
+    },
+    /// Continue an interrupted render from its checkpoint, to the same image it
+    /// would have made in one go.
+    Resume {
+        /// The checkpoint written by `render --checkpoint FILE`.
+        checkpoint: PathBuf,
+        /// Worker threads (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bar and no summary line.
+        #[arg(short = 'q', long = "quiet")]
+        quiet: bool,
     },
     /// Write a procedural texture image (used by the example scenes).
     Texture {
@@ -119,28 +137,67 @@ struct RenderArgs {
     /// Render only samples ..TO (exclusive) of each pixel's N×N.
     #[arg(long, value_name = "TO")]
     samples_to: Option<u32>,
+    /// Write the film so far to FILE (an EXR) every --checkpoint-every, and on
+    /// Ctrl-C or SIGTERM (then exit 130/143); `stochray resume FILE` continues.
+    #[arg(long, value_name = "FILE")]
+    checkpoint: Option<PathBuf>,
+    /// How often to write the checkpoint: 60s, 5m, 500ms, or seconds.
+    #[arg(long, value_name = "DURATION", default_value = "60s", value_parser = parse_duration)]
+    checkpoint_every: Duration,
     /// No progress bar and no summary line.
     #[arg(short = 'q', long = "quiet")]
     quiet: bool,
 }
 
+fn parse_duration(text: &str) -> Result<Duration, String> {
+    let (number, unit) = match text.find(|c: char| c.is_ascii_alphabetic()) {
+        Some(i) => text.split_at(i),
+        None => (text, "s"),
+    };
+    let value: f64 = number
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{text}' is not a duration like 60s, 5m or 500ms"))?;
+    let seconds = match unit {
+        "ms" => value / 1000.0,
+        "s" => value,
+        "m" | "min" => value * 60.0,
+        "h" => value * 3600.0,
+        _ => {
+            return Err(format!(
+                "unknown unit '{unit}' in '{text}' (use ms, s, m or h)"
+            ))
+        }
+    };
+    if !(0.0..1e9).contains(&seconds) {
+        return Err(format!("duration '{text}' is out of range"));
+    }
+    Ok(Duration::from_secs_f64(seconds))
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let done = |r: Result<(), Error>| r.map(|()| ExitCode::SUCCESS);
     let result = match cli.command {
-        Command::Render(args) => run_render(args),
+        Command::Render(args) => run_render(args, None),
+        Command::Resume {
+            checkpoint,
+            threads,
+            quiet,
+        } => run_resume(&checkpoint, threads, quiet),
         Command::Merge {
             parts,
             output,
             gamma,
-        } => run_merge(&parts, &output, gamma),
+        } => done(run_merge(&parts, &output, gamma)),
         Command::Texture {
             kind: TextureArg::Brick,
             output,
             size,
-        } => run_texture(&output, size),
+        } => done(run_texture(&output, size)),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("stochray: {e}");
             ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
@@ -172,7 +229,37 @@ fn run_texture(output: &Path, size: u32) -> Result<(), Error> {
     write_image(output, &stochray::texture::brick_image(size, size), 1.0)
 }
 
-fn run_render(args: RenderArgs) -> Result<(), Error> {
+/// Exit codes of an interrupted render whose checkpoint was written (128 + signal).
+const EXIT_SIGINT: u8 = 130;
+const EXIT_SIGTERM: u8 = 143;
+
+fn run_resume(checkpoint: &Path, threads: Option<usize>, quiet: bool) -> Result<ExitCode, Error> {
+    let (film, info) = read_film(checkpoint)?;
+    let Some((folder, command)) = info.command.split_first() else {
+        return Err(Error::Usage(format!(
+            "{} is a film but not a checkpoint (it records no render to resume)",
+            checkpoint.display()
+        )));
+    };
+    let checkpoint =
+        std::path::absolute(checkpoint).map_err(|e| Error::file(checkpoint.display(), e))?;
+    std::env::set_current_dir(folder)
+        .map_err(|e| Error::Usage(format!("cannot enter the render's folder {folder}: {e}")))?;
+    let cli =
+        Cli::try_parse_from(std::iter::once("stochray".to_string()).chain(command.iter().cloned()))
+            .map_err(|e| Error::Usage(format!("the checkpoint's command is invalid: {e}")))?;
+    let Command::Render(mut args) = cli.command else {
+        return Err(Error::Usage(
+            "the checkpoint's command is not a render".into(),
+        ));
+    };
+    args.threads = threads.unwrap_or(args.threads);
+    args.quiet = quiet;
+    args.checkpoint = Some(checkpoint);
+    run_render(args, Some((film, info)))
+}
+
+fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<ExitCode, Error> {
     if !(args.gamma > 0.0 && args.gamma.is_finite()) {
         return Err(Error::Usage(format!(
             "gamma {} must be positive",
@@ -240,6 +327,73 @@ fn run_render(args: RenderArgs) -> Result<(), Error> {
         ),
     );
 
+    let region = config
+        .region
+        .unwrap_or(Region::full(scene.settings.width, scene.settings.height));
+    let mut info = PartInfo {
+        scene_hash: fingerprint,
+        width: scene.settings.width,
+        height: scene.settings.height,
+        samples_per_axis: scene.settings.samples,
+        region,
+        sample_range: config.sample_range.unwrap_or((0, n_total)),
+        command: Vec::new(),
+    };
+    let start_film = match resume {
+        Some((film, saved)) => {
+            if (saved.scene_hash, saved.region, saved.sample_range)
+                != (info.scene_hash, info.region, info.sample_range)
+            {
+                return Err(Error::Usage(
+                    "the scene or its options changed since the checkpoint was written; it cannot be resumed".into(),
+                ));
+            }
+            info.command = saved.command;
+            Some(film)
+        }
+        None => None,
+    };
+
+    // Checkpoints: the film so far, periodically and when interrupted.
+    let interrupted = Arc::new(AtomicBool::new(false));
+    let terminated = Arc::new(AtomicBool::new(false));
+    if let Some(path) = &args.checkpoint {
+        if OutputFormat::from_path(path)? != OutputFormat::Exr {
+            return Err(Error::Usage(format!(
+                "the checkpoint {} must be an .exr file",
+                path.display()
+            )));
+        }
+        if info.command.is_empty() {
+            let folder = std::env::current_dir()
+                .map_err(|e| Error::Usage(format!("no current folder: {e}")))?;
+            info.command.push(folder.display().to_string());
+            info.command.extend(std::env::args().skip(1));
+        }
+        for signal in [SIGINT, SIGTERM] {
+            // A second signal while the first is being handled exits at once.
+            signal_hook::flag::register_conditional_shutdown(
+                signal,
+                128 + signal,
+                interrupted.clone(),
+            )
+            .and_then(|_| signal_hook::flag::register(signal, interrupted.clone()))
+            .map_err(|e| Error::Usage(format!("cannot handle signals: {e}")))?;
+        }
+        signal_hook::flag::register(SIGTERM, terminated.clone())
+            .map_err(|e| Error::Usage(format!("cannot handle signals: {e}")))?;
+    }
+    let checkpoint_error = std::sync::Mutex::new(None);
+    let write_checkpoint = |film: &Film| {
+        if let Some(path) = &args.checkpoint {
+            if let Err(e) = write_film(path, film, &info) {
+                *checkpoint_error
+                    .lock()
+                    .expect("no panics while holding the error") = Some(e);
+            }
+        }
+    };
+
     let bar = progress_bar(
         args.quiet,
         scene.settings.width as u64 * scene.settings.height as u64,
@@ -250,22 +404,48 @@ fn run_render(args: RenderArgs) -> Result<(), Error> {
         let secs = render_start.elapsed().as_secs_f64().max(1e-9);
         bar.set_message(format!("{}rays/s", si(p.rays_traced as f64 / secs)));
     };
-    let out = render(&scene, &config, &report)?;
+    let hooks = RenderHooks {
+        progress: &report,
+        cancel: Some(&interrupted),
+        checkpoint: args
+            .checkpoint
+            .as_ref()
+            .map(|_| (&write_checkpoint as CheckpointFn, args.checkpoint_every)),
+    };
+    let out = render_resumable(&scene, &config, start_film, &hooks)?;
     bar.finish_and_clear();
     let render_secs = render_start.elapsed().as_secs_f64();
+    if let Some(e) = checkpoint_error
+        .into_inner()
+        .expect("no panics while holding the error")
+    {
+        return Err(e);
+    }
 
-    let region = config
-        .region
-        .unwrap_or(Region::full(scene.settings.width, scene.settings.height));
-    if OutputFormat::from_path(&output)? == OutputFormat::Exr {
-        let info = PartInfo {
-            scene_hash: fingerprint,
-            width: scene.settings.width,
-            height: scene.settings.height,
-            samples_per_axis: scene.settings.samples,
-            region,
-            sample_range: config.sample_range.unwrap_or((0, n_total)),
+    if !out.complete {
+        let checkpoint = args
+            .checkpoint
+            .as_ref()
+            .expect("only checkpointed renders are interrupted");
+        write_film(checkpoint, &out.film, &info)?;
+        let preview = checkpoint.with_extension("preview.png");
+        write_image(&preview, &out.image, args.gamma)?;
+        eprintln!(
+            "stochray: interrupted; checkpoint {} (preview {}); continue with: stochray resume {}",
+            checkpoint.display(),
+            preview.display(),
+            checkpoint.display()
+        );
+        let code = if terminated.load(Ordering::Relaxed) {
+            EXIT_SIGTERM
+        } else {
+            EXIT_SIGINT
         };
+        return Ok(ExitCode::from(code));
+    }
+
+    if OutputFormat::from_path(&output)? == OutputFormat::Exr {
+        info.command.clear();
         write_film(&output, &out.film, &info)?;
     } else if config.region.is_some() {
         write_image(&output, &out.film.crop_image(&region), args.gamma)?;
@@ -287,7 +467,12 @@ fn run_render(args: RenderArgs) -> Result<(), Error> {
             output.display()
         );
     }
-    Ok(())
+    if let Some(checkpoint) = &args.checkpoint {
+        // The image is written: the checkpoint has served its purpose.
+        let _ = std::fs::remove_file(checkpoint);
+        let _ = std::fs::remove_file(checkpoint.with_extension("preview.png"));
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn progress_bar(quiet: bool, total: u64) -> ProgressBar {

@@ -28,7 +28,15 @@ pub struct PartInfo {
     pub region: Region,
     /// Sample indices `from..to` of each pixel's N×N.
     pub sample_range: (u32, u32),
+    /// For a checkpoint: the `stochray render` arguments that resume it.
+    pub command: Vec<String>,
 }
+
+/// Separates the arguments of [`PartInfo::command`] in the attribute (a
+/// control character no argument of ours contains).
+const ARGUMENT_SEPARATOR: char = '\u{1f}';
+/// Separates the fields of the one `stochray.part` attribute.
+const FIELD_SEPARATOR: char = '\u{1e}';
 
 const COUNT: &str = "stochray.count";
 const PART_ATTRIBUTE: &str = "stochray.part";
@@ -74,10 +82,16 @@ pub fn write_film(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
             "stochray.range={} {}",
             info.sample_range.0, info.sample_range.1
         ),
+        format!(
+            "stochray.command={}",
+            info.command.join(&ARGUMENT_SEPARATOR.to_string())
+        ),
     ];
     attributes.other.insert(
         Text::from(PART_ATTRIBUTE),
-        AttributeValue::Text(Text::from(fields.join(";").as_str())),
+        AttributeValue::Text(Text::from(
+            fields.join(&FIELD_SEPARATOR.to_string()).as_str(),
+        )),
     );
     let layer = Layer::new(
         size,
@@ -122,7 +136,7 @@ pub fn read_film(path: &Path) -> Result<(Film, PartInfo)> {
         }
     };
     let text: HashMap<String, String> = part
-        .split(';')
+        .split(FIELD_SEPARATOR)
         .filter_map(|f| f.split_once('='))
         .map(|(k, v)| (k.to_string(), v.to_string()))
         .collect();
@@ -170,6 +184,11 @@ pub fn read_film(path: &Path) -> Result<(Film, PartInfo)> {
             y1: crop[3] as u32,
         },
         sample_range: (range[0] as u32, range[1] as u32),
+        command: text
+            .get("stochray.command")
+            .filter(|c| !c.is_empty())
+            .map(|c| c.split(ARGUMENT_SEPARATOR).map(str::to_string).collect())
+            .unwrap_or_default(),
     };
     let layer_size = layer.size;
     if (layer_size.width(), layer_size.height()) != (info.width as usize, info.height as usize) {
@@ -248,6 +267,7 @@ pub fn merge_films(parts: &[(Film, PartInfo, String)]) -> Result<(Film, PartInfo
     let info = PartInfo {
         region: Region::full(first.width, first.height),
         sample_range: (0, spp),
+        command: Vec::new(),
         ..first.clone()
     };
     Ok((film, info))

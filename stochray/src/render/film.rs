@@ -10,9 +10,10 @@ use crate::math::Color;
 
 /// 2³²: one unit of the fixed-point sums is 2⁻³² of a colour unit.
 const FIXED_ONE: f64 = 4_294_967_296.0;
-/// Sample values are clamped to ±this before summing (NaN counts as 0): no
-/// sample can overflow the sums (2⁹⁵ units of headroom over 2³² samples).
-pub const MAX_SAMPLE_VALUE: f32 = 1e18;
+/// Sample values are clamped to ±this before summing (NaN counts as 0), so a
+/// sample's fixed-point value fits an `i64` (converted with one instruction)
+/// and no sum can overflow its `i128` (2⁶⁴ samples of headroom).
+pub const MAX_SAMPLE_VALUE: f32 = 2e9;
 
 /// A pixel rectangle `x0 ≤ x < x1`, `y0 ≤ y < y1`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -70,7 +71,7 @@ impl PixelSum {
             } else {
                 v.clamp(-MAX_SAMPLE_VALUE, MAX_SAMPLE_VALUE)
             };
-            *s += (f64::from(v) * FIXED_ONE).round() as i128;
+            *s += i128::from((f64::from(v) * FIXED_ONE) as i64);
         }
         self.count += 1;
     }

@@ -8,7 +8,9 @@ mod film;
 pub use camera::Camera;
 pub use film::{Film, PixelSum, Region, MAX_SAMPLE_VALUE};
 
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
@@ -57,6 +59,8 @@ pub struct RenderOutput {
     /// The film's means: the rendered image.
     pub image: RgbImage,
     pub stats: RayStats,
+    /// False if the render was cancelled before every tile was done.
+    pub complete: bool,
 }
 
 /// How far a render has got, reported after each tile.
@@ -67,11 +71,45 @@ pub struct Progress {
     pub rays_traced: u64,
 }
 
-/// Renders the whole image. `progress` is called from worker threads after each tile.
+/// Receives the film so far, for a checkpoint.
+pub type CheckpointFn<'a> = &'a (dyn Fn(&Film) + Sync);
+
+/// Hooks into a running render, all optional.
+pub struct RenderHooks<'a> {
+    /// Called from worker threads after each tile.
+    pub progress: &'a (dyn Fn(Progress) + Sync),
+    /// When set (by a signal handler, say), no new tile starts; tiles in
+    /// flight finish, and the render returns what it has.
+    pub cancel: Option<&'a AtomicBool>,
+    /// Called with the film so far (finished tiles only) after a tile, at most
+    /// once per interval: for checkpoints.
+    pub checkpoint: Option<(CheckpointFn<'a>, Duration)>,
+}
+
+/// Renders the whole image (or the configured crop and sample range).
+/// `progress` is called from worker threads after each tile.
 pub fn render(
     scene: &Scene,
     config: &RenderConfig,
     progress: &(dyn Fn(Progress) + Sync),
+) -> Result<RenderOutput> {
+    let hooks = RenderHooks {
+        progress,
+        cancel: None,
+        checkpoint: None,
+    };
+    render_resumable(scene, config, None, &hooks)
+}
+
+/// [`render`], continuing from `start` (a checkpoint's film: its pixels that
+/// have all their samples are kept, the others rendered), with `hooks`.
+/// Because every pixel is a pure function of (pixel, sample, seed), a render
+/// resumed any number of times equals the render made in one go, bit for bit.
+pub fn render_resumable(
+    scene: &Scene,
+    config: &RenderConfig,
+    start: Option<Film>,
+    hooks: &RenderHooks,
 ) -> Result<RenderOutput> {
     let (width, height) = (scene.settings.width, scene.settings.height);
     let region = config.region.unwrap_or(Region::full(width, height));
@@ -89,11 +127,21 @@ pub fn render(
             )));
         }
     }
+    let film = match start {
+        Some(film) if (film.width, film.height) != (width, height) => {
+            return Err(Error::Usage(format!(
+                "the checkpoint is {}x{}, the render {width}x{height}",
+                film.width, film.height
+            )))
+        }
+        Some(film) => film,
+        None => Film::new(width, height),
+    };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(config.threads)
         .build()
         .map_err(|e| Error::Usage(format!("cannot start {} threads: {e}", config.threads)))?;
-    Ok(pool.install(|| render_in_pool(scene, config, region, progress)))
+    Ok(pool.install(|| render_in_pool(scene, config, region, film, hooks)))
 }
 
 struct Tile {
@@ -107,53 +155,87 @@ fn render_in_pool(
     scene: &Scene,
     config: &RenderConfig,
     region: Region,
-    progress: &(dyn Fn(Progress) + Sync),
+    start: Film,
+    hooks: &RenderHooks,
 ) -> RenderOutput {
-    let (width, height) = (scene.settings.width, scene.settings.height);
+    let n = scene.settings.samples;
+    let (first, end) = config.sample_range.unwrap_or((0, n * n));
+    let width = scene.settings.width;
+    // A tile of a resumed film is either finished (every pixel has its samples)
+    // or untouched: tiles are stored whole.
+    let finished = |t: &Tile| {
+        (t.y0..t.y1).all(|y| (t.x0..t.x1).all(|x| start.pixel(x, y).count == end - first))
+    };
     let mut tiles = Vec::new();
+    let mut pixels_already = 0u64;
     for y0 in (region.y0..region.y1).step_by(TILE_SIZE as usize) {
         for x0 in (region.x0..region.x1).step_by(TILE_SIZE as usize) {
-            tiles.push(Tile {
+            let tile = Tile {
                 x0,
                 y0,
                 x1: (x0 + TILE_SIZE).min(region.x1),
                 y1: (y0 + TILE_SIZE).min(region.y1),
-            });
+            };
+            if finished(&tile) {
+                pixels_already += ((tile.x1 - tile.x0) * (tile.y1 - tile.y0)) as u64;
+            } else {
+                tiles.push(tile);
+            }
         }
     }
-    let done = AtomicU64::new(0);
+    let done = AtomicU64::new(pixels_already);
     let rays = AtomicU64::new(0);
     let pixels_total = region.width() as u64 * region.height() as u64;
     let integrator = Integrator::new(scene, config.shadows);
-    let rendered: Vec<(Vec<PixelSum>, RayStats)> = tiles
-        .par_iter()
-        .map(|tile| {
-            let result = render_tile(scene, &integrator, config, tile);
-            let pixels = ((tile.x1 - tile.x0) * (tile.y1 - tile.y0)) as u64;
-            progress(Progress {
-                pixels_done: done.fetch_add(pixels, Ordering::Relaxed) + pixels,
-                pixels_total,
-                rays_traced: rays.fetch_add(result.1.total(), Ordering::Relaxed) + result.1.total(),
-            });
-            result
-        })
-        .collect();
-
-    let mut film = Film::new(width, height);
-    let mut stats = RayStats::default();
-    for (tile, (pixels, tile_stats)) in tiles.iter().zip(&rendered) {
-        let tile_width = (tile.x1 - tile.x0) as usize;
-        for (row, y) in (tile.y0..tile.y1).enumerate() {
-            let start = (y * width + tile.x0) as usize;
-            film.pixels[start..start + tile_width]
-                .copy_from_slice(&pixels[row * tile_width..(row + 1) * tile_width]);
+    let film = Mutex::new(start);
+    let stats = Mutex::new(RayStats::default());
+    let last_checkpoint = Mutex::new(Instant::now());
+    let cancelled = || hooks.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
+    tiles.par_iter().for_each(|tile| {
+        if cancelled() {
+            return;
         }
-        stats.add(tile_stats);
-    }
+        let (pixels, tile_stats) = render_tile(scene, &integrator, config, tile);
+        let tile_width = (tile.x1 - tile.x0) as usize;
+        {
+            let mut film = film.lock().expect("no thread panics holding the film");
+            for (row, y) in (tile.y0..tile.y1).enumerate() {
+                let start = (y * width + tile.x0) as usize;
+                film.pixels[start..start + tile_width]
+                    .copy_from_slice(&pixels[row * tile_width..(row + 1) * tile_width]);
+            }
+            if let Some((write, interval)) = hooks.checkpoint {
+                let mut last = last_checkpoint
+                    .lock()
+                    .expect("no thread panics holding the clock");
+                if last.elapsed() >= interval {
+                    write(&film);
+                    *last = Instant::now();
+                }
+            }
+        }
+        stats
+            .lock()
+            .expect("no thread panics holding the stats")
+            .add(&tile_stats);
+        let pixels = ((tile.x1 - tile.x0) * (tile.y1 - tile.y0)) as u64;
+        (hooks.progress)(Progress {
+            pixels_done: done.fetch_add(pixels, Ordering::Relaxed) + pixels,
+            pixels_total,
+            rays_traced: rays.fetch_add(tile_stats.total(), Ordering::Relaxed) + tile_stats.total(),
+        });
+    });
+    let film = film
+        .into_inner()
+        .expect("no thread panics holding the film");
+    let complete = done.load(Ordering::Relaxed) == pixels_total;
     RenderOutput {
         image: film.to_image(),
         film,
-        stats,
+        stats: stats
+            .into_inner()
+            .expect("no thread panics holding the stats"),
+        complete,
     }
 }
 

@@ -1,0 +1,168 @@
+//! Checkpoints: a render interrupted by SIGINT or SIGTERM writes its film and
+//! exits 130 or 143; `stochray resume` finishes it, and the result equals the
+//! render made in one go, byte for byte. Damaged or foreign checkpoints are
+//! refused with a clear message.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn stochray() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_stochray"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("stochray-ck-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Takes a few seconds at 16×16 samples: long enough to interrupt.
+const SCENE: &str = "screen 160 120\nsamples 16\neyep 0 -8 2.5\nlookp 0 0 0.8\n\
+    light 1 extended 1.5 4 -5 8\n\
+    surface red ambient 0.1 0.02 0.02 diffuse 0.8 0.1 0.1 specular 0.4 0.4 0.4 specpow 30\n\
+    surface chrome specular 0.9 0.9 0.9 specpow 50 reflect 0.9 glossy\n\
+    surface floor ambient 0.1 0.1 0.1 diffuse 0.7 0.7 0.7\n\
+    sphere red 1 -1.2 0 1\nsphere chrome 1 1.2 0.5 1\nplane floor 0 0 0 0 0 1\n";
+
+fn start_checkpointed(dir: &Path) -> Child {
+    stochray()
+        .current_dir(dir)
+        .args([
+            "render",
+            "-q",
+            "s.ray",
+            "-o",
+            "out.png",
+            "--checkpoint",
+            "ck.exr",
+            "--checkpoint-every",
+            "20ms",
+        ])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Waits for the first checkpoint, then sends `signal` to the render.
+fn interrupt(child: &mut Child, dir: &Path, signal: &str) -> i32 {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while !dir.join("ck.exr").exists() {
+        assert!(Instant::now() < deadline, "no checkpoint appeared");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the render ended before it could be interrupted"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let killed = Command::new("kill")
+        .args([signal, &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    child.wait().unwrap().code().expect("exited, not killed")
+}
+
+fn setup(name: &str) -> PathBuf {
+    let dir = scratch(name);
+    std::fs::write(dir.join("s.ray"), SCENE).unwrap();
+    let o = stochray()
+        .current_dir(&dir)
+        .args(["render", "-q", "s.ray", "-o", "once.png"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    dir
+}
+
+fn resume(dir: &Path, checkpoint: &str) -> std::process::Output {
+    stochray()
+        .current_dir(dir)
+        .args(["resume", "-q", checkpoint])
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn sigint_then_resume_equals_the_uninterrupted_render() {
+    let dir = setup("sigint");
+    let mut child = start_checkpointed(&dir);
+    assert_eq!(interrupt(&mut child, &dir, "-INT"), 130);
+    assert!(dir.join("ck.exr").exists() && dir.join("ck.preview.png").exists());
+    assert!(
+        !dir.join("out.png").exists(),
+        "no final image from an interrupted render"
+    );
+    let o = resume(&dir, "ck.exr");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(dir.join("out.png")).unwrap(),
+        std::fs::read(dir.join("once.png")).unwrap()
+    );
+    assert!(
+        !dir.join("ck.exr").exists(),
+        "the checkpoint is removed once the image is written"
+    );
+}
+
+#[test]
+fn sigterm_exits_143_and_resumes_too() {
+    let dir = setup("sigterm");
+    let mut child = start_checkpointed(&dir);
+    assert_eq!(interrupt(&mut child, &dir, "-TERM"), 143);
+    // Resume from another folder: the checkpoint knows where the render ran.
+    let o = stochray()
+        .current_dir(std::env::temp_dir())
+        .args(["resume", "-q"])
+        .arg(dir.join("ck.exr"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(dir.join("out.png")).unwrap(),
+        std::fs::read(dir.join("once.png")).unwrap()
+    );
+}
+
+#[test]
+fn damaged_and_foreign_checkpoints_are_refused() {
+    let dir = setup("damaged");
+    let mut child = start_checkpointed(&dir);
+    assert_eq!(interrupt(&mut child, &dir, "-INT"), 130);
+    let bytes = std::fs::read(dir.join("ck.exr")).unwrap();
+    std::fs::write(dir.join("cut.exr"), &bytes[..bytes.len() / 3]).unwrap();
+    std::fs::write(dir.join("junk.exr"), b"not an exr at all").unwrap();
+    for (file, needle) in [("cut.exr", "cut.exr"), ("junk.exr", "junk.exr")] {
+        let o = resume(&dir, file);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{file}: {stderr}");
+        assert!(
+            stderr.contains(needle) && !stderr.contains("panicked"),
+            "{stderr}"
+        );
+    }
+    // A film that is not a checkpoint (a finished render's EXR).
+    let o = stochray()
+        .current_dir(&dir)
+        .args(["render", "-q", "s.ray", "-R", "8", "6", "-o", "plain.exr"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let o = resume(&dir, "plain.exr");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not a checkpoint"));
+    // The scene changed since the checkpoint.
+    std::fs::write(
+        dir.join("s.ray"),
+        SCENE.replace("samples 16", "samples 16\nbackground 0 0 1"),
+    )
+    .unwrap();
+    let o = resume(&dir, "ck.exr");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("changed"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
