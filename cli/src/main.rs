@@ -144,9 +144,63 @@ struct RenderArgs {
     /// How often to write the checkpoint: 60s, 5m, 500ms, or seconds.
     #[arg(long, value_name = "DURATION", default_value = "60s", value_parser = parse_duration)]
     checkpoint_every: Duration,
+    /// Refuse renders that would need more memory than this (e.g. 4G, 512M).
+    /// Default: half of the machine's physical memory.
+    #[arg(long, value_name = "SIZE", value_parser = parse_size)]
+    max_memory: Option<u64>,
     /// No progress bar and no summary line.
     #[arg(short = 'q', long = "quiet")]
     quiet: bool,
+}
+
+fn parse_size(text: &str) -> Result<u64, String> {
+    let t = text.trim();
+    let (number, unit) = match t.find(|c: char| c.is_ascii_alphabetic()) {
+        Some(i) => t.split_at(i),
+        None => (t, ""),
+    };
+    let value: f64 = number
+        .parse()
+        .map_err(|_| format!("'{text}' is not a size like 4G or 512M"))?;
+    let scale = match unit
+        .to_ascii_uppercase()
+        .trim_end_matches("IB")
+        .trim_end_matches('B')
+    {
+        "" => 1.0,
+        "K" => 1024.0,
+        "M" => 1024.0 * 1024.0,
+        "G" => 1024.0 * 1024.0 * 1024.0,
+        "T" => 1024.0f64.powi(4),
+        _ => return Err(format!("unknown unit in '{text}' (use K, M, G or T)")),
+    };
+    let bytes = value * scale;
+    if !(bytes.is_finite() && bytes >= 0.0) {
+        return Err(format!("size '{text}' is out of range"));
+    }
+    Ok(bytes as u64)
+}
+
+/// Half the physical memory (from /proc/meminfo), or 8 GiB where that is unknown.
+fn default_memory_limit() -> u64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|info| {
+            let line = info.lines().find(|l| l.starts_with("MemTotal:"))?;
+            let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+            Some(kib * 1024 / 2)
+        })
+        .unwrap_or(8 << 30)
+}
+
+/// "1.5 GiB"-style sizes for messages.
+fn bytes_text(bytes: u64) -> String {
+    let gib = bytes as f64 / f64::from(1u32 << 30);
+    if gib >= 1.0 {
+        format!("{gib:.1} GiB")
+    } else {
+        format!("{:.0} MiB", bytes as f64 / f64::from(1u32 << 20))
+    }
 }
 
 fn parse_duration(text: &str) -> Result<Duration, String> {
@@ -294,6 +348,21 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     };
     // Refuse an output we cannot write before spending time on the render.
     OutputFormat::from_path(&output)?;
+    // And a frame that cannot fit, before allocating it.
+    let limit = args.max_memory.unwrap_or_else(default_memory_limit);
+    let frame = stochray::render::frame_memory_bytes(settings.width, settings.height);
+    // Shapes, their BVH and materials: a generous 400 bytes an object.
+    let needed = frame.saturating_add(400 * desc.objects.len() as u64);
+    if needed > limit {
+        return Err(Error::Usage(format!(
+            "this render needs about {} ({}x{} pixels, {} objects), more than the limit of {} (see --max-memory)",
+            bytes_text(needed),
+            settings.width,
+            settings.height,
+            desc.objects.len(),
+            bytes_text(limit)
+        )));
+    }
 
     let (scene, warnings) = stochray::scene::build(&desc)?;
     let n_total = scene.settings.samples * scene.settings.samples;

@@ -193,3 +193,45 @@ fn missing_scene_file() {
     );
     assert!(String::from_utf8_lossy(&o.stderr).contains("no-such-scene.ray"));
 }
+
+/// Runs `stochray render` with extra arguments on the tiny scene; expects a
+/// refusal (exit 2, one line containing `needle`, no image).
+fn expect_refusal(name: &str, extra: &[&str], needle: &str) {
+    let dir = scratch(name);
+    let path = dir.join("scene.ray");
+    std::fs::write(&path, TINY).unwrap();
+    let out = dir.join("o.png");
+    let o = stochray()
+        .args(["render", "-q"])
+        .arg(&path)
+        .arg("-o")
+        .arg(&out)
+        .args(extra)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{name}: {stderr}");
+    assert!(
+        stderr.contains(needle),
+        "{name}: expected '{needle}' in {stderr}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn a_frame_too_big_for_memory_is_refused_before_rendering() {
+    // 60000² pixels need hundreds of GiB: refused at once, saying how much.
+    expect_refusal("huge", &["-R", "60000", "60000"], "GiB");
+    expect_refusal(
+        "limit",
+        &["--max-memory", "1M"],
+        "more than the limit of 1 MiB",
+    );
+}
+
+#[test]
+fn overflowing_sizes_and_sample_counts_are_refused() {
+    expect_refusal("wide", &["-R", "100000", "10"], "exceeds the limit");
+    expect_refusal("samples", &["-S", "100000"], "exceeds the limit of 4096");
+    expect_refusal("zero", &["-S", "0"], "at least 1");
+}

@@ -71,6 +71,16 @@ pub struct Progress {
     pub rays_traced: u64,
 }
 
+/// Bytes a render of `width × height` pixels needs beyond the scene: the film
+/// (exact sums and counts), its image, and the output encoder's copies.
+pub fn frame_memory_bytes(width: u32, height: u32) -> u64 {
+    let pixels = u64::from(width) * u64::from(height);
+    let per_pixel = std::mem::size_of::<PixelSum>() as u64 // the film
+        + 2 * std::mem::size_of::<crate::math::Color>() as u64 // its image, the tiles' copies
+        + 17 * 4; // an EXR film file's 17 channels while encoding
+    pixels * per_pixel
+}
+
 /// Receives the film so far, for a checkpoint.
 pub type CheckpointFn<'a> = &'a (dyn Fn(&Film) + Sync);
 

@@ -17,6 +17,11 @@ use crate::scene::description::LightDesc;
 use crate::shading::{rayshade_default_surface, Surface};
 use crate::texture::TextureLoader;
 
+/// Largest image side: 65536² pixels keep every pixel index in a `u32`.
+pub const MAX_RESOLUTION: u32 = 65_536;
+/// Largest N of `samples N`: N² = 16.7M samples per pixel still counts in a `u32`.
+pub const MAX_SAMPLES_PER_AXIS: u32 = 4096;
+
 /// Builds the render-ready scene. Warnings (dropped degenerate shapes, ...) are
 /// returned beside it for the caller to print.
 pub fn build(desc: &SceneDescription) -> Result<(Scene, Vec<Warning>)> {
@@ -36,6 +41,19 @@ pub fn build(desc: &SceneDescription) -> Result<(Scene, Vec<Warning>)> {
     }
     if settings.samples == 0 {
         return Err(Error::Usage("samples must be at least 1".into()));
+    }
+    if settings.width > MAX_RESOLUTION || settings.height > MAX_RESOLUTION {
+        return Err(Error::Usage(format!(
+            "image size {}x{} exceeds the limit of {MAX_RESOLUTION} pixels a side",
+            settings.width, settings.height
+        )));
+    }
+    if settings.samples > MAX_SAMPLES_PER_AXIS {
+        return Err(Error::Usage(format!(
+            "samples {} exceeds the limit of {MAX_SAMPLES_PER_AXIS} ({} samples per pixel)",
+            settings.samples,
+            MAX_SAMPLES_PER_AXIS * MAX_SAMPLES_PER_AXIS
+        )));
     }
     let camera = Camera::new(&desc.camera, settings.width, settings.height)
         .map_err(|m| Error::scene(&first_location(), format!("invalid view: {m}")))?;
