@@ -198,8 +198,10 @@ fn bytes_text(bytes: u64) -> String {
     let gib = bytes as f64 / f64::from(1u32 << 30);
     if gib >= 1.0 {
         format!("{gib:.1} GiB")
-    } else {
+    } else if bytes >= 1 << 20 {
         format!("{:.0} MiB", bytes as f64 / f64::from(1u32 << 20))
+    } else {
+        format!("{:.0} KiB", bytes as f64 / 1024.0)
     }
 }
 
