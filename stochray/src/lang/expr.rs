@@ -7,11 +7,14 @@
 //! operands truncated to integers, as Rayshade's `ModExpr`. Names are
 //! variables from `define`, the constants `pi`, `dtor`, `rtod` (and `rotd`,
 //! the spelling in stochray's spec), and the functions `sin cos tan asin acos
-//! atan sqrt` (one argument, radians) and `hypot` (two). `time`, `frame` and
-//! `linear` animate values and wait for animation support.
+//! atan sqrt` (one argument, radians) and `hypot` (two), as in Rayshade's
+//! `symtab.c`. The animation names parse but are evaluated at time 0 for now
+//! (animation comes later): `time` and `frame` are 0, and
+//! `linear(t0, v0, t1, v1)` is Rayshade's `LinearTime` at time 0: `v0` before
+//! `t0`, `v1` after `t1`, the straight line between them in between.
 
 use super::keywords::{did_you_mean, is_rayshade_keyword, suggestion_suffix};
-use super::parser::{not_supported, Parser};
+use super::parser::Parser;
 use super::token::{Token, TokenKind, TokenSource};
 use crate::error::{Error, Result, SourceLocation};
 
@@ -30,6 +33,10 @@ const CONSTANTS: &[(&str, f64)] = &[
     ("rotd", 180.0 / std::f64::consts::PI),
 ];
 
+/// Until animation exists every value is taken at the start of the shutter.
+const TIME_NOW: f64 = 0.0;
+const FRAME_NOW: f64 = 0.0;
+
 const ANIMATION_NAMES: &[&str] = &["time", "frame", "linear"];
 
 const FUNCTIONS: &[(&str, usize)] = &[
@@ -41,6 +48,7 @@ const FUNCTIONS: &[(&str, usize)] = &[
     ("atan", 1),
     ("sqrt", 1),
     ("hypot", 2),
+    ("linear", 4),
 ];
 
 impl<S: TokenSource> Parser<S> {
@@ -175,8 +183,10 @@ impl<S: TokenSource> Parser<S> {
         if let Some((_, value)) = CONSTANTS.iter().find(|(n, _)| *n == name) {
             return Ok(*value);
         }
-        if ANIMATION_NAMES.contains(&name) {
-            return Err(not_supported(location, name));
+        match name {
+            "time" => return Ok(TIME_NOW),
+            "frame" => return Ok(FRAME_NOW),
+            _ => {}
         }
         if FUNCTIONS.iter().any(|(n, _)| *n == name) {
             return Err(Error::scene(
@@ -208,7 +218,6 @@ impl<S: TokenSource> Parser<S> {
     fn parse_call(&mut self, name: &str, location: &SourceLocation) -> Result<f64> {
         let arity = match FUNCTIONS.iter().find(|(n, _)| *n == name) {
             Some((_, arity)) => *arity,
-            None if ANIMATION_NAMES.contains(&name) => return Err(not_supported(location, name)),
             None => {
                 let suggestion = did_you_mean(name, FUNCTIONS.iter().map(|(n, _)| *n));
                 return Err(Error::scene(
@@ -257,6 +266,11 @@ impl<S: TokenSource> Parser<S> {
             "atan" => x.atan(),
             "sqrt" => x.sqrt(),
             "hypot" => x.hypot(arguments[1]),
+            "linear" => linear_at(
+                TIME_NOW,
+                (arguments[0], arguments[1]),
+                (arguments[2], arguments[3]),
+            ),
             _ => unreachable!("FUNCTIONS lists {name}"),
         })
     }
@@ -333,6 +347,22 @@ impl<S: TokenSource> Parser<S> {
         let (value, _) = self.number_value("a number", &format!("the value of '{name}'"))?;
         self.variables.insert(name, value);
         Ok(())
+    }
+}
+
+/// Rayshade's `LinearTime`: `v0` until `t0`, `v1` after `t1`, linear between.
+fn linear_at(time: f64, (t0, v0): (f64, f64), (t1, v1): (f64, f64)) -> f64 {
+    if time < t0 {
+        v0
+    } else if time > t1 || t1 == t0 {
+        // Rayshade returns the start value for an empty interval it is inside.
+        if time > t1 {
+            v1
+        } else {
+            v0
+        }
+    } else {
+        v0 + (v1 - v0) * (time - t0) / (t1 - t0)
     }
 }
 
@@ -511,12 +541,13 @@ mod tests {
             "e.ray:1:9: 'sin' is a function: write sin(...)"
         );
         assert_eq!(
-            eval("(time)").unwrap_err(),
-            "e.ray:1:9: 'time' is not supported yet"
+            eval("(linear(0, 1, 1))").unwrap_err(),
+            "e.ray:1:9: 'linear' takes 4 arguments, not 3"
         );
         assert_eq!(
-            eval("(linear(0, 1, 1, 2))").unwrap_err(),
-            "e.ray:1:9: 'linear' is not supported yet"
+            eval("(time)").map(|_| ()),
+            Ok(()),
+            "time is a name, not an error"
         );
         assert_eq!(
             eval_with("define a 1", "(a-1)").unwrap_err(),
@@ -533,6 +564,40 @@ mod tests {
         assert_eq!(
             eval_with("define sphere 1", "1").unwrap_err(),
             "e.ray:1:8: expected a name to define, found 'sphere'"
+        );
+    }
+
+    #[test]
+    fn animation_names_are_read_at_time_zero() {
+        assert_eq!(eval("(time + 2)"), Ok(2.0));
+        assert_eq!(eval("(frame * 5 + 1)"), Ok(1.0));
+        // Before the interval: the start value; inside it: the straight line.
+        assert_eq!(eval("(linear(1, 3, 2, 5))"), Ok(3.0));
+        assert_eq!(eval("(linear(-1, 2, 1, 4))"), Ok(3.0));
+        assert_eq!(eval("(linear(-4, 2, 0, 10))"), Ok(10.0));
+        // After it: the end value.
+        assert_eq!(eval("(linear(-2, 7, -1, 9))"), Ok(9.0));
+        // An empty interval at the current time keeps the start value.
+        assert_eq!(eval("(linear(0, 6, 0, 8))"), Ok(6.0));
+        assert_eq!(
+            eval_with("define time 1", "1").unwrap_err(),
+            "e.ray:1:8: 'time' is already defined"
+        );
+    }
+
+    #[test]
+    fn parenthesised_expressions_stand_for_any_number() {
+        let source = "eyep (0) (-(2*5)) (sqrt(4))\nscreen (2^8) (100+28)\n\
+                      sphere (1/2) (1) (0) (pi - pi)";
+        let scene = parse_str(source, "e.ray", Path::new("")).unwrap();
+        assert_eq!(scene.camera.eye, crate::math::Vec3::new(0.0, -10.0, 2.0));
+        assert_eq!((scene.render.width, scene.render.height), (256, 128));
+        assert_eq!(
+            scene.objects[0].shape,
+            crate::scene::description::ShapeDesc::Sphere {
+                radius: 0.5,
+                center: crate::math::Vec3::new(1.0, 0.0, 0.0)
+            }
         );
     }
 

@@ -1,10 +1,11 @@
 //! The Rayshade 4.0 scene language: text → [`SceneDescription`].
 //!
 //! The front end is a pipeline of small stages:
-//! [`lexer`] (characters → located tokens) → [`token::TokenSource`] (the seam
-//! where a preprocessor for `#include`/`#define` will sit) → the parser
-//! (`parser.rs` and one file per family of statements) → the plain
-//! [`SceneDescription`] that [`crate::scene`] builds from.
+//! [`preprocess`] (an in-process C preprocessor: `#include`, `#define`, `#if`;
+//! it hands macro-expanded text to the [`lexer`], characters → located
+//! tokens, and maps every token back to its file and line) →
+//! [`token::TokenSource`] → the parser (`parser.rs` and one file per family of
+//! statements) → the plain [`SceneDescription`] that [`crate::scene`] builds from.
 //!
 //! What is read today: viewing (`eyep lookp up fov screen aperture
 //! focaldist`), render options (`sample(s) background maxdepth cutoff
@@ -22,6 +23,7 @@ mod lexer;
 mod lights;
 mod objects;
 mod parser;
+mod preprocess;
 mod surfaces;
 mod textures;
 mod token;
@@ -30,32 +32,149 @@ mod view;
 #[cfg(test)]
 mod tests;
 
-use std::path::Path;
-use std::sync::Arc;
+use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 use crate::scene::description::SceneDescription;
 
+pub use preprocess::{MAX_EXPANSION_TOKENS, MAX_INCLUDE_DEPTH};
 pub use surfaces::rayshade_default_surface;
 
-/// Reads and parses a scene file. Texture file names resolve against the
-/// file's folder; error messages name the file as `path` displays.
+/// What the preprocessor is given besides the file: cpp's `-D` and `-I`.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ParseOptions {
+    /// `(NAME, VALUE)` macros defined before the file is read, in order
+    /// (`-DNAME` is `(NAME, "1")`, as in cpp).
+    pub defines: Vec<(String, String)>,
+    /// Folders searched for `#include` files after the including file's own.
+    pub include_dirs: Vec<PathBuf>,
+}
+
+impl ParseOptions {
+    /// Adds `NAME` (defined as `1`) or `NAME=VALUE`, as cpp's `-D` reads it.
+    pub fn define(&mut self, definition: &str) {
+        let (name, value) = definition.split_once('=').unwrap_or((definition, "1"));
+        self.defines.push((name.to_string(), value.to_string()));
+    }
+
+    /// Adds the cpp arguments of Rayshade's `-P` option, e.g. `"-DFOO=2 -Ibar"`:
+    /// `-D NAME[=VALUE]`, `-I DIR` (attached or as the next word). Words are
+    /// split at white space; single or double quotes keep one word together.
+    pub fn add_cpp_args(&mut self, arguments: &str) -> Result<()> {
+        let words = split_words(arguments)?;
+        let mut words = words.iter();
+        while let Some(word) = words.next() {
+            let (option, attached) = match word.get(..2) {
+                Some(option @ ("-D" | "-I")) => (option, &word[2..]),
+                _ => {
+                    return Err(Error::Usage(format!(
+                        "preprocessor argument '{word}' is not supported (only -D and -I)"
+                    )))
+                }
+            };
+            let value = if attached.is_empty() {
+                match words.next() {
+                    Some(value) => value.as_str(),
+                    None => return Err(Error::Usage(format!("{option} needs a value"))),
+                }
+            } else {
+                attached
+            };
+            if option == "-D" {
+                self.define(value);
+            } else {
+                self.include_dirs.push(PathBuf::from(value));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn split_words(text: &str) -> Result<Vec<String>> {
+    let mut words = Vec::new();
+    let mut word: Option<String> = None;
+    let mut quote = None;
+    for c in text.chars() {
+        match (quote, c) {
+            (Some(q), c) if c == q => quote = None,
+            (Some(_), c) => word.get_or_insert_with(String::new).push(c),
+            (None, '"' | '\'') => {
+                quote = Some(c);
+                word.get_or_insert_with(String::new);
+            }
+            (None, c) if c.is_whitespace() => words.extend(word.take()),
+            (None, c) => word.get_or_insert_with(String::new).push(c),
+        }
+    }
+    if quote.is_some() {
+        return Err(Error::Usage(format!(
+            "unbalanced quote in preprocessor arguments '{text}'"
+        )));
+    }
+    words.extend(word);
+    Ok(words)
+}
+
+/// Reads and parses a scene file. `#include` and texture file names resolve
+/// against the file's folder; error messages name files as their paths display.
 pub fn parse_file(path: &Path) -> Result<SceneDescription> {
+    parse_file_with(path, &ParseOptions::default())
+}
+
+/// [`parse_file`] with macros defined and include folders given beforehand.
+pub fn parse_file_with(path: &Path, options: &ParseOptions) -> Result<SceneDescription> {
     let bytes = std::fs::read(path).map_err(|e| Error::file(path.display(), e))?;
-    // Old scene files carry Latin-1 in their comments; that must not stop them.
-    let source = String::from_utf8(bytes)
-        .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned());
     let base_dir = path.parent().unwrap_or(Path::new(""));
-    parse_source(source, &path.display().to_string(), base_dir)
+    parse_source(
+        decode(bytes),
+        &path.display().to_string(),
+        base_dir,
+        options,
+        Box::new(|p: &Path| std::fs::read(p)),
+    )
 }
 
 /// Parses scene text. `file_name` is what error messages print; relative file
-/// names (textures) resolve against `base_dir`.
+/// names (includes, textures) resolve against `base_dir`.
 pub fn parse_str(source: &str, file_name: &str, base_dir: &Path) -> Result<SceneDescription> {
-    parse_source(source.to_string(), file_name, base_dir)
+    parse_str_with(source, file_name, base_dir, &ParseOptions::default())
 }
 
-fn parse_source(source: String, file_name: &str, base_dir: &Path) -> Result<SceneDescription> {
-    let lexer = lexer::Lexer::new(source, Arc::from(file_name));
-    parser::Parser::new(lexer, base_dir).parse_scene()
+/// [`parse_str`] with macros defined and include folders given beforehand.
+pub fn parse_str_with(
+    source: &str,
+    file_name: &str,
+    base_dir: &Path,
+    options: &ParseOptions,
+) -> Result<SceneDescription> {
+    parse_source(
+        source.to_string(),
+        file_name,
+        base_dir,
+        options,
+        Box::new(|p: &Path| std::fs::read(p)),
+    )
+}
+
+/// Old scene files carry Latin-1 in their comments; that must not stop them.
+fn decode(bytes: Vec<u8>) -> String {
+    String::from_utf8(bytes).unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned())
+}
+
+fn parse_source(
+    source: String,
+    file_name: &str,
+    base_dir: &Path,
+    options: &ParseOptions,
+    read_file: preprocess::FileReader,
+) -> Result<SceneDescription> {
+    let tokens = preprocess::Preprocessor::new(
+        source,
+        file_name,
+        base_dir,
+        &options.defines,
+        &options.include_dirs,
+        read_file,
+    )?;
+    parser::Parser::new(tokens, base_dir).parse_scene()
 }

@@ -202,16 +202,12 @@ impl<S: TokenSource> Parser<S> {
         }
     }
 
-    /// `#include` and friends belong to the preprocessor, which comes later.
+    /// A `#` the preprocessor left: one that does not start its line.
     fn preprocessor_error(&mut self, location: &SourceLocation) -> Error {
-        let directive = match self.peek() {
-            Ok(token) if token.location.line == location.line => token.word().map(str::to_string),
-            _ => None,
-        };
-        match directive {
-            Some(directive) => not_supported(location, &format!("#{directive}")),
-            None => not_supported(location, "#"),
-        }
+        Error::scene(
+            location,
+            "'#' is only valid at the start of a line (a preprocessor directive)",
+        )
     }
 
     // ----- numbers, vectors, colours -----

@@ -557,11 +557,6 @@ fn constructs_not_supported_yet() {
             "t.ray:2:3: 'translate' is not supported yet",
         ),
         (
-            "#include \"colors.h\"\nsphere 1 0 0 0",
-            "t.ray:1:1: '#include' is not supported yet",
-        ),
-        ("# 1 \"x.ray\"", "t.ray:1:1: '#' is not supported yet"),
-        (
             "sphere 1 0 0 0 texture checker red",
             "t.ray:1:24: 'texture checker' is not supported yet",
         ),
@@ -573,25 +568,26 @@ fn constructs_not_supported_yet() {
             "atmosphere fog 1 1 1 1 1 1",
             "t.ray:1:1: 'atmosphere' is not supported yet",
         ),
-        (
-            "sphere 1 0 0 0 texture image a.ppm tile (time) 1",
-            "t.ray:1:42: 'time' is not supported yet",
-        ),
     ];
     for (source, expected) in cases {
         assert_eq!(error(source), expected, "for {source:?}");
     }
 }
 
+/// Scenes went through cpp, and cpp strips `//` comments (see `preprocess.rs`).
 #[test]
-fn double_slash_is_not_a_comment() {
+fn double_slash_starts_a_comment_as_in_cpp() {
+    let (_, object) = only_object("sphere 1 0 0 0 // ball\n// sphere 2 0 0 0");
     assert_eq!(
-        error("sphere 1 0 0 0 // ball"),
-        "t.ray:1:16: '//' does not start a comment in Rayshade; use /* ... */"
+        object.shape,
+        ShapeDesc::Sphere {
+            radius: 1.0,
+            center: Vec3::ZERO
+        }
     );
     assert_eq!(
-        error("sphere 1 0 0 0 //ball"),
-        "t.ray:1:16: '//' does not start a comment in Rayshade; use /* ... */"
+        error("sphere 1 0 0 // 0\n"),
+        "t.ray:2:1: expected 3 numbers for the sphere's center, found end of file"
     );
 }
 

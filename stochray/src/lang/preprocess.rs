@@ -1,0 +1,2217 @@
+//! An in-process C preprocessor for `.ray` files, between the text and the
+//! Rayshade lexer (Rayshade 4.0 ran every scene through the system `cpp`).
+//!
+//! Each source line is split into C preprocessing tokens (identifiers,
+//! pp-numbers, strings, punctuators) that know their `file:line:column`.
+//! Directive lines are obeyed; other lines are macro-expanded and written back
+//! as text, which the ordinary Rayshade [`Lexer`] reads. A map from every
+//! column of that text to the source place of the preprocessing token there
+//! turns the lexer's locations back into real ones, so errors name the right
+//! file and line through includes; a token that came out of a macro expansion
+//! is located at the macro's use site.
+//!
+//! What is read: `#include "f"` and `<f>` (both searched in the including
+//! file's folder, then in the `-I` folders), `#define` object- and
+//! function-like macros, `#undef`, `#if #ifdef #ifndef #elif #else #endif`
+//! with C's integer constant expressions and `defined`, `#line` (and cpp's own
+//! `# N "file"` markers), `#error`, backslash-newline continuation. `#pragma`,
+//! `#ident` and `#warning` are ignored; any other directive is an error. The
+//! `#` and `##` operators and variadic macros are not supported.
+//!
+//! Comments: `/* */` as always, and also `//` to the end of the line. Rayshade's
+//! own lexer has no `//`, but its scenes were read through cpp, and every cpp
+//! since C99 (and GNU cpp before that) strips `//` comments; so does stochray.
+//!
+//! Macro expansion follows C: arguments are expanded before substitution, the
+//! result is rescanned, and a macro is never expanded inside its own
+//! expansion (Prosser's hide sets). The text Rayshade reads is what cpp
+//! writes: tokens that were adjacent in the source stay adjacent (so
+//! `surf-N` with `N` defined as `3` reads as the word `surf-3`, as with cpp),
+//! and a space is put between an expansion and a neighbour it would
+//! otherwise glue to.
+//!
+//! Every input terminates: includes nest at most [`MAX_INCLUDE_DEPTH`] deep and
+//! a file that includes itself (directly or not) is an error unless an include
+//! guard stops it, one line's macro expansion may produce at most
+//! [`MAX_EXPANSION_TOKENS`] tokens, and nesting is bounded wherever it recurses.
+
+use std::collections::{HashMap, VecDeque};
+use std::path::{Component, Path, PathBuf};
+use std::rc::Rc;
+use std::sync::Arc;
+
+use super::lexer::Lexer;
+use super::token::{Token, TokenKind, TokenSource};
+use crate::error::{Error, Result, SourceLocation};
+
+/// Deeper include nesting than this is an error (cpp allows 200; no scene needs 64).
+pub const MAX_INCLUDE_DEPTH: usize = 64;
+/// The tokens one source line may expand to, counting intermediate rescans.
+pub const MAX_EXPANSION_TOKENS: usize = 1_000_000;
+/// Files opened by `#include` in one parse; beyond this an include tree is runaway.
+const MAX_INCLUDES: usize = 100_000;
+/// Nesting of macro calls inside macro arguments, and of `#if` parentheses.
+const MAX_NESTING: u32 = 200;
+/// Text handed to the lexer at once; lines are batched for speed.
+const CHUNK_BYTES: usize = 32 * 1024;
+
+/// Reads a file's bytes; `std::fs::read` except in tests.
+pub type FileReader = Box<dyn FnMut(&Path) -> std::io::Result<Vec<u8>>>;
+
+// ----- preprocessing tokens -----
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum PpKind {
+    Identifier,
+    Number,
+    /// A `"..."` or `'...'` literal, quotes included.
+    Literal,
+    Punctuator,
+}
+
+/// Names of the macros a token must not be expanded by (a hide set).
+type HideSet = Option<Rc<Vec<Rc<str>>>>;
+
+#[derive(Clone, Debug)]
+struct PpToken {
+    kind: PpKind,
+    text: Rc<str>,
+    /// Where it is in the source; for a token of a macro expansion, the use site.
+    location: SourceLocation,
+    /// White space (or a line break) before it.
+    space_before: bool,
+    /// Produced by a macro expansion rather than read from the source.
+    expanded: bool,
+    hide: HideSet,
+}
+
+impl PpToken {
+    fn is_punct(&self, text: &str) -> bool {
+        self.kind == PpKind::Punctuator && &*self.text == text
+    }
+
+    fn identifier(&self) -> Option<&str> {
+        (self.kind == PpKind::Identifier).then_some(&*self.text)
+    }
+
+    fn is_hidden_from(&self, name: &str) -> bool {
+        self.hide
+            .as_ref()
+            .is_some_and(|set| set.iter().any(|n| &**n == name))
+    }
+}
+
+fn hide_union(a: &HideSet, b: &HideSet) -> HideSet {
+    match (a, b) {
+        (None, x) | (x, None) => x.clone(),
+        (Some(a), Some(b)) => {
+            let mut names: Vec<Rc<str>> = a.to_vec();
+            for name in b.iter() {
+                if !names.contains(name) {
+                    names.push(name.clone());
+                }
+            }
+            Some(Rc::new(names))
+        }
+    }
+}
+
+fn hide_intersection(a: &HideSet, b: &HideSet) -> HideSet {
+    match (a, b) {
+        (Some(a), Some(b)) => {
+            let names: Vec<Rc<str>> = a.iter().filter(|n| b.contains(n)).cloned().collect();
+            (!names.is_empty()).then(|| Rc::new(names))
+        }
+        _ => None,
+    }
+}
+
+// ----- the scanner: characters → lines of preprocessing tokens -----
+
+/// Splits one file into logical lines of tokens, removing comments and
+/// backslash-newlines.
+struct Scanner {
+    text: String,
+    pos: usize,
+    /// Physical line and column of `pos`, 1-based, columns in characters.
+    line: u32,
+    column: u32,
+    /// The name errors print; `#line` may change it.
+    file: Arc<str>,
+    /// Added to physical lines, set by `#line`.
+    line_delta: i64,
+}
+
+impl Scanner {
+    fn new(text: String, file: Arc<str>) -> Scanner {
+        Scanner {
+            text,
+            pos: 0,
+            line: 1,
+            column: 1,
+            file,
+            line_delta: 0,
+        }
+    }
+
+    /// Length of a backslash-newline at byte `at`, 0 if none.
+    fn splice_at(&self, at: usize) -> usize {
+        let bytes = self.text.as_bytes();
+        match (bytes.get(at), bytes.get(at + 1), bytes.get(at + 2)) {
+            (Some(b'\\'), Some(b'\n'), _) => 2,
+            (Some(b'\\'), Some(b'\r'), Some(b'\n')) => 3,
+            _ => 0,
+        }
+    }
+
+    /// The character `ahead` characters on, looking through backslash-newlines.
+    fn peek(&self, ahead: usize) -> Option<char> {
+        let mut at = self.pos;
+        let mut remaining = ahead;
+        loop {
+            let splice = self.splice_at(at);
+            if splice > 0 {
+                at += splice;
+                continue;
+            }
+            let c = self.text[at..].chars().next()?;
+            if remaining == 0 {
+                return Some(c);
+            }
+            remaining -= 1;
+            at += c.len_utf8();
+        }
+    }
+
+    fn skip_splices(&mut self) {
+        loop {
+            let splice = self.splice_at(self.pos);
+            if splice == 0 {
+                return;
+            }
+            self.pos += splice;
+            self.line = self.line.saturating_add(1);
+            self.column = 1;
+        }
+    }
+
+    fn bump(&mut self) -> Option<char> {
+        self.skip_splices();
+        let c = self.text[self.pos..].chars().next()?;
+        self.pos += c.len_utf8();
+        if c == '\n' {
+            self.line = self.line.saturating_add(1);
+            self.column = 1;
+        } else {
+            self.column = self.column.saturating_add(1);
+        }
+        Some(c)
+    }
+
+    fn location(&self) -> SourceLocation {
+        let line = (self.line as i64 + self.line_delta).clamp(1, u32::MAX as i64) as u32;
+        SourceLocation {
+            file: self.file.clone(),
+            line,
+            column: self.column,
+        }
+    }
+
+    /// The place just after the last character, where the end of file is reported.
+    fn end_location(&mut self) -> SourceLocation {
+        self.skip_splices();
+        self.location()
+    }
+
+    /// The tokens of the next logical line, `None` at the end of the file.
+    fn next_line(&mut self) -> Result<Option<Vec<PpToken>>> {
+        if self.peek(0).is_none() {
+            self.skip_splices();
+            return Ok(None);
+        }
+        let mut tokens = Vec::new();
+        let mut space_before = true;
+        while let Some(c) = self.peek(0) {
+            match c {
+                '\n' => {
+                    self.bump();
+                    break;
+                }
+                ' ' | '\t' | '\r' | '\x0b' | '\x0c' => {
+                    self.bump();
+                    space_before = true;
+                }
+                '/' if self.peek(1) == Some('*') => {
+                    self.skip_splices();
+                    let start = self.location();
+                    self.bump();
+                    self.bump();
+                    loop {
+                        match self.bump() {
+                            Some('*') if self.peek(0) == Some('/') => {
+                                self.bump();
+                                break;
+                            }
+                            Some(_) => {}
+                            None => return Err(Error::scene(&start, "unterminated comment")),
+                        }
+                    }
+                    space_before = true;
+                }
+                '/' if self.peek(1) == Some('/') => {
+                    while self.peek(0).is_some_and(|c| c != '\n') {
+                        self.bump();
+                    }
+                    space_before = true;
+                }
+                _ => {
+                    tokens.push(self.scan_token(space_before));
+                    space_before = false;
+                }
+            }
+        }
+        Ok(Some(tokens))
+    }
+
+    fn scan_token(&mut self, space_before: bool) -> PpToken {
+        self.skip_splices();
+        let location = self.location();
+        let first = self
+            .peek(0)
+            .expect("scan_token is called before a character");
+        let second = self.peek(1);
+        let mut text = String::new();
+        let kind = if first.is_ascii_alphabetic() || first == '_' {
+            while let Some(c) = self
+                .peek(0)
+                .filter(|c| c.is_ascii_alphanumeric() || *c == '_')
+            {
+                text.push(c);
+                self.bump();
+            }
+            PpKind::Identifier
+        } else if first.is_ascii_digit()
+            || (first == '.' && second.is_some_and(|c| c.is_ascii_digit()))
+        {
+            // A pp-number: digits, letters, '_', '.', and a sign after an exponent letter.
+            loop {
+                match (self.peek(0), self.peek(1)) {
+                    (Some(e @ ('e' | 'E' | 'p' | 'P')), Some(sign @ ('+' | '-'))) => {
+                        text.push(e);
+                        text.push(sign);
+                        self.bump();
+                        self.bump();
+                    }
+                    (Some(c), _) if c.is_ascii_alphanumeric() || c == '_' || c == '.' => {
+                        text.push(c);
+                        self.bump();
+                    }
+                    _ => break,
+                }
+            }
+            PpKind::Number
+        } else if first == '"' || first == '\'' {
+            match self.scan_literal(first) {
+                Some(literal) => {
+                    text = literal;
+                    PpKind::Literal
+                }
+                None => {
+                    // An unmatched quote (an apostrophe in prose) is one character, as in cpp.
+                    text.push(first);
+                    self.bump();
+                    PpKind::Punctuator
+                }
+            }
+        } else {
+            const PAIRS: [&str; 9] = ["&&", "||", "==", "!=", "<=", ">=", "<<", ">>", "##"];
+            let pair: String = [first].into_iter().chain(second).collect();
+            if PAIRS.contains(&pair.as_str()) {
+                self.bump();
+                self.bump();
+                text = pair;
+            } else {
+                self.bump();
+                text.push(first);
+            }
+            PpKind::Punctuator
+        };
+        PpToken {
+            kind,
+            text: Rc::from(text),
+            location,
+            space_before,
+            expanded: false,
+            hide: None,
+        }
+    }
+
+    /// A literal closed on the same line, consumed; `None` (nothing consumed) if unclosed.
+    fn scan_literal(&mut self, quote: char) -> Option<String> {
+        let mut ahead = 1;
+        let mut escaped = false;
+        loop {
+            match self.peek(ahead)? {
+                '\n' => return None,
+                '\\' if !escaped => escaped = true,
+                c if c == quote && !escaped => break,
+                _ => escaped = false,
+            }
+            ahead += 1;
+        }
+        let mut text = String::new();
+        for _ in 0..=ahead {
+            text.push(self.bump().expect("peeked"));
+        }
+        Some(text)
+    }
+}
+
+/// Tokens of a text that is not a file (a `--define` value).
+fn tokenize(text: &str, file: &str) -> Result<Vec<PpToken>> {
+    let mut scanner = Scanner::new(text.replace('\n', " "), Arc::from(file));
+    Ok(scanner.next_line()?.unwrap_or_default())
+}
+
+// ----- macros, files, conditionals -----
+
+#[derive(Debug)]
+struct Macro {
+    /// `Some` for a function-like macro.
+    parameters: Option<Vec<Rc<str>>>,
+    body: Vec<PpToken>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Branch {
+    /// This branch is being read.
+    Taking,
+    /// No branch taken yet; a later `#elif`/`#else` may be.
+    Waiting,
+    /// A branch was taken; the rest are skipped.
+    Done,
+    /// The whole conditional is inside a skipped region.
+    Dead,
+}
+
+struct Conditional {
+    location: SourceLocation,
+    branch: Branch,
+    seen_else: bool,
+}
+
+struct OpenFile {
+    scanner: Scanner,
+    /// Where `"..."` includes of this file are looked for.
+    folder: PathBuf,
+    /// The path, lexically normalised, to recognise an include cycle.
+    key: PathBuf,
+    conditionals: Vec<Conditional>,
+    /// A line read ahead while looking for a macro's arguments.
+    pending_line: Option<Vec<PpToken>>,
+    /// `X` if the file's first line is `#ifndef X` (an include guard).
+    guard: Option<String>,
+    seen_first_line: bool,
+}
+
+impl OpenFile {
+    fn is_active(&self) -> bool {
+        self.conditionals
+            .last()
+            .map_or(true, |c| c.branch == Branch::Taking)
+    }
+
+    fn next_line(&mut self) -> Result<Option<Vec<PpToken>>> {
+        if let Some(line) = self.pending_line.take() {
+            return Ok(Some(line));
+        }
+        self.scanner.next_line()
+    }
+}
+
+/// Where each column of a lexer chunk came from.
+struct ChunkMap {
+    /// (chunk line, chunk column, source place, whether columns inside count on).
+    entries: Vec<(u32, u32, SourceLocation, bool)>,
+}
+
+impl ChunkMap {
+    fn locate(&self, at: &SourceLocation) -> SourceLocation {
+        let index = self
+            .entries
+            .partition_point(|(line, column, _, _)| (*line, *column) <= (at.line, at.column));
+        let Some((line, column, location, exact)) = index.checked_sub(1).map(|i| &self.entries[i])
+        else {
+            return at.clone();
+        };
+        if *exact && *line == at.line {
+            SourceLocation {
+                column: location.column.saturating_add(at.column - column),
+                ..location.clone()
+            }
+        } else {
+            location.clone()
+        }
+    }
+
+    fn relocate(&self, error: Error) -> Error {
+        match error {
+            Error::Scene { location, message } => Error::Scene {
+                location: self.locate(&location),
+                message,
+            },
+            other => other,
+        }
+    }
+}
+
+struct Chunk {
+    lexer: Lexer,
+    map: ChunkMap,
+}
+
+/// The preprocessor, a [`TokenSource`] of Rayshade tokens.
+pub struct Preprocessor {
+    files: Vec<OpenFile>,
+    macros: HashMap<Rc<str>, Macro>,
+    include_dirs: Vec<PathBuf>,
+    read_file: FileReader,
+    chunk: Option<Chunk>,
+    /// An error met while filling a chunk, raised after the chunk's tokens so
+    /// that errors come in file order.
+    deferred_error: Option<Error>,
+    end_of_input: Option<SourceLocation>,
+    includes_opened: usize,
+}
+
+impl Preprocessor {
+    /// `defines` are `(NAME, VALUE)` pairs as from `-DNAME=VALUE`.
+    pub fn new(
+        source: String,
+        file_name: &str,
+        folder: &Path,
+        defines: &[(String, String)],
+        include_dirs: &[PathBuf],
+        read_file: FileReader,
+    ) -> Result<Preprocessor> {
+        let mut macros = HashMap::new();
+        for (name, value) in defines {
+            let valid = name
+                .chars()
+                .next()
+                .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+                && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+            if !valid || name == "defined" {
+                return Err(Error::Usage(format!(
+                    "'{name}' cannot be defined: a macro name is a C identifier"
+                )));
+            }
+            let body = tokenize(value, "<command line>")?;
+            macros.insert(
+                Rc::from(name.as_str()),
+                Macro {
+                    parameters: None,
+                    body,
+                },
+            );
+        }
+        let main = OpenFile {
+            scanner: Scanner::new(source, Arc::from(file_name)),
+            folder: folder.to_path_buf(),
+            key: normalize(&folder.join(file_name_only(file_name))),
+            conditionals: Vec::new(),
+            pending_line: None,
+            guard: None,
+            seen_first_line: false,
+        };
+        Ok(Preprocessor {
+            files: vec![main],
+            macros,
+            include_dirs: include_dirs.to_vec(),
+            read_file,
+            chunk: None,
+            deferred_error: None,
+            end_of_input: None,
+            includes_opened: 0,
+        })
+    }
+
+    /// The next line of expanded text tokens; `None` once every file is read.
+    fn next_text_line(&mut self) -> Result<Option<Vec<PpToken>>> {
+        loop {
+            let Some(file) = self.files.last_mut() else {
+                return Ok(None);
+            };
+            let Some(line) = file.next_line()? else {
+                self.close_file()?;
+                continue;
+            };
+            let first_line = !file.seen_first_line && !line.is_empty();
+            if first_line {
+                file.seen_first_line = true;
+            }
+            if line.first().is_some_and(|t| t.is_punct("#")) {
+                if first_line && line.get(1).is_some_and(|t| &*t.text == "ifndef") {
+                    file.guard = line
+                        .get(2)
+                        .and_then(PpToken::identifier)
+                        .map(str::to_string);
+                }
+                self.directive(line)?;
+                continue;
+            }
+            if line.is_empty() || !file.is_active() {
+                continue;
+            }
+            let mut input = VecDeque::from(line);
+            let mut budget = MAX_EXPANSION_TOKENS;
+            let expanded = self.expand(&mut input, true, &mut budget, 0)?;
+            if !expanded.is_empty() {
+                return Ok(Some(expanded));
+            }
+        }
+    }
+
+    fn close_file(&mut self) -> Result<()> {
+        let mut file = self.files.pop().expect("a file is open");
+        if let Some(open) = file.conditionals.first() {
+            return Err(Error::scene(
+                &open.location,
+                "unterminated conditional: this #if has no #endif in its file",
+            ));
+        }
+        if self.files.is_empty() {
+            self.end_of_input = Some(file.scanner.end_location());
+        }
+        Ok(())
+    }
+
+    /// Fills the next chunk of text for the lexer.
+    fn fill_chunk(&mut self) -> Result<Option<Chunk>> {
+        let mut text = String::new();
+        let mut entries = Vec::new();
+        let mut line_number = 0u32;
+        while text.len() < CHUNK_BYTES {
+            let line = match self.next_text_line() {
+                Ok(Some(line)) => line,
+                Ok(None) => break,
+                Err(e) if text.is_empty() => return Err(e),
+                Err(e) => {
+                    self.deferred_error = Some(e);
+                    break;
+                }
+            };
+            line_number += 1;
+            if line_number > 1 {
+                text.push('\n');
+            }
+            let mut column = 1u32;
+            let mut previous: Option<&PpToken> = None;
+            for token in &line {
+                if let Some(previous) = previous {
+                    if token.space_before
+                        || ((previous.expanded || token.expanded) && would_glue(previous, token))
+                    {
+                        text.push(' ');
+                        column = column.saturating_add(1);
+                    }
+                }
+                entries.push((line_number, column, token.location.clone(), !token.expanded));
+                text.push_str(&token.text);
+                column = column.saturating_add(token.text.chars().count() as u32);
+                previous = Some(token);
+            }
+        }
+        if line_number == 0 {
+            return Ok(None);
+        }
+        let file = entries
+            .first()
+            .map(|(_, _, location, _)| location.file.clone())
+            .unwrap_or_else(|| Arc::from(""));
+        Ok(Some(Chunk {
+            lexer: Lexer::new(text, file),
+            map: ChunkMap { entries },
+        }))
+    }
+
+    // ----- directives -----
+
+    fn directive(&mut self, line: Vec<PpToken>) -> Result<()> {
+        let hash = &line[0];
+        let active = self.current().is_active();
+        let Some(name_token) = line.get(1) else {
+            return Ok(()); // the null directive
+        };
+        let arguments = &line[2..];
+        let name = match name_token.kind {
+            PpKind::Identifier => &*name_token.text,
+            // cpp's own output marks lines as `# 12 "file"`.
+            PpKind::Number if active => return self.line_directive(&line[1..], hash),
+            _ if !active => return Ok(()),
+            _ => {
+                return Err(Error::scene(
+                    &name_token.location,
+                    format!("invalid preprocessor directive '#{}'", name_token.text),
+                ))
+            }
+        };
+        match name {
+            "if" | "ifdef" | "ifndef" => {
+                let branch = if !active {
+                    Branch::Dead
+                } else if self.condition_holds(name, arguments, name_token)? {
+                    Branch::Taking
+                } else {
+                    Branch::Waiting
+                };
+                self.current().conditionals.push(Conditional {
+                    location: hash.location.clone(),
+                    branch,
+                    seen_else: false,
+                });
+                Ok(())
+            }
+            "elif" | "else" => {
+                let Some(open) = self.current().conditionals.last() else {
+                    return Err(Error::scene(&hash.location, format!("#{name} without #if")));
+                };
+                if open.seen_else {
+                    return Err(Error::scene(
+                        &hash.location,
+                        format!(
+                            "#{name} after the #else of the #if at line {}",
+                            open.location.line
+                        ),
+                    ));
+                }
+                let current_branch = open.branch;
+                let branch = match current_branch {
+                    Branch::Taking => Branch::Done,
+                    Branch::Waiting if name == "else" => Branch::Taking,
+                    Branch::Waiting => {
+                        if self.condition_holds("if", arguments, name_token)? {
+                            Branch::Taking
+                        } else {
+                            Branch::Waiting
+                        }
+                    }
+                    other => other,
+                };
+                let open = self
+                    .current()
+                    .conditionals
+                    .last_mut()
+                    .expect("checked above");
+                open.branch = branch;
+                open.seen_else = name == "else";
+                Ok(())
+            }
+            "endif" => match self.current().conditionals.pop() {
+                Some(_) => Ok(()),
+                None => Err(Error::scene(&hash.location, "#endif without #if")),
+            },
+            _ if !active => Ok(()),
+            "include" => self.include(arguments, hash),
+            "define" => self.define(arguments, name_token),
+            "undef" => {
+                let name = macro_name(arguments, name_token, "#undef")?;
+                self.macros.remove(name.as_str());
+                Ok(())
+            }
+            "line" => self.line_directive(arguments, name_token),
+            "error" => Err(Error::scene(
+                &hash.location,
+                format!("#error {}", spell(arguments)),
+            )),
+            // GNU cpp warns and goes on; there is no warning channel here yet.
+            "pragma" | "ident" | "sccs" | "warning" => Ok(()),
+            other => Err(Error::scene(
+                &name_token.location,
+                format!("unknown preprocessor directive '#{other}'"),
+            )),
+        }
+    }
+
+    fn current(&mut self) -> &mut OpenFile {
+        self.files.last_mut().expect("a file is open")
+    }
+
+    fn condition_holds(&mut self, kind: &str, arguments: &[PpToken], at: &PpToken) -> Result<bool> {
+        if kind != "if" {
+            let name = macro_name(arguments, at, &format!("#{kind}"))?;
+            let defined = self.macros.contains_key(name.as_str());
+            return Ok(defined == (kind == "ifdef"));
+        }
+        // `defined X` and `defined(X)` are read before macro expansion.
+        let mut input = VecDeque::new();
+        let mut i = 0;
+        while i < arguments.len() {
+            let token = &arguments[i];
+            if token.identifier() != Some("defined") {
+                input.push_back(token.clone());
+                i += 1;
+                continue;
+            }
+            let parenthesised = arguments.get(i + 1).is_some_and(|t| t.is_punct("("));
+            let name_at = if parenthesised { i + 2 } else { i + 1 };
+            let name = arguments.get(name_at).and_then(PpToken::identifier);
+            let closed =
+                !parenthesised || arguments.get(name_at + 1).is_some_and(|t| t.is_punct(")"));
+            let (Some(name), true) = (name, closed) else {
+                return Err(Error::scene(
+                    &token.location,
+                    "'defined' needs a macro name: defined(NAME) or defined NAME",
+                ));
+            };
+            let value = if self.macros.contains_key(name) {
+                "1"
+            } else {
+                "0"
+            };
+            input.push_back(PpToken {
+                kind: PpKind::Number,
+                text: Rc::from(value),
+                ..token.clone()
+            });
+            i = name_at + if parenthesised { 2 } else { 1 };
+        }
+        let mut budget = MAX_EXPANSION_TOKENS;
+        let tokens = self.expand(&mut input, false, &mut budget, 0)?;
+        let value = evaluate_condition(&tokens, &at.location)?;
+        Ok(value != 0)
+    }
+
+    fn define(&mut self, arguments: &[PpToken], at: &PpToken) -> Result<()> {
+        let name = macro_name(&arguments[..arguments.len().min(1)], at, "#define")?;
+        let function_like = arguments
+            .get(1)
+            .is_some_and(|t| t.is_punct("(") && !t.space_before);
+        let (parameters, body_start) = if function_like {
+            let mut parameters: Vec<Rc<str>> = Vec::new();
+            let mut i = 2;
+            loop {
+                let token = arguments.get(i);
+                match token {
+                    Some(t) if t.is_punct(")") && parameters.is_empty() => break,
+                    Some(t) if t.kind == PpKind::Identifier => {
+                        if parameters.contains(&t.text) {
+                            return Err(Error::scene(
+                                &t.location,
+                                format!("macro parameter '{}' appears twice", t.text),
+                            ));
+                        }
+                        parameters.push(t.text.clone());
+                    }
+                    Some(t) if t.is_punct(".") => {
+                        return Err(Error::scene(
+                            &t.location,
+                            "variadic macros are not supported",
+                        ))
+                    }
+                    _ => {
+                        let location = token.map_or(&at.location, |t| &t.location);
+                        return Err(Error::scene(
+                            location,
+                            format!("expected a parameter name in the definition of '{name}'"),
+                        ));
+                    }
+                }
+                match arguments.get(i + 1) {
+                    Some(t) if t.is_punct(",") => i += 2,
+                    Some(t) if t.is_punct(")") => {
+                        i += 1;
+                        break;
+                    }
+                    other => {
+                        let location = other.map_or(&at.location, |t| &t.location);
+                        return Err(Error::scene(
+                            location,
+                            format!("expected ',' or ')' in the parameters of '{name}'"),
+                        ));
+                    }
+                }
+            }
+            (Some(parameters), i + 1)
+        } else {
+            (None, 1)
+        };
+        let body = arguments[body_start.min(arguments.len())..].to_vec();
+        // A redefinition replaces the macro, as cpp does after its warning.
+        self.macros
+            .insert(Rc::from(name.as_str()), Macro { parameters, body });
+        Ok(())
+    }
+
+    fn line_directive(&mut self, arguments: &[PpToken], at: &PpToken) -> Result<()> {
+        let mut input: VecDeque<PpToken> = arguments.iter().cloned().collect();
+        let mut budget = MAX_EXPANSION_TOKENS;
+        let tokens = self.expand(&mut input, false, &mut budget, 0)?;
+        let number = tokens
+            .first()
+            .filter(|t| t.kind == PpKind::Number)
+            .and_then(|t| t.text.parse::<u32>().ok());
+        let Some(number) = number else {
+            return Err(Error::scene(
+                &at.location,
+                "#line needs a line number (and optionally \"FILE\")",
+            ));
+        };
+        let file_name = match tokens.get(1) {
+            Some(t) if t.kind == PpKind::Literal && t.text.starts_with('"') => {
+                Some(t.text[1..t.text.len() - 1].to_string())
+            }
+            None => None,
+            Some(t) => {
+                return Err(Error::scene(
+                    &t.location,
+                    "#line takes a number and optionally a \"FILE\" name",
+                ))
+            }
+        };
+        let scanner = &mut self.current().scanner;
+        // `number` names the line that follows the directive.
+        scanner.line_delta = number as i64 - scanner.line as i64;
+        if let Some(name) = file_name {
+            scanner.file = Arc::from(name);
+        }
+        Ok(())
+    }
+
+    fn include(&mut self, arguments: &[PpToken], hash: &PpToken) -> Result<()> {
+        let name = match header_name(arguments) {
+            Some(name) => Some(name),
+            None => {
+                // `#include NAME` with NAME a macro for "file" or <file>.
+                let mut input: VecDeque<PpToken> = arguments.iter().cloned().collect();
+                let mut budget = MAX_EXPANSION_TOKENS;
+                let tokens = self.expand(&mut input, false, &mut budget, 0)?;
+                header_name(&tokens)
+            }
+        };
+        let Some(name) = name.filter(|n| !n.is_empty()) else {
+            return Err(Error::scene(
+                &hash.location,
+                "#include expects \"FILE\" or <FILE>",
+            ));
+        };
+        if self.files.len() >= MAX_INCLUDE_DEPTH {
+            return Err(Error::scene(
+                &hash.location,
+                format!("#include nested more than {MAX_INCLUDE_DEPTH} deep (at '{name}')"),
+            ));
+        }
+        self.includes_opened += 1;
+        if self.includes_opened > MAX_INCLUDES {
+            return Err(Error::scene(
+                &hash.location,
+                format!("more than {MAX_INCLUDES} files included; is an include tree runaway?"),
+            ));
+        }
+        let folder = self.current().folder.clone();
+        let candidates: Vec<PathBuf> = std::iter::once(&folder)
+            .chain(&self.include_dirs)
+            .map(|dir| dir.join(&name))
+            .collect();
+        let mut first_error = None;
+        let mut found = None;
+        for candidate in &candidates {
+            match (self.read_file)(candidate) {
+                Ok(bytes) => {
+                    found = Some((candidate.clone(), bytes));
+                    break;
+                }
+                Err(e) => {
+                    first_error.get_or_insert(e);
+                }
+            }
+        }
+        let Some((path, bytes)) = found else {
+            let looked_in: Vec<String> = candidates
+                .iter()
+                .map(|c| c.parent().unwrap_or(Path::new("")).display().to_string())
+                .map(|d| if d.is_empty() { ".".to_string() } else { d })
+                .collect();
+            let reason = match first_error {
+                Some(e) if e.kind() != std::io::ErrorKind::NotFound => format!(": {e}"),
+                _ => String::new(),
+            };
+            return Err(Error::scene(
+                &hash.location,
+                format!(
+                    "cannot open include file '{name}' (looked in {}){reason}",
+                    looked_in.join(", ")
+                ),
+            ));
+        };
+        let key = normalize(&path);
+        if let Some(first) = self.files.iter().position(|f| f.key == key) {
+            // A guarded header may include itself harmlessly; anything else would never end.
+            let guarded = self.files[first]
+                .guard
+                .as_ref()
+                .is_some_and(|g| self.macros.contains_key(g.as_str()));
+            if !guarded {
+                let chain: Vec<String> = self.files[first..]
+                    .iter()
+                    .map(|f| f.scanner.file.to_string())
+                    .chain(std::iter::once(path.display().to_string()))
+                    .collect();
+                return Err(Error::scene(
+                    &hash.location,
+                    format!("#include cycle: {}", chain.join(" -> ")),
+                ));
+            }
+        }
+        let text = String::from_utf8(bytes)
+            .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned());
+        self.files.push(OpenFile {
+            scanner: Scanner::new(text, Arc::from(path.display().to_string())),
+            folder: path.parent().unwrap_or(Path::new("")).to_path_buf(),
+            key,
+            conditionals: Vec::new(),
+            pending_line: None,
+            guard: None,
+            seen_first_line: false,
+        });
+        Ok(())
+    }
+
+    // ----- macro expansion -----
+
+    /// Expands every macro in `input`. With `fetch`, a function-like macro's
+    /// arguments may continue on the current file's next lines.
+    fn expand(
+        &mut self,
+        input: &mut VecDeque<PpToken>,
+        fetch: bool,
+        budget: &mut usize,
+        depth: u32,
+    ) -> Result<Vec<PpToken>> {
+        let mut output = Vec::new();
+        while let Some(token) = input.pop_front() {
+            let expansion = match token.identifier() {
+                Some(name) if !token.is_hidden_from(name) => {
+                    self.expand_macro(&token, input, fetch, budget, depth)?
+                }
+                _ => None,
+            };
+            match expansion {
+                Some(tokens) => {
+                    for t in tokens.into_iter().rev() {
+                        input.push_front(t);
+                    }
+                }
+                None => output.push(token),
+            }
+        }
+        Ok(output)
+    }
+
+    /// The replacement of the macro `name` names, `None` if it is no macro
+    /// (or a function-like macro without arguments).
+    fn expand_macro(
+        &mut self,
+        name: &PpToken,
+        input: &mut VecDeque<PpToken>,
+        fetch: bool,
+        budget: &mut usize,
+        depth: u32,
+    ) -> Result<Option<Vec<PpToken>>> {
+        let Some(definition) = self.macros.get(&name.text) else {
+            return Ok(None);
+        };
+        let Some(parameters) = &definition.parameters else {
+            let hide = hide_union(&name.hide, &Some(Rc::new(vec![name.text.clone()])));
+            let body = definition.body.clone();
+            return Ok(Some(substitute(name, &body, &[], &[], hide, budget)?));
+        };
+        let parameters = parameters.clone();
+        let body = definition.body.clone();
+        if fetch {
+            self.fetch_while_empty(input)?;
+        }
+        if !input.front().is_some_and(|t| t.is_punct("(")) {
+            return Ok(None);
+        }
+        if depth >= MAX_NESTING {
+            return Err(Error::scene(
+                &name.location,
+                "macro calls nested too deeply in arguments",
+            ));
+        }
+        input.pop_front();
+        let (arguments, close) = self.collect_arguments(name, input, fetch)?;
+        let arguments = if parameters.is_empty() && arguments.len() == 1 && arguments[0].is_empty()
+        {
+            Vec::new()
+        } else {
+            arguments
+        };
+        if arguments.len() != parameters.len() {
+            let plural = if parameters.len() == 1 { "" } else { "s" };
+            return Err(Error::scene(
+                &name.location,
+                format!(
+                    "macro '{}' takes {} argument{plural}, not {}",
+                    name.text,
+                    parameters.len(),
+                    arguments.len()
+                ),
+            ));
+        }
+        let mut expanded_arguments = Vec::with_capacity(arguments.len());
+        for argument in arguments {
+            let mut argument_input = VecDeque::from(argument);
+            expanded_arguments.push(self.expand(&mut argument_input, false, budget, depth + 1)?);
+        }
+        let hide = hide_union(
+            &hide_intersection(&name.hide, &close.hide),
+            &Some(Rc::new(vec![name.text.clone()])),
+        );
+        Ok(Some(substitute(
+            name,
+            &body,
+            &parameters,
+            &expanded_arguments,
+            hide,
+            budget,
+        )?))
+    }
+
+    /// Reads the current file's next lines into `input` while it is empty,
+    /// stopping before a directive or at the end of the file.
+    fn fetch_while_empty(&mut self, input: &mut VecDeque<PpToken>) -> Result<()> {
+        while input.is_empty() {
+            let file = self.current();
+            match file.next_line()? {
+                None => return Ok(()),
+                Some(line) if line.first().is_some_and(|t| t.is_punct("#")) => {
+                    file.pending_line = Some(line);
+                    return Ok(());
+                }
+                Some(line) => input.extend(line),
+            }
+        }
+        Ok(())
+    }
+
+    /// The arguments of a call, the `(` consumed, and the closing `)`.
+    fn collect_arguments(
+        &mut self,
+        name: &PpToken,
+        input: &mut VecDeque<PpToken>,
+        fetch: bool,
+    ) -> Result<(Vec<Vec<PpToken>>, PpToken)> {
+        let mut arguments = vec![Vec::new()];
+        let mut depth = 0usize;
+        loop {
+            if fetch {
+                self.fetch_while_empty(input)?;
+            }
+            let Some(token) = input.pop_front() else {
+                return Err(Error::scene(
+                    &name.location,
+                    format!("unterminated argument list of macro '{}'", name.text),
+                ));
+            };
+            if token.is_punct("(") {
+                depth += 1;
+            } else if token.is_punct(")") {
+                if depth == 0 {
+                    return Ok((arguments, token));
+                }
+                depth -= 1;
+            } else if token.is_punct(",") && depth == 0 {
+                arguments.push(Vec::new());
+                continue;
+            }
+            arguments.last_mut().expect("never empty").push(token);
+        }
+    }
+}
+
+/// A macro's body with `arguments` in place of `parameters`, located at the
+/// use site `name`.
+fn substitute(
+    name: &PpToken,
+    body: &[PpToken],
+    parameters: &[Rc<str>],
+    arguments: &[Vec<PpToken>],
+    hide: HideSet,
+    budget: &mut usize,
+) -> Result<Vec<PpToken>> {
+    let mut result = Vec::with_capacity(body.len());
+    for token in body {
+        let parameter = token
+            .identifier()
+            .and_then(|id| parameters.iter().position(|p| &**p == id));
+        let start = result.len();
+        match parameter {
+            Some(index) => result.extend(arguments[index].iter().cloned()),
+            None => result.push(token.clone()),
+        }
+        if let Some(first) = result.get_mut(start) {
+            first.space_before = token.space_before;
+        }
+    }
+    if result.len() > *budget {
+        return Err(Error::scene(
+            &name.location,
+            format!(
+                "the expansion of macro '{}' is longer than {MAX_EXPANSION_TOKENS} tokens",
+                name.text
+            ),
+        ));
+    }
+    *budget -= result.len();
+    for token in &mut result {
+        token.location = name.location.clone();
+        token.expanded = true;
+        token.hide = hide_union(&token.hide, &hide);
+    }
+    if let Some(first) = result.first_mut() {
+        first.space_before = name.space_before;
+    }
+    Ok(result)
+}
+
+impl TokenSource for Preprocessor {
+    fn next_token(&mut self) -> Result<Token> {
+        loop {
+            if let Some(chunk) = &mut self.chunk {
+                let token = chunk
+                    .lexer
+                    .next_token()
+                    .map_err(|e| chunk.map.relocate(e))?;
+                if token.kind != TokenKind::Eof {
+                    return Ok(Token {
+                        location: chunk.map.locate(&token.location),
+                        kind: token.kind,
+                    });
+                }
+                self.chunk = None;
+            }
+            if let Some(error) = self.deferred_error.take() {
+                return Err(error);
+            }
+            match self.fill_chunk()? {
+                Some(chunk) => self.chunk = Some(chunk),
+                None => {
+                    let location = self
+                        .end_of_input
+                        .clone()
+                        .unwrap_or_else(|| SourceLocation::new("", 1, 1));
+                    return Ok(Token {
+                        kind: TokenKind::Eof,
+                        location,
+                    });
+                }
+            }
+        }
+    }
+}
+
+// ----- helpers -----
+
+/// True if cpp would separate `left` and `right` so they do not read as one token.
+fn would_glue(left: &PpToken, right: &PpToken) -> bool {
+    let (Some(a), Some(b)) = (left.text.chars().last(), right.text.chars().next()) else {
+        return false;
+    };
+    let wordy = |c: char| c.is_ascii_alphanumeric() || c == '_';
+    (wordy(a) && wordy(b))
+        || (left.kind == PpKind::Number && matches!(b, '.' | '+' | '-'))
+        || (a == '.' && (b.is_ascii_digit() || b == '.'))
+        || matches!(
+            (a, b),
+            ('-', '-')
+                | ('+', '+')
+                | ('/', '/')
+                | ('/', '*')
+                | ('*', '/')
+                | ('&', '&')
+                | ('|', '|')
+        )
+        || (matches!(a, '<' | '>' | '=' | '!') && b == '=')
+}
+
+fn macro_name(arguments: &[PpToken], at: &PpToken, directive: &str) -> Result<String> {
+    match arguments.first() {
+        Some(t) if t.kind == PpKind::Identifier && &*t.text != "defined" => Ok(t.text.to_string()),
+        Some(t) => Err(Error::scene(
+            &t.location,
+            format!("{directive} needs a macro name, found '{}'", t.text),
+        )),
+        None => Err(Error::scene(
+            &at.location,
+            format!("{directive} needs a macro name"),
+        )),
+    }
+}
+
+/// The file of `"name"` or `<name>`, if the tokens are one.
+fn header_name(tokens: &[PpToken]) -> Option<String> {
+    let first = tokens.first()?;
+    if first.kind == PpKind::Literal && first.text.starts_with('"') {
+        return Some(first.text[1..first.text.len() - 1].to_string());
+    }
+    if !first.is_punct("<") {
+        return None;
+    }
+    let close = tokens.iter().position(|t| t.is_punct(">"))?;
+    let mut name = String::new();
+    for (i, token) in tokens[1..close].iter().enumerate() {
+        if i > 0 && token.space_before {
+            name.push(' ');
+        }
+        name.push_str(&token.text);
+    }
+    Some(name)
+}
+
+/// Tokens as text, for `#error`.
+fn spell(tokens: &[PpToken]) -> String {
+    let mut text = String::new();
+    for (i, token) in tokens.iter().enumerate() {
+        if i > 0 && token.space_before {
+            text.push(' ');
+        }
+        text.push_str(&token.text);
+    }
+    text
+}
+
+/// The last component of a name, for the main file's key.
+fn file_name_only(name: &str) -> &Path {
+    Path::new(name)
+        .file_name()
+        .map_or(Path::new(name), Path::new)
+}
+
+/// `a/./b/../c` → `a/c`, without touching the file system (which a test's
+/// in-memory files are not on).
+fn normalize(path: &Path) -> PathBuf {
+    let mut result = PathBuf::new();
+    for component in path.components() {
+        match component {
+            Component::CurDir => {}
+            Component::ParentDir => {
+                if !result.pop() {
+                    result.push("..");
+                }
+            }
+            other => result.push(other.as_os_str()),
+        }
+    }
+    result
+}
+
+// ----- #if expressions -----
+
+/// The value of a `#if` expression, in C's `intmax_t` arithmetic.
+fn evaluate_condition(tokens: &[PpToken], at: &SourceLocation) -> Result<i64> {
+    if tokens.is_empty() {
+        return Err(Error::scene(at, "#if with no expression"));
+    }
+    let mut evaluator = ConditionEvaluator {
+        tokens,
+        position: 0,
+        at,
+        depth: 0,
+    };
+    let value = evaluator.conditional(true)?;
+    if let Some(extra) = tokens.get(evaluator.position) {
+        return Err(Error::scene(
+            &extra.location,
+            format!("unexpected '{}' in #if expression", extra.text),
+        ));
+    }
+    Ok(value)
+}
+
+struct ConditionEvaluator<'a> {
+    tokens: &'a [PpToken],
+    position: usize,
+    /// The directive, blamed when the expression ends too early.
+    at: &'a SourceLocation,
+    depth: u32,
+}
+
+/// Binary operators by precedence, loosest first (C's table below `?:`).
+const BINARY_LEVELS: &[&[&str]] = &[
+    &["||"],
+    &["&&"],
+    &["|"],
+    &["^"],
+    &["&"],
+    &["==", "!="],
+    &["<", ">", "<=", ">="],
+    &["<<", ">>"],
+    &["+", "-"],
+    &["*", "/", "%"],
+];
+
+impl ConditionEvaluator<'_> {
+    fn peek_is(&self, text: &str) -> bool {
+        self.tokens
+            .get(self.position)
+            .is_some_and(|t| t.is_punct(text))
+    }
+
+    fn location(&self) -> &SourceLocation {
+        self.tokens
+            .get(self.position)
+            .map_or(self.at, |t| &t.location)
+    }
+
+    fn error(&self, message: &str) -> Error {
+        Error::scene(self.location(), message)
+    }
+
+    /// `live` is false in an operand that C does not evaluate (`0 && x`),
+    /// where dividing by zero is no error.
+    fn conditional(&mut self, live: bool) -> Result<i64> {
+        self.depth += 1;
+        if self.depth > MAX_NESTING {
+            return Err(self.error("#if expression nested too deeply"));
+        }
+        let condition = self.binary(0, live)?;
+        let value = if self.peek_is("?") {
+            self.position += 1;
+            let if_true = self.conditional(live && condition != 0)?;
+            if !self.peek_is(":") {
+                return Err(self.error("expected ':' in #if expression"));
+            }
+            self.position += 1;
+            let if_false = self.conditional(live && condition == 0)?;
+            if condition != 0 {
+                if_true
+            } else {
+                if_false
+            }
+        } else {
+            condition
+        };
+        self.depth -= 1;
+        Ok(value)
+    }
+
+    fn binary(&mut self, level: usize, live: bool) -> Result<i64> {
+        if level == BINARY_LEVELS.len() {
+            return self.unary(live);
+        }
+        let mut left = self.binary(level + 1, live)?;
+        loop {
+            let Some(operator) = self
+                .tokens
+                .get(self.position)
+                .filter(|t| t.kind == PpKind::Punctuator)
+                .map(|t| t.text.clone())
+                .filter(|text| BINARY_LEVELS[level].contains(&&**text))
+            else {
+                return Ok(left);
+            };
+            let operator_at = self.location().clone();
+            self.position += 1;
+            let right_live = match &*operator {
+                "&&" => live && left != 0,
+                "||" => live && left == 0,
+                _ => live,
+            };
+            let right = self.binary(level + 1, right_live)?;
+            left = match &*operator {
+                "||" => ((left != 0) || (right != 0)) as i64,
+                "&&" => ((left != 0) && (right != 0)) as i64,
+                "|" => left | right,
+                "^" => left ^ right,
+                "&" => left & right,
+                "==" => (left == right) as i64,
+                "!=" => (left != right) as i64,
+                "<" => (left < right) as i64,
+                ">" => (left > right) as i64,
+                "<=" => (left <= right) as i64,
+                ">=" => (left >= right) as i64,
+                "<<" => u32::try_from(right)
+                    .ok()
+                    .and_then(|r| left.checked_shl(r))
+                    .unwrap_or(0),
+                ">>" => u32::try_from(right)
+                    .ok()
+                    .and_then(|r| left.checked_shr(r))
+                    .unwrap_or(if left < 0 { -1 } else { 0 }),
+                "+" => left.wrapping_add(right),
+                "-" => left.wrapping_sub(right),
+                "*" => left.wrapping_mul(right),
+                "/" | "%" if right == 0 => {
+                    if live {
+                        return Err(Error::scene(&operator_at, "division by zero in #if"));
+                    }
+                    0
+                }
+                "/" => left.wrapping_div(right),
+                "%" => left.wrapping_rem(right),
+                _ => unreachable!("operator {operator} is in BINARY_LEVELS"),
+            };
+        }
+    }
+
+    fn unary(&mut self, live: bool) -> Result<i64> {
+        let Some(token) = self.tokens.get(self.position) else {
+            return Err(Error::scene(self.at, "#if expression ends too early"));
+        };
+        self.position += 1;
+        match (token.kind, &*token.text) {
+            (PpKind::Punctuator, "(") => {
+                let value = self.conditional(live)?;
+                if !self.peek_is(")") {
+                    return Err(self.error("expected ')' in #if expression"));
+                }
+                self.position += 1;
+                Ok(value)
+            }
+            (PpKind::Punctuator, op @ ("!" | "~" | "-" | "+")) => {
+                self.depth += 1;
+                if self.depth > MAX_NESTING {
+                    return Err(self.error("#if expression nested too deeply"));
+                }
+                let operand = self.unary(live)?;
+                self.depth -= 1;
+                Ok(match op {
+                    "!" => (operand == 0) as i64,
+                    "~" => !operand,
+                    "-" => operand.wrapping_neg(),
+                    _ => operand,
+                })
+            }
+            (PpKind::Number, text) => integer_literal(text).ok_or_else(|| {
+                Error::scene(
+                    &token.location,
+                    format!("'{text}' is not an integer; #if computes with integers only"),
+                )
+            }),
+            (PpKind::Literal, text) if text.starts_with('\'') => {
+                let inner = &text[1..text.len() - 1];
+                let mut chars = inner.chars();
+                let value = match (chars.next(), chars.next()) {
+                    (Some('\\'), Some(escaped)) => match escaped {
+                        'n' => 10,
+                        't' => 9,
+                        '0' => 0,
+                        other => other as i64,
+                    },
+                    (Some(c), _) => c as i64,
+                    (None, _) => 0,
+                };
+                Ok(value)
+            }
+            // Identifiers left after expansion are 0 in C.
+            (PpKind::Identifier, _) => Ok(0),
+            (_, text) => Err(Error::scene(
+                &token.location,
+                format!("unexpected '{text}' in #if expression"),
+            )),
+        }
+    }
+}
+
+/// C's integer literal (decimal, octal, hex; `u`/`l` suffixes), wrapping.
+fn integer_literal(text: &str) -> Option<i64> {
+    let digits = text.trim_end_matches(['u', 'U', 'l', 'L']);
+    let (radix, digits) = if let Some(hex) = digits
+        .strip_prefix("0x")
+        .or_else(|| digits.strip_prefix("0X"))
+    {
+        (16, hex)
+    } else if digits.len() > 1 && digits.starts_with('0') {
+        (8, &digits[1..])
+    } else {
+        (10, digits)
+    };
+    if digits.is_empty() {
+        return None;
+    }
+    let mut value: u64 = 0;
+    for c in digits.chars() {
+        let digit = c.to_digit(radix)?;
+        value = value.wrapping_mul(radix as u64).wrapping_add(digit as u64);
+    }
+    Some(value as i64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{parse_file_with, parse_source, ParseOptions};
+    use super::*;
+    use crate::scene::description::{SceneDescription, ShapeDesc};
+    use proptest::prelude::*;
+
+    /// A file reader over in-memory files, keyed by normalised path.
+    fn memory_files(files: &[(&str, &str)]) -> FileReader {
+        let files: HashMap<PathBuf, Vec<u8>> = files
+            .iter()
+            .map(|(path, text)| (normalize(Path::new(path)), text.as_bytes().to_vec()))
+            .collect();
+        Box::new(move |path: &Path| {
+            files
+                .get(&normalize(path))
+                .cloned()
+                .ok_or_else(|| std::io::Error::from(std::io::ErrorKind::NotFound))
+        })
+    }
+
+    fn preprocessor(main: &str, files: &[(&str, &str)], options: &ParseOptions) -> Preprocessor {
+        Preprocessor::new(
+            main.to_string(),
+            "s/main.ray",
+            Path::new("s"),
+            &options.defines,
+            &options.include_dirs,
+            memory_files(files),
+        )
+        .unwrap()
+    }
+
+    /// The Rayshade tokens the preprocessor hands on, written out.
+    fn output(
+        main: &str,
+        files: &[(&str, &str)],
+        options: &ParseOptions,
+    ) -> Result<String, String> {
+        let mut source = preprocessor(main, files, options);
+        let mut words = Vec::new();
+        loop {
+            let token = source.next_token().map_err(|e| e.to_string())?;
+            words.push(match token.kind {
+                TokenKind::Eof => return Ok(words.join(" ")),
+                TokenKind::Number(v) => v.to_string(),
+                TokenKind::Word(w) | TokenKind::Path(w) => w,
+                TokenKind::Symbol(c) => c.to_string(),
+            });
+        }
+    }
+
+    fn text(main: &str) -> Result<String, String> {
+        output(main, &[], &ParseOptions::default())
+    }
+
+    fn scene(
+        main: &str,
+        files: &[(&str, &str)],
+        options: &ParseOptions,
+    ) -> Result<SceneDescription, String> {
+        parse_source(
+            main.to_string(),
+            "s/main.ray",
+            Path::new("s"),
+            options,
+            memory_files(files),
+        )
+        .map_err(|e| e.to_string())
+    }
+
+    fn sphere_radii(scene: &SceneDescription) -> Vec<f32> {
+        scene
+            .objects
+            .iter()
+            .map(|o| match o.shape {
+                ShapeDesc::Sphere { radius, .. } => radius,
+                _ => panic!("not a sphere: {o:?}"),
+            })
+            .collect()
+    }
+
+    fn none() -> ParseOptions {
+        ParseOptions::default()
+    }
+
+    // ----- includes -----
+
+    #[test]
+    fn includes_nest_through_relative_folders() {
+        let files = [
+            ("s/inc/a.h", "sphere 1 0 0 0\n#include \"deeper/b.h\"\n"),
+            ("s/inc/deeper/b.h", "sphere 2 0 0 0\n#include \"../c.h\""),
+            ("s/inc/c.h", "sphere 3 0 0 0\n"),
+        ];
+        let scene = scene("#include \"inc/a.h\"\nsphere 4 0 0 0", &files, &none()).unwrap();
+        assert_eq!(sphere_radii(&scene), vec![1.0, 2.0, 3.0, 4.0]);
+        // Each object is located in its own file.
+        let places: Vec<String> = scene
+            .objects
+            .iter()
+            .map(|o| o.location.to_string())
+            .collect();
+        assert_eq!(
+            places,
+            [
+                "s/inc/a.h:1:1",
+                "s/inc/deeper/b.h:1:1",
+                "s/inc/deeper/../c.h:1:1",
+                "s/main.ray:2:1"
+            ]
+        );
+    }
+
+    #[test]
+    fn angle_includes_are_found_through_include_dirs() {
+        let files = [("lib/colors.h", "surface red diffuse 1 0 0\n")];
+        let main = "#include <colors.h>\nsphere red 1 0 0 0";
+        let missing = scene(main, &files, &none()).unwrap_err();
+        assert_eq!(
+            missing,
+            "s/main.ray:1:1: cannot open include file 'colors.h' (looked in s)"
+        );
+        let options = ParseOptions {
+            include_dirs: vec![PathBuf::from("elsewhere"), PathBuf::from("lib")],
+            ..ParseOptions::default()
+        };
+        let scene = scene(main, &files, &options).unwrap();
+        assert_eq!(scene.surfaces.len(), 1);
+        assert!(scene.objects[0].surface.is_some());
+        // The including file's folder comes first.
+        let shadowed = [
+            ("s/colors.h", "#define R 5\n"),
+            ("lib/colors.h", "#define R 6\n"),
+        ];
+        let options = ParseOptions {
+            include_dirs: vec![PathBuf::from("lib")],
+            ..ParseOptions::default()
+        };
+        assert_eq!(
+            output("#include \"colors.h\"\nR", &shadowed, &options),
+            Ok("5".into())
+        );
+    }
+
+    #[test]
+    fn an_include_cycle_is_an_error_naming_the_files() {
+        let files = [
+            ("s/a.ray", "sphere 1 0 0 0\n#include \"b.ray\"\n"),
+            ("s/b.ray", "\n\n#include \"a.ray\"\n"),
+        ];
+        let err = scene("#include \"a.ray\"", &files, &none()).unwrap_err();
+        assert_eq!(
+            err,
+            "s/b.ray:3:1: #include cycle: s/a.ray -> s/b.ray -> s/a.ray"
+        );
+        // Including oneself is the shortest cycle.
+        let err = scene("#include \"main.ray\"", &[("s/main.ray", "")], &none()).unwrap_err();
+        assert_eq!(
+            err,
+            "s/main.ray:1:1: #include cycle: s/main.ray -> s/main.ray"
+        );
+    }
+
+    #[test]
+    fn guarded_headers_may_include_each_other() {
+        let files = [
+            (
+                "s/a.h",
+                "#ifndef A_H\n#define A_H\n#include \"b.h\"\n#define FROM_A 1\n#endif\n",
+            ),
+            (
+                "s/b.h",
+                "#ifndef B_H\n#define B_H\n#include \"a.h\"\n#define FROM_B 2\n#endif\n",
+            ),
+        ];
+        assert_eq!(
+            output(
+                "#include \"a.h\"\n#include \"b.h\"\nFROM_A FROM_B",
+                &files,
+                &none()
+            ),
+            Ok("1 2".into())
+        );
+    }
+
+    #[test]
+    fn include_depth_is_bounded() {
+        let names: Vec<String> = (0..100).map(|i| format!("s/f{i}.h")).collect();
+        let texts: Vec<String> = (0..100)
+            .map(|i| format!("#include \"f{}.h\"\n", i + 1))
+            .collect();
+        let files: Vec<(&str, &str)> = names
+            .iter()
+            .map(String::as_str)
+            .zip(texts.iter().map(String::as_str))
+            .collect();
+        let err = output("#include \"f0.h\"", &files, &none()).unwrap_err();
+        assert_eq!(
+            err,
+            "s/f62.h:1:1: #include nested more than 64 deep (at 'f63.h')"
+        );
+    }
+
+    #[test]
+    fn include_errors_are_located_at_the_directive() {
+        assert_eq!(
+            text("\n  #  include \"nope.h\"").unwrap_err(),
+            "s/main.ray:2:3: cannot open include file 'nope.h' (looked in s)"
+        );
+        assert_eq!(
+            text("#include nope.h").unwrap_err(),
+            "s/main.ray:1:1: #include expects \"FILE\" or <FILE>"
+        );
+        assert_eq!(
+            text("#include <oops").unwrap_err(),
+            "s/main.ray:1:1: #include expects \"FILE\" or <FILE>"
+        );
+        // A macro may name the file.
+        let files = [("s/x.h", "7")];
+        assert_eq!(
+            output("#define FILE \"x.h\"\n#include FILE", &files, &none()),
+            Ok("7".into())
+        );
+    }
+
+    #[test]
+    fn an_error_in_an_included_file_names_that_file_and_line() {
+        let files = [(
+            "s/parts/walls.ray",
+            "/* walls */\nsphere 1 0 0 0\n\nsphere 1 0 0 oops\n",
+        )];
+        let err = scene(
+            "sphere 1 0 0 0\n#include \"parts/walls.ray\"\nsphere 1 0 0 0",
+            &files,
+            &none(),
+        )
+        .unwrap_err();
+        assert_eq!(
+            err,
+            "s/parts/walls.ray:4:14: expected 3 numbers for the sphere's center, found 'oops'"
+        );
+        // Back in the includer, lines are its own again.
+        let files = [("s/ok.ray", "sphere 1 0 0 0\n\n\n\n")];
+        let err = scene("#include \"ok.ray\"\nsphere x", &files, &none()).unwrap_err();
+        assert_eq!(err, "s/main.ray:2:8: unknown surface 'x'");
+    }
+
+    #[test]
+    fn fixture_files_on_disk() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/lang/preprocess");
+        let options = ParseOptions {
+            include_dirs: vec![dir.join("lib")],
+            ..ParseOptions::default()
+        };
+        let scene =
+            parse_file_with(&dir.join("main.ray"), &options).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(sphere_radii(&scene), vec![1.0, 2.0, 3.0, 0.5]);
+        assert_eq!(scene.surfaces.len(), 1);
+        let mut with_big = options.clone();
+        with_big.define("BIG");
+        let scene = parse_file_with(&dir.join("main.ray"), &with_big).unwrap();
+        assert_eq!(sphere_radii(&scene), vec![1.0, 2.0, 3.0, 10.0]);
+    }
+
+    // ----- macros -----
+
+    #[test]
+    fn object_macros_stand_for_numbers_and_names() {
+        let main = "#define R 2\n#define SURF red\n#define ORIGIN 0 0 0\n\
+                    surface SURF diffuse 1 0 0\nsphere SURF R ORIGIN\nsphere SURF (R * R) ORIGIN";
+        let scene = scene(main, &[], &none()).unwrap();
+        assert_eq!(sphere_radii(&scene), vec![2.0, 4.0]);
+        assert_eq!(scene.objects[0].surface, scene.objects[1].surface);
+        assert!(scene.objects[0].surface.is_some());
+    }
+
+    #[test]
+    fn function_macros_substitute_arguments() {
+        let main = "#define ADD(a, b) ((a) + (b))\n#define SQ(x) ((x) * (x))\n\
+                    #define FIRST(a, b) a\n#define NONE() 8\n\
+                    sphere SQ(ADD(1, (2))) 0 0 0\n\
+                    sphere FIRST((1 + 2), ignored) 0 0 0\n\
+                    sphere NONE() 0 0 0\nsphere SQ\n(\n2\n) 0 0 0";
+        let scene = scene(main, &[], &none()).unwrap();
+        assert_eq!(sphere_radii(&scene), vec![9.0, 3.0, 8.0, 4.0]);
+        // A function-like name without arguments is just a word.
+        assert_eq!(text("#define F(x) x\nF + F(1)"), Ok("F + 1".into()));
+        assert_eq!(
+            text("#define F(x) [x]\nF(F(F(1)))"),
+            Ok("[ [ [ 1 ] ] ]".into())
+        );
+        // Arguments are expanded before substitution and the result rescanned.
+        assert_eq!(
+            text("#define G(f) f(2)\n#define H(y) y y\n#define TWO 2\nG(H) H(TWO)"),
+            Ok("2 2 2 2".into())
+        );
+    }
+
+    #[test]
+    fn macros_never_expand_inside_themselves() {
+        assert_eq!(text("#define x (x + 1)\nx"), Ok("( x + 1 )".into()));
+        assert_eq!(text("#define A B\n#define B A\nA B"), Ok("A B".into()));
+        assert_eq!(text("#define F(a) F(a) a\nF(1)"), Ok("F ( 1 ) 1".into()));
+    }
+
+    #[test]
+    fn expansion_is_bounded() {
+        let mut main = String::from("#define M0 1 1\n");
+        for i in 1..40 {
+            main.push_str(&format!("#define M{i} M{} M{}\n", i - 1, i - 1));
+        }
+        main.push_str("sphere M39");
+        let err = text(&main).unwrap_err();
+        assert!(
+            err.starts_with("s/main.ray:41:8: the expansion of macro 'M"),
+            "{err}"
+        );
+        assert!(err.ends_with("is longer than 1000000 tokens"), "{err}");
+    }
+
+    #[test]
+    fn macro_argument_errors() {
+        assert_eq!(
+            text("#define F(a, b) a\n  F(1)").unwrap_err(),
+            "s/main.ray:2:3: macro 'F' takes 2 arguments, not 1"
+        );
+        assert_eq!(
+            text("#define F(a) a\nF(1, (2\n").unwrap_err(),
+            "s/main.ray:2:1: unterminated argument list of macro 'F'"
+        );
+        assert_eq!(
+            text("#define F(a, a) a").unwrap_err(),
+            "s/main.ray:1:14: macro parameter 'a' appears twice"
+        );
+        assert_eq!(
+            text("#define 3 x").unwrap_err(),
+            "s/main.ray:1:9: #define needs a macro name, found '3'"
+        );
+        let deep = format!("#define F(x) x\n{}1{}", "F(".repeat(300), ")".repeat(300));
+        assert_eq!(
+            text(&deep).unwrap_err(),
+            "s/main.ray:2:401: macro calls nested too deeply in arguments"
+        );
+    }
+
+    #[test]
+    fn an_error_in_an_expansion_is_located_at_the_use_site() {
+        let main = "#define BAD oops\n#define CENTER(z) 0 0 z\nsphere 1 0 0 BAD\n";
+        assert_eq!(
+            scene(main, &[], &none()).unwrap_err(),
+            "s/main.ray:3:14: expected 3 numbers for the sphere's center, found 'oops'"
+        );
+        let main = "#define CENTER(z) 0 0 z\n\n  sphere 1 CENTER(x)";
+        assert_eq!(
+            scene(main, &[], &none()).unwrap_err(),
+            "s/main.ray:3:12: expected 3 numbers for the sphere's center, found 'x'"
+        );
+        // Columns after an expansion are exact again.
+        let main = "#define R 1.5\nsphere R 0 0 bad";
+        assert_eq!(
+            scene(main, &[], &none()).unwrap_err(),
+            "s/main.ray:2:14: expected 3 numbers for the sphere's center, found 'bad'"
+        );
+    }
+
+    #[test]
+    fn text_is_written_the_way_cpp_writes_it() {
+        // Adjacent tokens stay adjacent: a Rayshade word with '-' takes in the number.
+        assert_eq!(text("#define N 3\nsurf-N"), Ok("surf-3".into()));
+        // An expansion does not glue to its neighbours.
+        assert_eq!(
+            text("#define N 3\n#define M 4\nN.M -N"),
+            Ok("3 . 4 - 3".into())
+        );
+        // `1ONE` is one pp-number, so ONE does not expand there (Rayshade reads 1 ONE).
+        assert_eq!(text("#define ONE 1\n1ONE ONE2"), Ok("1 ONE ONE2".into()));
+        // File names and numbers pass through untouched.
+        assert_eq!(
+            text("../maps/a.ppm 1.e2 .5 1e-3"),
+            Ok("../maps/a.ppm 100 0.5 0.001".into())
+        );
+        // Inside strings nothing expands; an apostrophe alone is one character.
+        assert_eq!(
+            text("#define x 1\n\"x\" don't x"),
+            Ok("\" x \" don ' t 1".into())
+        );
+    }
+
+    #[test]
+    fn defines_from_options_come_before_the_file() {
+        let main = "#ifndef SIZE\n#define SIZE 1\n#endif\nsphere SIZE 0 0 0";
+        assert_eq!(sphere_radii(&scene(main, &[], &none()).unwrap()), vec![1.0]);
+        let mut options = ParseOptions::default();
+        options.define("SIZE=3");
+        assert_eq!(
+            sphere_radii(&scene(main, &[], &options).unwrap()),
+            vec![3.0]
+        );
+        let mut options = ParseOptions::default();
+        options
+            .add_cpp_args("-DHIRES -D SIZE=(2*3) -Ilib -I 'other dir'")
+            .unwrap();
+        assert_eq!(
+            options,
+            ParseOptions {
+                defines: vec![
+                    ("HIRES".into(), "1".into()),
+                    ("SIZE".into(), "(2*3)".into())
+                ],
+                include_dirs: vec![PathBuf::from("lib"), PathBuf::from("other dir")],
+            }
+        );
+        assert_eq!(
+            sphere_radii(&scene(main, &[], &options).unwrap()),
+            vec![6.0]
+        );
+        assert!(ParseOptions::default()
+            .add_cpp_args("-traditional")
+            .is_err());
+        assert!(ParseOptions::default().add_cpp_args("-D").is_err());
+        let mut bad = ParseOptions::default();
+        bad.define("2X=1");
+        assert!(matches!(scene(main, &[], &bad), Err(e) if e.contains("2X")));
+    }
+
+    // ----- conditionals -----
+
+    #[test]
+    fn conditionals_in_every_form() {
+        let main = "#define A 2\n\
+            #ifdef A\na\n#else\nnot_a\n#endif\n\
+            #ifndef A\nnot_a\n#elif A == 2\nelif_a\n#else\nnot_a\n#endif\n\
+            #if 0\nzero\n#elif 0\nzero\n#elif 1\none\n#elif 1\nsecond_true\n#else\nelse\n#endif\n\
+            #if defined(B) || defined A\n  #if A > 1\n    #ifdef B\nb\n    #else\nnested\n    #endif\n  #endif\n#endif\n\
+            #if 0\n  #if 1\n  dead\n  #else\n  dead_too\n  #endif\n#else\nalive\n#endif\n\
+            #undef A\n#ifdef A\nstill\n#endif\nend";
+        assert_eq!(text(main), Ok("a elif_a one nested alive end".into()));
+    }
+
+    #[test]
+    fn if_expressions_compute_like_c() {
+        let cases = [
+            ("(2 + 3) * 4 == 20", true),
+            ("7 % 4 == 3 && 7 / 2 == 3", true),
+            ("1 < 2 && 2 <= 2 && 3 > 2 && 3 >= 4", false),
+            ("!0 && !!5 && -1 < 0 && 1 != 2", true),
+            ("0 || 0", false),
+            ("0 && 1 / 0", false),
+            ("1 || 1 % 0", true),
+            ("0x10 == 16 && 010 == 8 && 5u == 5", true),
+            ("(1 ? 2 : 3) == 2 && (0 ? 1 / 0 : 4) == 4", true),
+            (
+                "(1 << 4) == 16 && (~0 & 7) == 7 && (6 ^ 3) == 5 && (4 | 1) == 5",
+                true,
+            ),
+            ("UNDEFINED_NAME", false),
+            ("defined UNDEFINED_NAME", false),
+            ("defined(ONE) && ONE + ONE == 2", true),
+            ("'a' == 97", true),
+        ];
+        for (expression, expected) in cases {
+            let main = format!("#define ONE 1\n#if {expression}\nyes\n#else\nno\n#endif");
+            let want = if expected { "yes" } else { "no" };
+            assert_eq!(text(&main), Ok(want.to_string()), "for #if {expression}");
+        }
+    }
+
+    #[test]
+    fn conditional_errors_are_located() {
+        let cases = [
+            (
+                "\n#if 1\nsphere",
+                "s/main.ray:2:1: unterminated conditional: this #if has no #endif in its file",
+            ),
+            ("#else", "s/main.ray:1:1: #else without #if"),
+            ("#elif 1", "s/main.ray:1:1: #elif without #if"),
+            ("#endif", "s/main.ray:1:1: #endif without #if"),
+            (
+                "#if 1\n#else\n#else\n#endif",
+                "s/main.ray:3:1: #else after the #else of the #if at line 1",
+            ),
+            (
+                "#if 1\n#else\n#elif 1\n#endif",
+                "s/main.ray:3:1: #elif after the #else of the #if at line 1",
+            ),
+            ("#if\n#endif", "s/main.ray:1:2: #if with no expression"),
+            (
+                "#if 1 +\n#endif",
+                "s/main.ray:1:2: #if expression ends too early",
+            ),
+            (
+                "#if 1 / 0\n#endif",
+                "s/main.ray:1:7: division by zero in #if",
+            ),
+            (
+                "#if 1.5\n#endif",
+                "s/main.ray:1:5: '1.5' is not an integer; #if computes with integers only",
+            ),
+            (
+                "#if (1\n#endif",
+                "s/main.ray:1:2: expected ')' in #if expression",
+            ),
+            (
+                "#if 1 2\n#endif",
+                "s/main.ray:1:7: unexpected '2' in #if expression",
+            ),
+            (
+                "#if defined(\n#endif",
+                "s/main.ray:1:5: 'defined' needs a macro name: defined(NAME) or defined NAME",
+            ),
+            (
+                "#ifdef\n#endif",
+                "s/main.ray:1:2: #ifdef needs a macro name",
+            ),
+        ];
+        for (source, expected) in cases {
+            assert_eq!(text(source).unwrap_err(), expected, "for {source:?}");
+        }
+        // An #endif in an included file cannot close the includer's #if.
+        let files = [("s/x.h", "#endif\n")];
+        assert_eq!(
+            output("#if 1\n#include \"x.h\"\n#endif", &files, &none()).unwrap_err(),
+            "s/x.h:1:1: #endif without #if"
+        );
+    }
+
+    // ----- other directives, comments, continuations -----
+
+    #[test]
+    fn other_directives() {
+        assert_eq!(text("#pragma once\n#ident \"x\"\n#\nok"), Ok("ok".into()));
+        assert_eq!(
+            text("\n #frobnicate 1").unwrap_err(),
+            "s/main.ray:2:3: unknown preprocessor directive '#frobnicate'"
+        );
+        // A '#' inside a line is no directive; the parser rejects it.
+        assert_eq!(
+            scene("sphere 1 0 0 0 #include \"x\"", &[], &none()).unwrap_err(),
+            "s/main.ray:1:16: '#' is only valid at the start of a line (a preprocessor directive)"
+        );
+        // Unknown directives in skipped code are no error, as in C.
+        assert_eq!(text("#if 0\n#frobnicate\n#endif\nok"), Ok("ok".into()));
+        assert_eq!(
+            text("#error no \"lights\" here").unwrap_err(),
+            "s/main.ray:1:1: #error no \"lights\" here"
+        );
+        // #line and cpp's markers renumber the following lines.
+        assert_eq!(
+            scene("#line 100 \"orig.ray\"\nsphere x", &[], &none()).unwrap_err(),
+            "orig.ray:100:8: unknown surface 'x'"
+        );
+        assert_eq!(
+            scene("# 20\n\nsphere x", &[], &none()).unwrap_err(),
+            "s/main.ray:21:8: unknown surface 'x'"
+        );
+        assert_eq!(
+            text("#line x").unwrap_err(),
+            "s/main.ray:1:2: #line needs a line number (and optionally \"FILE\")"
+        );
+    }
+
+    #[test]
+    fn comments_and_continuations() {
+        assert_eq!(
+            text("#define R 1 /* one */ + \\\n  2 // two\nR /* a\nmulti-line */ R // end"),
+            Ok("1 + 2 1 + 2".into())
+        );
+        // A comment inside a directive continues it onto the next line.
+        assert_eq!(text("#define X 1 /*\n*/ 2\nX"), Ok("1 2".into()));
+        assert_eq!(
+            text("ok\n /* never closed").unwrap_err(),
+            "s/main.ray:2:2: unterminated comment"
+        );
+        // A line joined by a backslash keeps the place of each part.
+        assert_eq!(
+            scene("sphere 1 0 \\\n 0 oops", &[], &none()).unwrap_err(),
+            "s/main.ray:2:4: expected 3 numbers for the sphere's center, found 'oops'"
+        );
+    }
+
+    #[test]
+    fn errors_stay_in_file_order() {
+        // The parse error on line 1 is reported, not the directive error far below it.
+        let main = format!("sphere x\n{}#frobnicate\n", "sphere 1 0 0 0\n".repeat(10));
+        assert_eq!(
+            scene(&main, &[], &none()).unwrap_err(),
+            "s/main.ray:1:8: unknown surface 'x'"
+        );
+    }
+
+    #[test]
+    fn end_of_file_is_located_after_the_main_file() {
+        let files = [("s/a.h", "\n\n\n\n\n")];
+        assert_eq!(
+            scene("#include \"a.h\"\n  ", &files, &none()).unwrap_err(),
+            "s/main.ray:2:3: no objects in scene"
+        );
+    }
+
+    // ----- nothing panics or hangs -----
+
+    const DIRECTIVE_SOUP: &[&str] = &[
+        "#define A 1",
+        "#define A A A",
+        "#define F(x) F(x) x x",
+        "#define G(a,b) b a G",
+        "#define E",
+        "#undef A",
+        "#undef F",
+        "#if A",
+        "#if F(1) > 0",
+        "#if defined(A) && 1/A",
+        "#ifdef A",
+        "#ifndef B",
+        "#elif 1",
+        "#elif A",
+        "#else",
+        "#endif",
+        "#include \"x.h\"",
+        "#include \"y.h\"",
+        "#include <z.h>",
+        "#include",
+        "#line 5",
+        "#pragma x",
+        "#foo",
+        "#",
+        "A",
+        "F(",
+        "F(1)",
+        "G(A, F)",
+        "G(",
+        ")",
+        ",",
+        "(",
+        "sphere 1 0 0 0",
+        "sphere A 0 0 0",
+        "/*",
+        "*/",
+        "//",
+        "\\",
+        "\"",
+        "'",
+        "E",
+        "B",
+        "#define B F(B)",
+    ];
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        #[test]
+        fn random_directive_soups_never_panic_or_hang(
+            main in proptest::collection::vec(proptest::sample::select(DIRECTIVE_SOUP), 0..40),
+            x in proptest::collection::vec(proptest::sample::select(DIRECTIVE_SOUP), 0..15),
+            y in proptest::collection::vec(proptest::sample::select(DIRECTIVE_SOUP), 0..15),
+            joiners in proptest::collection::vec(proptest::sample::select(&["\n", " ", "\\\n"][..]), 40),
+        ) {
+            let join = |lines: &[&str]| {
+                lines.iter().zip(joiners.iter().cycle()).map(|(l, j)| format!("{l}{j}")).collect::<String>()
+            };
+            let (main, x, y) = (join(&main), join(&x), join(&y));
+            let files = [("s/x.h", x.as_str()), ("s/y.h", y.as_str()), ("s/z.h", "#include \"x.h\"")];
+            if let Err(e) = scene(&main, &files, &none()) {
+                prop_assert!(!e.contains('\n'), "{}", e);
+                prop_assert!(e.starts_with("s/"), "{}", e);
+            }
+        }
+
+        #[test]
+        fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..300)) {
+            let text = String::from_utf8_lossy(&bytes).into_owned();
+            let _ = scene(&text, &[], &none());
+        }
+    }
+}
