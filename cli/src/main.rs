@@ -100,6 +100,32 @@ struct RenderArgs {
     /// No progress bar and no summary line.
     #[arg(short = 'q', long = "quiet")]
     quiet: bool,
+    // ----- preprocessor (stochray's in-process cpp) -----
+    /// Preprocessor arguments, as Rayshade passes them to cpp: -P "-DFOO=2 -Ibar".
+    /// Only -D NAME[=VALUE] and -I DIR are understood. May be repeated.
+    #[arg(short = 'P', value_name = "ARGS", allow_hyphen_values = true)]
+    preprocessor_args: Vec<String>,
+    /// Another folder to search for #include files (after the including file's own).
+    #[arg(short = 'I', value_name = "DIR")]
+    include_dirs: Vec<PathBuf>,
+    /// Define a preprocessor macro, like cpp's -D (-D is Rayshade's maxdepth here).
+    #[arg(long = "define", value_name = "NAME[=VALUE]")]
+    defines: Vec<String>,
+}
+
+/// The preprocessor's `-D`/`-I` from `-P`, `-I` and `--define`, in that order.
+fn parse_options(args: &RenderArgs) -> Result<stochray::lang::ParseOptions, Error> {
+    let mut options = stochray::lang::ParseOptions::default();
+    for words in &args.preprocessor_args {
+        options.add_cpp_args(words)?;
+    }
+    options
+        .include_dirs
+        .extend(args.include_dirs.iter().cloned());
+    for definition in &args.defines {
+        options.define(definition);
+    }
+    Ok(options)
 }
 
 fn main() -> ExitCode {
@@ -139,10 +165,12 @@ fn run_render(args: RenderArgs) -> Result<(), Error> {
         )));
     }
     let start = Instant::now();
-    let mut desc = stochray::lang::parse_file(&args.scene).map_err(|e| match e {
-        Error::File { path, message } => Error::Input { path, message },
-        e => e,
-    })?;
+    let parse_options = parse_options(&args)?;
+    let mut desc =
+        stochray::lang::parse_file_with(&args.scene, &parse_options).map_err(|e| match e {
+            Error::File { path, message } => Error::Input { path, message },
+            e => e,
+        })?;
     let settings = &mut desc.render;
     if let Some(n) = args.samples {
         settings.samples = n;
@@ -233,5 +261,47 @@ fn si(v: f64) -> String {
         v if v >= 1e6 => format!("{:.1}M", v / 1e6),
         v if v >= 1e3 => format!("{:.1}k", v / 1e3),
         v => format!("{v:.0} "),
+    }
+}
+
+#[cfg(test)]
+mod preprocessor_option_tests {
+    use super::*;
+
+    fn options(words: &[&str]) -> stochray::lang::ParseOptions {
+        let cli = Cli::try_parse_from(["stochray", "render", "s.ray"].iter().chain(words)).unwrap();
+        let Command::Render(args) = cli.command else {
+            panic!("not a render command")
+        };
+        parse_options(&args).unwrap()
+    }
+
+    #[test]
+    fn p_i_and_define_feed_the_preprocessor_in_order() {
+        let parsed = options(&[
+            "-P",
+            "-DFOO=2 -Ibar",
+            "-I",
+            "inc",
+            "--define",
+            "HIRES",
+            "--define",
+            "N=3",
+            "-D",
+            "4",
+        ]);
+        assert_eq!(
+            parsed.defines,
+            vec![
+                ("FOO".to_string(), "2".to_string()),
+                ("HIRES".to_string(), "1".to_string()),
+                ("N".to_string(), "3".to_string()),
+            ]
+        );
+        assert_eq!(
+            parsed.include_dirs,
+            vec![PathBuf::from("bar"), PathBuf::from("inc")]
+        );
+        assert_eq!(options(&[]), stochray::lang::ParseOptions::default());
     }
 }
