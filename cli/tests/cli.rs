@@ -224,8 +224,8 @@ fn a_frame_too_big_for_memory_is_refused_before_rendering() {
     expect_refusal("huge", &["-R", "60000", "60000"], "GiB");
     expect_refusal(
         "limit",
-        &["--max-memory", "1M"],
-        "more than the limit of 1 MiB",
+        &["--max-memory", "1K"],
+        "more than the limit of 1 KiB",
     );
 }
 
