@@ -562,12 +562,8 @@ fn constructs_not_supported_yet() {
         ),
         ("# 1 \"x.ray\"", "t.ray:1:1: '#' is not supported yet"),
         (
-            "sphere 1 0 0 0 texture checker red",
-            "t.ray:1:24: 'texture checker' is not supported yet",
-        ),
-        (
-            "sphere 1 0 0 0 texture image a.ppm map planar",
-            "t.ray:1:40: 'map planar' is not supported yet",
+            "sphere 1 0 0 0 texture windy 1 1 1 1 1 1 1 1",
+            "t.ray:1:24: 'texture windy' is not supported yet",
         ),
         (
             "atmosphere fog 1 1 1 1 1 1",

@@ -231,6 +231,74 @@ pub enum TextureKind {
         mortar_width: f32,
         mapping: Mapping,
     },
+    /// `checker SURF`: unit cubes of the texture space alternate between the
+    /// object's surface and `surface` (Rayshade's parity of ⌊x⌋+⌊y⌋+⌊z⌋).
+    Checker {
+        surface: SurfaceId,
+    },
+    /// `blotch MIX SURF`: where the noise exceeds `mix`, blend toward `surface`.
+    Blotch {
+        mix: f32,
+        surface: SurfaceId,
+    },
+    /// `bump SCALE`: tilt the normal by vector noise times `scale`.
+    Bump {
+        scale: f32,
+    },
+    /// `marble [COLORMAP]`: the colour map file, already resolved.
+    Marble {
+        colormap: Option<PathBuf>,
+    },
+    /// `fbm OFFSET SCALE H LAMBDA OCTAVES THRESH [COLORMAP]`.
+    Fbm {
+        offset: f32,
+        scale: f32,
+        h: f32,
+        lambda: f32,
+        octaves: u32,
+        threshold: f32,
+        colormap: Option<PathBuf>,
+    },
+    /// `fbmbump OFFSET SCALE H LAMBDA OCTAVES`.
+    FbmBump {
+        offset: f32,
+        scale: f32,
+        h: f32,
+        lambda: f32,
+        octaves: u32,
+    },
+    /// `wood`.
+    Wood,
+    /// `gloss GLOSSINESS` (0..1; 1 leaves the normal alone).
+    Gloss {
+        glossiness: f32,
+    },
+    /// `cloud SCALE H LAMBDA OCTAVES CTHRESH LTHRESH TRANSCALE`.
+    Cloud {
+        scale: f32,
+        h: f32,
+        lambda: f32,
+        octaves: u32,
+        cthresh: f32,
+        lthresh: f32,
+        transcale: f32,
+    },
+    /// `sky SCALE H LAMBDA OCTAVES CTHRESH LTHRESH`.
+    Sky {
+        scale: f32,
+        h: f32,
+        lambda: f32,
+        octaves: u32,
+        cthresh: f32,
+        lthresh: f32,
+    },
+    /// `stripe SURF WIDTH BUMP [map ...]`: raised tiles with `surface` in the grooves.
+    Stripe {
+        surface: SurfaceId,
+        width: f32,
+        bump: f32,
+        mapping: Mapping,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -281,4 +349,26 @@ pub enum Mapping {
     /// The primitive's own (u, v): barycentric for `triangleuv`.
     #[default]
     Uv,
+    /// `map spherical [ORIGIN UP UAXIS]`: v from the −UP pole (0) to the +UP
+    /// pole (1), u the longitude from UAXIS. Defaults: origin 0, up +z, u +x.
+    Spherical {
+        origin: Vec3,
+        up: Vec3,
+        u_axis: Vec3,
+    },
+    /// `map cylindrical [ORIGIN UP UAXIS]`: u the angle about UP from UAXIS
+    /// (0..1), v the height along UP. Defaults as for spherical.
+    Cylindrical {
+        origin: Vec3,
+        up: Vec3,
+        u_axis: Vec3,
+    },
+    /// `map planar [ORIGIN VAXIS UAXIS]` (Rayshade's order): the point is
+    /// written ORIGIN + u·UAXIS + v·VAXIS + w·(UAXIS × VAXIS). Defaults: origin
+    /// 0, u +x, v +y.
+    Planar {
+        origin: Vec3,
+        v_axis: Vec3,
+        u_axis: Vec3,
+    },
 }

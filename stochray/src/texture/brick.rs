@@ -25,6 +25,7 @@
 //! fraction is one minus the sum of the two products. Far away it tends to the
 //! mortar's share of the wall, 1 − (W − M)(H − M)/(W H).
 
+use super::mapping::TextureMapping;
 use super::{blend_surfaces, footprint_in_uv, TextureContext};
 use crate::image_io::RgbImage;
 use crate::math::Color;
@@ -36,6 +37,7 @@ pub struct BrickTexture {
     brick_width: f32,
     brick_height: f32,
     mortar_width: f32,
+    mapping: TextureMapping,
 }
 
 impl BrickTexture {
@@ -47,7 +49,17 @@ impl BrickTexture {
             brick_width,
             brick_height,
             mortar_width: mortar_width.max(0.0),
+            mapping: TextureMapping::Uv,
         }
+    }
+
+    /// The same wall laid out by `mapping` instead of the primitive's (u, v).
+    pub fn with_mapping(self, mapping: TextureMapping) -> Self {
+        BrickTexture { mapping, ..self }
+    }
+
+    pub fn mapping(&self) -> &TextureMapping {
+        &self.mapping
     }
 
     pub fn apply(&self, ctx: &TextureContext, surface: &mut Surface) {

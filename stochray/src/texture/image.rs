@@ -19,6 +19,7 @@
 
 use std::sync::Arc;
 
+use super::mapping::TextureMapping;
 use super::mipmap::MipMap;
 use super::{footprint_in_uv, TextureContext};
 use crate::math::{Color, Vec3};
@@ -37,6 +38,7 @@ pub struct ImageTexture {
     tile_u: f32,
     tile_v: f32,
     mode: TextureMode,
+    mapping: TextureMapping,
 }
 
 impl ImageTexture {
@@ -53,7 +55,18 @@ impl ImageTexture {
             tile_u: desc.tile.0,
             tile_v: desc.tile.1,
             mode: desc.mode,
+            mapping: TextureMapping::Uv,
         }
+    }
+
+    /// The image placed by `mapping` (the resolved `desc.mapping`) instead of
+    /// the primitive's (u, v).
+    pub fn with_mapping(self, mapping: TextureMapping) -> Self {
+        ImageTexture { mapping, ..self }
+    }
+
+    pub fn mapping(&self) -> &TextureMapping {
+        &self.mapping
     }
 
     /// The image this texture reads.

@@ -1,32 +1,70 @@
 //! Textures: what changes a surface from point to point.
 //!
-//! One file per kind: [`image`] (Rayshade's image texture, mip-mapped by
-//! [`mipmap`]) and [`brick`] (stochray's analytically antialiased brick wall).
-//! Textures are resolved once, when the scene is built, by [`TextureLoader`];
-//! at a hit the renderer calls [`Texture::apply`], which neither allocates nor
-//! dispatches dynamically.
+//! One file per kind: Rayshade's [`image`] (mip-mapped by [`mipmap`]),
+//! [`checker`], [`blotch`], [`bump`], [`marble`], [`fbm`], [`fbmbump`],
+//! [`wood`], [`gloss`], [`cloud`], [`sky`] and [`stripe`], and stochray's
+//! analytically antialiased [`brick`] wall. The solid textures share Rayshade's
+//! noise and its octave sums ([`noise`]); `marble` and `fbm` may take a colour
+//! map ([`colormap`]); `image`, `stripe` and `brick` read (u, v) through a
+//! [`mapping`]. Textures are resolved once, when the scene is built, by
+//! [`TextureLoader`]; at a hit the renderer calls [`Texture::apply`], which
+//! neither allocates nor dispatches dynamically.
 //!
-//! Both kinds filter by the ray's footprint: the world-space width of the
-//! pixel's (or the ray cone's) cross-section at the hit, turned into texture
-//! space by the surface's parametric derivatives ([`footprint_in_uv`]).
+//! `image`, `brick` and `checker` filter by the ray's footprint: the
+//! world-space width of the pixel's (or the ray cone's) cross-section at the
+//! hit, turned into texture space by the surface's parametric derivatives
+//! ([`footprint_in_uv`]).
+//!
+//! Texture space. Rayshade evaluates solid textures and the `spherical`,
+//! `cylindrical` and `planar` mappings in the object's own space (before its
+//! transforms, after the texture's own transforms). Every texture reads its
+//! point through [`TextureContext::texture_point`], the one place where that
+//! space is chosen; until objects carry transforms it is the world point.
 
+mod blotch;
 mod brick;
+mod bump;
+pub mod checker;
+mod cloud;
+pub mod colormap;
+mod fbm;
+mod fbmbump;
+mod gloss;
 mod image;
+pub mod mapping;
+mod marble;
 mod mipmap;
+pub mod noise;
+mod sky;
+mod stripe;
+mod wood;
 
+pub use blotch::BlotchTexture;
 pub use brick::{brick_image, BrickTexture};
+pub use bump::BumpTexture;
+pub use checker::CheckerTexture;
+pub use cloud::CloudTexture;
+pub use colormap::ColorMap;
+pub use fbm::FbmTexture;
+pub use fbmbump::FbmBumpTexture;
+pub use gloss::GlossTexture;
 pub use image::ImageTexture;
+pub use mapping::TextureMapping;
+pub use marble::MarbleTexture;
 pub use mipmap::MipMap;
+pub use sky::SkyTexture;
+pub use stripe::{StripeRegion, StripeTexture};
+pub use wood::WoodTexture;
 
 use std::collections::HashMap;
 use std::io;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, SourceLocation};
 use crate::image_io::read_image;
-use crate::math::{Vec2, Vec3};
-use crate::scene::description::{SurfaceId, TextureDesc, TextureKind};
+use crate::math::{Color, Vec2, Vec3};
+use crate::scene::description::{Mapping, SurfaceId, TextureDesc, TextureKind};
 use crate::shading::Surface;
 
 /// What a texture needs to know about a hit.
@@ -42,10 +80,32 @@ pub struct TextureContext {
     pub footprint: f32,
 }
 
+impl TextureContext {
+    /// The point at which solid textures and mappings are evaluated. Rayshade
+    /// uses the object's own space; when objects get transforms, this is where
+    /// the world point is taken back to it (the integrator will pass the
+    /// object-space point, or the inverse transform, in the context).
+    #[inline]
+    pub fn texture_point(&self) -> Vec3 {
+        self.point
+    }
+}
+
 #[derive(Clone, Debug)]
 pub enum Texture {
     Image(ImageTexture),
     Brick(BrickTexture),
+    Checker(CheckerTexture),
+    Blotch(BlotchTexture),
+    Bump(BumpTexture),
+    Marble(MarbleTexture),
+    Fbm(FbmTexture),
+    FbmBump(FbmBumpTexture),
+    Wood(WoodTexture),
+    Gloss(GlossTexture),
+    Cloud(CloudTexture),
+    Sky(SkyTexture),
+    Stripe(StripeTexture),
 }
 
 impl Texture {
@@ -53,9 +113,45 @@ impl Texture {
     #[inline]
     pub fn apply(&self, ctx: &TextureContext, surface: &mut Surface, normal: &mut Vec3) {
         match self {
-            Texture::Image(texture) => texture.apply(ctx, surface, normal),
-            Texture::Brick(texture) => texture.apply(ctx, surface),
+            Texture::Image(texture) => {
+                texture.apply(&texture.mapping().apply(ctx), surface, normal)
+            }
+            Texture::Brick(texture) => texture.apply(&texture.mapping().apply(ctx), surface),
+            Texture::Checker(texture) => texture.apply(ctx, surface),
+            Texture::Blotch(texture) => texture.apply(ctx, surface),
+            Texture::Bump(texture) => texture.apply(ctx, normal),
+            Texture::Marble(texture) => texture.apply(ctx, surface),
+            Texture::Fbm(texture) => texture.apply(ctx, surface),
+            Texture::FbmBump(texture) => texture.apply(ctx, normal),
+            Texture::Wood(texture) => texture.apply(ctx, surface),
+            Texture::Gloss(texture) => texture.apply(ctx, normal),
+            Texture::Cloud(texture) => texture.apply(ctx, surface),
+            Texture::Sky(texture) => texture.apply(ctx, surface),
+            Texture::Stripe(texture) => texture.apply(ctx, surface, normal),
         }
+    }
+}
+
+/// Multiplies the ambient and diffuse colours by `factor` (what Rayshade's
+/// solid colour textures do; specular is left alone).
+#[inline]
+pub(crate) fn scale_ambient_diffuse(surface: &mut Surface, factor: Color) {
+    surface.ambient = surface.ambient.mul_elem(factor);
+    surface.diffuse = surface.diffuse.mul_elem(factor);
+}
+
+/// Rayshade's `MakeBump`: tilts `normal` for a height field with slopes
+/// (fu, fv) in (u, v): `n' = normalize(n + fu (n × t_v) − fv (n × t_u))`, with
+/// t_u, t_v the unit directions of ∂P/∂u, ∂P/∂v (a tangent frame of the
+/// normal where those are unknown).
+pub(crate) fn make_bump(normal: &mut Vec3, dpdu: Vec3, dpdv: Vec3, fu: f32, fv: f32) {
+    let n = *normal;
+    let (fallback_u, fallback_v) = n.orthonormal_basis();
+    let tangent_u = dpdu.try_normalize().unwrap_or(fallback_u);
+    let tangent_v = dpdv.try_normalize().unwrap_or(fallback_v);
+    let bumped = n + n.cross(tangent_v) * fu - n.cross(tangent_u) * fv;
+    if let Some(b) = bumped.try_normalize() {
+        *normal = b;
     }
 }
 
@@ -124,22 +220,47 @@ pub fn blend_surfaces(surface: &mut Surface, other: &Surface, other_weight: f32)
     };
 }
 
-/// Caches decoded, mip-mapped images by canonical path so a file is loaded once per scene.
+/// Caches decoded, mip-mapped images and colour maps by canonical path so a
+/// file is loaded once per scene.
 #[derive(Default)]
 pub struct TextureLoader {
     images: HashMap<PathBuf, Arc<MipMap>>,
+    colormaps: HashMap<PathBuf, Arc<ColorMap>>,
 }
 
 impl TextureLoader {
-    /// Build a texture from its description; `surface_of` resolves SurfaceIds (textsurf, brick mortar).
-    /// A missing/unreadable image is Error::Scene at desc.location: "cannot read texture 'FILE': reason".
+    /// Build a texture from its description; `surface_of` resolves SurfaceIds
+    /// (textsurf, brick mortar, the checker's, blotch's and stripe's surface).
+    /// A missing/unreadable image is Error::Scene at desc.location: "cannot read
+    /// texture 'FILE': reason"; likewise a colour map ("cannot read colour map
+    /// 'FILE': reason"), whose malformed lines are errors at their place in the map.
     pub fn load(
         &mut self,
         desc: &TextureDesc,
         surface_of: &dyn Fn(SurfaceId) -> Surface,
     ) -> Result<Texture> {
         let location = &desc.location;
-        match &desc.kind {
+        let finite = |values: &[f32], what: &str| -> Result<()> {
+            if values.iter().all(|v| v.is_finite()) {
+                Ok(())
+            } else {
+                Err(Error::scene(location, format!("{what} must be finite")))
+            }
+        };
+        let lambda_ok = |lambda: f32| -> Result<()> {
+            if lambda > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::scene(
+                    location,
+                    format!("the lacunarity (lambda) must be positive, not {lambda}"),
+                ))
+            }
+        };
+        let mapping_of = |mapping: &Mapping| {
+            TextureMapping::new(mapping).map_err(|message| Error::scene(location, message))
+        };
+        let texture = match &desc.kind {
             TextureKind::Image(image_desc) => {
                 let (tile_u, tile_v) = image_desc.tile;
                 let (low, high) = image_desc.range;
@@ -149,6 +270,7 @@ impl TextureLoader {
                 if !(low.is_finite() && high.is_finite()) {
                     return Err(Error::scene(location, "texture 'range' must be finite"));
                 }
+                let mapping = mapping_of(&image_desc.mapping)?;
                 let image = self.image(&image_desc.file).map_err(|reason| {
                     Error::scene(
                         location,
@@ -159,16 +281,14 @@ impl TextureLoader {
                     )
                 })?;
                 let textsurf = image_desc.textsurf.map(surface_of);
-                Ok(Texture::Image(ImageTexture::new(
-                    image, image_desc, textsurf,
-                )))
+                Texture::Image(ImageTexture::new(image, image_desc, textsurf).with_mapping(mapping))
             }
             TextureKind::Brick {
                 mortar,
                 brick_width,
                 brick_height,
                 mortar_width,
-                mapping: _,
+                mapping,
             } => {
                 let positive = |x: f32| x.is_finite() && x > 0.0;
                 if !positive(*brick_width) || !positive(*brick_height) {
@@ -183,14 +303,151 @@ impl TextureLoader {
                         format!("brick mortar width must be zero or more, not {mortar_width}"),
                     ));
                 }
-                Ok(Texture::Brick(BrickTexture::new(
-                    surface_of(*mortar),
-                    *brick_width,
-                    *brick_height,
-                    *mortar_width,
-                )))
+                Texture::Brick(
+                    BrickTexture::new(
+                        surface_of(*mortar),
+                        *brick_width,
+                        *brick_height,
+                        *mortar_width,
+                    )
+                    .with_mapping(mapping_of(mapping)?),
+                )
             }
+            TextureKind::Checker { surface } => {
+                Texture::Checker(CheckerTexture::new(surface_of(*surface)))
+            }
+            TextureKind::Blotch { mix, surface } => {
+                finite(&[*mix], "the blotch mix")?;
+                Texture::Blotch(BlotchTexture::new(*mix, surface_of(*surface)))
+            }
+            TextureKind::Bump { scale } => {
+                finite(&[*scale], "the bump scale")?;
+                Texture::Bump(BumpTexture::new(*scale))
+            }
+            TextureKind::Marble { colormap } => {
+                let colormap = self.optional_colormap(colormap.as_deref(), location)?;
+                Texture::Marble(MarbleTexture::new(colormap))
+            }
+            TextureKind::Fbm {
+                offset,
+                scale,
+                h,
+                lambda,
+                octaves,
+                threshold,
+                colormap,
+            } => {
+                finite(
+                    &[*offset, *scale, *h, *lambda, *threshold],
+                    "fbm parameters",
+                )?;
+                lambda_ok(*lambda)?;
+                let colormap = self.optional_colormap(colormap.as_deref(), location)?;
+                Texture::Fbm(FbmTexture::new(
+                    *offset, *scale, *h, *lambda, *octaves, *threshold, colormap,
+                ))
+            }
+            TextureKind::FbmBump {
+                offset,
+                scale,
+                h,
+                lambda,
+                octaves,
+            } => {
+                finite(&[*offset, *scale, *h, *lambda], "fbmbump parameters")?;
+                lambda_ok(*lambda)?;
+                Texture::FbmBump(FbmBumpTexture::new(*offset, *scale, *h, *lambda, *octaves))
+            }
+            TextureKind::Wood => Texture::Wood(WoodTexture),
+            TextureKind::Gloss { glossiness } => {
+                finite(&[*glossiness], "the glossiness")?;
+                Texture::Gloss(GlossTexture::new(*glossiness))
+            }
+            TextureKind::Cloud {
+                scale,
+                h,
+                lambda,
+                octaves,
+                cthresh,
+                lthresh,
+                transcale,
+            } => {
+                finite(
+                    &[*scale, *h, *lambda, *cthresh, *lthresh, *transcale],
+                    "cloud parameters",
+                )?;
+                lambda_ok(*lambda)?;
+                if *transcale == 0.0 {
+                    return Err(Error::scene(
+                        location,
+                        "the cloud's transcale must not be 0",
+                    ));
+                }
+                Texture::Cloud(CloudTexture::new(
+                    *scale, *h, *lambda, *octaves, *cthresh, *lthresh, *transcale,
+                ))
+            }
+            TextureKind::Sky {
+                scale,
+                h,
+                lambda,
+                octaves,
+                cthresh,
+                lthresh,
+            } => {
+                finite(&[*scale, *h, *lambda, *cthresh, *lthresh], "sky parameters")?;
+                lambda_ok(*lambda)?;
+                if cthresh == lthresh {
+                    return Err(Error::scene(
+                        location,
+                        "the sky's two thresholds must differ",
+                    ));
+                }
+                Texture::Sky(SkyTexture::new(
+                    *scale, *h, *lambda, *octaves, *cthresh, *lthresh,
+                ))
+            }
+            TextureKind::Stripe {
+                surface,
+                width,
+                bump,
+                mapping,
+            } => {
+                finite(&[*width, *bump], "stripe parameters")?;
+                Texture::Stripe(StripeTexture::new(
+                    surface_of(*surface),
+                    *width,
+                    *bump,
+                    mapping_of(mapping)?,
+                ))
+            }
+        };
+        Ok(texture)
+    }
+
+    fn optional_colormap(
+        &mut self,
+        file: Option<&Path>,
+        location: &SourceLocation,
+    ) -> Result<Option<Arc<ColorMap>>> {
+        let Some(file) = file else {
+            return Ok(None);
+        };
+        let cannot_read = |reason: String| {
+            Error::scene(
+                location,
+                format!("cannot read colour map '{}': {reason}", file.display()),
+            )
+        };
+        let canonical =
+            std::fs::canonicalize(file).map_err(|e| cannot_read(describe_io_error(&e)))?;
+        if let Some(map) = self.colormaps.get(&canonical) {
+            return Ok(Some(Arc::clone(map)));
         }
+        let map = ColorMap::read(file).map_err(|e| cannot_read(describe_io_error(&e)))??;
+        let map = Arc::new(map);
+        self.colormaps.insert(canonical, Arc::clone(&map));
+        Ok(Some(map))
     }
 
     /// The mip-mapped image in `file`, decoded on first use.
@@ -223,7 +480,7 @@ mod tests {
     use crate::error::SourceLocation;
     use crate::image_io::{write_image, RgbImage};
     use crate::math::Color;
-    use crate::scene::description::{ImageTextureDesc, Mapping, TextureMode};
+    use crate::scene::description::{ImageTextureDesc, TextureMode};
     use std::fs;
 
     fn image_desc(file: PathBuf) -> TextureDesc {

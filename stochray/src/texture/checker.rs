@@ -1,0 +1,293 @@
+//! Rayshade's `checker SURF` (`checker.c`): a solid checkerboard of unit
+//! cubes. Where ⌊x⌋ + ⌊y⌋ + ⌊z⌋ is odd the surface becomes SURF; elsewhere it
+//! stays the object's.
+//!
+//! Antialiasing. Write the board as the product of three square waves,
+//! s(x)·s(y)·s(z) with s(t) = +1 where ⌊t⌋ is even and −1 where it is odd:
+//! the product is −1 exactly on SURF's cubes. The mean of a product of
+//! functions of separate coordinates over an axis-aligned box is the product
+//! of the 1-D means, and the 1-D mean of s over [t − w/2, t + w/2] is
+//! (T(t + w/2) − T(t − w/2))/w, where T, the antiderivative of s, is the
+//! triangle wave of period 2 rising from 0 to 1 and back. SURF's share of the
+//! box is then (1 − mean)/2, and the two surfaces are blended by it.
+//!
+//! The box is the ray's footprint laid on the surface: along world axis a it
+//! is `footprint · √(1 − n_a²)` wide, the extent of a disc of that width in
+//! the tangent plane. So a floor z = c is point-sampled in z, and
+//! the board is sampled a hair behind the surface, so that a surface lying on
+//! a cell boundary (the floor z = 0) takes one side instead of flickering
+//! with roundoff.
+
+use super::{blend_surfaces, TextureContext};
+use crate::math::Vec3;
+use crate::shading::Surface;
+
+#[derive(Clone, Debug)]
+pub struct CheckerTexture {
+    other: Surface,
+}
+
+impl CheckerTexture {
+    pub fn new(other: Surface) -> CheckerTexture {
+        CheckerTexture { other }
+    }
+
+    pub fn apply(&self, ctx: &TextureContext, surface: &mut Surface) {
+        let p = ctx.texture_point();
+        let behind = 1e-5 * (1.0 + p.abs().max_component());
+        let p = p - ctx.normal * behind;
+        let n = ctx.normal;
+        let width = |n_a: f32| {
+            let w = ctx.footprint * (1.0 - n_a * n_a).max(0.0).sqrt();
+            if w.is_finite() {
+                w
+            } else {
+                0.0
+            }
+        };
+        let widths = Vec3::new(width(n.x), width(n.y), width(n.z));
+        blend_surfaces(surface, &self.other, other_coverage(p, widths));
+    }
+}
+
+/// True where the point checker picks the other surface: ⌊x⌋+⌊y⌋+⌊z⌋ odd.
+pub fn is_other(p: Vec3) -> bool {
+    let parity = p.x.floor() as i64 + p.y.floor() as i64 + p.z.floor() as i64;
+    parity.rem_euclid(2) == 1
+}
+
+/// The fraction of the box centred at `p` with edge lengths `widths` where
+/// [`is_other`] holds (a zero width point-samples that axis).
+pub fn other_coverage(p: Vec3, widths: Vec3) -> f32 {
+    let mean = square_wave_mean(p.x, widths.x)
+        * square_wave_mean(p.y, widths.y)
+        * square_wave_mean(p.z, widths.z);
+    (0.5 * (1.0 - mean)).clamp(0.0, 1.0) as f32
+}
+
+/// Mean of s (±1 by the parity of ⌊t⌋) over [t − w/2, t + w/2].
+fn square_wave_mean(t: f32, width: f32) -> f64 {
+    // Reduce to one period first so that the small footprint's digits survive.
+    let t = f64::from(t).rem_euclid(2.0);
+    let width = f64::from(width);
+    if width.is_nan() || width < 1e-9 {
+        return if t < 1.0 { 1.0 } else { -1.0 };
+    }
+    let half = 0.5 * width;
+    (triangle_wave(t + half) - triangle_wave(t - half)) / width
+}
+
+/// ∫₀ᵗ s: 0 at even integers, 1 at odd ones, linear between.
+fn triangle_wave(t: f64) -> f64 {
+    let r = t.rem_euclid(2.0);
+    if r < 1.0 {
+        r
+    } else {
+        2.0 - r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{Color, Vec2};
+    use crate::sampling::rng::{mix32, unit_f32};
+
+    fn random(i: u32) -> f32 {
+        unit_f32(mix32(i.wrapping_mul(0x2545_F491) ^ 0xABCD_1234))
+    }
+
+    #[test]
+    fn point_values_follow_the_parity_of_the_cell() {
+        assert!(!is_other(Vec3::new(0.5, 0.5, 0.5)));
+        assert!(is_other(Vec3::new(1.5, 0.5, 0.5)));
+        assert!(!is_other(Vec3::new(1.5, 1.5, 0.5)));
+        assert!(is_other(Vec3::new(1.5, 1.5, 1.5)));
+        // Negative coordinates: ⌊−0.5⌋ = −1 is odd.
+        assert!(is_other(Vec3::new(-0.5, 0.5, 0.5)));
+        assert!(!is_other(Vec3::new(-0.5, -0.5, 0.5)));
+        assert!(!is_other(Vec3::new(-1.5, 0.2, 0.2)));
+        // Point-sampled coverage is the indicator.
+        for i in 0..1000 {
+            let p = Vec3::new(random(3 * i), random(3 * i + 1), random(3 * i + 2)) * 20.0
+                - Vec3::splat(10.0);
+            let expected = if is_other(p) { 1.0 } else { 0.0 };
+            assert_eq!(other_coverage(p, Vec3::ZERO), expected);
+        }
+    }
+
+    #[test]
+    fn filtered_coverage_matches_brute_force() {
+        let boxes = [
+            (Vec3::new(0.3, 0.6, 0.1), Vec3::new(0.5, 0.5, 0.0)),
+            (Vec3::new(0.9, -1.2, 0.5), Vec3::new(1.3, 0.2, 0.7)),
+            (Vec3::new(10.01, 3.99, -0.5), Vec3::new(0.05, 0.05, 0.05)),
+            (Vec3::new(2.5, 2.5, 0.5), Vec3::new(3.7, 0.0, 0.0)),
+        ];
+        let n = 40_000;
+        for (k, (centre, widths)) in boxes.into_iter().enumerate() {
+            let mut hits = 0;
+            for i in 0..n {
+                let seed = (k as u32 * n + i) * 3;
+                let offset =
+                    Vec3::new(random(seed), random(seed + 1), random(seed + 2)) - Vec3::splat(0.5);
+                if is_other(centre + offset.mul_elem(widths)) {
+                    hits += 1;
+                }
+            }
+            let brute = hits as f32 / n as f32;
+            // Binomial standard error ≤ 0.5/√n = 0.0025; allow 4 of them.
+            let analytic = other_coverage(centre, widths);
+            assert!(
+                (brute - analytic).abs() < 0.01,
+                "box {centre:?} ± {widths:?}: brute {brute}, analytic {analytic}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_wide_footprint_tends_to_an_even_mix() {
+        let c = other_coverage(Vec3::new(0.37, 0.81, 0.5), Vec3::new(200.0, 200.0, 0.0));
+        assert!((c - 0.5).abs() < 0.01, "{c}");
+    }
+
+    #[test]
+    fn a_floor_on_a_cell_boundary_does_not_flicker() {
+        let other = Surface {
+            diffuse: Color::ONE,
+            ..Surface::default()
+        };
+        let texture = CheckerTexture::new(other);
+        let mut seen = Vec::new();
+        for z in [0.0, 1e-7, -1e-7] {
+            let ctx = TextureContext {
+                point: Vec3::new(0.5, 0.5, z),
+                normal: Vec3::Z,
+                uv: Vec2::new(0.0, 0.0),
+                ..TextureContext::default()
+            };
+            let mut surface = Surface::default();
+            texture.apply(&ctx, &mut surface);
+            seen.push(surface.diffuse);
+        }
+        assert!(seen.iter().all(|&c| c == seen[0]), "{seen:?}");
+        // Sampled just below z = 0: ⌊z⌋ = −1, the other surface.
+        assert_eq!(seen[0], Color::ONE);
+    }
+
+    /// A white floor with black checks seen from 1 unit up, toward the
+    /// horizon, rendered through the whole pipeline at `samples`² per pixel.
+    fn render_floor(samples: u32) -> crate::image_io::RgbImage {
+        use crate::error::SourceLocation;
+        use crate::render::{render, RenderConfig};
+        use crate::scene::description::*;
+        let here = || SourceLocation::new("floor.ray", 1, 1);
+        let mut desc = SceneDescription::default();
+        let white = desc.add_surface(NamedSurface {
+            name: None,
+            surface: Surface {
+                ambient: Color::splat(0.2),
+                diffuse: Color::splat(0.8),
+                ..Surface::default()
+            },
+            location: here(),
+        });
+        // Not quite black, so that every floor pixel is brighter than the
+        // black background.
+        let black = desc.add_surface(NamedSurface {
+            name: None,
+            surface: Surface {
+                ambient: Color::splat(0.05),
+                ..Surface::default()
+            },
+            location: here(),
+        });
+        desc.objects.push(ObjectDesc {
+            shape: ShapeDesc::Plane {
+                point: Vec3::ZERO,
+                normal: Vec3::Z,
+            },
+            surface: Some(white),
+            textures: vec![TextureDesc {
+                kind: TextureKind::Checker { surface: black },
+                location: here(),
+            }],
+            location: here(),
+        });
+        desc.lights.push(LightDesc {
+            color: Color::ONE,
+            kind: LightKind::Directional { direction: Vec3::Z },
+            casts_shadows: true,
+            location: here(),
+        });
+        desc.camera = CameraDesc {
+            eye: Vec3::new(0.3, 0.2, 1.0),
+            look: Vec3::new(0.3, 30.2, -1.0),
+            up: Vec3::Z,
+            hfov: 60.0,
+            ..CameraDesc::default()
+        };
+        desc.render.width = 96;
+        desc.render.height = 64;
+        desc.render.samples = samples;
+        let (scene, _) = crate::scene::build(&desc).expect("the floor builds");
+        let config = RenderConfig {
+            threads: 2,
+            ..RenderConfig::default()
+        };
+        render(&scene, &config, &|_| {}).expect("renders").image
+    }
+
+    #[test]
+    fn a_checkerboard_to_the_horizon_does_not_alias_at_one_sample() {
+        let one = render_floor(1);
+        let reference = render_floor(16);
+        let (w, h) = (one.width as usize, one.height as usize);
+        let at = |image: &crate::image_io::RgbImage, x: usize, y: usize| image.pixels[y * w + x].x;
+        // The floor lies below the horizon, which is a little above the middle
+        // (the camera looks down by atan(2/30) ≈ 3.8° of a ≈ 41° vertical field);
+        // "far away" is the band of rows just below it, where cells are smaller
+        // than a pixel.
+        let floor_rows: Vec<usize> = (0..h)
+            .filter(|&y| (0..w).all(|x| reference.pixels[y * w + x].x > 0.0))
+            .collect();
+        // The far band: the five rows below the one holding the horizon, where
+        // a pixel spans two cells or more in depth.
+        let far_rows = &floor_rows[1..6];
+        assert!(
+            floor_rows.len() > 20,
+            "the floor covers {} rows",
+            floor_rows.len()
+        );
+        let rmse = |rows: &[usize]| {
+            let mut sum = 0.0f64;
+            for &y in rows {
+                for x in 0..w {
+                    sum += f64::from(at(&one, x, y) - at(&reference, x, y)).powi(2);
+                }
+            }
+            (sum / (rows.len() * w) as f64).sqrt()
+        };
+        // Point-sampled, a far pixel is white (1.0) or black (0.05) at random
+        // against a reference near their mean: an error of half the contrast,
+        // ≈ 0.47. Filtered, the far band is the mean too; allow an eighth.
+        let far = rmse(far_rows);
+        assert!(far < 0.06, "far-field RMSE {far}");
+        // Nearer, cells are a pixel or more wide and every pixel is an edge; a
+        // single jittered sample with a one-pixel box filter still differs from
+        // the 256-sample pixel there (noise, not aliasing), so the bound over
+        // the whole floor only rules out gross errors.
+        let whole = rmse(&floor_rows);
+        assert!(whole < 0.2, "whole-floor RMSE {whole}");
+        // High-frequency energy far away: neighbouring pixels differ little.
+        let mut energy = 0.0f64;
+        for &y in far_rows {
+            for x in 1..w {
+                energy += f64::from(at(&one, x, y) - at(&one, x - 1, y)).powi(2);
+            }
+        }
+        let energy = energy / (far_rows.len() * (w - 1)) as f64;
+        // A point-sampled far band would give 2·0.47² ≈ 0.45.
+        assert!(energy < 0.01, "neighbour-difference energy {energy}");
+    }
+}
