@@ -480,7 +480,7 @@ mod tests {
     use crate::error::SourceLocation;
     use crate::image_io::{write_image, RgbImage};
     use crate::math::Color;
-    use crate::scene::description::{ImageTextureDesc, TextureMode};
+    use crate::scene::description::{ImageTextureDesc, Mapping, TextureMode};
     use std::fs;
 
     fn image_desc(file: PathBuf) -> TextureDesc {
@@ -636,6 +636,139 @@ mod tests {
                     assert_eq!(location, SourceLocation::new("wall.ray", 4, 9))
                 }
                 other => panic!("expected an error for {w} {h} {m}, got {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn colour_maps_load_once_and_their_errors_are_located() {
+        let dir = scratch("colormap");
+        let good = dir.join("grey.map");
+        let ramp: String = (0..256).map(|i| format!("{i} {i} {i}\n")).collect();
+        fs::write(&good, ramp).unwrap();
+        let bad = dir.join("bad.map");
+        fs::write(&bad, "1 2 3\n4 five 6\n").unwrap();
+        let marble = |file: PathBuf| TextureDesc {
+            kind: TextureKind::Marble {
+                colormap: Some(file),
+            },
+            location: SourceLocation::new("stone.ray", 5, 3),
+        };
+        let mut loader = TextureLoader::default();
+        let first = loader.load(&marble(good.clone()), &no_surfaces);
+        let second = loader.load(&marble(dir.join(".").join("grey.map")), &no_surfaces);
+        let missing = loader.load(&marble(dir.join("none.map")), &no_surfaces);
+        let malformed = loader.load(&marble(bad.clone()), &no_surfaces);
+        fs::remove_dir_all(&dir).unwrap();
+        assert!(first.is_ok() && second.is_ok());
+        assert_eq!(loader.colormaps.len(), 1);
+        match missing {
+            Err(Error::Scene { location, message }) => {
+                assert_eq!(location, SourceLocation::new("stone.ray", 5, 3));
+                assert!(message.starts_with("cannot read colour map '"), "{message}");
+                assert!(message.ends_with("none.map': no such file"), "{message}");
+            }
+            other => panic!("expected a located error, got {other:?}"),
+        }
+        match malformed {
+            Err(Error::Scene { location, message }) => {
+                let file = bad.display().to_string();
+                assert_eq!(location, SourceLocation::new(file.as_str(), 2, 3));
+                assert!(message.contains("found 'five'"), "{message}");
+            }
+            other => panic!("expected an error in the map, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn every_kind_resolves_its_surfaces_and_mappings() {
+        let marked = |id: SurfaceId| Surface {
+            diffuse: Color::splat(id.0 as f32 / 10.0),
+            ..Surface::default()
+        };
+        let at = |kind| TextureDesc {
+            kind,
+            location: SourceLocation::new("k.ray", 2, 2),
+        };
+        let mut loader = TextureLoader::default();
+        // The checker's other surface on an odd cell.
+        let checker = loader
+            .load(
+                &at(TextureKind::Checker {
+                    surface: SurfaceId(4),
+                }),
+                &marked,
+            )
+            .unwrap();
+        let ctx = TextureContext {
+            point: Vec3::new(1.5, 0.5, 0.5),
+            normal: Vec3::Z,
+            ..TextureContext::default()
+        };
+        let mut surface = Surface::default();
+        let mut normal = Vec3::Z;
+        checker.apply(&ctx, &mut surface, &mut normal);
+        assert_eq!(surface.diffuse, Color::splat(0.4));
+        // A stripe through a planar mapping: x = 0.05 is in the groove.
+        let stripe = loader
+            .load(
+                &at(TextureKind::Stripe {
+                    surface: SurfaceId(2),
+                    width: 0.1,
+                    bump: 0.3,
+                    mapping: Mapping::Planar {
+                        origin: Vec3::ZERO,
+                        v_axis: Vec3::Y,
+                        u_axis: Vec3::X,
+                    },
+                }),
+                &marked,
+            )
+            .unwrap();
+        let ctx = TextureContext {
+            point: Vec3::new(3.05, 0.5, 0.0),
+            uv: Vec2::new(0.5, 0.5),
+            normal: Vec3::Z,
+            ..TextureContext::default()
+        };
+        let mut surface = Surface::default();
+        stripe.apply(&ctx, &mut surface, &mut normal);
+        assert_eq!(surface.diffuse, Color::splat(0.2));
+        // Degenerate mappings and bad parameters are errors at the texture.
+        let bad = [
+            TextureKind::Stripe {
+                surface: SurfaceId(0),
+                width: 0.1,
+                bump: 0.3,
+                mapping: Mapping::Cylindrical {
+                    origin: Vec3::ZERO,
+                    up: Vec3::ZERO,
+                    u_axis: Vec3::X,
+                },
+            },
+            TextureKind::Sky {
+                scale: 1.0,
+                h: 0.5,
+                lambda: 2.0,
+                octaves: 4,
+                cthresh: 0.5,
+                lthresh: 0.5,
+            },
+            TextureKind::FbmBump {
+                offset: 0.0,
+                scale: 1.0,
+                h: 0.5,
+                lambda: -2.0,
+                octaves: 4,
+            },
+            TextureKind::Bump { scale: f32::NAN },
+        ];
+        for kind in bad {
+            match loader.load(&at(kind.clone()), &marked) {
+                Err(Error::Scene { location, .. }) => {
+                    assert_eq!(location, SourceLocation::new("k.ray", 2, 2))
+                }
+                other => panic!("expected an error for {kind:?}, got {other:?}"),
             }
         }
     }
