@@ -14,20 +14,32 @@
 //! Rays' directions are unit length, so `t` is a distance.
 
 mod axis_box;
+mod csg;
+mod cylinder;
 mod disc;
+mod group;
 mod plane;
 mod polygon;
 mod sphere;
+mod transform;
+mod transformed;
 mod triangle;
 
 use std::fmt;
 
 pub use axis_box::AxisBox;
+pub use csg::Csg;
+pub use cylinder::Cone;
 pub use disc::Disc;
+pub use group::Group;
 pub use plane::Plane;
 pub use polygon::Polygon;
 pub use sphere::Sphere;
+pub use transform::Transform;
+pub use transformed::TransformedShape;
 pub use triangle::Triangle;
+
+use std::sync::Arc;
 
 use crate::math::{Aabb, Ray, Vec2, Vec3};
 use crate::scene::description::ShapeDesc;
@@ -41,6 +53,14 @@ pub enum Shape {
     Plane(Plane),
     Disc(Disc),
     Box(AxisBox),
+    /// A shape whose transform could not be baked into it (see [`place`]).
+    Transformed(Arc<TransformedShape>),
+    /// Shapes with their own BVH and per-part materials (instances, CSG operands).
+    Group(Arc<Group>),
+    /// Union, intersection or difference of two shapes.
+    Csg(Arc<Csg>),
+    /// Open cylinders and cones (a cylinder is a cone with equal radii).
+    Cone(Box<Cone>),
 }
 
 /// Where a ray meets a shape: the distance, and whatever the shape needs to
@@ -83,6 +103,9 @@ pub enum GeometryError {
     Degenerate(&'static str),
     /// A coordinate is infinite or NaN (or so large that the shape's bounds are).
     NonFinite,
+    /// An aggregate (list, CSG, instance) given where a primitive was expected:
+    /// the builder places aggregates itself.
+    NotPrimitive,
 }
 
 impl fmt::Display for GeometryError {
@@ -92,6 +115,7 @@ impl fmt::Display for GeometryError {
             GeometryError::ZeroRadius => f.write_str("zero radius"),
             GeometryError::Degenerate(what) => f.write_str(what),
             GeometryError::NonFinite => f.write_str("coordinate is infinite or not a number"),
+            GeometryError::NotPrimitive => f.write_str("an aggregate is not a primitive"),
         }
     }
 }
@@ -118,6 +142,28 @@ impl Shape {
             ShapeDesc::Box { corner_a, corner_b } => {
                 Shape::Box(AxisBox::new(*corner_a, *corner_b)?)
             }
+            ShapeDesc::Cylinder {
+                radius,
+                bottom,
+                top,
+            } => Shape::Cone(Box::new(Cone::cylinder(*radius, *bottom, *top)?)),
+            ShapeDesc::Cone {
+                base_radius,
+                base,
+                apex_radius,
+                apex,
+            } => Shape::Cone(Box::new(Cone::new(
+                *base_radius,
+                *base,
+                *apex_radius,
+                *apex,
+            )?)),
+            ShapeDesc::Torus { .. } => {
+                return Err(GeometryError::Degenerate("torus not built yet"))
+            }
+            ShapeDesc::List { .. } | ShapeDesc::Csg { .. } | ShapeDesc::Instance { .. } => {
+                return Err(GeometryError::NotPrimitive)
+            }
         })
     }
 
@@ -131,18 +177,33 @@ impl Shape {
             Shape::Plane(s) => s.intersect(ray, t_min, t_max),
             Shape::Disc(s) => s.intersect(ray, t_min, t_max),
             Shape::Box(s) => s.intersect(ray, t_min, t_max),
+            Shape::Transformed(s) => s.intersect(ray, t_min, t_max),
+            Shape::Group(s) => s.intersect(ray, t_min, t_max),
+            Shape::Csg(s) => s.intersect(ray, t_min, t_max),
+            Shape::Cone(s) => s.intersect(ray, t_min, t_max),
         }
     }
 
     /// The surface at a hit that [`Shape::intersect`] returned for the same ray.
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
+        self.hit_surface(ray, hit).0
+    }
+
+    /// [`Shape::hit_geometry`], and for aggregates (groups, CSG) the material of
+    /// the part that was hit, as the builder numbered it; `None` for a primitive,
+    /// whose material is the one the scene gave the shape.
+    pub fn hit_surface(&self, ray: &Ray, hit: &ShapeHit) -> (HitGeometry, Option<u32>) {
         match self {
-            Shape::Sphere(s) => s.hit_geometry(ray, hit),
-            Shape::Triangle(s) => s.hit_geometry(ray, hit),
-            Shape::Polygon(s) => s.hit_geometry(ray, hit),
-            Shape::Plane(s) => s.hit_geometry(ray, hit),
-            Shape::Disc(s) => s.hit_geometry(ray, hit),
-            Shape::Box(s) => s.hit_geometry(ray, hit),
+            Shape::Sphere(s) => (s.hit_geometry(ray, hit), None),
+            Shape::Triangle(s) => (s.hit_geometry(ray, hit), None),
+            Shape::Polygon(s) => (s.hit_geometry(ray, hit), None),
+            Shape::Plane(s) => (s.hit_geometry(ray, hit), None),
+            Shape::Disc(s) => (s.hit_geometry(ray, hit), None),
+            Shape::Box(s) => (s.hit_geometry(ray, hit), None),
+            Shape::Transformed(s) => s.hit_surface(ray, hit),
+            Shape::Group(s) => s.hit_surface(ray, hit),
+            Shape::Csg(s) => s.hit_surface(ray, hit),
+            Shape::Cone(s) => (s.hit_geometry(ray, hit), None),
         }
     }
 
@@ -155,8 +216,110 @@ impl Shape {
             Shape::Plane(_) => None,
             Shape::Disc(s) => Some(s.bounds()),
             Shape::Box(s) => Some(s.bounds()),
+            Shape::Transformed(s) => s.bounds(),
+            Shape::Group(s) => s.bounds(),
+            Shape::Csg(s) => s.bounds(),
+            Shape::Cone(s) => Some(s.bounds()),
         }
     }
+}
+
+/// A primitive description placed by a transform (object to world): the
+/// transform is baked into the primitive where that is exact — triangles and
+/// polygons (their vertices move), and shapes whose parameterisation only moves
+/// with them (spheres and boxes under translation and uniform scale, discs and
+/// planes under translation) — and otherwise the shape is wrapped in a
+/// [`TransformedShape`] that carries rays into its own space.
+pub fn place(desc: &ShapeDesc, transform: &Transform) -> Result<Shape, GeometryError> {
+    if transform.is_identity() {
+        return Shape::from_desc(desc);
+    }
+    let inverse = transform.inverse().ok_or(GeometryError::Degenerate(
+        "singular transform (a scale of zero?)",
+    ))?;
+    let point = |p: Vec3| transform.apply_point(p);
+    let normal = |n: Vec3| inverse.apply_transpose(n);
+    // A mirroring transform reverses vertex order; swapping two vertices keeps
+    // the geometric normal equal to the transformed normal.
+    let mirrored = transform.determinant() < 0.0;
+    let baked = match desc {
+        ShapeDesc::Triangle {
+            vertices,
+            normals,
+            uvs,
+        } => {
+            let mut vertices = vertices.map(point);
+            let mut normals = normals.map(|ns| ns.map(normal));
+            let mut uvs = *uvs;
+            if mirrored {
+                vertices.swap(1, 2);
+                if let Some(ns) = normals.as_mut() {
+                    ns.swap(1, 2);
+                }
+                if let Some(uvs) = uvs.as_mut() {
+                    uvs.swap(1, 2);
+                }
+            }
+            Some(ShapeDesc::Triangle {
+                vertices,
+                normals,
+                uvs,
+            })
+        }
+        ShapeDesc::Polygon { vertices } => {
+            let mut vertices: Vec<Vec3> = vertices.iter().map(|&p| point(p)).collect();
+            if mirrored {
+                vertices.reverse();
+            }
+            Some(ShapeDesc::Polygon { vertices })
+        }
+        ShapeDesc::Sphere { center, radius } => {
+            transform.uniform_scale().map(|s| ShapeDesc::Sphere {
+                center: point(*center),
+                radius: radius * s,
+            })
+        }
+        ShapeDesc::Box { corner_a, corner_b } => {
+            transform.uniform_scale().map(|_| ShapeDesc::Box {
+                corner_a: point(*corner_a),
+                corner_b: point(*corner_b),
+            })
+        }
+        ShapeDesc::Disc {
+            center,
+            normal,
+            radius,
+        } if transform.is_translation() => Some(ShapeDesc::Disc {
+            center: point(*center),
+            normal: *normal,
+            radius: *radius,
+        }),
+        ShapeDesc::Plane { point: p, normal } if transform.is_translation() => {
+            Some(ShapeDesc::Plane {
+                point: point(*p),
+                normal: *normal,
+            })
+        }
+        _ => None,
+    };
+    match baked {
+        Some(desc) => Shape::from_desc(&desc),
+        None => wrap(Shape::from_desc(desc)?, transform),
+    }
+}
+
+/// `shape` seen through `transform` (object to world), unless that is the identity.
+pub fn wrap(shape: Shape, transform: &Transform) -> Result<Shape, GeometryError> {
+    if transform.is_identity() {
+        return Ok(shape);
+    }
+    let placed = TransformedShape::new(shape, *transform).ok_or(GeometryError::Degenerate(
+        "singular transform (a scale of zero?)",
+    ))?;
+    if let Some(b) = placed.bounds() {
+        check_bounds(b)?;
+    }
+    Ok(Shape::Transformed(Arc::new(placed)))
 }
 
 /// Rejects NaN and infinite coordinates.

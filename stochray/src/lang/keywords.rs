@@ -142,6 +142,16 @@ pub const SUPPORTED_STATEMENTS: &[&str] = &[
     "plane",
     "disc",
     "box",
+    "cylinder",
+    "cone",
+    "torus",
+    "list",
+    "grid",
+    "union",
+    "intersect",
+    "difference",
+    "name",
+    "object",
 ];
 
 /// Statements of the wider language that stochray does not read yet: they are
@@ -154,16 +164,6 @@ pub const UNSUPPORTED_STATEMENTS: &[&str] = &[
     "filter",
     "contrast",
     "shadowtransp",
-    "name",
-    "object",
-    "list",
-    "grid",
-    "union",
-    "intersect",
-    "difference",
-    "cylinder",
-    "cone",
-    "torus",
     "blob",
     "heightfield",
     "atmosphere",
@@ -172,10 +172,6 @@ pub const UNSUPPORTED_STATEMENTS: &[&str] = &[
     "shutter",
     "framelength",
     "print",
-    "translate",
-    "rotate",
-    "scale",
-    "transform",
 ];
 
 /// Texture types of Rayshade that stochray does not read yet.

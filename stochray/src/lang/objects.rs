@@ -1,7 +1,10 @@
-//! Primitives (`yacc.y`: `Sphere Triangle Poly Plane Disc Box`, each
-//! `tKEYWORD OptSurface ...`), followed by their textures.
+//! Objects (`yacc.y`: `Instance`, `TransTextObj`, `TransObj`, `Object`,
+//! `NameObject`, `NamedObject`, the primitives, `Aggregate`, `Transforms`).
 //!
 //! ```text
+//! OBJECT [TRANSFORM...] [texture ... [TRANSFORM...]]...
+//!
+//! OBJECT is a primitive, an aggregate or an instance:
 //! sphere   [SURFACE] RADIUS CENTER
 //! triangle [SURFACE] P1 P2 P3                      flat
 //! triangle [SURFACE] P1 N1 P2 N2 P3 N3             with vertex normals
@@ -10,26 +13,383 @@
 //! plane    [SURFACE] POINT NORMAL
 //! disc     [SURFACE] RADIUS CENTER NORMAL
 //! box      [SURFACE] CORNER1 CORNER2
+//! cylinder [SURFACE] RADIUS BOTTOM TOP             open: no end caps
+//! cone     [SURFACE] BASE_RADIUS BASE APEX_RADIUS APEX   open
+//! torus    [SURFACE] SWEPT_RADIUS TUBE_RADIUS CENTER UP
+//! list ... end  |  grid NX NY NZ ... end           groups of objects
+//! union ... end  |  intersect ... end  |  difference ... end    CSG
+//! object [SURFACE] NAME                            an instance of a named object
+//!
+//! name NAME OBJECT [TRANSFORM...] [texture...]     defines NAME (not rendered)
+//!
+//! TRANSFORM: translate X Y Z | scale X Y Z | rotate AX AY AZ DEGREES
+//!          | transform X0 Y0 Z0 X1 Y1 Z1 X2 Y2 Z2 [TX TY TZ]
 //! ```
 //!
-//! An object that names no surface takes the one set by `applysurf`, if any.
+//! Transforms apply in the order written (Rayshade composes them so); the
+//! `transform` statement's first triple is the image of the x axis. Inside an
+//! aggregate, objects, `surface`, `applysurf` and `name` may appear; the
+//! aggregate has its own `applysurf` level, and objects that name no surface
+//! take the aggregate's (Rayshade's `CurSurf` stack). A primitive that names no
+//! surface takes the one set by `applysurf`, if any.
+//!
 //! Degenerate shapes (zero radius, collinear vertices, zero normals) are left
 //! to the builder, which drops them with a warning as Rayshade does; a negative
 //! radius is an error here.
 
+use std::sync::Arc;
+
+use super::keywords::{did_you_mean, is_rayshade_keyword, suggestion_suffix, SURFACE_PROPERTIES};
 use super::parser::Parser;
 use super::surfaces::Following;
-use super::token::TokenSource;
+use super::token::{TokenKind, TokenSource};
 use crate::error::{Error, Result, SourceLocation};
+use crate::geometry::Transform;
 use crate::math::Vec2;
-use crate::scene::description::{ObjectDesc, ShapeDesc};
+use crate::scene::description::{CsgOperation, ObjectDesc, ShapeDesc};
+
+const PRIMITIVES: &[&str] = &[
+    "sphere",
+    "triangle",
+    "triangleuv",
+    "poly",
+    "polygon",
+    "plane",
+    "disc",
+    "box",
+    "cylinder",
+    "cone",
+    "torus",
+];
+
+const AGGREGATES: &[&str] = &["list", "grid", "union", "intersect", "difference"];
+
+const TRANSFORMS: &[&str] = &["translate", "scale", "rotate", "transform"];
+
+/// Aggregates nested deeper than this are refused, so no input overflows the stack.
+const MAX_NESTING: usize = 64;
+
+/// Words that start an object statement (or, for transforms, misplace one).
+pub(super) fn starts_object_statement(word: &str) -> bool {
+    PRIMITIVES.contains(&word)
+        || AGGREGATES.contains(&word)
+        || TRANSFORMS.contains(&word)
+        || word == "object"
+        || word == "name"
+}
 
 impl<S: TokenSource> Parser<S> {
+    /// A top-level object statement: the object joins the world, or, after
+    /// `name`, the table of named objects.
     pub(super) fn parse_object(&mut self, keyword: &str, location: SourceLocation) -> Result<()> {
+        if let Some(object) = self.parse_object_statement(keyword, location, 0)? {
+            self.scene.objects.push(object);
+        }
+        Ok(())
+    }
+
+    /// `Instance` or `NameObject` after its first word; `None` for a definition.
+    fn parse_object_statement(
+        &mut self,
+        keyword: &str,
+        location: SourceLocation,
+        depth: usize,
+    ) -> Result<Option<ObjectDesc>> {
+        if TRANSFORMS.contains(&keyword) {
+            return Err(Error::scene(
+                &location,
+                format!("'{keyword}' must follow the object it transforms"),
+            ));
+        }
+        if keyword == "name" {
+            self.parse_name_definition(depth)?;
+            return Ok(None);
+        }
+        Ok(Some(
+            self.parse_transformed_object(keyword, location, depth)?,
+        ))
+    }
+
+    /// `name NAME OBJECT ...`: a later definition of the same name replaces the
+    /// earlier one for later instances.
+    fn parse_name_definition(&mut self, depth: usize) -> Result<()> {
+        let token = self.advance()?;
+        let name = match token.kind {
+            TokenKind::Word(name) if !is_rayshade_keyword(&name) => name,
+            other => {
+                return Err(Error::scene(
+                    &token.location,
+                    format!("expected a name for the object, found {other}"),
+                ))
+            }
+        };
+        let object_token = self.advance()?;
+        let object_location = object_token.location.clone();
+        let keyword = match object_token.word() {
+            Some(w) if PRIMITIVES.contains(&w) || AGGREGATES.contains(&w) || w == "object" => {
+                w.to_string()
+            }
+            _ => {
+                return Err(Error::scene(
+                    &object_location,
+                    format!(
+                        "expected an object to name '{name}', found {}",
+                        object_token.kind
+                    ),
+                ))
+            }
+        };
+        let object = self.parse_transformed_object(&keyword, object_location, depth)?;
+        self.named_objects.insert(name, Arc::new(object));
+        Ok(())
+    }
+
+    /// Rayshade's `TransTextObj`: an object, its transforms, its textures each
+    /// with their own transforms.
+    fn parse_transformed_object(
+        &mut self,
+        keyword: &str,
+        location: SourceLocation,
+        depth: usize,
+    ) -> Result<ObjectDesc> {
+        let mut object = match keyword {
+            "list" | "grid" | "union" | "intersect" | "difference" => {
+                self.parse_aggregate(keyword, location, depth)?
+            }
+            "object" => self.parse_instance(location)?,
+            _ => self.parse_primitive(keyword, location)?,
+        };
+        object.transform = self.parse_transforms()?;
+        loop {
+            let textures = self.parse_textures()?;
+            if textures.is_empty() {
+                break;
+            }
+            object.textures.extend(textures);
+            let transform = self.parse_transforms()?;
+            if !transform.is_identity() {
+                // The transforms follow the last texture read.
+                let last = object.textures.len() - 1;
+                object.texture_transforms.resize(last, Transform::IDENTITY);
+                object.texture_transforms.push(transform);
+            }
+        }
+        Ok(object)
+    }
+
+    /// Rayshade's `Transforms`: zero or more, composed in the order written.
+    fn parse_transforms(&mut self) -> Result<Transform> {
+        let mut total = Transform::IDENTITY;
+        while let Some(word) = self.peek_word()? {
+            if !TRANSFORMS.contains(&word.as_str()) {
+                break;
+            }
+            let location = self.advance()?.location;
+            let next = match word.as_str() {
+                "translate" => Transform::translate(self.expect_vector("the translation")?),
+                "scale" => {
+                    let (factors, at) = self.expect_vector_at("the scale factors")?;
+                    if factors.x == 0.0 || factors.y == 0.0 || factors.z == 0.0 {
+                        return Err(Error::scene(
+                            &at,
+                            format!(
+                                "a scale factor of zero flattens the object (got {} {} {})",
+                                factors.x, factors.y, factors.z
+                            ),
+                        ));
+                    }
+                    Transform::scale(factors)
+                }
+                "rotate" => {
+                    let (axis, at) = self.expect_vector_at("the rotation axis")?;
+                    let degrees = self.expect_number("the rotation angle in degrees")?;
+                    Transform::rotate(axis, degrees)
+                        .ok_or_else(|| Error::scene(&at, "the rotation axis must not be zero"))?
+                }
+                "transform" => {
+                    let x = self.expect_vector("the image of the x axis")?;
+                    let y = self.expect_vector("the image of the y axis")?;
+                    let z = self.expect_vector("the image of the z axis")?;
+                    let translation = if self.next_starts_number()? {
+                        self.expect_vector("the translation")?
+                    } else {
+                        Default::default()
+                    };
+                    Transform::from_axis_images(x, y, z, translation)
+                }
+                _ => unreachable!("TRANSFORMS lists {word}"),
+            };
+            total = total.then(&next);
+            if total.inverse().is_none() {
+                return Err(Error::scene(
+                    &location,
+                    "the transforms so far make a singular matrix (the object would be flat)",
+                ));
+            }
+        }
+        Ok(total)
+    }
+
+    /// `object [SURFACE] NAME`.
+    fn parse_instance(&mut self, location: SourceLocation) -> Result<ObjectDesc> {
+        let first = self.peek()?.clone();
+        let first_word = first.word().map(str::to_string);
+        let second_is_name = self
+            .peek_nth(1)?
+            .word()
+            .is_some_and(|w| !is_rayshade_keyword(w));
+        let plain = match &first_word {
+            Some(w) if self.named_objects.contains_key(w) => !second_is_name,
+            Some(w) => {
+                !(w == "cursurf"
+                    || SURFACE_PROPERTIES.contains(&w.as_str())
+                    || (self.surface_names.contains_key(w) && second_is_name)
+                    || (w == "glossy" || w == "frosted"))
+            }
+            None => true,
+        };
+        let surface = if plain {
+            self.applied_surfaces.last().copied().flatten()
+        } else {
+            self.parse_surface_spec(Following::NoNumbers)?
+                .map(|spec| self.add_surface_spec(spec))
+        };
+        let token = self.advance()?;
+        let name = match token.kind {
+            TokenKind::Word(name) => name,
+            other => {
+                return Err(Error::scene(
+                    &token.location,
+                    format!("expected the name of an object to instance, found {other}"),
+                ))
+            }
+        };
+        let Some(object) = self.named_objects.get(&name).cloned() else {
+            let suggestion = did_you_mean(&name, self.named_objects.keys().map(String::as_str));
+            return Err(Error::scene(
+                &token.location,
+                format!(
+                    "no object named '{name}' is defined{}",
+                    suggestion_suffix(suggestion)
+                ),
+            ));
+        };
+        Ok(ObjectDesc::new(
+            ShapeDesc::Instance { name, object },
+            surface,
+            location,
+        ))
+    }
+
+    /// Rayshade's `Aggregate`: `list`, `grid NX NY NZ` or a CSG keyword, then
+    /// definitions up to `end`.
+    fn parse_aggregate(
+        &mut self,
+        keyword: &str,
+        location: SourceLocation,
+        depth: usize,
+    ) -> Result<ObjectDesc> {
+        if depth >= MAX_NESTING {
+            return Err(Error::scene(
+                &location,
+                format!("aggregates nested more than {MAX_NESTING} deep"),
+            ));
+        }
+        if keyword == "grid" {
+            for axis in ["x", "y", "z"] {
+                self.expect_count(&format!("the grid's voxel count in {axis}"), 1, 100_000)?;
+            }
+        }
+        // The aggregate's own applysurf level (Rayshade's `SurfPush(NULL)`).
+        self.applied_surfaces.push(None);
+        let children = self.parse_aggregate_body(keyword, &location, depth);
+        self.applied_surfaces.pop();
+        let children = children?;
+        // The aggregate itself takes the surface applied around it.
+        let surface = self.applied_surfaces.last().copied().flatten();
+        let shape = match keyword {
+            "list" | "grid" => ShapeDesc::List { children },
+            csg => {
+                let operation = match csg {
+                    "union" => CsgOperation::Union,
+                    "intersect" => CsgOperation::Intersection,
+                    _ => CsgOperation::Difference,
+                };
+                if children.len() < 2 {
+                    return Err(Error::scene(
+                        &location,
+                        format!(
+                            "'{csg}' needs at least two objects, this one has {}",
+                            children.len()
+                        ),
+                    ));
+                }
+                ShapeDesc::Csg {
+                    operation,
+                    children,
+                }
+            }
+        };
+        Ok(ObjectDesc::new(shape, surface, location))
+    }
+
+    fn parse_aggregate_body(
+        &mut self,
+        keyword: &str,
+        start: &SourceLocation,
+        depth: usize,
+    ) -> Result<Vec<ObjectDesc>> {
+        let mut children = Vec::new();
+        loop {
+            let token = self.advance()?;
+            let location = token.location.clone();
+            match token.kind {
+                TokenKind::Word(w) if w == "end" => return Ok(children),
+                TokenKind::Word(w) if w == "surface" => self.parse_surface_definition(location)?,
+                TokenKind::Word(w) if w == "applysurf" => self.parse_applysurf()?,
+                TokenKind::Word(w) if starts_object_statement(&w) => {
+                    if let Some(child) = self.parse_object_statement(&w, location, depth + 1)? {
+                        children.push(child);
+                    }
+                }
+                TokenKind::Eof => {
+                    return Err(Error::scene(
+                        start,
+                        format!("'{keyword}' is not closed by 'end'"),
+                    ))
+                }
+                other => {
+                    let suggestion = match &other {
+                        TokenKind::Word(w) => did_you_mean(
+                            w,
+                            PRIMITIVES
+                                .iter()
+                                .chain(AGGREGATES)
+                                .chain(&["end", "object", "name", "surface", "applysurf"])
+                                .copied(),
+                        ),
+                        _ => None,
+                    };
+                    return Err(Error::scene(
+                        &location,
+                        format!(
+                            "expected an object, 'surface', 'applysurf', 'name' or 'end' \
+                             inside '{keyword}', found {other}{}",
+                            suggestion_suffix(suggestion)
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+
+    fn parse_primitive(&mut self, keyword: &str, location: SourceLocation) -> Result<ObjectDesc> {
         let following = match keyword {
             "sphere" => Following::NumberCounts(&[4]),
-            "disc" => Following::NumberCounts(&[7]),
+            "disc" | "cylinder" => Following::NumberCounts(&[7]),
             "box" | "plane" => Following::NumberCounts(&[6]),
+            "cone" => Following::NumberCounts(&[8]),
+            "torus" => Following::NumberCounts(&[8]),
             "triangle" => Following::NumberCounts(&[9, 18]),
             "triangleuv" => Following::NumberCounts(&[24]),
             _ => Following::Triples,
@@ -65,19 +425,43 @@ impl<S: TokenSource> Parser<S> {
                 corner_a: self.expect_vector("the box's first corner")?,
                 corner_b: self.expect_vector("the box's second corner")?,
             },
-            _ => unreachable!("parse_statement only sends primitives here, not {keyword}"),
+            "cylinder" => {
+                let radius = self.expect_non_negative("the cylinder's radius")?;
+                let bottom = self.expect_vector("the cylinder's bottom")?;
+                let top = self.expect_vector("the cylinder's top")?;
+                ShapeDesc::Cylinder {
+                    radius,
+                    bottom,
+                    top,
+                }
+            }
+            "cone" => {
+                let base_radius = self.expect_non_negative("the cone's base radius")?;
+                let base = self.expect_vector("the cone's base")?;
+                let apex_radius = self.expect_non_negative("the cone's apex radius")?;
+                let apex = self.expect_vector("the cone's apex")?;
+                ShapeDesc::Cone {
+                    base_radius,
+                    base,
+                    apex_radius,
+                    apex,
+                }
+            }
+            "torus" => {
+                let swept_radius = self.expect_non_negative("the torus's swept radius")?;
+                let tube_radius = self.expect_non_negative("the torus's tube radius")?;
+                let center = self.expect_vector("the torus's center")?;
+                let up = self.expect_vector("the torus's up vector")?;
+                ShapeDesc::Torus {
+                    swept_radius,
+                    tube_radius,
+                    center,
+                    up,
+                }
+            }
+            _ => unreachable!("PRIMITIVES lists {keyword}"),
         };
-        // Rayshade's `TransTextObj`: the object's transforms come here, then
-        // its textures. Transforms are not read yet; `translate` and friends
-        // are reported where they stand by the statement loop.
-        let textures = self.parse_textures()?;
-        self.scene.objects.push(ObjectDesc {
-            shape,
-            surface,
-            textures,
-            location,
-        });
-        Ok(())
+        Ok(ObjectDesc::new(shape, surface, location))
     }
 
     /// Three vertices, or three vertices each followed by its normal.
@@ -137,5 +521,190 @@ impl<S: TokenSource> Parser<S> {
             ));
         }
         Ok(ShapeDesc::Polygon { vertices })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use crate::geometry::test_util::{assert_vec_close, v};
+    use crate::lang::parse_str;
+    use crate::scene::description::{CsgOperation, SceneDescription, ShapeDesc};
+
+    fn parse(source: &str) -> SceneDescription {
+        parse_str(source, "t.ray", Path::new("")).unwrap()
+    }
+
+    fn error(source: &str) -> String {
+        parse_str(source, "t.ray", Path::new(""))
+            .unwrap_err()
+            .to_string()
+    }
+
+    #[test]
+    fn transforms_compose_in_file_order() {
+        let scene = parse(
+            "sphere 1 0 0 0 translate 1 0 0 rotate 0 0 1 90\n\
+             sphere 1 0 0 0 rotate 0 0 1 90 translate 1 0 0\n",
+        );
+        let a = scene.objects[0].transform;
+        let b = scene.objects[1].transform;
+        assert_vec_close(a.apply_point(v(0.0, 0.0, 0.0)), v(0.0, 1.0, 0.0), 1e-6);
+        assert_vec_close(b.apply_point(v(0.0, 0.0, 0.0)), v(1.0, 0.0, 0.0), 1e-6);
+        assert_vec_close(a.apply_point(v(1.0, 0.0, 0.0)), v(0.0, 2.0, 0.0), 1e-6);
+    }
+
+    #[test]
+    fn transform_statement_takes_axis_images_and_translation() {
+        let scene = parse("sphere 1 0 0 0 transform 0 1 0  -1 0 0  0 0 1  5 6 7\n");
+        let t = scene.objects[0].transform;
+        assert_vec_close(t.apply_point(v(1.0, 0.0, 0.0)), v(5.0, 7.0, 7.0), 1e-6);
+        let scene = parse("sphere 1 0 0 0 transform 2 0 0 0 2 0 0 0 2\n");
+        assert_vec_close(
+            scene.objects[0].transform.apply_point(v(1.0, 1.0, 1.0)),
+            v(2.0, 2.0, 2.0),
+            1e-6,
+        );
+    }
+
+    #[test]
+    fn texture_transforms_are_kept_beside_their_texture() {
+        let scene = parse(
+            "surface m diffuse 1 0 0\n\
+             plane 0 0 0 0 0 1 scale 2 2 2 texture brick m 1 1 0.1 translate 0 0 3\n",
+        );
+        let o = &scene.objects[0];
+        assert_eq!(o.textures.len(), 1);
+        assert_eq!(o.texture_transforms.len(), 1);
+        assert_vec_close(o.texture_transforms[0].translation, v(0.0, 0.0, 3.0), 1e-6);
+        assert_vec_close(
+            o.transform.apply_point(v(1.0, 0.0, 0.0)),
+            v(2.0, 0.0, 0.0),
+            1e-6,
+        );
+    }
+
+    #[test]
+    fn new_primitives_follow_rayshade_argument_order() {
+        let scene =
+            parse("cylinder 0.5 0 0 0 0 0 2\ncone 1 0 0 0 0.25 0 0 3\ntorus 2 0.5 1 2 3 0 0 1\n");
+        assert_eq!(
+            scene.objects[0].shape,
+            ShapeDesc::Cylinder {
+                radius: 0.5,
+                bottom: v(0.0, 0.0, 0.0),
+                top: v(0.0, 0.0, 2.0)
+            }
+        );
+        assert_eq!(
+            scene.objects[1].shape,
+            ShapeDesc::Cone {
+                base_radius: 1.0,
+                base: v(0.0, 0.0, 0.0),
+                apex_radius: 0.25,
+                apex: v(0.0, 0.0, 3.0)
+            }
+        );
+        assert_eq!(
+            scene.objects[2].shape,
+            ShapeDesc::Torus {
+                swept_radius: 2.0,
+                tube_radius: 0.5,
+                center: v(1.0, 2.0, 3.0),
+                up: v(0.0, 0.0, 1.0)
+            }
+        );
+    }
+
+    #[test]
+    fn aggregates_nest_and_surfaces_follow_the_applysurf_stack() {
+        let scene = parse(
+            "surface red diffuse 1 0 0\nsurface blue diffuse 0 0 1\n\
+             applysurf red\n\
+             list\n  sphere 1 0 0 0\n  applysurf blue\n  sphere 1 3 0 0\n\
+               grid 2 2 2 sphere 1 6 0 0 end\nend translate 0 0 1\n\
+             sphere 1 9 0 0\n",
+        );
+        let red = scene.objects[1].surface;
+        assert!(red.is_some());
+        let list = &scene.objects[0];
+        assert_eq!(
+            list.surface, red,
+            "the list takes the surface applied around it"
+        );
+        let ShapeDesc::List { children } = &list.shape else {
+            panic!("{:?}", list.shape)
+        };
+        assert_eq!(children.len(), 3);
+        assert_eq!(children[0].surface, None, "inherits from the list");
+        assert!(children[1].surface.is_some() && children[1].surface != red);
+        assert!(matches!(children[2].shape, ShapeDesc::List { .. }));
+        assert_vec_close(list.transform.translation, v(0.0, 0.0, 1.0), 1e-6);
+    }
+
+    #[test]
+    fn named_objects_and_instances_in_both_forms() {
+        let scene = parse(
+            "surface red diffuse 1 0 0\n\
+             name ball sphere 1 0 0 0\n\
+             name pair list object ball object ball translate 3 0 0 end\n\
+             object pair translate 0 0 5\n\
+             object red ball\n",
+        );
+        assert_eq!(scene.objects.len(), 2, "definitions are not rendered");
+        let ShapeDesc::Instance { name, object } = &scene.objects[0].shape else {
+            panic!()
+        };
+        assert_eq!(name, "pair");
+        assert!(matches!(object.shape, ShapeDesc::List { .. }));
+        assert_eq!(scene.objects[1].surface.map(|s| s.0), Some(0));
+    }
+
+    #[test]
+    fn csg_needs_two_objects() {
+        let scene = parse("difference box -1 -1 -1 1 1 1 sphere 1.2 0 0 0 end\n");
+        assert!(matches!(
+            scene.objects[0].shape,
+            ShapeDesc::Csg {
+                operation: CsgOperation::Difference,
+                ..
+            }
+        ));
+        assert_eq!(
+            error("union\n  sphere 1 0 0 0\nend\n"),
+            "t.ray:1:1: 'union' needs at least two objects, this one has 1"
+        );
+    }
+
+    #[test]
+    fn located_errors() {
+        assert_eq!(
+            error("name ball sphere 1 0 0 0\nobject bal\n"),
+            "t.ray:2:8: no object named 'bal' is defined (did you mean 'ball'?)"
+        );
+        assert_eq!(
+            error("sphere 1 0 0 0 rotate 0 0 0 45\n"),
+            "t.ray:1:23: the rotation axis must not be zero"
+        );
+        assert_eq!(
+            error("sphere 1 0 0 0 scale 1 0 1\n"),
+            "t.ray:1:22: a scale factor of zero flattens the object (got 1 0 1)"
+        );
+        assert_eq!(
+            error("translate 1 0 0\nsphere 1 0 0 0\n"),
+            "t.ray:1:1: 'translate' must follow the object it transforms"
+        );
+        assert_eq!(
+            error("cylinder -1 0 0 0 0 0 1\n"),
+            "t.ray:1:10: the cylinder's radius must not be negative (got -1)"
+        );
+        assert_eq!(
+            error("list sphere 1 0 0 0\n"),
+            "t.ray:1:1: 'list' is not closed by 'end'"
+        );
+        assert!(error("list spher 1 0 0 0 end\n").contains("(did you mean 'sphere'?)"));
+        assert!(error("sphere 1 0 0 0 transform 1 0 0 0 1 0 0 0 0\n")
+            .starts_with("t.ray:1:16: the transforms so far make a singular matrix"));
     }
 }

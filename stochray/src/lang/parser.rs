@@ -9,6 +9,7 @@
 
 use std::collections::{HashMap, VecDeque};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use super::keywords::{
     did_you_mean, is_rayshade_keyword, suggestion_suffix, SUPPORTED_STATEMENTS, SURFACE_PROPERTIES,
@@ -17,7 +18,7 @@ use super::keywords::{
 use super::token::{Token, TokenKind, TokenSource};
 use crate::error::{Error, Result, SourceLocation};
 use crate::math::{Color, Vec3};
-use crate::scene::description::{SceneDescription, SurfaceId};
+use crate::scene::description::{ObjectDesc, SceneDescription, SurfaceId};
 
 pub struct Parser<S: TokenSource> {
     source: S,
@@ -40,6 +41,8 @@ pub struct Parser<S: TokenSource> {
     pub(super) expression_depth: u32,
     /// The last `eyep`, `lookp` or `up`, blamed if the view is degenerate.
     pub(super) camera_location: Option<SourceLocation>,
+    /// Objects defined by `name NAME ...`, for `object NAME` (see `objects.rs`).
+    pub(super) named_objects: HashMap<String, Arc<ObjectDesc>>,
 }
 
 impl<S: TokenSource> Parser<S> {
@@ -55,6 +58,7 @@ impl<S: TokenSource> Parser<S> {
             variables: HashMap::new(),
             expression_depth: 0,
             camera_location: None,
+            named_objects: HashMap::new(),
         }
     }
 
@@ -165,8 +169,7 @@ impl<S: TokenSource> Parser<S> {
             "surface" => self.parse_surface_definition(location),
             "applysurf" => self.parse_applysurf(),
             "define" => self.parse_define(),
-            "sphere" | "triangle" | "triangleuv" | "poly" | "polygon" | "plane" | "disc"
-            | "box" => self.parse_object(&word, location),
+            w if super::objects::starts_object_statement(w) => self.parse_object(&word, location),
             "texture" => Err(Error::scene(
                 &location,
                 "'texture' must follow the object it applies to",

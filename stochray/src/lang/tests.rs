@@ -222,10 +222,8 @@ fn every_construct_parses_to_the_exact_description() {
 
     let id = SurfaceId;
     let object = |shape, surface, textures, line| ObjectDesc {
-        shape,
-        surface,
         textures,
-        location: at(line, 1),
+        ..ObjectDesc::new(shape, surface, at(line, 1))
     };
     let sphere = |radius, center| ShapeDesc::Sphere { center, radius };
     let image = |file: &str| ImageTextureDesc {
@@ -540,22 +538,6 @@ fn no_objects_in_scene() {
 #[test]
 fn constructs_not_supported_yet() {
     let cases = [
-        (
-            "name thing sphere 1 0 0 0",
-            "t.ray:1:1: 'name' is not supported yet",
-        ),
-        (
-            "list sphere 1 0 0 0 end",
-            "t.ray:1:1: 'list' is not supported yet",
-        ),
-        (
-            "cylinder 1 0 0 0 0 0 1",
-            "t.ray:1:1: 'cylinder' is not supported yet",
-        ),
-        (
-            "sphere 1 0 0 0\n  translate 1 0 0",
-            "t.ray:2:3: 'translate' is not supported yet",
-        ),
         (
             "#include \"colors.h\"\nsphere 1 0 0 0",
             "t.ray:1:1: '#include' is not supported yet",

@@ -6,8 +6,10 @@
 //! folder of the scene file that named them.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use crate::error::SourceLocation;
+pub use crate::geometry::Transform;
 use crate::math::{Color, Vec2, Vec3};
 use crate::shading::Surface;
 
@@ -168,10 +170,13 @@ pub enum LightKind {
     },
 }
 
-/// One object of the world.
+/// One object of the world: a primitive, an aggregate of objects, or an
+/// instance of a named object.
 ///
-/// The whole-language issue extends this (transforms, aggregates, instances, CSG)
-/// by adding variants to [`ShapeDesc`] and fields here, not by changing the builder's shape.
+/// Rayshade's inheritance: an object without a surface takes the surface of the
+/// object that contains it (a list, a CSG object, an instance), or Rayshade's
+/// default at the top. Textures of an enclosing object apply after the
+/// object's own. `transform` maps the object's own space to its parent's.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObjectDesc {
     pub shape: ShapeDesc,
@@ -179,7 +184,32 @@ pub struct ObjectDesc {
     pub surface: Option<SurfaceId>,
     /// Applied in order at every hit.
     pub textures: Vec<TextureDesc>,
+    /// The transforms written after the object, composed in file order
+    /// (identity if none).
+    pub transform: Transform,
+    /// `texture_transforms[i]`: the transforms written after `textures[i]`;
+    /// textures past the end of this list have none (so it is empty unless some
+    /// texture is transformed). Parsed and kept; textures do not use them yet.
+    pub texture_transforms: Vec<Transform>,
     pub location: SourceLocation,
+}
+
+impl ObjectDesc {
+    /// An untransformed object without textures.
+    pub fn new(
+        shape: ShapeDesc,
+        surface: Option<SurfaceId>,
+        location: SourceLocation,
+    ) -> ObjectDesc {
+        ObjectDesc {
+            shape,
+            surface,
+            textures: Vec::new(),
+            transform: Transform::IDENTITY,
+            texture_transforms: Vec::new(),
+            location,
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -212,6 +242,52 @@ pub enum ShapeDesc {
         corner_a: Vec3,
         corner_b: Vec3,
     },
+    /// Rayshade's open cylinder (no end caps) from `bottom` to `top`.
+    Cylinder {
+        radius: f32,
+        bottom: Vec3,
+        top: Vec3,
+    },
+    /// Rayshade's open truncated cone: radius `base_radius` at `base`,
+    /// `apex_radius` at `apex` (either may be zero, not both).
+    Cone {
+        base_radius: f32,
+        base: Vec3,
+        apex_radius: f32,
+        apex: Vec3,
+    },
+    /// A torus about the axis `up` through `center`: the tube of radius
+    /// `tube_radius` swept around a circle of radius `swept_radius`.
+    Torus {
+        swept_radius: f32,
+        tube_radius: f32,
+        center: Vec3,
+        up: Vec3,
+    },
+    /// `list ... end` and `grid X Y Z ... end`: a group of objects (the grid's
+    /// voxel counts are not needed; the BVH serves both).
+    List {
+        children: Vec<ObjectDesc>,
+    },
+    /// `union`, `intersect`, `difference` of closed objects; more than two
+    /// children combine from the left (`a - b - c` is `(a - b) - c`).
+    Csg {
+        operation: CsgOperation,
+        children: Vec<ObjectDesc>,
+    },
+    /// An instance of a named object (`object NAME`): the definition is shared,
+    /// the instance adds its own transform, surface and textures.
+    Instance {
+        name: String,
+        object: Arc<ObjectDesc>,
+    },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CsgOperation {
+    Union,
+    Intersection,
+    Difference,
 }
 
 #[derive(Clone, Debug, PartialEq)]

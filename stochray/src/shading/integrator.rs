@@ -160,8 +160,12 @@ impl<'a> Integrator<'a> {
     ) -> Color {
         let scene = self.scene;
         let shape = &scene.geometry.shapes()[shape_index as usize];
-        let geom = shape.hit_geometry(ray, hit);
-        let material = scene.material_of(shape_index);
+        // Aggregates (instances, CSG) report the material of the part hit.
+        let (geom, part_material) = shape.hit_surface(ray, hit);
+        let material = match part_material {
+            Some(m) => &scene.materials[m as usize],
+            None => scene.material_of(shape_index),
+        };
         let mut surf = material.surface.clone();
 
         // Normals face the incoming ray; `enter` says whether the ray enters the
@@ -407,15 +411,19 @@ impl<'a> Integrator<'a> {
             let Some((i, hit)) = scene.geometry.closest_hit(&ray, t_min, t_max) else {
                 return Some(result);
             };
-            let surface = &scene.material_of(i).surface;
+            let (hit_geometry, part_material) =
+                scene.geometry.shapes()[i as usize].hit_surface(&ray, &hit);
+            let surface = &match part_material {
+                Some(m) => &scene.materials[m as usize],
+                None => scene.material_of(i),
+            }
+            .surface;
             if let Some(statten) = inside_statten {
                 if statten != 1.0 {
                     result *= statten.powf(hit.t - t_min);
                 }
             }
-            let g = scene.geometry.shapes()[i as usize]
-                .hit_geometry(&ray, &hit)
-                .geometric_normal;
+            let g = hit_geometry.geometric_normal;
             inside_statten = (ray.dir.dot(g) < 0.0).then_some(surface.statten);
             result *= surface.body * surface.transp;
             if result.max_component() < EPSILON {

@@ -26,12 +26,7 @@ pub fn diffuse_surface(desc: &mut SceneDescription, grey: f32) -> SurfaceId {
 }
 
 pub fn object(shape: ShapeDesc, surface: SurfaceId) -> ObjectDesc {
-    ObjectDesc {
-        shape,
-        surface: Some(surface),
-        textures: Vec::new(),
-        location: here(),
-    }
+    ObjectDesc::new(shape, Some(surface), here())
 }
 
 pub fn light(color: f32, kind: LightKind) -> LightDesc {

@@ -1,0 +1,306 @@
+//! Rayshade's cylinders and cones (`cylinder.c`, `cone.c`): open surfaces of
+//! revolution about the axis from `base` to `apex`, with no end caps. A
+//! cylinder is the cone whose two radii are equal.
+//!
+//! Texture coordinates as Rayshade's: `u` is the angle about the axis as a
+//! fraction of a turn (from the first axis of [`super::rayshade_coord_sys`]),
+//! `v` runs from 0 at the base to 1 at the apex. Normals point away from the axis.
+
+use std::f32::consts::PI;
+
+use super::{check_finite, pad_bounds, rayshade_coord_sys, GeometryError, HitGeometry, ShapeHit};
+use crate::math::{Aabb, Ray, Vec2, Vec3};
+
+#[derive(Clone, Debug)]
+pub struct Cone {
+    base: Vec3,
+    /// Unit, from base to apex.
+    axis: Vec3,
+    length: f32,
+    base_radius: f32,
+    /// d(radius)/d(height).
+    slope: f32,
+    u_axis: Vec3,
+    v_axis: Vec3,
+    bounds: Aabb,
+}
+
+impl Cone {
+    /// A cylinder of `radius` from `bottom` to `top`.
+    pub fn cylinder(radius: f32, bottom: Vec3, top: Vec3) -> Result<Cone, GeometryError> {
+        Cone::new(radius, bottom, radius, top)
+    }
+
+    pub fn new(
+        base_radius: f32,
+        base: Vec3,
+        apex_radius: f32,
+        apex: Vec3,
+    ) -> Result<Cone, GeometryError> {
+        check_finite(base)?;
+        check_finite(apex)?;
+        for r in [base_radius, apex_radius] {
+            if !r.is_finite() {
+                return Err(GeometryError::NonFinite);
+            }
+            if r < 0.0 {
+                return Err(GeometryError::NegativeRadius);
+            }
+        }
+        if base_radius == 0.0 && apex_radius == 0.0 {
+            return Err(GeometryError::ZeroRadius);
+        }
+        let along = apex - base;
+        let length = along.length();
+        if length == 0.0 || !length.is_finite() {
+            return Err(GeometryError::Degenerate("cylinder or cone of zero length"));
+        }
+        let axis = along / length;
+        let (u_axis, v_axis) = rayshade_coord_sys(axis);
+        // A unit disc about `axis` reaches sqrt(1 - axis_i²) along axis i.
+        let e = Vec3::new(
+            1.0 - axis.x * axis.x,
+            1.0 - axis.y * axis.y,
+            1.0 - axis.z * axis.z,
+        )
+        .max(Vec3::ZERO);
+        let e = Vec3::new(e.x.sqrt(), e.y.sqrt(), e.z.sqrt());
+        let (e0, e1) = (e * base_radius, e * apex_radius);
+        let bounds =
+            pad_bounds(Aabb::new(base - e0, base + e0).union(Aabb::new(apex - e1, apex + e1)));
+        if !bounds.min.is_finite() || !bounds.max.is_finite() {
+            return Err(GeometryError::NonFinite);
+        }
+        Ok(Cone {
+            base,
+            axis,
+            length,
+            base_radius,
+            slope: (apex_radius - base_radius) / length,
+            u_axis,
+            v_axis,
+            bounds,
+        })
+    }
+
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
+        // |perp(o) + t perp(d)|² = (r0 + k (oz + t dz))², in f64: the quadratic's
+        // coefficients cancel badly in f32 for long thin shapes.
+        let w = self.axis;
+        let rel = ray.origin - self.base;
+        let (oz, dz) = (rel.dot(w) as f64, ray.dir.dot(w) as f64);
+        let op = rel - w * rel.dot(w);
+        let dp = ray.dir - w * ray.dir.dot(w);
+        let (k, r0) = (self.slope as f64, self.base_radius as f64);
+        let radius_at_origin = r0 + k * oz;
+        let a = dp.dot(dp) as f64 - k * k * dz * dz;
+        let half_b = op.dot(dp) as f64 - k * dz * radius_at_origin;
+        let c = op.dot(op) as f64 - radius_at_origin * radius_at_origin;
+        let roots = solve_quadratic(a, half_b, c)?;
+        for t in roots.into_iter().flatten() {
+            let z = oz + t * dz;
+            let t = t as f32;
+            if t > t_min && t < t_max && (0.0..=self.length as f64).contains(&z) {
+                return Some(ShapeHit {
+                    t,
+                    param: Vec2::default(),
+                });
+            }
+        }
+        None
+    }
+
+    pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
+        let w = self.axis;
+        let rel = ray.at(hit.t) - self.base;
+        let z = rel.dot(w).clamp(0.0, self.length);
+        let radial_offset = rel - w * rel.dot(w);
+        let radial = radial_offset.try_normalize().unwrap_or(self.u_axis);
+        let radius = self.base_radius + self.slope * z;
+        // Back onto the surface: removes the rounding of t.
+        let point = self.base + w * z + radial * radius;
+        // ∇(|perp| - r(z)) = radial - slope · axis.
+        let normal = (radial - w * self.slope).normalize();
+        let u = super::turn_fraction(radial.dot(self.v_axis), radial.dot(self.u_axis));
+        let tangent = w.cross(radial);
+        HitGeometry {
+            point,
+            geometric_normal: normal,
+            shading_normal: normal,
+            uv: Vec2::new(u, z / self.length),
+            dpdu: tangent * (2.0 * PI * radius.max(1e-6 * self.length)),
+            dpdv: w * self.length + radial * (self.slope * self.length),
+        }
+    }
+
+    pub fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+}
+
+/// Real roots of `a t² + 2 half_b t + c`, smaller first; a linear equation when
+/// `a` is negligible. `None` if there are none at all.
+fn solve_quadratic(a: f64, half_b: f64, c: f64) -> Option<[Option<f64>; 2]> {
+    let scale = half_b.abs().max(c.abs()).max(1e-300);
+    if a.abs() <= 1e-12 * scale {
+        if half_b == 0.0 {
+            return None;
+        }
+        return Some([Some(-c / (2.0 * half_b)), None]);
+    }
+    let discriminant = half_b * half_b - a * c;
+    if discriminant < 0.0 {
+        return None;
+    }
+    // The root of larger magnitude first, the other from the product (no cancellation).
+    let q = -(half_b + discriminant.sqrt().copysign(half_b));
+    let (r0, r1) = if q == 0.0 { (0.0, 0.0) } else { (q / a, c / q) };
+    Some(if r0 <= r1 {
+        [Some(r0), Some(r1)]
+    } else {
+        [Some(r1), Some(r0)]
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_util::*;
+    use super::*;
+
+    fn cylinder() -> Cone {
+        Cone::cylinder(1.0, v(0.0, 0.0, 0.0), v(0.0, 0.0, 2.0)).unwrap()
+    }
+
+    fn hit_t(c: &Cone, origin: [f32; 3], dir: [f32; 3]) -> Option<f32> {
+        c.intersect(&ray(origin, dir), 0.0, f32::INFINITY)
+            .map(|h| h.t)
+    }
+
+    #[test]
+    fn cylinder_hit_miss_grazing_inside_behind() {
+        let c = cylinder();
+        assert_close(
+            hit_t(&c, [-5.0, 0.0, 1.0], [1.0, 0.0, 0.0]).unwrap(),
+            4.0,
+            1e-5,
+        );
+        assert!(hit_t(&c, [-5.0, 1.5, 1.0], [1.0, 0.0, 0.0]).is_none());
+        // Above the top: open, so no cap.
+        assert!(hit_t(&c, [-5.0, 0.0, 2.5], [1.0, 0.0, 0.0]).is_none());
+        // Down the axis: no caps to hit.
+        assert!(hit_t(&c, [0.0, 0.0, 5.0], [0.0, 0.0, -1.0]).is_none());
+        // Grazing the side at y = 1.
+        assert_close(
+            hit_t(&c, [-5.0, 1.0, 1.0], [1.0, 0.0, 0.0]).unwrap(),
+            5.0,
+            1e-3,
+        );
+        // From inside: the far wall.
+        assert_close(
+            hit_t(&c, [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]).unwrap(),
+            1.0,
+            1e-5,
+        );
+        // Behind the ray.
+        assert!(hit_t(&c, [5.0, 0.0, 1.0], [1.0, 0.0, 0.0]).is_none());
+        // Through the open top, out the side.
+        let t = hit_t(&c, [0.0, 0.0, 3.0], [1.0, 0.0, -1.0]).unwrap();
+        assert_close(t, 2.0f32.sqrt(), 1e-5);
+    }
+
+    #[test]
+    fn cylinder_normals_uv_and_derivatives() {
+        let c = cylinder();
+        let r = ray([0.0, -5.0, 0.5], [0.0, 1.0, 0.0]);
+        let hit = c.intersect(&r, 0.0, f32::INFINITY).unwrap();
+        let g = c.hit_geometry(&r, &hit);
+        assert_vec_close(g.geometric_normal, v(0.0, -1.0, 0.0), 1e-5);
+        assert_vec_close(g.point, v(0.0, -1.0, 0.5), 1e-5);
+        assert_close(g.uv.y, 0.25, 1e-5);
+        // u from +x toward +y: -y is three quarters of a turn.
+        assert_close(g.uv.x, 0.75, 1e-5);
+        let at = |u: f32, v: f32| {
+            let phi = 2.0 * PI * u;
+            Vec3::new(phi.cos(), phi.sin(), 2.0 * v)
+        };
+        assert_derivatives(&g, at, 1e-3);
+    }
+
+    #[test]
+    fn cone_hits_and_tilted_normals() {
+        // Radius 1 at z = 0 to a point at z = 1: a 45° cone.
+        let c = Cone::new(1.0, v(0.0, 0.0, 0.0), 0.0, v(0.0, 0.0, 1.0)).unwrap();
+        assert_close(
+            hit_t(&c, [-5.0, 0.0, 0.5], [1.0, 0.0, 0.0]).unwrap(),
+            4.5,
+            1e-5,
+        );
+        assert!(
+            hit_t(&c, [-5.0, 0.0, 1.5], [1.0, 0.0, 0.0]).is_none(),
+            "no second nappe"
+        );
+        assert!(hit_t(&c, [-5.0, 0.0, -0.5], [1.0, 0.0, 0.0]).is_none());
+        let r = ray([-5.0, 0.0, 0.5], [1.0, 0.0, 0.0]);
+        let g = c.hit_geometry(&r, &c.intersect(&r, 0.0, f32::INFINITY).unwrap());
+        assert_vec_close(g.geometric_normal, v(-1.0, 0.0, 1.0).normalize(), 1e-5);
+        // Parallel to the side (a = 0): one crossing.
+        let t = hit_t(&c, [-2.0, 0.0, -1.0], [1.0, 0.0, 1.0]);
+        assert!(
+            t.is_none(),
+            "a ray along a line parallel to the side, outside, misses"
+        );
+        // (-0.5 + s, -0.5 + s) meets x = 1 - z at s = 1: the point (0.5, 0, 0.5).
+        let t = hit_t(&c, [-0.5, 0.0, -0.5], [1.0, 0.0, 1.0]).unwrap();
+        assert_close(t, 2.0f32.sqrt(), 1e-5);
+        // Truncated cone: radius 2 at the base, 1 at the top.
+        let c = Cone::new(2.0, v(0.0, 0.0, 0.0), 1.0, v(0.0, 0.0, 2.0)).unwrap();
+        assert_close(
+            hit_t(&c, [-5.0, 0.0, 1.0], [1.0, 0.0, 0.0]).unwrap(),
+            3.5,
+            1e-5,
+        );
+        let b = c.bounds();
+        assert_close(b.max.x, 2.0, 1e-4);
+        assert_close(b.max.z, 2.0, 1e-4);
+    }
+
+    #[test]
+    fn degenerate_cones_are_rejected() {
+        assert_eq!(
+            Cone::cylinder(-1.0, Vec3::ZERO, Vec3::Z).unwrap_err(),
+            GeometryError::NegativeRadius
+        );
+        assert_eq!(
+            Cone::new(0.0, Vec3::ZERO, 0.0, Vec3::Z).unwrap_err(),
+            GeometryError::ZeroRadius
+        );
+        assert!(matches!(
+            Cone::cylinder(1.0, Vec3::Z, Vec3::Z),
+            Err(GeometryError::Degenerate(_))
+        ));
+        assert_eq!(
+            Cone::cylinder(1.0, v(f32::NAN, 0.0, 0.0), Vec3::Z).unwrap_err(),
+            GeometryError::NonFinite
+        );
+    }
+
+    #[test]
+    fn oblique_cylinder_bounds_contain_hits() {
+        let c = Cone::cylinder(0.5, v(1.0, 2.0, 3.0), v(4.0, -1.0, 5.0)).unwrap();
+        let b = c.bounds();
+        for i in 0..50 {
+            let s = i as f32 / 49.0;
+            let target = v(1.0, 2.0, 3.0).lerp(v(4.0, -1.0, 5.0), s);
+            let origin = target + v(10.0, 3.0, -7.0);
+            let r = Ray::new(origin, (target - origin).normalize());
+            if let Some(hit) = c.intersect(&r, 0.0, f32::INFINITY) {
+                let p = c.hit_geometry(&r, &hit).point;
+                assert!(
+                    p.min(b.min) == b.min && p.max(b.max) == b.max,
+                    "{p:?} outside {b:?}"
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,118 @@
+//! A group of shapes with its own BVH: the shared body of a named object that
+//! several instances place with their own transforms, and the operands of CSG.
+//!
+//! Each part carries the material the builder gave it, so a hit reports the
+//! surface of the part that was hit.
+
+use super::{HitGeometry, Shape, ShapeHit};
+use crate::accel::Accelerator;
+use crate::math::{Aabb, Ray, Vec2};
+
+#[derive(Debug)]
+pub struct Group {
+    parts: Accelerator,
+    /// `materials[i]`: the material of part `i`.
+    materials: Vec<u32>,
+    bounds: Option<Aabb>,
+}
+
+impl Group {
+    /// Parts and their materials; at least one part.
+    pub fn new(parts: Vec<Shape>, materials: Vec<u32>) -> Group {
+        assert_eq!(parts.len(), materials.len());
+        assert!(!parts.is_empty(), "a group has parts");
+        let bounded = parts.iter().all(|p| p.bounds().is_some());
+        let parts = Accelerator::new(parts);
+        let bounds = bounded.then(|| parts.bounds());
+        Group {
+            parts,
+            materials,
+            bounds,
+        }
+    }
+
+    /// `param.x` keeps `t_min`, so that [`Group::hit_surface`] can find the same
+    /// part again without storing it: with the same ray and interval, the
+    /// search is the same.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
+        let (_, hit) = self.parts.closest_hit(ray, t_min, t_max)?;
+        Some(ShapeHit {
+            t: hit.t,
+            param: Vec2::new(t_min, 0.0),
+        })
+    }
+
+    pub fn hit_surface(&self, ray: &Ray, hit: &ShapeHit) -> (HitGeometry, Option<u32>) {
+        // Every t is positive, so the next float up bounds the interval just past
+        // the hit: the nearest part is found again.
+        let just_past = f32::from_bits(hit.t.to_bits() + 1);
+        let (id, part_hit) = self
+            .parts
+            .closest_hit(ray, hit.param.x, just_past)
+            .expect("the hit that intersect reported");
+        let part = &self.parts.shapes()[id as usize];
+        let (geometry, inner) = part.hit_surface(ray, &part_hit);
+        (geometry, Some(inner.unwrap_or(self.materials[id as usize])))
+    }
+
+    pub fn bounds(&self) -> Option<Aabb> {
+        self.bounds
+    }
+
+    pub fn materials(&self) -> &[u32] {
+        &self.materials
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_util::*;
+    use super::super::{Sphere, Transform};
+    use super::*;
+    use std::sync::Arc;
+
+    fn sphere(x: f32) -> Shape {
+        Shape::Sphere(Sphere::new(v(x, 0.0, 0.0), 1.0).unwrap())
+    }
+
+    #[test]
+    fn reports_the_material_of_the_part_hit() {
+        let g = Group::new(vec![sphere(-3.0), sphere(3.0)], vec![7, 9]);
+        for (x, material) in [(-3.0, 7), (3.0, 9)] {
+            let r = ray([x, -10.0, 0.0], [0.0, 1.0, 0.0]);
+            let hit = g.intersect(&r, 0.0, f32::INFINITY).unwrap();
+            assert_close(hit.t, 9.0, 1e-5);
+            let (geometry, m) = g.hit_surface(&r, &hit);
+            assert_eq!(m, Some(material));
+            assert_vec_close(geometry.geometric_normal, v(0.0, -1.0, 0.0), 1e-5);
+        }
+        assert!(g
+            .intersect(&ray([0.0, -10.0, 0.0], [0.0, 1.0, 0.0]), 0.0, f32::INFINITY)
+            .is_none());
+    }
+
+    #[test]
+    fn instances_share_one_group_and_land_where_placed() {
+        let body = Arc::new(Group::new(vec![sphere(0.0), sphere(3.0)], vec![0, 1]));
+        let place = |offset: f32| {
+            super::super::wrap(
+                Shape::Group(body.clone()),
+                &Transform::translate(v(0.0, 0.0, offset)),
+            )
+            .unwrap()
+        };
+        let (low, high) = (place(-5.0), place(5.0));
+        let down = |x: f32, z: f32| ray([x, -10.0, z], [0.0, 1.0, 0.0]);
+        assert!(low
+            .intersect(&down(3.0, -5.0), 0.0, f32::INFINITY)
+            .is_some());
+        assert!(low.intersect(&down(3.0, 5.0), 0.0, f32::INFINITY).is_none());
+        let r = down(3.0, 5.0);
+        let hit = high.intersect(&r, 0.0, f32::INFINITY).unwrap();
+        let (g, m) = high.hit_surface(&r, &hit);
+        assert_eq!(m, Some(1));
+        assert_vec_close(g.point, v(3.0, -1.0, 5.0), 1e-4);
+        assert_eq!(Arc::strong_count(&body), 3);
+    }
+}
