@@ -21,6 +21,7 @@ mod group;
 mod plane;
 mod polygon;
 mod sphere;
+mod torus;
 mod transform;
 mod transformed;
 mod triangle;
@@ -35,6 +36,7 @@ pub use group::Group;
 pub use plane::Plane;
 pub use polygon::Polygon;
 pub use sphere::Sphere;
+pub use torus::Torus;
 pub use transform::Transform;
 pub use transformed::TransformedShape;
 pub use triangle::Triangle;
@@ -61,6 +63,7 @@ pub enum Shape {
     Csg(Arc<Csg>),
     /// Open cylinders and cones (a cylinder is a cone with equal radii).
     Cone(Box<Cone>),
+    Torus(Box<Torus>),
 }
 
 /// Where a ray meets a shape: the distance, and whatever the shape needs to
@@ -158,9 +161,17 @@ impl Shape {
                 *apex_radius,
                 *apex,
             )?)),
-            ShapeDesc::Torus { .. } => {
-                return Err(GeometryError::Degenerate("torus not built yet"))
-            }
+            ShapeDesc::Torus {
+                swept_radius,
+                tube_radius,
+                center,
+                up,
+            } => Shape::Torus(Box::new(Torus::new(
+                *swept_radius,
+                *tube_radius,
+                *center,
+                *up,
+            )?)),
             ShapeDesc::List { .. } | ShapeDesc::Csg { .. } | ShapeDesc::Instance { .. } => {
                 return Err(GeometryError::NotPrimitive)
             }
@@ -181,6 +192,7 @@ impl Shape {
             Shape::Group(s) => s.intersect(ray, t_min, t_max),
             Shape::Csg(s) => s.intersect(ray, t_min, t_max),
             Shape::Cone(s) => s.intersect(ray, t_min, t_max),
+            Shape::Torus(s) => s.intersect(ray, t_min, t_max),
         }
     }
 
@@ -204,6 +216,7 @@ impl Shape {
             Shape::Group(s) => s.hit_surface(ray, hit),
             Shape::Csg(s) => s.hit_surface(ray, hit),
             Shape::Cone(s) => (s.hit_geometry(ray, hit), None),
+            Shape::Torus(s) => (s.hit_geometry(ray, hit), None),
         }
     }
 
@@ -220,6 +233,7 @@ impl Shape {
             Shape::Group(s) => s.bounds(),
             Shape::Csg(s) => s.bounds(),
             Shape::Cone(s) => Some(s.bounds()),
+            Shape::Torus(s) => Some(s.bounds()),
         }
     }
 }
