@@ -51,8 +51,6 @@ pub struct Scene {
     pub materials: Vec<Material>,
     /// Material of each shape, in the order of `geometry.shapes()`.
     pub shape_material: Vec<u32>,
-    /// Whether each shape blocks shadow rays outright.
-    pub shape_opaque: Vec<bool>,
     /// True if any shape lets light through (shadow rays must then look further).
     pub has_transparency: bool,
 }

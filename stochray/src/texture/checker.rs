@@ -202,18 +202,19 @@ mod tests {
             },
             location: here(),
         });
-        desc.objects.push(ObjectDesc {
-            shape: ShapeDesc::Plane {
+        let mut floor = ObjectDesc::new(
+            ShapeDesc::Plane {
                 point: Vec3::ZERO,
                 normal: Vec3::Z,
             },
-            surface: Some(white),
-            textures: vec![TextureDesc {
-                kind: TextureKind::Checker { surface: black },
-                location: here(),
-            }],
+            Some(white),
+            here(),
+        );
+        floor.textures.push(TextureDesc {
+            kind: TextureKind::Checker { surface: black },
             location: here(),
         });
+        desc.objects.push(floor);
         desc.lights.push(LightDesc {
             color: Color::ONE,
             kind: LightKind::Directional { direction: Vec3::Z },
