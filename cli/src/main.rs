@@ -37,7 +37,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Render a Rayshade scene file to an image.
-    Render(RenderArgs),
+    Render(Box<RenderArgs>),
     /// Combine film files (EXR parts rendered with --crop or --samples-from/-to)
     /// into the image one render would have made, byte for byte.
     Merge {
@@ -261,7 +261,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let done = |r: Result<(), Error>| r.map(|()| ExitCode::SUCCESS);
     let result = match cli.command {
-        Command::Render(args) => run_render(args, None),
+        Command::Render(args) => run_render(*args, None),
         Command::Resume {
             checkpoint,
             threads,
@@ -330,11 +330,12 @@ fn run_resume(checkpoint: &Path, threads: Option<usize>, quiet: bool) -> Result<
     let cli =
         Cli::try_parse_from(std::iter::once("stochray".to_string()).chain(command.iter().cloned()))
             .map_err(|e| Error::Usage(format!("the checkpoint's command is invalid: {e}")))?;
-    let Command::Render(mut args) = cli.command else {
+    let Command::Render(args) = cli.command else {
         return Err(Error::Usage(
             "the checkpoint's command is not a render".into(),
         ));
     };
+    let mut args = *args;
     args.threads = threads.unwrap_or(args.threads);
     args.quiet = quiet;
     args.checkpoint = Some(checkpoint);
