@@ -46,6 +46,19 @@ impl Plane {
         })
     }
 
+    /// [`Self::hit_geometry`] without (u, v) and its derivatives (left zero).
+    #[inline]
+    pub fn hit_point_normal(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
+        HitGeometry {
+            point: project_onto_plane(ray.at(hit.t), self.normal, self.plane_d),
+            geometric_normal: self.normal,
+            shading_normal: self.normal,
+            uv: Vec2::default(),
+            dpdu: Vec3::ZERO,
+            dpdv: Vec3::ZERO,
+        }
+    }
+
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
         let point = project_onto_plane(ray.at(hit.t), self.normal, self.plane_d);
         let (du, dv) = rayshade_coord_sys(self.normal);

@@ -83,6 +83,20 @@ impl Sphere {
         })
     }
 
+    /// [`Self::hit_geometry`] without (u, v) and its derivatives (left zero).
+    #[inline]
+    pub fn hit_point_normal(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
+        let normal = (ray.at(hit.t) - self.center).try_normalize().unwrap_or(Vec3::Z);
+        HitGeometry {
+            point: self.center + normal * self.radius,
+            geometric_normal: normal,
+            shading_normal: normal,
+            uv: Vec2::default(),
+            dpdu: Vec3::ZERO,
+            dpdv: Vec3::ZERO,
+        }
+    }
+
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
         let offset = ray.at(hit.t) - self.center;
         let normal = offset.try_normalize().unwrap_or(Vec3::Z);

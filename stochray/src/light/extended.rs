@@ -39,8 +39,8 @@ impl ExtendedLight {
         if dist <= self.radius {
             return 0.0;
         }
-        let sin2 = (self.radius / dist) * (self.radius / dist);
-        (1.0 - sin2).max(0.0).sqrt()
+        let ratio = self.radius / dist;
+        (1.0 - ratio * ratio).max(0.0).sqrt()
     }
 
     #[inline]
@@ -59,7 +59,8 @@ impl ExtendedLight {
         }
         let cos_max = self.cos_cone_half_angle(dist);
         let local = sample_uniform_cone(u, cos_max);
-        let shadow_dir = Frame::from_axis(direction).to_world(local).normalize();
+        // A unit vector in an orthonormal frame is unit: no renormalising.
+        let shadow_dir = Frame::from_axis(direction).to_world(local);
         // Distance to the near side of the sphere along the sampled direction:
         // solve |p + t d - c|² = r² for the smaller root.
         let b = shadow_dir.dot(direction) * dist;

@@ -11,6 +11,8 @@
 //! reflected and refracted subtrees of one hit share the patterns of their
 //! depth; each is still stratified, only the two estimates are correlated.)
 
+use std::borrow::Cow;
+
 use crate::light::{Light, LightSample};
 use crate::math::{ray_epsilon, Color, Ray, Vec3};
 use crate::sampling::{sample_lobe_about, PatternCache, PixelSampler};
@@ -161,12 +163,19 @@ impl<'a> Integrator<'a> {
         let scene = self.scene;
         let shape = &scene.geometry.shapes()[shape_index as usize];
         // Aggregates (instances, CSG) report the material of the part hit.
-        let (geom, part_material) = shape.hit_surface(ray, hit);
+        // Untextured primitives need no texture coordinates.
+        let shape_material = scene.material_of(shape_index);
+        let (geom, part_material) = if shape_material.textures.is_empty() {
+            shape.hit_surface_untextured(ray, hit)
+        } else {
+            shape.hit_surface(ray, hit)
+        };
         let material = match part_material {
             Some(m) => &scene.materials[m as usize],
-            None => scene.material_of(shape_index),
+            None => shape_material,
         };
-        let mut surf = material.surface.clone();
+        // Textures vary a copy of the surface; an untextured one is used as it is.
+        let mut surf = Cow::Borrowed(&material.surface);
 
         // Normals face the incoming ray; `enter` says whether the ray enters the
         // body (only transparent surfaces care which way their normal points).
@@ -190,8 +199,9 @@ impl<'a> Integrator<'a> {
                 dpdv: geom.dpdv,
                 footprint: width / cos,
             };
+            let surf = surf.to_mut();
             for texture in &material.textures {
-                texture.apply(&ctx, &mut surf, &mut n);
+                texture.apply(&ctx, surf, &mut n);
             }
         }
         let p = geom.point;
