@@ -6,6 +6,7 @@
 #   scripts/bench.sh [RUNS]        (default 3; run from the repository root)
 #
 # Peers: apt-get install povray libllvm19 time; pip install mitsuba
+# SKIP_POVRAY=1 skips POV-Ray (about 90 s a run).
 set -euo pipefail
 RUNS=${1:-3}
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
@@ -47,15 +48,15 @@ done
 
 echo
 echo "## Side by side: chrome spheres, 512×512, 64 spp"
-echo "| renderer | wall s (median) | peak RSS MB | ratio to stochray |"
+echo "| renderer | wall s (median) | peak RSS MB | stochray time ÷ this time |"
 echo "|---|---|---|---|"
 read -r _ base base_rss < <(run_timed stochray "$BIN" render "$PEERS/chrome.ray" -o "$OUT/chrome.png")
 echo "| stochray | $base | $base_rss | 1.00 |"
 if python3 -c 'import mitsuba' 2>/dev/null; then
   (cd "$PEERS" && read -r _ w r < <(run_timed mitsuba mitsuba -m llvm_ad_rgb -Dspp=64 -o "$OUT/chrome_mi.exr" chrome_direct.xml) &&
-    echo "| Mitsuba 3 llvm_ad_rgb direct | $w | $r | $(awk -v a="$w" -v b="$base" 'BEGIN{printf "%.2f", a/b}') |")
+    echo "| Mitsuba 3 llvm_ad_rgb direct | $w | $r | $(awk -v a="$w" -v b="$base" 'BEGIN{printf "%.2f", b/a}') |")
 fi
-if command -v povray >/dev/null; then
+if [ -z "${SKIP_POVRAY:-}" ] && command -v povray >/dev/null; then
   (cd "$PEERS" && read -r _ w r < <(RUNS=1 run_timed povray povray +Ichrome.pov +O"$OUT/chrome_pov.png" +FN +W512 +H512 +A0.0 +AM1 +R8 +J1.0 +WT2 -D -V File_Gamma=sRGB) &&
-    echo "| POV-Ray 3.7, 2 threads | $w | $r | $(awk -v a="$w" -v b="$base" 'BEGIN{printf "%.2f", a/b}') |")
+    echo "| POV-Ray 3.7, 2 threads | $w | $r | $(awk -v a="$w" -v b="$base" 'BEGIN{printf "%.2f", b/a}') |")
 fi

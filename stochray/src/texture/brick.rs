@@ -123,6 +123,16 @@ fn box_mean_of_pulses(x: f64, width: f64, period: f64, start: f64, end: f64) -> 
         return if x >= start && x < end { 1.0 } else { 0.0 };
     }
     let half = 0.5 * width;
+    // Most footprints lie wholly inside a pulse or a gap: no integral needed.
+    // (Pulses cover [start, end] + k·period; the gaps around x are
+    // [end − period, start] and [end, start + period].)
+    let (a, b) = (x - half, x + half);
+    if start <= a && b <= end {
+        return 1.0;
+    }
+    if (end - period <= a && b <= start) || (end <= a && b <= start + period) {
+        return 0.0;
+    }
     let integral =
         pulse_integral(x + half, period, start, end) - pulse_integral(x - half, period, start, end);
     integral / width
