@@ -100,6 +100,7 @@ pub fn build(desc: &SceneDescription) -> Result<(Scene, Vec<Warning>)> {
         materials,
         shape_material,
         has_transparency,
+        atmosphere: crate::shading::Atmosphere::new(&desc.atmosphere),
     };
     Ok((scene, warnings))
 }

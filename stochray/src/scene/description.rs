@@ -27,6 +27,8 @@ pub struct SceneDescription {
     pub surfaces: Vec<NamedSurface>,
     /// The objects of the world, in file order.
     pub objects: Vec<ObjectDesc>,
+    /// Rayshade's `atmosphere [INDEX] EFFECT...`: the medium rays start in.
+    pub atmosphere: AtmosphereDesc,
 }
 
 impl Default for SceneDescription {
@@ -38,8 +40,56 @@ impl Default for SceneDescription {
             lights: Vec::new(),
             surfaces: Vec::new(),
             objects: Vec::new(),
+            atmosphere: AtmosphereDesc::default(),
         }
     }
+}
+
+/// The top medium ("air"): its index of refraction and the effects applied to
+/// rays travelling in it. The last `atmosphere` statement's effects replace
+/// earlier ones, as in Rayshade.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AtmosphereDesc {
+    pub index: f32,
+    /// In file order; Rayshade applies them last first.
+    pub effects: Vec<AtmosphereEffect>,
+}
+
+impl Default for AtmosphereDesc {
+    fn default() -> AtmosphereDesc {
+        AtmosphereDesc {
+            index: 1.0,
+            effects: Vec::new(),
+        }
+    }
+}
+
+/// One atmospheric effect (Rayshade's `EffectType`). A thinness is the
+/// distance over which a channel's transmission halves.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AtmosphereEffect {
+    /// `fog R G B THINR THING THINB`: uniform fog.
+    Fog { color: Color, thinness: Color },
+    /// `mist R G B THINR THING THINB ZERO SCALE`: fog of density
+    /// `exp(ZERO − z / SCALE)`, thick low down.
+    Mist {
+        color: Color,
+        thinness: Color,
+        zero: f32,
+        scale: f32,
+    },
+    /// `fogdeck ALT OFFSET SX SY SZ CHAOSSCALE OCTAVES R G B THINR THING THINB`:
+    /// fog beyond the plane `z = ALT`, its thinness divided by
+    /// `OFFSET + CHAOSSCALE × Σ|noise|` at the crossing point (scaled by S).
+    Fogdeck {
+        altitude: f32,
+        offset: f32,
+        scale: Vec3,
+        chaos_scale: f32,
+        octaves: u32,
+        color: Color,
+        thinness: Color,
+    },
 }
 
 impl SceneDescription {

@@ -10,7 +10,7 @@ use crate::light::Light;
 use crate::math::Color;
 use crate::render::Camera;
 use crate::scene::description::RenderSettings;
-use crate::shading::Surface;
+use crate::shading::{Atmosphere, Surface};
 use crate::texture::Texture;
 
 /// A fingerprint of everything that decides a render's sample values: the
@@ -53,6 +53,8 @@ pub struct Scene {
     pub shape_material: Vec<u32>,
     /// True if any shape lets light through (shadow rays must then look further).
     pub has_transparency: bool,
+    /// The top medium's index and effects (`atmosphere`).
+    pub atmosphere: Atmosphere,
 }
 
 impl Scene {

@@ -142,13 +142,15 @@ impl<'a> Integrator<'a> {
         s: &mut SampleRef,
         stats: &mut RayStats,
     ) -> (Color, f32) {
-        match self.scene.geometry.closest_hit(ray, 0.0, f32::INFINITY) {
+        let (color, t) = match self.scene.geometry.closest_hit(ray, 0.0, f32::INFINITY) {
             None => (self.scene.settings.background, f32::INFINITY),
             Some((shape, hit)) => {
                 let color = self.shade(ray, shape, &hit, state, s, stats);
                 (color, hit.t)
             }
-        }
+        };
+        // Rayshade's `Atmospherics` over the ray's length (FAR_AWAY on a miss).
+        (self.scene.atmosphere.apply(ray, &state.media, t, color), t)
     }
 
     fn shade(

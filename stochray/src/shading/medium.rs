@@ -40,6 +40,11 @@ impl MediumStack {
         }
     }
 
+    /// True in the top medium (the atmosphere), inside no body.
+    pub fn in_top_medium(&self) -> bool {
+        self.len == 0
+    }
+
     /// Index of refraction of the medium the ray travels in.
     pub fn index(&self) -> f32 {
         self.top().index
