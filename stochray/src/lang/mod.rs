@@ -17,6 +17,7 @@
 //!
 //! Every error is [`Error::Scene`] and prints as `FILE:LINE:COLUMN: message`.
 
+mod atmosphere;
 mod expr;
 mod keywords;
 mod lexer;

@@ -169,6 +169,7 @@ impl<S: TokenSource> Parser<S> {
             "surface" => self.parse_surface_definition(location),
             "applysurf" => self.parse_applysurf(),
             "define" => self.parse_define(),
+            "atmosphere" => self.parse_atmosphere(),
             w if super::objects::starts_object_statement(w) => self.parse_object(&word, location),
             "texture" => Err(Error::scene(
                 &location,

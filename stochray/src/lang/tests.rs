@@ -537,16 +537,10 @@ fn no_objects_in_scene() {
 
 #[test]
 fn constructs_not_supported_yet() {
-    let cases = [
-        (
-            "sphere 1 0 0 0 texture windy 1 1 1 1 1 1 1 1",
-            "t.ray:1:24: 'texture windy' is not supported yet",
-        ),
-        (
-            "atmosphere fog 1 1 1 1 1 1",
-            "t.ray:1:1: 'atmosphere' is not supported yet",
-        ),
-    ];
+    let cases = [(
+        "sphere 1 0 0 0 texture windy 1 1 1 1 1 1 1 1",
+        "t.ray:1:24: 'texture windy' is not supported yet",
+    )];
     for (source, expected) in cases {
         assert_eq!(error(source), expected, "for {source:?}");
     }
