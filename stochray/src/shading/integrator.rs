@@ -118,7 +118,7 @@ impl<'a> Integrator<'a> {
         let state = TreeState {
             depth: 0,
             contrib: Color::ONE,
-            media: MediumStack::default(),
+            media: MediumStack::with_top_index(self.scene.atmosphere.index),
             cone: RayCone {
                 width: 0.0,
                 spread: cone_spread,

@@ -15,6 +15,8 @@ struct Medium {
 pub struct MediumStack {
     media: [Medium; MAX_NESTING],
     len: u8,
+    /// Index of refraction of the top medium (`atmosphere INDEX`; 1 for air).
+    top_index: f32,
 }
 
 const AIR: Medium = Medium {
@@ -27,14 +29,26 @@ impl Default for MediumStack {
         MediumStack {
             media: [AIR; MAX_NESTING],
             len: 0,
+            top_index: AIR.index,
         }
     }
 }
 
 impl MediumStack {
+    /// Only the top medium, of index `top_index` (Rayshade's `TopMedium`).
+    pub fn with_top_index(top_index: f32) -> MediumStack {
+        MediumStack {
+            top_index,
+            ..MediumStack::default()
+        }
+    }
+
     fn top(&self) -> Medium {
         if self.len == 0 {
-            AIR
+            Medium {
+                index: self.top_index,
+                statten: AIR.statten,
+            }
         } else {
             self.media[self.len as usize - 1]
         }
@@ -93,6 +107,17 @@ mod tests {
         assert_eq!(water_in_glass.outer_index(), 1.5);
         assert_eq!(water_in_glass.popped().popped().index(), 1.0);
         assert_eq!(air.popped().index(), 1.0, "leaving air stays in air");
+    }
+
+    #[test]
+    fn the_top_medium_keeps_its_index() {
+        let water_world = MediumStack::with_top_index(1.33);
+        assert!(water_world.in_top_medium());
+        assert_eq!(water_world.index(), 1.33);
+        let glass = water_world.pushed(1.5, 1.0);
+        assert!(!glass.in_top_medium());
+        assert_eq!(glass.outer_index(), 1.33);
+        assert_eq!(glass.popped().index(), 1.33);
     }
 
     #[test]
