@@ -14,10 +14,12 @@
 //! Rays' directions are unit length, so `t` is a distance.
 
 mod axis_box;
+mod blob;
 mod csg;
 mod cylinder;
 mod disc;
 mod group;
+mod heightfield;
 mod plane;
 mod polygon;
 mod sphere;
@@ -29,10 +31,12 @@ mod triangle;
 use std::fmt;
 
 pub use axis_box::AxisBox;
+pub use blob::{Blob, Metaball};
 pub use csg::Csg;
 pub use cylinder::Cone;
 pub use disc::Disc;
 pub use group::Group;
+pub use heightfield::Heightfield;
 pub use plane::Plane;
 pub use polygon::Polygon;
 pub use sphere::Sphere;
@@ -64,6 +68,10 @@ pub enum Shape {
     /// Open cylinders and cones (a cylinder is a cone with equal radii).
     Cone(Box<Cone>),
     Torus(Box<Torus>),
+    /// Metaballs.
+    Blob(Box<Blob>),
+    /// A height field over the unit square (shared: its heights may be large).
+    Heightfield(Arc<Heightfield>),
 }
 
 /// Where a ray meets a shape: the distance, and whatever the shape needs to
@@ -172,6 +180,17 @@ impl Shape {
                 *center,
                 *up,
             )?)),
+            ShapeDesc::Blob {
+                threshold,
+                metaballs,
+            } => Shape::Blob(Box::new(Blob::new(*threshold, metaballs)?)),
+            // The builder loads height fields itself, to report why a file is
+            // unusable; this path serves other callers.
+            ShapeDesc::Heightfield { path } => {
+                Shape::Heightfield(Arc::new(Heightfield::load(path).map_err(|_| {
+                    GeometryError::Degenerate("height field file cannot be read")
+                })?))
+            }
             ShapeDesc::List { .. } | ShapeDesc::Csg { .. } | ShapeDesc::Instance { .. } => {
                 return Err(GeometryError::NotPrimitive)
             }
@@ -193,6 +212,8 @@ impl Shape {
             Shape::Csg(s) => s.intersect(ray, t_min, t_max),
             Shape::Cone(s) => s.intersect(ray, t_min, t_max),
             Shape::Torus(s) => s.intersect(ray, t_min, t_max),
+            Shape::Blob(s) => s.intersect(ray, t_min, t_max),
+            Shape::Heightfield(s) => s.intersect(ray, t_min, t_max),
         }
     }
 
@@ -217,6 +238,8 @@ impl Shape {
             Shape::Csg(s) => s.hit_surface(ray, hit),
             Shape::Cone(s) => (s.hit_geometry(ray, hit), None),
             Shape::Torus(s) => (s.hit_geometry(ray, hit), None),
+            Shape::Blob(s) => (s.hit_geometry(ray, hit), None),
+            Shape::Heightfield(s) => (s.hit_geometry(ray, hit), None),
         }
     }
 
@@ -247,6 +270,8 @@ impl Shape {
             Shape::Csg(s) => s.bounds(),
             Shape::Cone(s) => Some(s.bounds()),
             Shape::Torus(s) => Some(s.bounds()),
+            Shape::Blob(s) => Some(s.bounds()),
+            Shape::Heightfield(s) => Some(s.bounds()),
         }
     }
 }

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use crate::error::SourceLocation;
-pub use crate::geometry::Transform;
+pub use crate::geometry::{Metaball, Transform};
 use crate::math::{Color, Vec2, Vec3};
 use crate::shading::Surface;
 
@@ -263,6 +263,17 @@ pub enum ShapeDesc {
         tube_radius: f32,
         center: Vec3,
         up: Vec3,
+    },
+    /// Rayshade's blob: metaballs whose summed density equals `threshold`
+    /// on the surface (see [`crate::geometry::Blob`]).
+    Blob {
+        threshold: f32,
+        metaballs: Vec<Metaball>,
+    },
+    /// Rayshade's height field over the unit square, read from `path` (already
+    /// resolved against the scene's folder) when the scene is built.
+    Heightfield {
+        path: PathBuf,
     },
     /// `list ... end` and `grid X Y Z ... end`: a group of objects (the grid's
     /// voxel counts are not needed; the BVH serves both).

@@ -1,0 +1,551 @@
+//! Rayshade's blob (`blob.c`): metaballs. Each ball `i` has a centre `c_i`, a
+//! radius of influence `r_i` and a strength `s_i`, and a density
+//!
+//! ```text
+//! d_i(p) = s_i (1 - |p - c_i|² / r_i²)²    for |p - c_i| < r_i, else 0
+//! ```
+//!
+//! (Rayshade's `c4 R⁴ + c2 R² + c0` with `c4 = s/r⁴`, `c2 = -2s/r²`, `c0 = s`:
+//! zero with zero slope at `r_i`, so the sum is smooth). The surface is where
+//! the summed density equals the threshold `T`; inside is where it exceeds it.
+//!
+//! Along a ray each density is a quartic in `t` inside the ball's sphere of
+//! influence, so the sum is a piecewise quartic whose pieces end where the ray
+//! enters or leaves a sphere. Intersection walks the pieces in order and finds
+//! the first root of `sum - T` on each by isolating roots through derivatives
+//! (the quadratic's roots split the cubic into monotonic pieces, the cubic's
+//! split the quartic), then bisecting each sign change — all in `f64`, with each
+//! piece's polynomial expanded about the piece's start so the coefficients stay
+//! small. A ray that only touches the surface (a double root) is found when the
+//! field's local maximum along the ray reaches `T` to within rounding of the
+//! `f64` polynomial (about 1e-12 of the strengths); thinner parts are missed.
+//!
+//! Cost: O(n) per piece for n balls, O(n²) per ray in the worst case; blobs
+//! have few balls. No allocation.
+//!
+//! Normals: outward, `-∇(sum of densities)`. Texture coordinates: none (zero),
+//! as in Rayshade, which gives blobs no `uv` method.
+
+use super::{check_finite, pad_bounds, GeometryError, HitGeometry, ShapeHit};
+use crate::math::{Aabb, Ray, Vec2, Vec3};
+
+/// One metaball, as the scene gives it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Metaball {
+    pub strength: f32,
+    pub radius: f32,
+    pub center: Vec3,
+}
+
+#[derive(Clone, Debug)]
+pub struct Blob {
+    threshold: f64,
+    balls: Vec<Ball>,
+    bounds: Aabb,
+}
+
+/// A metaball with its density's coefficients in `U = |p - c|²`:
+/// `d(U) = c4 U² + c2 U + c0` for `U < radius_sq`.
+#[derive(Clone, Copy, Debug)]
+struct Ball {
+    center: [f64; 3],
+    radius_sq: f64,
+    c0: f64,
+    c2: f64,
+    c4: f64,
+}
+
+impl Blob {
+    pub fn new(threshold: f32, metaballs: &[Metaball]) -> Result<Blob, GeometryError> {
+        if !threshold.is_finite() {
+            return Err(GeometryError::NonFinite);
+        }
+        if metaballs.is_empty() {
+            return Err(GeometryError::Degenerate("blob without metaballs"));
+        }
+        if threshold <= 0.0 {
+            return Err(GeometryError::Degenerate(
+                "blob threshold is not positive (no surface)",
+            ));
+        }
+        let mut balls = Vec::with_capacity(metaballs.len());
+        let mut bounds = Aabb::EMPTY;
+        for m in metaballs {
+            check_finite(m.center)?;
+            if !m.strength.is_finite() {
+                return Err(GeometryError::NonFinite);
+            }
+            super::check_radius(m.radius)?;
+            // Rayshade refuses non-positive strengths ("degenerate metaball").
+            if m.strength <= 0.0 {
+                return Err(GeometryError::Degenerate(
+                    "metaball with a strength that is not positive",
+                ));
+            }
+            let (s, r_sq) = (m.strength as f64, m.radius as f64 * m.radius as f64);
+            balls.push(Ball {
+                center: [m.center.x as f64, m.center.y as f64, m.center.z as f64],
+                radius_sq: r_sq,
+                c0: s,
+                c2: -2.0 * s / r_sq,
+                c4: s / (r_sq * r_sq),
+            });
+            let extent = Vec3::splat(m.radius);
+            bounds = bounds.union(Aabb::new(m.center - extent, m.center + extent));
+        }
+        let blob = Blob {
+            threshold: threshold as f64,
+            balls,
+            bounds: pad_bounds(bounds),
+        };
+        super::check_bounds(blob.bounds)?;
+        Ok(blob)
+    }
+
+    /// The summed density at `p`, and its gradient.
+    fn field_and_gradient(&self, p: [f64; 3]) -> (f64, [f64; 3]) {
+        let mut value = 0.0;
+        let mut gradient = [0.0; 3];
+        for ball in &self.balls {
+            let q = sub(p, ball.center);
+            let u = dot(q, q);
+            if u < ball.radius_sq {
+                value += (ball.c4 * u + ball.c2) * u + ball.c0;
+                // dd/dp = d'(U) · 2q.
+                let slope = 2.0 * (2.0 * ball.c4 * u + ball.c2);
+                for k in 0..3 {
+                    gradient[k] += slope * q[k];
+                }
+            }
+        }
+        (value, gradient)
+    }
+
+    /// Where the ray is inside the ball's sphere of influence, `(enter, leave)`.
+    fn influence(ball: &Ball, origin: [f64; 3], dir: [f64; 3], a2: f64) -> Option<(f64, f64)> {
+        let q = sub(origin, ball.center);
+        let b = dot(q, dir) / a2;
+        let disc = b * b - (dot(q, q) - ball.radius_sq) / a2;
+        // A tangent ray (one root) sees zero density: skip it, as Rayshade does.
+        if disc <= 0.0 {
+            return None;
+        }
+        let root = disc.sqrt();
+        Some((-b - root, -b + root))
+    }
+
+    pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
+        let origin = [
+            ray.origin.x as f64,
+            ray.origin.y as f64,
+            ray.origin.z as f64,
+        ];
+        let dir = [ray.dir.x as f64, ray.dir.y as f64, ray.dir.z as f64];
+        let a2 = dot(dir, dir);
+        let (t_min, t_max) = (t_min as f64, t_max as f64);
+        // The walk over pieces: `start` is where the current piece begins.
+        let mut start = t_min;
+        loop {
+            // The next breakpoint after `start`, and whether any ball is active.
+            let mut end = f64::INFINITY;
+            for ball in &self.balls {
+                if let Some((enter, leave)) = Self::influence(ball, origin, dir, a2) {
+                    if leave <= start {
+                        continue;
+                    }
+                    if enter > start {
+                        end = end.min(enter);
+                    } else {
+                        end = end.min(leave);
+                    }
+                }
+            }
+            if end == f64::INFINITY || start >= t_max {
+                return None;
+            }
+            let end = end.min(t_max);
+            if let Some(s) = self.first_root_on_piece(origin, dir, a2, start, end) {
+                let t = start + s;
+                if t > t_min && t < t_max {
+                    return Some(ShapeHit {
+                        t: t as f32,
+                        param: Vec2::default(),
+                    });
+                }
+            }
+            if end >= t_max {
+                return None;
+            }
+            start = end;
+        }
+    }
+
+    /// The first root in `(0, end - start]` of the field minus the threshold
+    /// along the ray, with the polynomial expanded about `start`.
+    fn first_root_on_piece(
+        &self,
+        origin: [f64; 3],
+        dir: [f64; 3],
+        a2: f64,
+        start: f64,
+        end: f64,
+    ) -> Option<f64> {
+        let mid = 0.5 * (start + end);
+        let p = [
+            origin[0] + start * dir[0],
+            origin[1] + start * dir[1],
+            origin[2] + start * dir[2],
+        ];
+        // Ascending coefficients of the summed density in s = t - start.
+        let mut k = [0.0f64; 5];
+        for ball in &self.balls {
+            let active = Self::influence(ball, origin, dir, a2)
+                .is_some_and(|(enter, leave)| enter <= mid && mid < leave);
+            if !active {
+                continue;
+            }
+            let q = sub(p, ball.center);
+            let (a1, a0) = (dot(q, dir), dot(q, q));
+            // U(s) = a2 s² + 2 a1 s + a0; d = c4 U² + c2 U + c0.
+            let (c0, c2, c4) = (ball.c0, ball.c2, ball.c4);
+            k[0] += (c4 * a0 + c2) * a0 + c0;
+            k[1] += 2.0 * a1 * (2.0 * c4 * a0 + c2);
+            k[2] += c4 * (4.0 * a1 * a1 + 2.0 * a2 * a0) + c2 * a2;
+            k[3] += 4.0 * c4 * a2 * a1;
+            k[4] += c4 * a2 * a2;
+        }
+        k[0] -= self.threshold;
+        let mut roots = [0.0; 4];
+        let count = roots_in(&k, 4, 0.0, end - start, &mut roots, false);
+        roots[..count].iter().copied().find(|&s| s > 0.0)
+    }
+
+    pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
+        let point = ray.at(hit.t);
+        let p = [point.x as f64, point.y as f64, point.z as f64];
+        let (_, g) = self.field_and_gradient(p);
+        let outward = Vec3::new(-g[0] as f32, -g[1] as f32, -g[2] as f32);
+        let normal = outward.try_normalize().unwrap_or(-ray.dir);
+        let (dpdu, dpdv) = super::rayshade_coord_sys(normal);
+        HitGeometry {
+            point,
+            geometric_normal: normal,
+            shading_normal: normal,
+            uv: Vec2::default(),
+            dpdu,
+            dpdv,
+        }
+    }
+
+    pub fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn eval(k: &[f64; 5], degree: usize, x: f64) -> f64 {
+    let mut value = 0.0;
+    for i in (0..=degree).rev() {
+        value = value * x + k[i];
+    }
+    value
+}
+
+/// The smallest root in `[lo, hi]` of the polynomial with ascending
+/// coefficients `k[..=degree]` (degree ≤ 4).
+#[cfg(test)]
+fn first_root(k: &[f64; 5], degree: usize, lo: f64, hi: f64) -> Option<f64> {
+    let mut roots = [0.0; 4];
+    (roots_in(k, degree, lo, hi, &mut roots, true) > 0).then_some(roots[0])
+}
+
+/// The roots in `[lo, hi]` of the polynomial with ascending coefficients
+/// `k[..=degree]`, in increasing order, into `out`; their count. The
+/// derivative's roots split `[lo, hi]` into monotonic pieces, each holding at
+/// most one root, found by bisection where the ends differ in sign. A local
+/// extremum within rounding of zero (a tangent) counts as a root. With
+/// `first_only`, stops at the first root.
+fn roots_in(
+    k: &[f64; 5],
+    degree: usize,
+    lo: f64,
+    hi: f64,
+    out: &mut [f64; 4],
+    first_only: bool,
+) -> usize {
+    if degree == 0 || lo > hi {
+        return 0;
+    }
+    if degree == 1 {
+        if k[1] == 0.0 {
+            return 0;
+        }
+        let root = -k[0] / k[1];
+        if root >= lo && root <= hi {
+            out[0] = root;
+            return 1;
+        }
+        return 0;
+    }
+    let mut derivative = [0.0; 5];
+    for i in 1..=degree {
+        derivative[i - 1] = i as f64 * k[i];
+    }
+    let mut breaks = [lo, hi, hi, hi, hi, hi];
+    let mut inner = [0.0; 4];
+    let critical = roots_in(&derivative, degree - 1, lo, hi, &mut inner, false);
+    breaks[1..=critical].copy_from_slice(&inner[..critical]);
+    breaks[critical + 1] = hi;
+    // Rounding of the polynomial near a root, for tangent (double) roots.
+    let scale = k[..=degree].iter().fold(0.0f64, |m, c| m.max(c.abs()));
+    let near_zero = |value: f64| value.abs() <= 1e-12 * scale;
+    let tolerance = 1e-13 * (1.0 + hi.abs().max(lo.abs()));
+    let mut count = 0;
+    for piece in 0..=critical {
+        let (mut a, mut b) = (breaks[piece], breaks[piece + 1]);
+        let (fa, fb) = (eval(k, degree, a), eval(k, degree, b));
+        let root = if fa == 0.0 || (piece > 0 && near_zero(fa)) {
+            a
+        } else if fb != 0.0 && (fa < 0.0) == (fb < 0.0) {
+            continue;
+        } else {
+            let a_negative = fa < 0.0;
+            for _ in 0..200 {
+                if b - a <= tolerance {
+                    break;
+                }
+                let mid = 0.5 * (a + b);
+                if (eval(k, degree, mid) < 0.0) == a_negative {
+                    a = mid;
+                } else {
+                    b = mid;
+                }
+            }
+            0.5 * (a + b)
+        };
+        if count > 0 && root <= out[count - 1] {
+            continue;
+        }
+        out[count] = root;
+        count += 1;
+        if first_only || count == 4 {
+            break;
+        }
+    }
+    count
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_util::*;
+    use super::*;
+
+    fn ball(strength: f32, radius: f32, center: Vec3) -> Metaball {
+        Metaball {
+            strength,
+            radius,
+            center,
+        }
+    }
+
+    fn hit_t(b: &Blob, origin: [f32; 3], dir: [f32; 3]) -> Option<f32> {
+        b.intersect(&ray(origin, dir), 0.0, f32::INFINITY)
+            .map(|h| h.t)
+    }
+
+    #[test]
+    fn polynomial_roots_are_found_in_order() {
+        // (x - 1)(x - 2)(x - 3)(x - 4) = x⁴ - 10x³ + 35x² - 50x + 24.
+        let k = [24.0, -50.0, 35.0, -10.0, 1.0];
+        assert!((first_root(&k, 4, 0.0, 10.0).unwrap() - 1.0).abs() < 1e-9);
+        assert!((first_root(&k, 4, 1.5, 10.0).unwrap() - 2.0).abs() < 1e-9);
+        assert!((first_root(&k, 4, 3.5, 10.0).unwrap() - 4.0).abs() < 1e-9);
+        assert!(first_root(&k, 4, 4.5, 10.0).is_none());
+        // A double root (x - 1)² (x² + 1) touches zero without a sign change.
+        let k = [1.0, -2.0, 2.0, -2.0, 1.0];
+        assert!((first_root(&k, 4, 0.0, 3.0).unwrap() - 1.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn one_ball_is_a_sphere_of_the_iso_radius() {
+        let (s, r, t) = (2.0f32, 1.5f32, 0.5f32);
+        let center = v(1.0, -2.0, 0.5);
+        let b = Blob::new(t, &[ball(s, r, center)]).unwrap();
+        // s (1 - R²/r²)² = T  ⇒  R = r √(1 - √(T/s)).
+        let iso = r * (1.0 - (t / s).sqrt()).sqrt();
+        let origin = [1.0, -2.0, -9.5];
+        assert_close(
+            hit_t(&b, origin, [0.0, 0.0, 1.0]).unwrap(),
+            10.0 - iso,
+            1e-5,
+        );
+        // Off axis: the chord of a sphere of radius `iso`.
+        let offset = 0.4 * iso;
+        let expected = 10.0 - (iso * iso - offset * offset).sqrt();
+        let origin = [1.0 + offset, -2.0, -9.5];
+        assert_close(hit_t(&b, origin, [0.0, 0.0, 1.0]).unwrap(), expected, 1e-5);
+        // From inside: the far wall.
+        assert_close(
+            hit_t(&b, [1.0, -2.0, 0.5], [1.0, 0.0, 0.0]).unwrap(),
+            iso,
+            1e-5,
+        );
+        // Passing outside the iso-sphere but inside the influence: a miss.
+        assert!(hit_t(&b, [1.0 + 1.05 * iso, -2.0, -9.5], [0.0, 0.0, 1.0]).is_none());
+        // Behind the ray and beyond t_max: misses.
+        assert!(hit_t(&b, [1.0, -2.0, 9.5], [0.0, 0.0, 1.0]).is_none());
+        assert!(b
+            .intersect(&ray(origin, [0.0, 0.0, 1.0]), 0.0, 5.0)
+            .is_none());
+    }
+
+    #[test]
+    fn two_balls_merge_when_close_and_part_when_far() {
+        // A ray along y through the midpoint between two balls on the x axis.
+        let between = |gap: f32| {
+            let b = Blob::new(
+                0.5,
+                &[
+                    ball(1.0, 1.0, v(-gap / 2.0, 0.0, 0.0)),
+                    ball(1.0, 1.0, v(gap / 2.0, 0.0, 0.0)),
+                ],
+            )
+            .unwrap();
+            hit_t(&b, [0.0, -5.0, 0.0], [0.0, 1.0, 0.0])
+        };
+        // Close (gap 1): at the midpoint each density is (1 - 0.25)² = 0.5625,
+        // the sum 1.125 > 0.5, so the ray meets the neck.
+        assert!(between(1.0).is_some());
+        // Far (gap 1.9): each contributes (1 - 0.9025)² ≈ 0.0095 at the midpoint.
+        assert!(between(1.9).is_none());
+        // A ball alone would reach only 0.54 from its centre, so the midpoint
+        // of a gap of 1.2 (0.6 away) is outside either ball's iso-sphere; the
+        // sum 2 (1 - 0.36)² = 0.82 > 0.5 still joins them.
+        assert!(between(1.2).is_some());
+    }
+
+    #[test]
+    fn normals_are_unit_and_match_the_field_gradient() {
+        let b = Blob::new(
+            0.4,
+            &[
+                ball(1.0, 1.2, v(0.0, 0.0, 0.0)),
+                ball(0.8, 1.0, v(0.9, 0.3, 0.1)),
+                ball(1.5, 0.7, v(-0.4, 0.8, -0.2)),
+            ],
+        )
+        .unwrap();
+        let mut hits = 0;
+        for i in 0..60 {
+            let a = i as f32 * 0.37;
+            let origin = v(4.0 * a.cos(), 4.0 * a.sin(), 2.0 * (0.7 * a).sin());
+            let target = v(0.3 * (1.3 * a).sin(), 0.3 * a.cos(), 0.1);
+            let r = Ray::new(origin, (target - origin).normalize());
+            let Some(hit) = b.intersect(&r, 0.0, f32::INFINITY) else {
+                continue;
+            };
+            hits += 1;
+            let g = b.hit_geometry(&r, &hit);
+            assert_close(g.geometric_normal.length(), 1.0, 1e-5);
+            // The field at the hit is the threshold.
+            let p = [g.point.x as f64, g.point.y as f64, g.point.z as f64];
+            let (value, _) = b.field_and_gradient(p);
+            assert!((value - 0.4).abs() < 1e-4, "field {value} at the hit");
+            // Finite differences of the field, independent of the analytic gradient.
+            let h = 1e-5;
+            let mut fd = [0.0f64; 3];
+            for k in 0..3 {
+                let (mut plus, mut minus) = (p, p);
+                plus[k] += h;
+                minus[k] -= h;
+                fd[k] = (b.field_and_gradient(plus).0 - b.field_and_gradient(minus).0) / (2.0 * h);
+            }
+            let expected = Vec3::new(-fd[0] as f32, -fd[1] as f32, -fd[2] as f32).normalize();
+            assert_vec_close(g.geometric_normal, expected, 1e-3);
+            // Outward: the ray, coming from outside, meets it head-on.
+            assert!(g.geometric_normal.dot(r.dir) < 0.0);
+        }
+        assert!(hits > 20, "only {hits} hits");
+    }
+
+    #[test]
+    fn no_nan_inside_or_outside_and_agrees_with_marching() {
+        let b = Blob::new(
+            0.3,
+            &[
+                ball(1.0, 1.0, v(0.0, 0.0, 0.0)),
+                ball(1.0, 1.0, v(1.1, 0.0, 0.0)),
+            ],
+        )
+        .unwrap();
+        let field = |p: Vec3| b.field_and_gradient([p.x as f64, p.y as f64, p.z as f64]).0 - 0.3;
+        for i in 0..100 {
+            let a = i as f32 * 0.53;
+            // Half the origins inside the blob (near the centres), half outside.
+            let origin = if i % 2 == 0 {
+                v(0.55 + 0.3 * a.cos(), 0.2 * a.sin(), 0.1)
+            } else {
+                v(3.0 * a.cos(), 3.0 * a.sin(), (1.7 * a).sin())
+            };
+            let dir = v((0.9 * a).sin(), (1.3 * a).cos(), (0.4 * a).sin() + 0.1).normalize();
+            let r = Ray::new(origin, dir);
+            let solved = b.intersect(&r, 0.0, f32::INFINITY).map(|h| h.t);
+            if let Some(t) = solved {
+                assert!(t.is_finite() && t > 0.0);
+                let g = b.hit_geometry(
+                    &r,
+                    &ShapeHit {
+                        t,
+                        param: Vec2::default(),
+                    },
+                );
+                assert!(g.geometric_normal.is_finite() && g.point.is_finite());
+            }
+            // The first sign change by fine marching agrees.
+            let mut marched = None;
+            let mut previous = field(r.at(0.0));
+            for k in 1..=20000 {
+                let s = 8.0 * k as f32 / 20000.0;
+                let value = field(r.at(s));
+                if (value < 0.0) != (previous < 0.0) {
+                    marched = Some(s);
+                    break;
+                }
+                previous = value;
+            }
+            match (solved, marched) {
+                (Some(a), Some(m)) => assert_close(a, m, 1e-3),
+                (None, None) => {}
+                (a, m) => panic!("ray {i}: solver {a:?}, marching {m:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn bad_blobs_are_refused() {
+        let one = [ball(1.0, 1.0, Vec3::ZERO)];
+        assert!(matches!(
+            Blob::new(0.0, &one),
+            Err(GeometryError::Degenerate(_))
+        ));
+        assert!(matches!(
+            Blob::new(0.5, &[]),
+            Err(GeometryError::Degenerate(_))
+        ));
+        assert!(matches!(
+            Blob::new(0.5, &[ball(-1.0, 1.0, Vec3::ZERO)]),
+            Err(GeometryError::Degenerate(_))
+        ));
+        assert_eq!(
+            Blob::new(0.5, &[ball(1.0, -1.0, Vec3::ZERO)]).unwrap_err(),
+            GeometryError::NegativeRadius
+        );
+    }
+}
