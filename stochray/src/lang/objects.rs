@@ -16,6 +16,8 @@
 //! cylinder [SURFACE] RADIUS BOTTOM TOP             open: no end caps
 //! cone     [SURFACE] BASE_RADIUS BASE APEX_RADIUS APEX   open
 //! torus    [SURFACE] SWEPT_RADIUS TUBE_RADIUS CENTER UP
+//! blob     [SURFACE] THRESHOLD  STRENGTH RADIUS CENTER  [STRENGTH RADIUS CENTER]...
+//! heightfield [SURFACE] FILE                      over the unit square, z = height
 //! list ... end  |  grid NX NY NZ ... end           groups of objects
 //! union ... end  |  intersect ... end  |  difference ... end    CSG
 //! object [SURFACE] NAME                            an instance of a named object
@@ -46,7 +48,7 @@ use super::token::{TokenKind, TokenSource};
 use crate::error::{Error, Result, SourceLocation};
 use crate::geometry::Transform;
 use crate::math::Vec2;
-use crate::scene::description::{CsgOperation, ObjectDesc, ShapeDesc};
+use crate::scene::description::{CsgOperation, Metaball, ObjectDesc, ShapeDesc};
 
 const PRIMITIVES: &[&str] = &[
     "sphere",
@@ -60,6 +62,8 @@ const PRIMITIVES: &[&str] = &[
     "cylinder",
     "cone",
     "torus",
+    "blob",
+    "heightfield",
 ];
 
 const AGGREGATES: &[&str] = &["list", "grid", "union", "intersect", "difference"];
@@ -392,9 +396,18 @@ impl<S: TokenSource> Parser<S> {
             "torus" => Following::NumberCounts(&[8]),
             "triangle" => Following::NumberCounts(&[9, 18]),
             "triangleuv" => Following::NumberCounts(&[24]),
+            "blob" => Following::OnePlusFives,
+            "heightfield" => Following::NoNumbers,
             _ => Following::Triples,
         };
-        let surface = match self.parse_surface_spec(following)? {
+        // `heightfield [SURFACE] FILE` (`yacc.y`: `HeightField`): a lone word is
+        // the file; a word followed by a second file name is a surface name.
+        let file_comes_first = keyword == "heightfield" && self.next_is_lone_file_name()?;
+        let surface = match if file_comes_first {
+            None
+        } else {
+            self.parse_surface_spec(following)?
+        } {
             Some(spec) => Some(self.add_surface_spec(spec)),
             None => self.applied_surfaces.last().copied().flatten(),
         };
@@ -459,6 +472,13 @@ impl<S: TokenSource> Parser<S> {
                     up,
                 }
             }
+            "blob" => self.parse_blob()?,
+            "heightfield" => {
+                let (name, _) = self.expect_file_name("the height field")?;
+                ShapeDesc::Heightfield {
+                    path: self.resolve_path(&name),
+                }
+            }
             _ => unreachable!("PRIMITIVES lists {keyword}"),
         };
         Ok(ObjectDesc::new(shape, surface, location))
@@ -503,6 +523,40 @@ impl<S: TokenSource> Parser<S> {
             vertices,
             normals: Some(normals),
             uvs: Some(uvs),
+        })
+    }
+
+    /// Whether the next token is a file name not followed by another one.
+    fn next_is_lone_file_name(&mut self) -> Result<bool> {
+        let is_file_name = |kind: &TokenKind| match kind {
+            TokenKind::Word(w) => !is_rayshade_keyword(w),
+            TokenKind::Path(_) => true,
+            _ => false,
+        };
+        if !is_file_name(&self.peek_nth(0)?.kind) {
+            return Ok(false);
+        }
+        Ok(!is_file_name(&self.peek_nth(1)?.kind))
+    }
+
+    /// `THRESHOLD` then metaballs, each `STRENGTH RADIUS X Y Z`, while numbers follow.
+    fn parse_blob(&mut self) -> Result<ShapeDesc> {
+        let (threshold, _) = self.number_or_error("a number", "the blob's threshold")?;
+        let mut metaballs = Vec::new();
+        while self.next_starts_number()? {
+            let (strength, _) = self.number_or_error("a number", "a metaball's strength")?;
+            let radius = self.expect_non_negative("a metaball's radius")?;
+            let center = self.expect_vector("a metaball's center")?;
+            metaballs.push(Metaball {
+                strength,
+                radius,
+                center,
+            });
+        }
+        // No metaballs: Rayshade warns and drops the blob; so does the builder.
+        Ok(ShapeDesc::Blob {
+            threshold,
+            metaballs,
         })
     }
 
@@ -706,5 +760,43 @@ mod tests {
         assert!(error("list spher 1 0 0 0 end\n").contains("(did you mean 'sphere'?)"));
         assert!(error("sphere 1 0 0 0 transform 1 0 0 0 1 0 0 0 0\n")
             .starts_with("t.ray:1:16: the transforms so far make a singular matrix"));
+    }
+
+    #[test]
+    fn blob_and_heightfield() {
+        let scene = parse(
+            "surface s diffuse 1 0 0\n\
+             blob s 0.5 1 2 0 0 0  0.5 1.5 1 2 3\n\
+             blob 0.25 2 1 -1 -1 -1\n\
+             heightfield s hills.hf translate 0 0 1\n",
+        );
+        match &scene.objects[0].shape {
+            ShapeDesc::Blob {
+                threshold,
+                metaballs,
+            } => {
+                assert_eq!(*threshold, 0.5);
+                assert_eq!(metaballs.len(), 2);
+                assert_eq!((metaballs[1].strength, metaballs[1].radius), (0.5, 1.5));
+                assert_vec_close(metaballs[1].center, v(1.0, 2.0, 3.0), 0.0);
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(scene.objects[0].surface.is_some());
+        match &scene.objects[1].shape {
+            ShapeDesc::Blob { metaballs, .. } => {
+                assert_vec_close(metaballs[0].center, v(-1.0, -1.0, -1.0), 0.0)
+            }
+            other => panic!("{other:?}"),
+        }
+        match &scene.objects[2].shape {
+            ShapeDesc::Heightfield { path } => assert_eq!(path, Path::new("hills.hf")),
+            other => panic!("{other:?}"),
+        }
+        assert!(!scene.objects[2].transform.is_identity());
+        assert_eq!(
+            error("blob 0.5 1 -2 0 0 0\n"),
+            "t.ray:1:12: a metaball's radius must not be negative (got -2)"
+        );
     }
 }

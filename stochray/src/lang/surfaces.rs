@@ -55,6 +55,8 @@ pub(super) enum Following {
     NumberCounts(&'static [usize]),
     /// Any multiple of three (a polygon's vertices).
     Triples,
+    /// One more than a multiple of five (a blob's threshold and metaballs).
+    OnePlusFives,
 }
 
 impl<S: TokenSource> Parser<S> {
@@ -281,6 +283,7 @@ impl<S: TokenSource> Parser<S> {
             Following::NoNumbers => true,
             Following::NumberCounts(counts) => !counts.contains(&run),
             Following::Triples => run % 3 != 0,
+            Following::OnePlusFives => run % 5 != 1,
         })
     }
 

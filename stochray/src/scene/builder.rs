@@ -13,7 +13,7 @@ use super::description::{
 use super::{Material, Scene};
 use crate::accel::Accelerator;
 use crate::error::{Error, Result, SourceLocation, Warning};
-use crate::geometry::{place, wrap, Csg, GeometryError, Group, Shape, Transform};
+use crate::geometry::{place, wrap, Csg, GeometryError, Group, Heightfield, Shape, Transform};
 use crate::light::Light;
 use crate::math::{Color, Vec3};
 use crate::render::Camera;
@@ -174,6 +174,15 @@ impl<'a> ObjectBuilder<'a, '_> {
                 operation,
                 children,
             } => self.add_csg(object, *operation, children, &context, out),
+            ShapeDesc::Heightfield { path } => {
+                // Read here rather than in `Shape::from_desc`, so that the error
+                // says what is wrong with the file, at the object's location.
+                let field = Heightfield::load(path)
+                    .map_err(|message| Error::scene(&object.location, message))?;
+                let shape = wrap(Shape::Heightfield(Arc::new(field)), &context.transform)
+                    .map_err(|e| Error::scene(&object.location, e.to_string()))?;
+                self.push_part(shape, &context, out)
+            }
             primitive => {
                 let shape = match place(primitive, &context.transform) {
                     Ok(shape) => shape,
@@ -183,16 +192,26 @@ impl<'a> ObjectBuilder<'a, '_> {
                     }
                     Err(e) => return Err(Error::scene(&object.location, e.to_string())),
                 };
-                let material = self.material(&context)?;
-                let opaque = self.materials[material as usize].is_opaque();
-                out.push(Part {
-                    shape,
-                    material,
-                    opaque,
-                });
-                Ok(())
+                self.push_part(shape, &context, out)
             }
         }
+    }
+
+    /// A placed primitive joins `out` with the context's material.
+    fn push_part(
+        &mut self,
+        shape: Shape,
+        context: &Context<'a>,
+        out: &mut Vec<Part>,
+    ) -> Result<()> {
+        let material = self.material(context)?;
+        let opaque = self.materials[material as usize].is_opaque();
+        out.push(Part {
+            shape,
+            material,
+            opaque,
+        });
+        Ok(())
     }
 
     /// An instance: small bodies are copied with the instance's transform baked
@@ -478,5 +497,39 @@ mod tests {
         assert!(red_below(&s, -0.2, 0.2).is_some());
         let ray = Ray::new(Vec3::new(0.2, 0.2, 0.5), -Vec3::Z);
         assert!(s.geometry.closest_hit(&ray, 0.0, 1.0).is_none());
+    }
+
+    #[test]
+    fn height_field_files_are_read_and_bad_ones_are_located_errors() {
+        let dir = std::env::temp_dir().join(format!("stochray-build-hf-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut bytes = 3i32.to_le_bytes().to_vec();
+        for _ in 0..9 {
+            bytes.extend(0.5f32.to_le_bytes());
+        }
+        std::fs::write(dir.join("flat.hf"), &bytes).unwrap();
+        std::fs::write(dir.join("short.hf"), &bytes[..20]).unwrap();
+        let build_in = |source: &str| {
+            let desc = crate::lang::parse_str(source, "t.ray", &dir).unwrap();
+            build(&desc)
+        };
+        // Scaled by 10 in x and y: a ray down at (5, 5) meets z = 0.5.
+        let (s, _) = build_in("heightfield flat.hf scale 10 10 1\n").unwrap();
+        let ray = Ray::new(Vec3::new(5.0, 5.0, 50.0), -Vec3::Z);
+        let (_, hit) = s.geometry.closest_hit(&ray, 0.0, f32::INFINITY).unwrap();
+        assert!((hit.t - 49.5).abs() < 1e-4, "{}", hit.t);
+        for (file, why) in [("short.hf", "truncated"), ("none.hf", "cannot open")] {
+            let Err(error) = build_in(&format!("sphere 1 0 0 0\n  heightfield {file}\n")) else {
+                panic!("{file} was accepted");
+            };
+            let message = error.to_string();
+            assert!(message.starts_with("t.ray:2:3: "), "{message}");
+            assert!(message.contains(why), "{message}");
+        }
+        // A blob of one metaball is there; one without metaballs is dropped
+        // with a warning, as Rayshade does.
+        let (s, warnings) = build_in("blob 0.5 1 2 0 0 0\nblob 0.5\n").unwrap();
+        assert_eq!(s.geometry.shapes().len(), 1);
+        assert_eq!(warnings.len(), 1);
     }
 }
