@@ -146,6 +146,8 @@ pub const SUPPORTED_STATEMENTS: &[&str] = &[
     "cylinder",
     "cone",
     "torus",
+    "blob",
+    "heightfield",
     "list",
     "grid",
     "union",
@@ -165,8 +167,6 @@ pub const UNSUPPORTED_STATEMENTS: &[&str] = &[
     "filter",
     "contrast",
     "shadowtransp",
-    "blob",
-    "heightfield",
     "frames",
     "starttime",
     "shutter",
@@ -175,10 +175,7 @@ pub const UNSUPPORTED_STATEMENTS: &[&str] = &[
 ];
 
 /// Texture types of Rayshade that stochray does not read yet.
-pub const UNSUPPORTED_TEXTURES: &[&str] = &[
-    "checker", "blotch", "bump", "marble", "fbm", "fbmbump", "wood", "gloss", "cloud", "sky",
-    "stripe", "windy", "mount",
-];
+pub const UNSUPPORTED_TEXTURES: &[&str] = &["windy", "mount"];
 
 /// Rayshade's surface property keywords (`SurfComponent`).
 pub const SURFACE_PROPERTIES: &[&str] = &[
