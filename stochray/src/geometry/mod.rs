@@ -179,8 +179,23 @@ impl Shape {
     }
 
     /// The nearest hit with `t_min < t < t_max`, if any.
-    #[inline]
+    ///
+    /// Always inlined into the traversal loops: the common primitives (spheres,
+    /// planes, triangles) are tested in place, without a call that returns the
+    /// hit through memory; everything else goes through one out-of-line call.
+    #[inline(always)]
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
+        match self {
+            Shape::Sphere(s) => s.intersect(ray, t_min, t_max),
+            Shape::Triangle(s) => s.intersect(ray, t_min, t_max),
+            Shape::Plane(s) => s.intersect(ray, t_min, t_max),
+            _ => self.intersect_other(ray, t_min, t_max),
+        }
+    }
+
+    /// [`Shape::intersect`] for the shapes not tested inline there.
+    #[inline(never)]
+    fn intersect_other(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
         match self {
             Shape::Sphere(s) => s.intersect(ray, t_min, t_max),
             Shape::Triangle(s) => s.intersect(ray, t_min, t_max),

@@ -86,7 +86,9 @@ impl Sphere {
     /// [`Self::hit_geometry`] without (u, v) and its derivatives (left zero).
     #[inline]
     pub fn hit_point_normal(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
-        let normal = (ray.at(hit.t) - self.center).try_normalize().unwrap_or(Vec3::Z);
+        let normal = (ray.at(hit.t) - self.center)
+            .try_normalize()
+            .unwrap_or(Vec3::Z);
         HitGeometry {
             point: self.center + normal * self.radius,
             geometric_normal: normal,
