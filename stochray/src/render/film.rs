@@ -62,16 +62,26 @@ pub struct PixelSum {
     pub count: u32,
 }
 
+/// [`FIXED_ONE`] in f32: scaling by a power of two is exact in f32 as in f64
+/// (no sample value is near the exponent limits), so either gives the same integer.
+const FIXED_ONE_F32: f32 = 4_294_967_296.0;
+
+/// A sample channel in fixed point (clamped, NaN as 0): what [`PixelSum`] adds.
+#[inline(always)]
+fn fixed_point(v: f32) -> i64 {
+    let v = if v.is_nan() {
+        0.0
+    } else {
+        v.clamp(-MAX_SAMPLE_VALUE, MAX_SAMPLE_VALUE)
+    };
+    (v * FIXED_ONE_F32) as i64
+}
+
 impl PixelSum {
     #[inline]
     pub fn add(&mut self, c: Color) {
         for (s, v) in self.sum.iter_mut().zip([c.x, c.y, c.z]) {
-            let v = if v.is_nan() {
-                0.0
-            } else {
-                v.clamp(-MAX_SAMPLE_VALUE, MAX_SAMPLE_VALUE)
-            };
-            *s += i128::from((f64::from(v) * FIXED_ONE) as i64);
+            *s += i128::from(fixed_point(v));
         }
         self.count += 1;
     }
@@ -91,6 +101,47 @@ impl PixelSum {
         let scale = 1.0 / (FIXED_ONE * f64::from(self.count));
         let [r, g, b] = self.sum.map(|s| (s as f64 * scale) as f32);
         Color::new(r, g, b)
+    }
+}
+
+/// Sums one pixel's samples like [`PixelSum::add`], but in `i64` while that
+/// cannot overflow (always, for ordinary colours), spilling into the `i128` sum
+/// when it would. Integer addition is exact, so the result is the same
+/// [`PixelSum`] bit for bit, only cheaper per sample.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PixelAccumulator {
+    partial: [i64; 3],
+    total: PixelSum,
+}
+
+impl PixelAccumulator {
+    #[inline]
+    pub fn add(&mut self, c: Color) {
+        for (k, v) in [c.x, c.y, c.z].into_iter().enumerate() {
+            let v = fixed_point(v);
+            match self.partial[k].checked_add(v) {
+                Some(s) => self.partial[k] = s,
+                None => self.spill(k, v),
+            }
+        }
+        self.total.count += 1;
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn spill(&mut self, channel: usize, v: i64) {
+        self.total.sum[channel] += i128::from(self.partial[channel]);
+        self.partial[channel] = v;
+    }
+
+    /// The exact sum of every sample added.
+    #[inline]
+    pub fn finish(&self) -> PixelSum {
+        let mut total = self.total;
+        for (s, p) in total.sum.iter_mut().zip(self.partial) {
+            *s += i128::from(p);
+        }
+        total
     }
 }
 
@@ -172,6 +223,37 @@ mod tests {
         assert_eq!(sequential, b);
         let exact: f64 = values.iter().map(|&v| f64::from(v)).sum::<f64>() / values.len() as f64;
         assert!((f64::from(sequential.mean().x) - exact).abs() < 1e-6);
+    }
+
+    #[test]
+    fn accumulator_equals_pixel_sum_even_when_i64_overflows() {
+        // Near-maximal values overflow an i64 after two samples; ordinary ones never.
+        let values = [
+            MAX_SAMPLE_VALUE,
+            MAX_SAMPLE_VALUE,
+            0.5,
+            -MAX_SAMPLE_VALUE,
+            MAX_SAMPLE_VALUE,
+            MAX_SAMPLE_VALUE,
+            MAX_SAMPLE_VALUE,
+            f32::NAN,
+            -3.25,
+            1e-9,
+        ];
+        let mut reference = PixelSum::default();
+        let mut fast = PixelAccumulator::default();
+        for &v in &values {
+            let c = Color::new(v, -v, v * 0.5);
+            reference.add(c);
+            fast.add(c);
+        }
+        assert_eq!(fast.finish(), reference);
+        // And the sum is the exact integer one: 5 × MAX − MAX + small terms.
+        let unit = i128::from((f64::from(MAX_SAMPLE_VALUE) * FIXED_ONE) as i64);
+        let small = i128::from((0.5 * FIXED_ONE) as i64)
+            + i128::from((-3.25 * FIXED_ONE) as i64)
+            + i128::from((1e-9f64 as f32 as f64 * FIXED_ONE) as i64);
+        assert_eq!(reference.sum[0], 4 * unit + small);
     }
 
     #[test]

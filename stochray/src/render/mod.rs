@@ -6,7 +6,7 @@ mod camera;
 mod film;
 
 pub use camera::Camera;
-pub use film::{Film, PixelSum, Region, MAX_SAMPLE_VALUE};
+pub use film::{Film, PixelAccumulator, PixelSum, Region, MAX_SAMPLE_VALUE};
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
@@ -266,7 +266,7 @@ fn render_tile(
         for x in tile.x0..tile.x1 {
             let sampler =
                 PixelSampler::new(config.sampler, x, y, config.seed, n, scene.settings.jitter);
-            let mut sum = PixelSum::default();
+            let mut sum = PixelAccumulator::default();
             for index in first..end {
                 let offset = sampler.sample_2d_cached(&mut cache, index, 0);
                 let lens = if scene.camera.has_lens() {
@@ -284,7 +284,7 @@ fn render_tile(
                 };
                 sum.add(integrator.camera_ray(&ray, cone_spread, &mut s, &mut stats));
             }
-            pixels.push(sum);
+            pixels.push(sum.finish());
         }
     }
     (pixels, stats)
