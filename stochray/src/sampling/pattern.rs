@@ -151,22 +151,33 @@ impl PixelSampler {
     /// [`Self::sample_2d`], with the shuffles of dimensions below [`CACHED_DIMS`]
     /// kept in `cache` (which follows the pixel: give it samples of another
     /// pixel and it starts afresh). The values are identical.
-    #[inline]
+    #[inline(always)]
     pub fn sample_2d_cached(&self, cache: &mut PatternCache, index: u32, dim: u32) -> Vec2 {
         if self.kind != SamplerKind::Stratified
             || !self.is_tabled()
             || dim >= CACHED_DIMS
             || index >= self.strata
         {
-            return self.sample_2d(index, dim);
+            return self.sample_2d_uncached(index, dim);
         }
-        let tables = cache.tables_2d(self, dim);
-        let n = self.strata_per_axis as usize;
-        let cell = u32::from(tables[index as usize]);
-        let (column, row) = (cell % self.strata_per_axis, cell / self.strata_per_axis);
-        let sub_column = u32::from(tables[n * n + row as usize]);
-        let sub_row = u32::from(tables[n * n + n + column as usize]);
-        self.place_2d(column, row, sub_column, sub_row, index, dim)
+        let [fine_x, fine_y] = cache.fine_strata_2d(self, dim)[index as usize];
+        let (fine_x, fine_y) = (u32::from(fine_x), u32::from(fine_y));
+        if !self.jitter {
+            // Unjittered samples sit at the centres of the coarse cells.
+            let n = self.strata_per_axis;
+            return Vec2::new(
+                point_in_stratum(fine_x / n, 0.5, n),
+                point_in_stratum(fine_y / n, 0.5, n),
+            );
+        }
+        self.place_fine_2d(fine_x, fine_y, index, dim)
+    }
+
+    /// The rare case of [`Self::sample_2d_cached`], kept out of line so that the
+    /// cached lookup inlines small.
+    #[inline(never)]
+    fn sample_2d_uncached(&self, index: u32, dim: u32) -> Vec2 {
+        self.sample_2d(index, dim)
     }
 
     /// [`Self::sample_1d`], with cached shuffles as in [`Self::sample_2d_cached`].
@@ -280,10 +291,17 @@ impl PixelSampler {
                 point_in_stratum(row, 0.5, n),
             );
         }
+        self.place_fine_2d(column * n + sub_column, row * n + sub_row, index, dim)
+    }
+
+    /// The jittered point of sample `index` in fine strata (`fine_x`, `fine_y`)
+    /// of the n² × n² grid.
+    #[inline(always)]
+    fn place_fine_2d(&self, fine_x: u32, fine_y: u32, index: u32, dim: u32) -> Vec2 {
         let (jx, jy) = unit_pair(hash4_64(self.pixel_key, dim, index, TAG_JITTER_2D));
         Vec2::new(
-            point_in_stratum(column * n + sub_column, jx, self.strata),
-            point_in_stratum(row * n + sub_row, jy, self.strata),
+            point_in_stratum(fine_x, jx, self.strata),
+            point_in_stratum(fine_y, jy, self.strata),
         )
     }
 }
@@ -314,38 +332,72 @@ pub struct PatternCache {
     owner: Option<((u32, u32, u32), u32)>,
     stride_2d: usize,
     stride_1d: usize,
+    /// Scratch for the shuffles of one 2-D pattern.
     tables_2d: Vec<u16>,
+    /// Per cached dimension, n² entries: the fine x and y strata (0..n²) of each
+    /// sample of round 0, the shuffles already composed, so that a lookup needs
+    /// no division.
+    fine_2d: Vec<[u16; 2]>,
     tables_1d: Vec<u16>,
     valid_2d: u64,
     valid_1d: u64,
 }
 
 impl PatternCache {
+    #[inline(always)]
     fn follow(&mut self, sampler: &PixelSampler) {
         let owner = Some((sampler.pixel, sampler.strata_per_axis));
         if self.owner != owner {
-            let n = sampler.strata_per_axis as usize;
-            self.owner = owner;
-            self.stride_2d = n * n + 2 * n;
-            self.stride_1d = n * n;
-            self.tables_2d
-                .resize(self.stride_2d * CACHED_DIMS as usize, 0);
-            self.tables_1d
-                .resize(self.stride_1d * CACHED_DIMS as usize, 0);
-            self.valid_2d = 0;
-            self.valid_1d = 0;
+            self.restart(sampler);
         }
     }
 
+    #[cold]
+    #[inline(never)]
+    fn restart(&mut self, sampler: &PixelSampler) {
+        let n = sampler.strata_per_axis as usize;
+        self.owner = Some((sampler.pixel, sampler.strata_per_axis));
+        self.stride_2d = n * n + 2 * n;
+        self.stride_1d = n * n;
+        self.tables_2d.resize(self.stride_2d, 0);
+        self.fine_2d
+            .resize(self.stride_1d * CACHED_DIMS as usize, [0; 2]);
+        self.tables_1d
+            .resize(self.stride_1d * CACHED_DIMS as usize, 0);
+        self.valid_2d = 0;
+        self.valid_1d = 0;
+    }
+
+    /// The fine strata of round 0 of `dim` (`dim < CACHED_DIMS`), n² entries.
     #[inline]
-    fn tables_2d(&mut self, sampler: &PixelSampler, dim: u32) -> &[u16] {
+    fn fine_strata_2d(&mut self, sampler: &PixelSampler, dim: u32) -> &[[u16; 2]] {
         self.follow(sampler);
-        let range = dim as usize * self.stride_2d..(dim as usize + 1) * self.stride_2d;
+        let range = dim as usize * self.stride_1d..(dim as usize + 1) * self.stride_1d;
         if self.valid_2d & (1 << dim) == 0 {
-            sampler.fill_tables_2d(0, dim, &mut self.tables_2d[range.clone()]);
-            self.valid_2d |= 1 << dim;
+            self.fill_fine_2d(sampler, dim);
         }
-        &self.tables_2d[range]
+        &self.fine_2d[range]
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn fill_fine_2d(&mut self, sampler: &PixelSampler, dim: u32) {
+        let n = sampler.strata_per_axis as usize;
+        let tables = &mut self.tables_2d[..n * n + 2 * n];
+        sampler.fill_tables_2d(0, dim, tables);
+        let (order, subs) = tables.split_at(n * n);
+        let (sub_columns, sub_rows) = subs.split_at(n);
+        let fine = &mut self.fine_2d[dim as usize * n * n..(dim as usize + 1) * n * n];
+        // As in `stratified_2d` and `place_2d`: cell (column, row), then the
+        // sub-column chosen by the row and the sub-row chosen by the column.
+        for (slot, &cell) in fine.iter_mut().zip(order) {
+            let (column, row) = (cell as usize % n, cell as usize / n);
+            *slot = [
+                (column * n) as u16 + sub_columns[row],
+                (row * n) as u16 + sub_rows[column],
+            ];
+        }
+        self.valid_2d |= 1 << dim;
     }
 
     #[inline]
@@ -364,7 +416,16 @@ impl PatternCache {
 /// stratum plus an offset near 1 would otherwise give exactly 1.0.
 #[inline]
 fn point_in_stratum(stratum: u32, offset: f32, count: u32) -> f32 {
-    ((stratum as f32 + offset) / count as f32).min(ONE_MINUS_EPSILON)
+    let x = stratum as f32 + offset;
+    // Dividing by a power of two is multiplying by its exact reciprocal (the
+    // same bits), and a multiply is far cheaper; n² is a power of two for the
+    // usual sample counts (Rayshade's `samples 4`, `8`, `16`...).
+    let q = if count.is_power_of_two() {
+        x * (1.0 / count as f32)
+    } else {
+        x / count as f32
+    };
+    q.min(ONE_MINUS_EPSILON)
 }
 
 /// Rounds of the Feistel network in [`permute_square`]. Four make a
