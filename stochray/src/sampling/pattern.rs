@@ -24,7 +24,10 @@
 //! projections (e.g. the time or the lens radius alone) as well stratified as a
 //! 1-D pattern of n² strata.
 
-use super::rng::{hash2, hash3, hash4_64, mix32, unit_f32, unit_pair, ONE_MINUS_EPSILON};
+use super::rng::{
+    hash2, hash3, hash4_64, hash4_64_from_prefix, hash4_64_prefix, mix32, unit_f32, unit_pair,
+    ONE_MINUS_EPSILON,
+};
 use crate::math::Vec2;
 
 /// How a [`PixelSampler`] places its samples.
@@ -160,7 +163,8 @@ impl PixelSampler {
         {
             return self.sample_2d_uncached(index, dim);
         }
-        let [fine_x, fine_y] = cache.fine_strata_2d(self, dim)[index as usize];
+        let (fine, jitter_prefix) = cache.fine_strata_2d(self, dim);
+        let [fine_x, fine_y] = fine[index as usize];
         let (fine_x, fine_y) = (u32::from(fine_x), u32::from(fine_y));
         if !self.jitter {
             // Unjittered samples sit at the centres of the coarse cells.
@@ -170,7 +174,12 @@ impl PixelSampler {
                 point_in_stratum(fine_y / n, 0.5, n),
             );
         }
-        self.place_fine_2d(fine_x, fine_y, index, dim)
+        // `place_fine_2d` with the (pixel, dim) half of its hash cached: same bits.
+        let (jx, jy) = unit_pair(hash4_64_from_prefix(jitter_prefix, index, TAG_JITTER_2D));
+        Vec2::new(
+            point_in_stratum(fine_x, jx, self.strata),
+            point_in_stratum(fine_y, jy, self.strata),
+        )
     }
 
     /// The rare case of [`Self::sample_2d_cached`], kept out of line so that the
@@ -338,6 +347,8 @@ pub struct PatternCache {
     /// sample of round 0, the shuffles already composed, so that a lookup needs
     /// no division.
     fine_2d: Vec<[u16; 2]>,
+    /// Per cached dimension, the (pixel, dim) half of the jitter hash.
+    jitter_prefix_2d: Vec<u64>,
     tables_1d: Vec<u16>,
     valid_2d: u64,
     valid_1d: u64,
@@ -362,6 +373,7 @@ impl PatternCache {
         self.tables_2d.resize(self.stride_2d, 0);
         self.fine_2d
             .resize(self.stride_1d * CACHED_DIMS as usize, [0; 2]);
+        self.jitter_prefix_2d.resize(CACHED_DIMS as usize, 0);
         self.tables_1d
             .resize(self.stride_1d * CACHED_DIMS as usize, 0);
         self.valid_2d = 0;
@@ -370,13 +382,13 @@ impl PatternCache {
 
     /// The fine strata of round 0 of `dim` (`dim < CACHED_DIMS`), n² entries.
     #[inline]
-    fn fine_strata_2d(&mut self, sampler: &PixelSampler, dim: u32) -> &[[u16; 2]] {
+    fn fine_strata_2d(&mut self, sampler: &PixelSampler, dim: u32) -> (&[[u16; 2]], u64) {
         self.follow(sampler);
         let range = dim as usize * self.stride_1d..(dim as usize + 1) * self.stride_1d;
         if self.valid_2d & (1 << dim) == 0 {
             self.fill_fine_2d(sampler, dim);
         }
-        &self.fine_2d[range]
+        (&self.fine_2d[range], self.jitter_prefix_2d[dim as usize])
     }
 
     #[cold]
@@ -397,6 +409,7 @@ impl PatternCache {
                 (row * n) as u16 + sub_rows[column],
             ];
         }
+        self.jitter_prefix_2d[dim as usize] = hash4_64_prefix(sampler.pixel_key, dim);
         self.valid_2d |= 1 << dim;
     }
 

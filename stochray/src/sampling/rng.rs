@@ -57,7 +57,20 @@ pub fn hash3_64(a: u32, b: u32, c: u32) -> u64 {
 /// 64 well-mixed bits from four words; for fixed `(a, b)` injective in `(c, d)`.
 #[inline]
 pub fn hash4_64(a: u32, b: u32, c: u32, d: u32) -> u64 {
-    mix64(mix64(pack(a, b) ^ ARITY4_KEY) ^ pack(c, d))
+    hash4_64_from_prefix(hash4_64_prefix(a, b), c, d)
+}
+
+/// The part of [`hash4_64`] that depends on `(a, b)` only, for callers that
+/// hash many `(c, d)` with the same `(a, b)`.
+#[inline]
+pub fn hash4_64_prefix(a: u32, b: u32) -> u64 {
+    mix64(pack(a, b) ^ ARITY4_KEY)
+}
+
+/// [`hash4_64`] finished from its prefix: the same bits.
+#[inline]
+pub fn hash4_64_from_prefix(prefix: u64, c: u32, d: u32) -> u64 {
+    mix64(prefix ^ pack(c, d))
 }
 
 /// A 32-bit hash of two words (the high half of [`hash2_64`], the better-mixed half).
