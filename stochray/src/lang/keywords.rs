@@ -114,8 +114,9 @@ pub const RAYSHADE_KEYWORDS: &[&str] = &[
     "wood",
 ];
 
-/// Statements stochray reads. `samples` is stochray's synonym for `sample`.
-pub const SUPPORTED_STATEMENTS: &[&str] = &[
+/// Statements stochray reads, other than objects. `samples` is stochray's
+/// synonym for `sample`.
+pub const SETTING_STATEMENTS: &[&str] = &[
     "eyep",
     "lookp",
     "up",
@@ -135,6 +136,10 @@ pub const SUPPORTED_STATEMENTS: &[&str] = &[
     "applysurf",
     "define",
     "atmosphere",
+];
+
+/// The primitives stochray reads (each parsed in `objects.rs`).
+pub const PRIMITIVES: &[&str] = &[
     "sphere",
     "triangle",
     "triangleuv",
@@ -148,14 +153,20 @@ pub const SUPPORTED_STATEMENTS: &[&str] = &[
     "torus",
     "blob",
     "heightfield",
-    "list",
-    "grid",
-    "union",
-    "intersect",
-    "difference",
-    "name",
-    "object",
 ];
+
+/// Aggregates and CSG operations, each closed by `end`.
+pub const AGGREGATES: &[&str] = &["list", "grid", "union", "intersect", "difference"];
+
+/// Every statement stochray reads: settings, objects, and named objects.
+pub fn supported_statements() -> impl Iterator<Item = &'static str> {
+    SETTING_STATEMENTS
+        .iter()
+        .chain(PRIMITIVES)
+        .chain(AGGREGATES)
+        .chain(&["name", "object"])
+        .copied()
+}
 
 /// Statements of the wider language that stochray does not read yet: they are
 /// reported as "not supported yet" rather than as unknown.
@@ -288,13 +299,13 @@ mod tests {
 
     #[test]
     fn keyword_tables_agree() {
-        for word in SUPPORTED_STATEMENTS {
+        for word in supported_statements() {
             assert!(
-                is_rayshade_keyword(word) || *word == "samples",
+                is_rayshade_keyword(word) || word == "samples",
                 "{word} is not a Rayshade keyword"
             );
             assert!(
-                !UNSUPPORTED_STATEMENTS.contains(word),
+                !UNSUPPORTED_STATEMENTS.contains(&word),
                 "{word} in both lists"
             );
         }

@@ -41,7 +41,10 @@
 
 use std::sync::Arc;
 
-use super::keywords::{did_you_mean, is_rayshade_keyword, suggestion_suffix, SURFACE_PROPERTIES};
+use super::keywords::{
+    did_you_mean, is_rayshade_keyword, suggestion_suffix, AGGREGATES, PRIMITIVES,
+    SURFACE_PROPERTIES,
+};
 use super::parser::Parser;
 use super::surfaces::Following;
 use super::token::{TokenKind, TokenSource};
@@ -49,24 +52,6 @@ use crate::error::{Error, Result, SourceLocation};
 use crate::geometry::Transform;
 use crate::math::Vec2;
 use crate::scene::description::{CsgOperation, Metaball, ObjectDesc, ShapeDesc};
-
-const PRIMITIVES: &[&str] = &[
-    "sphere",
-    "triangle",
-    "triangleuv",
-    "poly",
-    "polygon",
-    "plane",
-    "disc",
-    "box",
-    "cylinder",
-    "cone",
-    "torus",
-    "blob",
-    "heightfield",
-];
-
-const AGGREGATES: &[&str] = &["list", "grid", "union", "intersect", "difference"];
 
 const TRANSFORMS: &[&str] = &["translate", "scale", "rotate", "transform"];
 

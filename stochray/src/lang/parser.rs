@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::keywords::{
-    did_you_mean, is_rayshade_keyword, suggestion_suffix, SUPPORTED_STATEMENTS, SURFACE_PROPERTIES,
+    did_you_mean, is_rayshade_keyword, suggestion_suffix, supported_statements, SURFACE_PROPERTIES,
     UNSUPPORTED_STATEMENTS,
 };
 use super::token::{Token, TokenKind, TokenSource};
@@ -196,8 +196,9 @@ impl<S: TokenSource> Parser<S> {
                 format!("'{w}' cannot start a statement"),
             )),
             w => {
-                let candidates = SUPPORTED_STATEMENTS.iter().chain(UNSUPPORTED_STATEMENTS);
-                let suggestion = did_you_mean(w, candidates.copied());
+                let candidates =
+                    supported_statements().chain(UNSUPPORTED_STATEMENTS.iter().copied());
+                let suggestion = did_you_mean(w, candidates);
                 Err(Error::scene(
                     &location,
                     format!("unknown keyword '{w}'{}", suggestion_suffix(suggestion)),

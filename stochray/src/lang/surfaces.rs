@@ -25,7 +25,7 @@
 //! radius 1 with the default exponent; `sphere glossy 30 1 0 0 0` has E = 30).
 
 use super::keywords::{
-    did_you_mean, is_rayshade_keyword, suggestion_suffix, SUPPORTED_STATEMENTS, SURFACE_EXTENSIONS,
+    did_you_mean, is_rayshade_keyword, suggestion_suffix, supported_statements, SURFACE_EXTENSIONS,
     SURFACE_PROPERTIES,
 };
 use super::parser::Parser;
@@ -200,7 +200,7 @@ impl<S: TokenSource> Parser<S> {
             .map(String::as_str)
             .chain(SURFACE_PROPERTIES.iter().copied())
             .chain(SURFACE_EXTENSIONS.iter().copied())
-            .chain(SUPPORTED_STATEMENTS.iter().copied())
+            .chain(supported_statements().map(|w| -> &str { w }))
             .chain(std::iter::once("cursurf"));
         let suggestion = did_you_mean(name, candidates);
         Err(Error::scene(

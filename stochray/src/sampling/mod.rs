@@ -12,7 +12,7 @@ pub mod pattern;
 pub mod rng;
 pub mod warp;
 
-pub use pattern::{dimension, PatternCache, PixelSampler, SamplerKind};
+pub use pattern::{PatternCache, PixelSampler, SamplerKind};
 pub use warp::{
     folded_lobe_pdf, phong_lobe_pdf, sample_concentric_disk, sample_lobe_about, sample_phong_lobe,
     sample_uniform_cone, uniform_cone_pdf, Frame,

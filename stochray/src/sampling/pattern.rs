@@ -558,55 +558,6 @@ pub fn permute(index: u32, len: u32, seed: u32) -> u32 {
     ((u64::from(i) + u64::from(p)) % u64::from(len)) as u32
 }
 
-/// Dimension numbers for the stochastic decisions of one camera path, so every
-/// caller draws from a distinct, decorrelated pattern (Cook's scheme: "each
-/// dimension gets its own pattern"). Per-bounce decisions are keyed by depth so
-/// the gloss of the first bounce is not correlated with the gloss of the second.
-pub mod dimension {
-    /// Position inside the pixel (2-D).
-    pub const PIXEL: u32 = 0;
-    /// Point on the lens (2-D).
-    pub const LENS: u32 = 1;
-    /// Time within the shutter interval (1-D).
-    pub const TIME: u32 = 2;
-    /// Adaptive-refinement or other per-pixel decisions a caller may need.
-    pub const PIXEL_EXTRA: u32 = 3;
-
-    const PER_DEPTH_BASE: u32 = 16;
-    const GLOSS: u32 = 0;
-    const FROST: u32 = 1;
-    const LIGHT_BASE: u32 = 2;
-
-    /// The 2-D pattern that distributes the reflected ray at `depth` (0 = hit of the camera ray).
-    #[inline]
-    pub fn gloss(depth: u32) -> u32 {
-        per_depth(depth, GLOSS)
-    }
-
-    /// The 2-D pattern that distributes the refracted ray at `depth`.
-    #[inline]
-    pub fn frost(depth: u32) -> u32 {
-        per_depth(depth, FROST)
-    }
-
-    /// The 2-D pattern of points on light number `light` (or sub-light of an
-    /// area light, numbered by the caller) for the shadow ray at `depth`.
-    #[inline]
-    pub fn light_point(depth: u32, light: u32) -> u32 {
-        per_depth(depth, LIGHT_BASE.wrapping_add(light))
-    }
-
-    /// Depth in the top byte, purpose below: distinct for depth < 256 and
-    /// fewer than 2²⁴ − 2 lights; beyond that numbers wrap, which only costs
-    /// decorrelation, never correctness.
-    #[inline]
-    fn per_depth(depth: u32, purpose: u32) -> u32 {
-        PER_DEPTH_BASE
-            .wrapping_add(depth << 24)
-            .wrapping_add(purpose & 0x00ff_ffff)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1045,26 +996,5 @@ mod tests {
             strat[2] * 4.0 < indep[2],
             "stratified {strat:?} vs independent {indep:?}"
         );
-    }
-
-    #[test]
-    fn dimension_numbers_are_distinct() {
-        let mut all = vec![
-            dimension::PIXEL,
-            dimension::LENS,
-            dimension::TIME,
-            dimension::PIXEL_EXTRA,
-        ];
-        for depth in 0..8 {
-            all.push(dimension::gloss(depth));
-            all.push(dimension::frost(depth));
-            for light in 0..20 {
-                all.push(dimension::light_point(depth, light));
-            }
-        }
-        let count = all.len();
-        all.sort_unstable();
-        all.dedup();
-        assert_eq!(all.len(), count);
     }
 }
