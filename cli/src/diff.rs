@@ -11,13 +11,21 @@
 //!   using greedy error minimization", use the same form);
 //! - PSNR, 10·log₁₀(1/MSE) in dB, for a peak value of 1 (the white of an
 //!   8-bit image); infinite for identical images;
-//! - mean absolute error, mean |a−b|.
+//! - mean absolute error, mean |a−b|;
+//! - FLIP, the mean perceptual error of [`crate::flip`] in [0, 1] (0: the
+//!   same to a viewer), at a viewing distance given in pixels per degree.
+//!
+//! A region (`--region X0 X1 Y0 Y1`) restricts every measure to those pixels;
+//! FLIP's filters still see the whole image around them.
 
 use std::path::Path;
 
 use stochray::image_io::{read_image, write_image, OutputFormat, RgbImage};
 use stochray::math::Color;
+use stochray::render::Region;
 use stochray::Error;
+
+use crate::flip::flip_map;
 
 /// Keeps the relative error finite where the reference is black.
 const RELATIVE_MSE_EPSILON: f64 = 1e-2;
@@ -30,19 +38,52 @@ pub struct ImageDifference {
     /// In dB; `f64::INFINITY` when the images are equal.
     pub psnr: f64,
     pub mean_absolute_error: f64,
+    /// Mean FLIP error, `None` unless asked for (it costs some filtering).
+    pub flip: Option<f64>,
 }
 
-/// The error of `image` against `reference`; images of different sizes are
-/// a usage error.
-pub fn compare(image: &RgbImage, reference: &RgbImage) -> Result<ImageDifference, Error> {
+/// What to measure beyond the pixel-wise errors, and where.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CompareOptions {
+    /// Only these pixels; `None`: all.
+    pub region: Option<Region>,
+    /// Also the FLIP error, for this many pixels per degree of visual angle.
+    pub flip_ppd: Option<f64>,
+}
+
+/// The error of `image` against `reference` (in `options.region`); images of
+/// different sizes, or a region outside them, are a usage error.
+pub fn compare_with(
+    image: &RgbImage,
+    reference: &RgbImage,
+    options: &CompareOptions,
+) -> Result<ImageDifference, Error> {
     if (image.width, image.height) != (reference.width, reference.height) {
         return Err(Error::Usage(format!(
             "the images differ in size ({}x{} and {}x{})",
             image.width, image.height, reference.width, reference.height
         )));
     }
+    let region = options
+        .region
+        .unwrap_or(Region::full(image.width, image.height));
+    if region.is_empty() || region.x1 > image.width || region.y1 > image.height {
+        return Err(Error::Usage(format!(
+            "region {}..{} x {}..{} is empty or outside the {}x{} images",
+            region.x0, region.x1, region.y0, region.y1, image.width, image.height
+        )));
+    }
+    let inside = |i: usize| {
+        let (x, y) = (i as u32 % image.width, i as u32 / image.width);
+        region.contains(x, y)
+    };
     let (mut squared, mut relative, mut absolute) = (0.0f64, 0.0f64, 0.0f64);
-    for (a, b) in image.pixels.iter().zip(&reference.pixels) {
+    let mut pixels = 0usize;
+    for (i, (a, b)) in image.pixels.iter().zip(&reference.pixels).enumerate() {
+        if !inside(i) {
+            continue;
+        }
+        pixels += 1;
         for (a, b) in channels(*a).into_iter().zip(channels(*b)) {
             let d = a - b;
             squared += d * d;
@@ -50,10 +91,21 @@ pub fn compare(image: &RgbImage, reference: &RgbImage) -> Result<ImageDifference
             absolute += d.abs();
         }
     }
+    let flip = options.flip_ppd.map(|ppd| {
+        let map = flip_map(image, reference, ppd);
+        let sum: f64 = map
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| inside(*i))
+            .map(|(_, e)| e)
+            .sum();
+        sum / pixels.max(1) as f64
+    });
     // Sums in f64: 2^28 pixels × 3 channels stay exact enough.
-    let values = (3 * image.pixels.len()).max(1) as f64;
+    let values = (3 * pixels).max(1) as f64;
     let mse = squared / values;
     Ok(ImageDifference {
+        flip,
         rmse: mse.sqrt(),
         relative_mse: relative / values,
         psnr: if mse == 0.0 {
@@ -117,20 +169,29 @@ fn false_colour(t: f64) -> Color {
 
 /// The report `stochray diff` prints.
 pub fn report(difference: &ImageDifference) -> String {
-    format!(
+    let mut text = format!(
         "RMSE {:.6e}\nrelative MSE {:.6e}\nPSNR {:.3} dB\nmean absolute error {:.6e}\n",
         difference.rmse, difference.relative_mse, difference.psnr, difference.mean_absolute_error
-    )
+    );
+    if let Some(flip) = difference.flip {
+        text.push_str(&format!("FLIP {flip:.6e}\n"));
+    }
+    text
 }
 
-/// `stochray diff IMAGE REFERENCE [--error-image OUT]`.
-pub fn run_diff(image: &Path, reference: &Path, error_output: Option<&Path>) -> Result<(), Error> {
+/// `stochray diff IMAGE REFERENCE [--region ...] [--error-image OUT]`.
+pub fn run_diff(
+    image: &Path,
+    reference: &Path,
+    options: &CompareOptions,
+    error_output: Option<&Path>,
+) -> Result<(), Error> {
     if let Some(out) = error_output {
         // An unknown extension is refused before the images are read.
         OutputFormat::from_path(out)?;
     }
     let (a, b) = (read_image(image)?, read_image(reference)?);
-    let difference = compare(&a, &b)?;
+    let difference = compare_with(&a, &b, options)?;
     print!("{}", report(&difference));
     if let Some(out) = error_output {
         // White at four times the RMS error: the typical pixel lands low on
@@ -143,6 +204,10 @@ pub fn run_diff(image: &Path, reference: &Path, error_output: Option<&Path>) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn compare(image: &RgbImage, reference: &RgbImage) -> Result<ImageDifference, Error> {
+        compare_with(image, reference, &CompareOptions::default())
+    }
 
     fn gradient(width: u32, height: u32, offset: f32) -> RgbImage {
         let mut image = RgbImage::new(width, height, Color::new(0.0, 0.0, 0.0));
@@ -181,6 +246,37 @@ mod tests {
         let r = compare(&flat(0.75), &flat(0.5)).unwrap();
         let expected = 0.0625 / (0.25 + 0.01);
         assert!((r.relative_mse - expected).abs() < 1e-9, "{r:?}");
+    }
+
+    #[test]
+    fn a_region_measures_only_its_pixels() {
+        // Off by 0.5 in the left column only: the region of the other
+        // columns has no error, the left column's RMSE is 0.5.
+        let b = gradient(4, 3, 0.0);
+        let mut a = b.clone();
+        for y in 0..3 {
+            *a.pixel_mut(0, y) = b.pixel(0, y) + Color::new(0.5, 0.5, 0.5);
+        }
+        let only = |x0, x1| CompareOptions {
+            region: Some(Region {
+                x0,
+                x1,
+                y0: 0,
+                y1: 3,
+            }),
+            flip_ppd: Some(67.0),
+        };
+        let right = compare_with(&a, &b, &only(1, 4)).unwrap();
+        assert_eq!(right.rmse, 0.0);
+        let left = compare_with(&a, &b, &only(0, 1)).unwrap();
+        assert!((left.rmse - 0.5).abs() < 1e-6, "{left:?}");
+        assert!(left.flip.unwrap() > 0.0);
+        // FLIP's filters spread the left column's error to its neighbours.
+        assert!(right.flip.unwrap() > 0.0);
+        assert!(matches!(
+            compare_with(&a, &b, &only(2, 5)),
+            Err(Error::Usage(_))
+        ));
     }
 
     #[test]

@@ -150,3 +150,30 @@ fn sobol_renders_are_thread_independent_and_close_to_stratified_ones() {
     let rmse = measure(&String::from_utf8_lossy(&o.stdout), "RMSE");
     assert!(rmse > 0.0 && rmse < 0.1, "sobol vs stratified RMSE {rmse}");
 }
+
+#[test]
+fn flip_and_region_are_measured_and_a_bad_region_is_refused() {
+    let dir = scratch("flip");
+    write_exr(&dir.join("a.exr"), 16, 9, 0.0);
+    write_exr(&dir.join("b.exr"), 16, 9, 0.125);
+    // Without --flip there is no FLIP line; with it, one in (0, 1].
+    let plain = diff(&dir, &["a.exr", "b.exr"]);
+    assert!(!String::from_utf8_lossy(&plain.stdout).contains("FLIP"));
+    let o = diff(&dir, &["a.exr", "b.exr", "--flip"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let flip = measure(&String::from_utf8_lossy(&o.stdout), "FLIP");
+    assert!(flip > 0.0 && flip <= 1.0, "{flip}");
+    // The offset is the same everywhere: any region has RMSE 0.125.
+    let o = diff(&dir, &["a.exr", "b.exr", "--region", "2", "5", "1", "4"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rmse = measure(&String::from_utf8_lossy(&o.stdout), "RMSE");
+    assert!((rmse - 0.125).abs() < 1e-6, "{rmse}");
+    for bad in [
+        &["--region", "0", "17", "0", "9"][..],
+        &["--flip", "-3"][..],
+    ] {
+        let o = diff(&dir, &[&["a.exr", "b.exr"][..], bad].concat());
+        assert_eq!(o.status.code(), Some(2), "{bad:?}");
+        assert!(!String::from_utf8_lossy(&o.stderr).is_empty());
+    }
+}
