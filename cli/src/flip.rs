@@ -404,7 +404,7 @@ mod tests {
             for (i, p) in image.pixels.iter_mut().enumerate() {
                 // A fixed ±amplitude pattern (no randomness needed).
                 let sign = if (i * 7919) % 13 < 6 { 1.0 } else { -1.0 };
-                *p = *p + Color::new(1.0, 1.0, 1.0) * (sign * amplitude);
+                *p += Color::new(1.0, 1.0, 1.0) * (sign * amplitude);
             }
             image
         };
