@@ -15,17 +15,18 @@
 //! - FLIP, the mean perceptual error of [`crate::flip`] in [0, 1] (0: the
 //!   same to a viewer), at a viewing distance given in pixels per degree.
 //!
-//! A region (`--region X0 X1 Y0 Y1`) restricts every measure to those pixels;
-//! FLIP's filters still see the whole image around them.
+//! A region (`--region X0 X1 Y0 Y1`) or a mask image (`--mask FILE`: the
+//! pixels brighter than half) restricts every measure to those pixels; FLIP's
+//! filters still see the whole image around them.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use stochray::image_io::{read_image, write_image, OutputFormat, RgbImage};
 use stochray::math::Color;
 use stochray::render::Region;
 use stochray::Error;
 
-use crate::flip::flip_map;
+use crate::flip::{flip_map, DEFAULT_PIXELS_PER_DEGREE};
 
 /// Keeps the relative error finite where the reference is black.
 const RELATIVE_MSE_EPSILON: f64 = 1e-2;
@@ -43,10 +44,13 @@ pub struct ImageDifference {
 }
 
 /// What to measure beyond the pixel-wise errors, and where.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct CompareOptions {
     /// Only these pixels; `None`: all.
     pub region: Option<Region>,
+    /// Only the pixels of this image (of the same size) whose mean channel
+    /// exceeds ½; combined with `region` when both are given.
+    pub mask: Option<RgbImage>,
     /// Also the FLIP error, for this many pixels per degree of visual angle.
     pub flip_ppd: Option<f64>,
 }
@@ -73,10 +77,25 @@ pub fn compare_with(
             region.x0, region.x1, region.y0, region.y1, image.width, image.height
         )));
     }
+    if let Some(mask) = &options.mask {
+        if (mask.width, mask.height) != (image.width, image.height) {
+            return Err(Error::Usage(format!(
+                "the mask is {}x{}, the images {}x{}",
+                mask.width, mask.height, image.width, image.height
+            )));
+        }
+    }
     let inside = |i: usize| {
         let (x, y) = (i as u32 % image.width, i as u32 / image.width);
         region.contains(x, y)
+            && options
+                .mask
+                .as_ref()
+                .map_or(true, |m| m.pixels[i].average() > 0.5)
     };
+    if !(0..image.pixels.len()).any(inside) {
+        return Err(Error::Usage("the mask selects no pixel".into()));
+    }
     let (mut squared, mut relative, mut absolute) = (0.0f64, 0.0f64, 0.0f64);
     let mut pixels = 0usize;
     for (i, (a, b)) in image.pixels.iter().zip(&reference.pixels).enumerate() {
@@ -179,19 +198,44 @@ pub fn report(difference: &ImageDifference) -> String {
     text
 }
 
-/// `stochray diff IMAGE REFERENCE [--region ...] [--error-image OUT]`.
-pub fn run_diff(
-    image: &Path,
-    reference: &Path,
-    options: &CompareOptions,
-    error_output: Option<&Path>,
-) -> Result<(), Error> {
+/// The options of `stochray diff`, as given on the command line.
+pub struct DiffArgs {
+    /// X0 X1 Y0 Y1.
+    pub region: Option<Vec<u32>>,
+    pub mask: Option<PathBuf>,
+    /// `--flip` alone is `Some(None)`: the default viewing distance.
+    pub flip: Option<Option<f64>>,
+    pub error_image: Option<PathBuf>,
+}
+
+/// `stochray diff IMAGE REFERENCE [--region ...] [--mask FILE] [--flip [PPD]]
+/// [--error-image OUT]`.
+pub fn run_diff(image: &Path, reference: &Path, args: DiffArgs) -> Result<(), Error> {
+    let error_output = args.error_image.as_deref();
     if let Some(out) = error_output {
         // An unknown extension is refused before the images are read.
         OutputFormat::from_path(out)?;
     }
+    let flip_ppd = args
+        .flip
+        .map(|ppd| ppd.unwrap_or(DEFAULT_PIXELS_PER_DEGREE));
+    if flip_ppd.is_some_and(|p| !(p.is_finite() && p > 0.0)) {
+        return Err(Error::Usage(
+            "--flip needs a positive number of pixels per degree".into(),
+        ));
+    }
+    let options = CompareOptions {
+        region: args.region.map(|r| Region {
+            x0: r[0],
+            x1: r[1],
+            y0: r[2],
+            y1: r[3],
+        }),
+        mask: args.mask.as_deref().map(read_image).transpose()?,
+        flip_ppd,
+    };
     let (a, b) = (read_image(image)?, read_image(reference)?);
-    let difference = compare_with(&a, &b, options)?;
+    let difference = compare_with(&a, &b, &options)?;
     print!("{}", report(&difference));
     if let Some(out) = error_output {
         // White at four times the RMS error: the typical pixel lands low on
@@ -265,6 +309,7 @@ mod tests {
                 y1: 3,
             }),
             flip_ppd: Some(67.0),
+            mask: None,
         };
         let right = compare_with(&a, &b, &only(1, 4)).unwrap();
         assert_eq!(right.rmse, 0.0);
@@ -275,6 +320,36 @@ mod tests {
         assert!(right.flip.unwrap() > 0.0);
         assert!(matches!(
             compare_with(&a, &b, &only(2, 5)),
+            Err(Error::Usage(_))
+        ));
+    }
+
+    #[test]
+    fn a_mask_selects_its_bright_pixels() {
+        let b = gradient(4, 2, 0.0);
+        let mut a = b.clone();
+        *a.pixel_mut(3, 1) = b.pixel(3, 1) + Color::new(0.3, 0.3, 0.3);
+        let mut mask = RgbImage::new(4, 2, Color::new(0.0, 0.0, 0.0));
+        *mask.pixel_mut(3, 1) = Color::new(1.0, 1.0, 1.0);
+        *mask.pixel_mut(0, 0) = Color::new(0.9, 0.9, 0.9);
+        let options = CompareOptions {
+            mask: Some(mask.clone()),
+            ..CompareOptions::default()
+        };
+        // Two pixels selected, one off by 0.3: RMSE = √(0.09/2).
+        let d = compare_with(&a, &b, &options).unwrap();
+        assert!((d.rmse - (0.045f64).sqrt()).abs() < 1e-6, "{d:?}");
+        let none = CompareOptions {
+            mask: Some(RgbImage::new(4, 2, Color::new(0.4, 0.4, 0.4))),
+            ..CompareOptions::default()
+        };
+        assert!(matches!(compare_with(&a, &b, &none), Err(Error::Usage(_))));
+        let wrong_size = CompareOptions {
+            mask: Some(RgbImage::new(3, 2, Color::new(1.0, 1.0, 1.0))),
+            ..CompareOptions::default()
+        };
+        assert!(matches!(
+            compare_with(&a, &b, &wrong_size),
             Err(Error::Usage(_))
         ));
     }

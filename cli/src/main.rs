@@ -81,6 +81,9 @@ enum Command {
         /// Measure only pixels X0 ≤ x < X1, Y0 ≤ y < Y1.
         #[arg(long, num_args = 4, value_names = ["X0", "X1", "Y0", "Y1"])]
         region: Option<Vec<u32>>,
+        /// Measure only the pixels that are brighter than half in this image.
+        #[arg(long, value_name = "FILE")]
+        mask: Option<PathBuf>,
         /// Also print the FLIP perceptual error (0: indistinguishable, 1: as
         /// different as it gets), for a viewer at PPD pixels per degree
         /// (67: a 0.7 m wide 4K monitor seen from 0.7 m).
@@ -343,31 +346,18 @@ fn main() -> ExitCode {
             reference,
             error_image,
             region,
+            mask,
             flip,
-        } => {
-            let flip = flip.map(|ppd| ppd.unwrap_or(flip::DEFAULT_PIXELS_PER_DEGREE));
-            let options = diff::CompareOptions {
-                region: region.map(|r| stochray::render::Region {
-                    x0: r[0],
-                    x1: r[1],
-                    y0: r[2],
-                    y1: r[3],
-                }),
-                flip_ppd: flip,
-            };
-            if flip.is_some_and(|p| !(p.is_finite() && p > 0.0)) {
-                done(Err(stochray::Error::Usage(
-                    "--flip needs a positive number of pixels per degree".into(),
-                )))
-            } else {
-                done(diff::run_diff(
-                    &image,
-                    &reference,
-                    &options,
-                    error_image.as_deref(),
-                ))
-            }
-        }
+        } => done(diff::run_diff(
+            &image,
+            &reference,
+            diff::DiffArgs {
+                region,
+                mask,
+                flip,
+                error_image,
+            },
+        )),
         Command::Texture {
             kind: TextureArg::Brick,
             output,
