@@ -128,6 +128,11 @@ fn hide_intersection(a: &HideSet, b: &HideSet) -> HideSet {
 
 // ----- the scanner: characters → lines of preprocessing tokens -----
 
+/// True if `word` (ASCII) is the name of a macro.
+fn is_macro_name(word: &[u8], macros: &HashMap<Rc<str>, Macro>) -> bool {
+    std::str::from_utf8(word).is_ok_and(|w| macros.contains_key(w))
+}
+
 /// Splits one file into logical lines of tokens, removing comments and
 /// backslash-newlines.
 struct Scanner {
@@ -240,6 +245,72 @@ impl Scanner {
     fn end_location(&mut self) -> SourceLocation {
         self.skip_splices();
         self.location()
+    }
+
+    /// The length in bytes of the next physical line (without its line
+    /// break) if the lexer may read it exactly as written: no directive, no
+    /// comment, no backslash, no literal, nothing but ASCII, and no
+    /// identifier that names a macro. Such a line preprocesses to itself
+    /// (give or take white space), so it need not be split into tokens,
+    /// expanded and spelled again; most lines of a large scene are like that.
+    fn plain_line_length(&self, macros: &HashMap<Rc<str>, Macro>) -> Option<usize> {
+        let rest = &self.text.as_bytes()[self.pos..];
+        if rest.is_empty() {
+            return None; // the end of the file: the slow path closes it
+        }
+        let length = rest.iter().position(|&b| b == b'\n').unwrap_or(rest.len());
+        let line = &rest[..length];
+        if line
+            .iter()
+            .find(|b| !matches!(b, b' ' | b'\t'))
+            .is_some_and(|&b| b == b'#')
+        {
+            return None;
+        }
+        let mut previous = 0u8;
+        let mut word_start = None;
+        for (i, &b) in line.iter().enumerate() {
+            if !b.is_ascii() || matches!(b, b'\\' | b'"' | b'\'') {
+                return None;
+            }
+            if previous == b'/' && matches!(b, b'*' | b'/') {
+                return None;
+            }
+            previous = b;
+            if !macros.is_empty() {
+                let word_byte = b.is_ascii_alphanumeric() || b == b'_';
+                match (word_start, word_byte) {
+                    (None, true) => word_start = Some(i),
+                    (Some(start), false) => {
+                        if is_macro_name(&line[start..i], macros) {
+                            return None;
+                        }
+                        word_start = None;
+                    }
+                    _ => {}
+                }
+            }
+        }
+        if let Some(start) = word_start {
+            if is_macro_name(&line[start..], macros) {
+                return None;
+            }
+        }
+        Some(length)
+    }
+
+    /// Moves past a line of `length` bytes that [`Scanner::plain_line_length`]
+    /// accepted, and its line break.
+    fn skip_plain_line(&mut self, length: usize) {
+        self.pos += length;
+        if self.text.as_bytes().get(self.pos) == Some(&b'\n') {
+            self.pos += 1;
+            self.line = self.line.saturating_add(1);
+            self.column = 1;
+        } else {
+            // The file's last line: the end of input is located after it.
+            self.column = self.column.saturating_add(length as u32);
+        }
     }
 
     /// The tokens of the next logical line, `None` at the end of the file.
@@ -611,6 +682,26 @@ impl Preprocessor {
         let mut entries = Vec::new();
         let mut line_number = 0u32;
         while text.len() < CHUNK_BYTES {
+            if let Some(file) = self.files.last_mut() {
+                if file.pending_line.is_none() && file.is_active() {
+                    if let Some(length) = file.scanner.plain_line_length(&self.macros) {
+                        let scanner = &mut file.scanner;
+                        let line = &scanner.text[scanner.pos..scanner.pos + length];
+                        if line.bytes().any(|b| !b.is_ascii_whitespace()) {
+                            file.seen_first_line = true;
+                            line_number += 1;
+                            if line_number > 1 {
+                                text.push('\n');
+                            }
+                            // Columns of the chunk are the file's columns.
+                            entries.push((line_number, 1, scanner.location(), true));
+                            text.push_str(line);
+                        }
+                        scanner.skip_plain_line(length);
+                        continue;
+                    }
+                }
+            }
             let line = match self.next_text_line() {
                 Ok(Some(line)) => line,
                 Ok(None) => break,
@@ -2102,6 +2193,35 @@ mod tests {
         assert_eq!(
             scene(main, &[], &none()).unwrap_err(),
             "s/main.ray:2:14: expected 3 numbers for the sphere's center, found 'bad'"
+        );
+    }
+
+    #[test]
+    fn plain_lines_go_to_the_lexer_as_written_and_mix_with_the_others() {
+        // Lines without directives, comments, literals or macro names skip the
+        // token-by-token path; every kind of line interleaves in order, and an
+        // error on a plain line keeps its exact column (tabs and runs of spaces
+        // included), also on a CRLF line and on a last line without a newline.
+        let main = "#define R 2\nsphere  1   0 0 0\r\n\tsphere R 0 0 0 /* c */\n\n\
+                    sphere 3 0 0 0 // done\nsphere 4\t0 0 0\nsphere 5 0 0";
+        assert_eq!(
+            scene(main, &[], &none()).unwrap_err(),
+            "s/main.ray:7:13: expected 3 numbers for the sphere's center, found end of file"
+        );
+        let main = "#define R 2\nsphere  1   0 0 0\r\n\tsphere R 0 0 0 /* c */\n\n\
+                    sphere 3 0 0 0 // done\nsphere 4\t0 0 0\n  sphere 5 0 0 oops\n";
+        assert_eq!(
+            scene(main, &[], &none()).unwrap_err(),
+            "s/main.ray:7:16: expected 3 numbers for the sphere's center, found 'oops'"
+        );
+        let good = main.replace("oops", "0");
+        let radii = sphere_radii(&scene(&good, &[], &none()).unwrap());
+        assert_eq!(radii, vec![1.0, 2.0, 3.0, 4.0, 5.0]);
+        // A macro defined later turns a line that was plain into an expansion.
+        let main = "sphere 1 0 0 Z\n#define Z 0\nsphere 2 0 0 Z\n";
+        assert_eq!(
+            scene(main, &[], &none()).unwrap_err(),
+            "s/main.ray:1:14: expected 3 numbers for the sphere's center, found 'Z'"
         );
     }
 
