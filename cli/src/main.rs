@@ -145,6 +145,11 @@ struct RenderArgs {
     /// How the samples of each dimension are placed.
     #[arg(long, value_enum, default_value_t = SamplerArg::Stratified)]
     sampler: SamplerArg,
+    /// Shadow rays per hit with many lights: K lights drawn by their expected
+    /// contribution (unbiased); 0 traces every light. Default: every light up
+    /// to 8 lights, else 4 drawn.
+    #[arg(long, value_name = "K")]
+    light_samples: Option<u32>,
     /// Render only pixels X0 ≤ x < X1, Y0 ≤ y < Y1 (a part to merge later).
     #[arg(long, num_args = 4, value_names = ["X0", "X1", "Y0", "Y1"])]
     crop: Option<Vec<u32>>,
@@ -526,6 +531,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             shadows: !args.no_shadows,
             region: animation::region_of(&args).or(window_region),
             sample_range: None,
+            light_samples: light_samples_of(&args),
         };
         animation::render_frames(&args, &desc, &output, &config)?;
         return Ok(ExitCode::SUCCESS);
@@ -549,13 +555,21 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             (None, None) => None,
             (from, to) => Some((from.unwrap_or(0), to.unwrap_or(n_total))),
         },
+        light_samples: light_samples_of(&args),
     };
     let fingerprint = stochray::scene::fingerprint(
         &desc,
-        &format!(
-            "seed {} sampler {:?} shadows {}",
-            config.seed, config.sampler, config.shadows
-        ),
+        &match args.light_samples {
+            // Without the option the fingerprint stays what it was.
+            None => format!(
+                "seed {} sampler {:?} shadows {}",
+                config.seed, config.sampler, config.shadows
+            ),
+            Some(k) => format!(
+                "seed {} sampler {:?} shadows {} light-samples {k}",
+                config.seed, config.sampler, config.shadows
+            ),
+        },
     );
 
     let region = config
@@ -715,6 +729,13 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
         let _ = std::fs::remove_file(checkpoint.with_extension("preview.png"));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+fn light_samples_of(args: &RenderArgs) -> stochray::light::LightSamples {
+    args.light_samples.map_or(
+        stochray::light::LightSamples::Automatic,
+        stochray::light::LightSamples::from_count,
+    )
 }
 
 fn sampler_kind(arg: SamplerArg) -> SamplerKind {

@@ -9,12 +9,14 @@ mod area;
 mod directional;
 mod extended;
 mod point;
+pub mod select;
 mod spot;
 
 pub use area::AreaLight;
 pub use directional::DirectionalLight;
 pub use extended::ExtendedLight;
 pub use point::PointLight;
+pub use select::{draw_lights, selection_weight, LightPick, LightPicks, LightSamples};
 pub use spot::SpotLight;
 
 use crate::math::{Color, Vec2, Vec3};
@@ -103,6 +105,40 @@ impl Light {
         };
         s.intensity *= self.intensity;
         Some(s)
+    }
+
+    /// How the light shades `point` before shadows, for estimating its
+    /// contribution (light selection): exactly [`Self::sample`]'s direction and
+    /// intensity for every kind but `area`, whose direction varies with the
+    /// sample and which answers for its centre (see [`Self::area_corners`]).
+    #[inline]
+    pub fn shading_sample(&self, point: Vec3) -> Option<LightSample> {
+        let mut s = match &self.shape {
+            LightShape::Point(l) => l.sample(point),
+            LightShape::Directional(l) => l.sample(),
+            // The shading direction is the centre's; the sample point on the
+            // sphere only decides visibility.
+            LightShape::Extended(l) => PointLight { position: l.center }.sample(point),
+            LightShape::Spot(l) => l.sample(point)?,
+            LightShape::Area(l) => l.sample(point, Vec2::new(0.5, 0.5)),
+        };
+        s.intensity *= self.intensity;
+        Some(s)
+    }
+
+    /// The four corners of an `area` light (whose sample directions are
+    /// bounded by them: a linear function is positive somewhere on the
+    /// parallelogram iff at one of its corners); `None` for other kinds.
+    pub fn area_corners(&self) -> Option<[Vec3; 4]> {
+        match &self.shape {
+            LightShape::Area(a) => Some([
+                a.corner,
+                a.corner + a.u_edge,
+                a.corner + a.v_edge,
+                a.corner + a.u_edge + a.v_edge,
+            ]),
+            _ => None,
+        }
     }
 }
 

@@ -46,7 +46,7 @@ fn refine(
     contrast: Color,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> RenderOutput {
-    let integrator = Integrator::new(scene, config.shadows);
+    let integrator = Integrator::with_light_samples(scene, config.shadows, config.light_samples);
     let spp = scene.settings.samples * scene.settings.samples;
     let mut film = Film::new(scene.settings.width, scene.settings.height);
     let mut stats = RayStats::default();

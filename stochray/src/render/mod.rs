@@ -46,6 +46,8 @@ pub struct RenderConfig {
     /// Render only samples `from..to` of each pixel's N×N (`--samples-from/-to`);
     /// `None`: all of them.
     pub sample_range: Option<(u32, u32)>,
+    /// How many lights each hit traces shadow rays to (`--light-samples`).
+    pub light_samples: crate::light::LightSamples,
 }
 
 impl Default for RenderConfig {
@@ -57,6 +59,7 @@ impl Default for RenderConfig {
             shadows: true,
             region: None,
             sample_range: None,
+            light_samples: crate::light::LightSamples::Automatic,
         }
     }
 }
@@ -215,7 +218,7 @@ fn render_in_pool(
     let done = AtomicU64::new(pixels_already);
     let rays = AtomicU64::new(0);
     let pixels_total = region.width() as u64 * region.height() as u64;
-    let integrator = Integrator::new(scene, config.shadows);
+    let integrator = Integrator::with_light_samples(scene, config.shadows, config.light_samples);
     let film = Mutex::new(start);
     let stats = Mutex::new(RayStats::default());
     let last_checkpoint = Mutex::new(Instant::now());

@@ -6,15 +6,17 @@
 //! and nothing here allocates.
 //!
 //! Sample dimensions: 0 pixel position, 1 lens, 2 time, then for every depth of
-//! the ray tree `dims_per_vertex` more (one per light, then gloss, then frosting),
+//! the ray tree `dims_per_vertex` more (one per light — or, when K lights are
+//! drawn by contribution (`light::select`), one for the draw and one per draw —
+//! then gloss, then frosting),
 //! so every decision at every depth has its own stratified pattern. (The
 //! reflected and refracted subtrees of one hit share the patterns of their
 //! depth; each is still stratified, only the two estimates are correlated.)
 
 use std::borrow::Cow;
 
-use crate::light::{Light, LightSample};
-use crate::math::{ray_epsilon, Color, Ray, Vec3};
+use crate::light::{draw_lights, selection_weight, Light, LightSample, LightSamples};
+use crate::math::{ray_epsilon, Color, Ray, Vec2, Vec3};
 use crate::sampling::{sample_lobe_about, PatternCache, PixelSampler};
 use crate::scene::{Scene, TRANSPARENCY_EPSILON};
 use crate::shading::{MediumStack, Surface};
@@ -87,7 +89,83 @@ impl SampleRef<'_> {
 pub struct Integrator<'a> {
     scene: &'a Scene,
     shadows: bool,
+    /// Lights drawn per hit by contribution; `None`: every light is traced.
+    light_draws: Option<u32>,
     dims_per_vertex: u32,
+}
+
+/// An area light that might light a point although its centre does not gets
+/// this fraction of a crude bound (intensity × the surface's colours) as its
+/// selection weight, so it can still be drawn (unbiased) but rarely is.
+const AREA_FALLBACK_FRACTION: f32 = 0.05;
+
+/// What shading one light sample at a hit needs (Rayshade's `Lighting`).
+struct ShadingFrame<'s> {
+    p: Vec3,
+    /// Shading and geometric normals, both facing the incoming ray.
+    n: Vec3,
+    gn: Vec3,
+    smooth: bool,
+    mirror: Vec3,
+    surf: &'s Surface,
+}
+
+/// The side of the surface a light shines on, with its cosine to the normal.
+#[derive(Clone, Copy)]
+enum Facing {
+    Front(f32),
+    /// Behind: only translucency lets it through (the cosine is ≤ 0).
+    Behind(f32),
+}
+
+impl ShadingFrame<'_> {
+    /// Which side light from unit `dir` arrives on; `None` if it cannot light
+    /// the point at all (behind an untranslucent surface).
+    #[inline]
+    fn facing(&self, dir: Vec3) -> Option<Facing> {
+        let mut cos_theta = dir.dot(self.n);
+        if self.smooth {
+            // Where the shading normal says "self-shadowed" but the true
+            // surface faces the light, trust the true surface (Rayshade).
+            let cos_geometric = dir.dot(self.gn);
+            if cos_theta <= 0.0 && cos_geometric > 0.0 {
+                cos_theta = cos_geometric;
+            }
+        }
+        if cos_theta > 0.0 {
+            Some(Facing::Front(cos_theta))
+        } else if self.surf.translucency < EPSILON {
+            None
+        } else {
+            Some(Facing::Behind(cos_theta))
+        }
+    }
+
+    /// The colour light `lcolor` from unit `dir` adds to the point.
+    #[inline]
+    fn shade(&self, facing: Facing, dir: Vec3, lcolor: Color) -> Color {
+        let surf = self.surf;
+        match facing {
+            Facing::Front(cos_theta) => phong(
+                cos_theta,
+                self.mirror.dot(dir),
+                lcolor,
+                surf.diffuse,
+                surf.specular,
+                surf.specpow,
+            ),
+            Facing::Behind(cos_theta) => {
+                phong(
+                    -cos_theta,
+                    -self.mirror.dot(dir),
+                    lcolor,
+                    surf.translu_color,
+                    surf.body,
+                    surf.translu_exponent,
+                ) * surf.translucency
+            }
+        }
+    }
 }
 
 enum Transmission {
@@ -97,12 +175,41 @@ enum Transmission {
 
 impl<'a> Integrator<'a> {
     /// `shadows: false` is Rayshade's `-n`: no shadow rays at all.
+    /// Lights are chosen as [`LightSamples::Automatic`] does.
     pub fn new(scene: &'a Scene, shadows: bool) -> Integrator<'a> {
+        Integrator::with_light_samples(scene, shadows, LightSamples::Automatic)
+    }
+
+    /// As [`Self::new`], with `light_samples` deciding how many lights each hit
+    /// traces shadow rays to (`--light-samples`). Without shadow rays every
+    /// light is shaded: there is nothing to save.
+    pub fn with_light_samples(
+        scene: &'a Scene,
+        shadows: bool,
+        light_samples: LightSamples,
+    ) -> Integrator<'a> {
+        let light_draws = if shadows {
+            light_samples.draws_for(scene.lights.len())
+        } else {
+            None
+        };
+        // Per vertex: one dimension per light, or, when drawing, one for the
+        // draw and one per draw for its point on the light; then gloss, frost.
+        let light_dims = match light_draws {
+            Some(k) => 1 + k,
+            None => scene.lights.len() as u32,
+        };
         Integrator {
             scene,
             shadows,
-            dims_per_vertex: scene.lights.len() as u32 + 2,
+            light_draws,
+            dims_per_vertex: light_dims + 2,
         }
+    }
+
+    /// Lights drawn per hit, or `None` when every light is traced.
+    pub fn light_draws(&self) -> Option<u32> {
+        self.light_draws
     }
 
     /// The colour seen along a camera ray whose footprint spreads by
@@ -213,57 +320,15 @@ impl<'a> Integrator<'a> {
         let k = -ray.dir.dot(n);
         let mirror = ray.dir + n * (2.0 * k);
 
-        for (slot, light) in scene.lights.iter().enumerate() {
-            let u = if light.is_soft() {
-                s.get_2d(self.dim(state.depth, slot as u32))
-            } else {
-                Default::default()
-            };
-            let Some(ls) = light.sample(p, u) else {
-                continue;
-            };
-            let mut cos_theta = ls.direction.dot(n);
-            if smooth {
-                // Where the shading normal says "self-shadowed" but the true
-                // surface faces the light, trust the true surface (Rayshade).
-                let cos_geometric = ls.direction.dot(gn);
-                if cos_theta <= 0.0 && cos_geometric > 0.0 {
-                    cos_theta = cos_geometric;
-                }
-            }
-            if cos_theta <= 0.0 {
-                // The light is behind the surface: only translucency lets it through.
-                if surf.translucency < EPSILON {
-                    continue;
-                }
-                let Some(lcolor) = self.light_reaching(p, gn, ray.time, &ls, light, &surf, stats)
-                else {
-                    continue;
-                };
-                let cos_alpha = -mirror.dot(ls.direction);
-                color += phong(
-                    -cos_theta,
-                    cos_alpha,
-                    lcolor,
-                    surf.translu_color,
-                    surf.body,
-                    surf.translu_exponent,
-                ) * surf.translucency;
-            } else {
-                let Some(lcolor) = self.light_reaching(p, gn, ray.time, &ls, light, &surf, stats)
-                else {
-                    continue;
-                };
-                color += phong(
-                    cos_theta,
-                    mirror.dot(ls.direction),
-                    lcolor,
-                    surf.diffuse,
-                    surf.specular,
-                    surf.specpow,
-                );
-            }
-        }
+        let frame = ShadingFrame {
+            p,
+            n,
+            gn,
+            smooth,
+            mirror,
+            surf: &surf,
+        };
+        self.direct_light(&frame, ray.time, state.depth, s, stats, &mut color);
 
         if state.depth >= scene.settings.max_depth {
             return color;
@@ -321,6 +386,124 @@ impl<'a> Integrator<'a> {
             }
         }
         color
+    }
+
+    /// Adds the light of every light source that reaches the hit to `color`:
+    /// one shadow ray per light, or per drawn light when there are many.
+    fn direct_light(
+        &self,
+        frame: &ShadingFrame,
+        time: f32,
+        depth: u32,
+        s: &mut SampleRef,
+        stats: &mut RayStats,
+        color: &mut Color,
+    ) {
+        let lights = &self.scene.lights;
+        let Some(draws) = self.light_draws else {
+            for (slot, light) in lights.iter().enumerate() {
+                let u = if light.is_soft() {
+                    s.get_2d(self.dim(depth, slot as u32))
+                } else {
+                    Default::default()
+                };
+                if let Some(c) = self.one_light(frame, time, light, u, stats) {
+                    *color += c;
+                }
+            }
+            return;
+        };
+        // One stratified number draws all K lights (systematic sampling).
+        let u_draw = s.get_2d(self.dim(depth, 0)).x;
+        let picks = draw_lights(
+            lights.len(),
+            draws,
+            u_draw,
+            |i| self.selection_estimate(frame, &lights[i]),
+            // A hard light's shadow ray is the same for every draw.
+            |i| !lights[i].is_soft(),
+        );
+        if picks.overflowed {
+            // Intensities too large to normalise: shade them all, sharing the
+            // draws' dimensions.
+            for (i, light) in lights.iter().enumerate() {
+                let u = s.get_2d(self.dim(depth, 1 + i as u32 % draws));
+                if let Some(c) = self.one_light(frame, time, light, u, stats) {
+                    *color += c;
+                }
+            }
+            return;
+        }
+        for pick in picks.as_slice() {
+            let light = &lights[pick.light as usize];
+            let u = if light.is_soft() {
+                s.get_2d(self.dim(depth, 1 + pick.draw))
+            } else {
+                Default::default()
+            };
+            if let Some(c) = self.one_light(frame, time, light, u, stats) {
+                *color += c * pick.weight;
+            }
+        }
+    }
+
+    /// What one light sample adds to the hit, after its shadow ray.
+    #[inline]
+    fn one_light(
+        &self,
+        frame: &ShadingFrame,
+        time: f32,
+        light: &Light,
+        u: Vec2,
+        stats: &mut RayStats,
+    ) -> Option<Color> {
+        let ls = light.sample(frame.p, u)?;
+        let facing = frame.facing(ls.direction)?;
+        let lcolor = self.light_reaching(frame.p, frame.gn, time, &ls, light, frame.surf, stats)?;
+        Some(frame.shade(facing, ls.direction, lcolor))
+    }
+
+    /// The selection weight of a light at the hit: its exact unshadowed
+    /// contribution (lights do not fall off; shadows are what the drawn rays
+    /// find out), which is 0 exactly where the light cannot contribute. An
+    /// `area` light is estimated at its centre; where that is 0 but a corner
+    /// could still light the point, it gets a small positive weight so that
+    /// no light that can contribute is ever left out (unbiasedness).
+    fn selection_estimate(&self, frame: &ShadingFrame, light: &Light) -> f32 {
+        let Some(ls) = light.shading_sample(frame.p) else {
+            return 0.0; // outside a spot's cone: no light arrives
+        };
+        let centre = frame.facing(ls.direction).map_or(0.0, |f| {
+            selection_weight(frame.shade(f, ls.direction, ls.intensity))
+        });
+        if centre > 0.0 {
+            return centre;
+        }
+        let Some(corners) = light.area_corners() else {
+            return 0.0;
+        };
+        let surf = frame.surf;
+        // The sign of d·n over the parallelogram is decided at its corners.
+        let in_front = corners.iter().any(|&q| {
+            let d = q - frame.p;
+            d.dot(frame.n) > 0.0 || d.dot(frame.gn) > 0.0
+        });
+        let behind = surf.translucency >= EPSILON;
+        if !in_front && !behind {
+            return 0.0;
+        }
+        let colours = selection_weight(surf.diffuse.abs())
+            + selection_weight(surf.specular.abs())
+            + surf.translucency.abs()
+                * (selection_weight(surf.translu_color.abs()) + selection_weight(surf.body.abs()));
+        let bound = AREA_FALLBACK_FRACTION * selection_weight(light.intensity) * colours;
+        if bound > 0.0 {
+            bound
+        } else if colours.is_nan() {
+            f32::MIN_POSITIVE
+        } else {
+            0.0
+        }
     }
 
     /// Traces the refracted ray (Rayshade's TransmitRay): Snell's law between the
