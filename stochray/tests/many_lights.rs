@@ -114,9 +114,10 @@ fn image_mean(desc: &SceneDescription, light_samples: LightSamples, seeds: u32) 
 fn drawing_lights_does_not_change_the_converged_image() {
     // A ball shadows part of the floor from part of the grid, so shadow rays
     // decide; the images' means over 8 seeds must agree within 4 standard errors
-    // (measured, not assumed). The ball's shadow takes ~8% of the floor's light
-    // here, 10× the tolerance: an estimator that ignored the shadow rays' results
-    // or weighted draws wrongly would fail.
+    // (measured, not assumed). The ball's shadow takes 12.5% of the floor's light
+    // here (0.667 → 0.583, against a tolerance of about 0.003 at K = 1): an
+    // estimator that ignored the shadow rays' results or weighted draws wrongly
+    // would fail.
     let desc = grid_scene(true, 12, 4);
     let seeds = 8;
     let (all, se_all) = image_mean(&desc, LightSamples::Every, seeds);
@@ -197,7 +198,7 @@ fn selection_by_contribution_beats_uniform_selection() {
     }
     let ratio = var_uniform / var_contribution;
     eprintln!("variance ratio uniform/contribution at K = 2: {ratio}");
-    // Measured: about 2.9 (the grid's cosines span 0.4–1, so the gain comes
-    // from the unlit half-space being skipped and bright lights drawn more).
+    // Measured: 2.2 (the grid's cosines vary only about 2.5×, so the gain is
+    // modest; it grows with the spread of the lights' contributions).
     assert!(ratio > 1.5, "variance ratio uniform/contribution = {ratio}");
 }
