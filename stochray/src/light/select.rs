@@ -121,6 +121,9 @@ impl LightPicks {
 /// are never drawn. `merge(i)` says whether repeated consecutive draws of light
 /// `i` may be merged into one pick of summed weight (true for lights whose
 /// shadow ray does not depend on the draw).
+// The index is the light's number (for `weight`, `merge` and the picks), not
+// only a position in the buffer.
+#[allow(clippy::needless_range_loop)]
 pub fn draw_lights(
     count: usize,
     draws: u32,
