@@ -18,7 +18,8 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use stochray::image_io::{merge_films, read_film, write_film, write_image, OutputFormat, PartInfo};
 use stochray::render::{
-    render_resumable, CheckpointFn, Film, Progress, Region, RenderConfig, RenderHooks,
+    render_resumable, CheckpointFn, Film, FilterKind, PixelFilter, Progress, Region, RenderConfig,
+    RenderHooks,
 };
 use stochray::sampling::SamplerKind;
 use stochray::Error;
@@ -107,6 +108,16 @@ enum SamplerArg {
     Sobol,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum FilterArg {
+    /// Rayshade's default: each sample counts in its own pixel only.
+    Box,
+    /// Rayshade's Gaussian (σ = 1 pixel), width 1.8, falling to 0 at its edge.
+    Gaussian,
+    /// Mitchell–Netravali, B = C = 1/3, width 4: sharper, with small negative lobes.
+    Mitchell,
+}
+
 #[derive(clap::Args)]
 struct RenderArgs {
     /// The scene file (.ray).
@@ -145,6 +156,16 @@ struct RenderArgs {
     /// How the samples of each dimension are placed.
     #[arg(long, value_enum, default_value_t = SamplerArg::Stratified)]
     sampler: SamplerArg,
+    /// The pixel filter samples are weighted with (default: box).
+    #[arg(long, value_enum, conflicts_with = "gaussian")]
+    filter: Option<FilterArg>,
+    /// The filter's support in pixels, edge to edge (default: box 1, gaussian
+    /// 1.8, mitchell 4).
+    #[arg(long, value_name = "W")]
+    filter_width: Option<f32>,
+    /// Rayshade's -g: the Gaussian filter (same as --filter gaussian).
+    #[arg(short = 'g')]
+    gaussian: bool,
     /// Render only pixels X0 ≤ x < X1, Y0 ≤ y < Y1 (a part to merge later).
     #[arg(long, num_args = 4, value_names = ["X0", "X1", "Y0", "Y1"])]
     crop: Option<Vec<u32>>,
@@ -526,6 +547,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             shadows: !args.no_shadows,
             region: animation::region_of(&args).or(window_region),
             sample_range: None,
+            filter: pixel_filter(&args)?,
         };
         animation::render_frames(&args, &desc, &output, &config)?;
         return Ok(ExitCode::SUCCESS);
@@ -549,6 +571,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             (None, None) => None,
             (from, to) => Some((from.unwrap_or(0), to.unwrap_or(n_total))),
         },
+        filter: pixel_filter(&args)?,
     };
     let fingerprint = stochray::scene::fingerprint(
         &desc,
@@ -572,6 +595,12 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     };
     let start_film = match resume {
         Some((film, saved)) => {
+            if film.filter != config.filter {
+                return Err(Error::Usage(format!(
+                    "the checkpoint was rendered with the {} filter, this render asks for {}; it cannot be resumed",
+                    film.filter, config.filter
+                )));
+            }
             if (saved.scene_hash, saved.region, saved.sample_range)
                 != (info.scene_hash, info.region, info.sample_range)
             {
@@ -715,6 +744,16 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
         let _ = std::fs::remove_file(checkpoint.with_extension("preview.png"));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The filter of `--filter`/`-g` and `--filter-width`.
+fn pixel_filter(args: &RenderArgs) -> Result<PixelFilter, Error> {
+    let kind = match (args.filter, args.gaussian) {
+        (_, true) | (Some(FilterArg::Gaussian), _) => FilterKind::Gaussian,
+        (Some(FilterArg::Mitchell), _) => FilterKind::Mitchell,
+        (Some(FilterArg::Box) | None, false) => FilterKind::Box,
+    };
+    PixelFilter::new(kind, args.filter_width).map_err(Error::Usage)
 }
 
 fn sampler_kind(arg: SamplerArg) -> SamplerKind {

@@ -3,8 +3,11 @@
 //! (`stochray.count`, u32) and the fixed-point sums (`stochray.sum.{R,G,B}.{0..3}`,
 //! the four little-endian 32-bit words of each `i128`) — and, as layer
 //! attributes, what the samples belong to (`stochray.*`: the scene's fingerprint,
-//! the frame size, N, the crop and the sample range). `stochray merge` adds such
-//! files into exactly the film one render would have made.
+//! the frame size, N, the crop and the sample range). A film rendered with a
+//! pixel filter other than the box also has the fixed-point weight sums
+//! (`stochray.weight.{0..3}`) and names the filter (`stochray.filter=NAME WIDTH`);
+//! a box film has neither, so its file is what it always was. `stochray merge`
+//! adds such files into exactly the film one render would have made.
 
 use std::collections::HashMap;
 use std::io::BufWriter;
@@ -14,7 +17,7 @@ use exr::prelude::*;
 
 use super::write::write_atomically;
 use crate::error::{Error, Result};
-use crate::render::{Film, PixelSum, Region};
+use crate::render::{Film, PixelFilter, Region};
 
 /// What a film file's samples are: which scene, and which part of its samples.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -39,6 +42,7 @@ const ARGUMENT_SEPARATOR: char = '\u{1f}';
 const FIELD_SEPARATOR: char = '\u{1e}';
 
 const COUNT: &str = "stochray.count";
+const FILTER_FIELD: &str = "stochray.filter";
 const PART_ATTRIBUTE: &str = "stochray.part";
 const CHANNELS: [&str; 3] = ["R", "G", "B"];
 
@@ -46,22 +50,36 @@ fn sum_channel(c: usize, word: usize) -> String {
     format!("stochray.sum.{}.{word}", CHANNELS[c])
 }
 
+fn weight_channel(word: usize) -> String {
+    format!("stochray.weight.{word}")
+}
+
+/// The 32-bit word `word` (0: least significant) of each of `values`.
+fn words_of(values: impl Iterator<Item = i128>, word: usize) -> Vec<u32> {
+    values.map(|v| (v as u128 >> (32 * word)) as u32).collect()
+}
+
 /// Writes `film` and `info` to `path` (atomically, like every image).
 pub fn write_film(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
     let size = (film.width as usize, film.height as usize);
     let mut channels: Vec<AnyChannel<FlatSamples>> = Vec::new();
-    let means: Vec<_> = film.pixels.iter().map(PixelSum::mean).collect();
+    let means = film.to_image().pixels;
     for (c, name) in CHANNELS.iter().enumerate() {
         let values = means.iter().map(|m| [m.x, m.y, m.z][c]).collect();
         channels.push(AnyChannel::new(*name, FlatSamples::F32(values)));
         for word in 0..4 {
-            let values = film
-                .pixels
-                .iter()
-                .map(|p| (p.sum[c] as u128 >> (32 * word)) as u32)
-                .collect();
+            let values = words_of(film.pixels.iter().map(|p| p.sum[c]), word);
             channels.push(AnyChannel::new(
                 sum_channel(c, word).as_str(),
+                FlatSamples::U32(values),
+            ));
+        }
+    }
+    if !film.filter.is_pixel_box() {
+        for word in 0..4 {
+            let values = words_of(film.weights.iter().copied(), word);
+            channels.push(AnyChannel::new(
+                weight_channel(word).as_str(),
                 FlatSamples::U32(values),
             ));
         }
@@ -73,7 +91,7 @@ pub fn write_film(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
     let r = &info.region;
     // One attribute holds every field: the EXR writer emits custom attributes in
     // hash-map order, and a single one keeps the file's bytes deterministic.
-    let fields = [
+    let mut fields = vec![
         format!("stochray.scene={:016x}", info.scene_hash),
         format!("stochray.size={} {}", info.width, info.height),
         format!("stochray.samples={}", info.samples_per_axis),
@@ -87,6 +105,9 @@ pub fn write_film(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
             info.command.join(&ARGUMENT_SEPARATOR.to_string())
         ),
     ];
+    if !film.filter.is_pixel_box() {
+        fields.push(format!("{FILTER_FIELD}={}", film.filter));
+    }
     attributes.other.insert(
         Text::from(PART_ATTRIBUTE),
         AttributeValue::Text(Text::from(
@@ -206,7 +227,11 @@ pub fn read_film(path: &Path) -> Result<(Film, PartInfo)> {
             })
             .ok_or_else(|| bad(format!("not a stochray film (no u32 channel '{name}')")))
     };
-    let mut film = Film::new(info.width, info.height);
+    let filter = match text.get(FILTER_FIELD) {
+        None => PixelFilter::BOX,
+        Some(f) => PixelFilter::parse(f).map_err(|e| bad(format!("bad '{FILTER_FIELD}': {e}")))?,
+    };
+    let mut film = Film::with_filter(info.width, info.height, filter);
     let counts = channel(COUNT)?;
     for (p, &count) in film.pixels.iter_mut().zip(counts) {
         p.count = count;
@@ -219,6 +244,14 @@ pub fn read_film(path: &Path) -> Result<(Film, PartInfo)> {
             }
         }
     }
+    if !filter.is_pixel_box() {
+        for word in 0..4 {
+            let values = channel(&weight_channel(word))?;
+            for (w, &v) in film.weights.iter_mut().zip(values) {
+                *w = (*w as u128 | (u128::from(v) << (32 * word))) as i128;
+            }
+        }
+    }
     Ok((film, info))
 }
 
@@ -228,8 +261,14 @@ pub fn merge_films(parts: &[(Film, PartInfo, String)]) -> Result<(Film, PartInfo
     let Some((first_film, first, first_name)) = parts.first() else {
         return Err(Error::Usage("merge needs at least one part".into()));
     };
-    let mut film = Film::new(first_film.width, first_film.height);
+    let mut film = Film::with_filter(first_film.width, first_film.height, first_film.filter);
     for (i, (part, info, name)) in parts.iter().enumerate() {
+        if part.filter != first_film.filter {
+            return Err(Error::Usage(format!(
+                "{name} was rendered with the {} filter, {first_name} with {}: they cannot be merged",
+                part.filter, first_film.filter
+            )));
+        }
         if (
             info.scene_hash,
             info.width,

@@ -36,6 +36,12 @@ pub fn render_adaptive(
                 .into(),
         ));
     }
+    if !config.filter.is_pixel_box() {
+        return Err(Error::Usage(format!(
+            "adaptive refinement ('contrast') renders with the box filter only, not {}",
+            config.filter
+        )));
+    }
     Ok(thread_pool(config.threads)?.install(|| refine(scene, config, region, contrast, progress)))
 }
 

@@ -4,9 +4,16 @@
 //! is exact and therefore associative: a pixel's sum does not depend on how its
 //! samples were split into crops, passes or threads. That is what lets partial
 //! renders merge into the single render byte for byte (`stochray merge`).
+//!
+//! With a pixel filter other than Rayshade's box, a pixel's `sum` is Σ w·c over
+//! every sample whose filter support covers the pixel (its own and its
+//! neighbours'), and the film keeps Σ w beside it, also in fixed point; the
+//! pixel's value is Σ w·c / Σ w. `count` stays the number of the pixel's own
+//! samples, which is what tells a finished tile from an untouched one.
 
+use super::filter::{PixelFilter, MAX_MARGIN};
 use crate::image_io::RgbImage;
-use crate::math::Color;
+use crate::math::{Color, Vec2};
 
 /// 2³²: one unit of the fixed-point sums is 2⁻³² of a colour unit.
 const FIXED_ONE: f64 = 4_294_967_296.0;
@@ -68,7 +75,7 @@ const FIXED_ONE_F32: f32 = 4_294_967_296.0;
 
 /// A sample channel in fixed point (clamped, NaN as 0): what [`PixelSum`] adds.
 #[inline(always)]
-fn fixed_point(v: f32) -> i64 {
+pub(super) fn fixed_point(v: f32) -> i64 {
     let v = if v.is_nan() {
         0.0
     } else {
@@ -151,14 +158,31 @@ pub struct Film {
     pub width: u32,
     pub height: u32,
     pub pixels: Vec<PixelSum>,
+    /// The filter the samples were splatted with.
+    pub filter: PixelFilter,
+    /// Per pixel Σ w in fixed point; empty for [`PixelFilter::BOX`], whose
+    /// weights are the counts.
+    pub weights: Vec<i128>,
 }
 
 impl Film {
+    /// A film for Rayshade's box filter (one sample, one pixel, weight 1).
     pub fn new(width: u32, height: u32) -> Film {
+        Film::with_filter(width, height, PixelFilter::BOX)
+    }
+
+    pub fn with_filter(width: u32, height: u32, filter: PixelFilter) -> Film {
+        let n = width as usize * height as usize;
         Film {
             width,
             height,
-            pixels: vec![PixelSum::default(); width as usize * height as usize],
+            pixels: vec![PixelSum::default(); n],
+            filter,
+            weights: if filter.is_pixel_box() {
+                Vec::new()
+            } else {
+                vec![0; n]
+            },
         }
     }
 
@@ -166,21 +190,37 @@ impl Film {
         &self.pixels[(y * self.width + x) as usize]
     }
 
-    /// Each pixel's mean: the image (Rayshade's box filter over the pixel).
+    /// The value of pixel `index`: the mean of its samples for the box, else
+    /// Σ w·c / Σ w. A pixel whose Σ w ≤ 0 (no sample reached it, or — for
+    /// Mitchell's negative lobes, in principle — they cancelled) is black.
+    pub fn value(&self, index: usize) -> Color {
+        if self.weights.is_empty() {
+            return self.pixels[index].mean();
+        }
+        let weight = self.weights[index];
+        if weight <= 0 {
+            return Color::ZERO;
+        }
+        let scale = 1.0 / weight as f64;
+        let [r, g, b] = self.pixels[index].sum.map(|s| (s as f64 * scale) as f32);
+        Color::new(r, g, b)
+    }
+
+    /// Each pixel's value: the image.
     pub fn to_image(&self) -> RgbImage {
         RgbImage {
             width: self.width,
             height: self.height,
-            pixels: self.pixels.iter().map(PixelSum::mean).collect(),
+            pixels: (0..self.pixels.len()).map(|i| self.value(i)).collect(),
         }
     }
 
-    /// The means of `region` only, as an image of the region's size.
+    /// The values of `region` only, as an image of the region's size.
     pub fn crop_image(&self, region: &Region) -> RgbImage {
         let mut pixels = Vec::with_capacity((region.width() * region.height()) as usize);
         for y in region.y0..region.y1 {
             for x in region.x0..region.x1 {
-                pixels.push(self.pixel(x, y).mean());
+                pixels.push(self.value((y * self.width + x) as usize));
             }
         }
         RgbImage {
@@ -190,11 +230,101 @@ impl Film {
         }
     }
 
-    /// Adds another film's samples (same size) to this one.
+    /// Adds another film's samples (same size and filter) to this one.
     pub fn merge(&mut self, other: &Film) {
         debug_assert_eq!((self.width, self.height), (other.width, other.height));
+        debug_assert_eq!(self.filter, other.filter);
         for (a, b) in self.pixels.iter_mut().zip(&other.pixels) {
             a.merge(b);
+        }
+        for (a, b) in self.weights.iter_mut().zip(&other.weights) {
+            *a += b;
+        }
+    }
+
+    /// Adds a tile's splats (and nothing else) to the film.
+    pub(super) fn add_splats(&mut self, tile: &SplatTile) {
+        let area = tile.area;
+        let mut k = 0;
+        for y in area.y0..area.y1 {
+            for x in area.x0..area.x1 {
+                let i = (y * self.width + x) as usize;
+                for (s, v) in self.pixels[i].sum.iter_mut().zip(tile.sums[k]) {
+                    *s += v;
+                }
+                self.weights[i] += tile.weights[k];
+                k += 1;
+            }
+        }
+    }
+}
+
+/// A tile's filtered samples before they go to the film: Σ w·c and Σ w for
+/// every pixel of `area` (the tile's pixels and the margin its samples reach,
+/// clipped to the rendered region), summed exactly like the film.
+pub(super) struct SplatTile {
+    area: Region,
+    sums: Vec<[i128; 3]>,
+    weights: Vec<i128>,
+}
+
+impl SplatTile {
+    pub(super) fn new(area: Region) -> SplatTile {
+        let n = area.width() as usize * area.height() as usize;
+        SplatTile {
+            area,
+            sums: vec![[0; 3]; n],
+            weights: vec![0; n],
+        }
+    }
+
+    /// Adds sample `c` of pixel (x, y), at `offset` in it, to every pixel of
+    /// the area its filter reaches, with weight w = filter(Δx)·filter(Δy)
+    /// measured from each pixel's centre.
+    #[inline]
+    pub(super) fn splat(
+        &mut self,
+        filter: &PixelFilter,
+        (x, y): (u32, u32),
+        offset: Vec2,
+        c: Color,
+    ) {
+        let margin = filter.margin();
+        let a = self.area;
+        let (qx0, qx1) = (
+            x.saturating_sub(margin).max(a.x0),
+            (x + margin + 1).min(a.x1),
+        );
+        let (qy0, qy1) = (
+            y.saturating_sub(margin).max(a.y0),
+            (y + margin + 1).min(a.y1),
+        );
+        if qx0 >= qx1 || qy0 >= qy1 {
+            return;
+        }
+        // Separable: the 1D weights of the columns and the rows, once each.
+        let mut wx = [0.0f32; 2 * MAX_MARGIN + 1];
+        for (w, qx) in wx.iter_mut().zip(qx0..qx1) {
+            *w = filter.weight_1d((i64::from(x) - i64::from(qx)) as f32 + offset.x - 0.5);
+        }
+        let row_width = a.width() as usize;
+        for qy in qy0..qy1 {
+            let wy = filter.weight_1d((i64::from(y) - i64::from(qy)) as f32 + offset.y - 0.5);
+            if wy == 0.0 {
+                continue;
+            }
+            let row = (qy - a.y0) as usize * row_width;
+            for (&wx, qx) in wx.iter().zip(qx0..qx1) {
+                let w = wx * wy;
+                if w == 0.0 {
+                    continue;
+                }
+                let k = row + (qx - a.x0) as usize;
+                for (s, v) in self.sums[k].iter_mut().zip([c.x, c.y, c.z]) {
+                    *s += i128::from(fixed_point(w * v));
+                }
+                self.weights[k] += i128::from(fixed_point(w));
+            }
         }
     }
 }

@@ -5,11 +5,13 @@
 mod adaptive;
 mod camera;
 mod film;
+mod filter;
 mod window;
 
 pub use adaptive::render_adaptive;
 pub use camera::Camera;
 pub use film::{Film, PixelAccumulator, PixelSum, Region, MAX_SAMPLE_VALUE};
+pub use filter::{FilterKind, PixelFilter, MAX_FILTER_WIDTH};
 pub use window::{stereo_camera, window_region, Eye};
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -20,9 +22,11 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::image_io::RgbImage;
+use crate::math::{Color, Vec2};
 use crate::sampling::{PatternCache, PixelSampler, SamplerKind};
 use crate::scene::Scene;
 use crate::shading::{Integrator, RayStats, SampleRef};
+use film::SplatTile;
 
 /// Tiles are square, this many pixels a side: small enough to balance two to a
 /// hundred threads, large enough that per-tile overhead vanishes.
@@ -46,6 +50,8 @@ pub struct RenderConfig {
     /// Render only samples `from..to` of each pixel's N×N (`--samples-from/-to`);
     /// `None`: all of them.
     pub sample_range: Option<(u32, u32)>,
+    /// How samples are weighted into pixels (`--filter`); the box by default.
+    pub filter: PixelFilter,
 }
 
 impl Default for RenderConfig {
@@ -57,6 +63,7 @@ impl Default for RenderConfig {
             shadows: true,
             region: None,
             sample_range: None,
+            filter: PixelFilter::BOX,
         }
     }
 }
@@ -84,8 +91,9 @@ pub struct Progress {
 pub fn frame_memory_bytes(width: u32, height: u32) -> u64 {
     let pixels = u64::from(width) * u64::from(height);
     let per_pixel = std::mem::size_of::<PixelSum>() as u64 // the film
+        + std::mem::size_of::<i128>() as u64 // its filter weights
         + 2 * std::mem::size_of::<crate::math::Color>() as u64 // its image, the tiles' copies
-        + 17 * 4; // an EXR film file's 17 channels while encoding
+        + 21 * 4; // an EXR film file's 21 channels while encoding
     pixels * per_pixel
 }
 
@@ -146,8 +154,14 @@ pub fn render_resumable(
                 film.width, film.height
             )))
         }
+        Some(film) if film.filter != config.filter => {
+            return Err(Error::Usage(format!(
+                "the checkpoint was rendered with the {} filter, this render uses {}",
+                film.filter, config.filter
+            )))
+        }
         Some(film) => film,
-        None => Film::new(width, height),
+        None => Film::with_filter(width, height, config.filter),
     };
     Ok(thread_pool(config.threads)?.install(|| render_in_pool(scene, config, region, film, hooks)))
 }
@@ -224,14 +238,35 @@ fn render_in_pool(
         if cancelled() {
             return;
         }
-        let (pixels, tile_stats) = render_tile(scene, &integrator, config, tile);
+        let (result, tile_stats) = if config.filter.is_pixel_box() {
+            let (pixels, stats) = render_tile(scene, &integrator, config, tile);
+            (TileResult::Pixels(pixels), stats)
+        } else {
+            let (splats, stats) = splat_tile(scene, &integrator, config, region, tile);
+            (TileResult::Splats(splats), stats)
+        };
         let tile_width = (tile.x1 - tile.x0) as usize;
         {
             let mut film = film.lock().expect("no thread panics holding the film");
-            for (row, y) in (tile.y0..tile.y1).enumerate() {
-                let start = (y * width + tile.x0) as usize;
-                film.pixels[start..start + tile_width]
-                    .copy_from_slice(&pixels[row * tile_width..(row + 1) * tile_width]);
+            match &result {
+                TileResult::Pixels(pixels) => {
+                    for (row, y) in (tile.y0..tile.y1).enumerate() {
+                        let start = (y * width + tile.x0) as usize;
+                        film.pixels[start..start + tile_width]
+                            .copy_from_slice(&pixels[row * tile_width..(row + 1) * tile_width]);
+                    }
+                }
+                TileResult::Splats(splats) => {
+                    film.add_splats(splats);
+                    // The tile's own pixels have had their samples (the
+                    // margin's belong to the neighbouring crop).
+                    for y in tile.y0..tile.y1 {
+                        let start = (y * width + tile.x0) as usize;
+                        for p in &mut film.pixels[start..start + tile_width] {
+                            p.count += end - first;
+                        }
+                    }
+                }
             }
             if let Some((write, interval)) = hooks.checkpoint {
                 let mut last = last_checkpoint
@@ -268,6 +303,77 @@ fn render_in_pool(
     }
 }
 
+/// What a tile adds to the film: its pixels' sums (box), or its splats.
+enum TileResult {
+    Pixels(Vec<PixelSum>),
+    Splats(SplatTile),
+}
+
+/// Renders a tile's samples with a filter: its own pixels' and, where the tile
+/// touches the region's edge, those of the pixels just outside whose samples
+/// reach into the region; every sample splats onto the pixels of the region
+/// its filter covers. Each pixel outside the region is sampled by exactly one
+/// tile, so crops that tile the frame sum to the full render.
+fn splat_tile(
+    scene: &Scene,
+    integrator: &Integrator,
+    config: &RenderConfig,
+    region: Region,
+    tile: &Tile,
+) -> (SplatTile, RayStats) {
+    let n = scene.settings.samples;
+    let samples = config.sample_range.unwrap_or((0, n * n));
+    let filter = config.filter;
+    let m = filter.margin();
+    let (width, height) = (scene.settings.width, scene.settings.height);
+    let sampled = Region {
+        x0: if tile.x0 == region.x0 {
+            tile.x0.saturating_sub(m)
+        } else {
+            tile.x0
+        },
+        x1: if tile.x1 == region.x1 {
+            (tile.x1 + m).min(width)
+        } else {
+            tile.x1
+        },
+        y0: if tile.y0 == region.y0 {
+            tile.y0.saturating_sub(m)
+        } else {
+            tile.y0
+        },
+        y1: if tile.y1 == region.y1 {
+            (tile.y1 + m).min(height)
+        } else {
+            tile.y1
+        },
+    };
+    let area = Region {
+        x0: sampled.x0.saturating_sub(m).max(region.x0),
+        x1: (sampled.x1 + m).min(region.x1),
+        y0: sampled.y0.saturating_sub(m).max(region.y0),
+        y1: (sampled.y1 + m).min(region.y1),
+    };
+    let mut splats = SplatTile::new(area);
+    let mut stats = RayStats::default();
+    let mut cache = PatternCache::default();
+    for y in sampled.y0..sampled.y1 {
+        for x in sampled.x0..sampled.x1 {
+            trace_samples(
+                scene,
+                integrator,
+                config,
+                (x, y),
+                samples,
+                &mut cache,
+                &mut stats,
+                |offset, c| splats.splat(&filter, (x, y), offset, c),
+            );
+        }
+    }
+    (splats, stats)
+}
+
 fn render_tile(
     scene: &Scene,
     integrator: &Integrator,
@@ -295,8 +401,37 @@ fn render_tile(
     (pixels, stats)
 }
 
-/// Samples `first..end` of pixel (x, y): the one place camera rays are made.
+/// Samples `first..end` of pixel (x, y), each weighted 1 into the pixel's
+/// sum (Rayshade's box filter).
 fn render_pixel(
+    scene: &Scene,
+    integrator: &Integrator,
+    config: &RenderConfig,
+    pixel: (u32, u32),
+    samples: (u32, u32),
+    cache: &mut PatternCache,
+    stats: &mut RayStats,
+) -> PixelSum {
+    let mut sum = PixelAccumulator::default();
+    trace_samples(
+        scene,
+        integrator,
+        config,
+        pixel,
+        samples,
+        cache,
+        stats,
+        |_, c| sum.add(c),
+    );
+    sum.finish()
+}
+
+/// Traces samples `first..end` of pixel (x, y), giving each one's position
+/// in the pixel and its colour to `sink`: the one place camera rays are made.
+/// (Generic over the sink, so no dynamic call per sample.)
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn trace_samples(
     scene: &Scene,
     integrator: &Integrator,
     config: &RenderConfig,
@@ -304,12 +439,12 @@ fn render_pixel(
     (first, end): (u32, u32),
     cache: &mut PatternCache,
     stats: &mut RayStats,
-) -> PixelSum {
+    mut sink: impl FnMut(Vec2, Color),
+) {
     let n = scene.settings.samples;
     // Each of the N×N samples covers 1/N of the pixel: its cone starts that wide.
     let cone_spread = scene.camera.pixel_angle() / n as f32;
     let sampler = PixelSampler::new(config.sampler, x, y, config.seed, n, scene.settings.jitter);
-    let mut sum = PixelAccumulator::default();
     for index in first..end {
         let offset = sampler.sample_2d_cached(cache, index, 0);
         let lens = if scene.camera.has_lens() {
@@ -333,9 +468,9 @@ fn render_pixel(
             cache,
             index,
         };
-        sum.add(integrator.camera_ray(&ray, cone_spread, &mut s, stats));
+        let c = integrator.camera_ray(&ray, cone_spread, &mut s, stats);
+        sink(offset, c);
     }
-    sum.finish()
 }
 
 /// Samples `samples` of each of `pixels`, in parallel on the current pool,
@@ -370,4 +505,213 @@ fn render_pixels(
         stats.add(&chunk_stats);
     }
     (sums, stats)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene(source: &str) -> Scene {
+        let desc = crate::lang::parse_str(source, "t.ray", std::path::Path::new("")).unwrap();
+        crate::scene::build(&desc).unwrap().0
+    }
+
+    fn filters() -> [PixelFilter; 3] {
+        [
+            PixelFilter::new(FilterKind::Gaussian, None).unwrap(),
+            PixelFilter::new(FilterKind::Mitchell, None).unwrap(),
+            PixelFilter::new(FilterKind::Box, Some(2.5)).unwrap(),
+        ]
+    }
+
+    fn config(filter: PixelFilter) -> RenderConfig {
+        RenderConfig {
+            threads: 2,
+            filter,
+            ..RenderConfig::default()
+        }
+    }
+
+    /// Soft shadow, glossy reflection and depth of field across 16-pixel tiles.
+    const BUSY: &str = "screen 37 29\nsamples 3\neyep 0 -7 2.5\nlookp 0 0 0.8\naperture 0.05\n\
+        light 1 extended 1.5 4 -5 8\n\
+        surface red ambient 0.1 0.02 0.02 diffuse 0.8 0.1 0.1 specular 0.4 0.4 0.4 specpow 30\n\
+        surface chrome specular 0.9 0.9 0.9 specpow 20 reflect 0.9 glossy\n\
+        surface floor ambient 0.1 0.1 0.1 diffuse 0.7 0.7 0.7\n\
+        sphere red 1 -1.5 0 1\nsphere chrome 0.8 1.2 0.5 0.8\nplane floor 0 0 0 0 0 1\n";
+
+    #[test]
+    fn a_constant_scene_renders_constant_with_every_filter() {
+        // Only the background (the one sphere is behind the eye): every sample is the same colour, so Σw·c / Σw
+        // must give it back everywhere, frame edges and corners included.
+        let s = scene(
+            "screen 23 19\nsamples 2\nbackground 0.3 0.5 0.7\neyep 0 -10 0\nlookp 0 0 0\n\
+             sphere 0.1 0 -20 0\n",
+        );
+        for filter in filters() {
+            let out = render(&s, &config(filter), &|_| {}).unwrap();
+            for p in &out.image.pixels {
+                for (got, want) in [(p.x, 0.3f32), (p.y, 0.5), (p.z, 0.7)] {
+                    assert!((got - want).abs() < 1e-5, "{filter}: {got} for {want}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn four_crops_and_two_sample_passes_sum_to_the_full_filtered_render() {
+        let s = scene(BUSY);
+        for filter in filters() {
+            let full = render(&s, &config(filter), &|_| {}).unwrap().film;
+            // Uneven cuts across the 16-pixel tiles.
+            let mut crops = Film::with_filter(37, 29, filter);
+            for (x0, x1, y0, y1) in [
+                (0, 20, 0, 13),
+                (20, 37, 0, 13),
+                (0, 9, 13, 29),
+                (9, 37, 13, 29),
+            ] {
+                let part = RenderConfig {
+                    region: Some(Region { x0, x1, y0, y1 }),
+                    ..config(filter)
+                };
+                crops.merge(&render(&s, &part, &|_| {}).unwrap().film);
+            }
+            assert!(crops == full, "{filter}: crops differ");
+            let mut passes = Film::with_filter(37, 29, filter);
+            for range in [(0, 4), (4, 9)] {
+                let part = RenderConfig {
+                    sample_range: Some(range),
+                    ..config(filter)
+                };
+                passes.merge(&render(&s, &part, &|_| {}).unwrap().film);
+            }
+            assert!(passes == full, "{filter}: passes differ");
+            assert!(full.pixels.iter().all(|p| p.count == 9));
+        }
+    }
+
+    #[test]
+    fn a_resumed_filtered_render_equals_the_one_made_in_one_go() {
+        let s = scene(BUSY);
+        let filter = PixelFilter::new(FilterKind::Gaussian, None).unwrap();
+        let full = render(&s, &config(filter), &|_| {}).unwrap().film;
+        // Cancel after the first tile (one thread), then resume.
+        let cancel = AtomicBool::new(false);
+        let progress = |_: Progress| cancel.store(true, Ordering::Relaxed);
+        let hooks = RenderHooks {
+            progress: &progress,
+            cancel: Some(&cancel),
+            checkpoint: None,
+        };
+        let one_thread = RenderConfig {
+            threads: 1,
+            ..config(filter)
+        };
+        let partial = render_resumable(&s, &one_thread, None, &hooks).unwrap();
+        assert!(!partial.complete);
+        let quiet = RenderHooks {
+            progress: &|_| {},
+            cancel: None,
+            checkpoint: None,
+        };
+        let resumed = render_resumable(&s, &config(filter), Some(partial.film), &quiet).unwrap();
+        assert!(resumed.complete);
+        assert!(resumed.film == full);
+        // A checkpoint of another filter is refused.
+        let boxed = render(&s, &RenderConfig::default(), &|_| {}).unwrap().film;
+        assert!(render_resumable(&s, &config(filter), Some(boxed), &quiet).is_err());
+    }
+
+    #[test]
+    fn the_splat_path_with_box_weights_equals_the_box_path() {
+        // The pixel box goes through render_tile; fed through splat_tile it
+        // must give the same sums, and weights that are exactly the counts.
+        let s = scene(BUSY);
+        let integrator = Integrator::new(&s, true);
+        let config = RenderConfig::default();
+        let region = Region::full(37, 29);
+        let tile = Tile {
+            x0: 16,
+            y0: 0,
+            x1: 32,
+            y1: 16,
+        };
+        let (pixels, _) = render_tile(&s, &integrator, &config, &tile);
+        let (splats, _) = splat_tile(&s, &integrator, &config, region, &tile);
+        let mut film = Film::with_filter(
+            37,
+            29,
+            PixelFilter::new(FilterKind::Box, Some(2.0)).unwrap(),
+        );
+        film.add_splats(&splats);
+        for (k, p) in pixels.iter().enumerate() {
+            let (x, y) = (16 + k as u32 % 16, k as u32 / 16);
+            let i = (y * 37 + x) as usize;
+            assert_eq!(film.pixels[i].sum, p.sum, "({x}, {y})");
+            assert_eq!(film.weights[i], i128::from(p.count) << 32);
+        }
+    }
+
+    /// ∫ f over [a, b] (midpoint rule).
+    fn integral(filter: &PixelFilter, a: f32, b: f32) -> f64 {
+        let n = 10_000;
+        let h = (b - a) / n as f32;
+        (0..n)
+            .map(|i| f64::from(filter.weight_1d(a + (i as f32 + 0.5) * h)) * f64::from(h))
+            .sum()
+    }
+
+    #[test]
+    fn a_gaussian_widens_an_edge_by_what_the_filter_predicts() {
+        // A white half-plane (x < 0 in the world) seen head on: the edge
+        // falls on the boundary between columns 15 and 16 of 32.
+        let s = scene(
+            "screen 32 8\nsamples 8\neyep 0 -10 0\nlookp 0 0 0\nup 0 0 1\nfov 20\n\
+             surface white ambient 1 1 1 diffuse 0 0 0\n\
+             polygon white -50 0 -50 0 0 -50 0 0 50 -50 0 50\n",
+        );
+        let row = |filter: PixelFilter| -> Vec<f32> {
+            let image = render(&s, &config(filter), &|_| {}).unwrap().image;
+            (0..32).map(|x| image.pixel(x, 4).x).collect()
+        };
+        let boxed = row(PixelFilter::BOX);
+        // Which side is white depends on the camera's handedness.
+        let white_left = boxed[0] > 0.5;
+        let side = |v: &[f32]| -> Vec<f32> {
+            if white_left {
+                v.to_vec()
+            } else {
+                v.iter().rev().copied().collect()
+            }
+        };
+        let boxed = side(&boxed);
+        // The box: a hard step, no pixel in between.
+        for (x, &v) in boxed.iter().enumerate() {
+            let want = if x < 16 { 1.0 } else { 0.0 };
+            assert!((v - want).abs() < 1e-6, "box column {x}: {v}");
+        }
+        let filter = PixelFilter::new(FilterKind::Gaussian, None).unwrap();
+        let gauss = side(&row(filter));
+        // The pixels whose centres are within the radius (0.9) of the edge,
+        // columns 15 and 16 at ±0.5, take the share of the filter on the white
+        // side; all others stay pure.
+        let total = integral(&filter, -0.9, 0.9);
+        let white_share_outside = integral(&filter, 0.5, 0.9) / total;
+        let predicted = [1.0 - white_share_outside, white_share_outside];
+        for (x, &v) in gauss.iter().enumerate() {
+            let want = match x {
+                15 => predicted[0],
+                16 => predicted[1],
+                x if x < 15 => 1.0,
+                _ => 0.0,
+            };
+            // 64 stratified samples a pixel: the estimate is within a few 1e-3.
+            assert!(
+                (f64::from(v) - want).abs() < 0.01,
+                "gaussian column {x}: {v}, predicted {want}"
+            );
+        }
+        assert!(white_share_outside > 0.05);
+    }
 }
