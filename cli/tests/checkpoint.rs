@@ -27,6 +27,10 @@ const SCENE: &str = "screen 160 120\nsamples 16\neyep 0 -8 2.5\nlookp 0 0 0.8\n\
     sphere red 1 -1.2 0 1\nsphere chrome 1 1.2 0.5 1\nplane floor 0 0 0 0 0 1\n";
 
 fn start_checkpointed(dir: &Path) -> Child {
+    start_checkpointed_with(dir, &[])
+}
+
+fn start_checkpointed_with(dir: &Path, extra: &[&str]) -> Child {
     stochray()
         .current_dir(dir)
         .args([
@@ -40,6 +44,7 @@ fn start_checkpointed(dir: &Path) -> Child {
             "--checkpoint-every",
             "20ms",
         ])
+        .args(extra)
         .stderr(Stdio::piped())
         .spawn()
         .unwrap()
@@ -164,5 +169,31 @@ fn damaged_and_foreign_checkpoints_are_refused() {
         String::from_utf8_lossy(&o.stderr).contains("changed"),
         "{}",
         String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
+fn a_gaussian_filtered_render_resumes_to_the_same_bytes() {
+    // Tiles splat into their neighbours: a checkpoint holds finished tiles'
+    // splats in unfinished tiles' pixels, and the resume must add the rest.
+    let dir = setup("gaussian");
+    let once = stochray()
+        .current_dir(&dir)
+        .args(["render", "-q", "s.ray", "-o", "once-g.png", "-g"])
+        .output()
+        .unwrap();
+    assert!(once.status.success());
+    assert_ne!(
+        std::fs::read(dir.join("once-g.png")).unwrap(),
+        std::fs::read(dir.join("once.png")).unwrap(),
+        "the filter changes the image"
+    );
+    let mut child = start_checkpointed_with(&dir, &["-g"]);
+    assert_eq!(interrupt(&mut child, &dir, "-INT"), 130);
+    let o = resume(&dir, "ck.exr");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(dir.join("out.png")).unwrap(),
+        std::fs::read(dir.join("once-g.png")).unwrap()
     );
 }

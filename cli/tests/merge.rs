@@ -225,3 +225,112 @@ fn bad_merges_are_refused() {
     ok(&["merge", "left.exr", "right.exr", "-o", "good.png"], &dir);
     same_bytes(&dir, "good.png", "full.png");
 }
+
+#[test]
+fn gaussian_crops_and_passes_merge_and_other_filters_are_refused() {
+    let dir = setup("gaussian");
+    let g = ["--filter", "gaussian"];
+    let render = |out: &str, extra: &[&str]| {
+        let mut args = vec!["render", "-q", "s.ray", "-o", out];
+        args.extend(g);
+        args.extend(extra);
+        ok(&args, &dir);
+    };
+    render("gfull.exr", &[]);
+    render("gfull.png", &[]);
+    // Rayshade's -g is the same filter.
+    ok(&["render", "-q", "s.ray", "-g", "-o", "g.png"], &dir);
+    same_bytes(&dir, "g.png", "gfull.png");
+    for (i, crop) in [
+        ["0", "20", "0", "13"],
+        ["20", "37", "0", "13"],
+        ["0", "9", "13", "29"],
+        ["9", "37", "13", "29"],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let mut extra = vec!["--crop"];
+        extra.extend(crop.iter().copied());
+        render(&format!("gc{i}.exr"), &extra);
+    }
+    ok(
+        &[
+            "merge", "gc2.exr", "gc0.exr", "gc3.exr", "gc1.exr", "-o", "gm.exr",
+        ],
+        &dir,
+    );
+    ok(
+        &[
+            "merge", "gc0.exr", "gc1.exr", "gc2.exr", "gc3.exr", "-o", "gm.png",
+        ],
+        &dir,
+    );
+    same_bytes(&dir, "gm.exr", "gfull.exr");
+    same_bytes(&dir, "gm.png", "gfull.png");
+    render("gp0.exr", &["--samples-to", "7"]);
+    render("gp1.exr", &["--samples-from", "7"]);
+    ok(&["merge", "gp1.exr", "gp0.exr", "-o", "gpm.png"], &dir);
+    same_bytes(&dir, "gpm.png", "gfull.png");
+    // The box (full.exr) and the Gaussian do not mix, nor do two widths.
+    ok(
+        &[
+            "render",
+            "-q",
+            "s.ray",
+            "-o",
+            "box-left.exr",
+            "--crop",
+            "0",
+            "9",
+            "13",
+            "29",
+        ],
+        &dir,
+    );
+    refused(
+        &dir,
+        &[
+            "merge",
+            "gc0.exr",
+            "gc1.exr",
+            "box-left.exr",
+            "gc3.exr",
+            "-o",
+            "bad.png",
+        ],
+        "filter",
+    );
+    render(
+        "wide-left.exr",
+        &["--filter-width", "2.5", "--crop", "0", "9", "13", "29"],
+    );
+    refused(
+        &dir,
+        &[
+            "merge",
+            "gc0.exr",
+            "gc1.exr",
+            "wide-left.exr",
+            "gc3.exr",
+            "-o",
+            "bad.png",
+        ],
+        "gaussian 2.5",
+    );
+    refused(
+        &dir,
+        &[
+            "render",
+            "-q",
+            "s.ray",
+            "--filter",
+            "mitchell",
+            "--filter-width",
+            "0",
+            "-o",
+            "bad.png",
+        ],
+        "filter width",
+    );
+}
