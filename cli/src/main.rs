@@ -219,6 +219,120 @@ struct RenderArgs {
     /// The number of the first frame to render (Rayshade's -A).
     #[arg(short = 'A', long = "first-frame", value_name = "FRAME")]
     first_frame: Option<u32>,
+    // ----- converging: sample each pixel until its error target is met -----
+    /// Sample each pixel until the estimated relative error of its mean is below
+    /// E (e.g. 0.01), in batches of 8 Sobol samples (see README).
+    #[arg(long, value_name = "E")]
+    target_error: Option<f32>,
+    /// Wall-clock budget of a converging render (30s, 5m); without
+    /// --target-error, sample the worst pixels until it runs out.
+    #[arg(long = "time", value_name = "DURATION", value_parser = parse_duration)]
+    time_budget: Option<Duration>,
+    /// The most samples a pixel of a converging render gets (default 4096).
+    #[arg(long, value_name = "N")]
+    max_spp: Option<u32>,
+    /// Extra images: `samples` writes each pixel's sample count beside the
+    /// output as OUT.samples.exr (the counts) and OUT.samples.png (scaled so the
+    /// largest count is white); `samples=FILE` writes FILE instead (counts in an
+    /// .exr, scaled in any other format).
+    #[arg(long, value_name = "samples[=FILE]")]
+    aov: Vec<String>,
+}
+
+/// `--target-error`/`--time`/`--max-spp`: the converging mode's target, with
+/// the scene's N raised so that N² ≥ max-spp (the samples' cone spread is
+/// pixel / N), or `None` for an ordinary render. Refuses what it cannot combine.
+fn converge_target(
+    args: &RenderArgs,
+    desc: &mut stochray::scene::description::SceneDescription,
+) -> Result<Option<stochray::render::ConvergeTarget>, Error> {
+    if args.target_error.is_none() && args.time_budget.is_none() {
+        if args.max_spp.is_some() {
+            return Err(Error::Usage(
+                "--max-spp needs --target-error or --time".into(),
+            ));
+        }
+        return Ok(None);
+    }
+    let clash = if args.samples.is_some() || args.preview {
+        Some("-S/-p (the sample count is adaptive; use --max-spp)")
+    } else if args.checkpoint.is_some() {
+        Some("--checkpoint")
+    } else if args.samples_from.is_some() || args.samples_to.is_some() {
+        Some("--samples-from/--samples-to")
+    } else if desc.image.contrast.is_some() {
+        Some("the scene's 'contrast' (another adaptive mode)")
+    } else if desc.animation.frames > 1 {
+        Some("an animation")
+    } else {
+        None
+    };
+    if let Some(what) = clash {
+        return Err(Error::Usage(format!(
+            "--target-error/--time cannot be combined with {what}"
+        )));
+    }
+    let max_spp = args.max_spp.unwrap_or(stochray::render::DEFAULT_MAX_SPP);
+    if !(8..=1 << 24).contains(&max_spp) {
+        return Err(Error::Usage(format!(
+            "--max-spp {max_spp} must be between 8 and {}",
+            1 << 24
+        )));
+    }
+    desc.render.samples = (f64::from(max_spp).sqrt().ceil() as u32).max(1);
+    Ok(Some(stochray::render::ConvergeTarget {
+        relative_error: args.target_error.unwrap_or(0.0),
+        time_budget: args.time_budget,
+        max_spp,
+        ..stochray::render::ConvergeTarget::default()
+    }))
+}
+
+/// Where `--aov samples[=FILE]` writes, or `None` without it.
+fn samples_aov_paths(aovs: &[String], output: &Path) -> Result<Option<Vec<PathBuf>>, Error> {
+    let mut paths = None;
+    for aov in aovs {
+        let (name, file) = match aov.split_once('=') {
+            Some((name, file)) => (name, Some(PathBuf::from(file))),
+            None => (aov.as_str(), None),
+        };
+        if name != "samples" {
+            return Err(Error::Usage(format!(
+                "unknown --aov '{name}' (the one there is: samples)"
+            )));
+        }
+        let files = match file {
+            Some(file) => {
+                OutputFormat::from_path(&file)?;
+                vec![file]
+            }
+            None => vec![
+                output.with_extension("samples.exr"),
+                output.with_extension("samples.png"),
+            ],
+        };
+        paths = Some(files);
+    }
+    Ok(paths)
+}
+
+/// Writes the sample counts: as they are to an EXR, scaled to the largest
+/// count (white) to 8-bit formats.
+fn write_samples_aov(paths: &[PathBuf], film: &Film, region: &Region) -> Result<(), Error> {
+    let counts = stochray::render::sample_count_image(film, region);
+    for path in paths {
+        if OutputFormat::from_path(path)? == OutputFormat::Exr {
+            write_image(path, &counts, 1.0)?;
+        } else {
+            let most = counts.pixels.iter().map(|c| c.x).fold(1.0, f32::max);
+            let mut scaled = counts.clone();
+            for c in &mut scaled.pixels {
+                *c = *c / most;
+            }
+            write_image(path, &scaled, 1.0)?;
+        }
+    }
+    Ok(())
 }
 
 /// The preprocessor's `-D`/`-I` from `-P`, `-I` and `--define`, in that order.
@@ -501,6 +615,11 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     if let Some(first) = args.first_frame {
         desc.animation.first_frame = first;
     }
+    let converge = converge_target(&args, &mut desc)?;
+    let samples_aov = samples_aov_paths(&args.aov, &output)?;
+    if samples_aov.is_some() && desc.animation.frames > 1 {
+        return Err(Error::Usage("--aov is for single frames".into()));
+    }
     let settings = &desc.render;
     // And a frame that cannot fit, before allocating it.
     let limit = args.max_memory.unwrap_or_else(default_memory_limit);
@@ -542,7 +661,12 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     let config = RenderConfig {
         threads: args.threads,
         seed: args.seed,
-        sampler: sampler_kind(args.sampler),
+        // Converging needs batches that are each well spread: Sobol's aligned
+        // blocks are nets, the stratified pattern's prefixes are not.
+        sampler: match (&converge, args.sampler) {
+            (Some(_), SamplerArg::Stratified) => SamplerKind::Sobol,
+            (_, sampler) => sampler_kind(sampler),
+        },
         shadows: !args.no_shadows,
         region: animation::region_of(&args).or(window_region),
         sample_range: match (args.samples_from, args.samples_to) {
@@ -643,9 +767,15 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             .as_ref()
             .map(|_| (&write_checkpoint as CheckpointFn, args.checkpoint_every)),
     };
-    let out = match desc.image.contrast {
+    let mut converged_pixels = None;
+    let out = match (&converge, desc.image.contrast) {
+        (Some(target), _) => {
+            let out = stochray::render::render_converged(&scene, &config, target, &hooks)?;
+            converged_pixels = Some(out.converged_pixels);
+            out.render
+        }
         // Rayshade's adaptive refinement: whole pixels, no checkpoints.
-        Some(contrast) => {
+        (None, Some(contrast)) => {
             if args.checkpoint.is_some() || start_film.is_some() {
                 return Err(Error::Usage(
                     "'contrast' (adaptive refinement) cannot be checkpointed or resumed".into(),
@@ -653,7 +783,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             }
             stochray::render::render_adaptive(&scene, &config, contrast, &report)?
         }
-        None => render_resumable(&scene, &config, start_film, &hooks)?,
+        (None, None) => render_resumable(&scene, &config, start_film, &hooks)?,
     };
     bar.finish_and_clear();
     let render_secs = render_start.elapsed().as_secs_f64();
@@ -686,7 +816,12 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
         return Ok(ExitCode::from(code));
     }
 
-    if OutputFormat::from_path(&output)? == OutputFormat::Exr {
+    if converge.is_some() && config.region.is_some() {
+        write_image(&output, &out.film.crop_image(&region), args.gamma)?;
+    } else if converge.is_some() {
+        // Not a film file: its counts vary, so it is no part to merge.
+        write_image(&output, &out.image, args.gamma)?;
+    } else if OutputFormat::from_path(&output)? == OutputFormat::Exr {
         info.command.clear();
         write_film(&output, &out.film, &info)?;
     } else if config.region.is_some() {
@@ -694,14 +829,28 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     } else {
         write_image(&output, &out.image, args.gamma)?;
     }
+    if let Some(paths) = &samples_aov {
+        write_samples_aov(paths, &out.film, &region)?;
+    }
     if !quiet {
         let rays = out.stats.total();
         let n = scene.settings.samples;
+        let spp = match converged_pixels {
+            Some(converged) => {
+                let samples: u64 = out.film.pixels.iter().map(|p| u64::from(p.count)).sum();
+                let pixels = u64::from(region.width()) * u64::from(region.height());
+                format!(
+                    "{:.1} spp on average, {converged} of {pixels} pixels converged",
+                    samples as f64 / pixels as f64
+                )
+            }
+            None => format!("{} spp", n * n),
+        };
         eprintln!(
-            "stochray: {}x{}, {} spp: {:.2} s ({:.2} s rendering), {}rays ({}rays/s) -> {}",
+            "stochray: {}x{}, {}: {:.2} s ({:.2} s rendering), {}rays ({}rays/s) -> {}",
             scene.settings.width,
             scene.settings.height,
-            n * n,
+            spp,
             start.elapsed().as_secs_f64(),
             render_secs,
             si(rays as f64),
