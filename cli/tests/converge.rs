@@ -1,0 +1,174 @@
+//! The converging mode from the command line: `--target-error`, `--time`,
+//! `--max-spp` and `--aov samples`, and the combinations it refuses.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn stochray() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_stochray"))
+}
+
+/// A fresh scratch folder per test (tests run in parallel).
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("stochray-converge-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A floor seen from above, a sphere over it and an extended light to one
+/// side: a penumbra left of the sphere, evenly lit floor right of it.
+const SOFT_SHADOW: &str = "screen 24 24\neyep 0 0 10\nlookp 0 0 0\nup 0 1 0\nfov 30\n\
+    light 1 extended 2.5 4 0 6\nsurface grey diffuse 0.8 0.8 0.8\n\
+    plane grey 0 0 0 0 0 1\nsphere grey 0.8 0.8 0 2\n";
+
+fn run(dir: &Path, scene: &str, args: &[&str]) -> Output {
+    let path = dir.join("scene.ray");
+    std::fs::write(&path, scene).unwrap();
+    stochray()
+        .current_dir(dir)
+        .arg("render")
+        .arg(&path)
+        .arg("-q")
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn ok(o: &Output) {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// The red channel of an EXR, row-major.
+fn exr_values(path: &Path) -> (u32, Vec<f32>) {
+    let img = image::open(path).unwrap().to_rgb32f();
+    (img.width(), img.pixels().map(|p| p.0[0]).collect())
+}
+
+#[test]
+fn target_error_writes_the_image_and_the_sample_counts() {
+    let dir = scratch("aov");
+    let o = run(
+        &dir,
+        SOFT_SHADOW,
+        &[
+            "--target-error",
+            "0.03",
+            "--aov",
+            "samples",
+            "-o",
+            "out.png",
+        ],
+    );
+    ok(&o);
+    for file in ["out.png", "out.samples.exr", "out.samples.png"] {
+        assert!(dir.join(file).exists(), "{file}");
+    }
+    let (width, counts) = exr_values(&dir.join("out.samples.exr"));
+    assert_eq!((width, counts.len()), (24, 24 * 24));
+    // Whole batches of 8, at least 8 of them, at most the default 4096.
+    for &c in &counts {
+        assert!(c >= 64.0 && c <= 4096.0 && c % 8.0 == 0.0, "{c}");
+    }
+    let mean = |x0: usize, x1: usize, y0: usize, y1: usize| {
+        let mut sum = 0.0;
+        for y in y0..y1 {
+            for x in x0..x1 {
+                sum += counts[y * 24 + x];
+            }
+        }
+        sum / ((x1 - x0) * (y1 - y0)) as f32
+    };
+    let (penumbra, lit) = (mean(0, 9, 6, 18), mean(20, 24, 0, 24));
+    assert!(penumbra > 2.0 * lit, "penumbra {penumbra}, lit {lit}");
+    // The scaled PNG has its largest count white.
+    let png = image::open(dir.join("out.samples.png")).unwrap().to_rgb8();
+    assert_eq!(png.pixels().map(|p| p.0[0]).max(), Some(255));
+}
+
+#[test]
+fn the_same_target_gives_the_same_bytes_on_any_thread_count() {
+    let dir = scratch("determinism");
+    let mut outputs = Vec::new();
+    for threads in ["1", "2"] {
+        let image = format!("t{threads}.png");
+        let counts = format!("samples=t{threads}.exr");
+        ok(&run(
+            &dir,
+            SOFT_SHADOW,
+            &[
+                "--target-error",
+                "0.05",
+                "--threads",
+                threads,
+                "--seed",
+                "3",
+                "--aov",
+                &counts,
+                "-o",
+                &image,
+            ],
+        ));
+        outputs.push((
+            std::fs::read(dir.join(&image)).unwrap(),
+            std::fs::read(dir.join(format!("t{threads}.exr"))).unwrap(),
+        ));
+    }
+    assert!(outputs[0] == outputs[1], "the renders differ");
+}
+
+#[test]
+fn no_time_gives_every_pixel_one_batch() {
+    let dir = scratch("time");
+    ok(&run(
+        &dir,
+        SOFT_SHADOW,
+        &["--time", "0s", "--aov", "samples=n.exr", "-o", "out.exr"],
+    ));
+    let (_, counts) = exr_values(&dir.join("n.exr"));
+    assert!(counts.iter().all(|&c| c == 8.0));
+    // A short budget stops and writes whole rounds: counts k or k + 1 batches.
+    ok(&run(
+        &dir,
+        SOFT_SHADOW,
+        &["--time", "200ms", "--aov", "samples=m.exr", "-o", "out.png"],
+    ));
+    let (_, counts) = exr_values(&dir.join("m.exr"));
+    let least = counts.iter().copied().fold(f32::INFINITY, f32::min);
+    assert!(least >= 8.0 && least % 8.0 == 0.0);
+    assert!(counts.iter().all(|&c| c == least || c == least + 8.0));
+}
+
+#[test]
+fn nonsense_combinations_are_usage_errors() {
+    let dir = scratch("refused");
+    let contrast = format!("{SOFT_SHADOW}contrast 0.1 0.1 0.1\n");
+    for (scene, args) in [
+        (SOFT_SHADOW, vec!["--target-error", "0.01", "-S", "4"]),
+        (SOFT_SHADOW, vec!["--target-error", "0.01", "-p"]),
+        (
+            SOFT_SHADOW,
+            vec!["--target-error", "0.01", "--samples-from", "4"],
+        ),
+        (SOFT_SHADOW, vec!["--time", "1s", "--checkpoint", "c.exr"]),
+        (SOFT_SHADOW, vec!["--max-spp", "256"]),
+        (
+            SOFT_SHADOW,
+            vec!["--target-error", "0.01", "--max-spp", "4"],
+        ),
+        (SOFT_SHADOW, vec!["--target-error", "-1"]),
+        (SOFT_SHADOW, vec!["--aov", "normals"]),
+        (contrast.as_str(), vec!["--target-error", "0.01"]),
+    ] {
+        let mut args = args.clone();
+        args.extend(["-o", "x.png"]);
+        let o = run(&dir, scene, &args);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(!dir.join("x.png").exists(), "{args:?}");
+    }
+}
