@@ -68,7 +68,7 @@ fn target_error_writes_the_image_and_the_sample_counts() {
     assert_eq!((width, counts.len()), (24, 24 * 24));
     // Whole batches of 8, at least 8 of them, at most the default 4096.
     for &c in &counts {
-        assert!(c >= 64.0 && c <= 4096.0 && c % 8.0 == 0.0, "{c}");
+        assert!((64.0..=4096.0).contains(&c) && c % 8.0 == 0.0, "{c}");
     }
     let mean = |x0: usize, x1: usize, y0: usize, y1: usize| {
         let mut sum = 0.0;
