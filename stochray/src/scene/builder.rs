@@ -85,7 +85,7 @@ pub fn build_frame(desc: &SceneDescription, frame: FrameTime) -> Result<(Scene, 
 
     let mut builder = ObjectBuilder {
         desc,
-        loader: TextureLoader::default(),
+        loader: TextureLoader::with_filter(desc.image.texture_filter),
         materials: Vec::new(),
         material_ids: HashMap::new(),
         groups: HashMap::new(),
@@ -633,6 +633,7 @@ mod tests {
             dpdu: geom.dpdu,
             dpdv: geom.dpdv,
             footprint: 0.0,
+            ..crate::texture::TextureContext::default()
         };
         let mut surface = material.surface.clone();
         let mut normal = geom.shading_normal;

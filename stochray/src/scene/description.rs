@@ -58,6 +58,24 @@ pub struct ImageOptions {
     pub verbose: bool,
     /// `report quiet`: no progress reports.
     pub quiet: bool,
+    /// How image and procedural textures are filtered (`--texture-filter`).
+    pub texture_filter: TextureFilter,
+}
+
+/// How textures are filtered by the ray footprint. Rayshade's `smooth` keeps
+/// its meaning under every filter: an unsmoothed image magnifies nearest.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TextureFilter {
+    /// The texel under the point; procedural textures point-sampled.
+    Nearest,
+    /// Bilinear on the full-resolution image (nearest if not `smooth`), no
+    /// mip-map; procedural textures point-sampled.
+    Bilinear,
+    /// Mip-mapped by the isotropic footprint (its longest extent).
+    Trilinear,
+    /// Elliptical weighted average over the anisotropic footprint.
+    #[default]
+    Ewa,
 }
 
 impl Default for ImageOptions {
@@ -70,6 +88,7 @@ impl Default for ImageOptions {
             shadow_transparency: true,
             verbose: false,
             quiet: false,
+            texture_filter: TextureFilter::default(),
         }
     }
 }

@@ -200,6 +200,9 @@ impl<'a> Integrator<'a> {
                 dpdu: geom.dpdu,
                 dpdv: geom.dpdv,
                 footprint: width / cos,
+                // The anisotropic footprint: textures stretch it along the ray only.
+                ray_dir: ray.dir,
+                cone_width: width,
             };
             let surf = surf.to_mut();
             for texture in &material.textures {

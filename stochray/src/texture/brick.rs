@@ -26,7 +26,7 @@
 //! mortar's share of the wall, 1 − (W − M)(H − M)/(W H).
 
 use super::mapping::TextureMapping;
-use super::{blend_surfaces, footprint_in_uv, TextureContext};
+use super::{blend_surfaces, footprint_box_in_uv, footprint_in_uv, TextureContext, TextureFilter};
 use crate::image_io::RgbImage;
 use crate::math::Color;
 use crate::shading::Surface;
@@ -38,6 +38,7 @@ pub struct BrickTexture {
     brick_height: f32,
     mortar_width: f32,
     mapping: TextureMapping,
+    filter: TextureFilter,
 }
 
 impl BrickTexture {
@@ -50,7 +51,15 @@ impl BrickTexture {
             brick_height,
             mortar_width: mortar_width.max(0.0),
             mapping: TextureMapping::Uv,
+            filter: TextureFilter::default(),
         }
+    }
+
+    /// The same wall filtered as `filter` says: point-sampled for `nearest`
+    /// and `bilinear`, by the isotropic footprint for `trilinear`, by the box
+    /// around the anisotropic footprint for `ewa`.
+    pub fn with_filter(self, filter: TextureFilter) -> Self {
+        BrickTexture { filter, ..self }
     }
 
     /// The same wall laid out by `mapping` instead of the primitive's (u, v).
@@ -63,7 +72,11 @@ impl BrickTexture {
     }
 
     pub fn apply(&self, ctx: &TextureContext, surface: &mut Surface) {
-        let (width_u, width_v) = footprint_in_uv(ctx);
+        let (width_u, width_v) = match self.filter {
+            TextureFilter::Nearest | TextureFilter::Bilinear => (0.0, 0.0),
+            TextureFilter::Trilinear => footprint_in_uv(ctx),
+            TextureFilter::Ewa => footprint_box_in_uv(ctx),
+        };
         let mortar = self.mortar_coverage(ctx.uv.x, ctx.uv.y, width_u, width_v);
         blend_surfaces(surface, &self.mortar, mortar);
     }
@@ -343,6 +356,7 @@ mod tests {
             dpdu: Vec3::X,
             dpdv: Vec3::Y,
             footprint: 0.0,
+            ..TextureContext::default()
         };
         let mut surface = brick_surface.clone();
         wall.apply(&ctx, &mut surface);

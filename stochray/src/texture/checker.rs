@@ -11,42 +11,74 @@
 //! triangle wave of period 2 rising from 0 to 1 and back. SURF's share of the
 //! box is then (1 − mean)/2, and the two surfaces are blended by it.
 //!
-//! The box is the ray's footprint laid on the surface: along world axis a it
-//! is `footprint · √(1 − n_a²)` wide, the extent of a disc of that width in
-//! the tangent plane. So a floor z = c is point-sampled in z, and
+//! The box is the one around the ray's footprint laid on the surface, the
+//! ellipse of [`super::footprint_ellipse`] with semi-axes A and B: along world
+//! axis a it is `2·√(A_a² + B_a²)` wide. (The isotropic `trilinear` filter
+//! takes a disc `footprint` wide instead, `footprint · √(1 − n_a²)` along a,
+//! which blurs across the ray as much as along it.) So a floor z = c is point-sampled in z, and
 //! the board is sampled a hair behind the surface, so that a surface lying on
 //! a cell boundary (the floor z = 0) takes one side instead of flickering
 //! with roundoff.
 
-use super::{blend_surfaces, TextureContext};
+use super::{blend_surfaces, footprint_ellipse, TextureContext, TextureFilter};
 use crate::math::Vec3;
 use crate::shading::Surface;
 
 #[derive(Clone, Debug)]
 pub struct CheckerTexture {
     other: Surface,
+    filter: TextureFilter,
 }
 
 impl CheckerTexture {
     pub fn new(other: Surface) -> CheckerTexture {
-        CheckerTexture { other }
+        CheckerTexture {
+            other,
+            filter: TextureFilter::default(),
+        }
+    }
+
+    /// The same board filtered as `filter` says: point-sampled for `nearest`
+    /// and `bilinear`, by the isotropic disc for `trilinear`, by the box
+    /// around the anisotropic footprint for `ewa`.
+    pub fn with_filter(self, filter: TextureFilter) -> CheckerTexture {
+        CheckerTexture { filter, ..self }
     }
 
     pub fn apply(&self, ctx: &TextureContext, surface: &mut Surface) {
         let p = ctx.texture_point();
         let behind = 1e-5 * (1.0 + p.abs().max_component());
         let p = p - ctx.normal * behind;
-        let n = ctx.normal;
-        let width = |n_a: f32| {
-            let w = ctx.footprint * (1.0 - n_a * n_a).max(0.0).sqrt();
-            if w.is_finite() {
-                w
-            } else {
-                0.0
-            }
+        let widths = match self.filter {
+            TextureFilter::Nearest | TextureFilter::Bilinear => Vec3::ZERO,
+            TextureFilter::Trilinear => isotropic_widths(ctx),
+            TextureFilter::Ewa => match footprint_ellipse(ctx) {
+                Some((a, b)) => {
+                    let extent = |a: f32, b: f32| 2.0 * (a * a + b * b).sqrt();
+                    Vec3::new(extent(a.x, b.x), extent(a.y, b.y), extent(a.z, b.z))
+                }
+                None => isotropic_widths(ctx),
+            },
         };
-        let widths = Vec3::new(width(n.x), width(n.y), width(n.z));
+        let widths = Vec3::new(finite(widths.x), finite(widths.y), finite(widths.z));
         blend_surfaces(surface, &self.other, other_coverage(p, widths));
+    }
+}
+
+/// The box around a disc `footprint` wide in the tangent plane: along axis a,
+/// `footprint · √(1 − n_a²)`.
+fn isotropic_widths(ctx: &TextureContext) -> Vec3 {
+    let n = ctx.normal;
+    let width = |n_a: f32| ctx.footprint * (1.0 - n_a * n_a).max(0.0).sqrt();
+    Vec3::new(width(n.x), width(n.y), width(n.z))
+}
+
+/// A width that is not finite point-samples instead.
+fn finite(width: f32) -> f32 {
+    if width.is_finite() {
+        width
+    } else {
+        0.0
     }
 }
 

@@ -21,7 +21,7 @@ use std::sync::Arc;
 
 use super::mapping::TextureMapping;
 use super::mipmap::MipMap;
-use super::{footprint_in_uv, TextureContext};
+use super::{footprint_ellipse_in_uv, footprint_in_uv, TextureContext, TextureFilter};
 use crate::math::{Color, Vec3};
 use crate::scene::description::{ImageTextureDesc, SurfaceComponent, TextureMode};
 use crate::shading::Surface;
@@ -39,6 +39,7 @@ pub struct ImageTexture {
     tile_v: f32,
     mode: TextureMode,
     mapping: TextureMapping,
+    filter: TextureFilter,
 }
 
 impl ImageTexture {
@@ -56,7 +57,13 @@ impl ImageTexture {
             tile_v: desc.tile.1,
             mode: desc.mode,
             mapping: TextureMapping::Uv,
+            filter: TextureFilter::default(),
         }
+    }
+
+    /// The same texture looked up with `filter` (default EWA).
+    pub fn with_filter(self, filter: TextureFilter) -> Self {
+        ImageTexture { filter, ..self }
     }
 
     /// The image placed by `mapping` (the resolved `desc.mapping`) instead of
@@ -79,12 +86,11 @@ impl ImageTexture {
         if outside_tiles(self.tile_u, self.tile_v, u, v) {
             return;
         }
-        let footprint = self.footprint_texels(ctx);
         if self.component == Some(SurfaceComponent::Bump) {
-            self.bump(ctx, u, v, footprint, normal);
+            self.bump(ctx, u, v, self.footprint_texels(ctx), normal);
             return;
         }
-        let texel = self.image.lookup(u, v, footprint, self.smooth);
+        let texel = self.filtered(ctx, u, v);
         let replace = self.mode == TextureMode::Replace;
         let mapped = || Color::splat(self.low) + texel * (self.high - self.low);
         let mapped_grey = || self.low + texel.average() * (self.high - self.low);
@@ -118,6 +124,23 @@ impl ImageTexture {
             Some(SurfaceComponent::Transp) => scalar(&mut surface.transp, mapped_grey()),
             Some(SurfaceComponent::Index) => scalar(&mut surface.index, mapped_grey()),
             Some(SurfaceComponent::Bump) => unreachable!("handled above"),
+        }
+    }
+
+    /// The image's colour at (u, v), filtered as `self.filter` says.
+    #[inline]
+    fn filtered(&self, ctx: &TextureContext, u: f32, v: f32) -> Color {
+        match self.filter {
+            TextureFilter::Nearest => self.image.nearest(0, u, v),
+            TextureFilter::Bilinear => self.image.lookup(u, v, 0.0, self.smooth),
+            TextureFilter::Trilinear => {
+                self.image
+                    .lookup(u, v, self.footprint_texels(ctx), self.smooth)
+            }
+            TextureFilter::Ewa => match footprint_ellipse_in_uv(ctx) {
+                Some((major, minor)) => self.image.lookup_ewa(u, v, major, minor, self.smooth),
+                None => self.image.lookup(u, v, 0.0, self.smooth),
+            },
         }
     }
 
@@ -222,6 +245,7 @@ mod tests {
             dpdu: Vec3::X,
             dpdv: Vec3::Y,
             footprint: 0.0,
+            ..TextureContext::default()
         }
     }
 

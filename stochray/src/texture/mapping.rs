@@ -182,6 +182,7 @@ mod tests {
             dpdu: Vec3::X,
             dpdv: Vec3::Y,
             footprint: 0.0,
+            ..TextureContext::default()
         }
     }
 

@@ -1,5 +1,15 @@
 //! A mip-map pyramid (Williams, "Pyramidal Parametrics", SIGGRAPH 1983) and its
-//! filtered lookups: nearest or bilinear magnification, trilinear minification.
+//! filtered lookups: nearest or bilinear magnification, trilinear or
+//! elliptical weighted average (EWA) minification.
+//!
+//! EWA (Greene & Heckbert, "Creating Raster Omnimax Images from Multiple
+//! Perspective Views Using the Elliptical Weighted Average Filter", IEEE CG&A
+//! 1986; Heckbert, "Fundamentals of Texture Mapping and Image Warping", 1989,
+//! §3.5): the footprint is an ellipse in texture space; texels inside it are
+//! averaged with Gaussian weights of the ellipse's quadratic form. The level
+//! is chosen from the ellipse's minor axis, so the filter is only as wide
+//! across the ray as the footprint is, and long along it; the ratio of the
+//! axes is clamped at [`MAX_ANISOTROPY`] to bound the number of taps.
 //!
 //! Texture space is the unit square, periodic in both directions (Rayshade's
 //! image textures repeat), with v = 0 at the BOTTOM of the picture: Rayshade
@@ -9,7 +19,28 @@
 use std::fmt;
 
 use crate::image_io::RgbImage;
-use crate::math::Color;
+use crate::math::{Color, Vec2};
+
+/// The longest EWA footprint relative to its width. Beyond it the minor axis
+/// is widened (blurring across the ray) rather than the major shortened
+/// (which would alias along it). Taps grow linearly with the ratio, about
+/// 12·ratio per level; 8 keeps a grazing lookup under ~200 taps (pbrt-v4 uses
+/// 8 too) while sharpening a floor to within 7° of the horizon
+/// (1/sin 7° ≈ 8) — the cone stretch itself stops at 20.
+pub const MAX_ANISOTROPY: f32 = 8.0;
+
+/// The EWA Gaussian is cut where the quadratic form reaches this (2σ): the
+/// weight there is e⁻² ≈ 0.14 of the centre's, and is shifted to 0 so that
+/// the filter has no step at its edge.
+const EWA_CUTOFF_R2: f32 = 4.0;
+
+/// The variance (texels², at the level filtered) of the reconstruction
+/// filter added to the footprint, as Heckbert does: it keeps at least a few
+/// texel centres inside the smallest ellipse, so no lookup falls between them.
+const EWA_RECONSTRUCTION_VARIANCE: f32 = 0.25;
+
+/// Entries of the Gaussian weight table, indexed by r²/cutoff.
+const GAUSSIAN_TABLE_SIZE: usize = 64;
 
 /// One level of the pyramid, row 0 at v = 0 (the bottom of the picture).
 struct MipLevel {
@@ -80,6 +111,9 @@ impl MipLevel {
 /// A decoded image with all its box-filtered reductions, down to 1×1.
 pub struct MipMap {
     levels: Vec<MipLevel>,
+    /// exp(−r²/2) − exp(−cutoff/2) for r² = cutoff·i/(N−1), i < N: the EWA
+    /// weights, tabulated once to keep `exp` out of the per-texel loop.
+    gaussian: [f32; GAUSSIAN_TABLE_SIZE],
 }
 
 impl fmt::Debug for MipMap {
@@ -127,7 +161,12 @@ impl MipMap {
             let next = downsample(last);
             levels.push(next);
         }
-        MipMap { levels }
+        let edge = (-0.5 * EWA_CUTOFF_R2).exp();
+        let gaussian = std::array::from_fn(|i| {
+            let r2 = EWA_CUTOFF_R2 * i as f32 / (GAUSSIAN_TABLE_SIZE - 1) as f32;
+            (-0.5 * r2).exp() - edge
+        });
+        MipMap { levels, gaussian }
     }
 
     pub fn width(&self) -> u32 {
@@ -194,6 +233,122 @@ impl MipMap {
             self.levels[fine].bilinear(u, v)
         };
         fine_colour.lerp(self.levels[fine + 1].bilinear(u, v), t)
+    }
+}
+
+impl MipMap {
+    /// The EWA-filtered colour at (u, v) for a footprint ellipse of conjugate
+    /// semi-axes `axis_a`, `axis_b` in (u, v) (each half the footprint's
+    /// extent along it; see [`super::footprint_ellipse_in_uv`]). The Gaussian
+    /// has one standard deviation per semi-axis.
+    ///
+    /// A footprint no wider than one texel magnifies as [`MipMap::lookup`]
+    /// does (bilinear, or nearest when not `smooth`); a wider one is averaged
+    /// over the two levels around log2 of its minor width in texels, blended
+    /// linearly, so the result varies continuously with distance.
+    pub fn lookup_ewa(&self, u: f32, v: f32, axis_a: Vec2, axis_b: Vec2, smooth: bool) -> Color {
+        let base = &self.levels[0];
+        // One period is enough (the texture repeats), and keeps the texel
+        // loops below from counting at magnitudes where x + 1 == x.
+        let (u, v) = (u.rem_euclid(1.0), v.rem_euclid(1.0));
+        let (w, h) = (base.width as f32, base.height as f32);
+        // Axes in texels of the full-resolution image.
+        let mut major = Vec2::new(axis_a.x * w, axis_a.y * h);
+        let mut minor = Vec2::new(axis_b.x * w, axis_b.y * h);
+        let length = |a: Vec2| (a.x * a.x + a.y * a.y).sqrt();
+        if length(minor) > length(major) {
+            std::mem::swap(&mut major, &mut minor);
+        }
+        let (major_length, mut minor_length) = (length(major), length(minor));
+        // Small or unknown footprints (NaN fails the test) magnify.
+        if !(major_length > 0.5 && major_length.is_finite() && u.is_finite() && v.is_finite()) {
+            return if smooth {
+                base.bilinear(u, v)
+            } else {
+                base.nearest(u, v)
+            };
+        }
+        if minor_length * MAX_ANISOTROPY < major_length {
+            // Widen the minor axis, keeping it conjugate: perpendicular to the
+            // major is one valid choice when the old one is degenerate.
+            let widened = major_length / MAX_ANISOTROPY;
+            minor = if minor_length > 0.0 {
+                minor * (widened / minor_length)
+            } else {
+                Vec2::new(-major.y, major.x) * (widened / major_length)
+            };
+            minor_length = widened;
+        }
+        // The level where the minor width (2 semi-axes) spans one texel.
+        let level = (2.0 * minor_length).log2().max(0.0);
+        let coarsest = self.levels.len() - 1;
+        if level >= coarsest as f32 {
+            return self.levels[coarsest].bilinear(u, v);
+        }
+        let fine = level as usize;
+        let t = level - fine as f32;
+        let fine_colour = self.ewa_level(fine, u, v, major, minor);
+        if t == 0.0 {
+            return fine_colour;
+        }
+        fine_colour.lerp(self.ewa_level(fine + 1, u, v, major, minor), t)
+    }
+
+    /// EWA over one level; the axes are in texels of level 0.
+    fn ewa_level(&self, level: usize, u: f32, v: f32, major: Vec2, minor: Vec2) -> Color {
+        let texels = &self.levels[level];
+        let (w, h) = (texels.width as f32, texels.height as f32);
+        let (scale_x, scale_y) = (w / self.width() as f32, h / self.height() as f32);
+        let a = Vec2::new(major.x * scale_x, major.y * scale_y);
+        let b = Vec2::new(minor.x * scale_x, minor.y * scale_y);
+        // The footprint's covariance Σ = a aᵀ + b bᵀ (conjugate semi-axes as
+        // one standard deviation each) plus the reconstruction filter's.
+        let sxx = a.x * a.x + b.x * b.x + EWA_RECONSTRUCTION_VARIANCE;
+        let sxy = a.x * a.y + b.x * b.y;
+        let syy = a.y * a.y + b.y * b.y + EWA_RECONSTRUCTION_VARIANCE;
+        let det = sxx * syy - sxy * sxy;
+        // Texel (i, j) has its centre at (i + ½, j + ½): work in coordinates
+        // where centres are integers.
+        let (cx, cy) = (u * w - 0.5, v * h - 0.5);
+        // r² = dᵀ Σ⁻¹ d = syy (dx − m dy)²/det + dy²/syy with m = sxy/syy:
+        // each row's texels inside r² ≤ cutoff form one run around cx + m dy.
+        let slope = sxy / syy;
+        let y_extent = (EWA_CUTOFF_R2 * syy).sqrt();
+        let table_scale = (GAUSSIAN_TABLE_SIZE - 1) as f32 / EWA_CUTOFF_R2;
+        let mut sum = Color::ZERO;
+        let mut weight_sum = 0.0f32;
+        let (y_first, y_last) = ((cy - y_extent).ceil(), (cy + y_extent).floor());
+        let mut y = y_first;
+        while y <= y_last {
+            let dy = y - cy;
+            let row_r2 = dy * dy / syy;
+            let x_extent = ((EWA_CUTOFF_R2 - row_r2).max(0.0) * det / syy).sqrt();
+            let x_centre = cx + slope * dy;
+            let (x_first, x_last) = ((x_centre - x_extent).ceil(), (x_centre + x_extent).floor());
+            let (mut column, row) = texels.wrap(x_first as i64, y as i64);
+            let row_texels = &texels.texels[row * texels.width as usize..][..texels.width as usize];
+            let mut x = x_first;
+            while x <= x_last {
+                let dx = x - x_centre;
+                let r2 = row_r2 + dx * dx * syy / det;
+                // r2 ≤ cutoff up to rounding; the index clamp covers that.
+                let index = ((r2 * table_scale) as usize).min(GAUSSIAN_TABLE_SIZE - 1);
+                let weight = self.gaussian[index];
+                sum += row_texels[column] * weight;
+                weight_sum += weight;
+                column += 1;
+                if column == row_texels.len() {
+                    column = 0;
+                }
+                x += 1.0;
+            }
+            y += 1.0;
+        }
+        if weight_sum > 0.0 {
+            sum * (1.0 / weight_sum)
+        } else {
+            texels.bilinear(u, v)
+        }
     }
 }
 

@@ -10,10 +10,13 @@
 //! [`TextureLoader`]; at a hit the renderer calls [`Texture::apply`], which
 //! neither allocates nor dispatches dynamically.
 //!
-//! `image`, `brick` and `checker` filter by the ray's footprint: the
-//! world-space width of the pixel's (or the ray cone's) cross-section at the
-//! hit, turned into texture space by the surface's parametric derivatives
-//! ([`footprint_in_uv`]).
+//! `image`, `brick` and `checker` filter by the ray's footprint: the ray
+//! cone's cross-section laid on the surface as an ellipse, one cone width
+//! across the ray and width/|cos θ| along its projected direction
+//! ([`footprint_ellipse`]), turned into texture space by the surface's
+//! parametric derivatives ([`footprint_ellipse_in_uv`]). Image textures then
+//! filter with an elliptical weighted average (EWA, see [`mipmap`]); the
+//! global [`TextureFilter`] can select cheaper filters instead.
 //!
 //! Texture space ([`space`]). Rayshade evaluates an object's textures in the
 //! space the object is placed in (after its own transforms, before those of
@@ -68,6 +71,7 @@ use crate::error::{Error, Result, SourceLocation};
 use crate::geometry::Transform;
 use crate::image_io::read_image;
 use crate::math::{Color, Vec2, Vec3};
+pub use crate::scene::description::TextureFilter;
 use crate::scene::description::{Mapping, SurfaceId, TextureDesc, TextureKind};
 use crate::shading::Surface;
 
@@ -81,7 +85,14 @@ pub struct TextureContext {
     pub dpdu: Vec3,
     pub dpdv: Vec3,
     /// Width of the ray's footprint at the hit (world units; from ray cones/differentials). 0 = point sample.
+    /// The isotropic bound: the cone width stretched by 1/|cos θ| in every direction.
     pub footprint: f32,
+    /// The incoming ray's direction (need not be unit length); zero when
+    /// unknown, and the footprint is then a disc `footprint` wide.
+    pub ray_dir: Vec3,
+    /// The ray cone's width at the hit across the ray, before the surface's
+    /// tilt stretches it (world units); 0 when unknown.
+    pub cone_width: f32,
 }
 
 impl TextureContext {
@@ -265,6 +276,100 @@ pub fn footprint_in_uv(ctx: &TextureContext) -> (f32, f32) {
     (along(ctx.dpdu), along(ctx.dpdv))
 }
 
+/// The smallest |cos θ| the footprint is stretched for: a grazing hit would
+/// otherwise blur along the ray over the whole texture (and cost as much).
+pub const MIN_FOOTPRINT_COS: f32 = 0.05;
+
+/// The ray footprint on the surface as an ellipse in the tangent plane, by
+/// its two semi-axes (world vectors, each half the footprint's extent in its
+/// direction): `(major, minor)`. With the ray direction known, the minor axis
+/// lies across the ray's projection and is half the cone width long, the major
+/// along it, stretched by 1/|cos θ| (clamped at [`MIN_FOOTPRINT_COS`]). With
+/// only `footprint` known, a disc of that width. `None`: point-sample.
+#[inline]
+pub fn footprint_ellipse(ctx: &TextureContext) -> Option<(Vec3, Vec3)> {
+    let n = ctx.normal.try_normalize()?;
+    let (basis_u, basis_v) = n.orthonormal_basis();
+    let valid = |w: f32| w.is_finite() && w > 0.0;
+    if let (Some(d), true) = (ctx.ray_dir.try_normalize(), valid(ctx.cone_width)) {
+        let half = 0.5 * ctx.cone_width;
+        let cos = d.dot(n);
+        // Seen head-on the footprint is a disc; any tangent will do.
+        let along = (d - n * cos).try_normalize().unwrap_or(basis_u);
+        let stretch = 1.0 / cos.abs().max(MIN_FOOTPRINT_COS);
+        return Some((along * (half * stretch), n.cross(along) * half));
+    }
+    if valid(ctx.footprint) {
+        let half = 0.5 * ctx.footprint;
+        return Some((basis_u * half, basis_v * half));
+    }
+    None
+}
+
+/// A world vector in the tangent plane as (du, dv): the least-squares
+/// solution of `du ∂P/∂u + dv ∂P/∂v = vector` (the normal equations), which
+/// is exact for a vector in the plane the derivatives span, orthogonal or
+/// not. A degenerate pair falls back to projecting on each derivative alone;
+/// a zero derivative gives 0 in its direction (point-sampled).
+#[inline]
+fn world_to_uv(ctx: &TextureContext, vector: Vec3) -> Vec2 {
+    let (e, f, g) = (
+        ctx.dpdu.dot(ctx.dpdu),
+        ctx.dpdu.dot(ctx.dpdv),
+        ctx.dpdv.dot(ctx.dpdv),
+    );
+    let (pu, pv) = (ctx.dpdu.dot(vector), ctx.dpdv.dot(vector));
+    let det = e * g - f * f;
+    let finite_or_zero = |x: f32| if x.is_finite() { x } else { 0.0 };
+    // Well conditioned unless the derivatives are (nearly) parallel.
+    if det > 1e-6 * e * g && det.is_finite() {
+        return Vec2::new(
+            finite_or_zero((g * pu - f * pv) / det),
+            finite_or_zero((e * pv - f * pu) / det),
+        );
+    }
+    let along = |p: f32, length2: f32| {
+        if length2 > 0.0 {
+            finite_or_zero(p / length2)
+        } else {
+            0.0
+        }
+    };
+    Vec2::new(along(pu, e), along(pv, g))
+}
+
+/// [`footprint_ellipse`] carried into (u, v) by ∂P/∂u and ∂P/∂v: the
+/// semi-axes `(major, minor)` of the footprint in texture space (the image of
+/// an ellipse under a linear map is an ellipse; these are conjugate
+/// semi-axes, not necessarily orthogonal, which is all EWA needs). Without a
+/// normal, the per-direction widths of [`footprint_in_uv`] along u and v.
+#[inline]
+pub fn footprint_ellipse_in_uv(ctx: &TextureContext) -> Option<(Vec2, Vec2)> {
+    match footprint_ellipse(ctx) {
+        Some((major, minor)) => Some((world_to_uv(ctx, major), world_to_uv(ctx, minor))),
+        None => {
+            let (along_u, along_v) = footprint_in_uv(ctx);
+            (along_u > 0.0 || along_v > 0.0)
+                .then(|| (Vec2::new(0.5 * along_u, 0.0), Vec2::new(0.0, 0.5 * along_v)))
+        }
+    }
+}
+
+/// The full widths (along u, along v) of the box around the anisotropic
+/// footprint in (u, v): the bounding box of [`footprint_ellipse_in_uv`]
+/// (half-extent √(a_u² + b_u²) for conjugate semi-axes a, b). Never wider
+/// than [`footprint_in_uv`] for the same hit.
+#[inline]
+pub fn footprint_box_in_uv(ctx: &TextureContext) -> (f32, f32) {
+    match footprint_ellipse_in_uv(ctx) {
+        Some((a, b)) => (
+            2.0 * (a.x * a.x + b.x * b.x).sqrt(),
+            2.0 * (a.y * a.y + b.y * b.y).sqrt(),
+        ),
+        None => (0.0, 0.0),
+    }
+}
+
 /// Mixes `other` into `surface` with weight `other_weight` (and `surface`'s own
 /// weight `1 − other_weight`), every coefficient linearly, as Rayshade's
 /// `SurfaceBlend` does. The blend casts a shadow unless both surfaces are
@@ -316,9 +421,18 @@ pub fn blend_surfaces(surface: &mut Surface, other: &Surface, other_weight: f32)
 pub struct TextureLoader {
     images: HashMap<PathBuf, Arc<MipMap>>,
     colormaps: HashMap<PathBuf, Arc<ColorMap>>,
+    filter: TextureFilter,
 }
 
 impl TextureLoader {
+    /// A loader whose image, checker and brick textures filter with `filter`.
+    pub fn with_filter(filter: TextureFilter) -> TextureLoader {
+        TextureLoader {
+            filter,
+            ..TextureLoader::default()
+        }
+    }
+
     /// Build a texture from its description; `surface_of` resolves SurfaceIds
     /// (textsurf, brick mortar, the checker's, blotch's and stripe's surface).
     /// A missing/unreadable image is Error::Scene at desc.location: "cannot read
@@ -371,7 +485,11 @@ impl TextureLoader {
                     )
                 })?;
                 let textsurf = image_desc.textsurf.map(surface_of);
-                Pattern::Image(ImageTexture::new(image, image_desc, textsurf).with_mapping(mapping))
+                Pattern::Image(
+                    ImageTexture::new(image, image_desc, textsurf)
+                        .with_mapping(mapping)
+                        .with_filter(self.filter),
+                )
             }
             TextureKind::Brick {
                 mortar,
@@ -400,11 +518,12 @@ impl TextureLoader {
                         *brick_height,
                         *mortar_width,
                     )
-                    .with_mapping(mapping_of(mapping)?),
+                    .with_mapping(mapping_of(mapping)?)
+                    .with_filter(self.filter),
                 )
             }
             TextureKind::Checker { surface } => {
-                Pattern::Checker(CheckerTexture::new(surface_of(*surface)))
+                Pattern::Checker(CheckerTexture::new(surface_of(*surface)).with_filter(self.filter))
             }
             TextureKind::Blotch { mix, surface } => {
                 finite(&[*mix], "the blotch mix")?;

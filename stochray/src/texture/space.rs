@@ -58,7 +58,8 @@ impl Frame {
             .unwrap_or(n)
     }
 
-    /// The context with point, normal, derivatives and footprint in the local space.
+    /// The context with point, normal, derivatives, ray direction and
+    /// footprint in the local space.
     #[inline]
     fn context_to_local(&self, ctx: &TextureContext) -> TextureContext {
         TextureContext {
@@ -68,6 +69,8 @@ impl Frame {
             dpdu: self.to_local.apply_vector(ctx.dpdu),
             dpdv: self.to_local.apply_vector(ctx.dpdv),
             footprint: ctx.footprint * self.length_scale,
+            ray_dir: self.to_local.apply_vector(ctx.ray_dir),
+            cone_width: ctx.cone_width * self.length_scale,
         }
     }
 }
@@ -129,6 +132,8 @@ impl TextureSpace {
                 point: frame.to_local.apply_point(model.point),
                 normal: frame.normal_to_local(model.normal),
                 footprint: model.footprint * frame.length_scale,
+                ray_dir: frame.to_local.apply_vector(model.ray_dir),
+                cone_width: model.cone_width * frame.length_scale,
                 ..*model
             },
             None => *model,
