@@ -594,6 +594,123 @@ mod tests {
         assert_close(just_above, mipmap.nearest(0, u, v), 1e-3);
     }
 
+    /// 64×64 stripes 4 texels wide (period 8): along v when `along_v`
+    /// (varying with u), else along u.
+    fn stripes(along_v: bool) -> MipMap {
+        let mut image = RgbImage::new(64, 64, Color::ZERO);
+        for y in 0..64 {
+            for x in 0..64 {
+                let across = if along_v { x } else { y };
+                if (across / 4) % 2 == 0 {
+                    *image.pixel_mut(x, y) = Color::ONE;
+                }
+            }
+        }
+        MipMap::new(&image)
+    }
+
+    /// Max − min of the red channel over 64 positions across two periods
+    /// of the stripes (at a fixed point along them).
+    fn contrast(lookup: impl Fn(f32) -> Color) -> f32 {
+        let values: Vec<f32> = (0..64)
+            .map(|i| lookup(0.31 + i as f32 / 64.0 * 0.25).x)
+            .collect();
+        let max = values.iter().copied().fold(f32::MIN, f32::max);
+        let min = values.iter().copied().fold(f32::MAX, f32::min);
+        max - min
+    }
+
+    #[test]
+    fn ewa_keeps_stripes_along_the_footprint_sharp_where_trilinear_blurs_them() {
+        // A footprint 8 texels long along v and 1 across (a floor seen at
+        // 1/8 grazing): semi-axes 4 and 0.5 texels.
+        let (major, minor) = (Vec2::new(0.0, 4.0 / 64.0), Vec2::new(0.5 / 64.0, 0.0));
+        let along = stripes(true);
+        let ewa = contrast(|u| along.lookup_ewa(u, 0.4, major, minor, true));
+        // Trilinear takes the longer extent, 8 texels, in both directions:
+        // level 3, whose texels each hold one whole period.
+        let trilinear = contrast(|u| along.lookup(u, 0.4, 8.0, true));
+        assert!(ewa > 0.6, "EWA contrast {ewa}");
+        assert!(trilinear < 0.05, "trilinear contrast {trilinear}");
+        // The same footprint over stripes across it must not alias: the
+        // Gaussian of σ = 4 texels leaves under 10% of a period-8 square wave.
+        let across = stripes(false);
+        let aliased = contrast(|v| across.lookup_ewa(0.4, v, major, minor, true));
+        assert!(aliased < 0.1, "EWA contrast along the footprint {aliased}");
+    }
+
+    #[test]
+    fn ewa_of_a_minified_texture_averages_to_its_mean() {
+        let image = varied_image(32, 32);
+        let m = mean(image.pixels.iter().copied());
+        let expected = Color::new(m[0] as f32, m[1] as f32, m[2] as f32);
+        let mipmap = MipMap::new(&image);
+        // A footprint over the whole image is its mean.
+        for (u, v) in [(0.1, 0.2), (0.77, 0.5), (-3.3, 8.9)] {
+            let whole = mipmap.lookup_ewa(u, v, Vec2::new(2.0, 0.0), Vec2::new(0.0, 2.0), true);
+            assert_close(whole, expected, 1e-5);
+        }
+        // A skewed, anisotropic footprint a few texels long (levels 1–2),
+        // looked up on a grid finer than the texels: the lookups average to
+        // the mean, since every weight is normalised and the grid covers the
+        // period evenly.
+        let (major, minor) = (
+            Vec2::new(3.0 / 32.0, 2.0 / 32.0),
+            Vec2::new(-0.4 / 32.0, 0.7 / 32.0),
+        );
+        let n = 96;
+        let average = mean((0..n * n).map(|k| {
+            let (i, j) = (k % n, k / n);
+            let (u, v) = ((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+            mipmap.lookup_ewa(u, v, major, minor, true)
+        }));
+        for c in 0..3 {
+            assert!(
+                (average[c] - m[c]).abs() < 0.01 * m[c].max(0.05),
+                "channel {c}: {average:?} vs {m:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn ewa_magnifies_small_footprints_like_the_other_filters() {
+        let mipmap = MipMap::new(&varied_image(8, 8));
+        let (major, minor) = (Vec2::new(0.3 / 8.0, 0.1 / 8.0), Vec2::new(0.0, 0.2 / 8.0));
+        for (u, v) in [(0.13, 0.71), (0.5, 0.5), (0.99, 0.01)] {
+            assert_eq!(
+                mipmap.lookup_ewa(u, v, major, minor, true),
+                mipmap.bilinear(0, u, v)
+            );
+            assert_eq!(
+                mipmap.lookup_ewa(u, v, major, minor, false),
+                mipmap.nearest(0, u, v)
+            );
+        }
+    }
+
+    #[test]
+    fn ewa_clamps_the_anisotropy_and_varies_continuously() {
+        let mipmap = stripes(true);
+        // Stripes along v, a footprint 64 texels long along them and 0 wide:
+        // the minor axis widens to 64/8 = 8 texels (semi-axis 4), so the
+        // period-8 stripes blur away instead of the lookup reading 0 texels.
+        let clamped = contrast(|u| {
+            mipmap.lookup_ewa(u, 0.4, Vec2::new(0.0, 32.0 / 64.0), Vec2::default(), true)
+        });
+        assert!(clamped < 0.1, "clamped contrast {clamped}");
+        // Continuous in the footprint's size across a level boundary.
+        let at = |scale: f32| {
+            mipmap.lookup_ewa(
+                0.37,
+                0.4,
+                Vec2::new(0.0, 4.0 * scale / 64.0),
+                Vec2::new(scale / 64.0, 0.0),
+                true,
+            )
+        };
+        assert_close(at(0.999), at(1.001), 0.01);
+    }
+
     #[test]
     fn odd_inputs_never_panic() {
         let mipmap = MipMap::new(&RgbImage::new(0, 0, Color::ONE));
@@ -603,6 +720,10 @@ mod tests {
             let _ = mipmap.lookup(x, 0.5, 0.0, false);
             let _ = mipmap.lookup(0.5, x, 3.0, true);
             let _ = mipmap.lookup(0.5, 0.5, x, true);
+            let axis = Vec2::new(x, 0.1);
+            let _ = mipmap.lookup_ewa(x, 0.5, Vec2::new(0.3, 0.2), Vec2::new(0.1, 0.0), true);
+            let _ = mipmap.lookup_ewa(0.5, 0.5, axis, Vec2::new(0.0, 0.1), true);
+            let _ = mipmap.lookup_ewa(0.5, 0.5, Vec2::new(0.0, 0.1), axis, false);
         }
     }
 }

@@ -1003,6 +1003,155 @@ mod tests {
         assert_eq!(footprint_in_uv(&point), (0.0, 0.0));
     }
 
+    fn close2(a: Vec2, b: Vec2, tolerance: f32) -> bool {
+        (a.x - b.x).abs() <= tolerance && (a.y - b.y).abs() <= tolerance
+    }
+
+    #[test]
+    fn a_tilted_ray_stretches_the_footprint_along_its_projection_only() {
+        // A floor z = 0 seen at 14° above it: cos θ = 0.25.
+        let sin = 0.25f32;
+        let cos_in_plane = (1.0 - sin * sin).sqrt();
+        let ctx = TextureContext {
+            normal: Vec3::Z,
+            dpdu: Vec3::X,
+            dpdv: Vec3::Y,
+            ray_dir: Vec3::new(0.0, cos_in_plane, -sin) * 3.0, // any length
+            cone_width: 0.1,
+            footprint: 0.4,
+            ..TextureContext::default()
+        };
+        let (major, minor) = footprint_ellipse(&ctx).expect("a footprint");
+        // Major: along +y (the ray's projection), 0.05 / 0.25 long.
+        assert!(
+            (major - Vec3::new(0.0, 0.2, 0.0)).length() < 1e-5,
+            "{major:?}"
+        );
+        // Minor: across, the cone's half width.
+        assert!((minor.length() - 0.05).abs() < 1e-6 && minor.dot(Vec3::Y).abs() < 1e-6);
+        assert!(minor.dot(Vec3::Z).abs() < 1e-6);
+        // In (u, v), with derivatives of length 1: the same, and the box is
+        // 0.1 wide in u, 0.4 in v, where the isotropic one is 0.4 in both.
+        let (a, b) = footprint_ellipse_in_uv(&ctx).unwrap();
+        assert!(close2(a, Vec2::new(0.0, 0.2), 1e-5));
+        assert!((b.x.abs() - 0.05).abs() < 1e-5 && b.y.abs() < 1e-6);
+        let (box_u, box_v) = footprint_box_in_uv(&ctx);
+        assert!((box_u - 0.1).abs() < 1e-5 && (box_v - 0.4).abs() < 1e-5);
+        assert_eq!(footprint_in_uv(&ctx), (0.4, 0.4));
+        // Grazing: the stretch stops at 1 / MIN_FOOTPRINT_COS.
+        let grazing = TextureContext {
+            ray_dir: Vec3::new(0.0, 1.0, -1e-4),
+            ..ctx
+        };
+        let (major, _) = footprint_ellipse(&grazing).unwrap();
+        assert!((major.length() - 0.05 / MIN_FOOTPRINT_COS).abs() < 1e-4);
+    }
+
+    #[test]
+    fn without_a_ray_direction_the_footprint_is_a_disc() {
+        let ctx = TextureContext {
+            normal: Vec3::new(0.0, 0.6, 0.8),
+            footprint: 0.5,
+            ..TextureContext::default()
+        };
+        let (a, b) = footprint_ellipse(&ctx).unwrap();
+        for axis in [a, b] {
+            assert!((axis.length() - 0.25).abs() < 1e-6);
+            assert!(axis.dot(ctx.normal).abs() < 1e-6);
+        }
+        assert!(a.dot(b).abs() < 1e-6);
+        assert_eq!(footprint_ellipse(&TextureContext::default()), None);
+    }
+
+    #[test]
+    fn world_vectors_reach_uv_by_least_squares_on_skewed_derivatives() {
+        // Non-orthogonal, unequal derivatives: the exact inverse on their plane.
+        let ctx = TextureContext {
+            dpdu: Vec3::new(2.0, 0.0, 0.0),
+            dpdv: Vec3::new(1.0, 1.0, 0.0),
+            ..TextureContext::default()
+        };
+        let vector = ctx.dpdu * 3.0 - ctx.dpdv * 0.5;
+        assert!(close2(
+            world_to_uv(&ctx, vector),
+            Vec2::new(3.0, -0.5),
+            1e-5
+        ));
+        // Off the plane: the normal component is ignored.
+        let lifted = vector + Vec3::Z * 7.0;
+        assert!(close2(
+            world_to_uv(&ctx, lifted),
+            Vec2::new(3.0, -0.5),
+            1e-5
+        ));
+        // Parallel derivatives: each projected alone, no NaN.
+        let parallel = TextureContext {
+            dpdu: Vec3::X,
+            dpdv: Vec3::X * 2.0,
+            ..TextureContext::default()
+        };
+        assert!(close2(
+            world_to_uv(&parallel, Vec3::X),
+            Vec2::new(1.0, 0.5),
+            1e-6
+        ));
+        // A zero derivative point-samples its direction.
+        let flat = TextureContext {
+            dpdu: Vec3::X,
+            ..TextureContext::default()
+        };
+        assert!(close2(
+            world_to_uv(&flat, Vec3::new(1.0, 1.0, 0.0)),
+            Vec2::new(1.0, 0.0),
+            1e-6
+        ));
+    }
+
+    #[test]
+    fn the_anisotropic_box_is_never_wider_than_the_isotropic_one() {
+        // Random tilts, ray directions and (non-orthogonal) derivatives, with
+        // `footprint` set as the integrator sets it.
+        let mut state = 0x1234_5678u32;
+        let mut random = || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state as f32 / u32::MAX as f32 * 2.0 - 1.0
+        };
+        for _ in 0..500 {
+            let mut vector = || Vec3::new(random(), random(), random());
+            let normal = vector().try_normalize().unwrap_or(Vec3::Z);
+            let (t, s) = normal.orthonormal_basis();
+            let dpdu = t * 2.0;
+            let dpdv = t * 0.3 + s * 0.7;
+            let Some(ray_dir) = vector().try_normalize() else {
+                continue;
+            };
+            let cone_width = 0.01;
+            let cos = ray_dir.dot(normal).abs().max(MIN_FOOTPRINT_COS);
+            let ctx = TextureContext {
+                normal,
+                dpdu,
+                dpdv,
+                ray_dir,
+                cone_width,
+                footprint: cone_width / cos,
+                ..TextureContext::default()
+            };
+            let (box_u, box_v) = footprint_box_in_uv(&ctx);
+            // The disc of the same width laid in the plane, in (u, v): its
+            // box is the old per-direction widths when dpdu ⟂ dpdv; here they
+            // are not, so compare with the disc's own box.
+            let disc = TextureContext {
+                ray_dir: Vec3::ZERO,
+                ..ctx
+            };
+            let (disc_u, disc_v) = footprint_box_in_uv(&disc);
+            assert!(box_u <= disc_u * 1.0001 && box_v <= disc_v * 1.0001);
+            assert!(box_u > 0.0 && box_v > 0.0);
+        }
+    }
+
     #[test]
     fn blending_is_linear_in_every_coefficient() {
         let a = Surface {
