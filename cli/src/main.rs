@@ -21,6 +21,7 @@ use stochray::render::{
     render_resumable, CheckpointFn, Film, Progress, Region, RenderConfig, RenderHooks,
 };
 use stochray::sampling::SamplerKind;
+use stochray::scene::description::TextureFilter;
 use stochray::Error;
 
 #[derive(Parser)]
@@ -107,6 +108,18 @@ enum SamplerArg {
     Sobol,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum TextureFilterArg {
+    /// The texel under each sample; procedural textures point-sampled.
+    Nearest,
+    /// Bilinear on the full image (nearest for unsmoothed images), no mip-map.
+    Bilinear,
+    /// Mip-mapped by the footprint's longest extent.
+    Trilinear,
+    /// Elliptical weighted average over the anisotropic footprint.
+    Ewa,
+}
+
 #[derive(clap::Args)]
 struct RenderArgs {
     /// The scene file (.ray).
@@ -145,6 +158,9 @@ struct RenderArgs {
     /// How the samples of each dimension are placed.
     #[arg(long, value_enum, default_value_t = SamplerArg::Stratified)]
     sampler: SamplerArg,
+    /// How textures are filtered by the ray footprint.
+    #[arg(long, value_enum, default_value_t = TextureFilterArg::Ewa)]
+    texture_filter: TextureFilterArg,
     /// Render only pixels X0 ≤ x < X1, Y0 ≤ y < Y1 (a part to merge later).
     #[arg(long, num_args = 4, value_names = ["X0", "X1", "Y0", "Y1"])]
     crop: Option<Vec<u32>>,
@@ -446,6 +462,12 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     if args.toggle_jitter {
         settings.jitter = !settings.jitter;
     }
+    desc.image.texture_filter = match args.texture_filter {
+        TextureFilterArg::Nearest => TextureFilter::Nearest,
+        TextureFilterArg::Bilinear => TextureFilter::Bilinear,
+        TextureFilterArg::Trilinear => TextureFilter::Trilinear,
+        TextureFilterArg::Ewa => TextureFilter::Ewa,
+    };
     let quiet = args.quiet || desc.image.quiet;
     let verbose = args.verbose || desc.image.verbose;
     // Rayshade's window and crop (the command line's replace the scene's).
