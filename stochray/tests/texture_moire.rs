@@ -35,7 +35,6 @@ fn surface(desc: &mut SceneDescription, grey: f32) -> SurfaceId {
 /// so each pixel is the mean of the two surfaces' ambient colours by coverage.
 fn floor_scene(texture: TextureKind, light: SurfaceId) -> SceneDescription {
     let mut desc = SceneDescription::default();
-    desc.ambient = Color::ONE;
     let mut floor = floor(light);
     floor.textures.push(TextureDesc {
         kind: texture,
