@@ -1,5 +1,15 @@
 //! A mip-map pyramid (Williams, "Pyramidal Parametrics", SIGGRAPH 1983) and its
-//! filtered lookups: nearest or bilinear magnification, trilinear minification.
+//! filtered lookups: nearest or bilinear magnification, trilinear or
+//! elliptical weighted average (EWA) minification.
+//!
+//! EWA (Greene & Heckbert, "Creating Raster Omnimax Images from Multiple
+//! Perspective Views Using the Elliptical Weighted Average Filter", IEEE CG&A
+//! 1986; Heckbert, "Fundamentals of Texture Mapping and Image Warping", 1989,
+//! §3.5): the footprint is an ellipse in texture space; texels inside it are
+//! averaged with Gaussian weights of the ellipse's quadratic form. The level
+//! is chosen from the ellipse's minor axis, so the filter is only as wide
+//! across the ray as the footprint is, and long along it; the ratio of the
+//! axes is clamped at [`MAX_ANISOTROPY`] to bound the number of taps.
 //!
 //! Texture space is the unit square, periodic in both directions (Rayshade's
 //! image textures repeat), with v = 0 at the BOTTOM of the picture: Rayshade
@@ -9,7 +19,28 @@
 use std::fmt;
 
 use crate::image_io::RgbImage;
-use crate::math::Color;
+use crate::math::{Color, Vec2};
+
+/// The longest EWA footprint relative to its width. Beyond it the minor axis
+/// is widened (blurring across the ray) rather than the major shortened
+/// (which would alias along it). Taps grow linearly with the ratio, about
+/// 12·ratio per level; 8 keeps a grazing lookup under ~200 taps (pbrt-v4 uses
+/// 8 too) while sharpening a floor to within 7° of the horizon
+/// (1/sin 7° ≈ 8) — the cone stretch itself stops at 20.
+pub const MAX_ANISOTROPY: f32 = 8.0;
+
+/// The EWA Gaussian is cut where the quadratic form reaches this (2σ): the
+/// weight there is e⁻² ≈ 0.14 of the centre's, and is shifted to 0 so that
+/// the filter has no step at its edge.
+const EWA_CUTOFF_R2: f32 = 4.0;
+
+/// The variance (texels², at the level filtered) of the reconstruction
+/// filter added to the footprint, as Heckbert does: it keeps at least a few
+/// texel centres inside the smallest ellipse, so no lookup falls between them.
+const EWA_RECONSTRUCTION_VARIANCE: f32 = 0.25;
+
+/// Entries of the Gaussian weight table, indexed by r²/cutoff.
+const GAUSSIAN_TABLE_SIZE: usize = 64;
 
 /// One level of the pyramid, row 0 at v = 0 (the bottom of the picture).
 struct MipLevel {
@@ -80,6 +111,9 @@ impl MipLevel {
 /// A decoded image with all its box-filtered reductions, down to 1×1.
 pub struct MipMap {
     levels: Vec<MipLevel>,
+    /// exp(−r²/2) − exp(−cutoff/2) for r² = cutoff·i/(N−1), i < N: the EWA
+    /// weights, tabulated once to keep `exp` out of the per-texel loop.
+    gaussian: [f32; GAUSSIAN_TABLE_SIZE],
 }
 
 impl fmt::Debug for MipMap {
@@ -127,7 +161,12 @@ impl MipMap {
             let next = downsample(last);
             levels.push(next);
         }
-        MipMap { levels }
+        let edge = (-0.5 * EWA_CUTOFF_R2).exp();
+        let gaussian = std::array::from_fn(|i| {
+            let r2 = EWA_CUTOFF_R2 * i as f32 / (GAUSSIAN_TABLE_SIZE - 1) as f32;
+            (-0.5 * r2).exp() - edge
+        });
+        MipMap { levels, gaussian }
     }
 
     pub fn width(&self) -> u32 {
@@ -194,6 +233,122 @@ impl MipMap {
             self.levels[fine].bilinear(u, v)
         };
         fine_colour.lerp(self.levels[fine + 1].bilinear(u, v), t)
+    }
+}
+
+impl MipMap {
+    /// The EWA-filtered colour at (u, v) for a footprint ellipse of conjugate
+    /// semi-axes `axis_a`, `axis_b` in (u, v) (each half the footprint's
+    /// extent along it; see [`super::footprint_ellipse_in_uv`]). The Gaussian
+    /// has one standard deviation per semi-axis.
+    ///
+    /// A footprint no wider than one texel magnifies as [`MipMap::lookup`]
+    /// does (bilinear, or nearest when not `smooth`); a wider one is averaged
+    /// over the two levels around log2 of its minor width in texels, blended
+    /// linearly, so the result varies continuously with distance.
+    pub fn lookup_ewa(&self, u: f32, v: f32, axis_a: Vec2, axis_b: Vec2, smooth: bool) -> Color {
+        let base = &self.levels[0];
+        // One period is enough (the texture repeats), and keeps the texel
+        // loops below from counting at magnitudes where x + 1 == x.
+        let (u, v) = (u.rem_euclid(1.0), v.rem_euclid(1.0));
+        let (w, h) = (base.width as f32, base.height as f32);
+        // Axes in texels of the full-resolution image.
+        let mut major = Vec2::new(axis_a.x * w, axis_a.y * h);
+        let mut minor = Vec2::new(axis_b.x * w, axis_b.y * h);
+        let length = |a: Vec2| (a.x * a.x + a.y * a.y).sqrt();
+        if length(minor) > length(major) {
+            std::mem::swap(&mut major, &mut minor);
+        }
+        let (major_length, mut minor_length) = (length(major), length(minor));
+        // Small or unknown footprints (NaN fails the test) magnify.
+        if !(major_length > 0.5 && major_length.is_finite() && u.is_finite() && v.is_finite()) {
+            return if smooth {
+                base.bilinear(u, v)
+            } else {
+                base.nearest(u, v)
+            };
+        }
+        if minor_length * MAX_ANISOTROPY < major_length {
+            // Widen the minor axis, keeping it conjugate: perpendicular to the
+            // major is one valid choice when the old one is degenerate.
+            let widened = major_length / MAX_ANISOTROPY;
+            minor = if minor_length > 0.0 {
+                minor * (widened / minor_length)
+            } else {
+                Vec2::new(-major.y, major.x) * (widened / major_length)
+            };
+            minor_length = widened;
+        }
+        // The level where the minor width (2 semi-axes) spans one texel.
+        let level = (2.0 * minor_length).log2().max(0.0);
+        let coarsest = self.levels.len() - 1;
+        if level >= coarsest as f32 {
+            return self.levels[coarsest].bilinear(u, v);
+        }
+        let fine = level as usize;
+        let t = level - fine as f32;
+        let fine_colour = self.ewa_level(fine, u, v, major, minor);
+        if t == 0.0 {
+            return fine_colour;
+        }
+        fine_colour.lerp(self.ewa_level(fine + 1, u, v, major, minor), t)
+    }
+
+    /// EWA over one level; the axes are in texels of level 0.
+    fn ewa_level(&self, level: usize, u: f32, v: f32, major: Vec2, minor: Vec2) -> Color {
+        let texels = &self.levels[level];
+        let (w, h) = (texels.width as f32, texels.height as f32);
+        let (scale_x, scale_y) = (w / self.width() as f32, h / self.height() as f32);
+        let a = Vec2::new(major.x * scale_x, major.y * scale_y);
+        let b = Vec2::new(minor.x * scale_x, minor.y * scale_y);
+        // The footprint's covariance Σ = a aᵀ + b bᵀ (conjugate semi-axes as
+        // one standard deviation each) plus the reconstruction filter's.
+        let sxx = a.x * a.x + b.x * b.x + EWA_RECONSTRUCTION_VARIANCE;
+        let sxy = a.x * a.y + b.x * b.y;
+        let syy = a.y * a.y + b.y * b.y + EWA_RECONSTRUCTION_VARIANCE;
+        let det = sxx * syy - sxy * sxy;
+        // Texel (i, j) has its centre at (i + ½, j + ½): work in coordinates
+        // where centres are integers.
+        let (cx, cy) = (u * w - 0.5, v * h - 0.5);
+        // r² = dᵀ Σ⁻¹ d = syy (dx − m dy)²/det + dy²/syy with m = sxy/syy:
+        // each row's texels inside r² ≤ cutoff form one run around cx + m dy.
+        let slope = sxy / syy;
+        let y_extent = (EWA_CUTOFF_R2 * syy).sqrt();
+        let table_scale = (GAUSSIAN_TABLE_SIZE - 1) as f32 / EWA_CUTOFF_R2;
+        let mut sum = Color::ZERO;
+        let mut weight_sum = 0.0f32;
+        let (y_first, y_last) = ((cy - y_extent).ceil(), (cy + y_extent).floor());
+        let mut y = y_first;
+        while y <= y_last {
+            let dy = y - cy;
+            let row_r2 = dy * dy / syy;
+            let x_extent = ((EWA_CUTOFF_R2 - row_r2).max(0.0) * det / syy).sqrt();
+            let x_centre = cx + slope * dy;
+            let (x_first, x_last) = ((x_centre - x_extent).ceil(), (x_centre + x_extent).floor());
+            let (mut column, row) = texels.wrap(x_first as i64, y as i64);
+            let row_texels = &texels.texels[row * texels.width as usize..][..texels.width as usize];
+            let mut x = x_first;
+            while x <= x_last {
+                let dx = x - x_centre;
+                let r2 = row_r2 + dx * dx * syy / det;
+                // r2 ≤ cutoff up to rounding; the index clamp covers that.
+                let index = ((r2 * table_scale) as usize).min(GAUSSIAN_TABLE_SIZE - 1);
+                let weight = self.gaussian[index];
+                sum += row_texels[column] * weight;
+                weight_sum += weight;
+                column += 1;
+                if column == row_texels.len() {
+                    column = 0;
+                }
+                x += 1.0;
+            }
+            y += 1.0;
+        }
+        if weight_sum > 0.0 {
+            sum * (1.0 / weight_sum)
+        } else {
+            texels.bilinear(u, v)
+        }
     }
 }
 
@@ -439,6 +594,123 @@ mod tests {
         assert_close(just_above, mipmap.nearest(0, u, v), 1e-3);
     }
 
+    /// 64×64 stripes 4 texels wide (period 8): along v when `along_v`
+    /// (varying with u), else along u.
+    fn stripes(along_v: bool) -> MipMap {
+        let mut image = RgbImage::new(64, 64, Color::ZERO);
+        for y in 0..64 {
+            for x in 0..64 {
+                let across = if along_v { x } else { y };
+                if (across / 4) % 2 == 0 {
+                    *image.pixel_mut(x, y) = Color::ONE;
+                }
+            }
+        }
+        MipMap::new(&image)
+    }
+
+    /// Max − min of the red channel over 64 positions across two periods
+    /// of the stripes (at a fixed point along them).
+    fn contrast(lookup: impl Fn(f32) -> Color) -> f32 {
+        let values: Vec<f32> = (0..64)
+            .map(|i| lookup(0.31 + i as f32 / 64.0 * 0.25).x)
+            .collect();
+        let max = values.iter().copied().fold(f32::MIN, f32::max);
+        let min = values.iter().copied().fold(f32::MAX, f32::min);
+        max - min
+    }
+
+    #[test]
+    fn ewa_keeps_stripes_along_the_footprint_sharp_where_trilinear_blurs_them() {
+        // A footprint 8 texels long along v and 1 across (a floor seen at
+        // 1/8 grazing): semi-axes 4 and 0.5 texels.
+        let (major, minor) = (Vec2::new(0.0, 4.0 / 64.0), Vec2::new(0.5 / 64.0, 0.0));
+        let along = stripes(true);
+        let ewa = contrast(|u| along.lookup_ewa(u, 0.4, major, minor, true));
+        // Trilinear takes the longer extent, 8 texels, in both directions:
+        // level 3, whose texels each hold one whole period.
+        let trilinear = contrast(|u| along.lookup(u, 0.4, 8.0, true));
+        assert!(ewa > 0.6, "EWA contrast {ewa}");
+        assert!(trilinear < 0.05, "trilinear contrast {trilinear}");
+        // The same footprint over stripes across it must not alias: the
+        // Gaussian of σ = 4 texels leaves under 10% of a period-8 square wave.
+        let across = stripes(false);
+        let aliased = contrast(|v| across.lookup_ewa(0.4, v, major, minor, true));
+        assert!(aliased < 0.1, "EWA contrast along the footprint {aliased}");
+    }
+
+    #[test]
+    fn ewa_of_a_minified_texture_averages_to_its_mean() {
+        let image = varied_image(32, 32);
+        let m = mean(image.pixels.iter().copied());
+        let expected = Color::new(m[0] as f32, m[1] as f32, m[2] as f32);
+        let mipmap = MipMap::new(&image);
+        // A footprint over the whole image is its mean.
+        for (u, v) in [(0.1, 0.2), (0.77, 0.5), (-3.3, 8.9)] {
+            let whole = mipmap.lookup_ewa(u, v, Vec2::new(2.0, 0.0), Vec2::new(0.0, 2.0), true);
+            assert_close(whole, expected, 1e-5);
+        }
+        // A skewed, anisotropic footprint a few texels long (levels 1–2),
+        // looked up on a grid finer than the texels: the lookups average to
+        // the mean, since every weight is normalised and the grid covers the
+        // period evenly.
+        let (major, minor) = (
+            Vec2::new(3.0 / 32.0, 2.0 / 32.0),
+            Vec2::new(-0.4 / 32.0, 0.7 / 32.0),
+        );
+        let n = 96;
+        let average = mean((0..n * n).map(|k| {
+            let (i, j) = (k % n, k / n);
+            let (u, v) = ((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+            mipmap.lookup_ewa(u, v, major, minor, true)
+        }));
+        for c in 0..3 {
+            assert!(
+                (average[c] - m[c]).abs() < 0.01 * m[c].max(0.05),
+                "channel {c}: {average:?} vs {m:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn ewa_magnifies_small_footprints_like_the_other_filters() {
+        let mipmap = MipMap::new(&varied_image(8, 8));
+        let (major, minor) = (Vec2::new(0.3 / 8.0, 0.1 / 8.0), Vec2::new(0.0, 0.2 / 8.0));
+        for (u, v) in [(0.13, 0.71), (0.5, 0.5), (0.99, 0.01)] {
+            assert_eq!(
+                mipmap.lookup_ewa(u, v, major, minor, true),
+                mipmap.bilinear(0, u, v)
+            );
+            assert_eq!(
+                mipmap.lookup_ewa(u, v, major, minor, false),
+                mipmap.nearest(0, u, v)
+            );
+        }
+    }
+
+    #[test]
+    fn ewa_clamps_the_anisotropy_and_varies_continuously() {
+        let mipmap = stripes(true);
+        // Stripes along v, a footprint 64 texels long along them and 0 wide:
+        // the minor axis widens to 64/8 = 8 texels (semi-axis 4), so the
+        // period-8 stripes blur away instead of the lookup reading 0 texels.
+        let clamped = contrast(|u| {
+            mipmap.lookup_ewa(u, 0.4, Vec2::new(0.0, 32.0 / 64.0), Vec2::default(), true)
+        });
+        assert!(clamped < 0.1, "clamped contrast {clamped}");
+        // Continuous in the footprint's size across a level boundary.
+        let at = |scale: f32| {
+            mipmap.lookup_ewa(
+                0.37,
+                0.4,
+                Vec2::new(0.0, 4.0 * scale / 64.0),
+                Vec2::new(scale / 64.0, 0.0),
+                true,
+            )
+        };
+        assert_close(at(0.999), at(1.001), 0.01);
+    }
+
     #[test]
     fn odd_inputs_never_panic() {
         let mipmap = MipMap::new(&RgbImage::new(0, 0, Color::ONE));
@@ -448,6 +720,10 @@ mod tests {
             let _ = mipmap.lookup(x, 0.5, 0.0, false);
             let _ = mipmap.lookup(0.5, x, 3.0, true);
             let _ = mipmap.lookup(0.5, 0.5, x, true);
+            let axis = Vec2::new(x, 0.1);
+            let _ = mipmap.lookup_ewa(x, 0.5, Vec2::new(0.3, 0.2), Vec2::new(0.1, 0.0), true);
+            let _ = mipmap.lookup_ewa(0.5, 0.5, axis, Vec2::new(0.0, 0.1), true);
+            let _ = mipmap.lookup_ewa(0.5, 0.5, Vec2::new(0.0, 0.1), axis, false);
         }
     }
 }

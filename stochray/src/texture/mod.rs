@@ -10,10 +10,13 @@
 //! [`TextureLoader`]; at a hit the renderer calls [`Texture::apply`], which
 //! neither allocates nor dispatches dynamically.
 //!
-//! `image`, `brick` and `checker` filter by the ray's footprint: the
-//! world-space width of the pixel's (or the ray cone's) cross-section at the
-//! hit, turned into texture space by the surface's parametric derivatives
-//! ([`footprint_in_uv`]).
+//! `image`, `brick` and `checker` filter by the ray's footprint: the ray
+//! cone's cross-section laid on the surface as an ellipse, one cone width
+//! across the ray and width/|cos θ| along its projected direction
+//! ([`footprint_ellipse`]), turned into texture space by the surface's
+//! parametric derivatives ([`footprint_ellipse_in_uv`]). Image textures then
+//! filter with an elliptical weighted average (EWA, see [`mipmap`]); the
+//! global [`TextureFilter`] can select cheaper filters instead.
 //!
 //! Texture space ([`space`]). Rayshade evaluates an object's textures in the
 //! space the object is placed in (after its own transforms, before those of
@@ -68,6 +71,7 @@ use crate::error::{Error, Result, SourceLocation};
 use crate::geometry::Transform;
 use crate::image_io::read_image;
 use crate::math::{Color, Vec2, Vec3};
+pub use crate::scene::description::TextureFilter;
 use crate::scene::description::{Mapping, SurfaceId, TextureDesc, TextureKind};
 use crate::shading::Surface;
 
@@ -81,7 +85,14 @@ pub struct TextureContext {
     pub dpdu: Vec3,
     pub dpdv: Vec3,
     /// Width of the ray's footprint at the hit (world units; from ray cones/differentials). 0 = point sample.
+    /// The isotropic bound: the cone width stretched by 1/|cos θ| in every direction.
     pub footprint: f32,
+    /// The incoming ray's direction (need not be unit length); zero when
+    /// unknown, and the footprint is then a disc `footprint` wide.
+    pub ray_dir: Vec3,
+    /// The ray cone's width at the hit across the ray, before the surface's
+    /// tilt stretches it (world units); 0 when unknown.
+    pub cone_width: f32,
 }
 
 impl TextureContext {
@@ -265,6 +276,100 @@ pub fn footprint_in_uv(ctx: &TextureContext) -> (f32, f32) {
     (along(ctx.dpdu), along(ctx.dpdv))
 }
 
+/// The smallest |cos θ| the footprint is stretched for: a grazing hit would
+/// otherwise blur along the ray over the whole texture (and cost as much).
+pub const MIN_FOOTPRINT_COS: f32 = 0.05;
+
+/// The ray footprint on the surface as an ellipse in the tangent plane, by
+/// its two semi-axes (world vectors, each half the footprint's extent in its
+/// direction): `(major, minor)`. With the ray direction known, the minor axis
+/// lies across the ray's projection and is half the cone width long, the major
+/// along it, stretched by 1/|cos θ| (clamped at [`MIN_FOOTPRINT_COS`]). With
+/// only `footprint` known, a disc of that width. `None`: point-sample.
+#[inline]
+pub fn footprint_ellipse(ctx: &TextureContext) -> Option<(Vec3, Vec3)> {
+    let n = ctx.normal.try_normalize()?;
+    let (basis_u, basis_v) = n.orthonormal_basis();
+    let valid = |w: f32| w.is_finite() && w > 0.0;
+    if let (Some(d), true) = (ctx.ray_dir.try_normalize(), valid(ctx.cone_width)) {
+        let half = 0.5 * ctx.cone_width;
+        let cos = d.dot(n);
+        // Seen head-on the footprint is a disc; any tangent will do.
+        let along = (d - n * cos).try_normalize().unwrap_or(basis_u);
+        let stretch = 1.0 / cos.abs().max(MIN_FOOTPRINT_COS);
+        return Some((along * (half * stretch), n.cross(along) * half));
+    }
+    if valid(ctx.footprint) {
+        let half = 0.5 * ctx.footprint;
+        return Some((basis_u * half, basis_v * half));
+    }
+    None
+}
+
+/// A world vector in the tangent plane as (du, dv): the least-squares
+/// solution of `du ∂P/∂u + dv ∂P/∂v = vector` (the normal equations), which
+/// is exact for a vector in the plane the derivatives span, orthogonal or
+/// not. A degenerate pair falls back to projecting on each derivative alone;
+/// a zero derivative gives 0 in its direction (point-sampled).
+#[inline]
+fn world_to_uv(ctx: &TextureContext, vector: Vec3) -> Vec2 {
+    let (e, f, g) = (
+        ctx.dpdu.dot(ctx.dpdu),
+        ctx.dpdu.dot(ctx.dpdv),
+        ctx.dpdv.dot(ctx.dpdv),
+    );
+    let (pu, pv) = (ctx.dpdu.dot(vector), ctx.dpdv.dot(vector));
+    let det = e * g - f * f;
+    let finite_or_zero = |x: f32| if x.is_finite() { x } else { 0.0 };
+    // Well conditioned unless the derivatives are (nearly) parallel.
+    if det > 1e-6 * e * g && det.is_finite() {
+        return Vec2::new(
+            finite_or_zero((g * pu - f * pv) / det),
+            finite_or_zero((e * pv - f * pu) / det),
+        );
+    }
+    let along = |p: f32, length2: f32| {
+        if length2 > 0.0 {
+            finite_or_zero(p / length2)
+        } else {
+            0.0
+        }
+    };
+    Vec2::new(along(pu, e), along(pv, g))
+}
+
+/// [`footprint_ellipse`] carried into (u, v) by ∂P/∂u and ∂P/∂v: the
+/// semi-axes `(major, minor)` of the footprint in texture space (the image of
+/// an ellipse under a linear map is an ellipse; these are conjugate
+/// semi-axes, not necessarily orthogonal, which is all EWA needs). Without a
+/// normal, the per-direction widths of [`footprint_in_uv`] along u and v.
+#[inline]
+pub fn footprint_ellipse_in_uv(ctx: &TextureContext) -> Option<(Vec2, Vec2)> {
+    match footprint_ellipse(ctx) {
+        Some((major, minor)) => Some((world_to_uv(ctx, major), world_to_uv(ctx, minor))),
+        None => {
+            let (along_u, along_v) = footprint_in_uv(ctx);
+            (along_u > 0.0 || along_v > 0.0)
+                .then(|| (Vec2::new(0.5 * along_u, 0.0), Vec2::new(0.0, 0.5 * along_v)))
+        }
+    }
+}
+
+/// The full widths (along u, along v) of the box around the anisotropic
+/// footprint in (u, v): the bounding box of [`footprint_ellipse_in_uv`]
+/// (half-extent √(a_u² + b_u²) for conjugate semi-axes a, b). Never wider
+/// than [`footprint_in_uv`] for the same hit.
+#[inline]
+pub fn footprint_box_in_uv(ctx: &TextureContext) -> (f32, f32) {
+    match footprint_ellipse_in_uv(ctx) {
+        Some((a, b)) => (
+            2.0 * (a.x * a.x + b.x * b.x).sqrt(),
+            2.0 * (a.y * a.y + b.y * b.y).sqrt(),
+        ),
+        None => (0.0, 0.0),
+    }
+}
+
 /// Mixes `other` into `surface` with weight `other_weight` (and `surface`'s own
 /// weight `1 − other_weight`), every coefficient linearly, as Rayshade's
 /// `SurfaceBlend` does. The blend casts a shadow unless both surfaces are
@@ -316,9 +421,18 @@ pub fn blend_surfaces(surface: &mut Surface, other: &Surface, other_weight: f32)
 pub struct TextureLoader {
     images: HashMap<PathBuf, Arc<MipMap>>,
     colormaps: HashMap<PathBuf, Arc<ColorMap>>,
+    filter: TextureFilter,
 }
 
 impl TextureLoader {
+    /// A loader whose image, checker and brick textures filter with `filter`.
+    pub fn with_filter(filter: TextureFilter) -> TextureLoader {
+        TextureLoader {
+            filter,
+            ..TextureLoader::default()
+        }
+    }
+
     /// Build a texture from its description; `surface_of` resolves SurfaceIds
     /// (textsurf, brick mortar, the checker's, blotch's and stripe's surface).
     /// A missing/unreadable image is Error::Scene at desc.location: "cannot read
@@ -371,7 +485,11 @@ impl TextureLoader {
                     )
                 })?;
                 let textsurf = image_desc.textsurf.map(surface_of);
-                Pattern::Image(ImageTexture::new(image, image_desc, textsurf).with_mapping(mapping))
+                Pattern::Image(
+                    ImageTexture::new(image, image_desc, textsurf)
+                        .with_mapping(mapping)
+                        .with_filter(self.filter),
+                )
             }
             TextureKind::Brick {
                 mortar,
@@ -400,11 +518,12 @@ impl TextureLoader {
                         *brick_height,
                         *mortar_width,
                     )
-                    .with_mapping(mapping_of(mapping)?),
+                    .with_mapping(mapping_of(mapping)?)
+                    .with_filter(self.filter),
                 )
             }
             TextureKind::Checker { surface } => {
-                Pattern::Checker(CheckerTexture::new(surface_of(*surface)))
+                Pattern::Checker(CheckerTexture::new(surface_of(*surface)).with_filter(self.filter))
             }
             TextureKind::Blotch { mix, surface } => {
                 finite(&[*mix], "the blotch mix")?;
@@ -882,6 +1001,155 @@ mod tests {
             ..ctx
         };
         assert_eq!(footprint_in_uv(&point), (0.0, 0.0));
+    }
+
+    fn close2(a: Vec2, b: Vec2, tolerance: f32) -> bool {
+        (a.x - b.x).abs() <= tolerance && (a.y - b.y).abs() <= tolerance
+    }
+
+    #[test]
+    fn a_tilted_ray_stretches_the_footprint_along_its_projection_only() {
+        // A floor z = 0 seen at 14° above it: cos θ = 0.25.
+        let sin = 0.25f32;
+        let cos_in_plane = (1.0 - sin * sin).sqrt();
+        let ctx = TextureContext {
+            normal: Vec3::Z,
+            dpdu: Vec3::X,
+            dpdv: Vec3::Y,
+            ray_dir: Vec3::new(0.0, cos_in_plane, -sin) * 3.0, // any length
+            cone_width: 0.1,
+            footprint: 0.4,
+            ..TextureContext::default()
+        };
+        let (major, minor) = footprint_ellipse(&ctx).expect("a footprint");
+        // Major: along +y (the ray's projection), 0.05 / 0.25 long.
+        assert!(
+            (major - Vec3::new(0.0, 0.2, 0.0)).length() < 1e-5,
+            "{major:?}"
+        );
+        // Minor: across, the cone's half width.
+        assert!((minor.length() - 0.05).abs() < 1e-6 && minor.dot(Vec3::Y).abs() < 1e-6);
+        assert!(minor.dot(Vec3::Z).abs() < 1e-6);
+        // In (u, v), with derivatives of length 1: the same, and the box is
+        // 0.1 wide in u, 0.4 in v, where the isotropic one is 0.4 in both.
+        let (a, b) = footprint_ellipse_in_uv(&ctx).unwrap();
+        assert!(close2(a, Vec2::new(0.0, 0.2), 1e-5));
+        assert!((b.x.abs() - 0.05).abs() < 1e-5 && b.y.abs() < 1e-6);
+        let (box_u, box_v) = footprint_box_in_uv(&ctx);
+        assert!((box_u - 0.1).abs() < 1e-5 && (box_v - 0.4).abs() < 1e-5);
+        assert_eq!(footprint_in_uv(&ctx), (0.4, 0.4));
+        // Grazing: the stretch stops at 1 / MIN_FOOTPRINT_COS.
+        let grazing = TextureContext {
+            ray_dir: Vec3::new(0.0, 1.0, -1e-4),
+            ..ctx
+        };
+        let (major, _) = footprint_ellipse(&grazing).unwrap();
+        assert!((major.length() - 0.05 / MIN_FOOTPRINT_COS).abs() < 1e-4);
+    }
+
+    #[test]
+    fn without_a_ray_direction_the_footprint_is_a_disc() {
+        let ctx = TextureContext {
+            normal: Vec3::new(0.0, 0.6, 0.8),
+            footprint: 0.5,
+            ..TextureContext::default()
+        };
+        let (a, b) = footprint_ellipse(&ctx).unwrap();
+        for axis in [a, b] {
+            assert!((axis.length() - 0.25).abs() < 1e-6);
+            assert!(axis.dot(ctx.normal).abs() < 1e-6);
+        }
+        assert!(a.dot(b).abs() < 1e-6);
+        assert_eq!(footprint_ellipse(&TextureContext::default()), None);
+    }
+
+    #[test]
+    fn world_vectors_reach_uv_by_least_squares_on_skewed_derivatives() {
+        // Non-orthogonal, unequal derivatives: the exact inverse on their plane.
+        let ctx = TextureContext {
+            dpdu: Vec3::new(2.0, 0.0, 0.0),
+            dpdv: Vec3::new(1.0, 1.0, 0.0),
+            ..TextureContext::default()
+        };
+        let vector = ctx.dpdu * 3.0 - ctx.dpdv * 0.5;
+        assert!(close2(
+            world_to_uv(&ctx, vector),
+            Vec2::new(3.0, -0.5),
+            1e-5
+        ));
+        // Off the plane: the normal component is ignored.
+        let lifted = vector + Vec3::Z * 7.0;
+        assert!(close2(
+            world_to_uv(&ctx, lifted),
+            Vec2::new(3.0, -0.5),
+            1e-5
+        ));
+        // Parallel derivatives: each projected alone, no NaN.
+        let parallel = TextureContext {
+            dpdu: Vec3::X,
+            dpdv: Vec3::X * 2.0,
+            ..TextureContext::default()
+        };
+        assert!(close2(
+            world_to_uv(&parallel, Vec3::X),
+            Vec2::new(1.0, 0.5),
+            1e-6
+        ));
+        // A zero derivative point-samples its direction.
+        let flat = TextureContext {
+            dpdu: Vec3::X,
+            ..TextureContext::default()
+        };
+        assert!(close2(
+            world_to_uv(&flat, Vec3::new(1.0, 1.0, 0.0)),
+            Vec2::new(1.0, 0.0),
+            1e-6
+        ));
+    }
+
+    #[test]
+    fn the_anisotropic_box_is_never_wider_than_the_isotropic_one() {
+        // Random tilts, ray directions and (non-orthogonal) derivatives, with
+        // `footprint` set as the integrator sets it.
+        let mut state = 0x1234_5678u32;
+        let mut random = || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state as f32 / u32::MAX as f32 * 2.0 - 1.0
+        };
+        for _ in 0..500 {
+            let mut vector = || Vec3::new(random(), random(), random());
+            let normal = vector().try_normalize().unwrap_or(Vec3::Z);
+            let (t, s) = normal.orthonormal_basis();
+            let dpdu = t * 2.0;
+            let dpdv = t * 0.3 + s * 0.7;
+            let Some(ray_dir) = vector().try_normalize() else {
+                continue;
+            };
+            let cone_width = 0.01;
+            let cos = ray_dir.dot(normal).abs().max(MIN_FOOTPRINT_COS);
+            let ctx = TextureContext {
+                normal,
+                dpdu,
+                dpdv,
+                ray_dir,
+                cone_width,
+                footprint: cone_width / cos,
+                ..TextureContext::default()
+            };
+            let (box_u, box_v) = footprint_box_in_uv(&ctx);
+            // The disc of the same width laid in the plane, in (u, v): its
+            // box is the old per-direction widths when dpdu ⟂ dpdv; here they
+            // are not, so compare with the disc's own box.
+            let disc = TextureContext {
+                ray_dir: Vec3::ZERO,
+                ..ctx
+            };
+            let (disc_u, disc_v) = footprint_box_in_uv(&disc);
+            assert!(box_u <= disc_u * 1.0001 && box_v <= disc_v * 1.0001);
+            assert!(box_u > 0.0 && box_v > 0.0);
+        }
     }
 
     #[test]
