@@ -197,7 +197,7 @@ struct RenderArgs {
     #[arg(short = 'g')]
     gaussian: bool,
     /// How textures are filtered by the ray footprint.
-    #[arg(long, value_enum, default_value_t = TextureFilterArg::Ewa)]
+    #[arg(long, value_enum, default_value_t = TextureFilterArg::Trilinear)]
     texture_filter: TextureFilterArg,
     /// Render only pixels X0 ≤ x < X1, Y0 ≤ y < Y1 (a part to merge later).
     #[arg(long, num_args = 4, value_names = ["X0", "X1", "Y0", "Y1"])]

@@ -71,10 +71,13 @@ pub enum TextureFilter {
     /// Bilinear on the full-resolution image (nearest if not `smooth`), no
     /// mip-map; procedural textures point-sampled.
     Bilinear,
-    /// Mip-mapped by the isotropic footprint (its longest extent).
+    /// Mip-mapped by the isotropic footprint (its longest extent). The
+    /// default: with N×N supersampling each sample's footprint is 1/N of a
+    /// pixel, so the samples themselves resolve what EWA adds, and EWA cost
+    /// +68% render time on model1-spec30.
+    #[default]
     Trilinear,
     /// Elliptical weighted average over the anisotropic footprint.
-    #[default]
     Ewa,
 }
 
