@@ -718,7 +718,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             region: animation::region_of(&args).or(window_region),
             sample_range: None,
             light_samples: light_samples_of(&args),
-            filter: pixel_filter(&args)?,
+            filter: pixel_filter(&args, desc.image.filter)?,
         };
         animation::render_frames(&args, &desc, &output, &config)?;
         return Ok(ExitCode::SUCCESS);
@@ -748,7 +748,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             (from, to) => Some((from.unwrap_or(0), to.unwrap_or(n_total))),
         },
         light_samples: light_samples_of(&args),
-        filter: pixel_filter(&args)?,
+        filter: pixel_filter(&args, desc.image.filter)?,
     };
     let fingerprint = stochray::scene::fingerprint(
         &desc,
@@ -962,14 +962,27 @@ fn light_samples_of(args: &RenderArgs) -> stochray::light::LightSamples {
     )
 }
 
-/// The filter of `--filter`/`-g` and `--filter-width`.
-fn pixel_filter(args: &RenderArgs) -> Result<PixelFilter, Error> {
-    let kind = match (args.filter, args.gaussian) {
-        (_, true) | (Some(FilterArg::Gaussian), _) => FilterKind::Gaussian,
-        (Some(FilterArg::Mitchell), _) => FilterKind::Mitchell,
-        (Some(FilterArg::Box) | None, false) => FilterKind::Box,
+/// The filter of `--filter`/`-g` and `--filter-width`, else the scene's
+/// `filter` statement, else the box.
+fn pixel_filter(
+    args: &RenderArgs,
+    scene: Option<stochray::scene::description::PixelFilterDesc>,
+) -> Result<PixelFilter, Error> {
+    let from_scene = |gaussian: bool| {
+        if gaussian {
+            FilterKind::Gaussian
+        } else {
+            FilterKind::Box
+        }
     };
-    PixelFilter::new(kind, args.filter_width).map_err(Error::Usage)
+    let (kind, scene_width) = match (args.filter, args.gaussian, scene) {
+        (_, true, _) | (Some(FilterArg::Gaussian), _, _) => (FilterKind::Gaussian, None),
+        (Some(FilterArg::Mitchell), _, _) => (FilterKind::Mitchell, None),
+        (Some(FilterArg::Box), false, _) => (FilterKind::Box, None),
+        (None, false, Some(desc)) => (from_scene(desc.gaussian), desc.width),
+        (None, false, None) => (FilterKind::Box, None),
+    };
+    PixelFilter::new(kind, args.filter_width.or(scene_width)).map_err(Error::Usage)
 }
 
 fn sampler_kind(arg: SamplerArg) -> SamplerKind {

@@ -160,3 +160,28 @@ fn contrast_refines_adaptively_and_refuses_checkpoints() {
     assert_eq!(refused.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&refused.stderr).contains("cannot be checkpointed"));
 }
+
+#[test]
+fn the_scenes_filter_statement_is_the_default_and_the_command_line_overrides_it() {
+    let dir = scratch("filter");
+    let gauss = format!("filter gauss\n{TINY}");
+    let wide = format!("filter gauss 3\n{TINY}");
+    ok(&render(&dir, TINY, "plain.ppm", &["-q"]));
+    ok(&render(&dir, TINY, "g.ppm", &["-q", "-g"]));
+    ok(&render(&dir, &gauss, "scene-g.ppm", &["-q"]));
+    ok(&render(&dir, &gauss, "box.ppm", &["-q", "--filter", "box"]));
+    ok(&render(&dir, &wide, "wide.ppm", &["-q"]));
+    ok(&render(
+        &dir,
+        TINY,
+        "wide-cli.ppm",
+        &["-q", "-g", "--filter-width", "3"],
+    ));
+    let read = |name: &str| image(&dir.join(name));
+    assert_eq!(read("scene-g.ppm"), read("g.ppm"));
+    assert_eq!(read("box.ppm"), read("plain.ppm"));
+    assert_eq!(read("wide.ppm"), read("wide-cli.ppm"));
+    // The Gaussian really blurs: it differs from the box, and width matters.
+    assert_ne!(read("g.ppm"), read("plain.ppm"));
+    assert_ne!(read("wide.ppm"), read("g.ppm"));
+}

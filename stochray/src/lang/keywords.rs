@@ -146,6 +146,7 @@ pub const SETTING_STATEMENTS: &[&str] = &[
     "contrast",
     "shadowtransp",
     "report",
+    "filter",
 ];
 
 /// The primitives stochray reads (each parsed in `objects.rs`).
@@ -180,7 +181,7 @@ pub fn supported_statements() -> impl Iterator<Item = &'static str> {
 
 /// Statements of the wider language that stochray does not read yet: they are
 /// reported as "not supported yet" rather than as unknown.
-pub const UNSUPPORTED_STATEMENTS: &[&str] = &["filter", "print"];
+pub const UNSUPPORTED_STATEMENTS: &[&str] = &["print"];
 
 /// Texture types of Rayshade that stochray does not read yet.
 pub const UNSUPPORTED_TEXTURES: &[&str] = &["windy", "mount"];

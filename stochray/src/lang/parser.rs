@@ -183,6 +183,7 @@ impl<S: TokenSource> Parser<S> {
             "contrast" => self.parse_contrast(),
             "shadowtransp" => self.parse_shadowtransp(),
             "report" => self.parse_report(),
+            "filter" => self.parse_filter(),
             w if super::objects::starts_object_statement(w) => self.parse_object(&word, location),
             "texture" => Err(Error::scene(
                 &location,

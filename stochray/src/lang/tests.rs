@@ -1006,3 +1006,34 @@ proptest! {
         );
     }
 }
+
+#[test]
+fn filter_statements_name_rayshade_s_box_or_gaussian() {
+    let filter = |s: &str| {
+        let scene = format!("{s}\nsphere 1 0 0 0\n");
+        parse(&scene).unwrap_or_else(|e| panic!("{e}")).image.filter
+    };
+    assert_eq!(filter(""), None);
+    assert_eq!(
+        filter("filter box\n"),
+        Some(PixelFilterDesc {
+            gaussian: false,
+            width: None
+        })
+    );
+    assert_eq!(
+        filter("filter gauss (1 + 1.5)\n"),
+        Some(PixelFilterDesc {
+            gaussian: true,
+            width: Some(2.5)
+        })
+    );
+    assert_eq!(
+        error("filter tent 2"),
+        "t.ray:1:8: expected 'box' or 'gauss' after 'filter', found 'tent'"
+    );
+    assert_eq!(
+        error("\nfilter gauss 0"),
+        "t.ray:2:14: the filter width must be in (0, 8] pixels, not 0"
+    );
+}

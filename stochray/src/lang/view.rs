@@ -21,6 +21,8 @@ use super::keywords::is_rayshade_keyword;
 use super::parser::Parser;
 use super::token::{TokenKind, TokenSource};
 use crate::error::{Error, Result, SourceLocation};
+use crate::render::MAX_FILTER_WIDTH;
+use crate::scene::description::PixelFilterDesc;
 
 /// Limits that keep a malformed file from asking for absurd amounts of memory or
 /// time; far beyond any real scene.
@@ -181,6 +183,42 @@ impl<S: TokenSource> Parser<S> {
     /// `contrast R G B`: render with Rayshade's adaptive refinement.
     pub(super) fn parse_contrast(&mut self) -> Result<()> {
         self.scene.image.contrast = Some(self.expect_color("the contrast threshold")?);
+        Ok(())
+    }
+
+    /// `filter box [WIDTH]` or `filter gauss [WIDTH]`: the pixel filter
+    /// (Rayshade's box, or its Gaussian, default width 1.8); the command
+    /// line's `--filter`/`-g` override it.
+    pub(super) fn parse_filter(&mut self) -> Result<()> {
+        let gaussian = if self.eat_word("box")? {
+            false
+        } else if self.eat_word("gauss")? {
+            true
+        } else {
+            let token = self.peek()?;
+            return Err(Error::scene(
+                &token.location,
+                format!(
+                    "expected 'box' or 'gauss' after 'filter', found {}",
+                    token.kind
+                ),
+            ));
+        };
+        let width = if self.next_starts_number()? {
+            let (width, location) = self.expect_number_at("the filter width")?;
+            if !(width > 0.0 && width <= MAX_FILTER_WIDTH) {
+                return Err(Error::scene(
+                    &location,
+                    format!(
+                        "the filter width must be in (0, {MAX_FILTER_WIDTH}] pixels, not {width}"
+                    ),
+                ));
+            }
+            Some(width)
+        } else {
+            None
+        };
+        self.scene.image.filter = Some(PixelFilterDesc { gaussian, width });
         Ok(())
     }
 

@@ -60,6 +60,18 @@ pub struct ImageOptions {
     pub quiet: bool,
     /// How image and procedural textures are filtered (`--texture-filter`).
     pub texture_filter: TextureFilter,
+    /// `filter box|gauss [WIDTH]`: the pixel filter; `None`, Rayshade's
+    /// default, is the one-pixel box.
+    pub filter: Option<PixelFilterDesc>,
+}
+
+/// A pixel filter as the scene names it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PixelFilterDesc {
+    /// Rayshade's Gaussian (`gauss`), else its box.
+    pub gaussian: bool,
+    /// The support in pixels, edge to edge; `None`: the filter's default.
+    pub width: Option<f32>,
 }
 
 /// How textures are filtered by the ray footprint. Rayshade's `smooth` keeps
@@ -92,6 +104,7 @@ impl Default for ImageOptions {
             verbose: false,
             quiet: false,
             texture_filter: TextureFilter::default(),
+            filter: None,
         }
     }
 }
