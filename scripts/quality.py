@@ -135,32 +135,56 @@ def plot(name, rows, out_dir, keys):
     plt.close(fig)
 
 
-def mitsuba_comparison(res_unused, out_dir, spps, ref_spp):
-    """Equal-time error on the peer scene: each renderer against its own reference."""
+def mitsuba_scene(sampler):
+    """The peer scene for Mitsuba with its sampler replaced (the peer file uses
+    `independent`); written into the cache, including a copy of the base."""
+    base = (PEERS / "chrome_base.xml").read_text()
+    base = re.sub(r'<sampler type="[a-z_]+">', f'<sampler type="{sampler}">', base)
+    (CACHE / f"chrome_base_{sampler}.xml").write_text(base)
+    direct = (PEERS / "chrome_direct.xml").read_text()
+    direct = direct.replace('filename="chrome_base.xml"', f'filename="chrome_base_{sampler}.xml"')
+    path = CACHE / f"chrome_direct_{sampler}.xml"
+    path.write_text(direct)
+    return path
+
+
+def mitsuba_comparison(spps, ref_spp, samplers, mitsuba_samplers):
+    """Equal-time error on the peer scene (512×512): each renderer against its
+    own reference of ref_spp samples per pixel."""
     chrome = PEERS / "chrome.ray"
     rows = []
-    n_ref = int(math.isqrt(ref_spp))
-    ref = reference(chrome, 512, n_ref, tag="-peer")
-    for spp in spps:
-        n = int(math.isqrt(spp))
-        out = CACHE / f"peer-stochray-{spp}.exr"
-        seconds = render(chrome, out, n, 512)
-        d = diff(out, ref)
-        rows.append(dict(renderer="stochray", spp=spp, seconds=seconds, **d))
-    mref = CACHE / f"peer-mitsuba-ref-{ref_spp}.exr"
+    ref = reference(chrome, 512, int(math.isqrt(ref_spp)), tag="-peer")
+    for sampler in samplers:
+        for spp in spps:
+            n = int(math.isqrt(spp))
+            out = CACHE / f"peer-stochray-{sampler}-{spp}.exr"
+            seconds = render(chrome, out, n, 512, sampler)
+            rows.append(dict(renderer=f"stochray {sampler}", spp=spp, seconds=seconds, **diff(out, ref)))
     mitsuba = ["mitsuba", "-m", "llvm_ad_rgb"]
+    mref = CACHE / f"peer-mitsuba-ref-{ref_spp}.exr"
     if not mref.exists():
         print("mitsuba reference ...", file=sys.stderr, flush=True)
-        run([*mitsuba, f"-Dspp={ref_spp}", "-Dseed=7", "-o", str(mref), "chrome_direct.xml"], cwd=PEERS)
-    run([*mitsuba, "-Dspp=4", "-o", str(CACHE / "warm.exr"), "chrome_direct.xml"], cwd=PEERS)  # JIT cache
-    for spp in spps:
-        out = CACHE / f"peer-mitsuba-{spp}.exr"
-        start = time.perf_counter()
-        run([*mitsuba, f"-Dspp={spp}", "-o", str(out), "chrome_direct.xml"], cwd=PEERS)
-        seconds = time.perf_counter() - start
-        d = diff(out, mref)
-        rows.append(dict(renderer="mitsuba", spp=spp, seconds=seconds, **d))
+        run([*mitsuba, f"-Dspp={ref_spp}", "-Dseed=7", "-o", str(mref), str(mitsuba_scene("independent"))])
+    for sampler in mitsuba_samplers:
+        scene = mitsuba_scene(sampler)
+        run([*mitsuba, "-Dspp=4", "-o", str(CACHE / "warm.exr"), str(scene)])  # the JIT's kernel cache
+        for spp in spps:
+            out = CACHE / f"peer-mitsuba-{sampler}-{spp}.exr"
+            start = time.perf_counter()
+            run([*mitsuba, f"-Dspp={spp}", "-o", str(out), str(scene)])
+            seconds = time.perf_counter() - start
+            rows.append(dict(renderer=f"Mitsuba 3 {sampler}", spp=spp, seconds=seconds, **diff(out, mref)))
     return rows
+
+
+def equal_time(rows, renderer, seconds):
+    """RMSE of `renderer` at `seconds`, interpolated in log-log between runs."""
+    rs = sorted((r["seconds"], r["rmse"]) for r in rows if r["renderer"] == renderer)
+    for (t0, e0), (t1, e1) in zip(rs, rs[1:]):
+        if t0 <= seconds <= t1:
+            f = math.log(seconds / t0) / math.log(t1 / t0)
+            return math.exp(math.log(e0) + f * math.log(e1 / e0))
+    return float("nan")
 
 
 def main():
@@ -174,7 +198,9 @@ def main():
                     + [str(PEERS / "chrome.ray")])
     ap.add_argument("--mitsuba", action="store_true")
     ap.add_argument("--mitsuba-spps", type=int, nargs="+", default=[4, 16, 64, 256])
-    ap.add_argument("--mitsuba-ref-spp", type=int, default=16384)
+    ap.add_argument("--mitsuba-ref-spp", type=int, default=4096)
+    ap.add_argument("--mitsuba-samplers", nargs="+", default=["independent", "multijitter"])
+    ap.add_argument("--skip-study", action="store_true", help="only the Mitsuba comparison")
     ap.add_argument("--out", default=str(ROOT / "docs" / "images" / "quality"))
     args = ap.parse_args()
 
@@ -183,7 +209,7 @@ def main():
     out_dir.mkdir(parents=True, exist_ok=True)
     CACHE.mkdir(parents=True, exist_ok=True)
     rows = []
-    for scene in args.scenes:
+    for scene in [] if args.skip_study else args.scenes:
         name = Path(scene).stem
         ref = reference(scene, args.res, args.ref_n)
         mask = None
@@ -206,7 +232,9 @@ def main():
         plot(name, scene_rows, out_dir, [("rmse", "-")] + ([("soft-shadow", "--")] if mask else []))
         rows += scene_rows
 
-    with open(out_dir / "quality.csv", "w", newline="") as f:
+    if args.skip_study:
+        args.ns = []
+    with open(out_dir / "quality.csv", "w", newline="") if rows else open(os.devnull, "w") as f:
         w = csv.DictWriter(f, fieldnames=["scene", "what", "sampler", "spp", "seconds", "rmse", "relmse", "flip"])
         w.writeheader()
         w.writerows(rows)
@@ -231,16 +259,41 @@ def main():
         print(f"| {r0['scene']} | {r0['what']} | {r0['sampler']} | " + " | ".join(f"{r['flip']:.3g}" for r in rs) + " |")
 
     if args.mitsuba:
-        mrows = mitsuba_comparison(args.res, out_dir, args.mitsuba_spps, args.mitsuba_ref_spp)
+        mrows = mitsuba_comparison(args.mitsuba_spps, args.mitsuba_ref_spp, args.samplers,
+                                   args.mitsuba_samplers)
         with open(out_dir / "mitsuba.csv", "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=["renderer", "spp", "seconds", "rmse", "relmse", "flip"])
             w.writeheader()
             w.writerows(mrows)
         print()
-        print("| renderer | spp | wall s | RMSE vs own reference | relative MSE | FLIP |")
+        print(f"Peer scene 512×512, each renderer against its own {args.mitsuba_ref_spp}-spp reference")
+        print()
+        print("| renderer | spp | wall s | RMSE | relative MSE | FLIP |")
         print("|---|---|---|---|---|---|")
         for r in mrows:
             print(f"| {r['renderer']} | {r['spp']} | {r['seconds']:.2f} | {r['rmse']:.4g} | {r['relmse']:.4g} | {r['flip']:.4g} |")
+        renderers = list(dict.fromkeys(r["renderer"] for r in mrows))
+        print()
+        print("| at equal wall time | " + " | ".join(renderers) + " |")
+        print("|---|" + "---|" * len(renderers))
+        for seconds in [1.0, 2.0, 4.0, 8.0]:
+            cells = " | ".join(f"{equal_time(mrows, r, seconds):.4g}" for r in renderers)
+            print(f"| RMSE at {seconds:g} s | {cells} |")
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(figsize=(5, 4))
+        for r in renderers:
+            rs = [x for x in mrows if x["renderer"] == r]
+            ax.loglog([x["seconds"] for x in rs], [x["rmse"] for x in rs], marker="o", label=r)
+        ax.set_xlabel("wall time, s (this machine)")
+        ax.set_ylabel("RMSE vs own reference")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+        ax.set_title("peer scene: equal-time error")
+        fig.tight_layout()
+        fig.savefig(out_dir / "peer-equal-time.png", dpi=80)
+        plt.close(fig)
 
 
 if __name__ == "__main__":
