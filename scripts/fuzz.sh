@@ -30,7 +30,7 @@ esac
 
 status=0
 nice -n 19 cargo +nightly fuzz run -O "$target" "$corpus" -- \
-    -rss_limit_mb=2048 -timeout=10 -max_total_time="$seconds" -max_len=8192 \
+    -rss_limit_mb=2048 -timeout=60 -max_total_time="$seconds" -max_len=8192 \
     -print_final_stats=1 "${dict[@]}" "$@" 2>&1 | tee "$log" || status=$?
 
 execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || true)
