@@ -310,6 +310,7 @@ impl<'a> Integrator<'a> {
                 // The anisotropic footprint: textures stretch it along the ray only.
                 ray_dir: ray.dir,
                 cone_width: width,
+                ray_origin: ray.origin,
             };
             let surf = surf.to_mut();
             for texture in &material.textures {

@@ -93,6 +93,10 @@ pub struct TextureContext {
     /// The ray cone's width at the hit across the ray, before the surface's
     /// tilt stretches it (world units); 0 when unknown.
     pub cone_width: f32,
+    /// Where the incoming ray starts (the `cloud` texture's limb needs the
+    /// eye's position relative to the cloud sphere); meaningful only with a
+    /// non-zero `ray_dir`.
+    pub ray_origin: Vec3,
 }
 
 impl TextureContext {

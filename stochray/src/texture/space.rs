@@ -71,6 +71,7 @@ impl Frame {
             footprint: ctx.footprint * self.length_scale,
             ray_dir: self.to_local.apply_vector(ctx.ray_dir),
             cone_width: ctx.cone_width * self.length_scale,
+            ray_origin: self.to_local.apply_point(ctx.ray_origin),
         }
     }
 }
@@ -134,6 +135,7 @@ impl TextureSpace {
                 footprint: model.footprint * frame.length_scale,
                 ray_dir: frame.to_local.apply_vector(model.ray_dir),
                 cone_width: model.cone_width * frame.length_scale,
+                ray_origin: frame.to_local.apply_point(model.ray_origin),
                 ..*model
             },
             None => *model,
