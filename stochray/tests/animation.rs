@@ -167,3 +167,95 @@ fn frames_show_the_objects_where_time_and_frame_put_them() {
         );
     }
 }
+
+/// The colour seen along `ray` in the first frame of `source` (self-lit
+/// surfaces, no lights: no samples are drawn).
+fn colour_along(source: &str, ray: &stochray::math::Ray) -> f32 {
+    use stochray::sampling::{PatternCache, PixelSampler, SamplerKind};
+    use stochray::shading::{Integrator, RayStats, SampleRef};
+    let desc = stochray::lang::parse_str(source, "anim.ray", Path::new("")).unwrap();
+    let (scene, _) = build_frame(&desc, desc.animation.first()).unwrap();
+    let sampler = PixelSampler::new(SamplerKind::Stratified, 0, 0, 1, 1, false);
+    let mut cache = PatternCache::default();
+    let mut s = SampleRef {
+        sampler: &sampler,
+        cache: &mut cache,
+        index: 0,
+    };
+    Integrator::new(&scene, true)
+        .camera_ray(ray, 0.0, &mut s, &mut RayStats::default())
+        .x
+}
+
+/// A unit sphere checkered in its list's space (unit cubes, white and
+/// black), the list moved by `motion` while the shutter is open.
+fn checkered_list(motion: &str) -> String {
+    format!(
+        "shutter 1\n\
+         surface white ambient 1 1 1 diffuse 0 0 0\n\
+         surface black ambient 0 0 0 diffuse 0 0 0\n\
+         list\n  sphere white 1 0 0 0 texture checker black\nend {motion}\n"
+    )
+}
+
+#[test]
+fn textures_inside_a_moving_object_follow_it_through_the_shutter() {
+    use stochray::math::{Ray, Vec3};
+    // Object points of the unit sphere in cubes of either parity.
+    let odd = Vec3::new(0.3, -(1.0f32 - 0.09 - 0.04).sqrt(), 0.2);
+    let even = Vec3::new(-0.3, odd.y, 0.2);
+    // (source, object to world at time t) for a slide and a quarter turn.
+    let slide = checkered_list("translate (linear(0, 0, 1, 3.3)) 0 0");
+    let turn = checkered_list("rotate 0 0 1 (linear(0, 0, 1, 90))");
+    let place_slide = |p: Vec3, t: f32| p + Vec3::new(3.3 * t, 0.0, 0.0);
+    let place_turn = |p: Vec3, t: f32| {
+        let (s, c) = (90.0f32 * t).to_radians().sin_cos();
+        Vec3::new(c * p.x - s * p.y, s * p.x + c * p.y, p.z)
+    };
+    type Placement<'a> = &'a dyn Fn(Vec3, f32) -> Vec3;
+    let cases: [(&str, Placement); 2] = [(&slide, &place_slide), (&turn, &place_turn)];
+    for (source, place) in cases {
+        for (point, expected) in [(odd, 0.0), (even, 1.0)] {
+            for time in [0.0f32, 0.15, 0.3, 0.5, 0.7, 0.95] {
+                // Straight at the object point from outside, along its normal.
+                let target = place(point, time);
+                let centre = place(Vec3::ZERO, time);
+                let dir = centre - target;
+                let ray = Ray {
+                    time,
+                    ..Ray::new(target - dir * 3.0, dir)
+                };
+                let seen = colour_along(source, &ray);
+                assert!(
+                    (seen - expected).abs() < 1e-6,
+                    "{source}: at time {time} the object point {point:?} is {seen}, not {expected}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_moving_objects_own_texture_stays_in_the_world_as_in_rayshade() {
+    use stochray::math::{Ray, Vec3};
+    // Rayshade evaluates an object's own textures where it is placed (the
+    // world, here): the sphere slides under a checker fixed in the world.
+    let source = "shutter 1\n\
+         surface white ambient 1 1 1 diffuse 0 0 0\n\
+         surface black ambient 0 0 0 diffuse 0 0 0\n\
+         sphere white 1 0 0 0 translate (linear(0, 0, 1, 3.3)) 0 0 texture checker black\n";
+    let seen: Vec<f32> = [0.0f32, 0.5]
+        .iter()
+        .map(|&time| {
+            // World point (x, −0.93, 0.2) on the sphere, x = 0.3 + 3.3 t:
+            // cubes (0, −1, 0) and (1, −1, 0), odd and even.
+            let target = Vec3::new(0.3 + 3.3 * time, -0.93, 0.2);
+            let ray = Ray {
+                time,
+                ..Ray::new(target - Vec3::Y * 5.0, Vec3::Y)
+            };
+            colour_along(source, &ray)
+        })
+        .collect();
+    assert_eq!(seen, vec![0.0, 1.0]);
+}

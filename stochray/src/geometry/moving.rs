@@ -33,6 +33,8 @@ pub struct MovingShape {
     segments_per_time: f32,
     /// Object to world at evenly spaced times; at least two.
     keys: Box<[Transform]>,
+    /// World to object when the shutter opens (`keys[0]` inverted).
+    open_to_object: Transform,
     bounds: Option<Aabb>,
 }
 
@@ -47,6 +49,7 @@ impl MovingShape {
         if keys.iter().any(|k| k.inverse().is_none()) {
             return None;
         }
+        let open_to_object = keys[0].inverse()?;
         let bounds = shape.bounds().map(|b| {
             keys.iter()
                 .fold(Aabb::EMPTY, |acc, k| acc.union(transform_bounds(k, b)))
@@ -54,6 +57,7 @@ impl MovingShape {
         Some(MovingShape {
             open,
             segments_per_time: (keys.len() - 1) as f32 / shutter,
+            open_to_object,
             keys: keys.into_boxed_slice(),
             shape,
             bounds,
@@ -99,6 +103,24 @@ impl MovingShape {
 
     pub fn bounds(&self) -> Option<Aabb> {
         self.bounds
+    }
+
+    /// `(to_rest, from_rest)`: world at `time` → world when the shutter
+    /// opens (T_open ∘ T_time⁻¹), and its inverse. A hit at `time` carried by
+    /// `to_rest` lands on the same point of the object, where the object is
+    /// placed at the opening — where the textures inside it were placed.
+    /// `None` when the object is where it was at the opening (no work).
+    #[inline]
+    pub fn rest_placement(&self, time: f32) -> Option<(Transform, Transform)> {
+        let to_world = self.to_world_at(time);
+        if to_world == self.keys[0] {
+            return None;
+        }
+        let to_object = to_world.inverse()?;
+        Some((
+            to_object.then(&self.keys[0]),
+            self.open_to_object.then(&to_world),
+        ))
     }
 }
 
@@ -198,6 +220,47 @@ mod tests {
         }
         assert!(worst <= bound * 1.01 + 1e-6, "worst {worst} > {bound}");
         assert!(worst > bound * 0.5, "the table is interpolated ({worst})");
+    }
+
+    #[test]
+    fn rest_placement_carries_a_hit_back_to_the_same_object_point_at_the_opening() {
+        let s = sliding();
+        assert_eq!(s.rest_placement(2.0), None);
+        // Object point (0.6, 0.8, 0) of the unit sphere: at time 2.5 the sphere
+        // is centred at x = 2, at the opening at x = 0.
+        let (to_rest, from_rest) = s.rest_placement(2.5).expect("moved");
+        assert_vec_close(
+            to_rest.apply_point(v(2.6, 0.8, 0.0)),
+            v(0.6, 0.8, 0.0),
+            1e-5,
+        );
+        assert_vec_close(
+            from_rest.apply_point(v(0.6, 0.8, 0.0)),
+            v(2.6, 0.8, 0.0),
+            1e-5,
+        );
+        assert_vec_close(
+            to_rest.apply_vector(v(0.0, 1.0, 0.0)),
+            v(0.0, 1.0, 0.0),
+            1e-6,
+        );
+        // A quarter turn about z over the shutter.
+        let keys: Vec<Transform> = (0..=MOTION_SEGMENTS)
+            .map(|i| Transform::rotate(Vec3::Z, 90.0 * i as f32 / MOTION_SEGMENTS as f32).unwrap())
+            .collect();
+        let spin = MovingShape::new(unit_sphere(), 0.0, 1.0, keys).unwrap();
+        let (to_rest, from_rest) = spin.rest_placement(1.0).expect("turned");
+        // Object point +x is at world +y at the end; back at the opening, +x.
+        assert_vec_close(
+            to_rest.apply_point(v(0.0, 1.0, 0.0)),
+            v(1.0, 0.0, 0.0),
+            1e-5,
+        );
+        assert_vec_close(
+            from_rest.apply_point(v(1.0, 0.0, 0.0)),
+            v(0.0, 1.0, 0.0),
+            1e-5,
+        );
     }
 
     #[test]

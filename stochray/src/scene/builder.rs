@@ -98,6 +98,7 @@ pub fn build_frame(desc: &SceneDescription, frame: FrameTime) -> Result<(Scene, 
         textures: Vec::new(),
         transform: Transform::IDENTITY,
         frame: Transform::IDENTITY,
+        in_motion: false,
     };
     let mut parts = Vec::with_capacity(desc.objects.len());
     for object in &desc.objects {
@@ -148,6 +149,9 @@ struct Context<'a> {
     transform: Transform,
     /// Object to world, always: where textures are evaluated from.
     frame: Transform,
+    /// Inside an object that moves during the shutter (`frame` is then taken
+    /// at the opening): textures placed here follow the motion.
+    in_motion: bool,
 }
 
 /// A texture and the space Rayshade evaluates it in (`texture::space`): the
@@ -159,21 +163,26 @@ struct PlacedTexture<'a> {
     model_to_world: Transform,
     /// The transforms written after the texture.
     transform: Transform,
+    /// Placed inside a moving object, where it is at the opening.
+    follows_motion: bool,
 }
 
 impl PlacedTexture<'_> {
     /// Identity and placement, as bits, for sharing materials.
-    fn key(&self) -> (*const TextureDesc, [u32; 24]) {
+    fn key(&self) -> (*const TextureDesc, [u32; 24], bool) {
         let mut bits = [0u32; 24];
         bits[..12].copy_from_slice(&transform_bits(&self.model_to_world));
         bits[12..].copy_from_slice(&transform_bits(&self.transform));
-        (self.desc as *const TextureDesc, bits)
+        (self.desc as *const TextureDesc, bits, self.follows_motion)
     }
 }
 
 /// Materials are shared by every part with the same surface and textures
 /// placed alike.
-type MaterialKey = (Option<SurfaceId>, Vec<(*const TextureDesc, [u32; 24])>);
+type MaterialKey = (
+    Option<SurfaceId>,
+    Vec<(*const TextureDesc, [u32; 24], bool)>,
+);
 
 /// Instances of one named object in one material context share one group
 /// (and, if the body has textures, in one placement).
@@ -219,6 +228,7 @@ impl<'a> ObjectBuilder<'a, '_> {
                     .get(i)
                     .copied()
                     .unwrap_or(Transform::IDENTITY),
+                follows_motion: parent.in_motion,
             })
             .collect();
         textures.extend(parent.textures.iter().copied());
@@ -228,14 +238,17 @@ impl<'a> ObjectBuilder<'a, '_> {
             None => object.transform,
             Some(motion) if shutter_open && motion.varies_within_frame() => {
                 // Built whole in its own space, then moved as one. Textures
-                // inside are placed where the object is when the shutter opens
-                // (they do not follow the motion: docs/LANGUAGE.md).
+                // inside are placed where the object is when the shutter
+                // opens; the renderer carries each hit back there
+                // (`MovingShape::rest_placement`), so they follow the motion.
+                // The object's own textures stay where it is placed.
                 let at_open = self.transform_at(object, motion, self.frame.open)?;
                 let local = Context {
                     surface,
                     textures,
                     transform: Transform::IDENTITY,
                     frame: at_open.then(&parent.frame),
+                    in_motion: true,
                 };
                 let chain = motion.then(&AnimatedTransform::fixed(parent.transform));
                 return self.add_moving(object, &chain, &local, out);
@@ -247,6 +260,7 @@ impl<'a> ObjectBuilder<'a, '_> {
             textures,
             transform: own.then(&parent.transform),
             frame: own.then(&parent.frame),
+            in_motion: parent.in_motion,
         };
         self.add_placed(object, &context, out)
     }
@@ -514,10 +528,16 @@ impl<'a> ObjectBuilder<'a, '_> {
             .textures
             .iter()
             .map(|t| {
-                self.loader
+                let texture = self
+                    .loader
                     .load(t.desc, &surface_of)?
                     .placed(&t.model_to_world, &t.transform)
-                    .map_err(|message| Error::scene(&t.desc.location, message))
+                    .map_err(|message| Error::scene(&t.desc.location, message))?;
+                Ok(if t.follows_motion {
+                    texture.following_motion()
+                } else {
+                    texture
+                })
             })
             .collect::<Result<Vec<_>>>()?;
         self.materials.push(Material {

@@ -15,12 +15,13 @@
 
 use std::borrow::Cow;
 
+use crate::geometry::Shape;
 use crate::light::{draw_lights, selection_weight, Light, LightSample, LightSamples};
 use crate::math::{ray_epsilon, Color, Ray, Vec2, Vec3};
 use crate::sampling::{sample_lobe_about, PatternCache, PixelSampler};
 use crate::scene::{Scene, TRANSPARENCY_EPSILON};
 use crate::shading::{MediumStack, Surface};
-use crate::texture::TextureContext;
+use crate::texture::{MotionFrame, TextureContext};
 
 /// First sample dimension used by ray-tree vertices (0–2: pixel, lens, time).
 pub const PATH_DIMS_START: u32 = 3;
@@ -312,9 +313,17 @@ impl<'a> Integrator<'a> {
                 cone_width: width,
                 ray_origin: ray.origin,
             };
+            // Textures inside a moving object follow it; a still shape pays
+            // for nothing but this match.
+            let motion = match shape {
+                Shape::Moving(moving) => moving
+                    .rest_placement(ray.time)
+                    .map(|(to_rest, from_rest)| MotionFrame::new(to_rest, from_rest)),
+                _ => None,
+            };
             let surf = surf.to_mut();
             for texture in &material.textures {
-                texture.apply(&ctx, surf, &mut n);
+                texture.apply_moving(&ctx, motion.as_ref(), surf, &mut n);
             }
         }
         let p = geom.point;

@@ -58,7 +58,7 @@ pub use mapping::TextureMapping;
 pub use marble::MarbleTexture;
 pub use mipmap::MipMap;
 pub use sky::SkyTexture;
-pub use space::TextureSpace;
+pub use space::{MotionFrame, TextureSpace};
 pub use stripe::{StripeRegion, StripeTexture};
 pub use wood::WoodTexture;
 
@@ -177,6 +177,9 @@ impl Pattern {
 pub struct Texture {
     pattern: Pattern,
     space: Option<TextureSpace>,
+    /// Placed inside an object that moves during the shutter, where it is at
+    /// the opening: it follows the object through a [`MotionFrame`].
+    follows_motion: bool,
 }
 
 impl Texture {
@@ -185,6 +188,7 @@ impl Texture {
         Texture {
             pattern,
             space: None,
+            follows_motion: false,
         }
     }
 
@@ -205,6 +209,47 @@ impl Texture {
             space: TextureSpace::new(model_to_world, texture_transform)?,
             ..self
         })
+    }
+
+    /// The texture of a part of an object that moves while the shutter is
+    /// open, placed (by [`Texture::placed`]) where the object is when the
+    /// shutter opens: the renderer carries each hit back there through the
+    /// object's [`MotionFrame`] (see [`Texture::apply_moving`]).
+    pub fn following_motion(self) -> Texture {
+        Texture {
+            follows_motion: true,
+            ..self
+        }
+    }
+
+    pub fn follows_motion(&self) -> bool {
+        self.follows_motion
+    }
+
+    /// [`Texture::apply`] on a hit of a moving object, `motion` carrying the
+    /// ray's time to the shutter's opening (`None`: not moving, or at the
+    /// opening). Textures that do not follow the motion (the moving object's
+    /// own, which Rayshade evaluates where the object is placed, in the world)
+    /// see the hit as it is.
+    #[inline]
+    pub fn apply_moving(
+        &self,
+        ctx: &TextureContext,
+        motion: Option<&MotionFrame>,
+        surface: &mut Surface,
+        normal: &mut Vec3,
+    ) {
+        match motion {
+            Some(motion) if self.follows_motion => {
+                let (at_rest, mut rest_normal) = motion.to_rest(ctx, *normal);
+                let before = rest_normal;
+                self.apply(&at_rest, surface, &mut rest_normal);
+                if rest_normal != before {
+                    *normal = motion.normal_from_rest(rest_normal);
+                }
+            }
+            _ => self.apply(ctx, surface, normal),
+        }
     }
 
     /// Modify the surface (and possibly the shading normal) at the hit, Rayshade-style.

@@ -76,6 +76,41 @@ impl Frame {
     }
 }
 
+/// The motion of an object that moves while the shutter is open, for the
+/// textures inside it: they were placed where the object is when the shutter
+/// opens, so a hit at a later time is carried back there first (by
+/// T_open ∘ T_t⁻¹, see `geometry::MovingShape::rest_placement`), and a normal
+/// a texture changed comes back by the inverse. Built per hit, only on moving
+/// objects.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotionFrame(Frame);
+
+impl MotionFrame {
+    /// `to_rest`: world at the ray's time → world at the opening;
+    /// `from_rest` its inverse.
+    #[inline]
+    pub fn new(to_rest: Transform, from_rest: Transform) -> MotionFrame {
+        MotionFrame(Frame {
+            to_local: to_rest,
+            to_outer: from_rest,
+            length_scale: to_rest.determinant().abs().cbrt(),
+        })
+    }
+
+    /// The context (point, normal, derivatives, ray, footprint) where the
+    /// object was at the opening, and the shading normal there.
+    #[inline]
+    pub fn to_rest(&self, ctx: &TextureContext, normal: Vec3) -> (TextureContext, Vec3) {
+        (self.0.context_to_local(ctx), self.0.normal_to_local(normal))
+    }
+
+    /// A shading normal changed at rest, back on the object at the ray's time.
+    #[inline]
+    pub fn normal_from_rest(&self, normal: Vec3) -> Vec3 {
+        self.0.normal_to_outer(normal)
+    }
+}
+
 /// Where one texture of one object is evaluated. Built once per material.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TextureSpace {
