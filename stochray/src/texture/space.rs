@@ -267,6 +267,40 @@ mod tests {
     }
 
     #[test]
+    fn motion_frames_carry_the_hit_to_rest_and_normals_back() {
+        // The object turned a quarter about z and moved 5 along x since the
+        // opening: world at t → at the opening undoes both.
+        let from_rest = Transform::rotate(Vec3::Z, 90.0)
+            .unwrap()
+            .then(&Transform::translate(Vec3::new(5.0, 0.0, 0.0)));
+        let to_rest = from_rest.inverse().unwrap();
+        let motion = MotionFrame::new(to_rest, from_rest);
+        let ctx = TextureContext {
+            point: Vec3::new(5.0, 1.0, 0.0),
+            normal: Vec3::Y,
+            dpdu: Vec3::new(0.0, 2.0, 0.0),
+            ray_dir: Vec3::new(0.0, -1.0, 0.0),
+            ray_origin: Vec3::new(5.0, 4.0, 0.0),
+            footprint: 0.5,
+            ..TextureContext::default()
+        };
+        let (rest, n) = motion.to_rest(&ctx, Vec3::Y);
+        assert!(close(rest.point, Vec3::X), "{:?}", rest.point);
+        assert!(close(rest.normal, Vec3::X) && close(n, Vec3::X));
+        assert!(close(rest.dpdu, Vec3::new(2.0, 0.0, 0.0)));
+        assert!(close(rest.ray_dir, -Vec3::X));
+        assert!(close(rest.ray_origin, Vec3::new(4.0, 0.0, 0.0)));
+        assert!((rest.footprint - 0.5).abs() < 1e-6);
+        // A normal tilted at rest toward +y comes back tilted toward −x.
+        let tilted = Vec3::new(1.0, 1.0, 0.0).normalize();
+        let back = motion.normal_from_rest(tilted);
+        assert!(
+            close(back, Vec3::new(-1.0, 1.0, 0.0).normalize()),
+            "{back:?}"
+        );
+    }
+
+    #[test]
     fn singular_transforms_are_errors() {
         let flat = Transform::from_axis_images(Vec3::X, Vec3::X, Vec3::Z, Vec3::ZERO);
         assert!(TextureSpace::new(&Transform::IDENTITY, &flat).is_err());
