@@ -71,7 +71,43 @@ impl Frame {
             footprint: ctx.footprint * self.length_scale,
             ray_dir: self.to_local.apply_vector(ctx.ray_dir),
             cone_width: ctx.cone_width * self.length_scale,
+            ray_origin: self.to_local.apply_point(ctx.ray_origin),
         }
+    }
+}
+
+/// The motion of an object that moves while the shutter is open, for the
+/// textures inside it: they were placed where the object is when the shutter
+/// opens, so a hit at a later time is carried back there first (by
+/// T_open ∘ T_t⁻¹, see `geometry::MovingShape::rest_placement`), and a normal
+/// a texture changed comes back by the inverse. Built per hit, only on moving
+/// objects.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotionFrame(Frame);
+
+impl MotionFrame {
+    /// `to_rest`: world at the ray's time → world at the opening;
+    /// `from_rest` its inverse.
+    #[inline]
+    pub fn new(to_rest: Transform, from_rest: Transform) -> MotionFrame {
+        MotionFrame(Frame {
+            to_local: to_rest,
+            to_outer: from_rest,
+            length_scale: to_rest.determinant().abs().cbrt(),
+        })
+    }
+
+    /// The context (point, normal, derivatives, ray, footprint) where the
+    /// object was at the opening, and the shading normal there.
+    #[inline]
+    pub fn to_rest(&self, ctx: &TextureContext, normal: Vec3) -> (TextureContext, Vec3) {
+        (self.0.context_to_local(ctx), self.0.normal_to_local(normal))
+    }
+
+    /// A shading normal changed at rest, back on the object at the ray's time.
+    #[inline]
+    pub fn normal_from_rest(&self, normal: Vec3) -> Vec3 {
+        self.0.normal_to_outer(normal)
     }
 }
 
@@ -134,6 +170,7 @@ impl TextureSpace {
                 footprint: model.footprint * frame.length_scale,
                 ray_dir: frame.to_local.apply_vector(model.ray_dir),
                 cone_width: model.cone_width * frame.length_scale,
+                ray_origin: frame.to_local.apply_point(model.ray_origin),
                 ..*model
             },
             None => *model,
@@ -227,6 +264,40 @@ mod tests {
         // One unit of u' is two of u: the point moves twice as far.
         assert!(close(mapped.dpdu, Vec3::new(2.0, 0.0, 0.0)));
         assert!(close(mapped.dpdv, Vec3::Y));
+    }
+
+    #[test]
+    fn motion_frames_carry_the_hit_to_rest_and_normals_back() {
+        // The object turned a quarter about z and moved 5 along x since the
+        // opening: world at t → at the opening undoes both.
+        let from_rest = Transform::rotate(Vec3::Z, 90.0)
+            .unwrap()
+            .then(&Transform::translate(Vec3::new(5.0, 0.0, 0.0)));
+        let to_rest = from_rest.inverse().unwrap();
+        let motion = MotionFrame::new(to_rest, from_rest);
+        let ctx = TextureContext {
+            point: Vec3::new(5.0, 1.0, 0.0),
+            normal: Vec3::Y,
+            dpdu: Vec3::new(0.0, 2.0, 0.0),
+            ray_dir: Vec3::new(0.0, -1.0, 0.0),
+            ray_origin: Vec3::new(5.0, 4.0, 0.0),
+            footprint: 0.5,
+            ..TextureContext::default()
+        };
+        let (rest, n) = motion.to_rest(&ctx, Vec3::Y);
+        assert!(close(rest.point, Vec3::X), "{:?}", rest.point);
+        assert!(close(rest.normal, Vec3::X) && close(n, Vec3::X));
+        assert!(close(rest.dpdu, Vec3::new(2.0, 0.0, 0.0)));
+        assert!(close(rest.ray_dir, -Vec3::X));
+        assert!(close(rest.ray_origin, Vec3::new(4.0, 0.0, 0.0)));
+        assert!((rest.footprint - 0.5).abs() < 1e-6);
+        // A normal tilted at rest toward +y comes back tilted toward −x.
+        let tilted = Vec3::new(1.0, 1.0, 0.0).normalize();
+        let back = motion.normal_from_rest(tilted);
+        assert!(
+            close(back, Vec3::new(-1.0, 1.0, 0.0).normalize()),
+            "{back:?}"
+        );
     }
 
     #[test]
