@@ -135,20 +135,21 @@ def plot(name, rows, out_dir, keys):
     plt.close(fig)
 
 
-def mitsuba_scene(sampler):
-    """The peer scene for Mitsuba with its sampler replaced (the peer file uses
-    `independent`); written into the cache, including a copy of the base."""
+def mitsuba_scene(sampler, integrator="direct"):
+    """The peer scene for Mitsuba (`chrome_direct.xml` or `chrome_path.xml`) with
+    its sampler replaced (the peer files use `independent`); written into the
+    cache, including a copy of the base."""
     base = (PEERS / "chrome_base.xml").read_text()
     base = re.sub(r'<sampler type="[a-z_]+">', f'<sampler type="{sampler}">', base)
     (CACHE / f"chrome_base_{sampler}.xml").write_text(base)
-    direct = (PEERS / "chrome_direct.xml").read_text()
-    direct = direct.replace('filename="chrome_base.xml"', f'filename="chrome_base_{sampler}.xml"')
-    path = CACHE / f"chrome_direct_{sampler}.xml"
-    path.write_text(direct)
+    scene = (PEERS / f"chrome_{integrator}.xml").read_text()
+    scene = scene.replace('filename="chrome_base.xml"', f'filename="chrome_base_{sampler}.xml"')
+    path = CACHE / f"chrome_{integrator}_{sampler}.xml"
+    path.write_text(scene)
     return path
 
 
-def mitsuba_comparison(spps, ref_spp, samplers, mitsuba_samplers):
+def mitsuba_comparison(spps, ref_spp, samplers, mitsuba_samplers, integrators):
     """Equal-time error on the peer scene (512×512): each renderer against its
     own reference of ref_spp samples per pixel."""
     chrome = PEERS / "chrome.ray"
@@ -160,26 +161,31 @@ def mitsuba_comparison(spps, ref_spp, samplers, mitsuba_samplers):
             out = CACHE / f"peer-stochray-{sampler}-{spp}.exr"
             seconds = render(chrome, out, n, 512, sampler)
             rows.append(dict(renderer=f"stochray {sampler}", spp=spp, seconds=seconds, **diff(out, ref)))
-    mitsuba = ["mitsuba", "-m", "llvm_ad_rgb"]
-    mref = CACHE / f"peer-mitsuba-ref-{ref_spp}.exr"
-    if not mref.exists():
-        print("mitsuba reference ...", file=sys.stderr, flush=True)
-        run([*mitsuba, f"-Dspp={ref_spp}", "-Dseed=7", "-o", str(mref), str(mitsuba_scene("independent"))])
-    for sampler in mitsuba_samplers:
-        scene = mitsuba_scene(sampler)
-        run([*mitsuba, "-Dspp=4", "-o", str(CACHE / "warm.exr"), str(scene)])  # the JIT's kernel cache
-        for spp in spps:
-            out = CACHE / f"peer-mitsuba-{sampler}-{spp}.exr"
-            start = time.perf_counter()
-            run([*mitsuba, f"-Dspp={spp}", "-o", str(out), str(scene)])
-            seconds = time.perf_counter() - start
-            rows.append(dict(renderer=f"Mitsuba 3 {sampler}", spp=spp, seconds=seconds, **diff(out, mref)))
+    for integrator in integrators:
+        # The path tracer to depth 5, stochray's maxdepth; the direct
+        # integrator does not trace reflections at all.
+        mitsuba = ["mitsuba", "-m", "llvm_ad_rgb"] + (["-Dmax_depth=5"] if integrator == "path" else [])
+        mref = CACHE / f"peer-mitsuba-{integrator}-ref-{ref_spp}.exr"
+        if not mref.exists():
+            print(f"mitsuba {integrator} reference ...", file=sys.stderr, flush=True)
+            run([*mitsuba, f"-Dspp={ref_spp}", "-Dseed=7", "-o", str(mref),
+                 str(mitsuba_scene("independent", integrator))])
+        for sampler in mitsuba_samplers:
+            scene = mitsuba_scene(sampler, integrator)
+            run([*mitsuba, "-Dspp=4", "-o", str(CACHE / "warm.exr"), str(scene)])  # the JIT's kernel cache
+            for spp in spps:
+                out = CACHE / f"peer-mitsuba-{integrator}-{sampler}-{spp}.exr"
+                start = time.perf_counter()
+                run([*mitsuba, f"-Dspp={spp}", "-o", str(out), str(scene)])
+                seconds = time.perf_counter() - start
+                rows.append(dict(renderer=f"Mitsuba 3 {integrator} {sampler}", spp=spp, seconds=seconds,
+                                 **diff(out, mref)))
     return rows
 
 
-def equal_time(rows, renderer, seconds):
-    """RMSE of `renderer` at `seconds`, interpolated in log-log between runs."""
-    rs = sorted((r["seconds"], r["rmse"]) for r in rows if r["renderer"] == renderer)
+def equal_time(rows, renderer, seconds, key="rmse"):
+    """`key` error of `renderer` at `seconds`, interpolated in log-log between runs."""
+    rs = sorted((r["seconds"], r[key]) for r in rows if r["renderer"] == renderer)
     for (t0, e0), (t1, e1) in zip(rs, rs[1:]):
         if t0 <= seconds <= t1:
             f = math.log(seconds / t0) / math.log(t1 / t0)
@@ -197,9 +203,10 @@ def main():
                     default=[str(p) for p in sorted((ROOT / "examples" / "seed").glob("*.ray"))]
                     + [str(PEERS / "chrome.ray")])
     ap.add_argument("--mitsuba", action="store_true")
-    ap.add_argument("--mitsuba-spps", type=int, nargs="+", default=[4, 16, 64, 256])
+    ap.add_argument("--mitsuba-spps", type=int, nargs="+", default=[4, 16, 36, 64, 144, 256])
     ap.add_argument("--mitsuba-ref-spp", type=int, default=4096)
     ap.add_argument("--mitsuba-samplers", nargs="+", default=["independent", "multijitter"])
+    ap.add_argument("--mitsuba-integrators", nargs="+", default=["direct", "path"])
     ap.add_argument("--skip-study", action="store_true", help="only the Mitsuba comparison")
     ap.add_argument("--out", default=str(ROOT / "docs" / "images" / "quality"))
     args = ap.parse_args()
@@ -260,7 +267,7 @@ def main():
 
     if args.mitsuba:
         mrows = mitsuba_comparison(args.mitsuba_spps, args.mitsuba_ref_spp, args.samplers,
-                                   args.mitsuba_samplers)
+                                   args.mitsuba_samplers, args.mitsuba_integrators)
         with open(out_dir / "mitsuba.csv", "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=["renderer", "spp", "seconds", "rmse", "relmse", "flip"])
             w.writeheader()
@@ -276,9 +283,10 @@ def main():
         print()
         print("| at equal wall time | " + " | ".join(renderers) + " |")
         print("|---|" + "---|" * len(renderers))
-        for seconds in [1.0, 2.0, 4.0, 8.0]:
-            cells = " | ".join(f"{equal_time(mrows, r, seconds):.4g}" for r in renderers)
-            print(f"| RMSE at {seconds:g} s | {cells} |")
+        for key, label in [("rmse", "RMSE"), ("relmse", "relative MSE"), ("flip", "FLIP")]:
+            for seconds in [1.0, 2.0, 4.0]:
+                cells = " | ".join(f"{equal_time(mrows, r, seconds, key):.4g}" for r in renderers)
+                print(f"| {label} at {seconds:g} s | {cells} |")
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
