@@ -334,28 +334,25 @@ fn splat_tile(
     let filter = config.filter;
     let m = filter.margin();
     let (width, height) = (scene.settings.width, scene.settings.height);
-    let sampled = Region {
-        x0: if tile.x0 == region.x0 {
-            tile.x0.saturating_sub(m)
-        } else {
-            tile.x0
-        },
-        x1: if tile.x1 == region.x1 {
-            (tile.x1 + m).min(width)
-        } else {
-            tile.x1
-        },
-        y0: if tile.y0 == region.y0 {
-            tile.y0.saturating_sub(m)
-        } else {
-            tile.y0
-        },
-        y1: if tile.y1 == region.y1 {
-            (tile.y1 + m).min(height)
-        } else {
-            tile.y1
-        },
+    // A tile on the region's border also samples the pixels just outside it
+    // (within the image) whose splats reach into the region.
+    let reach = |low: u32, high: u32, region_low: u32, region_high: u32, size: u32| {
+        (
+            if low == region_low {
+                low.saturating_sub(m)
+            } else {
+                low
+            },
+            if high == region_high {
+                (high + m).min(size)
+            } else {
+                high
+            },
+        )
     };
+    let (x0, x1) = reach(tile.x0, tile.x1, region.x0, region.x1, width);
+    let (y0, y1) = reach(tile.y0, tile.y1, region.y0, region.y1, height);
+    let sampled = Region { x0, x1, y0, y1 };
     let area = Region {
         x0: sampled.x0.saturating_sub(m).max(region.x0),
         x1: (sampled.x1 + m).min(region.x1),
