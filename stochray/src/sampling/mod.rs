@@ -15,6 +15,6 @@ pub mod warp;
 
 pub use pattern::{PatternCache, PixelSampler, SamplerKind};
 pub use warp::{
-    folded_lobe_pdf, phong_lobe_pdf, sample_concentric_disk, sample_lobe_about, sample_phong_lobe,
-    sample_uniform_cone, sin_cos_turns, uniform_cone_pdf, Frame,
+    concentric_polar, folded_lobe_pdf, phong_lobe_pdf, sample_concentric_disk, sample_lobe_about,
+    sample_phong_lobe, sample_uniform_cone, sin_cos_turns, uniform_cone_pdf, Frame,
 };

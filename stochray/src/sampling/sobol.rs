@@ -58,10 +58,47 @@ fn sobol_first(index: u32) -> u32 {
     index.reverse_bits()
 }
 
+/// The second dimension's generator matrix times every byte value, one table
+/// per byte of the index: `SECOND_DIMENSION_BYTES[j][b]` is the xor of the
+/// direction numbers of the set bits of `b << 8j` (4 KiB).
+const SECOND_DIMENSION_BYTES: [[u32; 256]; 4] = {
+    let mut tables = [[0u32; 256]; 4];
+    let mut j = 0;
+    while j < 4 {
+        let mut b = 0;
+        while b < 256 {
+            let mut value = 0;
+            let mut bit = 0;
+            while bit < 8 {
+                if (b >> bit) & 1 != 0 {
+                    value ^= SECOND_DIMENSION_DIRECTIONS[8 * j + bit];
+                }
+                bit += 1;
+            }
+            tables[j][b] = value;
+            b += 1;
+        }
+        j += 1;
+    }
+    tables
+};
+
 /// Sobol's second dimension at `index` as a 0.32 fixed-point value: the xor of
-/// the direction numbers of the index's set bits.
+/// the direction numbers of the index's set bits, a byte at a time. (Shuffled
+/// indices have random high bits, so a loop over the bits would run 32 times:
+/// it was the larger part of a Sobol sample's cost.)
 #[inline]
-fn sobol_second(mut index: u32) -> u32 {
+fn sobol_second(index: u32) -> u32 {
+    let t = &SECOND_DIMENSION_BYTES;
+    t[0][(index & 0xff) as usize]
+        ^ t[1][((index >> 8) & 0xff) as usize]
+        ^ t[2][((index >> 16) & 0xff) as usize]
+        ^ t[3][(index >> 24) as usize]
+}
+
+/// [`sobol_second`] by the definition, bit by bit: what the tables are checked against.
+#[cfg(test)]
+fn sobol_second_by_bits(mut index: u32) -> u32 {
     let mut value = 0;
     let mut k = 0;
     while index != 0 {
@@ -148,6 +185,22 @@ mod tests {
             assert_eq!(v, e, "index {i}");
         }
         assert_eq!(SECOND_DIMENSION_DIRECTIONS[4], 0x8800_0000);
+    }
+
+    #[test]
+    fn byte_tables_equal_the_bitwise_definition() {
+        let mut x = 0x9e37_79b9u32;
+        for i in 0..200_000u32 {
+            // Small indices, then well-spread 32-bit ones (as shuffles give).
+            let index = if i < 4096 { i } else { x };
+            assert_eq!(
+                sobol_second(index),
+                sobol_second_by_bits(index),
+                "index {index:#x}"
+            );
+            x = mix32(x.wrapping_add(i));
+        }
+        assert_eq!(sobol_second(u32::MAX), sobol_second_by_bits(u32::MAX));
     }
 
     #[test]

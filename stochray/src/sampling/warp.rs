@@ -162,6 +162,42 @@ pub fn sample_concentric_disk(u: Vec2) -> Vec2 {
     Vec2::new(radius * cos_phi, radius * sin_phi)
 }
 
+/// The concentric map in polar form: the unit square to (ρ², φ in turns) of
+/// the point [`sample_concentric_disk`] gives, so uniform input gives uniform
+/// output on [0, 1)² — the same distribution as the square itself — while a
+/// stratum of the square stays a compact patch of the disk. Warps written in
+/// polar coordinates (u.x → radius, u.y → azimuth) take this instead of the
+/// raw square: their density is unchanged, but a jittered pattern's strata
+/// become cells of aspect ≤ 2 about the lobe or cone axis instead of the rings
+/// and thin wedges of the polar grid (an 8×8 grid's outer ring is 12 times as
+/// long as it is wide), so an edge in the integrand (a shadow border, a
+/// reflected silhouette) crosses fewer strata and the estimate varies less.
+///
+/// ρ² is kept below 1 (at most 1 − 2⁻²⁴) so warps that take ln(1 − u.x) stay
+/// finite, as they do for the square's [0, 1) inputs.
+#[inline]
+pub fn concentric_polar(u: Vec2) -> Vec2 {
+    let a = 2.0 * u.x - 1.0;
+    let b = 2.0 * u.y - 1.0;
+    if a == 0.0 && b == 0.0 {
+        return Vec2::new(0.0, 0.0);
+    }
+    let (radius, phi_turns) = if a.abs() > b.abs() {
+        (a, 0.125 * (b / a))
+    } else {
+        (b, 0.25 - 0.125 * (a / b))
+    };
+    // A negative radius is the opposite azimuth; wrap into [0, 1).
+    let turns = if radius < 0.0 {
+        phi_turns + 0.5
+    } else {
+        phi_turns
+    };
+    let turns = if turns < 0.0 { turns + 1.0 } else { turns };
+    let turns = if turns >= 1.0 { turns - 1.0 } else { turns };
+    Vec2::new((radius * radius).min(1.0 - f32::EPSILON * 0.5), turns)
+}
+
 /// The smallest cosine between a folded direction and `side_normal`. Folding
 /// guarantees d·n ≥ 0 mathematically; rounding can leave d·n at 0 or a hair
 /// below, so such directions are lifted to this angle from the plane (a change
@@ -196,7 +232,8 @@ pub fn sample_lobe_about(axis: Vec3, side_normal: Vec3, exponent: f32, u: Vec2) 
         "side_normal must be unit"
     );
     let axis = axis.try_normalize().unwrap_or(side_normal);
-    let d = Frame::from_axis(axis).to_world(sample_phong_lobe(u, exponent));
+    // Compact strata about the lobe's axis (same distribution, less variance).
+    let d = Frame::from_axis(axis).to_world(sample_phong_lobe(concentric_polar(u), exponent));
     let cos_to_surface = d.dot(side_normal);
     let d = if cos_to_surface < 0.0 {
         d - side_normal * (2.0 * cos_to_surface)
@@ -258,7 +295,7 @@ mod tests {
     use std::f32::consts::PI;
 
     /// Chi-square tests in this module, for the multiple-testing correction.
-    const CHI2_TESTS_IN_SUITE: u32 = 15;
+    const CHI2_TESTS_IN_SUITE: u32 = 16;
 
     /// A test binned about `frame.n`; `seed` makes the inputs of each test in
     /// the suite independent, as the Šidák correction assumes.
@@ -408,6 +445,79 @@ mod tests {
         }
         assert_eq!(uniform_cone_pdf(-1.0), 1.0 / (2.0 * TAU));
         assert!(uniform_cone_pdf(1.0).is_infinite());
+    }
+
+    #[test]
+    fn concentric_polar_is_uniform_on_the_square() {
+        let test = PlanarChi2 {
+            min: Vec2::new(0.0, 0.0),
+            max: Vec2::new(1.0, 1.0),
+            x_bins: 40,
+            y_bins: 40,
+            samples: 1_000_000,
+            seed: 78,
+            tests_in_suite: CHI2_TESTS_IN_SUITE,
+            ..PlanarChi2::default()
+        };
+        let report = test.run(concentric_polar, |_| 1.0);
+        assert!(report.passed(), "{report}");
+        for u in [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(0.0, 0.7),
+            Vec2::new(0.999_999, 0.0),
+        ] {
+            let p = concentric_polar(u);
+            assert!(
+                (0.0..1.0).contains(&p.x) && (0.0..1.0).contains(&p.y),
+                "{u:?} -> {p:?}"
+            );
+        }
+    }
+
+    /// The point of the polar disk (ρ², turns) stands for.
+    fn disk_point(p: Vec2) -> Vec2 {
+        let (sin_phi, cos_phi) = sin_cos_turns(p.y);
+        Vec2::new(p.x.sqrt() * cos_phi, p.x.sqrt() * sin_phi)
+    }
+
+    #[test]
+    fn concentric_strata_estimate_an_edge_with_less_error() {
+        // The fraction of the unit disk on one side of a random line, by an 8×8
+        // jittered pattern read as polar coordinates directly (the warps' old
+        // input) and through `concentric_polar`. Measured: RMS 0.0224 against
+        // 0.0182 (19% less); 4000 trials estimate each RMS to about 1.1%, so a
+        // 10% margin is several standard errors from either outcome.
+        let n = 8u32;
+        let trials = 4000u32;
+        let (mut polar, mut concentric) = (0.0f64, 0.0f64);
+        for t in 0..trials {
+            let angle = unit_f32(hash3(t, 91, 0)) * TAU;
+            let offset = (unit_f32(hash3(t, 91, 1)) * 1.8 - 0.9) as f64;
+            let exact = (offset.acos() - offset * (1.0 - offset * offset).sqrt()) / PI as f64;
+            let (sin_a, cos_a) = angle.sin_cos();
+            let side = |q: Vec2| f64::from(u8::from(f64::from(q.x * cos_a + q.y * sin_a) > offset));
+            let (mut hits_polar, mut hits_concentric) = (0.0, 0.0);
+            for k in 0..n * n {
+                let j = random_u(t * 64 + k, 92);
+                let u = Vec2::new(
+                    ((k % n) as f32 + j.x) / n as f32,
+                    ((k / n) as f32 + j.y) / n as f32,
+                );
+                hits_polar += side(disk_point(u));
+                hits_concentric += side(disk_point(concentric_polar(u)));
+            }
+            let spp = f64::from(n * n);
+            polar += (hits_polar / spp - exact).powi(2);
+            concentric += (hits_concentric / spp - exact).powi(2);
+        }
+        let (polar, concentric) = (
+            (polar / f64::from(trials)).sqrt(),
+            (concentric / f64::from(trials)).sqrt(),
+        );
+        assert!(
+            concentric < 0.9 * polar,
+            "RMS polar {polar}, concentric {concentric}"
+        );
     }
 
     #[test]
