@@ -147,19 +147,26 @@ pub fn uniform_cone_pdf(cos_theta_max: f32) -> f32 {
 /// uniform input gives density 1/π; strata stay compact (lens sampling).
 #[inline]
 pub fn sample_concentric_disk(u: Vec2) -> Vec2 {
+    let (radius, phi_turns) = concentric_signed_polar(u);
+    let (sin_phi, cos_phi) = sin_cos_turns(phi_turns);
+    Vec2::new(radius * cos_phi, radius * sin_phi)
+}
+
+/// The concentric map as a signed radius in [−1, 1] and an azimuth in turns
+/// (in [−⅛, ⅜]; a negative radius points the opposite way).
+#[inline]
+fn concentric_signed_polar(u: Vec2) -> (f32, f32) {
     let a = 2.0 * u.x - 1.0;
     let b = 2.0 * u.y - 1.0;
     if a == 0.0 && b == 0.0 {
-        return Vec2::new(0.0, 0.0);
+        return (0.0, 0.0);
     }
     // φ = π/4 · (b/a), or π/2 − π/4 · (a/b), in turns of 2π.
-    let (radius, phi_turns) = if a.abs() > b.abs() {
+    if a.abs() > b.abs() {
         (a, 0.125 * (b / a))
     } else {
         (b, 0.25 - 0.125 * (a / b))
-    };
-    let (sin_phi, cos_phi) = sin_cos_turns(phi_turns);
-    Vec2::new(radius * cos_phi, radius * sin_phi)
+    }
 }
 
 /// The concentric map in polar form: the unit square to (ρ², φ in turns) of
@@ -177,16 +184,7 @@ pub fn sample_concentric_disk(u: Vec2) -> Vec2 {
 /// finite, as they do for the square's [0, 1) inputs.
 #[inline]
 pub fn concentric_polar(u: Vec2) -> Vec2 {
-    let a = 2.0 * u.x - 1.0;
-    let b = 2.0 * u.y - 1.0;
-    if a == 0.0 && b == 0.0 {
-        return Vec2::new(0.0, 0.0);
-    }
-    let (radius, phi_turns) = if a.abs() > b.abs() {
-        (a, 0.125 * (b / a))
-    } else {
-        (b, 0.25 - 0.125 * (a / b))
-    };
+    let (radius, phi_turns) = concentric_signed_polar(u);
     // A negative radius is the opposite azimuth; wrap into [0, 1).
     let turns = if radius < 0.0 {
         phi_turns + 0.5
