@@ -282,6 +282,10 @@ struct RenderArgs {
     /// --target-error, sample the worst pixels until it runs out.
     #[arg(long = "time", value_name = "DURATION", value_parser = parse_duration)]
     time_budget: Option<Duration>,
+    /// Spend N samples per pixel on average, each where it lowers the error
+    /// most (as --time spends its time, but the same image on any machine).
+    #[arg(long, value_name = "N")]
+    mean_spp: Option<u32>,
     /// The most samples a pixel of a converging render gets (default 4096).
     #[arg(long, value_name = "N")]
     max_spp: Option<u32>,
@@ -293,17 +297,17 @@ struct RenderArgs {
     aov: Vec<String>,
 }
 
-/// `--target-error`/`--time`/`--max-spp`: the converging mode's target, with
+/// `--target-error`/`--time`/`--mean-spp`/`--max-spp`: the converging mode's target, with
 /// the scene's N raised so that N² ≥ max-spp (the samples' cone spread is
 /// pixel / N), or `None` for an ordinary render. Refuses what it cannot combine.
 fn converge_target(
     args: &RenderArgs,
     desc: &mut stochray::scene::description::SceneDescription,
 ) -> Result<Option<stochray::render::ConvergeTarget>, Error> {
-    if args.target_error.is_none() && args.time_budget.is_none() {
+    if args.target_error.is_none() && args.time_budget.is_none() && args.mean_spp.is_none() {
         if args.max_spp.is_some() {
             return Err(Error::Usage(
-                "--max-spp needs --target-error or --time".into(),
+                "--max-spp needs --target-error, --time or --mean-spp".into(),
             ));
         }
         return Ok(None);
@@ -323,7 +327,7 @@ fn converge_target(
     };
     if let Some(what) = clash {
         return Err(Error::Usage(format!(
-            "--target-error/--time cannot be combined with {what}"
+            "--target-error/--time/--mean-spp cannot be combined with {what}"
         )));
     }
     let max_spp = args.max_spp.unwrap_or(stochray::render::DEFAULT_MAX_SPP);
@@ -337,6 +341,7 @@ fn converge_target(
     Ok(Some(stochray::render::ConvergeTarget {
         relative_error: args.target_error.unwrap_or(0.0),
         time_budget: args.time_budget,
+        mean_spp: args.mean_spp,
         max_spp,
         ..stochray::render::ConvergeTarget::default()
     }))

@@ -487,14 +487,29 @@ fn render_pixels(
     pixels: &[(u32, u32)],
     samples: (u32, u32),
 ) -> (Vec<PixelSum>, RayStats) {
-    let chunks: Vec<(Vec<PixelSum>, RayStats)> = pixels
+    let jobs: Vec<PixelJob> = pixels.iter().map(|&p| (p, samples)).collect();
+    render_jobs(scene, integrator, config, &jobs)
+}
+
+/// One pixel (x, y) and the samples `first..end` to trace in it.
+type PixelJob = ((u32, u32), (u32, u32));
+
+/// Renders each job's samples into its own sum, in parallel chunks (jobs of
+/// one pixel next to each other share that chunk's pattern cache).
+fn render_jobs(
+    scene: &Scene,
+    integrator: &Integrator,
+    config: &RenderConfig,
+    jobs: &[PixelJob],
+) -> (Vec<PixelSum>, RayStats) {
+    let chunks: Vec<(Vec<PixelSum>, RayStats)> = jobs
         .par_chunks(TILE_SIZE as usize * TILE_SIZE as usize)
         .map(|chunk| {
             let mut stats = RayStats::default();
             let mut cache = PatternCache::default();
             let sums = chunk
                 .iter()
-                .map(|&p| {
+                .map(|&(p, samples)| {
                     render_pixel(
                         scene, integrator, config, p, samples, &mut cache, &mut stats,
                     )
@@ -504,7 +519,7 @@ fn render_pixels(
         })
         .collect();
     let mut stats = RayStats::default();
-    let mut sums = Vec::with_capacity(pixels.len());
+    let mut sums = Vec::with_capacity(jobs.len());
     for (chunk, chunk_stats) in chunks {
         sums.extend(chunk);
         stats.add(&chunk_stats);
