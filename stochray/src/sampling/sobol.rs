@@ -51,13 +51,6 @@ const SECOND_DIMENSION_DIRECTIONS: [u32; 32] = {
     directions
 };
 
-/// Sobol's first dimension at `index`: the bits of the index mirrored about
-/// the binary point (the van der Corput radical inverse), as a 0.32 fixed-point value.
-#[inline]
-fn sobol_first(index: u32) -> u32 {
-    index.reverse_bits()
-}
-
 /// The second dimension's generator matrix times every byte value, one table
 /// per byte of the index: `SECOND_DIMENSION_BYTES[j][b]` is the xor of the
 /// direction numbers of the set bits of `b << 8j` (4 KiB).
@@ -111,6 +104,51 @@ fn sobol_second_by_bits(mut index: u32) -> u32 {
     value
 }
 
+/// Sobol's first dimension at `index`: the bits of the index mirrored about
+/// the binary point (the van der Corput radical inverse), as a 0.32 fixed-point value.
+#[cfg(test)]
+fn sobol_first(index: u32) -> u32 {
+    index.reverse_bits()
+}
+
+/// The second dimension in reversed bit order on both sides:
+/// `SECOND_DIMENSION_REVERSED_BYTES[k][b]` is the reversed xor of the direction
+/// numbers that the set bits of `b << 8k` select once the index is reversed
+/// (bit p of a reversed index is bit 31 − p of the index).
+const SECOND_DIMENSION_REVERSED_BYTES: [[u32; 256]; 4] = {
+    let mut tables = [[0u32; 256]; 4];
+    let mut k = 0;
+    while k < 4 {
+        let mut b = 0;
+        while b < 256 {
+            let mut value = 0u32;
+            let mut bit = 0;
+            while bit < 8 {
+                if (b >> bit) & 1 != 0 {
+                    value ^= SECOND_DIMENSION_DIRECTIONS[31 - (8 * k + bit)].reverse_bits();
+                }
+                bit += 1;
+            }
+            tables[k][b] = value;
+            b += 1;
+        }
+        k += 1;
+    }
+    tables
+};
+
+/// `sobol_second(reversed.reverse_bits()).reverse_bits()` without either
+/// reversal: the Owen scramble works on reversed values and the shuffle yields
+/// a reversed index, so the second coordinate is wanted in that order anyway.
+#[inline]
+fn sobol_second_reversed(reversed_index: u32) -> u32 {
+    let t = &SECOND_DIMENSION_REVERSED_BYTES;
+    t[0][(reversed_index & 0xff) as usize]
+        ^ t[1][((reversed_index >> 8) & 0xff) as usize]
+        ^ t[2][((reversed_index >> 16) & 0xff) as usize]
+        ^ t[3][(reversed_index >> 24) as usize]
+}
+
 /// A hash of `x` whose bit b depends only on bits 0..=b of `x` (and on `seed`),
 /// and flips bit b by a function of the lower bits: the Laine–Karras
 /// permutation (Laine & Karras 2011, "Stratified sampling for stochastic
@@ -133,7 +171,7 @@ fn laine_karras_permutation(mut x: u32, seed: u32) -> u32 {
 /// digits above it, which is what Owen's scramble does (Burley 2020, §3).
 /// A bijection on `u32`; values that share their top k bits still share them
 /// (possibly changed) afterwards, so elementary intervals map to elementary intervals.
-#[inline]
+#[cfg(test)]
 fn owen_scramble(value: u32, seed: u32) -> u32 {
     laine_karras_permutation(value.reverse_bits(), seed).reverse_bits()
 }
@@ -141,15 +179,101 @@ fn owen_scramble(value: u32, seed: u32) -> u32 {
 /// The Sobol index that sample `index` uses, shuffled by `seed`. A permutation of
 /// `u32` that maps each aligned block of 2^k indices onto an aligned block,
 /// because bit j of the result depends only on bits j and above of `index`.
-#[inline]
+#[cfg(test)]
 fn shuffled_index(index: u32, seed: u32) -> u32 {
     owen_scramble(index, seed)
+}
+
+/// The scramble seeds of one (pixel, dimension) 2-D pattern: a pure function
+/// of (pixel key, dimension), worth keeping while a pixel's samples are drawn
+/// (a [`super::PatternCache`] does).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Sobol2dSeeds {
+    shuffle: u32,
+    x: u32,
+    y: u32,
+}
+
+impl Sobol2dSeeds {
+    #[inline]
+    pub fn new(pixel_key: u32, dim: u32) -> Sobol2dSeeds {
+        let seeds = hash4_64(pixel_key, dim, TAG_SOBOL_2D, 0);
+        let x = seeds as u32;
+        Sobol2dSeeds {
+            shuffle: (seeds >> 32) as u32,
+            x,
+            y: mix32(x ^ SECOND_AXIS_KEY),
+        }
+    }
+}
+
+/// The scramble seeds of one (pixel, dimension) 1-D pattern.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Sobol1dSeeds {
+    shuffle: u32,
+    value: u32,
+}
+
+impl Sobol1dSeeds {
+    #[inline]
+    pub fn new(pixel_key: u32, dim: u32) -> Sobol1dSeeds {
+        let seeds = hash4_64(pixel_key, dim, TAG_SOBOL_1D, 0);
+        Sobol1dSeeds {
+            shuffle: (seeds >> 32) as u32,
+            value: seeds as u32,
+        }
+    }
+}
+
+// How the samples below are computed. With R the bit reversal and LK the
+// Laine–Karras permutation, the definitions are (Burley 2020, listing 2)
+//   shuffled index  i = R(LK(R(index), s))
+//   x = R(LK(R(sobol_first(i)), sx))   with sobol_first = R, so x = R(LK(i, sx))
+//   y = R(LK(R(sobol_second(i)), sy)).
+// Working with the reversed shuffled index r = R(i) = LK(R(index), s) directly,
+// x = R(LK(R(r), sx)) and y = R(LK(sobol_second_reversed(r), sy)): four
+// reversals instead of seven, and the last two are done as one 64-bit
+// reversal. (x86-64 has no bit-reverse instruction: each costs a byte swap
+// and three mask-shift-or steps.) The values are the same bits.
+
+/// Sample `index` of the 2-D pattern with `seeds`, in [0,1)².
+#[inline]
+pub fn sobol_2d_with_seeds(seeds: Sobol2dSeeds, index: u32) -> Vec2 {
+    let reversed_index = laine_karras_permutation(index.reverse_bits(), seeds.shuffle);
+    let scrambled_x = laine_karras_permutation(reversed_index.reverse_bits(), seeds.x);
+    let scrambled_y = laine_karras_permutation(sobol_second_reversed(reversed_index), seeds.y);
+    // Reversing (y, x) as one u64 reverses each half and swaps them.
+    let both = ((u64::from(scrambled_y) << 32) | u64::from(scrambled_x)).reverse_bits();
+    Vec2::new(unit_f32((both >> 32) as u32), unit_f32(both as u32))
+}
+
+/// Sample `index` of the 1-D pattern with `seeds`, in [0,1).
+#[inline]
+pub fn sobol_1d_with_seeds(seeds: Sobol1dSeeds, index: u32) -> f32 {
+    let reversed_index = laine_karras_permutation(index.reverse_bits(), seeds.shuffle);
+    let scrambled = laine_karras_permutation(reversed_index.reverse_bits(), seeds.value);
+    unit_f32(scrambled.reverse_bits())
 }
 
 /// Sample `index` of the 2-D pattern of dimension `dim` of the pixel with key
 /// `pixel_key`, in [0,1)².
 #[inline]
 pub fn sobol_2d(pixel_key: u32, dim: u32, index: u32) -> Vec2 {
+    sobol_2d_with_seeds(Sobol2dSeeds::new(pixel_key, dim), index)
+}
+
+/// Sample `index` of the 1-D pattern of dimension `dim`, in [0,1): a shuffled,
+/// Owen-scrambled van der Corput sequence, independent of the 2-D pattern of
+/// the same dimension number.
+#[inline]
+pub fn sobol_1d(pixel_key: u32, dim: u32, index: u32) -> f32 {
+    sobol_1d_with_seeds(Sobol1dSeeds::new(pixel_key, dim), index)
+}
+
+/// [`sobol_2d`] as first written, from the definitions: what the faster
+/// formulas are checked against, bit for bit.
+#[cfg(test)]
+fn sobol_2d_reference(pixel_key: u32, dim: u32, index: u32) -> Vec2 {
     let seeds = hash4_64(pixel_key, dim, TAG_SOBOL_2D, 0);
     let (shuffle_seed, x_seed) = ((seeds >> 32) as u32, seeds as u32);
     let y_seed = mix32(x_seed ^ SECOND_AXIS_KEY);
@@ -160,11 +284,9 @@ pub fn sobol_2d(pixel_key: u32, dim: u32, index: u32) -> Vec2 {
     )
 }
 
-/// Sample `index` of the 1-D pattern of dimension `dim`, in [0,1): a shuffled,
-/// Owen-scrambled van der Corput sequence, independent of the 2-D pattern of
-/// the same dimension number.
-#[inline]
-pub fn sobol_1d(pixel_key: u32, dim: u32, index: u32) -> f32 {
+/// [`sobol_1d`] as first written, from the definitions.
+#[cfg(test)]
+fn sobol_1d_reference(pixel_key: u32, dim: u32, index: u32) -> f32 {
     let seeds = hash4_64(pixel_key, dim, TAG_SOBOL_1D, 0);
     let (shuffle_seed, value_seed) = ((seeds >> 32) as u32, seeds as u32);
     let i = shuffled_index(index, shuffle_seed);
@@ -201,6 +323,65 @@ mod tests {
             x = mix32(x.wrapping_add(i));
         }
         assert_eq!(sobol_second(u32::MAX), sobol_second_by_bits(u32::MAX));
+    }
+
+    #[test]
+    fn reversed_second_dimension_tables_equal_the_definition() {
+        let mut x = 0x2545_f491u32;
+        for i in 0..100_000u32 {
+            let reversed = if i < 4096 { i } else { x };
+            assert_eq!(
+                sobol_second_reversed(reversed),
+                sobol_second_by_bits(reversed.reverse_bits()).reverse_bits(),
+                "reversed index {reversed:#x}"
+            );
+            x = mix32(x ^ i);
+        }
+        for reversed in [u32::MAX, 1 << 31, 1] {
+            assert_eq!(
+                sobol_second_reversed(reversed),
+                sobol_second_by_bits(reversed.reverse_bits()).reverse_bits()
+            );
+        }
+    }
+
+    #[test]
+    fn fast_samples_equal_the_reference_formulas_bit_for_bit() {
+        // Pixel keys and dimensions structured and hashed; indices small (every
+        // one below 2^12), around 2^16 and 2^24, spread over u32 and the top.
+        let mut keys = vec![0, 1, 0x8000_0000, u32::MAX];
+        keys.extend((0..60).map(|k| mix32(k ^ 0x1234_5678)));
+        let mut indices: Vec<u32> = (0..4096).collect();
+        for around in [1u32 << 16, 1 << 24, 1 << 31] {
+            indices.extend(around - 8..around + 8);
+        }
+        indices.extend((0..2000).map(|k| mix32(k ^ 0xabcd_ef01)));
+        indices.extend(u32::MAX - 8..=u32::MAX);
+        let mut checked = 0u32;
+        for (k, &pixel_key) in keys.iter().enumerate() {
+            for dim in [0, 1, 2, 63, 64, 1000, u32::MAX, mix32(k as u32)] {
+                // Every index for a few (key, dim), a stride for the others.
+                let step = if k < 4 { 1 } else { 37 };
+                for &index in indices.iter().step_by(step) {
+                    let (fast, reference) = (
+                        sobol_2d(pixel_key, dim, index),
+                        sobol_2d_reference(pixel_key, dim, index),
+                    );
+                    assert_eq!(
+                        (fast.x.to_bits(), fast.y.to_bits()),
+                        (reference.x.to_bits(), reference.y.to_bits()),
+                        "2-D key {pixel_key:#x} dim {dim} index {index:#x}"
+                    );
+                    assert_eq!(
+                        sobol_1d(pixel_key, dim, index).to_bits(),
+                        sobol_1d_reference(pixel_key, dim, index).to_bits(),
+                        "1-D key {pixel_key:#x} dim {dim} index {index:#x}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 100_000, "{checked}");
     }
 
     #[test]
