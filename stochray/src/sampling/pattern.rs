@@ -28,7 +28,9 @@ use super::rng::{
     hash3, hash4_64, hash4_64_from_prefix, hash4_64_prefix, mix32, unit_f32, unit_pair, SplitMix64,
     ONE_MINUS_EPSILON,
 };
-use super::sobol::{sobol_1d, sobol_2d};
+use super::sobol::{
+    sobol_1d, sobol_1d_with_seeds, sobol_2d, sobol_2d_with_seeds, Sobol1dSeeds, Sobol2dSeeds,
+};
 use crate::math::Vec2;
 
 /// How a [`PixelSampler`] places its samples.
@@ -76,8 +78,19 @@ pub struct PixelSampler {
     /// (px, py, seed): what a [`PatternCache`] checks to know whose tables it holds.
     pixel: (u32, u32, u32),
     jitter: bool,
-    /// Stratified with tabled shuffles: what a [`PatternCache`] can serve.
-    cacheable: bool,
+    /// What a [`PatternCache`] can serve for this sampler.
+    cached_by: CachedBy,
+}
+
+/// What a [`PatternCache`] keeps for a sampler's dimensions below [`CACHED_DIMS`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum CachedBy {
+    /// Nothing: independent samples, or stratified ones too large for tables.
+    Nothing,
+    /// The composed shuffles of round 0 (indices below n²).
+    StratifiedTables,
+    /// The scramble seeds, which serve every index.
+    SobolSeeds,
 }
 
 impl PixelSampler {
@@ -101,8 +114,13 @@ impl PixelSampler {
             pixel_key: hash3(px, py, seed),
             pixel: (px, py, seed),
             jitter,
-            cacheable: kind == SamplerKind::Stratified
-                && strata_per_axis <= MAX_TABLED_STRATA_PER_AXIS,
+            cached_by: match kind {
+                SamplerKind::Stratified if strata_per_axis <= MAX_TABLED_STRATA_PER_AXIS => {
+                    CachedBy::StratifiedTables
+                }
+                SamplerKind::Sobol => CachedBy::SobolSeeds,
+                _ => CachedBy::Nothing,
+            },
         }
     }
 
@@ -162,14 +180,27 @@ impl PixelSampler {
         }
     }
 
-    /// [`Self::sample_2d`], with the shuffles of dimensions below [`CACHED_DIMS`]
-    /// kept in `cache` (which follows the pixel: give it samples of another
-    /// pixel and it starts afresh). The values are identical.
+    /// [`Self::sample_2d`], with the shuffles (or Sobol's scramble seeds) of
+    /// dimensions below [`CACHED_DIMS`] kept in `cache` (which follows the
+    /// pixel: give it samples of another pixel and it starts afresh). The
+    /// values are identical.
     #[inline(always)]
     pub fn sample_2d_cached(&self, cache: &mut PatternCache, index: u32, dim: u32) -> Vec2 {
-        if !self.cacheable || dim >= CACHED_DIMS || index >= self.strata {
+        if dim >= CACHED_DIMS {
             return self.sample_2d_uncached(index, dim);
         }
+        match self.cached_by {
+            CachedBy::StratifiedTables if index < self.strata => {
+                self.stratified_2d_cached(cache, index, dim)
+            }
+            CachedBy::SobolSeeds => sobol_2d_with_seeds(cache.sobol_seeds_2d(self, dim), index),
+            _ => self.sample_2d_uncached(index, dim),
+        }
+    }
+
+    /// The tabled case of [`Self::sample_2d_cached`].
+    #[inline(always)]
+    fn stratified_2d_cached(&self, cache: &mut PatternCache, index: u32, dim: u32) -> Vec2 {
         let (fine, jitter_prefix) = cache.fine_strata_2d(self, dim);
         let [fine_x, fine_y] = fine[index as usize];
         let (fine_x, fine_y) = (u32::from(fine_x), u32::from(fine_y));
@@ -199,11 +230,17 @@ impl PixelSampler {
     /// [`Self::sample_1d`], with cached shuffles as in [`Self::sample_2d_cached`].
     #[inline]
     pub fn sample_1d_cached(&self, cache: &mut PatternCache, index: u32, dim: u32) -> f32 {
-        if !self.cacheable || dim >= CACHED_DIMS || index >= self.strata {
+        if dim >= CACHED_DIMS {
             return self.sample_1d(index, dim);
         }
-        let stratum = u32::from(cache.table_1d(self, dim)[index as usize]);
-        self.place_1d(stratum, index, dim)
+        match self.cached_by {
+            CachedBy::StratifiedTables if index < self.strata => {
+                let stratum = u32::from(cache.table_1d(self, dim)[index as usize]);
+                self.place_1d(stratum, index, dim)
+            }
+            CachedBy::SobolSeeds => sobol_1d_with_seeds(cache.sobol_seeds_1d(self, dim), index),
+            _ => self.sample_1d(index, dim),
+        }
     }
 
     #[inline]
@@ -352,8 +389,10 @@ const SHUFFLE_KEY: u64 = 0x9b05_688c_2b3e_6c1f;
 /// allocates after the first pixel of a sample count.
 #[derive(Default)]
 pub struct PatternCache {
-    /// The pixel, seed and n the tables belong to.
-    owner: Option<((u32, u32, u32), u32)>,
+    /// The pixel, seed, n and kind of cache the tables belong to. (The kind
+    /// too, so that the stratified tables are sized for n exactly when a
+    /// stratified sampler uses them: Sobol's n may be far beyond tabling.)
+    owner: Option<((u32, u32, u32), u32, CachedBy)>,
     stride_2d: usize,
     stride_1d: usize,
     /// Scratch for the shuffles of one 2-D pattern.
@@ -367,6 +406,10 @@ pub struct PatternCache {
     /// Per cached dimension, the (pixel, dim) half of the jitter hash.
     jitter_prefix_2d: Vec<u64>,
     tables_1d: Vec<u16>,
+    /// Per cached dimension, the Sobol scramble seeds of the 2-D and 1-D patterns.
+    sobol_2d: Vec<Sobol2dSeeds>,
+    sobol_1d: Vec<Sobol1dSeeds>,
+    /// Bit d: the entries of dimension d are filled in.
     valid_2d: u64,
     valid_1d: u64,
 }
@@ -374,7 +417,7 @@ pub struct PatternCache {
 impl PatternCache {
     #[inline(always)]
     fn follow(&mut self, sampler: &PixelSampler) {
-        let owner = Some((sampler.pixel, sampler.strata_per_axis));
+        let owner = Some((sampler.pixel, sampler.strata_per_axis, sampler.cached_by));
         if self.owner != owner {
             self.restart(sampler);
         }
@@ -383,8 +426,23 @@ impl PatternCache {
     #[cold]
     #[inline(never)]
     fn restart(&mut self, sampler: &PixelSampler) {
+        self.owner = Some((sampler.pixel, sampler.strata_per_axis, sampler.cached_by));
+        self.valid_2d = 0;
+        self.valid_1d = 0;
+        match sampler.cached_by {
+            CachedBy::StratifiedTables => self.size_stratified_tables(sampler),
+            CachedBy::SobolSeeds => {
+                self.sobol_2d
+                    .resize(CACHED_DIMS as usize, Sobol2dSeeds::default());
+                self.sobol_1d
+                    .resize(CACHED_DIMS as usize, Sobol1dSeeds::default());
+            }
+            CachedBy::Nothing => {}
+        }
+    }
+
+    fn size_stratified_tables(&mut self, sampler: &PixelSampler) {
         let n = sampler.strata_per_axis as usize;
-        self.owner = Some((sampler.pixel, sampler.strata_per_axis));
         self.stride_2d = n * n + 2 * n;
         self.stride_1d = n * n;
         self.tables_2d.resize(self.stride_2d, 0);
@@ -394,8 +452,40 @@ impl PatternCache {
         self.jitter_prefix_2d.resize(CACHED_DIMS as usize, 0);
         self.tables_1d
             .resize(self.stride_1d * CACHED_DIMS as usize, 0);
-        self.valid_2d = 0;
-        self.valid_1d = 0;
+    }
+
+    /// The Sobol seeds of the 2-D pattern of `dim` (`dim < CACHED_DIMS`).
+    #[inline(always)]
+    fn sobol_seeds_2d(&mut self, sampler: &PixelSampler, dim: u32) -> Sobol2dSeeds {
+        self.follow(sampler);
+        if self.valid_2d & (1 << dim) == 0 {
+            self.fill_sobol_seeds_2d(sampler, dim);
+        }
+        self.sobol_2d[dim as usize]
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn fill_sobol_seeds_2d(&mut self, sampler: &PixelSampler, dim: u32) {
+        self.sobol_2d[dim as usize] = Sobol2dSeeds::new(sampler.pixel_key, dim);
+        self.valid_2d |= 1 << dim;
+    }
+
+    /// The Sobol seeds of the 1-D pattern of `dim` (`dim < CACHED_DIMS`).
+    #[inline(always)]
+    fn sobol_seeds_1d(&mut self, sampler: &PixelSampler, dim: u32) -> Sobol1dSeeds {
+        self.follow(sampler);
+        if self.valid_1d & (1 << dim) == 0 {
+            self.fill_sobol_seeds_1d(sampler, dim);
+        }
+        self.sobol_1d[dim as usize]
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn fill_sobol_seeds_1d(&mut self, sampler: &PixelSampler, dim: u32) {
+        self.sobol_1d[dim as usize] = Sobol1dSeeds::new(sampler.pixel_key, dim);
+        self.valid_1d |= 1 << dim;
     }
 
     /// The fine strata of round 0 of `dim` (`dim < CACHED_DIMS`), n² entries.

@@ -501,22 +501,70 @@ mod tests {
         }
     }
 
+    fn assert_cached_equals_pure(
+        cache: &mut PatternCache,
+        sampler: &PixelSampler,
+        index: u32,
+        dim: u32,
+    ) {
+        let (cached, pure) = (
+            sampler.sample_2d_cached(cache, index, dim),
+            sampler.sample_2d(index, dim),
+        );
+        assert_eq!(
+            (cached.x.to_bits(), cached.y.to_bits()),
+            (pure.x.to_bits(), pure.y.to_bits()),
+            "{:?} 2-D index {index} dim {dim}",
+            sampler.kind()
+        );
+        assert_eq!(
+            sampler.sample_1d_cached(cache, index, dim).to_bits(),
+            sampler.sample_1d(index, dim).to_bits(),
+            "{:?} 1-D index {index} dim {dim}",
+            sampler.kind()
+        );
+    }
+
     #[test]
     fn cached_samples_equal_pure_samples() {
+        // The cache keeps the seeds of dimensions below CACHED_DIMS for every
+        // index: beyond n² (converged renders draw up to 4096 samples and
+        // more), at 2^16 and up to u32::MAX, and for n far beyond the
+        // stratified tables. Pixels alternate, and so do sampler kinds sharing
+        // one cache (a render's stratified pass, then a Sobol one).
         let mut cache = PatternCache::default();
-        for n in [1, 3, 4, 8] {
+        let far_indices = [
+            4095,
+            4096,
+            4097,
+            1 << 16,
+            (1 << 16) + 1,
+            1 << 24,
+            u32::MAX - 1,
+            u32::MAX,
+        ];
+        for n in [1, 3, 4, 8, 128, 4096] {
             for (px, py) in [(0, 0), (4, 1), (0, 0)] {
                 let sampler = sobol_sampler(px, py, 11, n);
                 for dim in [0, 1, 7, 63, 64, 500] {
-                    for index in 0..2 * n * n {
-                        assert_eq!(
-                            sampler.sample_2d_cached(&mut cache, index, dim),
-                            sampler.sample_2d(index, dim)
-                        );
-                        assert_eq!(
-                            sampler.sample_1d_cached(&mut cache, index, dim).to_bits(),
-                            sampler.sample_1d(index, dim).to_bits()
-                        );
+                    let near = 0..(2 * n * n).min(600);
+                    for index in near.chain(far_indices) {
+                        assert_cached_equals_pure(&mut cache, &sampler, index, dim);
+                    }
+                }
+            }
+        }
+        for n in [2, 8, 100] {
+            for kind in [
+                SamplerKind::Sobol,
+                SamplerKind::Stratified,
+                SamplerKind::Independent,
+                SamplerKind::Sobol,
+            ] {
+                let sampler = PixelSampler::new(kind, 6, 6, 2, n, true);
+                for dim in [0, 2, 5, 63] {
+                    for index in (0..2 * n * n).step_by(7).chain(far_indices) {
+                        assert_cached_equals_pure(&mut cache, &sampler, index, dim);
                     }
                 }
             }
