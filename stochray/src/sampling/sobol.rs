@@ -53,7 +53,9 @@ const SECOND_DIMENSION_DIRECTIONS: [u32; 32] = {
 
 /// The second dimension's generator matrix times every byte value, one table
 /// per byte of the index: `SECOND_DIMENSION_BYTES[j][b]` is the xor of the
-/// direction numbers of the set bits of `b << 8j` (4 KiB).
+/// direction numbers of the set bits of `b << 8j` (4 KiB). The samples use
+/// the reversed tables below; these serve the reference formulas of the tests.
+#[cfg(test)]
 const SECOND_DIMENSION_BYTES: [[u32; 256]; 4] = {
     let mut tables = [[0u32; 256]; 4];
     let mut j = 0;
@@ -80,7 +82,7 @@ const SECOND_DIMENSION_BYTES: [[u32; 256]; 4] = {
 /// the direction numbers of the index's set bits, a byte at a time. (Shuffled
 /// indices have random high bits, so a loop over the bits would run 32 times:
 /// it was the larger part of a Sobol sample's cost.)
-#[inline]
+#[cfg(test)]
 fn sobol_second(index: u32) -> u32 {
     let t = &SECOND_DIMENSION_BYTES;
     t[0][(index & 0xff) as usize]
