@@ -149,9 +149,10 @@ def mitsuba_scene(sampler, integrator="direct"):
     return path
 
 
-def mitsuba_comparison(spps, ref_spp, samplers, mitsuba_samplers, integrators):
+def mitsuba_comparison(spps, ref_spp, samplers, mitsuba_samplers, integrators, budgets):
     """Equal-time error on the peer scene (512×512): each renderer against its
-    own reference of ref_spp samples per pixel."""
+    own reference of ref_spp samples per pixel. `budgets`: wall-clock budgets in
+    seconds for stochray's budgeted converging mode (`--time`)."""
     chrome = PEERS / "chrome.ray"
     rows = []
     ref = reference(chrome, 512, int(math.isqrt(ref_spp)), tag="-peer")
@@ -161,6 +162,16 @@ def mitsuba_comparison(spps, ref_spp, samplers, mitsuba_samplers, integrators):
             out = CACHE / f"peer-stochray-{sampler}-{spp}.exr"
             seconds = render(chrome, out, n, 512, sampler)
             rows.append(dict(renderer=f"stochray {sampler}", spp=spp, seconds=seconds, **diff(out, ref)))
+    for budget in budgets:
+        out = CACHE / f"peer-stochray-time-{budget:g}.exr"
+        cmd = [str(BIN), "render", str(chrome), "-o", str(out), "--time", f"{budget:g}s",
+               "--seed", str(TEST_SEED)]
+        start = time.perf_counter()
+        line = run(cmd).stderr
+        seconds = time.perf_counter() - start
+        m = re.search(r"([0-9.]+) spp on average", line)
+        spp = float(m.group(1)) if m else float("nan")
+        rows.append(dict(renderer="stochray --time", spp=spp, seconds=seconds, **diff(out, ref)))
     for integrator in integrators:
         # The path tracer to depth 5, stochray's maxdepth; the direct
         # integrator does not trace reflections at all.
@@ -207,6 +218,8 @@ def main():
     ap.add_argument("--mitsuba-ref-spp", type=int, default=4096)
     ap.add_argument("--mitsuba-samplers", nargs="+", default=["independent", "multijitter"])
     ap.add_argument("--mitsuba-integrators", nargs="+", default=["direct", "path"])
+    ap.add_argument("--budgets", type=float, nargs="+", default=[0.5, 1, 2, 4, 8],
+                    help="seconds for stochray --time in the Mitsuba comparison")
     ap.add_argument("--skip-study", action="store_true", help="only the Mitsuba comparison")
     ap.add_argument("--out", default=str(ROOT / "docs" / "images" / "quality"))
     args = ap.parse_args()
@@ -267,7 +280,7 @@ def main():
 
     if args.mitsuba:
         mrows = mitsuba_comparison(args.mitsuba_spps, args.mitsuba_ref_spp, args.samplers,
-                                   args.mitsuba_samplers, args.mitsuba_integrators)
+                                   args.mitsuba_samplers, args.mitsuba_integrators, args.budgets)
         with open(out_dir / "mitsuba.csv", "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=["renderer", "spp", "seconds", "rmse", "relmse", "flip"])
             w.writeheader()
@@ -278,7 +291,7 @@ def main():
         print("| renderer | spp | wall s | RMSE | relative MSE | FLIP |")
         print("|---|---|---|---|---|---|")
         for r in mrows:
-            print(f"| {r['renderer']} | {r['spp']} | {r['seconds']:.2f} | {r['rmse']:.4g} | {r['relmse']:.4g} | {r['flip']:.4g} |")
+            print(f"| {r['renderer']} | {r['spp']:g} | {r['seconds']:.2f} | {r['rmse']:.4g} | {r['relmse']:.4g} | {r['flip']:.4g} |")
         renderers = list(dict.fromkeys(r["renderer"] for r in mrows))
         print()
         print("| at equal wall time | " + " | ".join(renderers) + " |")
@@ -290,15 +303,16 @@ def main():
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
-        fig, ax = plt.subplots(figsize=(5, 4))
-        for r in renderers:
-            rs = [x for x in mrows if x["renderer"] == r]
-            ax.loglog([x["seconds"] for x in rs], [x["rmse"] for x in rs], marker="o", label=r)
-        ax.set_xlabel("wall time, s (this machine)")
-        ax.set_ylabel("RMSE vs own reference")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
-        ax.set_title("peer scene: equal-time error")
+        fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+        for ax, (key, label) in zip(axes, [("rmse", "RMSE"), ("relmse", "relative MSE")]):
+            for r in renderers:
+                rs = sorted((x for x in mrows if x["renderer"] == r), key=lambda x: x["seconds"])
+                ax.loglog([x["seconds"] for x in rs], [x[key] for x in rs], marker="o", label=r)
+            ax.set_xlabel("wall time, s (this machine)")
+            ax.set_ylabel(f"{label} vs own reference")
+            ax.grid(True, which="both", alpha=0.3)
+            ax.set_title(f"peer scene: equal-time {label}")
+        axes[0].legend(fontsize=7)
         fig.tight_layout()
         fig.savefig(out_dir / "peer-equal-time.png", dpi=80)
         plt.close(fig)

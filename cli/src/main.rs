@@ -278,8 +278,8 @@ struct RenderArgs {
     /// E (e.g. 0.01), in batches of 8 Sobol samples (see README).
     #[arg(long, value_name = "E")]
     target_error: Option<f32>,
-    /// Wall-clock budget of a converging render (30s, 5m); without
-    /// --target-error, sample the worst pixels until it runs out.
+    /// Wall-clock budget of a converging render (30s, 5m): samples go where
+    /// they lower the image's error most until it runs out.
     #[arg(long = "time", value_name = "DURATION", value_parser = parse_duration)]
     time_budget: Option<Duration>,
     /// Spend N samples per pixel on average, each where it lowers the error

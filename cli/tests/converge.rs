@@ -127,16 +127,43 @@ fn no_time_gives_every_pixel_one_batch() {
     ));
     let (_, counts) = exr_values(&dir.join("n.exr"));
     assert!(counts.iter().all(|&c| c == 8.0));
-    // A short budget stops and writes whole rounds: counts k or k + 1 batches.
+    // A short budget stops and writes whole batches, at least one a pixel.
     ok(&run(
         &dir,
         SOFT_SHADOW,
         &["--time", "200ms", "--aov", "samples=m.exr", "-o", "out.png"],
     ));
     let (_, counts) = exr_values(&dir.join("m.exr"));
-    let least = counts.iter().copied().fold(f32::INFINITY, f32::min);
-    assert!(least >= 8.0 && least % 8.0 == 0.0);
-    assert!(counts.iter().all(|&c| c == least || c == least + 8.0));
+    assert!(counts.iter().all(|&c| c >= 8.0 && c % 8.0 == 0.0));
+}
+
+#[test]
+fn a_mean_spp_budget_spends_exactly_that_and_unevenly() {
+    let dir = scratch("mean-spp");
+    ok(&run(
+        &dir,
+        SOFT_SHADOW,
+        &[
+            "--mean-spp",
+            "48",
+            "--aov",
+            "samples=n.exr",
+            "-o",
+            "out.png",
+        ],
+    ));
+    let (_, counts) = exr_values(&dir.join("n.exr"));
+    let total: f32 = counts.iter().sum();
+    let budget = 48.0 * counts.len() as f32;
+    // Whole batches of 8 until the next would overspend.
+    assert!(
+        total <= budget && total > budget - 8.0,
+        "{total} of {budget}"
+    );
+    let (least, most) = counts
+        .iter()
+        .fold((f32::INFINITY, 0f32), |(l, m), &c| (l.min(c), m.max(c)));
+    assert!(least == 16.0 && most > 4.0 * 48.0, "counts {least}..{most}");
 }
 
 #[test]
@@ -152,6 +179,8 @@ fn nonsense_combinations_are_usage_errors() {
         ),
         (SOFT_SHADOW, vec!["--time", "1s", "--checkpoint", "c.exr"]),
         (SOFT_SHADOW, vec!["--max-spp", "256"]),
+        (SOFT_SHADOW, vec!["--mean-spp", "0"]),
+        (SOFT_SHADOW, vec!["--mean-spp", "16", "-S", "4"]),
         (
             SOFT_SHADOW,
             vec!["--target-error", "0.01", "--max-spp", "4"],

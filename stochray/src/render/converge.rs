@@ -29,17 +29,20 @@
 //! and near-black pixels stop once their absolute error is below target × floor,
 //! instead of chasing a relative error of a mean that is (almost) zero.
 //!
-//! **Rounds and determinism.** All pixels first get `min_batches` batches; then
-//! each round gives every pixel that has not converged one more batch. A
-//! pixel's decision to stop depends only on its own batches, never on the clock,
-//! the thread count or the other pixels, so for a target error (without
-//! `--time`) the image is the same bytes on any machine. Within a round the
-//! pixels are rendered worst first (largest estimated error; ties in scan
-//! order): when the wall-clock budget runs out mid-round, the time left has
-//! gone to the worst pixels. The budget is checked between slices of a round;
-//! every pixel gets its first batch whatever the budget, and a render stops at
-//! most one slice of batches after the budget (a slice is a few thousand pixel
-//! batches in parallel). A timed render is inherently not reproducible.
+//! **Rounds and determinism.** With a target error alone, all pixels first get
+//! `min_batches` batches; then each round gives every pixel that has not
+//! converged one more batch. A pixel's decision to stop depends only on its own
+//! batches, never on the clock, the thread count or the other pixels, so the
+//! image is the same bytes on any machine.
+//!
+//! **Budgets.** With `--time` or `--mean-spp` the samples are shared out to
+//! lower the whole image's error the most (see [`budgeted_rounds`]): pixels get
+//! batches in proportion to the spread of their samples, noisiest first. The
+//! budget is checked between slices of a round; every pixel gets its first
+//! batch whatever the budget, and a timed render stops at most one slice of
+//! batches (a few thousand pixel batches in parallel) after its time. A timed
+//! render is inherently not reproducible; a `--mean-spp` one is (the sample
+//! count, not the clock, ends it, at a whole batch).
 
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
@@ -183,8 +186,8 @@ pub struct ConvergedOutput {
     pub estimated_error: Vec<f32>,
     /// Pixels that met the target error (the others ran out of samples or time).
     pub converged_pixels: u64,
-    /// True if the time budget (or a cancel) ended the render; `render.complete`
-    /// is false only after a cancel.
+    /// True if the time or sample budget (or a cancel) ended the render;
+    /// `render.complete` is false only after a cancel.
     pub out_of_time: bool,
 }
 
@@ -1002,7 +1005,10 @@ mod tests {
         // More than the uniform share (64) in the penumbra, under half of it on
         // the lit floor (the rest goes to the dark rim of the sphere's shadow).
         assert!(lit < 0.5 * 64.0, "lit {lit}");
-        assert!(penumbra > 64.0 && penumbra > 4.0 * lit, "penumbra {penumbra}, lit {lit}");
+        assert!(
+            penumbra > 64.0 && penumbra > 4.0 * lit,
+            "penumbra {penumbra}, lit {lit}"
+        );
     }
 
     #[test]
