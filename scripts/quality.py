@@ -194,6 +194,30 @@ def mitsuba_comparison(spps, ref_spp, samplers, mitsuba_samplers, integrators, b
     return rows
 
 
+def plot_peer(mrows, renderers, out_dir):
+    """OUT/peer-equal-time.png: RMSE and relative MSE against wall time."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.ticker import FixedLocator, NullFormatter, ScalarFormatter
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for ax, (key, label) in zip(axes, [("rmse", "RMSE"), ("relmse", "relative MSE")]):
+        for r in renderers:
+            rs = sorted((x for x in mrows if x["renderer"] == r), key=lambda x: x["seconds"])
+            ax.loglog([x["seconds"] for x in rs], [x[key] for x in rs], marker="o", label=r)
+        ax.xaxis.set_major_locator(FixedLocator([0.25, 0.5, 1, 2, 4, 8]))
+        ax.xaxis.set_major_formatter(ScalarFormatter())
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xlabel("wall time, s (this machine)")
+        ax.set_ylabel(f"{label} vs own reference")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.set_title(f"peer scene: equal-time {label}")
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out_dir / "peer-equal-time.png", dpi=80)
+    plt.close(fig)
+
+
 def equal_time(rows, renderer, seconds, key="rmse"):
     """`key` error of `renderer` at `seconds`, interpolated in log-log between runs."""
     rs = sorted((r["seconds"], r[key]) for r in rows if r["renderer"] == renderer)
@@ -221,11 +245,19 @@ def main():
     ap.add_argument("--budgets", type=float, nargs="+", default=[0.5, 1, 2, 4, 8],
                     help="seconds for stochray --time in the Mitsuba comparison")
     ap.add_argument("--skip-study", action="store_true", help="only the Mitsuba comparison")
+    ap.add_argument("--plot-only", action="store_true",
+                    help="redraw the peer plot from OUT/mitsuba.csv, render nothing")
     ap.add_argument("--out", default=str(ROOT / "docs" / "images" / "quality"))
     args = ap.parse_args()
 
-    run(["cargo", "build", "--release", "-q"], cwd=ROOT)
     out_dir = Path(args.out)
+    if args.plot_only:
+        with open(out_dir / "mitsuba.csv", newline="") as f:
+            mrows = [dict(r, **{k: float(r[k]) for k in ("spp", "seconds", "rmse", "relmse", "flip")})
+                     for r in csv.DictReader(f)]
+        plot_peer(mrows, list(dict.fromkeys(r["renderer"] for r in mrows)), out_dir)
+        return
+    run(["cargo", "build", "--release", "-q"], cwd=ROOT)
     out_dir.mkdir(parents=True, exist_ok=True)
     CACHE.mkdir(parents=True, exist_ok=True)
     rows = []
@@ -300,22 +332,7 @@ def main():
             for seconds in [1.0, 2.0, 4.0]:
                 cells = " | ".join(f"{equal_time(mrows, r, seconds, key):.4g}" for r in renderers)
                 print(f"| {label} at {seconds:g} s | {cells} |")
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-        for ax, (key, label) in zip(axes, [("rmse", "RMSE"), ("relmse", "relative MSE")]):
-            for r in renderers:
-                rs = sorted((x for x in mrows if x["renderer"] == r), key=lambda x: x["seconds"])
-                ax.loglog([x["seconds"] for x in rs], [x[key] for x in rs], marker="o", label=r)
-            ax.set_xlabel("wall time, s (this machine)")
-            ax.set_ylabel(f"{label} vs own reference")
-            ax.grid(True, which="both", alpha=0.3)
-            ax.set_title(f"peer scene: equal-time {label}")
-        axes[0].legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(out_dir / "peer-equal-time.png", dpi=80)
-        plt.close(fig)
+        plot_peer(mrows, renderers, out_dir)
 
 
 if __name__ == "__main__":
