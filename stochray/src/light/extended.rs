@@ -94,6 +94,60 @@ impl ExtendedLight {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sampling::chi2::SphereChi2;
+    use crate::sampling::uniform_cone_pdf;
+
+    #[test]
+    fn shadow_directions_are_uniform_over_the_cone_chi_square() {
+        // The light's cone seen from three distances (half-angles 53°, 19°,
+        // 2.9°), through the concentric reading of the square: the directions
+        // must still be uniform by solid angle, density 1 / (2π (1 − cos θmax))
+        // inside the cone. f32 rounding leaves about one sample in 10⁵ a hair
+        // outside the cone (within the 1e-5 in cos θ of the test above); those
+        // are counted, bounded, and binned at the axis so they do not count as
+        // samples where the density is 0.
+        let light = ExtendedLight::new(Vec3::new(1.0, -2.0, 3.0), 2.0).unwrap();
+        for (test, dist) in [2.5f32, 6.0, 40.0].into_iter().enumerate() {
+            let axis = Vec3::new(0.3, 0.5, -0.8).normalize();
+            let p = light.center - axis * dist;
+            let cos_max = light.cos_cone_half_angle(dist);
+            let rounded = std::cell::Cell::new(0u32);
+            let report = SphereChi2 {
+                frame: Frame::from_axis(axis),
+                cos_theta_min: cos_max,
+                cos_theta_bins: 16,
+                phi_bins: 32,
+                samples: 400_000,
+                seed: 500 + test as u32,
+                tests_in_suite: 3,
+                ..SphereChi2::default()
+            }
+            .run(
+                |u| {
+                    let d = light.sample(p, u).shadow_direction;
+                    if d.dot(axis) >= cos_max {
+                        return d;
+                    }
+                    assert!(d.dot(axis) > cos_max - 1e-5, "{d:?} is outside the cone");
+                    rounded.set(rounded.get() + 1);
+                    axis
+                },
+                |d| {
+                    if d.dot(axis) >= cos_max {
+                        uniform_cone_pdf(cos_max)
+                    } else {
+                        0.0
+                    }
+                },
+            );
+            assert!(report.passed(), "distance {dist}: {report}");
+            assert!(
+                rounded.get() <= 40,
+                "{} samples rounded out of the cone",
+                rounded.get()
+            );
+        }
+    }
 
     #[test]
     fn shadow_rays_end_on_the_sphere_and_stay_in_its_cone() {
