@@ -341,6 +341,9 @@ fn converge(
         samples_left: target
             .mean_spp
             .map_or(u64::MAX, |n| u64::from(n) * pixels_total),
+        start,
+        sample_budget: target.mean_spp.map(|n| u64::from(n) * pixels_total),
+        pixels_total,
         first_job: true,
         stopped: None,
     };
@@ -397,6 +400,10 @@ struct Run<'a> {
     deadline: Option<Instant>,
     /// Samples that may still be taken (a `mean_spp` budget), or `u64::MAX`.
     samples_left: u64,
+    /// The render's start and its sample budget, for the progress of a budget.
+    start: Instant,
+    sample_budget: Option<u64>,
+    pixels_total: u64,
     /// The very first slice is rendered whatever the clock says.
     first_job: bool,
     stopped: Option<Stop>,
@@ -442,6 +449,7 @@ impl Run<'_> {
             if !batch.is_empty() {
                 let (sums, stats) = render_jobs(self.scene, self.integrator, self.config, &batch);
                 state.add(&indices, sums, &stats);
+                self.report_budget(state);
             }
             if affordable < slice.len() {
                 self.stopped = Some(Stop::OutOfBudget);
@@ -450,6 +458,34 @@ impl Run<'_> {
         }
         self.first_job = false;
         true
+    }
+}
+
+impl Run<'_> {
+    /// With a budget, progress is the part of it spent (time or samples),
+    /// shown as that fraction of the pixels.
+    fn report_budget(&self, state: &State) {
+        let by_time = self.deadline.map_or(0.0, |d| {
+            let total = d.saturating_duration_since(self.start).as_secs_f64();
+            let spent = self.start.elapsed().as_secs_f64();
+            if total > 0.0 {
+                spent / total
+            } else {
+                1.0
+            }
+        });
+        let by_samples = self.sample_budget.map_or(0.0, |b| {
+            1.0 - self.samples_left.min(b) as f64 / b.max(1) as f64
+        });
+        if self.deadline.is_none() && self.sample_budget.is_none() {
+            return;
+        }
+        let fraction = by_time.max(by_samples).clamp(0.0, 1.0);
+        (self.hooks.progress)(Progress {
+            pixels_done: (fraction * self.pixels_total as f64) as u64,
+            pixels_total: self.pixels_total,
+            rays_traced: state.stats.total(),
+        });
     }
 }
 
@@ -928,6 +964,25 @@ mod tests {
             total <= budgeted && total + u64::from(DEFAULT_BATCH_SIZE) > budgeted,
             "{total}"
         );
+    }
+
+    #[test]
+    fn a_budget_reports_the_part_of_it_spent_as_progress() {
+        let seen = std::sync::Mutex::new(Vec::new());
+        let report = |p: Progress| seen.lock().unwrap().push((p.pixels_done, p.pixels_total));
+        let hooks = RenderHooks {
+            progress: &report,
+            cancel: None,
+            checkpoint: None,
+        };
+        render_converged(&soft_shadow_scene(64), &sobol(2, 3), &budget(40), &hooks).unwrap();
+        let seen = seen.into_inner().unwrap();
+        let total = u64::from(SIDE * SIDE);
+        assert!(seen.iter().all(|&(_, t)| t == total));
+        assert!(seen.windows(2).all(|w| w[0].0 <= w[1].0), "{seen:?}");
+        // Between the first slice and the end, something in between was shown.
+        assert!(seen.iter().any(|&(d, _)| d > 0 && d < total), "{seen:?}");
+        assert_eq!(seen.last().unwrap().0, total);
     }
 
     #[test]
