@@ -489,7 +489,7 @@ impl PatternCache {
     }
 
     /// The fine strata of round 0 of `dim` (`dim < CACHED_DIMS`), n² entries.
-    #[inline]
+    #[inline(always)]
     fn fine_strata_2d(&mut self, sampler: &PixelSampler, dim: u32) -> (&[[u16; 2]], u64) {
         self.follow(sampler);
         let range = dim as usize * self.stride_1d..(dim as usize + 1) * self.stride_1d;
