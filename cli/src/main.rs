@@ -154,7 +154,9 @@ struct RenderArgs {
     /// Same as -o (Rayshade's spelling).
     #[arg(short = 'O', value_name = "FILE", conflicts_with = "output")]
     rayshade_output: Option<PathBuf>,
-    /// N×N jittered samples per pixel (overrides the scene's `samples`).
+    /// N×N jittered samples per pixel (overrides the scene's `samples`); in a
+    /// converging render (--target-error/--time/--mean-spp) only the samples'
+    /// texture footprint, pixel / N.
     #[arg(short = 'S', long = "samples", value_name = "N")]
     samples: Option<u32>,
     /// Image size in pixels (overrides the scene's `screen`).
@@ -297,9 +299,23 @@ struct RenderArgs {
     aov: Vec<String>,
 }
 
-/// `--target-error`/`--time`/`--mean-spp`/`--max-spp`: the converging mode's target, with
-/// the scene's N raised so that N² ≥ max-spp (the samples' cone spread is
-/// pixel / N), or `None` for an ordinary render. Refuses what it cannot combine.
+/// A converging render's samples have footprints of at most pixel / 8: a
+/// scene's N is what its uniform render prefilters textures by, and a
+/// converging render gives the noisy pixels many more than N² samples, which
+/// with a small N (Rayshade's default is 3) would blur textures by a third of
+/// a pixel. With N ≥ 8 the blur beyond the pixel's box is at most 1/8 pixel,
+/// and the image converges to what a uniform render of the scene's own N
+/// (if ≥ 8) converges to. (It used to be raised to √max-spp, 64: footprints
+/// so sharp that minified textures carried more noise per sample than the
+/// budget could remove — FLIP 14–18% worse than uniform sampling on the
+/// frosted seed scenes at 64 spp.)
+const CONVERGE_MIN_FOOTPRINT_N: u32 = 8;
+
+/// `--target-error`/`--time`/`--mean-spp`/`--max-spp`: the converging mode's
+/// target, or `None` for an ordinary render. Refuses what it cannot combine.
+/// The scene's N (whose pixel / N is each sample's ray-cone footprint, i.e. how
+/// much textures are prefiltered) is kept, but raised to at least
+/// [`CONVERGE_MIN_FOOTPRINT_N`]; `-S N` sets it exactly.
 fn converge_target(
     args: &RenderArgs,
     desc: &mut stochray::scene::description::SceneDescription,
@@ -312,8 +328,8 @@ fn converge_target(
         }
         return Ok(None);
     }
-    let clash = if args.samples.is_some() || args.preview {
-        Some("-S/-p (the sample count is adaptive; use --max-spp)")
+    let clash = if args.preview {
+        Some("-p (the sample count is adaptive; use --max-spp)")
     } else if args.checkpoint.is_some() {
         Some("--checkpoint")
     } else if args.samples_from.is_some() || args.samples_to.is_some() {
@@ -337,7 +353,9 @@ fn converge_target(
             1 << 24
         )));
     }
-    desc.render.samples = (f64::from(max_spp).sqrt().ceil() as u32).max(1);
+    if args.samples.is_none() {
+        desc.render.samples = desc.render.samples.max(CONVERGE_MIN_FOOTPRINT_N);
+    }
     Ok(Some(stochray::render::ConvergeTarget {
         relative_error: args.target_error.unwrap_or(0.0),
         time_budget: args.time_budget,

@@ -167,11 +167,32 @@ fn a_mean_spp_budget_spends_exactly_that_and_unevenly() {
 }
 
 #[test]
+fn the_footprint_is_the_scenes_n_at_least_8_or_what_s_says() {
+    // A checkered floor to the horizon: how much the minified checks are
+    // prefiltered depends on the samples' footprint, pixel / N.
+    let scene = "screen 24 16\nsamples 2\neyep 0 -10 1\nlookp 0 0 0.5\nfov 40\n\
+        light 1 directional 0 -1 1\nsurface white diffuse 0.9 0.9 0.9\n\
+        surface black diffuse 0.1 0.1 0.1\nplane white 0 0 0 0 0 1 texture checker black\n";
+    let dir = scratch("footprint");
+    let render = |extra: &[&str], out: &str| {
+        let mut args = vec!["--mean-spp", "16", "--seed", "1", "-o", out];
+        args.extend_from_slice(extra);
+        ok(&run(&dir, scene, &args));
+        std::fs::read(dir.join(out)).unwrap()
+    };
+    let default = render(&[], "default.ppm");
+    let eight = render(&["-S", "8"], "eight.ppm");
+    let one = render(&["-S", "1"], "one.ppm");
+    let sixty_four = render(&["-S", "64"], "sixty-four.ppm");
+    assert!(default == eight, "the scene's N = 2 is raised to 8");
+    assert!(one != eight && sixty_four != eight, "-S sets the footprint");
+}
+
+#[test]
 fn nonsense_combinations_are_usage_errors() {
     let dir = scratch("refused");
     let contrast = format!("{SOFT_SHADOW}contrast 0.1 0.1 0.1\n");
     for (scene, args) in [
-        (SOFT_SHADOW, vec!["--target-error", "0.01", "-S", "4"]),
         (SOFT_SHADOW, vec!["--target-error", "0.01", "-p"]),
         (
             SOFT_SHADOW,
@@ -180,7 +201,7 @@ fn nonsense_combinations_are_usage_errors() {
         (SOFT_SHADOW, vec!["--time", "1s", "--checkpoint", "c.exr"]),
         (SOFT_SHADOW, vec!["--max-spp", "256"]),
         (SOFT_SHADOW, vec!["--mean-spp", "0"]),
-        (SOFT_SHADOW, vec!["--mean-spp", "16", "-S", "4"]),
+        (SOFT_SHADOW, vec!["--mean-spp", "16", "-p"]),
         (
             SOFT_SHADOW,
             vec!["--target-error", "0.01", "--max-spp", "4"],

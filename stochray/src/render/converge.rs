@@ -90,8 +90,8 @@ pub struct ConvergeTarget {
     /// where they lower the error most (as a time budget spends its time, but
     /// the same bytes on any machine); `None`: unlimited.
     pub mean_spp: Option<u32>,
-    /// Samples per pixel at most (rounded down to whole batches); at most N²
-    /// of the scene's `samples N`, whose cone spread (pixel / N) the samples use.
+    /// Samples per pixel at most (rounded down to whole batches). Any number:
+    /// the scene's `samples N` only sets the samples' cone footprint (pixel / N).
     pub max_spp: u32,
     /// Samples per batch: a power of two, so that batches are Sobol nets.
     pub batch_size: u32,
@@ -110,7 +110,7 @@ impl ConvergeTarget {
         }
     }
 
-    fn validate(&self, scene: &Scene, config: &RenderConfig) -> Result<()> {
+    fn validate(&self, config: &RenderConfig) -> Result<()> {
         let usage = |m: String| Err(Error::Usage(m));
         if !(self.relative_error >= 0.0 && self.relative_error.is_finite()) {
             return usage(format!(
@@ -136,13 +136,6 @@ impl ConvergeTarget {
             return usage(format!(
                 "max-spp {} is less than one batch of {} samples",
                 self.max_spp, self.batch_size
-            ));
-        }
-        let n = scene.settings.samples;
-        if u64::from(n) * u64::from(n) < u64::from(self.max_spp) {
-            return usage(format!(
-                "max-spp {} needs the scene's samples N with N×N ≥ {} (it has {n})",
-                self.max_spp, self.max_spp
             ));
         }
         if self.min_batches < 2 {
@@ -202,7 +195,7 @@ pub fn render_converged(
     hooks: &RenderHooks,
 ) -> Result<ConvergedOutput> {
     let region = checked_region(scene, config)?;
-    target.validate(scene, config)?;
+    target.validate(config)?;
     if hooks.checkpoint.is_some() {
         return Err(Error::Usage(
             "a converged render (--target-error/--time) cannot be checkpointed".into(),
@@ -1072,8 +1065,12 @@ mod tests {
         let run = |target: ConvergeTarget| {
             render_converged(&scene, &sobol(1, 0), &target, &no_hooks()).err()
         };
-        let too_many = ConvergeTarget::relative(0.01); // 4096 > 8×8
-        assert!(matches!(run(too_many), Some(Error::Usage(_))));
+        // More samples than the scene's N×N are fine: N sets the footprint only.
+        let many = ConvergeTarget {
+            max_spp: 256,
+            ..ConvergeTarget::relative(0.5)
+        };
+        assert!(run(many).is_none());
         let small = |t: ConvergeTarget| ConvergeTarget { max_spp: 64, ..t };
         for bad in [
             ConvergeTarget {
