@@ -15,7 +15,8 @@
 //! [`MAX_BUFFERED_LIGHTS`]; more lights are streamed (their weights computed
 //! twice, the same bits both times), and the picks fit [`LightPicks`].
 
-use crate::math::Color;
+use super::{Light, LightShape};
+use crate::math::{Color, Vec3};
 
 /// The most lights a shading point may draw (`--light-samples` is capped here),
 /// so the picks fit a fixed array and the sample dimensions stay bounded.
@@ -121,14 +122,43 @@ impl LightPicks {
 /// are never drawn. `merge(i)` says whether repeated consecutive draws of light
 /// `i` may be merged into one pick of summed weight (true for lights whose
 /// shadow ray does not depend on the draw).
-// The index is the light's number (for `weight`, `merge` and the picks), not
-// only a position in the buffer.
-#[allow(clippy::needless_range_loop)]
 pub fn draw_lights(
     count: usize,
     draws: u32,
     u: f32,
     mut weight: impl FnMut(usize) -> f32,
+    merge: impl Fn(usize) -> bool,
+) -> LightPicks {
+    draw_lights_in_blocks(
+        count,
+        draws,
+        u,
+        |start, out| {
+            for (offset, w) in out.iter_mut().enumerate() {
+                *w = weight(start + offset);
+            }
+        },
+        merge,
+    )
+}
+
+/// As [`draw_lights`], with the weights computed a block at a time:
+/// `fill_block(start, out)` writes the weights of lights `start..start +
+/// out.len()` (blocks of at most [`MAX_BUFFERED_LIGHTS`]; the same bits each
+/// time it is asked for the same block), so a caller can compute many weights
+/// in one vectorised loop ([`LightSelectionTable::fill_weights`]).
+///
+/// The scan for the K targets skips whole groups of [`GROUP`] lights by their
+/// sums, so a draw costs O(N/8 + 8K) comparisons rather than O(N). The CDF is
+/// the running sum of the group sums (in order), and a target inside a group
+/// goes to the light whose running sum inside the group first passes it —
+/// capped at the group's end, so the groups' intervals partition [0, total)
+/// exactly whatever the rounding.
+pub fn draw_lights_in_blocks(
+    count: usize,
+    draws: u32,
+    u: f32,
+    mut fill_block: impl FnMut(usize, &mut [f32]),
     merge: impl Fn(usize) -> bool,
 ) -> LightPicks {
     let draws = draws.clamp(1, MAX_LIGHT_SAMPLES);
@@ -138,14 +168,22 @@ pub fn draw_lights(
         overflowed: false,
     };
     let mut buffer = [0.0f32; MAX_BUFFERED_LIGHTS];
+    let mut group_sums = [0.0f32; MAX_BUFFERED_LIGHTS / GROUP];
     let buffered = count <= MAX_BUFFERED_LIGHTS;
     let mut total = 0.0f32;
-    for i in 0..count {
-        let w = weight(i);
-        if buffered {
-            buffer[i] = w;
+    // The last group of positive weight, as (block start, group in block).
+    let mut last_positive_group = None;
+    let mut start = 0;
+    while start < count {
+        let len = (count - start).min(MAX_BUFFERED_LIGHTS);
+        weigh_block(&mut fill_block, start, &mut buffer[..len], &mut group_sums);
+        for (g, &sum) in group_sums[..len.div_ceil(GROUP)].iter().enumerate() {
+            if sum > 0.0 {
+                last_positive_group = Some((start, g));
+            }
+            total += sum;
         }
-        total += w;
+        start += len;
     }
     if total <= 0.0 {
         // Nothing can reach the point: every contribution is 0.
@@ -158,33 +196,114 @@ pub fn draw_lights(
     let k = draws as f32;
     let target = |j: u32| (j as f32 + u) / k * total;
     let mut next = 0u32;
+    let mut next_target = target(0);
     let mut cumulative = 0.0f32;
-    let mut last_positive = None;
-    for i in 0..count {
-        let w = if buffered { buffer[i] } else { weight(i) };
-        if w <= 0.0 {
-            continue;
+    let mut start = 0;
+    while start < count {
+        let len = (count - start).min(MAX_BUFFERED_LIGHTS);
+        if !buffered {
+            weigh_block(&mut fill_block, start, &mut buffer[..len], &mut group_sums);
         }
-        last_positive = Some((i, w));
-        cumulative += w;
-        while next < draws && target(next) < cumulative {
-            push_pick(&mut picks, i, next, total / (k * w), merge(i));
-            next += 1;
+        for (g, group) in buffer[..len].chunks(GROUP).enumerate() {
+            let group_end = cumulative + group_sums[g];
+            if next_target >= group_end {
+                cumulative = group_end;
+                continue;
+            }
+            let mut running = cumulative;
+            let mut last_in_group = None;
+            for (offset, &w) in group.iter().enumerate() {
+                if w <= 0.0 {
+                    continue;
+                }
+                let i = start + g * GROUP + offset;
+                last_in_group = Some((i, w));
+                let passed = running + w;
+                running = if passed < group_end {
+                    passed
+                } else {
+                    group_end
+                };
+                while next < draws && next_target < running {
+                    push_pick(&mut picks, i, next, total / (k * w), merge(i));
+                    next += 1;
+                    next_target = target(next);
+                }
+            }
+            // Rounding inside the group left targets below its end: they
+            // belong to its last light that can be drawn.
+            if let Some((i, w)) = last_in_group {
+                while next < draws && next_target < group_end {
+                    push_pick(&mut picks, i, next, total / (k * w), merge(i));
+                    next += 1;
+                    next_target = target(next);
+                }
+            }
+            if next == draws {
+                return picks;
+            }
+            cumulative = group_end;
         }
-        if next == draws {
-            return picks;
-        }
+        start += len;
     }
-    // Rounding left the last targets just beyond the final cumulative sum:
-    // they belong to the last light that can be drawn.
-    if let Some((i, w)) = last_positive {
-        let per_draw = total / (k * w);
-        while next < draws {
-            push_pick(&mut picks, i, next, per_draw, merge(i));
-            next += 1;
+    // Rounding left the last targets at or just beyond the total: they
+    // belong to the last light that can be drawn.
+    if let Some((block_start, g)) = last_positive_group {
+        let len = (count - block_start).min(MAX_BUFFERED_LIGHTS);
+        if !buffered {
+            weigh_block(
+                &mut fill_block,
+                block_start,
+                &mut buffer[..len],
+                &mut group_sums,
+            );
+        }
+        let group = &buffer[g * GROUP..((g + 1) * GROUP).min(len)];
+        if let Some(offset) = group.iter().rposition(|&w| w > 0.0) {
+            let i = block_start + g * GROUP + offset;
+            let per_draw = total / (k * group[offset]);
+            while next < draws {
+                push_pick(&mut picks, i, next, per_draw, merge(i));
+                next += 1;
+            }
         }
     }
     picks
+}
+
+/// Lights per group whose weights are summed together, so a draw can skip a
+/// group whole.
+pub const GROUP: usize = 8;
+
+/// Fills one block's weights (NaN and negative ones set to 0: never drawn)
+/// and its groups' sums, the same bits every time for the same block.
+fn weigh_block(
+    fill_block: &mut impl FnMut(usize, &mut [f32]),
+    start: usize,
+    block: &mut [f32],
+    group_sums: &mut [f32; MAX_BUFFERED_LIGHTS / GROUP],
+) {
+    fill_block(start, block);
+    for w in block.iter_mut() {
+        // A select, not a branch: the loop vectorises.
+        *w = if *w > 0.0 { *w } else { 0.0 };
+    }
+    let full = block.len() / GROUP;
+    let (whole, rest) = block.split_at(full * GROUP);
+    for (sum, group) in group_sums.iter_mut().zip(whole.chunks_exact(GROUP)) {
+        *sum = group_sum(group.try_into().expect("chunks of GROUP"));
+    }
+    if !rest.is_empty() {
+        let mut lanes = [0.0f32; GROUP];
+        lanes[..rest.len()].copy_from_slice(rest);
+        group_sums[full] = group_sum(&lanes);
+    }
+}
+
+/// Pairwise: short dependency chains, and one fixed order.
+#[inline(always)]
+fn group_sum(w: &[f32; GROUP]) -> f32 {
+    ((w[0] + w[1]) + (w[2] + w[3])) + ((w[4] + w[5]) + (w[6] + w[7]))
 }
 
 fn push_pick(picks: &mut LightPicks, light: usize, draw: u32, weight: f32, merge: bool) {
@@ -198,6 +317,288 @@ fn push_pick(picks: &mut LightPicks, light: usize, draw: u32, weight: f32, merge
             weight,
         });
     }
+}
+
+/// Rayshade's EPSILON: a surface less translucent than this is lit from the
+/// front only, and a Phong exponent below it has no highlight.
+const EPSILON: f32 = 1e-5;
+
+/// A shading point as the selection weights see it: where it is, its normals,
+/// its mirror direction and Rayshade's Phong lobe for each side a light may
+/// arrive on (the table weighs each lobe's colours by each light's intensity).
+#[derive(Clone, Copy, Debug)]
+pub struct SelectionPoint {
+    pub point: Vec3,
+    /// Shading and geometric normals, both facing the incoming ray.
+    pub normal: Vec3,
+    pub geometric_normal: Vec3,
+    /// The incoming ray mirrored about the shading normal.
+    pub mirror: Vec3,
+    /// Light from the side the normals face.
+    pub front: SelectionLobe,
+    /// Light from behind (translucency; all zero for an untranslucent surface).
+    pub back: SelectionLobe,
+}
+
+/// One side's `diffuse × cos θ + specular × cos^exponent α` (Rayshade's
+/// `Lighting`), colours scaled by what multiplies them (translucency behind).
+#[derive(Clone, Copy, Debug)]
+pub struct SelectionLobe {
+    pub diffuse: Color,
+    pub specular: Color,
+    pub exponent: f32,
+}
+
+impl SelectionLobe {
+    /// The lobe as the weights use it: colours by magnitude (so a channel that
+    /// can be non-zero always weighs, whatever its sign) and no highlight
+    /// where Rayshade has none (exponent below EPSILON).
+    fn normalised(self) -> SelectionLobe {
+        let has_highlight = self.exponent >= EPSILON && self.specular.max_component() > 0.0;
+        SelectionLobe {
+            diffuse: self.diffuse.abs(),
+            specular: if has_highlight {
+                self.specular.abs()
+            } else {
+                Color::ZERO
+            },
+            exponent: if has_highlight { self.exponent } else { 0.0 },
+        }
+    }
+}
+
+impl SelectionPoint {
+    /// The point of a surface: `translucency` below EPSILON lights it from
+    /// the front only (Rayshade), else `back` is scaled by it.
+    pub fn new(
+        point: Vec3,
+        normal: Vec3,
+        geometric_normal: Vec3,
+        mirror: Vec3,
+        front: SelectionLobe,
+        back: SelectionLobe,
+        translucency: f32,
+    ) -> SelectionPoint {
+        let back = if translucency >= EPSILON {
+            SelectionLobe {
+                diffuse: back.diffuse * translucency,
+                specular: back.specular * translucency,
+                exponent: back.exponent,
+            }
+        } else {
+            SelectionLobe {
+                diffuse: Color::ZERO,
+                specular: Color::ZERO,
+                exponent: 0.0,
+            }
+        };
+        SelectionPoint {
+            point,
+            normal,
+            geometric_normal,
+            mirror,
+            front: front.normalised(),
+            back: back.normalised(),
+        }
+    }
+}
+
+/// Every light's shading position (or direction) and intensity as a
+/// structure of arrays, built once per scene, so the selection weights of all
+/// lights at a hit are one branch-free loop the compiler vectorises.
+///
+/// Point, extended (shaded from the centre) and directional lights get their
+/// exact unshadowed contribution, up to [`fast_pow_unit`]'s rounding; spot and
+/// area lights, whose attenuation or direction varies across the light, are
+/// listed in [`Self::exact_lights`] for the caller to weigh exactly.
+#[derive(Clone, Debug, Default)]
+pub struct LightSelectionTable {
+    /// Position of a positional light; unit direction toward a directional one.
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+    /// 1 for a positional light, 0 for a directional one: the direction to
+    /// the light is `(x, y, z) − positional × point`.
+    positional: Vec<f32>,
+    red: Vec<f32>,
+    green: Vec<f32>,
+    blue: Vec<f32>,
+    exact: Vec<u32>,
+}
+
+impl LightSelectionTable {
+    pub fn new(lights: &[Light]) -> LightSelectionTable {
+        let mut table = LightSelectionTable::default();
+        for (i, light) in lights.iter().enumerate() {
+            let (position, positional, intensity) = match &light.shape {
+                LightShape::Point(l) => (l.position, 1.0, light.intensity),
+                LightShape::Extended(l) => (l.center, 1.0, light.intensity),
+                LightShape::Directional(l) => (l.direction, 0.0, light.intensity),
+                LightShape::Spot(_) | LightShape::Area(_) => {
+                    // Its slot weighs 0 until the caller overwrites it.
+                    table.exact.push(i as u32);
+                    (Vec3::ZERO, 0.0, Color::ZERO)
+                }
+            };
+            table.x.push(position.x);
+            table.y.push(position.y);
+            table.z.push(position.z);
+            table.positional.push(positional);
+            table.red.push(intensity.x);
+            table.green.push(intensity.y);
+            table.blue.push(intensity.z);
+        }
+        table
+    }
+
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Indices (ascending) of the lights whose weight [`Self::fill_weights`]
+    /// leaves at 0 for the caller to compute exactly (spot and area lights).
+    pub fn exact_lights(&self) -> &[u32] {
+        &self.exact
+    }
+
+    /// The selection weights of lights `start..start + out.len()` at `at`:
+    /// the channel sum of `intensity × (diffuse cos θ + specular cos^e α)` for
+    /// the side each light arrives on (Rayshade's model, as the integrator
+    /// shades), 0 where it cannot light the point. A highlight that is
+    /// positive is weighed at least 2⁻¹⁰⁰ of its specular colour, so a light
+    /// that can contribute is never left out.
+    pub fn fill_weights(&self, at: &SelectionPoint, start: usize, out: &mut [f32]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2, checked just above.
+            unsafe { self.fill_weights_avx2(at, start, out) };
+            return;
+        }
+        self.fill_weights_portable(at, start, out);
+    }
+
+    /// The same loop compiled for 8 lanes. Without FMA (never enabled here,
+    /// and Rust never fuses a multiply and an add by itself) every lane
+    /// rounds as the portable loop does: the same bits on any x86-64.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn fill_weights_avx2(&self, at: &SelectionPoint, start: usize, out: &mut [f32]) {
+        self.fill_weights_portable(at, start, out);
+    }
+
+    #[inline(always)]
+    fn fill_weights_portable(&self, at: &SelectionPoint, start: usize, out: &mut [f32]) {
+        let end = start + out.len();
+        let has_highlights =
+            at.front.specular.max_component() > 0.0 || at.back.specular.max_component() > 0.0;
+        // A matte surface skips the highlight's logarithm and exponential.
+        if has_highlights {
+            self.fill::<true>(at, start..end, out);
+        } else {
+            self.fill::<false>(at, start..end, out);
+        }
+    }
+
+    #[inline(always)]
+    fn fill<const HIGHLIGHTS: bool>(
+        &self,
+        at: &SelectionPoint,
+        range: std::ops::Range<usize>,
+        out: &mut [f32],
+    ) {
+        let (p, n, gn, m) = (at.point, at.normal, at.geometric_normal, at.mirror);
+        let (front, back) = (at.front, at.back);
+        let lights = self.x[range.clone()]
+            .iter()
+            .zip(&self.y[range.clone()])
+            .zip(&self.z[range.clone()])
+            .zip(&self.positional[range.clone()])
+            .zip(&self.red[range.clone()])
+            .zip(&self.green[range.clone()])
+            .zip(&self.blue[range]);
+        for (w, ((((((&x, &y), &z), &positional), &r), &g), &b)) in out.iter_mut().zip(lights) {
+            let dx = x - positional * p.x;
+            let dy = y - positional * p.y;
+            let dz = z - positional * p.z;
+            let len_sq = dx * dx + dy * dy + dz * dz;
+            // A point on the light itself looks up +Z (as `direction_and_distance`).
+            let at_light = len_sq <= 0.0;
+            let inv = if at_light { 0.0 } else { 1.0 / len_sq.sqrt() };
+            let (dx, dy, dz) = (dx * inv, dy * inv, if at_light { 1.0 } else { dz * inv });
+            let cos_shading = dx * n.x + dy * n.y + dz * n.z;
+            let cos_geometric = dx * gn.x + dy * gn.y + dz * gn.z;
+            // Where the shading normal turns away but the true surface faces the
+            // light, the true surface is trusted (as `ShadingFrame::facing`).
+            let cos_theta = if cos_shading <= 0.0 && cos_geometric > 0.0 {
+                cos_geometric
+            } else {
+                cos_shading
+            };
+            let lit_front = cos_theta > 0.0;
+            let lobe_diffuse = if lit_front {
+                front.diffuse
+            } else {
+                back.diffuse
+            };
+            let diffuse = r * lobe_diffuse.x + g * lobe_diffuse.y + b * lobe_diffuse.z;
+            let mut weight = diffuse * cos_theta.abs();
+            if HIGHLIGHTS {
+                let cos_mirror = dx * m.x + dy * m.y + dz * m.z;
+                let cos_alpha = if lit_front { cos_mirror } else { -cos_mirror };
+                let lobe = if lit_front { front } else { back };
+                let specular = r * lobe.specular.x + g * lobe.specular.y + b * lobe.specular.z;
+                let highlight = if cos_alpha > 0.0 {
+                    fast_pow_unit(cos_alpha, lobe.exponent)
+                } else {
+                    0.0
+                };
+                weight += specular * highlight;
+            }
+            *w = weight;
+        }
+    }
+}
+
+/// `x^e` for `x` ∈ (0, 1] and `e` ≥ 0, as `2^(e·log2 x)` by bit manipulation
+/// and short series (no libm call, so loops over it vectorise), to about
+/// 1e-5 in log2 (a relative error under 0.1% for e ≤ 100). Clamped below at
+/// 2⁻¹⁰⁰ so it is positive wherever the true power is (a selection weight
+/// must not vanish where the light can still add something).
+#[inline(always)]
+pub fn fast_pow_unit(x: f32, e: f32) -> f32 {
+    // A normal number, so the exponent bits are log2's integer part.
+    let x = if x > f32::MIN_POSITIVE {
+        x
+    } else {
+        f32::MIN_POSITIVE
+    };
+    let bits = x.to_bits();
+    let exponent = ((bits >> 23) as i32 - 127) as f32;
+    let mantissa = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000); // [1, 2)
+                                                                       // log2 m = (2/ln 2)·atanh t with t = (m − 1)/(m + 1) ∈ [0, 1/3]: the odd
+                                                                       // series t + t³/3 + t⁵/5 + t⁷/7 leaves < t⁹/9·(2/ln 2) ≈ 6e-6.
+    let t = (mantissa - 1.0) / (mantissa + 1.0);
+    let t2 = t * t;
+    let series = t * (1.0 + t2 * (1.0 / 3.0 + t2 * (1.0 / 5.0 + t2 * (1.0 / 7.0))));
+    let log2 = exponent + series * (2.0 * std::f32::consts::LOG2_E);
+    let y = e * log2;
+    let y = y.clamp(-100.0, 0.0);
+    // 2^y = 2^i · 2^f with i = round(y) ∈ [−100, 0] and f = y − i ∈
+    // [−1/2, 1/2]: e^(f ln 2) by Taylor to f⁵ (remainder < 0.35⁶/720 ≈
+    // 2.5e-6). Adding 1.5·2²³ rounds y to an integer held in the low mantissa
+    // bits (float and integer lane operations only: no saturating cast, so
+    // the loop stays vectorised).
+    const ROUNDER: f32 = 12_582_912.0;
+    let shifted = y + ROUNDER;
+    let i = shifted.to_bits() as i32 - ROUNDER.to_bits() as i32;
+    let f = (y - (shifted - ROUNDER)) * std::f32::consts::LN_2;
+    let poly = 1.0 + f * (1.0 + f * (0.5 + f * (1.0 / 6.0 + f * (1.0 / 24.0 + f * (1.0 / 120.0)))));
+    let scale = f32::from_bits(((i + 127) as u32) << 23);
+    poly * scale
 }
 
 #[cfg(test)]

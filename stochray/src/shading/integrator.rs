@@ -16,7 +16,10 @@
 use std::borrow::Cow;
 
 use crate::geometry::Shape;
-use crate::light::{draw_lights, selection_weight, Light, LightSample, LightSamples};
+use crate::light::select::{
+    draw_lights_in_blocks, LightSelectionTable, SelectionLobe, SelectionPoint,
+};
+use crate::light::{selection_weight, Light, LightSample, LightSamples};
 use crate::math::{ray_epsilon, Color, Ray, Vec2, Vec3};
 use crate::sampling::{sample_lobe_about, PatternCache, PixelSampler};
 use crate::scene::{Scene, TRANSPARENCY_EPSILON};
@@ -92,6 +95,8 @@ pub struct Integrator<'a> {
     shadows: bool,
     /// Lights drawn per hit by contribution; `None`: every light is traced.
     light_draws: Option<u32>,
+    /// The lights' selection data, built once when lights are drawn.
+    selection_table: LightSelectionTable,
     dims_per_vertex: u32,
 }
 
@@ -200,10 +205,15 @@ impl<'a> Integrator<'a> {
             Some(k) => 1 + k,
             None => scene.lights.len() as u32,
         };
+        let selection_table = match light_draws {
+            Some(_) => LightSelectionTable::new(&scene.lights),
+            None => LightSelectionTable::default(),
+        };
         Integrator {
             scene,
             shadows,
             light_draws,
+            selection_table,
             dims_per_vertex: light_dims + 2,
         }
     }
@@ -428,11 +438,41 @@ impl<'a> Integrator<'a> {
         };
         // One stratified number draws all K lights (systematic sampling).
         let u_draw = s.get_2d(self.dim(depth, 0)).x;
-        let picks = draw_lights(
+        let surf = frame.surf;
+        let at = SelectionPoint::new(
+            frame.p,
+            frame.n,
+            frame.gn,
+            frame.mirror,
+            SelectionLobe {
+                diffuse: surf.diffuse,
+                specular: surf.specular,
+                exponent: surf.specpow,
+            },
+            SelectionLobe {
+                diffuse: surf.translu_color,
+                specular: surf.body,
+                exponent: surf.translu_exponent,
+            },
+            surf.translucency,
+        );
+        let table = &self.selection_table;
+        let picks = draw_lights_in_blocks(
             lights.len(),
             draws,
             u_draw,
-            |i| self.selection_estimate(frame, &lights[i]),
+            |start, weights| {
+                // Point, extended and directional lights in one vectorised
+                // loop; spot and area lights exactly, one by one.
+                table.fill_weights(&at, start, weights);
+                let end = start + weights.len();
+                let exact = table.exact_lights();
+                let first = exact.partition_point(|&i| (i as usize) < start);
+                for &i in exact[first..].iter().take_while(|&&i| (i as usize) < end) {
+                    let i = i as usize;
+                    weights[i - start] = self.selection_estimate(frame, &lights[i]);
+                }
+            },
             // A hard light's shadow ray is the same for every draw.
             |i| !lights[i].is_soft(),
         );
