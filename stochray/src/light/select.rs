@@ -564,8 +564,9 @@ impl LightSelectionTable {
 }
 
 /// `x^e` for `x` ∈ (0, 1] and `e` ≥ 0, as `2^(e·log2 x)` by bit manipulation
-/// and short series (no libm call, so loops over it vectorise), to about
-/// 1e-5 in log2 (a relative error under 0.1% for e ≤ 100). Clamped below at
+/// and short series (no libm call, so loops over it vectorise): log2 to
+/// about 1e-7 plus f32 rounding, 2^y to 3e-6 (a relative error of about
+/// 1e-4 at e = 200). Clamped below at
 /// 2⁻¹⁰⁰ so it is positive wherever the true power is (a selection weight
 /// must not vanish where the light can still add something).
 #[inline(always)]
@@ -579,8 +580,13 @@ pub fn fast_pow_unit(x: f32, e: f32) -> f32 {
     let bits = x.to_bits();
     let exponent = ((bits >> 23) as i32 - 127) as f32;
     let mantissa = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000); // [1, 2)
-                                                                       // log2 m = (2/ln 2)·atanh t with t = (m − 1)/(m + 1) ∈ [0, 1/3]: the odd
-                                                                       // series t + t³/3 + t⁵/5 + t⁷/7 leaves < t⁹/9·(2/ln 2) ≈ 6e-6.
+                                                                       // Centre the mantissa on 1, in [√½, √2), so t below is small (and a
+                                                                       // cosine near 1 keeps its digits: no −1 + 0.999 cancellation).
+    let high = mantissa > std::f32::consts::SQRT_2;
+    let mantissa = if high { mantissa * 0.5 } else { mantissa };
+    let exponent = if high { exponent + 1.0 } else { exponent };
+    // log2 m = (2/ln 2)·atanh t with t = (m − 1)/(m + 1) ∈ [−0.172, 0.172]:
+    // the odd series t + t³/3 + t⁵/5 + t⁷/7 leaves < |t|⁹/9·(2/ln 2) ≈ 4e-8.
     let t = (mantissa - 1.0) / (mantissa + 1.0);
     let t2 = t * t;
     let series = t * (1.0 + t2 * (1.0 / 3.0 + t2 * (1.0 / 5.0 + t2 * (1.0 / 7.0))));
@@ -750,5 +756,259 @@ mod tests {
             LightSamples::from_count(1000),
             LightSamples::Draw(MAX_LIGHT_SAMPLES)
         );
+    }
+
+    #[test]
+    fn fast_pow_tracks_powf_and_stays_positive() {
+        for xi in 1..=400 {
+            // Cosines from 1e-6 to 1, denser near 1 where highlights live.
+            let x = if xi <= 200 {
+                10f64.powf(-6.0 + 6.0 * xi as f64 / 200.0) as f32
+            } else {
+                1.0 - (xi - 200) as f32 / 201.0 * 0.2
+            };
+            for e in [
+                0.0f32, 1e-3, 0.5, 1.0, 3.0, 10.0, 30.0, 100.0, 200.0, 5000.0,
+            ] {
+                let exact = (x as f64).powf(e as f64);
+                let fast = fast_pow_unit(x, e) as f64;
+                assert!(fast > 0.0, "x={x} e={e}: must stay positive");
+                if exact > 2f64.powi(-99) {
+                    // log2 to f32 rounding of |log2 x| ≤ 20 (2e-6), times
+                    // e·ln 2, plus the exponential's own 3e-6.
+                    let tolerance = 2e-6 * 0.7 * (e as f64).max(1.0) + 1e-5;
+                    assert!(
+                        (fast / exact - 1.0).abs() < tolerance,
+                        "x={x} e={e}: {fast} vs {exact}"
+                    );
+                } else {
+                    // Clamped: bounded below by 2^-100, never far above it.
+                    assert!(fast >= 2f64.powi(-100) * 0.999 && fast < 2f64.powi(-98));
+                }
+            }
+        }
+        assert_eq!(fast_pow_unit(1.0, 37.0), 1.0);
+    }
+
+    use crate::scene::description::{LightDesc, LightKind};
+    use crate::SourceLocation;
+
+    fn light_of(color: Color, kind: LightKind) -> Light {
+        Light::from_desc(&LightDesc {
+            color,
+            kind,
+            casts_shadows: true,
+            location: SourceLocation::new("t.ray", 1, 1),
+        })
+        .unwrap()
+    }
+
+    /// An independent scalar reference of Rayshade's unshadowed shading, in
+    /// f64: the channel sum of I·(kd cos θ + ks cos^e α) on the lit side.
+    fn reference_weight(at: &SelectionPoint, to_light: Vec3, intensity: Color) -> f64 {
+        let d = to_light.normalize();
+        let dot = |a: Vec3, b: Vec3| {
+            a.x as f64 * b.x as f64 + a.y as f64 * b.y as f64 + a.z as f64 * b.z as f64
+        };
+        let mut cos = dot(d, at.normal);
+        if cos <= 0.0 && dot(d, at.geometric_normal) > 0.0 {
+            cos = dot(d, at.geometric_normal);
+        }
+        let (lobe, cos, cos_alpha) = if cos > 0.0 {
+            (at.front, cos, dot(d, at.mirror))
+        } else {
+            (at.back, -cos, -dot(d, at.mirror))
+        };
+        let sum = |c: Color| dot(c.mul_elem(intensity), Vec3::ONE);
+        let mut w = sum(lobe.diffuse) * cos;
+        if cos_alpha > 0.0 && lobe.exponent > 0.0 {
+            w += sum(lobe.specular) * cos_alpha.powf(lobe.exponent as f64);
+        }
+        w
+    }
+
+    fn some_points() -> Vec<SelectionPoint> {
+        let mut points = Vec::new();
+        for t in 0..40u32 {
+            let r = |k: u32| unit_f32(hash2(t, k));
+            let p = Vec3::new(r(1) * 4.0 - 2.0, r(2) * 4.0 - 2.0, r(3) - 0.5);
+            // A shading normal tilted off the geometric one on odd points.
+            let gn = Vec3::new(r(4) - 0.5, r(5) - 0.5, 1.0).normalize();
+            let n = if t % 2 == 1 {
+                (gn + Vec3::new(0.4 * r(6) - 0.2, 0.4 * r(7) - 0.2, 0.0)).normalize()
+            } else {
+                gn
+            };
+            let incoming = Vec3::new(r(8) - 0.5, r(9) - 0.5, -1.0).normalize();
+            let mirror = incoming + n * (2.0 * -incoming.dot(n));
+            let front = SelectionLobe {
+                diffuse: Color::new(0.8, 0.1 * (t % 3) as f32, 0.3),
+                specular: Color::splat(if t % 4 == 0 { 0.0 } else { 0.5 }),
+                exponent: [1.0, 30.0, 200.0, 7.5][(t % 4) as usize],
+            };
+            let back = SelectionLobe {
+                diffuse: Color::new(0.2, 0.6, 0.1),
+                specular: Color::splat(0.7),
+                exponent: 12.0,
+            };
+            let translucency = if t % 3 == 0 { 0.0 } else { 0.6 };
+            points.push(SelectionPoint::new(
+                p,
+                n,
+                gn,
+                mirror,
+                front,
+                back,
+                translucency,
+            ));
+        }
+        points
+    }
+
+    fn some_lights() -> Vec<Light> {
+        let mut lights = Vec::new();
+        for j in 0..37u32 {
+            let r = |k: u32| unit_f32(hash2(j, 100 + k));
+            let colour = Color::new(r(1), r(2), r(3)) * 0.1;
+            let position = Vec3::new(r(4) * 10.0 - 5.0, r(5) * 10.0 - 5.0, r(6) * 8.0 - 2.0);
+            let kind = match j % 5 {
+                0 | 1 => LightKind::Point { position },
+                2 => LightKind::Extended {
+                    position,
+                    radius: 0.5,
+                },
+                3 => LightKind::Directional {
+                    direction: position,
+                },
+                _ if j % 2 == 0 => LightKind::Spot {
+                    position,
+                    target: Vec3::ZERO,
+                    exponent: 3.0,
+                    cone: None,
+                },
+                _ => LightKind::Area {
+                    corner: position,
+                    u_edge: Vec3::X,
+                    u_samples: 2,
+                    v_edge: Vec3::Y,
+                    v_samples: 2,
+                },
+            };
+            lights.push(light_of(colour, kind));
+        }
+        lights
+    }
+
+    #[test]
+    fn table_weights_are_the_unshadowed_contribution() {
+        let lights = some_lights();
+        let table = LightSelectionTable::new(&lights);
+        assert_eq!(table.len(), lights.len());
+        let mut checked = [0usize; 3];
+        for at in some_points() {
+            let mut w = vec![f32::NAN; lights.len()];
+            table.fill_weights(&at, 0, &mut w);
+            for (i, light) in lights.iter().enumerate() {
+                let (to_light, slot) = match &light.shape {
+                    LightShape::Point(l) => (l.position - at.point, 0),
+                    LightShape::Extended(l) => (l.center - at.point, 0),
+                    LightShape::Directional(l) => (l.direction, 1),
+                    _ => {
+                        assert!(table.exact_lights().contains(&(i as u32)));
+                        assert_eq!(w[i], 0.0, "left for the exact estimate");
+                        checked[2] += 1;
+                        continue;
+                    }
+                };
+                let expected = reference_weight(&at, to_light, light.intensity);
+                let got = w[i] as f64;
+                assert!(
+                    (got - expected).abs() <= 2e-3 * expected + 1e-9,
+                    "light {i}: {got} vs {expected}"
+                );
+                // Positive exactly where the light can contribute.
+                assert_eq!(got > 0.0, expected > 0.0, "light {i}");
+                checked[slot] += 1;
+            }
+        }
+        assert!(checked.iter().all(|&c| c > 100), "{checked:?}");
+    }
+
+    #[test]
+    fn a_block_weighs_as_the_whole_table_does() {
+        // Weights of lights 10..30 alone are the same bits as in a full fill,
+        // whichever code path (vector width) runs.
+        let lights = some_lights();
+        let table = LightSelectionTable::new(&lights);
+        for at in some_points() {
+            let mut all = vec![0.0; lights.len()];
+            table.fill_weights(&at, 0, &mut all);
+            let mut part = vec![0.0; 20];
+            table.fill_weights(&at, 10, &mut part);
+            assert_eq!(&all[10..30], &part[..]);
+            let mut portable = vec![0.0; lights.len()];
+            table.fill_weights_portable(&at, 0, &mut portable);
+            assert_eq!(all, portable, "the wide loop rounds as the portable one");
+        }
+    }
+
+    #[test]
+    fn streamed_and_grouped_draws_follow_the_weights_chi_square() {
+        // Past the stack buffer (streamed in blocks), with whole groups of
+        // zeros, and groups split by the block boundary.
+        let n = MAX_BUFFERED_LIGHTS + 45;
+        let w: Vec<f32> = (0..n)
+            .map(|i| match i {
+                16..=31 => 0.0,
+                _ if i % 13 == 5 => 0.0,
+                _ => 0.05 + ((i * 29 % 17) as f32).powi(2),
+            })
+            .collect();
+        let total: f64 = w.iter().map(|&x| x as f64).sum();
+        for draws in [1u32, 4] {
+            let trials = 40_000;
+            let mut observed = vec![0.0f64; n];
+            for t in 0..trials {
+                let u = unit_f32(hash2(t, 1234));
+                let picks = draw_lights_in_blocks(
+                    n,
+                    draws,
+                    u,
+                    |start, out| {
+                        for (o, x) in out.iter_mut().enumerate() {
+                            *x = w[start + o];
+                        }
+                    },
+                    |_| false,
+                );
+                assert_eq!(picks.as_slice().len(), draws as usize);
+                for p in picks.as_slice() {
+                    observed[p.light as usize] += 1.0;
+                    let expected_weight = total as f32 / (draws as f32 * w[p.light as usize]);
+                    assert!((p.weight / expected_weight - 1.0).abs() < 1e-3);
+                }
+            }
+            let expected: Vec<f64> = w
+                .iter()
+                .map(|&x| x as f64 / total * (trials * draws) as f64)
+                .collect();
+            let outcome = pooled_chi2(&observed, &expected, 5.0);
+            assert_eq!(outcome.hits_where_none_expected, 0.0);
+            assert!(outcome.p_value > 1e-3, "K={draws}: {outcome:?}");
+        }
+    }
+
+    #[test]
+    fn every_target_is_drawn_even_at_the_ends_of_the_cdf() {
+        // u at 0 and just below 1, single light at either end of the list.
+        for (w, light) in [([0.0f32, 0.0, 0.0, 2.0], 3u32), ([2.0, 0.0, 0.0, 0.0], 0)] {
+            for u in [0.0f32, 0.5, 1.0 - f32::EPSILON] {
+                let picks = draw_lights(4, 3, u, |i| w[i], |_| false);
+                assert_eq!(picks.as_slice().len(), 3);
+                assert!(picks.as_slice().iter().all(|p| p.light == light));
+                let weight: f32 = picks.as_slice().iter().map(|p| p.weight).sum();
+                assert!((weight - 1.0).abs() < 1e-6);
+            }
+        }
     }
 }
