@@ -202,3 +202,162 @@ fn selection_by_contribution_beats_uniform_selection() {
     // modest; it grows with the spread of the lights' contributions).
     assert!(ratio > 1.5, "variance ratio uniform/contribution = {ratio}");
 }
+
+/// Lights where a cheap selection weight would most likely go wrong: a
+/// shiny, nearly mirror-like floor (specpow 200, little diffuse), a
+/// translucent ball lit from behind, spots with soft edges, an area light seen
+/// nearly edge-on, an extended and a directional light — 14 lights, so they
+/// are drawn.
+fn hard_scene() -> SceneDescription {
+    use stochray::shading::Surface;
+    let mut desc = SceneDescription::default();
+    desc.ambient = Color::ZERO;
+    let shiny = desc.add_surface(NamedSurface {
+        name: None,
+        surface: Surface {
+            diffuse: Color::splat(0.05),
+            specular: Color::splat(0.9),
+            specpow: 200.0,
+            ..Surface::default()
+        },
+        location: here(),
+    });
+    let translucent = desc.add_surface(NamedSurface {
+        name: None,
+        surface: Surface {
+            diffuse: Color::new(0.3, 0.5, 0.2),
+            specular: Color::splat(0.3),
+            specpow: 20.0,
+            translucency: 0.8,
+            translu_color: Color::new(0.9, 0.4, 0.2),
+            translu_exponent: 15.0,
+            body: Color::splat(0.6),
+            ..Surface::default()
+        },
+        location: here(),
+    });
+    desc.objects.push(floor(shiny));
+    desc.objects.push(object(
+        ShapeDesc::Sphere {
+            center: Vec3::new(0.0, 0.0, 1.5),
+            radius: 1.5,
+        },
+        translucent,
+    ));
+    let mut add = |i: f32, kind| desc.lights.push(light(i, kind));
+    for k in 0..6 {
+        let a = k as f32 * std::f32::consts::TAU / 6.0;
+        add(
+            0.15,
+            LightKind::Point {
+                position: Vec3::new(6.0 * a.cos(), 6.0 * a.sin(), 1.0 + k as f32),
+            },
+        );
+    }
+    for k in 0..3 {
+        let a = 0.5 + k as f32 * 2.1;
+        add(
+            0.5,
+            LightKind::Spot {
+                position: Vec3::new(5.0 * a.cos(), 5.0 * a.sin(), 5.0),
+                target: Vec3::new(a.sin(), -a.cos(), 0.0),
+                exponent: 4.0,
+                cone: Some((10.0, 25.0)),
+            },
+        );
+    }
+    // Nearly edge-on to the floor, low: its centre barely lights it.
+    add(
+        0.3,
+        LightKind::Area {
+            corner: Vec3::new(-4.0, 4.0, 0.05),
+            u_edge: Vec3::new(3.0, 0.0, 0.0),
+            u_samples: 4,
+            v_edge: Vec3::new(0.0, 0.0, 0.3),
+            v_samples: 2,
+        },
+    );
+    add(
+        0.2,
+        LightKind::Extended {
+            position: Vec3::new(0.0, -3.0, 6.0),
+            radius: 0.8,
+        },
+    );
+    add(
+        0.1,
+        LightKind::Directional {
+            direction: Vec3::new(-1.0, 0.5, 0.3),
+        },
+    );
+    // Below the floor's plane, behind the ball from the camera: reaches the
+    // floor from behind (nothing) and the ball's far side (translucency).
+    add(
+        0.4,
+        LightKind::Point {
+            position: Vec3::new(0.0, 0.0, -0.5),
+        },
+    );
+    add(
+        0.2,
+        LightKind::Point {
+            position: Vec3::new(0.0, 4.0, 1.5),
+        },
+    );
+    desc.camera = CameraDesc {
+        eye: Vec3::new(0.0, -9.0, 4.0),
+        look: Vec3::new(0.0, 0.0, 1.0),
+        up: Vec3::Z,
+        hfov: 50.0,
+        ..CameraDesc::default()
+    };
+    desc.render.width = 32;
+    desc.render.height = 24;
+    desc.render.samples = 4;
+    desc
+}
+
+#[test]
+fn drawn_lights_stay_unbiased_where_the_weights_are_hardest() {
+    // The mean over seeds of K = 1 (the most selection noise) must equal the
+    // every-light render's within 4 standard errors, per channel: a light
+    // left out where it contributes (pmf 0 where f > 0) or mis-weighted
+    // would shift it.
+    let desc = hard_scene();
+    assert!(LightSamples::Automatic
+        .draws_for(desc.lights.len())
+        .is_some());
+    let seeds = 24;
+    let channel_means = |light_samples| -> Vec<[f64; 3]> {
+        (0..seeds)
+            .map(|seed| {
+                let px = render_with(&desc, light_samples, seed);
+                let n = px.len() as f64;
+                [
+                    px.iter().map(|c| c.x as f64).sum::<f64>() / n,
+                    px.iter().map(|c| c.y as f64).sum::<f64>() / n,
+                    px.iter().map(|c| c.z as f64).sum::<f64>() / n,
+                ]
+            })
+            .collect()
+    };
+    let mean_and_se = |v: &[[f64; 3]], c: usize| {
+        let m = v.iter().map(|x| x[c]).sum::<f64>() / v.len() as f64;
+        let var = v.iter().map(|x| (x[c] - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64;
+        (m, (var / v.len() as f64).sqrt())
+    };
+    let all = channel_means(LightSamples::Every);
+    let drawn = channel_means(LightSamples::from_count(1));
+    for c in 0..3 {
+        let (a, se_a) = mean_and_se(&all, c);
+        let (d, se_d) = mean_and_se(&drawn, c);
+        let tolerance = 4.0 * (se_a * se_a + se_d * se_d).sqrt();
+        eprintln!("channel {c}: drawn {d} ± {se_d}, all {a} ± {se_a}");
+        assert!(
+            (d - a).abs() < tolerance,
+            "channel {c}: {d} vs {a} (tolerance {tolerance})"
+        );
+        // Sharp: the tolerance is a small part of the image's light.
+        assert!(tolerance < 0.03 * a, "channel {c}: {tolerance} vs {a}");
+    }
+}
