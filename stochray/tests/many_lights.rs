@@ -210,8 +210,10 @@ fn selection_by_contribution_beats_uniform_selection() {
 /// are drawn.
 fn hard_scene() -> SceneDescription {
     use stochray::shading::Surface;
-    let mut desc = SceneDescription::default();
-    desc.ambient = Color::ZERO;
+    let mut desc = SceneDescription {
+        ambient: Color::ZERO,
+        ..SceneDescription::default()
+    };
     let shiny = desc.add_surface(NamedSurface {
         name: None,
         surface: Surface {
