@@ -407,10 +407,10 @@ impl SelectionPoint {
 /// structure of arrays, built once per scene, so the selection weights of all
 /// lights at a hit are one branch-free loop the compiler vectorises.
 ///
-/// Point, extended (shaded from the centre) and directional lights get their
-/// exact unshadowed contribution, up to [`fast_pow_unit`]'s rounding; spot and
-/// area lights, whose attenuation or direction varies across the light, are
-/// listed in [`Self::exact_lights`] for the caller to weigh exactly.
+/// Point, extended (shaded from the centre), directional and spot lights get
+/// their exact unshadowed contribution, up to [`fast_pow_unit`]'s rounding;
+/// area lights, whose direction varies across the light, are listed in
+/// [`Self::exact_lights`] for the caller to weigh exactly.
 #[derive(Clone, Debug, Default)]
 pub struct LightSelectionTable {
     /// Position of a positional light; unit direction toward a directional one.
@@ -423,6 +423,16 @@ pub struct LightSelectionTable {
     red: Vec<f32>,
     green: Vec<f32>,
     blue: Vec<f32>,
+    /// Spot lights: 1 for a spot (0 otherwise), its unit axis, exponent and
+    /// the cosines where its soft edge starts and ends (−2, −1 for none).
+    spot: Vec<f32>,
+    axis_x: Vec<f32>,
+    axis_y: Vec<f32>,
+    axis_z: Vec<f32>,
+    spot_exponent: Vec<f32>,
+    edge_outer: Vec<f32>,
+    edge_inner: Vec<f32>,
+    has_spots: bool,
     exact: Vec<u32>,
 }
 
@@ -434,7 +444,8 @@ impl LightSelectionTable {
                 LightShape::Point(l) => (l.position, 1.0, light.intensity),
                 LightShape::Extended(l) => (l.center, 1.0, light.intensity),
                 LightShape::Directional(l) => (l.direction, 0.0, light.intensity),
-                LightShape::Spot(_) | LightShape::Area(_) => {
+                LightShape::Spot(l) => (l.position, 1.0, light.intensity),
+                LightShape::Area(_) => {
                     // Its slot weighs 0 until the caller overwrites it.
                     table.exact.push(i as u32);
                     (Vec3::ZERO, 0.0, Color::ZERO)
@@ -447,6 +458,28 @@ impl LightSelectionTable {
             table.red.push(intensity.x);
             table.green.push(intensity.y);
             table.blue.push(intensity.z);
+            let (spot, axis, exponent, (outer, inner)) = match &light.shape {
+                LightShape::Spot(l) => (
+                    1.0,
+                    l.axis,
+                    l.exponent,
+                    // Rayshade ramps only when the inner angle is under 90°.
+                    l.cos_cone
+                        .filter(|&(cos_inner, _)| cos_inner > 0.0)
+                        .map_or((-2.0, -1.0), |(cos_inner, cos_outer)| {
+                            (cos_outer, cos_inner)
+                        }),
+                ),
+                _ => (0.0, Vec3::ZERO, 0.0, (-2.0, -1.0)),
+            };
+            table.has_spots |= spot > 0.0;
+            table.spot.push(spot);
+            table.axis_x.push(axis.x);
+            table.axis_y.push(axis.y);
+            table.axis_z.push(axis.z);
+            table.spot_exponent.push(exponent);
+            table.edge_outer.push(outer);
+            table.edge_inner.push(inner);
         }
         table
     }
@@ -460,7 +493,7 @@ impl LightSelectionTable {
     }
 
     /// Indices (ascending) of the lights whose weight [`Self::fill_weights`]
-    /// leaves at 0 for the caller to compute exactly (spot and area lights).
+    /// leaves at 0 for the caller to compute exactly (area lights).
     pub fn exact_lights(&self) -> &[u32] {
         &self.exact
     }
@@ -500,6 +533,59 @@ impl LightSelectionTable {
             self.fill::<true>(at, start..end, out);
         } else {
             self.fill::<false>(at, start..end, out);
+        }
+        if self.has_spots {
+            self.attenuate_spots(at, start..end, out);
+        }
+    }
+
+    /// Scales the spots' weights by their attenuation toward the point
+    /// (`SpotLight::attenuation`, with [`fast_pow_unit`] for its power: positive
+    /// wherever the true one is, 0 outside the cone).
+    #[inline(always)]
+    fn attenuate_spots(&self, at: &SelectionPoint, range: std::ops::Range<usize>, out: &mut [f32]) {
+        let p = at.point;
+        let spots = self.x[range.clone()]
+            .iter()
+            .zip(&self.y[range.clone()])
+            .zip(&self.z[range.clone()])
+            .zip(&self.spot[range.clone()])
+            .zip(&self.axis_x[range.clone()])
+            .zip(&self.axis_y[range.clone()])
+            .zip(&self.axis_z[range.clone()])
+            .zip(&self.spot_exponent[range.clone()])
+            .zip(&self.edge_outer[range.clone()])
+            .zip(&self.edge_inner[range]);
+        for (w, (((((((((&x, &y), &z), &spot), &ax), &ay), &az), &e), &outer), &inner)) in
+            out.iter_mut().zip(spots)
+        {
+            // Light leaves the spot along (p − position), unnormalised here.
+            let (dx, dy, dz) = (p.x - x, p.y - y, p.z - z);
+            let len_sq = dx * dx + dy * dy + dz * dz;
+            let at_light = len_sq <= 0.0;
+            let inv = if at_light { 0.0 } else { 1.0 / len_sq.sqrt() };
+            // At the light itself the direction to it is +Z, so it leaves along −Z.
+            let cos = if at_light {
+                -az
+            } else {
+                (dx * ax + dy * ay + dz * az) * inv
+            };
+            let power = if cos > 0.0 {
+                fast_pow_unit(cos, e)
+            } else {
+                0.0
+            };
+            // `smooth_ramp`'s cubic, the same operations.
+            let s = (cos - outer) / (inner - outer);
+            let ramp = if cos <= outer {
+                0.0
+            } else if cos >= inner {
+                1.0
+            } else {
+                (3.0 - 2.0 * s) * s * s
+            };
+            let attenuation = if spot > 0.0 { power * ramp } else { 1.0 };
+            *w *= attenuation;
         }
     }
 
@@ -880,11 +966,11 @@ mod tests {
                 3 => LightKind::Directional {
                     direction: position,
                 },
-                _ if j % 2 == 0 => LightKind::Spot {
+                _ if j % 3 != 0 => LightKind::Spot {
                     position,
-                    target: Vec3::ZERO,
-                    exponent: 3.0,
-                    cone: None,
+                    target: Vec3::new(r(7) - 0.5, r(8) - 0.5, 0.0) * 3.0,
+                    exponent: [3.0, 0.0, 40.0][(j % 3) as usize],
+                    cone: (j % 2 == 0).then_some((10.0 + 20.0 * r(9), 35.0 + 20.0 * r(10))),
                 },
                 _ => LightKind::Area {
                     corner: position,
@@ -904,23 +990,29 @@ mod tests {
         let lights = some_lights();
         let table = LightSelectionTable::new(&lights);
         assert_eq!(table.len(), lights.len());
-        let mut checked = [0usize; 3];
+        let mut checked = [0usize; 4];
         for at in some_points() {
             let mut w = vec![f32::NAN; lights.len()];
             table.fill_weights(&at, 0, &mut w);
             for (i, light) in lights.iter().enumerate() {
+                let mut attenuation = 1.0;
                 let (to_light, slot) = match &light.shape {
                     LightShape::Point(l) => (l.position - at.point, 0),
                     LightShape::Extended(l) => (l.center - at.point, 0),
                     LightShape::Directional(l) => (l.direction, 1),
+                    LightShape::Spot(l) => {
+                        // The light's own (libm) attenuation.
+                        attenuation = l.attenuation((at.point - l.position).normalize()) as f64;
+                        (l.position - at.point, 2)
+                    }
                     _ => {
                         assert!(table.exact_lights().contains(&(i as u32)));
                         assert_eq!(w[i], 0.0, "left for the exact estimate");
-                        checked[2] += 1;
+                        checked[3] += 1;
                         continue;
                     }
                 };
-                let expected = reference_weight(&at, to_light, light.intensity);
+                let expected = attenuation * reference_weight(&at, to_light, light.intensity);
                 let got = w[i] as f64;
                 assert!(
                     (got - expected).abs() <= 2e-3 * expected + 1e-9,
@@ -931,7 +1023,8 @@ mod tests {
                 checked[slot] += 1;
             }
         }
-        assert!(checked.iter().all(|&c| c > 100), "{checked:?}");
+        assert!(checked.iter().all(|&c| c > 50), "{checked:?}");
+        assert_eq!(table.exact_lights().len() * some_points().len(), checked[3]);
     }
 
     #[test]
