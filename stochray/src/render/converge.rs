@@ -787,6 +787,17 @@ mod tests {
         REFERENCE.get_or_init(|| render(&soft_shadow_scene(64), &sobol(2, 99), &|_| {}).unwrap())
     }
 
+    /// The mean of `image`'s red channel over x0 ≤ x < x1, y0 ≤ y < y1.
+    fn mean_in(image: &RgbImage, x0: u32, x1: u32, y0: u32, y1: u32) -> f32 {
+        let mut sum = 0.0;
+        for y in y0..y1 {
+            for x in x0..x1 {
+                sum += image.pixel(x, y).x;
+            }
+        }
+        sum / ((x1 - x0) * (y1 - y0)) as f32
+    }
+
     fn total_samples(film: &Film) -> u64 {
         film.pixels.iter().map(|p| u64::from(p.count)).sum()
     }
@@ -843,15 +854,7 @@ mod tests {
         )
         .unwrap();
         let counts = sample_count_image(&out.render.film, &Region::full(SIDE, SIDE));
-        let mean_count = |x0: u32, x1: u32, y0: u32, y1: u32| {
-            let mut sum = 0.0;
-            for y in y0..y1 {
-                for x in x0..x1 {
-                    sum += counts.pixel(x, y).x;
-                }
-            }
-            sum / ((x1 - x0) * (y1 - y0)) as f32
-        };
+        let mean_count = |x0, x1, y0, y1| mean_in(&counts, x0, x1, y0, y1);
         // The penumbra left of the sphere; the floor right of it, lit by the
         // whole light (its luminance in the reference varies only with cos θ).
         let penumbra = mean_count(0, 12, 8, 24);
@@ -1036,15 +1039,7 @@ mod tests {
         )
         .unwrap();
         let counts = sample_count_image(&out.render.film, &Region::full(SIDE, SIDE));
-        let mean_count = |x0: u32, x1: u32, y0: u32, y1: u32| {
-            let mut sum = 0.0;
-            for y in y0..y1 {
-                for x in x0..x1 {
-                    sum += counts.pixels[(y * SIDE + x) as usize].x;
-                }
-            }
-            sum / ((x1 - x0) * (y1 - y0)) as f32
-        };
+        let mean_count = |x0, x1, y0, y1| mean_in(&counts, x0, x1, y0, y1);
         // The regions of the test above: the penumbra left of the sphere, the
         // evenly lit floor right of it (its only spread is cos θ across a pixel).
         let penumbra = mean_count(0, 12, 8, 24);
