@@ -343,7 +343,7 @@ fn converge(
     if deadline.is_some() || target.mean_spp.is_some() {
         budgeted_rounds(&mut run, &mut state, &mut active, target, &region);
     } else {
-        uniform_rounds(&mut run, &mut state, &mut active, target, pixels_total);
+        uniform_rounds(&mut run, &mut state, &mut active, target);
     }
     // Whatever is still active stopped at max-spp or the clock (and may have
     // met the target with its last batch): record its error.
@@ -452,12 +452,13 @@ impl Run<'_> {
         self.first_job = false;
         true
     }
-}
 
-impl Run<'_> {
     /// With a budget, progress is the part of it spent (time or samples),
     /// shown as that fraction of the pixels.
     fn report_budget(&self, state: &State) {
+        if self.deadline.is_none() && self.sample_budget.is_none() {
+            return;
+        }
         let by_time = self.deadline.map_or(0.0, |d| {
             let total = d.saturating_duration_since(self.start).as_secs_f64();
             let spent = self.start.elapsed().as_secs_f64();
@@ -470,9 +471,6 @@ impl Run<'_> {
         let by_samples = self.sample_budget.map_or(0.0, |b| {
             1.0 - self.samples_left.min(b) as f64 / b.max(1) as f64
         });
-        if self.deadline.is_none() && self.sample_budget.is_none() {
-            return;
-        }
         let fraction = by_time.max(by_samples).clamp(0.0, 1.0);
         (self.hooks.progress)(Progress {
             pixels_done: (fraction * self.pixels_total as f64) as u64,
@@ -491,7 +489,6 @@ fn uniform_rounds(
     state: &mut State,
     active: &mut Vec<u32>,
     target: &ConvergeTarget,
-    pixels_total: u64,
 ) {
     let batch = target.batch_size;
     let max_batches = target.max_spp / batch;
@@ -509,7 +506,7 @@ fn uniform_rounds(
             });
             (run.hooks.progress)(Progress {
                 pixels_done: state.pixels_done,
-                pixels_total,
+                pixels_total: run.pixels_total,
                 rays_traced: state.stats.total(),
             });
         }
@@ -939,6 +936,17 @@ mod tests {
         }
     }
 
+    /// The soft-shadow scene (N = 64) with a budget of `mean_spp`, Sobol.
+    fn render_budget(threads: usize, seed: u32, mean_spp: u32) -> ConvergedOutput {
+        render_converged(
+            &soft_shadow_scene(64),
+            &sobol(threads, seed),
+            &budget(mean_spp),
+            &no_hooks(),
+        )
+        .unwrap()
+    }
+
     /// Mean over pixels of the squared relative error (in luminance, against
     /// max(reference, 1%)).
     fn relative_mse(image: &RgbImage) -> f64 {
@@ -948,9 +956,7 @@ mod tests {
 
     #[test]
     fn a_sample_budget_is_spent_exactly_and_the_same_on_any_thread_count() {
-        let scene = soft_shadow_scene(64);
-        let one = render_converged(&scene, &sobol(1, 3), &budget(40), &no_hooks()).unwrap();
-        let two = render_converged(&scene, &sobol(2, 3), &budget(40), &no_hooks()).unwrap();
+        let (one, two) = (render_budget(1, 3, 40), render_budget(2, 3, 40));
         assert_eq!(one.render.film, two.render.film);
         assert!(one.out_of_time, "the budget ended it");
         // Whole batches: the budget is spent to within one batch.
@@ -989,13 +995,7 @@ mod tests {
         // the sphere's shadowed rim; the lit floor has none. Moving the lit
         // floor's samples there lowers the image's relative MSE by more than
         // the factor 1.5 asserted here (measured: see the eprintln).
-        let adaptive = render_converged(
-            &soft_shadow_scene(64),
-            &sobol(2, 5),
-            &budget(64),
-            &no_hooks(),
-        )
-        .unwrap();
+        let adaptive = render_budget(2, 5, 64);
         assert_eq!(
             total_samples(&adaptive.render.film),
             64 * u64::from(SIDE * SIDE)
@@ -1031,13 +1031,7 @@ mod tests {
 
     #[test]
     fn a_sample_budget_goes_to_the_penumbra() {
-        let out = render_converged(
-            &soft_shadow_scene(64),
-            &sobol(2, 0),
-            &budget(64),
-            &no_hooks(),
-        )
-        .unwrap();
+        let out = render_budget(2, 0, 64);
         let counts = sample_count_image(&out.render.film, &Region::full(SIDE, SIDE));
         let mean_count = |x0, x1, y0, y1| mean_in(&counts, x0, x1, y0, y1);
         // The regions of the test above: the penumbra left of the sphere, the
