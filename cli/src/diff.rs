@@ -41,6 +41,9 @@ pub struct ImageDifference {
     pub mean_absolute_error: f64,
     /// Mean FLIP error, `None` unless asked for (it costs some filtering).
     pub flip: Option<f64>,
+    /// Mean structural similarity of [`crate::ssim`] (1: the same structure),
+    /// over the whole image whatever the region or mask.
+    pub ssim: f64,
 }
 
 /// What to measure beyond the pixel-wise errors, and where.
@@ -125,6 +128,7 @@ pub fn compare_with(
     let mse = squared / values;
     Ok(ImageDifference {
         flip,
+        ssim: crate::ssim::ssim(image, reference),
         rmse: mse.sqrt(),
         relative_mse: relative / values,
         psnr: if mse == 0.0 {
@@ -189,8 +193,12 @@ fn false_colour(t: f64) -> Color {
 /// The report `stochray diff` prints.
 pub fn report(difference: &ImageDifference) -> String {
     let mut text = format!(
-        "RMSE {:.6e}\nrelative MSE {:.6e}\nPSNR {:.3} dB\nmean absolute error {:.6e}\n",
-        difference.rmse, difference.relative_mse, difference.psnr, difference.mean_absolute_error
+        "RMSE {:.6e}\nrelative MSE {:.6e}\nPSNR {:.3} dB\nmean absolute error {:.6e}\nSSIM {:.4}\n",
+        difference.rmse,
+        difference.relative_mse,
+        difference.psnr,
+        difference.mean_absolute_error,
+        difference.ssim
     );
     if let Some(flip) = difference.flip {
         text.push_str(&format!("FLIP {flip:.6e}\n"));

@@ -5,6 +5,7 @@
 mod animation;
 mod diff;
 mod flip;
+mod ssim;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -91,6 +92,17 @@ enum Command {
         /// (67: a 0.7 m wide 4K monitor seen from 0.7 m).
         #[arg(long, value_name = "PPD")]
         flip: Option<Option<f64>>,
+    },
+    /// Convert an image from one format to another (any format stochray reads
+    /// to any it writes, by extension; a film EXR converts as its image).
+    Convert {
+        /// The image to read.
+        input: PathBuf,
+        /// The image to write; the format follows the extension.
+        output: PathBuf,
+        /// Display gamma for 8-bit output (`pixel = value^(1/GAMMA)`).
+        #[arg(short = 'G', long = "gamma", default_value_t = 1.0)]
+        gamma: f32,
     },
     /// Write a procedural texture image (used by the example scenes).
     Texture {
@@ -537,6 +549,11 @@ fn main() -> ExitCode {
                 error_image,
             },
         )),
+        Command::Convert {
+            input,
+            output,
+            gamma,
+        } => done(run_convert(&input, &output, gamma)),
         Command::Texture {
             kind: TextureArg::Brick,
             output,
@@ -550,6 +567,19 @@ fn main() -> ExitCode {
             ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
         }
     }
+}
+
+fn run_convert(input: &Path, output: &Path, gamma: f32) -> Result<(), Error> {
+    OutputFormat::from_path(output)?;
+    let same = |a: &Path, b: &Path| matches!((a.canonicalize(), b.canonicalize()), (Ok(a), Ok(b)) if a == b);
+    if same(input, output) {
+        return Err(Error::Usage(format!(
+            "{} is both the input and the output; convert to another file",
+            output.display()
+        )));
+    }
+    let image = stochray::image_io::read_image(input)?;
+    stochray::image_io::write_image(output, &image, gamma)
 }
 
 fn run_merge(parts: &[PathBuf], output: &Path, gamma: f32) -> Result<(), Error> {

@@ -161,9 +161,11 @@ fn missing_texture_file() {
 }
 
 #[test]
-fn negative_radius() {
-    let e = expect_bad_input("radius", "sphere -1 0 0 0\n", 1, 8);
-    assert!(e.contains("radius"), "{e}");
+fn negative_radius_alone_leaves_nothing_to_render() {
+    // As in Rayshade: the sphere is dropped with a warning ("Degenerate
+    // sphere"), and a scene with nothing left is refused.
+    let e = expect_bad_input("radius", "sphere -1 0 0 0\n", 1, 1);
+    assert!(e.contains("no objects"), "{e}");
 }
 
 #[test]

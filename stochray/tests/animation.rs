@@ -38,7 +38,9 @@ fn render_frame(source: &str, frame: Option<FrameTime>) -> RgbImage {
 /// z = 0 plane through world x on the screen plane y = 0 passes.
 fn column_of_screen_x(x: f64) -> f64 {
     let half_width = EYE_DISTANCE * HALF_FOV_DEGREES.to_radians().tan();
-    (x + half_width) / (2.0 * half_width) * WIDTH as f64
+    // Rayshade's screen position s covers our columns from s + ½ − ½ on: pixel
+    // p is centred on position p (see render::Camera), so column = s + ½.
+    (x + half_width) / (2.0 * half_width) * WIDTH as f64 + 0.5
 }
 
 /// The two screen x where the tangents from the eye touch a sphere centred at

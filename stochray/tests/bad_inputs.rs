@@ -296,10 +296,10 @@ fn table() -> Vec<Row> {
         ),
         // ----- sizes and counts -----
         row(
-            "negative radius",
+            "negative radius (dropped, as Rayshade drops it: nothing left)",
             "sphere -1 0 0 0\n",
-            "scene.ray:1:8",
-            "radius must not be negative",
+            "scene.ray:1:1",
+            "no objects to render",
         ),
         row(
             "zero-size screen",

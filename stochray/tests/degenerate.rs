@@ -55,6 +55,16 @@ fn cases() -> Vec<(&'static str, &'static str, Expect)> {
             Warning("t.ray:7:1", "zero-area triangle; object ignored"),
         ),
         (
+            "sphere of a printed negative zero radius",
+            "sphere -0.000000088198 0 0 0\n",
+            Warning("t.ray:7:1", "negative radius; object ignored"),
+        ),
+        (
+            "cylinder of negative radius",
+            "cylinder -1 0 0 0 0 0 1\n",
+            Warning("t.ray:7:1", "negative radius; object ignored"),
+        ),
+        (
             "triangle with collinear points",
             "triangle 0 0 0 1 0 0 2 0 0\n",
             Warning("t.ray:7:1", "zero-area triangle"),

@@ -39,7 +39,7 @@ fn unoccluded_extended_light_equals_point_light_at_its_centre() {
 
 #[test]
 fn floor_under_a_light_is_lit_by_cosine_without_falloff() {
-    // One centred sample per pixel: each pixel is the shading of one known point.
+    // One unjittered sample per pixel: each pixel is the shading of one known point.
     let centre = Vec3::new(0.0, 0.0, 5.0);
     let mut desc = lit_floor_scene(LightKind::Extended {
         position: centre,
@@ -50,11 +50,13 @@ fn floor_under_a_light_is_lit_by_cosine_without_falloff() {
     desc.ambient = stochray::math::Color::ZERO;
     let image = render_desc(&desc, 1);
     let (w, h) = (desc.render.width, desc.render.height);
-    // The screen is 2·20·tan(30°) wide at the floor; pixel centres are at (i+½)/w of it.
+    // The screen is 2·20·tan(30°) wide at the floor; as in Rayshade, pixel i
+    // is centred on screen position i and its one unjittered sample sits at its
+    // corner, (i − ½)/w of the screen.
     let half = 20.0 * 30f32.to_radians().tan();
     for (px, py) in [(16u32, 16u32), (0, 0), (31, 5), (7, 29)] {
-        let x = -half + 2.0 * half * (px as f32 + 0.5) / w as f32;
-        let y = half - 2.0 * half * (py as f32 + 0.5) / h as f32;
+        let x = -half + 2.0 * half * (px as f32 - 0.5) / w as f32;
+        let y = half - 2.0 * half * (py as f32 - 0.5) / h as f32;
         let to_light = centre - Vec3::new(x, y, 0.0);
         let expected = to_light.z / to_light.length();
         let got = image.pixels[(py * w + px) as usize].x;

@@ -91,10 +91,34 @@ fn render_with(
     desc.image.texture_filter = filter;
     desc.render.samples = samples;
     desc.render.jitter = jitter;
-    render_desc(&desc, 0)
-        .pixels
-        .iter()
-        .map(|c| c.average())
+    // Pixel p covers screen positions p ± ½ and an unjittered single sample
+    // sits at its corner (Rayshade's rules). The thresholds below were measured
+    // with pixel p covering p .. p + 1 and single samples at its centre: the same
+    // grid is a screen one pixel larger (two for corner samples) with pixels of
+    // the same size, its first rows and columns dropped.
+    let extra = if samples == 1 && !jitter { 2 } else { 1 };
+    on_shifted_screen(desc, extra)
+}
+
+/// The image of a screen `extra` pixels wider and taller than `desc`'s, with
+/// pixels of the same size, less its first `extra` rows and columns.
+fn on_shifted_screen(mut desc: SceneDescription, extra: u32) -> Vec<f32> {
+    let (w, h) = (desc.render.width, desc.render.height);
+    let hfov = desc.camera.hfov;
+    let vfov = desc.camera.vfov.unwrap_or(hfov * h as f32 / w as f32);
+    let widen = |fov: f32, n: u32| {
+        2.0 * ((0.5 * fov).to_radians().tan() * (n + extra) as f32 / n as f32)
+            .atan()
+            .to_degrees()
+    };
+    desc.camera.hfov = widen(hfov, w);
+    desc.camera.vfov = Some(widen(vfov, h));
+    desc.render.width = w + extra;
+    desc.render.height = h + extra;
+    let image = render_desc(&desc, 0);
+    (extra..h + extra)
+        .flat_map(|y| (extra..w + extra).map(move |x| (x, y)))
+        .map(|(x, y)| image.pixels[(y * (w + extra) + x) as usize].average())
         .collect()
 }
 

@@ -97,10 +97,7 @@ impl AxisBox {
         } else {
             return None;
         };
-        (t < t_max).then_some(ShapeHit {
-            t,
-            param: Vec2::new(face as f32, 0.0),
-        })
+        (t < t_max).then_some(ShapeHit::new(t, Vec2::new(face as f32, 0.0)))
     }
 
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {

@@ -167,10 +167,7 @@ impl Blob {
             if let Some(s) = self.first_root_on_piece(origin, dir, a2, start, end) {
                 let t = start + s;
                 if t > t_min && t < t_max {
-                    return Some(ShapeHit {
-                        t: t as f32,
-                        param: Vec2::default(),
-                    });
+                    return Some(ShapeHit::new(t as f32, Vec2::default()));
                 }
             }
             if end >= t_max {
@@ -499,13 +496,7 @@ mod tests {
             let solved = b.intersect(&r, 0.0, f32::INFINITY).map(|h| h.t);
             if let Some(t) = solved {
                 assert!(t.is_finite() && t > 0.0);
-                let g = b.hit_geometry(
-                    &r,
-                    &ShapeHit {
-                        t,
-                        param: Vec2::default(),
-                    },
-                );
+                let g = b.hit_geometry(&r, &ShapeHit::new(t, Vec2::default()));
                 assert!(g.geometric_normal.is_finite() && g.point.is_finite());
             }
             // The first sign change by fine marching agrees.

@@ -11,7 +11,7 @@
 //! subtracted operand's normal is flipped, as it bounds the result from outside.
 
 use super::{HitGeometry, Shape, ShapeHit};
-use crate::math::{Aabb, Ray, Vec2};
+use crate::math::{Aabb, Ray};
 use crate::scene::description::CsgOperation;
 
 /// Crossings examined per ray before giving up (a bound for malformed,
@@ -28,10 +28,9 @@ pub struct Csg {
 
 #[derive(Clone, Copy)]
 struct Crossing {
-    t: f32,
+    /// The operand's own hit (its path leads to the part crossed).
+    hit: ShapeHit,
     entering: bool,
-    /// The `t_min` of the query that found it: the same query finds it again.
-    query_min: f32,
 }
 
 impl Csg {
@@ -65,15 +64,16 @@ impl Csg {
 
     fn crossing(shape: &Shape, ray: &Ray, after: f32) -> Option<Crossing> {
         let hit = shape.intersect(ray, after, f32::INFINITY)?;
-        let normal = shape.hit_geometry(ray, &hit).geometric_normal;
+        // Only the normal's side matters: skip texture coordinates.
+        let normal = shape.hit_surface_untextured(ray, &hit).0.geometric_normal;
         Some(Crossing {
-            t: hit.t,
+            hit,
             entering: normal.dot(ray.dir) < 0.0,
-            query_min: after,
         })
     }
 
-    /// `param = (query_min, operand index)` of the crossing that was the surface.
+    /// The crossing that is the surface: the operand's hit, the operand's
+    /// index added to its path.
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
         let mut next = [
             Self::crossing(&self.operands[0].0, ray, t_min),
@@ -81,41 +81,68 @@ impl Csg {
         ];
         let mut inside = next.map(|c| c.is_some_and(|c| !c.entering));
         for _ in 0..MAX_CROSSINGS {
-            let side = match next {
+            let (side, crossing) = match next {
                 [None, None] => return None,
-                [Some(a), Some(b)] => usize::from(b.t < a.t),
-                [Some(_), None] => 0,
-                [None, Some(_)] => 1,
+                [Some(a), Some(b)] if b.hit.t < a.hit.t => (1, b),
+                [Some(a), _] => (0, a),
+                [None, Some(b)] => (1, b),
             };
-            let crossing = next[side].expect("the chosen side has a crossing");
-            if crossing.t >= t_max {
+            if crossing.hit.t >= t_max {
                 return None;
             }
             let before = self.inside(inside[0], inside[1]);
             inside[side] = crossing.entering;
             if self.inside(inside[0], inside[1]) != before {
                 return Some(ShapeHit {
-                    t: crossing.t,
-                    param: Vec2::new(crossing.query_min, side as f32),
+                    path: crossing.hit.path.push(side as u32, 1),
+                    ..crossing.hit
                 });
             }
-            next[side] = Self::crossing(&self.operands[side].0, ray, crossing.t);
+            next[side] = Self::crossing(&self.operands[side].0, ray, crossing.hit.t);
         }
         None
     }
 
     pub fn hit_surface(&self, ray: &Ray, hit: &ShapeHit) -> (HitGeometry, Option<u32>) {
-        let side = hit.param.y as usize;
+        match hit.path.pop(1) {
+            Some((side, path)) => {
+                self.operand_surface(side as usize, ray, &ShapeHit { path, ..*hit })
+            }
+            None => self.surface_near(ray, hit.t),
+        }
+    }
+
+    /// The surface of operand `side` at its own hit `hit`; the subtracted
+    /// operand of a difference faces the other way.
+    fn operand_surface(
+        &self,
+        side: usize,
+        ray: &Ray,
+        hit: &ShapeHit,
+    ) -> (HitGeometry, Option<u32>) {
         let (shape, material) = &self.operands[side];
-        let operand_hit = shape
-            .intersect(ray, hit.param.x, f32::INFINITY)
-            .expect("the crossing that intersect found");
-        let (mut geometry, inner) = shape.hit_surface(ray, &operand_hit);
+        let (mut geometry, inner) = shape.hit_surface(ray, hit);
         if self.operation == CsgOperation::Difference && side == 1 {
             geometry.geometric_normal = -geometry.geometric_normal;
             geometry.shading_normal = -geometry.shading_normal;
         }
         (geometry, Some(inner.unwrap_or(*material)))
+    }
+
+    /// For a hit whose path was lost (see [`super::HitPath`]): the nearer
+    /// operand surface from just before `t`.
+    fn surface_near(&self, ray: &Ray, t: f32) -> (HitGeometry, Option<u32>) {
+        let before = t * (1.0 - 1e-4);
+        let hits = self
+            .operands
+            .each_ref()
+            .map(|(shape, _)| shape.intersect(ray, before, f32::INFINITY));
+        match hits {
+            [Some(a), Some(b)] if b.t < a.t => self.operand_surface(1, ray, &b),
+            [Some(a), _] => self.operand_surface(0, ray, &a),
+            [None, Some(b)] => self.operand_surface(1, ray, &b),
+            [None, None] => (HitGeometry::facing(ray, t), None),
+        }
     }
 
     pub fn bounds(&self) -> Option<Aabb> {

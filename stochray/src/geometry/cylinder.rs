@@ -102,10 +102,7 @@ impl Cone {
             let z = oz + t * dz;
             let t = t as f32;
             if t > t_min && t < t_max && (0.0..=self.length as f64).contains(&z) {
-                return Some(ShapeHit {
-                    t,
-                    param: Vec2::default(),
-                });
+                return Some(ShapeHit::new(t, Vec2::default()));
             }
         }
         None

@@ -57,10 +57,8 @@ impl Disc {
             return None;
         }
         let from_center = ray.at(t) - self.center;
-        (from_center.length_squared() <= self.radius_sq).then_some(ShapeHit {
-            t,
-            param: Vec2::default(),
-        })
+        (from_center.length_squared() <= self.radius_sq)
+            .then_some(ShapeHit::new(t, Vec2::default()))
     }
 
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {

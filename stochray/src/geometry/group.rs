@@ -6,13 +6,15 @@
 
 use super::{HitGeometry, Shape, ShapeHit};
 use crate::accel::Accelerator;
-use crate::math::{Aabb, Ray, Vec2};
+use crate::math::{Aabb, Ray};
 
 #[derive(Debug)]
 pub struct Group {
     parts: Accelerator,
     /// `materials[i]`: the material of part `i`.
     materials: Vec<u32>,
+    /// Bits a part number takes in a [`super::HitPath`].
+    part_bits: u32,
     bounds: Option<Aabb>,
 }
 
@@ -25,35 +27,43 @@ impl Group {
         let parts = Accelerator::new(parts);
         let bounds = bounded.then(|| parts.bounds());
         Group {
+            part_bits: super::part_bits(materials.len()),
             parts,
             materials,
             bounds,
         }
     }
 
-    /// `param.x` keeps `t_min`, so that [`Group::hit_surface`] can find the same
-    /// part again without storing it: with the same ray and interval, the
-    /// search is the same.
+    /// The nearest part's hit, with the part added to its path.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
-        let (_, hit) = self.parts.closest_hit(ray, t_min, t_max)?;
+        let (id, hit) = self.parts.closest_hit(ray, t_min, t_max)?;
         Some(ShapeHit {
-            t: hit.t,
-            param: Vec2::new(t_min, 0.0),
+            path: hit.path.push(id, self.part_bits),
+            ..hit
         })
     }
 
     pub fn hit_surface(&self, ray: &Ray, hit: &ShapeHit) -> (HitGeometry, Option<u32>) {
-        // Every t is positive, so the next float up bounds the interval just past
-        // the hit: the nearest part is found again.
-        let just_past = f32::from_bits(hit.t.to_bits() + 1);
-        let (id, part_hit) = self
-            .parts
-            .closest_hit(ray, hit.param.x, just_past)
-            .expect("the hit that intersect reported");
+        let (id, part_hit) = match hit.path.pop(self.part_bits) {
+            Some((id, path)) => (id, ShapeHit { path, ..*hit }),
+            None => match self.search_near(ray, hit.t) {
+                Some(found) => found,
+                None => return (HitGeometry::facing(ray, hit.t), None),
+            },
+        };
         let part = &self.parts.shapes()[id as usize];
         let (geometry, inner) = part.hit_surface(ray, &part_hit);
         (geometry, Some(inner.unwrap_or(self.materials[id as usize])))
+    }
+
+    /// The part nearest to distance `t` along the ray, for a hit whose path
+    /// was lost (see [`super::HitPath`]): the closest hit from just before `t`.
+    fn search_near(&self, ray: &Ray, t: f32) -> Option<(u32, ShapeHit)> {
+        let before = t * (1.0 - 1e-4);
+        self.parts
+            .closest_hit(ray, before, f32::INFINITY)
+            .or_else(|| self.parts.closest_hit(ray, 0.0, f32::INFINITY))
     }
 
     pub fn bounds(&self) -> Option<Aabb> {

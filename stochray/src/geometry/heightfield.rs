@@ -316,11 +316,11 @@ impl Heightfield {
         }
         let (t, which) = best?;
         let t = t as f32;
-        (t > t_min as f32 && t < t_max as f32).then_some(ShapeHit {
+        (t > t_min as f32 && t < t_max as f32).then_some(ShapeHit::new(
             t,
             // The cell and triangle, for `hit_geometry` (exact in f32 below 2²⁴).
-            param: Vec2::new(x as f32, (2 * y + which) as f32),
-        })
+            Vec2::new(x as f32, (2 * y + which) as f32),
+        ))
     }
 
     /// The hit triangle's slopes dz/dx and dz/dy.
@@ -490,13 +490,12 @@ mod tests {
         assert_close(t, 1.0 / -dir.z, 1e-5);
         let g = h.hit_geometry(
             &Ray::new(origin, dir),
-            &ShapeHit {
+            &ShapeHit::new(
                 t,
-                param: h
-                    .intersect(&Ray::new(origin, dir), 0.0, f32::INFINITY)
+                h.intersect(&Ray::new(origin, dir), 0.0, f32::INFINITY)
                     .unwrap()
                     .param,
-            },
+            ),
         );
         assert_vec_close(g.geometric_normal, Vec3::Z, 1e-6);
         assert_close(g.uv.x, g.point.x, 1e-6);

@@ -83,11 +83,70 @@ pub enum Shape {
 ///
 /// `param` is shape-specific: the barycentric coordinates `(b1, b2)` of vertices 1
 /// and 2 for a triangle; the face that was hit for a box (see [`AxisBox`]); unused
-/// (zero) otherwise.
+/// (zero) otherwise. An aggregate passes on the `param` of the primitive hit
+/// inside it.
+///
+/// `path` says which part of each aggregate on the way down was hit, so that
+/// [`Shape::hit_surface`] goes straight to it without searching again (see
+/// [`HitPath`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShapeHit {
     pub t: f32,
     pub param: Vec2,
+    pub path: HitPath,
+}
+
+impl ShapeHit {
+    /// The hit of a primitive: nothing inside it to name.
+    #[inline(always)]
+    pub const fn new(t: f32, param: Vec2) -> ShapeHit {
+        ShapeHit {
+            t,
+            param,
+            path: HitPath::LEAF,
+        }
+    }
+}
+
+/// The parts hit in nested aggregates, outermost in the low bits: each group
+/// (or CSG node) on the way up shifts the path left by the bits its part
+/// numbers need and puts the part it hit below them; on the way down each takes
+/// its own bits off the bottom. A 1 bit above the used bits marks where the
+/// path ends, so a primitive's path is 1. A path that would not fit in 32 bits
+/// becomes [`HitPath::LOST`], and the aggregates below then find their part by
+/// searching near the hit instead (a nesting 31 binary levels deep, or a few
+/// levels of groups of millions of parts).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct HitPath(u32);
+
+impl HitPath {
+    pub const LEAF: HitPath = HitPath(1);
+    pub const LOST: HitPath = HitPath(0);
+
+    /// This path with `part` (< 2^`bits`) of an enclosing aggregate added.
+    #[inline]
+    pub fn push(self, part: u32, bits: u32) -> HitPath {
+        if self.0 == 0 || self.0.leading_zeros() <= bits {
+            return HitPath::LOST;
+        }
+        HitPath((self.0 << bits) | part)
+    }
+
+    /// The part of the outermost aggregate (of `bits` bits) and the path below
+    /// it; `None` for a lost path.
+    #[inline]
+    pub fn pop(self, bits: u32) -> Option<(u32, HitPath)> {
+        if self.0 == 0 {
+            return None;
+        }
+        let mask = (1u32 << bits) - 1;
+        Some((self.0 & mask, HitPath(self.0 >> bits)))
+    }
+}
+
+/// Bits that number `parts` parts (0 for one part).
+pub(crate) fn part_bits(parts: usize) -> u32 {
+    usize::BITS - parts.saturating_sub(1).leading_zeros()
 }
 
 /// The surface at a hit point.
@@ -107,6 +166,22 @@ pub struct HitGeometry {
     /// can be measured with them; non-zero wherever the parameterisation allows.
     pub dpdu: Vec3,
     pub dpdv: Vec3,
+}
+
+impl HitGeometry {
+    /// A surface facing the ray at distance `t`, with no parameterisation:
+    /// the answer for a hit whose part cannot be found again, so that shading
+    /// goes on (such a hit is a rounding accident, not a user error).
+    pub fn facing(ray: &Ray, t: f32) -> HitGeometry {
+        HitGeometry {
+            point: ray.at(t),
+            geometric_normal: -ray.dir,
+            shading_normal: -ray.dir,
+            uv: Vec2::default(),
+            dpdu: Vec3::ZERO,
+            dpdv: Vec3::ZERO,
+        }
+    }
 }
 
 /// Why a shape description cannot become a shape.

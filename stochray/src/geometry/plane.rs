@@ -40,10 +40,7 @@ impl Plane {
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
         let t = (self.plane_d - self.normal.dot(ray.origin)) / self.normal.dot(ray.dir);
         // Rejects NaN and ±∞ from parallel rays too.
-        (t > t_min && t < t_max).then_some(ShapeHit {
-            t,
-            param: Vec2::default(),
-        })
+        (t > t_min && t < t_max).then_some(ShapeHit::new(t, Vec2::default()))
     }
 
     /// [`Self::hit_geometry`] without (u, v) and its derivatives (left zero).

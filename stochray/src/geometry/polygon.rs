@@ -148,10 +148,7 @@ impl Polygon {
             }
             prev = cur;
         }
-        (winding != 0).then_some(ShapeHit {
-            t,
-            param: Vec2::default(),
-        })
+        (winding != 0).then_some(ShapeHit::new(t, Vec2::default()))
     }
 
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {

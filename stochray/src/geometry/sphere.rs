@@ -77,10 +77,7 @@ impl Sphere {
         } else {
             return None;
         };
-        (t < t_max).then_some(ShapeHit {
-            t,
-            param: Vec2::default(),
-        })
+        (t < t_max).then_some(ShapeHit::new(t, Vec2::default()))
     }
 
     /// [`Self::hit_geometry`] without (u, v) and its derivatives (left zero).

@@ -96,10 +96,7 @@ impl Torus {
         ];
         let s = first_root_of_monic_quartic(coefficients, end - start)?;
         let t = (start + s) as f32;
-        (t > t_min && t < t_max).then_some(ShapeHit {
-            t,
-            param: Vec2::default(),
-        })
+        (t > t_min && t < t_max).then_some(ShapeHit::new(t, Vec2::default()))
     }
 
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {

@@ -311,10 +311,7 @@ impl Triangle {
             ((weights[1] / det) as f32, (weights[2] / det) as f32)
         };
         let t = self.plane_distance(ray, t_min, t_max)?;
-        Some(ShapeHit {
-            t,
-            param: Vec2::new(b1, b2),
-        })
+        Some(ShapeHit::new(t, Vec2::new(b1, b2)))
     }
 
     /// The distance along the ray to the vertices' plane, if it surely lies in

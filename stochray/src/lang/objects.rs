@@ -486,7 +486,7 @@ impl<S: TokenSource> Parser<S> {
         };
         let shape = match keyword {
             "sphere" => {
-                let radius = self.expect_non_negative("the sphere's radius")?;
+                let radius = self.expect_number("the sphere's radius")?;
                 let center = self.expect_vector("the sphere's center")?;
                 ShapeDesc::Sphere { center, radius }
             }
@@ -498,7 +498,7 @@ impl<S: TokenSource> Parser<S> {
                 normal: self.expect_vector("the plane's normal")?,
             },
             "disc" => {
-                let radius = self.expect_non_negative("the disc's radius")?;
+                let radius = self.expect_number("the disc's radius")?;
                 let center = self.expect_vector("the disc's center")?;
                 let normal = self.expect_vector("the disc's normal")?;
                 ShapeDesc::Disc {
@@ -512,7 +512,7 @@ impl<S: TokenSource> Parser<S> {
                 corner_b: self.expect_vector("the box's second corner")?,
             },
             "cylinder" => {
-                let radius = self.expect_non_negative("the cylinder's radius")?;
+                let radius = self.expect_number("the cylinder's radius")?;
                 let bottom = self.expect_vector("the cylinder's bottom")?;
                 let top = self.expect_vector("the cylinder's top")?;
                 ShapeDesc::Cylinder {
@@ -522,9 +522,9 @@ impl<S: TokenSource> Parser<S> {
                 }
             }
             "cone" => {
-                let base_radius = self.expect_non_negative("the cone's base radius")?;
+                let base_radius = self.expect_number("the cone's base radius")?;
                 let base = self.expect_vector("the cone's base")?;
-                let apex_radius = self.expect_non_negative("the cone's apex radius")?;
+                let apex_radius = self.expect_number("the cone's apex radius")?;
                 let apex = self.expect_vector("the cone's apex")?;
                 ShapeDesc::Cone {
                     base_radius,
@@ -534,8 +534,8 @@ impl<S: TokenSource> Parser<S> {
                 }
             }
             "torus" => {
-                let swept_radius = self.expect_non_negative("the torus's swept radius")?;
-                let tube_radius = self.expect_non_negative("the torus's tube radius")?;
+                let swept_radius = self.expect_number("the torus's swept radius")?;
+                let tube_radius = self.expect_number("the torus's tube radius")?;
                 let center = self.expect_vector("the torus's center")?;
                 let up = self.expect_vector("the torus's up vector")?;
                 ShapeDesc::Torus {
@@ -830,10 +830,6 @@ mod tests {
         assert_eq!(
             error("translate 1 0 0\nsphere 1 0 0 0\n"),
             "t.ray:1:1: 'translate' must follow the object it transforms"
-        );
-        assert_eq!(
-            error("cylinder -1 0 0 0 0 0 1\n"),
-            "t.ray:1:10: the cylinder's radius must not be negative (got -1)"
         );
         assert_eq!(
             error("list sphere 1 0 0 0\n"),

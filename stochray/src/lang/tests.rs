@@ -508,15 +508,12 @@ fn undefined_surface_suggests_the_nearest_name() {
 }
 
 #[test]
-fn negative_radius_is_rejected_at_the_number() {
-    assert_eq!(
-        error("sphere -1 0 0 0"),
-        "t.ray:1:8: the sphere's radius must not be negative (got -1)"
-    );
-    assert_eq!(
-        error("disc (0 - 2) 0 0 0 0 0 1"),
-        "t.ray:1:6: the disc's radius must not be negative (got -2)"
-    );
+fn negative_radius_is_left_to_the_builder() {
+    // Rayshade reads any number and drops the object with a warning
+    // ("Degenerate sphere"); generators print -0.000000088 for a zero radius.
+    assert!(parse("sphere -1 0 0 0").is_ok());
+    assert!(parse("disc (0 - 2) 0 0 0 0 0 1").is_ok());
+    assert!(parse("cylinder -1e-7 0 0 0 0 0 1").is_ok());
     assert_eq!(
         error("light 1 extended -1 0 0 0"),
         "t.ray:1:18: the light's radius must not be negative (got -1)"

@@ -1,5 +1,6 @@
 //! Rayshade's pinhole-or-thin-lens camera (its viewing.c semantics, reimplemented):
-//! the screen is a plane at the look point, `hfov` wide, row 0 at the top; an open
+//! the screen is a plane at the look point, `hfov` wide, row 0 at the top, pixel
+//! (x, y) centred on Rayshade's screen position (x, y) (see [`Camera::new`]); an open
 //! `aperture` moves the ray origin over a disc of that radius in the screen's
 //! plane and aims it at the point `focaldist` along the pinhole ray.
 
@@ -60,7 +61,14 @@ impl Camera {
         let half_h = look_dist * (0.5 * vfov).to_radians().tan();
         let pixel_x = right * (2.0 * half_w / width as f32);
         let pixel_y = up * (-2.0 * half_h / height as f32);
-        let corner = view - pixel_x * (0.5 * width as f32) - pixel_y * (0.5 * height as f32);
+        // Rayshade's screen position s lies s pixels from the screen's edge, and
+        // its pixel x covers positions x − ½ .. x + ½ (its box filter is one
+        // pixel wide, centred on x: raytrace.c's `x − 0.5·filterwidth`). Our
+        // pixel x covers x .. x + 1, so our position p is Rayshade's p − ½: the
+        // image sits half a pixel left of and above the screen's centre, as
+        // Rayshade's does.
+        let corner =
+            view - pixel_x * (0.5 * width as f32 + 0.5) - pixel_y * (0.5 * height as f32 + 0.5);
         let focal_dist = desc.focal_dist.unwrap_or(look_dist);
         if desc.aperture < 0.0 || !desc.aperture.is_finite() {
             return Err(format!("aperture {} must not be negative", desc.aperture));
@@ -141,8 +149,10 @@ mod tests {
 
     #[test]
     fn centre_ray_looks_at_the_look_point() {
+        // The view axis passes through Rayshade's screen position (256, 256),
+        // our (256.5, 256.5): the centre of pixel (256, 256).
         let c = camera(512, 512);
-        let r = c.generate_ray(256.0, 256.0, Vec2::new(0.5, 0.5));
+        let r = c.generate_ray(256.5, 256.5, Vec2::new(0.5, 0.5));
         assert!((r.dir - Vec3::Y).length() < 1e-6);
         assert_eq!(r.origin, Vec3::new(0.0, -10.0, 0.0));
     }

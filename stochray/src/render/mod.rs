@@ -450,8 +450,17 @@ fn trace_samples(
     // Each of the N×N samples covers 1/N of the pixel: its cone starts that wide.
     let cone_spread = scene.camera.pixel_angle() / n as f32;
     let sampler = PixelSampler::new(config.sampler, x, y, config.seed, n, scene.settings.jitter);
+    // Rayshade's `nojitter` puts sample (i, j) of the N×N grid at the corner
+    // of its cell, (i/N, j/N) from the pixel's corner (raytrace.c), not at the
+    // cell's centre where the pattern puts it.
+    let unjittered_shift = if scene.settings.jitter {
+        0.0
+    } else {
+        0.5 / n as f32
+    };
     for index in first..end {
-        let offset = sampler.sample_2d_cached(cache, index, 0);
+        let raw = sampler.sample_2d_cached(cache, index, 0);
+        let offset = Vec2::new(raw.x - unjittered_shift, raw.y - unjittered_shift);
         let lens = if scene.camera.has_lens() {
             sampler.sample_2d_cached(cache, index, 1)
         } else {
@@ -684,12 +693,14 @@ mod tests {
 
     #[test]
     fn a_gaussian_widens_an_edge_by_what_the_filter_predicts() {
-        // A white half-plane (x < 0 in the world) seen head on: the edge
+        // A white half-plane seen head on, its edge half a pixel left of the
+        // view axis (which passes through the centre of column 16): the edge
         // falls on the boundary between columns 15 and 16 of 32.
         let s = scene(
             "screen 32 8\nsamples 8\neyep 0 -10 0\nlookp 0 0 0\nup 0 0 1\nfov 20\n\
+             define e (-10 * tan(10 * dtor) / 32)\n\
              surface white ambient 1 1 1 diffuse 0 0 0\n\
-             polygon white -50 0 -50 0 0 -50 0 0 50 -50 0 50\n",
+             polygon white -50 0 -50 (e) 0 -50 (e) 0 50 -50 0 50\n",
         );
         let row = |filter: PixelFilter| -> Vec<f32> {
             let image = render(&s, &config(filter), &|_| {}).unwrap().image;

@@ -359,9 +359,14 @@ impl<'a> ObjectBuilder<'a, '_> {
             primitive => {
                 let shape = match place(primitive, &context.transform) {
                     Ok(shape) => shape,
-                    // Rayshade too drops a zero-radius sphere with a warning
-                    // ("Degenerate sphere"): it renders as nothing anyway.
-                    Err(e @ (GeometryError::Degenerate(_) | GeometryError::ZeroRadius)) => {
+                    // Rayshade too drops a sphere, cylinder, cone, disc or
+                    // torus of zero or negative radius with a warning
+                    // ("Degenerate sphere"), and renders the rest.
+                    Err(
+                        e @ (GeometryError::Degenerate(_)
+                        | GeometryError::ZeroRadius
+                        | GeometryError::NegativeRadius),
+                    ) => {
                         self.warn(object, &format!("{e}; object ignored"));
                         return Ok(());
                     }
