@@ -1,7 +1,8 @@
 //! Parse + scene builder + a tiny render: arbitrary text to pixels.
 //!
-//! The description's render settings are replaced by a 4×4 image at one
-//! sample per pixel and depth 3, and scenes of more than `MAX_PRIMITIVES`
+//! The description's render settings are replaced by a 32×32 image at one
+//! sample per pixel and a ray-tree depth of 2 or 3 (so reflected and refracted
+//! rays are traced and shaded through every aggregate), and scenes of more than `MAX_PRIMITIVES`
 //! primitives are skipped (the command line refuses scenes that exceed its
 //! memory limit before building; the fuzzer need not rediscover that big scenes
 //! are slow). Every pixel of what renders must be finite.
@@ -17,7 +18,7 @@ use stochray::scene::description::{ObjectDesc, ShapeDesc};
 #[path = "common/mod.rs"]
 mod common;
 
-const MAX_PRIMITIVES: usize = 20_000;
+const MAX_PRIMITIVES: usize = 5_000;
 
 /// Primitives an object expands to, counting stops once past `limit`.
 fn primitives_up_to(object: &ObjectDesc, limit: usize) -> usize {
@@ -55,10 +56,10 @@ fuzz_target!(|data: &[u8]| {
             return;
         }
     }
-    desc.render.width = 4;
-    desc.render.height = 4;
+    desc.render.width = 32;
+    desc.render.height = 32;
     desc.render.samples = 1;
-    desc.render.max_depth = desc.render.max_depth.min(3);
+    desc.render.max_depth = desc.render.max_depth.clamp(2, 3);
     let Ok((scene, _warnings)) = stochray::scene::build(&desc) else {
         return;
     };

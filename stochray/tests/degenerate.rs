@@ -60,6 +60,11 @@ fn cases() -> Vec<(&'static str, &'static str, Expect)> {
             Warning("t.ray:7:1", "negative radius; object ignored"),
         ),
         (
+            "polygon of two vertices",
+            "polygon 0 0 0 1 0 0\n",
+            Warning("t.ray:7:1", "at least three vertices; object ignored"),
+        ),
+        (
             "cylinder of negative radius",
             "cylinder -1 0 0 0 0 0 1\n",
             Warning("t.ray:7:1", "negative radius; object ignored"),
@@ -115,9 +120,9 @@ fn cases() -> Vec<(&'static str, &'static str, Expect)> {
             Error("t.ray:7:22", "scale factor of zero"),
         ),
         (
-            "rotation about no axis",
+            "rotation about no axis (Rayshade warns and leaves it unrotated)",
             "sphere 1 2 0 0 rotate 0 0 0 45\n",
-            Error("t.ray:7:23", "rotation axis must not be zero"),
+            Warning("t.ray:7:23", "zero rotation axis; rotation ignored"),
         ),
         (
             "huge sphere far away",

@@ -48,7 +48,7 @@ use super::keywords::{
 use super::parser::Parser;
 use super::surfaces::Following;
 use super::token::{TokenKind, TokenSource};
-use crate::error::{Error, Result, SourceLocation};
+use crate::error::{Error, Result, SourceLocation, Warning};
 use crate::geometry::Transform;
 use crate::math::{Vec2, Vec3};
 use crate::scene::animation::{AnimatedTransform, TimeExpr, TransformStep};
@@ -215,10 +215,17 @@ impl<S: TokenSource> Parser<S> {
                     let (axis, at) = self.animated_vector("the rotation axis")?;
                     let (degrees, _) = self.animated_number("the rotation angle in degrees")?;
                     match (constant_vector(&axis), degrees.constant()) {
-                        (Some(axis), Some(degrees)) => Ok(Transform::rotate(axis, degrees as f32)
-                            .ok_or_else(|| {
-                                Error::scene(&at, "the rotation axis must not be zero")
-                            })?),
+                        (Some(axis), Some(degrees)) => {
+                            Ok(Transform::rotate(axis, degrees as f32).unwrap_or_else(|| {
+                                // Rayshade warns ("Degenerate rotation axis") and
+                                // leaves the object unrotated.
+                                self.scene.warnings.push(Warning {
+                                    location: at.clone(),
+                                    message: "zero rotation axis; rotation ignored".into(),
+                                });
+                                Transform::IDENTITY
+                            }))
+                        }
                         _ => {
                             let [x, y, z] = axis;
                             Err(TransformStep::Rotate([x, y, z, degrees]))
@@ -638,15 +645,9 @@ impl<S: TokenSource> Parser<S> {
         while self.next_starts_number()? {
             vertices.push(self.expect_vector("a polygon vertex")?);
         }
-        if vertices.len() < 3 {
-            return Err(Error::scene(
-                location,
-                format!(
-                    "a polygon needs at least 3 vertices, this one has {}",
-                    vertices.len()
-                ),
-            ));
-        }
+        // Fewer than 3 vertices: Rayshade warns ("Degenerate polygon") and
+        // renders the rest; the builder drops it with a warning too.
+        let _ = location;
         Ok(ShapeDesc::Polygon { vertices })
     }
 }
@@ -814,14 +815,26 @@ mod tests {
     }
 
     #[test]
+    fn what_rayshade_only_warns_about_is_a_warning() {
+        let zero_axis = crate::lang::parse_str(
+            "sphere 1 0 0 0 rotate 0 0 0 45\n",
+            "t.ray",
+            std::path::Path::new(""),
+        )
+        .unwrap();
+        assert_eq!(zero_axis.warnings.len(), 1);
+        assert_eq!(zero_axis.warnings[0].location.to_string(), "t.ray:1:23");
+        assert!(
+            crate::lang::parse_str("polygon 0 0 0 1 0 0\n", "t.ray", std::path::Path::new(""))
+                .is_ok()
+        );
+    }
+
+    #[test]
     fn located_errors() {
         assert_eq!(
             error("name ball sphere 1 0 0 0\nobject bal\n"),
             "t.ray:2:8: no object named 'bal' is defined (did you mean 'ball'?)"
-        );
-        assert_eq!(
-            error("sphere 1 0 0 0 rotate 0 0 0 45\n"),
-            "t.ray:1:23: the rotation axis must not be zero"
         );
         assert_eq!(
             error("sphere 1 0 0 0 scale 1 0 1\n"),

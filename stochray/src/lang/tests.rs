@@ -579,7 +579,6 @@ fn invalid_values_are_located() {
         ("light 1 area 0 0 0 0 0 0 2 0 1 0 2", "t.ray:1:20: degenerate area light: an edge has zero length"),
         ("light 1 blinding 0 0 0", "t.ray:1:9: expected a light type (point, directional, extended, spot, area or ambient), found 'blinding'"),
         ("light 1 pont 0 0 0", "t.ray:1:9: expected a light type (point, directional, extended, spot, area or ambient), found 'pont' (did you mean 'point'?)"),
-        ("polygon 0 0 0 1 0 0", "t.ray:1:1: a polygon needs at least 3 vertices, this one has 2"),
         ("surface sphere diffuse 1 0 0", "t.ray:1:9: expected a name for the surface, found 'sphere'"),
         ("surface glass transp 0.9 index 0", "t.ray:1:15: the index of refraction of a transparent surface must be positive (got 0)"),
         ("sphere glossy -1 1 0 0 0", "t.ray:1:15: the glossy exponent must not be negative (got -1)"),
