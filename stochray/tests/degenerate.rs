@@ -184,7 +184,12 @@ fn degenerate_scenes_are_refused_or_warned_and_render_finite() {
                 desc.render.width = 16;
                 desc.render.height = 16;
                 desc.render.samples = 1;
-                stochray::scene::build(&desc)
+                // The parser's warnings (e.g. a transform it ignores), then the builder's.
+                let mut warnings = desc.warnings.clone();
+                stochray::scene::build(&desc).map(|(scene, built)| {
+                    warnings.extend(built);
+                    (scene, warnings)
+                })
             });
         match (outcome, &expect) {
             (Err(e), Error(location, text)) => {
