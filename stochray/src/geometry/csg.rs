@@ -1,22 +1,39 @@
-//! Constructive solid geometry of two closed objects (Rayshade's `csg.c`
-//! semantics): `union`, `intersect` and `difference`. Operands may be any
-//! shape, including groups and other CSG objects, so CSG nests.
+//! Constructive solid geometry of two objects, walked as Rayshade's `csg.c`
+//! walks it: `union`, `intersect` and `difference`. Operands may be any shape,
+//! including groups and other CSG objects, so CSG nests.
 //!
-//! The ray is walked through the operands' surface crossings in order. Whether
-//! a crossing enters or leaves an operand is read from the operand's outward
-//! normal, and whether the ray starts inside an operand from its first
-//! crossing (a ray whose first crossing leaves started inside). The CSG
-//! surface is the first crossing at which "inside the combination" changes.
-//! The hit reports the surface of the operand crossed; in a difference the
-//! subtracted operand's normal is flipped, as it bounds the result from outside.
+//! Rayshade keeps no "inside" state along the ray. It looks at the next
+//! crossing of each operand, and whether that crossing enters or leaves its
+//! operand (from the operand's outward normal), and decides locally: in a
+//! union, the nearer crossing is the surface unless the farther operand's next
+//! crossing leaves it (the nearer one is then inside it), in which case the
+//! nearer operand's next crossing beyond the farther one is tried; in an
+//! intersection the nearer crossing is the surface if the farther operand's
+//! next crossing leaves it; in a difference A − B, A's crossing is the surface
+//! if B's next crossing is farther and enters B, and B's crossing is the
+//! surface if A's next crossing is farther and leaves A. For closed solids
+//! this is the set operation; for open surfaces (a disc, an open cylinder) it
+//! is what Rayshade draws — a disc subtracted from a sphere removes nothing.
+//! Each step past a crossing starts [`step_past`] beyond it, as Rayshade's
+//! `EPSILON` does. The hit reports the surface of the operand crossed; in a
+//! difference the subtracted operand's normal is flipped, as it bounds the
+//! result from outside.
 
 use super::{HitGeometry, Shape, ShapeHit};
 use crate::math::{Aabb, Ray};
 use crate::scene::description::CsgOperation;
 
-/// Crossings examined per ray before giving up (a bound for malformed,
-/// non-closed operands; closed ones need at most the sum of their crossings).
+/// Steps of a walk per ray before giving up (a bound for malformed operands;
+/// closed ones need at most the sum of their crossings).
 const MAX_CROSSINGS: usize = 256;
+
+/// Where the search for the next crossing starts after one at `t`: Rayshade's
+/// `EPSILON` (10⁻⁵) beyond it, or a few ulps of `t` where that is larger, so
+/// that the same surface is not found again at a rounding error's distance.
+#[inline]
+fn step_past(t: f32) -> f32 {
+    t + (t.abs() * 2e-6).max(1e-5)
+}
 
 #[derive(Debug)]
 pub struct Csg {
@@ -54,14 +71,6 @@ impl Csg {
         }
     }
 
-    fn inside(&self, in_left: bool, in_right: bool) -> bool {
-        match self.operation {
-            CsgOperation::Union => in_left || in_right,
-            CsgOperation::Intersection => in_left && in_right,
-            CsgOperation::Difference => in_left && !in_right,
-        }
-    }
-
     fn crossing(shape: &Shape, ray: &Ray, after: f32) -> Option<Crossing> {
         let hit = shape.intersect(ray, after, f32::INFINITY)?;
         // Only the normal's side matters: skip texture coordinates.
@@ -75,30 +84,97 @@ impl Csg {
     /// The crossing that is the surface: the operand's hit, the operand's
     /// index added to its path.
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
-        let mut next = [
-            Self::crossing(&self.operands[0].0, ray, t_min),
-            Self::crossing(&self.operands[1].0, ray, t_min),
-        ];
-        let mut inside = next.map(|c| c.is_some_and(|c| !c.entering));
+        let first = |side: usize| Self::crossing(&self.operands[side].0, ray, t_min);
+        let next =
+            |side: usize, after: f32| Self::crossing(&self.operands[side].0, ray, step_past(after));
+        let (side, crossing) = match self.operation {
+            CsgOperation::Union => self.union_walk(first(0), first(1), next)?,
+            CsgOperation::Intersection => self.intersection_walk(first(0)?, first(1)?, next)?,
+            CsgOperation::Difference => self.difference_walk(first(0)?, first(1), next)?,
+        };
+        (crossing.hit.t < t_max).then(|| ShapeHit {
+            path: crossing.hit.path.push(side as u32, 1),
+            ..crossing.hit
+        })
+    }
+
+    /// Rayshade's union: (side, crossing) of the surface, if any.
+    fn union_walk(
+        &self,
+        a: Option<Crossing>,
+        b: Option<Crossing>,
+        next: impl Fn(usize, f32) -> Option<Crossing>,
+    ) -> Option<(usize, Crossing)> {
+        // `near` is the nearer crossing, `far` the other operand's next one.
+        let (mut near, mut far) = match (a, b) {
+            (None, None) => return None,
+            (Some(a), Some(b)) if b.hit.t < a.hit.t => ((1, b), Some((0, a))),
+            (Some(a), b) => ((0, a), b.map(|b| (1, b))),
+            (None, Some(b)) => ((1, b), None),
+        };
         for _ in 0..MAX_CROSSINGS {
-            let (side, crossing) = match next {
-                [None, None] => return None,
-                [Some(a), Some(b)] if b.hit.t < a.hit.t => (1, b),
-                [Some(a), _] => (0, a),
-                [None, Some(b)] => (1, b),
-            };
-            if crossing.hit.t >= t_max {
-                return None;
+            match far {
+                Some((far_side, f)) if !f.entering => {
+                    // Inside the far operand at the near crossing: go on from
+                    // the far one with the near operand's next crossing.
+                    let Some(n) = next(near.0, f.hit.t) else {
+                        return Some((far_side, f));
+                    };
+                    let near_side = near.0;
+                    near = (far_side, f);
+                    far = Some((near_side, n));
+                }
+                _ => return Some(near),
             }
-            let before = self.inside(inside[0], inside[1]);
-            inside[side] = crossing.entering;
-            if self.inside(inside[0], inside[1]) != before {
-                return Some(ShapeHit {
-                    path: crossing.hit.path.push(side as u32, 1),
-                    ..crossing.hit
-                });
+        }
+        None
+    }
+
+    /// Rayshade's intersection: both operands must be crossed.
+    fn intersection_walk(
+        &self,
+        a: Crossing,
+        b: Crossing,
+        next: impl Fn(usize, f32) -> Option<Crossing>,
+    ) -> Option<(usize, Crossing)> {
+        let (mut near, mut far) = if b.hit.t < a.hit.t {
+            ((1, b), (0, a))
+        } else {
+            ((0, a), (1, b))
+        };
+        for _ in 0..MAX_CROSSINGS {
+            if !far.1.entering {
+                return Some(near);
             }
-            next[side] = Self::crossing(&self.operands[side].0, ray, crossing.hit.t);
+            let n = next(near.0, far.1.hit.t)?;
+            near = far;
+            far = (1 - far.0, n);
+        }
+        None
+    }
+
+    /// Rayshade's difference A − B: A must be crossed; B need not be.
+    fn difference_walk(
+        &self,
+        mut a: Crossing,
+        mut b: Option<Crossing>,
+        next: impl Fn(usize, f32) -> Option<Crossing>,
+    ) -> Option<(usize, Crossing)> {
+        for _ in 0..MAX_CROSSINGS {
+            match b {
+                Some(bc) if bc.hit.t <= a.hit.t => {
+                    if !a.entering {
+                        // Inside A where B is crossed: B's surface bounds the result.
+                        return Some((1, bc));
+                    }
+                    b = next(1, a.hit.t);
+                    if b.is_none() {
+                        return Some((0, a));
+                    }
+                }
+                Some(bc) if !bc.entering => a = next(0, bc.hit.t)?,
+                _ => return Some((0, a)),
+            }
         }
         None
     }
@@ -191,6 +267,36 @@ mod tests {
         let hit = d.intersect(&r, 0.0, f32::INFINITY).unwrap();
         assert_close(hit.t, 4.0, 1e-5);
         assert_eq!(d.hit_surface(&r, &hit).1, Some(1));
+    }
+
+    #[test]
+    fn a_disc_subtracted_from_a_sphere_removes_nothing() {
+        // Rayshade's walk (its image of this scene, seen from above, shows the
+        // whole sphere): a ray that meets the disc from the side its normal
+        // faces "enters" it, and a sphere crossing before or after that
+        // stays the surface.
+        let disc = || Shape::Disc(super::super::Disc::new(v(0.0, 0.0, 0.5), Vec3::Z, 2.0).unwrap());
+        let d = csg(CsgOperation::Difference, sphere(Vec3::ZERO, 1.5), disc());
+        for (origin, dir) in [
+            ([0.3, 0.0, 5.0], [0.0, 0.0, -1.0]),
+            ([1.4, 0.0, 5.0], [0.0, 0.0, -1.0]),
+            ([-5.0, 0.0, 1.5], [1.0, 0.0, -0.5]),
+        ] {
+            let r = ray(origin, dir);
+            let plain = sphere(Vec3::ZERO, 1.5)
+                .intersect(&r, 0.0, f32::INFINITY)
+                .unwrap();
+            let hit = d.intersect(&r, 0.0, f32::INFINITY).unwrap();
+            assert_close(hit.t, plain.t, 1e-5);
+            assert_eq!(d.hit_surface(&r, &hit).1, Some(1), "the sphere's surface");
+        }
+        // From below, the disc is met from behind ("leaving" it), so the ray was
+        // inside it at the sphere's crossing: the walk goes on, and the disc,
+        // met inside the sphere, is the surface (at t = |(0, 5, 1)|).
+        let r = ray([0.0, -5.0, -0.5], [0.0, 1.0, 0.2]);
+        let hit = d.intersect(&r, 0.0, f32::INFINITY).unwrap();
+        assert_close(hit.t, 26f32.sqrt(), 1e-5);
+        assert_eq!(d.hit_surface(&r, &hit).1, Some(2));
     }
 
     #[test]
