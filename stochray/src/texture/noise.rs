@@ -1,135 +1,232 @@
-//! Solid noise, in the manner of Rayshade's `noise.c` (Robert Skinner's
-//! Perlin-style noise) and the sums built on it in `textaux.c`.
+//! Rayshade's own solid noise (Robert Skinner's Perlin-style `Noise3` and
+//! `DNoise3` in Rayshade's `noise.c`) and the octave sums of its `textaux.c`,
+//! reproduced value for value, so that a Rayshade scene's marble, wood, fBm,
+//! bumps, blotches, clouds and skies come out with Rayshade's very pattern.
 //!
-//! The lattice noise. Every integer lattice point c carries a value a_c and a
-//! gradient g_c, each component uniform in [−1, 1] (Rayshade draws them from a
-//! table of 16-bit random numbers; stochray hashes the lattice coordinates
-//! straight to 16-bit numbers, so the noise has no period). Near c the noise
-//! is the linear function L_c(p) = a_c / 2 + g_c · (p − c), and the eight
-//! corners of p's cell are blended with the weights s(f)·s(f)·s(f) of the
-//! smoothstep s(t) = t²(3 − 2t). So the noise is zero-mean, about ±0.5 at the
-//! lattice points, rarely beyond ±1, and C¹: its gradient is continuous.
+//! Two tables drive the noise, both fixed when Rayshade starts:
 //!
-//! `dnoise3`, Rayshade's `DNoise3`, is a vector noise used to tilt normals.
-//! Rayshade sums three more independent tables; stochray takes the analytic
-//! gradient of the lattice noise (a second, independent field), scaled so each
-//! component has the spread of [`noise3`]. Being a gradient, the bumps it makes
-//! are those of a real height field.
+//! - A permutation P of 0..4095: the identity shuffled from the top down
+//!   (for i = 4095 … 1, swap P[i] with P[⌊4096·drand48()⌋]) right after
+//!   `srand48(1)`. Rayshade seeds the generator itself just before the
+//!   shuffle, so the permutation does not depend on any earlier draw.
+//! - 267 values V[i] = crc/32768 − 1 in [−1, 1), crc being the CRC-16/ARC of
+//!   the 24 bytes of three little-endian IEEE doubles, all equal to i·0.12345
+//!   (Rayshade hashes the memory of a point; this is what it holds on x86-64).
 //!
-//! Sums of octaves, as `textaux.c` builds them: [`chaos`] (frequency doubling,
-//! amplitude halving: Perlin's turbulence without the absolute value), [`fbm`]
-//! and [`vector_fbm`] (frequency ×λ, amplitude ×ω per octave, Musgrave's
-//! fractional Brownian motion with ω = λ^(−(1+2H)/2)), and [`marble`].
+//! The lattice point (i, j, k) picks m = P[P[P[i′] ⊕ j′] ⊕ k′] mod 256, the
+//! primes meaning (· + 10⁶) mod 4096 (Rayshade shifts points by 10⁶ to make
+//! them positive before truncating); so the noise repeats every 4096 units.
+//! Near the lattice point c the noise is the linear function
+//! L_c(p) = V[m]/2 + (V[m+1], V[m+2], V[m+3]) · (p − c), and the eight corners
+//! of p's cell are blended with the weights s(f)·s(f)·s(f) of the smoothstep
+//! s(t) = t²(3 − 2t). Its value at a lattice point is V[m]/2.
+//!
+//! `DNoise3`, the vector noise that tilts normals, blends three such linear
+//! functions per corner, from V[m..], V[m+4..] and V[m+8..]: its x component
+//! is [`noise3`] itself.
+//!
+//! The arithmetic is in f32 (Rayshade's is in f64); the difference is far
+//! below what an 8-bit image shows.
 
 use crate::math::Vec3;
 
-/// Seeds of the two independent fields.
-const SCALAR_FIELD: u64 = 0x5EED_0000_0000_0001;
-const VECTOR_FIELD: u64 = 0x5EED_0000_0000_0002;
+/// Rayshade's shift that makes lattice coordinates positive.
+const LATTICE_SHIFT: i32 = 1_000_000;
+/// The permutation's size (and the noise's period).
+const HASH_SIZE: usize = 4096;
+/// Enough values for `DNoise3`'s last read, V[255 + 11].
+const VALUE_COUNT: usize = 267;
 
-/// Makes the components of [`dnoise3`] as wide as [`noise3`]: the ratio of the
-/// root-mean-square of noise3 (≈ 0.29) to that of one gradient component
-/// (≈ 0.71), measured over 10⁶ random points (the test
-/// `dnoise_components_spread_like_noise` checks it).
-const GRADIENT_TO_DNOISE: f32 = 0.41;
-
-/// A well-mixed 64-bit hash of a lattice point (SplitMix64's finaliser over a
-/// combination of the coordinates).
-#[inline]
-fn lattice_hash(ix: i32, iy: i32, iz: i32, seed: u64) -> u64 {
-    let mut h = seed
-        ^ (ix as u32 as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ (iy as u32 as u64)
-            .wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
-            .rotate_left(21)
-        ^ (iz as u32 as u64)
-            .wrapping_mul(0x1656_67B1_9E37_79F9)
-            .rotate_left(42);
-    h ^= h >> 30;
-    h = h.wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    h ^= h >> 27;
-    h = h.wrapping_mul(0x94D0_49BB_1331_11EB);
-    h ^= h >> 31;
-    h
+/// The tables, built once by the compiler.
+struct NoiseTables {
+    permutation: [u16; HASH_SIZE],
+    values: [f32; VALUE_COUNT],
 }
 
-/// Four numbers uniform in [−1, 1) from the four 16-bit parts of `h`.
-#[inline]
-fn lattice_numbers(h: u64) -> [f32; 4] {
-    let part = |shift: u32| ((h >> shift) & 0xFFFF) as f32 * (2.0 / 65536.0) - 1.0;
-    [part(0), part(16), part(32), part(48)]
+static TABLES: NoiseTables = NoiseTables {
+    permutation: shuffled_permutation(),
+    values: crc_values(),
+};
+
+/// The POSIX 48-bit linear congruential generator behind `srand48`/`drand48`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Drand48 {
+    state: u64,
 }
 
-/// The lattice noise and its gradient at `p`.
+impl Drand48 {
+    const MULTIPLIER: u64 = 0x5_DEEC_E66D;
+    const INCREMENT: u64 = 0xB;
+    const MASK: u64 = (1 << 48) - 1;
+
+    /// `srand48(seed)`: the high 32 bits of the state are the seed, the low 16
+    /// are 0x330E.
+    pub(crate) const fn seeded(seed: u32) -> Drand48 {
+        Drand48 {
+            state: ((seed as u64) << 16) | 0x330E,
+        }
+    }
+
+    /// The next 48-bit state, which `drand48` returns divided by 2⁴⁸.
+    pub(crate) const fn next_state(&mut self) -> u64 {
+        self.state = self
+            .state
+            .wrapping_mul(Self::MULTIPLIER)
+            .wrapping_add(Self::INCREMENT)
+            & Self::MASK;
+        self.state
+    }
+
+    /// `drand48()`: uniform in [0, 1), exact (48 bits fit a double).
+    #[cfg(test)]
+    pub(crate) fn next_f64(&mut self) -> f64 {
+        self.next_state() as f64 / (1u64 << 48) as f64
+    }
+}
+
+/// Rayshade's shuffled permutation. ⌊4096 · x/2⁴⁸⌋ is x >> 36 exactly, the
+/// product being exact in a double.
+const fn shuffled_permutation() -> [u16; HASH_SIZE] {
+    let mut table = [0u16; HASH_SIZE];
+    let mut i = 0;
+    while i < HASH_SIZE {
+        table[i] = i as u16;
+        i += 1;
+    }
+    let mut rng = Drand48::seeded(1);
+    let mut i = HASH_SIZE - 1;
+    while i > 0 {
+        let j = (rng.next_state() >> 36) as usize;
+        let held = table[i];
+        table[i] = table[j];
+        table[j] = held;
+        i -= 1;
+    }
+    table
+}
+
+/// The CRC-16/ARC byte table (reflected polynomial 0xA001), the one Rayshade
+/// spells out in `noise.c`.
+const fn crc16_table() -> [u16; 256] {
+    let mut table = [0u16; 256];
+    let mut byte = 0;
+    while byte < 256 {
+        let mut crc = byte as u16;
+        let mut bit = 0;
+        while bit < 8 {
+            crc = if crc & 1 != 0 {
+                (crc >> 1) ^ 0xA001
+            } else {
+                crc >> 1
+            };
+            bit += 1;
+        }
+        table[byte] = crc;
+        byte += 1;
+    }
+    table
+}
+
+const CRC16_TABLE: [u16; 256] = crc16_table();
+
+/// CRC-16/ARC of `bytes` (zero initial value, no final xor).
+const fn crc16(bytes: &[u8]) -> u16 {
+    let mut crc = 0u16;
+    let mut k = 0;
+    while k < bytes.len() {
+        crc = (crc >> 8) ^ CRC16_TABLE[((crc ^ bytes[k] as u16) & 0xFF) as usize];
+        k += 1;
+    }
+    crc
+}
+
+/// V[i]: the CRC of the point (i·0.12345)(1, 1, 1) as three doubles,
+/// brought to [−1, 1). k/32768 − 1 is exact in f32.
+const fn crc_values() -> [f32; VALUE_COUNT] {
+    let mut values = [0f32; VALUE_COUNT];
+    let mut i = 0;
+    while i < VALUE_COUNT {
+        let coordinate = (i as f64 * 0.12345).to_bits().to_le_bytes();
+        let mut point = [0u8; 24];
+        let mut k = 0;
+        while k < 24 {
+            point[k] = coordinate[k % 8];
+            k += 1;
+        }
+        values[i] = (crc16(&point) as f64 * (2.0 / 65536.0) - 1.0) as f32;
+        i += 1;
+    }
+    values
+}
+
+/// Rayshade's `Hash3d` of a lattice point, reduced to a value-table index.
 #[inline]
-fn lattice_noise(p: Vec3, seed: u64) -> (f32, Vec3) {
+fn lattice_index(ix: i32, iy: i32, iz: i32) -> usize {
+    let wrap = |c: i32| (c.wrapping_add(LATTICE_SHIFT) & 0xFFF) as usize;
+    let p = &TABLES.permutation;
+    let h = p[p[p[wrap(ix)] as usize ^ wrap(iy)] as usize ^ wrap(iz)];
+    (h & 0xFF) as usize
+}
+
+/// V[m]/2 + (V[m+1], V[m+2], V[m+3]) · d: one corner's linear function.
+#[inline]
+fn corner_linear(m: usize, d: [f32; 3]) -> f32 {
+    let v = &TABLES.values[m..m + 4];
+    0.5 * v[0] + v[1] * d[0] + v[2] * d[1] + v[3] * d[2]
+}
+
+/// Calls `visit(m, weight, offset)` for the eight corners of p's cell: the
+/// corner's table index, its smoothstep weight and p minus the corner.
+#[inline]
+fn for_each_corner(p: Vec3, mut visit: impl FnMut(usize, f32, [f32; 3])) {
     let cell = [p.x.floor(), p.y.floor(), p.z.floor()];
     let frac = [p.x - cell[0], p.y - cell[1], p.z - cell[2]];
-    // Weight of the upper corner per axis, and its derivative.
-    let smooth = frac.map(|t| t * t * (3.0 - 2.0 * t));
-    let slope = frac.map(|t| 6.0 * t * (1.0 - t));
+    let upper = frac.map(|t| t * t * (3.0 - 2.0 * t));
     let base = cell.map(|c| c as i32);
-
-    let mut value = 0.0;
-    let mut gradient = Vec3::ZERO;
     for corner in 0..8u32 {
-        let upper = [corner & 1 != 0, corner & 2 != 0, corner & 4 != 0];
-        let mut w = [0.0f32; 3];
-        let mut dw = [0.0f32; 3];
-        let mut d = [0.0f32; 3];
+        let mut weight = 1.0;
+        let mut offset = [0.0f32; 3];
+        let mut lattice = base;
         for axis in 0..3 {
-            if upper[axis] {
-                w[axis] = smooth[axis];
-                dw[axis] = slope[axis];
-                d[axis] = frac[axis] - 1.0;
+            if corner & (1 << axis) != 0 {
+                weight *= upper[axis];
+                offset[axis] = frac[axis] - 1.0;
+                lattice[axis] = lattice[axis].wrapping_add(1);
             } else {
-                w[axis] = 1.0 - smooth[axis];
-                dw[axis] = -slope[axis];
-                d[axis] = frac[axis];
+                weight *= 1.0 - upper[axis];
+                offset[axis] = frac[axis];
             }
         }
-        let h = lattice_hash(
-            base[0].wrapping_add(upper[0] as i32),
-            base[1].wrapping_add(upper[1] as i32),
-            base[2].wrapping_add(upper[2] as i32),
-            seed,
-        );
-        let [a, gx, gy, gz] = lattice_numbers(h);
-        let linear = 0.5 * a + gx * d[0] + gy * d[1] + gz * d[2];
-        let weight = w[0] * w[1] * w[2];
-        value += weight * linear;
-        gradient += Vec3::new(
-            dw[0] * w[1] * w[2] * linear + weight * gx,
-            w[0] * dw[1] * w[2] * linear + weight * gy,
-            w[0] * w[1] * dw[2] * linear + weight * gz,
+        visit(
+            lattice_index(lattice[0], lattice[1], lattice[2]),
+            weight,
+            offset,
         );
     }
-    (value, gradient)
 }
 
-/// Rayshade's `Noise3`: scalar solid noise, zero mean, mostly within ±0.7.
+/// Rayshade's `Noise3`: scalar solid noise, V[m]/2 at the lattice points,
+/// zero-mean and mostly within ±0.7.
 #[inline]
 pub fn noise3(p: Vec3) -> f32 {
-    lattice_noise(p, SCALAR_FIELD).0
+    let mut sum = 0.0;
+    for_each_corner(p, |m, weight, d| sum += weight * corner_linear(m, d));
+    sum
 }
 
-/// [`noise3`] and its exact gradient.
-#[inline]
-pub fn noise3_with_gradient(p: Vec3) -> (f32, Vec3) {
-    lattice_noise(p, SCALAR_FIELD)
-}
-
-/// The field whose scaled gradient [`dnoise3`] is (independent of [`noise3`]).
-#[inline]
-pub fn dnoise_potential(p: Vec3) -> f32 {
-    lattice_noise(p, VECTOR_FIELD).0
-}
-
-/// Rayshade's `DNoise3`: vector noise, each component zero-mean with the
-/// spread of [`noise3`]; `GRADIENT_TO_DNOISE × ∇`[`dnoise_potential`].
+/// Rayshade's `DNoise3`: three noises from the tables at m, m + 4 and m + 8;
+/// the x component equals [`noise3`].
 #[inline]
 pub fn dnoise3(p: Vec3) -> Vec3 {
-    lattice_noise(p, VECTOR_FIELD).1 * GRADIENT_TO_DNOISE
+    let mut sum = Vec3::ZERO;
+    for_each_corner(p, |m, weight, d| {
+        sum += Vec3::new(
+            corner_linear(m, d),
+            corner_linear(m + 4, d),
+            corner_linear(m + 8, d),
+        ) * weight;
+    });
+    sum
 }
 
 /// Rayshade's `Chaos`: Σ noise3(2ⁱp) / 2ⁱ over `octaves` octaves.
@@ -164,7 +261,8 @@ pub fn fbm(p: Vec3, omega: f32, lambda: f32, octaves: u32) -> f32 {
     sum
 }
 
-/// Rayshade's `VfBm`: Σ ωⁱ dnoise3(λⁱp), stopping once ωⁱ is negligible.
+/// Rayshade's `VfBm`: Σ ωⁱ dnoise3(λⁱp), stopping once ωⁱ falls below
+/// Rayshade's EPSILON (10⁻⁵).
 pub fn vector_fbm(p: Vec3, omega: f32, lambda: f32, octaves: u32) -> Vec3 {
     const NEGLIGIBLE: f32 = 1e-5;
     let mut sum = Vec3::ZERO;
@@ -205,6 +303,92 @@ mod tests {
     }
 
     #[test]
+    fn drand48_matches_the_posix_recurrence_and_its_published_values() {
+        // x₀ = 1·2¹⁶ + 0x330E, x' = (0x5DEECE66D x + 0xB) mod 2⁴⁸, in u128.
+        let mut x: u128 = (1 << 16) | 0x330E;
+        let mut rng = Drand48::seeded(1);
+        for _ in 0..1000 {
+            x = (x * 0x5_DEEC_E66D + 0xB) % (1u128 << 48);
+            assert_eq!(u128::from(rng.next_state()), x);
+        }
+        // The first drand48() values after srand48(1), as glibc prints them.
+        let mut rng = Drand48::seeded(1);
+        for expected in [
+            0.041_630_344_771_878_214,
+            0.454_492_444_728_629_15,
+            0.834_817_218_166_914_9,
+            0.335_986_030_145_200_23,
+        ] {
+            assert_eq!(rng.next_f64(), expected);
+        }
+    }
+
+    #[test]
+    fn crc16_is_crc16_arc() {
+        // The standard check value of CRC-16/ARC, and the table Rayshade lists.
+        assert_eq!(crc16(b"123456789"), 0xBB3D);
+        assert_eq!(CRC16_TABLE[1], 0xC0C1);
+        assert_eq!(CRC16_TABLE[255], 0x4040);
+    }
+
+    #[test]
+    fn tables_are_rayshades() {
+        let p = &TABLES.permutation;
+        // The shuffle after srand48(1), computed with glibc's drand48.
+        assert_eq!(p[..8], [2682, 395, 1334, 1921, 537, 217, 1855, 1283]);
+        assert_eq!(p[4088..], [1580, 45, 7, 3848, 1376, 3980, 1861, 170]);
+        // Still a permutation.
+        let mut seen = [false; HASH_SIZE];
+        for &v in p.iter() {
+            assert!(!seen[v as usize]);
+            seen[v as usize] = true;
+        }
+        // V[0] is the CRC of sixteen zero bytes and eight more: 0, so −1.
+        let v = &TABLES.values;
+        assert_eq!(v[0], -1.0);
+        let expected = [-0.208_435_06, -0.332_550_05, 0.859_344_5, 0.542_205_8];
+        for (value, want) in v[1..5].iter().zip(expected) {
+            assert!((value - want).abs() < 1e-6, "{value} vs {want}");
+        }
+        assert!((v[266] - -0.757_080_08).abs() < 1e-6);
+    }
+
+    #[test]
+    fn noise_at_lattice_points_is_half_the_table_value() {
+        // At a lattice point only that corner weighs, and its offset is zero.
+        for (x, want) in [
+            (0.0, -0.033_920_29),
+            (1.0, -0.107_849_12),
+            (2.0, 0.333_206_18),
+            (3.0, 0.491_516_1),
+        ] {
+            let v = noise3(Vec3::new(x, 0.0, 0.0));
+            assert!(
+                (v - want).abs() < 1e-6,
+                "noise3({x}, 0, 0) = {v}, want {want}"
+            );
+        }
+        for p in points(200, 400.0) {
+            let c = Vec3::new(p.x.round(), p.y.round(), p.z.round());
+            let m = lattice_index(c.x as i32, c.y as i32, c.z as i32);
+            assert_eq!(noise3(c), 0.5 * TABLES.values[m]);
+            let d = dnoise3(c);
+            assert_eq!(d.y, 0.5 * TABLES.values[m + 4]);
+            assert_eq!(d.z, 0.5 * TABLES.values[m + 8]);
+        }
+    }
+
+    #[test]
+    fn noise_repeats_every_4096_units_and_dnoise_x_is_noise() {
+        for p in points(500, 50.0) {
+            let v = noise3(p);
+            let shifted = noise3(p + Vec3::new(4096.0, -4096.0, 8192.0));
+            assert!((v - shifted).abs() < 1e-2, "{v} vs {shifted} at {p:?}");
+            assert!((dnoise3(p).x - v).abs() < 1e-6);
+        }
+    }
+
+    #[test]
     fn noise_has_zero_mean_and_bounded_values() {
         let n = 200_000;
         let (mut sum, mut sum_sq, mut max) = (0.0f64, 0.0f64, 0.0f32);
@@ -216,80 +400,27 @@ mod tests {
         }
         let mean = sum / f64::from(n);
         let rms = (sum_sq / f64::from(n)).sqrt();
-        // Standard error of the mean ≈ rms/√n ≈ 0.0007 (neighbouring samples of
-        // a 200-unit cube are nearly independent); 0.005 is ~7 standard errors.
-        assert!(mean.abs() < 0.005, "mean {mean}");
-        assert!((0.2..0.4).contains(&rms), "rms {rms}");
-        // |a/2| ≤ 0.5 and |g·d| ≤ √3·√3 = 3 bound the noise by 3.5 in theory;
-        // in practice the blend keeps it well inside ±1.5.
-        assert!(max < 1.5, "max {max}");
+        // The 256 table slots make the mean that of a few hundred numbers, not
+        // of 200 000: allow ~0.05.
+        assert!(mean.abs() < 0.05, "mean {mean}");
+        assert!((0.15..0.5).contains(&rms), "rms {rms}");
+        assert!(max < 2.0, "max {max}");
         assert!(max > 0.5, "max {max}: the noise barely varies");
     }
 
     #[test]
     fn noise_is_continuous_across_cells() {
-        // Small steps give small changes, also across lattice planes.
         let step = 1e-3;
         for p in points(2_000, 20.0) {
-            let (_, gradient) = noise3_with_gradient(p);
-            let bound = 2.0 * gradient.length() * step + 1e-4;
             for dir in [Vec3::X, Vec3::Y, Vec3::Z] {
                 let change = (noise3(p + dir * step) - noise3(p)).abs();
-                assert!(change < bound.max(0.02), "jump {change} at {p:?}");
+                // |∇noise| ≤ Σ|V| + smoothstep slopes, a few units at most.
+                assert!(change < 0.02, "jump {change} at {p:?}");
             }
         }
-        // Right at a lattice plane, from both sides.
         let below = noise3(Vec3::new(3.0 - 1e-4, 0.3, 0.7));
         let above = noise3(Vec3::new(3.0 + 1e-4, 0.3, 0.7));
         assert!((below - above).abs() < 1e-3);
-    }
-
-    #[test]
-    fn gradient_matches_finite_differences() {
-        let h = 1e-3;
-        for p in points(500, 30.0) {
-            let (_, gradient) = noise3_with_gradient(p);
-            let d = |axis: Vec3| (noise3(p + axis * h) - noise3(p - axis * h)) / (2.0 * h);
-            let numeric = Vec3::new(d(Vec3::X), d(Vec3::Y), d(Vec3::Z));
-            assert!(
-                (numeric - gradient).length() < 0.02,
-                "at {p:?}: analytic {gradient:?}, numeric {numeric:?}"
-            );
-            let scaled = Vec3::new(
-                dnoise_potential(p + Vec3::X * h) - dnoise_potential(p - Vec3::X * h),
-                dnoise_potential(p + Vec3::Y * h) - dnoise_potential(p - Vec3::Y * h),
-                dnoise_potential(p + Vec3::Z * h) - dnoise_potential(p - Vec3::Z * h),
-            ) * (GRADIENT_TO_DNOISE / (2.0 * h));
-            assert!((scaled - dnoise3(p)).length() < 0.01);
-        }
-    }
-
-    #[test]
-    fn dnoise_components_spread_like_noise() {
-        let n = 100_000;
-        let (mut noise_sq, mut vector_sq, mut vector_sum) = (0.0f64, 0.0f64, Vec3::ZERO);
-        for p in points(n, 300.0) {
-            noise_sq += f64::from(noise3(p)).powi(2);
-            let d = dnoise3(p);
-            vector_sq += f64::from(d.length_squared()) / 3.0;
-            vector_sum += d;
-        }
-        let ratio = (vector_sq / noise_sq).sqrt();
-        assert!((0.85..1.15).contains(&ratio), "rms ratio {ratio}");
-        let mean = vector_sum / n as f32;
-        assert!(mean.abs().max_component() < 0.01, "mean {mean:?}");
-    }
-
-    #[test]
-    fn noise_fields_are_independent() {
-        let n = 50_000;
-        let mut cross = 0.0f64;
-        let mut own = 0.0f64;
-        for p in points(n, 100.0) {
-            cross += f64::from(noise3(p) * dnoise_potential(p));
-            own += f64::from(noise3(p) * noise3(p));
-        }
-        assert!((cross / own).abs() < 0.05, "correlation {}", cross / own);
     }
 
     #[test]
