@@ -60,7 +60,12 @@ impl Camera {
         let half_h = look_dist * (0.5 * vfov).to_radians().tan();
         let pixel_x = right * (2.0 * half_w / width as f32);
         let pixel_y = up * (-2.0 * half_h / height as f32);
-        let corner = view - pixel_x * (0.5 * width as f32) - pixel_y * (0.5 * height as f32);
+        // Rayshade's pixel x covers screen positions [x − ½, x + ½] about its
+        // centre x, the view axis passing through x = width/2 (viewing.c,
+        // raytrace.c); stochray's pixel x covers [x, x + 1], so the corner
+        // sits half a pixel further up and left.
+        let corner =
+            view - pixel_x * (0.5 * width as f32 + 0.5) - pixel_y * (0.5 * height as f32 + 0.5);
         let focal_dist = desc.focal_dist.unwrap_or(look_dist);
         if desc.aperture < 0.0 || !desc.aperture.is_finite() {
             return Err(format!("aperture {} must not be negative", desc.aperture));
@@ -141,8 +146,10 @@ mod tests {
 
     #[test]
     fn centre_ray_looks_at_the_look_point() {
+        // As in Rayshade, the view axis runs through the centre of pixel
+        // (width/2, height/2), at (256.5, 256.5) in stochray's coordinates.
         let c = camera(512, 512);
-        let r = c.generate_ray(256.0, 256.0, Vec2::new(0.5, 0.5));
+        let r = c.generate_ray(256.5, 256.5, Vec2::new(0.5, 0.5));
         assert!((r.dir - Vec3::Y).length() < 1e-6);
         assert_eq!(r.origin, Vec3::new(0.0, -10.0, 0.0));
     }
@@ -151,8 +158,8 @@ mod tests {
     fn corners_span_the_horizontal_field_of_view() {
         let c = camera(512, 512);
         // Default: eye on -y looking at +y, up +z; right is +x.
-        let left = c.generate_ray(0.0, 256.0, Vec2::new(0.5, 0.5)).dir;
-        let right = c.generate_ray(512.0, 256.0, Vec2::new(0.5, 0.5)).dir;
+        let left = c.generate_ray(0.5, 256.5, Vec2::new(0.5, 0.5)).dir;
+        let right = c.generate_ray(512.5, 256.5, Vec2::new(0.5, 0.5)).dir;
         let angle = left.dot(right).acos().to_degrees();
         assert!((angle - 45.0).abs() < 1e-3, "angle {angle}");
         assert!(right.x > 0.0 && left.x < 0.0);
@@ -187,8 +194,8 @@ mod tests {
     fn vertical_fov_follows_rayshade_linear_rule() {
         // 2:1 image: vfov = hfov / 2 = 22.5 degrees.
         let c = camera(512, 256);
-        let top = c.generate_ray(256.0, 0.0, Vec2::new(0.5, 0.5)).dir;
-        let bottom = c.generate_ray(256.0, 256.0, Vec2::new(0.5, 0.5)).dir;
+        let top = c.generate_ray(256.5, 0.5, Vec2::new(0.5, 0.5)).dir;
+        let bottom = c.generate_ray(256.5, 256.5, Vec2::new(0.5, 0.5)).dir;
         assert!((top.dot(bottom).acos().to_degrees() - 22.5).abs() < 1e-3);
     }
 
