@@ -337,7 +337,11 @@ impl<'a> Integrator<'a> {
             }
         }
         let p = geom.point;
-        let smooth = n != gn;
+        // Rayshade's `smooth` comes from the primitive (its own shading
+        // normal differs from the geometric one, as on a Phong triangle),
+        // not from textures: a bump that tilts the normal away from a light
+        // leaves that light out, with no fall back on the geometric normal.
+        let smooth = geom.shading_normal != geom.geometric_normal;
 
         let mut color = surf.ambient * scene.ambient;
         let k = -ray.dir.dot(n);
