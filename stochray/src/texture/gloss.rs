@@ -1,17 +1,18 @@
 //! Rayshade's `gloss GLOSSINESS` (`gloss.c`): the shading normal tilts by
-//! (1 − GLOSSINESS) times a point of the unit disc, in the normal's tangent
-//! frame, and is renormalised, so reflections blur.
+//! (1 − GLOSSINESS) times a point of the square [−1, 1]², in the normal's
+//! tangent frame, and is renormalised, so reflections blur. (Rayshade's
+//! `UnitCirclePoint` is named for a disc but, by its own admission, draws
+//! from the square; the square's corners blur further, so stochray keeps it.)
 //!
-//! Rayshade draws the disc point from the ray's sample number. The texture
-//! interface has no sample number, so stochray hashes the hit point's bits to
-//! a disc point (Shirley–Chiu concentric map): every sample of a pixel hits a
+//! Rayshade jitters the point within the cell of the ray's sample number. The
+//! texture interface has no sample number, so stochray hashes the hit point's
+//! bits to a uniform point of the square: every sample of a pixel hits a
 //! different point and so gets its own tilt, and the image stays a pure
 //! function of (pixel, sample, seed).
 
 use super::TextureContext;
-use crate::math::{Vec2, Vec3};
+use crate::math::Vec3;
 use crate::sampling::rng::{hash3_64, unit_pair};
-use crate::sampling::sample_concentric_disk;
 
 #[derive(Clone, Debug)]
 pub struct GlossTexture {
@@ -30,9 +31,9 @@ impl GlossTexture {
         let p = ctx.point;
         let bits = hash3_64(p.x.to_bits(), p.y.to_bits(), p.z.to_bits());
         let (a, b) = unit_pair(bits);
-        let disc = sample_concentric_disk(Vec2::new(a, b));
+        let (x, y) = (2.0 * a - 1.0, 2.0 * b - 1.0);
         let (u_axis, v_axis) = normal.orthonormal_basis();
-        let tilted = *normal + (u_axis * disc.x + v_axis * disc.y) * self.spread;
+        let tilted = *normal + (u_axis * x + v_axis * y) * self.spread;
         if let Some(n) = tilted.try_normalize() {
             *normal = n;
         }
@@ -46,7 +47,9 @@ mod tests {
     #[test]
     fn gloss_tilts_within_its_spread() {
         let texture = GlossTexture::new(0.8);
-        let max_tilt = 0.2f32.atan();
+        // The square's corner: 0.2·√2 off the normal.
+        let max_tilt = (0.2f32 * 2f32.sqrt()).atan();
+        let mut beyond_disc = 0;
         let mut moved = 0;
         for i in 0..500 {
             let ctx = TextureContext {
@@ -61,8 +64,13 @@ mod tests {
             if tilt > 0.01 {
                 moved += 1;
             }
+            if tilt > 0.2f32.atan() + 1e-4 {
+                beyond_disc += 1;
+            }
         }
         assert!(moved > 450, "{moved}");
+        // The square's corners (1 − π/4 ≈ 21% of it) lie outside the disc.
+        assert!((60..160).contains(&beyond_disc), "{beyond_disc}");
         let mut n = Vec3::Z;
         GlossTexture::new(1.0).apply(&TextureContext::default(), &mut n);
         assert_eq!(n, Vec3::Z);

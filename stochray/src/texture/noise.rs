@@ -28,6 +28,8 @@
 //! The arithmetic is in f32 (Rayshade's is in f64); the difference is far
 //! below what an 8-bit image shows.
 
+use std::sync::OnceLock;
+
 use crate::math::Vec3;
 
 /// Rayshade's shift that makes lattice coordinates positive.
@@ -37,51 +39,29 @@ const HASH_SIZE: usize = 4096;
 /// Enough values for `DNoise3`'s last read, V[255 + 11].
 const VALUE_COUNT: usize = 267;
 
-/// The tables, built once by the compiler.
-struct NoiseTables {
-    permutation: [u16; HASH_SIZE],
-    values: [f32; VALUE_COUNT],
+/// The permutation, built by the compiler.
+static PERMUTATION: [u16; HASH_SIZE] = shuffled_permutation();
+
+/// The values, built at the first use (their doubles need a `const` float
+/// arithmetic newer than the crate's minimum Rust).
+fn values() -> &'static [f32; VALUE_COUNT] {
+    static VALUES: OnceLock<[f32; VALUE_COUNT]> = OnceLock::new();
+    VALUES.get_or_init(crc_values)
 }
 
-static TABLES: NoiseTables = NoiseTables {
-    permutation: shuffled_permutation(),
-    values: crc_values(),
-};
-
-/// The POSIX 48-bit linear congruential generator behind `srand48`/`drand48`.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Drand48 {
-    state: u64,
-}
-
-impl Drand48 {
+/// The POSIX 48-bit linear congruential generator behind `srand48`/`drand48`:
+/// x' = (0x5DEECE66D·x + 0xB) mod 2⁴⁸.
+const fn drand48_step(state: u64) -> u64 {
     const MULTIPLIER: u64 = 0x5_DEEC_E66D;
     const INCREMENT: u64 = 0xB;
     const MASK: u64 = (1 << 48) - 1;
+    state.wrapping_mul(MULTIPLIER).wrapping_add(INCREMENT) & MASK
+}
 
-    /// `srand48(seed)`: the high 32 bits of the state are the seed, the low 16
-    /// are 0x330E.
-    pub(crate) const fn seeded(seed: u32) -> Drand48 {
-        Drand48 {
-            state: ((seed as u64) << 16) | 0x330E,
-        }
-    }
-
-    /// The next 48-bit state, which `drand48` returns divided by 2⁴⁸.
-    pub(crate) const fn next_state(&mut self) -> u64 {
-        self.state = self
-            .state
-            .wrapping_mul(Self::MULTIPLIER)
-            .wrapping_add(Self::INCREMENT)
-            & Self::MASK;
-        self.state
-    }
-
-    /// `drand48()`: uniform in [0, 1), exact (48 bits fit a double).
-    #[cfg(test)]
-    pub(crate) fn next_f64(&mut self) -> f64 {
-        self.next_state() as f64 / (1u64 << 48) as f64
-    }
+/// `srand48(seed)`: the high 32 bits of the state are the seed, the low 16
+/// are 0x330E.
+const fn srand48_state(seed: u32) -> u64 {
+    ((seed as u64) << 16) | 0x330E
 }
 
 /// Rayshade's shuffled permutation. ⌊4096 · x/2⁴⁸⌋ is x >> 36 exactly, the
@@ -93,10 +73,11 @@ const fn shuffled_permutation() -> [u16; HASH_SIZE] {
         table[i] = i as u16;
         i += 1;
     }
-    let mut rng = Drand48::seeded(1);
+    let mut state = srand48_state(1);
     let mut i = HASH_SIZE - 1;
     while i > 0 {
-        let j = (rng.next_state() >> 36) as usize;
+        state = drand48_step(state);
+        let j = (state >> 36) as usize;
         let held = table[i];
         table[i] = table[j];
         table[j] = held;
@@ -142,7 +123,7 @@ const fn crc16(bytes: &[u8]) -> u16 {
 
 /// V[i]: the CRC of the point (i·0.12345)(1, 1, 1) as three doubles,
 /// brought to [−1, 1). k/32768 − 1 is exact in f32.
-const fn crc_values() -> [f32; VALUE_COUNT] {
+fn crc_values() -> [f32; VALUE_COUNT] {
     let mut values = [0f32; VALUE_COUNT];
     let mut i = 0;
     while i < VALUE_COUNT {
@@ -163,15 +144,15 @@ const fn crc_values() -> [f32; VALUE_COUNT] {
 #[inline]
 fn lattice_index(ix: i32, iy: i32, iz: i32) -> usize {
     let wrap = |c: i32| (c.wrapping_add(LATTICE_SHIFT) & 0xFFF) as usize;
-    let p = &TABLES.permutation;
+    let p = &PERMUTATION;
     let h = p[p[p[wrap(ix)] as usize ^ wrap(iy)] as usize ^ wrap(iz)];
     (h & 0xFF) as usize
 }
 
 /// V[m]/2 + (V[m+1], V[m+2], V[m+3]) · d: one corner's linear function.
 #[inline]
-fn corner_linear(m: usize, d: [f32; 3]) -> f32 {
-    let v = &TABLES.values[m..m + 4];
+fn corner_linear(values: &[f32; VALUE_COUNT], m: usize, d: [f32; 3]) -> f32 {
+    let v = &values[m..m + 4];
     0.5 * v[0] + v[1] * d[0] + v[2] * d[1] + v[3] * d[2]
 }
 
@@ -209,8 +190,11 @@ fn for_each_corner(p: Vec3, mut visit: impl FnMut(usize, f32, [f32; 3])) {
 /// zero-mean and mostly within ±0.7.
 #[inline]
 pub fn noise3(p: Vec3) -> f32 {
+    let values = values();
     let mut sum = 0.0;
-    for_each_corner(p, |m, weight, d| sum += weight * corner_linear(m, d));
+    for_each_corner(p, |m, weight, d| {
+        sum += weight * corner_linear(values, m, d)
+    });
     sum
 }
 
@@ -218,12 +202,13 @@ pub fn noise3(p: Vec3) -> f32 {
 /// the x component equals [`noise3`].
 #[inline]
 pub fn dnoise3(p: Vec3) -> Vec3 {
+    let values = values();
     let mut sum = Vec3::ZERO;
     for_each_corner(p, |m, weight, d| {
         sum += Vec3::new(
-            corner_linear(m, d),
-            corner_linear(m + 4, d),
-            corner_linear(m + 8, d),
+            corner_linear(values, m, d),
+            corner_linear(values, m + 4, d),
+            corner_linear(values, m + 8, d),
         ) * weight;
     });
     sum
@@ -306,20 +291,23 @@ mod tests {
     fn drand48_matches_the_posix_recurrence_and_its_published_values() {
         // x₀ = 1·2¹⁶ + 0x330E, x' = (0x5DEECE66D x + 0xB) mod 2⁴⁸, in u128.
         let mut x: u128 = (1 << 16) | 0x330E;
-        let mut rng = Drand48::seeded(1);
+        let mut state = srand48_state(1);
         for _ in 0..1000 {
             x = (x * 0x5_DEEC_E66D + 0xB) % (1u128 << 48);
-            assert_eq!(u128::from(rng.next_state()), x);
+            state = drand48_step(state);
+            assert_eq!(u128::from(state), x);
         }
-        // The first drand48() values after srand48(1), as glibc prints them.
-        let mut rng = Drand48::seeded(1);
+        // The first drand48() values after srand48(1), as glibc prints them
+        // (drand48 is the state over 2⁴⁸, exact in a double).
+        let mut state = srand48_state(1);
         for expected in [
             0.041_630_344_771_878_214,
             0.454_492_444_728_629_15,
             0.834_817_218_166_914_9,
             0.335_986_030_145_200_23,
         ] {
-            assert_eq!(rng.next_f64(), expected);
+            state = drand48_step(state);
+            assert_eq!(state as f64 / (1u64 << 48) as f64, expected);
         }
     }
 
@@ -333,7 +321,7 @@ mod tests {
 
     #[test]
     fn tables_are_rayshades() {
-        let p = &TABLES.permutation;
+        let p = &PERMUTATION;
         // The shuffle after srand48(1), computed with glibc's drand48.
         assert_eq!(p[..8], [2682, 395, 1334, 1921, 537, 217, 1855, 1283]);
         assert_eq!(p[4088..], [1580, 45, 7, 3848, 1376, 3980, 1861, 170]);
@@ -344,13 +332,12 @@ mod tests {
             seen[v as usize] = true;
         }
         // V[0] is the CRC of sixteen zero bytes and eight more: 0, so −1.
-        let v = &TABLES.values;
+        let v = values();
         assert_eq!(v[0], -1.0);
-        let expected = [-0.208_435_06, -0.332_550_05, 0.859_344_5, 0.542_205_8];
-        for (value, want) in v[1..5].iter().zip(expected) {
-            assert!((value - want).abs() < 1e-6, "{value} vs {want}");
+        // V[i] = crc/32768 − 1, the CRCs as a C program computed them.
+        for (index, crc) in [(1, 25938), (2, 21871), (3, 60927), (4, 50535), (266, 7960)] {
+            assert_eq!(v[index], crc as f32 / 32768.0 - 1.0, "V[{index}]");
         }
-        assert!((v[266] - -0.757_080_08).abs() < 1e-6);
     }
 
     #[test]
@@ -371,10 +358,42 @@ mod tests {
         for p in points(200, 400.0) {
             let c = Vec3::new(p.x.round(), p.y.round(), p.z.round());
             let m = lattice_index(c.x as i32, c.y as i32, c.z as i32);
-            assert_eq!(noise3(c), 0.5 * TABLES.values[m]);
+            assert_eq!(noise3(c), 0.5 * values()[m]);
             let d = dnoise3(c);
-            assert_eq!(d.y, 0.5 * TABLES.values[m + 4]);
-            assert_eq!(d.z, 0.5 * TABLES.values[m + 8]);
+            assert_eq!(d.y, 0.5 * values()[m + 4]);
+            assert_eq!(d.z, 0.5 * values()[m + 8]);
+        }
+    }
+
+    #[test]
+    fn noise_at_lattice_points_matches_rayshades_image() {
+        // Rayshade 4.0.6 rendering, 64×64 at -S 8 -T 0 0 0, a plane z = 0 seen
+        // straight down (eyep 4 3 10, lookp 4 3 0, up 0 1 0, fov 43.60281897,
+        // 1/8 unit per pixel) with surface `ambient 1 1 1 diffuse 0 0 0` and
+        // `texture fbm 0 1 0.5 2 1 -0.5`: the red byte of pixel (8i, 8j) is
+        // 255·(noise3(i, 7 − j, 0) + 0.5), truncated.
+        const RAYSHADE_BYTES: [[u8; 8]; 8] = [
+            [124, 100, 58, 236, 79, 212, 159, 151],
+            [128, 235, 206, 177, 156, 252, 251, 66],
+            [197, 193, 164, 206, 124, 133, 125, 147],
+            [63, 108, 149, 194, 65, 156, 236, 138],
+            [173, 26, 35, 124, 67, 133, 206, 160],
+            [176, 88, 147, 236, 198, 24, 195, 241],
+            [184, 157, 43, 159, 28, 212, 236, 210],
+            [118, 101, 212, 252, 189, 242, 176, 242],
+        ];
+        for (j, row) in RAYSHADE_BYTES.iter().enumerate() {
+            for (i, &byte) in row.iter().enumerate() {
+                let p = Vec3::new(i as f32, 7.0 - j as f32, 0.0);
+                let ours = 255.0 * (noise3(p) + 0.5);
+                // Truncation (half a level), and the pixel averaging the
+                // curved noise over ±1/16 unit (up to ~2 levels here); a
+                // wrong table entry is off by tens of levels.
+                assert!(
+                    (ours - f32::from(byte) - 0.5).abs() < 2.5,
+                    "noise3{p:?}: {ours} vs Rayshade's {byte}"
+                );
+            }
         }
     }
 
