@@ -687,7 +687,10 @@ mod tests {
         // A white half-plane (x < 0 in the world) seen head on: the edge
         // falls on the boundary between columns 15 and 16 of 32.
         let s = scene(
-            "screen 32 8\nsamples 8\neyep 0 -10 0\nlookp 0 0 0\nup 0 0 1\nfov 20\n\
+            // The view axis runs through the middle of pixel 16 (Rayshade's
+            // pixel centres); half a pixel (0.0551 at the edge's distance) to
+            // the right puts the edge x = 0 between pixels 15 and 16.
+            "screen 32 8\nsamples 8\neyep 0.05510218 -10 0\nlookp 0.05510218 0 0\nup 0 0 1\nfov 20\n\
              surface white ambient 1 1 1 diffuse 0 0 0\n\
              polygon white -50 0 -50 0 0 -50 0 0 50 -50 0 50\n",
         );

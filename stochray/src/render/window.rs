@@ -156,16 +156,17 @@ mod tests {
         assert!((left.eye - Vec3::new(-0.3, 0.0, 0.0)).length() < 1e-6);
         assert!((right.eye - Vec3::new(0.3, 0.0, 0.0)).length() < 1e-6);
         let (w, h) = (64, 32);
-        // The look point is where the views converge: the centre in both.
+        // The look point is where the views converge: the centre in both,
+        // the middle of pixel 32 (Rayshade's view axis), 32.5 on the screen.
         let look = centre.look;
-        assert!((screen_x(&left, w, h, look) - 32.0).abs() < 0.01);
-        assert!((screen_x(&right, w, h, look) - 32.0).abs() < 0.01);
+        assert!((screen_x(&left, w, h, look) - 32.5).abs() < 0.01);
+        assert!((screen_x(&right, w, h, look) - 32.5).abs() < 0.01);
         // A point straight ahead at depth D: the left eye, toed in toward the
         // look point at L, sees it at angle tanθ = (e/2)(L − D) / ((e/2)² + D L)
         // to the right of its axis; the right eye mirrors that.
         let (l, d, half) = (10.0f32, 30.0f32, sep / 2.0);
         let tan_theta = half * (l - d) / (half * half + d * l);
-        let expected_left = 32.0 + 32.0 * tan_theta / 20f32.to_radians().tan();
+        let expected_left = 32.5 + 32.0 * tan_theta / 20f32.to_radians().tan();
         let far = Vec3::new(0.0, d, 0.0);
         let seen_left = screen_x(&left, w, h, far);
         let seen_right = screen_x(&right, w, h, far);
@@ -174,7 +175,7 @@ mod tests {
             "{seen_left} vs {expected_left}"
         );
         assert!(
-            (seen_right - (64.0 - expected_left)).abs() < 0.01,
+            (seen_right - (65.0 - expected_left)).abs() < 0.01,
             "{seen_right}"
         );
         // Uncrossed parallax: beyond the convergence point, left of centre in the left eye.
