@@ -35,10 +35,11 @@ fn render_frame(source: &str, frame: Option<FrameTime>) -> RgbImage {
 }
 
 /// The screen column (in pixels, from the left edge) where the ray in the
-/// z = 0 plane through world x on the screen plane y = 0 passes.
+/// z = 0 plane through world x on the screen plane y = 0 passes. Pixel c is
+/// centred on screen position c (Rayshade's), so it spans [c − ½, c + ½].
 fn column_of_screen_x(x: f64) -> f64 {
     let half_width = EYE_DISTANCE * HALF_FOV_DEGREES.to_radians().tan();
-    (x + half_width) / (2.0 * half_width) * WIDTH as f64
+    (x + half_width) / (2.0 * half_width) * WIDTH as f64 + 0.5
 }
 
 /// The two screen x where the tangents from the eye touch a sphere centred at

@@ -50,11 +50,12 @@ fn floor_under_a_light_is_lit_by_cosine_without_falloff() {
     desc.ambient = stochray::math::Color::ZERO;
     let image = render_desc(&desc, 1);
     let (w, h) = (desc.render.width, desc.render.height);
-    // The screen is 2·20·tan(30°) wide at the floor; pixel centres are at (i+½)/w of it.
+    // The screen is 2·20·tan(30°) wide at the floor; pixel centres are at i/w
+    // of it (Rayshade's: pixel w/2 is centred on the view axis).
     let half = 20.0 * 30f32.to_radians().tan();
     for (px, py) in [(16u32, 16u32), (0, 0), (31, 5), (7, 29)] {
-        let x = -half + 2.0 * half * (px as f32 + 0.5) / w as f32;
-        let y = half - 2.0 * half * (py as f32 + 0.5) / h as f32;
+        let x = -half + 2.0 * half * px as f32 / w as f32;
+        let y = half - 2.0 * half * py as f32 / h as f32;
         let to_light = centre - Vec3::new(x, y, 0.0);
         let expected = to_light.z / to_light.length();
         let got = image.pixels[(py * w + px) as usize].x;

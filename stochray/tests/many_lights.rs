@@ -84,13 +84,13 @@ fn without_occluders_drawn_lights_give_the_exact_sum() {
         }
     }
     // And the centre of the floor against the analytic value Σ I·cos θ.
-    let centre = Vec3::new(0.5, -0.5, 0.0) * (2.0 * 20.0 * 15f32.to_radians().tan() / 8.0);
+    // Pixel (4,4)'s centre is the image centre, as Rayshade centres pixels.
+    let centre = Vec3::ZERO;
     let expected: f32 = light_positions()
         .iter()
         .map(|&l| INTENSITY * (l - centre).z / (l - centre).length())
         .sum();
     let got = all[4 * 8 + 4].x;
-    // Pixel (4,4)'s centre is half a pixel right and down of the image centre.
     assert!(
         (got - expected).abs() < 1e-3 * expected,
         "{got} vs {expected}"

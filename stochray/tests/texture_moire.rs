@@ -41,9 +41,15 @@ fn floor_scene(texture: TextureKind, light: SurfaceId) -> SceneDescription {
         location: here(),
     });
     desc.objects.push(floor);
+    // Pixels used to be centred half a pixel right and down of Rayshade's
+    // centres; the view moved by that half pixel (0.120 at the look point)
+    // keeps the framing the measurements below were first made with.
+    let half_pixel = 20.025 * 30f32.to_radians().tan() / WIDTH as f32;
+    let down = Vec3::new(0.0, -1.0, -20.0).normalize() * half_pixel;
+    let shift = Vec3::new(half_pixel, 0.0, 0.0) + down;
     desc.camera = CameraDesc {
-        eye: Vec3::new(0.3, 0.0, 1.0),
-        look: Vec3::new(0.3, 20.0, 0.0),
+        eye: Vec3::new(0.3, 0.0, 1.0) + shift,
+        look: Vec3::new(0.3, 20.0, 0.0) + shift,
         up: Vec3::Z,
         hfov: 60.0,
         ..CameraDesc::default()
@@ -133,6 +139,10 @@ fn low_frequency_energy(a: &[f32], b: &[f32]) -> f64 {
 /// 2.0e-4 and 5.2e-4, point sampling 2.7e-3 and 6.7e-3: point sampling is
 /// 4× and 10× over the threshold. Part of the filtered images' residual is
 /// the difference between the footprint's box and the pixel's true one.
+/// Since pixels are centred as Rayshade centres them (the view below moved
+/// half a pixel to keep the old framing): EWA 2.6e-5 and 9.4e-6, trilinear
+/// 5.0e-5 and 1.2e-4, point 1.5e-3 and 3.7e-3, so point sampling is asserted
+/// only 2× over the threshold (the aliasing depends on where the samples fall).
 const THRESHOLD: f64 = 0.025 * 0.025;
 
 fn check(desc: &SceneDescription, what: &str) {
@@ -149,7 +159,7 @@ fn check(desc: &SceneDescription, what: &str) {
     eprintln!("{what}: low-frequency error energy ewa {ewa:.2e} trilinear {trilinear:.2e} point {point:.2e}");
     assert!(ewa < THRESHOLD, "{what}: EWA moiré energy {ewa:e}");
     assert!(
-        point > 4.0 * THRESHOLD,
+        point > 2.0 * THRESHOLD,
         "{what}: point sampling {point:e} should fail widely"
     );
     // The anisotropic filter is no worse than the isotropic one.
