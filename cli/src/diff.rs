@@ -210,12 +210,21 @@ pub struct DiffArgs {
 
 /// `stochray diff IMAGE REFERENCE [--region ...] [--mask FILE] [--flip [PPD]]
 /// [--error-image OUT]`.
+/// An image to compare: one that cannot be read is bad input (exit 2).
+fn read_input_image(path: &Path) -> Result<RgbImage, Error> {
+    read_image(path).map_err(|e| match e {
+        Error::File { path, message } => Error::Input { path, message },
+        e => e,
+    })
+}
+
 pub fn run_diff(image: &Path, reference: &Path, args: DiffArgs) -> Result<(), Error> {
     let error_output = args.error_image.as_deref();
     if let Some(out) = error_output {
         // An unknown extension is refused before the images are read.
         OutputFormat::from_path(out)?;
     }
+    crate::paths::check_diff_files(image, reference, args.mask.as_deref(), error_output)?;
     let flip_ppd = args
         .flip
         .map(|ppd| ppd.unwrap_or(DEFAULT_PIXELS_PER_DEGREE));
@@ -231,10 +240,10 @@ pub fn run_diff(image: &Path, reference: &Path, args: DiffArgs) -> Result<(), Er
             y0: r[2],
             y1: r[3],
         }),
-        mask: args.mask.as_deref().map(read_image).transpose()?,
+        mask: args.mask.as_deref().map(read_input_image).transpose()?,
         flip_ppd,
     };
-    let (a, b) = (read_image(image)?, read_image(reference)?);
+    let (a, b) = (read_input_image(image)?, read_input_image(reference)?);
     let difference = compare_with(&a, &b, &options)?;
     print!("{}", report(&difference));
     if let Some(out) = error_output {

@@ -5,6 +5,8 @@
 mod animation;
 mod diff;
 mod flip;
+mod limits;
+mod paths;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -455,16 +457,48 @@ fn parse_size(text: &str) -> Result<u64, String> {
     Ok(bytes as u64)
 }
 
-/// Half the physical memory (from /proc/meminfo), or 8 GiB where that is unknown.
+/// Image textures decoded and mip-mapped, counted from their headers against
+/// the memory `limit` (with `needed` already taken) before any is decoded.
+fn check_texture_memory(
+    files: &[stochray::scene::description::InputFile],
+    needed: u64,
+    limit: u64,
+) -> Result<(), Error> {
+    use stochray::scene::description::InputKind;
+    let mut total = needed;
+    for file in files.iter().filter(|f| f.kind == InputKind::Image) {
+        let Some((width, height)) = stochray::image_io::image_dimensions(&file.path) else {
+            continue;
+        };
+        total = total.saturating_add(stochray::image_io::decoded_image_bytes(width, height));
+        if total > limit {
+            return Err(Error::Usage(format!(
+                "{}: a {width}x{height} image texture; decoded and mip-mapped with the rest of the render it needs about {}, more than the limit of {} (see --max-memory)",
+                file.path.display(),
+                bytes_text(total),
+                bytes_text(limit)
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Half the physical memory (from /proc/meminfo), or 8 GiB where that is
+/// unknown; under an address-space limit (`ulimit -v`), at most three
+/// quarters of it (the rest is for code, stacks and allocator slack).
 fn default_memory_limit() -> u64 {
-    std::fs::read_to_string("/proc/meminfo")
+    let physical = std::fs::read_to_string("/proc/meminfo")
         .ok()
         .and_then(|info| {
             let line = info.lines().find(|l| l.starts_with("MemTotal:"))?;
             let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
             Some(kib * 1024 / 2)
         })
-        .unwrap_or(8 << 30)
+        .unwrap_or(8 << 30);
+    match stochray::files::address_space_limit() {
+        Some(cap) => physical.min(cap / 4 * 3),
+        None => physical,
+    }
 }
 
 /// "1.5 GiB"-style sizes for messages.
@@ -554,6 +588,7 @@ fn main() -> ExitCode {
 
 fn run_merge(parts: &[PathBuf], output: &Path, gamma: f32) -> Result<(), Error> {
     let format = OutputFormat::from_path(output)?;
+    paths::check_merge_files(parts, output)?;
     let films = parts
         .iter()
         .map(|p| read_film(p).map(|(film, info)| (film, info, p.display().to_string())))
@@ -573,6 +608,7 @@ fn run_texture(output: &Path, size: u32) -> Result<(), Error> {
         )));
     }
     OutputFormat::from_path(output)?;
+    paths::check_texture_output(output)?;
     write_image(output, &stochray::texture::brick_image(size, size), 1.0)
 }
 
@@ -592,6 +628,9 @@ fn run_render_or_continue(args: RenderArgs) -> Result<ExitCode, Error> {
 }
 
 fn run_resume(checkpoint: &Path, threads: Option<usize>, quiet: bool) -> Result<ExitCode, Error> {
+    if let Some(threads) = threads {
+        limits::check_threads(threads)?;
+    }
     let (film, info) = read_film(checkpoint)?;
     let Some((folder, command)) = info.command.split_first() else {
         return Err(Error::Usage(format!(
@@ -619,6 +658,8 @@ fn run_resume(checkpoint: &Path, threads: Option<usize>, quiet: bool) -> Result<
 }
 
 fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<ExitCode, Error> {
+    limits::check_render_options(&args)?;
+    let resumed = resume.is_some();
     if !(args.gamma > 0.0 && args.gamma.is_finite()) {
         return Err(Error::Usage(format!(
             "gamma {} must be positive",
@@ -627,11 +668,13 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     }
     let start = Instant::now();
     let parse_options = parse_options(&args)?;
-    let mut desc =
-        stochray::lang::parse_file_with(&args.scene, &parse_options).map_err(|e| match e {
-            Error::File { path, message } => Error::Input { path, message },
-            e => e,
-        })?;
+    let (mut desc, sources) =
+        stochray::lang::parse_file_listing_sources(&args.scene, &parse_options).map_err(
+            |e| match e {
+                Error::File { path, message } => Error::Input { path, message },
+                e => e,
+            },
+        )?;
     let settings = &mut desc.render;
     if let Some(n) = args.samples {
         settings.samples = n;
@@ -715,6 +758,22 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     if samples_aov.is_some() && desc.animation.frames > 1 {
         return Err(Error::Usage("--aov is for single frames".into()));
     }
+    // No output may replace an input or another output; found before any work.
+    let animation = &desc.animation;
+    let data_files = desc.input_files();
+    paths::check_render_files(
+        &sources,
+        &data_files,
+        &paths::RenderOutputs {
+            output: &output,
+            frames: (animation.frames > 1).then(|| {
+                let first = animation.first_frame;
+                (first, first.saturating_add(animation.frames - 1))
+            }),
+            checkpoint: args.checkpoint.as_deref(),
+            aov: samples_aov.as_deref().unwrap_or_default(),
+        },
+    )?;
     let settings = &desc.render;
     // And a frame that cannot fit, before allocating it.
     let limit = args.max_memory.unwrap_or_else(default_memory_limit);
@@ -731,6 +790,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             bytes_text(limit)
         )));
     }
+    check_texture_memory(&data_files, needed, limit)?;
 
     if desc.animation.frames > 1 {
         let config = RenderConfig {
@@ -851,8 +911,11 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             .map_err(|e| Error::Usage(format!("cannot handle signals: {e}")))?;
     }
     let checkpoint_error = std::sync::Mutex::new(None);
+    // Whether the checkpoint file is this run's to remove at the end.
+    let checkpoint_written = AtomicBool::new(false);
     let write_checkpoint = |film: &Film| {
         if let Some(path) = &args.checkpoint {
+            checkpoint_written.store(true, Ordering::Relaxed);
             if let Err(e) = write_film(path, film, &info) {
                 *checkpoint_error
                     .lock()
@@ -912,7 +975,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             .as_ref()
             .expect("only checkpointed renders are interrupted");
         write_film(checkpoint, &out.film, &info)?;
-        let preview = checkpoint.with_extension("preview.png");
+        let preview = paths::checkpoint_preview(checkpoint);
         write_image(&preview, &out.image, args.gamma)?;
         eprintln!(
             "stochray: interrupted; checkpoint {} (preview {}); continue with: stochray resume {}",
@@ -971,9 +1034,15 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
         );
     }
     if let Some(checkpoint) = &args.checkpoint {
-        // The image is written: the checkpoint has served its purpose.
-        let _ = std::fs::remove_file(checkpoint);
-        let _ = std::fs::remove_file(checkpoint.with_extension("preview.png"));
+        // The image is written: the checkpoint has served its purpose. Only
+        // files of this render are removed: the checkpoint if this run wrote
+        // it or resumed from it, the preview if the interrupted run wrote it.
+        if resumed || checkpoint_written.load(Ordering::Relaxed) {
+            let _ = std::fs::remove_file(checkpoint);
+        }
+        if resumed {
+            let _ = std::fs::remove_file(paths::checkpoint_preview(checkpoint));
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -8,6 +8,7 @@
 
 pub mod accel;
 pub mod error;
+pub mod files;
 pub mod geometry;
 pub mod image_io;
 pub mod lang;

@@ -61,7 +61,10 @@ impl Heightfield {
                     std::io::ErrorKind::NotFound => {
                         format!("cannot open height field file '{shown}': no such file")
                     }
-                    _ => format!("cannot read height field file '{shown}': {e}"),
+                    _ => format!(
+                        "cannot read height field file '{shown}': {}",
+                        crate::files::io_message(&e)
+                    ),
                 }
             })?;
         Heightfield::from_bytes(&bytes, &shown.to_string())

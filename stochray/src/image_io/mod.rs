@@ -13,7 +13,10 @@ mod rle;
 mod write;
 
 pub use part::{merge_films, read_film, write_film, PartInfo};
-pub use read::{decode_image_bytes, read_image, read_input_file, MAX_IMAGE_FILE_BYTES, MAX_PIXELS};
+pub use read::{
+    decode_image_bytes, decoded_image_bytes, image_dimensions, read_image, read_input_file,
+    MAX_IMAGE_FILE_BYTES, MAX_PIXELS,
+};
 pub use write::write_image;
 
 use std::path::Path;

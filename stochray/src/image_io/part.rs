@@ -10,7 +10,7 @@
 //! adds such files into exactly the film one render would have made.
 
 use std::collections::HashMap;
-use std::io::BufWriter;
+use std::io::{BufReader, BufWriter, Read, Seek, SeekFrom};
 use std::path::Path;
 
 use exr::prelude::*;
@@ -132,6 +132,9 @@ pub fn write_film(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
     })
 }
 
+/// The first bytes of every OpenEXR file.
+const EXR_MAGIC: [u8; 4] = [0x76, 0x2f, 0x31, 0x01];
+
 /// Reads a film file written by [`write_film`]. Any other EXR, or a damaged
 /// one, is a clear error naming the file.
 pub fn read_film(path: &Path) -> Result<(Film, PartInfo)> {
@@ -139,14 +142,31 @@ pub fn read_film(path: &Path) -> Result<(Film, PartInfo)> {
         path: path.display().to_string(),
         message: m,
     };
+    let mut file = crate::files::open_input(path).map_err(|e| {
+        bad(format!(
+            "cannot read film: {}",
+            crate::files::io_message(&e)
+        ))
+    })?;
+    let mut magic = [0u8; 4];
+    let is_exr = file.read_exact(&mut magic).is_ok() && magic == EXR_MAGIC;
+    if !is_exr {
+        return Err(bad("not a stochray film (not even an OpenEXR file)".into()));
+    }
+    file.seek(SeekFrom::Start(0)).map_err(|e| {
+        bad(format!(
+            "cannot read film: {}",
+            crate::files::io_message(&e)
+        ))
+    })?;
     let image = read()
         .no_deep_data()
         .largest_resolution_level()
         .all_channels()
         .first_valid_layer()
         .all_attributes()
-        .from_file(path)
-        .map_err(|e| bad(format!("cannot read film: {e}")))?;
+        .from_buffered(BufReader::new(file))
+        .map_err(|e| bad(format!("cannot read film (a damaged OpenEXR file?): {e}")))?;
     let layer = &image.layer_data;
     let part = match layer.attributes.other.get(&Text::from(PART_ATTRIBUTE)) {
         Some(AttributeValue::Text(t)) => t.to_string(),

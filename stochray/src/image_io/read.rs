@@ -4,8 +4,7 @@
 //! that is what Rayshade did with its RLE images, so old scenes keep their look.
 //! Float formats (EXR, HDR) are returned as stored.
 
-use std::fs::File;
-use std::io::{Cursor, Read};
+use std::io::Cursor;
 use std::panic::{self, AssertUnwindSafe};
 use std::path::Path;
 
@@ -29,8 +28,12 @@ const KNOWN_INPUT_FORMATS: &str = "PPM/PGM, PNG, JPEG, OpenEXR, Radiance HDR or 
 /// format, corrupt or truncated data); absurd sizes are refused before
 /// allocating.
 pub fn read_image(path: &Path) -> Result<RgbImage> {
-    let bytes = read_input_file(path, MAX_IMAGE_FILE_BYTES)
-        .map_err(|e| Error::file(path.display(), format!("cannot open image: {e}")))?;
+    let bytes = read_input_file(path, MAX_IMAGE_FILE_BYTES).map_err(|e| {
+        Error::file(
+            path.display(),
+            format!("cannot open image: {}", crate::files::io_message(&e)),
+        )
+    })?;
     decode_image_bytes(&bytes, path)
 }
 
@@ -39,41 +42,39 @@ pub fn read_image(path: &Path) -> Result<RgbImage> {
 pub const MAX_IMAGE_FILE_BYTES: u64 = MAX_PIXELS * 16 + (64 << 20);
 
 /// Reads a whole input file (scene, include, texture, height field), refusing
-/// what is not a regular file (`/dev/zero`, a FIFO, a folder) and files longer
-/// than `max_bytes`, so that no file name in a scene can make us read forever
-/// or exhaust memory.
+/// what is not a regular file (`/dev/zero`, a FIFO, a folder) before opening
+/// it, and files longer than `max_bytes`: [`crate::files::read_input`].
 pub fn read_input_file(path: &Path, max_bytes: u64) -> std::io::Result<Vec<u8>> {
-    use std::io::{Error as IoError, ErrorKind};
-    let file = File::open(path)?;
-    let metadata = file.metadata()?;
-    if metadata.is_dir() {
-        return Err(IoError::new(ErrorKind::InvalidInput, "it is a folder"));
+    crate::files::read_input(path, max_bytes)
+}
+
+/// The size an image file declares in its header, read without decoding the
+/// pixels, so that a render can count the image against its memory limit
+/// first. `None` when the header cannot be read: decoding will then say why.
+pub fn image_dimensions(path: &Path) -> Option<(u32, u32)> {
+    use std::io::{BufReader, Read, Seek, SeekFrom};
+    let mut file = crate::files::open_input(path).ok()?;
+    let mut header = [0u8; 10];
+    if file.read_exact(&mut header).is_ok() && rle::is_rle([header[0], header[1]]) {
+        // Utah RLE: origin, then width and height, little-endian 16-bit.
+        let width = u16::from_le_bytes([header[6], header[7]]);
+        let height = u16::from_le_bytes([header[8], header[9]]);
+        return Some((width.into(), height.into()));
     }
-    if !metadata.is_file() {
-        return Err(IoError::new(
-            ErrorKind::InvalidInput,
-            "it is not a regular file",
-        ));
-    }
-    if metadata.len() > max_bytes {
-        return Err(IoError::new(
-            ErrorKind::InvalidInput,
-            format!(
-                "the file is too large ({} bytes; at most {max_bytes})",
-                metadata.len()
-            ),
-        ));
-    }
-    let mut bytes = Vec::with_capacity(metadata.len() as usize);
-    // `take`: a file that grows while we read it still stops at the limit.
-    file.take(max_bytes + 1).read_to_end(&mut bytes)?;
-    if bytes.len() as u64 > max_bytes {
-        return Err(IoError::new(
-            ErrorKind::InvalidInput,
-            format!("the file is too large (more than {max_bytes} bytes)"),
-        ));
-    }
-    Ok(bytes)
+    file.seek(SeekFrom::Start(0)).ok()?;
+    ImageReader::new(BufReader::new(file))
+        .with_guessed_format()
+        .ok()?
+        .into_dimensions()
+        .ok()
+}
+
+/// Bytes a decoded image of `width` × `height` pixels takes while it is read
+/// and mip-mapped: the decoder's buffer (at most 16 bytes a pixel, RGBA
+/// float), our float RGB copy (12) and the mip-map (the base level, 12, and
+/// the reductions, a third of that).
+pub fn decoded_image_bytes(width: u32, height: u32) -> u64 {
+    u64::from(width) * u64::from(height) * (16 + 12 + 16)
 }
 
 /// Decodes an image held in memory: what [`read_image`] does after reading

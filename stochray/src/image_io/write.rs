@@ -78,16 +78,7 @@ pub(crate) fn write_atomically(
 /// file system (and is therefore atomic).
 fn temporary_path_beside(path: &Path) -> PathBuf {
     static COUNTER: AtomicU32 = AtomicU32::new(0);
-    let unique = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "image".to_owned());
-    let temporary_name = format!(".{name}.{}.{unique}.tmp", std::process::id());
-    match path.parent() {
-        Some(parent) if !parent.as_os_str().is_empty() => parent.join(temporary_name),
-        _ => PathBuf::from(temporary_name),
-    }
+    crate::files::temporary_beside(path, COUNTER.fetch_add(1, Ordering::Relaxed))
 }
 
 fn encode(

@@ -39,6 +39,8 @@ use crate::error::{Error, Result};
 use crate::scene::description::SceneDescription;
 
 pub use preprocess::{FileReader, MAX_EXPANSION_TOKENS, MAX_INCLUDE_DEPTH};
+/// The scene's own limits, which the command line's options share.
+pub use view::{MAX_DEPTH, MAX_FRAMES, MAX_SAMPLES};
 
 /// The longest scene or include file we read. Real scenes are at most tens of
 /// megabytes; the limit stops `#include "/dev/zero"`-like mistakes early.
@@ -135,7 +137,7 @@ pub fn parse_file(path: &Path) -> Result<SceneDescription> {
 /// [`parse_file`] with macros defined and include folders given beforehand.
 pub fn parse_file_with(path: &Path, options: &ParseOptions) -> Result<SceneDescription> {
     let bytes = crate::image_io::read_input_file(path, MAX_SCENE_FILE_BYTES)
-        .map_err(|e| Error::file(path.display(), e))?;
+        .map_err(|e| Error::file(path.display(), crate::files::io_message(&e)))?;
     let base_dir = path.parent().unwrap_or(Path::new(""));
     parse_source(
         decode(bytes),
@@ -144,6 +146,40 @@ pub fn parse_file_with(path: &Path, options: &ParseOptions) -> Result<SceneDescr
         options,
         disk_reader(),
     )
+}
+
+/// [`parse_file_with`], returning beside the scene every file the
+/// preprocessor read (the scene and its includes, each once), so that a
+/// command can refuse to write over any of them.
+pub fn parse_file_listing_sources(
+    path: &Path,
+    options: &ParseOptions,
+) -> Result<(SceneDescription, Vec<PathBuf>)> {
+    use std::cell::RefCell;
+    use std::rc::Rc;
+    let bytes = crate::image_io::read_input_file(path, MAX_SCENE_FILE_BYTES)
+        .map_err(|e| Error::file(path.display(), crate::files::io_message(&e)))?;
+    let sources = Rc::new(RefCell::new(vec![path.to_path_buf()]));
+    let mut disk = disk_reader();
+    let recorded = sources.clone();
+    let reader: FileReader = Box::new(move |p: &Path| {
+        let bytes = disk(p)?;
+        let mut list = recorded.borrow_mut();
+        if !list.iter().any(|known| known == p) {
+            list.push(p.to_path_buf());
+        }
+        Ok(bytes)
+    });
+    let base_dir = path.parent().unwrap_or(Path::new(""));
+    let desc = parse_source(
+        decode(bytes),
+        &path.display().to_string(),
+        base_dir,
+        options,
+        reader,
+    )?;
+    let sources = sources.borrow().clone();
+    Ok((desc, sources))
 }
 
 /// Parses scene text. `file_name` is what error messages print; relative file

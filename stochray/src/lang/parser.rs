@@ -299,10 +299,19 @@ impl<S: TokenSource> Parser<S> {
         let token = self.advance()?;
         match token.kind {
             TokenKind::Word(name) | TokenKind::Path(name) => Ok((name, token.location)),
-            other => Err(Error::scene(
-                &token.location,
-                format!("expected a file name for {what}, found {other}"),
-            )),
+            other => {
+                // Rayshade's file names are bare words; quotes are a habit
+                // from other languages worth pointing out.
+                let hint = if other == TokenKind::Symbol('"') {
+                    " (Rayshade's file names are written without quotes: outfile x.png)"
+                } else {
+                    ""
+                };
+                Err(Error::scene(
+                    &token.location,
+                    format!("expected a file name for {what}, found {other}{hint}"),
+                ))
+            }
         }
     }
 

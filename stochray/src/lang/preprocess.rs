@@ -150,7 +150,7 @@ struct Scanner {
 impl Scanner {
     fn new(text: String, file: Arc<str>) -> Scanner {
         Scanner {
-            text,
+            text: normalize_line_breaks(text),
             pos: 0,
             line: 1,
             column: 1,
@@ -455,6 +455,20 @@ impl Scanner {
         }
         Some(text)
     }
+}
+
+/// A file's text with a leading UTF-8 byte order mark removed and every line
+/// break made `\n`: `\r\n` (DOS) and a lone `\r` (old Macintosh) end a line
+/// too. Line and column numbers stay those an editor shows.
+fn normalize_line_breaks(text: String) -> String {
+    let text = match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_string(),
+        None => text,
+    };
+    if !text.contains('\r') {
+        return text;
+    }
+    text.replace("\r\n", "\n").replace('\r', "\n")
 }
 
 /// Tokens of a text that is not a file (a `--define` value).
@@ -1043,7 +1057,9 @@ impl Preprocessor {
                 .map(|d| if d.is_empty() { ".".to_string() } else { d })
                 .collect();
             let reason = match first_error {
-                Some(e) if e.kind() != std::io::ErrorKind::NotFound => format!(": {e}"),
+                Some(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    format!(": {}", crate::files::io_message(&e))
+                }
                 _ => String::new(),
             };
             return Err(Error::scene(
@@ -1213,6 +1229,13 @@ impl Preprocessor {
     ) -> Result<(Vec<Vec<PpToken>>, PpToken)> {
         let mut arguments = vec![Vec::new()];
         let mut depth = 0usize;
+        // Calls of function-like macros written inside the arguments, as
+        // they nest: `F(F(F(x)))` is refused here, at the innermost call too
+        // deep, before any argument is copied for expansion (each level of
+        // which would hold the rest of the text again).
+        let mut open_calls: Vec<bool> = Vec::new();
+        let mut nested_calls = 0u32;
+        let mut previous_is_call = false;
         loop {
             if fetch {
                 self.fetch_while_empty(input)?;
@@ -1223,17 +1246,40 @@ impl Preprocessor {
                     format!("unterminated argument list of macro '{}'", name.text),
                 ));
             };
+            let is_call = token.identifier().is_some_and(|name| {
+                self.macros
+                    .get(name)
+                    .is_some_and(|m| m.parameters.is_some())
+            });
             if token.is_punct("(") {
                 depth += 1;
+                open_calls.push(previous_is_call);
+                if previous_is_call {
+                    nested_calls += 1;
+                    if nested_calls >= MAX_NESTING {
+                        return Err(Error::scene(
+                            &token.location,
+                            format!(
+                                "macro calls nested more than {MAX_NESTING} deep in the arguments of '{}'",
+                                name.text
+                            ),
+                        ));
+                    }
+                }
             } else if token.is_punct(")") {
                 if depth == 0 {
                     return Ok((arguments, token));
                 }
                 depth -= 1;
+                if open_calls.pop() == Some(true) {
+                    nested_calls -= 1;
+                }
             } else if token.is_punct(",") && depth == 0 {
                 arguments.push(Vec::new());
+                previous_is_call = false;
                 continue;
             }
+            previous_is_call = is_call;
             arguments.last_mut().expect("never empty").push(token);
         }
     }
@@ -1704,12 +1750,8 @@ impl ConditionEvaluator<'_> {
                     _ => operand,
                 })
             }
-            (PpKind::Number, text) => integer_literal(text).ok_or_else(|| {
-                Error::scene(
-                    &token.location,
-                    format!("'{text}' is not an integer; #if computes with integers only"),
-                )
-            }),
+            (PpKind::Number, text) => integer_literal(text)
+                .map_err(|why| Error::scene(&token.location, format!("'{text}' {why}"))),
             (PpKind::Literal, text) if text.starts_with('\'') => {
                 let inner = &text[1..text.len() - 1];
                 let mut chars = inner.chars();
@@ -1735,8 +1777,11 @@ impl ConditionEvaluator<'_> {
     }
 }
 
-/// C's integer literal (decimal, octal, hex; `u`/`l` suffixes), wrapping.
-fn integer_literal(text: &str) -> Option<i64> {
+/// C's integer literal (decimal, octal, hex; `u`/`l` suffixes). A literal
+/// beyond 64 bits is an error (as in cpp), not its value modulo 2^64; one of
+/// 2^63 or more is taken as unsigned bits, as cpp's `u` suffix would.
+fn integer_literal(text: &str) -> std::result::Result<i64, &'static str> {
+    const NOT_AN_INTEGER: &str = "is not an integer; #if computes with integers only";
     let digits = text.trim_end_matches(['u', 'U', 'l', 'L']);
     let (radix, digits) = if let Some(hex) = digits
         .strip_prefix("0x")
@@ -1749,14 +1794,17 @@ fn integer_literal(text: &str) -> Option<i64> {
         (10, digits)
     };
     if digits.is_empty() {
-        return None;
+        return Err(NOT_AN_INTEGER);
     }
     let mut value: u64 = 0;
     for c in digits.chars() {
-        let digit = c.to_digit(radix)?;
-        value = value.wrapping_mul(radix as u64).wrapping_add(digit as u64);
+        let digit = c.to_digit(radix).ok_or(NOT_AN_INTEGER)?;
+        value = value
+            .checked_mul(radix as u64)
+            .and_then(|v| v.checked_add(digit as u64))
+            .ok_or("is too large for #if (more than 64 bits)")?;
     }
-    Some(value as i64)
+    Ok(value as i64)
 }
 
 #[cfg(test)]

@@ -27,8 +27,8 @@ use crate::scene::description::PixelFilterDesc;
 /// Limits that keep a malformed file from asking for absurd amounts of memory or
 /// time; far beyond any real scene.
 const MAX_RESOLUTION: u32 = 32768;
-const MAX_SAMPLES: u32 = 256;
-const MAX_DEPTH: u32 = 1000;
+pub const MAX_SAMPLES: u32 = 256;
+pub const MAX_DEPTH: u32 = 1000;
 /// More frames than this is surely a typo (a day of film at 24 frames a second).
 pub const MAX_FRAMES: u32 = 24 * 3600 * 24;
 

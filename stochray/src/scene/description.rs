@@ -183,6 +183,77 @@ impl SceneDescription {
     pub fn surface(&self, id: SurfaceId) -> &Surface {
         &self.surfaces[id.0 as usize].surface
     }
+
+    /// Every file the builder will read: image textures, colour maps and
+    /// height fields, each once, in the order first named. A named object's
+    /// body is visited once however often it is instanced, and without
+    /// recursion, so deep chains of instances cost no stack.
+    pub fn input_files(&self) -> Vec<InputFile> {
+        let mut files: Vec<InputFile> = Vec::new();
+        let mut add = |kind: InputKind, path: &PathBuf| {
+            if !files.iter().any(|f| f.path == *path) {
+                files.push(InputFile {
+                    kind,
+                    path: path.clone(),
+                });
+            }
+        };
+        let mut visited = std::collections::HashSet::new();
+        let mut pending: Vec<&ObjectDesc> = self.objects.iter().rev().collect();
+        while let Some(object) = pending.pop() {
+            for texture in &object.textures {
+                match &texture.kind {
+                    TextureKind::Image(image) => add(InputKind::Image, &image.file),
+                    TextureKind::Marble {
+                        colormap: Some(map),
+                    }
+                    | TextureKind::Fbm {
+                        colormap: Some(map),
+                        ..
+                    } => add(InputKind::ColorMap, map),
+                    _ => {}
+                }
+            }
+            match &object.shape {
+                ShapeDesc::Heightfield { path } => add(InputKind::Heightfield, path),
+                ShapeDesc::List { children } | ShapeDesc::Csg { children, .. } => {
+                    pending.extend(children.iter().rev());
+                }
+                ShapeDesc::Instance { object: body, .. } if visited.insert(Arc::as_ptr(body)) => {
+                    pending.push(body);
+                }
+                _ => {}
+            }
+        }
+        files
+    }
+}
+
+/// A file a scene names: what [`SceneDescription::input_files`] lists.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct InputFile {
+    pub kind: InputKind,
+    pub path: PathBuf,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputKind {
+    /// An image texture.
+    Image,
+    /// The colour map of `marble` or `fbm`.
+    ColorMap,
+    Heightfield,
+}
+
+impl InputKind {
+    /// What the file is, for messages: "the image texture".
+    pub fn role(self) -> &'static str {
+        match self {
+            InputKind::Image => "the image texture",
+            InputKind::ColorMap => "the colour map",
+            InputKind::Heightfield => "the height field",
+        }
+    }
 }
 
 /// Index into [`SceneDescription::surfaces`].

@@ -1,0 +1,164 @@
+//! What each command reads and writes, checked before any work: no output may
+//! be an input (the scene, an include, a texture, the checkpoint resumed) or
+//! another output of the same command, and every output's folder must exist
+//! and be writable. The checks themselves are `stochray::files`.
+
+use std::path::{Path, PathBuf};
+
+use stochray::files::{check_outputs, remove_stale_temporaries, Role};
+use stochray::scene::description::InputFile;
+use stochray::Error;
+
+use crate::animation::numbered_output;
+
+/// The files a render writes besides its image.
+pub struct RenderOutputs<'a> {
+    /// The image, or the name frames are numbered from.
+    pub output: &'a Path,
+    /// The first and last frame numbers of an animation (`None`: a still).
+    pub frames: Option<(u32, u32)>,
+    pub checkpoint: Option<&'a Path>,
+    /// `--aov` files.
+    pub aov: &'a [PathBuf],
+}
+
+/// Where an interrupted render's preview goes, beside its checkpoint.
+pub fn checkpoint_preview(checkpoint: &Path) -> PathBuf {
+    checkpoint.with_extension("preview.png")
+}
+
+/// Refuses a render whose outputs collide with its inputs (`sources`: the
+/// scene and its includes; `data`: the textures, colour maps and height
+/// fields it will read) or with each other; then removes what killed runs
+/// left beside the outputs.
+pub fn check_render_files(
+    sources: &[PathBuf],
+    data: &[InputFile],
+    outputs: &RenderOutputs,
+) -> Result<(), Error> {
+    let mut inputs: Vec<Role> = Vec::with_capacity(sources.len() + data.len());
+    for (i, source) in sources.iter().enumerate() {
+        let what = if i == 0 {
+            "the scene"
+        } else {
+            "the include file"
+        };
+        inputs.push(Role::new(what, source));
+    }
+    inputs.extend(
+        data.iter()
+            .map(|file| Role::new(file.kind.role(), &file.path)),
+    );
+    let mut written = Vec::new();
+    match outputs.frames {
+        None => written.push(Role::new("the output", outputs.output)),
+        Some((first, last)) => {
+            written.push(Role::new(
+                "the first frame",
+                numbered_output(outputs.output, first),
+            ));
+            // Only the frames an input could be: listing a million names
+            // would take longer than the check is worth.
+            for input in &inputs {
+                if let Some(frame) = frame_number_of(outputs.output, &input.path) {
+                    if (first..=last).contains(&frame) && frame != first {
+                        written.push(Role::new(
+                            format!("frame {frame}"),
+                            numbered_output(outputs.output, frame),
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    if let Some(checkpoint) = outputs.checkpoint {
+        written.push(Role::new("the checkpoint", checkpoint));
+        written.push(Role::new(
+            "the checkpoint's preview",
+            checkpoint_preview(checkpoint),
+        ));
+    }
+    written.extend(
+        outputs
+            .aov
+            .iter()
+            .map(|file| Role::new("the --aov file", file)),
+    );
+    check_outputs(&inputs, &written)?;
+    for output in &written {
+        remove_stale_temporaries(&output.path);
+    }
+    Ok(())
+}
+
+/// The frame number `candidate` would have as a numbered output of `output`
+/// (`out.0012.png` of `out.png`: 12), compared by file name only.
+fn frame_number_of(output: &Path, candidate: &Path) -> Option<u32> {
+    let name = candidate.file_name()?.to_str()?;
+    let stem = output.file_stem()?.to_str()?;
+    let rest = name.strip_prefix(stem)?.strip_prefix('.')?;
+    let digits = match output.extension() {
+        Some(ext) => rest.strip_suffix(ext.to_str()?)?.strip_suffix('.')?,
+        None => rest,
+    };
+    let frame: u32 = digits.parse().ok()?;
+    (format!("{frame:04}") == digits).then_some(frame)
+}
+
+/// `merge`: the output is none of the parts.
+pub fn check_merge_files(parts: &[PathBuf], output: &Path) -> Result<(), Error> {
+    let inputs: Vec<Role> = parts.iter().map(|p| Role::new("the part", p)).collect();
+    check_outputs(&inputs, &[Role::new("the output", output)])?;
+    remove_stale_temporaries(output);
+    Ok(())
+}
+
+/// `diff --error-image`: the picture is neither image compared nor the mask.
+pub fn check_diff_files(
+    image: &Path,
+    reference: &Path,
+    mask: Option<&Path>,
+    error_image: Option<&Path>,
+) -> Result<(), Error> {
+    let Some(error_image) = error_image else {
+        return Ok(());
+    };
+    let mut inputs = vec![
+        Role::new("the image", image),
+        Role::new("the reference", reference),
+    ];
+    inputs.extend(mask.map(|m| Role::new("the mask", m)));
+    check_outputs(&inputs, &[Role::new("the error image", error_image)])?;
+    remove_stale_temporaries(error_image);
+    Ok(())
+}
+
+/// `texture`: only the output's folder is checked.
+pub fn check_texture_output(output: &Path) -> Result<(), Error> {
+    check_outputs(&[], &[Role::new("the output", output)])?;
+    remove_stale_temporaries(output);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frame_numbers_are_read_back_from_numbered_names() {
+        let output = Path::new("dir/out.png");
+        for frame in [0, 7, 12345] {
+            assert_eq!(
+                frame_number_of(output, &numbered_output(output, frame)),
+                Some(frame)
+            );
+        }
+        assert_eq!(frame_number_of(output, Path::new("out.7.png")), None);
+        assert_eq!(frame_number_of(output, Path::new("out.png")), None);
+        assert_eq!(frame_number_of(output, Path::new("out.0001.exr")), None);
+        assert_eq!(
+            frame_number_of(Path::new("film"), Path::new("film.0003")),
+            Some(3)
+        );
+    }
+}

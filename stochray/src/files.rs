@@ -1,0 +1,452 @@
+//! The file system, carefully: every input is opened by [`open_input`] (regular
+//! files only, so a FIFO or a device never blocks or streams forever), every
+//! output is checked by [`check_outputs`] before any work (its folder exists and
+//! is writable, and it is neither an input nor another output of the same
+//! command), and temporaries that a killed run left beside an output are
+//! removed by [`remove_stale_temporaries`].
+
+use std::fs::{self, File, OpenOptions};
+use std::io::{self, Read};
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+
+/// Opens `path` for reading if it is a regular file (or a link to one). The
+/// type is checked before the open, and again on the open file: the open
+/// itself never waits (`O_NONBLOCK`), should a FIFO replace the file between
+/// the two.
+pub fn open_input(path: &Path) -> io::Result<File> {
+    refuse_irregular(&fs::metadata(path)?)?;
+    let mut options = OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        // No effect on the reads of a regular file.
+        options.custom_flags(libc::O_NONBLOCK);
+    }
+    let file = options.open(path)?;
+    refuse_irregular(&file.metadata()?)?;
+    Ok(file)
+}
+
+fn refuse_irregular(metadata: &fs::Metadata) -> io::Result<()> {
+    let kind = metadata.file_type();
+    let what = if kind.is_file() {
+        return Ok(());
+    } else if kind.is_dir() {
+        "it is a folder"
+    } else {
+        special_kind(&kind)
+    };
+    Err(io::Error::new(io::ErrorKind::InvalidInput, what))
+}
+
+#[cfg(unix)]
+fn special_kind(kind: &fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if kind.is_fifo() {
+        "it is a FIFO (named pipe), not a regular file"
+    } else if kind.is_socket() {
+        "it is a socket, not a regular file"
+    } else if kind.is_char_device() || kind.is_block_device() {
+        "it is a device, not a regular file"
+    } else {
+        "it is not a regular file"
+    }
+}
+
+#[cfg(not(unix))]
+fn special_kind(_: &fs::FileType) -> &'static str {
+    "it is not a regular file"
+}
+
+/// Reads a whole input file (scene, include, texture, height field, colour
+/// map, film) through [`open_input`], refusing files longer than `max_bytes`,
+/// so that no file name can make us read forever or exhaust memory.
+pub fn read_input(path: &Path, max_bytes: u64) -> io::Result<Vec<u8>> {
+    let file = open_input(path)?;
+    let length = file.metadata()?.len();
+    let too_large = |length: String| {
+        io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!("the file is too large ({length} bytes; at most {max_bytes})"),
+        )
+    };
+    if length > max_bytes {
+        return Err(too_large(length.to_string()));
+    }
+    let mut bytes = Vec::with_capacity(length as usize);
+    // `take`: a file that grows while we read it still stops at the limit.
+    file.take(max_bytes + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(too_large(format!("more than {max_bytes}")));
+    }
+    Ok(bytes)
+}
+
+/// An I/O error as a user reads it: "no such file" rather than
+/// "No such file or directory (os error 2)".
+pub fn io_message(error: &io::Error) -> String {
+    match error.kind() {
+        io::ErrorKind::NotFound => "no such file".to_string(),
+        io::ErrorKind::PermissionDenied => "permission denied".to_string(),
+        _ => {
+            let text = error.to_string();
+            match text.find(" (os error") {
+                Some(end) => text[..end].to_string(),
+                None => text,
+            }
+        }
+    }
+}
+
+/// A file as the file system knows it: the canonical path (of its folder, if
+/// it does not exist yet) and, where it exists, its device and inode, so that
+/// two names of one file (a link, `./x`, `../d/x`) compare equal.
+#[derive(Clone, Debug)]
+pub struct FileIdentity {
+    pub path: PathBuf,
+    canonical: PathBuf,
+    inode: Option<(u64, u64)>,
+}
+
+impl FileIdentity {
+    /// The identity of `path`, or why its folder does not exist.
+    pub fn of(path: &Path) -> io::Result<FileIdentity> {
+        let canonical = match fs::canonicalize(path) {
+            Ok(canonical) => canonical,
+            Err(_) => {
+                let folder = match path.parent() {
+                    Some(p) if !p.as_os_str().is_empty() => p,
+                    _ => Path::new("."),
+                };
+                let name = path.file_name().ok_or_else(|| {
+                    io::Error::new(io::ErrorKind::InvalidInput, "it names no file")
+                })?;
+                fs::canonicalize(folder)?.join(name)
+            }
+        };
+        Ok(FileIdentity {
+            path: path.to_path_buf(),
+            inode: inode_of(&canonical),
+            canonical,
+        })
+    }
+
+    pub fn same_file(&self, other: &FileIdentity) -> bool {
+        self.canonical == other.canonical
+            || matches!((self.inode, other.inode), (Some(a), Some(b)) if a == b)
+    }
+}
+
+#[cfg(unix)]
+fn inode_of(path: &Path) -> Option<(u64, u64)> {
+    use std::os::unix::fs::MetadataExt;
+    fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
+}
+
+#[cfg(not(unix))]
+fn inode_of(_: &Path) -> Option<(u64, u64)> {
+    None
+}
+
+/// A file a command reads or writes, and what it is to the command ("the
+/// scene", "the checkpoint"), for messages.
+#[derive(Clone, Debug)]
+pub struct Role {
+    pub what: String,
+    pub path: PathBuf,
+}
+
+impl Role {
+    pub fn new(what: impl Into<String>, path: impl Into<PathBuf>) -> Role {
+        Role {
+            what: what.into(),
+            path: path.into(),
+        }
+    }
+}
+
+/// Refuses, as a usage error and before any work, outputs that would write
+/// over an input or over each other, and outputs whose folder is missing or
+/// not writable. `inputs` are files already read (or about to be); a file
+/// that is both an input and an output on purpose (the checkpoint a render
+/// resumes from) is listed as an output only.
+pub fn check_outputs(inputs: &[Role], outputs: &[Role]) -> Result<()> {
+    let mut written: Vec<(FileIdentity, &Role)> = Vec::with_capacity(outputs.len());
+    for output in outputs {
+        let identity = writable_identity(&output.path)?;
+        if let Some((_, earlier)) = written.iter().find(|(id, _)| id.same_file(&identity)) {
+            return Err(Error::Usage(format!(
+                "{} {} and {} {} are the same file; one would overwrite the other",
+                earlier.what,
+                earlier.path.display(),
+                output.what,
+                output.path.display()
+            )));
+        }
+        written.push((identity, output));
+    }
+    for input in inputs {
+        // An input that cannot be found was not read: nothing to protect.
+        let Ok(identity) = FileIdentity::of(&input.path) else {
+            continue;
+        };
+        if let Some((_, output)) = written.iter().find(|(id, _)| id.same_file(&identity)) {
+            return Err(Error::Usage(format!(
+                "{} {} would be written over {} {}; choose another output file",
+                output.what,
+                output.path.display(),
+                input.what,
+                input.path.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The identity of an output, once its folder is known to exist and to be a
+/// writable folder, and the output itself not to be a folder.
+fn writable_identity(path: &Path) -> Result<FileIdentity> {
+    let refuse = |why: &str| Error::Usage(format!("cannot write {}: {why}", path.display()));
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    match fs::metadata(folder) {
+        Ok(m) if m.is_dir() => {}
+        Ok(_) => return Err(refuse(&format!("{} is not a folder", folder.display()))),
+        Err(_) => return Err(refuse(&format!("no folder {}", folder.display()))),
+    }
+    if fs::metadata(path).is_ok_and(|m| m.is_dir()) {
+        return Err(refuse("it is a folder"));
+    }
+    if !folder_is_writable(folder) {
+        return Err(refuse(&format!(
+            "the folder {} is not writable",
+            folder.display()
+        )));
+    }
+    FileIdentity::of(path).map_err(|e| refuse(&io_message(&e)))
+}
+
+#[cfg(unix)]
+fn folder_is_writable(folder: &Path) -> bool {
+    use std::os::unix::ffi::OsStrExt;
+    let Ok(name) = std::ffi::CString::new(folder.as_os_str().as_bytes()) else {
+        return false;
+    };
+    // SAFETY: `name` is a valid NUL-terminated string that outlives the call.
+    unsafe { libc::access(name.as_ptr(), libc::W_OK | libc::X_OK) == 0 }
+}
+
+#[cfg(not(unix))]
+fn folder_is_writable(folder: &Path) -> bool {
+    fs::metadata(folder).is_ok_and(|m| !m.permissions().readonly())
+}
+
+/// The temporary a write of `path` fills before renaming it over `path`:
+/// `.NAME.PID.N.tmp` in the same folder (so the rename stays on one file
+/// system), `N` counting this process's writes.
+pub fn temporary_beside(path: &Path, unique: u32) -> PathBuf {
+    let name = temporary_name(path, std::process::id(), unique);
+    match path.parent() {
+        Some(parent) if !parent.as_os_str().is_empty() => parent.join(name),
+        _ => PathBuf::from(name),
+    }
+}
+
+fn temporary_name(path: &Path, pid: u32, unique: u32) -> String {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "image".to_owned());
+    format!(".{name}.{pid}.{unique}.tmp")
+}
+
+/// Removes the temporaries of writes of `path` whose process is gone (a run
+/// killed while writing): `.NAME.PID.N.tmp` beside it, with no process PID.
+/// Returns how many were removed. Files of running processes, and any other
+/// file, are left alone.
+pub fn remove_stale_temporaries(path: &Path) -> usize {
+    let Some(name) = path.file_name().map(|n| n.to_string_lossy().into_owned()) else {
+        return 0;
+    };
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let Ok(entries) = fs::read_dir(folder) else {
+        return 0;
+    };
+    let prefix = format!(".{name}.");
+    let mut removed = 0;
+    for entry in entries.flatten() {
+        let file_name = entry.file_name().to_string_lossy().into_owned();
+        let Some(middle) = file_name
+            .strip_prefix(&prefix)
+            .and_then(|rest| rest.strip_suffix(".tmp"))
+        else {
+            continue;
+        };
+        let Some((pid, unique)) = middle.split_once('.') else {
+            continue;
+        };
+        let (Ok(pid), Ok(_)) = (pid.parse::<u32>(), unique.parse::<u32>()) else {
+            continue;
+        };
+        let is_regular = entry.file_type().is_ok_and(|t| t.is_file());
+        if is_regular && !process_is_alive(pid) && fs::remove_file(entry.path()).is_ok() {
+            removed += 1;
+        }
+    }
+    removed
+}
+
+#[cfg(unix)]
+fn process_is_alive(pid: u32) -> bool {
+    if pid == std::process::id() {
+        return true;
+    }
+    let Ok(pid) = libc::pid_t::try_from(pid) else {
+        return false;
+    };
+    if pid <= 0 {
+        return false;
+    }
+    // SAFETY: signal 0 only asks whether the process exists.
+    let result = unsafe { libc::kill(pid, 0) };
+    result == 0 || io::Error::last_os_error().raw_os_error() == Some(libc::EPERM)
+}
+
+#[cfg(not(unix))]
+fn process_is_alive(_: u32) -> bool {
+    // Without a way to ask, keep every temporary.
+    true
+}
+
+/// The process's address-space limit (`ulimit -v`), if it has one.
+#[cfg(unix)]
+pub fn address_space_limit() -> Option<u64> {
+    let mut limit = libc::rlimit {
+        rlim_cur: 0,
+        rlim_max: 0,
+    };
+    // SAFETY: `limit` is a valid rlimit for the call to fill.
+    let ok = unsafe { libc::getrlimit(libc::RLIMIT_AS, &mut limit) } == 0;
+    (ok && limit.rlim_cur != libc::RLIM_INFINITY).then_some(limit.rlim_cur)
+}
+
+#[cfg(not(unix))]
+pub fn address_space_limit() -> Option<u64> {
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Scratch(PathBuf);
+
+    impl Scratch {
+        fn new(label: &str) -> Scratch {
+            let dir =
+                std::env::temp_dir().join(format!("stochray-files-{label}-{}", std::process::id()));
+            let _ = fs::remove_dir_all(&dir);
+            fs::create_dir_all(&dir).unwrap();
+            Scratch(dir)
+        }
+
+        fn file(&self, name: &str) -> PathBuf {
+            let path = self.0.join(name);
+            fs::write(&path, b"x").unwrap();
+            path
+        }
+    }
+
+    impl Drop for Scratch {
+        fn drop(&mut self) {
+            let _ = fs::remove_dir_all(&self.0);
+        }
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_fifo_is_refused_without_waiting_for_a_writer() {
+        let scratch = Scratch::new("fifo");
+        let fifo = scratch.0.join("pipe");
+        let name = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+        // SAFETY: a valid path string.
+        assert_eq!(unsafe { libc::mkfifo(name.as_ptr(), 0o644) }, 0);
+        let error = read_input(&fifo, 100).unwrap_err();
+        assert!(error.to_string().contains("FIFO"), "{error}");
+        let error = read_input(Path::new("/dev/null"), 100).unwrap_err();
+        assert!(error.to_string().contains("device"), "{error}");
+        let error = read_input(&scratch.0, 100).unwrap_err();
+        assert!(error.to_string().contains("folder"), "{error}");
+        assert_eq!(read_input(&scratch.file("a"), 100).unwrap(), b"x");
+    }
+
+    #[test]
+    fn two_names_of_one_file_are_the_same_output() {
+        let scratch = Scratch::new("names");
+        let scene = scratch.file("s.png");
+        let other = scratch.0.join("sub/../s.png");
+        fs::create_dir(scratch.0.join("sub")).unwrap();
+        let inputs = [Role::new("the scene", &scene)];
+        let error = check_outputs(&inputs, &[Role::new("the output", &other)]).unwrap_err();
+        assert!(error.is_bad_input() && error.to_string().contains("the scene"));
+        let twice = [
+            Role::new("the output", scratch.0.join("o.exr")),
+            Role::new("the checkpoint", scratch.0.join("./o.exr")),
+        ];
+        let error = check_outputs(&[], &twice).unwrap_err();
+        assert!(error.to_string().contains("same file"), "{error}");
+        #[cfg(unix)]
+        {
+            let link = scratch.0.join("link.png");
+            std::os::unix::fs::symlink(&scene, &link).unwrap();
+            assert!(check_outputs(&inputs, &[Role::new("the output", &link)]).is_err());
+            let hard = scratch.0.join("hard.png");
+            fs::hard_link(&scene, &hard).unwrap();
+            assert!(check_outputs(&inputs, &[Role::new("the output", &hard)]).is_err());
+        }
+        let fine = [Role::new("the output", scratch.0.join("out.png"))];
+        check_outputs(&inputs, &fine).unwrap();
+    }
+
+    #[test]
+    fn an_output_in_a_missing_folder_is_refused_before_work() {
+        let scratch = Scratch::new("folder");
+        let missing = scratch.0.join("no-such-dir/x.png");
+        let error = check_outputs(&[], &[Role::new("the output", &missing)]).unwrap_err();
+        assert!(error.to_string().contains("no folder"), "{error}");
+        let folder = [Role::new("the output", &scratch.0)];
+        assert!(check_outputs(&[], &folder).is_err());
+    }
+
+    #[test]
+    fn only_temporaries_of_dead_processes_are_removed() {
+        let scratch = Scratch::new("stale");
+        let output = scratch.0.join("out.png");
+        // No process has the largest pid.
+        let dead = scratch.file(&temporary_name(&output, i32::MAX as u32, 3));
+        let ours = scratch.file(&temporary_name(&output, std::process::id(), 0));
+        let unrelated = scratch.file(".out.png.notes.tmp");
+        let other_output = scratch.file(&temporary_name(
+            &scratch.0.join("other.png"),
+            i32::MAX as u32,
+            0,
+        ));
+        assert_eq!(remove_stale_temporaries(&output), 1);
+        assert!(!dead.exists());
+        assert!(ours.exists() && unrelated.exists() && other_output.exists());
+    }
+
+    #[test]
+    fn io_messages_carry_no_os_error_numbers() {
+        let error = fs::File::open("/no/such/file/anywhere").unwrap_err();
+        assert_eq!(io_message(&error), "no such file");
+    }
+}
