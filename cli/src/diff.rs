@@ -91,7 +91,7 @@ pub fn compare_with(
             && options
                 .mask
                 .as_ref()
-                .map_or(true, |m| m.pixels[i].average() > 0.5)
+                .is_none_or(|m| m.pixels[i].average() > 0.5)
     };
     if !(0..image.pixels.len()).any(inside) {
         return Err(Error::Usage("the mask selects no pixel".into()));

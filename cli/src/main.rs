@@ -859,6 +859,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
         region,
         sample_range: config.sample_range.unwrap_or((0, n_total)),
         command: Vec::new(),
+        seed: Some(config.seed),
     };
     let start_film = match resume {
         Some((film, saved)) => {
@@ -1019,12 +1020,12 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
                     samples as f64 / pixels as f64
                 )
             }
-            None => format!("{} spp", n * n),
+            None => samples_per_pixel_text(&out.film, &region, n * n),
         };
         eprintln!(
             "stochray: {}x{}, {}: {:.2} s ({:.2} s rendering), {}rays ({}rays/s) -> {}",
-            scene.settings.width,
-            scene.settings.height,
+            region.width(),
+            region.height(),
             spp,
             start.elapsed().as_secs_f64(),
             render_secs,
@@ -1045,6 +1046,32 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// What the summary line says of the samples: "16 spp" when every pixel of
+/// the region has the same count (`nominal` when it has none), else the mean
+/// (an adaptive `contrast` render, a `--samples-from` pass is its own count).
+fn samples_per_pixel_text(film: &Film, region: &Region, nominal: u32) -> String {
+    let mut total = 0u64;
+    let (mut least, mut most) = (u32::MAX, 0u32);
+    for y in region.y0..region.y1 {
+        for x in region.x0..region.x1 {
+            let count = film.pixels[y as usize * film.width as usize + x as usize].count;
+            total += u64::from(count);
+            (least, most) = (least.min(count), most.max(count));
+        }
+    }
+    let pixels = u64::from(region.width()) * u64::from(region.height());
+    match (pixels, least == most) {
+        (0, _) => format!("{nominal} spp"),
+        (_, true) => format!("{most} spp"),
+        (_, false) => format!("{:.1} spp on average", total as f64 / pixels as f64),
+    }
+}
+
+/// A point or vector for messages: "(0, -6, 2)".
+fn vector_text(v: stochray::math::Vec3) -> String {
+    format!("({}, {}, {})", v.x, v.y, v.z)
 }
 
 fn light_samples_of(args: &RenderArgs) -> stochray::light::LightSamples {
@@ -1092,22 +1119,27 @@ fn scene_statistics(
 ) -> String {
     let s = &scene.settings;
     format!(
-        "stochray: scene: {} objects read, {} shapes built, {} lights, {} surfaces, {} materials\n\
-         stochray: image: {}x{}, {}x{} samples ({}), maxdepth {}, eye {:?}, look {:?}",
-        desc.objects.len(),
-        scene.geometry.shapes().len(),
-        scene.lights.len(),
-        desc.surfaces.len(),
-        scene.materials.len(),
+        "stochray: scene: {}, {}, {}, {}, {}\n\
+         stochray: image: {}x{}, {}x{} samples ({}), maxdepth {}, eye {}, look {}",
+        counted(desc.objects.len(), "object", "objects", " read"),
+        counted(scene.geometry.shapes().len(), "shape", "shapes", " built"),
+        counted(scene.lights.len(), "light", "lights", ""),
+        counted(desc.surfaces.len(), "surface", "surfaces", ""),
+        counted(scene.materials.len(), "material", "materials", ""),
         s.width,
         s.height,
         s.samples,
         s.samples,
         if s.jitter { "jittered" } else { "not jittered" },
         s.max_depth,
-        desc.camera.eye,
-        desc.camera.look,
+        vector_text(desc.camera.eye),
+        vector_text(desc.camera.look),
     )
+}
+
+/// "1 light", "2 lights" (then `after`).
+fn counted(n: usize, one: &str, many: &str, after: &str) -> String {
+    format!("{n} {}{after}", if n == 1 { one } else { many })
 }
 
 fn progress_bar(quiet: bool, total: u64) -> ProgressBar {

@@ -536,6 +536,40 @@ fn table() -> Vec<Row> {
             "it is not a regular file",
         ),
     ]);
+    // Bounded cost: inputs of a few hundred kilobytes that used to take
+    // gigabytes, wrap silently or overflow the stack.
+    rows.extend([
+        row(
+            "#if literal beyond 64 bits",
+            "#if 99999999999999999999999999\n#endif\nsphere 1 0 0 0\n",
+            "scene.ray:1:5",
+            "too large for #if",
+        ),
+        row(
+            "100 000 macro calls nested in arguments",
+            leak(format!(
+                "#define F(x) x\nsphere {}1{} 0 0 0\n",
+                "F(".repeat(100_000),
+                ")".repeat(100_000)
+            )),
+            "scene.ray:2:408",
+            "macro calls nested more than 200 deep",
+        ),
+        row(
+            "a chain of 5000 named instances",
+            leak(chain(5000, |i| format!("name a{i} object a{}", i - 1))),
+            "scene.ray:257:11",
+            "nests objects 257 deep",
+        ),
+        row(
+            "a chain of 2000 named CSG objects",
+            leak(chain(2000, |i| {
+                format!("name a{i} union object a{} sphere 0.1 0 0 0 end", i - 1)
+            })),
+            "scene.ray:129:11",
+            "nests objects 258 deep",
+        ),
+    ]);
     rows.push(with_file(
         row(
             "texture that is a folder",
@@ -547,6 +581,22 @@ fn table() -> Vec<Row> {
         Vec::new(),
     ));
     rows
+}
+
+/// A scene text made once per test run: rows hold `&'static str`.
+fn leak(text: String) -> &'static str {
+    Box::leak(text.into_boxed_str())
+}
+
+/// `name a0 sphere ...` on line 1, then `link(i)` on line i + 1 for i in 1..=n.
+fn chain(n: usize, link: impl Fn(usize) -> String) -> String {
+    let mut text = String::from("name a0 sphere 1 0 0 0\n");
+    for i in 1..=n {
+        text.push_str(&link(i));
+        text.push('\n');
+    }
+    text.push_str(&format!("object a{n}\n"));
+    text
 }
 
 /// Parses and builds `row`'s scene the way the command line does.
@@ -629,4 +679,72 @@ fn nan_counts_are_refused_where_they_stand() {
             Ok(_) => panic!("{scene:?} was accepted"),
         }
     }
+}
+
+/// FIFOs named as the scene, an include, an image texture, a height field or
+/// a colour map are refused at once: opening one for reading would wait for
+/// a writer forever.
+#[cfg(unix)]
+#[test]
+fn fifos_are_refused_without_blocking() {
+    let dir = scratch(10_000);
+    let fifo = dir.join("fifo");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(made.success());
+    let scenes = [
+        "#include \"fifo\"\nsphere 1 0 0 0\n",
+        "sphere 1 0 0 0 texture image fifo\n",
+        "heightfield fifo\n",
+        "sphere 1 0 0 0 texture marble fifo\n",
+    ];
+    let (sender, receiver) = std::sync::mpsc::channel();
+    let folder = dir.clone();
+    std::thread::spawn(move || {
+        let fifo_scene = run_file(&folder.join("fifo"));
+        sender
+            .send(("the scene itself".to_string(), fifo_scene))
+            .unwrap();
+        for (i, scene) in scenes.iter().enumerate() {
+            let path = folder.join(format!("s{i}.ray"));
+            fs::write(&path, scene).unwrap();
+            sender.send((scene.to_string(), run_file(&path))).unwrap();
+        }
+    });
+    for _ in 0..=scenes.len() {
+        let (what, result) = receiver
+            .recv_timeout(std::time::Duration::from_secs(20))
+            .expect("reading a FIFO blocked");
+        let text = result.expect_err(&what).to_string();
+        assert!(text.contains("FIFO"), "{what}: {text}");
+    }
+    let _ = fs::remove_dir_all(&dir);
+}
+
+fn run_file(scene: &Path) -> Result<(), Error> {
+    let desc = parse_file_with(scene, &ParseOptions::default())?;
+    stochray::scene::build(&desc).map(|_| ())
+}
+
+/// A byte order mark, DOS line breaks and lone carriage returns are text
+/// forms editors write; each reads as the plain scene does.
+#[test]
+fn byte_order_marks_and_carriage_returns_are_accepted() {
+    let plain = "screen 4 4\nsamples 2\nsphere 1 0 0 0\n";
+    for (what, text) in [
+        ("a byte order mark", format!("\u{feff}{plain}")),
+        ("CRLF", plain.replace('\n', "\r\n")),
+        ("lone CR", plain.replace('\n', "\r")),
+    ] {
+        let desc = stochray::lang::parse_str(&text, "t.ray", Path::new(""))
+            .unwrap_or_else(|e| panic!("{what}: {e}"));
+        assert_eq!(desc.render.samples, 2, "{what}");
+        assert_eq!(desc.objects.len(), 1, "{what}");
+    }
+    let error = stochray::lang::parse_str("screen 4 4\rsphere x", "t.ray", Path::new(""))
+        .unwrap_err()
+        .to_string();
+    assert!(error.starts_with("t.ray:2:8: "), "{error}");
 }

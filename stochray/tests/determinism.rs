@@ -1,4 +1,4 @@
-//! The same scene and seed give the same bits whatever the thread count (SPEC §4).
+//! The same scene and seed give the same bits whatever the thread count.
 
 mod common;
 

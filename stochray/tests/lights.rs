@@ -1,4 +1,4 @@
-//! Analytic checks of soft shadows (SPEC §4): an unoccluded extended light acts
+//! Analytic checks of soft shadows: an unoccluded extended light acts
 //! as the point light at its centre; a sphere light half-hidden by an opaque wall
 //! is dimmed by exactly the visible fraction of the cone it subtends; the
 //! penumbra narrows to a hard edge as the radius goes to zero.

@@ -33,6 +33,9 @@ pub struct PartInfo {
     pub sample_range: (u32, u32),
     /// For a checkpoint: the `stochray render` arguments that resume it.
     pub command: Vec<String>,
+    /// The `--seed` the samples were drawn with, when recorded (films of
+    /// older versions do not say); for messages, the fingerprint decides.
+    pub seed: Option<u32>,
 }
 
 /// Separates the arguments of [`PartInfo::command`] in the attribute (a
@@ -43,6 +46,7 @@ const FIELD_SEPARATOR: char = '\u{1e}';
 
 const COUNT: &str = "stochray.count";
 const FILTER_FIELD: &str = "stochray.filter";
+const SEED_FIELD: &str = "stochray.seed";
 const PART_ATTRIBUTE: &str = "stochray.part";
 const CHANNELS: [&str; 3] = ["R", "G", "B"];
 
@@ -107,6 +111,9 @@ pub fn write_film(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
     ];
     if !film.filter.is_pixel_box() {
         fields.push(format!("{FILTER_FIELD}={}", film.filter));
+    }
+    if let Some(seed) = info.seed {
+        fields.push(format!("{SEED_FIELD}={seed}"));
     }
     attributes.other.insert(
         Text::from(PART_ATTRIBUTE),
@@ -230,6 +237,7 @@ pub fn read_film(path: &Path) -> Result<(Film, PartInfo)> {
             .filter(|c| !c.is_empty())
             .map(|c| c.split(ARGUMENT_SEPARATOR).map(str::to_string).collect())
             .unwrap_or_default(),
+        seed: text.get(SEED_FIELD).and_then(|s| s.parse().ok()),
     };
     let layer_size = layer.size;
     if (layer_size.width(), layer_size.height()) != (info.width as usize, info.height as usize) {
@@ -289,19 +297,37 @@ pub fn merge_films(parts: &[(Film, PartInfo, String)]) -> Result<(Film, PartInfo
                 part.filter, first_film.filter
             )));
         }
-        if (
-            info.scene_hash,
-            info.width,
-            info.height,
-            info.samples_per_axis,
-        ) != (
-            first.scene_hash,
-            first.width,
-            first.height,
-            first.samples_per_axis,
-        ) {
+        let difference = if (info.width, info.height) != (first.width, first.height) {
+            Some(format!(
+                "its image is {}x{}, that of {first_name} {}x{}",
+                info.width, info.height, first.width, first.height
+            ))
+        } else if info.samples_per_axis != first.samples_per_axis {
+            Some(format!(
+                "it has {}x{} samples per pixel, {first_name} {}x{}",
+                info.samples_per_axis,
+                info.samples_per_axis,
+                first.samples_per_axis,
+                first.samples_per_axis
+            ))
+        } else if let Some((seed, first_seed)) = info.seed.zip(first.seed).filter(|(a, b)| a != b) {
+            Some(format!(
+                "it was rendered with --seed {seed}, {first_name} with --seed {first_seed}"
+            ))
+        } else if info.scene_hash != first.scene_hash {
+            // The fingerprint covers the scene and every option that changes
+            // a sample; which one differs is not recorded.
+            Some(format!(
+                "the scene or an option that changes the samples (--seed, --sampler, -n, \
+                 --light-samples) differs: fingerprint {:016x}, {first_name} {:016x}",
+                info.scene_hash, first.scene_hash
+            ))
+        } else {
+            None
+        };
+        if let Some(difference) = difference {
             return Err(Error::Usage(format!(
-                "{name} is a part of another render than {first_name} (scene, size or samples differ)"
+                "{name} is a part of another render than {first_name}: {difference}"
             )));
         }
         for (_, other_info, other_name) in &parts[..i] {

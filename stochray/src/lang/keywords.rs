@@ -204,7 +204,7 @@ pub const SURFACE_PROPERTIES: &[&str] = &[
     "noshadow",
 ];
 
-/// stochray's surface property extensions (SPEC §3). They are not reserved
+/// stochray's surface property extensions (see docs/LANGUAGE.md). They are not reserved
 /// words: a file that defines a surface named `glossy` keeps using it.
 pub const SURFACE_EXTENSIONS: &[&str] = &["glossy", "frosted"];
 

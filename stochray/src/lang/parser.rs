@@ -45,6 +45,9 @@ pub struct Parser<S: TokenSource> {
     pub(super) camera_location: Option<SourceLocation>,
     /// Objects defined by `name NAME ...`, for `object NAME` (see `objects.rs`).
     pub(super) named_objects: HashMap<String, Arc<ObjectDesc>>,
+    /// How deep each named object nests (see `objects.rs`), by its address:
+    /// every body an instance can name is in `named_objects`, so alive.
+    pub(super) named_depths: HashMap<*const ObjectDesc, usize>,
 }
 
 impl<S: TokenSource> Parser<S> {
@@ -62,6 +65,7 @@ impl<S: TokenSource> Parser<S> {
             expression_depth: 0,
             camera_location: None,
             named_objects: HashMap::new(),
+            named_depths: HashMap::new(),
         }
     }
 

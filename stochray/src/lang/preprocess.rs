@@ -522,7 +522,7 @@ impl OpenFile {
     fn is_active(&self) -> bool {
         self.conditionals
             .last()
-            .map_or(true, |c| c.branch == Branch::Taking)
+            .is_none_or(|c| c.branch == Branch::Taking)
     }
 
     fn next_line(&mut self) -> Result<Option<Vec<PpToken>>> {
@@ -1235,7 +1235,8 @@ impl Preprocessor {
         // which would hold the rest of the text again).
         let mut open_calls: Vec<bool> = Vec::new();
         let mut nested_calls = 0u32;
-        let mut previous_is_call = false;
+        // The name of a function-like macro just read: a `(` next opens its call.
+        let mut previous_call: Option<SourceLocation> = None;
         loop {
             if fetch {
                 self.fetch_while_empty(input)?;
@@ -1251,14 +1252,15 @@ impl Preprocessor {
                     .get(name)
                     .is_some_and(|m| m.parameters.is_some())
             });
+            let call = previous_call.take();
             if token.is_punct("(") {
                 depth += 1;
-                open_calls.push(previous_is_call);
-                if previous_is_call {
+                open_calls.push(call.is_some());
+                if let Some(call) = call {
                     nested_calls += 1;
                     if nested_calls >= MAX_NESTING {
                         return Err(Error::scene(
-                            &token.location,
+                            &call,
                             format!(
                                 "macro calls nested more than {MAX_NESTING} deep in the arguments of '{}'",
                                 name.text
@@ -1276,10 +1278,11 @@ impl Preprocessor {
                 }
             } else if token.is_punct(",") && depth == 0 {
                 arguments.push(Vec::new());
-                previous_is_call = false;
                 continue;
             }
-            previous_is_call = is_call;
+            if is_call {
+                previous_call = Some(token.location.clone());
+            }
             arguments.last_mut().expect("never empty").push(token);
         }
     }
@@ -2220,7 +2223,7 @@ mod tests {
         let deep = format!("#define F(x) x\n{}1{}", "F(".repeat(300), ")".repeat(300));
         assert_eq!(
             text(&deep).unwrap_err(),
-            "s/main.ray:2:401: macro calls nested too deeply in arguments"
+            "s/main.ray:2:401: macro calls nested more than 200 deep in the arguments of 'F'"
         );
     }
 

@@ -350,7 +350,7 @@ fn every_construct_parses_to_the_exact_description() {
                 texture(
                     TextureKind::Image(ImageTextureDesc {
                         component: Some(SurfaceComponent::Bump),
-                        ..image("../shared/bump.ppm")
+                        ..image("../maps/bump.ppm")
                     }),
                     68,
                 ),

@@ -21,7 +21,7 @@
 //!     tile U V                repeat count (0: forever)
 //!     MAPPING
 //!     mode modulate|replace   stochray extension: modulate (default) or replace the colour
-//! texture brick MORTAR W H M [MAPPING]    stochray extension (SPEC §3)
+//! texture brick MORTAR W H M [MAPPING]    stochray extension
 //!
 //! MAPPING: map uv
 //!        | map spherical   [ORIGIN UP UAXIS]

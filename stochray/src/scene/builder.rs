@@ -335,7 +335,21 @@ impl<'a> ObjectBuilder<'a, '_> {
                 if children.is_empty() {
                     self.warn(object, "empty aggregate; ignored");
                 }
+                let mut instances_seen = Vec::new();
                 for child in children {
+                    if let Some(key) = plain_instance_key(child) {
+                        if instances_seen.contains(&key) {
+                            // Coincident copies render as one; kept, a graph
+                            // of lists that each hold two copies of the last
+                            // would cost every ray 2^depth intersections.
+                            self.warn(
+                                child,
+                                "an identical copy of an instance in the same list; ignored",
+                            );
+                            continue;
+                        }
+                        instances_seen.push(key);
+                    }
                     self.add_object(child, context, out)?;
                 }
                 Ok(())
@@ -554,6 +568,26 @@ impl<'a> ObjectBuilder<'a, '_> {
             location: object.location.clone(),
             message: message.to_string(),
         });
+    }
+}
+
+/// What makes an instance with no textures and no motion of its own what it
+/// is: its body, surface and transform. Two in one list with the same key
+/// are the same surfaces in the same place.
+fn plain_instance_key(
+    object: &ObjectDesc,
+) -> Option<(*const ObjectDesc, Option<SurfaceId>, [u32; 12])> {
+    match &object.shape {
+        ShapeDesc::Instance { object: body, .. }
+            if object.textures.is_empty() && object.motion.is_none() =>
+        {
+            Some((
+                Arc::as_ptr(body),
+                object.surface,
+                transform_bits(&object.transform),
+            ))
+        }
+        _ => None,
     }
 }
 

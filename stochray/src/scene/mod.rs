@@ -20,11 +20,82 @@ use crate::texture::Texture;
 /// merge` refuses parts whose fingerprints differ. FNV-1a over the
 /// description's debug form: stable from run to run of one build.
 pub fn fingerprint(desc: &description::SceneDescription, options: &str) -> u64 {
+    use std::fmt::Write;
     // The debug form is hashed as it is written, never held whole: for a
     // million triangles it would be most of a gigabyte.
     let mut hasher = Fnv1a(0xcbf2_9ce4_8422_2325);
-    std::fmt::write(&mut hasher, format_args!("{desc:?}|{options}")).expect("hashing never fails");
+    let d = desc;
+    write!(
+        hasher,
+        "{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|",
+        d.camera, d.render, d.ambient, d.lights, d.surfaces, d.atmosphere, d.animation, d.image
+    )
+    .expect("hashing never fails");
+    hash_objects(&mut hasher, &desc.objects);
+    write!(hasher, "|{options}").expect("hashing never fails");
     hasher.0
+}
+
+/// Hashes the object tree without expanding shared bodies: a named object's
+/// body is hashed where it is first instanced and stands as its number
+/// after, so a graph of instances that doubles at each level costs its size,
+/// not 2^depth; and with an explicit stack, so no nesting overflows it.
+fn hash_objects(hasher: &mut Fnv1a, objects: &[description::ObjectDesc]) {
+    use description::ShapeDesc;
+    use std::fmt::Write;
+    let mut bodies: std::collections::HashMap<*const description::ObjectDesc, usize> =
+        std::collections::HashMap::new();
+    // `None` closes an aggregate.
+    let mut pending: Vec<Option<&description::ObjectDesc>> = Vec::new();
+    pending.extend(objects.iter().rev().map(Some));
+    while let Some(entry) = pending.pop() {
+        let Some(object) = entry else {
+            let _ = hasher.write_str(")");
+            continue;
+        };
+        let _ = write!(
+            hasher,
+            "[{:?} {:?} {:?} {:?} {:?} {:?}]",
+            object.surface,
+            object.textures,
+            object.transform,
+            object.motion,
+            object.texture_transforms,
+            object.location
+        );
+        match &object.shape {
+            ShapeDesc::List { children } => {
+                let _ = hasher.write_str("list(");
+                pending.push(None);
+                pending.extend(children.iter().rev().map(Some));
+            }
+            ShapeDesc::Csg {
+                operation,
+                children,
+            } => {
+                let _ = write!(hasher, "{operation:?}(");
+                pending.push(None);
+                pending.extend(children.iter().rev().map(Some));
+            }
+            ShapeDesc::Instance { name, object: body } => {
+                let next = bodies.len();
+                match bodies.entry(std::sync::Arc::as_ptr(body)) {
+                    std::collections::hash_map::Entry::Occupied(known) => {
+                        let _ = write!(hasher, "instance {name} #{}", known.get());
+                    }
+                    std::collections::hash_map::Entry::Vacant(slot) => {
+                        slot.insert(next);
+                        let _ = write!(hasher, "instance {name} #{next}(");
+                        pending.push(None);
+                        pending.push(Some(body));
+                    }
+                }
+            }
+            shape => {
+                let _ = write!(hasher, "{shape:?}");
+            }
+        }
+    }
 }
 
 /// FNV-1a over the bytes written to it.

@@ -1,0 +1,318 @@
+//! Data safety and bounded cost on the command line: no output replaces an
+//! input or another output (refused with exit code 2 before any work, every
+//! file left as it was), a render removes only files it created, bad output
+//! folders and out-of-range options are found before rendering, non-regular
+//! files are refused without blocking, and large images are counted against
+//! the memory limit before they are decoded.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn stochray() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_stochray"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("stochray-safety-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+const SCENE: &str = "screen 8 8\neyep 0 -5 0\nlookp 0 0 0\nlight 1 point 0 -5 5\nsphere 1 0 0 0\n";
+
+/// Runs stochray in `dir` with `args`, stdin closed.
+fn run_in(dir: &Path, args: &[&str]) -> Output {
+    stochray()
+        .current_dir(dir)
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// `args` must be refused with exit code 2, naming `needle`, leaving every
+/// file of `dir` as it was and adding none.
+fn refused_untouched(dir: &Path, args: &[&str], needle: &str) {
+    let before = snapshot(dir);
+    let o = run_in(dir, args);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+    assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+    assert_eq!(snapshot(dir), before, "{args:?} changed the folder");
+}
+
+fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_type().unwrap().is_file())
+        .map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            (name, std::fs::read(e.path()).unwrap())
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn the_default_output_never_replaces_a_scene_named_like_an_image() {
+    let dir = scratch("default");
+    std::fs::write(dir.join("scene.png"), SCENE).unwrap();
+    refused_untouched(&dir, &["render", "-q", "scene.png"], "the scene");
+}
+
+#[test]
+fn no_output_replaces_an_input_or_another_output() {
+    let dir = scratch("collide");
+    std::fs::write(dir.join("s.exr"), format!("{SCENE}texture image tex.png\n")).unwrap();
+    let o = run_in(&dir, &["texture", "brick", "tex.png", "--size", "8"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::create_dir(dir.join("sub")).unwrap();
+    #[cfg(unix)]
+    std::os::unix::fs::symlink("s.exr", dir.join("link.exr")).unwrap();
+    let cases: &[&[&str]] = &[
+        &["-o", "s.exr"],
+        &["-o", "./sub/../s.exr"],
+        #[cfg(unix)]
+        &["-o", "link.exr"],
+        &["-o", "tex.png"],
+        &["--checkpoint", "out.exr", "-o", "out.exr"],
+        &["--checkpoint", "ck.exr", "-o", "ck.preview.png"],
+        &["--checkpoint", "s.exr", "-o", "o.png"],
+        &[
+            "--aov",
+            "samples=out.png",
+            "-o",
+            "out.png",
+            "--mean-spp",
+            "8",
+        ],
+        &["--aov", "samples=tex.png", "-o", "o.png", "--mean-spp", "8"],
+    ];
+    for extra in cases {
+        let mut args = vec!["render", "-q", "s.exr"];
+        args.extend_from_slice(extra);
+        refused_untouched(&dir, &args, "");
+    }
+    let o = run_in(&dir, &["render", "-q", "s.exr", "-o", "tex.png"]);
+    assert!(stderr(&o).contains("the image texture"), "{}", stderr(&o));
+}
+
+#[test]
+fn an_outfile_naming_an_include_is_refused() {
+    let dir = scratch("include");
+    std::fs::write(dir.join("s.ray"), "outfile inc.png\n#include \"inc.png\"\n").unwrap();
+    std::fs::write(dir.join("inc.png"), SCENE).unwrap();
+    refused_untouched(&dir, &["render", "-q", "s.ray"], "the include file");
+}
+
+#[test]
+fn merge_and_diff_never_write_over_their_inputs() {
+    let dir = scratch("merge");
+    std::fs::write(dir.join("s.ray"), SCENE).unwrap();
+    let o = run_in(&dir, &["render", "-q", "s.ray", "-o", "part.exr"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    refused_untouched(&dir, &["merge", "part.exr", "-o", "./part.exr"], "the part");
+    refused_untouched(
+        &dir,
+        &["diff", "part.exr", "part.exr", "--error-image", "part.exr"],
+        "the image",
+    );
+}
+
+#[test]
+fn a_finished_render_removes_only_its_own_checkpoint() {
+    let dir = scratch("cleanup");
+    std::fs::write(dir.join("s.ray"), SCENE).unwrap();
+    std::fs::write(dir.join("ck.preview.png"), "not the render's").unwrap();
+    let o = run_in(
+        &dir,
+        &[
+            "render",
+            "-q",
+            "s.ray",
+            "-o",
+            "o.png",
+            "--checkpoint",
+            "ck.exr",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(dir.join("ck.preview.png")).unwrap(),
+        b"not the render's"
+    );
+    assert!(dir.join("o.png").exists());
+}
+
+#[test]
+fn stale_temporaries_of_dead_runs_are_removed_and_others_kept() {
+    let dir = scratch("stale");
+    std::fs::write(dir.join("s.ray"), SCENE).unwrap();
+    // No process has the largest pid a 32-bit pid_t holds.
+    std::fs::write(dir.join(".o.png.2147483647.0.tmp"), "partial").unwrap();
+    std::fs::write(dir.join(".o.png.notes.tmp"), "someone's").unwrap();
+    let o = run_in(&dir, &["render", "-q", "s.ray", "-o", "o.png"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!dir.join(".o.png.2147483647.0.tmp").exists());
+    assert!(dir.join(".o.png.notes.tmp").exists());
+}
+
+#[test]
+fn a_bad_output_folder_is_found_before_rendering() {
+    let dir = scratch("folder");
+    // Large enough that rendering first would take a noticeable time.
+    std::fs::write(
+        dir.join("s.ray"),
+        SCENE.replace("screen 8 8", "screen 2000 2000"),
+    )
+    .unwrap();
+    let start = Instant::now();
+    let o = run_in(&dir, &["render", "-q", "s.ray", "-o", "no-such-dir/x.png"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("no folder no-such-dir"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(start.elapsed() < Duration::from_secs(2));
+}
+
+#[test]
+fn options_beyond_their_limits_are_refused() {
+    let dir = scratch("limits");
+    std::fs::write(dir.join("s.ray"), SCENE).unwrap();
+    for (option, needle) in [
+        (&["-D", "1500"][..], "-D"),
+        (&["--threads", "100000"], "--threads"),
+        (&["--threads", "18446744073709551615"], "--threads"),
+        (&["-N", "4294967295"], "-N"),
+        (&["-S", "300"], "-S"),
+        (&["--time", "0s"], "--time"),
+        (&["--target-error", "0"], "--target-error"),
+    ] {
+        let mut args = vec!["render", "-q", "s.ray", "-o", "o.png"];
+        args.extend_from_slice(option);
+        refused_untouched(&dir, &args, needle);
+    }
+    let o = run_in(&dir, &["resume", "x.exr", "--threads", "5000"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+#[test]
+fn unreadable_inputs_are_bad_input_with_clear_messages() {
+    let dir = scratch("messages");
+    std::fs::write(dir.join("s.ray"), SCENE).unwrap();
+    let o = run_in(&dir, &["render", "-q", "s.ray", "-o", "a.png"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run_in(&dir, &["diff", "a.png", "missing.png"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("os error"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("missing.png"), "{}", stderr(&o));
+    let o = run_in(&dir, &["resume", "s.ray"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("not a stochray film"), "{}", stderr(&o));
+    let o = run_in(&dir, &["render", "-q", "missing.ray"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("missing.ray: no such file") && !stderr(&o).contains("os error"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn fifos_are_refused_without_waiting_for_a_writer() {
+    let dir = scratch("fifo");
+    for name in ["f.ray", "f.png", "f.exr"] {
+        let made = Command::new("mkfifo").arg(dir.join(name)).status().unwrap();
+        assert!(made.success());
+    }
+    std::fs::write(dir.join("inc.ray"), format!("{SCENE}#include \"f.ray\"\n")).unwrap();
+    std::fs::write(dir.join("tex.ray"), format!("{SCENE}texture image f.png\n")).unwrap();
+    let cases: &[&[&str]] = &[
+        &["render", "-q", "f.ray", "-o", "o.png"],
+        &["render", "-q", "inc.ray", "-o", "o.png"],
+        &["render", "-q", "tex.ray", "-o", "o.png"],
+        &["resume", "f.exr"],
+        &["merge", "f.exr", "-o", "o.exr"],
+        &["diff", "f.png", "f.png"],
+    ];
+    for args in cases {
+        let mut child = stochray()
+            .current_dir(&dir)
+            .args(*args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let start = Instant::now();
+        let status = loop {
+            if let Some(status) = child.try_wait().unwrap() {
+                break status;
+            }
+            if start.elapsed() > Duration::from_secs(20) {
+                let _ = child.kill();
+                panic!("{args:?} waited on a FIFO");
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        assert_eq!(status.code(), Some(2), "{args:?}");
+    }
+}
+
+#[test]
+fn image_textures_count_against_the_memory_limit_before_decoding() {
+    let dir = scratch("memory");
+    let side = 2048u32;
+    let black = vec![0u8; (side * side * 3) as usize];
+    image::save_buffer(
+        dir.join("big.png"),
+        &black,
+        side,
+        side,
+        image::ExtendedColorType::Rgb8,
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("s.ray"),
+        format!(
+            "{SCENE}texture image big.png
+"
+        ),
+    )
+    .unwrap();
+    // 2048² pixels decoded (float RGB) and mip-mapped are far above 64 MiB;
+    // the frame and the one sphere far below.
+    let o = run_in(
+        &dir,
+        &[
+            "render",
+            "-q",
+            "s.ray",
+            "-o",
+            "o.png",
+            "--max-memory",
+            "64M",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("2048x2048 image texture"),
+        "{}",
+        stderr(&o)
+    );
+    let o = run_in(
+        &dir,
+        &["render", "-q", "s.ray", "-o", "o.png", "--max-memory", "1G"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+}

@@ -1,0 +1,395 @@
+#!/usr/bin/env bash
+# Red team: builds hundreds of hostile inputs in a temporary folder and runs
+# the release binary on each under a time limit and an address-space cap.
+# Every case states what must happen: an exit code (2: refused as bad input),
+# and for the data-safety cases which files must be left untouched. Prints one
+# line per failure and a summary line "redteam: N passed, M failed".
+#
+# Usage: scripts/redteam.sh [BINARY]   (default: target/release/stochray)
+# Environment: REDTEAM_TIMEOUT (seconds a case may take, default 20),
+# REDTEAM_MEMORY_KB (address-space cap, default 4 GiB).
+set -uo pipefail
+
+root=$(cd "$(dirname "$0")/.." && pwd)
+binary=${1:-$root/target/release/stochray}
+binary=$(cd "$(dirname "$binary")" && pwd)/$(basename "$binary")
+if [ ! -x "$binary" ]; then
+    echo "redteam: no binary $binary (run cargo build --release)" >&2
+    exit 2
+fi
+limit_seconds=${REDTEAM_TIMEOUT:-20}
+limit_kb=${REDTEAM_MEMORY_KB:-4194304}
+work=$(mktemp -d "${TMPDIR:-/tmp}/stochray-redteam.XXXXXX")
+trap 'rm -rf "$work"' EXIT
+
+passed=0
+failed=0
+cases=0
+case_dir=
+
+fail() {
+    failed=$((failed + 1))
+    echo "FAIL $1: $2"
+}
+
+# A fresh, empty folder for the next case, made current.
+fresh() {
+    cases=$((cases + 1))
+    case_dir=$work/case$cases
+    mkdir -p "$case_dir"
+    cd "$case_dir" || exit 2
+}
+
+# run NAME EXPECTED_CODE ARGS...: runs the binary in the current folder under
+# the limits; the case passes when the exit code is EXPECTED_CODE ("any" for
+# any clean exit: not a signal, not the time limit).
+run() {
+    local name=$1 expected=$2
+    shift 2
+    local code
+    (
+        ulimit -v "$limit_kb"
+        exec timeout -k 2 "$limit_seconds" "$binary" "$@"
+    ) </dev/null >stdout.txt 2>stderr.txt
+    code=$?
+    last_code=$code
+    if [ "$code" -eq 124 ] || [ "$code" -eq 137 ]; then
+        fail "$name" "timed out after ${limit_seconds} s"
+        return 1
+    fi
+    if [ "$code" -gt 128 ]; then
+        fail "$name" "killed by signal $((code - 128)): $(tail -c 200 stderr.txt | tr '\n' ' ')"
+        return 1
+    fi
+    if grep -q "panicked" stderr.txt; then
+        fail "$name" "panicked: $(grep -m1 panicked stderr.txt)"
+        return 1
+    fi
+    if [ "$expected" != any ] && [ "$code" -ne "$expected" ]; then
+        fail "$name" "exit $code, expected $expected: $(head -c 200 stderr.txt | tr '\n' ' ')"
+        return 1
+    fi
+    if [ "$code" -eq 2 ] && [ ! -s stderr.txt ]; then
+        fail "$name" "refused without a message"
+        return 1
+    fi
+    return 0
+}
+
+# unchanged NAME FILE CHECKSUM: the file must still have its checksum.
+unchanged() {
+    if [ "$(cksum <"$2" 2>/dev/null)" != "$3" ]; then
+        fail "$1" "$2 was changed or removed"
+        return 1
+    fi
+    return 0
+}
+
+pass() {
+    passed=$((passed + 1))
+}
+
+# check NAME EXPECTED ARGS...: run, and count a pass if it held.
+check() {
+    run "$@" && pass
+}
+
+scene='screen 8 8
+eyep 0 -5 0
+lookp 0 0 0
+light 1 point 0 -5 5
+sphere 1 0 0 0'
+
+# ----- 1. outputs over inputs and over each other -----
+for ext in png ppm exr jpg; do
+    # The default output is SCENE.png: a scene named x.png is refused.
+    fresh
+    printf '%s\n' "$scene" >"s.$ext"
+    sum=$(cksum <"s.$ext")
+    # (Only s.png is its own default output; the others write s.png.)
+    expected=0
+    [ "$ext" = png ] && expected=2
+    run "default output over scene s.$ext" "$expected" render -q "s.$ext" &&
+        unchanged "default output over scene s.$ext" "s.$ext" "$sum" && pass
+    # -o naming the scene, in several spellings.
+    for spelling in "s.$ext" "./s.$ext" "sub/../s.$ext" "$case_dir/s.$ext" "link.$ext" "hard.$ext"; do
+        fresh
+        printf '%s\n' "$scene" >"s.$ext"
+        mkdir sub
+        ln -s "s.$ext" "link.$ext"
+        ln "s.$ext" "hard.$ext"
+        sum=$(cksum <"s.$ext")
+        run "-o $spelling over the scene" 2 render -q "s.$ext" -o "$spelling" &&
+            unchanged "-o $spelling over the scene" "s.$ext" "$sum" && pass
+    done
+    # outfile naming the scene or an include.
+    fresh
+    printf 'outfile inc.%s\n#include "inc.%s"\n' "$ext" "$ext" >s.ray
+    printf '%s\n' "$scene" >"inc.$ext"
+    sum=$(cksum <"inc.$ext")
+    run "outfile over an include inc.$ext" 2 render -q s.ray &&
+        unchanged "outfile over an include inc.$ext" "inc.$ext" "$sum" && pass
+done
+
+# Checkpoint, preview, AOV and output colliding, and over the scene.
+collisions=(
+    "--checkpoint out.exr -o out.exr"
+    "--checkpoint ck.exr -o ck.preview.png"
+    "--checkpoint s.exr -o o.png"
+    "--checkpoint ck.exr --aov samples=ck.exr -o o.png --mean-spp 8"
+    "--aov samples=out.png -o out.png --mean-spp 8"
+    "--aov samples=s.exr -o o.png --mean-spp 8"
+    "--aov samples=tex.png -o o.png --mean-spp 8"
+    "-o tex.png"
+    "-o ./tex.png"
+    "--checkpoint ck.exr -o tex.png"
+    "--checkpoint tex.exr -o o.png"
+)
+for options in "${collisions[@]}"; do
+    fresh
+    printf '%s texture image tex.png\n' "$scene" >s.exr
+    "$binary" texture brick tex.png --size 8 >/dev/null 2>&1
+    cp tex.png tex.exr 2>/dev/null
+    sums=$(cksum s.exr tex.png)
+    # shellcheck disable=SC2086
+    run "collision: $options" 2 render -q s.exr $options &&
+        if [ "$(cksum s.exr tex.png)" != "$sums" ]; then
+            fail "collision: $options" "an input was changed"
+        else
+            pass
+        fi
+done
+
+# Resume and merge over their inputs.
+fresh
+printf '%s\n' "$scene" >s.ray
+"$binary" render -q s.ray -o part.exr >/dev/null 2>&1
+sum=$(cksum <part.exr)
+run "merge over its part" 2 merge part.exr -o part.exr && unchanged "merge over its part" part.exr "$sum" && pass
+run "merge over its part (2 names)" 2 merge part.exr -o ./part.exr && unchanged "merge over its part (2 names)" part.exr "$sum" && pass
+run "diff error image over its reference" 2 diff part.exr part.exr --error-image part.exr &&
+    unchanged "diff error image over its reference" part.exr "$sum" && pass
+
+# A render that ends normally removes no file it did not create.
+fresh
+printf '%s\n' "$scene" >s.ray
+echo "not mine" >ck.preview.png
+sum=$(cksum <ck.preview.png)
+run "unrelated preview kept" 0 render -q s.ray -o o.png --checkpoint ck.exr &&
+    unchanged "unrelated preview kept" ck.preview.png "$sum" && pass
+
+# Bad output folders are found before rendering.
+for output in no-such-dir/x.png file.txt/x.png ro/x.png . ./; do
+    fresh
+    printf '%s\n' "$scene" >s.ray
+    echo x >file.txt
+    mkdir -p ro && chmod 555 ro
+    if [ "$(id -u)" = 0 ] && [ "$output" = ro/x.png ]; then
+        # root writes anywhere: nothing to test.
+        pass
+        continue
+    fi
+    check "bad output $output" 2 render -q s.ray -o "$output"
+done
+
+# Stale temporaries of a dead process are removed by the next run.
+fresh
+printf '%s\n' "$scene" >s.ray
+touch .o.png.2147483647.0.tmp .o.png.notes.tmp
+run "stale temporary" 0 render -q s.ray -o o.png &&
+    if [ -e .o.png.2147483647.0.tmp ] || [ ! -e .o.png.notes.tmp ]; then
+        fail "stale temporary" "the dead run's temporary is left, or another file was removed"
+    else
+        pass
+    fi
+
+# ----- 2. non-regular files as inputs -----
+specials() {
+    mkfifo fifo.ray fifo.png fifo.map fifo.hf fifo.exr
+    python3 -c "import socket; s=socket.socket(socket.AF_UNIX); s.bind('sock.ray')" 2>/dev/null
+}
+for input in fifo.ray sock.ray /dev/zero /dev/null /dev/tty .; do
+    fresh
+    specials
+    check "scene $input" 2 render -q "$input" -o o.png
+done
+for input in fifo fifo.ray /dev/zero /dev/urandom .; do
+    fresh
+    specials
+    printf '%s\n#include "%s"\n' "$scene" "$input" >s.ray
+    check "include $input" 2 render -q s.ray -o o.png
+    printf '%s texture image %s\n' "$scene" "$input" >t.ray
+    check "texture $input" 2 render -q t.ray -o o.png
+    printf '%s\nheightfield %s\n' "$scene" "$input" >h.ray
+    check "height field $input" 2 render -q h.ray -o o.png
+    printf '%s texture marble %s\n' "$scene" "$input" >m.ray
+    check "colour map $input" 2 render -q m.ray -o o.png
+    check "resume $input" 2 resume "$input"
+    check "merge $input" 2 merge "$input" -o o.exr
+    check "diff $input" 2 diff "$input" "$input"
+done
+fresh
+specials
+printf '%s\n' "$scene" >s.ray
+check "-c with a FIFO checkpoint" 2 render -q s.ray -o o.png --checkpoint fifo.exr -c
+
+# ----- 3. bounded cost and recursion -----
+for depth in 8 16 26 40 64 65 100 1000; do
+    fresh
+    python3 - "$depth" >s.ray <<'EOF'
+import sys
+n = int(sys.argv[1])
+print("screen 8 8\neyep 0 -5 0\nlookp 0 0 0")
+print("list " * n + "sphere 1 0 0 0" + " end" * n)
+EOF
+    check "lists nested $depth" any render -q s.ray -o o.png
+done
+for levels in 4 12 24 40; do
+    fresh
+    python3 - "$levels" >s.ray <<'EOF'
+import sys
+n = int(sys.argv[1])
+print("screen 8 8\neyep 0 -5 0\nlookp 0 0 0\nname b0 sphere 1 0 0 0")
+for i in range(1, n + 1):
+    print(f"name b{i} list object b{i-1} object b{i-1} end")
+print(f"object b{n}")
+EOF
+    check "instances doubling $levels levels" any render -q s.ray -o o.png -R 2 2
+done
+for chain in 100 255 300 1000 5000 20000; do
+    for kind in instance union difference list; do
+        fresh
+        python3 - "$chain" "$kind" >s.ray <<'EOF'
+import sys
+n, kind = int(sys.argv[1]), sys.argv[2]
+print("screen 4 4\neyep 0 -5 0\nlookp 0 0 0\nname a0 sphere 1 0 0 0")
+for i in range(1, n + 1):
+    if kind == "instance":
+        print(f"name a{i} object a{i-1}")
+    elif kind == "list":
+        print(f"name a{i} list object a{i-1} end")
+    else:
+        print(f"name a{i} {kind} object a{i-1} sphere 0.1 0 0 0 end")
+print(f"object a{n}")
+EOF
+        check "chain of $chain named ${kind}s" any render -q s.ray -o o.png -R 2 2
+    done
+done
+for option in "-D 1001" "-D 1500" "-D 4294967295" "-N 0" "-N 4294967295" "-N 99999999" \
+    "--threads 100000" "--threads 18446744073709551615" "--threads 1025" "-S 0" "-S 300" \
+    "-S 4294967295" "--time 0s" "--time 0" "--target-error 0" "--target-error -1" \
+    "--target-error nan" "--target-error inf" "--mean-spp 0" "--max-spp 1" \
+    "-A 4294967295" "-R 0 0" "-R 100000 100000" "-R 4294967295 1" "--max-memory 1K" \
+    "--filter-width 1e30" "-G 0" "-G nan" "--crop 0 99999 0 1" "--samples-from 99999"; do
+    fresh
+    printf 'screen 8 8\nsphere 1 0 0 0\n' >s.ray
+    # shellcheck disable=SC2086
+    check "option $option" 2 render -q s.ray -o o.png $option
+done
+fresh
+printf 'screen 8 8\ncutoff 0\nmaxdepth 1000\neyep 0 0 0\nlookp 0 1 0\nsurface m reflect 1\nplane m 0 -1 0 0 5 0\nplane m 0 1 0 0 -5 0\n' >s.ray
+check "mirrors at maxdepth 1000" 0 render -q s.ray -o o.png -R 2 2
+check "mirrors at -D 1000" 0 render -q s.ray -o o.png -R 2 2 -D 1000
+
+# ----- 4. memory -----
+python3 - "$work/images" <<'EOF'
+import os, struct, sys, zlib
+folder = sys.argv[1]
+os.makedirs(folder, exist_ok=True)
+def chunk(kind, data):
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+def png(name, width, height, depth=8, colour=2, rows=None):
+    compressor = zlib.compressobj(9)
+    channels = {0: 1, 2: 3, 6: 4}[colour]
+    row = b"\0" * (1 + width * channels * depth // 8)
+    body = b"".join(compressor.compress(row) for _ in range(rows if rows is not None else height))
+    body += compressor.flush()
+    header = struct.pack(">IIBBBBB", width, height, depth, colour, 0, 0, 0)
+    with open(os.path.join(folder, name), "wb") as f:
+        f.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", body) + chunk(b"IEND", b""))
+png("big16384.png", 16384, 16384)
+png("big12000.png", 12000, 12000)
+png("wide.png", 1 << 20, 256)
+png("tall.png", 1, 1 << 28)
+png("huge-header.png", 1 << 30, 1 << 30, rows=1)
+png("rgba16.png", 8192, 8192, depth=16, colour=6)
+png("lie.png", 60000, 60000, rows=10)
+with open(os.path.join(folder, "big.ppm"), "wb") as f:
+    f.write(b"P6\n65535 65535\n255\n")
+with open(os.path.join(folder, "big.rle"), "wb") as f:
+    f.write(struct.pack("<HHHHHBBBBB", 0xCC52, 0, 0, 65535, 65535, 0, 3, 8, 0, 8) + b"\0" * 64)
+with open(os.path.join(folder, "big.hf"), "wb") as f:
+    f.write(struct.pack("<i", 1 << 30))
+EOF
+for image in big16384.png big12000.png wide.png tall.png huge-header.png rgba16.png lie.png big.ppm big.rle; do
+    for filter in trilinear ewa nearest; do
+        fresh
+        printf 'screen 4 4\neyep 0 -5 0\nlookp 0 0 0\nsphere 1 0 0 0 texture image %s\n' "$work/images/$image" >s.ray
+        check "image $image ($filter)" any render -q s.ray -o o.png --texture-filter "$filter"
+    done
+done
+fresh
+printf 'screen 4 4\nheightfield %s\n' "$work/images/big.hf" >s.ray
+check "height field claiming 2^30 samples" 2 render -q s.ray -o o.png
+for count in 1000 10000 100000 300000; do
+    fresh
+    python3 - "$count" >s.ray <<'EOF'
+import sys
+n = int(sys.argv[1])
+print("#define F(x) x\nscreen 4 4\nsphere " + "F(" * n + "1" + ")" * n + " 0 0 0")
+EOF
+    check "$count nested macro calls" 2 render -q s.ray -o o.png
+    python3 - "$count" >s.ray <<'EOF'
+import sys
+n = int(sys.argv[1])
+print("#define G(x) x x\n#define H(x) G(G(G(G(x))))\nscreen 4 4\nsphere 1 0 0 0 /* " + "H(H(H(H(" * 4 + "1" + "))))" * 4 + " */")
+print("sphere " + "(" * min(n, 5000) + "1" + ")" * min(n, 5000) + " 0 0 0")
+EOF
+    check "$count parentheses and exploding macros" 2 render -q s.ray -o o.png
+done
+for bits in 20 64 65 100 1000; do
+    fresh
+    python3 - "$bits" >s.ray <<'EOF'
+import sys
+n = int(sys.argv[1])
+print(f"#if {2 ** n}\n#endif\nscreen 4 4\nsphere 1 0 0 0")
+EOF
+    expected=2
+    [ "$bits" -lt 64 ] && expected=0
+    check "#if 2^$bits" "$expected" render -q s.ray -o o.png
+done
+for literal in 99999999999999999999999999 0xFFFFFFFFFFFFFFFFF 0777777777777777777777777 18446744073709551616; do
+    fresh
+    printf '#if %s\n#endif\nscreen 4 4\nsphere 1 0 0 0\n' "$literal" >s.ray
+    check "#if $literal" 2 render -q s.ray -o o.png
+done
+for number in 1e39 1e308 1e400 -1e400 nan inf 99999999999999999999999; do
+    for statement in "screen $number $number" "samples $number" "maxdepth $number" \
+        "sphere $number 0 0 0" "frames $number"; do
+        fresh
+        printf '%s\nsphere 1 0 0 0\n' "$statement" >s.ray
+        check "number: $statement" any render -q s.ray -o o.png -R 2 2
+    done
+done
+
+# ----- 5. text forms a scene may come in -----
+fresh
+printf '\xef\xbb\xbfscreen 4 4\nsphere 1 0 0 0\n' >s.ray
+check "UTF-8 byte order mark" 0 render -q s.ray -o o.png
+fresh
+printf 'screen 4 4\rsphere 1 0 0 0\r' >s.ray
+check "lone CR line breaks" 0 render -q s.ray -o o.png
+fresh
+printf 'screen 4 4\r\nsphere 1 0 0 0\r\n' >s.ray
+check "CRLF line breaks" 0 render -q s.ray -o o.png
+fresh
+printf 'screen 4 4\noutfile "x.png"\nsphere 1 0 0 0\n' >s.ray
+run "quoted outfile" 2 render -q s.ray && if grep -q "without quotes" stderr.txt; then pass; else fail "quoted outfile" "no hint"; fi
+for bytes in 0 1 100 100000; do
+    fresh
+    head -c "$bytes" /dev/urandom >s.ray
+    check "random $bytes bytes" any render -q s.ray -o o.png
+done
+
+echo "redteam: $passed passed, $failed failed"
+[ "$failed" -eq 0 ]
