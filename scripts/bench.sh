@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Benchmarks for BENCHMARKS.md: wall time (median of RUNS), peak RSS and rays/s
 # for the seed scenes, and the peer scene side by side with Mitsuba 3 and
-# POV-Ray 3.7 when they are installed (see ../shared/scenes/peers/README.md).
+# POV-Ray 3.7 when they are installed (see examples/peers/README.md).
 #
 #   scripts/bench.sh [RUNS]        (default 3; run from the repository root)
 #
@@ -10,7 +10,7 @@
 set -euo pipefail
 RUNS=${1:-3}
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
-PEERS=${PEERS:-$ROOT/../shared/scenes/peers}
+PEERS=${PEERS:-$ROOT/examples/peers}
 OUT=$(mktemp -d)
 trap 'rm -rf "$OUT"' EXIT
 cd "$ROOT"
@@ -53,7 +53,7 @@ echo "|---|---|---|---|"
 read -r _ base base_rss < <(run_timed stochray "$BIN" render "$PEERS/chrome.ray" -o "$OUT/chrome.png")
 echo "| stochray | $base | $base_rss | 1.00 |"
 if python3 -c 'import mitsuba' 2>/dev/null; then
-  (cd "$PEERS" && read -r _ w r < <(run_timed mitsuba mitsuba -m llvm_ad_rgb -Dspp=64 -o "$OUT/chrome_mi.exr" chrome_direct.xml) &&
+  (cd "$PEERS" && read -r _ w r < <(run_timed mitsuba mitsuba -m llvm_ad_rgb -Dspp=64 -o "$OUT/chrome_mi.exr" chrome.xml) &&
     echo "| Mitsuba 3 llvm_ad_rgb direct | $w | $r | $(awk -v a="$w" -v b="$base" 'BEGIN{printf "%.2f", b/a}') |")
 fi
 if [ -z "${SKIP_POVRAY:-}" ] && command -v povray >/dev/null; then

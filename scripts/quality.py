@@ -7,7 +7,7 @@ versus wall time: the measurements and plots of docs/QUALITY.md.
                        [--mitsuba] [--out docs/images/quality]
 
 For each scene (default: the four seed scenes and the peer scene
-../shared/scenes/peers/chrome.ray) it renders a reference with N = --ref-n
+examples/peers/chrome.ray) it renders a reference with N = --ref-n
 (N×N samples per pixel, the stratified sampler, a seed no test render uses) at
 --res×--res, then every sampler at N×N for each N of --ns, and measures each
 against the reference with `stochray diff` (RMSE, relative MSE, FLIP). For
@@ -34,7 +34,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 BIN = ROOT / "target" / "release" / "stochray"
 CACHE = ROOT / "target" / "quality"
-PEERS = Path(os.environ.get("PEERS", ROOT.parent / "shared" / "scenes" / "peers"))
+PEERS = Path(os.environ.get("PEERS", ROOT / "examples" / "peers"))
 REFERENCE_SEED = 424242
 TEST_SEED = 1
 
@@ -136,14 +136,19 @@ def plot(name, rows, out_dir, keys):
 
 
 def mitsuba_scene(sampler, integrator="direct"):
-    """The peer scene for Mitsuba (`chrome_direct.xml` or `chrome_path.xml`) with
-    its sampler replaced (the peer files use `independent`); written into the
-    cache, including a copy of the base."""
-    base = (PEERS / "chrome_base.xml").read_text()
-    base = re.sub(r'<sampler type="[a-z_]+">', f'<sampler type="{sampler}">', base)
-    (CACHE / f"chrome_base_{sampler}.xml").write_text(base)
-    scene = (PEERS / f"chrome_{integrator}.xml").read_text()
-    scene = scene.replace('filename="chrome_base.xml"', f'filename="chrome_base_{sampler}.xml"')
+    """The peer scene for Mitsuba (`chrome.xml`, direct lighting) with its
+    sampler replaced (the file uses `independent`) and, for "path", its
+    integrator made the path tracer to depth $max_depth; written into the cache."""
+    scene = (PEERS / "chrome.xml").read_text()
+    scene = re.sub(r'<sampler type="[a-z_]+">', f'<sampler type="{sampler}">', scene)
+    if integrator == "path":
+        scene = re.sub(
+            r'<integrator type="direct">.*?</integrator>',
+            '<default name="max_depth" value="5"/>\n    <integrator type="path">'
+            '<integer name="max_depth" value="$max_depth"/></integrator>',
+            scene,
+            flags=re.S,
+        )
     path = CACHE / f"chrome_{integrator}_{sampler}.xml"
     path.write_text(scene)
     return path

@@ -112,8 +112,9 @@ for ext in png ppm exr jpg; do
     run "default output over scene s.$ext" "$expected" render -q "s.$ext" &&
         unchanged "default output over scene s.$ext" "s.$ext" "$sum" && pass
     # -o naming the scene, in several spellings.
-    for spelling in "s.$ext" "./s.$ext" "sub/../s.$ext" "$case_dir/s.$ext" "link.$ext" "hard.$ext"; do
+    for spelling in "s.$ext" "./s.$ext" "sub/../s.$ext" "ABSOLUTE" "link.$ext" "hard.$ext"; do
         fresh
+        [ "$spelling" = ABSOLUTE ] && spelling=$case_dir/s.$ext
         printf '%s\n' "$scene" >"s.$ext"
         mkdir sub
         ln -s "s.$ext" "link.$ext"
@@ -143,13 +144,12 @@ collisions=(
     "-o tex.png"
     "-o ./tex.png"
     "--checkpoint ck.exr -o tex.png"
-    "--checkpoint tex.exr -o o.png"
+    "--checkpoint ck.exr -o s.exr"
 )
 for options in "${collisions[@]}"; do
     fresh
     printf '%s texture image tex.png\n' "$scene" >s.exr
     "$binary" texture brick tex.png --size 8 >/dev/null 2>&1
-    cp tex.png tex.exr 2>/dev/null
     sums=$(cksum s.exr tex.png)
     # shellcheck disable=SC2086
     run "collision: $options" 2 render -q s.exr $options &&

@@ -1015,10 +1015,14 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             Some(converged) => {
                 let samples: u64 = out.film.pixels.iter().map(|p| u64::from(p.count)).sum();
                 let pixels = u64::from(region.width()) * u64::from(region.height());
-                format!(
-                    "{:.1} spp on average, {converged} of {pixels} pixels converged",
-                    samples as f64 / pixels as f64
-                )
+                let mean = samples as f64 / pixels as f64;
+                // Only an error target has pixels that converge; a budget alone
+                // (--time, --mean-spp) spends samples where they help most.
+                if args.target_error.is_some() {
+                    format!("{mean:.1} spp on average, {converged} of {pixels} pixels converged")
+                } else {
+                    format!("{mean:.1} spp on average")
+                }
             }
             None => samples_per_pixel_text(&out.film, &region, n * n),
         };

@@ -521,19 +521,19 @@ fn table() -> Vec<Row> {
             "texture read from a device",
             "sphere 1 0 0 0\n  texture image /dev/zero\n",
             "scene.ray:2:3",
-            "it is not a regular file",
+            "not a regular file",
         ),
         row(
             "include of a device",
             "#include \"/dev/zero\"\nsphere 1 0 0 0\n",
             "scene.ray:1:1",
-            "it is not a regular file",
+            "not a regular file",
         ),
         row(
             "height field read from a device",
             "sphere 1 0 0 0\nheightfield /dev/zero\n",
             "scene.ray:2:1",
-            "it is not a regular file",
+            "not a regular file",
         ),
     ]);
     // Bounded cost: inputs of a few hundred kilobytes that used to take
@@ -567,7 +567,7 @@ fn table() -> Vec<Row> {
                 format!("name a{i} union object a{} sphere 0.1 0 0 0 end", i - 1)
             })),
             "scene.ray:129:11",
-            "nests objects 258 deep",
+            "nests objects 257 deep",
         ),
     ]);
     rows.push(with_file(

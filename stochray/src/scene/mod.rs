@@ -18,7 +18,8 @@ use crate::texture::Texture;
 /// whole description (with its render settings) and `options` (seed, sampler,
 /// ... as the caller spells them). Parts of one render share it; `stochray
 /// merge` refuses parts whose fingerprints differ. FNV-1a over the
-/// description's debug form: stable from run to run of one build.
+/// description's debug form, each named object's body written once:
+/// stable from run to run of one build.
 pub fn fingerprint(desc: &description::SceneDescription, options: &str) -> u64 {
     use std::fmt::Write;
     // The debug form is hashed as it is written, never held whole: for a
@@ -161,17 +162,41 @@ mod tests {
         })
     }
 
+    fn parse(source: &str) -> description::SceneDescription {
+        crate::lang::parse_str(source, "a.ray", std::path::Path::new("")).unwrap()
+    }
+
     #[test]
-    fn fingerprint_is_fnv1a_of_the_debug_text() {
-        let desc = crate::lang::parse_str(
-            "sphere 1 0 0 0\ntriangle 0 0 0 1 0 0 0 1 0\n",
-            "a.ray",
-            std::path::Path::new(""),
-        )
-        .unwrap();
-        let expected = fnv1a_of_text(&format!("{desc:?}|seed 3"));
-        assert_eq!(fingerprint(&desc, "seed 3"), expected);
-        assert_ne!(fingerprint(&desc, "seed 4"), expected);
+    fn fingerprint_is_stable_and_sees_every_change() {
+        let scene = "sphere 1 0 0 0\ntriangle 0 0 0 1 0 0 0 1 0\n";
+        let print = fingerprint(&parse(scene), "seed 3");
+        assert_eq!(fingerprint(&parse(scene), "seed 3"), print);
+        assert_ne!(fingerprint(&parse(scene), "seed 4"), print);
+        let moved = "sphere 1 0 0 0.5\ntriangle 0 0 0 1 0 0 0 1 0\n";
+        assert_ne!(fingerprint(&parse(moved), "seed 3"), print);
+    }
+
+    /// A graph of named objects that doubles at each level is hashed once per
+    /// body: 40 levels would be 2^40 spheres expanded, yet it takes no time,
+    /// and a change deep inside still changes the fingerprint.
+    #[test]
+    fn shared_bodies_are_hashed_once_but_still_counted() {
+        let graph = |radius: &str| {
+            let mut text = format!("name b0 sphere {radius} 0 0 0\n");
+            for i in 1..=40 {
+                text.push_str(&format!(
+                    "name b{i} list object b{} object b{} end\n",
+                    i - 1,
+                    i - 1
+                ));
+            }
+            text + "object b40\n"
+        };
+        let start = std::time::Instant::now();
+        let print = fingerprint(&parse(&graph("1")), "");
+        assert!(start.elapsed().as_secs_f64() < 5.0);
+        assert_ne!(fingerprint(&parse(&graph("2")), ""), print);
+        assert_eq!(fingerprint(&parse(&graph("1")), ""), print);
     }
 
     #[test]
