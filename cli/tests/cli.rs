@@ -232,6 +232,7 @@ fn a_frame_too_big_for_memory_is_refused_before_rendering() {
 #[test]
 fn overflowing_sizes_and_sample_counts_are_refused() {
     expect_refusal("wide", &["-R", "100000", "10"], "exceeds the limit");
-    expect_refusal("samples", &["-S", "100000"], "exceeds the limit of 4096");
-    expect_refusal("zero", &["-S", "0"], "at least 1");
+    // -S is capped where the scene's `samples` is.
+    expect_refusal("samples", &["-S", "100000"], "out of range (1 to 256)");
+    expect_refusal("zero", &["-S", "0"], "out of range (1 to 256)");
 }

@@ -118,15 +118,16 @@ fn the_same_target_gives_the_same_bytes_on_any_thread_count() {
 }
 
 #[test]
-fn no_time_gives_every_pixel_one_batch() {
+fn no_time_is_refused_and_a_short_budget_gives_whole_batches() {
     let dir = scratch("time");
-    ok(&run(
+    // A budget of nothing is a mistake, not a request for one batch.
+    let o = run(
         &dir,
         SOFT_SHADOW,
         &["--time", "0s", "--aov", "samples=n.exr", "-o", "out.exr"],
-    ));
-    let (_, counts) = exr_values(&dir.join("n.exr"));
-    assert!(counts.iter().all(|&c| c == 8.0));
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!dir.join("out.exr").exists());
     // A short budget stops and writes whole batches, at least one a pixel.
     ok(&run(
         &dir,

@@ -125,7 +125,7 @@ fn j_toggles_jitter_and_v_prints_statistics() {
     ok(&o);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        err.contains("2 objects read, 2 shapes built, 1 lights"),
+        err.contains("2 objects read, 2 shapes built, 1 light, 1 surface"),
         "{err}"
     );
     // -c without --checkpoint is a usage error.
