@@ -301,7 +301,9 @@ def chunk(kind, data):
 def png(name, width, height, depth=8, colour=2, rows=None):
     compressor = zlib.compressobj(9)
     channels = {0: 1, 2: 3, 6: 4}[colour]
-    row = b"\0" * (1 + width * channels * depth // 8)
+    # A lying header (rows given) gets short rows: its data need not be real.
+    row_bytes = 1 + width * channels * depth // 8
+    row = b"\0" * (row_bytes if rows is None else min(row_bytes, 4096))
     body = b"".join(compressor.compress(row) for _ in range(rows if rows is not None else height))
     body += compressor.flush()
     header = struct.pack(">IIBBBBB", width, height, depth, colour, 0, 0, 0)
@@ -310,7 +312,7 @@ def png(name, width, height, depth=8, colour=2, rows=None):
 png("big16384.png", 16384, 16384)
 png("big12000.png", 12000, 12000)
 png("wide.png", 1 << 20, 256)
-png("tall.png", 1, 1 << 28)
+png("tall.png", 1, 1 << 28, rows=1 << 16)
 png("huge-header.png", 1 << 30, 1 << 30, rows=1)
 png("rgba16.png", 8192, 8192, depth=16, colour=6)
 png("lie.png", 60000, 60000, rows=10)
