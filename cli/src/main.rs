@@ -5,6 +5,8 @@
 mod animation;
 mod diff;
 mod flip;
+mod limits;
+mod paths;
 mod ssim;
 
 use std::path::{Path, PathBuf};
@@ -467,16 +469,48 @@ fn parse_size(text: &str) -> Result<u64, String> {
     Ok(bytes as u64)
 }
 
-/// Half the physical memory (from /proc/meminfo), or 8 GiB where that is unknown.
+/// Image textures decoded and mip-mapped, counted from their headers against
+/// the memory `limit` (with `needed` already taken) before any is decoded.
+fn check_texture_memory(
+    files: &[stochray::scene::description::InputFile],
+    needed: u64,
+    limit: u64,
+) -> Result<(), Error> {
+    use stochray::scene::description::InputKind;
+    let mut total = needed;
+    for file in files.iter().filter(|f| f.kind == InputKind::Image) {
+        let Some((width, height)) = stochray::image_io::image_dimensions(&file.path) else {
+            continue;
+        };
+        total = total.saturating_add(stochray::image_io::decoded_image_bytes(width, height));
+        if total > limit {
+            return Err(Error::Usage(format!(
+                "{}: a {width}x{height} image texture; decoded and mip-mapped with the rest of the render it needs about {}, more than the limit of {} (see --max-memory)",
+                file.path.display(),
+                bytes_text(total),
+                bytes_text(limit)
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Half the physical memory (from /proc/meminfo), or 8 GiB where that is
+/// unknown; under an address-space limit (`ulimit -v`), at most three
+/// quarters of it (the rest is for code, stacks and allocator slack).
 fn default_memory_limit() -> u64 {
-    std::fs::read_to_string("/proc/meminfo")
+    let physical = std::fs::read_to_string("/proc/meminfo")
         .ok()
         .and_then(|info| {
             let line = info.lines().find(|l| l.starts_with("MemTotal:"))?;
             let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
             Some(kib * 1024 / 2)
         })
-        .unwrap_or(8 << 30)
+        .unwrap_or(8 << 30);
+    match stochray::files::address_space_limit() {
+        Some(cap) => physical.min(cap / 4 * 3),
+        None => physical,
+    }
 }
 
 /// "1.5 GiB"-style sizes for messages.
@@ -571,19 +605,14 @@ fn main() -> ExitCode {
 
 fn run_convert(input: &Path, output: &Path, gamma: f32) -> Result<(), Error> {
     OutputFormat::from_path(output)?;
-    let same = |a: &Path, b: &Path| matches!((a.canonicalize(), b.canonicalize()), (Ok(a), Ok(b)) if a == b);
-    if same(input, output) {
-        return Err(Error::Usage(format!(
-            "{} is both the input and the output; convert to another file",
-            output.display()
-        )));
-    }
+    paths::check_convert_files(input, output)?;
     let image = stochray::image_io::read_image(input)?;
     stochray::image_io::write_image(output, &image, gamma)
 }
 
 fn run_merge(parts: &[PathBuf], output: &Path, gamma: f32) -> Result<(), Error> {
     let format = OutputFormat::from_path(output)?;
+    paths::check_merge_files(parts, output)?;
     let films = parts
         .iter()
         .map(|p| read_film(p).map(|(film, info)| (film, info, p.display().to_string())))
@@ -603,6 +632,7 @@ fn run_texture(output: &Path, size: u32) -> Result<(), Error> {
         )));
     }
     OutputFormat::from_path(output)?;
+    paths::check_texture_output(output)?;
     write_image(output, &stochray::texture::brick_image(size, size), 1.0)
 }
 
@@ -622,6 +652,9 @@ fn run_render_or_continue(args: RenderArgs) -> Result<ExitCode, Error> {
 }
 
 fn run_resume(checkpoint: &Path, threads: Option<usize>, quiet: bool) -> Result<ExitCode, Error> {
+    if let Some(threads) = threads {
+        limits::check_threads(threads)?;
+    }
     let (film, info) = read_film(checkpoint)?;
     let Some((folder, command)) = info.command.split_first() else {
         return Err(Error::Usage(format!(
@@ -649,6 +682,8 @@ fn run_resume(checkpoint: &Path, threads: Option<usize>, quiet: bool) -> Result<
 }
 
 fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<ExitCode, Error> {
+    limits::check_render_options(&args)?;
+    let resumed = resume.is_some();
     if !(args.gamma > 0.0 && args.gamma.is_finite()) {
         return Err(Error::Usage(format!(
             "gamma {} must be positive",
@@ -657,11 +692,13 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     }
     let start = Instant::now();
     let parse_options = parse_options(&args)?;
-    let mut desc =
-        stochray::lang::parse_file_with(&args.scene, &parse_options).map_err(|e| match e {
-            Error::File { path, message } => Error::Input { path, message },
-            e => e,
-        })?;
+    let (mut desc, sources) =
+        stochray::lang::parse_file_listing_sources(&args.scene, &parse_options).map_err(
+            |e| match e {
+                Error::File { path, message } => Error::Input { path, message },
+                e => e,
+            },
+        )?;
     let settings = &mut desc.render;
     if let Some(n) = args.samples {
         settings.samples = n;
@@ -745,6 +782,22 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     if samples_aov.is_some() && desc.animation.frames > 1 {
         return Err(Error::Usage("--aov is for single frames".into()));
     }
+    // No output may replace an input or another output; found before any work.
+    let animation = &desc.animation;
+    let data_files = desc.input_files();
+    paths::check_render_files(
+        &sources,
+        &data_files,
+        &paths::RenderOutputs {
+            output: &output,
+            frames: (animation.frames > 1).then(|| {
+                let first = animation.first_frame;
+                (first, first.saturating_add(animation.frames - 1))
+            }),
+            checkpoint: args.checkpoint.as_deref(),
+            aov: samples_aov.as_deref().unwrap_or_default(),
+        },
+    )?;
     let settings = &desc.render;
     // And a frame that cannot fit, before allocating it.
     let limit = args.max_memory.unwrap_or_else(default_memory_limit);
@@ -761,6 +814,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             bytes_text(limit)
         )));
     }
+    check_texture_memory(&data_files, needed, limit)?;
 
     if desc.animation.frames > 1 {
         let config = RenderConfig {
@@ -829,6 +883,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
         region,
         sample_range: config.sample_range.unwrap_or((0, n_total)),
         command: Vec::new(),
+        seed: Some(config.seed),
     };
     let start_film = match resume {
         Some((film, saved)) => {
@@ -881,8 +936,11 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             .map_err(|e| Error::Usage(format!("cannot handle signals: {e}")))?;
     }
     let checkpoint_error = std::sync::Mutex::new(None);
+    // Whether the checkpoint file is this run's to remove at the end.
+    let checkpoint_written = AtomicBool::new(false);
     let write_checkpoint = |film: &Film| {
         if let Some(path) = &args.checkpoint {
+            checkpoint_written.store(true, Ordering::Relaxed);
             if let Err(e) = write_film(path, film, &info) {
                 *checkpoint_error
                     .lock()
@@ -942,7 +1000,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             .as_ref()
             .expect("only checkpointed renders are interrupted");
         write_film(checkpoint, &out.film, &info)?;
-        let preview = checkpoint.with_extension("preview.png");
+        let preview = paths::checkpoint_preview(checkpoint);
         write_image(&preview, &out.image, args.gamma)?;
         eprintln!(
             "stochray: interrupted; checkpoint {} (preview {}); continue with: stochray resume {}",
@@ -981,17 +1039,21 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             Some(converged) => {
                 let samples: u64 = out.film.pixels.iter().map(|p| u64::from(p.count)).sum();
                 let pixels = u64::from(region.width()) * u64::from(region.height());
-                format!(
-                    "{:.1} spp on average, {converged} of {pixels} pixels converged",
-                    samples as f64 / pixels as f64
-                )
+                let mean = samples as f64 / pixels as f64;
+                // Only an error target has pixels that converge; a budget alone
+                // (--time, --mean-spp) spends samples where they help most.
+                if args.target_error.is_some() {
+                    format!("{mean:.1} spp on average, {converged} of {pixels} pixels converged")
+                } else {
+                    format!("{mean:.1} spp on average")
+                }
             }
-            None => format!("{} spp", n * n),
+            None => samples_per_pixel_text(&out.film, &region, n * n),
         };
         eprintln!(
             "stochray: {}x{}, {}: {:.2} s ({:.2} s rendering), {}rays ({}rays/s) -> {}",
-            scene.settings.width,
-            scene.settings.height,
+            region.width(),
+            region.height(),
             spp,
             start.elapsed().as_secs_f64(),
             render_secs,
@@ -1001,11 +1063,43 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
         );
     }
     if let Some(checkpoint) = &args.checkpoint {
-        // The image is written: the checkpoint has served its purpose.
-        let _ = std::fs::remove_file(checkpoint);
-        let _ = std::fs::remove_file(checkpoint.with_extension("preview.png"));
+        // The image is written: the checkpoint has served its purpose. Only
+        // files of this render are removed: the checkpoint if this run wrote
+        // it or resumed from it, the preview if the interrupted run wrote it.
+        if resumed || checkpoint_written.load(Ordering::Relaxed) {
+            let _ = std::fs::remove_file(checkpoint);
+        }
+        if resumed {
+            let _ = std::fs::remove_file(paths::checkpoint_preview(checkpoint));
+        }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// What the summary line says of the samples: "16 spp" when every pixel of
+/// the region has the same count (`nominal` when it has none), else the mean
+/// (an adaptive `contrast` render, a `--samples-from` pass is its own count).
+fn samples_per_pixel_text(film: &Film, region: &Region, nominal: u32) -> String {
+    let mut total = 0u64;
+    let (mut least, mut most) = (u32::MAX, 0u32);
+    for y in region.y0..region.y1 {
+        for x in region.x0..region.x1 {
+            let count = film.pixels[y as usize * film.width as usize + x as usize].count;
+            total += u64::from(count);
+            (least, most) = (least.min(count), most.max(count));
+        }
+    }
+    let pixels = u64::from(region.width()) * u64::from(region.height());
+    match (pixels, least == most) {
+        (0, _) => format!("{nominal} spp"),
+        (_, true) => format!("{most} spp"),
+        (_, false) => format!("{:.1} spp on average", total as f64 / pixels as f64),
+    }
+}
+
+/// A point or vector for messages: "(0, -6, 2)".
+fn vector_text(v: stochray::math::Vec3) -> String {
+    format!("({}, {}, {})", v.x, v.y, v.z)
 }
 
 fn light_samples_of(args: &RenderArgs) -> stochray::light::LightSamples {
@@ -1053,22 +1147,27 @@ fn scene_statistics(
 ) -> String {
     let s = &scene.settings;
     format!(
-        "stochray: scene: {} objects read, {} shapes built, {} lights, {} surfaces, {} materials\n\
-         stochray: image: {}x{}, {}x{} samples ({}), maxdepth {}, eye {:?}, look {:?}",
-        desc.objects.len(),
-        scene.geometry.shapes().len(),
-        scene.lights.len(),
-        desc.surfaces.len(),
-        scene.materials.len(),
+        "stochray: scene: {}, {}, {}, {}, {}\n\
+         stochray: image: {}x{}, {}x{} samples ({}), maxdepth {}, eye {}, look {}",
+        counted(desc.objects.len(), "object", "objects", " read"),
+        counted(scene.geometry.shapes().len(), "shape", "shapes", " built"),
+        counted(scene.lights.len(), "light", "lights", ""),
+        counted(desc.surfaces.len(), "surface", "surfaces", ""),
+        counted(scene.materials.len(), "material", "materials", ""),
         s.width,
         s.height,
         s.samples,
         s.samples,
         if s.jitter { "jittered" } else { "not jittered" },
         s.max_depth,
-        desc.camera.eye,
-        desc.camera.look,
+        vector_text(desc.camera.eye),
+        vector_text(desc.camera.look),
     )
+}
+
+/// "1 light", "2 lights" (then `after`).
+fn counted(n: usize, one: &str, many: &str, after: &str) -> String {
+    format!("{n} {}{after}", if n == 1 { one } else { many })
 }
 
 fn progress_bar(quiet: bool, total: u64) -> ProgressBar {

@@ -10,7 +10,7 @@
 //! adds such files into exactly the film one render would have made.
 
 use std::collections::HashMap;
-use std::io::BufWriter;
+use std::io::{BufReader, BufWriter, Read, Seek, SeekFrom};
 use std::path::Path;
 
 use exr::prelude::*;
@@ -33,6 +33,9 @@ pub struct PartInfo {
     pub sample_range: (u32, u32),
     /// For a checkpoint: the `stochray render` arguments that resume it.
     pub command: Vec<String>,
+    /// The `--seed` the samples were drawn with, when recorded (films of
+    /// older versions do not say); for messages, the fingerprint decides.
+    pub seed: Option<u32>,
 }
 
 /// Separates the arguments of [`PartInfo::command`] in the attribute (a
@@ -43,6 +46,7 @@ const FIELD_SEPARATOR: char = '\u{1e}';
 
 const COUNT: &str = "stochray.count";
 const FILTER_FIELD: &str = "stochray.filter";
+const SEED_FIELD: &str = "stochray.seed";
 const PART_ATTRIBUTE: &str = "stochray.part";
 const CHANNELS: [&str; 3] = ["R", "G", "B"];
 
@@ -108,6 +112,9 @@ pub fn write_film(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
     if !film.filter.is_pixel_box() {
         fields.push(format!("{FILTER_FIELD}={}", film.filter));
     }
+    if let Some(seed) = info.seed {
+        fields.push(format!("{SEED_FIELD}={seed}"));
+    }
     attributes.other.insert(
         Text::from(PART_ATTRIBUTE),
         AttributeValue::Text(Text::from(
@@ -132,6 +139,9 @@ pub fn write_film(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
     })
 }
 
+/// The first bytes of every OpenEXR file.
+const EXR_MAGIC: [u8; 4] = [0x76, 0x2f, 0x31, 0x01];
+
 /// Reads a film file written by [`write_film`]. Any other EXR, or a damaged
 /// one, is a clear error naming the file.
 pub fn read_film(path: &Path) -> Result<(Film, PartInfo)> {
@@ -139,14 +149,31 @@ pub fn read_film(path: &Path) -> Result<(Film, PartInfo)> {
         path: path.display().to_string(),
         message: m,
     };
+    let mut file = crate::files::open_input(path).map_err(|e| {
+        bad(format!(
+            "cannot read film: {}",
+            crate::files::io_message(&e)
+        ))
+    })?;
+    let mut magic = [0u8; 4];
+    let is_exr = file.read_exact(&mut magic).is_ok() && magic == EXR_MAGIC;
+    if !is_exr {
+        return Err(bad("not a stochray film (not even an OpenEXR file)".into()));
+    }
+    file.seek(SeekFrom::Start(0)).map_err(|e| {
+        bad(format!(
+            "cannot read film: {}",
+            crate::files::io_message(&e)
+        ))
+    })?;
     let image = read()
         .no_deep_data()
         .largest_resolution_level()
         .all_channels()
         .first_valid_layer()
         .all_attributes()
-        .from_file(path)
-        .map_err(|e| bad(format!("cannot read film: {e}")))?;
+        .from_buffered(BufReader::new(file))
+        .map_err(|e| bad(format!("cannot read film (a damaged OpenEXR file?): {e}")))?;
     let layer = &image.layer_data;
     let part = match layer.attributes.other.get(&Text::from(PART_ATTRIBUTE)) {
         Some(AttributeValue::Text(t)) => t.to_string(),
@@ -210,6 +237,7 @@ pub fn read_film(path: &Path) -> Result<(Film, PartInfo)> {
             .filter(|c| !c.is_empty())
             .map(|c| c.split(ARGUMENT_SEPARATOR).map(str::to_string).collect())
             .unwrap_or_default(),
+        seed: text.get(SEED_FIELD).and_then(|s| s.parse().ok()),
     };
     let layer_size = layer.size;
     if (layer_size.width(), layer_size.height()) != (info.width as usize, info.height as usize) {
@@ -269,19 +297,37 @@ pub fn merge_films(parts: &[(Film, PartInfo, String)]) -> Result<(Film, PartInfo
                 part.filter, first_film.filter
             )));
         }
-        if (
-            info.scene_hash,
-            info.width,
-            info.height,
-            info.samples_per_axis,
-        ) != (
-            first.scene_hash,
-            first.width,
-            first.height,
-            first.samples_per_axis,
-        ) {
+        let difference = if (info.width, info.height) != (first.width, first.height) {
+            Some(format!(
+                "its image is {}x{}, that of {first_name} {}x{}",
+                info.width, info.height, first.width, first.height
+            ))
+        } else if info.samples_per_axis != first.samples_per_axis {
+            Some(format!(
+                "it has {}x{} samples per pixel, {first_name} {}x{}",
+                info.samples_per_axis,
+                info.samples_per_axis,
+                first.samples_per_axis,
+                first.samples_per_axis
+            ))
+        } else if let Some((seed, first_seed)) = info.seed.zip(first.seed).filter(|(a, b)| a != b) {
+            Some(format!(
+                "it was rendered with --seed {seed}, {first_name} with --seed {first_seed}"
+            ))
+        } else if info.scene_hash != first.scene_hash {
+            // The fingerprint covers the scene and every option that changes
+            // a sample; which one differs is not recorded.
+            Some(format!(
+                "the scene or an option that changes the samples (--seed, --sampler, -n, \
+                 --light-samples) differs: fingerprint {:016x}, {first_name} {:016x}",
+                info.scene_hash, first.scene_hash
+            ))
+        } else {
+            None
+        };
+        if let Some(difference) = difference {
             return Err(Error::Usage(format!(
-                "{name} is a part of another render than {first_name} (scene, size or samples differ)"
+                "{name} is a part of another render than {first_name}: {difference}"
             )));
         }
         for (_, other_info, other_name) in &parts[..i] {

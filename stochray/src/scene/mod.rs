@@ -18,13 +18,85 @@ use crate::texture::Texture;
 /// whole description (with its render settings) and `options` (seed, sampler,
 /// ... as the caller spells them). Parts of one render share it; `stochray
 /// merge` refuses parts whose fingerprints differ. FNV-1a over the
-/// description's debug form: stable from run to run of one build.
+/// description's debug form, each named object's body written once:
+/// stable from run to run of one build.
 pub fn fingerprint(desc: &description::SceneDescription, options: &str) -> u64 {
+    use std::fmt::Write;
     // The debug form is hashed as it is written, never held whole: for a
     // million triangles it would be most of a gigabyte.
     let mut hasher = Fnv1a(0xcbf2_9ce4_8422_2325);
-    std::fmt::write(&mut hasher, format_args!("{desc:?}|{options}")).expect("hashing never fails");
+    let d = desc;
+    write!(
+        hasher,
+        "{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|",
+        d.camera, d.render, d.ambient, d.lights, d.surfaces, d.atmosphere, d.animation, d.image
+    )
+    .expect("hashing never fails");
+    hash_objects(&mut hasher, &desc.objects);
+    write!(hasher, "|{options}").expect("hashing never fails");
     hasher.0
+}
+
+/// Hashes the object tree without expanding shared bodies: a named object's
+/// body is hashed where it is first instanced and stands as its number
+/// after, so a graph of instances that doubles at each level costs its size,
+/// not 2^depth; and with an explicit stack, so no nesting overflows it.
+fn hash_objects(hasher: &mut Fnv1a, objects: &[description::ObjectDesc]) {
+    use description::ShapeDesc;
+    use std::fmt::Write;
+    let mut bodies: std::collections::HashMap<*const description::ObjectDesc, usize> =
+        std::collections::HashMap::new();
+    // `None` closes an aggregate.
+    let mut pending: Vec<Option<&description::ObjectDesc>> = Vec::new();
+    pending.extend(objects.iter().rev().map(Some));
+    while let Some(entry) = pending.pop() {
+        let Some(object) = entry else {
+            let _ = hasher.write_str(")");
+            continue;
+        };
+        let _ = write!(
+            hasher,
+            "[{:?} {:?} {:?} {:?} {:?} {:?}]",
+            object.surface,
+            object.textures,
+            object.transform,
+            object.motion,
+            object.texture_transforms,
+            object.location
+        );
+        match &object.shape {
+            ShapeDesc::List { children } => {
+                let _ = hasher.write_str("list(");
+                pending.push(None);
+                pending.extend(children.iter().rev().map(Some));
+            }
+            ShapeDesc::Csg {
+                operation,
+                children,
+            } => {
+                let _ = write!(hasher, "{operation:?}(");
+                pending.push(None);
+                pending.extend(children.iter().rev().map(Some));
+            }
+            ShapeDesc::Instance { name, object: body } => {
+                let next = bodies.len();
+                match bodies.entry(std::sync::Arc::as_ptr(body)) {
+                    std::collections::hash_map::Entry::Occupied(known) => {
+                        let _ = write!(hasher, "instance {name} #{}", known.get());
+                    }
+                    std::collections::hash_map::Entry::Vacant(slot) => {
+                        slot.insert(next);
+                        let _ = write!(hasher, "instance {name} #{next}(");
+                        pending.push(None);
+                        pending.push(Some(body));
+                    }
+                }
+            }
+            shape => {
+                let _ = write!(hasher, "{shape:?}");
+            }
+        }
+    }
 }
 
 /// FNV-1a over the bytes written to it.
@@ -90,17 +162,41 @@ mod tests {
         })
     }
 
+    fn parse(source: &str) -> description::SceneDescription {
+        crate::lang::parse_str(source, "a.ray", std::path::Path::new("")).unwrap()
+    }
+
     #[test]
-    fn fingerprint_is_fnv1a_of_the_debug_text() {
-        let desc = crate::lang::parse_str(
-            "sphere 1 0 0 0\ntriangle 0 0 0 1 0 0 0 1 0\n",
-            "a.ray",
-            std::path::Path::new(""),
-        )
-        .unwrap();
-        let expected = fnv1a_of_text(&format!("{desc:?}|seed 3"));
-        assert_eq!(fingerprint(&desc, "seed 3"), expected);
-        assert_ne!(fingerprint(&desc, "seed 4"), expected);
+    fn fingerprint_is_stable_and_sees_every_change() {
+        let scene = "sphere 1 0 0 0\ntriangle 0 0 0 1 0 0 0 1 0\n";
+        let print = fingerprint(&parse(scene), "seed 3");
+        assert_eq!(fingerprint(&parse(scene), "seed 3"), print);
+        assert_ne!(fingerprint(&parse(scene), "seed 4"), print);
+        let moved = "sphere 1 0 0 0.5\ntriangle 0 0 0 1 0 0 0 1 0\n";
+        assert_ne!(fingerprint(&parse(moved), "seed 3"), print);
+    }
+
+    /// A graph of named objects that doubles at each level is hashed once per
+    /// body: 40 levels would be 2^40 spheres expanded, yet it takes no time,
+    /// and a change deep inside still changes the fingerprint.
+    #[test]
+    fn shared_bodies_are_hashed_once_but_still_counted() {
+        let graph = |radius: &str| {
+            let mut text = format!("name b0 sphere {radius} 0 0 0\n");
+            for i in 1..=40 {
+                text.push_str(&format!(
+                    "name b{i} list object b{} object b{} end\n",
+                    i - 1,
+                    i - 1
+                ));
+            }
+            text + "object b40\n"
+        };
+        let start = std::time::Instant::now();
+        let print = fingerprint(&parse(&graph("1")), "");
+        assert!(start.elapsed().as_secs_f64() < 5.0);
+        assert_ne!(fingerprint(&parse(&graph("2")), ""), print);
+        assert_eq!(fingerprint(&parse(&graph("1")), ""), print);
     }
 
     #[test]
