@@ -1,8 +1,9 @@
 //! Planar polygons of three or more vertices, convex or concave.
 //!
 //! The plane comes from Newell's method (the normal is right-handed with the vertex
-//! order, as in Rayshade's `PolygonCreate`), which also gives a sensible best-fit
-//! plane when the vertices are not quite coplanar. Containment is decided in the
+//! order, as in Rayshade's `PolygonCreate`) and passes through the first vertex, as
+//! Rayshade's does: a non-planar polygon is the outline of its vertices seen along
+//! the dominant axis, laid on the plane through the first one. Containment is decided in the
 //! projection that drops the normal's dominant axis, by a signed crossing test
 //! that computes the winding number (Sunday, "Inclusion of a point in a polygon",
 //! 2001): a point is inside when the winding number is non-zero, Rayshade's rule,
@@ -87,23 +88,30 @@ impl Polygon {
         }
         let n = n.map(|c| c / n_len);
         let normal = Vec3::new(n[0] as f32, n[1] as f32, n[2] as f32);
-        // The plane through the vertices' mean height along the normal.
-        let heights: Vec<f64> = vertices
+        // Rayshade's plane: Newell's normal through the first vertex as
+        // written (`PolygonCreate`'s `d = n·points[0]`; the parser's list is
+        // reversed once as it is read and once more as it is stored). For a
+        // non-planar polygon this decides where the outline lands.
+        let height = |v: Vec3| n[0] * v.x as f64 + n[1] * v.y as f64 + n[2] * v.z as f64;
+        let plane_d = height(vertices[0]);
+        let deviation = vertices
             .iter()
-            .map(|v| n[0] * v.x as f64 + n[1] * v.y as f64 + n[2] * v.z as f64)
-            .collect();
-        let plane_d = heights.iter().sum::<f64>() / heights.len() as f64;
-        let deviation = heights
-            .iter()
-            .map(|h| (h - plane_d).abs())
+            .map(|&v| (height(v) - plane_d).abs())
             .fold(0.0f64, f64::max) as f32;
 
         let abs = normal.abs();
         let dropped_axis = abs.max_axis();
         let vertex_box = vertices.iter().fold(Aabb::EMPTY, |b, &v| b.grow(v));
-        // Hits lie on the fitted plane, which leaves the vertices' box by at most
-        // the deviation of a non-planar polygon.
-        let pad = Vec3::splat(deviation * 1.01);
+        // Hits lie on the plane above the projected outline; over a vertex
+        // the plane is off that vertex by its deviation along the normal, that
+        // is deviation/|n_dominant| along the dominant axis (the other axes
+        // stay inside the vertices' box).
+        let lift = deviation / abs[dropped_axis] * 1.01;
+        let pad = match dropped_axis {
+            0 => Vec3::new(lift, 0.0, 0.0),
+            1 => Vec3::new(0.0, lift, 0.0),
+            _ => Vec3::new(0.0, 0.0, lift),
+        };
         let bounds = Aabb {
             min: vertex_box.min - pad,
             max: vertex_box.max + pad,
@@ -219,6 +227,36 @@ mod tests {
         let in_plane = ray([-1.0, 0.5, 1.0], [1.0, 0.0, 0.0]);
         assert!(l.intersect(&in_plane, 0.0, f32::INFINITY).is_none());
         assert!(l.intersect(&down_at(0.5, 0.5), 0.0, 4.0).is_none());
+    }
+
+    #[test]
+    fn a_non_planar_polygon_lies_in_the_plane_through_its_first_vertex() {
+        // Newell's normal of these corners is (1, 1, 4)/√18 in either order.
+        // Through (0, 0, 1): n·(1, 1, z) = 4/√18 gives z = 0.5 above (1, 1);
+        // through (2, 0, 0): 2/√18 gives z = 0 (worked by hand from
+        // Rayshade's `d = n·points[0]`).
+        let lifted_first = Polygon::new(&[
+            v(0.0, 0.0, 1.0),
+            v(2.0, 0.0, 0.0),
+            v(2.0, 2.0, 0.0),
+            v(0.0, 2.0, 0.0),
+        ])
+        .unwrap();
+        let hit = lifted_first.intersect(&down_at(1.0, 1.0), 0.0, f32::INFINITY);
+        assert_close(hit.unwrap().t, 4.5, 1e-5);
+        let lifted_last = Polygon::new(&[
+            v(2.0, 0.0, 0.0),
+            v(2.0, 2.0, 0.0),
+            v(0.0, 2.0, 0.0),
+            v(0.0, 0.0, 1.0),
+        ])
+        .unwrap();
+        let hit = lifted_last.intersect(&down_at(1.0, 1.0), 0.0, f32::INFINITY);
+        assert_close(hit.unwrap().t, 5.0, 1e-5);
+        // The bounds still hold every hit on the plane inside the outline.
+        let b = lifted_last.bounds();
+        // Over (2, 2) the plane is at z = (2 − 4)/4 = −0.5, below every vertex.
+        assert!(b.min.z <= -0.5 && b.max.z >= 1.0, "{b:?}");
     }
 
     #[test]

@@ -1,6 +1,14 @@
 //! Rayshade's `checker SURF` (`checker.c`): a solid checkerboard of unit
-//! cubes. Where ⌊x⌋ + ⌊y⌋ + ⌊z⌋ is odd the surface becomes SURF; elsewhere it
-//! stays the object's.
+//! cubes. Where the three cell indices sum to an odd number the surface
+//! becomes SURF; elsewhere it stays the object's.
+//!
+//! Rayshade's cell index along an axis is the integer part of t for t > 0
+//! and of 1 − t otherwise. Between integers its parity is that of ⌊t⌋; on an
+//! integer k it picks the cell on the side away from the cell (0, 1): [k, k+1)
+//! for k > 0, [k−1, k) for k ≤ 0. That matters for every face lying on a cell
+//! boundary (a floor z = 0, a box from −1 to 1, a ceiling z = 3): the whole
+//! face takes that cell, whichever way it faces. Hit points carry roundoff, so
+//! a coordinate within a hair of an integer counts as the integer.
 //!
 //! Antialiasing. Write the board as the product of three square waves,
 //! s(x)·s(y)·s(z) with s(t) = +1 where ⌊t⌋ is even and −1 where it is odd:
@@ -15,10 +23,8 @@
 //! ellipse of [`super::footprint_ellipse`] with semi-axes A and B: along world
 //! axis a it is `2·√(A_a² + B_a²)` wide. (The isotropic `trilinear` filter
 //! takes a disc `footprint` wide instead, `footprint · √(1 − n_a²)` along a,
-//! which blurs across the ray as much as along it.) So a floor z = c is point-sampled in z, and
-//! the board is sampled a hair behind the surface, so that a surface lying on
-//! a cell boundary (the floor z = 0) takes one side instead of flickering
-//! with roundoff.
+//! which blurs across the ray as much as along it.) So a floor z = c is
+//! point-sampled in z, and takes Rayshade's cell there.
 
 use super::{blend_surfaces, footprint_ellipse, TextureContext, TextureFilter};
 use crate::math::Vec3;
@@ -46,9 +52,7 @@ impl CheckerTexture {
     }
 
     pub fn apply(&self, ctx: &TextureContext, surface: &mut Surface) {
-        let p = ctx.texture_point();
-        let behind = 1e-5 * (1.0 + p.abs().max_component());
-        let p = p - ctx.normal * behind;
+        let p = rayshade_side_of_boundaries(ctx.texture_point());
         let widths = match self.filter {
             TextureFilter::Nearest | TextureFilter::Bilinear => Vec3::ZERO,
             TextureFilter::Trilinear => isotropic_widths(ctx),
@@ -82,7 +86,33 @@ fn finite(width: f32) -> f32 {
     }
 }
 
-/// True where the point checker picks the other surface: ⌊x⌋+⌊y⌋+⌊z⌋ odd.
+/// How close to an integer a coordinate must be to count as lying on it: the
+/// roundoff of a hit point on a face at that integer, a few f32 ulps.
+fn on_boundary_tolerance(t: f32) -> f32 {
+    4e-6 * (1.0 + t.abs())
+}
+
+/// The point with every coordinate that lies on an integer k (within
+/// roundoff) moved just into the cell Rayshade gives it: above k for k > 0,
+/// below k for k ≤ 0. Between integers nothing moves.
+pub fn rayshade_side_of_boundaries(p: Vec3) -> Vec3 {
+    let side = |t: f32| {
+        let k = t.round();
+        let tolerance = on_boundary_tolerance(t);
+        if (t - k).abs() > tolerance {
+            t
+        } else if k > 0.0 {
+            k + 2.0 * tolerance
+        } else {
+            k - 2.0 * tolerance
+        }
+    };
+    Vec3::new(side(p.x), side(p.y), side(p.z))
+}
+
+/// True where the point checker picks the other surface: ⌊x⌋+⌊y⌋+⌊z⌋ odd
+/// (for a point already moved off the cell boundaries by
+/// [`rayshade_side_of_boundaries`]).
 pub fn is_other(p: Vec3) -> bool {
     let parity = p.x.floor() as i64 + p.y.floor() as i64 + p.z.floor() as i64;
     parity.rem_euclid(2) == 1
@@ -148,6 +178,52 @@ mod tests {
         }
     }
 
+    /// Rayshade's cell index along one axis, `(int)(t > 0 ? t : 1 - t)`,
+    /// worked in double precision as `checker.c` does.
+    fn rayshade_index(t: f64) -> i64 {
+        (if t > 0.0 { t } else { 1.0 - t }) as i64
+    }
+
+    fn rayshade_is_other(p: [f64; 3]) -> bool {
+        (rayshade_index(p[0]) + rayshade_index(p[1]) + rayshade_index(p[2])) % 2 == 1
+    }
+
+    #[test]
+    fn faces_on_cell_boundaries_take_rayshades_cell() {
+        // Worked by hand from `checker.c`: on z = 0 the index is 1 − 0 = 1
+        // (odd); on z = 1 it is 1; on z = 2, 2; on z = −1, 1 + 1 = 2; on x = 0
+        // with y, z inside the first cell, 1.
+        let cases = [
+            ([0.5, 0.5, 0.0], true),
+            ([0.5, 0.5, 1.0], true),
+            ([0.5, 0.5, 2.0], false),
+            ([0.5, 0.5, -1.0], false),
+            ([0.5, 0.5, -2.0], true),
+            ([0.0, 0.5, 0.5], true),
+            ([3.0, -1.0, 0.5], true),
+        ];
+        for (p, expected) in cases {
+            assert_eq!(rayshade_is_other(p), expected, "formula at {p:?}");
+            let q = Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32);
+            assert_eq!(is_other(rayshade_side_of_boundaries(q)), expected, "{p:?}");
+            // A hit point a few ulps either side of the face lands in the same cell.
+            for wobble in [-3e-7f32, 3e-7] {
+                let r = q + Vec3::splat(wobble) * (Vec3::ONE + q.abs());
+                assert_eq!(is_other(rayshade_side_of_boundaries(r)), expected, "{r:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn away_from_boundaries_the_cells_are_rayshades() {
+        for i in 0..2000 {
+            let p = Vec3::new(random(3 * i), random(3 * i + 1), random(3 * i + 2)) * 20.0
+                - Vec3::splat(10.0);
+            let formula = rayshade_is_other([f64::from(p.x), f64::from(p.y), f64::from(p.z)]);
+            assert_eq!(is_other(rayshade_side_of_boundaries(p)), formula, "{p:?}");
+        }
+    }
+
     #[test]
     fn filtered_coverage_matches_brute_force() {
         let boxes = [
@@ -203,7 +279,7 @@ mod tests {
             seen.push(surface.diffuse);
         }
         assert!(seen.iter().all(|&c| c == seen[0]), "{seen:?}");
-        // Sampled just below z = 0: ⌊z⌋ = −1, the other surface.
+        // Rayshade's index on z = 0 is 1 − 0 = 1: the other surface.
         assert_eq!(seen[0], Color::ONE);
     }
 
