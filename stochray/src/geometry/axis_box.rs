@@ -4,11 +4,11 @@
 //! `ShapeHit::param.x` is the face that was hit: `2 × axis + 1` for the face at the
 //! box's maximum along that axis (normal `+axis`), `2 × axis` for the minimum face.
 //!
-//! Rayshade gives boxes no texture coordinates. Here each face maps its own unit
-//! square: on a face across axis `a`, `u` runs along axis `(a + 1) mod 3` and `v`
-//! along `(a + 2) mod 3`, both from 0 at the box's minimum to 1 at its maximum (for
-//! the ±x faces u follows y and v follows z; ±y: z and x; ±z: x and y).
-//! dP/du and dP/dv are those axes scaled by the box's size along them.
+//! Texture coordinates as Rayshade's: its box has no (u, v) of its own, so a
+//! primitive-space mapping (`map uv`, the default of `image` and `stripe`) sees
+//! (u, v) = (0, 0) everywhere on it, with dP/du = x and dP/dv = y (`PrimUV`'s
+//! defaults). A texture that should vary over a box takes a `planar`,
+//! `cylindrical` or `spherical` mapping.
 
 use super::{check_finite, GeometryError, HitGeometry, ShapeHit};
 use crate::math::{Aabb, Ray, Vec2, Vec3};
@@ -121,19 +121,13 @@ impl AxisBox {
         } else {
             -axis_unit(axis)
         };
-        let (u_axis, v_axis) = ((axis + 1) % 3, (axis + 2) % 3);
-        let size = self.max - self.min;
-        let uv = Vec2::new(
-            (point[u_axis] - self.min[u_axis]) / size[u_axis],
-            (point[v_axis] - self.min[v_axis]) / size[v_axis],
-        );
         HitGeometry {
             point,
             geometric_normal: normal,
             shading_normal: normal,
-            uv,
-            dpdu: axis_unit(u_axis) * size[u_axis],
-            dpdv: axis_unit(v_axis) * size[v_axis],
+            uv: Vec2::new(0.0, 0.0),
+            dpdu: Vec3::X,
+            dpdv: Vec3::Y,
         }
     }
 
@@ -225,26 +219,21 @@ mod tests {
     }
 
     #[test]
-    fn face_uv_and_derivatives() {
+    fn every_face_has_rayshades_default_uv() {
+        // Rayshade's box has no uv method; `PrimUV` then gives (0, 0) with
+        // dP/du = x, dP/dv = y on every face.
         let b = AxisBox::new(v(0.0, 0.0, 0.0), v(2.0, 4.0, 8.0)).unwrap();
-        // +x face at (2, 1, 6): u along y = 1/4, v along z = 6/8.
-        let r = ray([5.0, 1.0, 6.0], [-1.0, 0.0, 0.0]);
-        let (_, g) = geometry(&b, &r, 0.0);
-        assert_close(g.uv.x, 0.25, 1e-6);
-        assert_close(g.uv.y, 0.75, 1e-6);
-        assert_vec_close(g.dpdu, v(0.0, 4.0, 0.0), 0.0);
-        assert_vec_close(g.dpdv, v(0.0, 0.0, 8.0), 0.0);
-        // -y face at (1, 0, 2): u along z = 1/4, v along x = 1/2.
-        let r = ray([1.0, -3.0, 2.0], [0.0, 1.0, 0.0]);
-        let (_, g) = geometry(&b, &r, 0.0);
-        assert_close(g.uv.x, 0.25, 1e-6);
-        assert_close(g.uv.y, 0.5, 1e-6);
-        assert_vec_close(g.geometric_normal, -Vec3::Y, 0.0);
-        // +z face at (0.5, 3, 8): u along x, v along y.
-        let r = ray([0.5, 3.0, 10.0], [0.0, 0.0, -1.0]);
-        let (_, g) = geometry(&b, &r, 0.0);
-        assert_close(g.uv.x, 0.25, 1e-6);
-        assert_close(g.uv.y, 0.75, 1e-6);
+        for (origin, dir) in [
+            ([5.0, 1.0, 6.0], [-1.0, 0.0, 0.0]),
+            ([1.0, -3.0, 2.0], [0.0, 1.0, 0.0]),
+            ([0.5, 3.0, 10.0], [0.0, 0.0, -1.0]),
+        ] {
+            let (_, g) = geometry(&b, &ray(origin, dir), 0.0);
+            assert_eq!(g.uv, Vec2::new(0.0, 0.0));
+            assert_vec_close(g.dpdu, Vec3::X, 0.0);
+            assert_vec_close(g.dpdv, Vec3::Y, 0.0);
+            assert_vec_close(g.geometric_normal, -v(dir[0], dir[1], dir[2]), 0.0);
+        }
     }
 
     #[test]

@@ -361,7 +361,10 @@ mod tests {
     }
 
     #[test]
-    fn non_planar_polygon_bounds_cover_the_fitted_plane() {
+    fn a_saddle_lies_in_the_plane_of_its_first_vertex_within_its_bounds() {
+        // Newell's normal of this saddle is +z (the x and y sums cancel), so
+        // Rayshade's plane is z = 0 through the first vertex, not the mean
+        // height 0.05.
         let warped = Polygon::new(&[
             v(0.0, 0.0, 0.0),
             v(1.0, 0.0, 0.1),
@@ -374,7 +377,7 @@ mod tests {
         let p = r.at(hit.t);
         let b = warped.bounds();
         assert!(p.z >= b.min.z && p.z <= b.max.z);
-        assert_close(p.z, 0.05, 1e-6);
+        assert_close(p.z, 0.0, 1e-6);
     }
 
     #[test]

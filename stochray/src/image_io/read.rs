@@ -19,7 +19,8 @@ use crate::math::Color;
 /// Checked against the header before any pixel memory is allocated.
 pub const MAX_PIXELS: u64 = 1 << 28;
 
-const KNOWN_INPUT_FORMATS: &str = "PPM/PGM, PNG, JPEG, OpenEXR, Radiance HDR or Utah RLE";
+const KNOWN_INPUT_FORMATS: &str =
+    "PPM/PGM, PNG, JPEG, OpenEXR, Radiance HDR, Utah RLE or Rayshade's raw `W H` image";
 
 /// Read PPM/PGM (P2, P3, P5, P6, including 16-bit), PNG (8/16-bit, grey; alpha
 /// ignored), JPEG, OpenEXR, Radiance HDR and Utah RLE. 8/16-bit values map to
@@ -84,6 +85,9 @@ pub fn decode_image_bytes(bytes: &[u8], name: &Path) -> Result<RgbImage> {
     let fail = |message: String| Error::file(name.display(), message);
     if bytes.len() >= 2 && rle::is_rle([bytes[0], bytes[1]]) {
         return rle::decode(bytes).map_err(fail);
+    }
+    if let Some(image) = decode_rayshade_raw(bytes) {
+        return image.map_err(fail);
     }
 
     let image_reader = ImageReader::new(Cursor::new(bytes))
@@ -150,6 +154,49 @@ pub fn decode_image_bytes(bytes: &[u8], name: &Path) -> Result<RgbImage> {
         Ok(Err(message)) => Err(fail(message)),
         Err(_) => Err(fail("the image decoder failed on corrupt data".to_owned())),
     }
+}
+
+/// Rayshade's own image format, the one a Rayshade built without the Utah
+/// Raster Toolkit reads for `image` textures (and writes with `-O`): a text
+/// line `W H`, then W×H RGB bytes. Rayshade indexes the rows as it reads them,
+/// so the file's first row is v = 0, the picture's bottom. `None` when the
+/// bytes are not such a file: the first line must be exactly two positive
+/// integers and the pixels must all be there (Rayshade ignores bytes after
+/// them, and so do we).
+fn decode_rayshade_raw(bytes: &[u8]) -> Option<std::result::Result<RgbImage, String>> {
+    let line_end = bytes.iter().take(32).position(|&b| b == b'\n')?;
+    let line = std::str::from_utf8(&bytes[..line_end]).ok()?;
+    let mut numbers = line.split_ascii_whitespace();
+    let width: u32 = numbers.next()?.parse().ok()?;
+    let height: u32 = numbers.next()?.parse().ok()?;
+    if numbers.next().is_some() || width == 0 || height == 0 {
+        return None;
+    }
+    let data = &bytes[line_end + 1..];
+    let needed = u64::from(width) * u64::from(height) * 3;
+    if (data.len() as u64) < needed {
+        return None;
+    }
+    if let Err(message) = check_size(width, height) {
+        return Some(Err(message));
+    }
+    let (w, h) = (width as usize, height as usize);
+    let mut pixels = Vec::with_capacity(w * h);
+    for top_row in 0..h {
+        let row = &data[(h - 1 - top_row) * w * 3..(h - top_row) * w * 3];
+        pixels.extend(row.chunks_exact(3).map(|p| {
+            Color::new(
+                f32::from(p[0]) / 255.0,
+                f32::from(p[1]) / 255.0,
+                f32::from(p[2]) / 255.0,
+            )
+        }));
+    }
+    Some(Ok(RgbImage {
+        width,
+        height,
+        pixels,
+    }))
 }
 
 /// Decoded pixel data above this size must be explained by the file's length:
@@ -367,6 +414,25 @@ mod tests {
             image.pixels,
             vec![Color::new(4.0, 0.5, 0.0), Color::new(0.0, 1.0, 16.0)]
         );
+    }
+
+    #[test]
+    fn rayshades_raw_images_read_with_the_first_row_at_the_bottom() {
+        // 2×2: file row 0 (v = 0 in Rayshade's `ImageTextApply`) red, black;
+        // file row 1 white, grey 51.
+        let mut bytes = b"2 2\n".to_vec();
+        bytes.extend_from_slice(&[255, 0, 0, 0, 0, 0, 255, 255, 255, 51, 51, 51]);
+        let image = decode_image_bytes(&bytes, Path::new("t.raw")).unwrap();
+        assert_eq!((image.width, image.height), (2, 2));
+        // Top-down: the file's second row comes first.
+        assert_eq!(image.pixels[0], Color::ONE);
+        assert_eq!(image.pixels[1], Color::splat(0.2));
+        assert_eq!(image.pixels[2], Color::new(1.0, 0.0, 0.0));
+        assert_eq!(image.pixels[3], Color::ZERO);
+        // Short of pixels, or a header that is not two numbers: not this format.
+        assert!(decode_rayshade_raw(&bytes[..10]).is_none());
+        assert!(decode_rayshade_raw(b"2 2 2\n000000000000").is_none());
+        assert!(decode_rayshade_raw(b"P6\n2 2\n255\n").is_none());
     }
 
     #[test]

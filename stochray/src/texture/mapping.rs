@@ -32,11 +32,14 @@ pub struct Axes {
     v_axis: Vec3,
 }
 
-/// P = origin + u·u_axis + v·v_axis + w·normal, solved for (u, v) through the
-/// rows of the inverse matrix.
+/// P = u·u_axis + v·v_axis + w·normal, solved for (u, v) through the rows of
+/// the inverse matrix. The origin is not used: Rayshade (`LinearMapping`)
+/// builds the matrix with the origin as its translation but applies it with
+/// `VecTransform`, which leaves translations out, so `map planar ORIGIN V U`
+/// reads (u, v) from the texture space's own origin whatever ORIGIN says (seen
+/// in Rayshade 4.0.6's images).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlanarAxes {
-    origin: Vec3,
     u_axis: Vec3,
     v_axis: Vec3,
     to_u: Vec3,
@@ -56,12 +59,10 @@ impl TextureMapping {
                 Ok(TextureMapping::Cylindrical(Axes::new(origin, up, u_axis)?))
             }
             Mapping::Planar {
-                origin,
+                origin: _,
                 v_axis,
                 u_axis,
-            } => Ok(TextureMapping::Planar(PlanarAxes::new(
-                origin, u_axis, v_axis,
-            )?)),
+            } => Ok(TextureMapping::Planar(PlanarAxes::new(u_axis, v_axis)?)),
         }
     }
 
@@ -143,7 +144,7 @@ impl Axes {
 }
 
 impl PlanarAxes {
-    fn new(origin: Vec3, u_axis: Vec3, v_axis: Vec3) -> Result<PlanarAxes, String> {
+    fn new(u_axis: Vec3, v_axis: Vec3) -> Result<PlanarAxes, String> {
         let normal = u_axis.cross(v_axis);
         let det = normal.length_squared();
         if det.is_nan() || det <= 1e-12 || !det.is_finite() {
@@ -152,7 +153,6 @@ impl PlanarAxes {
         // The rows of [u v n]⁻¹ that give u and v: (v × n)/det and (n × u)/det,
         // with det = (u × v)·n = |n|².
         Ok(PlanarAxes {
-            origin,
             u_axis,
             v_axis,
             to_u: v_axis.cross(normal) / det,
@@ -161,9 +161,8 @@ impl PlanarAxes {
     }
 
     fn planar(&self, p: Vec3) -> (Vec2, Vec3, Vec3) {
-        let offset = p - self.origin;
         (
-            Vec2::new(self.to_u.dot(offset), self.to_v.dot(offset)),
+            Vec2::new(self.to_u.dot(p), self.to_v.dot(p)),
             self.u_axis,
             self.v_axis,
         )
@@ -260,13 +259,22 @@ mod tests {
             u_axis: Vec3::X,
         };
         assert!(close(map(&m, Vec3::new(0.3, 0.7, 9.0)).uv, 0.3, 0.7));
-        // Scaled, offset axes: u counts u_axis lengths from the origin.
+        // Scaled axes: u counts u_axis lengths.
         let m = Mapping::Planar {
             origin: Vec3::new(1.0, 0.0, 0.0),
             v_axis: Vec3::new(0.0, 0.0, 2.0),
             u_axis: Vec3::new(0.0, 4.0, 0.0),
         };
         assert!(close(map(&m, Vec3::new(5.0, 2.0, 1.0)).uv, 0.5, 0.5));
+        // The origin moves nothing, as in Rayshade: there, `map planar
+        // -2.5 -1 0  0 0 2  2 0 0` on the face y = -1 shows texel column
+        // 8·frac(x/2) at x (column 6 at x = -2.5), not 8·(x + 2.5)/2.
+        let m = Mapping::Planar {
+            origin: Vec3::new(-2.5, -1.0, 0.0),
+            v_axis: Vec3::new(0.0, 0.0, 2.0),
+            u_axis: Vec3::new(2.0, 0.0, 0.0),
+        };
+        assert!(close(map(&m, Vec3::new(-2.5, -1.0, 0.5)).uv, -1.25, 0.25));
     }
 
     #[test]
