@@ -301,6 +301,10 @@ impl<'a> Integrator<'a> {
         // body (only transparent surfaces care which way their normal points).
         let mut gn = geom.geometric_normal;
         let mut n = geom.shading_normal;
+        // Rayshade's "smooth" comes from the primitive's normal alone
+        // (`PrimNormal`, before any texture): a normal tilted by a bump
+        // texture that turns away from a light leaves the point unlit there.
+        let smooth = n != gn;
         let enter = ray.dir.dot(gn) <= 0.0;
         if !enter {
             gn = -gn;
@@ -337,7 +341,6 @@ impl<'a> Integrator<'a> {
             }
         }
         let p = geom.point;
-        let smooth = n != gn;
 
         let mut color = surf.ambient * scene.ambient;
         let k = -ray.dir.dot(n);
