@@ -138,7 +138,13 @@ impl Axes {
             return (Vec2::new(0.0, v), Vec3::ZERO, self.up);
         }
         let theta = y.atan2(x).rem_euclid(TAU);
-        let around = self.v_axis * (x / radius) - self.u_axis * (y / radius);
+        let tangent = self.v_axis * (x / radius) - self.u_axis * (y / radius);
+        // Rayshade's ∂P/∂u points along up × P, the point taken from the
+        // texture space's origin rather than the mapping's (`CylinderMapping`
+        // crosses with `pos`, not with the offset): the tangent only for a
+        // mapping centred at the origin. Bumps (`stripe`) tilt along it, so
+        // keep its direction, with the true length 2πr for the footprint.
+        let around = self.up.cross(p).try_normalize().unwrap_or(tangent);
         (Vec2::new(theta / TAU, v), around * (TAU * radius), self.up)
     }
 }
@@ -275,6 +281,26 @@ mod tests {
             u_axis: Vec3::new(2.0, 0.0, 0.0),
         };
         assert!(close(map(&m, Vec3::new(-2.5, -1.0, 0.5)).uv, -1.25, 0.25));
+    }
+
+    #[test]
+    fn cylindrical_du_follows_rayshades_cross_product_with_the_point() {
+        // Mapping about x = 2 (up z): at P = (3, 0, 0.5), on the mapping's +x
+        // side, Rayshade's dP/du is normalize(z × P) = normalize((0, 3, 0)) =
+        // +y, the tangent; at P = (2, 1, 0), on its +y side, it is
+        // normalize(z × (2, 1, 0)) = (−1, 2, 0)/√5, not the tangent −x.
+        let m = Mapping::Cylindrical {
+            origin: Vec3::new(2.0, 0.0, 0.0),
+            up: Vec3::Z,
+            u_axis: Vec3::X,
+        };
+        let unit = |p: Vec3| map(&m, p).dpdu.normalize();
+        assert!((unit(Vec3::new(3.0, 0.0, 0.5)) - Vec3::Y).length() < 1e-5);
+        let expected = Vec3::new(-1.0, 2.0, 0.0) / 5f32.sqrt();
+        assert!((unit(Vec3::new(2.0, 1.0, 0.0)) - expected).length() < 1e-5);
+        // The length stays 2πr (r = 1) for the footprint.
+        let length = map(&m, Vec3::new(2.0, 1.0, 0.0)).dpdu.length();
+        assert!((length - TAU).abs() < 1e-4, "{length}");
     }
 
     #[test]
