@@ -1,9 +1,10 @@
 //! Infinite planes. Unbounded: the accelerator tests them one by one beside its BVH.
 //!
 //! Texture coordinates as Rayshade's `PlaneUV`: distances from the plane's defining
-//! point along the two axes of Rayshade's `VecCoordSys` for the normal (for a normal
-//! along +z: `u` = x, `v` = y, relative to the point). dP/du and dP/dv are those
-//! unit axes.
+//! point along the two axes of Rayshade's `VecCoordSys` for the normal facing the
+//! ray (Rayshade flips the normal toward the ray before texturing): for a normal
+//! along +z seen from above, `u` = x, `v` = y relative to the point; seen from
+//! below, `u` = −x, `v` = y. dP/du and dP/dv are those unit axes.
 
 use super::{check_finite, plane_offset, project_onto_plane, rayshade_coord_sys};
 use super::{GeometryError, HitGeometry, ShapeHit};
@@ -61,7 +62,12 @@ impl Plane {
 
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
         let point = project_onto_plane(ray.at(hit.t), self.normal, self.plane_d);
-        let (du, dv) = rayshade_coord_sys(self.normal);
+        let facing = if ray.dir.dot(self.normal) > 0.0 {
+            -self.normal
+        } else {
+            self.normal
+        };
+        let (du, dv) = rayshade_coord_sys(facing);
         let offset = point - self.point;
         HitGeometry {
             point,
@@ -122,6 +128,20 @@ mod tests {
         let g = p.hit_geometry(&r, &p.intersect(&r, 0.0, f32::INFINITY).unwrap());
         assert_vec_close(g.dpdu * g.uv.x + g.dpdv * g.uv.y, target, 1e-5);
         assert_vec_close(g.dpdu.cross(g.dpdv), n, 1e-5);
+    }
+
+    #[test]
+    fn uv_seen_from_behind_uses_the_flipped_normal() {
+        // Rayshade's VecCoordSys for (0, 0, -1): u = (n.z, 0, -n.x) = (-1, 0, 0),
+        // v = n × u = (0, 1, 0); its image of a plane seen from below is
+        // mirrored in x against the one from above.
+        let p = Plane::new(v(1.0, 2.0, 0.0), Vec3::Z).unwrap();
+        let r = ray([4.0, -1.0, -5.0], [0.0, 0.0, 1.0]);
+        let g = p.hit_geometry(&r, &p.intersect(&r, 0.0, f32::INFINITY).unwrap());
+        assert_close(g.uv.x, -3.0, 1e-6);
+        assert_close(g.uv.y, -3.0, 1e-6);
+        assert_vec_close(g.dpdu, -Vec3::X, 1e-6);
+        assert_vec_close(g.dpdv, Vec3::Y, 1e-6);
     }
 
     #[test]
