@@ -587,8 +587,8 @@ pub enum Mapping {
         u_axis: Vec3,
     },
     /// `map planar [ORIGIN VAXIS UAXIS]` (Rayshade's order): the point is
-    /// written ORIGIN + u·UAXIS + v·VAXIS + w·(UAXIS × VAXIS). Defaults: origin
-    /// 0, u +x, v +y.
+    /// written u·UAXIS + v·VAXIS + w·(UAXIS × VAXIS) (Rayshade ignores ORIGIN).
+    /// Defaults: origin 0, u +x, v +y.
     Planar {
         origin: Vec3,
         v_axis: Vec3,

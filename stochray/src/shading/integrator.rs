@@ -748,6 +748,91 @@ fn offset_origin(p: Vec3, gn: Vec3, dir: Vec3) -> Vec3 {
 mod tests {
     use super::*;
 
+    /// A floor z = 0 with `stripe` (width 0.1, bump 1, u = x, v = y) seen
+    /// straight down around (0.15, 0.5), inside the tile's left bevel (u between
+    /// the groove's 0.1 and the flat top's 0.2), lit from
+    /// low on the −x side: the bevel's normal (1, 0, 1)/√2 (Rayshade's
+    /// `MakeBump`: n + fu·(n × ∂P/∂v) with fu = −1) turns from the light while
+    /// the floor itself faces it. Rayshade's `LightRay` trusts the geometric
+    /// normal only for primitives with smooth normals, so the bevel is lit by
+    /// the ambient light alone: 0.2 here, where trusting the floor would add
+    /// 0.8 · cos ≈ 0.16.
+    #[test]
+    fn a_bump_turned_from_the_light_leaves_a_flat_primitive_unlit() {
+        use crate::error::SourceLocation;
+        use crate::math::Color;
+        use crate::render::{render, RenderConfig};
+        use crate::scene::description::*;
+        let here = || SourceLocation::new("bevel.ray", 1, 1);
+        let mut desc = SceneDescription::default();
+        let floor_surface = desc.add_surface(NamedSurface {
+            name: None,
+            surface: Surface {
+                ambient: Color::splat(0.2),
+                diffuse: Color::splat(0.8),
+                ..Surface::default()
+            },
+            location: here(),
+        });
+        let groove = desc.add_surface(NamedSurface {
+            name: None,
+            surface: Surface::default(),
+            location: here(),
+        });
+        let mut floor = ObjectDesc::new(
+            ShapeDesc::Plane {
+                point: Vec3::ZERO,
+                normal: Vec3::Z,
+            },
+            Some(floor_surface),
+            here(),
+        );
+        floor.textures.push(TextureDesc {
+            kind: TextureKind::Stripe {
+                surface: groove,
+                width: 0.1,
+                bump: 1.0,
+                mapping: Mapping::Planar {
+                    origin: Vec3::ZERO,
+                    v_axis: Vec3::Y,
+                    u_axis: Vec3::X,
+                },
+            },
+            location: here(),
+        });
+        desc.objects.push(floor);
+        desc.lights.push(LightDesc {
+            color: Color::ONE,
+            kind: LightKind::Directional {
+                direction: Vec3::new(-1.0, 0.0, 0.2),
+            },
+            casts_shadows: true,
+            location: here(),
+        });
+        desc.camera = CameraDesc {
+            eye: Vec3::new(0.15, 0.5, 5.0),
+            look: Vec3::new(0.15, 0.5, 0.0),
+            up: Vec3::Y,
+            hfov: 0.8,
+            ..CameraDesc::default()
+        };
+        desc.render.width = 8;
+        desc.render.height = 8;
+        desc.render.samples = 2;
+        let (scene, _) = crate::scene::build(&desc).expect("the floor builds");
+        let config = RenderConfig {
+            threads: 1,
+            ..RenderConfig::default()
+        };
+        let image = render(&scene, &config, &|_| {}).expect("renders").image;
+        for pixel in &image.pixels {
+            assert!(
+                (pixel.x - 0.2).abs() < 0.01,
+                "ambient only expected, got {pixel:?}"
+            );
+        }
+    }
+
     #[test]
     fn refraction_obeys_snell() {
         let n = Vec3::Z;
