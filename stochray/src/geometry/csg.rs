@@ -27,6 +27,56 @@ use crate::scene::description::CsgOperation;
 /// closed ones need at most the sum of their crossings).
 const MAX_CROSSINGS: usize = 256;
 
+/// Operand crossings one query of an outermost CSG object may look for, its
+/// nested CSG operands' included. A walk looks at each operand at least once
+/// and, where the ray is inside the other operand, again, so nested CSG can
+/// cost up to 2^depth operand queries on an unlucky ray (Rayshade's walk
+/// too); past this budget the query is a miss, so no ray can take long.
+/// Real nesting (a few levels) stays far below it: a ray through 10 levels of
+/// closed solids needs a few dozen.
+const CROSSINGS_PER_QUERY: u32 = 1 << 12;
+
+/// The budget of [`CROSSINGS_PER_QUERY`], counted per thread across nested
+/// `Csg::intersect` calls: the outermost call opens it.
+struct QueryBudget;
+
+thread_local! {
+    /// (nesting depth of CSG queries, crossings looked for in the outermost one)
+    static QUERY: std::cell::Cell<(u32, u32)> = const { std::cell::Cell::new((0, 0)) };
+}
+
+impl QueryBudget {
+    /// Opens (outermost) or joins the current query; closed when dropped.
+    #[inline]
+    fn enter() -> QueryBudget {
+        QUERY.with(|q| {
+            let (depth, spent) = q.get();
+            q.set((depth + 1, if depth == 0 { 0 } else { spent }));
+        });
+        QueryBudget
+    }
+
+    /// Counts one crossing; false once the budget is spent.
+    #[inline]
+    fn spend() -> bool {
+        QUERY.with(|q| {
+            let (depth, spent) = q.get();
+            q.set((depth, spent.saturating_add(1)));
+            spent < CROSSINGS_PER_QUERY
+        })
+    }
+}
+
+impl Drop for QueryBudget {
+    #[inline]
+    fn drop(&mut self) {
+        QUERY.with(|q| {
+            let (depth, spent) = q.get();
+            q.set((depth.saturating_sub(1), spent));
+        });
+    }
+}
+
 /// Where the search for the next crossing starts after one at `t`: Rayshade's
 /// `EPSILON` (10⁻⁵) beyond it, or a few ulps of `t` where that is larger, so
 /// that the same surface is not found again at a rounding error's distance.
@@ -72,6 +122,9 @@ impl Csg {
     }
 
     fn crossing(shape: &Shape, ray: &Ray, after: f32) -> Option<Crossing> {
+        if !QueryBudget::spend() {
+            return None;
+        }
         let hit = shape.intersect(ray, after, f32::INFINITY)?;
         // Only the normal's side matters: skip texture coordinates.
         let normal = shape.hit_surface_untextured(ray, &hit).0.geometric_normal;
@@ -84,6 +137,7 @@ impl Csg {
     /// The crossing that is the surface: the operand's hit, the operand's
     /// index added to its path.
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
+        let _query = QueryBudget::enter();
         let first = |side: usize| Self::crossing(&self.operands[side].0, ray, t_min);
         let next =
             |side: usize, after: f32| Self::crossing(&self.operands[side].0, ray, step_past(after));
@@ -209,10 +263,14 @@ impl Csg {
     /// operand surface from just before `t`.
     fn surface_near(&self, ray: &Ray, t: f32) -> (HitGeometry, Option<u32>) {
         let before = t * (1.0 - 1e-4);
-        let hits = self
-            .operands
-            .each_ref()
-            .map(|(shape, _)| shape.intersect(ray, before, f32::INFINITY));
+        // Inside deep nesting every level below may search again: the query
+        // budget bounds the whole search.
+        let _query = QueryBudget::enter();
+        let hits = self.operands.each_ref().map(|(shape, _)| {
+            QueryBudget::spend()
+                .then(|| shape.intersect(ray, before, f32::INFINITY))
+                .flatten()
+        });
         match hits {
             [Some(a), Some(b)] if b.t < a.t => self.operand_surface(1, ray, &b),
             [Some(a), _] => self.operand_surface(0, ray, &a),
@@ -297,6 +355,42 @@ mod tests {
         let hit = d.intersect(&r, 0.0, f32::INFINITY).unwrap();
         assert_close(hit.t, 26f32.sqrt(), 1e-5);
         assert_eq!(d.hit_surface(&r, &hit).1, Some(2));
+    }
+
+    #[test]
+    fn deeply_nested_csg_is_bounded_per_ray() {
+        // 60 alternating unions and differences of a sphere with spheres that
+        // the ray passes through: deeper than a hit path holds, so every
+        // crossing's surface is searched again at each level below (without
+        // the budget, 2^30 and more operand queries: the red-team chain).
+        let mut shape = sphere(Vec3::ZERO, 1.0);
+        for i in 0..60 {
+            let op = if i % 2 == 0 {
+                CsgOperation::Union
+            } else {
+                CsgOperation::Difference
+            };
+            let small = sphere(v(0.01 * i as f32, -1.0, 0.0), 0.3);
+            shape = Shape::Csg(Arc::new(Csg::new(op, (shape, 1), (small, 2))));
+        }
+        let start = std::time::Instant::now();
+        for k in 0..20 {
+            let r = ray([0.02 * k as f32, -5.0, 0.0], [0.0, 1.0, 0.0]);
+            if let Some(hit) = shape.intersect(&r, 0.0, f32::INFINITY) {
+                let _ = shape.hit_surface(&r, &hit);
+            }
+        }
+        // 20 rays of a bounded number of queries each: well under a minute;
+        // unbounded, this loop would not end today.
+        assert!(start.elapsed().as_secs() < 60, "{:?}", start.elapsed());
+        // And a shallow CSG is answered exactly as before (the budget is far off).
+        let d = csg(
+            CsgOperation::Difference,
+            cube(1.0),
+            sphere(v(0.0, -1.0, 0.0), 0.5),
+        );
+        let r = ray([0.0, -5.0, 0.0], [0.0, 1.0, 0.0]);
+        assert_close(d.intersect(&r, 0.0, f32::INFINITY).unwrap().t, 4.5, 1e-5);
     }
 
     #[test]
