@@ -14,6 +14,8 @@ use crate::math::{Aabb, Ray, Vec2, Vec3};
 #[derive(Clone, Debug)]
 pub struct Cone {
     base: Vec3,
+    /// Halfway from base to apex: rays are solved from their closest approach to it.
+    middle: Vec3,
     /// Unit, from base to apex.
     axis: Vec3,
     length: f32,
@@ -73,6 +75,7 @@ impl Cone {
         }
         Ok(Cone {
             base,
+            middle: base + along * 0.5,
             axis,
             length,
             base_radius,
@@ -87,8 +90,13 @@ impl Cone {
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
         // |perp(o) + t perp(d)|² = (r0 + k (oz + t dz))², in f64: the quadratic's
         // coefficients cancel badly in f32 for long thin shapes.
+        // Solved from the ray's closest approach to the middle of the axis, `shift`
+        // along it: from a far origin, |perp(o)|² - r² would keep none of the
+        // digits a thin cylinder needs (an eye 33 000 units away, radius 0.1).
+        let shift = (self.middle - ray.origin).dot(ray.dir);
+        let origin = ray.origin + ray.dir * shift;
         let w = self.axis;
-        let rel = ray.origin - self.base;
+        let rel = origin - self.base;
         let (oz, dz) = (rel.dot(w) as f64, ray.dir.dot(w) as f64);
         let op = rel - w * rel.dot(w);
         let dp = ray.dir - w * ray.dir.dot(w);
@@ -100,9 +108,10 @@ impl Cone {
         let roots = solve_quadratic(a, half_b, c)?;
         for t in roots.into_iter().flatten() {
             let z = oz + t * dz;
-            let t = t as f32;
+            let local_t = t as f32;
+            let t = (shift as f64 + t) as f32;
             if t > t_min && t < t_max && (0.0..=self.length as f64).contains(&z) {
-                return Some(ShapeHit::new(t, Vec2::default()));
+                return Some(ShapeHit::new(t, Vec2::new(local_t, 0.0)));
             }
         }
         None
@@ -110,7 +119,7 @@ impl Cone {
 
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
         let w = self.axis;
-        let rel = ray.at(hit.t) - self.base;
+        let rel = self.hit_point(ray, hit) - self.base;
         let z = rel.dot(w).clamp(0.0, self.length);
         let radial_offset = rel - w * rel.dot(w);
         let radial = radial_offset.try_normalize().unwrap_or(self.u_axis);
@@ -133,6 +142,20 @@ impl Cone {
 
     pub fn bounds(&self) -> Aabb {
         self.bounds
+    }
+
+    /// The hit point, from the shifted origin [`Self::intersect`] solved from and
+    /// the distance from there it put in `param.x`: `ray.at(t)` would round to
+    /// the f32 resolution of `t` (0.004 at 33 000 units). A hit whose `t` does
+    /// not agree (made by someone else) falls back on `ray.at(t)`.
+    fn hit_point(&self, ray: &Ray, hit: &ShapeHit) -> Vec3 {
+        let shift = (self.middle - ray.origin).dot(ray.dir);
+        let local_t = hit.param.x;
+        if (shift + local_t - hit.t).abs() <= 1e-5 * hit.t.abs().max(1.0) {
+            ray.origin + ray.dir * shift + ray.dir * local_t
+        } else {
+            ray.at(hit.t)
+        }
     }
 }
 
@@ -172,6 +195,32 @@ mod tests {
     fn hit_t(c: &Cone, origin: [f32; 3], dir: [f32; 3]) -> Option<f32> {
         c.intersect(&ray(origin, dir), 0.0, f32::INFINITY)
             .map(|h| h.t)
+    }
+
+    #[test]
+    fn thin_cylinder_seen_from_far_away_has_analytic_t_and_normal() {
+        // Radius 0.1 about the z axis, a ray 0.06 off the axis from 10⁵ away.
+        let c = Cone::cylinder(0.1, v(0.0, 0.0, 0.0), v(0.0, 0.0, 8.0)).unwrap();
+        let r = ray([0.06, -1e5, 4.0], [0.0, 1.0, 0.0]);
+        let hit = c.intersect(&r, 0.0, f32::INFINITY).unwrap();
+        let depth = (0.1f64 * 0.1 - 0.06 * 0.06).sqrt();
+        assert!((hit.t as f64 - (1e5 - depth)).abs() < 0.01, "t {}", hit.t);
+        let g = c.hit_geometry(&r, &hit);
+        assert_vec_close(g.geometric_normal, v(0.6, -0.8, 0.0), 1e-3);
+        assert_vec_close(g.point, v(0.06, -0.08, 4.0), 1e-4);
+        // 0.101 off the axis misses; before the shift, c lost every digit here.
+        assert!(hit_t(&c, [0.101, -1e5, 4.0], [0.0, 1.0, 0.0]).is_none());
+        assert!(hit_t(&c, [0.099, -1e5, 4.0], [0.0, 1.0, 0.0]).is_some());
+        // A cylinder 10⁵ from the origin, the ray starting beside it.
+        let far = Cone::cylinder(1.0, v(1e5, 0.0, 0.0), v(1e5, 0.0, 1.0)).unwrap();
+        let r = ray([1e5 + 0.6, -10.0, 0.5], [0.0, 1.0, 0.0]);
+        let hit = far.intersect(&r, 0.0, f32::INFINITY).unwrap();
+        assert_close(hit.t, 10.0 - 0.8, 1e-3);
+        assert_vec_close(
+            far.hit_geometry(&r, &hit).geometric_normal,
+            v(0.6, -0.8, 0.0),
+            1e-2,
+        );
     }
 
     #[test]

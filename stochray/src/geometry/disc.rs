@@ -51,12 +51,17 @@ impl Disc {
 
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
-        let t = (self.plane_d - self.normal.dot(ray.origin)) / self.normal.dot(ray.dir);
+        // From the ray's closest approach to the centre, `shift` along it, so that
+        // the hit point keeps the digits a small disc far from the origin needs.
+        let shift = (self.center - ray.origin).dot(ray.dir);
+        let origin = ray.origin + ray.dir * shift;
+        let local_t = self.normal.dot(self.center - origin) / self.normal.dot(ray.dir);
+        let t = shift + local_t;
         // Rejects NaN and ±∞ from rays parallel to the disc.
         if !(t > t_min && t < t_max) {
             return None;
         }
-        let from_center = ray.at(t) - self.center;
+        let from_center = origin + ray.dir * local_t - self.center;
         (from_center.length_squared() <= self.radius_sq)
             .then_some(ShapeHit::new(t, Vec2::default()))
     }
@@ -111,6 +116,28 @@ mod tests {
 
     fn down_at(x: f32, y: f32) -> Ray {
         ray([x, y, 5.0], [0.0, 0.0, -1.0])
+    }
+
+    #[test]
+    fn small_disc_seen_from_far_away_has_analytic_t() {
+        // Radius 0.1 facing -y at the origin, rays from 10⁵ away.
+        let d = Disc::new(Vec3::ZERO, v(0.0, -1.0, 0.0), 0.1).unwrap();
+        let r = ray([0.07, -1e5, 0.07], [0.0, 1.0, 0.0]);
+        let hit = d.intersect(&r, 0.0, f32::INFINITY).unwrap();
+        assert!((hit.t - 1e5).abs() < 0.01, "t {}", hit.t);
+        assert_vec_close(
+            d.hit_geometry(&r, &hit).geometric_normal,
+            v(0.0, -1.0, 0.0),
+            1e-6,
+        );
+        let miss = ray([0.071, -1e5, 0.071], [0.0, 1.0, 0.0]);
+        assert!(d.intersect(&miss, 0.0, f32::INFINITY).is_none());
+        // An oblique ray: before the shift its hit point was off by f32's 0.008 at 10⁵.
+        let dir = v(0.0, 1.0, 1.0).normalize();
+        let r = Ray::new(v(0.0, -1e5, -1e5 + 0.095), dir);
+        assert!(d.intersect(&r, 0.0, f32::INFINITY).is_some());
+        let r = Ray::new(v(0.0, -1e5, -1e5 + 0.105), dir);
+        assert!(d.intersect(&r, 0.0, f32::INFINITY).is_none());
     }
 
     #[test]

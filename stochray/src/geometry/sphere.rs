@@ -206,6 +206,26 @@ mod tests {
     }
 
     #[test]
+    fn sphere_seen_from_far_away_has_analytic_t_and_normal() {
+        let s = Sphere::new(Vec3::ZERO, 0.5).unwrap();
+        let r = ray([0.3, -1e5, 0.0], [0.0, 1.0, 0.0]);
+        let hit = s.intersect(&r, 0.0, f32::INFINITY).unwrap();
+        assert!((hit.t - (1e5 - 0.4)).abs() < 0.01, "t {}", hit.t);
+        let g = s.hit_geometry(&r, &hit);
+        assert_vec_close(g.geometric_normal, v(0.6, -0.8, 0.0), 2e-2);
+        // And one 10⁵ from the origin, hit from beside it.
+        let s = Sphere::new(v(1e5, 1e5, 0.0), 0.5).unwrap();
+        let r = ray([1e5 + 0.3, 1e5 - 10.0, 0.0], [0.0, 1.0, 0.0]);
+        let hit = s.intersect(&r, 0.0, f32::INFINITY).unwrap();
+        assert_close(hit.t, 9.6, 1e-2);
+        assert_vec_close(
+            s.hit_geometry(&r, &hit).geometric_normal,
+            v(0.6, -0.8, 0.0),
+            2e-2,
+        );
+    }
+
+    #[test]
     fn far_away_small_sphere_is_accurate() {
         // b² - c would lose all digits here; the perpendicular form does not.
         let s = Sphere::new(v(0.0, 1e4, 0.0), 0.01).unwrap();

@@ -225,6 +225,20 @@ mod tests {
     }
 
     #[test]
+    fn torus_seen_from_far_away_has_analytic_t_and_normal() {
+        // (ρ - 2)² + z² = 0.5²: the ray x = 2, z = 0.3 meets the outer side where
+        // ρ = 2.4, y = -√(2.4² - 4).
+        let t = Torus::new(2.0, 0.5, Vec3::ZERO, Vec3::Z).unwrap();
+        let r = ray([2.0, -1e5, 0.3], [0.0, 1.0, 0.0]);
+        let hit = t.intersect(&r, 0.0, f32::INFINITY).unwrap();
+        let y = -(2.4f64 * 2.4 - 4.0).sqrt();
+        assert!((hit.t as f64 - (1e5 + y)).abs() < 0.01, "t {}", hit.t);
+        let ring = v(2.0, y as f32, 0.0) / 2.4;
+        let normal = v(ring.x * 0.8, ring.y * 0.8, 0.6);
+        assert_vec_close(t.hit_geometry(&r, &hit).geometric_normal, normal, 2e-2);
+    }
+
+    #[test]
     fn hits_misses_hole_inside_behind_grazing() {
         let t = torus();
         // Along x through the middle: outer wall at x = -2.5.

@@ -6,9 +6,15 @@ mod vec3;
 pub use ray::{Aabb, Ray};
 pub use vec3::{Color, Vec2, Vec3};
 
-/// Distance by which secondary rays start off the surface they leave, relative
-/// to the scale of the hit point's coordinates (f32 carries ~7 digits).
+/// Distance by which secondary rays start off the surface they leave. Near the
+/// origin (coordinates up to 64) it is 10⁻⁴ of the coordinates' scale, as it
+/// always was; beyond, it grows by about 4 f32 ulps of the largest coordinate
+/// (5·10⁻⁷ of it) rather than 10⁻⁴: a unit object 10⁵ units from the origin
+/// gets 0.056 instead of 10, so its neighbours still shadow it, while a hit
+/// point rounded to an ulp or two (the primitives put it back on their
+/// surface) still starts on the right side.
 #[inline]
 pub fn ray_epsilon(p: Vec3) -> f32 {
-    1e-4 * (1.0 + p.abs().max_component())
+    let scale = p.abs().max_component();
+    1e-4 * (1.0 + scale.min(64.0)) + 5e-7 * scale
 }

@@ -11,11 +11,13 @@ use crate::scene::description::CameraDesc;
 #[derive(Clone, Debug)]
 pub struct Camera {
     eye: Vec3,
-    /// From the eye to the top-left corner of the screen.
-    corner: Vec3,
+    /// From the eye to the top-left corner of the screen. These three are kept in
+    /// f64: with the eye 10⁶ units away and a field of view of 0.001°, a pixel is
+    /// a 10⁻¹⁰ part of the distance to the screen, below f32's resolution.
+    corner: [f64; 3],
     /// One pixel to the right and one pixel down, on the screen.
-    pixel_x: Vec3,
-    pixel_y: Vec3,
+    pixel_x: [f64; 3],
+    pixel_y: [f64; 3],
     /// Unit right and up vectors of the screen (the lens plane).
     right: Vec3,
     up: Vec3,
@@ -30,17 +32,19 @@ pub struct Camera {
 
 impl Camera {
     pub fn new(desc: &CameraDesc, width: u32, height: u32) -> Result<Camera, String> {
-        let view = desc.look - desc.eye;
-        let look_dist = view.length();
+        let view = sub64(wide(desc.look), wide(desc.eye));
+        let look_dist = dot64(view, view).sqrt();
         if !(look_dist > 0.0 && look_dist.is_finite()) {
             return Err("the eye and look points coincide".into());
         }
-        let dir = view / look_dist;
-        let right = dir
-            .cross(desc.up)
-            .try_normalize()
-            .ok_or("the view and up directions are parallel")?;
-        let up = right.cross(dir);
+        let dir = scale64(view, 1.0 / look_dist);
+        let right = cross64(dir, wide(desc.up));
+        let right_len = dot64(right, right).sqrt();
+        if !(right_len > 1e-12) {
+            return Err("the view and up directions are parallel".into());
+        }
+        let right = scale64(right, 1.0 / right_len);
+        let up = cross64(right, dir);
         if !(desc.hfov > 0.0 && desc.hfov < 180.0) {
             return Err(format!(
                 "field of view {} must be between 0 and 180 degrees",
@@ -57,19 +61,21 @@ impl Camera {
                 "vertical field of view {vfov} must be between 0 and 180 degrees"
             ));
         }
-        let half_w = look_dist * (0.5 * desc.hfov).to_radians().tan();
-        let half_h = look_dist * (0.5 * vfov).to_radians().tan();
-        let pixel_x = right * (2.0 * half_w / width as f32);
-        let pixel_y = up * (-2.0 * half_h / height as f32);
+        let half_w = look_dist * (0.5 * desc.hfov as f64).to_radians().tan();
+        let half_h = look_dist * (0.5 * vfov as f64).to_radians().tan();
+        let pixel_x = scale64(right, 2.0 * half_w / width as f64);
+        let pixel_y = scale64(up, -2.0 * half_h / height as f64);
         // Rayshade's screen position s lies s pixels from the screen's edge, and
         // its pixel x covers positions x − ½ .. x + ½ (its box filter is one
         // pixel wide, centred on x: raytrace.c's `x − 0.5·filterwidth`). Our
         // pixel x covers x .. x + 1, so our position p is Rayshade's p − ½: the
         // image sits half a pixel left of and above the screen's centre, as
         // Rayshade's does.
-        let corner =
-            view - pixel_x * (0.5 * width as f32 + 0.5) - pixel_y * (0.5 * height as f32 + 0.5);
-        let focal_dist = desc.focal_dist.unwrap_or(look_dist);
+        let corner = sub64(
+            sub64(view, scale64(pixel_x, 0.5 * width as f64 + 0.5)),
+            scale64(pixel_y, 0.5 * height as f64 + 0.5),
+        );
+        let focal_dist = desc.focal_dist.unwrap_or(look_dist as f32);
         if desc.aperture < 0.0 || !desc.aperture.is_finite() {
             return Err(format!("aperture {} must not be negative", desc.aperture));
         }
@@ -81,11 +87,11 @@ impl Camera {
             corner,
             pixel_x,
             pixel_y,
-            right,
-            up,
+            right: narrow(right),
+            up: narrow(up),
             aperture: desc.aperture,
             focal_dist,
-            pixel_angle: 2.0 * half_w / width as f32 / look_dist,
+            pixel_angle: (2.0 * half_w / width as f64 / look_dist) as f32,
             shutter_open: 0.0,
             shutter_duration: 0.0,
         })
@@ -119,7 +125,10 @@ impl Camera {
     /// (x to the right, y down from the top-left corner), through lens point `lens` in [0,1)².
     #[inline]
     pub fn generate_ray(&self, x: f32, y: f32, lens: Vec2) -> Ray {
-        let dir = (self.corner + self.pixel_x * x + self.pixel_y * y).normalize();
+        let (x, y) = (x as f64, y as f64);
+        let d: [f64; 3] =
+            std::array::from_fn(|i| self.corner[i] + self.pixel_x[i] * x + self.pixel_y[i] * y);
+        let dir = narrow(scale64(d, 1.0 / dot64(d, d).sqrt()));
         if self.aperture <= 0.0 {
             return Ray::new(self.eye, dir);
         }
@@ -137,6 +146,34 @@ impl Camera {
     pub fn has_lens(&self) -> bool {
         self.aperture > 0.0
     }
+}
+
+fn wide(v: Vec3) -> [f64; 3] {
+    [v.x as f64, v.y as f64, v.z as f64]
+}
+
+fn narrow(v: [f64; 3]) -> Vec3 {
+    Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32)
+}
+
+fn sub64(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn scale64(a: [f64; 3], s: f64) -> [f64; 3] {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+
+fn dot64(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn cross64(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 #[cfg(test)]
