@@ -343,12 +343,26 @@ impl Heightfield {
         ((sx * n) as f32, (sy * n) as f32)
     }
 
+    /// A corner of the hit triangle, in the unit square.
+    fn triangle_corner(&self, hit: &ShapeHit) -> Vec3 {
+        let x = (hit.param.x as usize).min(self.cells - 1);
+        let code = hit.param.y as usize;
+        let (y, which) = ((code / 2).min(self.cells - 1), code % 2);
+        let (cx, cy) = if which == 0 { (x, y) } else { (x + 1, y + 1) };
+        let n = self.cells as f32;
+        Vec3::new(cx as f32 / n, cy as f32 / n, self.height(cx, cy) as f32)
+    }
+
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
-        let point = ray.at(hit.t);
         let (dzdx, dzdy) = self.slopes(hit);
         let dpdu = Vec3::new(1.0, 0.0, dzdx);
         let dpdv = Vec3::new(0.0, 1.0, dzdy);
         let normal = dpdu.cross(dpdv).normalize();
+        // Back onto the triangle's plane: from a far eye `ray.at(t)` is only as
+        // good as the f32 resolution of `t`, and a shadow ray would start below.
+        let corner = self.triangle_corner(hit);
+        let point = ray.at(hit.t);
+        let point = point - normal * normal.dot(point - corner);
         HitGeometry {
             point,
             geometric_normal: normal,

@@ -40,7 +40,7 @@ impl Camera {
         let dir = scale64(view, 1.0 / look_dist);
         let right = cross64(dir, wide(desc.up));
         let right_len = dot64(right, right).sqrt();
-        if !(right_len > 1e-12) {
+        if right_len.is_nan() || right_len <= 1e-12 {
             return Err("the view and up directions are parallel".into());
         }
         let right = scale64(right, 1.0 / right_len);

@@ -1,0 +1,191 @@
+//! Precision at every scale: a thin cylinder and a sphere, lit from near the
+//! eye, rendered with scene and camera scaled together from 10⁻³ to 10⁵ (the eye
+//! 100 scene units away at 2.5 degrees (10⁷ units at the largest scale), as programs that write Rayshade
+//! files place it), and the same scene moved 10⁵ units from the origin. Each
+//! pixel away from a silhouette is checked against its analytic shade
+//! `ambient + diffuse · max(0, n·l)`: a missed thin cylinder, speckle from
+//! self-intersection (a lit pixel shadowed by its own surface) or a merged
+//! silhouette all count as wrong pixels, and there must be none.
+
+use std::path::Path;
+
+use stochray::render::{render, RenderConfig};
+use stochray::scene::build_frame;
+
+const SIZE: u32 = 64;
+const FOV_DEGREES: f64 = 2.5;
+/// The eye's distance from the look point, in scene units.
+const EYE_DISTANCE: f64 = 100.0;
+const SPHERE: ([f64; 3], f64) = ([-0.9, 0.0, 0.0], 0.8);
+/// A vertical cylinder: centre (x, y), radius, z from -3 to 3.
+const CYLINDER: ([f64; 2], f64) = ([1.2, 0.0], 0.1);
+const CYLINDER_HALF_HEIGHT: f64 = 1.5;
+const AMBIENT: f64 = 0.2;
+const DIFFUSE: f64 = 0.8;
+
+/// Toward the light: from the eye's side, up and to the right, so that neither
+/// object shadows the other where the eye sees it.
+fn light_dir() -> [f64; 3] {
+    normalize([0.3, -1.0, 0.4])
+}
+
+fn normalize(v: [f64; 3]) -> [f64; 3] {
+    let l = dot(v, v).sqrt();
+    [v[0] / l, v[1] / l, v[2] / l]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn scene_source(scale: f64, offset: f64) -> String {
+    let s = |v: f64| v * scale;
+    let ([sx, sy, sz], sr) = SPHERE;
+    let ([cx, cy], cr) = CYLINDER;
+    let h = CYLINDER_HALF_HEIGHT;
+    let l = light_dir();
+    format!(
+        "screen {SIZE} {SIZE}\nsamples 4\n\
+         eyep {ex} {ey} 0\nlookp {ex} 0 0\nup 0 0 1\nfov {FOV_DEGREES}\n\
+         light 1 directional {} {} {}\n\
+         surface white ambient {AMBIENT} {AMBIENT} {AMBIENT} diffuse {DIFFUSE} {DIFFUSE} {DIFFUSE}\n\
+         sphere white {} {} {} {}\n\
+         cylinder white {} {} {} {} {} {} {}\n",
+        l[0],
+        l[1],
+        l[2],
+        s(sr),
+        s(sx) + offset,
+        s(sy),
+        s(sz),
+        s(cr),
+        s(cx) + offset,
+        s(cy),
+        s(-h),
+        s(cx) + offset,
+        s(cy),
+        s(h),
+        ex = offset,
+        ey = -s(EYE_DISTANCE),
+    )
+}
+
+/// The analytic shade of pixel (x, y): the mean over a 16 × 16 grid of rays
+/// across it (the renderer's box filter over one pixel), or `None` within a
+/// pixel of a silhouette (where sample positions decide the mixture).
+/// Computed in the unscaled scene: scaling changes nothing.
+fn expected_shade(x: u32, y: u32) -> Option<f64> {
+    let half_width = EYE_DISTANCE * (0.5 * FOV_DEGREES).to_radians().tan();
+    let pixel = 2.0 * half_width / SIZE as f64;
+    let centre = |x: f64, y: f64| {
+        // The view is along +y: screen x is world x, screen rows go down world z.
+        // The view axis passes through screen position (SIZE/2 + 1/2) (Rayshade's
+        // pixel centring, see render::camera).
+        let sx = (x - 0.5 * SIZE as f64 - 0.5) * pixel;
+        let sz = (0.5 * SIZE as f64 + 0.5 - y) * pixel;
+        (sx, sz)
+    };
+    let (sx, sz) = centre(x as f64 + 0.5, y as f64 + 0.5);
+    let margin = pixel;
+    let ([cx, _, cz], r) = SPHERE;
+    let ([ccx, _], cr) = CYLINDER;
+    let h = CYLINDER_HALF_HEIGHT;
+    // Rays are nearly parallel (1.25 degrees at most, the shapes in the screen plane): the silhouettes
+    // are the orthographic ones to far better than the margin.
+    let from_sphere = ((sx - cx).powi(2) + (sz - cz).powi(2)).sqrt();
+    let across = sx - ccx;
+    if (from_sphere - r).abs() < margin
+        || ((across.abs() - cr).abs() < margin && sz.abs() < h + margin)
+        || ((sz.abs() - h).abs() < margin && across.abs() < cr + margin)
+    {
+        return None;
+    }
+    let l = light_dir();
+    let shade_at = |sx: f64, sz: f64| {
+        let from_sphere = ((sx - cx).powi(2) + (sz - cz).powi(2)).sqrt();
+        if from_sphere < r {
+            let n = [
+                (sx - cx) / r,
+                -(1.0 - (from_sphere / r).powi(2)).sqrt(),
+                (sz - cz) / r,
+            ];
+            return AMBIENT + DIFFUSE * dot(n, l).max(0.0);
+        }
+        let across = sx - ccx;
+        if across.abs() < cr && sz.abs() < h {
+            let n = [across / cr, -(1.0 - (across / cr).powi(2)).sqrt(), 0.0];
+            return AMBIENT + DIFFUSE * dot(n, l).max(0.0);
+        }
+        0.0
+    };
+    let grid = 16;
+    let mut sum = 0.0;
+    for i in 0..grid {
+        for j in 0..grid {
+            let (px, pz) = centre(
+                x as f64 + (i as f64 + 0.5) / grid as f64,
+                y as f64 + (j as f64 + 0.5) / grid as f64,
+            );
+            sum += shade_at(px, pz);
+        }
+    }
+    Some(sum / (grid * grid) as f64)
+}
+
+/// Pixels whose shade is off by more than 0.04 from the analytic one, with
+/// the first few for the message.
+fn wrong_pixels(scale: f64, offset: f64) -> (usize, Vec<(u32, u32, f64, f64)>) {
+    let source = scene_source(scale, offset);
+    let desc = stochray::lang::parse_str(&source, "precision.ray", Path::new("")).unwrap();
+    let (scene, _) = build_frame(&desc, desc.animation.first()).unwrap();
+    let image = render(&scene, &RenderConfig::default(), &|_| {})
+        .unwrap()
+        .image;
+    let mut wrong = Vec::new();
+    let mut checked_on_objects = 0;
+    for y in 0..SIZE {
+        for x in 0..SIZE {
+            let Some(expected) = expected_shade(x, y) else {
+                continue;
+            };
+            if expected > 0.0 {
+                checked_on_objects += 1;
+            }
+            let got = image.pixel(x, y).y as f64;
+            if (got - expected).abs() > 0.04 {
+                wrong.push((x, y, got, expected));
+            }
+        }
+    }
+    // The thin cylinder is three pixels wide: its middle column is checked.
+    assert!(checked_on_objects > 300, "{checked_on_objects} checked");
+    (wrong.len(), wrong.into_iter().take(5).collect())
+}
+
+#[test]
+fn thin_shapes_have_no_wrong_pixels_from_1e_minus_3_to_1e5() {
+    // Not yet at 1e6 (the eye 10⁸ away from shapes of radius 10⁵): about 20
+    // pixels of background above the sphere come out lit; not understood yet.
+    for exponent in -3..=5 {
+        let scale = 10f64.powi(exponent);
+        let (count, first) = wrong_pixels(scale, 0.0);
+        assert_eq!(
+            count, 0,
+            "scale 1e{exponent}: {count} wrong pixels, e.g. {first:?}"
+        );
+    }
+}
+
+#[test]
+fn thin_shapes_far_from_the_origin_have_no_wrong_pixels() {
+    // 10⁵ units from the origin: f32 keeps 1/128 of a unit there, a pixel is
+    // 0.14 units at scale 1, so scales from 1 up are meaningful.
+    for exponent in 0..=3 {
+        let scale = 10f64.powi(exponent);
+        let (count, first) = wrong_pixels(scale, 1e5);
+        assert_eq!(
+            count, 0,
+            "scale 1e{exponent} at 1e5: {count} wrong pixels, e.g. {first:?}"
+        );
+    }
+}
