@@ -14,8 +14,10 @@ use crate::math::{Aabb, Ray, Vec2, Vec3};
 #[derive(Clone, Debug)]
 pub struct Cone {
     base: Vec3,
-    /// Halfway from base to apex: rays are solved from their closest approach to it.
+    /// Halfway from base to apex: rays from further than `far` from it are
+    /// solved from their closest approach to it.
     middle: Vec3,
+    far: f32,
     /// Unit, from base to apex.
     axis: Vec3,
     length: f32,
@@ -76,6 +78,7 @@ impl Cone {
         Ok(Cone {
             base,
             middle: base + along * 0.5,
+            far: 8.0 * (length + base_radius.max(apex_radius)),
             axis,
             length,
             base_radius,
@@ -93,7 +96,7 @@ impl Cone {
         // Solved from the ray's closest approach to the middle of the axis, `shift`
         // along it: from a far origin, |perp(o)|² - r² would keep none of the
         // digits a thin cylinder needs (an eye 33 000 units away, radius 0.1).
-        let shift = (self.middle - ray.origin).dot(ray.dir);
+        let shift = self.shift(ray);
         let origin = ray.origin + ray.dir * shift;
         let w = self.axis;
         let rel = origin - self.base;
@@ -144,12 +147,25 @@ impl Cone {
         self.bounds
     }
 
+    /// How far along the ray [`Self::intersect`] moves its origin: to the closest
+    /// approach to the middle if that is far, else nowhere (near rays keep
+    /// their own rounding, as they always had).
+    #[inline]
+    fn shift(&self, ray: &Ray) -> f32 {
+        let to_middle = self.middle - ray.origin;
+        if to_middle.abs().max_component() > self.far {
+            to_middle.dot(ray.dir)
+        } else {
+            0.0
+        }
+    }
+
     /// The hit point, from the shifted origin [`Self::intersect`] solved from and
     /// the distance from there it put in `param.x`: `ray.at(t)` would round to
     /// the f32 resolution of `t` (0.004 at 33 000 units). A hit whose `t` does
     /// not agree (made by someone else) falls back on `ray.at(t)`.
     fn hit_point(&self, ray: &Ray, hit: &ShapeHit) -> Vec3 {
-        let shift = (self.middle - ray.origin).dot(ray.dir);
+        let shift = self.shift(ray);
         let local_t = hit.param.x;
         if (shift + local_t - hit.t).abs() <= 1e-5 * hit.t.abs().max(1.0) {
             ray.origin + ray.dir * shift + ray.dir * local_t
@@ -214,13 +230,13 @@ mod tests {
         // A cylinder 10⁵ from the origin, the ray starting beside it.
         let far = Cone::cylinder(1.0, v(1e5, 0.0, 0.0), v(1e5, 0.0, 1.0)).unwrap();
         let r = ray([1e5 + 0.6, -10.0, 0.5], [0.0, 1.0, 0.0]);
+        // 1e5 + 0.6 rounds to 1e5 + 0.6015625 in f32.
+        let x = r.origin.x - 1e5;
+        let depth = (1.0 - x * x).sqrt();
         let hit = far.intersect(&r, 0.0, f32::INFINITY).unwrap();
-        assert_close(hit.t, 10.0 - 0.8, 1e-3);
-        assert_vec_close(
-            far.hit_geometry(&r, &hit).geometric_normal,
-            v(0.6, -0.8, 0.0),
-            1e-2,
-        );
+        assert_close(hit.t, 10.0 - depth, 1e-4);
+        let normal = far.hit_geometry(&r, &hit).geometric_normal;
+        assert_vec_close(normal, v(x, -depth, 0.0), 1e-2);
     }
 
     #[test]

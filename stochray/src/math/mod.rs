@@ -15,6 +15,20 @@ pub use vec3::{Color, Vec2, Vec3};
 /// surface) still starts on the right side.
 #[inline]
 pub fn ray_epsilon(p: Vec3) -> f32 {
+    let (near, far) = ray_epsilon_parts(p);
+    near + far
+}
+
+/// [`ray_epsilon`] in its two parts: the one that applies near the origin, and
+/// the growth with the coordinates beyond it (zero up to 64). A secondary ray
+/// moves off the surface by the first along the normal and by the second along
+/// its own direction: along the normal, 0.15 units at 3·10⁵ would move a
+/// shadow's edge by 0.15 × the tangent of the light's angle, a pixel or two.
+#[inline]
+pub fn ray_epsilon_parts(p: Vec3) -> (f32, f32) {
     let scale = p.abs().max_component();
-    1e-4 * (1.0 + scale.min(64.0)) + 5e-7 * scale
+    (
+        1e-4 * (1.0 + scale.min(64.0)),
+        5e-7 * (scale - 64.0).max(0.0),
+    )
 }

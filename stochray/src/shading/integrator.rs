@@ -20,7 +20,7 @@ use crate::light::select::{
     draw_lights_in_blocks, LightSelectionTable, SelectionLobe, SelectionPoint,
 };
 use crate::light::{selection_weight, Light, LightSample, LightSamples};
-use crate::math::{ray_epsilon, Color, Ray, Vec2, Vec3};
+use crate::math::{ray_epsilon, ray_epsilon_parts, Color, Ray, Vec2, Vec3};
 use crate::sampling::{sample_lobe_about, PatternCache, PixelSampler};
 use crate::scene::{Scene, TRANSPARENCY_EPSILON};
 use crate::shading::{MediumStack, Surface};
@@ -733,11 +733,16 @@ fn keep_on_side(dir: Vec3, side: Vec3) -> Vec3 {
 /// Start a secondary ray just off the surface, on the side it travels to.
 #[inline]
 fn offset_origin(p: Vec3, gn: Vec3, dir: Vec3) -> Vec3 {
-    let eps = ray_epsilon(p);
-    if dir.dot(gn) >= 0.0 {
+    let (eps, far_eps) = ray_epsilon_parts(p);
+    let off_surface = if dir.dot(gn) >= 0.0 {
         p + gn * eps
     } else {
         p - gn * eps
+    };
+    if far_eps > 0.0 {
+        off_surface + dir * far_eps
+    } else {
+        off_surface
     }
 }
 
