@@ -31,15 +31,10 @@ pub fn ssim(a: &RgbImage, b: &RgbImage) -> f64 {
         };
         let x: Vec<f64> = (0..w * h).map(|i| value(a, i)).collect();
         let y: Vec<f64> = (0..w * h).map(|i| value(b, i)).collect();
-        let products = |f: &dyn Fn(usize) -> f64| -> Vec<f64> { (0..w * h).map(f).collect() };
-        let fields = [
-            x.clone(),
-            y.clone(),
-            products(&|i| x[i] * x[i]),
-            products(&|i| y[i] * y[i]),
-            products(&|i| x[i] * y[i]),
-        ];
-        let [mean_x, mean_y, xx, yy, xy] = fields.map(|f| blur(&f, w, h, &weights));
+        let product =
+            |p: &[f64], q: &[f64]| -> Vec<f64> { p.iter().zip(q).map(|(p, q)| p * q).collect() };
+        let fields = [product(&x, &x), product(&y, &y), product(&x, &y), x, y];
+        let [xx, yy, xy, mean_x, mean_y] = fields.map(|f| blur(&f, w, h, &weights));
         for i in 0..w * h {
             let (mx, my) = (mean_x[i], mean_y[i]);
             let vx = (xx[i] - mx * mx).max(0.0);

@@ -538,7 +538,7 @@ impl<S: TokenSource> Parser<S> {
             }
             "triangle" => self.parse_triangle()?,
             "triangleuv" => self.parse_triangle_uv()?,
-            "poly" | "polygon" => self.parse_polygon(&location)?,
+            "poly" | "polygon" => self.parse_polygon()?,
             "plane" => ShapeDesc::Plane {
                 point: self.expect_vector("a point of the plane")?,
                 normal: self.expect_vector("the plane's normal")?,
@@ -679,14 +679,13 @@ impl<S: TokenSource> Parser<S> {
         })
     }
 
-    fn parse_polygon(&mut self, location: &SourceLocation) -> Result<ShapeDesc> {
+    fn parse_polygon(&mut self) -> Result<ShapeDesc> {
         let mut vertices = Vec::new();
         while self.next_starts_number()? {
             vertices.push(self.expect_vector("a polygon vertex")?);
         }
         // Fewer than 3 vertices: Rayshade warns ("Degenerate polygon") and
         // renders the rest; the builder drops it with a warning too.
-        let _ = location;
         Ok(ShapeDesc::Polygon { vertices })
     }
 }
