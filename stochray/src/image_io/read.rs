@@ -70,12 +70,13 @@ pub fn image_dimensions(path: &Path) -> Option<(u32, u32)> {
         .ok()
 }
 
-/// Bytes a decoded image of `width` × `height` pixels takes while it is read
-/// and mip-mapped: the decoder's buffer (at most 16 bytes a pixel, RGBA
-/// float), our float RGB copy (12) and the mip-map (the base level, 12, and
-/// the reductions, a third of that).
+/// Bytes a decoded image of `width` × `height` pixels takes at the peak of
+/// reading it: the decoder's buffer (at most 16 bytes a pixel, RGBA float)
+/// beside our float RGB copy (16: a colour is padded to 16 bytes). The
+/// mip-map that follows reuses the copy as its base level and adds a third
+/// of it (21 bytes a pixel in all), less than that peak.
 pub fn decoded_image_bytes(width: u32, height: u32) -> u64 {
-    u64::from(width) * u64::from(height) * (16 + 12 + 16)
+    u64::from(width) * u64::from(height) * (16 + 16)
 }
 
 /// Decodes an image held in memory: what [`read_image`] does after reading

@@ -234,7 +234,7 @@ mod tests {
                 Color::splat(0.5),
             ],
         };
-        Arc::new(MipMap::new(&image))
+        Arc::new(MipMap::new(image.clone()))
     }
 
     fn at(u: f32, v: f32) -> TextureContext {
@@ -500,7 +500,7 @@ mod tests {
             component: Some(SurfaceComponent::Bump),
             ..desc()
         };
-        let texture = ImageTexture::new(Arc::new(MipMap::new(&image)), &d, None);
+        let texture = ImageTexture::new(Arc::new(MipMap::new(image.clone())), &d, None);
         let (surface, normal) = apply(&texture, &at(0.3, 0.5));
         assert_eq!(surface, busy_surface());
         // Height rises by 0.25 per texel in +u: n' ∝ n + 0.25 (z × y) = (−0.25, 0, 1).

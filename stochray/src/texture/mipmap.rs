@@ -127,9 +127,10 @@ impl fmt::Debug for MipMap {
 }
 
 impl MipMap {
-    /// Builds the pyramid of `image` (row 0 at the top, as every [`RgbImage`]).
-    /// An empty image becomes a single black texel.
-    pub fn new(image: &RgbImage) -> MipMap {
+    /// Builds the pyramid of `image` (row 0 at the top, as every [`RgbImage`]),
+    /// taking its pixels as the base level so a large texture is never held
+    /// twice. An empty image becomes a single black texel.
+    pub fn new(image: RgbImage) -> MipMap {
         let (width, height) = (image.width as usize, image.height as usize);
         let base = if width == 0 || height == 0 || image.pixels.len() != width * height {
             MipLevel {
@@ -138,14 +139,12 @@ impl MipMap {
                 texels: vec![Color::ZERO],
             }
         } else {
-            // Flip: our row 0 is v = 0, the bottom of the picture.
-            let texels = image
-                .pixels
-                .chunks_exact(width)
-                .rev()
-                .flatten()
-                .copied()
-                .collect();
+            // Flip in place: our row 0 is v = 0, the bottom of the picture.
+            let mut texels = image.pixels;
+            for row in 0..height / 2 {
+                let (top, bottom) = texels.split_at_mut((height - 1 - row) * width);
+                top[row * width..(row + 1) * width].swap_with_slice(&mut bottom[..width]);
+            }
             MipLevel {
                 width: image.width,
                 height: image.height,
@@ -361,33 +360,37 @@ fn downsample(level: &MipLevel) -> MipLevel {
     let across = box_weights(w, new_w);
     let down = box_weights(h, new_h);
 
-    // Horizontal pass in f64, then vertical, then back to f32.
-    let mut rows = vec![[0f64; 3]; new_w * h];
-    for y in 0..h {
-        let src = &level.texels[y * w..(y + 1) * w];
-        for (x, taps) in across.iter().enumerate() {
-            let mut sum = [0f64; 3];
-            for &(i, weight) in taps {
-                let c = src[i];
-                sum[0] += weight * f64::from(c.x);
-                sum[1] += weight * f64::from(c.y);
-                sum[2] += weight * f64::from(c.z);
-            }
-            rows[y * new_w + x] = sum;
-        }
-    }
+    // Each output row: the source rows under it filtered across (in f64), then
+    // summed down in the order of their taps, then back to f32. Working one
+    // output row at a time keeps the scratch to two rows of the new width,
+    // however large the texture.
     let mut texels = Vec::with_capacity(new_w * new_h);
+    let mut across_row = vec![[0f64; 3]; new_w];
+    let mut sums = vec![[0f64; 3]; new_w];
     for taps in &down {
-        for x in 0..new_w {
-            let mut sum = [0f64; 3];
-            for &(j, weight) in taps {
-                let c = rows[j * new_w + x];
-                sum[0] += weight * c[0];
-                sum[1] += weight * c[1];
-                sum[2] += weight * c[2];
+        sums.fill([0.0; 3]);
+        for &(j, row_weight) in taps {
+            let src = &level.texels[j * w..(j + 1) * w];
+            for (out, taps) in across_row.iter_mut().zip(&across) {
+                let mut sum = [0f64; 3];
+                for &(i, weight) in taps {
+                    let c = src[i];
+                    sum[0] += weight * f64::from(c.x);
+                    sum[1] += weight * f64::from(c.y);
+                    sum[2] += weight * f64::from(c.z);
+                }
+                *out = sum;
             }
-            texels.push(Color::new(sum[0] as f32, sum[1] as f32, sum[2] as f32));
+            for (sum, c) in sums.iter_mut().zip(&across_row) {
+                sum[0] += row_weight * c[0];
+                sum[1] += row_weight * c[1];
+                sum[2] += row_weight * c[2];
+            }
         }
+        texels.extend(
+            sums.iter()
+                .map(|s| Color::new(s[0] as f32, s[1] as f32, s[2] as f32)),
+        );
     }
     MipLevel {
         width: new_w as u32,
@@ -466,7 +469,7 @@ mod tests {
         for (w, h) in [(8, 8), (7, 5), (13, 1), (1, 6), (31, 17)] {
             let image = varied_image(w, h);
             let expected = mean(image.pixels.iter().copied());
-            let mipmap = MipMap::new(&image);
+            let mipmap = MipMap::new(image.clone());
             assert_eq!(mipmap.level_size(mipmap.level_count() - 1), (1, 1));
             for level in 0..mipmap.level_count() {
                 let got = level_mean(&mipmap, level);
@@ -501,7 +504,7 @@ mod tests {
         let image = varied_image(12, 9);
         let m = mean(image.pixels.iter().copied());
         let expected = Color::new(m[0] as f32, m[1] as f32, m[2] as f32);
-        let mipmap = MipMap::new(&image);
+        let mipmap = MipMap::new(image.clone());
         for (u, v) in [(0.1, 0.2), (0.77, 0.5), (-3.3, 8.9)] {
             for smooth in [false, true] {
                 assert_close(mipmap.lookup(u, v, 12.0, smooth), expected, 1e-5);
@@ -513,7 +516,7 @@ mod tests {
     #[test]
     fn bilinear_returns_texels_at_centres_and_averages_midway() {
         let image = varied_image(5, 4);
-        let mipmap = MipMap::new(&image);
+        let mipmap = MipMap::new(image.clone());
         let centre = |x: u32, y: u32| ((x as f32 + 0.5) / 5.0, (y as f32 + 0.5) / 4.0);
         for y in 0..4 {
             for x in 0..5 {
@@ -537,9 +540,23 @@ mod tests {
     }
 
     #[test]
+    fn the_base_level_is_the_picture_upside_down_for_odd_and_even_heights() {
+        for (w, h) in [(3, 5), (4, 1), (2, 6), (1, 7)] {
+            let image = varied_image(w, h);
+            let mipmap = MipMap::new(image.clone());
+            for y in 0..h {
+                for x in 0..w {
+                    let (u, v) = ((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32);
+                    assert_close(mipmap.bilinear(0, u, v), image.pixel(x, h - 1 - y), 1e-6);
+                }
+            }
+        }
+    }
+
+    #[test]
     fn bilinear_wraps_across_the_edges() {
         let image = varied_image(4, 3);
-        let mipmap = MipMap::new(&image);
+        let mipmap = MipMap::new(image.clone());
         // u = 0 lies midway between the last column's centre and the first's.
         let left = image.pixel(0, 2);
         let right = image.pixel(3, 2);
@@ -559,7 +576,7 @@ mod tests {
     #[test]
     fn nearest_is_constant_within_a_texel_and_smooth_is_not() {
         let image = varied_image(4, 4);
-        let mipmap = MipMap::new(&image);
+        let mipmap = MipMap::new(image.clone());
         let texel = image.pixel(2, 3); // column 2, bottom row
         for (u, v) in [(0.51, 0.01), (0.6, 0.2), (0.74, 0.24)] {
             assert_eq!(mipmap.lookup(u, v, 0.0, false), texel);
@@ -574,7 +591,7 @@ mod tests {
     #[test]
     fn minification_blends_levels_continuously() {
         let image = varied_image(16, 16);
-        let mipmap = MipMap::new(&image);
+        let mipmap = MipMap::new(image.clone());
         let (u, v) = (0.3, 0.6);
         // At a footprint of exactly 2^k texels, the lookup is level k alone.
         assert_close(
@@ -606,7 +623,7 @@ mod tests {
                 }
             }
         }
-        MipMap::new(&image)
+        MipMap::new(image.clone())
     }
 
     /// Max − min of the red channel over 64 positions across two periods
@@ -644,7 +661,7 @@ mod tests {
         let image = varied_image(32, 32);
         let m = mean(image.pixels.iter().copied());
         let expected = Color::new(m[0] as f32, m[1] as f32, m[2] as f32);
-        let mipmap = MipMap::new(&image);
+        let mipmap = MipMap::new(image.clone());
         // A footprint over the whole image is its mean.
         for (u, v) in [(0.1, 0.2), (0.77, 0.5), (-3.3, 8.9)] {
             let whole = mipmap.lookup_ewa(u, v, Vec2::new(2.0, 0.0), Vec2::new(0.0, 2.0), true);
@@ -674,7 +691,7 @@ mod tests {
 
     #[test]
     fn ewa_magnifies_small_footprints_like_the_other_filters() {
-        let mipmap = MipMap::new(&varied_image(8, 8));
+        let mipmap = MipMap::new(varied_image(8, 8));
         let (major, minor) = (Vec2::new(0.3 / 8.0, 0.1 / 8.0), Vec2::new(0.0, 0.2 / 8.0));
         for (u, v) in [(0.13, 0.71), (0.5, 0.5), (0.99, 0.01)] {
             assert_eq!(
@@ -713,9 +730,9 @@ mod tests {
 
     #[test]
     fn odd_inputs_never_panic() {
-        let mipmap = MipMap::new(&RgbImage::new(0, 0, Color::ONE));
+        let mipmap = MipMap::new(RgbImage::new(0, 0, Color::ONE));
         assert_eq!(mipmap.lookup(0.5, 0.5, 0.0, false), Color::ZERO);
-        let mipmap = MipMap::new(&varied_image(3, 2));
+        let mipmap = MipMap::new(varied_image(3, 2));
         for x in [f32::NAN, f32::INFINITY, -f32::INFINITY, 1e30, -1e30] {
             let _ = mipmap.lookup(x, 0.5, 0.0, false);
             let _ = mipmap.lookup(0.5, x, 3.0, true);

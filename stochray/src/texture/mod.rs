@@ -718,7 +718,7 @@ impl TextureLoader {
             Error::File { message, .. } => message,
             other => other.to_string(),
         })?;
-        let mipmap = Arc::new(MipMap::new(&image));
+        let mipmap = Arc::new(MipMap::new(image));
         self.images.insert(canonical, Arc::clone(&mipmap));
         Ok(mipmap)
     }
