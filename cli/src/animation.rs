@@ -7,11 +7,13 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use stochray::image_io::write_image;
-use stochray::render::{render, Progress, Region, RenderConfig};
-use stochray::scene::description::SceneDescription;
+use stochray::job::{JobHooks, LoadedScene, RenderOptions};
+use stochray::render::{Progress, Region};
+use stochray::scene::animation::FrameTime;
 use stochray::Error;
 
-use super::{progress_bar, si, RenderArgs};
+use crate::args::RenderArgs;
+use crate::{progress_bar, si};
 
 /// `out.png` and frame 7 → `out.0007.png`; a name without extension gets the
 /// number at its end.
@@ -24,12 +26,13 @@ pub fn numbered_output(output: &Path, frame: u32) -> PathBuf {
     output.with_file_name(name)
 }
 
-/// Renders every frame of `desc.animation` to numbered files beside `output`.
+/// Renders `frames` of the animation to numbered files beside `output`.
 pub fn render_frames(
     args: &RenderArgs,
-    desc: &SceneDescription,
+    loaded: &LoadedScene,
+    options: &RenderOptions,
+    frames: &[FrameTime],
     output: &Path,
-    config: &RenderConfig,
 ) -> Result<(), Error> {
     if args.checkpoint.is_some() || args.samples_from.is_some() || args.samples_to.is_some() {
         return Err(Error::Usage(
@@ -39,21 +42,26 @@ pub fn render_frames(
         ));
     }
     let start = Instant::now();
-    for frame in desc.animation.frame_times() {
-        let (scene, warnings) = stochray::scene::build_frame(desc, frame)?;
+    for frame in frames {
+        let options = RenderOptions {
+            frame: Some(frame.number),
+            ..options.clone()
+        };
+        let (scene, warnings) = loaded.scene(&options)?;
         for w in &warnings {
             eprintln!("stochray: {w}");
         }
         let (width, height) = (scene.settings.width, scene.settings.height);
         let bar = progress_bar(args.quiet, width as u64 * height as u64);
-        let report = |p: Progress| bar.set_position(p.pixels_done);
-        let out = render(&scene, config, &report)?;
+        let report = |p: &Progress| bar.set_position(p.pixels_done);
+        let hooks = JobHooks {
+            progress: Some(&report),
+            ..JobHooks::default()
+        };
+        let out = loaded.render(&options, &hooks)?;
         bar.finish_and_clear();
         let path = numbered_output(output, frame.number);
-        match &config.region {
-            Some(region) => write_image(&path, &out.film.crop_image(region), args.gamma)?,
-            None => write_image(&path, &out.image, args.gamma)?,
-        }
+        write_image(&path, &out.image, args.gamma)?;
         if !args.quiet {
             eprintln!(
                 "stochray: frame {} (time {}{}): {}rays -> {}",
@@ -72,7 +80,7 @@ pub fn render_frames(
     if !args.quiet {
         eprintln!(
             "stochray: {} frames in {:.2} s",
-            desc.animation.frames,
+            frames.len(),
             start.elapsed().as_secs_f64()
         );
     }

@@ -8,7 +8,7 @@ use std::time::Duration;
 use stochray::lang::{MAX_DEPTH, MAX_FRAMES, MAX_SAMPLES};
 use stochray::Error;
 
-use crate::RenderArgs;
+use crate::args::RenderArgs;
 
 /// More worker threads than this is a typo (each thread has its own stack and
 /// sample buffers; no machine we know of has more cores).

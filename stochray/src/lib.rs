@@ -4,13 +4,15 @@
 //! [`lang`] (Rayshade text → [`scene::description`]) → [`scene`] (the builder) →
 //! [`geometry`] and [`accel`] (primitives and the BVH) → [`sampling`] (strata and
 //! warps) → [`light`], [`texture`], [`shading`] (the illumination model) →
-//! [`render`] (cameras, tiles, threads) → [`image_io`] (files).
+//! [`render`] (cameras, tiles, threads) → [`image_io`] (files); [`job`] is
+//! one whole render request on top of them, what every front end calls.
 
 pub mod accel;
 pub mod error;
 pub mod files;
 pub mod geometry;
 pub mod image_io;
+pub mod job;
 pub mod lang;
 pub mod light;
 pub mod math;

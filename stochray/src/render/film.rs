@@ -23,7 +23,7 @@ const FIXED_ONE: f64 = 4_294_967_296.0;
 pub const MAX_SAMPLE_VALUE: f32 = 2e9;
 
 /// A pixel rectangle `x0 ≤ x < x1`, `y0 ≤ y < y1`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Region {
     pub x0: u32,
     pub x1: u32,

@@ -15,7 +15,7 @@
 use std::fmt;
 
 /// The filter families.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum FilterKind {
     Box,
     Gaussian,

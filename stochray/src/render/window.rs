@@ -53,7 +53,7 @@ pub fn window_region(
 }
 
 /// Which eye of a stereo pair (`-l`, `-r`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Eye {
     Left,
     Right,

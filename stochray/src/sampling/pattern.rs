@@ -34,7 +34,7 @@ use super::sobol::{
 use crate::math::Vec2;
 
 /// How a [`PixelSampler`] places its samples.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum SamplerKind {
     /// One jittered (or centred) sample per stratum, strata shuffled per dimension.
     Stratified,

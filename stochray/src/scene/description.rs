@@ -76,7 +76,7 @@ pub struct PixelFilterDesc {
 
 /// How textures are filtered by the ray footprint. Rayshade's `smooth` keeps
 /// its meaning under every filter: an unsmoothed image magnifies nearest.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum TextureFilter {
     /// The texel under the point; procedural textures point-sampled.
     Nearest,

@@ -1,0 +1,432 @@
+//! `stochray render` and `stochray resume`: the arguments mapped onto a
+//! render job, the job run with a progress bar and the signals it stops on,
+//! and its outputs written (image or film, checkpoint, sample counts).
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use clap::Parser;
+use signal_hook::consts::{SIGINT, SIGTERM};
+
+use stochray::image_io::{read_film, write_film, write_image, OutputFormat, PartInfo};
+use stochray::job::{self, JobHooks, SceneSource};
+use stochray::render::{Film, Progress, Region};
+use stochray::Error;
+
+use crate::args::{parse_options, render_options, RenderArgs};
+use crate::{animation, limits, paths, progress_bar, si, Cli, Command};
+
+/// Where `--aov samples[=FILE]` writes, or `None` without it.
+fn samples_aov_paths(aovs: &[String], output: &Path) -> Result<Option<Vec<PathBuf>>, Error> {
+    let mut paths = None;
+    for aov in aovs {
+        let (name, file) = match aov.split_once('=') {
+            Some((name, file)) => (name, Some(PathBuf::from(file))),
+            None => (aov.as_str(), None),
+        };
+        if name != "samples" {
+            return Err(Error::Usage(format!(
+                "unknown --aov '{name}' (the one there is: samples)"
+            )));
+        }
+        let files = match file {
+            Some(file) => {
+                OutputFormat::from_path(&file)?;
+                vec![file]
+            }
+            None => vec![
+                output.with_extension("samples.exr"),
+                output.with_extension("samples.png"),
+            ],
+        };
+        paths = Some(files);
+    }
+    Ok(paths)
+}
+
+/// Writes the sample counts: as they are to an EXR, scaled to the largest
+/// count (white) to 8-bit formats.
+fn write_samples_aov(paths: &[PathBuf], film: &Film, region: &Region) -> Result<(), Error> {
+    let counts = stochray::render::sample_count_image(film, region);
+    for path in paths {
+        if OutputFormat::from_path(path)? == OutputFormat::Exr {
+            write_image(path, &counts, 1.0)?;
+        } else {
+            let most = counts.pixels.iter().map(|c| c.x).fold(1.0, f32::max);
+            let mut scaled = counts.clone();
+            for c in &mut scaled.pixels {
+                *c = *c / most;
+            }
+            write_image(path, &scaled, 1.0)?;
+        }
+    }
+    Ok(())
+}
+
+/// Exit codes of an interrupted render whose checkpoint was written (128 + signal).
+const EXIT_SIGINT: u8 = 130;
+const EXIT_SIGTERM: u8 = 143;
+
+/// `-c`: a render that starts from its checkpoint when there is one.
+pub fn run_render_or_continue(args: RenderArgs) -> Result<ExitCode, Error> {
+    match &args.checkpoint {
+        Some(checkpoint) if args.continue_render && checkpoint.exists() => {
+            let saved = read_film(checkpoint)?;
+            run_render(args, Some(saved))
+        }
+        _ => run_render(args, None),
+    }
+}
+
+pub fn run_resume(
+    checkpoint: &Path,
+    threads: Option<usize>,
+    quiet: bool,
+) -> Result<ExitCode, Error> {
+    if let Some(threads) = threads {
+        limits::check_threads(threads)?;
+    }
+    let (film, info) = read_film(checkpoint)?;
+    let Some((folder, command)) = info.command.split_first() else {
+        return Err(Error::Usage(format!(
+            "{} is a film but not a checkpoint (it records no render to resume)",
+            checkpoint.display()
+        )));
+    };
+    let checkpoint =
+        std::path::absolute(checkpoint).map_err(|e| Error::file(checkpoint.display(), e))?;
+    std::env::set_current_dir(folder)
+        .map_err(|e| Error::Usage(format!("cannot enter the render's folder {folder}: {e}")))?;
+    let cli =
+        Cli::try_parse_from(std::iter::once("stochray".to_string()).chain(command.iter().cloned()))
+            .map_err(|e| Error::Usage(format!("the checkpoint's command is invalid: {e}")))?;
+    let Command::Render(args) = cli.command else {
+        return Err(Error::Usage(
+            "the checkpoint's command is not a render".into(),
+        ));
+    };
+    let mut args = *args;
+    args.threads = threads.unwrap_or(args.threads);
+    args.quiet = quiet;
+    args.checkpoint = Some(checkpoint);
+    run_render(args, Some((film, info)))
+}
+
+fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<ExitCode, Error> {
+    limits::check_render_options(&args)?;
+    let resumed = resume.is_some();
+    if !(args.gamma > 0.0 && args.gamma.is_finite()) {
+        return Err(Error::Usage(format!(
+            "gamma {} must be positive",
+            args.gamma
+        )));
+    }
+    let start = Instant::now();
+    let options = render_options(&args)?;
+    let loaded = job::parse(
+        &SceneSource::Path(args.scene.clone()),
+        &parse_options(&args)?,
+    )?;
+    let frames = loaded.frame_times(&options)?;
+    let desc = loaded.description();
+    let quiet = args.quiet || desc.image.quiet;
+    let verbose = args.verbose || desc.image.verbose;
+    for w in &desc.warnings {
+        eprintln!("stochray: {w}");
+    }
+    let output = match args.output.clone().or(args.rayshade_output.clone()) {
+        Some(path) => path,
+        None => match &desc.render.outfile {
+            Some(name) => args.scene.parent().unwrap_or(Path::new("")).join(name),
+            None => args.scene.with_extension("png"),
+        },
+    };
+    // Refuse an output we cannot write before spending time on the render.
+    OutputFormat::from_path(&output)?;
+    let samples_aov = samples_aov_paths(&args.aov, &output)?;
+    if samples_aov.is_some() && frames.len() > 1 {
+        return Err(Error::Usage("--aov is for single frames".into()));
+    }
+    // No output may replace an input or another output; found before any work.
+    paths::check_render_files(
+        loaded.sources(),
+        &desc.input_files(),
+        &paths::RenderOutputs {
+            output: &output,
+            frames: (frames.len() > 1).then(|| (frames[0].number, frames[frames.len() - 1].number)),
+            checkpoint: args.checkpoint.as_deref(),
+            aov: samples_aov.as_deref().unwrap_or_default(),
+        },
+    )?;
+    drop(desc);
+    if frames.len() > 1 {
+        animation::render_frames(&args, &loaded, &options, &frames, &output)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+
+    let (scene, warnings) = loaded.scene(&options)?;
+    for w in &warnings {
+        eprintln!("stochray: {w}");
+    }
+    if verbose {
+        eprintln!("{}", scene_statistics(&loaded.description(), &scene));
+    }
+
+    // Checkpoints: the film so far, periodically and when interrupted.
+    let interrupted = Arc::new(AtomicBool::new(false));
+    let terminated = Arc::new(AtomicBool::new(false));
+    let mut command = Vec::new();
+    if let Some(path) = &args.checkpoint {
+        if OutputFormat::from_path(path)? != OutputFormat::Exr {
+            return Err(Error::Usage(format!(
+                "the checkpoint {} must be an .exr file",
+                path.display()
+            )));
+        }
+        let folder =
+            std::env::current_dir().map_err(|e| Error::Usage(format!("no current folder: {e}")))?;
+        command.push(folder.display().to_string());
+        command.extend(std::env::args().skip(1));
+        for signal in [SIGINT, SIGTERM] {
+            // A second signal while the first is being handled exits at once.
+            signal_hook::flag::register_conditional_shutdown(
+                signal,
+                128 + signal,
+                interrupted.clone(),
+            )
+            .and_then(|_| signal_hook::flag::register(signal, interrupted.clone()))
+            .map_err(|e| Error::Usage(format!("cannot handle signals: {e}")))?;
+        }
+        signal_hook::flag::register(SIGTERM, terminated.clone())
+            .map_err(|e| Error::Usage(format!("cannot handle signals: {e}")))?;
+    }
+    // A checkpoint records the command that resumes it (a resumed one keeps its own).
+    let with_command = |part: &PartInfo| {
+        let mut part = part.clone();
+        if part.command.is_empty() {
+            part.command = command.clone();
+        }
+        part
+    };
+    let checkpoint_error = std::sync::Mutex::new(None);
+    // Whether the checkpoint file is this run's to remove at the end.
+    let checkpoint_written = AtomicBool::new(false);
+    let write_checkpoint = |film: &Film, part: &PartInfo| {
+        if let Some(path) = &args.checkpoint {
+            checkpoint_written.store(true, Ordering::Relaxed);
+            if let Err(e) = write_film(path, film, &with_command(part)) {
+                *checkpoint_error
+                    .lock()
+                    .expect("no panics while holding the error") = Some(e);
+            }
+        }
+    };
+
+    let bar = progress_bar(
+        quiet,
+        scene.settings.width as u64 * scene.settings.height as u64,
+    );
+    let render_start = Instant::now();
+    let report = |p: &Progress| {
+        bar.set_position(p.pixels_done);
+        let secs = render_start.elapsed().as_secs_f64().max(1e-9);
+        bar.set_message(format!("{}rays/s", si(p.rays_traced as f64 / secs)));
+    };
+    let hooks = JobHooks {
+        progress: Some(&report),
+        cancel: Some(&interrupted),
+        checkpoint: args
+            .checkpoint
+            .as_ref()
+            .map(|_| &write_checkpoint as job::CheckpointSink),
+    };
+    let resume = resume.map(|(film, part)| job::Resume { film, part });
+    let out = loaded.render_from(&options, resume, &hooks)?;
+    bar.finish_and_clear();
+    let render_secs = render_start.elapsed().as_secs_f64();
+    if let Some(e) = checkpoint_error
+        .into_inner()
+        .expect("no panics while holding the error")
+    {
+        return Err(e);
+    }
+    let region = out.region;
+
+    if !out.complete {
+        let checkpoint = args
+            .checkpoint
+            .as_ref()
+            .expect("only checkpointed renders are interrupted");
+        write_film(checkpoint, &out.film, &with_command(&out.part))?;
+        let preview = paths::checkpoint_preview(checkpoint);
+        write_image(&preview, &out.image, args.gamma)?;
+        eprintln!(
+            "stochray: interrupted; checkpoint {} (preview {}); continue with: stochray resume {}",
+            checkpoint.display(),
+            preview.display(),
+            checkpoint.display()
+        );
+        let code = if terminated.load(Ordering::Relaxed) {
+            EXIT_SIGTERM
+        } else {
+            EXIT_SIGINT
+        };
+        return Ok(ExitCode::from(code));
+    }
+
+    // A converged film is no part to merge (its counts vary): it is written
+    // as its image.
+    if out.converged_pixels.is_none() && OutputFormat::from_path(&output)? == OutputFormat::Exr {
+        let mut part = out.part.clone();
+        part.command.clear();
+        write_film(&output, &out.film, &part)?;
+    } else {
+        write_image(&output, &out.image, args.gamma)?;
+    }
+    if let Some(paths) = &samples_aov {
+        write_samples_aov(paths, &out.film, &region)?;
+    }
+    if !quiet {
+        let rays = out.stats.total();
+        let n = out.part.samples_per_axis;
+        let spp = match out.converged_pixels {
+            Some(converged) => {
+                let samples: u64 = out.film.pixels.iter().map(|p| u64::from(p.count)).sum();
+                let pixels = u64::from(region.width()) * u64::from(region.height());
+                let mean = samples as f64 / pixels as f64;
+                // Only an error target has pixels that converge; a budget alone
+                // (--time, --mean-spp) spends samples where they help most.
+                if args.target_error.is_some() {
+                    format!("{mean:.1} spp on average, {converged} of {pixels} pixels converged")
+                } else {
+                    format!("{mean:.1} spp on average")
+                }
+            }
+            None => samples_per_pixel_text(&out.film, &region, n * n),
+        };
+        eprintln!(
+            "stochray: {}x{}, {}: {:.2} s ({:.2} s rendering), {}rays ({}rays/s) -> {}",
+            region.width(),
+            region.height(),
+            spp,
+            start.elapsed().as_secs_f64(),
+            render_secs,
+            si(rays as f64),
+            si(rays as f64 / render_secs.max(1e-9)),
+            output.display()
+        );
+    }
+    if let Some(checkpoint) = &args.checkpoint {
+        // The image is written: the checkpoint has served its purpose. Only
+        // files of this render are removed: the checkpoint if this run wrote
+        // it or resumed from it, the preview if the interrupted run wrote it.
+        if resumed || checkpoint_written.load(Ordering::Relaxed) {
+            let _ = std::fs::remove_file(checkpoint);
+        }
+        if resumed {
+            let _ = std::fs::remove_file(paths::checkpoint_preview(checkpoint));
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// What the summary line says of the samples: "16 spp" when every pixel of
+/// the region has the same count (`nominal` when it has none), else the mean
+/// (an adaptive `contrast` render, a `--samples-from` pass is its own count).
+fn samples_per_pixel_text(film: &Film, region: &Region, nominal: u32) -> String {
+    let mut total = 0u64;
+    let (mut least, mut most) = (u32::MAX, 0u32);
+    for y in region.y0..region.y1 {
+        for x in region.x0..region.x1 {
+            let count = film.pixels[y as usize * film.width as usize + x as usize].count;
+            total += u64::from(count);
+            (least, most) = (least.min(count), most.max(count));
+        }
+    }
+    let pixels = u64::from(region.width()) * u64::from(region.height());
+    match (pixels, least == most) {
+        (0, _) => format!("{nominal} spp"),
+        (_, true) => format!("{most} spp"),
+        (_, false) => format!("{:.1} spp on average", total as f64 / pixels as f64),
+    }
+}
+
+/// A point or vector for messages: "(0, -6, 2)".
+fn vector_text(v: stochray::math::Vec3) -> String {
+    format!("({}, {}, {})", v.x, v.y, v.z)
+}
+
+/// What `-v` prints: the scene as read and as built.
+fn scene_statistics(
+    desc: &stochray::scene::description::SceneDescription,
+    scene: &stochray::scene::Scene,
+) -> String {
+    let s = &scene.settings;
+    format!(
+        "stochray: scene: {}, {}, {}, {}, {}\n\
+         stochray: image: {}x{}, {}x{} samples ({}), maxdepth {}, eye {}, look {}",
+        counted(desc.objects.len(), "object", "objects", " read"),
+        counted(scene.geometry.shapes().len(), "shape", "shapes", " built"),
+        counted(scene.lights.len(), "light", "lights", ""),
+        counted(desc.surfaces.len(), "surface", "surfaces", ""),
+        counted(scene.materials.len(), "material", "materials", ""),
+        s.width,
+        s.height,
+        s.samples,
+        s.samples,
+        if s.jitter { "jittered" } else { "not jittered" },
+        s.max_depth,
+        vector_text(desc.camera.eye),
+        vector_text(desc.camera.look),
+    )
+}
+
+/// "1 light", "2 lights" (then `after`).
+fn counted(n: usize, one: &str, many: &str, after: &str) -> String {
+    format!("{n} {}{after}", if n == 1 { one } else { many })
+}
+
+#[cfg(test)]
+mod preprocessor_option_tests {
+    use super::*;
+
+    fn options(words: &[&str]) -> stochray::lang::ParseOptions {
+        let cli = Cli::try_parse_from(["stochray", "render", "s.ray"].iter().chain(words)).unwrap();
+        let Command::Render(args) = cli.command else {
+            panic!("not a render command")
+        };
+        parse_options(&args).unwrap()
+    }
+
+    #[test]
+    fn p_i_and_define_feed_the_preprocessor_in_order() {
+        let parsed = options(&[
+            "-P",
+            "-DFOO=2 -Ibar",
+            "-I",
+            "inc",
+            "--define",
+            "HIRES",
+            "--define",
+            "N=3",
+            "-D",
+            "4",
+        ]);
+        assert_eq!(
+            parsed.defines,
+            vec![
+                ("FOO".to_string(), "2".to_string()),
+                ("HIRES".to_string(), "1".to_string()),
+                ("N".to_string(), "3".to_string()),
+            ]
+        );
+        assert_eq!(
+            parsed.include_dirs,
+            vec![PathBuf::from("bar"), PathBuf::from("inc")]
+        );
+        assert_eq!(options(&[]), stochray::lang::ParseOptions::default());
+    }
+}

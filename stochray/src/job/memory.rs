@@ -1,0 +1,82 @@
+//! The memory guard: a render that cannot fit is refused before anything is
+//! allocated or decoded.
+
+use crate::error::{Error, Result};
+use crate::scene::description::{InputFile, InputKind, SceneDescription};
+
+/// Shapes, their BVH and materials: a generous 400 bytes an object.
+const BYTES_PER_OBJECT: u64 = 400;
+
+/// Refuses a render of `desc` whose film (`film_pixels` of the region with
+/// its filter margin), objects and decoded image textures need more than
+/// `limit` bytes (`None`: [`default_memory_limit`]).
+pub fn check_memory(
+    desc: &SceneDescription,
+    film_pixels: (u32, u32),
+    limit: Option<u64>,
+) -> Result<()> {
+    let limit = limit.unwrap_or_else(default_memory_limit);
+    let (width, height) = film_pixels;
+    let frame = crate::render::frame_memory_bytes(width, height);
+    let needed = frame.saturating_add(BYTES_PER_OBJECT * desc.objects.len() as u64);
+    if needed > limit {
+        return Err(Error::Usage(format!(
+            "this render needs about {} ({width}x{height} pixels, {} objects), more than the limit of {} (see --max-memory)",
+            bytes_text(needed),
+            desc.objects.len(),
+            bytes_text(limit)
+        )));
+    }
+    check_texture_memory(&desc.input_files(), needed, limit)
+}
+
+/// Image textures decoded and mip-mapped, counted from their headers against
+/// the memory `limit` (with `needed` already taken) before any is decoded.
+fn check_texture_memory(files: &[InputFile], needed: u64, limit: u64) -> Result<()> {
+    let mut total = needed;
+    for file in files.iter().filter(|f| f.kind == InputKind::Image) {
+        let Some((width, height)) = crate::image_io::image_dimensions(&file.path) else {
+            continue;
+        };
+        total = total.saturating_add(crate::image_io::decoded_image_bytes(width, height));
+        if total > limit {
+            return Err(Error::Usage(format!(
+                "{}: a {width}x{height} image texture; decoded and mip-mapped with the rest of the render it needs about {}, more than the limit of {} (see --max-memory)",
+                file.path.display(),
+                bytes_text(total),
+                bytes_text(limit)
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Half the physical memory (from /proc/meminfo), or 8 GiB where that is
+/// unknown; under an address-space limit (`ulimit -v`), at most three
+/// quarters of it (the rest is for code, stacks and allocator slack).
+pub fn default_memory_limit() -> u64 {
+    let physical = std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|info| {
+            let line = info.lines().find(|l| l.starts_with("MemTotal:"))?;
+            let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+            Some(kib * 1024 / 2)
+        })
+        .unwrap_or(8 << 30);
+    match crate::files::address_space_limit() {
+        Some(cap) => physical.min(cap / 4 * 3),
+        None => physical,
+    }
+}
+
+/// "1.5 GiB"-style sizes for messages.
+pub fn bytes_text(bytes: u64) -> String {
+    let gib = bytes as f64 / f64::from(1u32 << 30);
+    if gib >= 1.0 {
+        format!("{gib:.1} GiB")
+    } else if bytes >= 1 << 20 {
+        format!("{:.0} MiB", bytes as f64 / f64::from(1u32 << 20))
+    } else {
+        format!("{:.0} KiB", bytes as f64 / 1024.0)
+    }
+}
