@@ -1,6 +1,6 @@
 //! Precision at every scale: a thin cylinder and a sphere, lit from near the
-//! eye, rendered with scene and camera scaled together from 10⁻³ to 10⁵ (the eye
-//! 100 scene units away at 2.5 degrees (10⁷ units at the largest scale), as programs that write Rayshade
+//! eye, rendered with scene and camera scaled together from 10⁻³ to 10⁶ (the eye
+//! 100 scene units away at 2.5 degrees (10⁸ units at the largest scale), as programs that write Rayshade
 //! files place it), and the same scene moved 10⁵ units from the origin. Each
 //! pixel away from a silhouette is checked against its analytic shade
 //! `ambient + diffuse · max(0, n·l)`: a missed thin cylinder, speckle from
@@ -163,10 +163,10 @@ fn wrong_pixels(scale: f64, offset: f64) -> (usize, Vec<(u32, u32, f64, f64)>) {
 }
 
 #[test]
-fn thin_shapes_have_no_wrong_pixels_from_1e_minus_3_to_1e5() {
-    // Not yet at 1e6 (the eye 10⁸ away from shapes of radius 10⁵): about 20
-    // pixels of background above the sphere come out lit; not understood yet.
-    for exponent in -3..=5 {
+fn thin_shapes_have_no_wrong_pixels_from_1e_minus_3_to_1e6() {
+    // At 1e6 the eye is 10⁸ away from shapes of radius 10⁵: rays passing the
+    // cylinder once hit it (its quadratic was taken for a linear one).
+    for exponent in -3..=6 {
         let scale = 10f64.powi(exponent);
         let (count, first) = wrong_pixels(scale, 0.0);
         assert_eq!(

@@ -108,7 +108,8 @@ impl Cone {
         let a = dp.dot(dp) as f64 - k * k * dz * dz;
         let half_b = op.dot(dp) as f64 - k * dz * radius_at_origin;
         let c = op.dot(op) as f64 - radius_at_origin * radius_at_origin;
-        let roots = solve_quadratic(a, half_b, c)?;
+        // `a` is dimensionless (|d| = 1): its terms are at most 1 and k².
+        let roots = solve_quadratic(a, 1.0 + k * k, half_b, c)?;
         for t in roots.into_iter().flatten() {
             let z = oz + t * dz;
             let local_t = t as f32;
@@ -176,10 +177,15 @@ impl Cone {
 }
 
 /// Real roots of `a t² + 2 half_b t + c`, smaller first; a linear equation when
-/// `a` is negligible. `None` if there are none at all.
-fn solve_quadratic(a: f64, half_b: f64, c: f64) -> Option<[Option<f64>; 2]> {
-    let scale = half_b.abs().max(c.abs()).max(1e-300);
-    if a.abs() <= 1e-12 * scale {
+/// `a` is negligible beside `a_magnitude`, the size of the terms it was summed
+/// from. `None` if there are none at all.
+///
+/// `a` is judged against its own terms, not against `half_b` and `c`: those
+/// grow with the coordinates (length and length²), so a test relative to them
+/// took a ray crossing a cylinder of radius 10⁵ at right angles, 10⁸ units
+/// away, for one parallel to its axis, and its linear root for a hit.
+fn solve_quadratic(a: f64, a_magnitude: f64, half_b: f64, c: f64) -> Option<[Option<f64>; 2]> {
+    if a.abs() <= 1e-12 * a_magnitude {
         if half_b == 0.0 {
             return None;
         }
@@ -237,6 +243,28 @@ mod tests {
         assert_close(hit.t, 10.0 - depth, 1e-4);
         let normal = far.hit_geometry(&r, &hit).geometric_normal;
         assert_vec_close(normal, v(x, -depth, 0.0), 1e-2);
+    }
+
+    #[test]
+    fn large_cylinder_far_away_is_missed_by_a_ray_that_passes_it() {
+        // Radius 10⁵, the ray from 10⁸ away passes 10⁶ from its axis (at
+        // y = 0, x is 1.9·10⁵ against the axis at 1.2·10⁶): no root at all.
+        let c = Cone::cylinder(1e5, v(1.2e6, 0.0, -1.5e6), v(1.2e6, 0.0, 1.5e6)).unwrap();
+        let r = ray([0.0, -1e8, 0.0], [0.0019389893, 0.9999486, 0.009950637]);
+        assert!(c.intersect(&r, 0.0, f32::INFINITY).is_none());
+        // The same ray aimed at the axis hits at its near side.
+        let toward_axis = Vec3::new(1.2e6, 1e8, 0.0).normalize();
+        let r = ray(
+            [0.0, -1e8, 0.0],
+            [toward_axis.x, toward_axis.y, toward_axis.z],
+        );
+        let hit = c.intersect(&r, 0.0, f32::INFINITY).unwrap();
+        let analytic = (1.2e6f64.powi(2) + 1e16).sqrt() - 1e5;
+        assert!(
+            (hit.t as f64 - analytic).abs() < 1e-5 * analytic,
+            "t {}",
+            hit.t
+        );
     }
 
     #[test]
