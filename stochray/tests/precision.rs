@@ -1,7 +1,8 @@
 //! Precision at every scale: a thin cylinder and a sphere, lit from near the
 //! eye, rendered with scene and camera scaled together from 10⁻³ to 10⁶ (the eye
 //! 100 scene units away at 2.5 degrees (10⁸ units at the largest scale), as programs that write Rayshade
-//! files place it), and the same scene moved 10⁵ units from the origin. Each
+//! files place it), and the same scene moved 10⁵ units from the origin (and
+//! 10⁷ by one `translate`). Each
 //! pixel away from a silhouette is checked against its analytic shade
 //! `ambient + diffuse · max(0, n·l)`: a missed thin cylinder, speckle from
 //! self-intersection (a lit pixel shadowed by its own surface) or a merged
@@ -38,33 +39,49 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-fn scene_source(scale: f64, offset: f64) -> String {
+/// Where the shapes are placed: written at their coordinates, or written
+/// about the origin in a list that one `translate` moves.
+#[derive(Clone, Copy)]
+enum Placement {
+    Written,
+    Translated,
+}
+
+fn scene_source(scale: f64, offset: f64, placement: Placement) -> String {
     let s = |v: f64| v * scale;
     let ([sx, sy, sz], sr) = SPHERE;
     let ([cx, cy], cr) = CYLINDER;
     let h = CYLINDER_HALF_HEIGHT;
     let l = light_dir();
+    let written = match placement {
+        Placement::Written => offset,
+        Placement::Translated => 0.0,
+    };
     format!(
         "screen {SIZE} {SIZE}\nsamples 4\n\
          eyep {ex} {ey} 0\nlookp {ex} 0 0\nup 0 0 1\nfov {FOV_DEGREES}\n\
          light 1 directional {} {} {}\n\
          surface white ambient {AMBIENT} {AMBIENT} {AMBIENT} diffuse {DIFFUSE} {DIFFUSE} {DIFFUSE}\n\
+         name things list\n\
          sphere white {} {} {} {}\n\
-         cylinder white {} {} {} {} {} {} {}\n",
+         cylinder white {} {} {} {} {} {} {}\n\
+         end\n\
+         object things translate {} 0 0\n",
         l[0],
         l[1],
         l[2],
         s(sr),
-        s(sx) + offset,
+        s(sx) + written,
         s(sy),
         s(sz),
         s(cr),
-        s(cx) + offset,
+        s(cx) + written,
         s(cy),
         s(-h),
-        s(cx) + offset,
+        s(cx) + written,
         s(cy),
         s(h),
+        offset - written,
         ex = offset,
         ey = -s(EYE_DISTANCE),
     )
@@ -134,8 +151,12 @@ fn expected_shade(x: u32, y: u32) -> Option<f64> {
 
 /// Pixels whose shade is off by more than 0.04 from the analytic one, with
 /// the first few for the message.
-fn wrong_pixels(scale: f64, offset: f64) -> (usize, Vec<(u32, u32, f64, f64)>) {
-    let source = scene_source(scale, offset);
+fn wrong_pixels(
+    scale: f64,
+    offset: f64,
+    placement: Placement,
+) -> (usize, Vec<(u32, u32, f64, f64)>) {
+    let source = scene_source(scale, offset, placement);
     let desc = stochray::lang::parse_str(&source, "precision.ray", Path::new("")).unwrap();
     let (scene, _) = build_frame(&desc, desc.animation.first()).unwrap();
     let image = render(&scene, &RenderConfig::default(), &|_| {})
@@ -162,30 +183,40 @@ fn wrong_pixels(scale: f64, offset: f64) -> (usize, Vec<(u32, u32, f64, f64)>) {
     (wrong.len(), wrong.into_iter().take(5).collect())
 }
 
+/// Asserts that the scene at each of `exponents`' scales, `offset` from the
+/// origin, has no wrong pixel.
+fn assert_no_wrong_pixels(
+    exponents: std::ops::RangeInclusive<i32>,
+    offset: f64,
+    placement: Placement,
+) {
+    for exponent in exponents {
+        let (count, first) = wrong_pixels(10f64.powi(exponent), offset, placement);
+        assert_eq!(
+            count, 0,
+            "scale 1e{exponent} at {offset}: {count} wrong pixels, e.g. {first:?}"
+        );
+    }
+}
+
 #[test]
 fn thin_shapes_have_no_wrong_pixels_from_1e_minus_3_to_1e6() {
     // At 1e6 the eye is 10⁸ away from shapes of radius 10⁵: rays passing the
     // cylinder once hit it (its quadratic was taken for a linear one).
-    for exponent in -3..=6 {
-        let scale = 10f64.powi(exponent);
-        let (count, first) = wrong_pixels(scale, 0.0);
-        assert_eq!(
-            count, 0,
-            "scale 1e{exponent}: {count} wrong pixels, e.g. {first:?}"
-        );
-    }
+    assert_no_wrong_pixels(-3..=6, 0.0, Placement::Written);
 }
 
 #[test]
 fn thin_shapes_far_from_the_origin_have_no_wrong_pixels() {
     // 10⁵ units from the origin: f32 keeps 1/128 of a unit there, a pixel is
     // 0.14 units at scale 1, so scales from 1 up are meaningful.
-    for exponent in 0..=3 {
-        let scale = 10f64.powi(exponent);
-        let (count, first) = wrong_pixels(scale, 1e5);
-        assert_eq!(
-            count, 0,
-            "scale 1e{exponent} at 1e5: {count} wrong pixels, e.g. {first:?}"
-        );
-    }
+    assert_no_wrong_pixels(0..=3, 1e5, Placement::Written);
+}
+
+#[test]
+fn thin_shapes_translated_10_million_units_away_have_no_wrong_pixels() {
+    // f32 keeps whole units at 10⁷: written there, these shapes could not
+    // even be placed. Moved there by one translate (and the eye at whole
+    // numbers), the scene is built about the look point and keeps its digits.
+    assert_no_wrong_pixels(-2..=3, 1e7, Placement::Translated);
 }

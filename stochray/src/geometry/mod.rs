@@ -451,6 +451,53 @@ pub fn place(desc: &ShapeDesc, transform: &Transform) -> Result<Shape, GeometryE
                 normal: *normal,
             })
         }
+        // Moved, not wrapped: a wrapper would carry each ray back to where
+        // the shape was written, which is far from the scene's origin for a
+        // scene placed far away (see the builder's `world_origin`).
+        ShapeDesc::Cylinder {
+            radius,
+            bottom,
+            top,
+        } if transform.is_translation() => Some(ShapeDesc::Cylinder {
+            radius: *radius,
+            bottom: point(*bottom),
+            top: point(*top),
+        }),
+        ShapeDesc::Cone {
+            base_radius,
+            base,
+            apex_radius,
+            apex,
+        } if transform.is_translation() => Some(ShapeDesc::Cone {
+            base_radius: *base_radius,
+            base: point(*base),
+            apex_radius: *apex_radius,
+            apex: point(*apex),
+        }),
+        ShapeDesc::Torus {
+            swept_radius,
+            tube_radius,
+            center,
+            up,
+        } if transform.is_translation() => Some(ShapeDesc::Torus {
+            swept_radius: *swept_radius,
+            tube_radius: *tube_radius,
+            center: point(*center),
+            up: *up,
+        }),
+        ShapeDesc::Blob {
+            threshold,
+            metaballs,
+        } if transform.is_translation() => Some(ShapeDesc::Blob {
+            threshold: *threshold,
+            metaballs: metaballs
+                .iter()
+                .map(|ball| Metaball {
+                    center: point(ball.center),
+                    ..*ball
+                })
+                .collect(),
+        }),
         _ => None,
     };
     match baked {

@@ -9,7 +9,8 @@ use std::sync::Arc;
 
 use super::animation::{AnimatedTransform, FrameTime};
 use super::description::{
-    CsgOperation, LightKind, ObjectDesc, SceneDescription, ShapeDesc, SurfaceId, TextureDesc,
+    AtmosphereEffect, CameraDesc, CsgOperation, LightKind, ObjectDesc, SceneDescription, ShapeDesc,
+    SurfaceId, TextureDesc,
 };
 use super::{Material, Scene};
 use crate::accel::Accelerator;
@@ -77,11 +78,17 @@ pub fn build_frame(desc: &SceneDescription, frame: FrameTime) -> Result<(Scene, 
             frame.number, frame.open, frame.shutter
         )));
     }
-    let camera = Camera::new(&desc.camera, settings.width, settings.height)
+    let origin = world_origin(desc);
+    let view = CameraDesc {
+        eye: desc.camera.eye - origin,
+        look: desc.camera.look - origin,
+        ..desc.camera.clone()
+    };
+    let camera = Camera::new(&view, settings.width, settings.height)
         .map_err(|m| Error::scene(&first_location(), format!("invalid view: {m}")))?
         .with_shutter(frame.open, frame.shutter);
 
-    let lights = build_lights(desc)?;
+    let lights = build_lights(desc, origin)?;
 
     let mut builder = ObjectBuilder {
         desc,
@@ -93,11 +100,14 @@ pub fn build_frame(desc: &SceneDescription, frame: FrameTime) -> Result<(Scene, 
         warnings: &mut warnings,
         frame,
     };
+    // Everything is placed relative to `origin`; textures are carried back to
+    // the description's own coordinates through `frame`.
+    let to_origin = Transform::translate(-origin);
     let world = Context {
         surface: None,
         textures: Vec::new(),
-        transform: Transform::IDENTITY,
-        frame: Transform::IDENTITY,
+        transform: to_origin,
+        frame: to_origin,
         in_motion: false,
     };
     let mut parts = Vec::with_capacity(desc.objects.len());
@@ -125,6 +135,7 @@ pub fn build_frame(desc: &SceneDescription, frame: FrameTime) -> Result<(Scene, 
         shape_material,
         has_transparency,
         atmosphere: crate::shading::Atmosphere::new(&desc.atmosphere),
+        origin,
     };
     Ok((scene, warnings))
 }
@@ -632,7 +643,81 @@ fn surface_for(desc: &SceneDescription, id: Option<SurfaceId>) -> Surface {
         .unwrap_or_else(rayshade_default_surface)
 }
 
-fn build_lights(desc: &SceneDescription) -> Result<Vec<Light>> {
+/// Where the built scene's coordinates are measured from: the look point,
+/// when it is far from the description's origin and the eye is nearer to it
+/// than the origin is (the view is of things around it, not of the origin
+/// seen along a far-away direction); else the origin itself.
+///
+/// Positions are f32: 10⁷ units from the origin they are multiples of 1,
+/// and rays, hit points and secondary-ray offsets there would be as coarse.
+/// Measured from a point near what is seen, they keep their digits (a scene
+/// placed far away by one `translate` becomes exactly local). Mist and
+/// fog decks depend on altitude and noise at world positions: with them the
+/// scene stays where it is.
+fn world_origin(desc: &SceneDescription) -> Vec3 {
+    let look = desc.camera.look;
+    let far = look.abs().max_component() > RECENTRE_BEYOND;
+    let seen_from_near = (look - desc.camera.eye).length() < 0.5 * look.length();
+    let altitude_matters = desc.atmosphere.effects.iter().any(|effect| {
+        matches!(
+            effect,
+            AtmosphereEffect::Mist { .. } | AtmosphereEffect::Fogdeck { .. }
+        )
+    });
+    if far && seen_from_near && !altitude_matters {
+        look
+    } else {
+        Vec3::ZERO
+    }
+}
+
+/// Look points nearer to the origin than this keep the scene where it is
+/// (f32 keeps 10⁻³ of a unit there).
+const RECENTRE_BEYOND: f32 = 8192.0;
+
+/// `desc` measured from `origin`.
+fn light_from(desc: &LightDesc, origin: Vec3) -> LightDesc {
+    let kind = match desc.kind {
+        LightKind::Point { position } => LightKind::Point {
+            position: position - origin,
+        },
+        LightKind::Extended { position, radius } => LightKind::Extended {
+            position: position - origin,
+            radius,
+        },
+        LightKind::Spot {
+            position,
+            target,
+            exponent,
+            cone,
+        } => LightKind::Spot {
+            position: position - origin,
+            target: target - origin,
+            exponent,
+            cone,
+        },
+        LightKind::Area {
+            corner,
+            u_edge,
+            u_samples,
+            v_edge,
+            v_samples,
+        } => LightKind::Area {
+            corner: corner - origin,
+            u_edge,
+            u_samples,
+            v_edge,
+            v_samples,
+        },
+        LightKind::Directional { direction } => LightKind::Directional { direction },
+    };
+    LightDesc {
+        kind,
+        ..desc.clone()
+    }
+}
+
+fn build_lights(desc: &SceneDescription, origin: Vec3) -> Result<Vec<Light>> {
     if desc.lights.is_empty() {
         // Rayshade: with no light at all, one directional light toward (1, -1, 1).
         let default = LightDesc {
@@ -649,7 +734,7 @@ fn build_lights(desc: &SceneDescription) -> Result<Vec<Light>> {
     }
     desc.lights
         .iter()
-        .map(|l| Light::from_desc(l).map_err(|m| Error::scene(&l.location, m)))
+        .map(|l| Light::from_desc(&light_from(l, origin)).map_err(|m| Error::scene(&l.location, m)))
         .collect()
 }
 
@@ -658,6 +743,7 @@ mod tests {
     use std::path::Path;
 
     use super::*;
+    use crate::light::LightShape;
     use crate::math::Ray;
 
     fn scene(source: &str) -> Scene {
@@ -729,6 +815,41 @@ mod tests {
                 (textured_red_below(&scaled, x, y) != textured_red_below(&plain, x, y)) as u32;
         }
         assert!(differs > 50, "the scale changed nothing ({differs})");
+    }
+
+    #[test]
+    fn a_far_scene_is_built_about_its_look_point_and_keeps_its_textures() {
+        let far = scene(&format!(
+            "{SURFACES}eyep 10000000 -10 10000005\nlookp 10000000 0 10000000\n\
+             list plane a 0 0 0 0 0 1 texture checker b end \
+             translate 10000000 0 10000000\n\
+             light 1 point 10000003 -4 10000008\n"
+        ));
+        let near = scene(&format!(
+            "{SURFACES}plane a 0 0 0 0 0 1 texture checker b\n"
+        ));
+        assert_eq!(far.origin, Vec3::new(1e7, 0.0, 1e7));
+        assert_eq!(near.origin, Vec3::ZERO);
+        // The scene and its light are measured from the look point: the
+        // plane is at z = 0, and its checker is the near one (f32 keeps whole
+        // units at 10⁷, so unmoved, (x, y) would round to whole numbers).
+        for (x, y) in sample_points() {
+            assert_eq!(
+                textured_red_below(&far, x, y),
+                textured_red_below(&near, x, y),
+                "at ({x}, {y})"
+            );
+        }
+        let LightShape::Point(light) = &far.lights[0].shape else {
+            panic!("a point light")
+        };
+        assert_eq!(light.position, Vec3::new(3.0, -4.0, 8.0));
+        // A look point far away along a direction seen from near the origin
+        // keeps the scene where it is.
+        let along = scene(&format!(
+            "{SURFACES}eyep 0 -10 0\nlookp 0 1000000 0\nplane a 0 0 0 0 0 1\n"
+        ));
+        assert_eq!(along.origin, Vec3::ZERO);
     }
 
     #[test]

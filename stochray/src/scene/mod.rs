@@ -8,7 +8,7 @@ pub use builder::{build, build_frame};
 
 use crate::accel::Accelerator;
 use crate::light::Light;
-use crate::math::Color;
+use crate::math::{Color, Vec3};
 use crate::render::Camera;
 use crate::scene::description::RenderSettings;
 use crate::shading::{Atmosphere, Surface};
@@ -142,6 +142,10 @@ pub struct Scene {
     pub has_transparency: bool,
     /// The top medium's index and effects (`atmosphere`).
     pub atmosphere: Atmosphere,
+    /// The description's point the scene's coordinates are measured from:
+    /// a scene position `p` is the description's `p + origin` (see the
+    /// builder's `world_origin`).
+    pub origin: Vec3,
 }
 
 impl Scene {
