@@ -159,7 +159,7 @@ enum TextureFilterArg {
 
 #[derive(clap::Args)]
 struct RenderArgs {
-    /// The scene file (.ray).
+    /// The scene file (.ray), or a mesh (.obj, .ply) to render alone.
     scene: PathBuf,
     /// Output image; the format follows the extension: .png, .ppm, .jpg/.jpeg, .exr
     /// (linear float). Default: the scene's `outfile`, else SCENE.png.
@@ -692,13 +692,18 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     }
     let start = Instant::now();
     let parse_options = parse_options(&args)?;
-    let (mut desc, sources) =
+    let (mut desc, sources) = if stochray::scene::model::is_mesh_file(&args.scene) {
+        // A model alone: framed by a default camera and light.
+        let desc = stochray::scene::model::describe_mesh_file(&args.scene)?;
+        (desc, vec![args.scene.clone()])
+    } else {
         stochray::lang::parse_file_listing_sources(&args.scene, &parse_options).map_err(
             |e| match e {
                 Error::File { path, message } => Error::Input { path, message },
                 e => e,
             },
-        )?;
+        )?
+    };
     let settings = &mut desc.render;
     if let Some(n) = args.samples {
         settings.samples = n;
@@ -871,6 +876,9 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             ),
         },
     );
+    // The description (some 300 bytes a triangle) is not needed to render.
+    let contrast = desc.image.contrast;
+    drop(desc);
 
     let region = config
         .region
@@ -968,7 +976,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             .map(|_| (&write_checkpoint as CheckpointFn, args.checkpoint_every)),
     };
     let mut converged_pixels = None;
-    let out = match (&converge, desc.image.contrast) {
+    let out = match (&converge, contrast) {
         (Some(target), _) => {
             let out = stochray::render::render_converged(&scene, &config, target, &hooks)?;
             converged_pixels = Some(out.converged_pixels);

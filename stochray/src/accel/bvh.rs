@@ -58,6 +58,13 @@ impl BvhNode {
         }
     }
 
+    /// A leaf's primitives, as positions in the tree's leaf order.
+    #[inline(always)]
+    pub fn primitives(&self) -> std::ops::Range<usize> {
+        let start = self.offset as usize;
+        start..start + self.count as usize
+    }
+
     #[inline(always)]
     pub fn bounds(&self) -> Aabb {
         let (a, b) = (self.min, self.max);
@@ -76,31 +83,74 @@ pub struct Bvh {
 
 #[derive(Clone, Copy)]
 struct BuildPrimitive {
-    bounds: Aabb,
-    centroid: Vec3,
+    /// The bounds as plain floats (28 bytes a primitive, not 64 with `Aabb`
+    /// and a stored centroid): the build's peak memory matters for meshes of
+    /// millions of triangles.
+    min: [f32; 3],
+    max: [f32; 3],
     index: u32,
 }
 
+impl BuildPrimitive {
+    #[inline]
+    fn bounds(&self) -> Aabb {
+        let (a, b) = (self.min, self.max);
+        Aabb {
+            min: Vec3::new(a[0], a[1], a[2]),
+            max: Vec3::new(b[0], b[1], b[2]),
+        }
+    }
+
+    #[inline]
+    fn centroid(&self) -> Vec3 {
+        let bounds = self.bounds();
+        // Halves first: no overflow for bounds near f32::MAX.
+        bounds.min * 0.5 + bounds.max * 0.5
+    }
+}
+
 /// Builds a tree over `(index, bounds)` pairs; bounds must be finite and non-empty.
+#[cfg(test)]
 pub fn build(items: &[(u32, Aabb)]) -> Bvh {
     build_limited(items, SAH_DEPTH_LIMIT)
 }
 
+/// Builds a tree over primitives `0..count` with bounds `bounds_of(i)` (finite
+/// and non-empty); `order` then names primitives by those numbers.
+pub fn build_with(count: usize, bounds_of: impl Fn(usize) -> Aabb) -> Bvh {
+    let prims = (0..count)
+        .map(|i| {
+            let b = bounds_of(i);
+            BuildPrimitive {
+                min: [b.min.x, b.min.y, b.min.z],
+                max: [b.max.x, b.max.y, b.max.z],
+                index: i as u32,
+            }
+        })
+        .collect();
+    build_primitives(prims, SAH_DEPTH_LIMIT)
+}
+
 /// [`build`] with SAH splits only down to `sah_depth_limit`, median splits below.
+#[cfg(test)]
 fn build_limited(items: &[(u32, Aabb)], sah_depth_limit: usize) -> Bvh {
-    let mut prims: Vec<BuildPrimitive> = items
+    let prims = items
         .iter()
-        .map(|&(index, bounds)| BuildPrimitive {
-            bounds,
-            // Halves first: no overflow for bounds near f32::MAX.
-            centroid: bounds.min * 0.5 + bounds.max * 0.5,
+        .map(|&(index, b)| BuildPrimitive {
+            min: [b.min.x, b.min.y, b.min.z],
+            max: [b.max.x, b.max.y, b.max.z],
             index,
         })
         .collect();
+    build_primitives(prims, sah_depth_limit)
+}
+
+fn build_primitives(mut prims: Vec<BuildPrimitive>, sah_depth_limit: usize) -> Bvh {
     let mut nodes = Vec::with_capacity(2 * prims.len().div_ceil(2).max(1));
     if !prims.is_empty() {
         build_node(&mut prims, 0, 0, sah_depth_limit, &mut nodes);
     }
+    nodes.shrink_to_fit();
     Bvh {
         nodes,
         order: prims.iter().map(|p| p.index).collect(),
@@ -115,13 +165,13 @@ fn build_node(
     nodes: &mut Vec<BvhNode>,
 ) {
     let node_index = nodes.len();
-    let bounds = prims.iter().fold(Aabb::EMPTY, |b, p| b.union(p.bounds));
+    let bounds = prims.iter().fold(Aabb::EMPTY, |b, p| b.union(p.bounds()));
     let leaf = BvhNode::new(bounds, first as u32, prims.len() as u16, 0);
     nodes.push(leaf);
     if prims.len() == 1 {
         return;
     }
-    let centroid_bounds = prims.iter().fold(Aabb::EMPTY, |b, p| b.grow(p.centroid));
+    let centroid_bounds = prims.iter().fold(Aabb::EMPTY, |b, p| b.grow(p.centroid()));
 
     let sah = if depth < sah_depth_limit {
         best_sah_split(prims, &centroid_bounds)
@@ -134,7 +184,7 @@ fn build_node(
             if prims.len() > MAX_LEAF_SIZE
                 || TRAVERSAL_COST * bounds.surface_area() + split.cost < leaf_cost =>
         {
-            let mid = partition(prims, |p| split.bin_of(p.centroid) <= split.last_left_bin);
+            let mid = partition(prims, |p| split.bin_of(p.centroid()) <= split.last_left_bin);
             (split.axis, mid)
         }
         _ if prims.len() <= MAX_LEAF_SIZE => return,
@@ -193,9 +243,9 @@ fn best_sah_split(prims: &[BuildPrimitive], centroid_bounds: &Aabb) -> Option<Sa
         let mut counts = [0u32; BIN_COUNT];
         let mut boxes = [Aabb::EMPTY; BIN_COUNT];
         for p in prims {
-            let b = bin_index(p.centroid[axis], axis_min, bins_per_unit);
+            let b = bin_index(p.centroid()[axis], axis_min, bins_per_unit);
             counts[b] += 1;
-            boxes[b] = boxes[b].union(p.bounds);
+            boxes[b] = boxes[b].union(p.bounds());
         }
         // Sweep from the right for the cost of each right-hand side, then from the left.
         let mut right_cost = [0.0f32; BIN_COUNT];
@@ -236,7 +286,9 @@ fn best_sah_split(prims: &[BuildPrimitive], centroid_bounds: &Aabb) -> Option<Sa
 fn median_split(prims: &mut [BuildPrimitive], centroid_bounds: &Aabb) -> (usize, usize) {
     let axis = centroid_bounds.diagonal().max_axis();
     let mid = prims.len() / 2;
-    prims.select_nth_unstable_by(mid, |a, b| a.centroid[axis].total_cmp(&b.centroid[axis]));
+    prims.select_nth_unstable_by(mid, |a, b| {
+        a.centroid()[axis].total_cmp(&b.centroid()[axis])
+    });
     (axis, mid)
 }
 

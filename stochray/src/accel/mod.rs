@@ -13,6 +13,8 @@ mod bvh;
 
 use bvh::{BvhNode, MAX_DEPTH};
 
+use std::ops::Range;
+
 use crate::geometry::{Shape, ShapeHit};
 use crate::math::{Aabb, Ray, Vec3};
 
@@ -26,7 +28,7 @@ pub struct Accelerator {
     ordered: Vec<Shape>,
     /// `ordered_ids[k]`: index in `shapes` of `ordered[k]`.
     ordered_ids: Vec<u32>,
-    nodes: Vec<BvhNode>,
+    tree: Hierarchy,
     /// Indices in `shapes` of the unbounded shapes.
     unbounded: Vec<u32>,
     bounds: Aabb,
@@ -53,17 +55,17 @@ impl Accelerator {
         let bounds = bounded
             .iter()
             .fold(Aabb::EMPTY, |acc, (_, b)| acc.union(*b));
-        let tree = bvh::build(&bounded);
-        let ordered = tree
-            .order
+        let (tree, order) = Hierarchy::build(bounded.len(), |k| bounded[k].1);
+        let ordered_ids: Vec<u32> = order.iter().map(|&k| bounded[k as usize].0).collect();
+        let ordered = ordered_ids
             .iter()
             .map(|&i| shapes[i as usize].clone())
             .collect();
         Accelerator {
             shapes,
             ordered,
-            ordered_ids: tree.order,
-            nodes: tree.nodes,
+            ordered_ids,
+            tree,
             unbounded,
             bounds,
         }
@@ -89,17 +91,102 @@ impl Accelerator {
                 best = Some((id, hit));
             }
         }
-        if self.nodes.is_empty() {
-            return best;
+        self.tree
+            .closest_hit(ray, t_min, closest, |leaf, closest| {
+                self.leaf_closest_hit(leaf, ray, t_min, closest)
+            })
+            .or(best)
+    }
+
+    /// The nearest hit in (t_min, t_max) among the shapes of a leaf.
+    #[inline(always)]
+    fn leaf_closest_hit(
+        &self,
+        leaf: Range<usize>,
+        ray: &Ray,
+        t_min: f32,
+        mut closest: f32,
+    ) -> Option<(u32, ShapeHit)> {
+        let mut best = None;
+        for k in leaf {
+            if let Some(hit) = self.ordered[k].intersect(ray, t_min, closest) {
+                closest = hit.t;
+                best = Some((self.ordered_ids[k], hit));
+            }
         }
+        best
+    }
+
+    /// True if some shape `i` with `accept(i)` is hit in (t_min, t_max); early exit.
+    pub fn any_hit(&self, ray: &Ray, t_min: f32, t_max: f32, accept: impl Fn(u32) -> bool) -> bool {
+        for &id in &self.unbounded {
+            if self.shapes[id as usize]
+                .intersect(ray, t_min, t_max)
+                .is_some()
+                && accept(id)
+            {
+                return true;
+            }
+        }
+        self.tree.any_hit(ray, t_min, t_max, |leaf| {
+            leaf.into_iter().any(|k| {
+                self.ordered[k].intersect(ray, t_min, t_max).is_some()
+                    && accept(self.ordered_ids[k])
+            })
+        })
+    }
+}
+
+/// A BVH's nodes without the primitives: its leaves name ranges of the
+/// caller's primitives, stored in the tree's leaf order. The scene's
+/// [`Accelerator`] keeps shapes there; a mesh keeps its triangles' indices.
+#[derive(Debug, Default)]
+pub(crate) struct Hierarchy {
+    nodes: Vec<BvhNode>,
+}
+
+impl Hierarchy {
+    /// The tree over `count` primitives with (finite, non-empty) bounds
+    /// `bounds_of(i)`, and the leaf order: `order[k]` is the primitive that
+    /// goes `k`-th.
+    pub fn build(count: usize, bounds_of: impl Fn(usize) -> Aabb) -> (Hierarchy, Vec<u32>) {
+        let tree = bvh::build_with(count, bounds_of);
+        (Hierarchy { nodes: tree.nodes }, tree.order)
+    }
+
+    /// The bytes the nodes take.
+    pub fn memory(&self) -> usize {
+        self.nodes.capacity() * std::mem::size_of::<BvhNode>()
+    }
+
+    /// The nearest hit with `t_min < t < t_max`: `leaf_hit(range, closest)`
+    /// answers for the primitives of a leaf, nearer than `closest`.
+    ///
+    /// The ray's reciprocal direction is computed once; at an interior node
+    /// both children's boxes are tested, and the near one is visited first
+    /// while the far one waits on the stack with the distance at which the ray
+    /// enters it, to be skipped if a closer hit turns up meanwhile.
+    #[inline(always)]
+    pub fn closest_hit<T>(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        mut leaf_hit: impl FnMut(Range<usize>, f32) -> Option<(T, ShapeHit)>,
+    ) -> Option<(T, ShapeHit)> {
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let mut closest = t_max;
+        let mut best = None;
         let slabs = SlabRay::new(ray);
         let root = &self.nodes[0];
         if slabs.entry(&root.bounds(), t_min, closest).is_none() {
-            return best;
+            return None;
         }
         if root.count > 0 {
             // A tree that is one leaf (small scenes) needs no stack.
-            return self.leaf_closest_hit(root, ray, t_min, closest).or(best);
+            return leaf_hit(root.primitives(), closest);
         }
         // Pending subtrees with the distance at which the ray enters them.
         let mut stack = [(0u32, 0.0f32); MAX_DEPTH];
@@ -128,7 +215,7 @@ impl Accelerator {
                     }
                     (None, None) => {}
                 }
-            } else if let Some(hit) = self.leaf_closest_hit(node, ray, t_min, closest) {
+            } else if let Some(hit) = leaf_hit(node.primitives(), closest) {
                 closest = hit.1.t;
                 best = Some(hit);
             }
@@ -146,53 +233,16 @@ impl Accelerator {
         }
     }
 
-    /// The nearest hit in (t_min, t_max) among the shapes of `leaf`.
+    /// Whether `leaf_hit(range)` is true for some leaf the ray passes through
+    /// within (t_min, t_max); stops at the first.
     #[inline(always)]
-    fn leaf_closest_hit(
+    pub fn any_hit(
         &self,
-        leaf: &BvhNode,
-        ray: &Ray,
-        t_min: f32,
-        mut closest: f32,
-    ) -> Option<(u32, ShapeHit)> {
-        let mut best = None;
-        let start = leaf.offset as usize;
-        for k in start..start + leaf.count as usize {
-            if let Some(hit) = self.ordered[k].intersect(ray, t_min, closest) {
-                closest = hit.t;
-                best = Some((self.ordered_ids[k], hit));
-            }
-        }
-        best
-    }
-
-    /// Whether some shape `i` of `leaf` with `accept(i)` is hit in (t_min, t_max).
-    #[inline(always)]
-    fn leaf_any_hit(
-        &self,
-        leaf: &BvhNode,
         ray: &Ray,
         t_min: f32,
         t_max: f32,
-        accept: &impl Fn(u32) -> bool,
+        mut leaf_hit: impl FnMut(Range<usize>) -> bool,
     ) -> bool {
-        let start = leaf.offset as usize;
-        (start..start + leaf.count as usize).any(|k| {
-            self.ordered[k].intersect(ray, t_min, t_max).is_some() && accept(self.ordered_ids[k])
-        })
-    }
-
-    /// True if some shape `i` with `accept(i)` is hit in (t_min, t_max); early exit.
-    pub fn any_hit(&self, ray: &Ray, t_min: f32, t_max: f32, accept: impl Fn(u32) -> bool) -> bool {
-        for &id in &self.unbounded {
-            if self.shapes[id as usize]
-                .intersect(ray, t_min, t_max)
-                .is_some()
-                && accept(id)
-            {
-                return true;
-            }
-        }
         if self.nodes.is_empty() {
             return false;
         }
@@ -202,7 +252,7 @@ impl Accelerator {
             return false;
         }
         if root.count > 0 {
-            return self.leaf_any_hit(root, ray, t_min, t_max, &accept);
+            return leaf_hit(root.primitives());
         }
         let mut stack = [0u32; MAX_DEPTH];
         let mut stack_len = 0;
@@ -230,7 +280,7 @@ impl Accelerator {
                     }
                     (false, false) => {}
                 }
-            } else if self.leaf_any_hit(node, ray, t_min, t_max, &accept) {
+            } else if leaf_hit(node.primitives()) {
                 return true;
             }
             if stack_len == 0 {

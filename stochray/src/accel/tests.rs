@@ -76,11 +76,11 @@ fn validate(acc: &Accelerator) -> usize {
     for (k, &id) in acc.ordered_ids.iter().enumerate() {
         assert_eq!(acc.ordered[k].bounds(), acc.shapes[id as usize].bounds());
     }
-    assert_eq!(acc.nodes.is_empty(), bounded.is_empty());
-    if acc.nodes.is_empty() {
+    assert_eq!(acc.tree.nodes.is_empty(), bounded.is_empty());
+    if acc.tree.nodes.is_empty() {
         return 0;
     }
-    assert_eq!(acc.nodes[0].bounds(), acc.bounds);
+    assert_eq!(acc.tree.nodes[0].bounds(), acc.bounds);
     let mut covered = vec![false; acc.ordered.len()];
     let depth = walk(acc, 0, 0, &mut covered);
     assert!(
@@ -92,7 +92,7 @@ fn validate(acc: &Accelerator) -> usize {
 }
 
 fn walk(acc: &Accelerator, index: usize, depth: usize, covered: &mut [bool]) -> usize {
-    let node = acc.nodes[index];
+    let node = acc.tree.nodes[index];
     if node.count > 0 {
         assert!(
             node.count as usize <= MAX_LEAF_SIZE,
@@ -108,9 +108,9 @@ fn walk(acc: &Accelerator, index: usize, depth: usize, covered: &mut [bool]) -> 
         return depth;
     }
     let (first, second) = (index + 1, node.offset as usize);
-    assert!(second > first && second < acc.nodes.len());
+    assert!(second > first && second < acc.tree.nodes.len());
     for child in [first, second] {
-        assert!(contains(&node.bounds(), &acc.nodes[child].bounds()));
+        assert!(contains(&node.bounds(), &acc.tree.nodes[child].bounds()));
     }
     walk(acc, first, depth + 1, covered).max(walk(acc, second, depth + 1, covered))
 }
@@ -164,7 +164,7 @@ fn empty_scene() {
 fn one_shape() {
     let sphere = Sphere::new(Vec3::new(0.0, 0.0, 5.0), 1.0).unwrap();
     let acc = Accelerator::new(vec![Shape::Sphere(sphere)]);
-    assert_eq!(acc.nodes.len(), 1);
+    assert_eq!(acc.tree.nodes.len(), 1);
     let up = Ray::new(Vec3::ZERO, Vec3::Z);
     let (id, hit) = acc.closest_hit(&up, 0.0, f32::INFINITY).unwrap();
     assert_eq!(id, 0);
@@ -181,7 +181,7 @@ fn planes_only_are_tested_without_a_tree() {
     let floor = Plane::new(Vec3::ZERO, Vec3::Z).unwrap();
     let ceiling = Plane::new(Vec3::new(0.0, 0.0, 10.0), Vec3::Z).unwrap();
     let acc = Accelerator::new(vec![Shape::Plane(ceiling), Shape::Plane(floor)]);
-    assert!(acc.nodes.is_empty());
+    assert!(acc.tree.nodes.is_empty());
     assert!(acc.bounds().is_empty());
     let r = Ray::new(Vec3::new(0.0, 0.0, 3.0), Vec3::Z);
     let (id, hit) = acc.closest_hit(&r, 0.0, f32::INFINITY).unwrap();

@@ -20,6 +20,7 @@ mod cylinder;
 mod disc;
 mod group;
 mod heightfield;
+pub mod mesh;
 mod moving;
 mod plane;
 mod polygon;
@@ -38,6 +39,7 @@ pub use cylinder::Cone;
 pub use disc::Disc;
 pub use group::Group;
 pub use heightfield::Heightfield;
+pub use mesh::{Mesh, MeshData};
 pub use moving::{MovingShape, MOTION_SEGMENTS};
 pub use plane::Plane;
 pub use polygon::Polygon;
@@ -76,6 +78,8 @@ pub enum Shape {
     Blob(Box<Blob>),
     /// A height field over the unit square (shared: its heights may be large).
     Heightfield(Arc<Heightfield>),
+    /// An indexed triangle mesh with its own BVH.
+    Mesh(Arc<Mesh>),
 }
 
 /// Where a ray meets a shape: the distance, and whatever the shape needs to
@@ -272,9 +276,10 @@ impl Shape {
                     GeometryError::Degenerate("height field file cannot be read")
                 })?))
             }
-            ShapeDesc::List { .. } | ShapeDesc::Csg { .. } | ShapeDesc::Instance { .. } => {
-                return Err(GeometryError::NotPrimitive)
-            }
+            ShapeDesc::Mesh { .. }
+            | ShapeDesc::List { .. }
+            | ShapeDesc::Csg { .. }
+            | ShapeDesc::Instance { .. } => return Err(GeometryError::NotPrimitive),
         })
     }
 
@@ -311,6 +316,7 @@ impl Shape {
             Shape::Torus(s) => s.intersect(ray, t_min, t_max),
             Shape::Blob(s) => s.intersect(ray, t_min, t_max),
             Shape::Heightfield(s) => s.intersect(ray, t_min, t_max),
+            Shape::Mesh(s) => s.intersect(ray, t_min, t_max),
         }
     }
 
@@ -338,6 +344,7 @@ impl Shape {
             Shape::Torus(s) => (s.hit_geometry(ray, hit), None),
             Shape::Blob(s) => (s.hit_geometry(ray, hit), None),
             Shape::Heightfield(s) => (s.hit_geometry(ray, hit), None),
+            Shape::Mesh(s) => (s.hit_geometry(ray, hit), None),
         }
     }
 
@@ -371,6 +378,7 @@ impl Shape {
             Shape::Torus(s) => Some(s.bounds()),
             Shape::Blob(s) => Some(s.bounds()),
             Shape::Heightfield(s) => Some(s.bounds()),
+            Shape::Mesh(s) => Some(s.bounds()),
         }
     }
 }

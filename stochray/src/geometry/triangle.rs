@@ -51,7 +51,7 @@ pub struct Triangle {
 }
 
 #[derive(Debug)]
-struct TriangleAttributes {
+pub(super) struct TriangleAttributes {
     /// The plane `normal·p = plane_offset`: the unit normal, oriented as documented
     /// above, and the offset, both computed in double precision.
     normal: Vec3,
@@ -134,7 +134,7 @@ const PLANE_ROUNDING: f64 = 10.0 * (f64::EPSILON / 2.0) / (1.0 - 10.0 * (f64::EP
 /// point `q` relative to the origin maps to `(q[kx] - sx q[kz], q[ky] - sy q[kz])`,
 /// which sends the ray's direction to (0, 0). (Woop also swaps `kx` and `ky` to keep
 /// the winding; triangles here are two-sided, so the sign does not matter.)
-struct RayShear {
+pub(super) struct RayShear {
     origin: [f32; 3],
     kx: usize,
     ky: usize,
@@ -145,7 +145,7 @@ struct RayShear {
 
 impl RayShear {
     #[inline(always)]
-    fn new(ray: &Ray) -> RayShear {
+    pub(super) fn new(ray: &Ray) -> RayShear {
         let size = ray.dir.abs();
         let (kx, ky, kz) = if size.x >= size.y && size.x >= size.z {
             (1, 2, 0)
@@ -205,14 +205,14 @@ fn mixed_signs<T: PartialOrd + Default>(weights: [T; 3]) -> bool {
     weights.iter().any(|w| *w < zero) && weights.iter().any(|w| *w > zero)
 }
 
-impl Triangle {
-    /// `normals`: Phong vertex normals (any length but zero). `uvs`: `triangleuv`
-    /// texture coordinates.
-    pub fn new(
+impl TriangleAttributes {
+    /// Validates a triangle (finite, not degenerate, non-zero vertex normals)
+    /// and computes what its hit geometry needs.
+    pub(super) fn new(
         vertices: [Vec3; 3],
         normals: Option<[Vec3; 3]>,
         uvs: Option<[Vec2; 3]>,
-    ) -> Result<Triangle, GeometryError> {
+    ) -> Result<TriangleAttributes, GeometryError> {
         for v in vertices {
             check_finite(v)?;
         }
@@ -259,15 +259,27 @@ impl Triangle {
         if !(normal.is_finite() && plane_offset.is_finite()) {
             return Err(GeometryError::NonFinite);
         }
+        Ok(TriangleAttributes {
+            normal,
+            plane_offset,
+            vertex_normals,
+            uvs,
+            uv_derivatives: uvs.and_then(|uvs| uv_derivatives(vertices, uvs)),
+        })
+    }
+}
+
+impl Triangle {
+    /// `normals`: Phong vertex normals (any length but zero). `uvs`: `triangleuv`
+    /// texture coordinates.
+    pub fn new(
+        vertices: [Vec3; 3],
+        normals: Option<[Vec3; 3]>,
+        uvs: Option<[Vec2; 3]>,
+    ) -> Result<Triangle, GeometryError> {
         Ok(Triangle {
             vertices: vertices.map(|v| [v.x, v.y, v.z]),
-            attributes: Arc::new(TriangleAttributes {
-                normal,
-                plane_offset,
-                vertex_normals,
-                uvs,
-                uv_derivatives: uvs.and_then(|uvs| uv_derivatives(vertices, uvs)),
-            }),
+            attributes: Arc::new(TriangleAttributes::new(vertices, normals, uvs)?),
         })
     }
 
@@ -277,120 +289,142 @@ impl Triangle {
 
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
-        let shear = RayShear::new(ray);
-        let [a, b, c] = self.vertices.map(|v| shear.project(v));
-        let weights = [
-            edge_function(b, c),
-            edge_function(c, a),
-            edge_function(a, b),
-        ];
-        let (b1, b2) = if weights.iter().all(|w| *w != 0.0) {
-            if mixed_signs(weights) {
-                return None;
-            }
-            // All of one strict sign, so the sum is not zero.
-            let inv_det = 1.0 / (weights[0] + weights[1] + weights[2]);
-            (weights[1] * inv_det, weights[2] * inv_det)
-        } else {
-            // A zero may be rounding (or underflow) of a tiny weight of either sign:
-            // decide exactly (Woop et al. §3.3).
-            let weights = [
-                exact_edge_function(b, c),
-                exact_edge_function(c, a),
-                exact_edge_function(a, b),
-            ];
-            if mixed_signs(weights) {
-                return None;
-            }
-            let det = weights[0] + weights[1] + weights[2];
-            if det == 0.0 {
-                // Seen edge on: the ray lies in the plane, or the triangle has no area
-                // in the image plane.
-                return None;
-            }
-            ((weights[1] / det) as f32, (weights[2] / det) as f32)
-        };
-        let t = self.plane_distance(ray, t_min, t_max)?;
-        Some(ShapeHit::new(t, Vec2::new(b1, b2)))
-    }
-
-    /// The distance along the ray to the vertices' plane, if it surely lies in
-    /// `(t_min, t_max)`. Computed in double precision from the f32 vertices, so its
-    /// error is some 1e-16 of the triangle's size over the cosine of the incidence;
-    /// the bound below makes the range test conservative all the same, and rejects
-    /// rays parallel to the plane within rounding (they lie in it: no single hit).
-    #[inline]
-    fn plane_distance(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<f32> {
-        let [p0, p1, p2] = self.vertices.map(array_to_dvec);
-        let (e1, e2) = (sub(p1, p0), sub(p2, p0));
-        let normal = cross(e1, e2);
-        let normal_magnitude = cross_magnitude(e1, e2);
-        let dir = to_dvec(ray.dir);
-        let to_vertex = sub(p0, to_dvec(ray.origin));
-        // t = n·(p0 - o) / n·d, each dot product with an absolute error bound.
-        let approach = dot(normal, dir);
-        let approach_error = PLANE_ROUNDING * dot(normal_magnitude, abs(dir));
-        // False for NaN too (a NaN direction).
-        let crosses_the_plane = approach.abs() > approach_error;
-        if !crosses_the_plane {
-            return None;
-        }
-        let offset = dot(normal, to_vertex);
-        let offset_error = PLANE_ROUNDING * dot(normal_magnitude, abs(to_vertex));
-        let t = offset / approach;
-        // |N/D - (N + δN)/(D + δD)| ≤ (|δN| + |t| |δD|) / (|D| - |δD|), plus the
-        // rounding of the division itself.
-        let t_error = (offset_error + t.abs() * approach_error) / (approach.abs() - approach_error)
-            + f64::EPSILON * t.abs();
-        let t_rounded = t as f32;
-        (t - t_error > t_min as f64
-            && t + t_error < t_max as f64
-            && t_rounded > t_min
-            && t_rounded < t_max)
-            .then_some(t_rounded)
+        intersect_vertices(&self.vertices, &RayShear::new(ray), ray, t_min, t_max)
     }
 
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
-        let attributes = &*self.attributes;
-        let (b1, b2) = (hit.param.x, hit.param.y);
-        let b0 = 1.0 - b1 - b2;
-        let normal = attributes.normal;
-        let point = project_onto_plane(ray.at(hit.t), normal, attributes.plane_offset);
-
-        let shading_normal = attributes
-            .vertex_normals
-            .and_then(|[n0, n1, n2]| (n0 * b0 + n1 * b1 + n2 * b2).try_normalize())
-            .unwrap_or(normal);
-
-        let [p0, p1, p2] = self.vertices();
-        let (e1, e2) = (p1 - p0, p2 - p0);
-        let (uv, dpdu, dpdv) = match attributes.uvs {
-            Some([uv0, uv1, uv2]) => {
-                let uv = uv0 * b0 + uv1 * b1 + uv2 * b2;
-                let (dpdu, dpdv) = attributes
-                    .uv_derivatives
-                    .unwrap_or_else(|| rayshade_derivatives(e1, e2, b0, b1, b2));
-                (uv, dpdu, dpdv)
-            }
-            None => {
-                let uv = rayshade_uv(b0, b1, b2);
-                let (dpdu, dpdv) = rayshade_derivatives(e1, e2, b0, b1, b2);
-                (uv, dpdu, dpdv)
-            }
-        };
-        HitGeometry {
-            point,
-            geometric_normal: normal,
-            shading_normal,
-            uv,
-            dpdu,
-            dpdv,
-        }
+        vertices_hit_geometry(&self.vertices, &self.attributes, ray, hit)
     }
 
     pub fn bounds(&self) -> Aabb {
         let [a, b, c] = self.vertices();
         Aabb::new(a, b).grow(c)
+    }
+}
+
+/// The watertight test of a triangle given by its vertices, for a ray already
+/// turned into `shear`: what [`Triangle::intersect`] does, and what a mesh does
+/// with its shared vertices (one shear for all the triangles a ray meets).
+#[inline(always)]
+pub(super) fn intersect_vertices(
+    vertices: &[[f32; 3]; 3],
+    shear: &RayShear,
+    ray: &Ray,
+    t_min: f32,
+    t_max: f32,
+) -> Option<ShapeHit> {
+    let [a, b, c] = vertices.map(|v| shear.project(v));
+    let weights = [
+        edge_function(b, c),
+        edge_function(c, a),
+        edge_function(a, b),
+    ];
+    let (b1, b2) = if weights.iter().all(|w| *w != 0.0) {
+        if mixed_signs(weights) {
+            return None;
+        }
+        // All of one strict sign, so the sum is not zero.
+        let inv_det = 1.0 / (weights[0] + weights[1] + weights[2]);
+        (weights[1] * inv_det, weights[2] * inv_det)
+    } else {
+        // A zero may be rounding (or underflow) of a tiny weight of either sign:
+        // decide exactly (Woop et al. §3.3).
+        let weights = [
+            exact_edge_function(b, c),
+            exact_edge_function(c, a),
+            exact_edge_function(a, b),
+        ];
+        if mixed_signs(weights) {
+            return None;
+        }
+        let det = weights[0] + weights[1] + weights[2];
+        if det == 0.0 {
+            // Seen edge on: the ray lies in the plane, or the triangle has no area
+            // in the image plane.
+            return None;
+        }
+        ((weights[1] / det) as f32, (weights[2] / det) as f32)
+    };
+    let t = plane_distance(vertices, ray, t_min, t_max)?;
+    Some(ShapeHit::new(t, Vec2::new(b1, b2)))
+}
+
+/// The distance along the ray to the vertices' plane, if it surely lies in
+/// `(t_min, t_max)`. Computed in double precision from the f32 vertices, so its
+/// error is some 1e-16 of the triangle's size over the cosine of the incidence;
+/// the bound below makes the range test conservative all the same, and rejects
+/// rays parallel to the plane within rounding (they lie in it: no single hit).
+#[inline]
+fn plane_distance(vertices: &[[f32; 3]; 3], ray: &Ray, t_min: f32, t_max: f32) -> Option<f32> {
+    let [p0, p1, p2] = vertices.map(array_to_dvec);
+    let (e1, e2) = (sub(p1, p0), sub(p2, p0));
+    let normal = cross(e1, e2);
+    let normal_magnitude = cross_magnitude(e1, e2);
+    let dir = to_dvec(ray.dir);
+    let to_vertex = sub(p0, to_dvec(ray.origin));
+    // t = n·(p0 - o) / n·d, each dot product with an absolute error bound.
+    let approach = dot(normal, dir);
+    let approach_error = PLANE_ROUNDING * dot(normal_magnitude, abs(dir));
+    // False for NaN too (a NaN direction).
+    let crosses_the_plane = approach.abs() > approach_error;
+    if !crosses_the_plane {
+        return None;
+    }
+    let offset = dot(normal, to_vertex);
+    let offset_error = PLANE_ROUNDING * dot(normal_magnitude, abs(to_vertex));
+    let t = offset / approach;
+    // |N/D - (N + δN)/(D + δD)| ≤ (|δN| + |t| |δD|) / (|D| - |δD|), plus the
+    // rounding of the division itself.
+    let t_error = (offset_error + t.abs() * approach_error) / (approach.abs() - approach_error)
+        + f64::EPSILON * t.abs();
+    let t_rounded = t as f32;
+    (t - t_error > t_min as f64
+        && t + t_error < t_max as f64
+        && t_rounded > t_min
+        && t_rounded < t_max)
+        .then_some(t_rounded)
+}
+
+/// The surface at a hit of the triangle with these vertices and attributes.
+pub(super) fn vertices_hit_geometry(
+    vertices: &[[f32; 3]; 3],
+    attributes: &TriangleAttributes,
+    ray: &Ray,
+    hit: &ShapeHit,
+) -> HitGeometry {
+    let (b1, b2) = (hit.param.x, hit.param.y);
+    let b0 = 1.0 - b1 - b2;
+    let normal = attributes.normal;
+    let point = project_onto_plane(ray.at(hit.t), normal, attributes.plane_offset);
+
+    let shading_normal = attributes
+        .vertex_normals
+        .and_then(|[n0, n1, n2]| (n0 * b0 + n1 * b1 + n2 * b2).try_normalize())
+        .unwrap_or(normal);
+
+    let [p0, p1, p2] = vertices.map(array_to_vec3);
+    let (e1, e2) = (p1 - p0, p2 - p0);
+    let (uv, dpdu, dpdv) = match attributes.uvs {
+        Some([uv0, uv1, uv2]) => {
+            let uv = uv0 * b0 + uv1 * b1 + uv2 * b2;
+            let (dpdu, dpdv) = attributes
+                .uv_derivatives
+                .unwrap_or_else(|| rayshade_derivatives(e1, e2, b0, b1, b2));
+            (uv, dpdu, dpdv)
+        }
+        None => {
+            let uv = rayshade_uv(b0, b1, b2);
+            let (dpdu, dpdv) = rayshade_derivatives(e1, e2, b0, b1, b2);
+            (uv, dpdu, dpdv)
+        }
+    };
+    HitGeometry {
+        point,
+        geometric_normal: normal,
+        shading_normal,
+        uv,
+        dpdu,
+        dpdv,
     }
 }
 

@@ -164,6 +164,8 @@ pub const PRIMITIVES: &[&str] = &[
     "torus",
     "blob",
     "heightfield",
+    // stochray's extension (docs/LANGUAGE.md): an OBJ or PLY file.
+    "mesh",
 ];
 
 /// Aggregates and CSG operations, each closed by `end`.

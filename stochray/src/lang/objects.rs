@@ -18,6 +18,7 @@
 //! torus    [SURFACE] SWEPT_RADIUS TUBE_RADIUS CENTER UP
 //! blob     [SURFACE] THRESHOLD  STRENGTH RADIUS CENTER  [STRENGTH RADIUS CENTER]...
 //! heightfield [SURFACE] FILE                      over the unit square, z = height
+//! mesh [SURFACE] FILE                             an OBJ or PLY file (extension)
 //! list ... end  |  grid NX NY NZ ... end           groups of objects
 //! union ... end  |  intersect ... end  |  difference ... end    CSG
 //! object [SURFACE] NAME                            an instance of a named object
@@ -516,12 +517,13 @@ impl<S: TokenSource> Parser<S> {
             "triangle" => Following::NumberCounts(&[9, 18]),
             "triangleuv" => Following::NumberCounts(&[24]),
             "blob" => Following::OnePlusFives,
-            "heightfield" => Following::NoNumbers,
+            "heightfield" | "mesh" => Following::NoNumbers,
             _ => Following::Triples,
         };
         // `heightfield [SURFACE] FILE` (`yacc.y`: `HeightField`): a lone word is
         // the file; a word followed by a second file name is a surface name.
-        let file_comes_first = keyword == "heightfield" && self.next_is_lone_file_name()?;
+        let file_comes_first =
+            matches!(keyword, "heightfield" | "mesh") && self.next_is_lone_file_name()?;
         let surface = match if file_comes_first {
             None
         } else {
@@ -595,6 +597,12 @@ impl<S: TokenSource> Parser<S> {
             "heightfield" => {
                 let (name, _) = self.expect_file_name("the height field")?;
                 ShapeDesc::Heightfield {
+                    path: self.resolve_path(&name),
+                }
+            }
+            "mesh" => {
+                let (name, _) = self.expect_file_name("the mesh")?;
+                ShapeDesc::Mesh {
                     path: self.resolve_path(&name),
                 }
             }

@@ -4,7 +4,7 @@
 //! place in the scene file that caused it.
 
 use std::collections::HashMap;
-
+use std::path::Path;
 use std::sync::Arc;
 
 use super::animation::{AnimatedTransform, FrameTime};
@@ -14,9 +14,10 @@ use super::description::{
 use super::{Material, Scene};
 use crate::accel::Accelerator;
 use crate::error::{Error, Result, SourceLocation, Warning};
+use crate::geometry::mesh::{self, MeshFileError};
 use crate::geometry::{
-    place, wrap, Csg, GeometryError, Group, Heightfield, MovingShape, Shape, Transform,
-    MOTION_SEGMENTS,
+    place, wrap, Csg, GeometryError, Group, Heightfield, Mesh, MeshData, MovingShape, Shape,
+    Transform, MOTION_SEGMENTS,
 };
 use crate::light::Light;
 use crate::math::{Color, Vec3};
@@ -101,8 +102,15 @@ pub fn build_frame(desc: &SceneDescription, frame: FrameTime) -> Result<(Scene, 
         in_motion: false,
     };
     let mut parts = Vec::with_capacity(desc.objects.len());
-    for object in &desc.objects {
-        builder.add_object(object, &world, &mut parts)?;
+    let mut rest = &desc.objects[..];
+    while !rest.is_empty() {
+        let taken = builder.add_triangle_run(rest, &world, &mut parts)?;
+        if taken == 0 {
+            builder.add_object(&rest[0], &world, &mut parts)?;
+            rest = &rest[1..];
+        } else {
+            rest = &rest[taken..];
+        }
     }
     let materials = builder.materials;
     if parts.is_empty() {
@@ -187,6 +195,81 @@ type MaterialKey = (
 /// Instances of one named object in one material context share one group
 /// (and, if the body has textures, in one placement).
 type GroupKey = (*const ObjectDesc, MaterialKey, Option<[u32; 12]>);
+
+/// Runs of at least this many plain triangles become one indexed mesh; a few
+/// triangles trace as fast in the scene's own BVH.
+const MIN_TRIANGLE_RUN: usize = 16;
+
+/// The triangles of a run (all `ShapeDesc::Triangle` of one kind) as an
+/// indexed mesh: a vertex (position, normal and (u, v), bit for bit) that
+/// several triangles share is stored once.
+fn triangle_run_mesh(run: &[ObjectDesc]) -> MeshData {
+    let mut data = MeshData::default();
+    let mut index_of: HashMap<[u32; 8], u32, BuildVertexHasher> =
+        HashMap::with_capacity_and_hasher(run.len(), BuildVertexHasher);
+    data.triangles.reserve_exact(run.len());
+    for object in run {
+        let ShapeDesc::Triangle {
+            vertices,
+            normals,
+            uvs,
+        } = &object.shape
+        else {
+            unreachable!("a run holds triangles only");
+        };
+        let mut triangle = [0u32; 3];
+        for (k, corner) in triangle.iter_mut().enumerate() {
+            let p = vertices[k];
+            let n = normals.map(|n| n[k]).unwrap_or(Vec3::ZERO);
+            let uv = uvs.map(|uv| [uv[k].x, uv[k].y]).unwrap_or([0.0; 2]);
+            let key = [p.x, p.y, p.z, n.x, n.y, n.z, uv[0], uv[1]].map(f32::to_bits);
+            *corner = *index_of.entry(key).or_insert_with(|| {
+                data.positions.push([p.x, p.y, p.z]);
+                if normals.is_some() {
+                    data.normals.push([n.x, n.y, n.z]);
+                }
+                if uvs.is_some() {
+                    data.uvs.push(uv);
+                }
+                data.positions.len() as u32 - 1
+            });
+        }
+        data.triangles.push(triangle);
+    }
+    data
+}
+
+/// A fast hash for vertex keys (FxHash's multiply and rotate): the default
+/// SipHash would take much of a large run's time.
+#[derive(Clone, Copy, Default)]
+struct BuildVertexHasher;
+
+impl std::hash::BuildHasher for BuildVertexHasher {
+    type Hasher = VertexHasher;
+    fn build_hasher(&self) -> VertexHasher {
+        VertexHasher(0)
+    }
+}
+
+struct VertexHasher(u64);
+
+impl std::hash::Hasher for VertexHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(4) {
+            let mut word = [0u8; 4];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.write_u32(u32::from_le_bytes(word));
+        }
+    }
+
+    fn write_u32(&mut self, value: u32) {
+        self.0 = (self.0.rotate_left(5) ^ value as u64).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
 
 /// More primitives than this in one instanced body are shared as a group with
 /// its own BVH; fewer are copied into the enclosing BVH, which traces faster.
@@ -336,7 +419,14 @@ impl<'a> ObjectBuilder<'a, '_> {
                     self.warn(object, "empty aggregate; ignored");
                 }
                 let mut instances_seen = Vec::new();
-                for child in children {
+                let mut rest = &children[..];
+                while let Some(child) = rest.first() {
+                    let taken = self.add_triangle_run(rest, context, out)?;
+                    if taken > 0 {
+                        rest = &rest[taken..];
+                        continue;
+                    }
+                    rest = &rest[1..];
                     if let Some(key) = plain_instance_key(child) {
                         if instances_seen.contains(&key) {
                             // Coincident copies render as one; kept, a graph
@@ -361,6 +451,7 @@ impl<'a> ObjectBuilder<'a, '_> {
                 operation,
                 children,
             } => self.add_csg(object, *operation, children, context, out),
+            ShapeDesc::Mesh { path } => self.add_mesh(object, path, context, out),
             ShapeDesc::Heightfield { path } => {
                 // Read here rather than in `Shape::from_desc`, so that the error
                 // says what is wrong with the file, at the object's location.
@@ -389,6 +480,129 @@ impl<'a> ObjectBuilder<'a, '_> {
                 self.push_part(shape, context, out)
             }
         }
+    }
+
+    /// A mesh file's parts, each one mesh shape. A surface named in the scene
+    /// (on the statement or an enclosing object) is used for all of them;
+    /// otherwise each part's own (its OBJ material, a PLY file's mean vertex
+    /// colour), else Rayshade's default.
+    fn add_mesh(
+        &mut self,
+        object: &'a ObjectDesc,
+        path: &Path,
+        context: &Context<'a>,
+        out: &mut Vec<Part>,
+    ) -> Result<()> {
+        let parts = mesh::load(path).map_err(|e| match e {
+            MeshFileError::Unreadable(message) => Error::scene(
+                &object.location,
+                format!("cannot read the mesh {}: {message}", path.display()),
+            ),
+            MeshFileError::Malformed { place, message } => Error::Input {
+                path: place,
+                message,
+            },
+        })?;
+        let mut dropped = 0;
+        let mut any = false;
+        for part in parts {
+            let mut data = part.mesh;
+            data.transform(&context.transform)
+                .map_err(|e| Error::scene(&object.location, e.to_string()))?;
+            let (mesh, degenerate) = Mesh::new(data).map_err(|(k, e)| {
+                Error::scene(
+                    &object.location,
+                    format!("{}: triangle {}: {e}", path.display(), k + 1),
+                )
+            })?;
+            dropped += degenerate.len();
+            let Some(mesh) = mesh else {
+                continue;
+            };
+            any = true;
+            let material = match part.surface {
+                Some(surface) if context.surface.is_none() => {
+                    self.new_material(surface, context)?
+                }
+                _ => self.material(context)?,
+            };
+            let opaque = self.materials[material as usize].is_opaque();
+            out.push(Part {
+                shape: Shape::Mesh(Arc::new(mesh)),
+                material,
+                opaque,
+            });
+        }
+        if dropped > 0 {
+            self.warn(
+                object,
+                &format!(
+                    "{dropped} degenerate triangles of {} ignored",
+                    path.display()
+                ),
+            );
+        }
+        if !any {
+            self.warn(
+                object,
+                &format!("{} has no triangles; ignored", path.display()),
+            );
+        }
+        Ok(())
+    }
+
+    /// If `objects` starts with a run of [`MIN_TRIANGLE_RUN`] or more plain
+    /// triangles (no transform, texture or motion of their own) of one
+    /// surface and one kind (flat, Phong, `triangleuv`), adds them as one
+    /// indexed mesh and returns how many it took; else adds nothing and
+    /// returns 0. Each triangle is intersected and shaded as the lone
+    /// triangle it replaces, and one that is degenerate is dropped with the
+    /// same warning.
+    fn add_triangle_run(
+        &mut self,
+        objects: &'a [ObjectDesc],
+        context: &Context<'a>,
+        out: &mut Vec<Part>,
+    ) -> Result<usize> {
+        let kind = |object: &ObjectDesc| match &object.shape {
+            ShapeDesc::Triangle { normals, uvs, .. }
+                if object.textures.is_empty()
+                    && object.motion.is_none()
+                    && object.transform.is_identity() =>
+            {
+                Some((object.surface, normals.is_some(), uvs.is_some()))
+            }
+            _ => None,
+        };
+        let Some(first) = objects.first().and_then(kind) else {
+            return Ok(0);
+        };
+        let length = objects
+            .iter()
+            .position(|o| kind(o) != Some(first))
+            .unwrap_or(objects.len());
+        if length < MIN_TRIANGLE_RUN
+            || (!context.transform.is_identity() && context.transform.inverse().is_none())
+        {
+            return Ok(0);
+        }
+        let run = &objects[..length];
+        let mut data = triangle_run_mesh(run);
+        data.transform(&context.transform)
+            .map_err(|e| Error::scene(&run[0].location, e.to_string()))?;
+        let (mesh, dropped) =
+            Mesh::new(data).map_err(|(k, e)| Error::scene(&run[k].location, e.to_string()))?;
+        for (k, e) in dropped {
+            self.warn(&run[k], &format!("{e}; object ignored"));
+        }
+        if let Some(mesh) = mesh {
+            let local = Context {
+                surface: first.0.or(context.surface),
+                ..context.clone()
+            };
+            self.push_part(Shape::Mesh(Arc::new(mesh)), &local, out)?;
+        }
+        Ok(length)
     }
 
     /// A placed primitive joins `out` with the context's material.
@@ -541,6 +755,13 @@ impl<'a> ObjectBuilder<'a, '_> {
         if let Some(&id) = self.material_ids.get(&key) {
             return Ok(id);
         }
+        let id = self.new_material(surface_for(self.desc, context.surface), context)?;
+        self.material_ids.insert(key, id);
+        Ok(id)
+    }
+
+    /// A material of its own for `surface` with the context's textures.
+    fn new_material(&mut self, surface: Surface, context: &Context<'a>) -> Result<u32> {
         let desc = self.desc;
         let surface_of = |id: SurfaceId| desc.surface(id).clone();
         let textures = context
@@ -559,13 +780,8 @@ impl<'a> ObjectBuilder<'a, '_> {
                 })
             })
             .collect::<Result<Vec<_>>>()?;
-        self.materials.push(Material {
-            surface: surface_for(desc, context.surface),
-            textures,
-        });
-        let id = self.materials.len() as u32 - 1;
-        self.material_ids.insert(key, id);
-        Ok(id)
+        self.materials.push(Material { surface, textures });
+        Ok(self.materials.len() as u32 - 1)
     }
 
     fn warn(&mut self, object: &ObjectDesc, message: &str) {

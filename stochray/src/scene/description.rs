@@ -216,6 +216,7 @@ impl SceneDescription {
             }
             match &object.shape {
                 ShapeDesc::Heightfield { path } => add(InputKind::Heightfield, path),
+                ShapeDesc::Mesh { path } => add(InputKind::Mesh, path),
                 ShapeDesc::List { children } | ShapeDesc::Csg { children, .. } => {
                     pending.extend(children.iter().rev());
                 }
@@ -243,6 +244,7 @@ pub enum InputKind {
     /// The colour map of `marble` or `fbm`.
     ColorMap,
     Heightfield,
+    Mesh,
 }
 
 impl InputKind {
@@ -252,6 +254,7 @@ impl InputKind {
             InputKind::Image => "the image texture",
             InputKind::ColorMap => "the colour map",
             InputKind::Heightfield => "the height field",
+            InputKind::Mesh => "the mesh",
         }
     }
 }
@@ -480,6 +483,11 @@ pub enum ShapeDesc {
     /// Rayshade's height field over the unit square, read from `path` (already
     /// resolved against the scene's folder) when the scene is built.
     Heightfield {
+        path: PathBuf,
+    },
+    /// stochray's `mesh` extension: an OBJ or PLY file (already resolved
+    /// against the scene's folder) read when the scene is built.
+    Mesh {
         path: PathBuf,
     },
     /// `list ... end` and `grid X Y Z ... end`: a group of objects (the grid's

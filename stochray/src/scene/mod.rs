@@ -3,6 +3,7 @@
 pub mod animation;
 mod builder;
 pub mod description;
+pub mod model;
 
 pub use builder::{build, build_frame};
 

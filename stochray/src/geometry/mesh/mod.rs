@@ -1,0 +1,373 @@
+//! Indexed triangle meshes: one shape for a whole mesh, with shared vertex,
+//! normal and (u, v) arrays, triangles as three vertex indices, and a BVH of
+//! its own over its triangles.
+//!
+//! A triangle of a mesh is intersected and shaded exactly as a lone
+//! [`super::Triangle`] with the same vertices (the same watertight test and
+//! the same hit geometry, see `triangle.rs`), so turning a `.ray` triangle
+//! list into a mesh changes no pixel; what changes is the memory: about 40
+//! bytes a triangle (indices, a share of the vertices, BVH nodes) against
+//! some 350 for a triangle shape in the scene's BVH. What a hit needs beyond
+//! the vertices (the plane, unit normals) is computed when a ray hits, from
+//! the shared arrays.
+//!
+//! The file formats are read in [`obj`] and [`ply`]; both give a
+//! [`MeshData`].
+
+pub mod obj;
+pub mod ply;
+
+use std::path::Path;
+
+use super::triangle::{intersect_vertices, vertices_hit_geometry, RayShear, TriangleAttributes};
+use super::{GeometryError, HitGeometry, ShapeHit, Transform};
+use crate::accel::Hierarchy;
+use crate::math::{Aabb, Color, Ray, Vec2, Vec3};
+
+/// A mesh as a file describes it: vertex arrays and triangles as indices
+/// into them. `normals`, `uvs` and `colors` are empty or hold one entry per
+/// position.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MeshData {
+    pub positions: Vec<[f32; 3]>,
+    pub normals: Vec<[f32; 3]>,
+    pub uvs: Vec<[f32; 2]>,
+    /// Linear RGB in [0, 1] (PLY vertex colours).
+    pub colors: Vec<[f32; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl MeshData {
+    /// The box around the vertices that triangles use; `None` for no triangle.
+    pub fn bounds(&self) -> Option<Aabb> {
+        let mut bounds = Aabb::EMPTY;
+        for triangle in &self.triangles {
+            for &i in triangle {
+                bounds = bounds.grow(vec3(self.positions[i as usize]));
+            }
+        }
+        (!self.triangles.is_empty()).then_some(bounds)
+    }
+
+    /// The mean vertex colour, if the vertices have colours.
+    pub fn mean_color(&self) -> Option<Color> {
+        if self.colors.is_empty() {
+            return None;
+        }
+        let sum = self.colors.iter().fold([0.0f64; 3], |s, c| {
+            [s[0] + c[0] as f64, s[1] + c[1] as f64, s[2] + c[2] as f64]
+        });
+        let n = self.colors.len() as f64;
+        Some(Color::new(
+            (sum[0] / n) as f32,
+            (sum[1] / n) as f32,
+            (sum[2] / n) as f32,
+        ))
+    }
+
+    /// Moves the mesh by `transform` (object to world), as a triangle's
+    /// vertices move: points by the transform, normals by its inverse
+    /// transpose, and a mirroring transform swaps two vertices of every
+    /// triangle so the geometric normal follows the transformed one.
+    pub fn transform(&mut self, transform: &Transform) -> Result<(), GeometryError> {
+        if transform.is_identity() {
+            return Ok(());
+        }
+        let inverse = transform.inverse().ok_or(GeometryError::Degenerate(
+            "singular transform (a scale of zero?)",
+        ))?;
+        for p in &mut self.positions {
+            *p = array(transform.apply_point(vec3(*p)));
+        }
+        for n in &mut self.normals {
+            *n = array(inverse.apply_transpose(vec3(*n)));
+        }
+        if transform.determinant() < 0.0 {
+            for t in &mut self.triangles {
+                t.swap(1, 2);
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks that every index names a vertex and every optional array has
+    /// one entry per vertex.
+    pub fn check_indices(&self) -> Result<(), String> {
+        let n = self.positions.len();
+        for (name, len) in [
+            ("normals", self.normals.len()),
+            ("texture coordinates", self.uvs.len()),
+            ("colours", self.colors.len()),
+        ] {
+            if len != 0 && len != n {
+                return Err(format!("{len} {name} for {n} vertices"));
+            }
+        }
+        if let Some((k, t)) = self
+            .triangles
+            .iter()
+            .enumerate()
+            .find(|(_, t)| t.iter().any(|&i| i as usize >= n))
+        {
+            return Err(format!(
+                "triangle {} uses vertex {} of {n}",
+                k + 1,
+                t.iter().max().copied().unwrap_or(0)
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The largest mesh file read (it is read whole): some 50M triangles.
+pub const MAX_MESH_FILE_BYTES: u64 = 2 << 30;
+
+/// A part of a mesh file with one material.
+#[derive(Debug)]
+pub struct MeshPart {
+    pub mesh: MeshData,
+    /// The part's own material as a Rayshade surface: an OBJ part's `usemtl`
+    /// material, a PLY file's mean vertex colour as the diffuse colour.
+    pub surface: Option<crate::shading::Surface>,
+}
+
+/// Why a mesh file gives no mesh.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum MeshFileError {
+    /// The file cannot be read (the message does not name it).
+    Unreadable(String),
+    /// What is wrong inside, and where: `FILE:LINE` or `FILE: byte N`.
+    Malformed { place: String, message: String },
+}
+
+/// Reads an OBJ (`.obj`) or PLY (`.ply`) file, by its extension.
+pub fn load(path: &Path) -> Result<Vec<MeshPart>, MeshFileError> {
+    let shown = path.display().to_string();
+    let extension = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    let is_obj = match extension.as_deref() {
+        Some("obj") => true,
+        Some("ply") => false,
+        _ => {
+            return Err(MeshFileError::Unreadable(
+                "not a mesh file: the name must end in .obj or .ply".into(),
+            ))
+        }
+    };
+    let bytes = crate::files::read_input(path, MAX_MESH_FILE_BYTES)
+        .map_err(|e| MeshFileError::Unreadable(crate::files::io_message(&e)))?;
+    let parts = if is_obj {
+        let folder = path.parent().unwrap_or(Path::new(""));
+        obj::read(&bytes, folder).map_err(|e| malformed(&shown, &e))?
+    } else {
+        let mesh = ply::read(&bytes).map_err(|e| malformed(&shown, &e.describe()))?;
+        let surface = mesh.mean_color().map(|color| {
+            let mut surface = crate::shading::rayshade_default_surface();
+            surface.diffuse = color;
+            surface
+        });
+        vec![MeshPart { mesh, surface }]
+    };
+    for part in &parts {
+        part.mesh
+            .check_indices()
+            .map_err(|message| MeshFileError::Malformed {
+                place: shown.clone(),
+                message,
+            })?;
+    }
+    Ok(parts)
+}
+
+/// A reader's `PLACE: message` (`PLACE` a line number, or ` byte N`) as an
+/// error of the file `shown`.
+fn malformed(shown: &str, described: &str) -> MeshFileError {
+    let (place, message) = described.split_once(": ").unwrap_or(("", described));
+    MeshFileError::Malformed {
+        place: format!("{shown}:{place}"),
+        message: message.to_string(),
+    }
+}
+
+/// A render-ready indexed triangle mesh.
+#[derive(Debug)]
+pub struct Mesh {
+    positions: Vec<[f32; 3]>,
+    normals: Vec<[f32; 3]>,
+    uvs: Vec<[f32; 2]>,
+    /// In the BVH's leaf order, so a leaf's triangles are side by side.
+    triangles: Vec<[u32; 3]>,
+    tree: Hierarchy,
+    bounds: Aabb,
+    /// Bits a triangle number takes in a [`HitPath`].
+    triangle_bits: u32,
+}
+
+impl Mesh {
+    /// The mesh of `data`'s usable triangles, and the triangles dropped for
+    /// being degenerate (zero area, a zero vertex normal) with why, by their
+    /// number in `data`; no mesh if none is left. A triangle with a
+    /// coordinate that is not finite is an error, with its number. Indices
+    /// must be valid ([`MeshData::check_indices`]).
+    #[allow(clippy::type_complexity)]
+    pub fn new(
+        data: MeshData,
+    ) -> Result<(Option<Mesh>, Vec<(usize, GeometryError)>), (usize, GeometryError)> {
+        let MeshData {
+            positions,
+            normals,
+            uvs,
+            triangles,
+            ..
+        } = data;
+        let mut mesh = Mesh {
+            positions,
+            normals,
+            uvs,
+            triangles: Vec::new(),
+            tree: Hierarchy::default(),
+            bounds: Aabb::EMPTY,
+            triangle_bits: 0,
+        };
+        let mut kept = triangles;
+        let mut dropped = Vec::new();
+        let mut number = 0;
+        let mut failure = None;
+        kept.retain(|&t| {
+            number += 1;
+            match mesh.attributes_of(t) {
+                Ok(_) => true,
+                Err(e @ GeometryError::NonFinite) => {
+                    failure.get_or_insert((number - 1, e));
+                    false
+                }
+                Err(e) => {
+                    dropped.push((number - 1, e));
+                    false
+                }
+            }
+        });
+        if let Some(failure) = failure {
+            return Err(failure);
+        }
+        if kept.is_empty() {
+            return Ok((None, dropped));
+        }
+        if kept.len() > u32::MAX as usize {
+            return Err((
+                0,
+                GeometryError::Degenerate("more triangles than a u32 can name"),
+            ));
+        }
+        let bounds_of = |t: [u32; 3]| {
+            let [a, b, c] = t.map(|i| vec3(mesh.positions[i as usize]));
+            Aabb::new(a, b).grow(c)
+        };
+        let (tree, order) = Hierarchy::build(kept.len(), |k| bounds_of(kept[k]));
+        // Reordered in place of a copy: the largest array is not held twice.
+        let mut ordered = Vec::with_capacity(kept.len());
+        ordered.extend(order.iter().map(|&k| kept[k as usize]));
+        drop(order);
+        drop(kept);
+        mesh.bounds = ordered
+            .iter()
+            .fold(Aabb::EMPTY, |b, &t| b.union(bounds_of(t)));
+        mesh.triangle_bits = super::part_bits(ordered.len());
+        mesh.triangles = ordered;
+        mesh.tree = tree;
+        mesh.positions.shrink_to_fit();
+        Ok((Some(mesh), dropped))
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// The bytes the mesh holds: vertex arrays, triangles and BVH.
+    pub fn memory(&self) -> usize {
+        self.positions.capacity() * 12
+            + self.normals.capacity() * 12
+            + self.uvs.capacity() * 8
+            + self.triangles.capacity() * 12
+            + self.tree.memory()
+    }
+
+    #[inline(always)]
+    fn vertices_of(&self, t: [u32; 3]) -> [[f32; 3]; 3] {
+        t.map(|i| self.positions[i as usize])
+    }
+
+    fn attributes_of(&self, t: [u32; 3]) -> Result<TriangleAttributes, GeometryError> {
+        let normals = (!self.normals.is_empty()).then(|| t.map(|i| vec3(self.normals[i as usize])));
+        let uvs = (!self.uvs.is_empty()).then(|| {
+            t.map(|i| {
+                let [u, v] = self.uvs[i as usize];
+                Vec2::new(u, v)
+            })
+        });
+        TriangleAttributes::new(self.vertices_of(t).map(vec3), normals, uvs)
+    }
+
+    /// The nearest triangle's hit, with the triangle added to its path.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
+        let (k, hit) = self.closest(ray, t_min, t_max)?;
+        Some(ShapeHit {
+            path: hit.path.push(k, self.triangle_bits),
+            ..hit
+        })
+    }
+
+    fn closest(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<(u32, ShapeHit)> {
+        let shear = RayShear::new(ray);
+        self.tree
+            .closest_hit(ray, t_min, t_max, |leaf, mut closest| {
+                let mut best = None;
+                for k in leaf {
+                    let vertices = self.vertices_of(self.triangles[k]);
+                    if let Some(hit) = intersect_vertices(&vertices, &shear, ray, t_min, closest) {
+                        closest = hit.t;
+                        best = Some((k as u32, hit));
+                    }
+                }
+                best
+            })
+    }
+
+    pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
+        let found = match hit.path.pop(self.triangle_bits) {
+            Some((k, path)) => Some((k, ShapeHit { path, ..*hit })),
+            // A path lost in deep nesting: the triangle nearest to the hit.
+            None => self
+                .closest(ray, hit.t * (1.0 - 1e-4), f32::INFINITY)
+                .or_else(|| self.closest(ray, 0.0, f32::INFINITY)),
+        };
+        let Some((k, triangle_hit)) = found else {
+            return HitGeometry::facing(ray, hit.t);
+        };
+        let t = self.triangles[k as usize];
+        match self.attributes_of(t) {
+            Ok(attributes) => {
+                vertices_hit_geometry(&self.vertices_of(t), &attributes, ray, &triangle_hit)
+            }
+            // Checked when the mesh was made; unreachable in practice.
+            Err(_) => HitGeometry::facing(ray, hit.t),
+        }
+    }
+
+    pub fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+}
+
+fn vec3(p: [f32; 3]) -> Vec3 {
+    Vec3::new(p[0], p[1], p[2])
+}
+
+fn array(v: Vec3) -> [f32; 3] {
+    [v.x, v.y, v.z]
+}
+
+#[cfg(test)]
+mod tests;
