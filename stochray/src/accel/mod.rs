@@ -181,9 +181,7 @@ impl Hierarchy {
         let mut best = None;
         let slabs = SlabRay::new(ray);
         let root = &self.nodes[0];
-        if slabs.entry(&root.bounds(), t_min, closest).is_none() {
-            return None;
-        }
+        slabs.entry(&root.bounds(), t_min, closest)?;
         if root.count > 0 {
             // A tree that is one leaf (small scenes) needs no stack.
             return leaf_hit(root.primitives(), closest);
