@@ -301,7 +301,8 @@ mod tests {
     fn keyword_tables_agree() {
         for word in supported_statements() {
             assert!(
-                is_rayshade_keyword(word) || word == "samples",
+                // `mesh` is stochray's extension (docs/LANGUAGE.md).
+                is_rayshade_keyword(word) || word == "samples" || word == "mesh",
                 "{word} is not a Rayshade keyword"
             );
             assert!(

@@ -152,31 +152,41 @@ pub fn surface_of_material(material: &tobj::Material) -> Surface {
     surface
 }
 
-/// The first face line (1-based) whose vertex, texture or normal index
-/// names an element not defined before it.
+/// The first face line (1-based) with a vertex, texture or normal index
+/// that names no element: tobj resolves indices when an object ends, so a
+/// positive index counts against the whole file, a negative one back from
+/// the face.
 fn line_of_bad_index(bytes: &[u8]) -> Option<usize> {
-    let (mut v, mut vt, mut vn) = (0i64, 0i64, 0i64);
-    for (number, line) in bytes.split(|&b| b == b'\n').enumerate() {
-        let text = String::from_utf8_lossy(line);
-        let mut words = text.split_whitespace();
-        match words.next() {
-            Some("v") => v += 1,
-            Some("vt") => vt += 1,
-            Some("vn") => vn += 1,
-            Some("f") => {
-                for word in words {
-                    for (k, index) in word.split('/').enumerate() {
-                        let Ok(i) = index.parse::<i64>() else {
-                            continue;
-                        };
-                        let count = [v, vt, vn][k.min(2)];
-                        if i == 0 || i > count || -i > count {
-                            return Some(number + 1);
-                        }
+    let kind_of = |word: Option<&str>| match word {
+        Some("v") => Some(0),
+        Some("vt") => Some(1),
+        Some("vn") => Some(2),
+        _ => None,
+    };
+    let lines = || bytes.split(|&b| b == b'\n').map(String::from_utf8_lossy);
+    let mut totals = [0i64; 3];
+    for line in lines() {
+        if let Some(k) = kind_of(line.split_whitespace().next()) {
+            totals[k] += 1;
+        }
+    }
+    let mut so_far = [0i64; 3];
+    for (number, line) in lines().enumerate() {
+        let mut words = line.split_whitespace();
+        let first = words.next();
+        if let Some(k) = kind_of(first) {
+            so_far[k] += 1;
+        } else if first == Some("f") {
+            for word in words {
+                for (k, index) in word.split('/').enumerate().take(3) {
+                    let Ok(i) = index.parse::<i64>() else {
+                        continue;
+                    };
+                    if i == 0 || i > totals[k] || -i > so_far[k] {
+                        return Some(number + 1);
                     }
                 }
             }
-            _ => {}
         }
     }
     None
@@ -256,7 +266,7 @@ mod tests {
 
     #[test]
     fn an_index_out_of_range_names_its_face_line() {
-        let text = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\nv 5 5 5\n";
+        let text = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 5\nv 5 5 5\nf -1 -2 -3\n";
         let error = read(text, Path::new(".")).unwrap_err();
         assert!(error.starts_with("5: "), "{error}");
     }

@@ -530,14 +530,20 @@ impl AsciiReader<'_> {
         }
     }
 
+    /// Skips spaces, tabs and carriage returns.
+    #[inline]
+    fn skip_blanks(&mut self) {
+        while self.position < self.bytes.len()
+            && matches!(self.bytes[self.position], b' ' | b'\t' | b'\r')
+        {
+            self.position += 1;
+        }
+    }
+
     /// Skips blank lines before a record.
     fn start_line(&mut self) -> Result<(), PlyError> {
         loop {
-            while self.position < self.bytes.len()
-                && matches!(self.bytes[self.position], b' ' | b'\t' | b'\r')
-            {
-                self.position += 1;
-            }
+            self.skip_blanks();
             match self.bytes.get(self.position) {
                 Some(b'\n') => {
                     self.position += 1;
@@ -550,11 +556,7 @@ impl AsciiReader<'_> {
     }
 
     fn end_line(&mut self) -> Result<(), PlyError> {
-        while self.position < self.bytes.len()
-            && matches!(self.bytes[self.position], b' ' | b'\t' | b'\r')
-        {
-            self.position += 1;
-        }
+        self.skip_blanks();
         match self.bytes.get(self.position) {
             Some(b'\n') => {
                 self.position += 1;
@@ -568,11 +570,7 @@ impl AsciiReader<'_> {
 
     #[inline]
     fn number(&mut self, kind: Scalar) -> Result<f64, PlyError> {
-        while self.position < self.bytes.len()
-            && matches!(self.bytes[self.position], b' ' | b'\t' | b'\r')
-        {
-            self.position += 1;
-        }
+        self.skip_blanks();
         let start = self.position;
         while self.position < self.bytes.len()
             && !matches!(self.bytes[self.position], b' ' | b'\t' | b'\r' | b'\n')
