@@ -1135,6 +1135,46 @@ mod tests {
         assert_eq!(warnings.len(), 1);
     }
 
+    #[test]
+    fn mesh_files_build_with_their_colours_and_bad_ones_name_their_line() {
+        let dir = std::env::temp_dir().join(format!("stochray-build-mesh-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let ply = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n\
+            property float y\nproperty float z\nproperty uchar red\nproperty uchar green\n\
+            property uchar blue\nelement face 1\nproperty list uchar int vertex_indices\n\
+            end_header\n0 0 0 255 0 0\n1 0 0 255 0 0\n0 1 0 255 0 0\n3 0 1 2\n";
+        std::fs::write(dir.join("red.ply"), ply).unwrap();
+        std::fs::write(
+            dir.join("bad.obj"),
+            "v 0 0 0\nv 1 0 0\nv 0 one 0\nf 1 2 3\n",
+        )
+        .unwrap();
+        let build_in = |source: &str| {
+            let desc = crate::lang::parse_str(source, "t.ray", &dir).unwrap();
+            build(&desc)
+        };
+        // Scaled by 10: the triangle covers (2, 2); its vertices are red.
+        let (s, _) = build_in("mesh red.ply scale 10 10 1\n").unwrap();
+        assert_eq!(red_below(&s, 2.0, 2.0), Some(1.0));
+        assert_eq!(red_below(&s, 8.0, 8.0), None);
+        // A surface named on the statement wins over the file's colours.
+        let (s, _) =
+            build_in("surface blue diffuse 0 0 1\nmesh blue red.ply scale 10 10 1\n").unwrap();
+        assert_eq!(red_below(&s, 2.0, 2.0), Some(0.0));
+        let error_of = |source: &str| match build_in(source) {
+            Ok(_) => panic!("{source} was accepted"),
+            Err(e) => e.to_string(),
+        };
+        let message = error_of("mesh bad.obj\n");
+        assert!(message.contains("bad.obj:3: "), "{message}");
+        let message = error_of("mesh none.ply\n");
+        assert!(
+            message.starts_with("t.ray:1:1: ") && message.contains("no such file"),
+            "{message}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
     /// The diffuse red of what a ray down -z at (x, y) at `time` hits.
     fn red_below_at(scene: &Scene, x: f32, y: f32, time: f32) -> Option<f32> {
         let ray = Ray {
