@@ -249,7 +249,7 @@ fn read_header(bytes: &[u8]) -> Result<(Format, Vec<Element>, usize, usize), Ply
                     .ok_or_else(|| {
                         header_error(
                             line_number,
-                            format!("'{count}' {name}s: not a count this file can hold"),
+                            format!("element {name} {count}: more than this file can hold"),
                         )
                     })?;
                 elements.push(Element {
