@@ -16,7 +16,7 @@ use crate::{FilterArg, SamplerArg, TextureFilterArg};
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
-    /// The scene file (.ray).
+    /// The scene file (.ray), or a mesh (.obj, .ply) to render alone.
     pub scene: PathBuf,
     /// Output image; the format follows the extension: .png, .ppm, .jpg/.jpeg, .exr
     /// (linear float). Default: the scene's `outfile`, else SCENE.png.

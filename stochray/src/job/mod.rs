@@ -158,6 +158,11 @@ pub fn load(source: &SceneSource, defines: &[(String, String)]) -> Result<Loaded
 /// options that shape it).
 pub fn parse(source: &SceneSource, options: &ParseOptions) -> Result<LoadedScene> {
     let (description, sources) = match source {
+        // A model alone (.obj, .ply): framed by a default camera and light.
+        SceneSource::Path(path) if crate::scene::model::is_mesh_file(path) => (
+            crate::scene::model::describe_mesh_file(path)?,
+            vec![path.clone()],
+        ),
         SceneSource::Path(path) => {
             crate::lang::parse_file_listing_sources(path, options).map_err(|e| match e {
                 // The scene file itself is the caller's input.

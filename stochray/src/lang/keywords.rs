@@ -164,6 +164,8 @@ pub const PRIMITIVES: &[&str] = &[
     "torus",
     "blob",
     "heightfield",
+    // stochray's extension (docs/LANGUAGE.md): an OBJ or PLY file.
+    "mesh",
 ];
 
 /// Aggregates and CSG operations, each closed by `end`.
@@ -299,7 +301,8 @@ mod tests {
     fn keyword_tables_agree() {
         for word in supported_statements() {
             assert!(
-                is_rayshade_keyword(word) || word == "samples",
+                // `mesh` is stochray's extension (docs/LANGUAGE.md).
+                is_rayshade_keyword(word) || word == "samples" || word == "mesh",
                 "{word} is not a Rayshade keyword"
             );
             assert!(
