@@ -113,11 +113,7 @@ impl AxisBox {
         let point = with_component(ray.at(hit.t), axis, face_value)
             .max(self.min)
             .min(self.max);
-        let normal = if on_max {
-            axis_unit(axis)
-        } else {
-            -axis_unit(axis)
-        };
+        let normal = Self::normal(hit);
         HitGeometry {
             point,
             geometric_normal: normal,
@@ -125,6 +121,18 @@ impl AxisBox {
             uv: Vec2::new(0.0, 0.0),
             dpdu: Vec3::X,
             dpdv: Vec3::Y,
+        }
+    }
+
+    /// The outward normal of the face hit.
+    #[inline]
+    pub fn normal(hit: &ShapeHit) -> Vec3 {
+        let face = (hit.param.x as usize).min(5);
+        let axis = axis_unit(face / 2);
+        if face % 2 == 1 {
+            axis
+        } else {
+            -axis
         }
     }
 

@@ -20,7 +20,7 @@
 //! result from outside.
 
 use super::{HitGeometry, Shape, ShapeHit};
-use crate::math::{Aabb, Ray};
+use crate::math::{Aabb, Ray, Vec3};
 use crate::scene::description::CsgOperation;
 
 /// Steps of a walk per ray before giving up (a bound for malformed operands;
@@ -126,8 +126,9 @@ impl Csg {
             return None;
         }
         let hit = shape.intersect(ray, after, f32::INFINITY)?;
-        // Only the normal's side matters: skip texture coordinates.
-        let normal = shape.hit_surface_untextured(ray, &hit).0.geometric_normal;
+        // Only the normal's side matters: no point, texture coordinates or
+        // materials.
+        let normal = shape.normal_and_material(ray, &hit).0;
         Some(Crossing {
             hit,
             entering: normal.dot(ray.dir) < 0.0,
@@ -257,6 +258,23 @@ impl Csg {
             geometry.shading_normal = -geometry.shading_normal;
         }
         (geometry, Some(inner.unwrap_or(*material)))
+    }
+
+    /// [`Shape::normal_and_material`] of the operand crossed, the normal
+    /// flipped as [`Self::operand_surface`] flips it.
+    pub fn normal_and_material(&self, ray: &Ray, hit: &ShapeHit) -> (Vec3, Option<u32>) {
+        let Some((side, path)) = hit.path.pop(1) else {
+            let (geometry, material) = self.surface_near(ray, hit.t);
+            return (geometry.geometric_normal, material);
+        };
+        let (shape, material) = &self.operands[side as usize];
+        let (normal, inner) = shape.normal_and_material(ray, &ShapeHit { path, ..*hit });
+        let normal = if self.operation == CsgOperation::Difference && side == 1 {
+            -normal
+        } else {
+            normal
+        };
+        (normal, Some(inner.unwrap_or(*material)))
     }
 
     /// For a hit whose path was lost (see [`super::HitPath`]): the nearer

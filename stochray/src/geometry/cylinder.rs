@@ -122,15 +122,11 @@ impl Cone {
 
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
         let w = self.axis;
-        let rel = self.hit_point(ray, hit) - self.base;
-        let z = rel.dot(w).clamp(0.0, self.length);
-        let radial_offset = rel - w * rel.dot(w);
-        let radial = radial_offset.try_normalize().unwrap_or(self.u_axis);
+        let (z, radial) = self.height_and_radial(ray, hit);
         let radius = self.base_radius + self.slope * z;
         // Back onto the surface: removes the rounding of t.
         let point = self.base + w * z + radial * radius;
-        // ∇(|perp| - r(z)) = radial - slope · axis.
-        let normal = (radial - w * self.slope).normalize();
+        let normal = self.normal_from_radial(radial);
         let u = super::turn_fraction(radial.dot(self.v_axis), radial.dot(self.u_axis));
         let tangent = w.cross(radial);
         HitGeometry {
@@ -141,6 +137,29 @@ impl Cone {
             dpdu: tangent * (2.0 * PI * radius.max(1e-6 * self.length)),
             dpdv: w * self.length + radial * (self.slope * self.length),
         }
+    }
+
+    /// The outward normal at a hit, as [`Self::hit_geometry`] gives it.
+    #[inline]
+    pub fn normal(&self, ray: &Ray, hit: &ShapeHit) -> Vec3 {
+        self.normal_from_radial(self.height_and_radial(ray, hit).1)
+    }
+
+    /// The hit's height along the axis (within the cone) and the unit
+    /// direction from the axis to it.
+    #[inline]
+    fn height_and_radial(&self, ray: &Ray, hit: &ShapeHit) -> (f32, Vec3) {
+        let w = self.axis;
+        let rel = self.hit_point(ray, hit) - self.base;
+        let z = rel.dot(w).clamp(0.0, self.length);
+        let radial_offset = rel - w * rel.dot(w);
+        (z, radial_offset.try_normalize().unwrap_or(self.u_axis))
+    }
+
+    /// ∇(|perp| - r(z)) = radial - slope · axis, normalised.
+    #[inline]
+    fn normal_from_radial(&self, radial: Vec3) -> Vec3 {
+        (radial - self.axis * self.slope).normalize()
     }
 
     pub fn bounds(&self) -> Aabb {

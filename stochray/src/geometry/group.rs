@@ -6,7 +6,7 @@
 
 use super::{HitGeometry, Shape, ShapeHit};
 use crate::accel::Accelerator;
-use crate::math::{Aabb, Ray};
+use crate::math::{Aabb, Ray, Vec3};
 
 #[derive(Debug)]
 pub struct Group {
@@ -55,6 +55,17 @@ impl Group {
         let part = &self.parts.shapes()[id as usize];
         let (geometry, inner) = part.hit_surface(ray, &part_hit);
         (geometry, Some(inner.unwrap_or(self.materials[id as usize])))
+    }
+
+    /// [`Shape::normal_and_material`] of the part hit.
+    pub fn normal_and_material(&self, ray: &Ray, hit: &ShapeHit) -> (Vec3, Option<u32>) {
+        let Some((id, path)) = hit.path.pop(self.part_bits) else {
+            let (geometry, material) = self.hit_surface(ray, hit);
+            return (geometry.geometric_normal, material);
+        };
+        let part = &self.parts.shapes()[id as usize];
+        let (normal, inner) = part.normal_and_material(ray, &ShapeHit { path, ..*hit });
+        (normal, Some(inner.unwrap_or(self.materials[id as usize])))
     }
 
     /// The part nearest to distance `t` along the ray, for a hit whose path

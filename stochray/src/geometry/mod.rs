@@ -354,6 +354,31 @@ impl Shape {
         }
     }
 
+    /// The geometric normal and the part's material of [`Shape::hit_surface`],
+    /// computed the same way but without the rest of the surface (point,
+    /// shading normal, texture coordinates): all that a CSG walk needs to tell
+    /// whether the ray enters an operand, and a shadow ray whether it may pass.
+    #[inline]
+    pub fn normal_and_material(&self, ray: &Ray, hit: &ShapeHit) -> (Vec3, Option<u32>) {
+        let normal = match self {
+            Shape::Sphere(s) => s.hit_point_normal(ray, hit).geometric_normal,
+            Shape::Plane(s) => s.normal(),
+            Shape::Disc(s) => s.normal(),
+            Shape::Polygon(s) => s.normal(),
+            Shape::Box(_) => AxisBox::normal(hit),
+            Shape::Cone(s) => s.normal(ray, hit),
+            Shape::Torus(s) => s.normal(ray, hit),
+            Shape::Transformed(s) => return s.normal_and_material(ray, hit),
+            Shape::Moving(s) => return s.normal_and_material(ray, hit),
+            Shape::Group(s) => return s.normal_and_material(ray, hit),
+            Shape::Csg(s) => return s.normal_and_material(ray, hit),
+            Shape::Triangle(_) | Shape::Blob(_) | Shape::Heightfield(_) => {
+                self.hit_surface(ray, hit).0.geometric_normal
+            }
+        };
+        (normal, None)
+    }
+
     /// A box containing every point the shape can be hit at; `None` if unbounded.
     pub fn bounds(&self) -> Option<Aabb> {
         match self {
@@ -378,8 +403,8 @@ impl Shape {
 /// A primitive description placed by a transform (object to world): the
 /// transform is baked into the primitive where that is exact — triangles and
 /// polygons (their vertices move), and shapes whose parameterisation only moves
-/// with them (spheres and boxes under translation and uniform scale, discs and
-/// planes under translation) — and otherwise the shape is wrapped in a
+/// with them (spheres, boxes, discs, cylinders, cones and tori under
+/// translation and uniform scale, planes under translation) — and otherwise the shape is wrapped in a
 /// [`TransformedShape`] that carries rays into its own space.
 pub fn place(desc: &ShapeDesc, transform: &Transform) -> Result<Shape, GeometryError> {
     if transform.is_identity() {
@@ -440,10 +465,43 @@ pub fn place(desc: &ShapeDesc, transform: &Transform) -> Result<Shape, GeometryE
             center,
             normal,
             radius,
-        } if transform.is_translation() => Some(ShapeDesc::Disc {
+        } => transform.uniform_scale().map(|s| ShapeDesc::Disc {
             center: point(*center),
             normal: *normal,
-            radius: *radius,
+            radius: radius * s,
+        }),
+        // Their texture frames follow the axis, which a translation and a
+        // uniform scale keep.
+        ShapeDesc::Cylinder {
+            radius,
+            bottom,
+            top,
+        } => transform.uniform_scale().map(|s| ShapeDesc::Cylinder {
+            radius: radius * s,
+            bottom: point(*bottom),
+            top: point(*top),
+        }),
+        ShapeDesc::Cone {
+            base_radius,
+            base,
+            apex_radius,
+            apex,
+        } => transform.uniform_scale().map(|s| ShapeDesc::Cone {
+            base_radius: base_radius * s,
+            base: point(*base),
+            apex_radius: apex_radius * s,
+            apex: point(*apex),
+        }),
+        ShapeDesc::Torus {
+            swept_radius,
+            tube_radius,
+            center,
+            up,
+        } => transform.uniform_scale().map(|s| ShapeDesc::Torus {
+            swept_radius: swept_radius * s,
+            tube_radius: tube_radius * s,
+            center: point(*center),
+            up: *up,
         }),
         ShapeDesc::Plane { point: p, normal } if transform.is_translation() => {
             Some(ShapeDesc::Plane {
@@ -744,5 +802,67 @@ mod tests {
             "{}",
             std::mem::size_of::<Shape>()
         );
+    }
+
+    #[test]
+    fn normal_and_material_agree_with_hit_surface() {
+        // The cheap query must give exactly the full one's geometric normal and
+        // material, for every primitive it answers itself and through groups,
+        // transforms and a difference (whose subtracted normal is flipped).
+        let cone = Shape::Cone(Box::new(
+            Cone::new(1.0, v(0.0, 0.0, -1.0), 0.3, v(0.2, 0.1, 1.0)).unwrap(),
+        ));
+        let torus = Shape::Torus(Box::new(
+            Torus::new(1.0, 0.3, v(0.1, 0.0, 0.2), v(0.3, 1.0, 0.5)).unwrap(),
+        ));
+        let disc = Shape::Disc(Disc::new(v(0.0, 0.0, 0.5), v(0.2, 0.3, 1.0), 1.5).unwrap());
+        let cube = Shape::Box(AxisBox::new(v(-0.8, -0.7, -0.6), v(0.9, 0.8, 0.7)).unwrap());
+        let sphere = Shape::Sphere(Sphere::new(v(0.3, 0.0, 0.0), 1.1).unwrap());
+        let group = Shape::Group(Arc::new(Group::new(
+            vec![cone.clone(), disc.clone(), torus.clone()],
+            vec![3, 4, 5],
+        )));
+        let turned = Transform::rotate(v(1.0, 2.0, 0.5), 40.0)
+            .unwrap()
+            .then(&Transform::scale(v(1.0, 2.0, 0.7)));
+        let transformed = wrap(group.clone(), &turned).unwrap();
+        let difference = Shape::Csg(Arc::new(Csg::new(
+            crate::scene::description::CsgOperation::Difference,
+            (cube.clone(), 6),
+            (transformed.clone(), 7),
+        )));
+        let shapes = [
+            cone,
+            torus,
+            disc,
+            cube,
+            sphere,
+            group,
+            transformed,
+            difference,
+        ];
+        let mut hits = 0;
+        for (k, shape) in shapes.iter().enumerate() {
+            for i in 0..400 {
+                // Rays from a sphere of origins towards points near the middle.
+                let a = i as f32 * 2.399_963;
+                let z = 1.0 - 2.0 * (i as f32 + 0.5) / 400.0;
+                let ring = (1.0 - z * z).sqrt();
+                let origin = v(a.cos() * ring, a.sin() * ring, z) * 6.0;
+                let target = v((i % 7) as f32 * 0.2 - 0.6, (i % 5) as f32 * 0.2 - 0.4, 0.1);
+                let r = Ray::new(origin, (target - origin).normalize());
+                let mut t_min = 0.0;
+                // Every crossing along the ray, as a CSG walk sees them.
+                while let Some(hit) = shape.intersect(&r, t_min, f32::INFINITY) {
+                    let (geometry, material) = shape.hit_surface(&r, &hit);
+                    let (normal, cheap_material) = shape.normal_and_material(&r, &hit);
+                    assert_eq!(normal, geometry.geometric_normal, "shape {k}, ray {i}");
+                    assert_eq!(cheap_material, material, "shape {k}, ray {i}");
+                    hits += 1;
+                    t_min = hit.t + 1e-4;
+                }
+            }
+        }
+        assert!(hits > 2000, "{hits} hits");
     }
 }

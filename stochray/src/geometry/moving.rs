@@ -17,9 +17,11 @@
 //! combination of its images under the two neighbouring keys, so the union
 //! of the boxes around the shape at each key contains the shape at every time.
 
-use super::transformed::{hit_surface_through, intersect_through, transform_bounds};
+use super::transformed::{
+    hit_surface_through, intersect_through, normal_and_material_through, transform_bounds,
+};
 use super::{HitGeometry, Shape, ShapeHit, Transform};
-use crate::math::{Aabb, Ray};
+use crate::math::{Aabb, Ray, Vec3};
 
 /// Linear segments of the keyframe table over one shutter interval.
 pub const MOTION_SEGMENTS: usize = 64;
@@ -99,6 +101,14 @@ impl MovingShape {
         // blend that produced this hit.
         let to_object = to_world.inverse().unwrap_or(Transform::IDENTITY);
         hit_surface_through(&self.shape, &to_world, &to_object, ray, hit)
+    }
+
+    pub fn normal_and_material(&self, ray: &Ray, hit: &ShapeHit) -> (Vec3, Option<u32>) {
+        let to_object = self
+            .to_world_at(ray.time)
+            .inverse()
+            .unwrap_or(Transform::IDENTITY);
+        normal_and_material_through(&self.shape, &to_object, ray, hit)
     }
 
     pub fn bounds(&self) -> Option<Aabb> {

@@ -159,6 +159,12 @@ impl Polygon {
         (winding != 0).then_some(ShapeHit::new(t, Vec2::default()))
     }
 
+    /// The outward normal (the same at every hit).
+    #[inline]
+    pub fn normal(&self) -> Vec3 {
+        self.normal
+    }
+
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
         let point = project_onto_plane(ray.at(hit.t), self.normal, self.plane_d);
         let n = self.normal;

@@ -100,6 +100,39 @@ impl Torus {
     }
 
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
+        let angles = self.angles(ray, hit);
+        let TorusAngles {
+            cos_phi,
+            sin_phi,
+            theta_u,
+            sin_t,
+            cos_t,
+        } = angles;
+        let (r_big, r_small) = (self.swept_radius, self.tube_radius);
+        let ring = r_big + r_small * cos_t;
+        let local_point = Vec3::new(ring * cos_phi, ring * sin_phi, r_small * sin_t);
+        let normal = self.normal_from_angles(&angles);
+        HitGeometry {
+            point: self.center + self.to_world(local_point),
+            geometric_normal: normal,
+            shading_normal: normal,
+            uv: Vec2::new(super::turn_fraction(sin_phi, cos_phi), theta_u),
+            dpdu: self.to_world(Vec3::new(-sin_phi, cos_phi, 0.0)) * (2.0 * PI * ring.max(1e-6)),
+            dpdv: self.to_world(Vec3::new(-sin_t * cos_phi, -sin_t * sin_phi, cos_t))
+                * (2.0 * PI * r_small),
+        }
+    }
+
+    /// The outward normal at a hit, as [`Self::hit_geometry`] gives it.
+    #[inline]
+    pub fn normal(&self, ray: &Ray, hit: &ShapeHit) -> Vec3 {
+        self.normal_from_angles(&self.angles(ray, hit))
+    }
+
+    /// Where on the torus a hit is: the angle about the axis, φ, and around
+    /// the tube, θ (as the fraction of a turn `theta_u` and its sine and cosine).
+    #[inline]
+    fn angles(&self, ray: &Ray, hit: &ShapeHit) -> TorusAngles {
         let q = self.to_local(ray.at(hit.t) - self.center);
         let rho = (q.x * q.x + q.y * q.y).sqrt();
         let (cos_phi, sin_phi) = if rho > 0.0 {
@@ -107,24 +140,27 @@ impl Torus {
         } else {
             (1.0, 0.0)
         };
-        let (r_big, r_small) = (self.swept_radius, self.tube_radius);
-        let theta_u = super::turn_fraction(q.z, rho - r_big);
-        let theta = 2.0 * PI * theta_u;
-        let (sin_t, cos_t) = theta.sin_cos();
-        let local_normal = Vec3::new(cos_t * cos_phi, cos_t * sin_phi, sin_t);
-        let ring = r_big + r_small * cos_t;
-        let local_point = Vec3::new(ring * cos_phi, ring * sin_phi, r_small * sin_t);
-        let to_world = |v: Vec3| self.axes[0] * v.x + self.axes[1] * v.y + self.axes[2] * v.z;
-        let normal = to_world(local_normal).normalize();
-        HitGeometry {
-            point: self.center + to_world(local_point),
-            geometric_normal: normal,
-            shading_normal: normal,
-            uv: Vec2::new(super::turn_fraction(sin_phi, cos_phi), theta_u),
-            dpdu: to_world(Vec3::new(-sin_phi, cos_phi, 0.0)) * (2.0 * PI * ring.max(1e-6)),
-            dpdv: to_world(Vec3::new(-sin_t * cos_phi, -sin_t * sin_phi, cos_t))
-                * (2.0 * PI * r_small),
+        let theta_u = super::turn_fraction(q.z, rho - self.swept_radius);
+        let (sin_t, cos_t) = (2.0 * PI * theta_u).sin_cos();
+        TorusAngles {
+            cos_phi,
+            sin_phi,
+            theta_u,
+            sin_t,
+            cos_t,
         }
+    }
+
+    #[inline]
+    fn normal_from_angles(&self, a: &TorusAngles) -> Vec3 {
+        let local_normal = Vec3::new(a.cos_t * a.cos_phi, a.cos_t * a.sin_phi, a.sin_t);
+        self.to_world(local_normal).normalize()
+    }
+
+    /// A vector in the torus's frame (axis along z) in world axes.
+    #[inline]
+    fn to_world(&self, v: Vec3) -> Vec3 {
+        self.axes[0] * v.x + self.axes[1] * v.y + self.axes[2] * v.z
     }
 
     pub fn bounds(&self) -> Aabb {
@@ -134,6 +170,15 @@ impl Torus {
         let e = Vec3::new(extent(w.x), extent(w.y), extent(w.z));
         pad_bounds(Aabb::new(self.center - e, self.center + e))
     }
+}
+
+/// A hit's place on the torus (see [`Torus::angles`]).
+struct TorusAngles {
+    cos_phi: f32,
+    sin_phi: f32,
+    theta_u: f32,
+    sin_t: f32,
+    cos_t: f32,
 }
 
 /// The smallest root in `(0, length]` of `s⁴ + c[3] s³ + c[2] s² + c[1] s + c[0]`.

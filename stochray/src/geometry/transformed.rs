@@ -48,6 +48,10 @@ impl TransformedShape {
         hit_surface_through(&self.shape, &self.to_world, &self.to_object, ray, hit)
     }
 
+    pub fn normal_and_material(&self, ray: &Ray, hit: &ShapeHit) -> (Vec3, Option<u32>) {
+        normal_and_material_through(&self.shape, &self.to_object, ray, hit)
+    }
+
     pub fn bounds(&self) -> Option<Aabb> {
         self.bounds
     }
@@ -87,6 +91,24 @@ pub(super) fn intersect_through(
     (t > t_min && t < t_max).then_some(ShapeHit { t, ..hit })
 }
 
+/// The object-space ray and hit of a hit of [`intersect_through`].
+#[inline]
+fn object_ray_and_hit(to_object: &Transform, ray: &Ray, hit: &ShapeHit) -> (Ray, ShapeHit) {
+    let (object_ray, scale) = object_ray(to_object, ray);
+    let object_hit = ShapeHit {
+        t: hit.t * scale,
+        ..*hit
+    };
+    (object_ray, object_hit)
+}
+
+/// An object-space normal in world space (normals go through the inverse
+/// transpose).
+#[inline]
+fn world_normal(to_object: &Transform, n: Vec3) -> Vec3 {
+    to_object.apply_transpose(n).try_normalize().unwrap_or(n)
+}
+
 /// The surface at a hit of [`intersect_through`], carried back to world space.
 pub(super) fn hit_surface_through(
     shape: &Shape,
@@ -95,13 +117,9 @@ pub(super) fn hit_surface_through(
     ray: &Ray,
     hit: &ShapeHit,
 ) -> (HitGeometry, Option<u32>) {
-    let (object_ray, scale) = object_ray(to_object, ray);
-    let object_hit = ShapeHit {
-        t: hit.t * scale,
-        ..*hit
-    };
+    let (object_ray, object_hit) = object_ray_and_hit(to_object, ray, hit);
     let (g, material) = shape.hit_surface(&object_ray, &object_hit);
-    let normal = |n: Vec3| to_object.apply_transpose(n).try_normalize().unwrap_or(n);
+    let normal = |n: Vec3| world_normal(to_object, n);
     let geometry = HitGeometry {
         point: to_world.apply_point(g.point),
         geometric_normal: normal(g.geometric_normal),
@@ -111,6 +129,19 @@ pub(super) fn hit_surface_through(
         dpdv: to_world.apply_vector(g.dpdv),
     };
     (geometry, material)
+}
+
+/// The geometric normal and material of [`hit_surface_through`], without
+/// the rest.
+pub(super) fn normal_and_material_through(
+    shape: &Shape,
+    to_object: &Transform,
+    ray: &Ray,
+    hit: &ShapeHit,
+) -> (Vec3, Option<u32>) {
+    let (object_ray, object_hit) = object_ray_and_hit(to_object, ray, hit);
+    let (normal, material) = shape.normal_and_material(&object_ray, &object_hit);
+    (world_normal(to_object, normal), material)
 }
 
 /// The box around the eight transformed corners of `b`.

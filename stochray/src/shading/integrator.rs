@@ -658,8 +658,9 @@ impl<'a> Integrator<'a> {
             let Some((i, hit)) = scene.geometry.closest_hit(&ray, t_min, t_max) else {
                 return Some(result);
             };
-            let (hit_geometry, part_material) =
-                scene.geometry.shapes()[i as usize].hit_surface(&ray, &hit);
+            // Only the material and the side crossed matter here.
+            let (g, part_material) =
+                scene.geometry.shapes()[i as usize].normal_and_material(&ray, &hit);
             let material = match part_material {
                 Some(m) => &scene.materials[m as usize],
                 None => scene.material_of(i),
@@ -673,7 +674,6 @@ impl<'a> Integrator<'a> {
                     result *= statten.powf(hit.t - t_min);
                 }
             }
-            let g = hit_geometry.geometric_normal;
             inside_statten = (ray.dir.dot(g) < 0.0).then_some(surface.statten);
             result *= surface.body * surface.transp;
             if result.max_component() < EPSILON {
