@@ -10,7 +10,7 @@
 //! adds such files into exactly the film one render would have made.
 
 use std::collections::HashMap;
-use std::io::{BufReader, BufWriter, Read, Seek, SeekFrom};
+use std::io::{BufReader, BufWriter, Cursor, Read, Seek, SeekFrom, Write};
 use std::path::Path;
 
 use exr::prelude::*;
@@ -65,6 +65,28 @@ fn words_of(values: impl Iterator<Item = i128>, word: usize) -> Vec<u32> {
 
 /// Writes `film` and `info` to `path` (atomically, like every image).
 pub fn write_film(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
+    write_atomically(path, |file| {
+        let mut writer = BufWriter::new(file);
+        write_film_to(&mut writer, film, info)?;
+        let file = writer.into_inner().map_err(|e| e.error().to_string())?;
+        file.sync_all().map_err(|e| e.to_string())
+    })
+}
+
+/// The bytes of the film file [`write_film`] writes: a film in memory, for
+/// sending it elsewhere (the Python package pickles films so).
+pub fn film_bytes(film: &Film, info: &PartInfo) -> Result<Vec<u8>> {
+    let mut bytes = Cursor::new(Vec::new());
+    write_film_to(&mut bytes, film, info).map_err(|e| Error::file("film", e))?;
+    Ok(bytes.into_inner())
+}
+
+/// Encodes the film file into `writer`.
+fn write_film_to(
+    writer: &mut (impl Write + Seek),
+    film: &Film,
+    info: &PartInfo,
+) -> std::result::Result<(), String> {
     let size = (film.width as usize, film.height as usize);
     let mut channels: Vec<AnyChannel<FlatSamples>> = Vec::new();
     let means = film.to_image().pixels;
@@ -127,16 +149,10 @@ pub fn write_film(path: &Path, film: &Film, info: &PartInfo) -> Result<()> {
         Encoding::SMALL_LOSSLESS,
         AnyChannels::sort(channels.into()),
     );
-    let image = Image::from_layer(layer);
-    write_atomically(path, |file| {
-        let mut writer = BufWriter::new(file);
-        image
-            .write()
-            .to_buffered(&mut writer)
-            .map_err(|e| e.to_string())?;
-        let file = writer.into_inner().map_err(|e| e.error().to_string())?;
-        file.sync_all().map_err(|e| e.to_string())
-    })
+    Image::from_layer(layer)
+        .write()
+        .to_buffered(writer)
+        .map_err(|e| e.to_string())
 }
 
 /// The first bytes of every OpenEXR file.
@@ -145,22 +161,31 @@ const EXR_MAGIC: [u8; 4] = [0x76, 0x2f, 0x31, 0x01];
 /// Reads a film file written by [`write_film`]. Any other EXR, or a damaged
 /// one, is a clear error naming the file.
 pub fn read_film(path: &Path) -> Result<(Film, PartInfo)> {
+    let name = path.display().to_string();
+    let file = crate::files::open_input(path).map_err(|e| Error::Input {
+        path: name.clone(),
+        message: format!("cannot read film: {}", crate::files::io_message(&e)),
+    })?;
+    read_film_from(BufReader::new(file), &name)
+}
+
+/// Reads a film from the bytes of a film file ([`film_bytes`]); `name` is
+/// what error messages call it.
+pub fn film_from_bytes(bytes: &[u8], name: &str) -> Result<(Film, PartInfo)> {
+    read_film_from(Cursor::new(bytes), name)
+}
+
+fn read_film_from(mut input: impl Read + Seek, name: &str) -> Result<(Film, PartInfo)> {
     let bad = |m: String| Error::Input {
-        path: path.display().to_string(),
+        path: name.to_string(),
         message: m,
     };
-    let mut file = crate::files::open_input(path).map_err(|e| {
-        bad(format!(
-            "cannot read film: {}",
-            crate::files::io_message(&e)
-        ))
-    })?;
     let mut magic = [0u8; 4];
-    let is_exr = file.read_exact(&mut magic).is_ok() && magic == EXR_MAGIC;
+    let is_exr = input.read_exact(&mut magic).is_ok() && magic == EXR_MAGIC;
     if !is_exr {
         return Err(bad("not a stochray film (not even an OpenEXR file)".into()));
     }
-    file.seek(SeekFrom::Start(0)).map_err(|e| {
+    input.seek(SeekFrom::Start(0)).map_err(|e| {
         bad(format!(
             "cannot read film: {}",
             crate::files::io_message(&e)
@@ -172,7 +197,7 @@ pub fn read_film(path: &Path) -> Result<(Film, PartInfo)> {
         .all_channels()
         .first_valid_layer()
         .all_attributes()
-        .from_buffered(BufReader::new(file))
+        .from_buffered(input)
         .map_err(|e| bad(format!("cannot read film (a damaged OpenEXR file?): {e}")))?;
     let layer = &image.layer_data;
     let part = match layer.attributes.other.get(&Text::from(PART_ATTRIBUTE)) {
@@ -356,4 +381,54 @@ pub fn merge_films(parts: &[(Film, PartInfo, String)]) -> Result<(Film, PartInfo
         ..first.clone()
     };
     Ok((film, info))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Color;
+
+    fn sample_part() -> (Film, PartInfo) {
+        let mut film = Film::new(3, 2);
+        film.pixels[1].add(Color::new(0.25, 1.5, -2.0));
+        film.pixels[4].add(Color::new(1e6, 0.0, 3.0));
+        let info = PartInfo {
+            scene_hash: 0x0123_4567_89ab_cdef,
+            width: 3,
+            height: 2,
+            samples_per_axis: 1,
+            region: Region::full(3, 2),
+            sample_range: (0, 1),
+            command: Vec::new(),
+            seed: Some(7),
+        };
+        (film, info)
+    }
+
+    #[test]
+    fn film_bytes_are_the_film_file_and_read_back_exactly() {
+        let (film, info) = sample_part();
+        let bytes = film_bytes(&film, &info).unwrap();
+        let folder = std::env::temp_dir().join(format!("stochray-part-{}", std::process::id()));
+        std::fs::create_dir_all(&folder).unwrap();
+        let path = folder.join("part.exr");
+        write_film(&path, &film, &info).unwrap();
+        let on_disk = std::fs::read(&path).unwrap();
+        std::fs::remove_dir_all(&folder).unwrap();
+        assert_eq!(bytes, on_disk);
+        let (read_back, read_info) = film_from_bytes(&bytes, "pickled").unwrap();
+        assert_eq!(read_back, film);
+        assert_eq!(read_info, info);
+    }
+
+    #[test]
+    fn bytes_that_are_no_film_are_an_error_naming_them() {
+        let message = film_from_bytes(b"not a film", "pickled")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.starts_with("pickled: not a stochray film"),
+            "{message}"
+        );
+    }
 }
