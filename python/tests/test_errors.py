@@ -1,0 +1,59 @@
+"""Errors: where a scene is wrong, and options that are."""
+
+import pytest
+
+import stochray
+
+BROKEN = "screen 8 8\nlight 1 point 0 0 5\nsphere 1 0 0 0\n  spere 1 0 0 0\n"
+
+
+def test_a_parse_error_in_text_names_its_line_and_column():
+    with pytest.raises(stochray.SceneError) as caught:
+        stochray.render(BROKEN)
+    error = caught.value
+    assert isinstance(error, ValueError)
+    assert (error.file, error.line, error.column) == ("<string>", 4, 3)
+    assert str(error).startswith("<string>:4:3: ")
+    assert "spere" in str(error) and error.message in str(error)
+
+
+def test_a_parse_error_in_a_file_names_the_file(tmp_path):
+    path = tmp_path / "broken.ray"
+    path.write_text(BROKEN)
+    with pytest.raises(stochray.SceneError) as caught:
+        stochray.load(path)
+    assert caught.value.file == str(path)
+    assert (caught.value.line, caught.value.column) == (4, 3)
+    assert str(caught.value).startswith(f"{path}:4:3: ")
+
+
+def test_a_missing_scene_file_is_an_os_error(tmp_path):
+    with pytest.raises(OSError):
+        stochray.render(tmp_path / "missing.ray")
+    with pytest.raises(OSError):
+        stochray.load(str(tmp_path / "missing.ray"))
+
+
+@pytest.mark.parametrize(
+    "options,error",
+    [
+        ({"spp": 8}, ValueError),
+        ({"sampler": "halton"}, ValueError),
+        ({"frobnicate": 1}, TypeError),
+        ({"crop": (0, 100, 0, 4)}, ValueError),
+        ({"time": -1.0}, ValueError),
+    ],
+)
+def test_bad_options_are_refused(scene_text, options, error):
+    with pytest.raises(error):
+        stochray.render(scene_text, **options)
+
+
+def test_a_loaded_scene_takes_no_defines(scene_text):
+    with pytest.raises(ValueError, match="stochray.load"):
+        stochray.load(scene_text).render(defines={"A": 1})
+
+
+def test_a_scene_is_a_path_text_or_scene():
+    with pytest.raises(TypeError):
+        stochray.render(42)
