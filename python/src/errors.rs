@@ -29,7 +29,10 @@ pub fn to_py_err(error: Error) -> PyErr {
             let err = SceneError::new_err(error.to_string());
             let value = err.value(py);
             let attributes = [
-                ("file", location.file.to_string().into_pyobject(py)?.into_any()),
+                (
+                    "file",
+                    location.file.to_string().into_pyobject(py)?.into_any(),
+                ),
                 ("line", location.line.into_pyobject(py)?.into_any()),
                 ("column", location.column.into_pyobject(py)?.into_any()),
                 ("message", message.as_str().into_pyobject(py)?.into_any()),

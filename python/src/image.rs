@@ -28,9 +28,9 @@ pub fn from_numpy(array: &Bound<'_, PyAny>) -> PyResult<RgbImage> {
     let py = array.py();
     let kwargs = PyDict::new(py);
     kwargs.set_item("dtype", "float32")?;
-    let contiguous = py
-        .import("numpy")?
-        .call_method("ascontiguousarray", (array,), Some(&kwargs))?;
+    let contiguous =
+        py.import("numpy")?
+            .call_method("ascontiguousarray", (array,), Some(&kwargs))?;
     let array = contiguous.cast::<numpy::PyArrayDyn<f32>>()?;
     let shape = array.shape().to_vec();
     let (height, width) = match shape[..] {

@@ -122,7 +122,10 @@ pub fn load(
     defines: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Scene> {
     let source = scene_source(scene)?;
-    let defines = defines.map(macro_definitions).transpose()?.unwrap_or_default();
+    let defines = defines
+        .map(macro_definitions)
+        .transpose()?
+        .unwrap_or_default();
     let name = match &source {
         SceneSource::Path(path) => path.display().to_string(),
         SceneSource::Text { name, .. } => name.clone(),
@@ -253,12 +256,12 @@ fn render_loaded(
 /// A path (`os.PathLike`, or a `str` without a newline) or scene text (a
 /// `str` with one): scene text always has more than one line, a path never.
 fn scene_source(scene: &Bound<'_, PyAny>) -> PyResult<SceneSource> {
-    if let Ok(text) = scene.cast::<PyString>() {
-        let text = text.to_str()?;
+    if scene.is_instance_of::<PyString>() {
+        let text: String = scene.extract()?;
         if text.contains('\n') {
             return Ok(SceneSource::Text {
                 name: TEXT_SCENE_NAME.to_string(),
-                text: text.to_string(),
+                text,
             });
         }
     }
@@ -276,7 +279,7 @@ fn macro_definitions(defines: &Bound<'_, PyAny>) -> PyResult<Vec<(String, String
     if let Ok(dict) = defines.cast::<PyDict>() {
         return dict
             .iter()
-            .map(|(name, value)| Ok((name.extract()?, value.str()?.to_str()?.to_string())))
+            .map(|(name, value)| Ok((name.extract()?, value.str()?.extract::<String>()?)))
             .collect();
     }
     let mut options = stochray::lang::ParseOptions::default();
@@ -399,7 +402,9 @@ fn seconds(value: f64) -> PyResult<Duration> {
     Duration::try_from_secs_f64(value)
         .ok()
         .filter(|d| !d.is_zero())
-        .ok_or_else(|| PyValueError::new_err(format!("time {value} must be a positive number of seconds")))
+        .ok_or_else(|| {
+            PyValueError::new_err(format!("time {value} must be a positive number of seconds"))
+        })
 }
 
 fn choice<T: Copy>(what: &str, name: &str, choices: &[(&str, T)]) -> PyResult<T> {

@@ -8,8 +8,10 @@ import pytest
 
 import stochray
 
-# About ten seconds of rendering on two cores: far longer than any wait below.
-LONG = dict(spp=1024, size=(128, 128), threads=2)
+# 16.8 M samples, several seconds on two cores: far longer than any wait
+# below. Its 256 tiles of 16x16 pixels take a few hundredths of a second each,
+# and a cancelled render finishes the tiles in flight.
+LONG = dict(spp=256, size=(256, 256), threads=2)
 
 
 def test_ctrl_c_interrupts_a_render_within_a_second(scene_text):

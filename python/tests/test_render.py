@@ -86,7 +86,7 @@ def test_the_interpreter_runs_other_threads_while_rendering(scene_text):
     counter = threading.Thread(target=count)
     counter.start()
     started = time.monotonic()
-    stochray.render(scene_text, spp=256, threads=1)
+    stochray.render(scene_text, spp=256, size=(80, 60), threads=1)
     elapsed = time.monotonic() - started
     stop.set()
     counter.join()
