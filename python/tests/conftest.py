@@ -24,10 +24,10 @@ aperture 0.1
 focaldist 8
 light 1 extended 1.5 4 -5 8
 surface red ambient 0.1 0.02 0.02 diffuse 0.8 0.1 0.1 specular 0.4 0.4 0.4 specpow 30
-surface gloss ambient 0 0 0 specular 0.9 0.9 0.9 specpow 200 reflect 0.9
+surface shiny ambient 0 0 0 specular 0.9 0.9 0.9 specpow 200 reflect 0.9
 surface floor ambient 0.1 0.1 0.1 diffuse 0.7 0.7 0.7
 sphere red 1 -1.2 0 1
-sphere gloss 1 1.2 0.5 1
+sphere shiny 1 1.2 0.5 1
 plane floor 0 0 0 0 0 1
 """
 
