@@ -190,6 +190,12 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             std::env::current_dir().map_err(|e| Error::Usage(format!("no current folder: {e}")))?;
         command.push(folder.display().to_string());
         command.extend(std::env::args().skip(1));
+    }
+    // A checkpointed render writes its checkpoint when interrupted, a
+    // converging one the image it has; others stop at once.
+    let converging =
+        args.target_error.is_some() || args.time_budget.is_some() || args.mean_spp.is_some();
+    if args.checkpoint.is_some() || converging {
         for signal in [SIGINT, SIGTERM] {
             // A second signal while the first is being handled exits at once.
             signal_hook::flag::register_conditional_shutdown(
@@ -255,11 +261,25 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     }
     let region = out.region;
 
+    let code = if terminated.load(Ordering::Relaxed) {
+        EXIT_SIGTERM
+    } else {
+        EXIT_SIGINT
+    };
+    if !out.complete && args.checkpoint.is_none() {
+        // A converging render: its image so far is as good as a shorter budget's.
+        write_image(&output, &out.image, args.gamma)?;
+        eprintln!(
+            "stochray: interrupted; the image so far is in {}",
+            output.display()
+        );
+        return Ok(ExitCode::from(code));
+    }
     if !out.complete {
         let checkpoint = args
             .checkpoint
             .as_ref()
-            .expect("only checkpointed renders are interrupted");
+            .expect("only checkpointed or converging renders are interrupted");
         write_film(checkpoint, &out.film, &with_command(&out.part))?;
         let preview = paths::checkpoint_preview(checkpoint);
         write_image(&preview, &out.image, args.gamma)?;
@@ -269,11 +289,6 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             preview.display(),
             checkpoint.display()
         );
-        let code = if terminated.load(Ordering::Relaxed) {
-            EXIT_SIGTERM
-        } else {
-            EXIT_SIGINT
-        };
         return Ok(ExitCode::from(code));
     }
 

@@ -538,7 +538,7 @@ impl LoadedScene {
                         "'contrast' (adaptive refinement) cannot be checkpointed or resumed".into(),
                     ));
                 }
-                let out = crate::render::render_adaptive(&scene, &config, contrast, &progress)?;
+                let out = crate::render::render_adaptive(&scene, &config, contrast, &render_hooks)?;
                 (out, None)
             }
             Driver::Uniform => (

@@ -171,3 +171,119 @@ fn a_job_survives_serialisation() {
         }
     );
 }
+
+/// Twelve coloured point lights over a ball: with more than eight lights a
+/// hit draws four of them unless told otherwise.
+fn many_lights() -> String {
+    let mut text = String::from(
+        "screen 24 20\nsamples 2\neyep 0 -8 3\nlookp 0 0 0.5\n\
+         surface grey diffuse 0.7 0.7 0.7\nsphere grey 1 0 0 1\nplane grey 0 0 0 0 0 1\n",
+    );
+    for k in 0u8..12 {
+        let (x, y) = (f32::from(k % 4) * 2.0 - 3.0, f32::from(k / 4) * 2.0 - 2.0);
+        let c = [0.3, 0.1, 0.05][usize::from(k % 3)];
+        text += &format!("light {c} {} 0.1 point {x} {y} 4\n", 0.35 - c);
+    }
+    text
+}
+
+fn modes() -> [(&'static str, Mode); 3] {
+    [
+        ("uniform", Mode::Uniform),
+        (
+            "contrast",
+            Mode::Contrast {
+                threshold: Some([0.05; 3]),
+            },
+        ),
+        (
+            "converge",
+            Mode::Converge {
+                target_error: None,
+                time: None,
+                mean_spp: Some(16),
+                max_spp: Some(64),
+            },
+        ),
+    ]
+}
+
+#[test]
+fn every_sampling_option_changes_the_image_in_every_mode() {
+    let loaded = load(&text(&many_lights()), &[]).unwrap();
+    let image = |options: &RenderOptions| {
+        loaded
+            .render(options, &JobHooks::default())
+            .unwrap()
+            .image
+            .pixels
+    };
+    for (name, mode) in modes() {
+        let base = RenderOptions {
+            mode: Some(mode),
+            light_samples: Some(1),
+            ..two_threads()
+        };
+        let reference = image(&base);
+        assert_eq!(image(&base), reference, "{name}: not repeatable");
+        let variants = [
+            (
+                "light samples 0",
+                RenderOptions {
+                    light_samples: Some(0),
+                    ..base.clone()
+                },
+            ),
+            (
+                "seed",
+                RenderOptions {
+                    seed: 9,
+                    ..base.clone()
+                },
+            ),
+            (
+                "sampler",
+                RenderOptions {
+                    sampler: SamplerKind::Independent,
+                    ..base.clone()
+                },
+            ),
+        ];
+        for (option, options) in variants {
+            assert_ne!(image(&options), reference, "{name}: {option} ignored");
+        }
+    }
+}
+
+#[test]
+fn a_converging_render_filters_its_samples() {
+    let loaded = load(&text(BALL), &[]).unwrap();
+    let converge = |filter: Option<FilterKind>| RenderOptions {
+        mode: Some(modes()[2].1.clone()),
+        filter,
+        ..two_threads()
+    };
+    let render = |o: &RenderOptions| loaded.render(o, &JobHooks::default()).unwrap();
+    let boxed = render(&converge(None));
+    let mitchell = render(&converge(Some(FilterKind::Mitchell)));
+    assert_ne!(mitchell.image.pixels, boxed.image.pixels);
+    assert!(mitchell.film.filter != boxed.film.filter);
+    // The same samples, only weighted otherwise: each pixel keeps its count.
+    let counts = |r: &RenderResult| r.film.pixels.iter().map(|p| p.count).collect::<Vec<_>>();
+    assert_eq!(counts(&mitchell), counts(&boxed));
+    // And a filter normalises: a constant background stays that constant.
+    let flat = load(
+        &text("screen 16 12\nbackground 0.25 0.5 0.75\nsphere 0.1 0 -20 0\n"),
+        &[],
+    )
+    .unwrap();
+    let gaussian = flat
+        .render(&converge(Some(FilterKind::Gaussian)), &JobHooks::default())
+        .unwrap();
+    for p in &gaussian.image.pixels {
+        assert!(
+            (p.x - 0.25).abs() < 1e-5 && (p.z - 0.75).abs() < 1e-5,
+            "{p:?}"
+        );
+    }
+}

@@ -11,8 +11,11 @@
 //! goes; here each round looks at the whole image, then refines in parallel —
 //! the same rule, so the same pixels up to the order the rounds see them in.
 
+use std::sync::atomic::Ordering;
+
 use super::{
-    checked_region, render_pixels, thread_pool, Film, Progress, Region, RenderConfig, RenderOutput,
+    checked_region, render_pixels, thread_pool, Film, Progress, Region, RenderConfig, RenderHooks,
+    RenderOutput,
 };
 use crate::error::{Error, Result};
 use crate::math::Color;
@@ -22,12 +25,13 @@ use crate::shading::{Integrator, RayStats};
 /// Rayshade's EPSILON: neighbourhoods darker than this never count as contrasty.
 const EPSILON: f32 = 1e-5;
 
-/// Renders the configured region with adaptive refinement at `contrast`.
+/// Renders the configured region with adaptive refinement at `contrast`;
+/// `hooks.cancel` stops it between rounds (checkpoints are not taken).
 pub fn render_adaptive(
     scene: &Scene,
     config: &RenderConfig,
     contrast: Color,
-    progress: &(dyn Fn(Progress) + Sync),
+    hooks: &RenderHooks,
 ) -> Result<RenderOutput> {
     let region = checked_region(scene, config)?;
     if config.sample_range.is_some() {
@@ -42,7 +46,7 @@ pub fn render_adaptive(
             config.filter
         )));
     }
-    Ok(thread_pool(config.threads)?.install(|| refine(scene, config, region, contrast, progress)))
+    Ok(thread_pool(config.threads)?.install(|| refine(scene, config, region, contrast, hooks)))
 }
 
 fn refine(
@@ -50,7 +54,7 @@ fn refine(
     config: &RenderConfig,
     region: Region,
     contrast: Color,
-    progress: &(dyn Fn(Progress) + Sync),
+    hooks: &RenderHooks,
 ) -> RenderOutput {
     let integrator = Integrator::with_light_samples(scene, config.shadows, config.light_samples);
     let spp = scene.settings.samples * scene.settings.samples;
@@ -58,7 +62,7 @@ fn refine(
     let mut stats = RayStats::default();
     let pixels_total = u64::from(region.width()) * u64::from(region.height());
     let report = |stats: &RayStats| {
-        progress(Progress {
+        (hooks.progress)(Progress {
             pixels_done: pixels_total,
             pixels_total,
             rays_traced: stats.total(),
@@ -93,7 +97,12 @@ fn refine(
     let mut queued = vec![false; film.pixels.len()];
     let mut looked_at = vec![0u32; film.pixels.len()];
     let mut centres = inside.clone();
+    let mut complete = true;
     for round in 1.. {
+        if hooks.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            complete = false;
+            break;
+        }
         let mut refine = Vec::new();
         for &(x, y) in &centres {
             // Inside pixels have all four neighbours in the region.
@@ -135,7 +144,7 @@ fn refine(
         image: film.to_image(),
         film,
         stats,
-        complete: true,
+        complete,
     }
 }
 
@@ -183,7 +192,35 @@ mod tests {
             threads: 2,
             ..RenderConfig::default()
         };
-        render_adaptive(scene, &config, Color::splat(contrast), &|_| {}).unwrap()
+        let hooks = RenderHooks {
+            progress: &|_| {},
+            cancel: None,
+            checkpoint: None,
+        };
+        render_adaptive(scene, &config, Color::splat(contrast), &hooks).unwrap()
+    }
+
+    #[test]
+    fn a_cancelled_refinement_returns_what_it_has() {
+        let s = floor(true);
+        let cancel = std::sync::atomic::AtomicBool::new(true);
+        let hooks = RenderHooks {
+            progress: &|_| {},
+            cancel: Some(&cancel),
+            checkpoint: None,
+        };
+        let config = RenderConfig {
+            threads: 2,
+            ..RenderConfig::default()
+        };
+        let out = render_adaptive(&s, &config, Color::splat(0.1), &hooks).unwrap();
+        assert!(!out.complete);
+        // Cancelled before the first round: the border has all its samples,
+        // the inside its one, and nothing was refined.
+        let full = adaptive(&s, 0.1);
+        let refined = |film: &Film| film.pixels.iter().filter(|p| p.count == 16).count();
+        assert_eq!(refined(&out.film), 4 * 31);
+        assert!(refined(&full.film) > 4 * 31);
     }
 
     #[test]

@@ -48,8 +48,8 @@ use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use super::{
-    checked_region, render_jobs, thread_pool, Film, Progress, Region, RenderConfig, RenderHooks,
-    RenderOutput,
+    add_to_film, checked_region, render_jobs, thread_pool, Film, PixelJob, Progress, Region,
+    RenderConfig, RenderHooks, RenderOutput,
 };
 use crate::error::{Error, Result};
 use crate::image_io::RgbImage;
@@ -282,18 +282,39 @@ struct State {
     means: Vec<BatchMeans>,
     estimated_error: Vec<f32>,
     stats: RayStats,
-    pixels_done: u64,
     converged_pixels: u64,
+    /// Per pixel, the batches it is expected to need in all (see
+    /// [`State::share`]), and Σ of every pixel's share of its work done: the
+    /// progress of a render without a budget, in pixels.
+    expected_batches: Vec<u32>,
+    progress: f64,
 }
 
 impl State {
-    /// Adds the batch sums of `jobs` (film indices, in the order rendered).
-    fn add(&mut self, jobs: &[u32], sums: Vec<super::PixelSum>, stats: &RayStats) {
-        self.stats.add(stats);
-        for (&i, sum) in jobs.iter().zip(sums) {
+    /// Adds what `jobs` (at film indices `indices`) made: each batch's own
+    /// mean to its pixel's statistics, the samples to the film.
+    fn add(&mut self, indices: &[u32], jobs: &[PixelJob], made: &super::JobSums) {
+        self.stats.add(&made.stats);
+        for (&i, sum) in indices.iter().zip(&made.sums) {
+            let before = self.share(i);
             self.means[i as usize].add(luminance(sum.mean()));
-            self.film.pixels[i as usize].merge(&sum);
+            self.progress += self.share(i) - before;
         }
+        add_to_film(&mut self.film, jobs, made);
+    }
+
+    /// How much of pixel `i`'s work is done: its batches over those it is
+    /// expected to need (at most 1).
+    fn share(&self, i: u32) -> f64 {
+        let expected = self.expected_batches[i as usize].max(1);
+        (f64::from(self.means[i as usize].batches) / f64::from(expected)).min(1.0)
+    }
+
+    /// Sets pixel `i`'s expected batches to `batches`, keeping the progress sum.
+    fn expect(&mut self, i: u32, batches: u32) {
+        let before = self.share(i);
+        self.expected_batches[i as usize] = batches;
+        self.progress += self.share(i) - before;
     }
 }
 
@@ -306,17 +327,18 @@ fn converge(
 ) -> ConvergedOutput {
     let start = Instant::now();
     let deadline = target.time_budget.map(|b| start + b);
-    let integrator = Integrator::new(scene, config.shadows);
+    let integrator = Integrator::with_light_samples(scene, config.shadows, config.light_samples);
     let width = scene.settings.width;
-    let film = Film::new(width, scene.settings.height);
+    let film = Film::with_filter(width, scene.settings.height, config.filter);
     let pixels = film.pixels.len();
     let mut state = State {
         film,
         means: vec![BatchMeans::default(); pixels],
         estimated_error: vec![0f32; pixels],
         stats: RayStats::default(),
-        pixels_done: 0,
         converged_pixels: 0,
+        expected_batches: vec![target.min_batches.min(target.max_spp / target.batch_size); pixels],
+        progress: 0.0,
     };
     let pixels_total = u64::from(region.width()) * u64::from(region.height());
     let floor = f64::from(target.luminance_floor);
@@ -329,6 +351,7 @@ fn converge(
         scene,
         integrator: &integrator,
         config,
+        region,
         hooks,
         deadline,
         samples_left: target
@@ -338,6 +361,7 @@ fn converge(
         sample_budget: target.mean_spp.map(|n| u64::from(n) * pixels_total),
         pixels_total,
         first_job: true,
+        shown: std::cell::Cell::new(0),
         stopped: None,
     };
     if deadline.is_some() || target.mean_spp.is_some() {
@@ -389,6 +413,7 @@ struct Run<'a> {
     scene: &'a Scene,
     integrator: &'a Integrator<'a>,
     config: &'a RenderConfig,
+    region: Region,
     hooks: &'a RenderHooks<'a>,
     deadline: Option<Instant>,
     /// Samples that may still be taken (a `mean_spp` budget), or `u64::MAX`.
@@ -399,6 +424,8 @@ struct Run<'a> {
     pixels_total: u64,
     /// The very first slice is rendered whatever the clock says.
     first_job: bool,
+    /// The progress last shown, which never goes back.
+    shown: std::cell::Cell<u64>,
     stopped: Option<Stop>,
 }
 
@@ -440,8 +467,14 @@ impl Run<'_> {
                 indices.push(i);
             }
             if !batch.is_empty() {
-                let (sums, stats) = render_jobs(self.scene, self.integrator, self.config, &batch);
-                state.add(&indices, sums, &stats);
+                let made = render_jobs(
+                    self.scene,
+                    self.integrator,
+                    self.config,
+                    self.region,
+                    &batch,
+                );
+                state.add(&indices, &batch, &made);
                 self.report_budget(state);
             }
             if affordable < slice.len() {
@@ -457,6 +490,15 @@ impl Run<'_> {
     /// shown as that fraction of the pixels.
     fn report_budget(&self, state: &State) {
         if self.deadline.is_none() && self.sample_budget.is_none() {
+            let done = (state.progress as u64)
+                .min(self.pixels_total)
+                .max(self.shown.get());
+            self.shown.set(done);
+            (self.hooks.progress)(Progress {
+                pixels_done: done,
+                pixels_total: self.pixels_total,
+                rays_traced: state.stats.total(),
+            });
             return;
         }
         let by_time = self.deadline.map_or(0.0, |d| {
@@ -497,17 +539,15 @@ fn uniform_rounds(
     let goal = f64::from(target.relative_error);
     let mut jobs = Vec::with_capacity(active.len());
     for round in 0..max_batches {
+        if round >= 2 {
+            expect_batches(state, active, target);
+        }
         if round >= min_batches {
             retire_converged(state, active, goal, floor, min_batches);
             active.sort_by(|&a, &b| {
                 state.estimated_error[b as usize]
                     .total_cmp(&state.estimated_error[a as usize])
                     .then(a.cmp(&b))
-            });
-            (run.hooks.progress)(Progress {
-                pixels_done: state.pixels_done,
-                pixels_total: run.pixels_total,
-                rays_traced: state.stats.total(),
             });
         }
         if active.is_empty() {
@@ -519,6 +559,38 @@ fn uniform_rounds(
         if !run.render(state, &jobs) {
             break;
         }
+    }
+}
+
+/// Re-estimates the batches each active pixel will need. Its standard error
+/// e (from k batches) falls as 1/√batches, and it stops once e times the
+/// confidence factor f is below the goal g, so it needs about k·(e·f/g)²
+/// batches — at least `min_batches` and one more than it has, at most
+/// `max_batches` (f taken at `min_batches`, where most pixels stop). Without
+/// a goal every pixel runs to `max_batches`. The progress this gives counts
+/// the samples still to come, so it neither stalls on the first rounds nor
+/// jumps when the easy pixels stop.
+fn expect_batches(state: &mut State, active: &[u32], target: &ConvergeTarget) {
+    let max_batches = target.max_spp / target.batch_size;
+    let min_batches = target.min_batches.min(max_batches);
+    let goal = f64::from(target.relative_error);
+    let floor = f64::from(target.luminance_floor);
+    let factor = sigma_bound_factor(min_batches.max(2) - 1);
+    for &i in active {
+        let m = state.means[i as usize];
+        if m.batches < 2 {
+            continue;
+        }
+        let needed = if goal > 0.0 {
+            let error = m.relative_error_bound(floor) / sigma_bound_factor(m.batches - 1);
+            (f64::from(m.batches) * (error * factor / goal).powi(2))
+                .ceil()
+                .min(f64::from(max_batches)) as u32
+        } else {
+            max_batches
+        };
+        let needed = needed.max(min_batches).max(m.batches + 1).min(max_batches);
+        state.expect(i, needed);
     }
 }
 
@@ -540,7 +612,10 @@ fn retire_converged(
         state.estimated_error[i as usize] = error as f32;
         let done = goal > 0.0 && error <= goal;
         state.converged_pixels += u64::from(done);
-        state.pixels_done += u64::from(done);
+        if done {
+            let batches = state.means[i as usize].batches;
+            state.expect(i, batches);
+        }
         !done
     });
 }
@@ -985,6 +1060,41 @@ mod tests {
         // Between the first slice and the end, something in between was shown.
         assert!(seen.iter().any(|&(d, _)| d > 0 && d < total), "{seen:?}");
         assert_eq!(seen.last().unwrap().0, total);
+    }
+
+    #[test]
+    fn a_target_error_shows_progress_from_the_first_batches_on() {
+        let seen = std::sync::Mutex::new(Vec::new());
+        let report = |p: Progress| seen.lock().unwrap().push((p.pixels_done, p.rays_traced));
+        let hooks = RenderHooks {
+            progress: &report,
+            cancel: None,
+            checkpoint: None,
+        };
+        let target = ConvergeTarget::relative(0.02);
+        let out = render_converged(&soft_shadow_scene(64), &sobol(2, 0), &target, &hooks).unwrap();
+        let seen = seen.into_inner().unwrap();
+        let total = u64::from(SIDE * SIDE);
+        assert!(seen.windows(2).all(|w| w[0].0 <= w[1].0), "{seen:?}");
+        assert_eq!(seen.last().unwrap().0, total);
+        // Every pixel's first batch is 1/8 of the 8 every pixel gets before
+        // it may stop: the first report says so (not 0, not most of it).
+        assert!(seen[0].0 > 0 && seen[0].0 <= total / 4, "{seen:?}");
+        // The progress follows the work, not the pixels that stopped (which
+        // showed 93% after the first eight batches): when it first shows half
+        // done, a fifth of the render's rays are traced (measured: 22%), and
+        // when it first shows 90%, half of them.
+        let rays = out.render.stats.total() as f64;
+        let share_at = |shown: u64| {
+            let &(_, traced) = seen.iter().find(|&&(d, _)| d >= shown).unwrap();
+            traced as f64 / rays
+        };
+        assert!(share_at(total / 2) >= 0.2, "{}", share_at(total / 2));
+        assert!(
+            share_at(total * 9 / 10) >= 0.5,
+            "{}",
+            share_at(total * 9 / 10)
+        );
     }
 
     #[test]

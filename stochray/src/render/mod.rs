@@ -234,6 +234,10 @@ fn render_in_pool(
             }
         }
     }
+    // Rows of tiles in bit-reversed order (0, ½, ¼, ¾, ...), so that cheap
+    // rows (sky) and costly ones (the scene) alternate and the progress and
+    // its ETA follow the work from the start; the image does not depend on it.
+    tiles.sort_by_key(|t| ((t.y0 / TILE_SIZE).reverse_bits(), t.x0));
     let done = AtomicU64::new(pixels_already);
     let rays = AtomicU64::new(0);
     let pixels_total = region.width() as u64 * region.height() as u64;
@@ -488,7 +492,7 @@ fn trace_samples(
 }
 
 /// Samples `samples` of each of `pixels`, in parallel on the current pool,
-/// in the order given.
+/// in the order given (box filter: each job's sum is what goes to the film).
 fn render_pixels(
     scene: &Scene,
     integrator: &Integrator,
@@ -497,43 +501,116 @@ fn render_pixels(
     samples: (u32, u32),
 ) -> (Vec<PixelSum>, RayStats) {
     let jobs: Vec<PixelJob> = pixels.iter().map(|&p| (p, samples)).collect();
-    render_jobs(scene, integrator, config, &jobs)
+    let region = Region::full(scene.settings.width, scene.settings.height);
+    let out = render_jobs(scene, integrator, config, region, &jobs);
+    (out.sums, out.stats)
 }
 
 /// One pixel (x, y) and the samples `first..end` to trace in it.
 type PixelJob = ((u32, u32), (u32, u32));
 
-/// Renders each job's samples into its own sum, in parallel chunks (jobs of
-/// one pixel next to each other share that chunk's pattern cache).
+/// What a list of pixel jobs made: each job's own samples summed (its
+/// pixel-box estimate, which the adaptive modes judge by), the filter's splats
+/// onto `region` when the filter is not the pixel box, and the rays traced.
+struct JobSums {
+    sums: Vec<PixelSum>,
+    splats: Vec<SplatTile>,
+    stats: RayStats,
+}
+
+/// Renders each job's samples, in parallel chunks (jobs of one pixel next to
+/// each other share that chunk's pattern cache): the one loop every mode's
+/// samples go through, with the configured integrator, sampler and filter.
 fn render_jobs(
     scene: &Scene,
     integrator: &Integrator,
     config: &RenderConfig,
+    region: Region,
     jobs: &[PixelJob],
-) -> (Vec<PixelSum>, RayStats) {
-    let chunks: Vec<(Vec<PixelSum>, RayStats)> = jobs
+) -> JobSums {
+    let filter = config.filter;
+    let splatting = !filter.is_pixel_box();
+    let m = filter.margin();
+    let chunks: Vec<JobSums> = jobs
         .par_chunks(TILE_SIZE as usize * TILE_SIZE as usize)
         .map(|chunk| {
             let mut stats = RayStats::default();
             let mut cache = PatternCache::default();
-            let sums = chunk
-                .iter()
-                .map(|&(p, samples)| {
-                    render_pixel(
-                        scene, integrator, config, p, samples, &mut cache, &mut stats,
-                    )
-                })
-                .collect();
-            (sums, stats)
+            let mut sums = Vec::with_capacity(chunk.len());
+            let mut splats = Vec::new();
+            for &((x, y), samples) in chunk {
+                let mut sum = PixelAccumulator::default();
+                if splatting {
+                    let area = Region {
+                        x0: x.saturating_sub(m).max(region.x0),
+                        x1: (x + m + 1).min(region.x1),
+                        y0: y.saturating_sub(m).max(region.y0),
+                        y1: (y + m + 1).min(region.y1),
+                    };
+                    let mut tile = SplatTile::new(area);
+                    trace_samples(
+                        scene,
+                        integrator,
+                        config,
+                        (x, y),
+                        samples,
+                        &mut cache,
+                        &mut stats,
+                        |offset, c| {
+                            sum.add(c);
+                            tile.splat(&filter, (x, y), offset, c);
+                        },
+                    );
+                    splats.push(tile);
+                } else {
+                    trace_samples(
+                        scene,
+                        integrator,
+                        config,
+                        (x, y),
+                        samples,
+                        &mut cache,
+                        &mut stats,
+                        |_, c| sum.add(c),
+                    );
+                }
+                sums.push(sum.finish());
+            }
+            JobSums {
+                sums,
+                splats,
+                stats,
+            }
         })
         .collect();
-    let mut stats = RayStats::default();
-    let mut sums = Vec::with_capacity(jobs.len());
-    for (chunk, chunk_stats) in chunks {
-        sums.extend(chunk);
-        stats.add(&chunk_stats);
+    let mut all = JobSums {
+        sums: Vec::with_capacity(jobs.len()),
+        splats: Vec::new(),
+        stats: RayStats::default(),
+    };
+    for chunk in chunks {
+        all.sums.extend(chunk.sums);
+        all.splats.extend(chunk.splats);
+        all.stats.add(&chunk.stats);
     }
-    (sums, stats)
+    all
+}
+
+/// Adds what `jobs` made to `film`: the sums themselves for the box, else the
+/// splats and the jobs' sample counts (a pixel's count is its own samples).
+fn add_to_film(film: &mut Film, jobs: &[PixelJob], made: &JobSums) {
+    let width = film.width;
+    for (&((x, y), _), sum) in jobs.iter().zip(&made.sums) {
+        let pixel = &mut film.pixels[(y * width + x) as usize];
+        if made.splats.is_empty() {
+            pixel.merge(sum);
+        } else {
+            pixel.count += sum.count;
+        }
+    }
+    for tile in &made.splats {
+        film.add_splats(tile);
+    }
 }
 
 #[cfg(test)]
