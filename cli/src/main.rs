@@ -11,11 +11,13 @@ mod paths;
 mod render;
 mod ssim;
 
+use std::fmt;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::Duration;
 
 use clap::{Parser, Subcommand, ValueEnum};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
 
 use stochray::image_io::{merge_films, read_film, write_film, write_image, OutputFormat};
 use stochray::Error;
@@ -242,10 +244,32 @@ fn progress_bar(quiet: bool, total: u64) -> ProgressBar {
     }
     let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
     bar.set_style(
-        ProgressStyle::with_template("{bar:40} {percent:>3}%  {msg}  eta {eta}")
-            .expect("the progress template is valid"),
+        ProgressStyle::with_template("{bar:40} {percent:>3}%  {msg}  eta {time_left}")
+            .expect("the progress template is valid")
+            .with_key(
+                "time_left",
+                |state: &ProgressState, out: &mut dyn fmt::Write| {
+                    let _ = out.write_str(&time_left_text(state.elapsed(), state.fraction()));
+                },
+            ),
     );
     bar
+}
+
+/// The time left if the rest goes at the average pace so far. The work is
+/// spread evenly over the render (tiles in bit-reversed row order, converging
+/// pixels counted by their expected samples), so the average is a better
+/// guide than the recent rate, which the first cheap tiles inflate.
+fn time_left_text(elapsed: Duration, fraction: f32) -> String {
+    if fraction <= 0.0 {
+        return "?".to_owned();
+    }
+    let left = elapsed.as_secs_f64() * f64::from(1.0 - fraction.min(1.0)) / f64::from(fraction);
+    match left.round() as u64 {
+        s if s < 60 => format!("{s}s"),
+        s if s < 3600 => format!("{}m{:02}s", s / 60, s % 60),
+        s => format!("{}h{:02}m", s / 3600, s / 60 % 60),
+    }
 }
 
 /// 12345678.0 → "12.3M".
@@ -255,5 +279,20 @@ fn si(v: f64) -> String {
         v if v >= 1e6 => format!("{:.1}M", v / 1e6),
         v if v >= 1e3 => format!("{:.1}k", v / 1e3),
         v => format!("{v:.0} "),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn time_left_is_the_average_pace_carried_to_the_end() {
+        // A quarter done in 10 s: three quarters more take 30 s.
+        assert_eq!(time_left_text(Duration::from_secs(10), 0.25), "30s");
+        assert_eq!(time_left_text(Duration::from_secs(90), 0.5), "1m30s");
+        assert_eq!(time_left_text(Duration::from_secs(3600), 0.25), "3h00m");
+        assert_eq!(time_left_text(Duration::from_secs(5), 1.0), "0s");
+        assert_eq!(time_left_text(Duration::from_secs(5), 0.0), "?");
     }
 }
