@@ -5,7 +5,7 @@ prints, at every tenth of the way, the time left it showed beside the time
 the command actually went on for.
 
     python3 scripts/progress_eta.py target/release/stochray render \\
-        examples/seed/model1-spec30.ray -o /tmp/eta.png
+        examples/seed/model1-spec30.ray -o eta.png
 """
 import os
 import pty
