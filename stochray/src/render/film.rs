@@ -32,6 +32,17 @@ pub struct Region {
 }
 
 impl Region {
+    /// This region grown by `margin` pixels on every side, kept inside `bounds`:
+    /// the pixels a filter of that radius spreads this region's samples over.
+    pub fn grown_within(&self, margin: u32, bounds: Region) -> Region {
+        Region {
+            x0: self.x0.saturating_sub(margin).max(bounds.x0),
+            x1: (self.x1 + margin).min(bounds.x1),
+            y0: self.y0.saturating_sub(margin).max(bounds.y0),
+            y1: (self.y1 + margin).min(bounds.y1),
+        }
+    }
+
     pub fn full(width: u32, height: u32) -> Region {
         Region {
             x0: 0,

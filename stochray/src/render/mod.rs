@@ -357,12 +357,7 @@ fn splat_tile(
     let (x0, x1) = reach(tile.x0, tile.x1, region.x0, region.x1, width);
     let (y0, y1) = reach(tile.y0, tile.y1, region.y0, region.y1, height);
     let sampled = Region { x0, x1, y0, y1 };
-    let area = Region {
-        x0: sampled.x0.saturating_sub(m).max(region.x0),
-        x1: (sampled.x1 + m).min(region.x1),
-        y0: sampled.y0.saturating_sub(m).max(region.y0),
-        y1: (sampled.y1 + m).min(region.y1),
-    };
+    let area = sampled.grown_within(m, region);
     let mut splats = SplatTile::new(area);
     let mut stats = RayStats::default();
     let mut cache = PatternCache::default();
@@ -541,12 +536,13 @@ fn render_jobs(
             for &((x, y), samples) in chunk {
                 let mut sum = PixelAccumulator::default();
                 if splatting {
-                    let area = Region {
-                        x0: x.saturating_sub(m).max(region.x0),
-                        x1: (x + m + 1).min(region.x1),
-                        y0: y.saturating_sub(m).max(region.y0),
-                        y1: (y + m + 1).min(region.y1),
+                    let pixel = Region {
+                        x0: x,
+                        x1: x + 1,
+                        y0: y,
+                        y1: y + 1,
                     };
+                    let area = pixel.grown_within(m, region);
                     let mut tile = SplatTile::new(area);
                     trace_samples(
                         scene,
