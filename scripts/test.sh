@@ -25,5 +25,5 @@ fi
 cargo build --quiet --profile test -p stochray-cli
 (cd python && VIRTUAL_ENV="$PWD/../$venv" PATH="$PWD/../$venv/bin:$PATH" \
   maturin develop --quiet --profile python)
-STOCHRAY_CLI="$PWD/target/debug/stochray" "$venv/bin/python" -m pytest python/tests -q
+STOCHRAY_CLI="${CARGO_TARGET_DIR:-$PWD/target}/debug/stochray" "$venv/bin/python" -m pytest python/tests -q
 echo "python tests: $(($(date +%s) - start)) s"

@@ -479,8 +479,7 @@ pub fn place(desc: &ShapeDesc, transform: &Transform) -> Result<Shape, GeometryE
             radius: radius * s,
         }),
         // Their texture frames follow the axis, which a translation and a
-        // uniform scale keep. Moved, not wrapped, also for the precision of a
-        // scene placed far away (see the builder's `world_origin`).
+        // uniform scale keep.
         ShapeDesc::Cylinder {
             radius,
             bottom,
