@@ -356,7 +356,7 @@ fn samples_per_pixel_text(film: &Film, region: &Region, nominal: u32) -> String 
     let (mut least, mut most) = (u32::MAX, 0u32);
     for y in region.y0..region.y1 {
         for x in region.x0..region.x1 {
-            let count = film.pixels[y as usize * film.width as usize + x as usize].count;
+            let count = film.pixel(x, y).count;
             total += u64::from(count);
             (least, most) = (least.min(count), most.max(count));
         }

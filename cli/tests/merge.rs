@@ -132,6 +132,51 @@ fn four_sample_passes_merge_into_the_single_render() {
     same_bytes(&dir, "m.png", "full.png");
 }
 
+#[test]
+fn thin_crops_at_every_frame_edge_merge_with_a_wide_filter() {
+    // Mitchell 8 pixels wide reaches 4 pixels out: wider than the strips
+    // along the four edges, whose films hold their own pixels only.
+    let dir = setup("edges");
+    let wide = ["--filter", "mitchell", "--filter-width", "8"];
+    let render = |out: &str, crop: Option<[&str; 4]>| {
+        let mut args = vec!["render", "-q", "s.ray", "-o", out];
+        args.extend(wide);
+        if let Some(crop) = &crop {
+            args.push("--crop");
+            args.extend(crop.iter().copied());
+        }
+        ok(&args, &dir);
+    };
+    render("wfull.exr", None);
+    render("wfull.png", None);
+    let crops = [
+        ["0", "37", "0", "2"],   // the top rows
+        ["0", "37", "27", "29"], // the bottom rows
+        ["0", "3", "2", "27"],   // the left columns
+        ["34", "37", "2", "27"], // the right columns
+        ["3", "34", "2", "27"],  // the middle
+    ];
+    let mut parts = Vec::new();
+    for (i, crop) in crops.iter().enumerate() {
+        let out = format!("e{i}.exr");
+        render(&out, Some(*crop));
+        parts.push(out);
+    }
+    // A part's file holds its crop: the 3-pixel strip is far smaller than the frame.
+    let size = |f: &str| std::fs::metadata(dir.join(f)).unwrap().len();
+    assert!(size("e2.exr") * 4 < size("wfull.exr"));
+    let mut args = vec!["merge"];
+    args.extend(parts.iter().rev().map(String::as_str));
+    args.extend(["-o", "wm.exr"]);
+    ok(&args, &dir);
+    let mut args = vec!["merge"];
+    args.extend(parts.iter().map(String::as_str));
+    args.extend(["-o", "wm.png"]);
+    ok(&args, &dir);
+    same_bytes(&dir, "wm.exr", "wfull.exr");
+    same_bytes(&dir, "wm.png", "wfull.png");
+}
+
 fn refused(dir: &Path, args: &[&str], needle: &str) {
     let o = run(args, dir);
     let stderr = String::from_utf8_lossy(&o.stderr);

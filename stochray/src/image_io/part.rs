@@ -6,8 +6,12 @@
 //! the frame size, N, the crop and the sample range). A film rendered with a
 //! pixel filter other than the box also has the fixed-point weight sums
 //! (`stochray.weight.{0..3}`) and names the filter (`stochray.filter=NAME WIDTH`);
-//! a box film has neither, so its file is what it always was. `stochray merge`
-//! adds such files into exactly the film one render would have made.
+//! a box film has neither, so its file is what it always was. The image holds
+//! the film's area only — a crop's pixels, not the frame's — and says where it
+//! lies (`stochray.area=X0 X1 Y0 Y1`); a file without that field covers the
+//! whole frame (every film file before films covered their crop only).
+//! `stochray merge` adds such files into exactly the film one render would
+//! have made.
 
 use std::collections::HashMap;
 use std::io::{BufReader, BufWriter, Cursor, Read, Seek, SeekFrom, Write};
@@ -46,6 +50,7 @@ const FIELD_SEPARATOR: char = '\u{1e}';
 
 const COUNT: &str = "stochray.count";
 const FILTER_FIELD: &str = "stochray.filter";
+const AREA_FIELD: &str = "stochray.area";
 const SEED_FIELD: &str = "stochray.seed";
 const PART_ATTRIBUTE: &str = "stochray.part";
 const CHANNELS: [&str; 3] = ["R", "G", "B"];
@@ -87,9 +92,9 @@ fn write_film_to(
     film: &Film,
     info: &PartInfo,
 ) -> std::result::Result<(), String> {
-    let size = (film.width as usize, film.height as usize);
+    let size = (film.area.width() as usize, film.area.height() as usize);
     let mut channels: Vec<AnyChannel<FlatSamples>> = Vec::new();
-    let means = film.to_image().pixels;
+    let means = film.crop_image(&film.area).pixels;
     for (c, name) in CHANNELS.iter().enumerate() {
         let values = means.iter().map(|m| [m.x, m.y, m.z][c]).collect();
         channels.push(AnyChannel::new(*name, FlatSamples::F32(values)));
@@ -133,6 +138,10 @@ fn write_film_to(
     ];
     if !film.filter.is_pixel_box() {
         fields.push(format!("{FILTER_FIELD}={}", film.filter));
+    }
+    let a = &film.area;
+    if *a != Region::full(film.width, film.height) {
+        fields.push(format!("{AREA_FIELD}={} {} {} {}", a.x0, a.x1, a.y0, a.y1));
     }
     if let Some(seed) = info.seed {
         fields.push(format!("{SEED_FIELD}={seed}"));
@@ -264,8 +273,30 @@ fn read_film_from(mut input: impl Read + Seek, name: &str) -> Result<(Film, Part
             .unwrap_or_default(),
         seed: text.get(SEED_FIELD).and_then(|s| s.parse().ok()),
     };
+    let area = match text.get(AREA_FIELD) {
+        None => Region::full(info.width, info.height),
+        Some(_) => {
+            let a = field(AREA_FIELD)?;
+            if a.len() != 4 || !small(&a) {
+                return Err(bad("malformed stochray attributes".into()));
+            }
+            Region {
+                x0: a[0] as u32,
+                x1: a[1] as u32,
+                y0: a[2] as u32,
+                y1: a[3] as u32,
+            }
+        }
+    };
+    if area.is_empty() || area.x1 > info.width || area.y1 > info.height {
+        return Err(bad(format!(
+            "the film's area {}..{} x {}..{} is outside its {}x{} frame",
+            area.x0, area.x1, area.y0, area.y1, info.width, info.height
+        )));
+    }
     let layer_size = layer.size;
-    if (layer_size.width(), layer_size.height()) != (info.width as usize, info.height as usize) {
+    if (layer_size.width(), layer_size.height()) != (area.width() as usize, area.height() as usize)
+    {
         return Err(bad("the film's size does not match its attributes".into()));
     }
     let channel = |name: &str| -> Result<&[u32]> {
@@ -284,7 +315,7 @@ fn read_film_from(mut input: impl Read + Seek, name: &str) -> Result<(Film, Part
         None => PixelFilter::BOX,
         Some(f) => PixelFilter::parse(f).map_err(|e| bad(format!("bad '{FILTER_FIELD}': {e}")))?,
     };
-    let mut film = Film::with_filter(info.width, info.height, filter);
+    let mut film = Film::covering(info.width, info.height, area, filter);
     let counts = channel(COUNT)?;
     for (p, &count) in film.pixels.iter_mut().zip(counts) {
         p.count = count;
@@ -314,7 +345,18 @@ pub fn merge_films(parts: &[(Film, PartInfo, String)]) -> Result<(Film, PartInfo
     let Some((first_film, first, first_name)) = parts.first() else {
         return Err(Error::Usage("merge needs at least one part".into()));
     };
-    let mut film = Film::with_filter(first_film.width, first_film.height, first_film.filter);
+    // The merged film covers every part's area (the frame, once they tile it).
+    let area = parts
+        .iter()
+        .map(|(part, _, _)| part.area)
+        .reduce(|a, b| Region {
+            x0: a.x0.min(b.x0),
+            x1: a.x1.max(b.x1),
+            y0: a.y0.min(b.y0),
+            y1: a.y1.max(b.y1),
+        })
+        .expect("at least one part");
+    let mut film = Film::covering(first_film.width, first_film.height, area, first_film.filter);
     for (i, (part, info, name)) in parts.iter().enumerate() {
         if part.filter != first_film.filter {
             return Err(Error::Usage(format!(
@@ -367,11 +409,13 @@ pub fn merge_films(parts: &[(Film, PartInfo, String)]) -> Result<(Film, PartInfo
         film.merge(part);
     }
     let spp = first.samples_per_axis * first.samples_per_axis;
-    if let Some(i) = film.pixels.iter().position(|p| p.count != spp) {
-        let (x, y) = (i as u32 % film.width, i as u32 / film.width);
+    let gap = (0..film.height)
+        .flat_map(|y| (0..film.width).map(move |x| (x, y)))
+        .find(|&(x, y)| film.pixel(x, y).count != spp);
+    if let Some((x, y)) = gap {
         return Err(Error::Usage(format!(
             "the parts leave a gap: pixel ({x}, {y}) has {} of its {spp} samples",
-            film.pixels[i].count
+            film.pixel(x, y).count
         )));
     }
     let info = PartInfo {
@@ -419,6 +463,44 @@ mod tests {
         let (read_back, read_info) = film_from_bytes(&bytes, "pickled").unwrap();
         assert_eq!(read_back, film);
         assert_eq!(read_info, info);
+    }
+
+    #[test]
+    fn a_crop_film_file_holds_the_crop_and_says_where_it_lies() {
+        let area = Region {
+            x0: 5,
+            x1: 7,
+            y0: 1,
+            y1: 4,
+        };
+        let mut film = Film::covering(9, 6, area, PixelFilter::BOX);
+        film.pixels[0].add(Color::new(0.5, 0.25, 2.0));
+        film.pixels[5].add(Color::splat(1.0));
+        let info = PartInfo {
+            region: area,
+            width: 9,
+            height: 6,
+            ..sample_part().1
+        };
+        let bytes = film_bytes(&film, &info).unwrap();
+        let (read_back, read_info) = film_from_bytes(&bytes, "crop").unwrap();
+        assert_eq!(read_back, film);
+        assert_eq!(read_info, info);
+        // The first and the last pixel of the crop are where they were.
+        assert_eq!(read_back.pixel(5, 1).count, 1);
+        assert_eq!(read_back.pixel(6, 3).count, 1);
+        assert_eq!(read_back.pixel(0, 0).count, 0);
+        // A film file of the old kind (the whole frame, no area field) still
+        // reads, as the whole frame, and moves onto the crop.
+        let whole = {
+            let mut whole = Film::new(9, 6);
+            whole.merge(&film);
+            whole
+        };
+        let old_bytes = film_bytes(&whole, &info).unwrap();
+        let (old, _) = film_from_bytes(&old_bytes, "old").unwrap();
+        assert_eq!(old.area, Region::full(9, 6));
+        assert_eq!(old.moved_to(area), Some(film));
     }
 
     #[test]

@@ -551,13 +551,9 @@ impl LoadedScene {
                 None,
             ),
         };
-        let image = match config.region {
-            Some(region) => out.film.crop_image(&region),
-            None => out.image,
-        };
         Ok(RenderResult {
             film: out.film,
-            image,
+            image: out.image,
             stats: out.stats,
             region,
             part,

@@ -58,7 +58,8 @@ fn refine(
 ) -> RenderOutput {
     let integrator = Integrator::with_light_samples(scene, config.shadows, config.light_samples);
     let spp = scene.settings.samples * scene.settings.samples;
-    let mut film = Film::new(scene.settings.width, scene.settings.height);
+    let (width, height) = (scene.settings.width, scene.settings.height);
+    let mut film = Film::covering(width, height, region, config.filter);
     let mut stats = RayStats::default();
     let pixels_total = u64::from(region.width()) * u64::from(region.height());
     let report = |stats: &RayStats| {
@@ -68,7 +69,10 @@ fn refine(
             rays_traced: stats.total(),
         })
     };
-    let index = |(x, y): (u32, u32)| (y * film.width + x) as usize;
+    let area = film.area;
+    let index = |(x, y): (u32, u32)| {
+        (y - area.y0) as usize * area.width() as usize + (x - area.x0) as usize
+    };
     let on_border = |(x, y): (u32, u32)| {
         x == region.x0 || y == region.y0 || x + 1 == region.x1 || y + 1 == region.y1
     };
@@ -141,7 +145,7 @@ fn refine(
     }
     report(&stats);
     RenderOutput {
-        image: film.to_image(),
+        image: film.crop_image(&region),
         film,
         stats,
         complete,

@@ -174,8 +174,8 @@ impl Default for ConvergeTarget {
 /// and what the stopping rule saw.
 pub struct ConvergedOutput {
     pub render: RenderOutput,
-    /// Per pixel of the frame (row-major; 0 outside the region): the
-    /// estimated relative error of its mean when it stopped.
+    /// Per pixel of the region (row-major, as the film): the estimated
+    /// relative error of its mean when it stopped.
     pub estimated_error: Vec<f32>,
     /// Pixels that met the target error (the others ran out of samples or time).
     pub converged_pixels: u64,
@@ -328,8 +328,12 @@ fn converge(
     let start = Instant::now();
     let deadline = target.time_budget.map(|b| start + b);
     let integrator = Integrator::with_light_samples(scene, config.shadows, config.light_samples);
-    let width = scene.settings.width;
-    let film = Film::with_filter(width, scene.settings.height, config.filter);
+    let film = Film::covering(
+        scene.settings.width,
+        scene.settings.height,
+        region,
+        config.filter,
+    );
     let pixels = film.pixels.len();
     let mut state = State {
         film,
@@ -343,10 +347,8 @@ fn converge(
     let pixels_total = u64::from(region.width()) * u64::from(region.height());
     let floor = f64::from(target.luminance_floor);
     let goal = f64::from(target.relative_error);
-    // Pixels still sampling, as indices into the film.
-    let mut active: Vec<u32> = (region.y0..region.y1)
-        .flat_map(|y| (region.x0..region.x1).map(move |x| y * width + x))
-        .collect();
+    // Pixels still sampling, as indices into the film (of the region).
+    let mut active: Vec<u32> = (0..pixels as u32).collect();
     let mut run = Run {
         scene,
         integrator: &integrator,
@@ -365,7 +367,7 @@ fn converge(
         stopped: None,
     };
     if deadline.is_some() || target.mean_spp.is_some() {
-        budgeted_rounds(&mut run, &mut state, &mut active, target, &region);
+        budgeted_rounds(&mut run, &mut state, &mut active, target);
     } else {
         uniform_rounds(&mut run, &mut state, &mut active, target);
     }
@@ -389,7 +391,7 @@ fn converge(
     let cancelled = run.stopped == Some(Stop::Cancelled);
     ConvergedOutput {
         render: RenderOutput {
-            image: state.film.to_image(),
+            image: state.film.crop_image(&region),
             film: state.film,
             stats: state.stats,
             complete: !cancelled,
@@ -434,7 +436,6 @@ impl Run<'_> {
     /// looking at the clock and the cancel flag before each slice except those
     /// of the first call (every pixel's first batch). False once stopped.
     fn render(&mut self, state: &mut State, jobs: &[(u32, (u32, u32))]) -> bool {
-        let width = self.scene.settings.width;
         let mut batch = Vec::with_capacity(SLICE_PIXELS.min(jobs.len()));
         let mut indices = Vec::with_capacity(SLICE_PIXELS.min(jobs.len()));
         for slice in jobs.chunks(SLICE_PIXELS) {
@@ -463,7 +464,7 @@ impl Run<'_> {
             batch.clear();
             indices.clear();
             for &(i, samples) in &slice[..affordable] {
-                batch.push(((i % width, i / width), samples));
+                batch.push((state.film.coordinates(i as usize), samples));
                 indices.push(i);
             }
             if !batch.is_empty() {
@@ -666,7 +667,6 @@ fn budgeted_rounds(
     state: &mut State,
     active: &mut Vec<u32>,
     target: &ConvergeTarget,
-    region: &Region,
 ) {
     let batch = target.batch_size;
     let max_batches = target.max_spp / batch;
@@ -674,7 +674,7 @@ fn budgeted_rounds(
     let goal = f64::from(target.relative_error);
     let min_batches = target.min_batches.min(max_batches);
     let pilot = PILOT_BATCHES.min(max_batches);
-    let width = run.scene.settings.width as usize;
+    let area = state.film.area;
     let mut jobs: Vec<(u32, (u32, u32))> = Vec::with_capacity(active.len());
     for round in 0..pilot {
         jobs.clear();
@@ -696,7 +696,7 @@ fn budgeted_rounds(
         for &i in active.iter() {
             spread[i as usize] = state.means[i as usize].sample_spread(batch);
         }
-        max_filter_3x3(&spread, &mut pooled, width, region);
+        max_filter_3x3(&spread, &mut pooled, area.width() as usize);
         // The pixels that could take more: (film index, batches so far, s).
         candidates.clear();
         candidates.extend(active.iter().filter_map(|&i| {
@@ -775,15 +775,15 @@ fn allocation_level(
     high
 }
 
-/// `out[i]` = the largest `values` of pixel i's 3×3 neighbourhood within `region`.
-fn max_filter_3x3(values: &[f64], out: &mut [f64], width: usize, region: &Region) {
-    let (x0, x1) = (region.x0 as usize, region.x1 as usize);
-    let (y0, y1) = (region.y0 as usize, region.y1 as usize);
-    for y in y0..y1 {
-        for x in x0..x1 {
+/// `out[i]` = the largest `values` of pixel i's 3×3 neighbourhood, in an
+/// image `width` pixels wide (the film's area).
+fn max_filter_3x3(values: &[f64], out: &mut [f64], width: usize) {
+    let height = values.len() / width.max(1);
+    for y in 0..height {
+        for x in 0..width {
             let mut m = 0.0f64;
-            for ny in y.saturating_sub(1).max(y0)..(y + 2).min(y1) {
-                for nx in x.saturating_sub(1).max(x0)..(x + 2).min(x1) {
+            for ny in y.saturating_sub(1)..(y + 2).min(height) {
+                for nx in x.saturating_sub(1)..(x + 2).min(width) {
                     m = m.max(values[ny * width + nx]);
                 }
             }
@@ -951,7 +951,7 @@ mod tests {
             .max_by_key(|&i| one.render.film.pixels[i as usize].count)
             .unwrap();
         let (x, y) = (most % SIDE, most / SIDE);
-        let stopped = *one.render.film.pixel(x, y);
+        let stopped = one.render.film.pixel(x, y);
         assert!(stopped.count > DEFAULT_BATCH_SIZE * DEFAULT_MIN_BATCHES);
         let config = RenderConfig {
             region: Some(Region {
@@ -964,7 +964,7 @@ mod tests {
             ..sobol(1, 7)
         };
         let uniform = render(&scene, &config, &|_| {}).unwrap();
-        assert_eq!(*uniform.film.pixel(x, y), stopped);
+        assert_eq!(uniform.film.pixel(x, y), stopped);
     }
 
     #[test]

@@ -163,11 +163,17 @@ impl PixelAccumulator {
     }
 }
 
-/// The film of a whole frame (pixels outside a crop simply have no samples).
+/// The film of a frame's `area` (the whole frame, or the crop a part
+/// renders): pixels outside it have no samples and take no memory. Pixels
+/// are stored row by row from the area's top-left corner; every method takes
+/// frame coordinates.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Film {
+    /// The frame's size (not the area's).
     pub width: u32,
     pub height: u32,
+    /// The pixels the film holds, inside the frame.
+    pub area: Region,
     pub pixels: Vec<PixelSum>,
     /// The filter the samples were splatted with.
     pub filter: PixelFilter,
@@ -177,16 +183,26 @@ pub struct Film {
 }
 
 impl Film {
-    /// A film for Rayshade's box filter (one sample, one pixel, weight 1).
+    /// A whole-frame film for Rayshade's box filter (one sample, one pixel, weight 1).
     pub fn new(width: u32, height: u32) -> Film {
         Film::with_filter(width, height, PixelFilter::BOX)
     }
 
+    /// A whole-frame film for `filter`.
     pub fn with_filter(width: u32, height: u32, filter: PixelFilter) -> Film {
-        let n = width as usize * height as usize;
+        Film::covering(width, height, Region::full(width, height), filter)
+    }
+
+    /// A film of the pixels `area` of a `width × height` frame. A crop's
+    /// film needs no margin for a wide filter: the samples of the pixels
+    /// around the crop are splatted onto the crop's pixels only.
+    pub fn covering(width: u32, height: u32, area: Region, filter: PixelFilter) -> Film {
+        debug_assert!(area.x1 <= width && area.y1 <= height);
+        let n = area.width() as usize * area.height() as usize;
         Film {
             width,
             height,
+            area,
             pixels: vec![PixelSum::default(); n],
             filter,
             weights: if filter.is_pixel_box() {
@@ -197,13 +213,36 @@ impl Film {
         }
     }
 
-    pub fn pixel(&self, x: u32, y: u32) -> &PixelSum {
-        &self.pixels[(y * self.width + x) as usize]
+    /// The index into `pixels` (and `weights`) of frame pixel (x, y), which
+    /// must be inside the area.
+    #[inline]
+    pub fn index(&self, x: u32, y: u32) -> usize {
+        debug_assert!(self.area.contains(x, y), "({x}, {y}) outside the film");
+        (y - self.area.y0) as usize * self.area.width() as usize + (x - self.area.x0) as usize
     }
 
-    /// The value of pixel `index`: the mean of its samples for the box, else
-    /// Σ w·c / Σ w. A pixel whose Σ w ≤ 0 (no sample reached it, or — for
-    /// Mitchell's negative lobes, in principle — they cancelled) is black.
+    /// The frame coordinates of `pixels[index]`.
+    #[inline]
+    pub fn coordinates(&self, index: usize) -> (u32, u32) {
+        let w = self.area.width() as usize;
+        (
+            self.area.x0 + (index % w) as u32,
+            self.area.y0 + (index / w) as u32,
+        )
+    }
+
+    /// Frame pixel (x, y)'s sums; a pixel outside the area has none.
+    pub fn pixel(&self, x: u32, y: u32) -> PixelSum {
+        if self.area.contains(x, y) {
+            self.pixels[self.index(x, y)]
+        } else {
+            PixelSum::default()
+        }
+    }
+
+    /// The value of pixel `index` (of `pixels`): the mean of its samples for
+    /// the box, else Σ w·c / Σ w. A pixel whose Σ w ≤ 0 (no sample reached it,
+    /// or — for Mitchell's negative lobes, in principle — they cancelled) is black.
     pub fn value(&self, index: usize) -> Color {
         if self.weights.is_empty() {
             return self.pixels[index].mean();
@@ -217,21 +256,22 @@ impl Film {
         Color::new(r, g, b)
     }
 
-    /// Each pixel's value: the image.
+    /// The whole frame's image (black outside the area).
     pub fn to_image(&self) -> RgbImage {
-        RgbImage {
-            width: self.width,
-            height: self.height,
-            pixels: (0..self.pixels.len()).map(|i| self.value(i)).collect(),
-        }
+        self.crop_image(&Region::full(self.width, self.height))
     }
 
-    /// The values of `region` only, as an image of the region's size.
+    /// The values of `region` (of the frame) only, as an image of the
+    /// region's size, black outside the area.
     pub fn crop_image(&self, region: &Region) -> RgbImage {
         let mut pixels = Vec::with_capacity((region.width() * region.height()) as usize);
         for y in region.y0..region.y1 {
             for x in region.x0..region.x1 {
-                pixels.push(self.value((y * self.width + x) as usize));
+                pixels.push(if self.area.contains(x, y) {
+                    self.value(self.index(x, y))
+                } else {
+                    Color::ZERO
+                });
             }
         }
         RgbImage {
@@ -241,30 +281,75 @@ impl Film {
         }
     }
 
-    /// Adds another film's samples (same size and filter) to this one.
+    /// Adds another film's samples (same frame and filter, an area inside
+    /// this one's) to this one.
     pub fn merge(&mut self, other: &Film) {
         debug_assert_eq!((self.width, self.height), (other.width, other.height));
         debug_assert_eq!(self.filter, other.filter);
-        for (a, b) in self.pixels.iter_mut().zip(&other.pixels) {
-            a.merge(b);
+        let a = other.area;
+        assert!(
+            a.is_empty()
+                || (self.area.contains(a.x0, a.y0) && self.area.contains(a.x1 - 1, a.y1 - 1)),
+            "merging a film of {a:?} into one of {:?}",
+            self.area
+        );
+        let row = a.width() as usize;
+        for y in a.y0..a.y1 {
+            let to = self.index(a.x0, y);
+            let from = other.index(a.x0, y);
+            for (p, q) in self.pixels[to..to + row]
+                .iter_mut()
+                .zip(&other.pixels[from..from + row])
+            {
+                p.merge(q);
+            }
+            if !self.weights.is_empty() {
+                for (w, v) in self.weights[to..to + row]
+                    .iter_mut()
+                    .zip(&other.weights[from..from + row])
+                {
+                    *w += v;
+                }
+            }
         }
-        for (a, b) in self.weights.iter_mut().zip(&other.weights) {
-            *a += b;
+    }
+
+    /// This film moved onto `area`: the same samples, or `None` if some of
+    /// them lie outside `area` (for a checkpoint written before films covered
+    /// their crop only, whose pixels outside the crop are empty).
+    pub fn moved_to(&self, area: Region) -> Option<Film> {
+        let mut moved = Film::covering(self.width, self.height, area, self.filter);
+        for (i, p) in self.pixels.iter().enumerate() {
+            let weight = self.weights.get(i).copied().unwrap_or(0);
+            let (x, y) = self.coordinates(i);
+            if area.contains(x, y) {
+                let j = moved.index(x, y);
+                moved.pixels[j] = *p;
+                if !moved.weights.is_empty() {
+                    moved.weights[j] = weight;
+                }
+            } else if *p != PixelSum::default() || weight != 0 {
+                return None;
+            }
         }
+        Some(moved)
     }
 
     /// Adds a tile's splats (and nothing else) to the film.
     pub(super) fn add_splats(&mut self, tile: &SplatTile) {
         let area = tile.area;
-        let mut k = 0;
-        for y in area.y0..area.y1 {
-            for x in area.x0..area.x1 {
-                let i = (y * self.width + x) as usize;
-                for (s, v) in self.pixels[i].sum.iter_mut().zip(tile.sums[k]) {
-                    *s += v;
+        let row = area.width() as usize;
+        for (k, y) in (area.y0..area.y1).enumerate() {
+            let start = self.index(area.x0, y);
+            let sums = &tile.sums[k * row..(k + 1) * row];
+            let weights = &tile.weights[k * row..(k + 1) * row];
+            for (p, s) in self.pixels[start..start + row].iter_mut().zip(sums) {
+                for (a, b) in p.sum.iter_mut().zip(s) {
+                    *a += b;
                 }
-                self.weights[i] += tile.weights[k];
-                k += 1;
+            }
+            for (a, w) in self.weights[start..start + row].iter_mut().zip(weights) {
+                *a += w;
             }
         }
     }

@@ -77,9 +77,9 @@ impl Default for RenderConfig {
 }
 
 pub struct RenderOutput {
-    /// The whole frame's film; pixels outside the region have no samples.
+    /// The film of the rendered region (the whole frame without a crop).
     pub film: Film,
-    /// The film's means: the rendered image.
+    /// The film's values: the rendered region's image.
     pub image: RgbImage,
     pub stats: RayStats,
     /// False if the render was cancelled before every tile was done.
@@ -168,8 +168,16 @@ pub fn render_resumable(
                 film.filter, config.filter
             )))
         }
-        Some(film) => film,
-        None => Film::with_filter(width, height, config.filter),
+        Some(film) if film.area == region => film,
+        // A whole-frame checkpoint of a crop (as films were before they
+        // covered their crop only) moves onto the crop.
+        Some(film) => film.moved_to(region).ok_or_else(|| {
+            Error::Usage(format!(
+                "the checkpoint has samples outside the crop {}..{} x {}..{}",
+                region.x0, region.x1, region.y0, region.y1
+            ))
+        })?,
+        None => Film::covering(width, height, region, config.filter),
     };
     Ok(thread_pool(config.threads)?.install(|| render_in_pool(scene, config, region, film, hooks)))
 }
@@ -211,7 +219,6 @@ fn render_in_pool(
 ) -> RenderOutput {
     let n = scene.settings.samples;
     let (first, end) = config.sample_range.unwrap_or((0, n * n));
-    let width = scene.settings.width;
     // A tile of a resumed film is either finished (every pixel has its samples)
     // or untouched: tiles are stored whole.
     let finished = |t: &Tile| {
@@ -263,7 +270,7 @@ fn render_in_pool(
             match &result {
                 TileResult::Pixels(pixels) => {
                     for (row, y) in (tile.y0..tile.y1).enumerate() {
-                        let start = (y * width + tile.x0) as usize;
+                        let start = film.index(tile.x0, y);
                         film.pixels[start..start + tile_width]
                             .copy_from_slice(&pixels[row * tile_width..(row + 1) * tile_width]);
                     }
@@ -273,19 +280,26 @@ fn render_in_pool(
                     // The tile's own pixels have had their samples (the
                     // margin's belong to the neighbouring crop).
                     for y in tile.y0..tile.y1 {
-                        let start = (y * width + tile.x0) as usize;
+                        let start = film.index(tile.x0, y);
                         for p in &mut film.pixels[start..start + tile_width] {
                             p.count += end - first;
                         }
                     }
                 }
             }
-            if let Some((write, interval)) = hooks.checkpoint {
-                let mut last = last_checkpoint
-                    .lock()
-                    .expect("no thread panics holding the clock");
+        }
+        if let Some((write, interval)) = hooks.checkpoint {
+            // The film is copied under its lock and written outside it, so
+            // workers go on adding tiles while the file is encoded. The clock's
+            // lock, held while writing, keeps checkpoints one at a time and in
+            // order; a worker finding it taken skips this checkpoint.
+            if let Ok(mut last) = last_checkpoint.try_lock() {
                 if last.elapsed() >= interval {
-                    write(&film);
+                    let snapshot = film
+                        .lock()
+                        .expect("no thread panics holding the film")
+                        .clone();
+                    write(&snapshot);
                     *last = Instant::now();
                 }
             }
@@ -306,7 +320,7 @@ fn render_in_pool(
         .expect("no thread panics holding the film");
     let complete = done.load(Ordering::Relaxed) == pixels_total;
     RenderOutput {
-        image: film.to_image(),
+        image: film.crop_image(&region),
         film,
         stats: stats
             .into_inner()
@@ -595,9 +609,9 @@ fn render_jobs(
 /// Adds what `jobs` made to `film`: the sums themselves for the box, else the
 /// splats and the jobs' sample counts (a pixel's count is its own samples).
 fn add_to_film(film: &mut Film, jobs: &[PixelJob], made: &JobSums) {
-    let width = film.width;
     for (&((x, y), _), sum) in jobs.iter().zip(&made.sums) {
-        let pixel = &mut film.pixels[(y * width + x) as usize];
+        let i = film.index(x, y);
+        let pixel = &mut film.pixels[i];
         if made.splats.is_empty() {
             pixel.merge(sum);
         } else {
@@ -723,6 +737,92 @@ mod tests {
         // A checkpoint of another filter is refused.
         let boxed = render(&s, &RenderConfig::default(), &|_| {}).unwrap().film;
         assert!(render_resumable(&s, &config(filter), Some(boxed), &quiet).is_err());
+    }
+
+    #[test]
+    fn a_crop_film_covers_the_crop_and_resumes_from_a_whole_frame_checkpoint() {
+        let s = scene(BUSY);
+        let filter = PixelFilter::new(FilterKind::Mitchell, Some(8.0)).unwrap();
+        let crop = Region {
+            x0: 33,
+            x1: 37,
+            y0: 0,
+            y1: 3,
+        };
+        let part = RenderConfig {
+            region: Some(crop),
+            ..config(filter)
+        };
+        let straight = render(&s, &part, &|_| {}).unwrap();
+        assert_eq!(straight.film.area, crop);
+        assert_eq!(straight.film.pixels.len(), 12);
+        assert_eq!((straight.image.width, straight.image.height), (4, 3));
+        // Its pixels are those of the full render (the filter reaches 4
+        // pixels beyond the crop, which is at the frame's corner).
+        let full = render(&s, &config(filter), &|_| {}).unwrap().film;
+        for y in crop.y0..crop.y1 {
+            for x in crop.x0..crop.x1 {
+                assert_eq!(straight.film.pixel(x, y), full.pixel(x, y), "({x}, {y})");
+                let (i, j) = (straight.film.index(x, y), full.index(x, y));
+                assert_eq!(straight.film.weights[i], full.weights[j]);
+            }
+        }
+        // A checkpoint as films were before: the whole frame, samples in the
+        // crop only (here: none yet). It resumes to the same film.
+        let quiet = RenderHooks {
+            progress: &|_| {},
+            cancel: None,
+            checkpoint: None,
+        };
+        let old = Film::with_filter(37, 29, filter);
+        let resumed = render_resumable(&s, &part, Some(old.clone()), &quiet).unwrap();
+        assert!(resumed.film == straight.film);
+        // One with samples outside the crop is refused.
+        let mut stray = old;
+        stray.pixels[0].count = 1;
+        assert!(render_resumable(&s, &part, Some(stray), &quiet).is_err());
+    }
+
+    #[test]
+    fn workers_go_on_while_a_slow_checkpoint_is_written() {
+        // 16x8 = 128 small tiles on two threads; the first checkpoint takes
+        // 400 ms, during which the other worker must keep finishing tiles.
+        let s = scene(
+            "screen 256 128\nsamples 1\neyep 0 -10 0\nlookp 0 0 0\n\
+             light 1 point 0 -10 10\nsurface s diffuse 0.8 0.8 0.8\nsphere s 3 0 0 0\n",
+        );
+        let tiles_done = AtomicU64::new(0);
+        let during = Mutex::new(None);
+        let progress = |_: Progress| {
+            tiles_done.fetch_add(1, Ordering::SeqCst);
+        };
+        let checkpoint = |film: &Film| {
+            let mut during = during.lock().unwrap();
+            if during.is_some() {
+                return;
+            }
+            let before = tiles_done.load(Ordering::SeqCst);
+            // The snapshot has whole tiles only.
+            let counted = film.pixels.iter().filter(|p| p.count == 1).count();
+            assert_eq!(counted % (TILE_SIZE * TILE_SIZE) as usize, 0);
+            std::thread::sleep(Duration::from_millis(400));
+            *during = Some(tiles_done.load(Ordering::SeqCst) - before);
+        };
+        let hooks = RenderHooks {
+            progress: &progress,
+            cancel: None,
+            checkpoint: Some((&checkpoint, Duration::ZERO)),
+        };
+        let out = render_resumable(&s, &config(PixelFilter::BOX), None, &hooks).unwrap();
+        assert!(out.complete);
+        let during = during
+            .into_inner()
+            .unwrap()
+            .expect("a checkpoint was written");
+        assert!(
+            during >= 4,
+            "only {during} tiles finished during the checkpoint"
+        );
     }
 
     #[test]

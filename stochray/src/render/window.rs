@@ -211,7 +211,9 @@ mod tests {
                 let count = part.film.pixel(x, y).count;
                 if region.contains(x, y) {
                     inside += 1;
-                    assert_eq!(part.image.pixel(x, y), full.image.pixel(x, y), "({x}, {y})");
+                    // The part's image is the region's.
+                    let own = part.image.pixel(x - region.x0, y - region.y0);
+                    assert_eq!(own, full.image.pixel(x, y), "({x}, {y})");
                     assert!(count > 0);
                 } else {
                     assert_eq!(count, 0, "({x}, {y}) was rendered");
