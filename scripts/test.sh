@@ -19,7 +19,7 @@ if [ ! -x "$venv/bin/python" ]; then
   "${PYTHON:-python3}" -m venv "$venv"
 fi
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
-  "maturin>=1.9.4,<2" "numpy>=1.21" pytest
+  "maturin>=1.9.4,<2" "numpy>=1.21" pytest "dask[distributed]>=2024.1"
 # The command line the tests compare with: the one `cargo test` built (in
 # target/debug, with the test profile); built so if it is missing.
 cargo build --quiet --profile test -p stochray-cli

@@ -22,6 +22,9 @@ use crate::image::to_numpy;
 pub struct Film {
     pub film: stochray::render::Film,
     pub info: PartInfo,
+    /// The rays the render that made this film traced (not kept in its bytes:
+    /// 0 for a film read or unpickled, the parts' sum for a merge).
+    pub rays: u64,
 }
 
 #[pymethods]
@@ -37,7 +40,11 @@ impl Film {
         let (film, info) = py
             .detach(|| image_io::film_from_bytes(data, "film bytes"))
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        Ok(Film { film, info })
+        Ok(Film {
+            film,
+            info,
+            rays: 0,
+        })
     }
 
     /// The frame's width in pixels (the whole image, not the crop).
@@ -83,6 +90,14 @@ impl Film {
     #[getter]
     fn fingerprint(&self) -> u64 {
         self.info.scene_hash
+    }
+
+    /// The rays traced to make this film: counted by the render, not stored
+    /// in the film's bytes (0 after `Film(bytes)`, a pickle or `read_film`;
+    /// a merge adds its parts').
+    #[getter]
+    fn rays(&self) -> u64 {
+        self.rays
     }
 
     /// image()
@@ -164,7 +179,11 @@ pub fn read_film(py: Python<'_>, path: PathBuf) -> PyResult<Film> {
     let (film, info) = py
         .detach(|| image_io::read_film(&path))
         .map_err(to_py_err)?;
-    Ok(Film { film, info })
+    Ok(Film {
+        film,
+        info,
+        rays: 0,
+    })
 }
 
 /// merge(films)
@@ -183,5 +202,6 @@ pub fn merge(py: Python<'_>, films: Vec<PyRef<'_, Film>>) -> PyResult<Film> {
     let (film, info) = py
         .detach(|| image_io::merge_films(&parts))
         .map_err(to_py_err)?;
-    Ok(Film { film, info })
+    let rays = films.iter().map(|f| f.rays).sum();
+    Ok(Film { film, info, rays })
 }

@@ -99,6 +99,15 @@ impl Scene {
         self.loaded.sources().to_vec()
     }
 
+    /// Every file the scene's build reads (image textures, colour maps, height
+    /// fields, meshes), as the scene names them resolved against its folder:
+    /// with `sources`, what a machine without this file system needs.
+    #[getter]
+    fn data_files(&self) -> Vec<PathBuf> {
+        let description = self.loaded.description();
+        description.input_files().into_iter().map(|f| f.path).collect()
+    }
+
     fn __repr__(&self) -> String {
         let (width, height) = self.size();
         format!("<stochray.Scene {} {width}x{height}>", self.name)
@@ -205,6 +214,7 @@ fn film_of(result: RenderResult) -> Film {
     Film {
         film: result.film,
         info: result.part,
+        rays: result.stats.total(),
     }
 }
 
