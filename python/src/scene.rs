@@ -105,7 +105,11 @@ impl Scene {
     #[getter]
     fn data_files(&self) -> Vec<PathBuf> {
         let description = self.loaded.description();
-        description.input_files().into_iter().map(|f| f.path).collect()
+        description
+            .input_files()
+            .into_iter()
+            .map(|f| f.path)
+            .collect()
     }
 
     fn __repr__(&self) -> String {
