@@ -11,8 +11,9 @@ A `scene` is a `Scene` (from `load`), a path (`str` or `os.PathLike`) or
 Parse errors raise `SceneError` (a `ValueError` with `file`, `line`,
 `column`). Renders release the interpreter and stop on Ctrl-C. `render_film`
 returns a `Film` of exact sample sums; films of parts of one render (crops,
-sample ranges) pickle, travel and `merge` into exactly the whole render.
-See docs/PYTHON.md.
+sample ranges) pickle, travel and `merge` into exactly the whole render;
+`stochray.distributed` (optional, needs Dask) schedules such parts on a
+cluster. See docs/PYTHON.md and docs/DISTRIBUTED.md.
 """
 
 from ._stochray import (

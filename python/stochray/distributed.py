@@ -76,6 +76,11 @@ class PartFailed(RuntimeError):
     the tile, the samples and the worker's error."""
 
 
+class WorkerError(RuntimeError):
+    """An error a part raised on a worker: the worker's address, the error's
+    type and its message."""
+
+
 @dataclasses.dataclass(frozen=True)
 class Part:
     """One task: a crop of one frame and a range of each pixel's samples."""
@@ -154,7 +159,7 @@ class SceneBundle:
 
 def _bundle(scene: Any, loaded: stochray.Scene, defines, shared_fs: bool) -> SceneBundle:
     """The bundle of `scene` (a path or text), read and checked as `loaded`."""
-    define_pairs = tuple(sorted(_define_pairs(defines)))
+    define_pairs = tuple(_define_pairs(defines))
     is_text = isinstance(scene, str) and "\n" in scene
     digest = hashlib.sha256(repr((is_text, define_pairs)).encode())
     if is_text:
@@ -271,9 +276,13 @@ def _render_part(bundle: SceneBundle, part: Part, options: Dict[str, Any]):
         options["threads"] = max(1, (os.cpu_count() or 1) // max(1, worker.state.nthreads))
     if part.frame is not None:
         options["frame"] = part.frame
-    film = _worker_scene(bundle).render_film(
-        crop=part.crop, sample_range=part.sample_range, **options
-    )
+    try:
+        film = _worker_scene(bundle).render_film(
+            crop=part.crop, sample_range=part.sample_range, **options
+        )
+    except Exception as error:
+        address = dask_distributed.get_worker().address
+        raise WorkerError(f"on {address}: {type(error).__name__}: {error}") from error
     return film, film.rays, time.perf_counter() - start
 
 
@@ -401,15 +410,9 @@ class _Job:
 
     def _failure(self, part: Part, future) -> PartFailed:
         error = future.exception()
-        worker = ""
-        with contextlib.suppress(Exception):
-            who = self.client.who_has([future]).get(future.key)
-            if who:
-                worker = f" on {', '.join(who)}"
-        return PartFailed(
-            f"{part.describe()} failed after {self.retries} retries{worker}: "
-            f"{type(error).__name__}: {error}"
-        )
+        # A WorkerError names its worker; Dask's KilledWorker names the last.
+        what = str(error) if isinstance(error, WorkerError) else f"{type(error).__name__}: {error}"
+        return PartFailed(f"{part.describe()} failed after {self.retries} retries: {what}")
 
     def _write_preview(self, frames: List[_Frame], finished, left) -> None:
         # The first frame not yet written.
@@ -600,23 +603,18 @@ def render_frames(
     frames = list(frames)
     if not frames:
         raise ValueError("no frames to render")
-    written: List[pathlib.Path] = []
+    written: Dict[int, pathlib.Path] = {}
 
     def write(frame: _Frame, film) -> None:
         path = numbered_output(output, frame.frame)
         stochray.write_image(path, film.image(), gamma=gamma)
-        written.append(path)
+        written[frame.frame] = path
 
     _render_frames_films(
         scene, client, frames, tile, passes, retries, region, defines, workers,
         shared_fs, progress, preview, preview_every, render_options, write,
     )
-    return sorted(written, key=lambda p: frames.index(_frame_number(p)))
-
-
-def _frame_number(path: pathlib.Path) -> int:
-    stem = path.stem if path.suffix else path.name
-    return int(stem.rsplit(".", 1)[-1])
+    return [written[frame] for frame in frames]
 
 
 def _render_frames_films(

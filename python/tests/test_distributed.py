@@ -238,7 +238,8 @@ def test_a_part_failing_on_every_attempt_fails_the_job_naming_the_tile(client, s
         distributed.render_film(scene_path, client, tile=32, retries=1, progress=False, **OPTIONS)
     message = str(raised.value)
     assert "tile " in message and "(x " in message and "samples 0..4" in message
-    assert "after 1 retries" in message and "balls.ray:2:" in message
+    assert "after 1 retries" in message and "on tcp://" in message
+    assert "SceneError" in message and "balls.ray:2:" in message
 
 
 def test_three_frames_are_written_as_the_command_line_names_them(client, tmp_path):
