@@ -438,13 +438,20 @@ def _wait(pending):
 
 
 def _terminal_progress(quiet: bool):
+    """Prints the job's progress on stderr: one line redrawn on a terminal,
+    else (a log) a line every 10 seconds and the last."""
     if quiet:
         return None
     tty = sys.stderr.isatty()
+    printed = [-math.inf]
 
     def show(progress: JobProgress) -> None:
-        end = "\n" if not tty or progress.parts_done == progress.parts_total else ""
-        print(("\r" if tty else "") + progress.line(), end=end, file=sys.stderr, flush=True)
+        last = progress.parts_done == progress.parts_total
+        if tty:
+            print("\r" + progress.line(), end="\n" if last else "", file=sys.stderr, flush=True)
+        elif last or progress.elapsed - printed[0] >= 10:
+            printed[0] = progress.elapsed
+            print(progress.line(), file=sys.stderr, flush=True)
 
     return show
 
@@ -487,7 +494,7 @@ def _check(scene, defines, options) -> Tuple[stochray.Scene, stochray.Film]:
                 f"stochray.distributed does not split a render with '{name}' "
                 "(converging renders place samples by the whole image; use crop= for a window)"
             )
-    for name in ("crop", "sample_range", "progress"):
+    for name in ("crop", "sample_range"):
         if name in options:
             raise TypeError(f"'{name}' is set by stochray.distributed (see region= and passes=)")
     if isinstance(scene, stochray.Scene):
