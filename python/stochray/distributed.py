@@ -381,9 +381,19 @@ class _Job:
                 done, pending = _wait(pending)
                 for future in done:
                     part = futures[future]
-                    if future.status != "finished":
+                    if future.status == "error":
                         raise self._failure(part, future)
+                    if future.status == "cancelled":
+                        raise PartFailed(f"{part.describe()} was cancelled by the scheduler")
+                    if future.status != "finished":
+                        # Its result was lost with its worker after it was
+                        # done; the scheduler computes it again.
+                        pending.add(future)
+                        continue
                     film, rays, _ = future.result()
+                    # The worker may drop its copy now.
+                    del futures[future]
+                    future.release()
                     finished[part] = film
                     total.parts_done += 1
                     total.samples_done += part.samples
