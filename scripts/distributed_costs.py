@@ -31,6 +31,25 @@ def best_of(runs, work):
     return min(times), result
 
 
+def spin(_=None):
+    start = time.perf_counter()
+    sum(range(3 * 10**7))
+    return time.perf_counter() - start
+
+
+def cores_free():
+    """How many cores the machine gives right now: one CPU-bound process's
+    time over the time two take side by side (2.0 on a quiet 2-core machine)."""
+    import multiprocessing
+
+    alone = spin()
+    with multiprocessing.get_context("spawn").Pool(2) as pool:
+        start = time.perf_counter()
+        pool.map(spin, range(2))
+        together = time.perf_counter() - start
+    return 2 * alone / together
+
+
 def local_client(workers):
     cluster = dask_distributed.LocalCluster(
         n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
@@ -108,6 +127,7 @@ def main():
     if args.skip_speedup:
         return
     # Speed-up: one render on one core, then 1 and 2 workers of one core each.
+    print(f"cores free for the speed-up (2 on a quiet 2-core machine): {cores_free():.2f}")
     single, _ = best_of(1, lambda: scene.render_film(**options))
     print(f"single render (1 thread): {single:.1f} s")
     for workers in (1, 2):
@@ -122,6 +142,7 @@ def main():
         finally:
             client.close()
             cluster.close()
+    print(f"cores free after: {cores_free():.2f}")
 
 
 if __name__ == "__main__":

@@ -375,10 +375,12 @@ class _Job:
         frame_of = {part: frame for frame in frames for part in frame.parts}
         total = JobProgress(0, len(futures), 0, sum(p.samples for p in futures.values()), 0, 0.0)
         start = last_report = last_preview = time.monotonic()
-        pending = set(futures)
+        completed = dask_distributed.as_completed(list(futures))
         try:
-            while pending:
-                done, pending = _wait(pending)
+            while futures:
+                done = completed.next_batch(block=False)
+                if not done:
+                    time.sleep(0.1)
                 for future in done:
                     part = futures[future]
                     if future.status == "error":
@@ -388,7 +390,7 @@ class _Job:
                     if future.status != "finished":
                         # Its result was lost with its worker after it was
                         # done; the scheduler computes it again.
-                        pending.add(future)
+                        completed.add(future)
                         continue
                     film, rays, _ = future.result()
                     # The worker may drop its copy now.
@@ -410,13 +412,12 @@ class _Job:
                     last_report = now
                     if self.progress is not None:
                         self.progress(total)
-                if self.preview and pending and now - last_preview >= self.preview_every:
+                if self.preview and futures and now - last_preview >= self.preview_every:
                     last_preview = now
                     self._write_preview(frames, finished, left)
         finally:
-            for future in pending:
-                future.cancel()
-            self.client.cancel([self.bundle_future])
+            # Whatever is left when the job stops (a failure, Ctrl-C).
+            self.client.cancel(list(futures) + [self.bundle_future])
 
     def _failure(self, part: Part, future) -> PartFailed:
         error = future.exception()
@@ -436,15 +437,6 @@ class _Job:
             f"({100 * missing / len(frame.parts):.0f}%) missing, black",
             file=sys.stderr,
         )
-
-
-def _wait(pending):
-    """Waits up to half a second for a part: (done, still pending)."""
-    try:
-        done, left = dask_distributed.wait(list(pending), timeout=0.5, return_when="FIRST_COMPLETED")
-    except dask_distributed.TimeoutError:
-        return set(), set(pending)
-    return set(done), set(left)
 
 
 def _terminal_progress(quiet: bool):
