@@ -104,22 +104,23 @@ def main():
           f"{bundle_time * 1000:.1f} ms; written, loaded and built on a worker in "
           f"{load_time * 1000:.1f} ms")
 
-    # Dask's per-task overhead: tasks that render one sample of one pixel.
-    cluster, client = local_client(2)
+    # The per-task overhead: one worker (so that a loaded machine does not
+    # hide it), tasks that render a 4x4 crop of a 64x64 frame at 1 spp; the
+    # wall time per task less the rendering's is what a task costs beyond
+    # its work (Dask's round trip, the film's bytes both ways, the merge).
+    cluster, client = local_client(1)
     try:
-        distributed.render_film(args.scene, client, tile=8, progress=False, spp=1,
-                                size=(64, 64), threads=1)  # warm: workers load the scene
-        tiny, _ = best_of(2, lambda: distributed.render_film(
-            args.scene, client, tile=4, progress=False, spp=1, size=(64, 64), threads=1))
+        tiny = dict(progress=False, spp=1, size=(64, 64), threads=1)
+        distributed.render_film(args.scene, client, tile=32, **tiny)  # the worker loads the scene
+        wall, _ = best_of(2, lambda: distributed.render_film(args.scene, client, tile=4, **tiny))
         tasks = (64 // 4) ** 2
-        render_alone, _ = best_of(2, lambda: scene.render_film(spp=1, size=(64, 64), threads=1))
-        overhead = (tiny * 2 - render_alone) / tasks
-        print(f"{tasks} tiny tasks on 2 workers: {tiny:.2f} s (their rendering alone "
-              f"{render_alone:.2f} s): per-task overhead {overhead * 1000:.1f} ms of a worker")
+        alone, _ = best_of(2, lambda: [scene.render_film(crop=c, spp=1, size=(64, 64), threads=1)
+                                       for c in [(0, 4, 0, 4)] * tasks])
+        print(f"{tasks} tasks of a 4x4 crop on 1 worker: {wall:.2f} s, their rendering "
+              f"{alone:.2f} s: per-task overhead {(wall - alone) / tasks * 1000:.1f} ms")
         nothing, _ = best_of(2, lambda: client.gather(
             [client.submit(int, i, pure=False) for i in range(tasks)]))
-        print(f"{tasks} empty Dask tasks on 2 workers: {nothing:.2f} s, "
-              f"{nothing * 2 / tasks * 1000:.1f} ms of a worker each")
+        print(f"{tasks} empty Dask tasks on 1 worker: {nothing / tasks * 1000:.1f} ms each")
     finally:
         client.close()
         cluster.close()
