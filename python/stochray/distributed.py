@@ -7,17 +7,18 @@
 
 A frame is split into crop tiles x sample passes; each part is one Dask task
 that renders a `stochray.Film`, and the films are merged in a fixed order into
-exactly the film one `stochray.render` makes (byte for byte, whatever the order
-the parts finish in, the number of workers or the retries). Dask does the
-scheduling: retries, rescheduling when a worker is lost, any cluster Dask runs
-on (a laptop's LocalCluster, Slurm through dask-jobqueue, Kubernetes).
+exactly the image one `stochray.render` makes (byte for byte, whatever the
+order the parts finish in, the number of workers or the retries). Dask does
+the scheduling: retries, rescheduling when a worker is lost, any cluster Dask
+runs on (a laptop's LocalCluster, Slurm through dask-jobqueue, Kubernetes).
 
 The scene is read on the client first, so a scene error raises at once (with
 file:line:col) and nothing is sent or written. Its files (the scene, its
 includes and every file its build reads) travel with the job unless
-`shared_fs=True`; each worker writes them into a temporary folder of its own,
-with the same layout, and loads and builds the scene once for all its tasks
-(cached by the files' fingerprint).
+`shared_fs=True`; each worker writes them, with the layout they have on the
+client, under `scene_folder(fingerprint)` (one path on every machine, since a
+film's fingerprint names the folder its scene was read from), and loads and
+builds the scene once for all its tasks (cached by the files' fingerprint).
 
 Needs the optional dependency: `pip install "./python[distributed]"`.
 See docs/DISTRIBUTED.md.
@@ -55,10 +56,12 @@ except ImportError as error:  # pragma: no cover - the message is the point
 __all__ = [
     "JobProgress",
     "PartFailed",
+    "WorkerError",
     "numbered_output",
     "render",
     "render_film",
     "render_frames",
+    "scene_folder",
     "main",
 ]
 

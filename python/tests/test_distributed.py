@@ -158,6 +158,12 @@ def test_with_a_shared_file_system_the_film_is_the_single_renders(client, scene_
     assert film.to_bytes() == stochray.render_film(scene_path, **OPTIONS).to_bytes()
 
 
+def test_a_scene_given_as_text_travels_as_a_file(client):
+    text = SCENE.replace('#include "inc/surfaces.inc"\n', SURFACES)
+    image = distributed.render(text, client, tile=32, progress=False, **OPTIONS)
+    assert image.tobytes() == stochray.render(text, **OPTIONS).tobytes()
+
+
 class DieOnFirstAttempt(dask_distributed.WorkerPlugin):
     """Ends the worker process (os._exit) when it starts the given tile's
     first attempt; the marker file keeps the restarted worker alive."""
