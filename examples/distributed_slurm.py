@@ -51,7 +51,7 @@ def main():
         with Client(cluster) as client:
             client.wait_for_workers(1)  # start as soon as one node is up
             options = dict(tile=args.tile, passes=args.passes, shared_fs=args.shared_fs,
-                           preview=args.output + ".preview.png", preview_every=30)
+                           preview_image=args.output + ".preview.png", preview_every=30)
             if args.spp:
                 options["spp"] = args.spp
             if args.frames:

@@ -65,9 +65,9 @@ __all__ = [
     "main",
 ]
 
-# Options whose renders do not split into exact parts (a converging render
-# spends its samples where the whole image needs them), and a window, whose
-# image is only its pixels: a crop gives the same pixels and splits.
+# Options whose renders do not split into exact parts: a converging render
+# spends its samples where the whole image needs them, and a window is a part
+# of the frame (a merge takes parts that cover all of it).
 _UNSPLITTABLE = ("time", "target_error", "mean_spp", "max_spp", "window")
 
 DEFAULT_TILE = 64
@@ -497,11 +497,15 @@ def _check(scene, defines, options) -> Tuple[stochray.Scene, stochray.Film]:
         if options.get(name) is not None:
             raise ValueError(
                 f"stochray.distributed does not split a render with '{name}' "
-                "(converging renders place samples by the whole image; use crop= for a window)"
+                "(a converging render places its samples by the whole image; "
+                "a window is a part of the frame)"
             )
     for name in ("crop", "sample_range"):
         if name in options:
-            raise TypeError(f"'{name}' is set by stochray.distributed (see region= and passes=)")
+            raise TypeError(
+                f"'{name}' is set by stochray.distributed (tile= and passes=); "
+                "a merge takes parts that cover the whole frame"
+            )
     if isinstance(scene, stochray.Scene):
         raise TypeError(
             "stochray.distributed takes a scene's path or text (workers read it again), "
@@ -512,8 +516,9 @@ def _check(scene, defines, options) -> Tuple[stochray.Scene, stochray.Film]:
     return loaded, probe
 
 
-def _frame_plan(probe, frame, region, tile, passes) -> _Frame:
-    region = region or (0, probe.width, 0, probe.height)
+def _frame_plan(probe, frame, tile, passes) -> _Frame:
+    # The whole frame: a merge takes parts that cover it all.
+    region = (0, probe.width, 0, probe.height)
     tile = tile or DEFAULT_TILE
     samples = probe.samples_per_axis**2
     ranges = _passes(samples, passes)
@@ -522,8 +527,7 @@ def _frame_plan(probe, frame, region, tile, passes) -> _Frame:
         for index, crop in enumerate(_tiles(region, tile))
         for sample_range in ranges
     ]
-    x0, x1, y0, y1 = region
-    return _Frame(frame, parts, (y1 - y0, x1 - x0, 3), region)
+    return _Frame(frame, parts, (probe.height, probe.width, 3), region)
 
 
 def render_film(
@@ -533,12 +537,11 @@ def render_film(
     tile=None,
     passes: int = 1,
     retries: int = 2,
-    region: Optional[Tuple[int, int, int, int]] = None,
     defines=None,
     workers: Optional[int] = None,
     shared_fs: bool = False,
     progress: Any = True,
-    preview: Optional[os.PathLike] = None,
+    preview_image: Optional[os.PathLike] = None,
     preview_every: float = 10.0,
     **render_options,
 ) -> "stochray.Film":
@@ -555,20 +558,19 @@ def render_film(
     retries: how often a failed part is run again (Dask's retries for an error
       in it, the scheduler's allowed-failures for a lost worker on a cluster
       this call starts) before the job fails with `PartFailed`.
-    region: (x0, x1, y0, y1), render only these pixels (a crop).
     shared_fs: True when every worker sees the scene's files at the same
       path; otherwise the files travel with the job.
     progress: True prints the whole job's progress on stderr, False nothing,
       a callable gets a `JobProgress` after each part and once a second.
-    preview: a path where an image of what has finished so far (missing tiles
-      black) is written every `preview_every` seconds.
+    preview_image: a path where an image of what has finished so far (missing
+      tiles black) is written every `preview_every` seconds.
     render_options: `stochray.render`'s keywords (spp, size, seed, threads,
       sampler, filter, ...); `threads` defaults to the worker machine's cores
       shared among its Dask threads.
     """
     [film] = _render_frames_films(
-        scene, client, [None], tile, passes, retries, region, defines, workers,
-        shared_fs, progress, preview, preview_every, render_options, None,
+        scene, client, [None], tile, passes, retries, defines, workers,
+        shared_fs, progress, preview_image, preview_every, render_options, None,
     )
     return film
 
@@ -597,12 +599,11 @@ def render_frames(
     tile=None,
     passes: int = 1,
     retries: int = 2,
-    region=None,
     defines=None,
     workers: Optional[int] = None,
     shared_fs: bool = False,
     progress: Any = True,
-    preview: Optional[os.PathLike] = None,
+    preview_image: Optional[os.PathLike] = None,
     preview_every: float = 10.0,
     gamma: float = 1.0,
     **render_options,
@@ -623,15 +624,15 @@ def render_frames(
         written[frame.frame] = path
 
     _render_frames_films(
-        scene, client, frames, tile, passes, retries, region, defines, workers,
-        shared_fs, progress, preview, preview_every, render_options, write,
+        scene, client, frames, tile, passes, retries, defines, workers,
+        shared_fs, progress, preview_image, preview_every, render_options, write,
     )
     return [written[frame] for frame in frames]
 
 
 def _render_frames_films(
-    scene, client, frames, tile, passes, retries, region, defines, workers,
-    shared_fs, progress, preview, preview_every, options, on_frame,
+    scene, client, frames, tile, passes, retries, defines, workers,
+    shared_fs, progress, preview_image, preview_every, options, on_frame,
 ):
     if retries < 0:
         raise ValueError(f"retries {retries} must be 0 or more")
@@ -639,13 +640,13 @@ def _render_frames_films(
     loaded, probe = _check(scene, defines, first)
     if frames[0] is not None and tile is None:
         tile = (probe.width, probe.height)
-    plans = [_frame_plan(probe, frame, region, tile, passes) for frame in frames]
+    plans = [_frame_plan(probe, frame, tile, passes) for frame in frames]
     bundle = _bundle(scene, loaded, defines, shared_fs)
     if progress is True or progress is False:
         progress = _terminal_progress(quiet=not progress)
     films: List[stochray.Film] = []
     with _client(client, workers, retries) as connected:
-        job = _Job(connected, bundle, options, retries, progress, preview, preview_every)
+        job = _Job(connected, bundle, options, retries, progress, preview_image, preview_every)
         job.run(plans, on_frame or (lambda frame, film: films.append(film)))
     return films
 
@@ -669,15 +670,16 @@ def _arguments() -> argparse.ArgumentParser:
     parser.add_argument("--retries", type=int, default=2, help="retries of a failed part (2)")
     parser.add_argument("--shared-fs", action="store_true",
                         help="workers see the scene's files at the same path (nothing is sent)")
-    parser.add_argument("--preview", metavar="FILE", help="write what has finished to FILE")
+    parser.add_argument("--preview-image", metavar="FILE",
+                        help="write what has finished to FILE every --preview-every seconds")
     parser.add_argument("--preview-every", type=float, default=10.0, metavar="SECONDS")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress")
     # The command line's render options (`stochray render --help`).
     parser.add_argument("-S", "--samples", type=int, metavar="N", help="N x N samples per pixel")
     parser.add_argument("-R", "--resolution", type=int, nargs=2, metavar=("X", "Y"))
     parser.add_argument("-D", "--maxdepth", type=int, metavar="DEPTH")
-    parser.add_argument("-p", "--preview-samples", dest="one_sample", action="store_true",
-                        help="one centred sample per pixel (the command line's -p)")
+    parser.add_argument("-p", "--preview", dest="one_sample", action="store_true",
+                        help="preview: one centred sample per pixel")
     parser.add_argument("-n", "--no-shadows", action="store_true")
     parser.add_argument("-G", "--gamma", type=float, default=1.0)
     parser.add_argument("--threads", type=int, help="threads per task (default: the worker's share)")
@@ -688,7 +690,6 @@ def _arguments() -> argparse.ArgumentParser:
     parser.add_argument("-g", dest="gaussian", action="store_true", help="the Gaussian filter")
     parser.add_argument("--filter-width", type=float, metavar="W")
     parser.add_argument("--texture-filter", choices=["nearest", "bilinear", "trilinear", "ewa"])
-    parser.add_argument("--crop", type=int, nargs=4, metavar=("X0", "X1", "Y0", "Y1"))
     parser.add_argument("-l", dest="left_eye", action="store_true")
     parser.add_argument("-r", dest="right_eye", action="store_true")
     parser.add_argument("-E", dest="eyesep", type=float, metavar="SEP")
@@ -727,12 +728,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         tile=args.tile,
         passes=args.passes,
         retries=args.retries,
-        region=tuple(args.crop) if args.crop else None,
         defines=args.define,
         workers=args.local,
         shared_fs=args.shared_fs,
         progress=not args.quiet,
-        preview=args.preview,
+        preview_image=args.preview_image,
         preview_every=args.preview_every,
     )
     start = time.monotonic()

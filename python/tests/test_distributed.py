@@ -91,7 +91,7 @@ def cluster():
 @pytest.fixture
 def client(cluster):
     """The cluster's client, once both workers are up again."""
-    cluster.wait_for_workers(2, timeout=60)
+    cluster.wait_for_workers(2, timeout=180)
     return cluster
 
 
@@ -158,53 +158,21 @@ def test_with_a_shared_file_system_the_film_is_the_single_renders(client, scene_
     assert film.to_bytes() == stochray.render_film(scene_path, **OPTIONS).to_bytes()
 
 
+def test_a_preview_is_written_while_parts_are_missing(client, scene_path, tmp_path, capsys):
+    preview = tmp_path / "preview.png"
+    distributed.render_film(
+        scene_path, client, tile=16, progress=False, preview_image=preview, preview_every=0,
+        **OPTIONS
+    )
+    assert stochray.read_image(preview).shape == (48, 64, 3)
+    err = capsys.readouterr().err
+    assert f"preview {preview}: " in err and "of 12 parts" in err and "missing, black" in err
+
+
 def test_a_scene_given_as_text_travels_as_a_file(client):
     text = SCENE.replace('#include "inc/surfaces.inc"\n', SURFACES)
     image = distributed.render(text, client, tile=32, progress=False, **OPTIONS)
     assert image.tobytes() == stochray.render(text, **OPTIONS).tobytes()
-
-
-class DieOnFirstAttempt(dask_distributed.WorkerPlugin):
-    """Ends the worker process (os._exit) when it starts the given tile's
-    first attempt; the marker file keeps the restarted worker alive."""
-
-    def __init__(self, tile_key, marker):
-        self.tile_key, self.marker = tile_key, marker
-
-    def transition(self, key, start, finish, **kwargs):
-        if finish == "executing" and self.tile_key in str(key):
-            if not os.path.exists(self.marker):
-                pathlib.Path(self.marker).write_text("died once")
-                os._exit(1)
-
-
-def test_a_part_whose_worker_dies_on_its_first_attempt_is_retried(client, scene_path, tmp_path):
-    marker = tmp_path / "died"
-    client.register_plugin(DieOnFirstAttempt("-t2-s0", str(marker)), name="die-once")
-    try:
-        film = distributed.render_film(
-            scene_path, client, tile=32, passes=2, progress=False, **OPTIONS
-        )
-    finally:
-        client.unregister_worker_plugin("die-once")
-    assert marker.exists(), "the worker never died: the test tested nothing"
-    assert_same_render(film, scene_path)
-
-
-def test_a_worker_killed_mid_job_leaves_the_image_unchanged(client, scene_path):
-    pids = list(client.run(os.getpid).values())
-    killed = []
-
-    def kill_after_the_first_part(progress):
-        if progress.parts_done >= 1 and not killed:
-            os.kill(pids[0], signal.SIGKILL)
-            killed.append(progress.parts_done)
-
-    film = distributed.render_film(
-        scene_path, client, tile=16, passes=2, progress=kill_after_the_first_part, **OPTIONS
-    )
-    assert killed and killed[0] < 24, "no worker was killed while parts were left"
-    assert_same_render(film, scene_path)
 
 
 def test_a_scene_error_raises_on_the_client_at_once_and_writes_nothing(client, tmp_path):
@@ -214,7 +182,7 @@ def test_a_scene_error_raises_on_the_client_at_once_and_writes_nothing(client, t
     start = time.monotonic()
     with pytest.raises(stochray.SceneError) as raised:
         distributed.render_frames(
-            bad, range(2), output, client, preview=preview, preview_every=0, progress=False
+            bad, range(2), output, client, preview_image=preview, preview_every=0, progress=False
         )
     assert time.monotonic() - start < 5
     assert str(raised.value).startswith(f"{bad}:") and raised.value.line >= 2
@@ -283,18 +251,75 @@ def test_scene_files_travel_and_load_where_the_originals_are_gone(scene_path, tm
     assert np.array_equal(rebuilt.render_film(**OPTIONS).image(), expected.image())
 
 
-def test_the_command_line_writes_the_single_renders_image(client, scene_path, tmp_path):
-    output = tmp_path / "out.png"
+def test_a_scheduler_address_is_a_client(client, scene_path):
+    image = distributed.render(scene_path, client.scheduler.address, progress=False, **OPTIONS)
+    assert image.tobytes() == stochray.render(scene_path, **OPTIONS).tobytes()
+
+
+def test_the_command_line_starts_a_local_cluster_for_frames(tmp_path):
+    scene = tmp_path / "anim.ray"
+    scene.write_text(ANIMATION)
     done = subprocess.run(
-        [sys.executable, "-m", "stochray.distributed", str(scene_path), "-o", str(output),
-         "--scheduler", client.scheduler.address, "-S", "2", "--seed", "3", "--threads", "1", "--tile", "32", "-q"],
+        [sys.executable, "-m", "stochray.distributed", str(scene), "-o", str(tmp_path / "f.png"),
+         "--local", "1", "-N", "2", "-A", "1", "-S", "2", "--seed", "3", "--threads", "1"],
         capture_output=True, text=True, timeout=120,
     )
     assert done.returncode == 0, done.stderr
-    stochray.write_image(tmp_path / "single.png", stochray.render(scene_path, **OPTIONS))
-    assert np.array_equal(stochray.read_image(output), stochray.read_image(tmp_path / "single.png"))
+    assert "2/2 parts" in done.stderr
+    for frame in (1, 2):
+        stochray.write_image(tmp_path / "single.png", stochray.render(scene, frame=frame, **OPTIONS))
+        written = stochray.read_image(tmp_path / f"f.000{frame}.png")
+        assert np.array_equal(written, stochray.read_image(tmp_path / "single.png"))
+    assert not (tmp_path / "f.0000.png").exists()
 
 
 def test_importing_stochray_does_not_import_dask():
     code = "import sys, stochray; sys.exit('dask' in sys.modules or 'distributed' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], timeout=60).returncode == 0
+
+
+# The tests that kill workers come last: the nannies restart them, which takes
+# seconds (the fixture waits for both).
+
+
+class DieOnFirstAttempt(dask_distributed.WorkerPlugin):
+    """Ends the worker process (os._exit) when it starts the given tile's
+    first attempt; the marker file keeps the restarted worker alive."""
+
+    def __init__(self, tile_key, marker):
+        self.tile_key, self.marker = tile_key, marker
+
+    def transition(self, key, start, finish, **kwargs):
+        if finish == "executing" and self.tile_key in str(key):
+            if not os.path.exists(self.marker):
+                pathlib.Path(self.marker).write_text("died once")
+                os._exit(1)
+
+
+def test_a_part_whose_worker_dies_on_its_first_attempt_is_retried(client, scene_path, tmp_path):
+    marker = tmp_path / "died"
+    client.register_plugin(DieOnFirstAttempt("-t2-s0", str(marker)), name="die-once")
+    try:
+        film = distributed.render_film(
+            scene_path, client, tile=32, passes=2, progress=False, **OPTIONS
+        )
+    finally:
+        client.unregister_worker_plugin("die-once")
+    assert marker.exists(), "the worker never died: the test tested nothing"
+    assert_same_render(film, scene_path)
+
+
+def test_a_worker_killed_mid_job_leaves_the_image_unchanged(client, scene_path):
+    pids = list(client.run(os.getpid).values())
+    killed = []
+
+    def kill_after_the_first_part(progress):
+        if progress.parts_done >= 1 and not killed:
+            os.kill(pids[0], signal.SIGKILL)
+            killed.append(progress.parts_done)
+
+    film = distributed.render_film(
+        scene_path, client, tile=16, passes=2, progress=kill_after_the_first_part, **OPTIONS
+    )
+    assert killed and killed[0] < 24, "no worker was killed while parts were left"
+    assert_same_render(film, scene_path)
