@@ -735,6 +735,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         preview_image=args.preview_image,
         preview_every=args.preview_every,
     )
+    folder = pathlib.Path(args.output).resolve().parent
+    if not folder.is_dir() or not os.access(folder, os.W_OK):
+        # Checked before the work, not found after it.
+        print(f"stochray: cannot write into {folder}", file=sys.stderr)
+        return 2
     start = time.monotonic()
     try:
         if args.frames:
