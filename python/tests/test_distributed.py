@@ -256,6 +256,30 @@ def test_a_scheduler_address_is_a_client(client, scene_path):
     assert image.tobytes() == stochray.render(scene_path, **OPTIONS).tobytes()
 
 
+def test_data_files_outside_the_scenes_folder_travel_too(tmp_path):
+    # A height field (a file the build reads, not the preprocessor) one folder
+    # up from the scene: the bundle's root is their common folder.
+    (tmp_path / "data").mkdir()
+    (tmp_path / "scenes").mkdir()
+    heights = np.fromfunction(lambda i, j: 0.3 * np.sin(i / 2.0) * np.cos(j / 3.0), (9, 9))
+    (tmp_path / "data" / "hill.hf").write_bytes(
+        np.int32(9).tobytes() + heights.astype("<f4").tobytes()
+    )
+    scene = tmp_path / "scenes" / "hill.ray"
+    scene.write_text(
+        "screen 24 18\nsamples 2\neyep 0.5 -2 1.5\nlookp 0.5 0.5 0\nlight 1 point 2 -2 4\n"
+        "surface grey diffuse 0.7 0.7 0.7\nheightfield grey ../data/hill.hf\n"
+    )
+    loaded = stochray.load(scene)
+    bundle = distributed._bundle(str(scene), loaded, None, False)
+    assert sorted(name for name, _ in bundle.files) == ["data/hill.hf", "scenes/hill.ray"]
+    expected = loaded.render(**OPTIONS)
+    assert expected.any(), "the height field is not in the picture"
+    (tmp_path / "data" / "hill.hf").unlink()
+    rebuilt = distributed._worker_scene(bundle)
+    assert rebuilt.render(**OPTIONS).tobytes() == expected.tobytes()
+
+
 def test_the_command_line_starts_a_local_cluster_for_frames(tmp_path):
     scene = tmp_path / "anim.ray"
     scene.write_text(ANIMATION)
