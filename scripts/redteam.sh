@@ -393,5 +393,160 @@ for bytes in 0 1 100 100000; do
     check "random $bytes bytes" any render -q s.ray -o o.png
 done
 
+# ----- 6. round 2: other commands, messages, macro chains, checkpoints -----
+fresh
+printf '%s\n' "$scene" >s.ray
+"$binary" render -q s.ray -o a.png >/dev/null 2>&1
+"$binary" render -q s.ray -o a.exr >/dev/null 2>&1
+# --flip's viewing distance sizes its filters (1e308 panicked, 1e6 ran on).
+for ppd in 1e308 1e6 1001 0 -0.5 nan inf; do
+    check "diff --flip=$ppd" 2 diff a.png a.exr "--flip=$ppd"
+done
+check "diff --flip=1000" 0 diff a.png a.exr --flip=1000
+# convert's input is bad input like diff's (exit 1 before).
+check "convert a missing image" 2 convert missing.png c.png
+check "convert a scene as an image" 2 convert s.ray c.png
+check "convert over itself" 2 convert a.png ./a.png
+for size in 0 8193; do
+    check "texture --size $size" 2 texture brick t.png --size "$size"
+done
+# Messages are one bounded line whatever the input puts in them.
+for length in 1000 100000 10000000; do
+    fresh
+    python3 - "$length" >s.ray <<'EOF2'
+import sys
+print("screen 4 4\nsphere 1 0 0 0 " + "x" * int(sys.argv[1]))
+EOF2
+    run "identifier of $length characters" 2 render -q s.ray -o o.png &&
+        if [ "$(wc -c <stderr.txt)" -gt 1000 ]; then
+            fail "identifier of $length characters" "a message of $(wc -c <stderr.txt) bytes"
+        else
+            pass
+        fi
+done
+fresh
+printf 'screen 4 4\nbogus\n' >$'two\nlines.ray'
+run "file name with a line break" 2 render -q $'two\nlines.ray' -o o.png &&
+    if [ "$(wc -l <stderr.txt)" -ne 1 ]; then
+        fail "file name with a line break" "the message takes $(wc -l <stderr.txt) lines"
+    else
+        pass
+    fi
+# Object-like macros each naming the next (100 000 links hung, quadratic).
+for links in 999 1001 100000 1000000; do
+    fresh
+    python3 - "$links" >s.ray <<'EOF2'
+import sys
+n = int(sys.argv[1])
+print("screen 4 4\neyep 0 -5 0\nlookp 0 0 0")
+print("".join(f"#define M{i} M{i + 1}\n" for i in range(n)) + f"#define M{n} 0")
+print("sphere 1 M0 0 0")
+EOF2
+    expected=2
+    [ "$links" -lt 1000 ] && expected=0
+    check "chain of $links macros" "$expected" render -q s.ray -o o.png
+done
+# An unfinished render's checkpoint: no other command writes over it.
+fresh
+printf 'screen 160 120\nsamples 16\neyep 0 -5 0\nlookp 0 0 0\nlight 1 extended 1 0 -5 5\nsphere 1 0 0 0\n' >s.ray
+printf '%s\n' "$scene" >other.ray
+"$binary" render -q other.ray -o a.png >/dev/null 2>&1
+"$binary" render -q s.ray -o out.png --checkpoint ck.exr --checkpoint-every 20ms >/dev/null 2>&1 &
+render_pid=$!
+for _ in $(seq 200); do
+    [ -s ck.exr ] && break
+    sleep 0.05
+done
+kill -INT "$render_pid" 2>/dev/null
+wait "$render_pid" 2>/dev/null
+if [ ! -s ck.exr ]; then
+    fail "checkpoint cases" "no checkpoint was written"
+else
+    sum=$(cksum <ck.exr)
+    for options in "render -q other.ray -o o.png --checkpoint ck.exr" \
+        "render -q other.ray -o ck.exr" "render -q other.ray -o ./ck.exr" \
+        "render -q other.ray -o o.png --aov samples=ck.exr --mean-spp 8" \
+        "merge ck.exr -o ck.exr" "convert a.png ck.exr" "texture brick ck.exr --size 4" \
+        "diff a.png a.png --error-image ck.exr"; do
+        # shellcheck disable=SC2086
+        run "over a checkpoint: $options" 2 $options &&
+            unchanged "over a checkpoint: $options" ck.exr "$sum" && pass
+    done
+    check "the checkpoint still resumes" 0 resume -q ck.exr
+fi
+# Options of the other commands at odd values.
+for options in "merge a.exr -o m.png -G nan" "merge a.exr -o m.png -G 0" "merge a.exr a.exr -o m.exr" \
+    "convert a.png c.png -G inf" "diff a.png a.exr --region 0 100 0 100" "diff a.png a.exr --region 5 2 0 8" \
+    "diff a.png a.exr --mask s.ray" "resume a.exr" "resume a.png" "resume ." "merge . -o m.exr"; do
+    # shellcheck disable=SC2086
+    check "$options" 2 $options
+done
+
+# ----- 7. round 2: degenerate views, shapes and files that must be refused or drawn -----
+view='screen 4 4
+eyep 0 -5 0
+lookp 0 0 0
+light 1 point 0 -5 5'
+while IFS='|' read -r expected statement; do
+    fresh
+    printf '%s\n%s\n' "$view" "$statement" >s.ray
+    check "scene: $statement" "$expected" render -q s.ray -o o.png
+done <<'EOF2'
+2|eyep 0 0 0 sphere 1 0 0 0 lookp 0 0 0
+2|up 0 1 0 sphere 1 0 0 0
+2|fov 0 sphere 1 0 0 0
+2|fov 180 sphere 1 0 0 0
+2|fov 360 sphere 1 0 0 0
+2|fov 90 180 sphere 1 0 0 0
+2|aperture 1 focaldist 0 sphere 1 0 0 0
+2|screen 0 0 sphere 1 0 0 0
+2|screen 100000 100000 sphere 1 0 0 0
+2|sphere 1 0 0 0 scale 0 0 0
+2|sphere 1 0 0 0 scale 1e-30 1e-30 1e-30
+2|sphere 1 0 0 0 transform 1 1 1 1 1 1 1 1 1 0 0 0
+2|grid 100000 100000 100000 sphere 1 0 0 0 end
+2|light 1 area 0 0 0 1 0 0 100000 0 1 0 100000
+2|light 1 area 0 0 0 0 0 0 4 0 0 0 4
+2|sphere 1 0 0 0 texture fbm 1 1 1 1 1000000000 0
+2|sphere 1 0 0 0 texture sky 1e9 1e9 1e9 1e9 1e9
+2|triangle 0 0 0 1 1 1 2 2 2
+2|polygon 0 0 0 0 0 0 0 0 0 0 0 0
+0|sphere 1 0 0 0 rotate 1 0 0 1e30
+0|box -1e38 -1e38 -1e38 1e38 1e38 1e38
+0|torus 1e30 1 0 0 0 0 0 1
+0|blob 0.5 1e30 1e30 0 0 0
+0|intersect sphere 1 0 0 0 sphere 1 0 0 0 sphere 1 0 0 0 end
+EOF2
+# Meshes: OBJ and PLY with bad indices, counts and numbers.
+while IFS='|' read -r expected extension body; do
+    fresh
+    printf '%b' "$body" >"m.$extension"
+    printf '%s\nmesh m.%s\n' "$view" "$extension" >s.ray
+    check "mesh .$extension: $body" "$expected" render -q s.ray -o o.png
+done <<'EOF2'
+2|obj|v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n
+2|obj|v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99999999999999\n
+2|obj|v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n
+2|obj|v 1e39 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n
+2|obj|v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n
+2|obj|v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/5 2/6 3/7\n
+0|obj|mtllib /\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n
+0|obj|mtllib missing.mtl\nusemtl x\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n
+2|ply|ply\nformat ascii 1.0\nelement vertex 99999999999\nproperty float x\nproperty float y\nproperty float z\nend_header\n
+2|ply|ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n
+2|ply|ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n
+2|ply|ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uint int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n4000000000 0 1 2\n
+2|ply|ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n
+EOF2
+# A scene cut at every byte: each prefix is a clean refusal or an image.
+fresh
+cp "$root/examples/tour.ray" full.ray
+size=$(wc -c <full.ray)
+step=$(( size / 120 + 1 ))
+for ((cut = 0; cut <= size; cut += step)); do
+    head -c "$cut" full.ray >s.ray
+    check "tour.ray cut at byte $cut" any render -q s.ray -o o.png -R 4 4 -S 1
+done
+
 echo "redteam: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

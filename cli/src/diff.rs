@@ -206,6 +206,12 @@ pub fn report(difference: &ImageDifference) -> String {
     text
 }
 
+/// The most pixels per degree `--flip` takes: a phone held at arm's length is
+/// about 300. The filters grow with it (a kernel of about 0.14 × PPD pixels
+/// each way), so a larger value could only make `diff` allocate and run
+/// without end.
+const MAX_PIXELS_PER_DEGREE: f64 = 1000.0;
+
 /// The options of `stochray diff`, as given on the command line.
 pub struct DiffArgs {
     /// X0 X1 Y0 Y1.
@@ -218,8 +224,8 @@ pub struct DiffArgs {
 
 /// `stochray diff IMAGE REFERENCE [--region ...] [--mask FILE] [--flip [PPD]]
 /// [--error-image OUT]`.
-/// An image to compare: one that cannot be read is bad input (exit 2).
-fn read_input_image(path: &Path) -> Result<RgbImage, Error> {
+/// An image to compare or convert: one that cannot be read is bad input (exit 2).
+pub fn read_input_image(path: &Path) -> Result<RgbImage, Error> {
     read_image(path).map_err(|e| match e {
         Error::File { path, message } => Error::Input { path, message },
         e => e,
@@ -236,10 +242,10 @@ pub fn run_diff(image: &Path, reference: &Path, args: DiffArgs) -> Result<(), Er
     let flip_ppd = args
         .flip
         .map(|ppd| ppd.unwrap_or(DEFAULT_PIXELS_PER_DEGREE));
-    if flip_ppd.is_some_and(|p| !(p.is_finite() && p > 0.0)) {
-        return Err(Error::Usage(
-            "--flip needs a positive number of pixels per degree".into(),
-        ));
+    if flip_ppd.is_some_and(|p| !(p > 0.0 && p <= MAX_PIXELS_PER_DEGREE)) {
+        return Err(Error::Usage(format!(
+            "--flip needs a number of pixels per degree above 0 and at most {MAX_PIXELS_PER_DEGREE}"
+        )));
     }
     let options = CompareOptions {
         region: args.region.map(|r| Region {

@@ -10,9 +10,7 @@ use stochray::Error;
 
 use crate::args::RenderArgs;
 
-/// More worker threads than this is a typo (each thread has its own stack and
-/// sample buffers; no machine we know of has more cores).
-pub const MAX_THREADS: usize = 1024;
+pub use stochray::render::MAX_THREADS;
 
 /// Refuses options out of range, before the scene is read.
 pub fn check_render_options(args: &RenderArgs) -> Result<(), Error> {

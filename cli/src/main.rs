@@ -208,7 +208,7 @@ fn main() -> ExitCode {
 fn run_convert(input: &Path, output: &Path, gamma: f32) -> Result<(), Error> {
     OutputFormat::from_path(output)?;
     paths::check_convert_files(input, output)?;
-    let image = stochray::image_io::read_image(input)?;
+    let image = diff::read_input_image(input)?;
     stochray::image_io::write_image(output, &image, gamma)
 }
 

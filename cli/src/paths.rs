@@ -6,6 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use stochray::files::{check_outputs, remove_stale_temporaries, Role};
+use stochray::image_io::is_checkpoint;
 use stochray::scene::description::InputFile;
 use stochray::Error;
 
@@ -20,6 +21,9 @@ pub struct RenderOutputs<'a> {
     pub checkpoint: Option<&'a Path>,
     /// `--aov` files.
     pub aov: &'a [PathBuf],
+    /// The render continues from its checkpoint (`resume`, `-c`), which it
+    /// then writes again.
+    pub resuming: bool,
 }
 
 /// Where an interrupted render's preview goes, beside its checkpoint.
@@ -85,8 +89,29 @@ pub fn check_render_files(
             .map(|file| Role::new("the --aov file", file)),
     );
     check_outputs(&inputs, &written)?;
+    let own_checkpoint = outputs.checkpoint.filter(|_| outputs.resuming);
+    refuse_writing_over_checkpoints(&written, own_checkpoint)?;
     for output in &written {
         remove_stale_temporaries(&output.path);
+    }
+    Ok(())
+}
+
+/// Refuses outputs that are an unfinished render's checkpoint (`resumed`,
+/// the one this render continues from, excepted): writing over one, or
+/// removing it at the end as a render does its own, throws away hours of
+/// work that `stochray resume` would have finished.
+fn refuse_writing_over_checkpoints(outputs: &[Role], resumed: Option<&Path>) -> Result<(), Error> {
+    for output in outputs {
+        if Some(output.path.as_path()) == resumed || !is_checkpoint(&output.path) {
+            continue;
+        }
+        let path = output.path.display();
+        return Err(Error::Usage(format!(
+            "{} {path} already holds the checkpoint of an unfinished render; finish it with \
+             `stochray resume {path}` (or `-c`), or remove it to write there",
+            output.what
+        )));
     }
     Ok(())
 }
@@ -108,7 +133,9 @@ fn frame_number_of(output: &Path, candidate: &Path) -> Option<u32> {
 /// `merge`: the output is none of the parts.
 pub fn check_merge_files(parts: &[PathBuf], output: &Path) -> Result<(), Error> {
     let inputs: Vec<Role> = parts.iter().map(|p| Role::new("the part", p)).collect();
-    check_outputs(&inputs, &[Role::new("the output", output)])?;
+    let written = [Role::new("the output", output)];
+    check_outputs(&inputs, &written)?;
+    refuse_writing_over_checkpoints(&written, None)?;
     remove_stale_temporaries(output);
     Ok(())
 }
@@ -128,24 +155,27 @@ pub fn check_diff_files(
         Role::new("the reference", reference),
     ];
     inputs.extend(mask.map(|m| Role::new("the mask", m)));
-    check_outputs(&inputs, &[Role::new("the error image", error_image)])?;
+    let written = [Role::new("the error image", error_image)];
+    check_outputs(&inputs, &written)?;
+    refuse_writing_over_checkpoints(&written, None)?;
     remove_stale_temporaries(error_image);
     Ok(())
 }
 
 /// `convert`: the output is not the input.
 pub fn check_convert_files(input: &Path, output: &Path) -> Result<(), Error> {
-    check_outputs(
-        &[Role::new("the image converted", input)],
-        &[Role::new("the output", output)],
-    )?;
+    let written = [Role::new("the output", output)];
+    check_outputs(&[Role::new("the image converted", input)], &written)?;
+    refuse_writing_over_checkpoints(&written, None)?;
     remove_stale_temporaries(output);
     Ok(())
 }
 
 /// `texture`: only the output's folder is checked.
 pub fn check_texture_output(output: &Path) -> Result<(), Error> {
-    check_outputs(&[], &[Role::new("the output", output)])?;
+    let written = [Role::new("the output", output)];
+    check_outputs(&[], &written)?;
+    refuse_writing_over_checkpoints(&written, None)?;
     remove_stale_temporaries(output);
     Ok(())
 }

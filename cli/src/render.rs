@@ -159,6 +159,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             frames: (frames.len() > 1).then(|| (frames[0].number, frames[frames.len() - 1].number)),
             checkpoint: args.checkpoint.as_deref(),
             aov: samples_aov.as_deref().unwrap_or_default(),
+            resuming: resumed,
         },
     )?;
     drop(desc);

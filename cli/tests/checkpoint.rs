@@ -130,6 +130,64 @@ fn sigterm_exits_143_and_resumes_too() {
     );
 }
 
+/// An unfinished render's checkpoint is work no other command may throw
+/// away: a second render naming it as its checkpoint (without `-c`) used to
+/// write over it and remove it at the end, exit 0. Every kind of output that
+/// names it is refused; the render it belongs to still resumes.
+#[test]
+fn no_command_writes_over_an_unfinished_renders_checkpoint() {
+    let dir = setup("foreign-output");
+    let mut child = start_checkpointed(&dir);
+    assert_eq!(interrupt(&mut child, &dir, "-INT"), 130);
+    let kept = std::fs::read(dir.join("ck.exr")).unwrap();
+    std::fs::write(
+        dir.join("other.ray"),
+        SCENE.replace("screen 160 120", "screen 8 8"),
+    )
+    .unwrap();
+    for args in [
+        &[
+            "render",
+            "-q",
+            "other.ray",
+            "-o",
+            "o.png",
+            "--checkpoint",
+            "ck.exr",
+        ][..],
+        &["render", "-q", "other.ray", "-o", "ck.exr"],
+        &[
+            "render",
+            "-q",
+            "other.ray",
+            "-o",
+            "o.png",
+            "--aov",
+            "samples=ck.exr",
+            "--mean-spp",
+            "8",
+        ],
+        &["convert", "once.png", "ck.exr"],
+        &["texture", "brick", "ck.exr", "--size", "4"],
+        &["diff", "once.png", "once.png", "--error-image", "ck.exr"],
+    ] {
+        let o = stochray().current_dir(&dir).args(args).output().unwrap();
+        let message = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {message}");
+        assert!(
+            message.contains("checkpoint of an unfinished render"),
+            "{args:?}: {message}"
+        );
+        assert_eq!(std::fs::read(dir.join("ck.exr")).unwrap(), kept, "{args:?}");
+    }
+    let o = resume(&dir, "ck.exr");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(dir.join("out.png")).unwrap(),
+        std::fs::read(dir.join("once.png")).unwrap()
+    );
+}
+
 #[test]
 fn damaged_and_foreign_checkpoints_are_refused() {
     let dir = setup("damaged");

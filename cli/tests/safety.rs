@@ -218,6 +218,17 @@ fn unreadable_inputs_are_bad_input_with_clear_messages() {
     let o = run_in(&dir, &["resume", "s.ray"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("not a stochray film"), "{}", stderr(&o));
+    // convert reads its input as diff does: missing or not an image, exit 2.
+    for input in ["missing.png", "s.ray"] {
+        let o = run_in(&dir, &["convert", input, "c.png"]);
+        assert_eq!(o.status.code(), Some(2), "{input}: {}", stderr(&o));
+    }
+    // --flip's viewing distance sizes its filters: an absurd one is refused,
+    // not a panic or an endless convolution.
+    for ppd in ["1e308", "1e6", "0", "nan"] {
+        let o = run_in(&dir, &["diff", "a.png", "a.png", &format!("--flip={ppd}")]);
+        assert_eq!(o.status.code(), Some(2), "--flip={ppd}: {}", stderr(&o));
+    }
     let o = run_in(&dir, &["render", "-q", "missing.ray"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(

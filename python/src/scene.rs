@@ -12,7 +12,8 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use stochray::job::{self, JobHooks, LoadedScene, Mode, RenderOptions, RenderResult, SceneSource};
-use stochray::render::{Eye, FilterKind, Region};
+use stochray::lang::{MAX_DEPTH, MAX_FRAMES, MAX_SAMPLES};
+use stochray::render::{Eye, FilterKind, Region, MAX_THREADS};
 use stochray::sampling::SamplerKind;
 use stochray::scene::description::TextureFilter;
 
@@ -333,7 +334,7 @@ fn render_options(
         match key.as_str() {
             "spp" => o.samples = Some(samples_per_axis(value.extract()?)?),
             "size" => o.size = Some(value.extract()?),
-            "max_depth" => o.max_depth = Some(value.extract()?),
+            "max_depth" => o.max_depth = Some(at_most("max_depth", value.extract()?, MAX_DEPTH)?),
             "crop" => {
                 let (x0, x1, y0, y1) = value.extract()?;
                 o.crop = Some(Region { x0, x1, y0, y1 });
@@ -347,7 +348,7 @@ fn render_options(
                 (o.samples_from, o.samples_to) = (Some(from), Some(to));
             }
             "seed" => o.seed = value.extract()?,
-            "threads" => o.threads = value.extract()?,
+            "threads" => o.threads = at_most("threads", value.extract()?, MAX_THREADS)?,
             "defines" if defines_allowed => defines = macro_definitions(&value)?,
             "defines" => {
                 return Err(PyValueError::new_err(
@@ -367,7 +368,7 @@ fn render_options(
             "preview" => o.preview = value.extract()?,
             "eye" => o.eye = Some(eye(&value.extract::<String>()?)?),
             "eye_separation" => o.eye_separation = Some(value.extract()?),
-            "frame" => o.frame = Some(value.extract()?),
+            "frame" => o.frame = Some(at_most("frame", value.extract()?, MAX_FRAMES)?),
             other => {
                 return Err(PyTypeError::new_err(format!(
                     "unknown render option '{other}' (known: {})",
@@ -387,15 +388,28 @@ fn render_options(
     Ok((o, defines))
 }
 
-/// N of N×N for `spp` samples per pixel, which must be a square.
+/// N of N×N for `spp` samples per pixel, which must be a square of at most
+/// the command line's `-S` limit.
 fn samples_per_axis(spp: u32) -> PyResult<u32> {
     let n = (f64::from(spp).sqrt().round()) as u32;
-    if spp == 0 || n * n != spp {
+    if spp == 0 || u64::from(n) * u64::from(n) != u64::from(spp) {
         return Err(PyValueError::new_err(format!(
             "spp {spp} is not a square: stochray takes N*N samples per pixel (1, 4, 9, 16, ...)"
         )));
     }
-    Ok(n)
+    at_most("spp per axis", n, MAX_SAMPLES)
+}
+
+/// `value` if it is at most `most` (the command line's limit for the same
+/// option: a larger one would crash or hang the render, or is a typo).
+fn at_most<T: PartialOrd + std::fmt::Display>(option: &str, value: T, most: T) -> PyResult<T> {
+    if value <= most {
+        Ok(value)
+    } else {
+        Err(PyValueError::new_err(format!(
+            "{option} {value} is out of range (at most {most})"
+        )))
+    }
 }
 
 fn seconds(value: f64) -> PyResult<Duration> {

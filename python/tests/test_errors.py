@@ -42,6 +42,11 @@ def test_a_missing_scene_file_is_an_os_error(tmp_path):
         ({"frobnicate": 1}, TypeError),
         ({"crop": (0, 100, 0, 4)}, ValueError),
         ({"time": -1.0}, ValueError),
+        # The command line's limits hold here too: 10^9 threads hung and a
+        # ray depth of 10^6 overflows the stack on facing mirrors.
+        ({"threads": 10**9}, ValueError),
+        ({"max_depth": 10**6}, ValueError),
+        ({"spp": 257 * 257}, ValueError),
     ],
 )
 def test_bad_options_are_refused(scene_text, options, error):

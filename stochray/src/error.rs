@@ -24,26 +24,26 @@ impl SourceLocation {
 
 impl fmt::Display for SourceLocation {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:{}:{}", self.file, self.line, self.column)
+        write!(f, "{}:{}:{}", printable(&self.file), self.line, self.column)
     }
 }
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// Bad scene input, at a place in a scene file.
-    #[error("{location}: {message}")]
+    #[error("{location}: {}", printable(.message))]
     Scene {
         location: SourceLocation,
         message: String,
     },
     /// A file that could not be read or written, with no place in a scene to blame.
-    #[error("{path}: {message}")]
+    #[error("{}: {}", printable(.path), printable(.message))]
     File { path: String, message: String },
     /// An input file (the scene itself) that could not be read: bad input, not a failure.
-    #[error("{path}: {message}")]
+    #[error("{}: {}", printable(.path), printable(.message))]
     Input { path: String, message: String },
     /// Options that do not make sense together, or out of range.
-    #[error("{0}")]
+    #[error("{}", printable(.0))]
     Usage(String),
 }
 
@@ -84,6 +84,69 @@ pub struct Warning {
 
 impl fmt::Display for Warning {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: warning: {}", self.location, self.message)
+        write!(
+            f,
+            "{}: warning: {}",
+            self.location,
+            printable(&self.message)
+        )
+    }
+}
+
+/// The most characters of one part of a message (a file name, the text
+/// after the place) that are printed.
+const MAX_PRINTED_CHARS: usize = 400;
+
+/// `text` as one line of bounded length, whatever the input put in it: file
+/// names and quoted tokens come from the user, and a 50 MB identifier or a
+/// file name with a line break must not make a message of 50 MB or of two
+/// lines. Control characters are escaped (`\n`, `\u{1b}`); beyond
+/// [`MAX_PRINTED_CHARS`] the text is cut and ends in "...".
+pub fn printable(text: &str) -> std::borrow::Cow<'_, str> {
+    let plain = text.len() <= MAX_PRINTED_CHARS && !text.chars().any(char::is_control);
+    if plain {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut out = String::new();
+    for (count, c) in text.chars().enumerate() {
+        if count == MAX_PRINTED_CHARS {
+            out.push_str("...");
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    std::borrow::Cow::Owned(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_stay_one_bounded_line() {
+        let long = "x".repeat(1_000_000);
+        let error = Error::scene(
+            &SourceLocation::new("a\nb.ray", 2, 3),
+            format!("unknown keyword '{long}'"),
+        );
+        let text = error.to_string();
+        assert!(
+            text.starts_with("a\\nb.ray:2:3: unknown keyword 'xxx"),
+            "{text}"
+        );
+        assert!(text.ends_with("..."), "{text}");
+        assert!(
+            text.chars().count() < 2 * MAX_PRINTED_CHARS,
+            "{}",
+            text.len()
+        );
+        assert!(!text.contains('\n'));
+        let usage = Error::Usage("bad\u{1b}[2Jname".into()).to_string();
+        assert_eq!(usage, "bad\\u{1b}[2Jname");
+        assert_eq!(printable("plain text"), "plain text");
     }
 }

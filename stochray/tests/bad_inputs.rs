@@ -570,6 +570,23 @@ fn table() -> Vec<Row> {
             "nests objects 257 deep",
         ),
     ]);
+    rows.push(row(
+        "a chain of 100 000 object-like macros, each naming the next",
+        leak(
+            (0..100_000)
+                .map(|i| format!("#define M{i} M{}\n", i + 1))
+                .chain(["sphere M0 0 0 0\n".to_string()])
+                .collect(),
+        ),
+        "scene.ray:100001:8",
+        "macros expanded more than 1000 deep",
+    ));
+    rows.push(row(
+        "an identifier of a million characters (the message quotes 400 at most)",
+        leak(format!("sphere 1 0 0 0 {}\n", "x".repeat(1_000_000))),
+        "scene.ray:1:16",
+        "unknown keyword 'xxxxxxxxxx",
+    ));
     rows.push(with_file(
         row(
             "texture that is a folder",
@@ -642,6 +659,13 @@ fn every_bad_input_is_a_located_clear_error() {
             }
             Ok(Err(error)) => error.to_string().replace(&prefix, ""),
         };
+        if text.len() > 1000 || text.contains('\n') {
+            failures.push(format!(
+                "{}: the message is not one short line ({} bytes)",
+                row.what,
+                text.len()
+            ));
+        }
         let expected_start = format!("{}: ", row.location);
         if !text.starts_with(&expected_start) || !text.contains(row.message) {
             failures.push(format!(

@@ -12,7 +12,9 @@ mod read;
 mod rle;
 mod write;
 
-pub use part::{film_bytes, film_from_bytes, merge_films, read_film, write_film, PartInfo};
+pub use part::{
+    film_bytes, film_from_bytes, is_checkpoint, merge_films, read_film, write_film, PartInfo,
+};
 pub use read::{
     decode_image_bytes, decoded_image_bytes, image_dimensions, read_image, read_input_file,
     MAX_IMAGE_FILE_BYTES, MAX_PIXELS,

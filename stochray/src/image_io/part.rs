@@ -169,6 +169,37 @@ pub fn read_film(path: &Path) -> Result<(Film, PartInfo)> {
     read_film_from(BufReader::new(file), &name)
 }
 
+/// True if `path` is a checkpoint: a film that records the render command to
+/// resume (an interrupted render's work, which no other command may write
+/// over). Reads only the file's header; any file that is not a readable film
+/// header (missing, a folder, a plain image) is no checkpoint.
+pub fn is_checkpoint(path: &Path) -> bool {
+    let Ok(file) = crate::files::open_input(path) else {
+        return false;
+    };
+    let mut input = BufReader::new(file);
+    let mut magic = [0u8; 4];
+    if input.read_exact(&mut magic).is_err() || magic != EXR_MAGIC {
+        return false;
+    }
+    if input.seek(SeekFrom::Start(0)).is_err() {
+        return false;
+    }
+    let Ok(meta) = exr::meta::MetaData::read_from_buffered(input, false) else {
+        return false;
+    };
+    meta.headers.iter().any(|header| {
+        match header.own_attributes.other.get(&Text::from(PART_ATTRIBUTE)) {
+            Some(AttributeValue::Text(t)) => t.to_string().split(FIELD_SEPARATOR).any(|field| {
+                field
+                    .strip_prefix("stochray.command=")
+                    .is_some_and(|command| !command.is_empty())
+            }),
+            _ => false,
+        }
+    })
+}
+
 /// Reads a film from the bytes of a film file ([`film_bytes`]); `name` is
 /// what error messages call it.
 pub fn film_from_bytes(bytes: &[u8], name: &str) -> Result<(Film, PartInfo)> {

@@ -52,6 +52,11 @@ pub const MAX_EXPANSION_TOKENS: usize = 1_000_000;
 const MAX_INCLUDES: usize = 100_000;
 /// Nesting of macro calls inside macro arguments, and of `#if` parentheses.
 const MAX_NESTING: u32 = 200;
+/// Macros expanded inside each other's expansions (a token's hide set): a
+/// chain `#define M0 M1`, `#define M1 M2`, ... is refused beyond this, as
+/// each link's hide set is a copy of the one before (cost quadratic in the
+/// chain; 100 000 links took minutes). cpp has no limit; no scene needs one.
+const MAX_EXPANSION_DEPTH: usize = 1000;
 /// Text handed to the lexer at once; lines are batched for speed.
 const CHUNK_BYTES: usize = 32 * 1024;
 
@@ -1147,6 +1152,19 @@ impl Preprocessor {
         let Some(definition) = self.macros.get(&name.text) else {
             return Ok(None);
         };
+        if name
+            .hide
+            .as_ref()
+            .is_some_and(|h| h.len() >= MAX_EXPANSION_DEPTH)
+        {
+            return Err(Error::scene(
+                &name.location,
+                format!(
+                    "macros expanded more than {MAX_EXPANSION_DEPTH} deep inside each other (at '{}')",
+                    name.text
+                ),
+            ));
+        }
         let Some(parameters) = &definition.parameters else {
             let hide = hide_union(&name.hide, &Some(Rc::new(vec![name.text.clone()])));
             let body = definition.body.clone();

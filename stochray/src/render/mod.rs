@@ -41,10 +41,15 @@ const TILE_SIZE: u32 = 16;
 /// the lens; the integrator's own dimensions start after it).
 const TIME_DIMENSION: u32 = 2;
 
+/// More worker threads than this is a typo (each thread has its own stack and
+/// sample buffers; no machine we know of has more cores). Front ends refuse
+/// larger counts.
+pub const MAX_THREADS: usize = 1024;
+
 /// How to render, beyond what the scene says.
 #[derive(Clone, Debug)]
 pub struct RenderConfig {
-    /// Worker threads; 0 means one per core.
+    /// Worker threads; 0 means one per core, at most [`MAX_THREADS`].
     pub threads: usize,
     pub seed: u32,
     pub sampler: SamplerKind,
