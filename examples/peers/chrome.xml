@@ -1,11 +1,15 @@
 <!-- Peer benchmark scene "chrome spheres" for Mitsuba 3 (see README.md):
-     direct illumination, one light sample and one BSDF sample per hit,
-     combined by multiple importance sampling. Override with -Dspp=N. -->
+     a path tracer (light and BSDF samples combined by multiple importance
+     sampling) cut at 7 segments: an eye ray, up to 5 reflections as
+     chrome.ray's maxdepth 5, and the shadow ray. (Mitsuba's "direct"
+     integrator, used before, does not trace reflections: its chrome spheres
+     showed only the light, never the floor or each other.) Diffuse surfaces
+     also take light bounced off other surfaces here, which chrome.ray's
+     Rayshade model does not. Override with -Dspp=N. -->
 <scene version="3.0.0">
     <default name="spp" value="64"/>
-    <integrator type="direct">
-        <integer name="emitter_samples" value="1"/>
-        <integer name="bsdf_samples" value="1"/>
+    <integrator type="path">
+        <integer name="max_depth" value="7"/>
     </integrator>
 
     <sensor type="perspective">

@@ -239,6 +239,14 @@ impl BatchMeans {
         self.sum_of_squares += batch_mean * batch_mean;
     }
 
+    /// The mean of the batch means and their sample variance (two batches or more).
+    fn mean_and_variance(&self) -> (f64, f64) {
+        let k = f64::from(self.batches);
+        let mean = self.sum / k;
+        let variance = ((self.sum_of_squares - k * mean * mean) / (k - 1.0)).max(0.0);
+        (mean, variance)
+    }
+
     /// The relative standard deviation of one sample, from the spread of the
     /// batch means (each of `batch` samples): √(B · Var(batch mean) / (mean² +
     /// [`BUDGET_EPSILON`])); 0 with fewer than two batches.
@@ -246,18 +254,25 @@ impl BatchMeans {
         if self.batches < 2 {
             return 0.0;
         }
-        let k = f64::from(self.batches);
-        let mean = self.sum / k;
-        let variance = ((self.sum_of_squares - k * mean * mean) / (k - 1.0)).max(0.0);
+        let (mean, variance) = self.mean_and_variance();
         (variance * f64::from(batch) / (mean * mean + BUDGET_EPSILON)).sqrt()
+    }
+
+    /// The variance of one batch mean relative to max(mean, floor)²; `None`
+    /// with fewer than two batches.
+    fn relative_variance(&self, floor: f64) -> Option<f64> {
+        if self.batches < 2 {
+            return None;
+        }
+        let (mean, variance) = self.mean_and_variance();
+        Some(variance / mean.max(floor).powi(2))
     }
 
     /// Upper 95% confidence bound on the standard error of the mean, relative
     /// to max(mean, floor) (see the module notes). Needs two batches or more.
     fn relative_error_bound(&self, floor: f64) -> f64 {
+        let (mean, variance) = self.mean_and_variance();
         let k = f64::from(self.batches);
-        let mean = self.sum / k;
-        let variance = ((self.sum_of_squares - k * mean * mean) / (k - 1.0)).max(0.0);
         let standard_error = (variance / k).sqrt() * sigma_bound_factor(self.batches - 1);
         standard_error / mean.max(floor)
     }
@@ -564,26 +579,48 @@ fn uniform_rounds(
 
 /// Re-estimates the batches each active pixel will need. Its standard error
 /// e (from k batches) falls as 1/√batches, and it stops once e times the
-/// confidence factor f is below the goal g, so it needs about k·(e·f/g)²
-/// batches — at least `min_batches` and one more than it has, at most
+/// confidence factor f is below the goal g, so it needs about k·(e·f/g)² =
+/// v·(f/g)² batches, v the variance of one batch mean relative to the
+/// pixel's mean — at least `min_batches` and one more than it has, at most
 /// `max_batches` (f taken at `min_batches`, where most pixels stop). Without
 /// a goal every pixel runs to `max_batches`. The progress this gives counts
 /// the samples still to come, so it neither stalls on the first rounds nor
 /// jumps when the easy pixels stop.
+///
+/// v is the larger of the pixel's own and the mean over its 3×3
+/// neighbourhood: from two or three batches a pixel's own v is mostly too
+/// small (a highlight or a light's edge is rare among few samples, so its
+/// variance shows late), which made the time left far too optimistic at
+/// first; nine pixels' batches see the rare samples sooner. Only the progress
+/// uses this, never a pixel's stopping.
 fn expect_batches(state: &mut State, active: &[u32], target: &ConvergeTarget) {
     let max_batches = target.max_spp / target.batch_size;
     let min_batches = target.min_batches.min(max_batches);
     let goal = f64::from(target.relative_error);
     let floor = f64::from(target.luminance_floor);
     let factor = sigma_bound_factor(min_batches.max(2) - 1);
+    let (width, height) = (state.film.width, state.film.height);
     for &i in active {
         let m = state.means[i as usize];
         if m.batches < 2 {
             continue;
         }
         let needed = if goal > 0.0 {
-            let error = m.relative_error_bound(floor) / sigma_bound_factor(m.batches - 1);
-            (f64::from(m.batches) * (error * factor / goal).powi(2))
+            let (x, y) = (i % width, i / width);
+            let (mut sum, mut count) = (0.0, 0u32);
+            for ny in y.saturating_sub(1)..(y + 2).min(height) {
+                for nx in x.saturating_sub(1)..(x + 2).min(width) {
+                    if let Some(v) =
+                        state.means[(ny * width + nx) as usize].relative_variance(floor)
+                    {
+                        sum += v;
+                        count += 1;
+                    }
+                }
+            }
+            let own = m.relative_variance(floor).unwrap_or(0.0);
+            let variance = own.max(sum / f64::from(count.max(1)));
+            (variance * (factor / goal).powi(2))
                 .ceil()
                 .min(f64::from(max_batches)) as u32
         } else {
