@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import concurrent.futures
 import dataclasses
 import hashlib
 import math
@@ -356,23 +357,46 @@ class _Job:
         self.progress = progress
         self.preview = preview
         self.preview_every = preview_every
-        self.bundle_future = client.scatter(bundle, hash=False)
+        self.bundle = bundle
+        # On every worker: a part whose worker dies must still find the scene
+        # on the others (data scattered to one worker is lost with it, and
+        # the parts that need it are cancelled).
+        self.bundle_future = client.scatter(bundle, hash=False, broadcast=True)
         self.token = uuid.uuid4().hex[:8]
+        self.resubmitted: Dict[Part, int] = {}
+
+    def _submit(self, frame: _Frame, part: Part):
+        attempt = self.resubmitted.get(part, 0)
+        key = f"stochray-{self.token}-f{frame.frame}-t{part.tile}-s{part.sample_range[0]}"
+        if attempt:
+            key += f"-again{attempt}"
+        return self.client.submit(
+            _render_part,
+            self.bundle_future,
+            part,
+            self.options,
+            key=key,
+            retries=self.retries,
+            pure=False,
+        )
+
+    def _submit_again(self, frame: _Frame, part: Part):
+        """A part the scheduler cancelled (its scene data was lost with the
+        workers that held it): scatter the scene again if need be and submit
+        the part once more, at most `retries` times."""
+        attempt = self.resubmitted.get(part, 0) + 1
+        if attempt > max(self.retries, 1):
+            raise PartFailed(f"{part.describe()} was cancelled by the scheduler {attempt} times")
+        self.resubmitted[part] = attempt
+        if self.bundle_future.status != "finished":
+            self.bundle_future = self.client.scatter(self.bundle, hash=False, broadcast=True)
+        return self._submit(frame, part)
 
     def run(self, frames: List[_Frame], on_frame: Callable[[_Frame, "stochray.Film"], None]):
         futures = {}
         for frame in frames:
             for part in frame.parts:
-                key = f"stochray-{self.token}-f{frame.frame}-t{part.tile}-s{part.sample_range[0]}"
-                futures[self.client.submit(
-                    _render_part,
-                    self.bundle_future,
-                    part,
-                    self.options,
-                    key=key,
-                    retries=self.retries,
-                    pure=False,
-                )] = part
+                futures[self._submit(frame, part)] = part
         finished: Dict[Part, stochray.Film] = {}
         left = {id(frame): len(frame.parts) for frame in frames}
         frame_of = {part: frame for frame in frames for part in frame.parts}
@@ -389,13 +413,25 @@ class _Job:
                     if future.status == "error":
                         raise self._failure(part, future)
                     if future.status == "cancelled":
-                        raise PartFailed(f"{part.describe()} was cancelled by the scheduler")
+                        del futures[future]
+                        again = self._submit_again(frame_of[part], part)
+                        futures[again] = part
+                        completed.add(again)
+                        continue
                     if future.status != "finished":
                         # Its result was lost with its worker after it was
                         # done; the scheduler computes it again.
                         completed.add(future)
                         continue
-                    film, rays, _ = future.result()
+                    try:
+                        film, rays, _ = future.result()
+                    except concurrent.futures.CancelledError:
+                        # Cancelled between the status and the result.
+                        del futures[future]
+                        again = self._submit_again(frame_of[part], part)
+                        futures[again] = part
+                        completed.add(again)
+                        continue
                     # The worker may drop its copy now.
                     del futures[future]
                     future.release()

@@ -108,8 +108,8 @@ def single(scene_path, **options):
     return image, stochray.render_film(rebuilt, **options).to_bytes()
 
 
-def assert_same_render(film, scene_path):
-    image, film_bytes = single(scene_path)
+def assert_same_render(film, scene_path, **options):
+    image, film_bytes = single(scene_path, **options)
     assert film.image().tobytes() == image.tobytes()
     assert film.to_bytes() == film_bytes
 
@@ -342,8 +342,11 @@ def test_a_worker_killed_mid_job_leaves_the_image_unchanged(client, scene_path):
             os.kill(pids[0], signal.SIGKILL)
             killed.append(progress.parts_done)
 
+    # Parts heavy enough (144 samples a pixel, 9 times the others) that the first report comes
+    # while most of the 24 are still to do.
+    options = {**OPTIONS, "spp": 144}
     film = distributed.render_film(
-        scene_path, client, tile=16, passes=2, progress=kill_after_the_first_part, **OPTIONS
+        scene_path, client, tile=16, passes=2, progress=kill_after_the_first_part, **options
     )
     assert killed and killed[0] < 24, "no worker was killed while parts were left"
-    assert_same_render(film, scene_path)
+    assert_same_render(film, scene_path, spp=144)
