@@ -222,48 +222,9 @@ fn table() -> Vec<Row> {
             "scene.ray:1:1",
             "#include expects",
         ),
-        row(
-            "#if without #endif",
-            "#if 1\nsphere 1 0 0 0\n",
-            "scene.ray:1:1",
-            "this #if has no #endif",
-        ),
-        row(
-            "#endif without #if",
-            "sphere 1 0 0 0\n#endif\n",
-            "scene.ray:2:1",
-            "#endif without #if",
-        ),
-        row(
-            "#else after #else",
-            "#if 0\n#else\n#else\n#endif\nsphere 1 0 0 0\n",
-            "scene.ray:3:1",
-            "#else after the #else of the #if at line 1",
-        ),
-        row(
-            "#if expression cut short",
-            "#if 1 +\n#endif\nsphere 1 0 0 0\n",
-            "scene.ray:1:2",
-            "#if expression ends too early",
-        ),
-        row(
-            "#if divides by zero",
-            "#if 1 / 0\n#endif\nsphere 1 0 0 0\n",
-            "scene.ray:1:7",
-            "division by zero",
-        ),
-        row(
-            "unknown directive",
-            "#frobnicate\nsphere 1 0 0 0\n",
-            "scene.ray:1:2",
-            "frobnicate",
-        ),
-        row(
-            "#error",
-            "#error the scene is not finished\n",
-            "scene.ray:1:1",
-            "#error the scene is not finished",
-        ),
+        // Directive mistakes cpp reports and goes on after (an #endif without
+        // its #if, an unknown directive, #error, ...) are warnings, since
+        // Rayshade renders what cpp wrote: see the preprocessor's own tests.
         row(
             "macro called with too few arguments",
             "#define AT(x, y) x y 0\nsphere 1 AT(1)\n",

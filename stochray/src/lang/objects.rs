@@ -59,7 +59,7 @@ use crate::scene::description::{CsgOperation, Metaball, ObjectDesc, ShapeDesc};
 /// to allocate as pointers (8 GiB); no real scene comes near.
 const MAX_GRID_VOXELS: u64 = 1 << 30;
 
-const TRANSFORMS: &[&str] = &["translate", "scale", "rotate", "transform"];
+pub(super) const TRANSFORMS: &[&str] = &["translate", "scale", "rotate", "transform"];
 
 /// Aggregates nested deeper than this are refused, so no input overflows the stack.
 const MAX_NESTING: usize = 64;
@@ -219,7 +219,7 @@ impl<S: TokenSource> Parser<S> {
     /// Constant runs are composed as they are read; when some argument varies
     /// with time the chain is also returned whole (see `scene::animation`), and
     /// the transform is its value at time 0, frame 0.
-    fn parse_transforms(&mut self) -> Result<(Transform, Option<AnimatedTransform>)> {
+    pub(super) fn parse_transforms(&mut self) -> Result<(Transform, Option<AnimatedTransform>)> {
         let mut fixed = Transform::IDENTITY;
         let mut steps = Vec::new();
         while let Some(word) = self.peek_word()? {

@@ -74,6 +74,8 @@ impl<S: TokenSource> Parser<S> {
         while self.peek()?.kind != TokenKind::Eof {
             self.parse_statement()?;
         }
+        let preprocessor_warnings = self.source.take_warnings();
+        self.scene.warnings.splice(0..0, preprocessor_warnings);
         let end = self.peek()?.location.clone();
         self.check_scene(&end)?;
         Ok(self.scene)

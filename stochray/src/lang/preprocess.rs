@@ -15,8 +15,16 @@
 //! function-like macros, `#undef`, `#if #ifdef #ifndef #elif #else #endif`
 //! with C's integer constant expressions and `defined`, `#line` (and cpp's own
 //! `# N "file"` markers), `#error`, backslash-newline continuation. `#pragma`,
-//! `#ident` and `#warning` are ignored; any other directive is an error. The
-//! `#` and `##` operators and variadic macros are not supported.
+//! `#ident` and `#warning` are ignored. The `#` and `##` operators and
+//! variadic macros are not supported.
+//!
+//! Directive mistakes are warnings, not errors: GNU cpp reports them and goes
+//! on, and Rayshade renders what cpp wrote (it never looks at cpp's exit
+//! status). So a line like `# a comment` or `#!`, an unknown directive, a
+//! malformed `#define` or `#line`, `#error`, an `#else` or `#endif` without
+//! its `#if`, or an `#if` left open at the end of its file is reported and
+//! dropped as cpp drops it; an `#if` whose expression is malformed counts as
+//! false. What cpp stops on (an include it cannot open) stays an error.
 //!
 //! Comments: `/* */` as always, and also `//` to the end of the line. Rayshade's
 //! own lexer has no `//`, but its scenes were read through cpp, and every cpp
@@ -42,7 +50,7 @@ use std::sync::Arc;
 
 use super::lexer::Lexer;
 use super::token::{Token, TokenKind, TokenSource};
-use crate::error::{Error, Result, SourceLocation};
+use crate::error::{Error, Result, SourceLocation, Warning};
 
 /// Deeper include nesting than this is an error (cpp allows 200; no scene needs 64).
 pub const MAX_INCLUDE_DEPTH: usize = 64;
@@ -586,6 +594,8 @@ pub struct Preprocessor {
     deferred_error: Option<Error>,
     end_of_input: Option<SourceLocation>,
     includes_opened: usize,
+    /// Directive mistakes that cpp reports and goes on after (see the module doc).
+    warnings: Vec<Warning>,
 }
 
 impl Preprocessor {
@@ -637,6 +647,7 @@ impl Preprocessor {
             deferred_error: None,
             end_of_input: None,
             includes_opened: 0,
+            warnings: Vec::new(),
         })
     }
 
@@ -679,10 +690,13 @@ impl Preprocessor {
     fn close_file(&mut self) -> Result<()> {
         let mut file = self.files.pop().expect("a file is open");
         if let Some(open) = file.conditionals.first() {
-            return Err(Error::scene(
-                &open.location,
-                "unterminated conditional: this #if has no #endif in its file",
-            ));
+            // cpp closes it at the end of the file.
+            self.warnings.push(Warning {
+                location: open.location.clone(),
+                message: "unterminated conditional: this #if has no #endif in its file; \
+                          it ends with the file, as in cpp"
+                    .to_string(),
+            });
         }
         if self.files.is_empty() {
             self.end_of_input = Some(file.scanner.end_location());
@@ -761,7 +775,24 @@ impl Preprocessor {
 
     // ----- directives -----
 
+    /// Obeys a directive line; a mistake cpp reports and goes on after becomes
+    /// a warning, and the line is dropped.
     fn directive(&mut self, line: Vec<PpToken>) -> Result<()> {
+        // cpp stops at an include it cannot read; so does stochray.
+        let include = line.get(1).is_some_and(|t| &*t.text == "include");
+        match self.obey_directive(line) {
+            Err(Error::Scene { location, message }) if !include => {
+                self.warnings.push(Warning {
+                    location,
+                    message: format!("{message}; the line is ignored, as cpp ignores it"),
+                });
+                Ok(())
+            }
+            other => other,
+        }
+    }
+
+    fn obey_directive(&mut self, line: Vec<PpToken>) -> Result<()> {
         let hash = &line[0];
         let active = self.current().is_active();
         let Some(name_token) = line.get(1) else {
@@ -784,7 +815,7 @@ impl Preprocessor {
             "if" | "ifdef" | "ifndef" => {
                 let branch = if !active {
                     Branch::Dead
-                } else if self.condition_holds(name, arguments, name_token)? {
+                } else if self.condition_or_false(name, arguments, name_token) {
                     Branch::Taking
                 } else {
                     Branch::Waiting
@@ -800,21 +831,23 @@ impl Preprocessor {
                 let Some(open) = self.current().conditionals.last() else {
                     return Err(Error::scene(&hash.location, format!("#{name} without #if")));
                 };
-                if open.seen_else {
-                    return Err(Error::scene(
+                // After an #else, cpp reports a second #else or an #elif but
+                // still ends the group taken so far.
+                let after_else = open.seen_else.then(|| {
+                    Error::scene(
                         &hash.location,
                         format!(
                             "#{name} after the #else of the #if at line {}",
                             open.location.line
                         ),
-                    ));
-                }
+                    )
+                });
                 let current_branch = open.branch;
                 let branch = match current_branch {
                     Branch::Taking => Branch::Done,
                     Branch::Waiting if name == "else" => Branch::Taking,
                     Branch::Waiting => {
-                        if self.condition_holds("if", arguments, name_token)? {
+                        if self.condition_or_false("if", arguments, name_token) {
                             Branch::Taking
                         } else {
                             Branch::Waiting
@@ -828,8 +861,8 @@ impl Preprocessor {
                     .last_mut()
                     .expect("checked above");
                 open.branch = branch;
-                open.seen_else = name == "else";
-                Ok(())
+                open.seen_else |= name == "else";
+                after_else.map_or(Ok(()), Err)
             }
             "endif" => match self.current().conditionals.pop() {
                 Some(_) => Ok(()),
@@ -859,6 +892,23 @@ impl Preprocessor {
 
     fn current(&mut self) -> &mut OpenFile {
         self.files.last_mut().expect("a file is open")
+    }
+
+    /// Whether an `#if`, `#ifdef` or `#ifndef` holds; one cpp cannot read
+    /// counts as false, with a warning, as cpp reports it and goes on.
+    fn condition_or_false(&mut self, kind: &str, arguments: &[PpToken], at: &PpToken) -> bool {
+        self.condition_holds(kind, arguments, at)
+            .unwrap_or_else(|error| {
+                let (location, message) = match error {
+                    Error::Scene { location, message } => (location, message),
+                    other => (at.location.clone(), other.to_string()),
+                };
+                self.warnings.push(Warning {
+                    location,
+                    message: format!("{message}; the condition counts as false, as in cpp"),
+                });
+                false
+            })
     }
 
     fn condition_holds(&mut self, kind: &str, arguments: &[PpToken], at: &PpToken) -> Result<bool> {
@@ -1446,6 +1496,10 @@ fn substitute(
 }
 
 impl TokenSource for Preprocessor {
+    fn take_warnings(&mut self) -> Vec<Warning> {
+        std::mem::take(&mut self.warnings)
+    }
+
     fn next_token(&mut self) -> Result<Token> {
         loop {
             if let Some(chunk) = &mut self.chunk {
@@ -2212,13 +2266,15 @@ mod tests {
             text("#define F(a) a\nF(1, (2\n").unwrap_err(),
             "s/main.ray:2:1: unterminated argument list of macro 'F'"
         );
+        // A definition cpp refuses is left out, as cpp leaves it out.
         assert_eq!(
-            text("#define F(a, a) a").unwrap_err(),
-            "s/main.ray:1:14: macro parameter 'a' appears twice"
-        );
-        assert_eq!(
-            text("#define 3 x").unwrap_err(),
-            "s/main.ray:1:9: #define needs a macro name, found '3'"
+            recovered("#define F(a, a) a\nF(1, 2)", &[]),
+            (
+                "F ( 1 , 2 )".to_string(),
+                vec!["s/main.ray:1:14: macro parameter 'a' appears twice; \
+                      the line is ignored, as cpp ignores it"
+                    .to_string()]
+            )
         );
         let deep = format!("#define F(x) x\n{}1{}", "F(".repeat(300), ")".repeat(300));
         assert_eq!(
@@ -2378,62 +2434,102 @@ mod tests {
         }
     }
 
+    /// The text and the warnings of a file whose directive mistakes cpp reports
+    /// and goes on after.
+    fn recovered(main: &str, files: &[(&str, &str)]) -> (String, Vec<String>) {
+        let mut source = preprocessor(main, files, &none());
+        let mut words = Vec::new();
+        loop {
+            let token = source.next_token().unwrap();
+            words.push(match token.kind {
+                TokenKind::Eof => break,
+                TokenKind::Number(v) => v.to_string(),
+                TokenKind::Word(w) | TokenKind::Path(w) => w,
+                TokenKind::Symbol(c) => c.to_string(),
+            });
+        }
+        let warnings = source.take_warnings();
+        (
+            words.join(" "),
+            warnings
+                .iter()
+                .map(|w| format!("{}: {}", w.location, w.message))
+                .collect(),
+        )
+    }
+
     #[test]
-    fn conditional_errors_are_located() {
+    fn conditional_mistakes_are_located_warnings_and_read_as_cpp_reads_them() {
+        // The text each case keeps is what GNU cpp 12 writes for it (`cpp -P`),
+        // which is what Rayshade renders.
         let cases = [
             (
-                "\n#if 1\nsphere",
-                "s/main.ray:2:1: unterminated conditional: this #if has no #endif in its file",
+                "\n#if 1\nA",
+                "A",
+                "s/main.ray:2:1: unterminated conditional: this #if has no #endif in its file; it ends with the file, as in cpp",
             ),
-            ("#else", "s/main.ray:1:1: #else without #if"),
-            ("#elif 1", "s/main.ray:1:1: #elif without #if"),
-            ("#endif", "s/main.ray:1:1: #endif without #if"),
+            ("#else\nA", "A", "s/main.ray:1:1: #else without #if; the line is ignored, as cpp ignores it"),
+            ("#elif 1\nA", "A", "s/main.ray:1:1: #elif without #if; the line is ignored, as cpp ignores it"),
+            ("#endif\nA", "A", "s/main.ray:1:1: #endif without #if; the line is ignored, as cpp ignores it"),
             (
-                "#if 1\n#else\n#else\n#endif",
-                "s/main.ray:3:1: #else after the #else of the #if at line 1",
-            ),
-            (
-                "#if 1\n#else\n#elif 1\n#endif",
-                "s/main.ray:3:1: #elif after the #else of the #if at line 1",
-            ),
-            ("#if\n#endif", "s/main.ray:1:2: #if with no expression"),
-            (
-                "#if 1 +\n#endif",
-                "s/main.ray:1:2: #if expression ends too early",
+                "#if 1\nA\n#else\nB\n#else\nC\n#endif",
+                "A",
+                "s/main.ray:5:1: #else after the #else of the #if at line 1; the line is ignored, as cpp ignores it",
             ),
             (
-                "#if 1 / 0\n#endif",
-                "s/main.ray:1:7: division by zero in #if",
+                "#if 0\nA\n#else\nB\n#elif 1\nC\n#endif",
+                "B",
+                "s/main.ray:5:1: #elif after the #else of the #if at line 1; the line is ignored, as cpp ignores it",
+            ),
+            ("#if\nA\n#else\nB\n#endif", "B", "s/main.ray:1:2: #if with no expression; the condition counts as false, as in cpp"),
+            (
+                "#if 1 +\nA\n#else\nB\n#endif",
+                "B",
+                "s/main.ray:1:2: #if expression ends too early; the condition counts as false, as in cpp",
             ),
             (
-                "#if 1.5\n#endif",
-                "s/main.ray:1:5: '1.5' is not an integer; #if computes with integers only",
+                "#if 1.5\nA\n#else\nB\n#endif",
+                "B",
+                "s/main.ray:1:5: '1.5' is not an integer; #if computes with integers only; the condition counts as false, as in cpp",
             ),
             (
-                "#if (1\n#endif",
-                "s/main.ray:1:2: expected ')' in #if expression",
+                "#if (1\nA\n#else\nB\n#endif",
+                "B",
+                "s/main.ray:1:2: expected ')' in #if expression; the condition counts as false, as in cpp",
             ),
             (
-                "#if 1 2\n#endif",
-                "s/main.ray:1:7: unexpected '2' in #if expression",
+                "#if 1 2\nA\n#else\nB\n#endif",
+                "B",
+                "s/main.ray:1:7: unexpected '2' in #if expression; the condition counts as false, as in cpp",
             ),
             (
-                "#if defined(\n#endif",
-                "s/main.ray:1:5: 'defined' needs a macro name: defined(NAME) or defined NAME",
+                "#if defined(\nA\n#else\nB\n#endif",
+                "B",
+                "s/main.ray:1:5: 'defined' needs a macro name: defined(NAME) or defined NAME; the condition counts as false, as in cpp",
             ),
             (
-                "#ifdef\n#endif",
-                "s/main.ray:1:2: #ifdef needs a macro name",
+                "#ifdef\nA\n#else\nB\n#endif",
+                "B",
+                "s/main.ray:1:2: #ifdef needs a macro name; the condition counts as false, as in cpp",
+            ),
+            (
+                "#if 0\nA\n#elif 1 +\nB\n#else\nC\n#endif",
+                "C",
+                "s/main.ray:3:2: #if expression ends too early; the condition counts as false, as in cpp",
             ),
         ];
-        for (source, expected) in cases {
-            assert_eq!(text(source).unwrap_err(), expected, "for {source:?}");
+        for (source, kept, warning) in cases {
+            let (text, warnings) = recovered(source, &[]);
+            assert_eq!(text, kept, "for {source:?}");
+            assert_eq!(warnings, [warning], "for {source:?}");
         }
         // An #endif in an included file cannot close the includer's #if.
         let files = [("s/x.h", "#endif\n")];
+        let (text, warnings) = recovered("#if 0\n#else\n#include \"x.h\"\nA\n#endif\nB", &files);
+        assert_eq!(text, "A B");
         assert_eq!(
-            output("#if 1\n#include \"x.h\"\n#endif", &files, &none()).unwrap_err(),
-            "s/x.h:1:1: #endif without #if"
+            warnings,
+            ["s/x.h:1:1: #endif without #if; the line is ignored, as cpp ignores it"]
         );
     }
 
@@ -2442,10 +2538,50 @@ mod tests {
     #[test]
     fn other_directives() {
         assert_eq!(text("#pragma once\n#ident \"x\"\n#\nok"), Ok("ok".into()));
+        // Lines cpp reports and drops: Rayshade renders the rest, and so does stochray.
+        let ignored = "; the line is ignored, as cpp ignores it";
+        let cases = [
+            (
+                "\n #frobnicate 1\nok",
+                "s/main.ray:2:3: unknown preprocessor directive '#frobnicate'",
+            ),
+            (
+                "# a comment, don't\nok",
+                "s/main.ray:1:3: unknown preprocessor directive '#a'",
+            ),
+            (
+                "#!/usr/bin/rayshade\nok",
+                "s/main.ray:1:2: invalid preprocessor directive '#!'",
+            ),
+            (
+                "#error no \"lights\" here\nok",
+                "s/main.ray:1:1: #error no \"lights\" here",
+            ),
+            (
+                "#define 3 x\nok",
+                "s/main.ray:1:9: #define needs a macro name, found '3'",
+            ),
+            (
+                "#line x\nok",
+                "s/main.ray:1:2: #line needs a line number (and optionally \"FILE\")",
+            ),
+        ];
+        for (source, warning) in cases {
+            let (text, warnings) = recovered(source, &[]);
+            assert_eq!(text, "ok", "for {source:?}");
+            assert_eq!(warnings, [format!("{warning}{ignored}")], "for {source:?}");
+        }
+        // What cpp stops on stays an error.
         assert_eq!(
-            text("\n #frobnicate 1").unwrap_err(),
-            "s/main.ray:2:3: unknown preprocessor directive '#frobnicate'"
+            text("#include \"missing.inc\"\nok").unwrap_err(),
+            "s/main.ray:1:1: cannot open include file 'missing.inc' (looked in s)"
         );
+        // The parser hands the preprocessor's warnings on with the scene.
+        let warnings = scene("# made by hand\nsphere 1 0 0 0\n", &[], &none())
+            .unwrap()
+            .warnings;
+        assert_eq!(warnings.len(), 1);
+        assert_eq!(warnings[0].location.to_string(), "s/main.ray:1:3");
         // A '#' inside a line is no directive; the parser rejects it.
         assert_eq!(
             scene("sphere 1 0 0 0 #include \"x\"", &[], &none()).unwrap_err(),
@@ -2453,10 +2589,6 @@ mod tests {
         );
         // Unknown directives in skipped code are no error, as in C.
         assert_eq!(text("#if 0\n#frobnicate\n#endif\nok"), Ok("ok".into()));
-        assert_eq!(
-            text("#error no \"lights\" here").unwrap_err(),
-            "s/main.ray:1:1: #error no \"lights\" here"
-        );
         // #line and cpp's markers renumber the following lines.
         assert_eq!(
             scene("#line 100 \"orig.ray\"\nsphere x", &[], &none()).unwrap_err(),
@@ -2465,10 +2597,6 @@ mod tests {
         assert_eq!(
             scene("# 20\n\nsphere x", &[], &none()).unwrap_err(),
             "s/main.ray:21:8: unknown surface 'x'"
-        );
-        assert_eq!(
-            text("#line x").unwrap_err(),
-            "s/main.ray:1:2: #line needs a line number (and optionally \"FILE\")"
         );
     }
 

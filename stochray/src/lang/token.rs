@@ -6,7 +6,7 @@
 
 use std::fmt;
 
-use crate::error::{Result, SourceLocation};
+use crate::error::{Result, SourceLocation, Warning};
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum TokenKind {
@@ -90,4 +90,9 @@ fn shorten(text: &str) -> String {
 pub trait TokenSource {
     /// The next token; after the end, [`TokenKind::Eof`] again and again.
     fn next_token(&mut self) -> Result<Token>;
+
+    /// Problems met so far that did not stop the input (the preprocessor's).
+    fn take_warnings(&mut self) -> Vec<Warning> {
+        Vec::new()
+    }
 }

@@ -20,7 +20,7 @@
 use super::keywords::is_rayshade_keyword;
 use super::parser::Parser;
 use super::token::{TokenKind, TokenSource};
-use crate::error::{Error, Result, SourceLocation};
+use crate::error::{Error, Result, SourceLocation, Warning};
 use crate::render::MAX_FILTER_WIDTH;
 use crate::scene::description::PixelFilterDesc;
 
@@ -33,8 +33,21 @@ pub const MAX_DEPTH: u32 = 1000;
 pub const MAX_FRAMES: u32 = 24 * 3600 * 24;
 
 impl<S: TokenSource> Parser<S> {
+    /// `eyep POINT [Transforms]`: Rayshade's grammar takes transforms after the
+    /// eye (`Eyep: tEYEP Vector Transforms`) but its action never applies
+    /// them, so they are read and ignored here too, with a warning.
     pub(super) fn parse_eyep(&mut self, location: SourceLocation) -> Result<()> {
         self.scene.camera.eye = self.expect_vector("the eye position")?;
+        if let Some(word) = self.peek_word()? {
+            if super::objects::TRANSFORMS.contains(&word.as_str()) {
+                let at = self.peek()?.location.clone();
+                self.parse_transforms()?;
+                self.scene.warnings.push(Warning {
+                    location: at,
+                    message: "transforms after 'eyep' are ignored, as Rayshade ignores them".into(),
+                });
+            }
+        }
         self.camera_location = Some(location);
         Ok(())
     }
@@ -311,6 +324,18 @@ mod option_tests {
 
     fn parse(source: &str) -> crate::scene::description::SceneDescription {
         crate::lang::parse_str(source, "o.ray", Path::new("")).unwrap()
+    }
+
+    #[test]
+    fn transforms_after_eyep_are_read_and_ignored_as_in_rayshade() {
+        // Rayshade 4.0.6 renders `eyep 0 -8 3 rotate 0 0 1 40` exactly as
+        // `eyep 0 -8 3` (checked on its output): the grammar reads the
+        // transforms, the action never applies them.
+        let d = parse("eyep 0 -8 3 rotate 0 0 1 40 translate 1 2 3\nsphere 1 0 0 0\n");
+        assert_eq!(d.camera.eye, crate::math::Vec3::new(0.0, -8.0, 3.0));
+        assert_eq!(d.warnings.len(), 1);
+        assert_eq!(d.warnings[0].location.to_string(), "o.ray:1:13");
+        assert_eq!(parse("eyep 0 -8 3\nsphere 1 0 0 0\n").warnings.len(), 0);
     }
 
     #[test]
