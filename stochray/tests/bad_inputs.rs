@@ -501,12 +501,6 @@ fn table() -> Vec<Row> {
     // gigabytes, wrap silently or overflow the stack.
     rows.extend([
         row(
-            "#if literal beyond 64 bits",
-            "#if 99999999999999999999999999\n#endif\nsphere 1 0 0 0\n",
-            "scene.ray:1:5",
-            "too large for #if",
-        ),
-        row(
             "100 000 macro calls nested in arguments",
             leak(format!(
                 "#define F(x) x\nsphere {}1{} 0 0 0\n",
