@@ -197,3 +197,30 @@ fn a_gaussian_filtered_render_resumes_to_the_same_bytes() {
         std::fs::read(dir.join("once-g.png")).unwrap()
     );
 }
+
+/// Editing a texture between the interrupt and the resume would mix two
+/// images in one render: the resume is refused, and says which file changed.
+#[test]
+fn an_edited_texture_refuses_the_resume_and_is_named() {
+    let dir = scratch("texture");
+    std::fs::write(dir.join("tex.ppm"), b"P3 2 1 255 200 20 20 20 20 200\n").unwrap();
+    let textured = SCENE.replace(
+        "sphere red 1 -1.2 0 1\n",
+        "sphere red 1 -1.2 0 1 texture image tex.ppm map spherical\n",
+    );
+    std::fs::write(dir.join("s.ray"), textured).unwrap();
+    let mut child = start_checkpointed(&dir);
+    assert_eq!(interrupt(&mut child, &dir, "-INT"), 130);
+    std::fs::write(dir.join("tex.ppm"), b"P3 2 1 255 20 200 20 20 20 200\n").unwrap();
+    let o = resume(&dir, "ck.exr");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("the image texture") && stderr.contains("tex.ppm changed"),
+        "{stderr}"
+    );
+    // Put back as it was, the texture resumes.
+    std::fs::write(dir.join("tex.ppm"), b"P3 2 1 255 200 20 20 20 20 200\n").unwrap();
+    let o = resume(&dir, "ck.exr");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

@@ -20,6 +20,11 @@ impl SourceLocation {
             column,
         }
     }
+
+    /// Where a scene built in code says something: no file, line 0.
+    pub fn in_code() -> SourceLocation {
+        SourceLocation::new("<code>", 0, 0)
+    }
 }
 
 impl fmt::Display for SourceLocation {

@@ -28,14 +28,7 @@
 
 use super::{check_finite, pad_bounds, GeometryError, HitGeometry, ShapeHit};
 use crate::math::{Aabb, Ray, Vec2, Vec3};
-
-/// One metaball, as the scene gives it.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Metaball {
-    pub strength: f32,
-    pub radius: f32,
-    pub center: Vec3,
-}
+use crate::scene::description::Metaball;
 
 #[derive(Clone, Debug)]
 pub struct Blob {

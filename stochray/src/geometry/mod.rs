@@ -26,14 +26,14 @@ mod plane;
 mod polygon;
 mod sphere;
 mod torus;
-mod transform;
 mod transformed;
 mod triangle;
 
 use std::fmt;
 
+pub use crate::math::Transform;
 pub use axis_box::AxisBox;
-pub use blob::{Blob, Metaball};
+pub use blob::Blob;
 pub use csg::Csg;
 pub use cylinder::Cone;
 pub use disc::Disc;
@@ -45,14 +45,13 @@ pub use plane::Plane;
 pub use polygon::Polygon;
 pub use sphere::Sphere;
 pub use torus::Torus;
-pub use transform::Transform;
 pub use transformed::TransformedShape;
 pub use triangle::Triangle;
 
 use std::sync::Arc;
 
 use crate::math::{Aabb, Ray, Vec2, Vec3};
-use crate::scene::description::ShapeDesc;
+use crate::scene::description::{Metaball, ShapeDesc};
 
 /// A render-ready primitive.
 #[derive(Clone, Debug)]

@@ -36,6 +36,10 @@ pub struct PartInfo {
     /// The `--seed` the samples were drawn with, when recorded (films of
     /// older versions do not say); for messages, the fingerprint decides.
     pub seed: Option<u32>,
+    /// The fingerprint's ingredients, each named with its digest (see
+    /// [`crate::scene::Fingerprint`]): what lets a refused resume say what
+    /// changed. Empty in films of older versions.
+    pub inputs: Vec<(String, u64)>,
 }
 
 /// Separates the arguments of [`PartInfo::command`] in the attribute (a
@@ -47,6 +51,7 @@ const FIELD_SEPARATOR: char = '\u{1e}';
 const COUNT: &str = "stochray.count";
 const FILTER_FIELD: &str = "stochray.filter";
 const SEED_FIELD: &str = "stochray.seed";
+const INPUTS_FIELD: &str = "stochray.inputs";
 const PART_ATTRIBUTE: &str = "stochray.part";
 const CHANNELS: [&str; 3] = ["R", "G", "B"];
 
@@ -136,6 +141,17 @@ fn write_film_to(
     }
     if let Some(seed) = info.seed {
         fields.push(format!("{SEED_FIELD}={seed}"));
+    }
+    if !info.inputs.is_empty() {
+        let inputs: Vec<String> = info
+            .inputs
+            .iter()
+            .map(|(name, digest)| format!("{digest:016x} {name}"))
+            .collect();
+        fields.push(format!(
+            "{INPUTS_FIELD}={}",
+            inputs.join(&ARGUMENT_SEPARATOR.to_string())
+        ));
     }
     attributes.other.insert(
         Text::from(PART_ATTRIBUTE),
@@ -263,6 +279,17 @@ fn read_film_from(mut input: impl Read + Seek, name: &str) -> Result<(Film, Part
             .map(|c| c.split(ARGUMENT_SEPARATOR).map(str::to_string).collect())
             .unwrap_or_default(),
         seed: text.get(SEED_FIELD).and_then(|s| s.parse().ok()),
+        inputs: text
+            .get(INPUTS_FIELD)
+            .map(|list| {
+                list.split(ARGUMENT_SEPARATOR)
+                    .filter_map(|entry| entry.split_once(' '))
+                    .filter_map(|(digest, name)| {
+                        Some((name.to_string(), u64::from_str_radix(digest, 16).ok()?))
+                    })
+                    .collect()
+            })
+            .unwrap_or_default(),
     };
     let layer_size = layer.size;
     if (layer_size.width(), layer_size.height()) != (info.width as usize, info.height as usize) {
@@ -401,6 +428,7 @@ mod tests {
             sample_range: (0, 1),
             command: Vec::new(),
             seed: Some(7),
+            inputs: vec![("the image texture a b.png".into(), 0xfedc_ba98_7654_3210)],
         };
         (film, info)
     }

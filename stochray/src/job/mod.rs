@@ -31,7 +31,7 @@ use crate::scene::animation::FrameTime;
 use crate::scene::description::{
     AnimationSettings, CameraDesc, ImageOptions, RenderSettings, SceneDescription,
 };
-use crate::scene::Scene;
+use crate::scene::{Fingerprint, Scene};
 use crate::shading::RayStats;
 
 /// Where a scene comes from.
@@ -107,8 +107,8 @@ struct Built {
     settings: SceneSettings,
     scene: Arc<Scene>,
     warnings: Vec<Warning>,
-    /// The last fingerprint: (the sampling options' text, the hash).
-    fingerprint: Option<(String, u64)>,
+    /// The last fingerprint: (the sampling options' text, the fingerprint).
+    fingerprint: Option<(String, Fingerprint)>,
 }
 
 /// The parts of the description the options change.
@@ -192,6 +192,20 @@ pub fn run(job: &RenderJob, hooks: &JobHooks) -> Result<RenderResult> {
 }
 
 impl LoadedScene {
+    /// A scene built in code (no `.ray` text), ready to render like a loaded
+    /// one; it is built once here, so what the builder refuses is an error
+    /// now. Files it names (textures, meshes) are read relative to the
+    /// current folder unless absolute.
+    pub fn from_description(description: SceneDescription) -> Result<LoadedScene> {
+        let loaded = LoadedScene {
+            description: RwLock::new(description),
+            sources: Vec::new(),
+            built: Mutex::new(None),
+        };
+        loaded.scene(&RenderOptions::default())?;
+        Ok(loaded)
+    }
+
     /// The scene as read (before any option is applied).
     pub fn description(&self) -> RwLockReadGuard<'_, SceneDescription> {
         self.description
@@ -260,20 +274,22 @@ impl LoadedScene {
         Ok((scene, warnings))
     }
 
-    /// The fingerprint of the description with `settings` and the sampling
-    /// options `text`: what decides every sample's value.
-    fn fingerprint(&self, settings: &SceneSettings, text: String) -> u64 {
+    /// The fingerprint of the description with `settings`, the files it
+    /// reads and the sampling options `text`: what decides every sample's value.
+    fn fingerprint(&self, settings: &SceneSettings, text: String) -> Result<Fingerprint> {
         let mut built = self.built.lock().expect("no panics holding the build");
-        if let Some((known, hash)) = built.as_ref().and_then(|b| b.fingerprint.as_ref()) {
+        if let Some((known, print)) = built.as_ref().and_then(|b| b.fingerprint.as_ref()) {
             if *known == text {
-                return *hash;
+                return Ok(print.clone());
             }
         }
-        let hash = self.with_settings(settings, |desc| crate::scene::fingerprint(desc, &text));
+        let print = self.with_settings(settings, |desc| {
+            crate::scene::fingerprint(desc, &self.sources, &text)
+        })?;
         if let Some(b) = built.as_mut().filter(|b| b.settings == *settings) {
-            b.fingerprint = Some((text, hash));
+            b.fingerprint = Some((text, print.clone()));
         }
-        hash
+        Ok(print)
     }
 
     /// Runs `f` on the description with `settings` in place of its own.
@@ -482,8 +498,9 @@ impl LoadedScene {
                 config.seed, config.sampler, config.shadows
             ),
         };
+        let print = self.fingerprint(&settings, sampling)?;
         let mut part = PartInfo {
-            scene_hash: self.fingerprint(&settings, sampling),
+            scene_hash: print.hash,
             width,
             height,
             samples_per_axis: scene.settings.samples,
@@ -491,6 +508,7 @@ impl LoadedScene {
             sample_range: config.sample_range.unwrap_or((0, n_total)),
             command: Vec::new(),
             seed: Some(config.seed),
+            inputs: print.parts.clone(),
         };
         let start = match resume {
             Some(Resume { film, part: saved }) => {
@@ -503,9 +521,12 @@ impl LoadedScene {
                 if (saved.scene_hash, saved.region, saved.sample_range)
                     != (part.scene_hash, part.region, part.sample_range)
                 {
-                    return Err(Error::Usage(
-                        "the scene or its options changed since the checkpoint was written; it cannot be resumed".into(),
-                    ));
+                    let what = print
+                        .what_changed_since(&saved.inputs)
+                        .unwrap_or_else(|| "the scene or its options changed".into());
+                    return Err(Error::Usage(format!(
+                        "{what} since the checkpoint was written; it cannot be resumed"
+                    )));
                 }
                 part.command = saved.command;
                 Some(film)

@@ -1,9 +1,11 @@
 //! Vectors, rays, boxes and the few numeric helpers everything else uses.
 
 mod ray;
+mod transform;
 mod vec3;
 
 pub use ray::{Aabb, Ray};
+pub use transform::Transform;
 pub use vec3::{Color, Vec2, Vec3};
 
 /// Distance by which secondary rays start off the surface they leave. Near the

@@ -14,8 +14,7 @@
 //! `[starttime + k × framelength, … + shutter]`; with `shutter 0` (the default)
 //! every ray of the frame is traced at its start time.
 
-use crate::geometry::Transform;
-use crate::math::Vec3;
+use crate::math::{Transform, Vec3};
 
 /// A numeric expression that mentions `time` or `frame` (directly, through
 /// `linear`, or through a `define`d name); constant parts are already folded.

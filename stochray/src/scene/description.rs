@@ -9,10 +9,9 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use crate::error::SourceLocation;
-pub use crate::geometry::{Metaball, Transform};
+pub use crate::math::Transform;
 use crate::math::{Color, Vec2, Vec3};
 pub use crate::scene::animation::{AnimatedTransform, AnimationSettings};
-use crate::shading::Surface;
 
 #[derive(Clone, Debug)]
 pub struct SceneDescription {
@@ -184,6 +183,30 @@ impl SceneDescription {
         &self.surfaces[id.0 as usize].surface
     }
 
+    /// Adds a named surface (a scene built in code) and returns its id.
+    pub fn add_named_surface(&mut self, name: &str, surface: Surface) -> SurfaceId {
+        self.add_surface(NamedSurface {
+            name: Some(name.to_string()),
+            surface,
+            location: SourceLocation::in_code(),
+        })
+    }
+
+    /// Adds a light that casts shadows (a scene built in code).
+    pub fn add_light(&mut self, color: Color, kind: LightKind) {
+        self.lights.push(LightDesc {
+            color,
+            kind,
+            casts_shadows: true,
+            location: SourceLocation::in_code(),
+        });
+    }
+
+    /// Adds an object to the world.
+    pub fn add_object(&mut self, object: ObjectDesc) {
+        self.objects.push(object);
+    }
+
     /// Every file the builder will read: image textures, colour maps and
     /// height fields, each once, in the order first named. A named object's
     /// body is visited once however often it is instanced, and without
@@ -269,6 +292,69 @@ pub struct NamedSurface {
     pub name: Option<String>,
     pub surface: Surface,
     pub location: SourceLocation,
+}
+
+/// Rayshade's default Phong exponent for `specpow` and `translu`'s exponent.
+pub const DEFAULT_PHONG_EXPONENT: f32 = 15.0;
+
+/// A surface's coefficients (User's Guide ch. 5) and stochray's `glossy` and
+/// `frosted`: what the shading model reads at a hit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Surface {
+    pub ambient: Color,
+    pub diffuse: Color,
+    pub specular: Color,
+    /// Phong exponent of the specular highlight (`specpow`).
+    pub specpow: f32,
+    /// Fraction of `specular` that is mirror-reflected (`reflect`).
+    pub reflect: f32,
+    /// Fraction of light transmitted by refraction (`transp`).
+    pub transp: f32,
+    /// Filter colour of transmitted light (`body`).
+    pub body: Color,
+    /// Index of refraction (`index`).
+    pub index: f32,
+    /// Fraction of light from behind the surface that is diffusely transmitted.
+    pub translucency: f32,
+    /// Diffuse colour for light from behind the surface (`translu`'s colour).
+    pub translu_color: Color,
+    /// Phong exponent for light from behind the surface (`translu`'s exponent).
+    pub translu_exponent: f32,
+    /// Transmission per unit distance inside the body (`extinct`): light that
+    /// travels `d` inside is scaled by `statten^d` (1 = no attenuation).
+    pub statten: f32,
+    /// `noshadow`: points on this surface are never in shadow (no shadow rays are cast from it).
+    pub noshadow: bool,
+    /// `glossy [E]`: reflected rays follow a Phong lobe of this exponent about the
+    /// mirror direction. `Some(None)` means "use `specpow`".
+    pub glossy: Option<Option<f32>>,
+    /// `frosted E`: refracted rays follow a Phong lobe of this exponent about the
+    /// refracted direction.
+    pub frosted: Option<f32>,
+}
+
+impl Default for Surface {
+    /// Rayshade's `SurfaceCreate`: everything black and zero, except a white body,
+    /// index 1, no attenuation and the default exponents.
+    fn default() -> Surface {
+        Surface {
+            ambient: Color::ZERO,
+            diffuse: Color::ZERO,
+            specular: Color::ZERO,
+            specpow: DEFAULT_PHONG_EXPONENT,
+            reflect: 0.0,
+            transp: 0.0,
+            body: Color::ONE,
+            index: 1.0,
+            translucency: 0.0,
+            translu_color: Color::ZERO,
+            translu_exponent: DEFAULT_PHONG_EXPONENT,
+            statten: 1.0,
+            noshadow: false,
+            glossy: None,
+            frosted: None,
+        }
+    }
 }
 
 /// Rayshade's viewing parameters (User's Guide ch. 3).
@@ -420,6 +506,38 @@ impl ObjectDesc {
             location,
         }
     }
+
+    /// An object built in code: `shape`, untransformed, with no surface of
+    /// its own (it takes its container's, or Rayshade's default).
+    pub fn of(shape: ShapeDesc) -> ObjectDesc {
+        ObjectDesc::new(shape, None, SourceLocation::in_code())
+    }
+
+    /// The object with `surface` as its own.
+    pub fn with_surface(self, surface: SurfaceId) -> ObjectDesc {
+        ObjectDesc {
+            surface: Some(surface),
+            ..self
+        }
+    }
+
+    /// The object with `texture` applied after its other textures.
+    pub fn with_texture(mut self, texture: TextureKind) -> ObjectDesc {
+        self.textures.push(TextureDesc {
+            kind: texture,
+            location: SourceLocation::in_code(),
+        });
+        self
+    }
+
+    /// The object moved by `transform` after the transforms it has (an
+    /// animated object's `motion` is left as it is).
+    pub fn transformed(self, transform: &Transform) -> ObjectDesc {
+        ObjectDesc {
+            transform: self.transform.then(transform),
+            ..self
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -475,7 +593,7 @@ pub enum ShapeDesc {
         up: Vec3,
     },
     /// Rayshade's blob: metaballs whose summed density equals `threshold`
-    /// on the surface (see [`crate::geometry::Blob`]).
+    /// on the surface (Rayshade's `blob`).
     Blob {
         threshold: f32,
         metaballs: Vec<Metaball>,
@@ -507,6 +625,14 @@ pub enum ShapeDesc {
         name: String,
         object: Arc<ObjectDesc>,
     },
+}
+
+/// One metaball of a blob, as the scene gives it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Metaball {
+    pub strength: f32,
+    pub radius: f32,
+    pub center: Vec3,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
