@@ -14,22 +14,28 @@ use std::path::Path;
 use stochray::job::{JobHooks, LoadedScene, RenderOptions};
 use stochray::math::{Color, Vec3};
 use stochray::scene::description::{
-    CameraDesc, LightKind, ObjectDesc, SceneDescription, ShapeDesc, Surface,
+    CameraDesc, LightKind, ObjectDesc, RenderSettings, SceneDescription, ShapeDesc, Surface,
 };
 
 /// The scene: every part of a description is plain data, so it is built
 /// with struct literals and the few helpers of `SceneDescription` and
 /// `ObjectDesc`; what is not said keeps Rayshade's default.
 pub fn scene() -> SceneDescription {
-    let mut desc = SceneDescription::default();
-    desc.camera = CameraDesc {
-        eye: Vec3::new(0.0, -8.0, 2.0),
-        look: Vec3::new(0.0, 0.0, 0.8),
-        hfov: 40.0,
-        ..CameraDesc::default()
+    let mut desc = SceneDescription {
+        camera: CameraDesc {
+            eye: Vec3::new(0.0, -8.0, 2.0),
+            look: Vec3::new(0.0, 0.0, 0.8),
+            hfov: 40.0,
+            ..CameraDesc::default()
+        },
+        render: RenderSettings {
+            width: 96,
+            height: 72,
+            background: Color::new(0.1, 0.1, 0.2),
+            ..RenderSettings::default()
+        },
+        ..SceneDescription::default()
     };
-    (desc.render.width, desc.render.height) = (96, 72);
-    desc.render.background = Color::new(0.1, 0.1, 0.2);
     let red = desc.add_named_surface(
         "red",
         Surface {
