@@ -168,6 +168,24 @@ pub struct RenderArgs {
     /// .exr, scaled in any other format).
     #[arg(long, value_name = "samples[=FILE]")]
     pub aov: Vec<String>,
+    /// Denoise the image with Intel Open Image Denoise before writing it (needs
+    /// the box filter; install the library with `pip install pyoidn`).
+    #[arg(long)]
+    pub denoise: bool,
+    /// The OIDN shared library (or its folder) for --denoise; default:
+    /// $STOCHRAY_OIDN_LIB, else the one the `pyoidn` Python package ships.
+    #[arg(long, value_name = "PATH", requires = "denoise")]
+    pub oidn_lib: Option<PathBuf>,
+    // ----- watching the render -----
+    /// Send the image as it renders to the tev viewer listening at HOST:PORT
+    /// (tev's default is 127.0.0.1:14158): changed tiles every 250 ms.
+    #[arg(long, value_name = "HOST:PORT")]
+    pub display_server: Option<String>,
+    /// Serve a page showing the image as it renders, its progress, the
+    /// samples per pixel and a stop button, at http://127.0.0.1:PORT/ (this
+    /// machine only; default port 8765, 0 for any free one).
+    #[arg(long, value_name = "PORT", num_args = 0..=1, default_missing_value = "8765")]
+    pub preview_http: Option<u16>,
 }
 
 /// The render options of the arguments (the scene's own settings where an

@@ -4,10 +4,12 @@
 
 mod animation;
 mod args;
+mod denoise;
 mod diff;
 mod flip;
 mod limits;
 mod paths;
+mod preview;
 mod render;
 mod ssim;
 
@@ -102,6 +104,8 @@ enum Command {
         #[arg(short = 'G', long = "gamma", default_value_t = 1.0)]
         gamma: f32,
     },
+    /// Denoise a film or image with Intel Open Image Denoise (`pip install pyoidn`).
+    Denoise(denoise::DenoiseArgs),
     /// Write a procedural texture image (used by the example scenes).
     Texture {
         /// Which texture to draw.
@@ -190,6 +194,7 @@ fn main() -> ExitCode {
             output,
             gamma,
         } => done(run_convert(&input, &output, gamma)),
+        Command::Denoise(args) => done(denoise::run_denoise(&args)),
         Command::Texture {
             kind: TextureArg::Brick,
             output,

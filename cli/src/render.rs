@@ -17,7 +17,7 @@ use stochray::render::{Film, Progress, Region};
 use stochray::Error;
 
 use crate::args::{parse_options, render_options, RenderArgs};
-use crate::{animation, limits, paths, progress_bar, si, Cli, Command};
+use crate::{animation, limits, paths, preview, progress_bar, si, Cli, Command};
 
 /// Where `--aov samples[=FILE]` writes, or `None` without it.
 fn samples_aov_paths(aovs: &[String], output: &Path) -> Result<Option<Vec<PathBuf>>, Error> {
@@ -150,6 +150,21 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     if samples_aov.is_some() && frames.len() > 1 {
         return Err(Error::Usage("--aov is for single frames".into()));
     }
+    if (args.display_server.is_some() || args.preview_http.is_some()) && frames.len() > 1 {
+        return Err(Error::Usage(
+            "--display-server and --preview-http are for single frames".into(),
+        ));
+    }
+    // Denoising: the library and the filter checked before any work.
+    let oidn = if args.denoise {
+        if frames.len() > 1 {
+            return Err(Error::Usage("--denoise is for single frames".into()));
+        }
+        stochray::denoise::check_filter(&loaded.pixel_filter(&options)?)?;
+        Some(stochray::denoise::find(args.oidn_lib.as_deref())?)
+    } else {
+        None
+    };
     // No output may replace an input or another output; found before any work.
     paths::check_render_files(
         loaded.sources(),
@@ -231,6 +246,35 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
         }
     };
 
+    // Watching: the snapshots go to tev and to the page from their threads.
+    let live = (args.display_server.is_some() || args.preview_http.is_some()).then(|| {
+        Arc::new(preview::LiveImage::new(
+            scene.settings.width,
+            scene.settings.height,
+            interrupted.clone(),
+        ))
+    });
+    let scene_name = args.scene.display().to_string();
+    let tev = match (&args.display_server, &live) {
+        (Some(address), Some(live)) => Some(
+            preview::tev::start(address, scene_name.clone(), live.clone()).map_err(|e| {
+                Error::Usage(format!(
+                    "--display-server {address}: cannot connect ({e}); is tev running?"
+                ))
+            })?,
+        ),
+        _ => None,
+    };
+    if let (Some(port), Some(live)) = (args.preview_http, &live) {
+        let info = preview::http::PageInfo {
+            scene: scene_name,
+            gamma: args.gamma,
+        };
+        let address = preview::http::start(port, info, live.clone())
+            .map_err(|e| Error::Usage(format!("--preview-http {port}: {e}")))?;
+        eprintln!("stochray: preview at http://{address}/");
+    }
+
     let bar = progress_bar(
         quiet,
         scene.settings.width as u64 * scene.settings.height as u64,
@@ -240,6 +284,14 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
         bar.set_position(p.pixels_done);
         let secs = render_start.elapsed().as_secs_f64().max(1e-9);
         bar.set_message(format!("{}rays/s", si(p.rays_traced as f64 / secs)));
+        if let Some(live) = &live {
+            live.progress(p);
+        }
+    };
+    let snapshot = |film: &Film| {
+        if let Some(live) = &live {
+            live.snapshot(film);
+        }
     };
     let hooks = JobHooks {
         progress: Some(&report),
@@ -248,10 +300,20 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             .checkpoint
             .as_ref()
             .map(|_| &write_checkpoint as job::CheckpointSink),
+        snapshot: live
+            .as_ref()
+            .map(|_| (&snapshot as job::SnapshotSink, preview::SNAPSHOT_EVERY)),
     };
     let resume = resume.map(|(film, part)| job::Resume { film, part });
     let out = loaded.render_from(&options, resume, &hooks)?;
     bar.finish_and_clear();
+    if let Some(live) = &live {
+        live.finish(&out.film);
+    }
+    if let Some(tev) = tev {
+        // The last tiles reach the viewer before the process ends.
+        let _ = tev.join();
+    }
     let render_secs = render_start.elapsed().as_secs_f64();
     if let Some(e) = checkpoint_error
         .into_inner()
@@ -293,8 +355,16 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     }
 
     // A converged film is no part to merge (its counts vary): it is written
-    // as its image.
-    if out.converged_pixels.is_none() && OutputFormat::from_path(&output)? == OutputFormat::Exr {
+    // as its image; so is a denoised one.
+    let mut denoise_secs = None;
+    if let Some(oidn) = &oidn {
+        let denoise_start = Instant::now();
+        let clean = stochray::denoise::denoise(oidn, &out.image, None, None)?;
+        denoise_secs = Some(denoise_start.elapsed().as_secs_f64());
+        write_image(&output, &clean, args.gamma)?;
+    } else if out.converged_pixels.is_none()
+        && OutputFormat::from_path(&output)? == OutputFormat::Exr
+    {
         let mut part = out.part.clone();
         part.command.clear();
         write_film(&output, &out.film, &part)?;
@@ -322,8 +392,9 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             }
             None => samples_per_pixel_text(&out.film, &region, n * n),
         };
+        let denoised = denoise_secs.map_or(String::new(), |s| format!(", {s:.2} s denoising"));
         eprintln!(
-            "stochray: {}x{}, {}: {:.2} s ({:.2} s rendering), {}rays ({}rays/s) -> {}",
+            "stochray: {}x{}, {}: {:.2} s ({:.2} s rendering{denoised}), {}rays ({}rays/s) -> {}",
             region.width(),
             region.height(),
             spp,

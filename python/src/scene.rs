@@ -247,7 +247,7 @@ fn render_loaded(
         let hooks = JobHooks {
             progress: Some(&report),
             cancel: Some(cancel),
-            checkpoint: None,
+            ..JobHooks::default()
         };
         loaded.render(options, &hooks)
     })

@@ -8,6 +8,7 @@
 //! one whole render request on top of them, what every front end calls.
 
 pub mod accel;
+pub mod denoise;
 pub mod error;
 pub mod files;
 pub mod geometry;

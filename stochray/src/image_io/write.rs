@@ -136,6 +136,21 @@ fn write_exr(writer: &mut BufWriter<File>, image: &RgbImage) -> std::result::Res
     .map_err(|e| e.to_string())
 }
 
+/// The PNG file of `image` (8-bit, display `gamma`) in memory, as
+/// [`write_image`] would write it: for sending it elsewhere (the live preview).
+pub fn png_bytes(image: &RgbImage, gamma: f32) -> Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    PngEncoder::new(&mut bytes)
+        .write_image(
+            &to_8bit(image, gamma),
+            image.width,
+            image.height,
+            ExtendedColorType::Rgb8,
+        )
+        .map_err(|e| Error::file("png", e))?;
+    Ok(bytes)
+}
+
 /// Interleaved 8-bit RGB with Rayshade's display gamma.
 fn to_8bit(image: &RgbImage, gamma: f32) -> Vec<u8> {
     let inverse_gamma = 1.0 / gamma;

@@ -67,7 +67,13 @@ pub struct JobHooks<'a> {
     /// Called with the film so far at most once per
     /// [`RenderOptions::checkpoint_every`].
     pub checkpoint: Option<CheckpointSink<'a>>,
+    /// Called with the film so far at most once per the interval, for a live
+    /// preview (uniform and converging renders; not `contrast`'s passes).
+    pub snapshot: Option<(SnapshotSink<'a>, std::time::Duration)>,
 }
+
+/// Receives the film so far, for a live preview.
+pub type SnapshotSink<'a> = &'a (dyn Fn(&Film) + Sync);
 
 /// What a render made.
 pub struct RenderResult {
@@ -422,6 +428,11 @@ impl LoadedScene {
         Ok((settings, driver))
     }
 
+    /// The pixel filter a render with `options` splats its samples with.
+    pub fn pixel_filter(&self, options: &RenderOptions) -> Result<PixelFilter> {
+        pixel_filter(options, &self.settings(options)?.image)
+    }
+
     /// Renders with `options`.
     pub fn render(&self, options: &RenderOptions, hooks: &JobHooks) -> Result<RenderResult> {
         self.render_from(options, None, hooks)
@@ -531,6 +542,7 @@ impl LoadedScene {
                     o.checkpoint_every,
                 )
             }),
+            snapshot: hooks.snapshot,
         };
         let (out, converged_pixels) = match driver {
             Driver::Converge(target) => {

@@ -105,7 +105,7 @@ fn a_cancelled_render_resumes_to_the_uninterrupted_film() {
     let hooks = JobHooks {
         progress: Some(&stop),
         cancel: Some(&cancel),
-        checkpoint: None,
+        ..JobHooks::default()
     };
     let one_thread = RenderOptions {
         threads: 1,

@@ -196,6 +196,7 @@ mod tests {
             progress: &|_| {},
             cancel: None,
             checkpoint: None,
+            snapshot: None,
         };
         render_adaptive(scene, &config, Color::splat(contrast), &hooks).unwrap()
     }
@@ -208,6 +209,7 @@ mod tests {
             progress: &|_| {},
             cancel: Some(&cancel),
             checkpoint: None,
+            snapshot: None,
         };
         let config = RenderConfig {
             threads: 2,

@@ -363,6 +363,7 @@ fn converge(
         first_job: true,
         shown: std::cell::Cell::new(0),
         stopped: None,
+        last_snapshot: Instant::now(),
     };
     if deadline.is_some() || target.mean_spp.is_some() {
         budgeted_rounds(&mut run, &mut state, &mut active, target, &region);
@@ -427,6 +428,8 @@ struct Run<'a> {
     /// The progress last shown, which never goes back.
     shown: std::cell::Cell<u64>,
     stopped: Option<Stop>,
+    /// When `hooks.snapshot` was last called.
+    last_snapshot: Instant,
 }
 
 impl Run<'_> {
@@ -476,6 +479,12 @@ impl Run<'_> {
                 );
                 state.add(&indices, &batch, &made);
                 self.report_budget(state);
+                if let Some((sink, interval)) = self.hooks.snapshot {
+                    if self.last_snapshot.elapsed() >= interval {
+                        sink(&state.film);
+                        self.last_snapshot = Instant::now();
+                    }
+                }
             }
             if affordable < slice.len() {
                 self.stopped = Some(Stop::OutOfBudget);
@@ -829,6 +838,7 @@ mod tests {
             progress: &|_| {},
             cancel: None,
             checkpoint: None,
+            snapshot: None,
         }
     }
 
@@ -1051,6 +1061,7 @@ mod tests {
             progress: &report,
             cancel: None,
             checkpoint: None,
+            snapshot: None,
         };
         render_converged(&soft_shadow_scene(64), &sobol(2, 3), &budget(40), &hooks).unwrap();
         let seen = seen.into_inner().unwrap();
@@ -1070,6 +1081,7 @@ mod tests {
             progress: &report,
             cancel: None,
             checkpoint: None,
+            snapshot: None,
         };
         let target = ConvergeTarget::relative(0.02);
         let out = render_converged(&soft_shadow_scene(64), &sobol(2, 0), &target, &hooks).unwrap();

@@ -118,6 +118,19 @@ pub struct RenderHooks<'a> {
     /// Called with the film so far (finished tiles only) after a tile, at most
     /// once per interval: for checkpoints.
     pub checkpoint: Option<(CheckpointFn<'a>, Duration)>,
+    /// Like `checkpoint`, for a live preview: uniform renders call it after a
+    /// tile, converging ones after a slice of pixels, at most once per interval.
+    pub snapshot: Option<(CheckpointFn<'a>, Duration)>,
+}
+
+/// True (and the clock restarted) if `interval` has passed since `last`.
+fn interval_passed(last: &Mutex<Instant>, interval: Duration) -> bool {
+    let mut last = last.lock().expect("no thread panics holding the clock");
+    if last.elapsed() < interval {
+        return false;
+    }
+    *last = Instant::now();
+    true
 }
 
 /// Renders the whole image (or the configured crop and sample range).
@@ -131,6 +144,7 @@ pub fn render(
         progress,
         cancel: None,
         checkpoint: None,
+        snapshot: None,
     };
     render_resumable(scene, config, None, &hooks)
 }
@@ -245,6 +259,7 @@ fn render_in_pool(
     let film = Mutex::new(start);
     let stats = Mutex::new(RayStats::default());
     let last_checkpoint = Mutex::new(Instant::now());
+    let last_snapshot = Mutex::new(Instant::now());
     let cancelled = || hooks.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
     tiles.par_iter().for_each(|tile| {
         if cancelled() {
@@ -280,13 +295,15 @@ fn render_in_pool(
                     }
                 }
             }
-            if let Some((write, interval)) = hooks.checkpoint {
-                let mut last = last_checkpoint
-                    .lock()
-                    .expect("no thread panics holding the clock");
-                if last.elapsed() >= interval {
-                    write(&film);
-                    *last = Instant::now();
+            for (sink, interval, last) in [
+                (hooks.checkpoint, &last_checkpoint),
+                (hooks.snapshot, &last_snapshot),
+            ]
+            .into_iter()
+            .filter_map(|(hook, last)| hook.map(|(sink, interval)| (sink, interval, last)))
+            {
+                if interval_passed(last, interval) {
+                    sink(&film);
                 }
             }
         }
@@ -705,6 +722,7 @@ mod tests {
             progress: &progress,
             cancel: Some(&cancel),
             checkpoint: None,
+            snapshot: None,
         };
         let one_thread = RenderConfig {
             threads: 1,
@@ -716,6 +734,7 @@ mod tests {
             progress: &|_| {},
             cancel: None,
             checkpoint: None,
+            snapshot: None,
         };
         let resumed = render_resumable(&s, &config(filter), Some(partial.film), &quiet).unwrap();
         assert!(resumed.complete);
