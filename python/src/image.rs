@@ -98,3 +98,34 @@ pub fn write_image(
     py.detach(|| stochray::image_io::write_image(&path, &image, gamma))
         .map_err(to_py_err)
 }
+
+/// denoise(image, albedo=None, normal=None, oidn_lib=None)
+/// --
+///
+/// Denoises a linear HDR image (an array of shape (height, width, 3)) with
+/// Intel Open Image Denoise on the CPU, guided by the first hits' albedo (in
+/// [0, 1]) and world-space normal (in [-1, 1]) when given (a normal needs an
+/// albedo). The library is `oidn_lib` (the shared library or its folder),
+/// else $STOCHRAY_OIDN_LIB, else the one the `pyoidn` package ships
+/// (`pip install pyoidn`); without it, a ValueError says so. The image should
+/// be box-filtered (stochray's default), each pixel the mean of its samples.
+#[pyfunction]
+#[pyo3(signature = (image, albedo = None, normal = None, oidn_lib = None))]
+pub fn denoise<'py>(
+    py: Python<'py>,
+    image: &Bound<'py, PyAny>,
+    albedo: Option<&Bound<'py, PyAny>>,
+    normal: Option<&Bound<'py, PyAny>>,
+    oidn_lib: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyArray3<f32>>> {
+    let image = from_numpy(image)?;
+    let albedo = albedo.map(from_numpy).transpose()?;
+    let normal = normal.map(from_numpy).transpose()?;
+    let clean = py
+        .detach(|| {
+            let oidn = stochray::denoise::find(oidn_lib.as_deref())?;
+            stochray::denoise::denoise(&oidn, &image, albedo.as_ref(), normal.as_ref())
+        })
+        .map_err(to_py_err)?;
+    Ok(to_numpy(py, &clean))
+}

@@ -26,6 +26,7 @@ fn _stochray(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(film::read_film, m)?)?;
     m.add_function(wrap_pyfunction!(image::read_image, m)?)?;
     m.add_function(wrap_pyfunction!(image::write_image, m)?)?;
+    m.add_function(wrap_pyfunction!(image::denoise, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

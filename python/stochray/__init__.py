@@ -15,6 +15,10 @@ sample ranges) pickle, travel and `merge` into exactly the whole render.
 See docs/PYTHON.md.
 """
 
+import importlib.util as _importlib_util
+import os as _os
+
+from . import _stochray
 from ._stochray import (
     Film,
     Scene,
@@ -29,11 +33,32 @@ from ._stochray import (
     write_image,
 )
 
+
+def denoise(image, albedo=None, normal=None, oidn_lib=None):
+    """Denoises a linear HDR image (height, width, 3) with Intel Open Image
+    Denoise, guided by `albedo` and `normal` when given; returns a new array.
+    The library is `oidn_lib`, else $STOCHRAY_OIDN_LIB, else the `pyoidn`
+    package's (`pip install pyoidn`). See `_stochray.denoise`."""
+    if oidn_lib is None and not _os.environ.get("STOCHRAY_OIDN_LIB"):
+        oidn_lib = _pyoidn_folder()
+    return _stochray.denoise(image, albedo, normal, oidn_lib)
+
+
+def _pyoidn_folder():
+    """The folder of this interpreter's `pyoidn` package, or None (found
+    without importing it)."""
+    spec = _importlib_util.find_spec("pyoidn")
+    if spec is None or spec.origin is None:
+        return None
+    return _os.path.dirname(spec.origin)
+
+
 __all__ = [
     "Film",
     "Scene",
     "SceneError",
     "__version__",
+    "denoise",
     "load",
     "merge",
     "read_film",

@@ -77,8 +77,8 @@ impl Oidn {
         let fail = |message: String| Error::Usage(format!("{}: {message}", file.display()));
         // SAFETY: loading runs the library's initialisers; OIDN's only set up
         // its own state.
-        let library =
-            unsafe { Library::new(&file) }.map_err(|e| fail(format!("cannot load OIDN: {e}")))?;
+        let library = unsafe { Library::new(&file) }
+            .map_err(|e| fail(format!("cannot load OIDN: {e}; {INSTALL_HINT}")))?;
         macro_rules! symbol {
             ($name:literal) => {
                 // SAFETY: the types above are those of OIDN 2's oidn.h.
