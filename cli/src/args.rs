@@ -162,11 +162,13 @@ pub struct RenderArgs {
     /// The most samples a pixel of a converging render gets (default 4096).
     #[arg(long, value_name = "N")]
     pub max_spp: Option<u32>,
-    /// Extra images: `samples` writes each pixel's sample count beside the
-    /// output as OUT.samples.exr (the counts) and OUT.samples.png (scaled so the
-    /// largest count is white); `samples=FILE` writes FILE instead (counts in an
-    /// .exr, scaled in any other format).
-    #[arg(long, value_name = "samples[=FILE]")]
+    /// Extra images, comma-separated or repeated: `albedo` (the first hit's,
+    /// in [0, 1]), `normal` (its world-space shading normal), `depth` (its
+    /// distance) to OUT.NAME.exr, each the mean over the pixel's samples;
+    /// `samples`: each pixel's sample count as OUT.samples.exr (the counts) and
+    /// OUT.samples.png (scaled so the largest count is white). NAME=FILE
+    /// writes FILE instead (for samples: counts in an .exr, scaled otherwise).
+    #[arg(long, value_name = "NAME[=FILE],...")]
     pub aov: Vec<String>,
     /// Denoise the image with Intel Open Image Denoise before writing it (needs
     /// the box filter; install the library with `pip install pyoidn`).
@@ -252,6 +254,7 @@ pub fn render_options(args: &RenderArgs) -> Result<RenderOptions, Error> {
         }),
         checkpoint_every: args.checkpoint_every,
         max_memory: args.max_memory,
+        aovs: Vec::new(),
     })
 }
 

@@ -13,38 +13,66 @@ use signal_hook::consts::{SIGINT, SIGTERM};
 
 use stochray::image_io::{read_film, write_film, write_image, OutputFormat, PartInfo};
 use stochray::job::{self, JobHooks, SceneSource};
-use stochray::render::{Film, Progress, Region};
+use stochray::render::{Aov, Film, Progress, Region};
 use stochray::Error;
 
 use crate::args::{parse_options, render_options, RenderArgs};
 use crate::{animation, limits, paths, preview, progress_bar, si, Cli, Command};
 
-/// Where `--aov samples[=FILE]` writes, or `None` without it.
-fn samples_aov_paths(aovs: &[String], output: &Path) -> Result<Option<Vec<PathBuf>>, Error> {
-    let mut paths = None;
-    for aov in aovs {
+/// What `--aov` asks for: the sample counts' files, and the other
+/// variables with the file each goes to.
+#[derive(Default)]
+struct AovRequest {
+    samples: Option<Vec<PathBuf>>,
+    files: Vec<(Aov, PathBuf)>,
+}
+
+impl AovRequest {
+    /// Every file the request writes.
+    fn paths(&self) -> Vec<PathBuf> {
+        let mut paths = self.samples.clone().unwrap_or_default();
+        paths.extend(self.files.iter().map(|(_, p)| p.clone()));
+        paths
+    }
+}
+
+/// Reads `--aov NAME[=FILE][,NAME[=FILE]...]` (repeatable): `samples`
+/// writes OUT.samples.exr and OUT.samples.png by default, the others
+/// (albedo, normal, depth) OUT.NAME.exr.
+fn aov_request(aovs: &[String], output: &Path) -> Result<AovRequest, Error> {
+    let mut request = AovRequest::default();
+    for aov in aovs
+        .iter()
+        .flat_map(|a| a.split(','))
+        .filter(|a| !a.is_empty())
+    {
         let (name, file) = match aov.split_once('=') {
             Some((name, file)) => (name, Some(PathBuf::from(file))),
-            None => (aov.as_str(), None),
+            None => (aov, None),
         };
-        if name != "samples" {
-            return Err(Error::Usage(format!(
-                "unknown --aov '{name}' (the one there is: samples)"
-            )));
+        if let Some(file) = &file {
+            OutputFormat::from_path(file)?;
         }
-        let files = match file {
-            Some(file) => {
-                OutputFormat::from_path(&file)?;
-                vec![file]
-            }
-            None => vec![
-                output.with_extension("samples.exr"),
-                output.with_extension("samples.png"),
-            ],
+        if name == "samples" {
+            request.samples = Some(match file {
+                Some(file) => vec![file],
+                None => vec![
+                    output.with_extension("samples.exr"),
+                    output.with_extension("samples.png"),
+                ],
+            });
+            continue;
+        }
+        let Some(kind) = Aov::from_name(name) else {
+            return Err(Error::Usage(format!(
+                "unknown --aov '{name}' (known: albedo, normal, depth, samples)"
+            )));
         };
-        paths = Some(files);
+        let file = file.unwrap_or_else(|| output.with_extension(format!("{name}.exr")));
+        request.files.retain(|(k, _)| *k != kind);
+        request.files.push((kind, file));
     }
-    Ok(paths)
+    Ok(request)
 }
 
 /// Writes the sample counts: as they are to an EXR, scaled to the largest
@@ -125,7 +153,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
         )));
     }
     let start = Instant::now();
-    let options = render_options(&args)?;
+    let mut options = render_options(&args)?;
     let loaded = job::parse(
         &SceneSource::Path(args.scene.clone()),
         &parse_options(&args)?,
@@ -146,8 +174,10 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     };
     // Refuse an output we cannot write before spending time on the render.
     OutputFormat::from_path(&output)?;
-    let samples_aov = samples_aov_paths(&args.aov, &output)?;
-    if samples_aov.is_some() && frames.len() > 1 {
+    let aov = aov_request(&args.aov, &output)?;
+    let samples_aov = aov.samples.clone();
+    let aov_paths = aov.paths();
+    if !aov_paths.is_empty() && frames.len() > 1 {
         return Err(Error::Usage("--aov is for single frames".into()));
     }
     if (args.display_server.is_some() || args.preview_http.is_some()) && frames.len() > 1 {
@@ -155,8 +185,15 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             "--display-server and --preview-http are for single frames".into(),
         ));
     }
-    // Denoising: the library and the filter checked before any work.
+    options.aovs = aov.files.iter().map(|(kind, _)| *kind).collect();
+    // Denoising: the library and the filter checked before any work; the
+    // albedo and normal guide it.
     let oidn = if args.denoise {
+        for kind in [Aov::Albedo, Aov::Normal] {
+            if !options.aovs.contains(&kind) {
+                options.aovs.push(kind);
+            }
+        }
         if frames.len() > 1 {
             return Err(Error::Usage("--denoise is for single frames".into()));
         }
@@ -173,7 +210,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             output: &output,
             frames: (frames.len() > 1).then(|| (frames[0].number, frames[frames.len() - 1].number)),
             checkpoint: args.checkpoint.as_deref(),
-            aov: samples_aov.as_deref().unwrap_or_default(),
+            aov: &aov_paths,
         },
     )?;
     drop(desc);
@@ -359,7 +396,9 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     let mut denoise_secs = None;
     if let Some(oidn) = &oidn {
         let denoise_start = Instant::now();
-        let clean = stochray::denoise::denoise(oidn, &out.image, None, None)?;
+        let guide = |kind| out.aovs.as_ref().and_then(|a| a.get(kind));
+        let clean =
+            stochray::denoise::denoise(oidn, &out.image, guide(Aov::Albedo), guide(Aov::Normal))?;
         denoise_secs = Some(denoise_start.elapsed().as_secs_f64());
         write_image(&output, &clean, args.gamma)?;
     } else if out.converged_pixels.is_none()
@@ -373,6 +412,14 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     }
     if let Some(paths) = &samples_aov {
         write_samples_aov(paths, &out.film, &region)?;
+    }
+    for (kind, path) in &aov.files {
+        let image = out
+            .aovs
+            .as_ref()
+            .and_then(|a| a.get(*kind))
+            .expect("every AOV asked for is rendered");
+        write_image(path, image, 1.0)?;
     }
     if !quiet {
         let rays = out.stats.total();

@@ -24,7 +24,8 @@ use crate::lang::ParseOptions;
 use crate::light::LightSamples;
 use crate::math::Color;
 use crate::render::{
-    ConvergeTarget, Film, FilterKind, PixelFilter, Progress, Region, RenderConfig, RenderHooks,
+    AovImages, ConvergeTarget, Film, FilterKind, PixelFilter, Progress, Region, RenderConfig,
+    RenderHooks,
 };
 use crate::sampling::SamplerKind;
 use crate::scene::animation::FrameTime;
@@ -91,6 +92,8 @@ pub struct RenderResult {
     pub complete: bool,
     /// Pixels that met a converging render's target error.
     pub converged_pixels: Option<u64>,
+    /// The [`RenderOptions::aovs`] asked for, of the region (none if empty).
+    pub aovs: Option<AovImages>,
 }
 
 /// A checkpoint to continue from: its film and what it recorded.
@@ -567,6 +570,11 @@ impl LoadedScene {
             Some(region) => out.film.crop_image(&region),
             None => out.image,
         };
+        let aovs = if o.aovs.is_empty() {
+            None
+        } else {
+            Some(crate::render::render_aovs(&scene, &config, &o.aovs)?)
+        };
         Ok(RenderResult {
             film: out.film,
             image,
@@ -575,6 +583,7 @@ impl LoadedScene {
             part,
             complete: out.complete,
             converged_pixels,
+            aovs,
         })
     }
 }

@@ -5,7 +5,7 @@ use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
 
-use crate::render::{Eye, FilterKind, Region};
+use crate::render::{Aov, Eye, FilterKind, Region};
 use crate::sampling::SamplerKind;
 use crate::scene::description::TextureFilter;
 
@@ -87,6 +87,8 @@ pub struct RenderOptions {
     /// Refuse renders needing more memory than this; `None`: half the
     /// machine's physical memory.
     pub max_memory: Option<u64>,
+    /// Per-pixel variables to render beside the colour (uniform renders).
+    pub aovs: Vec<Aov>,
 }
 
 impl Default for RenderOptions {
@@ -118,6 +120,7 @@ impl Default for RenderOptions {
             mode: None,
             checkpoint_every: Duration::from_secs(60),
             max_memory: None,
+            aovs: Vec::new(),
         }
     }
 }

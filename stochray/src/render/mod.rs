@@ -3,6 +3,7 @@
 //! is the same whatever the thread count or the order tiles finish in.
 
 mod adaptive;
+mod aov;
 mod camera;
 mod converge;
 mod film;
@@ -10,6 +11,7 @@ mod filter;
 mod window;
 
 pub use adaptive::render_adaptive;
+pub use aov::{render_aovs, Aov, AovImages};
 pub use camera::Camera;
 pub use converge::{
     render_converged, sample_count_image, ConvergeTarget, ConvergedOutput, DEFAULT_BATCH_SIZE,
@@ -466,33 +468,8 @@ fn trace_samples(
     // Each of the N×N samples covers 1/N of the pixel: its cone starts that wide.
     let cone_spread = scene.camera.pixel_angle() / n as f32;
     let sampler = PixelSampler::new(config.sampler, x, y, config.seed, n, scene.settings.jitter);
-    // Rayshade's `nojitter` puts sample (i, j) of the N×N grid at the corner
-    // of its cell, (i/N, j/N) from the pixel's corner (raytrace.c), not at the
-    // cell's centre where the pattern puts it.
-    let unjittered_shift = if scene.settings.jitter {
-        0.0
-    } else {
-        0.5 / n as f32
-    };
     for index in first..end {
-        let raw = sampler.sample_2d_cached(cache, index, 0);
-        let offset = Vec2::new(raw.x - unjittered_shift, raw.y - unjittered_shift);
-        let lens = if scene.camera.has_lens() {
-            sampler.sample_2d_cached(cache, index, 1)
-        } else {
-            offset
-        };
-        let mut ray = scene
-            .camera
-            .generate_ray(x as f32 + offset.x, y as f32 + offset.y, lens);
-        // Dimension 2 is the time's; drawn only while the shutter is
-        // open, so stills trace exactly what they did before animation.
-        ray.time = if scene.camera.has_shutter() {
-            let u = sampler.sample_1d_cached(cache, index, TIME_DIMENSION);
-            scene.camera.ray_time(u)
-        } else {
-            scene.camera.ray_time(0.0)
-        };
+        let (offset, ray) = camera_sample(scene, &sampler, cache, (x, y), index);
         let mut s = SampleRef {
             sampler: &sampler,
             cache,
@@ -501,6 +478,45 @@ fn trace_samples(
         let c = integrator.camera_ray(&ray, cone_spread, &mut s, stats);
         sink(offset, c);
     }
+}
+
+/// Sample `index` of pixel (x, y): its offset in the pixel and its camera ray
+/// (with the lens and shutter time drawn from the sample's dimensions 1 and 2).
+#[inline]
+pub(crate) fn camera_sample(
+    scene: &Scene,
+    sampler: &PixelSampler,
+    cache: &mut PatternCache,
+    (x, y): (u32, u32),
+    index: u32,
+) -> (Vec2, crate::math::Ray) {
+    // Rayshade's `nojitter` puts sample (i, j) of the N×N grid at the corner
+    // of its cell, (i/N, j/N) from the pixel's corner (raytrace.c), not at the
+    // cell's centre where the pattern puts it.
+    let unjittered_shift = if scene.settings.jitter {
+        0.0
+    } else {
+        0.5 / scene.settings.samples as f32
+    };
+    let raw = sampler.sample_2d_cached(cache, index, 0);
+    let offset = Vec2::new(raw.x - unjittered_shift, raw.y - unjittered_shift);
+    let lens = if scene.camera.has_lens() {
+        sampler.sample_2d_cached(cache, index, 1)
+    } else {
+        offset
+    };
+    let mut ray = scene
+        .camera
+        .generate_ray(x as f32 + offset.x, y as f32 + offset.y, lens);
+    // Dimension 2 is the time's; drawn only while the shutter is
+    // open, so stills trace exactly what they did before animation.
+    ray.time = if scene.camera.has_shutter() {
+        let u = sampler.sample_1d_cached(cache, index, TIME_DIMENSION);
+        scene.camera.ray_time(u)
+    } else {
+        scene.camera.ray_time(0.0)
+    };
+    (offset, ray)
 }
 
 /// Samples `samples` of each of `pixels`, in parallel on the current pool,

@@ -105,6 +105,26 @@ pub struct Integrator<'a> {
 /// selection weight, so it can still be drawn (unbiased) but rarely is.
 const AREA_FALLBACK_FRACTION: f32 = 0.05;
 
+/// A hit's surface, textured, with its normals facing the ray.
+struct SurfacePoint<'s> {
+    surf: Cow<'s, Surface>,
+    n: Vec3,
+    gn: Vec3,
+    /// The primitive's own normal differs from the true one (before textures).
+    smooth: bool,
+    /// The ray enters the body (it hit the outside).
+    enter: bool,
+    point: Vec3,
+}
+
+/// The first hit of a camera ray, for the denoiser's guide images.
+#[derive(Clone, Copy, Debug)]
+pub struct FirstHit {
+    pub albedo: Color,
+    pub normal: Vec3,
+    pub distance: f32,
+}
+
 /// What shading one light sample at a hit needs (Rayshade's `Lighting`).
 struct ShadingFrame<'s> {
     p: Vec3,
@@ -271,15 +291,15 @@ impl<'a> Integrator<'a> {
         (self.scene.atmosphere.apply(ray, &state.media, t, color), t)
     }
 
-    fn shade(
+    /// The surface at `hit` as textured there, with its normals facing the
+    /// incoming ray; `width` is the ray cone's width at the hit.
+    fn surface_at(
         &self,
         ray: &Ray,
         shape_index: u32,
         hit: &crate::geometry::ShapeHit,
-        state: &TreeState,
-        s: &mut SampleRef,
-        stats: &mut RayStats,
-    ) -> Color {
+        width: f32,
+    ) -> SurfacePoint<'a> {
         let scene = self.scene;
         let shape = &scene.geometry.shapes()[shape_index as usize];
         // Aggregates (instances, CSG) report the material of the part hit.
@@ -310,7 +330,6 @@ impl<'a> Integrator<'a> {
             gn = -gn;
             n = -n;
         }
-        let width = state.cone.width + state.cone.spread * hit.t;
         if !material.textures.is_empty() {
             // The footprint stretches by 1/cos on a tilted surface; clamp the
             // stretch so a grazing hit does not blur to the whole texture.
@@ -340,7 +359,55 @@ impl<'a> Integrator<'a> {
                 texture.apply_moving(&ctx, motion.as_ref(), surf, &mut n);
             }
         }
-        let p = geom.point;
+        SurfacePoint {
+            surf,
+            n,
+            gn,
+            smooth,
+            enter,
+            point: geom.point,
+        }
+    }
+
+    /// What the denoiser's guides see along a camera ray: the first hit's
+    /// albedo (its diffuse colour plus what it reflects and transmits, each
+    /// in [0, 1], as Open Image Denoise defines it), its shading normal
+    /// (facing the ray) and its distance; `None` on a miss.
+    pub fn first_hit(&self, ray: &Ray, cone_spread: f32) -> Option<FirstHit> {
+        let (shape, hit) = self.scene.geometry.closest_hit(ray, 0.0, f32::INFINITY)?;
+        let point = self.surface_at(ray, shape, &hit, cone_spread * hit.t);
+        let surf = &point.surf;
+        let albedo = surf.diffuse + surf.specular * surf.reflect + surf.body * surf.transp;
+        Some(FirstHit {
+            albedo: Color::new(
+                albedo.x.clamp(0.0, 1.0),
+                albedo.y.clamp(0.0, 1.0),
+                albedo.z.clamp(0.0, 1.0),
+            ),
+            normal: point.n,
+            distance: hit.t,
+        })
+    }
+
+    fn shade(
+        &self,
+        ray: &Ray,
+        shape_index: u32,
+        hit: &crate::geometry::ShapeHit,
+        state: &TreeState,
+        s: &mut SampleRef,
+        stats: &mut RayStats,
+    ) -> Color {
+        let scene = self.scene;
+        let width = state.cone.width + state.cone.spread * hit.t;
+        let SurfacePoint {
+            surf,
+            n,
+            gn,
+            smooth,
+            enter,
+            point: p,
+        } = self.surface_at(ray, shape_index, hit, width);
 
         let mut color = surf.ambient * scene.ambient;
         let k = -ray.dir.dot(n);
