@@ -40,7 +40,7 @@ pub fn run_denoise(args: &DenoiseArgs) -> Result<(), Error> {
     let color = match read_film(&args.input) {
         Ok((film, _)) => {
             denoise::check_filter(&film.filter)?;
-            film.to_image()
+            film.crop_image(&film.area)
         }
         Err(_) => read_image(&args.input)?,
     };

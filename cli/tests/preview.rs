@@ -131,9 +131,7 @@ fn a_tev_viewer_receives_the_image_as_the_render_writes_it() {
     }
     let written = image::open(dir.join("out.exr")).unwrap().into_rgb32f();
     for (k, (got, want)) in image.iter().zip(written.pixels()).enumerate() {
-        for c in 0..3 {
-            assert_eq!(got[c], want.0[c], "pixel {k} channel {c}");
-        }
+        assert_eq!(got[..3], want.0[..], "pixel {k}");
         assert_eq!(got[3], 9.0, "pixel {k} has its 3x3 samples");
     }
 }

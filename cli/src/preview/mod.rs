@@ -11,7 +11,7 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::time::Duration;
 
 use stochray::image_io::RgbImage;
-use stochray::render::{sample_count_image, Film, Progress, Region};
+use stochray::render::{sample_count_image, Film, Progress};
 
 /// How often the film is looked at (pbrt-v4 sends tev its tiles as often).
 pub const SNAPSHOT_EVERY: Duration = Duration::from_millis(250);
@@ -64,8 +64,9 @@ impl LiveImage {
 
     /// The snapshot hook: the film so far.
     pub fn snapshot(&self, film: &Film) {
-        let image = film.to_image();
-        let samples = sample_count_image(film, &Region::full(film.width, film.height));
+        // The pixels the film holds: the whole frame, or the crop rendered.
+        let image = film.crop_image(&film.area);
+        let samples = sample_count_image(film, &film.area);
         self.update(|frame| {
             frame.image = image;
             frame.samples = samples;

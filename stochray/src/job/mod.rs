@@ -566,10 +566,6 @@ impl LoadedScene {
                 None,
             ),
         };
-        let image = match config.region {
-            Some(region) => out.film.crop_image(&region),
-            None => out.image,
-        };
         let aovs = if o.aovs.is_empty() {
             None
         } else {
@@ -577,7 +573,7 @@ impl LoadedScene {
         };
         Ok(RenderResult {
             film: out.film,
-            image,
+            image: out.image,
             stats: out.stats,
             region,
             part,
