@@ -95,7 +95,18 @@ fn wide_pixel_filters_are_refused() {
 fn denoising_4_spp_comes_much_closer_to_the_1024_spp_reference() {
     let dir = scratch("quality");
     std::fs::write(dir.join("s.ray"), SCENE).unwrap();
-    let out = render(&dir, &["-S", "2", "-o", "den.exr", "--denoise"]);
+    let out = render(
+        &dir,
+        &[
+            "-S",
+            "2",
+            "-o",
+            "den.exr",
+            "--denoise",
+            "--aov",
+            "albedo,normal",
+        ],
+    );
     let message = String::from_utf8_lossy(&out.stderr);
     if message.contains("pip install pyoidn") {
         eprintln!("skipped: {message}");
@@ -111,6 +122,7 @@ fn denoising_4_spp_comes_much_closer_to_the_1024_spp_reference() {
     let out = stochray()
         .current_dir(&dir)
         .args(["denoise", "noisy.exr", "-o", "later.exr"])
+        .args(["--albedo", "den.albedo.exr", "--normal", "den.normal.exr"])
         .output()
         .unwrap();
     assert!(
@@ -123,6 +135,6 @@ fn denoising_4_spp_comes_much_closer_to_the_1024_spp_reference() {
     let noisy = mse(&linear(&dir.join("noisy.exr")), &reference);
     let denoised = mse(&linear(&dir.join("den.exr")), &reference);
     assert!(denoised < noisy / 2.0, "MSE {noisy} -> {denoised}");
-    // The film written earlier denoises to the same image.
+    // The film written earlier, with the same guides, denoises to the same image.
     assert_eq!(linear(&dir.join("later.exr")), linear(&dir.join("den.exr")));
 }
