@@ -13,38 +13,66 @@ use signal_hook::consts::{SIGINT, SIGTERM};
 
 use stochray::image_io::{read_film, write_film, write_image, OutputFormat, PartInfo};
 use stochray::job::{self, JobHooks, SceneSource};
-use stochray::render::{Film, Progress, Region};
+use stochray::render::{Aov, Film, Progress, Region};
 use stochray::Error;
 
 use crate::args::{parse_options, render_options, RenderArgs};
-use crate::{animation, limits, paths, progress_bar, si, Cli, Command};
+use crate::{animation, limits, paths, preview, progress_bar, si, Cli, Command};
 
-/// Where `--aov samples[=FILE]` writes, or `None` without it.
-fn samples_aov_paths(aovs: &[String], output: &Path) -> Result<Option<Vec<PathBuf>>, Error> {
-    let mut paths = None;
-    for aov in aovs {
+/// What `--aov` asks for: the sample counts' files, and the other
+/// variables with the file each goes to.
+#[derive(Default)]
+struct AovRequest {
+    samples: Option<Vec<PathBuf>>,
+    files: Vec<(Aov, PathBuf)>,
+}
+
+impl AovRequest {
+    /// Every file the request writes.
+    fn paths(&self) -> Vec<PathBuf> {
+        let mut paths = self.samples.clone().unwrap_or_default();
+        paths.extend(self.files.iter().map(|(_, p)| p.clone()));
+        paths
+    }
+}
+
+/// Reads `--aov NAME[=FILE][,NAME[=FILE]...]` (repeatable): `samples`
+/// writes OUT.samples.exr and OUT.samples.png by default, the others
+/// (albedo, normal, depth) OUT.NAME.exr.
+fn aov_request(aovs: &[String], output: &Path) -> Result<AovRequest, Error> {
+    let mut request = AovRequest::default();
+    for aov in aovs
+        .iter()
+        .flat_map(|a| a.split(','))
+        .filter(|a| !a.is_empty())
+    {
         let (name, file) = match aov.split_once('=') {
             Some((name, file)) => (name, Some(PathBuf::from(file))),
-            None => (aov.as_str(), None),
+            None => (aov, None),
         };
-        if name != "samples" {
-            return Err(Error::Usage(format!(
-                "unknown --aov '{name}' (the one there is: samples)"
-            )));
+        if let Some(file) = &file {
+            OutputFormat::from_path(file)?;
         }
-        let files = match file {
-            Some(file) => {
-                OutputFormat::from_path(&file)?;
-                vec![file]
-            }
-            None => vec![
-                output.with_extension("samples.exr"),
-                output.with_extension("samples.png"),
-            ],
+        if name == "samples" {
+            request.samples = Some(match file {
+                Some(file) => vec![file],
+                None => vec![
+                    output.with_extension("samples.exr"),
+                    output.with_extension("samples.png"),
+                ],
+            });
+            continue;
+        }
+        let Some(kind) = Aov::from_name(name) else {
+            return Err(Error::Usage(format!(
+                "unknown --aov '{name}' (known: albedo, normal, depth, samples)"
+            )));
         };
-        paths = Some(files);
+        let file = file.unwrap_or_else(|| output.with_extension(format!("{name}.exr")));
+        request.files.retain(|(k, _)| *k != kind);
+        request.files.push((kind, file));
     }
-    Ok(paths)
+    Ok(request)
 }
 
 /// Writes the sample counts: as they are to an EXR, scaled to the largest
@@ -125,7 +153,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
         )));
     }
     let start = Instant::now();
-    let options = render_options(&args)?;
+    let mut options = render_options(&args)?;
     let loaded = job::parse(
         &SceneSource::Path(args.scene.clone()),
         &parse_options(&args)?,
@@ -146,10 +174,34 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     };
     // Refuse an output we cannot write before spending time on the render.
     OutputFormat::from_path(&output)?;
-    let samples_aov = samples_aov_paths(&args.aov, &output)?;
-    if samples_aov.is_some() && frames.len() > 1 {
+    let aov = aov_request(&args.aov, &output)?;
+    let samples_aov = aov.samples.clone();
+    let aov_paths = aov.paths();
+    if !aov_paths.is_empty() && frames.len() > 1 {
         return Err(Error::Usage("--aov is for single frames".into()));
     }
+    if (args.display_server.is_some() || args.preview_http.is_some()) && frames.len() > 1 {
+        return Err(Error::Usage(
+            "--display-server and --preview-http are for single frames".into(),
+        ));
+    }
+    options.aovs = aov.files.iter().map(|(kind, _)| *kind).collect();
+    // Denoising: the library and the filter checked before any work; the
+    // albedo and normal guide it.
+    let oidn = if args.denoise {
+        for kind in [Aov::Albedo, Aov::Normal] {
+            if !options.aovs.contains(&kind) {
+                options.aovs.push(kind);
+            }
+        }
+        if frames.len() > 1 {
+            return Err(Error::Usage("--denoise is for single frames".into()));
+        }
+        stochray::denoise::check_filter(&loaded.pixel_filter(&options)?)?;
+        Some(stochray::denoise::find(args.oidn_lib.as_deref())?)
+    } else {
+        None
+    };
     // No output may replace an input or another output; found before any work.
     paths::check_render_files(
         loaded.sources(),
@@ -158,7 +210,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             output: &output,
             frames: (frames.len() > 1).then(|| (frames[0].number, frames[frames.len() - 1].number)),
             checkpoint: args.checkpoint.as_deref(),
-            aov: samples_aov.as_deref().unwrap_or_default(),
+            aov: &aov_paths,
             resuming: resumed,
         },
     )?;
@@ -232,6 +284,35 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
         }
     };
 
+    // Watching: the snapshots go to tev and to the page from their threads.
+    let live = (args.display_server.is_some() || args.preview_http.is_some()).then(|| {
+        Arc::new(preview::LiveImage::new(
+            scene.settings.width,
+            scene.settings.height,
+            interrupted.clone(),
+        ))
+    });
+    let scene_name = args.scene.display().to_string();
+    let tev = match (&args.display_server, &live) {
+        (Some(address), Some(live)) => Some(
+            preview::tev::start(address, scene_name.clone(), live.clone()).map_err(|e| {
+                Error::Usage(format!(
+                    "--display-server {address}: cannot connect ({e}); is tev running?"
+                ))
+            })?,
+        ),
+        _ => None,
+    };
+    if let (Some(port), Some(live)) = (args.preview_http, &live) {
+        let info = preview::http::PageInfo {
+            scene: scene_name,
+            gamma: args.gamma,
+        };
+        let address = preview::http::start(port, info, live.clone())
+            .map_err(|e| Error::Usage(format!("--preview-http {port}: {e}")))?;
+        eprintln!("stochray: preview at http://{address}/");
+    }
+
     let bar = progress_bar(
         quiet,
         scene.settings.width as u64 * scene.settings.height as u64,
@@ -241,6 +322,14 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
         bar.set_position(p.pixels_done);
         let secs = render_start.elapsed().as_secs_f64().max(1e-9);
         bar.set_message(format!("{}rays/s", si(p.rays_traced as f64 / secs)));
+        if let Some(live) = &live {
+            live.progress(p);
+        }
+    };
+    let snapshot = |film: &Film| {
+        if let Some(live) = &live {
+            live.snapshot(film);
+        }
     };
     let hooks = JobHooks {
         progress: Some(&report),
@@ -249,10 +338,20 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             .checkpoint
             .as_ref()
             .map(|_| &write_checkpoint as job::CheckpointSink),
+        snapshot: live
+            .as_ref()
+            .map(|_| (&snapshot as job::SnapshotSink, preview::SNAPSHOT_EVERY)),
     };
     let resume = resume.map(|(film, part)| job::Resume { film, part });
     let out = loaded.render_from(&options, resume, &hooks)?;
     bar.finish_and_clear();
+    if let Some(live) = &live {
+        live.finish(&out.film);
+    }
+    if let Some(tev) = tev {
+        // The last tiles reach the viewer before the process ends.
+        let _ = tev.join();
+    }
     let render_secs = render_start.elapsed().as_secs_f64();
     if let Some(e) = checkpoint_error
         .into_inner()
@@ -294,8 +393,18 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     }
 
     // A converged film is no part to merge (its counts vary): it is written
-    // as its image.
-    if out.converged_pixels.is_none() && OutputFormat::from_path(&output)? == OutputFormat::Exr {
+    // as its image; so is a denoised one.
+    let mut denoise_secs = None;
+    if let Some(oidn) = &oidn {
+        let denoise_start = Instant::now();
+        let guide = |kind| out.aovs.as_ref().and_then(|a| a.get(kind));
+        let clean =
+            stochray::denoise::denoise(oidn, &out.image, guide(Aov::Albedo), guide(Aov::Normal))?;
+        denoise_secs = Some(denoise_start.elapsed().as_secs_f64());
+        write_image(&output, &clean, args.gamma)?;
+    } else if out.converged_pixels.is_none()
+        && OutputFormat::from_path(&output)? == OutputFormat::Exr
+    {
         let mut part = out.part.clone();
         part.command.clear();
         write_film(&output, &out.film, &part)?;
@@ -304,6 +413,14 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     }
     if let Some(paths) = &samples_aov {
         write_samples_aov(paths, &out.film, &region)?;
+    }
+    for (kind, path) in &aov.files {
+        let image = out
+            .aovs
+            .as_ref()
+            .and_then(|a| a.get(*kind))
+            .expect("every AOV asked for is rendered");
+        write_image(path, image, 1.0)?;
     }
     if !quiet {
         let rays = out.stats.total();
@@ -323,8 +440,9 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             }
             None => samples_per_pixel_text(&out.film, &region, n * n),
         };
+        let denoised = denoise_secs.map_or(String::new(), |s| format!(", {s:.2} s denoising"));
         eprintln!(
-            "stochray: {}x{}, {}: {:.2} s ({:.2} s rendering), {}rays ({}rays/s) -> {}",
+            "stochray: {}x{}, {}: {:.2} s ({:.2} s rendering{denoised}), {}rays ({}rays/s) -> {}",
             region.width(),
             region.height(),
             spp,

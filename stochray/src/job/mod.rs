@@ -24,7 +24,8 @@ use crate::lang::ParseOptions;
 use crate::light::LightSamples;
 use crate::math::Color;
 use crate::render::{
-    ConvergeTarget, Film, FilterKind, PixelFilter, Progress, Region, RenderConfig, RenderHooks,
+    AovImages, ConvergeTarget, Film, FilterKind, PixelFilter, Progress, Region, RenderConfig,
+    RenderHooks,
 };
 use crate::sampling::SamplerKind;
 use crate::scene::animation::FrameTime;
@@ -67,7 +68,13 @@ pub struct JobHooks<'a> {
     /// Called with the film so far at most once per
     /// [`RenderOptions::checkpoint_every`].
     pub checkpoint: Option<CheckpointSink<'a>>,
+    /// Called with the film so far at most once per the interval, for a live
+    /// preview (uniform and converging renders; not `contrast`'s passes).
+    pub snapshot: Option<(SnapshotSink<'a>, std::time::Duration)>,
 }
+
+/// Receives the film so far, for a live preview.
+pub type SnapshotSink<'a> = &'a (dyn Fn(&Film) + Sync);
 
 /// What a render made.
 pub struct RenderResult {
@@ -85,6 +92,8 @@ pub struct RenderResult {
     pub complete: bool,
     /// Pixels that met a converging render's target error.
     pub converged_pixels: Option<u64>,
+    /// The [`RenderOptions::aovs`] asked for, of the region (none if empty).
+    pub aovs: Option<AovImages>,
 }
 
 /// A checkpoint to continue from: its film and what it recorded.
@@ -438,6 +447,11 @@ impl LoadedScene {
         Ok((settings, driver))
     }
 
+    /// The pixel filter a render with `options` splats its samples with.
+    pub fn pixel_filter(&self, options: &RenderOptions) -> Result<PixelFilter> {
+        pixel_filter(options, &self.settings(options)?.image)
+    }
+
     /// Renders with `options`.
     pub fn render(&self, options: &RenderOptions, hooks: &JobHooks) -> Result<RenderResult> {
         self.render_from(options, None, hooks)
@@ -552,6 +566,7 @@ impl LoadedScene {
                     o.checkpoint_every,
                 )
             }),
+            snapshot: hooks.snapshot,
         };
         let (out, converged_pixels) = match driver {
             Driver::Converge(target) => {
@@ -572,6 +587,11 @@ impl LoadedScene {
                 None,
             ),
         };
+        let aovs = if o.aovs.is_empty() {
+            None
+        } else {
+            Some(crate::render::render_aovs(&scene, &config, &o.aovs)?)
+        };
         Ok(RenderResult {
             film: out.film,
             image: out.image,
@@ -580,6 +600,7 @@ impl LoadedScene {
             part,
             complete: out.complete,
             converged_pixels,
+            aovs,
         })
     }
 }

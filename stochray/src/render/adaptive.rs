@@ -200,6 +200,7 @@ mod tests {
             progress: &|_| {},
             cancel: None,
             checkpoint: None,
+            snapshot: None,
         };
         render_adaptive(scene, &config, Color::splat(contrast), &hooks).unwrap()
     }
@@ -212,6 +213,7 @@ mod tests {
             progress: &|_| {},
             cancel: Some(&cancel),
             checkpoint: None,
+            snapshot: None,
         };
         let config = RenderConfig {
             threads: 2,

@@ -3,6 +3,7 @@
 //! is the same whatever the thread count or the order tiles finish in.
 
 mod adaptive;
+mod aov;
 mod camera;
 mod converge;
 mod film;
@@ -10,6 +11,7 @@ mod filter;
 mod window;
 
 pub use adaptive::render_adaptive;
+pub use aov::{render_aovs, Aov, AovImages};
 pub use camera::Camera;
 pub use converge::{
     render_converged, sample_count_image, ConvergeTarget, ConvergedOutput, DEFAULT_BATCH_SIZE,
@@ -123,6 +125,9 @@ pub struct RenderHooks<'a> {
     /// Called with the film so far (finished tiles only) after a tile, at most
     /// once per interval: for checkpoints.
     pub checkpoint: Option<(CheckpointFn<'a>, Duration)>,
+    /// Like `checkpoint`, for a live preview: uniform renders call it after a
+    /// tile, converging ones after a slice of pixels, at most once per interval.
+    pub snapshot: Option<(CheckpointFn<'a>, Duration)>,
 }
 
 /// Renders the whole image (or the configured crop and sample range).
@@ -136,6 +141,7 @@ pub fn render(
         progress,
         cancel: None,
         checkpoint: None,
+        snapshot: None,
     };
     render_resumable(scene, config, None, &hooks)
 }
@@ -257,6 +263,7 @@ fn render_in_pool(
     let film = Mutex::new(start);
     let stats = Mutex::new(RayStats::default());
     let last_checkpoint = Mutex::new(Instant::now());
+    let last_snapshot = Mutex::new(Instant::now());
     let cancelled = || hooks.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
     tiles.par_iter().for_each(|tile| {
         if cancelled() {
@@ -305,6 +312,16 @@ fn render_in_pool(
                         .expect("no thread panics holding the film")
                         .clone();
                     write(&snapshot);
+                    *last = Instant::now();
+                }
+            }
+        }
+        if let Some((show, interval)) = hooks.snapshot {
+            // A live preview copies only what it shows: it looks at the film
+            // under its lock, at most once per interval.
+            if let Ok(mut last) = last_snapshot.try_lock() {
+                if last.elapsed() >= interval {
+                    show(&film.lock().expect("no thread panics holding the film"));
                     *last = Instant::now();
                 }
             }
@@ -468,33 +485,8 @@ fn trace_samples(
     // Each of the N×N samples covers 1/N of the pixel: its cone starts that wide.
     let cone_spread = scene.camera.pixel_angle() / n as f32;
     let sampler = PixelSampler::new(config.sampler, x, y, config.seed, n, scene.settings.jitter);
-    // Rayshade's `nojitter` puts sample (i, j) of the N×N grid at the corner
-    // of its cell, (i/N, j/N) from the pixel's corner (raytrace.c), not at the
-    // cell's centre where the pattern puts it.
-    let unjittered_shift = if scene.settings.jitter {
-        0.0
-    } else {
-        0.5 / n as f32
-    };
     for index in first..end {
-        let raw = sampler.sample_2d_cached(cache, index, 0);
-        let offset = Vec2::new(raw.x - unjittered_shift, raw.y - unjittered_shift);
-        let lens = if scene.camera.has_lens() {
-            sampler.sample_2d_cached(cache, index, 1)
-        } else {
-            offset
-        };
-        let mut ray = scene
-            .camera
-            .generate_ray(x as f32 + offset.x, y as f32 + offset.y, lens);
-        // Dimension 2 is the time's; drawn only while the shutter is
-        // open, so stills trace exactly what they did before animation.
-        ray.time = if scene.camera.has_shutter() {
-            let u = sampler.sample_1d_cached(cache, index, TIME_DIMENSION);
-            scene.camera.ray_time(u)
-        } else {
-            scene.camera.ray_time(0.0)
-        };
+        let (offset, ray) = camera_sample(scene, &sampler, cache, (x, y), index);
         let mut s = SampleRef {
             sampler: &sampler,
             cache,
@@ -503,6 +495,45 @@ fn trace_samples(
         let c = integrator.camera_ray(&ray, cone_spread, &mut s, stats);
         sink(offset, c);
     }
+}
+
+/// Sample `index` of pixel (x, y): its offset in the pixel and its camera ray
+/// (with the lens and shutter time drawn from the sample's dimensions 1 and 2).
+#[inline]
+pub(crate) fn camera_sample(
+    scene: &Scene,
+    sampler: &PixelSampler,
+    cache: &mut PatternCache,
+    (x, y): (u32, u32),
+    index: u32,
+) -> (Vec2, crate::math::Ray) {
+    // Rayshade's `nojitter` puts sample (i, j) of the N×N grid at the corner
+    // of its cell, (i/N, j/N) from the pixel's corner (raytrace.c), not at the
+    // cell's centre where the pattern puts it.
+    let unjittered_shift = if scene.settings.jitter {
+        0.0
+    } else {
+        0.5 / scene.settings.samples as f32
+    };
+    let raw = sampler.sample_2d_cached(cache, index, 0);
+    let offset = Vec2::new(raw.x - unjittered_shift, raw.y - unjittered_shift);
+    let lens = if scene.camera.has_lens() {
+        sampler.sample_2d_cached(cache, index, 1)
+    } else {
+        offset
+    };
+    let mut ray = scene
+        .camera
+        .generate_ray(x as f32 + offset.x, y as f32 + offset.y, lens);
+    // Dimension 2 is the time's; drawn only while the shutter is
+    // open, so stills trace exactly what they did before animation.
+    ray.time = if scene.camera.has_shutter() {
+        let u = sampler.sample_1d_cached(cache, index, TIME_DIMENSION);
+        scene.camera.ray_time(u)
+    } else {
+        scene.camera.ray_time(0.0)
+    };
+    (offset, ray)
 }
 
 /// Samples `samples` of each of `pixels`, in parallel on the current pool,
@@ -724,6 +755,7 @@ mod tests {
             progress: &progress,
             cancel: Some(&cancel),
             checkpoint: None,
+            snapshot: None,
         };
         let one_thread = RenderConfig {
             threads: 1,
@@ -735,6 +767,7 @@ mod tests {
             progress: &|_| {},
             cancel: None,
             checkpoint: None,
+            snapshot: None,
         };
         let resumed = render_resumable(&s, &config(filter), Some(partial.film), &quiet).unwrap();
         assert!(resumed.complete);
@@ -778,6 +811,7 @@ mod tests {
             progress: &|_| {},
             cancel: None,
             checkpoint: None,
+            snapshot: None,
         };
         let old = Film::with_filter(37, 29, filter);
         let resumed = render_resumable(&s, &part, Some(old.clone()), &quiet).unwrap();
@@ -817,6 +851,7 @@ mod tests {
             progress: &progress,
             cancel: None,
             checkpoint: Some((&checkpoint, Duration::ZERO)),
+            snapshot: None,
         };
         let out = render_resumable(&s, &config(PixelFilter::BOX), None, &hooks).unwrap();
         assert!(out.complete);
