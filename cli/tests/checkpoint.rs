@@ -197,3 +197,31 @@ fn a_gaussian_filtered_render_resumes_to_the_same_bytes() {
         std::fs::read(dir.join("once-g.png")).unwrap()
     );
 }
+
+#[test]
+fn interrupted_converging_renders_resume_to_the_same_bytes() {
+    // Deterministic budgets: a sample budget, and a target error.
+    for (name, budget) in [
+        ("mean-spp", ["--mean-spp", "48"]),
+        ("target-error", ["--target-error", "0.05"]),
+    ] {
+        let dir = setup(name);
+        let straight = stochray()
+            .current_dir(&dir)
+            .args(["render", "-q", "s.ray", "-o", "straight.png"])
+            .args(budget)
+            .output()
+            .unwrap();
+        assert!(straight.status.success());
+        let mut child = start_checkpointed_with(&dir, &budget);
+        assert_eq!(interrupt(&mut child, &dir, "-INT"), 130, "{name}");
+        assert!(!dir.join("out.png").exists(), "{name}: no final image yet");
+        let o = resume(&dir, "ck.exr");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            std::fs::read(dir.join("out.png")).unwrap()
+                == std::fs::read(dir.join("straight.png")).unwrap(),
+            "{name}: the resumed image differs"
+        );
+    }
+}

@@ -199,7 +199,6 @@ fn nonsense_combinations_are_usage_errors() {
             SOFT_SHADOW,
             vec!["--target-error", "0.01", "--samples-from", "4"],
         ),
-        (SOFT_SHADOW, vec!["--time", "1s", "--checkpoint", "c.exr"]),
         (SOFT_SHADOW, vec!["--max-spp", "256"]),
         (SOFT_SHADOW, vec!["--mean-spp", "0"]),
         (SOFT_SHADOW, vec!["--mean-spp", "16", "-p"]),

@@ -10,6 +10,11 @@
 //! the film's area only — a crop's pixels, not the frame's — and says where it
 //! lies (`stochray.area=X0 X1 Y0 Y1`); a file without that field covers the
 //! whole frame (every film file before films covered their crop only).
+//! A converging render's film also holds what resuming it needs: per pixel
+//! the sums of its batch means and of their squares (`stochray.batch.sum.{0,1}`,
+//! `stochray.batch.squares.{0,1}`: the two words of each `f64`), the plan of a
+//! budgeted round in progress (`stochray.round.want`, `stochray.round.rank`),
+//! and as fields its target, the samples its budget has left and the time spent.
 //! `stochray merge` adds such files into exactly the film one render would
 //! have made.
 
@@ -21,7 +26,7 @@ use exr::prelude::*;
 
 use super::write::write_atomically;
 use crate::error::{Error, Result};
-use crate::render::{Film, PixelFilter, Region};
+use crate::render::{Convergence, Film, PixelFilter, Region};
 
 /// What a film file's samples are: which scene, and which part of its samples.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -51,6 +56,11 @@ const FIELD_SEPARATOR: char = '\u{1e}';
 const COUNT: &str = "stochray.count";
 const FILTER_FIELD: &str = "stochray.filter";
 const AREA_FIELD: &str = "stochray.area";
+const CONVERGE_TARGET_FIELD: &str = "stochray.converge.target";
+const CONVERGE_LEFT_FIELD: &str = "stochray.converge.left";
+const CONVERGE_SPENT_FIELD: &str = "stochray.converge.spent";
+const ROUND_WANT: &str = "stochray.round.want";
+const ROUND_RANK: &str = "stochray.round.rank";
 const SEED_FIELD: &str = "stochray.seed";
 const PART_ATTRIBUTE: &str = "stochray.part";
 const CHANNELS: [&str; 3] = ["R", "G", "B"];
@@ -61,6 +71,12 @@ fn sum_channel(c: usize, word: usize) -> String {
 
 fn weight_channel(word: usize) -> String {
     format!("stochray.weight.{word}")
+}
+
+/// The channel of word `word` of batch sum `which` (0: of the means, 1: of their squares).
+fn batch_channel(which: usize, word: usize) -> String {
+    let name = ["sum", "squares"][which];
+    format!("stochray.batch.{name}.{word}")
 }
 
 /// The 32-bit word `word` (0: least significant) of each of `values`.
@@ -117,6 +133,27 @@ fn write_film_to(
     }
     let counts = film.pixels.iter().map(|p| p.count).collect();
     channels.push(AnyChannel::new(COUNT, FlatSamples::U32(counts)));
+    if let Some(c) = &film.convergence {
+        for which in 0..2 {
+            for word in 0..2 {
+                let values = c
+                    .batch_sums
+                    .iter()
+                    .map(|s| (s[which].to_bits() >> (32 * word)) as u32)
+                    .collect();
+                channels.push(AnyChannel::new(
+                    batch_channel(which, word).as_str(),
+                    FlatSamples::U32(values),
+                ));
+            }
+        }
+        if !c.round.is_empty() {
+            for (k, name) in [ROUND_WANT, ROUND_RANK].into_iter().enumerate() {
+                let values = c.round.iter().map(|r| r[k]).collect();
+                channels.push(AnyChannel::new(name, FlatSamples::U32(values)));
+            }
+        }
+    }
 
     let mut attributes = LayerAttributes::named("stochray film");
     let r = &info.region;
@@ -145,6 +182,15 @@ fn write_film_to(
     }
     if let Some(seed) = info.seed {
         fields.push(format!("{SEED_FIELD}={seed}"));
+    }
+    if let Some(c) = &film.convergence {
+        fields.push(format!("{CONVERGE_TARGET_FIELD}={}", c.target));
+        if let Some(left) = c.samples_left {
+            fields.push(format!("{CONVERGE_LEFT_FIELD}={left}"));
+        }
+        if let Some(spent) = c.seconds_spent {
+            fields.push(format!("{CONVERGE_SPENT_FIELD}={spent}"));
+        }
     }
     attributes.other.insert(
         Text::from(PART_ATTRIBUTE),
@@ -335,6 +381,49 @@ fn read_film_from(mut input: impl Read + Seek, name: &str) -> Result<(Film, Part
                 *w = (*w as u128 | (u128::from(v) << (32 * word))) as i128;
             }
         }
+    }
+    if let Some(target) = text.get(CONVERGE_TARGET_FIELD) {
+        let mut bits = vec![[0u64; 2]; film.pixels.len()];
+        for which in 0..2 {
+            for word in 0..2 {
+                for (b, &v) in bits.iter_mut().zip(channel(&batch_channel(which, word))?) {
+                    b[which] |= u64::from(v) << (32 * word);
+                }
+            }
+        }
+        let has_round = layer
+            .channel_data
+            .list
+            .iter()
+            .any(|c| c.name.to_string() == ROUND_WANT);
+        let round = if has_round {
+            channel(ROUND_WANT)?
+                .iter()
+                .zip(channel(ROUND_RANK)?)
+                .map(|(&want, &rank)| [want, rank])
+                .collect()
+        } else {
+            Vec::new()
+        };
+        fn parsed<T: std::str::FromStr>(
+            text: &HashMap<String, String>,
+            key: &str,
+            bad: impl Fn(String) -> Error,
+        ) -> Result<Option<T>> {
+            text.get(key)
+                .map(|v| {
+                    v.parse()
+                        .map_err(|_| bad(format!("bad '{key}' attribute '{v}'")))
+                })
+                .transpose()
+        }
+        film.convergence = Some(Convergence {
+            target: target.clone(),
+            batch_sums: bits.iter().map(|b| b.map(f64::from_bits)).collect(),
+            round,
+            samples_left: parsed(&text, CONVERGE_LEFT_FIELD, bad)?,
+            seconds_spent: parsed(&text, CONVERGE_SPENT_FIELD, bad)?,
+        });
     }
     Ok((film, info))
 }

@@ -228,7 +228,7 @@ impl LoadedScene {
     /// first call, kept while the options that shape it stay the same. The
     /// memory guard runs first.
     pub fn scene(&self, options: &RenderOptions) -> Result<(Arc<Scene>, Vec<Warning>)> {
-        let (mut settings, driver) = self.settings_and_driver(options, false)?;
+        let (mut settings, driver) = self.settings_and_driver(options)?;
         if let Driver::Converge(_) = driver {
             raise_footprint(&mut settings, options);
         }
@@ -355,11 +355,7 @@ impl LoadedScene {
 
     /// The settings and the mode's driver, with what the mode cannot combine
     /// with refused.
-    fn settings_and_driver(
-        &self,
-        o: &RenderOptions,
-        checkpointed: bool,
-    ) -> Result<(SceneSettings, Driver)> {
+    fn settings_and_driver(&self, o: &RenderOptions) -> Result<(SceneSettings, Driver)> {
         let settings = self.settings(o)?;
         let scene_contrast = settings.image.contrast;
         let mode = o.mode.clone().unwrap_or(match scene_contrast {
@@ -388,8 +384,6 @@ impl LoadedScene {
             } => {
                 let clash = if o.preview {
                     Some("-p (the sample count is adaptive; use --max-spp)")
-                } else if checkpointed {
-                    Some("--checkpoint")
                 } else if o.samples_from.is_some() || o.samples_to.is_some() {
                     Some("--samples-from/--samples-to")
                 } else if scene_contrast.is_some() {
@@ -436,7 +430,7 @@ impl LoadedScene {
         resume: Option<Resume>,
         hooks: &JobHooks,
     ) -> Result<RenderResult> {
-        let (mut settings, driver) = self.settings_and_driver(o, hooks.checkpoint.is_some())?;
+        let (mut settings, driver) = self.settings_and_driver(o)?;
         if let Driver::Converge(_) = driver {
             raise_footprint(&mut settings, o);
         }
@@ -534,7 +528,13 @@ impl LoadedScene {
         };
         let (out, converged_pixels) = match driver {
             Driver::Converge(target) => {
-                let out = crate::render::render_converged(&scene, &config, &target, &render_hooks)?;
+                let out = crate::render::render_converged_from(
+                    &scene,
+                    &config,
+                    &target,
+                    start,
+                    &render_hooks,
+                )?;
                 (out.render, Some(out.converged_pixels))
             }
             Driver::Contrast(contrast) => {

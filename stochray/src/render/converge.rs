@@ -48,8 +48,8 @@ use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use super::{
-    add_to_film, checked_region, render_jobs, thread_pool, Film, PixelJob, Progress, Region,
-    RenderConfig, RenderHooks, RenderOutput,
+    add_to_film, checked_region, render_jobs, thread_pool, Convergence, Film, PixelJob, Progress,
+    Region, RenderConfig, RenderHooks, RenderOutput,
 };
 use crate::error::{Error, Result};
 use crate::image_io::RgbImage;
@@ -108,6 +108,20 @@ impl ConvergeTarget {
             relative_error,
             ..ConvergeTarget::default()
         }
+    }
+
+    /// What a converging film records of its target, to resume only to it.
+    pub fn text(&self) -> String {
+        format!(
+            "error {} time {:?} mean-spp {:?} max-spp {} batch {} min-batches {} floor {}",
+            self.relative_error,
+            self.time_budget,
+            self.mean_spp,
+            self.max_spp,
+            self.batch_size,
+            self.min_batches,
+            self.luminance_floor
+        )
     }
 
     fn validate(&self, config: &RenderConfig) -> Result<()> {
@@ -186,22 +200,64 @@ pub struct ConvergedOutput {
 
 /// Renders the configured region (whole frame by default), each pixel until
 /// `target` is met; `hooks.progress` sees the pixels finished so far,
-/// `hooks.cancel` stops the render as the time budget does. Checkpoints are
-/// not supported (a Usage error).
+/// `hooks.cancel` stops the render as the time budget does, and
+/// `hooks.checkpoint` receives the film (with its [`Convergence`]) between
+/// slices of batches.
 pub fn render_converged(
     scene: &Scene,
     config: &RenderConfig,
     target: &ConvergeTarget,
     hooks: &RenderHooks,
 ) -> Result<ConvergedOutput> {
+    render_converged_from(scene, config, target, None, hooks)
+}
+
+/// [`render_converged`], continuing from `start`: the film of an interrupted
+/// converging render of the same scene, region and target. With a target
+/// error or a sample budget the result is, bit for bit, what the render would
+/// have made without the interruption; a time budget goes on for the time it
+/// had left.
+pub fn render_converged_from(
+    scene: &Scene,
+    config: &RenderConfig,
+    target: &ConvergeTarget,
+    start: Option<Film>,
+    hooks: &RenderHooks,
+) -> Result<ConvergedOutput> {
     let region = checked_region(scene, config)?;
     target.validate(config)?;
-    if hooks.checkpoint.is_some() {
-        return Err(Error::Usage(
-            "a converged render (--target-error/--time) cannot be checkpointed".into(),
-        ));
-    }
-    Ok(thread_pool(config.threads)?.install(|| converge(scene, config, region, target, hooks)))
+    let start = match start {
+        None => None,
+        Some(film) => {
+            let refuse = |why: &str| {
+                Err(Error::Usage(format!(
+                    "the film cannot resume this converging render: {why}"
+                )))
+            };
+            let Some(convergence) = &film.convergence else {
+                return refuse("it is no converging render's film");
+            };
+            if convergence.target != target.text() {
+                return refuse(&format!(
+                    "it converged to {}, this render to {}",
+                    convergence.target,
+                    target.text()
+                ));
+            }
+            if film.area != region || film.filter != config.filter {
+                return refuse("its crop or filter differ");
+            }
+            let n = film.pixels.len();
+            if convergence.batch_sums.len() != n
+                || !(convergence.round.is_empty() || convergence.round.len() == n)
+            {
+                return refuse("its batch statistics do not match its pixels");
+            }
+            Some(film)
+        }
+    };
+    Ok(thread_pool(config.threads)?
+        .install(|| converge(scene, config, region, target, start, hooks)))
 }
 
 /// The per-pixel sample counts of `region` as an image (R = G = B = count).
@@ -288,9 +344,31 @@ struct State {
     /// progress of a render without a budget, in pixels.
     expected_batches: Vec<u32>,
     progress: f64,
+    /// A budgeted allocation round's plan (see [`Convergence::round`]).
+    round: Vec<[u32; 2]>,
 }
 
 impl State {
+    /// The film with what resuming from it needs.
+    fn film_with_convergence(&self, run: &Run) -> Film {
+        let mut film = self.film.clone();
+        film.convergence = Some(Convergence {
+            target: run.target.text(),
+            batch_sums: self
+                .means
+                .iter()
+                .map(|m| [m.sum, m.sum_of_squares])
+                .collect(),
+            round: self.round.clone(),
+            samples_left: run.target.mean_spp.map(|_| run.samples_left),
+            seconds_spent: run
+                .target
+                .time_budget
+                .map(|_| run.spent_before + run.start.elapsed().as_secs_f64()),
+        });
+        film
+    }
+
     /// Adds what `jobs` (at film indices `indices`) made: each batch's own
     /// mean to its pixel's statistics, the samples to the film.
     fn add(&mut self, indices: &[u32], jobs: &[PixelJob], made: &super::JobSums) {
@@ -323,27 +401,51 @@ fn converge(
     config: &RenderConfig,
     region: Region,
     target: &ConvergeTarget,
+    resume: Option<Film>,
     hooks: &RenderHooks,
 ) -> ConvergedOutput {
     let start = Instant::now();
-    let deadline = target.time_budget.map(|b| start + b);
     let integrator = Integrator::with_light_samples(scene, config.shadows, config.light_samples);
-    let film = Film::covering(
-        scene.settings.width,
-        scene.settings.height,
-        region,
-        config.filter,
-    );
+    let mut film = resume.unwrap_or_else(|| {
+        Film::covering(
+            scene.settings.width,
+            scene.settings.height,
+            region,
+            config.filter,
+        )
+    });
+    let saved = film.convergence.take();
     let pixels = film.pixels.len();
+    // A resumed pixel's statistics: its batches (its samples, whole batches)
+    // and their sums, bit for bit as they were.
+    let means: Vec<BatchMeans> = match &saved {
+        Some(c) => film
+            .pixels
+            .iter()
+            .zip(&c.batch_sums)
+            .map(|(p, &[sum, sum_of_squares])| BatchMeans {
+                batches: p.count / target.batch_size,
+                sum,
+                sum_of_squares,
+            })
+            .collect(),
+        None => vec![BatchMeans::default(); pixels],
+    };
+    let spent_before = saved.as_ref().and_then(|c| c.seconds_spent).unwrap_or(0.0);
+    let deadline = target
+        .time_budget
+        .map(|b| start + b.saturating_sub(Duration::from_secs_f64(spent_before)));
     let mut state = State {
         film,
-        means: vec![BatchMeans::default(); pixels],
+        means,
         estimated_error: vec![0f32; pixels],
         stats: RayStats::default(),
         converged_pixels: 0,
         expected_batches: vec![target.min_batches.min(target.max_spp / target.batch_size); pixels],
         progress: 0.0,
+        round: saved.as_ref().map_or(Vec::new(), |c| c.round.clone()),
     };
+    state.progress = (0..pixels as u32).map(|i| state.share(i)).sum();
     let pixels_total = u64::from(region.width()) * u64::from(region.height());
     let floor = f64::from(target.luminance_floor);
     let goal = f64::from(target.relative_error);
@@ -355,14 +457,21 @@ fn converge(
         config,
         region,
         hooks,
+        target,
         deadline,
-        samples_left: target
-            .mean_spp
-            .map_or(u64::MAX, |n| u64::from(n) * pixels_total),
+        samples_left: match saved.as_ref().and_then(|c| c.samples_left) {
+            Some(left) => left,
+            None => target
+                .mean_spp
+                .map_or(u64::MAX, |n| u64::from(n) * pixels_total),
+        },
         start,
+        spent_before,
+        last_checkpoint: start,
         sample_budget: target.mean_spp.map(|n| u64::from(n) * pixels_total),
         pixels_total,
-        first_job: true,
+        // Every pixel's first batch is rendered whatever the budget says.
+        first_job: state.film.pixels.iter().any(|p| p.count == 0),
         shown: std::cell::Cell::new(0),
         stopped: None,
     };
@@ -389,10 +498,11 @@ fn converge(
         rays_traced: state.stats.total(),
     });
     let cancelled = run.stopped == Some(Stop::Cancelled);
+    let film = state.film_with_convergence(&run);
     ConvergedOutput {
         render: RenderOutput {
-            image: state.film.crop_image(&region),
-            film: state.film,
+            image: film.crop_image(&region),
+            film,
             stats: state.stats,
             complete: !cancelled,
         },
@@ -417,11 +527,15 @@ struct Run<'a> {
     config: &'a RenderConfig,
     region: Region,
     hooks: &'a RenderHooks<'a>,
+    target: &'a ConvergeTarget,
     deadline: Option<Instant>,
     /// Samples that may still be taken (a `mean_spp` budget), or `u64::MAX`.
     samples_left: u64,
     /// The render's start and its sample budget, for the progress of a budget.
     start: Instant,
+    /// Seconds rendered before a resume.
+    spent_before: f64,
+    last_checkpoint: Instant,
     sample_budget: Option<u64>,
     pixels_total: u64,
     /// The very first slice is rendered whatever the clock says.
@@ -477,6 +591,7 @@ impl Run<'_> {
                 );
                 state.add(&indices, &batch, &made);
                 self.report_budget(state);
+                self.checkpoint(state);
             }
             if affordable < slice.len() {
                 self.stopped = Some(Stop::OutOfBudget);
@@ -485,6 +600,16 @@ impl Run<'_> {
         }
         self.first_job = false;
         true
+    }
+
+    /// Hands the film to the checkpoint hook when its interval has passed.
+    fn checkpoint(&mut self, state: &State) {
+        if let Some((write, interval)) = self.hooks.checkpoint {
+            if self.last_checkpoint.elapsed() >= interval {
+                write(&state.film_with_convergence(self));
+                self.last_checkpoint = Instant::now();
+            }
+        }
     }
 
     /// With a budget, progress is the part of it spent (time or samples),
@@ -554,10 +679,17 @@ fn uniform_rounds(
         if active.is_empty() {
             break;
         }
+        // Every active pixel has `round` batches, except after a resume,
+        // where those that had their batch of the interrupted round wait.
         let samples = (round * batch, (round + 1) * batch);
         jobs.clear();
-        jobs.extend(active.iter().map(|&i| (i, samples)));
-        if !run.render(state, &jobs) {
+        jobs.extend(
+            active
+                .iter()
+                .filter(|&&i| state.means[i as usize].batches == round)
+                .map(|&i| (i, samples)),
+        );
+        if !jobs.is_empty() && !run.render(state, &jobs) {
             break;
         }
     }
@@ -681,9 +813,29 @@ fn budgeted_rounds(
         jobs.extend(
             active
                 .iter()
+                .filter(|&&i| state.means[i as usize].batches == round)
                 .map(|&i| (i, (round * batch, (round + 1) * batch))),
         );
-        if !run.render(state, &jobs) {
+        if !jobs.is_empty() && !run.render(state, &jobs) {
+            return;
+        }
+    }
+    // A resumed render first finishes the round it was interrupted in.
+    if !state.round.is_empty() {
+        let mut planned: Vec<(u32, u32, u32)> = (0..state.round.len() as u32)
+            .filter_map(|i| {
+                let [want, rank] = state.round[i as usize];
+                (rank > 0).then_some((rank, i, want))
+            })
+            .collect();
+        planned.sort_unstable();
+        jobs.clear();
+        for &(_, i, want) in &planned {
+            for k in state.means[i as usize].batches..want {
+                jobs.push((i, (k * batch, (k + 1) * batch)));
+            }
+        }
+        if !jobs.is_empty() && !run.render(state, &jobs) {
             return;
         }
     }
@@ -693,8 +845,10 @@ fn budgeted_rounds(
     let mut candidates: Vec<(u32, u32, f64)> = Vec::with_capacity(active.len());
     loop {
         retire_converged(state, active, goal, floor, min_batches);
-        for &i in active.iter() {
-            spread[i as usize] = state.means[i as usize].sample_spread(batch);
+        // Every pixel's spread from its batches so far (retired ones too: a
+        // function of the film alone, so a resumed render pools the same).
+        for (s, m) in spread.iter_mut().zip(&state.means) {
+            *s = m.sample_spread(batch);
         }
         max_filter_3x3(&spread, &mut pooled, area.width() as usize);
         // The pixels that could take more: (film index, batches so far, s).
@@ -726,6 +880,13 @@ fn budgeted_rounds(
                 .total_cmp(&pooled[a.0 as usize])
                 .then(a.0.cmp(&b.0))
         });
+        // The round's plan, which a checkpoint keeps.
+        state.round.clear();
+        state.round.resize(spread.len(), [0, 0]);
+        for (rank, &(i, more)) in order.iter().enumerate() {
+            let have = state.film.pixels[i as usize].count / batch;
+            state.round[i as usize] = [have + more, rank as u32 + 1];
+        }
         jobs.clear();
         for &(i, more) in &order {
             let have = state.film.pixels[i as usize].count / batch;
@@ -1041,6 +1202,111 @@ mod tests {
             total <= budgeted && total + u64::from(DEFAULT_BATCH_SIZE) > budgeted,
             "{total}"
         );
+    }
+
+    /// A penumbra over 4800 pixels: more than one slice of jobs per round,
+    /// so a cancel can stop a render in the middle of a round.
+    fn wide_scene() -> Scene {
+        let text = "screen 80 60\nsamples 8\neyep 0 0 10\nlookp 0 0 0\nup 0 1 0\n\
+             fov 30\nlight 1 extended 2.5 4 0 6\nsurface grey diffuse 0.8 0.8 0.8\n\
+             plane grey 0 0 0 0 0 1\nsphere grey 0.8 0.8 0 2\n";
+        let desc = crate::lang::parse_str(text, "wide.ray", Path::new("")).expect("parses");
+        crate::scene::build(&desc).expect("builds").0
+    }
+
+    /// `target` rendered straight, and cancelled after `slices` slices of
+    /// jobs, its film written to film-file bytes and read back, then resumed.
+    fn straight_and_resumed(
+        target: &ConvergeTarget,
+        slices: usize,
+    ) -> (ConvergedOutput, ConvergedOutput) {
+        let scene = wide_scene();
+        let straight = render_converged(&scene, &sobol(2, 5), target, &no_hooks()).unwrap();
+        let cancel = std::sync::atomic::AtomicBool::new(false);
+        let seen = std::sync::atomic::AtomicUsize::new(0);
+        let progress = |_: Progress| {
+            if seen.fetch_add(1, Ordering::SeqCst) + 1 >= slices {
+                cancel.store(true, Ordering::SeqCst);
+            }
+        };
+        let hooks = RenderHooks {
+            progress: &progress,
+            cancel: Some(&cancel),
+            checkpoint: None,
+        };
+        let partial = render_converged(&scene, &sobol(2, 5), target, &hooks).unwrap();
+        assert!(!partial.render.complete, "cancelled");
+        assert!(total_samples(&partial.render.film) < total_samples(&straight.render.film));
+        let info = crate::image_io::PartInfo {
+            scene_hash: 1,
+            width: 80,
+            height: 60,
+            samples_per_axis: 8,
+            region: Region::full(80, 60),
+            sample_range: (0, 64),
+            command: Vec::new(),
+            seed: Some(5),
+        };
+        let bytes = crate::image_io::film_bytes(&partial.render.film, &info).unwrap();
+        let (film, _) = crate::image_io::film_from_bytes(&bytes, "checkpoint").unwrap();
+        assert_eq!(film, partial.render.film, "the film file keeps the state");
+        let resumed =
+            render_converged_from(&scene, &sobol(1, 5), target, Some(film), &no_hooks()).unwrap();
+        (straight, resumed)
+    }
+
+    #[test]
+    fn an_interrupted_target_error_render_resumes_to_the_same_bits() {
+        let target = ConvergeTarget::relative(0.05);
+        // After the first round and a half, and in the middle of a late round.
+        for slices in [3, 19] {
+            let (straight, resumed) = straight_and_resumed(&target, slices);
+            assert!(resumed.render.complete);
+            assert!(
+                resumed.render.film == straight.render.film,
+                "after {slices}"
+            );
+            assert_eq!(resumed.estimated_error, straight.estimated_error);
+            assert_eq!(resumed.converged_pixels, straight.converged_pixels);
+            assert!(straight.converged_pixels > 0);
+        }
+    }
+
+    #[test]
+    fn an_interrupted_sample_budget_resumes_to_the_same_bits() {
+        let target = ConvergeTarget {
+            relative_error: 0.0,
+            mean_spp: Some(40),
+            ..ConvergeTarget::default()
+        };
+        // In the pilot batches, and in an allocation round.
+        for slices in [1, 5] {
+            let (straight, resumed) = straight_and_resumed(&target, slices);
+            assert!(resumed.render.complete);
+            assert!(
+                resumed.render.film == straight.render.film,
+                "after {slices}"
+            );
+            assert_eq!(
+                total_samples(&resumed.render.film),
+                total_samples(&straight.render.film)
+            );
+        }
+        // A film resumes only to its own target.
+        let scene = wide_scene();
+        let (_, resumed) = straight_and_resumed(&target, 1);
+        let other = ConvergeTarget {
+            mean_spp: Some(41),
+            ..target
+        };
+        let refused = render_converged_from(
+            &scene,
+            &sobol(1, 5),
+            &other,
+            Some(resumed.render.film),
+            &no_hooks(),
+        );
+        assert!(refused.is_err());
     }
 
     #[test]

@@ -180,6 +180,27 @@ pub struct Film {
     /// Per pixel Σ w in fixed point; empty for [`PixelFilter::BOX`], whose
     /// weights are the counts.
     pub weights: Vec<i128>,
+    /// A converging render's state, which lets it resume from the film.
+    pub convergence: Option<Convergence>,
+}
+
+/// What a converging render needs to go on from its film: per pixel the
+/// statistics of its batch means, and where its budget stands.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Convergence {
+    /// The target it converges to, as text: the film resumes only to the same.
+    pub target: String,
+    /// Per pixel (as the film's `pixels`): Σ of its batch means' luminance
+    /// and Σ of their squares, in the order the batches came.
+    pub batch_sums: Vec<[f64; 2]>,
+    /// Per pixel, in a budgeted render's allocation round: the batches the
+    /// round gives it in all, and its place in the round's order (from 1; 0:
+    /// not in the round). Empty before the first such round.
+    pub round: Vec<[u32; 2]>,
+    /// The samples of a `mean_spp` budget not yet spent.
+    pub samples_left: Option<u64>,
+    /// For a time budget: the time rendered so far, in seconds.
+    pub seconds_spent: Option<f64>,
 }
 
 impl Film {
@@ -210,6 +231,7 @@ impl Film {
             } else {
                 vec![0; n]
             },
+            convergence: None,
         }
     }
 

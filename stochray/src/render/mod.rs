@@ -12,10 +12,10 @@ mod window;
 pub use adaptive::render_adaptive;
 pub use camera::Camera;
 pub use converge::{
-    render_converged, sample_count_image, ConvergeTarget, ConvergedOutput, DEFAULT_BATCH_SIZE,
-    DEFAULT_LUMINANCE_FLOOR, DEFAULT_MAX_SPP, DEFAULT_MIN_BATCHES,
+    render_converged, render_converged_from, sample_count_image, ConvergeTarget, ConvergedOutput,
+    DEFAULT_BATCH_SIZE, DEFAULT_LUMINANCE_FLOOR, DEFAULT_MAX_SPP, DEFAULT_MIN_BATCHES,
 };
-pub use film::{Film, PixelAccumulator, PixelSum, Region, MAX_SAMPLE_VALUE};
+pub use film::{Convergence, Film, PixelAccumulator, PixelSum, Region, MAX_SAMPLE_VALUE};
 pub use filter::{FilterKind, PixelFilter, MAX_FILTER_WIDTH};
 pub use window::{stereo_camera, window_region, Eye};
 
