@@ -185,9 +185,6 @@ pub fn supported_statements() -> impl Iterator<Item = &'static str> {
 /// reported as "not supported yet" rather than as unknown.
 pub const UNSUPPORTED_STATEMENTS: &[&str] = &["print"];
 
-/// Texture types of Rayshade that stochray does not read yet.
-pub const UNSUPPORTED_TEXTURES: &[&str] = &["windy", "mount"];
-
 /// Rayshade's surface property keywords (`SurfComponent`).
 pub const SURFACE_PROPERTIES: &[&str] = &[
     "ambient",
@@ -310,11 +307,7 @@ mod tests {
                 "{word} in both lists"
             );
         }
-        for word in UNSUPPORTED_STATEMENTS
-            .iter()
-            .chain(UNSUPPORTED_TEXTURES)
-            .chain(SURFACE_PROPERTIES)
-        {
+        for word in UNSUPPORTED_STATEMENTS.iter().chain(SURFACE_PROPERTIES) {
             assert!(
                 is_rayshade_keyword(word),
                 "{word} is not a Rayshade keyword"

@@ -535,8 +535,8 @@ fn no_objects_in_scene() {
 #[test]
 fn constructs_not_supported_yet() {
     let cases = [(
-        "sphere 1 0 0 0 texture windy 1 1 1 1 1 1 1 1",
-        "t.ray:1:24: 'texture windy' is not supported yet",
+        "sphere 1 0 0 0\nprint 1",
+        "t.ray:2:1: 'print' is not supported yet",
     )];
     for (source, expected) in cases {
         assert_eq!(error(source), expected, "for {source:?}");

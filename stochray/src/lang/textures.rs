@@ -32,8 +32,8 @@
 //! OCTAVES is Rayshade's `IExpr`, truncated toward zero. A COLORMAP is a file
 //! name, resolved against the scene's folder.
 
-use super::keywords::{did_you_mean, is_rayshade_keyword, suggestion_suffix, UNSUPPORTED_TEXTURES};
-use super::parser::{not_supported, Parser};
+use super::keywords::{did_you_mean, is_rayshade_keyword, suggestion_suffix};
+use super::parser::Parser;
 use super::surfaces::Following;
 use super::token::{TokenKind, TokenSource};
 use crate::error::{Error, Result};
@@ -45,7 +45,7 @@ use crate::texture::TextureMapping;
 
 const TEXTURE_TYPES: &[&str] = &[
     "image", "brick", "checker", "blotch", "bump", "marble", "fbm", "fbmbump", "wood", "gloss",
-    "cloud", "sky", "stripe",
+    "cloud", "sky", "stripe", "mount", "windy",
 ];
 
 /// Rayshade has no limit; past ~30 octaves of λ = 2 the frequencies exceed
@@ -73,16 +73,9 @@ impl<S: TokenSource> Parser<S> {
                 Some("image") => TextureKind::Image(self.parse_image_texture()?),
                 Some("brick") => self.parse_brick_texture()?,
                 Some(w) if TEXTURE_TYPES.contains(&w) => self.parse_solid_texture(w)?,
-                Some(w) if UNSUPPORTED_TEXTURES.contains(&w) => {
-                    return Err(not_supported(&type_token.location, &format!("texture {w}")))
-                }
                 word => {
-                    let suggestion = word.and_then(|w| {
-                        let unsupported = UNSUPPORTED_TEXTURES
-                            .iter()
-                            .filter(|t| !TEXTURE_TYPES.contains(t));
-                        did_you_mean(w, TEXTURE_TYPES.iter().chain(unsupported).copied())
-                    });
+                    let suggestion =
+                        word.and_then(|w| did_you_mean(w, TEXTURE_TYPES.iter().copied()));
                     return Err(Error::scene(
                         &type_token.location,
                         format!(
@@ -340,6 +333,37 @@ impl<S: TokenSource> Parser<S> {
                     width,
                     bump,
                     mapping,
+                }
+            }
+            "mount" => {
+                let (name, _) = self.expect_file_name("the mount colour map")?;
+                let colormap = self.resolve_path(&name);
+                let turbulence = self.expect_number("the mount turbulence")?;
+                let slope = self.expect_number("the mount slope")?;
+                TextureKind::Mount {
+                    colormap,
+                    turbulence,
+                    slope,
+                }
+            }
+            "windy" => {
+                let scale = self.expect_number("the windy scale")?;
+                let wind_scale = self.expect_number("the windy wind scale")?;
+                let chaos_scale = self.expect_number("the windy chaos scale")?;
+                let bump_scale = self.expect_number("the windy bump scale")?;
+                let octaves = self.expect_count("the windy octaves", 0, MAX_OCTAVES)?;
+                let t_scale = self.expect_number("the windy octave scale")?;
+                let h_scale = self.expect_number("the windy octave weight")?;
+                let offset = self.expect_number("the windy offset")?;
+                TextureKind::Windy {
+                    scale,
+                    wind_scale,
+                    chaos_scale,
+                    bump_scale,
+                    octaves,
+                    t_scale,
+                    h_scale,
+                    offset,
                 }
             }
             other => unreachable!("TEXTURE_TYPES lists {other}"),

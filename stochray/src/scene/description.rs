@@ -233,7 +233,8 @@ impl SceneDescription {
                     | TextureKind::Fbm {
                         colormap: Some(map),
                         ..
-                    } => add(InputKind::ColorMap, map),
+                    }
+                    | TextureKind::Mount { colormap: map, .. } => add(InputKind::ColorMap, map),
                     _ => {}
                 }
             }
@@ -726,6 +727,26 @@ pub enum TextureKind {
         width: f32,
         bump: f32,
         mapping: Mapping,
+    },
+    /// `mount COLORMAP TURBULENCE SLOPE`: a colour by height, wavered by
+    /// noise, and darker where the surface is steep (the colour map file,
+    /// already resolved).
+    Mount {
+        colormap: PathBuf,
+        turbulence: f32,
+        slope: f32,
+    },
+    /// `windy SCALE WINDSCALE CHAOSSCALE BUMPSCALE OCTAVES TSCALE HSCALE
+    /// OFFSET`: wind-driven ripples that tilt the normal.
+    Windy {
+        scale: f32,
+        wind_scale: f32,
+        chaos_scale: f32,
+        bump_scale: f32,
+        octaves: u32,
+        t_scale: f32,
+        h_scale: f32,
+        offset: f32,
     },
 }
 

@@ -776,6 +776,33 @@ impl Encode for TextureDesc {
                 e.f32(*bump);
                 mapping.encode(e);
             }
+            TextureKind::Mount {
+                colormap,
+                turbulence,
+                slope,
+            } => {
+                e.u8(13);
+                e.file(colormap);
+                e.f32(*turbulence);
+                e.f32(*slope);
+            }
+            TextureKind::Windy {
+                scale,
+                wind_scale,
+                chaos_scale,
+                bump_scale,
+                octaves,
+                t_scale,
+                h_scale,
+                offset,
+            } => {
+                e.u8(14);
+                [*scale, *wind_scale, *chaos_scale, *bump_scale]
+                    .iter()
+                    .for_each(|v| e.f32(*v));
+                e.u32(*octaves);
+                [*t_scale, *h_scale, *offset].iter().for_each(|v| e.f32(*v));
+            }
         }
     }
 }

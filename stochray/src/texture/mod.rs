@@ -38,10 +38,12 @@ mod image;
 pub mod mapping;
 mod marble;
 mod mipmap;
+mod mount;
 pub mod noise;
 mod sky;
 pub mod space;
 mod stripe;
+mod windy;
 mod wood;
 
 pub use blotch::BlotchTexture;
@@ -57,9 +59,11 @@ pub use image::ImageTexture;
 pub use mapping::TextureMapping;
 pub use marble::MarbleTexture;
 pub use mipmap::MipMap;
+pub use mount::MountTexture;
 pub use sky::SkyTexture;
 pub use space::{MotionFrame, TextureSpace};
 pub use stripe::{StripeRegion, StripeTexture};
+pub use windy::WindyTexture;
 pub use wood::WoodTexture;
 
 use std::collections::HashMap;
@@ -125,6 +129,8 @@ pub enum Pattern {
     Cloud(CloudTexture),
     Sky(SkyTexture),
     Stripe(StripeTexture),
+    Mount(MountTexture),
+    Windy(WindyTexture),
 }
 
 impl Pattern {
@@ -164,6 +170,8 @@ impl Pattern {
             Pattern::Gloss(texture) => texture.apply(ctx, normal),
             Pattern::Cloud(texture) => texture.apply(ctx, surface),
             Pattern::Sky(texture) => texture.apply(ctx, surface),
+            Pattern::Mount(texture) => texture.apply(ctx, surface, *normal),
+            Pattern::Windy(texture) => texture.apply(ctx, normal),
             Pattern::Image(_) | Pattern::Brick(_) | Pattern::Stripe(_) => {
                 self.apply_mapped(ctx, surface, normal)
             }
@@ -678,6 +686,48 @@ impl TextureLoader {
                     *bump,
                     mapping_of(mapping)?,
                 ))
+            }
+            TextureKind::Mount {
+                colormap,
+                turbulence,
+                slope,
+            } => {
+                finite(&[*turbulence, *slope], "mount parameters")?;
+                let Some(colormap) = self.optional_colormap(Some(colormap), location)? else {
+                    unreachable!("a colour map was named")
+                };
+                Pattern::Mount(MountTexture::new(colormap, *turbulence, *slope))
+            }
+            TextureKind::Windy {
+                scale,
+                wind_scale,
+                chaos_scale,
+                bump_scale,
+                octaves,
+                t_scale,
+                h_scale,
+                offset,
+            } => {
+                let values = [
+                    *scale,
+                    *wind_scale,
+                    *chaos_scale,
+                    *bump_scale,
+                    *t_scale,
+                    *h_scale,
+                    *offset,
+                ];
+                finite(&values, "windy parameters")?;
+                Pattern::Windy(WindyTexture {
+                    scale: *scale,
+                    wind_scale: *wind_scale,
+                    chaos_scale: *chaos_scale,
+                    bump_scale: *bump_scale,
+                    octaves: *octaves,
+                    t_scale: *t_scale,
+                    h_scale: *h_scale,
+                    offset: *offset,
+                })
             }
         };
         Ok(Texture::new(texture))

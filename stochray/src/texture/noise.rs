@@ -264,6 +264,38 @@ pub fn vector_fbm(p: Vec3, omega: f32, lambda: f32, octaves: u32) -> Vec3 {
     sum
 }
 
+/// Rayshade's `Windy` (the `windy` texture's bump vector): vector noise at
+/// `p` times `bump_scale`, plus `octaves` octaves of vector noise at
+/// `t_scale`ⁱ·p weighted by a wind field times `h_scale`ⁱ; the sum is scaled
+/// by the wind field plus `offset`. The wind field is `chaos_scale` times
+/// [`chaos`] of p·`wind_scale` over 7 octaves (1 when `chaos_scale` is 0).
+#[allow(clippy::too_many_arguments)]
+pub fn windy(
+    p: Vec3,
+    wind_scale: f32,
+    chaos_scale: f32,
+    bump_scale: f32,
+    octaves: u32,
+    t_scale: f32,
+    h_scale: f32,
+    offset: f32,
+) -> Vec3 {
+    let wind = if chaos_scale != 0.0 {
+        chaos_scale * chaos(p * wind_scale, 7)
+    } else {
+        1.0
+    };
+    let mut sum = dnoise3(p) * bump_scale;
+    let mut frequency = 1.0;
+    let mut weight = wind;
+    for _ in 0..octaves {
+        frequency *= t_scale;
+        sum += dnoise3(p * frequency) * weight;
+        weight *= h_scale;
+    }
+    sum * (wind + offset)
+}
+
 /// Rayshade's `Marble`: ((sin(8·chaos(p, 6) + 7z) + 1) / 2)^0.77, in [0, 1].
 pub fn marble(p: Vec3) -> f32 {
     let wave = (8.0 * chaos(p, 6) + 7.0 * p.z).sin() + 1.0;
