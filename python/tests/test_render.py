@@ -37,11 +37,13 @@ def test_render_is_bit_identical_to_the_command_line(cli, scene_path, tmp_path, 
 def test_a_crop_is_the_command_lines_pixels_of_the_crop(cli, scene_path, tmp_path):
     output = tmp_path / "cli.exr"
     cli("render", scene_path, "-o", output, "-q", "--crop", "5", "21", "3", "11")
-    frame = stochray.read_image(output)  # the part's film: the whole frame
+    part = stochray.read_image(output)  # the part's film covers the crop only
     image = stochray.render(scene_path, crop=(5, 21, 3, 11))
-    assert image.shape == (8, 16, 3)
-    assert np.array_equal(image, frame[3:11, 5:21])
-    assert not frame[:3].any() and not frame[11:].any()
+    assert image.shape == part.shape == (8, 16, 3)
+    assert np.array_equal(image, part)
+    # And they are the whole frame's pixels there.
+    assert np.array_equal(image, stochray.render(scene_path)[3:11, 5:21])
+    assert image.std() > 0.01
 
 
 def test_text_path_and_loaded_scene_render_the_same(scene_path, scene_text):

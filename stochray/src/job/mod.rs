@@ -109,6 +109,8 @@ pub struct LoadedScene {
     description: RwLock<SceneDescription>,
     sources: Vec<PathBuf>,
     built: Mutex<Option<Built>>,
+    /// The digests of the scene's files, taken at the first fingerprint.
+    digests: Mutex<crate::scene::FileDigests>,
 }
 
 /// The last build, kept while the options that shape the scene stay the same.
@@ -188,6 +190,7 @@ pub fn parse(source: &SceneSource, options: &ParseOptions) -> Result<LoadedScene
         description: RwLock::new(description),
         sources,
         built: Mutex::new(None),
+        digests: Mutex::default(),
     })
 }
 
@@ -210,6 +213,7 @@ impl LoadedScene {
             description: RwLock::new(description),
             sources: Vec::new(),
             built: Mutex::new(None),
+            digests: Mutex::default(),
         };
         loaded.scene(&RenderOptions::default())?;
         Ok(loaded)
@@ -293,7 +297,8 @@ impl LoadedScene {
             }
         }
         let print = self.with_settings(settings, |desc| {
-            crate::scene::fingerprint(desc, &self.sources, &text)
+            let mut digests = self.digests.lock().expect("no panics holding the digests");
+            crate::scene::fingerprint_with(desc, &self.sources, &text, &mut digests)
         })?;
         if let Some(b) = built.as_mut().filter(|b| b.settings == *settings) {
             b.fingerprint = Some((text, print.clone()));

@@ -69,17 +69,45 @@ pub fn fingerprint(
     sources: &[PathBuf],
     options: &str,
 ) -> Result<Fingerprint> {
+    fingerprint_with(desc, sources, options, &mut FileDigests::default())
+}
+
+/// The digests of the files a scene read, each taken once: a loaded scene
+/// keeps them, so it renders again with other options without reading its
+/// files again (they may be gone or changed since; the scene built from them
+/// is what renders).
+#[derive(Debug, Default)]
+pub struct FileDigests(HashMap<PathBuf, u64>);
+
+impl FileDigests {
+    fn get(&mut self, path: &Path) -> Result<u64> {
+        if let Some(digest) = self.0.get(path) {
+            return Ok(*digest);
+        }
+        let digest = file_digest(path)?;
+        self.0.insert(path.to_path_buf(), digest);
+        Ok(digest)
+    }
+}
+
+/// [`fingerprint`], with the file digests taken from (and added to) `digests`.
+pub fn fingerprint_with(
+    desc: &SceneDescription,
+    sources: &[PathBuf],
+    options: &str,
+    digests: &mut FileDigests,
+) -> Result<Fingerprint> {
     let inputs = desc.input_files();
     let mut parts = Vec::with_capacity(sources.len() + inputs.len() + 2);
     for source in sources {
         parts.push((
             format!("the scene file {}", source.display()),
-            file_digest(source)?,
+            digests.get(source)?,
         ));
     }
     for input in &inputs {
         let name = format!("{} {}", input.kind.role(), input.path.display());
-        parts.push((name, file_digest(&input.path)?));
+        parts.push((name, digests.get(&input.path)?));
     }
     let (description, _) = encode_description(desc, &inputs);
     parts.push(("the scene".to_string(), description));

@@ -7,7 +7,7 @@ mod fingerprint;
 pub mod model;
 
 pub use builder::{build, build_frame};
-pub use fingerprint::{fingerprint, Fingerprint, ENCODING_VERSION};
+pub use fingerprint::{fingerprint, fingerprint_with, FileDigests, Fingerprint, ENCODING_VERSION};
 
 use crate::accel::Accelerator;
 use crate::light::Light;
