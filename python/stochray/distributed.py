@@ -223,8 +223,9 @@ that the cache keeps it to once)."""
 
 def scene_folder(fingerprint: str) -> pathlib.Path:
     """Where workers write the files of the scene with `fingerprint`: the
-    same path on every machine, because a film's fingerprint (which parts
-    must share to merge) includes the folder the scene was read from. Files
+    same path on every machine, because a film records the paths of the
+    files it was rendered from (its fingerprint, which parts must share to
+    merge, is taken from their contents). Files
     are left there for the worker's later builds (a new frame reads its
     textures again); $STOCHRAY_SCENE_FOLDER moves them."""
     base = os.environ.get("STOCHRAY_SCENE_FOLDER")
