@@ -179,7 +179,7 @@ def _bundle(scene: Any, loaded: stochray.Scene, defines, shared_fs: bool) -> Sce
         scene_name = scene if is_text else str(pathlib.Path(scene).resolve())
         return SceneBundle(digest.hexdigest()[:32], scene_name, is_text, define_pairs, None)
     # Text names its files relative to the current folder: it travels as a
-    # file there. (Its includes are not listed, so they cannot travel.)
+    # file there, beside its includes.
     here = pathlib.Path.cwd().resolve()
     scene_path = here / "scene.ray" if is_text else pathlib.Path(scene).resolve()
     root = pathlib.Path(os.path.commonpath([p.parent for p in paths + [scene_path]]))

@@ -175,6 +175,21 @@ def test_a_scene_given_as_text_travels_as_a_file(client):
     assert image.tobytes() == stochray.render(text, **OPTIONS).tobytes()
 
 
+def test_a_text_scenes_includes_travel_with_it(tmp_path, monkeypatch):
+    # Text names its includes relative to the current folder; they are its
+    # sources and travel in the bundle beside the text.
+    (tmp_path / "inc").mkdir()
+    (tmp_path / "inc" / "surfaces.inc").write_text(SURFACES)
+    monkeypatch.chdir(tmp_path)
+    loaded = stochray.load(SCENE)
+    bundle = distributed._bundle(SCENE, loaded, None, False)
+    assert sorted(name for name, _ in bundle.files) == ["inc/surfaces.inc", "scene.ray"]
+    expected = loaded.render(**OPTIONS)
+    (tmp_path / "inc" / "surfaces.inc").unlink()
+    rebuilt = distributed._worker_scene(bundle)
+    assert rebuilt.render(**OPTIONS).tobytes() == expected.tobytes()
+
+
 def test_a_scene_error_raises_on_the_client_at_once_and_writes_nothing(client, tmp_path):
     bad = tmp_path / "bad.ray"
     bad.write_text("screen 32 32\nsphere 1 0 0\n  bogus 1 2 3\n")

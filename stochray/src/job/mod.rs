@@ -181,10 +181,9 @@ pub fn parse(source: &SceneSource, options: &ParseOptions) -> Result<LoadedScene
                 e => e,
             })?
         }
-        SceneSource::Text { name, text } => (
-            crate::lang::parse_str_with(text, name, Path::new(""), options)?,
-            Vec::new(),
-        ),
+        SceneSource::Text { name, text } => {
+            crate::lang::parse_str_listing_sources(text, name, Path::new(""), options)?
+        }
     };
     Ok(LoadedScene {
         description: RwLock::new(description),
@@ -226,7 +225,8 @@ impl LoadedScene {
             .expect("no thread panics holding the description")
     }
 
-    /// Every file the preprocessor read: the scene and its includes.
+    /// Every file the preprocessor read: the scene (when it is a file) and
+    /// its includes.
     pub fn sources(&self) -> &[PathBuf] {
         &self.sources
     }

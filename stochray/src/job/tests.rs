@@ -287,3 +287,28 @@ fn a_converging_render_filters_its_samples() {
         );
     }
 }
+
+#[test]
+fn a_text_scenes_includes_are_its_sources_and_in_its_fingerprint() {
+    let folder = std::env::temp_dir().join(format!("stochray-text-include-{}", std::process::id()));
+    std::fs::create_dir_all(&folder).unwrap();
+    let part = folder.join("part.ray");
+    let source = text(&format!(
+        "screen 6 5\nsamples 1\n#include \"{}\"\nlight 1 point 0 -5 5\n",
+        part.display()
+    ));
+    // Only a comment differs: the description is the same, the file is not.
+    let hash = |comment: &str| {
+        std::fs::write(&part, format!("/* {comment} */ sphere 1 0 0 0\n")).unwrap();
+        let loaded = load(&source, &[]).unwrap();
+        assert_eq!(loaded.sources(), [part.clone()]);
+        let result = loaded.render(&two_threads(), &JobHooks::default()).unwrap();
+        result.part.scene_hash
+    };
+    let (before, after) = (hash("before"), hash("after"));
+    std::fs::remove_dir_all(&folder).unwrap();
+    assert_ne!(
+        before, after,
+        "editing the included file must change the fingerprint"
+    );
+}

@@ -155,11 +155,42 @@ pub fn parse_file_listing_sources(
     path: &Path,
     options: &ParseOptions,
 ) -> Result<(SceneDescription, Vec<PathBuf>)> {
-    use std::cell::RefCell;
-    use std::rc::Rc;
     let bytes = crate::image_io::read_input_file(path, MAX_SCENE_FILE_BYTES)
         .map_err(|e| Error::file(path.display(), crate::files::io_message(&e)))?;
-    let sources = Rc::new(RefCell::new(vec![path.to_path_buf()]));
+    let base_dir = path.parent().unwrap_or(Path::new(""));
+    parse_listing_sources(
+        decode(bytes),
+        &path.display().to_string(),
+        base_dir,
+        options,
+        vec![path.to_path_buf()],
+    )
+}
+
+/// [`parse_str_with`], returning beside the scene every file its
+/// `#include`s read (each once): what the scene's fingerprint must cover and
+/// what must travel with the text to a machine without these files.
+pub fn parse_str_listing_sources(
+    source: &str,
+    file_name: &str,
+    base_dir: &Path,
+    options: &ParseOptions,
+) -> Result<(SceneDescription, Vec<PathBuf>)> {
+    parse_listing_sources(source.to_string(), file_name, base_dir, options, Vec::new())
+}
+
+/// Parses `text` with a disk reader that records, after `known`, every file
+/// the preprocessor reads.
+fn parse_listing_sources(
+    text: String,
+    file_name: &str,
+    base_dir: &Path,
+    options: &ParseOptions,
+    known: Vec<PathBuf>,
+) -> Result<(SceneDescription, Vec<PathBuf>)> {
+    use std::cell::RefCell;
+    use std::rc::Rc;
+    let sources = Rc::new(RefCell::new(known));
     let mut disk = disk_reader();
     let recorded = sources.clone();
     let reader: FileReader = Box::new(move |p: &Path| {
@@ -170,14 +201,7 @@ pub fn parse_file_listing_sources(
         }
         Ok(bytes)
     });
-    let base_dir = path.parent().unwrap_or(Path::new(""));
-    let desc = parse_source(
-        decode(bytes),
-        &path.display().to_string(),
-        base_dir,
-        options,
-        reader,
-    )?;
+    let desc = parse_source(text, file_name, base_dir, options, reader)?;
     let sources = sources.borrow().clone();
     Ok((desc, sources))
 }
