@@ -23,28 +23,27 @@ pub struct Film {
     pub film: stochray::render::Film,
     pub info: PartInfo,
     /// The rays the render that made this film traced (not kept in its bytes:
-    /// 0 for a film read or unpickled, the parts' sum for a merge).
+    /// 0 for a film read from a file, the parts' sum for a merge; a pickle
+    /// carries it).
     pub rays: u64,
 }
 
 #[pymethods]
 impl Film {
-    /// Film(data)
+    /// Film(data, rays=0)
     /// --
     ///
     /// The film whose film-file bytes are `data` (what `Film.to_bytes`
-    /// returns, or the contents of a film file).
+    /// returns, or the contents of a film file); `rays` is what `Film.rays`
+    /// reports (the file does not record it).
     #[new]
-    fn from_bytes(py: Python<'_>, data: &[u8]) -> PyResult<Film> {
+    #[pyo3(signature = (data, rays = 0))]
+    fn from_bytes(py: Python<'_>, data: &[u8], rays: u64) -> PyResult<Film> {
         // Bad bytes are a bad argument, not a file that cannot be read.
         let (film, info) = py
             .detach(|| image_io::film_from_bytes(data, "film bytes"))
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        Ok(Film {
-            film,
-            info,
-            rays: 0,
-        })
+        Ok(Film { film, info, rays })
     }
 
     /// The frame's width in pixels (the whole image, not the crop).
@@ -93,8 +92,8 @@ impl Film {
     }
 
     /// The rays traced to make this film: counted by the render, not stored
-    /// in the film's bytes (0 after `Film(bytes)`, a pickle or `read_film`;
-    /// a merge adds its parts').
+    /// in the film's bytes (0 after `Film(bytes)` or `read_film`; a pickle
+    /// keeps it; a merge adds its parts').
     #[getter]
     fn rays(&self) -> u64 {
         self.rays
@@ -146,10 +145,11 @@ impl Film {
         Ok(PyBytes::new(py, &bytes))
     }
 
-    /// Pickles as `Film(film_bytes)`.
+    /// Pickles as `Film(film_bytes, rays)`.
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let class = py.get_type::<Film>().into_any();
-        let arguments = PyTuple::new(py, [self.to_bytes(py)?])?.into_any();
+        let rays = self.rays.into_pyobject(py)?.into_any();
+        let arguments = PyTuple::new(py, [self.to_bytes(py)?.into_any(), rays])?.into_any();
         PyTuple::new(py, [class, arguments])
     }
 

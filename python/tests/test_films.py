@@ -17,7 +17,10 @@ def test_pickled_parts_merge_exactly_into_the_whole_render(scene_path):
     ]
     travelled = [pickle.loads(pickle.dumps(part)) for part in parts]
     assert [p.to_bytes() for p in travelled] == [p.to_bytes() for p in parts]
+    # The ray counts travel too (the film file does not hold them).
+    assert [p.rays for p in travelled] == [p.rays for p in parts] and parts[0].rays > 0
     merged = stochray.merge(travelled)
+    assert merged.rays == sum(p.rays for p in parts)
     assert np.array_equal(merged.image(), whole.image())
     assert np.array_equal(merged.image(), stochray.render(scene_path, spp=4, seed=1))
     assert merged.to_bytes() == whole.to_bytes()
