@@ -93,11 +93,26 @@ pub struct Csg {
     bounds: Option<Aabb>,
 }
 
+/// An operand's next crossing. Whether it enters the operand is asked only
+/// when a walk needs it (each walk step reads one crossing's side, and the
+/// nearer operand's first crossing often never), since that costs a normal.
 #[derive(Clone, Copy)]
-struct Crossing {
+struct Crossing<'a> {
     /// The operand's own hit (its path leads to the part crossed).
     hit: ShapeHit,
-    entering: bool,
+    shape: &'a Shape,
+    ray: &'a Ray,
+}
+
+impl Crossing<'_> {
+    /// True if the ray enters the operand here (from its outward normal;
+    /// only the normal's side matters: no point, texture coordinates or
+    /// materials).
+    #[inline]
+    fn entering(&self) -> bool {
+        let normal = self.shape.normal_and_material(self.ray, &self.hit).0;
+        normal.dot(self.ray.dir) < 0.0
+    }
 }
 
 impl Csg {
@@ -121,18 +136,12 @@ impl Csg {
         }
     }
 
-    fn crossing(shape: &Shape, ray: &Ray, after: f32) -> Option<Crossing> {
+    fn crossing<'a>(shape: &'a Shape, ray: &'a Ray, after: f32) -> Option<Crossing<'a>> {
         if !QueryBudget::spend() {
             return None;
         }
         let hit = shape.intersect(ray, after, f32::INFINITY)?;
-        // Only the normal's side matters: no point, texture coordinates or
-        // materials.
-        let normal = shape.normal_and_material(ray, &hit).0;
-        Some(Crossing {
-            hit,
-            entering: normal.dot(ray.dir) < 0.0,
-        })
+        Some(Crossing { hit, shape, ray })
     }
 
     /// The crossing that is the surface: the operand's hit, the operand's
@@ -154,12 +163,12 @@ impl Csg {
     }
 
     /// Rayshade's union: (side, crossing) of the surface, if any.
-    fn union_walk(
+    fn union_walk<'a>(
         &self,
-        a: Option<Crossing>,
-        b: Option<Crossing>,
-        next: impl Fn(usize, f32) -> Option<Crossing>,
-    ) -> Option<(usize, Crossing)> {
+        a: Option<Crossing<'a>>,
+        b: Option<Crossing<'a>>,
+        next: impl Fn(usize, f32) -> Option<Crossing<'a>>,
+    ) -> Option<(usize, Crossing<'a>)> {
         // `near` is the nearer crossing, `far` the other operand's next one.
         let (mut near, mut far) = match (a, b) {
             (None, None) => return None,
@@ -169,7 +178,7 @@ impl Csg {
         };
         for _ in 0..MAX_CROSSINGS {
             match far {
-                Some((far_side, f)) if !f.entering => {
+                Some((far_side, f)) if !f.entering() => {
                     // Inside the far operand at the near crossing: go on from
                     // the far one with the near operand's next crossing.
                     let Some(n) = next(near.0, f.hit.t) else {
@@ -186,19 +195,19 @@ impl Csg {
     }
 
     /// Rayshade's intersection: both operands must be crossed.
-    fn intersection_walk(
+    fn intersection_walk<'a>(
         &self,
-        a: Crossing,
-        b: Crossing,
-        next: impl Fn(usize, f32) -> Option<Crossing>,
-    ) -> Option<(usize, Crossing)> {
+        a: Crossing<'a>,
+        b: Crossing<'a>,
+        next: impl Fn(usize, f32) -> Option<Crossing<'a>>,
+    ) -> Option<(usize, Crossing<'a>)> {
         let (mut near, mut far) = if b.hit.t < a.hit.t {
             ((1, b), (0, a))
         } else {
             ((0, a), (1, b))
         };
         for _ in 0..MAX_CROSSINGS {
-            if !far.1.entering {
+            if !far.1.entering() {
                 return Some(near);
             }
             let n = next(near.0, far.1.hit.t)?;
@@ -209,16 +218,16 @@ impl Csg {
     }
 
     /// Rayshade's difference A − B: A must be crossed; B need not be.
-    fn difference_walk(
+    fn difference_walk<'a>(
         &self,
-        mut a: Crossing,
-        mut b: Option<Crossing>,
-        next: impl Fn(usize, f32) -> Option<Crossing>,
-    ) -> Option<(usize, Crossing)> {
+        mut a: Crossing<'a>,
+        mut b: Option<Crossing<'a>>,
+        next: impl Fn(usize, f32) -> Option<Crossing<'a>>,
+    ) -> Option<(usize, Crossing<'a>)> {
         for _ in 0..MAX_CROSSINGS {
             match b {
                 Some(bc) if bc.hit.t <= a.hit.t => {
-                    if !a.entering {
+                    if !a.entering() {
                         // Inside A where B is crossed: B's surface bounds the result.
                         return Some((1, bc));
                     }
@@ -227,7 +236,7 @@ impl Csg {
                         return Some((0, a));
                     }
                 }
-                Some(bc) if !bc.entering => a = next(0, bc.hit.t)?,
+                Some(bc) if !bc.entering() => a = next(0, bc.hit.t)?,
                 _ => return Some((0, a)),
             }
         }

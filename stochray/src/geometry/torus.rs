@@ -77,7 +77,7 @@ impl Torus {
         let root = disc.sqrt();
         let start = (-b - root).max(t_min as f64);
         let end = (-b + root).min(t_max as f64);
-        if start > end {
+        if start > end || !self.may_meet_tube(o, d, start, end) {
             return None;
         }
         let o = [
@@ -97,6 +97,36 @@ impl Torus {
         let s = first_root_of_monic_quartic(coefficients, end - start)?;
         let t = (start + s) as f32;
         (t > t_min && t < t_max).then_some(ShapeHit::new(t, Vec2::default()))
+    }
+
+    /// False if the ray (local `o + t d`) cannot meet the tube for `start ≤ t
+    /// ≤ end`: it stays above or below the tube's slab `|z| ≤ r` there, or,
+    /// within the slab, inside the hole (`ρ < R − r`; `ρ²` is convex in `t`,
+    /// so it is largest at an end). A cheap rejection before the quartic for
+    /// the rays the bounding sphere lets through; it only ever rejects rays
+    /// that miss, with a margin far above the quartic's rounding.
+    #[inline]
+    fn may_meet_tube(&self, o: [f64; 3], d: [f64; 3], start: f64, end: f64) -> bool {
+        let (big, small) = (self.swept_radius as f64, self.tube_radius as f64);
+        let margin = 1e-4 * (big + small);
+        let half = small + margin;
+        let (mut lo, mut hi) = (start, end);
+        if d[2] != 0.0 {
+            let (a, b) = ((-half - o[2]) / d[2], (half - o[2]) / d[2]);
+            lo = lo.max(a.min(b));
+            hi = hi.min(a.max(b));
+        } else if o[2].abs() > half {
+            return false;
+        }
+        if !(lo <= hi) {
+            return false;
+        }
+        let hole = big - small - margin;
+        if hole <= 0.0 {
+            return true;
+        }
+        let rho_sq = |t: f64| (o[0] + t * d[0]).powi(2) + (o[1] + t * d[1]).powi(2);
+        rho_sq(lo).max(rho_sq(hi)) >= hole * hole
     }
 
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
@@ -389,6 +419,37 @@ mod tests {
             }
         }
         assert!(agreed > 40, "only {agreed} hits compared");
+    }
+
+    #[test]
+    fn the_tube_test_rejects_rays_through_the_hole_and_past_the_slab_only() {
+        // R = 2, r = 0.25 about z: the bounding sphere (radius 2.25) lets
+        // these through, the tube test does not.
+        let t = Torus::new(2.0, 0.25, Vec3::ZERO, Vec3::Z).unwrap();
+        let local = |origin: [f64; 3], dir: [f64; 3]| {
+            let len = dir.iter().map(|c| c * c).sum::<f64>().sqrt();
+            (origin, dir.map(|c| c / len))
+        };
+        // Down the axis, through the hole.
+        let (o, d) = local([0.0, 0.0, 5.0], [0.0, 0.0, -1.0]);
+        assert!(!t.may_meet_tube(o, d, 2.75, 7.25));
+        // Level at z = 1: inside the sphere, above the tube.
+        let (o, d) = local([-5.0, 0.0, 1.0], [1.0, 0.0, 0.0]);
+        assert!(!t.may_meet_tube(o, d, 3.0, 7.0));
+        // Through the tube itself, and one that only grazes its top.
+        let (o, d) = local([-5.0, 0.0, 0.0], [1.0, 0.0, 0.0]);
+        assert!(t.may_meet_tube(o, d, 2.75, 7.25));
+        let (o, d) = local([-5.0, 0.0, 0.2499], [1.0, 0.0, 0.0]);
+        assert!(t.may_meet_tube(o, d, 2.76, 7.24));
+        for (o, d) in [
+            ([0.0, 0.0, 5.0], [0.0, 0.0, -1.0]),
+            ([-5.0, 0.0, 1.0], [1.0, 0.0, 0.0]),
+        ] {
+            let ray = Ray::new(v(o[0], o[1], o[2]), v(d[0], d[1], d[2]));
+            assert!(t.intersect(&ray, 0.0, f32::INFINITY).is_none());
+        }
+        let grazing = Ray::new(v(-5.0, 0.0, 0.2499), Vec3::X);
+        assert!(t.intersect(&grazing, 0.0, f32::INFINITY).is_some());
     }
 
     #[test]
