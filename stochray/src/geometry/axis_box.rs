@@ -55,33 +55,28 @@ impl AxisBox {
     }
 
     /// Slab test that remembers which face each of entry and exit went through.
-    /// The three slabs' distances are computed lane-wise (one vector
-    /// instruction each); entry and exit are the first axis reaching the
-    /// largest near and smallest far distance, as a loop over x, y, z would
-    /// find them.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
-        let (o, d) = (ray.origin, ray.dir);
-        let inv = Vec3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
-        let t_lo = (self.min - o).mul_elem(inv);
-        let t_hi = (self.max - o).mul_elem(inv);
         let mut entry = f32::NEG_INFINITY;
         let mut entry_face = 0;
         let mut exit = f32::INFINITY;
         let mut exit_face = 0;
         for axis in 0..3 {
-            let d = d[axis];
+            let (o, d) = (ray.origin[axis], ray.dir[axis]);
+            let (lo, hi) = (self.min[axis], self.max[axis]);
             if d == 0.0 {
                 // Parallel to this slab: inside it for ever or never.
-                if o[axis] < self.min[axis] || o[axis] > self.max[axis] {
+                if o < lo || o > hi {
                     return None;
                 }
                 continue;
             }
+            let inv = 1.0 / d;
+            let (t_lo, t_hi) = ((lo - o) * inv, (hi - o) * inv);
             let (near, near_face, far, far_face) = if d > 0.0 {
-                (t_lo[axis], 2 * axis, t_hi[axis], 2 * axis + 1)
+                (t_lo, 2 * axis, t_hi, 2 * axis + 1)
             } else {
-                (t_hi[axis], 2 * axis + 1, t_lo[axis], 2 * axis)
+                (t_hi, 2 * axis + 1, t_lo, 2 * axis)
             };
             if near > entry {
                 entry = near;

@@ -118,7 +118,7 @@ impl Torus {
         } else if o[2].abs() > half {
             return false;
         }
-        if !(lo <= hi) {
+        if lo > hi {
             return false;
         }
         let hole = big - small - margin;
