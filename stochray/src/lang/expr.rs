@@ -19,7 +19,7 @@
 use super::keywords::{did_you_mean, is_rayshade_keyword, suggestion_suffix};
 use super::parser::Parser;
 use super::token::{Token, TokenKind, TokenSource};
-use crate::error::{Error, Result, SourceLocation};
+use crate::error::{Error, Result, SourceLocation, Warning};
 use crate::scene::animation::{BinaryOp, Function, TimeExpr};
 
 /// Deeper nesting than this is surely not a scene, and must not overflow the stack.
@@ -77,6 +77,13 @@ impl<S: TokenSource> Parser<S> {
     /// One number as f64, finite and within f32's range; it must not vary
     /// with time (Rayshade's `Expr`: "Illegal expression use").
     fn number_value(&mut self, expected: &str, what: &str) -> Result<(f64, SourceLocation)> {
+        let (value, location) = self.constant_value(expected, what)?;
+        check_finite(value, what, &location)?;
+        Ok((value, location))
+    }
+
+    /// One number as f64, which must not vary with time.
+    fn constant_value(&mut self, expected: &str, what: &str) -> Result<(f64, SourceLocation)> {
         let (value, location) = self.expression_value(expected, what)?;
         let Some(value) = value.constant() else {
             return Err(Error::scene(
@@ -87,8 +94,19 @@ impl<S: TokenSource> Parser<S> {
                 ),
             ));
         };
-        check_finite(value, what, &location)?;
         Ok((value, location))
+    }
+
+    /// Rayshade's `print EXPR` (a statement of the top level only): Rayshade
+    /// writes the value with C's `%f` to its standard error as it reads the
+    /// file; stochray hands it on as a note located at the statement.
+    pub(super) fn parse_print(&mut self, location: SourceLocation) -> Result<()> {
+        let (value, _) = self.constant_value("a number", "print")?;
+        self.scene.warnings.push(Warning {
+            location,
+            message: format!("print: {value:.6}"),
+        });
+        Ok(())
     }
 
     /// Rayshade's `Float` (a sign and a literal) or `ParenExpr`; stochray also

@@ -147,6 +147,7 @@ pub const SETTING_STATEMENTS: &[&str] = &[
     "shadowtransp",
     "report",
     "filter",
+    "print",
 ];
 
 /// The primitives stochray reads (each parsed in `objects.rs`).
@@ -180,10 +181,6 @@ pub fn supported_statements() -> impl Iterator<Item = &'static str> {
         .chain(&["name", "object"])
         .copied()
 }
-
-/// Statements of the wider language that stochray does not read yet: they are
-/// reported as "not supported yet" rather than as unknown.
-pub const UNSUPPORTED_STATEMENTS: &[&str] = &["print"];
 
 /// Rayshade's surface property keywords (`SurfComponent`).
 pub const SURFACE_PROPERTIES: &[&str] = &[
@@ -302,12 +299,8 @@ mod tests {
                 is_rayshade_keyword(word) || word == "samples" || word == "mesh",
                 "{word} is not a Rayshade keyword"
             );
-            assert!(
-                !UNSUPPORTED_STATEMENTS.contains(&word),
-                "{word} in both lists"
-            );
         }
-        for word in UNSUPPORTED_STATEMENTS.iter().chain(SURFACE_PROPERTIES) {
+        for word in SURFACE_PROPERTIES {
             assert!(
                 is_rayshade_keyword(word),
                 "{word} is not a Rayshade keyword"

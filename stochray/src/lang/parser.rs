@@ -13,7 +13,6 @@ use std::sync::Arc;
 
 use super::keywords::{
     did_you_mean, is_rayshade_keyword, suggestion_suffix, supported_statements, SURFACE_PROPERTIES,
-    UNSUPPORTED_STATEMENTS,
 };
 use super::token::{Token, TokenKind, TokenSource};
 use crate::error::{Error, Result, SourceLocation};
@@ -178,6 +177,7 @@ impl<S: TokenSource> Parser<S> {
             "surface" => self.parse_surface_definition(location),
             "applysurf" => self.parse_applysurf(),
             "define" => self.parse_define(),
+            "print" => self.parse_print(location),
             "atmosphere" => self.parse_atmosphere(),
             "frames" => self.parse_frames(),
             "starttime" => self.parse_starttime(),
@@ -199,7 +199,6 @@ impl<S: TokenSource> Parser<S> {
                 &location,
                 "'end' without a list, grid or CSG object to close",
             )),
-            w if UNSUPPORTED_STATEMENTS.contains(&w) => Err(not_supported(&location, w)),
             "noshadow" => Err(Error::scene(
                 &location,
                 "'noshadow' must end a light (other than an ambient one) or be a surface property",
@@ -216,9 +215,7 @@ impl<S: TokenSource> Parser<S> {
                 format!("'{w}' cannot start a statement"),
             )),
             w => {
-                let candidates =
-                    supported_statements().chain(UNSUPPORTED_STATEMENTS.iter().copied());
-                let suggestion = did_you_mean(w, candidates);
+                let suggestion = did_you_mean(w, supported_statements());
                 Err(Error::scene(
                     &location,
                     format!("unknown keyword '{w}'{}", suggestion_suffix(suggestion)),
@@ -350,10 +347,4 @@ impl<S: TokenSource> Parser<S> {
         }
         Ok(())
     }
-}
-
-/// The error for constructs of the wider Rayshade language that stochray does
-/// not read yet.
-pub(super) fn not_supported(location: &SourceLocation, what: &str) -> Error {
-    Error::scene(location, format!("'{what}' is not supported yet"))
 }

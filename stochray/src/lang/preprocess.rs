@@ -68,6 +68,57 @@ const MAX_EXPANSION_DEPTH: usize = 1000;
 /// Text handed to the lexer at once; lines are batched for speed.
 const CHUNK_BYTES: usize = 32 * 1024;
 
+/// The macros GNU cpp (12, x86-64 Linux: the cpp Rayshade 4.0.6 runs)
+/// defines before the file, as far as a scene could ask for them: the system
+/// (`#ifdef unix`), the compiler and the C standard. `__LINE__` is
+/// [`LINE_MACRO`]; `__FILE__` is not read. Every name contains `unix` or `linux` or
+/// starts with `__` (see [`may_name_predefined`]).
+const PREDEFINED_MACROS: &[(&str, &str)] = &[
+    ("unix", "1"),
+    ("linux", "1"),
+    ("__unix", "1"),
+    ("__unix__", "1"),
+    ("__linux", "1"),
+    ("__linux__", "1"),
+    ("__gnu_linux__", "1"),
+    ("__ELF__", "1"),
+    ("__x86_64", "1"),
+    ("__x86_64__", "1"),
+    ("__amd64", "1"),
+    ("__amd64__", "1"),
+    ("__LP64__", "1"),
+    ("__STDC__", "1"),
+    ("__STDC_HOSTED__", "1"),
+    ("__STDC_VERSION__", "201710L"),
+    ("__GNUC__", "12"),
+    ("__GNUC_MINOR__", "2"),
+    ("__GNUC_PATCHLEVEL__", "0"),
+    ("__CHAR_BIT__", "8"),
+    ("__SIZEOF_INT__", "4"),
+    ("__SIZEOF_LONG__", "8"),
+    ("__SIZEOF_POINTER__", "8"),
+    ("__SIZEOF_FLOAT__", "4"),
+    ("__SIZEOF_DOUBLE__", "8"),
+];
+
+/// The one dynamic macro read: the line of its use (GNU cpp's `__LINE__`).
+const LINE_MACRO: &str = "__LINE__";
+
+/// Whether a line (ASCII) could name one of [`PREDEFINED_MACROS`]: it holds
+/// `__`, `unix` or `linux`. One pass, so that lines of a scene that defines
+/// no macro of its own need not be split into words.
+fn may_name_predefined(line: &[u8]) -> bool {
+    line.iter().enumerate().any(|(i, &b)| {
+        let rest = &line[i..];
+        match b {
+            b'_' => rest.starts_with(b"__"),
+            b'u' => rest.starts_with(b"unix"),
+            b'l' => rest.starts_with(b"linux"),
+            _ => false,
+        }
+    })
+}
+
 /// Reads a file's bytes; `std::fs::read` except in tests.
 pub type FileReader = Box<dyn FnMut(&Path) -> std::io::Result<Vec<u8>>>;
 
@@ -158,6 +209,9 @@ struct Scanner {
     file: Arc<str>,
     /// Added to physical lines, set by `#line`.
     line_delta: i64,
+    /// Where a line's first NUL byte outside comments was passed: GNU cpp
+    /// reads a NUL as white space and warns once for the line.
+    null_characters: Vec<SourceLocation>,
 }
 
 impl Scanner {
@@ -169,6 +223,7 @@ impl Scanner {
             column: 1,
             file,
             line_delta: 0,
+            null_characters: Vec::new(),
         }
     }
 
@@ -266,7 +321,12 @@ impl Scanner {
     /// identifier that names a macro. Such a line preprocesses to itself
     /// (give or take white space), so it need not be split into tokens,
     /// expanded and spelled again; most lines of a large scene are like that.
-    fn plain_line_length(&self, macros: &HashMap<Rc<str>, Macro>) -> Option<usize> {
+    /// `only_predefined`: `macros` holds no macro but [`PREDEFINED_MACROS`].
+    fn plain_line_length(
+        &self,
+        macros: &HashMap<Rc<str>, Macro>,
+        only_predefined: bool,
+    ) -> Option<usize> {
         let rest = &self.text.as_bytes()[self.pos..];
         if rest.is_empty() {
             return None; // the end of the file: the slow path closes it
@@ -283,14 +343,14 @@ impl Scanner {
         let mut previous = 0u8;
         let mut word_start = None;
         for (i, &b) in line.iter().enumerate() {
-            if !b.is_ascii() || matches!(b, b'\\' | b'"' | b'\'') {
+            if !b.is_ascii() || matches!(b, b'\\' | b'"' | b'\'' | 0) {
                 return None;
             }
             if previous == b'/' && matches!(b, b'*' | b'/') {
                 return None;
             }
             previous = b;
-            if !macros.is_empty() {
+            if !only_predefined {
                 let word_byte = b.is_ascii_alphanumeric() || b == b'_';
                 match (word_start, word_byte) {
                     (None, true) => word_start = Some(i),
@@ -308,6 +368,9 @@ impl Scanner {
             if is_macro_name(&line[start..], macros) {
                 return None;
             }
+        }
+        if only_predefined && may_name_predefined(line) {
+            return None;
         }
         Some(length)
     }
@@ -334,11 +397,21 @@ impl Scanner {
         }
         let mut tokens = Vec::new();
         let mut space_before = true;
+        let mut null_seen = false;
         while let Some(c) = self.peek(0) {
             match c {
                 '\n' => {
                     self.bump();
                     break;
+                }
+                '\0' => {
+                    if !null_seen {
+                        self.skip_splices();
+                        self.null_characters.push(self.location());
+                        null_seen = true;
+                    }
+                    self.bump();
+                    space_before = true;
                 }
                 ' ' | '\t' | '\r' | '\x0b' | '\x0c' => {
                     self.bump();
@@ -599,6 +672,8 @@ pub struct Preprocessor {
     deferred_error: Option<Error>,
     end_of_input: Option<SourceLocation>,
     includes_opened: usize,
+    /// No macro has been defined but [`PREDEFINED_MACROS`] (some may be undefined).
+    only_predefined_macros: bool,
     /// Directive mistakes that cpp reports and goes on after (see the module doc).
     warnings: Vec<Warning>,
 }
@@ -614,6 +689,15 @@ impl Preprocessor {
         read_file: FileReader,
     ) -> Result<Preprocessor> {
         let mut macros = HashMap::new();
+        for (name, value) in PREDEFINED_MACROS {
+            macros.insert(
+                Rc::from(*name),
+                Macro {
+                    parameters: None,
+                    body: tokenize(value, "<built-in>")?,
+                },
+            );
+        }
         for (name, value) in defines {
             let valid = name
                 .chars()
@@ -652,6 +736,7 @@ impl Preprocessor {
             deferred_error: None,
             end_of_input: None,
             includes_opened: 0,
+            only_predefined_macros: defines.is_empty(),
             warnings: Vec::new(),
         })
     }
@@ -666,6 +751,12 @@ impl Preprocessor {
                 self.close_file()?;
                 continue;
             };
+            for location in file.scanner.null_characters.drain(..) {
+                self.warnings.push(Warning {
+                    location,
+                    message: "null character(s) ignored".to_string(),
+                });
+            }
             let first_line = !file.seen_first_line && !line.is_empty();
             if first_line {
                 file.seen_first_line = true;
@@ -717,7 +808,10 @@ impl Preprocessor {
         while text.len() < CHUNK_BYTES {
             if let Some(file) = self.files.last_mut() {
                 if file.pending_line.is_none() && file.is_active() {
-                    if let Some(length) = file.scanner.plain_line_length(&self.macros) {
+                    if let Some(length) = file
+                        .scanner
+                        .plain_line_length(&self.macros, self.only_predefined_macros)
+                    {
                         let scanner = &mut file.scanner;
                         let line = &scanner.text[scanner.pos..scanner.pos + length];
                         if line.bytes().any(|b| !b.is_ascii_whitespace()) {
@@ -916,11 +1010,15 @@ impl Preprocessor {
             })
     }
 
+    /// Whether `name` is a macro, `__LINE__` included.
+    fn is_defined(&self, name: &str) -> bool {
+        self.macros.contains_key(name) || name == LINE_MACRO
+    }
+
     fn condition_holds(&mut self, kind: &str, arguments: &[PpToken], at: &PpToken) -> Result<bool> {
         if kind != "if" {
             let name = macro_name(arguments, at, &format!("#{kind}"))?;
-            let defined = self.macros.contains_key(name.as_str());
-            return Ok(defined == (kind == "ifdef"));
+            return Ok(self.is_defined(&name) == (kind == "ifdef"));
         }
         // `defined X` and `defined(X)` are read before macro expansion.
         let mut input = VecDeque::new();
@@ -943,11 +1041,7 @@ impl Preprocessor {
                     "'defined' needs a macro name: defined(NAME) or defined NAME",
                 ));
             };
-            let value = if self.macros.contains_key(name) {
-                "1"
-            } else {
-                "0"
-            };
+            let value = if self.is_defined(name) { "1" } else { "0" };
             input.push_back(PpToken {
                 kind: PpKind::Number,
                 text: Rc::from(value),
@@ -957,7 +1051,8 @@ impl Preprocessor {
         }
         let mut budget = MAX_EXPANSION_TOKENS;
         let tokens = self.expand(&mut input, false, &mut budget, 0)?;
-        let value = evaluate_condition(&tokens, &at.location)?;
+        let (value, warnings) = evaluate_condition(&tokens, &at.location)?;
+        self.warnings.extend(warnings);
         Ok(value != 0)
     }
 
@@ -1017,6 +1112,7 @@ impl Preprocessor {
         };
         let body = arguments[body_start.min(arguments.len())..].to_vec();
         // A redefinition replaces the macro, as cpp does after its warning.
+        self.only_predefined_macros = false;
         self.macros
             .insert(Rc::from(name.as_str()), Macro { parameters, body });
         Ok(())
@@ -1200,6 +1296,14 @@ impl Preprocessor {
         depth: u32,
     ) -> Result<Option<Vec<PpToken>>> {
         let Some(definition) = self.macros.get(&name.text) else {
+            if &*name.text == LINE_MACRO {
+                return Ok(Some(vec![PpToken {
+                    kind: PpKind::Number,
+                    text: Rc::from(name.location.line.to_string()),
+                    expanded: true,
+                    ..name.clone()
+                }]));
+            }
             return Ok(None);
         };
         if name
@@ -1650,8 +1754,12 @@ fn normalize(path: &Path) -> PathBuf {
 
 // ----- #if expressions -----
 
-/// The value of a `#if` expression, in C's `intmax_t` arithmetic.
-fn evaluate_condition(tokens: &[PpToken], at: &SourceLocation) -> Result<i64> {
+/// The value of a `#if` expression, in C's `intmax_t` arithmetic, and what
+/// cpp reports about it and goes on after: a division by zero (GNU cpp calls
+/// it an error, yet writes its output with the quotient taken as the
+/// dividend, and Rayshade renders that) and a literal beyond 64 bits (its low
+/// 64 bits).
+fn evaluate_condition(tokens: &[PpToken], at: &SourceLocation) -> Result<(i64, Vec<Warning>)> {
     if tokens.is_empty() {
         return Err(Error::scene(at, "#if with no expression"));
     }
@@ -1660,6 +1768,7 @@ fn evaluate_condition(tokens: &[PpToken], at: &SourceLocation) -> Result<i64> {
         position: 0,
         at,
         depth: 0,
+        warnings: Vec::new(),
     };
     let value = evaluator.conditional(true)?;
     if let Some(extra) = tokens.get(evaluator.position) {
@@ -1668,7 +1777,7 @@ fn evaluate_condition(tokens: &[PpToken], at: &SourceLocation) -> Result<i64> {
             format!("unexpected '{}' in #if expression", extra.text),
         ));
     }
-    Ok(value)
+    Ok((value, evaluator.warnings))
 }
 
 struct ConditionEvaluator<'a> {
@@ -1677,6 +1786,7 @@ struct ConditionEvaluator<'a> {
     /// The directive, blamed when the expression ends too early.
     at: &'a SourceLocation,
     depth: u32,
+    warnings: Vec<Warning>,
 }
 
 /// Binary operators by precedence, loosest first (C's table below `?:`).
@@ -1786,9 +1896,14 @@ impl ConditionEvaluator<'_> {
                 "*" => left.wrapping_mul(right),
                 "/" | "%" if right == 0 => {
                     if live {
-                        return Err(Error::scene(&operator_at, "division by zero in #if"));
+                        self.warnings.push(Warning {
+                            location: operator_at,
+                            message: "division by zero in #if (an error in cpp, which \
+                                      takes the dividend and goes on)"
+                                .to_string(),
+                        });
                     }
-                    0
+                    left
                 }
                 "/" => left.wrapping_div(right),
                 "%" => left.wrapping_rem(right),
@@ -1825,8 +1940,22 @@ impl ConditionEvaluator<'_> {
                     _ => operand,
                 })
             }
-            (PpKind::Number, text) => integer_literal(text)
-                .map_err(|why| Error::scene(&token.location, format!("'{text}' {why}"))),
+            (PpKind::Number, text) => match integer_literal(text) {
+                Ok((value, false)) => Ok(value),
+                Ok((value, true)) => {
+                    if live {
+                        self.warnings.push(Warning {
+                            location: token.location.clone(),
+                            message: format!(
+                                "integer constant '{text}' is too large for its type \
+                                 (more than 64 bits); its low 64 bits are used, as in cpp"
+                            ),
+                        });
+                    }
+                    Ok(value)
+                }
+                Err(why) => Err(Error::scene(&token.location, format!("'{text}' {why}"))),
+            },
             (PpKind::Literal, text) if text.starts_with('\'') => {
                 let inner = &text[1..text.len() - 1];
                 let mut chars = inner.chars();
@@ -1852,10 +1981,11 @@ impl ConditionEvaluator<'_> {
     }
 }
 
-/// C's integer literal (decimal, octal, hex; `u`/`l` suffixes). A literal
-/// beyond 64 bits is an error (as in cpp), not its value modulo 2^64; one of
-/// 2^63 or more is taken as unsigned bits, as cpp's `u` suffix would.
-fn integer_literal(text: &str) -> std::result::Result<i64, &'static str> {
+/// C's integer literal (decimal, octal, hex; `u`/`l` suffixes) and whether
+/// it overflowed 64 bits. One beyond 64 bits is its value modulo 2^64, as
+/// GNU cpp takes it after its warning; one of 2^63 or more is taken as
+/// unsigned bits, as cpp's `u` suffix would.
+fn integer_literal(text: &str) -> std::result::Result<(i64, bool), &'static str> {
     const NOT_AN_INTEGER: &str = "is not an integer; #if computes with integers only";
     let digits = text.trim_end_matches(['u', 'U', 'l', 'L']);
     let (radix, digits) = if let Some(hex) = digits
@@ -1872,14 +2002,15 @@ fn integer_literal(text: &str) -> std::result::Result<i64, &'static str> {
         return Err(NOT_AN_INTEGER);
     }
     let mut value: u64 = 0;
+    let mut overflowed = false;
     for c in digits.chars() {
         let digit = c.to_digit(radix).ok_or(NOT_AN_INTEGER)?;
-        value = value
-            .checked_mul(radix as u64)
-            .and_then(|v| v.checked_add(digit as u64))
-            .ok_or("is too large for #if (more than 64 bits)")?;
+        let (times, o1) = value.overflowing_mul(radix as u64);
+        let (sum, o2) = times.overflowing_add(digit as u64);
+        overflowed |= o1 || o2;
+        value = sum;
     }
-    Ok(value as i64)
+    Ok((value as i64, overflowed))
 }
 
 #[cfg(test)]
@@ -2449,6 +2580,81 @@ mod tests {
             let main = format!("#define ONE 1\n#if {expression}\nyes\n#else\nno\n#endif");
             let want = if expected { "yes" } else { "no" };
             assert_eq!(text(&main), Ok(want.to_string()), "for #if {expression}");
+        }
+    }
+
+    #[test]
+    fn gnu_cpp_predefines_the_system_and_the_compiler() {
+        // What Rayshade 4.0.6's cpp (GNU cpp 12, x86-64 Linux) printed for
+        // each `#ifdef NAME print 1 #else print 0 #endif` and `print (NAME)`.
+        let defined = [
+            "unix",
+            "linux",
+            "__unix__",
+            "__linux__",
+            "__unix",
+            "__linux",
+            "__gnu_linux__",
+            "__STDC__",
+            "__GNUC__",
+            "__x86_64__",
+            "__STDC_VERSION__",
+            "__ELF__",
+            "__CHAR_BIT__",
+            "__SIZEOF_INT__",
+            "__LINE__",
+        ];
+        let undefined = [
+            "i386",
+            "__i386__",
+            "sun",
+            "vax",
+            "mips",
+            "__OPTIMIZE__",
+            "MSDOS",
+            "_WIN32",
+            "__APPLE__",
+            "__cplusplus",
+        ];
+        for (names, want) in [(&defined[..], "yes"), (&undefined[..], "no")] {
+            for name in names {
+                let main = format!("#ifdef {name}\nyes\n#else\nno\n#endif");
+                assert_eq!(text(&main), Ok(want.to_string()), "for #ifdef {name}");
+            }
+        }
+        assert_eq!(
+            text("#if __STDC_VERSION__ >= 199901L && __GNUC__ == 12 && unix + linux == 2\nyes\n#endif"),
+            Ok("yes".to_string())
+        );
+        assert_eq!(text("\n\nline __LINE__"), Ok("line 3".to_string()));
+        // A scene may still take the names back.
+        assert_eq!(
+            text("#undef unix\n#define linux 7\nunix linux"),
+            Ok("unix 7".to_string())
+        );
+    }
+
+    #[test]
+    fn if_division_by_zero_and_huge_literals_go_on_as_cpp_does() {
+        // GNU cpp reports `1/0` as an error yet takes the dividend (Rayshade
+        // 4.0.6 printed 1 for `#if 5/0 == 5` and 0 for `#if 0/0`), and takes a
+        // literal beyond 64 bits modulo 2^64 after a warning.
+        let cases = [
+            ("5/0 == 5", "yes", "1:6: division by zero"),
+            ("7%0 == 7", "yes", "1:6: division by zero"),
+            ("0/0", "no", "1:6: division by zero"),
+            ("99999999999999999999", "yes", "1:5: integer constant"),
+            ("18446744073709551616", "no", "1:5: integer constant"),
+        ];
+        for (expression, want, warning) in cases {
+            let main = format!("#if {expression}\nyes\n#else\nno\n#endif");
+            let (text, warnings) = recovered(&main, &[]);
+            assert_eq!(text, want, "for #if {expression}");
+            assert_eq!(warnings.len(), 1, "for #if {expression}: {warnings:?}");
+            assert!(
+                warnings[0].starts_with(&format!("s/main.ray:{warning}")),
+                "for #if {expression}: {warnings:?}"
+            );
         }
     }
 

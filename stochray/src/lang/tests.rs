@@ -532,15 +532,66 @@ fn no_objects_in_scene() {
     );
 }
 
+/// The scene's warnings as printed, `file:line:column: warning: message`.
+fn warnings(source: &str) -> Vec<String> {
+    let scene = parse(source).unwrap_or_else(|e| panic!("{e}"));
+    scene.warnings.iter().map(|w| w.to_string()).collect()
+}
+
 #[test]
-fn constructs_not_supported_yet() {
-    let cases = [(
-        "sphere 1 0 0 0\nprint 1",
-        "t.ray:2:1: 'print' is not supported yet",
-    )];
-    for (source, expected) in cases {
-        assert_eq!(error(source), expected, "for {source:?}");
-    }
+fn print_writes_the_value_as_c_printf_does() {
+    // Rayshade 4.0.6 prints "3.500000", "7.000000", "1.333333", "-2.000000"
+    // for these (C's "%f"), while it reads the file.
+    let source = "print 3.5\nprint (2*3+1)\ndefine a 4\nprint (a/3)\nprint -2\nsphere 1 0 0 0";
+    assert_eq!(
+        warnings(source),
+        [
+            "t.ray:1:1: warning: print: 3.500000",
+            "t.ray:2:1: warning: print: 7.000000",
+            "t.ray:4:1: warning: print: 1.333333",
+            "t.ray:5:1: warning: print: -2.000000",
+        ]
+    );
+    // Only at the top level: in a list Rayshade stops with a syntax error.
+    assert!(parse("list print 1 sphere 1 0 0 0 end").is_err());
+    assert_eq!(
+        error("sphere 1 0 0 0\nprint (time)"),
+        "t.ray:2:7: print cannot vary with time: only the arguments of translate, \
+         scale, rotate and transform (and define) may use time, frame or linear"
+    );
+}
+
+#[test]
+fn null_characters_are_white_space_with_a_warning_per_line() {
+    // GNU cpp: "null character(s) ignored" once per line, at the first NUL
+    // outside a comment, and the NUL separates tokens (Rayshade then reads
+    // `sphere 0.5 1 0 1`).
+    let source =
+        "sphere 1\0 0 0 0\nsphere 0.5\0\0 1 0 1 /* a\0b */\n\0\0\n/* x\0 */ sphere 0.2 -1 0 0\0\0";
+    let scene = parse(source).unwrap_or_else(|e| panic!("{e}"));
+    let radii: Vec<f32> = scene
+        .objects
+        .iter()
+        .map(|o| match o.shape {
+            ShapeDesc::Sphere { radius, .. } => radius,
+            _ => panic!("a sphere"),
+        })
+        .collect();
+    assert_eq!(radii, [1.0, 0.5, 0.2]);
+    let at: Vec<String> = scene
+        .warnings
+        .iter()
+        .map(|w| format!("{}: {}", w.location, w.message))
+        .collect();
+    assert_eq!(
+        at,
+        [
+            "t.ray:1:9: null character(s) ignored",
+            "t.ray:2:11: null character(s) ignored",
+            "t.ray:3:1: null character(s) ignored",
+            "t.ray:4:27: null character(s) ignored",
+        ]
+    );
 }
 
 /// Scenes went through cpp, and cpp strips `//` comments (see `preprocess.rs`).
@@ -596,7 +647,6 @@ fn invalid_values_are_located() {
         ("sphere 1 0 0 0 eyep 0 0 -5 lookp 0 0 0", "t.ray:1:28: the up vector is parallel to the viewing direction"),
         ("sphere 1 0 0 0 /* never closed", "t.ray:1:16: unterminated comment"),
         ("sphere 1 0 0 0 $", "t.ray:1:16: expected a statement, found '$'"),
-        ("sphere 1 0 0 0 \u{0}", "t.ray:1:16: expected a statement, found character \\u{0}"),
     ];
     for (source, expected) in cases {
         assert_eq!(error(source), expected, "for {source:?}");

@@ -77,8 +77,10 @@ impl Light {
                 ..
             } => LightShape::Area(AreaLight::new(corner, u_edge, v_edge)?),
         };
-        if !(desc.color.is_finite() && desc.color.min_component() >= 0.0) {
-            return Err("light intensity must be finite and not negative".into());
+        // A negative intensity is allowed: Rayshade adds every light's term
+        // as it is, so a negative light darkens what it reaches.
+        if !desc.color.is_finite() {
+            return Err("light intensity must be finite".into());
         }
         Ok(Light {
             shape,
@@ -91,6 +93,13 @@ impl Light {
     /// ray per point would do; the integrator still draws one per sample).
     pub fn is_soft(&self) -> bool {
         matches!(self.shape, LightShape::Extended(_) | LightShape::Area(_))
+    }
+
+    /// Whether some channel of the intensity is negative (a light that
+    /// subtracts): such a light cannot be drawn in proportion to its
+    /// contribution.
+    pub fn subtracts(&self) -> bool {
+        self.intensity.min_component() < 0.0
     }
 
     /// How the light reaches `point`; `None` where it does not (outside a spot's cone).
@@ -152,5 +161,36 @@ fn direction_and_distance(from: Vec3, to: Vec3) -> (Vec3, f32) {
         (d * (1.0 / dist), dist)
     } else {
         (Vec3::Z, 0.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::SourceLocation;
+
+    fn point_light(color: Color) -> Result<Light, String> {
+        Light::from_desc(&LightDesc {
+            color,
+            kind: LightKind::Point {
+                position: Vec3::new(0.0, 0.0, 2.0),
+            },
+            casts_shadows: true,
+            location: SourceLocation::in_code(),
+        })
+    }
+
+    #[test]
+    fn a_negative_light_subtracts_its_intensity() {
+        // Rayshade adds `diffuse * cos θ * intensity` as it is: a light of
+        // -0.4 darkens by 0.4 of what a light of 1 brightens.
+        let light = point_light(Color::new(-0.4, 0.2, -1.0)).unwrap();
+        assert!(light.subtracts());
+        let s = light.sample(Vec3::ZERO, Vec2::default()).unwrap();
+        assert_eq!(s.intensity, Color::new(-0.4, 0.2, -1.0));
+        assert_eq!(s.direction, Vec3::Z);
+        assert!(!point_light(Color::splat(0.5)).unwrap().subtracts());
+        assert!(point_light(Color::new(f32::NAN, 0.0, 0.0)).is_err());
+        assert!(point_light(Color::splat(f32::INFINITY)).is_err());
     }
 }

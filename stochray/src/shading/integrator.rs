@@ -214,7 +214,10 @@ impl<'a> Integrator<'a> {
         shadows: bool,
         light_samples: LightSamples,
     ) -> Integrator<'a> {
-        let light_draws = if shadows {
+        // Drawing lights in proportion to their contribution needs every
+        // contribution positive; a scene with a subtracting light traces all.
+        let any_subtracts = scene.lights.iter().any(Light::subtracts);
+        let light_draws = if shadows && !any_subtracts {
             light_samples.draws_for(scene.lights.len())
         } else {
             None
