@@ -192,9 +192,9 @@ fn hide_intersection(a: &HideSet, b: &HideSet) -> HideSet {
 
 // ----- the scanner: characters → lines of preprocessing tokens -----
 
-/// True if `word` (ASCII) is the name of a macro.
+/// True if `word` (ASCII) is the name of a macro, `__LINE__` included.
 fn is_macro_name(word: &[u8], macros: &HashMap<Rc<str>, Macro>) -> bool {
-    std::str::from_utf8(word).is_ok_and(|w| macros.contains_key(w))
+    std::str::from_utf8(word).is_ok_and(|w| macros.contains_key(w) || w == LINE_MACRO)
 }
 
 /// Splits one file into logical lines of tokens, removing comments and
@@ -2627,6 +2627,7 @@ mod tests {
             Ok("yes".to_string())
         );
         assert_eq!(text("\n\nline __LINE__"), Ok("line 3".to_string()));
+        assert_eq!(text("#define A 1\nA __LINE__"), Ok("1 2".to_string()));
         // A scene may still take the names back.
         assert_eq!(
             text("#undef unix\n#define linux 7\nunix linux"),
