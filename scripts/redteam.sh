@@ -548,5 +548,227 @@ for ((cut = 0; cut <= size; cut += step)); do
     check "tour.ray cut at byte $cut" any render -q s.ray -o o.png -R 4 4 -S 1
 done
 
+# ----- 8. round 3: outputs that are not files, signals, huge settings, lying files -----
+# located NAME FILE ARGS...: any clean exit; a refusal must name FILE:LINE:.
+located() {
+    local name=$1 file=$2
+    shift 2
+    run "$name" any "$@" || return 1
+    if [ "$last_code" -ne 0 ] && ! grep -q "$file:[0-9]*:" stderr.txt; then
+        fail "$name" "exit $last_code without a place: $(head -c 200 stderr.txt | tr '\n' ' ')"
+        return 1
+    fi
+    pass
+}
+# Outputs that are folders, devices or links.
+fresh
+printf '%s\n' "$scene" >s.ray
+mkdir d dir.png
+ln -s d linkdir.png
+ln -s /dev/null null.png
+ln -s /dev/full full.png
+for output in d . d/ dir.png linkdir.png null.png full.png /dev/null; do
+    check "-o $output" 2 render -q s.ray -o "$output"
+done
+for link in null.png full.png linkdir.png; do
+    [ -L "$link" ] || fail "-o $link" "the link was replaced"
+done
+echo old >real.png
+ln -s real.png link.png
+run "-o a link to a file" 0 render -q s.ray -o link.png &&
+    if [ -L link.png ] && [ "$(head -c 4 real.png | tail -c 3)" = PNG ]; then pass; else
+        fail "-o a link to a file" "the link was not written through"; fi
+check "-o in /proc" 1 render -q s.ray -o /proc/x.png
+# Outputs over a texture or an include, by every option and through links.
+fresh
+printf '%s\n' "$scene" >inc.ray
+"$binary" texture brick tex.png --size 8 >/dev/null 2>&1
+printf '#include "inc.ray"\nsphere 1 2 0 0 texture image tex.png\n' >s.ray
+ln -s tex.png tlink.png
+ln -s inc.ray ilink.exr
+for options in "-o tex.png" "-o tlink.png" "-o o.png --checkpoint ilink.exr" \
+    "-o o.png --aov samples=tex.png --mean-spp 4" "-o o.png --aov samples=tlink.png --mean-spp 4" \
+    "-o tlink.png --checkpoint ck.exr"; do
+    sum_tex=$(cksum <tex.png) sum_inc=$(cksum <inc.ray)
+    # shellcheck disable=SC2086
+    run "over a texture or include: $options" 2 render -q s.ray $options &&
+        unchanged "over a texture or include: $options" tex.png "$sum_tex" &&
+        unchanged "over a texture or include: $options" inc.ray "$sum_inc" && pass
+done
+# A full disk (a 12 KiB tmpfs, where mounting is allowed): exit 1, no file left half-written.
+fresh
+printf '%s\n' "$scene" >s.ray
+mkdir small
+if mount -t tmpfs -o size=12k tmpfs small 2>/dev/null; then
+    for output in small/x.png small/x.exr; do
+        run "full disk $output" 1 render -q s.ray -o "$output" -R 256 256 &&
+            if ls -A small | grep -q .; then fail "full disk $output" "left $(ls -A small)"; else pass; fi
+    done
+    umount small
+fi
+# Signals in the middle of a render or its write: the output is whole or absent,
+# and the next run leaves no temporary behind.
+fresh
+printf 'screen 64 64\nsamples 2\neyep 0 -5 0\nlookp 0 0 0\nlight 1 point 0 -5 5\nsphere 1 0 0 0\n' >s.ray
+for signal in TERM INT HUP; do
+    for delay in 0.02 0.1 0.3; do
+        for ext in png exr; do
+            cases=$((cases + 1))
+            rm -f "o.$ext"
+            "$binary" render -q s.ray -o "o.$ext" >/dev/null 2>&1 &
+            render_pid=$!
+            sleep "$delay"
+            kill "-$signal" "$render_pid" 2>/dev/null
+            wait "$render_pid" 2>/dev/null
+            if [ -e "o.$ext" ] && ! "$binary" diff "o.$ext" "o.$ext" >/dev/null 2>&1; then
+                fail "SIG$signal after $delay s ($ext)" "o.$ext is damaged"
+                continue
+            fi
+            "$binary" render -q s.ray -o "o.$ext" -R 4 4 >/dev/null 2>&1
+            if ls -A | grep -q '\.tmp$'; then
+                fail "SIG$signal after $delay s ($ext)" "temporaries left: $(ls -A | grep '\.tmp$' | tr '\n' ' ')"
+            else
+                pass
+            fi
+        done
+    done
+done
+# Huge settings in the scene and on the command line.
+for statement in "screen 1 100000000" "screen 100000000 1" "samples 100000" "maxdepth 99999999" \
+    "frames -3" "frames 0" "frames 3 framelength -1" "frames 3 shutter -1" "frames 3 starttime nan"; do
+    fresh
+    printf '%s\n%s\n' "$statement" "$scene" >s.ray
+    run "setting: $statement" 2 render -q s.ray -o o.png &&
+        if grep -q "s.ray:1:" stderr.txt; then pass; else fail "setting: $statement" "no place"; fi
+done
+for option in "-R 1 100000000" "-R 100000000 1" "-R 65536 65536"; do
+    fresh
+    printf '%s\n' "$scene" >s.ray
+    # shellcheck disable=SC2086
+    check "option $option" 2 render -q s.ray -o o.png $option
+done
+# Includes: cycles, chains past the limit, the same file twice.
+fresh
+printf '#include "b.ray"\n' >a.ray
+printf '#include "a.ray"\n' >b.ray
+check "include cycle of two files" 2 render -q a.ray -o o.png
+for i in $(seq 0 70); do printf '#include "i%d.ray"\n' $((i + 1)) >"i$i.ray"; done
+printf '%s\n' "$scene" >i71.ray
+check "a chain of 71 includes" 2 render -q i0.ray -o o.png
+printf '%s\n' "$scene" >one.ray
+printf '#include "one.ray"\n#include "one.ray"\n' >twice.ray
+check "one file included twice" 0 render -q twice.ray -o o.png
+# Macros that double at each level; a 48 MB line and a 100 MB comment.
+fresh
+python3 -c "
+print('#define A0 x')
+for i in range(1, 40): print(f'#define A{i} A{i-1} A{i-1}')
+print('screen 4 4\nsphere 1 0 0 0\nA39')" >s.ray
+check "macros doubling 39 times" 2 render -q s.ray -o o.png
+python3 -c "print('screen 4 4 sphere 1 0 0 0 ' + ' '.join(['translate 0 0 0'] * 3000000))" >s.ray
+check "a 48 MB line" 0 render -q s.ray -o o.png -R 2 2
+python3 -c "print('screen 4 4 sphere 1 0 0 0 /* ' + 'x' * 100000000 + ' */')" >s.ray
+check "a 100 MB comment" 0 render -q s.ray -o o.png -R 2 2
+rm -f s.ray
+# Bytes that are not UTF-8 in every place a name or token can stand.
+while IFS='|' read -r expected text; do
+    fresh
+    # shellcheck disable=SC2059
+    printf "$text" >s.ray
+    check "not UTF-8: $text" "$expected" render -q s.ray -o o.png
+done <<'EOF2'
+2|screen 8 8\nsphere 1 0 0 0 \xff\xfe\n
+0|screen 8 8\n/* \xff\xfe */ sphere 1 0 0 0\n
+2|screen 8 8\n#include "\xff.ray"\n
+2|screen 8 8\nsphere 1 0 0 0 texture image \xff.png\n
+0|screen 8 8\n#define \xff 1\nsphere 1 0 0 0\n
+2|screen 8 8\noutfile \xff.png\nsphere 1 0 0 0\n
+EOF2
+fresh
+printf '%s\n' "$scene" >$'\xff.ray'
+check "not UTF-8: the scene's name" 0 render -q $'\xff.ray' -o o.png
+check "not UTF-8: the output's name" 0 render -q $'\xff.ray' -o $'\xfe.png'
+# Numbers beyond range in every numeric slot, and degenerate shapes: an
+# image, or a refusal at the place.
+statements=()
+for n in nan inf -inf 1e400 -1e400 1e39; do
+    statements+=("eyep $n 0 0" "lookp 0 $n 0" "up 0 0 $n" "fov $n" "aperture $n" "focaldist $n"
+        "light $n point 0 0 5" "light 1 point $n 0 5" "light 1 spot 0 0 5 0 0 0 $n"
+        "sphere 1 0 0 0 translate $n 0 0" "sphere 1 0 0 0 rotate 0 0 1 $n" "sphere 1 0 0 0 scale $n 1 1"
+        "surface s diffuse $n 0 0 sphere s 1 0 0 0" "surface s specpow $n sphere s 1 0 0 0"
+        "surface s index $n transp 1 sphere s 1 0 0 0" "background $n 0 0" "box 0 0 0 $n 1 1"
+        "cone 1 0 0 0 $n 0 0 1" "cylinder $n 0 0 0 0 0 1" "disc $n 0 0 0 0 0 1" "torus 1 $n 0 0 0 0 0 1"
+        "plane 0 0 0 0 0 $n" "sphere 1 0 0 0 texture checker s translate $n 0 0"
+        "sphere 1 0 0 0 texture bump $n" "atmosphere fog $n 0 0 1 1 1" "sphere 1 0 0 0 texture wood scale $n $n $n")
+done
+statements+=("box 0 0 0 0 0 0" "box 1 1 1 0 0 0" "cone 0 0 0 0 0 0 0 0" "cone 1 0 0 0 1 0 0 0"
+    "cylinder 0 0 0 0 0 0 1" "cylinder 1 0 0 0 0 0 0" "disc 0 0 0 0 0 0 1" "disc 1 0 0 0 0 0 0"
+    "torus 0 0 0 0 0 0 0 1" "torus 1 2 0 0 0 0 0 1" "plane 0 0 0 0 0 0" "triangle 0 0 0 0 0 0 0 0 0"
+    "poly 0 0 0 1 0 0" "sphere 1 0 0 0 scale 1 1 0" "sphere 1 0 0 0 transform 0 0 0 0 0 0 0 0 0 0 0 0"
+    "sphere 1 0 0 0 rotate 0 0 0 45" "list end" "union end" "difference sphere 1 0 0 0 end"
+    "grid 0 0 0 sphere 1 0 0 0 end" "grid 1 1 1 end" "heightfield" "blob 0 0 0 0 0" "blob 1 0 0 0 0"
+    "name x list end object x" "name x sphere 1 0 0 0 object x scale 0 0 0" "sphere 1e-40 0 0 0"
+    "light 1 area 0 0 0 0 0 0 1 0 0 0 1 sphere 1 0 0 0" "light 1 spot 0 0 5 0 0 5 30 sphere 1 0 0 0"
+    "light 1 directional 0 0 0 sphere 1 0 0 0")
+for statement in "${statements[@]}"; do
+    fresh
+    printf '%s\n%s\nsphere 1 0 0 0\n' "$view" "$statement" >s.ray
+    located "slot: $statement" s.ray render -q s.ray -o o.png
+done
+# Files that lie about their size or end early: refused, naming the file.
+fresh
+"$binary" texture brick good.png --size 64 >/dev/null 2>&1
+"$binary" texture brick good.jpg --size 64 >/dev/null 2>&1
+"$binary" texture brick good.exr --size 64 >/dev/null 2>&1
+head -c 300 good.png >cut.png
+head -c 500 good.jpg >cut.jpg
+head -c 600 good.exr >cut.exr
+printf 'P6\n64 64\n255\nshort' >lie.ppm
+{ printf 'P6\n64 64\n65535\n'; head -c 12000 /dev/zero; } >lie16.ppm
+printf 'P3\n4 4\n255\n1 2 3\n' >lie3.ppm
+printf 'P5\n-4 4\n255\n' >neg.pgm
+python3 -c "
+import struct
+open('short.hf', 'wb').write(struct.pack('<i', 100) + b'\0' * 40)
+open('nan.hf', 'wb').write(struct.pack('<i', 2) + struct.pack('<4f', float('nan'), 0, 0, 0))
+open('huge.hf', 'wb').write(struct.pack('<i', 3) + struct.pack('<9f', *([1e38] * 9)))
+"
+printf 'v 0 0 0\nv 1 0 0\nv 0 1' >cut.obj
+printf 'ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n\0\0\0\0' >cut.ply
+for file in cut.png cut.jpg cut.exr lie.ppm lie16.ppm lie3.ppm neg.pgm; do
+    printf '%s\nsphere 1 0 0 0 texture image %s\n' "$view" "$file" >s.ray
+    check "lying texture $file" 2 render -q s.ray -o o.png
+done
+for file in short.hf nan.hf huge.hf; do
+    printf '%s\nheightfield %s\n' "$view" "$file" >s.ray
+    check "lying height field $file" 2 render -q s.ray -o o.png
+done
+for file in cut.obj cut.ply; do
+    printf '%s\nmesh %s\n' "$view" "$file" >s.ray
+    run "cut mesh $file" 2 render -q s.ray -o o.png &&
+        if grep -q "$file" stderr.txt; then pass; else fail "cut mesh $file" "the file is not named"; fi
+done
+# merge, diff, convert and denoise given damaged, foreign or empty images.
+fresh
+printf '%s\n' "$scene" >s.ray
+printf '%s\n' "$scene" | sed 's/screen 8 8/screen 16 16/' >big.ray
+"$binary" render -q s.ray -o a.exr >/dev/null 2>&1
+"$binary" render -q s.ray -o a.png >/dev/null 2>&1
+"$binary" render -q big.ray -o b.exr >/dev/null 2>&1
+"$binary" render -q big.ray -o b.png >/dev/null 2>&1
+"$binary" convert a.png plain.exr >/dev/null 2>&1
+head -c 400 a.exr >cut.exr
+head -c 1000 /dev/urandom >random.png
+printf 'P6\n0 0\n255\n' >empty.ppm
+for options in "merge cut.exr -o m.png" "merge plain.exr -o m.png" "merge a.exr b.exr -o m.png" \
+    "merge a.png -o m.png" "merge a.exr ./a.exr -o m.exr" "diff a.png empty.ppm" "diff a.png b.png" \
+    "diff a.png cut.exr" "diff a.png random.png" "diff a.png ." "diff a.png b.png --error-image a.png" \
+    "denoise cut.exr -o d.png" "denoise random.png -o d.png" "denoise a.exr -o a.exr" \
+    "convert empty.ppm z.png" "convert cut.exr z.png" "convert random.png z.png"; do
+    # shellcheck disable=SC2086
+    check "$options" 2 $options
+done
+check "diff an image with itself" 0 diff a.png a.png
+
 echo "redteam: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -321,9 +321,74 @@ fn image_textures_count_against_the_memory_limit_before_decoding() {
         "{}",
         stderr(&o)
     );
+    // Named at the texture statement (line 6), as every scene error is.
+    assert!(
+        stderr(&o).starts_with("stochray: s.ray:6:"),
+        "{}",
+        stderr(&o)
+    );
     let o = run_in(
         &dir,
         &["render", "-q", "s.ray", "-o", "o.png", "--max-memory", "1G"],
     );
     assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn a_window_outside_the_image_or_inverted_is_refused_at_its_statement() {
+    let dir = scratch("window");
+    for (window, line) in [("window 5 2 5 2", 6), ("window 0 20 0 4", 6)] {
+        std::fs::write(dir.join("s.ray"), format!("{SCENE}{window}\n")).unwrap();
+        let o = run_in(&dir, &["render", "-q", "s.ray", "-o", "o.png"]);
+        assert_eq!(o.status.code(), Some(2), "{window}: {}", stderr(&o));
+        assert!(
+            stderr(&o).starts_with(&format!("stochray: s.ray:{line}:1: window ")),
+            "{window}: {}",
+            stderr(&o)
+        );
+        assert!(!dir.join("o.png").exists(), "{window}: no image is written");
+    }
+}
+
+#[test]
+fn an_obj_whose_material_library_is_missing_warns_at_its_line() {
+    let dir = scratch("mtllib");
+    std::fs::write(
+        dir.join("m.obj"),
+        "# a triangle\nmtllib gone.mtl\nv -1 0 -1\nv 1 0 -1\nv 0 0 1\nusemtl red\nf 1 2 3\n",
+    )
+    .unwrap();
+    std::fs::write(dir.join("s.ray"), format!("{SCENE}mesh m.obj\n")).unwrap();
+    let o = run_in(&dir, &["render", "-q", "s.ray", "-o", "o.png"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("m.obj:2:1: warning: material library")
+            && stderr(&o).contains("gone.mtl"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn an_output_behind_a_link_is_written_through_and_a_device_refused() {
+    let dir = scratch("links");
+    std::fs::write(dir.join("s.ray"), SCENE).unwrap();
+    std::fs::write(dir.join("real.png"), "old").unwrap();
+    std::os::unix::fs::symlink("real.png", dir.join("link.png")).unwrap();
+    let o = run_in(&dir, &["render", "-q", "s.ray", "-o", "link.png"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let link = std::fs::symlink_metadata(dir.join("link.png")).unwrap();
+    assert!(link.file_type().is_symlink(), "the link is kept");
+    let written = std::fs::read(dir.join("real.png")).unwrap();
+    assert!(
+        written.starts_with(b"\x89PNG"),
+        "the file it names is the image"
+    );
+    // A link to a device: refused before rendering, the link and the device kept.
+    std::os::unix::fs::symlink("/dev/null", dir.join("null.png")).unwrap();
+    let o = run_in(&dir, &["render", "-q", "s.ray", "-o", "null.png"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("device"), "{}", stderr(&o));
+    let link = std::fs::symlink_metadata(dir.join("null.png")).unwrap();
+    assert!(link.file_type().is_symlink(), "the link is kept");
 }

@@ -219,8 +219,12 @@ fn writable_identity(path: &Path) -> Result<FileIdentity> {
         Ok(_) => return Err(refuse(&format!("{} is not a folder", folder.display()))),
         Err(_) => return Err(refuse(&format!("no folder {}", folder.display()))),
     }
-    if fs::metadata(path).is_ok_and(|m| m.is_dir()) {
-        return Err(refuse("it is a folder"));
+    match fs::metadata(path) {
+        Ok(m) if m.is_dir() => return Err(refuse("it is a folder")),
+        // A device, FIFO or socket (perhaps behind a link) is no image file,
+        // and the write's final rename would replace it.
+        Ok(m) if !m.is_file() => return Err(refuse(special_kind(&m.file_type()))),
+        _ => {}
     }
     if !folder_is_writable(folder) {
         return Err(refuse(&format!(

@@ -552,6 +552,66 @@ fn table() -> Vec<Row> {
         "maps/x",
         Vec::new(),
     ));
+    // Round 3 of red-teaming (issue 16).
+    rows.extend([
+        row(
+            "an inverted window",
+            "screen 8 8\nwindow 5 2 5 2\nsphere 1 0 0 0\n",
+            "scene.ray:2:1",
+            "window 5 2 5 2 is empty",
+        ),
+        row(
+            "a number beyond f32 in a transform",
+            "sphere 1 0 0 0 translate 1e400 0 0\n",
+            "scene.ray:1:26",
+            "out of range",
+        ),
+        row(
+            "a chain of 70 includes",
+            "#include \"i1.ray\"\n",
+            "i63.ray:1:1",
+            "nested more than 64 deep",
+        ),
+    ]);
+    let last = rows.len() - 1;
+    for i in 1..70 {
+        rows[last].files.push((
+            leak(format!("i{i}.ray")),
+            format!("#include \"i{}.ray\"\n", i + 1).into_bytes(),
+        ));
+    }
+    rows.push(with_file(
+        row(
+            "bytes that are not UTF-8 as a statement",
+            "sphere 1 0 0 0\n#include \"bad.ray\"\n",
+            "bad.ray:1:3",
+            "expected a statement",
+        ),
+        "bad.ray",
+        &b"  \xff\xfe sphere 1 0 0 0\n"[..],
+    ));
+    rows.push(with_file(
+        row(
+            "a binary PLY cut inside its vertices",
+            "mesh t.ply\n",
+            "t.ply",
+            "truncated",
+        ),
+        "t.ply",
+        &b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n\
+           property float y\nproperty float z\nelement face 1\n\
+           property list uchar int vertex_indices\nend_header\n\0\0\0\0"[..],
+    ));
+    rows.push(with_file(
+        row(
+            "an OBJ cut inside a vertex",
+            "mesh t.obj\n",
+            "t.obj:3",
+            "position",
+        ),
+        "t.obj",
+        &b"v 0 0 0\nv 1 0 0\nv 0 1"[..],
+    ));
     rows
 }
 

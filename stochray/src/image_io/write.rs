@@ -47,27 +47,40 @@ pub fn write_image(path: &Path, image: &RgbImage, gamma: f32) -> Result<()> {
 /// Creates `path` through a temporary file in the same folder that `write`
 /// fills and that is renamed over `path` only once complete and synced, so a
 /// failure (or a crash) never leaves a truncated file; on failure the
-/// temporary is removed and any old file at `path` is kept.
+/// temporary is removed and any old file at `path` is kept. A symbolic link
+/// to a file is written through (the file it names is replaced, the link
+/// kept, as a shell's `>` would), not replaced by a file of its own.
 pub(crate) fn write_atomically(
     path: &Path,
     write: impl FnOnce(File) -> std::result::Result<(), String>,
 ) -> Result<()> {
+    let shown = path.display();
+    let linked = fs::symlink_metadata(path)
+        .is_ok_and(|m| m.file_type().is_symlink())
+        .then(|| fs::canonicalize(path).ok())
+        .flatten();
+    let path = linked.as_deref().unwrap_or(path);
     let temporary = temporary_path_beside(path);
     let file = OpenOptions::new()
         .write(true)
         .create_new(true)
         .open(&temporary)
-        .map_err(|e| Error::file(path.display(), format!("cannot create file: {e}")))?;
+        .map_err(|e| {
+            Error::file(
+                &shown,
+                format!("cannot create file: {}", crate::files::io_message(&e)),
+            )
+        })?;
 
-    let written =
-        write(file).and_then(|()| fs::rename(&temporary, path).map_err(|e| e.to_string()));
+    let written = write(file)
+        .and_then(|()| fs::rename(&temporary, path).map_err(|e| crate::files::io_message(&e)));
     match written {
         Ok(()) => Ok(()),
         Err(message) => {
             // Best effort: the temporary is ours and useless now.
             let _ = fs::remove_file(&temporary);
             Err(Error::file(
-                path.display(),
+                &shown,
                 format!("cannot write image: {message}"),
             ))
         }
@@ -114,9 +127,11 @@ fn encode(
             .map_err(|e| e.to_string())?,
         OutputFormat::Exr => write_exr(&mut writer, image)?,
     }
-    let file = writer.into_inner().map_err(|e| e.error().to_string())?;
+    let file = writer
+        .into_inner()
+        .map_err(|e| crate::files::io_message(e.error()))?;
     // The rename must not overtake the data on its way to the disk.
-    file.sync_all().map_err(|e| e.to_string())
+    file.sync_all().map_err(|e| crate::files::io_message(&e))
 }
 
 fn write_exr(writer: &mut BufWriter<File>, image: &RgbImage) -> std::result::Result<(), String> {

@@ -40,12 +40,15 @@ fn check_texture_memory(files: &[InputFile], needed: u64, limit: u64) -> Result<
         };
         total = total.saturating_add(crate::image_io::decoded_image_bytes(width, height));
         if total > limit {
-            return Err(Error::Usage(format!(
-                "{}: a {width}x{height} image texture; decoded and mip-mapped with the rest of the render it needs about {}, more than the limit of {} (see --max-memory)",
-                file.path.display(),
-                bytes_text(total),
-                bytes_text(limit)
-            )));
+            return Err(Error::scene(
+                &file.location,
+                format!(
+                    "{}: a {width}x{height} image texture; decoded and mip-mapped with the rest of the render it needs about {}, more than the limit of {} (see --max-memory)",
+                    file.path.display(),
+                    bytes_text(total),
+                    bytes_text(limit)
+                ),
+            ));
         }
     }
     Ok(())

@@ -476,7 +476,13 @@ impl LoadedScene {
         ) {
             (None, None) => None,
             (window, crop) => Some(
-                crate::render::window_region(width, height, window, crop).map_err(Error::Usage)?,
+                crate::render::window_region(width, height, window, crop).map_err(|message| {
+                    // The scene's own window (not overridden by the options) is blamed where it is.
+                    match (&o.window, &settings.image.window_location) {
+                        (None, Some(location)) => Error::scene(location, message),
+                        _ => Error::Usage(message),
+                    }
+                })?,
             ),
         };
         let (scene, _) = self.built_scene(&settings, o)?;

@@ -183,7 +183,7 @@ impl<S: TokenSource> Parser<S> {
             "starttime" => self.parse_starttime(),
             "framelength" => self.parse_framelength(),
             "shutter" => self.parse_shutter(),
-            "window" => self.parse_window(),
+            "window" => self.parse_window(location),
             "crop" => self.parse_crop(),
             "eyesep" => self.parse_eyesep(),
             "contrast" => self.parse_contrast(),

@@ -957,7 +957,8 @@ impl Preprocessor {
         }
         let mut budget = MAX_EXPANSION_TOKENS;
         let tokens = self.expand(&mut input, false, &mut budget, 0)?;
-        let value = evaluate_condition(&tokens, &at.location)?;
+        let (value, warnings) = evaluate_condition(&tokens, &at.location)?;
+        self.warnings.extend(warnings);
         Ok(value != 0)
     }
 
@@ -1650,8 +1651,9 @@ fn normalize(path: &Path) -> PathBuf {
 
 // ----- #if expressions -----
 
-/// The value of a `#if` expression, in C's `intmax_t` arithmetic.
-fn evaluate_condition(tokens: &[PpToken], at: &SourceLocation) -> Result<i64> {
+/// The value of a `#if` expression, in C's `intmax_t` arithmetic, with a
+/// warning for each operation that overflowed.
+fn evaluate_condition(tokens: &[PpToken], at: &SourceLocation) -> Result<(i64, Vec<Warning>)> {
     if tokens.is_empty() {
         return Err(Error::scene(at, "#if with no expression"));
     }
@@ -1660,6 +1662,7 @@ fn evaluate_condition(tokens: &[PpToken], at: &SourceLocation) -> Result<i64> {
         position: 0,
         at,
         depth: 0,
+        warnings: Vec::new(),
     };
     let value = evaluator.conditional(true)?;
     if let Some(extra) = tokens.get(evaluator.position) {
@@ -1668,7 +1671,7 @@ fn evaluate_condition(tokens: &[PpToken], at: &SourceLocation) -> Result<i64> {
             format!("unexpected '{}' in #if expression", extra.text),
         ));
     }
-    Ok(value)
+    Ok((value, evaluator.warnings))
 }
 
 struct ConditionEvaluator<'a> {
@@ -1677,6 +1680,7 @@ struct ConditionEvaluator<'a> {
     /// The directive, blamed when the expression ends too early.
     at: &'a SourceLocation,
     depth: u32,
+    warnings: Vec<Warning>,
 }
 
 /// Binary operators by precedence, loosest first (C's table below `?:`).
@@ -1708,6 +1712,30 @@ impl ConditionEvaluator<'_> {
 
     fn error(&self, message: &str) -> Error {
         Error::scene(self.location(), message)
+    }
+
+    /// `checked`'s value, or `wrapped` with a warning at `at` where the
+    /// operation overflowed in an evaluated operand: GNU cpp warns "integer
+    /// overflow in preprocessor expression" and goes on with the wrapped
+    /// value, and so do we (`#if 0 && ...` operands are not evaluated, no warning).
+    fn overflow_checked(
+        &mut self,
+        checked: Option<i64>,
+        wrapped: i64,
+        live: bool,
+        at: &SourceLocation,
+    ) -> i64 {
+        checked.unwrap_or_else(|| {
+            if live {
+                self.warnings.push(Warning {
+                    location: at.clone(),
+                    message: "integer overflow in #if expression: the result wraps \
+                              modulo 2^64, as in cpp"
+                        .to_string(),
+                });
+            }
+            wrapped
+        })
     }
 
     /// `live` is false in an operand that C does not evaluate (`0 && x`),
@@ -1781,17 +1809,42 @@ impl ConditionEvaluator<'_> {
                     .ok()
                     .and_then(|r| left.checked_shr(r))
                     .unwrap_or(if left < 0 { -1 } else { 0 }),
-                "+" => left.wrapping_add(right),
-                "-" => left.wrapping_sub(right),
-                "*" => left.wrapping_mul(right),
+                "+" => self.overflow_checked(
+                    left.checked_add(right),
+                    left.wrapping_add(right),
+                    live,
+                    &operator_at,
+                ),
+                "-" => self.overflow_checked(
+                    left.checked_sub(right),
+                    left.wrapping_sub(right),
+                    live,
+                    &operator_at,
+                ),
+                "*" => self.overflow_checked(
+                    left.checked_mul(right),
+                    left.wrapping_mul(right),
+                    live,
+                    &operator_at,
+                ),
                 "/" | "%" if right == 0 => {
                     if live {
                         return Err(Error::scene(&operator_at, "division by zero in #if"));
                     }
                     0
                 }
-                "/" => left.wrapping_div(right),
-                "%" => left.wrapping_rem(right),
+                "/" => self.overflow_checked(
+                    left.checked_div(right),
+                    left.wrapping_div(right),
+                    live,
+                    &operator_at,
+                ),
+                "%" => self.overflow_checked(
+                    left.checked_rem(right),
+                    left.wrapping_rem(right),
+                    live,
+                    &operator_at,
+                ),
                 _ => unreachable!("operator {operator} is in BINARY_LEVELS"),
             };
         }
@@ -1821,7 +1874,12 @@ impl ConditionEvaluator<'_> {
                 Ok(match op {
                     "!" => (operand == 0) as i64,
                     "~" => !operand,
-                    "-" => operand.wrapping_neg(),
+                    "-" => self.overflow_checked(
+                        operand.checked_neg(),
+                        operand.wrapping_neg(),
+                        live,
+                        &token.location,
+                    ),
                     _ => operand,
                 })
             }
@@ -2474,6 +2532,33 @@ mod tests {
                 .map(|w| format!("{}: {}", w.location, w.message))
                 .collect(),
         )
+    }
+
+    #[test]
+    fn if_arithmetic_overflow_wraps_as_in_cpp_with_a_located_warning() {
+        // GNU cpp 12 on the same lines: the same branches taken, and
+        // "integer overflow in preprocessor expression" for each but the
+        // operand it does not evaluate.
+        let overflow =
+            "integer overflow in #if expression: the result wraps modulo 2^64, as in cpp";
+        let cases = [
+            ("9223372036854775807 + 1 < 0", Some(25)),
+            ("-9223372036854775807 - 2 > 0", Some(26)),
+            ("4611686018427387904 * 2 < 0", Some(25)),
+            ("-(-9223372036854775807 - 1) < 0", Some(5)),
+            ("(-9223372036854775807 - 1) / -1 < 0", Some(32)),
+            ("0 && 9223372036854775807 * 2 || 1", None),
+        ];
+        for (expression, column) in cases {
+            let (text, warnings) =
+                recovered(&format!("#if {expression}\nyes\n#else\nno\n#endif"), &[]);
+            assert_eq!(text, "yes", "for #if {expression}");
+            let expected: Vec<String> = column
+                .map(|c| format!("s/main.ray:1:{c}: {overflow}"))
+                .into_iter()
+                .collect();
+            assert_eq!(warnings, expected, "for #if {expression}");
+        }
     }
 
     #[test]

@@ -166,14 +166,26 @@ impl<S: TokenSource> Parser<S> {
         Ok(())
     }
 
-    /// `window XMIN XMAX YMIN YMAX`: pixel numbers, bounds included (checked
+    /// `window XMIN XMAX YMIN YMAX`: pixel numbers, bounds included (an
+    /// empty or inverted window is refused here; the bounds are checked
     /// against the resolution when the render starts, since `screen` may follow).
-    pub(super) fn parse_window(&mut self) -> Result<()> {
+    pub(super) fn parse_window(&mut self, location: SourceLocation) -> Result<()> {
         let mut bounds = [0u32; 4];
         for (bound, what) in bounds.iter_mut().zip(["left", "right", "bottom", "top"]) {
             *bound = self.expect_count(&format!("the window's {what} pixel"), 0, MAX_RESOLUTION)?;
         }
+        let [left, right, bottom, top] = bounds;
+        if left > right || bottom > top {
+            return Err(Error::scene(
+                &location,
+                format!(
+                    "window {left} {right} {bottom} {top} is empty: it is XMIN XMAX YMIN YMAX, \
+                     each low before high (bounds included)"
+                ),
+            ));
+        }
         self.scene.image.window = Some(bounds);
+        self.scene.image.window_location = Some(location);
         Ok(())
     }
 
@@ -363,5 +375,13 @@ mod option_tests {
         // A bad window is an error where it is.
         let e = crate::lang::parse_str("window 1 2 x 4\n", "o.ray", Path::new("")).unwrap_err();
         assert!(e.to_string().starts_with("o.ray:1:12: "), "{e}");
+        // An empty or inverted one too, at its statement.
+        for window in ["window 5 2 5 2", "window 2 5 5 2", "window 5 2 2 5"] {
+            let text = format!("screen 8 8\n  {window}\nsphere 1 0 0 0\n");
+            let e = crate::lang::parse_str(&text, "o.ray", Path::new("")).unwrap_err();
+            assert!(e.to_string().starts_with("o.ray:2:3: window "), "{e}");
+        }
+        let d = parse("window 3 3 4 4\nsphere 1 0 0 0\n");
+        assert_eq!(d.image.window, Some([3, 3, 4, 4]), "one pixel is a window");
     }
 }

@@ -355,10 +355,15 @@ struct State {
     stats: RayStats,
     converged_pixels: u64,
     /// Per pixel, the batches it is expected to need in all (see
-    /// [`State::share`]), and Σ of every pixel's share of its work done: the
-    /// progress of a render without a budget, in pixels.
+    /// [`expect_batches`]), and Σ of the batches still expected over every
+    /// pixel: with [`State::rays_per_batch`], the work left of a render
+    /// without a budget.
     expected_batches: Vec<u32>,
-    progress: f64,
+    batches_left: f64,
+    /// Rays one pixel's batch has cost lately: an average over about the
+    /// last round, so it follows the pixels still open (the costly ones
+    /// remain when the cheap ones stop).
+    rays_per_batch: f64,
     /// A budgeted allocation round's plan (see [`Convergence::round`]).
     round: Vec<[u32; 2]>,
 }
@@ -389,25 +394,54 @@ impl State {
     fn add(&mut self, indices: &[u32], jobs: &[PixelJob], made: &super::JobSums) {
         self.stats.add(&made.stats);
         for (&i, sum) in indices.iter().zip(&made.sums) {
-            let before = self.share(i);
+            let before = self.left(i);
             self.means[i as usize].add(luminance(sum.mean()));
-            self.progress += self.share(i) - before;
+            self.batches_left += self.left(i) - before;
         }
         add_to_film(&mut self.film, jobs, made);
     }
 
-    /// How much of pixel `i`'s work is done: its batches over those it is
-    /// expected to need (at most 1).
-    fn share(&self, i: u32) -> f64 {
+    /// The batches pixel `i` is still expected to need.
+    fn left(&self, i: u32) -> f64 {
         let expected = self.expected_batches[i as usize].max(1);
-        (f64::from(self.means[i as usize].batches) / f64::from(expected)).min(1.0)
+        f64::from(expected.saturating_sub(self.means[i as usize].batches))
     }
 
-    /// Sets pixel `i`'s expected batches to `batches`, keeping the progress sum.
+    /// Sets pixel `i`'s expected batches to `batches`, keeping the sum left.
     fn expect(&mut self, i: u32, batches: u32) {
-        let before = self.share(i);
+        let before = self.left(i);
         self.expected_batches[i as usize] = batches;
-        self.progress += self.share(i) - before;
+        self.batches_left += self.left(i) - before;
+    }
+
+    /// Folds a slice of `batches` pixel batches that traced `rays` into
+    /// [`State::rays_per_batch`], weighted as `share` of a round.
+    fn measure_cost(&mut self, rays: u64, batches: usize, share: f64) {
+        if batches == 0 {
+            return;
+        }
+        let cost = rays as f64 / batches as f64;
+        self.rays_per_batch = if self.rays_per_batch == 0.0 {
+            cost
+        } else {
+            let weight = share.clamp(0.0, 1.0);
+            self.rays_per_batch * (1.0 - weight) + cost * weight
+        };
+    }
+
+    /// The part of a render without a budget that is done: rays traced over
+    /// those and the rays its pixels are still expected to need (their
+    /// batches left at the recent cost of a batch). Pixels' costs differ by
+    /// far (a sky pixel traces one ray, a mirror many), so counting batches
+    /// or pixels made the time left far too optimistic.
+    fn fraction_done(&self) -> f64 {
+        let done = self.stats.total() as f64;
+        let left = self.batches_left * self.rays_per_batch;
+        if done + left > 0.0 {
+            done / (done + left)
+        } else {
+            0.0
+        }
     }
 }
 
@@ -457,10 +491,11 @@ fn converge(
         stats: RayStats::default(),
         converged_pixels: 0,
         expected_batches: vec![target.min_batches.min(target.max_spp / target.batch_size); pixels],
-        progress: 0.0,
+        batches_left: 0.0,
+        rays_per_batch: 0.0,
         round: saved.as_ref().map_or(Vec::new(), |c| c.round.clone()),
     };
-    state.progress = (0..pixels as u32).map(|i| state.share(i)).sum();
+    state.batches_left = (0..pixels as u32).map(|i| state.left(i)).sum();
     let pixels_total = u64::from(region.width()) * u64::from(region.height());
     let floor = f64::from(target.luminance_floor);
     let goal = f64::from(target.relative_error);
@@ -607,6 +642,8 @@ impl Run<'_> {
                     self.region,
                     &batch,
                 );
+                let round_share = batch.len() as f64 / jobs.len() as f64;
+                state.measure_cost(made.stats.total(), batch.len(), round_share);
                 state.add(&indices, &batch, &made);
                 self.report_budget(state);
                 if let Some((sink, interval)) = self.hooks.snapshot {
@@ -640,7 +677,7 @@ impl Run<'_> {
     /// shown as that fraction of the pixels.
     fn report_budget(&self, state: &State) {
         if self.deadline.is_none() && self.sample_budget.is_none() {
-            let done = (state.progress as u64)
+            let done = ((state.fraction_done() * self.pixels_total as f64) as u64)
                 .min(self.pixels_total)
                 .max(self.shown.get());
             self.shown.set(done);
@@ -724,7 +761,10 @@ fn uniform_rounds(
 /// confidence factor f is below the goal g, so it needs about k·(e·f/g)² =
 /// v·(f/g)² batches, v the variance of one batch mean relative to the
 /// pixel's mean — at least `min_batches` and one more than it has, at most
-/// `max_batches` (f taken at `min_batches`, where most pixels stop). Without
+/// `max_batches`. f falls with the batches the bound is taken from (1.80 at
+/// 8 batches, 1.27 at 32), so n = v·(f(n − 1)/g)² is solved by a few fixed-
+/// point steps from `min_batches` (f taken at `min_batches` alone counted
+/// twice the batches a pixel stopping at 32 needs). Without
 /// a goal every pixel runs to `max_batches`. The progress this gives counts
 /// the samples still to come, so it neither stalls on the first rounds nor
 /// jumps when the easy pixels stop.
@@ -740,7 +780,6 @@ fn expect_batches(state: &mut State, active: &[u32], target: &ConvergeTarget) {
     let min_batches = target.min_batches.min(max_batches);
     let goal = f64::from(target.relative_error);
     let floor = f64::from(target.luminance_floor);
-    let factor = sigma_bound_factor(min_batches.max(2) - 1);
     let (width, height) = (state.film.width, state.film.height);
     for &i in active {
         let m = state.means[i as usize];
@@ -762,9 +801,16 @@ fn expect_batches(state: &mut State, active: &[u32], target: &ConvergeTarget) {
             }
             let own = m.relative_variance(floor).unwrap_or(0.0);
             let variance = own.max(sum / f64::from(count.max(1)));
-            (variance * (factor / goal).powi(2))
-                .ceil()
-                .min(f64::from(max_batches)) as u32
+            let fewest = f64::from(min_batches.max(2).min(max_batches.max(1)));
+            let mut needed = fewest;
+            for _ in 0..4 {
+                let factor = sigma_bound_factor((needed as u32).saturating_sub(1));
+                needed = (variance * (factor / goal).powi(2))
+                    .ceil()
+                    .min(f64::from(max_batches))
+                    .max(fewest);
+            }
+            needed as u32
         } else {
             max_batches
         };
@@ -1398,20 +1444,18 @@ mod tests {
         // it may stop: the first report says so (not 0, not most of it).
         assert!(seen[0].0 > 0 && seen[0].0 <= total / 4, "{seen:?}");
         // The progress follows the work, not the pixels that stopped (which
-        // showed 93% after the first eight batches): when it first shows half
-        // done, a fifth of the render's rays are traced (measured: 22%), and
-        // when it first shows 90%, half of them.
+        // showed 93% after the first eight batches), nor the batches (a
+        // pixel's batch costs what its rays cost): when it first shows half
+        // done, most of half the render's rays are traced (22% when each
+        // pixel counted alike), and when it first shows 90%, most of 90%
+        // (50% then).
         let rays = out.render.stats.total() as f64;
         let share_at = |shown: u64| {
             let &(_, traced) = seen.iter().find(|&&(d, _)| d >= shown).unwrap();
             traced as f64 / rays
         };
-        assert!(share_at(total / 2) >= 0.2, "{}", share_at(total / 2));
-        assert!(
-            share_at(total * 9 / 10) >= 0.5,
-            "{}",
-            share_at(total * 9 / 10)
-        );
+        let (half, most) = (share_at(total / 2), share_at(total * 9 / 10));
+        assert!(half >= 0.4 && most >= 0.8, "50%: {half}, 90%: {most}");
     }
 
     #[test]

@@ -504,7 +504,7 @@ impl<'a> ObjectBuilder<'a, '_> {
         context: &Context<'a>,
         out: &mut Vec<Part>,
     ) -> Result<()> {
-        let parts = mesh::load(path).map_err(|e| match e {
+        let (parts, warnings) = mesh::load(path).map_err(|e| match e {
             MeshFileError::Unreadable(message) => Error::scene(
                 &object.location,
                 format!("cannot read the mesh {}: {message}", path.display()),
@@ -514,6 +514,13 @@ impl<'a> ObjectBuilder<'a, '_> {
                 message,
             },
         })?;
+        let shown: std::sync::Arc<str> = path.display().to_string().into();
+        for warning in warnings {
+            self.warnings.push(Warning {
+                location: SourceLocation::new(shown.clone(), warning.line as u32, 1),
+                message: warning.message,
+            });
+        }
         let mut dropped = 0;
         let mut any = false;
         for part in parts {

@@ -44,6 +44,8 @@ pub struct ImageOptions {
     /// `window XMIN XMAX YMIN YMAX`: render only these pixels, bounds
     /// included, y counted from the bottom row as in Rayshade.
     pub window: Option<[u32; 4]>,
+    /// Where the `window` statement is, to blame when it is not inside the image.
+    pub window_location: Option<SourceLocation>,
     /// `crop LEFT RIGHT BOTTOM TOP`: fractions of the window to render.
     pub crop: Option<[f32; 4]>,
     /// `eyesep D`: the distance between the eyes of a stereo pair (`-l`/`-r`).
@@ -96,6 +98,7 @@ impl Default for ImageOptions {
     fn default() -> ImageOptions {
         ImageOptions {
             window: None,
+            window_location: None,
             crop: None,
             eyesep: None,
             contrast: None,
@@ -213,11 +216,12 @@ impl SceneDescription {
     /// recursion, so deep chains of instances cost no stack.
     pub fn input_files(&self) -> Vec<InputFile> {
         let mut files: Vec<InputFile> = Vec::new();
-        let mut add = |kind: InputKind, path: &PathBuf| {
+        let mut add = |kind: InputKind, path: &PathBuf, location: &SourceLocation| {
             if !files.iter().any(|f| f.path == *path) {
                 files.push(InputFile {
                     kind,
                     path: path.clone(),
+                    location: location.clone(),
                 });
             }
         };
@@ -225,8 +229,9 @@ impl SceneDescription {
         let mut pending: Vec<&ObjectDesc> = self.objects.iter().rev().collect();
         while let Some(object) = pending.pop() {
             for texture in &object.textures {
+                let at = &texture.location;
                 match &texture.kind {
-                    TextureKind::Image(image) => add(InputKind::Image, &image.file),
+                    TextureKind::Image(image) => add(InputKind::Image, &image.file, at),
                     TextureKind::Marble {
                         colormap: Some(map),
                     }
@@ -234,13 +239,15 @@ impl SceneDescription {
                         colormap: Some(map),
                         ..
                     }
-                    | TextureKind::Mount { colormap: map, .. } => add(InputKind::ColorMap, map),
+                    | TextureKind::Mount { colormap: map, .. } => add(InputKind::ColorMap, map, at),
                     _ => {}
                 }
             }
             match &object.shape {
-                ShapeDesc::Heightfield { path } => add(InputKind::Heightfield, path),
-                ShapeDesc::Mesh { path } => add(InputKind::Mesh, path),
+                ShapeDesc::Heightfield { path } => {
+                    add(InputKind::Heightfield, path, &object.location)
+                }
+                ShapeDesc::Mesh { path } => add(InputKind::Mesh, path, &object.location),
                 ShapeDesc::List { children } | ShapeDesc::Csg { children, .. } => {
                     pending.extend(children.iter().rev());
                 }
@@ -259,6 +266,8 @@ impl SceneDescription {
 pub struct InputFile {
     pub kind: InputKind,
     pub path: PathBuf,
+    /// Where the scene first names it.
+    pub location: SourceLocation,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -576,6 +576,7 @@ impl Encode for ImageOptions {
     fn encode(&self, e: &mut Encoder) {
         let ImageOptions {
             window,
+            window_location: _,
             crop,
             eyesep,
             contrast,

@@ -35,7 +35,8 @@ pub fn is_mesh_file(path: &Path) -> bool {
 /// bounds (and again by the builder).
 pub fn describe_mesh_file(path: &Path) -> Result<SceneDescription> {
     let shown = path.display().to_string();
-    let parts = mesh::load(path).map_err(|e| match e {
+    // The builder reads the file again and reports its warnings.
+    let (parts, _) = mesh::load(path).map_err(|e| match e {
         MeshFileError::Unreadable(message) => Error::Input {
             path: shown.clone(),
             message,

@@ -16,6 +16,7 @@
 
 pub mod obj;
 pub mod ply;
+pub use obj::MeshWarning;
 
 use std::path::Path;
 
@@ -140,8 +141,9 @@ pub enum MeshFileError {
     Malformed { place: String, message: String },
 }
 
-/// Reads an OBJ (`.obj`) or PLY (`.ply`) file, by its extension.
-pub fn load(path: &Path) -> Result<Vec<MeshPart>, MeshFileError> {
+/// Reads an OBJ (`.obj`) or PLY (`.ply`) file, by its extension, with what
+/// in it did not stop it being read (an OBJ's missing material library).
+pub fn load(path: &Path) -> Result<(Vec<MeshPart>, Vec<MeshWarning>), MeshFileError> {
     let shown = path.display().to_string();
     let extension = path
         .extension()
@@ -157,7 +159,7 @@ pub fn load(path: &Path) -> Result<Vec<MeshPart>, MeshFileError> {
     };
     let bytes = crate::files::read_input(path, MAX_MESH_FILE_BYTES)
         .map_err(|e| MeshFileError::Unreadable(crate::files::io_message(&e)))?;
-    let parts = if is_obj {
+    let (parts, warnings) = if is_obj {
         let folder = path.parent().unwrap_or(Path::new(""));
         obj::read(&bytes, folder).map_err(|e| malformed(&shown, &e))?
     } else {
@@ -167,7 +169,7 @@ pub fn load(path: &Path) -> Result<Vec<MeshPart>, MeshFileError> {
             surface.diffuse = color;
             surface
         });
-        vec![MeshPart { mesh, surface }]
+        (vec![MeshPart { mesh, surface }], Vec::new())
     };
     for part in &parts {
         part.mesh
@@ -177,7 +179,7 @@ pub fn load(path: &Path) -> Result<Vec<MeshPart>, MeshFileError> {
                 message,
             })?;
     }
-    Ok(parts)
+    Ok((parts, warnings))
 }
 
 /// A reader's `PLACE: message` (`PLACE` a line number, or ` byte N`) as an

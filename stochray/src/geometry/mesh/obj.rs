@@ -22,8 +22,10 @@ use crate::shading::Surface;
 const MAX_MTL_BYTES: u64 = 64 << 20;
 
 /// Reads an OBJ file's bytes; `folder` is where its `mtllib` files are.
-/// Errors are `LINE: message` or, for a material file, `FILE: message`.
-pub fn read(bytes: &[u8], folder: &Path) -> Result<Vec<MeshPart>, String> {
+/// Errors are `LINE: message`. A material library that cannot be read or
+/// parsed is no error (the parts then have no material, as for tobj), but a
+/// warning: its `mtllib` line and what is wrong.
+pub fn read(bytes: &[u8], folder: &Path) -> Result<(Vec<MeshPart>, Vec<MeshWarning>), String> {
     let options = tobj::LoadOptions {
         single_index: true,
         triangulate: true,
@@ -34,19 +36,17 @@ pub fn read(bytes: &[u8], folder: &Path) -> Result<Vec<MeshPart>, String> {
         inner: bytes,
         lines: 0,
     };
-    let material_error = std::cell::RefCell::new(None);
+    // Each library that failed, in `mtllib` order, with why.
+    let material_errors = std::cell::RefCell::new(Vec::new());
     let loaded = tobj::load_obj_buf(&mut reader, &options, |name| {
         load_materials(&folder.join(name)).map_err(|message| {
-            material_error.replace(Some(message));
+            material_errors.borrow_mut().push(message);
             tobj::LoadError::MaterialParseError
         })
     });
     let (models, materials) = match loaded {
         Ok(loaded) => loaded,
         Err(error) => {
-            if let Some(message) = material_error.take() {
-                return Err(format!("{}: {message}", reader.lines));
-            }
             let line = match error {
                 tobj::LoadError::FaceVertexOutOfBounds
                 | tobj::LoadError::FaceNormalOutOfBounds
@@ -59,9 +59,26 @@ pub fn read(bytes: &[u8], folder: &Path) -> Result<Vec<MeshPart>, String> {
             return Err(format!("{line}: {error}"));
         }
     };
-    // A failed `mtllib` is not fatal for tobj; it is for us only if it
-    // could not be read at all (reported above).
+    // A failed `mtllib` is not fatal for tobj: the file's other libraries
+    // (if any) still count, and each failure is a warning at its line.
     let materials = materials.unwrap_or_default();
+    let mut library_lines = bytes
+        .split(|&b| b == b'\n')
+        .enumerate()
+        .filter(|(_, line)| {
+            String::from_utf8_lossy(line).split_whitespace().next() == Some("mtllib")
+        })
+        .map(|(number, _)| number + 1);
+    let warnings = material_errors
+        .into_inner()
+        .into_iter()
+        .map(|message| MeshWarning {
+            line: library_lines.next().unwrap_or(1),
+            message: format!(
+                "material library {message}; its materials are not used (the parts take the scene's surface)"
+            ),
+        })
+        .collect();
     let mut parts = Vec::with_capacity(models.len());
     for model in models {
         let mesh = model.mesh;
@@ -100,7 +117,14 @@ pub fn read(bytes: &[u8], folder: &Path) -> Result<Vec<MeshPart>, String> {
             surface,
         });
     }
-    Ok(parts)
+    Ok((parts, warnings))
+}
+
+/// Something in a mesh file that does not stop it being read, and its line.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct MeshWarning {
+    pub line: usize,
+    pub message: String,
 }
 
 type MaterialNames = std::collections::HashMap<String, usize>;
@@ -242,8 +266,9 @@ mod tests {
         let text = b"mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n\
             vn 0 0 1\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl red\n\
             f 1/1/1 2/2/1 3/3/1 4/4/1\n";
-        let parts = read(text, &dir).unwrap();
+        let (parts, warnings) = read(text, &dir).unwrap();
         std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(warnings, []);
         assert_eq!(parts.len(), 1);
         let mesh = &parts[0].mesh;
         assert_eq!(mesh.triangles.len(), 2, "a quad is two triangles");
@@ -262,6 +287,21 @@ mod tests {
         assert_eq!(surface.transp, 0.75);
         assert_eq!(surface.index, 1.5);
         assert_eq!(surface.reflect, 1.0);
+    }
+
+    #[test]
+    fn a_missing_material_library_is_a_warning_at_its_line() {
+        let text = b"# a quad\nmtllib gone.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nusemtl red\nf 1 2 3\n";
+        let (parts, warnings) = read(text, Path::new("no-such-folder")).unwrap();
+        assert_eq!(parts.len(), 1);
+        assert!(parts[0].surface.is_none(), "no material was read");
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        assert_eq!(warnings[0].line, 2);
+        assert!(
+            warnings[0].message.contains("gone.mtl"),
+            "{}",
+            warnings[0].message
+        );
     }
 
     #[test]
