@@ -356,15 +356,33 @@ import sys
 n = int(sys.argv[1])
 print(f"#if {2 ** n}\n#endif\nscreen 4 4\nsphere 1 0 0 0")
 EOF
-    expected=2
-    [ "$bits" -lt 64 ] && expected=0
-    check "#if 2^$bits" "$expected" render -q s.ray -o o.png
+    # Beyond 64 bits: not the value modulo 2^64 but, as in cpp, a warning
+    # at the literal and a false condition.
+    run "#if 2^$bits" 0 render -q s.ray -o o.png &&
+        if [ "$bits" -lt 64 ] || grep -q "s.ray:1:5: warning: .* too large" stderr.txt; then pass; else
+            fail "#if 2^$bits" "no warning at the literal"; fi
 done
 for literal in 99999999999999999999999999 0xFFFFFFFFFFFFFFFFF 0777777777777777777777777 18446744073709551616; do
     fresh
     printf '#if %s\n#endif\nscreen 4 4\nsphere 1 0 0 0\n' "$literal" >s.ray
-    check "#if $literal" 2 render -q s.ray -o o.png
+    run "#if $literal" 0 render -q s.ray -o o.png &&
+        if grep -q "s.ray:1:5: warning: .* too large" stderr.txt; then pass; else
+            fail "#if $literal" "no warning at the literal"; fi
 done
+# Arithmetic that overflows wraps as in GNU cpp, with a warning at the operator.
+while IFS='|' read -r column expression; do
+    fresh
+    printf '#if %s\nscreen 4 4\n#endif\nsphere 1 0 0 0\n' "$expression" >s.ray
+    run "#if $expression" 0 render -q s.ray -o o.png &&
+        if grep -q "s.ray:1:$column: warning: integer overflow" stderr.txt; then pass; else
+            fail "#if $expression" "no overflow warning at 1:$column: $(head -c 200 stderr.txt)"; fi
+done <<'EOF2'
+25|9223372036854775807 + 1 < 0
+26|-9223372036854775807 - 2 > 0
+25|4611686018427387904 * 2 < 0
+5|-(-9223372036854775807 - 1) < 0
+32|(-9223372036854775807 - 1) / -1 < 0
+EOF2
 for number in 1e39 1e308 1e400 -1e400 nan inf 99999999999999999999999; do
     for statement in "screen $number $number" "samples $number" "maxdepth $number" \
         "sphere $number 0 0 0" "frames $number"; do
