@@ -276,6 +276,7 @@ impl Shape {
                 })?))
             }
             ShapeDesc::Mesh { .. }
+            | ShapeDesc::TriangleList(_)
             | ShapeDesc::List { .. }
             | ShapeDesc::Csg { .. }
             | ShapeDesc::Instance { .. } => return Err(GeometryError::NotPrimitive),

@@ -73,10 +73,14 @@ impl Lexer {
     }
 
     fn location(&self) -> SourceLocation {
+        self.location_at(self.line, self.column)
+    }
+
+    fn location_at(&self, line: u32, column: u32) -> SourceLocation {
         SourceLocation {
             file: self.file.clone(),
-            line: self.line,
-            column: self.column,
+            line,
+            column,
         }
     }
 
@@ -108,7 +112,7 @@ impl Lexer {
 
     /// Scans a number starting at the current position, which is a digit or a
     /// `.` followed by a digit.
-    fn scan_number(&mut self, location: SourceLocation) -> Result<Token> {
+    fn scan_number(&mut self, line: u32, column: u32) -> Result<TokenKind> {
         let start = self.pos;
         let digit_at =
             |lexer: &Lexer, i: usize| lexer.byte_at(i).is_some_and(|b| b.is_ascii_digit());
@@ -137,20 +141,23 @@ impl Lexer {
             }
         }
         let text = &self.source[start..end];
-        let parsed = text.parse::<f64>();
-        let error = || {
-            let shown = if text.len() > 40 { &text[..40] } else { text };
-            Error::scene(&location, format!("number {shown} is out of range"))
+        let parsed = match parse_short_decimal(text.as_bytes()) {
+            Some(value) => Ok(value),
+            None => text.parse::<f64>(),
         };
-        let token = match parsed {
-            Ok(value) if value.is_finite() && value <= f32::MAX as f64 => Token {
-                kind: TokenKind::Number(value),
-                location: location.clone(),
-            },
-            _ => return Err(error()),
-        };
-        self.bump_ascii(end - start);
-        Ok(token)
+        match parsed {
+            Ok(value) if value.is_finite() && value <= f32::MAX as f64 => {
+                self.bump_ascii(end - start);
+                Ok(TokenKind::Number(value))
+            }
+            _ => {
+                let shown = if text.len() > 40 { &text[..40] } else { text };
+                Err(Error::scene(
+                    &self.location_at(line, column),
+                    format!("number {shown} is out of range"),
+                ))
+            }
+        }
     }
 
     /// Length in bytes of the Rayshade `{string}` starting at byte `at`, 0 if
@@ -208,19 +215,19 @@ impl Lexer {
     }
 }
 
-impl TokenSource for Lexer {
-    fn next_token(&mut self) -> Result<Token> {
+impl Lexer {
+    /// The next token's kind and its line and column in this lexer's text:
+    /// [`TokenSource::next_token`] without building a location, for the
+    /// preprocessor, which maps the place back to the source itself.
+    pub fn next_kind(&mut self) -> Result<(TokenKind, u32, u32)> {
         self.skip_blanks()?;
-        let location = self.location();
+        let (line, column) = (self.line, self.column);
         let Some(b) = self.byte(0) else {
-            return Ok(Token {
-                kind: TokenKind::Eof,
-                location,
-            });
+            return Ok((TokenKind::Eof, line, column));
         };
         let next_is_digit = self.byte(1).is_some_and(|d| d.is_ascii_digit());
         if b.is_ascii_digit() || (b == b'.' && next_is_digit) {
-            return self.scan_number(location);
+            return Ok((self.scan_number(line, column)?, line, column));
         }
         if b.is_ascii_alphabetic() || matches!(b, b'_' | b'/' | b'.') {
             if let Some((length, has_slash)) = self.scan_word_or_path() {
@@ -231,20 +238,88 @@ impl TokenSource for Lexer {
                 } else {
                     TokenKind::Word(text)
                 };
-                return Ok(Token { kind, location });
+                return Ok((kind, line, column));
             }
             if b == b'/' && self.byte(1) == Some(b'/') {
                 return Err(Error::scene(
-                    &location,
+                    &self.location(),
                     "'//' does not start a comment in Rayshade; use /* ... */",
                 ));
             }
         }
         let c = self.bump().expect("a byte is there, so a character is");
+        Ok((TokenKind::Symbol(c), line, column))
+    }
+}
+
+impl TokenSource for Lexer {
+    fn next_token(&mut self) -> Result<Token> {
+        let (kind, line, column) = self.next_kind()?;
         Ok(Token {
-            kind: TokenKind::Symbol(c),
-            location,
+            kind,
+            location: self.location_at(line, column),
         })
+    }
+}
+
+/// The value of a decimal literal (digits, an optional `.` and digits, an
+/// optional exponent) when it is exactly the quotient or product of two
+/// integers that f64 holds exactly: at most 2^53 as digits without the point,
+/// times a power of ten up to 10^22. One correctly rounded division or
+/// multiplication then gives the correctly rounded value, the same as
+/// `str::parse` (Clinger's fast path, "How to read floating point numbers
+/// accurately", PLDI 1990); `None` for anything else, which `str::parse` reads.
+fn parse_short_decimal(text: &[u8]) -> Option<f64> {
+    const POWERS_OF_TEN: [f64; 23] = [
+        1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+        1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+    ];
+    let mut digits: u64 = 0;
+    let mut scale: i32 = 0;
+    let mut i = 0;
+    let mut in_fraction = false;
+    while let Some(&b) = text.get(i) {
+        match b {
+            b'0'..=b'9' => {
+                digits = digits.checked_mul(10)?.checked_add((b - b'0') as u64)?;
+                if in_fraction {
+                    scale -= 1;
+                }
+            }
+            b'.' if !in_fraction => in_fraction = true,
+            b'e' | b'E' => break,
+            _ => return None,
+        }
+        i += 1;
+    }
+    if let Some(b'e' | b'E') = text.get(i) {
+        let (negative, from) = match text.get(i + 1) {
+            Some(b'-') => (true, i + 2),
+            Some(b'+') => (false, i + 2),
+            _ => (false, i + 1),
+        };
+        let exponent_digits = text.get(from..)?;
+        if exponent_digits.is_empty() || exponent_digits.len() > 4 {
+            return None;
+        }
+        let mut exponent: i32 = 0;
+        for &b in exponent_digits {
+            if !b.is_ascii_digit() {
+                return None;
+            }
+            exponent = exponent * 10 + (b - b'0') as i32;
+        }
+        scale += if negative { -exponent } else { exponent };
+    }
+    if digits > 1 << 53 {
+        return None;
+    }
+    let mantissa = digits as f64;
+    match scale {
+        0 => Some(mantissa),
+        1..=22 => Some(mantissa * POWERS_OF_TEN[scale as usize]),
+        -22..=-1 => Some(mantissa / POWERS_OF_TEN[(-scale) as usize]),
+        _ => None,
     }
 }
 
@@ -411,5 +486,69 @@ mod tests {
             assert_eq!(token.kind, TokenKind::Eof);
             assert_eq!((token.location.line, token.location.column), (2, 1));
         }
+    }
+
+    /// The fast path must give `str::parse`'s correctly rounded value for
+    /// every literal it accepts: a deterministic sweep over digit counts,
+    /// points and exponents, and the edges of the exact range.
+    #[test]
+    fn short_decimals_read_as_str_parse_reads_them() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut accepted = 0;
+        let mut literals: Vec<String> = [
+            "9007199254740992",
+            "9007199254740993",
+            "1e22",
+            "1e23",
+            "0.1",
+            "1.e2",
+            ".5",
+            "007",
+            "3.14159265358979",
+            "1e-22",
+            "123456789012345678901234567890",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        for _ in 0..200_000 {
+            let digits = 1 + next() % 19;
+            let mut text: String = (0..digits)
+                .map(|_| char::from(b'0' + (next() % 10) as u8))
+                .collect();
+            let point = next() % (digits + 2);
+            if point <= digits {
+                text.insert(point as usize, '.');
+            }
+            if next() % 3 == 0 {
+                let sign = ["", "-", "+"][(next() % 3) as usize];
+                text.push_str(&format!("e{sign}{}", next() % 30));
+            }
+            if text == "." || text.starts_with(".e") {
+                continue;
+            }
+            literals.push(text);
+        }
+        for text in &literals {
+            if let Some(value) = parse_short_decimal(text.as_bytes()) {
+                accepted += 1;
+                let expected: f64 = text.parse().unwrap();
+                assert_eq!(value.to_bits(), expected.to_bits(), "{text}");
+            }
+        }
+        // Most literals of a scene file take the fast path.
+        assert!(
+            accepted > literals.len() / 2,
+            "{accepted} of {}",
+            literals.len()
+        );
+        assert_eq!(parse_short_decimal(b"9007199254740993"), None);
+        assert_eq!(parse_short_decimal(b"1e23"), None);
     }
 }

@@ -28,6 +28,7 @@ mod preprocess;
 mod surfaces;
 mod textures;
 mod token;
+mod triangle_runs;
 mod view;
 
 #[cfg(test)]

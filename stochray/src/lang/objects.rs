@@ -49,6 +49,7 @@ use super::keywords::{
 use super::parser::Parser;
 use super::surfaces::Following;
 use super::token::{TokenKind, TokenSource};
+use super::triangle_runs::TriangleRun;
 use crate::error::{Error, Result, SourceLocation, Warning};
 use crate::geometry::Transform;
 use crate::math::{Vec2, Vec3};
@@ -85,7 +86,7 @@ impl<S: TokenSource> Parser<S> {
     /// `name`, the table of named objects.
     pub(super) fn parse_object(&mut self, keyword: &str, location: SourceLocation) -> Result<()> {
         if let Some(object) = self.parse_object_statement(keyword, location, 0)? {
-            self.scene.objects.push(object);
+            self.triangle_run.push(&mut self.scene.objects, object);
         }
         Ok(())
     }
@@ -464,16 +465,27 @@ impl<S: TokenSource> Parser<S> {
         depth: usize,
     ) -> Result<Vec<ObjectDesc>> {
         let mut children = Vec::new();
+        // A list's triangles may become meshes; a CSG object's children are
+        // its operands, one by one.
+        let mut run = matches!(keyword, "list" | "grid").then(TriangleRun::default);
         loop {
             let token = self.advance()?;
             let location = token.location.clone();
             match token.kind {
-                TokenKind::Word(w) if w == "end" => return Ok(children),
+                TokenKind::Word(w) if w == "end" => {
+                    if let Some(run) = &mut run {
+                        run.finish(&mut children);
+                    }
+                    return Ok(children);
+                }
                 TokenKind::Word(w) if w == "surface" => self.parse_surface_definition(location)?,
                 TokenKind::Word(w) if w == "applysurf" => self.parse_applysurf()?,
                 TokenKind::Word(w) if starts_object_statement(&w) => {
                     if let Some(child) = self.parse_object_statement(&w, location, depth + 1)? {
-                        children.push(child);
+                        match &mut run {
+                            Some(run) => run.push(&mut children, child),
+                            None => children.push(child),
+                        }
                     }
                 }
                 TokenKind::Eof => {

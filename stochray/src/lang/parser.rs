@@ -48,6 +48,8 @@ pub struct Parser<S: TokenSource> {
     /// How deep each named object nests (see `objects.rs`), by its address:
     /// every body an instance can name is in `named_objects`, so alive.
     pub(super) named_depths: HashMap<*const ObjectDesc, usize>,
+    /// Plain triangles at the top level, gathered into meshes.
+    pub(super) triangle_run: super::triangle_runs::TriangleRun,
 }
 
 impl<S: TokenSource> Parser<S> {
@@ -66,6 +68,7 @@ impl<S: TokenSource> Parser<S> {
             camera_location: None,
             named_objects: HashMap::new(),
             named_depths: HashMap::new(),
+            triangle_run: Default::default(),
         }
     }
 
@@ -74,6 +77,7 @@ impl<S: TokenSource> Parser<S> {
         while self.peek()?.kind != TokenKind::Eof {
             self.parse_statement()?;
         }
+        self.triangle_run.finish(&mut self.scene.objects);
         let preprocessor_warnings = self.source.take_warnings();
         self.scene.warnings.splice(0..0, preprocessor_warnings);
         let end = self.peek()?.location.clone();

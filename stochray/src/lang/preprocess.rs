@@ -550,20 +550,43 @@ impl OpenFile {
 struct ChunkMap {
     /// (chunk line, chunk column, source place, whether columns inside count on).
     entries: Vec<(u32, u32, SourceLocation, bool)>,
+    /// The entry of the token located last: tokens come in order, so the
+    /// next one is found by stepping on from it rather than by a search.
+    cursor: usize,
 }
 
 impl ChunkMap {
-    fn locate(&self, at: &SourceLocation) -> SourceLocation {
-        let index = self
+    fn new(entries: Vec<(u32, u32, SourceLocation, bool)>) -> ChunkMap {
+        ChunkMap { entries, cursor: 0 }
+    }
+
+    /// The source place of the chunk's `line` and `column`.
+    fn locate_at(&mut self, line: u32, column: u32) -> SourceLocation {
+        let at = (line, column);
+        let starts = |entry: &(u32, u32, SourceLocation, bool)| (entry.0, entry.1);
+        // Amortised constant: the cursor only moves forward over a chunk.
+        let index = if self
             .entries
-            .partition_point(|(line, column, _, _)| (*line, *column) <= (at.line, at.column));
-        let Some((line, column, location, exact)) = index.checked_sub(1).map(|i| &self.entries[i])
-        else {
-            return at.clone();
+            .get(self.cursor)
+            .is_some_and(|e| starts(e) <= at)
+        {
+            let mut i = self.cursor + 1;
+            while self.entries.get(i).is_some_and(|e| starts(e) <= at) {
+                i += 1;
+            }
+            i
+        } else {
+            self.entries.partition_point(|entry| starts(entry) <= at)
         };
-        if *exact && *line == at.line {
+        let Some(i) = index.checked_sub(1) else {
+            let file = self.entries.first().map(|e| e.2.file.clone());
+            return SourceLocation::new(file.unwrap_or_else(|| Arc::from("")), line, column);
+        };
+        self.cursor = i;
+        let (entry_line, entry_column, location, exact) = &self.entries[i];
+        if *exact && *entry_line == line {
             SourceLocation {
-                column: location.column.saturating_add(at.column - column),
+                column: location.column.saturating_add(column - entry_column),
                 ..location.clone()
             }
         } else {
@@ -571,7 +594,17 @@ impl ChunkMap {
         }
     }
 
-    fn relocate(&self, error: Error) -> Error {
+    fn locate(&mut self, at: &SourceLocation) -> SourceLocation {
+        let index = self
+            .entries
+            .partition_point(|(line, column, _, _)| (*line, *column) <= (at.line, at.column));
+        if index == 0 {
+            return at.clone();
+        }
+        self.locate_at(at.line, at.column)
+    }
+
+    fn relocate(&mut self, error: Error) -> Error {
         match error {
             Error::Scene { location, message } => Error::Scene {
                 location: self.locate(&location),
@@ -774,7 +807,7 @@ impl Preprocessor {
             .unwrap_or_else(|| Arc::from(""));
         Ok(Some(Chunk {
             lexer: Lexer::new(text, file),
-            map: ChunkMap { entries },
+            map: ChunkMap::new(entries),
         }))
     }
 
@@ -1521,14 +1554,12 @@ impl TokenSource for Preprocessor {
     fn next_token(&mut self) -> Result<Token> {
         loop {
             if let Some(chunk) = &mut self.chunk {
-                let token = chunk
-                    .lexer
-                    .next_token()
-                    .map_err(|e| chunk.map.relocate(e))?;
-                if token.kind != TokenKind::Eof {
+                let (kind, line, column) =
+                    chunk.lexer.next_kind().map_err(|e| chunk.map.relocate(e))?;
+                if kind != TokenKind::Eof {
                     return Ok(Token {
-                        location: chunk.map.locate(&token.location),
-                        kind: token.kind,
+                        location: chunk.map.locate_at(line, column),
+                        kind,
                     });
                 }
                 self.chunk = None;

@@ -10,12 +10,12 @@ use std::sync::Arc;
 use super::animation::{AnimatedTransform, FrameTime};
 use super::description::{
     AtmosphereEffect, CameraDesc, CsgOperation, LightKind, ObjectDesc, SceneDescription, ShapeDesc,
-    SurfaceId, TextureDesc,
+    SurfaceId, TextureDesc, MIN_TRIANGLE_RUN,
 };
 use super::{Material, Scene};
 use crate::accel::Accelerator;
 use crate::error::{Error, Result, SourceLocation, Warning};
-use crate::geometry::mesh::{self, MeshFileError};
+use crate::geometry::mesh::{self, MeshBuilder, MeshFileError};
 use crate::geometry::{
     place, wrap, Csg, GeometryError, Group, Heightfield, Mesh, MeshData, MovingShape, Shape,
     Transform, MOTION_SEGMENTS,
@@ -207,79 +207,27 @@ type MaterialKey = (
 /// (and, if the body has textures, in one placement).
 type GroupKey = (*const ObjectDesc, MaterialKey, Option<[u32; 12]>);
 
-/// Runs of at least this many plain triangles become one indexed mesh; a few
-/// triangles trace as fast in the scene's own BVH.
-const MIN_TRIANGLE_RUN: usize = 16;
-
 /// The triangles of a run (all `ShapeDesc::Triangle` of one kind) as an
-/// indexed mesh: a vertex (position, normal and (u, v), bit for bit) that
-/// several triangles share is stored once.
+/// indexed mesh, as the parser makes a [`ShapeDesc::TriangleList`].
 fn triangle_run_mesh(run: &[ObjectDesc]) -> MeshData {
-    let mut data = MeshData::default();
-    let mut index_of: HashMap<[u32; 8], u32, BuildVertexHasher> =
-        HashMap::with_capacity_and_hasher(run.len(), BuildVertexHasher);
-    data.triangles.reserve_exact(run.len());
+    let with = |object: &ObjectDesc| match &object.shape {
+        ShapeDesc::Triangle { normals, uvs, .. } => (normals.is_some(), uvs.is_some()),
+        _ => unreachable!("a run holds triangles only"),
+    };
+    let (with_normals, with_uvs) = run.first().map(with).unwrap_or((false, false));
+    let mut builder = MeshBuilder::new(with_normals, with_uvs);
+    builder.reserve(run.len());
     for object in run {
-        let ShapeDesc::Triangle {
+        if let ShapeDesc::Triangle {
             vertices,
             normals,
             uvs,
         } = &object.shape
-        else {
-            unreachable!("a run holds triangles only");
-        };
-        let mut triangle = [0u32; 3];
-        for (k, corner) in triangle.iter_mut().enumerate() {
-            let p = vertices[k];
-            let n = normals.map(|n| n[k]).unwrap_or(Vec3::ZERO);
-            let uv = uvs.map(|uv| [uv[k].x, uv[k].y]).unwrap_or([0.0; 2]);
-            let key = [p.x, p.y, p.z, n.x, n.y, n.z, uv[0], uv[1]].map(f32::to_bits);
-            *corner = *index_of.entry(key).or_insert_with(|| {
-                data.positions.push([p.x, p.y, p.z]);
-                if normals.is_some() {
-                    data.normals.push([n.x, n.y, n.z]);
-                }
-                if uvs.is_some() {
-                    data.uvs.push(uv);
-                }
-                data.positions.len() as u32 - 1
-            });
-        }
-        data.triangles.push(triangle);
-    }
-    data
-}
-
-/// A fast hash for vertex keys (FxHash's multiply and rotate): the default
-/// SipHash would take much of a large run's time.
-#[derive(Clone, Copy, Default)]
-struct BuildVertexHasher;
-
-impl std::hash::BuildHasher for BuildVertexHasher {
-    type Hasher = VertexHasher;
-    fn build_hasher(&self) -> VertexHasher {
-        VertexHasher(0)
-    }
-}
-
-struct VertexHasher(u64);
-
-impl std::hash::Hasher for VertexHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-
-    fn write(&mut self, bytes: &[u8]) {
-        for chunk in bytes.chunks(4) {
-            let mut word = [0u8; 4];
-            word[..chunk.len()].copy_from_slice(chunk);
-            self.write_u32(u32::from_le_bytes(word));
+        {
+            builder.push(vertices, normals.as_ref(), uvs.as_ref());
         }
     }
-
-    fn write_u32(&mut self, value: u32) {
-        self.0 = (self.0.rotate_left(5) ^ value as u64).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
+    builder.finish()
 }
 
 /// More primitives than this in one instanced body are shared as a group with
@@ -463,6 +411,9 @@ impl<'a> ObjectBuilder<'a, '_> {
                 children,
             } => self.add_csg(object, *operation, children, context, out),
             ShapeDesc::Mesh { path } => self.add_mesh(object, path, context, out),
+            ShapeDesc::TriangleList(list) => {
+                self.add_indexed_triangles(list.mesh.clone(), |k| list.location(k), context, out)
+            }
             ShapeDesc::Heightfield { path } => {
                 // Read here rather than in `Shape::from_desc`, so that the error
                 // says what is wrong with the file, at the object's location.
@@ -598,22 +549,42 @@ impl<'a> ObjectBuilder<'a, '_> {
             return Ok(0);
         }
         let run = &objects[..length];
-        let mut data = triangle_run_mesh(run);
+        let local = Context {
+            surface: first.0.or(context.surface),
+            ..context.clone()
+        };
+        self.add_indexed_triangles(
+            triangle_run_mesh(run),
+            |k| run[k].location.clone(),
+            &local,
+            out,
+        )?;
+        Ok(length)
+    }
+
+    /// Triangles as one mesh placed by `context`; `location(k)` is where
+    /// triangle `k` was written, for errors and warnings about it.
+    fn add_indexed_triangles(
+        &mut self,
+        mut data: MeshData,
+        location: impl Fn(usize) -> SourceLocation,
+        context: &Context<'a>,
+        out: &mut Vec<Part>,
+    ) -> Result<()> {
         data.transform(&context.transform)
-            .map_err(|e| Error::scene(&run[0].location, e.to_string()))?;
+            .map_err(|e| Error::scene(&location(0), e.to_string()))?;
         let (mesh, dropped) =
-            Mesh::new(data).map_err(|(k, e)| Error::scene(&run[k].location, e.to_string()))?;
+            Mesh::new(data).map_err(|(k, e)| Error::scene(&location(k), e.to_string()))?;
         for (k, e) in dropped {
-            self.warn(&run[k], &format!("{e}; object ignored"));
+            self.warnings.push(Warning {
+                location: location(k),
+                message: format!("{e}; object ignored"),
+            });
         }
         if let Some(mesh) = mesh {
-            let local = Context {
-                surface: first.0.or(context.surface),
-                ..context.clone()
-            };
-            self.push_part(Shape::Mesh(Arc::new(mesh)), &local, out)?;
+            self.push_part(Shape::Mesh(Arc::new(mesh)), context, out)?;
         }
-        Ok(length)
+        Ok(())
     }
 
     /// A placed primitive joins `out` with the context's material.
@@ -850,6 +821,7 @@ fn count_primitives_up_to(object: &ObjectDesc, limit: usize) -> usize {
             total
         }
         ShapeDesc::Instance { object, .. } => count_primitives_up_to(object, limit),
+        ShapeDesc::TriangleList(list) => list.mesh.triangles.len(),
         _ => 1,
     }
 }

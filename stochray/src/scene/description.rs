@@ -9,6 +9,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use crate::error::SourceLocation;
+use crate::geometry::mesh::MeshData;
 pub use crate::math::Transform;
 use crate::math::{Color, Vec2, Vec3};
 pub use crate::scene::animation::{AnimatedTransform, AnimationSettings};
@@ -553,6 +554,13 @@ pub enum ShapeDesc {
         normals: Option<[Vec3; 3]>,
         uvs: Option<[Vec2; 3]>,
     },
+    /// A run of plain triangles of one kind (the same surface, all flat or
+    /// all Phong-shaded, with or without (u, v)s; no textures or transforms of
+    /// their own) as one indexed mesh, which is how the builder builds such
+    /// a run anyway: a `.ray` triangle list of a million triangles is one
+    /// object with its arrays. The parser makes these for runs of at least
+    /// [`MIN_TRIANGLE_RUN`]; its shading and image are those of the triangles.
+    TriangleList(Box<TriangleListDesc>),
     /// A planar polygon of three or more vertices.
     Polygon {
         vertices: Vec<Vec3>,
@@ -626,6 +634,34 @@ pub enum ShapeDesc {
         name: String,
         object: Arc<ObjectDesc>,
     },
+}
+
+/// Runs of at least this many plain triangles become one indexed mesh; a few
+/// triangles trace as fast in the scene's own BVH.
+pub const MIN_TRIANGLE_RUN: usize = 16;
+
+/// The triangles of a [`ShapeDesc::TriangleList`]: the mesh, in the order the
+/// triangles were given, and where each was written (for the builder's
+/// warnings about degenerate ones).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TriangleListDesc {
+    pub mesh: MeshData,
+    /// The file all the triangles are in.
+    pub file: Arc<str>,
+    /// `(line, column)` of each triangle's keyword, by triangle number.
+    pub places: Vec<(u32, u32)>,
+}
+
+impl TriangleListDesc {
+    /// Where triangle number `k` was written.
+    pub fn location(&self, k: usize) -> SourceLocation {
+        let (line, column) = self.places.get(k).copied().unwrap_or((1, 1));
+        SourceLocation {
+            file: self.file.clone(),
+            line,
+            column,
+        }
+    }
 }
 
 /// One metaball of a blob, as the scene gives it.

@@ -253,6 +253,14 @@ impl<'a> Encoder<'a> {
         }
     }
 
+    /// A counted array of 32-bit words (mesh arrays, as their bits).
+    fn words(&mut self, words: impl ExactSizeIterator<Item = u32>) {
+        self.len(words.len());
+        for word in words {
+            self.u32(word);
+        }
+    }
+
     fn list<T: Encode>(&mut self, items: &[T]) {
         self.len(items.len());
         for item in items {
@@ -959,6 +967,16 @@ impl Encode for ShapeDesc {
             ShapeDesc::Mesh { path } => {
                 e.u8(11);
                 e.file(path);
+            }
+            ShapeDesc::TriangleList(list) => {
+                // The arrays, not the places: a location is not part of the image.
+                let mesh = &list.mesh;
+                e.u8(12);
+                e.words(mesh.positions.as_flattened().iter().map(|v| v.to_bits()));
+                e.words(mesh.normals.as_flattened().iter().map(|v| v.to_bits()));
+                e.words(mesh.uvs.as_flattened().iter().map(|v| v.to_bits()));
+                e.words(mesh.colors.as_flattened().iter().map(|v| v.to_bits()));
+                e.words(mesh.triangles.as_flattened().iter().copied());
             }
             ShapeDesc::List { .. } | ShapeDesc::Csg { .. } | ShapeDesc::Instance { .. } => {
                 unreachable!("aggregates are encoded by Encoder::objects")

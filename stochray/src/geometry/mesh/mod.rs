@@ -14,8 +14,11 @@
 //! The file formats are read in [`obj`] and [`ply`]; both give a
 //! [`MeshData`].
 
+mod builder;
 pub mod obj;
 pub mod ply;
+
+pub use builder::MeshBuilder;
 
 use std::path::Path;
 
