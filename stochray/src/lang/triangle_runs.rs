@@ -126,3 +126,113 @@ fn add_triangle(builder: &mut MeshBuilder, places: &mut Vec<(u32, u32)>, object:
         places.push((object.location.line, object.location.column));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use crate::lang::parse_str;
+    use crate::scene::description::{ShapeDesc, MIN_TRIANGLE_RUN};
+
+    /// `count` flat triangles on a strip, each sharing an edge with the last.
+    fn strip(count: usize, surface: &str) -> String {
+        (0..count)
+            .map(|i| {
+                let x = i as f32;
+                format!("triangle {surface} {x} 0 0  {} 0 0  {x} 1 0\n", x + 1.0)
+            })
+            .collect()
+    }
+
+    fn scene(body: &str) -> String {
+        format!("surface a diffuse 1 0 0\nsurface b diffuse 0 1 0\n{body}")
+    }
+
+    #[test]
+    fn a_long_run_is_one_mesh_with_shared_vertices_and_each_triangles_place() {
+        let desc = parse_str(&scene(&strip(40, "a")), "t.ray", Path::new("")).unwrap();
+        assert_eq!(desc.objects.len(), 1);
+        let ShapeDesc::TriangleList(list) = &desc.objects[0].shape else {
+            panic!("{:?}", desc.objects[0].shape);
+        };
+        assert_eq!(list.mesh.triangles.len(), 40);
+        // Vertices (i, 0, 0), (i + 1, 0, 0), (i, 1, 0): 41 on the x axis, 40 above.
+        assert_eq!(list.mesh.positions.len(), 81);
+        assert!(list.mesh.normals.is_empty());
+        // The strip starts on line 3; triangle k is on line 3 + k, column 1.
+        assert_eq!(list.location(7).line, 10);
+        assert_eq!(list.location(7).column, 1);
+        assert_eq!(desc.objects[0].location.line, 3);
+        let surface = desc.objects[0].surface.expect("surface a");
+        assert_eq!(desc.surfaces[surface.0 as usize].name.as_deref(), Some("a"));
+    }
+
+    #[test]
+    fn short_runs_stay_triangles_and_other_objects_or_surfaces_break_runs() {
+        let short = strip(MIN_TRIANGLE_RUN - 1, "a");
+        let body = format!(
+            "{short}sphere a 1 0 0 0\n{}{}",
+            strip(MIN_TRIANGLE_RUN, "a"),
+            strip(MIN_TRIANGLE_RUN, "b")
+        );
+        let desc = parse_str(&scene(&body), "t.ray", Path::new("")).unwrap();
+        let kinds: Vec<&str> = desc
+            .objects
+            .iter()
+            .map(|o| match &o.shape {
+                ShapeDesc::Triangle { .. } => "triangle",
+                ShapeDesc::TriangleList(_) => "list",
+                ShapeDesc::Sphere { .. } => "sphere",
+                _ => "other",
+            })
+            .collect();
+        let mut expected = vec!["triangle"; MIN_TRIANGLE_RUN - 1];
+        expected.extend(["sphere", "list", "list"]);
+        assert_eq!(kinds, expected);
+    }
+
+    #[test]
+    fn triangles_in_a_list_gather_but_csg_operands_and_transformed_ones_do_not() {
+        let in_list = format!("list\n{}end\n", strip(20, "a"));
+        let desc = parse_str(&scene(&in_list), "t.ray", Path::new("")).unwrap();
+        let ShapeDesc::List { children } = &desc.objects[0].shape else {
+            panic!("a list");
+        };
+        assert_eq!(children.len(), 1);
+        assert!(matches!(children[0].shape, ShapeDesc::TriangleList(_)));
+
+        let in_union = format!("union\n{}end\n", strip(20, "a"));
+        let desc = parse_str(&scene(&in_union), "t.ray", Path::new("")).unwrap();
+        let ShapeDesc::Csg { children, .. } = &desc.objects[0].shape else {
+            panic!("a CSG object");
+        };
+        assert_eq!(children.len(), 20);
+
+        let moved = strip(20, "a").replace('\n', " translate 1 0 0\n");
+        let desc = parse_str(&scene(&moved), "t.ray", Path::new("")).unwrap();
+        assert_eq!(desc.objects.len(), 20);
+    }
+
+    #[test]
+    fn a_degenerate_triangle_of_a_mesh_is_reported_at_its_own_line() {
+        let mut body = strip(20, "a");
+        // Triangle 6 (line 3 + 5 = 8) collapses to a line.
+        let lines: Vec<&str> = body.lines().collect();
+        let mut lines: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+        lines[5] = "triangle a 0 0 0  1 0 0  2 0 0".to_string();
+        body = lines.join("\n") + "\n";
+        let desc = parse_str(&scene(&body), "t.ray", Path::new("")).unwrap();
+        assert_eq!(desc.objects.len(), 1);
+        let (_, warnings) = crate::scene::build(&desc).unwrap();
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        assert_eq!(
+            (warnings[0].location.line, warnings[0].location.column),
+            (8, 1)
+        );
+        assert!(
+            warnings[0].message.ends_with("object ignored"),
+            "{}",
+            warnings[0].message
+        );
+    }
+}
