@@ -98,9 +98,9 @@ impl<S: TokenSource> Parser<S> {
         expected: &str,
         what: &str,
     ) -> Result<(TimeExpr, SourceLocation)> {
-        let token = self.advance()?;
-        let location = token.location.clone();
-        let value = match token.kind {
+        // Moved out of the token, not cloned: this runs for every number.
+        let Token { kind, location } = self.advance()?;
+        let value = match kind {
             TokenKind::Number(value) => TimeExpr::Constant(value),
             TokenKind::Symbol(sign @ ('-' | '+')) => {
                 let next = self.advance()?;

@@ -88,9 +88,12 @@ impl Lexer {
     fn skip_blanks(&mut self) -> Result<()> {
         loop {
             match self.byte(0) {
-                Some(b' ' | b'\t' | b'\n' | b'\r' | b'\x0b' | b'\x0c') => {
-                    self.bump();
+                Some(b'\n') => {
+                    self.pos += 1;
+                    self.line = self.line.saturating_add(1);
+                    self.column = 1;
                 }
+                Some(b' ' | b'\t' | b'\r' | b'\x0b' | b'\x0c') => self.bump_ascii(1),
                 Some(b'/') if self.byte(1) == Some(b'*') => {
                     let start = self.location();
                     self.bump_ascii(2);
