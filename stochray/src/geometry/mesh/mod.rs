@@ -14,9 +14,12 @@
 //! The file formats are read in [`obj`] and [`ply`]; both give a
 //! [`MeshData`].
 
+mod builder;
 pub mod obj;
 pub mod ply;
 pub use obj::MeshWarning;
+
+pub use builder::MeshBuilder;
 
 use std::path::Path;
 
