@@ -11,7 +11,7 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::time::Duration;
 
 use stochray::image_io::RgbImage;
-use stochray::render::{sample_count_image, Film, Progress};
+use stochray::render::{sample_count_image, Aov, Film, Progress};
 
 /// How often the film is looked at (pbrt-v4 sends tev its tiles as often).
 pub const SNAPSHOT_EVERY: Duration = Duration::from_millis(250);
@@ -25,6 +25,8 @@ pub struct Frame {
     pub image: RgbImage,
     /// Each pixel's sample count (R = G = B).
     pub samples: RgbImage,
+    /// The film's AOVs, if it keeps them (`--aov`).
+    pub aovs: Vec<(Aov, RgbImage)>,
     pub pixels_done: u64,
     pub pixels_total: u64,
     pub finished: bool,
@@ -46,6 +48,7 @@ impl LiveImage {
                 version: 0,
                 image: black.clone(),
                 samples: black,
+                aovs: Vec::new(),
                 pixels_done: 0,
                 pixels_total: u64::from(width) * u64::from(height),
                 finished: false,
@@ -67,9 +70,14 @@ impl LiveImage {
         // The pixels the film holds: the whole frame, or the crop rendered.
         let image = film.crop_image(&film.area);
         let samples = sample_count_image(film, &film.area);
+        let aovs = Aov::ALL
+            .into_iter()
+            .filter_map(|aov| Some((aov, film.aov_image(aov.channel(), &film.area)?)))
+            .collect();
         self.update(|frame| {
             frame.image = image;
             frame.samples = samples;
+            frame.aovs = aovs;
         });
     }
 

@@ -26,8 +26,18 @@ pub const UPDATE_IMAGE_V3: u8 = 6;
 /// The tiles the image is sent in, in pixels a side.
 const TILE: u32 = 64;
 
-/// The channels sent: the colour and each pixel's sample count.
+/// The channels always sent: the colour and each pixel's sample count; the
+/// film's AOVs, when it keeps them, follow (`albedo.R`, ..., `depth.Z`).
 pub const CHANNELS: [&str; 4] = ["R", "G", "B", "samples"];
+
+/// Every channel `frame` has.
+fn channels(frame: &Frame) -> Vec<&'static str> {
+    let mut names = CHANNELS.to_vec();
+    for (aov, _) in &frame.aovs {
+        names.extend(aov.channel_names());
+    }
+    names
+}
 
 /// One packet being written: fields appended, the length filled in at the end.
 struct Packet(Vec<u8>);
@@ -74,14 +84,14 @@ impl Packet {
     }
 }
 
-fn create_image(name: &str, width: u32, height: u32) -> Vec<u8> {
+fn create_image(name: &str, width: u32, height: u32, channels: &[&str]) -> Vec<u8> {
     let mut packet = Packet::new(CREATE_IMAGE)
         .flag(true)
         .text(name)
         .int(width as i32)
         .int(height as i32)
-        .int(CHANNELS.len() as i32);
-    for channel in CHANNELS {
+        .int(channels.len() as i32);
+    for &channel in channels {
         packet = packet.text(channel);
     }
     packet.finish()
@@ -89,12 +99,13 @@ fn create_image(name: &str, width: u32, height: u32) -> Vec<u8> {
 
 /// The tile (x0, y0, width, height) of `frame`, its channels interleaved.
 fn update_tile(name: &str, frame: &Frame, (x0, y0, w, h): (u32, u32, u32, u32)) -> Vec<u8> {
-    let n = CHANNELS.len() as i64;
+    let channels = channels(frame);
+    let n = channels.len() as i64;
     let mut packet = Packet::new(UPDATE_IMAGE_V3)
         .flag(false)
         .text(name)
-        .int(CHANNELS.len() as i32);
-    for channel in CHANNELS {
+        .int(channels.len() as i32);
+    for channel in channels {
         packet = packet.text(channel);
     }
     packet = packet
@@ -112,7 +123,12 @@ fn update_tile(name: &str, frame: &Frame, (x0, y0, w, h): (u32, u32, u32, u32)) 
     packet
         .floats(pixels.flat_map(|(x, y)| {
             let c = frame.image.pixel(x, y);
-            [c.x, c.y, c.z, frame.samples.pixel(x, y).x]
+            let mut values = vec![c.x, c.y, c.z, frame.samples.pixel(x, y).x];
+            for (aov, image) in &frame.aovs {
+                let v = image.pixel(x, y);
+                values.extend(&[v.x, v.y, v.z][..aov.channel_names().len()]);
+            }
+            values
         }))
         .finish()
 }
@@ -134,6 +150,7 @@ fn tile_changed(a: &Frame, b: &Frame, (x0, y0, w, h): (u32, u32, u32, u32)) -> b
         (x0..x0 + w).any(|x| {
             a.image.pixel(x, y) != b.image.pixel(x, y)
                 || a.samples.pixel(x, y).x != b.samples.pixel(x, y).x
+                || a.aovs.iter().zip(&b.aovs).any(|((_, p), (_, q))| p.pixel(x, y) != q.pixel(x, y))
         })
     })
 }
@@ -161,11 +178,11 @@ fn send_until_finished(stream: TcpStream, name: &str, live: &LiveImage) -> std::
         };
         let tick = Instant::now();
         let (width, height) = (frame.image.width, frame.image.height);
-        let same_size = sent
-            .as_ref()
-            .is_some_and(|s| (s.image.width, s.image.height) == (width, height));
+        let same_size = sent.as_ref().is_some_and(|s| {
+            (s.image.width, s.image.height) == (width, height) && channels(s) == channels(&frame)
+        });
         if !same_size {
-            out.write_all(&create_image(name, width, height))?;
+            out.write_all(&create_image(name, width, height, &channels(&frame)))?;
         }
         for tile in tiles(width, height) {
             if !same_size || tile_changed(sent.as_ref().expect("sent before"), &frame, tile) {
@@ -188,7 +205,7 @@ mod tests {
 
     #[test]
     fn a_packet_starts_with_its_whole_length_and_its_type() {
-        let bytes = create_image("a", 3, 2);
+        let bytes = create_image("a", 3, 2, &CHANNELS);
         assert_eq!(
             u32::from_le_bytes(bytes[..4].try_into().unwrap()) as usize,
             bytes.len()

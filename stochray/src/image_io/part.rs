@@ -15,6 +15,10 @@
 //! `stochray.batch.squares.{0,1}`: the two words of each `f64`), the plan of a
 //! budgeted round in progress (`stochray.round.want`, `stochray.round.rank`),
 //! and as fields its target, the samples its budget has left and the time spent.
+//! A film that keeps AOVs has them as layers any EXR viewer shows
+//! (`albedo.{R,G,B}`, `normal.{X,Y,Z}`, `depth.Z`) and their exact sums
+//! (`stochray.aov.{0..7}.{0..3}`, the words of each `i128`, in the order of
+//! [`crate::render::AovSum`]).
 //! `stochray merge` adds such files into exactly the film one render would
 //! have made.
 
@@ -26,7 +30,8 @@ use exr::prelude::*;
 
 use super::write::write_atomically;
 use crate::error::{Error, Result};
-use crate::render::{Convergence, Film, PixelFilter, Region};
+use crate::math::Color;
+use crate::render::{Aov, Convergence, Film, PixelFilter, Region, AOV_CHANNELS};
 
 /// What a film file's samples are: which scene, and which part of its samples.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -72,6 +77,10 @@ const CHANNELS: [&str; 3] = ["R", "G", "B"];
 
 fn sum_channel(c: usize, word: usize) -> String {
     format!("stochray.sum.{}.{word}", CHANNELS[c])
+}
+
+fn aov_channel(k: usize, word: usize) -> String {
+    format!("stochray.aov.{k}.{word}")
 }
 
 fn weight_channel(word: usize) -> String {
@@ -138,6 +147,25 @@ fn write_film_to(
     }
     let counts = film.pixels.iter().map(|p| p.count).collect();
     channels.push(AnyChannel::new(COUNT, FlatSamples::U32(counts)));
+    if film.has_aovs() {
+        let values: Vec<[Color; 3]> = (0..film.pixels.len()).map(|i| film.aov_value(i)).collect();
+        for aov in Aov::ALL {
+            for (c, name) in aov.channel_names().iter().enumerate() {
+                let k = aov.channel();
+                let layer = values.iter().map(|v| [v[k].x, v[k].y, v[k].z][c]).collect();
+                channels.push(AnyChannel::new(*name, FlatSamples::F32(layer)));
+            }
+        }
+        for k in 0..AOV_CHANNELS {
+            for word in 0..4 {
+                let values = words_of(film.aovs.iter().map(|a| a[k]), word);
+                channels.push(AnyChannel::new(
+                    aov_channel(k, word).as_str(),
+                    FlatSamples::U32(values),
+                ));
+            }
+        }
+    }
     if let Some(c) = &film.convergence {
         for which in 0..2 {
             for word in 0..2 {
@@ -440,6 +468,22 @@ fn read_film_from(mut input: impl Read + Seek, name: &str) -> Result<(Film, Part
             }
         }
     }
+    let has_aovs = layer
+        .channel_data
+        .list
+        .iter()
+        .any(|c| c.name.to_string() == aov_channel(0, 0));
+    if has_aovs {
+        film = film.keeping_aovs(true);
+        for k in 0..AOV_CHANNELS {
+            for word in 0..4 {
+                let values = channel(&aov_channel(k, word))?;
+                for (a, &v) in film.aovs.iter_mut().zip(values) {
+                    a[k] = (a[k] as u128 | (u128::from(v) << (32 * word))) as i128;
+                }
+            }
+        }
+    }
     if let Some(target) = text.get(CONVERGE_TARGET_FIELD) {
         let mut bits = vec![[0u64; 2]; film.pixels.len()];
         for which in 0..2 {
@@ -503,8 +547,14 @@ pub fn merge_films(parts: &[(Film, PartInfo, String)]) -> Result<(Film, PartInfo
             y1: a.y1.max(b.y1),
         })
         .expect("at least one part");
-    let mut film = Film::covering(first_film.width, first_film.height, area, first_film.filter);
+    let mut film = Film::covering(first_film.width, first_film.height, area, first_film.filter)
+        .keeping_aovs(first_film.has_aovs());
     for (i, (part, info, name)) in parts.iter().enumerate() {
+        if part.has_aovs() != first_film.has_aovs() {
+            return Err(Error::Usage(format!(
+                "{name} and {first_name} differ in keeping AOVs (--aov): they cannot be merged"
+            )));
+        }
         if part.filter != first_film.filter {
             return Err(Error::Usage(format!(
                 "{name} was rendered with the {} filter, {first_name} with {}: they cannot be merged",

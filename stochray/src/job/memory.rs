@@ -8,16 +8,17 @@ use crate::scene::description::{InputFile, InputKind, SceneDescription};
 const BYTES_PER_OBJECT: u64 = 400;
 
 /// Refuses a render of `desc` whose film (`film_pixels` of the region with
-/// its filter margin), objects and decoded image textures need more than
-/// `limit` bytes (`None`: [`default_memory_limit`]).
+/// its filter margin; with AOV channels if `aovs`), objects and decoded image
+/// textures need more than `limit` bytes (`None`: [`default_memory_limit`]).
 pub fn check_memory(
     desc: &SceneDescription,
     film_pixels: (u32, u32),
     limit: Option<u64>,
+    aovs: bool,
 ) -> Result<()> {
     let limit = limit.unwrap_or_else(default_memory_limit);
     let (width, height) = film_pixels;
-    let frame = crate::render::frame_memory_bytes(width, height);
+    let frame = crate::render::frame_memory_bytes(width, height, aovs);
     let needed = frame.saturating_add(BYTES_PER_OBJECT * desc.objects.len() as u64);
     if needed > limit {
         return Err(Error::Usage(format!(

@@ -109,7 +109,8 @@ pub struct LoadedScene {
     description: RwLock<SceneDescription>,
     sources: Vec<PathBuf>,
     built: Mutex<Option<Built>>,
-    /// The digests of the scene's files, taken at the first fingerprint.
+    /// The digests of the scene's files: the scene file and its includes
+    /// hashed as the parser read them, the others at the first fingerprint.
     digests: Mutex<crate::scene::FileDigests>,
 }
 
@@ -168,6 +169,7 @@ pub fn load(source: &SceneSource, defines: &[(String, String)]) -> Result<Loaded
 /// Parses `source` (the build waits for the first render, which knows the
 /// options that shape it).
 pub fn parse(source: &SceneSource, options: &ParseOptions) -> Result<LoadedScene> {
+    let mut digests = crate::scene::FileDigests::default();
     let (description, sources) = match source {
         // A model alone (.obj, .ply): framed by a default camera and light.
         SceneSource::Path(path) if crate::scene::model::is_mesh_file(path) => (
@@ -175,11 +177,17 @@ pub fn parse(source: &SceneSource, options: &ParseOptions) -> Result<LoadedScene
             vec![path.clone()],
         ),
         SceneSource::Path(path) => {
-            crate::lang::parse_file_listing_sources(path, options).map_err(|e| match e {
-                // The scene file itself is the caller's input.
-                Error::File { path, message } => Error::Input { path, message },
-                e => e,
-            })?
+            let (description, sources) = crate::lang::parse_file_listing_sources(path, options)
+                .map_err(|e| match e {
+                    // The scene file itself is the caller's input.
+                    Error::File { path, message } => Error::Input { path, message },
+                    e => e,
+                })?;
+            // The scene file and its includes are hashed as they are read.
+            for (path, hash) in &sources {
+                digests.insert_hash(path, hash);
+            }
+            (description, sources.into_iter().map(|(path, _)| path).collect())
         }
         SceneSource::Text { name, text } => (
             crate::lang::parse_str_with(text, name, Path::new(""), options)?,
@@ -190,7 +198,7 @@ pub fn parse(source: &SceneSource, options: &ParseOptions) -> Result<LoadedScene
         description: RwLock::new(description),
         sources,
         built: Mutex::new(None),
-        digests: Mutex::default(),
+        digests: Mutex::new(digests),
     })
 }
 
@@ -271,8 +279,21 @@ impl LoadedScene {
         if let Some(b) = built.as_ref().filter(|b| b.settings == *settings) {
             return Ok((b.scene.clone(), b.warnings.clone()));
         }
+        // The film the render allocates: its region and the filter's margin.
         let (width, height) = (settings.render.width, settings.render.height);
-        memory::check_memory(&self.description(), (width, height), options.max_memory)?;
+        let frame = Region::full(width, height);
+        let region = render_region(settings, options)?.unwrap_or(frame);
+        let margin = pixel_filter(options, &settings.image)?.margin();
+        let film = region.grown_within(margin, frame);
+        memory::check_memory(
+            &self.description(),
+            (
+                film.x1.saturating_sub(film.x0),
+                film.y1.saturating_sub(film.y0),
+            ),
+            options.max_memory,
+            !options.aovs.is_empty(),
+        )?;
         let (scene, warnings) = self.with_settings(settings, |desc| match settings.frame {
             Some(n) => crate::scene::build_frame(desc, desc.animation.frame(n)),
             None => crate::scene::build(desc),
@@ -470,15 +491,6 @@ impl LoadedScene {
             raise_footprint(&mut settings, o);
         }
         let (width, height) = (settings.render.width, settings.render.height);
-        let window_region = match (
-            o.window.or(settings.image.window),
-            o.crop_fractions.or(settings.image.crop),
-        ) {
-            (None, None) => None,
-            (window, crop) => Some(
-                crate::render::window_region(width, height, window, crop).map_err(Error::Usage)?,
-            ),
-        };
         let (scene, _) = self.built_scene(&settings, o)?;
         let n_total = scene.settings.samples * scene.settings.samples;
         let config = RenderConfig {
@@ -489,7 +501,7 @@ impl LoadedScene {
                 (_, sampler) => sampler,
             },
             shadows: o.shadows,
-            region: o.crop.or(window_region),
+            region: render_region(&settings, o)?,
             sample_range: match (o.samples_from, o.samples_to) {
                 (None, None) => None,
                 (from, to) => Some((from.unwrap_or(0), to.unwrap_or(n_total))),
@@ -498,19 +510,25 @@ impl LoadedScene {
                 .light_samples
                 .map_or(LightSamples::Automatic, LightSamples::from_count),
             filter: pixel_filter(o, &settings.image)?,
+            aovs: !o.aovs.is_empty(),
         };
         let region = config.region.unwrap_or(Region::full(width, height));
-        let sampling = match o.light_samples {
-            // Without the option the fingerprint stays what it was.
-            None => format!(
-                "seed {} sampler {:?} shadows {}",
-                config.seed, config.sampler, config.shadows
-            ),
-            Some(k) => format!(
-                "seed {} sampler {:?} shadows {} light-samples {k}",
-                config.seed, config.sampler, config.shadows
-            ),
-        };
+        let mut sampling = format!(
+            "seed {} sampler {:?} shadows {}",
+            config.seed, config.sampler, config.shadows
+        );
+        // Without these options the fingerprint stays what it was.
+        if let Some(k) = o.light_samples {
+            sampling.push_str(&format!(" light-samples {k}"));
+        }
+        // The frame of an animation other than its first, which the
+        // description alone renders (its time decides where things are).
+        if let Some(frame) = settings
+            .frame
+            .filter(|&n| n != settings.animation.first_frame)
+        {
+            sampling.push_str(&format!(" frame {frame}"));
+        }
         let print = self.fingerprint(&settings, sampling)?;
         let mut part = PartInfo {
             scene_hash: print.hash,
@@ -592,11 +610,7 @@ impl LoadedScene {
                 None,
             ),
         };
-        let aovs = if o.aovs.is_empty() {
-            None
-        } else {
-            Some(crate::render::render_aovs(&scene, &config, &o.aovs)?)
-        };
+        let aovs = AovImages::from_film(&out.film, &o.aovs, &region);
         Ok(RenderResult {
             film: out.film,
             image: out.image,
@@ -615,6 +629,24 @@ impl LoadedScene {
 fn raise_footprint(settings: &mut SceneSettings, o: &RenderOptions) {
     if o.samples.is_none() {
         settings.render.samples = settings.render.samples.max(CONVERGE_MIN_FOOTPRINT_N);
+    }
+}
+
+/// The pixels a render with `o` covers: `--crop`, else the window and
+/// Rayshade's crop, else (`None`) the whole frame.
+fn render_region(settings: &SceneSettings, o: &RenderOptions) -> Result<Option<Region>> {
+    if o.crop.is_some() {
+        return Ok(o.crop);
+    }
+    let (width, height) = (settings.render.width, settings.render.height);
+    match (
+        o.window.or(settings.image.window),
+        o.crop_fractions.or(settings.image.crop),
+    ) {
+        (None, None) => Ok(None),
+        (window, crop) => crate::render::window_region(width, height, window, crop)
+            .map(Some)
+            .map_err(Error::Usage),
     }
 }
 

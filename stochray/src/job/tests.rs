@@ -1,6 +1,7 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::*;
+use crate::render::Aov;
 
 /// A sphere on a floor under an extended light: shadows, a silhouette.
 const BALL: &str = "screen 24 20\nsamples 2\neyep 0 -8 3\nlookp 0 0 0.5\n\
@@ -286,4 +287,286 @@ fn a_converging_render_filters_its_samples() {
             "{p:?}"
         );
     }
+}
+
+/// A sphere that moves with the frame's time.
+const MOVING: &str = "screen 16 8\nsamples 2\nframes 6\n\
+    surface glow ambient 1 1 1 diffuse 0 0 0\n\
+    sphere glow 0.5 0 0 0 translate (time - 1.5) 0 0\n";
+
+#[test]
+fn a_checkpoint_of_one_frame_does_not_resume_as_another() {
+    let loaded = load(&text(MOVING), &[]).unwrap();
+    let frame = |n: u32| RenderOptions {
+        frame: Some(n),
+        mode: Some(Mode::Uniform),
+        ..two_threads()
+    };
+    let three = loaded.render(&frame(3), &JobHooks::default()).unwrap();
+    let four = loaded.render(&frame(4), &JobHooks::default()).unwrap();
+    assert_ne!(three.part.scene_hash, four.part.scene_hash);
+    // The first frame is what the description alone renders: its
+    // fingerprint is a still's, whether or not it is named.
+    let first = loaded.render(&frame(0), &JobHooks::default()).unwrap();
+    let unnamed = loaded
+        .render(
+            &RenderOptions {
+                mode: Some(Mode::Uniform),
+                ..two_threads()
+            },
+            &JobHooks::default(),
+        )
+        .unwrap();
+    assert_eq!(first.part.scene_hash, unnamed.part.scene_hash);
+    let resume = Resume {
+        film: three.film,
+        part: three.part,
+    };
+    let Err(error) = loaded.render_from(&frame(4), Some(resume), &JobHooks::default()) else {
+        panic!("frame 3's checkpoint resumed as frame 4");
+    };
+    assert!(error.to_string().contains("cannot be resumed"), "{error}");
+}
+
+#[test]
+fn the_memory_guard_counts_the_film_of_the_crop_not_of_the_frame() {
+    // A 4096² frame's film takes about 0.8 GB; a 16×16 crop's (with the
+    // Gaussian's margin) a few hundred kB.
+    let huge = |crop: Option<Region>| RenderOptions {
+        size: Some((4096, 4096)),
+        samples: Some(1),
+        crop,
+        filter: Some(FilterKind::Gaussian),
+        max_memory: Some(64 << 20),
+        mode: Some(Mode::Uniform),
+        ..two_threads()
+    };
+    let crop = Region {
+        x0: 2000,
+        x1: 2016,
+        y0: 1000,
+        y1: 1016,
+    };
+    let loaded = parse(&text(BALL), &ParseOptions::default()).unwrap();
+    let out = loaded
+        .render(&huge(Some(crop)), &JobHooks::default())
+        .unwrap();
+    assert_eq!(out.film.area, crop);
+    let loaded = parse(&text(BALL), &ParseOptions::default()).unwrap();
+    let Err(error) = loaded.render(&huge(None), &JobHooks::default()) else {
+        panic!("a 4096x4096 film must not fit in 64 MiB");
+    };
+    assert!(error.to_string().contains("--max-memory"), "{error}");
+}
+
+#[test]
+fn a_scene_file_is_read_once_and_its_digest_is_of_what_was_read() {
+    let dir = std::env::temp_dir().join(format!("stochray-job-once-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("ball.ray");
+    std::fs::write(&path, BALL).unwrap();
+    let loaded = parse(&SceneSource::Path(path.clone()), &ParseOptions::default()).unwrap();
+    // Gone before the first render, which fingerprints it: the digest was
+    // taken as the parser read it.
+    std::fs::remove_file(&path).unwrap();
+    let out = loaded.render(&two_threads(), &JobHooks::default()).unwrap();
+    let hash = blake3::hash(BALL.as_bytes());
+    let want = u64::from_le_bytes(hash.as_bytes()[..8].try_into().unwrap());
+    let (name, digest) = &out.part.inputs[0];
+    assert!(name.starts_with("the scene file"), "{name}");
+    assert_eq!(*digest, want);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_degenerate_texture_mapping_is_refused_by_the_builder_with_its_place() {
+    // Up along the u axis: no frame can be made of them.
+    let source = text(
+        "screen 8 8\nsurface s diffuse 1 1 1\n\
+         sphere s 1 0 0 0 texture checker s map spherical 0 0 0 0 0 1 0 0 1\n",
+    );
+    let loaded = parse(&source, &ParseOptions::default()).expect("the description is plain data");
+    let Err(error) = loaded.scene(&RenderOptions::default()) else {
+        panic!("degenerate axes must be refused");
+    };
+    assert!(error.to_string().starts_with("ball.ray:3:"), "{error}");
+}
+
+#[test]
+fn contrast_renders_with_the_jobs_filter_and_shows_snapshots() {
+    let loaded = load(&text(BALL), &[]).unwrap();
+    let options = |mode| RenderOptions {
+        mode: Some(mode),
+        filter: Some(FilterKind::Gaussian),
+        ..two_threads()
+    };
+    // A negative threshold refines every lit neighbourhood: every pixel gets
+    // all its samples, and the film is the uniform render's, bit for bit.
+    let shown = AtomicBool::new(false);
+    let snapshot = |_: &Film| shown.store(true, Ordering::Relaxed);
+    let hooks = JobHooks {
+        snapshot: Some((&snapshot, std::time::Duration::ZERO)),
+        ..JobHooks::default()
+    };
+    let contrast = loaded
+        .render(
+            &options(Mode::Contrast {
+                threshold: Some([-1.0; 3]),
+            }),
+            &hooks,
+        )
+        .unwrap();
+    let uniform = loaded
+        .render(&options(Mode::Uniform), &JobHooks::default())
+        .unwrap();
+    assert!(!contrast.film.weights.is_empty());
+    assert!(contrast.film == uniform.film);
+    assert!(shown.load(Ordering::Relaxed), "no snapshot of a contrast render");
+    // A high threshold refines little: the filter still blurs the image
+    // (a box and a Gaussian film of it differ).
+    let coarse = |filter| RenderOptions {
+        filter: Some(filter),
+        mode: Some(Mode::Contrast {
+            threshold: Some([0.5; 3]),
+        }),
+        ..two_threads()
+    };
+    let boxed = loaded
+        .render(&coarse(FilterKind::Box), &JobHooks::default())
+        .unwrap();
+    let gauss = loaded
+        .render(&coarse(FilterKind::Gaussian), &JobHooks::default())
+        .unwrap();
+    assert_ne!(boxed.image.pixels, gauss.image.pixels);
+}
+
+fn with_aovs(o: RenderOptions) -> RenderOptions {
+    RenderOptions {
+        aovs: vec![Aov::Albedo, Aov::Normal, Aov::Depth],
+        filter: Some(FilterKind::Mitchell),
+        ..o
+    }
+}
+
+#[test]
+fn aovs_of_merged_parts_equal_the_single_render_bit_for_bit() {
+    let loaded = load(&text(BALL), &[]).unwrap();
+    let whole = loaded
+        .render(&with_aovs(two_threads()), &JobHooks::default())
+        .unwrap();
+    assert!(whole.film.has_aovs());
+    let mut parts = Vec::new();
+    for (crop, range) in [
+        ((0, 13, 0, 20), (0, 4)),
+        ((13, 24, 0, 9), (0, 4)),
+        ((13, 24, 9, 20), (0, 1)),
+        ((13, 24, 9, 20), (1, 4)),
+    ] {
+        let (x0, x1, y0, y1) = crop;
+        let options = RenderOptions {
+            crop: Some(Region { x0, x1, y0, y1 }),
+            samples_from: Some(range.0),
+            samples_to: Some(range.1),
+            ..with_aovs(two_threads())
+        };
+        let out = loaded.render(&options, &JobHooks::default()).unwrap();
+        // Each part travels as a film file and is read back.
+        let bytes = crate::image_io::film_bytes(&out.film, &out.part).unwrap();
+        let (film, part) = crate::image_io::film_from_bytes(&bytes, "part").unwrap();
+        assert!(film == out.film, "a film file keeps the AOV sums exactly");
+        parts.push((film, part, format!("part {x0} {y0}")));
+    }
+    let (merged, _) = crate::image_io::merge_films(&parts).unwrap();
+    assert!(merged.aovs == whole.film.aovs);
+    assert!(merged == whole.film);
+    // And the images the job returns are those of the film.
+    let albedo = whole.aovs.as_ref().unwrap().get(Aov::Albedo).unwrap();
+    assert_eq!(
+        albedo.pixels,
+        merged.aov_image(0, &merged.area).unwrap().pixels
+    );
+}
+
+#[test]
+fn a_resumed_render_keeps_its_aovs() {
+    let loaded = load(&text(BALL), &[]).unwrap();
+    let one_thread = with_aovs(RenderOptions {
+        threads: 1,
+        mode: Some(Mode::Uniform),
+        ..RenderOptions::default()
+    });
+    let whole = loaded.render(&one_thread, &JobHooks::default()).unwrap();
+    // Cancelled after the first tile.
+    let cancel = AtomicBool::new(false);
+    let stop = |_: &Progress| cancel.store(true, Ordering::Relaxed);
+    let hooks = JobHooks {
+        progress: Some(&stop),
+        cancel: Some(&cancel),
+        ..JobHooks::default()
+    };
+    let partial = loaded.render(&one_thread, &hooks).unwrap();
+    assert!(!partial.complete);
+    assert!(partial.film.aovs != whole.film.aovs);
+    let bytes = crate::image_io::film_bytes(&partial.film, &partial.part).unwrap();
+    let (film, part) = crate::image_io::film_from_bytes(&bytes, "checkpoint").unwrap();
+    let resumed = loaded
+        .render_from(&one_thread, Some(Resume { film, part }), &JobHooks::default())
+        .unwrap();
+    assert!(resumed.complete);
+    assert!(resumed.film == whole.film);
+    // A checkpoint without AOVs does not resume a render that keeps them.
+    let plain = RenderOptions {
+        aovs: Vec::new(),
+        ..one_thread.clone()
+    };
+    let without = loaded.render(&plain, &hooks).unwrap();
+    let resume = Resume {
+        film: without.film,
+        part: without.part,
+    };
+    assert!(loaded
+        .render_from(&one_thread, Some(resume), &JobHooks::default())
+        .is_err());
+}
+
+#[test]
+fn a_film_file_has_aov_layers_a_reader_sees() {
+    use exr::prelude::*;
+    let loaded = load(&text(BALL), &[]).unwrap();
+    let out = loaded
+        .render(&with_aovs(two_threads()), &JobHooks::default())
+        .unwrap();
+    let bytes = crate::image_io::film_bytes(&out.film, &out.part).unwrap();
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_buffered(std::io::Cursor::new(bytes))
+        .unwrap();
+    let layer = |name: &str| -> Vec<f32> {
+        let channel = image
+            .layer_data
+            .channel_data
+            .list
+            .iter()
+            .find(|c| c.name.to_string() == name)
+            .unwrap_or_else(|| panic!("no channel {name}"));
+        match &channel.sample_data {
+            FlatSamples::F32(v) => v.clone(),
+            _ => panic!("{name} is not f32"),
+        }
+    };
+    let aovs = out.aovs.as_ref().unwrap();
+    for aov in Aov::ALL {
+        let image = aovs.get(aov).unwrap();
+        for (c, name) in aov.channel_names().iter().enumerate() {
+            let want: Vec<f32> = image.pixels.iter().map(|p| [p.x, p.y, p.z][c]).collect();
+            assert_eq!(layer(name), want, "{name}");
+        }
+    }
+    // The floor's normal is +z: the bottom row's normal.Z is 1.
+    let z = layer("normal.Z");
+    assert!((z[z.len() - 1] - 1.0).abs() < 1e-5, "{}", z[z.len() - 1]);
 }

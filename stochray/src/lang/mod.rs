@@ -149,24 +149,26 @@ pub fn parse_file_with(path: &Path, options: &ParseOptions) -> Result<SceneDescr
 }
 
 /// [`parse_file_with`], returning beside the scene every file the
-/// preprocessor read (the scene and its includes, each once), so that a
-/// command can refuse to write over any of them.
+/// preprocessor read (the scene and its includes, each once, in the order
+/// read), so that a command can refuse to write over any of them, each with
+/// the BLAKE3 hash of its bytes as they were read: the scene's fingerprint
+/// takes them from here instead of reading the files again.
 pub fn parse_file_listing_sources(
     path: &Path,
     options: &ParseOptions,
-) -> Result<(SceneDescription, Vec<PathBuf>)> {
+) -> Result<(SceneDescription, Vec<(PathBuf, blake3::Hash)>)> {
     use std::cell::RefCell;
     use std::rc::Rc;
     let bytes = crate::image_io::read_input_file(path, MAX_SCENE_FILE_BYTES)
         .map_err(|e| Error::file(path.display(), crate::files::io_message(&e)))?;
-    let sources = Rc::new(RefCell::new(vec![path.to_path_buf()]));
+    let sources = Rc::new(RefCell::new(vec![(path.to_path_buf(), blake3::hash(&bytes))]));
     let mut disk = disk_reader();
     let recorded = sources.clone();
     let reader: FileReader = Box::new(move |p: &Path| {
         let bytes = disk(p)?;
         let mut list = recorded.borrow_mut();
-        if !list.iter().any(|known| known == p) {
-            list.push(p.to_path_buf());
+        if !list.iter().any(|(known, _)| known == p) {
+            list.push((p.to_path_buf(), blake3::hash(&bytes)));
         }
         Ok(bytes)
     });

@@ -50,7 +50,7 @@ use super::parser::Parser;
 use super::surfaces::Following;
 use super::token::{TokenKind, TokenSource};
 use crate::error::{Error, Result, SourceLocation, Warning};
-use crate::geometry::Transform;
+use crate::math::Transform;
 use crate::math::{Vec2, Vec3};
 use crate::scene::animation::{AnimatedTransform, TimeExpr, TransformStep};
 use crate::scene::description::{CsgOperation, Metaball, ObjectDesc, ShapeDesc};

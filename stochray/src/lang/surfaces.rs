@@ -31,8 +31,7 @@ use super::keywords::{
 use super::parser::Parser;
 use super::token::{TokenKind, TokenSource};
 use crate::error::{Error, Result, SourceLocation};
-use crate::scene::description::{NamedSurface, SurfaceId};
-use crate::shading::Surface;
+use crate::scene::description::{NamedSurface, Surface, SurfaceId};
 
 pub use crate::shading::rayshade_default_surface;
 

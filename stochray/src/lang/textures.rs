@@ -41,7 +41,6 @@ use crate::math::Vec3;
 use crate::scene::description::{
     ImageTextureDesc, Mapping, SurfaceComponent, TextureDesc, TextureKind, TextureMode,
 };
-use crate::texture::TextureMapping;
 
 const TEXTURE_TYPES: &[&str] = &[
     "image", "brick", "checker", "blotch", "bump", "marble", "fbm", "fbmbump", "wood", "gloss",
@@ -210,7 +209,7 @@ impl<S: TokenSource> Parser<S> {
                 u_axis,
             },
         };
-        TextureMapping::new(&mapping).map_err(|message| Error::scene(&token.location, message))?;
+        // Degenerate axes are the builder's to refuse (it resolves the mapping).
         Ok(mapping)
     }
 

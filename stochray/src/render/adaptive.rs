@@ -10,12 +10,18 @@
 //! full render makes. Rayshade walks the scanlines in order and refines as it
 //! goes; here each round looks at the whole image, then refines in parallel —
 //! the same rule, so the same pixels up to the order the rounds see them in.
+//!
+//! The rule judges each pixel by the plain mean of its own samples, as
+//! Rayshade does; the film receives the samples through the job's pixel
+//! filter like every other mode's. A crop's film, as a converging render's,
+//! takes the splats of the crop's own pixels only.
 
 use std::sync::atomic::Ordering;
+use std::time::Instant;
 
 use super::{
-    checked_region, render_pixels, thread_pool, Film, Progress, Region, RenderConfig, RenderHooks,
-    RenderOutput,
+    checked_region, render_pixels, thread_pool, Film, PixelSum, Progress, Region, RenderConfig,
+    RenderHooks, RenderOutput,
 };
 use crate::error::{Error, Result};
 use crate::math::Color;
@@ -26,7 +32,8 @@ use crate::shading::{Integrator, RayStats};
 const EPSILON: f32 = 1e-5;
 
 /// Renders the configured region with adaptive refinement at `contrast`;
-/// `hooks.cancel` stops it between rounds (checkpoints are not taken).
+/// `hooks.cancel` stops it between rounds, `hooks.snapshot` sees the film
+/// after a round (checkpoints are not taken).
 pub fn render_adaptive(
     scene: &Scene,
     config: &RenderConfig,
@@ -39,12 +46,6 @@ pub fn render_adaptive(
             "adaptive refinement ('contrast') renders whole pixels: it cannot take a sample range"
                 .into(),
         ));
-    }
-    if !config.filter.is_pixel_box() {
-        return Err(Error::Usage(format!(
-            "adaptive refinement ('contrast') renders with the box filter only, not {}",
-            config.filter
-        )));
     }
     Ok(thread_pool(config.threads)?.install(|| refine(scene, config, region, contrast, hooks)))
 }
@@ -59,7 +60,7 @@ fn refine(
     let integrator = Integrator::with_light_samples(scene, config.shadows, config.light_samples);
     let spp = scene.settings.samples * scene.settings.samples;
     let (width, height) = (scene.settings.width, scene.settings.height);
-    let mut film = Film::covering(width, height, region, config.filter);
+    let mut film = Film::covering(width, height, region, config.filter).keeping_aovs(config.aovs);
     let mut stats = RayStats::default();
     let pixels_total = u64::from(region.width()) * u64::from(region.height());
     let report = |stats: &RayStats| {
@@ -81,20 +82,36 @@ fn refine(
         .collect();
     let (border, inside): (Vec<_>, Vec<_>) = all.iter().partition(|&&p| on_border(p) || spp == 1);
 
-    let (sums, s) = render_pixels(scene, &integrator, config, &border, (0, spp));
-    stats.add(&s);
-    for (&p, sum) in border.iter().zip(sums) {
-        film.pixels[index(p)] = sum;
-    }
-    let (sums, s) = render_pixels(scene, &integrator, config, &inside, (0, 1));
-    stats.add(&s);
-    for (&p, sum) in inside.iter().zip(sums) {
-        film.pixels[index(p)] = sum;
-    }
+    // Each pixel's own samples, whose means the rule compares.
+    let mut own = vec![PixelSum::default(); film.pixels.len()];
+    let render = |film: &mut Film,
+                  own: &mut [PixelSum],
+                  stats: &mut RayStats,
+                  pixels: &[(u32, u32)],
+                  samples: (u32, u32)| {
+        let made = render_pixels(scene, &integrator, config, region, pixels, samples);
+        stats.add(&made.stats);
+        film.add(&made.update);
+        for (&p, sum) in pixels.iter().zip(&made.update.sums) {
+            own[index(p)].merge(sum);
+        }
+    };
+    render(&mut film, &mut own, &mut stats, &border, (0, spp));
+    render(&mut film, &mut own, &mut stats, &inside, (0, 1));
+    let mut last_snapshot = Instant::now();
+    let mut show = |film: &Film| {
+        if let Some((sink, interval)) = hooks.snapshot {
+            if last_snapshot.elapsed() >= interval {
+                sink(film);
+                last_snapshot = Instant::now();
+            }
+        }
+    };
+    show(&film);
 
     // Each round looks at the neighbourhoods around what the last one changed
     // (at first: everywhere), refines, and updates the means it changed.
-    let mut means: Vec<Color> = film.pixels.iter().map(|p| p.mean()).collect();
+    let mut means: Vec<Color> = own.iter().map(|p| p.mean()).collect();
     let is_inside = |(x, y): (u32, u32)| {
         x > region.x0 && y > region.y0 && x + 1 < region.x1 && y + 1 < region.y1
     };
@@ -116,7 +133,7 @@ fn refine(
             }
             for p in plus {
                 let i = index(p);
-                if film.pixels[i].count < spp && !queued[i] {
+                if own[i].count < spp && !queued[i] {
                     queued[i] = true;
                     refine.push(p);
                 }
@@ -125,14 +142,12 @@ fn refine(
         if refine.is_empty() {
             break;
         }
-        let (sums, s) = render_pixels(scene, &integrator, config, &refine, (1, spp));
-        stats.add(&s);
-        for (&p, sum) in refine.iter().zip(sums) {
-            let i = index(p);
-            film.pixels[i].merge(&sum);
-            means[i] = film.pixels[i].mean();
+        render(&mut film, &mut own, &mut stats, &refine, (1, spp));
+        for &p in &refine {
+            means[index(p)] = own[index(p)].mean();
         }
         report(&stats);
+        show(&film);
         centres.clear();
         for &(x, y) in &refine {
             for p in [(x, y), (x - 1, y), (x + 1, y), (x, y - 1), (x, y + 1)] {

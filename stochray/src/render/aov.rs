@@ -1,21 +1,17 @@
-//! Arbitrary output variables (AOVs) beside the colour: per pixel, the mean
-//! over the pixel's own samples (the same camera rays as the colour's, so the
-//! same positions, lens points and times) of the first hit's albedo, shading
-//! normal and distance. They guide the denoiser and help compositing.
+//! Arbitrary output variables (AOVs) beside the colour: per pixel, the first
+//! hit's albedo, shading normal and distance for each of the pixel's samples
+//! (the same camera rays as the colour's, so the same positions, lens points
+//! and times). They guide the denoiser and help compositing.
 //!
-//! They are computed in a pass of their own after the colour, over the
-//! render's region and sample range, with the box filter: a pixel's value
-//! depends only on the pixel, so crops and tiles give the same values; they
-//! are not kept in the film (no merge or resume of them).
+//! They are channels of the film ([`Film::aovs`]): every sample adds them
+//! with the weight it adds its colour with (the box's 1, or the pixel
+//! filter's), in the same fixed point, so they crop, merge and resume
+//! exactly as the colour does, in every mode.
 
-use rayon::prelude::*;
-
-use super::{camera_sample, thread_pool, RenderConfig};
-use crate::error::Result;
+use super::film::{AovSample, AOV_CHANNELS};
 use crate::image_io::RgbImage;
-use crate::math::Color;
-use crate::render::Region;
-use crate::sampling::{PatternCache, PixelSampler};
+use crate::math::{Color, Ray};
+use crate::render::{Film, Region};
 use crate::scene::Scene;
 use crate::shading::Integrator;
 
@@ -45,6 +41,25 @@ impl Aov {
     pub fn from_name(name: &str) -> Option<Aov> {
         Aov::ALL.into_iter().find(|a| a.name() == name)
     }
+
+    /// Its channels' names in an EXR file or a viewer (`albedo.R`, ...),
+    /// one per component it has (the depth has one).
+    pub fn channel_names(self) -> &'static [&'static str] {
+        match self {
+            Aov::Albedo => &["albedo.R", "albedo.G", "albedo.B"],
+            Aov::Normal => &["normal.X", "normal.Y", "normal.Z"],
+            Aov::Depth => &["depth.Z"],
+        }
+    }
+
+    /// Its place among the film's AOV values ([`Film::aov_value`]).
+    pub fn channel(self) -> usize {
+        match self {
+            Aov::Albedo => 0,
+            Aov::Normal => 1,
+            Aov::Depth => 2,
+        }
+    }
 }
 
 /// The AOV images of a render's region, one per [`Aov`] asked for, in that order.
@@ -56,74 +71,44 @@ impl AovImages {
     pub fn get(&self, aov: Aov) -> Option<&RgbImage> {
         self.images.iter().find(|(a, _)| *a == aov).map(|(_, i)| i)
     }
+
+    /// The images of `aovs` over `region` of `film`, or `None` if the film
+    /// keeps no AOVs or none are asked for.
+    pub fn from_film(film: &Film, aovs: &[Aov], region: &Region) -> Option<AovImages> {
+        if aovs.is_empty() {
+            return None;
+        }
+        let images = aovs
+            .iter()
+            .map(|&aov| Some((aov, film.aov_image(aov.channel(), region)?)))
+            .collect::<Option<Vec<_>>>()?;
+        Some(AovImages { images })
+    }
 }
 
-/// Renders `aovs` over the configured region and sample range of `scene`.
-pub fn render_aovs(scene: &Scene, config: &RenderConfig, aovs: &[Aov]) -> Result<AovImages> {
-    let (width, height) = (scene.settings.width, scene.settings.height);
-    let region = config.region.unwrap_or(Region::full(width, height));
-    let n = scene.settings.samples;
-    let (first, end) = config.sample_range.unwrap_or((0, n * n));
-    let cone_spread = scene.camera.pixel_angle() / n as f32;
-    let background = scene.settings.background;
-    let integrator = Integrator::with_light_samples(scene, config.shadows, config.light_samples);
-    let rows: Vec<Vec<[Color; 3]>> = thread_pool(config.threads)?.install(|| {
-        (region.y0..region.y1)
-            .into_par_iter()
-            .map(|y| {
-                let mut cache = PatternCache::default();
-                (region.x0..region.x1)
-                    .map(|x| {
-                        let sampler = PixelSampler::new(
-                            config.sampler,
-                            x,
-                            y,
-                            config.seed,
-                            n,
-                            scene.settings.jitter,
-                        );
-                        let (mut albedo, mut normal, mut depth) =
-                            (Color::ZERO, Color::ZERO, 0.0f32);
-                        let mut hits = 0u32;
-                        for index in first..end {
-                            let (_, ray) =
-                                camera_sample(scene, &sampler, &mut cache, (x, y), index);
-                            match integrator.first_hit(&ray, cone_spread) {
-                                Some(hit) => {
-                                    albedo += hit.albedo;
-                                    normal += hit.normal;
-                                    depth += hit.distance;
-                                    hits += 1;
-                                }
-                                None => albedo += clamp01(background),
-                            }
-                        }
-                        let samples = (end - first).max(1) as f32;
-                        let depth = if hits > 0 { depth / hits as f32 } else { 0.0 };
-                        [albedo / samples, normal / samples, Color::splat(depth)]
-                    })
-                    .collect()
-            })
-            .collect()
-    });
-    let images = aovs
-        .iter()
-        .map(|&aov| {
-            let k = match aov {
-                Aov::Albedo => 0,
-                Aov::Normal => 1,
-                Aov::Depth => 2,
-            };
-            let pixels = rows.iter().flatten().map(|p| p[k]).collect();
-            let image = RgbImage {
-                width: region.width(),
-                height: region.height(),
-                pixels,
-            };
-            (aov, image)
-        })
-        .collect();
-    Ok(AovImages { images })
+/// One camera ray's AOVs: the first hit's albedo, normal, distance and 1, or
+/// on a miss the background (clamped to [0, 1]) as albedo and zeros.
+#[inline]
+pub(super) fn sample(
+    scene: &Scene,
+    integrator: &Integrator,
+    ray: &Ray,
+    cone_spread: f32,
+) -> AovSample {
+    let mut out = [0.0; AOV_CHANNELS];
+    match integrator.first_hit(ray, cone_spread) {
+        Some(hit) => {
+            out[..3].copy_from_slice(&[hit.albedo.x, hit.albedo.y, hit.albedo.z]);
+            out[3..6].copy_from_slice(&[hit.normal.x, hit.normal.y, hit.normal.z]);
+            out[6] = hit.distance;
+            out[7] = 1.0;
+        }
+        None => {
+            let b = clamp01(scene.settings.background);
+            out[..3].copy_from_slice(&[b.x, b.y, b.z]);
+        }
+    }
+    out
 }
 
 fn clamp01(c: Color) -> Color {
@@ -137,6 +122,7 @@ fn clamp01(c: Color) -> Color {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::render::{render, FilterKind, PixelFilter, RenderConfig};
 
     fn scene(text: &str) -> Scene {
         let desc = crate::lang::parse_str(text, "aov.ray", std::path::Path::new("")).unwrap();
@@ -148,6 +134,15 @@ mod tests {
         background 0.2 0.3 0.4\nlight 1 point 0 0 10\n\
         surface red diffuse 0.8 0.1 0.1\nplane red 0 0 0 0 0 1\n";
 
+    fn aovs(scene: &Scene, config: &RenderConfig) -> AovImages {
+        let config = RenderConfig {
+            aovs: true,
+            ..config.clone()
+        };
+        let film = render(scene, &config, &|_| {}).unwrap().film;
+        AovImages::from_film(&film, &Aov::ALL, &film.area).unwrap()
+    }
+
     #[test]
     fn a_diffuse_floor_has_its_colour_its_normal_and_its_distance() {
         let scene = scene(FLOOR);
@@ -155,7 +150,7 @@ mod tests {
             threads: 1,
             ..RenderConfig::default()
         };
-        let out = render_aovs(&scene, &config, &Aov::ALL).unwrap();
+        let out = aovs(&scene, &config);
         let (albedo, normal, depth) = (
             out.get(Aov::Albedo).unwrap(),
             out.get(Aov::Normal).unwrap(),
@@ -181,9 +176,26 @@ mod tests {
     }
 
     #[test]
+    fn a_wide_filter_keeps_a_flat_floor_flat_and_blends_the_horizon() {
+        // Σ w·a / Σ w of a constant is the constant: the floor's rows stay
+        // exactly its colour and normal; the horizon's row mixes sky and floor.
+        let scene = scene(FLOOR);
+        let config = RenderConfig {
+            filter: PixelFilter::new(FilterKind::Gaussian, Some(3.0)).unwrap(),
+            ..RenderConfig::default()
+        };
+        let out = aovs(&scene, &config);
+        let albedo = out.get(Aov::Albedo).unwrap();
+        let a = albedo.pixel(8, 15);
+        assert!((a.x - 0.8).abs() < 1e-5 && (a.z - 0.1).abs() < 1e-5, "{a:?}");
+        let column: Vec<f32> = (0..16).map(|y| albedo.pixel(8, y).x).collect();
+        assert!(column.iter().any(|&r| r > 0.25 && r < 0.75), "{column:?}");
+    }
+
+    #[test]
     fn a_crop_has_the_same_values_as_the_whole_frame() {
         let scene = scene(FLOOR);
-        let whole = render_aovs(&scene, &RenderConfig::default(), &[Aov::Normal]).unwrap();
+        let whole = aovs(&scene, &RenderConfig::default());
         let region = Region {
             x0: 3,
             x1: 11,
@@ -194,7 +206,7 @@ mod tests {
             region: Some(region),
             ..RenderConfig::default()
         };
-        let crop = render_aovs(&scene, &config, &[Aov::Normal]).unwrap();
+        let crop = aovs(&scene, &config);
         let (w, c) = (
             whole.get(Aov::Normal).unwrap(),
             crop.get(Aov::Normal).unwrap(),

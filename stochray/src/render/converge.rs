@@ -48,7 +48,7 @@ use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use super::{
-    add_to_film, checked_region, render_jobs, thread_pool, Convergence, Film, PixelJob, Progress,
+    checked_region, render_jobs, thread_pool, Convergence, Film, Progress,
     Region, RenderConfig, RenderHooks, RenderOutput,
 };
 use crate::error::{Error, Result};
@@ -247,6 +247,9 @@ pub fn render_converged_from(
             if film.area != region || film.filter != config.filter {
                 return refuse("its crop or filter differ");
             }
+            if film.has_aovs() != config.aovs {
+                return refuse("it differs from this render in keeping AOVs (--aov)");
+            }
             let n = film.pixels.len();
             if convergence.batch_sums.len() != n
                 || !(convergence.round.is_empty() || convergence.round.len() == n)
@@ -386,14 +389,14 @@ impl State {
 
     /// Adds what `jobs` (at film indices `indices`) made: each batch's own
     /// mean to its pixel's statistics, the samples to the film.
-    fn add(&mut self, indices: &[u32], jobs: &[PixelJob], made: &super::JobSums) {
+    fn add(&mut self, indices: &[u32], made: &super::JobSums) {
         self.stats.add(&made.stats);
-        for (&i, sum) in indices.iter().zip(&made.sums) {
+        for (&i, sum) in indices.iter().zip(&made.update.sums) {
             let before = self.share(i);
             self.means[i as usize].add(luminance(sum.mean()));
             self.progress += self.share(i) - before;
         }
-        add_to_film(&mut self.film, jobs, made);
+        self.film.add(&made.update);
     }
 
     /// How much of pixel `i`'s work is done: its batches over those it is
@@ -428,6 +431,7 @@ fn converge(
             region,
             config.filter,
         )
+        .keeping_aovs(config.aovs)
     });
     let saved = film.convergence.take();
     let pixels = film.pixels.len();
@@ -607,7 +611,7 @@ impl Run<'_> {
                     self.region,
                     &batch,
                 );
-                state.add(&indices, &batch, &made);
+                state.add(&indices, &made);
                 self.report_budget(state);
                 if let Some((sink, interval)) = self.hooks.snapshot {
                     if self.last_snapshot.elapsed() >= interval {

@@ -10,6 +10,10 @@
 //! neighbours'), and the film keeps Σ w beside it, also in fixed point; the
 //! pixel's value is Σ w·c / Σ w. `count` stays the number of the pixel's own
 //! samples, which is what tells a finished tile from an untouched one.
+//!
+//! A film may also keep the AOVs (albedo, normal, depth) as channels of
+//! their own, summed from the same samples with the same weights and in the
+//! same fixed point, so they too merge, crop and resume exactly.
 
 use super::filter::{PixelFilter, MAX_MARGIN};
 use crate::image_io::RgbImage;
@@ -21,6 +25,23 @@ const FIXED_ONE: f64 = 4_294_967_296.0;
 /// sample's fixed-point value fits an `i64` (converted with one instruction)
 /// and no sum can overflow its `i128` (2⁶⁴ samples of headroom).
 pub const MAX_SAMPLE_VALUE: f32 = 2e9;
+
+/// The AOV channels a film keeps per pixel: Σ w·albedo (3), Σ w·normal (3),
+/// Σ w·depth over the samples that hit something, and Σ w of those samples.
+pub const AOV_CHANNELS: usize = 8;
+/// A pixel's AOV sums in fixed point (see [`AOV_CHANNELS`]).
+pub type AovSum = [i128; AOV_CHANNELS];
+/// One sample's AOV values, in the order of [`AovSum`] (the last is 1 for a
+/// hit, 0 for a miss).
+pub type AovSample = [f32; AOV_CHANNELS];
+
+/// Adds `w × sample` to `sum` in fixed point (`w` = 1 for the box).
+#[inline]
+pub(super) fn add_aov(sum: &mut AovSum, w: f32, sample: &AovSample) {
+    for (s, v) in sum.iter_mut().zip(sample) {
+        *s += i128::from(fixed_point(w * v));
+    }
+}
 
 /// A pixel rectangle `x0 ≤ x < x1`, `y0 ≤ y < y1`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -182,6 +203,9 @@ pub struct Film {
     pub weights: Vec<i128>,
     /// A converging render's state, which lets it resume from the film.
     pub convergence: Option<Convergence>,
+    /// Per pixel the AOV sums (see [`AOV_CHANNELS`]); empty when the film
+    /// keeps no AOVs.
+    pub aovs: Vec<AovSum>,
 }
 
 /// What a converging render needs to go on from its film: per pixel the
@@ -232,7 +256,23 @@ impl Film {
                 vec![0; n]
             },
             convergence: None,
+            aovs: Vec::new(),
         }
+    }
+
+    /// This film, keeping AOV channels if `keep` (all zero so far).
+    pub fn keeping_aovs(mut self, keep: bool) -> Film {
+        self.aovs = if keep {
+            vec![[0; AOV_CHANNELS]; self.pixels.len()]
+        } else {
+            Vec::new()
+        };
+        self
+    }
+
+    /// True if the film keeps AOV channels.
+    pub fn has_aovs(&self) -> bool {
+        !self.aovs.is_empty()
     }
 
     /// The index into `pixels` (and `weights`) of frame pixel (x, y), which
@@ -278,6 +318,60 @@ impl Film {
         Color::new(r, g, b)
     }
 
+    /// The AOVs of pixel `index` (the film must keep them): albedo, normal
+    /// and depth, each weighted as the colour is; the depth is the mean over
+    /// the samples that hit something (0 where none did).
+    pub fn aov_value(&self, index: usize) -> [Color; 3] {
+        let sum = &self.aovs[index];
+        let weight = if self.weights.is_empty() {
+            i128::from(self.pixels[index].count) << 32
+        } else {
+            self.weights[index]
+        };
+        let ratio = |s: i128, w: i128| {
+            if w <= 0 {
+                0.0
+            } else {
+                (s as f64 / w as f64) as f32
+            }
+        };
+        let albedo = Color::new(
+            ratio(sum[0], weight),
+            ratio(sum[1], weight),
+            ratio(sum[2], weight),
+        );
+        let normal = Color::new(
+            ratio(sum[3], weight),
+            ratio(sum[4], weight),
+            ratio(sum[5], weight),
+        );
+        let depth = Color::splat(ratio(sum[6], sum[7]));
+        [albedo, normal, depth]
+    }
+
+    /// AOV `k` (0 albedo, 1 normal, 2 depth) of `region` as an image of its
+    /// size, black outside the area; `None` if the film keeps no AOVs.
+    pub fn aov_image(&self, k: usize, region: &Region) -> Option<RgbImage> {
+        if !self.has_aovs() {
+            return None;
+        }
+        let mut pixels = Vec::with_capacity((region.width() * region.height()) as usize);
+        for y in region.y0..region.y1 {
+            for x in region.x0..region.x1 {
+                pixels.push(if self.area.contains(x, y) {
+                    self.aov_value(self.index(x, y))[k]
+                } else {
+                    Color::ZERO
+                });
+            }
+        }
+        Some(RgbImage {
+            width: region.width(),
+            height: region.height(),
+            pixels,
+        })
+    }
+
     /// The whole frame's image (black outside the area).
     pub fn to_image(&self) -> RgbImage {
         self.crop_image(&Region::full(self.width, self.height))
@@ -308,6 +402,7 @@ impl Film {
     pub fn merge(&mut self, other: &Film) {
         debug_assert_eq!((self.width, self.height), (other.width, other.height));
         debug_assert_eq!(self.filter, other.filter);
+        debug_assert!(other.aovs.is_empty() || self.has_aovs());
         let a = other.area;
         assert!(
             a.is_empty()
@@ -333,6 +428,16 @@ impl Film {
                     *w += v;
                 }
             }
+            if other.has_aovs() {
+                for (s, v) in self.aovs[to..to + row]
+                    .iter_mut()
+                    .zip(&other.aovs[from..from + row])
+                {
+                    for (a, b) in s.iter_mut().zip(v) {
+                        *a += b;
+                    }
+                }
+            }
         }
     }
 
@@ -340,9 +445,11 @@ impl Film {
     /// them lie outside `area` (for a checkpoint written before films covered
     /// their crop only, whose pixels outside the crop are empty).
     pub fn moved_to(&self, area: Region) -> Option<Film> {
-        let mut moved = Film::covering(self.width, self.height, area, self.filter);
+        let mut moved = Film::covering(self.width, self.height, area, self.filter)
+            .keeping_aovs(self.has_aovs());
         for (i, p) in self.pixels.iter().enumerate() {
             let weight = self.weights.get(i).copied().unwrap_or(0);
+            let aov = self.aovs.get(i).copied().unwrap_or_default();
             let (x, y) = self.coordinates(i);
             if area.contains(x, y) {
                 let j = moved.index(x, y);
@@ -350,7 +457,10 @@ impl Film {
                 if !moved.weights.is_empty() {
                     moved.weights[j] = weight;
                 }
-            } else if *p != PixelSum::default() || weight != 0 {
+                if moved.has_aovs() {
+                    moved.aovs[j] = aov;
+                }
+            } else if *p != PixelSum::default() || weight != 0 || aov != AovSum::default() {
                 return None;
             }
         }
@@ -373,7 +483,59 @@ impl Film {
             for (a, w) in self.weights[start..start + row].iter_mut().zip(weights) {
                 *a += w;
             }
+            if !tile.aovs.is_empty() {
+                let aovs = &tile.aovs[k * row..(k + 1) * row];
+                for (a, v) in self.aovs[start..start + row].iter_mut().zip(aovs) {
+                    for (s, t) in a.iter_mut().zip(v) {
+                        *s += t;
+                    }
+                }
+            }
         }
+    }
+
+    /// Adds what some samples made: the one way samples enter a film, in
+    /// every mode. With the box each pixel's own sums (and AOV sums) are
+    /// added; with a wide filter its count, and the splats carry the values.
+    pub(super) fn add(&mut self, update: &FilmUpdate) {
+        let splatting = !self.filter.is_pixel_box();
+        for (k, (&(x, y), sum)) in update.pixels.iter().zip(&update.sums).enumerate() {
+            let i = self.index(x, y);
+            if splatting {
+                self.pixels[i].count += sum.count;
+            } else {
+                self.pixels[i].merge(sum);
+                if let Some(aov) = update.aovs.get(k) {
+                    for (s, v) in self.aovs[i].iter_mut().zip(aov) {
+                        *s += v;
+                    }
+                }
+            }
+        }
+        for tile in &update.splats {
+            self.add_splats(tile);
+        }
+    }
+}
+
+/// What some samples add to a film ([`Film::add`]): per pixel (frame
+/// coordinates) the sum of its own samples — its pixel-box estimate, which
+/// the adaptive modes judge by — and, for a film keeping AOVs, their AOV
+/// sums (box only); with a wide filter, the splats.
+#[derive(Default)]
+pub(super) struct FilmUpdate {
+    pub pixels: Vec<(u32, u32)>,
+    pub sums: Vec<PixelSum>,
+    pub aovs: Vec<AovSum>,
+    pub splats: Vec<SplatTile>,
+}
+
+impl FilmUpdate {
+    pub(super) fn extend(&mut self, other: FilmUpdate) {
+        self.pixels.extend(other.pixels);
+        self.sums.extend(other.sums);
+        self.aovs.extend(other.aovs);
+        self.splats.extend(other.splats);
     }
 }
 
@@ -384,15 +546,22 @@ pub(super) struct SplatTile {
     area: Region,
     sums: Vec<[i128; 3]>,
     weights: Vec<i128>,
+    /// The AOV sums, when the film keeps them (else empty).
+    aovs: Vec<AovSum>,
 }
 
 impl SplatTile {
-    pub(super) fn new(area: Region) -> SplatTile {
+    pub(super) fn new(area: Region, aovs: bool) -> SplatTile {
         let n = area.width() as usize * area.height() as usize;
         SplatTile {
             area,
             sums: vec![[0; 3]; n],
             weights: vec![0; n],
+            aovs: if aovs {
+                vec![[0; AOV_CHANNELS]; n]
+            } else {
+                Vec::new()
+            },
         }
     }
 
@@ -406,6 +575,7 @@ impl SplatTile {
         (x, y): (u32, u32),
         offset: Vec2,
         c: Color,
+        aov: Option<&AovSample>,
     ) {
         let margin = filter.margin();
         let a = self.area;
@@ -442,6 +612,9 @@ impl SplatTile {
                     *s += i128::from(fixed_point(w * v));
                 }
                 self.weights[k] += i128::from(fixed_point(w));
+                if let Some(aov) = aov {
+                    add_aov(&mut self.aovs[k], w, aov);
+                }
             }
         }
     }

@@ -11,13 +11,16 @@ mod filter;
 mod window;
 
 pub use adaptive::render_adaptive;
-pub use aov::{render_aovs, Aov, AovImages};
+pub use aov::{Aov, AovImages};
 pub use camera::Camera;
 pub use converge::{
     render_converged, render_converged_from, sample_count_image, ConvergeTarget, ConvergedOutput,
     DEFAULT_BATCH_SIZE, DEFAULT_LUMINANCE_FLOOR, DEFAULT_MAX_SPP, DEFAULT_MIN_BATCHES,
 };
-pub use film::{Convergence, Film, PixelAccumulator, PixelSum, Region, MAX_SAMPLE_VALUE};
+pub use film::{
+    AovSample, AovSum, Convergence, Film, PixelAccumulator, PixelSum, Region, AOV_CHANNELS,
+    MAX_SAMPLE_VALUE,
+};
 pub use filter::{FilterKind, PixelFilter, MAX_FILTER_WIDTH};
 pub use window::{stereo_camera, window_region, Eye};
 
@@ -33,7 +36,7 @@ use crate::math::{Color, Vec2};
 use crate::sampling::{PatternCache, PixelSampler, SamplerKind};
 use crate::scene::Scene;
 use crate::shading::{Integrator, RayStats, SampleRef};
-use film::SplatTile;
+use film::{add_aov, AovSample as Aovs, FilmUpdate, SplatTile};
 
 /// Tiles are square, this many pixels a side: small enough to balance two to a
 /// hundred threads, large enough that per-tile overhead vanishes.
@@ -66,6 +69,8 @@ pub struct RenderConfig {
     pub light_samples: crate::light::LightSamples,
     /// How samples are weighted into pixels (`--filter`); the box by default.
     pub filter: PixelFilter,
+    /// Keep the AOVs (albedo, normal, depth) in the film beside the colour.
+    pub aovs: bool,
 }
 
 impl Default for RenderConfig {
@@ -79,6 +84,7 @@ impl Default for RenderConfig {
             sample_range: None,
             light_samples: crate::light::LightSamples::Automatic,
             filter: PixelFilter::BOX,
+            aovs: false,
         }
     }
 }
@@ -101,14 +107,21 @@ pub struct Progress {
     pub rays_traced: u64,
 }
 
-/// Bytes a render of `width × height` pixels needs beyond the scene: the film
-/// (exact sums and counts), its image, and the output encoder's copies.
-pub fn frame_memory_bytes(width: u32, height: u32) -> u64 {
+/// Bytes a film of `width × height` pixels needs beyond the scene: the film
+/// (exact sums and counts, its AOV sums if `aovs`), its image, and the output
+/// encoder's copies.
+pub fn frame_memory_bytes(width: u32, height: u32, aovs: bool) -> u64 {
     let pixels = u64::from(width) * u64::from(height);
-    let per_pixel = std::mem::size_of::<PixelSum>() as u64 // the film
+    let mut per_pixel = std::mem::size_of::<PixelSum>() as u64 // the film
         + std::mem::size_of::<i128>() as u64 // its filter weights
         + 2 * std::mem::size_of::<crate::math::Color>() as u64 // its image, the tiles' copies
         + 21 * 4; // an EXR film file's 21 channels while encoding
+    if aovs {
+        // The sums, their images, and their channels in the file.
+        per_pixel += std::mem::size_of::<AovSum>() as u64
+            + 3 * std::mem::size_of::<crate::math::Color>() as u64
+            + (4 * AOV_CHANNELS as u64 + 7) * 4;
+    }
     pixels * per_pixel
 }
 
@@ -179,6 +192,11 @@ pub fn render_resumable(
                 film.filter, config.filter
             )))
         }
+        Some(film) if film.has_aovs() != config.aovs => {
+            return Err(Error::Usage(
+                "the checkpoint and this render differ in keeping AOVs (--aov)".into(),
+            ))
+        }
         Some(film) if film.area == region => film,
         // A whole-frame checkpoint of a crop (as films were before they
         // covered their crop only) moves onto the crop.
@@ -188,7 +206,7 @@ pub fn render_resumable(
                 region.x0, region.x1, region.y0, region.y1
             ))
         })?,
-        None => Film::covering(width, height, region, config.filter),
+        None => Film::covering(width, height, region, config.filter).keeping_aovs(config.aovs),
     };
     Ok(thread_pool(config.threads)?.install(|| render_in_pool(scene, config, region, film, hooks)))
 }
@@ -269,37 +287,14 @@ fn render_in_pool(
         if cancelled() {
             return;
         }
-        let (result, tile_stats) = if config.filter.is_pixel_box() {
-            let (pixels, stats) = render_tile(scene, &integrator, config, tile);
-            (TileResult::Pixels(pixels), stats)
+        let (update, tile_stats) = if config.filter.is_pixel_box() {
+            render_tile(scene, &integrator, config, tile)
         } else {
-            let (splats, stats) = splat_tile(scene, &integrator, config, region, tile);
-            (TileResult::Splats(splats), stats)
+            splat_tile(scene, &integrator, config, region, tile)
         };
-        let tile_width = (tile.x1 - tile.x0) as usize;
-        {
-            let mut film = film.lock().expect("no thread panics holding the film");
-            match &result {
-                TileResult::Pixels(pixels) => {
-                    for (row, y) in (tile.y0..tile.y1).enumerate() {
-                        let start = film.index(tile.x0, y);
-                        film.pixels[start..start + tile_width]
-                            .copy_from_slice(&pixels[row * tile_width..(row + 1) * tile_width]);
-                    }
-                }
-                TileResult::Splats(splats) => {
-                    film.add_splats(splats);
-                    // The tile's own pixels have had their samples (the
-                    // margin's belong to the neighbouring crop).
-                    for y in tile.y0..tile.y1 {
-                        let start = film.index(tile.x0, y);
-                        for p in &mut film.pixels[start..start + tile_width] {
-                            p.count += end - first;
-                        }
-                    }
-                }
-            }
-        }
+        film.lock()
+            .expect("no thread panics holding the film")
+            .add(&update);
         if let Some((write, interval)) = hooks.checkpoint {
             // The film is copied under its lock and written outside it, so
             // workers go on adding tiles while the file is encoded. The clock's
@@ -351,12 +346,6 @@ fn render_in_pool(
     }
 }
 
-/// What a tile adds to the film: its pixels' sums (box), or its splats.
-enum TileResult {
-    Pixels(Vec<PixelSum>),
-    Splats(SplatTile),
-}
-
 /// Renders a tile's samples with a filter: its own pixels' and, where the tile
 /// touches the region's edge, those of the pixels just outside whose samples
 /// reach into the region; every sample splats onto the pixels of the region
@@ -368,7 +357,7 @@ fn splat_tile(
     config: &RenderConfig,
     region: Region,
     tile: &Tile,
-) -> (SplatTile, RayStats) {
+) -> (FilmUpdate, RayStats) {
     let n = scene.settings.samples;
     let samples = config.sample_range.unwrap_or((0, n * n));
     let filter = config.filter;
@@ -394,7 +383,7 @@ fn splat_tile(
     let (y0, y1) = reach(tile.y0, tile.y1, region.y0, region.y1, height);
     let sampled = Region { x0, x1, y0, y1 };
     let area = sampled.grown_within(m, region);
-    let mut splats = SplatTile::new(area);
+    let mut splats = SplatTile::new(area, config.aovs);
     let mut stats = RayStats::default();
     let mut cache = PatternCache::default();
     for y in sampled.y0..sampled.y1 {
@@ -407,27 +396,49 @@ fn splat_tile(
                 samples,
                 &mut cache,
                 &mut stats,
-                |offset, c| splats.splat(&filter, (x, y), offset, c),
+                |offset, c, aov| splats.splat(&filter, (x, y), offset, c, aov),
             );
         }
     }
-    (splats, stats)
+    // The tile's own pixels have had their samples (the margin's belong to
+    // the neighbouring crop).
+    let mut update = FilmUpdate {
+        splats: vec![splats],
+        ..FilmUpdate::default()
+    };
+    let count = PixelSum {
+        sum: [0; 3],
+        count: samples.1 - samples.0,
+    };
+    for y in tile.y0..tile.y1 {
+        for x in tile.x0..tile.x1 {
+            update.pixels.push((x, y));
+            update.sums.push(count);
+        }
+    }
+    (update, stats)
 }
 
+/// Renders a tile's pixels with the box: each pixel's own samples summed.
 fn render_tile(
     scene: &Scene,
     integrator: &Integrator,
     config: &RenderConfig,
     tile: &Tile,
-) -> (Vec<PixelSum>, RayStats) {
+) -> (FilmUpdate, RayStats) {
     let n = scene.settings.samples;
     let samples = config.sample_range.unwrap_or((0, n * n));
     let mut stats = RayStats::default();
     let mut cache = PatternCache::default();
-    let mut pixels = Vec::with_capacity(((tile.x1 - tile.x0) * (tile.y1 - tile.y0)) as usize);
+    let pixels = ((tile.x1 - tile.x0) * (tile.y1 - tile.y0)) as usize;
+    let mut update = FilmUpdate {
+        pixels: Vec::with_capacity(pixels),
+        sums: Vec::with_capacity(pixels),
+        ..FilmUpdate::default()
+    };
     for y in tile.y0..tile.y1 {
         for x in tile.x0..tile.x1 {
-            pixels.push(render_pixel(
+            let (sum, aov) = render_pixel(
                 scene,
                 integrator,
                 config,
@@ -435,14 +446,19 @@ fn render_tile(
                 samples,
                 &mut cache,
                 &mut stats,
-            ));
+            );
+            update.pixels.push((x, y));
+            update.sums.push(sum);
+            if config.aovs {
+                update.aovs.push(aov);
+            }
         }
     }
-    (pixels, stats)
+    (update, stats)
 }
 
 /// Samples `first..end` of pixel (x, y), each weighted 1 into the pixel's
-/// sum (Rayshade's box filter).
+/// sum (Rayshade's box filter), and into its AOV sums if the film keeps them.
 fn render_pixel(
     scene: &Scene,
     integrator: &Integrator,
@@ -451,8 +467,9 @@ fn render_pixel(
     samples: (u32, u32),
     cache: &mut PatternCache,
     stats: &mut RayStats,
-) -> PixelSum {
+) -> (PixelSum, AovSum) {
     let mut sum = PixelAccumulator::default();
+    let mut aovs = AovSum::default();
     trace_samples(
         scene,
         integrator,
@@ -461,9 +478,14 @@ fn render_pixel(
         samples,
         cache,
         stats,
-        |_, c| sum.add(c),
+        |_, c, aov| {
+            sum.add(c);
+            if let Some(aov) = aov {
+                add_aov(&mut aovs, 1.0, aov);
+            }
+        },
     );
-    sum.finish()
+    (sum.finish(), aovs)
 }
 
 /// Traces samples `first..end` of pixel (x, y), giving each one's position
@@ -479,7 +501,7 @@ fn trace_samples(
     (first, end): (u32, u32),
     cache: &mut PatternCache,
     stats: &mut RayStats,
-    mut sink: impl FnMut(Vec2, Color),
+    mut sink: impl FnMut(Vec2, Color, Option<&Aovs>),
 ) {
     let n = scene.settings.samples;
     // Each of the N×N samples covers 1/N of the pixel: its cone starts that wide.
@@ -487,13 +509,16 @@ fn trace_samples(
     let sampler = PixelSampler::new(config.sampler, x, y, config.seed, n, scene.settings.jitter);
     for index in first..end {
         let (offset, ray) = camera_sample(scene, &sampler, cache, (x, y), index);
+        let aov = config
+            .aovs
+            .then(|| aov::sample(scene, integrator, &ray, cone_spread));
         let mut s = SampleRef {
             sampler: &sampler,
             cache,
             index,
         };
         let c = integrator.camera_ray(&ray, cone_spread, &mut s, stats);
-        sink(offset, c);
+        sink(offset, c, aov.as_ref());
     }
 }
 
@@ -537,35 +562,34 @@ pub(crate) fn camera_sample(
 }
 
 /// Samples `samples` of each of `pixels`, in parallel on the current pool,
-/// in the order given (box filter: each job's sum is what goes to the film).
+/// in the order given, splatting onto `region` with a wide filter.
 fn render_pixels(
     scene: &Scene,
     integrator: &Integrator,
     config: &RenderConfig,
+    region: Region,
     pixels: &[(u32, u32)],
     samples: (u32, u32),
-) -> (Vec<PixelSum>, RayStats) {
+) -> JobSums {
     let jobs: Vec<PixelJob> = pixels.iter().map(|&p| (p, samples)).collect();
-    let region = Region::full(scene.settings.width, scene.settings.height);
-    let out = render_jobs(scene, integrator, config, region, &jobs);
-    (out.sums, out.stats)
+    render_jobs(scene, integrator, config, region, &jobs)
 }
 
 /// One pixel (x, y) and the samples `first..end` to trace in it.
 type PixelJob = ((u32, u32), (u32, u32));
 
-/// What a list of pixel jobs made: each job's own samples summed (its
-/// pixel-box estimate, which the adaptive modes judge by), the filter's splats
-/// onto `region` when the filter is not the pixel box, and the rays traced.
+/// What a list of pixel jobs made, in the jobs' order: what goes to the
+/// film (each job's own samples summed — its pixel-box estimate, which the
+/// adaptive modes judge by — and, with a wide filter, its splats onto the
+/// region), and the rays traced.
 struct JobSums {
-    sums: Vec<PixelSum>,
-    splats: Vec<SplatTile>,
+    update: FilmUpdate,
     stats: RayStats,
 }
 
 /// Renders each job's samples, in parallel chunks (jobs of one pixel next to
-/// each other share that chunk's pattern cache): the one loop every mode's
-/// samples go through, with the configured integrator, sampler and filter.
+/// each other share that chunk's pattern cache): the one loop the adaptive
+/// modes' samples go through, with the configured integrator, sampler and filter.
 fn render_jobs(
     scene: &Scene,
     integrator: &Integrator,
@@ -581,10 +605,14 @@ fn render_jobs(
         .map(|chunk| {
             let mut stats = RayStats::default();
             let mut cache = PatternCache::default();
-            let mut sums = Vec::with_capacity(chunk.len());
-            let mut splats = Vec::new();
+            let mut update = FilmUpdate {
+                pixels: Vec::with_capacity(chunk.len()),
+                sums: Vec::with_capacity(chunk.len()),
+                ..FilmUpdate::default()
+            };
             for &((x, y), samples) in chunk {
                 let mut sum = PixelAccumulator::default();
+                let mut aovs = AovSum::default();
                 if splatting {
                     let pixel = Region {
                         x0: x,
@@ -592,8 +620,7 @@ fn render_jobs(
                         y0: y,
                         y1: y + 1,
                     };
-                    let area = pixel.grown_within(m, region);
-                    let mut tile = SplatTile::new(area);
+                    let mut tile = SplatTile::new(pixel.grown_within(m, region), config.aovs);
                     trace_samples(
                         scene,
                         integrator,
@@ -602,12 +629,12 @@ fn render_jobs(
                         samples,
                         &mut cache,
                         &mut stats,
-                        |offset, c| {
+                        |offset, c, aov| {
                             sum.add(c);
-                            tile.splat(&filter, (x, y), offset, c);
+                            tile.splat(&filter, (x, y), offset, c, aov);
                         },
                     );
-                    splats.push(tile);
+                    update.splats.push(tile);
                 } else {
                     trace_samples(
                         scene,
@@ -617,46 +644,32 @@ fn render_jobs(
                         samples,
                         &mut cache,
                         &mut stats,
-                        |_, c| sum.add(c),
+                        |_, c, aov| {
+                            sum.add(c);
+                            if let Some(aov) = aov {
+                                add_aov(&mut aovs, 1.0, aov);
+                            }
+                        },
                     );
+                    if config.aovs {
+                        update.aovs.push(aovs);
+                    }
                 }
-                sums.push(sum.finish());
+                update.pixels.push((x, y));
+                update.sums.push(sum.finish());
             }
-            JobSums {
-                sums,
-                splats,
-                stats,
-            }
+            JobSums { update, stats }
         })
         .collect();
     let mut all = JobSums {
-        sums: Vec::with_capacity(jobs.len()),
-        splats: Vec::new(),
+        update: FilmUpdate::default(),
         stats: RayStats::default(),
     };
     for chunk in chunks {
-        all.sums.extend(chunk.sums);
-        all.splats.extend(chunk.splats);
+        all.update.extend(chunk.update);
         all.stats.add(&chunk.stats);
     }
     all
-}
-
-/// Adds what `jobs` made to `film`: the sums themselves for the box, else the
-/// splats and the jobs' sample counts (a pixel's count is its own samples).
-fn add_to_film(film: &mut Film, jobs: &[PixelJob], made: &JobSums) {
-    for (&((x, y), _), sum) in jobs.iter().zip(&made.sums) {
-        let i = film.index(x, y);
-        let pixel = &mut film.pixels[i];
-        if made.splats.is_empty() {
-            pixel.merge(sum);
-        } else {
-            pixel.count += sum.count;
-        }
-    }
-    for tile in &made.splats {
-        film.add_splats(tile);
-    }
 }
 
 #[cfg(test)]

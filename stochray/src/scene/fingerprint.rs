@@ -23,7 +23,9 @@ use std::sync::Arc;
 
 use crate::error::{Error, Result};
 use crate::math::{Transform, Vec2, Vec3};
-use crate::scene::animation::{AnimatedTransform, AnimationSettings, TimeExpr, TransformStep};
+use crate::scene::animation::{
+    AnimatedTransform, AnimationSettings, BinaryOp, Function, TimeExpr, TransformStep,
+};
 use crate::scene::description::*;
 
 /// The version of the encoding below; part of every fingerprint.
@@ -80,6 +82,12 @@ pub fn fingerprint(
 pub struct FileDigests(HashMap<PathBuf, u64>);
 
 impl FileDigests {
+    /// Records the digest of `path` from the BLAKE3 `hash` of its contents,
+    /// taken by whoever read it (the parser), so it is not read again.
+    pub fn insert_hash(&mut self, path: &Path, hash: &blake3::Hash) {
+        self.0.insert(path.to_path_buf(), digest_of(*hash));
+    }
+
     fn get(&mut self, path: &Path) -> Result<u64> {
         if let Some(digest) = self.0.get(path) {
             return Ok(*digest);
@@ -187,6 +195,86 @@ fn encode_description(desc: &SceneDescription, inputs: &[InputFile]) -> (u64, u6
 }
 
 const BUFFER_BYTES: usize = 1 << 16;
+
+/// A field-less enum's byte in the encoding, written out per variant: a
+/// cast (`as u8`) would follow declaration order, so reordering the enum
+/// would silently change every fingerprint. A new variant takes a new number.
+trait Tag {
+    fn tag(&self) -> u8;
+}
+
+impl Tag for CsgOperation {
+    fn tag(&self) -> u8 {
+        match self {
+            CsgOperation::Union => 0,
+            CsgOperation::Intersection => 1,
+            CsgOperation::Difference => 2,
+        }
+    }
+}
+
+impl Tag for TextureFilter {
+    fn tag(&self) -> u8 {
+        match self {
+            TextureFilter::Nearest => 0,
+            TextureFilter::Bilinear => 1,
+            TextureFilter::Trilinear => 2,
+            TextureFilter::Ewa => 3,
+        }
+    }
+}
+
+impl Tag for BinaryOp {
+    fn tag(&self) -> u8 {
+        match self {
+            BinaryOp::Add => 0,
+            BinaryOp::Subtract => 1,
+            BinaryOp::Multiply => 2,
+            BinaryOp::Divide => 3,
+            BinaryOp::Remainder => 4,
+            BinaryOp::Power => 5,
+        }
+    }
+}
+
+impl Tag for Function {
+    fn tag(&self) -> u8 {
+        match self {
+            Function::Sin => 0,
+            Function::Cos => 1,
+            Function::Tan => 2,
+            Function::Asin => 3,
+            Function::Acos => 4,
+            Function::Atan => 5,
+            Function::Sqrt => 6,
+        }
+    }
+}
+
+impl Tag for SurfaceComponent {
+    fn tag(&self) -> u8 {
+        match self {
+            SurfaceComponent::Ambient => 0,
+            SurfaceComponent::Diffuse => 1,
+            SurfaceComponent::Specular => 2,
+            SurfaceComponent::Specpow => 3,
+            SurfaceComponent::Reflect => 4,
+            SurfaceComponent::Transp => 5,
+            SurfaceComponent::Body => 6,
+            SurfaceComponent::Index => 7,
+            SurfaceComponent::Bump => 8,
+        }
+    }
+}
+
+impl Tag for TextureMode {
+    fn tag(&self) -> u8 {
+        match self {
+            TextureMode::Modulate => 0,
+            TextureMode::Replace => 1,
+        }
+    }
+}
 
 /// Writes the encoding into the hash, a buffer at a time.
 struct Encoder<'a> {
@@ -298,7 +386,7 @@ impl<'a> Encoder<'a> {
                     children,
                 } => {
                     self.u8(101);
-                    self.u8(*operation as u8);
+                    self.u8(operation.tag());
                     self.len(children.len());
                     pending.extend(children.iter().rev());
                 }
@@ -590,7 +678,7 @@ impl Encode for ImageOptions {
         e.option(eyesep, |e, v| e.f32(*v));
         e.option(contrast, |e, c| c.encode(e));
         e.bool(*shadow_transparency);
-        e.u8(*texture_filter as u8);
+        e.u8(texture_filter.tag());
         e.option(filter, |e, f| {
             let PixelFilterDesc { gaussian, width } = f;
             e.bool(*gaussian);
@@ -648,13 +736,13 @@ impl Encode for TimeExpr {
             }
             TimeExpr::Binary(op, a, b) => {
                 e.u8(4);
-                e.u8(*op as u8);
+                e.u8(op.tag());
                 a.encode(e);
                 b.encode(e);
             }
             TimeExpr::Call(function, x) => {
                 e.u8(5);
-                e.u8(*function as u8);
+                e.u8(function.tag());
                 x.encode(e);
             }
             TimeExpr::Hypot(a, b) => {
@@ -687,7 +775,7 @@ impl Encode for TextureDesc {
                     mode,
                 } = image;
                 e.file(file);
-                e.option(component, |e, c| e.u8(*c as u8));
+                e.option(component, |e, c| e.u8(c.tag()));
                 e.f32(range.0);
                 e.f32(range.1);
                 e.bool(*smooth);
@@ -695,7 +783,7 @@ impl Encode for TextureDesc {
                 e.f32(tile.0);
                 e.f32(tile.1);
                 mapping.encode(e);
-                e.u8(*mode as u8);
+                e.u8(mode.tag());
             }
             TextureKind::Brick {
                 mortar,

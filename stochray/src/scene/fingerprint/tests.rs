@@ -373,3 +373,66 @@ fn files_enter_by_their_contents() {
     let _ = std::fs::remove_dir_all(&one);
     let _ = std::fs::remove_dir_all(&two);
 }
+
+/// An encoder that keeps its bytes (they stay in its buffer below 64 KiB).
+fn encoder() -> Encoder<'static> {
+    Encoder {
+        hasher: blake3::Hasher::new(),
+        buffer: Vec::new(),
+        files: HashMap::new(),
+        bodies: HashMap::new(),
+        visits: 0,
+    }
+}
+
+/// The enum tags are the numbers written in `Tag`, not declaration order:
+/// the bytes here are written out by hand from the encoding's rules (a
+/// variant's tag byte, then its fields: an `f64` by its little-endian bits),
+/// and their BLAKE3 digest — computed by the blake3 crate from these
+/// hand-written bytes, not by the encoder — is pinned as well, so
+/// reordering `BinaryOp` or `Function` fails here.
+#[test]
+fn enum_tags_are_pinned_by_hand_written_bytes() {
+    use crate::scene::animation::{BinaryOp, Function};
+    // 2 ^ sqrt(time) - frame
+    let expr = TimeExpr::Binary(
+        BinaryOp::Subtract,
+        Box::new(TimeExpr::Binary(
+            BinaryOp::Power,
+            Box::new(TimeExpr::Constant(2.0)),
+            Box::new(TimeExpr::Call(Function::Sqrt, Box::new(TimeExpr::Time))),
+        )),
+        Box::new(TimeExpr::Frame),
+    );
+    let mut e = encoder();
+    expr.encode(&mut e);
+    let mut expected = vec![4u8, 1, 4, 5, 0];
+    expected.extend(2.0f64.to_bits().to_le_bytes()); // 00 .. 00 40
+    expected.extend([5, 6, 1, 2]);
+    assert_eq!(e.buffer, expected);
+    assert_eq!(
+        expected,
+        [4, 1, 4, 5, 0, 0, 0, 0, 0, 0, 0, 0, 0x40, 5, 6, 1, 2]
+    );
+    assert_eq!(digest_of(e.finish()), digest_of(blake3::hash(&expected)));
+    // The other field-less enums, one byte each.
+    let mut e = encoder();
+    for op in [
+        CsgOperation::Union,
+        CsgOperation::Intersection,
+        CsgOperation::Difference,
+    ] {
+        e.u8(op.tag());
+    }
+    for f in [
+        TextureFilter::Nearest,
+        TextureFilter::Bilinear,
+        TextureFilter::Trilinear,
+        TextureFilter::Ewa,
+    ] {
+        e.u8(f.tag());
+    }
+    e.u8(SurfaceComponent::Bump.tag());
+    e.u8(TextureMode::Replace.tag());
+    assert_eq!(e.buffer, [0, 1, 2, 0, 1, 2, 3, 8, 1]);
+}
