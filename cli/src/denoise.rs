@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use stochray::denoise;
 use stochray::image_io::{read_film, read_image, write_image, OutputFormat};
+use stochray::render::Aov;
 use stochray::Error;
 
 use crate::paths;
@@ -36,16 +37,28 @@ pub fn run_denoise(args: &DenoiseArgs) -> Result<(), Error> {
     OutputFormat::from_path(&args.output)?;
     paths::check_convert_files(&args.input, &args.output)?;
     let oidn = denoise::find(args.oidn_lib.as_deref())?;
-    // A film says how it was filtered; any other image is taken as it is.
-    let color = match read_film(&args.input) {
+    // A film says how it was filtered, and may keep the albedo and normal
+    // (`--aov`); any other image is taken as it is.
+    let (color, film_albedo, film_normal) = match read_film(&args.input) {
         Ok((film, _)) => {
             denoise::check_filter(&film.filter)?;
-            film.crop_image(&film.area)
+            let guide = |aov: Aov| film.aov_image(aov.channel(), &film.area);
+            (
+                film.crop_image(&film.area),
+                guide(Aov::Albedo),
+                guide(Aov::Normal),
+            )
         }
-        Err(_) => read_image(&args.input)?,
+        Err(_) => (read_image(&args.input)?, None, None),
     };
-    let albedo = args.albedo.as_deref().map(read_image).transpose()?;
-    let normal = args.normal.as_deref().map(read_image).transpose()?;
+    let albedo = match &args.albedo {
+        Some(path) => Some(read_image(path)?),
+        None => film_albedo,
+    };
+    let normal = match &args.normal {
+        Some(path) => Some(read_image(path)?),
+        None => film_normal,
+    };
     let clean = denoise::denoise(&oidn, &color, albedo.as_ref(), normal.as_ref())?;
     write_image(&args.output, &clean, args.gamma)
 }

@@ -137,4 +137,22 @@ fn denoising_4_spp_comes_much_closer_to_the_1024_spp_reference() {
     assert!(denoised < noisy / 2.0, "MSE {noisy} -> {denoised}");
     // The film written earlier, with the same guides, denoises to the same image.
     assert_eq!(linear(&dir.join("later.exr")), linear(&dir.join("den.exr")));
+    // A film that keeps its AOVs is its own guide.
+    assert!(render(
+        &dir,
+        &["-S", "2", "-o", "guided.exr", "--aov", "albedo,normal"]
+    )
+    .status
+    .success());
+    let out = stochray()
+        .current_dir(&dir)
+        .args(["denoise", "guided.exr", "-o", "self.exr"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(linear(&dir.join("self.exr")), linear(&dir.join("den.exr")));
 }

@@ -137,6 +137,64 @@ fn a_tev_viewer_receives_the_image_as_the_render_writes_it() {
 }
 
 #[test]
+fn a_tev_viewer_receives_the_aovs_as_extra_channels() {
+    let dir = scratch("tev-aov");
+    std::fs::write(dir.join("s.ray"), SCENE).unwrap();
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let address = listener.local_addr().unwrap().to_string();
+    let mut child = stochray()
+        .current_dir(&dir)
+        .args(["render", "-q", "s.ray", "-o", "out.exr"])
+        .args(["--aov", "albedo,depth", "--display-server", &address])
+        .spawn()
+        .unwrap();
+    let (mut stream, _) = listener.accept().unwrap();
+    let mut received = Vec::new();
+    stream.read_to_end(&mut received).unwrap();
+    assert!(child.wait().unwrap().success());
+    // The last update of each tile wins; collect the albedo's red channel.
+    let mut albedo_red = vec![f32::NAN; 96 * 72];
+    let mut at = 0;
+    let mut names_seen = Vec::new();
+    while at < received.len() {
+        let length = u32::from_le_bytes(received[at..at + 4].try_into().unwrap()) as usize;
+        let packet = &received[at..at + length];
+        at += length;
+        let mut f = Fields {
+            bytes: packet,
+            at: 4,
+        };
+        if f.byte() != 6 {
+            continue;
+        }
+        f.byte();
+        f.text();
+        let n = f.int() as usize;
+        let names: Vec<String> = (0..n).map(|_| f.text()).collect();
+        let (x0, y0, w, h) = (f.int(), f.int(), f.int(), f.int());
+        let offsets: Vec<i64> = (0..n).map(|_| f.long()).collect();
+        let strides: Vec<i64> = (0..n).map(|_| f.long()).collect();
+        let data: Vec<f32> =
+            std::iter::from_fn(|| (f.at < packet.len()).then(|| f.float())).collect();
+        let red = names.iter().position(|c| c == "albedo.R").unwrap();
+        for k in 0..(w * h) as usize {
+            let (x, y) = (x0 as usize + k % w as usize, y0 as usize + k / w as usize);
+            albedo_red[y * 96 + x] = data[(offsets[red] + k as i64 * strides[red]) as usize];
+        }
+        names_seen = names;
+    }
+    assert_eq!(
+        names_seen,
+        ["R", "G", "B", "samples", "albedo.R", "albedo.G", "albedo.B", "normal.X", "normal.Y", "normal.Z", "depth.Z"]
+    );
+    // They are the albedo the render wrote beside the image.
+    let written = image::open(dir.join("out.albedo.exr")).unwrap().into_rgb32f();
+    for (k, (got, want)) in albedo_red.iter().zip(written.pixels()).enumerate() {
+        assert_eq!(*got, want.0[0], "pixel {k}");
+    }
+}
+
+#[test]
 fn a_display_server_that_is_not_there_is_a_clear_error_before_the_render() {
     let dir = scratch("no-tev");
     std::fs::write(dir.join("s.ray"), SCENE).unwrap();

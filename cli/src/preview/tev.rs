@@ -150,7 +150,10 @@ fn tile_changed(a: &Frame, b: &Frame, (x0, y0, w, h): (u32, u32, u32, u32)) -> b
         (x0..x0 + w).any(|x| {
             a.image.pixel(x, y) != b.image.pixel(x, y)
                 || a.samples.pixel(x, y).x != b.samples.pixel(x, y).x
-                || a.aovs.iter().zip(&b.aovs).any(|((_, p), (_, q))| p.pixel(x, y) != q.pixel(x, y))
+                || a.aovs
+                    .iter()
+                    .zip(&b.aovs)
+                    .any(|((_, p), (_, q))| p.pixel(x, y) != q.pixel(x, y))
         })
     })
 }

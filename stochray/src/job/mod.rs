@@ -187,7 +187,10 @@ pub fn parse(source: &SceneSource, options: &ParseOptions) -> Result<LoadedScene
             for (path, hash) in &sources {
                 digests.insert_hash(path, hash);
             }
-            (description, sources.into_iter().map(|(path, _)| path).collect())
+            (
+                description,
+                sources.into_iter().map(|(path, _)| path).collect(),
+            )
         }
         SceneSource::Text { name, text } => (
             crate::lang::parse_str_with(text, name, Path::new(""), options)?,

@@ -380,16 +380,21 @@ fn a_scene_file_is_read_once_and_its_digest_is_of_what_was_read() {
 
 #[test]
 fn a_degenerate_texture_mapping_is_refused_by_the_builder_with_its_place() {
-    // Up along the u axis: no frame can be made of them.
+    // The u axis along the up vector: no frame can be made of them. The
+    // parser takes the axes as data; the builder, which resolves the
+    // mapping, refuses them at the texture.
     let source = text(
         "screen 8 8\nsurface s diffuse 1 1 1\n\
-         sphere s 1 0 0 0 texture checker s map spherical 0 0 0 0 0 1 0 0 1\n",
+         sphere s 1 0 0 0 texture stripe s 0.1 0.5 map spherical 0 0 0 0 0 1 0 0 2\n",
     );
     let loaded = parse(&source, &ParseOptions::default()).expect("the description is plain data");
     let Err(error) = loaded.scene(&RenderOptions::default()) else {
         panic!("degenerate axes must be refused");
     };
-    assert!(error.to_string().starts_with("ball.ray:3:"), "{error}");
+    assert_eq!(
+        error.to_string(),
+        "ball.ray:3:18: degenerate mapping: the u axis is zero or parallel to the up vector"
+    );
 }
 
 #[test]
@@ -421,7 +426,10 @@ fn contrast_renders_with_the_jobs_filter_and_shows_snapshots() {
         .unwrap();
     assert!(!contrast.film.weights.is_empty());
     assert!(contrast.film == uniform.film);
-    assert!(shown.load(Ordering::Relaxed), "no snapshot of a contrast render");
+    assert!(
+        shown.load(Ordering::Relaxed),
+        "no snapshot of a contrast render"
+    );
     // A high threshold refines little: the filter still blurs the image
     // (a box and a Gaussian film of it differ).
     let coarse = |filter| RenderOptions {
@@ -510,7 +518,11 @@ fn a_resumed_render_keeps_its_aovs() {
     let bytes = crate::image_io::film_bytes(&partial.film, &partial.part).unwrap();
     let (film, part) = crate::image_io::film_from_bytes(&bytes, "checkpoint").unwrap();
     let resumed = loaded
-        .render_from(&one_thread, Some(Resume { film, part }), &JobHooks::default())
+        .render_from(
+            &one_thread,
+            Some(Resume { film, part }),
+            &JobHooks::default(),
+        )
         .unwrap();
     assert!(resumed.complete);
     assert!(resumed.film == whole.film);

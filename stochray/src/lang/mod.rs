@@ -161,7 +161,10 @@ pub fn parse_file_listing_sources(
     use std::rc::Rc;
     let bytes = crate::image_io::read_input_file(path, MAX_SCENE_FILE_BYTES)
         .map_err(|e| Error::file(path.display(), crate::files::io_message(&e)))?;
-    let sources = Rc::new(RefCell::new(vec![(path.to_path_buf(), blake3::hash(&bytes))]));
+    let sources = Rc::new(RefCell::new(vec![(
+        path.to_path_buf(),
+        blake3::hash(&bytes),
+    )]));
     let mut disk = disk_reader();
     let recorded = sources.clone();
     let reader: FileReader = Box::new(move |p: &Path| {

@@ -714,10 +714,6 @@ mod tests {
                 "t.ray:2:51: the cloud transparency scale must not be 0",
             ),
             (
-                "sphere 1 0 0 0 texture stripe red 0.1 0.5 map spherical 0 0 0 0 0 1 0 0 2",
-                "t.ray:2:47: degenerate mapping: the u axis is zero or parallel to the up vector",
-            ),
-            (
                 "sphere 1 0 0 0 texture image a.ppm map conical",
                 "t.ray:2:40: expected a mapping (uv, spherical, cylindrical or planar), found 'conical'",
             ),

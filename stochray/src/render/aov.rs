@@ -187,7 +187,10 @@ mod tests {
         let out = aovs(&scene, &config);
         let albedo = out.get(Aov::Albedo).unwrap();
         let a = albedo.pixel(8, 15);
-        assert!((a.x - 0.8).abs() < 1e-5 && (a.z - 0.1).abs() < 1e-5, "{a:?}");
+        assert!(
+            (a.x - 0.8).abs() < 1e-5 && (a.z - 0.1).abs() < 1e-5,
+            "{a:?}"
+        );
         let column: Vec<f32> = (0..16).map(|y| albedo.pixel(8, y).x).collect();
         assert!(column.iter().any(|&r| r > 0.25 && r < 0.75), "{column:?}");
     }

@@ -48,8 +48,8 @@ use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use super::{
-    checked_region, render_jobs, thread_pool, Convergence, Film, Progress,
-    Region, RenderConfig, RenderHooks, RenderOutput,
+    checked_region, render_jobs, thread_pool, Convergence, Film, Progress, Region, RenderConfig,
+    RenderHooks, RenderOutput,
 };
 use crate::error::{Error, Result};
 use crate::image_io::RgbImage;

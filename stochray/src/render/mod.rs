@@ -899,8 +899,8 @@ mod tests {
             29,
             PixelFilter::new(FilterKind::Box, Some(2.0)).unwrap(),
         );
-        film.add_splats(&splats);
-        for (k, p) in pixels.iter().enumerate() {
+        film.add(&splats);
+        for (k, p) in pixels.sums.iter().enumerate() {
             let (x, y) = (16 + k as u32 % 16, k as u32 / 16);
             let i = (y * 37 + x) as usize;
             assert_eq!(film.pixels[i].sum, p.sum, "({x}, {y})");
