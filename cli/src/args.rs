@@ -164,7 +164,9 @@ pub struct RenderArgs {
     pub max_spp: Option<u32>,
     /// Extra images, comma-separated or repeated: `albedo` (the first hit's,
     /// in [0, 1]), `normal` (its world-space shading normal), `depth` (its
-    /// distance) to OUT.NAME.exr, each the mean over the pixel's samples;
+    /// distance) to OUT.NAME.exr, each the mean over the pixel's samples
+    /// weighted by the pixel filter, kept in the film (an .exr film output
+    /// holds them as layers, and they merge and resume like the colour);
     /// `samples`: each pixel's sample count as OUT.samples.exr (the counts) and
     /// OUT.samples.png (scaled so the largest count is white). NAME=FILE
     /// writes FILE instead (for samples: counts in an .exr, scaled otherwise).

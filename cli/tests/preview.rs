@@ -185,10 +185,15 @@ fn a_tev_viewer_receives_the_aovs_as_extra_channels() {
     }
     assert_eq!(
         names_seen,
-        ["R", "G", "B", "samples", "albedo.R", "albedo.G", "albedo.B", "normal.X", "normal.Y", "normal.Z", "depth.Z"]
+        [
+            "R", "G", "B", "samples", "albedo.R", "albedo.G", "albedo.B", "normal.X", "normal.Y",
+            "normal.Z", "depth.Z"
+        ]
     );
     // They are the albedo the render wrote beside the image.
-    let written = image::open(dir.join("out.albedo.exr")).unwrap().into_rgb32f();
+    let written = image::open(dir.join("out.albedo.exr"))
+        .unwrap()
+        .into_rgb32f();
     for (k, (got, want)) in albedo_red.iter().zip(written.pixels()).enumerate() {
         assert_eq!(*got, want.0[0], "pixel {k}");
     }

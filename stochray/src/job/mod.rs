@@ -69,7 +69,7 @@ pub struct JobHooks<'a> {
     /// [`RenderOptions::checkpoint_every`].
     pub checkpoint: Option<CheckpointSink<'a>>,
     /// Called with the film so far at most once per the interval, for a live
-    /// preview (uniform and converging renders; not `contrast`'s passes).
+    /// preview (every mode; `contrast` after each round of refinement).
     pub snapshot: Option<(SnapshotSink<'a>, std::time::Duration)>,
 }
 

@@ -87,7 +87,7 @@ pub struct RenderOptions {
     /// Refuse renders needing more memory than this; `None`: half the
     /// machine's physical memory.
     pub max_memory: Option<u64>,
-    /// Per-pixel variables to render beside the colour (uniform renders).
+    /// Per-pixel variables to keep in the film beside the colour (every mode).
     pub aovs: Vec<Aov>,
 }
 

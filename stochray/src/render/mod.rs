@@ -139,7 +139,8 @@ pub struct RenderHooks<'a> {
     /// once per interval: for checkpoints.
     pub checkpoint: Option<(CheckpointFn<'a>, Duration)>,
     /// Like `checkpoint`, for a live preview: uniform renders call it after a
-    /// tile, converging ones after a slice of pixels, at most once per interval.
+    /// tile, converging ones after a slice of pixels, `contrast` after a
+    /// round, at most once per interval.
     pub snapshot: Option<(CheckpointFn<'a>, Duration)>,
 }
 
