@@ -150,45 +150,49 @@ pub fn parse_file_with(path: &Path, options: &ParseOptions) -> Result<SceneDescr
 }
 
 /// [`parse_file_with`], returning beside the scene every file the
-/// preprocessor read (the scene and its includes, each once), so that a
-/// command can refuse to write over any of them.
+/// preprocessor read (the scene and its includes, each once, in the order
+/// read), so that a command can refuse to write over any of them, each with
+/// the BLAKE3 hash of its bytes as they were read: the scene's fingerprint
+/// takes them from here instead of reading the files again.
 pub fn parse_file_listing_sources(
     path: &Path,
     options: &ParseOptions,
-) -> Result<(SceneDescription, Vec<PathBuf>)> {
+) -> Result<(SceneDescription, Vec<(PathBuf, blake3::Hash)>)> {
     let bytes = crate::image_io::read_input_file(path, MAX_SCENE_FILE_BYTES)
         .map_err(|e| Error::file(path.display(), crate::files::io_message(&e)))?;
+    let known = vec![(path.to_path_buf(), blake3::hash(&bytes))];
     let base_dir = path.parent().unwrap_or(Path::new(""));
     parse_listing_sources(
         decode(bytes),
         &path.display().to_string(),
         base_dir,
         options,
-        vec![path.to_path_buf()],
+        known,
     )
 }
 
 /// [`parse_str_with`], returning beside the scene every file its
-/// `#include`s read (each once): what the scene's fingerprint must cover and
-/// what must travel with the text to a machine without these files.
+/// `#include`s read (each once, with its hash, as
+/// [`parse_file_listing_sources`] does): what the scene's fingerprint must
+/// cover and what must travel with the text to a machine without these files.
 pub fn parse_str_listing_sources(
     source: &str,
     file_name: &str,
     base_dir: &Path,
     options: &ParseOptions,
-) -> Result<(SceneDescription, Vec<PathBuf>)> {
+) -> Result<(SceneDescription, Vec<(PathBuf, blake3::Hash)>)> {
     parse_listing_sources(source.to_string(), file_name, base_dir, options, Vec::new())
 }
 
 /// Parses `text` with a disk reader that records, after `known`, every file
-/// the preprocessor reads.
+/// the preprocessor reads and the hash of its bytes.
 fn parse_listing_sources(
     text: String,
     file_name: &str,
     base_dir: &Path,
     options: &ParseOptions,
-    known: Vec<PathBuf>,
-) -> Result<(SceneDescription, Vec<PathBuf>)> {
+    known: Vec<(PathBuf, blake3::Hash)>,
+) -> Result<(SceneDescription, Vec<(PathBuf, blake3::Hash)>)> {
     use std::cell::RefCell;
     use std::rc::Rc;
     let sources = Rc::new(RefCell::new(known));
@@ -197,8 +201,8 @@ fn parse_listing_sources(
     let reader: FileReader = Box::new(move |p: &Path| {
         let bytes = disk(p)?;
         let mut list = recorded.borrow_mut();
-        if !list.iter().any(|known| known == p) {
-            list.push(p.to_path_buf());
+        if !list.iter().any(|(known, _)| known == p) {
+            list.push((p.to_path_buf(), blake3::hash(&bytes)));
         }
         Ok(bytes)
     });

@@ -41,7 +41,6 @@ use crate::math::Vec3;
 use crate::scene::description::{
     ImageTextureDesc, Mapping, SurfaceComponent, TextureDesc, TextureKind, TextureMode,
 };
-use crate::texture::TextureMapping;
 
 const TEXTURE_TYPES: &[&str] = &[
     "image", "brick", "checker", "blotch", "bump", "marble", "fbm", "fbmbump", "wood", "gloss",
@@ -210,7 +209,7 @@ impl<S: TokenSource> Parser<S> {
                 u_axis,
             },
         };
-        TextureMapping::new(&mapping).map_err(|message| Error::scene(&token.location, message))?;
+        // Degenerate axes are the builder's to refuse (it resolves the mapping).
         Ok(mapping)
     }
 
@@ -713,10 +712,6 @@ mod tests {
             (
                 "sphere 1 0 0 0 texture cloud 0.5 0.5 2 6 0.45 0.6 0",
                 "t.ray:2:51: the cloud transparency scale must not be 0",
-            ),
-            (
-                "sphere 1 0 0 0 texture stripe red 0.1 0.5 map spherical 0 0 0 0 0 1 0 0 2",
-                "t.ray:2:47: degenerate mapping: the u axis is zero or parallel to the up vector",
             ),
             (
                 "sphere 1 0 0 0 texture image a.ppm map conical",

@@ -48,8 +48,8 @@ use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use super::{
-    add_to_film, checked_region, render_jobs, thread_pool, Convergence, Film, PixelJob, Progress,
-    Region, RenderConfig, RenderHooks, RenderOutput,
+    checked_region, render_jobs, thread_pool, Convergence, Film, Progress, Region, RenderConfig,
+    RenderHooks, RenderOutput,
 };
 use crate::error::{Error, Result};
 use crate::image_io::RgbImage;
@@ -247,6 +247,9 @@ pub fn render_converged_from(
             if film.area != region || film.filter != config.filter {
                 return refuse("its crop or filter differ");
             }
+            if film.has_aovs() != config.aovs {
+                return refuse("it differs from this render in keeping AOVs (--aov)");
+            }
             let n = film.pixels.len();
             if convergence.batch_sums.len() != n
                 || !(convergence.round.is_empty() || convergence.round.len() == n)
@@ -391,14 +394,14 @@ impl State {
 
     /// Adds what `jobs` (at film indices `indices`) made: each batch's own
     /// mean to its pixel's statistics, the samples to the film.
-    fn add(&mut self, indices: &[u32], jobs: &[PixelJob], made: &super::JobSums) {
+    fn add(&mut self, indices: &[u32], made: &super::JobSums) {
         self.stats.add(&made.stats);
-        for (&i, sum) in indices.iter().zip(&made.sums) {
+        for (&i, sum) in indices.iter().zip(&made.update.sums) {
             let before = self.left(i);
             self.means[i as usize].add(luminance(sum.mean()));
             self.batches_left += self.left(i) - before;
         }
-        add_to_film(&mut self.film, jobs, made);
+        self.film.add(&made.update);
     }
 
     /// The batches pixel `i` is still expected to need.
@@ -462,6 +465,7 @@ fn converge(
             region,
             config.filter,
         )
+        .keeping_aovs(config.aovs)
     });
     let saved = film.convergence.take();
     let pixels = film.pixels.len();
@@ -644,7 +648,7 @@ impl Run<'_> {
                 );
                 let round_share = batch.len() as f64 / jobs.len() as f64;
                 state.measure_cost(made.stats.total(), batch.len(), round_share);
-                state.add(&indices, &batch, &made);
+                state.add(&indices, &made);
                 self.report_budget(state);
                 if let Some((sink, interval)) = self.hooks.snapshot {
                     if self.last_snapshot.elapsed() >= interval {
