@@ -1,22 +1,23 @@
 //! Ray–scene intersection: a BVH over the bounded shapes, and a short list of
 //! unbounded ones (planes) tested one by one.
 //!
-//! The hot loop: the ray's reciprocal direction computed once; at an interior node
-//! both children's boxes are tested, and the near one (by the sign of the ray's
-//! direction on the node's split axis) is visited first while the far one waits on
-//! a fixed-size stack on the stack, with the distance at which the ray enters it,
-//! so that it is skipped if a closer hit turns up meanwhile. Shapes are stored in
-//! leaf order, so a leaf's primitives sit side by side in memory. No allocation and
-//! no dynamic dispatch per ray.
+//! The hot loop: the ray's reciprocal direction computed once; at a node the
+//! boxes of its (up to four) children are tested at once, and the nearest one
+//! the ray enters is visited first while the others wait on a fixed-size stack
+//! with the distances at which the ray enters them, so that they are skipped if
+//! a closer hit turns up meanwhile. Shapes are stored in leaf order, so a leaf's
+//! primitives sit side by side in memory. No allocation and no dynamic dispatch
+//! per ray.
 
 mod bvh;
+mod wide;
 
-use bvh::{BvhNode, MAX_DEPTH};
+use wide::{WideNode, WideRay, STACK_SIZE, WIDTH};
 
 use std::ops::Range;
 
 use crate::geometry::{Shape, ShapeHit};
-use crate::math::{Aabb, Ray, Vec3};
+use crate::math::{Aabb, Ray};
 
 /// The scene's shapes, ready to be intersected.
 #[derive(Debug)]
@@ -140,9 +141,12 @@ impl Accelerator {
 /// A BVH's nodes without the primitives: its leaves name ranges of the
 /// caller's primitives, stored in the tree's leaf order. The scene's
 /// [`Accelerator`] keeps shapes there; a mesh keeps its triangles' indices.
+///
+/// Built as a binary SAH tree ([`bvh`]), traversed as a 4-wide one ([`wide`]).
 #[derive(Debug, Default)]
-pub(crate) struct Hierarchy {
-    nodes: Vec<BvhNode>,
+pub struct Hierarchy {
+    /// The root first; empty for no primitives.
+    nodes: Vec<WideNode>,
 }
 
 impl Hierarchy {
@@ -150,22 +154,28 @@ impl Hierarchy {
     /// `bounds_of(i)`, and the leaf order: `order[k]` is the primitive that
     /// goes `k`-th.
     pub fn build(count: usize, bounds_of: impl Fn(usize) -> Aabb) -> (Hierarchy, Vec<u32>) {
+        assert!(
+            count <= wide::MAX_PRIMITIVES,
+            "more primitives than a BVH leaf can name"
+        );
         let tree = bvh::build_with(count, bounds_of);
-        (Hierarchy { nodes: tree.nodes }, tree.order)
+        let nodes = wide::collapse(&tree.nodes);
+        (Hierarchy { nodes }, tree.order)
     }
 
     /// The bytes the nodes take.
     pub fn memory(&self) -> usize {
-        self.nodes.capacity() * std::mem::size_of::<BvhNode>()
+        self.nodes.capacity() * std::mem::size_of::<WideNode>()
     }
 
     /// The nearest hit with `t_min < t < t_max`: `leaf_hit(range, closest)`
     /// answers for the primitives of a leaf, nearer than `closest`.
     ///
-    /// The ray's reciprocal direction is computed once; at an interior node
-    /// both children's boxes are tested, and the near one is visited first
-    /// while the far one waits on the stack with the distance at which the ray
-    /// enters it, to be skipped if a closer hit turns up meanwhile.
+    /// At a node the ray is tested against the four children's boxes at once;
+    /// the nearest child it enters is visited next while the others wait on a
+    /// fixed-size stack, farthest at the bottom, each with the distance at
+    /// which the ray enters it, to be skipped if a closer hit turns up
+    /// meanwhile.
     #[inline(always)]
     pub fn closest_hit<T>(
         &self,
@@ -179,51 +189,58 @@ impl Hierarchy {
         }
         let mut closest = t_max;
         let mut best = None;
-        let slabs = SlabRay::new(ray);
-        let root = &self.nodes[0];
-        slabs.entry(&root.bounds(), t_min, closest)?;
-        if root.count > 0 {
-            // A tree that is one leaf (small scenes) needs no stack.
-            return leaf_hit(root.primitives(), closest);
-        }
-        // Pending subtrees with the distance at which the ray enters them.
-        let mut stack = [(0u32, 0.0f32); MAX_DEPTH];
+        let wide_ray = prepared(ray);
+        let mut stack = [(0u32, 0.0f32); STACK_SIZE];
         let mut stack_len = 0;
-        let mut node_index = 0usize;
+        // The root is node 0 and never a leaf.
+        let mut current = 0u32;
         'visit: loop {
-            let node = &self.nodes[node_index];
-            if node.count == 0 {
-                let (near, far) = slabs.children_near_first(node, node_index);
-                let near_entry = slabs.entry(&self.nodes[near as usize].bounds(), t_min, closest);
-                let far_entry = slabs.entry(&self.nodes[far as usize].bounds(), t_min, closest);
-                match (near_entry, far_entry) {
-                    (Some(_), Some(far_t)) => {
-                        stack[stack_len] = (far, far_t);
-                        stack_len += 1;
-                        node_index = near as usize;
-                        continue;
-                    }
-                    (Some(_), None) => {
-                        node_index = near as usize;
-                        continue;
-                    }
-                    (None, Some(_)) => {
-                        node_index = far as usize;
-                        continue;
-                    }
-                    (None, None) => {}
+            if let Some(leaf) = wide::leaf_range(current) {
+                if let Some(hit) = leaf_hit(leaf, closest) {
+                    closest = hit.1.t;
+                    best = Some(hit);
                 }
-            } else if let Some(hit) = leaf_hit(node.primitives(), closest) {
-                closest = hit.1.t;
-                best = Some(hit);
+            } else {
+                let node = &self.nodes[current as usize];
+                let (mut mask, entry) = wide_ray.enter(node, t_min, closest);
+                if mask != 0 {
+                    let first = mask.trailing_zeros();
+                    mask &= mask - 1;
+                    if mask == 0 {
+                        current = node.child(first);
+                        continue 'visit;
+                    }
+                    // Two to four children: sorted by entry, nearest first.
+                    let mut order = [(0.0f32, 0u32); WIDTH];
+                    order[0] = (entry[first as usize], node.child(first));
+                    let mut count = 1;
+                    while mask != 0 {
+                        let slot = mask.trailing_zeros();
+                        mask &= mask - 1;
+                        let item = (entry[slot as usize], node.child(slot));
+                        let mut at = count;
+                        while at > 0 && order[at - 1].0 > item.0 {
+                            order[at] = order[at - 1];
+                            at -= 1;
+                        }
+                        order[at] = item;
+                        count += 1;
+                    }
+                    for &(t, child) in order[1..count].iter().rev() {
+                        stack[stack_len] = (child, t);
+                        stack_len += 1;
+                    }
+                    current = order[0].1;
+                    continue 'visit;
+                }
             }
             // Resume the most recent pending subtree that the ray enters before
             // the closest hit found so far.
             while stack_len > 0 {
                 stack_len -= 1;
-                let (index, entry) = stack[stack_len];
+                let (child, entry) = stack[stack_len];
                 if entry <= closest {
-                    node_index = index as usize;
+                    current = child;
                     continue 'visit;
                 }
             }
@@ -244,50 +261,47 @@ impl Hierarchy {
         if self.nodes.is_empty() {
             return false;
         }
-        let slabs = SlabRay::new(ray);
-        let root = &self.nodes[0];
-        if slabs.entry(&root.bounds(), t_min, t_max).is_none() {
-            return false;
-        }
-        if root.count > 0 {
-            return leaf_hit(root.primitives());
-        }
-        let mut stack = [0u32; MAX_DEPTH];
+        let wide_ray = prepared(ray);
+        let mut stack = [0u32; STACK_SIZE];
         let mut stack_len = 0;
-        let mut node_index = 0usize;
+        let mut current = 0u32;
         loop {
-            let node = &self.nodes[node_index];
-            if node.count == 0 {
-                let (near, far) = slabs.children_near_first(node, node_index);
-                let near_hit = slabs.entry(&self.nodes[near as usize].bounds(), t_min, t_max);
-                let far_hit = slabs.entry(&self.nodes[far as usize].bounds(), t_min, t_max);
-                match (near_hit.is_some(), far_hit.is_some()) {
-                    (true, true) => {
-                        stack[stack_len] = far;
-                        stack_len += 1;
-                        node_index = near as usize;
-                        continue;
-                    }
-                    (true, false) => {
-                        node_index = near as usize;
-                        continue;
-                    }
-                    (false, true) => {
-                        node_index = far as usize;
-                        continue;
-                    }
-                    (false, false) => {}
+            if let Some(leaf) = wide::leaf_range(current) {
+                if leaf_hit(leaf) {
+                    return true;
                 }
-            } else if leaf_hit(node.primitives()) {
-                return true;
+            } else {
+                let node = &self.nodes[current as usize];
+                let (mut mask, _) = wide_ray.enter(node, t_min, t_max);
+                if mask != 0 {
+                    // Any order will do: the first child now, the rest later.
+                    current = node.child(mask.trailing_zeros());
+                    mask &= mask - 1;
+                    while mask != 0 {
+                        stack[stack_len] = node.child(mask.trailing_zeros());
+                        stack_len += 1;
+                        mask &= mask - 1;
+                    }
+                    continue;
+                }
             }
             if stack_len == 0 {
                 return false;
             }
             stack_len -= 1;
-            node_index = stack[stack_len] as usize;
+            current = stack[stack_len];
         }
     }
+}
+
+/// The ray with its reciprocal direction, for the box tests.
+#[inline(always)]
+fn prepared(ray: &Ray) -> WideRay {
+    let d = ray.dir;
+    WideRay::new(
+        [ray.origin.x, ray.origin.y, ray.origin.z],
+        [safe_inverse(d.x), safe_inverse(d.y), safe_inverse(d.z)],
+    )
 }
 
 /// The renderer shares one accelerator between its threads.
@@ -297,22 +311,15 @@ fn accelerator_is_shareable_between_threads() {
     check::<Accelerator>();
 }
 
-/// A ray prepared for slab tests against many boxes.
-struct SlabRay {
-    origin: Vec3,
-    /// 1/dir, with ±f32::MAX in place of ±∞ for zero components: then a box face
-    /// through the origin gives 0 × MAX = 0 rather than 0 × ∞ = NaN, and the slab
-    /// test needs no special cases.
-    inv_dir: Vec3,
-    dir_is_negative: [bool; 3],
-}
-
 /// Slab distances are inflated by this factor before comparison, so rounding never
 /// makes a ray that touches a box miss it (pbrt-v4's `1 + 2 γ(3)`, Pharr et al.,
 /// *Physically Based Rendering*, 4th ed., §6.8).
-const SLAB_ROUNDING: f32 =
+pub(crate) const SLAB_ROUNDING: f32 =
     1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
+/// 1/d, with ±f32::MAX in place of ±∞ for zero components: then a box face
+/// through the origin gives 0 × MAX = 0 rather than 0 × ∞ = NaN, and the slab
+/// test needs no special cases.
 #[inline]
 fn safe_inverse(d: f32) -> f32 {
     let inv = 1.0 / d;
@@ -320,62 +327,6 @@ fn safe_inverse(d: f32) -> f32 {
         inv
     } else {
         f32::MAX.copysign(d)
-    }
-}
-
-// Plain comparisons, not f32::min/max: they compile to single instructions, and
-// no NaN can reach them (see `SlabRay::inv_dir`).
-#[inline(always)]
-fn min(a: f32, b: f32) -> f32 {
-    if a < b {
-        a
-    } else {
-        b
-    }
-}
-
-#[inline(always)]
-fn max(a: f32, b: f32) -> f32 {
-    if a > b {
-        a
-    } else {
-        b
-    }
-}
-
-impl SlabRay {
-    #[inline]
-    fn new(ray: &Ray) -> SlabRay {
-        let d = ray.dir;
-        SlabRay {
-            origin: ray.origin,
-            inv_dir: Vec3::new(safe_inverse(d.x), safe_inverse(d.y), safe_inverse(d.z)),
-            dir_is_negative: [d.x < 0.0, d.y < 0.0, d.z < 0.0],
-        }
-    }
-
-    /// Where the ray enters `b`, if it passes through it within `[t_min, t_max]`.
-    #[inline(always)]
-    fn entry(&self, b: &Aabb, t_min: f32, t_max: f32) -> Option<f32> {
-        let t0 = (b.min - self.origin).mul_elem(self.inv_dir);
-        let t1 = (b.max - self.origin).mul_elem(self.inv_dir);
-        let near = max(
-            max(min(t0.x, t1.x), min(t0.y, t1.y)),
-            max(min(t0.z, t1.z), t_min),
-        );
-        let far = min(min(max(t0.x, t1.x), max(t0.y, t1.y)), max(t0.z, t1.z));
-        (near <= min(far * SLAB_ROUNDING, t_max)).then_some(near)
-    }
-
-    /// The children of an interior node, the one nearer along the ray first.
-    #[inline(always)]
-    fn children_near_first(&self, node: &BvhNode, node_index: usize) -> (u32, u32) {
-        let first = node_index as u32 + 1;
-        if self.dir_is_negative[node.axis as usize] {
-            (node.offset, first)
-        } else {
-            (first, node.offset)
-        }
     }
 }
 

@@ -5,6 +5,7 @@ use proptest::prelude::*;
 use super::bvh::MAX_LEAF_SIZE;
 use super::*;
 use crate::geometry::{AxisBox, Disc, Plane, Polygon, Sphere, Triangle};
+use crate::math::Vec3;
 
 /// SplitMix64: a small deterministic generator for the large fixed tests.
 struct Rng(u64);
@@ -80,39 +81,57 @@ fn validate(acc: &Accelerator) -> usize {
     if acc.tree.nodes.is_empty() {
         return 0;
     }
-    assert_eq!(acc.tree.nodes[0].bounds(), acc.bounds);
+    let root_bounds = acc.tree.nodes[0]
+        .used_slots()
+        .fold(Aabb::EMPTY, |b, (child, _)| b.union(child));
+    assert_eq!(root_bounds, acc.bounds);
     let mut covered = vec![false; acc.ordered.len()];
-    let depth = walk(acc, 0, 0, &mut covered);
+    let mut visited = vec![false; acc.tree.nodes.len()];
+    let depth = walk(acc, 0, &root_bounds, 0, &mut covered, &mut visited);
     assert!(
         covered.iter().all(|&c| c),
         "leaves cover the primitive list"
     );
-    assert!(depth < MAX_DEPTH, "depth {depth}");
+    assert!(visited.iter().all(|&v| v), "every node is reachable");
+    assert!(depth < bvh::MAX_DEPTH, "depth {depth}");
     depth
 }
 
-fn walk(acc: &Accelerator, index: usize, depth: usize, covered: &mut [bool]) -> usize {
-    let node = acc.tree.nodes[index];
-    if node.count > 0 {
-        assert!(
-            node.count as usize <= MAX_LEAF_SIZE,
-            "leaf of {}",
-            node.count
-        );
-        let leaf = node.offset as usize..node.offset as usize + node.count as usize;
-        for (seen, shape) in covered[leaf.clone()].iter_mut().zip(&acc.ordered[leaf]) {
-            assert!(!*seen, "a primitive in two leaves");
-            *seen = true;
-            assert!(contains(&node.bounds(), &shape.bounds().unwrap()));
+/// Checks the subtree of wide node `index`, whose box (as its parent holds
+/// it) is `bounds`; returns its depth.
+fn walk(
+    acc: &Accelerator,
+    index: usize,
+    bounds: &Aabb,
+    depth: usize,
+    covered: &mut [bool],
+    visited: &mut [bool],
+) -> usize {
+    assert!(!visited[index], "a node reached twice");
+    visited[index] = true;
+    let node = &acc.tree.nodes[index];
+    assert!(node.used_slots().count() >= 1);
+    let mut deepest = depth;
+    for (child_bounds, child) in node.used_slots() {
+        assert!(contains(bounds, &child_bounds));
+        match wide::leaf_range(child) {
+            Some(leaf) => {
+                assert!(leaf.len() <= MAX_LEAF_SIZE, "leaf of {}", leaf.len());
+                for (seen, shape) in covered[leaf.clone()].iter_mut().zip(&acc.ordered[leaf]) {
+                    assert!(!*seen, "a primitive in two leaves");
+                    *seen = true;
+                    assert!(contains(&child_bounds, &shape.bounds().unwrap()));
+                }
+            }
+            None => {
+                let child = child as usize;
+                assert!(child > index && child < acc.tree.nodes.len());
+                let below = walk(acc, child, &child_bounds, depth + 1, covered, visited);
+                deepest = deepest.max(below);
+            }
         }
-        return depth;
     }
-    let (first, second) = (index + 1, node.offset as usize);
-    assert!(second > first && second < acc.tree.nodes.len());
-    for child in [first, second] {
-        assert!(contains(&node.bounds(), &acc.tree.nodes[child].bounds()));
-    }
-    walk(acc, first, depth + 1, covered).max(walk(acc, second, depth + 1, covered))
+    deepest
 }
 
 /// Compares every query against brute force for one ray.

@@ -319,6 +319,17 @@ impl Mesh {
         })
     }
 
+    /// Whether some triangle is hit with `t_min < t < t_max`; stops at the first.
+    pub fn occludes(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
+        let shear = RayShear::new(ray);
+        self.tree.any_hit(ray, t_min, t_max, |leaf| {
+            leaf.into_iter().any(|k| {
+                let vertices = self.vertices_of(self.triangles[k]);
+                intersect_vertices(&vertices, &shear, ray, t_min, t_max).is_some()
+            })
+        })
+    }
+
     fn closest(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<(u32, ShapeHit)> {
         let shear = RayShear::new(ray);
         self.tree
