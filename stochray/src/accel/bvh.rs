@@ -92,20 +92,25 @@ struct BuildPrimitive {
 }
 
 impl BuildPrimitive {
-    #[inline]
-    fn bounds(&self) -> Aabb {
+    #[inline(always)]
+    fn box4(&self) -> Box4 {
         let (a, b) = (self.min, self.max);
-        Aabb {
-            min: Vec3::new(a[0], a[1], a[2]),
-            max: Vec3::new(b[0], b[1], b[2]),
+        Box4 {
+            min: [a[0], a[1], a[2], 0.0],
+            max: [b[0], b[1], b[2], 0.0],
         }
     }
 
-    #[inline]
-    fn centroid(&self) -> Vec3 {
-        let bounds = self.bounds();
+    #[inline(always)]
+    fn centroid(&self) -> [f32; 4] {
         // Halves first: no overflow for bounds near f32::MAX.
-        bounds.min * 0.5 + bounds.max * 0.5
+        let (a, b) = (self.min, self.max);
+        [
+            a[0] * 0.5 + b[0] * 0.5,
+            a[1] * 0.5 + b[1] * 0.5,
+            a[2] * 0.5 + b[2] * 0.5,
+            0.0,
+        ]
     }
 }
 
@@ -148,7 +153,8 @@ fn build_limited(items: &[(u32, Aabb)], sah_depth_limit: usize) -> Bvh {
 fn build_primitives(mut prims: Vec<BuildPrimitive>, sah_depth_limit: usize) -> Bvh {
     let mut nodes = Vec::with_capacity(2 * prims.len().div_ceil(2).max(1));
     if !prims.is_empty() {
-        build_node(&mut prims, 0, 0, sah_depth_limit, &mut nodes);
+        let extent = extent_of(&prims);
+        build_node(&mut prims, extent, 0, 0, sah_depth_limit, &mut nodes);
     }
     nodes.shrink_to_fit();
     Bvh {
@@ -157,44 +163,151 @@ fn build_primitives(mut prims: Vec<BuildPrimitive>, sah_depth_limit: usize) -> B
     }
 }
 
+/// A box as four-lane arrays (the fourth lane unused), for the build's
+/// inner loops: plain comparisons compile to one SSE instruction each, where
+/// `f32::min`'s NaN rule costs three.
+#[derive(Clone, Copy)]
+struct Box4 {
+    min: [f32; 4],
+    max: [f32; 4],
+}
+
+impl Box4 {
+    const EMPTY: Box4 = Box4 {
+        min: [f32::INFINITY; 4],
+        max: [f32::NEG_INFINITY; 4],
+    };
+
+    #[inline(always)]
+    fn union(self, o: Box4) -> Box4 {
+        Box4 {
+            min: std::array::from_fn(|i| {
+                if o.min[i] < self.min[i] {
+                    o.min[i]
+                } else {
+                    self.min[i]
+                }
+            }),
+            max: std::array::from_fn(|i| {
+                if o.max[i] > self.max[i] {
+                    o.max[i]
+                } else {
+                    self.max[i]
+                }
+            }),
+        }
+    }
+
+    #[inline(always)]
+    fn grow(self, p: [f32; 4]) -> Box4 {
+        self.union(Box4 { min: p, max: p })
+    }
+
+    /// As [`Aabb::surface_area`].
+    #[inline(always)]
+    fn surface_area(&self) -> f32 {
+        if (0..3).any(|i| self.min[i] > self.max[i]) {
+            return 0.0;
+        }
+        let d: [f32; 3] = std::array::from_fn(|i| self.max[i] - self.min[i]);
+        2.0 * (d[0] * d[1] + d[1] * d[2] + d[2] * d[0])
+    }
+
+    fn aabb(&self) -> Aabb {
+        let (a, b) = (self.min, self.max);
+        Aabb {
+            min: Vec3::new(a[0], a[1], a[2]),
+            max: Vec3::new(b[0], b[1], b[2]),
+        }
+    }
+}
+
+/// The box around some primitives and the box around their centroids.
+#[derive(Clone, Copy)]
+struct Extent {
+    bounds: Box4,
+    centroids: Box4,
+}
+
+impl Extent {
+    const EMPTY: Extent = Extent {
+        bounds: Box4::EMPTY,
+        centroids: Box4::EMPTY,
+    };
+
+    #[inline(always)]
+    fn add(&mut self, p: &BuildPrimitive) {
+        self.bounds = self.bounds.union(p.box4());
+        self.centroids = self.centroids.grow(p.centroid());
+    }
+}
+
+fn extent_of(prims: &[BuildPrimitive]) -> Extent {
+    let mut extent = Extent::EMPTY;
+    for p in prims {
+        extent.add(p);
+    }
+    extent
+}
+
+/// Builds the subtree over `prims` (whose extent is `extent`) at the end of
+/// `nodes`. The extents of the children are gathered by the pass that
+/// partitions them: two passes over the primitives per level, one to bin
+/// them on all three axes and one to partition them.
 fn build_node(
     prims: &mut [BuildPrimitive],
+    extent: Extent,
     first: usize,
     depth: usize,
     sah_depth_limit: usize,
     nodes: &mut Vec<BvhNode>,
 ) {
     let node_index = nodes.len();
-    let bounds = prims.iter().fold(Aabb::EMPTY, |b, p| b.union(p.bounds()));
+    let bounds = extent.bounds.aabb();
     let leaf = BvhNode::new(bounds, first as u32, prims.len() as u16, 0);
     nodes.push(leaf);
     if prims.len() == 1 {
         return;
     }
-    let centroid_bounds = prims.iter().fold(Aabb::EMPTY, |b, p| b.grow(p.centroid()));
-
     let sah = if depth < sah_depth_limit {
-        best_sah_split(prims, &centroid_bounds)
+        best_sah_split(prims, &extent.centroids.aabb())
     } else {
         None
     };
     let leaf_cost = prims.len() as f32 * bounds.surface_area();
-    let (axis, mid) = match sah {
+    let (axis, mid, left, right) = match sah {
         Some(split)
             if prims.len() > MAX_LEAF_SIZE
                 || TRAVERSAL_COST * bounds.surface_area() + split.cost < leaf_cost =>
         {
-            let mid = partition(prims, |p| split.bin_of(p.centroid()) <= split.last_left_bin);
-            (split.axis, mid)
+            let (mid, left, right) =
+                partition(prims, |p| split.bin_of(p.centroid()) <= split.last_left_bin);
+            (split.axis, mid, left, right)
         }
         _ if prims.len() <= MAX_LEAF_SIZE => return,
-        _ => median_split(prims, &centroid_bounds),
+        _ => {
+            let (axis, mid) = median_split(prims, &extent.centroids.aabb());
+            (
+                axis,
+                mid,
+                extent_of(&prims[..mid]),
+                extent_of(&prims[mid..]),
+            )
+        }
     };
 
-    build_node(&mut prims[..mid], first, depth + 1, sah_depth_limit, nodes);
+    build_node(
+        &mut prims[..mid],
+        left,
+        first,
+        depth + 1,
+        sah_depth_limit,
+        nodes,
+    );
     let second_child = nodes.len();
     build_node(
         &mut prims[mid..],
+        right,
         first + mid,
         depth + 1,
         sah_depth_limit,
@@ -209,48 +322,70 @@ struct SahSplit {
     last_left_bin: usize,
     axis_min: f32,
     bins_per_unit: f32,
+    bin_count: usize,
     /// Σ area × count over both children (the SAH without the constant factors).
     cost: f32,
 }
 
 impl SahSplit {
     #[inline]
-    fn bin_of(&self, centroid: Vec3) -> usize {
-        bin_index(centroid[self.axis], self.axis_min, self.bins_per_unit)
+    fn bin_of(&self, centroid: [f32; 4]) -> usize {
+        bin_index(
+            centroid[self.axis],
+            self.axis_min,
+            self.bins_per_unit,
+            self.bin_count,
+        )
     }
 }
 
 #[inline]
-fn bin_index(coordinate: f32, axis_min: f32, bins_per_unit: f32) -> usize {
+fn bin_index(coordinate: f32, axis_min: f32, bins_per_unit: f32, bin_count: usize) -> usize {
     // `as usize` saturates (and maps NaN to 0), so this never leaves the bins.
-    (((coordinate - axis_min) * bins_per_unit) as usize).min(BIN_COUNT - 1)
+    (((coordinate - axis_min) * bins_per_unit) as usize).min(bin_count - 1)
 }
 
 /// The cheapest split between bins over all three axes; `None` if no axis has
-/// centroids spread over more than one bin.
+/// centroids spread over more than one bin. The three axes are binned in one
+/// pass over the primitives, into up to [`BIN_COUNT`] bins.
 fn best_sah_split(prims: &[BuildPrimitive], centroid_bounds: &Aabb) -> Option<SahSplit> {
-    let mut best: Option<SahSplit> = None;
+    // Fewer bins for few primitives: most nodes are small, and their bins'
+    // sweeps would cost more than the binning.
+    let bin_count = prims.len().clamp(2, BIN_COUNT);
+    let mut axis_min = [0.0f32; 3];
+    let mut bins_per_unit = [0.0f32; 3];
+    let mut usable = [false; 3];
     for axis in 0..3 {
-        let axis_min = centroid_bounds.min[axis];
-        let extent = centroid_bounds.max[axis] - axis_min;
-        if extent <= 0.0 || extent.is_nan() {
-            continue;
+        axis_min[axis] = centroid_bounds.min[axis];
+        let extent = centroid_bounds.max[axis] - axis_min[axis];
+        bins_per_unit[axis] = bin_count as f32 / extent;
+        usable[axis] = extent > 0.0 && bins_per_unit[axis].is_finite();
+    }
+    if !usable.iter().any(|&u| u) {
+        return None;
+    }
+    let mut counts = [[0u32; BIN_COUNT]; 3];
+    let mut boxes = [[Box4::EMPTY; BIN_COUNT]; 3];
+    for p in prims {
+        let (bounds, centroid) = (p.box4(), p.centroid());
+        for axis in 0..3 {
+            let b = bin_index(
+                centroid[axis],
+                axis_min[axis],
+                bins_per_unit[axis],
+                bin_count,
+            );
+            counts[axis][b] += 1;
+            boxes[axis][b] = boxes[axis][b].union(bounds);
         }
-        let bins_per_unit = BIN_COUNT as f32 / extent;
-        if !bins_per_unit.is_finite() {
-            continue;
-        }
-        let mut counts = [0u32; BIN_COUNT];
-        let mut boxes = [Aabb::EMPTY; BIN_COUNT];
-        for p in prims {
-            let b = bin_index(p.centroid()[axis], axis_min, bins_per_unit);
-            counts[b] += 1;
-            boxes[b] = boxes[b].union(p.bounds());
-        }
+    }
+    let mut best: Option<SahSplit> = None;
+    for axis in (0..3).filter(|&axis| usable[axis]) {
+        let (counts, boxes) = (&counts[axis][..bin_count], &boxes[axis][..bin_count]);
         // Sweep from the right for the cost of each right-hand side, then from the left.
         let mut right_cost = [0.0f32; BIN_COUNT];
-        let (mut right_box, mut right_count) = (Aabb::EMPTY, 0u32);
-        for i in (1..BIN_COUNT).rev() {
+        let (mut right_box, mut right_count) = (Box4::EMPTY, 0u32);
+        for i in (1..bin_count).rev() {
             right_box = right_box.union(boxes[i]);
             right_count += counts[i];
             right_cost[i - 1] = if right_count == 0 {
@@ -259,8 +394,8 @@ fn best_sah_split(prims: &[BuildPrimitive], centroid_bounds: &Aabb) -> Option<Sa
                 right_box.surface_area() * right_count as f32
             };
         }
-        let (mut left_box, mut left_count) = (Aabb::EMPTY, 0u32);
-        for i in 0..BIN_COUNT - 1 {
+        let (mut left_box, mut left_count) = (Box4::EMPTY, 0u32);
+        for i in 0..bin_count - 1 {
             left_box = left_box.union(boxes[i]);
             left_count += counts[i];
             if left_count == 0 {
@@ -271,8 +406,9 @@ fn best_sah_split(prims: &[BuildPrimitive], centroid_bounds: &Aabb) -> Option<Sa
                 best = Some(SahSplit {
                     axis,
                     last_left_bin: i,
-                    axis_min,
-                    bins_per_unit,
+                    axis_min: axis_min[axis],
+                    bins_per_unit: bins_per_unit[axis],
+                    bin_count,
                     cost,
                 });
             }
@@ -292,16 +428,25 @@ fn median_split(prims: &mut [BuildPrimitive], centroid_bounds: &Aabb) -> (usize,
     (axis, mid)
 }
 
-/// Moves the elements satisfying `goes_left` to the front; returns how many there are.
-fn partition(prims: &mut [BuildPrimitive], goes_left: impl Fn(&BuildPrimitive) -> bool) -> usize {
+/// Moves the elements satisfying `goes_left` to the front; returns how many
+/// there are and the extents of both sides.
+fn partition(
+    prims: &mut [BuildPrimitive],
+    goes_left: impl Fn(&BuildPrimitive) -> bool,
+) -> (usize, Extent, Extent) {
+    let (mut left, mut right) = (Extent::EMPTY, Extent::EMPTY);
     let mut mid = 0;
     for i in 0..prims.len() {
-        if goes_left(&prims[i]) {
+        let p = prims[i];
+        if goes_left(&p) {
+            left.add(&p);
             prims.swap(i, mid);
             mid += 1;
+        } else {
+            right.add(&p);
         }
     }
-    mid
+    (mid, left, right)
 }
 
 #[cfg(test)]

@@ -227,6 +227,7 @@ impl Hierarchy {
                         count += 1;
                     }
                     for &(t, child) in order[1..count].iter().rev() {
+                        wide::prefetch(&self.nodes, child);
                         stack[stack_len] = (child, t);
                         stack_len += 1;
                     }
@@ -278,7 +279,9 @@ impl Hierarchy {
                     current = node.child(mask.trailing_zeros());
                     mask &= mask - 1;
                     while mask != 0 {
-                        stack[stack_len] = node.child(mask.trailing_zeros());
+                        let child = node.child(mask.trailing_zeros());
+                        wide::prefetch(&self.nodes, child);
+                        stack[stack_len] = child;
                         stack_len += 1;
                         mask &= mask - 1;
                     }

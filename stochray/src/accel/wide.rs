@@ -171,6 +171,22 @@ impl WideRay {
     /// entry of +∞ and an exit of -∞.
     #[inline(always)]
     pub fn enter(&self, node: &WideNode, t_min: f32, t_max: f32) -> (u32, [f32; WIDTH]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: SSE2 is part of x86_64, so these instructions exist on
+            // every such CPU; the loads read whole rows of `node.bounds`.
+            unsafe { self.enter_sse(node, t_min, t_max) }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            self.enter_portable(node, t_min, t_max)
+        }
+    }
+
+    /// [`WideRay::enter`] in plain Rust.
+    #[cfg_attr(target_arch = "x86_64", allow(dead_code))]
+    #[inline(always)]
+    pub fn enter_portable(&self, node: &WideNode, t_min: f32, t_max: f32) -> (u32, [f32; WIDTH]) {
         let mut entry = [t_min; WIDTH];
         let mut exit = [f32::INFINITY; WIDTH];
         for axis in 0..3 {
@@ -189,6 +205,52 @@ impl WideRay {
         }
         (mask, entry)
     }
+
+    /// [`WideRay::enter_portable`] in SSE instructions, operation for
+    /// operation: `_mm_max_ps(a, b)` is `if a > b { a } else { b }` and
+    /// `_mm_min_ps(a, b)` is `if a < b { a } else { b }`, lane by lane, so
+    /// both give the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn enter_sse(&self, node: &WideNode, t_min: f32, t_max: f32) -> (u32, [f32; WIDTH]) {
+        use std::arch::x86_64::*;
+        let mut entry = _mm_set1_ps(t_min);
+        let mut exit = _mm_set1_ps(f32::INFINITY);
+        for axis in 0..3 {
+            let origin = _mm_set1_ps(self.origin[axis]);
+            let inv = _mm_set1_ps(self.inv_dir[axis]);
+            let near = _mm_load_ps(node.bounds[self.near_row[axis]].as_ptr());
+            let far = _mm_load_ps(node.bounds[self.far_row[axis]].as_ptr());
+            entry = _mm_max_ps(entry, _mm_mul_ps(_mm_sub_ps(near, origin), inv));
+            exit = _mm_min_ps(exit, _mm_mul_ps(_mm_sub_ps(far, origin), inv));
+        }
+        let limit = _mm_min_ps(
+            _mm_mul_ps(exit, _mm_set1_ps(super::SLAB_ROUNDING)),
+            _mm_set1_ps(t_max),
+        );
+        let mask = _mm_movemask_ps(_mm_cmple_ps(entry, limit)) as u32;
+        let mut entries = [0.0f32; WIDTH];
+        _mm_storeu_ps(entries.as_mut_ptr(), entry);
+        (mask, entries)
+    }
+}
+
+/// Asks the CPU to start loading a node that will be visited soon.
+#[inline(always)]
+pub fn prefetch(nodes: &[WideNode], child: u32) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(node) = nodes.get(child as usize) {
+        let address = node as *const WideNode as *const i8;
+        // SAFETY: a prefetch is a hint; it reads nothing the program sees,
+        // and the address is inside `nodes`.
+        unsafe {
+            use std::arch::x86_64::*;
+            _mm_prefetch::<_MM_HINT_T0>(address);
+            _mm_prefetch::<_MM_HINT_T0>(address.add(64));
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (nodes, child);
 }
 
 impl WideNode {
@@ -229,5 +291,99 @@ fn max(a: f32, b: f32) -> f32 {
         a
     } else {
         b
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Vec3;
+
+    /// SplitMix64.
+    fn next(state: &mut u64) -> f32 {
+        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 40) as f32 / (1u64 << 24) as f32 * 20.0 - 10.0
+    }
+
+    #[test]
+    fn the_instructions_and_the_plain_loop_agree_bit_for_bit() {
+        let mut state = 5;
+        for case in 0..20_000 {
+            let mut node = WideNode::EMPTY;
+            // Up to four boxes; some slots left empty.
+            for slot in 0..(case % WIDTH) + 1 {
+                let a = Vec3::new(next(&mut state), next(&mut state), next(&mut state));
+                let b = Vec3::new(next(&mut state), next(&mut state), next(&mut state));
+                node.set_child(slot, Aabb::new(a, b), slot as u32);
+            }
+            let mut dir = [next(&mut state), next(&mut state), next(&mut state)];
+            // Zero components (and negative zeros), as axis-aligned rays have.
+            for (axis, d) in dir.iter_mut().enumerate() {
+                match (case >> (2 * axis)) % 5 {
+                    0 => *d = 0.0,
+                    1 => *d = -0.0,
+                    _ => {}
+                }
+            }
+            let origin = [next(&mut state), next(&mut state), next(&mut state)];
+            let ray = WideRay::new(origin, dir.map(super::super::safe_inverse));
+            let t_min = if case % 3 == 0 {
+                0.0
+            } else {
+                next(&mut state).abs()
+            };
+            let t_max = if case % 2 == 0 {
+                f32::INFINITY
+            } else {
+                next(&mut state).abs()
+            };
+            let (mask, entry) = ray.enter_portable(&node, t_min, t_max);
+            let (fast_mask, fast_entry) = ray.enter(&node, t_min, t_max);
+            assert_eq!(mask, fast_mask, "case {case}");
+            assert_eq!(entry.map(f32::to_bits), fast_entry.map(f32::to_bits));
+            // And against the slab test of one box at a time.
+            for slot in 0..WIDTH {
+                let inside = node.children[slot] != NO_CHILD && {
+                    let b = Aabb {
+                        min: Vec3::new(
+                            node.bounds[0][slot],
+                            node.bounds[1][slot],
+                            node.bounds[2][slot],
+                        ),
+                        max: Vec3::new(
+                            node.bounds[3][slot],
+                            node.bounds[4][slot],
+                            node.bounds[5][slot],
+                        ),
+                    };
+                    slab_entry(&b, origin, dir, t_min, t_max).is_some()
+                };
+                assert_eq!(mask >> slot & 1 == 1, inside, "case {case} slot {slot}");
+            }
+        }
+    }
+
+    /// The textbook slab test (min and max of the two planes' distances).
+    fn slab_entry(
+        b: &Aabb,
+        origin: [f32; 3],
+        dir: [f32; 3],
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<f32> {
+        let mut near = t_min;
+        let mut far = f32::INFINITY;
+        for axis in 0..3 {
+            let inv = super::super::safe_inverse(dir[axis]);
+            let t0 = (b.min[axis] - origin[axis]) * inv;
+            let t1 = (b.max[axis] - origin[axis]) * inv;
+            near = near.max(t0.min(t1));
+            far = far.min(t0.max(t1));
+        }
+        (near <= (far * super::super::SLAB_ROUNDING).min(t_max)).then_some(near)
     }
 }
