@@ -399,3 +399,40 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// A mesh (the wide BVH with triangle leaves) against every triangle
+    /// tested alone: the same nearest distance, and the same answer to
+    /// "is anything hit".
+    #[test]
+    fn triangle_soups_agree_with_brute_force(
+        corners in prop::collection::vec(prop::array::uniform9(-10.0f32..10.0), 1..400),
+        rays in prop::collection::vec(arb_ray(), 1..40),
+    ) {
+        use crate::geometry::{Mesh, MeshData};
+        let mut data = MeshData::default();
+        for c in &corners {
+            let first = data.positions.len() as u32;
+            data.positions.extend([[c[0], c[1], c[2]], [c[3], c[4], c[5]], [c[6], c[7], c[8]]]);
+            data.triangles.push([first, first + 1, first + 2]);
+        }
+        let lone: Vec<Shape> = corners
+            .iter()
+            .filter_map(|c| {
+                let v = |i: usize| Vec3::new(c[i], c[i + 1], c[i + 2]);
+                Triangle::new([v(0), v(3), v(6)], None, None).ok().map(Shape::Triangle)
+            })
+            .collect();
+        let (mesh, _) = Mesh::new(data).unwrap();
+        for case in &rays {
+            let (ray, t_min, t_max) = (&case.ray, case.t_min, case.t_max);
+            let expected = brute_closest(&lone, ray, t_min, t_max);
+            let got = mesh.as_ref().and_then(|m| m.intersect(ray, t_min, t_max)).map(|h| h.t);
+            prop_assert_eq!(got, expected);
+            let blocked = mesh.as_ref().is_some_and(|m| m.occludes(ray, t_min, t_max));
+            prop_assert_eq!(blocked, expected.is_some());
+        }
+    }
+}
