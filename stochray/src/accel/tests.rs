@@ -5,6 +5,7 @@ use proptest::prelude::*;
 use super::bvh::MAX_LEAF_SIZE;
 use super::*;
 use crate::geometry::{AxisBox, Disc, Plane, Polygon, Sphere, Triangle};
+use crate::math::Vec3;
 
 /// SplitMix64: a small deterministic generator for the large fixed tests.
 struct Rng(u64);
@@ -80,39 +81,57 @@ fn validate(acc: &Accelerator) -> usize {
     if acc.tree.nodes.is_empty() {
         return 0;
     }
-    assert_eq!(acc.tree.nodes[0].bounds(), acc.bounds);
+    let root_bounds = acc.tree.nodes[0]
+        .used_slots()
+        .fold(Aabb::EMPTY, |b, (child, _)| b.union(child));
+    assert_eq!(root_bounds, acc.bounds);
     let mut covered = vec![false; acc.ordered.len()];
-    let depth = walk(acc, 0, 0, &mut covered);
+    let mut visited = vec![false; acc.tree.nodes.len()];
+    let depth = walk(acc, 0, &root_bounds, 0, &mut covered, &mut visited);
     assert!(
         covered.iter().all(|&c| c),
         "leaves cover the primitive list"
     );
-    assert!(depth < MAX_DEPTH, "depth {depth}");
+    assert!(visited.iter().all(|&v| v), "every node is reachable");
+    assert!(depth < bvh::MAX_DEPTH, "depth {depth}");
     depth
 }
 
-fn walk(acc: &Accelerator, index: usize, depth: usize, covered: &mut [bool]) -> usize {
-    let node = acc.tree.nodes[index];
-    if node.count > 0 {
-        assert!(
-            node.count as usize <= MAX_LEAF_SIZE,
-            "leaf of {}",
-            node.count
-        );
-        let leaf = node.offset as usize..node.offset as usize + node.count as usize;
-        for (seen, shape) in covered[leaf.clone()].iter_mut().zip(&acc.ordered[leaf]) {
-            assert!(!*seen, "a primitive in two leaves");
-            *seen = true;
-            assert!(contains(&node.bounds(), &shape.bounds().unwrap()));
+/// Checks the subtree of wide node `index`, whose box (as its parent holds
+/// it) is `bounds`; returns its depth.
+fn walk(
+    acc: &Accelerator,
+    index: usize,
+    bounds: &Aabb,
+    depth: usize,
+    covered: &mut [bool],
+    visited: &mut [bool],
+) -> usize {
+    assert!(!visited[index], "a node reached twice");
+    visited[index] = true;
+    let node = &acc.tree.nodes[index];
+    assert!(node.used_slots().count() >= 1);
+    let mut deepest = depth;
+    for (child_bounds, child) in node.used_slots() {
+        assert!(contains(bounds, &child_bounds));
+        match wide::leaf_range(child) {
+            Some(leaf) => {
+                assert!(leaf.len() <= MAX_LEAF_SIZE, "leaf of {}", leaf.len());
+                for (seen, shape) in covered[leaf.clone()].iter_mut().zip(&acc.ordered[leaf]) {
+                    assert!(!*seen, "a primitive in two leaves");
+                    *seen = true;
+                    assert!(contains(&child_bounds, &shape.bounds().unwrap()));
+                }
+            }
+            None => {
+                let child = child as usize;
+                assert!(child > index && child < acc.tree.nodes.len());
+                let below = walk(acc, child, &child_bounds, depth + 1, covered, visited);
+                deepest = deepest.max(below);
+            }
         }
-        return depth;
     }
-    let (first, second) = (index + 1, node.offset as usize);
-    assert!(second > first && second < acc.tree.nodes.len());
-    for child in [first, second] {
-        assert!(contains(&node.bounds(), &acc.tree.nodes[child].bounds()));
-    }
-    walk(acc, first, depth + 1, covered).max(walk(acc, second, depth + 1, covered))
+    deepest
 }
 
 /// Compares every query against brute force for one ray.
@@ -377,6 +396,43 @@ proptest! {
         validate(&acc);
         for case in &rays {
             check_ray(&acc, &case.ray, case.t_min, case.t_max, case.mask);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// A mesh (the wide BVH with triangle leaves) against every triangle
+    /// tested alone: the same nearest distance, and the same answer to
+    /// "is anything hit".
+    #[test]
+    fn triangle_soups_agree_with_brute_force(
+        corners in prop::collection::vec(prop::array::uniform9(-10.0f32..10.0), 1..400),
+        rays in prop::collection::vec(arb_ray(), 1..40),
+    ) {
+        use crate::geometry::{Mesh, MeshData};
+        let mut data = MeshData::default();
+        for c in &corners {
+            let first = data.positions.len() as u32;
+            data.positions.extend([[c[0], c[1], c[2]], [c[3], c[4], c[5]], [c[6], c[7], c[8]]]);
+            data.triangles.push([first, first + 1, first + 2]);
+        }
+        let lone: Vec<Shape> = corners
+            .iter()
+            .filter_map(|c| {
+                let v = |i: usize| Vec3::new(c[i], c[i + 1], c[i + 2]);
+                Triangle::new([v(0), v(3), v(6)], None, None).ok().map(Shape::Triangle)
+            })
+            .collect();
+        let (mesh, _) = Mesh::new(data).unwrap();
+        for case in &rays {
+            let (ray, t_min, t_max) = (&case.ray, case.t_min, case.t_max);
+            let expected = brute_closest(&lone, ray, t_min, t_max);
+            let got = mesh.as_ref().and_then(|m| m.intersect(ray, t_min, t_max)).map(|h| h.t);
+            prop_assert_eq!(got, expected);
+            let blocked = mesh.as_ref().is_some_and(|m| m.occludes(ray, t_min, t_max));
+            prop_assert_eq!(blocked, expected.is_some());
         }
     }
 }
