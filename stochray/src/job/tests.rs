@@ -302,7 +302,7 @@ fn a_text_scenes_includes_are_its_sources_and_in_its_fingerprint() {
     let hash = |comment: &str| {
         std::fs::write(&part, format!("/* {comment} */ sphere 1 0 0 0\n")).unwrap();
         let loaded = load(&source, &[]).unwrap();
-        assert_eq!(loaded.sources(), [part.clone()]);
+        assert_eq!(loaded.sources(), std::slice::from_ref(&part));
         let result = loaded.render(&two_threads(), &JobHooks::default()).unwrap();
         result.part.scene_hash
     };
