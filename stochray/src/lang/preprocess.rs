@@ -1180,7 +1180,9 @@ impl Preprocessor {
         let scanner = &mut self.current().scanner;
         // `number` names the line that follows the directive.
         scanner.line_delta = number as i64 - scanner.line as i64;
-        if let Some(name) = file_name {
+        // An empty name (`#line 5 ""`) keeps the file's own: a message must
+        // name a file.
+        if let Some(name) = file_name.filter(|name| !name.is_empty()) {
             scanner.file = Arc::from(name);
         }
         Ok(())
@@ -2934,6 +2936,11 @@ mod tests {
         assert_eq!(
             scene("# 20\n\nsphere x", &[], &none()).unwrap_err(),
             "s/main.ray:21:8: unknown surface 'x'"
+        );
+        // An empty name renumbers but keeps the file's own name.
+        assert_eq!(
+            scene("#line 5 \"\"\nsphere x", &[], &none()).unwrap_err(),
+            "s/main.ray:5:8: unknown surface 'x'"
         );
     }
 
