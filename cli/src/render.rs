@@ -393,7 +393,19 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     }
 
     // A converged film is no part to merge (its counts vary): it is written
-    // as its image; so is a denoised one.
+    // as its image, with the AOVs as layers of an EXR; so is a denoised one.
+    let is_exr = OutputFormat::from_path(&output)? == OutputFormat::Exr;
+    let write_flat = |image: &stochray::image_io::RgbImage| match out.aovs.as_ref() {
+        Some(aovs) if is_exr => {
+            let layers: Vec<_> = aovs
+                .images
+                .iter()
+                .map(|(kind, layer)| (kind.channel_names(), layer))
+                .collect();
+            stochray::image_io::write_exr_with_layers(&output, image, &layers)
+        }
+        _ => write_image(&output, image, args.gamma),
+    };
     let mut denoise_secs = None;
     if let Some(oidn) = &oidn {
         let denoise_start = Instant::now();
@@ -401,15 +413,13 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
         let clean =
             stochray::denoise::denoise(oidn, &out.image, guide(Aov::Albedo), guide(Aov::Normal))?;
         denoise_secs = Some(denoise_start.elapsed().as_secs_f64());
-        write_image(&output, &clean, args.gamma)?;
-    } else if out.converged_pixels.is_none()
-        && OutputFormat::from_path(&output)? == OutputFormat::Exr
-    {
+        write_flat(&clean)?;
+    } else if out.converged_pixels.is_none() && is_exr {
         let mut part = out.part.clone();
         part.command.clear();
         write_film(&output, &out.film, &part)?;
     } else {
-        write_image(&output, &out.image, args.gamma)?;
+        write_flat(&out.image)?;
     }
     if let Some(paths) = &samples_aov {
         write_samples_aov(paths, &out.film, &region)?;

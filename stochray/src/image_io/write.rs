@@ -151,6 +151,65 @@ fn write_exr(writer: &mut BufWriter<File>, image: &RgbImage) -> std::result::Res
     .map_err(|e| e.to_string())
 }
 
+/// Writes `image` as an EXR file (atomically, like [`write_image`]) with
+/// `layers` beside its R, G and B: each layer's channel names (say
+/// `albedo.R`, `albedo.G`, `albedo.B`, or `depth.Z` alone) and the image whose
+/// first components fill them, of `image`'s size — the AOVs of a render whose
+/// film is not written (a converged or denoised one).
+pub fn write_exr_with_layers(
+    path: &Path,
+    image: &RgbImage,
+    layers: &[(&[&str], &RgbImage)],
+) -> Result<()> {
+    use exr::prelude::{AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer};
+    use exr::prelude::{LayerAttributes, WritableImage};
+    if OutputFormat::from_path(path)? != OutputFormat::Exr {
+        return Err(Error::Usage(format!(
+            "{}: layers are written to an .exr file only",
+            path.display()
+        )));
+    }
+    let size = (image.width, image.height);
+    if let Some((names, _)) = layers
+        .iter()
+        .find(|(names, layer)| (layer.width, layer.height) != size || names.len() > 3)
+    {
+        return Err(Error::file(
+            path.display(),
+            format!("the layer {} does not fit the image", names.join(",")),
+        ));
+    }
+    let component = |c: crate::math::Color, k: usize| [c.x, c.y, c.z][k];
+    let mut channels: Vec<AnyChannel<FlatSamples>> = Vec::new();
+    for (k, name) in ["R", "G", "B"].into_iter().enumerate() {
+        let values = image.pixels.iter().map(|&c| component(c, k)).collect();
+        channels.push(AnyChannel::new(name, FlatSamples::F32(values)));
+    }
+    for (names, layer) in layers {
+        for (k, name) in names.iter().enumerate() {
+            let values = layer.pixels.iter().map(|&c| component(c, k)).collect();
+            channels.push(AnyChannel::new(*name, FlatSamples::F32(values)));
+        }
+    }
+    write_atomically(path, |file| {
+        let mut writer = BufWriter::new(file);
+        let layer = Layer::new(
+            (image.width as usize, image.height as usize),
+            LayerAttributes::default(),
+            Encoding::SMALL_LOSSLESS,
+            AnyChannels::sort(channels.into()),
+        );
+        Image::from_layer(layer)
+            .write()
+            .to_buffered(&mut writer)
+            .map_err(|e| e.to_string())?;
+        let file = writer
+            .into_inner()
+            .map_err(|e| crate::files::io_message(e.error()))?;
+        file.sync_all().map_err(|e| crate::files::io_message(&e))
+    })
+}
+
 /// The PNG file of `image` (8-bit, display `gamma`) in memory, as
 /// [`write_image`] would write it: for sending it elsewhere (the live preview).
 pub fn png_bytes(image: &RgbImage, gamma: f32) -> Result<Vec<u8>> {
@@ -303,6 +362,58 @@ mod tests {
                 assert_eq!(a[i].to_bits(), b[i].to_bits(), "{a:?} vs {b:?}");
             }
         }
+    }
+
+    #[test]
+    fn layers_are_written_beside_the_image_and_read_back_exactly() {
+        use exr::prelude::{read, FlatSamples, ReadChannels, ReadLayers};
+        let scratch = ScratchDir::new("layersexr");
+        let image = test_image();
+        let mut other = test_image();
+        for c in &mut other.pixels {
+            *c = Color::new(c.z * 3.0, -c.x, 0.5);
+        }
+        let path = scratch.0.join("a.exr");
+        write_exr_with_layers(
+            &path,
+            &image,
+            &[(&["n.X", "n.Y", "n.Z"], &other), (&["d.Z"], &image)],
+        )
+        .unwrap();
+        // The image reads back as the image.
+        assert!(read_image(&path).unwrap().pixels == image.pixels);
+        let file = read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .all_channels()
+            .first_valid_layer()
+            .all_attributes()
+            .from_file(&path)
+            .unwrap();
+        let channel = |name: &str| -> Vec<f32> {
+            let found = file.layer_data.channel_data.list.iter();
+            let found = found.clone().find(|c| c.name.to_string() == name);
+            match &found
+                .unwrap_or_else(|| panic!("no channel {name}"))
+                .sample_data
+            {
+                FlatSamples::F32(v) => v.clone(),
+                _ => panic!("{name} is not f32"),
+            }
+        };
+        let component = |i: &RgbImage, k: usize| i.pixels.iter().map(|c| c[k]).collect::<Vec<_>>();
+        assert_eq!(channel("n.X"), component(&other, 0));
+        assert_eq!(channel("n.Y"), component(&other, 1));
+        assert_eq!(channel("n.Z"), component(&other, 2));
+        assert_eq!(channel("d.Z"), component(&image, 0));
+        // A layer of another size, or a format without layers, is refused.
+        let small = RgbImage {
+            width: 1,
+            height: 1,
+            pixels: vec![Color::new(0.0, 0.0, 0.0)],
+        };
+        assert!(write_exr_with_layers(&path, &image, &[(&["d.Z"], &small)]).is_err());
+        assert!(write_exr_with_layers(&scratch.0.join("a.png"), &image, &[]).is_err());
     }
 
     #[test]
