@@ -11,7 +11,11 @@
 //! (the top medium's index of refraction) is kept when a later statement
 //! gives none. Rayshade reads `INDEX` as an integer (`IExpr`), which makes
 //! 1.33 into 1; stochray keeps the number as written. Rayshade's grammar has
-//! no per-surface atmosphere, so neither does stochray.
+//! no per-surface atmosphere, so neither does stochray. Rayshade 4.0.6's
+//! fog deck tests `abs(ray->dir.z) < EPSILON` with C's integer `abs`, which
+//! truncates the slope of every ray but a vertical one to 0: its fog deck
+//! touches only rays with |dir.z| ≥ 1, and stochray's does the same (with a
+//! warning, since the statement then does next to nothing).
 
 use super::parser::Parser;
 use super::token::TokenSource;
@@ -40,8 +44,18 @@ impl<S: TokenSource> Parser<S> {
             if !EFFECTS.contains(&word.as_str()) {
                 break;
             }
+            let at = self.peek()?.location.clone();
             self.advance()?;
             effects.push(self.parse_effect(&word)?);
+            if word == "fogdeck" {
+                self.scene.warnings.push(crate::error::Warning {
+                    location: at,
+                    message: "Rayshade 4.0.6 draws a fog deck only along vertical rays (it \
+                              tests the ray's slope with C's integer abs), so this one is \
+                              all but invisible, as there"
+                        .into(),
+                });
+            }
         }
         self.scene.atmosphere.effects = effects;
         Ok(())

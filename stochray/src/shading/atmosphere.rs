@@ -128,7 +128,11 @@ fn apply_effect(
             thinness,
         } => {
             // Fog fills the ray from where it crosses z = altitude to its end.
-            if ray.dir.z.abs() < EPSILON {
+            // Rayshade 4.0.6 skips the ray when `abs(dir.z) < EPSILON` with
+            // C's integer `abs`: every ray whose unit direction has |z| < 1,
+            // which is all but the vertical ones (the oracle draws no deck on
+            // any other ray, whatever its thinness).
+            if ray.dir.z.abs() < ray.dir.length() {
                 return color;
             }
             let crossing = (altitude - ray.origin.z) / ray.dir.z;
@@ -311,22 +315,31 @@ mod tests {
             thinness: Color::splat(3.0),
         }]);
         let surface = Color::new(0.1, 0.2, 0.3);
+        // As in Rayshade 4.0.6, a slanted ray passes the deck untouched ...
         for i in 0..200 {
             let angle = i as f32 * 0.1;
             let dir = Vec3::new(angle.cos(), angle.sin(), -0.5).normalize();
             let ray = Ray::new(Vec3::new(0.0, 0.0, 3.0), dir);
             for distance in [1.0, 5.0, 20.0, f32::INFINITY] {
                 let c = a.apply(&ray, &MediumStack::default(), distance, surface);
-                for (v, lo, hi) in [(c.x, 0.1, 0.9), (c.y, 0.2, 0.8), (c.z, 0.3, 0.7)] {
-                    assert!(v.is_finite() && v >= lo - 1e-6 && v <= hi + 1e-6, "{c:?}");
-                }
-                if distance == 1.0 {
-                    // Does not reach the deck (it is 2 / 0.447 ≈ 4.5 away).
-                    assert_eq!(c, surface);
-                }
-                if distance.is_infinite() {
-                    assert_eq!(c, fog_colour, "an infinite path through the deck");
-                }
+                assert_eq!(c, surface, "a slanted ray through the deck");
+            }
+        }
+        // ... and a vertical one is fogged from the deck on.
+        let down = Ray::new(Vec3::new(0.3, -0.2, 3.0), -Vec3::Z);
+        for distance in [1.0, 5.0, 20.0, f32::INFINITY] {
+            let c = a.apply(&down, &MediumStack::default(), distance, surface);
+            for (v, lo, hi) in [(c.x, 0.1, 0.9), (c.y, 0.2, 0.8), (c.z, 0.3, 0.7)] {
+                assert!(v.is_finite() && v >= lo - 1e-6 && v <= hi + 1e-6, "{c:?}");
+            }
+            if distance == 1.0 {
+                // Does not reach the deck (it is 2 away).
+                assert_eq!(c, surface);
+            } else {
+                assert_ne!(c, surface, "{distance} through the deck");
+            }
+            if distance.is_infinite() {
+                assert_eq!(c, fog_colour, "an infinite path through the deck");
             }
         }
         // Level rays never cross the deck.
