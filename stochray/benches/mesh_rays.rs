@@ -22,18 +22,14 @@ use std::time::Instant;
 use stochray::accel::Hierarchy;
 use stochray::geometry::{Mesh, MeshData};
 use stochray::math::{Aabb, Ray, Vec3};
+use stochray::sampling::rng::SplitMix64;
 
-/// SplitMix64: the same rays on every run.
-struct Rng(u64);
+/// The library's SplitMix64: the same rays on every run.
+struct Rng(SplitMix64);
 
 impl Rng {
     fn uniform(&mut self) -> f32 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 40) as f32 / (1u64 << 24) as f32
+        (self.0.next() >> 40) as f32 / (1u64 << 24) as f32
     }
 
     /// A direction uniform on the unit sphere.
@@ -308,7 +304,7 @@ fn main() -> std::io::Result<()> {
         std::fs::create_dir_all(folder)?;
     }
     let mut report = String::new();
-    let mut rng = Rng(14);
+    let mut rng = Rng(SplitMix64::new(14));
     let scenes = [
         ("terrain", terrain(options.triangles)),
         ("sphere", cube_sphere(options.triangles)),

@@ -299,19 +299,14 @@ mod tests {
     use super::*;
     use crate::math::Vec3;
 
-    /// SplitMix64.
-    fn next(state: &mut u64) -> f32 {
-        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = *state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 40) as f32 / (1u64 << 24) as f32 * 20.0 - 10.0
+    /// A number in [-10, 10) from the project's SplitMix64.
+    fn next(rng: &mut crate::sampling::rng::SplitMix64) -> f32 {
+        (rng.next() >> 40) as f32 / (1u64 << 24) as f32 * 20.0 - 10.0
     }
 
     #[test]
     fn the_instructions_and_the_plain_loop_agree_bit_for_bit() {
-        let mut state = 5;
+        let mut state = crate::sampling::rng::SplitMix64::new(5);
         for case in 0..20_000 {
             let mut node = WideNode::EMPTY;
             // Up to four boxes; some slots left empty.

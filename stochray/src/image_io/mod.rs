@@ -19,7 +19,7 @@ pub use read::{
     decode_image_bytes, decoded_image_bytes, image_dimensions, read_image, read_input_file,
     MAX_IMAGE_FILE_BYTES, MAX_PIXELS,
 };
-pub use write::{png_bytes, write_exr_with_layers, write_image};
+pub use write::{png_bytes, write_exr_with_layers, write_image, ExrLayer};
 
 use std::path::Path;
 

@@ -28,6 +28,22 @@ pub fn write_image(path: &Path, image: &RgbImage, gamma: f32) -> Result<()> {
             "gamma must be a positive number, not {gamma}"
         )));
     }
+    write_checked(path, format, image, gamma, &[])
+}
+
+/// A layer of an EXR file: its channel names (`albedo.R`, `albedo.G`,
+/// `albedo.B`, or `depth.Z` alone) and the image whose first components
+/// fill them.
+pub type ExrLayer<'a> = (&'a [&'a str], &'a RgbImage);
+
+/// Writes `image` (and, to an EXR, `layers`) after checking it holds its pixels.
+fn write_checked(
+    path: &Path,
+    format: OutputFormat,
+    image: &RgbImage,
+    gamma: f32,
+    layers: &[ExrLayer],
+) -> Result<()> {
     let pixel_count = image.width as usize * image.height as usize;
     if image.width == 0 || image.height == 0 || image.pixels.len() != pixel_count {
         return Err(Error::file(
@@ -41,7 +57,7 @@ pub fn write_image(path: &Path, image: &RgbImage, gamma: f32) -> Result<()> {
         ));
     }
 
-    write_atomically(path, |file| encode(file, format, image, gamma))
+    write_atomically(path, |file| encode(file, format, image, gamma, layers))
 }
 
 /// Creates `path` through a temporary file in the same folder that `write`
@@ -99,6 +115,7 @@ fn encode(
     format: OutputFormat,
     image: &RgbImage,
     gamma: f32,
+    layers: &[ExrLayer],
 ) -> std::result::Result<(), String> {
     let mut writer = BufWriter::new(file);
     match format {
@@ -125,7 +142,7 @@ fn encode(
                 ExtendedColorType::Rgb8,
             )
             .map_err(|e| e.to_string())?,
-        OutputFormat::Exr => write_exr(&mut writer, image)?,
+        OutputFormat::Exr => write_exr(&mut writer, image, layers)?,
     }
     let file = writer
         .into_inner()
@@ -134,36 +151,41 @@ fn encode(
     file.sync_all().map_err(|e| crate::files::io_message(&e))
 }
 
-fn write_exr(writer: &mut BufWriter<File>, image: &RgbImage) -> std::result::Result<(), String> {
-    use exr::prelude::{Encoding, Image, SpecificChannels, Vec2, WritableImage};
-    let width = image.width as usize;
-    let channels = SpecificChannels::rgb(|position: Vec2<usize>| {
-        let c = image.pixels[position.y() * width + position.x()];
-        (c.x, c.y, c.z)
-    });
-    Image::from_encoded_channels(
-        (width, image.height as usize),
+/// `image` as R, G, B and `layers` beside them, f32, losslessly compressed.
+fn write_exr(
+    writer: &mut BufWriter<File>,
+    image: &RgbImage,
+    layers: &[ExrLayer],
+) -> std::result::Result<(), String> {
+    use exr::prelude::{AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer};
+    use exr::prelude::{LayerAttributes, WritableImage};
+    let component = |c: crate::math::Color, k: usize| [c.x, c.y, c.z][k];
+    let rgb: ExrLayer = (&["R", "G", "B"], image);
+    let mut channels: Vec<AnyChannel<FlatSamples>> = Vec::new();
+    for (names, layer) in std::iter::once(&rgb).chain(layers) {
+        for (k, name) in names.iter().enumerate() {
+            let values = layer.pixels.iter().map(|&c| component(c, k)).collect();
+            channels.push(AnyChannel::new(*name, FlatSamples::F32(values)));
+        }
+    }
+    let layer = Layer::new(
+        (image.width as usize, image.height as usize),
+        LayerAttributes::default(),
         Encoding::SMALL_LOSSLESS,
-        channels,
-    )
-    .write()
-    .to_buffered(writer)
-    .map_err(|e| e.to_string())
+        AnyChannels::sort(channels.into()),
+    );
+    Image::from_layer(layer)
+        .write()
+        .to_buffered(writer)
+        .map_err(|e| e.to_string())
 }
 
 /// Writes `image` as an EXR file (atomically, like [`write_image`]) with
-/// `layers` beside its R, G and B: each layer's channel names (say
-/// `albedo.R`, `albedo.G`, `albedo.B`, or `depth.Z` alone) and the image whose
-/// first components fill them, of `image`'s size — the AOVs of a render whose
-/// film is not written (a converged or denoised one).
-pub fn write_exr_with_layers(
-    path: &Path,
-    image: &RgbImage,
-    layers: &[(&[&str], &RgbImage)],
-) -> Result<()> {
-    use exr::prelude::{AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer};
-    use exr::prelude::{LayerAttributes, WritableImage};
-    if OutputFormat::from_path(path)? != OutputFormat::Exr {
+/// `layers` beside its R, G and B, each of `image`'s size: the AOVs of a
+/// render whose film is not written (a converged or denoised one).
+pub fn write_exr_with_layers(path: &Path, image: &RgbImage, layers: &[ExrLayer]) -> Result<()> {
+    let format = OutputFormat::from_path(path)?;
+    if format != OutputFormat::Exr {
         return Err(Error::Usage(format!(
             "{}: layers are written to an .exr file only",
             path.display()
@@ -179,35 +201,7 @@ pub fn write_exr_with_layers(
             format!("the layer {} does not fit the image", names.join(",")),
         ));
     }
-    let component = |c: crate::math::Color, k: usize| [c.x, c.y, c.z][k];
-    let mut channels: Vec<AnyChannel<FlatSamples>> = Vec::new();
-    for (k, name) in ["R", "G", "B"].into_iter().enumerate() {
-        let values = image.pixels.iter().map(|&c| component(c, k)).collect();
-        channels.push(AnyChannel::new(name, FlatSamples::F32(values)));
-    }
-    for (names, layer) in layers {
-        for (k, name) in names.iter().enumerate() {
-            let values = layer.pixels.iter().map(|&c| component(c, k)).collect();
-            channels.push(AnyChannel::new(*name, FlatSamples::F32(values)));
-        }
-    }
-    write_atomically(path, |file| {
-        let mut writer = BufWriter::new(file);
-        let layer = Layer::new(
-            (image.width as usize, image.height as usize),
-            LayerAttributes::default(),
-            Encoding::SMALL_LOSSLESS,
-            AnyChannels::sort(channels.into()),
-        );
-        Image::from_layer(layer)
-            .write()
-            .to_buffered(&mut writer)
-            .map_err(|e| e.to_string())?;
-        let file = writer
-            .into_inner()
-            .map_err(|e| crate::files::io_message(e.error()))?;
-        file.sync_all().map_err(|e| crate::files::io_message(&e))
-    })
+    write_checked(path, format, image, 1.0, layers)
 }
 
 /// The PNG file of `image` (8-bit, display `gamma`) in memory, as
