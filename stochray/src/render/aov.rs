@@ -10,10 +10,10 @@
 
 use super::film::{AovSample, AOV_CHANNELS};
 use crate::image_io::RgbImage;
-use crate::math::{Color, Ray};
+use crate::math::Color;
 use crate::render::{Film, Region};
 use crate::scene::Scene;
-use crate::shading::Integrator;
+use crate::shading::FirstHit;
 
 /// The per-pixel variables there are.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -86,17 +86,13 @@ impl AovImages {
     }
 }
 
-/// One camera ray's AOVs: the first hit's albedo, normal, distance and 1, or
-/// on a miss the background (clamped to [0, 1]) as albedo and zeros.
+/// One camera ray's AOVs from what its guides saw: the albedo, normal,
+/// distance and 1, or on a miss the background (clamped to [0, 1]) as albedo
+/// and zeros.
 #[inline]
-pub(super) fn sample(
-    scene: &Scene,
-    integrator: &Integrator,
-    ray: &Ray,
-    cone_spread: f32,
-) -> AovSample {
+pub(super) fn sample(scene: &Scene, guides: Option<FirstHit>) -> AovSample {
     let mut out = [0.0; AOV_CHANNELS];
-    match integrator.first_hit(ray, cone_spread) {
+    match guides {
         Some(hit) => {
             out[..3].copy_from_slice(&[hit.albedo.x, hit.albedo.y, hit.albedo.z]);
             out[3..6].copy_from_slice(&[hit.normal.x, hit.normal.y, hit.normal.z]);
@@ -104,19 +100,11 @@ pub(super) fn sample(
             out[7] = 1.0;
         }
         None => {
-            let b = clamp01(scene.settings.background);
+            let b = scene.settings.background.max(Color::ZERO).min(Color::ONE);
             out[..3].copy_from_slice(&[b.x, b.y, b.z]);
         }
     }
     out
-}
-
-fn clamp01(c: Color) -> Color {
-    Color::new(
-        c.x.clamp(0.0, 1.0),
-        c.y.clamp(0.0, 1.0),
-        c.z.clamp(0.0, 1.0),
-    )
 }
 
 #[cfg(test)]
@@ -219,5 +207,98 @@ mod tests {
                 assert_eq!(w.pixel(x, y), c.pixel(x - region.x0, y - region.y0));
             }
         }
+    }
+
+    /// The floor as a mirror reflecting half the light (specular 0.5, reflect
+    /// 1, nothing diffuse) under a red ceiling at z = 6.
+    const MIRROR: &str = "screen 16 16\nsamples 2\neyep 0 -10 3\nlookp 0 0 0\nup 0 0 1\nfov 40\n\
+        background 0.2 0.3 0.4\nlight 1 point 0 0 5\n\
+        surface mirror specular 0.5 0.5 0.5 reflect 1\n\
+        surface red diffuse 0.8 0.1 0.1\nplane mirror 0 0 0 0 0 1\nplane red 0 0 6 0 0 -1\n";
+
+    #[test]
+    fn a_perfect_mirror_shows_the_albedo_and_normal_of_what_it_reflects() {
+        let scene = scene(MIRROR);
+        let out = aovs(&scene, &RenderConfig::default());
+        let (albedo, normal, depth) = (
+            out.get(Aov::Albedo).unwrap(),
+            out.get(Aov::Normal).unwrap(),
+            out.get(Aov::Depth).unwrap(),
+        );
+        // The bottom row sees the mirror: half the ceiling's red, the
+        // ceiling's normal (facing the reflected ray: −z), and the distance
+        // to the mirror (not to the ceiling).
+        for x in 0..16 {
+            let a = albedo.pixel(x, 15);
+            assert!(
+                (a.x - 0.4).abs() < 1e-6 && (a.y - 0.05).abs() < 1e-6,
+                "{a:?}"
+            );
+            let nz = normal.pixel(x, 15).z;
+            assert!((nz + 1.0).abs() < 1e-5, "{nz}");
+            let d = depth.pixel(x, 15).x;
+            assert!(d > 3.0 && d < 109f32.sqrt(), "{d}");
+        }
+    }
+
+    #[test]
+    fn a_clear_pane_shows_what_is_behind_it_and_a_frosted_one_itself() {
+        // A transparent plane at z = 1 (transmitting 0.7, index 1) above the red floor.
+        let pane = |frost: &str| {
+            scene(&format!(
+                "{FLOOR}surface glass transp 0.7 body 1 1 1 index 1 {frost}\n\
+                 plane glass 0 0 1 0 0 1\n"
+            ))
+        };
+        let clear = aovs(&pane(""), &RenderConfig::default());
+        let a = clear.get(Aov::Albedo).unwrap().pixel(8, 15);
+        assert!(
+            (a.x - 0.56).abs() < 1e-6 && (a.z - 0.07).abs() < 1e-6,
+            "{a:?}"
+        );
+        assert!((clear.get(Aov::Normal).unwrap().pixel(8, 15).z - 1.0).abs() < 1e-5);
+        // A frosted pane is not a perfect lobe: its own weight, white.
+        let frosted = aovs(&pane("frosted 20"), &RenderConfig::default());
+        let a = frosted.get(Aov::Albedo).unwrap().pixel(8, 15);
+        assert!(
+            (a.x - 0.7).abs() < 1e-6 && (a.z - 0.7).abs() < 1e-6,
+            "{a:?}"
+        );
+    }
+
+    #[test]
+    fn rays_inside_a_mirror_sphere_stop_and_give_its_full_reflectance() {
+        // Every ray reflects forever inside; the walk stops at maxdepth or its
+        // ray budget and counts the rest with its weight (1 at every bounce).
+        let scene = scene(
+            "screen 4 4\nsamples 1\neyep 0 0 0\nlookp 0 1 0\nup 0 0 1\nmaxdepth 20\n\
+             light 1 point 0 0 0\nsurface m specular 1 1 1 reflect 1\nsphere m 5 0 0 0\n",
+        );
+        let out = aovs(&scene, &RenderConfig::default());
+        let a = out.get(Aov::Albedo).unwrap().pixel(1, 2);
+        assert!((a.x - 1.0).abs() < 1e-6, "{a:?}");
+        assert!((out.get(Aov::Depth).unwrap().pixel(1, 2).x - 5.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn asking_for_aovs_leaves_the_colour_bit_for_bit() {
+        // Glossy and mirror reflection, refraction and soft light: the guides
+        // draw no sample numbers, so the colour film is the same.
+        let text = format!(
+            "{MIRROR}light 0.5 extended 1 3 -3 4\n\
+             surface gl specular 0.9 0.9 0.9 reflect 0.8 glossy 30\n\
+             surface glass transp 0.9 body 1 1 1 index 1.5 specular 0.1 0.1 0.1 reflect 1\n\
+             sphere gl 1 -1 0 1\nsphere glass 1 1 0 1\n"
+        );
+        let scene = scene(&text);
+        let plain = render(&scene, &RenderConfig::default(), &|_| {})
+            .unwrap()
+            .film;
+        let with = RenderConfig {
+            aovs: true,
+            ..RenderConfig::default()
+        };
+        let guided = render(&scene, &with, &|_| {}).unwrap().film;
+        assert_eq!(plain.to_image().pixels, guided.to_image().pixels);
     }
 }

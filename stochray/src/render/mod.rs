@@ -510,16 +510,18 @@ fn trace_samples(
     let sampler = PixelSampler::new(config.sampler, x, y, config.seed, n, scene.settings.jitter);
     for index in first..end {
         let (offset, ray) = camera_sample(scene, &sampler, cache, (x, y), index);
-        let aov = config
-            .aovs
-            .then(|| aov::sample(scene, integrator, &ray, cone_spread));
         let mut s = SampleRef {
             sampler: &sampler,
             cache,
             index,
         };
-        let c = integrator.camera_ray(&ray, cone_spread, &mut s, stats);
-        sink(offset, c, aov.as_ref());
+        if config.aovs {
+            let (c, guides) = integrator.camera_ray_with_guides(&ray, cone_spread, &mut s, stats);
+            sink(offset, c, Some(&aov::sample(scene, guides)));
+        } else {
+            let c = integrator.camera_ray(&ray, cone_spread, &mut s, stats);
+            sink(offset, c, None);
+        }
     }
 }
 

@@ -35,6 +35,11 @@ const EPSILON: f32 = 1e-5;
 /// At most this many transparent surfaces are walked through by one shadow ray.
 const MAX_SHADOW_LAYERS: u32 = 64;
 
+/// At most this many rays are followed through perfect mirrors and clear
+/// refractions for one camera ray's denoiser guides (a glass sphere needs
+/// two a level: its reflection and its refraction).
+const MAX_GUIDE_RAYS: u32 = 8;
+
 /// Counts of rays traced, by kind.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct RayStats {
@@ -117,7 +122,9 @@ struct SurfacePoint<'s> {
     point: Vec3,
 }
 
-/// The first hit of a camera ray, for the denoiser's guide images.
+/// What a camera ray shows the denoiser's guide images: the albedo and
+/// normal of its first non-specular surface (seen through perfect mirrors
+/// and clear refractions) and the distance to its first hit.
 #[derive(Clone, Copy, Debug)]
 pub struct FirstHit {
     pub albedo: Color,
@@ -256,7 +263,37 @@ impl<'a> Integrator<'a> {
         stats: &mut RayStats,
     ) -> Color {
         stats.camera += 1;
-        let state = TreeState {
+        self.trace(ray, &self.camera_state(cone_spread), s, stats).0
+    }
+
+    /// [`Integrator::camera_ray`]'s colour and, from the same closest hit,
+    /// what the denoiser's guides see along the ray ([`FirstHit`]; `None` on
+    /// a miss). The guides draw no sample numbers, so the colour is the one
+    /// `camera_ray` gives.
+    pub fn camera_ray_with_guides(
+        &self,
+        ray: &Ray,
+        cone_spread: f32,
+        s: &mut SampleRef,
+        stats: &mut RayStats,
+    ) -> (Color, Option<FirstHit>) {
+        stats.camera += 1;
+        let state = self.camera_state(cone_spread);
+        let hit = self.scene.geometry.closest_hit(ray, 0.0, f32::INFINITY);
+        let guides = hit.map(|(shape, hit)| {
+            let mut budget = MAX_GUIDE_RAYS;
+            let (albedo, normal) = self.guides_at(ray, shape, &hit, &state, &mut budget);
+            FirstHit {
+                albedo: albedo.max(Color::ZERO).min(Color::ONE),
+                normal,
+                distance: hit.t,
+            }
+        });
+        (self.trace_from(ray, hit, &state, s, stats).0, guides)
+    }
+
+    fn camera_state(&self, cone_spread: f32) -> TreeState {
+        TreeState {
             depth: 0,
             contrib: Color::ONE,
             media: MediumStack::with_top_index(self.scene.atmosphere.index),
@@ -264,8 +301,7 @@ impl<'a> Integrator<'a> {
                 width: 0.0,
                 spread: cone_spread,
             },
-        };
-        self.trace(ray, &state, s, stats).0
+        }
     }
 
     #[inline]
@@ -283,7 +319,21 @@ impl<'a> Integrator<'a> {
         s: &mut SampleRef,
         stats: &mut RayStats,
     ) -> (Color, f32) {
-        let (color, t) = match self.scene.geometry.closest_hit(ray, 0.0, f32::INFINITY) {
+        let hit = self.scene.geometry.closest_hit(ray, 0.0, f32::INFINITY);
+        self.trace_from(ray, hit, state, s, stats)
+    }
+
+    /// [`Integrator::trace`] once the closest hit along `ray` is known.
+    #[inline]
+    fn trace_from(
+        &self,
+        ray: &Ray,
+        hit: Option<(u32, crate::geometry::ShapeHit)>,
+        state: &TreeState,
+        s: &mut SampleRef,
+        stats: &mut RayStats,
+    ) -> (Color, f32) {
+        let (color, t) = match hit {
             None => (self.scene.settings.background, f32::INFINITY),
             Some((shape, hit)) => {
                 let color = self.shade(ray, shape, &hit, state, s, stats);
@@ -372,24 +422,94 @@ impl<'a> Integrator<'a> {
         }
     }
 
-    /// What the denoiser's guides see along a camera ray: the first hit's
-    /// albedo (its diffuse colour plus what it reflects and transmits, each
-    /// in [0, 1], as Open Image Denoise defines it), its shading normal
-    /// (facing the ray) and its distance; `None` on a miss.
-    pub fn first_hit(&self, ray: &Ray, cone_spread: f32) -> Option<FirstHit> {
-        let (shape, hit) = self.scene.geometry.closest_hit(ray, 0.0, f32::INFINITY)?;
-        let point = self.surface_at(ray, shape, &hit, cone_spread * hit.t);
+    /// The guides' albedo and normal at a hit (Open Image Denoise's
+    /// definitions): what the surface reflects and transmits diffusely or
+    /// glossily (its diffuse colour, and its reflected and transmitted
+    /// weights where those are glossy or frosted), plus, through each perfect
+    /// mirror or clear refraction, that lobe's weight times the albedo of
+    /// what it shows — so a mirror or a window shows the first non-specular
+    /// surface behind it. The normal is the hit's own, unless the surface is
+    /// nothing but perfect specular lobes: then the normal of what its larger
+    /// lobe shows. At most `budget` rays are followed in all (and `maxdepth`
+    /// levels); a lobe beyond them counts with its weight alone.
+    fn guides_at(
+        &self,
+        ray: &Ray,
+        shape: u32,
+        hit: &crate::geometry::ShapeHit,
+        state: &TreeState,
+        budget: &mut u32,
+    ) -> (Color, Vec3) {
+        let width = state.cone.width + state.cone.spread * hit.t;
+        let point = self.surface_at(ray, shape, hit, width);
         let surf = &point.surf;
-        let albedo = surf.diffuse + surf.specular * surf.reflect + surf.body * surf.transp;
-        Some(FirstHit {
-            albedo: Color::new(
-                albedo.x.clamp(0.0, 1.0),
-                albedo.y.clamp(0.0, 1.0),
-                albedo.z.clamp(0.0, 1.0),
-            ),
-            normal: point.n,
-            distance: hit.t,
-        })
+        let n = point.n;
+        let mut albedo = surf.diffuse;
+        let mut reflect = surf.specular * surf.reflect;
+        let clear_mirror = surf.gloss_exponent().is_none();
+        // Each perfect lobe to follow: its weight, direction and media.
+        let mut lobes: [Option<(Color, Vec3, MediumStack)>; 2] = [None, None];
+        if surf.transp > TRANSPARENCY_EPSILON {
+            let weight = surf.body * surf.transp;
+            let k = -ray.dir.dot(n);
+            match self.refraction(ray.dir, n, k, surf, point.enter, &state.media) {
+                None => reflect += weight,
+                Some((dir, media)) if surf.frosted.is_none() => {
+                    lobes[1] = Some((weight, keep_on_side(dir, -point.gn), media));
+                }
+                Some(_) => albedo += weight,
+            }
+        }
+        if reflect.max_component() > EPSILON {
+            if clear_mirror {
+                let mirror = ray.dir + n * (2.0 * -ray.dir.dot(n));
+                lobes[0] = Some((reflect, keep_on_side(mirror, point.gn), state.media));
+            } else {
+                albedo += reflect;
+            }
+        }
+        let only_specular = albedo.max_component() <= EPSILON && surf.translucency <= EPSILON;
+        let mut normal = n;
+        let mut largest = 0.0;
+        for (weight, dir, media) in lobes.into_iter().flatten() {
+            if *budget == 0 || state.depth >= self.scene.settings.max_depth {
+                albedo += weight;
+                continue;
+            }
+            *budget -= 1;
+            let r = Ray {
+                origin: offset_origin(point.point, point.gn, dir),
+                dir,
+                time: ray.time,
+            };
+            let child = TreeState {
+                depth: state.depth + 1,
+                contrib: state.contrib * weight,
+                media,
+                cone: RayCone {
+                    width,
+                    spread: state.cone.spread,
+                },
+            };
+            let (seen, seen_normal) = match self.scene.geometry.closest_hit(&r, 0.0, f32::INFINITY)
+            {
+                Some((shape, hit)) => self.guides_at(&r, shape, &hit, &child, budget),
+                None => (
+                    self.scene
+                        .settings
+                        .background
+                        .max(Color::ZERO)
+                        .min(Color::ONE),
+                    Vec3::ZERO,
+                ),
+            };
+            albedo += weight * seen;
+            if only_specular && weight.max_component() > largest {
+                largest = weight.max_component();
+                normal = seen_normal;
+            }
+        }
+        (albedo, normal)
     }
 
     fn shade(
@@ -632,6 +752,31 @@ impl<'a> Integrator<'a> {
         }
     }
 
+    /// The clear refraction of `dir` at a surface whose normal `n` faces the
+    /// ray (`cos_incident` = −dir·n), and the media the refracted ray travels
+    /// in; `None` at total internal reflection.
+    fn refraction(
+        &self,
+        dir: Vec3,
+        n: Vec3,
+        cos_incident: f32,
+        surf: &Surface,
+        enter: bool,
+        media: &MediumStack,
+    ) -> Option<(Vec3, MediumStack)> {
+        let (from, to, inside) = if enter {
+            (
+                media.index(),
+                surf.index,
+                media.pushed(surf.index, surf.statten),
+            )
+        } else {
+            let outer = media.popped();
+            (surf.index, outer.index(), outer)
+        };
+        Some((refract(dir, n, cos_incident, from / to)?, inside))
+    }
+
     /// Traces the refracted ray (Rayshade's TransmitRay): Snell's law between the
     /// current medium and the body entered or left, perturbed by `frosted`, and
     /// attenuated by the new medium's `extinct` over the distance travelled.
@@ -650,17 +795,9 @@ impl<'a> Integrator<'a> {
         s: &mut SampleRef,
         stats: &mut RayStats,
     ) -> Transmission {
-        let (from, to, media) = if enter {
-            (
-                state.media.index(),
-                surf.index,
-                state.media.pushed(surf.index, surf.statten),
-            )
-        } else {
-            let outer = state.media.popped();
-            (surf.index, outer.index(), outer)
-        };
-        let Some(refracted) = refract(ray.dir, n, cos_incident, from / to) else {
+        let Some((refracted, media)) =
+            self.refraction(ray.dir, n, cos_incident, surf, enter, &state.media)
+        else {
             return Transmission::TotalInternalReflection;
         };
         let dir = match surf.frosted {
