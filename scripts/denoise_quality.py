@@ -7,7 +7,8 @@ For each scene (default: the four seed scenes and the peer scene
 examples/peers/chrome.ray) it renders a reference with N = --ref-n (N×N
 samples per pixel, the stratified sampler, scripts/quality.py's reference
 seed), then at seed 1: 16 spp denoised (`render --denoise`, with the albedo
-and normal AOVs when --aux), 16, 64 and 256 spp undenoised, and a converging
+and normal AOVs when --aux), 16, 64 and 256 spp undenoised, the 16-spp render
+denoised from its colour alone (`stochray denoise`, no guides), and a converging
 render (`--time`) given the denoised render's whole wall time. Each is
 measured against the reference with `stochray diff` (relative MSE, FLIP).
 Prints a Markdown table and writes OUT/denoise.csv.
@@ -68,12 +69,18 @@ def main():
             seconds = quality.render(scene, out, n, args.res)
             rows.append(dict(scene=name, render=f"{n * n} spp", spp=n * n, seconds=seconds,
                              **quality.diff(out, ref)))
+            if n == 4:
+                # The same 16-spp film denoised from its colour alone, no guides.
+                alone = cache / f"{name}-denoised-16-colour.exr"
+                extra = timed([str(quality.BIN), "denoise", str(out), "-o", str(alone)])
+                rows.append(dict(scene=name, render="16 spp denoised, colour only", spp=16,
+                                 seconds=seconds + extra, **quality.diff(alone, ref)))
         out = cache / f"{name}-time.exr"
         seconds = timed([str(quality.BIN), "render", scene, "-o", str(out),
                          "--time", f"{budget:.2f}s", *size])
         rows.append(dict(scene=name, render=f"--time {budget:.1f}s", spp=float("nan"),
                          seconds=seconds, **quality.diff(out, ref)))
-        for r in rows[-5:]:
+        for r in rows[-6:]:
             print(f"{name:22} {r['render']:18} {r['seconds']:6.2f} s  relMSE {r['relmse']:.5f}  "
                   f"FLIP {r['flip']:.4f}", file=sys.stderr, flush=True)
 

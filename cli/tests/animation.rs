@@ -1,15 +1,11 @@
 //! Animations from the command line: `frames N` (or `-N`) writes numbered
 //! files whose objects sit where `time` puts them in each frame.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("stochray-anim-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod common;
+use common::scratch;
 
 /// A self-lit sphere moving one unit in x per unit of time, 64×16 pixels.
 const MOVING: &str = "screen 64 16\nsamples 1\n\

@@ -7,16 +7,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn stochray() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_stochray"))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("stochray-ck-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod common;
+use common::{scratch, stochray};
 
 /// Takes a few seconds at 16×16 samples: long enough to interrupt.
 const SCENE: &str = "screen 160 120\nsamples 16\neyep 0 -8 2.5\nlookp 0 0 0.8\n\

@@ -2,20 +2,11 @@
 //! of bad input prints one `FILE:LINE:COL: message` line, exits with code 2,
 //! writes no image and never panics.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 
-fn stochray() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_stochray"))
-}
-
-/// A fresh scratch folder per test (tests run in parallel).
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("stochray-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod common;
+use common::{scratch, stochray};
 
 const TINY: &str = "screen 24 16\nsamples 2\neyep 0 -6 2\nlookp 0 0 0.5\n\
     light 1 point 4 -4 8\n\

@@ -1,20 +1,11 @@
 //! The converging mode from the command line: `--target-error`, `--time`,
 //! `--max-spp` and `--aov samples`, and the combinations it refuses.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 
-fn stochray() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_stochray"))
-}
-
-/// A fresh scratch folder per test (tests run in parallel).
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("stochray-converge-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod common;
+use common::{scratch, stochray};
 
 /// A floor seen from above, a sphere over it and an extended light to one
 /// side: a penumbra left of the sphere, evenly lit floor right of it.

@@ -3,19 +3,11 @@
 //! with a wide pixel filter, a clear error before any work. The tests that
 //! need the library skip with a message when it is absent (`pip install pyoidn`).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 
-fn stochray() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_stochray"))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("stochray-dn-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod common;
+use common::{scratch, stochray};
 
 /// Soft shadows and a glossy sphere: noisy at 4 spp.
 const SCENE: &str = "screen 64 48\neyep 0 -8 2.5\nlookp 0 0 0.8\n\

@@ -1,21 +1,12 @@
 //! `stochray diff`: identical images have no error; a known offset gives the
 //! analytic RMSE and PSNR; mismatched sizes and unreadable files are refused.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
 use image::{DynamicImage, Rgb, Rgb32FImage};
 
-fn stochray() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_stochray"))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("stochray-diff-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod common;
+use common::{scratch, stochray};
 
 /// A float image whose channels vary across it, plus `offset` everywhere.
 fn write_exr(path: &Path, width: u32, height: u32, offset: f32) {

@@ -3,18 +3,9 @@
 //! parts, gaps and damaged files are refused with a clear message.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn stochray() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_stochray"))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("stochray-merge-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod common;
+use common::{scratch, stochray};
 
 /// Soft shadows, glossy reflection, frosted glass and depth of field: every
 /// sample dimension is exercised, so a sampling that depended on the split
