@@ -24,10 +24,15 @@ use crate::math::{ray_epsilon, ray_epsilon_parts, Color, Ray, Vec2, Vec3};
 use crate::sampling::{sample_lobe_about, PatternCache, PixelSampler};
 use crate::scene::{Scene, TRANSPARENCY_EPSILON};
 use crate::shading::{MediumStack, Surface};
-use crate::texture::{MotionFrame, TextureContext};
+use crate::texture::{MotionFrame, SampleStratum, TextureContext};
 
 /// First sample dimension used by ray-tree vertices (0–2: pixel, lens, time).
 pub const PATH_DIMS_START: u32 = 3;
+
+/// The dimension of a sample's [`SampleStratum`]: one for the whole ray tree
+/// (Rayshade keys `gloss` to the sample number at every depth), far above the
+/// vertices' dimensions.
+const SAMPLE_STRATUM_DIM: u32 = 0xFFFF_FF00;
 
 /// Rayshade's EPSILON for "is this colour channel non-zero".
 const EPSILON: f32 = 1e-5;
@@ -352,6 +357,7 @@ impl<'a> Integrator<'a> {
         shape_index: u32,
         hit: &crate::geometry::ShapeHit,
         width: f32,
+        sample: Option<&mut SampleRef>,
     ) -> SurfacePoint<'a> {
         let scene = self.scene;
         let shape = &scene.geometry.shapes()[shape_index as usize];
@@ -398,6 +404,15 @@ impl<'a> Integrator<'a> {
                 ray_dir: ray.dir,
                 cone_width: width,
                 ray_origin: ray.origin,
+                stratum: match sample {
+                    Some(s) if material.textures.iter().any(|t| t.reads_stratum()) => {
+                        Some(SampleStratum {
+                            point: s.get_2d(SAMPLE_STRATUM_DIM),
+                            per_axis: scene.settings.samples,
+                        })
+                    }
+                    _ => None,
+                },
             };
             // Textures inside a moving object follow it; a still shape pays
             // for nothing but this match.
@@ -441,7 +456,7 @@ impl<'a> Integrator<'a> {
         budget: &mut u32,
     ) -> (Color, Vec3) {
         let width = state.cone.width + state.cone.spread * hit.t;
-        let point = self.surface_at(ray, shape, hit, width);
+        let point = self.surface_at(ray, shape, hit, width, None);
         let surf = &point.surf;
         let n = point.n;
         let mut albedo = surf.diffuse;
@@ -455,7 +470,7 @@ impl<'a> Integrator<'a> {
             match self.refraction(ray.dir, n, k, surf, point.enter, &state.media) {
                 None => reflect += weight,
                 Some((dir, media)) if surf.frosted.is_none() => {
-                    lobes[1] = Some((weight, keep_on_side(dir, -point.gn), media));
+                    lobes[1] = Some((weight, dir, media));
                 }
                 Some(_) => albedo += weight,
             }
@@ -463,7 +478,7 @@ impl<'a> Integrator<'a> {
         if reflect.max_component() > EPSILON {
             if clear_mirror {
                 let mirror = ray.dir + n * (2.0 * -ray.dir.dot(n));
-                lobes[0] = Some((reflect, keep_on_side(mirror, point.gn), state.media));
+                lobes[0] = Some((reflect, mirror, state.media));
             } else {
                 albedo += reflect;
             }
@@ -530,7 +545,7 @@ impl<'a> Integrator<'a> {
             smooth,
             enter,
             point: p,
-        } = self.surface_at(ray, shape_index, hit, width);
+        } = self.surface_at(ray, shape_index, hit, width, Some(s));
 
         let mut color = surf.ambient * scene.ambient;
         let k = -ray.dir.dot(n);
@@ -581,7 +596,11 @@ impl<'a> Integrator<'a> {
                         let u = s.get_2d(self.dim(state.depth, self.dims_per_vertex - 2));
                         sample_lobe_about(mirror, gn, exponent, u)
                     }
-                    None => keep_on_side(mirror, gn),
+                    // Rayshade traces the mirror direction as it is, also
+                    // where a bumped or interpolated normal sends it into the
+                    // surface (it then meets the body's inside, or passes
+                    // below a plane into the background).
+                    None => mirror,
                 };
                 stats.reflected += 1;
                 let child = TreeState {
@@ -805,7 +824,9 @@ impl<'a> Integrator<'a> {
                 let u = s.get_2d(self.dim(state.depth, self.dims_per_vertex - 1));
                 sample_lobe_about(refracted, -gn, exponent, u)
             }
-            None => keep_on_side(refracted, -gn),
+            // As it is, as Rayshade traces it (a tilted normal can send it
+            // back out).
+            None => refracted,
         };
         child.media = media;
         stats.refracted += 1;
@@ -920,24 +941,19 @@ fn exceeds(contrib: Color, cutoff: Color) -> bool {
 /// total internal reflection.
 #[inline]
 pub fn refract(dir: Vec3, n: Vec3, cos_i: f32, eta: f32) -> Option<Vec3> {
+    // A normal tilted away from the ray (cos_i < 0, by a bump or an
+    // interpolated normal) is turned round first, as Rayshade's `Refract` does.
+    let (n, cos_i) = if cos_i < 0.0 {
+        (-n, -cos_i)
+    } else {
+        (n, cos_i)
+    };
     let sin2_t = eta * eta * (1.0 - cos_i * cos_i).max(0.0);
     if sin2_t > 1.0 {
         return None;
     }
     let cos_t = (1.0 - sin2_t).sqrt();
     (dir * eta + n * (eta * cos_i - cos_t)).try_normalize()
-}
-
-/// A direction that must leave on the `side` of the surface: mirrored across the
-/// surface plane if it does not (a shading normal can tilt a mirror ray inward).
-#[inline]
-fn keep_on_side(dir: Vec3, side: Vec3) -> Vec3 {
-    let d = dir.dot(side);
-    if d > 0.0 {
-        dir
-    } else {
-        (dir - side * (2.0 * d)).try_normalize().unwrap_or(side)
-    }
 }
 
 /// Start a secondary ray just off the surface, on the side it travels to.
@@ -1063,14 +1079,5 @@ mod tests {
         let dir = Vec3::new(theta_i.sin(), 0.0, -theta_i.cos());
         assert!(refract(dir, n, -dir.dot(n), 1.5).is_none());
         assert!(refract(dir, n, -dir.dot(n), 1.0).is_some());
-    }
-
-    #[test]
-    fn keep_on_side_mirrors_inward_directions() {
-        let d = keep_on_side(Vec3::new(1.0, 0.0, -0.1).normalize(), Vec3::Z);
-        assert!(d.z > 0.0);
-        assert!((d.length() - 1.0).abs() < 1e-6);
-        let same = Vec3::new(0.0, 0.6, 0.8);
-        assert_eq!(keep_on_side(same, Vec3::Z), same);
     }
 }

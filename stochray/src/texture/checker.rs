@@ -8,7 +8,19 @@
 //! for k > 0, [k−1, k) for k ≤ 0. That matters for every face lying on a cell
 //! boundary (a floor z = 0, a box from −1 to 1, a ceiling z = 3): the whole
 //! face takes that cell, whichever way it faces. Hit points carry roundoff, so
-//! a coordinate within a hair of an integer counts as the integer.
+//! a coordinate within a hair of an integer counts as the integer — except
+//! on a face perpendicular to an axis, where Rayshade's own roundoff decides
+//! (below).
+//!
+//! Rayshade's roundoff. It finds the hit on a face a = k (a plane, a box's
+//! side, a disc) at t = (k − o)/d and then places the point at o + t·d, both in
+//! double precision; that coordinate is k exactly for most rays and k plus one
+//! unit in the last place for the others, never less (for o above the face).
+//! The share of rays that land above k depends on the binades of t and d — it
+//! runs from about 4 % to 22 % on a floor seen from a few units up — so a
+//! checkered floor at z = 0 shows bands where Rayshade mixes in the other
+//! cell. The checker repeats that computation in double precision from the
+//! ray it was given, and takes the side it lands on.
 //!
 //! Antialiasing. Write the board as the product of three square waves,
 //! s(x)·s(y)·s(z) with s(t) = +1 where ⌊t⌋ is even and −1 where it is odd:
@@ -52,7 +64,9 @@ impl CheckerTexture {
     }
 
     pub fn apply(&self, ctx: &TextureContext, surface: &mut Surface) {
-        let p = rayshade_side_of_boundaries(ctx.texture_point());
+        let p = rayshade_side_of_boundaries_along(ctx.texture_point(), ctx.normal, |axis, k| {
+            rayshade_face_coordinate(ctx.ray_origin, ctx.ray_dir, axis, k)
+        });
         let widths = match self.filter {
             TextureFilter::Nearest | TextureFilter::Bilinear => Vec3::ZERO,
             TextureFilter::Trilinear => isotropic_widths(ctx),
@@ -96,18 +110,65 @@ fn on_boundary_tolerance(t: f32) -> f32 {
 /// roundoff) moved just into the cell Rayshade gives it: above k for k > 0,
 /// below k for k ≤ 0. Between integers nothing moves.
 pub fn rayshade_side_of_boundaries(p: Vec3) -> Vec3 {
-    let side = |t: f32| {
+    rayshade_side_of_boundaries_along(p, Vec3::ZERO, |_, k| f64::from(k))
+}
+
+/// [`rayshade_side_of_boundaries`] at a point of a surface whose normal is
+/// `normal`: where the surface is a face perpendicular to axis a lying on the
+/// integer k, `face(a, k)` gives the coordinate Rayshade's double-precision
+/// hit point has there, and its side of k decides (exactly k: the rule above).
+fn rayshade_side_of_boundaries_along(
+    p: Vec3,
+    normal: Vec3,
+    face: impl Fn(usize, f32) -> f64,
+) -> Vec3 {
+    let mut q = [p.x, p.y, p.z];
+    let n = [normal.x, normal.y, normal.z];
+    for axis in 0..3 {
+        let t = q[axis];
         let k = t.round();
         let tolerance = on_boundary_tolerance(t);
         if (t - k).abs() > tolerance {
-            t
-        } else if k > 0.0 {
+            continue;
+        }
+        let exact = if n[axis].abs() > FACE_NORMAL_COS {
+            face(axis, k)
+        } else {
+            f64::from(k)
+        };
+        let above = if exact == f64::from(k) {
+            k > 0.0
+        } else {
+            exact > f64::from(k)
+        };
+        q[axis] = if above {
             k + 2.0 * tolerance
         } else {
             k - 2.0 * tolerance
-        }
+        };
+    }
+    Vec3::new(q[0], q[1], q[2])
+}
+
+/// A surface whose normal is within about 0.8° of an axis counts as a face
+/// perpendicular to it.
+const FACE_NORMAL_COS: f32 = 0.9999;
+
+/// Coordinate `axis` of the hit of the ray (origin, dir) with the face
+/// `axis = k`, as Rayshade computes it: t = (k − o)/d, then o + t·d, in double
+/// precision. (A ray along the face, d = 0, gives k.)
+fn rayshade_face_coordinate(origin: Vec3, dir: Vec3, axis: usize, k: f32) -> f64 {
+    let (o, d) = match axis {
+        0 => (origin.x, dir.x),
+        1 => (origin.y, dir.y),
+        _ => (origin.z, dir.z),
     };
-    Vec3::new(side(p.x), side(p.y), side(p.z))
+    let (o, d, k) = (f64::from(o), f64::from(d), f64::from(k));
+    if d == 0.0 || !d.is_finite() || !o.is_finite() {
+        return k;
+    }
+    let t = (k - o) / d;
+    o + t * d
 }
 
 /// True where the point checker picks the other surface: ⌊x⌋+⌊y⌋+⌊z⌋ odd
@@ -215,6 +276,36 @@ mod tests {
     }
 
     #[test]
+    fn a_floor_on_a_cell_boundary_takes_the_side_rayshades_roundoff_gives() {
+        // Rays from (8, −5, 4) down to the floor z = 0: Rayshade's point
+        // o + ((0 − o)/d)·d is 0 or one ulp above it, never below (worked in
+        // f64 here as in Rayshade), and the cell follows: index 1 on 0, index
+        // 0 just above (different parities).
+        let origin = Vec3::new(8.0, -5.0, 4.0);
+        let (mut above, mut on) = (0, 0);
+        for i in 0..4000 {
+            let target = Vec3::new(random(2 * i) * 40.0 - 20.0, random(2 * i + 1) * 40.0, 0.0);
+            let dir = (target - origin).normalize();
+            let t = (0.0 - f64::from(origin.z)) / f64::from(dir.z);
+            let z = f64::from(origin.z) + t * f64::from(dir.z);
+            assert!(z >= 0.0, "{z}");
+            let exact = [f64::from(target.x) + 0.25, 0.5, z];
+            let point = Vec3::new(exact[0] as f32, 0.5, 0.0);
+            let ctx_point = rayshade_side_of_boundaries_along(point, Vec3::Z, |axis, k| {
+                rayshade_face_coordinate(origin, dir, axis, k)
+            });
+            assert_eq!(is_other(ctx_point), rayshade_is_other(exact), "{target:?}");
+            if z > 0.0 {
+                above += 1;
+            } else {
+                on += 1;
+            }
+        }
+        // Both happen, so the test sees both sides.
+        assert!(above > 100 && on > 100, "{above} above, {on} on");
+    }
+
+    #[test]
     fn away_from_boundaries_the_cells_are_rayshades() {
         for i in 0..2000 {
             let p = Vec3::new(random(3 * i), random(3 * i + 1), random(3 * i + 2)) * 20.0
@@ -310,9 +401,11 @@ mod tests {
             },
             location: here(),
         });
+        // Mid-cell in z (a floor on a cell boundary would mix in Rayshade's
+        // roundoff, which this test is not about).
         let mut floor = ObjectDesc::new(
             ShapeDesc::Plane {
-                point: Vec3::ZERO,
+                point: Vec3::new(0.0, 0.0, -0.5),
                 normal: Vec3::Z,
             },
             Some(white),
@@ -330,8 +423,8 @@ mod tests {
             location: here(),
         });
         desc.camera = CameraDesc {
-            eye: Vec3::new(0.3, 0.2, 1.0),
-            look: Vec3::new(0.3, 30.2, -1.0),
+            eye: Vec3::new(0.3, 0.2, 0.5),
+            look: Vec3::new(0.3, 30.2, -1.5),
             up: Vec3::Z,
             hfov: 60.0,
             ..CameraDesc::default()

@@ -101,6 +101,28 @@ pub struct TextureContext {
     /// eye's position relative to the cloud sphere); meaningful only with a
     /// non-zero `ray_dir`.
     pub ray_origin: Vec3,
+    /// The pixel sample this hit belongs to, for the textures Rayshade keys
+    /// to its sample number (`gloss`); `None` when there is none (the
+    /// denoiser's guides, tests).
+    pub stratum: Option<SampleStratum>,
+}
+
+/// A pixel sample's place among the pixel's N×N samples: a point of the unit
+/// square in its own cell of the N×N grid (each of the pixel's samples has
+/// its own cell), the same for every hit of the sample's ray tree.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SampleStratum {
+    pub point: Vec2,
+    pub per_axis: u32,
+}
+
+impl SampleStratum {
+    /// The cell (column, row) of the N×N grid the point lies in.
+    pub fn cell(&self) -> (u32, u32) {
+        let n = self.per_axis.max(1);
+        let cell = |u: f32| ((u * n as f32) as u32).min(n - 1);
+        (cell(self.point.x), cell(self.point.y))
+    }
 }
 
 impl TextureContext {
@@ -191,6 +213,12 @@ pub struct Texture {
 }
 
 impl Texture {
+    /// Whether it reads the hit's [`TextureContext::stratum`] (only `gloss`
+    /// does), so that shading draws one only where it is read.
+    pub fn reads_stratum(&self) -> bool {
+        matches!(self.pattern, Pattern::Gloss(_))
+    }
+
     /// A texture evaluated in world space.
     pub fn new(pattern: Pattern) -> Texture {
         Texture {

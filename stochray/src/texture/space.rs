@@ -72,6 +72,7 @@ impl Frame {
             ray_dir: self.to_local.apply_vector(ctx.ray_dir),
             cone_width: ctx.cone_width * self.length_scale,
             ray_origin: self.to_local.apply_point(ctx.ray_origin),
+            stratum: ctx.stratum,
         }
     }
 }
