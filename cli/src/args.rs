@@ -146,6 +146,13 @@ pub struct RenderArgs {
     /// The number of the first frame to render (Rayshade's -A).
     #[arg(short = 'A', long = "first-frame", value_name = "FRAME")]
     pub first_frame: Option<u32>,
+    /// Rayshade's adaptive refinement with this contrast threshold (its `-T`,
+    /// overriding the scene's `contrast`): one sample a pixel first, then all
+    /// N×N where the neighbourhood's contrast exceeds R G B. `-T 0 0 0` refines
+    /// every pixel that is not flat, as Rayshade does with it.
+    #[arg(short = 'T', long = "contrast", num_args = 3, value_names = ["R", "G", "B"],
+          conflicts_with_all = ["target_error", "time_budget", "mean_spp"])]
+    pub contrast: Option<Vec<f32>>,
     // ----- converging: sample each pixel until its error target is met -----
     /// Sample each pixel until the estimated relative error of its mean is below
     /// E (e.g. 0.01), in batches of 8 Sobol samples (see README).
@@ -197,6 +204,14 @@ pub struct RenderArgs {
 pub fn render_options(args: &RenderArgs) -> Result<RenderOptions, Error> {
     let converging =
         args.target_error.is_some() || args.time_budget.is_some() || args.mean_spp.is_some();
+    if let Some(c) = &args.contrast {
+        if c.iter().any(|v| !v.is_finite() || *v < 0.0) {
+            return Err(Error::Usage(format!(
+                "-T {} {} {}: a contrast threshold is three numbers of 0 or more",
+                c[0], c[1], c[2]
+            )));
+        }
+    }
     if !converging && args.max_spp.is_some() {
         return Err(Error::Usage(
             "--max-spp needs --target-error, --time or --mean-spp".into(),
@@ -248,12 +263,18 @@ pub fn render_options(args: &RenderArgs) -> Result<RenderOptions, Error> {
         first_frame: args.first_frame,
         frame: None,
         threads: args.threads,
-        mode: converging.then_some(Mode::Converge {
-            target_error: args.target_error,
-            time: args.time_budget,
-            mean_spp: args.mean_spp,
-            max_spp: args.max_spp,
-        }),
+        mode: if converging {
+            Some(Mode::Converge {
+                target_error: args.target_error,
+                time: args.time_budget,
+                mean_spp: args.mean_spp,
+                max_spp: args.max_spp,
+            })
+        } else {
+            args.contrast.as_ref().map(|c| Mode::Contrast {
+                threshold: Some([c[0], c[1], c[2]]),
+            })
+        },
         checkpoint_every: args.checkpoint_every,
         max_memory: args.max_memory,
         aovs: Vec::new(),

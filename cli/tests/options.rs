@@ -177,3 +177,32 @@ fn the_scenes_filter_statement_is_the_default_and_the_command_line_overrides_it(
     assert_ne!(read("g.ppm"), read("plain.ppm"));
     assert_ne!(read("wide.ppm"), read("g.ppm"));
 }
+
+#[test]
+fn dash_t_refines_what_has_contrast_and_leaves_flat_sky_alone() {
+    // A sphere against a flat background: with -T 0 0 0 (Rayshade's "refine
+    // wherever the contrast is above 0") the sky's pixels keep one sample,
+    // the sphere's get all 4×4, and the image is the full render's where the
+    // sky is flat (every sample of a sky pixel sees the same colour).
+    let dir = scratch("dash-t");
+    let scene = "screen 32 32\nsamples 4\neyep 0 -6 0\nlookp 0 0 0\nbackground 0.2 0.3 0.5\n\
+        light 1 point 4 -4 8\nsurface red ambient 0.1 0 0 diffuse 0.8 0.1 0.1\nsphere red 1 0 0 0\n";
+    ok(&render(&dir, scene, "full.ppm", &["-q"]));
+    let refined = render(&dir, scene, "t.ppm", &["-T", "0", "0", "0"]);
+    ok(&refined);
+    let report = String::from_utf8_lossy(&refined.stderr).to_string();
+    let spp: f32 = report
+        .split(" spp on average")
+        .next()
+        .and_then(|head| head.rsplit(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no average in {report:?}"));
+    assert!(spp > 1.0 && spp < 16.0, "{spp} spp on average");
+    let (full, t) = (image(&dir.join("full.ppm")), image(&dir.join("t.ppm")));
+    assert_eq!(full.get_pixel(0, 0), t.get_pixel(0, 0));
+    assert_eq!(full.get_pixel(31, 31), t.get_pixel(31, 31));
+    // Not a threshold: refused before any work, exit 2.
+    let bad = render(&dir, scene, "bad.ppm", &["-T", "nan", "0", "0"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(!dir.join("bad.ppm").exists());
+}
