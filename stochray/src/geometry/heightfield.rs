@@ -8,7 +8,8 @@
 //! wrote them in the byte order of the machine; stochray reads little-endian,
 //! and big-endian when only that reading of `N` matches the file's length
 //! (files from old workstations). Heights at or below -1000 (Rayshade's
-//! `HF_UNSET`) are holes: triangles touching them are not there.
+//! `HF_UNSET`), NaN or infinite are holes: triangles touching them are not
+//! there.
 //!
 //! Intersection: the ray is clipped to the field's bounding box, then a 2-D DDA
 //! walks blocks of `BLOCK × BLOCK` cells, skipping any block whose min/max
@@ -124,10 +125,9 @@ impl Heightfield {
             ));
         }
         for h in &mut heights {
-            if h.is_nan() || h.is_infinite() {
-                return Err(GeometryError::NonFinite);
-            }
-            if *h <= UNSET {
+            // Rayshade 4.0.6 renders a NaN or infinite height as a hole (the
+            // triangles through it have no normal and are never hit).
+            if !h.is_finite() || *h <= UNSET {
                 *h = UNSET;
             }
         }
@@ -628,6 +628,16 @@ mod tests {
         heights[4] = -5000.0;
         let holed = Heightfield::new(3, heights).unwrap();
         assert!(hit_t(&holed, [0.4, 0.4, 2.0], [0.0, 0.0, -1.0]).is_none());
+        // NaN and infinite heights are holes too (Rayshade 4.0.6 draws a hole
+        // there); the rest of the field is still hit.
+        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            let mut heights = vec![0.5; 9];
+            heights[4] = bad;
+            let holed = Heightfield::new(3, heights).unwrap();
+            assert!(hit_t(&holed, [0.4, 0.4, 2.0], [0.0, 0.0, -1.0]).is_none());
+            let t = hit_t(&holed, [0.1, 0.1, 2.0], [0.0, 0.0, -1.0]).unwrap();
+            assert!((t - 1.5).abs() < 1e-4, "{t}");
+        }
     }
 
     #[test]

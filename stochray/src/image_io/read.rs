@@ -162,7 +162,7 @@ pub fn decode_image_bytes(bytes: &[u8], name: &Path) -> Result<RgbImage> {
 /// Raster Toolkit reads for `image` textures (and writes with `-O`): a text
 /// line `W H`, then W×H RGB bytes. Rayshade indexes the rows as it reads them,
 /// so the file's first row is v = 0, the picture's bottom. `None` when the
-/// bytes are not such a file: the first line must be exactly two positive
+/// bytes are not such a file: the first line must start with two positive
 /// integers and the pixels must all be there (Rayshade ignores bytes after
 /// them, and so do we).
 fn decode_rayshade_raw(bytes: &[u8]) -> Option<std::result::Result<RgbImage, String>> {
@@ -171,7 +171,9 @@ fn decode_rayshade_raw(bytes: &[u8]) -> Option<std::result::Result<RgbImage, Str
     let mut numbers = line.split_ascii_whitespace();
     let width: u32 = numbers.next()?.parse().ok()?;
     let height: u32 = numbers.next()?.parse().ok()?;
-    if numbers.next().is_some() || width == 0 || height == 0 {
+    // Rayshade reads the line with `sscanf("%d %d")`: words after the two
+    // numbers (`4 4 255`) do not matter.
+    if width == 0 || height == 0 {
         return None;
     }
     let data = &bytes[line_end + 1..];
@@ -431,10 +433,14 @@ mod tests {
         assert_eq!(image.pixels[1], Color::splat(0.2));
         assert_eq!(image.pixels[2], Color::new(1.0, 0.0, 0.0));
         assert_eq!(image.pixels[3], Color::ZERO);
-        // Short of pixels, or a header that is not two numbers: not this format.
+        // Short of pixels, or a header that does not start with two numbers:
+        // not this format.
         assert!(decode_rayshade_raw(&bytes[..10]).is_none());
-        assert!(decode_rayshade_raw(b"2 2 2\n000000000000").is_none());
         assert!(decode_rayshade_raw(b"P6\n2 2\n255\n").is_none());
+        // Words after the two numbers are ignored, as Rayshade's
+        // `sscanf("%d %d")` ignores them (Rayshade 4.0.6 renders such a file).
+        let image = decode_rayshade_raw(b"2 1 255\n000000").unwrap().unwrap();
+        assert_eq!((image.width, image.height), (2, 1));
     }
 
     #[test]

@@ -15,8 +15,8 @@
 //! function-like macros, `#undef`, `#if #ifdef #ifndef #elif #else #endif`
 //! with C's integer constant expressions and `defined`, `#line` (and cpp's own
 //! `# N "file"` markers), `#error`, backslash-newline continuation. `#pragma`,
-//! `#ident` and `#warning` are ignored. The `#` and `##` operators and
-//! variadic macros are not supported.
+//! `#ident` and `#warning` are ignored. Function-like macros take `#`, `##`
+//! and variadic parameters (`...` as `__VA_ARGS__`, GNU's `NAME...`).
 //!
 //! Directive mistakes are warnings, not errors: GNU cpp reports them and goes
 //! on, and Rayshade renders what cpp wrote (it never looks at cpp's exit
@@ -569,6 +569,9 @@ fn tokenize(text: &str, file: &str) -> Result<Vec<PpToken>> {
 struct Macro {
     /// `Some` for a function-like macro.
     parameters: Option<Vec<Rc<str>>>,
+    /// The last parameter takes the rest of the arguments, commas and all
+    /// (`...` as `__VA_ARGS__`, or GNU's `NAME...`).
+    variadic: bool,
     body: Vec<PpToken>,
 }
 
@@ -727,6 +730,7 @@ impl Preprocessor {
                 Rc::from(*name),
                 Macro {
                     parameters: None,
+                    variadic: false,
                     body: tokenize(value, "<built-in>")?,
                 },
             );
@@ -747,6 +751,7 @@ impl Preprocessor {
                 Rc::from(name.as_str()),
                 Macro {
                     parameters: None,
+                    variadic: false,
                     body,
                 },
             );
@@ -1094,6 +1099,9 @@ impl Preprocessor {
         let function_like = arguments
             .get(1)
             .is_some_and(|t| t.is_punct("(") && !t.space_before);
+        let is_ellipsis =
+            |at: usize| (at..at + 3).all(|k| arguments.get(k).is_some_and(|t| t.is_punct(".")));
+        let mut variadic = false;
         let (parameters, body_start) = if function_like {
             let mut parameters: Vec<Rc<str>> = Vec::new();
             let mut i = 2;
@@ -1109,12 +1117,15 @@ impl Preprocessor {
                             ));
                         }
                         parameters.push(t.text.clone());
+                        if is_ellipsis(i + 1) {
+                            variadic = true;
+                            i += 3;
+                        }
                     }
-                    Some(t) if t.is_punct(".") => {
-                        return Err(Error::scene(
-                            &t.location,
-                            "variadic macros are not supported",
-                        ))
+                    Some(_) if is_ellipsis(i) => {
+                        parameters.push(Rc::from("__VA_ARGS__"));
+                        variadic = true;
+                        i += 2;
                     }
                     _ => {
                         let location = token.map_or(&at.location, |t| &t.location);
@@ -1125,6 +1136,12 @@ impl Preprocessor {
                     }
                 }
                 match arguments.get(i + 1) {
+                    Some(t) if t.is_punct(",") && variadic => {
+                        return Err(Error::scene(
+                            &t.location,
+                            format!("the variadic parameter of '{name}' must come last"),
+                        ))
+                    }
                     Some(t) if t.is_punct(",") => i += 2,
                     Some(t) if t.is_punct(")") => {
                         i += 1;
@@ -1146,8 +1163,14 @@ impl Preprocessor {
         let body = arguments[body_start.min(arguments.len())..].to_vec();
         // A redefinition replaces the macro, as cpp does after its warning.
         self.only_predefined_macros = false;
-        self.macros
-            .insert(Rc::from(name.as_str()), Macro { parameters, body });
+        self.macros.insert(
+            Rc::from(name.as_str()),
+            Macro {
+                parameters,
+                variadic,
+                body,
+            },
+        );
         Ok(())
     }
 
@@ -1360,6 +1383,7 @@ impl Preprocessor {
             return Ok(Some(substitute(name, &body, None, hide, budget)?));
         };
         let parameters = parameters.clone();
+        let variadic = definition.variadic;
         let body = definition.body.clone();
         if fetch {
             self.fetch_while_empty(input)?;
@@ -1375,12 +1399,37 @@ impl Preprocessor {
         }
         input.pop_front();
         let (arguments, close) = self.collect_arguments(name, input, fetch)?;
-        let arguments = if parameters.is_empty() && arguments.len() == 1 && arguments[0].is_empty()
-        {
-            Vec::new()
-        } else {
-            arguments
-        };
+        let mut arguments =
+            if parameters.is_empty() && arguments.len() == 1 && arguments[0].is_empty() {
+                Vec::new()
+            } else {
+                arguments
+            };
+        if variadic {
+            // The variadic parameter takes the rest, commas and all; it may
+            // be left out altogether (`F(x)` for `F(x, ...)`), as GNU cpp allows.
+            let fixed = parameters.len() - 1;
+            if arguments.len() == fixed {
+                arguments.push(Vec::new());
+            }
+            if arguments.len() > parameters.len() {
+                let comma = PpToken {
+                    kind: PpKind::Punctuator,
+                    text: Rc::from(","),
+                    space_before: false,
+                    ..close.clone()
+                };
+                let rest = arguments.split_off(fixed);
+                let mut joined = Vec::new();
+                for (k, argument) in rest.into_iter().enumerate() {
+                    if k > 0 {
+                        joined.push(comma.clone());
+                    }
+                    joined.extend(argument);
+                }
+                arguments.push(joined);
+            }
+        }
         if arguments.len() != parameters.len() {
             let plural = if parameters.len() == 1 { "" } else { "s" };
             return Err(Error::scene(
@@ -1787,11 +1836,14 @@ fn normalize(path: &Path) -> PathBuf {
 
 // ----- #if expressions -----
 
-/// The value of a `#if` expression, in C's `intmax_t` arithmetic, and what
-/// cpp reports about it and goes on after: an operation that overflowed (the
-/// value wraps), a division by zero (GNU cpp calls it an error, yet writes
-/// its output with the quotient taken as the dividend, and Rayshade renders
-/// that) and a literal beyond 64 bits (its low 64 bits).
+/// The value of a `#if` expression, in C's `intmax_t`/`uintmax_t` arithmetic
+/// as GNU cpp does it (a `u` suffix, or a literal too big to be signed, makes
+/// a value unsigned, and an operation with an unsigned operand is unsigned:
+/// `-1 > 0u` holds), and what cpp reports about it and goes on after: an
+/// operation that overflowed (the value wraps), a division by zero (GNU cpp
+/// calls it an error, yet writes its output with the quotient taken as the
+/// dividend, and Rayshade renders that) and a literal beyond 64 bits (its low
+/// 64 bits).
 fn evaluate_condition(tokens: &[PpToken], at: &SourceLocation) -> Result<(i64, Vec<Warning>)> {
     if tokens.is_empty() {
         return Err(Error::scene(at, "#if with no expression"));
@@ -1810,7 +1862,35 @@ fn evaluate_condition(tokens: &[PpToken], at: &SourceLocation) -> Result<(i64, V
             format!("unexpected '{}' in #if expression", extra.text),
         ));
     }
-    Ok((value, evaluator.warnings))
+    Ok((value.bits, evaluator.warnings))
+}
+
+/// A `#if` value: 64 bits, read as `intmax_t` or as `uintmax_t`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct CppInt {
+    bits: i64,
+    unsigned: bool,
+}
+
+impl CppInt {
+    fn signed(bits: i64) -> CppInt {
+        CppInt {
+            bits,
+            unsigned: false,
+        }
+    }
+
+    fn truth(holds: bool) -> CppInt {
+        CppInt::signed(holds as i64)
+    }
+
+    fn is_true(self) -> bool {
+        self.bits != 0
+    }
+
+    fn as_unsigned(self) -> u64 {
+        self.bits as u64
+    }
 }
 
 struct ConditionEvaluator<'a> {
@@ -1866,20 +1946,22 @@ impl ConditionEvaluator<'_> {
     ) -> i64 {
         checked.unwrap_or_else(|| {
             if live {
-                self.warnings.push(Warning {
-                    location: at.clone(),
-                    message: "integer overflow in #if expression: the result wraps \
-                              modulo 2^64, as in cpp"
-                        .to_string(),
-                });
+                self.warn(at, OVERFLOW_WARNING);
             }
             wrapped
         })
     }
 
+    fn warn(&mut self, at: &SourceLocation, message: &str) {
+        self.warnings.push(Warning {
+            location: at.clone(),
+            message: message.to_string(),
+        });
+    }
+
     /// `live` is false in an operand that C does not evaluate (`0 && x`),
     /// where dividing by zero is no error.
-    fn conditional(&mut self, live: bool) -> Result<i64> {
+    fn conditional(&mut self, live: bool) -> Result<CppInt> {
         self.depth += 1;
         if self.depth > MAX_NESTING {
             return Err(self.error("#if expression nested too deeply"));
@@ -1887,16 +1969,21 @@ impl ConditionEvaluator<'_> {
         let condition = self.binary(0, live)?;
         let value = if self.peek_is("?") {
             self.position += 1;
-            let if_true = self.conditional(live && condition != 0)?;
+            let if_true = self.conditional(live && condition.is_true())?;
             if !self.peek_is(":") {
                 return Err(self.error("expected ':' in #if expression"));
             }
             self.position += 1;
-            let if_false = self.conditional(live && condition == 0)?;
-            if condition != 0 {
+            let if_false = self.conditional(live && !condition.is_true())?;
+            // As in C, the result has the common type of both branches.
+            let chosen = if condition.is_true() {
                 if_true
             } else {
                 if_false
+            };
+            CppInt {
+                bits: chosen.bits,
+                unsigned: if_true.unsigned || if_false.unsigned,
             }
         } else {
             condition
@@ -1905,7 +1992,7 @@ impl ConditionEvaluator<'_> {
         Ok(value)
     }
 
-    fn binary(&mut self, level: usize, live: bool) -> Result<i64> {
+    fn binary(&mut self, level: usize, live: bool) -> Result<CppInt> {
         if level == BINARY_LEVELS.len() {
             return self.unary(live);
         }
@@ -1923,78 +2010,116 @@ impl ConditionEvaluator<'_> {
             let operator_at = self.location().clone();
             self.position += 1;
             let right_live = match &*operator {
-                "&&" => live && left != 0,
-                "||" => live && left == 0,
+                "&&" => live && left.is_true(),
+                "||" => live && !left.is_true(),
                 _ => live,
             };
             let right = self.binary(level + 1, right_live)?;
-            left = match &*operator {
-                "||" => ((left != 0) || (right != 0)) as i64,
-                "&&" => ((left != 0) && (right != 0)) as i64,
-                "|" => left | right,
-                "^" => left ^ right,
-                "&" => left & right,
-                "==" => (left == right) as i64,
-                "!=" => (left != right) as i64,
-                "<" => (left < right) as i64,
-                ">" => (left > right) as i64,
-                "<=" => (left <= right) as i64,
-                ">=" => (left >= right) as i64,
-                "<<" => u32::try_from(right)
-                    .ok()
-                    .and_then(|r| left.checked_shl(r))
-                    .unwrap_or(0),
-                ">>" => u32::try_from(right)
-                    .ok()
-                    .and_then(|r| left.checked_shr(r))
-                    .unwrap_or(if left < 0 { -1 } else { 0 }),
-                "+" => self.overflow_checked(
-                    left.checked_add(right),
-                    left.wrapping_add(right),
-                    live,
-                    &operator_at,
-                ),
-                "-" => self.overflow_checked(
-                    left.checked_sub(right),
-                    left.wrapping_sub(right),
-                    live,
-                    &operator_at,
-                ),
-                "*" => self.overflow_checked(
-                    left.checked_mul(right),
-                    left.wrapping_mul(right),
-                    live,
-                    &operator_at,
-                ),
-                "/" | "%" if right == 0 => {
-                    if live {
-                        self.warnings.push(Warning {
-                            location: operator_at,
-                            message: "division by zero in #if (an error in cpp, which \
-                                      takes the dividend and goes on)"
-                                .to_string(),
-                        });
-                    }
-                    left
-                }
-                "/" => self.overflow_checked(
-                    left.checked_div(right),
-                    left.wrapping_div(right),
-                    live,
-                    &operator_at,
-                ),
-                "%" => self.overflow_checked(
-                    left.checked_rem(right),
-                    left.wrapping_rem(right),
-                    live,
-                    &operator_at,
-                ),
-                _ => unreachable!("operator {operator} is in BINARY_LEVELS"),
-            };
+            left = self.apply(&operator, left, right, live, &operator_at);
         }
     }
 
-    fn unary(&mut self, live: bool) -> Result<i64> {
+    /// `left OPERATOR right` after C's usual arithmetic conversions: unsigned
+    /// when either operand is (shifts: when the left one is).
+    fn apply(
+        &mut self,
+        operator: &str,
+        left: CppInt,
+        right: CppInt,
+        live: bool,
+        at: &SourceLocation,
+    ) -> CppInt {
+        let unsigned = left.unsigned || right.unsigned;
+        let (l, r) = (left.bits, right.bits);
+        let (lu, ru) = (left.as_unsigned(), right.as_unsigned());
+        let ordered = |signed: bool, unsigned_holds: bool| {
+            CppInt::truth(if unsigned { unsigned_holds } else { signed })
+        };
+        let bits = match operator {
+            "||" => return CppInt::truth(left.is_true() || right.is_true()),
+            "&&" => return CppInt::truth(left.is_true() && right.is_true()),
+            "==" => return CppInt::truth(l == r),
+            "!=" => return CppInt::truth(l != r),
+            "<" => return ordered(l < r, lu < ru),
+            ">" => return ordered(l > r, lu > ru),
+            "<=" => return ordered(l <= r, lu <= ru),
+            ">=" => return ordered(l >= r, lu >= ru),
+            "<<" | ">>" => return self.shift(operator == "<<", left, right, live, at),
+            "|" => l | r,
+            "^" => l ^ r,
+            "&" => l & r,
+            "/" | "%" if r == 0 => {
+                if live {
+                    self.warn(
+                        at,
+                        "division by zero in #if (an error in cpp, which takes the \
+                         dividend and goes on)",
+                    );
+                }
+                l
+            }
+            "+" | "-" | "*" | "/" | "%" if unsigned => match operator {
+                "+" => lu.wrapping_add(ru) as i64,
+                "-" => lu.wrapping_sub(ru) as i64,
+                "*" => lu.wrapping_mul(ru) as i64,
+                "/" => (lu / ru) as i64,
+                _ => (lu % ru) as i64,
+            },
+            "+" => self.overflow_checked(l.checked_add(r), l.wrapping_add(r), live, at),
+            "-" => self.overflow_checked(l.checked_sub(r), l.wrapping_sub(r), live, at),
+            "*" => self.overflow_checked(l.checked_mul(r), l.wrapping_mul(r), live, at),
+            "/" => self.overflow_checked(l.checked_div(r), l.wrapping_div(r), live, at),
+            "%" => self.overflow_checked(l.checked_rem(r), l.wrapping_rem(r), live, at),
+            _ => unreachable!("operator {operator} is in BINARY_LEVELS"),
+        };
+        CppInt { bits, unsigned }
+    }
+
+    /// GNU cpp's shifts: the result has the left operand's type; a negative
+    /// (signed) count shifts the other way; a count of 64 or more leaves 0
+    /// (or -1, shifting a negative signed value right); a signed left shift
+    /// that loses bits overflows.
+    fn shift(
+        &mut self,
+        left_shift: bool,
+        value: CppInt,
+        count: CppInt,
+        live: bool,
+        at: &SourceLocation,
+    ) -> CppInt {
+        let (left_shift, amount) = if !count.unsigned && count.bits < 0 {
+            (!left_shift, count.bits.unsigned_abs())
+        } else {
+            (left_shift, count.as_unsigned())
+        };
+        let bits = if left_shift {
+            let shifted = if amount >= 64 {
+                0
+            } else {
+                value.bits.wrapping_shl(amount as u32)
+            };
+            let lost = if amount >= 64 {
+                value.bits != 0
+            } else {
+                shifted.wrapping_shr(amount as u32) != value.bits
+            };
+            if lost && !value.unsigned && live {
+                self.warn(at, OVERFLOW_WARNING);
+            }
+            shifted
+        } else if value.unsigned {
+            value.as_unsigned().checked_shr(amount as u32).unwrap_or(0) as i64
+        } else {
+            let amount = amount.min(63) as u32;
+            value.bits >> amount
+        };
+        CppInt {
+            bits,
+            unsigned: value.unsigned,
+        }
+    }
+
+    fn unary(&mut self, live: bool) -> Result<CppInt> {
         let Some(token) = self.tokens.get(self.position) else {
             return Err(Error::scene(self.at, "#if expression ends too early"));
         };
@@ -2015,31 +2140,40 @@ impl ConditionEvaluator<'_> {
                 }
                 let operand = self.unary(live)?;
                 self.depth -= 1;
-                Ok(match op {
-                    "!" => (operand == 0) as i64,
-                    "~" => !operand,
+                let bits = match op {
+                    "!" => return Ok(CppInt::truth(!operand.is_true())),
+                    "~" => !operand.bits,
+                    "-" if operand.unsigned => operand.bits.wrapping_neg(),
                     "-" => self.overflow_checked(
-                        operand.checked_neg(),
-                        operand.wrapping_neg(),
+                        operand.bits.checked_neg(),
+                        operand.bits.wrapping_neg(),
                         live,
                         &token.location,
                     ),
-                    _ => operand,
-                })
+                    _ => operand.bits,
+                };
+                Ok(CppInt { bits, ..operand })
             }
             (PpKind::Number, text) => match integer_literal(text) {
-                Ok((value, false)) => Ok(value),
-                Ok((value, true)) => {
-                    if live {
-                        self.warnings.push(Warning {
-                            location: token.location.clone(),
-                            message: format!(
+                Ok(literal) => {
+                    if live && literal.overflowed {
+                        self.warn(
+                            &token.location,
+                            &format!(
                                 "integer constant '{text}' is too large for its type \
                                  (more than 64 bits); its low 64 bits are used, as in cpp"
                             ),
-                        });
+                        );
+                    } else if live && literal.too_big_to_be_signed {
+                        self.warn(
+                            &token.location,
+                            &format!(
+                                "integer constant '{text}' is so large that it is \
+                                 unsigned, as in cpp"
+                            ),
+                        );
                     }
-                    Ok(value)
+                    Ok(literal.value)
                 }
                 Err(why) => Err(Error::scene(&token.location, format!("'{text}' {why}"))),
             },
@@ -2056,10 +2190,10 @@ impl ConditionEvaluator<'_> {
                     (Some(c), _) => c as i64,
                     (None, _) => 0,
                 };
-                Ok(value)
+                Ok(CppInt::signed(value))
             }
             // Identifiers left after expansion are 0 in C.
-            (PpKind::Identifier, _) => Ok(0),
+            (PpKind::Identifier, _) => Ok(CppInt::signed(0)),
             (_, text) => Err(Error::scene(
                 &token.location,
                 format!("unexpected '{text}' in #if expression"),
@@ -2068,13 +2202,28 @@ impl ConditionEvaluator<'_> {
     }
 }
 
-/// C's integer literal (decimal, octal, hex; `u`/`l` suffixes) and whether
-/// it overflowed 64 bits. One beyond 64 bits is its value modulo 2^64, as
-/// GNU cpp takes it after its warning; one of 2^63 or more is taken as
-/// unsigned bits, as cpp's `u` suffix would.
-fn integer_literal(text: &str) -> std::result::Result<(i64, bool), &'static str> {
+const OVERFLOW_WARNING: &str =
+    "integer overflow in #if expression: the result wraps modulo 2^64, as in cpp";
+
+/// A `#if` integer literal as GNU cpp reads it.
+#[derive(Debug, PartialEq)]
+struct IntegerLiteral {
+    value: CppInt,
+    /// Beyond 64 bits: the value is its low 64 bits, and stays signed.
+    overflowed: bool,
+    /// A decimal literal of 2^63 or more without a `u` suffix (cpp warns; a
+    /// hexadecimal or octal one is unsigned without a word).
+    too_big_to_be_signed: bool,
+}
+
+/// C's integer literal (decimal, octal, hex; `u`/`l` suffixes). Unsigned with
+/// a `u` suffix, or when it does not fit in 63 bits and did not overflow 64
+/// (GNU cpp's rule); one beyond 64 bits is its value modulo 2^64, as cpp
+/// takes it after its warning.
+fn integer_literal(text: &str) -> std::result::Result<IntegerLiteral, &'static str> {
     const NOT_AN_INTEGER: &str = "is not an integer; #if computes with integers only";
     let digits = text.trim_end_matches(['u', 'U', 'l', 'L']);
+    let suffixed_unsigned = text[digits.len()..].contains(['u', 'U']);
     let (radix, digits) = if let Some(hex) = digits
         .strip_prefix("0x")
         .or_else(|| digits.strip_prefix("0X"))
@@ -2097,7 +2246,15 @@ fn integer_literal(text: &str) -> std::result::Result<(i64, bool), &'static str>
         overflowed |= o1 || o2;
         value = sum;
     }
-    Ok((value as i64, overflowed))
+    let too_big = !overflowed && !suffixed_unsigned && value > i64::MAX as u64;
+    Ok(IntegerLiteral {
+        value: CppInt {
+            bits: value as i64,
+            unsigned: suffixed_unsigned || too_big,
+        },
+        overflowed,
+        too_big_to_be_signed: too_big && radix == 10,
+    })
 }
 
 #[cfg(test)]
@@ -2493,6 +2650,27 @@ mod tests {
     }
 
     #[test]
+    fn variadic_macros_take_the_rest_of_the_arguments() {
+        // What GNU cpp 12 writes for each (`cpp -P`).
+        let cases = [
+            ("#define F(x, ...) (x + __VA_ARGS__)\nF(1, 2)", "( 1 + 2 )"),
+            (
+                "#define F(x, ...) g(__VA_ARGS__) x\nF(1, 2, (3, 4), 5)",
+                "g ( 2 , ( 3 , 4 ) , 5 ) 1",
+            ),
+            ("#define F(...) [__VA_ARGS__]\nF()", "[ ]"),
+            ("#define F(x, ...) x [__VA_ARGS__]\nF(1)", "1 [ ]"),
+            ("#define F(args...) <args>\nF(a, b)", "< a , b >"),
+        ];
+        for (main, want) in cases {
+            assert_eq!(text(main), Ok(want.to_string()), "for {main:?}");
+        }
+        let (_, warnings) = recovered("#define F(..., x) x\n", &[]);
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        assert!(warnings[0].contains("must come last"), "{warnings:?}");
+    }
+
+    #[test]
     fn macro_argument_errors() {
         assert_eq!(
             text("#define F(a, b) a\n  F(1)").unwrap_err(),
@@ -2642,6 +2820,16 @@ mod tests {
         assert_eq!(text(main), Ok("a elif_a one nested alive end".into()));
     }
 
+    /// Whether `#if EXPRESSION` takes its branch, after the `prelude` lines.
+    fn if_branch(prelude: &str, expression: &str) -> bool {
+        let main = format!("{prelude}#if {expression}\nyes\n#else\nno\n#endif");
+        match &*recovered(&main, &[]).0 {
+            "yes" => true,
+            "no" => false,
+            other => panic!("#if {expression} left {other:?}"),
+        }
+    }
+
     #[test]
     fn if_expressions_compute_like_c() {
         let cases = [
@@ -2664,10 +2852,58 @@ mod tests {
             ("'a' == 97", true),
         ];
         for (expression, expected) in cases {
-            let main = format!("#define ONE 1\n#if {expression}\nyes\n#else\nno\n#endif");
-            let want = if expected { "yes" } else { "no" };
-            assert_eq!(text(&main), Ok(want.to_string()), "for #if {expression}");
+            let taken = if_branch("#define ONE 1\n", expression);
+            assert_eq!(taken, expected, "for #if {expression}");
         }
+    }
+
+    #[test]
+    fn if_arithmetic_is_unsigned_where_cpp_makes_it_unsigned() {
+        // Each line's branch is the one GNU cpp 12 (`cpp -P`) took for it.
+        let cases = [
+            ("-1 > 0u", true),
+            ("-1 < 0 && !(-1 < 0u)", true),
+            ("(0u - 1) >> 63 == 1", true),
+            ("-1 >> 63 == -1", true),
+            ("(1 ? -1 : 0u) > 0", true),
+            ("(0 ? 1u : -1) > 0", true),
+            ("-1 / 2u > 1000", true),
+            ("-1 % 2u == 1", true),
+            ("(-1u) % 3 == 0", true),
+            ("~0u == 18446744073709551615u", true),
+            ("0x8000000000000000 > 0", true),
+            ("18446744073709551615 == -1", true),
+            ("('a' - 'b') < 0u", false),
+            ("(2 || 0u) - 2 < 0", true),
+            ("-(1u) > 0", true),
+            ("3 > 2u - 5", false),
+            ("(-1u >> 60) == 15", true),
+            // Negative counts shift the other way; 64 or more clear the value.
+            ("1 << -1", false),
+            ("(4 >> -1) == 8", true),
+            ("(1u << -1) == 0", true),
+            ("(-16 >> 2) == -4", true),
+            ("(-1 >> 64) == -1", true),
+            // Beyond 64 bits a literal keeps its low bits and stays signed.
+            ("36893488147419103231 < 0", true),
+        ];
+        for (expression, expected) in cases {
+            assert_eq!(if_branch("", expression), expected, "for #if {expression}");
+        }
+        // cpp's warnings: a decimal literal too big to be signed, and a
+        // signed shift that loses bits.
+        let (_, warnings) = recovered("#if 9223372036854775808 > 0\n#endif\n", &[]);
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        assert!(
+            warnings[0].contains("so large that it is unsigned"),
+            "{warnings:?}"
+        );
+        let (_, warnings) = recovered("#if (1 << 63) < 0 && 0x8000000000000000\n#endif\n", &[]);
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        assert!(
+            warnings[0].starts_with("s/main.ray:1:8: integer overflow"),
+            "{warnings:?}"
+        );
     }
 
     #[test]

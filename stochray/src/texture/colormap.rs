@@ -1,8 +1,8 @@
 //! Rayshade colour maps (`ColormapRead` in `textaux.c`): a text file of up to
-//! 256 lines `R G B`, integers 0–255, entry i on line i + 1. Lines past 256
-//! are ignored and missing entries are black, as in Rayshade; anything after
-//! the third number of a line is ignored. `marble` and `fbm` index the map by
-//! their value in [0, 1].
+//! 256 lines `R G B`, integers (0–255 by intent, not clamped), entry i on line
+//! i + 1. Lines past 256 are ignored and missing entries are black, as in
+//! Rayshade; anything after the third number of a line is ignored. `marble`
+//! and `fbm` index the map by their value in [0, 1].
 
 use std::path::Path;
 
@@ -21,31 +21,36 @@ pub struct ColorMap {
 
 impl ColorMap {
     /// Parses the text of a map; a bad line is an error at its own line and
-    /// column of `file_name`.
+    /// column of `file_name`. Each line is read as C's `sscanf("%d %d %d")`
+    /// reads it: three integers, each after optional white space, ending at
+    /// the first character that cannot continue it (`255 0 0;` and
+    /// `1 2 3 # red` are fine, `1.5 0 0` is not: green would start at `.5`).
     pub fn parse(text: &str, file_name: &str) -> Result<ColorMap> {
         let mut entries = Box::new([Color::ZERO; COLORMAP_ENTRIES]);
         for (index, line) in text.lines().take(COLORMAP_ENTRIES).enumerate() {
             let line_number = index as u32 + 1;
-            let mut fields = fields_with_columns(line);
+            let mut rest = 0;
             let mut channel = [0.0f32; 3];
             for (c, name) in channel.iter_mut().zip(["red", "green", "blue"]) {
                 let located =
                     |column: usize| SourceLocation::new(file_name, line_number, column as u32 + 1);
-                match fields.next() {
-                    Some((column, field)) => match field.parse::<i32>() {
-                        Ok(value) => *c = value as f32 / 255.0,
-                        Err(_) => {
-                            return Err(Error::scene(
-                                &located(column),
-                                format!("bad colour map entry: {name} must be an integer 0-255, found '{field}'"),
-                            ))
-                        }
-                    },
-                    None => {
+                match scan_integer(line, rest) {
+                    Ok((value, end)) => {
+                        *c = value as f32 / 255.0;
+                        rest = end;
+                    }
+                    Err(column) if column == line.len() => {
                         return Err(Error::scene(
-                            &located(line.len()),
+                            &located(column),
                             format!("bad colour map entry: expected 3 integers (red green blue), missing {name}"),
                         ))
+                    }
+                    Err(column) => {
+                        let found = line[column..].split_whitespace().next().unwrap_or("");
+                        return Err(Error::scene(
+                            &located(column),
+                            format!("bad colour map entry: {name} must be an integer 0-255, found '{found}'"),
+                        ));
                     }
                 }
             }
@@ -60,9 +65,8 @@ impl ColorMap {
         // A map has 256 short lines: 1 MiB is far more than any real one, and
         // a device or a huge file named by mistake is refused, not read forever.
         let bytes = crate::image_io::read_input_file(path, MAX_MAP_FILE_BYTES)?;
-        let text = String::from_utf8(bytes).map_err(|_| {
-            std::io::Error::new(std::io::ErrorKind::InvalidData, "it is not a text file")
-        })?;
+        // Rayshade reads bytes: a comment in Latin-1 after the numbers is fine.
+        let text = String::from_utf8_lossy(&bytes);
         Ok(ColorMap::parse(&text, &path.display().to_string()))
     }
 
@@ -79,10 +83,32 @@ impl ColorMap {
     }
 }
 
-/// Whitespace-separated fields and the byte column where each starts.
-fn fields_with_columns(line: &str) -> impl Iterator<Item = (usize, &str)> {
-    line.split_whitespace()
-        .map(move |field| (field.as_ptr() as usize - line.as_ptr() as usize, field))
+/// C's `%d` from byte `from` of `line`: white space, an optional sign, then
+/// digits, up to the first byte that is not one (out-of-range values
+/// saturate). The value and the byte after it, or the column where no
+/// integer starts.
+fn scan_integer(line: &str, from: usize) -> std::result::Result<(i32, usize), usize> {
+    let bytes = line.as_bytes();
+    let mut at = from;
+    while at < bytes.len() && bytes[at].is_ascii_whitespace() {
+        at += 1;
+    }
+    let start = at;
+    let negative = bytes.get(at) == Some(&b'-');
+    if matches!(bytes.get(at), Some(b'-' | b'+')) {
+        at += 1;
+    }
+    let digits_start = at;
+    let mut magnitude: i64 = 0;
+    while let Some(digit) = bytes.get(at).filter(|b| b.is_ascii_digit()) {
+        magnitude = (magnitude * 10 + i64::from(digit - b'0')).min(1 << 32);
+        at += 1;
+    }
+    if at == digits_start {
+        return Err(start);
+    }
+    let value = if negative { -magnitude } else { magnitude };
+    Ok((value.clamp(i32::MIN.into(), i32::MAX.into()) as i32, at))
 }
 
 #[cfg(test)]
@@ -128,7 +154,13 @@ mod tests {
             ("0 0 0\n1 2\n", 2, 4, "missing blue"),
             ("0 0 0\n0 0 0\n7 x 9\n", 3, 3, "found 'x'"),
             ("\n", 1, 1, "missing red"),
-            ("1.5 0 0\n", 1, 1, "found '1.5'"),
+            (
+                "1.5 0 0\n",
+                1,
+                2,
+                "green must be an integer 0-255, found '.5'",
+            ),
+            ("10,20,30\n", 1, 3, "found ',20,30'"),
         ];
         for (text, line, column, part) in cases {
             match ColorMap::parse(text, "maps/bad.map") {
@@ -139,6 +171,28 @@ mod tests {
                 other => panic!("expected an error for {text:?}, got {other:?}"),
             }
         }
+    }
+
+    #[test]
+    fn a_line_reads_as_sscanf_reads_three_integers() {
+        // What C's sscanf("%d %d %d") takes from each line (Rayshade's
+        // ColormapRead): numbers end at the first byte that cannot continue
+        // them, and the rest of the line is never looked at.
+        let text = "255 0 0;\n1 2 3# red\n\t+4\t-5 6x\n7 8 9 10 11\n1-2-3\n300 0 0\n";
+        let map = ColorMap::parse(text, "m.map").unwrap();
+        let entry = |i: usize| map.entry(i) * 255.0;
+        let close = |a: Color, b: Color| (a - b).abs().max_component() < 1e-4;
+        assert!(close(entry(0), Color::new(255.0, 0.0, 0.0)));
+        assert!(close(entry(1), Color::new(1.0, 2.0, 3.0)));
+        assert!(close(entry(2), Color::new(4.0, -5.0, 6.0)));
+        assert!(close(entry(3), Color::new(7.0, 8.0, 9.0)));
+        assert!(close(entry(4), Color::new(1.0, -2.0, -3.0)));
+        // Not clamped: Rayshade divides by 255 and keeps the result.
+        assert!(close(entry(5), Color::new(300.0, 0.0, 0.0)));
+        // CR-only line ends make one line, as for fgets: one entry.
+        let map = ColorMap::parse("9 9 9\r8 8 8\r", "mac.map").unwrap();
+        assert!(close(map.entry(0) * 255.0, Color::splat(9.0)));
+        assert_eq!(map.entry(1), Color::ZERO);
     }
 
     #[test]

@@ -86,6 +86,7 @@ impl ImageTexture {
         if outside_tiles(self.tile_u, self.tile_v, u, v) {
             return;
         }
+        let (u, v) = self.smooth_origin(u, v);
         if self.component == Some(SurfaceComponent::Bump) {
             self.bump(ctx, u, v, self.footprint_texels(ctx), normal);
             return;
@@ -125,6 +126,21 @@ impl ImageTexture {
             Some(SurfaceComponent::Index) => scalar(&mut surface.index, mapped_grey()),
             Some(SurfaceComponent::Bump) => unreachable!("handled above"),
         }
+    }
+
+    /// Rayshade's `smooth` blends texel i into texel i + 1 across texel i's
+    /// own square (`ImageIndex`: weights from the fraction of u·width), so
+    /// texel i is pure at u = i/width, half a texel before the mip-map's texel
+    /// centres; shifting the lookup by half a texel gives Rayshade's picture.
+    #[inline]
+    fn smooth_origin(&self, u: f32, v: f32) -> (f32, f32) {
+        if !self.smooth {
+            return (u, v);
+        }
+        (
+            u + 0.5 / self.image.width() as f32,
+            v + 0.5 / self.image.height() as f32,
+        )
     }
 
     /// The image's colour at (u, v), filtered as `self.filter` says.
@@ -461,14 +477,23 @@ mod tests {
             },
             None,
         );
-        // Midway between the blue and grey texel centres on the bottom row.
-        let ctx = at(0.5, 0.25);
+        // Rayshade's `ImageIndex` weights texel ix by 1 - fx and ix + 1 by fx,
+        // fx the fraction of u·width: at u = 1/4 of a 2-wide image, halfway
+        // from the bottom row's blue texel to its grey one.
         let blue = Color::new(0.0, 0.0, 1.0);
         let grey = Color::splat(0.5);
+        let green = Color::new(0.0, 1.0, 0.0);
         let base = busy_surface().diffuse;
-        assert_eq!(apply(&hard, &ctx).0.diffuse, base.mul_elem(grey));
+        let ctx = at(0.25, 0.0);
+        assert_eq!(apply(&hard, &ctx).0.diffuse, base.mul_elem(blue));
         let mid = apply(&soft, &ctx).0.diffuse;
         let expected = base.mul_elem((blue + grey) * 0.5);
+        assert!((mid - expected).abs().max_component() < 1e-6, "{mid:?}");
+        // At u = 1/2, v = 1/4: texel (1, 0) blended halfway up into (1, 1).
+        let ctx = at(0.5, 0.25);
+        assert_eq!(apply(&hard, &ctx).0.diffuse, base.mul_elem(grey));
+        let mid = apply(&soft, &ctx).0.diffuse;
+        let expected = base.mul_elem((grey + green) * 0.5);
         assert!((mid - expected).abs().max_component() < 1e-6, "{mid:?}");
     }
 
