@@ -256,6 +256,49 @@ fn first_root(k: &[f64; 5], degree: usize, lo: f64, hi: f64) -> Option<f64> {
     (roots_in(k, degree, lo, hi, &mut roots, true) > 0).then_some(roots[0])
 }
 
+/// The one root of the polynomial `k` (derivative `dk`) in `[a, b]`, where it
+/// is monotonic and changes sign (negative at `a` if `a_negative`), to within
+/// `tolerance`: Newton's steps while they stay inside the bracket, which
+/// shrinks with every evaluation, and halving where a step would leave it.
+/// (Newton converges in a few steps where bisection needs some 45.)
+fn root_in_bracket(
+    k: &[f64; 5],
+    dk: &[f64; 5],
+    degree: usize,
+    mut a: f64,
+    mut b: f64,
+    a_negative: bool,
+    tolerance: f64,
+) -> f64 {
+    let mut x = 0.5 * (a + b);
+    for _ in 0..200 {
+        let f = eval(k, degree, x);
+        if f == 0.0 {
+            return x;
+        }
+        if (f < 0.0) == a_negative {
+            a = x;
+        } else {
+            b = x;
+        }
+        if b - a <= tolerance {
+            break;
+        }
+        let slope = eval(dk, degree - 1, x);
+        let next = x - f / slope;
+        if next > a && next < b {
+            let step = (next - x).abs();
+            x = next;
+            if step <= tolerance {
+                return x;
+            }
+        } else {
+            x = 0.5 * (a + b);
+        }
+    }
+    0.5 * (a + b)
+}
+
 /// The roots in `[lo, hi]` of the polynomial with ascending coefficients
 /// `k[..=degree]`, in increasing order, into `out`; their count. The
 /// derivative's roots split `[lo, hi]` into monotonic pieces, each holding at
@@ -306,19 +349,7 @@ fn roots_in(
         } else if fb != 0.0 && (fa < 0.0) == (fb < 0.0) {
             continue;
         } else {
-            let a_negative = fa < 0.0;
-            for _ in 0..200 {
-                if b - a <= tolerance {
-                    break;
-                }
-                let mid = 0.5 * (a + b);
-                if (eval(k, degree, mid) < 0.0) == a_negative {
-                    a = mid;
-                } else {
-                    b = mid;
-                }
-            }
-            0.5 * (a + b)
+            root_in_bracket(k, &derivative, degree, a, b, fa < 0.0, tolerance)
         };
         if count > 0 && root <= out[count - 1] {
             continue;
@@ -361,6 +392,35 @@ mod tests {
         // A double root (x - 1)² (x² + 1) touches zero without a sign change.
         let k = [1.0, -2.0, 2.0, -2.0, 1.0];
         assert!((first_root(&k, 4, 0.0, 3.0).unwrap() - 1.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn every_root_of_random_quartics_is_found_to_full_precision() {
+        // Quartics built from four known roots, 0.05 or more apart, scaled
+        // and signed at random: all four found, in order, to 1e-9.
+        let mut rng = crate::sampling::rng::SplitMix64::new(7);
+        let mut unit = || (rng.next() >> 11) as f64 / (1u64 << 53) as f64;
+        for _ in 0..2000 {
+            let mut r: Vec<f64> = (0..4).map(|_| unit() * 10.0).collect();
+            r.sort_by(f64::total_cmp);
+            if r.windows(2).any(|w| w[1] - w[0] < 0.05) {
+                continue;
+            }
+            let scale = (unit() * 6.0 - 3.0).exp() * if unit() < 0.5 { -1.0 } else { 1.0 };
+            // Ascending coefficients of scale · Π (x − rᵢ).
+            let mut k = [scale, 0.0, 0.0, 0.0, 0.0];
+            for (degree, &root) in r.iter().enumerate() {
+                for i in (0..=degree + 1).rev() {
+                    let lower = if i > 0 { k[i - 1] } else { 0.0 };
+                    k[i] = lower - root * k[i];
+                }
+            }
+            let mut roots = [0.0; 4];
+            assert_eq!(roots_in(&k, 4, 0.0, 10.0, &mut roots, false), 4, "{r:?}");
+            for (found, want) in roots.iter().zip(&r) {
+                assert!((found - want).abs() < 1e-9, "{roots:?} against {r:?}");
+            }
+        }
     }
 
     #[test]
