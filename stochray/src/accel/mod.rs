@@ -14,6 +14,7 @@ mod wide;
 
 use wide::{WideNode, WideRay, STACK_SIZE, WIDTH};
 
+use std::mem::MaybeUninit;
 use std::ops::Range;
 
 use crate::geometry::{Shape, ShapeHit};
@@ -190,7 +191,9 @@ impl Hierarchy {
         let mut closest = t_max;
         let mut best = None;
         let wide_ray = prepared(ray);
-        let mut stack = [(0u32, 0.0f32); STACK_SIZE];
+        // Left uninitialised: zeroing its 1.5 KB cost more than a small
+        // scene's whole traversal.
+        let mut stack = [const { MaybeUninit::<(u32, f32)>::uninit() }; STACK_SIZE];
         let mut stack_len = 0;
         // The root is node 0 and never a leaf.
         let mut current = 0u32;
@@ -228,7 +231,7 @@ impl Hierarchy {
                     }
                     for &(t, child) in order[1..count].iter().rev() {
                         wide::prefetch(&self.nodes, child);
-                        stack[stack_len] = (child, t);
+                        stack[stack_len].write((child, t));
                         stack_len += 1;
                     }
                     current = order[0].1;
@@ -239,7 +242,8 @@ impl Hierarchy {
             // the closest hit found so far.
             while stack_len > 0 {
                 stack_len -= 1;
-                let (child, entry) = stack[stack_len];
+                // SAFETY: entries below `stack_len` have been written.
+                let (child, entry) = unsafe { stack[stack_len].assume_init() };
                 if entry <= closest {
                     current = child;
                     continue 'visit;
@@ -263,7 +267,7 @@ impl Hierarchy {
             return false;
         }
         let wide_ray = prepared(ray);
-        let mut stack = [0u32; STACK_SIZE];
+        let mut stack = [const { MaybeUninit::<u32>::uninit() }; STACK_SIZE];
         let mut stack_len = 0;
         let mut current = 0u32;
         loop {
@@ -281,7 +285,7 @@ impl Hierarchy {
                     while mask != 0 {
                         let child = node.child(mask.trailing_zeros());
                         wide::prefetch(&self.nodes, child);
-                        stack[stack_len] = child;
+                        stack[stack_len].write(child);
                         stack_len += 1;
                         mask &= mask - 1;
                     }
@@ -292,7 +296,8 @@ impl Hierarchy {
                 return false;
             }
             stack_len -= 1;
-            current = stack[stack_len];
+            // SAFETY: entries below `stack_len` have been written.
+            current = unsafe { stack[stack_len].assume_init() };
         }
     }
 }
