@@ -1,12 +1,46 @@
 //! Rayshade's pinhole-or-thin-lens camera (its viewing.c semantics, reimplemented):
 //! the screen is a plane at the look point, `hfov` wide, row 0 at the top, pixel
 //! (x, y) centred on Rayshade's screen position (x, y) (see [`Camera::new`]); an open
-//! `aperture` moves the ray origin over a disc of that radius in the screen's
-//! plane and aims it at the point `focaldist` along the pinhole ray.
+//! `aperture` moves the ray origin over a square lens in the screen's plane,
+//! `aperture` from its centre to each side (Rayshade's `UnitCirclePoint` is, as
+//! its own comment admits, a square), and aims it at the point `focaldist` along
+//! the pinhole ray.
 
 use crate::math::{Ray, Vec2, Vec3};
-use crate::sampling::sample_concentric_disk;
 use crate::scene::description::CameraDesc;
+
+/// How many strata further along Rayshade's samples take their lens cell and
+/// shutter interval at N samples a side. It numbers a pixel's N×N samples with
+/// a dither table (raytrace.c), and for N = 6, 7 and 8 its tables hold 1..=N²
+/// where the smaller ones hold 0..N² (sampling.c turns number k into lens cell
+/// (k mod N, k div N), and raytrace.c into the shutter's interval k of N²): at
+/// those N the lens loses its lower-left cell and gains one above its top-left
+/// one, and the shutter effectively opens and closes shutter / N² late.
+pub fn rayshade_stratum_offset(n: u32) -> u32 {
+    u32::from((6..=8).contains(&n))
+}
+
+/// Moves a lens sample `u` of an N×N-stratified pattern (`n` strata a side) to
+/// the cell Rayshade's numbering gives it ([`rayshade_stratum_offset`]), keeping
+/// its place inside the cell: the result's y reaches (N + 1) / N for the cell
+/// that moves past the top row.
+pub fn rayshade_lens_sample(u: Vec2, n: u32) -> Vec2 {
+    let offset = rayshade_stratum_offset(n);
+    if offset == 0 {
+        return u;
+    }
+    let side = n as f32;
+    let (fx, fy) = (u.x * side, u.y * side);
+    let (cx, cy) = (
+        (fx as u32).min(n - 1), // `as` floors these non-negative values
+        (fy as u32).min(n - 1),
+    );
+    let cell = cy * n + cx + offset;
+    Vec2::new(
+        ((cell % n) as f32 + (fx - cx as f32)) / side,
+        ((cell / n) as f32 + (fy - cy as f32)) / side,
+    )
+}
 
 #[derive(Clone, Debug)]
 pub struct Camera {
@@ -18,7 +52,7 @@ pub struct Camera {
     /// One pixel to the right and one pixel down, on the screen.
     pixel_x: [f64; 3],
     pixel_y: [f64; 3],
-    /// Unit right and up vectors of the screen (the lens plane).
+    /// Unit right and up vectors of the screen (the lens's plane).
     right: Vec3,
     up: Vec3,
     aperture: f32,
@@ -122,7 +156,9 @@ impl Camera {
     }
 
     /// The camera ray through continuous screen position (x, y) in pixels
-    /// (x to the right, y down from the top-left corner), through lens point `lens` in [0,1)².
+    /// (x to the right, y down from the top-left corner), through lens point
+    /// `lens`: [0,1)² spans the square lens, left to right and bottom to top
+    /// (values beyond it reach past the lens's edge, as Rayshade's do).
     #[inline]
     pub fn generate_ray(&self, x: f32, y: f32, lens: Vec2) -> Ray {
         let (x, y) = (x as f64, y as f64);
@@ -132,8 +168,8 @@ impl Camera {
         if self.aperture <= 0.0 {
             return Ray::new(self.eye, dir);
         }
-        let disk = sample_concentric_disk(lens);
-        let offset = self.right * (self.aperture * disk.x) + self.up * (self.aperture * disk.y);
+        let (lx, ly) = (2.0 * lens.x - 1.0, 2.0 * lens.y - 1.0);
+        let offset = self.right * (self.aperture * lx) + self.up * (self.aperture * ly);
         let focus = dir * self.focal_dist;
         Ray::new(self.eye + offset, (focus - offset).normalize())
     }
@@ -224,10 +260,72 @@ mod tests {
             Vec2::new(0.5, 0.05),
         ] {
             let r = c.generate_ray(10.3, 40.7, lens);
-            assert!((r.origin - p.origin).length() <= 0.5 + 1e-5);
+            let off = r.origin - p.origin;
+            assert!(off.x.abs() <= 0.5 + 1e-5 && off.z.abs() <= 0.5 + 1e-5 && off.y.abs() < 1e-5);
             let t = (focus - r.origin).length();
             assert!((r.at(t) - focus).length() < 1e-4);
         }
+    }
+
+    #[test]
+    fn the_lens_is_a_square_aperture_from_centre_to_side() {
+        // Default view: right is +x, up +z. Rayshade's lens point is (2u − 1,
+        // 2v − 1) · aperture on those axes, so the corners of [0,1)² reach the
+        // square's corners, √2 · aperture from the centre (a disc of radius
+        // `aperture` would stop at aperture).
+        let desc = CameraDesc {
+            aperture: 0.5,
+            ..CameraDesc::default()
+        };
+        let c = Camera::new(&desc, 64, 64).unwrap();
+        let eye = CameraDesc::default().eye;
+        for (lens, want) in [
+            (Vec2::new(0.0, 0.0), Vec3::new(-0.5, 0.0, -0.5)),
+            (Vec2::new(1.0, 1.0), Vec3::new(0.5, 0.0, 0.5)),
+            (Vec2::new(1.0, 0.0), Vec3::new(0.5, 0.0, -0.5)),
+            (Vec2::new(0.5, 0.5), Vec3::ZERO),
+            (Vec2::new(0.75, 0.5), Vec3::new(0.25, 0.0, 0.0)),
+        ] {
+            let r = c.generate_ray(32.0, 32.0, lens);
+            assert!((r.origin - eye - want).length() < 1e-6, "{lens:?}");
+        }
+    }
+
+    #[test]
+    fn lens_cells_follow_rayshades_numbering() {
+        // One sample in the middle of each cell of an N×N lens pattern.
+        let cells = |n: u32| -> Vec<(u32, u32)> {
+            let mut out: Vec<(u32, u32)> = (0..n * n)
+                .map(|k| {
+                    let u = Vec2::new(
+                        ((k % n) as f32 + 0.25) / n as f32,
+                        ((k / n) as f32 + 0.75) / n as f32,
+                    );
+                    let v = rayshade_lens_sample(u, n);
+                    // The place inside the cell is kept.
+                    let (fx, fy) = (v.x * n as f32, v.y * n as f32);
+                    assert!((fx.fract() - 0.25).abs() < 1e-4 && (fy.fract() - 0.75).abs() < 1e-4);
+                    (fx as u32, fy as u32)
+                })
+                .collect();
+            out.sort_unstable();
+            out
+        };
+        // raytrace.c's tables for N ≤ 5 number the samples 0..N²: the lens
+        // cells are the N×N grid itself.
+        for n in 1..=5 {
+            let mut grid: Vec<(u32, u32)> = (0..n * n).map(|k| (k % n, k / n)).collect();
+            grid.sort_unstable();
+            assert_eq!(cells(n), grid, "n = {n}");
+        }
+        // For N = 6, 7, 8 they number 1..=N²: cell (k mod N, k div N) for those k.
+        for n in 6..=8 {
+            let mut shifted: Vec<(u32, u32)> = (1..=n * n).map(|k| (k % n, k / n)).collect();
+            shifted.sort_unstable();
+            assert_eq!(cells(n), shifted, "n = {n}");
+            assert!(!shifted.contains(&(0, 0)) && shifted.contains(&(0, n)));
+        }
+        assert_eq!(rayshade_stratum_offset(9), 0);
     }
 
     #[test]

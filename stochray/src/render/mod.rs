@@ -12,7 +12,7 @@ mod window;
 
 pub use adaptive::render_adaptive;
 pub use aov::{Aov, AovImages};
-pub use camera::Camera;
+pub use camera::{rayshade_lens_sample, rayshade_stratum_offset, Camera};
 pub use converge::{
     render_converged, render_converged_from, sample_count_image, ConvergeTarget, ConvergedOutput,
     DEFAULT_BATCH_SIZE, DEFAULT_LUMINANCE_FLOOR, DEFAULT_MAX_SPP, DEFAULT_MIN_BATCHES,
@@ -544,7 +544,11 @@ pub(crate) fn camera_sample(
     let raw = sampler.sample_2d_cached(cache, index, 0);
     let offset = Vec2::new(raw.x - unjittered_shift, raw.y - unjittered_shift);
     let lens = if scene.camera.has_lens() {
-        sampler.sample_2d_cached(cache, index, 1)
+        // Rayshade jitters its lens points even under `nojitter` (sampling.c),
+        // in the lens cells its sample numbering gives (camera.rs).
+        let lens_sampler = sampler.with_jitter(true);
+        let u = lens_sampler.sample_2d_cached(cache, index, 1);
+        rayshade_lens_sample(u, scene.settings.samples)
     } else {
         offset
     };
@@ -555,6 +559,14 @@ pub(crate) fn camera_sample(
     // open, so stills trace exactly what they did before animation.
     ray.time = if scene.camera.has_shutter() {
         let u = sampler.sample_1d_cached(cache, index, TIME_DIMENSION);
+        // Under `nojitter` Rayshade's times are the starts of their
+        // intervals (raytrace.c's SampleTime), not their middles.
+        let n = scene.settings.samples as f32;
+        let u = if scene.settings.jitter {
+            u
+        } else {
+            (u - 0.5 / (n * n)).max(0.0)
+        };
         scene.camera.ray_time(u)
     } else {
         scene.camera.ray_time(0.0)
@@ -705,6 +717,30 @@ mod tests {
         surface chrome specular 0.9 0.9 0.9 specpow 20 reflect 0.9 glossy\n\
         surface floor ambient 0.1 0.1 0.1 diffuse 0.7 0.7 0.7\n\
         sphere red 1 -1.5 0 1\nsphere chrome 0.8 1.2 0.5 0.8\nplane floor 0 0 0 0 0 1\n";
+
+    #[test]
+    fn nojitter_times_start_their_intervals_and_lens_points_stay_jittered() {
+        // Rayshade's `nojitter` (raytrace.c's SampleTime): sample k of the N²
+        // is traced at shutter · k / N², unjittered, while its lens point is
+        // jittered all the same (sampling.c's UnitCirclePoint always is).
+        let s = scene("screen 4 4\nsamples 4 nojitter\nshutter 2\naperture 0.5\nsphere 1 0 0 0\n");
+        let sampler = PixelSampler::new(SamplerKind::Stratified, 1, 2, 0, 4, false);
+        let mut cache = PatternCache::default();
+        let (mut times, mut lens_x) = (Vec::new(), Vec::new());
+        for index in 0..16 {
+            let (_, ray) = camera_sample(&s, &sampler, &mut cache, (1, 2), index);
+            times.push(ray.time);
+            lens_x.push(ray.origin.x); // the default view's right is +x
+        }
+        times.sort_by(f32::total_cmp);
+        for (k, t) in times.iter().enumerate() {
+            assert!((t - 2.0 * k as f32 / 16.0).abs() < 1e-6, "{times:?}");
+        }
+        // Cell centres would give 4 values of x (one per column of cells).
+        lens_x.sort_by(f32::total_cmp);
+        lens_x.dedup();
+        assert_eq!(lens_x.len(), 16, "{lens_x:?}");
+    }
 
     #[test]
     fn a_constant_scene_renders_constant_with_every_filter() {

@@ -124,6 +124,13 @@ impl PixelSampler {
         }
     }
 
+    /// The same patterns, jittered or not (the cached tables do not depend on
+    /// it): Rayshade jitters its lens points even under `nojitter`.
+    #[inline]
+    pub fn with_jitter(self, jitter: bool) -> PixelSampler {
+        PixelSampler { jitter, ..self }
+    }
+
     #[inline]
     pub fn samples_per_pixel(&self) -> u32 {
         self.strata

@@ -22,7 +22,7 @@ use crate::geometry::{
 };
 use crate::light::Light;
 use crate::math::{Color, Vec3};
-use crate::render::Camera;
+use crate::render::{rayshade_stratum_offset, Camera};
 use crate::scene::description::LightDesc;
 use crate::shading::{rayshade_default_surface, Surface};
 use crate::texture::TextureLoader;
@@ -79,6 +79,15 @@ pub fn build_frame(desc: &SceneDescription, frame: FrameTime) -> Result<(Scene, 
             frame.number, frame.open, frame.shutter
         )));
     }
+    // At 6 to 8 samples a side Rayshade's sample numbering puts every ray's
+    // time one interval of the shutter's N² late (camera.rs): its shutter, and
+    // the span motion is tabled over, start that much later.
+    let n = settings.samples;
+    let frame = FrameTime {
+        open: frame.open
+            + frame.shutter * rayshade_stratum_offset(n) as f32 / (n as f32 * n as f32),
+        ..frame
+    };
     let origin = world_origin(desc);
     let view = CameraDesc {
         eye: desc.camera.eye - origin,
@@ -1311,6 +1320,36 @@ mod tests {
         // The box of the BVH holds the whole sweep.
         let b = s.geometry.shapes()[0].bounds().unwrap();
         assert!(b.min.y <= -1.0 && b.max.y >= 11.0);
+    }
+
+    #[test]
+    fn at_six_to_eight_samples_a_side_the_shutter_runs_one_interval_late() {
+        // Rayshade's tables number the 6×6, 7×7 and 8×8 samples from 1
+        // (raytrace.c), and its time for sample k is shutter · (k + jitter) / N²:
+        // at 8 samples and a shutter of 1 the times span [1/64, 65/64).
+        for (n, late) in [
+            (1, 0.0),
+            (5, 0.0),
+            (6, 1.0 / 36.0),
+            (7, 1.0 / 49.0),
+            (8, 1.0 / 64.0),
+            (9, 0.0),
+        ] {
+            let source = format!(
+                "{SURFACES}samples {n}\nstarttime 2 shutter 1\n\
+                 sphere a 1 0 0 0 translate (100 * time) 0 0\n"
+            );
+            let s = frame_scene(&source, 0).unwrap();
+            assert!(
+                (s.camera.ray_time(0.0) - (2.0 + late)).abs() < 1e-6,
+                "n = {n}"
+            );
+            // The motion is tabled over the same late span: at its very end
+            // the sphere is at 100 · t, 1.6 units past where a table ending
+            // at time 3 would have left it (at 8 samples).
+            let end = 3.0 + late;
+            assert!(red_below_at(&s, 100.0 * end, 0.0, end).is_some(), "n = {n}");
+        }
     }
 
     #[test]

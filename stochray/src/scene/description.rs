@@ -378,7 +378,7 @@ pub struct CameraDesc {
     pub hfov: f32,
     /// Vertical field of view in degrees; `None` derives it from the aspect ratio.
     pub vfov: Option<f32>,
-    /// Rayshade's `aperture`: the radius of the lens; 0 is a pinhole.
+    /// Rayshade's `aperture`: half the side of its square lens; 0 is a pinhole.
     pub aperture: f32,
     /// Distance to the plane in focus; `None` means the distance from eye to look point.
     pub focal_dist: Option<f32>,
