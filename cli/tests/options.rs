@@ -47,7 +47,7 @@ fn ok(o: &Output) {
 fn a_window_holds_exactly_the_full_renders_pixels_there() {
     let dir = scratch("window");
     ok(&render(&dir, TINY, "full.ppm", &["-q"]));
-    // Columns 3..=17, rows 2..=12 counted from the bottom (Rayshade's y).
+    // Columns 3..=17, rows 2..=12 counted from the top (Rayshade 4.0.6's y).
     ok(&render(
         &dir,
         TINY,
@@ -57,8 +57,7 @@ fn a_window_holds_exactly_the_full_renders_pixels_there() {
     let (full, part) = (image(&dir.join("full.ppm")), image(&dir.join("w.ppm")));
     assert_eq!(part.dimensions(), (15, 11));
     for (x, y, p) in part.enumerate_pixels() {
-        // Bottom row 12 is top row 16 - 1 - 12 = 3.
-        assert_eq!(p, full.get_pixel(3 + x, 3 + y), "({x}, {y})");
+        assert_eq!(p, full.get_pixel(3 + x, 2 + y), "({x}, {y})");
     }
     // The crop fractions of the whole screen: the left half.
     ok(&render(

@@ -166,7 +166,7 @@ pub fn load(
 ///   spp: samples per pixel, a square N*N (`-S N`);
 ///   size: (width, height) (`-R`); max_depth (`-D`);
 ///   crop: (x0, x1, y0, y1) pixels x0 <= x < x1, y0 <= y < y1 from the top;
-///   window: Rayshade's (xmin, xmax, ymin, ymax), y from the bottom (`-W`);
+///   window: Rayshade's (xmin, xmax, ymin, ymax), y from the top (`-W`);
 ///   sample_range: (from, to), samples from <= i < to of each pixel's N*N;
 ///   seed (default 0); threads (default 0: every core);
 ///   defines: macros, as for `load` (not with a `Scene`);

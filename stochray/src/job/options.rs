@@ -63,7 +63,7 @@ pub struct RenderOptions {
     pub texture_filter: TextureFilter,
     /// Render only these pixels (`--crop`); overrides the window.
     pub crop: Option<Region>,
-    /// Rayshade's window `XMIN XMAX YMIN YMAX` (y from the bottom; `-W`).
+    /// Rayshade's window `XMIN XMAX YMIN YMAX` (y from the top; `-W`).
     pub window: Option<[u32; 4]>,
     /// Rayshade's crop: fractions of the window (`-X`).
     pub crop_fractions: Option<[f32; 4]>,

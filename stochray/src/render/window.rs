@@ -7,9 +7,11 @@ use crate::scene::description::CameraDesc;
 /// The pixels Rayshade renders for `window XMIN XMAX YMIN YMAX` and
 /// `crop LEFT RIGHT BOTTOM TOP` (`ViewingSetup`): the crop fractions are
 /// applied inside the window (whole screen by default, bounds included),
-/// truncated to whole pixels as Rayshade truncates them. Rayshade counts y
-/// from the bottom row (its RLE images start there); the region returned
-/// counts from the top, as stochray's film does.
+/// truncated to whole pixels as Rayshade truncates them. y counts from the
+/// top row, as in Rayshade 4.0.6 built without the Utah Raster Toolkit (its
+/// plain image output is written top row first, and its screen's row 0 is
+/// the top: viewing.c flips the screen's y for it), and as stochray's film
+/// does.
 pub fn window_region(
     width: u32,
     height: u32,
@@ -47,8 +49,8 @@ pub fn window_region(
     Ok(Region {
         x0,
         x1: x1 + 1,
-        y0: height - 1 - y1,
-        y1: height - y0,
+        y0,
+        y1: y1 + 1,
     })
 }
 
@@ -92,18 +94,22 @@ mod tests {
     }
 
     #[test]
-    fn a_window_is_inclusive_and_counts_y_from_the_bottom() {
-        // Columns 10..=19, the bottom five rows of a 40x30 image.
+    fn a_window_is_inclusive_and_counts_y_from_the_top() {
+        // Columns 10..=19, the top five rows of a 40x30 image. (Rayshade 4.0.6
+        // given `window 10 70 5 60` on a 96x72 screen wrote the 61x56 pixels
+        // whose top-left one is (10, 5) of its full image.)
         let r = window_region(40, 30, Some([10, 19, 0, 4]), None).unwrap();
         assert_eq!(
             r,
             Region {
                 x0: 10,
                 x1: 20,
-                y0: 25,
-                y1: 30
+                y0: 0,
+                y1: 5
             }
         );
+        let r = window_region(96, 72, Some([10, 70, 5, 60]), None).unwrap();
+        assert_eq!((r.x0, r.x1, r.y0, r.y1), (10, 71, 5, 61));
         assert!(window_region(40, 30, Some([10, 40, 0, 4]), None).is_err());
         assert!(window_region(40, 30, Some([19, 10, 0, 4]), None).is_err());
     }
@@ -111,17 +117,21 @@ mod tests {
     #[test]
     fn crop_fractions_apply_inside_the_window_and_truncate() {
         // The right half of the screen's width (0..=99 spans 99 pixels: 49.5
-        // truncates to 49), the top quarter of its height.
+        // truncates to 49), the bottom quarter of its height.
         let r = window_region(100, 80, None, Some([0.5, 1.0, 0.75, 1.0])).unwrap();
         assert_eq!((r.x0, r.x1), (49, 100));
-        // y from 59 (0.75 * 79 = 59.25) to 79, counted from the bottom.
-        assert_eq!((r.y0, r.y1), (0, 21));
+        // y from 59 (0.75 * 79 = 59.25) to 79, counted from the top.
+        assert_eq!((r.y0, r.y1), (59, 80));
         // Swapped and out-of-range fractions are ordered and clamped.
         let swapped = window_region(100, 80, None, Some([1.5, 0.5, 1.0, 0.75])).unwrap();
         assert_eq!(swapped, r);
         // Inside a window: fractions of the window.
         let w = window_region(100, 80, Some([20, 40, 10, 30]), Some([0.0, 0.5, 0.0, 0.5])).unwrap();
-        assert_eq!((w.x0, w.x1, w.y0, w.y1), (20, 31, 59, 70));
+        assert_eq!((w.x0, w.x1, w.y0, w.y1), (20, 31, 10, 21));
+        // Rayshade's own figures for `crop 0.1 0.8 0.2 0.9` on 96x72: 68x50
+        // pixels from (9, 14).
+        let c = window_region(96, 72, None, Some([0.1, 0.8, 0.2, 0.9])).unwrap();
+        assert_eq!((c.x0, c.x1, c.y0, c.y1), (9, 77, 14, 64));
     }
 
     /// The screen x where `camera` sees `point` on the middle row, found by

@@ -43,7 +43,7 @@ pub struct SceneDescription {
 #[derive(Clone, Debug, PartialEq)]
 pub struct ImageOptions {
     /// `window XMIN XMAX YMIN YMAX`: render only these pixels, bounds
-    /// included, y counted from the bottom row as in Rayshade.
+    /// included, y counted from the top row as in Rayshade 4.0.6.
     pub window: Option<[u32; 4]>,
     /// Where the `window` statement is, to blame when it is not inside the image.
     pub window_location: Option<SourceLocation>,
