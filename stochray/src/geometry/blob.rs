@@ -299,6 +299,51 @@ fn root_in_bracket(
     0.5 * (a + b)
 }
 
+/// [`roots_in`] for a true quadratic, in closed form (the cancellation-free
+/// pair q/a, c/q); a vertex within rounding of zero counts as a (tangent) root.
+fn quadratic_roots_in(
+    k: &[f64; 5],
+    lo: f64,
+    hi: f64,
+    out: &mut [f64; 4],
+    first_only: bool,
+) -> usize {
+    let (c, b, a) = (k[0], k[1], k[2]);
+    let disc = b * b - 4.0 * a * c;
+    let mut roots = [0.0; 2];
+    let found = if disc < 0.0 {
+        let vertex = -b / (2.0 * a);
+        let scale = a.abs().max(b.abs()).max(c.abs());
+        if eval(k, 2, vertex).abs() <= 1e-12 * scale {
+            roots[0] = vertex;
+            1
+        } else {
+            0
+        }
+    } else {
+        let q = -0.5 * (b + b.signum() * disc.sqrt());
+        if q == 0.0 {
+            // b = 0 and c = 0: a double root at 0.
+            1
+        } else {
+            let (r1, r2) = (q / a, c / q);
+            roots = [r1.min(r2), r1.max(r2)];
+            2
+        }
+    };
+    let mut count = 0;
+    for &root in &roots[..found] {
+        if root >= lo && root <= hi && (count == 0 || root > out[count - 1]) {
+            out[count] = root;
+            count += 1;
+            if first_only {
+                break;
+            }
+        }
+    }
+    count
+}
+
 /// The roots in `[lo, hi]` of the polynomial with ascending coefficients
 /// `k[..=degree]`, in increasing order, into `out`; their count. The
 /// derivative's roots split `[lo, hi]` into monotonic pieces, each holding at
@@ -326,6 +371,9 @@ fn roots_in(
             return 1;
         }
         return 0;
+    }
+    if degree == 2 && k[2] != 0.0 {
+        return quadratic_roots_in(k, lo, hi, out, first_only);
     }
     let mut derivative = [0.0; 5];
     for i in 1..=degree {
