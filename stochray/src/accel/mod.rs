@@ -182,7 +182,22 @@ impl Hierarchy {
         ray: &Ray,
         t_min: f32,
         t_max: f32,
+        leaf_hit: impl FnMut(Range<usize>, f32) -> Option<(T, ShapeHit)>,
+    ) -> Option<(T, ShapeHit)> {
+        self.closest_hit_prefetching(ray, t_min, t_max, leaf_hit, |_| {})
+    }
+
+    /// [`Hierarchy::closest_hit`], calling `prefetch_leaf(range)` for each
+    /// leaf put aside to be visited later, so that its primitives can be
+    /// loaded meanwhile.
+    #[inline(always)]
+    pub fn closest_hit_prefetching<T>(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
         mut leaf_hit: impl FnMut(Range<usize>, f32) -> Option<(T, ShapeHit)>,
+        prefetch_leaf: impl Fn(Range<usize>),
     ) -> Option<(T, ShapeHit)> {
         if self.nodes.is_empty() {
             return None;
@@ -227,7 +242,10 @@ impl Hierarchy {
                         count += 1;
                     }
                     for &(t, child) in order[1..count].iter().rev() {
-                        wide::prefetch(&self.nodes, child);
+                        match wide::leaf_range(child) {
+                            Some(leaf) => prefetch_leaf(leaf),
+                            None => wide::prefetch(&self.nodes, child),
+                        }
                         stack[stack_len] = (child, t);
                         stack_len += 1;
                     }
@@ -257,7 +275,21 @@ impl Hierarchy {
         ray: &Ray,
         t_min: f32,
         t_max: f32,
+        leaf_hit: impl FnMut(Range<usize>) -> bool,
+    ) -> bool {
+        self.any_hit_prefetching(ray, t_min, t_max, leaf_hit, |_| {})
+    }
+
+    /// [`Hierarchy::any_hit`], with `prefetch_leaf` as in
+    /// [`Hierarchy::closest_hit_prefetching`].
+    #[inline(always)]
+    pub fn any_hit_prefetching(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
         mut leaf_hit: impl FnMut(Range<usize>) -> bool,
+        prefetch_leaf: impl Fn(Range<usize>),
     ) -> bool {
         if self.nodes.is_empty() {
             return false;
@@ -280,7 +312,10 @@ impl Hierarchy {
                     mask &= mask - 1;
                     while mask != 0 {
                         let child = node.child(mask.trailing_zeros());
-                        wide::prefetch(&self.nodes, child);
+                        match wide::leaf_range(child) {
+                            Some(leaf) => prefetch_leaf(leaf),
+                            None => wide::prefetch(&self.nodes, child),
+                        }
                         stack[stack_len] = child;
                         stack_len += 1;
                         mask &= mask - 1;

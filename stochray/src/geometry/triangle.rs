@@ -349,6 +349,217 @@ pub(super) fn intersect_vertices(
     Some(ShapeHit::new(t, Vec2::new(b1, b2)))
 }
 
+/// Triangles' vertices four to a packet, lane by lane, in the order the caller
+/// gives them (a mesh: its BVH's leaf order). A leaf's triangles then sit in
+/// one or two packets of 144 bytes, read without going through vertex indices,
+/// and the watertight test's 2D part runs on four triangles at once.
+///
+/// The four-lane test is a filter in front of [`intersect_vertices`]: it drops
+/// a triangle only where the scalar test returns at its first exit (three
+/// non-zero edge functions of mixed signs, computed by the same operations in
+/// the same order, so with the same bits), and every other triangle goes
+/// through [`intersect_vertices`] itself. So the hits are those of the scalar
+/// test, bit for bit.
+#[derive(Debug, Default)]
+pub(super) struct TrianglePackets {
+    packets: Vec<Packet>,
+    len: usize,
+}
+
+/// `rows[3 * vertex + axis][lane]`.
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(16))]
+struct Packet {
+    rows: [[f32; 4]; 9],
+}
+
+impl TrianglePackets {
+    pub(super) fn new(triangles: impl ExactSizeIterator<Item = [[f32; 3]; 3]>) -> TrianglePackets {
+        let len = triangles.len();
+        let mut packets = vec![Packet::default(); len.div_ceil(4)];
+        for (k, vertices) in triangles.enumerate() {
+            let packet = &mut packets[k / 4];
+            for (vertex, position) in vertices.iter().enumerate() {
+                for (axis, &coordinate) in position.iter().enumerate() {
+                    packet.rows[3 * vertex + axis][k % 4] = coordinate;
+                }
+            }
+        }
+        TrianglePackets { packets, len }
+    }
+
+    /// The bytes the packets take.
+    pub(super) fn memory(&self) -> usize {
+        self.packets.capacity() * std::mem::size_of::<Packet>()
+    }
+
+    /// Triangle `k`'s vertices.
+    #[inline(always)]
+    pub(super) fn vertices(&self, k: usize) -> [[f32; 3]; 3] {
+        let rows = &self.packets[k / 4].rows;
+        let lane = k % 4;
+        std::array::from_fn(|vertex| std::array::from_fn(|axis| rows[3 * vertex + axis][lane]))
+    }
+
+    /// Asks the CPU to start loading the packets of triangles `range`.
+    #[inline(always)]
+    pub(super) fn prefetch(&self, range: std::ops::Range<usize>) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(packet) = self.packets.get(range.start / 4) {
+            let address = packet as *const Packet as *const i8;
+            // SAFETY: a prefetch is a hint; it reads nothing the program sees.
+            // The three lines cover the 144-byte packet from any 16-byte
+            // alignment, and prefetching past the array faults nothing.
+            unsafe {
+                use std::arch::x86_64::*;
+                _mm_prefetch::<_MM_HINT_T0>(address);
+                _mm_prefetch::<_MM_HINT_T0>(address.wrapping_add(64));
+                _mm_prefetch::<_MM_HINT_T0>(address.wrapping_add(128));
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = range;
+    }
+
+    /// The nearest hit with `t_min < t < closest` among triangles `range`, and
+    /// which: the first of equals, as testing them one by one in order.
+    #[inline(always)]
+    pub(super) fn closest(
+        &self,
+        range: std::ops::Range<usize>,
+        shear: &RayShear,
+        ray: &Ray,
+        t_min: f32,
+        mut closest: f32,
+    ) -> Option<(usize, ShapeHit)> {
+        let mut best = None;
+        self.for_each_candidate(range, shear, |k| {
+            let vertices = self.vertices(k);
+            if let Some(hit) = intersect_vertices(&vertices, shear, ray, t_min, closest) {
+                closest = hit.t;
+                best = Some((k, hit));
+            }
+            false
+        });
+        best
+    }
+
+    /// Whether some triangle of `range` is hit with `t_min < t < t_max`.
+    #[inline(always)]
+    pub(super) fn any(
+        &self,
+        range: std::ops::Range<usize>,
+        shear: &RayShear,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+    ) -> bool {
+        self.for_each_candidate(range, shear, |k| {
+            intersect_vertices(&self.vertices(k), shear, ray, t_min, t_max).is_some()
+        })
+    }
+
+    /// Calls `visit(k)` in order for each triangle `k` of `range` that the
+    /// four-lane filter keeps, until `visit` returns true; returns whether it did.
+    #[inline(always)]
+    fn for_each_candidate(
+        &self,
+        range: std::ops::Range<usize>,
+        shear: &RayShear,
+        mut visit: impl FnMut(usize) -> bool,
+    ) -> bool {
+        let (mut k, end) = (range.start, range.end.min(self.len));
+        while k < end {
+            let packet = k / 4;
+            let first_lane = k % 4;
+            let lanes = (end - 4 * packet).min(4);
+            let in_range = (0b1111 >> (4 - lanes)) & (0b1111 << first_lane);
+            let mut kept = shear.not_separated(&self.packets[packet]) & in_range;
+            while kept != 0 {
+                let lane = kept.trailing_zeros() as usize;
+                kept &= kept - 1;
+                if visit(4 * packet + lane) {
+                    return true;
+                }
+            }
+            k = 4 * (packet + 1);
+        }
+        false
+    }
+}
+
+impl RayShear {
+    /// Bit `lane` clear where [`intersect_vertices`] surely misses that
+    /// lane's triangle: its three edge functions are non-zero and of mixed
+    /// signs. Lane for lane what [`RayShear::project`] and [`edge_function`]
+    /// compute.
+    #[inline(always)]
+    fn not_separated(&self, packet: &Packet) -> u32 {
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: SSE2 is part of x86_64; the loads read whole rows of
+            // the packet, which is aligned to 16 bytes.
+            unsafe { self.not_separated_sse(packet) }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            self.not_separated_portable(packet)
+        }
+    }
+
+    /// [`RayShear::not_separated`] in plain Rust.
+    #[cfg_attr(target_arch = "x86_64", allow(dead_code))]
+    #[inline(always)]
+    fn not_separated_portable(&self, packet: &Packet) -> u32 {
+        let mut kept = 0;
+        for lane in 0..4 {
+            let vertex = |v: usize| std::array::from_fn(|axis| packet.rows[3 * v + axis][lane]);
+            let [a, b, c] = [0, 1, 2].map(|v| self.project(vertex(v)));
+            let weights = [
+                edge_function(b, c),
+                edge_function(c, a),
+                edge_function(a, b),
+            ];
+            let separated = weights.iter().all(|w| *w != 0.0) && mixed_signs(weights);
+            kept |= (!separated as u32) << lane;
+        }
+        kept
+    }
+
+    /// [`RayShear::not_separated_portable`] in SSE instructions, operation
+    /// for operation (IEEE single precision, nothing fused), so with the same
+    /// bits.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn not_separated_sse(&self, packet: &Packet) -> u32 {
+        use std::arch::x86_64::*;
+        let rows = &packet.rows;
+        let origin = self.origin.map(|o| _mm_set1_ps(o));
+        let (sx, sy) = (_mm_set1_ps(self.sx), _mm_set1_ps(self.sy));
+        let project = |v: usize| {
+            let q =
+                |axis: usize| _mm_sub_ps(_mm_load_ps(rows[3 * v + axis].as_ptr()), origin[axis]);
+            let depth = q(self.kz);
+            (
+                _mm_sub_ps(q(self.kx), _mm_mul_ps(sx, depth)),
+                _mm_sub_ps(q(self.ky), _mm_mul_ps(sy, depth)),
+            )
+        };
+        let (a, b, c) = (project(0), project(1), project(2));
+        let edge = |p: (__m128, __m128), q: (__m128, __m128)| {
+            _mm_sub_ps(_mm_mul_ps(p.0, q.1), _mm_mul_ps(p.1, q.0))
+        };
+        let weights = [edge(b, c), edge(c, a), edge(a, b)];
+        let zero = _mm_setzero_ps();
+        let negative = weights.map(|w| _mm_cmplt_ps(w, zero));
+        let positive = weights.map(|w| _mm_cmpgt_ps(w, zero));
+        let is_zero = weights.map(|w| _mm_cmpeq_ps(w, zero));
+        let any = |m: [__m128; 3]| _mm_or_ps(_mm_or_ps(m[0], m[1]), m[2]);
+        let separated = _mm_andnot_ps(any(is_zero), _mm_and_ps(any(negative), any(positive)));
+        !(_mm_movemask_ps(separated) as u32) & 0b1111
+    }
+}
+
 /// The distance along the ray to the vertices' plane, if it surely lies in
 /// `(t_min, t_max)`. Computed in double precision from the f32 vertices, so its
 /// error is some 1e-16 of the triangle's size over the cosine of the incidence;
@@ -951,6 +1162,118 @@ mod tests {
         assert!(mixed_signs([1.0, 0.0, -1.0]));
         assert!(!mixed_signs([0.0, 0.0, -1.0]));
         assert!(!mixed_signs([2.0, 0.0, 1.0]));
+    }
+
+    /// Triangles and rays of every awkward kind: shared edges and vertices,
+    /// zero-area and sliver triangles, rays in or parallel to a face and along
+    /// an edge, axis-aligned rays, coordinates from 1e-30 to 1e30.
+    fn awkward_case(
+        rng: &mut crate::sampling::rng::SplitMix64,
+    ) -> ([[f32; 3]; 3], [f32; 3], [f32; 3]) {
+        let mut uniform = || (rng.next() >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0;
+        let scale = [1e-30f32, 1e-6, 1.0, 1.0, 1.0, 1e4, 1e30][(uniform().abs() * 6.99) as usize];
+        let mut point = || [uniform() * scale, uniform() * scale, uniform() * scale];
+        let mut vertices = [point(), point(), point()];
+        let mut origin = point();
+        let mut dir = point();
+        match (uniform().abs() * 8.0) as u32 {
+            // A zero-area triangle: a repeated vertex, or three on a line.
+            0 => vertices[2] = vertices[1],
+            1 => vertices[2] = std::array::from_fn(|i| vertices[0][i] * 0.5 + vertices[1][i] * 0.5),
+            // A ray along an edge, and one in the triangle's plane.
+            2 => {
+                origin = vertices[0];
+                dir = std::array::from_fn(|i| vertices[1][i] - vertices[0][i]);
+            }
+            3 => {
+                origin = std::array::from_fn(|i| 2.0 * vertices[0][i] - vertices[1][i]);
+                dir = std::array::from_fn(|i| vertices[2][i] - vertices[1][i]);
+            }
+            // Axis-aligned rays through a vertex.
+            4 => {
+                dir = [0.0, 0.0, -1.0];
+                origin = [vertices[1][0], vertices[1][1], vertices[1][2] + scale];
+            }
+            5 => dir = [1.0, -0.0, 0.0],
+            _ => {}
+        }
+        (vertices, origin, dir)
+    }
+
+    #[test]
+    fn packets_find_what_the_triangles_alone_find_bit_for_bit() {
+        let mut rng = crate::sampling::rng::SplitMix64::new(15);
+        let mut hits = 0;
+        for case in 0..3000 {
+            let count = 1 + case % 11;
+            let mut triangles = Vec::new();
+            let mut rays = Vec::new();
+            for _ in 0..count {
+                let (vertices, origin, dir) = awkward_case(&mut rng);
+                triangles.push(vertices);
+                rays.push((origin, dir));
+            }
+            // Neighbours sharing an edge, as in a mesh.
+            if count > 2 {
+                triangles[1] = [triangles[0][0], triangles[0][2], triangles[1][2]];
+            }
+            let packets = TrianglePackets::new(triangles.iter().copied());
+            for &(origin, dir) in &rays {
+                let r = Ray::new(array_to_vec3(origin), array_to_vec3(dir));
+                let shear = RayShear::new(&r);
+                for packet in &packets.packets {
+                    // The SSE filter against the plain one, lane for lane.
+                    assert_eq!(
+                        shear.not_separated(packet),
+                        shear.not_separated_portable(packet)
+                    );
+                }
+                for start in 0..count {
+                    for end in start + 1..=count.min(start + 5) {
+                        let (t_min, t_max) = (0.0, if end % 2 == 0 { f32::INFINITY } else { 1e3 });
+                        let mut expected = None;
+                        let mut closest = t_max;
+                        for (k, vertices) in triangles.iter().enumerate().take(end).skip(start) {
+                            if let Some(hit) =
+                                intersect_vertices(vertices, &shear, &r, t_min, closest)
+                            {
+                                closest = hit.t;
+                                expected = Some((k, hit));
+                            }
+                        }
+                        let got = packets.closest(start..end, &shear, &r, t_min, t_max);
+                        assert_eq!(
+                            got.map(|(k, h)| (
+                                k,
+                                h.t.to_bits(),
+                                h.param.x.to_bits(),
+                                h.param.y.to_bits()
+                            )),
+                            expected.map(|(k, h)| (
+                                k,
+                                h.t.to_bits(),
+                                h.param.x.to_bits(),
+                                h.param.y.to_bits()
+                            )),
+                            "case {case}, triangles {start}..{end}"
+                        );
+                        assert_eq!(
+                            packets.any(start..end, &shear, &r, t_min, t_max),
+                            expected.is_some()
+                        );
+                        hits += expected.is_some() as usize;
+                    }
+                }
+            }
+            for (k, vertices) in triangles.iter().enumerate() {
+                assert_eq!(
+                    packets.vertices(k).map(|v| v.map(f32::to_bits)),
+                    vertices.map(|v| v.map(f32::to_bits))
+                );
+            }
+        }
+        // Enough hits that the test says something.
+        assert!(hits > 1000, "{hits}");
     }
 
     #[test]

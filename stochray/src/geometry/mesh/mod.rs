@@ -23,7 +23,7 @@ pub use builder::MeshBuilder;
 
 use std::path::Path;
 
-use super::triangle::{intersect_vertices, vertices_hit_geometry, RayShear, TriangleAttributes};
+use super::triangle::{vertices_hit_geometry, RayShear, TriangleAttributes, TrianglePackets};
 use super::{GeometryError, HitGeometry, ShapeHit, Transform};
 use crate::accel::Hierarchy;
 use crate::math::{Aabb, Color, Ray, Vec2, Vec3};
@@ -198,10 +198,12 @@ fn malformed(shown: &str, described: &str) -> MeshFileError {
 /// A render-ready indexed triangle mesh.
 #[derive(Debug)]
 pub struct Mesh {
-    positions: Vec<[f32; 3]>,
+    /// The triangles' vertices in the BVH's leaf order, so a leaf's
+    /// triangles are side by side (and no index is followed to test them).
+    vertices: TrianglePackets,
     normals: Vec<[f32; 3]>,
     uvs: Vec<[f32; 2]>,
-    /// In the BVH's leaf order, so a leaf's triangles are side by side.
+    /// The vertex indices, in the same order, for the normals and (u, v)s.
     triangles: Vec<[u32; 3]>,
     tree: Hierarchy,
     bounds: Aabb,
@@ -227,7 +229,7 @@ impl Mesh {
             ..
         } = data;
         let mut mesh = Mesh {
-            positions,
+            vertices: TrianglePackets::default(),
             normals,
             uvs,
             triangles: Vec::new(),
@@ -235,13 +237,14 @@ impl Mesh {
             bounds: Aabb::EMPTY,
             triangle_bits: 0,
         };
+        let vertices_of = |t: [u32; 3]| t.map(|i| positions[i as usize]);
         let mut kept = triangles;
         let mut dropped = Vec::new();
         let mut number = 0;
         let mut failure = None;
         kept.retain(|&t| {
             number += 1;
-            match mesh.attributes_of(t) {
+            match mesh.attributes_of(vertices_of(t), t) {
                 Ok(_) => true,
                 Err(e @ GeometryError::NonFinite) => {
                     failure.get_or_insert((number - 1, e));
@@ -266,7 +269,7 @@ impl Mesh {
             ));
         }
         let bounds_of = |t: [u32; 3]| {
-            let [a, b, c] = t.map(|i| vec3(mesh.positions[i as usize]));
+            let [a, b, c] = vertices_of(t).map(vec3);
             Aabb::new(a, b).grow(c)
         };
         let (tree, order) = Hierarchy::build(kept.len(), |k| bounds_of(kept[k]));
@@ -279,9 +282,10 @@ impl Mesh {
             .iter()
             .fold(Aabb::EMPTY, |b, &t| b.union(bounds_of(t)));
         mesh.triangle_bits = super::part_bits(ordered.len());
+        mesh.vertices = TrianglePackets::new(ordered.iter().map(|&t| vertices_of(t)));
+        drop(positions);
         mesh.triangles = ordered;
         mesh.tree = tree;
-        mesh.positions.shrink_to_fit();
         Ok((Some(mesh), dropped))
     }
 
@@ -291,19 +295,19 @@ impl Mesh {
 
     /// The bytes the mesh holds: vertex arrays, triangles and BVH.
     pub fn memory(&self) -> usize {
-        self.positions.capacity() * 12
+        self.vertices.memory()
             + self.normals.capacity() * 12
             + self.uvs.capacity() * 8
             + self.triangles.capacity() * 12
             + self.tree.memory()
     }
 
-    #[inline(always)]
-    fn vertices_of(&self, t: [u32; 3]) -> [[f32; 3]; 3] {
-        t.map(|i| self.positions[i as usize])
-    }
-
-    fn attributes_of(&self, t: [u32; 3]) -> Result<TriangleAttributes, GeometryError> {
+    /// The attributes of the triangle with these vertices and vertex indices.
+    fn attributes_of(
+        &self,
+        vertices: [[f32; 3]; 3],
+        t: [u32; 3],
+    ) -> Result<TriangleAttributes, GeometryError> {
         let normals = (!self.normals.is_empty()).then(|| t.map(|i| vec3(self.normals[i as usize])));
         let uvs = (!self.uvs.is_empty()).then(|| {
             t.map(|i| {
@@ -311,7 +315,7 @@ impl Mesh {
                 Vec2::new(u, v)
             })
         });
-        TriangleAttributes::new(self.vertices_of(t).map(vec3), normals, uvs)
+        TriangleAttributes::new(vertices.map(vec3), normals, uvs)
     }
 
     /// The nearest triangle's hit, with the triangle added to its path.
@@ -327,28 +331,28 @@ impl Mesh {
     /// Whether some triangle is hit with `t_min < t < t_max`; stops at the first.
     pub fn occludes(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
         let shear = RayShear::new(ray);
-        self.tree.any_hit(ray, t_min, t_max, |leaf| {
-            leaf.into_iter().any(|k| {
-                let vertices = self.vertices_of(self.triangles[k]);
-                intersect_vertices(&vertices, &shear, ray, t_min, t_max).is_some()
-            })
-        })
+        self.tree.any_hit_prefetching(
+            ray,
+            t_min,
+            t_max,
+            |leaf| self.vertices.any(leaf, &shear, ray, t_min, t_max),
+            |leaf| self.vertices.prefetch(leaf),
+        )
     }
 
     fn closest(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<(u32, ShapeHit)> {
         let shear = RayShear::new(ray);
-        self.tree
-            .closest_hit(ray, t_min, t_max, |leaf, mut closest| {
-                let mut best = None;
-                for k in leaf {
-                    let vertices = self.vertices_of(self.triangles[k]);
-                    if let Some(hit) = intersect_vertices(&vertices, &shear, ray, t_min, closest) {
-                        closest = hit.t;
-                        best = Some((k as u32, hit));
-                    }
-                }
-                best
-            })
+        self.tree.closest_hit_prefetching(
+            ray,
+            t_min,
+            t_max,
+            |leaf, closest| {
+                self.vertices
+                    .closest(leaf, &shear, ray, t_min, closest)
+                    .map(|(k, hit)| (k as u32, hit))
+            },
+            |leaf| self.vertices.prefetch(leaf),
+        )
     }
 
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
@@ -362,11 +366,9 @@ impl Mesh {
         let Some((k, triangle_hit)) = found else {
             return HitGeometry::facing(ray, hit.t);
         };
-        let t = self.triangles[k as usize];
-        match self.attributes_of(t) {
-            Ok(attributes) => {
-                vertices_hit_geometry(&self.vertices_of(t), &attributes, ray, &triangle_hit)
-            }
+        let vertices = self.vertices.vertices(k as usize);
+        match self.attributes_of(vertices, self.triangles[k as usize]) {
+            Ok(attributes) => vertices_hit_geometry(&vertices, &attributes, ray, &triangle_hit),
             // Checked when the mesh was made; unreachable in practice.
             Err(_) => HitGeometry::facing(ray, hit.t),
         }
