@@ -4,7 +4,8 @@
 //! `cargo bench -p stochray --bench mesh_rays -- [--triangles N] [--runs R]
 //! [--write FOLDER]`. Prints rays per CPU-second (the thread's CPU time, so a
 //! shared machine disturbs it less than wall time), the median of R runs, and
-//! the BVH build time and size. `--write FOLDER` also writes the triangles,
+//! the BVH build time (on a pool of one thread and of two: CPU seconds of the
+//! process, and wall seconds) and size. `--write FOLDER` also writes the triangles,
 //! the rays and our figures there for `scripts/embree_compare.py`, which runs
 //! Embree on the very same data.
 //!
@@ -172,30 +173,52 @@ fn inside_rays(count: usize, rng: &mut Rng) -> Vec<Ray> {
     rays
 }
 
-/// The CPU time this thread has used, in seconds.
+/// The CPU time this thread (or with `CLOCK_PROCESS_CPUTIME_ID`, the whole
+/// process) has used, in seconds.
 #[cfg(unix)]
-fn thread_cpu_seconds() -> f64 {
+fn cpu_seconds(clock: libc::clockid_t) -> f64 {
     let mut time = libc::timespec {
         tv_sec: 0,
         tv_nsec: 0,
     };
     // SAFETY: clock_gettime writes the timespec it is given and nothing else.
-    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut time) };
+    unsafe { libc::clock_gettime(clock, &mut time) };
     time.tv_sec as f64 + time.tv_nsec as f64 * 1e-9
 }
 
+#[cfg(unix)]
+const THREAD: libc::clockid_t = libc::CLOCK_THREAD_CPUTIME_ID;
+#[cfg(unix)]
+const PROCESS: libc::clockid_t = libc::CLOCK_PROCESS_CPUTIME_ID;
+
 #[cfg(not(unix))]
-fn thread_cpu_seconds() -> f64 {
+fn cpu_seconds(_: i32) -> f64 {
     0.0
 }
 
-/// CPU seconds (wall seconds where the CPU clock is missing) of `work`.
-fn timed<T>(work: impl FnOnce() -> T) -> (T, f64, f64) {
-    let (cpu, wall) = (thread_cpu_seconds(), Instant::now());
+#[cfg(not(unix))]
+const THREAD: i32 = 0;
+#[cfg(not(unix))]
+const PROCESS: i32 = 0;
+
+/// CPU seconds of `clock` (wall seconds where the CPU clock is missing) and
+/// wall seconds of `work`.
+fn timed_on<T>(clock: Clock, work: impl FnOnce() -> T) -> (T, f64, f64) {
+    let (cpu, wall) = (cpu_seconds(clock), Instant::now());
     let result = work();
     let wall = wall.elapsed().as_secs_f64();
-    let cpu = thread_cpu_seconds() - cpu;
+    let cpu = cpu_seconds(clock) - cpu;
     (result, if cpu > 0.0 { cpu } else { wall }, wall)
+}
+
+#[cfg(unix)]
+type Clock = libc::clockid_t;
+#[cfg(not(unix))]
+type Clock = i32;
+
+/// [`timed_on`] this thread's clock.
+fn timed<T>(work: impl FnOnce() -> T) -> (T, f64, f64) {
+    timed_on(THREAD, work)
 }
 
 fn median(mut values: Vec<f64>) -> f64 {
@@ -319,19 +342,36 @@ fn main() -> std::io::Result<()> {
             let [a, b, c] = t.map(|i| vec3(data.positions[i as usize]));
             Aabb::new(a, b).grow(c)
         };
-        let builds: Vec<(f64, usize)> = (0..options.runs.min(3))
-            .map(|_| {
-                let ((tree, _), cpu, _) =
-                    timed(|| Hierarchy::build(triangles, |k| bounds_of(data.triangles[k])));
-                (cpu, tree.memory())
-            })
-            .collect();
-        let build = median(builds.iter().map(|b| b.0).collect());
-        let bytes = builds[0].1 as f64 / triangles as f64;
-        println!(
-            "{name}: {triangles} triangles; BVH build {build:.3} CPU-s ({:.3} s per million), {bytes:.1} B a triangle",
-            build * 1e6 / triangles as f64
-        );
+        let mut bytes = 0.0;
+        let mut build = 0.0;
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("a thread pool");
+            let builds: Vec<(f64, f64)> = (0..options.runs.min(3))
+                .map(|_| {
+                    let ((tree, _), cpu, wall) = timed_on(PROCESS, || {
+                        pool.install(|| {
+                            Hierarchy::build(triangles, |k| bounds_of(data.triangles[k]))
+                        })
+                    });
+                    bytes = tree.memory() as f64 / triangles as f64;
+                    (cpu, wall)
+                })
+                .collect();
+            let cpu = median(builds.iter().map(|b| b.0).collect());
+            let wall = median(builds.iter().map(|b| b.1).collect());
+            if threads == 1 {
+                build = cpu;
+            }
+            println!(
+                "{name}: {triangles} triangles; BVH build on {threads} thread(s) {cpu:.3} CPU-s, {wall:.3} s wall ({:.3} CPU-s, {:.3} s wall per million)",
+                cpu * 1e6 / triangles as f64,
+                wall * 1e6 / triangles as f64
+            );
+        }
+        println!("{name}: BVH nodes {bytes:.1} B a triangle");
         report += &format!("build {name} {triangles} {build:.4} {bytes:.2}\n");
         let ray_sets = if name == "terrain" {
             vec![
@@ -349,6 +389,10 @@ fn main() -> std::io::Result<()> {
         }
         let (mesh, _) = Mesh::new(data).expect("valid triangles");
         let mesh = mesh.expect("some triangles");
+        println!(
+            "{name}: the mesh holds {:.1} B a triangle (vertices, indices, BVH)",
+            mesh.memory() as f64 / triangles as f64
+        );
         for (set, rays) in &ray_sets {
             type Pass = fn(&Mesh, &[Ray]) -> Tally;
             for (query, pass) in [("closest", closest_pass as Pass), ("any", any_pass)] {

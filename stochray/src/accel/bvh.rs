@@ -9,6 +9,12 @@
 //! deep, the primitives are halved at their median, so no tree is deeper than
 //! [`MAX_DEPTH`] whatever the input, and traversal can use a fixed-size stack.
 //!
+//! Parallel: the two children of a node of at least [`PARALLEL_PRIMITIVES`]
+//! primitives are built at once (`rayon::join`), the second into an array of
+//! its own that is then appended with its indices moved by the first's size;
+//! so the tree is the one a single thread builds, node for node, whatever the
+//! number of threads.
+//!
 //! Layout: depth-first; an interior node's first child follows it in the array and
 //! `offset` names the second. The first child holds the smaller coordinates along
 //! the node's split axis, so traversal visits the near child first by the sign of
@@ -26,9 +32,12 @@ const BIN_COUNT: usize = 16;
 const SAH_DEPTH_LIMIT: usize = 30;
 /// Cost of visiting a node relative to testing one primitive.
 const TRAVERSAL_COST: f32 = 2.0;
+/// Nodes with at least this many primitives build their children in
+/// parallel: below it, a subtree takes less time than handing it over.
+const PARALLEL_PRIMITIVES: usize = 8192;
 
 /// 32 bytes: two nodes to a cache line.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C)]
 pub struct BvhNode {
     /// The node's box, as plain floats: an [`Aabb`] of 16-byte vectors would
@@ -122,8 +131,10 @@ pub fn build(items: &[(u32, Aabb)]) -> Bvh {
 
 /// Builds a tree over primitives `0..count` with bounds `bounds_of(i)` (finite
 /// and non-empty); `order` then names primitives by those numbers.
-pub fn build_with(count: usize, bounds_of: impl Fn(usize) -> Aabb) -> Bvh {
+pub fn build_with(count: usize, bounds_of: impl Fn(usize) -> Aabb + Sync) -> Bvh {
+    use rayon::prelude::*;
     let prims = (0..count)
+        .into_par_iter()
         .map(|i| {
             let b = bounds_of(i);
             BuildPrimitive {
@@ -296,23 +307,43 @@ fn build_node(
         }
     };
 
-    build_node(
-        &mut prims[..mid],
-        left,
-        first,
-        depth + 1,
-        sah_depth_limit,
-        nodes,
-    );
-    let second_child = nodes.len();
-    build_node(
-        &mut prims[mid..],
-        right,
-        first + mid,
-        depth + 1,
-        sah_depth_limit,
-        nodes,
-    );
+    let (first_prims, second_prims) = prims.split_at_mut(mid);
+    let second_child = if first_prims.len() + second_prims.len() >= PARALLEL_PRIMITIVES {
+        let mut second_nodes = Vec::new();
+        rayon::join(
+            || build_node(first_prims, left, first, depth + 1, sah_depth_limit, nodes),
+            || {
+                build_node(
+                    second_prims,
+                    right,
+                    first + mid,
+                    depth + 1,
+                    sah_depth_limit,
+                    &mut second_nodes,
+                )
+            },
+        );
+        let base = nodes.len();
+        nodes.extend(second_nodes.into_iter().map(|mut node| {
+            if node.count == 0 {
+                node.offset += base as u32;
+            }
+            node
+        }));
+        base
+    } else {
+        build_node(first_prims, left, first, depth + 1, sah_depth_limit, nodes);
+        let second_child = nodes.len();
+        build_node(
+            second_prims,
+            right,
+            first + mid,
+            depth + 1,
+            sah_depth_limit,
+            nodes,
+        );
+        second_child
+    };
     nodes[node_index] = BvhNode::new(bounds, second_child as u32, 0, axis as u16);
 }
 
@@ -478,6 +509,40 @@ mod tests {
         let mut order = bvh.order.clone();
         order.sort();
         assert_eq!(order, (0..8).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn one_thread_and_two_build_the_same_tree() {
+        // Enough boxes for several levels of parallel children, in clusters
+        // so that subtrees differ in size.
+        let mut state = crate::sampling::rng::SplitMix64::new(15);
+        let mut next = || (state.next() >> 40) as f32 / (1 << 24) as f32 * 100.0;
+        let items: Vec<_> = (0..8 * PARALLEL_PRIMITIVES as u32)
+            .map(|i| {
+                let cluster = (i % 7) as f32 * 300.0;
+                (i, unit_box_at(cluster + next(), next(), next() * 0.1))
+            })
+            .collect();
+        let build_on = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| build(&items))
+        };
+        let (one, two) = (build_on(1), build_on(2));
+        assert_eq!(one.nodes, two.nodes);
+        assert_eq!(one.order, two.order);
+        // Indices point forward into the array (the first child follows its
+        // parent, the second lies after the first's subtree).
+        for (i, node) in one.nodes.iter().enumerate() {
+            if node.count == 0 {
+                assert!(node.offset as usize > i + 1 && (node.offset as usize) < one.nodes.len());
+            }
+        }
+        let mut order = one.order.clone();
+        order.sort_unstable();
+        assert_eq!(order, (0..items.len() as u32).collect::<Vec<_>>());
     }
 
     #[test]

@@ -153,7 +153,8 @@ impl Hierarchy {
     /// The tree over `count` primitives with (finite, non-empty) bounds
     /// `bounds_of(i)`, and the leaf order: `order[k]` is the primitive that
     /// goes `k`-th.
-    pub fn build(count: usize, bounds_of: impl Fn(usize) -> Aabb) -> (Hierarchy, Vec<u32>) {
+    /// Built on the current rayon pool's threads; the same tree on any number.
+    pub fn build(count: usize, bounds_of: impl Fn(usize) -> Aabb + Sync) -> (Hierarchy, Vec<u32>) {
         assert!(
             count <= wide::MAX_PRIMITIVES,
             "more primitives than a BVH leaf can name"
