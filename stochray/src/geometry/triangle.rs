@@ -388,6 +388,10 @@ impl TrianglePackets {
         TrianglePackets { packets, len }
     }
 
+    pub(super) fn len(&self) -> usize {
+        self.len
+    }
+
     /// The bytes the packets take.
     pub(super) fn memory(&self) -> usize {
         self.packets.capacity() * std::mem::size_of::<Packet>()

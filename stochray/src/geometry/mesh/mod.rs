@@ -203,7 +203,8 @@ pub struct Mesh {
     vertices: TrianglePackets,
     normals: Vec<[f32; 3]>,
     uvs: Vec<[f32; 2]>,
-    /// The vertex indices, in the same order, for the normals and (u, v)s.
+    /// The vertex indices, in the same order, for the normals and (u, v)s;
+    /// empty if there are neither.
     triangles: Vec<[u32; 3]>,
     tree: Hierarchy,
     bounds: Aabb,
@@ -284,13 +285,17 @@ impl Mesh {
         mesh.triangle_bits = super::part_bits(ordered.len());
         mesh.vertices = TrianglePackets::new(ordered.iter().map(|&t| vertices_of(t)));
         drop(positions);
-        mesh.triangles = ordered;
+        if mesh.normals.is_empty() && mesh.uvs.is_empty() {
+            drop(ordered);
+        } else {
+            mesh.triangles = ordered;
+        }
         mesh.tree = tree;
         Ok((Some(mesh), dropped))
     }
 
     pub fn triangle_count(&self) -> usize {
-        self.triangles.len()
+        self.vertices.len()
     }
 
     /// The bytes the mesh holds: vertex arrays, triangles and BVH.
@@ -367,7 +372,8 @@ impl Mesh {
             return HitGeometry::facing(ray, hit.t);
         };
         let vertices = self.vertices.vertices(k as usize);
-        match self.attributes_of(vertices, self.triangles[k as usize]) {
+        let indices = self.triangles.get(k as usize).copied().unwrap_or_default();
+        match self.attributes_of(vertices, indices) {
             Ok(attributes) => vertices_hit_geometry(&vertices, &attributes, ray, &triangle_hit),
             // Checked when the mesh was made; unreachable in practice.
             Err(_) => HitGeometry::facing(ray, hit.t),
