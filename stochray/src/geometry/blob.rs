@@ -390,7 +390,7 @@ fn roots_in(
     let tolerance = 1e-13 * (1.0 + hi.abs().max(lo.abs()));
     let mut count = 0;
     for piece in 0..=critical {
-        let (mut a, mut b) = (breaks[piece], breaks[piece + 1]);
+        let (a, b) = (breaks[piece], breaks[piece + 1]);
         let (fa, fb) = (eval(k, degree, a), eval(k, degree, b));
         let root = if fa == 0.0 || (piece > 0 && near_zero(fa)) {
             a
