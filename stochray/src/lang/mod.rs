@@ -137,11 +137,10 @@ pub fn parse_file(path: &Path) -> Result<SceneDescription> {
 
 /// [`parse_file`] with macros defined and include folders given beforehand.
 pub fn parse_file_with(path: &Path, options: &ParseOptions) -> Result<SceneDescription> {
-    let bytes = crate::image_io::read_input_file(path, MAX_SCENE_FILE_BYTES)
-        .map_err(|e| Error::file(path.display(), crate::files::io_message(&e)))?;
+    let file = open_scene_file(path)?;
     let base_dir = path.parent().unwrap_or(Path::new(""));
-    parse_source(
-        decode(bytes),
+    parse_stream(
+        Box::new(file),
         &path.display().to_string(),
         base_dir,
         options,
@@ -149,26 +148,63 @@ pub fn parse_file_with(path: &Path, options: &ParseOptions) -> Result<SceneDescr
     )
 }
 
+/// A scene file opened for reading in blocks, if it is a regular file of at
+/// most [`MAX_SCENE_FILE_BYTES`].
+fn open_scene_file(path: &Path) -> Result<std::io::Take<std::fs::File>> {
+    let failed = |e: &std::io::Error| Error::file(path.display(), crate::files::io_message(e));
+    let file = crate::files::open_input(path).map_err(|e| failed(&e))?;
+    let length = file.metadata().map_err(|e| failed(&e))?.len();
+    if length > MAX_SCENE_FILE_BYTES {
+        return Err(Error::file(
+            path.display(),
+            format!("the file is too large ({length} bytes; at most {MAX_SCENE_FILE_BYTES})"),
+        ));
+    }
+    // `take`: a file that grows while it is read still stops at the limit.
+    Ok(std::io::Read::take(file, MAX_SCENE_FILE_BYTES))
+}
+
+/// Bytes read through it are hashed on the way.
+struct HashingReader<R> {
+    inner: R,
+    hasher: std::rc::Rc<std::cell::RefCell<blake3::Hasher>>,
+}
+
+impl<R: std::io::Read> std::io::Read for HashingReader<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.hasher.borrow_mut().update(&buf[..n]);
+        Ok(n)
+    }
+}
+
 /// [`parse_file_with`], returning beside the scene every file the
 /// preprocessor read (the scene and its includes, each once, in the order
 /// read), so that a command can refuse to write over any of them, each with
 /// the BLAKE3 hash of its bytes as they were read: the scene's fingerprint
-/// takes them from here instead of reading the files again.
+/// takes them from here instead of reading the files again. The scene file
+/// is hashed as it is parsed, a block at a time.
 pub fn parse_file_listing_sources(
     path: &Path,
     options: &ParseOptions,
 ) -> Result<(SceneDescription, Vec<(PathBuf, blake3::Hash)>)> {
-    let bytes = crate::image_io::read_input_file(path, MAX_SCENE_FILE_BYTES)
-        .map_err(|e| Error::file(path.display(), crate::files::io_message(&e)))?;
-    let known = vec![(path.to_path_buf(), blake3::hash(&bytes))];
+    let hasher = std::rc::Rc::new(std::cell::RefCell::new(blake3::Hasher::new()));
+    let file = HashingReader {
+        inner: open_scene_file(path)?,
+        hasher: hasher.clone(),
+    };
     let base_dir = path.parent().unwrap_or(Path::new(""));
-    parse_listing_sources(
-        decode(bytes),
+    let (desc, mut sources) = parse_listing_sources(
+        Source::Stream(Box::new(file)),
         &path.display().to_string(),
         base_dir,
         options,
-        known,
-    )
+    )?;
+    // The parse read the file to its end, so the hash covers all of it; an
+    // include of the scene itself read the same bytes.
+    sources.retain(|(known, _)| known != path);
+    sources.insert(0, (path.to_path_buf(), hasher.borrow().finalize()));
+    Ok((desc, sources))
 }
 
 /// [`parse_str_with`], returning beside the scene every file its
@@ -181,21 +217,31 @@ pub fn parse_str_listing_sources(
     base_dir: &Path,
     options: &ParseOptions,
 ) -> Result<(SceneDescription, Vec<(PathBuf, blake3::Hash)>)> {
-    parse_listing_sources(source.to_string(), file_name, base_dir, options, Vec::new())
+    parse_listing_sources(
+        Source::Text(source.to_string()),
+        file_name,
+        base_dir,
+        options,
+    )
 }
 
-/// Parses `text` with a disk reader that records, after `known`, every file
-/// the preprocessor reads and the hash of its bytes.
+/// A scene's text: whole, or a file read a block at a time.
+enum Source {
+    Text(String),
+    Stream(Box<dyn std::io::Read>),
+}
+
+/// Parses `source` with a disk reader that records every file the
+/// preprocessor reads and the hash of its bytes.
 fn parse_listing_sources(
-    text: String,
+    source: Source,
     file_name: &str,
     base_dir: &Path,
     options: &ParseOptions,
-    known: Vec<(PathBuf, blake3::Hash)>,
 ) -> Result<(SceneDescription, Vec<(PathBuf, blake3::Hash)>)> {
     use std::cell::RefCell;
     use std::rc::Rc;
-    let sources = Rc::new(RefCell::new(known));
+    let sources = Rc::new(RefCell::new(Vec::new()));
     let mut disk = disk_reader();
     let recorded = sources.clone();
     let reader: FileReader = Box::new(move |p: &Path| {
@@ -206,7 +252,10 @@ fn parse_listing_sources(
         }
         Ok(bytes)
     });
-    let desc = parse_source(text, file_name, base_dir, options, reader)?;
+    let desc = match source {
+        Source::Text(text) => parse_source(text, file_name, base_dir, options, reader)?,
+        Source::Stream(stream) => parse_stream(stream, file_name, base_dir, options, reader)?,
+    };
     let sources = sources.borrow().clone();
     Ok((desc, sources))
 }
@@ -271,11 +320,6 @@ pub fn preprocess_str(
     Ok(count)
 }
 
-/// Old scene files carry Latin-1 in their comments; that must not stop them.
-fn decode(bytes: Vec<u8>) -> String {
-    String::from_utf8(bytes).unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned())
-}
-
 fn parse_source(
     source: String,
     file_name: &str,
@@ -284,6 +328,24 @@ fn parse_source(
     read_file: preprocess::FileReader,
 ) -> Result<SceneDescription> {
     let tokens = preprocess::Preprocessor::new(
+        source,
+        file_name,
+        base_dir,
+        &options.defines,
+        &options.include_dirs,
+        read_file,
+    )?;
+    parser::Parser::new(tokens, base_dir).parse_scene()
+}
+
+fn parse_stream(
+    source: Box<dyn std::io::Read>,
+    file_name: &str,
+    base_dir: &Path,
+    options: &ParseOptions,
+    read_file: preprocess::FileReader,
+) -> Result<SceneDescription> {
+    let tokens = preprocess::Preprocessor::streaming(
         source,
         file_name,
         base_dir,

@@ -44,6 +44,7 @@
 //! [`MAX_EXPANSION_TOKENS`] tokens, and nesting is bounded wherever it recurses.
 
 use std::collections::{HashMap, VecDeque};
+use std::io::Read;
 use std::path::{Component, Path, PathBuf};
 use std::rc::Rc;
 use std::sync::Arc;
@@ -67,6 +68,8 @@ const MAX_NESTING: u32 = 200;
 const MAX_EXPANSION_DEPTH: usize = 1000;
 /// Text handed to the lexer at once; lines are batched for speed.
 const CHUNK_BYTES: usize = 32 * 1024;
+/// A scene file is read in blocks of this size, not whole.
+const STREAM_BLOCK_BYTES: usize = 1 << 20;
 
 /// The macros GNU cpp (12, x86-64 Linux: the cpp Rayshade 4.0.6 runs)
 /// defines before the file, as far as a scene could ask for them: the system
@@ -212,6 +215,12 @@ struct Scanner {
     /// Where a line's first NUL byte outside comments was passed: GNU cpp
     /// reads a NUL as white space and warns once for the line.
     null_characters: Vec<SourceLocation>,
+    /// The rest of the file when it is read in blocks: `text` then holds
+    /// only a window of it, from a little before `pos` to at least the end
+    /// of the logical line at `pos`.
+    stream: Option<TextStream>,
+    /// Why the stream stopped early, reported by the next line.
+    read_failure: Option<Error>,
 }
 
 impl Scanner {
@@ -224,6 +233,65 @@ impl Scanner {
             file,
             line_delta: 0,
             null_characters: Vec::new(),
+            stream: None,
+            read_failure: None,
+        }
+    }
+
+    /// A scanner that reads `reader` a block at a time, so that a large
+    /// scene is never held whole; it reads the text exactly as
+    /// [`Scanner::new`] reads the whole file decoded (lossy UTF-8, line
+    /// breaks made `\n`, a leading byte order mark dropped).
+    fn streaming(reader: Box<dyn Read>, file: Arc<str>) -> Scanner {
+        let mut scanner = Scanner::new(String::new(), file);
+        scanner.stream = Some(TextStream {
+            reader,
+            carry: Vec::new(),
+            at_start: true,
+            error: None,
+        });
+        scanner.make_line_whole();
+        scanner
+    }
+
+    /// Drops the text before `pos` once there is much of it, then reads on
+    /// until the window holds the whole logical line at `pos` (through a
+    /// line break that no backslash continues) or the file has ended.
+    fn make_line_whole(&mut self) {
+        if self.stream.is_none() {
+            return;
+        }
+        if self.pos >= STREAM_BLOCK_BYTES {
+            self.text.drain(..self.pos);
+            self.pos = 0;
+        }
+        self.read_through_line_end();
+    }
+
+    /// [`Scanner::make_line_whole`] without dropping text, so positions
+    /// held by the caller stay valid. A read error ends the text; the next
+    /// line reports it.
+    fn read_through_line_end(&mut self) {
+        let mut from = self.pos;
+        while let Some(stream) = &mut self.stream {
+            if logical_line_end(self.text.as_bytes(), from).is_some() {
+                return;
+            }
+            // Look again from just before the old end: a `\\` there may
+            // now be followed by the line break that it continues.
+            from = self.text.len().saturating_sub(1).max(self.pos);
+            if stream.read_block(&mut self.text) {
+                continue;
+            }
+            let error = stream.error.take();
+            self.stream = None;
+            if let Some(error) = error {
+                let message = crate::files::io_message(&error);
+                self.read_failure = Some(Error::scene(
+                    &self.location(),
+                    format!("cannot read the rest of the file: {message}"),
+                ));
+            }
         }
     }
 
@@ -294,6 +362,8 @@ impl Scanner {
         if c == '\n' {
             self.line = self.line.saturating_add(1);
             self.column = 1;
+            // A comment may go on over the line break.
+            self.read_through_line_end();
         } else {
             self.column = self.column.saturating_add(1);
         }
@@ -323,10 +393,14 @@ impl Scanner {
     /// expanded and spelled again; most lines of a large scene are like that.
     /// `only_predefined`: `macros` holds no macro but [`PREDEFINED_MACROS`].
     fn plain_line_length(
-        &self,
+        &mut self,
         macros: &HashMap<Rc<str>, Macro>,
         only_predefined: bool,
     ) -> Option<usize> {
+        self.make_line_whole();
+        if self.read_failure.is_some() {
+            return None; // the slow path reports it
+        }
         let rest = &self.text.as_bytes()[self.pos..];
         if rest.is_empty() {
             return None; // the end of the file: the slow path closes it
@@ -391,6 +465,10 @@ impl Scanner {
 
     /// The tokens of the next logical line, `None` at the end of the file.
     fn next_line(&mut self) -> Result<Option<Vec<PpToken>>> {
+        self.make_line_whole();
+        if let Some(error) = self.read_failure.take() {
+            return Err(error);
+        }
         if self.peek(0).is_none() {
             self.skip_splices();
             return Ok(None);
@@ -541,6 +619,106 @@ impl Scanner {
         }
         Some(text)
     }
+}
+
+/// The byte index of the first line break at or after `from` that no
+/// backslash continues (the end of a logical line), if the text holds one.
+fn logical_line_end(bytes: &[u8], from: usize) -> Option<usize> {
+    let mut search = from.min(bytes.len());
+    loop {
+        let i = search + bytes[search..].iter().position(|&b| b == b'\n')?;
+        if i > 0 && bytes[i - 1] == b'\\' {
+            search = i + 1;
+        } else {
+            return Some(i);
+        }
+    }
+}
+
+/// A file read in blocks and decoded as [`normalize_line_breaks`] and a
+/// lossy UTF-8 decoding of the whole file would decode it.
+struct TextStream {
+    reader: Box<dyn Read>,
+    /// Bytes read but not decoded yet: a character cut by the block's end,
+    /// or a `\r` whose `\n` may start the next block.
+    carry: Vec<u8>,
+    /// Nothing decoded yet (a byte order mark is dropped there).
+    at_start: bool,
+    /// The error that ended the reading early, if one did.
+    error: Option<std::io::Error>,
+}
+
+impl TextStream {
+    /// Decodes the next block onto `text`; `false` once the file has ended
+    /// (or failed: see `error`) and nothing more was added.
+    fn read_block(&mut self, text: &mut String) -> bool {
+        let mut bytes = std::mem::take(&mut self.carry);
+        let kept = bytes.len();
+        bytes.resize(kept + STREAM_BLOCK_BYTES, 0);
+        let mut filled = kept;
+        let finished = loop {
+            match self.reader.read(&mut bytes[filled..]) {
+                Ok(0) => break true,
+                Ok(n) => {
+                    filled += n;
+                    if filled == bytes.len() {
+                        break false;
+                    }
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => {
+                    self.error = Some(e);
+                    break true;
+                }
+            }
+        };
+        bytes.truncate(filled);
+        if !finished {
+            // Hold back what the next block may complete.
+            let mut cut = match std::str::from_utf8(&bytes) {
+                Ok(_) => bytes.len(),
+                Err(e) if e.error_len().is_none() => e.valid_up_to(),
+                Err(_) => utf8_prefix_end(&bytes),
+            };
+            if cut > 0 && bytes[cut - 1] == b'\r' {
+                cut -= 1;
+            }
+            self.carry = bytes.split_off(cut);
+        }
+        if bytes.is_empty() && finished {
+            return false;
+        }
+        let mut decoded = String::from_utf8_lossy(&bytes);
+        if self.at_start && !decoded.is_empty() {
+            self.at_start = false;
+            if let Some(rest) = decoded.strip_prefix('\u{feff}') {
+                decoded = rest.to_string().into();
+            }
+        }
+        if decoded.contains('\r') {
+            text.push_str(&decoded.replace("\r\n", "\n").replace('\r', "\n"));
+        } else {
+            text.push_str(&decoded);
+        }
+        true
+    }
+}
+
+/// Where the bytes stop that the next block cannot change the decoding of:
+/// before a last character that is incomplete, after an invalid sequence.
+fn utf8_prefix_end(bytes: &[u8]) -> usize {
+    let mut end = 0;
+    for chunk in bytes.utf8_chunks() {
+        end += chunk.valid().len();
+        let invalid = chunk.invalid();
+        if end + invalid.len() == bytes.len()
+            && std::str::from_utf8(invalid).is_err_and(|e| e.error_len().is_none())
+        {
+            return end;
+        }
+        end += invalid.len();
+    }
+    end
 }
 
 /// A file's text with a leading UTF-8 byte order mark removed and every line
@@ -721,6 +899,33 @@ impl Preprocessor {
         include_dirs: &[PathBuf],
         read_file: FileReader,
     ) -> Result<Preprocessor> {
+        let scanner = Scanner::new(source, Arc::from(file_name));
+        Preprocessor::with_scanner(scanner, file_name, folder, defines, include_dirs, read_file)
+    }
+
+    /// [`Preprocessor::new`] for a scene read from `source` a block at a
+    /// time: the text is never held whole (a million-triangle scene is
+    /// some 140 MB of it).
+    pub fn streaming(
+        source: Box<dyn Read>,
+        file_name: &str,
+        folder: &Path,
+        defines: &[(String, String)],
+        include_dirs: &[PathBuf],
+        read_file: FileReader,
+    ) -> Result<Preprocessor> {
+        let scanner = Scanner::streaming(source, Arc::from(file_name));
+        Preprocessor::with_scanner(scanner, file_name, folder, defines, include_dirs, read_file)
+    }
+
+    fn with_scanner(
+        scanner: Scanner,
+        file_name: &str,
+        folder: &Path,
+        defines: &[(String, String)],
+        include_dirs: &[PathBuf],
+        read_file: FileReader,
+    ) -> Result<Preprocessor> {
         let mut macros = HashMap::new();
         for (name, value) in PREDEFINED_MACROS {
             macros.insert(
@@ -752,7 +957,7 @@ impl Preprocessor {
             );
         }
         let main = OpenFile {
-            scanner: Scanner::new(source, Arc::from(file_name)),
+            scanner,
             folder: folder.to_path_buf(),
             key: normalize(&folder.join(file_name_only(file_name))),
             conditionals: Vec::new(),
