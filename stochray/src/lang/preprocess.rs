@@ -242,13 +242,14 @@ impl Scanner {
     /// scene is never held whole; it reads the text exactly as
     /// [`Scanner::new`] reads the whole file decoded (lossy UTF-8, line
     /// breaks made `\n`, a leading byte order mark dropped).
-    fn streaming(reader: Box<dyn Read>, file: Arc<str>) -> Scanner {
+    fn streaming(reader: Box<dyn Read>, file: Arc<str>, block_bytes: usize) -> Scanner {
         let mut scanner = Scanner::new(String::new(), file);
         scanner.stream = Some(TextStream {
             reader,
             carry: Vec::new(),
             at_start: true,
             error: None,
+            block_bytes,
         });
         scanner.make_line_whole();
         scanner
@@ -258,10 +259,10 @@ impl Scanner {
     /// until the window holds the whole logical line at `pos` (through a
     /// line break that no backslash continues) or the file has ended.
     fn make_line_whole(&mut self) {
-        if self.stream.is_none() {
+        let Some(stream) = &self.stream else {
             return;
-        }
-        if self.pos >= STREAM_BLOCK_BYTES {
+        };
+        if self.pos >= stream.block_bytes {
             self.text.drain(..self.pos);
             self.pos = 0;
         }
@@ -646,6 +647,8 @@ struct TextStream {
     at_start: bool,
     /// The error that ended the reading early, if one did.
     error: Option<std::io::Error>,
+    /// Bytes read at a time ([`STREAM_BLOCK_BYTES`]; less in tests).
+    block_bytes: usize,
 }
 
 impl TextStream {
@@ -654,7 +657,7 @@ impl TextStream {
     fn read_block(&mut self, text: &mut String) -> bool {
         let mut bytes = std::mem::take(&mut self.carry);
         let kept = bytes.len();
-        bytes.resize(kept + STREAM_BLOCK_BYTES, 0);
+        bytes.resize(kept + self.block_bytes.max(1), 0);
         let mut filled = kept;
         let finished = loop {
             match self.reader.read(&mut bytes[filled..]) {
@@ -914,7 +917,7 @@ impl Preprocessor {
         include_dirs: &[PathBuf],
         read_file: FileReader,
     ) -> Result<Preprocessor> {
-        let scanner = Scanner::streaming(source, Arc::from(file_name));
+        let scanner = Scanner::streaming(source, Arc::from(file_name), STREAM_BLOCK_BYTES);
         Preprocessor::with_scanner(scanner, file_name, folder, defines, include_dirs, read_file)
     }
 
@@ -2392,6 +2395,66 @@ mod tests {
     }
 
     // ----- includes -----
+
+    /// A scene read a few bytes at a time gives the tokens, places,
+    /// warnings and errors of the same bytes read whole: characters, `\r\n`
+    /// and backslash-newlines cut by a block's end, comments over lines,
+    /// a byte order mark, Latin-1 bytes.
+    #[test]
+    fn a_stream_read_in_small_blocks_reads_as_the_whole_text() {
+        let scenes: [&[u8]; 7] = [
+            b"\xef\xbb\xbfsphere 1 0 0 0\r\n/* a\r\nb \xc3\xa9\xe2\x82\xac */ sphere 2 \\\n 0 0 0\n",
+            b"#define R 3\nsphere R 0 0 0 /* caf\xe9 */\rsphere 1 1 1 1\n#if 0\nbad\n#endif\n",
+            b"triangle 0 0 0 1 0 0 0 1 0\ntriangle 0 0 0 \\\r\n1 0 0\\\n\\\n 0 1 0 // x\n",
+            b"sphere 1 0 0 0\n  /* never closed\n\n",
+            b"#define F(a, b) a b\nsphere F(1,\n 2) 0 0\n\xff\xfe\x00sphere 1 0 0 0",
+            b"\r\r\n\n\r",
+            b"",
+        ];
+        let run = |mut p: Preprocessor| {
+            let mut seen = Vec::new();
+            loop {
+                match p.next_token() {
+                    Ok(t) if t.kind == TokenKind::Eof => {
+                        seen.push(format!("end {}", t.location));
+                        break;
+                    }
+                    Ok(t) => seen.push(format!("{:?} {}", t.kind, t.location)),
+                    Err(e) => {
+                        seen.push(format!("error {e}"));
+                        break;
+                    }
+                }
+            }
+            for w in p.take_warnings() {
+                seen.push(format!("warning {}: {}", w.location, w.message));
+            }
+            seen
+        };
+        for scene in scenes {
+            let text = String::from_utf8_lossy(scene).into_owned();
+            let whole =
+                Preprocessor::new(text, "s.ray", Path::new(""), &[], &[], memory_files(&[]));
+            let expected = run(whole.unwrap());
+            assert!(expected.len() > 1 || scene.len() < 8, "{expected:?}");
+            for block in [1, 2, 3, 5, 64] {
+                let scanner = Scanner::streaming(
+                    Box::new(std::io::Cursor::new(scene.to_vec())),
+                    Arc::from("s.ray"),
+                    block,
+                );
+                let streamed = Preprocessor::with_scanner(
+                    scanner,
+                    "s.ray",
+                    Path::new(""),
+                    &[],
+                    &[],
+                    memory_files(&[]),
+                );
+                assert_eq!(run(streamed.unwrap()), expected, "block {block}: {scene:?}");
+            }
+        }
+    }
 
     #[test]
     fn includes_nest_through_relative_folders() {

@@ -1266,7 +1266,7 @@ mod tests {
             Err(e) => e.to_string(),
         };
         let message = error_of("mesh bad.obj\n");
-        assert!(message.contains("bad.obj:3: "), "{message}");
+        assert!(message.contains("bad.obj:3:5: "), "{message}");
         let message = error_of("mesh none.ply\n");
         assert!(
             message.starts_with("t.ray:1:1: ") && message.contains("no such file"),

@@ -31,12 +31,13 @@ pub fn is_mesh_file(path: &Path) -> bool {
         .is_some_and(|e| e == "obj" || e == "ply")
 }
 
-/// The scene for the mesh file `path`: the file is read once here for its
-/// bounds (and again by the builder).
+/// The scene for the mesh file `path`: the file is read here for its
+/// bounds, and what was read is kept for the builder, which then need not
+/// read it again.
 pub fn describe_mesh_file(path: &Path) -> Result<SceneDescription> {
     let shown = path.display().to_string();
-    // The builder reads the file again and reports its warnings.
-    let (parts, _) = mesh::load(path).map_err(|e| match e {
+    // The builder takes the parts and reports their warnings.
+    let (parts, warnings) = mesh::load(path).map_err(|e| match e {
         MeshFileError::Unreadable(message) => Error::Input {
             path: shown.clone(),
             message,
@@ -55,7 +56,7 @@ pub fn describe_mesh_file(path: &Path) -> Result<SceneDescription> {
             path: shown.clone(),
             message: "the mesh has no triangles".into(),
         })?;
-    drop(parts);
+    mesh::keep_for_next_load(path, (parts, warnings));
     let mut desc = SceneDescription::default();
     let center = bounds.min * 0.5 + bounds.max * 0.5;
     let radius = (bounds.diagonal().length() * 0.5).max(1e-6);

@@ -83,7 +83,7 @@ impl MeshBuilder {
 /// A fast hash for vertex keys (FxHash's multiply and rotate): the default
 /// SipHash would take much of a large mesh's time.
 #[derive(Clone, Copy, Default)]
-struct BuildVertexHasher;
+pub(super) struct BuildVertexHasher;
 
 impl std::hash::BuildHasher for BuildVertexHasher {
     type Hasher = VertexHasher;
@@ -92,7 +92,7 @@ impl std::hash::BuildHasher for BuildVertexHasher {
     }
 }
 
-struct VertexHasher(u64);
+pub(super) struct VertexHasher(u64);
 
 impl std::hash::Hasher for VertexHasher {
     fn finish(&self) -> u64 {

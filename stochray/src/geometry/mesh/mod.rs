@@ -19,6 +19,7 @@ pub mod obj;
 pub mod ply;
 pub use obj::MeshWarning;
 
+use builder::BuildVertexHasher;
 pub use builder::MeshBuilder;
 
 use std::path::Path;
@@ -144,9 +145,57 @@ pub enum MeshFileError {
     Malformed { place: String, message: String },
 }
 
+/// What [`load`] gives: the parts and what did not stop them being read.
+pub type LoadedMesh = (Vec<MeshPart>, Vec<MeshWarning>);
+
+/// A mesh file read once already and kept for the next [`load`] of the same
+/// unchanged file: `render model.obj` reads the file to frame it, then the
+/// builder takes the parts from here instead of reading it again.
+static KEPT: std::sync::Mutex<Option<KeptMesh>> = std::sync::Mutex::new(None);
+
+struct KeptMesh {
+    path: std::path::PathBuf,
+    stamp: FileStamp,
+    mesh: LoadedMesh,
+}
+
+/// A file's length and modification time: a file changed since it was kept
+/// is read again.
+type FileStamp = (u64, Option<std::time::SystemTime>);
+
+fn stamp_of(path: &Path) -> Option<FileStamp> {
+    let metadata = std::fs::metadata(path).ok()?;
+    Some((metadata.len(), metadata.modified().ok()))
+}
+
+/// Keeps `mesh`, read from `path`, for the next [`load`] of it (one mesh is
+/// kept at a time).
+pub fn keep_for_next_load(path: &Path, mesh: LoadedMesh) {
+    let Some(stamp) = stamp_of(path) else {
+        return;
+    };
+    let kept = KeptMesh {
+        path: path.to_path_buf(),
+        stamp,
+        mesh,
+    };
+    *KEPT.lock().unwrap_or_else(|e| e.into_inner()) = Some(kept);
+}
+
+fn take_kept(path: &Path) -> Option<LoadedMesh> {
+    let mut slot = KEPT.lock().unwrap_or_else(|e| e.into_inner());
+    let matches = slot
+        .as_ref()
+        .is_some_and(|k| k.path == path && Some(k.stamp) == stamp_of(path));
+    matches.then(|| slot.take().map(|k| k.mesh)).flatten()
+}
+
 /// Reads an OBJ (`.obj`) or PLY (`.ply`) file, by its extension, with what
 /// in it did not stop it being read (an OBJ's missing material library).
-pub fn load(path: &Path) -> Result<(Vec<MeshPart>, Vec<MeshWarning>), MeshFileError> {
+pub fn load(path: &Path) -> Result<LoadedMesh, MeshFileError> {
+    if let Some(kept) = take_kept(path) {
+        return Ok(kept);
+    }
     let shown = path.display().to_string();
     let extension = path
         .extension()
