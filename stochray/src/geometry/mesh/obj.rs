@@ -96,6 +96,9 @@ struct ObjReader {
     warnings: Vec<MeshWarning>,
     /// A face's corners, reused from face to face.
     face: Vec<[u32; 3]>,
+    /// For each position, the last vertex made of it: (part, uv index,
+    /// normal index, vertex index in the part).
+    last_use: Vec<[u32; 4]>,
 }
 
 type LineError = (usize, String);
@@ -232,13 +235,31 @@ impl ObjReader {
                 part
             }
         };
+        let part_number = part as u32;
         let part = &mut self.parts[part];
+        let defined = self.positions.len();
+        let last_use = &mut self.last_use;
+        if last_use.len() < defined {
+            last_use.resize(defined, [u32::MAX; 4]);
+        }
         let mut vertex = |corner: [u32; 3]| -> u32 {
+            // Most positions come with one (uv, normal) in one part: the
+            // position's last vertex answers without hashing.
+            let quick = last_use.get_mut(corner[0] as usize);
+            if let Some(&[p, uv, normal, index]) = quick.as_deref() {
+                if p == part_number && uv == corner[1] && normal == corner[2] {
+                    return index;
+                }
+            }
             let next = part.corners.len() as u32;
-            *part.index_of.entry(corner).or_insert_with(|| {
+            let index = *part.index_of.entry(corner).or_insert_with(|| {
                 part.corners.push(corner);
                 next
-            })
+            });
+            if let Some(entry) = quick {
+                *entry = [part_number, corner[1], corner[2], index];
+            }
+            index
         };
         let first = vertex(self.face[0]);
         let mut previous = vertex(self.face[1]);
