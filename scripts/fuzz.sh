@@ -3,7 +3,7 @@
 # inputs it tried. Usage: scripts/fuzz.sh TARGET SECONDS [extra libFuzzer args]
 # Needs the nightly toolchain and cargo-fuzz (`cargo install cargo-fuzz`).
 # Targets: preprocess parse build_scene heightfield image_pnm image_rle
-# image_png image_jpeg image_exr image_hdr mesh_ply. See docs/FUZZING.md.
+# image_png image_jpeg image_exr image_hdr mesh_ply mesh_obj. See docs/FUZZING.md.
 set -euo pipefail
 
 if [ $# -lt 2 ]; then
