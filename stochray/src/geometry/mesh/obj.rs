@@ -112,7 +112,7 @@ impl ObjReader {
         match keyword {
             b"v" => {
                 let end = line.len() + 1;
-                let [x, y, z] = numbers::<3>(&mut words, end, "a vertex")?;
+                let [x, y, z] = numbers::<3>(&mut words, end, "a vertex position")?;
                 match words.next() {
                     None => self.positions.push([x, y, z]),
                     Some(w) => match (words.next(), words.next(), words.next()) {
