@@ -606,7 +606,7 @@ fn table() -> Vec<Row> {
         row(
             "an OBJ cut inside a vertex",
             "mesh t.obj\n",
-            "t.obj:3",
+            "t.obj:3:6",
             "position",
         ),
         "t.obj",
