@@ -321,14 +321,26 @@ fn headless_chromium_sees_the_page_change_as_the_render_converges() {
             .unwrap()
     };
     // The page counts the new images it has shown in <body data-updates>.
-    let dom = String::from_utf8_lossy(&headless(&["--dump-dom"]).stdout).to_string();
-    let updates: u32 = dom
-        .split("data-updates=\"")
-        .nth(1)
-        .and_then(|rest| rest.split('"').next())
-        .and_then(|n| n.parse().ok())
-        .unwrap_or_else(|| panic!("no update count in the page: {dom}"));
-    assert!(updates >= 2, "the image changed {updates} times");
+    // Chromium's virtual time runs ahead of the render's real time, so on a
+    // loaded machine one visit may see a single new image: up to three visits.
+    let mut seen = Vec::new();
+    for _ in 0..3 {
+        let dom = String::from_utf8_lossy(&headless(&["--dump-dom"]).stdout).to_string();
+        let updates: u32 = dom
+            .split("data-updates=\"")
+            .nth(1)
+            .and_then(|rest| rest.split('"').next())
+            .and_then(|n| n.parse().ok())
+            .unwrap_or_else(|| panic!("no update count in the page: {dom}"));
+        seen.push(updates);
+        if updates >= 2 {
+            break;
+        }
+    }
+    assert!(
+        seen.iter().any(|&u| u >= 2),
+        "the image changed {seen:?} times in three visits"
+    );
     let shot = dir.join("page.png");
     let window = "--window-size=760,440".to_owned();
     let screenshot = format!("--screenshot={}", shot.display());

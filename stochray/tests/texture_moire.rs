@@ -30,20 +30,28 @@ fn surface(desc: &mut SceneDescription, grey: f32) -> SurfaceId {
     })
 }
 
-/// A floor at z = 0 under a camera 1 unit above it, looking 3° down, so the
-/// horizon crosses the upper part of the image. Lit by ambient light only,
+/// A floor at z = −0.5 under a camera 1 unit above it, looking 3° down, so
+/// the horizon crosses the upper part of the image. Lit by ambient light only,
 /// so each pixel is the mean of the two surfaces' ambient colours by coverage.
+/// (Mid-cell in z: on the checker's cell boundary z = 0 the board would mix
+/// in Rayshade's roundoff of the hit point, which this test is not about.)
 fn floor_scene(texture: TextureKind, light: SurfaceId) -> SceneDescription {
     let mut desc = SceneDescription::default();
-    let mut floor = floor(light);
+    let mut floor = object(
+        ShapeDesc::Plane {
+            point: Vec3::new(0.0, 0.0, -0.5),
+            normal: Vec3::Z,
+        },
+        light,
+    );
     floor.textures.push(TextureDesc {
         kind: texture,
         location: here(),
     });
     desc.objects.push(floor);
     desc.camera = CameraDesc {
-        eye: Vec3::new(0.3, 0.0, 1.0),
-        look: Vec3::new(0.3, 20.0, 0.0),
+        eye: Vec3::new(0.3, 0.0, 0.5),
+        look: Vec3::new(0.3, 20.0, -0.5),
         up: Vec3::Z,
         hfov: 60.0,
         ..CameraDesc::default()
