@@ -757,10 +757,13 @@ for file in cut.png cut.jpg cut.exr lie.ppm lie16.ppm lie3.ppm neg.pgm; do
     printf '%s\nsphere 1 0 0 0 texture image %s\n' "$view" "$file" >s.ray
     check "lying texture $file" 2 render -q s.ray -o o.png
 done
-for file in short.hf nan.hf huge.hf; do
+for file in short.hf huge.hf; do
     printf '%s\nheightfield %s\n' "$view" "$file" >s.ray
     check "lying height field $file" 2 render -q s.ray -o o.png
 done
+# A NaN height is a hole in the field, as Rayshade 4.0.6 draws it: rendered.
+printf '%s\nheightfield nan.hf\n' "$view" >s.ray
+check "height field with a NaN height (a hole)" 0 render -q s.ray -o o.png
 for file in cut.obj cut.ply; do
     printf '%s\nmesh %s\n' "$view" "$file" >s.ray
     run "cut mesh $file" 2 render -q s.ray -o o.png &&
