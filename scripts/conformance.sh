@@ -5,6 +5,9 @@
 #
 # usage: scripts/conformance.sh [SCENE-NAME-PATTERN]
 #   THREADS (default 2): stochray's worker threads.
+#   ADAPTIVE=1: stochray renders with -T 0 0 0, the refinement Rayshade does at
+#   the -T 0 0 0 its references are made with (it leaves flat pixels at one
+#   sample), so both do the same work; the images are the same to 0.02 dB.
 #   RAYSHADE (optional): a Rayshade 4.0.6 binary; when set, Rayshade renders each
 #   scene again here (one thread: it has no other) and its CPU time is measured
 #   in the same run; else its time is the committed one in
@@ -27,6 +30,7 @@ for scene in *.ray; do
   name=${scene%.ray}
   [ -n "$pattern" ] && [[ $name != *$pattern* ]] && continue
   args=(-S 8)
+  [ "${ADAPTIVE:-0}" = 1 ] && args+=(-T 0 0 0)
   head -5 "$scene" | grep -q 'conformance: own-samples' && args=()
   floor=$(head -5 "$scene" | sed -n 's/.*conformance: min-psnr \([0-9.]*\).*/\1/p')
   floor=${floor:-35}
