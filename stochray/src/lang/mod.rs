@@ -139,8 +139,8 @@ pub fn parse_file(path: &Path) -> Result<SceneDescription> {
 pub fn parse_file_with(path: &Path, options: &ParseOptions) -> Result<SceneDescription> {
     let file = open_scene_file(path)?;
     let base_dir = path.parent().unwrap_or(Path::new(""));
-    parse_stream(
-        Box::new(file),
+    parse_source(
+        Source::Stream(Box::new(file)),
         &path.display().to_string(),
         base_dir,
         options,
@@ -226,7 +226,7 @@ pub fn parse_str_listing_sources(
 }
 
 /// A scene's text: whole, or a file read a block at a time.
-enum Source {
+pub(crate) enum Source {
     Text(String),
     Stream(Box<dyn std::io::Read>),
 }
@@ -252,10 +252,7 @@ fn parse_listing_sources(
         }
         Ok(bytes)
     });
-    let desc = match source {
-        Source::Text(text) => parse_source(text, file_name, base_dir, options, reader)?,
-        Source::Stream(stream) => parse_stream(stream, file_name, base_dir, options, reader)?,
-    };
+    let desc = parse_source(source, file_name, base_dir, options, reader)?;
     let sources = sources.borrow().clone();
     Ok((desc, sources))
 }
@@ -274,7 +271,7 @@ pub fn parse_str_with(
     options: &ParseOptions,
 ) -> Result<SceneDescription> {
     parse_source(
-        source.to_string(),
+        Source::Text(source.to_string()),
         file_name,
         base_dir,
         options,
@@ -292,7 +289,13 @@ pub fn parse_str_with_reader(
     options: &ParseOptions,
     read_file: FileReader,
 ) -> Result<SceneDescription> {
-    parse_source(source.to_string(), file_name, base_dir, options, read_file)
+    parse_source(
+        Source::Text(source.to_string()),
+        file_name,
+        base_dir,
+        options,
+        read_file,
+    )
 }
 
 /// Runs the preprocessor and lexer alone over `source` to the end of the
@@ -320,38 +323,22 @@ pub fn preprocess_str(
     Ok(count)
 }
 
+/// Preprocesses, lexes and parses `source` (text, or a file read in blocks).
 fn parse_source(
-    source: String,
+    source: Source,
     file_name: &str,
     base_dir: &Path,
     options: &ParseOptions,
     read_file: preprocess::FileReader,
 ) -> Result<SceneDescription> {
-    let tokens = preprocess::Preprocessor::new(
-        source,
-        file_name,
-        base_dir,
-        &options.defines,
-        &options.include_dirs,
-        read_file,
-    )?;
-    parser::Parser::new(tokens, base_dir).parse_scene()
-}
-
-fn parse_stream(
-    source: Box<dyn std::io::Read>,
-    file_name: &str,
-    base_dir: &Path,
-    options: &ParseOptions,
-    read_file: preprocess::FileReader,
-) -> Result<SceneDescription> {
-    let tokens = preprocess::Preprocessor::streaming(
-        source,
-        file_name,
-        base_dir,
-        &options.defines,
-        &options.include_dirs,
-        read_file,
-    )?;
+    let (defines, dirs) = (&options.defines, &options.include_dirs);
+    let tokens = match source {
+        Source::Text(text) => {
+            preprocess::Preprocessor::new(text, file_name, base_dir, defines, dirs, read_file)?
+        }
+        Source::Stream(stream) => preprocess::Preprocessor::streaming(
+            stream, file_name, base_dir, defines, dirs, read_file,
+        )?,
+    };
     parser::Parser::new(tokens, base_dir).parse_scene()
 }

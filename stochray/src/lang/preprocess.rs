@@ -2467,7 +2467,7 @@ fn integer_literal(text: &str) -> std::result::Result<IntegerLiteral, &'static s
 
 #[cfg(test)]
 mod tests {
-    use super::super::{parse_file_with, parse_source, ParseOptions};
+    use super::super::{parse_file_with, parse_source, ParseOptions, Source};
     use super::*;
     use crate::scene::description::{SceneDescription, ShapeDesc};
     use proptest::prelude::*;
@@ -2527,7 +2527,7 @@ mod tests {
         options: &ParseOptions,
     ) -> Result<SceneDescription, String> {
         parse_source(
-            main.to_string(),
+            Source::Text(main.to_string()),
             "s/main.ray",
             Path::new("s"),
             options,
