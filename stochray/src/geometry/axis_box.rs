@@ -54,46 +54,50 @@ impl AxisBox {
         Ok(b)
     }
 
-    /// Slab test that remembers which face each of entry and exit went through.
+    /// Slab test; the face is worked out only for a hit.
+    ///
+    /// Branch-free over the axes: a direction component of ±0 makes its
+    /// reciprocal ±∞, so a ray parallel to a slab gets (−∞, +∞) from it when
+    /// inside (NaN on a face plane, which the comparisons skip: the slab is
+    /// inclusive) and an empty interval when outside, as if that axis were
+    /// tested by hand. Which plane is near follows the reciprocal's sign, so
+    /// the planes keep their order also for ±∞.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
+        let d = ray.dir;
+        let inv = Vec3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
+        let t_lo = (self.min - ray.origin).mul_elem(inv);
+        let t_hi = (self.max - ray.origin).mul_elem(inv);
+        let positive = [inv.x > 0.0, inv.y > 0.0, inv.z > 0.0];
+        let mut near = [0.0f32; 3];
+        let mut far = [0.0f32; 3];
         let mut entry = f32::NEG_INFINITY;
-        let mut entry_face = 0;
         let mut exit = f32::INFINITY;
-        let mut exit_face = 0;
         for axis in 0..3 {
-            let (o, d) = (ray.origin[axis], ray.dir[axis]);
-            let (lo, hi) = (self.min[axis], self.max[axis]);
-            if d == 0.0 {
-                // Parallel to this slab: inside it for ever or never.
-                if o < lo || o > hi {
-                    return None;
-                }
-                continue;
-            }
-            let inv = 1.0 / d;
-            let (t_lo, t_hi) = ((lo - o) * inv, (hi - o) * inv);
-            let (near, near_face, far, far_face) = if d > 0.0 {
-                (t_lo, 2 * axis, t_hi, 2 * axis + 1)
+            (near[axis], far[axis]) = if positive[axis] {
+                (t_lo[axis], t_hi[axis])
             } else {
-                (t_hi, 2 * axis + 1, t_lo, 2 * axis)
+                (t_hi[axis], t_lo[axis])
             };
-            if near > entry {
-                entry = near;
-                entry_face = near_face;
-            }
-            if far < exit {
-                exit = far;
-                exit_face = far_face;
-            }
+            // `if a > b { a } else { b }`: skips a NaN, as the test by hand did.
+            entry = if near[axis] > entry {
+                near[axis]
+            } else {
+                entry
+            };
+            exit = if far[axis] < exit { far[axis] } else { exit };
         }
         if entry > exit {
             return None;
         }
+        // The face is that of the first axis reaching the entry (or exit)
+        // distance: the one a scan keeping strict improvements would keep.
         let (t, face) = if entry > t_min {
-            (entry, entry_face)
+            let axis = (0..3).find(|&a| near[a] == entry).unwrap_or(0);
+            (entry, 2 * axis + !positive[axis] as usize)
         } else if exit > t_min {
-            (exit, exit_face)
+            let axis = (0..3).find(|&a| far[a] == exit).unwrap_or(0);
+            (exit, 2 * axis + positive[axis] as usize)
         } else {
             return None;
         };
@@ -239,6 +243,92 @@ mod tests {
             assert_vec_close(g.dpdv, Vec3::Y, 0.0);
             assert_vec_close(g.geometric_normal, -v(dir[0], dir[1], dir[2]), 0.0);
         }
+    }
+
+    /// The slab test as it was written before it was made branch-free: axis
+    /// by axis, a parallel axis tested by hand, faces kept as it goes.
+    fn intersect_by_axis(b: &AxisBox, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
+        let (mut entry, mut entry_face) = (f32::NEG_INFINITY, 0);
+        let (mut exit, mut exit_face) = (f32::INFINITY, 0);
+        for axis in 0..3 {
+            let (o, d) = (ray.origin[axis], ray.dir[axis]);
+            let (lo, hi) = (b.min[axis], b.max[axis]);
+            if d == 0.0 {
+                if o < lo || o > hi {
+                    return None;
+                }
+                continue;
+            }
+            let inv = 1.0 / d;
+            let (t_lo, t_hi) = ((lo - o) * inv, (hi - o) * inv);
+            let (near, near_face, far, far_face) = if d > 0.0 {
+                (t_lo, 2 * axis, t_hi, 2 * axis + 1)
+            } else {
+                (t_hi, 2 * axis + 1, t_lo, 2 * axis)
+            };
+            if near > entry {
+                (entry, entry_face) = (near, near_face);
+            }
+            if far < exit {
+                (exit, exit_face) = (far, far_face);
+            }
+        }
+        if entry > exit {
+            return None;
+        }
+        let (t, face) = if entry > t_min {
+            (entry, entry_face)
+        } else if exit > t_min {
+            (exit, exit_face)
+        } else {
+            return None;
+        };
+        (t < t_max).then_some(ShapeHit::new(t, Vec2::new(face as f32, 0.0)))
+    }
+
+    #[test]
+    fn branch_free_slabs_give_the_same_hits_and_faces_bit_for_bit() {
+        let b = AxisBox::new(v(-1.0, -0.5, 0.0), v(1.0, 2.0, 0.25)).unwrap();
+        let mut rng = crate::sampling::rng::SplitMix64::new(11);
+        let mut unit = || (rng.next() >> 40) as f32 / (1u64 << 24) as f32;
+        // Coordinates on the faces' planes, and components of ±0, on purpose.
+        let pick = |u: f32, axis: usize, from: &AxisBox| match (u * 8.0) as u32 {
+            0 => from.min[axis],
+            1 => from.max[axis],
+            _ => (u - 0.5) * 6.0,
+        };
+        let mut hits = 0;
+        for _ in 0..200_000 {
+            let origin = Vec3::new(
+                pick(unit(), 0, &b),
+                pick(unit(), 1, &b),
+                pick(unit(), 2, &b),
+            );
+            let mut dir = [0.0f32; 3];
+            for c in &mut dir {
+                let u = unit();
+                *c = match (u * 10.0) as u32 {
+                    0 => 0.0,
+                    1 => -0.0,
+                    _ => u - 0.5,
+                };
+            }
+            let Some(dir) = Vec3::new(dir[0], dir[1], dir[2]).try_normalize() else {
+                continue;
+            };
+            let r = Ray::new(origin, dir);
+            let t_min = if unit() < 0.5 { 0.0 } else { 1e-4 };
+            let t_max = if unit() < 0.5 { f32::INFINITY } else { 3.0 };
+            let ours = b.intersect(&r, t_min, t_max);
+            let reference = intersect_by_axis(&b, &r, t_min, t_max);
+            assert_eq!(
+                ours.map(|h| (h.t.to_bits(), h.param)),
+                reference.map(|h| (h.t.to_bits(), h.param)),
+                "origin {origin:?} dir {dir:?}"
+            );
+            hits += ours.is_some() as u32;
+        }
+        assert!(hits > 20_000, "too few hits to mean anything: {hits}");
     }
 
     #[test]

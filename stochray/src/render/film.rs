@@ -113,7 +113,12 @@ pub(super) fn fixed_point(v: f32) -> i64 {
     } else {
         v.clamp(-MAX_SAMPLE_VALUE, MAX_SAMPLE_VALUE)
     };
-    (v * FIXED_ONE_F32) as i64
+    let scaled = v * FIXED_ONE_F32;
+    // SAFETY: |v| <= MAX_SAMPLE_VALUE = 2e9, so |scaled| <= 8.6e18 < 2^63:
+    // finite and inside i64, where `as` would give the same integer (the
+    // unchecked form drops its saturation checks: ~6 instructions a channel).
+    const _: () = assert!(MAX_SAMPLE_VALUE * FIXED_ONE_F32 < 9.2e18);
+    unsafe { scaled.to_int_unchecked::<i64>() }
 }
 
 impl PixelSum {
