@@ -527,7 +527,9 @@ fn trace_samples(
 
 /// Sample `index` of pixel (x, y): its offset in the pixel and its camera ray
 /// (with the lens and shutter time drawn from the sample's dimensions 1 and 2).
-#[inline]
+/// Always inlined: as a call it cost ~25 instructions a sample in saved
+/// registers and the ray returned through memory.
+#[inline(always)]
 pub(crate) fn camera_sample(
     scene: &Scene,
     sampler: &PixelSampler,

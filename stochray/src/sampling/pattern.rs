@@ -408,8 +408,6 @@ pub struct PatternCache {
     /// sample of round 0, the shuffles already composed, so that a lookup needs
     /// no division.
     fine_2d: Vec<[u16; 2]>,
-    /// Scratch: the fine strata of each cell of one pattern, by cell index.
-    fine_by_cell: Vec<[u16; 2]>,
     /// Per cached dimension, the (pixel, dim) half of the jitter hash.
     jitter_prefix_2d: Vec<u64>,
     tables_1d: Vec<u16>,
@@ -453,7 +451,6 @@ impl PatternCache {
         self.stride_2d = n * n + 2 * n;
         self.stride_1d = n * n;
         self.tables_2d.resize(self.stride_2d, 0);
-        self.fine_by_cell.resize(n * n, [0; 2]);
         self.fine_2d
             .resize(self.stride_1d * CACHED_DIMS as usize, [0; 2]);
         self.jitter_prefix_2d.resize(CACHED_DIMS as usize, 0);
@@ -516,19 +513,27 @@ impl PatternCache {
         let (sub_columns, sub_rows) = subs.split_at(n);
         // As in `stratified_2d` and `place_2d`: cell (column, row), then the
         // sub-column chosen by the row and the sub-row chosen by the column.
-        // Composed per cell first (row by row: no division), then put in order.
-        let by_cell = &mut self.fine_by_cell[..n * n];
-        for (row, cells) in by_cell.chunks_exact_mut(n).enumerate() {
-            for (column, slot) in cells.iter_mut().enumerate() {
-                *slot = [
-                    (column * n) as u16 + sub_columns[row],
-                    (row * n) as u16 + sub_rows[column],
-                ];
-            }
-        }
+        // One pass in sample order; for the usual power-of-two n the cell's
+        // row and column are a shift and a mask.
         let fine = &mut self.fine_2d[dim as usize * n * n..(dim as usize + 1) * n * n];
-        for (slot, &cell) in fine.iter_mut().zip(order) {
-            *slot = by_cell[cell as usize];
+        let compose = |column: usize, row: usize| {
+            [
+                (column * n) as u16 + sub_columns[row],
+                (row * n) as u16 + sub_rows[column],
+            ]
+        };
+        if n.is_power_of_two() {
+            let (shift, mask) = (n.trailing_zeros(), n - 1);
+            for (slot, &cell) in fine.iter_mut().zip(order) {
+                let cell = usize::from(cell);
+                *slot = compose(cell & mask, cell >> shift);
+            }
+        } else {
+            let n32 = n as u32;
+            for (slot, &cell) in fine.iter_mut().zip(order) {
+                let cell = u32::from(cell);
+                *slot = compose((cell % n32) as usize, (cell / n32) as usize);
+            }
         }
         self.jitter_prefix_2d[dim as usize] = hash4_64_prefix(sampler.pixel_key, dim);
         self.valid_2d |= 1 << dim;
