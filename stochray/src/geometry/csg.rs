@@ -90,7 +90,160 @@ pub struct Csg {
     operation: CsgOperation,
     /// The operands and their materials.
     operands: [(Shape, u32); 2],
+    /// For each operand whose crossings can be listed (see [`listable`]), a
+    /// number no other operand in the process has: its crossing lists' key.
+    list_keys: [Option<u64>; 2],
     bounds: Option<Aabb>,
+}
+
+/// Crossings one list holds: four parts of at most two crossings each.
+const LIST_LEN: usize = 8;
+
+/// Lists kept per thread (an operand's list sits in slot `key % LIST_SLOTS`).
+const LIST_SLOTS: usize = 16;
+
+/// Most crossings one ray can have with `shape` if it is a primitive whose
+/// hits do not depend on where the search starts (each root is computed
+/// the same way whatever `t_min` is, and the first one beyond it returned),
+/// so that listing them once answers every later query exactly.
+fn most_crossings(shape: &Shape) -> Option<usize> {
+    match shape {
+        Shape::Sphere(_) | Shape::Box(_) | Shape::Cone(_) => Some(2),
+        Shape::Disc(_) | Shape::Plane(_) | Shape::Triangle(_) | Shape::Polygon(_) => Some(1),
+        _ => None,
+    }
+}
+
+/// True if every crossing of `shape` along a ray fits one list: such a
+/// primitive, or a group of a few of them (a Rayshade `list` of a cone and
+/// two discs, the usual closed operand).
+fn listable(shape: &Shape) -> bool {
+    let total = match shape {
+        Shape::Group(group) => group
+            .parts()
+            .iter()
+            .map(most_crossings)
+            .try_fold(0, |sum, n| n.map(|n| sum + n)),
+        _ => most_crossings(shape),
+    };
+    total.is_some_and(|n| n <= LIST_LEN)
+}
+
+/// Every crossing of one operand along one ray beyond `from`, nearest first.
+/// A CSG walk asks an operand for its next crossing again and again along
+/// the same ray (after each crossing of the other operand, and again each
+/// time an enclosing walk or a shadow ray's next layer starts over), and
+/// each such query used to search the operand's parts from scratch.
+#[derive(Clone, Copy)]
+struct CrossingList {
+    key: u64,
+    /// The ray's origin and direction, as bits.
+    ray: [u32; 6],
+    from: f32,
+    len: usize,
+    hits: [ShapeHit; LIST_LEN],
+}
+
+impl CrossingList {
+    const EMPTY: CrossingList = CrossingList {
+        key: u64::MAX,
+        ray: [0; 6],
+        from: f32::INFINITY,
+        len: 0,
+        hits: [ShapeHit::new(0.0, crate::math::Vec2::new(0.0, 0.0)); LIST_LEN],
+    };
+
+    #[inline]
+    fn ray_bits(ray: &Ray) -> [u32; 6] {
+        let (o, d) = (ray.origin, ray.dir);
+        [o.x, o.y, o.z, d.x, d.y, d.z].map(f32::to_bits)
+    }
+
+    /// Lists the crossings of `shape` (a [`listable`] one) beyond `from`.
+    fn fill(&mut self, key: u64, ray: &Ray, ray_bits: [u32; 6], shape: &Shape, from: f32) {
+        self.key = key;
+        self.ray = ray_bits;
+        self.from = from;
+        self.len = 0;
+        match shape {
+            Shape::Group(group) => {
+                let bits = group.part_bits();
+                for (id, part) in group.parts().iter().enumerate() {
+                    self.add_crossings(part, ray, from, |hit| ShapeHit {
+                        path: hit.path.push(id as u32, bits),
+                        ..hit
+                    });
+                }
+            }
+            _ => self.add_crossings(shape, ray, from, |hit| hit),
+        }
+    }
+
+    /// Adds a primitive's crossings beyond `from` in order of distance
+    /// (after any equal one already listed, as a group's search keeps the
+    /// first part it finds at a distance).
+    fn add_crossings(
+        &mut self,
+        part: &Shape,
+        ray: &Ray,
+        from: f32,
+        named: impl Fn(ShapeHit) -> ShapeHit,
+    ) {
+        let mut after = from;
+        for _ in 0..most_crossings(part).unwrap_or(0) {
+            let Some(hit) = part.intersect(ray, after, f32::INFINITY) else {
+                break;
+            };
+            after = hit.t;
+            if self.len == LIST_LEN {
+                // Cannot happen for a listable shape; a key nothing matches
+                // sends every query back to the shape itself.
+                self.key = u64::MAX;
+                return;
+            }
+            let mut k = self.len;
+            while k > 0 && self.hits[k - 1].t > hit.t {
+                self.hits[k] = self.hits[k - 1];
+                k -= 1;
+            }
+            self.hits[k] = named(hit);
+            self.len += 1;
+        }
+    }
+
+    /// The first listed crossing beyond `after`, if this list answers
+    /// queries of `key` along the ray from there.
+    #[inline]
+    fn next(&self, key: u64, ray_bits: &[u32; 6], after: f32) -> Option<Option<ShapeHit>> {
+        if self.key != key || self.from > after || self.ray != *ray_bits {
+            return None;
+        }
+        Some(self.hits[..self.len].iter().find(|h| h.t > after).copied())
+    }
+}
+
+thread_local! {
+    static CROSSING_LISTS: std::cell::RefCell<[CrossingList; LIST_SLOTS]> =
+        const { std::cell::RefCell::new([CrossingList::EMPTY; LIST_SLOTS]) };
+}
+
+/// Numbers for [`Csg::list_keys`].
+static NEXT_LIST_KEY: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// The first crossing of `shape` beyond `after`, from its list along this
+/// ray (made now if there is none that reaches back to `after`).
+fn listed_crossing(key: u64, shape: &Shape, ray: &Ray, after: f32) -> Option<ShapeHit> {
+    let ray_bits = CrossingList::ray_bits(ray);
+    let answered = CROSSING_LISTS.with(|lists| {
+        let mut lists = lists.borrow_mut();
+        let list = &mut lists[(key % LIST_SLOTS as u64) as usize];
+        if let Some(found) = list.next(key, &ray_bits, after) {
+            return Some(found);
+        }
+        list.fill(key, ray, ray_bits, shape, after);
+        list.next(key, &ray_bits, after)
+    });
+    answered.unwrap_or_else(|| shape.intersect(ray, after, f32::INFINITY))
 }
 
 /// An operand's next crossing. Whether it enters the operand is asked only
@@ -129,28 +282,67 @@ impl Csg {
             },
             CsgOperation::Difference => a,
         };
+        let list_key = |shape: &Shape| {
+            listable(shape)
+                .then(|| NEXT_LIST_KEY.fetch_add(1, std::sync::atomic::Ordering::Relaxed))
+        };
+        let list_keys = [list_key(&left.0), list_key(&right.0)];
         Csg {
             operation,
             operands: [left, right],
+            list_keys,
             bounds,
         }
     }
 
-    fn crossing<'a>(shape: &'a Shape, ray: &'a Ray, after: f32) -> Option<Crossing<'a>> {
+    /// [`Csg::new`] without crossing lists: every operand query searches the
+    /// operand itself (the walk the lists must agree with).
+    #[cfg(test)]
+    fn without_lists(operation: CsgOperation, left: (Shape, u32), right: (Shape, u32)) -> Csg {
+        Csg {
+            list_keys: [None, None],
+            ..Csg::new(operation, left, right)
+        }
+    }
+
+    fn crossing<'a>(&'a self, side: usize, ray: &'a Ray, after: f32) -> Option<Crossing<'a>> {
         if !QueryBudget::spend() {
             return None;
         }
-        let hit = shape.intersect(ray, after, f32::INFINITY)?;
+        let shape = &self.operands[side].0;
+        let hit = match self.list_keys[side] {
+            Some(key) => listed_crossing(key, shape, ray, after)?,
+            None => shape.intersect(ray, after, f32::INFINITY)?,
+        };
         Some(Crossing { hit, shape, ray })
+    }
+
+    /// False if the ray surely misses the bounds within `(t_min, t_max)`
+    /// (a box test on the way in: the enclosing BVH tests a leaf's shapes
+    /// without their own boxes, and a walk costs several operand queries).
+    #[inline]
+    fn may_hit(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
+        let Some(b) = self.bounds else {
+            return true;
+        };
+        let inv = Vec3::new(1.0 / ray.dir.x, 1.0 / ray.dir.y, 1.0 / ray.dir.z);
+        let t0 = (b.min - ray.origin).mul_elem(inv);
+        let t1 = (b.max - ray.origin).mul_elem(inv);
+        let near = t0.min(t1).max_component().max(t_min);
+        let far = t0.max(t1).min_component().min(t_max);
+        // NaN (a ray in a slab's plane) is no proof of a miss.
+        near.partial_cmp(&far) != Some(std::cmp::Ordering::Greater)
     }
 
     /// The crossing that is the surface: the operand's hit, the operand's
     /// index added to its path.
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
+        if !self.may_hit(ray, t_min, t_max) {
+            return None;
+        }
         let _query = QueryBudget::enter();
-        let first = |side: usize| Self::crossing(&self.operands[side].0, ray, t_min);
-        let next =
-            |side: usize, after: f32| Self::crossing(&self.operands[side].0, ray, step_past(after));
+        let first = |side: usize| self.crossing(side, ray, t_min);
+        let next = |side: usize, after: f32| self.crossing(side, ray, step_past(after));
         let (side, crossing) = match self.operation {
             CsgOperation::Union => self.union_walk(first(0), first(1), next)?,
             CsgOperation::Intersection => self.intersection_walk(first(0)?, first(1)?, next)?,
@@ -526,5 +718,105 @@ mod tests {
         let hit = outer.intersect(&r, 0.0, f32::INFINITY).unwrap();
         assert_close(hit.t, 3.5, 1e-5);
         assert_eq!(outer.hit_surface(&r, &hit).1, Some(3));
+    }
+
+    /// A random closed operand: a sphere, a box, a cone or cylinder closed
+    /// by two discs (a Rayshade list), placed by a random transform (baked,
+    /// or wrapped when it turns or stretches it).
+    fn random_operand(state: &mut u64) -> Shape {
+        use super::super::{Cone, Disc, Group, Transform};
+        let mut u = || uniform(state);
+        let centre = v(u() * 2.0 - 1.0, u() * 2.0 - 1.0, u() * 2.0 - 1.0);
+        let shape = match (u() * 4.0) as u32 {
+            0 => sphere(centre, 0.3 + u()),
+            1 => {
+                let half = v(0.2 + u(), 0.2 + u(), 0.2 + u());
+                Shape::Box(AxisBox::new(centre - half, centre + half).unwrap())
+            }
+            _ => {
+                let (r0, r1, h) = (0.2 + u(), 0.1 + u(), 0.5 + u() * 1.5);
+                let (base, apex) = (centre - v(0.0, 0.0, h / 2.0), centre + v(0.0, 0.0, h / 2.0));
+                let cone = Shape::Cone(Box::new(Cone::new(r0, base, r1, apex).unwrap()));
+                let bottom = Shape::Disc(Disc::new(base, -Vec3::Z, r0).unwrap());
+                let top = Shape::Disc(Disc::new(apex, Vec3::Z, r1).unwrap());
+                Shape::Group(Arc::new(Group::new(vec![cone, bottom, top], vec![4, 5, 6])))
+            }
+        };
+        let transform = match (u() * 3.0) as u32 {
+            0 => Transform::IDENTITY,
+            1 => Transform::scale(Vec3::splat(0.5 + u())).then(&Transform::translate(v(
+                u() - 0.5,
+                u() - 0.5,
+                0.0,
+            ))),
+            _ => Transform::rotate(v(u(), u(), 0.5), 360.0 * u())
+                .unwrap()
+                .then(&Transform::scale(v(1.0, 0.6 + u(), 1.0))),
+        };
+        super::super::wrap(shape, &transform).unwrap()
+    }
+
+    /// The same random CSG tree twice: with crossing lists, and without.
+    fn random_tree(state: &mut u64, depth: u32) -> (Shape, Shape) {
+        if depth == 0 || uniform(state) < 0.25 {
+            let seed = *state;
+            let a = random_operand(state);
+            let mut again = seed;
+            return (a, random_operand(&mut again));
+        }
+        let op = [
+            CsgOperation::Union,
+            CsgOperation::Intersection,
+            CsgOperation::Difference,
+        ][(uniform(state) * 3.0) as usize % 3];
+        let (l, l_plain) = random_tree(state, depth - 1);
+        let (r, r_plain) = random_tree(state, depth - 1);
+        (
+            Shape::Csg(Arc::new(Csg::new(op, (l, 1), (r, 2)))),
+            Shape::Csg(Arc::new(Csg::without_lists(op, (l_plain, 1), (r_plain, 2)))),
+        )
+    }
+
+    #[test]
+    fn crossing_lists_answer_as_the_operands_themselves_do() {
+        // Random trees of unions, intersections and differences of closed
+        // operands (lists of a cone and two discs, spheres, boxes; baked,
+        // scaled, turned), walked with the lists and without: every surface
+        // along each ray the same, at the same distance, of the same part.
+        let mut state = 7u64;
+        let (mut trees, mut surfaces) = (0, 0);
+        while trees < 60 {
+            let (listed, plain) = random_tree(&mut state, 3);
+            if !matches!(listed, Shape::Csg(_)) {
+                continue;
+            }
+            trees += 1;
+            for _ in 0..200 {
+                let origin = v(
+                    uniform(&mut state) * 8.0 - 4.0,
+                    uniform(&mut state) * 8.0 - 4.0,
+                    uniform(&mut state) * 8.0 - 4.0,
+                );
+                let target = v(
+                    uniform(&mut state) * 2.0 - 1.0,
+                    uniform(&mut state) * 2.0 - 1.0,
+                    uniform(&mut state) * 2.0 - 1.0,
+                );
+                let r = Ray::new(origin, (target - origin).normalize());
+                let mut t = 0.0;
+                for _ in 0..16 {
+                    let a = listed.intersect(&r, t, f32::INFINITY);
+                    let b = plain.intersect(&r, t, f32::INFINITY);
+                    assert_eq!(a, b, "tree {trees}, ray {r:?} from t = {t}");
+                    let Some(hit) = a else { break };
+                    let (ga, ma) = listed.hit_surface(&r, &hit);
+                    let (gb, mb) = plain.hit_surface(&r, &hit);
+                    assert_eq!((ga, ma), (gb, mb));
+                    surfaces += 1;
+                    t = hit.t;
+                }
+            }
+        }
+        assert!(surfaces > 3000, "only {surfaces} surfaces compared");
     }
 }

@@ -84,6 +84,16 @@ impl Group {
     pub fn materials(&self) -> &[u32] {
         &self.materials
     }
+
+    /// The parts, numbered as hit paths number them.
+    pub fn parts(&self) -> &[Shape] {
+        self.parts.shapes()
+    }
+
+    /// Bits a part number takes in a hit path.
+    pub fn part_bits(&self) -> u32 {
+        self.part_bits
+    }
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@
 //! by splitting the interval inside the bounding sphere at the real roots of
 //! its derivative (a cubic, solved in closed form): on each piece the quartic
 //! is monotonic, so a sign change brackets exactly one root, found by
-//! bisection. The ray origin is first moved to where it enters the bounding
+//! Newton's steps kept inside the bracket. The ray origin is first moved to where it enters the bounding
 //! sphere, which keeps the coefficients small.
 //!
 //! Texture coordinates: `u` is the angle about the axis, `v` the angle about
@@ -238,18 +238,40 @@ fn first_root_of_monic_quartic(c: [f64; 4], length: f64) -> Option<f64> {
         if f_lo.signum() == f_hi.signum() && f_hi != 0.0 {
             continue;
         }
-        // Bisection: monotonic on [lo, hi], one root.
+        // Monotonic on [lo, hi], one root: Newton's steps from the middle,
+        // each kept inside the bracket (a step that would leave it halves
+        // the bracket instead), so it converges in a few steps where plain
+        // halving took some thirty.
         let rising = f_hi > f_lo;
+        let slope = |s: f64| ((4.0 * s + 3.0 * c[3]) * s + 2.0 * c[2]) * s + c[1];
+        let mut s = 0.5 * (lo + hi);
         for _ in 0..80 {
+            let value = f(s);
+            if value == 0.0 {
+                lo = s;
+                hi = s;
+                break;
+            }
+            if (value < 0.0) == rising {
+                lo = s;
+            } else {
+                hi = s;
+            }
             if hi - lo <= tolerance {
                 break;
             }
-            let mid = 0.5 * (lo + hi);
-            if (f(mid) < 0.0) == rising {
-                lo = mid;
+            let step = s - value / slope(s);
+            let next = if step > lo && step < hi {
+                step
             } else {
-                hi = mid;
+                0.5 * (lo + hi)
+            };
+            if (next - s).abs() <= tolerance {
+                lo = next;
+                hi = next;
+                break;
             }
+            s = next;
         }
         let root = 0.5 * (lo + hi);
         if root > 0.0 {

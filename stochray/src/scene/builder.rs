@@ -243,6 +243,13 @@ fn triangle_run_mesh(run: &[ObjectDesc]) -> MeshData {
 /// its own BVH; fewer are copied into the enclosing BVH, which traces faster.
 const SHARE_INSTANCES_ABOVE: usize = 8;
 
+/// Bodies of up to this many primitives are copied too when the instance is
+/// placed by a translation and a uniform scale, which every bounded primitive
+/// takes into its own parameters (see [`place`]): the copy needs no transform
+/// at all, where a shared group would carry every ray query (and every CSG
+/// operand query inside it) through one.
+const COPY_SCALED_INSTANCES_UP_TO: usize = 64;
+
 struct ObjectBuilder<'a, 'w> {
     desc: &'a SceneDescription,
     loader: TextureLoader,
@@ -621,7 +628,8 @@ impl<'a> ObjectBuilder<'a, '_> {
     }
 
     /// An instance: small bodies are copied with the instance's transform baked
-    /// in; larger ones become one shared group per material context, placed by
+    /// in (larger ones too where that transform is a translation and a uniform
+    /// scale); larger ones become one shared group per material context, placed by
     /// the instance's transform.
     fn add_instance(
         &mut self,
@@ -630,7 +638,12 @@ impl<'a> ObjectBuilder<'a, '_> {
         context: &Context<'a>,
         out: &mut Vec<Part>,
     ) -> Result<()> {
-        if count_primitives_up_to(body, SHARE_INSTANCES_ABOVE + 1) <= SHARE_INSTANCES_ABOVE {
+        let copy_up_to = if context.transform.uniform_scale().is_some() {
+            COPY_SCALED_INSTANCES_UP_TO
+        } else {
+            SHARE_INSTANCES_ABOVE
+        };
+        if count_primitives_up_to(body, copy_up_to + 1) <= copy_up_to {
             return self.add_object(body, context, out);
         }
         // Textures inside the body are placed by the instance's frame, so a
@@ -1098,9 +1111,14 @@ mod tests {
             body += &format!("  box {x} -4 -1 {} 4 0\n", x + 1.0);
         }
         body += "end texture checker b\n";
+        // Turned half a turn about z (so shared, not copied: a translated and
+        // uniformly scaled body of this size is copied): the checker's cells
+        // land on cells of the same parity.
         let s = scene(&format!(
-            "{SURFACES}{body}object a tiles translate 0 0 0\nobject a tiles translate 1 0 -10\n"
+            "{SURFACES}{body}object a tiles rotate 0 0 1 180\n\
+             object a tiles rotate 0 0 1 180 translate 1 0 -10\n"
         ));
+        assert!(matches!(s.geometry.shapes()[0], Shape::Transformed(_)));
         let plain = scene(&format!(
             "{SURFACES}plane a 0 0 0 0 0 1 texture checker b\n"
         ));
@@ -1114,7 +1132,7 @@ mod tests {
         // The second instance is under the first; seen alone, its checker is
         // shifted by one cell in x (a flip) and by ten in z (no change).
         let second = scene(&format!(
-            "{SURFACES}{body}object a tiles translate 1 0 -10\n"
+            "{SURFACES}{body}object a tiles rotate 0 0 1 180 translate 1 0 -10\n"
         ));
         for (x, y) in sample_points() {
             assert_ne!(
@@ -1126,9 +1144,15 @@ mod tests {
         // Untextured, the two instances share one body.
         let untextured = body.replace("texture checker b", "");
         let s = scene(&format!(
-            "{SURFACES}{untextured}object a tiles translate 0 0 0\nobject a tiles translate 1 0 -10\n"
+            "{SURFACES}{untextured}object a tiles rotate 0 0 1 180\n\
+             object a tiles rotate 0 0 1 180 translate 1 0 -10\n"
         ));
         assert_eq!(s.geometry.shapes().len(), 2);
+        // Translated, each is a copy: nine boxes each, no transform.
+        let s = scene(&format!(
+            "{SURFACES}{untextured}object a tiles translate 0 0 0\nobject a tiles translate 1 0 -10\n"
+        ));
+        assert_eq!(s.geometry.shapes().len(), 18);
     }
 
     const SURFACES: &str = "surface a diffuse 0.25 0 0\nsurface b diffuse 0.5 0 0\n\
@@ -1142,8 +1166,9 @@ mod tests {
             body += &format!("  sphere 0.4 {i} 0 0\n");
         }
         body += "end\n";
+        // Half a turn about z, then moved: sphere i at (8 - i, 10, 0).
         let source = format!(
-            "{SURFACES}{body}object a row translate 0 10 0\n\
+            "{SURFACES}{body}object a row rotate 0 0 1 180 translate 8 10 0\n\
              object b row rotate 0 0 1 90\n"
         );
         let s = scene(&source);
@@ -1175,6 +1200,38 @@ mod tests {
         // No surface anywhere: Rayshade's default.
         let default = rayshade_default_surface().diffuse.x;
         assert_eq!(red_below(&s, 0.0, -5.0), Some(default));
+    }
+
+    #[test]
+    fn scaled_instances_of_larger_bodies_are_copied_and_land_where_placed() {
+        // Twenty spheres along x: above the copying limit for a rotated
+        // instance (shared, one wrapped group), below it for a translated and
+        // uniformly scaled one (copied, no transform).
+        let body: String = (0..20)
+            .map(|i| format!("sphere 0.4 {} 0 0 ", i as f32))
+            .collect();
+        let scaled = scene(&format!(
+            "{SURFACES}name row list {body}end\nobject a row scale 2 2 2 translate 0 5 0\n"
+        ));
+        assert_eq!(scaled.geometry.shapes().len(), 20);
+        assert!(scaled
+            .geometry
+            .shapes()
+            .iter()
+            .all(|s| matches!(s, Shape::Sphere(_))));
+        // Sphere k sits at (2k, 5, 0) with radius 0.8: its top at z = 0.8.
+        for k in [0.0f32, 7.0, 19.0] {
+            let ray = Ray::new(Vec3::new(2.0 * k, 5.0, 10.0), -Vec3::Z);
+            let (_, hit) = scaled
+                .geometry
+                .closest_hit(&ray, 0.0, f32::INFINITY)
+                .unwrap();
+            assert!((hit.t - 9.2).abs() < 1e-4, "sphere {k}: t = {}", hit.t);
+        }
+        let turned = scene(&format!(
+            "{SURFACES}name row list {body}end\nobject a row rotate 0 0 1 30\n"
+        ));
+        assert_eq!(turned.geometry.shapes().len(), 1);
     }
 
     #[test]
