@@ -418,6 +418,103 @@ pub fn place(desc: &ShapeDesc, transform: &Transform) -> Result<Shape, GeometryE
     if transform.is_identity() {
         return Shape::from_desc(desc);
     }
+    place_keeping_textures(desc, transform)
+}
+
+/// [`place`] for a primitive no texture is applied to: spheres, discs,
+/// cylinders, cones and tori also take turns and mirrors into their
+/// parameters (any transform that keeps angles), as their surfaces are the
+/// same; only their texture coordinates' frames would differ from the
+/// transformed ones, and nothing reads those.
+pub fn place_untextured(desc: &ShapeDesc, transform: &Transform) -> Result<Shape, GeometryError> {
+    if transform.is_identity() {
+        return Shape::from_desc(desc);
+    }
+    match place_round_untextured(desc, transform) {
+        Some(desc) => Shape::from_desc(&desc),
+        None => place_keeping_textures(desc, transform),
+    }
+}
+
+/// The description of a sphere, disc, cylinder, cone or torus moved by a
+/// similarity `transform` (a turn, mirror, uniform scale and translation),
+/// if it is one of those and `transform` is one.
+fn place_round_untextured(desc: &ShapeDesc, transform: &Transform) -> Option<ShapeDesc> {
+    let s = similarity_scale(transform)?;
+    let point = |p: Vec3| transform.apply_point(p);
+    // A direction turned (and mirrored) as normals are: the linear part
+    // over its scale is orthogonal, so this is its own inverse transpose.
+    let turned = |n: Vec3| transform.apply_vector(n) / s;
+    Some(match desc {
+        ShapeDesc::Sphere { center, radius } => ShapeDesc::Sphere {
+            center: point(*center),
+            radius: radius * s,
+        },
+        ShapeDesc::Disc {
+            center,
+            normal,
+            radius,
+        } => ShapeDesc::Disc {
+            center: point(*center),
+            normal: turned(*normal),
+            radius: radius * s,
+        },
+        ShapeDesc::Cylinder {
+            radius,
+            bottom,
+            top,
+        } => ShapeDesc::Cylinder {
+            radius: radius * s,
+            bottom: point(*bottom),
+            top: point(*top),
+        },
+        ShapeDesc::Cone {
+            base_radius,
+            base,
+            apex_radius,
+            apex,
+        } => ShapeDesc::Cone {
+            base_radius: base_radius * s,
+            base: point(*base),
+            apex_radius: apex_radius * s,
+            apex: point(*apex),
+        },
+        ShapeDesc::Torus {
+            swept_radius,
+            tube_radius,
+            center,
+            up,
+        } => ShapeDesc::Torus {
+            swept_radius: swept_radius * s,
+            tube_radius: tube_radius * s,
+            center: point(*center),
+            up: turned(*up),
+        },
+        _ => return None,
+    })
+}
+
+/// `Some(s)` if `transform`'s linear part is `s` times an orthogonal matrix
+/// (to rounding: its rows are orthogonal and of length `s`, to a few parts
+/// in 10⁶, as a product of written rotations is).
+fn similarity_scale(transform: &Transform) -> Option<f32> {
+    let [a, b, c] = transform.rows;
+    let lengths_sq = [a.length_squared(), b.length_squared(), c.length_squared()];
+    let s_sq = lengths_sq[0];
+    if !(s_sq.is_finite() && s_sq > 0.0) {
+        return None;
+    }
+    let tolerance = 4e-6 * s_sq;
+    let equal = lengths_sq.iter().all(|l| (l - s_sq).abs() <= tolerance);
+    let orthogonal = [a.dot(b), b.dot(c), c.dot(a)]
+        .iter()
+        .all(|d| d.abs() <= tolerance);
+    (equal && orthogonal).then(|| s_sq.sqrt())
+}
+
+/// [`place`] where textures may apply: only transforms that keep each
+/// primitive's texture frame are baked.
+fn place_keeping_textures(desc: &ShapeDesc, transform: &Transform) -> Result<Shape, GeometryError> {
     let inverse = transform.inverse().ok_or(GeometryError::Degenerate(
         "singular transform (a scale of zero?)",
     ))?;
@@ -826,6 +923,80 @@ mod tests {
             "{}",
             std::mem::size_of::<Shape>()
         );
+    }
+
+    #[test]
+    fn untextured_round_primitives_take_turns_into_their_parameters() {
+        // Turned, mirrored, scaled and moved: baked into the primitive, the
+        // same surface the transform wrapper carries rays to (distances and
+        // normals to rounding); stretched, still wrapped.
+        let descs = [
+            ShapeDesc::Sphere {
+                center: v(0.2, 0.1, 0.0),
+                radius: 0.9,
+            },
+            ShapeDesc::Disc {
+                center: v(0.0, 0.0, 0.3),
+                normal: v(0.2, 0.3, 1.0),
+                radius: 1.2,
+            },
+            ShapeDesc::Cone {
+                base_radius: 0.8,
+                base: v(0.0, 0.0, -1.0),
+                apex_radius: 0.2,
+                apex: v(0.1, 0.2, 1.0),
+            },
+            ShapeDesc::Torus {
+                swept_radius: 1.0,
+                tube_radius: 0.3,
+                center: v(0.1, 0.0, 0.2),
+                up: v(0.3, 1.0, 0.5),
+            },
+        ];
+        let similar = Transform::rotate(v(1.0, 2.0, 0.5), 70.0)
+            .unwrap()
+            .then(&Transform::scale(v(-1.5, 1.5, 1.5)))
+            .then(&Transform::translate(v(0.3, -0.2, 0.4)));
+        let stretched = Transform::rotate(Vec3::X, 30.0)
+            .unwrap()
+            .then(&Transform::scale(v(1.0, 2.0, 1.0)));
+        let mut hits = 0;
+        for desc in &descs {
+            let baked = place_untextured(desc, &similar).unwrap();
+            assert!(!matches!(baked, Shape::Transformed(_)), "{desc:?}");
+            assert!(matches!(
+                place_untextured(desc, &stretched).unwrap(),
+                Shape::Transformed(_)
+            ));
+            assert!(matches!(
+                place(desc, &similar).unwrap(),
+                Shape::Transformed(_)
+            ));
+            let wrapped = wrap(Shape::from_desc(desc).unwrap(), &similar).unwrap();
+            for i in 0..300 {
+                let a = i as f32 * 2.399_963;
+                let z = 1.0 - 2.0 * (i as f32 + 0.5) / 300.0;
+                let ring = (1.0 - z * z).sqrt();
+                let origin = v(a.cos() * ring, a.sin() * ring, z) * 7.0;
+                let target = v((i % 7) as f32 * 0.3 - 0.9, (i % 5) as f32 * 0.3 - 0.6, 0.4);
+                let r = Ray::new(origin, (target - origin).normalize());
+                let (x, y) = (
+                    baked.intersect(&r, 0.0, f32::INFINITY),
+                    wrapped.intersect(&r, 0.0, f32::INFINITY),
+                );
+                assert_eq!(x.is_some(), y.is_some(), "{desc:?}, ray {i}");
+                if let (Some(x), Some(y)) = (x, y) {
+                    assert_close(x.t, y.t, 1e-4);
+                    let (nx, ny) = (
+                        baked.normal_and_material(&r, &x).0,
+                        wrapped.normal_and_material(&r, &y).0,
+                    );
+                    assert_vec_close(nx, ny, 1e-3);
+                    hits += 1;
+                }
+            }
+        }
+        assert!(hits > 300, "{hits} hits");
     }
 
     #[test]

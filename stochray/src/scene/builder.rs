@@ -17,8 +17,8 @@ use crate::accel::Accelerator;
 use crate::error::{Error, Result, SourceLocation, Warning};
 use crate::geometry::mesh::{self, MeshBuilder, MeshFileError};
 use crate::geometry::{
-    place, wrap, Csg, GeometryError, Group, Heightfield, Mesh, MeshData, MovingShape, Shape,
-    Transform, MOTION_SEGMENTS,
+    place, place_untextured, wrap, Csg, GeometryError, Group, Heightfield, Mesh, MeshData,
+    MovingShape, Shape, Transform, MOTION_SEGMENTS,
 };
 use crate::light::Light;
 use crate::math::{Color, Vec3};
@@ -440,7 +440,12 @@ impl<'a> ObjectBuilder<'a, '_> {
                 self.push_part(shape, context, out)
             }
             primitive => {
-                let shape = match place(primitive, &context.transform) {
+                let placed = if context.textures.is_empty() {
+                    place_untextured(primitive, &context.transform)
+                } else {
+                    place(primitive, &context.transform)
+                };
+                let shape = match placed {
                     Ok(shape) => shape,
                     // Rayshade too drops a sphere, cylinder, cone, disc or
                     // torus of zero or negative radius with a warning
