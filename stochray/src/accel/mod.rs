@@ -2,7 +2,7 @@
 //! unbounded ones (planes) tested one by one.
 //!
 //! The hot loop: the ray's reciprocal direction computed once; at a node the
-//! boxes of its (up to four) children are tested at once, and the nearest one
+//! boxes of its (up to eight) children are tested at once, and the nearest one
 //! the ray enters is visited first while the others wait on a fixed-size stack
 //! with the distances at which the ray enters them, so that they are skipped if
 //! a closer hit turns up meanwhile. Shapes are stored in leaf order, so a leaf's
@@ -143,7 +143,7 @@ impl Accelerator {
 /// caller's primitives, stored in the tree's leaf order. The scene's
 /// [`Accelerator`] keeps shapes there; a mesh keeps its triangles' indices.
 ///
-/// Built as a binary SAH tree ([`bvh`]), traversed as a 4-wide one ([`wide`]).
+/// Built as a binary SAH tree ([`bvh`]), traversed as an 8-wide one ([`wide`]).
 #[derive(Debug, Default)]
 pub struct Hierarchy {
     /// The root first; empty for no primitives.
@@ -173,7 +173,7 @@ impl Hierarchy {
     /// The nearest hit with `t_min < t < t_max`: `leaf_hit(range, closest)`
     /// answers for the primitives of a leaf, nearer than `closest`.
     ///
-    /// At a node the ray is tested against the four children's boxes at once;
+    /// At a node the ray is tested against the eight children's boxes at once;
     /// the nearest child it enters is visited next while the others wait on a
     /// fixed-size stack, farthest at the bottom, each with the distance at
     /// which the ray enters it, to be skipped if a closer hit turns up
@@ -194,6 +194,38 @@ impl Hierarchy {
     /// loaded meanwhile.
     #[inline(always)]
     pub fn closest_hit_prefetching<T>(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        leaf_hit: impl FnMut(Range<usize>, f32) -> Option<(T, ShapeHit)>,
+        prefetch_leaf: impl Fn(Range<usize>),
+    ) -> Option<(T, ShapeHit)> {
+        #[cfg(target_arch = "x86_64")]
+        if wide::wide_instructions() {
+            // SAFETY: the CPU has AVX2.
+            return unsafe { self.closest_hit_avx(ray, t_min, t_max, leaf_hit, prefetch_leaf) };
+        }
+        self.closest_hit_with::<wide::PlainLoop, T>(ray, t_min, t_max, leaf_hit, prefetch_leaf)
+    }
+
+    /// [`Hierarchy::closest_hit_with`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn closest_hit_avx<T>(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        leaf_hit: impl FnMut(Range<usize>, f32) -> Option<(T, ShapeHit)>,
+        prefetch_leaf: impl Fn(Range<usize>),
+    ) -> Option<(T, ShapeHit)> {
+        self.closest_hit_with::<wide::Avx2, T>(ray, t_min, t_max, leaf_hit, prefetch_leaf)
+    }
+
+    /// [`Hierarchy::closest_hit_prefetching`] with boxes tested by `B`.
+    #[inline(always)]
+    fn closest_hit_with<B: wide::BoxTest, T>(
         &self,
         ray: &Ray,
         t_min: f32,
@@ -221,7 +253,7 @@ impl Hierarchy {
                 }
             } else {
                 let node = &self.nodes[current as usize];
-                let (mut mask, entry) = wide_ray.enter(node, t_min, closest);
+                let (mut mask, entry) = B::enter(&wide_ray, node, t_min, closest);
                 if mask != 0 {
                     let first = mask.trailing_zeros();
                     mask &= mask - 1;
@@ -229,7 +261,7 @@ impl Hierarchy {
                         current = node.child(first);
                         continue 'visit;
                     }
-                    // Two to four children: sorted by entry, nearest first.
+                    // Two or more children: sorted by entry, nearest first.
                     let mut order = [(0.0f32, 0u32); WIDTH];
                     order[0] = (entry[first as usize], node.child(first));
                     let mut count = 1;
@@ -293,6 +325,38 @@ impl Hierarchy {
         ray: &Ray,
         t_min: f32,
         t_max: f32,
+        leaf_hit: impl FnMut(Range<usize>) -> bool,
+        prefetch_leaf: impl Fn(Range<usize>),
+    ) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if wide::wide_instructions() {
+            // SAFETY: the CPU has AVX2.
+            return unsafe { self.any_hit_avx(ray, t_min, t_max, leaf_hit, prefetch_leaf) };
+        }
+        self.any_hit_with::<wide::PlainLoop>(ray, t_min, t_max, leaf_hit, prefetch_leaf)
+    }
+
+    /// [`Hierarchy::any_hit_with`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn any_hit_avx(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        leaf_hit: impl FnMut(Range<usize>) -> bool,
+        prefetch_leaf: impl Fn(Range<usize>),
+    ) -> bool {
+        self.any_hit_with::<wide::Avx2>(ray, t_min, t_max, leaf_hit, prefetch_leaf)
+    }
+
+    /// [`Hierarchy::any_hit_prefetching`] with boxes tested by `B`.
+    #[inline(always)]
+    fn any_hit_with<B: wide::BoxTest>(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
         mut leaf_hit: impl FnMut(Range<usize>) -> bool,
         prefetch_leaf: impl Fn(Range<usize>),
     ) -> bool {
@@ -310,7 +374,7 @@ impl Hierarchy {
                 }
             } else {
                 let node = &self.nodes[current as usize];
-                let (mut mask, _) = wide_ray.enter(node, t_min, t_max);
+                let (mut mask, _) = B::enter(&wide_ray, node, t_min, t_max);
                 if mask != 0 {
                     // Any order will do: the first child now, the rest later.
                     current = node.child(mask.trailing_zeros());

@@ -84,7 +84,7 @@ fn validate(acc: &Accelerator) -> usize {
     let root_bounds = acc.tree.nodes[0]
         .used_slots()
         .fold(Aabb::EMPTY, |b, (child, _)| b.union(child));
-    assert_eq!(root_bounds, acc.bounds);
+    assert!(contains(&root_bounds, &acc.bounds));
     let mut covered = vec![false; acc.ordered.len()];
     let mut visited = vec![false; acc.tree.nodes.len()];
     let depth = walk(acc, 0, &root_bounds, 0, &mut covered, &mut visited);
@@ -97,8 +97,11 @@ fn validate(acc: &Accelerator) -> usize {
     depth
 }
 
-/// Checks the subtree of wide node `index`, whose box (as its parent holds
-/// it) is `bounds`; returns its depth.
+/// Checks the subtree of wide node `index`, reached through boxes whose
+/// common part is `bounds` (every primitive below must lie in all the boxes
+/// on its way: the quantised boxes of a node's children may stick out of the
+/// box its parent holds for it, never out of their own primitives); returns
+/// its depth.
 fn walk(
     acc: &Accelerator,
     index: usize,
@@ -113,7 +116,10 @@ fn walk(
     assert!(node.used_slots().count() >= 1);
     let mut deepest = depth;
     for (child_bounds, child) in node.used_slots() {
-        assert!(contains(bounds, &child_bounds));
+        let child_bounds = Aabb {
+            min: child_bounds.min.max(bounds.min),
+            max: child_bounds.max.min(bounds.max),
+        };
         match wide::leaf_range(child) {
             Some(leaf) => {
                 assert!(leaf.len() <= MAX_LEAF_SIZE, "leaf of {}", leaf.len());
@@ -134,8 +140,17 @@ fn walk(
     deepest
 }
 
-/// Compares every query against brute force for one ray.
+/// Compares every query against brute force for one ray, with the box test
+/// the CPU runs and with the plain loop.
 fn check_ray(acc: &Accelerator, ray: &Ray, t_min: f32, t_max: f32, mask: u64) {
+    for plain in [false, true] {
+        wide::force_plain_loop(plain);
+        check_ray_once(acc, ray, t_min, t_max, mask);
+    }
+    wide::force_plain_loop(false);
+}
+
+fn check_ray_once(acc: &Accelerator, ray: &Ray, t_min: f32, t_max: f32, mask: u64) {
     let shapes = acc.shapes();
     let expected = brute_closest(shapes, ray, t_min, t_max);
     let got = acc.closest_hit(ray, t_min, t_max);
@@ -426,7 +441,8 @@ proptest! {
             })
             .collect();
         let (mesh, _) = Mesh::new(data).unwrap();
-        for case in &rays {
+        for (case, plain) in rays.iter().flat_map(|case| [(case, false), (case, true)]) {
+            wide::force_plain_loop(plain);
             let (ray, t_min, t_max) = (&case.ray, case.t_min, case.t_max);
             let expected = brute_closest(&lone, ray, t_min, t_max);
             let got = mesh.as_ref().and_then(|m| m.intersect(ray, t_min, t_max)).map(|h| h.t);
@@ -434,5 +450,6 @@ proptest! {
             let blocked = mesh.as_ref().is_some_and(|m| m.occludes(ray, t_min, t_max));
             prop_assert_eq!(blocked, expected.is_some());
         }
+        wide::force_plain_loop(false);
     }
 }

@@ -1,21 +1,25 @@
-//! The 4-wide BVH traversed by the queries: the binary SAH tree of [`super::bvh`]
-//! collapsed so that each node holds the boxes of up to four children, stored
-//! as arrays of four floats per bound and axis, so that one ray is tested
-//! against all four boxes at once (the loops over the four lanes compile to
-//! SSE instructions; the same arithmetic in the same order on every target, so
-//! every build finds the same hits).
+//! The 8-wide BVH traversed by the queries: the binary SAH tree of [`super::bvh`]
+//! collapsed so that each node holds the boxes of up to eight children, stored
+//! as arrays of eight floats per bound and axis, so that one ray is tested
+//! against all eight boxes at once: in AVX instructions where the CPU has
+//! them (detected at run time, see [`wide_instructions`]), otherwise in a
+//! plain loop. Both do the same arithmetic in the same order (no fused
+//! multiply-add), so every CPU finds the same hits.
 //!
 //! Collapse: a node takes its binary node's two children, then repeatedly
 //! replaces the interior child of largest surface area by its own two
-//! children until it has four (Wald et al., "Getting Rid of Packets", 2008,
+//! children until it has eight (Wald et al., "Getting Rid of Packets", 2008,
 //! build their 4- and 16-wide trees this way). The boxes are the binary
 //! tree's, so a ray reaches exactly the leaves it did in the binary tree.
+//! With eight children a ray's path down the tree crosses a third fewer
+//! levels than in a 4-wide tree, at nodes twice the size: fewer dependent
+//! loads a ray.
 
 use super::bvh::BvhNode;
 use crate::math::Aabb;
 
 /// Children per node.
-pub const WIDTH: usize = 4;
+pub const WIDTH: usize = 8;
 
 /// A child that is a leaf: this bit, its primitive count less one in
 /// [`COUNT_SHIFT`].., and the position of its first primitive below.
@@ -31,37 +35,127 @@ const NO_CHILD: u32 = u32::MAX;
 /// three siblings waiting, and no tree is deeper than the binary one.
 pub const STACK_SIZE: usize = (WIDTH - 1) * super::bvh::MAX_DEPTH + 1;
 
-/// Four children's boxes and references: 112 bytes, aligned to cache lines
-/// (128 bytes in an array, as Embree's 4-wide node).
+/// Eight children's boxes and references in 108 bytes (128 in an array,
+/// two cache lines). The boxes are quantised to the node's own box (Mahovsky
+/// and Wyvill, "Memory-Conserving Bounding Volume Hierarchies with Coherent
+/// Raytracing", 2006; Embree's compact nodes do the same): a plane is
+/// `origin + q × step` for a byte `q`, with `step` a power of two, and `q`
+/// rounded outwards so that each box holds its child's whole box, also after
+/// the rounding of that sum (which the traversal computes exactly so).
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 pub struct WideNode {
-    /// `bounds[axis]` the children's minima along `axis`, `bounds[3 + axis]`
-    /// their maxima.
-    bounds: [[f32; WIDTH]; 6],
+    /// The lower corner of the box around the children.
+    origin: [f32; 3],
+    /// One quantisation step along each axis (0 where the box is flat).
+    step: [f32; 3],
     children: [u32; WIDTH],
+    /// `planes[axis][slot]`: the children's minima along `axis`, in steps
+    /// above `origin`; `planes[3 + axis]` their maxima.
+    planes: [[u8; WIDTH]; 6],
+    /// Bit `slot` set for a slot that holds a child.
+    used: u32,
 }
 
-impl WideNode {
-    const EMPTY: WideNode = WideNode {
-        bounds: [
-            [f32::INFINITY; WIDTH],
-            [f32::INFINITY; WIDTH],
-            [f32::INFINITY; WIDTH],
-            [f32::NEG_INFINITY; WIDTH],
-            [f32::NEG_INFINITY; WIDTH],
-            [f32::NEG_INFINITY; WIDTH],
-        ],
-        children: [NO_CHILD; WIDTH],
-    };
+const _: () = assert!(std::mem::size_of::<WideNode>() == 128);
 
-    fn set_child(&mut self, slot: usize, bounds: Aabb, child: u32) {
+impl WideNode {
+    /// The node over these children (at most [`WIDTH`]), slot by slot.
+    fn new(children: &[(Aabb, u32)]) -> WideNode {
+        debug_assert!(!children.is_empty() && children.len() <= WIDTH);
+        let mut node = WideNode {
+            origin: [0.0; 3],
+            step: [0.0; 3],
+            children: [NO_CHILD; WIDTH],
+            planes: [[0; WIDTH]; 6],
+            used: (1 << children.len()) - 1,
+        };
         for axis in 0..3 {
-            self.bounds[axis][slot] = bounds.min[axis];
-            self.bounds[3 + axis][slot] = bounds.max[axis];
+            let low = children
+                .iter()
+                .map(|c| c.0.min[axis])
+                .fold(f32::INFINITY, f32::min);
+            let high = children
+                .iter()
+                .map(|c| c.0.max[axis])
+                .fold(f32::NEG_INFINITY, f32::max);
+            let step = quantisation_step(low, high);
+            node.origin[axis] = low;
+            node.step[axis] = step;
+            for (slot, (bounds, _)) in children.iter().enumerate() {
+                node.planes[axis][slot] = step_below(bounds.min[axis], low, step);
+                node.planes[3 + axis][slot] = step_above(bounds.max[axis], low, step);
+            }
         }
-        self.children[slot] = child;
+        for (slot, &(_, child)) in children.iter().enumerate() {
+            node.children[slot] = child;
+        }
+        node
     }
+
+    /// Plane `q` of `axis`, as both box tests compute it.
+    #[inline(always)]
+    fn plane(&self, axis: usize, q: u8) -> f32 {
+        plane(self.origin[axis], self.step[axis], q)
+    }
+}
+
+#[inline(always)]
+fn plane(origin: f32, step: f32, q: u8) -> f32 {
+    origin + q as f32 * step
+}
+
+/// The smallest power of two `step` with `low + 255 step >= high` (0 if
+/// `low == high`): exact products `q × step`, and the top plane at or above
+/// `high` since rounding to nearest is monotonic.
+fn quantisation_step(low: f32, high: f32) -> f32 {
+    let needed = (high as f64 - low as f64) / 255.0;
+    if needed <= 0.0 {
+        return 0.0;
+    }
+    // The smallest positive f32 (a subnormal power of two) at least.
+    let mut step = 2f64.powi(needed.log2().ceil() as i32).max(2f64.powi(-149));
+    while step < needed {
+        step *= 2.0;
+    }
+    step as f32
+}
+
+/// The largest `q` whose plane is at or below `value` (>= `origin`).
+fn step_below(value: f32, origin: f32, step: f32) -> u8 {
+    if step == 0.0 {
+        return 0;
+    }
+    let mut q = ((value as f64 - origin as f64) / step as f64)
+        .floor()
+        .clamp(0.0, 255.0) as u8;
+    while q > 0 && plane(origin, step, q) > value {
+        q -= 1;
+    }
+    while q < 255 && plane(origin, step, q + 1) <= value {
+        q += 1;
+    }
+    debug_assert!(plane(origin, step, q) <= value);
+    q
+}
+
+/// The smallest `q` whose plane is at or above `value` (within the step's
+/// range).
+fn step_above(value: f32, origin: f32, step: f32) -> u8 {
+    if step == 0.0 {
+        return 0;
+    }
+    let mut q = ((value as f64 - origin as f64) / step as f64)
+        .ceil()
+        .clamp(0.0, 255.0) as u8;
+    while q < 255 && plane(origin, step, q) < value {
+        q += 1;
+    }
+    while q > 0 && plane(origin, step, q - 1) >= value {
+        q -= 1;
+    }
+    debug_assert!(plane(origin, step, q) >= value);
+    q
 }
 
 /// A child reference: a leaf (its primitives' range) or an interior node.
@@ -83,13 +177,11 @@ fn leaf_child(node: &BvhNode) -> u32 {
 /// The wide tree of a binary one (depth-first, the root first); empty for
 /// an empty tree. A tree that is one leaf becomes a root with one child.
 pub fn collapse(binary: &[BvhNode]) -> Vec<WideNode> {
-    let mut wide = Vec::with_capacity(binary.len() / 3 + 1);
+    let mut wide = Vec::with_capacity(binary.len() / 4 + 1);
     match binary.first() {
         None => {}
         Some(root) if root.count > 0 => {
-            let mut node = WideNode::EMPTY;
-            node.set_child(0, root.bounds(), leaf_child(root));
-            wide.push(node);
+            wide.push(WideNode::new(&[(root.bounds(), leaf_child(root))]));
         }
         Some(_) => {
             collapse_node(binary, 0, &mut wide);
@@ -103,7 +195,8 @@ pub fn collapse(binary: &[BvhNode]) -> Vec<WideNode> {
 /// returns its position.
 fn collapse_node(binary: &[BvhNode], index: usize, wide: &mut Vec<WideNode>) -> u32 {
     let position = wide.len();
-    wide.push(WideNode::EMPTY);
+    // A placeholder until the children's positions are known.
+    wide.push(WideNode::new(&[(binary[index].bounds(), NO_CHILD)]));
     let children_of = |i: usize| [i + 1, binary[i].offset as usize];
     let mut children = [0usize; WIDTH];
     children[..2].copy_from_slice(&children_of(index));
@@ -127,6 +220,7 @@ fn collapse_node(binary: &[BvhNode], index: usize, wide: &mut Vec<WideNode>) -> 
         children[slot + 1] = second;
         count += 1;
     }
+    let mut slots = [(Aabb::EMPTY, NO_CHILD); WIDTH];
     for (slot, &child) in children[..count].iter().enumerate() {
         let node = &binary[child];
         let reference = if node.count > 0 {
@@ -134,12 +228,13 @@ fn collapse_node(binary: &[BvhNode], index: usize, wide: &mut Vec<WideNode>) -> 
         } else {
             collapse_node(binary, child, wide)
         };
-        wide[position].set_child(slot, node.bounds(), reference);
+        slots[slot] = (node.bounds(), reference);
     }
+    wide[position] = WideNode::new(&slots[..count]);
     position as u32
 }
 
-/// A ray prepared for testing four boxes at once.
+/// A ray prepared for testing a node's boxes at once.
 pub struct WideRay {
     origin: [f32; 3],
     /// 1/dir, with ±f32::MAX in place of ±∞ (see `SlabRay` in the parent).
@@ -163,39 +258,24 @@ impl WideRay {
     }
 
     /// Which children's boxes the ray passes through within [t_min, t_max]
-    /// (bit `i` for child `i`), and where it enters each.
+    /// (bit `i` for child `i`), and where it enters each, in plain Rust.
     ///
     /// The same slab test as the parent's `SlabRay::entry`, per lane: the near
     /// plane on each axis is the one `min` would pick there, as the products
     /// keep the order of the planes. An unused slot's inverted box gives an
     /// entry of +∞ and an exit of -∞.
     #[inline(always)]
-    pub fn enter(&self, node: &WideNode, t_min: f32, t_max: f32) -> (u32, [f32; WIDTH]) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            // SAFETY: SSE2 is part of x86_64, so these instructions exist on
-            // every such CPU; the loads read whole rows of `node.bounds`.
-            unsafe { self.enter_sse(node, t_min, t_max) }
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            self.enter_portable(node, t_min, t_max)
-        }
-    }
-
-    /// [`WideRay::enter`] in plain Rust.
-    #[cfg_attr(target_arch = "x86_64", allow(dead_code))]
-    #[inline(always)]
     pub fn enter_portable(&self, node: &WideNode, t_min: f32, t_max: f32) -> (u32, [f32; WIDTH]) {
         let mut entry = [t_min; WIDTH];
         let mut exit = [f32::INFINITY; WIDTH];
         for axis in 0..3 {
             let (origin, inv) = (self.origin[axis], self.inv_dir[axis]);
-            let near = &node.bounds[self.near_row[axis]];
-            let far = &node.bounds[self.far_row[axis]];
+            let near = &node.planes[self.near_row[axis]];
+            let far = &node.planes[self.far_row[axis]];
             for lane in 0..WIDTH {
-                entry[lane] = max(entry[lane], (near[lane] - origin) * inv);
-                exit[lane] = min(exit[lane], (far[lane] - origin) * inv);
+                let (near, far) = (node.plane(axis, near[lane]), node.plane(axis, far[lane]));
+                entry[lane] = max(entry[lane], (near - origin) * inv);
+                exit[lane] = min(exit[lane], (far - origin) * inv);
             }
         }
         let mut mask = 0;
@@ -203,36 +283,113 @@ impl WideRay {
             let inside = entry[lane] <= min(exit[lane] * super::SLAB_ROUNDING, t_max);
             mask |= (inside as u32) << lane;
         }
-        (mask, entry)
+        (mask & node.used, entry)
     }
 
-    /// [`WideRay::enter_portable`] in SSE instructions, operation for
-    /// operation: `_mm_max_ps(a, b)` is `if a > b { a } else { b }` and
-    /// `_mm_min_ps(a, b)` is `if a < b { a } else { b }`, lane by lane, so
-    /// both give the same bits.
+    /// [`WideRay::enter_portable`] in AVX2 instructions, operation for
+    /// operation: `_mm256_max_ps(a, b)` is `if a > b { a } else { b }` and
+    /// `_mm256_min_ps(a, b)` is `if a < b { a } else { b }`, lane by lane, and
+    /// a byte widened to an integer and converted is exact, so both give the
+    /// same bits.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2; the caller is compiled with it enabled, so that
+    /// the instructions are inlined.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    unsafe fn enter_sse(&self, node: &WideNode, t_min: f32, t_max: f32) -> (u32, [f32; WIDTH]) {
+    pub unsafe fn enter_avx2(
+        &self,
+        node: &WideNode,
+        t_min: f32,
+        t_max: f32,
+    ) -> (u32, [f32; WIDTH]) {
         use std::arch::x86_64::*;
-        let mut entry = _mm_set1_ps(t_min);
-        let mut exit = _mm_set1_ps(f32::INFINITY);
+        let mut entry = _mm256_set1_ps(t_min);
+        let mut exit = _mm256_set1_ps(f32::INFINITY);
         for axis in 0..3 {
-            let origin = _mm_set1_ps(self.origin[axis]);
-            let inv = _mm_set1_ps(self.inv_dir[axis]);
-            let near = _mm_load_ps(node.bounds[self.near_row[axis]].as_ptr());
-            let far = _mm_load_ps(node.bounds[self.far_row[axis]].as_ptr());
-            entry = _mm_max_ps(entry, _mm_mul_ps(_mm_sub_ps(near, origin), inv));
-            exit = _mm_min_ps(exit, _mm_mul_ps(_mm_sub_ps(far, origin), inv));
+            let origin = _mm256_set1_ps(self.origin[axis]);
+            let inv = _mm256_set1_ps(self.inv_dir[axis]);
+            let low = _mm256_set1_ps(node.origin[axis]);
+            let step = _mm256_set1_ps(node.step[axis]);
+            let plane = |row: &[u8; WIDTH]| {
+                let bytes = _mm_loadl_epi64(row.as_ptr() as *const __m128i);
+                let q = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(bytes));
+                _mm256_add_ps(low, _mm256_mul_ps(q, step))
+            };
+            let near = plane(&node.planes[self.near_row[axis]]);
+            let far = plane(&node.planes[self.far_row[axis]]);
+            entry = _mm256_max_ps(entry, _mm256_mul_ps(_mm256_sub_ps(near, origin), inv));
+            exit = _mm256_min_ps(exit, _mm256_mul_ps(_mm256_sub_ps(far, origin), inv));
         }
-        let limit = _mm_min_ps(
-            _mm_mul_ps(exit, _mm_set1_ps(super::SLAB_ROUNDING)),
-            _mm_set1_ps(t_max),
+        let limit = _mm256_min_ps(
+            _mm256_mul_ps(exit, _mm256_set1_ps(super::SLAB_ROUNDING)),
+            _mm256_set1_ps(t_max),
         );
-        let mask = _mm_movemask_ps(_mm_cmple_ps(entry, limit)) as u32;
+        let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(entry, limit)) as u32;
         let mut entries = [0.0f32; WIDTH];
-        _mm_storeu_ps(entries.as_mut_ptr(), entry);
-        (mask, entries)
+        _mm256_storeu_ps(entries.as_mut_ptr(), entry);
+        (mask & node.used, entries)
     }
+}
+
+/// How a node's eight boxes are tested: the traversal is compiled once for
+/// each way.
+pub trait BoxTest {
+    fn enter(ray: &WideRay, node: &WideNode, t_min: f32, t_max: f32) -> (u32, [f32; WIDTH]);
+}
+
+/// [`WideRay::enter_portable`]: any CPU.
+pub struct PlainLoop;
+
+impl BoxTest for PlainLoop {
+    #[inline(always)]
+    fn enter(ray: &WideRay, node: &WideNode, t_min: f32, t_max: f32) -> (u32, [f32; WIDTH]) {
+        ray.enter_portable(node, t_min, t_max)
+    }
+}
+
+/// [`WideRay::enter_avx2`]: only inside code compiled for AVX2, on a CPU
+/// that has it ([`wide_instructions`]).
+#[cfg(target_arch = "x86_64")]
+pub struct Avx2;
+
+#[cfg(target_arch = "x86_64")]
+impl BoxTest for Avx2 {
+    #[inline(always)]
+    fn enter(ray: &WideRay, node: &WideNode, t_min: f32, t_max: f32) -> (u32, [f32; WIDTH]) {
+        // SAFETY: `Avx2` is used only behind `wide_instructions()`.
+        unsafe { ray.enter_avx2(node, t_min, t_max) }
+    }
+}
+
+/// Whether this CPU runs [`Avx2`] (the check is a cached flag). Tests can turn
+/// it off on their thread with [`force_plain_loop`], to run the fallback.
+#[inline(always)]
+pub fn wide_instructions() -> bool {
+    #[cfg(test)]
+    if PLAIN_LOOP_ONLY.with(|only| only.get()) {
+        return false;
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+#[cfg(test)]
+thread_local! {
+    static PLAIN_LOOP_ONLY: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Makes this thread's queries use [`PlainLoop`] (`true`) or whatever the CPU
+/// has (`false`).
+#[cfg(test)]
+pub fn force_plain_loop(only: bool) {
+    PLAIN_LOOP_ONLY.with(|flag| flag.set(only));
 }
 
 /// Asks the CPU to start loading a node that will be visited soon.
@@ -259,17 +416,20 @@ impl WideNode {
         self.children[slot as usize]
     }
 
-    /// The used slots' boxes and references.
+    /// The used slots' boxes (as the box tests see them) and references.
     #[cfg(test)]
     pub fn used_slots(&self) -> impl Iterator<Item = (Aabb, u32)> + '_ {
         use crate::math::Vec3;
         (0..WIDTH)
-            .filter(|&slot| self.children[slot] != NO_CHILD)
+            .filter(|&slot| self.used >> slot & 1 == 1)
             .map(|slot| {
-                let row = |r: usize| self.bounds[r][slot];
+                let corner = |row: usize| {
+                    let q = |axis: usize| self.plane(axis, self.planes[row + axis][slot]);
+                    Vec3::new(q(0), q(1), q(2))
+                };
                 let bounds = Aabb {
-                    min: Vec3::new(row(0), row(1), row(2)),
-                    max: Vec3::new(row(3), row(4), row(5)),
+                    min: corner(0),
+                    max: corner(3),
                 };
                 (bounds, self.children[slot])
             })
@@ -304,17 +464,87 @@ mod tests {
         (rng.next() >> 40) as f32 / (1u64 << 24) as f32 * 20.0 - 10.0
     }
 
+    /// Up to eight random boxes in a node, and the boxes.
+    fn random_node(
+        state: &mut crate::sampling::rng::SplitMix64,
+        count: usize,
+    ) -> (WideNode, Vec<Aabb>) {
+        let boxes: Vec<Aabb> = (0..count)
+            .map(|_| {
+                let a = Vec3::new(next(state), next(state), next(state));
+                let b = Vec3::new(next(state), next(state), next(state));
+                Aabb::new(a, b)
+            })
+            .collect();
+        let slots: Vec<(Aabb, u32)> = boxes
+            .iter()
+            .enumerate()
+            .map(|(i, b)| (*b, i as u32))
+            .collect();
+        (WideNode::new(&slots), boxes)
+    }
+
+    #[test]
+    fn quantised_boxes_hold_their_children_at_every_scale() {
+        let mut state = crate::sampling::rng::SplitMix64::new(16);
+        for case in 0..5_000 {
+            let (_, mut boxes) = random_node(&mut state, case % WIDTH + 1);
+            // Huge, tiny, far from the origin, flat.
+            let scale = [1.0, 1e-30, 1e30, 3e37][case % 4];
+            let shift = [0.0, 1e6, -3e4, 0.5][case / 4 % 4];
+            for b in &mut boxes {
+                b.min = b.min * scale + Vec3::splat(shift);
+                b.max = b.max * scale + Vec3::splat(shift);
+                if case % 7 == 0 {
+                    b.max.z = b.min.z;
+                }
+            }
+            let slots: Vec<(Aabb, u32)> = boxes.iter().map(|b| (*b, 0)).collect();
+            let node = WideNode::new(&slots);
+            let quantised: Vec<Aabb> = node.used_slots().map(|(b, _)| b).collect();
+            assert_eq!(quantised.len(), boxes.len());
+            for (q, b) in quantised.iter().zip(&boxes) {
+                for axis in 0..3 {
+                    assert!(
+                        q.min[axis] <= b.min[axis] && q.max[axis] >= b.max[axis],
+                        "case {case}"
+                    );
+                }
+                // Outwards by at most one step and a rounding on each side:
+                // the box grows by at most 1/127 of the node's extent.
+                let node_box = boxes.iter().fold(Aabb::EMPTY, |u, b| u.union(*b));
+                for axis in 0..3 {
+                    let extent = node_box.max[axis] as f64 - node_box.min[axis] as f64;
+                    if extent > f32::MAX as f64 / 2.0 {
+                        // Steps so large that `q × step` overflows for the
+                        // top bytes: those planes are +∞, so boxes are loose
+                        // (but whole) on such axes.
+                        continue;
+                    }
+                    let slack = extent / 127.0
+                        + node_box.max[axis].abs().max(node_box.min[axis].abs()) as f64 * 1e-6;
+                    assert!(
+                        b.min[axis] as f64 - q.min[axis] as f64 <= slack,
+                        "case {case}"
+                    );
+                    // Near f32::MAX the top planes may round up to +∞.
+                    let overflowed = q.max[axis] == f32::INFINITY
+                        && b.max[axis] as f64 + slack > f32::MAX as f64;
+                    assert!(
+                        q.max[axis] as f64 - b.max[axis] as f64 <= slack || overflowed,
+                        "case {case}"
+                    );
+                }
+            }
+        }
+    }
+
     #[test]
     fn the_instructions_and_the_plain_loop_agree_bit_for_bit() {
         let mut state = crate::sampling::rng::SplitMix64::new(5);
         for case in 0..20_000 {
-            let mut node = WideNode::EMPTY;
-            // Up to four boxes; some slots left empty.
-            for slot in 0..(case % WIDTH) + 1 {
-                let a = Vec3::new(next(&mut state), next(&mut state), next(&mut state));
-                let b = Vec3::new(next(&mut state), next(&mut state), next(&mut state));
-                node.set_child(slot, Aabb::new(a, b), slot as u32);
-            }
+            // Up to eight boxes; some slots left empty.
+            let (node, _) = random_node(&mut state, case % WIDTH + 1);
             let mut dir = [next(&mut state), next(&mut state), next(&mut state)];
             // Zero components (and negative zeros), as axis-aligned rays have.
             for (axis, d) in dir.iter_mut().enumerate() {
@@ -337,29 +567,35 @@ mod tests {
                 next(&mut state).abs()
             };
             let (mask, entry) = ray.enter_portable(&node, t_min, t_max);
-            let (fast_mask, fast_entry) = ray.enter(&node, t_min, t_max);
-            assert_eq!(mask, fast_mask, "case {case}");
-            assert_eq!(entry.map(f32::to_bits), fast_entry.map(f32::to_bits));
-            // And against the slab test of one box at a time.
-            for slot in 0..WIDTH {
-                let inside = node.children[slot] != NO_CHILD && {
-                    let b = Aabb {
-                        min: Vec3::new(
-                            node.bounds[0][slot],
-                            node.bounds[1][slot],
-                            node.bounds[2][slot],
-                        ),
-                        max: Vec3::new(
-                            node.bounds[3][slot],
-                            node.bounds[4][slot],
-                            node.bounds[5][slot],
-                        ),
-                    };
-                    slab_entry(&b, origin, dir, t_min, t_max).is_some()
-                };
-                assert_eq!(mask >> slot & 1 == 1, inside, "case {case} slot {slot}");
+            #[cfg(target_arch = "x86_64")]
+            if wide_instructions() {
+                // SAFETY: the CPU has AVX2.
+                let (fast_mask, fast_entry) = unsafe { enter_with_avx2(&ray, &node, t_min, t_max) };
+                assert_eq!(mask, fast_mask, "case {case}");
+                for slot in 0..WIDTH {
+                    if mask >> slot & 1 == 1 {
+                        assert_eq!(entry[slot].to_bits(), fast_entry[slot].to_bits());
+                    }
+                }
             }
+            // And against the slab test of one (quantised) box at a time.
+            let mut expected = 0;
+            for (slot, (b, _)) in node.used_slots().enumerate() {
+                expected |= (slab_entry(&b, origin, dir, t_min, t_max).is_some() as u32) << slot;
+            }
+            assert_eq!(mask, expected, "case {case}");
         }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn enter_with_avx2(
+        ray: &WideRay,
+        node: &WideNode,
+        t_min: f32,
+        t_max: f32,
+    ) -> (u32, [f32; WIDTH]) {
+        ray.enter_avx2(node, t_min, t_max)
     }
 
     /// The textbook slab test (min and max of the two planes' distances).
