@@ -35,6 +35,9 @@ const TRAVERSAL_COST: f32 = 2.0;
 /// Nodes with at least this many primitives build their children in
 /// parallel: below it, a subtree takes less time than handing it over.
 const PARALLEL_PRIMITIVES: usize = 8192;
+/// Nodes with at least this many primitives bin them into two sets of bins
+/// (see [`best_sah_split`]); below it, merging the sets costs more.
+const TWO_BIN_SETS: usize = 256;
 
 /// 32 bytes: two nodes to a cache line.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -90,30 +93,48 @@ pub struct Bvh {
     pub order: Vec<u32>,
 }
 
+/// A primitive's box with its number in the fourth lane of the minimum, in
+/// 32 bytes aligned to 16: loaded as two SSE registers in the build's inner
+/// loops. The number is kept as the bits of an f32, offset by
+/// [`INDEX_BITS_OFFSET`] so that the lane (which unions and halvings touch,
+/// and nothing reads as a number) never holds a subnormal, slow on some CPUs.
 #[derive(Clone, Copy)]
+#[repr(C, align(16))]
 struct BuildPrimitive {
-    /// The bounds as plain floats (28 bytes a primitive, not 64 with `Aabb`
-    /// and a stored centroid): the build's peak memory matters for meshes of
-    /// millions of triangles.
-    min: [f32; 3],
-    max: [f32; 3],
-    index: u32,
+    bounds: Box4,
 }
 
 impl BuildPrimitive {
     #[inline(always)]
-    fn box4(&self) -> Box4 {
-        let (a, b) = (self.min, self.max);
-        Box4 {
-            min: [a[0], a[1], a[2], 0.0],
-            max: [b[0], b[1], b[2], 0.0],
+    fn new(index: u32, b: Aabb) -> BuildPrimitive {
+        BuildPrimitive {
+            bounds: Box4 {
+                min: [
+                    b.min.x,
+                    b.min.y,
+                    b.min.z,
+                    f32::from_bits(index + INDEX_BITS_OFFSET),
+                ],
+                max: [b.max.x, b.max.y, b.max.z, 0.0],
+            },
         }
+    }
+
+    #[inline(always)]
+    fn index(&self) -> u32 {
+        self.bounds.min[3].to_bits() - INDEX_BITS_OFFSET
+    }
+
+    /// The box (its fourth lane carries no meaning).
+    #[inline(always)]
+    fn box4(&self) -> Box4 {
+        self.bounds
     }
 
     #[inline(always)]
     fn centroid(&self) -> [f32; 4] {
         // Halves first: no overflow for bounds near f32::MAX.
-        let (a, b) = (self.min, self.max);
+        let (a, b) = (self.bounds.min, self.bounds.max);
         [
             a[0] * 0.5 + b[0] * 0.5,
             a[1] * 0.5 + b[1] * 0.5,
@@ -122,6 +143,10 @@ impl BuildPrimitive {
         ]
     }
 }
+
+/// 2^-125 and up: a number below 2^29 plus this, as f32 bits, is a normal
+/// float, and so is its half.
+const INDEX_BITS_OFFSET: u32 = 1 << 24;
 
 /// Builds a tree over `(index, bounds)` pairs; bounds must be finite and non-empty.
 #[cfg(test)]
@@ -135,14 +160,7 @@ pub fn build_with(count: usize, bounds_of: impl Fn(usize) -> Aabb + Sync) -> Bvh
     use rayon::prelude::*;
     let prims = (0..count)
         .into_par_iter()
-        .map(|i| {
-            let b = bounds_of(i);
-            BuildPrimitive {
-                min: [b.min.x, b.min.y, b.min.z],
-                max: [b.max.x, b.max.y, b.max.z],
-                index: i as u32,
-            }
-        })
+        .map(|i| BuildPrimitive::new(i as u32, bounds_of(i)))
         .collect();
     build_primitives(prims, SAH_DEPTH_LIMIT)
 }
@@ -152,11 +170,7 @@ pub fn build_with(count: usize, bounds_of: impl Fn(usize) -> Aabb + Sync) -> Bvh
 fn build_limited(items: &[(u32, Aabb)], sah_depth_limit: usize) -> Bvh {
     let prims = items
         .iter()
-        .map(|&(index, b)| BuildPrimitive {
-            min: [b.min.x, b.min.y, b.min.z],
-            max: [b.max.x, b.max.y, b.max.z],
-            index,
-        })
+        .map(|&(index, b)| BuildPrimitive::new(index, b))
         .collect();
     build_primitives(prims, sah_depth_limit)
 }
@@ -170,7 +184,7 @@ fn build_primitives(mut prims: Vec<BuildPrimitive>, sah_depth_limit: usize) -> B
     nodes.shrink_to_fit();
     Bvh {
         nodes,
-        order: prims.iter().map(|p| p.index).collect(),
+        order: prims.iter().map(|p| p.index()).collect(),
     }
 }
 
@@ -370,10 +384,10 @@ impl SahSplit {
     }
 }
 
-#[inline]
+#[inline(always)]
 fn bin_index(coordinate: f32, axis_min: f32, bins_per_unit: f32, bin_count: usize) -> usize {
-    // `as usize` saturates (and maps NaN to 0), so this never leaves the bins.
-    (((coordinate - axis_min) * bins_per_unit) as usize).min(bin_count - 1)
+    // `as i32` saturates (and maps NaN to 0), so this never leaves the bins.
+    (((coordinate - axis_min) * bins_per_unit) as i32).clamp(0, bin_count as i32 - 1) as usize
 }
 
 /// The cheapest split between bins over all three axes; `None` if no axis has
@@ -397,17 +411,55 @@ fn best_sah_split(prims: &[BuildPrimitive], centroid_bounds: &Aabb) -> Option<Sa
     }
     let mut counts = [[0u32; BIN_COUNT]; 3];
     let mut boxes = [[Box4::EMPTY; BIN_COUNT]; 3];
-    for p in prims {
-        let (bounds, centroid) = (p.box4(), p.centroid());
-        for axis in 0..3 {
-            let b = bin_index(
+    let bin_of = |p: &BuildPrimitive| {
+        let centroid = p.centroid();
+        std::array::from_fn::<usize, 3, _>(|axis| {
+            bin_index(
                 centroid[axis],
                 axis_min[axis],
                 bins_per_unit[axis],
                 bin_count,
-            );
-            counts[axis][b] += 1;
-            boxes[axis][b] = boxes[axis][b].union(bounds);
+            )
+        })
+    };
+    if prims.len() < TWO_BIN_SETS {
+        for p in prims {
+            let (bounds, bins) = (p.box4(), bin_of(p));
+            for axis in 0..3 {
+                counts[axis][bins[axis]] += 1;
+                boxes[axis][bins[axis]] = boxes[axis][bins[axis]].union(bounds);
+            }
+        }
+    } else {
+        // Neighbours in the array tend to fall in the same bin, and each
+        // would wait for the previous one's union to be stored: two sets of
+        // bins, for the even and the odd primitives, halve that chain.
+        let mut other_counts = [[0u32; BIN_COUNT]; 3];
+        let mut other_boxes = [[Box4::EMPTY; BIN_COUNT]; 3];
+        let mut pairs = prims.chunks_exact(2);
+        for pair in &mut pairs {
+            let (a, b) = (&pair[0], &pair[1]);
+            let (a_bounds, a_bins) = (a.box4(), bin_of(a));
+            let (b_bounds, b_bins) = (b.box4(), bin_of(b));
+            for axis in 0..3 {
+                counts[axis][a_bins[axis]] += 1;
+                boxes[axis][a_bins[axis]] = boxes[axis][a_bins[axis]].union(a_bounds);
+                other_counts[axis][b_bins[axis]] += 1;
+                other_boxes[axis][b_bins[axis]] = other_boxes[axis][b_bins[axis]].union(b_bounds);
+            }
+        }
+        for p in pairs.remainder() {
+            let (bounds, bins) = (p.box4(), bin_of(p));
+            for axis in 0..3 {
+                counts[axis][bins[axis]] += 1;
+                boxes[axis][bins[axis]] = boxes[axis][bins[axis]].union(bounds);
+            }
+        }
+        for axis in 0..3 {
+            for bin in 0..bin_count {
+                counts[axis][bin] += other_counts[axis][bin];
+                boxes[axis][bin] = boxes[axis][bin].union(other_boxes[axis][bin]);
+            }
         }
     }
     let mut best: Option<SahSplit> = None;

@@ -113,12 +113,12 @@ fn quantisation_step(low: f32, high: f32) -> f32 {
     if needed <= 0.0 {
         return 0.0;
     }
-    // The smallest positive f32 (a subnormal power of two) at least.
-    let mut step = 2f64.powi(needed.log2().ceil() as i32).max(2f64.powi(-149));
-    while step < needed {
-        step *= 2.0;
-    }
-    step as f32
+    // The exponent of the power of two at or above `needed` (a normal f64:
+    // at least 2^-149 / 255), read from its bits; no smaller than that of
+    // the smallest positive f32, a subnormal power of two.
+    let bits = needed.to_bits();
+    let exponent = (bits >> 52) as i32 - 1023 + (bits & ((1 << 52) - 1) != 0) as i32;
+    f64::from_bits(((exponent.max(-149) + 1023) as u64) << 52) as f32
 }
 
 /// The largest `q` whose plane is at or below `value` (>= `origin`).
