@@ -239,7 +239,7 @@ impl Hierarchy {
         let mut closest = t_max;
         let mut best = None;
         let wide_ray = prepared(ray);
-        // Left uninitialised: zeroing its 1.5 KB cost more than a small
+        // Left uninitialised: zeroing its 3.5 KB costs more than a small
         // scene's whole traversal.
         let mut stack = [const { MaybeUninit::<(u32, f32)>::uninit() }; STACK_SIZE];
         let mut stack_len = 0;
