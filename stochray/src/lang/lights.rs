@@ -5,7 +5,8 @@
 //! light I point X Y Z                          [noshadow]
 //! light I directional DX DY DZ                 [noshadow]   (toward the light)
 //! light I extended RADIUS X Y Z                [noshadow]
-//! light I spot FROM TO EXPONENT [INNER OUTER]  [noshadow]   (angles in degrees)
+//! light I spot FROM TO EXPONENT [INNER OUTER]  [noshadow]   (angles in degrees;
+//!                                                            without them: dark)
 //! light I area CORNER UPOINT USAMPLES VPOINT VSAMPLES [noshadow]
 //! ```
 //!
@@ -16,7 +17,7 @@
 use super::keywords::{did_you_mean, suggestion_suffix};
 use super::parser::Parser;
 use super::token::TokenSource;
-use crate::error::{Error, Result, SourceLocation};
+use crate::error::{Error, Result, SourceLocation, Warning};
 use crate::scene::description::{LightDesc, LightKind};
 
 const LIGHT_TYPES: &[&str] = &[
@@ -59,7 +60,7 @@ impl<S: TokenSource> Parser<S> {
                 let position = self.expect_vector("the light's position")?;
                 LightKind::Extended { position, radius }
             }
-            "spot" => self.parse_spot_light()?,
+            "spot" => self.parse_spot_light(&type_token.location)?,
             "area" => self.parse_area_light()?,
             _ => {
                 let suggestion = type_token
@@ -86,7 +87,10 @@ impl<S: TokenSource> Parser<S> {
         Ok(())
     }
 
-    fn parse_spot_light(&mut self) -> Result<LightKind> {
+    /// Without INNER OUTER, Rayshade 4.0's grammar gives the spot the angles
+    /// 0 and 0, and its ramp from cos 0 to cos 0 is 0 at every angle: the
+    /// light is dark (spot.c's `rampup`). The cone (0, 0) draws it so here.
+    fn parse_spot_light(&mut self, spot_at: &SourceLocation) -> Result<LightKind> {
         let (position, at) = self.expect_vector_at("the spotlight's position")?;
         let target = self.expect_vector("the spotlight's target")?;
         if target == position {
@@ -109,7 +113,13 @@ impl<S: TokenSource> Parser<S> {
             }
             Some((inner, outer))
         } else {
-            None
+            self.scene.warnings.push(Warning {
+                location: spot_at.clone(),
+                message: "a spot light without cone angles is dark in Rayshade 4.0 (its cone is \
+                          0° wide); give INNER OUTER angles after the exponent for a lit cone"
+                    .into(),
+            });
+            Some((0.0, 0.0))
         };
         Ok(LightKind::Spot {
             position,

@@ -121,7 +121,8 @@ fn every_construct_parses_to_the_exact_description() {
                     position: v(0.0, 0.0, 10.0),
                     target: Vec3::ZERO,
                     exponent: 4.0,
-                    cone: None
+                    // Five arguments: Rayshade's angles 0 and 0 (a dark spot).
+                    cone: Some((0.0, 0.0))
                 },
                 true,
                 24
@@ -558,6 +559,36 @@ fn print_writes_the_value_as_c_printf_does() {
         error("sphere 1 0 0 0\nprint (time)"),
         "t.ray:2:7: print cannot vary with time: only the arguments of translate, \
          scale, rotate and transform (and define) may use time, frame or linear"
+    );
+}
+
+#[test]
+fn a_spot_without_angles_is_dark_with_a_warning_at_it() {
+    // Rayshade 4.0.6's grammar gives the five-argument spot the angles 0 and
+    // 0 (yacc.y's `LightSpotCreate(..., $5, 0., 0.)`); the oracle draws a scene
+    // lit only by it black.
+    let source = "sphere 1 0 0 0\nlight 1 spot 0 0 8 0 0 0 2\nlight 1 spot 0 0 8 0 0 0 2 10 20";
+    let scene = parse(source).unwrap_or_else(|e| panic!("{e}"));
+    let cones: Vec<_> = scene
+        .lights
+        .iter()
+        .map(|l| match l.kind {
+            LightKind::Spot { cone, .. } => cone,
+            _ => panic!("a spot"),
+        })
+        .collect();
+    assert_eq!(cones, [Some((0.0, 0.0)), Some((10.0, 20.0))]);
+    assert_eq!(
+        warnings(source),
+        [
+            "t.ray:2:9: warning: a spot light without cone angles is dark in Rayshade 4.0 (its \
+          cone is 0° wide); give INNER OUTER angles after the exponent for a lit cone"
+        ]
+    );
+    // Six arguments (one angle) stop Rayshade with a syntax error at the next word.
+    assert_eq!(
+        error("light 1 spot 0 0 8 0 0 0 2 30\nsphere 1 0 0 0"),
+        "t.ray:2:1: expected a number for the spotlight's outer angle, found 'sphere'"
     );
 }
 

@@ -1,7 +1,8 @@
 //! `light I spot x y z tx ty tz coef [inner outer]`: a point light aimed at a
-//! target, falling off as cos^coef of the angle off its axis, and optionally
-//! faded smoothly to zero between the inner and outer angles (Rayshade's spot.c
-//! semantics: a cubic ramp in the cosine).
+//! target, falling off as cos^coef of the angle off its axis, and faded
+//! smoothly to zero between the inner and outer angles (Rayshade's spot.c
+//! semantics: a cubic ramp in the cosine). The parser gives a spot without
+//! angles Rayshade's 0 and 0, a cone that lights nothing.
 
 use super::{direction_and_distance, LightSample};
 use crate::math::{Color, Vec3};
@@ -116,6 +117,18 @@ mod tests {
         let mid = at(15.0);
         assert!(mid > 0.0 && mid < 1.0);
         assert!(at(12.0) > at(18.0));
+    }
+
+    #[test]
+    fn a_cone_of_zero_angles_is_dark_everywhere() {
+        // spot.c: the ramp from cos 0 to cos 0 is 0 below, at and (up to
+        // roundoff past 1) above its single point, so the spot lights nothing.
+        let s = SpotLight::new(Vec3::ZERO, -Vec3::Z, 2.0, Some((0.0, 0.0))).unwrap();
+        for deg in [0.0f32, 0.01, 1.0, 30.0, 89.0] {
+            let d = Vec3::new(deg.to_radians().sin(), 0.0, -deg.to_radians().cos());
+            assert_eq!(s.attenuation(d), 0.0, "{deg}°");
+        }
+        assert!(s.sample(Vec3::new(0.3, 0.0, -5.0)).is_none());
     }
 
     #[test]
