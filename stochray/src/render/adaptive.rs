@@ -1,27 +1,42 @@
-//! Rayshade's adaptive refinement (`contrast R G B`, its raytrace.c): every
-//! pixel first gets one sample, the pixels on the border of the image all of
-//! theirs; then wherever a pixel and its four neighbours differ by more than
-//! the contrast threshold in some channel — (max − min) / (max + min) over the
-//! five — all five get their full N×N, and that is repeated until no
-//! high-contrast neighbourhood has a pixel left to refine.
+//! Rayshade's adaptive refinement (`contrast R G B`, `-T`), in the order of
+//! its raytrace.c: every pixel first gets one sample, the top row and the
+//! left and right columns all of theirs; then the rows are judged from the
+//! top down, each row's centres (all but its first and last pixel) in passes
+//! from left to right until a pass refines nothing: wherever a centre and its
+//! four neighbours differ by more than the contrast threshold in some
+//! channel — (max − min) / (max + min) over the five, and only where
+//! max + min exceeds Rayshade's EPSILON, so an all-black neighbourhood never
+//! counts — all five get their full N×N at once. A row once judged is not
+//! judged again (the refinements of the rows below can still refine its
+//! pixels, as the centres' upper neighbours). The bottom row is single
+//! sampled while it is judged, against one more row of single samples below
+//! the image (traced and never written, as Rayshade's scanline past the
+//! last), and gets its full samples last.
 //!
 //! The single sample is sample 0 of the pixel's pattern and refinement adds
 //! samples 1..N², so a refined pixel is exactly (bit for bit) the pixel the
-//! full render makes. Rayshade walks the scanlines in order and refines as it
-//! goes; here each round looks at the whole image, then refines in parallel —
-//! the same rule, so the same pixels up to the order the rounds see them in.
+//! full render makes. The judging is sequential, as Rayshade's is; the
+//! tracing is not: the neighbourhoods the first samples already call
+//! contrasty are traced in parallel ahead of the walk, and a pixel the walk
+//! needs that is not ready yet is traced together with the pixels around it
+//! that the walk may need next. What is traced ahead and never refined is
+//! dropped.
 //!
 //! The rule judges each pixel by the plain mean of its own samples, as
 //! Rayshade does; the film receives the samples through the job's pixel
 //! filter like every other mode's. A crop's film, as a converging render's,
 //! takes the splats of the crop's own pixels only.
 
+use std::cell::RefCell;
+use std::collections::HashMap;
 use std::sync::atomic::Ordering;
 use std::time::Instant;
 
+use rayon::prelude::*;
+
 use super::{
-    checked_region, render_pixels, thread_pool, Film, PixelSum, Progress, Region, RenderConfig,
-    RenderHooks, RenderOutput,
+    checked_region, render_pixels, thread_pool, Film, JobSums, PixelSum, Progress, Region,
+    RenderConfig, RenderHooks, RenderOutput,
 };
 use crate::error::{Error, Result};
 use crate::math::Color;
@@ -32,8 +47,8 @@ use crate::shading::{Integrator, RayStats};
 const EPSILON: f32 = 1e-5;
 
 /// Renders the configured region with adaptive refinement at `contrast`;
-/// `hooks.cancel` stops it between rounds, `hooks.snapshot` sees the film
-/// after a round (checkpoints are not taken).
+/// `hooks.cancel` stops it between rows, `hooks.snapshot` sees the film
+/// after a row (checkpoints are not taken).
 pub fn render_adaptive(
     scene: &Scene,
     config: &RenderConfig,
@@ -50,6 +65,111 @@ pub fn render_adaptive(
     Ok(thread_pool(config.threads)?.install(|| refine(scene, config, region, contrast, hooks)))
 }
 
+/// Where a pixel stands in the walk: a single sample, or all of them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Sampled {
+    Once,
+    Fully,
+}
+
+/// The walk's picture of a region `width` wide and `height` + 1 high (the
+/// last row lies below the image): each pixel's mean so far and whether it
+/// is fully sampled. Coordinates are relative to the region.
+struct Walk {
+    width: u32,
+    height: u32,
+    means: Vec<Color>,
+    state: Vec<Sampled>,
+}
+
+impl Walk {
+    fn index(&self, (x, y): (u32, u32)) -> usize {
+        y as usize * self.width as usize + x as usize
+    }
+
+    /// The pixels raytrace.c samples fully before it judges anything.
+    fn starts_full(width: u32, (x, y): (u32, u32)) -> bool {
+        y == 0 || x == 0 || x + 1 == width
+    }
+
+    /// Rayshade's walk. `refine(p, row)` fully samples pixel `p` (while the
+    /// centres of `row` are judged) and returns its new mean; `after_row(row)`
+    /// is told each finished row and returns false to stop there (the walk
+    /// then returns false and leaves the bottom row as it is).
+    fn run(
+        &mut self,
+        contrast: Color,
+        mut refine: impl FnMut(&Walk, (u32, u32), u32) -> Color,
+        mut after_row: impl FnMut(u32) -> bool,
+    ) -> bool {
+        let (width, height) = (self.width, self.height);
+        let mut refine_one = |walk: &mut Walk, p: (u32, u32), row: u32| {
+            let i = walk.index(p);
+            if walk.state[i] == Sampled::Fully {
+                return false;
+            }
+            walk.means[i] = refine(walk, p, row);
+            walk.state[i] = Sampled::Fully;
+            true
+        };
+        for y in 1..height {
+            loop {
+                let mut refined = false;
+                for x in 1..width.saturating_sub(1) {
+                    let plus = [(x - 1, y), (x, y - 1), (x + 1, y), (x, y + 1), (x, y)];
+                    if excessive_contrast(plus.map(|p| self.means[self.index(p)]), contrast) {
+                        for p in plus {
+                            refined |= refine_one(self, p, y);
+                        }
+                    }
+                }
+                if !refined {
+                    break;
+                }
+            }
+            if !after_row(y) {
+                return false;
+            }
+        }
+        for x in 0..width {
+            refine_one(self, (x, height - 1), height - 1);
+        }
+        true
+    }
+
+    /// The centres whose neighbourhoods are contrasty now, and the pixels
+    /// of those neighbourhoods not yet fully sampled.
+    fn contrasty_now(&self, contrast: Color) -> Vec<(u32, u32)> {
+        let mut seen = vec![false; self.means.len()];
+        let mut wanted = Vec::new();
+        for y in 1..self.height {
+            for x in 1..self.width.saturating_sub(1) {
+                let plus = [(x - 1, y), (x, y - 1), (x + 1, y), (x, y + 1), (x, y)];
+                if excessive_contrast(plus.map(|p| self.means[self.index(p)]), contrast) {
+                    for p in plus {
+                        let i = self.index(p);
+                        if self.state[i] == Sampled::Once && !seen[i] {
+                            seen[i] = true;
+                            wanted.push(p);
+                        }
+                    }
+                }
+            }
+        }
+        wanted
+    }
+
+    /// The pixels the walk may refine next after `p` while judging `row`:
+    /// those around `p` in the rows the row's centres reach, not yet full.
+    fn around(&self, (x, _): (u32, u32), row: u32) -> Vec<(u32, u32)> {
+        let xs = x.saturating_sub(2)..(x + 3).min(self.width);
+        (row - 1..=(row + 1).min(self.height))
+            .flat_map(|y| xs.clone().map(move |x| (x, y)))
+            .filter(|&p| self.state[self.index(p)] == Sampled::Once)
+            .collect()
+    }
+}
+
 fn refine(
     scene: &Scene,
     config: &RenderConfig,
@@ -60,109 +180,112 @@ fn refine(
     let integrator = Integrator::with_light_samples(scene, config.shadows, config.light_samples);
     let spp = scene.settings.samples * scene.settings.samples;
     let (width, height) = (scene.settings.width, scene.settings.height);
-    let mut film = Film::covering(width, height, region, config.filter).keeping_aovs(config.aovs);
-    let mut stats = RayStats::default();
+    let film = Film::covering(width, height, region, config.filter).keeping_aovs(config.aovs);
     let pixels_total = u64::from(region.width()) * u64::from(region.height());
-    let report = |stats: &RayStats| {
+    let (w, h) = (region.width(), region.height());
+    let absolute = |(x, y): (u32, u32)| (region.x0 + x, region.y0 + y);
+    // The row below the region is traced against the region grown by it.
+    let below = Region {
+        y1: region.y1 + 1,
+        ..region
+    };
+    // Each pixel on its own, in parallel (the walk asks for a few at a time).
+    let trace = |pixels: &[(u32, u32)], samples: (u32, u32)| -> Vec<JobSums> {
+        pixels
+            .par_iter()
+            .map(|&p| {
+                let bounds = if p.1 == h { below } else { region };
+                render_pixels(scene, &integrator, config, bounds, &[absolute(p)], samples)
+            })
+            .collect()
+    };
+
+    let all: Vec<(u32, u32)> = (0..=h).flat_map(|y| (0..w).map(move |x| (x, y))).collect();
+    let (full, once): (Vec<_>, Vec<_>) = all
+        .iter()
+        .filter(|&&(x, y)| y < h || (x > 0 && x + 1 < w))
+        .partition(|&&p| spp == 1 || (p.1 < h && Walk::starts_full(w, p)));
+    let mut walk = Walk {
+        width: w,
+        height: h,
+        means: vec![Color::ZERO; all.len()],
+        state: vec![Sampled::Once; all.len()],
+    };
+    let mut sums = vec![PixelSum::default(); all.len()];
+    let film = RefCell::new(film);
+    let stats = RefCell::new(RayStats::default());
+    // Adds what was traced of relative pixel `p` and returns its mean so far.
+    let mut take = |p: (u32, u32), made: JobSums| {
+        stats.borrow_mut().add(&made.stats);
+        if p.1 < h {
+            film.borrow_mut().add(&made.update);
+        }
+        let sum = &mut sums[p.1 as usize * w as usize + p.0 as usize];
+        sum.merge(&made.update.sums[0]);
+        sum.mean()
+    };
+    for (pixels, samples, state) in [
+        (&full, (0, spp), Sampled::Fully),
+        (&once, (0, 1), Sampled::Once),
+    ] {
+        for (&p, made) in pixels.iter().zip(trace(pixels, samples)) {
+            let i = walk.index(p);
+            walk.means[i] = take(p, made);
+            walk.state[i] = state;
+        }
+    }
+    let report = |rows: u32| {
         (hooks.progress)(Progress {
-            pixels_done: pixels_total,
+            pixels_done: pixels_total * u64::from(rows) / u64::from(h.max(1)),
             pixels_total,
-            rays_traced: stats.total(),
+            rays_traced: stats.borrow().total(),
         })
     };
-    let area = film.area;
-    let index = |(x, y): (u32, u32)| {
-        (y - area.y0) as usize * area.width() as usize + (x - area.x0) as usize
-    };
-    let on_border = |(x, y): (u32, u32)| {
-        x == region.x0 || y == region.y0 || x + 1 == region.x1 || y + 1 == region.y1
-    };
-    let all: Vec<(u32, u32)> = (region.y0..region.y1)
-        .flat_map(|y| (region.x0..region.x1).map(move |x| (x, y)))
-        .collect();
-    let (border, inside): (Vec<_>, Vec<_>) = all.iter().partition(|&&p| on_border(p) || spp == 1);
-
-    // Each pixel's own samples, whose means the rule compares.
-    let mut own = vec![PixelSum::default(); film.pixels.len()];
-    let render = |film: &mut Film,
-                  own: &mut [PixelSum],
-                  stats: &mut RayStats,
-                  pixels: &[(u32, u32)],
-                  samples: (u32, u32)| {
-        let made = render_pixels(scene, &integrator, config, region, pixels, samples);
-        stats.add(&made.stats);
-        film.add(&made.update);
-        for (&p, sum) in pixels.iter().zip(&made.update.sums) {
-            own[index(p)].merge(sum);
-        }
-    };
-    render(&mut film, &mut own, &mut stats, &border, (0, spp));
-    render(&mut film, &mut own, &mut stats, &inside, (0, 1));
     let mut last_snapshot = Instant::now();
-    let mut show = |film: &Film| {
+    let mut show = || {
         if let Some((sink, interval)) = hooks.snapshot {
             if last_snapshot.elapsed() >= interval {
-                sink(film);
+                sink(&film.borrow());
                 last_snapshot = Instant::now();
             }
         }
     };
-    show(&film);
+    show();
 
-    // Each round looks at the neighbourhoods around what the last one changed
-    // (at first: everywhere), refines, and updates the means it changed.
-    let mut means: Vec<Color> = own.iter().map(|p| p.mean()).collect();
-    let is_inside = |(x, y): (u32, u32)| {
-        x > region.x0 && y > region.y0 && x + 1 < region.x1 && y + 1 < region.y1
-    };
-    let mut queued = vec![false; film.pixels.len()];
-    let mut looked_at = vec![0u32; film.pixels.len()];
-    let mut centres = inside.clone();
-    let mut complete = true;
-    for round in 1.. {
-        if hooks.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-            complete = false;
-            break;
-        }
-        let mut refine = Vec::new();
-        for &(x, y) in &centres {
-            // Inside pixels have all four neighbours in the region.
-            let plus = [(x, y), (x - 1, y), (x + 1, y), (x, y - 1), (x, y + 1)];
-            if !excessive_contrast(plus.map(|p| means[index(p)]), contrast) {
-                continue;
-            }
-            for p in plus {
-                let i = index(p);
-                if own[i].count < spp && !queued[i] {
-                    queued[i] = true;
-                    refine.push(p);
-                }
-            }
-        }
-        if refine.is_empty() {
-            break;
-        }
-        render(&mut film, &mut own, &mut stats, &refine, (1, spp));
-        for &p in &refine {
-            means[index(p)] = own[index(p)].mean();
-        }
-        report(&stats);
-        show(&film);
-        centres.clear();
-        for &(x, y) in &refine {
-            for p in [(x, y), (x - 1, y), (x + 1, y), (x, y - 1), (x, y + 1)] {
-                if is_inside(p) && looked_at[index(p)] != round {
-                    looked_at[index(p)] = round;
-                    centres.push(p);
-                }
-            }
-        }
+    let cancelled = || hooks.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
+    let mut ahead: HashMap<(u32, u32), JobSums> = HashMap::new();
+    if spp > 1 && !cancelled() {
+        let wanted = walk.contrasty_now(contrast);
+        ahead.extend(wanted.iter().copied().zip(trace(&wanted, (1, spp))));
     }
-    report(&stats);
+    let complete = !cancelled()
+        && walk.run(
+            contrast,
+            |walk, p, row| {
+                if !ahead.contains_key(&p) {
+                    let next: Vec<_> = walk
+                        .around(p, row)
+                        .into_iter()
+                        .filter(|q| !ahead.contains_key(q))
+                        .collect();
+                    ahead.extend(next.iter().copied().zip(trace(&next, (1, spp))));
+                }
+                // `around` holds `p` itself: it is not fully sampled yet.
+                let made = ahead.remove(&p).expect("p was traced just now");
+                take(p, made)
+            },
+            |row| {
+                report(row);
+                show();
+                !cancelled()
+            },
+        );
+    report(h);
+    let film = film.into_inner();
     RenderOutput {
         image: film.crop_image(&region),
         film,
-        stats,
+        stats: stats.into_inner(),
         complete,
     }
 }
@@ -236,11 +359,11 @@ mod tests {
         };
         let out = render_adaptive(&s, &config, Color::splat(0.1), &hooks).unwrap();
         assert!(!out.complete);
-        // Cancelled before the first round: the border has all its samples,
-        // the inside its one, and nothing was refined.
+        // Cancelled before the walk: the top row and the side columns have
+        // all their samples, everything else its one, and nothing was refined.
         let full = adaptive(&s, 0.1);
         let refined = |film: &Film| film.pixels.iter().filter(|p| p.count == 16).count();
-        assert_eq!(refined(&out.film), 4 * 31);
+        assert_eq!(refined(&out.film), 32 + 2 * 31);
         assert!(refined(&full.film) > 4 * 31);
     }
 
@@ -278,6 +401,78 @@ mod tests {
         assert!(refined - border < 30 * 30 / 2, "{refined}");
         assert_eq!(out.film.pixel(16, 16).count, 1, "the sphere's centre");
         assert_eq!(out.film.pixel(4, 4).count, 1, "the floor");
+    }
+
+    /// A walk over a `width` × `height` region (plus its row below) whose
+    /// first samples are `once` everywhere except `first`, and whose full
+    /// means are `full` (0 elsewhere); returns the fully sampled pixels.
+    fn walk(
+        (width, height): (u32, u32),
+        first: &[((u32, u32), f32)],
+        full: &[((u32, u32), f32)],
+    ) -> Vec<(u32, u32)> {
+        let n = (width * (height + 1)) as usize;
+        let mut walk = Walk {
+            width,
+            height,
+            means: vec![Color::ZERO; n],
+            state: vec![Sampled::Once; n],
+        };
+        let full_mean = |p| full.iter().find(|f| f.0 == p).map_or(0.0, |f| f.1);
+        for y in 0..=height {
+            for x in 0..width {
+                let i = walk.index((x, y));
+                if y < height && Walk::starts_full(width, (x, y)) {
+                    walk.state[i] = Sampled::Fully;
+                    walk.means[i] = Color::splat(full_mean((x, y)));
+                } else if let Some(f) = first.iter().find(|f| f.0 == (x, y)) {
+                    walk.means[i] = Color::splat(f.1);
+                }
+            }
+        }
+        assert!(walk.run(Color::ZERO, |_, p, _| Color::splat(full_mean(p)), |_| true));
+        let mut refined: Vec<(u32, u32)> = (0..=height)
+            .flat_map(|y| (0..width).map(move |x| (x, y)))
+            .filter(|&p| walk.state[walk.index(p)] == Sampled::Fully)
+            .filter(|&p| p.1 < height && !Walk::starts_full(width, p))
+            .collect();
+        refined.sort_by_key(|&(x, y)| (y, x));
+        refined
+    }
+
+    #[test]
+    fn the_walk_is_rayshades_row_order() {
+        // raytrace.c at contrast 0, on a 5 × 6 region: a first sample of 1
+        // at (2, 4) makes centre (2, 3) contrasty (row 3 is judged after
+        // rows 1 and 2 saw only black), which refines its five; (2, 3) and
+        // (2, 2) turn out bright, so centres (1, 3) and (3, 3) refine theirs
+        // in the next pass; (1, 2) and (3, 2) come from those. Centre (2, 2),
+        // judged before (2, 2) was bright, is not judged again, so (2, 1) is
+        // not refined (a walk that went back would refine it). Then rows 4
+        // and 5 and finally all of the bottom row.
+        let bright = [((2, 3), 1.0), ((2, 2), 1.0), ((2, 4), 1.0)];
+        let got = walk((5, 6), &[((2, 4), 1.0)], &bright);
+        assert!(!got.contains(&(2, 1)), "{got:?}");
+        for p in [(1, 2), (2, 2), (3, 2), (1, 3), (2, 3), (3, 3), (2, 4)] {
+            assert!(got.contains(&p), "{p:?} in {got:?}");
+        }
+        // Nothing bright: only the border, the bottom row last.
+        assert_eq!(walk((5, 6), &[], &[]), [(1, 5), (2, 5), (3, 5)]);
+    }
+
+    #[test]
+    fn the_bottom_row_is_judged_by_its_first_samples_and_the_row_below() {
+        // A bottom-row pixel whose first sample missed a bright object: the
+        // centre above it sees black, so only the bottom row's final pass
+        // refines it, and the pixel above it keeps its one sample.
+        let got = walk((5, 4), &[], &[((2, 3), 1.0)]);
+        assert_eq!(got, [(1, 3), (2, 3), (3, 3)]);
+        // A bright first sample in the row below the region: the bottom
+        // row's centre (2, 3) refines its upper neighbour (2, 2), bright as
+        // it turns out; (1, 2) and (3, 2) are neighbours of the centres of
+        // row 2 only, judged before, so they keep their one sample.
+        let got = walk((5, 4), &[((2, 4), 1.0)], &[((2, 2), 1.0)]);
+        assert_eq!(got, [(2, 2), (1, 3), (2, 3), (3, 3)]);
     }
 
     #[test]
