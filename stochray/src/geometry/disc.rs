@@ -1,31 +1,40 @@
 //! Discs: the points of a plane within a radius of a centre; hit from both sides,
 //! the rim included.
 //!
-//! Texture coordinates follow Rayshade's `DiscUV`: `v` is the distance from the
-//! centre over the radius (0 at the centre, 1 on the rim) and `u` the angle about
-//! the normal as a fraction of a turn in `[0, 1)`. Rayshade measures that angle from
-//! the world x axis toward y and, by an oversight, from the world origin rather than
-//! the centre; we measure from the centre, in the frame of Rayshade's `VecCoordSys`
-//! for the normal turned to point up (z ≥ 0). For a disc facing ±z that frame is
-//! x, y, so a disc centred at the origin maps exactly as in Rayshade.
+//! Texture coordinates are Rayshade's `DiscUV`: `v` is the distance from the
+//! centre over the radius (0 at the centre, 1 on the rim) and `u` the arccosine
+//! of x over that distance as a fraction of a turn, mirrored (1 − u) where y is
+//! negative, with x and y the hit's coordinates in the disc's own space: from
+//! the origin of that space, not from the centre, and whatever the normal. So
+//! a disc centred on the origin facing ±z maps as a polar grid, and a disc off
+//! the origin gets u = ½ wherever |x| exceeds the distance (as Rayshade 4.0.6
+//! draws it; the project's rule is to render files as Rayshade renders them).
+//! A disc whose transform was baked into it remembers where the origin of its
+//! own space went (`space_origin`).
 
 use std::f32::consts::PI;
 
+use super::project_onto_plane;
 use super::{
     check_bounds, check_finite, check_radius, check_radius_squared, pad_bounds, plane_offset,
 };
-use super::{project_onto_plane, rayshade_coord_sys, turn_fraction};
 use super::{GeometryError, HitGeometry, ShapeHit};
 use crate::math::{Aabb, Ray, Vec2, Vec3};
+
+/// Rayshade's EPSILON: hits nearer the centre than its square root map to (0, 0).
+const RAYSHADE_EPSILON: f32 = 1e-5;
 
 #[derive(Clone, Debug)]
 pub struct Disc {
     center: Vec3,
-    /// Unit normal of the disc's plane `normal·p = plane_d`.
+    /// Unit normal of the disc's plane.
     normal: Vec3,
-    plane_d: f32,
     radius: f32,
     radius_sq: f32,
+    /// x and y of the centre in the disc's own space (Rayshade measures `u`
+    /// from that space's origin); the centre itself unless a transform was
+    /// baked into it. Two numbers, not a point: a shape stays in one line.
+    center_in_own_space: Vec2,
 }
 
 impl Disc {
@@ -41,12 +50,22 @@ impl Disc {
         let disc = Disc {
             center,
             normal,
-            plane_d: plane_offset(normal, center),
             radius,
             radius_sq,
+            center_in_own_space: Vec2::new(center.x, center.y),
         };
         check_bounds(disc.bounds())?;
         Ok(disc)
+    }
+
+    /// The disc as placed by a translation (and uniform scale) that moved the
+    /// origin of its own space to `origin`.
+    pub fn with_space_origin(self, origin: Vec3) -> Disc {
+        let own = self.center - origin;
+        Disc {
+            center_in_own_space: Vec2::new(own.x, own.y),
+            ..self
+        }
     }
 
     #[inline]
@@ -73,24 +92,33 @@ impl Disc {
     }
 
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
-        let point = project_onto_plane(ray.at(hit.t), self.normal, self.plane_d);
+        let plane_d = plane_offset(self.normal, self.center);
+        let point = project_onto_plane(ray.at(hit.t), self.normal, plane_d);
         let up = if self.normal.z < 0.0 {
             -self.normal
         } else {
             self.normal
         };
-        let (x_axis, y_axis) = rayshade_coord_sys(up);
         let from_center = point - self.center;
-        let (x, y) = (from_center.dot(x_axis), from_center.dot(y_axis));
-        let distance = (x * x + y * y).sqrt();
-        let (uv, radial) = if distance > 0.0 {
-            let uv = Vec2::new(turn_fraction(y, x), distance / self.radius);
-            (uv, (x_axis * x + y_axis * y) / distance)
+        let distance = from_center.length();
+        let (uv, radial) = if distance * distance >= RAYSHADE_EPSILON {
+            let own_x = from_center.x + self.center_in_own_space.x;
+            let own_y = from_center.y + self.center_in_own_space.y;
+            let cos = own_x / distance;
+            let u = if cos.abs() > 1.0 {
+                0.5
+            } else if own_y < 0.0 {
+                1.0 - cos.acos() / (2.0 * PI)
+            } else {
+                cos.acos() / (2.0 * PI)
+            };
+            (Vec2::new(u, distance / self.radius), from_center / distance)
         } else {
+            let (x_axis, _) = super::rayshade_coord_sys(up);
             (Vec2::new(0.0, 0.0), x_axis)
         };
-        // P(u, v) = c + v r (cos 2πu x̂ + sin 2πu ŷ). At the centre dP/du vanishes;
-        // a floor on the distance keeps its direction.
+        // The polar frame about the centre: dP/dv along the radius, dP/du
+        // around it (a floor on the distance keeps its direction there).
         let dpdv = radial * self.radius;
         let dpdu = up.cross(radial) * (2.0 * PI * distance.max(1e-6 * self.radius));
         HitGeometry {
@@ -204,23 +232,49 @@ mod tests {
     }
 
     #[test]
-    fn uv_is_measured_from_the_centre_and_derivatives_are_true() {
-        let c = v(3.0, -1.0, 2.0);
-        let d = Disc::new(c, Vec3::Z, 2.0).unwrap();
-        let r = down_at(3.0, 0.0);
+    fn derivatives_are_true_on_a_disc_at_the_origin() {
+        let d = Disc::new(Vec3::ZERO, Vec3::Z, 2.0).unwrap();
+        let r = down_at(0.3, 1.1);
         let g = d.hit_geometry(&r, &d.intersect(&r, 0.0, f32::INFINITY).unwrap());
-        assert_close(g.uv.x, 0.25, 1e-5);
-        assert_close(g.uv.y, 0.5, 1e-5);
         let p_at = |u: f32, vv: f32| {
             let a = 2.0 * PI * u;
-            c + v(a.cos(), a.sin(), 0.0) * (2.0 * vv)
+            v(a.cos(), a.sin(), 0.0) * (2.0 * vv)
         };
         assert_derivatives(&g, p_at, 1e-3);
         // At the centre uv is (0, 0) and the derivatives still point somewhere.
-        let r = down_at(3.0, -1.0);
+        let r = down_at(0.0, 0.0);
         let g = d.hit_geometry(&r, &d.intersect(&r, 0.0, f32::INFINITY).unwrap());
         assert_eq!(g.uv, Vec2::new(0.0, 0.0));
         assert!(g.dpdu.length() > 0.0 && g.dpdv.length() > 0.0);
+    }
+
+    #[test]
+    fn uv_of_a_disc_off_the_origin_is_rayshades() {
+        // DiscUV: v = |p − c| / r; u = acos(p.x / |p − c|) / 2π with p from
+        // the origin of the disc's space, 1 − u where p.y < 0, and ½ where
+        // |p.x| exceeds |p − c|.
+        let uv = |d: &Disc, x: f32, y: f32| {
+            let r = down_at(x, y);
+            d.hit_geometry(&r, &d.intersect(&r, 0.0, f32::INFINITY).unwrap())
+                .uv
+        };
+        let d = Disc::new(v(3.0, -1.0, 2.0), Vec3::Z, 2.0).unwrap();
+        // p = (3, 0): 1 from the centre, p.x / 1 = 3 > 1.
+        assert_close(uv(&d, 3.0, 0.0).x, 0.5, 1e-6);
+        assert_close(uv(&d, 3.0, 0.0).y, 0.5, 1e-5);
+        let d = Disc::new(v(0.5, 0.0, 0.0), Vec3::Z, 2.0).unwrap();
+        // p = (0.5, 1.5): 1.5 from the centre, acos(1/3) / 2π.
+        let want = (1.0f32 / 3.0).acos() / (2.0 * PI);
+        assert_close(uv(&d, 0.5, 1.5).x, want, 1e-5);
+        assert_close(uv(&d, 0.5, -1.5).x, 1.0 - want, 1e-5);
+        assert_close(uv(&d, 0.5, 1.5).y, 0.75, 1e-5);
+        // The same disc written at the origin and translated by (0.5, 0, 0):
+        // its space moved with it, so it maps as the disc at the origin.
+        let moved = Disc::new(v(0.5, 0.0, 0.0), Vec3::Z, 2.0)
+            .unwrap()
+            .with_space_origin(v(0.5, 0.0, 0.0));
+        assert_close(uv(&moved, 0.5, 1.5).x, 0.25, 1e-5);
+        assert_close(uv(&moved, 0.5, -1.5).x, 0.75, 1e-5);
     }
 
     #[test]

@@ -536,7 +536,11 @@ pub fn place(desc: &ShapeDesc, transform: &Transform) -> Result<Shape, GeometryE
         _ => None,
     };
     match baked {
-        Some(desc) => Shape::from_desc(&desc),
+        // Rayshade measures a disc's `u` from the origin of its own space.
+        Some(desc) => Ok(match Shape::from_desc(&desc)? {
+            Shape::Disc(disc) => Shape::Disc(disc.with_space_origin(point(Vec3::ZERO))),
+            shape => shape,
+        }),
         None => wrap(Shape::from_desc(desc)?, transform),
     }
 }
