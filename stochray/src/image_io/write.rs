@@ -17,7 +17,8 @@ use crate::error::{Error, Result};
 const JPEG_QUALITY: u8 = 95;
 
 /// Write `image`; 8-bit formats clamp to [0,1] after applying Rayshade's gamma
-/// (`value^(1/gamma)`, gamma default 1) and round; EXR stores linear f32 RGB, no
+/// (`value^(1/gamma)`, gamma default 1) and truncate to 0..=255 as Rayshade does;
+/// EXR stores linear f32 RGB, no
 /// gamma. Writes to a temporary file in the same folder and renames it over
 /// `path`, so a failure never leaves a truncated or partial file (and the
 /// temporary is removed on failure). JPEG quality 95.
@@ -239,7 +240,10 @@ fn encode_channel(value: f32, inverse_gamma: f32) -> u8 {
     } else {
         v.powf(inverse_gamma)
     };
-    (v.min(1.0) * 255.0).round() as u8
+    // Rayshade's picture.c writes `(unsigned char)(x * 255.)`: C truncates,
+    // so a value between two levels takes the lower (0.5 is 127). Rounding
+    // instead would lift every pixel half a level above Rayshade's images.
+    (f64::from(v.min(1.0)) * 255.0) as u8
 }
 
 #[cfg(test)]
@@ -297,7 +301,7 @@ mod tests {
     }
 
     #[test]
-    fn eight_bit_formats_round_trip_within_rounding() {
+    fn eight_bit_formats_round_trip_within_a_level_below() {
         let scratch = ScratchDir::new("roundtrip8");
         let image = test_image();
         for name in ["a.ppm", "a.png"] {
@@ -307,12 +311,33 @@ mod tests {
             assert_eq!((back.width, back.height), (image.width, image.height));
             for (a, b) in image.pixels.iter().zip(&back.pixels) {
                 for i in 0..3 {
+                    // Truncated: at or below the value, by less than a level.
+                    let a = a[i].clamp(0.0, 1.0);
                     assert!(
-                        (a[i] - b[i]).abs() <= 0.5 / 255.0 + 1e-6,
+                        b[i] <= a + 1e-6 && a - b[i] < 1.0 / 255.0 + 1e-6,
                         "{name}: {a:?} vs {b:?}"
                     );
                 }
             }
+        }
+    }
+
+    #[test]
+    fn eight_bit_levels_are_rayshades_truncation() {
+        // probe of Rayshade 4.0.6: backgrounds 0.25, 0.3, 0.5, 0.9, 0.999,
+        // 0.0039 come out as 63, 76, 127, 229, 254, 0 (floor of 255 x).
+        for (value, level) in [
+            (0.25, 63),
+            (0.3, 76),
+            (0.5, 127),
+            (0.9, 229),
+            (0.999, 254),
+            (0.0039, 0),
+            (1.0, 255),
+            (7.0, 255),
+            (-1.0, 0),
+        ] {
+            assert_eq!(encode_channel(value, 1.0), level, "{value}");
         }
     }
 
@@ -419,8 +444,8 @@ mod tests {
         let bytes = fs::read(&path).unwrap();
         let header = b"P6\n2 1\n255\n";
         assert_eq!(&bytes[..header.len()], header);
-        // 0.25^(1/2) = 0.5 → 127.5 → 128; 0.5^(1/2) = 0.7071 → 180.3 → 180.
-        assert_eq!(&bytes[header.len()..], &[128, 180, 255, 128, 180, 255]);
+        // 0.25^(1/2) = 0.5 → 127.5 → 127; 0.5^(1/2) = 0.7071 → 180.3 → 180.
+        assert_eq!(&bytes[header.len()..], &[127, 180, 255, 127, 180, 255]);
     }
 
     #[test]
@@ -434,7 +459,7 @@ mod tests {
         let path = scratch.0.join("c.ppm");
         write_image(&path, &image, 1.0).unwrap();
         let bytes = fs::read(&path).unwrap();
-        assert_eq!(&bytes[bytes.len() - 6..], &[0, 255, 0, 128, 255, 0]);
+        assert_eq!(&bytes[bytes.len() - 6..], &[0, 255, 0, 127, 255, 0]);
     }
 
     #[test]
