@@ -633,7 +633,11 @@ fn place_keeping_textures(desc: &ShapeDesc, transform: &Transform) -> Result<Sha
         _ => None,
     };
     match baked {
-        Some(desc) => Shape::from_desc(&desc),
+        // Rayshade measures a disc's `u` from the origin of its own space.
+        Some(desc) => Ok(match Shape::from_desc(&desc)? {
+            Shape::Disc(disc) => Shape::Disc(disc.with_space_origin(point(Vec3::ZERO))),
+            shape => shape,
+        }),
         None => wrap(Shape::from_desc(desc)?, transform),
     }
 }
