@@ -94,6 +94,20 @@ check() {
     run "$@" && pass
 }
 
+# interrupted_checkpoint: s.ray (a render of some seconds) and ck.exr, the
+# checkpoint it wrote before a SIGINT stopped it (none if it wrote none).
+interrupted_checkpoint() {
+    printf 'screen 160 120\nsamples 16\neyep 0 -5 0\nlookp 0 0 0\nlight 1 extended 1 0 -5 5\nsphere 1 0 0 0\n' >s.ray
+    "$binary" render -q s.ray -o out.png --checkpoint ck.exr --checkpoint-every 20ms >/dev/null 2>&1 &
+    local render_pid=$!
+    for _ in $(seq 200); do
+        [ -s ck.exr ] && break
+        sleep 0.05
+    done
+    kill -INT "$render_pid" 2>/dev/null
+    wait "$render_pid" 2>/dev/null
+}
+
 scene='screen 8 8
 eyep 0 -5 0
 lookp 0 0 0
@@ -466,17 +480,9 @@ EOF2
 done
 # An unfinished render's checkpoint: no other command writes over it.
 fresh
-printf 'screen 160 120\nsamples 16\neyep 0 -5 0\nlookp 0 0 0\nlight 1 extended 1 0 -5 5\nsphere 1 0 0 0\n' >s.ray
 printf '%s\n' "$scene" >other.ray
 "$binary" render -q other.ray -o a.png >/dev/null 2>&1
-"$binary" render -q s.ray -o out.png --checkpoint ck.exr --checkpoint-every 20ms >/dev/null 2>&1 &
-render_pid=$!
-for _ in $(seq 200); do
-    [ -s ck.exr ] && break
-    sleep 0.05
-done
-kill -INT "$render_pid" 2>/dev/null
-wait "$render_pid" 2>/dev/null
+interrupted_checkpoint
 if [ ! -s ck.exr ]; then
     fail "checkpoint cases" "no checkpoint was written"
 else
@@ -790,6 +796,123 @@ for options in "merge cut.exr -o m.png" "merge plain.exr -o m.png" "merge a.exr 
     check "$options" 2 $options
 done
 check "diff an image with itself" 0 diff a.png a.png
+
+# ----- 9. round 5: denoise's guides, names the file system refuses, pacing, memory -----
+fresh
+printf '%s\n' "$scene" >s.ray
+"$binary" render -q s.ray -o f.exr >/dev/null 2>&1
+"$binary" render -q s.ray -o guide.png >/dev/null 2>&1
+head -c 400 f.exr >cut.exr
+printf 'not a library' >junk.so
+# denoise wrote over its --albedo or --normal image (exit 0); a damaged input
+# was exit 1 where OIDN is installed, 2 where it is not.
+for options in "denoise f.exr -o guide.png --albedo guide.png" \
+    "denoise f.exr -o ./guide.png --albedo f.exr --normal guide.png" \
+    "denoise cut.exr -o d.png" "denoise s.ray -o d.png" "denoise f.exr -o d.png --albedo /dev/zero" \
+    "denoise f.exr -o d.png --albedo cut.exr"; do
+    sum=$(cksum <guide.png)
+    # shellcheck disable=SC2086
+    run "$options" 2 $options && unchanged "$options" guide.png "$sum" && pass
+done
+# A library named bare is the file here, not one the loader searches for.
+run "denoise --oidn-lib junk.so" 2 denoise f.exr -o d.png --oidn-lib junk.so &&
+    if grep -q "No such file" stderr.txt; then
+        fail "denoise --oidn-lib junk.so" "the loader searched its path: $(head -c 200 stderr.txt)"
+    else pass; fi
+# Names that end in '/' or are longer than a file name may be: refused before
+# the render (they failed with exit 1 after it); the longest legal name works
+# (its temporary's name was too long).
+long=$(printf 'a%.0s' $(seq 300)).png
+longest=$(printf 'a%.0s' $(seq 251)).png
+for options in "-o x.png/" "-o o.png --aov albedo=al.exr/" "-o o.png --checkpoint ck.exr/" "-o $long"; do
+    # shellcheck disable=SC2086
+    run "render $options" 2 render -q s.ray $options &&
+        if ls -A | grep -q '^o.png$'; then fail "render $options" "o.png was written"; else pass; fi
+done
+check "render -o a 255-byte name" 0 render -q s.ray -o "$longest"
+# A checkpoint whose recorded folder is gone, or whose command is damaged:
+# refused in one line, without "(os error 2)" or clap's usage lines.
+fresh
+interrupted_checkpoint
+if [ ! -s ck.exr ]; then
+    fail "damaged checkpoint cases" "no checkpoint was written"
+else
+    python3 - "$case_dir" <<'EOF2'
+import sys
+folder = sys.argv[1].encode()
+data = open("ck.exr", "rb").read()
+gone = folder[:-1] + (b"X" if folder[-1:] != b"X" else b"Y")
+open("gone.exr", "wb").write(data.replace(folder + b"\x1f", gone + b"\x1f", 1))
+open("bad.exr", "wb").write(data.replace(b"\x1frender\x1f", b"\x1frendex\x1f", 1))
+EOF2
+    for file in gone.exr bad.exr; do
+        run "resume $file" 2 resume -q "$file" &&
+            if [ "$(wc -l <stderr.txt)" -eq 1 ] && ! grep -q "os error" stderr.txt; then pass; else
+                fail "resume $file" "$(head -c 300 stderr.txt | tr '\n' ' ')"; fi
+    done
+fi
+# --checkpoint-every 0: a checkpoint after every tile made a 1-second render
+# take minutes.
+fresh
+printf 'screen 768 768\nsamples 2\neyep 0 -5 0\nlookp 0 0 0\nlight 1 point 0 -5 5\nsphere 1 0 0 0\n' >s.ray
+check "--checkpoint-every 0" 0 render -q s.ray -o o.png --checkpoint ck.exr --checkpoint-every 0
+check "--checkpoint-every 0, converging" 0 render -q s.ray -o o.png --checkpoint ck.exr --checkpoint-every 0 --mean-spp 8
+# Objects inside lists, grids and runs of triangles count against --max-memory
+# (a list of a million spheres counted as one object).
+fresh
+python3 -c "
+print('screen 8 8\neyep 0 -5 0\nlookp 0 0 0\nlight 1 point 0 -5 5')
+print('list'); print('\n'.join('sphere 0.01 %d 0 0' % i for i in range(300000))); print('end')" >list.ray
+python3 -c "
+print('screen 8 8\neyep 0 -5 0\nlookp 0 0 0\nlight 1 point 0 -5 5')
+print('\n'.join('triangle %d 0 0 %d 1 0 %d 0 1' % (i, i, i) for i in range(300000)))" >tri.ray
+for file in list.ray tri.ray; do
+    run "$file of 300 000 objects, --max-memory 64M" 2 render -q "$file" -o o.png --max-memory 64M &&
+        if grep -q -- "--max-memory" stderr.txt; then pass; else
+            fail "$file of 300 000 objects" "not the memory guard: $(head -c 200 stderr.txt)"; fi
+done
+# A scene whose includes multiply it past memory (10^5 spheres included 1000
+# times): an allocation fails while it is read. One line and exit 2, not an
+# abort with a backtrace. Under a 1 GiB cap, to fail sooner.
+python3 -c "print('\n'.join('sphere 0.01 %d 0 0' % i for i in range(100000)))" >many.ray
+python3 -c "print('screen 8 8\neyep 0 -5 0\nlookp 0 0 0\nlight 1 point 0 -5 5\n' + '#include \"many.ray\"\n' * 1000)" >inc.ray
+saved_limit=$limit_kb
+limit_kb=1048576
+run "10^5 spheres included 1000 times" 2 render -q inc.ray -o o.png &&
+    if [ "$(wc -l <stderr.txt)" -eq 1 ] && grep -q "out of memory" stderr.txt; then pass; else
+        fail "10^5 spheres included 1000 times" "$(head -c 300 stderr.txt | tr '\n' ' ')"; fi
+limit_kb=$saved_limit
+
+# Standard output or error closed or full: println! and eprintln! panicked
+# (exit 101; a finished render's summary line turned it into a failure).
+fresh
+printf '%s\n' "$scene" >s.ray
+"$binary" render -q s.ray -o a.png >/dev/null 2>&1
+for stream in "stdout-full" "stdout-closed-pipe" "stderr-full" "stderr-closed"; do
+    cases=$((cases + 1))
+    case $stream in
+    stdout-full) "$binary" diff a.png a.png >/dev/full 2>stderr.txt; code=$? ;;
+    stdout-closed-pipe) python3 -c "
+import os, subprocess, sys
+r, w = os.pipe(); os.close(r)
+sys.exit(subprocess.run([sys.argv[1], 'diff', 'a.png', 'a.png'], stdout=w, stderr=open('stderr.txt', 'w')).returncode)" "$binary"
+        code=$? ;;
+    stderr-full) "$binary" render s.ray -o b.png >/dev/null 2>/dev/full; code=$? ;;
+    stderr-closed) "$binary" render s.ray -o b.png >/dev/null 2>&-; code=$? ;;
+    esac
+    if [ "$code" -gt 2 ] || grep -q panicked stderr.txt 2>/dev/null; then
+        fail "$stream" "exit $code: $(head -c 200 stderr.txt 2>/dev/null | tr '\n' ' ')"
+    else
+        pass
+    fi
+done
+# A blob of 100 000 nearly coincident balls: each piece of each ray summed all
+# of them afresh (O(n^2) a ray; over 60 s at 8x8).
+fresh
+python3 -c "
+print('screen 8 8\neyep 0 -5 0\nlookp 0 0 0\nlight 1 point 0 -5 5')
+print('blob 0.5 ' + ' '.join('1 1 %g 0 0' % (i * 1e-5) for i in range(100000)))" >s.ray
+check "blob of 100 000 coincident balls" 0 render -q s.ray -o o.png
 
 echo "redteam: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -49,7 +49,7 @@ pub fn render_frames(
         };
         let (scene, warnings) = loaded.scene(&options)?;
         for w in &warnings {
-            eprintln!("stochray: {w}");
+            say!("stochray: {w}");
         }
         let (width, height) = (scene.settings.width, scene.settings.height);
         let bar = progress_bar(args.quiet, width as u64 * height as u64);
@@ -63,7 +63,7 @@ pub fn render_frames(
         let path = numbered_output(output, frame.number);
         write_image(&path, &out.image, args.gamma)?;
         if !args.quiet {
-            eprintln!(
+            say!(
                 "stochray: frame {} (time {}{}): {}rays -> {}",
                 frame.number,
                 frame.open,
@@ -78,7 +78,7 @@ pub fn render_frames(
         }
     }
     if !args.quiet {
-        eprintln!(
+        say!(
             "stochray: {} frames in {:.2} s",
             frames.len(),
             start.elapsed().as_secs_f64()

@@ -4,10 +4,11 @@
 use std::path::PathBuf;
 
 use stochray::denoise;
-use stochray::image_io::{read_film, read_image, write_image, OutputFormat};
+use stochray::image_io::{read_film, write_image, OutputFormat};
 use stochray::render::Aov;
 use stochray::Error;
 
+use crate::diff::read_input_image;
 use crate::paths;
 
 /// The `denoise` command's arguments.
@@ -35,8 +36,12 @@ pub struct DenoiseArgs {
 
 pub fn run_denoise(args: &DenoiseArgs) -> Result<(), Error> {
     OutputFormat::from_path(&args.output)?;
-    paths::check_convert_files(&args.input, &args.output)?;
-    let oidn = denoise::find(args.oidn_lib.as_deref())?;
+    paths::check_denoise_files(
+        &args.input,
+        args.albedo.as_deref(),
+        args.normal.as_deref(),
+        &args.output,
+    )?;
     // A film says how it was filtered, and may keep the albedo and normal
     // (`--aov`); any other image is taken as it is.
     let (color, film_albedo, film_normal) = match read_film(&args.input) {
@@ -49,16 +54,19 @@ pub fn run_denoise(args: &DenoiseArgs) -> Result<(), Error> {
                 guide(Aov::Normal),
             )
         }
-        Err(_) => (read_image(&args.input)?, None, None),
+        Err(_) => (read_input_image(&args.input)?, None, None),
     };
     let albedo = match &args.albedo {
-        Some(path) => Some(read_image(path)?),
+        Some(path) => Some(read_input_image(path)?),
         None => film_albedo,
     };
     let normal = match &args.normal {
-        Some(path) => Some(read_image(path)?),
+        Some(path) => Some(read_input_image(path)?),
         None => film_normal,
     };
+    // Found after the images are read, so that a bad image is reported as
+    // such whether or not this machine has the library.
+    let oidn = denoise::find(args.oidn_lib.as_deref())?;
     let clean = denoise::denoise(&oidn, &color, albedo.as_ref(), normal.as_ref())?;
     write_image(&args.output, &clean, args.gamma)
 }

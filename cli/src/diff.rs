@@ -259,7 +259,11 @@ pub fn run_diff(image: &Path, reference: &Path, args: DiffArgs) -> Result<(), Er
     };
     let (a, b) = (read_input_image(image)?, read_input_image(reference)?);
     let difference = compare_with(&a, &b, &options)?;
-    print!("{}", report(&difference));
+    // The report is the command's product: one that cannot be written (a
+    // full disk, a pipe whose reader left) is an error, not a panic.
+    std::io::Write::write_all(&mut std::io::stdout(), report(&difference).as_bytes())
+        .and_then(|()| std::io::Write::flush(&mut std::io::stdout()))
+        .map_err(|e| Error::file("standard output", stochray::files::io_message(&e)))?;
     if let Some(out) = error_output {
         // White at four times the RMS error: the typical pixel lands low on
         // the ramp and the outliers stand out.

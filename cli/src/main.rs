@@ -2,12 +2,23 @@
 //! hands a render to the library's render job with a progress bar, writes the image.
 //! Exit codes: 0 ok, 1 render or write failed, 2 bad input or usage.
 
+/// `eprintln!` that never panics: a message to a closed or full standard
+/// error (`2>&-`, a pipe whose reader left, /dev/full) is dropped, where
+/// `eprintln!` panicked and turned a finished render into exit code 101.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 mod animation;
 mod args;
 mod denoise;
 mod diff;
 mod flip;
 mod limits;
+mod out_of_memory;
 mod paths;
 mod preview;
 mod render;
@@ -26,6 +37,9 @@ use stochray::Error;
 
 use args::RenderArgs;
 use render::{run_render_or_continue, run_resume};
+
+#[global_allocator]
+static ALLOCATOR: out_of_memory::ReportingAllocator = out_of_memory::ReportingAllocator;
 
 #[derive(Parser)]
 #[command(
@@ -204,7 +218,7 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("stochray: {e}");
+            say!("stochray: {e}");
             ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
         }
     }

@@ -133,10 +133,17 @@ fn frame_number_of(output: &Path, candidate: &Path) -> Option<u32> {
 /// `merge`: the output is none of the parts.
 pub fn check_merge_files(parts: &[PathBuf], output: &Path) -> Result<(), Error> {
     let inputs: Vec<Role> = parts.iter().map(|p| Role::new("the part", p)).collect();
-    let written = [Role::new("the output", output)];
-    check_outputs(&inputs, &written)?;
+    check_one_output(&inputs, Role::new("the output", output))
+}
+
+/// The checks of a command with one output (`merge`, `diff --error-image`,
+/// `convert`, `denoise`, `texture`): it is none of `inputs`, and no
+/// unfinished render's checkpoint; then what killed runs left beside it goes.
+fn check_one_output(inputs: &[Role], output: Role) -> Result<(), Error> {
+    let written = [output];
+    check_outputs(inputs, &written)?;
     refuse_writing_over_checkpoints(&written, None)?;
-    remove_stale_temporaries(output);
+    remove_stale_temporaries(&written[0].path);
     Ok(())
 }
 
@@ -155,29 +162,33 @@ pub fn check_diff_files(
         Role::new("the reference", reference),
     ];
     inputs.extend(mask.map(|m| Role::new("the mask", m)));
-    let written = [Role::new("the error image", error_image)];
-    check_outputs(&inputs, &written)?;
-    refuse_writing_over_checkpoints(&written, None)?;
-    remove_stale_temporaries(error_image);
-    Ok(())
+    check_one_output(&inputs, Role::new("the error image", error_image))
 }
 
 /// `convert`: the output is not the input.
 pub fn check_convert_files(input: &Path, output: &Path) -> Result<(), Error> {
-    let written = [Role::new("the output", output)];
-    check_outputs(&[Role::new("the image converted", input)], &written)?;
-    refuse_writing_over_checkpoints(&written, None)?;
-    remove_stale_temporaries(output);
-    Ok(())
+    check_one_output(
+        &[Role::new("the image converted", input)],
+        Role::new("the output", output),
+    )
+}
+
+/// `denoise`: the output is neither the image denoised nor a guide image.
+pub fn check_denoise_files(
+    input: &Path,
+    albedo: Option<&Path>,
+    normal: Option<&Path>,
+    output: &Path,
+) -> Result<(), Error> {
+    let mut inputs = vec![Role::new("the image denoised", input)];
+    inputs.extend(albedo.map(|a| Role::new("the albedo image", a)));
+    inputs.extend(normal.map(|n| Role::new("the normal image", n)));
+    check_one_output(&inputs, Role::new("the output", output))
 }
 
 /// `texture`: only the output's folder is checked.
 pub fn check_texture_output(output: &Path) -> Result<(), Error> {
-    let written = [Role::new("the output", output)];
-    check_outputs(&[], &written)?;
-    refuse_writing_over_checkpoints(&written, None)?;
-    remove_stale_temporaries(output);
-    Ok(())
+    check_one_output(&[], Role::new("the output", output))
 }
 
 #[cfg(test)]

@@ -126,11 +126,25 @@ pub fn run_resume(
     };
     let checkpoint =
         std::path::absolute(checkpoint).map_err(|e| Error::file(checkpoint.display(), e))?;
-    std::env::set_current_dir(folder)
-        .map_err(|e| Error::Usage(format!("cannot enter the render's folder {folder}: {e}")))?;
+    std::env::set_current_dir(folder).map_err(|e| {
+        Error::Usage(format!(
+            "cannot enter the render's folder {folder}: {}",
+            stochray::files::io_message(&e)
+        ))
+    })?;
     let cli =
         Cli::try_parse_from(std::iter::once("stochray".to_string()).chain(command.iter().cloned()))
-            .map_err(|e| Error::Usage(format!("the checkpoint's command is invalid: {e}")))?;
+            .map_err(|e| {
+                // clap's first line says what is wrong; its usage lines do not
+                // belong to a one-line message.
+                let text = e.to_string();
+                let first = text
+                    .lines()
+                    .next()
+                    .unwrap_or("")
+                    .trim_start_matches("error: ");
+                Error::Usage(format!("the checkpoint's command is invalid: {first}"))
+            })?;
     let Command::Render(args) = cli.command else {
         return Err(Error::Usage(
             "the checkpoint's command is not a render".into(),
@@ -163,7 +177,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     let quiet = args.quiet || desc.image.quiet;
     let verbose = args.verbose || desc.image.verbose;
     for w in &desc.warnings {
-        eprintln!("stochray: {w}");
+        say!("stochray: {w}");
     }
     let output = match args.output.clone().or(args.rayshade_output.clone()) {
         Some(path) => path,
@@ -222,10 +236,10 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
 
     let (scene, warnings) = loaded.scene(&options)?;
     for w in &warnings {
-        eprintln!("stochray: {w}");
+        say!("stochray: {w}");
     }
     if verbose {
-        eprintln!("{}", scene_statistics(&loaded.description(), &scene));
+        say!("{}", scene_statistics(&loaded.description(), &scene));
     }
 
     // Checkpoints: the film so far, periodically and when interrupted.
@@ -310,7 +324,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
         };
         let address = preview::http::start(port, info, live.clone())
             .map_err(|e| Error::Usage(format!("--preview-http {port}: {e}")))?;
-        eprintln!("stochray: preview at http://{address}/");
+        say!("stochray: preview at http://{address}/");
     }
 
     let bar = progress_bar(
@@ -369,7 +383,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
     if !out.complete && args.checkpoint.is_none() {
         // A converging render: its image so far is as good as a shorter budget's.
         write_image(&output, &out.image, args.gamma)?;
-        eprintln!(
+        say!(
             "stochray: interrupted; the image so far is in {}",
             output.display()
         );
@@ -383,7 +397,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
         write_film(checkpoint, &out.film, &with_command(&out.part))?;
         let preview = paths::checkpoint_preview(checkpoint);
         write_image(&preview, &out.image, args.gamma)?;
-        eprintln!(
+        say!(
             "stochray: interrupted; checkpoint {} (preview {}); continue with: stochray resume {}",
             checkpoint.display(),
             preview.display(),
@@ -451,7 +465,7 @@ fn run_render(args: RenderArgs, resume: Option<(Film, PartInfo)>) -> Result<Exit
             None => samples_per_pixel_text(&out.film, &region, n * n),
         };
         let denoised = denoise_secs.map_or(String::new(), |s| format!(", {s:.2} s denoising"));
-        eprintln!(
+        say!(
             "stochray: {}x{}, {}: {:.2} s ({:.2} s rendering{denoised}), {}rays ({}rays/s) -> {}",
             region.width(),
             region.height(),

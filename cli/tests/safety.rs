@@ -384,3 +384,163 @@ fn an_output_behind_a_link_is_written_through_and_a_device_refused() {
     let link = std::fs::symlink_metadata(dir.join("null.png")).unwrap();
     assert!(link.file_type().is_symlink(), "the link is kept");
 }
+
+#[test]
+fn denoise_never_writes_over_its_guide_images() {
+    let dir = scratch("denoise-guides");
+    std::fs::write(dir.join("s.ray"), SCENE).unwrap();
+    let o = run_in(&dir, &["render", "-q", "s.ray", "-o", "f.exr"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run_in(&dir, &["render", "-q", "s.ray", "-o", "guide.png"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Refused before the library is looked for: the same on every machine.
+    refused_untouched(
+        &dir,
+        &[
+            "denoise",
+            "f.exr",
+            "-o",
+            "./guide.png",
+            "--albedo",
+            "guide.png",
+        ],
+        "the albedo image",
+    );
+    refused_untouched(
+        &dir,
+        &[
+            "denoise",
+            "f.exr",
+            "-o",
+            "guide.png",
+            "--albedo",
+            "f.exr",
+            "--normal",
+            "guide.png",
+        ],
+        "the normal image",
+    );
+}
+
+#[test]
+fn denoise_inputs_that_cannot_be_read_are_bad_input() {
+    let dir = scratch("denoise-inputs");
+    std::fs::write(dir.join("s.ray"), SCENE).unwrap();
+    let o = run_in(&dir, &["render", "-q", "s.ray", "-o", "f.exr"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let film = std::fs::read(dir.join("f.exr")).unwrap();
+    std::fs::write(dir.join("cut.exr"), &film[..film.len() / 3]).unwrap();
+    // Exit 2 naming the file, whether or not this machine has OIDN (the
+    // images are read before the library is looked for).
+    for (args, name) in [
+        (&["denoise", "cut.exr", "-o", "d.png"][..], "cut.exr"),
+        (&["denoise", "s.ray", "-o", "d.png"][..], "s.ray"),
+        (
+            &["denoise", "missing.exr", "-o", "d.png"][..],
+            "missing.exr",
+        ),
+        (
+            &["denoise", "f.exr", "-o", "d.png", "--albedo", "s.ray"][..],
+            "s.ray",
+        ),
+        (
+            &["denoise", "f.exr", "-o", "d.png", "--albedo", "/dev/zero"][..],
+            "/dev/zero",
+        ),
+    ] {
+        let o = run_in(&dir, args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(name), "{args:?}: {}", stderr(&o));
+    }
+    assert!(!dir.join("d.png").exists());
+}
+
+#[test]
+fn output_names_the_file_system_cannot_take_are_refused_before_rendering() {
+    let dir = scratch("output-names");
+    std::fs::write(dir.join("s.ray"), SCENE).unwrap();
+    let too_long = format!("{}.png", "a".repeat(300));
+    for (args, needle) in [
+        (vec!["-o", "x.png/"], "ending in '/'"),
+        (
+            vec!["-o", "o.png", "--aov", "albedo=al.exr/"],
+            "ending in '/'",
+        ),
+        (
+            vec!["-o", "o.png", "--checkpoint", "ck.exr/"],
+            "ending in '/'",
+        ),
+        (vec!["-o", too_long.as_str()], "longer than 255 bytes"),
+    ] {
+        let mut all = vec!["render", "-q", "s.ray"];
+        all.extend(args);
+        refused_untouched(&dir, &all, needle);
+    }
+    // The longest legal name is written (its temporary's name is cut to fit).
+    let longest = format!("{}.png", "a".repeat(251));
+    let o = run_in(&dir, &["render", "-q", "s.ray", "-o", &longest]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join(&longest).is_file());
+}
+
+#[test]
+fn an_oidn_library_named_bare_is_the_file_in_the_current_folder() {
+    let dir = scratch("oidn-bare");
+    std::fs::write(dir.join("s.ray"), SCENE).unwrap();
+    let o = run_in(&dir, &["render", "-q", "s.ray", "-o", "f.exr"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Not a library: the loader must read this file, not search its own path
+    // for a library of that name (and report "no such file").
+    std::fs::write(dir.join("junk.so"), [0u8; 4096]).unwrap();
+    let o = run_in(
+        &dir,
+        &["denoise", "f.exr", "-o", "d.png", "--oidn-lib", "junk.so"],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("junk.so") && !stderr(&o).contains("No such file"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn a_closed_or_full_standard_output_or_error_is_no_panic() {
+    let dir = scratch("closed-streams");
+    std::fs::write(dir.join("s.ray"), SCENE).unwrap();
+    let o = run_in(&dir, &["render", "-q", "s.ray", "-o", "a.png"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let full = || {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap()
+    };
+    // diff's report is its product: a full disk under it is an error (exit 1).
+    let o = stochray()
+        .current_dir(&dir)
+        .args(["diff", "a.png", "a.png"])
+        .stdout(full())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("standard output"), "{}", stderr(&o));
+    // Messages to a full standard error are dropped; the render still
+    // succeeds, and a refusal is still exit 2.
+    for (args, code) in [
+        (&["render", "s.ray", "-o", "b.png"][..], 0),
+        (&["render", "-q", "missing.ray"][..], 2),
+    ] {
+        let status = stochray()
+            .current_dir(&dir)
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(full())
+            .status()
+            .unwrap();
+        assert_eq!(status.code(), Some(code), "{args:?}");
+    }
+    assert!(dir.join("b.png").is_file());
+}

@@ -91,13 +91,20 @@ pub fn io_message(error: &io::Error) -> String {
     match error.kind() {
         io::ErrorKind::NotFound => "no such file".to_string(),
         io::ErrorKind::PermissionDenied => "permission denied".to_string(),
-        _ => {
-            let text = error.to_string();
-            match text.find(" (os error") {
-                Some(end) => text[..end].to_string(),
-                None => text,
-            }
-        }
+        _ => without_os_error_number(&error.to_string()),
+    }
+}
+
+/// `text` without the " (os error 28)" a wrapped I/O error's message carries
+/// (an encoder's error that was a full disk, say).
+pub fn without_os_error_number(text: &str) -> String {
+    let Some(start) = text.find(" (os error ") else {
+        return text.to_owned();
+    };
+    let rest = &text[start + 1..];
+    match rest.find(')') {
+        Some(end) => format!("{}{}", &text[..start], &rest[end + 1..]),
+        None => text.to_owned(),
     }
 }
 
@@ -210,6 +217,18 @@ pub fn check_outputs(inputs: &[Role], outputs: &[Role]) -> Result<()> {
 /// writable folder, and the output itself not to be a folder.
 fn writable_identity(path: &Path) -> Result<FileIdentity> {
     let refuse = |why: &str| Error::Usage(format!("cannot write {}: {why}", path.display()));
+    // `out.png/` names a folder: the final rename would fail after the work.
+    if path.as_os_str().as_encoded_bytes().last() == Some(&b'/') {
+        return Err(refuse("a name ending in '/' is a folder"));
+    }
+    if path
+        .file_name()
+        .is_some_and(|name| name.len() > MAX_FILE_NAME_BYTES)
+    {
+        return Err(refuse(&format!(
+            "the file name is longer than {MAX_FILE_NAME_BYTES} bytes"
+        )));
+    }
     let folder = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -261,11 +280,23 @@ pub fn temporary_beside(path: &Path, unique: u32) -> PathBuf {
     }
 }
 
+/// The longest file name most file systems take (Linux's `NAME_MAX`).
+const MAX_FILE_NAME_BYTES: usize = 255;
+
+/// The part of an output's name its temporaries begin with: the name, cut so
+/// that `.NAME.PID.N.tmp` (up to 27 more bytes) stays a legal file name.
+fn temporary_stem(path: &Path) -> Option<String> {
+    let mut name = path.file_name()?.to_string_lossy().into_owned();
+    let mut end = name.len().min(MAX_FILE_NAME_BYTES - 27);
+    while !name.is_char_boundary(end) {
+        end -= 1;
+    }
+    name.truncate(end);
+    Some(name)
+}
+
 fn temporary_name(path: &Path, pid: u32, unique: u32) -> String {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "image".to_owned());
+    let name = temporary_stem(path).unwrap_or_else(|| "image".to_owned());
     format!(".{name}.{pid}.{unique}.tmp")
 }
 
@@ -274,7 +305,7 @@ fn temporary_name(path: &Path, pid: u32, unique: u32) -> String {
 /// Returns how many were removed. Files of running processes, and any other
 /// file, are left alone.
 pub fn remove_stale_temporaries(path: &Path) -> usize {
-    let Some(name) = path.file_name().map(|n| n.to_string_lossy().into_owned()) else {
+    let Some(name) = temporary_stem(path) else {
         return 0;
     };
     let folder = match path.parent() {
@@ -449,8 +480,46 @@ mod tests {
     }
 
     #[test]
+    fn outputs_the_file_system_cannot_create_are_refused_before_work() {
+        let scratch = Scratch::new("unwritable");
+        for (name, why) in [
+            ("out.png/".to_owned(), "ending in '/'"),
+            (format!("{}.png", "a".repeat(252)), "longer than 255 bytes"),
+        ] {
+            let output = [Role::new("the output", scratch.0.join(&name))];
+            let error = check_outputs(&[], &output).unwrap_err();
+            assert!(error.to_string().contains(why), "{error}");
+        }
+        // 255 bytes is a legal name, and so must its temporary be (the name is
+        // cut for it between characters: byte 228 falls inside an 'é').
+        let longest = scratch.0.join(format!("a{}.png", "é".repeat(125)));
+        check_outputs(&[], &[Role::new("the output", &longest)]).unwrap();
+        let temporary = temporary_beside(&longest, u32::MAX);
+        fs::write(&temporary, b"x").unwrap();
+        fs::remove_file(&temporary).unwrap();
+    }
+
+    #[test]
+    fn a_long_names_stale_temporaries_are_found() {
+        let scratch = Scratch::new("long");
+        let output = scratch.0.join(format!("{}.png", "b".repeat(246)));
+        let dead = scratch.file(&temporary_name(&output, i32::MAX as u32, 7));
+        assert_eq!(remove_stale_temporaries(&output), 1);
+        assert!(!dead.exists());
+    }
+
+    #[test]
     fn io_messages_carry_no_os_error_numbers() {
         let error = fs::File::open("/no/such/file/anywhere").unwrap_err();
         assert_eq!(io_message(&error), "no such file");
+        assert_eq!(
+            without_os_error_number("Format error: No space left on device (os error 28)"),
+            "Format error: No space left on device"
+        );
+        assert_eq!(without_os_error_number("a (os error 5) b"), "a b");
+        assert_eq!(
+            without_os_error_number("no number (os error"),
+            "no number (os error"
+        );
     }
 }

@@ -166,7 +166,7 @@ pub fn start(address: &str, name: String, live: Arc<LiveImage>) -> std::io::Resu
     stream.set_nodelay(true)?;
     Ok(std::thread::spawn(move || {
         if let Err(e) = send_until_finished(stream, &name, &live) {
-            eprintln!("stochray: the display server went away ({e}); rendering goes on");
+            say!("stochray: the display server went away ({e}); rendering goes on");
         }
     }))
 }

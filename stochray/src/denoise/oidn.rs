@@ -237,10 +237,10 @@ impl<F: FnMut()> Drop for Release<F> {
 /// system's loader path.
 pub fn find(explicit: Option<&Path>) -> Result<Oidn> {
     if let Some(path) = explicit {
-        return Oidn::open(path);
+        return Oidn::open(&as_file_path(path));
     }
     if let Some(path) = std::env::var_os(LIBRARY_ENV).filter(|p| !p.is_empty()) {
-        return Oidn::open(Path::new(&path));
+        return Oidn::open(&as_file_path(Path::new(&path)));
     }
     let mut tried = Vec::new();
     for folder in pyoidn_folders() {
@@ -259,6 +259,16 @@ pub fn find(explicit: Option<&Path>) -> Result<Oidn> {
     Err(Error::Usage(format!(
         "denoising needs Intel Open Image Denoise, which was not found: {INSTALL_HINT}"
     )))
+}
+
+/// A library the user names is that file: a bare name (`lib.so`) would send
+/// the loader searching its own path for it instead of opening `./lib.so`.
+fn as_file_path(path: &Path) -> PathBuf {
+    if path.components().count() == 1 && path.is_relative() {
+        Path::new(".").join(path)
+    } else {
+        path.to_path_buf()
+    }
 }
 
 /// Folders that may hold the `pyoidn` package, the likeliest first.

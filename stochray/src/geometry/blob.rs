@@ -20,8 +20,10 @@
 //! field's local maximum along the ray reaches `T` to within rounding of the
 //! `f64` polynomial (about 1e-12 of the strengths); thinner parts are missed.
 //!
-//! Cost: O(n) per piece for n balls, O(n²) per ray in the worst case; blobs
-//! have few balls. No allocation.
+//! Cost: O(n log n) per ray for the n balls it meets (their spheres' ends,
+//! sorted); a piece covered by few balls sums them afresh, one covered by
+//! many updates a running sum as balls enter and leave. No allocation per
+//! ray: the walk's lists are reused by each thread.
 //!
 //! Normals: outward, `-∇(sum of densities)`. Texture coordinates: none (zero),
 //! as in Rayshade, which gives blobs no `uv` method.
@@ -46,6 +48,101 @@ struct Ball {
     c0: f64,
     c2: f64,
     c4: f64,
+}
+
+impl Ball {
+    /// The density along the ray `p + s dir` as ascending coefficients in `s`.
+    fn polynomial(&self, p: [f64; 3], dir: [f64; 3], a2: f64) -> [f64; 5] {
+        let q = sub(p, self.center);
+        let (a1, a0) = (dot(q, dir), dot(q, q));
+        // U(s) = a2 s² + 2 a1 s + a0; d = c4 U² + c2 U + c0.
+        let (c0, c2, c4) = (self.c0, self.c2, self.c4);
+        [
+            (c4 * a0 + c2) * a0 + c0,
+            2.0 * a1 * (2.0 * c4 * a0 + c2),
+            c4 * (4.0 * a1 * a1 + 2.0 * a2 * a0) + c2 * a2,
+            4.0 * c4 * a2 * a1,
+            c4 * a2 * a2,
+        ]
+    }
+}
+
+/// Pieces covered by at most this many balls sum their balls afresh, in the
+/// balls' order; above it a running sum is updated as balls enter and leave
+/// (Rayshade's way), so that a ray through n overlapping balls costs
+/// O(n log n), not O(n²) (100 000 coincident balls took minutes at 8×8).
+const EXACT_SUM_BALLS: usize = 32;
+
+/// A ray's walk through a blob: reused by each thread, ray after ray.
+#[derive(Default)]
+struct Walk {
+    /// Where the ray enters (`true`) and leaves each ball's sphere, in order.
+    events: Vec<(f64, u32, bool)>,
+    /// The balls covering the current piece, in no order.
+    active: Vec<u32>,
+    /// Each active ball's place in `active`.
+    slot: Vec<u32>,
+}
+
+impl Walk {
+    fn start(&mut self, balls: usize) {
+        self.events.clear();
+        self.active.clear();
+        if self.slot.len() < balls {
+            self.slot.resize(balls, 0);
+        }
+    }
+
+    fn enter(&mut self, ball: u32) {
+        self.slot[ball as usize] = self.active.len() as u32;
+        self.active.push(ball);
+    }
+
+    fn leave(&mut self, ball: u32) {
+        let place = self.slot[ball as usize] as usize;
+        self.active.swap_remove(place);
+        if let Some(&moved) = self.active.get(place) {
+            self.slot[moved as usize] = place as u32;
+        }
+    }
+}
+
+thread_local! {
+    static WALK: std::cell::RefCell<Walk> = std::cell::RefCell::new(Walk::default());
+}
+
+/// A ray in `f64`: `origin + t dir`.
+struct Line {
+    origin: [f64; 3],
+    dir: [f64; 3],
+}
+
+impl Line {
+    fn at(&self, t: f64) -> [f64; 3] {
+        [
+            self.origin[0] + t * self.dir[0],
+            self.origin[1] + t * self.dir[1],
+            self.origin[2] + t * self.dir[2],
+        ]
+    }
+}
+
+/// `a + sign b`, coefficient by coefficient.
+fn add(mut a: [f64; 5], sign: f64, b: [f64; 5]) -> [f64; 5] {
+    for (a, b) in a.iter_mut().zip(b) {
+        *a += sign * b;
+    }
+    a
+}
+
+/// The polynomial `k(s + d)`, by Horner's Taylor shift.
+fn shifted(mut k: [f64; 5], d: f64) -> [f64; 5] {
+    for i in 0..4 {
+        for j in (i..4).rev() {
+            k[j] += d * k[j + 1];
+        }
+    }
+    k
 }
 
 impl Blob {
@@ -128,39 +225,125 @@ impl Blob {
     }
 
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
-        let origin = [
-            ray.origin.x as f64,
-            ray.origin.y as f64,
-            ray.origin.z as f64,
-        ];
-        let dir = [ray.dir.x as f64, ray.dir.y as f64, ray.dir.z as f64];
-        let a2 = dot(dir, dir);
+        self.intersect_summing_exactly_up_to(ray, t_min, t_max, EXACT_SUM_BALLS)
+    }
+
+    /// [`Blob::intersect`], summing each piece's polynomial afresh while at
+    /// most `exact_up_to` balls cover it, else by updating a running sum.
+    fn intersect_summing_exactly_up_to(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        exact_up_to: usize,
+    ) -> Option<ShapeHit> {
+        let line = Line {
+            origin: [
+                ray.origin.x as f64,
+                ray.origin.y as f64,
+                ray.origin.z as f64,
+            ],
+            dir: [ray.dir.x as f64, ray.dir.y as f64, ray.dir.z as f64],
+        };
         let (t_min, t_max) = (t_min as f64, t_max as f64);
-        // The walk over pieces: `start` is where the current piece begins.
-        let mut start = t_min;
-        loop {
-            // The next breakpoint after `start`, and whether any ball is active.
-            let mut end = f64::INFINITY;
-            for ball in &self.balls {
-                if let Some((enter, leave)) = Self::influence(ball, origin, dir, a2) {
-                    if leave <= start {
-                        continue;
-                    }
-                    if enter > start {
-                        end = end.min(enter);
-                    } else {
-                        end = end.min(leave);
-                    }
+        WALK.with(|walk| {
+            // A fresh walk only if this thread's is in use (never, today).
+            let mut owned = Walk::default();
+            let mut borrowed = walk.try_borrow_mut();
+            let walk = match borrowed.as_deref_mut() {
+                Ok(walk) => walk,
+                Err(_) => &mut owned,
+            };
+            let hit = self.walk_pieces(walk, &line, t_min, t_max, exact_up_to)?;
+            Some(ShapeHit::new(hit as f32, Vec2::default()))
+        })
+    }
+
+    /// The first `t` in `(t_min, t_max)` where the field reaches the
+    /// threshold: the pieces between the ends of the balls' spheres, in order.
+    fn walk_pieces(
+        &self,
+        walk: &mut Walk,
+        line: &Line,
+        t_min: f64,
+        t_max: f64,
+        exact_up_to: usize,
+    ) -> Option<f64> {
+        let a2 = dot(line.dir, line.dir);
+        let density =
+            |ball: u32, t: f64| self.balls[ball as usize].polynomial(line.at(t), line.dir, a2);
+        walk.start(self.balls.len());
+        for (i, ball) in self.balls.iter().enumerate() {
+            if let Some((enter, leave)) = Self::influence(ball, line.origin, line.dir, a2) {
+                if leave > t_min {
+                    walk.events.push((enter, i as u32, true));
+                    walk.events.push((leave, i as u32, false));
                 }
             }
-            if end == f64::INFINITY || start >= t_max {
+        }
+        walk.events.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        // While more than `exact_up_to` balls overlap: their summed density,
+        // expanded about the time it was last changed.
+        let mut running: Option<([f64; 5], f64)> = None;
+        let mut next = 0;
+        // `start` is where the current piece begins.
+        let mut start = t_min;
+        loop {
+            while let Some(&(t, ball, entering)) = walk.events.get(next).filter(|e| e.0 <= start) {
+                next += 1;
+                if entering {
+                    walk.enter(ball);
+                } else {
+                    walk.leave(ball);
+                }
+                running = if walk.active.len() <= exact_up_to {
+                    None
+                } else if let Some((sum, at)) = running {
+                    let sign = if entering { 1.0 } else { -1.0 };
+                    Some((add(shifted(sum, t - at), sign, density(ball, t)), t))
+                } else {
+                    let sum = walk
+                        .active
+                        .iter()
+                        .fold([0.0; 5], |sum, &b| add(sum, 1.0, density(b, t)));
+                    Some((sum, t))
+                };
+            }
+            let &(end, ..) = walk.events.get(next)?;
+            if start >= t_max {
                 return None;
             }
             let end = end.min(t_max);
-            if let Some(s) = self.first_root_on_piece(origin, dir, a2, start, end) {
+            // Ascending coefficients of the summed density in s = t - start.
+            let mut k = match running {
+                Some((sum, at)) => shifted(sum, start - at),
+                None => {
+                    // In the balls' order, as the fresh sum has always been made.
+                    let (mut few, mut many) = ([0u32; EXACT_SUM_BALLS], Vec::new());
+                    let order: &mut [u32] = match few.get_mut(..walk.active.len()) {
+                        Some(few) => {
+                            few.copy_from_slice(&walk.active);
+                            few
+                        }
+                        // Only when a test asks for fresh sums of many balls.
+                        None => {
+                            many.extend_from_slice(&walk.active);
+                            &mut many
+                        }
+                    };
+                    order.sort_unstable();
+                    order
+                        .iter()
+                        .fold([0.0; 5], |k, &b| add(k, 1.0, density(b, start)))
+                }
+            };
+            k[0] -= self.threshold;
+            let mut roots = [0.0; 4];
+            let count = roots_in(&k, 4, 0.0, end - start, &mut roots, false);
+            if let Some(s) = roots[..count].iter().copied().find(|&s| s > 0.0) {
                 let t = start + s;
                 if t > t_min && t < t_max {
-                    return Some(ShapeHit::new(t as f32, Vec2::default()));
+                    return Some(t);
                 }
             }
             if end >= t_max {
@@ -168,46 +351,6 @@ impl Blob {
             }
             start = end;
         }
-    }
-
-    /// The first root in `(0, end - start]` of the field minus the threshold
-    /// along the ray, with the polynomial expanded about `start`.
-    fn first_root_on_piece(
-        &self,
-        origin: [f64; 3],
-        dir: [f64; 3],
-        a2: f64,
-        start: f64,
-        end: f64,
-    ) -> Option<f64> {
-        let mid = 0.5 * (start + end);
-        let p = [
-            origin[0] + start * dir[0],
-            origin[1] + start * dir[1],
-            origin[2] + start * dir[2],
-        ];
-        // Ascending coefficients of the summed density in s = t - start.
-        let mut k = [0.0f64; 5];
-        for ball in &self.balls {
-            let active = Self::influence(ball, origin, dir, a2)
-                .is_some_and(|(enter, leave)| enter <= mid && mid < leave);
-            if !active {
-                continue;
-            }
-            let q = sub(p, ball.center);
-            let (a1, a0) = (dot(q, dir), dot(q, q));
-            // U(s) = a2 s² + 2 a1 s + a0; d = c4 U² + c2 U + c0.
-            let (c0, c2, c4) = (ball.c0, ball.c2, ball.c4);
-            k[0] += (c4 * a0 + c2) * a0 + c0;
-            k[1] += 2.0 * a1 * (2.0 * c4 * a0 + c2);
-            k[2] += c4 * (4.0 * a1 * a1 + 2.0 * a2 * a0) + c2 * a2;
-            k[3] += 4.0 * c4 * a2 * a1;
-            k[4] += c4 * a2 * a2;
-        }
-        k[0] -= self.threshold;
-        let mut roots = [0.0; 4];
-        let count = roots_in(&k, 4, 0.0, end - start, &mut roots, false);
-        roots[..count].iter().copied().find(|&s| s > 0.0)
     }
 
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
@@ -618,6 +761,70 @@ mod tests {
                 (a, m) => panic!("ray {i}: solver {a:?}, marching {m:?}"),
             }
         }
+    }
+
+    #[test]
+    fn a_running_sum_finds_the_hits_a_fresh_sum_finds() {
+        let mut rng = crate::sampling::rng::SplitMix64::new(11);
+        let mut unit = || ((rng.next() >> 40) as f32) / (1u32 << 24) as f32;
+        let (mut rays, mut compared, mut disagreed) = (0, 0, 0);
+        for _ in 0..200 {
+            let count = 2 + (unit() * 60.0) as usize;
+            let balls: Vec<Metaball> = (0..count)
+                .map(|_| {
+                    let c = Vec3::new(unit(), unit(), unit()) * 2.0;
+                    ball(0.5 + unit(), 0.3 + unit(), c)
+                })
+                .collect();
+            let blob = Blob::new(0.5 + unit() * 2.0, &balls).unwrap();
+            for _ in 0..20 {
+                let target = Vec3::new(unit(), unit(), unit()) * 2.0;
+                let origin = [-3.0, unit() * 4.0 - 1.0, unit() * 4.0 - 1.0];
+                let d = [
+                    target.x - origin[0],
+                    target.y - origin[1],
+                    target.z - origin[2],
+                ];
+                let probe = ray(origin, d);
+                let fresh = blob.intersect_summing_exactly_up_to(&probe, 1e-4, 1e30, usize::MAX);
+                let running = blob.intersect_summing_exactly_up_to(&probe, 1e-4, 1e30, 0);
+                rays += 1;
+                match (fresh, running) {
+                    (Some(a), Some(b)) if (a.t - b.t).abs() <= 1e-4 * a.t.max(1.0) => compared += 1,
+                    (None, None) => {}
+                    // A ray grazing the surface may be found by one sum's
+                    // rounding and not by the other's.
+                    _ => disagreed += 1,
+                }
+                // The default is the fresh sum wherever few balls overlap.
+                if count <= EXACT_SUM_BALLS {
+                    let default = blob.intersect(&probe, 1e-4, 1e30);
+                    assert_eq!(default.map(|h| h.t), fresh.map(|h| h.t));
+                }
+            }
+        }
+        assert!(compared > 1000, "only {compared} hits compared");
+        assert!(
+            disagreed * 200 <= rays,
+            "{disagreed} of {rays} rays disagreed"
+        );
+    }
+
+    #[test]
+    fn a_ray_through_many_coincident_balls_is_quick() {
+        // Each piece summed afresh, 50 000 balls cost 10^10 steps a ray.
+        let balls: Vec<Metaball> = (0..50_000)
+            .map(|i| ball(1.0, 1.0, Vec3::new(i as f32 * 1e-6, 0.0, 0.0)))
+            .collect();
+        let blob = Blob::new(0.5, &balls).unwrap();
+        let started = std::time::Instant::now();
+        let t = hit_t(&blob, [-5.0, 0.0, 0.0], [1.0, 0.0, 0.0]).expect("the ray hits");
+        assert!(t > 3.0 && t < 5.0, "t = {t}");
+        assert!(
+            started.elapsed().as_secs_f64() < 5.0,
+            "{:?}",
+            started.elapsed()
+        );
     }
 
     #[test]

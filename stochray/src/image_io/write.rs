@@ -97,7 +97,10 @@ pub(crate) fn write_atomically(
             let _ = fs::remove_file(&temporary);
             Err(Error::file(
                 &shown,
-                format!("cannot write image: {message}"),
+                format!(
+                    "cannot write image: {}",
+                    crate::files::without_os_error_number(&message)
+                ),
             ))
         }
     }

@@ -1,8 +1,11 @@
 //! The memory guard: a render that cannot fit is refused before anything is
 //! allocated or decoded.
 
+use std::collections::HashSet;
+use std::sync::Arc;
+
 use crate::error::{Error, Result};
-use crate::scene::description::{InputFile, InputKind, SceneDescription};
+use crate::scene::description::{InputFile, InputKind, ObjectDesc, SceneDescription, ShapeDesc};
 
 /// Shapes, their BVH and materials: a generous 400 bytes an object.
 const BYTES_PER_OBJECT: u64 = 400;
@@ -19,16 +22,42 @@ pub fn check_memory(
     let limit = limit.unwrap_or_else(default_memory_limit);
     let (width, height) = film_pixels;
     let frame = crate::render::frame_memory_bytes(width, height, aovs);
-    let needed = frame.saturating_add(BYTES_PER_OBJECT * desc.objects.len() as u64);
+    let objects = described_objects(desc);
+    let needed = frame.saturating_add(BYTES_PER_OBJECT.saturating_mul(objects));
     if needed > limit {
         return Err(Error::Usage(format!(
-            "this render needs about {} ({width}x{height} pixels, {} objects), more than the limit of {} (see --max-memory)",
+            "this render needs about {} ({width}x{height} pixels, {objects} objects), more than the limit of {} (see --max-memory)",
             bytes_text(needed),
-            desc.objects.len(),
             bytes_text(limit)
         )));
     }
     check_texture_memory(&desc.input_files(), needed, limit)
+}
+
+/// The objects `desc` holds, however nested: the children of aggregates and
+/// CSG objects, each triangle of a run of triangles and each ball of a blob
+/// (a `list` of a million spheres is a million objects, not one); a named
+/// object's body once however often it is instanced. Without recursion, so
+/// deep chains cost no stack.
+fn described_objects(desc: &SceneDescription) -> u64 {
+    let mut count = 0u64;
+    let mut visited = HashSet::new();
+    let mut pending: Vec<&ObjectDesc> = desc.objects.iter().collect();
+    while let Some(object) = pending.pop() {
+        count += 1;
+        match &object.shape {
+            ShapeDesc::List { children } | ShapeDesc::Csg { children, .. } => {
+                pending.extend(children);
+            }
+            ShapeDesc::Instance { object: body, .. } if visited.insert(Arc::as_ptr(body)) => {
+                pending.push(body);
+            }
+            ShapeDesc::TriangleList(list) => count += list.places.len() as u64,
+            ShapeDesc::Blob { metaballs, .. } => count += metaballs.len() as u64,
+            _ => {}
+        }
+    }
+    count
 }
 
 /// Image textures decoded and mip-mapped, counted from their headers against

@@ -607,3 +607,50 @@ fn a_film_file_has_aov_layers_a_reader_sees() {
     let z = layer("normal.Z");
     assert!((z[z.len() - 1] - 1.0).abs() < 1e-5, "{}", z[z.len() - 1]);
 }
+
+#[test]
+fn the_memory_guard_counts_objects_inside_aggregates_and_runs_of_triangles() {
+    // 20 000 objects at 400 bytes each need about 7.6 MiB, more than 4 MiB
+    // allow, whether they stand at the top, inside a list (one top-level
+    // object), inside a grid inside an instanced named list, or form one run
+    // of triangles.
+    let spheres: String = (0..20_000)
+        .map(|i| format!("sphere 0.01 {} 0 0\n", i as f32 * 0.001))
+        .collect();
+    let triangles: String = (0..20_000)
+        .map(|i| format!("triangle {i} 0 0 {i} 1 0 {i} 0 1\n"))
+        .collect();
+    let view = "screen 8 8\neyep 0 -5 0\nlookp 0 0 0\nlight 1 point 0 -5 5\n";
+    let small = RenderOptions {
+        max_memory: Some(4 << 20),
+        mode: Some(Mode::Uniform),
+        ..two_threads()
+    };
+    for (what, body) in [
+        ("at the top", spheres.clone()),
+        ("in a list", format!("list\n{spheres}end\n")),
+        (
+            "in an instanced grid",
+            format!(
+                "name g list grid 4 4 4 {spheres}end end\nobject g\nobject g translate 1 0 0\n"
+            ),
+        ),
+        ("as triangles", triangles),
+    ] {
+        let loaded = parse(&text(&format!("{view}{body}")), &ParseOptions::default()).unwrap();
+        let Err(error) = loaded.render(&small, &JobHooks::default()) else {
+            panic!("20 000 objects {what} fit in 4 MiB");
+        };
+        assert!(
+            error.to_string().contains("--max-memory"),
+            "{what}: {error}"
+        );
+    }
+    // The same scene with a few objects fits.
+    let loaded = parse(
+        &text(&format!("{view}list\nsphere 1 0 0 0\nend\n")),
+        &ParseOptions::default(),
+    )
+    .unwrap();
+    loaded.render(&small, &JobHooks::default()).unwrap();
+}

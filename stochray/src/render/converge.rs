@@ -521,7 +521,7 @@ fn converge(
         },
         start,
         spent_before,
-        last_checkpoint: start,
+        last_checkpoint: super::CheckpointClock::new(start),
         sample_budget: target.mean_spp.map(|n| u64::from(n) * pixels_total),
         pixels_total,
         // Every pixel's first batch is rendered whatever the budget says.
@@ -590,7 +590,7 @@ struct Run<'a> {
     start: Instant,
     /// Seconds rendered before a resume.
     spent_before: f64,
-    last_checkpoint: Instant,
+    last_checkpoint: super::CheckpointClock,
     sample_budget: Option<u64>,
     pixels_total: u64,
     /// The very first slice is rendered whatever the clock says.
@@ -670,9 +670,10 @@ impl Run<'_> {
     /// Hands the film to the checkpoint hook when its interval has passed.
     fn checkpoint(&mut self, state: &State) {
         if let Some((write, interval)) = self.hooks.checkpoint {
-            if self.last_checkpoint.elapsed() >= interval {
+            if self.last_checkpoint.is_due(interval) {
+                let started = Instant::now();
                 write(&state.film_with_convergence(self));
-                self.last_checkpoint = Instant::now();
+                self.last_checkpoint.written(started);
             }
         }
     }

@@ -128,6 +128,35 @@ pub fn frame_memory_bytes(width: u32, height: u32, aovs: bool) -> u64 {
 /// Receives the film so far, for a checkpoint.
 pub type CheckpointFn<'a> = &'a (dyn Fn(&Film) + Sync);
 
+/// When the next checkpoint is due: an interval after the last one was
+/// written, and never sooner than four times as long as writing it took, so
+/// that checkpoints take at most a fifth of the render however short the
+/// interval (`--checkpoint-every 0` wrote without pause: ten times slower).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct CheckpointClock {
+    last: Instant,
+    took: Duration,
+}
+
+impl CheckpointClock {
+    pub(crate) fn new(start: Instant) -> CheckpointClock {
+        CheckpointClock {
+            last: start,
+            took: Duration::ZERO,
+        }
+    }
+
+    pub(crate) fn is_due(&self, interval: Duration) -> bool {
+        self.last.elapsed() >= interval.max(self.took * 4)
+    }
+
+    /// A checkpoint begun at `started` (the copy of the film included) is written.
+    pub(crate) fn written(&mut self, started: Instant) {
+        self.last = Instant::now();
+        self.took = self.last - started;
+    }
+}
+
 /// Hooks into a running render, all optional.
 pub struct RenderHooks<'a> {
     /// Called from worker threads after each tile.
@@ -281,7 +310,7 @@ fn render_in_pool(
     let integrator = Integrator::with_light_samples(scene, config.shadows, config.light_samples);
     let film = Mutex::new(start);
     let stats = Mutex::new(RayStats::default());
-    let last_checkpoint = Mutex::new(Instant::now());
+    let last_checkpoint = Mutex::new(CheckpointClock::new(Instant::now()));
     let last_snapshot = Mutex::new(Instant::now());
     let cancelled = || hooks.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
     tiles.par_iter().for_each(|tile| {
@@ -301,14 +330,15 @@ fn render_in_pool(
             // workers go on adding tiles while the file is encoded. The clock's
             // lock, held while writing, keeps checkpoints one at a time and in
             // order; a worker finding it taken skips this checkpoint.
-            if let Ok(mut last) = last_checkpoint.try_lock() {
-                if last.elapsed() >= interval {
+            if let Ok(mut clock) = last_checkpoint.try_lock() {
+                if clock.is_due(interval) {
+                    let started = Instant::now();
                     let snapshot = film
                         .lock()
                         .expect("no thread panics holding the film")
                         .clone();
                     write(&snapshot);
-                    *last = Instant::now();
+                    clock.written(started);
                 }
             }
         }
@@ -914,6 +944,37 @@ mod tests {
         assert!(
             during >= 4,
             "only {during} tiles finished during the checkpoint"
+        );
+    }
+
+    #[test]
+    fn checkpoints_at_a_zero_interval_take_at_most_a_fifth_of_the_render() {
+        // Each write takes at least 20 ms; with no pause after it the writing
+        // worker wrote again after every tile it finished.
+        let s = scene(
+            "screen 384 384\nsamples 2\neyep 0 -10 0\nlookp 0 0 0\n\
+             light 1 point 0 -10 10\nsurface s diffuse 0.8 0.8 0.8\nsphere s 3 0 0 0\n",
+        );
+        let writes = AtomicU64::new(0);
+        let checkpoint = |_: &Film| {
+            std::thread::sleep(Duration::from_millis(20));
+            writes.fetch_add(1, Ordering::SeqCst);
+        };
+        let hooks = RenderHooks {
+            progress: &|_| {},
+            cancel: None,
+            checkpoint: Some((&checkpoint, Duration::ZERO)),
+            snapshot: None,
+        };
+        let started = Instant::now();
+        let out = render_resumable(&s, &config(PixelFilter::BOX), None, &hooks).unwrap();
+        let elapsed = started.elapsed().as_secs_f64();
+        assert!(out.complete);
+        let writes = writes.load(Ordering::SeqCst);
+        // Writes start at least 5 x 20 ms apart.
+        assert!(
+            writes >= 1 && writes as f64 <= 1.0 + elapsed / 0.1,
+            "{writes} checkpoints in {elapsed:.3} s"
         );
     }
 
