@@ -856,6 +856,7 @@ fi
 fresh
 printf 'screen 768 768\nsamples 2\neyep 0 -5 0\nlookp 0 0 0\nlight 1 point 0 -5 5\nsphere 1 0 0 0\n' >s.ray
 check "--checkpoint-every 0" 0 render -q s.ray -o o.png --checkpoint ck.exr --checkpoint-every 0
+rm -f ck.exr
 check "--checkpoint-every 0, converging" 0 render -q s.ray -o o.png --checkpoint ck.exr --checkpoint-every 0 --mean-spp 8
 # Objects inside lists, grids and runs of triangles count against --max-memory
 # (a list of a million spheres counted as one object).
@@ -890,6 +891,7 @@ printf '%s\n' "$scene" >s.ray
 "$binary" render -q s.ray -o a.png >/dev/null 2>&1
 for stream in "stdout-full" "stdout-closed-pipe" "stderr-full" "stderr-closed"; do
     cases=$((cases + 1))
+    rm -f stderr.txt
     case $stream in
     stdout-full) "$binary" diff a.png a.png >/dev/full 2>stderr.txt; code=$? ;;
     stdout-closed-pipe) python3 -c "
