@@ -255,6 +255,96 @@ impl Lexer {
     }
 }
 
+impl Lexer {
+    /// The value of the next number literal, after white space and (if
+    /// `signed`) a `+` or `-` with white space after it, consumed; `None`
+    /// with nothing consumed if anything else comes first (a comment, a
+    /// word, a literal out of range, the end of the text). What
+    /// [`Lexer::next_kind`] would read as the sign and number tokens, read
+    /// straight from the bytes: no token and no place is made, so lists of
+    /// numbers (a million triangles' vertices) go at the speed of the text.
+    pub fn plain_number(&mut self, signed: bool) -> Option<f64> {
+        let bytes = self.source.as_bytes();
+        let (mut at, mut line, mut line_start) = (self.pos, self.line, None);
+        let mut skip_white = |at: &mut usize, line: &mut u32| loop {
+            match bytes.get(*at) {
+                Some(b'\n') => {
+                    *line = line.saturating_add(1);
+                    line_start = Some(*at + 1);
+                }
+                Some(b' ' | b'\t' | b'\r' | b'\x0b' | b'\x0c') => {}
+                _ => return,
+            }
+            *at += 1;
+        };
+        skip_white(&mut at, &mut line);
+        let mut sign = 1.0;
+        if signed && matches!(bytes.get(at), Some(b'-' | b'+')) {
+            if bytes[at] == b'-' {
+                sign = -1.0;
+            }
+            at += 1;
+            skip_white(&mut at, &mut line);
+        }
+        let digit_at = |i: usize| bytes.get(i).is_some_and(u8::is_ascii_digit);
+        let start = at;
+        if !(digit_at(start) || (bytes.get(start) == Some(&b'.') && digit_at(start + 1))) {
+            return None;
+        }
+        // The digits are gathered as they are passed: most literals of a
+        // long list are short decimals, whose value is then one division
+        // (as in `parse_short_decimal`).
+        let (mut end, mut mantissa, mut digits) = (start, 0u64, 0u32);
+        let mut gather = |end: &mut usize| {
+            while let Some(&b) = bytes.get(*end).filter(|b| b.is_ascii_digit()) {
+                mantissa = mantissa.wrapping_mul(10).wrapping_add((b - b'0') as u64);
+                digits += 1;
+                *end += 1;
+            }
+        };
+        gather(&mut end);
+        let integer_end = end;
+        let mut fraction_digits = 0;
+        if bytes.get(end) == Some(&b'.') {
+            end += 1;
+            gather(&mut end);
+            fraction_digits = end - integer_end - 1;
+        }
+        let mut short = digits <= 15 && fraction_digits <= 22;
+        if matches!(bytes.get(end), Some(b'e' | b'E')) {
+            let digits_from = end + 1 + matches!(bytes.get(end + 1), Some(b'+' | b'-')) as usize;
+            if digit_at(digits_from) {
+                end = digits_from;
+                while digit_at(end) {
+                    end += 1;
+                }
+                short = false;
+            }
+        }
+        let value = if short {
+            // At most 15 digits: below 2^53, exact in f64.
+            mantissa as f64 / POWERS_OF_TEN[fraction_digits]
+        } else {
+            let text = &bytes[start..end];
+            match parse_short_decimal(text) {
+                Some(value) => value,
+                None => std::str::from_utf8(text).ok()?.parse::<f64>().ok()?,
+            }
+        };
+        if !(value.is_finite() && value <= f32::MAX as f64) {
+            return None; // `next_kind` reports it
+        }
+        // Every byte passed is ASCII: columns are bytes.
+        self.column = match line_start {
+            Some(line_start) => 1 + (end - line_start) as u32,
+            None => self.column.saturating_add((end - self.pos) as u32),
+        };
+        self.line = line;
+        self.pos = end;
+        Some(sign * value)
+    }
+}
+
 impl TokenSource for Lexer {
     fn next_token(&mut self) -> Result<Token> {
         let (kind, line, column) = self.next_kind()?;
@@ -263,7 +353,17 @@ impl TokenSource for Lexer {
             location: self.location_at(line, column),
         })
     }
+
+    fn plain_number(&mut self, signed: bool) -> Option<f64> {
+        Lexer::plain_number(self, signed)
+    }
 }
+
+/// The powers of ten that f64 holds exactly.
+const POWERS_OF_TEN: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
 
 /// The value of a decimal literal (digits, an optional `.` and digits, an
 /// optional exponent) when it is exactly the quotient or product of two
@@ -273,10 +373,6 @@ impl TokenSource for Lexer {
 /// `str::parse` (Clinger's fast path, "How to read floating point numbers
 /// accurately", PLDI 1990); `None` for anything else, which `str::parse` reads.
 fn parse_short_decimal(text: &[u8]) -> Option<f64> {
-    const POWERS_OF_TEN: [f64; 23] = [
-        1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
-        1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
-    ];
     let mut digits: u64 = 0;
     let mut scale: i32 = 0;
     let mut i = 0;
@@ -488,6 +584,78 @@ mod tests {
             let token = lexer.next_token().unwrap();
             assert_eq!(token.kind, TokenKind::Eof);
             assert_eq!((token.location.line, token.location.column), (2, 1));
+        }
+    }
+
+    /// What `plain_number` reads, the tokens read it as: the same value (a
+    /// sign folded in) and the lexer left at the same place; where it
+    /// declines, nothing is consumed.
+    #[test]
+    fn plain_numbers_read_as_the_tokens_read() {
+        let pieces = [
+            "0",
+            "007",
+            "1.5",
+            ".25",
+            "5.",
+            "1e-3",
+            "2E+2",
+            "1.e2",
+            "123456789012345",
+            "1234567890123456",
+            "0.1234567890123456789",
+            "1e39",
+            "3x",
+            "1e",
+            "-",
+            "+",
+            "- ",
+            "\n",
+            " ",
+            "\t",
+            "/* c */",
+            "-(",
+            "a",
+            ".",
+            "..5",
+            "9007199254740993",
+            "1.0000000000000000000001",
+        ];
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for _ in 0..20_000 {
+            let text: String = (0..4)
+                .map(|_| {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    pieces[(state % pieces.len() as u64) as usize]
+                })
+                .collect();
+            for signed in [false, true] {
+                let mut fast = Lexer::new(text.clone(), Arc::from("t.ray"));
+                let mut slow = Lexer::new(text.clone(), Arc::from("t.ray"));
+                let Some(value) = fast.plain_number(signed) else {
+                    assert_eq!((fast.pos, fast.line, fast.column), (0, 1, 1), "{text:?}");
+                    continue;
+                };
+                let mut kind = slow.next_kind().unwrap().0;
+                let mut sign = 1.0;
+                if signed && matches!(kind, Symbol('-' | '+')) {
+                    if kind == Symbol('-') {
+                        sign = -1.0;
+                    }
+                    kind = slow.next_kind().unwrap().0;
+                }
+                let Number(expected) = kind else {
+                    panic!("{text:?}: {kind:?}");
+                };
+                assert_eq!(value.to_bits(), (sign * expected).to_bits(), "{text:?}");
+                assert_eq!(
+                    (fast.pos, fast.line, fast.column),
+                    (slow.pos, slow.line, slow.column),
+                    "{text:?}"
+                );
+            }
         }
     }
 

@@ -273,16 +273,53 @@ impl<S: TokenSource> Parser<S> {
         Ok(truncated as u32)
     }
 
+    /// A signed number literal read by [`TokenSource::plain_number`] past
+    /// the tokens already looked at (none, or the sign or number that
+    /// starts it), `None` with nothing consumed if the next number is not
+    /// one (an expression, a variable, an error to report).
+    fn plain_number(&mut self) -> Option<f64> {
+        let sign = match self.lookahead.front() {
+            None => return self.source.plain_number(true),
+            Some(_) if self.lookahead.len() > 1 => return None,
+            Some(Token {
+                kind: TokenKind::Number(value),
+                ..
+            }) => {
+                let value = *value;
+                self.lookahead.clear();
+                return Some(value);
+            }
+            Some(token) if token.is_symbol('-') => -1.0,
+            Some(token) if token.is_symbol('+') => 1.0,
+            Some(_) => return None,
+        };
+        let magnitude = self.source.plain_number(false)?;
+        self.lookahead.clear();
+        Some(sign * magnitude)
+    }
+
+    /// [`Parser::number_or_error`]'s number without its place: a literal
+    /// (the lexer made it finite and within f32's range) by the fast path.
+    pub(super) fn expect_plain_number(&mut self, expected: &str, what: &str) -> Result<f32> {
+        match self.plain_number() {
+            Some(value) => Ok(value as f32),
+            None => Ok(self.number_or_error(expected, what)?.0),
+        }
+    }
+
     /// Rayshade's `Vector`: three numbers.
     pub(super) fn expect_vector_at(&mut self, what: &str) -> Result<(Vec3, SourceLocation)> {
         let (x, location) = self.number_or_error("3 numbers", what)?;
-        let (y, _) = self.number_or_error("3 numbers", what)?;
-        let (z, _) = self.number_or_error("3 numbers", what)?;
+        let y = self.expect_plain_number("3 numbers", what)?;
+        let z = self.expect_plain_number("3 numbers", what)?;
         Ok((Vec3::new(x, y, z), location))
     }
 
     pub(super) fn expect_vector(&mut self, what: &str) -> Result<Vec3> {
-        Ok(self.expect_vector_at(what)?.0)
+        let x = self.expect_plain_number("3 numbers", what)?;
+        let y = self.expect_plain_number("3 numbers", what)?;
+        let z = self.expect_plain_number("3 numbers", what)?;
+        Ok(Vec3::new(x, y, z))
     }
 
     /// Rayshade's `Color`: three numbers.

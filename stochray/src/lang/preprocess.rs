@@ -406,6 +406,9 @@ impl Scanner {
         if rest.is_empty() {
             return None; // the end of the file: the slow path closes it
         }
+        if only_predefined {
+            return plain_line_without_macros(rest);
+        }
         let length = rest.iter().position(|&b| b == b'\n').unwrap_or(rest.len());
         let line = &rest[..length];
         if line
@@ -622,6 +625,50 @@ impl Scanner {
     }
 }
 
+/// Bytes a plain line may hold that need no second look: ASCII but the
+/// line break, `/` (a comment?), `_`, `u` and `l` (a predefined macro's
+/// name?), and what [`Scanner::plain_line_length`] refuses outright.
+const PASSES_PLAIN_LINE: [bool; 256] = {
+    let mut table = [false; 256];
+    let mut b = 0;
+    while b < 128 {
+        table[b] = !matches!(
+            b as u8,
+            b'\n' | b'/' | b'_' | b'u' | b'l' | b'\\' | b'"' | b'\'' | 0
+        );
+        b += 1;
+    }
+    table
+};
+
+/// [`Scanner::plain_line_length`] for a scene that defines no macro of its
+/// own, in one pass over the line: its length if it is plain.
+fn plain_line_without_macros(rest: &[u8]) -> Option<usize> {
+    let mut i = rest
+        .iter()
+        .position(|&b| b != b' ' && b != b'\t')
+        .unwrap_or(rest.len());
+    if rest.get(i) == Some(&b'#') {
+        return None;
+    }
+    while let Some(&b) = rest.get(i) {
+        if !PASSES_PLAIN_LINE[b as usize] {
+            let after = &rest[i..];
+            match b {
+                b'\n' => return Some(i),
+                b'/' if matches!(after.get(1), Some(b'*' | b'/')) => return None,
+                b'_' if after.starts_with(b"__") => return None,
+                b'u' if after.starts_with(b"unix") => return None,
+                b'l' if after.starts_with(b"linux") => return None,
+                b'/' | b'_' | b'u' | b'l' => {}
+                _ => return None,
+            }
+        }
+        i += 1;
+    }
+    Some(i)
+}
+
 /// The byte index of the first line break at or after `from` that no
 /// backslash continues (the end of a logical line), if the text holds one.
 fn logical_line_end(bytes: &[u8], from: usize) -> Option<usize> {
@@ -691,7 +738,12 @@ impl TextStream {
         if bytes.is_empty() && finished {
             return false;
         }
-        let mut decoded = String::from_utf8_lossy(&bytes);
+        // Checked first as it mostly is, valid: the lossy decoder's walk
+        // over every character is several times slower.
+        let mut decoded = match std::str::from_utf8(&bytes) {
+            Ok(valid) => std::borrow::Cow::Borrowed(valid),
+            Err(_) => String::from_utf8_lossy(&bytes),
+        };
         if self.at_start && !decoded.is_empty() {
             self.at_start = false;
             if let Some(rest) = decoded.strip_prefix('\u{feff}') {
@@ -1912,6 +1964,12 @@ fn substitute(
 impl TokenSource for Preprocessor {
     fn take_warnings(&mut self) -> Vec<Warning> {
         std::mem::take(&mut self.warnings)
+    }
+
+    /// Within the chunk the lexer is reading; its end, and everything the
+    /// chunk map would have to say, is for [`TokenSource::next_token`].
+    fn plain_number(&mut self, signed: bool) -> Option<f64> {
+        self.chunk.as_mut()?.lexer.plain_number(signed)
     }
 
     fn next_token(&mut self) -> Result<Token> {

@@ -91,6 +91,15 @@ pub trait TokenSource {
     /// The next token; after the end, [`TokenKind::Eof`] again and again.
     fn next_token(&mut self) -> Result<Token>;
 
+    /// The next number, signed if `signed`, if the next tokens are plain
+    /// white space, maybe a sign, and a number literal: consumed and its
+    /// value returned without making tokens. `None` (nothing consumed)
+    /// whenever [`TokenSource::next_token`] has to look: a source may always
+    /// answer `None`.
+    fn plain_number(&mut self, _signed: bool) -> Option<f64> {
+        None
+    }
+
     /// Problems met so far that did not stop the input (the preprocessor's).
     fn take_warnings(&mut self) -> Vec<Warning> {
         Vec::new()

@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use crate::geometry::mesh::MeshBuilder;
 use crate::scene::description::{
-    ObjectDesc, ShapeDesc, SurfaceId, TriangleListDesc, MIN_TRIANGLE_RUN,
+    ObjectDesc, ShapeDesc, SurfaceId, TriangleListDesc, TrianglePlaces, MIN_TRIANGLE_RUN,
 };
 
 /// What triangles of one run share: the surface, normals or not, (u, v)s or
@@ -32,7 +32,7 @@ pub(super) struct TriangleRun {
 struct LongRun {
     builder: MeshBuilder,
     first: ObjectDesc,
-    places: Vec<(u32, u32)>,
+    places: TrianglePlaces,
 }
 
 fn run_kind(object: &ObjectDesc) -> Option<RunKind> {
@@ -76,7 +76,7 @@ impl TriangleRun {
         if self.first.len() == MIN_TRIANGLE_RUN {
             let (_, with_normals, with_uvs, _) = self.kind.clone().expect("set above");
             let mut builder = MeshBuilder::new(with_normals, with_uvs);
-            let mut places = Vec::new();
+            let mut places = TrianglePlaces::default();
             for triangle in &self.first {
                 add_triangle(&mut builder, &mut places, triangle);
             }
@@ -115,7 +115,7 @@ impl TriangleRun {
     }
 }
 
-fn add_triangle(builder: &mut MeshBuilder, places: &mut Vec<(u32, u32)>, object: &ObjectDesc) {
+fn add_triangle(builder: &mut MeshBuilder, places: &mut TrianglePlaces, object: &ObjectDesc) {
     if let ShapeDesc::Triangle {
         vertices,
         normals,
@@ -123,7 +123,7 @@ fn add_triangle(builder: &mut MeshBuilder, places: &mut Vec<(u32, u32)>, object:
     } = &object.shape
     {
         builder.push(vertices, normals.as_ref(), uvs.as_ref());
-        places.push((object.location.line, object.location.column));
+        places.push(object.location.line, object.location.column);
     }
 }
 
@@ -146,6 +146,35 @@ mod tests {
 
     fn scene(body: &str) -> String {
         format!("surface a diffuse 1 0 0\nsurface b diffuse 0 1 0\n{body}")
+    }
+
+    /// Places held as runs read back as the places pushed, whatever their order.
+    #[test]
+    fn triangle_places_give_back_every_place() {
+        let mut places = crate::scene::description::TrianglePlaces::default();
+        let mut plain = Vec::new();
+        let mut state = 0x9e37_79b9u64;
+        let (mut line, mut column) = (1u32, 1u32);
+        for _ in 0..5000 {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            match (state >> 60) % 4 {
+                0 => column += 3,
+                1 => line += 2,
+                _ => line += 1,
+            }
+            if (state >> 50).is_multiple_of(7) {
+                column = 1;
+            }
+            places.push(line, column);
+            plain.push((line, column));
+        }
+        assert_eq!(places.len(), plain.len());
+        for (k, &place) in plain.iter().enumerate() {
+            assert_eq!(places.get(k), Some(place), "triangle {k}");
+        }
+        assert_eq!(places.get(plain.len()), None);
     }
 
     #[test]

@@ -420,6 +420,17 @@ impl<'a> ObjectBuilder<'a, '_> {
                 children,
             } => self.add_csg(object, *operation, children, context, out),
             ShapeDesc::Mesh { path } => self.add_mesh(object, path, context, out),
+            ShapeDesc::TriangleList(list) if context.transform.is_identity() => {
+                // Built from the description's positions, not a copy of them.
+                let mesh = &list.mesh;
+                let built = Mesh::with_positions(
+                    &mesh.positions,
+                    mesh.normals.clone(),
+                    mesh.uvs.clone(),
+                    mesh.triangles.clone(),
+                );
+                self.add_built_mesh(built, |k| list.location(k), context, out)
+            }
             ShapeDesc::TriangleList(list) => {
                 self.add_indexed_triangles(list.mesh.clone(), |k| list.location(k), context, out)
             }
@@ -589,8 +600,20 @@ impl<'a> ObjectBuilder<'a, '_> {
     ) -> Result<()> {
         data.transform(&context.transform)
             .map_err(|e| Error::scene(&location(0), e.to_string()))?;
-        let (mesh, dropped) =
-            Mesh::new(data).map_err(|(k, e)| Error::scene(&location(k), e.to_string()))?;
+        self.add_built_mesh(Mesh::new(data), location, context, out)
+    }
+
+    /// A mesh as [`Mesh::new`] built it (or why not), its dropped triangles
+    /// warned about at their places.
+    #[allow(clippy::type_complexity)]
+    fn add_built_mesh(
+        &mut self,
+        built: Result<(Option<Mesh>, Vec<(usize, GeometryError)>), (usize, GeometryError)>,
+        location: impl Fn(usize) -> SourceLocation,
+        context: &Context<'a>,
+        out: &mut Vec<Part>,
+    ) -> Result<()> {
+        let (mesh, dropped) = built.map_err(|(k, e)| Error::scene(&location(k), e.to_string()))?;
         for (k, e) in dropped {
             self.warnings.push(Warning {
                 location: location(k),

@@ -658,13 +658,62 @@ pub struct TriangleListDesc {
     /// The file all the triangles are in.
     pub file: Arc<str>,
     /// `(line, column)` of each triangle's keyword, by triangle number.
-    pub places: Vec<(u32, u32)>,
+    pub places: TrianglePlaces,
+}
+
+/// Where each triangle of a list was written, held as runs of triangles
+/// written one a line at the same column (a generated list is one run):
+/// a few bytes for the whole list instead of 8 a triangle.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TrianglePlaces {
+    /// (first triangle number, its line, the run's column), by first number.
+    runs: Vec<(u32, u32, u32)>,
+    count: u32,
+}
+
+impl TrianglePlaces {
+    /// The place of the next triangle.
+    pub fn push(&mut self, line: u32, column: u32) {
+        let k = self.count;
+        self.count = self.count.saturating_add(1);
+        if let Some(&(first, first_line, run_column)) = self.runs.last() {
+            if run_column == column && first_line.checked_add(k - first) == Some(line) {
+                return;
+            }
+        }
+        self.runs.push((k, line, column));
+    }
+
+    /// `(line, column)` of triangle number `k`.
+    pub fn get(&self, k: usize) -> Option<(u32, u32)> {
+        if k >= self.count as usize {
+            return None;
+        }
+        let run = self
+            .runs
+            .partition_point(|&(first, _, _)| first as usize <= k)
+            - 1;
+        let (first, line, column) = self.runs[run];
+        Some((line + (k as u32 - first), column))
+    }
+
+    pub fn len(&self) -> usize {
+        self.count as usize
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+
+    pub fn shrink_to_fit(&mut self) {
+        self.runs.shrink_to_fit();
+    }
 }
 
 impl TriangleListDesc {
     /// Where triangle number `k` was written.
     pub fn location(&self, k: usize) -> SourceLocation {
-        let (line, column) = self.places.get(k).copied().unwrap_or((1, 1));
+        let (line, column) = self.places.get(k).unwrap_or((1, 1));
         SourceLocation {
             file: self.file.clone(),
             line,

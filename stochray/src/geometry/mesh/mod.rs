@@ -278,6 +278,19 @@ impl Mesh {
             triangles,
             ..
         } = data;
+        Mesh::with_positions(&positions, normals, uvs, triangles)
+    }
+
+    /// [`Mesh::new`] of the mesh with these arrays, the positions borrowed:
+    /// the mesh keeps its own copies of the triangles' vertices, so a
+    /// description's positions need no copy while the mesh is built.
+    #[allow(clippy::type_complexity)]
+    pub fn with_positions(
+        positions: &[[f32; 3]],
+        normals: Vec<[f32; 3]>,
+        uvs: Vec<[f32; 2]>,
+        triangles: Vec<[u32; 3]>,
+    ) -> Result<(Option<Mesh>, Vec<(usize, GeometryError)>), (usize, GeometryError)> {
         let mut mesh = Mesh {
             vertices: TrianglePackets::default(),
             normals,
@@ -333,7 +346,6 @@ impl Mesh {
             .fold(Aabb::EMPTY, |b, &t| b.union(bounds_of(t)));
         mesh.triangle_bits = super::part_bits(ordered.len());
         mesh.vertices = TrianglePackets::new(ordered.iter().map(|&t| vertices_of(t)));
-        drop(positions);
         if mesh.normals.is_empty() && mesh.uvs.is_empty() {
             drop(ordered);
         } else {
