@@ -37,8 +37,9 @@ def test_jpeg_is_close(tmp_path):
 
 def test_gamma_applies_to_eight_bit_output(tmp_path):
     stochray.write_image(tmp_path / "a.png", np.full((1, 1, 3), 0.25), gamma=2.0)
-    # 0.25^(1/2) = 0.5 -> 128 (rounded) of 255.
-    assert abs(stochray.read_image(tmp_path / "a.png")[0, 0, 0] - 128 / 255) < 1e-6
+    # 0.25^(1/2) = 0.5 -> 127 of 255: 8-bit levels truncate, as Rayshade's
+    # (unsigned char)(x * 255.) does (without the gamma, 0.25 -> 63).
+    assert abs(stochray.read_image(tmp_path / "a.png")[0, 0, 0] - 127 / 255) < 1e-6
 
 
 def test_radiance_hdr_is_read(tmp_path):
