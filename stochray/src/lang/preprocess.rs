@@ -1665,10 +1665,17 @@ impl Preprocessor {
             } else {
                 arguments
             };
+        let mut variadic_omitted = None;
         if variadic {
             // The variadic parameter takes the rest, commas and all; it may
             // be left out altogether (`F(x)` for `F(x, ...)`), as GNU cpp allows.
             let fixed = parameters.len() - 1;
+            // GNU cpp 12 counts `G()` for `G(...)` as leaving it out too (but
+            // not `F(1,)`, whose variadic argument is there and empty).
+            variadic_omitted = Some(
+                arguments.len() == fixed
+                    || (fixed == 0 && arguments.len() == 1 && arguments[0].is_empty()),
+            );
             if arguments.len() == fixed {
                 arguments.push(Vec::new());
             }
@@ -1715,6 +1722,7 @@ impl Preprocessor {
             parameters: &parameters,
             raw: &arguments,
             expanded: &expanded_arguments,
+            variadic_omitted,
         };
         Ok(Some(substitute(name, &body, Some(&call), hide, budget)?))
     }
@@ -1810,6 +1818,8 @@ struct Call<'a> {
     parameters: &'a [Rc<str>],
     raw: &'a [Vec<PpToken>],
     expanded: &'a [Vec<PpToken>],
+    /// For a variadic macro: whether the call left the variadic argument out.
+    variadic_omitted: Option<bool>,
 }
 
 impl Call<'_> {
@@ -1897,6 +1907,26 @@ fn substitute(
             paste_next = true;
             i += 1;
             continue;
+        }
+        // GNU's `, ## __VA_ARGS__`: without a variadic argument the comma
+        // goes; with one the `##` does nothing and the argument is expanded.
+        if let Some((omitted, variadic)) = call.and_then(|c| Some((c.variadic_omitted?, c))) {
+            let is_variadic =
+                |t: &PpToken| variadic.parameter(t) == Some(variadic.parameters.len() - 1);
+            if token.is_punct(",") && is_paste(i + 1) && body.get(i + 2).is_some_and(is_variadic) {
+                if !omitted {
+                    let start = result.len();
+                    result.push(token.clone());
+                    result.extend(variadic.expanded[variadic.parameters.len() - 1].clone());
+                    if let Some(first) = result.get_mut(start + 1) {
+                        first.space_before = body[i + 2].space_before;
+                    }
+                }
+                paste_next = false;
+                last_piece_empty = false;
+                i += 3;
+                continue;
+            }
         }
         let beside_paste = (i > 0 && is_paste(i - 1)) || is_paste(i + 1);
         let piece: Vec<PpToken> = match call {
@@ -2973,6 +3003,29 @@ mod tests {
             "{err}"
         );
         assert!(err.ends_with("is longer than 1000000 tokens"), "{err}");
+    }
+
+    #[test]
+    fn gnu_comma_paste_drops_the_comma_before_a_left_out_variadic_argument() {
+        // `cpp -P` (GNU cpp 12) on these: f(1), f(1 ,), f(1 , 2), f(1 , 7),
+        // f(1 , 2, 3), g(0), g(0,7).
+        let defs = "#define E 7\n#define F(x, ...) f(x , ## __VA_ARGS__)\n\
+                    #define G(...) g(0, ## __VA_ARGS__)\n";
+        for (call, want) in [
+            ("F(1)", "f ( 1 )"),
+            ("F(1,)", "f ( 1 , )"),
+            ("F(1, 2)", "f ( 1 , 2 )"),
+            ("F(1, E)", "f ( 1 , 7 )"),
+            ("F(1, 2, 3)", "f ( 1 , 2 , 3 )"),
+            ("G()", "g ( 0 )"),
+            ("G(E)", "g ( 0 , 7 )"),
+        ] {
+            assert_eq!(
+                text(&format!("{defs}{call}")),
+                Ok(want.to_string()),
+                "{call}"
+            );
+        }
     }
 
     #[test]

@@ -12,6 +12,7 @@ use super::description::{
     AtmosphereEffect, CameraDesc, CsgOperation, LightKind, ObjectDesc, SceneDescription, ShapeDesc,
     SurfaceId, TextureDesc, MIN_TRIANGLE_RUN,
 };
+use super::rayshade_sizes::{small_shape, small_triangles};
 use super::{Material, Scene};
 use crate::accel::Accelerator;
 use crate::error::{Error, Result, SourceLocation, Warning};
@@ -109,6 +110,8 @@ pub fn build_frame(desc: &SceneDescription, frame: FrameTime) -> Result<(Scene, 
         textured: HashMap::new(),
         warnings: &mut warnings,
         frame,
+        small_left_out: 0,
+        small_last: None,
     };
     // Everything is placed relative to `origin`; textures are carried back to
     // the description's own coordinates through `frame`.
@@ -131,6 +134,7 @@ pub fn build_frame(desc: &SceneDescription, frame: FrameTime) -> Result<(Scene, 
             rest = &rest[taken..];
         }
     }
+    builder.finish_small_left_out();
     let materials = builder.materials;
     if parts.is_empty() {
         return Err(Error::scene(
@@ -262,7 +266,16 @@ struct ObjectBuilder<'a, 'w> {
     warnings: &'w mut Vec<Warning>,
     /// The frame being built: when animated transforms are taken.
     frame: FrameTime,
+    /// How many primitives were left out for Rayshade's size limit
+    /// ([`super::rayshade_sizes`]); the first few are warned about one by one.
+    small_left_out: usize,
+    /// Where the last one not warned about was.
+    small_last: Option<SourceLocation>,
 }
+
+/// How many primitives left out for their size are warned about one by one
+/// (a program's fine mesh can lose thousands); the rest are counted.
+const SMALL_WARNINGS: usize = 5;
 
 impl<'a> ObjectBuilder<'a, '_> {
     /// Adds the parts of `object` (placed and dressed by `parent`) to `out`.
@@ -430,13 +443,21 @@ impl<'a> ObjectBuilder<'a, '_> {
             ShapeDesc::TriangleList(list) if context.transform.is_identity() => {
                 // Built from the description's positions, not a copy of them.
                 let mesh = &list.mesh;
+                let mut triangles = mesh.triangles.clone();
+                let kept = self.leave_out_small_triangles(
+                    &mesh.positions,
+                    &mesh.normals,
+                    &mut triangles,
+                    |k| list.location(k),
+                );
                 let built = Mesh::with_positions(
                     &mesh.positions,
                     mesh.normals.clone(),
                     mesh.uvs.clone(),
-                    mesh.triangles.clone(),
+                    triangles,
                 );
-                self.add_built_mesh(built, |k| list.location(k), context, out)
+                let location = |k: usize| list.location(kept.as_ref().map_or(k, |m| m[k]));
+                self.add_built_mesh(built, location, context, out)
             }
             ShapeDesc::TriangleList(list) => {
                 self.add_indexed_triangles(list.mesh.clone(), |k| list.location(k), context, out)
@@ -451,6 +472,10 @@ impl<'a> ObjectBuilder<'a, '_> {
                 self.push_part(shape, context, out)
             }
             primitive => {
+                if let Some(why) = small_shape(primitive) {
+                    self.leave_out_small(&object.location, why);
+                    return Ok(());
+                }
                 let placed = if context.textures.is_empty() {
                     place_untextured(primitive, &context.transform)
                 } else {
@@ -610,9 +635,78 @@ impl<'a> ObjectBuilder<'a, '_> {
         context: &Context<'a>,
         out: &mut Vec<Part>,
     ) -> Result<()> {
+        let mut triangles = std::mem::take(&mut data.triangles);
+        let kept = self.leave_out_small_triangles(
+            &data.positions,
+            &data.normals,
+            &mut triangles,
+            &location,
+        );
+        data.triangles = triangles;
+        let location = |k: usize| location(kept.as_ref().map_or(k, |m| m[k]));
         data.transform(&context.transform)
             .map_err(|e| Error::scene(&location(0), e.to_string()))?;
         self.add_built_mesh(Mesh::new(data), location, context, out)
+    }
+
+    /// Leaves out of `triangles` those below Rayshade's size limit as written
+    /// ([`super::rayshade_sizes`]), warning at their places; if any went, the
+    /// number in the original list of each triangle kept.
+    fn leave_out_small_triangles(
+        &mut self,
+        positions: &[[f32; 3]],
+        normals: &[[f32; 3]],
+        triangles: &mut Vec<[u32; 3]>,
+        location: impl Fn(usize) -> SourceLocation,
+    ) -> Option<Vec<usize>> {
+        let small = small_triangles(positions, normals, triangles);
+        if small.is_empty() {
+            return None;
+        }
+        for &(k, why) in &small {
+            self.leave_out_small(&location(k), why);
+        }
+        let mut lost = small.iter().map(|&(k, _)| k).peekable();
+        let kept: Vec<usize> = (0..triangles.len())
+            .filter(|&k| {
+                let gone = lost.peek() == Some(&k);
+                if gone {
+                    lost.next();
+                }
+                !gone
+            })
+            .collect();
+        *triangles = kept.iter().map(|&k| triangles[k]).collect();
+        Some(kept)
+    }
+
+    /// Warns that a primitive at `location` is left out for its size (the
+    /// first [`SMALL_WARNINGS`] of them; the rest are counted).
+    fn leave_out_small(&mut self, location: &SourceLocation, why: &str) {
+        self.small_left_out += 1;
+        if self.small_left_out <= SMALL_WARNINGS {
+            self.warnings.push(Warning {
+                location: location.clone(),
+                message: format!("{why}; object ignored"),
+            });
+        } else {
+            self.small_last = Some(location.clone());
+        }
+    }
+
+    /// The count of primitives left out for their size beyond those warned about.
+    fn finish_small_left_out(&mut self) {
+        if self.small_left_out > SMALL_WARNINGS {
+            if let Some(location) = self.small_last.take() {
+                self.warnings.push(Warning {
+                    location,
+                    message: format!(
+                        "and {} more primitives smaller than Rayshade 4.0 draws ignored",
+                        self.small_left_out - SMALL_WARNINGS
+                    ),
+                });
+            }
+        }
     }
 
     /// A mesh as [`Mesh::new`] built it (or why not), its dropped triangles
@@ -994,6 +1088,59 @@ mod tests {
     fn scene(source: &str) -> Scene {
         let desc = crate::lang::parse_str(source, "t.ray", Path::new("")).unwrap();
         build(&desc).unwrap().0
+    }
+
+    /// Rayshade's size limit applies to the numbers as written: a strip of
+    /// triangles of 0.003 cells (twice the area 9e-6) is left out even where
+    /// its list is enlarged a thousandfold, one of 0.005 cells (2.5e-5) is kept;
+    /// the first few are warned about at their lines, the rest counted.
+    #[test]
+    fn primitives_below_rayshades_size_limit_are_left_out_as_written() {
+        let strip = |cell: f32, y: f32| {
+            (0..20)
+                .map(|k| {
+                    let x = k as f32 * cell;
+                    format!(
+                        "triangle {x} {y} 0 {} {y} 0 {} {} 0\n",
+                        x + cell,
+                        x + cell,
+                        y + cell
+                    )
+                })
+                .collect::<String>()
+        };
+        let source = format!(
+            "list\n{}{}box -1 -1 -0.02 1 1 -0.019995\nend scale 1000 1000 1000\nsphere 10 0 0 -50\n",
+            strip(0.003, 0.0),
+            strip(0.005, 0.01)
+        );
+        let desc = crate::lang::parse_str(&source, "t.ray", Path::new("")).unwrap();
+        let (scene, warnings) = build(&desc).unwrap();
+        let hits = |x: f32, y: f32| {
+            let ray = Ray::new(Vec3::new(x, y, 10.0), -Vec3::Z);
+            scene
+                .geometry
+                .closest_hit(&ray, 0.0, f32::INFINITY)
+                .map(|(_, h)| h.t)
+        };
+        // The small strip (at z = 0) and the thin box (z = -20) are gone: the
+        // ray goes down to the sphere's top near z = -40.
+        assert_eq!(hits(1.5, 1.0).map(|t| t.round()), Some(50.0));
+        // The kept strip, at z = 0.
+        assert_eq!(hits(2.5, 10.0 + 2.0).map(|t| t.round()), Some(10.0));
+        assert_eq!(warnings.len(), 6, "{warnings:?}");
+        let lines: Vec<u32> = warnings.iter().map(|w| w.location.line).collect();
+        assert_eq!(lines, [2, 3, 4, 5, 6, 42], "{warnings:?}");
+        assert!(
+            warnings[0].message.contains("1e-5"),
+            "{}",
+            warnings[0].message
+        );
+        assert!(
+            warnings[5].message.contains("16 more"),
+            "{}",
+            warnings[5].message
+        );
     }
 
     /// The diffuse red of what a ray down -z at (x, y) hits, or None.
