@@ -472,10 +472,6 @@ impl<'a> ObjectBuilder<'a, '_> {
                 self.push_part(shape, context, out)
             }
             primitive => {
-                if let Some(why) = small_shape(primitive) {
-                    self.leave_out_small(&object.location, why);
-                    return Ok(());
-                }
                 let placed = if context.textures.is_empty() {
                     place_untextured(primitive, &context.transform)
                 } else {
@@ -496,6 +492,12 @@ impl<'a> ObjectBuilder<'a, '_> {
                     }
                     Err(e) => return Err(Error::scene(&object.location, e.to_string())),
                 };
+                // Checked after the shape's own tests, which name what is
+                // wrong with a shape that has no size at all.
+                if let Some(why) = small_shape(primitive) {
+                    self.leave_out_small(&object.location, why);
+                    return Ok(());
+                }
                 self.push_part(shape, context, out)
             }
         }
