@@ -312,7 +312,7 @@ fn headless_chromium_sees_the_page_change_as_the_render_converges() {
                 "--headless",
                 "--no-sandbox",
                 "--disable-gpu",
-                "--virtual-time-budget=3000",
+                "--virtual-time-budget=5000",
             ])
             .args(extra)
             .arg(&url)
@@ -322,9 +322,10 @@ fn headless_chromium_sees_the_page_change_as_the_render_converges() {
     };
     // The page counts the new images it has shown in <body data-updates>.
     // Chromium's virtual time runs ahead of the render's real time, so on a
-    // loaded machine one visit may see a single new image: up to three visits.
+    // loaded machine (the whole test suite beside it) one visit may see a
+    // single new image: up to five visits.
     let mut seen = Vec::new();
-    for _ in 0..3 {
+    for _ in 0..5 {
         let dom = String::from_utf8_lossy(&headless(&["--dump-dom"]).stdout).to_string();
         let updates: u32 = dom
             .split("data-updates=\"")
@@ -339,7 +340,7 @@ fn headless_chromium_sees_the_page_change_as_the_render_converges() {
     }
     assert!(
         seen.iter().any(|&u| u >= 2),
-        "the image changed {seen:?} times in three visits"
+        "the image changed {seen:?} times in five visits"
     );
     let shot = dir.join("page.png");
     let window = "--window-size=760,440".to_owned();

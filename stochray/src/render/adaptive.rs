@@ -189,7 +189,8 @@ fn refine(
         y1: region.y1 + 1,
         ..region
     };
-    // Each pixel on its own, in parallel (the walk asks for a few at a time).
+    // Each pixel on its own, in parallel (the walk asks for a few at a time,
+    // each with its N×N - 1 remaining samples).
     let trace = |pixels: &[(u32, u32)], samples: (u32, u32)| -> Vec<JobSums> {
         pixels
             .par_iter()
@@ -212,8 +213,37 @@ fn refine(
         state: vec![Sampled::Once; all.len()],
     };
     let mut sums = vec![PixelSum::default(); all.len()];
+    let mut film = film;
+    let mut first_stats = RayStats::default();
+    // The first samples: every pixel's, traced as batches (one for the image,
+    // one for the row below it), which render in parallel chunks. Per pixel,
+    // a single sample costs less than setting up its job.
+    for (pixels, samples, state) in [
+        (&full, (0, spp), Sampled::Fully),
+        (&once, (0, 1), Sampled::Once),
+    ] {
+        let (inside, under): (Vec<_>, Vec<_>) =
+            pixels.iter().copied().partition(|p: &(u32, u32)| p.1 < h);
+        for (group, bounds) in [(inside, region), (under, below)] {
+            if group.is_empty() {
+                continue;
+            }
+            let at: Vec<(u32, u32)> = group.iter().map(|&p| absolute(p)).collect();
+            let made = render_pixels(scene, &integrator, config, bounds, &at, samples);
+            first_stats.add(&made.stats);
+            for (&p, sum) in group.iter().zip(&made.update.sums) {
+                let i = walk.index(p);
+                sums[i].merge(sum);
+                walk.means[i] = sums[i].mean();
+                walk.state[i] = state;
+            }
+            if bounds == region {
+                film.add(&made.update);
+            }
+        }
+    }
     let film = RefCell::new(film);
-    let stats = RefCell::new(RayStats::default());
+    let stats = RefCell::new(first_stats);
     // Adds what was traced of relative pixel `p` and returns its mean so far.
     let mut take = |p: (u32, u32), made: JobSums| {
         stats.borrow_mut().add(&made.stats);
@@ -224,16 +254,6 @@ fn refine(
         sum.merge(&made.update.sums[0]);
         sum.mean()
     };
-    for (pixels, samples, state) in [
-        (&full, (0, spp), Sampled::Fully),
-        (&once, (0, 1), Sampled::Once),
-    ] {
-        for (&p, made) in pixels.iter().zip(trace(pixels, samples)) {
-            let i = walk.index(p);
-            walk.means[i] = take(p, made);
-            walk.state[i] = state;
-        }
-    }
     let report = |rows: u32| {
         (hooks.progress)(Progress {
             pixels_done: pixels_total * u64::from(rows) / u64::from(h.max(1)),
