@@ -441,10 +441,21 @@ pub fn place_untextured(desc: &ShapeDesc, transform: &Transform) -> Result<Shape
 /// if it is one of those and `transform` is one.
 fn place_round_untextured(desc: &ShapeDesc, transform: &Transform) -> Option<ShapeDesc> {
     let s = similarity_scale(transform)?;
-    let point = |p: Vec3| transform.apply_point(p);
     // A direction turned (and mirrored) as normals are: the linear part
     // over its scale is orthogonal, so this is its own inverse transpose.
     let turned = |n: Vec3| transform.apply_vector(n) / s;
+    place_round(desc, s, |p| transform.apply_point(p), turned)
+}
+
+/// A sphere, disc, cylinder, cone or torus scaled by `s` and moved: its
+/// points through `point`, its normal or axis direction through `turned`;
+/// `None` for any other primitive.
+fn place_round(
+    desc: &ShapeDesc,
+    s: f32,
+    point: impl Fn(Vec3) -> Vec3,
+    turned: impl Fn(Vec3) -> Vec3,
+) -> Option<ShapeDesc> {
     Some(match desc {
         ShapeDesc::Sphere { center, radius } => ShapeDesc::Sphere {
             center: point(*center),
@@ -554,60 +565,21 @@ fn place_keeping_textures(desc: &ShapeDesc, transform: &Transform) -> Result<Sha
             }
             Some(ShapeDesc::Polygon { vertices })
         }
-        ShapeDesc::Sphere { center, radius } => {
-            transform.uniform_scale().map(|s| ShapeDesc::Sphere {
-                center: point(*center),
-                radius: radius * s,
-            })
-        }
         ShapeDesc::Box { corner_a, corner_b } => {
             transform.uniform_scale().map(|_| ShapeDesc::Box {
                 corner_a: point(*corner_a),
                 corner_b: point(*corner_b),
             })
         }
-        ShapeDesc::Disc {
-            center,
-            normal,
-            radius,
-        } => transform.uniform_scale().map(|s| ShapeDesc::Disc {
-            center: point(*center),
-            normal: *normal,
-            radius: radius * s,
-        }),
-        // Their texture frames follow the axis, which a translation and a
-        // uniform scale keep.
-        ShapeDesc::Cylinder {
-            radius,
-            bottom,
-            top,
-        } => transform.uniform_scale().map(|s| ShapeDesc::Cylinder {
-            radius: radius * s,
-            bottom: point(*bottom),
-            top: point(*top),
-        }),
-        ShapeDesc::Cone {
-            base_radius,
-            base,
-            apex_radius,
-            apex,
-        } => transform.uniform_scale().map(|s| ShapeDesc::Cone {
-            base_radius: base_radius * s,
-            base: point(*base),
-            apex_radius: apex_radius * s,
-            apex: point(*apex),
-        }),
-        ShapeDesc::Torus {
-            swept_radius,
-            tube_radius,
-            center,
-            up,
-        } => transform.uniform_scale().map(|s| ShapeDesc::Torus {
-            swept_radius: swept_radius * s,
-            tube_radius: tube_radius * s,
-            center: point(*center),
-            up: *up,
-        }),
+        // A translation and a uniform scale keep their texture frames, which
+        // follow the centre and the axis; directions stay as they are.
+        ShapeDesc::Sphere { .. }
+        | ShapeDesc::Disc { .. }
+        | ShapeDesc::Cylinder { .. }
+        | ShapeDesc::Cone { .. }
+        | ShapeDesc::Torus { .. } => transform
+            .uniform_scale()
+            .and_then(|s| place_round(desc, s, point, |n| n)),
         ShapeDesc::Plane { point: p, normal } if transform.is_translation() => {
             Some(ShapeDesc::Plane {
                 point: point(*p),
