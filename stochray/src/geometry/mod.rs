@@ -763,6 +763,15 @@ mod tests {
     use super::test_util::*;
     use super::*;
 
+    /// Point `i` of `n` spread evenly over the unit sphere (a Fibonacci
+    /// spiral: the golden angle around, equal steps in z).
+    fn sphere_point(i: usize, n: usize) -> Vec3 {
+        let a = i as f32 * 2.399_963;
+        let z = 1.0 - 2.0 * (i as f32 + 0.5) / n as f32;
+        let ring = (1.0 - z * z).sqrt();
+        v(a.cos() * ring, a.sin() * ring, z)
+    }
+
     #[test]
     fn from_desc_builds_each_kind_and_dispatches() {
         let descs = [
@@ -950,10 +959,7 @@ mod tests {
             ));
             let wrapped = wrap(Shape::from_desc(desc).unwrap(), &similar).unwrap();
             for i in 0..300 {
-                let a = i as f32 * 2.399_963;
-                let z = 1.0 - 2.0 * (i as f32 + 0.5) / 300.0;
-                let ring = (1.0 - z * z).sqrt();
-                let origin = v(a.cos() * ring, a.sin() * ring, z) * 7.0;
+                let origin = sphere_point(i, 300) * 7.0;
                 let target = v((i % 7) as f32 * 0.3 - 0.9, (i % 5) as f32 * 0.3 - 0.6, 0.4);
                 let r = Ray::new(origin, (target - origin).normalize());
                 let (x, y) = (
@@ -1016,10 +1022,7 @@ mod tests {
         for (k, shape) in shapes.iter().enumerate() {
             for i in 0..400 {
                 // Rays from a sphere of origins towards points near the middle.
-                let a = i as f32 * 2.399_963;
-                let z = 1.0 - 2.0 * (i as f32 + 0.5) / 400.0;
-                let ring = (1.0 - z * z).sqrt();
-                let origin = v(a.cos() * ring, a.sin() * ring, z) * 6.0;
+                let origin = sphere_point(i, 400) * 6.0;
                 let target = v((i % 7) as f32 * 0.2 - 0.6, (i % 5) as f32 * 0.2 - 0.4, 0.1);
                 let r = Ray::new(origin, (target - origin).normalize());
                 let mut t_min = 0.0;
