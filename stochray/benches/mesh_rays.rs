@@ -2,7 +2,7 @@
 //! thread: closest hit and any hit, for primary rays and incoherent rays.
 //!
 //! `cargo bench -p stochray --bench mesh_rays -- [--triangles N] [--runs R]
-//! [--write FOLDER]`. Prints rays per CPU-second (the thread's CPU time, so a
+//! [--write FOLDER] [--build-only]`. Prints rays per CPU-second (the thread's CPU time, so a
 //! shared machine disturbs it less than wall time), the median of R runs, and
 //! the BVH build time (on a pool of one thread and of two: CPU seconds of the
 //! process, and wall seconds) and size. `--write FOLDER` also writes the triangles,
@@ -263,6 +263,8 @@ struct Options {
     triangles: usize,
     runs: usize,
     write: Option<PathBuf>,
+    /// Only the builds (`--build-only`): for profiling them.
+    build_only: bool,
 }
 
 fn options() -> Options {
@@ -270,6 +272,7 @@ fn options() -> Options {
         triangles: 1_000_000,
         runs: 5,
         write: None,
+        build_only: false,
     };
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
@@ -278,6 +281,7 @@ fn options() -> Options {
             "--triangles" => options.triangles = value().parse().expect("a count"),
             "--runs" => options.runs = value().parse().expect("a count"),
             "--write" => options.write = Some(PathBuf::from(value())),
+            "--build-only" => options.build_only = true,
             // `cargo bench` passes `--bench`; other harness options are ignored.
             _ => {}
         }
@@ -343,6 +347,7 @@ fn main() -> std::io::Result<()> {
             Aabb::new(a, b).grow(c)
         };
         let mut bytes = 0.0;
+        let mut sah = 0.0;
         let mut build = 0.0;
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new()
@@ -357,6 +362,7 @@ fn main() -> std::io::Result<()> {
                         })
                     });
                     bytes = tree.memory() as f64 / triangles as f64;
+                    sah = tree.sah_cost();
                     (cpu, wall)
                 })
                 .collect();
@@ -371,8 +377,11 @@ fn main() -> std::io::Result<()> {
                 wall * 1e6 / triangles as f64
             );
         }
-        println!("{name}: BVH nodes {bytes:.1} B a triangle");
+        println!("{name}: BVH nodes {bytes:.1} B a triangle, SAH cost {sah:.3}");
         report += &format!("build {name} {triangles} {build:.4} {bytes:.2}\n");
+        if options.build_only {
+            continue;
+        }
         let ray_sets = if name == "terrain" {
             vec![
                 ("primary", primary_rays(512)),

@@ -9,17 +9,18 @@
 //! deep, the primitives are halved at their median, so no tree is deeper than
 //! [`MAX_DEPTH`] whatever the input, and traversal can use a fixed-size stack.
 //!
-//! Parallel: the two children of a node of at least [`PARALLEL_PRIMITIVES`]
-//! primitives are built at once (`rayon::join`), the second into an array of
-//! its own that is then appended with its indices moved by the first's size;
-//! so the tree is the one a single thread builds, node for node, whatever the
-//! number of threads.
+//! The binary tree is not stored: [`build_wide`] makes the 8-wide tree of
+//! [`super::wide`] straight from the splits (see there), so the build holds
+//! the primitives' records and the wide nodes, nothing else.
 //!
-//! Layout: depth-first; an interior node's first child follows it in the array and
-//! `offset` names the second. The first child holds the smaller coordinates along
-//! the node's split axis, so traversal visits the near child first by the sign of
-//! the ray's direction on that axis.
+//! Parallel: the two children of a node of at least [`PARALLEL_PRIMITIVES`]
+//! primitives are split at once (`rayon::join`), and the subtrees of such a
+//! wide node's children are built at once, each into an array of its own
+//! that is then appended in slot order with its indices moved; so the tree is
+//! the one a single thread builds, node for node, whatever the number of
+//! threads.
 
+use super::wide::{self, WideNode, WIDTH};
 use crate::math::{Aabb, Vec3};
 
 /// Most primitives in a leaf.
@@ -38,60 +39,6 @@ const PARALLEL_PRIMITIVES: usize = 8192;
 /// Nodes with at least this many primitives bin them into two sets of bins
 /// (see [`best_sah_split`]); below it, merging the sets costs more.
 const TWO_BIN_SETS: usize = 256;
-
-/// 32 bytes: two nodes to a cache line.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C)]
-pub struct BvhNode {
-    /// The node's box, as plain floats: an [`Aabb`] of 16-byte vectors would
-    /// make the node 48 bytes.
-    min: [f32; 3],
-    max: [f32; 3],
-    /// Leaf: index of the first primitive in the tree's primitive order.
-    /// Interior: index of the second child.
-    pub offset: u32,
-    /// Number of primitives in a leaf; 0 marks an interior node.
-    pub count: u16,
-    /// Interior: the split axis (0, 1, 2).
-    pub axis: u16,
-}
-
-const _: () = assert!(std::mem::size_of::<BvhNode>() == 32);
-
-impl BvhNode {
-    fn new(bounds: Aabb, offset: u32, count: u16, axis: u16) -> BvhNode {
-        let (min, max) = (bounds.min, bounds.max);
-        BvhNode {
-            min: [min.x, min.y, min.z],
-            max: [max.x, max.y, max.z],
-            offset,
-            count,
-            axis,
-        }
-    }
-
-    /// A leaf's primitives, as positions in the tree's leaf order.
-    #[inline(always)]
-    pub fn primitives(&self) -> std::ops::Range<usize> {
-        let start = self.offset as usize;
-        start..start + self.count as usize
-    }
-
-    #[inline(always)]
-    pub fn bounds(&self) -> Aabb {
-        let (a, b) = (self.min, self.max);
-        Aabb {
-            min: Vec3::new(a[0], a[1], a[2]),
-            max: Vec3::new(b[0], b[1], b[2]),
-        }
-    }
-}
-
-pub struct Bvh {
-    pub nodes: Vec<BvhNode>,
-    /// `order[k]` is the index (in the caller's list) of the k-th primitive in leaf order.
-    pub order: Vec<u32>,
-}
 
 /// A primitive's box with its number in the fourth lane of the minimum, in
 /// 32 bytes aligned to 16: loaded as two SSE registers in the build's inner
@@ -148,44 +95,217 @@ impl BuildPrimitive {
 /// float, and so is its half.
 const INDEX_BITS_OFFSET: u32 = 1 << 24;
 
-/// Builds a tree over `(index, bounds)` pairs; bounds must be finite and non-empty.
-#[cfg(test)]
-pub fn build(items: &[(u32, Aabb)]) -> Bvh {
-    build_limited(items, SAH_DEPTH_LIMIT)
-}
-
-/// Builds a tree over primitives `0..count` with bounds `bounds_of(i)` (finite
-/// and non-empty); `order` then names primitives by those numbers.
-pub fn build_with(count: usize, bounds_of: impl Fn(usize) -> Aabb + Sync) -> Bvh {
+/// Builds the 8-wide tree over primitives `0..count` with bounds
+/// `bounds_of(i)` (finite and non-empty); returns its nodes (the root first,
+/// none for no primitives) and the leaf order: `order[k]` is the primitive
+/// that goes `k`-th.
+///
+/// The binary SAH tree is never stored: a wide node takes the two children
+/// of its binary node and opens the interior child of largest area (the
+/// first of equals) until it has [`WIDTH`], as [`super::wide`] describes,
+/// each binary split chosen when its node first becomes a child. A split
+/// depends only on the primitives of its node, so this is the tree the
+/// binary build and its collapse make, node for node, in their layout.
+pub fn build_wide(
+    count: usize,
+    bounds_of: impl Fn(usize) -> Aabb + Sync,
+) -> (Vec<WideNode>, Vec<u32>) {
     use rayon::prelude::*;
-    let prims = (0..count)
+    let mut prims: Vec<BuildPrimitive> = (0..count)
         .into_par_iter()
         .map(|i| BuildPrimitive::new(i as u32, bounds_of(i)))
         .collect();
-    build_primitives(prims, SAH_DEPTH_LIMIT)
+    let nodes = build_wide_primitives(&mut prims, SAH_DEPTH_LIMIT);
+    let order = prims.iter().map(|p| p.index()).collect();
+    (nodes, order)
 }
 
-/// [`build`] with SAH splits only down to `sah_depth_limit`, median splits below.
-#[cfg(test)]
-fn build_limited(items: &[(u32, Aabb)], sah_depth_limit: usize) -> Bvh {
-    let prims = items
-        .iter()
-        .map(|&(index, b)| BuildPrimitive::new(index, b))
-        .collect();
-    build_primitives(prims, sah_depth_limit)
-}
-
-fn build_primitives(mut prims: Vec<BuildPrimitive>, sah_depth_limit: usize) -> Bvh {
-    let mut nodes = Vec::with_capacity(2 * prims.len().div_ceil(2).max(1));
-    if !prims.is_empty() {
-        let extent = extent_of(&prims);
-        build_node(&mut prims, extent, 0, 0, sah_depth_limit, &mut nodes);
+/// [`build_wide`] with SAH splits only down to `sah_depth_limit`, median
+/// splits below; `prims` end in leaf order.
+fn build_wide_primitives(prims: &mut [BuildPrimitive], sah_depth_limit: usize) -> Vec<WideNode> {
+    if prims.is_empty() {
+        return Vec::new();
     }
+    let extent = extent_of(prims);
+    let Some(split) = split_node(prims, &extent, 0, sah_depth_limit) else {
+        let leaf = wide::leaf_reference(0..prims.len());
+        return vec![WideNode::new(&[(extent.bounds.aabb(), leaf)])];
+    };
+    let mut nodes = Vec::with_capacity(wide_capacity(prims.len()));
+    wide_node(prims, 0, split, 0, sah_depth_limit, &mut nodes);
     nodes.shrink_to_fit();
-    Bvh {
-        nodes,
-        order: prims.iter().map(|p| p.index()).collect(),
+    nodes
+}
+
+/// Room for the wide nodes over `count` primitives: about one node for
+/// every six to eight (leaves of two to four, eight a node); pages never
+/// written take no memory, and shrinking a large array keeps its place.
+fn wide_capacity(count: usize) -> usize {
+    count / 4 + 1
+}
+
+/// A child of a wide node while the node is assembled: a run of the node's
+/// primitives, with their extent, their depth in the binary tree and the
+/// split chosen for them (`None`: a leaf).
+#[derive(Clone, Copy)]
+struct Child {
+    start: usize,
+    len: usize,
+    extent: Extent,
+    depth: usize,
+    split: Option<Split>,
+}
+
+impl Child {
+    const NONE: Child = Child {
+        start: 0,
+        len: 0,
+        extent: Extent::EMPTY,
+        depth: 0,
+        split: None,
+    };
+}
+
+/// Appends the wide node for the binary node over `prims` (the `first`
+/// primitive on, at `depth`, divided by `split`) and its subtree to `nodes`;
+/// returns its position.
+fn wide_node(
+    prims: &mut [BuildPrimitive],
+    first: usize,
+    split: Split,
+    depth: usize,
+    sah_depth_limit: usize,
+    nodes: &mut Vec<WideNode>,
+) -> u32 {
+    let mut children = [Child::NONE; WIDTH];
+    let whole = Child {
+        start: 0,
+        len: prims.len(),
+        extent: Extent::EMPTY,
+        depth,
+        split: Some(split),
+    };
+    children[..2].copy_from_slice(&open(prims, &whole, sah_depth_limit));
+    let mut count = 2;
+    while count < WIDTH {
+        let mut widest = None;
+        let mut widest_area = f32::NEG_INFINITY;
+        for (slot, child) in children[..count].iter().enumerate() {
+            let area = child.extent.bounds.aabb().surface_area();
+            if child.split.is_some() && area > widest_area {
+                widest = Some(slot);
+                widest_area = area;
+            }
+        }
+        let Some(slot) = widest else { break };
+        let halves = open(prims, &children[slot], sah_depth_limit);
+        children.copy_within(slot + 1..count, slot + 2);
+        children[slot..slot + 2].copy_from_slice(&halves);
+        count += 1;
     }
+
+    let position = nodes.len();
+    nodes.push(WideNode::PLACEHOLDER);
+    let children = &children[..count];
+    let mut slots = [(Aabb::EMPTY, 0u32); WIDTH];
+    for (slot, child) in slots.iter_mut().zip(children) {
+        slot.0 = child.extent.bounds.aabb();
+        if child.split.is_none() {
+            let start = first + child.start;
+            slot.1 = wide::leaf_reference(start..start + child.len);
+        }
+    }
+    if prims.len() >= PARALLEL_PRIMITIVES {
+        // Each interior child's subtree in an array of its own, appended in
+        // slot order: the layout one thread makes.
+        use rayon::prelude::*;
+        let mut parts = Vec::with_capacity(count);
+        let mut rest = prims;
+        for child in children {
+            let (part, tail) = std::mem::take(&mut rest).split_at_mut(child.len);
+            rest = tail;
+            parts.push((part, child));
+        }
+        let subtrees: Vec<Vec<WideNode>> = parts
+            .into_par_iter()
+            .map(|(part, child)| {
+                let mut subtree = Vec::new();
+                if let Some(split) = child.split {
+                    subtree.reserve_exact(wide_capacity(part.len()));
+                    let start = first + child.start;
+                    wide_node(
+                        part,
+                        start,
+                        split,
+                        child.depth,
+                        sah_depth_limit,
+                        &mut subtree,
+                    );
+                }
+                subtree
+            })
+            .collect();
+        for (slot, subtree) in slots.iter_mut().zip(subtrees) {
+            if subtree.is_empty() {
+                continue;
+            }
+            let base = nodes.len() as u32;
+            slot.1 = base;
+            nodes.extend(subtree.into_iter().map(|mut node| {
+                node.shift_interior_children(base);
+                node
+            }));
+        }
+    } else {
+        for (slot, child) in slots.iter_mut().zip(children) {
+            if let Some(split) = child.split {
+                let part = &mut prims[child.start..child.start + child.len];
+                let start = first + child.start;
+                slot.1 = wide_node(part, start, split, child.depth, sah_depth_limit, nodes);
+            }
+        }
+    }
+    nodes[position] = WideNode::new(&slots[..count]);
+    position as u32
+}
+
+/// The two children of an interior `child` (by its split), each with its
+/// own split chosen: at once for a node of [`PARALLEL_PRIMITIVES`] or more.
+fn open(prims: &mut [BuildPrimitive], child: &Child, sah_depth_limit: usize) -> [Child; 2] {
+    let split = child.split.expect("an interior child");
+    let depth = child.depth + 1;
+    let run = &mut prims[child.start..child.start + child.len];
+    let (first, second) = run.split_at_mut(split.mid);
+    let split_of = |part: &mut [BuildPrimitive], extent: &Extent| {
+        split_node(part, extent, depth, sah_depth_limit)
+    };
+    let (first_split, second_split) = if child.len >= PARALLEL_PRIMITIVES {
+        rayon::join(
+            || split_of(first, &split.first),
+            || split_of(second, &split.second),
+        )
+    } else {
+        (
+            split_of(first, &split.first),
+            split_of(second, &split.second),
+        )
+    };
+    [
+        Child {
+            start: child.start,
+            len: split.mid,
+            extent: split.first,
+            depth,
+            split: first_split,
+        },
+        Child {
+            start: child.start + split.mid,
+            len: child.len - split.mid,
+            extent: split.second,
+            depth,
+            split: second_split,
+        },
+    ]
 }
 
 /// A box as four-lane arrays (the fourth lane unused), for the build's
@@ -275,90 +395,64 @@ fn extent_of(prims: &[BuildPrimitive]) -> Extent {
     extent
 }
 
-/// Builds the subtree over `prims` (whose extent is `extent`) at the end of
-/// `nodes`. The extents of the children are gathered by the pass that
-/// partitions them: two passes over the primitives per level, one to bin
-/// them on all three axes and one to partition them.
-fn build_node(
+/// How a node's primitives divide: the first `mid` (in their new order) go
+/// to the first child.
+#[derive(Clone, Copy)]
+struct Split {
+    /// The axis of the split (the binary tree keeps it).
+    #[cfg_attr(not(test), allow(dead_code))]
+    axis: usize,
+    mid: usize,
+    first: Extent,
+    second: Extent,
+}
+
+/// Chooses how to divide the primitives of a node (whose extent is `extent`)
+/// and moves them so: the extents of the children are gathered by the pass
+/// that partitions them, so a level of the tree takes two passes over the
+/// primitives, one to bin them on all three axes and one to partition them.
+/// `None`: the node is a leaf.
+fn split_node(
     prims: &mut [BuildPrimitive],
-    extent: Extent,
-    first: usize,
+    extent: &Extent,
     depth: usize,
     sah_depth_limit: usize,
-    nodes: &mut Vec<BvhNode>,
-) {
-    let node_index = nodes.len();
-    let bounds = extent.bounds.aabb();
-    let leaf = BvhNode::new(bounds, first as u32, prims.len() as u16, 0);
-    nodes.push(leaf);
+) -> Option<Split> {
     if prims.len() == 1 {
-        return;
+        return None;
     }
+    let bounds = extent.bounds.aabb();
     let sah = if depth < sah_depth_limit {
         best_sah_split(prims, &extent.centroids.aabb())
     } else {
         None
     };
     let leaf_cost = prims.len() as f32 * bounds.surface_area();
-    let (axis, mid, left, right) = match sah {
+    match sah {
         Some(split)
             if prims.len() > MAX_LEAF_SIZE
                 || TRAVERSAL_COST * bounds.surface_area() + split.cost < leaf_cost =>
         {
-            let (mid, left, right) =
+            let (mid, first, second) =
                 partition(prims, |p| split.bin_of(p.centroid()) <= split.last_left_bin);
-            (split.axis, mid, left, right)
+            Some(Split {
+                axis: split.axis,
+                mid,
+                first,
+                second,
+            })
         }
-        _ if prims.len() <= MAX_LEAF_SIZE => return,
+        _ if prims.len() <= MAX_LEAF_SIZE => None,
         _ => {
             let (axis, mid) = median_split(prims, &extent.centroids.aabb());
-            (
+            Some(Split {
                 axis,
                 mid,
-                extent_of(&prims[..mid]),
-                extent_of(&prims[mid..]),
-            )
+                first: extent_of(&prims[..mid]),
+                second: extent_of(&prims[mid..]),
+            })
         }
-    };
-
-    let (first_prims, second_prims) = prims.split_at_mut(mid);
-    let second_child = if first_prims.len() + second_prims.len() >= PARALLEL_PRIMITIVES {
-        let mut second_nodes = Vec::new();
-        rayon::join(
-            || build_node(first_prims, left, first, depth + 1, sah_depth_limit, nodes),
-            || {
-                build_node(
-                    second_prims,
-                    right,
-                    first + mid,
-                    depth + 1,
-                    sah_depth_limit,
-                    &mut second_nodes,
-                )
-            },
-        );
-        let base = nodes.len();
-        nodes.extend(second_nodes.into_iter().map(|mut node| {
-            if node.count == 0 {
-                node.offset += base as u32;
-            }
-            node
-        }));
-        base
-    } else {
-        build_node(first_prims, left, first, depth + 1, sah_depth_limit, nodes);
-        let second_child = nodes.len();
-        build_node(
-            second_prims,
-            right,
-            first + mid,
-            depth + 1,
-            sah_depth_limit,
-            nodes,
-        );
-        second_child
-    };
-    nodes[node_index] = BvhNode::new(bounds, second_child as u32, 0, axis as u16);
+    }
 }
 
 struct SahSplit {
@@ -532,8 +626,131 @@ fn partition(
     (mid, left, right)
 }
 
+/// The binary tree itself, which the wide build makes without storing it:
+/// kept for the tests, which collapse it and compare.
+#[cfg(test)]
+pub mod binary {
+    use super::*;
+
+    /// 32 bytes: two nodes to a cache line.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    #[repr(C)]
+    pub struct BvhNode {
+        /// The node's box, as plain floats: an [`Aabb`] of 16-byte vectors would
+        /// make the node 48 bytes.
+        min: [f32; 3],
+        max: [f32; 3],
+        /// Leaf: index of the first primitive in the tree's primitive order.
+        /// Interior: index of the second child.
+        pub offset: u32,
+        /// Number of primitives in a leaf; 0 marks an interior node.
+        pub count: u16,
+        /// Interior: the split axis (0, 1, 2).
+        pub axis: u16,
+    }
+
+    const _: () = assert!(std::mem::size_of::<BvhNode>() == 32);
+
+    impl BvhNode {
+        fn new(bounds: Aabb, offset: u32, count: u16, axis: u16) -> BvhNode {
+            let (min, max) = (bounds.min, bounds.max);
+            BvhNode {
+                min: [min.x, min.y, min.z],
+                max: [max.x, max.y, max.z],
+                offset,
+                count,
+                axis,
+            }
+        }
+
+        /// A leaf's primitives, as positions in the tree's leaf order.
+        #[inline(always)]
+        pub fn primitives(&self) -> std::ops::Range<usize> {
+            let start = self.offset as usize;
+            start..start + self.count as usize
+        }
+
+        #[inline(always)]
+        pub fn bounds(&self) -> Aabb {
+            let (a, b) = (self.min, self.max);
+            Aabb {
+                min: Vec3::new(a[0], a[1], a[2]),
+                max: Vec3::new(b[0], b[1], b[2]),
+            }
+        }
+    }
+
+    pub struct Bvh {
+        pub nodes: Vec<BvhNode>,
+        /// `order[k]` is the index (in the caller's list) of the k-th primitive in leaf order.
+        pub order: Vec<u32>,
+    }
+
+    /// Builds a tree over `(index, bounds)` pairs; bounds must be finite and non-empty.
+    pub fn build(items: &[(u32, Aabb)]) -> Bvh {
+        build_limited(items, SAH_DEPTH_LIMIT)
+    }
+
+    /// [`build`] with SAH splits only down to `sah_depth_limit`, median splits below.
+    pub fn build_limited(items: &[(u32, Aabb)], sah_depth_limit: usize) -> Bvh {
+        let mut prims: Vec<BuildPrimitive> = items
+            .iter()
+            .map(|&(index, b)| BuildPrimitive::new(index, b))
+            .collect();
+        let mut nodes = Vec::new();
+        if !prims.is_empty() {
+            let extent = extent_of(&prims);
+            build_node(&mut prims, extent, 0, 0, sah_depth_limit, &mut nodes);
+        }
+        Bvh {
+            nodes,
+            order: prims.iter().map(|p| p.index()).collect(),
+        }
+    }
+
+    /// Builds the subtree over `prims` (whose extent is `extent`) at the end
+    /// of `nodes`, on one thread; depth-first, the first child after its
+    /// parent.
+    fn build_node(
+        prims: &mut [BuildPrimitive],
+        extent: Extent,
+        first: usize,
+        depth: usize,
+        sah_depth_limit: usize,
+        nodes: &mut Vec<BvhNode>,
+    ) {
+        let node_index = nodes.len();
+        let bounds = extent.bounds.aabb();
+        nodes.push(BvhNode::new(bounds, first as u32, prims.len() as u16, 0));
+        let Some(split) = split_node(prims, &extent, depth, sah_depth_limit) else {
+            return;
+        };
+        let (first_prims, second_prims) = prims.split_at_mut(split.mid);
+        build_node(
+            first_prims,
+            split.first,
+            first,
+            depth + 1,
+            sah_depth_limit,
+            nodes,
+        );
+        let second_child = nodes.len();
+        let second_first = first + split.mid;
+        build_node(
+            second_prims,
+            split.second,
+            second_first,
+            depth + 1,
+            sah_depth_limit,
+            nodes,
+        );
+        nodes[node_index] = BvhNode::new(bounds, second_child as u32, 0, split.axis as u16);
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    use super::binary::{build, build_limited, BvhNode};
     use super::*;
 
     fn unit_box_at(x: f32, y: f32, z: f32) -> Aabb {
@@ -563,38 +780,85 @@ mod tests {
         assert_eq!(order, (0..8).collect::<Vec<_>>());
     }
 
-    #[test]
-    fn one_thread_and_two_build_the_same_tree() {
-        // Enough boxes for several levels of parallel children, in clusters
-        // so that subtrees differ in size.
+    /// The wide build over `items` (numbered `0..`) with this SAH depth
+    /// limit, on a pool of `threads`.
+    fn wide_on(threads: usize, items: &[(u32, Aabb)], limit: usize) -> (Vec<WideNode>, Vec<u32>) {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let mut prims: Vec<BuildPrimitive> = items
+                    .iter()
+                    .map(|&(index, b)| BuildPrimitive::new(index, b))
+                    .collect();
+                let nodes = build_wide_primitives(&mut prims, limit);
+                (nodes, prims.iter().map(|p| p.index()).collect())
+            })
+    }
+
+    /// Boxes in clusters (so that subtrees differ in size), enough for
+    /// several levels of parallel children.
+    fn clustered_boxes(count: u32) -> Vec<(u32, Aabb)> {
         let mut state = crate::sampling::rng::SplitMix64::new(15);
         let mut next = || (state.next() >> 40) as f32 / (1 << 24) as f32 * 100.0;
-        let items: Vec<_> = (0..8 * PARALLEL_PRIMITIVES as u32)
+        (0..count)
             .map(|i| {
                 let cluster = (i % 7) as f32 * 300.0;
                 (i, unit_box_at(cluster + next(), next(), next() * 0.1))
             })
-            .collect();
-        let build_on = |threads: usize| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap()
-                .install(|| build(&items))
-        };
-        let (one, two) = (build_on(1), build_on(2));
-        assert_eq!(one.nodes, two.nodes);
-        assert_eq!(one.order, two.order);
-        // Indices point forward into the array (the first child follows its
-        // parent, the second lies after the first's subtree).
-        for (i, node) in one.nodes.iter().enumerate() {
-            if node.count == 0 {
-                assert!(node.offset as usize > i + 1 && (node.offset as usize) < one.nodes.len());
-            }
-        }
-        let mut order = one.order.clone();
+            .collect()
+    }
+
+    #[test]
+    fn one_thread_and_two_build_the_same_tree() {
+        let items = clustered_boxes(8 * PARALLEL_PRIMITIVES as u32);
+        let (one, one_order) = wide_on(1, &items, SAH_DEPTH_LIMIT);
+        let (two, two_order) = wide_on(2, &items, SAH_DEPTH_LIMIT);
+        assert!(one == two);
+        assert_eq!(one_order, two_order);
+        let mut order = one_order.clone();
         order.sort_unstable();
         assert_eq!(order, (0..items.len() as u32).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn the_wide_build_is_the_collapsed_binary_tree() {
+        // Clustered boxes over several parallel levels, random boxes with
+        // median splits below two SAH levels, coincident boxes (median
+        // splits only), and the smallest sets.
+        let mut state = crate::sampling::rng::SplitMix64::new(17);
+        let mut next = || (state.next() >> 40) as f32 / (1 << 24) as f32 * 100.0;
+        let random: Vec<_> = (0..20_000)
+            .map(|i| (i, unit_box_at(next(), next(), next())))
+            .collect();
+        let coincident: Vec<_> = (0..1000).map(|i| (i, unit_box_at(0.0, 0.0, 0.0))).collect();
+        let cases: Vec<(Vec<(u32, Aabb)>, usize)> = vec![
+            (
+                clustered_boxes(5 * PARALLEL_PRIMITIVES as u32),
+                SAH_DEPTH_LIMIT,
+            ),
+            (random.clone(), SAH_DEPTH_LIMIT),
+            (random, 2),
+            (coincident, SAH_DEPTH_LIMIT),
+            (vec![(0, unit_box_at(0.0, 0.0, 0.0))], SAH_DEPTH_LIMIT),
+            (
+                (0..3)
+                    .map(|i| (i, unit_box_at(i as f32, 0.0, 0.0)))
+                    .collect(),
+                SAH_DEPTH_LIMIT,
+            ),
+            (Vec::new(), SAH_DEPTH_LIMIT),
+        ];
+        for (case, (items, limit)) in cases.iter().enumerate() {
+            let binary = build_limited(items, *limit);
+            let collapsed = wide::collapse(&binary.nodes);
+            for threads in [1, 2] {
+                let (nodes, order) = wide_on(threads, items, *limit);
+                assert!(nodes == collapsed, "case {case}, {threads} thread(s)");
+                assert_eq!(order, binary.order, "case {case}");
+            }
+        }
     }
 
     #[test]

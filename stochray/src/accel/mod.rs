@@ -160,9 +160,13 @@ impl Hierarchy {
             count <= wide::MAX_PRIMITIVES,
             "more primitives than a BVH leaf can name"
         );
-        let tree = bvh::build_with(count, bounds_of);
-        let nodes = wide::collapse(&tree.nodes);
-        (Hierarchy { nodes }, tree.order)
+        let (nodes, order) = bvh::build_wide(count, bounds_of);
+        (Hierarchy { nodes }, order)
+    }
+
+    /// The surface area heuristic's figure for the tree ([`wide::sah_cost`]).
+    pub fn sah_cost(&self) -> f64 {
+        wide::sah_cost(&self.nodes)
     }
 
     /// The bytes the nodes take.

@@ -15,7 +15,8 @@
 //! levels than in a 4-wide tree, at nodes twice the size: fewer dependent
 //! loads a ray.
 
-use super::bvh::BvhNode;
+#[cfg(test)]
+use super::bvh::binary::BvhNode;
 use crate::math::Aabb;
 
 /// Children per node.
@@ -61,7 +62,7 @@ const _: () = assert!(std::mem::size_of::<WideNode>() == 128);
 
 impl WideNode {
     /// The node over these children (at most [`WIDTH`]), slot by slot.
-    fn new(children: &[(Aabb, u32)]) -> WideNode {
+    pub(super) fn new(children: &[(Aabb, u32)]) -> WideNode {
         debug_assert!(!children.is_empty() && children.len() <= WIDTH);
         let mut node = WideNode {
             origin: [0.0; 3],
@@ -126,9 +127,10 @@ fn step_below(value: f32, origin: f32, step: f32) -> u8 {
     if step == 0.0 {
         return 0;
     }
-    let mut q = ((value as f64 - origin as f64) / step as f64)
-        .floor()
-        .clamp(0.0, 255.0) as u8;
+    // A first guess (conversion truncates, a floor for these non-negative
+    // numbers; `f64::floor` is a library call without SSE4.1); the loops
+    // settle the exact answer from any start.
+    let mut q = ((value as f64 - origin as f64) / step as f64).clamp(0.0, 255.0) as u8;
     while q > 0 && plane(origin, step, q) > value {
         q -= 1;
     }
@@ -145,9 +147,9 @@ fn step_above(value: f32, origin: f32, step: f32) -> u8 {
     if step == 0.0 {
         return 0;
     }
-    let mut q = ((value as f64 - origin as f64) / step as f64)
-        .ceil()
-        .clamp(0.0, 255.0) as u8;
+    let scaled = ((value as f64 - origin as f64) / step as f64).clamp(0.0, 255.0);
+    let mut q = scaled as u8;
+    q += ((q as f64) < scaled) as u8;
     while q < 255 && plane(origin, step, q) < value {
         q += 1;
     }
@@ -168,14 +170,56 @@ pub fn leaf_range(child: u32) -> Option<std::ops::Range<usize>> {
     })
 }
 
-fn leaf_child(node: &BvhNode) -> u32 {
-    let range = node.primitives();
+/// The reference to a leaf of these primitives (one to four).
+pub(super) fn leaf_reference(range: std::ops::Range<usize>) -> u32 {
     debug_assert!((1..=4).contains(&range.len()) && range.end <= MAX_PRIMITIVES);
     LEAF_BIT | ((range.len() as u32 - 1) << COUNT_SHIFT) | range.start as u32
 }
 
+impl WideNode {
+    /// A node whose children are filled in later.
+    pub(super) const PLACEHOLDER: WideNode = WideNode {
+        origin: [0.0; 3],
+        step: [0.0; 3],
+        children: [NO_CHILD; WIDTH],
+        planes: [[0; WIDTH]; 6],
+        used: 0,
+    };
+
+    /// Moves the references to interior children by `by` positions: for a
+    /// subtree built in an array of its own and appended to another.
+    pub(super) fn shift_interior_children(&mut self, by: u32) {
+        for (slot, child) in self.children.iter_mut().enumerate() {
+            if self.used >> slot & 1 == 1 && *child & LEAF_BIT == 0 {
+                *child += by;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+impl PartialEq for WideNode {
+    fn eq(&self, other: &WideNode) -> bool {
+        let bits = |v: [f32; 3]| v.map(f32::to_bits);
+        bits(self.origin) == bits(other.origin)
+            && bits(self.step) == bits(other.step)
+            && self.children == other.children
+            && self.planes == other.planes
+            && self.used == other.used
+    }
+}
+
+#[cfg(test)]
+fn leaf_child(node: &BvhNode) -> u32 {
+    leaf_reference(node.primitives())
+}
+
 /// The wide tree of a binary one (depth-first, the root first); empty for
 /// an empty tree. A tree that is one leaf becomes a root with one child.
+///
+/// The build makes the same tree without the binary one
+/// ([`super::bvh::build_wide`]); this is what it is tested against.
+#[cfg(test)]
 pub fn collapse(binary: &[BvhNode]) -> Vec<WideNode> {
     let mut wide = Vec::with_capacity(binary.len() / 4 + 1);
     match binary.first() {
@@ -193,6 +237,7 @@ pub fn collapse(binary: &[BvhNode]) -> Vec<WideNode> {
 
 /// Appends the wide node for binary interior node `index` and its subtree;
 /// returns its position.
+#[cfg(test)]
 fn collapse_node(binary: &[BvhNode], index: usize, wide: &mut Vec<WideNode>) -> u32 {
     let position = wide.len();
     // A placeholder until the children's positions are known.
@@ -232,6 +277,39 @@ fn collapse_node(binary: &[BvhNode], index: usize, wide: &mut Vec<WideNode>) -> 
     }
     wide[position] = WideNode::new(&slots[..count]);
     position as u32
+}
+
+/// The surface area heuristic's figure for a wide tree: the nodes a ray
+/// through the root's box visits and the primitives it tests, on average
+/// over uniformly distributed lines (a child's box entered with the ratio of
+/// its area to the root's), one unit each. Lower is a better tree; for
+/// comparing builds.
+pub fn sah_cost(nodes: &[WideNode]) -> f64 {
+    let Some(root) = nodes.first() else {
+        return 0.0;
+    };
+    let root_area = root
+        .used_slots()
+        .fold(Aabb::EMPTY, |u, (b, _)| u.union(b))
+        .surface_area() as f64;
+    if root_area <= 0.0 {
+        return 1.0;
+    }
+    let mut cost = 1.0;
+    let mut waiting = vec![0u32];
+    while let Some(index) = waiting.pop() {
+        for (bounds, child) in nodes[index as usize].used_slots() {
+            let entered = bounds.surface_area() as f64 / root_area;
+            match leaf_range(child) {
+                Some(range) => cost += entered * range.len() as f64,
+                None => {
+                    cost += entered;
+                    waiting.push(child);
+                }
+            }
+        }
+    }
+    cost
 }
 
 /// A ray prepared for testing a node's boxes at once.
@@ -417,7 +495,6 @@ impl WideNode {
     }
 
     /// The used slots' boxes (as the box tests see them) and references.
-    #[cfg(test)]
     pub fn used_slots(&self) -> impl Iterator<Item = (Aabb, u32)> + '_ {
         use crate::math::Vec3;
         (0..WIDTH)
