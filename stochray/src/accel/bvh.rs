@@ -131,17 +131,98 @@ fn build_wide_primitives(prims: &mut [BuildPrimitive], sah_depth_limit: usize) -
         let leaf = wide::leaf_reference(0..prims.len());
         return vec![WideNode::new(&[(extent.bounds.aabb(), leaf)])];
     };
-    let mut nodes = Vec::with_capacity(wide_capacity(prims.len()));
-    wide_node(prims, 0, split, 0, sah_depth_limit, &mut nodes);
-    nodes.shrink_to_fit();
+    if prims.len() < PARALLEL_PRIMITIVES {
+        let mut nodes = Vec::with_capacity(wide_capacity(prims.len()));
+        wide_node(prims, 0, split, 0, sah_depth_limit, &mut nodes);
+        nodes.shrink_to_fit();
+        return nodes;
+    }
+    // Joined in order, each run freed once copied: the build holds the
+    // nodes once and one run twice.
+    let runs = wide_runs(prims, 0, split, 0, sah_depth_limit);
+    let mut nodes = Vec::with_capacity(runs.iter().map(|run| run.nodes.len()).sum());
+    for run in runs {
+        nodes.extend(run.nodes.into_iter().map(|mut node| {
+            node.shift_interior_children(run.shift);
+            node
+        }));
+    }
     nodes
 }
 
 /// Room for the wide nodes over `count` primitives: about one node for
-/// every six to eight (leaves of two to four, eight a node); pages never
-/// written take no memory, and shrinking a large array keeps its place.
+/// every six to eight (leaves of two to four, eight a node).
 fn wide_capacity(count: usize) -> usize {
-    count / 4 + 1
+    count / 5 + 1
+}
+
+/// Consecutive nodes of a tree built in parts: their references to interior
+/// nodes count from where the run is placed less `shift`.
+struct Run {
+    nodes: Vec<WideNode>,
+    shift: u32,
+}
+
+/// The subtree of [`wide_node`] for a node of at least
+/// [`PARALLEL_PRIMITIVES`] primitives, as runs to be joined in order (in the
+/// depth-first layout one thread makes, the node first), with references
+/// counted from the start of the first: the children's subtrees are built at
+/// once, each smaller one into an array of its own, and nothing is copied
+/// until the whole tree is done.
+fn wide_runs(
+    prims: &mut [BuildPrimitive],
+    first: usize,
+    split: Split,
+    depth: usize,
+    sah_depth_limit: usize,
+) -> Vec<Run> {
+    use rayon::prelude::*;
+    let (children, count) = wide_children(prims, split, depth, sah_depth_limit);
+    let children = &children[..count];
+    let mut parts = Vec::with_capacity(count);
+    let mut rest = prims;
+    for child in children {
+        let (part, tail) = std::mem::take(&mut rest).split_at_mut(child.len);
+        rest = tail;
+        parts.push((part, child));
+    }
+    let subtrees: Vec<Vec<Run>> = parts
+        .into_par_iter()
+        .map(|(part, child)| {
+            let start = first + child.start;
+            match child.split {
+                None => Vec::new(),
+                Some(split) if part.len() >= PARALLEL_PRIMITIVES => {
+                    wide_runs(part, start, split, child.depth, sah_depth_limit)
+                }
+                Some(split) => {
+                    let mut nodes = Vec::with_capacity(wide_capacity(part.len()));
+                    wide_node(part, start, split, child.depth, sah_depth_limit, &mut nodes);
+                    vec![Run { nodes, shift: 0 }]
+                }
+            }
+        })
+        .collect();
+    let mut slots = leaf_slots(children, first);
+    let mut runs = vec![Run {
+        nodes: Vec::new(),
+        shift: 0,
+    }];
+    let mut placed = 1;
+    for (slot, subtree) in slots.iter_mut().zip(subtrees) {
+        if subtree.is_empty() {
+            continue;
+        }
+        let start = placed;
+        slot.1 = start;
+        for mut run in subtree {
+            run.shift += start;
+            placed += run.nodes.len() as u32;
+            runs.push(run);
+        }
+    }
+    runs[0].nodes.push(WideNode::new(&slots[..count]));
+    runs
 }
 
 /// A child of a wide node while the node is assembled: a run of the node's
@@ -177,6 +258,32 @@ fn wide_node(
     sah_depth_limit: usize,
     nodes: &mut Vec<WideNode>,
 ) -> u32 {
+    let (children, count) = wide_children(prims, split, depth, sah_depth_limit);
+    let position = nodes.len();
+    nodes.push(WideNode::PLACEHOLDER);
+    let children = &children[..count];
+    let mut slots = leaf_slots(children, first);
+    for (slot, child) in slots.iter_mut().zip(children) {
+        if let Some(split) = child.split {
+            let part = &mut prims[child.start..child.start + child.len];
+            let start = first + child.start;
+            slot.1 = wide_node(part, start, split, child.depth, sah_depth_limit, nodes);
+        }
+    }
+    nodes[position] = WideNode::new(&slots[..count]);
+    position as u32
+}
+
+/// The children of the wide node for the binary node over `prims` (at
+/// `depth`, divided by `split`): its two, then the interior child of largest
+/// area (the first of equals) opened up, until there are [`WIDTH`] or no
+/// interior child is left; with how many there are.
+fn wide_children(
+    prims: &mut [BuildPrimitive],
+    split: Split,
+    depth: usize,
+    sah_depth_limit: usize,
+) -> ([Child; WIDTH], usize) {
     let mut children = [Child::NONE; WIDTH];
     let whole = Child {
         start: 0,
@@ -203,10 +310,12 @@ fn wide_node(
         children[slot..slot + 2].copy_from_slice(&halves);
         count += 1;
     }
+    (children, count)
+}
 
-    let position = nodes.len();
-    nodes.push(WideNode::PLACEHOLDER);
-    let children = &children[..count];
+/// The children's boxes, with the references of those that are leaves
+/// (those of interior ones are filled in once built).
+fn leaf_slots(children: &[Child], first: usize) -> [(Aabb, u32); WIDTH] {
     let mut slots = [(Aabb::EMPTY, 0u32); WIDTH];
     for (slot, child) in slots.iter_mut().zip(children) {
         slot.0 = child.extent.bounds.aabb();
@@ -215,58 +324,7 @@ fn wide_node(
             slot.1 = wide::leaf_reference(start..start + child.len);
         }
     }
-    if prims.len() >= PARALLEL_PRIMITIVES {
-        // Each interior child's subtree in an array of its own, appended in
-        // slot order: the layout one thread makes.
-        use rayon::prelude::*;
-        let mut parts = Vec::with_capacity(count);
-        let mut rest = prims;
-        for child in children {
-            let (part, tail) = std::mem::take(&mut rest).split_at_mut(child.len);
-            rest = tail;
-            parts.push((part, child));
-        }
-        let subtrees: Vec<Vec<WideNode>> = parts
-            .into_par_iter()
-            .map(|(part, child)| {
-                let mut subtree = Vec::new();
-                if let Some(split) = child.split {
-                    subtree.reserve_exact(wide_capacity(part.len()));
-                    let start = first + child.start;
-                    wide_node(
-                        part,
-                        start,
-                        split,
-                        child.depth,
-                        sah_depth_limit,
-                        &mut subtree,
-                    );
-                }
-                subtree
-            })
-            .collect();
-        for (slot, subtree) in slots.iter_mut().zip(subtrees) {
-            if subtree.is_empty() {
-                continue;
-            }
-            let base = nodes.len() as u32;
-            slot.1 = base;
-            nodes.extend(subtree.into_iter().map(|mut node| {
-                node.shift_interior_children(base);
-                node
-            }));
-        }
-    } else {
-        for (slot, child) in slots.iter_mut().zip(children) {
-            if let Some(split) = child.split {
-                let part = &mut prims[child.start..child.start + child.len];
-                let start = first + child.start;
-                slot.1 = wide_node(part, start, split, child.depth, sah_depth_limit, nodes);
-            }
-        }
-    }
-    nodes[position] = WideNode::new(&slots[..count]);
-    position as u32
+    slots
 }
 
 /// The two children of an interior `child` (by its split), each with its
@@ -829,7 +887,7 @@ mod tests {
         // splits only), and the smallest sets.
         let mut state = crate::sampling::rng::SplitMix64::new(17);
         let mut next = || (state.next() >> 40) as f32 / (1 << 24) as f32 * 100.0;
-        let random: Vec<_> = (0..20_000)
+        let random: Vec<_> = (0..100_000)
             .map(|i| (i, unit_box_at(next(), next(), next())))
             .collect();
         let coincident: Vec<_> = (0..1000).map(|i| (i, unit_box_at(0.0, 0.0, 0.0))).collect();

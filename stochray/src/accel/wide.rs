@@ -130,7 +130,7 @@ fn step_below(value: f32, origin: f32, step: f32) -> u8 {
     // A first guess (conversion truncates, a floor for these non-negative
     // numbers; `f64::floor` is a library call without SSE4.1); the loops
     // settle the exact answer from any start.
-    let mut q = ((value as f64 - origin as f64) / step as f64).clamp(0.0, 255.0) as u8;
+    let mut q = steps_above_origin(value, origin, step) as u8;
     while q > 0 && plane(origin, step, q) > value {
         q -= 1;
     }
@@ -141,13 +141,21 @@ fn step_below(value: f32, origin: f32, step: f32) -> u8 {
     q
 }
 
+/// `(value - origin) / step` within [0, 255], roughly: a first guess for
+/// [`step_below`] and [`step_above`]. A product by the inverse, as a division
+/// takes several times as long (and is no more exact for the loops after).
+#[inline(always)]
+fn steps_above_origin(value: f32, origin: f32, step: f32) -> f64 {
+    ((value as f64 - origin as f64) * (1.0 / step as f64)).clamp(0.0, 255.0)
+}
+
 /// The smallest `q` whose plane is at or above `value` (within the step's
 /// range).
 fn step_above(value: f32, origin: f32, step: f32) -> u8 {
     if step == 0.0 {
         return 0;
     }
-    let scaled = ((value as f64 - origin as f64) / step as f64).clamp(0.0, 255.0);
+    let scaled = steps_above_origin(value, origin, step);
     let mut q = scaled as u8;
     q += ((q as f64) < scaled) as u8;
     while q < 255 && plane(origin, step, q) < value {
