@@ -131,22 +131,45 @@ fn build_wide_primitives(prims: &mut [BuildPrimitive], sah_depth_limit: usize) -
         let leaf = wide::leaf_reference(0..prims.len());
         return vec![WideNode::new(&[(extent.bounds.aabb(), leaf)])];
     };
+    let mut nodes = Vec::with_capacity(wide_capacity(prims.len()));
     if prims.len() < PARALLEL_PRIMITIVES {
-        let mut nodes = Vec::with_capacity(wide_capacity(prims.len()));
         wide_node(prims, 0, split, 0, sah_depth_limit, &mut nodes);
         nodes.shrink_to_fit();
         return nodes;
     }
-    // Joined in order, each run freed once copied: the build holds the
-    // nodes once and one run twice.
-    let runs = wide_runs(prims, 0, split, 0, sah_depth_limit);
-    let mut nodes = Vec::with_capacity(runs.iter().map(|run| run.nodes.len()).sum());
-    for run in runs {
-        nodes.extend(run.nodes.into_iter().map(|mut node| {
-            node.shift_interior_children(run.shift);
-            node
-        }));
+    // The root's children one after the other, each subtree built in
+    // parallel as runs and copied here before the next: memory freed by one
+    // child's runs serves the next one's, so the build holds the nodes once
+    // and a child's subtree twice (a whole second copy at 10M triangles).
+    let (children, count) = wide_children(prims, split, 0, sah_depth_limit);
+    let children = &children[..count];
+    let mut slots = leaf_slots(children, 0);
+    nodes.push(WideNode::PLACEHOLDER);
+    for (slot, child) in slots.iter_mut().zip(children) {
+        let Some(split) = child.split else { continue };
+        let part = &mut prims[child.start..child.start + child.len];
+        let start = nodes.len() as u32;
+        slot.1 = start;
+        if part.len() < PARALLEL_PRIMITIVES {
+            wide_node(
+                part,
+                child.start,
+                split,
+                child.depth,
+                sah_depth_limit,
+                &mut nodes,
+            );
+            continue;
+        }
+        for run in wide_runs(part, child.start, split, child.depth, sah_depth_limit) {
+            nodes.extend(run.nodes.into_iter().map(|mut node| {
+                node.shift_interior_children(start + run.shift);
+                node
+            }));
+        }
     }
+    nodes[0] = WideNode::new(&slots[..count]);
+    nodes.shrink_to_fit();
     nodes
 }
 
