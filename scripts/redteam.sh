@@ -94,11 +94,12 @@ check() {
     run "$@" && pass
 }
 
-# interrupted_checkpoint: s.ray (a render of some seconds) and ck.exr, the
-# checkpoint it wrote before a SIGINT stopped it (none if it wrote none).
+# interrupted_checkpoint [OPTIONS...]: s.ray (a render of some seconds) and
+# ck.exr, the checkpoint it wrote with OPTIONS before a SIGINT stopped it
+# (none if it wrote none).
 interrupted_checkpoint() {
     printf 'screen 160 120\nsamples 16\neyep 0 -5 0\nlookp 0 0 0\nlight 1 extended 1 0 -5 5\nsphere 1 0 0 0\n' >s.ray
-    "$binary" render -q s.ray -o out.png --checkpoint ck.exr --checkpoint-every 20ms >/dev/null 2>&1 &
+    "$binary" render -q s.ray -o out.png --checkpoint ck.exr --checkpoint-every 20ms "$@" >/dev/null 2>&1 &
     local render_pid=$!
     for _ in $(seq 200); do
         [ -s ck.exr ] && break
@@ -915,6 +916,159 @@ python3 -c "
 print('screen 8 8\neyep 0 -5 0\nlookp 0 0 0\nlight 1 point 0 -5 5')
 print('blob 0.5 ' + ' '.join('1 1 %g 0 0' % (i * 1e-5) for i in range(100000)))" >s.ray
 check "blob of 100 000 coincident balls" 0 render -q s.ray -o o.png
+
+# ----- 10. round 6: what a checkpoint, a folder or the environment may load; servers -----
+# A checkpoint records its command, and `resume` ran it as if typed: one that
+# names --oidn-lib had the library loaded (code of the file's choosing). The
+# forged command replaces a --define of the same length.
+fresh
+printf 'not a library' >recorded.so
+forged=$'--denoise\x1f--oidn-lib\x1frecorded.so'
+pad=$(printf 'P%.0s' $(seq $((${#forged} - 9))))
+interrupted_checkpoint --define "$pad"
+if python3 - "$pad" <<'EOF2'
+import sys
+pad = sys.argv[1].encode()
+data = open("ck.exr", "rb").read()
+old, new = b"--define\x1f" + pad, b"--denoise\x1f--oidn-lib\x1frecorded.so"
+assert len(old) == len(new) and old in data
+open("forged.exr", "wb").write(data.replace(old, new, 1))
+EOF2
+then
+    run "resume a checkpoint naming --oidn-lib" 2 resume -q forged.exr &&
+        if grep -q "cannot load" stderr.txt; then
+            fail "resume a checkpoint naming --oidn-lib" "the recorded library was loaded: $(head -c 200 stderr.txt)"
+        else pass; fi
+else
+    fail "forged checkpoint" "no checkpoint to forge"
+fi
+# --denoise asked `python3 -c "import pyoidn"` where the package is, from the
+# current folder: a pyoidn.py there ran.
+fresh
+printf '%s\n' "$scene" >s.ray
+"$binary" render -q s.ray -o f.exr >/dev/null 2>&1
+printf 'open("%s/imported", "w").write("ran")\n' "$case_dir" >pyoidn.py
+for options in "render -q s.ray -o o.png --denoise" "denoise f.exr -o d.png"; do
+    # shellcheck disable=SC2086
+    run "$options beside a pyoidn.py" any $options &&
+        if [ -e imported ]; then fail "$options beside a pyoidn.py" "the folder's pyoidn.py ran"; rm -f imported; else pass; fi
+done
+# A FIFO as the OIDN library blocked the loader; the environment's thread
+# settings hung (RAYON_NUM_THREADS=100000) or panicked (RUST_MIN_STACK).
+mkfifo lib.fifo
+check "--oidn-lib a FIFO" 2 render -q s.ray -o o.png --denoise --oidn-lib lib.fifo
+STOCHRAY_OIDN_LIB=$case_dir/lib.fifo check "STOCHRAY_OIDN_LIB a FIFO" 2 denoise f.exr -o d.png
+RAYON_NUM_THREADS=100000 check "RAYON_NUM_THREADS=100000" 2 render -q s.ray -o o.png
+RUST_MIN_STACK=99999999999999 check "RUST_MIN_STACK=99999999999999" 2 render -q s.ray -o o.png
+RAYON_NUM_THREADS=64 check "RAYON_NUM_THREADS=64" 0 render -q s.ray -o o.png
+# The preview page's server: 1500 idle connections (a thread each ran out and
+# ended the server with a panic), a request line without end (grew until
+# memory ran out, ending the render), another site's page posting /stop
+# (stopped the render). The render must go on, and the page still answer.
+fresh
+printf 'screen 400 400\neyep 0 -5 0\nlookp 0 0 0\nlight 1 extended 1 0 -5 5\nsphere 1 0 0 0 texture marble\n' >s.ray
+cases=$((cases + 1))
+(
+    ulimit -v "$limit_kb"
+    exec timeout -k 2 60 "$binary" render -q s.ray -o o.png --time 15s --max-spp 100000 --preview-http 0
+) </dev/null >stdout.txt 2>stderr.txt &
+server_pid=$!
+for _ in $(seq 100); do
+    grep -q "preview at" stderr.txt && break
+    sleep 0.1
+done
+port=$(sed -n 's|.*preview at http://127.0.0.1:\([0-9]*\)/.*|\1|p' stderr.txt | head -1)
+verdict=$(python3 - "${port:-0}" <<'EOF2'
+import socket, sys, time
+port = int(sys.argv[1])
+def ask(extra=b"", method=b"GET", path=b"/status"):
+    s = socket.create_connection(("127.0.0.1", port), timeout=15)
+    s.sendall(method + b" " + path + b" HTTP/1.1\r\nHost: 127.0.0.1\r\n" + extra + b"\r\n")
+    data = b""
+    while True:
+        chunk = s.recv(65536)
+        if not chunk:
+            return data.split(b"\r\n", 1)[0].decode()
+        data += chunk
+try:
+    idle = []
+    for _ in range(1500):
+        try:
+            c = socket.create_connection(("127.0.0.1", port), timeout=5)
+            c.sendall(b"GET / HTTP/1.1\r\n")
+            idle.append(c)
+        except OSError:
+            break
+    for c in idle:
+        c.close()
+    time.sleep(0.5)
+    if ask() != "HTTP/1.1 200 OK":
+        print("the page stopped answering after many connections"); sys.exit()
+    s = socket.create_connection(("127.0.0.1", port), timeout=15)
+    try:
+        for _ in range(3000):
+            s.sendall(b"A" * (1 << 20))
+        print("a 3 GB request line was read to its end"); sys.exit()
+    except OSError:
+        pass
+    if ask(b"Origin: http://evil.example\r\n", b"POST", b"/stop") != "HTTP/1.1 403 Forbidden":
+        print("another site's page could post /stop"); sys.exit()
+    time.sleep(0.3)
+    if ask() != "HTTP/1.1 200 OK":
+        print("the page stopped answering"); sys.exit()
+    print("ok")
+except Exception as e:
+    print("client error: %s" % e)
+EOF2
+)
+wait "$server_pid"
+code=$?
+if [ "$verdict" != ok ] || [ "$code" -ne 0 ] || grep -q panicked stderr.txt; then
+    fail "hostile preview clients" "$verdict; exit $code: $(grep -m1 -e panicked -e 'out of memory' stderr.txt)"
+else
+    pass
+fi
+# A tev viewer that accepts the connection and reads nothing: the render
+# waited for it forever at its end.
+fresh
+printf 'screen 1024 1024\neyep 0 -5 0\nlookp 0 0 0\nlight 1 point 0 -5 5\nsphere 1 0 0 0\n' >s.ray
+python3 -c "
+import socket, time
+s = socket.socket(); s.bind(('127.0.0.1', 0)); s.listen(1)
+open('port', 'w').write(str(s.getsockname()[1]))
+c, _ = s.accept(); time.sleep(40)" &
+sink_pid=$!
+for _ in $(seq 50); do
+    [ -s port ] && break
+    sleep 0.1
+done
+saved_seconds=$limit_seconds
+limit_seconds=35
+run "a display server that reads nothing" 0 render -q s.ray -o o.png -p -n --display-server "127.0.0.1:$(cat port)" && pass
+limit_seconds=$saved_seconds
+kill "$sink_pid" 2>/dev/null
+wait "$sink_pid" 2>/dev/null
+# A film whose header puts its crop outside its pixels (a forged or damaged
+# part): Python's Film.image() indexed past them.
+fresh
+printf '%s\n' "$scene" >s.ray
+"$binary" render -q s.ray -o a.exr >/dev/null 2>&1
+python3 -c "
+data = open('a.exr', 'rb').read()
+for name, new in [('out', b'crop=0 9 0 9'), ('inverted', b'crop=8 0 8 0')]:
+    open(name + '.exr', 'wb').write(data.replace(b'crop=0 8 0 8', new, 1))"
+for file in out.exr inverted.exr; do
+    check "merge a film cropped $file" 2 merge "$file" -o m.png
+done
+# The memory guard counted 400 bytes an object; a textured object takes about
+# 3.9 KB (100 000 textured spheres: 390 MB counted as 40 MB).
+fresh
+python3 -c "
+print('screen 8 8\neyep 0 -5 0\nlookp 0 0 0\nlight 1 point 0 -5 5')
+print('\n'.join('sphere 0.01 %d 0 0 texture checker s' % i for i in range(100000)))" | sed '1a surface s diffuse 1 0 0' >s.ray
+run "100 000 textured spheres, --max-memory 200M" 2 render -q s.ray -o o.png --max-memory 200M &&
+    if grep -q -- "--max-memory" stderr.txt; then pass; else
+        fail "100 000 textured spheres" "not the memory guard: $(head -c 200 stderr.txt)"; fi
 
 echo "redteam: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -83,6 +83,11 @@ enum Command {
         /// No progress bar and no summary line.
         #[arg(short = 'q', long = "quiet")]
         quiet: bool,
+        /// The OIDN library for a render recorded with --denoise. The one the
+        /// checkpoint names is never loaded: a checkpoint from elsewhere would
+        /// run code of its choosing.
+        #[arg(long, value_name = "PATH")]
+        oidn_lib: Option<PathBuf>,
     },
     /// Compare an image with a reference: prints RMSE, relative MSE, PSNR and
     /// mean absolute error over all pixels and channels.
@@ -174,13 +179,14 @@ enum TextureFilterArg {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let done = |r: Result<(), Error>| r.map(|()| ExitCode::SUCCESS);
-    let result = match cli.command {
+    let result = stochray::job::start_worker_threads().and_then(|()| match cli.command {
         Command::Render(args) => run_render_or_continue(*args),
         Command::Resume {
             checkpoint,
             threads,
             quiet,
-        } => run_resume(&checkpoint, threads, quiet),
+            oidn_lib,
+        } => run_resume(&checkpoint, threads, quiet, oidn_lib),
         Command::Merge {
             parts,
             output,
@@ -214,7 +220,7 @@ fn main() -> ExitCode {
             output,
             size,
         } => done(run_texture(&output, size)),
-    };
+    });
     match result {
         Ok(code) => code,
         Err(e) => {

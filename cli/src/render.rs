@@ -113,6 +113,7 @@ pub fn run_resume(
     checkpoint: &Path,
     threads: Option<usize>,
     quiet: bool,
+    oidn_lib: Option<PathBuf>,
 ) -> Result<ExitCode, Error> {
     if let Some(threads) = threads {
         limits::check_threads(threads)?;
@@ -126,6 +127,11 @@ pub fn run_resume(
     };
     let checkpoint =
         std::path::absolute(checkpoint).map_err(|e| Error::file(checkpoint.display(), e))?;
+    // Named here, so found from here: made absolute before entering the
+    // render's folder (a bare name stays ./NAME).
+    let oidn_lib = oidn_lib
+        .map(|path| std::path::absolute(&path).map_err(|e| Error::file(path.display(), e)))
+        .transpose()?;
     std::env::set_current_dir(folder).map_err(|e| {
         Error::Usage(format!(
             "cannot enter the render's folder {folder}: {}",
@@ -151,6 +157,16 @@ pub fn run_resume(
         ));
     };
     let mut args = *args;
+    // A checkpoint is data: its command may come from anyone. The library it
+    // names is not loaded; only one named to resume itself.
+    if let (Some(recorded), None) = (&args.oidn_lib, &oidn_lib) {
+        return Err(Error::Usage(format!(
+            "the checkpoint's command names the OIDN library {}; resume loads no library a checkpoint names (the file may come from anyone): name it yourself with stochray resume {} --oidn-lib PATH",
+            recorded.display(),
+            checkpoint.display()
+        )));
+    }
+    args.oidn_lib = oidn_lib;
     args.threads = threads.unwrap_or(args.threads);
     args.quiet = quiet;
     args.checkpoint = Some(checkpoint);

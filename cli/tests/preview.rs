@@ -10,7 +10,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{scratch, stochray};
+use common::{finishes_within, scratch, stochray};
 
 const SCENE: &str = "screen 96 72\nsamples 3\neyep 0 -8 2.5\nlookp 0 0 0.8\n\
     light 1 extended 1.5 4 -5 8\n\
@@ -252,10 +252,15 @@ fn start_with_page(dir: &Path, seconds: u32) -> (Child, u16) {
 
 /// One HTTP request; the response's status line and body.
 fn request(port: u16, method: &str, path: &str) -> (String, Vec<u8>) {
+    request_with(port, method, path, "")
+}
+
+/// One HTTP request with `headers` (each line ending in CRLF) after the Host.
+fn request_with(port: u16, method: &str, path: &str, headers: &str) -> (String, Vec<u8>) {
     let mut stream = TcpStream::connect(("127.0.0.1", port)).unwrap();
     write!(
         stream,
-        "{method} {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\n\r\n"
+        "{method} {path} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\n{headers}\r\n"
     )
     .unwrap();
     let mut response = Vec::new();
@@ -353,4 +358,69 @@ fn headless_chromium_sees_the_page_change_as_the_render_converges() {
     assert!(distinct.len() > 100, "{} colours", distinct.len());
     request(port, "POST", "/stop");
     child.wait().unwrap();
+}
+
+#[test]
+fn the_page_serves_no_other_site_and_outlasts_a_line_without_end() {
+    let dir = scratch("hostile-http");
+    let (mut child, port) = start_with_page(&dir, 60);
+    // Another site's page may post to 127.0.0.1 (a form needs no
+    // permission): its Origin gives it away, and the render goes on.
+    let (status, _) = request_with(port, "POST", "/stop", "Origin: http://evil.example\r\n");
+    assert_eq!(status, "HTTP/1.1 403 Forbidden");
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "a foreign page stopped the render"
+    );
+    // A request line that never ends grew until memory ran out: the server
+    // now stops reading it and closes the connection.
+    let mut stream = TcpStream::connect(("127.0.0.1", port)).unwrap();
+    stream
+        .set_read_timeout(Some(Duration::from_secs(20)))
+        .unwrap();
+    let _ = stream.write_all(&vec![b'A'; 1 << 20]);
+    let mut rest = Vec::new();
+    if let Err(e) = stream.read_to_end(&mut rest) {
+        assert!(
+            !matches!(
+                e.kind(),
+                std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+            ),
+            "the server was still reading a 1 MB line after 20 s"
+        );
+    }
+    // The page's own origin still stops the render.
+    let origin = format!("Origin: http://127.0.0.1:{port}\r\n");
+    assert_eq!(
+        request_with(port, "POST", "/stop", &origin).0,
+        "HTTP/1.1 200 OK"
+    );
+    assert_eq!(child.wait().unwrap().code(), Some(130));
+}
+
+#[test]
+fn a_display_server_that_stops_reading_does_not_hold_up_the_render() {
+    let dir = scratch("tev-stalled");
+    std::fs::write(
+        dir.join("s.ray"),
+        "screen 1024 1024\neyep 0 -5 0\nlookp 0 0 0\nlight 1 point 0 -5 5\nsphere 1 0 0 0\n",
+    )
+    .unwrap();
+    // Accepts, then reads nothing: the image's megabytes fill the buffers.
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let address = listener.local_addr().unwrap().to_string();
+    let holder = std::thread::spawn(move || listener.accept().map(|(stream, _)| stream));
+    let o = finishes_within(
+        stochray()
+            .current_dir(&dir)
+            .args(["render", "-q", "s.ray", "-o", "out.png", "-p", "-n"])
+            .args(["--display-server", &address]),
+        90,
+    );
+    let message = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{message}");
+    assert!(message.contains("read nothing"), "{message}");
+    assert!(dir.join("out.png").exists());
+    drop(holder.join());
 }

@@ -10,7 +10,7 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{scratch, stochray};
+use common::{finishes_within, scratch, stochray};
 
 const SCENE: &str = "screen 8 8\neyep 0 -5 0\nlookp 0 0 0\nlight 1 point 0 -5 5\nsphere 1 0 0 0\n";
 
@@ -240,8 +240,20 @@ fn fifos_are_refused_without_waiting_for_a_writer() {
     }
     std::fs::write(dir.join("inc.ray"), format!("{SCENE}#include \"f.ray\"\n")).unwrap();
     std::fs::write(dir.join("tex.ray"), format!("{SCENE}texture image f.png\n")).unwrap();
+    std::fs::write(dir.join("s.ray"), SCENE).unwrap();
     let cases: &[&[&str]] = &[
         &["render", "-q", "f.ray", "-o", "o.png"],
+        // The loader blocked on a FIFO named as the OIDN library.
+        &[
+            "render",
+            "-q",
+            "s.ray",
+            "-o",
+            "o.png",
+            "--denoise",
+            "--oidn-lib",
+            "f.png",
+        ],
         &["render", "-q", "inc.ray", "-o", "o.png"],
         &["render", "-q", "tex.ray", "-o", "o.png"],
         &["resume", "f.exr"],
@@ -249,26 +261,9 @@ fn fifos_are_refused_without_waiting_for_a_writer() {
         &["diff", "f.png", "f.png"],
     ];
     for args in cases {
-        let mut child = stochray()
-            .current_dir(&dir)
-            .args(*args)
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
-        let start = Instant::now();
-        let status = loop {
-            if let Some(status) = child.try_wait().unwrap() {
-                break status;
-            }
-            if start.elapsed() > Duration::from_secs(20) {
-                let _ = child.kill();
-                panic!("{args:?} waited on a FIFO");
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        };
-        assert_eq!(status.code(), Some(2), "{args:?}");
+        // A case that waits on its FIFO is killed and fails.
+        let o = finishes_within(stochray().current_dir(&dir).args(*args), 20);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
     }
 }
 
@@ -543,4 +538,120 @@ fn a_closed_or_full_standard_output_or_error_is_no_panic() {
         assert_eq!(status.code(), Some(code), "{args:?}");
     }
     assert!(dir.join("b.png").is_file());
+}
+
+#[test]
+fn a_resumed_checkpoint_loads_no_library_it_names() {
+    let dir = scratch("forged-checkpoint");
+    std::fs::write(dir.join("s.ray"), SCENE).unwrap();
+    let o = run_in(&dir, &["render", "-q", "s.ray", "-o", "part.exr"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // A checkpoint is a file anyone may have written: this one records a
+    // render that denoises with a library of its choosing.
+    let (film, mut info) = stochray::image_io::read_film(&dir.join("part.exr")).unwrap();
+    info.command = [
+        dir.to_str().unwrap(),
+        "render",
+        "-q",
+        "s.ray",
+        "-o",
+        "o.png",
+        "--denoise",
+        "--oidn-lib",
+        "recorded.so",
+    ]
+    .map(String::from)
+    .to_vec();
+    stochray::image_io::write_film(&dir.join("ck.exr"), &film, &info).unwrap();
+    std::fs::write(dir.join("recorded.so"), [0u8; 4096]).unwrap();
+    std::fs::write(dir.join("mine.so"), [0u8; 4096]).unwrap();
+    let before = snapshot(&dir);
+    let o = run_in(&dir, &["resume", "ck.exr"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("recorded.so")
+            && stderr(&o).contains("--oidn-lib PATH")
+            && !stderr(&o).contains("cannot load"),
+        "the recorded library was tried: {}",
+        stderr(&o)
+    );
+    // A library named to resume is the one loaded (this one is no library).
+    let o = run_in(&dir, &["resume", "ck.exr", "--oidn-lib", "mine.so"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("mine.so") && !stderr(&o).contains("recorded.so"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        snapshot(&dir),
+        before,
+        "a refused resume changed the folder"
+    );
+}
+
+#[test]
+fn denoising_imports_no_python_module_from_the_current_folder() {
+    let dir = scratch("pyoidn-here");
+    std::fs::write(dir.join("s.ray"), SCENE).unwrap();
+    let o = run_in(&dir, &["render", "-q", "s.ray", "-o", "f.exr"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // `python3 -c "import pyoidn"`, asked where the package is, imported a
+    // pyoidn.py lying in the scene's folder first: code the folder chose.
+    let marker = dir.join("imported");
+    std::fs::write(
+        dir.join("pyoidn.py"),
+        format!("open({:?}, 'w').write('ran')\n", marker.to_str().unwrap()),
+    )
+    .unwrap();
+    for args in [
+        &["render", "-q", "s.ray", "-o", "o.png", "--denoise"][..],
+        &["denoise", "f.exr", "-o", "d.png"],
+    ] {
+        let o = stochray()
+            .current_dir(&dir)
+            .args(args)
+            .env_remove("STOCHRAY_OIDN_LIB")
+            .stdin(Stdio::null())
+            .output()
+            .unwrap();
+        assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+        assert!(!marker.exists(), "{args:?} ran the folder's pyoidn.py");
+    }
+}
+
+#[test]
+fn thread_settings_in_the_environment_beyond_limits_are_refused() {
+    let dir = scratch("thread-environment");
+    std::fs::write(dir.join("s.ray"), SCENE).unwrap();
+    // RAYON_NUM_THREADS=100000 hung starting the threads; a minimum stack
+    // no thread can have panicked at the pool's first use.
+    for (variable, value, needle) in [
+        ("RAYON_NUM_THREADS", "100000", "RAYON_NUM_THREADS"),
+        ("RUST_MIN_STACK", "99999999999999", "threads"),
+    ] {
+        let o = finishes_within(
+            stochray()
+                .current_dir(&dir)
+                .args(["render", "-q", "s.ray", "-o", "o.png"])
+                .env(variable, value),
+            30,
+        );
+        assert_eq!(o.status.code(), Some(2), "{variable}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains(needle) && !stderr(&o).contains("panicked"),
+            "{variable}: {}",
+            stderr(&o)
+        );
+        assert!(!dir.join("o.png").exists());
+    }
+    // In range: as --threads would be.
+    let o = finishes_within(
+        stochray()
+            .current_dir(&dir)
+            .args(["render", "-q", "s.ray", "-o", "o.png"])
+            .env("RAYON_NUM_THREADS", "3"),
+        30,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
 }

@@ -1,5 +1,7 @@
 """Errors: where a scene is wrong, and options that are."""
 
+import os
+
 import pytest
 
 import stochray
@@ -62,3 +64,29 @@ def test_a_loaded_scene_takes_no_defines(scene_text):
 def test_a_scene_is_a_path_text_or_scene():
     with pytest.raises(TypeError):
         stochray.render(42)
+
+
+def test_rayon_num_threads_beyond_the_thread_limit_is_refused(scene_text):
+    # RAYON_NUM_THREADS sizes the pools started without a number of threads;
+    # 100000 hung the interpreter starting them. A fresh interpreter, so that
+    # no pool is running yet.
+    import subprocess
+    import sys
+
+    program = (
+        "import sys, stochray\n"
+        "try:\n"
+        "    stochray.render(sys.stdin.read())\n"
+        "except ValueError as e:\n"
+        "    print(e)\n"
+    )
+    env = dict(os.environ, RAYON_NUM_THREADS="100000")
+    done = subprocess.run(
+        [sys.executable, "-c", program],
+        input=scene_text,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert "RAYON_NUM_THREADS=100000 is out of range" in done.stdout, done.stderr

@@ -5,15 +5,28 @@
 //! render as Ctrl-C does. std's TcpListener is enough for a handful of
 //! requests a second from one browser.
 
-use std::io::{BufRead, BufReader, Write};
+use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{Ipv4Addr, SocketAddr, TcpListener, TcpStream};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
+use std::time::Duration;
 
 use stochray::image_io::png_bytes;
 
 use super::LiveImage;
 
 const PAGE: &str = include_str!("page.html");
+
+/// Connections served at once; more are closed unanswered (a thread each:
+/// a few thousand idle ones ran out of threads and ended the server).
+const MAX_CONNECTIONS: usize = 32;
+/// The longest request or header line read, in bytes (a line without an
+/// end grew until memory ran out and ended the render).
+const MAX_LINE: u64 = 8 * 1024;
+/// Header lines read at most (the rest are not read).
+const MAX_HEADERS: usize = 100;
+/// A client silent (or not reading) this long is dropped.
+const IDLE: Duration = Duration::from_secs(10);
 
 /// What the page is told beside the image.
 pub struct PageInfo {
@@ -27,16 +40,67 @@ pub fn start(port: u16, info: PageInfo, live: Arc<LiveImage>) -> std::io::Result
     let listener = TcpListener::bind((Ipv4Addr::LOCALHOST, port))?;
     let address = listener.local_addr()?;
     let info = Arc::new(info);
-    std::thread::spawn(move || {
-        for stream in listener.incoming().flatten() {
-            let (info, live) = (info.clone(), live.clone());
-            // A connection per thread: a slow client does not hold up the next.
-            std::thread::spawn(move || {
-                let _ = serve(stream, address, &info, &live);
-            });
-        }
-    });
+    let open = Arc::new(AtomicUsize::new(0));
+    std::thread::Builder::new()
+        .name("preview-http".into())
+        .spawn(move || {
+            for stream in listener.incoming().flatten() {
+                let Some(slot) = Slot::take(&open) else {
+                    continue;
+                };
+                if stream.set_read_timeout(Some(IDLE)).is_err()
+                    || stream.set_write_timeout(Some(IDLE)).is_err()
+                {
+                    continue;
+                }
+                let (info, live) = (info.clone(), live.clone());
+                // A connection per thread: a slow client does not hold up the
+                // next. A thread that cannot start drops its connection.
+                let _ = std::thread::Builder::new().spawn(move || {
+                    let _slot = slot;
+                    let _ = serve(stream, address, &info, &live);
+                });
+            }
+        })?;
     Ok(address)
+}
+
+/// One of the [`MAX_CONNECTIONS`], given back when dropped.
+struct Slot(Arc<AtomicUsize>);
+
+impl Slot {
+    fn take(open: &Arc<AtomicUsize>) -> Option<Slot> {
+        open.fetch_update(Ordering::AcqRel, Ordering::Acquire, |n| {
+            (n < MAX_CONNECTIONS).then_some(n + 1)
+        })
+        .ok()
+        .map(|_| Slot(open.clone()))
+    }
+}
+
+impl Drop for Slot {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::AcqRel);
+    }
+}
+
+/// Reads one line of at most [`MAX_LINE`] bytes; a longer one is an error.
+fn read_line(reader: &mut impl BufRead, line: &mut String) -> std::io::Result<usize> {
+    let read = reader.take(MAX_LINE).read_line(line)?;
+    if read as u64 == MAX_LINE && !line.ends_with('\n') {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "request line too long",
+        ));
+    }
+    Ok(read)
+}
+
+/// True for the host names this machine's page is asked for by:
+/// `127.0.0.1` and `localhost`, with or without a port.
+fn is_local_name(host: &str) -> bool {
+    let name = host.rsplit_once(':').map_or(host, |(name, _)| name);
+    matches!(name, "127.0.0.1" | "localhost")
 }
 
 fn serve(
@@ -47,16 +111,18 @@ fn serve(
 ) -> std::io::Result<()> {
     let mut reader = BufReader::new(stream.try_clone()?);
     let mut request_line = String::new();
-    reader.read_line(&mut request_line)?;
-    let mut host = None;
-    loop {
+    read_line(&mut reader, &mut request_line)?;
+    let (mut host, mut origin) = (None, None);
+    for _ in 0..=MAX_HEADERS {
         let mut line = String::new();
-        if reader.read_line(&mut line)? == 0 || line.trim().is_empty() {
+        if read_line(&mut reader, &mut line)? == 0 || line.trim().is_empty() {
             break;
         }
         if let Some((name, value)) = line.split_once(':') {
             if name.eq_ignore_ascii_case("host") {
                 host = Some(value.trim().to_owned());
+            } else if name.eq_ignore_ascii_case("origin") {
+                origin = Some(value.trim().to_owned());
             }
         }
     }
@@ -65,13 +131,15 @@ fn serve(
     let path = target.split('?').next().unwrap_or("");
     // Only pages asked for by this machine's name for itself: another site's
     // page in the browser that points a name of its own at 127.0.0.1 must
-    // not read the image or stop the render.
-    let local_host = host.as_deref().is_some_and(|h| {
-        let name = h.rsplit_once(':').map_or(h, |(name, _)| name);
-        matches!(name, "127.0.0.1" | "localhost")
+    // not read the image or stop the render. Nor may another site's page
+    // post to 127.0.0.1 itself: its request names that site as its Origin.
+    let local_host = host.as_deref().is_some_and(is_local_name);
+    let foreign_origin = origin.as_deref().is_some_and(|o| {
+        o.strip_prefix("http://")
+            .is_none_or(|rest| !is_local_name(rest))
     });
     let mut out = stream;
-    if !local_host {
+    if !local_host || foreign_origin {
         return respond(&mut out, "403 Forbidden", "text/plain", b"forbidden host\n");
     }
     match (method, path) {

@@ -11,8 +11,8 @@
 //!   x, y, width, height of the tile (i32), then per channel an offset and a
 //!   stride (i64, in floats) into the f32 pixel data that follows.
 
-use std::io::{BufWriter, Write};
-use std::net::TcpStream;
+use std::io::{BufWriter, ErrorKind, Write};
+use std::net::{TcpStream, ToSocketAddrs};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -162,13 +162,35 @@ fn tile_changed(a: &Frame, b: &Frame, (x0, y0, w, h): (u32, u32, u32, u32)) -> b
 /// reported before the render, and sends `live`'s image as `name` from a
 /// thread until the render finishes.
 pub fn start(address: &str, name: String, live: Arc<LiveImage>) -> std::io::Result<JoinHandle<()>> {
-    let stream = TcpStream::connect(address)?;
+    let stream = connect(address)?;
     stream.set_nodelay(true)?;
-    Ok(std::thread::spawn(move || {
-        if let Err(e) = send_until_finished(stream, &name, &live) {
-            say!("stochray: the display server went away ({e}); rendering goes on");
+    // A viewer that stops reading would block the sender, and the render
+    // waits for the sender at its end.
+    stream.set_write_timeout(Some(STALLED))?;
+    std::thread::Builder::new().spawn(move || match send_until_finished(stream, &name, &live) {
+        Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => say!(
+            "stochray: the display server read nothing for {} s; rendering goes on without it",
+            STALLED.as_secs()
+        ),
+        Err(e) => say!("stochray: the display server went away ({e}); rendering goes on"),
+        Ok(()) => {}
+    })
+}
+
+/// How long a viewer may leave the image unread, or take to answer a connection.
+const STALLED: Duration = Duration::from_secs(10);
+
+/// The first of `address`'s addresses that answers within [`STALLED`] (a
+/// host that drops the connection request kept the render waiting minutes).
+fn connect(address: &str) -> std::io::Result<TcpStream> {
+    let mut last = None;
+    for candidate in address.to_socket_addrs()? {
+        match TcpStream::connect_timeout(&candidate, STALLED) {
+            Ok(stream) => return Ok(stream),
+            Err(e) => last = Some(e),
         }
-    }))
+    }
+    Err(last.unwrap_or_else(|| std::io::Error::new(ErrorKind::NotFound, "no address")))
 }
 
 fn send_until_finished(stream: TcpStream, name: &str, live: &LiveImage) -> std::io::Result<()> {

@@ -75,6 +75,18 @@ impl Oidn {
             path.to_path_buf()
         };
         let fail = |message: String| Error::Usage(format!("{}: {message}", file.display()));
+        // A path (not a name for the loader to search): a FIFO or a device
+        // would block the loader or stream forever.
+        if file.components().count() > 1 {
+            if let Err(e) = crate::files::open_input(&file) {
+                if e.kind() != std::io::ErrorKind::NotFound {
+                    return Err(fail(format!(
+                        "cannot load OIDN: {}",
+                        crate::files::io_message(&e)
+                    )));
+                }
+            }
+        }
         // SAFETY: loading runs the library's initialisers; OIDN's only set up
         // its own state.
         let library = unsafe { Library::new(&file) }
@@ -280,6 +292,10 @@ fn pyoidn_folders() -> Vec<PathBuf> {
             "import pyoidn, os; print(os.path.dirname(pyoidn.__file__))",
         ])
         .stderr(std::process::Stdio::null())
+        // Not from the current folder: `python3 -c` imports from there first,
+        // and a scene's folder (or a checkpoint's) may hold a pyoidn.py.
+        .current_dir("/")
+        .env("PYTHONSAFEPATH", "1")
         .output();
     if let Some(out) = asked.ok().filter(|o| o.status.success()) {
         let text = String::from_utf8_lossy(&out.stdout).trim().to_owned();

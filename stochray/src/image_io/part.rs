@@ -426,6 +426,20 @@ fn read_film_from(mut input: impl Read + Seek, name: &str) -> Result<(Film, Part
             area.x0, area.x1, area.y0, area.y1, info.width, info.height
         )));
     }
+    // The crop picks the image out of the film's pixels: one outside them
+    // (a damaged or forged file) indexed past their end.
+    let crop = info.region;
+    if crop.is_empty()
+        || crop.x0 < area.x0
+        || crop.x1 > area.x1
+        || crop.y0 < area.y0
+        || crop.y1 > area.y1
+    {
+        return Err(bad(format!(
+            "the film's crop {}..{} x {}..{} is outside its pixels {}..{} x {}..{}",
+            crop.x0, crop.x1, crop.y0, crop.y1, area.x0, area.x1, area.y0, area.y1
+        )));
+    }
     let layer_size = layer.size;
     if (layer_size.width(), layer_size.height()) != (area.width() as usize, area.height() as usize)
     {
@@ -645,6 +659,38 @@ mod tests {
             inputs: vec![("the image texture a b.png".into(), 0xfedc_ba98_7654_3210)],
         };
         (film, info)
+    }
+
+    #[test]
+    fn a_film_whose_crop_lies_outside_its_pixels_is_refused() {
+        // Forged headers: Python's Film.image() indexed past the pixels
+        // (0..4 of a 3-wide film) or subtracted below zero (an inverted crop).
+        for region in [
+            Region {
+                x0: 0,
+                x1: 4,
+                y0: 0,
+                y1: 2,
+            },
+            Region {
+                x0: 3,
+                x1: 0,
+                y0: 2,
+                y1: 0,
+            },
+            Region {
+                x0: 1,
+                x1: 1,
+                y0: 0,
+                y1: 2,
+            },
+        ] {
+            let (film, mut info) = sample_part();
+            info.region = region;
+            let bytes = film_bytes(&film, &info).unwrap();
+            let error = film_from_bytes(&bytes, "forged").unwrap_err();
+            assert!(error.to_string().contains("crop"), "{region:?}: {error}");
+        }
     }
 
     #[test]

@@ -7,8 +7,19 @@ use std::sync::Arc;
 use crate::error::{Error, Result};
 use crate::scene::description::{InputFile, InputKind, ObjectDesc, SceneDescription, ShapeDesc};
 
-/// Shapes, their BVH and materials: a generous 400 bytes an object.
-const BYTES_PER_OBJECT: u64 = 400;
+/// An object's shape, its place in the BVH, its transform and surface, as
+/// described and as built: 729-988 bytes allocated at the peak of the parse
+/// and the build (spheres to cylinders; a list of one sphere 1 948 for the
+/// two), 534-846 resident over 200 000 of a kind.
+const BYTES_PER_OBJECT: u64 = 1280;
+/// A triangle of a run of triangles, or a ball of a blob: 150 bytes
+/// allocated a triangle; 184 and 147 resident.
+const BYTES_PER_ELEMENT: u64 = 256;
+/// An object with textures builds a textured wrapper of its own: a textured
+/// sphere allocated 4 117 bytes in all; 3.3 KB resident for the first
+/// texture, 0.1 KB for each further one.
+const BYTES_PER_TEXTURED_OBJECT: u64 = 4096;
+const BYTES_PER_TEXTURE: u64 = 128;
 
 /// Refuses a render of `desc` whose film (`film_pixels` of the region with
 /// its filter margin; with AOV channels if `aovs`), objects and decoded image
@@ -22,8 +33,8 @@ pub fn check_memory(
     let limit = limit.unwrap_or_else(default_memory_limit);
     let (width, height) = film_pixels;
     let frame = crate::render::frame_memory_bytes(width, height, aovs);
-    let objects = described_objects(desc);
-    let needed = frame.saturating_add(BYTES_PER_OBJECT.saturating_mul(objects));
+    let (objects, object_bytes) = described_objects(desc);
+    let needed = frame.saturating_add(object_bytes);
     if needed > limit {
         return Err(Error::Usage(format!(
             "this render needs about {} ({width}x{height} pixels, {objects} objects), more than the limit of {} (see --max-memory)",
@@ -34,30 +45,43 @@ pub fn check_memory(
     check_texture_memory(&desc.input_files(), needed, limit)
 }
 
-/// The objects `desc` holds, however nested: the children of aggregates and
-/// CSG objects, each triangle of a run of triangles and each ball of a blob
-/// (a `list` of a million spheres is a million objects, not one); a named
-/// object's body once however often it is instanced. Without recursion, so
-/// deep chains cost no stack.
-fn described_objects(desc: &SceneDescription) -> u64 {
+/// The objects `desc` holds, however nested, and the bytes they need built:
+/// the children of aggregates and CSG objects, each triangle of a run of
+/// triangles and each ball of a blob (a `list` of a million spheres is a
+/// million objects, not one); a named object's body once however often it is
+/// instanced. Without recursion, so deep chains cost no stack.
+fn described_objects(desc: &SceneDescription) -> (u64, u64) {
     let mut count = 0u64;
+    let mut bytes = 0u64;
     let mut visited = HashSet::new();
     let mut pending: Vec<&ObjectDesc> = desc.objects.iter().collect();
     while let Some(object) = pending.pop() {
         count += 1;
-        match &object.shape {
+        bytes = bytes.saturating_add(BYTES_PER_OBJECT);
+        if !object.textures.is_empty() {
+            bytes = bytes.saturating_add(
+                BYTES_PER_TEXTURED_OBJECT + BYTES_PER_TEXTURE * object.textures.len() as u64,
+            );
+        }
+        let elements = match &object.shape {
             ShapeDesc::List { children } | ShapeDesc::Csg { children, .. } => {
                 pending.extend(children);
+                0
             }
-            ShapeDesc::Instance { object: body, .. } if visited.insert(Arc::as_ptr(body)) => {
-                pending.push(body);
+            ShapeDesc::Instance { object: body, .. } => {
+                if visited.insert(Arc::as_ptr(body)) {
+                    pending.push(body);
+                }
+                0
             }
-            ShapeDesc::TriangleList(list) => count += list.places.len() as u64,
-            ShapeDesc::Blob { metaballs, .. } => count += metaballs.len() as u64,
-            _ => {}
-        }
+            ShapeDesc::TriangleList(list) => list.places.len() as u64,
+            ShapeDesc::Blob { metaballs, .. } => metaballs.len() as u64,
+            _ => 0,
+        };
+        count += elements;
+        bytes = bytes.saturating_add(BYTES_PER_ELEMENT.saturating_mul(elements));
     }
-    count
+    (count, bytes)
 }
 
 /// Image textures decoded and mip-mapped, counted from their headers against

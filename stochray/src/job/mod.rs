@@ -16,7 +16,7 @@ use std::sync::{Arc, Mutex, RwLock, RwLockReadGuard};
 use serde::{Deserialize, Serialize};
 
 pub use memory::{bytes_text, default_memory_limit};
-pub use options::{Mode, RenderOptions};
+pub use options::{check_thread_environment, start_worker_threads, Mode, RenderOptions};
 
 use crate::error::{Error, Result, Warning};
 use crate::image_io::{PartInfo, RgbImage};
@@ -169,6 +169,7 @@ pub fn load(source: &SceneSource, defines: &[(String, String)]) -> Result<Loaded
 /// Parses `source` (the build waits for the first render, which knows the
 /// options that shape it).
 pub fn parse(source: &SceneSource, options: &ParseOptions) -> Result<LoadedScene> {
+    check_thread_environment()?;
     let mut digests = crate::scene::FileDigests::default();
     let (description, sources) = match source {
         // A model alone (.obj, .ply): framed by a default camera and light.

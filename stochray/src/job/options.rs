@@ -124,3 +124,31 @@ impl Default for RenderOptions {
         }
     }
 }
+
+/// `RAYON_NUM_THREADS` sizes every pool started without a number of threads
+/// (the scene build's, a render's at `threads: 0`): held to
+/// [`MAX_THREADS`](crate::render::MAX_THREADS) as `--threads` is (100 000
+/// hung the start). A value rayon does not read as a number it ignores, and
+/// so does this.
+pub fn check_thread_environment() -> crate::Result<()> {
+    let most = crate::render::MAX_THREADS;
+    let asked = std::env::var_os("RAYON_NUM_THREADS")
+        .and_then(|value| value.to_str().and_then(|v| v.parse::<usize>().ok()));
+    match asked {
+        Some(n) if n > most => Err(crate::Error::Usage(format!(
+            "RAYON_NUM_THREADS={n} is out of range (0 to {most})"
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// Starts the shared pool of worker threads (the scene build's) now, for a
+/// process that has not used it yet: a pool that cannot start (threads
+/// refused, `RUST_MIN_STACK` beyond memory) is an error here, not a panic at
+/// its first use.
+pub fn start_worker_threads() -> crate::Result<()> {
+    check_thread_environment()?;
+    rayon::ThreadPoolBuilder::new()
+        .build_global()
+        .map_err(|e| crate::Error::Usage(format!("cannot start the worker threads: {e}")))
+}

@@ -610,7 +610,7 @@ fn a_film_file_has_aov_layers_a_reader_sees() {
 
 #[test]
 fn the_memory_guard_counts_objects_inside_aggregates_and_runs_of_triangles() {
-    // 20 000 objects at 400 bytes each need about 7.6 MiB, more than 4 MiB
+    // 20 000 objects at 1.25 KiB each (triangles 256 bytes) need 5-25 MiB, more than 4 MiB
     // allow, whether they stand at the top, inside a list (one top-level
     // object), inside a grid inside an instanced named list, or form one run
     // of triangles.
@@ -653,4 +653,25 @@ fn the_memory_guard_counts_objects_inside_aggregates_and_runs_of_triangles() {
     )
     .unwrap();
     loaded.render(&small, &JobHooks::default()).unwrap();
+}
+
+#[test]
+fn a_film_no_image_may_have_is_refused_not_overflowed() {
+    // 2^62 pixels at about 200 bytes each is beyond u64: the need saturates
+    // (it overflowed: a panic where overflow is checked, a need of 0 bytes
+    // where it wraps).
+    let loaded = parse(&text(BALL), &ParseOptions::default()).unwrap();
+    for size in [(1 << 31, 1 << 31), (u32::MAX, u32::MAX)] {
+        let options = RenderOptions {
+            size: Some(size),
+            ..two_threads()
+        };
+        let Err(error) = loaded.render(&options, &JobHooks::default()) else {
+            panic!("{size:?} rendered");
+        };
+        assert!(
+            error.to_string().contains("--max-memory"),
+            "{size:?}: {error}"
+        );
+    }
 }

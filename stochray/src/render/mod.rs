@@ -122,7 +122,8 @@ pub fn frame_memory_bytes(width: u32, height: u32, aovs: bool) -> u64 {
             + 3 * std::mem::size_of::<crate::math::Color>() as u64
             + (4 * AOV_CHANNELS as u64 + 7) * 4;
     }
-    pixels * per_pixel
+    // Saturating: a size no image may have (2^31 a side) must not wrap to a small need.
+    pixels.saturating_mul(per_pixel)
 }
 
 /// Receives the film so far, for a checkpoint.
