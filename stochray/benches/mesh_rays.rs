@@ -7,7 +7,9 @@
 //! the BVH build time (on a pool of one thread and of two: CPU seconds of the
 //! process, and wall seconds) and size. `--write FOLDER` also writes the triangles,
 //! the rays and our figures there for `scripts/embree_compare.py`, which runs
-//! Embree on the very same data.
+//! Embree on the very same data. `--only SCENE-SET` (repeatable, e.g.
+//! `--only sphere-inside`) times just those ray sets, without the builds: for
+//! `perf`.
 //!
 //! Scenes: `terrain`, the wavy surface of `scripts/mesh.py` (the same grid and
 //! formula), seen by a 512 × 512 pinhole camera (`primary`) and hit by rays
@@ -263,6 +265,9 @@ struct Options {
     triangles: usize,
     runs: usize,
     write: Option<PathBuf>,
+    /// Only these ray sets (`sphere-inside`, ...), no build timings: for
+    /// profiling one set.
+    only: Vec<String>,
 }
 
 fn options() -> Options {
@@ -270,6 +275,7 @@ fn options() -> Options {
         triangles: 1_000_000,
         runs: 5,
         write: None,
+        only: Vec::new(),
     };
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
@@ -278,6 +284,7 @@ fn options() -> Options {
             "--triangles" => options.triangles = value().parse().expect("a count"),
             "--runs" => options.runs = value().parse().expect("a count"),
             "--write" => options.write = Some(PathBuf::from(value())),
+            "--only" => options.only.push(value()),
             // `cargo bench` passes `--bench`; other harness options are ignored.
             _ => {}
         }
@@ -344,7 +351,15 @@ fn main() -> std::io::Result<()> {
         };
         let mut bytes = 0.0;
         let mut build = 0.0;
-        for threads in [1, 2] {
+        let wanted = |set: &str| {
+            options.only.is_empty() || options.only.iter().any(|o| *o == format!("{name}-{set}"))
+        };
+        let timed_builds: &[usize] = if options.only.is_empty() {
+            &[1, 2]
+        } else {
+            &[]
+        };
+        for &threads in timed_builds {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
@@ -371,7 +386,9 @@ fn main() -> std::io::Result<()> {
                 wall * 1e6 / triangles as f64
             );
         }
-        println!("{name}: BVH nodes {bytes:.1} B a triangle");
+        if !timed_builds.is_empty() {
+            println!("{name}: BVH nodes {bytes:.1} B a triangle");
+        }
         report += &format!("build {name} {triangles} {build:.4} {bytes:.2}\n");
         let ray_sets = if name == "terrain" {
             vec![
@@ -393,7 +410,7 @@ fn main() -> std::io::Result<()> {
             "{name}: the mesh holds {:.1} B a triangle (vertices, indices, BVH)",
             mesh.memory() as f64 / triangles as f64
         );
-        for (set, rays) in &ray_sets {
+        for (set, rays) in ray_sets.iter().filter(|(set, _)| wanted(set)) {
             type Pass = fn(&Mesh, &[Ray]) -> Tally;
             for (query, pass) in [("closest", closest_pass as Pass), ("any", any_pass)] {
                 let mut tally = None;

@@ -3,15 +3,18 @@
 //!
 //! The hot loop: the ray's reciprocal direction computed once; at a node the
 //! boxes of its (up to eight) children are tested at once, and the nearest one
-//! the ray enters is visited first while the others wait on a fixed-size stack
-//! with the distances at which the ray enters them, so that they are skipped if
-//! a closer hit turns up meanwhile. Shapes are stored in leaf order, so a leaf's
+//! the ray enters is visited first (equals in the order of the ray's octant)
+//! while the others wait on a fixed-size stack with the distances at which the
+//! ray enters them, so that they are skipped if a closer hit turns up
+//! meanwhile. An any-hit query takes the children farthest first by octant,
+//! unsorted. Shapes are stored in leaf order, so a leaf's
 //! primitives sit side by side in memory. No allocation and no dynamic dispatch
 //! per ray.
 
 mod bvh;
 mod wide;
 
+pub(crate) use wide::advise_huge_pages;
 use wide::{WideNode, WideRay, STACK_SIZE, WIDTH};
 
 use std::mem::MaybeUninit;
@@ -165,6 +168,15 @@ impl Hierarchy {
         (Hierarchy { nodes }, tree.order)
     }
 
+    /// Interior node `index`, a reference found in the tree.
+    #[inline(always)]
+    fn node(&self, index: u32) -> &WideNode {
+        debug_assert!((index as usize) < self.nodes.len());
+        // SAFETY: the traversal follows only references that the collapse
+        // wrote into the nodes, each the position of a node it pushed.
+        unsafe { self.nodes.get_unchecked(index as usize) }
+    }
+
     /// The bytes the nodes take.
     pub fn memory(&self) -> usize {
         self.nodes.capacity() * std::mem::size_of::<WideNode>()
@@ -245,6 +257,7 @@ impl Hierarchy {
         let mut stack_len = 0;
         // The root is node 0 and never a leaf.
         let mut current = 0u32;
+        let octant = wide_ray.octant;
         'visit: loop {
             if let Some(leaf) = wide::leaf_range(current) {
                 if let Some(hit) = leaf_hit(leaf, closest) {
@@ -252,12 +265,18 @@ impl Hierarchy {
                     best = Some(hit);
                 }
             } else {
-                let node = &self.nodes[current as usize];
-                let (mut mask, entry) = B::enter(&wide_ray, node, t_min, closest);
+                let node = self.node(current);
+                let (mask, entry) = B::enter(&wide_ray, node, t_min, closest);
                 if mask != 0 {
-                    let first = mask.trailing_zeros();
-                    mask &= mask - 1;
-                    if mask == 0 {
+                    // The children in the order of the ray's octant (bit k:
+                    // slot k ^ octant), so that a sort by entry keeps that
+                    // order among equals: boxes that hold the origin all
+                    // have the entry `t_min`, and the octant puts those
+                    // lying ahead first.
+                    let mut bits = wide::in_octant_order(mask, octant);
+                    let first = bits.trailing_zeros() ^ octant;
+                    bits &= bits - 1;
+                    if bits == 0 {
                         current = node.child(first);
                         continue 'visit;
                     }
@@ -265,9 +284,9 @@ impl Hierarchy {
                     let mut order = [(0.0f32, 0u32); WIDTH];
                     order[0] = (entry[first as usize], node.child(first));
                     let mut count = 1;
-                    while mask != 0 {
-                        let slot = mask.trailing_zeros();
-                        mask &= mask - 1;
+                    while bits != 0 {
+                        let slot = bits.trailing_zeros() ^ octant;
+                        bits &= bits - 1;
                         let item = (entry[slot as usize], node.child(slot));
                         let mut at = count;
                         while at > 0 && order[at - 1].0 > item.0 {
@@ -282,7 +301,11 @@ impl Hierarchy {
                             Some(leaf) => prefetch_leaf(leaf),
                             None => wide::prefetch(&self.nodes, child),
                         }
-                        stack[stack_len].write((child, t));
+                        debug_assert!(stack_len < STACK_SIZE);
+                        // SAFETY: a node leaves at most WIDTH - 1 entries a
+                        // level, and no path is deeper than the binary
+                        // tree's, so STACK_SIZE is never reached.
+                        unsafe { stack.get_unchecked_mut(stack_len) }.write((child, t));
                         stack_len += 1;
                     }
                     current = order[0].1;
@@ -367,27 +390,37 @@ impl Hierarchy {
         let mut stack = [const { MaybeUninit::<u32>::uninit() }; STACK_SIZE];
         let mut stack_len = 0;
         let mut current = 0u32;
+        let octant = wide_ray.octant;
         loop {
             if let Some(leaf) = wide::leaf_range(current) {
                 if leaf_hit(leaf) {
                     return true;
                 }
             } else {
-                let node = &self.nodes[current as usize];
-                let (mut mask, _) = B::enter(&wide_ray, node, t_min, t_max);
+                let node = self.node(current);
+                let (mask, _) = B::enter(&wide_ray, node, t_min, t_max);
                 if mask != 0 {
-                    // Any order will do: the first child now, the rest later.
-                    current = node.child(mask.trailing_zeros());
-                    mask &= mask - 1;
-                    while mask != 0 {
-                        let child = node.child(mask.trailing_zeros());
+                    // Far first: the octant order backwards. Measured against
+                    // near first and the plain slot order (BENCHMARKS.md,
+                    // "After round 4"): a ray leaving a surface or the inside
+                    // of a closed mesh meets nothing near where it starts,
+                    // its hits lie ahead.
+                    let reversed = octant ^ 7;
+                    let mut order = wide::in_octant_order(mask, reversed);
+                    current = node.child(order.trailing_zeros() ^ reversed);
+                    order &= order - 1;
+                    while order != 0 {
+                        let last = 31 - order.leading_zeros();
+                        order ^= 1 << last;
+                        let child = node.child(last ^ reversed);
                         match wide::leaf_range(child) {
                             Some(leaf) => prefetch_leaf(leaf),
                             None => wide::prefetch(&self.nodes, child),
                         }
-                        stack[stack_len].write(child);
+                        debug_assert!(stack_len < STACK_SIZE);
+                        // SAFETY: as in `closest_hit_with`.
+                        unsafe { stack.get_unchecked_mut(stack_len) }.write(child);
                         stack_len += 1;
-                        mask &= mask - 1;
                     }
                     continue;
                 }

@@ -453,3 +453,97 @@ proptest! {
         wide::force_plain_loop(false);
     }
 }
+
+/// The surface of the cube [-1, 1]³, each face a `k` × `k` grid of squares
+/// cut in two, scaled by `scale` and moved by `shift`: closed, so every ray
+/// from inside hits it, and flat, so axis-aligned rays run parallel to four
+/// of its faces and many hits fall on shared edges and vertices.
+fn closed_cube(k: usize, scale: f32, shift: Vec3) -> crate::geometry::MeshData {
+    let mut data = crate::geometry::MeshData::default();
+    for face in 0..6 {
+        let (axis, side) = (face / 2, if face % 2 == 0 { 1.0 } else { -1.0 });
+        let first = data.positions.len() as u32;
+        for i in 0..=k {
+            for j in 0..=k {
+                let mut p = [0.0f32; 3];
+                p[axis] = side;
+                p[(axis + 1) % 3] = 2.0 * i as f32 / k as f32 - 1.0;
+                p[(axis + 2) % 3] = 2.0 * j as f32 / k as f32 - 1.0;
+                data.positions.push([
+                    p[0] * scale + shift.x,
+                    p[1] * scale + shift.y,
+                    p[2] * scale + shift.z,
+                ]);
+            }
+        }
+        let index = |i: usize, j: usize| first + (i * (k + 1) + j) as u32;
+        for i in 0..k {
+            for j in 0..k {
+                data.triangles
+                    .push([index(i, j), index(i + 1, j), index(i + 1, j + 1)]);
+                data.triangles
+                    .push([index(i, j), index(i + 1, j + 1), index(i, j + 1)]);
+            }
+        }
+    }
+    data
+}
+
+/// Rays from inside a closed mesh, the case where the boxes around the
+/// origin all share the entry `t_min` and the traversal orders them by the
+/// ray's octant: the nearest distance is brute force's, and every ray is
+/// blocked, with the AVX2 and the plain box test, at huge and tiny scales.
+#[test]
+fn rays_from_inside_a_closed_mesh_agree_with_brute_force() {
+    use crate::geometry::Mesh;
+    let mut rng = Rng(17);
+    for (scale, shift) in [
+        (1.0, Vec3::ZERO),
+        (1e-15, Vec3::ZERO),
+        (1e15, Vec3::ZERO),
+        (0.5, Vec3::new(1e4, -3e3, 7.0)),
+    ] {
+        let data = closed_cube(12, scale, shift);
+        let lone: Vec<Shape> = data
+            .triangles
+            .iter()
+            .map(|t| {
+                let v = |i: u32| {
+                    let [x, y, z] = data.positions[i as usize];
+                    Vec3::new(x, y, z)
+                };
+                Shape::Triangle(Triangle::new([v(t[0]), v(t[1]), v(t[2])], None, None).unwrap())
+            })
+            .collect();
+        let (mesh, _) = Mesh::new(data).unwrap();
+        let mesh = mesh.unwrap();
+        for case in 0..400 {
+            let origin = rng.point(-0.9, 0.9) * scale + shift;
+            let mut dir = rng.point(-1.0, 1.0);
+            // Axis-aligned and diagonal directions, parallel to faces.
+            match case % 5 {
+                0 => dir = Vec3::new(dir.x, 0.0, 0.0),
+                1 => dir = Vec3::new(0.0, -0.0, dir.z),
+                2 => dir = Vec3::new(1.0, if dir.y < 0.0 { -1.0 } else { 1.0 }, 0.0),
+                _ => {}
+            }
+            if dir.length() < 1e-3 {
+                continue;
+            }
+            let ray = Ray::new(origin, dir.normalize());
+            for plain in [false, true] {
+                wide::force_plain_loop(plain);
+                let expected = brute_closest(&lone, &ray, 0.0, f32::INFINITY);
+                assert!(expected.is_some(), "a closed mesh: {ray:?}");
+                let got = mesh.intersect(&ray, 0.0, f32::INFINITY).map(|h| h.t);
+                assert_eq!(got, expected, "scale {scale}, {ray:?}, plain {plain}");
+                assert!(mesh.occludes(&ray, 0.0, f32::INFINITY));
+                // Limited: blocked only if the hit lies before t_max.
+                let t = expected.unwrap();
+                assert!(!mesh.occludes(&ray, 0.0, t * 0.999));
+                assert!(mesh.occludes(&ray, 0.0, t * 1.001 + f32::MIN_POSITIVE));
+            }
+            wide::force_plain_loop(false);
+        }
+    }
+}

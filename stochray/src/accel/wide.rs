@@ -14,9 +14,17 @@
 //! With eight children a ray's path down the tree crosses a third fewer
 //! levels than in a 4-wide tree, at nodes twice the size: fewer dependent
 //! loads a ray.
+//!
+//! Slots: a node's children are placed so that a ray meets them roughly in
+//! the order `slot ^ octant` ([`octant_slots`]), where the octant holds the
+//! signs of its direction. The closest-hit traversal sorts the children it
+//! enters by distance and takes equals in that order; the any-hit traversal
+//! takes them in it, backwards, without sorting. Both tree arrays of a large
+//! mesh, the nodes and the triangle packets, ask for huge pages
+//! ([`advise_huge_pages`]).
 
 use super::bvh::BvhNode;
-use crate::math::Aabb;
+use crate::math::{Aabb, Vec3};
 
 /// Children per node.
 pub const WIDTH: usize = 8;
@@ -32,7 +40,7 @@ pub const MAX_PRIMITIVES: usize = 1 << COUNT_SHIFT;
 const NO_CHILD: u32 = u32::MAX;
 
 /// Most entries a traversal stack can hold: each node visited leaves at most
-/// three siblings waiting, and no tree is deeper than the binary one.
+/// seven siblings waiting, and no tree is deeper than the binary one.
 pub const STACK_SIZE: usize = (WIDTH - 1) * super::bvh::MAX_DEPTH + 1;
 
 /// Eight children's boxes and references in 108 bytes (128 in an array,
@@ -60,35 +68,40 @@ pub struct WideNode {
 const _: () = assert!(std::mem::size_of::<WideNode>() == 128);
 
 impl WideNode {
-    /// The node over these children (at most [`WIDTH`]), slot by slot.
+    /// The node over these children, slot by slot (at most [`WIDTH`]); a
+    /// slot whose reference is [`NO_CHILD`] stays empty.
     fn new(children: &[(Aabb, u32)]) -> WideNode {
-        debug_assert!(!children.is_empty() && children.len() <= WIDTH);
+        debug_assert!(children.len() <= WIDTH);
         let mut node = WideNode {
             origin: [0.0; 3],
             step: [0.0; 3],
             children: [NO_CHILD; WIDTH],
             planes: [[0; WIDTH]; 6],
-            used: (1 << children.len()) - 1,
+            used: 0,
         };
+        let used = || children.iter().filter(|c| c.1 != NO_CHILD);
         for axis in 0..3 {
-            let low = children
-                .iter()
-                .map(|c| c.0.min[axis])
-                .fold(f32::INFINITY, f32::min);
-            let high = children
-                .iter()
+            let low = used().map(|c| c.0.min[axis]).fold(f32::INFINITY, f32::min);
+            let high = used()
                 .map(|c| c.0.max[axis])
                 .fold(f32::NEG_INFINITY, f32::max);
+            if low > high {
+                // No child at all (a placeholder).
+                continue;
+            }
             let step = quantisation_step(low, high);
             node.origin[axis] = low;
             node.step[axis] = step;
-            for (slot, (bounds, _)) in children.iter().enumerate() {
-                node.planes[axis][slot] = step_below(bounds.min[axis], low, step);
-                node.planes[3 + axis][slot] = step_above(bounds.max[axis], low, step);
+            for (slot, (bounds, child)) in children.iter().enumerate() {
+                if *child != NO_CHILD {
+                    node.planes[axis][slot] = step_below(bounds.min[axis], low, step);
+                    node.planes[3 + axis][slot] = step_above(bounds.max[axis], low, step);
+                }
             }
         }
         for (slot, &(_, child)) in children.iter().enumerate() {
             node.children[slot] = child;
+            node.used |= ((child != NO_CHILD) as u32) << slot;
         }
         node
     }
@@ -188,7 +201,40 @@ pub fn collapse(binary: &[BvhNode]) -> Vec<WideNode> {
         }
     }
     wide.shrink_to_fit();
+    advise_huge_pages(&wide);
     wide
+}
+
+/// Asks the kernel to back `items` with 2 MB pages where it can (Linux's
+/// transparent huge pages, at once if it can, else in the background; a
+/// no-op elsewhere, for arrays under 4 MB, or if refused). A large mesh's
+/// nodes and triangle packets are read at random, and with 4 KB pages most
+/// of those reads also miss the TLB. Embree's allocator asks the same of its
+/// BVH.
+pub(crate) fn advise_huge_pages<T>(items: &[T]) {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        const HUGE_PAGE: usize = 2 << 20;
+        let start = items.as_ptr() as usize;
+        let end = start + std::mem::size_of_val(items);
+        // Only whole huge pages inside the array: its neighbours keep theirs.
+        let (first, last) = (
+            start.next_multiple_of(HUGE_PAGE),
+            end / HUGE_PAGE * HUGE_PAGE,
+        );
+        if last >= first + 2 * HUGE_PAGE {
+            let address = first as *mut libc::c_void;
+            // SAFETY: both advices change how the pages are backed, never
+            // their contents; the range lies inside `items`, page-aligned.
+            // A refusal (an old kernel, no THP) leaves things as they were.
+            unsafe {
+                libc::madvise(address, last - first, libc::MADV_HUGEPAGE);
+                libc::madvise(address, last - first, libc::MADV_COLLAPSE);
+            }
+        }
+    }
+    #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+    let _ = items;
 }
 
 /// Appends the wide node for binary interior node `index` and its subtree;
@@ -196,7 +242,7 @@ pub fn collapse(binary: &[BvhNode]) -> Vec<WideNode> {
 fn collapse_node(binary: &[BvhNode], index: usize, wide: &mut Vec<WideNode>) -> u32 {
     let position = wide.len();
     // A placeholder until the children's positions are known.
-    wide.push(WideNode::new(&[(binary[index].bounds(), NO_CHILD)]));
+    wide.push(WideNode::new(&[]));
     let children_of = |i: usize| [i + 1, binary[i].offset as usize];
     let mut children = [0usize; WIDTH];
     children[..2].copy_from_slice(&children_of(index));
@@ -220,8 +266,13 @@ fn collapse_node(binary: &[BvhNode], index: usize, wide: &mut Vec<WideNode>) -> 
         children[slot + 1] = second;
         count += 1;
     }
+    let centre = |i: usize| {
+        let b = binary[i].bounds();
+        (b.min + b.max) * 0.5
+    };
+    let slot_of = octant_slots(centre(index), children[..count].iter().map(|&c| centre(c)));
     let mut slots = [(Aabb::EMPTY, NO_CHILD); WIDTH];
-    for (slot, &child) in children[..count].iter().enumerate() {
+    for (&child, &slot) in children[..count].iter().zip(&slot_of) {
         let node = &binary[child];
         let reference = if node.count > 0 {
             leaf_child(node)
@@ -230,8 +281,78 @@ fn collapse_node(binary: &[BvhNode], index: usize, wide: &mut Vec<WideNode>) -> 
         };
         slots[slot] = (node.bounds(), reference);
     }
-    wide[position] = WideNode::new(&slots[..count]);
+    wide[position] = WideNode::new(&slots);
     position as u32
+}
+
+/// The slot of each child (given by the centres of their boxes) such that a
+/// ray whose direction has the signs of octant `o` (bit `axis` set where the
+/// direction is negative) meets the children roughly in the order of
+/// `slot ^ o`: no sorting during the traversal (Ylitie et al., "Efficient
+/// Incoherent Ray Traversal on GPUs Through Compressed Wide BVHs", 2017,
+/// §3.2). Slot `j` wants the child lying farthest back along the diagonal
+/// `d_j` of octant `j`, that is the smallest `(centre - parent) · d_j`; the
+/// pairs are taken greedily, cheapest first (the first of equals: the lower
+/// child, then the lower slot).
+fn octant_slots(parent: Vec3, centres: impl Iterator<Item = Vec3>) -> [usize; WIDTH] {
+    let mut costs = [(0.0f32, 0u8, 0u8); WIDTH * WIDTH];
+    let mut pairs = 0;
+    let mut count = 0;
+    for (child, centre) in centres.enumerate() {
+        let offset = centre - parent;
+        for slot in 0..WIDTH {
+            let diagonal = Vec3::new(
+                octant_sign(slot, 0),
+                octant_sign(slot, 1),
+                octant_sign(slot, 2),
+            );
+            costs[pairs] = (offset.dot(diagonal), child as u8, slot as u8);
+            pairs += 1;
+        }
+        count += 1;
+    }
+    let costs = &mut costs[..pairs];
+    costs.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
+    let mut slot_of = [usize::MAX; WIDTH];
+    let mut taken = 0u32;
+    let mut placed = 0;
+    for &(_, child, slot) in costs.iter() {
+        if placed == count {
+            break;
+        }
+        if slot_of[child as usize] == usize::MAX && taken >> slot & 1 == 0 {
+            slot_of[child as usize] = slot as usize;
+            taken |= 1 << slot;
+            placed += 1;
+        }
+    }
+    slot_of
+}
+
+/// The sign along `axis` of the diagonal of octant `octant`.
+fn octant_sign(octant: usize, axis: usize) -> f32 {
+    if octant >> axis & 1 == 1 {
+        -1.0
+    } else {
+        1.0
+    }
+}
+
+/// The bits of an eight-bit slot mask moved from slot `j` to position `j ^
+/// octant`: the order in which a ray of that octant takes the slots (see
+/// [`octant_slots`]). No branches: the three swaps are kept or undone by
+/// masks.
+#[inline(always)]
+pub fn in_octant_order(mask: u32, octant: u32) -> u32 {
+    let keep = |bit: u32| ((octant >> bit) & 1).wrapping_sub(1);
+    let swap = |m: u32, shift: u32, low: u32, bit: u32| {
+        let swapped = ((m & low) << shift) | ((m >> shift) & low);
+        let keep = keep(bit);
+        (m & keep) | (swapped & !keep)
+    };
+    let m = swap(mask, 1, 0x55, 0);
+    let m = swap(m, 2, 0x33, 1);
+    swap(m, 4, 0x0f, 2)
 }
 
 /// A ray prepared for testing a node's boxes at once.
@@ -243,6 +364,8 @@ pub struct WideRay {
     /// last along each axis (minima for a positive direction).
     near_row: [usize; 3],
     far_row: [usize; 3],
+    /// Bit `axis` set where the direction is negative (see [`octant_slots`]).
+    pub octant: u32,
 }
 
 impl WideRay {
@@ -254,6 +377,7 @@ impl WideRay {
             inv_dir,
             near_row: [0, 1, 2].map(|axis| axis + 3 * negative[axis] as usize),
             far_row: [0, 1, 2].map(|axis| axis + 3 * !negative[axis] as usize),
+            octant: negative[0] as u32 | (negative[1] as u32) << 1 | (negative[2] as u32) << 2,
         }
     }
 
@@ -419,7 +543,6 @@ impl WideNode {
     /// The used slots' boxes (as the box tests see them) and references.
     #[cfg(test)]
     pub fn used_slots(&self) -> impl Iterator<Item = (Aabb, u32)> + '_ {
-        use crate::math::Vec3;
         (0..WIDTH)
             .filter(|&slot| self.used >> slot & 1 == 1)
             .map(|slot| {
@@ -482,6 +605,53 @@ mod tests {
             .map(|(i, b)| (*b, i as u32))
             .collect();
         (WideNode::new(&slots), boxes)
+    }
+
+    #[test]
+    fn the_octant_order_moves_slot_j_to_position_j_xor_octant() {
+        for octant in 0..8u32 {
+            for mask in 0..256u32 {
+                let mut expected = 0;
+                for slot in 0..8 {
+                    expected |= (mask >> slot & 1) << (slot ^ octant);
+                }
+                assert_eq!(in_octant_order(mask, octant), expected);
+            }
+        }
+    }
+
+    #[test]
+    fn children_at_the_corners_take_the_slots_that_meet_them_first() {
+        // Child `c` at the corner whose coordinate on `axis` is negative
+        // where bit `axis` of `c` is set. A ray of octant `o` (negative
+        // along the axes of `o`'s bits) meets first the corner opposite to
+        // its direction, `o ^ 7`, and that child must sit in slot `o`,
+        // where `slot ^ o == 0`.
+        let corner = |c: usize| {
+            let sign = |axis: usize| if c >> axis & 1 == 1 { -1.0 } else { 1.0 };
+            Vec3::new(sign(0), sign(1), sign(2))
+        };
+        let slots = octant_slots(Vec3::ZERO, (0..8).map(corner));
+        for (child, &slot) in slots.iter().enumerate() {
+            assert_eq!(slot, child ^ 7, "child {child}");
+        }
+        // Fewer children than slots: each gets its own slot, and the order
+        // along the main diagonal is kept for a ray of octant 0.
+        let mut state = crate::sampling::rng::SplitMix64::new(3);
+        for count in 1..=WIDTH {
+            let centres: Vec<Vec3> = (0..count)
+                .map(|_| Vec3::new(next(&mut state), next(&mut state), next(&mut state)))
+                .collect();
+            let slots = octant_slots(Vec3::ZERO, centres.iter().copied());
+            let mut seen = 0u32;
+            for &slot in &slots[..count] {
+                assert!(slot < WIDTH && seen >> slot & 1 == 0, "{slots:?}");
+                seen |= 1 << slot;
+            }
+        }
+        let line: Vec<Vec3> = (0..3).map(|i| Vec3::splat(i as f32 - 1.0)).collect();
+        let slots = octant_slots(Vec3::ZERO, line.iter().copied());
+        assert!(slots[0] < slots[1] && slots[1] < slots[2], "{slots:?}");
     }
 
     #[test]

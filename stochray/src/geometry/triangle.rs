@@ -385,6 +385,7 @@ impl TrianglePackets {
                 }
             }
         }
+        crate::accel::advise_huge_pages(&packets);
         TrianglePackets { packets, len }
     }
 
@@ -405,20 +406,24 @@ impl TrianglePackets {
         std::array::from_fn(|vertex| std::array::from_fn(|axis| rows[3 * vertex + axis][lane]))
     }
 
-    /// Asks the CPU to start loading the packets of triangles `range`.
+    /// Asks the CPU to start loading the packets of triangles `range` (a
+    /// leaf of up to four: one packet, or two where it straddles).
     #[inline(always)]
     pub(super) fn prefetch(&self, range: std::ops::Range<usize>) {
         #[cfg(target_arch = "x86_64")]
-        if let Some(packet) = self.packets.get(range.start / 4) {
-            let address = packet as *const Packet as *const i8;
-            // SAFETY: a prefetch is a hint; it reads nothing the program sees.
-            // The three lines cover the 144-byte packet from any 16-byte
-            // alignment, and prefetching past the array faults nothing.
-            unsafe {
-                use std::arch::x86_64::*;
-                _mm_prefetch::<_MM_HINT_T0>(address);
-                _mm_prefetch::<_MM_HINT_T0>(address.wrapping_add(64));
-                _mm_prefetch::<_MM_HINT_T0>(address.wrapping_add(128));
+        if let Some(last) = self.packets.get(range.end.saturating_sub(1) / 4) {
+            let start = self.packets.as_ptr().wrapping_add(range.start / 4) as usize;
+            let end = last as *const Packet as usize + std::mem::size_of::<Packet>();
+            // The cache lines from the first packet's to the last's.
+            let mut line = start & !63;
+            while line < end {
+                // SAFETY: a prefetch is a hint; it reads nothing the program
+                // sees, and the lines lie within the packets.
+                unsafe {
+                    use std::arch::x86_64::*;
+                    _mm_prefetch::<_MM_HINT_T0>(line as *const i8);
+                }
+                line += 64;
             }
         }
         #[cfg(not(target_arch = "x86_64"))]
