@@ -7,9 +7,8 @@
 //! while the others wait on a fixed-size stack with the distances at which the
 //! ray enters them, so that they are skipped if a closer hit turns up
 //! meanwhile. An any-hit query takes the children farthest first by octant,
-//! unsorted. Shapes are stored in leaf order, so a leaf's
-//! primitives sit side by side in memory. No allocation and no dynamic dispatch
-//! per ray.
+//! unsorted. Shapes are stored in leaf order, so a leaf's primitives sit side
+//! by side in memory. No allocation and no dynamic dispatch per ray.
 
 mod bvh;
 mod wide;
