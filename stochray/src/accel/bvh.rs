@@ -116,6 +116,7 @@ pub fn build_wide(
         .map(|i| BuildPrimitive::new(i as u32, bounds_of(i)))
         .collect();
     let nodes = build_wide_primitives(&mut prims, SAH_DEPTH_LIMIT);
+    wide::advise_huge_pages(&nodes);
     let order = prims.iter().map(|p| p.index()).collect();
     (nodes, order)
 }
@@ -168,7 +169,7 @@ fn build_wide_primitives(prims: &mut [BuildPrimitive], sah_depth_limit: usize) -
             }));
         }
     }
-    nodes[0] = WideNode::new(&slots[..count]);
+    nodes[0] = WideNode::by_octant(&slots[..count]);
     nodes.shrink_to_fit();
     nodes
 }
@@ -244,7 +245,7 @@ fn wide_runs(
             runs.push(run);
         }
     }
-    runs[0].nodes.push(WideNode::new(&slots[..count]));
+    runs[0].nodes.push(WideNode::by_octant(&slots[..count]));
     runs
 }
 
@@ -293,7 +294,7 @@ fn wide_node(
             slot.1 = wide_node(part, start, split, child.depth, sah_depth_limit, nodes);
         }
     }
-    nodes[position] = WideNode::new(&slots[..count]);
+    nodes[position] = WideNode::by_octant(&slots[..count]);
     position as u32
 }
 
