@@ -18,7 +18,7 @@ use std::mem::MaybeUninit;
 use std::ops::Range;
 
 use crate::geometry::{Shape, ShapeHit};
-use crate::math::{Aabb, Ray, Vec3};
+use crate::math::{Aabb, Ray, RayPacket, Vec3, PACKET_LANES};
 
 /// The scene's shapes, ready to be intersected.
 #[derive(Debug)]
@@ -98,6 +98,47 @@ impl Accelerator {
                 self.leaf_closest_hit(leaf, ray, t_min, closest)
             })
             .or(best)
+    }
+
+    /// [`Accelerator::closest_hit`] with `t_min` 0 and no `t_max` for each of
+    /// the rays in `active` (bit `i` for `rays[i]`; the others are left
+    /// `None`), traced together: the tree is walked once for the packet, a
+    /// node's subtree visited when any of its lanes enters it, and each
+    /// primitive tests the lanes that reach it at once
+    /// ([`Shape::intersect_packet`]). Each lane gets the hit the single ray
+    /// gets (barring exact ties in `t` between shapes in different leaves).
+    pub fn closest_hit_packet(
+        &self,
+        rays: &[Ray; PACKET_LANES],
+        active: u32,
+    ) -> [Option<(u32, ShapeHit)>; PACKET_LANES] {
+        let packet = RayPacket::new(rays);
+        let mut closest = [f32::INFINITY; PACKET_LANES];
+        let mut best = [None; PACKET_LANES];
+        let mut record = |id: u32,
+                          (mask, hits): (u32, [ShapeHit; PACKET_LANES]),
+                          closest: &mut [f32; PACKET_LANES]| {
+            let mut lanes = mask;
+            while lanes != 0 {
+                let lane = lanes.trailing_zeros() as usize;
+                lanes &= lanes - 1;
+                closest[lane] = hits[lane].t;
+                best[lane] = Some((id, hits[lane]));
+            }
+        };
+        for &id in &self.unbounded {
+            let hits =
+                self.shapes[id as usize].intersect_packet(rays, &packet, 0.0, &closest, active);
+            record(id, hits, &mut closest);
+        }
+        self.tree
+            .closest_hit_packet(rays, active, &mut closest, |leaf, lanes, closest| {
+                for k in leaf {
+                    let hits = self.ordered[k].intersect_packet(rays, &packet, 0.0, closest, lanes);
+                    record(self.ordered_ids[k], hits, closest);
+                }
+            });
+        best
     }
 
     /// The nearest hit in (t_min, t_max) among the shapes of a leaf.
@@ -304,6 +345,143 @@ impl Hierarchy {
         }
     }
 
+    /// The walk of [`Hierarchy::closest_hit`] for a packet of rays starting at
+    /// `t_min` 0, lanes `active`, lane `i` bounded by `closest[i]`:
+    /// `leaf_hit(range, lanes, closest)` tests a leaf's primitives for the
+    /// lanes that reach it, lowering their `closest`. A node's children are
+    /// tested lane by lane; a child is visited, nearest first (by its lanes'
+    /// nearest entry), with the lanes that enter it, and skipped on the stack
+    /// once every one of them has a hit nearer than its entry.
+    #[inline(always)]
+    pub fn closest_hit_packet(
+        &self,
+        rays: &[Ray; PACKET_LANES],
+        active: u32,
+        closest: &mut [f32; PACKET_LANES],
+        leaf_hit: impl FnMut(Range<usize>, u32, &mut [f32; PACKET_LANES]),
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if wide::wide_instructions() {
+            // SAFETY: the CPU has AVX2.
+            return unsafe { self.closest_hit_packet_avx(rays, active, closest, leaf_hit) };
+        }
+        self.closest_hit_packet_with::<wide::PlainLoop>(rays, active, closest, leaf_hit)
+    }
+
+    /// [`Hierarchy::closest_hit_packet_with`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn closest_hit_packet_avx(
+        &self,
+        rays: &[Ray; PACKET_LANES],
+        active: u32,
+        closest: &mut [f32; PACKET_LANES],
+        leaf_hit: impl FnMut(Range<usize>, u32, &mut [f32; PACKET_LANES]),
+    ) {
+        self.closest_hit_packet_with::<wide::Avx2>(rays, active, closest, leaf_hit)
+    }
+
+    /// [`Hierarchy::closest_hit_packet`] with boxes tested by `B`.
+    #[inline(always)]
+    fn closest_hit_packet_with<B: wide::BoxTest>(
+        &self,
+        rays: &[Ray; PACKET_LANES],
+        active: u32,
+        closest: &mut [f32; PACKET_LANES],
+        mut leaf_hit: impl FnMut(Range<usize>, u32, &mut [f32; PACKET_LANES]),
+    ) {
+        if self.nodes.is_empty() || active == 0 {
+            return;
+        }
+        let wide_rays = rays.map(|r| prepared(&r));
+        /// A subtree put aside: its node, the lanes that enter it, and where.
+        type Pending = (u32, u32, [f32; PACKET_LANES]);
+        let mut stack = [const { MaybeUninit::<Pending>::uninit() }; STACK_SIZE];
+        let mut stack_len = 0;
+        let mut current = 0u32;
+        let mut lanes = active;
+        'visit: loop {
+            if let Some(leaf) = wide::leaf_range(current) {
+                leaf_hit(leaf, lanes, closest);
+            } else {
+                let node = &self.nodes[current as usize];
+                // Per child slot: the lanes entering it, and their entries.
+                let mut entering = [0u32; WIDTH];
+                let mut entries = [[f32::INFINITY; PACKET_LANES]; WIDTH];
+                let mut any = 0u32;
+                let mut left = lanes;
+                while left != 0 {
+                    let lane = left.trailing_zeros() as usize;
+                    left &= left - 1;
+                    let (mut mask, entry) = B::enter(&wide_rays[lane], node, 0.0, closest[lane]);
+                    any |= mask;
+                    while mask != 0 {
+                        let slot = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        entering[slot] |= 1 << lane;
+                        entries[slot][lane] = entry[slot];
+                    }
+                }
+                if any != 0 {
+                    let nearest_entry =
+                        |slot: usize| entries[slot].iter().fold(f32::INFINITY, |a, &b| a.min(b));
+                    let first = any.trailing_zeros() as usize;
+                    any &= any - 1;
+                    if any == 0 {
+                        current = node.child(first as u32);
+                        lanes = entering[first];
+                        continue 'visit;
+                    }
+                    // Two or more children: sorted by entry, nearest first.
+                    let mut order = [(0.0f32, 0usize); WIDTH];
+                    order[0] = (nearest_entry(first), first);
+                    let mut count = 1;
+                    while any != 0 {
+                        let slot = any.trailing_zeros() as usize;
+                        any &= any - 1;
+                        let item = (nearest_entry(slot), slot);
+                        let mut at = count;
+                        while at > 0 && order[at - 1].0 > item.0 {
+                            order[at] = order[at - 1];
+                            at -= 1;
+                        }
+                        order[at] = item;
+                        count += 1;
+                    }
+                    for &(_, slot) in order[1..count].iter().rev() {
+                        let child = node.child(slot as u32);
+                        if wide::leaf_range(child).is_none() {
+                            wide::prefetch(&self.nodes, child);
+                        }
+                        stack[stack_len].write((child, entering[slot], entries[slot]));
+                        stack_len += 1;
+                    }
+                    let slot = order[0].1;
+                    current = node.child(slot as u32);
+                    lanes = entering[slot];
+                    continue 'visit;
+                }
+            }
+            // Resume the most recent pending subtree that some lane still
+            // enters before its closest hit so far.
+            while stack_len > 0 {
+                stack_len -= 1;
+                // SAFETY: entries below `stack_len` have been written.
+                let (child, entering, entry) = unsafe { stack[stack_len].assume_init() };
+                let mut still = 0;
+                for lane in 0..PACKET_LANES {
+                    still |= ((entry[lane] <= closest[lane]) as u32) << lane;
+                }
+                if entering & still != 0 {
+                    current = child;
+                    lanes = entering & still;
+                    continue 'visit;
+                }
+            }
+            return;
+        }
+    }
+
     /// Whether `leaf_hit(range)` is true for some leaf the ray passes through
     /// within (t_min, t_max); stops at the first.
     #[inline(always)]
@@ -461,6 +639,8 @@ fn safe_inverse(d: f32) -> f32 {
     }
 }
 
+#[cfg(test)]
+mod packet_tests;
 #[cfg(test)]
 mod tests;
 

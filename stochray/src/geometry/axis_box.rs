@@ -11,7 +11,7 @@
 //! `cylindrical` or `spherical` mapping.
 
 use super::{check_finite, GeometryError, HitGeometry, ShapeHit};
-use crate::math::{Aabb, Ray, Vec2, Vec3};
+use crate::math::{Aabb, Ray, RayPacket, Vec2, Vec3, F4, PACKET_LANES};
 
 #[derive(Clone, Debug)]
 pub struct AxisBox {
@@ -102,6 +102,60 @@ impl AxisBox {
             return None;
         };
         (t < t_max).then_some(ShapeHit::new(t, Vec2::new(face as f32, 0.0)))
+    }
+
+    /// [`Self::intersect`] for each ray of a packet, as
+    /// [`super::Sphere::intersect_packet`], with each lane's hit (the face
+    /// found for the lanes hit only).
+    #[inline]
+    pub fn intersect_packet(
+        &self,
+        rays: &RayPacket,
+        t_min: f32,
+        t_max: &[f32; PACKET_LANES],
+    ) -> (u32, [ShapeHit; PACKET_LANES]) {
+        let mut near = [F4::splat(0.0); 3];
+        let mut far = [F4::splat(0.0); 3];
+        let mut positive = [0u32; 3];
+        let mut entry = F4::splat(f32::NEG_INFINITY);
+        let mut exit = F4::splat(f32::INFINITY);
+        let one = F4::splat(1.0);
+        for axis in 0..3 {
+            let o = rays.origin[axis];
+            let inv = one / rays.dir[axis];
+            let t_lo = (F4::splat(self.min[axis]) - o) * inv;
+            let t_hi = (F4::splat(self.max[axis]) - o) * inv;
+            let up = inv.gt(F4::splat(0.0));
+            positive[axis] = up.bits();
+            let (n, f) = (F4::select(up, t_lo, t_hi), F4::select(up, t_hi, t_lo));
+            near[axis] = n;
+            far[axis] = f;
+            entry = F4::select(n.gt(entry), n, entry);
+            exit = F4::select(f.lt(exit), f, exit);
+        }
+        let t_min_lanes = F4::splat(t_min);
+        let nearest = F4::select(entry.gt(t_min_lanes), entry, exit);
+        let t = nearest.0;
+        let mask = (!entry.gt(exit) & nearest.gt(t_min_lanes) & nearest.lt(F4(*t_max))).bits();
+        let (entry, exit) = (entry.0, exit.0);
+        let up = |axis: usize, lane: usize| positive[axis] >> lane & 1 == 1;
+        let mut hits = [ShapeHit::new(0.0, Vec2::default()); PACKET_LANES];
+        let mut lanes = mask;
+        while lanes != 0 {
+            let lane = lanes.trailing_zeros() as usize;
+            lanes &= lanes - 1;
+            let face = if entry[lane] > t_min {
+                let axis = (0..3)
+                    .find(|&a| near[a].0[lane] == entry[lane])
+                    .unwrap_or(0);
+                2 * axis + !up(axis, lane) as usize
+            } else {
+                let axis = (0..3).find(|&a| far[a].0[lane] == exit[lane]).unwrap_or(0);
+                2 * axis + up(axis, lane) as usize
+            };
+            hits[lane] = ShapeHit::new(t[lane], Vec2::new(face as f32, 0.0));
+        }
+        (mask, hits)
     }
 
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {

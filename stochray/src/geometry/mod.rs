@@ -50,7 +50,7 @@ pub use triangle::Triangle;
 
 use std::sync::Arc;
 
-use crate::math::{Aabb, Ray, Vec2, Vec3};
+use crate::math::{Aabb, Ray, RayPacket, Vec2, Vec3, PACKET_LANES};
 use crate::scene::description::{Metaball, ShapeDesc};
 
 /// A render-ready primitive.
@@ -296,6 +296,58 @@ impl Shape {
             Shape::Plane(s) => s.intersect(ray, t_min, t_max),
             _ => self.intersect_other(ray, t_min, t_max),
         }
+    }
+
+    /// [`Shape::intersect`] for the rays of a packet (`rays` and `packet` the
+    /// same four), for the lanes in `active` (bit `i` for lane `i`), lane `i`
+    /// bounded by `t_max[i]`: the lanes hit, and their hits (the others'
+    /// entries mean nothing). Each lane's hit is the one `intersect` finds for
+    /// that ray: spheres, planes and boxes test the four lanes at once, the
+    /// other shapes one lane after another.
+    #[inline]
+    pub fn intersect_packet(
+        &self,
+        rays: &[Ray; PACKET_LANES],
+        packet: &RayPacket,
+        t_min: f32,
+        t_max: &[f32; PACKET_LANES],
+        active: u32,
+    ) -> (u32, [ShapeHit; PACKET_LANES]) {
+        let primitive = |(mask, t): (u32, [f32; PACKET_LANES])| {
+            (mask & active, t.map(|t| ShapeHit::new(t, Vec2::default())))
+        };
+        match self {
+            Shape::Sphere(s) => primitive(s.intersect_packet(packet, t_min, t_max)),
+            Shape::Plane(s) => primitive(s.intersect_packet(packet, t_min, t_max)),
+            Shape::Box(s) => {
+                let (mask, hits) = s.intersect_packet(packet, t_min, t_max);
+                (mask & active, hits)
+            }
+            _ => self.intersect_lane_by_lane(rays, t_min, t_max, active),
+        }
+    }
+
+    /// [`Shape::intersect_packet`] one lane at a time.
+    #[inline(never)]
+    fn intersect_lane_by_lane(
+        &self,
+        rays: &[Ray; PACKET_LANES],
+        t_min: f32,
+        t_max: &[f32; PACKET_LANES],
+        active: u32,
+    ) -> (u32, [ShapeHit; PACKET_LANES]) {
+        let mut hits = [ShapeHit::new(0.0, Vec2::default()); PACKET_LANES];
+        let mut mask = 0;
+        let mut lanes = active;
+        while lanes != 0 {
+            let lane = lanes.trailing_zeros() as usize;
+            lanes &= lanes - 1;
+            if let Some(hit) = self.intersect(&rays[lane], t_min, t_max[lane]) {
+                hits[lane] = hit;
+                mask |= 1 << lane;
+            }
+        }
+        (mask, hits)
     }
 
     /// [`Shape::intersect`] for the shapes not tested inline there.

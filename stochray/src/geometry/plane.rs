@@ -8,7 +8,7 @@
 
 use super::{check_finite, plane_offset, project_onto_plane, rayshade_coord_sys};
 use super::{GeometryError, HitGeometry, ShapeHit};
-use crate::math::{Ray, Vec2, Vec3};
+use crate::math::{Ray, RayPacket, Vec2, Vec3, F4, PACKET_LANES};
 
 #[derive(Clone, Debug)]
 pub struct Plane {
@@ -42,6 +42,25 @@ impl Plane {
         let t = (self.plane_d - self.normal.dot(ray.origin)) / self.normal.dot(ray.dir);
         // Rejects NaN and ±∞ from parallel rays too.
         (t > t_min && t < t_max).then_some(ShapeHit::new(t, Vec2::default()))
+    }
+
+    /// [`Self::intersect`] for each ray of a packet, as
+    /// [`super::Sphere::intersect_packet`].
+    #[inline]
+    pub fn intersect_packet(
+        &self,
+        rays: &RayPacket,
+        t_min: f32,
+        t_max: &[f32; PACKET_LANES],
+    ) -> (u32, [f32; PACKET_LANES]) {
+        let [ox, oy, oz] = rays.origin;
+        let [dx, dy, dz] = rays.dir;
+        let n = self.normal;
+        let (nx, ny, nz) = (F4::splat(n.x), F4::splat(n.y), F4::splat(n.z));
+        let t = (F4::splat(self.plane_d) - (nx * ox + ny * oy + nz * oz))
+            / (nx * dx + ny * dy + nz * dz);
+        let hit = t.gt(F4::splat(t_min)) & t.lt(F4(*t_max));
+        (hit.bits(), t.0)
     }
 
     /// [`Self::hit_geometry`] without (u, v) and its derivatives (left zero).

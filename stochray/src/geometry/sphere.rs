@@ -10,7 +10,7 @@ use super::{
     check_bounds, check_finite, check_radius, check_radius_squared, pad_bounds, GeometryError,
 };
 use super::{HitGeometry, ShapeHit};
-use crate::math::{Aabb, Ray, Vec2, Vec3};
+use crate::math::{Aabb, Ray, RayPacket, Vec2, Vec3, F4, PACKET_LANES};
 
 #[derive(Clone, Debug)]
 pub struct Sphere {
@@ -78,6 +78,43 @@ impl Sphere {
             return None;
         };
         (t < t_max).then_some(ShapeHit::new(t, Vec2::default()))
+    }
+
+    /// [`Self::intersect`] for each ray of a packet, the lane `i` bounded by
+    /// `t_max[i]`: bit `i` of the mask is set for a hit at distance `t[i]`.
+    /// The same operations in the same order, lane by lane, without branches.
+    #[inline]
+    pub fn intersect_packet(
+        &self,
+        rays: &RayPacket,
+        t_min: f32,
+        t_max: &[f32; PACKET_LANES],
+    ) -> (u32, [f32; PACKET_LANES]) {
+        let [ox, oy, oz] = rays.origin;
+        let [dx, dy, dz] = rays.dir;
+        let center = self.center;
+        let (cx, cy, cz) = (
+            F4::splat(center.x) - ox,
+            F4::splat(center.y) - oy,
+            F4::splat(center.z) - oz,
+        );
+        let b = cx * dx + cy * dy + cz * dz;
+        let (px, py, pz) = (cx - dx * b, cy - dy * b, cz - dz * b);
+        let radius_sq = F4::splat(self.radius_sq);
+        let discriminant = radius_sq - (px * px + py * py + pz * pz);
+        let c = (cx * cx + cy * cy + cz * cz) - radius_sq;
+        let q = b + discriminant.sqrt().copysign(b);
+        let r0 = c / q;
+        let ordered = r0.le(q);
+        let zero = F4::splat(0.0);
+        let tangent = q.eq(zero);
+        let near = F4::select(tangent, zero, F4::select(ordered, r0, q));
+        let far = F4::select(tangent, zero, F4::select(ordered, q, r0));
+        let t_min = F4::splat(t_min);
+        let nearest = F4::select(near.gt(t_min), near, far);
+        // `!(d < 0)`, as the single ray's test rejects: NaN goes on (to a miss).
+        let hit = !discriminant.lt(zero) & nearest.gt(t_min) & nearest.lt(F4(*t_max));
+        (hit.bits(), nearest.0)
     }
 
     /// [`Self::hit_geometry`] without (u, v) and its derivatives (left zero).

@@ -1,10 +1,12 @@
 //! Vectors, rays, boxes and the few numeric helpers everything else uses.
 
+mod lanes;
 mod ray;
 mod transform;
 mod vec3;
 
-pub use ray::{Aabb, Ray};
+pub use lanes::{F4, M4};
+pub use ray::{Aabb, Ray, RayPacket, PACKET_LANES};
 pub use transform::Transform;
 pub use vec3::{Color, Vec2, Vec3};
 

@@ -1,6 +1,6 @@
 //! Rays and axis-aligned bounding boxes.
 
-use super::Vec3;
+use super::{Vec3, F4};
 
 /// A ray `origin + t * dir`. `dir` is unit length for every ray the renderer
 /// traces, so `t` is a distance (Rayshade's extinction and fog need distances).
@@ -25,6 +25,30 @@ impl Ray {
     #[inline]
     pub fn at(&self, t: f32) -> Vec3 {
         self.origin + self.dir * t
+    }
+}
+
+/// Rays traced together: the camera rays of a pixel, four at a time.
+pub const PACKET_LANES: usize = 4;
+
+/// [`PACKET_LANES`] rays with their components side by side (lane `i` is
+/// ray `i`), so that a primitive's test runs on all of them in one set of
+/// SSE instructions. Each lane does exactly the floating-point operations the
+/// single-ray test does, in the same order, so it finds the same bits.
+#[derive(Clone, Copy, Debug)]
+pub struct RayPacket {
+    pub origin: [F4; 3],
+    pub dir: [F4; 3],
+}
+
+impl RayPacket {
+    /// The packet of `rays` (component `axis` of ray `i` at `[axis][i]`).
+    #[inline]
+    pub fn new(rays: &[Ray; PACKET_LANES]) -> RayPacket {
+        RayPacket {
+            origin: [0, 1, 2].map(|axis| F4(rays.map(|r| r.origin[axis]))),
+            dir: [0, 1, 2].map(|axis| F4(rays.map(|r| r.dir[axis]))),
+        }
     }
 }
 

@@ -32,7 +32,7 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::image_io::RgbImage;
-use crate::math::{Color, Vec2};
+use crate::math::{Color, Vec2, PACKET_LANES};
 use crate::sampling::{PatternCache, PixelSampler, SamplerKind};
 use crate::scene::Scene;
 use crate::shading::{Integrator, RayStats, SampleRef};
@@ -538,6 +538,39 @@ fn trace_samples(
     // Each of the N×N samples covers 1/N of the pixel: its cone starts that wide.
     let cone_spread = scene.camera.pixel_angle() / n as f32;
     let sampler = PixelSampler::new(config.sampler, x, y, config.seed, n, scene.settings.jitter);
+    if !config.aovs {
+        // Camera rays four at a time: their closest hits found together, then
+        // each shaded as it would be alone. (With AOVs, one at a time below:
+        // the guides follow each ray's own hit.)
+        for start in (first..end).step_by(PACKET_LANES) {
+            let lanes = (end - start).min(PACKET_LANES as u32);
+            let mut offsets = [Vec2::default(); PACKET_LANES];
+            let mut rays =
+                [crate::math::Ray::new(Default::default(), Default::default()); PACKET_LANES];
+            for lane in 0..PACKET_LANES {
+                // A short packet's spare lanes repeat its last ray (traced, not shaded).
+                let index = start + (lane as u32).min(lanes - 1);
+                (offsets[lane], rays[lane]) = camera_sample(scene, &sampler, cache, (x, y), index);
+            }
+            let hits = scene.geometry.closest_hit_packet(&rays, (1 << lanes) - 1);
+            for lane in 0..lanes as usize {
+                let mut s = SampleRef {
+                    sampler: &sampler,
+                    cache,
+                    index: start + lane as u32,
+                };
+                let c = integrator.camera_ray_from_hit(
+                    &rays[lane],
+                    hits[lane],
+                    cone_spread,
+                    &mut s,
+                    stats,
+                );
+                sink(offsets[lane], c, None);
+            }
+        }
+        return;
+    }
     for index in first..end {
         let (offset, ray) = camera_sample(scene, &sampler, cache, (x, y), index);
         let mut s = SampleRef {
@@ -545,13 +578,8 @@ fn trace_samples(
             cache,
             index,
         };
-        if config.aovs {
-            let (c, guides) = integrator.camera_ray_with_guides(&ray, cone_spread, &mut s, stats);
-            sink(offset, c, Some(&aov::sample(scene, guides)));
-        } else {
-            let c = integrator.camera_ray(&ray, cone_spread, &mut s, stats);
-            sink(offset, c, None);
-        }
+        let (c, guides) = integrator.camera_ray_with_guides(&ray, cone_spread, &mut s, stats);
+        sink(offset, c, Some(&aov::sample(scene, guides)));
     }
 }
 

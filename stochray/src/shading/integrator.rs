@@ -271,6 +271,22 @@ impl<'a> Integrator<'a> {
         self.trace(ray, &self.camera_state(cone_spread), s, stats).0
     }
 
+    /// [`Integrator::camera_ray`] once the ray's closest hit is known (from
+    /// [`crate::accel::Accelerator::closest_hit_packet`]).
+    #[inline]
+    pub fn camera_ray_from_hit(
+        &self,
+        ray: &Ray,
+        hit: Option<(u32, crate::geometry::ShapeHit)>,
+        cone_spread: f32,
+        s: &mut SampleRef,
+        stats: &mut RayStats,
+    ) -> Color {
+        stats.camera += 1;
+        self.trace_from(ray, hit, &self.camera_state(cone_spread), s, stats)
+            .0
+    }
+
     /// [`Integrator::camera_ray`]'s colour and, from the same closest hit,
     /// what the denoiser's guides see along the ray ([`FirstHit`]; `None` on
     /// a miss). The guides draw no sample numbers, so the colour is the one

@@ -1,0 +1,135 @@
+//! A packet of rays must find, lane by lane, the hits single rays find.
+
+use super::*;
+use crate::geometry::{AxisBox, Cone, Disc, Plane, Sphere};
+use crate::sampling::rng::SplitMix64;
+
+fn uniform(rng: &mut SplitMix64, lo: f32, hi: f32) -> f32 {
+    lo + (hi - lo) * ((rng.next() >> 40) as f32 / (1u64 << 24) as f32)
+}
+
+fn floor(v: Vec3) -> Vec3 {
+    Vec3::new(v.x.floor(), v.y.floor(), v.z.floor())
+}
+
+fn point(rng: &mut SplitMix64, lo: f32, hi: f32) -> Vec3 {
+    Vec3::new(
+        uniform(rng, lo, hi),
+        uniform(rng, lo, hi),
+        uniform(rng, lo, hi),
+    )
+}
+
+/// A random scene of every primitive the packets test at once, and some
+/// they test lane by lane; boxes with faces on integer planes, so that rays
+/// from integer points graze them.
+fn scene(rng: &mut SplitMix64, count: usize) -> Vec<Shape> {
+    let mut shapes = vec![Shape::Plane(
+        Plane::new(Vec3::new(0.0, 0.0, -6.0), Vec3::new(0.1, 0.2, 1.0)).unwrap(),
+    )];
+    for i in 0..count {
+        let c = point(rng, -5.0, 5.0);
+        let r = uniform(rng, 0.2, 1.5);
+        shapes.push(match i % 4 {
+            0 => Shape::Sphere(Sphere::new(c, r).unwrap()),
+            1 => Shape::Box(AxisBox::new(floor(c), floor(c) + Vec3::splat(1.0)).unwrap()),
+            2 => Shape::Cone(Box::new(
+                Cone::cylinder(r * 0.5, c, c + point(rng, -1.0, 1.0)).unwrap(),
+            )),
+            _ => Shape::Disc(Disc::new(c, point(rng, -1.0, 1.0), r).unwrap()),
+        });
+    }
+    shapes
+}
+
+/// Four rays from near one eye through nearby points, as a pixel's samples
+/// are, or (every other packet) four unrelated rays.
+fn packet(rng: &mut SplitMix64, coherent: bool) -> [Ray; PACKET_LANES] {
+    let eye = point(rng, -12.0, 12.0);
+    let target = point(rng, -4.0, 4.0);
+    [0; PACKET_LANES].map(|_| {
+        let (o, t) = if coherent {
+            (eye, target + point(rng, -0.3, 0.3))
+        } else {
+            (point(rng, -12.0, 12.0), point(rng, -4.0, 4.0))
+        };
+        // Some origins on integer points: on the boxes' face planes.
+        let o = if rng.next().is_multiple_of(4) {
+            floor(o)
+        } else {
+            o
+        };
+        Ray::new(o, (t - o).normalize())
+    })
+}
+
+#[test]
+fn packets_find_the_hits_single_rays_find() {
+    let mut rng = SplitMix64::new(17);
+    let mut hits = 0;
+    for (round, count) in [1, 3, 4, 9, 40, 200].into_iter().enumerate() {
+        let accel = Accelerator::new(scene(&mut rng, count));
+        for k in 0..2_000 {
+            let rays = packet(&mut rng, k % 2 == 0);
+            let active = match k % 5 {
+                0 => 0b0001,
+                1 => 0b0111,
+                2 => 0b1010,
+                _ => 0b1111,
+            };
+            let together = accel.closest_hit_packet(&rays, active);
+            for (lane, ray) in rays.iter().enumerate() {
+                let alone = if active >> lane & 1 == 1 {
+                    accel.closest_hit(ray, 0.0, f32::INFINITY)
+                } else {
+                    None
+                };
+                match (together[lane], alone) {
+                    (Some((a, ha)), Some((b, hb))) => {
+                        assert_eq!(a, b, "round {round}, packet {k}, lane {lane}");
+                        assert_eq!(ha.t.to_bits(), hb.t.to_bits());
+                        assert_eq!(ha.param, hb.param);
+                        hits += 1;
+                    }
+                    (None, None) => {}
+                    other => panic!("round {round}, packet {k}, lane {lane}: {other:?}"),
+                }
+            }
+        }
+    }
+    assert!(hits > 10_000, "only {hits} hits: the test sees too little");
+}
+
+#[test]
+fn primitives_test_four_lanes_as_four_single_rays() {
+    let mut rng = SplitMix64::new(29);
+    let shapes = scene(&mut rng, 60);
+    let mut hits = 0;
+    for k in 0..4_000 {
+        let rays = packet(&mut rng, k % 3 != 0);
+        let packed = RayPacket::new(&rays);
+        let t_min = if k % 7 == 0 { 0.5 } else { 0.0 };
+        let t_max = [0; PACKET_LANES].map(|_| match rng.next() % 3 {
+            0 => f32::INFINITY,
+            _ => uniform(&mut rng, 1.0, 30.0),
+        });
+        for shape in &shapes {
+            let (mask, found) = shape.intersect_packet(&rays, &packed, t_min, &t_max, 0b1111);
+            for lane in 0..PACKET_LANES {
+                let alone = shape.intersect(&rays[lane], t_min, t_max[lane]);
+                assert_eq!(
+                    mask >> lane & 1 == 1,
+                    alone.is_some(),
+                    "{shape:?} {:?}",
+                    rays[lane]
+                );
+                if let Some(h) = alone {
+                    assert_eq!(found[lane].t.to_bits(), h.t.to_bits());
+                    assert_eq!(found[lane].param, h.param);
+                    hits += 1;
+                }
+            }
+        }
+    }
+    assert!(hits > 5_000, "only {hits} hits");
+}

@@ -1,0 +1,264 @@
+//! Four `f32` lanes side by side, for testing a packet of rays at once
+//! ([`super::RayPacket`]): one SSE instruction per operation on x86-64, a
+//! plain loop elsewhere. Every operation is IEEE-exact per lane (add, sub,
+//! mul, div, sqrt), so a lane computes the very bits the scalar code does when
+//! it performs the same operations in the same order.
+
+use std::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
+
+#[cfg(target_arch = "x86_64")]
+use std::arch::x86_64::*;
+
+/// Four `f32` lanes.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(16))]
+pub struct F4(pub [f32; 4]);
+
+/// Four lanes of a comparison: all bits set where true.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(16))]
+pub struct M4([u32; 4]);
+
+#[cfg(target_arch = "x86_64")]
+impl F4 {
+    #[inline(always)]
+    fn m(self) -> __m128 {
+        // SAFETY: SSE is part of x86-64; `F4` is 16-byte aligned.
+        unsafe { _mm_load_ps(self.0.as_ptr()) }
+    }
+
+    #[inline(always)]
+    fn from_m(v: __m128) -> F4 {
+        let mut out = F4([0.0; 4]);
+        // SAFETY: as above.
+        unsafe { _mm_store_ps(out.0.as_mut_ptr(), v) };
+        out
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl M4 {
+    #[inline(always)]
+    fn m(self) -> __m128 {
+        // SAFETY: SSE is part of x86-64; `M4` is 16-byte aligned.
+        unsafe { _mm_load_ps(self.0.as_ptr() as *const f32) }
+    }
+
+    #[inline(always)]
+    fn from_m(v: __m128) -> M4 {
+        let mut out = M4([0; 4]);
+        // SAFETY: as above.
+        unsafe { _mm_store_ps(out.0.as_mut_ptr() as *mut f32, v) };
+        out
+    }
+}
+
+/// `lanes!(a, b, |x, y| expr, _mm_op)`: the SSE instruction on x86-64, the
+/// expression lane by lane elsewhere.
+macro_rules! lanes {
+    ($a:expr, $b:expr, |$x:ident, $y:ident| $e:expr, $sse:ident) => {{
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: SSE is part of x86-64.
+        let r = F4::from_m(unsafe { $sse($a.m(), $b.m()) });
+        #[cfg(not(target_arch = "x86_64"))]
+        let r = F4([0, 1, 2, 3].map(|i| {
+            let ($x, $y) = ($a.0[i], $b.0[i]);
+            $e
+        }));
+        r
+    }};
+}
+
+macro_rules! compare {
+    ($a:expr, $b:expr, |$x:ident, $y:ident| $e:expr, $sse:ident) => {{
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: SSE is part of x86-64.
+        let r = M4::from_m(unsafe { $sse($a.m(), $b.m()) });
+        #[cfg(not(target_arch = "x86_64"))]
+        let r = M4([0, 1, 2, 3].map(|i| {
+            let ($x, $y) = ($a.0[i], $b.0[i]);
+            if $e {
+                u32::MAX
+            } else {
+                0
+            }
+        }));
+        r
+    }};
+}
+
+impl F4 {
+    #[inline(always)]
+    pub fn splat(v: f32) -> F4 {
+        F4([v; 4])
+    }
+
+    /// Lane by lane `self.sqrt()`.
+    #[inline(always)]
+    pub fn sqrt(self) -> F4 {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: SSE is part of x86-64.
+        return F4::from_m(unsafe { _mm_sqrt_ps(self.m()) });
+        #[cfg(not(target_arch = "x86_64"))]
+        F4(self.0.map(f32::sqrt))
+    }
+
+    /// Lane by lane `self.copysign(sign)`.
+    #[inline(always)]
+    pub fn copysign(self, sign: F4) -> F4 {
+        let bit = M4([0x8000_0000; 4]);
+        F4::select(bit, sign, self)
+    }
+
+    /// Lane by lane `self < o`.
+    #[inline(always)]
+    pub fn lt(self, o: F4) -> M4 {
+        compare!(self, o, |x, y| x < y, _mm_cmplt_ps)
+    }
+
+    #[inline(always)]
+    pub fn le(self, o: F4) -> M4 {
+        compare!(self, o, |x, y| x <= y, _mm_cmple_ps)
+    }
+
+    #[inline(always)]
+    pub fn gt(self, o: F4) -> M4 {
+        compare!(self, o, |x, y| x > y, _mm_cmpgt_ps)
+    }
+
+    #[inline(always)]
+    pub fn eq(self, o: F4) -> M4 {
+        compare!(self, o, |x, y| x == y, _mm_cmpeq_ps)
+    }
+
+    /// `if m { a } else { b }` lane by lane (bit by bit, for any mask).
+    #[inline(always)]
+    pub fn select(m: M4, a: F4, b: F4) -> F4 {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: SSE is part of x86-64.
+        return F4::from_m(unsafe {
+            _mm_or_ps(_mm_and_ps(m.m(), a.m()), _mm_andnot_ps(m.m(), b.m()))
+        });
+        #[cfg(not(target_arch = "x86_64"))]
+        F4([0, 1, 2, 3]
+            .map(|i| f32::from_bits((m.0[i] & a.0[i].to_bits()) | (!m.0[i] & b.0[i].to_bits()))))
+    }
+}
+
+impl M4 {
+    /// Bit `i` set for each true lane `i`.
+    #[inline(always)]
+    pub fn bits(self) -> u32 {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: SSE is part of x86-64.
+        return unsafe { _mm_movemask_ps(self.m()) as u32 };
+        #[cfg(not(target_arch = "x86_64"))]
+        self.0
+            .iter()
+            .enumerate()
+            .fold(0, |bits, (i, &m)| bits | (m >> 31) << i)
+    }
+}
+
+impl Add for F4 {
+    type Output = F4;
+    #[inline(always)]
+    fn add(self, o: F4) -> F4 {
+        lanes!(self, o, |x, y| x + y, _mm_add_ps)
+    }
+}
+
+impl Sub for F4 {
+    type Output = F4;
+    #[inline(always)]
+    fn sub(self, o: F4) -> F4 {
+        lanes!(self, o, |x, y| x - y, _mm_sub_ps)
+    }
+}
+
+impl Mul for F4 {
+    type Output = F4;
+    #[inline(always)]
+    fn mul(self, o: F4) -> F4 {
+        lanes!(self, o, |x, y| x * y, _mm_mul_ps)
+    }
+}
+
+impl Div for F4 {
+    type Output = F4;
+    #[inline(always)]
+    fn div(self, o: F4) -> F4 {
+        lanes!(self, o, |x, y| x / y, _mm_div_ps)
+    }
+}
+
+impl BitAnd for M4 {
+    type Output = M4;
+    #[inline(always)]
+    fn bitand(self, o: M4) -> M4 {
+        M4([0, 1, 2, 3].map(|i| self.0[i] & o.0[i]))
+    }
+}
+
+impl BitOr for M4 {
+    type Output = M4;
+    #[inline(always)]
+    fn bitor(self, o: M4) -> M4 {
+        M4([0, 1, 2, 3].map(|i| self.0[i] | o.0[i]))
+    }
+}
+
+impl Not for M4 {
+    type Output = M4;
+    #[inline(always)]
+    fn not(self) -> M4 {
+        M4(self.0.map(|m| !m))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every lane operation gives the scalar operation's bits, on ordinary
+    /// values, zeros of both signs, infinities, NaN and random bit patterns.
+    #[test]
+    fn lanes_equal_scalar_operations_bit_for_bit() {
+        let mut values = vec![
+            0.0,
+            -0.0,
+            1.0,
+            -1.5,
+            1e-39,
+            3e38,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ];
+        let mut rng = crate::sampling::rng::SplitMix64::new(11);
+        for _ in 0..400 {
+            values.push(f32::from_bits((rng.next() >> 32) as u32));
+        }
+        let same = |a: f32, b: f32| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        for w in values.windows(8) {
+            let a = F4([w[0], w[1], w[2], w[3]]);
+            let b = F4([w[4], w[5], w[6], w[7]]);
+            let mask = |m: M4| (0..4).map(|i| m.bits() >> i & 1 == 1).collect::<Vec<_>>();
+            for i in 0..4 {
+                let (x, y) = (a.0[i], b.0[i]);
+                assert!(same((a + b).0[i], x + y));
+                assert!(same((a - b).0[i], x - y));
+                assert!(same((a * b).0[i], x * y));
+                assert!(same((a / b).0[i], x / y));
+                assert!(same(a.sqrt().0[i], x.sqrt()));
+                assert_eq!(a.copysign(b).0[i].to_bits(), x.copysign(y).to_bits());
+                assert_eq!(mask(a.lt(b))[i], x < y);
+                assert_eq!(mask(a.le(b))[i], x <= y);
+                assert_eq!(mask(a.gt(b))[i], x > y);
+                assert_eq!(mask(a.eq(b))[i], x == y);
+                let pick = F4::select(a.lt(b), a, b).0[i];
+                assert_eq!(pick.to_bits(), if x < y { x } else { y }.to_bits());
+            }
+        }
+    }
+}
