@@ -126,7 +126,7 @@ fn rayshade_side_of_boundaries_along(
     let n = [normal.x, normal.y, normal.z];
     for axis in 0..3 {
         let t = q[axis];
-        let k = t.round();
+        let k = round_by_cast(t);
         let tolerance = on_boundary_tolerance(t);
         if (t - k).abs() > tolerance {
             continue;
@@ -191,7 +191,7 @@ pub fn other_coverage(p: Vec3, widths: Vec3) -> f32 {
 /// Mean of s (±1 by the parity of ⌊t⌋) over [t − w/2, t + w/2].
 fn square_wave_mean(t: f32, width: f32) -> f64 {
     // Reduce to one period first so that the small footprint's digits survive.
-    let t = f64::from(t).rem_euclid(2.0);
+    let t = rem_two(f64::from(t));
     let width = f64::from(width);
     if width.is_nan() || width < 1e-9 {
         return if t < 1.0 { 1.0 } else { -1.0 };
@@ -202,7 +202,7 @@ fn square_wave_mean(t: f32, width: f32) -> f64 {
 
 /// ∫₀ᵗ s: 0 at even integers, 1 at odd ones, linear between.
 fn triangle_wave(t: f64) -> f64 {
-    let r = t.rem_euclid(2.0);
+    let r = rem_two(t);
     if r < 1.0 {
         r
     } else {
@@ -210,11 +210,95 @@ fn triangle_wave(t: f64) -> f64 {
     }
 }
 
+/// `t.rem_euclid(2.0)` without `fmod` (a software routine of ~100
+/// instructions here: 7 % of a checkered scene). `t − 2⌊t/2⌋` is the same
+/// number: `t/2` and `2⌊t/2⌋` are exact, and the difference is the exact
+/// remainder (plus 2 for a negative `t`, rounded once, as `rem_euclid`
+/// rounds `r + 2`); only a zero's sign may differ, which no caller sees.
+#[inline]
+fn rem_two(t: f64) -> f64 {
+    t - 2.0 * floor_by_cast(t * 0.5)
+}
+
+/// `v.floor()` by a truncating conversion (baseline x86-64 has no rounding
+/// instruction, so `floor` is a library call); from 2⁵² on every `f64` is
+/// an integer already (and ±∞, NaN stay as they are). `-0.0` gives `+0.0`.
+#[inline]
+fn floor_by_cast(v: f64) -> f64 {
+    if !(v.abs() < 4_503_599_627_370_496.0) {
+        return v;
+    }
+    let t = v as i64 as f64;
+    if t > v {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
+/// `t.round()` (half away from zero) by a truncating conversion, as
+/// [`floor_by_cast`]: the fraction `t − trunc(t)` is exact.
+#[inline]
+fn round_by_cast(t: f32) -> f32 {
+    if !(t.abs() < 8_388_608.0) {
+        return t;
+    }
+    let whole = t as i32 as f32;
+    let rounded = if (t - whole).abs() >= 0.5 {
+        whole + 1.0f32.copysign(t)
+    } else {
+        whole
+    };
+    rounded.copysign(t)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::math::{Color, Vec2};
     use crate::sampling::rng::{mix32, unit_f32};
+
+    #[test]
+    fn the_cast_rounding_equals_the_library_rounding() {
+        let mut values = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -2.5,
+            0.49999997,
+            -0.49999997,
+            2.0,
+            -2.0,
+            -1e-30,
+            8_388_607.5,
+            -8_388_608.0,
+            1e30,
+            -3e38,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ];
+        for i in 0..20_000u32 {
+            values.push(f32::from_bits(mix32(i)));
+            values.push((random(i) - 0.5) * 40.0);
+        }
+        // Equal, or both NaN, or zeros of either sign.
+        let same64 = |a: f64, b: f64| a == b || (a.is_nan() && b.is_nan());
+        for &v in &values {
+            let r = round_by_cast(v);
+            assert!(
+                r.to_bits() == v.round().to_bits() || (r.is_nan() && v.is_nan()),
+                "{v}"
+            );
+            let w = f64::from(v);
+            assert!(same64(rem_two(w), w.rem_euclid(2.0)), "{v}");
+            assert!(same64(floor_by_cast(w), w.floor()), "{v}");
+            let small = w * 1e-3;
+            assert!(same64(rem_two(small), small.rem_euclid(2.0)), "{small}");
+        }
+    }
 
     fn random(i: u32) -> f32 {
         unit_f32(mix32(i.wrapping_mul(0x2545_F491) ^ 0xABCD_1234))
