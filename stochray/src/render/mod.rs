@@ -538,22 +538,25 @@ fn trace_samples(
     // Each of the N×N samples covers 1/N of the pixel: its cone starts that wide.
     let cone_spread = scene.camera.pixel_angle() / n as f32;
     let sampler = PixelSampler::new(config.sampler, x, y, config.seed, n, scene.settings.jitter);
+    let mut first = first;
     if !config.aovs {
         // Camera rays four at a time: their closest hits found together, then
-        // each shaded as it would be alone. (With AOVs, one at a time below:
-        // the guides follow each ray's own hit.)
-        for start in (first..end).step_by(PACKET_LANES) {
-            let lanes = (end - start).min(PACKET_LANES as u32);
+        // each shaded as it would be alone. A last one to three samples (and
+        // the adaptive modes' jobs of a sample or two) go singly below, as do
+        // all with AOVs (the guides follow each ray's own hit).
+        let packets = (end - first) / PACKET_LANES as u32;
+        for start in (first..).step_by(PACKET_LANES).take(packets as usize) {
             let mut offsets = [Vec2::default(); PACKET_LANES];
             let mut rays =
                 [crate::math::Ray::new(Default::default(), Default::default()); PACKET_LANES];
             for lane in 0..PACKET_LANES {
-                // A short packet's spare lanes repeat its last ray (traced, not shaded).
-                let index = start + (lane as u32).min(lanes - 1);
+                let index = start + lane as u32;
                 (offsets[lane], rays[lane]) = camera_sample(scene, &sampler, cache, (x, y), index);
             }
-            let hits = scene.geometry.closest_hit_packet(&rays, (1 << lanes) - 1);
-            for lane in 0..lanes as usize {
+            let hits = scene
+                .geometry
+                .closest_hit_packet(&rays, (1 << PACKET_LANES) - 1);
+            for lane in 0..PACKET_LANES {
                 let mut s = SampleRef {
                     sampler: &sampler,
                     cache,
@@ -569,7 +572,7 @@ fn trace_samples(
                 sink(offsets[lane], c, None);
             }
         }
-        return;
+        first += packets * PACKET_LANES as u32;
     }
     for index in first..end {
         let (offset, ray) = camera_sample(scene, &sampler, cache, (x, y), index);
@@ -578,8 +581,13 @@ fn trace_samples(
             cache,
             index,
         };
-        let (c, guides) = integrator.camera_ray_with_guides(&ray, cone_spread, &mut s, stats);
-        sink(offset, c, Some(&aov::sample(scene, guides)));
+        if config.aovs {
+            let (c, guides) = integrator.camera_ray_with_guides(&ray, cone_spread, &mut s, stats);
+            sink(offset, c, Some(&aov::sample(scene, guides)));
+        } else {
+            let c = integrator.camera_ray(&ray, cone_spread, &mut s, stats);
+            sink(offset, c, None);
+        }
     }
 }
 
