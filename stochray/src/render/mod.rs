@@ -32,7 +32,7 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::image_io::RgbImage;
-use crate::math::{Color, Vec2};
+use crate::math::{Color, Vec2, PACKET_LANES};
 use crate::sampling::{PatternCache, PixelSampler, SamplerKind};
 use crate::scene::Scene;
 use crate::shading::{Integrator, RayStats, SampleRef};
@@ -539,6 +539,42 @@ fn trace_samples(
     // Each of the N×N samples covers 1/N of the pixel: its cone starts that wide.
     let cone_spread = scene.camera.pixel_angle() / n as f32;
     let sampler = PixelSampler::new(config.sampler, x, y, config.seed, n, scene.settings.jitter);
+    let mut first = first;
+    if !config.aovs {
+        // Camera rays four at a time: their closest hits found together, then
+        // each shaded as it would be alone. A last one to three samples (and
+        // the adaptive modes' jobs of a sample or two) go singly below, as do
+        // all with AOVs (the guides follow each ray's own hit).
+        let packets = (end - first) / PACKET_LANES as u32;
+        for start in (first..).step_by(PACKET_LANES).take(packets as usize) {
+            let mut offsets = [Vec2::default(); PACKET_LANES];
+            let mut rays =
+                [crate::math::Ray::new(Default::default(), Default::default()); PACKET_LANES];
+            for lane in 0..PACKET_LANES {
+                let index = start + lane as u32;
+                (offsets[lane], rays[lane]) = camera_sample(scene, &sampler, cache, (x, y), index);
+            }
+            let hits = scene
+                .geometry
+                .closest_hit_packet(&rays, (1 << PACKET_LANES) - 1);
+            for lane in 0..PACKET_LANES {
+                let mut s = SampleRef {
+                    sampler: &sampler,
+                    cache,
+                    index: start + lane as u32,
+                };
+                let c = integrator.camera_ray_from_hit(
+                    &rays[lane],
+                    hits[lane],
+                    cone_spread,
+                    &mut s,
+                    stats,
+                );
+                sink(offsets[lane], c, None);
+            }
+        }
+        first += packets * PACKET_LANES as u32;
+    }
     for index in first..end {
         let (offset, ray) = camera_sample(scene, &sampler, cache, (x, y), index);
         let mut s = SampleRef {
