@@ -189,26 +189,45 @@ impl CrossingList {
         from: f32,
         named: impl Fn(ShapeHit) -> ShapeHit,
     ) {
+        if let Shape::Cone(cone) = part {
+            // Both roots from one solve: the same hits as two queries.
+            for hit in cone.crossings(ray, from).into_iter().flatten() {
+                if !self.insert(named(hit)) {
+                    return;
+                }
+            }
+            return;
+        }
         let mut after = from;
         for _ in 0..most_crossings(part).unwrap_or(0) {
             let Some(hit) = part.intersect(ray, after, f32::INFINITY) else {
                 break;
             };
             after = hit.t;
-            if self.len == LIST_LEN {
-                // Cannot happen for a listable shape; a key nothing matches
-                // sends every query back to the shape itself.
-                self.key = u64::MAX;
+            if !self.insert(named(hit)) {
                 return;
             }
-            let mut k = self.len;
-            while k > 0 && self.hits[k - 1].t > hit.t {
-                self.hits[k] = self.hits[k - 1];
-                k -= 1;
-            }
-            self.hits[k] = named(hit);
-            self.len += 1;
         }
+    }
+
+    /// Inserts `hit` after the listed ones not farther; false if the list
+    /// is full.
+    #[inline]
+    fn insert(&mut self, hit: ShapeHit) -> bool {
+        if self.len == LIST_LEN {
+            // Cannot happen for a listable shape; a key nothing matches
+            // sends every query back to the shape itself.
+            self.key = u64::MAX;
+            return false;
+        }
+        let mut k = self.len;
+        while k > 0 && self.hits[k - 1].t > hit.t {
+            self.hits[k] = self.hits[k - 1];
+            k -= 1;
+        }
+        self.hits[k] = hit;
+        self.len += 1;
+        true
     }
 
     /// The first listed crossing beyond `after`, if this list answers
@@ -818,5 +837,58 @@ mod tests {
             }
         }
         assert!(surfaces > 3000, "only {surfaces} surfaces compared");
+    }
+
+    #[test]
+    fn a_cone_lists_both_crossings_as_two_queries_find_them() {
+        // `Cone::crossings` (one solve) against `intersect` asked twice, the
+        // second time from the first hit, on random cones and cylinders and
+        // rays from outside, inside and along the axis; and, the truncated
+        // cone being convex, the point halfway between two crossings lies
+        // in the solid (a brute-force membership test).
+        use super::super::Cone;
+        let mut state = 11u64;
+        let mut pairs = 0;
+        for case in 0..20_000 {
+            let mut u = || uniform(&mut state);
+            let base = v(u() * 2.0 - 1.0, u() * 2.0 - 1.0, u() * 2.0 - 1.0);
+            let axis = v(u() - 0.5, u() - 0.5, u() - 0.5).normalize();
+            let length = 0.3 + u() * 2.0;
+            let r0 = 0.1 + u();
+            let r1 = if case % 3 == 0 { r0 } else { u() * 1.5 };
+            let apex = base + axis * length;
+            let Ok(cone) = Cone::new(r0, base, r1, apex) else {
+                continue;
+            };
+            let origin = match case % 4 {
+                0 => base + (apex - base) * u(),
+                _ => v(u() * 8.0 - 4.0, u() * 8.0 - 4.0, u() * 8.0 - 4.0),
+            };
+            let target = match case % 5 {
+                0 => origin + axis,
+                _ => base + (apex - base) * u() + v(u() - 0.5, u() - 0.5, u() - 0.5),
+            };
+            let Some(dir) = (target - origin).try_normalize() else {
+                continue;
+            };
+            let r = Ray::new(origin, dir);
+            let from = if case % 7 == 0 { u() * 3.0 } else { 0.0 };
+            let first = cone.intersect(&r, from, f32::INFINITY);
+            let second = first.and_then(|hit| cone.intersect(&r, hit.t, f32::INFINITY));
+            assert_eq!(cone.crossings(&r, from), [first, second], "case {case}");
+            if let (Some(a), Some(b)) = (first, second) {
+                pairs += 1;
+                let p = r.at((a.t + b.t) / 2.0) - base;
+                let z = p.dot(axis);
+                let radius = r0 + (r1 - r0) * z / length;
+                let off_axis = (p - axis * z).length();
+                assert!(z > -1e-3 && z < length + 1e-3, "case {case}: z = {z}");
+                assert!(
+                    off_axis <= radius + 1e-3,
+                    "case {case}: {off_axis} > {radius}"
+                );
+            }
+        }
+        assert!(pairs > 2000, "only {pairs} pairs of crossings");
     }
 }

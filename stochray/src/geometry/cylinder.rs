@@ -91,6 +91,30 @@ impl Cone {
 
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
+        self.hits_within_height(ray)
+            .into_iter()
+            .flatten()
+            .find(|hit| hit.t > t_min && hit.t < t_max)
+    }
+
+    /// Both crossings beyond `t_min` from one solve, nearest first: what
+    /// [`Self::intersect`] finds from `t_min` and then from that first hit's
+    /// `t` on (a CSG operand's list of its crossings).
+    #[inline]
+    pub fn crossings(&self, ray: &Ray, t_min: f32) -> [Option<ShapeHit>; 2] {
+        let beyond = |after: f32| move |hit: &ShapeHit| hit.t > after && hit.t < f32::INFINITY;
+        match self.hits_within_height(ray) {
+            [Some(first), second] if beyond(t_min)(&first) => {
+                [Some(first), second.filter(beyond(first.t))]
+            }
+            [_, second] => [second.filter(beyond(t_min)), None],
+        }
+    }
+
+    /// The roots of the ray's quadratic that lie within the cone's height,
+    /// smaller first, whatever their distance.
+    #[inline(always)]
+    fn hits_within_height(&self, ray: &Ray) -> [Option<ShapeHit>; 2] {
         // |perp(o) + t perp(d)|² = (r0 + k (oz + t dz))², in f64: the quadratic's
         // coefficients cancel badly in f32 for long thin shapes.
         // Solved from the ray's closest approach to the middle of the axis, `shift`
@@ -109,16 +133,16 @@ impl Cone {
         let half_b = op.dot(dp) as f64 - k * dz * radius_at_origin;
         let c = op.dot(op) as f64 - radius_at_origin * radius_at_origin;
         // `a` is dimensionless (|d| = 1): its terms are at most 1 and k².
-        let roots = solve_quadratic(a, 1.0 + k * k, half_b, c)?;
-        for t in roots.into_iter().flatten() {
+        let Some(roots) = solve_quadratic(a, 1.0 + k * k, half_b, c) else {
+            return [None, None];
+        };
+        roots.map(|root| {
+            let t = root?;
             let z = oz + t * dz;
-            let local_t = t as f32;
-            let t = (shift as f64 + t) as f32;
-            if t > t_min && t < t_max && (0.0..=self.length as f64).contains(&z) {
-                return Some(ShapeHit::new(t, Vec2::new(local_t, 0.0)));
-            }
-        }
-        None
+            (0.0..=self.length as f64)
+                .contains(&z)
+                .then(|| ShapeHit::new((shift as f64 + t) as f32, Vec2::new(t as f32, 0.0)))
+        })
     }
 
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {

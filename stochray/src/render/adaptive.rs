@@ -17,10 +17,11 @@
 //! samples 1..N², so a refined pixel is exactly (bit for bit) the pixel the
 //! full render makes. The judging is sequential, as Rayshade's is; the
 //! tracing is not: the neighbourhoods the first samples already call
-//! contrasty are traced in parallel ahead of the walk, and a pixel the walk
-//! needs that is not ready yet is traced together with the pixels around it
-//! that the walk may need next. What is traced ahead and never refined is
-//! dropped.
+//! contrasty are traced in parallel ahead of the walk, and the pixels of a
+//! contrasty neighbourhood the walk finds that are not ready yet are traced
+//! as one batch (split between two threads): the walk reads none of the
+//! five means before all five are refined, so nothing is traced on
+//! speculation there. What is traced ahead and never refined is dropped.
 //!
 //! The rule judges each pixel by the plain mean of its own samples, as
 //! Rayshade does; the film receives the samples through the job's pixel
@@ -32,10 +33,8 @@ use std::collections::HashMap;
 use std::sync::atomic::Ordering;
 use std::time::Instant;
 
-use rayon::prelude::*;
-
 use super::{
-    checked_region, render_pixels, thread_pool, Film, JobSums, PixelSum, Progress, Region,
+    checked_region, render_pixels, thread_pool, Film, FilmUpdate, PixelSum, Progress, Region,
     RenderConfig, RenderHooks, RenderOutput,
 };
 use crate::error::{Error, Result};
@@ -92,24 +91,33 @@ impl Walk {
         y == 0 || x == 0 || x + 1 == width
     }
 
-    /// Rayshade's walk. `refine(p, row)` fully samples pixel `p` (while the
-    /// centres of `row` are judged) and returns its new mean; `after_row(row)`
-    /// is told each finished row and returns false to stop there (the walk
-    /// then returns false and leaves the bottom row as it is).
+    /// Rayshade's walk. `refine(pixels)` fully samples `pixels` (the ones of
+    /// a contrasty neighbourhood not yet full, or of the bottom row) and
+    /// returns their new means in order; `after_row(row)` is told each
+    /// finished row and returns false to stop there (the walk then returns
+    /// false and leaves the bottom row as it is).
     fn run(
         &mut self,
         contrast: Color,
-        mut refine: impl FnMut(&Walk, (u32, u32), u32) -> Color,
+        mut refine: impl FnMut(&[(u32, u32)]) -> Vec<Color>,
         mut after_row: impl FnMut(u32) -> bool,
     ) -> bool {
         let (width, height) = (self.width, self.height);
-        let mut refine_one = |walk: &mut Walk, p: (u32, u32), row: u32| {
-            let i = walk.index(p);
-            if walk.state[i] == Sampled::Fully {
+        // True if some of `pixels` were not fully sampled yet. Rayshade
+        // refines them one after the other, but reads none of their means
+        // in between: refining them together decides the same.
+        let mut refine_all = |walk: &mut Walk, pixels: &mut dyn Iterator<Item = (u32, u32)>| {
+            let wanted: Vec<(u32, u32)> = pixels
+                .filter(|&p| walk.state[walk.index(p)] == Sampled::Once)
+                .collect();
+            if wanted.is_empty() {
                 return false;
             }
-            walk.means[i] = refine(walk, p, row);
-            walk.state[i] = Sampled::Fully;
+            for (p, mean) in wanted.iter().zip(refine(&wanted)) {
+                let i = walk.index(*p);
+                walk.means[i] = mean;
+                walk.state[i] = Sampled::Fully;
+            }
             true
         };
         for y in 1..height {
@@ -118,9 +126,7 @@ impl Walk {
                 for x in 1..width.saturating_sub(1) {
                     let plus = [(x - 1, y), (x, y - 1), (x + 1, y), (x, y + 1), (x, y)];
                     if excessive_contrast(plus.map(|p| self.means[self.index(p)]), contrast) {
-                        for p in plus {
-                            refined |= refine_one(self, p, y);
-                        }
+                        refined |= refine_all(self, &mut plus.into_iter());
                     }
                 }
                 if !refined {
@@ -131,9 +137,7 @@ impl Walk {
                 return false;
             }
         }
-        for x in 0..width {
-            refine_one(self, (x, height - 1), height - 1);
-        }
+        refine_all(self, &mut (0..width).map(|x| (x, height - 1)));
         true
     }
 
@@ -158,16 +162,6 @@ impl Walk {
         }
         wanted
     }
-
-    /// The pixels the walk may refine next after `p` while judging `row`:
-    /// those around `p` in the rows the row's centres reach, not yet full.
-    fn around(&self, (x, _): (u32, u32), row: u32) -> Vec<(u32, u32)> {
-        let xs = x.saturating_sub(2)..(x + 3).min(self.width);
-        (row - 1..=(row + 1).min(self.height))
-            .flat_map(|y| xs.clone().map(move |x| (x, y)))
-            .filter(|&p| self.state[self.index(p)] == Sampled::Once)
-            .collect()
-    }
 }
 
 fn refine(
@@ -189,16 +183,35 @@ fn refine(
         y1: region.y1 + 1,
         ..region
     };
-    // Each pixel on its own, in parallel (the walk asks for a few at a time,
-    // each with its N×N - 1 remaining samples).
-    let trace = |pixels: &[(u32, u32)], samples: (u32, u32)| -> Vec<JobSums> {
-        pixels
-            .par_iter()
-            .map(|&p| {
-                let bounds = if p.1 == h { below } else { region };
-                render_pixels(scene, &integrator, config, bounds, &[absolute(p)], samples)
-            })
-            .collect()
+    // The remaining N×N - 1 samples of relative `pixels`, each pixel's film
+    // update apart (a pixel traced ahead may be dropped): the pixels of the
+    // region and those of the row below, each set in two halves in parallel
+    // (a batch from the walk is at most five pixels, one chunk of
+    // `render_pixels`, which would trace it on one thread).
+    let trace = |pixels: &[(u32, u32)]| -> (Vec<Traced>, RayStats) {
+        let (inside, under): (Vec<_>, Vec<_>) = pixels.iter().partition(|p| p.1 < h);
+        let mut traced = Vec::with_capacity(pixels.len());
+        let mut stats = RayStats::default();
+        for (group, bounds) in [(inside, region), (under, below)] {
+            if group.is_empty() {
+                continue;
+            }
+            let at: Vec<(u32, u32)> = group.iter().map(|&p| absolute(p)).collect();
+            let render =
+                |at: &[(u32, u32)]| render_pixels(scene, &integrator, config, bounds, at, (1, spp));
+            let made = match at.split_at(at.len() / 2) {
+                ([], all) => render(all),
+                (first, second) => {
+                    let (mut made, rest) = rayon::join(|| render(first), || render(second));
+                    made.update.extend(rest.update);
+                    made.stats.add(&rest.stats);
+                    made
+                }
+            };
+            stats.add(&made.stats);
+            traced.extend(group.into_iter().zip(one_per_pixel(made.update)));
+        }
+        (traced, stats)
     };
 
     let all: Vec<(u32, u32)> = (0..=h).flat_map(|y| (0..w).map(move |x| (x, y))).collect();
@@ -245,13 +258,12 @@ fn refine(
     let film = RefCell::new(film);
     let stats = RefCell::new(first_stats);
     // Adds what was traced of relative pixel `p` and returns its mean so far.
-    let mut take = |p: (u32, u32), made: JobSums| {
-        stats.borrow_mut().add(&made.stats);
+    let mut take = |p: (u32, u32), made: FilmUpdate| {
         if p.1 < h {
-            film.borrow_mut().add(&made.update);
+            film.borrow_mut().add(&made);
         }
         let sum = &mut sums[p.1 as usize * w as usize + p.0 as usize];
-        sum.merge(&made.update.sums[0]);
+        sum.merge(&made.sums[0]);
         sum.mean()
     };
     let report = |rows: u32| {
@@ -273,26 +285,31 @@ fn refine(
     show();
 
     let cancelled = || hooks.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
-    let mut ahead: HashMap<(u32, u32), JobSums> = HashMap::new();
+    let mut ahead: HashMap<(u32, u32), FilmUpdate> = HashMap::new();
+    let trace_ahead = |ahead: &mut HashMap<_, _>, pixels: &[(u32, u32)]| {
+        let (traced, traced_stats) = trace(pixels);
+        stats.borrow_mut().add(&traced_stats);
+        ahead.extend(traced);
+    };
     if spp > 1 && !cancelled() {
-        let wanted = walk.contrasty_now(contrast);
-        ahead.extend(wanted.iter().copied().zip(trace(&wanted, (1, spp))));
+        trace_ahead(&mut ahead, &walk.contrasty_now(contrast));
     }
     let complete = !cancelled()
         && walk.run(
             contrast,
-            |walk, p, row| {
-                if !ahead.contains_key(&p) {
-                    let next: Vec<_> = walk
-                        .around(p, row)
-                        .into_iter()
-                        .filter(|q| !ahead.contains_key(q))
-                        .collect();
-                    ahead.extend(next.iter().copied().zip(trace(&next, (1, spp))));
+            |pixels| {
+                let missing: Vec<_> = pixels
+                    .iter()
+                    .copied()
+                    .filter(|p| !ahead.contains_key(p))
+                    .collect();
+                if !missing.is_empty() {
+                    trace_ahead(&mut ahead, &missing);
                 }
-                // `around` holds `p` itself: it is not fully sampled yet.
-                let made = ahead.remove(&p).expect("p was traced just now");
-                take(p, made)
+                pixels
+                    .iter()
+                    .map(|p| take(*p, ahead.remove(p).expect("p was traced just now")))
+                    .collect()
             },
             |row| {
                 report(row);
@@ -308,6 +325,31 @@ fn refine(
         stats: stats.into_inner(),
         complete,
     }
+}
+
+/// A relative pixel and its film update.
+type Traced = ((u32, u32), FilmUpdate);
+
+/// A film update of several pixels as one update per pixel, in order.
+fn one_per_pixel(update: FilmUpdate) -> Vec<FilmUpdate> {
+    let FilmUpdate {
+        pixels,
+        sums,
+        aovs,
+        splats,
+    } = update;
+    // Each of `aovs` and `splats` is either empty or one per pixel.
+    let (mut aovs, mut splats) = (aovs.into_iter(), splats.into_iter());
+    pixels
+        .into_iter()
+        .zip(sums)
+        .map(|(p, sum)| FilmUpdate {
+            pixels: vec![p],
+            sums: vec![sum],
+            aovs: aovs.next().into_iter().collect(),
+            splats: splats.next().into_iter().collect(),
+        })
+        .collect()
 }
 
 /// Rayshade's `ExcessiveContrast`: in some channel, (max − min) / (max + min)
@@ -450,7 +492,11 @@ mod tests {
                 }
             }
         }
-        assert!(walk.run(Color::ZERO, |_, p, _| Color::splat(full_mean(p)), |_| true));
+        assert!(walk.run(
+            Color::ZERO,
+            |pixels| pixels.iter().map(|&p| Color::splat(full_mean(p))).collect(),
+            |_| true
+        ));
         let mut refined: Vec<(u32, u32)> = (0..=height)
             .flat_map(|y| (0..width).map(move |x| (x, y)))
             .filter(|&p| walk.state[walk.index(p)] == Sampled::Fully)
