@@ -223,12 +223,12 @@ impl<S: TokenSource> Parser<S> {
     pub(super) fn parse_transforms(&mut self) -> Result<(Transform, Option<AnimatedTransform>)> {
         let mut fixed = Transform::IDENTITY;
         let mut steps = Vec::new();
-        while let Some(word) = self.peek_word()? {
-            if !TRANSFORMS.contains(&word.as_str()) {
-                break;
-            }
-            let location = self.advance()?.location;
-            let next = match word.as_str() {
+        // Checked on the token before its word is copied: most objects have
+        // no transform at all.
+        while self.peek()?.word().is_some_and(|w| TRANSFORMS.contains(&w)) {
+            let token = self.advance()?;
+            let (word, location) = (token.word().unwrap_or_default(), token.location.clone());
+            let next = match word {
                 "translate" => {
                     let (offset, _) = self.animated_vector("the translation")?;
                     match constant_vector(&offset) {

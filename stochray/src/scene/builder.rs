@@ -10,7 +10,7 @@ use std::sync::Arc;
 use super::animation::{AnimatedTransform, FrameTime};
 use super::description::{
     AtmosphereEffect, CameraDesc, CsgOperation, LightKind, ObjectDesc, SceneDescription, ShapeDesc,
-    SurfaceId, TextureDesc, MIN_TRIANGLE_RUN,
+    SurfaceId, SurfaceKey, TextureDesc, MIN_TRIANGLE_RUN,
 };
 use super::rayshade_sizes::{small_shape, small_triangles};
 use super::{Material, Scene};
@@ -106,6 +106,8 @@ pub fn build_frame(desc: &SceneDescription, frame: FrameTime) -> Result<(Scene, 
         loader: TextureLoader::with_filter(desc.image.texture_filter),
         materials: Vec::new(),
         material_ids: HashMap::new(),
+        untextured: vec![None; desc.surfaces.len() + 1],
+        untextured_by_key: HashMap::new(),
         groups: HashMap::new(),
         textured: HashMap::new(),
         warnings: &mut warnings,
@@ -259,6 +261,12 @@ struct ObjectBuilder<'a, 'w> {
     loader: TextureLoader,
     materials: Vec<Material>,
     material_ids: HashMap<MaterialKey, u32>,
+    /// The material of each surface (by id; the last slot for none, Rayshade's
+    /// default) where no texture applies, once made.
+    untextured: Vec<Option<u32>>,
+    /// Those materials by their surface's fields: equal surfaces written
+    /// apart (a program's `surface s17 ...` per object) share one.
+    untextured_by_key: HashMap<SurfaceKey, u32>,
     groups: HashMap<GroupKey, (Arc<Group>, bool)>,
     /// Whether a named object has textures anywhere inside (memoised: bodies
     /// may instance each other deeply).
@@ -886,12 +894,38 @@ impl<'a> ObjectBuilder<'a, '_> {
     }
 
     fn material(&mut self, context: &Context<'a>) -> Result<u32> {
+        if context.textures.is_empty() {
+            return self.untextured_material(context);
+        }
         let key = self.material_key(context);
         if let Some(&id) = self.material_ids.get(&key) {
             return Ok(id);
         }
         let id = self.new_material(surface_for(self.desc, context.surface), context)?;
         self.material_ids.insert(key, id);
+        Ok(id)
+    }
+
+    /// [`ObjectBuilder::material`] with no textures: the surface's alone,
+    /// by its id, else by its fields.
+    fn untextured_material(&mut self, context: &Context<'a>) -> Result<u32> {
+        let slot = context
+            .surface
+            .map_or(self.desc.surfaces.len(), |id| id.0 as usize);
+        if let Some(id) = self.untextured[slot] {
+            return Ok(id);
+        }
+        let surface = surface_for(self.desc, context.surface);
+        let key = surface.key();
+        let id = match self.untextured_by_key.get(&key) {
+            Some(&id) => id,
+            None => {
+                let id = self.new_material(surface, context)?;
+                self.untextured_by_key.insert(key, id);
+                id
+            }
+        };
+        self.untextured[slot] = Some(id);
         Ok(id)
     }
 
@@ -1096,6 +1130,33 @@ mod tests {
     /// triangles of 0.003 cells (twice the area 9e-6) is left out even where
     /// its list is enlarged a thousandfold, one of 0.005 cells (2.5e-5) is kept;
     /// the first few are warned about at their lines, the rest counted.
+    #[test]
+    fn equal_surfaces_share_one_material_and_others_keep_their_own() {
+        // Fractint's and VMD's way: a surface written out before each
+        // object, most of them the same; a named surface equal to one of them.
+        let source = "eyep 0 -10 0 lookp 0 0 0 light 1 point 0 -10 10
+            applysurf diffuse 1 0 0 sphere 1 -3 0 0
+            applysurf diffuse 1 0 0 sphere 1 0 0 0
+            surface red diffuse 1 0 0
+            sphere red 1 3 0 0
+            applysurf diffuse 0 0 1 sphere 1 6 0 0
+            applysurf diffuse 1 0 0 specpow 15 sphere 1 9 0 0
+            sphere diffuse 1 0 0 reflect 0.5 1 12 0 0";
+        let desc = crate::lang::parse_str(source, "t.ray", Path::new("")).unwrap();
+        // Unnamed: red (three times, `specpow 15` being the default), blue,
+        // red and reflective; and the named one.
+        assert_eq!(desc.surfaces.len(), 4);
+        let (scene, _) = build(&desc).unwrap();
+        assert_eq!(scene.materials.len(), 3);
+        let diffuse: Vec<_> = (0..6)
+            .map(|shape| scene.material_of(shape).surface.diffuse)
+            .collect();
+        let (red, blue) = (Color::new(1.0, 0.0, 0.0), Color::new(0.0, 0.0, 1.0));
+        assert_eq!(diffuse, [red, red, red, blue, red, red]);
+        assert_eq!(scene.material_of(5).surface.reflect, 0.5);
+        assert_eq!(scene.material_of(4).surface.reflect, 0.0);
+    }
+
     #[test]
     fn primitives_below_rayshades_size_limit_are_left_out_as_written() {
         let strip = |cell: f32, y: f32| {

@@ -368,6 +368,62 @@ impl Default for Surface {
     }
 }
 
+/// Every field of a [`Surface`] as bits: two surfaces with the same key shade
+/// alike, so programs that write a surface per object (Fractint's
+/// `applysurf` before each triangle) can share one. Bits rather than values:
+/// `-0.0` and `0.0` stay apart, which only loses a share.
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+pub struct SurfaceKey([u32; 27]);
+
+impl SurfaceKey {
+    /// The words folded into one (FxHash's multiply and rotate): a map keyed
+    /// by this holds 8 bytes a surface instead of 108, and SipHash over 108
+    /// bytes a lookup would cost more than the rest of a surface's parsing.
+    /// Two keys may share a fold; a map keyed by it checks the surface found.
+    pub fn folded(&self) -> u64 {
+        self.0.iter().fold(0u64, |h, &word| {
+            (h.rotate_left(5) ^ u64::from(word)).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95)
+        })
+    }
+}
+
+impl Surface {
+    pub fn key(&self) -> SurfaceKey {
+        let colors = [
+            self.ambient,
+            self.diffuse,
+            self.specular,
+            self.body,
+            self.translu_color,
+        ];
+        let mut bits = [0u32; 27];
+        for (out, color) in bits.chunks_mut(3).zip(colors) {
+            out.copy_from_slice(&[color.x.to_bits(), color.y.to_bits(), color.z.to_bits()]);
+        }
+        let glossy = match self.glossy {
+            None => [0, 0],
+            Some(None) => [1, 0],
+            Some(Some(exponent)) => [2, exponent.to_bits()],
+        };
+        let frosted = self.frosted.map_or([0, 0], |v| [1, v.to_bits()]);
+        bits[15..].copy_from_slice(&[
+            self.specpow.to_bits(),
+            self.reflect.to_bits(),
+            self.transp.to_bits(),
+            self.index.to_bits(),
+            self.translucency.to_bits(),
+            self.translu_exponent.to_bits(),
+            self.statten.to_bits(),
+            u32::from(self.noshadow),
+            glossy[0],
+            glossy[1],
+            frosted[0],
+            frosted[1],
+        ]);
+        SurfaceKey(bits)
+    }
+}
+
 /// Rayshade's viewing parameters (User's Guide ch. 3).
 #[derive(Clone, Debug, PartialEq)]
 pub struct CameraDesc {
