@@ -39,7 +39,9 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Result};
 use crate::scene::description::SceneDescription;
 
-pub use preprocess::{FileReader, MAX_EXPANSION_TOKENS, MAX_INCLUDE_DEPTH};
+pub use preprocess::{
+    FileOpener, FileReader, IncludeFiles, MAX_EXPANSION_TOKENS, MAX_INCLUDE_DEPTH,
+};
 /// The scene's own limits, which the command line's options share.
 pub use view::{MAX_DEPTH, MAX_FRAMES, MAX_SAMPLES};
 
@@ -47,10 +49,25 @@ pub use view::{MAX_DEPTH, MAX_FRAMES, MAX_SAMPLES};
 /// megabytes; the limit stops `#include "/dev/zero"`-like mistakes early.
 pub const MAX_SCENE_FILE_BYTES: u64 = 1 << 30;
 
-/// How scene and include files are read from disk: whole, and only if they are
-/// regular files of at most [`MAX_SCENE_FILE_BYTES`].
-fn disk_reader() -> FileReader {
-    Box::new(|p: &Path| crate::image_io::read_input_file(p, MAX_SCENE_FILE_BYTES))
+/// How include files are read from disk: opened to be read in blocks, and
+/// only if they are regular files of at most [`MAX_SCENE_FILE_BYTES`].
+fn disk_opener() -> FileOpener {
+    Box::new(|p: &Path| Ok(Box::new(open_limited(p)?) as Box<dyn std::io::Read>))
+}
+
+/// A scene or include file opened for reading in blocks, if it is a regular
+/// file of at most [`MAX_SCENE_FILE_BYTES`].
+fn open_limited(path: &Path) -> std::io::Result<std::io::Take<std::fs::File>> {
+    let file = crate::files::open_input(path)?;
+    let length = file.metadata()?.len();
+    if length > MAX_SCENE_FILE_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("the file is too large ({length} bytes; at most {MAX_SCENE_FILE_BYTES})"),
+        ));
+    }
+    // `take`: a file that grows while it is read still stops at the limit.
+    Ok(std::io::Read::take(file, MAX_SCENE_FILE_BYTES))
 }
 pub use surfaces::rayshade_default_surface;
 
@@ -144,24 +161,13 @@ pub fn parse_file_with(path: &Path, options: &ParseOptions) -> Result<SceneDescr
         &path.display().to_string(),
         base_dir,
         options,
-        disk_reader(),
+        IncludeFiles::Streamed(disk_opener()),
     )
 }
 
-/// A scene file opened for reading in blocks, if it is a regular file of at
-/// most [`MAX_SCENE_FILE_BYTES`].
+/// The scene file opened by [`open_limited`], its errors the file's.
 fn open_scene_file(path: &Path) -> Result<std::io::Take<std::fs::File>> {
-    let failed = |e: &std::io::Error| Error::file(path.display(), crate::files::io_message(e));
-    let file = crate::files::open_input(path).map_err(|e| failed(&e))?;
-    let length = file.metadata().map_err(|e| failed(&e))?.len();
-    if length > MAX_SCENE_FILE_BYTES {
-        return Err(Error::file(
-            path.display(),
-            format!("the file is too large ({length} bytes; at most {MAX_SCENE_FILE_BYTES})"),
-        ));
-    }
-    // `take`: a file that grows while it is read still stops at the limit.
-    Ok(std::io::Read::take(file, MAX_SCENE_FILE_BYTES))
+    open_limited(path).map_err(|e| Error::file(path.display(), crate::files::io_message(&e)))
 }
 
 /// Bytes read through it are hashed on the way.
@@ -231,8 +237,9 @@ pub(crate) enum Source {
     Stream(Box<dyn std::io::Read>),
 }
 
-/// Parses `source` with a disk reader that records every file the
-/// preprocessor reads and the hash of its bytes.
+/// Parses `source` with includes opened from disk, recording every file the
+/// preprocessor reads and the hash of its bytes (taken as they are read:
+/// a successful parse reads each file to its end).
 fn parse_listing_sources(
     source: Source,
     file_name: &str,
@@ -241,19 +248,31 @@ fn parse_listing_sources(
 ) -> Result<(SceneDescription, Vec<(PathBuf, blake3::Hash)>)> {
     use std::cell::RefCell;
     use std::rc::Rc;
-    let sources = Rc::new(RefCell::new(Vec::new()));
-    let mut disk = disk_reader();
-    let recorded = sources.clone();
-    let reader: FileReader = Box::new(move |p: &Path| {
-        let bytes = disk(p)?;
+    type Hashed = Vec<(PathBuf, Rc<RefCell<blake3::Hasher>>)>;
+    let opened: Rc<RefCell<Hashed>> = Rc::default();
+    let mut disk = disk_opener();
+    let recorded = opened.clone();
+    let opener: FileOpener = Box::new(move |p: &Path| {
+        let file = disk(p)?;
         let mut list = recorded.borrow_mut();
-        if !list.iter().any(|(known, _)| known == p) {
-            list.push((p.to_path_buf(), blake3::hash(&bytes)));
+        if list.iter().any(|(known, _)| known == p) {
+            // Included again: hashed the first time.
+            return Ok(file);
         }
-        Ok(bytes)
+        let hasher = Rc::new(RefCell::new(blake3::Hasher::new()));
+        list.push((p.to_path_buf(), hasher.clone()));
+        Ok(Box::new(HashingReader {
+            inner: file,
+            hasher,
+        }))
     });
-    let desc = parse_source(source, file_name, base_dir, options, reader)?;
-    let sources = sources.borrow().clone();
+    let includes = IncludeFiles::Streamed(opener);
+    let desc = parse_source(source, file_name, base_dir, options, includes)?;
+    let sources = opened
+        .borrow()
+        .iter()
+        .map(|(path, hasher)| (path.clone(), hasher.borrow().finalize()))
+        .collect();
     Ok((desc, sources))
 }
 
@@ -275,7 +294,7 @@ pub fn parse_str_with(
         file_name,
         base_dir,
         options,
-        disk_reader(),
+        IncludeFiles::Streamed(disk_opener()),
     )
 }
 
@@ -329,15 +348,20 @@ fn parse_source(
     file_name: &str,
     base_dir: &Path,
     options: &ParseOptions,
-    read_file: preprocess::FileReader,
+    include_files: impl Into<IncludeFiles>,
 ) -> Result<SceneDescription> {
     let (defines, dirs) = (&options.defines, &options.include_dirs);
     let tokens = match source {
         Source::Text(text) => {
-            preprocess::Preprocessor::new(text, file_name, base_dir, defines, dirs, read_file)?
+            preprocess::Preprocessor::new(text, file_name, base_dir, defines, dirs, include_files)?
         }
         Source::Stream(stream) => preprocess::Preprocessor::streaming(
-            stream, file_name, base_dir, defines, dirs, read_file,
+            stream,
+            file_name,
+            base_dir,
+            defines,
+            dirs,
+            include_files,
         )?,
     };
     parser::Parser::new(tokens, base_dir).parse_scene()

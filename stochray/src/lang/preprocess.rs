@@ -122,8 +122,42 @@ fn may_name_predefined(line: &[u8]) -> bool {
     })
 }
 
-/// Reads a file's bytes; `std::fs::read` except in tests.
+/// Reads a file's bytes whole (in-memory scenes, tests, fuzzing).
 pub type FileReader = Box<dyn FnMut(&Path) -> std::io::Result<Vec<u8>>>;
+
+/// Opens a file to be read a block at a time, as the scene file is.
+pub type FileOpener = Box<dyn FnMut(&Path) -> std::io::Result<Box<dyn Read>>>;
+
+/// How `#include` files are read: whole, or opened and read in blocks of
+/// [`STREAM_BLOCK_BYTES`] (from disk: a large include is never held whole).
+/// Both read the same text, so tokens, places and errors are the same.
+pub enum IncludeFiles {
+    Whole(FileReader),
+    Streamed(FileOpener),
+}
+
+impl From<FileReader> for IncludeFiles {
+    fn from(reader: FileReader) -> IncludeFiles {
+        IncludeFiles::Whole(reader)
+    }
+}
+
+impl IncludeFiles {
+    /// A scanner over the file at `path`, if it can be opened.
+    fn open(&mut self, path: &Path) -> std::io::Result<Scanner> {
+        let name = Arc::from(path.display().to_string());
+        Ok(match self {
+            IncludeFiles::Whole(read) => {
+                let text = String::from_utf8(read(path)?)
+                    .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned());
+                Scanner::new(text, name)
+            }
+            IncludeFiles::Streamed(open) => {
+                Scanner::streaming(open(path)?, name, STREAM_BLOCK_BYTES)
+            }
+        })
+    }
+}
 
 // ----- preprocessing tokens -----
 
@@ -934,7 +968,7 @@ pub struct Preprocessor {
     files: Vec<OpenFile>,
     macros: HashMap<Rc<str>, Macro>,
     include_dirs: Vec<PathBuf>,
-    read_file: FileReader,
+    include_files: IncludeFiles,
     chunk: Option<Chunk>,
     /// An error met while filling a chunk, raised after the chunk's tokens so
     /// that errors come in file order.
@@ -955,10 +989,17 @@ impl Preprocessor {
         folder: &Path,
         defines: &[(String, String)],
         include_dirs: &[PathBuf],
-        read_file: FileReader,
+        include_files: impl Into<IncludeFiles>,
     ) -> Result<Preprocessor> {
         let scanner = Scanner::new(source, Arc::from(file_name));
-        Preprocessor::with_scanner(scanner, file_name, folder, defines, include_dirs, read_file)
+        Preprocessor::with_scanner(
+            scanner,
+            file_name,
+            folder,
+            defines,
+            include_dirs,
+            include_files,
+        )
     }
 
     /// [`Preprocessor::new`] for a scene read from `source` a block at a
@@ -970,10 +1011,17 @@ impl Preprocessor {
         folder: &Path,
         defines: &[(String, String)],
         include_dirs: &[PathBuf],
-        read_file: FileReader,
+        include_files: impl Into<IncludeFiles>,
     ) -> Result<Preprocessor> {
         let scanner = Scanner::streaming(source, Arc::from(file_name), STREAM_BLOCK_BYTES);
-        Preprocessor::with_scanner(scanner, file_name, folder, defines, include_dirs, read_file)
+        Preprocessor::with_scanner(
+            scanner,
+            file_name,
+            folder,
+            defines,
+            include_dirs,
+            include_files,
+        )
     }
 
     fn with_scanner(
@@ -982,7 +1030,7 @@ impl Preprocessor {
         folder: &Path,
         defines: &[(String, String)],
         include_dirs: &[PathBuf],
-        read_file: FileReader,
+        include_files: impl Into<IncludeFiles>,
     ) -> Result<Preprocessor> {
         let mut macros = HashMap::new();
         for (name, value) in PREDEFINED_MACROS {
@@ -1029,7 +1077,7 @@ impl Preprocessor {
             files: vec![main],
             macros,
             include_dirs: include_dirs.to_vec(),
-            read_file,
+            include_files: include_files.into(),
             chunk: None,
             deferred_error: None,
             end_of_input: None,
@@ -1509,9 +1557,9 @@ impl Preprocessor {
         let mut first_error = None;
         let mut found = None;
         for candidate in &candidates {
-            match (self.read_file)(candidate) {
-                Ok(bytes) => {
-                    found = Some((candidate.clone(), bytes));
+            match self.include_files.open(candidate) {
+                Ok(scanner) => {
+                    found = Some((candidate.clone(), scanner));
                     break;
                 }
                 Err(e) => {
@@ -1519,7 +1567,7 @@ impl Preprocessor {
                 }
             }
         }
-        let Some((path, bytes)) = found else {
+        let Some((path, scanner)) = found else {
             let looked_in: Vec<String> = candidates
                 .iter()
                 .map(|c| c.parent().unwrap_or(Path::new("")).display().to_string())
@@ -1558,10 +1606,8 @@ impl Preprocessor {
                 ));
             }
         }
-        let text = String::from_utf8(bytes)
-            .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned());
         self.files.push(OpenFile {
-            scanner: Scanner::new(text, Arc::from(path.display().to_string())),
+            scanner,
             folder: path.parent().unwrap_or(Path::new("")).to_path_buf(),
             key,
             conditionals: Vec::new(),

@@ -1114,3 +1114,97 @@ fn filter_statements_name_rayshade_s_box_or_gaussian() {
         "t.ray:2:14: the filter width must be in (0, 8] pixels, not 0"
     );
 }
+
+#[test]
+fn an_include_larger_than_a_block_parses_as_read_whole_and_as_inline() {
+    // Over a megabyte (the block read at a time), with a two-byte character
+    // on every line and DOS line breaks, so blocks end inside both.
+    let lines = 60_000;
+    let mut body = String::new();
+    for i in 0..lines {
+        body.push_str(&format!("sphere 0.5 {i} 0 0 /* \u{e9} */\r\n"));
+    }
+    assert!(body.len() > 1 << 20);
+    let bad = format!("{body}sphere 1 2 3 oops\n");
+    let main = "eyep 0 -10 0 lookp 0 0 0 light 1 point 0 -10 10\n#include \"big.ray\"\n";
+    let dir = std::env::temp_dir().join(format!("stochray-big-include-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("main.ray"), main).unwrap();
+    let whole =
+        |text: String| -> super::FileReader { Box::new(move |_| Ok(text.clone().into_bytes())) };
+    let read_whole = |text: &str| {
+        let main_path = dir.join("main.ray").display().to_string();
+        super::parse_str_with_reader(
+            main,
+            &main_path,
+            &dir,
+            &Default::default(),
+            whole(text.to_string()),
+        )
+    };
+
+    std::fs::write(dir.join("big.ray"), &body).unwrap();
+    let streamed = parse_file(&dir.join("main.ray")).unwrap();
+    let read = read_whole(&body).unwrap();
+    let inline = parse_str(
+        &format!("{}{body}", &main[..main.find('#').unwrap()]),
+        "t.ray",
+        &dir,
+    )
+    .unwrap();
+    assert_eq!(streamed.objects.len(), lines);
+    assert_eq!(streamed.objects, read.objects);
+    let shapes = |d: &SceneDescription| {
+        d.objects
+            .iter()
+            .map(|o| o.shape.clone())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(shapes(&streamed), shapes(&inline));
+    assert_eq!(
+        streamed.objects[lines - 1].location.to_string(),
+        format!("{}:{lines}:1", dir.join("big.ray").display())
+    );
+
+    // Read a block at a time: when the include's first object comes out,
+    // what was read of it is less than the whole.
+    use std::io::Read;
+    struct Counting(
+        std::io::Cursor<Vec<u8>>,
+        Arc<std::sync::atomic::AtomicUsize>,
+    );
+    impl Read for Counting {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            let n = self.0.read(buf)?;
+            self.1.fetch_add(n, std::sync::atomic::Ordering::Relaxed);
+            Ok(n)
+        }
+    }
+    let read_so_far = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    let (count, bytes) = (read_so_far.clone(), body.clone().into_bytes());
+    let opener: super::FileOpener = Box::new(move |_| {
+        let reader = Counting(std::io::Cursor::new(bytes.clone()), count.clone());
+        Ok(Box::new(reader) as Box<dyn Read>)
+    });
+    let includes = super::IncludeFiles::Streamed(opener);
+    let mut tokens =
+        super::preprocess::Preprocessor::new(main.into(), "main.ray", &dir, &[], &[], includes)
+            .unwrap();
+    use super::token::TokenSource;
+    while !tokens.next_token().unwrap().is_word("sphere") {}
+    let read = read_so_far.load(std::sync::atomic::Ordering::Relaxed);
+    assert!(
+        read > 0 && read < body.len(),
+        "{read} of {} bytes",
+        body.len()
+    );
+
+    // An error past the first block is placed alike.
+    std::fs::write(dir.join("big.ray"), &bad).unwrap();
+    let streamed = parse_file(&dir.join("main.ray")).unwrap_err().to_string();
+    let read = read_whole(&bad).unwrap_err().to_string();
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(streamed, read);
+    let place = format!("{}:{}:14:", dir.join("big.ray").display(), lines + 1);
+    assert!(streamed.contains(&place), "{streamed}");
+}
