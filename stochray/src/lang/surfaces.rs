@@ -128,6 +128,19 @@ impl<S: TokenSource> Parser<S> {
         &mut self,
         following: Following,
     ) -> Result<Option<SurfaceSpec>> {
+        // Surface properties, the common case (a program's `applysurf
+        // diffuse ...` before each object), are told from the token without
+        // copying its word.
+        if self
+            .peek()?
+            .word()
+            .is_some_and(|w| SURFACE_PROPERTIES.contains(&w))
+        {
+            let location = self.peek()?.location.clone();
+            let mut surface = Surface::default();
+            self.parse_surface_properties(&mut surface, &location, following)?;
+            return Ok(Some(SurfaceSpec::New(surface, location)));
+        }
         let Some(word) = self.peek_word()? else {
             return Ok(None);
         };
