@@ -3,12 +3,14 @@
 //! cylinder is the cone whose two radii are equal.
 //!
 //! Texture coordinates as Rayshade's: `u` is the angle about the axis as a
-//! fraction of a turn (from the first axis of [`super::rayshade_coord_sys`]),
-//! `v` runs from 0 at the base to 1 at the apex. Normals point away from the axis.
+//! fraction of a turn (from the first axis of [`super::rayshade_axis_frame`],
+//! Rayshade's `CoordSysTransform`, toward the second),
+//! `v` runs from 0 at the base to 1 at the apex. Normals point away from the axis
+//! (toward it on the negative nappe of a double cone, as Rayshade's do).
 
 use std::f32::consts::PI;
 
-use super::{check_finite, pad_bounds, rayshade_coord_sys, GeometryError, HitGeometry, ShapeHit};
+use super::{check_finite, pad_bounds, rayshade_axis_frame, GeometryError, HitGeometry, ShapeHit};
 use crate::math::{Aabb, Ray, Vec2, Vec3};
 
 #[derive(Clone, Debug)]
@@ -47,10 +49,26 @@ impl Cone {
             if !r.is_finite() {
                 return Err(GeometryError::NonFinite);
             }
-            if r < 0.0 {
-                return Err(GeometryError::NegativeRadius);
-            }
         }
+        // Radii of opposite signs are Rayshade's double cone: the radius runs
+        // through zero between the ends, and `cone.c` draws both nappes. Both
+        // negative (nothing drawn there) or one negative beside a zero (a
+        // singular matrix there) stay errors.
+        let double = base_radius * apex_radius < 0.0;
+        if (base_radius < 0.0 || apex_radius < 0.0) && !double {
+            return Err(GeometryError::NegativeRadius);
+        }
+        // `ConeCreate` puts the smaller radius at the base, swapping the ends
+        // of a cone written wide end first; that decides its texture frame
+        // (v from the narrow end, u about the axis from there). Radii within
+        // Rayshade's EPSILON of each other make its parser build a cylinder,
+        // which keeps the ends as written.
+        let (base_radius, base, apex_radius, apex) =
+            if f64::from(base_radius) - f64::from(apex_radius) >= 1e-5 {
+                (apex_radius, apex, base_radius, base)
+            } else {
+                (base_radius, base, apex_radius, apex)
+            };
         if base_radius == 0.0 && apex_radius == 0.0 {
             return Err(GeometryError::ZeroRadius);
         }
@@ -60,7 +78,7 @@ impl Cone {
             return Err(GeometryError::Degenerate("cylinder or cone of zero length"));
         }
         let axis = along / length;
-        let (u_axis, v_axis) = rayshade_coord_sys(axis);
+        let (u_axis, v_axis) = rayshade_axis_frame(axis);
         // A unit disc about `axis` reaches sqrt(1 - axis_i²) along axis i.
         let e = Vec3::new(
             1.0 - axis.x * axis.x,
@@ -69,7 +87,7 @@ impl Cone {
         )
         .max(Vec3::ZERO);
         let e = Vec3::new(e.x.sqrt(), e.y.sqrt(), e.z.sqrt());
-        let (e0, e1) = (e * base_radius, e * apex_radius);
+        let (e0, e1) = (e * base_radius.abs(), e * apex_radius.abs());
         let bounds =
             pad_bounds(Aabb::new(base - e0, base + e0).union(Aabb::new(apex - e1, apex + e1)));
         if !bounds.min.is_finite() || !bounds.max.is_finite() {
@@ -78,7 +96,7 @@ impl Cone {
         Ok(Cone {
             base,
             middle: base + along * 0.5,
-            far: 8.0 * (length + base_radius.max(apex_radius)),
+            far: 8.0 * (length + base_radius.abs().max(apex_radius.abs())),
             axis,
             length,
             base_radius,
@@ -125,25 +143,47 @@ impl Cone {
         let w = self.axis;
         let (z, radial) = self.height_and_radial(ray, hit);
         let radius = self.base_radius + self.slope * z;
+        let signed_radial = Self::signed_radial(radial, radius);
         // Back onto the surface: removes the rounding of t.
-        let point = self.base + w * z + radial * radius;
-        let normal = self.normal_from_radial(radial);
-        let u = super::turn_fraction(radial.dot(self.v_axis), radial.dot(self.u_axis));
+        let point = self.base + w * z + signed_radial * radius;
+        let normal = self.normal_from_radial(signed_radial);
+        // On a double cone's nappe of negative radius `cone.c` gives u = 0
+        // (its canonical height is below its EPSILON there).
+        let u = if radius < 0.0 {
+            0.0
+        } else {
+            super::turn_fraction(radial.dot(self.v_axis), radial.dot(self.u_axis))
+        };
         let tangent = w.cross(radial);
         HitGeometry {
             point,
             geometric_normal: normal,
             shading_normal: normal,
             uv: Vec2::new(u, z / self.length),
-            dpdu: tangent * (2.0 * PI * radius.max(1e-6 * self.length)),
-            dpdv: w * self.length + radial * (self.slope * self.length),
+            dpdu: tangent * (2.0 * PI * radius.abs().max(1e-6 * self.length)),
+            dpdv: w * self.length + signed_radial * (self.slope * self.length),
         }
     }
 
     /// The outward normal at a hit, as [`Self::hit_geometry`] gives it.
     #[inline]
     pub fn normal(&self, ray: &Ray, hit: &ShapeHit) -> Vec3 {
-        self.normal_from_radial(self.height_and_radial(ray, hit).1)
+        let (z, radial) = self.height_and_radial(ray, hit);
+        let radius = self.base_radius + self.slope * z;
+        self.normal_from_radial(Self::signed_radial(radial, radius))
+    }
+
+    /// The direction from the axis to the hit, turned round where the radius
+    /// is negative (a double cone's other nappe): `signed_radial * radius` is
+    /// the hit's offset from the axis, and the normal built on it is
+    /// Rayshade's, which points toward the axis on that nappe.
+    #[inline]
+    fn signed_radial(radial: Vec3, radius: f32) -> Vec3 {
+        if radius < 0.0 {
+            -radial
+        } else {
+            radial
+        }
     }
 
     /// The hit's height along the axis (within the cone) and the unit
@@ -157,7 +197,8 @@ impl Cone {
         (z, radial_offset.try_normalize().unwrap_or(self.u_axis))
     }
 
-    /// ∇(|perp| - r(z)) = radial - slope · axis, normalised.
+    /// ∇(|perp| - r(z)) = radial - slope · axis, normalised (on a nappe of
+    /// negative radius, with `radial` turned round, its negative).
     #[inline]
     fn normal_from_radial(&self, radial: Vec3) -> Vec3 {
         (radial - self.axis * self.slope).normalize()
@@ -375,7 +416,100 @@ mod tests {
     }
 
     #[test]
+    fn u_turns_about_the_axis_from_rayshades_first_axis() {
+        // Along +x, CoordSysTransform's canonical x is world -z and its y is
+        // world +y (worked from RotationMatrix): u = 0 on the side facing
+        // down, ¼ on the side facing +y, ½ on top.
+        let c = Cone::cylinder(1.0, v(0.0, 0.0, 0.0), v(2.0, 0.0, 0.0)).unwrap();
+        for (origin, dir, u) in [
+            ([1.0, 0.0, -5.0], [0.0, 0.0, 1.0], 0.0),
+            ([1.0, 5.0, 0.0], [0.0, -1.0, 0.0], 0.25),
+            ([1.0, 0.0, 5.0], [0.0, 0.0, -1.0], 0.5),
+        ] {
+            let r = ray(origin, dir);
+            let g = c.hit_geometry(&r, &c.intersect(&r, 0.0, f32::INFINITY).unwrap());
+            let du = (g.uv.x - u).abs();
+            assert!(du.min(1.0 - du) < 1e-4, "{origin:?}: u {}", g.uv.x);
+            assert_close(g.uv.y, 0.5, 1e-4);
+        }
+    }
+
+    #[test]
+    fn a_cone_written_wide_end_first_has_rayshades_texture_frame() {
+        // cone.c swaps the ends so that the smaller radius is the base: v is
+        // 0 at the narrow end whichever end the file writes first, and the
+        // same cone written either way has the same u and v at every point.
+        let wide_first = Cone::new(1.0, v(0.0, 0.0, 0.0), 0.25, v(0.0, 0.0, 2.0)).unwrap();
+        let narrow_first = Cone::new(0.25, v(0.0, 0.0, 2.0), 1.0, v(0.0, 0.0, 0.0)).unwrap();
+        for (x, z) in [(0.3, 1.7), (-0.5, 1.0), (0.7, 0.4)] {
+            let r = ray([x, -5.0, z], [0.0, 1.0, 0.0]);
+            let a = wide_first.intersect(&r, 0.0, f32::INFINITY).unwrap();
+            let b = narrow_first.intersect(&r, 0.0, f32::INFINITY).unwrap();
+            let (ga, gb) = (
+                wide_first.hit_geometry(&r, &a),
+                narrow_first.hit_geometry(&r, &b),
+            );
+            assert_close(a.t, b.t, 1e-5);
+            assert_close(ga.uv.x, gb.uv.x, 1e-5);
+            assert_close(ga.uv.y, gb.uv.y, 1e-5);
+            // v runs from the narrow end (z = 2) to the wide one (z = 0).
+            assert_close(ga.uv.y, 1.0 - ga.point.z / 2.0, 1e-4);
+            assert_vec_close(ga.geometric_normal, gb.geometric_normal, 1e-5);
+        }
+        // Radii closer than 1e-5 keep the ends as written (a cylinder there).
+        let nearly = Cone::new(0.5, v(0.0, 0.0, 0.0), 0.499995, v(0.0, 0.0, 2.0)).unwrap();
+        let r = ray([0.0, -5.0, 0.5], [0.0, 1.0, 0.0]);
+        let g = nearly.hit_geometry(&r, &nearly.intersect(&r, 0.0, f32::INFINITY).unwrap());
+        assert_close(g.uv.y, 0.25, 1e-4);
+    }
+
+    #[test]
+    fn radii_of_opposite_signs_make_rayshades_double_cone() {
+        // Radius -0.5 at z = -1 to 0.5 at z = 1: |r| = |z| / 2, both nappes.
+        let c = Cone::new(-0.5, v(0.0, 0.0, -1.0), 0.5, v(0.0, 0.0, 1.0)).unwrap();
+        for z in [0.5, -0.5] {
+            let r = ray([-5.0, 0.0, z], [1.0, 0.0, 0.0]);
+            let hit = c.intersect(&r, 0.0, f32::INFINITY).unwrap();
+            assert_close(hit.t, 4.75, 1e-5);
+            let g = c.hit_geometry(&r, &hit);
+            assert_vec_close(g.point, v(-0.25, 0.0, z), 1e-5);
+            // cone.c's normal, (x z, y z, -(x² + y²)) on its canonical cone
+            // (here scaled by 0.5, 0.5, 1), taken back to world space: it
+            // points away from the axis on the upper nappe and toward it on
+            // the lower one.
+            let (x, cz) = (-0.25 / 0.5, z);
+            let rayshade = v(x * cz / 0.5, 0.0, -(x * x)).normalize();
+            assert_vec_close(g.geometric_normal, rayshade, 1e-5);
+            assert_vec_close(c.normal(&r, &hit), rayshade, 1e-5);
+        }
+        // The waist: a ray along z = 0, 0.01 off the axis, passes the point.
+        assert!(hit_t(&c, [-5.0, 0.01, 0.0], [1.0, 0.0, 0.0]).is_none());
+        // The bounds hold the wider end: 0.5 at both ends.
+        let b = c.bounds();
+        assert_close(b.min.x, -0.5, 1e-4);
+        assert_close(b.max.y, 0.5, 1e-4);
+        // Unequal nappes, the negative radius at the apex end.
+        let c = Cone::new(0.6, v(0.0, 0.0, 0.0), -0.2, v(0.0, 0.0, 2.0)).unwrap();
+        // The radius is 0.6 - 0.4 z: zero at z = 1.5, -0.2 at z = 2.
+        assert_close(
+            hit_t(&c, [-5.0, 0.0, 1.75], [1.0, 0.0, 0.0]).unwrap(),
+            4.9,
+            1e-5,
+        );
+    }
+
+    #[test]
     fn degenerate_cones_are_rejected() {
+        // Both negative (Rayshade draws nothing) and a negative radius beside
+        // a zero one (Rayshade stops: a singular matrix).
+        assert_eq!(
+            Cone::new(-0.2, Vec3::ZERO, -0.6, Vec3::Z).unwrap_err(),
+            GeometryError::NegativeRadius
+        );
+        assert_eq!(
+            Cone::new(0.0, Vec3::ZERO, -0.5, Vec3::Z).unwrap_err(),
+            GeometryError::NegativeRadius
+        );
         assert_eq!(
             Cone::cylinder(-1.0, Vec3::ZERO, Vec3::Z).unwrap_err(),
             GeometryError::NegativeRadius

@@ -709,6 +709,35 @@ fn rayshade_coord_sys(n: Vec3) -> (Vec3, Vec3) {
     (u, v)
 }
 
+/// The images of x and y under Rayshade's `CoordSysTransform` (cylinders,
+/// cones, tori): the rotation that takes z to the unit `up`, by acos(up.z)
+/// about (up.y, −up.x, 0), or about x when `up` is within Rayshade's EPSILON
+/// of ±z (`RotationMatrix`'s right-handed rotation by −acos(up.z), rows 0 and
+/// 1). Their `u` turns from the first toward the second; the two with `up`
+/// are right-handed.
+fn rayshade_axis_frame(up: Vec3) -> (Vec3, Vec3) {
+    let (x, y, z) = (up.x as f64, up.y as f64, up.z as f64);
+    let (n1, n2) = if 1.0 - z.abs() < 1e-5 {
+        (1.0, 0.0)
+    } else {
+        let w = (x * x + y * y).sqrt();
+        (y / w, -x / w)
+    };
+    let cos = z.clamp(-1.0, 1.0);
+    let sin = -(1.0 - cos * cos).sqrt();
+    let first = Vec3::new(
+        (n1 * n1 + (1.0 - n1 * n1) * cos) as f32,
+        (n1 * n2 * (1.0 - cos)) as f32,
+        (-n2 * sin) as f32,
+    );
+    let second = Vec3::new(
+        (n1 * n2 * (1.0 - cos)) as f32,
+        (n2 * n2 + (1.0 - n2 * n2) * cos) as f32,
+        (n1 * sin) as f32,
+    );
+    (first.normalize(), second.normalize())
+}
+
 /// `atan2(y, x) / 2π` in `[0, 1)`: the fraction of a turn from the +x axis toward +y.
 fn turn_fraction(y: f32, x: f32) -> f32 {
     let u = y.atan2(x) * (0.5 / std::f32::consts::PI);
@@ -888,6 +917,33 @@ mod tests {
             let (u, v) = rayshade_coord_sys(n);
             assert_vec_close(u.cross(v), n, 1e-5);
             assert_close(u.dot(n), 0.0, 1e-6);
+        }
+    }
+
+    #[test]
+    fn axis_frame_is_rayshades_coord_sys_transform() {
+        // Worked by hand from CoordSysTransform and RotationMatrix (row-vector
+        // matrices: x's image is row 0): along +z the identity; along -z a
+        // half turn about x, so x stays and y flips; along +x the rotation by
+        // -90° about -y, which takes x to -z and keeps y.
+        for (up, first, second) in [
+            (Vec3::Z, Vec3::X, Vec3::Y),
+            (-Vec3::Z, Vec3::X, -Vec3::Y),
+            (Vec3::X, -Vec3::Z, Vec3::Y),
+            (Vec3::Y, Vec3::X, -Vec3::Z),
+        ] {
+            let (a, b) = rayshade_axis_frame(up);
+            assert_vec_close(a, first, 1e-6);
+            assert_vec_close(b, second, 1e-6);
+        }
+        for up in [
+            Vec3::new(1.0, 2.0, 3.0).normalize(),
+            Vec3::new(-0.3, 0.1, -0.9).normalize(),
+            Vec3::new(1e-6, 0.0, 1.0).normalize(),
+        ] {
+            let (a, b) = rayshade_axis_frame(up);
+            assert_vec_close(a.cross(b), up, 1e-5);
+            assert_close(a.dot(b), 0.0, 1e-6);
         }
     }
 

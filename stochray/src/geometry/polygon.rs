@@ -9,6 +9,8 @@
 //! 2001): a point is inside when the winding number is non-zero, Rayshade's rule,
 //! so the middle of a self-intersecting star is inside. Boundary points follow the
 //! crossing test's half-open rule: two polygons sharing an edge do not both claim it.
+//! A non-planar polygon is also bounded by its vertices' box as Rayshade bounds it:
+//! a ray that starts outside the box and misses it misses the polygon.
 //!
 //! Texture coordinates as Rayshade's `PolygonUV`: `u = x`, `v = y` of the hit point.
 //! dP/du and dP/dv are the true derivatives of that mapping restricted to the plane,
@@ -37,6 +39,12 @@ struct PolygonData {
     /// The vertices with `dropped_axis` removed, as (axis + 1, axis + 2) mod 3.
     projected: Box<[Vec2]>,
     bounds: Aabb,
+    /// For a non-planar polygon, the box of its vertices: Rayshade bounds a
+    /// polygon by that box (`PolygonBounds`) and `intersect.c` misses a ray
+    /// that starts outside it and does not cross it, so a warped polygon
+    /// loses the parts of its plane that lie outside the box. `None` when
+    /// planar (every hit is in the box then).
+    vertex_box: Option<Aabb>,
 }
 
 #[inline]
@@ -102,6 +110,7 @@ impl Polygon {
         let abs = normal.abs();
         let dropped_axis = abs.max_axis();
         let vertex_box = vertices.iter().fold(Aabb::EMPTY, |b, &v| b.grow(v));
+        let planar = f64::from(deviation) <= 1e-6 * extent_sq.sqrt();
         // Hits lie on the plane above the projected outline; over a vertex
         // the plane is off that vertex by its deviation along the normal, that
         // is deviation/|n_dominant| along the dominant axis (the other axes
@@ -127,6 +136,7 @@ impl Polygon {
                 vertices: vertices.into(),
                 projected: vertices.iter().map(|&v| project(v, dropped_axis)).collect(),
                 bounds,
+                vertex_box: (!planar).then_some(vertex_box),
             }),
         })
     }
@@ -156,7 +166,18 @@ impl Polygon {
             }
             prev = cur;
         }
-        (winding != 0).then_some(ShapeHit::new(t, Vec2::default()))
+        if winding == 0 {
+            return None;
+        }
+        if let Some(b) = &self.data.vertex_box {
+            let start = ray.at(t_min);
+            let inside = start.min(b.min) == b.min && start.max(b.max) == b.max;
+            let inv_dir = Vec3::new(1.0 / ray.dir.x, 1.0 / ray.dir.y, 1.0 / ray.dir.z);
+            if !inside && b.hit(ray.origin, inv_dir, t_min, t_max).is_none() {
+                return None;
+            }
+        }
+        Some(ShapeHit::new(t, Vec2::default()))
     }
 
     /// The outward normal (the same at every hit).
@@ -192,6 +213,7 @@ impl Polygon {
 mod tests {
     use super::super::test_util::*;
     use super::*;
+    use std::f32::consts::FRAC_1_SQRT_2;
 
     fn down_at(x: f32, y: f32) -> Ray {
         ray([x, y, 5.0], [0.0, 0.0, -1.0])
@@ -230,6 +252,46 @@ mod tests {
         let in_plane = ray([-1.0, 0.5, 1.0], [1.0, 0.0, 0.0]);
         assert!(l.intersect(&in_plane, 0.0, f32::INFINITY).is_none());
         assert!(l.intersect(&down_at(0.5, 0.5), 0.0, 4.0).is_none());
+    }
+
+    #[test]
+    fn a_non_planar_polygon_is_missed_by_rays_that_miss_its_vertex_box() {
+        // The plane through (2, 0, 0) is x + y + 4z = 2: above (1.9, 1.9) it
+        // is at z = -0.45, below the vertices' box (z in [0, 1]). Rayshade
+        // bounds a polygon by that box and `intersect.c` skips a primitive
+        // whose box the ray misses: a level ray at z = -0.45 aimed at that
+        // point sees nothing there (measured with Rayshade 4.0.6: the centre
+        // pixel of that view is the background, and lit for the order with
+        // the lifted vertex first, whose plane stays in the box).
+        let warped = Polygon::new(&[
+            v(2.0, 0.0, 0.0),
+            v(2.0, 2.0, 0.0),
+            v(0.0, 2.0, 0.0),
+            v(0.0, 0.0, 1.0),
+        ])
+        .unwrap();
+        let level = ray([-3.1, -3.1, -0.45], [FRAC_1_SQRT_2, FRAC_1_SQRT_2, 0.0]);
+        assert!(warped.intersect(&level, 0.0, f32::INFINITY).is_none());
+        // From above, the same point: the ray crosses the box on its way.
+        let down = down_at(1.9, 1.9);
+        assert_close(
+            warped.intersect(&down, 0.0, f32::INFINITY).unwrap().t,
+            5.45,
+            1e-5,
+        );
+        // The ray starting inside the box takes the hit as it is.
+        let inside = ray([1.0, 1.0, 0.5], [0.3, 0.3, -0.9055385]);
+        assert!(warped.intersect(&inside, 0.0, f32::INFINITY).is_some());
+        // The plane through the lifted first vertex stays within the box.
+        let lifted_first = Polygon::new(&[
+            v(0.0, 0.0, 1.0),
+            v(2.0, 0.0, 0.0),
+            v(2.0, 2.0, 0.0),
+            v(0.0, 2.0, 0.0),
+        ])
+        .unwrap();
+        let level = ray([-3.1, -3.1, 0.1], [FRAC_1_SQRT_2, FRAC_1_SQRT_2, 0.0]);
+        assert!(lifted_first.intersect(&level, 0.0, f32::INFINITY).is_some());
     }
 
     #[test]

@@ -9,12 +9,14 @@
 //! Newton's steps kept inside the bracket. The ray origin is first moved to where it enters the bounding
 //! sphere, which keeps the coefficients small.
 //!
-//! Texture coordinates: `u` is the angle about the axis, `v` the angle about
-//! the tube (0 on the outer equator, rising toward `up`), both as fractions of a turn.
+//! Texture coordinates as Rayshade's `TorusUV`: `u` is the angle about the
+//! axis (from the first axis of Rayshade's `CoordSysTransform`), `v` the angle
+//! about the tube from the inner equator (½ on the outer equator, ¾ on top),
+//! both as fractions of a turn.
 
 use std::f32::consts::PI;
 
-use super::{check_finite, pad_bounds, rayshade_coord_sys, GeometryError, HitGeometry, ShapeHit};
+use super::{check_finite, pad_bounds, rayshade_axis_frame, GeometryError, HitGeometry, ShapeHit};
 use crate::math::{Aabb, Ray, Vec2, Vec3};
 
 #[derive(Clone, Debug)]
@@ -41,7 +43,7 @@ impl Torus {
         let w = up
             .try_normalize()
             .ok_or(GeometryError::Degenerate("torus with a zero up vector"))?;
-        let (u, v) = rayshade_coord_sys(w);
+        let (u, v) = rayshade_axis_frame(w);
         let torus = Torus {
             center,
             axes: [u, v, w],
@@ -146,7 +148,12 @@ impl Torus {
             point: self.center + self.to_world(local_point),
             geometric_normal: normal,
             shading_normal: normal,
-            uv: Vec2::new(super::turn_fraction(sin_phi, cos_phi), theta_u),
+            // `TorusUV`'s v is half a turn from the angle about the tube:
+            // 0 on the inner equator, 0.75 on top.
+            uv: Vec2::new(
+                super::turn_fraction(sin_phi, cos_phi),
+                (theta_u + 0.5).fract(),
+            ),
             dpdu: self.to_world(Vec3::new(-sin_phi, cos_phi, 0.0)) * (2.0 * PI * ring.max(1e-6)),
             dpdv: self.to_world(Vec3::new(-sin_t * cos_phi, -sin_t * sin_phi, cos_t))
                 * (2.0 * PI * r_small),
@@ -384,7 +391,9 @@ mod tests {
         let g = t.hit_geometry(&r, &hit);
         assert_vec_close(g.point, v(3.0, 1.0, 1.5), 1e-4);
         assert_vec_close(g.geometric_normal, Vec3::Z, 1e-4);
-        assert_close(g.uv.y, 0.25, 1e-4);
+        // TorusUV: cos φ = -(ρ - a)/b = 0 on top, v = acos(0)/2π = ¼, and
+        // 1 - ¼ since z > 0.
+        assert_close(g.uv.y, 0.75, 1e-4);
         // A slanted ray: the normal is perpendicular to the surface (finite
         // differences of the parameterisation).
         let r = ray([-6.0, -3.0, 2.0], [1.0, 0.7, -0.3]);
@@ -393,7 +402,7 @@ mod tests {
         assert_close(g.dpdu.normalize().dot(g.geometric_normal), 0.0, 1e-4);
         assert_close(g.dpdv.normalize().dot(g.geometric_normal), 0.0, 1e-4);
         let at = |u: f32, w: f32| {
-            let (phi, theta) = (2.0 * PI * u, 2.0 * PI * w);
+            let (phi, theta) = (2.0 * PI * u, 2.0 * PI * (w - 0.5));
             let ring = 2.0 + 0.5 * theta.cos();
             v(1.0, 1.0, 1.0) + v(ring * phi.cos(), ring * phi.sin(), 0.5 * theta.sin())
         };

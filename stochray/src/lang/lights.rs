@@ -20,6 +20,9 @@ use super::token::TokenSource;
 use crate::error::{Error, Result, SourceLocation, Warning};
 use crate::scene::description::{LightDesc, LightKind};
 
+/// Rayshade's `EPSILON`: the shortest edge `AreaLightCreate` takes.
+const RAYSHADE_EPSILON: f64 = 1e-5;
+
 const LIGHT_TYPES: &[&str] = &[
     "ambient",
     "point",
@@ -56,7 +59,9 @@ impl<S: TokenSource> Parser<S> {
                 LightKind::Directional { direction }
             }
             "extended" => {
-                let radius = self.expect_non_negative("the light's radius")?;
+                // Rayshade jitters over [-r, r] in two directions: a
+                // negative radius is the same light as its magnitude.
+                let radius = self.expect_number("the light's radius")?.abs();
                 let position = self.expect_vector("the light's position")?;
                 LightKind::Extended { position, radius }
             }
@@ -143,10 +148,11 @@ impl<S: TokenSource> Parser<S> {
             if !edge.is_finite() {
                 return Err(Error::scene(at, "the area light's edge is out of range"));
             }
-            if edge.length_squared() == 0.0 {
+            // `AreaLightCreate` stops on an edge shorter than its EPSILON.
+            if f64::from(edge.length()) < RAYSHADE_EPSILON {
                 return Err(Error::scene(
                     at,
-                    "degenerate area light: an edge has zero length",
+                    "degenerate area light: an edge is shorter than 1e-5",
                 ));
             }
         }

@@ -515,10 +515,14 @@ fn negative_radius_is_left_to_the_builder() {
     assert!(parse("sphere -1 0 0 0").is_ok());
     assert!(parse("disc (0 - 2) 0 0 0 0 0 1").is_ok());
     assert!(parse("cylinder -1e-7 0 0 0 0 0 1").is_ok());
-    assert_eq!(
-        error("light 1 extended -1 0 0 0"),
-        "t.ray:1:18: the light's radius must not be negative (got -1)"
-    );
+    // Rayshade 4.0.6 renders a negative extended light's radius as its
+    // magnitude (its jitter runs over [-r, r]): measured 52.1 dB between
+    // Rayshade's -0.5 and stochray's 0.5.
+    let lights = parse("light 1 extended -1 0 0 0").unwrap().lights;
+    assert!(matches!(
+        lights[0].kind,
+        LightKind::Extended { radius, .. } if radius == 1.0
+    ));
     // Zero is degenerate, not an error: the builder drops it with a warning.
     assert!(parse("sphere 0 0 0 0").is_ok());
 }
@@ -650,7 +654,6 @@ fn invalid_values_are_located() {
         ("maxdepth -1", "t.ray:1:10: the maximum depth must be between 0 and 1000 (got -1)"),
         ("fov 180", "t.ray:1:5: the horizontal field of view must be between 0 and 180 degrees (got 180)"),
         ("aperture -1", "t.ray:1:10: the aperture must not be negative (got -1)"),
-        ("focaldist 0", "t.ray:1:11: the focal distance must be positive (got 0)"),
         ("light 1 directional 0 0 0", "t.ray:1:21: a directional light needs a nonzero direction"),
         ("light 1 spot 1 1 1 1 1 1 2", "t.ray:1:14: a spotlight cannot point at its own position"),
         (
@@ -658,7 +661,10 @@ fn invalid_values_are_located() {
             "t.ray:1:28: the spotlight's inner angle (30) exceeds its outer angle (20)",
         ),
         ("light 1 area 0 0 0 1 0 0 0 0 1 0 2", "t.ray:1:26: the samples along the first edge must be between 1 and 256 (got 0)"),
-        ("light 1 area 0 0 0 0 0 0 2 0 1 0 2", "t.ray:1:20: degenerate area light: an edge has zero length"),
+        ("light 1 area 0 0 0 0 0 0 2 0 1 0 2", "t.ray:1:20: degenerate area light: an edge is shorter than 1e-5"),
+        // Rayshade 4.0.6 stops here too ("Degenerate area light source."), and
+        // renders an edge of 2e-5.
+        ("light 1 area 0 0 0 1 0 0 2 0 8e-6 0 2", "t.ray:1:28: degenerate area light: an edge is shorter than 1e-5"),
         ("light 1 blinding 0 0 0", "t.ray:1:9: expected a light type (point, directional, extended, spot, area or ambient), found 'blinding'"),
         ("light 1 pont 0 0 0", "t.ray:1:9: expected a light type (point, directional, extended, spot, area or ambient), found 'pont' (did you mean 'point'?)"),
         ("surface sphere diffuse 1 0 0", "t.ray:1:9: expected a name for the surface, found 'sphere'"),

@@ -98,15 +98,11 @@ impl<S: TokenSource> Parser<S> {
         Ok(())
     }
 
+    /// Any number, as Rayshade reads it: without an aperture it is never
+    /// used (a program's `focaldist 0` renders), and with one a distance of
+    /// zero or less aims the lens rays as Rayshade's formula does.
     pub(super) fn parse_focaldist(&mut self) -> Result<()> {
-        let (distance, location) = self.expect_number_at("the focal distance")?;
-        if distance <= 0.0 {
-            return Err(Error::scene(
-                &location,
-                format!("the focal distance must be positive (got {distance})"),
-            ));
-        }
-        self.scene.camera.focal_dist = Some(distance);
+        self.scene.camera.focal_dist = Some(self.expect_number("the focal distance")?);
         Ok(())
     }
 
@@ -201,7 +197,8 @@ impl<S: TokenSource> Parser<S> {
     }
 
     pub(super) fn parse_eyesep(&mut self) -> Result<()> {
-        self.scene.image.eyesep = Some(self.expect_non_negative("the eye separation")?);
+        // A negative separation swaps the eyes; Rayshade takes it as written.
+        self.scene.image.eyesep = Some(self.expect_number("the eye separation")?);
         Ok(())
     }
 
@@ -357,6 +354,19 @@ mod option_tests {
         assert_eq!(d.image.crop, Some([0.5, 1.0, 0.0, 0.25]));
         assert_eq!(d.image.eyesep, Some(0.25));
         assert!(d.warnings.is_empty());
+    }
+
+    #[test]
+    fn focaldist_and_eyesep_take_any_number_as_rayshade_does() {
+        // Rayshade 4.0.6 renders each of these (measured): `focaldist 0`
+        // without an aperture is the plain pinhole image, and a negative
+        // `eyesep` only swaps the eyes of a stereo pair.
+        for (text, focal) in [("focaldist 0", 0.0), ("focaldist -3", -3.0)] {
+            let d = parse(&format!("{text}\nsphere 1 0 0 0\n"));
+            assert_eq!(d.camera.focal_dist, Some(focal), "{text}");
+        }
+        let d = parse("eyesep -0.5\nsphere 1 0 0 0\n");
+        assert_eq!(d.image.eyesep, Some(-0.5));
     }
 
     #[test]

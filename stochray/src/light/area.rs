@@ -18,9 +18,9 @@ impl AreaLight {
         if !(corner.is_finite() && u_edge.is_finite() && v_edge.is_finite()) {
             return Err("area light corners are not finite".into());
         }
-        if u_edge.cross(v_edge).length_squared() == 0.0 {
-            return Err("area light has zero area".into());
-        }
+        // Parallel edges (a line of light) are Rayshade's too: `AreaLightCreate`
+        // checks only each edge's length (the parser's test), and its jittered
+        // points lie on the line.
         Ok(AreaLight {
             corner,
             u_edge,
@@ -38,5 +38,23 @@ impl AreaLight {
             shadow_distance: dist,
             intensity: Color::ONE,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parallel_edges_make_a_line_of_light() {
+        // Rayshade renders `light 1 area 0 0 4 0 0 0 2 0 0 0 2` (both edges
+        // down to the origin): its samples lie on the segment.
+        let light = AreaLight::new(Vec3::new(0.0, 0.0, 4.0), -4.0 * Vec3::Z, -4.0 * Vec3::Z)
+            .expect("a line of light is a light");
+        let s = light.sample(Vec3::new(1.0, 0.0, 2.0), Vec2::new(0.25, 0.25));
+        // 4 - 4 (0.25 + 0.25) = 2: straight across from the point.
+        assert!((s.direction - Vec3::new(-1.0, 0.0, 0.0)).length() < 1e-6);
+        assert!((s.shadow_distance - 1.0).abs() < 1e-6);
+        assert!(AreaLight::new(Vec3::ZERO, Vec3::X, Vec3::new(f32::NAN, 0.0, 0.0)).is_err());
     }
 }

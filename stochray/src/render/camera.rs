@@ -113,8 +113,8 @@ impl Camera {
         if desc.aperture < 0.0 || !desc.aperture.is_finite() {
             return Err(format!("aperture {} must not be negative", desc.aperture));
         }
-        if !(focal_dist > 0.0 && focal_dist.is_finite()) {
-            return Err(format!("focal distance {focal_dist} must be positive"));
+        if !focal_dist.is_finite() {
+            return Err(format!("focal distance {focal_dist} is not finite"));
         }
         Ok(Camera {
             eye: desc.eye,
@@ -170,8 +170,14 @@ impl Camera {
         }
         let (lx, ly) = (2.0 * lens.x - 1.0, 2.0 * lens.y - 1.0);
         let offset = self.right * (self.aperture * lx) + self.up * (self.aperture * ly);
+        // Rayshade aims each lens ray at `focaldist` along the pinhole ray;
+        // a distance of zero or less (which it accepts) aims it at or behind
+        // the eye. A lens point on the focus itself keeps the pinhole ray.
         let focus = dir * self.focal_dist;
-        Ray::new(self.eye + offset, (focus - offset).normalize())
+        Ray::new(
+            self.eye + offset,
+            (focus - offset).try_normalize().unwrap_or(dir),
+        )
     }
 
     /// Angle subtended by one pixel: the spread of a ray cone per pixel.
@@ -264,6 +270,34 @@ mod tests {
             assert!(off.x.abs() <= 0.5 + 1e-5 && off.z.abs() <= 0.5 + 1e-5 && off.y.abs() < 1e-5);
             let t = (focus - r.origin).length();
             assert!((r.at(t) - focus).length() < 1e-4);
+        }
+    }
+
+    #[test]
+    fn focal_distances_of_zero_or_less_aim_as_rayshade_does() {
+        // Rayshade 4.0.6 renders `aperture 0.1` with `focaldist -3` as the
+        // bare background (every lens ray turned back through a point behind
+        // the eye) and with `focaldist 0` as one grey blur: its rays aim at
+        // `focaldist` along the pinhole ray, wherever that is.
+        let pinhole = Camera::new(&CameraDesc::default(), 64, 64).unwrap();
+        for focal in [-3.0f32, 0.0] {
+            let desc = CameraDesc {
+                aperture: 0.5,
+                focal_dist: Some(focal),
+                ..CameraDesc::default()
+            };
+            let c = Camera::new(&desc, 64, 64).unwrap();
+            let p = pinhole.generate_ray(20.0, 30.0, Vec2::new(0.5, 0.5));
+            let focus = p.at(focal);
+            let r = c.generate_ray(20.0, 30.0, Vec2::new(0.9, 0.2));
+            let to_focus = (focus - r.origin).normalize();
+            assert!((r.dir - to_focus).length() < 1e-5, "{focal}: {:?}", r.dir);
+            if focal < 0.0 {
+                assert!(r.dir.dot(p.dir) < 0.0, "turned back toward the eye");
+            }
+            // The lens centre on the focus itself: the pinhole ray, not NaN.
+            let centre = c.generate_ray(20.0, 30.0, Vec2::new(0.5, 0.5));
+            assert!(centre.dir.is_finite());
         }
     }
 

@@ -65,8 +65,8 @@ pub enum Eye {
 /// along the screen's horizontal (view direction × up), left eye to the
 /// left, and keeps the look point, so the two views converge there.
 pub fn stereo_camera(camera: &CameraDesc, eyesep: f32, eye: Eye) -> Result<CameraDesc, String> {
-    if !(eyesep.is_finite() && eyesep >= 0.0) {
-        return Err(format!("eye separation {eyesep} must be zero or more"));
+    if !eyesep.is_finite() {
+        return Err(format!("eye separation {eyesep} is not finite"));
     }
     let right = (camera.look - camera.eye)
         .cross(camera.up)

@@ -70,10 +70,23 @@ impl RayStats {
 /// A ray cone (Akenine-Möller et al., "Texture Level of Detail Strategies for
 /// Real-Time Ray Tracing", 2019): footprint width at the origin and its growth per
 /// unit distance. Surfaces are treated as flat, so reflection keeps the spread.
+/// Refraction does not: a curved body of glass magnifies what is behind it (a
+/// ball shows a few squares of a checker floor across its whole disc), so the
+/// flat cone is far too wide there and blurs what Rayshade, which point-samples
+/// every texture, draws sharp. Rays behind a refraction point-sample
+/// ([`RayCone::POINT`]); their pixel's own samples antialias them.
 #[derive(Clone, Copy, Debug)]
 struct RayCone {
     width: f32,
     spread: f32,
+}
+
+impl RayCone {
+    /// No footprint: textures are point-sampled.
+    const POINT: RayCone = RayCone {
+        width: 0.0,
+        spread: 0.0,
+    };
 }
 
 /// Where a ray sits in the ray tree of one sample.
@@ -575,10 +588,7 @@ impl<'a> Integrator<'a> {
                     depth: state.depth + 1,
                     contrib,
                     media: state.media,
-                    cone: RayCone {
-                        width,
-                        spread: state.cone.spread,
-                    },
+                    cone: RayCone::POINT,
                 };
                 match self.transmit(ray, p, n, gn, k, &surf, enter, state, child, s, stats) {
                     Transmission::Traced(c) => color += c * intens,
