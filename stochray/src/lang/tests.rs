@@ -519,10 +519,9 @@ fn negative_radius_is_left_to_the_builder() {
     // magnitude (its jitter runs over [-r, r]): measured 52.1 dB between
     // Rayshade's -0.5 and stochray's 0.5.
     let lights = parse("light 1 extended -1 0 0 0").unwrap().lights;
-    assert!(matches!(
-        lights[0].kind,
-        LightKind::Extended { radius, .. } if radius == 1.0
-    ));
+    assert!(lights
+        .iter()
+        .any(|l| matches!(l.kind, LightKind::Extended { radius, .. } if radius == 1.0)));
     // Zero is degenerate, not an error: the builder drops it with a warning.
     assert!(parse("sphere 0 0 0 0").is_ok());
 }

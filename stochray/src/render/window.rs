@@ -190,7 +190,10 @@ mod tests {
         );
         // Uncrossed parallax: beyond the convergence point, left of centre in the left eye.
         assert!(seen_left < 31.0 && seen_right > 33.0);
-        assert!(stereo_camera(&centre, -1.0, Eye::Left).is_err());
+        // A negative separation (Rayshade reads it as written) swaps the eyes.
+        let swapped = stereo_camera(&centre, -1.0, Eye::Left).unwrap();
+        let right = stereo_camera(&centre, 1.0, Eye::Right).unwrap();
+        assert!((swapped.eye - right.eye).length() < 1e-6);
     }
 
     #[test]
