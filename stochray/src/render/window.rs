@@ -65,8 +65,8 @@ pub enum Eye {
 /// along the screen's horizontal (view direction × up), left eye to the
 /// left, and keeps the look point, so the two views converge there.
 pub fn stereo_camera(camera: &CameraDesc, eyesep: f32, eye: Eye) -> Result<CameraDesc, String> {
-    if !(eyesep.is_finite() && eyesep >= 0.0) {
-        return Err(format!("eye separation {eyesep} must be zero or more"));
+    if !eyesep.is_finite() {
+        return Err(format!("eye separation {eyesep} is not finite"));
     }
     let right = (camera.look - camera.eye)
         .cross(camera.up)
@@ -190,7 +190,10 @@ mod tests {
         );
         // Uncrossed parallax: beyond the convergence point, left of centre in the left eye.
         assert!(seen_left < 31.0 && seen_right > 33.0);
-        assert!(stereo_camera(&centre, -1.0, Eye::Left).is_err());
+        // A negative separation (Rayshade reads it as written) swaps the eyes.
+        let swapped = stereo_camera(&centre, -1.0, Eye::Left).unwrap();
+        let right = stereo_camera(&centre, 1.0, Eye::Right).unwrap();
+        assert!((swapped.eye - right.eye).length() < 1e-6);
     }
 
     #[test]
