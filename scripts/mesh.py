@@ -14,6 +14,8 @@ import math
 import struct
 import sys
 
+SCALE = 10.0
+
 
 def main():
     target = int(sys.argv[1]) if len(sys.argv) > 1 else 100_000
@@ -26,7 +28,9 @@ def main():
         # Normal of z = f(x, y): (-df/dx, -df/dy, 1).
         dx = 0.6 * math.cos(6 * x) * math.cos(6 * y)
         dy = -0.6 * math.sin(6 * x) * math.sin(6 * y)
-        return x, y, z, -dx, -dy
+        # Ten units across, so that even 10M triangles stay above Rayshade's
+        # size limit (|e0 x e1| >= 1e-5), which `.ray` triangles obey.
+        return SCALE * x, SCALE * y, SCALE * z, -dx, -dy
 
     if kind == "ray":
         write_ray(cells, vertex)
@@ -41,7 +45,7 @@ def main():
 def write_ray(cells, vertex):
     out = sys.stdout
     out.write("/* %d triangles, written by scripts/mesh.py */\n" % (2 * cells * cells))
-    out.write("screen 512 512\nsamples 2\neyep 0 -2.2 1.6\nlookp 0 0 0\nup 0 0 1\nfov 40\n")
+    out.write("screen 512 512\nsamples 2\neyep 0 -22 16\nlookp 0 0 0\nup 0 0 1\nfov 40\n")
     out.write("light 1 directional 1 -1 2\nsurface s diffuse 0.8 0.7 0.5 specular 0.2 0.2 0.2 specpow 20\n")
 
     def point(i, j):

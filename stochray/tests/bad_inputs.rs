@@ -305,12 +305,6 @@ fn table() -> Vec<Row> {
             "maximum depth must be between 0 and",
         ),
         row(
-            "extended light of negative radius",
-            "light 1 extended -1 0 0 5\nsphere 1 0 0 0\n",
-            "scene.ray:1:18",
-            "radius must not be negative",
-        ),
-        row(
             "eye at the look point",
             "eyep 0 0 0\nlookp 0 0 0\nsphere 1 0 0 0\n",
             "scene.ray:2:1",

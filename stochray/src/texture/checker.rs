@@ -225,7 +225,7 @@ fn rem_two(t: f64) -> f64 {
 /// an integer already (and ±∞, NaN stay as they are). `-0.0` gives `+0.0`.
 #[inline]
 fn floor_by_cast(v: f64) -> f64 {
-    if !(v.abs() < 4_503_599_627_370_496.0) {
+    if v.is_nan() || v.abs() >= 4_503_599_627_370_496.0 {
         return v;
     }
     let t = v as i64 as f64;
@@ -240,7 +240,7 @@ fn floor_by_cast(v: f64) -> f64 {
 /// [`floor_by_cast`]: the fraction `t − trunc(t)` is exact.
 #[inline]
 fn round_by_cast(t: f32) -> f32 {
-    if !(t.abs() < 8_388_608.0) {
+    if t.is_nan() || t.abs() >= 8_388_608.0 {
         return t;
     }
     let whole = t as i32 as f32;
