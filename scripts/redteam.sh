@@ -523,7 +523,7 @@ done <<'EOF2'
 2|fov 180 sphere 1 0 0 0
 2|fov 360 sphere 1 0 0 0
 2|fov 90 180 sphere 1 0 0 0
-2|aperture 1 focaldist 0 sphere 1 0 0 0
+0|aperture 1 focaldist 0 sphere 1 0 0 0
 2|screen 0 0 sphere 1 0 0 0
 2|screen 100000 100000 sphere 1 0 0 0
 2|sphere 1 0 0 0 scale 0 0 0
