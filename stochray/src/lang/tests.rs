@@ -518,7 +518,9 @@ fn negative_radius_is_left_to_the_builder() {
     // Rayshade 4.0.6 renders a negative extended light's radius as its
     // magnitude (its jitter runs over [-r, r]): measured 52.1 dB between
     // Rayshade's -0.5 and stochray's 0.5.
-    let lights = parse("light 1 extended -1 0 0 0\nsphere 1 0 0 0").unwrap().lights;
+    let lights = parse("light 1 extended -1 0 0 0\nsphere 1 0 0 0")
+        .unwrap()
+        .lights;
     assert!(lights
         .iter()
         .any(|l| matches!(l.kind, LightKind::Extended { radius, .. } if radius == 1.0)));
