@@ -3708,7 +3708,9 @@ mod tests {
             let files = [("s/x.h", x.as_str()), ("s/y.h", y.as_str()), ("s/z.h", "#include \"x.h\"")];
             if let Err(e) = scene(&main, &files, &none()) {
                 prop_assert!(!e.contains('\n'), "{}", e);
-                prop_assert!(e.starts_with("s/"), "{}", e);
+                // A `#line N "NAME"` of the soup renames the file (as cpp
+                // does): then the message names NAME instead.
+                prop_assert!(e.starts_with("s/") || main.contains("#line"), "{}", e);
             }
         }
 
