@@ -42,6 +42,26 @@ fn setup(name: &str) -> PathBuf {
     dir
 }
 
+/// Merges `exr_order` to `STEM.exr` and `png_order` to `STEM.png` and checks
+/// each against the single render `FULL.exr` / `FULL.png`: the order of the
+/// parts must not matter.
+fn merges_into<S: AsRef<str>>(
+    dir: &Path,
+    stem: &str,
+    exr_order: &[S],
+    png_order: &[S],
+    full: &str,
+) {
+    for (order, ext) in [(exr_order, "exr"), (png_order, "png")] {
+        let out = format!("{stem}.{ext}");
+        let mut args = vec!["merge"];
+        args.extend(order.iter().map(AsRef::as_ref));
+        args.extend(["-o", &out]);
+        ok(&args, dir);
+        same_bytes(dir, &out, &format!("{full}.{ext}"));
+    }
+}
+
 fn same_bytes(dir: &Path, a: &str, b: &str) {
     let (x, y) = (
         std::fs::read(dir.join(a)).unwrap(),
@@ -68,20 +88,13 @@ fn four_crops_merge_into_the_single_render() {
         args.extend(crop.iter().copied());
         ok(&args, &dir);
     }
-    ok(
-        &[
-            "merge", "c0.exr", "c1.exr", "c2.exr", "c3.exr", "-o", "m.exr",
-        ],
+    merges_into(
         &dir,
+        "m",
+        &["c0.exr", "c1.exr", "c2.exr", "c3.exr"],
+        &["c3.exr", "c1.exr", "c0.exr", "c2.exr"],
+        "full",
     );
-    ok(
-        &[
-            "merge", "c3.exr", "c1.exr", "c0.exr", "c2.exr", "-o", "m.png",
-        ],
-        &dir,
-    );
-    same_bytes(&dir, "m.exr", "full.exr");
-    same_bytes(&dir, "m.png", "full.png");
 }
 
 #[test]
@@ -107,20 +120,13 @@ fn four_sample_passes_merge_into_the_single_render() {
             &dir,
         );
     }
-    ok(
-        &[
-            "merge", "p2.exr", "p0.exr", "p3.exr", "p1.exr", "-o", "m.exr",
-        ],
+    merges_into(
         &dir,
+        "m",
+        &["p2.exr", "p0.exr", "p3.exr", "p1.exr"],
+        &["p0.exr", "p1.exr", "p2.exr", "p3.exr"],
+        "full",
     );
-    ok(
-        &[
-            "merge", "p0.exr", "p1.exr", "p2.exr", "p3.exr", "-o", "m.png",
-        ],
-        &dir,
-    );
-    same_bytes(&dir, "m.exr", "full.exr");
-    same_bytes(&dir, "m.png", "full.png");
 }
 
 #[test]
@@ -156,16 +162,8 @@ fn thin_crops_at_every_frame_edge_merge_with_a_wide_filter() {
     // A part's file holds its crop: the 3-pixel strip is far smaller than the frame.
     let size = |f: &str| std::fs::metadata(dir.join(f)).unwrap().len();
     assert!(size("e2.exr") * 4 < size("wfull.exr"));
-    let mut args = vec!["merge"];
-    args.extend(parts.iter().rev().map(String::as_str));
-    args.extend(["-o", "wm.exr"]);
-    ok(&args, &dir);
-    let mut args = vec!["merge"];
-    args.extend(parts.iter().map(String::as_str));
-    args.extend(["-o", "wm.png"]);
-    ok(&args, &dir);
-    same_bytes(&dir, "wm.exr", "wfull.exr");
-    same_bytes(&dir, "wm.png", "wfull.png");
+    let reversed: Vec<String> = parts.iter().rev().cloned().collect();
+    merges_into(&dir, "wm", &reversed, &parts, "wfull");
 }
 
 fn refused(dir: &Path, args: &[&str], needle: &str) {
@@ -290,20 +288,13 @@ fn gaussian_crops_and_passes_merge_and_other_filters_are_refused() {
         extra.extend(crop.iter().copied());
         render(&format!("gc{i}.exr"), &extra);
     }
-    ok(
-        &[
-            "merge", "gc2.exr", "gc0.exr", "gc3.exr", "gc1.exr", "-o", "gm.exr",
-        ],
+    merges_into(
         &dir,
+        "gm",
+        &["gc2.exr", "gc0.exr", "gc3.exr", "gc1.exr"],
+        &["gc0.exr", "gc1.exr", "gc2.exr", "gc3.exr"],
+        "gfull",
     );
-    ok(
-        &[
-            "merge", "gc0.exr", "gc1.exr", "gc2.exr", "gc3.exr", "-o", "gm.png",
-        ],
-        &dir,
-    );
-    same_bytes(&dir, "gm.exr", "gfull.exr");
-    same_bytes(&dir, "gm.png", "gfull.png");
     render("gp0.exr", &["--samples-to", "7"]);
     render("gp1.exr", &["--samples-from", "7"]);
     ok(&["merge", "gp1.exr", "gp0.exr", "-o", "gpm.png"], &dir);
