@@ -197,3 +197,70 @@ fn any_hit_packets_answer_what_single_rays_answer() {
         "{blocked} blocked, {open} open: the test sees too little of one"
     );
 }
+
+/// The four-lane disc test against the single ray's on the cases that
+/// decide its comparisons: rays in the disc's plane (a zero denominator:
+/// NaN or ±∞), through the rim exactly, from origins on the plane (t = 0
+/// against `t_min` 0), direction components of ±0, and `t_max` at the hit
+/// itself; with random discs, per-lane `t_max` and partial lane masks.
+#[test]
+fn discs_test_four_lanes_as_four_single_rays() {
+    let mut rng = SplitMix64::new(41);
+    let unit = Disc::new(Vec3::ZERO, Vec3::Z, 1.0).unwrap();
+    let special = [
+        Ray::new(Vec3::new(-3.0, 0.0, 0.0), Vec3::X),
+        Ray::new(Vec3::new(-3.0, 0.5, 0.0), Vec3::new(1.0, -0.0, 0.0)),
+        Ray::new(Vec3::new(1.0, 0.0, 2.0), -Vec3::Z),
+        Ray::new(Vec3::new(0.0, -1.0, -2.0), Vec3::Z),
+        Ray::new(Vec3::new(0.25, 0.25, 0.0), Vec3::Z),
+        Ray::new(Vec3::new(0.25, 0.25, 0.0), -Vec3::Z),
+        Ray::new(Vec3::new(1.0000001, 0.0, 1.0), -Vec3::Z),
+        Ray::new(Vec3::new(0.5, 0.0, 5.0), Vec3::new(-0.0, 0.0, -1.0)),
+    ];
+    let mut hits = 0;
+    let mut shapes = vec![Shape::Disc(unit)];
+    for _ in 0..30 {
+        let c = point(&mut rng, -3.0, 3.0);
+        let n = point(&mut rng, -1.0, 1.0);
+        shapes.push(Shape::Disc(
+            Disc::new(c, n, uniform(&mut rng, 0.2, 2.0)).unwrap(),
+        ));
+    }
+    for k in 0..6_000 {
+        let rays = if k % 4 == 0 {
+            [0; PACKET_LANES].map(|_| special[(rng.next() % special.len() as u64) as usize])
+        } else {
+            packet(&mut rng, k % 3 != 0)
+        };
+        let packed = RayPacket::new(&rays);
+        let t_min = if k % 7 == 0 { 0.5 } else { 0.0 };
+        let active = [0b1111, 0b0101, 0b1000, 0][k % 4];
+        for shape in &shapes {
+            let exact = |lane: usize| shape.intersect(&rays[lane], t_min, f32::INFINITY);
+            let t_max = [0, 1, 2, 3].map(|lane| match rng.next() % 4 {
+                0 => f32::INFINITY,
+                // At the hit itself: `t < t_max` fails there.
+                1 => exact(lane).map_or(2.0, |h| h.t),
+                _ => uniform(&mut rng, 0.0, 20.0),
+            });
+            let (mask, found) = shape.intersect_packet(&rays, &packed, t_min, &t_max, active);
+            for lane in 0..PACKET_LANES {
+                let alone = (active >> lane & 1 == 1)
+                    .then(|| shape.intersect(&rays[lane], t_min, t_max[lane]))
+                    .flatten();
+                assert_eq!(
+                    mask >> lane & 1 == 1,
+                    alone.is_some(),
+                    "{shape:?} {:?}",
+                    rays[lane]
+                );
+                if let Some(h) = alone {
+                    assert_eq!(found[lane].t.to_bits(), h.t.to_bits());
+                    assert_eq!(found[lane].param, h.param);
+                    hits += 1;
+                }
+            }
+        }
+    }
+    assert!(hits > 5_000, "only {hits} hits");
+}

@@ -19,7 +19,7 @@ use super::{
     check_bounds, check_finite, check_radius, check_radius_squared, pad_bounds, plane_offset,
 };
 use super::{GeometryError, HitGeometry, ShapeHit};
-use crate::math::{Aabb, Ray, Vec2, Vec3};
+use crate::math::{Aabb, Ray, RayPacket, Vec2, Vec3, F4, PACKET_LANES};
 
 /// Rayshade's EPSILON: hits nearer the centre than its square root map to (0, 0).
 const RAYSHADE_EPSILON: f32 = 1e-5;
@@ -83,6 +83,44 @@ impl Disc {
         let from_center = origin + ray.dir * local_t - self.center;
         (from_center.length_squared() <= self.radius_sq)
             .then_some(ShapeHit::new(t, Vec2::default()))
+    }
+
+    /// [`Self::intersect`] for the four rays of a packet, lane `i` bounded
+    /// by `t_max[i]`: bit `i` of the mask is set for a hit at distance `t[i]`.
+    /// The single ray's operations in its order, lane by lane (as
+    /// [`super::Sphere::intersect_packet`]), so each lane finds its bits.
+    #[inline]
+    pub fn intersect_packet(
+        &self,
+        rays: &RayPacket,
+        t_min: f32,
+        t_max: &[f32; PACKET_LANES],
+    ) -> (u32, [f32; PACKET_LANES]) {
+        let [ox, oy, oz] = rays.origin;
+        let [dx, dy, dz] = rays.dir;
+        let (cx, cy, cz) = (
+            F4::splat(self.center.x),
+            F4::splat(self.center.y),
+            F4::splat(self.center.z),
+        );
+        let (nx, ny, nz) = (
+            F4::splat(self.normal.x),
+            F4::splat(self.normal.y),
+            F4::splat(self.normal.z),
+        );
+        let shift = (cx - ox) * dx + (cy - oy) * dy + (cz - oz) * dz;
+        let (px, py, pz) = (ox + dx * shift, oy + dy * shift, oz + dz * shift);
+        let local_t =
+            (nx * (cx - px) + ny * (cy - py) + nz * (cz - pz)) / (nx * dx + ny * dy + nz * dz);
+        let t = shift + local_t;
+        let (fx, fy, fz) = (
+            (px + dx * local_t) - cx,
+            (py + dy * local_t) - cy,
+            (pz + dz * local_t) - cz,
+        );
+        let inside = (fx * fx + fy * fy + fz * fz).le(F4::splat(self.radius_sq));
+        let hit = t.gt(F4::splat(t_min)) & t.lt(F4(*t_max)) & inside;
+        (hit.bits(), t.0)
     }
 
     /// The outward normal (the same at every hit).

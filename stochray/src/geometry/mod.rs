@@ -302,8 +302,8 @@ impl Shape {
     /// same four), for the lanes in `active` (bit `i` for lane `i`), lane `i`
     /// bounded by `t_max[i]`: the lanes hit, and their hits (the others'
     /// entries mean nothing). Each lane's hit is the one `intersect` finds for
-    /// that ray: spheres, planes and boxes test the four lanes at once, the
-    /// other shapes one lane after another.
+    /// that ray: spheres, planes, discs and boxes test the four lanes at
+    /// once, the other shapes one lane after another.
     #[inline]
     pub fn intersect_packet(
         &self,
@@ -319,6 +319,7 @@ impl Shape {
         match self {
             Shape::Sphere(s) => primitive(s.intersect_packet(packet, t_min, t_max)),
             Shape::Plane(s) => primitive(s.intersect_packet(packet, t_min, t_max)),
+            Shape::Disc(s) => primitive(s.intersect_packet(packet, t_min, t_max)),
             Shape::Box(s) => {
                 let (mask, hits) = s.intersect_packet(packet, t_min, t_max);
                 (mask & active, hits)

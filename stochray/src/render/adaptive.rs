@@ -29,16 +29,17 @@
 //! takes the splats of the crop's own pixels only.
 
 use std::cell::RefCell;
-use std::collections::HashMap;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicBool, AtomicU8, AtomicUsize, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
 use super::{
-    checked_region, render_pixels, thread_pool, Film, FilmUpdate, PixelSum, Progress, Region,
-    RenderConfig, RenderHooks, RenderOutput,
+    checked_region, render_job, render_pixels, thread_pool, Film, FilmUpdate, PixelSum, Progress,
+    Region, RenderConfig, RenderHooks, RenderOutput,
 };
 use crate::error::{Error, Result};
 use crate::math::Color;
+use crate::sampling::PatternCache;
 use crate::scene::Scene;
 use crate::shading::{Integrator, RayStats};
 
@@ -183,35 +184,42 @@ fn refine(
         y1: region.y1 + 1,
         ..region
     };
-    // The remaining N×N - 1 samples of relative `pixels`, each pixel's film
-    // update apart (a pixel traced ahead may be dropped): the pixels of the
-    // region and those of the row below, each set in two halves in parallel
-    // (a batch from the walk is at most five pixels, one chunk of
-    // `render_pixels`, which would trace it on one thread).
-    let trace = |pixels: &[(u32, u32)]| -> (Vec<Traced>, RayStats) {
-        let (inside, under): (Vec<_>, Vec<_>) = pixels.iter().partition(|p| p.1 < h);
-        let mut traced = Vec::with_capacity(pixels.len());
-        let mut stats = RayStats::default();
-        for (group, bounds) in [(inside, region), (under, below)] {
-            if group.is_empty() {
-                continue;
-            }
-            let at: Vec<(u32, u32)> = group.iter().map(|&p| absolute(p)).collect();
-            let render =
-                |at: &[(u32, u32)]| render_pixels(scene, &integrator, config, bounds, at, (1, spp));
-            let made = match at.split_at(at.len() / 2) {
-                ([], all) => render(all),
-                (first, second) => {
-                    let (mut made, rest) = rayon::join(|| render(first), || render(second));
-                    made.update.extend(rest.update);
-                    made.stats.add(&rest.stats);
-                    made
-                }
-            };
-            stats.add(&made.stats);
-            traced.extend(group.into_iter().zip(one_per_pixel(made.update)));
-        }
-        (traced, stats)
+    // The remaining N×N - 1 samples of relative pixel `p`, as its own film
+    // update (a pixel traced ahead may be dropped), on the calling thread:
+    // the row below the region is traced against the region grown by it.
+    let trace_one = |p: (u32, u32), cache: &mut PatternCache, stats: &mut RayStats| {
+        let bounds = if p.1 < h { region } else { below };
+        let mut update = FilmUpdate::default();
+        let job = (absolute(p), (1, spp));
+        render_job(
+            scene,
+            &integrator,
+            config,
+            bounds,
+            job,
+            cache,
+            stats,
+            &mut update,
+        );
+        update
+    };
+    // The same for many pixels at once, in two halves in parallel.
+    let trace_many = |pixels: &[(u32, u32)], stats: &mut RayStats| -> Vec<FilmUpdate> {
+        let half = |pixels: &[(u32, u32)]| {
+            let (mut cache, mut stats) = (PatternCache::default(), RayStats::default());
+            let made: Vec<_> = pixels
+                .iter()
+                .map(|&p| trace_one(p, &mut cache, &mut stats))
+                .collect();
+            (made, stats)
+        };
+        let (first, second) = pixels.split_at(pixels.len() / 2);
+        let ((mut made, first_stats), (rest, second_stats)) =
+            rayon::join(|| half(first), || half(second));
+        made.extend(rest);
+        stats.add(&first_stats);
+        stats.add(&second_stats);
+        made
     };
 
     let all: Vec<(u32, u32)> = (0..=h).flat_map(|y| (0..w).map(move |x| (x, y))).collect();
@@ -284,39 +292,66 @@ fn refine(
     };
     show();
 
-    let cancelled = || hooks.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
-    let mut ahead: HashMap<(u32, u32), FilmUpdate> = HashMap::new();
-    let trace_ahead = |ahead: &mut HashMap<_, _>, pixels: &[(u32, u32)]| {
-        let (traced, traced_stats) = trace(pixels);
-        stats.borrow_mut().add(&traced_stats);
-        ahead.extend(traced);
-    };
-    if spp > 1 && !cancelled() {
-        trace_ahead(&mut ahead, &walk.contrasty_now(contrast));
-    }
-    let complete = !cancelled()
-        && walk.run(
-            contrast,
-            |pixels| {
-                let missing: Vec<_> = pixels
-                    .iter()
-                    .copied()
-                    .filter(|p| !ahead.contains_key(p))
-                    .collect();
-                if !missing.is_empty() {
-                    trace_ahead(&mut ahead, &missing);
-                }
-                pixels
-                    .iter()
-                    .map(|p| take(*p, ahead.remove(p).expect("p was traced just now")))
-                    .collect()
-            },
-            |row| {
-                report(row);
-                show();
-                !cancelled()
-            },
-        );
+    let cancel = hooks.cancel;
+    let cancelled = move || cancel.is_some_and(|c| c.load(Ordering::Relaxed));
+    // The neighbourhoods the first samples already call contrasty are
+    // refined ahead of the walk by the pool's other threads; the walk traces
+    // what it needs itself, in its own thread, so the two overlap and no
+    // batch of the walk waits on a join.
+    let ahead = Ahead::new(
+        if spp > 1 && !cancelled() {
+            walk.contrasty_now(contrast)
+        } else {
+            Vec::new()
+        },
+        &walk,
+    );
+    let helpers = rayon::current_num_threads().saturating_sub(1);
+    let helper_stats = Mutex::new(RayStats::default());
+    let mut complete = false;
+    rayon::in_place_scope(|s| {
+        for _ in 0..helpers {
+            s.spawn(|_| {
+                let (mut cache, mut stats) = (PatternCache::default(), RayStats::default());
+                ahead.work(|p| trace_one(p, &mut cache, &mut stats), &cancelled);
+                helper_stats
+                    .lock()
+                    .expect("no thread panics holding the stats")
+                    .add(&stats);
+            });
+        }
+        let mut cache = PatternCache::default();
+        complete = !cancelled()
+            && walk.run(
+                contrast,
+                |pixels| {
+                    let (mut one_stats, mut many_stats) =
+                        (RayStats::default(), RayStats::default());
+                    let made = ahead.take(
+                        pixels,
+                        |p| trace_one(p, &mut cache, &mut one_stats),
+                        |many| trace_many(many, &mut many_stats),
+                    );
+                    stats.borrow_mut().add(&one_stats);
+                    stats.borrow_mut().add(&many_stats);
+                    made.into_iter()
+                        .zip(pixels)
+                        .map(|(made, &p)| take(p, made))
+                        .collect()
+                },
+                |row| {
+                    report(row);
+                    show();
+                    !cancelled()
+                },
+            );
+        ahead.stop.store(true, Ordering::Relaxed);
+    });
+    stats.borrow_mut().add(
+        &helper_stats
+            .into_inner()
+            .expect("no thread panics holding the stats"),
+    );
     report(h);
     let film = film.into_inner();
     RenderOutput {
@@ -327,29 +362,142 @@ fn refine(
     }
 }
 
-/// A relative pixel and its film update.
-type Traced = ((u32, u32), FilmUpdate);
+/// Pixels refined ahead of the walk, in the order the walk will likely want
+/// them (row by row). Each is traced by exactly one thread: the first to
+/// claim it, a helper working down the list or the walk needing it now.
+struct Ahead {
+    width: u32,
+    order: Vec<(u32, u32)>,
+    /// Per pixel of the walk, its place in `order` (or `NOT_AHEAD`).
+    place: Vec<u32>,
+    slots: Vec<Slot>,
+    /// The next place in `order` a thread looking for work tries.
+    next: AtomicUsize,
+    /// Set when the walk is over: helpers stop.
+    stop: AtomicBool,
+}
 
-/// A film update of several pixels as one update per pixel, in order.
-fn one_per_pixel(update: FilmUpdate) -> Vec<FilmUpdate> {
-    let FilmUpdate {
-        pixels,
-        sums,
-        aovs,
-        splats,
-    } = update;
-    // Each of `aovs` and `splats` is either empty or one per pixel.
-    let (mut aovs, mut splats) = (aovs.into_iter(), splats.into_iter());
-    pixels
-        .into_iter()
-        .zip(sums)
-        .map(|(p, sum)| FilmUpdate {
-            pixels: vec![p],
-            sums: vec![sum],
-            aovs: aovs.next().into_iter().collect(),
-            splats: splats.next().into_iter().collect(),
-        })
-        .collect()
+/// A pixel of [`Ahead`]: whether some thread has claimed it, and what it made.
+struct Slot {
+    state: AtomicU8,
+    made: Mutex<Option<FilmUpdate>>,
+}
+
+const NOT_AHEAD: u32 = u32::MAX;
+const FREE: u8 = 0;
+const CLAIMED: u8 = 1;
+const DONE: u8 = 2;
+
+impl Ahead {
+    fn new(order: Vec<(u32, u32)>, walk: &Walk) -> Ahead {
+        let mut place = vec![NOT_AHEAD; walk.means.len()];
+        for (i, &p) in order.iter().enumerate() {
+            place[walk.index(p)] = i as u32;
+        }
+        let slots = order
+            .iter()
+            .map(|_| Slot {
+                state: AtomicU8::new(FREE),
+                made: Mutex::new(None),
+            })
+            .collect();
+        Ahead {
+            width: walk.width,
+            place,
+            slots,
+            order,
+            next: AtomicUsize::new(0),
+            stop: AtomicBool::new(false),
+        }
+    }
+
+    fn place_of(&self, (x, y): (u32, u32)) -> u32 {
+        self.place[y as usize * self.width as usize + x as usize]
+    }
+
+    fn claim(&self, i: usize) -> bool {
+        self.slots[i]
+            .state
+            .compare_exchange(FREE, CLAIMED, Ordering::Acquire, Ordering::Relaxed)
+            .is_ok()
+    }
+
+    /// Claims and traces the next free pixel of the list, keeping what it
+    /// made; false when the list is used up.
+    fn trace_next(&self, trace: &mut impl FnMut((u32, u32)) -> FilmUpdate) -> bool {
+        loop {
+            let i = self.next.fetch_add(1, Ordering::Relaxed);
+            if i >= self.order.len() {
+                return false;
+            }
+            if self.claim(i) {
+                let made = trace(self.order[i]);
+                *self.slots[i]
+                    .made
+                    .lock()
+                    .expect("no thread panics holding a slot") = Some(made);
+                self.slots[i].state.store(DONE, Ordering::Release);
+                return true;
+            }
+        }
+    }
+
+    /// A helper's loop: down the list until it is used up or the walk ends.
+    fn work(&self, mut trace: impl FnMut((u32, u32)) -> FilmUpdate, cancelled: &dyn Fn() -> bool) {
+        while !self.stop.load(Ordering::Relaxed) && !cancelled() && self.trace_next(&mut trace) {}
+    }
+
+    /// What `pixels` (relative, in the walk) made, in order: each traced now
+    /// by `trace` unless a helper has it, many at once by `trace_many`; while
+    /// a helper is still tracing one, the walk traces further pixels of the
+    /// list.
+    fn take(
+        &self,
+        pixels: &[(u32, u32)],
+        mut trace: impl FnMut((u32, u32)) -> FilmUpdate,
+        trace_many: impl FnOnce(&[(u32, u32)]) -> Vec<FilmUpdate>,
+    ) -> Vec<FilmUpdate> {
+        // The pixels no helper holds are this thread's now.
+        let mut made: Vec<Option<FilmUpdate>> = Vec::with_capacity(pixels.len());
+        let mut mine = Vec::new();
+        for (k, p) in pixels.iter().enumerate() {
+            let place = self.place_of(*p);
+            if place == NOT_AHEAD || self.claim(place as usize) {
+                mine.push(k);
+            }
+            made.push(None);
+        }
+        // A batch larger than a neighbourhood (the bottom row) in parallel.
+        if mine.len() > 5 {
+            let wanted: Vec<(u32, u32)> = mine.iter().map(|&k| pixels[k]).collect();
+            for (k, m) in mine.iter().zip(trace_many(&wanted)) {
+                made[*k] = Some(m);
+            }
+        } else {
+            for &k in &mine {
+                made[k] = Some(trace(pixels[k]));
+            }
+        }
+        for (k, p) in pixels.iter().enumerate() {
+            if made[k].is_some() {
+                continue;
+            }
+            let slot = &self.slots[self.place_of(*p) as usize];
+            while slot.state.load(Ordering::Acquire) != DONE {
+                if !self.trace_next(&mut trace) {
+                    std::thread::yield_now();
+                }
+            }
+            made[k] = slot
+                .made
+                .lock()
+                .expect("no thread panics holding a slot")
+                .take();
+        }
+        made.into_iter()
+            .map(|m| m.expect("every pixel was traced"))
+            .collect()
+    }
 }
 
 /// Rayshade's `ExcessiveContrast`: in some channel, (max − min) / (max + min)

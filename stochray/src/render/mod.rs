@@ -539,6 +539,13 @@ fn trace_samples(
     // Each of the N×N samples covers 1/N of the pixel: its cone starts that wide.
     let cone_spread = scene.camera.pixel_angle() / n as f32;
     let sampler = PixelSampler::new(config.sampler, x, y, config.seed, n, scene.settings.jitter);
+    // A job of one sample (the adaptive walk's first samples, `samples 1`)
+    // reads one entry of each pattern: no tables composed for it.
+    let sampler = if end - first == 1 {
+        sampler.for_one_sample()
+    } else {
+        sampler
+    };
     let mut first = first;
     if !config.aovs {
         // Camera rays four at a time: their closest hits found together, then
@@ -696,9 +703,6 @@ fn render_jobs(
     region: Region,
     jobs: &[PixelJob],
 ) -> JobSums {
-    let filter = config.filter;
-    let splatting = !filter.is_pixel_box();
-    let m = filter.margin();
     let chunks: Vec<JobSums> = jobs
         .par_chunks(TILE_SIZE as usize * TILE_SIZE as usize)
         .map(|chunk| {
@@ -709,53 +713,17 @@ fn render_jobs(
                 sums: Vec::with_capacity(chunk.len()),
                 ..FilmUpdate::default()
             };
-            for &((x, y), samples) in chunk {
-                let mut sum = PixelAccumulator::default();
-                let mut aovs = AovSum::default();
-                if splatting {
-                    let pixel = Region {
-                        x0: x,
-                        x1: x + 1,
-                        y0: y,
-                        y1: y + 1,
-                    };
-                    let mut tile = SplatTile::new(pixel.grown_within(m, region), config.aovs);
-                    trace_samples(
-                        scene,
-                        integrator,
-                        config,
-                        (x, y),
-                        samples,
-                        &mut cache,
-                        &mut stats,
-                        |offset, c, aov| {
-                            sum.add(c);
-                            tile.splat(&filter, (x, y), offset, c, aov);
-                        },
-                    );
-                    update.splats.push(tile);
-                } else {
-                    trace_samples(
-                        scene,
-                        integrator,
-                        config,
-                        (x, y),
-                        samples,
-                        &mut cache,
-                        &mut stats,
-                        |_, c, aov| {
-                            sum.add(c);
-                            if let Some(aov) = aov {
-                                add_aov(&mut aovs, 1.0, aov);
-                            }
-                        },
-                    );
-                    if config.aovs {
-                        update.aovs.push(aovs);
-                    }
-                }
-                update.pixels.push((x, y));
-                update.sums.push(sum.finish());
+            for &job in chunk {
+                render_job(
+                    scene,
+                    integrator,
+                    config,
+                    region,
+                    job,
+                    &mut cache,
+                    &mut stats,
+                    &mut update,
+                );
             }
             JobSums { update, stats }
         })
@@ -769,6 +737,70 @@ fn render_jobs(
         all.stats.add(&chunk.stats);
     }
     all
+}
+
+/// Traces one pixel job and appends what it made to `update`: the pixel, its
+/// sum, and its AOV sums or (with a wide filter) its splats onto `region` as
+/// the film keeps them. The body of [`render_jobs`]; the adaptive walk calls it
+/// a pixel at a time.
+#[allow(clippy::too_many_arguments)]
+fn render_job(
+    scene: &Scene,
+    integrator: &Integrator,
+    config: &RenderConfig,
+    region: Region,
+    ((x, y), samples): PixelJob,
+    cache: &mut PatternCache,
+    stats: &mut RayStats,
+    update: &mut FilmUpdate,
+) {
+    let filter = config.filter;
+    let mut sum = PixelAccumulator::default();
+    if !filter.is_pixel_box() {
+        let pixel = Region {
+            x0: x,
+            x1: x + 1,
+            y0: y,
+            y1: y + 1,
+        };
+        let mut tile = SplatTile::new(pixel.grown_within(filter.margin(), region), config.aovs);
+        trace_samples(
+            scene,
+            integrator,
+            config,
+            (x, y),
+            samples,
+            cache,
+            stats,
+            |offset, c, aov| {
+                sum.add(c);
+                tile.splat(&filter, (x, y), offset, c, aov);
+            },
+        );
+        update.splats.push(tile);
+    } else {
+        let mut aovs = AovSum::default();
+        trace_samples(
+            scene,
+            integrator,
+            config,
+            (x, y),
+            samples,
+            cache,
+            stats,
+            |_, c, aov| {
+                sum.add(c);
+                if let Some(aov) = aov {
+                    add_aov(&mut aovs, 1.0, aov);
+                }
+            },
+        );
+        if config.aovs {
+            update.aovs.push(aovs);
+        }
+    }
+    update.pixels.push((x, y));
+    update.sums.push(sum.finish());
 }
 
 #[cfg(test)]

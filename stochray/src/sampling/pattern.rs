@@ -89,6 +89,9 @@ enum CachedBy {
     Nothing,
     /// The composed shuffles of round 0 (indices below n²).
     StratifiedTables,
+    /// Nothing kept, the shuffles made in the cache's scratch for each
+    /// lookup: a job of one sample, which would use one entry of the tables.
+    StratifiedScratch,
     /// The scramble seeds, which serve every index.
     SobolSeeds,
 }
@@ -146,6 +149,19 @@ impl PixelSampler {
         self.strata_per_axis
     }
 
+    /// The same patterns, for a job that draws one sample: a cache serving it
+    /// shuffles each lookup's pattern in its scratch and keeps nothing, rather
+    /// than composing tables of n² entries of which the job reads one. The
+    /// values are identical.
+    #[inline]
+    pub fn for_one_sample(self) -> PixelSampler {
+        let cached_by = match self.cached_by {
+            CachedBy::StratifiedTables => CachedBy::StratifiedScratch,
+            other => other,
+        };
+        PixelSampler { cached_by, ..self }
+    }
+
     /// Point in [0,1)² for sample `index` of dimension `dim` (any u32).
     ///
     /// Indices 0..n² form one stratified, multi-jittered pattern; each further
@@ -201,6 +217,9 @@ impl PixelSampler {
                 self.stratified_2d_cached(cache, index, dim)
             }
             CachedBy::SobolSeeds => sobol_2d_with_seeds(cache.sobol_seeds_2d(self, dim), index),
+            CachedBy::StratifiedScratch if index < self.strata => {
+                cache.one_sample_2d(self, index, dim)
+            }
             _ => self.sample_2d_uncached(index, dim),
         }
     }
@@ -246,6 +265,9 @@ impl PixelSampler {
                 self.place_1d(stratum, index, dim)
             }
             CachedBy::SobolSeeds => sobol_1d_with_seeds(cache.sobol_seeds_1d(self, dim), index),
+            CachedBy::StratifiedScratch if index < self.strata => {
+                cache.one_sample_1d(self, index, dim)
+            }
             _ => self.sample_1d(index, dim),
         }
     }
@@ -435,7 +457,9 @@ impl PatternCache {
         self.valid_2d = 0;
         self.valid_1d = 0;
         match sampler.cached_by {
-            CachedBy::StratifiedTables => self.size_stratified_tables(sampler),
+            CachedBy::StratifiedTables | CachedBy::StratifiedScratch => {
+                self.size_stratified_tables(sampler)
+            }
             CachedBy::SobolSeeds => {
                 self.sobol_2d
                     .resize(CACHED_DIMS as usize, Sobol2dSeeds::default());
@@ -537,6 +561,33 @@ impl PatternCache {
         }
         self.jitter_prefix_2d[dim as usize] = hash4_64_prefix(sampler.pixel_key, dim);
         self.valid_2d |= 1 << dim;
+    }
+
+    /// Sample `index` (below n²) of the 2-D pattern of `dim`, its shuffles
+    /// made in the scratch: [`PixelSampler::stratified_2d`] without its table
+    /// on the stack.
+    #[inline(never)]
+    fn one_sample_2d(&mut self, sampler: &PixelSampler, index: u32, dim: u32) -> Vec2 {
+        self.follow(sampler);
+        let n = sampler.strata_per_axis as usize;
+        let tables = &mut self.tables_2d[..n * n + 2 * n];
+        sampler.fill_tables_2d(0, dim, tables);
+        let cell = u32::from(tables[index as usize]);
+        let (column, row) = (cell % n as u32, cell / n as u32);
+        let sub_column = u32::from(tables[n * n + row as usize]);
+        let sub_row = u32::from(tables[n * n + n + column as usize]);
+        sampler.place_2d(column, row, sub_column, sub_row, index, dim)
+    }
+
+    /// Sample `index` (below n²) of the 1-D pattern of `dim`, its shuffle
+    /// made in the scratch: [`PixelSampler::sample_1d`] without its table on
+    /// the stack.
+    #[inline(never)]
+    fn one_sample_1d(&mut self, sampler: &PixelSampler, index: u32, dim: u32) -> f32 {
+        self.follow(sampler);
+        let table = &mut self.tables_1d[..sampler.strata as usize];
+        sampler.fill_order_1d(0, dim, table);
+        sampler.place_1d(u32::from(table[index as usize]), index, dim)
     }
 
     #[inline]
@@ -823,17 +874,27 @@ mod tests {
             for round in 0..2 {
                 for (px, py) in [(0, 0), (5, 1), (0, 0), (7, 7)] {
                     let sampler = PixelSampler::new(STRATIFIED, px, py, 3, n, true);
-                    for dim in [0, 1, 2, 17, 63, 64, 1000] {
-                        for local in 0..n * n {
-                            let index = round * n * n + local;
-                            assert_eq!(
-                                sampler.sample_2d_cached(&mut cache, index, dim),
-                                sampler.sample_2d(index, dim)
-                            );
-                            assert_eq!(
-                                sampler.sample_1d_cached(&mut cache, index, dim).to_bits(),
-                                sampler.sample_1d(index, dim).to_bits()
-                            );
+                    // A one-sample job's sampler too, jittered or not, and
+                    // interleaved with the tabled one on the same cache.
+                    for jitter in [true, false] {
+                        let sampler = sampler.with_jitter(jitter);
+                        for dim in [0, 1, 2, 17, 63, 64, 1000] {
+                            for local in 0..n * n {
+                                let index = round * n * n + local;
+                                let pure = sampler.sample_2d(index, dim);
+                                let pure_1d = sampler.sample_1d(index, dim).to_bits();
+                                let one = sampler.for_one_sample();
+                                assert_eq!(sampler.sample_2d_cached(&mut cache, index, dim), pure);
+                                assert_eq!(one.sample_2d_cached(&mut cache, index, dim), pure);
+                                assert_eq!(
+                                    sampler.sample_1d_cached(&mut cache, index, dim).to_bits(),
+                                    pure_1d
+                                );
+                                assert_eq!(
+                                    one.sample_1d_cached(&mut cache, index, dim).to_bits(),
+                                    pure_1d
+                                );
+                            }
                         }
                     }
                 }
