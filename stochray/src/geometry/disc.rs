@@ -89,7 +89,9 @@ impl Disc {
     /// by `t_max[i]`: bit `i` of the mask is set for a hit at distance `t[i]`.
     /// The single ray's operations in its order, lane by lane (as
     /// [`super::Sphere::intersect_packet`]), so each lane finds its bits.
-    #[inline]
+    /// Out of line: inlined, it made the dispatch in `Shape::intersect_packet`
+    /// dearer for every other shape.
+    #[inline(never)]
     pub fn intersect_packet(
         &self,
         rays: &RayPacket,

@@ -444,7 +444,11 @@ impl Ahead {
 
     /// A helper's loop: down the list until it is used up or the walk ends.
     fn work(&self, mut trace: impl FnMut((u32, u32)) -> FilmUpdate, cancelled: &dyn Fn() -> bool) {
-        while !self.stop.load(Ordering::Relaxed) && !cancelled() && self.trace_next(&mut trace) {}
+        while !self.stop.load(Ordering::Relaxed) && !cancelled() {
+            if !self.trace_next(&mut trace) {
+                break;
+            }
+        }
     }
 
     /// What `pixels` (relative, in the walk) made, in order: each traced now
