@@ -131,7 +131,7 @@ fn build_wide_primitives(prims: &mut [BuildPrimitive], sah_depth_limit: usize) -
     let mut nodes = Vec::with_capacity(wide_capacity(prims.len()));
     if prims.len() < PARALLEL_PRIMITIVES {
         wide_node(prims, 0, split, 0, sah_depth_limit, &mut nodes);
-        nodes.shrink_to_fit();
+        trim(&mut nodes);
         return nodes;
     }
     // The root's children one after the other, each subtree built in
@@ -166,8 +166,21 @@ fn build_wide_primitives(prims: &mut [BuildPrimitive], sah_depth_limit: usize) -
         }
     }
     nodes[0] = WideNode::by_octant(&slots[..count]);
-    nodes.shrink_to_fit();
+    trim(&mut nodes);
     nodes
+}
+
+/// Gives back the unused end of the nodes' room where it is small. A large
+/// one is kept: shrinking an array of 64-byte aligned nodes copies it (the
+/// system allocator cannot resize an over-aligned block in place), which
+/// made the end of the build the peak of a large mesh's memory, the nodes
+/// held twice; and the room past the last node was never written, so it
+/// holds address space, not memory.
+fn trim(nodes: &mut Vec<WideNode>) {
+    const KEPT_ROOM: usize = 1 << 20;
+    if (nodes.capacity() - nodes.len()) * std::mem::size_of::<WideNode>() < KEPT_ROOM {
+        nodes.shrink_to_fit();
+    }
 }
 
 /// Room for the wide nodes over `count` primitives: about one node for
@@ -688,13 +701,24 @@ fn median_split(prims: &mut [BuildPrimitive], centroid_bounds: &Aabb) -> (usize,
 /// Moves the primitives whose centroids fall in the first child's bins of
 /// `split` to the front; returns how many there are and the extents of both
 /// sides.
+///
+/// A primitive goes first where its position in bins along the split's axis
+/// is below `last_left_bin + 1` (or NaN): the very primitives whose bin, as
+/// [`Binning::bins`] clamps and truncates it, is at most `last_left_bin`,
+/// found with one scalar product and comparison instead of the three lanes
+/// of bins read back from memory.
 fn partition(prims: &mut [BuildPrimitive], split: &SahSplit) -> (usize, Extent, Extent) {
+    let axis = split.axis;
+    let origin = split.binning.origin.0[axis];
+    let scale = split.binning.scale.0[axis];
+    let first_right = (split.last_left_bin + 1) as f32;
+    let goes_right = |c: F4| (c.0[axis] - origin) * scale >= first_right;
     let (mut left, mut right) = (Extent::EMPTY, Extent::EMPTY);
     let mut mid = 0;
     for i in 0..prims.len() {
         let p = prims[i];
         let (bounds, centroid) = (p.box4(), p.centroid());
-        if split.binning.bins(centroid)[split.axis] <= split.last_left_bin {
+        if !goes_right(centroid) {
             left.add(bounds, centroid);
             prims.swap(i, mid);
             mid += 1;

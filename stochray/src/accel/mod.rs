@@ -276,9 +276,10 @@ impl Hierarchy {
         unsafe { self.nodes.get_unchecked(index as usize) }
     }
 
-    /// The bytes the nodes take.
+    /// The bytes the nodes take (not the room after the last, which the
+    /// build leaves unwritten, see `bvh::trim`).
     pub fn memory(&self) -> usize {
-        self.nodes.capacity() * std::mem::size_of::<WideNode>()
+        self.nodes.len() * std::mem::size_of::<WideNode>()
     }
 
     /// The nearest hit with `t_min < t < t_max`: `leaf_hit(range, closest)`

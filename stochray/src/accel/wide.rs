@@ -25,7 +25,7 @@
 
 #[cfg(test)]
 use super::bvh::binary::BvhNode;
-use crate::math::{Aabb, Vec3};
+use crate::math::{Aabb, Vec3, F4};
 
 /// Children per node.
 pub const WIDTH: usize = 8;
@@ -93,6 +93,21 @@ impl WideNode {
             let step = quantisation_step(low, high);
             node.origin[axis] = low;
             node.step[axis] = step;
+            if step != 0.0 {
+                let mut minima = [low; WIDTH];
+                let mut maxima = [low; WIDTH];
+                let mut used_mask = 0u32;
+                for (slot, (bounds, child)) in children.iter().enumerate() {
+                    if *child != NO_CHILD {
+                        minima[slot] = bounds.min[axis];
+                        maxima[slot] = bounds.max[axis];
+                        used_mask |= 1 << slot;
+                    }
+                }
+                node.planes[axis] = quantised_below(&minima, used_mask, low, step);
+                node.planes[3 + axis] = quantised_above(&maxima, used_mask, low, step);
+                continue;
+            }
             for (slot, (bounds, child)) in children.iter().enumerate() {
                 if *child != NO_CHILD {
                     node.planes[axis][slot] = step_below(bounds.min[axis], low, step);
@@ -133,6 +148,116 @@ fn quantisation_step(low: f32, high: f32) -> f32 {
     let bits = needed.to_bits();
     let exponent = (bits >> 52) as i32 - 1023 + (bits & ((1 << 52) - 1) != 0) as i32;
     f64::from_bits(((exponent.max(-149) + 1023) as u64) << 52) as f32
+}
+
+/// [`step_below`] of each used slot's value (0 for the others), four slots
+/// at once in lanes: a first guess from a product by the step's inverse,
+/// one step down and one up where the planes say so, and a check that the
+/// answer is the largest `q` whose plane is at or below the value. That `q`
+/// is unique (the planes never decrease with `q`), so where the check holds
+/// it is [`step_below`]'s answer; where it fails (a step far below the
+/// spacing of floats near `origin`, planes that repeat), [`step_below`]
+/// settles that slot.
+fn quantised_below(values: &[f32; WIDTH], used: u32, origin: f32, step: f32) -> [u8; WIDTH] {
+    let lanes = QuantisationLanes::new(origin, step);
+    let mut out = [0u8; WIDTH];
+    for half in 0..WIDTH / 4 {
+        let v = F4(std::array::from_fn(|i| values[4 * half + i]));
+        let mut q = lanes.guess(v);
+        // Down one where the plane of the guess lies above the value.
+        q = F4::select(lanes.plane(q).gt(v), q - F4::splat(1.0), q);
+        q = q.max(F4::splat(0.0));
+        // Up one where the next plane is still at or below it.
+        let next = (q + F4::splat(1.0)).min(F4::splat(255.0));
+        let up = lanes.plane(next).le(v) & q.lt(F4::splat(255.0));
+        q = F4::select(up, next, q);
+        let next = (q + F4::splat(1.0)).min(F4::splat(255.0));
+        let settled = lanes.plane(q).le(v) & (lanes.plane(next).gt(v) | q.eq(F4::splat(255.0)));
+        let settled = settled.bits();
+        for i in 0..4 {
+            let slot = 4 * half + i;
+            if used >> slot & 1 == 0 {
+                continue;
+            }
+            out[slot] = if settled >> i & 1 == 1 {
+                q.0[i] as u8
+            } else {
+                step_below(values[slot], origin, step)
+            };
+        }
+    }
+    out
+}
+
+/// [`step_above`] of each used slot's value (0 for the others), in lanes as
+/// [`quantised_below`]: the answer checked to be the smallest `q` whose
+/// plane is at or above the value.
+fn quantised_above(values: &[f32; WIDTH], used: u32, origin: f32, step: f32) -> [u8; WIDTH] {
+    let lanes = QuantisationLanes::new(origin, step);
+    let mut out = [0u8; WIDTH];
+    for half in 0..WIDTH / 4 {
+        let v = F4(std::array::from_fn(|i| values[4 * half + i]));
+        let mut q = lanes.guess(v);
+        // Up one where the plane of the guess lies below the value.
+        let next = (q + F4::splat(1.0)).min(F4::splat(255.0));
+        q = F4::select(lanes.plane(q).lt(v), next, q);
+        // Down one where the plane before is still at or above it.
+        let before = (q - F4::splat(1.0)).max(F4::splat(0.0));
+        let down = v.le(lanes.plane(before)) & q.gt(F4::splat(0.0));
+        q = F4::select(down, before, q);
+        let before = (q - F4::splat(1.0)).max(F4::splat(0.0));
+        let settled = v.le(lanes.plane(q)) & (lanes.plane(before).lt(v) | q.eq(F4::splat(0.0)));
+        let settled = settled.bits();
+        for i in 0..4 {
+            let slot = 4 * half + i;
+            if used >> slot & 1 == 0 {
+                continue;
+            }
+            out[slot] = if settled >> i & 1 == 1 {
+                q.0[i] as u8
+            } else {
+                step_above(values[slot], origin, step)
+            };
+        }
+    }
+    out
+}
+
+/// An axis's origin and step in lanes, for [`quantised_below`] and
+/// [`quantised_above`].
+struct QuantisationLanes {
+    origin: F4,
+    step: F4,
+    /// The step's inverse (a power of two, exact where it is a normal
+    /// float; only a first guess rests on it).
+    inverse: F4,
+}
+
+impl QuantisationLanes {
+    fn new(origin: f32, step: f32) -> QuantisationLanes {
+        QuantisationLanes {
+            origin: F4::splat(origin),
+            step: F4::splat(step),
+            inverse: F4::splat(1.0 / step),
+        }
+    }
+
+    /// Plane `q` (whole numbers in lanes), as [`plane`] computes it.
+    #[inline(always)]
+    fn plane(&self, q: F4) -> F4 {
+        self.origin + q * self.step
+    }
+
+    /// `(value - origin) / step` truncated into 0..=255 (NaN to 0): within
+    /// one of the answer but for steps the floats near `origin` cannot
+    /// resolve, which the checks after it catch.
+    #[inline(always)]
+    fn guess(&self, value: F4) -> F4 {
+        let scaled = ((value - self.origin) * self.inverse)
+            .max(F4::splat(0.0))
+            .min(F4::splat(255.0));
+        F4(scaled.truncate().map(|q| q as f32))
+    }
 }
 
 /// The largest `q` whose plane is at or below `value` (>= `origin`).
@@ -417,6 +542,11 @@ fn octant_slots(parent: Vec3, centres: impl Iterator<Item = Vec3>) -> [usize; WI
         }
         count += 1;
     }
+    // Greedy: the smallest key whose child and slot are both free, again
+    // and again, which is the first such key of the sorted list each time
+    // (a key once passed over stays unusable). A pair is struck out by
+    // making its key the largest; a search for the least of up to 64 keys
+    // without branches costs less than sorting them.
     let keys = &mut keys[..pairs];
     keys.sort_unstable();
     let mut slot_of = [usize::MAX; WIDTH];
@@ -796,6 +926,52 @@ mod tests {
                     a.total_cmp(&b),
                     "{a} against {b}"
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn quantising_in_lanes_gives_the_planes_of_the_scalar_search() {
+        // The lanes' answer (or their fallback) against the scalar search,
+        // at every scale: steps far below the spacing of floats near the
+        // origin (planes that repeat), huge steps whose top planes overflow.
+        let mut state = crate::sampling::rng::SplitMix64::new(19);
+        let mut unit = || (state.next() >> 40) as f32 / (1u64 << 24) as f32;
+        for case in 0..20_000 {
+            let origin = [0.0, 1.0, -3.5, 1e6, -1e6, 1e30, 3e37, 1e-30][case % 8];
+            let extent = [1.0, 1e-3, 1e-9, 1e3, 1e30, 3e38, 1e-40, 0.37][case / 8 % 8];
+            let high = (origin as f64 + extent).min(f32::MAX as f64) as f32;
+            let step = quantisation_step(origin, high);
+            if step == 0.0 {
+                continue;
+            }
+            let used = (case as u32 * 37) % 255 + 1;
+            let mut minima = [origin; WIDTH];
+            let mut maxima = [origin; WIDTH];
+            for slot in 0..WIDTH {
+                let (a, b) = (unit(), unit());
+                let (a, b) = (a.min(b), a.max(b));
+                let at = |t: f32| {
+                    let v = (origin as f64 + (high as f64 - origin as f64) * t as f64) as f32;
+                    v.clamp(origin, high)
+                };
+                // Some values on the bounds themselves.
+                minima[slot] = if slot % 3 == 0 { origin } else { at(a) };
+                maxima[slot] = if slot % 4 == 1 { high } else { at(b) };
+            }
+            let below = quantised_below(&minima, used, origin, step);
+            let above = quantised_above(&maxima, used, origin, step);
+            for slot in 0..WIDTH {
+                let (want_below, want_above) = if used >> slot & 1 == 1 {
+                    (
+                        step_below(minima[slot], origin, step),
+                        step_above(maxima[slot], origin, step),
+                    )
+                } else {
+                    (0, 0)
+                };
+                assert_eq!(below[slot], want_below, "case {case} slot {slot}");
+                assert_eq!(above[slot], want_above, "case {case} slot {slot}");
             }
         }
     }
