@@ -173,18 +173,11 @@ fn quantised_below(values: &[f32; WIDTH], used: u32, origin: f32, step: f32) -> 
         q = F4::select(up, next, q);
         let next = (q + F4::splat(1.0)).min(F4::splat(255.0));
         let settled = lanes.plane(q).le(v) & (lanes.plane(next).gt(v) | q.eq(F4::splat(255.0)));
-        let settled = settled.bits();
-        for i in 0..4 {
-            let slot = 4 * half + i;
-            if used >> slot & 1 == 0 {
-                continue;
-            }
-            out[slot] = if settled >> i & 1 == 1 {
-                q.0[i] as u8
-            } else {
-                step_below(values[slot], origin, step)
-            };
-        }
+        let lanes_out = &mut out[4 * half..4 * half + 4];
+        let values = &values[4 * half..4 * half + 4];
+        settle(lanes_out, q, settled.bits(), used >> (4 * half), |i| {
+            step_below(values[i], origin, step)
+        });
     }
     out
 }
@@ -207,20 +200,26 @@ fn quantised_above(values: &[f32; WIDTH], used: u32, origin: f32, step: f32) -> 
         q = F4::select(down, before, q);
         let before = (q - F4::splat(1.0)).max(F4::splat(0.0));
         let settled = v.le(lanes.plane(q)) & (lanes.plane(before).lt(v) | q.eq(F4::splat(0.0)));
-        let settled = settled.bits();
-        for i in 0..4 {
-            let slot = 4 * half + i;
-            if used >> slot & 1 == 0 {
-                continue;
-            }
-            out[slot] = if settled >> i & 1 == 1 {
-                q.0[i] as u8
-            } else {
-                step_above(values[slot], origin, step)
-            };
-        }
+        let lanes_out = &mut out[4 * half..4 * half + 4];
+        let values = &values[4 * half..4 * half + 4];
+        settle(lanes_out, q, settled.bits(), used >> (4 * half), |i| {
+            step_above(values[i], origin, step)
+        });
     }
     out
+}
+
+/// Four slots' planes from the lanes `q` where bit `i` of `settled` says
+/// the check held, from `search(i)` where it did not; 0 for the slots not in
+/// `used`.
+fn settle(out: &mut [u8], q: F4, settled: u32, used: u32, search: impl Fn(usize) -> u8) {
+    for (i, plane) in out.iter_mut().enumerate() {
+        *plane = match (used >> i & 1, settled >> i & 1) {
+            (0, _) => 0,
+            (_, 1) => q.0[i] as u8,
+            _ => search(i),
+        };
+    }
 }
 
 /// An axis's origin and step in lanes, for [`quantised_below`] and
