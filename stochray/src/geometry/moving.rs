@@ -78,15 +78,7 @@ impl MovingShape {
         // NaN times clamp to NaN; `as` turns them into segment 0.
         let segment = (position as usize).min(last - 1);
         let f = position - segment as f32;
-        let (a, b) = (&self.keys[segment], &self.keys[segment + 1]);
-        Transform {
-            rows: [
-                a.rows[0].lerp(b.rows[0], f),
-                a.rows[1].lerp(b.rows[1], f),
-                a.rows[2].lerp(b.rows[2], f),
-            ],
-            translation: a.translation.lerp(b.translation, f),
-        }
+        self.keys[segment].lerp(&self.keys[segment + 1], f)
     }
 
     #[inline]

@@ -204,14 +204,16 @@ impl<S: TokenSource> Parser<S> {
                 break;
             }
             object.textures.extend(textures);
-            // Textures do not use their transforms yet: animated ones are kept
-            // at their value at time 0.
-            let (transform, _) = self.parse_transforms()?;
-            if !transform.is_identity() {
-                // The transforms follow the last texture read.
-                let last = object.textures.len() - 1;
+            // The transforms follow the last texture read.
+            let last = object.textures.len() - 1;
+            let (transform, motion) = self.parse_transforms()?;
+            if !transform.is_identity() || motion.is_some() {
                 object.texture_transforms.resize(last, Transform::IDENTITY);
                 object.texture_transforms.push(transform);
+            }
+            if let Some(motion) = motion {
+                object.texture_motions.resize(last, None);
+                object.texture_motions.push(Some(Arc::new(motion)));
             }
         }
         Ok(object)

@@ -116,6 +116,19 @@ impl Transform {
         }
     }
 
+    /// The component-wise blend `(1 − f) self + f other` of both matrices
+    /// and translations (a keyframe table's value between two keys).
+    pub fn lerp(&self, other: &Transform, f: f32) -> Transform {
+        Transform {
+            rows: [
+                self.rows[0].lerp(other.rows[0], f),
+                self.rows[1].lerp(other.rows[1], f),
+                self.rows[2].lerp(other.rows[2], f),
+            ],
+            translation: self.translation.lerp(other.translation, f),
+        }
+    }
+
     #[inline]
     pub fn apply_point(&self, p: Vec3) -> Vec3 {
         self.apply_vector(p) + self.translation

@@ -26,7 +26,7 @@ use crate::math::{Color, Vec3};
 use crate::render::{rayshade_stratum_offset, Camera};
 use crate::scene::description::LightDesc;
 use crate::shading::{rayshade_default_surface, Surface};
-use crate::texture::TextureLoader;
+use crate::texture::{AnimatedTextureSpace, TextureLoader};
 
 /// Largest image side: 65536² pixels keep every pixel index in a `u32`.
 pub const MAX_RESOLUTION: u32 = 65_536;
@@ -190,13 +190,17 @@ struct Context<'a> {
 
 /// A texture and the space Rayshade evaluates it in (`texture::space`): the
 /// space its object is placed in, moved by the texture's own transforms.
-#[derive(Clone, Copy)]
+#[derive(Clone)]
 struct PlacedTexture<'a> {
     desc: &'a TextureDesc,
     /// The enclosing objects' transforms (model space to world).
     model_to_world: Transform,
-    /// The transforms written after the texture.
+    /// The transforms written after the texture (when animated, their value
+    /// when the frame's shutter opens).
     transform: Transform,
+    /// Animated transforms written after the texture, in the order Rayshade
+    /// composes them ([`rayshade_texture_chain`]).
+    motion: Option<Arc<AnimatedTransform>>,
     /// Placed inside a moving object, where it is at the opening.
     follows_motion: bool,
 }
@@ -295,22 +299,29 @@ impl<'a> ObjectBuilder<'a, '_> {
     ) -> Result<()> {
         // Rayshade applies an object's textures in the space the object is
         // placed in: its parent's frame, before the parent's own transforms.
-        let mut textures: Vec<PlacedTexture<'a>> = object
-            .textures
-            .iter()
-            .enumerate()
-            .map(|(i, desc)| PlacedTexture {
-                desc,
-                model_to_world: parent.frame,
-                transform: object
+        let mut textures = Vec::with_capacity(object.textures.len() + parent.textures.len());
+        for (i, desc) in object.textures.iter().enumerate() {
+            let motion = match object.texture_motions.get(i) {
+                Some(Some(motion)) => Some(Arc::new(rayshade_texture_chain(motion))),
+                _ => None,
+            };
+            let transform = match &motion {
+                Some(motion) => self.transform_at(&desc.location, motion, self.frame.open)?,
+                None => object
                     .texture_transforms
                     .get(i)
                     .copied()
                     .unwrap_or(Transform::IDENTITY),
+            };
+            textures.push(PlacedTexture {
+                desc,
+                model_to_world: parent.frame,
+                transform,
+                motion,
                 follows_motion: parent.in_motion,
-            })
-            .collect();
-        textures.extend(parent.textures.iter().copied());
+            });
+        }
+        textures.extend(parent.textures.iter().cloned());
         let surface = object.surface.or(parent.surface);
         let shutter_open = self.frame.shutter > 0.0;
         let own = match &object.motion {
@@ -321,7 +332,7 @@ impl<'a> ObjectBuilder<'a, '_> {
                 // opens; the renderer carries each hit back there
                 // (`MovingShape::rest_placement`), so they follow the motion.
                 // The object's own textures stay where it is placed.
-                let at_open = self.transform_at(object, motion, self.frame.open)?;
+                let at_open = self.transform_at(&object.location, motion, self.frame.open)?;
                 let local = Context {
                     surface,
                     textures,
@@ -332,7 +343,7 @@ impl<'a> ObjectBuilder<'a, '_> {
                 let chain = motion.then(&AnimatedTransform::fixed(parent.transform));
                 return self.add_moving(object, &chain, &local, out);
             }
-            Some(motion) => self.transform_at(object, motion, self.frame.open)?,
+            Some(motion) => self.transform_at(&object.location, motion, self.frame.open)?,
         };
         let context = Context {
             surface,
@@ -347,13 +358,29 @@ impl<'a> ObjectBuilder<'a, '_> {
     /// An animated transform's value at `time` of the frame being built.
     fn transform_at(
         &self,
-        object: &ObjectDesc,
+        location: &SourceLocation,
         motion: &AnimatedTransform,
         time: f32,
     ) -> Result<Transform> {
         motion
             .at(time as f64, self.frame.number as f64)
-            .map_err(|e| Error::scene(&object.location, format!("{e} at time {time}")))
+            .map_err(|e| Error::scene(location, format!("{e} at time {time}")))
+    }
+
+    /// An animated transform's values at the [`MOTION_SEGMENTS`]` + 1` keys
+    /// evenly spaced over the frame's shutter.
+    fn shutter_keys(
+        &self,
+        location: &SourceLocation,
+        motion: &AnimatedTransform,
+    ) -> Result<Vec<Transform>> {
+        let (open, shutter) = (self.frame.open, self.frame.shutter);
+        (0..=MOTION_SEGMENTS)
+            .map(|i| {
+                let time = open + shutter * (i as f32 / MOTION_SEGMENTS as f32);
+                self.transform_at(location, motion, time)
+            })
+            .collect()
     }
 
     /// An object that moves while the shutter is open: its parts, placed in its
@@ -367,12 +394,7 @@ impl<'a> ObjectBuilder<'a, '_> {
         out: &mut Vec<Part>,
     ) -> Result<()> {
         let (open, shutter) = (self.frame.open, self.frame.shutter);
-        let keys = (0..=MOTION_SEGMENTS)
-            .map(|i| {
-                let time = open + shutter * (i as f32 / MOTION_SEGMENTS as f32);
-                self.transform_at(object, chain, time)
-            })
-            .collect::<Result<Vec<Transform>>>()?;
+        let keys = self.shutter_keys(&object.location, chain)?;
         let mut parts = Vec::new();
         self.add_placed(object, local, &mut parts)?;
         let part = match parts.len() {
@@ -937,11 +959,24 @@ impl<'a> ObjectBuilder<'a, '_> {
             .textures
             .iter()
             .map(|t| {
-                let texture = self
+                let at = &t.desc.location;
+                let mut texture = self
                     .loader
                     .load(t.desc, &surface_of)?
                     .placed(&t.model_to_world, &t.transform)
-                    .map_err(|message| Error::scene(&t.desc.location, message))?;
+                    .map_err(|message| Error::scene(at, message))?;
+                if let Some(motion) = &t.motion {
+                    if self.frame.shutter > 0.0 && motion.varies_within_frame() {
+                        let keys = self.shutter_keys(at, motion)?;
+                        let (open, shutter) = (self.frame.open, self.frame.shutter);
+                        if let Some(space) =
+                            AnimatedTextureSpace::new(&t.model_to_world, open, shutter, keys)
+                                .map_err(|message| Error::scene(at, message))?
+                        {
+                            texture = texture.animated(space);
+                        }
+                    }
+                }
                 Ok(if t.follows_motion {
                     texture.following_motion()
                 } else {
@@ -958,6 +993,20 @@ impl<'a> ObjectBuilder<'a, '_> {
             location: object.location.clone(),
             message: message.to_string(),
         });
+    }
+}
+
+/// Rayshade's order for a texture's animated transforms (`texture.c` composes
+/// the chain at each ray's time): the runs of constant statements keep their
+/// order, but the chain of runs and animated statements is composed last
+/// first. Measured on Rayshade 4.0.6: `texture checker s scale 2 2 2
+/// translate (time) 0 0` at time 1 is `translate 1 0 0 scale 2 2 2`, and
+/// `scale 2 1 1 rotate 0 0 1 30 translate (time) 0 0 scale 2 1 1` is
+/// `scale 2 1 1 translate 1 0 0 scale 2 1 1 rotate 0 0 1 30`. Constant
+/// texture transforms and every object transform compose in file order.
+fn rayshade_texture_chain(written: &AnimatedTransform) -> AnimatedTransform {
+    AnimatedTransform {
+        steps: written.steps.iter().rev().cloned().collect(),
     }
 }
 

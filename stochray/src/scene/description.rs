@@ -545,6 +545,12 @@ pub struct ObjectDesc {
     /// textures past the end of this list have none (so it is empty unless some
     /// texture is transformed). The builder places each texture by them (`texture::space`).
     pub texture_transforms: Vec<Transform>,
+    /// `texture_motions[i]`: the transforms written after `textures[i]` as
+    /// written, when some argument mentions `time` or `frame` (then
+    /// `texture_transforms[i]` holds their value at time 0, frame 0); empty
+    /// unless some texture is animated. The builder takes them at each ray's
+    /// time, in Rayshade's order (`scene::builder`).
+    pub texture_motions: Vec<Option<Arc<AnimatedTransform>>>,
     pub location: SourceLocation,
 }
 
@@ -562,6 +568,7 @@ impl ObjectDesc {
             transform: Transform::IDENTITY,
             motion: None,
             texture_transforms: Vec::new(),
+            texture_motions: Vec::new(),
             location,
         }
     }

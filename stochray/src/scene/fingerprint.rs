@@ -29,7 +29,7 @@ use crate::scene::animation::{
 use crate::scene::description::*;
 
 /// The version of the encoding below; part of every fingerprint.
-pub const ENCODING_VERSION: u32 = 1;
+pub const ENCODING_VERSION: u32 = 2;
 
 /// A scene's fingerprint and what it is made of.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -376,6 +376,7 @@ impl<'a> Encoder<'a> {
                 transform,
                 motion,
                 texture_transforms,
+                texture_motions,
                 location: _,
             } = object;
             self.option(surface, |e, id| e.u32(id.0));
@@ -383,6 +384,10 @@ impl<'a> Encoder<'a> {
             transform.encode(self);
             self.option(motion, |e, m| m.encode(e));
             self.list(texture_transforms);
+            self.len(texture_motions.len());
+            for motion in texture_motions {
+                self.option(motion, |e, m| m.encode(e));
+            }
             match shape {
                 ShapeDesc::List { children } => {
                     self.u8(100);

@@ -671,6 +671,8 @@ impl<'a> Integrator<'a> {
                 ray_dir: ray.dir,
                 cone_width: width,
                 ray_origin: ray.origin,
+                footprint_axes: None,
+                time: ray.time,
                 stratum: match sample {
                     Some(s) if material.textures.iter().any(|t| t.reads_stratum()) => {
                         Some(SampleStratum {

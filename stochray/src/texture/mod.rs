@@ -61,7 +61,7 @@ pub use marble::MarbleTexture;
 pub use mipmap::MipMap;
 pub use mount::MountTexture;
 pub use sky::SkyTexture;
-pub use space::{MotionFrame, TextureSpace};
+pub use space::{AnimatedTextureSpace, MotionFrame, TextureSpace};
 pub use stripe::{StripeRegion, StripeTexture};
 pub use windy::WindyTexture;
 pub use wood::WoodTexture;
@@ -105,6 +105,13 @@ pub struct TextureContext {
     /// to its sample number (`gloss`); `None` when there is none (the
     /// denoiser's guides, tests).
     pub stratum: Option<SampleStratum>,
+    /// The footprint ellipse's semi-axes `(major, minor)` once a transform
+    /// that scales unevenly has carried the context out of the world (a cone
+    /// width does not survive such a map, an ellipse does); `None` where
+    /// [`footprint_ellipse`] derives them from the cone.
+    pub footprint_axes: Option<(Vec3, Vec3)>,
+    /// The ray's time, where animated texture transforms are taken.
+    pub time: f32,
 }
 
 /// A pixel sample's place among the pixel's N×N samples: a point of the unit
@@ -207,6 +214,9 @@ impl Pattern {
 pub struct Texture {
     pattern: Pattern,
     space: Option<TextureSpace>,
+    /// Its own transforms change while the shutter is open: the space at
+    /// each hit's time (then `space` is unused).
+    animated: Option<Arc<AnimatedTextureSpace>>,
     /// Placed inside an object that moves during the shutter, where it is at
     /// the opening: it follows the object through a [`MotionFrame`].
     follows_motion: bool,
@@ -224,6 +234,7 @@ impl Texture {
         Texture {
             pattern,
             space: None,
+            animated: None,
             follows_motion: false,
         }
     }
@@ -245,6 +256,15 @@ impl Texture {
             space: TextureSpace::new(model_to_world, texture_transform)?,
             ..self
         })
+    }
+
+    /// The texture whose own transforms move while the shutter is open,
+    /// evaluated in `space` taken at each hit's time.
+    pub fn animated(self, space: AnimatedTextureSpace) -> Texture {
+        Texture {
+            animated: Some(Arc::new(space)),
+            ..self
+        }
     }
 
     /// The texture of a part of an object that moves while the shutter is
@@ -291,7 +311,22 @@ impl Texture {
     /// Modify the surface (and possibly the shading normal) at the hit, Rayshade-style.
     #[inline]
     pub fn apply(&self, ctx: &TextureContext, surface: &mut Surface, normal: &mut Vec3) {
-        let Some(space) = &self.space else {
+        match &self.animated {
+            Some(animated) => self.apply_in(Some(&animated.at(ctx.time)), ctx, surface, normal),
+            None => self.apply_in(self.space.as_ref(), ctx, surface, normal),
+        }
+    }
+
+    /// [`Texture::apply`] with the texture evaluated in `space`.
+    #[inline]
+    fn apply_in(
+        &self,
+        space: Option<&TextureSpace>,
+        ctx: &TextureContext,
+        surface: &mut Surface,
+        normal: &mut Vec3,
+    ) {
+        let Some(space) = space else {
             match self.pattern.mapping() {
                 Some(mapping) => self
                     .pattern
@@ -373,6 +408,9 @@ pub const MIN_FOOTPRINT_COS: f32 = 0.05;
 /// only `footprint` known, a disc of that width. `None`: point-sample.
 #[inline]
 pub fn footprint_ellipse(ctx: &TextureContext) -> Option<(Vec3, Vec3)> {
+    if ctx.footprint_axes.is_some() {
+        return ctx.footprint_axes;
+    }
     let n = ctx.normal.try_normalize()?;
     let (basis_u, basis_v) = n.orthonormal_basis();
     let valid = |w: f32| w.is_finite() && w > 0.0;

@@ -14,9 +14,9 @@ fn print(desc: &SceneDescription) -> u64 {
 /// [`ENCODING_VERSION`] must be bumped with the new value written here.
 #[test]
 fn the_fingerprint_of_a_fixed_scene_is_pinned() {
-    assert_eq!(ENCODING_VERSION, 1);
+    assert_eq!(ENCODING_VERSION, 2);
     let desc = parse("sphere 1 0 0 0\ntriangle 0 0 0 1 0 0 0 1 0\n");
-    assert_eq!(print(&desc), 0x132c_4476_46be_2604);
+    assert_eq!(print(&desc), 0x2b59_74bd_f765_c7cb);
 }
 
 #[test]
