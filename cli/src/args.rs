@@ -70,8 +70,10 @@ pub struct RenderArgs {
     #[arg(short = 'g')]
     pub gaussian: bool,
     /// How textures are filtered by the ray footprint.
-    #[arg(long, value_enum, default_value_t = TextureFilterArg::Trilinear)]
-    pub texture_filter: TextureFilterArg,
+    /// Default: trilinear, or under `nojitter` Rayshade's own lookups
+    /// (bilinear: procedural textures point-sampled).
+    #[arg(long, value_enum)]
+    pub texture_filter: Option<TextureFilterArg>,
     /// Render only pixels X0 ≤ x < X1, Y0 ≤ y < Y1 (a part to merge later).
     #[arg(long, num_args = 4, value_names = ["X0", "X1", "Y0", "Y1"])]
     pub crop: Option<Vec<u32>>,
@@ -239,12 +241,12 @@ pub fn render_options(args: &RenderArgs) -> Result<RenderOptions, Error> {
         },
         filter_width: args.filter_width,
         light_samples: args.light_samples,
-        texture_filter: match args.texture_filter {
+        texture_filter: args.texture_filter.map(|filter| match filter {
             TextureFilterArg::Nearest => TextureFilter::Nearest,
             TextureFilterArg::Bilinear => TextureFilter::Bilinear,
             TextureFilterArg::Trilinear => TextureFilter::Trilinear,
             TextureFilterArg::Ewa => TextureFilter::Ewa,
-        },
+        }),
         crop: crate::animation::region_of(args),
         window: quad(&args.window),
         crop_fractions: args

@@ -377,7 +377,9 @@ fn render_options(
             "filter" => o.filter = Some(filter(&value.extract::<String>()?)?),
             "filter_width" => o.filter_width = Some(value.extract()?),
             "light_samples" => o.light_samples = Some(value.extract()?),
-            "texture_filter" => o.texture_filter = texture_filter(&value.extract::<String>()?)?,
+            "texture_filter" => {
+                o.texture_filter = Some(texture_filter(&value.extract::<String>()?)?)
+            }
             "shadows" => o.shadows = value.extract()?,
             "preview" => o.preview = value.extract()?,
             "eye" => o.eye = Some(eye(&value.extract::<String>()?)?),

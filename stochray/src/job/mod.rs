@@ -382,7 +382,9 @@ impl LoadedScene {
             render.jitter = !render.jitter;
         }
         let mut image = desc.image.clone();
-        image.texture_filter = o.texture_filter;
+        image.texture_filter = o
+            .texture_filter
+            .unwrap_or(crate::texture::TextureFilter::default_for(render.jitter));
         // A stereo eye: the camera moved by half the eye separation.
         let camera = match o.eye {
             Some(eye) => {

@@ -60,7 +60,9 @@ pub struct RenderOptions {
     pub filter_width: Option<f32>,
     /// Shadow rays per hit with many lights (`--light-samples`; 0: every light).
     pub light_samples: Option<u32>,
-    pub texture_filter: TextureFilter,
+    /// How textures are filtered (`--texture-filter`); `None`: the default
+    /// for the sampling ([`TextureFilter::default_for`]).
+    pub texture_filter: Option<TextureFilter>,
     /// Render only these pixels (`--crop`); overrides the window.
     pub crop: Option<Region>,
     /// Rayshade's window `XMIN XMAX YMIN YMAX` (y from the top; `-W`).
@@ -105,7 +107,7 @@ impl Default for RenderOptions {
             filter: None,
             filter_width: None,
             light_samples: None,
-            texture_filter: TextureFilter::Trilinear,
+            texture_filter: None,
             crop: None,
             window: None,
             crop_fractions: None,

@@ -2,6 +2,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::*;
 use crate::render::Aov;
+use crate::texture::TextureFilter;
 
 /// A sphere on a floor under an extended light: shadows, a silhouette.
 const BALL: &str = "screen 24 20\nsamples 2\neyep 0 -8 3\nlookp 0 0 0.5\n\
@@ -674,4 +675,36 @@ fn a_film_no_image_may_have_is_refused_not_overflowed() {
             "{size:?}: {error}"
         );
     }
+}
+
+#[test]
+fn nojitter_takes_rayshade_lookups_unless_a_texture_filter_is_asked_for() {
+    // Under `nojitter` stochray traces Rayshade's very rays, so by default it
+    // looks textures up as Rayshade does; jittered samples keep the footprint.
+    let floor = |sampling: &str| {
+        format!(
+            "screen 8 8\n{sampling}\nsurface red diffuse 0.8 0.2 0.2\n\
+             plane 0 0 0 0 0 1 texture checker red\n"
+        )
+    };
+    let filter_of = |source: &str, options: &RenderOptions| {
+        let loaded = load(&text(source), &[]).unwrap();
+        loaded.settings(options).unwrap().image.texture_filter
+    };
+    let default = RenderOptions::default();
+    let nojitter = floor("samples 2 nojitter");
+    let jitter = floor("samples 2 jitter");
+    assert_eq!(filter_of(&nojitter, &default), TextureFilter::Bilinear);
+    assert_eq!(filter_of(&jitter, &default), TextureFilter::Trilinear);
+    // Rayshade's -j toggles the scene's jitter, and the default with it.
+    let toggled = RenderOptions {
+        toggle_jitter: true,
+        ..RenderOptions::default()
+    };
+    assert_eq!(filter_of(&jitter, &toggled), TextureFilter::Bilinear);
+    let asked = RenderOptions {
+        texture_filter: Some(TextureFilter::Ewa),
+        ..RenderOptions::default()
+    };
+    assert_eq!(filter_of(&nojitter, &asked), TextureFilter::Ewa);
 }

@@ -98,6 +98,23 @@ pub enum TextureFilter {
     Ewa,
 }
 
+impl TextureFilter {
+    /// The filter when none is asked for: [`TextureFilter::Trilinear`] for
+    /// jittered samples, where the footprint smooths what the jitter would
+    /// leave as noise; under `nojitter` Rayshade's own lookups
+    /// ([`TextureFilter::Bilinear`]: procedural textures point-sampled), since
+    /// then stochray traces Rayshade's very rays and the image is Rayshade's
+    /// (a `sample 2 nojitter` checker floor: 31.0 dB from Rayshade's image
+    /// with trilinear, 57.9 dB point-sampled).
+    pub fn default_for(jitter: bool) -> TextureFilter {
+        if jitter {
+            TextureFilter::Trilinear
+        } else {
+            TextureFilter::Bilinear
+        }
+    }
+}
+
 impl Default for ImageOptions {
     fn default() -> ImageOptions {
         ImageOptions {
