@@ -98,6 +98,23 @@ pub enum TextureFilter {
     Ewa,
 }
 
+impl TextureFilter {
+    /// The filter when none is asked for: [`TextureFilter::Trilinear`] for
+    /// jittered samples, where the footprint smooths what the jitter would
+    /// leave as noise; under `nojitter` Rayshade's own lookups
+    /// ([`TextureFilter::Bilinear`]: procedural textures point-sampled), since
+    /// then stochray traces Rayshade's very rays and the image is Rayshade's
+    /// (a `sample 2 nojitter` checker floor: 31.0 dB from Rayshade's image
+    /// with trilinear, 57.9 dB point-sampled).
+    pub fn default_for(jitter: bool) -> TextureFilter {
+        if jitter {
+            TextureFilter::Trilinear
+        } else {
+            TextureFilter::Bilinear
+        }
+    }
+}
+
 impl Default for ImageOptions {
     fn default() -> ImageOptions {
         ImageOptions {
@@ -545,6 +562,12 @@ pub struct ObjectDesc {
     /// textures past the end of this list have none (so it is empty unless some
     /// texture is transformed). The builder places each texture by them (`texture::space`).
     pub texture_transforms: Vec<Transform>,
+    /// `texture_motions[i]`: the transforms written after `textures[i]` as
+    /// written, when some argument mentions `time` or `frame` (then
+    /// `texture_transforms[i]` holds their value at time 0, frame 0); empty
+    /// unless some texture is animated. The builder takes them at each ray's
+    /// time, in Rayshade's order (`scene::builder`).
+    pub texture_motions: Vec<Option<Arc<AnimatedTransform>>>,
     pub location: SourceLocation,
 }
 
@@ -562,6 +585,7 @@ impl ObjectDesc {
             transform: Transform::IDENTITY,
             motion: None,
             texture_transforms: Vec::new(),
+            texture_motions: Vec::new(),
             location,
         }
     }
