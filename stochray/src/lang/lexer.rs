@@ -17,7 +17,7 @@
 
 use std::sync::Arc;
 
-use super::token::{Token, TokenKind, TokenSource};
+use super::token::{PlainTriangles, Token, TokenKind, TokenSource};
 use crate::error::{Error, Result, SourceLocation};
 
 pub struct Lexer {
@@ -286,54 +286,7 @@ impl Lexer {
             at += 1;
             skip_white(&mut at, &mut line);
         }
-        let digit_at = |i: usize| bytes.get(i).is_some_and(u8::is_ascii_digit);
-        let start = at;
-        if !(digit_at(start) || (bytes.get(start) == Some(&b'.') && digit_at(start + 1))) {
-            return None;
-        }
-        // The digits are gathered as they are passed: most literals of a
-        // long list are short decimals, whose value is then one division
-        // (as in `parse_short_decimal`).
-        let (mut end, mut mantissa, mut digits) = (start, 0u64, 0u32);
-        let mut gather = |end: &mut usize| {
-            while let Some(&b) = bytes.get(*end).filter(|b| b.is_ascii_digit()) {
-                mantissa = mantissa.wrapping_mul(10).wrapping_add((b - b'0') as u64);
-                digits += 1;
-                *end += 1;
-            }
-        };
-        gather(&mut end);
-        let integer_end = end;
-        let mut fraction_digits = 0;
-        if bytes.get(end) == Some(&b'.') {
-            end += 1;
-            gather(&mut end);
-            fraction_digits = end - integer_end - 1;
-        }
-        let mut short = digits <= 15 && fraction_digits <= 22;
-        if matches!(bytes.get(end), Some(b'e' | b'E')) {
-            let digits_from = end + 1 + matches!(bytes.get(end + 1), Some(b'+' | b'-')) as usize;
-            if digit_at(digits_from) {
-                end = digits_from;
-                while digit_at(end) {
-                    end += 1;
-                }
-                short = false;
-            }
-        }
-        let value = if short {
-            // At most 15 digits: below 2^53, exact in f64.
-            mantissa as f64 / POWERS_OF_TEN[fraction_digits]
-        } else {
-            let text = &bytes[start..end];
-            match parse_short_decimal(text) {
-                Some(value) => value,
-                None => std::str::from_utf8(text).ok()?.parse::<f64>().ok()?,
-            }
-        };
-        if !(value.is_finite() && value <= f32::MAX as f64) {
-            return None; // `next_kind` reports it
-        }
+        let (value, end) = literal_value(bytes, at)?;
         // Every byte passed is ASCII: columns are bytes.
         self.column = match line_start {
             Some(line_start) => 1 + (end - line_start) as u32,
@@ -342,6 +295,136 @@ impl Lexer {
         self.line = line;
         self.pos = end;
         Some(sign * value)
+    }
+
+    /// [`TokenSource::plain_triangles`] over this text; `locate` gives the
+    /// source place of one of its lines and columns.
+    pub fn plain_triangles(
+        &mut self,
+        run: &mut PlainTriangles,
+        from: &SourceLocation,
+        mut locate: impl FnMut(u32, u32) -> SourceLocation,
+    ) -> Option<SourceLocation> {
+        let bytes = self.source.as_bytes();
+        let (mut at, mut line, mut place) = (self.pos, self.line, from.clone());
+        let mut column_after = None;
+        while let Some((numbers, end)) =
+            plain_triangle_rest(bytes, at, run.surface.as_bytes(), run.numbers)
+        {
+            // The next line must start another triangle: then nothing (a
+            // transform, a texture, more numbers) belongs to this one.
+            let next_line = end + 1;
+            let mut word = next_line;
+            while matches!(bytes.get(word), Some(b' ' | b'\t')) {
+                word += 1;
+            }
+            if !(bytes[word..].starts_with(b"triangle")
+                && matches!(bytes.get(word + 8), Some(b' ' | b'\t')))
+            {
+                break;
+            }
+            run.text.extend_from_slice(&bytes[numbers..=end]);
+            run.places.push(place.line, place.column);
+            // Blanks are ASCII: columns are bytes.
+            let column = (word - next_line) as u32 + 1;
+            line = line.saturating_add(1);
+            place = locate(line, column);
+            at = word + 8;
+            column_after = Some(column + 8);
+            if &*place.file != run.file {
+                break;
+            }
+        }
+        self.column = column_after?;
+        self.pos = at;
+        self.line = line;
+        Some(place)
+    }
+}
+
+/// The rest of a plain triangle statement after its `triangle` word at
+/// `at` (see [`PlainTriangles`]): blanks, `surface`, then `count` literals
+/// of at most 15 digits, no exponent, each after blanks and with an optional
+/// sign, then blanks and a line break. Gives where the numbers start and
+/// where the line break is.
+fn plain_triangle_rest(
+    bytes: &[u8],
+    at: usize,
+    surface: &[u8],
+    count: usize,
+) -> Option<(usize, usize)> {
+    let blank_at = |i: usize| matches!(bytes.get(i), Some(b' ' | b'\t'));
+    let digit_at = |i: usize| bytes.get(i).is_some_and(u8::is_ascii_digit);
+    let mut i = at;
+    let skip_blanks = |i: &mut usize| {
+        if !blank_at(*i) {
+            return false;
+        }
+        while blank_at(*i) {
+            *i += 1;
+        }
+        true
+    };
+    if !skip_blanks(&mut i) || !bytes[i..].starts_with(surface) {
+        return None;
+    }
+    i += surface.len();
+    let numbers = i;
+    for _ in 0..count {
+        if !skip_blanks(&mut i) {
+            return None;
+        }
+        if matches!(bytes.get(i), Some(b'-' | b'+')) {
+            i += 1;
+        }
+        let mut digits = 0;
+        while digit_at(i) {
+            i += 1;
+            digits += 1;
+        }
+        if bytes.get(i) == Some(&b'.') {
+            i += 1;
+            while digit_at(i) {
+                i += 1;
+                digits += 1;
+            }
+        }
+        if !(1..=15).contains(&digits) {
+            return None;
+        }
+    }
+    while blank_at(i) {
+        i += 1;
+    }
+    (bytes.get(i) == Some(&b'\n')).then_some((numbers, i))
+}
+
+/// The numbers of plain triangle statements as [`Lexer::plain_triangles`]
+/// gathered them, `count` a line, handed to `each` line by line: the values
+/// the tokens (or [`Lexer::plain_number`]) read.
+pub(super) fn plain_triangle_numbers(text: &[u8], count: usize, mut each: impl FnMut(&[f32])) {
+    let mut values = [0f32; 18];
+    let mut i = 0;
+    while i < text.len() {
+        for value in &mut values[..count] {
+            while matches!(text[i], b' ' | b'\t') {
+                i += 1;
+            }
+            let sign = match text[i] {
+                b'-' => -1.0,
+                _ => 1.0,
+            };
+            i += matches!(text[i], b'-' | b'+') as usize;
+            let (magnitude, end) =
+                literal_value(text, i).expect("a literal checked by plain_triangle_rest");
+            *value = (sign * magnitude) as f32;
+            i = end;
+        }
+        while text[i] != b'\n' {
+            i += 1;
+        }
+        i += 1;
+        each(&values[..count]);
     }
 }
 
@@ -357,6 +440,73 @@ impl TokenSource for Lexer {
     fn plain_number(&mut self, signed: bool) -> Option<f64> {
         Lexer::plain_number(self, signed)
     }
+
+    fn plain_triangles(
+        &mut self,
+        run: &mut PlainTriangles,
+        from: &SourceLocation,
+    ) -> Option<SourceLocation> {
+        let file = self.file.clone();
+        Lexer::plain_triangles(self, run, from, |line, column| SourceLocation {
+            file: file.clone(),
+            line,
+            column,
+        })
+    }
+}
+
+/// The value of the unsigned number literal at `start` and the offset just
+/// past it, as [`Lexer::next_kind`] reads it; `None` if no literal starts
+/// there or its value is out of f32's range (`next_kind` reports that).
+fn literal_value(bytes: &[u8], start: usize) -> Option<(f64, usize)> {
+    let digit_at = |i: usize| bytes.get(i).is_some_and(u8::is_ascii_digit);
+    if !(digit_at(start) || (bytes.get(start) == Some(&b'.') && digit_at(start + 1))) {
+        return None;
+    }
+    // The digits are gathered as they are passed: most literals of a
+    // long list are short decimals, whose value is then one division
+    // (as in `parse_short_decimal`).
+    let (mut end, mut mantissa, mut digits) = (start, 0u64, 0u32);
+    let mut gather = |end: &mut usize| {
+        while let Some(&b) = bytes.get(*end).filter(|b| b.is_ascii_digit()) {
+            mantissa = mantissa.wrapping_mul(10).wrapping_add((b - b'0') as u64);
+            digits += 1;
+            *end += 1;
+        }
+    };
+    gather(&mut end);
+    let integer_end = end;
+    let mut fraction_digits = 0;
+    if bytes.get(end) == Some(&b'.') {
+        end += 1;
+        gather(&mut end);
+        fraction_digits = end - integer_end - 1;
+    }
+    let mut short = digits <= 15 && fraction_digits <= 22;
+    if matches!(bytes.get(end), Some(b'e' | b'E')) {
+        let digits_from = end + 1 + matches!(bytes.get(end + 1), Some(b'+' | b'-')) as usize;
+        if digit_at(digits_from) {
+            end = digits_from;
+            while digit_at(end) {
+                end += 1;
+            }
+            short = false;
+        }
+    }
+    let value = if short {
+        // At most 15 digits: below 2^53, exact in f64.
+        mantissa as f64 / POWERS_OF_TEN[fraction_digits]
+    } else {
+        let text = &bytes[start..end];
+        match parse_short_decimal(text) {
+            Some(value) => value,
+            None => std::str::from_utf8(text).ok()?.parse::<f64>().ok()?,
+        }
+    };
+    if !(value.is_finite() && value <= f32::MAX as f64) {
+        return None;
+    }
+    Some((value, end))
 }
 
 /// The powers of ten that f64 holds exactly.

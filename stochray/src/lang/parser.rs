@@ -74,6 +74,7 @@ impl<S: TokenSource> Parser<S> {
     /// Rayshade's `Items`: statements up to the end of the input.
     pub fn parse_scene(mut self) -> Result<SceneDescription> {
         while self.peek()?.kind != TokenKind::Eof {
+            self.read_plain_triangles();
             self.parse_statement()?;
         }
         self.triangle_run.finish(&mut self.scene.objects);
@@ -86,6 +87,46 @@ impl<S: TokenSource> Parser<S> {
         let end = self.peek()?.location.clone();
         self.check_scene(&end)?;
         Ok(self.scene)
+    }
+
+    /// The triangles of a long run read straight from the text while the
+    /// statement ahead is a plain one of the run (see
+    /// [`TokenSource::plain_triangles`]): a million-triangle list goes at the
+    /// speed of a scan of its bytes, its numbers read beside the parser.
+    fn read_plain_triangles(&mut self) {
+        let Some((surface, numbers, file)) = self.triangle_run.plain_kind() else {
+            return;
+        };
+        if self.lookahead.len() != 1 {
+            return;
+        }
+        let ahead = &self.lookahead[0];
+        if !ahead.is_word("triangle") || ahead.location.file != file {
+            return;
+        }
+        // The name must read as the run's surface, as `parse_surface_spec`
+        // would read it.
+        let Some(name) = self.scene.surfaces[surface.0 as usize].name.as_deref() else {
+            return;
+        };
+        if self.surface_names.get(name) != Some(&surface)
+            || is_rayshade_keyword(name)
+            || SURFACE_PROPERTIES.contains(&name)
+        {
+            return;
+        }
+        let (text, places) = self.triangle_run.plain_buffers();
+        let mut run = super::token::PlainTriangles {
+            surface: name,
+            numbers,
+            file: &file,
+            text,
+            places,
+        };
+        if let Some(place) = self.source.plain_triangles(&mut run, &ahead.location) {
+            self.lookahead[0].location = place;
+            self.triangle_run.plain_read(numbers);
+        }
     }
 
     // ----- the token cursor -----

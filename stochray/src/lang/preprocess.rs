@@ -50,7 +50,7 @@ use std::rc::Rc;
 use std::sync::Arc;
 
 use super::lexer::Lexer;
-use super::token::{Token, TokenKind, TokenSource};
+use super::token::{PlainTriangles, Token, TokenKind, TokenSource};
 use crate::error::{Error, Result, SourceLocation, Warning};
 
 /// Deeper include nesting than this is an error (cpp allows 200; no scene needs 64).
@@ -2046,6 +2046,16 @@ impl TokenSource for Preprocessor {
     /// chunk map would have to say, is for [`TokenSource::next_token`].
     fn plain_number(&mut self, signed: bool) -> Option<f64> {
         self.chunk.as_mut()?.lexer.plain_number(signed)
+    }
+
+    /// Within the chunk, whose map gives each statement's place.
+    fn plain_triangles(
+        &mut self,
+        run: &mut PlainTriangles,
+        from: &SourceLocation,
+    ) -> Option<SourceLocation> {
+        let Chunk { lexer, map } = self.chunk.as_mut()?;
+        lexer.plain_triangles(run, from, |line, column| map.locate_at(line, column))
     }
 
     fn next_token(&mut self) -> Result<Token> {

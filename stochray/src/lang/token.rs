@@ -7,6 +7,7 @@
 use std::fmt;
 
 use crate::error::{Result, SourceLocation, Warning};
+use crate::scene::description::TrianglePlaces;
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum TokenKind {
@@ -100,8 +101,42 @@ pub trait TokenSource {
         None
     }
 
+    /// Plain triangle statements of a run read straight from the text, past
+    /// the `triangle` word at `from` that the parser has just read ahead:
+    /// see [`PlainTriangles`]. Gives the place of the `triangle` word it
+    /// leaves read ahead (the source is just past it, as after `from`), or
+    /// `None` with nothing consumed; a source may always answer `None`.
+    fn plain_triangles(
+        &mut self,
+        _run: &mut PlainTriangles,
+        _from: &SourceLocation,
+    ) -> Option<SourceLocation> {
+        None
+    }
+
     /// Problems met so far that did not stop the input (the preprocessor's).
     fn take_warnings(&mut self) -> Vec<Warning> {
         Vec::new()
     }
+}
+
+/// The triangles of a long run (one surface, named; normals or not) that a
+/// [`TokenSource`] may read without tokens: statements that are one line
+/// each, `triangle SURFACE` and 9 (or 18) plain literals, each with an
+/// optional sign, separated by blanks, followed by a line that starts with
+/// `triangle` again (so no transform or texture follows). Anything else,
+/// a comment, an expression, a long literal, a statement spread over lines,
+/// is left to the tokens, which then read it as before.
+pub struct PlainTriangles<'a> {
+    /// The surface's name, as written after `triangle`.
+    pub surface: &'a str,
+    /// The numbers a statement has: 9, or 18 with normals.
+    pub numbers: usize,
+    /// The file of the run: a statement of another file ends it.
+    pub file: &'a str,
+    /// The numbers of each statement read, a line each (`\n`-terminated),
+    /// for `lexer::plain_triangle_numbers`.
+    pub text: &'a mut Vec<u8>,
+    /// Each statement's place, as its `triangle` word's.
+    pub places: &'a mut TrianglePlaces,
 }

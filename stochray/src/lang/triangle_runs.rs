@@ -27,6 +27,9 @@ pub(super) struct TriangleRun {
     /// The run's first triangles, kept as objects while it is short.
     first: Vec<ObjectDesc>,
     long: Option<LongRun>,
+    /// Plain statements read from the text (`TokenSource::plain_triangles`),
+    /// on their way to the builder.
+    plain_text: Vec<u8>,
 }
 
 /// A run long enough to be a mesh: the mesh so far, its first triangle (its
@@ -47,6 +50,24 @@ const BATCH: usize = 4096;
 /// One triangle as the parser read it: vertices, normals, (u, v)s.
 type RunTriangle = ([Vec3; 3], Option<[Vec3; 3]>, Option<[Vec2; 3]>);
 
+/// Triangles on their way to the thread: read by the parser, or plain
+/// statements' numbers as text (9 or 18 a line), read there.
+enum Batch {
+    Read(Vec<RunTriangle>),
+    Plain { text: Vec<u8>, numbers: usize },
+}
+
+/// The triangle of one plain statement's numbers: `p1 p2 p3`, or `p1 n1 p2
+/// n2 p3 n3` (as `parse_triangle` reads them).
+fn plain_triangle(values: &[f32]) -> ([Vec3; 3], Option<[Vec3; 3]>) {
+    let v = |k: usize| Vec3::new(values[3 * k], values[3 * k + 1], values[3 * k + 2]);
+    if values.len() == 9 {
+        ([v(0), v(1), v(2)], None)
+    } else {
+        ([v(0), v(2), v(4)], Some([v(1), v(3), v(5)]))
+    }
+}
+
 /// The mesh of a long run, built here or, once the run is long, on a thread
 /// beside the parser: the vertex sharing (a hash lookup per corner) then
 /// overlaps the reading of the next triangles. The thread takes the
@@ -55,7 +76,7 @@ enum RunBuilder {
     Here(MeshBuilder),
     Beside {
         batch: Vec<RunTriangle>,
-        sender: mpsc::SyncSender<Vec<RunTriangle>>,
+        sender: mpsc::SyncSender<Batch>,
         worker: thread::JoinHandle<MeshData>,
     },
 }
@@ -75,10 +96,29 @@ impl RunBuilder {
                     let full = std::mem::replace(batch, Vec::with_capacity(BATCH));
                     // The thread ends only when the sender goes, or if it
                     // panicked; `finish` then reports that.
-                    let _ = sender.send(full);
+                    let _ = sender.send(Batch::Read(full));
                 }
             }
         }
+    }
+
+    /// Adds the triangles of plain statements' numbers (`numbers` a line):
+    /// read on the thread if there is one, else here. `text` is left empty.
+    fn push_plain(&mut self, text: &mut Vec<u8>, numbers: usize) {
+        if let RunBuilder::Beside { batch, sender, .. } = self {
+            // In order: the triangles read before these go first.
+            if !batch.is_empty() {
+                let _ = sender.send(Batch::Read(std::mem::take(batch)));
+            }
+            let text = std::mem::take(text);
+            let _ = sender.send(Batch::Plain { text, numbers });
+            return;
+        }
+        super::lexer::plain_triangle_numbers(text, numbers, |values| {
+            let (vertices, normals) = plain_triangle(values);
+            self.push(&vertices, normals.as_ref(), None);
+        });
+        text.clear();
     }
 
     /// Hands the builder to a thread of its own, if one can be made (else
@@ -86,15 +126,25 @@ impl RunBuilder {
     fn move_beside(&mut self) {
         // Two batches in flight at most: the parser waits rather than hold
         // the whole list as triangles.
-        let (sender, batches) = mpsc::sync_channel::<Vec<RunTriangle>>(2);
+        let (sender, batches) = mpsc::sync_channel::<Batch>(2);
         let (give_builder, take_builder) = mpsc::channel::<MeshBuilder>();
         let spawned = thread::Builder::new()
             .name("triangle run".into())
             .spawn(move || {
                 let mut builder = take_builder.recv().expect("the builder is sent first");
                 for batch in batches {
-                    for (vertices, normals, uvs) in &batch {
-                        builder.push(vertices, normals.as_ref(), uvs.as_ref());
+                    match batch {
+                        Batch::Read(triangles) => {
+                            for (vertices, normals, uvs) in &triangles {
+                                builder.push(vertices, normals.as_ref(), uvs.as_ref());
+                            }
+                        }
+                        Batch::Plain { text, numbers } => {
+                            super::lexer::plain_triangle_numbers(&text, numbers, |values| {
+                                let (vertices, normals) = plain_triangle(values);
+                                builder.push(&vertices, normals.as_ref(), None);
+                            });
+                        }
                     }
                 }
                 builder.finish()
@@ -125,7 +175,7 @@ impl RunBuilder {
                 sender,
                 worker,
             } => {
-                let _ = sender.send(batch);
+                let _ = sender.send(Batch::Read(batch));
                 drop(sender);
                 worker
                     .join()
@@ -154,6 +204,38 @@ fn run_kind(object: &ObjectDesc) -> Option<RunKind> {
 }
 
 impl TriangleRun {
+    /// The surface, numbers a statement (9, or 18 with normals) and file of
+    /// the run if it is long and its next triangles may come as plain
+    /// statements (`TokenSource::plain_triangles`).
+    pub(super) fn plain_kind(&self) -> Option<(SurfaceId, usize, Arc<str>)> {
+        self.long.as_ref()?;
+        match self.kind.as_ref()? {
+            (Some(surface), normals, false, file) => {
+                Some((*surface, if *normals { 18 } else { 9 }, file.clone()))
+            }
+            _ => None,
+        }
+    }
+
+    /// The buffers plain statements are read into: their numbers' text and
+    /// the run's places (with `plain_kind`'s run long, so there).
+    pub(super) fn plain_buffers(&mut self) -> (&mut Vec<u8>, &mut TrianglePlaces) {
+        let long = self
+            .long
+            .as_mut()
+            .expect("plain statements join a long run");
+        (&mut self.plain_text, &mut long.places)
+    }
+
+    /// Adds the plain statements read into `plain_buffers` to the run.
+    pub(super) fn plain_read(&mut self, numbers: usize) {
+        let long = self
+            .long
+            .as_mut()
+            .expect("plain statements join a long run");
+        long.builder.push_plain(&mut self.plain_text, numbers);
+    }
+
     /// Adds `object` to `objects`, or to the run of triangles before it.
     pub(super) fn push(&mut self, objects: &mut Vec<ObjectDesc>, object: ObjectDesc) {
         let Some(kind) = run_kind(&object) else {
@@ -315,6 +397,118 @@ mod tests {
         assert_eq!(list.mesh.triangles.len(), count);
         assert_eq!(list.mesh, expected);
         assert_eq!(list.location(count - 1).line, 3 + count as u32 - 1);
+    }
+
+    /// A list of `count` triangles on a grid, written in the forms the plain
+    /// statements take and in forms they do not (a comment, an exponent, a
+    /// sign apart from its digits, a statement over two lines, a longer
+    /// surface name, a transform on the next line), mixed by a seed.
+    fn mixed_list(count: usize, seed: u64) -> String {
+        let mut state = seed;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            state >> 33
+        };
+        let number = |value: f32, form: u64| match form % 6 {
+            0 => format!("{value}"),
+            1 => format!("{value:.5}"),
+            2 if value >= 0.0 => format!("+{value}"),
+            3 if value.fract() == 0.0 => format!("{value}."),
+            4 if value.abs() < 1.0 && value != 0.0 => {
+                let text = format!("{value}");
+                text.replacen("0.", ".", 1)
+            }
+            _ => format!("{value:.3}"),
+        };
+        let mut text = String::new();
+        for k in 0..count {
+            let (i, j) = ((k / 2 % 50) as f32, (k / 100) as f32);
+            let z = |a: f32, b: f32| ((a * 0.37 + b * 0.11).sin() * 10.0).round() / 8.0 - 0.5;
+            let corners = if k % 2 == 0 {
+                [(i, j), (i + 1.0, j), (i + 1.0, j + 1.0)]
+            } else {
+                [(i, j), (i + 1.0, j + 1.0), (i, j + 1.0)]
+            };
+            let with_normals = (k / 700) % 2 == 1;
+            let mut fields = Vec::new();
+            for (a, b) in corners {
+                fields.extend([a, b, z(a, b)].map(|v| number(v, next())));
+                if with_normals {
+                    fields.extend([-0.25, z(b, a), 1.0].map(|v| number(v, next())));
+                }
+            }
+            let blank = if next() % 5 == 0 { "\t " } else { " " };
+            let indent = if next() % 7 == 0 { "  " } else { "" };
+            let surface = if next() % 97 == 0 { "s2" } else { "s" };
+            let form = next() % 61;
+            match form {
+                1 => fields[1] = "5e-1".into(),
+                2 => fields[2] = "- 0.5".into(),
+                3 => fields[3] = format!("\n{}", fields[3]),
+                _ => {}
+            }
+            let mut line = format!("{indent}triangle{blank}{surface} {}", fields.join(blank));
+            match form {
+                0 => line.push_str(" /* a comment */"),
+                4 => line.push_str("\n    translate 0 0 1"),
+                _ => {}
+            }
+            text.push_str(&line);
+            text.push('\n');
+        }
+        text
+    }
+
+    /// The triangles read as plain statements (straight from the text) make
+    /// the very objects, meshes and places that the tokens make of the same
+    /// statements, for runs built here and on the thread beside the parser.
+    #[test]
+    fn plain_statements_read_as_the_tokens_read_them() {
+        for (count, seed) in [(300, 1), (2000, 7), (super::BUILD_BESIDE_AFTER + 9000, 3)] {
+            let list = mixed_list(count, seed);
+            let head = "surface s diffuse 1 0 0\nsurface s2 diffuse 0 1 0\n";
+            let plain = parse_str(&format!("{head}{list}"), "t.ray", Path::new("")).unwrap();
+            // A comment at the end of each line leaves its tokens as they
+            // were but makes no line a plain statement.
+            let commented = list.replace('\n', " /**/\n");
+            let tokens = parse_str(&format!("{head}{commented}"), "t.ray", Path::new("")).unwrap();
+            assert_eq!(plain.objects.len(), tokens.objects.len(), "{count}");
+            let mut meshes = 0;
+            for (a, b) in plain.objects.iter().zip(&tokens.objects) {
+                assert_eq!(a.location, b.location);
+                assert_eq!(a.surface, b.surface);
+                assert_eq!(a.transform, b.transform);
+                match (&a.shape, &b.shape) {
+                    (ShapeDesc::TriangleList(a), ShapeDesc::TriangleList(b)) => {
+                        assert_eq!(a.mesh, b.mesh);
+                        assert_eq!(a.places.len(), b.places.len());
+                        for k in 0..a.places.len() {
+                            assert_eq!(a.location(k), b.location(k), "triangle {k}");
+                        }
+                        meshes += 1;
+                    }
+                    (a, b) => assert_eq!(a, b),
+                }
+            }
+            assert!(meshes >= 2, "{meshes} meshes of {count}");
+        }
+    }
+
+    /// A mistake after plain statements is reported where the tokens
+    /// report it, on its own line and column.
+    #[test]
+    fn a_mistake_after_plain_statements_keeps_its_place() {
+        let mut body = strip(400, "a");
+        body.push_str("triangle a 0 0 0  1 0 0  1 x 0\n");
+        body.push_str(&strip(30, "a"));
+        let error = parse_str(&scene(&body), "t.ray", Path::new("")).unwrap_err();
+        let commented = body.replace('\n', " /**/\n");
+        let expected = parse_str(&scene(&commented), "t.ray", Path::new("")).unwrap_err();
+        assert_eq!(error.to_string(), expected.to_string());
+        // Two lines of surfaces, 400 triangles, then the mistake.
+        assert!(error.to_string().starts_with("t.ray:403:28: "), "{error}");
     }
 
     #[test]
