@@ -214,6 +214,7 @@ fn run_render(
         &SceneSource::Path(args.scene.clone()),
         &parse_options(&args)?,
     )?;
+    let parse_secs = start.elapsed().as_secs_f64();
     let frames = loaded.frame_times(&options)?;
     let desc = loaded.description();
     let quiet = args.quiet || desc.image.quiet;
@@ -292,12 +293,17 @@ fn run_render(
         return Ok(ExitCode::SUCCESS);
     }
 
+    let build_start = Instant::now();
     let (scene, warnings) = loaded.scene(&options)?;
+    let build_secs = build_start.elapsed().as_secs_f64();
     for w in &warnings {
         say!("stochray: {w}");
     }
     if verbose {
         say!("{}", scene_statistics(&loaded.description(), &scene));
+        say!(
+            "stochray: loading: {parse_secs:.3} s reading the scene, {build_secs:.3} s building it"
+        );
     }
 
     // The checkpoint's preview is a name the user never typed: a file there
