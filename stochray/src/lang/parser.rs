@@ -34,6 +34,10 @@ pub struct Parser<S: TokenSource> {
     /// Rayshade's `DefaultSurface`, added to the scene the first time
     /// `cursurf` needs it as a surface of its own.
     pub(super) default_surface: Option<SurfaceId>,
+    /// Surfaces written out in place (no name), by their fields' folded key
+    /// ([`crate::scene::description::SurfaceKey::folded`]): a program that writes the same `applysurf`
+    /// before each of a million objects adds one surface, not a million.
+    pub(super) unnamed_surfaces: HashMap<u64, SurfaceId>,
     /// Variables from `define`.
     pub(super) variables: HashMap<String, f64>,
     /// Variables from `define` whose value varies with time (for transforms).
@@ -61,6 +65,7 @@ impl<S: TokenSource> Parser<S> {
             surface_names: HashMap::new(),
             applied_surfaces: vec![None],
             default_surface: None,
+            unnamed_surfaces: HashMap::new(),
             variables: HashMap::new(),
             time_variables: HashMap::new(),
             expression_depth: 0,

@@ -115,11 +115,23 @@ impl<S: TokenSource> Parser<S> {
     pub(super) fn add_surface_spec(&mut self, spec: SurfaceSpec) -> SurfaceId {
         match spec {
             SurfaceSpec::Existing(id) => id,
-            SurfaceSpec::New(surface, location) => self.scene.add_surface(NamedSurface {
-                name: None,
-                surface,
-                location,
-            }),
+            SurfaceSpec::New(surface, location) => {
+                let key = surface.key();
+                let folded = key.folded();
+                if let Some(&id) = self.unnamed_surfaces.get(&folded) {
+                    if self.scene.surface(id).key() == key {
+                        return id;
+                    }
+                }
+                let id = self.scene.add_surface(NamedSurface {
+                    name: None,
+                    surface,
+                    location,
+                });
+                // A fold shared by another surface keeps the first.
+                self.unnamed_surfaces.entry(folded).or_insert(id);
+                id
+            }
         }
     }
 

@@ -1143,10 +1143,9 @@ mod tests {
             applysurf diffuse 1 0 0 specpow 15 sphere 1 9 0 0
             sphere diffuse 1 0 0 reflect 0.5 1 12 0 0";
         let desc = crate::lang::parse_str(source, "t.ray", Path::new("")).unwrap();
-        // The parser keeps each as written (a triangle run breaks where the
-        // surface does); red three times (`specpow 15` being the default),
-        // blue, and red and reflective share materials by their fields.
-        assert_eq!(desc.surfaces.len(), 6);
+        // Unnamed: red (three times, `specpow 15` being the default), blue,
+        // red and reflective; and the named one.
+        assert_eq!(desc.surfaces.len(), 4);
         let (scene, _) = build(&desc).unwrap();
         assert_eq!(scene.materials.len(), 3);
         let diffuse: Vec<_> = (0..6)

@@ -374,10 +374,22 @@ impl Default for Surface {
 
 /// Every field of a [`Surface`] as bits: two surfaces with the same key shade
 /// alike, so programs that write a surface per object (Fractint's
-/// `applysurf` before each triangle) can share one material. Bits rather than values:
+/// `applysurf` before each triangle) can share one. Bits rather than values:
 /// `-0.0` and `0.0` stay apart, which only loses a share.
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
 pub struct SurfaceKey([u32; 27]);
+
+impl SurfaceKey {
+    /// The words folded into one (FxHash's multiply and rotate): a map keyed
+    /// by this holds 8 bytes a surface instead of 108, and SipHash over 108
+    /// bytes a lookup would cost more than the rest of a surface's parsing.
+    /// Two keys may share a fold; a map keyed by it checks the surface found.
+    pub fn folded(&self) -> u64 {
+        self.0.iter().fold(0u64, |h, &word| {
+            (h.rotate_left(5) ^ u64::from(word)).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95)
+        })
+    }
+}
 
 impl Surface {
     pub fn key(&self) -> SurfaceKey {
