@@ -1270,5 +1270,134 @@ print('screen 8 8\neyep 0 -5 0\nlookp 0 0 0\nlight 1 point 0 -5 5')
 print('\n'.join('sphere 0.01 %d 0 0' % i for i in range(100000)))" >s.ray
 check "10^5 spheres under --max-memory 110M" 0 render -q s.ray -o o.png --max-memory 110M
 
+# ----- 12. round 8: folders that take no file, names made from the output,
+# ports a checkpoint names, one checkpoint for two renders, meshes' numbers,
+# names that are not UTF-8, the preview page's slow clients -----
+# /proc and /sys pass root's access() check, then the write failed after the
+# render (exit 1): now refused before any work.
+fresh
+printf '%s\n' "$scene" >s.ray
+for output in /proc/x.png /sys/x.png; do
+    check "-o $output" 2 render -q s.ray -o "$output"
+    check "--aov albedo=$output.exr" 2 render -q s.ray -o o.png --aov "albedo=$output.exr"
+    check "--checkpoint in ${output%/*}" 2 render -q s.ray -o o2.png --checkpoint "${output%.png}.exr"
+    check "texture to $output" 2 texture brick "$output" --size 8
+done
+[ -e o.png ] || [ -e o2.png ] && fail "outputs in /proc" "the render ran before the refusal"
+# `x.png/.` names a folder as `x.png/` does, but the path's parts drop the
+# last `.`: rendered, then exit 1 (and a --checkpoint there was accepted).
+for output in x.png/. x.png/./. "$case_dir/x.png/."; do
+    check "-o $output" 2 render -q s.ray -o "$output"
+done
+check "--checkpoint ck.exr/." 2 render -q s.ray -o o3.png --checkpoint ck.exr/.
+check "texture to t.png/." 2 texture brick t.png/. --size 8
+# Names made from -o o.png (frames, default --aov names) wrote over files there.
+for derived in o.albedo.exr o.samples.png o.0001.png; do
+    fresh
+    printf '%s\n' "$scene" >s.ray
+    printf 'precious' >"$derived"
+    derived_sum=$(cksum <"$derived")
+    case $derived in
+    *albedo*) options=(--aov albedo) ;;
+    *samples*) options=(--aov samples --mean-spp 4) ;;
+    *) options=(-N 3) ;;
+    esac
+    run "$derived made from -o o.png" 2 render -q s.ray -o o.png "${options[@]}" &&
+        unchanged "$derived made from -o o.png" "$derived" "$derived_sum" && pass
+    check "$derived with --force" 0 render -q s.ray -o o.png "${options[@]}" --force
+done
+# A checkpoint's recorded --preview-http opened its port on resume.
+fresh
+interrupted_checkpoint --preview-http 0
+if [ -s ck.exr ]; then
+    run "resume of a checkpoint naming --preview-http" 0 resume -q ck.exr &&
+        if grep -q -- "--preview-http" stderr.txt && ! grep -q "preview at" stderr.txt; then
+            pass; else fail "resume --preview-http" "the page was served: $(head -c 200 stderr.txt)"; fi
+else
+    cases=$((cases + 1))
+    fail "resume --preview-http" "no checkpoint"
+fi
+# Two renders of one checkpoint at once wrote over each other's film.
+fresh
+printf 'screen 320 240\nsamples 16\neyep 0 -5 0\nlookp 0 0 0\nlight 1 extended 1 0 -5 5\nsphere 1 0 0 0\n' >s.ray
+"$binary" render -q s.ray -o first.png --checkpoint ck.exr --checkpoint-every 20ms --threads 1 >/dev/null 2>&1 &
+first_pid=$!
+for _ in $(seq 200); do
+    [ -s ck.exr ] && break
+    sleep 0.05
+done
+check "a second render of a checkpoint in use" 2 render -q s.ray -o second.png --checkpoint ck.exr -c
+check "a resume of a checkpoint in use" 2 resume -q ck.exr
+[ -e second.png ] && fail "a checkpoint in use" "the second render ran"
+kill -INT "$first_pid" 2>/dev/null
+wait "$first_pid" 2>/dev/null
+# -c took a finished film for its checkpoint, wrote the image and removed it.
+fresh
+printf '%s\n' "$scene" >s.ray
+"$binary" render -q s.ray -o film.exr >/dev/null 2>&1
+film_sum=$(cksum <film.exr)
+run "-c with a finished film as the checkpoint" 2 render -q s.ray -o o.png --checkpoint film.exr -c &&
+    unchanged "-c with a finished film" film.exr "$film_sum" && pass
+# A checkpointed render's arguments that are not UTF-8 panicked (env::args).
+fresh
+printf '%s\n' "$scene" >$'s\xff.ray'
+check "a checkpointed render of a scene named in Latin-1" 2 render -q $'s\xff.ray' -o o.png --checkpoint ck.exr
+mkdir $'d\xff'
+printf '%s\n' "$scene" >$'d\xff/s.ray'
+cd $'d\xff' && check "a checkpointed render in a folder named in Latin-1" 2 render -q s.ray -o o.png --checkpoint ck.exr
+cd "$case_dir" || exit 2
+# Meshes: non-finite and out-of-range numbers, named where they stand.
+fresh
+printf 'v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n' >nan.obj
+printf 'v 1e39 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n' >big.obj
+ply_head='ply\nformat ascii 1.0\nelement vertex 3\nproperty %s x\nproperty %s y\nproperty %s z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n'
+printf "$ply_head"'1e300 0 0\n1 0 0\n0 1 0\n3 0 1 2\n' double double double >double.ply
+printf "$ply_head"'0 0 0\n1 0 0\n0 1 0\n300 0 1 2\n' float float float >count300.ply
+printf "$ply_head"'300 0 0\n1 0 0\n0 1 0\n3 0 1 2\n' uchar uchar uchar >uchar300.ply
+for mesh in nan.obj:2:5 big.obj:1:3 double.ply:10 count300.ply:13 uchar300.ply:10; do
+    run "mesh ${mesh%%:*}" 2 render -q "${mesh%%:*}" -o o.png &&
+        if grep -q "^stochray: $mesh: " stderr.txt; then pass; else
+            fail "mesh ${mesh%%:*}" "not named at $mesh: $(head -c 200 stderr.txt)"; fi
+done
+# The preview page: a request trickled a byte a second held its connection
+# for the whole render; a second Host line was taken over the first.
+fresh
+printf 'screen 160 120\neyep 0 -5 0\nlookp 0 0 0\nlight 1 point 0 -5 5\nsphere 1 0 0 0\n' >s.ray
+"$binary" render -q s.ray -o o.png --time 40s --preview-http 0 </dev/null >/dev/null 2>page.txt &
+page_pid=$!
+for _ in $(seq 100); do
+    grep -q "preview at" page.txt && break
+    sleep 0.05
+done
+page_port=$(sed -n 's|.*http://127.0.0.1:\([0-9]*\)/.*|\1|p' page.txt)
+cases=$((cases + 1))
+if python3 - "$page_port" <<'EOF2'
+import socket, sys, time
+port = int(sys.argv[1])
+s = socket.create_connection(("127.0.0.1", port))
+s.sendall(b"GET /status HTTP/1.1\r\nHost: evil.example\r\nHost: 127.0.0.1\r\n\r\n")
+s.settimeout(20)
+answer = b""
+while True:
+    piece = s.recv(4096)
+    if not piece:
+        break
+    answer += piece
+if not answer.startswith(b"HTTP/1.1 400"):
+    sys.exit("a second Host line was not refused")
+s = socket.create_connection(("127.0.0.1", port))
+start = time.time()
+try:
+    while time.time() - start < 25:
+        s.sendall(b"G")
+        time.sleep(0.5)
+except OSError:
+    sys.exit(0)
+sys.exit("a trickling client kept its connection for 25 s")
+EOF2
+then pass; else fail "the preview page's slow client" "see above"; fi
+kill -INT "$page_pid" 2>/dev/null
+wait "$page_pid" 2>/dev/null
+
 echo "redteam: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -179,6 +179,12 @@ pub struct RenderArgs {
     /// writes FILE instead (for samples: counts in an .exr, scaled otherwise).
     #[arg(long, value_name = "NAME[=FILE],...")]
     pub aov: Vec<String>,
+    /// Write over files that exist at the names made from the output: the
+    /// numbered frames of -N (OUT.0001.png) and --aov's default names
+    /// (OUT.albedo.exr, OUT.samples.png). Without it such a file stops the
+    /// render before any work: it may be anyone's, not an earlier render's.
+    #[arg(short = 'f', long = "force")]
+    pub force: bool,
     /// Denoise the image with Intel Open Image Denoise before writing it (needs
     /// the box filter; install the library with `pip install pyoidn`).
     #[arg(long)]

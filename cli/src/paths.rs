@@ -6,7 +6,9 @@
 use std::path::{Component, Path, PathBuf};
 
 use stochray::error::SourceLocation;
-use stochray::files::{check_outputs, remove_stale_temporaries, FileIdentity, Role};
+use stochray::files::{
+    check_outputs, lock_beside, remove_stale_temporaries, FileIdentity, FileLock, Role,
+};
 use stochray::image_io::is_checkpoint;
 use stochray::scene::description::InputFile;
 use stochray::Error;
@@ -22,6 +24,10 @@ pub struct RenderOutputs<'a> {
     pub checkpoint: Option<&'a Path>,
     /// `--aov` files.
     pub aov: &'a [PathBuf],
+    /// Those of `aov` named from the output, not by the user.
+    pub derived_aov: &'a [PathBuf],
+    /// `--force`: files at names made from the output may be written over.
+    pub force: bool,
     /// The render continues from its checkpoint (`resume`, `-c`), which it
     /// then writes again.
     pub resuming: bool,
@@ -93,6 +99,9 @@ pub fn check_render_files(
     let own_checkpoint = outputs.checkpoint.filter(|_| outputs.resuming);
     refuse_writing_over_checkpoints(&written, own_checkpoint)?;
     refuse_a_used_checkpoint_name(outputs)?;
+    if !outputs.force {
+        refuse_derived_names_that_exist(outputs)?;
+    }
     for output in &written {
         remove_stale_temporaries(&output.path, &inputs);
     }
@@ -181,6 +190,56 @@ fn refuse_a_used_checkpoint_name(outputs: &RenderOutputs) -> Result<(), Error> {
     }
 }
 
+/// The frames of `-N` and `--aov`'s default names are made from the output's
+/// name: the user never typed them, and a file there may be anyone's (a
+/// photo called `out.0001.png`, another render's `out.albedo.exr`), which
+/// the render cannot tell from its own earlier output. Such a file stops
+/// the render before any work unless `--force` says to write over it, as
+/// `ffmpeg` and `cp -n` keep what they were not told to replace.
+fn refuse_derived_names_that_exist(outputs: &RenderOutputs) -> Result<(), Error> {
+    let refuse = |path: &Path, what: &str| {
+        Error::Usage(format!(
+            "{} exists, and {what} would be written over it (a name made from the output {}); move it away, or give --force to write over it",
+            path.display(),
+            outputs.output.display()
+        ))
+    };
+    for derived in outputs.derived_aov {
+        let written = outputs.aov.contains(derived);
+        if written && std::fs::symlink_metadata(derived).is_ok() {
+            return Err(refuse(derived, "an --aov image"));
+        }
+    }
+    let Some((first, last)) = outputs.frames else {
+        return Ok(());
+    };
+    // One look at the folder, however many frames: a million names asked
+    // for one by one would take longer than the render of a small frame.
+    let folder = match outputs.output.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let Ok(entries) = std::fs::read_dir(folder) else {
+        return Ok(());
+    };
+    let mut existing: Option<u32> = None;
+    for entry in entries.flatten() {
+        let candidate = folder.join(entry.file_name());
+        if let Some(frame) = frame_number_of(outputs.output, &candidate) {
+            if (first..=last).contains(&frame) && existing.is_none_or(|e| frame < e) {
+                existing = Some(frame);
+            }
+        }
+    }
+    match existing {
+        Some(frame) => Err(refuse(
+            &numbered_output(outputs.output, frame),
+            &format!("frame {frame}"),
+        )),
+        None => Ok(()),
+    }
+}
+
 /// Refuses outputs that are an unfinished render's checkpoint (`resumed`,
 /// the one this render continues from, excepted): writing over one, or
 /// removing it at the end as a render does its own, throws away hours of
@@ -198,6 +257,21 @@ fn refuse_writing_over_checkpoints(outputs: &[Role], resumed: Option<&Path>) -> 
         )));
     }
     Ok(())
+}
+
+/// A checkpoint held by one render or resume, for as long as it runs: two
+/// renders of one checkpoint wrote their films over each other's, and the
+/// first to end removed the file the other would resume from. `None` where
+/// no lock can be made (a missing or read-only folder: the checks of the
+/// outputs say so, before any work).
+pub fn lock_checkpoint(checkpoint: &Path) -> Result<Option<FileLock>, Error> {
+    lock_beside(checkpoint).map_err(|held| {
+        Error::Usage(format!(
+            "the checkpoint {} is in use: another render or resume holds its lock {}; wait for it to end, or name another checkpoint",
+            checkpoint.display(),
+            held.display()
+        ))
+    })
 }
 
 /// The frame number `candidate` would have as a numbered output of `output`

@@ -24,6 +24,8 @@ use crate::{animation, limits, paths, preview, progress_bar, si, signals, Cli, C
 struct AovRequest {
     samples: Option<Vec<PathBuf>>,
     files: Vec<(Aov, PathBuf)>,
+    /// The files named from the output (OUT.NAME.exr), not by the user.
+    derived: Vec<PathBuf>,
 }
 
 impl AovRequest {
@@ -55,10 +57,14 @@ fn aov_request(aovs: &[String], output: &Path) -> Result<AovRequest, Error> {
         if name == "samples" {
             request.samples = Some(match file {
                 Some(file) => vec![file],
-                None => vec![
-                    output.with_extension("samples.exr"),
-                    output.with_extension("samples.png"),
-                ],
+                None => {
+                    let names = vec![
+                        output.with_extension("samples.exr"),
+                        output.with_extension("samples.png"),
+                    ];
+                    request.derived.extend(names.iter().cloned());
+                    names
+                }
             });
             continue;
         }
@@ -67,7 +73,11 @@ fn aov_request(aovs: &[String], output: &Path) -> Result<AovRequest, Error> {
                 "unknown --aov '{name}' (known: albedo, normal, depth, samples)"
             )));
         };
-        let file = file.unwrap_or_else(|| output.with_extension(format!("{name}.exr")));
+        let file = file.unwrap_or_else(|| {
+            let derived = output.with_extension(format!("{name}.exr"));
+            request.derived.push(derived.clone());
+            derived
+        });
         request.files.retain(|(k, _)| *k != kind);
         request.files.push((kind, file));
     }
@@ -99,9 +109,23 @@ const EXIT_SIGTERM: u8 = 143;
 
 /// `-c`: a render that starts from its checkpoint when there is one.
 pub fn run_render_or_continue(args: RenderArgs) -> Result<ExitCode, Error> {
+    // Held until the render ends, before the checkpoint is looked at.
+    let _lock = match &args.checkpoint {
+        Some(checkpoint) => paths::lock_checkpoint(checkpoint)?,
+        None => None,
+    };
     match &args.checkpoint {
         Some(checkpoint) if args.continue_render && checkpoint.exists() => {
             let saved = read_film(checkpoint)?;
+            // A film that records no render to resume is someone's finished
+            // image (`-o film.exr`): continued, it was removed at the end as
+            // a render removes its own checkpoint.
+            if saved.1.command.is_empty() {
+                return Err(Error::Usage(format!(
+                    "{} is a film but not a checkpoint (it records no render to resume); -c continues only a checkpoint, and removes it when done",
+                    checkpoint.display()
+                )));
+            }
             run_render(args, Some(saved), None)
         }
         _ => run_render(args, None, None),
@@ -128,6 +152,8 @@ pub fn run_resume(checkpoint: &Path, given: ResumeArgs) -> Result<ExitCode, Erro
     if let Some(threads) = threads {
         limits::check_threads(threads)?;
     }
+    // Held until the render ends, before the checkpoint is read.
+    let _lock = paths::lock_checkpoint(checkpoint)?;
     let (film, info) = read_film(checkpoint)?;
     let Some((folder, command)) = info.command.split_first() else {
         return Err(Error::Usage(format!(
@@ -184,6 +210,13 @@ pub fn run_resume(checkpoint: &Path, given: ResumeArgs) -> Result<ExitCode, Erro
         if let Some(address) = args.display_server.take() {
             say!(
                 "stochray: the checkpoint's command sends the image to {address} (--display-server); resume sends it to no host a checkpoint names (if the checkpoint is yours, resume it with --trust)"
+            );
+        }
+        // Nor does it open a port the checkpoint names: the page would show
+        // the render to, and take a stop from, whatever else runs here.
+        if let Some(port) = args.preview_http.take() {
+            say!(
+                "stochray: the checkpoint's command serves a preview page on port {port} (--preview-http); resume opens no port a checkpoint names (if the checkpoint is yours, resume it with --trust)"
             );
         }
     }
@@ -283,6 +316,8 @@ fn run_render(
             frames: (frames.len() > 1).then(|| (frames[0].number, frames[frames.len() - 1].number)),
             checkpoint: args.checkpoint.as_deref(),
             aov: &aov_paths,
+            derived_aov: &aov.derived,
+            force: args.force,
             resuming: resumed,
         },
     )?;
@@ -333,10 +368,28 @@ fn run_render(
                 path.display()
             )));
         }
-        let folder =
-            std::env::current_dir().map_err(|e| Error::Usage(format!("no current folder: {e}")))?;
-        command.push(folder.display().to_string());
-        command.extend(std::env::args().skip(1));
+        // A resumed film keeps the command it records (see `with_command`).
+        if !resumed {
+            let folder = std::env::current_dir()
+                .map_err(|e| Error::Usage(format!("no current folder: {e}")))?;
+            // The command is kept as text in the film: a name that is not UTF-8
+            // panicked here (`env::args`), and a lossy copy would resume elsewhere.
+            let not_text = |what: String| {
+                Error::Usage(format!(
+                    "--checkpoint records the render's folder and arguments to resume it, and {what} is not UTF-8 text; rename it, or render without --checkpoint"
+                ))
+            };
+            let Some(folder_text) = folder.to_str() else {
+                return Err(not_text(format!("the folder {}", folder.display())));
+            };
+            command.push(folder_text.to_owned());
+            for argument in std::env::args_os().skip(1) {
+                let argument = argument
+                    .into_string()
+                    .map_err(|a| not_text(format!("the argument {}", Path::new(&a).display())))?;
+                command.push(argument);
+            }
+        }
     }
     // A checkpointed render writes its checkpoint when interrupted, a
     // converging one the image it has; others stop at once.

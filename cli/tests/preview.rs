@@ -424,3 +424,28 @@ fn a_display_server_that_stops_reading_does_not_hold_up_the_render() {
     assert!(dir.join("out.png").exists());
     drop(holder.join());
 }
+
+#[test]
+fn a_client_that_trickles_its_request_is_dropped_and_a_second_host_refused() {
+    let dir = scratch("slow-client");
+    let (mut child, port) = start_with_page(&dir, 60);
+    // Two Host lines: which one counts is what a rebinding page plays on.
+    let (status, _) = request_with(port, "GET", "/status", "Host: evil.example\r\n");
+    assert_eq!(status, "HTTP/1.1 400 Bad Request");
+    // A byte a second, each well within the 10 s a read may wait: the whole
+    // request gets 10 s, then the connection is closed.
+    let mut stream = TcpStream::connect(("127.0.0.1", port)).unwrap();
+    let started = Instant::now();
+    let mut closed = false;
+    while started.elapsed() < Duration::from_secs(25) {
+        if stream.write_all(b"G").is_err() {
+            closed = true;
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    assert!(closed, "a trickling client kept its connection for 25 s");
+    assert!(started.elapsed() >= Duration::from_secs(9));
+    let _ = child.kill();
+    let _ = child.wait();
+}

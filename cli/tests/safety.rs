@@ -747,6 +747,10 @@ fn a_resumed_checkpoint_sends_nothing_to_the_host_it_names() {
     let viewer = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     viewer.set_nonblocking(true).unwrap();
     let address = viewer.local_addr().unwrap().to_string();
+    // Nor is a page served on the port it names: that port is taken here,
+    // so a resume that tried to serve there would fail.
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = taken.local_addr().unwrap().port().to_string();
     forged_checkpoint(
         &dir,
         &dir,
@@ -758,15 +762,19 @@ fn a_resumed_checkpoint_sends_nothing_to_the_host_it_names() {
             "o.png",
             "--display-server",
             address.as_str(),
+            "--preview-http",
+            port.as_str(),
         ],
     );
     let o = run_in(&dir, &["resume", "-q", "ck.exr"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains(&address) && stderr(&o).contains("--trust"),
-        "{}",
-        stderr(&o)
-    );
+    for named in [&address, &format!("port {port}")] {
+        assert!(
+            stderr(&o).contains(named.as_str()) && stderr(&o).contains("--trust"),
+            "{}",
+            stderr(&o)
+        );
+    }
     assert!(dir.join("o.png").is_file());
     assert!(
         viewer.accept().is_err(),
@@ -1027,4 +1035,149 @@ fn a_checkpoint_is_never_named_over_a_file_that_exists() {
         ],
     );
     assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn names_made_from_the_output_write_over_no_file_without_force() {
+    let dir = scratch("derived-names");
+    std::fs::write(dir.join("s.ray"), SCENE).unwrap();
+    // Files the user has at names a render makes from `-o o.png`.
+    for name in ["o.albedo.exr", "o.samples.png", "o.0002.png"] {
+        let dir = dir.join(name.replace('.', "-"));
+        std::fs::create_dir(&dir).unwrap();
+        std::fs::write(dir.join("s.ray"), SCENE).unwrap();
+        std::fs::write(dir.join(name), b"precious").unwrap();
+        let cases: [&[&str]; 3] = [
+            &["--aov", "albedo"],
+            &["--aov", "samples", "--mean-spp", "4"],
+            &["-N", "3"],
+        ];
+        let case = match name {
+            "o.albedo.exr" => cases[0],
+            "o.samples.png" => cases[1],
+            _ => cases[2],
+        };
+        let mut args = vec!["render", "-q", "s.ray", "-o", "o.png"];
+        args.extend_from_slice(case);
+        refused_untouched(&dir, &args, "--force");
+        assert!(stderr(&run_in(&dir, &args)).contains(name));
+        // Named, or with --force, the file is the render's to write.
+        args.push("--force");
+        let o = run_in(&dir, &args);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        assert_ne!(std::fs::read(dir.join(name)).unwrap(), b"precious");
+    }
+    // A name the user typed is written over as before.
+    std::fs::write(dir.join("a.exr"), b"old").unwrap();
+    let o = run_in(
+        &dir,
+        &[
+            "render",
+            "-q",
+            "s.ray",
+            "-o",
+            "o.png",
+            "--aov",
+            "albedo=a.exr",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_ne!(std::fs::read(dir.join("a.exr")).unwrap(), b"old");
+}
+
+#[test]
+fn two_renders_never_share_a_checkpoint() {
+    let dir = scratch("checkpoint-lock");
+    std::fs::write(
+        dir.join("s.ray"),
+        "screen 512 512\neyep 0 -5 0\nlookp 0 0 0\nlight 1 point 0 -5 5\nsphere 1 0 0 0\n",
+    )
+    .unwrap();
+    let mut first = start_checkpointed_with(&dir, &["-S", "16", "--threads", "1"]);
+    let lock = dir.join(".ck.exr.lock");
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !dir.join("ck.exr").exists() {
+        assert!(Instant::now() < deadline, "no checkpoint came");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert!(lock.exists());
+    // A second render, or a resume, of the checkpoint while the first runs.
+    let second = run_in(
+        &dir,
+        &[
+            "render",
+            "-q",
+            "s.ray",
+            "-o",
+            "b.png",
+            "--checkpoint",
+            "ck.exr",
+            "-c",
+        ],
+    );
+    let resumed = run_in(&dir, &["resume", "-q", "ck.exr"]);
+    for o in [&second, &resumed] {
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(o));
+        assert!(stderr(o).contains("in use"), "{}", stderr(o));
+    }
+    assert!(!dir.join("b.png").exists());
+    assert!(
+        first.try_wait().unwrap().is_none(),
+        "the first render ended"
+    );
+    assert_eq!(interrupt(&mut first, &dir, "-INT"), 130);
+    // Its lock is gone with it, and its checkpoint is its own, whole.
+    assert!(!lock.exists());
+    assert!(stochray::image_io::is_checkpoint(&dir.join("ck.exr")));
+}
+
+#[cfg(unix)]
+#[test]
+fn a_checkpointed_render_of_a_name_that_is_not_text_is_refused_not_a_panic() {
+    use std::os::unix::ffi::OsStrExt;
+    let dir = scratch("latin1");
+    let scene = std::ffi::OsStr::from_bytes(b"s\xff.ray");
+    std::fs::write(dir.join(scene), SCENE).unwrap();
+    let render = |extra: &[&str]| {
+        stochray()
+            .current_dir(&dir)
+            .args(["render", "-q", "-o", "o.png"])
+            .arg(scene)
+            .args(extra)
+            .stdin(Stdio::null())
+            .output()
+            .unwrap()
+    };
+    // The checkpoint records its command as text: the name panicked there.
+    let o = render(&["--checkpoint", "ck.exr"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("not UTF-8"), "{}", stderr(&o));
+    assert!(!dir.join("o.png").exists() && !dir.join("ck.exr").exists());
+    // Without a checkpoint the name is only a file name.
+    let o = render(&[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn continuing_a_finished_film_is_refused_and_the_film_kept() {
+    let dir = scratch("continue-film");
+    std::fs::write(dir.join("s.ray"), SCENE).unwrap();
+    let o = run_in(&dir, &["render", "-q", "s.ray", "-o", "film.exr"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // `-c` took the finished film for a checkpoint, rendered nothing, wrote
+    // the image and removed the film as a render removes its checkpoint.
+    refused_untouched(
+        &dir,
+        &[
+            "render",
+            "-q",
+            "s.ray",
+            "-o",
+            "o.png",
+            "--checkpoint",
+            "film.exr",
+            "-c",
+        ],
+        "not a checkpoint",
+    );
 }

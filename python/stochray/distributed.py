@@ -800,6 +800,8 @@ def _arguments() -> argparse.ArgumentParser:
     parser.add_argument("--define", action="append", default=[], metavar="NAME[=VALUE]")
     parser.add_argument("-N", "--frames", type=int, metavar="N", help="render N frames")
     parser.add_argument("-A", "--first-frame", type=int, default=0, metavar="FRAME")
+    parser.add_argument("-f", "--force", action="store_true",
+                        help="write over frames (out.0001.png) that exist already")
     return parser
 
 
@@ -862,6 +864,40 @@ def _output_over_an_input(scene, defines, output, frames, preview) -> Optional[s
     return None
 
 
+def _takes_new_files(folder: pathlib.Path) -> bool:
+    """Whether a file can be created in `folder`, found by creating one (the
+    command line's check): `os.access` tells root yes for /proc and /sys,
+    where the image then could not be written after the whole render."""
+    try:
+        handle, probe = tempfile.mkstemp(prefix=".stochray-probe.", dir=folder)
+    except OSError:
+        return False
+    os.close(handle)
+    os.unlink(probe)
+    return True
+
+
+def _existing_frame(output: os.PathLike, frames: Iterable[int]) -> Optional[pathlib.Path]:
+    """The first of `frames`' numbered names of `output` that is a file there
+    already, found in one look at the folder: names the user never typed,
+    written over only with --force (as the command line's -N)."""
+    output = pathlib.Path(output)
+    wanted = range(min(frames), max(frames) + 1) if frames else range(0)
+    found = []
+    try:
+        names = os.listdir(output.parent if str(output.parent) else ".")
+    except OSError:
+        return None
+    for name in names:
+        stem, suffix = output.stem if output.suffix else output.name, output.suffix
+        digits = name[len(stem) + 1 : len(name) - len(suffix)] if suffix else name[len(stem) + 1 :]
+        if (name.startswith(stem + ".") and name.endswith(suffix) and len(digits) >= 4
+                and digits.isdigit() and int(digits) in wanted
+                and numbered_output(output, int(digits)).name == name):
+            found.append(int(digits))
+    return numbered_output(output, min(found)) if found else None
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     args = _arguments().parse_args(argv)
     options = render_options_of(args)
@@ -878,7 +914,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         preview_every=args.preview_every,
     )
     folder = pathlib.Path(args.output).resolve().parent
-    if not folder.is_dir() or not os.access(folder, os.W_OK):
+    if not folder.is_dir() or not _takes_new_files(folder):
         # Checked before the work, not found after it.
         print(f"stochray: cannot write into {folder}", file=sys.stderr)
         return 2
@@ -886,6 +922,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     clash = _output_over_an_input(args.scene, args.define, args.output, frames, args.preview_image)
     if clash:
         print(f"stochray: {clash}; choose another output file", file=sys.stderr)
+        return 2
+    existing = None if frames is None or args.force else _existing_frame(args.output, frames)
+    if existing is not None:
+        print(f"stochray: {existing} exists, and a frame would be written over it (a name made "
+              f"from the output {args.output}); move it away, or give --force to write over it",
+              file=sys.stderr)
         return 2
     start = time.monotonic()
     try:

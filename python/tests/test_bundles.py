@@ -113,3 +113,18 @@ def test_the_command_line_writes_over_no_file_the_scene_reads(tmp_path, monkeypa
         assert (tmp_path / "tex.ppm").read_bytes() == texture
         assert (tmp_path / "f.0002.ppm").read_bytes() == texture
     assert not (tmp_path / "o.png").exists()
+
+
+def test_the_command_line_writes_over_no_frame_it_was_not_told_to(tmp_path, monkeypatch, capsys):
+    # Round 8: frames are names made from -o, never typed; a file there may
+    # be anyone's. /proc takes no new file though root may write there.
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "s.ray").write_bytes(SCENE)
+    (tmp_path / "f.0001.png").write_bytes(b"precious")
+    assert distributed.main(["s.ray", "-o", "f.png", "-N", "3", "--local", "1", "-q"]) == 2
+    assert "--force" in capsys.readouterr().err
+    assert (tmp_path / "f.0001.png").read_bytes() == b"precious"
+    assert not (tmp_path / "f.0000.png").exists()
+    if os.path.isdir("/proc"):
+        assert distributed.main(["s.ray", "-o", "/proc/x.png", "--local", "1", "-q"]) == 2
+        assert "cannot write into" in capsys.readouterr().err

@@ -89,9 +89,15 @@ def test_an_image_replaces_no_folder_fifo_or_read_only_file(tmp_path):
         ("fifo.png", "FIFO"),
         ("kept.png", "read-only"),
         ("no-such-folder/a.png", "no folder"),
+        # Round 8: a name whose last part is `.` names a folder too.
+        ("a.png/.", "is a folder"),
     ]:
         with pytest.raises(OSError, match=needle):
-            stochray.write_image(tmp_path / name, image)
+            stochray.write_image(os.path.join(tmp_path, name), image)
+    if os.path.isdir("/proc"):
+        # Root's access() says yes there; creating a file says no.
+        with pytest.raises(OSError, match="no file can be created"):
+            stochray.write_image("/proc/x.png", image)
     assert stat.S_ISFIFO(os.stat(tmp_path / "fifo.png").st_mode)
     assert kept.read_bytes() == b"kept"
     film = stochray.render_film(

@@ -1,7 +1,7 @@
 //! The file system, carefully: every input is opened by [`open_input`] (regular
 //! files only, so a FIFO or a device never blocks or streams forever), every
 //! output is checked by [`check_outputs`] before any work (its folder exists and
-//! is writable, and it is neither an input nor another output of the same
+//! takes a new file, and it is neither an input nor another output of the same
 //! command), and temporaries that a killed run left beside an output are
 //! removed by [`remove_stale_temporaries`].
 
@@ -223,9 +223,13 @@ pub fn check_outputs(inputs: &[Role], outputs: &[Role]) -> Result<()> {
 /// writable folder, and the output itself not to be a folder.
 fn writable_identity(path: &Path) -> Result<FileIdentity> {
     let refuse = |why: &str| Error::Usage(format!("cannot write {}: {why}", path.display()));
-    // `out.png/` names a folder: the final rename would fail after the work.
-    if path.as_os_str().as_encoded_bytes().last() == Some(&b'/') {
-        return Err(refuse("a name ending in '/' is a folder"));
+    // `out.png/` and `out.png/.` name a folder: the final rename would fail
+    // after the work (the path's own parts drop a trailing `.`, so the bytes
+    // are looked at).
+    let bytes = path.as_os_str().as_encoded_bytes();
+    let last_part = bytes.rsplit(|&b| b == b'/').next().unwrap_or(bytes);
+    if matches!(last_part, b"" | b"." | b"..") {
+        return Err(refuse("a name ending in '/', '/.' or '/..' is a folder"));
     }
     if path
         .file_name()
@@ -252,28 +256,47 @@ fn writable_identity(path: &Path) -> Result<FileIdentity> {
         _ => {}
     }
     refuse_read_only(path)?;
-    if !folder_is_writable(folder) {
-        return Err(refuse(&format!(
-            "the folder {} is not writable",
-            folder.display()
-        )));
-    }
+    probe_folder(path).map_err(|e| {
+        refuse(&format!(
+            "no file can be created in the folder {} ({})",
+            folder.display(),
+            io_message(&e)
+        ))
+    })?;
     FileIdentity::of(path).map_err(|e| refuse(&io_message(&e)))
 }
 
-#[cfg(unix)]
-fn folder_is_writable(folder: &Path) -> bool {
-    use std::os::unix::ffi::OsStrExt;
-    let Ok(name) = std::ffi::CString::new(folder.as_os_str().as_bytes()) else {
-        return false;
-    };
-    // SAFETY: `name` is a valid NUL-terminated string that outlives the call.
-    unsafe { libc::access(name.as_ptr(), libc::W_OK | libc::X_OK) == 0 }
-}
-
-#[cfg(not(unix))]
-fn folder_is_writable(folder: &Path) -> bool {
-    fs::metadata(folder).is_ok_and(|m| !m.permissions().readonly())
+/// Creates and removes the temporary a write of `path` would fill, so that a
+/// folder no file can be created in is found before the work, not after it.
+/// Asking (`access`) is not enough: root is told yes for `/proc` and
+/// `/sys`, where creating a file then fails.
+fn probe_folder(path: &Path) -> io::Result<()> {
+    use std::sync::atomic::{AtomicU32, Ordering};
+    // Numbers the writes themselves do not reach (they count from 0), so a
+    // probe never meets a temporary being written.
+    static PROBES: AtomicU32 = AtomicU32::new(1 << 31);
+    let mut options = OpenOptions::new();
+    options.write(true).create_new(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.mode(0o600);
+    }
+    loop {
+        let probe = temporary_beside(path, PROBES.fetch_add(1, Ordering::Relaxed));
+        let listed = TemporaryInProgress::new(&probe);
+        match options.open(&probe) {
+            Ok(file) => {
+                drop(file);
+                let removed = fs::remove_file(&probe);
+                drop(listed);
+                return removed;
+            }
+            // Another thread's probe, or one a killed run left: the next number.
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
+        }
+    }
 }
 
 /// The temporary a write of `path` fills before renaming it over `path`:
@@ -377,6 +400,83 @@ fn is_own_file(entry: &fs::DirEntry) -> bool {
 #[cfg(not(unix))]
 fn is_own_file(_: &fs::DirEntry) -> bool {
     true
+}
+
+/// `.NAME.lock` beside a file, locked (`flock`) while one process works on
+/// the file; see [`lock_beside`]. Removed when dropped, and by a signal that
+/// ends the process (it is listed with the temporaries in progress); the
+/// kernel lets go of the lock itself however the process ends, so a lock
+/// file a killed run left holds up nobody.
+pub struct FileLock {
+    _listed: TemporaryInProgress,
+    path: PathBuf,
+    _file: File,
+}
+
+impl Drop for FileLock {
+    /// Removed while still locked, so that no one locks a file on its way out.
+    fn drop(&mut self) {
+        let _ = fs::remove_file(&self.path);
+    }
+}
+
+/// Takes the lock of `path` for this process: `Ok(None)` where no lock file
+/// can be made there (let the checks of the outputs say why), `Err` with the
+/// lock file's name where another process holds it.
+#[cfg(unix)]
+pub fn lock_beside(path: &Path) -> std::result::Result<Option<FileLock>, PathBuf> {
+    use std::os::unix::fs::{MetadataExt, OpenOptionsExt};
+    use std::os::unix::io::AsRawFd;
+    // Beside the file itself, whichever name (a link, `./x`) leads to it.
+    let Ok(identity) = FileIdentity::of(path) else {
+        return Ok(None);
+    };
+    let Some(name) = identity.canonical().file_name() else {
+        return Ok(None);
+    };
+    let lock = identity
+        .canonical()
+        .with_file_name(format!(".{}.lock", name.to_string_lossy()));
+    loop {
+        let Ok(file) = OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            // Another's lock file holds nothing to keep, but is not ours to empty.
+            .truncate(false)
+            .mode(0o600)
+            .open(&lock)
+        else {
+            return Ok(None);
+        };
+        // SAFETY: the descriptor is the open file's, alive for the call.
+        if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } != 0 {
+            return match io::Error::last_os_error().kind() {
+                io::ErrorKind::WouldBlock => Err(lock),
+                _ => Ok(None),
+            };
+        }
+        // The holder before us may have removed the file between our open
+        // and our lock: then we hold a lock nobody else can see.
+        let held = file.metadata().map(|m| (m.dev(), m.ino()));
+        let named = fs::metadata(&lock).map(|m| (m.dev(), m.ino()));
+        if let (Ok(held), Ok(named)) = (held, named) {
+            if held == named {
+                // Listed once it is ours: a signal then removes it with the
+                // temporaries, never a file another process holds.
+                return Ok(Some(FileLock {
+                    _listed: TemporaryInProgress::new(&lock),
+                    path: lock,
+                    _file: file,
+                }));
+            }
+        }
+    }
+}
+
+#[cfg(not(unix))]
+pub fn lock_beside(_: &Path) -> std::result::Result<Option<FileLock>, PathBuf> {
+    Ok(None)
 }
 
 /// The temporaries this process is filling now, so that a signal that ends
@@ -625,11 +725,34 @@ mod tests {
         // removal is tested through a signal, in the command line's tests.
     }
 
+    /// `/proc` and `/sys` pass `access(W_OK)` for root, yet take no new file:
+    /// such an output failed after the render. A folder that takes files
+    /// keeps none of the probe's.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_folder_that_takes_no_new_file_is_refused_before_work() {
+        for folder in ["/proc", "/sys"] {
+            let output = [Role::new("the output", Path::new(folder).join("x.png"))];
+            let error = check_outputs(&[], &output).unwrap_err();
+            assert!(
+                error.is_bad_input() && error.to_string().contains("no file can be created"),
+                "{error}"
+            );
+        }
+        let scratch = Scratch::new("probe");
+        check_outputs(&[], &[Role::new("the output", scratch.0.join("o.png"))]).unwrap();
+        let left: Vec<_> = fs::read_dir(&scratch.0).unwrap().flatten().collect();
+        assert!(left.is_empty(), "{left:?}");
+    }
+
     #[test]
     fn outputs_the_file_system_cannot_create_are_refused_before_work() {
         let scratch = Scratch::new("unwritable");
         for (name, why) in [
             ("out.png/".to_owned(), "ending in '/'"),
+            // Rendered, then failed: the path's parts drop the last `.`.
+            ("out.png/.".to_owned(), "'/.'"),
+            ("out.png/./.".to_owned(), "'/.'"),
             (format!("{}.png", "a".repeat(252)), "longer than 255 bytes"),
         ] {
             let output = [Role::new("the output", scratch.0.join(&name))];

@@ -606,7 +606,70 @@ fn table() -> Vec<Row> {
         "t.obj",
         &b"v 0 0 0\nv 1 0 0\nv 0 1"[..],
     ));
+    // Non-finite coordinates made every triangle vanish, and the mesh ended
+    // with "no triangles" and no place.
+    rows.push(with_file(
+        row(
+            "an OBJ vertex of NaN",
+            "mesh t.obj\n",
+            "t.obj:2:5",
+            "'nan' is not a finite number",
+        ),
+        "t.obj",
+        &b"v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n"[..],
+    ));
+    rows.push(with_file(
+        row(
+            "an OBJ vertex beyond 32-bit floats",
+            "mesh t.obj\n",
+            "t.obj:1:3",
+            "'1e39' is not a finite number",
+        ),
+        "t.obj",
+        &b"v 1e39 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"[..],
+    ));
+    rows.push(with_file(
+        row(
+            "a PLY double beyond 32-bit floats",
+            "mesh t.ply\n",
+            "t.ply:10",
+            "beyond the range of 32-bit floats",
+        ),
+        "t.ply",
+        ascii_ply("double", "1e300 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"),
+    ));
+    rows.push(with_file(
+        row(
+            "an ASCII PLY uchar of 300",
+            "mesh t.ply\n",
+            "t.ply:13",
+            "'300' is not a number of type u8",
+        ),
+        "t.ply",
+        ascii_ply("float", "0 0 0\n1 0 0\n0 1 0\n300 0 1 2\n"),
+    ));
+    rows.push(with_file(
+        row(
+            "a PLY list longer than the file",
+            "mesh t.ply\n",
+            "t.ply:13",
+            "more than the rest of the file holds",
+        ),
+        "t.ply",
+        ascii_ply("float", "0 0 0\n1 0 0\n0 1 0\n255 0 1 2\n"),
+    ));
     rows
+}
+
+/// An ASCII PLY file of three vertices of type `scalar` and one face (its
+/// header 9 lines long), then `data`.
+fn ascii_ply(scalar: &str, data: &str) -> Vec<u8> {
+    format!(
+        "ply\nformat ascii 1.0\nelement vertex 3\nproperty {scalar} x\nproperty {scalar} y\n\
+         property {scalar} z\nelement face 1\nproperty list uchar int vertex_indices\n\
+         end_header\n{data}"
+    )
+    .into_bytes()
 }
 
 /// A scene text made once per test run: rows hold `&'static str`.

@@ -9,7 +9,7 @@ use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{Ipv4Addr, SocketAddr, TcpListener, TcpStream};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use stochray::image_io::png_bytes;
 
@@ -25,8 +25,13 @@ const MAX_CONNECTIONS: usize = 32;
 const MAX_LINE: u64 = 8 * 1024;
 /// Header lines read at most (the rest are not read).
 const MAX_HEADERS: usize = 100;
-/// A client silent (or not reading) this long is dropped.
+/// A client silent (or not reading) this long is dropped, and so is one
+/// whose request is not all there this long after it connected (a byte
+/// every few seconds held a connection for as long as the sender liked).
 const IDLE: Duration = Duration::from_secs(10);
+/// The longest a response may take to send (a 16384² image is about 1 GB
+/// of PNG, a second or two to a browser on this machine).
+const SEND: Duration = Duration::from_secs(60);
 
 /// What the page is told beside the image.
 pub struct PageInfo {
@@ -84,6 +89,27 @@ impl Drop for Slot {
     }
 }
 
+/// A connection read until a deadline: each read waits only for what is left
+/// of the time (the socket's timeout alone is per read).
+struct UntilDeadline {
+    stream: TcpStream,
+    deadline: Instant,
+}
+
+impl Read for UntilDeadline {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let left = self.deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::TimedOut,
+                "the request took too long",
+            ));
+        }
+        self.stream.set_read_timeout(Some(left))?;
+        self.stream.read(buf)
+    }
+}
+
 /// Reads one line of at most [`MAX_LINE`] bytes; a longer one is an error.
 fn read_line(reader: &mut impl BufRead, line: &mut String) -> std::io::Result<usize> {
     let read = reader.take(MAX_LINE).read_line(line)?;
@@ -109,21 +135,31 @@ fn serve(
     info: &PageInfo,
     live: &LiveImage,
 ) -> std::io::Result<()> {
-    let mut reader = BufReader::new(stream.try_clone()?);
+    let mut reader = BufReader::new(UntilDeadline {
+        stream: stream.try_clone()?,
+        deadline: Instant::now() + IDLE,
+    });
     let mut request_line = String::new();
     read_line(&mut reader, &mut request_line)?;
     let (mut host, mut origin) = (None, None);
+    // A request naming its host twice is refused: which one counts is what
+    // a rebinding page would play on.
+    let mut names_twice = false;
     for _ in 0..=MAX_HEADERS {
         let mut line = String::new();
         if read_line(&mut reader, &mut line)? == 0 || line.trim().is_empty() {
             break;
         }
         if let Some((name, value)) = line.split_once(':') {
-            if name.eq_ignore_ascii_case("host") {
-                host = Some(value.trim().to_owned());
+            let slot = if name.eq_ignore_ascii_case("host") {
+                &mut host
             } else if name.eq_ignore_ascii_case("origin") {
-                origin = Some(value.trim().to_owned());
-            }
+                &mut origin
+            } else {
+                continue;
+            };
+            names_twice |= slot.is_some();
+            *slot = Some(value.trim().to_owned());
         }
     }
     let mut words = request_line.split_whitespace();
@@ -139,6 +175,14 @@ fn serve(
             .is_none_or(|rest| !is_local_name(rest))
     });
     let mut out = stream;
+    if names_twice {
+        return respond(
+            &mut out,
+            "400 Bad Request",
+            "text/plain",
+            b"Host or Origin given twice\n",
+        );
+    }
     if !local_host || foreign_origin {
         return respond(&mut out, "403 Forbidden", "text/plain", b"forbidden host\n");
     }
@@ -184,13 +228,29 @@ fn respond(
     content_type: &str,
     body: &[u8],
 ) -> std::io::Result<()> {
-    write!(
-        out,
+    // One write for the head (`write!` on the socket sent it in pieces).
+    let head = format!(
         "HTTP/1.1 {status}\r\nContent-Type: {content_type}\r\nContent-Length: {}\r\n\
          Cache-Control: no-store\r\nConnection: close\r\n\r\n",
         body.len()
-    )?;
-    out.write_all(body)?;
+    );
+    out.set_write_timeout(Some(IDLE))?;
+    out.write_all(head.as_bytes())?;
+    // In pieces, each given what is left of the time: a client that reads
+    // a byte now and then would otherwise hold its connection for as long
+    // as a large image takes it.
+    let deadline = Instant::now() + SEND;
+    for piece in body.chunks(64 * 1024) {
+        let left = deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::TimedOut,
+                "the client took too long to read the response",
+            ));
+        }
+        out.set_write_timeout(Some(left))?;
+        out.write_all(piece)?;
+    }
     out.flush()
 }
 

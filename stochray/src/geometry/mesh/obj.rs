@@ -354,12 +354,22 @@ fn numbers<'a, const N: usize>(
 }
 
 fn number_of((column, text): Word) -> Result<f32, LineError> {
-    parse_f32(text).ok_or_else(|| {
-        (
+    let shown = || String::from_utf8_lossy(text);
+    let value =
+        parse_f32(text).ok_or_else(|| (column, format!("'{}' is not a number", shown())))?;
+    // A NaN or infinite coordinate makes every triangle it touches vanish,
+    // and a mesh of them ended with "no triangles" and no place (as a PLY
+    // file's is refused where it is written).
+    if !value.is_finite() {
+        return Err((
             column,
-            format!("'{}' is not a number", String::from_utf8_lossy(text)),
-        )
-    })
+            format!(
+                "'{}' is not a finite number (infinite or NaN in 32 bits)",
+                shown()
+            ),
+        ));
+    }
+    Ok(value)
 }
 
 /// A decimal as `str::parse::<f32>` reads it, the common short forms by a

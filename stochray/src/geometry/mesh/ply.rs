@@ -98,6 +98,21 @@ impl Scalar {
     fn is_integer(self) -> bool {
         !matches!(self, Scalar::F32 | Scalar::F64)
     }
+
+    /// Whether an integer written in an ASCII file fits the type the header
+    /// gives it (300 is no `uchar`; a binary file cannot hold one).
+    fn holds(self, value: f64) -> bool {
+        let (low, high) = match self {
+            Scalar::I8 => (i8::MIN as f64, i8::MAX as f64),
+            Scalar::U8 => (0.0, u8::MAX as f64),
+            Scalar::I16 => (i16::MIN as f64, i16::MAX as f64),
+            Scalar::U16 => (0.0, u16::MAX as f64),
+            Scalar::I32 => (i32::MIN as f64, i32::MAX as f64),
+            Scalar::U32 => (0.0, u32::MAX as f64),
+            Scalar::F32 | Scalar::F64 => return true,
+        };
+        (low..=high).contains(&value)
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -369,7 +384,16 @@ fn read_vertices(
         for (k, property) in element.properties.iter().enumerate() {
             match (&property.kind, slots[k]) {
                 (PropertyKind::Scalar(s), Some(slot)) => {
+                    let place = reader.place();
                     let value = reader.scalar(*s)?;
+                    // Kept as f32: a double beyond its range would be an
+                    // infinite coordinate, and its triangles would vanish.
+                    if slot < 8 && value.abs() > f32::MAX as f64 {
+                        return Err(PlyError {
+                            place,
+                            message: format!("{value:e} is beyond the range of 32-bit floats"),
+                        });
+                    }
                     values[slot] = if slot >= 8 {
                         value / color_scale[k]
                     } else {
@@ -492,9 +516,14 @@ impl Reader<'_> {
             Reader::Binary(r) => r.bytes.len() - r.position,
         };
         if value < 0.0 || value > left as f64 {
+            let why = if value < 0.0 {
+                "a list cannot have fewer than 0"
+            } else {
+                "more than the rest of the file holds"
+            };
             return Err(PlyError {
                 place,
-                message: format!("a list of {value} items"),
+                message: format!("a list of {value} items: {why}"),
             });
         }
         Ok(value as usize)
@@ -584,7 +613,10 @@ impl AsciiReader<'_> {
         // Only ASCII bytes reach a number, so this cannot fail for one.
         let text = std::str::from_utf8(word).unwrap_or("");
         let value = if kind.is_integer() {
-            text.parse::<i64>().ok().map(|v| v as f64)
+            text.parse::<i64>()
+                .ok()
+                .map(|v| v as f64)
+                .filter(|v| kind.holds(*v))
         } else {
             text.parse::<f64>().ok().filter(|v| v.is_finite())
         };
