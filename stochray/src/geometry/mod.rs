@@ -18,6 +18,7 @@ mod blob;
 mod csg;
 mod cylinder;
 mod disc;
+mod gated;
 mod group;
 mod heightfield;
 pub mod mesh;
@@ -37,6 +38,7 @@ pub use blob::Blob;
 pub use csg::Csg;
 pub use cylinder::Cone;
 pub use disc::Disc;
+pub use gated::GatedShape;
 pub use group::Group;
 pub use heightfield::Heightfield;
 pub use mesh::{Mesh, MeshData};
@@ -70,6 +72,9 @@ pub enum Shape {
     Group(Arc<Group>),
     /// Union, intersection or difference of two shapes.
     Csg(Arc<Csg>),
+    /// An unbounded shape only rays through some boxes can hit (a plane in
+    /// a Rayshade list of bounded objects).
+    Gated(Arc<GatedShape>),
     /// Open cylinders and cones (a cylinder is a cone with equal radii).
     Cone(Box<Cone>),
     Torus(Box<Torus>),
@@ -364,6 +369,7 @@ impl Shape {
             Shape::Moving(s) => s.intersect(ray, t_min, t_max),
             Shape::Group(s) => s.intersect(ray, t_min, t_max),
             Shape::Csg(s) => s.intersect(ray, t_min, t_max),
+            Shape::Gated(s) => s.intersect(ray, t_min, t_max),
             Shape::Cone(s) => s.intersect(ray, t_min, t_max),
             Shape::Torus(s) => s.intersect(ray, t_min, t_max),
             Shape::Blob(s) => s.intersect(ray, t_min, t_max),
@@ -392,6 +398,7 @@ impl Shape {
             Shape::Moving(s) => s.hit_surface(ray, hit),
             Shape::Group(s) => s.hit_surface(ray, hit),
             Shape::Csg(s) => s.hit_surface(ray, hit),
+            Shape::Gated(s) => s.hit_surface(ray, hit),
             Shape::Cone(s) => (s.hit_geometry(ray, hit), None),
             Shape::Torus(s) => (s.hit_geometry(ray, hit), None),
             Shape::Blob(s) => (s.hit_geometry(ray, hit), None),
@@ -431,11 +438,33 @@ impl Shape {
             Shape::Moving(s) => return s.normal_and_material(ray, hit),
             Shape::Group(s) => return s.normal_and_material(ray, hit),
             Shape::Csg(s) => return s.normal_and_material(ray, hit),
+            Shape::Gated(s) => return s.normal_and_material(ray, hit),
             Shape::Triangle(_) | Shape::Mesh(_) | Shape::Blob(_) | Shape::Heightfield(_) => {
                 self.hit_surface(ray, hit).0.geometric_normal
             }
         };
         (normal, None)
+    }
+
+    /// The box of the bounded shapes in this one (itself, or the parts of a
+    /// group, a shared instance's body, that are bounded), as Rayshade bounds
+    /// an aggregate by its bounded members alone; `None` if there are none.
+    pub fn bounded_parts_box(&self) -> Option<Aabb> {
+        if let Some(b) = self.bounds() {
+            return (b.min.is_finite() && b.max.is_finite() && !b.is_empty()).then_some(b);
+        }
+        match self {
+            Shape::Group(group) => group
+                .parts()
+                .iter()
+                .filter_map(Shape::bounded_parts_box)
+                .reduce(Aabb::union),
+            Shape::Transformed(placed) => placed
+                .shape()
+                .bounded_parts_box()
+                .map(|b| transformed::transform_bounds(placed.to_world(), b)),
+            _ => None,
+        }
     }
 
     /// A box containing every point the shape can be hit at; `None` if unbounded.
@@ -451,6 +480,7 @@ impl Shape {
             Shape::Moving(s) => s.bounds(),
             Shape::Group(s) => s.bounds(),
             Shape::Csg(s) => s.bounds(),
+            Shape::Gated(s) => s.bounds(),
             Shape::Cone(s) => Some(s.bounds()),
             Shape::Torus(s) => Some(s.bounds()),
             Shape::Blob(s) => Some(s.bounds()),

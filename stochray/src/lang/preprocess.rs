@@ -249,6 +249,9 @@ struct Scanner {
     /// Where a line's first NUL byte outside comments was passed: GNU cpp
     /// reads a NUL as white space and warns once for the line.
     null_characters: Vec<SourceLocation>,
+    /// Where a comment that the file ends in began: GNU cpp reports it and
+    /// keeps what came before (Rayshade renders that), so it is a warning.
+    unterminated_comment: Option<SourceLocation>,
     /// The rest of the file when it is read in blocks: `text` then holds
     /// only a window of it, from a little before `pos` to at least the end
     /// of the logical line at `pos`.
@@ -267,6 +270,7 @@ impl Scanner {
             file,
             line_delta: 0,
             null_characters: Vec::new(),
+            unterminated_comment: None,
             stream: None,
             read_failure: None,
         }
@@ -545,7 +549,10 @@ impl Scanner {
                                 break;
                             }
                             Some(_) => {}
-                            None => return Err(Error::scene(&start, "unterminated comment")),
+                            None => {
+                                self.unterminated_comment = Some(start);
+                                break;
+                            }
                         }
                     }
                     space_before = true;
@@ -1101,6 +1108,13 @@ impl Preprocessor {
                 self.warnings.push(Warning {
                     location,
                     message: "null character(s) ignored".to_string(),
+                });
+            }
+            if let Some(location) = file.scanner.unterminated_comment.take() {
+                self.warnings.push(Warning {
+                    location,
+                    message: "unterminated comment; it runs to the end of the file, as in cpp"
+                        .to_string(),
                 });
             }
             let first_line = !file.seen_first_line && !line.is_empty();
@@ -3613,10 +3627,9 @@ mod tests {
         );
         // A comment inside a directive continues it onto the next line.
         assert_eq!(text("#define X 1 /*\n*/ 2\nX"), Ok("1 2".into()));
-        assert_eq!(
-            text("ok\n /* never closed").unwrap_err(),
-            "s/main.ray:2:2: unterminated comment"
-        );
+        // cpp reports a comment the file ends in and keeps what came
+        // before; Rayshade renders that.
+        assert_eq!(text("ok\n /* never closed"), Ok("ok".into()));
         // A line joined by a backslash keeps the place of each part.
         assert_eq!(
             scene("sphere 1 0 \\\n 0 oops", &[], &none()).unwrap_err(),

@@ -18,11 +18,11 @@ use crate::accel::Accelerator;
 use crate::error::{Error, Result, SourceLocation, Warning};
 use crate::geometry::mesh::{self, MeshBuilder, MeshFileError};
 use crate::geometry::{
-    place, place_untextured, wrap, Csg, GeometryError, Group, Heightfield, Mesh, MeshData,
-    MovingShape, Shape, Transform, MOTION_SEGMENTS,
+    place, place_untextured, wrap, Csg, GatedShape, GeometryError, Group, Heightfield, Mesh,
+    MeshData, MovingShape, Shape, Transform, MOTION_SEGMENTS,
 };
 use crate::light::Light;
-use crate::math::{Color, Vec3};
+use crate::math::{Aabb, Color, Vec3};
 use crate::render::{rayshade_stratum_offset, Camera};
 use crate::scene::description::LightDesc;
 use crate::shading::{rayshade_default_surface, Surface};
@@ -126,8 +126,10 @@ pub fn build_frame(desc: &SceneDescription, frame: FrameTime) -> Result<(Scene, 
         in_motion: false,
     };
     let mut parts = Vec::with_capacity(desc.objects.len());
+    let mut members = Vec::new();
     let mut rest = &desc.objects[..];
     while !rest.is_empty() {
+        let first = parts.len();
         let taken = builder.add_triangle_run(rest, &world, &mut parts)?;
         if taken == 0 {
             builder.add_object(&rest[0], &world, &mut parts)?;
@@ -135,7 +137,10 @@ pub fn build_frame(desc: &SceneDescription, frame: FrameTime) -> Result<(Scene, 
         } else {
             rest = &rest[taken..];
         }
+        members.push(first..parts.len());
     }
+    // Rayshade's world is a list like any other.
+    gate_unbounded_parts(&mut parts, &members);
     builder.finish_small_left_out();
     let materials = builder.materials;
     if parts.is_empty() {
@@ -415,11 +420,14 @@ impl<'a> ObjectBuilder<'a, '_> {
                     self.warn(object, "empty aggregate; ignored");
                 }
                 let mut instances_seen = Vec::new();
+                let mut members = Vec::new();
                 let mut rest = &children[..];
                 while let Some(child) = rest.first() {
+                    let first = out.len();
                     let taken = self.add_triangle_run(rest, context, out)?;
                     if taken > 0 {
                         rest = &rest[taken..];
+                        members.push(first..out.len());
                         continue;
                     }
                     rest = &rest[1..];
@@ -437,7 +445,9 @@ impl<'a> ObjectBuilder<'a, '_> {
                         instances_seen.push(key);
                     }
                     self.add_object(child, context, out)?;
+                    members.push(first..out.len());
                 }
+                gate_unbounded_parts(out, &members);
                 Ok(())
             }
             ShapeDesc::Instance { object: body, .. } => {
@@ -961,6 +971,42 @@ impl<'a> ObjectBuilder<'a, '_> {
     }
 }
 
+/// Rayshade's aggregates (lists, grids and the world) test their bounded
+/// members only for rays through the box of those members (list.c's
+/// `ListIntersect`), unbounded ones always. A member with bounded parts is a
+/// bounded member, and the unbounded parts inside it (a plane in a list of
+/// spheres) come with it: they are gated by the box of this aggregate's
+/// bounded parts (see [`GatedShape`]). `members[i]`: the parts of member `i`
+/// in `parts`. The box is taken around the parts as placed, where Rayshade's
+/// is around its members' own boxes turned by their transforms (larger under
+/// a turn).
+fn gate_unbounded_parts(parts: &mut [Part], members: &[std::ops::Range<usize>]) {
+    let all = members.first().map_or(0, |m| m.start)..members.last().map_or(0, |m| m.end);
+    if parts[all].iter().all(|p| p.shape.bounds().is_some()) {
+        return;
+    }
+    let gate = members
+        .iter()
+        .flat_map(|m| parts[m.clone()].iter())
+        .filter_map(|p| p.shape.bounded_parts_box())
+        .fold(Aabb::EMPTY, Aabb::union);
+    if gate.is_empty() {
+        return;
+    }
+    for member in members {
+        let member = &mut parts[member.clone()];
+        if member.iter().all(|p| p.shape.bounded_parts_box().is_none()) {
+            // An unbounded member (a plane, a list of planes): always tested.
+            continue;
+        }
+        // Its planes, and a shared instance holding one (unbounded as a
+        // whole; its bounded parts lie inside the gate anyway).
+        for part in member.iter_mut().filter(|p| p.shape.bounds().is_none()) {
+            part.shape = Shape::Gated(Arc::new(GatedShape::new(part.shape.clone(), gate)));
+        }
+    }
+}
+
 /// What makes an instance with no textures and no motion of its own what it
 /// is: its body, surface and transform. Two in one list with the same key
 /// are the same surfaces in the same place.
@@ -1426,6 +1472,74 @@ mod tests {
 
     const SURFACES: &str = "surface a diffuse 0.25 0 0\nsurface b diffuse 0.5 0 0\n\
                             surface c diffuse 0.75 0 0\n";
+
+    /// What a ray straight down at (x, y) hits first: its diffuse red (1 for
+    /// the sphere, 0 for the floor), or `None` for the background.
+    fn hit_below(source: &str, x: f32, y: f32) -> Option<f32> {
+        red_below(&scene(source), x, y)
+    }
+
+    /// A plane in a list of bounded objects shows only through the box of the
+    /// bounded objects of the list around that list (Rayshade's image of such
+    /// a floor in a program's `list ... end`: the floor inside the outline of
+    /// the spheres' box, background around it; list.c tests a list's bounded
+    /// members only for rays through their box).
+    #[test]
+    fn a_plane_inside_a_list_of_bounded_objects_shows_through_their_box() {
+        const HEAD: &str = "eyep 0 -10 3\nlookp 0 0 0\nlight 1 point 0 0 20\n\
+                            surface red diffuse 1 0 0\nsurface green diffuse 0 1 0\n";
+        let in_list = format!("{HEAD}list sphere red 1 0 0 0 plane green 0 0 -1 0 0 1 end\n");
+        assert_eq!(hit_below(&in_list, 0.2, 0.2), Some(1.0));
+        // Beside the sphere, within its box: the floor below.
+        assert_eq!(hit_below(&in_list, 0.9, 0.9), Some(0.0));
+        // Outside the box: nothing.
+        assert_eq!(hit_below(&in_list, 3.0, 0.0), None);
+        // Written at the top level the plane is everywhere.
+        let top = format!("{HEAD}sphere red 1 0 0 0\nplane green 0 0 -1 0 0 1\n");
+        assert_eq!(hit_below(&top, 3.0, 0.0), Some(0.0));
+        // A list holding only planes is unbounded: tested everywhere.
+        let planes = format!("{HEAD}sphere red 1 0 0 0\nlist plane green 0 0 -1 0 0 1 end\n");
+        assert_eq!(hit_below(&planes, 3.0, 0.0), Some(0.0));
+        // The box is that of the enclosing list's bounded members: a sphere
+        // at x = 5 beside the list widens the world's box to x = 6.
+        let wider = format!("{in_list}sphere red 1 5 0 0\n");
+        assert_eq!(hit_below(&wider, 3.0, 0.0), Some(0.0));
+        assert_eq!(hit_below(&wider, 3.0, 2.0), None);
+        // Nested: the plane's list inside another list with a sphere at
+        // x = -3; both boxes gate it.
+        let nested = format!(
+            "{HEAD}list sphere red 1 -3 0 0 list sphere red 0.5 0 0 0 \
+             plane green 0 0 -1 0 0 1 end end\nsphere red 1 0 8 0\n"
+        );
+        assert_eq!(hit_below(&nested, -1.8, 0.9), Some(0.0));
+        assert_eq!(hit_below(&nested, 0.0, 4.0), None);
+        // Instances too: the body's plane comes with the instance.
+        let instanced = format!(
+            "{HEAD}name body list sphere red 1 0 0 0 plane green 0 0 -1 0 0 1 end\n\
+             object body translate 10 0 0\n"
+        );
+        assert_eq!(hit_below(&instanced, 10.9, 0.9), Some(0.0));
+        assert_eq!(hit_below(&instanced, 3.0, 0.0), None);
+        // A body too large to copy, shared by an instance turned and
+        // stretched: the box is the instance's (its body's box, turned).
+        let balls: String = (0..10)
+            .map(|i| format!("sphere red 0.2 {} 0 0\n", i as f32 * 0.4 - 1.8))
+            .collect();
+        let shared = format!(
+            "{HEAD}name body list {balls}plane green 0 0 -1 0 0 1 end\n\
+             object body rotate 0 0 1 90 scale 1 1 1.5 translate 10 0 0\n"
+        );
+        let built = scene(&shared);
+        assert!(built
+            .geometry
+            .shapes()
+            .iter()
+            .any(|s| matches!(s, Shape::Gated(g) if matches!(g.shape(), Shape::Transformed(_)))));
+        assert_eq!(red_below(&built, 10.15, 1.2), Some(0.0));
+        assert_eq!(red_below(&built, 10.0, 1.0), Some(1.0));
+        assert_eq!(red_below(&built, 12.0, 0.0), None);
+        assert_eq!(red_below(&built, 10.0, 2.5), None);
+    }
 
     #[test]
     fn instances_appear_where_their_transforms_put_them() {
