@@ -1515,8 +1515,8 @@ mod tests {
         assert_eq!(hit_below(&nested, 0.0, 4.0), None);
         // Instances too: the body's plane comes with the instance.
         let instanced = format!(
-            "{HEAD}name body list sphere red 1 0 0 0 plane green 0 0 -1 0 0 1 end\n\
-             object body translate 10 0 0\n"
+            "{HEAD}name thing list sphere red 1 0 0 0 plane green 0 0 -1 0 0 1 end\n\
+             object thing translate 10 0 0\n"
         );
         assert_eq!(hit_below(&instanced, 10.9, 0.9), Some(0.0));
         assert_eq!(hit_below(&instanced, 3.0, 0.0), None);
@@ -1526,8 +1526,8 @@ mod tests {
             .map(|i| format!("sphere red 0.2 {} 0 0\n", i as f32 * 0.4 - 1.8))
             .collect();
         let shared = format!(
-            "{HEAD}name body list {balls}plane green 0 0 -1 0 0 1 end\n\
-             object body rotate 0 0 1 90 scale 1 1 1.5 translate 10 0 0\n"
+            "{HEAD}name thing list {balls}plane green 0 0 -1 0 0 1 end\n\
+             object thing rotate 0 0 1 90 scale 1 1 1.5 translate 10 0 0\n"
         );
         let built = scene(&shared);
         assert!(built
