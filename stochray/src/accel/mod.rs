@@ -11,6 +11,7 @@
 //! by side in memory. No allocation and no dynamic dispatch per ray.
 
 mod bvh;
+mod tie;
 mod wide;
 
 pub(crate) use wide::advise_huge_pages;
@@ -85,21 +86,26 @@ impl Accelerator {
         self.bounds
     }
 
-    /// The nearest hit with `t_min < t < t_max`, and the id of the shape hit.
+    /// The nearest hit with `t_min < t < t_max`, and the id of the shape hit;
+    /// of hits at the same distance (within [`tie::TIE`]) the one Rayshade
+    /// shows ([`tie::rank`]).
     pub fn closest_hit(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<(u32, ShapeHit)> {
-        let mut closest = t_max;
         let mut best = None;
+        let mut bound = t_max;
         for &id in &self.unbounded {
-            if let Some(hit) = self.shapes[id as usize].intersect(ray, t_min, closest) {
-                closest = hit.t;
-                best = Some((id, hit));
+            if let Some(hit) = self.shapes[id as usize].intersect(ray, t_min, bound) {
+                if tie::replaces(&self.shapes, id, &hit, &best) {
+                    bound = tie::tie_bound(hit.t, t_max);
+                    best = Some((id, hit));
+                }
             }
         }
-        self.tree
-            .closest_hit(ray, t_min, closest, |leaf, closest| {
-                self.leaf_closest_hit(leaf, ray, t_min, closest)
-            })
-            .or(best)
+        // The walk culls by the distance the leaves hand back: the bound of
+        // the tie zone, while the hit itself is kept in `best`.
+        self.tree.closest_hit(ray, t_min, bound, |leaf, bound| {
+            self.leaf_closest_hit(leaf, ray, t_min, bound, t_max, &mut best)
+        });
+        best
     }
 
     /// [`Accelerator::closest_hit`] with `t_min` 0 and no `t_max` for each of
@@ -108,13 +114,15 @@ impl Accelerator {
     /// node's subtree visited when any of its lanes enters it, and each
     /// primitive tests the lanes that reach it at once
     /// ([`Shape::intersect_packet`]). Each lane gets the hit the single ray
-    /// gets (barring exact ties in `t` between shapes in different leaves).
+    /// gets, ties included (the same [`tie::replaces`]).
     pub fn closest_hit_packet(
         &self,
         rays: &[Ray; PACKET_LANES],
         active: u32,
     ) -> [Option<(u32, ShapeHit)>; PACKET_LANES] {
         let packet = RayPacket::new(rays);
+        // Per lane, as the single ray: `closest` bounds the tie zone past
+        // the hit kept in `best`.
         let mut closest = [f32::INFINITY; PACKET_LANES];
         let mut best = [None; PACKET_LANES];
         let mut record = |id: u32,
@@ -124,8 +132,10 @@ impl Accelerator {
             while lanes != 0 {
                 let lane = lanes.trailing_zeros() as usize;
                 lanes &= lanes - 1;
-                closest[lane] = hits[lane].t;
-                best[lane] = Some((id, hits[lane]));
+                if tie::replaces(&self.shapes, id, &hits[lane], &best[lane]) {
+                    closest[lane] = tie::tie_bound(hits[lane].t, f32::INFINITY);
+                    best[lane] = Some((id, hits[lane]));
+                }
             }
         };
         for &id in &self.unbounded {
@@ -143,23 +153,31 @@ impl Accelerator {
         best
     }
 
-    /// The nearest hit in (t_min, t_max) among the shapes of a leaf.
+    /// The shapes of a leaf hit before `bound`, each put in `best` if it
+    /// replaces the hit there ([`tie::replaces`]); if one did, the new bound
+    /// (in the `t` of the hit returned; the id is the one hit).
     #[inline(always)]
     fn leaf_closest_hit(
         &self,
         leaf: Range<usize>,
         ray: &Ray,
         t_min: f32,
-        mut closest: f32,
+        mut bound: f32,
+        t_max: f32,
+        best: &mut Option<(u32, ShapeHit)>,
     ) -> Option<(u32, ShapeHit)> {
-        let mut best = None;
+        let mut replaced = None;
         for k in leaf {
-            if let Some(hit) = self.ordered[k].intersect(ray, t_min, closest) {
-                closest = hit.t;
-                best = Some((self.ordered_ids[k], hit));
+            if let Some(hit) = self.ordered[k].intersect(ray, t_min, bound) {
+                let id = self.ordered_ids[k];
+                if tie::replaces(&self.shapes, id, &hit, best) {
+                    bound = tie::tie_bound(hit.t, t_max);
+                    *best = Some((id, hit));
+                    replaced = Some((id, ShapeHit { t: bound, ..hit }));
+                }
             }
         }
-        best
+        replaced
     }
 
     /// True if some shape `i` with `accept(i)` is hit in (t_min, t_max); early exit.

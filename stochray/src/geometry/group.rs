@@ -4,7 +4,7 @@
 //! Each part carries the material the builder gave it, so a hit reports the
 //! surface of the part that was hit.
 
-use super::{HitGeometry, Shape, ShapeHit};
+use super::{HitGeometry, Shape, ShapeHit, TieClass};
 use crate::accel::Accelerator;
 use crate::math::{Aabb, Ray, Vec3};
 
@@ -42,6 +42,17 @@ impl Group {
             path: hit.path.push(id, self.part_bits),
             ..hit
         })
+    }
+
+    /// [`Shape::tie_class`] of the part hit ([`TieClass::KeepsFirst`] for a
+    /// hit whose path was lost).
+    pub fn tie_class(&self, hit: &ShapeHit) -> TieClass {
+        match hit.path.pop(self.part_bits) {
+            Some((id, path)) => {
+                self.parts.shapes()[id as usize].tie_class(&ShapeHit { path, ..*hit })
+            }
+            None => TieClass::KeepsFirst,
+        }
     }
 
     pub fn hit_surface(&self, ray: &Ray, hit: &ShapeHit) -> (HitGeometry, Option<u32>) {

@@ -81,6 +81,29 @@ pub enum Shape {
     Mesh(Arc<Mesh>),
 }
 
+/// Which of two surfaces at the same distance Rayshade shows follows from
+/// how each kind's test compares a hit with the nearest found so far, and
+/// from the order of the tests: a list tests its unbounded objects (planes)
+/// first, then the others from the last written to the first. Discs,
+/// polygons, triangles and CSG objects take a hit at the same distance (the
+/// one tested last wins), planes, boxes and the quadrics do not (the one tested first
+/// stays). Measured on Rayshade 4.0.6, pairs of every kind at the top
+/// level, in lists and instances, moved and turned alike: a disc, polygon or
+/// triangle shows over a box or plane in either order, the first written of
+/// two of them shows, a plane shows over a box.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum TieClass {
+    /// Boxes, spheres, cylinders, cones, tori, and every other kind: the
+    /// last written wins a tie among them.
+    KeepsFirst,
+    /// Planes: tested before the bounded objects, so they win ties against
+    /// those that keep the first.
+    Unbounded,
+    /// Discs, polygons, triangles, CSG objects: win ties against the other
+    /// kinds; the first written wins among them.
+    TakesTies,
+}
+
 /// Where a ray meets a shape: the distance, and whatever the shape needs to
 /// finish the job in [`Shape::hit_geometry`] without intersecting again.
 ///
@@ -369,6 +392,25 @@ impl Shape {
             Shape::Blob(s) => s.intersect(ray, t_min, t_max),
             Shape::Heightfield(s) => s.intersect(ray, t_min, t_max),
             Shape::Mesh(s) => s.intersect(ray, t_min, t_max),
+        }
+    }
+
+    /// How the primitive hit takes a hit at the distance found so far, the
+    /// way Rayshade's own test for that kind does (see [`TieClass`]): the
+    /// primitive inside a transform, an animation or a group (found by the
+    /// hit's path).
+    pub fn tie_class(&self, hit: &ShapeHit) -> TieClass {
+        match self {
+            Shape::Disc(_)
+            | Shape::Polygon(_)
+            | Shape::Triangle(_)
+            | Shape::Mesh(_)
+            | Shape::Csg(_) => TieClass::TakesTies,
+            Shape::Plane(_) => TieClass::Unbounded,
+            Shape::Transformed(s) => s.shape().tie_class(hit),
+            Shape::Moving(s) => s.shape().tie_class(hit),
+            Shape::Group(s) => s.tie_class(hit),
+            _ => TieClass::KeepsFirst,
         }
     }
 
