@@ -44,14 +44,14 @@ impl Group {
         })
     }
 
-    /// [`Shape::tie_class`] of the part hit ([`TieClass::KeepsFirst`] for a
-    /// hit whose path was lost).
+    /// [`Shape::tie_class`] of the part hit ([`TieClass::Curved`], the
+    /// nearer wins, for a hit whose path was lost).
     pub fn tie_class(&self, hit: &ShapeHit) -> TieClass {
         match hit.path.pop(self.part_bits) {
             Some((id, path)) => {
                 self.parts.shapes()[id as usize].tie_class(&ShapeHit { path, ..*hit })
             }
-            None => TieClass::KeepsFirst,
+            None => TieClass::Curved,
         }
     }
 

@@ -93,8 +93,11 @@ pub enum Shape {
 /// two of them shows, a plane shows over a box.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum TieClass {
-    /// Boxes, spheres, cylinders, cones, tori, and every other kind: the
-    /// last written wins a tie among them.
+    /// Spheres, cylinders, cones, tori, metaballs, height fields: curved
+    /// surfaces meet others in lines and points, where the nearer hit is
+    /// the one to see, however small the difference.
+    Curved,
+    /// Boxes: the last written wins a tie among them.
     KeepsFirst,
     /// Planes: tested before the bounded objects, so they win ties against
     /// those that keep the first.
@@ -410,7 +413,12 @@ impl Shape {
             Shape::Transformed(s) => s.shape().tie_class(hit),
             Shape::Moving(s) => s.shape().tie_class(hit),
             Shape::Group(s) => s.tie_class(hit),
-            _ => TieClass::KeepsFirst,
+            Shape::Box(_) => TieClass::KeepsFirst,
+            Shape::Sphere(_)
+            | Shape::Cone(_)
+            | Shape::Torus(_)
+            | Shape::Blob(_)
+            | Shape::Heightfield(_) => TieClass::Curved,
         }
     }
 
