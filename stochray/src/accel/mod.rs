@@ -91,19 +91,18 @@ impl Accelerator {
     /// shows ([`tie::rank`]).
     pub fn closest_hit(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<(u32, ShapeHit)> {
         let mut best = None;
+        let mut floor = t_max;
         let mut bound = t_max;
         for &id in &self.unbounded {
             if let Some(hit) = self.shapes[id as usize].intersect(ray, t_min, bound) {
-                if tie::replaces(&self.shapes, id, &hit, &best) {
-                    bound = tie::tie_bound(hit.t, t_max);
-                    best = Some((id, hit));
-                }
+                let offered = tie::offer(&self.shapes, &mut best, &mut floor, t_max, id, hit);
+                bound = offered.unwrap_or(bound);
             }
         }
         // The walk culls by the distance the leaves hand back: the bound of
         // the tie zone, while the hit itself is kept in `best`.
         self.tree.closest_hit(ray, t_min, bound, |leaf, bound| {
-            self.leaf_closest_hit(leaf, ray, t_min, bound, t_max, &mut best)
+            self.leaf_closest_hit(leaf, ray, t_min, bound, t_max, (&mut best, &mut floor))
         });
         best
     }
@@ -124,6 +123,7 @@ impl Accelerator {
         // Per lane, as the single ray: `closest` bounds the tie zone past
         // the hit kept in `best`.
         let mut closest = [f32::INFINITY; PACKET_LANES];
+        let mut floor = [f32::INFINITY; PACKET_LANES];
         let mut best = [None; PACKET_LANES];
         let mut record = |id: u32,
                           (mask, hits): (u32, [ShapeHit; PACKET_LANES]),
@@ -132,9 +132,10 @@ impl Accelerator {
             while lanes != 0 {
                 let lane = lanes.trailing_zeros() as usize;
                 lanes &= lanes - 1;
-                if tie::replaces(&self.shapes, id, &hits[lane], &best[lane]) {
-                    closest[lane] = tie::tie_bound(hits[lane].t, f32::INFINITY);
-                    best[lane] = Some((id, hits[lane]));
+                let (best, floor) = (&mut best[lane], &mut floor[lane]);
+                let hit = hits[lane];
+                if let Some(bound) = tie::offer(&self.shapes, best, floor, f32::INFINITY, id, hit) {
+                    closest[lane] = bound;
                 }
             }
         };
@@ -153,9 +154,9 @@ impl Accelerator {
         best
     }
 
-    /// The shapes of a leaf hit before `bound`, each put in `best` if it
-    /// replaces the hit there ([`tie::replaces`]); if one did, the new bound
-    /// (in the `t` of the hit returned; the id is the one hit).
+    /// The shapes of a leaf hit before `bound`, each offered to the nearest
+    /// hit so far and its floor ([`tie::offer`]); if one was taken, the new
+    /// bound (in the `t` of the hit returned).
     #[inline(always)]
     fn leaf_closest_hit(
         &self,
@@ -164,20 +165,19 @@ impl Accelerator {
         t_min: f32,
         mut bound: f32,
         t_max: f32,
-        best: &mut Option<(u32, ShapeHit)>,
+        (best, floor): (&mut Option<(u32, ShapeHit)>, &mut f32),
     ) -> Option<(u32, ShapeHit)> {
-        let mut replaced = None;
+        let mut taken = None;
         for k in leaf {
             if let Some(hit) = self.ordered[k].intersect(ray, t_min, bound) {
                 let id = self.ordered_ids[k];
-                if tie::replaces(&self.shapes, id, &hit, best) {
-                    bound = tie::tie_bound(hit.t, t_max);
-                    *best = Some((id, hit));
-                    replaced = Some((id, ShapeHit { t: bound, ..hit }));
+                if let Some(new_bound) = tie::offer(&self.shapes, best, floor, t_max, id, hit) {
+                    bound = new_bound;
+                    taken = Some((id, ShapeHit { t: bound, ..hit }));
                 }
             }
         }
-        replaced
+        taken
     }
 
     /// True if some shape `i` with `accept(i)` is hit in (t_min, t_max); early exit.

@@ -30,10 +30,48 @@ pub(crate) fn tie_bound(t: f32, t_max: f32) -> f32 {
     }
 }
 
-/// Whether a hit at `t` is nearer than a hit at `best` by more than a tie.
+/// Hits below this are nearer than a hit at `t` by more than a tie.
 #[inline(always)]
-pub(crate) fn clearly_nearer(t: f32, best: f32) -> bool {
-    t < best - best.abs() * TIE
+pub(crate) fn tie_floor(t: f32) -> f32 {
+    t - t.abs() * TIE
+}
+
+/// Offers `hit` of shape `id` (`shapes` indexed by id), found before the
+/// last bound returned, to the nearest hit so far `best`, whose
+/// [`tie_floor`] is `floor` (`t_max` while there is none): taken if nearer
+/// beyond a tie, or tying with the higher [`rank`] (the nearer if either is
+/// curved). If taken, the new bound to look for hits within.
+#[inline(always)]
+pub(crate) fn offer(
+    shapes: &[Shape],
+    best: &mut Option<(u32, ShapeHit)>,
+    floor: &mut f32,
+    t_max: f32,
+    id: u32,
+    hit: ShapeHit,
+) -> Option<f32> {
+    if hit.t < *floor || loses_tie(shapes, best, id, &hit) {
+        *floor = tie_floor(hit.t);
+        *best = Some((id, hit));
+        Some(tie_bound(hit.t, t_max))
+    } else {
+        None
+    }
+}
+
+/// Whether `best` loses a tie with `hit` of shape `id`.
+#[cold]
+fn loses_tie(shapes: &[Shape], best: &Option<(u32, ShapeHit)>, id: u32, hit: &ShapeHit) -> bool {
+    let Some((best_id, best)) = best else {
+        return false;
+    };
+    match (
+        rank(&shapes[id as usize], id, hit),
+        rank(&shapes[*best_id as usize], *best_id, best),
+    ) {
+        (Some(rank), Some(best_rank)) => rank > best_rank,
+        _ => hit.t < best.t,
+    }
 }
 
 /// The rank of shape `id` (in the order written) hit by `hit`: of two tying
@@ -50,37 +88,6 @@ pub(crate) fn rank(shape: &Shape, id: u32, hit: &ShapeHit) -> Option<u64> {
         TieClass::Unbounded | TieClass::KeepsFirst => id,
     };
     Some(((class as u64) << 32) | order as u64)
-}
-
-/// Whether `hit` of shape `id` replaces `best` (a hit no farther than
-/// [`tie_bound`] of the best's distance): nearer beyond a tie, or tying with
-/// the higher [`rank`] (the nearer if either is curved). `shapes` are
-/// indexed by id.
-#[inline(always)]
-pub(crate) fn replaces(
-    shapes: &[Shape],
-    id: u32,
-    hit: &ShapeHit,
-    best: &Option<(u32, ShapeHit)>,
-) -> bool {
-    match best {
-        None => true,
-        Some((best_id, best_hit)) => {
-            clearly_nearer(hit.t, best_hit.t) || wins_tie(shapes, id, hit, *best_id, best_hit)
-        }
-    }
-}
-
-/// [`replaces`] for hits within a tie of each other.
-#[cold]
-fn wins_tie(shapes: &[Shape], id: u32, hit: &ShapeHit, best_id: u32, best: &ShapeHit) -> bool {
-    match (
-        rank(&shapes[id as usize], id, hit),
-        rank(&shapes[best_id as usize], best_id, best),
-    ) {
-        (Some(rank), Some(best_rank)) => rank > best_rank,
-        _ => hit.t < best.t,
-    }
 }
 
 #[cfg(test)]
@@ -232,7 +239,7 @@ mod tests {
     fn the_tie_zone_is_a_few_roundings_wide() {
         assert_eq!(super::tie_bound(1.0, f32::INFINITY), 1.0 + super::TIE);
         assert_eq!(super::tie_bound(1.0, 1.0), 1.0);
-        assert!(!super::clearly_nearer(1.0 - 4.0 * f32::EPSILON, 1.0));
-        assert!(super::clearly_nearer(0.999, 1.0));
+        assert!(1.0 - 4.0 * f32::EPSILON > super::tie_floor(1.0));
+        assert!(0.999 < super::tie_floor(1.0));
     }
 }
