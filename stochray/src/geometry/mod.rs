@@ -419,6 +419,7 @@ impl Shape {
             Shape::Plane(_) => TieClass::Unbounded,
             Shape::Transformed(s) => s.shape().tie_class(hit),
             Shape::Moving(s) => s.shape().tie_class(hit),
+            Shape::Gated(s) => s.shape().tie_class(hit),
             Shape::Group(s) => s.tie_class(hit),
             Shape::Box(_) => TieClass::KeepsFirst,
             Shape::Sphere(_)
