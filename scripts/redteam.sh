@@ -603,7 +603,7 @@ ln -s real.png link.png
 run "-o a link to a file" 0 render -q s.ray -o link.png &&
     if [ -L link.png ] && [ "$(head -c 4 real.png | tail -c 3)" = PNG ]; then pass; else
         fail "-o a link to a file" "the link was not written through"; fi
-check "-o in /proc" 1 render -q s.ray -o /proc/x.png
+check "-o in /proc" 2 render -q s.ray -o /proc/x.png
 # Outputs over a texture or an include, by every option and through links.
 fresh
 printf '%s\n' "$scene" >inc.ray

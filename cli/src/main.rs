@@ -95,6 +95,10 @@ enum Command {
         /// no host the checkpoint names (a checkpoint may come from anyone).
         #[arg(long)]
         trust: bool,
+        /// Write over files at names made from the output (frame numbers,
+        /// default AOV names), as `render --force` does.
+        #[arg(short = 'f', long = "force")]
+        force: bool,
     },
     /// Compare an image with a reference: prints RMSE, relative MSE, PSNR and
     /// mean absolute error over all pixels and channels.
@@ -196,6 +200,7 @@ fn main() -> ExitCode {
                 quiet,
                 oidn_lib,
                 trust,
+                force,
             } => run_resume(
                 &checkpoint,
                 render::ResumeArgs {
@@ -203,6 +208,7 @@ fn main() -> ExitCode {
                     quiet,
                     oidn_lib,
                     trust,
+                    force,
                 },
             ),
             Command::Merge {

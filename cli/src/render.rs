@@ -140,6 +140,8 @@ pub struct ResumeArgs {
     /// The checkpoint is the user's own: its command runs as recorded,
     /// outputs and viewer included.
     pub trust: bool,
+    /// `--force`: files at names made from the output may be written over.
+    pub force: bool,
 }
 
 pub fn run_resume(checkpoint: &Path, given: ResumeArgs) -> Result<ExitCode, Error> {
@@ -148,6 +150,7 @@ pub fn run_resume(checkpoint: &Path, given: ResumeArgs) -> Result<ExitCode, Erro
         quiet,
         oidn_lib,
         trust,
+        force,
     } = given;
     if let Some(threads) = threads {
         limits::check_threads(threads)?;
@@ -205,6 +208,8 @@ pub fn run_resume(checkpoint: &Path, given: ResumeArgs) -> Result<ExitCode, Erro
     args.oidn_lib = oidn_lib;
     args.threads = threads.unwrap_or(args.threads);
     args.quiet = quiet;
+    // A recorded --force counts only for a checkpoint vouched for.
+    args.force = force || (trust && args.force);
     if !trust {
         // Nor is the image sent to a host it names.
         if let Some(address) = args.display_server.take() {

@@ -262,3 +262,52 @@ fn interrupted_converging_renders_resume_to_the_same_bytes() {
         );
     }
 }
+
+#[test]
+fn resume_writes_over_a_derived_name_only_with_force() {
+    let dir = setup("resume-force");
+    let mut child = start_checkpointed_with(&dir, &["--aov", "albedo"]);
+    assert_eq!(interrupt(&mut child, &dir, "-INT"), 130);
+    // While the render waits, a file of the user's appears at the name the
+    // albedo layer would take (made from `-o out.png`).
+    std::fs::write(dir.join("out.albedo.exr"), b"precious").unwrap();
+    let resume_with = |extra: &[&str]| {
+        stochray()
+            .current_dir(&dir)
+            .args(["resume", "-q"])
+            .args(extra)
+            .arg("ck.exr")
+            .output()
+            .unwrap()
+    };
+    // A checkpoint not vouched for writes over nothing, --force or not; one
+    // vouched for writes over a derived name only with --force.
+    for (extra, needle) in [
+        (&[][..], "--trust"),
+        (&["--force"][..], "--trust"),
+        (&["--trust"][..], "--force"),
+    ] {
+        let o = resume_with(extra);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {stderr}");
+        assert!(
+            stderr.contains("out.albedo.exr") && stderr.contains(needle),
+            "{extra:?}: {stderr}"
+        );
+        assert_eq!(
+            std::fs::read(dir.join("out.albedo.exr")).unwrap(),
+            b"precious"
+        );
+        assert!(!dir.join("out.png").exists());
+    }
+    let o = resume_with(&["--trust", "--force"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_ne!(
+        std::fs::read(dir.join("out.albedo.exr")).unwrap(),
+        b"precious"
+    );
+    assert_eq!(
+        std::fs::read(dir.join("out.png")).unwrap(),
+        std::fs::read(dir.join("once.png")).unwrap()
+    );
+}

@@ -116,12 +116,8 @@ fn table() -> Vec<Row> {
             "scene.ray:2:1",
             "'$'",
         ),
-        row(
-            "unterminated comment",
-            "sphere 1 0 0 0\n/* never\nclosed\n",
-            "scene.ray:2:1",
-            "unterminated comment",
-        ),
+        // A file that ends inside a comment is a warning, not an error, as
+        // in cpp and Rayshade (lang::tests::a_comment_the_file_ends_in_is_a_warning).
         row(
             "unterminated string",
             "#include \"a.ray\nsphere 1 0 0 0\n",
