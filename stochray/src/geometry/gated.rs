@@ -96,6 +96,16 @@ mod tests {
     }
 
     #[test]
+    fn a_gated_plane_ties_as_a_plane() {
+        // Gating changes which rays reach the plane, not how it ties with a
+        // box or a disc lying in it (accel::tie).
+        let floor = floor_seen_through_unit_box();
+        let down = ray([0.5, 0.0, 5.0], [0.0, 0.0, -1.0]);
+        let hit = floor.intersect(&down, 0.0, f32::INFINITY).unwrap();
+        assert_eq!(floor.tie_class(&hit), crate::geometry::TieClass::Unbounded);
+    }
+
+    #[test]
     fn only_rays_through_the_gate_reach_the_plane() {
         let floor = floor_seen_through_unit_box();
         // Straight down through the box: the floor at its bottom face.
