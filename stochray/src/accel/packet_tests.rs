@@ -100,6 +100,38 @@ fn packets_find_the_hits_single_rays_find() {
     assert!(hits > 10_000, "only {hits} hits: the test sees too little");
 }
 
+/// Tests `shape` with the packet's `active` lanes and each such lane alone:
+/// the same hits, the same distance bits and parameters; inactive lanes
+/// find nothing. Returns the number of hits.
+fn lanes_match_single_rays(
+    shape: &Shape,
+    rays: &[Ray; PACKET_LANES],
+    packed: &RayPacket,
+    t_min: f32,
+    t_max: &[f32; PACKET_LANES],
+    active: u32,
+) -> usize {
+    let (mask, found) = shape.intersect_packet(rays, packed, t_min, t_max, active);
+    let mut hits = 0;
+    for lane in 0..PACKET_LANES {
+        let alone = (active >> lane & 1 == 1)
+            .then(|| shape.intersect(&rays[lane], t_min, t_max[lane]))
+            .flatten();
+        assert_eq!(
+            mask >> lane & 1 == 1,
+            alone.is_some(),
+            "{shape:?} {:?}",
+            rays[lane]
+        );
+        if let Some(h) = alone {
+            assert_eq!(found[lane].t.to_bits(), h.t.to_bits());
+            assert_eq!(found[lane].param, h.param);
+            hits += 1;
+        }
+    }
+    hits
+}
+
 #[test]
 fn primitives_test_four_lanes_as_four_single_rays() {
     let mut rng = SplitMix64::new(29);
@@ -114,21 +146,7 @@ fn primitives_test_four_lanes_as_four_single_rays() {
             _ => uniform(&mut rng, 1.0, 30.0),
         });
         for shape in &shapes {
-            let (mask, found) = shape.intersect_packet(&rays, &packed, t_min, &t_max, 0b1111);
-            for lane in 0..PACKET_LANES {
-                let alone = shape.intersect(&rays[lane], t_min, t_max[lane]);
-                assert_eq!(
-                    mask >> lane & 1 == 1,
-                    alone.is_some(),
-                    "{shape:?} {:?}",
-                    rays[lane]
-                );
-                if let Some(h) = alone {
-                    assert_eq!(found[lane].t.to_bits(), h.t.to_bits());
-                    assert_eq!(found[lane].param, h.param);
-                    hits += 1;
-                }
-            }
+            hits += lanes_match_single_rays(shape, &rays, &packed, t_min, &t_max, 0b1111);
         }
     }
     assert!(hits > 5_000, "only {hits} hits");
@@ -243,23 +261,7 @@ fn discs_test_four_lanes_as_four_single_rays() {
                 1 => exact(lane).map_or(2.0, |h| h.t),
                 _ => uniform(&mut rng, 0.0, 20.0),
             });
-            let (mask, found) = shape.intersect_packet(&rays, &packed, t_min, &t_max, active);
-            for lane in 0..PACKET_LANES {
-                let alone = (active >> lane & 1 == 1)
-                    .then(|| shape.intersect(&rays[lane], t_min, t_max[lane]))
-                    .flatten();
-                assert_eq!(
-                    mask >> lane & 1 == 1,
-                    alone.is_some(),
-                    "{shape:?} {:?}",
-                    rays[lane]
-                );
-                if let Some(h) = alone {
-                    assert_eq!(found[lane].t.to_bits(), h.t.to_bits());
-                    assert_eq!(found[lane].param, h.param);
-                    hits += 1;
-                }
-            }
+            hits += lanes_match_single_rays(shape, &rays, &packed, t_min, &t_max, active);
         }
     }
     assert!(hits > 5_000, "only {hits} hits");
