@@ -266,3 +266,65 @@ fn discs_test_four_lanes_as_four_single_rays() {
     }
     assert!(hits > 5_000, "only {hits} hits");
 }
+
+/// Cylinders and cones test four lanes as four single rays would: random
+/// cylinders, cones and double cones; far eyes (the solve from the closest
+/// approach to the middle), rays along the axis (the linear case), through
+/// it and grazing the ends; `t_max` at the hit itself; partial lane masks.
+#[test]
+fn cones_test_four_lanes_as_four_single_rays() {
+    let mut rng = SplitMix64::new(43);
+    let unit = Cone::cylinder(1.0, Vec3::ZERO, Vec3::Z).unwrap();
+    let special = [
+        Ray::new(Vec3::new(0.5, 0.0, -3.0), Vec3::Z),
+        Ray::new(Vec3::new(0.0, 0.0, -3.0), Vec3::Z),
+        Ray::new(Vec3::new(1.0, 0.0, -3.0), Vec3::Z),
+        Ray::new(Vec3::new(-3.0, 0.0, 0.5), Vec3::X),
+        Ray::new(Vec3::new(-3.0, 1.0, 0.5), Vec3::X),
+        Ray::new(Vec3::new(-3.0, 0.0, 1.0), Vec3::new(1.0, -0.0, 0.0)),
+        Ray::new(Vec3::new(-3.0, 0.0, 0.0), Vec3::X),
+        Ray::new(Vec3::new(0.0, -40_000.0, 0.5), Vec3::Y),
+        Ray::new(Vec3::new(0.25, 0.25, 0.5), Vec3::Z),
+    ];
+    let mut shapes = vec![Shape::Cone(Box::new(unit))];
+    for i in 0..30 {
+        let c = point(&mut rng, -3.0, 3.0);
+        let r = uniform(&mut rng, 0.1, 1.5);
+        let top = c + point(&mut rng, -2.0, 2.0);
+        let other = match i % 3 {
+            0 => r,
+            1 => uniform(&mut rng, 0.0, 2.0),
+            _ => -uniform(&mut rng, 0.1, 1.0),
+        };
+        shapes.push(Shape::Cone(Box::new(Cone::new(r, c, other, top).unwrap())));
+    }
+    let mut hits = 0;
+    for k in 0..6_000 {
+        let rays = match k % 5 {
+            0 => [0; PACKET_LANES].map(|_| special[(rng.next() % special.len() as u64) as usize]),
+            1 => {
+                // An eye far away, as the far-eye scenes have it.
+                let eye = point(&mut rng, -1.0, 1.0) * 50_000.0;
+                [0; PACKET_LANES].map(|_| {
+                    let target = point(&mut rng, -3.0, 3.0);
+                    Ray::new(eye, (target - eye).normalize())
+                })
+            }
+            _ => packet(&mut rng, k % 3 != 0),
+        };
+        let packed = RayPacket::new(&rays);
+        let t_min = if k % 7 == 0 { 0.5 } else { 0.0 };
+        let active = [0b1111, 0b0101, 0b1000, 0b0111, 0][k % 5];
+        for shape in &shapes {
+            let exact = |lane: usize| shape.intersect(&rays[lane], t_min, f32::INFINITY);
+            let t_max = [0, 1, 2, 3].map(|lane| match rng.next() % 4 {
+                0 => f32::INFINITY,
+                // At the hit itself: `t < t_max` fails there.
+                1 => exact(lane).map_or(2.0, |h| h.t),
+                _ => uniform(&mut rng, 0.0, 20.0),
+            });
+            hits += lanes_match_single_rays(shape, &rays, &packed, t_min, &t_max, active);
+        }
+    }
+    assert!(hits > 5_000, "only {hits} hits");
+}

@@ -11,7 +11,7 @@
 use std::f32::consts::PI;
 
 use super::{check_finite, pad_bounds, rayshade_axis_frame, GeometryError, HitGeometry, ShapeHit};
-use crate::math::{Aabb, Ray, Vec2, Vec3};
+use crate::math::{Aabb, Ray, RayPacket, Vec2, Vec3, F4, PACKET_LANES};
 
 #[derive(Clone, Debug)]
 pub struct Cone {
@@ -113,6 +113,99 @@ impl Cone {
             .into_iter()
             .flatten()
             .find(|hit| hit.t > t_min && hit.t < t_max)
+    }
+
+    /// [`Self::intersect`] for the four rays of a packet (`rays` and `packet`
+    /// the same four), lane `i` bounded by `t_max[i]`: bit `i` of the mask is
+    /// set for a hit, whose entry is the one `intersect` finds (the others'
+    /// mean nothing). The single ray's operations in its order, four lanes at
+    /// once — the f32 part in `F4`, the quadratic in f64 lanes, each branch of
+    /// the scalar solve a select — so each lane finds the single ray's bits.
+    /// Out of line, as the disc's test.
+    #[inline(never)]
+    pub fn intersect_packet(
+        &self,
+        rays: &[Ray; PACKET_LANES],
+        packet: &RayPacket,
+        t_min: f32,
+        t_max: &[f32; PACKET_LANES],
+    ) -> (u32, [ShapeHit; PACKET_LANES]) {
+        let shift = F4(std::array::from_fn(|lane| self.shift(&rays[lane])));
+        let [ox, oy, oz] = packet.origin;
+        let [dx, dy, dz] = packet.dir;
+        let splat = |v: Vec3| (F4::splat(v.x), F4::splat(v.y), F4::splat(v.z));
+        let (bx, by, bz) = splat(self.base);
+        let (wx, wy, wz) = splat(self.axis);
+        let (rx, ry, rz) = (
+            (ox + dx * shift) - bx,
+            (oy + dy * shift) - by,
+            (oz + dz * shift) - bz,
+        );
+        let rel_w = rx * wx + ry * wy + rz * wz;
+        let dir_w = dx * wx + dy * wy + dz * wz;
+        let (opx, opy, opz) = (rx - wx * rel_w, ry - wy * rel_w, rz - wz * rel_w);
+        let (dpx, dpy, dpz) = (dx - wx * dir_w, dy - wy * dir_w, dz - wz * dir_w);
+        let wide = |v: F4| v.0.map(f64::from);
+        let (oz, dz) = (wide(rel_w), wide(dir_w));
+        let dp_dp = wide(dpx * dpx + dpy * dpy + dpz * dpz);
+        let op_dp = wide(opx * dpx + opy * dpy + opz * dpz);
+        let op_op = wide(opx * opx + opy * opy + opz * opz);
+        let (k, r0) = (self.slope as f64, self.base_radius as f64);
+        let a_magnitude = 1.0 + k * k;
+        let length = self.length as f64;
+        fn lanes(f: impl FnMut(usize) -> f64) -> [f64; PACKET_LANES] {
+            std::array::from_fn(f)
+        }
+        let radius_at_origin = lanes(|i| r0 + k * oz[i]);
+        let a = lanes(|i| dp_dp[i] - k * k * dz[i] * dz[i]);
+        let half_b = lanes(|i| op_dp[i] - k * dz[i] * radius_at_origin[i]);
+        let c = lanes(|i| op_op[i] - radius_at_origin[i] * radius_at_origin[i]);
+        // `solve_quadratic`, both of its ways, for every lane.
+        let discriminant = lanes(|i| half_b[i] * half_b[i] - a[i] * c[i]);
+        let q = lanes(|i| -(half_b[i] + discriminant[i].sqrt().copysign(half_b[i])));
+        let near = lanes(|i| if q[i] == 0.0 { 0.0 } else { q[i] / a[i] });
+        let far = lanes(|i| if q[i] == 0.0 { 0.0 } else { c[i] / q[i] });
+        let linear_root = lanes(|i| -c[i] / (2.0 * half_b[i]));
+        let mut mask = 0;
+        let mut hits = [ShapeHit::new(0.0, Vec2::default()); PACKET_LANES];
+        for lane in 0..PACKET_LANES {
+            let linear = a[lane].abs() <= 1e-12 * a_magnitude;
+            let (first, second) = if near[lane] <= far[lane] {
+                (near[lane], far[lane])
+            } else {
+                (far[lane], near[lane])
+            };
+            let (first, first_exists, second_exists) = if linear {
+                (linear_root[lane], half_b[lane] != 0.0, false)
+            } else {
+                // A NaN goes on (to fail the height test), as in the scalar solve.
+                let real = discriminant[lane] >= 0.0 || discriminant[lane].is_nan();
+                (first, real, real)
+            };
+            let shift = shift.0[lane] as f64;
+            let accept = |root: f64| {
+                let z = oz[lane] + root * dz[lane];
+                let t = (shift + root) as f32;
+                ((0.0..=length).contains(&z) && t > t_min && t < t_max[lane]).then_some(t)
+            };
+            let found = if first_exists {
+                accept(first).map(|t| (t, first))
+            } else {
+                None
+            }
+            .or_else(|| {
+                if second_exists {
+                    accept(second).map(|t| (t, second))
+                } else {
+                    None
+                }
+            });
+            if let Some((t, root)) = found {
+                hits[lane] = ShapeHit::new(t, Vec2::new(root as f32, 0.0));
+                mask |= 1 << lane;
+            }
+        }
+        (mask, hits)
     }
 
     /// Both crossings beyond `t_min` from one solve, nearest first: what

@@ -334,7 +334,8 @@ impl Shape {
     /// bounded by `t_max[i]`: the lanes hit, and their hits (the others'
     /// entries mean nothing). Each lane's hit is the one `intersect` finds for
     /// that ray: spheres, planes, discs and boxes test the four lanes at
-    /// once, the other shapes one lane after another.
+    /// once (cylinders and cones too, when two or more lanes ask), the other
+    /// shapes one lane after another.
     #[inline]
     pub fn intersect_packet(
         &self,
@@ -353,6 +354,11 @@ impl Shape {
             Shape::Disc(s) => primitive(s.intersect_packet(packet, t_min, t_max)),
             Shape::Box(s) => {
                 let (mask, hits) = s.intersect_packet(packet, t_min, t_max);
+                (mask & active, hits)
+            }
+            // A lone lane takes the single test: the packet's does four lanes' work.
+            Shape::Cone(s) if active.count_ones() > 1 => {
+                let (mask, hits) = s.intersect_packet(rays, packet, t_min, t_max);
                 (mask & active, hits)
             }
             _ => self.intersect_lane_by_lane(rays, t_min, t_max, active),
