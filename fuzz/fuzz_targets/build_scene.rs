@@ -23,7 +23,7 @@ const MAX_PRIMITIVES: usize = 5_000;
 /// Primitives an object expands to, counting stops once past `limit`.
 fn primitives_up_to(object: &ObjectDesc, limit: usize) -> usize {
     match &object.shape {
-        ShapeDesc::List { children } | ShapeDesc::Csg { children, .. } => {
+        ShapeDesc::List { children, .. } | ShapeDesc::Csg { children, .. } => {
             let mut total = 0;
             for child in children {
                 total += primitives_up_to(child, limit.saturating_sub(total));

@@ -38,7 +38,7 @@ pub use blob::Blob;
 pub use csg::Csg;
 pub use cylinder::Cone;
 pub use disc::Disc;
-pub use gated::GatedShape;
+pub use gated::{Gate, GatedShape, GridMember, PlacedGate};
 pub use group::Group;
 pub use heightfield::Heightfield;
 pub use mesh::{Mesh, MeshData};
@@ -846,7 +846,7 @@ fn rayshade_coord_sys(n: Vec3) -> (Vec3, Vec3) {
 /// of ±z (`RotationMatrix`'s right-handed rotation by −acos(up.z), rows 0 and
 /// 1). Their `u` turns from the first toward the second; the two with `up`
 /// are right-handed.
-fn rayshade_axis_frame(up: Vec3) -> (Vec3, Vec3) {
+pub(crate) fn rayshade_axis_frame(up: Vec3) -> (Vec3, Vec3) {
     let (x, y, z) = (up.x as f64, up.y as f64, up.z as f64);
     let (n1, n2) = if 1.0 - z.abs() < 1e-5 {
         (1.0, 0.0)

@@ -72,7 +72,7 @@ fn described_objects(desc: &SceneDescription) -> (u64, u64) {
             );
         }
         let elements = match &object.shape {
-            ShapeDesc::List { children } | ShapeDesc::Csg { children, .. } => {
+            ShapeDesc::List { children, .. } | ShapeDesc::Csg { children, .. } => {
                 pending.extend(children);
                 0
             }

@@ -220,7 +220,7 @@ mod tests {
 
     fn children(object: &ObjectDesc) -> &[ObjectDesc] {
         match &object.shape {
-            ShapeDesc::List { children } => children,
+            ShapeDesc::List { children, .. } => children,
             other => panic!("not a list: {other:?}"),
         }
     }

@@ -165,7 +165,7 @@ impl<S: TokenSource> Parser<S> {
     /// when it was defined, so this never descends into one.
     fn object_depth(&self, object: &ObjectDesc) -> usize {
         let inner = match &object.shape {
-            ShapeDesc::List { children } | ShapeDesc::Csg { children, .. } => children
+            ShapeDesc::List { children, .. } | ShapeDesc::Csg { children, .. } => children
                 .iter()
                 .map(|child| self.object_depth(child))
                 .max()
@@ -421,13 +421,16 @@ impl<S: TokenSource> Parser<S> {
                 format!("aggregates nested more than {MAX_NESTING} deep"),
             ));
         }
+        let mut grid = None;
         if keyword == "grid" {
             let mut voxels = 1u64;
-            for axis in ["x", "y", "z"] {
-                let count =
+            let mut counts = [1u32; 3];
+            for (axis, count) in ["x", "y", "z"].into_iter().zip(&mut counts) {
+                *count =
                     self.expect_count(&format!("the grid's voxel count in {axis}"), 1, 100_000)?;
-                voxels *= u64::from(count);
+                voxels *= u64::from(*count);
             }
+            grid = Some(counts);
             // The voxels are not built (the BVH serves grids), but Rayshade
             // allocated them: a grid it could never have rendered is a mistake.
             if voxels > MAX_GRID_VOXELS {
@@ -445,7 +448,7 @@ impl<S: TokenSource> Parser<S> {
         // The aggregate itself takes the surface applied around it.
         let surface = self.applied_surfaces.last().copied().flatten();
         let shape = match keyword {
-            "list" | "grid" => ShapeDesc::List { children },
+            "list" | "grid" => ShapeDesc::List { children, grid },
             csg => {
                 let operation = match csg {
                     "union" => CsgOperation::Union,
@@ -846,7 +849,7 @@ mod tests {
             list.surface, red,
             "the list takes the surface applied around it"
         );
-        let ShapeDesc::List { children } = &list.shape else {
+        let ShapeDesc::List { children, .. } = &list.shape else {
             panic!("{:?}", list.shape)
         };
         assert_eq!(children.len(), 3);

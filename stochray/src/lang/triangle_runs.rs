@@ -539,7 +539,7 @@ mod tests {
     fn triangles_in_a_list_gather_but_csg_operands_and_transformed_ones_do_not() {
         let in_list = format!("list\n{}end\n", strip(20, "a"));
         let desc = parse_str(&scene(&in_list), "t.ray", Path::new("")).unwrap();
-        let ShapeDesc::List { children } = &desc.objects[0].shape else {
+        let ShapeDesc::List { children, .. } = &desc.objects[0].shape else {
             panic!("a list");
         };
         assert_eq!(children.len(), 1);

@@ -12,14 +12,15 @@ use super::description::{
     AtmosphereEffect, CameraDesc, CsgOperation, LightKind, ObjectDesc, SceneDescription, ShapeDesc,
     SurfaceId, SurfaceKey, TextureDesc, MIN_TRIANGLE_RUN,
 };
+use super::rayshade_boxes::{rayshade_box, RayshadeBox};
 use super::rayshade_sizes::{small_shape, small_triangles};
 use super::{Material, Scene};
 use crate::accel::Accelerator;
 use crate::error::{Error, Result, SourceLocation, Warning};
 use crate::geometry::mesh::{self, MeshBuilder, MeshFileError};
 use crate::geometry::{
-    place, place_untextured, wrap, Csg, GatedShape, GeometryError, Group, Heightfield, Mesh,
-    MeshData, MovingShape, Shape, Transform, MOTION_SEGMENTS,
+    place, place_untextured, wrap, Csg, Gate, GatedShape, GeometryError, GridMember, Group,
+    Heightfield, Mesh, MeshData, MovingShape, PlacedGate, Shape, Transform, MOTION_SEGMENTS,
 };
 use crate::light::Light;
 use crate::math::{Aabb, Color, Vec3};
@@ -131,16 +132,17 @@ pub fn build_frame(desc: &SceneDescription, frame: FrameTime) -> Result<(Scene, 
     while !rest.is_empty() {
         let first = parts.len();
         let taken = builder.add_triangle_run(rest, &world, &mut parts)?;
-        if taken == 0 {
+        let taken = if taken == 0 {
             builder.add_object(&rest[0], &world, &mut parts)?;
-            rest = &rest[1..];
+            1
         } else {
-            rest = &rest[taken..];
-        }
-        members.push(first..parts.len());
+            taken
+        };
+        members.push(Member::of(&rest[..taken], first..parts.len()));
+        rest = &rest[taken..];
     }
     // Rayshade's world is a list like any other.
-    gate_unbounded_parts(&mut parts, &members);
+    gate_unbounded_parts(&mut parts, &members, None, &world.transform);
     builder.finish_small_left_out();
     let materials = builder.materials;
     if parts.is_empty() {
@@ -437,7 +439,7 @@ impl<'a> ObjectBuilder<'a, '_> {
         out: &mut Vec<Part>,
     ) -> Result<()> {
         match &object.shape {
-            ShapeDesc::List { children } => {
+            ShapeDesc::List { children, grid } => {
                 if children.is_empty() {
                     self.warn(object, "empty aggregate; ignored");
                 }
@@ -448,8 +450,8 @@ impl<'a> ObjectBuilder<'a, '_> {
                     let first = out.len();
                     let taken = self.add_triangle_run(rest, context, out)?;
                     if taken > 0 {
+                        members.push(Member::of(&rest[..taken], first..out.len()));
                         rest = &rest[taken..];
-                        members.push(first..out.len());
                         continue;
                     }
                     rest = &rest[1..];
@@ -467,9 +469,9 @@ impl<'a> ObjectBuilder<'a, '_> {
                         instances_seen.push(key);
                     }
                     self.add_object(child, context, out)?;
-                    members.push(first..out.len());
+                    members.push(Member::of(std::slice::from_ref(child), first..out.len()));
                 }
-                gate_unbounded_parts(out, &members);
+                gate_unbounded_parts(out, &members, *grid, &context.transform);
                 Ok(())
             }
             ShapeDesc::Instance { object: body, .. } => {
@@ -915,7 +917,7 @@ impl<'a> ObjectBuilder<'a, '_> {
         }
         let found = !object.textures.is_empty()
             || match &object.shape {
-                ShapeDesc::List { children } | ShapeDesc::Csg { children, .. } => {
+                ShapeDesc::List { children, .. } | ShapeDesc::Csg { children, .. } => {
                     children.iter().any(|c| self.has_textures(c))
                 }
                 ShapeDesc::Instance { object: body, .. } => self.has_textures(body),
@@ -1020,40 +1022,133 @@ fn rayshade_texture_chain(written: &AnimatedTransform) -> AnimatedTransform {
     }
 }
 
+/// One member of an aggregate: its parts in the builder's output and
+/// Rayshade's box of it (in the aggregate's space).
+struct Member {
+    parts: std::ops::Range<usize>,
+    rayshade_box: RayshadeBox,
+}
+
+impl Member {
+    /// The member written as `objects` (one object, or a run of triangles
+    /// built as one mesh) whose parts are `parts`.
+    fn of(objects: &[ObjectDesc], parts: std::ops::Range<usize>) -> Member {
+        let rayshade_box = objects
+            .iter()
+            .map(rayshade_box)
+            .reduce(|a, b| match (a, b) {
+                (RayshadeBox::Unknown, _) | (_, RayshadeBox::Unknown) => RayshadeBox::Unknown,
+                (RayshadeBox::Bounded(a), RayshadeBox::Bounded(b)) => {
+                    RayshadeBox::Bounded(a.union(b))
+                }
+                (RayshadeBox::Bounded(a), _) | (_, RayshadeBox::Bounded(a)) => {
+                    RayshadeBox::Bounded(a)
+                }
+                _ => RayshadeBox::Unbounded,
+            })
+            .unwrap_or(RayshadeBox::Unbounded);
+        Member {
+            parts,
+            rayshade_box,
+        }
+    }
+}
+
 /// Rayshade's aggregates (lists, grids and the world) test their bounded
 /// members only for rays through the box of those members (list.c's
-/// `ListIntersect`), unbounded ones always. A member with bounded parts is a
-/// bounded member, and the unbounded parts inside it (a plane in a list of
-/// spheres) come with it: they are gated by the box of this aggregate's
-/// bounded parts (see [`GatedShape`]). `members[i]`: the parts of member `i`
-/// in `parts`. The box is taken around the parts as placed, where Rayshade's
-/// is around its members' own boxes turned by their transforms (larger under
-/// a turn).
-fn gate_unbounded_parts(parts: &mut [Part], members: &[std::ops::Range<usize>]) {
-    let all = members.first().map_or(0, |m| m.start)..members.last().map_or(0, |m| m.end);
+/// `ListIntersect`), unbounded ones always; a grid tests a member only from
+/// the voxels it walks (grid.c, `geometry::gated::GridMember`). A member
+/// with a box is a bounded member, and the unbounded parts inside it (a
+/// plane in a list of spheres) come with it: they are gated by this
+/// aggregate's box or its voxel walk (see [`GatedShape`]). The boxes are
+/// Rayshade's (`scene::rayshade_boxes`: a turned member's is its own box
+/// turned, larger than its turned parts), in the aggregate's own space,
+/// which `to_placed` takes to the space the parts are placed in. A member
+/// whose Rayshade box is not computed (a height field, a mesh, a moving
+/// object) is bounded by its placed parts' box.
+fn gate_unbounded_parts(
+    parts: &mut [Part],
+    members: &[Member],
+    grid: Option<[u32; 3]>,
+    to_placed: &Transform,
+) {
+    let all =
+        members.first().map_or(0, |m| m.parts.start)..members.last().map_or(0, |m| m.parts.end);
     if parts[all].iter().all(|p| p.shape.bounds().is_some()) {
         return;
     }
-    let gate = members
+    let to_local = if to_placed.is_identity() {
+        None
+    } else {
+        to_placed.inverse()
+    };
+    // Each member's box in the aggregate's space.
+    let boxes: Vec<Option<Aabb>> = members
         .iter()
-        .flat_map(|m| parts[m.clone()].iter())
-        .filter_map(|p| p.shape.bounded_parts_box())
+        .map(|m| match m.rayshade_box {
+            RayshadeBox::Bounded(b) => Some(b),
+            RayshadeBox::Unbounded => None,
+            RayshadeBox::Unknown => {
+                let placed = parts[m.parts.clone()]
+                    .iter()
+                    .filter_map(|p| p.shape.bounded_parts_box())
+                    .reduce(Aabb::union)?;
+                Some(match &to_local {
+                    Some(t) => corners_box(t, placed),
+                    None => placed,
+                })
+            }
+        })
+        .collect();
+    let aggregate = boxes
+        .iter()
+        .flatten()
+        .copied()
         .fold(Aabb::EMPTY, Aabb::union);
-    if gate.is_empty() {
+    if aggregate.is_empty() {
         return;
     }
-    for member in members {
-        let member = &mut parts[member.clone()];
-        if member.iter().all(|p| p.shape.bounded_parts_box().is_none()) {
-            // An unbounded member (a plane, a list of planes): always tested.
+    // Under a translation alone (the world's, toward the scene's origin)
+    // the boxes move instead of every ray.
+    let (aggregate, boxes, to_local) = if to_local.is_some() && to_placed.is_translation() {
+        let shift = |b: Aabb| Aabb::new(to_placed.apply_point(b.min), to_placed.apply_point(b.max));
+        let boxes = boxes.into_iter().map(|b| b.map(shift)).collect();
+        (shift(aggregate), boxes, None)
+    } else {
+        (aggregate, boxes, to_local)
+    };
+    for (member, member_box) in members.iter().zip(&boxes) {
+        // An unbounded member (a plane, a list of planes): always tested.
+        let Some(member_box) = member_box else {
             continue;
-        }
+        };
+        let gate = match grid {
+            Some(voxels) => Gate::GridMember(GridMember::new(aggregate, voxels, *member_box)),
+            None => Gate::Box(aggregate),
+        };
+        let gate = PlacedGate { gate, to_local };
         // Its planes, and a shared instance holding one (unbounded as a
         // whole; its bounded parts lie inside the gate anyway).
-        for part in member.iter_mut().filter(|p| p.shape.bounds().is_none()) {
-            part.shape = Shape::Gated(Arc::new(GatedShape::new(part.shape.clone(), gate)));
+        for part in parts[member.parts.clone()]
+            .iter_mut()
+            .filter(|p| p.shape.bounds().is_none())
+        {
+            part.shape = Shape::Gated(Arc::new(GatedShape::new(part.shape.clone(), gate.clone())));
         }
     }
+}
+
+/// The box around the eight corners of `b` moved by `t`.
+fn corners_box(t: &Transform, b: Aabb) -> Aabb {
+    (0..8)
+        .map(|corner| {
+            Vec3::new(
+                if corner & 1 == 0 { b.min.x } else { b.max.x },
+                if corner & 2 == 0 { b.min.y } else { b.max.y },
+                if corner & 4 == 0 { b.min.z } else { b.max.z },
+            )
+        })
+        .fold(Aabb::EMPTY, |acc, p| acc.grow(t.apply_point(p)))
 }
 
 /// What makes an instance with no textures and no motion of its own what it
@@ -1092,7 +1187,7 @@ fn transform_bits(t: &Transform) -> [u32; 12] {
 /// chains of instances cost no more than `limit` steps.
 fn count_primitives_up_to(object: &ObjectDesc, limit: usize) -> usize {
     match &object.shape {
-        ShapeDesc::List { children } | ShapeDesc::Csg { children, .. } => {
+        ShapeDesc::List { children, .. } | ShapeDesc::Csg { children, .. } => {
             let mut total = 0;
             for child in children {
                 total += count_primitives_up_to(child, limit - total);

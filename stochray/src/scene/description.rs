@@ -270,7 +270,7 @@ impl SceneDescription {
                     add(InputKind::Heightfield, path, &object.location)
                 }
                 ShapeDesc::Mesh { path } => add(InputKind::Mesh, path, &object.location),
-                ShapeDesc::List { children } | ShapeDesc::Csg { children, .. } => {
+                ShapeDesc::List { children, .. } | ShapeDesc::Csg { children, .. } => {
                     pending.extend(children.iter().rev());
                 }
                 ShapeDesc::Instance { object: body, .. } if visited.insert(Arc::as_ptr(body)) => {
@@ -710,10 +710,13 @@ pub enum ShapeDesc {
     Mesh {
         path: PathBuf,
     },
-    /// `list ... end` and `grid X Y Z ... end`: a group of objects (the grid's
-    /// voxel counts are not needed; the BVH serves both).
+    /// `list ... end` and `grid X Y Z ... end`: a group of objects. The BVH
+    /// serves both; a grid's voxel counts (`grid: Some([x, y, z])`) only
+    /// decide which rays see a plane inside one of its members, as
+    /// Rayshade's voxel walk does (`geometry::gated`).
     List {
         children: Vec<ObjectDesc>,
+        grid: Option<[u32; 3]>,
     },
     /// `union`, `intersect`, `difference` of closed objects; more than two
     /// children combine from the left (`a - b - c` is `(a - b) - c`).

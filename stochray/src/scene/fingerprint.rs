@@ -389,8 +389,9 @@ impl<'a> Encoder<'a> {
                 self.option(motion, |e, m| m.encode(e));
             }
             match shape {
-                ShapeDesc::List { children } => {
+                ShapeDesc::List { children, grid } => {
                     self.u8(100);
+                    self.option(grid, |e, counts| counts.iter().for_each(|&n| e.u32(n)));
                     self.len(children.len());
                     pending.extend(children.iter().rev());
                 }

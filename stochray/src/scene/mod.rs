@@ -5,6 +5,7 @@ mod builder;
 pub mod description;
 mod fingerprint;
 pub mod model;
+mod rayshade_boxes;
 mod rayshade_sizes;
 
 pub use builder::{build, build_frame};

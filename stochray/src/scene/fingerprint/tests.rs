@@ -114,6 +114,7 @@ fn base() -> SceneDescription {
     desc.objects.push(ObjectDesc::new(
         ShapeDesc::List {
             children: vec![sphere, instance],
+            grid: None,
         },
         None,
         at(),
@@ -129,7 +130,7 @@ fn surface(d: &mut SceneDescription) -> &mut Surface {
 
 fn sphere(d: &mut SceneDescription) -> &mut ObjectDesc {
     match &mut d.objects[0].shape {
-        ShapeDesc::List { children } => &mut children[0],
+        ShapeDesc::List { children, .. } => &mut children[0],
         _ => unreachable!(),
     }
 }
@@ -272,7 +273,7 @@ const MUTATIONS: &[Mutation] = &[
         }
     }),
     ("list to union", |d| {
-        let ShapeDesc::List { children } = d.objects[0].shape.clone() else {
+        let ShapeDesc::List { children, .. } = d.objects[0].shape.clone() else {
             unreachable!()
         };
         d.objects[0].shape = ShapeDesc::Csg {
@@ -281,7 +282,7 @@ const MUTATIONS: &[Mutation] = &[
         };
     }),
     ("instance name", |d| {
-        let ShapeDesc::List { children } = &mut d.objects[0].shape else {
+        let ShapeDesc::List { children, .. } = &mut d.objects[0].shape else {
             unreachable!()
         };
         if let ShapeDesc::Instance { name, .. } = &mut children[1].shape {
@@ -289,7 +290,7 @@ const MUTATIONS: &[Mutation] = &[
         }
     }),
     ("instance body", |d| {
-        let ShapeDesc::List { children } = &mut d.objects[0].shape else {
+        let ShapeDesc::List { children, .. } = &mut d.objects[0].shape else {
             unreachable!()
         };
         if let ShapeDesc::Instance { object, .. } = &mut children[1].shape {
@@ -299,7 +300,7 @@ const MUTATIONS: &[Mutation] = &[
         }
     }),
     ("object moved out of the list", |d| {
-        let ShapeDesc::List { children } = &mut d.objects[0].shape else {
+        let ShapeDesc::List { children, .. } = &mut d.objects[0].shape else {
             unreachable!()
         };
         let last = children.pop().unwrap();
