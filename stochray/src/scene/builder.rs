@@ -1022,18 +1022,22 @@ fn rayshade_texture_chain(written: &AnimatedTransform) -> AnimatedTransform {
     }
 }
 
-/// One member of an aggregate: its parts in the builder's output and
-/// Rayshade's box of it (in the aggregate's space).
-struct Member {
+/// One member of an aggregate: the objects it was written as (one object,
+/// or a run of triangles built as one mesh) and its parts in the builder's
+/// output.
+struct Member<'a> {
+    objects: &'a [ObjectDesc],
     parts: std::ops::Range<usize>,
-    rayshade_box: RayshadeBox,
 }
 
-impl Member {
-    /// The member written as `objects` (one object, or a run of triangles
-    /// built as one mesh) whose parts are `parts`.
-    fn of(objects: &[ObjectDesc], parts: std::ops::Range<usize>) -> Member {
-        let rayshade_box = objects
+impl Member<'_> {
+    fn of(objects: &[ObjectDesc], parts: std::ops::Range<usize>) -> Member<'_> {
+        Member { objects, parts }
+    }
+
+    /// Rayshade's box of the member, in the aggregate's space.
+    fn rayshade_box(&self) -> RayshadeBox {
+        self.objects
             .iter()
             .map(rayshade_box)
             .reduce(|a, b| match (a, b) {
@@ -1046,11 +1050,7 @@ impl Member {
                 }
                 _ => RayshadeBox::Unbounded,
             })
-            .unwrap_or(RayshadeBox::Unbounded);
-        Member {
-            parts,
-            rayshade_box,
-        }
+            .unwrap_or(RayshadeBox::Unbounded)
     }
 }
 
@@ -1085,7 +1085,7 @@ fn gate_unbounded_parts(
     // Each member's box in the aggregate's space.
     let boxes: Vec<Option<Aabb>> = members
         .iter()
-        .map(|m| match m.rayshade_box {
+        .map(|m| match m.rayshade_box() {
             RayshadeBox::Bounded(b) => Some(b),
             RayshadeBox::Unbounded => None,
             RayshadeBox::Unknown => {

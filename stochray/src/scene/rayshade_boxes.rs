@@ -41,10 +41,8 @@ impl Bounds {
         for p in points {
             let p = [p.x as f64, p.y as f64, p.z as f64];
             let b = b.get_or_insert(Bounds { low: p, high: p });
-            for i in 0..3 {
-                b.low[i] = b.low[i].min(p[i]);
-                b.high[i] = b.high[i].max(p[i]);
-            }
+            b.low = std::array::from_fn(|i| b.low[i].min(p[i]));
+            b.high = std::array::from_fn(|i| b.high[i].max(p[i]));
         }
         b
     }
@@ -78,8 +76,8 @@ impl Bounds {
             low: origin.map(f64::from),
             high: origin.map(f64::from),
         };
-        for i in 0..3 {
-            let row = [rows[i].x as f64, rows[i].y as f64, rows[i].z as f64];
+        for (i, row) in rows.iter().enumerate() {
+            let row = [row.x as f64, row.y as f64, row.z as f64];
             for (j, m) in row.into_iter().enumerate() {
                 let (a, b) = (m * self.low[j], m * self.high[j]);
                 out.low[i] += a.min(b);
@@ -262,7 +260,11 @@ mod tests {
     use crate::error::SourceLocation;
 
     fn object(shape: ShapeDesc, transform: Transform) -> ObjectDesc {
-        let mut o = ObjectDesc::new(shape, None, SourceLocation::new("t".into(), 1, 1));
+        let mut o = ObjectDesc::new(
+            shape,
+            None,
+            SourceLocation::new(std::sync::Arc::from("t"), 1, 1),
+        );
         o.transform = transform;
         o
     }
