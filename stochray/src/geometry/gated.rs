@@ -393,14 +393,14 @@ mod tests {
 
     #[test]
     fn a_grid_admits_a_ray_whose_stretch_in_a_voxel_has_a_box_overlapping_the_member() {
-        // A grid over [0, 4]³ and a member in [0, 1]³; the ray runs along
-        // x + y = 3 at z = 0.5, never entering the member's box (x + y ≤ 2
-        // there). In one voxel, its stretch from (3, 0) to (0, 3) has the
+        // A grid over [0, 4]³ and a member in [0.2, 0.8]³; the ray runs
+        // along x + y = 3 at z = 0.5, never entering the member's box
+        // (x + y ≤ 1.6 there). In one voxel, its stretch from (3, 0) to (0, 3) has the
         // box [0, 3]² around it, which overlaps the member's: Rayshade tests
         // the member (grid.c CheckVoxel). In a 4³ grid of unit voxels the
         // member is in voxel (0, 0, 0) alone, which the ray does not cross.
         let grid = Aabb::new(v(0.0, 0.0, 0.0), v(4.0, 4.0, 4.0));
-        let member = Aabb::new(v(0.0, 0.0, 0.0), v(1.0, 1.0, 1.0));
+        let member = Aabb::new(v(0.2, 0.2, 0.2), v(0.8, 0.8, 0.8));
         let diagonal = ray([3.5, -0.5, 0.5], [-1.0, 1.0, 0.0]);
         let gated = |gate: Gate| PlacedGate {
             gate,

@@ -313,16 +313,17 @@ mod tests {
             turn,
         );
         let b = bounded(rayshade_box(&instance));
-        // Widened by 1e-5 four times (body box and instance, each twice), the
-        // inner two turned: 1.2·√½ + 2e-5·√2 + 2e-5.
-        let reach = 1.2 * std::f64::consts::FRAC_1_SQRT_2 + 2e-5 * 2f64.sqrt() + 2e-5;
+        // Widened by 1e-5 six times (the box primitive, the body list and
+        // the instance, each twice), all but the last before the turn:
+        // (1.2 + 2·5e-5)·√½ + 1e-5.
+        let reach = (1.2 + 1e-4) * std::f64::consts::FRAC_1_SQRT_2 + 1e-5;
         for (got, want) in [(b.max.x, reach), (b.max.y, reach), (-b.min.x, reach)] {
             assert!((got as f64 - want).abs() < 1e-6, "{got} vs {want}");
         }
         // The turned corners' box is what Rayshade uses, not the turned
         // box's own extent along each axis, which is the same here; the
         // plane adds nothing (unbounded).
-        assert!((b.max.z as f64 - (0.3 + 4e-5)).abs() < 1e-6);
+        assert!((b.max.z as f64 - (0.3 + 6e-5)).abs() < 1e-6);
     }
 
     #[test]
