@@ -16,8 +16,8 @@ pub use part::{
     film_bytes, film_from_bytes, is_checkpoint, merge_films, read_film, write_film, PartInfo,
 };
 pub use read::{
-    decode_image_bytes, decoded_image_bytes, image_dimensions, read_image, read_image_with_alpha,
-    read_input_file, MAX_IMAGE_FILE_BYTES, MAX_PIXELS,
+    decode_image_bytes, decoded_image_bytes, image_dimensions, read_image, read_input_file,
+    read_texture_image, TextureImage, MAX_IMAGE_FILE_BYTES, MAX_PIXELS,
 };
 pub use write::{png_bytes, write_exr_with_layers, write_image, ExrLayer};
 

@@ -38,10 +38,24 @@ pub fn read_image(path: &Path) -> Result<RgbImage> {
     decode_image_bytes(&bytes, path)
 }
 
-/// [`read_image`], and the image's alpha channel as a grey image where the
-/// file has one that Rayshade reads: a Utah RLE alpha channel (Rayshade's
-/// image textures take it as coverage). Other formats' alpha is not read.
-pub fn read_image_with_alpha(path: &Path) -> Result<(RgbImage, Option<RgbImage>)> {
+/// An image file as an image texture reads it.
+#[derive(Clone, Debug)]
+pub struct TextureImage {
+    pub image: RgbImage,
+    /// Its alpha channel as a grey image where the file has one that
+    /// Rayshade reads: a Utah RLE alpha channel (Rayshade's image textures
+    /// take it as coverage). Other formats' alpha is not read.
+    pub alpha: Option<RgbImage>,
+    /// The colour channels Rayshade's `ImageRead` finds in the file, for the
+    /// formats it reads: a Utah RLE's count (alpha aside), 3 for its raw
+    /// `W H` images (which always have 3); `None` for the other formats.
+    /// Rayshade refuses some counts for some components.
+    pub rayshade_channels: Option<u8>,
+}
+
+/// [`read_image`] for an image texture: the image, its alpha channel and
+/// Rayshade's count of its channels ([`TextureImage`]).
+pub fn read_texture_image(path: &Path) -> Result<TextureImage> {
     let bytes = read_input_file(path, MAX_IMAGE_FILE_BYTES).map_err(|e| {
         Error::file(
             path.display(),
@@ -49,9 +63,26 @@ pub fn read_image_with_alpha(path: &Path) -> Result<(RgbImage, Option<RgbImage>)
         )
     })?;
     if bytes.len() >= 2 && rle::is_rle([bytes[0], bytes[1]]) {
-        return rle::decode_with_alpha(&bytes).map_err(|m| Error::file(path.display(), m));
+        let (image, alpha, channels) =
+            rle::decode_with_alpha(&bytes).map_err(|m| Error::file(path.display(), m))?;
+        return Ok(TextureImage {
+            image,
+            alpha,
+            rayshade_channels: Some(channels),
+        });
     }
-    Ok((decode_image_bytes(&bytes, path)?, None))
+    if let Some(image) = decode_rayshade_raw(&bytes) {
+        return Ok(TextureImage {
+            image: image.map_err(|m| Error::file(path.display(), m))?,
+            alpha: None,
+            rayshade_channels: Some(3),
+        });
+    }
+    Ok(TextureImage {
+        image: decode_image_bytes(&bytes, path)?,
+        alpha: None,
+        rayshade_channels: None,
+    })
 }
 
 /// The largest image file we read: a raw float RGBA image of [`MAX_PIXELS`]

@@ -73,8 +73,12 @@ impl<'a> Bytes<'a> {
         Ok(slice)
     }
 
-    fn at_end(&self) -> bool {
-        self.at >= self.data.len()
+    /// The next `n` bytes, or as many as are left.
+    fn take_up_to(&mut self, n: usize) -> &'a [u8] {
+        let start = self.at.min(self.data.len());
+        let end = start.saturating_add(n).min(self.data.len());
+        self.at = end;
+        &self.data[start..end]
     }
 }
 
@@ -84,14 +88,14 @@ fn truncated() -> String {
 
 /// Decodes a whole RLE file into an image with row 0 at the top.
 pub(super) fn decode(data: &[u8]) -> Result<RgbImage, String> {
-    decode_with_alpha(data).map(|(image, _)| image)
+    decode_with_alpha(data).map(|(image, _, _)| image)
 }
 
-/// [`decode`], and the alpha channel when the file has one, as a grey image
-/// (0 to 1, row 0 at the top). Pixels the file never paints have alpha 0, as
+/// [`decode`], the alpha channel when the file has one, as a grey image
+/// (0 to 1, row 0 at the top), and the number of colour channels. Pixels the file never paints have alpha 0, as
 /// the toolkit's `rle_getrow` clears them (or leaves the fresh memory Rayshade
 /// reads them into).
-pub(super) fn decode_with_alpha(data: &[u8]) -> Result<(RgbImage, Option<RgbImage>), String> {
+pub(super) fn decode_with_alpha(data: &[u8]) -> Result<(RgbImage, Option<RgbImage>, u8), String> {
     let mut bytes = Bytes { data, at: 0 };
     if bytes.take(2)? != MAGIC {
         return Err("not an RLE image".to_owned());
@@ -163,21 +167,27 @@ pub(super) fn decode_with_alpha(data: &[u8]) -> Result<(RgbImage, Option<RgbImag
         .collect();
     let mut alpha = (flags & FLAG_ALPHA != 0).then(|| vec![0u8; w * h]);
 
+    // The instructions, read as the toolkit's `rle_getrow` reads them for
+    // Rayshade's `ImageRead`, which asks for every row of the header's height
+    // and never looks at the end of the file: a file cut short keeps what it
+    // painted before the cut (an instruction's operand cut off paints as
+    // `rle_getrow` paints it, below), and the rows after it stay as they were
+    // cleared. Only an unknown instruction stops, as it stops the toolkit.
     let mut row = 0usize; // counted from the bottom, relative to y_origin
     let mut channel = 0usize;
     let mut x = 0usize; // relative to x_origin
     loop {
-        if bytes.at_end() {
-            // Tolerate a missing EOF instruction once every row has been reached.
-            if row + 1 >= h {
-                break;
-            }
-            return Err(truncated());
-        }
-        let opcode = bytes.u8()?;
-        let short_operand = bytes.u8()?;
+        let Ok(instruction) = bytes.take(2) else {
+            break; // the end of the file, with or without an EOF instruction
+        };
+        let (opcode, short_operand) = (instruction[0], instruction[1]);
         let operand = if opcode & LONG_OPERAND != 0 {
-            usize::from(bytes.u16()?)
+            match bytes.u16() {
+                Ok(operand) => usize::from(operand),
+                // Cut inside a long operand: the toolkit's count comes out
+                // negative and nothing more is painted.
+                Err(_) => break,
+            }
         } else {
             usize::from(short_operand)
         };
@@ -193,23 +203,28 @@ pub(super) fn decode_with_alpha(data: &[u8]) -> Result<(RgbImage, Option<RgbImag
             OP_SKIP_PIXELS => x = x.saturating_add(operand),
             OP_BYTE_DATA => {
                 let count = operand + 1;
-                let values = bytes.take(count + (count & 1))?;
-                match (&mut alpha, channel) {
-                    (Some(a), ALPHA_CHANNEL) => {
-                        paint(std::slice::from_mut(a), 0, row, x, w, h, &values[..count])
-                    }
-                    _ => paint(&mut planes, channel, row, x, w, h, &values[..count]),
+                // Cut inside the data: `fread` paints the bytes that are there.
+                let values = bytes.take_up_to(count + (count & 1));
+                let painted = &values[..count.min(values.len())];
+                if let Some((planes, plane)) = plane_of(&mut planes, &mut alpha, channel) {
+                    paint(planes, plane, row, x, w, h, painted);
+                }
+                if painted.len() < count {
+                    break;
                 }
                 x = x.saturating_add(count);
             }
             OP_RUN_DATA => {
                 let count = operand + 1;
-                let value = (bytes.u16()? & 0xFF) as u8;
-                match (&mut alpha, channel) {
-                    (Some(a), ALPHA_CHANNEL) => {
-                        paint_run(std::slice::from_mut(a), 0, row, x, w, h, value, count)
-                    }
-                    _ => paint_run(&mut planes, channel, row, x, w, h, value, count),
+                // The value is the low byte of a 16-bit word; cut before it,
+                // `getc`'s EOF (−1) makes it 255.
+                let word = bytes.take_up_to(2);
+                let value = word.first().copied().unwrap_or(0xFF);
+                if let Some((planes, plane)) = plane_of(&mut planes, &mut alpha, channel) {
+                    paint_run(planes, plane, row, x, w, h, value, count);
+                }
+                if word.len() < 2 {
+                    break;
                 }
                 x = x.saturating_add(count);
             }
@@ -269,7 +284,21 @@ pub(super) fn decode_with_alpha(data: &[u8]) -> Result<(RgbImage, Option<RgbImag
         height: u32::from(height),
         pixels,
     };
-    Ok((image, alpha))
+    Ok((image, alpha, channel_count as u8))
+}
+
+/// The planes and the index in them that channel `channel` paints: the
+/// alpha plane for channel 255 when the file has one (else nothing).
+fn plane_of<'p>(
+    planes: &'p mut [Vec<u8>],
+    alpha: &'p mut Option<Vec<u8>>,
+    channel: usize,
+) -> Option<(&'p mut [Vec<u8>], usize)> {
+    match (alpha, channel) {
+        (Some(a), ALPHA_CHANNEL) => Some((std::slice::from_mut(a), 0)),
+        (None, ALPHA_CHANNEL) => None,
+        _ => Some((planes, channel)),
+    }
 }
 
 /// Writes `values` into one row of a plane, ignoring alpha, extra channels and
@@ -283,7 +312,7 @@ fn paint(
     height: usize,
     values: &[u8],
 ) {
-    if channel == ALPHA_CHANNEL || channel >= planes.len() || row >= height || x >= width {
+    if channel >= planes.len() || row >= height || x >= width {
         return;
     }
     let n = values.len().min(width - x);
@@ -302,7 +331,7 @@ fn paint_run(
     value: u8,
     count: usize,
 ) {
-    if channel == ALPHA_CHANNEL || channel >= planes.len() || row >= height || x >= width {
+    if channel >= planes.len() || row >= height || x >= width {
         return;
     }
     let n = count.min(width - x);
@@ -427,7 +456,8 @@ mod tests {
             0,
         ];
         bytes.extend_from_slice(ops);
-        let (image, alpha) = decode_with_alpha(&bytes).unwrap();
+        let (image, alpha, channels) = decode_with_alpha(&bytes).unwrap();
+        assert_eq!(channels, 3);
         let alpha = alpha.expect("the file has alpha");
         assert_eq!((alpha.width, alpha.height), (3, 2));
         // Row 0 is the top: the file's second scanline.
@@ -450,31 +480,108 @@ mod tests {
         );
     }
 
+    /// A 3 × 3 grey file (`flags`, background `background` when given):
+    /// bytes 10 20 30 on the bottom row, 40 50 60 on the middle one, a run
+    /// of 70 on the top one, then EOF. Returns the bytes and the offsets of
+    /// the middle row's data and of the top row's run value.
+    fn three_rows(flags: u8, background: Option<u8>) -> (Vec<u8>, usize, usize) {
+        let mut out = MAGIC.to_vec();
+        for v in [0u16, 0, 3, 3] {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        let flags = flags
+            | if background.is_none() {
+                FLAG_NO_BACKGROUND
+            } else {
+                0
+            };
+        out.extend_from_slice(&[flags, 1, 8, 0, 0]);
+        out.push(background.unwrap_or(0)); // the background, or the filler
+        out.extend_from_slice(&[OP_SET_COLOR, 0, OP_BYTE_DATA, 2, 10, 20, 30, 0]);
+        out.extend_from_slice(&[OP_SKIP_LINES, 1, OP_SET_COLOR, 0, OP_BYTE_DATA, 2]);
+        let middle = out.len();
+        out.extend_from_slice(&[40, 50, 60, 0, OP_SKIP_LINES, 1, OP_SET_COLOR, 0]);
+        out.extend_from_slice(&[OP_RUN_DATA, 2]);
+        let top = out.len();
+        out.extend_from_slice(&[70, 0, OP_EOF, 0]);
+        (out, middle, top)
+    }
+
+    /// The grey values, top row first.
+    fn greys(image: &RgbImage) -> Vec<u8> {
+        image
+            .pixels
+            .iter()
+            .map(|c| (c.x * 255.0).round() as u8)
+            .collect()
+    }
+
     #[test]
-    fn truncation_and_garbage_are_errors_not_panics() {
+    fn a_file_cut_short_keeps_what_it_painted_as_rle_getrow_reads_it() {
+        let (full, middle, top) = three_rows(0, None);
+        assert_eq!(
+            greys(&decode(&full).unwrap()),
+            [70, 70, 70, 40, 50, 60, 10, 20, 30]
+        );
+        // Cut inside the middle row's data: `fread` paints the two bytes
+        // there; the rows after stay cleared (0 without a background).
+        let image = decode(&full[..middle + 2]).unwrap();
+        assert_eq!(greys(&image), [0, 0, 0, 40, 50, 0, 10, 20, 30]);
+        // Cut before the run's value: `getc`'s EOF makes the value 255; with
+        // one byte of the value there, that byte.
+        assert_eq!(greys(&decode(&full[..top]).unwrap())[..3], [255; 3]);
+        assert_eq!(greys(&decode(&full[..top + 1]).unwrap())[..3], [70; 3]);
+        // Without the EOF instruction the image is whole.
+        assert_eq!(
+            greys(&decode(&full[..full.len() - 2]).unwrap()),
+            greys(&decode(&full).unwrap())
+        );
+        // A header and nothing else: every row is cleared.
+        assert_eq!(greys(&decode(&full[..16]).unwrap()), [0; 9]);
+        // Clear-first with a background: the rows the cut leaves are that
+        // colour.
+        let (cleared, middle, _) = three_rows(FLAG_CLEAR_FIRST, Some(99));
+        let image = decode(&cleared[..middle]).unwrap();
+        assert_eq!(greys(&image), [99, 99, 99, 99, 99, 99, 10, 20, 30]);
+        // A header cut short is refused (Rayshade: "Error reading header").
+        for keep in 0..16 {
+            assert!(
+                decode(&full[..keep]).is_err(),
+                "accepted a header of {keep}"
+            );
+        }
+    }
+
+    #[test]
+    fn cuts_and_garbage_never_panic_and_unknown_instructions_are_errors() {
         let full = encode(5, 4, &[vec![7; 20], (0..20).collect(), vec![1; 20]], false);
-        for keep in 0..full.len() - 2 {
-            // A cut before the last row is an error (the last row may lack its
-            // EOF instruction, as the toolkit itself tolerates); none may panic.
-            let result = decode(&full[..keep]);
-            if keep < full.len() - 24 {
-                assert!(
-                    result.is_err(),
-                    "accepted a file cut at {keep} of {}",
-                    full.len()
-                );
-            }
+        for keep in 16..full.len() {
+            assert!(decode(&full[..keep]).is_ok(), "refused a cut at {keep}");
         }
         let mut corrupt = full.clone();
         let header_end = 16;
-        corrupt[header_end] = 0x3F; // not an instruction
-        assert!(decode(&corrupt).is_err());
+        corrupt[header_end] = 0x3F; // not an instruction: rle_getrow exits
+        assert!(decode(&corrupt)
+            .unwrap_err()
+            .contains("unknown instruction"));
         // Flipping every byte after the header must never panic.
         for i in header_end..full.len() {
             let mut bytes = full.clone();
             bytes[i] ^= 0xA5;
             let _ = decode(&bytes);
         }
+    }
+
+    #[test]
+    fn the_colour_channel_count_is_reported_and_extra_channels_dropped() {
+        let grey_and_more = encode(2, 1, &[vec![51, 102], vec![255, 255]], false);
+        let (image, alpha, channels) = decode_with_alpha(&grey_and_more).unwrap();
+        assert_eq!((channels, alpha.is_none()), (2, true));
+        assert_eq!(image.pixels, vec![Color::splat(0.2), Color::splat(0.4)]);
+        let four = encode(1, 1, &[vec![51], vec![102], vec![153], vec![204]], false);
+        let (image, _, channels) = decode_with_alpha(&four).unwrap();
+        assert_eq!(channels, 4);
+        assert_eq!(image.pixels, vec![Color::new(0.2, 0.4, 0.6)]);
     }
 
     #[test]

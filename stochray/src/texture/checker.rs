@@ -39,7 +39,7 @@
 //! point-sampled in z, and takes Rayshade's cell there.
 
 use super::{blend_surfaces, footprint_ellipse, TextureContext, TextureFilter};
-use crate::math::Vec3;
+use crate::math::{Transform, Vec3};
 use crate::shading::Surface;
 
 #[derive(Clone, Debug)]
@@ -64,9 +64,45 @@ impl CheckerTexture {
     }
 
     pub fn apply(&self, ctx: &TextureContext, surface: &mut Surface) {
-        let p = rayshade_side_of_boundaries_along(ctx.texture_point(), ctx.normal, |axis, k| {
-            rayshade_face_coordinate(ctx.ray_origin, ctx.ray_dir, axis, k)
+        self.apply_with_exact(ctx, surface, |axis, k| exact_in_texture_space(ctx, axis, k));
+    }
+
+    /// [`CheckerTexture::apply`] for a texture with its own transforms: `ctx`
+    /// in texture space, `model` the same hit in model space, `to_texture`
+    /// the map between them. On a face perpendicular to an axis of model
+    /// space (a floor under a turned board) the side of a cell boundary is
+    /// the one Rayshade's double-precision point lands on
+    /// ([`rayshade_texture_coordinate`]).
+    pub(super) fn apply_placed(
+        &self,
+        ctx: &TextureContext,
+        model: &TextureContext,
+        to_texture: &Transform,
+        surface: &mut Surface,
+    ) {
+        self.apply_with_exact(ctx, surface, |axis, k| {
+            // On k = 0 the tiny terms of a turn decide the sign; on other
+            // integers they are mostly absorbed by the rounding at k's
+            // magnitude, and the texture-space rule matches the oracle
+            // better (a box top z = 2 under `rotate 0 1 0 180`: 52 dB with
+            // it, 20 dB with the double-precision sum; not understood yet).
+            let turned = (k == 0.0)
+                .then(|| rayshade_texture_coordinate(model, to_texture, axis, k))
+                .flatten();
+            turned.unwrap_or_else(|| exact_in_texture_space(ctx, axis, k))
         });
+    }
+
+    /// The board at `ctx`, where `exact(axis, k)` gives the coordinate
+    /// Rayshade has for a texture-space coordinate within roundoff of the
+    /// integer k.
+    fn apply_with_exact(
+        &self,
+        ctx: &TextureContext,
+        surface: &mut Surface,
+        exact: impl Fn(usize, f32) -> f64,
+    ) {
+        let p = rayshade_side_of_boundaries_along(ctx.texture_point(), exact);
         let widths = match self.filter {
             TextureFilter::Nearest | TextureFilter::Bilinear => Vec3::ZERO,
             TextureFilter::Trilinear => isotropic_widths(ctx),
@@ -110,20 +146,15 @@ fn on_boundary_tolerance(t: f32) -> f32 {
 /// roundoff) moved just into the cell Rayshade gives it: above k for k > 0,
 /// below k for k ≤ 0. Between integers nothing moves.
 pub fn rayshade_side_of_boundaries(p: Vec3) -> Vec3 {
-    rayshade_side_of_boundaries_along(p, Vec3::ZERO, |_, k| f64::from(k))
+    rayshade_side_of_boundaries_along(p, |_, k| f64::from(k))
 }
 
-/// [`rayshade_side_of_boundaries`] at a point of a surface whose normal is
-/// `normal`: where the surface is a face perpendicular to axis a lying on the
-/// integer k, `face(a, k)` gives the coordinate Rayshade's double-precision
-/// hit point has there, and its side of k decides (exactly k: the rule above).
-fn rayshade_side_of_boundaries_along(
-    p: Vec3,
-    normal: Vec3,
-    face: impl Fn(usize, f32) -> f64,
-) -> Vec3 {
+/// [`rayshade_side_of_boundaries`] where `exact(a, k)` gives the coordinate
+/// Rayshade's double-precision point has along axis a when ours lies on the
+/// integer k (within roundoff): its side of k decides, and exactly k follows
+/// the rule above.
+fn rayshade_side_of_boundaries_along(p: Vec3, exact: impl Fn(usize, f32) -> f64) -> Vec3 {
     let mut q = [p.x, p.y, p.z];
-    let n = [normal.x, normal.y, normal.z];
     for axis in 0..3 {
         let t = q[axis];
         let k = round_by_cast(t);
@@ -131,11 +162,7 @@ fn rayshade_side_of_boundaries_along(
         if (t - k).abs() > tolerance {
             continue;
         }
-        let exact = if n[axis].abs() > FACE_NORMAL_COS {
-            face(axis, k)
-        } else {
-            f64::from(k)
-        };
+        let exact = exact(axis, k);
         let above = if exact == f64::from(k) {
             k > 0.0
         } else {
@@ -148,6 +175,50 @@ fn rayshade_side_of_boundaries_along(
         };
     }
     Vec3::new(q[0], q[1], q[2])
+}
+
+/// Rayshade's coordinate along `axis` for a point of `ctx` (in texture space)
+/// lying on the integer k: on a face perpendicular to that axis, where its
+/// hit point lands ([`rayshade_face_coordinate`]); elsewhere k itself.
+fn exact_in_texture_space(ctx: &TextureContext, axis: usize, k: f32) -> f64 {
+    if ctx.normal[axis].abs() > FACE_NORMAL_COS {
+        rayshade_face_coordinate(ctx.ray_origin, ctx.ray_dir, axis, k)
+    } else {
+        f64::from(k)
+    }
+}
+
+/// Coordinate `axis` of the texture-space point as Rayshade computes it, in
+/// double precision, when ours lies on the integer k, at a hit on a face
+/// perpendicular to an axis b of model space: the model-space point carried
+/// by the model-to-texture transform (`PointTransform`: x·m₀ + y·m₁ + z·m₂ +
+/// t, in that order), with coordinate b where Rayshade's o + t·d lands on
+/// the face ([`rayshade_face_coordinate`]). The face is the one this
+/// coordinate maps to k (its plane b = (k − t)/m_b, the number written in
+/// the file, rounded to it); our own hit point is a few ulps off it. Under a
+/// turn the coordinate is then a sum of that roundoff and terms as small as
+/// cos 90° = 6·10⁻¹⁷ times the other coordinates, and its sign decides the
+/// cell (a floor z = 0 under `rotate 1 0 0 90` takes one cell where y > 0
+/// and the other where y < 0). `None` off such faces.
+fn rayshade_texture_coordinate(
+    model: &TextureContext,
+    to_texture: &Transform,
+    axis: usize,
+    k: f32,
+) -> Option<f64> {
+    let (n, p) = (model.normal, model.point);
+    let face_axis = (0..3).find(|&b| n[b].abs() > FACE_NORMAL_COS)?;
+    let row = to_texture.rows[axis];
+    let offset = f64::from(to_texture.translation[axis]);
+    let mut q = [f64::from(p.x), f64::from(p.y), f64::from(p.z)];
+    let along = f64::from(row[face_axis]);
+    // Only where the face itself brings the coordinate to k: otherwise it
+    // lies on k along a line of the face, and our point is as good as any.
+    if along.abs() > 1e-3 * f64::from(row.length()) {
+        let face = ((f64::from(k) - offset) / along) as f32;
+        q[face_axis] = rayshade_face_coordinate(model.ray_origin, model.ray_dir, face_axis, face);
+    }
+    Some(q[0] * f64::from(row.x) + q[1] * f64::from(row.y) + q[2] * f64::from(row.z) + offset)
 }
 
 /// A surface whose normal is within about 0.8° of an axis counts as a face
@@ -375,8 +446,9 @@ mod tests {
             assert!(z >= 0.0, "{z}");
             let exact = [f64::from(target.x) + 0.25, 0.5, z];
             let point = Vec3::new(exact[0] as f32, 0.5, 0.0);
-            let ctx_point = rayshade_side_of_boundaries_along(point, Vec3::Z, |axis, k| {
-                rayshade_face_coordinate(origin, dir, axis, k)
+            let ctx_point = rayshade_side_of_boundaries_along(point, |axis, k| match axis {
+                2 => rayshade_face_coordinate(origin, dir, axis, k),
+                _ => f64::from(k),
             });
             assert_eq!(is_other(ctx_point), rayshade_is_other(exact), "{target:?}");
             if z > 0.0 {
@@ -387,6 +459,53 @@ mod tests {
         }
         // Both happen, so the test sees both sides.
         assert!(above > 100 && on > 100, "{above} above, {on} on");
+    }
+
+    #[test]
+    fn a_floor_under_a_quarter_turn_takes_the_cell_of_rayshades_tiny_terms() {
+        // `plane 0 0 0 0 0 1 texture checker red rotate 1 0 0 90`. Rayshade's
+        // rotation (rotate.c, axis x, c = cos 90° = 6.1e-17 in double) has
+        // rows (1 0 0) (0 c 1) (0 −1 c), and MatrixInvert's cofactors give
+        // the model-to-texture rows (1 −0 0) (−0 c −1) (0 1 c): a floor point
+        // (x, y, z) goes to (x, c·y + z, −y + c·z), z being 0 or an ulp above
+        // (o + t·d). Its texture y is a few 1e-17 of either sign, and
+        // checker.c's (int)(t > 0 ? t : 1 − t) puts y > 0 and y < 0 in
+        // different cells (measured on the oracle: the floor's halves differ).
+        let c = std::f64::consts::FRAC_PI_2.cos();
+        let to_texture = Transform::rotate(Vec3::X, 90.0).unwrap().inverse().unwrap();
+        let origin = Vec3::new(0.3, -8.0, 5.0);
+        let (mut positive, mut negative) = (0, 0);
+        for i in 0..2000 {
+            let (u, v) = (random(2 * i), random(2 * i + 1));
+            let target = Vec3::new(u * 20.0 - 10.0, v * 20.0 - 10.0, 0.0);
+            let dir = (target - origin).normalize();
+            let z = rayshade_face_coordinate(origin, dir, 2, 0.0);
+            let (x, y) = (f64::from(target.x), f64::from(target.y));
+            let rayshade = [x, c * y + z, -y + c * z];
+            let model = TextureContext {
+                point: target,
+                normal: Vec3::Z,
+                ray_dir: dir,
+                ray_origin: origin,
+                ..TextureContext::default()
+            };
+            let texture = TextureContext {
+                point: to_texture.apply_point(target),
+                normal: to_texture.apply_vector(Vec3::Z),
+                ..model
+            };
+            let point = rayshade_side_of_boundaries_along(texture.point, |axis, k| {
+                rayshade_texture_coordinate(&model, &to_texture, axis, k)
+                    .unwrap_or_else(|| exact_in_texture_space(&texture, axis, k))
+            });
+            assert_eq!(is_other(point), rayshade_is_other(rayshade), "{target:?}");
+            if rayshade[1] > 0.0 {
+                positive += 1;
+            } else {
+                negative += 1;
+            }
+        }
+        assert!(positive > 500 && negative > 500, "{positive} / {negative}");
     }
 
     #[test]

@@ -73,10 +73,10 @@ use std::sync::Arc;
 
 use crate::error::{Error, Result, SourceLocation};
 use crate::geometry::Transform;
-use crate::image_io::read_image_with_alpha;
+use crate::image_io::read_texture_image;
 use crate::math::{Color, Vec2, Vec3};
 pub use crate::scene::description::TextureFilter;
-use crate::scene::description::{Mapping, SurfaceId, TextureDesc, TextureKind};
+use crate::scene::description::{Mapping, SurfaceComponent, SurfaceId, TextureDesc, TextureKind};
 use crate::shading::Surface;
 
 /// What a texture needs to know about a hit.
@@ -343,9 +343,15 @@ impl Texture {
                 self.pattern
                     .apply_mapped(&mapped, surface, &mut model_normal);
             }
-            None => self
-                .pattern
-                .apply_solid(&space.solid(&model), surface, &mut model_normal),
+            None => {
+                let solid = space.solid(&model);
+                match (&self.pattern, space.model_to_texture()) {
+                    (Pattern::Checker(checker), Some(to_texture)) => {
+                        checker.apply_placed(&solid, &model, to_texture, surface)
+                    }
+                    _ => self.pattern.apply_solid(&solid, surface, &mut model_normal),
+                }
+            }
         }
         if model_normal != before {
             *normal = space.normal_to_world(model_normal);
@@ -539,7 +545,9 @@ pub fn blend_surfaces(surface: &mut Surface, other: &Surface, other_weight: f32)
 }
 
 /// A decoded, mip-mapped picture and its coverage (alpha), if it has one.
-type CachedImage = (Arc<MipMap>, Option<Arc<MipMap>>);
+/// An image, its alpha, and Rayshade's count of its colour channels
+/// ([`crate::image_io::TextureImage::rayshade_channels`]).
+type CachedImage = (Arc<MipMap>, Option<Arc<MipMap>>, Option<u8>);
 
 /// Caches decoded, mip-mapped images and colour maps by canonical path so a
 /// file is loaded once per scene.
@@ -610,7 +618,18 @@ impl TextureLoader {
                         ),
                     )
                 })?;
-                let (image, alpha) = image;
+                let (image, alpha, channels) = image;
+                if let Some(reason) =
+                    channels.and_then(|channels| refused_channels(channels, image_desc.component))
+                {
+                    return Err(Error::scene(
+                        location,
+                        format!(
+                            "cannot use texture '{}': {reason}",
+                            image_desc.file.display()
+                        ),
+                    ));
+                }
                 let textsurf = image_desc.textsurf.map(surface_of);
                 Pattern::Image(
                     ImageTexture::new(image, image_desc, textsurf)
@@ -836,17 +855,50 @@ impl TextureLoader {
         if let Some(image) = self.images.get(&canonical) {
             return Ok(image.clone());
         }
-        let (image, alpha) = read_image_with_alpha(&canonical).map_err(|e| match e {
+        let read = read_texture_image(&canonical).map_err(|e| match e {
             Error::File { message, .. } => message,
             other => other.to_string(),
         })?;
         let entry = (
-            Arc::new(MipMap::new(image)),
-            alpha.map(|a| Arc::new(MipMap::new(a))),
+            Arc::new(MipMap::new(read.image)),
+            read.alpha.map(|a| Arc::new(MipMap::new(a))),
+            read.rayshade_channels,
         );
         self.images.insert(canonical, entry.clone());
         Ok(entry)
     }
+}
+
+/// Why Rayshade will not texture with an image of `channels` colour channels
+/// (in a format it reads: Utah RLE, its raw images) for `component`, or
+/// `None` where it does. `ImageTextSetComponent` stops ("must have 1 or 3
+/// channels", "must have 1 channel") for a named component: the colours
+/// take 1 or 3, the scalars and `bump` exactly 1. Without a component it
+/// checks nothing and reads channels 0, 1 and 2 (a grey image's channel 0
+/// three times): 4 or more colour channels give the first three, while a
+/// 2-channel image has no channel 2 and its blue comes from outside the
+/// picture, which is refused here.
+fn refused_channels(channels: u8, component: Option<SurfaceComponent>) -> Option<String> {
+    use SurfaceComponent::*;
+    let rayshade = match component {
+        None if channels == 2 => {
+            return Some(
+                "a 2-channel image has no blue channel (Rayshade reads it from outside the \
+                 image); write 1 or 3 colour channels, or grey with an alpha channel"
+                    .to_owned(),
+            )
+        }
+        None => return None,
+        Some(Ambient | Diffuse | Specular | Body) if channels == 1 || channels == 3 => return None,
+        Some(Ambient | Diffuse | Specular | Body) => "must have 1 or 3 channels",
+        Some(_) if channels == 1 => return None,
+        Some(_) => "must have 1 channel",
+    };
+    Some(format!(
+        "the image has {channels} colour channel{}, and for this component it {rayshade} \
+         (as Rayshade requires)",
+        if channels == 1 { "" } else { "s" }
+    ))
 }
 
 fn describe_io_error(error: &io::Error) -> String {
@@ -924,6 +976,59 @@ mod tests {
             }
             other => panic!("expected a scene error, got {other:?}"),
         }
+    }
+
+    #[test]
+    fn components_refuse_the_channel_counts_rayshade_refuses() {
+        // Rayshade 4.0.6 stops on `component reflect` (and transp, specpow,
+        // bump, index) with its raw 3-channel image: "Image quad4.raw must
+        // have 1 channel" (measured); `component diffuse` renders it.
+        let dir = scratch("channels");
+        let path = dir.join("quad.raw");
+        let mut raw = b"2 2\n".to_vec();
+        raw.extend([10u8; 12]);
+        fs::write(&path, raw).unwrap();
+        let with = |component| {
+            let mut desc = image_desc(path.clone());
+            if let TextureKind::Image(d) = &mut desc.kind {
+                d.component = component;
+            }
+            TextureLoader::default().load(&desc, &no_surfaces)
+        };
+        for scalar in [
+            SurfaceComponent::Reflect,
+            SurfaceComponent::Transp,
+            SurfaceComponent::Specpow,
+            SurfaceComponent::Bump,
+            SurfaceComponent::Index,
+        ] {
+            match with(Some(scalar)) {
+                Err(Error::Scene { location, message }) => {
+                    assert_eq!(location, SourceLocation::new("scene.ray", 12, 7));
+                    assert!(message.contains("must have 1 channel"), "{message}");
+                }
+                other => panic!("{scalar:?}: expected a located error, got {other:?}"),
+            }
+        }
+        assert!(with(Some(SurfaceComponent::Diffuse)).is_ok());
+        assert!(with(None).is_ok());
+        fs::remove_dir_all(&dir).unwrap();
+        // The rule for the counts a Utah RLE file can have.
+        use SurfaceComponent::{Ambient, Body, Reflect};
+        assert!(refused_channels(1, Some(Reflect)).is_none());
+        assert!(refused_channels(1, Some(Ambient)).is_none());
+        assert!(refused_channels(3, Some(Body)).is_none());
+        assert!(refused_channels(2, Some(Ambient))
+            .unwrap()
+            .contains("1 or 3"));
+        assert!(refused_channels(4, Some(Ambient))
+            .unwrap()
+            .contains("1 or 3"));
+        assert!(refused_channels(4, Some(Reflect))
+            .unwrap()
+            .contains("1 channel"));
+        assert!(refused_channels(4, None).is_none());
+        assert!(refused_channels(2, None).unwrap().contains("2-channel"));
     }
 
     #[test]

@@ -226,6 +226,13 @@ impl TextureSpace {
         }
     }
 
+    /// Model → texture space (the inverse of the texture's own transforms);
+    /// `None` for a texture without transforms.
+    #[inline]
+    pub(super) fn model_to_texture(&self) -> Option<&Transform> {
+        self.texture.as_ref().map(|frame| &frame.to_local)
+    }
+
     /// A model-space context with its point (and the normal and footprint
     /// used to filter) in texture space, for the solid textures.
     #[inline]
