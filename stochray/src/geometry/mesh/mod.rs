@@ -335,7 +335,20 @@ impl Mesh {
             let [a, b, c] = vertices_of(t).map(vec3);
             Aabb::new(a, b).grow(c)
         };
-        let (tree, order) = Hierarchy::build(kept.len(), |k| bounds_of(kept[k]));
+        let (mut tree, mut order) = Hierarchy::build(kept.len(), |k| bounds_of(kept[k]));
+        let corner_key = |i: u32| {
+            let i = i as usize;
+            let n = mesh.normals.get(i).copied().unwrap_or_default();
+            let uv = mesh.uvs.get(i).copied().unwrap_or_default();
+            let [x, y, z] = positions[i];
+            [x, y, z, n[0], n[1], n[2], uv[0], uv[1]].map(f32::to_bits)
+        };
+        if let Some(unique) = without_copies(&kept, &order, bounds_of, corner_key) {
+            // Copies stand in runs of equal boxes no split can part, each
+            // ray testing them all; the tree is built again without them.
+            kept = unique;
+            (tree, order) = Hierarchy::build(kept.len(), |k| bounds_of(kept[k]));
+        }
         // Reordered in place of a copy: the largest array is not held twice.
         let mut ordered = Vec::with_capacity(kept.len());
         ordered.extend(order.iter().map(|&k| kept[k as usize]));
@@ -444,6 +457,125 @@ impl Mesh {
     pub fn bounds(&self) -> Aabb {
         self.bounds
     }
+}
+
+/// Runs of more triangles than this with one box, side by side in a tree's
+/// leaf order, are looked through for copies: more than two full leaves
+/// (of four) of triangles no split can tell apart.
+const COPY_RUN: usize = 8;
+
+/// `triangles` without the copies of others (the same corners, positions,
+/// normals and (u, v)s bit for bit by `corner_key`, in the same turning
+/// order; the first in `triangles` stays), if `order`, the leaf order of a
+/// tree over them, shows any: copies have one box, so they end side by side
+/// in runs of equal boxes, and only runs longer than [`COPY_RUN`] are looked
+/// through. `None` if none is found, the usual case, after one pass over the
+/// boxes.
+///
+/// A copy changes no pixel (the ray meets it at the very distance of the
+/// triangle it copies, with the same attributes) but makes every ray that
+/// reaches it test all its copies: 66 666 copies of one triangle took 10 s
+/// at 32×32 pixels.
+fn without_copies(
+    triangles: &[[u32; 3]],
+    order: &[u32],
+    bounds_of: impl Fn([u32; 3]) -> Aabb,
+    corner_key: impl Fn(u32) -> [u32; 8],
+) -> Option<Vec<[u32; 3]>> {
+    use std::hash::{Hash, Hasher};
+    // A triangle's key turned to start at its least corner, so the three
+    // ways of writing one triangle in one turning order are one key.
+    let key_of = |t: [u32; 3]| {
+        let corners = t.map(&corner_key);
+        let first = (0..3).min_by_key(|&k| corners[k]).unwrap_or(0);
+        [0, 1, 2].map(|k| corners[(first + k) % 3])
+    };
+    let mut copy: Vec<bool> = Vec::new();
+    let mut start = 0;
+    while start < order.len() {
+        let bounds = bounds_of(triangles[order[start] as usize]);
+        let mut end = start + 1;
+        while end < order.len() && bounds_of(triangles[order[end] as usize]) == bounds {
+            end += 1;
+        }
+        if end - start > COPY_RUN {
+            // Sorted by the key's hash, then by number: each key's first
+            // triangle leads its group; one whose key differs (a collision
+            // of hashes) is kept.
+            let mut run: Vec<(u64, u32)> = order[start..end]
+                .iter()
+                .map(|&k| {
+                    let mut hasher = std::hash::DefaultHasher::new();
+                    key_of(triangles[k as usize]).hash(&mut hasher);
+                    (hasher.finish(), k)
+                })
+                .collect();
+            run.sort_unstable();
+            let mut group = 0;
+            for i in 1..run.len() {
+                if run[i].0 != run[group].0 {
+                    group = i;
+                } else if key_of(triangles[run[i].1 as usize])
+                    == key_of(triangles[run[group].1 as usize])
+                {
+                    if copy.is_empty() {
+                        copy = vec![false; triangles.len()];
+                    }
+                    copy[run[i].1 as usize] = true;
+                }
+            }
+        }
+        start = end;
+    }
+    if copy.is_empty() {
+        return None;
+    }
+    Some(
+        triangles
+            .iter()
+            .zip(&copy)
+            .filter(|(_, &copy)| !copy)
+            .map(|(&t, _)| t)
+            .collect(),
+    )
+}
+
+/// Faces of more corners than this are cut by [`triangulate`]'s halving, not
+/// fanned.
+const FAN_LIMIT: usize = 64;
+
+/// Splits a face (corners `face`, at least three) into triangles in its
+/// turning order, each given to `push`. Up to [`FAN_LIMIT`] corners, a fan
+/// from the first corner, as most readers split a face (tobj among them).
+/// Beyond, ears of three neighbouring corners are cut all round the face,
+/// every other corner staying, then again round what is left, until one
+/// triangle remains: the same cover of a convex face as the fan, in
+/// triangles that are small near the face's edge and few at each size, so
+/// a ray's walk meets a few at each of the log2(corners) sizes. A fan's
+/// slivers all reach the first corner, so a ray anywhere on a face of 10^6
+/// corners met the boxes of a large share of them (20 s at 32×32 pixels).
+pub fn triangulate(face: &[u32], mut push: impl FnMut([u32; 3])) {
+    if face.len() <= FAN_LIMIT {
+        for i in 1..face.len().saturating_sub(1) {
+            push([face[0], face[i], face[i + 1]]);
+        }
+        return;
+    }
+    let mut ring = face.to_vec();
+    while ring.len() > 3 {
+        let last = ring.len() - 1;
+        for i in (0..last - 1).step_by(2) {
+            push([ring[i], ring[i + 1], ring[i + 2]]);
+        }
+        // Corners 0, 2, 4, ... stay, and the last one.
+        let mut kept = 0;
+        for i in (0..=last).filter(|&i| i % 2 == 0 || i == last) {
+            ring[kept] = ring[i];
+            kept += 1;
+        }
+        ring.truncate(kept);
+    }
+    push([ring[0], ring[1], ring[2]]);
 }
 
 fn vec3(p: [f32; 3]) -> Vec3 {

@@ -5,7 +5,8 @@
 //! What is read: `v` (with an optional `w` that divides, or an RGB colour
 //! that is ignored), `vt`, `vn`, `f` in every index form (`v`, `v/vt`,
 //! `v//vn`, `v/vt/vn`, negative indices counting back from the element
-//! before the face), polygons fanned from their first vertex, `mtllib` and
+//! before the face), polygons fanned from their first vertex (halved
+//! round, beyond 64 corners: [`super::triangulate`]), `mtllib` and
 //! `usemtl`; `o`, `g`, `s`, lines and points are ignored. A positive index
 //! may name an element defined further on (tobj allows that up to the next
 //! `o`, `g` or `usemtl`), so it is checked at the end. The faces of each material form one part; a vertex that several
@@ -96,6 +97,8 @@ struct ObjReader {
     warnings: Vec<MeshWarning>,
     /// A face's corners, reused from face to face.
     face: Vec<[u32; 3]>,
+    /// Their vertex numbers in the part, likewise.
+    corners: Vec<u32>,
     /// For each position, the last vertex made of it: (part, uv index,
     /// normal index, vertex index in the part).
     last_use: Vec<[u32; 4]>,
@@ -261,13 +264,11 @@ impl ObjReader {
             }
             index
         };
-        let first = vertex(self.face[0]);
-        let mut previous = vertex(self.face[1]);
-        for &corner in &self.face[2..] {
-            let this = vertex(corner);
-            part.triangles.push([first, previous, this]);
-            previous = this;
-        }
+        // Numbered in the order of the corners, as tobj numbers them.
+        self.corners.clear();
+        self.corners
+            .extend(self.face.iter().map(|&corner| vertex(corner)));
+        super::triangulate(&self.corners, |t| part.triangles.push(t));
         Ok(())
     }
 

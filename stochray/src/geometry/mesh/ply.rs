@@ -6,7 +6,8 @@
 //! and colours (`red green blue`: integers scaled by their type's maximum,
 //! floats as they are), and the `face` element's index list
 //! (`vertex_indices` or `vertex_index`); polygons of more than three vertices
-//! are split into a fan. Other properties and elements are skipped.
+//! are split into a fan (halved round beyond 64 vertices:
+//! [`super::triangulate`]). Other properties and elements are skipped.
 //!
 //! Every count in the header is checked against the file's size before
 //! anything is allocated for it, so a header cannot ask for more memory than
@@ -454,10 +455,7 @@ fn read_faces(reader: &mut Reader, element: &Element, mesh: &mut MeshData) -> Re
                 }
                 polygon.push(index as u32);
             }
-            for i in 1..polygon.len() - 1 {
-                mesh.triangles
-                    .push([polygon[0], polygon[i], polygon[i + 1]]);
-            }
+            super::triangulate(&polygon, |t| mesh.triangles.push(t));
         }
         reader.end_record()?;
     }

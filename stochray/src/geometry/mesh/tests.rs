@@ -139,3 +139,124 @@ fn indices_out_of_range_are_found() {
     data.normals.push([0.0, 0.0, 1.0]);
     assert!(data.check_indices().is_err());
 }
+
+/// A face of `n` corners round the unit circle in z = 0, counter-clockwise.
+fn circle(n: usize) -> Vec<[f32; 3]> {
+    (0..n)
+        .map(|i| {
+            let a = std::f64::consts::TAU * i as f64 / n as f64;
+            [a.cos() as f32, a.sin() as f32, 0.0]
+        })
+        .collect()
+}
+
+fn triangles_of(face: &[u32]) -> Vec<[u32; 3]> {
+    let mut triangles = Vec::new();
+    triangulate(face, |t| triangles.push(t));
+    triangles
+}
+
+#[test]
+fn small_faces_are_fanned_and_large_ones_cover_the_same_face() {
+    // Up to the limit, the fan every reader makes (tobj's: the OBJ
+    // reader's proptest compares with it).
+    let face: Vec<u32> = (10..10 + FAN_LIMIT as u32).collect();
+    let fan: Vec<[u32; 3]> = (1..face.len() - 1)
+        .map(|i| [face[0], face[i], face[i + 1]])
+        .collect();
+    assert_eq!(triangles_of(&face), fan);
+    // Beyond it, for any count: n - 2 triangles, each turning as the face
+    // does (positive area), adding up to the face's area, and every edge of
+    // the face in exactly one triangle: a triangulation of a convex face.
+    for n in [FAN_LIMIT + 1, 100, 127, 128, 129, 1000, 4097] {
+        let points = circle(n);
+        let face: Vec<u32> = (0..n as u32).collect();
+        let triangles = triangles_of(&face);
+        assert_eq!(triangles.len(), n - 2, "{n}");
+        let area = |t: &[u32; 3]| {
+            let [a, b, c] = t.map(|i| points[i as usize].map(f64::from));
+            0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]))
+        };
+        assert!(triangles.iter().all(|t| area(t) > 0.0), "{n}");
+        let total: f64 = triangles.iter().map(area).sum();
+        let face_area: f64 = (0..n)
+            .map(|i| area(&[0, i as u32, (i as u32 + 1) % n as u32]))
+            .sum();
+        // Sums of n terms in f64 from f32 corners: far below 1e-9 apart.
+        assert!((total - face_area).abs() < 1e-9, "{n}: {total} {face_area}");
+        let mut edges = std::collections::HashMap::new();
+        for t in &triangles {
+            for k in 0..3 {
+                *edges.entry((t[k], t[(k + 1) % 3])).or_insert(0) += 1;
+            }
+        }
+        for i in 0..n as u32 {
+            assert_eq!(
+                edges.get(&(i, (i + 1) % n as u32)),
+                Some(&1),
+                "{n}: edge {i}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_large_face_is_cut_so_rays_meet_few_of_its_triangles() {
+    // The tree's SAH figure is the expected work of a ray through the
+    // mesh's box. A fan of 20 000 slivers reaching one corner gives every
+    // ray hundreds of triangles; the halving gives it a few at each size.
+    let n = 20_000;
+    let face: Vec<u32> = (0..n as u32).collect();
+    let fan: Vec<[u32; 3]> = (1..n as u32 - 1).map(|i| [0, i, i + 1]).collect();
+    let cost = |triangles: Vec<[u32; 3]>| {
+        let data = MeshData {
+            positions: circle(n),
+            triangles,
+            ..MeshData::default()
+        };
+        Mesh::new(data).unwrap().0.unwrap().tree.sah_cost()
+    };
+    let fanned = cost(fan);
+    let halved = cost(triangles_of(&face));
+    // A tenth at least: the fan's every box reaches the first corner, so
+    // its figure grows with the corners, the halving's with their log;
+    // the margin leaves room for changes to the tree's build.
+    assert!(halved * 10.0 < fanned, "halved {halved}, fanned {fanned}");
+}
+
+#[test]
+fn copies_of_a_triangle_are_kept_once() {
+    let mut data = square();
+    // 1000 copies of the first triangle, written from each of its corners.
+    for k in 0..1000 {
+        let t = [0, 1, 2];
+        data.triangles
+            .push([t[k % 3], t[(k + 1) % 3], t[(k + 2) % 3]]);
+    }
+    let (mesh, dropped) = Mesh::new(data.clone()).unwrap();
+    let mesh = mesh.unwrap();
+    assert!(dropped.is_empty());
+    assert_eq!(mesh.triangle_count(), 2);
+    // The copy kept is the first: a ray gets the very hit of the square's
+    // own first triangle.
+    let lone = Mesh::new(square()).unwrap().0.unwrap();
+    for (x, y) in [(0.8, 0.1), (0.6, 0.5), (0.2, 0.7)] {
+        let r = ray([x, y, 1.0], [0.0, 0.0, -1.0]);
+        let want = lone.intersect(&r, 0.0, f32::INFINITY).unwrap();
+        let got = mesh.intersect(&r, 0.0, f32::INFINITY).unwrap();
+        assert_eq!(want.t.to_bits(), got.t.to_bits());
+        assert_eq!(lone.hit_geometry(&r, &want), mesh.hit_geometry(&r, &got));
+    }
+    // Not copies: the triangle turned the other way, and the same corners
+    // at another vertex (its position is the same, its (u, v) not).
+    data.triangles.extend([[0, 2, 1]; 20]);
+    data.positions.push([0.0, 0.0, 0.0]);
+    data.uvs = vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.5, 0.5]];
+    data.triangles.extend([[4, 1, 2]; 20]);
+    assert_eq!(Mesh::new(data).unwrap().0.unwrap().triangle_count(), 4);
+    // Eight copies or fewer stay as written: only runs longer than two
+    // leaves are looked through.
+    let mut few = square();
+    few.triangles.extend([[0, 1, 2]; 3]);
+    assert_eq!(Mesh::new(few).unwrap().0.unwrap().triangle_count(), 5);
+}
