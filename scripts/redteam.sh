@@ -1399,5 +1399,83 @@ then pass; else fail "the preview page's slow client" "see above"; fi
 kill -INT "$page_pid" 2>/dev/null
 wait "$page_pid" 2>/dev/null
 
+# ----- 13. round 9: slow geometry, stale locks, one-line command-line errors -----
+# Geometry that made every ray test a large share of a mesh (bounded, but
+# 10-25 s at 32x32): a face of 10^6 corners fanned into slivers, a face
+# repeating one triangle 66 666 times, 50 000 parts of one triangle.
+fresh
+python3 - <<'EOF2'
+import math
+n = 10**6
+with open("face.obj", "w") as f:
+    f.writelines(f"v {math.cos(2 * math.pi * i / n):.7f} {math.sin(2 * math.pi * i / n):.7f} 0\n" for i in range(n))
+    f.write("f " + " ".join(str(i + 1) for i in range(n)) + "\n")
+with open("copies.ply", "w") as f:
+    f.write("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+            "property float z\nelement face 1\nproperty list uint int vertex_indices\nend_header\n"
+            "-1 -1 0\n1 -1 0\n0 1 0\n200000 " + " ".join(["0 1 2"] * 66666) + " 0 1\n")
+with open("parts.obj", "w") as f:
+    f.write("v -1 -1 0\nv 1 -1 0\nv 0 1 0\n")
+    f.writelines(f"g p{i}\nusemtl m{i}\nf 1 2 3\n" for i in range(50000))
+EOF2
+for mesh in face.obj copies.ply parts.obj; do
+    printf 'screen 32 32\neyep 0 0 5\nlookp 0 0 0\nup 0 1 0\nlight 1 point 0 0 5\nmesh %s\n' "$mesh" >"$mesh.ray"
+    start=$(date +%s)
+    run "slow geometry: $mesh" 0 render -q "$mesh.ray" -o "$mesh.png" --threads 1 &&
+        if [ $(($(date +%s) - start)) -le 10 ]; then pass; else
+            fail "slow geometry: $mesh" "took $(($(date +%s) - start)) s (was 10-25 s)"; fi
+done
+# A render killed by SIGKILL leaves its lock file; the next run takes the
+# lock (flock: the kernel let go of it), finishes, and removes it.
+fresh
+printf 'screen 320 240\nsamples 16\neyep 0 -5 0\nlookp 0 0 0\nlight 1 extended 1 0 -5 5\nsphere 1 0 0 0\n' >s.ray
+"$binary" render -q s.ray -o o.png --checkpoint ck.exr --checkpoint-every 20ms --threads 1 >/dev/null 2>&1 &
+killed_pid=$!
+for _ in $(seq 200); do
+    [ -s ck.exr ] && break
+    sleep 0.05
+done
+kill -KILL "$killed_pid" 2>/dev/null
+wait "$killed_pid" 2>/dev/null
+if [ -e .ck.exr.lock ] && [ -s ck.exr ]; then
+    run "resume after SIGKILL" 0 resume -q ck.exr &&
+        if [ -e .ck.exr.lock ] || [ ! -s o.png ]; then
+            fail "resume after SIGKILL" "the stale lock stayed or no image"; else pass; fi
+else
+    cases=$((cases + 1))
+    fail "resume after SIGKILL" "no checkpoint and lock to resume from"
+fi
+# Command-line errors: one line (and a hint line), exit 2; clap printed
+# three to seven lines with a usage block.
+fresh
+printf '%s\n' "$scene" >s.ray
+one_line() {
+    local name=$1
+    shift
+    run "$name" 2 "$@" &&
+        if [ "$(wc -l <stderr.txt)" -le 2 ] && head -n1 stderr.txt | grep -q '^stochray: ' &&
+            ! grep -q 'Usage:' stderr.txt; then pass; else
+            fail "$name" "not one line: $(head -c 300 stderr.txt | tr '\n' '|')"; fi
+}
+one_line "no command" 
+one_line "unknown command" frob
+one_line "render without a scene" render
+one_line "an unknown option" render s.ray --bogus
+one_line "-o -x.png" render -o -x.png s.ray
+one_line "-S abc" render s.ray -S abc
+one_line "-S without a value" render s.ray -S
+one_line "-R with one value" render s.ray -R 10
+one_line "-R beyond u32" render s.ray -R 4294967296 1
+one_line "--seed -1" render s.ray --seed -1
+one_line "--sampler unknown" render s.ray --sampler foo
+one_line "--time 1e400s" render s.ray --time 1e400s
+one_line "-S 100000" render s.ray -S 100000 -o o.png
+one_line "-R 1000000 1000000" render s.ray -R 1000000 1000000 -o o.png
+one_line "--threads 100000" render s.ray --threads 100000 -o o.png
+one_line "diff with one image" diff a.png
+one_line "merge without -o" merge a.exr
+one_line "an argument not UTF-8" render $'s\xff.ray' --output $'\xff'
+[ -e o.png ] && fail "command-line errors" "an image was written"
+
 echo "redteam: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -24,12 +24,14 @@ mod preview;
 mod render;
 mod signals;
 mod ssim;
+mod usage;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Duration;
 
+use clap::error::ErrorKind;
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
 
@@ -188,7 +190,17 @@ enum TextureFilterArg {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // --help and --version print as clap prints them (exit 0).
+        Err(e) if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) => {
+            e.exit()
+        }
+        Err(e) => {
+            say!("{}", usage::describe(&e));
+            return ExitCode::from(2);
+        }
+    };
     let done = |r: Result<(), Error>| r.map(|()| ExitCode::SUCCESS);
     let result = signals::install()
         .and_then(|()| stochray::job::start_worker_threads())

@@ -180,15 +180,10 @@ pub fn run_resume(checkpoint: &Path, given: ResumeArgs) -> Result<ExitCode, Erro
     let cli =
         Cli::try_parse_from(std::iter::once("stochray".to_string()).chain(command.iter().cloned()))
             .map_err(|e| {
-                // clap's first line says what is wrong; its usage lines do not
-                // belong to a one-line message.
-                let text = e.to_string();
-                let first = text
-                    .lines()
-                    .next()
-                    .unwrap_or("")
-                    .trim_start_matches("error: ");
-                Error::Usage(format!("the checkpoint's command is invalid: {first}"))
+                Error::Usage(format!(
+                    "the checkpoint's command is invalid: {}",
+                    crate::usage::message(&e)
+                ))
             })?;
     let Command::Render(args) = cli.command else {
         return Err(Error::Usage(
