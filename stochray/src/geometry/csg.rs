@@ -94,6 +94,11 @@ pub struct Csg {
     /// number no other operand in the process has: its crossing lists' key.
     list_keys: [Option<u64>; 2],
     bounds: Option<Aabb>,
+    /// [`Shape::rayshade_box`]: the operands' Rayshade boxes combined as
+    /// `CsgSetBounds` combines them.
+    rayshade_box: Aabb,
+    /// Both operands are closed solids.
+    operands_closed: bool,
 }
 
 /// Crossings one list holds: four parts of at most two crossings each.
@@ -290,16 +295,33 @@ impl Crossing<'_> {
 impl Csg {
     pub fn new(operation: CsgOperation, left: (Shape, u32), right: (Shape, u32)) -> Csg {
         let (a, b) = (left.0.bounds(), right.0.bounds());
-        let bounds = match operation {
-            CsgOperation::Union => a.zip(b).map(|(a, b)| a.union(b)),
-            CsgOperation::Intersection => match (a, b) {
-                (Some(a), Some(b)) => Some(Aabb {
-                    min: a.min.max(b.min),
-                    max: a.max.min(b.max),
-                }),
-                (one, other) => one.or(other),
+        // A walk returns a crossing of one operand where the other's next
+        // crossing leaves it. Beside a solid, that is a point inside it; beside
+        // an open surface (a triangle, a disc) it may be anywhere along the
+        // ray, in neither's box but its own. So the hits lie in the box of
+        // every solid that judges them, or else in either operand's.
+        let solid = [left.0.is_closed_solid(), right.0.is_closed_solid()];
+        let either = a.zip(b).map(|(a, b)| a.union(b));
+        let bounds = match (operation, solid) {
+            (CsgOperation::Union, _) => either,
+            (CsgOperation::Intersection, [true, true]) => a.zip(b).map(|(a, b)| Aabb {
+                min: a.min.max(b.min),
+                max: a.max.min(b.max),
+            }),
+            (CsgOperation::Intersection, [true, false]) => a,
+            (CsgOperation::Intersection, [false, true]) => b,
+            (CsgOperation::Intersection, [false, false]) => either,
+            (CsgOperation::Difference, [true, _]) => a,
+            (CsgOperation::Difference, [false, _]) => either,
+        };
+        let (ra, rb) = (left.0.rayshade_box(), right.0.rayshade_box());
+        let rayshade_box = match operation {
+            CsgOperation::Union => ra.union(rb),
+            CsgOperation::Intersection => Aabb {
+                min: ra.min.max(rb.min),
+                max: ra.max.min(rb.max),
             },
-            CsgOperation::Difference => a,
+            CsgOperation::Difference => ra,
         };
         let list_key = |shape: &Shape| {
             listable(shape)
@@ -311,6 +333,8 @@ impl Csg {
             operands: [left, right],
             list_keys,
             bounds,
+            rayshade_box,
+            operands_closed: solid == [true, true],
         }
     }
 
@@ -520,6 +544,15 @@ impl Csg {
     pub fn bounds(&self) -> Option<Aabb> {
         self.bounds
     }
+
+    pub fn rayshade_box(&self) -> Aabb {
+        self.rayshade_box
+    }
+
+    /// Whether both operands are closed solids ([`Shape::is_closed_solid`]).
+    pub fn operands_closed(&self) -> bool {
+        self.operands_closed
+    }
 }
 
 #[cfg(test)]
@@ -593,6 +626,178 @@ mod tests {
         let hit = d.intersect(&r, 0.0, f32::INFINITY).unwrap();
         assert_close(hit.t, 26f32.sqrt(), 1e-5);
         assert_eq!(d.hit_surface(&r, &hit).1, Some(2));
+    }
+
+    /// The ray's first entry into the lower half of the unit ball
+    /// ({|p| < 1, z < 0}): the later of its entries into the ball and into
+    /// the half-space, if that comes before the earlier of its exits.
+    fn enters_lower_half_ball(r: &Ray) -> Option<f32> {
+        let (o, d) = (r.origin, r.dir);
+        let b = o.dot(d);
+        let disc = b * b - (o.dot(o) - 1.0);
+        if disc <= 0.0 {
+            return None;
+        }
+        let (t0, t1) = (-b - disc.sqrt(), -b + disc.sqrt());
+        // The half-space z < 0 along the ray.
+        let tp = -o.z / d.z;
+        let (h0, h1) = if d.z < 0.0 {
+            (tp, f32::INFINITY)
+        } else {
+            (f32::NEG_INFINITY, tp)
+        };
+        let (enter, leave) = (t0.max(h0), t1.min(h1));
+        (enter < leave && enter > 0.0).then_some(enter)
+    }
+
+    #[test]
+    fn a_plane_intersected_with_a_sphere_is_the_half_ball_behind_the_plane() {
+        // Rayshade's walk takes a plane as the half-space its normal points
+        // away from (a ray meeting it against the normal enters it): the
+        // plane z = 0 facing +z cuts the unit ball to its lower half, flat
+        // face up (its image: a cap seen from above, a dome from below).
+        let floor = || Shape::Plane(super::super::Plane::new(Vec3::ZERO, Vec3::Z).unwrap());
+        let half = csg(CsgOperation::Intersection, floor(), sphere(Vec3::ZERO, 1.0));
+        // Down onto the flat face: the plane's surface, facing up.
+        let down = ray([0.5, 0.0, 5.0], [0.0, 0.0, -1.0]);
+        let hit = half.intersect(&down, 0.0, f32::INFINITY).unwrap();
+        assert_close(hit.t, 5.0, 1e-5);
+        let (g, m) = half.hit_surface(&down, &hit);
+        assert_eq!(m, Some(1), "the plane's surface");
+        assert_vec_close(g.geometric_normal, Vec3::Z, 1e-6);
+        // Up from below: the ball's underside.
+        let up = ray([0.5, 0.0, -5.0], [0.0, 0.0, 1.0]);
+        let hit = half.intersect(&up, 0.0, f32::INFINITY).unwrap();
+        assert_close(hit.t, 5.0 - 0.75f32.sqrt(), 1e-5);
+        assert_eq!(half.hit_surface(&up, &hit).1, Some(2));
+        // Level through the upper half: nothing (and a level ray never meets
+        // the plane, so the lower half is missed too: Rayshade's
+        // intersection needs a crossing of each operand).
+        assert!(half
+            .intersect(&ray([-5.0, 0.0, 0.5], [1.0, 0.0, 0.0]), 0.0, f32::INFINITY)
+            .is_none());
+        // Random rays that cross the plane ahead of them: the first surface
+        // is where the ray first enters the half ball, or nothing.
+        let mut state = 5u64;
+        let (mut hits, mut misses) = (0, 0);
+        for _ in 0..2000 {
+            let origin = v(
+                uniform(&mut state) * 6.0 - 3.0,
+                uniform(&mut state) * 6.0 - 3.0,
+                uniform(&mut state) * 6.0 - 3.0,
+            );
+            if origin.length() < 1.2 {
+                continue;
+            }
+            let target = v(
+                uniform(&mut state) * 2.4 - 1.2,
+                uniform(&mut state) * 2.4 - 1.2,
+                uniform(&mut state) * 2.4 - 1.2,
+            );
+            let r = Ray::new(origin, (target - origin).normalize());
+            let tp = -r.origin.z / r.dir.z;
+            if !(tp > 1e-3) || r.dir.z.abs() < 1e-3 {
+                continue;
+            }
+            let expected = enters_lower_half_ball(&r);
+            let found = half.intersect(&r, 0.0, f32::INFINITY);
+            match (expected, found) {
+                (Some(t), Some(hit)) => {
+                    // Both are one root of the same quadratic or plane, in f32.
+                    assert_close(hit.t, t, 1e-4 * t.max(1.0));
+                    let p = r.at(hit.t);
+                    assert!(p.z <= 1e-4 && p.length() <= 1.0 + 1e-4, "{p:?}");
+                    hits += 1;
+                }
+                (None, None) => misses += 1,
+                // A ray grazing the ball or the cap's rim may round either way.
+                (Some(t), None) | (None, Some(ShapeHit { t, .. })) => {
+                    let p = r.at(t);
+                    assert!(
+                        (p.length() - 1.0).abs() < 1e-3 || p.z.abs() < 1e-3,
+                        "{r:?}: expected {expected:?}, found at {t}"
+                    );
+                }
+            }
+        }
+        assert!(hits > 300 && misses > 300, "{hits} hits, {misses} misses");
+    }
+
+    #[test]
+    fn csg_of_open_operands_keeps_its_hits_in_its_bounds() {
+        // A sphere intersected with a triangle that crosses it: a ray
+        // through the ball that meets the triangle's plane beyond it, outside
+        // the ball, leaves the triangle there, so the walk returns the ball's
+        // entry, far outside the triangle's box (Rayshade's image shows it as
+        // a shadow of the ball cast where only the triangle's box is lit).
+        use super::super::Triangle;
+        let triangle = Shape::Triangle(
+            Triangle::new(
+                [v(-3.0, -3.0, 0.5), v(3.0, -3.0, 0.5), v(0.0, 3.0, 0.5)],
+                None,
+                None,
+            )
+            .unwrap(),
+        );
+        let cut = csg(
+            CsgOperation::Intersection,
+            sphere(Vec3::ZERO, 2.0),
+            triangle,
+        );
+        let r = ray([-0.5, 0.0, -5.0], [0.05, -0.4, 1.0]);
+        let hit = cut.intersect(&r, 0.0, f32::INFINITY).unwrap();
+        assert_eq!(cut.hit_surface(&r, &hit).1, Some(1), "the ball's entry");
+        let bounds = cut.bounds().unwrap();
+        let p = r.at(hit.t);
+        assert!(p.z < 0.0, "below the triangle: {p:?}");
+        let inside = |p: Vec3, b: Aabb| {
+            p.x >= b.min.x
+                && p.y >= b.min.y
+                && p.z >= b.min.z
+                && p.x <= b.max.x
+                && p.y <= b.max.y
+                && p.z <= b.max.z
+        };
+        assert!(inside(p, bounds), "{p:?} outside {bounds:?}");
+        // Rayshade's own box of it is the boxes' intersection: a slab at
+        // z = 0.5, which the enclosing list's box (and so the gate) follows.
+        let rayshade = cut.rayshade_box();
+        assert!(rayshade.max.z - rayshade.min.z < 1e-3, "{rayshade:?}");
+        // Two solids keep the intersection of their boxes.
+        let lens = csg(
+            CsgOperation::Intersection,
+            sphere(v(0.0, 0.0, -0.5), 1.0),
+            sphere(v(0.0, 0.0, 0.5), 1.0),
+        );
+        let b = lens.bounds().unwrap();
+        assert_close(b.min.z, -0.5, 1e-5);
+        assert_close(b.max.z, 0.5, 1e-5);
+    }
+
+    #[test]
+    fn rayshade_boxes_of_csg_with_a_plane() {
+        // bounds.c: a plane's box runs in x from 1 down to -1 (unbounded) and
+        // CsgSetBounds combines it like any other box.
+        let floor = || Shape::Plane(super::super::Plane::new(Vec3::ZERO, Vec3::Z).unwrap());
+        let ball = || sphere(v(3.0, 0.0, 0.0), 0.5);
+        // A union is bounded: the ball's box, stretched in x to meet 1 (the
+        // measured image shows the plane from x = 1 to the ball).
+        let union = Shape::Csg(Arc::new(csg(CsgOperation::Union, floor(), ball())));
+        let b = union.bounded_parts_box().unwrap();
+        assert_eq!((b.min.x, b.max.x), (1.0, 3.5));
+        assert_eq!((b.min.y, b.max.y), (-0.5, 0.5));
+        assert!(union.bounds().is_none(), "the plane is hit anywhere");
+        // An intersection or a difference from a plane is unbounded...
+        for op in [CsgOperation::Intersection, CsgOperation::Difference] {
+            let s = Shape::Csg(Arc::new(csg(op, floor(), ball())));
+            assert!(s.bounded_parts_box().is_none(), "{op:?}");
+        }
+        // ...though every hit of the intersection lies in the ball.
+        let cut = Shape::Csg(Arc::new(csg(CsgOperation::Intersection, floor(), ball())));
+        assert_eq!(cut.bounds(), ball().bounds());
+        // A difference takes its first operand's box.
+        let cut = Shape::Csg(Arc::new(csg(CsgOperation::Difference, ball(), floor())));
+        assert_eq!(cut.bounded_parts_box(), ball().bounds());
     }
 
     #[test]

@@ -16,6 +16,10 @@ pub struct Group {
     /// Bits a part number takes in a [`super::HitPath`].
     part_bits: u32,
     bounds: Option<Aabb>,
+    /// [`Shape::rayshade_box`]: the box of the bounded parts.
+    rayshade_box: Aabb,
+    /// Every part is a closed solid ([`Shape::is_closed_solid`]).
+    parts_closed: bool,
 }
 
 impl Group {
@@ -24,6 +28,12 @@ impl Group {
         assert_eq!(parts.len(), materials.len());
         assert!(!parts.is_empty(), "a group has parts");
         let bounded = parts.iter().all(|p| p.bounds().is_some());
+        let rayshade_box = parts
+            .iter()
+            .map(Shape::rayshade_box)
+            .filter(super::rayshade_bounded)
+            .fold(Aabb::EMPTY, Aabb::union);
+        let parts_closed = parts.iter().all(Shape::is_closed_solid);
         let parts = Accelerator::new(parts);
         let bounds = bounded.then(|| parts.bounds());
         Group {
@@ -31,6 +41,8 @@ impl Group {
             parts,
             materials,
             bounds,
+            rayshade_box,
+            parts_closed,
         }
     }
 
@@ -90,6 +102,14 @@ impl Group {
 
     pub fn bounds(&self) -> Option<Aabb> {
         self.bounds
+    }
+
+    pub fn rayshade_box(&self) -> Aabb {
+        self.rayshade_box
+    }
+
+    pub fn parts_closed(&self) -> bool {
+        self.parts_closed
     }
 
     pub fn materials(&self) -> &[u32] {

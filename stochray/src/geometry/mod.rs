@@ -55,6 +55,19 @@ use std::sync::Arc;
 use crate::math::{Aabb, Ray, RayPacket, Vec2, Vec3, PACKET_LANES};
 use crate::scene::description::{Metaball, ShapeDesc};
 
+/// Rayshade's box of an unbounded primitive (plane.c's `PlaneBounds`: x
+/// from 1 down to −1, y and z as `BoundsInit` leaves them, empty).
+const UNBOUNDED_PRIMITIVE_BOX: Aabb = Aabb {
+    min: Vec3::new(1.0, f32::INFINITY, f32::INFINITY),
+    max: Vec3::new(-1.0, f32::NEG_INFINITY, f32::NEG_INFINITY),
+};
+
+/// Rayshade's test of a box for a bounded object (bounds.h's `UNBOUNDED`,
+/// negated): x alone decides.
+pub(crate) fn rayshade_bounded(b: &Aabb) -> bool {
+    b.min.x <= b.max.x
+}
+
 /// A render-ready primitive.
 #[derive(Clone, Debug)]
 pub enum Shape {
@@ -498,24 +511,70 @@ impl Shape {
         (normal, None)
     }
 
-    /// The box of the bounded shapes in this one (itself, or the parts of a
-    /// group, a shared instance's body, that are bounded), as Rayshade bounds
-    /// an aggregate by its bounded members alone; `None` if there are none.
+    /// The box Rayshade gives this shape as a member of an aggregate, if it
+    /// counts as bounded there ([`Shape::rayshade_box`]): an aggregate's
+    /// members with such a box are tested only for rays through the box of
+    /// them all, the others always.
     pub fn bounded_parts_box(&self) -> Option<Aabb> {
-        if let Some(b) = self.bounds() {
-            return (b.min.is_finite() && b.max.is_finite() && !b.is_empty()).then_some(b);
-        }
+        let b = self.rayshade_box();
+        (rayshade_bounded(&b) && b.min.is_finite() && b.max.is_finite()).then_some(b)
+    }
+
+    /// Rayshade's box of this shape (bounds.c, as `GeomComputeBounds` leaves
+    /// it), which marks an unbounded one by `min.x > max.x` alone
+    /// (`UNBOUNDED`): a plane's runs in x from 1 down to −1 and is empty in y
+    /// and z; a list's (a group's) is the box of its bounded members, empty if
+    /// it has none; a transform moves a bounded box and leaves an unbounded one
+    /// as it is; and a CSG object's combines its operands' boxes as they are,
+    /// marks and all (`CsgSetBounds`: a union takes the smallest minimum and
+    /// largest maximum, an intersection the largest minimum and smallest
+    /// maximum, a difference its first operand's). So `union(plane, sphere)`
+    /// is bounded, by the sphere's box stretched in x to meet [−1, 1], while
+    /// the plane in it is hit outside that box; and `intersect(plane, box)`
+    /// is unbounded although every hit lies in the box. For the other shapes
+    /// it is [`Shape::bounds`].
+    pub fn rayshade_box(&self) -> Aabb {
         match self {
-            Shape::Group(group) => group
-                .parts()
-                .iter()
-                .filter_map(Shape::bounded_parts_box)
-                .reduce(Aabb::union),
-            Shape::Transformed(placed) => placed
-                .shape()
-                .bounded_parts_box()
-                .map(|b| transformed::transform_bounds(placed.to_world(), b)),
-            _ => None,
+            Shape::Plane(_) => UNBOUNDED_PRIMITIVE_BOX,
+            Shape::Transformed(s) => {
+                let inner = s.shape().rayshade_box();
+                if rayshade_bounded(&inner) {
+                    transformed::transform_bounds(s.to_world(), inner)
+                } else {
+                    inner
+                }
+            }
+            Shape::Moving(s) => {
+                let inner = s.shape().rayshade_box();
+                if rayshade_bounded(&inner) {
+                    s.swept_bounds(inner)
+                } else {
+                    inner
+                }
+            }
+            Shape::Group(s) => s.rayshade_box(),
+            Shape::Csg(s) => s.rayshade_box(),
+            Shape::Gated(s) => s.shape().rayshade_box(),
+            _ => self.bounds().unwrap_or(UNBOUNDED_PRIMITIVE_BOX),
+        }
+    }
+
+    /// True if the shape bounds a volume a ray is inside of exactly when
+    /// its next crossing leaves it: spheres, boxes, tori, blobs, and what
+    /// CSG, groups and transforms make of them. Open surfaces (planes,
+    /// discs, polygons, triangles, meshes, height fields, open cylinders and
+    /// cones) and groups holding them are not, even where they close a
+    /// volume together (a cone and two discs): a CSG walk cannot tell, and
+    /// neither can this.
+    pub fn is_closed_solid(&self) -> bool {
+        match self {
+            Shape::Sphere(_) | Shape::Box(_) | Shape::Torus(_) | Shape::Blob(_) => true,
+            Shape::Transformed(s) => s.shape().is_closed_solid(),
+            Shape::Moving(s) => s.shape().is_closed_solid(),
+            Shape::Gated(s) => s.shape().is_closed_solid(),
+            Shape::Csg(s) => s.operands_closed(),
+            Shape::Group(s) => s.parts_closed(),
+            _ => false,
         }
     }
 

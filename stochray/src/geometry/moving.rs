@@ -107,6 +107,13 @@ impl MovingShape {
         self.bounds
     }
 
+    /// The box around `b`, a box in the shape's own space, at every key.
+    pub fn swept_bounds(&self, b: Aabb) -> Aabb {
+        self.keys
+            .iter()
+            .fold(Aabb::EMPTY, |acc, k| acc.union(transform_bounds(k, b)))
+    }
+
     /// `(to_rest, from_rest)`: world at `time` → world when the shutter
     /// opens (T_open ∘ T_time⁻¹), and its inverse. A hit at `time` carried by
     /// `to_rest` lands on the same point of the object, where the object is

@@ -1023,34 +1023,49 @@ fn rayshade_texture_chain(written: &AnimatedTransform) -> AnimatedTransform {
 /// Rayshade's aggregates (lists, grids and the world) test their bounded
 /// members only for rays through the box of those members (list.c's
 /// `ListIntersect`), unbounded ones always. A member with bounded parts is a
-/// bounded member, and the unbounded parts inside it (a plane in a list of
-/// spheres) come with it: they are gated by the box of this aggregate's
-/// bounded parts (see [`GatedShape`]). `members[i]`: the parts of member `i`
-/// in `parts`. The box is taken around the parts as placed, where Rayshade's
-/// is around its members' own boxes turned by their transforms (larger under
-/// a turn).
+/// bounded member, and the parts inside it that may be hit outside this
+/// aggregate's box come with it: they are gated by that box (see
+/// [`GatedShape`]): its planes (a plane in a list of spheres), a CSG object
+/// Rayshade counts as bounded though part of it is not (`union(plane,
+/// sphere)`), and one it counts as unbounded that lies outside the box (an
+/// `intersect(plane, box)` beside a sphere in a list: unbounded in the list,
+/// so tested there for every ray, but the list is bounded by the sphere).
+/// Which parts are bounded, and the boxes, are Rayshade's
+/// ([`Shape::bounded_parts_box`]). `members[i]`: the parts of member `i` in
+/// `parts`. The box is taken around the parts as placed, where Rayshade's is
+/// around its members' own boxes turned by their transforms (larger under a
+/// turn).
 fn gate_unbounded_parts(parts: &mut [Part], members: &[std::ops::Range<usize>]) {
     let all = members.first().map_or(0, |m| m.start)..members.last().map_or(0, |m| m.end);
-    if parts[all].iter().all(|p| p.shape.bounds().is_some()) {
-        return;
-    }
-    let gate = members
+    let boxes: Vec<Option<Aabb>> = parts[all.clone()]
         .iter()
-        .flat_map(|m| parts[m.clone()].iter())
-        .filter_map(|p| p.shape.bounded_parts_box())
-        .fold(Aabb::EMPTY, Aabb::union);
+        .map(|p| p.shape.bounded_parts_box())
+        .collect();
+    let gate = boxes.iter().flatten().fold(Aabb::EMPTY, |a, b| a.union(*b));
     if gate.is_empty() {
         return;
     }
+    let within_gate = |b: Aabb| {
+        let (lo, hi) = (b.min, b.max);
+        lo.x >= gate.min.x
+            && lo.y >= gate.min.y
+            && lo.z >= gate.min.z
+            && hi.x <= gate.max.x
+            && hi.y <= gate.max.y
+            && hi.z <= gate.max.z
+    };
     for member in members {
-        let member = &mut parts[member.clone()];
-        if member.iter().all(|p| p.shape.bounded_parts_box().is_none()) {
+        let member_boxes = &boxes[member.start - all.start..member.end - all.start];
+        if member_boxes.iter().all(Option::is_none) {
             // An unbounded member (a plane, a list of planes): always tested.
             continue;
         }
         // Its planes, and a shared instance holding one (unbounded as a
         // whole; its bounded parts lie inside the gate anyway).
-        for part in member.iter_mut().filter(|p| p.shape.bounds().is_none()) {
+        for part in parts[member.clone()]
+            .iter_mut()
+            .filter(|p| !p.shape.bounds().is_some_and(within_gate))
+        {
             part.shape = Shape::Gated(Arc::new(GatedShape::new(part.shape.clone(), gate)));
         }
     }
@@ -1587,6 +1602,41 @@ mod tests {
         assert_eq!(red_below(&built, 10.0, 1.0), Some(1.0));
         assert_eq!(red_below(&built, 12.0, 0.0), None);
         assert_eq!(red_below(&built, 10.0, 2.5), None);
+    }
+
+    /// CSG with a plane among its operands, gated as Rayshade gates it (its
+    /// images of these scenes, seen from above): bounds.c's boxes decide
+    /// whether the CSG object is a bounded member of its list.
+    #[test]
+    fn csg_of_a_plane_shows_through_the_boxes_rayshade_gives_it() {
+        const HEAD: &str = "eyep 0 -10 3\nlookp 0 0 0\nlight 1 point 0 0 20\n\
+                            surface red diffuse 1 0 0\nsurface green diffuse 0 1 0\n";
+        // A union of a plane and a sphere is bounded by the sphere's box,
+        // stretched in x to meet [-1, 1]: the plane shows through that box
+        // only (it was everywhere).
+        let union = format!("{HEAD}union plane green 0 0 -1 0 0 1 sphere red 0.5 3 0 0 end\n");
+        assert_eq!(hit_below(&union, 3.0, 0.0), Some(1.0));
+        assert_eq!(hit_below(&union, 3.4, 0.4), Some(0.0));
+        assert_eq!(hit_below(&union, 1.5, 0.0), Some(0.0));
+        assert_eq!(hit_below(&union, 0.5, 0.0), None);
+        assert_eq!(hit_below(&union, 3.0, 0.7), None);
+        // An intersection of a plane and a box is unbounded: at the top
+        // level it is tested for every ray...
+        let cut = "intersect plane green 0 0 0 0 0 1 box green -1 -1 -1 1 1 1 end";
+        assert_eq!(hit_below(&format!("{HEAD}{cut}\n"), 0.0, 0.0), Some(0.0));
+        // ...and in a list beside a sphere, the list's box is the sphere's
+        // alone: the cut box is out of sight (it was drawn).
+        let listed = format!("{HEAD}list sphere red 0.5 5 0 0 {cut} end\n");
+        assert_eq!(hit_below(&listed, 0.0, 0.0), None);
+        assert_eq!(hit_below(&listed, 5.0, 0.0), Some(1.0));
+        // Closed operands keep their own box: a difference of two spheres
+        // beside the sphere is drawn where it is.
+        let closed = format!(
+            "{HEAD}list sphere red 0.5 5 0 0 \
+             difference sphere green 1 0 0 0 sphere red 0.5 0 0 1 end end\n"
+        );
+        assert_eq!(hit_below(&closed, 0.0, 0.8), Some(0.0));
+        assert_eq!(hit_below(&closed, 0.0, 0.0), Some(1.0));
     }
 
     #[test]
