@@ -676,15 +676,25 @@ mod tests {
         assert!(half
             .intersect(&ray([-5.0, 0.0, 0.5], [1.0, 0.0, 0.0]), 0.0, f32::INFINITY)
             .is_none());
-        // Random rays that cross the plane ahead of them: the first surface
-        // is where the ray first enters the half ball, or nothing.
+        // Rayshade's intersection needs, after the nearer crossing, the
+        // other operand's next crossing to leave it; a plane is crossed once,
+        // so a ray that enters the half-space outside the ball and then the
+        // ball below the plane is a miss (measured: seen from the side just
+        // above the plane, Rayshade draws the flat face edge-on and nothing
+        // of the ball's lower half).
+        let side = ray([4.0, 0.0, 0.4], [-4.0, 0.0, -0.9]);
+        assert!(enters_lower_half_ball(&side).is_some());
+        assert!(half.intersect(&side, 0.0, f32::INFINITY).is_none());
+        // Random rays from below the plane that cross it ahead of them: the
+        // first surface is where the ray first enters the half ball, or
+        // nothing.
         let mut state = 5u64;
         let (mut hits, mut misses) = (0, 0);
-        for _ in 0..2000 {
+        for _ in 0..4000 {
             let origin = v(
                 uniform(&mut state) * 6.0 - 3.0,
                 uniform(&mut state) * 6.0 - 3.0,
-                uniform(&mut state) * 6.0 - 3.0,
+                -uniform(&mut state) * 3.0,
             );
             if origin.length() < 1.2 {
                 continue;
@@ -692,31 +702,34 @@ mod tests {
             let target = v(
                 uniform(&mut state) * 2.4 - 1.2,
                 uniform(&mut state) * 2.4 - 1.2,
-                uniform(&mut state) * 2.4 - 1.2,
+                uniform(&mut state) * 1.2,
             );
             let r = Ray::new(origin, (target - origin).normalize());
             let tp = -r.origin.z / r.dir.z;
-            if !(tp > 1e-3) || r.dir.z.abs() < 1e-3 {
+            if tp.is_nan() || tp <= 1e-3 || r.dir.z < 1e-3 {
                 continue;
             }
             let expected = enters_lower_half_ball(&r);
             let found = half.intersect(&r, 0.0, f32::INFINITY);
+            // Where rounding may decide: a ray grazing the ball, or meeting
+            // the plane at the cap's rim.
+            let grazing = |t: f32| {
+                let p = r.at(t);
+                let b = r.origin.dot(r.dir);
+                let disc = b * b - (r.origin.dot(r.origin) - 1.0);
+                disc.abs() < 1e-3 || (p.z.abs() < 1e-3 && (p.length() - 1.0).abs() < 1e-3)
+            };
             match (expected, found) {
                 (Some(t), Some(hit)) => {
-                    // Both are one root of the same quadratic or plane, in f32.
+                    // Both are one root of the same quadratic, in f32.
                     assert_close(hit.t, t, 1e-4 * t.max(1.0));
                     let p = r.at(hit.t);
                     assert!(p.z <= 1e-4 && p.length() <= 1.0 + 1e-4, "{p:?}");
                     hits += 1;
                 }
                 (None, None) => misses += 1,
-                // A ray grazing the ball or the cap's rim may round either way.
                 (Some(t), None) | (None, Some(ShapeHit { t, .. })) => {
-                    let p = r.at(t);
-                    assert!(
-                        (p.length() - 1.0).abs() < 1e-3 || p.z.abs() < 1e-3,
-                        "{r:?}: expected {expected:?}, found at {t}"
-                    );
+                    assert!(grazing(t), "{r:?}: expected {expected:?}, found at {t}");
                 }
             }
         }
@@ -784,8 +797,11 @@ mod tests {
         // measured image shows the plane from x = 1 to the ball).
         let union = Shape::Csg(Arc::new(csg(CsgOperation::Union, floor(), ball())));
         let b = union.bounded_parts_box().unwrap();
-        assert_eq!((b.min.x, b.max.x), (1.0, 3.5));
-        assert_eq!((b.min.y, b.max.y), (-0.5, 0.5));
+        // (The ball's own box is padded by a few ulps.)
+        assert_eq!(b.min.x, 1.0);
+        assert_close(b.max.x, 3.5, 1e-5);
+        assert_close(b.min.y, -0.5, 1e-5);
+        assert_close(b.max.y, 0.5, 1e-5);
         assert!(union.bounds().is_none(), "the plane is hit anywhere");
         // An intersection or a difference from a plane is unbounded...
         for op in [CsgOperation::Intersection, CsgOperation::Difference] {
