@@ -1074,7 +1074,12 @@ fn gate_unbounded_parts(
 ) {
     let all =
         members.first().map_or(0, |m| m.parts.start)..members.last().map_or(0, |m| m.parts.end);
-    if parts[all].iter().all(|p| p.shape.bounds().is_some()) {
+    // Nothing to gate when every part is bounded, and bounded as Rayshade
+    // counts it too (`intersect(plane, box)` is not: see below).
+    if parts[all]
+        .iter()
+        .all(|p| p.shape.bounds().is_some() && p.shape.bounded_parts_box().is_some())
+    {
         return;
     }
     let to_local = if to_placed.is_identity() {
@@ -1126,13 +1131,33 @@ fn gate_unbounded_parts(
             Some(voxels) => Gate::GridMember(GridMember::new(aggregate, voxels, *member_box)),
             None => Gate::Box(aggregate),
         };
+        // A part hit within the member's box (a grid's) or the aggregate's
+        // (a list's) is found by Rayshade too; the gate is for the others.
+        let region = if grid.is_some() { *member_box } else { aggregate };
+        let outside = |p: &Part| match p.shape.bounds() {
+            None => true,
+            Some(b) => {
+                let b = match &to_local {
+                    Some(t) => corners_box(t, b),
+                    None => b,
+                };
+                !(b.min.x >= region.min.x
+                    && b.min.y >= region.min.y
+                    && b.min.z >= region.min.z
+                    && b.max.x <= region.max.x
+                    && b.max.y <= region.max.y
+                    && b.max.z <= region.max.z)
+            }
+        };
         let gate = PlacedGate { gate, to_local };
-        // Its planes, and a shared instance holding one (unbounded as a
-        // whole; its bounded parts lie inside the gate anyway).
-        for part in parts[member.parts.clone()]
-            .iter_mut()
-            .filter(|p| p.shape.bounds().is_none())
-        {
+        // Its planes, a shared instance holding one (unbounded as a whole;
+        // its bounded parts lie inside the gate anyway), a CSG object
+        // Rayshade counts as bounded though part of it is not
+        // (`union(plane, sphere)`), and one it counts as unbounded that lies
+        // outside the box (an `intersect(plane, box)` beside a sphere in a
+        // list: unbounded in that list, so tested there on every ray, but the
+        // list is bounded by the sphere alone in the aggregate around it).
+        for part in parts[member.parts.clone()].iter_mut().filter(|p| outside(p)) {
             part.shape = Shape::Gated(Arc::new(GatedShape::new(part.shape.clone(), gate.clone())));
         }
     }
@@ -1682,6 +1707,41 @@ mod tests {
         assert_eq!(red_below(&built, 10.0, 1.0), Some(1.0));
         assert_eq!(red_below(&built, 12.0, 0.0), None);
         assert_eq!(red_below(&built, 10.0, 2.5), None);
+    }
+
+    /// CSG with a plane among its operands, gated as Rayshade gates it (its
+    /// images of these scenes, seen from above): bounds.c's boxes decide
+    /// whether the CSG object is a bounded member of its list.
+    #[test]
+    fn csg_of_a_plane_shows_through_the_boxes_rayshade_gives_it() {
+        const HEAD: &str = "eyep 0 -10 3\nlookp 0 0 0\nlight 1 point 0 0 20\n\
+                            surface red diffuse 1 0 0\nsurface green diffuse 0 1 0\n";
+        // A union of a plane and a sphere is bounded by the sphere's box,
+        // stretched in x to meet [-1, 1]: the plane shows through that box
+        // only (it was everywhere).
+        let union = format!("{HEAD}union plane green 0 0 -1 0 0 1 sphere red 0.5 3 0 0 end\n");
+        assert_eq!(hit_below(&union, 3.0, 0.0), Some(1.0));
+        assert_eq!(hit_below(&union, 3.4, 0.4), Some(0.0));
+        assert_eq!(hit_below(&union, 1.5, 0.0), Some(0.0));
+        assert_eq!(hit_below(&union, 0.5, 0.0), None);
+        assert_eq!(hit_below(&union, 3.0, 0.7), None);
+        // An intersection of a plane and a box is unbounded: at the top
+        // level it is tested for every ray...
+        let cut = "intersect plane green 0 0 0 0 0 1 box green -1 -1 -1 1 1 1 end";
+        assert_eq!(hit_below(&format!("{HEAD}{cut}\n"), 0.0, 0.0), Some(0.0));
+        // ...and in a list beside a sphere, the list's box is the sphere's
+        // alone: the cut box is out of sight (it was drawn).
+        let listed = format!("{HEAD}list sphere red 0.5 5 0 0 {cut} end\n");
+        assert_eq!(hit_below(&listed, 0.0, 0.0), None);
+        assert_eq!(hit_below(&listed, 5.0, 0.0), Some(1.0));
+        // Closed operands keep their own box: a difference of two spheres
+        // beside the sphere is drawn where it is.
+        let closed = format!(
+            "{HEAD}list sphere red 0.5 5 0 0 \
+             difference sphere green 1 0 0 0 sphere red 0.5 0 0 1 end end\n"
+        );
+        assert_eq!(hit_below(&closed, 0.0, 0.8), Some(0.0));
+        assert_eq!(hit_below(&closed, 0.0, 0.0), Some(1.0));
     }
 
     #[test]
