@@ -550,11 +550,12 @@ fn table() -> Vec<Row> {
             "scene.ray:2:1",
             "window 5 2 5 2 is empty",
         ),
+        // In an object such a number leaves the object out (round 9).
         row(
-            "a number beyond f32 in a transform",
-            "sphere 1 0 0 0 translate 1e400 0 0\n",
-            "scene.ray:1:26",
-            "out of range",
+            "a number beyond f64 in the camera",
+            "eyep 0 0 1e400\nsphere 1 0 0 0\n",
+            "scene.ray:1:10",
+            "not a finite number (inf)",
         ),
         row(
             "a chain of 70 includes",

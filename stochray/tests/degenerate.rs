@@ -29,25 +29,37 @@ const STAGE: &str = "eyep 0 -10 2 lookp 0 0 0 up 0 0 1\n\
 
 fn cases() -> Vec<(&'static str, &'static str, Expect)> {
     vec![
+        // Rayshade reads these in double and draws nothing of the object
+        // (round 9): it is left out with a warning at the number.
         (
             "NaN radius",
             "sphere (0/0) 0 0 0\n",
-            Error("t.ray:7:8", "NaN"),
+            Warning("t.ray:7:8", "number NaN is past the range"),
         ),
         (
-            "infinite radius",
+            "radius past f32",
             "sphere 1e39 0 0 0\n",
-            Error("t.ray:7:8", "out of range"),
+            Warning("t.ray:7:8", "number 1e39 is past the range"),
         ),
         (
             "infinite coordinate",
             "sphere 1 (1/0) 0 0\n",
-            Error("t.ray:7:10", "finite"),
+            Warning("t.ray:7:10", "number inf is past the range"),
         ),
         (
             "NaN in a transform",
             "sphere 1 0 0 0 translate (0/0) 0 0\n",
-            Error("t.ray:7:26", "NaN"),
+            Warning("t.ray:7:26", "number NaN is past the range"),
+        ),
+        (
+            "radius whose square is past f32",
+            "sphere 2e19 0 0 0\n",
+            Warning("t.ray:7:1", "too large to compute with in f32"),
+        ),
+        (
+            "NaN in the camera",
+            "fov (0/0)\n",
+            Error("t.ray:7:5", "not a finite number (NaN)"),
         ),
         (
             "triangle with coincident points",

@@ -220,3 +220,58 @@ fn thin_shapes_translated_10_million_units_away_have_no_wrong_pixels() {
     // numbers), the scene is built about the look point and keeps its digits.
     assert_no_wrong_pixels(-2..=3, 1e7, Placement::Translated);
 }
+
+/// A sky sphere of radius `radius` around a small scene, seen from inside
+/// looking up, lit by a point light near its centre with a floor plane below
+/// the light: every sky pixel faces the light (the light is 10 units off the
+/// centre of a sphere 1e6 or more across, so n·l = 1 to within 1e-10), and
+/// must be `ambient + diffuse` (0.2 + 0.8 = 1.0, within 0.02 for the 8-bit
+/// steps and the tiny n·l drop). Before round 9 a shadow ray from the sky
+/// at 1e9 ran past the light by its start offset (500 units there) and met
+/// the floor 10 units behind the light: the whole sky was ambient only.
+fn sky_pixels_lit(radius: f64) -> (usize, usize) {
+    let source = format!(
+        "screen 16 12\neyep 0 -10 2\nlookp 0 0 30\nfov 40\n\
+         light 1 point 5 -5 10\n\
+         surface floor diffuse 0.6 0.6 0.6\n\
+         surface skyc ambient 0.2 0.2 0.2 diffuse 0.8 0.8 0.8\n\
+         plane floor 0 0 -1 0 0 1\nsphere skyc {radius:e} 0 0 0\n"
+    );
+    let desc = stochray::lang::parse_str(&source, "sky.ray", Path::new("")).unwrap();
+    let (scene, _) = build_frame(&desc, desc.animation.first()).unwrap();
+    let image = render(&scene, &RenderConfig::default(), &|_| {})
+        .unwrap()
+        .image;
+    let mut lit = 0;
+    for y in 0..12 {
+        for x in 0..16 {
+            if (image.pixel(x, y).y - 1.0).abs() < 0.02 {
+                lit += 1;
+            }
+        }
+    }
+    (lit, 16 * 12)
+}
+
+#[test]
+fn a_sky_sphere_up_to_1e12_is_not_shadowed_by_itself_or_what_lies_behind_the_light() {
+    for radius in [1e6, 1e9, 1e12] {
+        let (lit, all) = sky_pixels_lit(radius);
+        assert_eq!(
+            lit, all,
+            "sky of radius {radius:e}: {lit} of {all} pixels lit"
+        );
+    }
+}
+
+/// Rayshade's rays search only to its `FAR_AWAY`, 1e14: a sky sphere of
+/// radius 1e15 is not drawn (measured on Rayshade 4.0.6: the background
+/// there, every pixel as without the sphere), nor one of 2e19, whose radius
+/// squared is past f32 (left out with a warning, not refused).
+#[test]
+fn hits_past_rayshades_far_away_are_misses() {
+    for radius in [1e15, 2e19] {
+        let (lit, _) = sky_pixels_lit(radius);
+        assert_eq!(lit, 0, "sky of radius {radius:e}: {lit} pixels lit");
+    }
+}

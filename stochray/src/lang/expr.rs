@@ -69,7 +69,7 @@ impl<S: TokenSource> Parser<S> {
     pub(super) fn animated_number(&mut self, what: &str) -> Result<(TimeExpr, SourceLocation)> {
         let (value, location) = self.expression_value("a number", what)?;
         if let Some(constant) = value.constant() {
-            check_finite(constant, what, &location)?;
+            self.check_finite(constant, what, &location)?;
         }
         Ok((value, location))
     }
@@ -78,8 +78,36 @@ impl<S: TokenSource> Parser<S> {
     /// with time (Rayshade's `Expr`: "Illegal expression use").
     fn number_value(&mut self, expected: &str, what: &str) -> Result<(f64, SourceLocation)> {
         let (value, location) = self.constant_value(expected, what)?;
-        check_finite(value, what, &location)?;
+        self.check_finite(value, what, &location)?;
         Ok((value, location))
+    }
+
+    /// A number is usable where it is read if it is finite and within f32's
+    /// range, which stochray computes in. Rayshade reads numbers in double:
+    /// inside an object statement one past f32 (1e39, 1e300, or infinite
+    /// past double's range, or a NaN of an expression) is noted in
+    /// `far_number` and its object dropped (`objects.rs`), as Rayshade draws
+    /// nothing of such objects or cannot in f32; elsewhere (the screen, the
+    /// camera, lights, surfaces) it is an error.
+    fn check_finite(&mut self, value: f64, what: &str, location: &SourceLocation) -> Result<()> {
+        if value.is_finite() && value.abs() <= f32::MAX as f64 {
+            return Ok(());
+        }
+        if self.objects_open > 0 {
+            if self.far_number.is_none() {
+                self.far_number = Some((location.clone(), value));
+            }
+            return Ok(());
+        }
+        let message = if value.is_finite() {
+            format!(
+                "{what} is past the range of numbers stochray computes with \
+                 ({value:e}; at most about 3.4e38)"
+            )
+        } else {
+            format!("{what} is not a finite number ({value})")
+        };
+        Err(Error::scene(location, message))
     }
 
     /// One number as f64, which must not vary with time.
@@ -424,16 +452,6 @@ impl<S: TokenSource> Parser<S> {
     }
 }
 
-fn check_finite(value: f64, what: &str, location: &SourceLocation) -> Result<()> {
-    if !value.is_finite() || value.abs() > f32::MAX as f64 {
-        return Err(Error::scene(
-            location,
-            format!("{what} is not a finite number ({value})"),
-        ));
-    }
-    Ok(())
-}
-
 fn negate(value: TimeExpr) -> TimeExpr {
     match value {
         TimeExpr::Constant(v) => TimeExpr::Constant(-v),
@@ -586,13 +604,30 @@ mod tests {
             eval("(1 2)").unwrap_err(),
             "e.ray:1:11: expected ')' to close the '(' at 1:8, found number 2"
         );
+        // Outside an object statement an infinite or NaN value stops the
+        // file (inside one it drops the object: `objects.rs`).
+        let fov = |text: &str| {
+            parse_str(
+                &format!("fov {text}\nsphere 1 0 0 0"),
+                "e.ray",
+                Path::new(""),
+            )
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
+        };
         assert_eq!(
-            eval("(1/0)").unwrap_err(),
-            "e.ray:1:8: the sphere's radius is not a finite number (inf)"
+            fov("(1/0)"),
+            "e.ray:1:5: the horizontal field of view is not a finite number (inf)"
         );
         assert_eq!(
-            eval("(sqrt(0-1))").unwrap_err(),
-            "e.ray:1:8: the sphere's radius is not a finite number (NaN)"
+            fov("(sqrt(0-1))"),
+            "e.ray:1:5: the horizontal field of view is not a finite number (NaN)"
+        );
+        assert_eq!(
+            fov("1e39"),
+            "e.ray:1:5: the horizontal field of view is past the range of numbers stochray computes \
+             with (1e39; at most about 3.4e38)"
         );
         assert_eq!(
             eval("(radius)").unwrap_err(),

@@ -148,12 +148,15 @@ impl Lexer {
             Some(value) => Ok(value),
             None => text.parse::<f64>(),
         };
+        // Any magnitude is read, as Rayshade reads it (in double; past
+        // double's range, infinite): the parser decides what a number past
+        // f32's range means where it stands (`Parser::check_finite`).
         match parsed {
-            Ok(value) if value.is_finite() && value <= f32::MAX as f64 => {
+            Ok(value) => {
                 self.bump_ascii(end - start);
                 Ok(TokenKind::Number(value))
             }
-            _ => {
+            Err(_) => {
                 let shown = if text.len() > 40 { &text[..40] } else { text };
                 Err(Error::scene(
                     &self.location_at(line, column),
@@ -645,11 +648,12 @@ mod tests {
     }
 
     #[test]
-    fn a_number_too_large_for_f32_is_an_error() {
-        let err = lex("sphere 1e39").unwrap_err().to_string();
-        assert_eq!(err, "t.ray:1:8: number 1e39 is out of range");
-        assert!(lex("1e99999").is_err());
-        assert!(lex(&"9".repeat(400)).is_err());
+    fn numbers_past_f32_are_read_as_rayshade_reads_them() {
+        // In double, as Rayshade's `atof`; past double's range, infinite.
+        assert_eq!(kinds("1e39"), vec![Number(1e39)]);
+        assert_eq!(kinds("1e300 1e-320"), vec![Number(1e300), Number(1e-320)]);
+        assert_eq!(kinds("1e99999"), vec![Number(f64::INFINITY)]);
+        assert_eq!(kinds(&"9".repeat(400)), vec![Number(f64::INFINITY)]);
     }
 
     #[test]

@@ -61,6 +61,10 @@ use crate::scene::description::{CsgOperation, Metaball, ObjectDesc, ShapeDesc};
 /// to allocate as pointers (8 GiB); no real scene comes near.
 const MAX_GRID_VOXELS: u64 = 1 << 30;
 
+/// Objects with numbers past f32's range warned about one by one; the rest
+/// are counted in one more warning.
+const FAR_OBJECT_WARNINGS: usize = 8;
+
 pub(super) const TRANSFORMS: &[&str] = &["translate", "scale", "rotate", "transform"];
 
 /// Aggregates nested deeper than this are refused, so no input overflows the stack.
@@ -181,8 +185,78 @@ impl<S: TokenSource> Parser<S> {
     }
 
     /// Rayshade's `TransTextObj`: an object, its transforms, its textures each
-    /// with their own transforms.
+    /// with their own transforms. An object with a number past f32's range in
+    /// its own statement (an inner object's drops only that one) is read and
+    /// left out, with a warning at that number: Rayshade reads it in double
+    /// and draws nothing of such objects (a sphere of radius 1e39 or 1e20 in
+    /// front of the eye: its quadratic's terms cancel; anything whose hits lie
+    /// beyond its `FAR_AWAY`, 1e14), and stochray could not draw them in f32.
     fn parse_transformed_object(
+        &mut self,
+        keyword: &str,
+        location: SourceLocation,
+        depth: usize,
+    ) -> Result<ObjectDesc> {
+        let outer = self.far_number.take();
+        self.objects_open += 1;
+        let object = self.parse_object_parts(keyword, location, depth);
+        self.objects_open -= 1;
+        let far = std::mem::replace(&mut self.far_number, outer);
+        let object = object?;
+        match far {
+            None => Ok(object),
+            Some((at, value)) => {
+                self.far_object_dropped(at, value);
+                let location = object.location.clone();
+                Ok(ObjectDesc::new(
+                    ShapeDesc::List {
+                        children: Vec::new(),
+                    },
+                    None,
+                    location,
+                ))
+            }
+        }
+    }
+
+    /// One object dropped for a number past f32's range: the first few are
+    /// warned about at the number, the rest counted (a file of a million of
+    /// them gives a few lines).
+    fn far_object_dropped(&mut self, at: SourceLocation, value: f64) {
+        self.far_objects_dropped += 1;
+        if self.far_objects_dropped <= FAR_OBJECT_WARNINGS {
+            let shown = if value.is_finite() {
+                format!("{value:e}")
+            } else {
+                value.to_string()
+            };
+            self.scene.warnings.push(Warning {
+                location: at,
+                message: format!(
+                    "number {shown} is past the range stochray computes in (f32, about \
+                     3.4e38): the object is left out (Rayshade reads it in double and \
+                     draws nothing of such an object)"
+                ),
+            });
+        } else {
+            self.far_objects_last = Some(at);
+        }
+    }
+
+    /// The count of objects dropped for such numbers beyond those warned about.
+    pub(super) fn finish_far_objects(&mut self) {
+        if let Some(at) = self.far_objects_last.take() {
+            self.scene.warnings.push(Warning {
+                location: at,
+                message: format!(
+                    "and {} more objects with numbers past f32's range left out",
+                    self.far_objects_dropped - FAR_OBJECT_WARNINGS
+                ),
+            });
+        }
+    }
+
+    fn parse_object_parts(
         &mut self,
         keyword: &str,
         location: SourceLocation,
@@ -242,14 +316,25 @@ impl<S: TokenSource> Parser<S> {
                 "scale" => {
                     let (factors, at) = self.animated_vector("the scale factors")?;
                     match constant_vector(&factors) {
-                        Some(f) if f.x == 0.0 || f.y == 0.0 || f.z == 0.0 => {
-                            return Err(Error::scene(
-                                &at,
+                        // Rayshade's `ScalePropagate` stops ("Degenerate
+                        // scale") at a factor within its EPSILON of zero.
+                        Some(f)
+                            if self.far_number.is_none()
+                                && [f.x, f.y, f.z].iter().any(|c| c.abs() < 1e-5) =>
+                        {
+                            let message = if f.x == 0.0 || f.y == 0.0 || f.z == 0.0 {
                                 format!(
                                     "a scale factor of zero flattens the object (got {} {} {})",
                                     f.x, f.y, f.z
-                                ),
-                            ));
+                                )
+                            } else {
+                                format!(
+                                    "degenerate scale {} {} {}: Rayshade 4.0 stops at a \
+                                     factor smaller than 1e-5",
+                                    f.x, f.y, f.z
+                                )
+                            };
+                            return Err(Error::scene(&at, message));
                         }
                         Some(f) => Ok(Transform::scale(f)),
                         None => Err(TransformStep::Scale(factors)),
@@ -259,6 +344,8 @@ impl<S: TokenSource> Parser<S> {
                     let (axis, at) = self.animated_vector("the rotation axis")?;
                     let (degrees, _) = self.animated_number("the rotation angle in degrees")?;
                     match (constant_vector(&axis), degrees.constant()) {
+                        // The object is dropped (a number past f32's range).
+                        _ if self.far_number.is_some() => Ok(Transform::IDENTITY),
                         (Some(axis), Some(degrees)) => {
                             let [x, y, z] = [axis.x, axis.y, axis.z].map(f64::from);
                             let short = (x * x + y * y + z * z).sqrt() < 1e-5;
@@ -317,6 +404,8 @@ impl<S: TokenSource> Parser<S> {
                 _ => unreachable!("TRANSFORMS lists {word}"),
             };
             match next {
+                // The object is dropped: nothing to compose or check.
+                _ if self.far_number.is_some() => {}
                 Ok(constant) => {
                     fixed = fixed.then(&constant);
                     if fixed.inverse().is_none() {

@@ -53,6 +53,16 @@ pub struct Parser<S: TokenSource> {
     pub(super) named_depths: HashMap<*const ObjectDesc, usize>,
     /// Plain triangles at the top level, gathered into meshes.
     pub(super) triangle_run: super::triangle_runs::TriangleRun,
+    /// Object statements being read (nested: lists, CSG, named bodies): in
+    /// them a number past f32's range drops the object instead of the file.
+    pub(super) objects_open: u32,
+    /// The first number past f32's range (or infinite, or NaN) read in the
+    /// innermost object statement open, with its place.
+    pub(super) far_number: Option<(SourceLocation, f64)>,
+    /// Objects dropped for such numbers, and the place of the last one not
+    /// warned about (see `objects.rs`).
+    pub(super) far_objects_dropped: usize,
+    pub(super) far_objects_last: Option<SourceLocation>,
 }
 
 impl<S: TokenSource> Parser<S> {
@@ -73,6 +83,10 @@ impl<S: TokenSource> Parser<S> {
             named_objects: HashMap::new(),
             named_depths: HashMap::new(),
             triangle_run: Default::default(),
+            objects_open: 0,
+            far_number: None,
+            far_objects_dropped: 0,
+            far_objects_last: None,
         }
     }
 
@@ -83,6 +97,7 @@ impl<S: TokenSource> Parser<S> {
             self.parse_statement()?;
         }
         self.triangle_run.finish(&mut self.scene.objects);
+        self.finish_far_objects();
         super::coincident::drop_hidden_copies(
             &mut self.scene.objects,
             super::coincident::Aggregate::List,
@@ -331,10 +346,11 @@ impl<S: TokenSource> Parser<S> {
         let sign = match self.lookahead.front() {
             None => return self.source.plain_number(true),
             Some(_) if self.lookahead.len() > 1 => return None,
+            // Past f32's range: the checked path says what that means here.
             Some(Token {
                 kind: TokenKind::Number(value),
                 ..
-            }) => {
+            }) if value.abs() <= f32::MAX as f64 => {
                 let value = *value;
                 self.lookahead.clear();
                 return Some(value);
@@ -349,7 +365,7 @@ impl<S: TokenSource> Parser<S> {
     }
 
     /// [`Parser::number_or_error`]'s number without its place: a literal
-    /// (the lexer made it finite and within f32's range) by the fast path.
+    /// within f32's range by the fast path.
     pub(super) fn expect_plain_number(&mut self, expected: &str, what: &str) -> Result<f32> {
         match self.plain_number() {
             Some(value) => Ok(value as f32),

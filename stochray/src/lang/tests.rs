@@ -528,6 +528,107 @@ fn negative_radius_is_left_to_the_builder() {
     assert!(parse("sphere 0 0 0 0").is_ok());
 }
 
+/// Rayshade reads numbers in double and renders the file; measured on
+/// Rayshade 4.0.6 (64×48 probes with a sphere and a floor): a sphere of
+/// radius 1e39, 1e38 or 1e20 standing in front of the eye, one at 1e39 or
+/// 1e300, a `translate` or `scale` by 1e39 or 1e40, a cylinder 1e39 long:
+/// every pixel is as without the object. stochray leaves such an object out,
+/// with one warning at the number, and keeps the rest.
+#[test]
+fn an_object_past_f32_range_is_dropped_with_one_warning() {
+    let source = "sphere 1 0 0 0\n\
+                  sphere 1e39 3 0 0\n\
+                  sphere 1 1e300 0 0 translate 1 1e39 1e40\n\
+                  list sphere 1 0 0 0 sphere 1 3 0 0 scale 1e40 1e40 1e40 end\n\
+                  sphere 1 0 0 (1e300 * 1e300)\n";
+    let scene = parse(source).unwrap();
+    let spheres = |objects: &[ObjectDesc]| {
+        objects
+            .iter()
+            .filter(|o| matches!(o.shape, ShapeDesc::Sphere { .. }))
+            .count()
+    };
+    assert_eq!(scene.objects.len(), 5);
+    assert_eq!(spheres(&scene.objects), 1);
+    // The list keeps its first sphere and loses the scaled one.
+    let ShapeDesc::List { children } = &scene.objects[3].shape else {
+        panic!("not a list: {:?}", scene.objects[3].shape);
+    };
+    assert_eq!(spheres(children), 1);
+    assert_eq!(children.len(), 2);
+    // One warning per object, at its first number past the range.
+    let places: Vec<String> = scene
+        .warnings
+        .iter()
+        .map(|w| w.location.to_string())
+        .collect();
+    assert_eq!(
+        places,
+        ["t.ray:2:8", "t.ray:3:10", "t.ray:4:42", "t.ray:5:14"]
+    );
+    assert!(
+        scene.warnings[0].message.contains("1e39"),
+        "{}",
+        scene.warnings[0].message
+    );
+    assert!(
+        scene.warnings[3].message.contains("inf"),
+        "{}",
+        scene.warnings[3].message
+    );
+    // A named body is dropped the same way, and its instance then shows nothing.
+    let named = parse("name big sphere 1e39 0 0 0\nobject big\nsphere 1 0 0 0").unwrap();
+    assert_eq!(named.warnings.len(), 1);
+    assert_eq!(named.warnings[0].location.to_string(), "t.ray:1:17");
+}
+
+#[test]
+fn a_flood_of_far_objects_gives_a_few_warnings() {
+    let mut source = String::from("sphere 1 0 0 0\n");
+    for _ in 0..1000 {
+        source.push_str("sphere 1e39 0 0 0\n");
+    }
+    let scene = parse(&source).unwrap();
+    assert_eq!(scene.warnings.len(), 9);
+    assert_eq!(
+        scene.warnings[8].message,
+        "and 992 more objects with numbers past f32's range left out"
+    );
+    assert_eq!(scene.warnings[8].location.to_string(), "t.ray:1001:8");
+}
+
+/// Outside objects a number past f32 is refused, with its place: Rayshade
+/// casts `screen 1e39` to an int, and a camera or light there is no picture.
+#[test]
+fn numbers_past_f32_outside_objects_are_refused() {
+    assert_eq!(
+        error("eyep 0 -1e39 0\nsphere 1 0 0 0"),
+        "t.ray:1:8: the eye position is past the range of numbers stochray computes with \
+         (-1e39; at most about 3.4e38)"
+    );
+    assert!(error("light 1e39 point 0 0 10\nsphere 1 0 0 0").starts_with("t.ray:1:7: "));
+    // Tiny numbers are only tiny: a sphere of radius 1e-320 is Rayshade's
+    // "Degenerate sphere", left to the builder.
+    assert!(parse("sphere 1e-320 0 0 0").is_ok());
+}
+
+/// Rayshade's `ScalePropagate` stops at a factor within 1e-5 of zero
+/// ("Degenerate scale", measured: `scale 1e-6 1 1` and `scale 1e-39 ...`
+/// stop Rayshade 4.0.6; `scale 0.000011 1 1` renders).
+#[test]
+fn a_scale_under_1e5_is_refused_as_rayshade_stops() {
+    assert_eq!(
+        error("sphere 1 0 0 0 scale 1e-6 1 1"),
+        "t.ray:1:22: degenerate scale 0.000001 1 1: Rayshade 4.0 stops at a factor smaller than 1e-5"
+    );
+    assert!(
+        error("sphere 1 0 0 0 scale 1e-39 1e-39 1e-39").starts_with("t.ray:1:22: degenerate scale")
+    );
+    assert!(error("sphere 1 0 0 0 scale 1 -9e-6 1").starts_with("t.ray:1:22: degenerate scale"));
+    assert!(parse("sphere 1 0 0 0 scale 0.000011 1 1").is_ok());
+    assert!(parse("sphere 1 0 0 0 scale -1 1 1").is_ok());
+}
+
 #[test]
 fn no_objects_in_scene() {
     assert_eq!(error(""), "t.ray:1:1: no objects in scene");

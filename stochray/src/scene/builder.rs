@@ -530,6 +530,15 @@ impl<'a> ObjectBuilder<'a, '_> {
                         self.warn(object, &format!("{e}; object ignored"));
                         return Ok(());
                     }
+                    // Numbers within f32 whose square or bounds are not (a
+                    // sphere of radius 2e19): Rayshade, in double, draws
+                    // nothing of such spheres either (the quadratic's terms
+                    // cancel, or the hits lie past its FAR_AWAY, 1e14); a
+                    // box or triangle that large it draws (docs/CONFORMANCE.md).
+                    Err(GeometryError::NonFinite) => {
+                        self.warn(object, "too large to compute with in f32; object ignored");
+                        return Ok(());
+                    }
                     Err(e) => return Err(Error::scene(&object.location, e.to_string())),
                 };
                 // Checked after the shape's own tests, which name what is

@@ -21,7 +21,7 @@ use crate::light::{selection_weight, Light, LightSample, LightSamples};
 use crate::math::{ray_epsilon_parts, Color, Ray, Vec2, Vec3, PACKET_LANES};
 use crate::sampling::{sample_lobe_about, PatternCache, PixelSampler};
 use crate::scene::{Scene, TRANSPARENCY_EPSILON};
-use crate::shading::{MediumStack, Surface};
+use crate::shading::{MediumStack, Surface, FAR_AWAY};
 use crate::texture::{MotionFrame, SampleStratum, TextureContext};
 
 /// First sample dimension used by ray-tree vertices (0–2: pixel, lens, time).
@@ -411,6 +411,7 @@ impl<'a> Integrator<'a> {
         stats: &mut RayStats,
     ) -> [Color; PACKET_LANES] {
         let state = self.camera_state(cone_spread);
+        let hits = hits.map(within_far_away);
         if hits.iter().all(Option::is_none) {
             // Nothing to shade (a packet of background): as `trace_from` on a miss.
             stats.camera += PACKET_LANES as u64;
@@ -504,7 +505,7 @@ impl<'a> Integrator<'a> {
                     dir,
                     time: rays[i].time,
                 };
-                t_max[i] = ls.shadow_distance;
+                t_max[i] = shadow_reach(frame.p, ls.shadow_distance);
                 // Shaded ahead: most shadow rays get through.
                 known[i].light[slot] = frame.shade(facing, ls.direction, ls.intensity);
                 active |= 1 << i;
@@ -546,7 +547,7 @@ impl<'a> Integrator<'a> {
     ) -> (Color, Option<FirstHit>) {
         stats.camera += 1;
         let state = self.camera_state(cone_spread);
-        let hit = self.scene.geometry.closest_hit(ray, 0.0, f32::INFINITY);
+        let hit = within_far_away(self.scene.geometry.closest_hit(ray, 0.0, f32::INFINITY));
         let guides = hit.map(|(shape, hit)| {
             let mut budget = MAX_GUIDE_RAYS;
             let (albedo, normal) = self.guides_at(ray, shape, &hit, &state, &mut budget);
@@ -600,7 +601,7 @@ impl<'a> Integrator<'a> {
         s: &mut SampleRef,
         stats: &mut RayStats,
     ) -> (Color, f32) {
-        let (color, t) = match hit {
+        let (color, t) = match within_far_away(hit) {
             None => (self.scene.settings.background, f32::INFINITY),
             Some((shape, hit)) => {
                 let color = self.shade(ray, shape, &hit, state, s, stats);
@@ -777,18 +778,18 @@ impl<'a> Integrator<'a> {
                     spread: state.cone.spread,
                 },
             };
-            let (seen, seen_normal) = match self.scene.geometry.closest_hit(&r, 0.0, f32::INFINITY)
-            {
-                Some((shape, hit)) => self.guides_at(&r, shape, &hit, &child, budget),
-                None => (
-                    self.scene
-                        .settings
-                        .background
-                        .max(Color::ZERO)
-                        .min(Color::ONE),
-                    Vec3::ZERO,
-                ),
-            };
+            let (seen, seen_normal) =
+                match within_far_away(self.scene.geometry.closest_hit(&r, 0.0, f32::INFINITY)) {
+                    Some((shape, hit)) => self.guides_at(&r, shape, &hit, &child, budget),
+                    None => (
+                        self.scene
+                            .settings
+                            .background
+                            .max(Color::ZERO)
+                            .min(Color::ONE),
+                        Vec3::ZERO,
+                    ),
+                };
             albedo += weight * seen;
             if only_specular && weight.max_component() > largest {
                 largest = weight.max_component();
@@ -1163,7 +1164,7 @@ impl<'a> Integrator<'a> {
             dir,
             time,
         };
-        let t_max = ls.shadow_distance;
+        let t_max = shadow_reach(p, ls.shadow_distance);
         if !scene.has_transparency {
             return (!scene.geometry.any_hit(&ray, 0.0, t_max, |_| true)).then_some(ls.intensity);
         }
@@ -1229,6 +1230,31 @@ fn offset_origin(p: Vec3, gn: Vec3, dir: Vec3) -> Vec3 {
     } else {
         off_surface
     }
+}
+
+/// How far a shadow ray from `p`, started by [`offset_origin`], goes toward a
+/// light `distance` away. Beyond 64 units the start moved the far part of the
+/// ray epsilon along the ray, and the far end keeps as much short of the
+/// light: a light a billion units across a sky sphere lies within f32's
+/// rounding (64 units there) of what stands behind it, such as a floor 10
+/// units below it (the whole sky was in shadow). Near the origin: `distance`.
+#[inline]
+fn shadow_reach(p: Vec3, distance: f32) -> f32 {
+    let (_, far_eps) = ray_epsilon_parts(p);
+    if far_eps > 0.0 {
+        (distance - 2.0 * far_eps).max(0.0)
+    } else {
+        distance
+    }
+}
+
+/// Rayshade's `FAR_AWAY` bounds every ray's search (`TraceRay` from
+/// `SampleScreen`, `ReflectRay`, `TransmitRay`): what lies farther is a miss.
+#[inline]
+fn within_far_away(
+    hit: Option<(u32, crate::geometry::ShapeHit)>,
+) -> Option<(u32, crate::geometry::ShapeHit)> {
+    hit.filter(|(_, h)| h.t < FAR_AWAY)
 }
 
 #[cfg(test)]
