@@ -211,6 +211,7 @@ impl<S: TokenSource> Parser<S> {
                 Ok(ObjectDesc::new(
                     ShapeDesc::List {
                         children: Vec::new(),
+                        grid: None,
                     },
                     None,
                     location,

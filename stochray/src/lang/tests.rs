@@ -551,7 +551,7 @@ fn an_object_past_f32_range_is_dropped_with_one_warning() {
     assert_eq!(scene.objects.len(), 5);
     assert_eq!(spheres(&scene.objects), 1);
     // The list keeps its first sphere and loses the scaled one.
-    let ShapeDesc::List { children } = &scene.objects[3].shape else {
+    let ShapeDesc::List { children, .. } = &scene.objects[3].shape else {
         panic!("not a list: {:?}", scene.objects[3].shape);
     };
     assert_eq!(spheres(children), 1);

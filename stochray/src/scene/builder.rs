@@ -1142,7 +1142,11 @@ fn gate_unbounded_parts(
         };
         // A part hit within the member's box (a grid's) or the aggregate's
         // (a list's) is found by Rayshade too; the gate is for the others.
-        let region = if grid.is_some() { *member_box } else { aggregate };
+        let region = if grid.is_some() {
+            *member_box
+        } else {
+            aggregate
+        };
         let outside = |p: &Part| match p.shape.bounds() {
             None => true,
             Some(b) => {
@@ -1166,7 +1170,10 @@ fn gate_unbounded_parts(
         // outside the box (an `intersect(plane, box)` beside a sphere in a
         // list: unbounded in that list, so tested there on every ray, but the
         // list is bounded by the sphere alone in the aggregate around it).
-        for part in parts[member.parts.clone()].iter_mut().filter(|p| outside(p)) {
+        for part in parts[member.parts.clone()]
+            .iter_mut()
+            .filter(|p| outside(p))
+        {
             part.shape = Shape::Gated(Arc::new(GatedShape::new(part.shape.clone(), gate.clone())));
         }
     }
