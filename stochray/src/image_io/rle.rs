@@ -176,10 +176,9 @@ pub(super) fn decode_with_alpha(data: &[u8]) -> Result<(RgbImage, Option<RgbImag
     let mut row = 0usize; // counted from the bottom, relative to y_origin
     let mut channel = 0usize;
     let mut x = 0usize; // relative to x_origin
-    loop {
-        let Ok(instruction) = bytes.take(2) else {
-            break; // the end of the file, with or without an EOF instruction
-        };
+
+    // Until the end of the file, with or without an EOF instruction.
+    while let Ok(instruction) = bytes.take(2) {
         let (opcode, short_operand) = (instruction[0], instruction[1]);
         let operand = if opcode & LONG_OPERAND != 0 {
             match bytes.u16() {

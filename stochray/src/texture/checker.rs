@@ -155,8 +155,8 @@ pub fn rayshade_side_of_boundaries(p: Vec3) -> Vec3 {
 /// the rule above.
 fn rayshade_side_of_boundaries_along(p: Vec3, exact: impl Fn(usize, f32) -> f64) -> Vec3 {
     let mut q = [p.x, p.y, p.z];
-    for axis in 0..3 {
-        let t = q[axis];
+    for (axis, coordinate) in q.iter_mut().enumerate() {
+        let t = *coordinate;
         let k = round_by_cast(t);
         let tolerance = on_boundary_tolerance(t);
         if (t - k).abs() > tolerance {
@@ -168,7 +168,7 @@ fn rayshade_side_of_boundaries_along(p: Vec3, exact: impl Fn(usize, f32) -> f64)
         } else {
             exact > f64::from(k)
         };
-        q[axis] = if above {
+        *coordinate = if above {
             k + 2.0 * tolerance
         } else {
             k - 2.0 * tolerance
