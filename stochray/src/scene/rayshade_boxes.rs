@@ -229,7 +229,8 @@ fn own_bounds(shape: &ShapeDesc) -> Known {
     }
 }
 
-/// csg.c `CsgSetBounds`: a union's box is both boxes', an intersection's
+/// csg.c `CsgSetBounds`: a union's box is both boxes' (with an unbounded
+/// operand's box as Rayshade marks it), an intersection's
 /// their overlap (empty, so unbounded, if they do not meet or one is
 /// unbounded), a difference's the first operand's.
 fn csg_bounds(operation: CsgOperation, left: Known, right: Known) -> Known {
@@ -238,8 +239,15 @@ fn csg_bounds(operation: CsgOperation, left: Known, right: Known) -> Known {
         (_, Unknown, _) | (_, _, Unknown) => Unknown,
         (CsgOperation::Difference, left, _) => left,
         (CsgOperation::Union, Bounded(a), Bounded(b)) => Bounded(a.union(b)),
-        (CsgOperation::Union, Bounded(a), Unbounded)
-        | (CsgOperation::Union, Unbounded, Bounded(a)) => Bounded(a),
+        // The unbounded box (a plane's) runs in x from 1 down to -1 and is
+        // empty in y and z, and the union takes it as it is: the bounded
+        // box, stretched in x to meet [-1, 1].
+        (CsgOperation::Union, Bounded(mut a), Unbounded)
+        | (CsgOperation::Union, Unbounded, Bounded(mut a)) => {
+            a.low[0] = a.low[0].min(1.0);
+            a.high[0] = a.high[0].max(-1.0);
+            Bounded(a)
+        }
         (CsgOperation::Union, Unbounded, Unbounded) => Unbounded,
         (CsgOperation::Intersection, Bounded(a), Bounded(b)) => {
             let low = std::array::from_fn(|i| a.low[i].max(b.low[i]));
