@@ -103,8 +103,11 @@ fn table() -> Vec<Row> {
     let jpeg_len = jpeg.len();
     let ppm = encoded("ppm");
     let ppm_len = ppm.len();
+    // A file cut inside its header (Rayshade stops: "Error reading header");
+    // one cut inside its pixel data keeps what was painted, as Rayshade's
+    // reader does (`image_io::rle`'s tests).
     let mut rle_truncated = rle_header(4, 4, 8);
-    rle_truncated.extend([2, 0, 5, 3, 10]); // SetColor 0, ByteData of 4 with 1 value
+    rle_truncated.truncate(9);
     let mut rle_bad_op = rle_header(2, 2, 8);
     rle_bad_op.extend([0x1F, 0]);
 
@@ -395,7 +398,7 @@ fn table() -> Vec<Row> {
         ),
         with_file(
             row(
-                "truncated RLE",
+                "RLE header cut short",
                 texture("t.rle"),
                 "scene.ray:2:3",
                 "truncated RLE",

@@ -139,7 +139,9 @@ fn cases() -> Vec<(&'static str, &'static str, Expect)> {
         (
             "huge sphere far away",
             "sphere 1e30 0 1e31 0\n",
-            Error("t.ray:7:1", "too large to compute with"),
+            // Rayshade does not draw it (its radius squared overflows):
+            // left out with a warning, as round 9 measured.
+            Warning("t.ray:7:1", "too large to compute with in f32"),
         ),
         (
             "huge coordinates",

@@ -328,6 +328,11 @@ impl<S: TokenSource> Parser<S> {
     /// checked to lie in `min..=max`.
     pub(super) fn expect_count(&mut self, what: &str, min: u32, max: u32) -> Result<u32> {
         let (value, location) = self.expect_number_at(what)?;
+        // Inside an object a NaN only marks the object to be left out (as a
+        // number past f32's range does), but no count can be read from one.
+        if value.is_nan() {
+            return Err(Error::scene(&location, format!("{what} is NaN")));
+        }
         let truncated = value.trunc();
         if truncated < min as f32 || truncated > max as f32 {
             return Err(Error::scene(
