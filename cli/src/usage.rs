@@ -116,7 +116,9 @@ mod tests {
             (
                 &["render", "s.ray", "--sampler", "x"],
                 "stratified",
-                "render",
+                // clap names the subcommand only on some errors; a value
+                // error's hint falls back to the top-level help.
+                "--help",
             ),
             (&["frob"], "'frob'", "try 'stochray --help'"),
             (&[], "render, resume", "try 'stochray --help'"),
