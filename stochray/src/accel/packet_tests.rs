@@ -100,6 +100,31 @@ fn packets_find_the_hits_single_rays_find() {
     assert!(hits > 10_000, "only {hits} hits: the test sees too little");
 }
 
+/// Fires one packet at every shape with random per-lane `t_max` (infinite,
+/// exactly at the single ray's hit, or anywhere up to 20) and checks each
+/// lane against the single ray ([`lanes_match_single_rays`]); the hits found.
+fn packet_against_shapes(
+    rng: &mut SplitMix64,
+    shapes: &[Shape],
+    rays: &[Ray; PACKET_LANES],
+    t_min: f32,
+    active: u32,
+) -> usize {
+    let packed = RayPacket::new(rays);
+    let mut hits = 0;
+    for shape in shapes {
+        let exact = |lane: usize| shape.intersect(&rays[lane], t_min, f32::INFINITY);
+        let t_max = [0, 1, 2, 3].map(|lane| match rng.next() % 4 {
+            0 => f32::INFINITY,
+            // At the hit itself: `t < t_max` fails there.
+            1 => exact(lane).map_or(2.0, |h| h.t),
+            _ => uniform(rng, 0.0, 20.0),
+        });
+        hits += lanes_match_single_rays(shape, rays, &packed, t_min, &t_max, active);
+    }
+    hits
+}
+
 /// Tests `shape` with the packet's `active` lanes and each such lane alone:
 /// the same hits, the same distance bits and parameters; inactive lanes
 /// find nothing. Returns the number of hits.
@@ -250,19 +275,9 @@ fn discs_test_four_lanes_as_four_single_rays() {
         } else {
             packet(&mut rng, k % 3 != 0)
         };
-        let packed = RayPacket::new(&rays);
         let t_min = if k % 7 == 0 { 0.5 } else { 0.0 };
         let active = [0b1111, 0b0101, 0b1000, 0][k % 4];
-        for shape in &shapes {
-            let exact = |lane: usize| shape.intersect(&rays[lane], t_min, f32::INFINITY);
-            let t_max = [0, 1, 2, 3].map(|lane| match rng.next() % 4 {
-                0 => f32::INFINITY,
-                // At the hit itself: `t < t_max` fails there.
-                1 => exact(lane).map_or(2.0, |h| h.t),
-                _ => uniform(&mut rng, 0.0, 20.0),
-            });
-            hits += lanes_match_single_rays(shape, &rays, &packed, t_min, &t_max, active);
-        }
+        hits += packet_against_shapes(&mut rng, &shapes, &rays, t_min, active);
     }
     assert!(hits > 5_000, "only {hits} hits");
 }
@@ -312,19 +327,9 @@ fn cones_test_four_lanes_as_four_single_rays() {
             }
             _ => packet(&mut rng, k % 3 != 0),
         };
-        let packed = RayPacket::new(&rays);
         let t_min = if k % 7 == 0 { 0.5 } else { 0.0 };
         let active = [0b1111, 0b0101, 0b1000, 0b0111, 0][k % 5];
-        for shape in &shapes {
-            let exact = |lane: usize| shape.intersect(&rays[lane], t_min, f32::INFINITY);
-            let t_max = [0, 1, 2, 3].map(|lane| match rng.next() % 4 {
-                0 => f32::INFINITY,
-                // At the hit itself: `t < t_max` fails there.
-                1 => exact(lane).map_or(2.0, |h| h.t),
-                _ => uniform(&mut rng, 0.0, 20.0),
-            });
-            hits += lanes_match_single_rays(shape, &rays, &packed, t_min, &t_max, active);
-        }
+        hits += packet_against_shapes(&mut rng, &shapes, &rays, t_min, active);
     }
     assert!(hits > 5_000, "only {hits} hits");
 }
