@@ -6,6 +6,9 @@
 #   scripts/bench.sh [RUNS]        (default 3; run from the repository root)
 #
 # Peers: apt-get install povray libllvm19 time; pip install mitsuba
+# Mitsuba's llvm variant needs LLVM 19 (with LLVM 14 or 15 its JIT stops with
+# "Cannot select: fmaximum"); where Dr.Jit does not find it by itself, point
+# DRJIT_LIBLLVM_PATH at the library (e.g. .../libLLVM-19.so.1).
 # SKIP_POVRAY=1 skips POV-Ray (about 90 s a run).
 set -euo pipefail
 RUNS=${1:-3}
@@ -54,7 +57,8 @@ read -r _ base base_rss < <(run_timed stochray "$BIN" render "$PEERS/chrome.ray"
 echo "| stochray | $base | $base_rss | 1.00 |"
 if python3 -c 'import mitsuba' 2>/dev/null; then
   (cd "$PEERS" && read -r _ w r < <(run_timed mitsuba mitsuba -m llvm_ad_rgb -Dspp=64 -o "$OUT/chrome_mi.exr" chrome.xml) &&
-    echo "| Mitsuba 3 llvm_ad_rgb direct | $w | $r | $(awk -v a="$w" -v b="$base" 'BEGIN{printf "%.2f", b/a}') |")
+    echo "| Mitsuba 3 llvm_ad_rgb direct | $w | $r | $(awk -v a="$w" -v b="$base" 'BEGIN{printf "%.2f", b/a}') |") ||
+    echo "Mitsuba 3 did not render (its llvm variant needs libllvm19; see DRJIT_LIBLLVM_PATH above): $(tail -1 "$OUT/mitsuba.err" 2>/dev/null)" >&2
 fi
 if [ -z "${SKIP_POVRAY:-}" ] && command -v povray >/dev/null; then
   (cd "$PEERS" && read -r _ w r < <(RUNS=1 run_timed povray povray +Ichrome.pov +O"$OUT/chrome_pov.png" +FN +W512 +H512 +A0.0 +AM1 +R8 +J1.0 +WT2 -D -V File_Gamma=sRGB) &&
