@@ -94,9 +94,6 @@ pub struct Csg {
     /// number no other operand in the process has: its crossing lists' key.
     list_keys: [Option<u64>; 2],
     bounds: Option<Aabb>,
-    /// [`Shape::rayshade_box`]: the operands' Rayshade boxes combined as
-    /// `CsgSetBounds` combines them.
-    rayshade_box: Aabb,
     /// Both operands are closed solids.
     operands_closed: bool,
 }
@@ -314,15 +311,6 @@ impl Csg {
             (CsgOperation::Difference, [true, _]) => a,
             (CsgOperation::Difference, [false, _]) => either,
         };
-        let (ra, rb) = (left.0.rayshade_box(), right.0.rayshade_box());
-        let rayshade_box = match operation {
-            CsgOperation::Union => ra.union(rb),
-            CsgOperation::Intersection => Aabb {
-                min: ra.min.max(rb.min),
-                max: ra.max.min(rb.max),
-            },
-            CsgOperation::Difference => ra,
-        };
         let list_key = |shape: &Shape| {
             listable(shape)
                 .then(|| NEXT_LIST_KEY.fetch_add(1, std::sync::atomic::Ordering::Relaxed))
@@ -333,7 +321,6 @@ impl Csg {
             operands: [left, right],
             list_keys,
             bounds,
-            rayshade_box,
             operands_closed: solid == [true, true],
         }
     }
@@ -543,10 +530,6 @@ impl Csg {
 
     pub fn bounds(&self) -> Option<Aabb> {
         self.bounds
-    }
-
-    pub fn rayshade_box(&self) -> Aabb {
-        self.rayshade_box
     }
 
     /// Whether both operands are closed solids ([`Shape::is_closed_solid`]).
@@ -772,10 +755,8 @@ mod tests {
                 && p.z <= b.max.z
         };
         assert!(inside(p, bounds), "{p:?} outside {bounds:?}");
-        // Rayshade's own box of it is the boxes' intersection: a slab at
-        // z = 0.5, which the enclosing list's box (and so the gate) follows.
-        let rayshade = cut.rayshade_box();
-        assert!(rayshade.max.z - rayshade.min.z < 1e-3, "{rayshade:?}");
+        // (Rayshade's own box of it is the boxes' intersection, a slab at
+        // z = 0.5: scene::rayshade_boxes, whose tests ask for it.)
         // Two solids keep the intersection of their boxes.
         let lens = csg(
             CsgOperation::Intersection,
@@ -788,32 +769,19 @@ mod tests {
     }
 
     #[test]
-    fn rayshade_boxes_of_csg_with_a_plane() {
-        // bounds.c: a plane's box runs in x from 1 down to -1 (unbounded) and
-        // CsgSetBounds combines it like any other box.
+    fn csg_with_a_plane_is_bounded_where_its_hits_lie() {
+        // (Rayshade's boxes of these, which decide where they can be seen
+        // in an aggregate, are scene::rayshade_boxes'.)
         let floor = || Shape::Plane(super::super::Plane::new(Vec3::ZERO, Vec3::Z).unwrap());
         let ball = || sphere(v(3.0, 0.0, 0.0), 0.5);
-        // A union is bounded: the ball's box, stretched in x to meet 1 (the
-        // measured image shows the plane from x = 1 to the ball).
-        let union = Shape::Csg(Arc::new(csg(CsgOperation::Union, floor(), ball())));
-        let b = union.bounded_parts_box().unwrap();
-        // (The ball's own box is padded by a few ulps.)
-        assert_eq!(b.min.x, 1.0);
-        assert_close(b.max.x, 3.5, 1e-5);
-        assert_close(b.min.y, -0.5, 1e-5);
-        assert_close(b.max.y, 0.5, 1e-5);
+        let union = csg(CsgOperation::Union, floor(), ball());
         assert!(union.bounds().is_none(), "the plane is hit anywhere");
-        // An intersection or a difference from a plane is unbounded...
-        for op in [CsgOperation::Intersection, CsgOperation::Difference] {
-            let s = Shape::Csg(Arc::new(csg(op, floor(), ball())));
-            assert!(s.bounded_parts_box().is_none(), "{op:?}");
-        }
-        // ...though every hit of the intersection lies in the ball.
-        let cut = Shape::Csg(Arc::new(csg(CsgOperation::Intersection, floor(), ball())));
+        // Every hit of the intersection, and of a difference from the ball,
+        // lies in the ball.
+        let cut = csg(CsgOperation::Intersection, floor(), ball());
         assert_eq!(cut.bounds(), ball().bounds());
-        // A difference takes its first operand's box.
-        let cut = Shape::Csg(Arc::new(csg(CsgOperation::Difference, ball(), floor())));
-        assert_eq!(cut.bounded_parts_box(), ball().bounds());
+        let cut = csg(CsgOperation::Difference, ball(), floor());
+        assert_eq!(cut.bounds(), ball().bounds());
     }
 
     #[test]

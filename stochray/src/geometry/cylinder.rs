@@ -107,6 +107,22 @@ impl Cone {
         })
     }
 
+    /// The centre and radius of each end, the narrower (the base) first, and
+    /// the unit axis from base to apex; `None` for a double cone, whose radius
+    /// runs through zero between its ends.
+    pub fn ends(&self) -> Option<([(Vec3, f32); 2], Vec3)> {
+        let apex_radius = self.base_radius + self.slope * self.length;
+        (self.base_radius >= 0.0 && apex_radius >= 0.0).then(|| {
+            (
+                [
+                    (self.base, self.base_radius),
+                    (self.base + self.axis * self.length, apex_radius),
+                ],
+                self.axis,
+            )
+        })
+    }
+
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
         self.hits_within_height(ray)

@@ -125,6 +125,14 @@ impl Disc {
         (hit.bits(), t.0)
     }
 
+    pub fn center(&self) -> Vec3 {
+        self.center
+    }
+
+    pub fn radius(&self) -> f32 {
+        self.radius
+    }
+
     /// The outward normal (the same at every hit).
     #[inline]
     pub fn normal(&self) -> Vec3 {

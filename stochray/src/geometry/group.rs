@@ -16,9 +16,8 @@ pub struct Group {
     /// Bits a part number takes in a [`super::HitPath`].
     part_bits: u32,
     bounds: Option<Aabb>,
-    /// [`Shape::rayshade_box`]: the box of the bounded parts.
-    rayshade_box: Aabb,
-    /// Every part is a closed solid ([`Shape::is_closed_solid`]).
+    /// Every part is a closed solid ([`Shape::is_closed_solid`]), or the
+    /// parts close one together ([`is_capped_cone`]).
     parts_closed: bool,
 }
 
@@ -28,12 +27,7 @@ impl Group {
         assert_eq!(parts.len(), materials.len());
         assert!(!parts.is_empty(), "a group has parts");
         let bounded = parts.iter().all(|p| p.bounds().is_some());
-        let rayshade_box = parts
-            .iter()
-            .map(Shape::rayshade_box)
-            .filter(super::rayshade_bounded)
-            .fold(Aabb::EMPTY, Aabb::union);
-        let parts_closed = parts.iter().all(Shape::is_closed_solid);
+        let parts_closed = parts.iter().all(Shape::is_closed_solid) || is_capped_cone(&parts);
         let parts = Accelerator::new(parts);
         let bounds = bounded.then(|| parts.bounds());
         Group {
@@ -41,7 +35,6 @@ impl Group {
             parts,
             materials,
             bounds,
-            rayshade_box,
             parts_closed,
         }
     }
@@ -104,10 +97,6 @@ impl Group {
         self.bounds
     }
 
-    pub fn rayshade_box(&self) -> Aabb {
-        self.rayshade_box
-    }
-
     pub fn parts_closed(&self) -> bool {
         self.parts_closed
     }
@@ -125,6 +114,65 @@ impl Group {
     pub fn part_bits(&self) -> u32 {
         self.part_bits
     }
+}
+
+/// A cone or cylinder closed by a disc over each end of non-zero radius,
+/// each as wide as its end and facing out of the cone, all under the same
+/// transform: the closed "cone" real files write (`cone` and two `disc`s in a
+/// list). A ray inside it leaves through its next crossing, the discs'
+/// normals saying so as Rayshade's `PrimEnter` reads them, so a CSG walk
+/// treats it as a solid and its hits there lie in its box. (A disc wider than
+/// its end, or facing into the cone, leaves it open.)
+fn is_capped_cone(parts: &[Shape]) -> bool {
+    // The same transform around every part (a list under an uneven scale):
+    // judged inside it.
+    if let Some(Shape::Transformed(first)) = parts.first() {
+        let inner: Option<Vec<Shape>> = parts
+            .iter()
+            .map(|p| match p {
+                Shape::Transformed(t) if t.to_world() == first.to_world() => {
+                    Some(t.shape().clone())
+                }
+                _ => None,
+            })
+            .collect();
+        return inner.is_some_and(|inner| is_capped_cone(&inner));
+    }
+    let mut cones = parts.iter().filter_map(|p| match p {
+        Shape::Cone(c) => Some(c),
+        _ => None,
+    });
+    let (Some(cone), None) = (cones.next(), cones.next()) else {
+        return false;
+    };
+    let Some((ends, axis)) = cone.ends() else {
+        return false;
+    };
+    let mut discs: Vec<&super::Disc> = Vec::new();
+    for part in parts {
+        match part {
+            Shape::Cone(_) => {}
+            Shape::Disc(d) => discs.push(d),
+            _ => return false,
+        }
+    }
+    // Printed coordinates agree to their digits: a millionth of the cone's size.
+    let size = (ends[1].0 - ends[0].0).length() + ends[0].1.max(ends[1].1);
+    let near = |a: f32, b: f32| (a - b).abs() <= 1e-6 * size;
+    let caps_end = |d: &super::Disc, (center, radius): (Vec3, f32), outward: f32| {
+        (d.center() - center).length() <= 1e-6 * size
+            && near(d.radius(), radius)
+            && d.normal().dot(axis) * outward > 1.0 - 1e-6
+    };
+    let open_ends: Vec<_> = ends
+        .into_iter()
+        .zip([-1.0, 1.0])
+        .filter(|((_, radius), _)| *radius > 0.0)
+        .collect();
+    discs.len() == open_ends.len()
+        && open_ends
+            .iter()
+            .all(|&(end, outward)| discs.iter().any(|d| caps_end(d, end, outward)))
 }
 
 #[cfg(test)]
@@ -176,5 +224,65 @@ mod tests {
         assert_eq!(m, Some(1));
         assert_vec_close(g.point, v(3.0, -1.0, 5.0), 1e-4);
         assert_eq!(Arc::strong_count(&body), 3);
+    }
+
+    fn capped(cone: (f32, f32), caps: &[(f32, f32, f32)]) -> Vec<Shape> {
+        // A cone along z from z = -1 (radius cone.0) to z = 1 (radius
+        // cone.1); each cap (z, radius, normal z).
+        let mut parts = vec![Shape::Cone(Box::new(
+            super::super::Cone::new(cone.0, v(0.0, 0.0, -1.0), cone.1, v(0.0, 0.0, 1.0)).unwrap(),
+        ))];
+        for &(z, r, nz) in caps {
+            parts.push(Shape::Disc(
+                super::super::Disc::new(v(0.0, 0.0, z), v(0.0, 0.0, nz), r).unwrap(),
+            ));
+        }
+        parts
+    }
+
+    #[test]
+    fn a_cone_capped_by_discs_facing_out_is_closed() {
+        let closed = |parts: Vec<Shape>| {
+            let n = parts.len();
+            Group::new(parts, vec![0; n]).parts_closed()
+        };
+        // As csg-closed-lists writes them: a cylinder and a cone (wide end
+        // first, which the cone swaps) with a cap on each end, in any order.
+        assert!(closed(capped(
+            (1.2, 1.2),
+            &[(1.0, 1.2, 1.0), (-1.0, 1.2, -1.0)]
+        )));
+        assert!(closed(capped(
+            (0.8, 0.3),
+            &[(1.0, 0.3, 1.0), (-1.0, 0.8, -1.0)]
+        )));
+        // A pointed cone needs one cap, at its base.
+        assert!(closed(capped((0.8, 0.0), &[(-1.0, 0.8, -1.0)])));
+        // Open: a cap missing, facing into the cone, wider or narrower than
+        // its end, off its end, two caps on one end.
+        for caps in [
+            &[(1.0, 1.2, 1.0)][..],
+            &[(1.0, 1.2, -1.0), (-1.0, 1.2, -1.0)],
+            &[(1.0, 1.5, 1.0), (-1.0, 1.2, -1.0)],
+            &[(1.0, 1.0, 1.0), (-1.0, 1.2, -1.0)],
+            &[(0.9, 1.2, 1.0), (-1.0, 1.2, -1.0)],
+            &[(1.0, 1.2, 1.0), (1.0, 1.2, 1.0)],
+        ] {
+            assert!(!closed(capped((1.2, 1.2), caps)), "{caps:?}");
+        }
+        // The same under one transform (a list under an uneven scale), and
+        // not under two.
+        let stretch = Transform::scale(Vec3::new(1.0, 2.0, 0.5));
+        let other = Transform::scale(Vec3::new(1.0, 2.0, 0.6));
+        let parts = capped((1.2, 1.2), &[(1.0, 1.2, 1.0), (-1.0, 1.2, -1.0)]);
+        let moved = |ts: [&Transform; 3]| -> Vec<Shape> {
+            parts
+                .iter()
+                .zip(ts)
+                .map(|(p, t)| super::super::wrap(p.clone(), t).unwrap())
+                .collect()
+        };
+        assert!(closed(moved([&stretch; 3])));
+        assert!(!closed(moved([&stretch, &stretch, &other])));
     }
 }

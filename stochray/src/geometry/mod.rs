@@ -55,19 +55,6 @@ use std::sync::Arc;
 use crate::math::{Aabb, Ray, RayPacket, Vec2, Vec3, PACKET_LANES};
 use crate::scene::description::{Metaball, ShapeDesc};
 
-/// Rayshade's box of an unbounded primitive (plane.c's `PlaneBounds`: x
-/// from 1 down to −1, y and z as `BoundsInit` leaves them, empty).
-const UNBOUNDED_PRIMITIVE_BOX: Aabb = Aabb {
-    min: Vec3::new(1.0, f32::INFINITY, f32::INFINITY),
-    max: Vec3::new(-1.0, f32::NEG_INFINITY, f32::NEG_INFINITY),
-};
-
-/// Rayshade's test of a box for a bounded object (bounds.h's `UNBOUNDED`,
-/// negated): x alone decides.
-pub(crate) fn rayshade_bounded(b: &Aabb) -> bool {
-    b.min.x <= b.max.x
-}
-
 /// A render-ready primitive.
 #[derive(Clone, Debug)]
 pub enum Shape {
@@ -517,61 +504,14 @@ impl Shape {
         (normal, None)
     }
 
-    /// The box Rayshade gives this shape as a member of an aggregate, if it
-    /// counts as bounded there ([`Shape::rayshade_box`]): an aggregate's
-    /// members with such a box are tested only for rays through the box of
-    /// them all, the others always.
-    pub fn bounded_parts_box(&self) -> Option<Aabb> {
-        let b = self.rayshade_box();
-        (rayshade_bounded(&b) && b.min.is_finite() && b.max.is_finite()).then_some(b)
-    }
-
-    /// Rayshade's box of this shape (bounds.c, as `GeomComputeBounds` leaves
-    /// it), which marks an unbounded one by `min.x > max.x` alone
-    /// (`UNBOUNDED`): a plane's runs in x from 1 down to −1 and is empty in y
-    /// and z; a list's (a group's) is the box of its bounded members, empty if
-    /// it has none; a transform moves a bounded box and leaves an unbounded one
-    /// as it is; and a CSG object's combines its operands' boxes as they are,
-    /// marks and all (`CsgSetBounds`: a union takes the smallest minimum and
-    /// largest maximum, an intersection the largest minimum and smallest
-    /// maximum, a difference its first operand's). So `union(plane, sphere)`
-    /// is bounded, by the sphere's box stretched in x to meet [−1, 1], while
-    /// the plane in it is hit outside that box; and `intersect(plane, box)`
-    /// is unbounded although every hit lies in the box. For the other shapes
-    /// it is [`Shape::bounds`].
-    pub fn rayshade_box(&self) -> Aabb {
-        match self {
-            Shape::Plane(_) => UNBOUNDED_PRIMITIVE_BOX,
-            Shape::Transformed(s) => {
-                let inner = s.shape().rayshade_box();
-                if rayshade_bounded(&inner) {
-                    transformed::transform_bounds(s.to_world(), inner)
-                } else {
-                    inner
-                }
-            }
-            Shape::Moving(s) => {
-                let inner = s.shape().rayshade_box();
-                if rayshade_bounded(&inner) {
-                    s.swept_bounds(inner)
-                } else {
-                    inner
-                }
-            }
-            Shape::Group(s) => s.rayshade_box(),
-            Shape::Csg(s) => s.rayshade_box(),
-            Shape::Gated(s) => s.shape().rayshade_box(),
-            _ => self.bounds().unwrap_or(UNBOUNDED_PRIMITIVE_BOX),
-        }
-    }
-
     /// True if the shape bounds a volume a ray is inside of exactly when
     /// its next crossing leaves it: spheres, boxes, tori, blobs, and what
-    /// CSG, groups and transforms make of them. Open surfaces (planes,
-    /// discs, polygons, triangles, meshes, height fields, open cylinders and
-    /// cones) and groups holding them are not, even where they close a
-    /// volume together (a cone and two discs): a CSG walk cannot tell, and
-    /// neither can this.
+    /// CSG, groups and transforms make of them, and a group of a cone or
+    /// cylinder capped by a disc facing out over each end (the closed "cone"
+    /// real files write as a list: [`Group`]'s `is_capped_cone`). Other open
+    /// surfaces (planes, discs, polygons, triangles, meshes, height fields,
+    /// open cylinders and cones) and groups holding them are not, even where
+    /// they close a volume together in some other way: this does not look.
     pub fn is_closed_solid(&self) -> bool {
         match self {
             Shape::Sphere(_) | Shape::Box(_) | Shape::Torus(_) | Shape::Blob(_) => true,

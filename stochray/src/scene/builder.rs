@@ -12,7 +12,7 @@ use super::description::{
     AtmosphereEffect, CameraDesc, CsgOperation, LightKind, ObjectDesc, SceneDescription, ShapeDesc,
     SurfaceId, SurfaceKey, TextureDesc, MIN_TRIANGLE_RUN,
 };
-use super::rayshade_boxes::{rayshade_box, RayshadeBox};
+use super::rayshade_boxes::{holds_unbounded, rayshade_box, RayshadeBox};
 use super::rayshade_sizes::{small_shape, small_triangles};
 use super::{Material, Scene};
 use crate::accel::Accelerator;
@@ -111,6 +111,7 @@ pub fn build_frame(desc: &SceneDescription, frame: FrameTime) -> Result<(Scene, 
         untextured_by_key: HashMap::new(),
         groups: HashMap::new(),
         textured: HashMap::new(),
+        holds_unbounded: HashMap::new(),
         warnings: &mut warnings,
         frame,
         small_left_out: 0,
@@ -142,7 +143,13 @@ pub fn build_frame(desc: &SceneDescription, frame: FrameTime) -> Result<(Scene, 
         rest = &rest[taken..];
     }
     // Rayshade's world is a list like any other.
-    gate_unbounded_parts(&mut parts, &members, None, &world.transform);
+    gate_unbounded_parts(
+        &mut parts,
+        &members,
+        None,
+        &world.transform,
+        &mut builder.holds_unbounded,
+    );
     builder.finish_small_left_out();
     let materials = builder.materials;
     if parts.is_empty() {
@@ -282,6 +289,8 @@ struct ObjectBuilder<'a, 'w> {
     /// Whether a named object has textures anywhere inside (memoised: bodies
     /// may instance each other deeply).
     textured: HashMap<*const ObjectDesc, bool>,
+    /// [`holds_unbounded`] of the objects asked about, by address.
+    holds_unbounded: HashMap<*const ObjectDesc, bool>,
     warnings: &'w mut Vec<Warning>,
     /// The frame being built: when animated transforms are taken.
     frame: FrameTime,
@@ -471,7 +480,13 @@ impl<'a> ObjectBuilder<'a, '_> {
                     self.add_object(child, context, out)?;
                     members.push(Member::of(std::slice::from_ref(child), first..out.len()));
                 }
-                gate_unbounded_parts(out, &members, *grid, &context.transform);
+                gate_unbounded_parts(
+                    out,
+                    &members,
+                    *grid,
+                    &context.transform,
+                    &mut self.holds_unbounded,
+                );
                 Ok(())
             }
             ShapeDesc::Instance { object: body, .. } => {
@@ -1080,14 +1095,16 @@ fn gate_unbounded_parts(
     members: &[Member],
     grid: Option<[u32; 3]>,
     to_placed: &Transform,
+    unbounded_cache: &mut HashMap<*const ObjectDesc, bool>,
 ) {
-    let all =
-        members.first().map_or(0, |m| m.parts.start)..members.last().map_or(0, |m| m.parts.end);
     // Nothing to gate when every part is bounded, and bounded as Rayshade
     // counts it too (`intersect(plane, box)` is not: see below).
-    if parts[all]
-        .iter()
-        .all(|p| p.shape.bounds().is_some() && p.shape.bounded_parts_box().is_some())
+    let start = members.first().map_or(parts.len(), |m| m.parts.start);
+    if parts[start..].iter().all(|p| p.shape.bounds().is_some())
+        && !members
+            .iter()
+            .flat_map(|m| m.objects)
+            .any(|o| holds_unbounded(o, unbounded_cache))
     {
         return;
     }
@@ -1105,7 +1122,8 @@ fn gate_unbounded_parts(
             RayshadeBox::Unknown => {
                 let placed = parts[m.parts.clone()]
                     .iter()
-                    .filter_map(|p| p.shape.bounded_parts_box())
+                    .filter_map(|p| p.shape.bounds())
+                    .filter(|b| b.min.is_finite() && b.max.is_finite())
                     .reduce(Aabb::union)?;
                 Some(match &to_local {
                     Some(t) => corners_box(t, placed),

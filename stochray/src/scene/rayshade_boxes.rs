@@ -10,6 +10,8 @@
 //! instance has a box larger than its turned parts, and a slanted cylinder
 //! the box of its canonical box turned (cylinder.c `CylinderBounds`).
 
+use std::collections::HashMap;
+
 use crate::geometry::{place_untextured, rayshade_axis_frame};
 use crate::math::{Aabb, Transform, Vec3};
 use crate::scene::description::{CsgOperation, ObjectDesc, ShapeDesc};
@@ -130,6 +132,36 @@ pub(crate) fn rayshade_box(object: &ObjectDesc) -> RayshadeBox {
         Known::Unbounded => RayshadeBox::Unbounded,
         Known::Unknown => RayshadeBox::Unknown,
     }
+}
+
+/// Whether `object` is, or holds as the builder flattens it (through lists
+/// and instances, a CSG object counting as one), an object Rayshade counts as
+/// unbounded: a plane, or a CSG object it gives no box, such as
+/// `intersect(plane, box)` although every hit of that lies in the box.
+/// Transforms and motion do not change that. `cache` keeps the answers by
+/// the object's address, so that shared bodies instanced at every level of
+/// a nested plant are asked once each: it must not outlive the objects (the
+/// builder keeps one for the description it builds).
+pub(crate) fn holds_unbounded(
+    object: &ObjectDesc,
+    cache: &mut HashMap<*const ObjectDesc, bool>,
+) -> bool {
+    let children = match &object.shape {
+        ShapeDesc::List { children, .. } => children.as_slice(),
+        ShapeDesc::Instance { object: body, .. } => std::slice::from_ref(body.as_ref()),
+        ShapeDesc::Plane { .. } => return true,
+        csg @ ShapeDesc::Csg { .. } => return matches!(own_bounds(csg), Known::Unbounded),
+        // Bounded, or (height fields, meshes) bounded by their parts.
+        _ => return false,
+    };
+    // Only aggregates are remembered: the leaves answer at once.
+    let key = object as *const ObjectDesc;
+    if let Some(&known) = cache.get(&key) {
+        return known;
+    }
+    let found = children.iter().any(|c| holds_unbounded(c, cache));
+    cache.insert(key, found);
+    found
 }
 
 fn object_bounds(object: &ObjectDesc) -> Known {
@@ -406,5 +438,141 @@ mod tests {
             near(b.min.z, -0.57735 - 2e-5) && near(b.max.z, 1.57735 + 2e-5),
             "{b:?}"
         );
+    }
+
+    #[test]
+    fn csg_boxes_combine_the_operands_boxes_marks_and_all() {
+        // bounds.c: a plane's box runs in x from 1 down to -1 (unbounded)
+        // and CsgSetBounds combines it like any other box.
+        let floor = || {
+            object(
+                ShapeDesc::Plane {
+                    point: Vec3::ZERO,
+                    normal: Vec3::Z,
+                },
+                Transform::IDENTITY,
+            )
+        };
+        let ball = || {
+            object(
+                ShapeDesc::Sphere {
+                    center: Vec3::new(3.0, 0.0, 0.0),
+                    radius: 0.5,
+                },
+                Transform::IDENTITY,
+            )
+        };
+        let csg = |operation, children| {
+            object(
+                ShapeDesc::Csg {
+                    operation,
+                    children,
+                },
+                Transform::IDENTITY,
+            )
+        };
+        // A union is bounded: the ball's box, stretched in x to meet 1 (the
+        // measured image shows the plane from x = 1 to the ball). 4e-5: the
+        // sphere's and the union's widenings by EPSILON.
+        let b = bounded(rayshade_box(&csg(
+            CsgOperation::Union,
+            vec![floor(), ball()],
+        )));
+        let near = |got: f32, want: f64| (got as f64 - want).abs() < 4e-5 + 1e-6;
+        assert!(near(b.min.x, 1.0) && near(b.max.x, 3.5), "{b:?}");
+        assert!(near(b.min.y, -0.5) && near(b.max.y, 0.5), "{b:?}");
+        // An intersection with a plane or a difference from one is
+        // unbounded, though every hit of the intersection lies in the ball;
+        // a difference takes its first operand's box.
+        for (operation, children) in [
+            (CsgOperation::Intersection, vec![floor(), ball()]),
+            (CsgOperation::Intersection, vec![ball(), floor()]),
+            (CsgOperation::Difference, vec![floor(), ball()]),
+        ] {
+            let cut = csg(operation, children);
+            assert_eq!(rayshade_box(&cut), RayshadeBox::Unbounded, "{operation:?}");
+            assert!(holds_unbounded(&cut, &mut HashMap::new()));
+        }
+        let b = bounded(rayshade_box(&csg(
+            CsgOperation::Difference,
+            vec![ball(), floor()],
+        )));
+        assert!(near(b.min.x, 2.5) && near(b.max.x, 3.5), "{b:?}");
+        // A ball cut by a triangle (z = 0.5): the boxes' overlap, a slab,
+        // which the enclosing list's box (and so the gate) follows.
+        let triangle = object(
+            ShapeDesc::Triangle {
+                vertices: [
+                    Vec3::new(-3.0, -3.0, 0.5),
+                    Vec3::new(3.0, -3.0, 0.5),
+                    Vec3::new(0.0, 3.0, 0.5),
+                ],
+                normals: None,
+                uvs: None,
+            },
+            Transform::IDENTITY,
+        );
+        let big_ball = object(
+            ShapeDesc::Sphere {
+                center: Vec3::ZERO,
+                radius: 2.0,
+            },
+            Transform::IDENTITY,
+        );
+        let b = bounded(rayshade_box(&csg(
+            CsgOperation::Intersection,
+            vec![big_ball, triangle],
+        )));
+        assert!(b.max.z - b.min.z < 1e-3, "{b:?}");
+    }
+
+    #[test]
+    fn unbounded_objects_are_found_through_lists_and_instances_not_in_csg() {
+        let plane = object(
+            ShapeDesc::Plane {
+                point: Vec3::ZERO,
+                normal: Vec3::Z,
+            },
+            Transform::IDENTITY,
+        );
+        let sphere = object(
+            ShapeDesc::Sphere {
+                center: Vec3::ZERO,
+                radius: 1.0,
+            },
+            Transform::IDENTITY,
+        );
+        let list = |children| {
+            object(
+                ShapeDesc::List {
+                    children,
+                    grid: None,
+                },
+                Transform::IDENTITY,
+            )
+        };
+        let body = std::sync::Arc::new(list(vec![sphere.clone(), plane.clone()]));
+        let instance = object(
+            ShapeDesc::Instance {
+                name: "b".into(),
+                object: body,
+            },
+            Transform::rotate(Vec3::Z, 30.0).unwrap(),
+        );
+        // (Objects that live as long as the cache: it knows them by address.)
+        let (with_plane, without) = (list(vec![instance]), list(vec![sphere.clone()]));
+        let mut cache = HashMap::new();
+        assert!(holds_unbounded(&with_plane, &mut cache));
+        assert!(!holds_unbounded(&without, &mut cache));
+        // A union with a plane is bounded as a whole (its plane is gated
+        // because its part is unbounded in stochray, not by this).
+        let union = object(
+            ShapeDesc::Csg {
+                operation: CsgOperation::Union,
+                children: vec![plane, sphere],
+            },
+            Transform::IDENTITY,
+        );
+        assert!(!holds_unbounded(&union, &mut HashMap::new()));
     }
 }
