@@ -13,6 +13,34 @@
 use super::{check_finite, GeometryError, HitGeometry, ShapeHit};
 use crate::math::{Aabb, Ray, RayPacket, Vec2, Vec3, F4, PACKET_LANES};
 
+/// A ray's slab test against a box ([`AxisBox::slabs`]).
+struct Slabs {
+    near: [f32; 3],
+    far: [f32; 3],
+    positive: [bool; 3],
+    entry: f32,
+    exit: f32,
+}
+
+impl Slabs {
+    /// The entry, or else the exit, beyond `t_min`, with its face: that of
+    /// the first axis reaching the entry (or exit) distance, the one a scan
+    /// keeping strict improvements would keep.
+    #[inline(always)]
+    fn first_beyond(&self, t_min: f32) -> Option<ShapeHit> {
+        let (t, face) = if self.entry > t_min {
+            let axis = (0..3).find(|&a| self.near[a] == self.entry).unwrap_or(0);
+            (self.entry, 2 * axis + !self.positive[axis] as usize)
+        } else if self.exit > t_min {
+            let axis = (0..3).find(|&a| self.far[a] == self.exit).unwrap_or(0);
+            (self.exit, 2 * axis + self.positive[axis] as usize)
+        } else {
+            return None;
+        };
+        Some(ShapeHit::new(t, Vec2::new(face as f32, 0.0)))
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct AxisBox {
     min: Vec3,
@@ -64,6 +92,31 @@ impl AxisBox {
     /// the planes keep their order also for ±∞.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
+        let slabs = self.slabs(ray)?;
+        let hit = slabs.first_beyond(t_min)?;
+        (hit.t < t_max).then_some(hit)
+    }
+
+    /// Both crossings beyond `t_min` from one slab test, nearest first: what
+    /// [`Self::intersect`] finds from `t_min` and then from that first hit's
+    /// `t` on (a CSG operand's list of its crossings).
+    #[inline]
+    pub fn crossings(&self, ray: &Ray, t_min: f32) -> [Option<ShapeHit>; 2] {
+        let Some(slabs) = self.slabs(ray) else {
+            return [None, None];
+        };
+        let beyond = |after: f32| {
+            slabs
+                .first_beyond(after)
+                .filter(|hit| hit.t < f32::INFINITY)
+        };
+        let first = beyond(t_min);
+        [first, first.and_then(|hit| beyond(hit.t))]
+    }
+
+    /// The slab test: the ray's entry and exit, and each axis' planes.
+    #[inline(always)]
+    fn slabs(&self, ray: &Ray) -> Option<Slabs> {
         let d = ray.dir;
         let inv = Vec3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
         let t_lo = (self.min - ray.origin).mul_elem(inv);
@@ -87,21 +140,13 @@ impl AxisBox {
             };
             exit = if far[axis] < exit { far[axis] } else { exit };
         }
-        if entry > exit {
-            return None;
-        }
-        // The face is that of the first axis reaching the entry (or exit)
-        // distance: the one a scan keeping strict improvements would keep.
-        let (t, face) = if entry > t_min {
-            let axis = (0..3).find(|&a| near[a] == entry).unwrap_or(0);
-            (entry, 2 * axis + !positive[axis] as usize)
-        } else if exit > t_min {
-            let axis = (0..3).find(|&a| far[a] == exit).unwrap_or(0);
-            (exit, 2 * axis + positive[axis] as usize)
-        } else {
-            return None;
-        };
-        (t < t_max).then_some(ShapeHit::new(t, Vec2::new(face as f32, 0.0)))
+        (entry <= exit).then_some(Slabs {
+            near,
+            far,
+            positive,
+            entry,
+            exit,
+        })
     }
 
     /// [`Self::intersect`] for each ray of a packet, as
@@ -383,6 +428,60 @@ mod tests {
             hits += ours.is_some() as u32;
         }
         assert!(hits > 20_000, "too few hits to mean anything: {hits}");
+    }
+
+    #[test]
+    fn both_crossings_from_one_slab_test_are_two_queries() {
+        // `crossings` (one slab test) against `intersect` asked twice, the
+        // second time from the first hit, bit for bit with the faces, on rays
+        // from outside, inside and on the faces' planes, components of ±0 on
+        // purpose; and the two crossings of a ray that enters lie on the
+        // box's faces at the slab test's analytic entry and exit.
+        let b = AxisBox::new(v(-1.0, -0.5, 0.0), v(1.0, 2.0, 0.25)).unwrap();
+        let mut rng = crate::sampling::rng::SplitMix64::new(5);
+        let mut unit = || (rng.next() >> 40) as f32 / (1u64 << 24) as f32;
+        let pick = |u: f32, axis: usize| match (u * 8.0) as u32 {
+            0 => b.min[axis],
+            1 => b.max[axis],
+            _ => (u - 0.5) * 6.0,
+        };
+        let mut pairs = 0;
+        for _ in 0..100_000 {
+            let origin = Vec3::new(pick(unit(), 0), pick(unit(), 1), pick(unit(), 2));
+            let mut dir = [0.0f32; 3];
+            for c in &mut dir {
+                let u = unit();
+                *c = match (u * 10.0) as u32 {
+                    0 => 0.0,
+                    1 => -0.0,
+                    _ => u - 0.5,
+                };
+            }
+            let Some(dir) = Vec3::new(dir[0], dir[1], dir[2]).try_normalize() else {
+                continue;
+            };
+            let r = Ray::new(origin, dir);
+            let from = [0.0, 1e-4, unit() * 3.0][(unit() * 3.0) as usize % 3];
+            let first = b.intersect(&r, from, f32::INFINITY);
+            let second = first.and_then(|hit| b.intersect(&r, hit.t, f32::INFINITY));
+            let bits = |h: [Option<ShapeHit>; 2]| h.map(|h| h.map(|h| (h.t.to_bits(), h.param)));
+            assert_eq!(
+                bits(b.crossings(&r, from)),
+                bits([first, second]),
+                "{r:?} from {from}"
+            );
+            if let (Some(a), Some(c)) = (first, second) {
+                pairs += 1;
+                assert!(a.t < c.t);
+                for hit in [a, c] {
+                    let p = r.at(hit.t);
+                    let face = hit.param.x as usize;
+                    let plane = if face % 2 == 1 { b.max } else { b.min }[face / 2];
+                    assert!((p[face / 2] - plane).abs() < 1e-5, "{p:?} off face {face}");
+                }
+            }
+        }
+        assert!(pairs > 2_000, "only {pairs} pairs of crossings");
     }
 
     #[test]

@@ -194,9 +194,15 @@ impl CrossingList {
         from: f32,
         named: impl Fn(ShapeHit) -> ShapeHit,
     ) {
-        if let Shape::Cone(cone) = part {
-            // Both roots from one solve: the same hits as two queries.
-            for hit in cone.crossings(ray, from).into_iter().flatten() {
+        // Both roots from one solve: the same hits as two queries.
+        let both = match part {
+            Shape::Cone(cone) => Some(cone.crossings(ray, from)),
+            Shape::Sphere(sphere) => Some(sphere.crossings(ray, from)),
+            Shape::Box(axis_box) => Some(axis_box.crossings(ray, from)),
+            _ => None,
+        };
+        if let Some(both) = both {
+            for hit in both.into_iter().flatten() {
                 if !self.insert(named(hit)) {
                     return;
                 }
@@ -235,11 +241,19 @@ impl CrossingList {
         true
     }
 
+    /// Whether this list answers queries of `key` along the ray from `after`.
+    #[inline]
+    fn answers(&self, key: u64, ray_bits: &[u32; 6], after: f32) -> bool {
+        // (Not `from <= after`: a NaN start is answered, as it always was.)
+        let starts_later = self.from > after;
+        self.key == key && !starts_later && self.ray == *ray_bits
+    }
+
     /// The first listed crossing beyond `after`, if this list answers
     /// queries of `key` along the ray from there.
     #[inline]
     fn next(&self, key: u64, ray_bits: &[u32; 6], after: f32) -> Option<Option<ShapeHit>> {
-        if self.key != key || self.from > after || self.ray != *ray_bits {
+        if !self.answers(key, ray_bits, after) {
             return None;
         }
         Some(self.hits[..self.len].iter().find(|h| h.t > after).copied())
@@ -383,18 +397,107 @@ impl Csg {
         if !self.may_hit(ray, t_min, t_max) {
             return None;
         }
-        let _query = QueryBudget::enter();
-        let first = |side: usize| self.crossing(side, ray, t_min);
-        let next = |side: usize, after: f32| self.crossing(side, ray, step_past(after));
-        let (side, crossing) = match self.operation {
-            CsgOperation::Union => self.union_walk(first(0), first(1), next)?,
-            CsgOperation::Intersection => self.intersection_walk(first(0)?, first(1)?, next)?,
-            CsgOperation::Difference => self.difference_walk(first(0)?, first(1), next)?,
+        let found = match self.list_keys {
+            [Some(a), Some(b)] => self.walk_listed([a, b], ray, t_min),
+            _ => None,
         };
-        (crossing.hit.t < t_max).then(|| ShapeHit {
-            path: crossing.hit.path.push(side as u32, 1),
-            ..crossing.hit
+        let (side, hit) = match found {
+            Some(found) => found?,
+            None => {
+                let _query = QueryBudget::enter();
+                let first = |side: usize| self.crossing(side, ray, t_min);
+                let next = |side: usize, after: f32| self.crossing(side, ray, step_past(after));
+                let (side, crossing) = self.walk(first, next)?;
+                (side, crossing.hit)
+            }
+        };
+        (hit.t < t_max).then(|| ShapeHit {
+            path: hit.path.push(side as u32, 1),
+            ..hit
         })
+    }
+
+    /// The walk of this CSG's operation, its operands' crossings asked of
+    /// `first` (from the query's start) and `next` (beyond a crossing).
+    #[inline(always)]
+    fn walk<'a>(
+        &self,
+        first: impl Fn(usize) -> Option<Crossing<'a>>,
+        next: impl Fn(usize, f32) -> Option<Crossing<'a>>,
+    ) -> Option<(usize, Crossing<'a>)> {
+        match self.operation {
+            CsgOperation::Union => self.union_walk(first(0), first(1), next),
+            CsgOperation::Intersection => self.intersection_walk(first(0)?, first(1)?, next),
+            CsgOperation::Difference => self.difference_walk(first(0)?, first(1), next),
+        }
+    }
+
+    /// [`Self::intersect`]'s walk where both operands' crossings are listed
+    /// (`keys`, their lists' keys): each list is looked up or made once, and
+    /// the walk reads both in place, where the general walk looks a list up
+    /// for every crossing it asks for. The same crossings, and so the same
+    /// answer, as [`Self::crossing`] gives; the query budget is spent as
+    /// there, one crossing at a time. `None` if the lists cannot answer (a
+    /// list overflowed, or the two would share a slot): then the general
+    /// walk runs.
+    #[inline]
+    fn walk_listed(
+        &self,
+        keys: [u64; 2],
+        ray: &Ray,
+        t_min: f32,
+    ) -> Option<Option<(usize, ShapeHit)>> {
+        let slots = keys.map(|key| (key % LIST_SLOTS as u64) as usize);
+        if slots[0] == slots[1] {
+            return None;
+        }
+        // The budget as `QueryBudget::enter` opens or joins it: neither
+        // operand is a CSG, so nothing else spends from it meanwhile.
+        let (depth, spent_before) = QUERY.with(|q| q.get());
+        let spent_before = if depth == 0 { 0 } else { spent_before };
+        let spent = std::cell::Cell::new(spent_before);
+        let found = CROSSING_LISTS.with(|lists| {
+            let mut lists = lists.borrow_mut();
+            let ray_bits = CrossingList::ray_bits(ray);
+            for side in 0..2 {
+                let list = &mut lists[slots[side]];
+                if !list.answers(keys[side], &ray_bits, t_min) {
+                    list.fill(keys[side], ray, ray_bits, &self.operands[side].0, t_min);
+                    if list.key != keys[side] {
+                        return None;
+                    }
+                }
+                // An intersection or a difference needs the first operand
+                // crossed: without, the walk asks for nothing more.
+                if side == 0
+                    && self.operation != CsgOperation::Union
+                    && !list.hits[..list.len].iter().any(|h| h.t > t_min)
+                {
+                    spent.set(spent.get().saturating_add(1));
+                    return Some(None);
+                }
+            }
+            // Neither operand holds a CSG, so the walk's normals touch no list.
+            let lists = [&lists[slots[0]], &lists[slots[1]]];
+            let crossing = |side: usize, after: f32| {
+                let n = spent.get();
+                spent.set(n.saturating_add(1));
+                if n >= CROSSINGS_PER_QUERY {
+                    return None;
+                }
+                let list = lists[side];
+                let hit = *list.hits[..list.len].iter().find(|h| h.t > after)?;
+                let shape = &self.operands[side].0;
+                Some(Crossing { hit, shape, ray })
+            };
+            let first = |side: usize| crossing(side, t_min);
+            let next = |side: usize, after: f32| crossing(side, step_past(after));
+            Some(self.walk(first, next).map(|(side, c)| (side, c.hit)))
+        });
+        if depth > 0 {
+            QUERY.with(|q| q.set((depth, spent.get())));
+        }
+        found
     }
 
     /// Rayshade's union: (side, crossing) of the surface, if any.
@@ -1058,6 +1161,61 @@ mod tests {
             }
         }
         assert!(surfaces > 3000, "only {surfaces} surfaces compared");
+    }
+
+    #[test]
+    fn a_walk_over_both_lists_spends_the_budget_as_the_general_walk() {
+        // Both operands listed (`walk_listed`) against neither: inside an
+        // enclosing query whose budget is nearly spent, the same answer and
+        // the same crossings spent, for every operation, on rays that cross
+        // both operands, one, or none.
+        use super::super::{Cone, Disc, Group};
+        let closed_cone = || {
+            let (base, apex) = (v(0.3, 0.0, -1.0), v(0.3, 0.0, 1.0));
+            let cone = Shape::Cone(Box::new(Cone::new(0.9, base, 0.4, apex).unwrap()));
+            let bottom = Shape::Disc(Disc::new(base, -Vec3::Z, 0.9).unwrap());
+            let top = Shape::Disc(Disc::new(apex, Vec3::Z, 0.4).unwrap());
+            Shape::Group(Arc::new(Group::new(vec![cone, bottom, top], vec![4, 5, 6])))
+        };
+        let mut state = 3u64;
+        let mut compared = 0;
+        for op in [
+            CsgOperation::Union,
+            CsgOperation::Intersection,
+            CsgOperation::Difference,
+        ] {
+            let listed = Csg::new(op, (cube(0.8), 1), (closed_cone(), 2));
+            let plain = Csg::without_lists(op, (cube(0.8), 1), (closed_cone(), 2));
+            assert!(matches!(listed.list_keys, [Some(_), Some(_)]));
+            for _ in 0..400 {
+                let origin = v(
+                    uniform(&mut state) * 6.0 - 3.0,
+                    uniform(&mut state) * 6.0 - 3.0,
+                    uniform(&mut state) * 6.0 - 3.0,
+                );
+                let target = v(
+                    uniform(&mut state) * 2.0 - 1.0,
+                    uniform(&mut state) * 2.0 - 1.0,
+                    uniform(&mut state) * 2.0 - 1.0,
+                );
+                let r = Ray::new(origin, (target - origin).normalize());
+                for spent in [0, 4090, 4093, 4095, 4096, 5000] {
+                    let run = |csg: &Csg| {
+                        QUERY.with(|q| q.set((1, spent)));
+                        let hit = csg.intersect(&r, 0.0, f32::INFINITY);
+                        (hit, QUERY.with(|q| q.get()))
+                    };
+                    assert_eq!(run(&listed), run(&plain), "{op:?}, {r:?}, {spent} spent");
+                    compared += 1;
+                }
+                // Outermost (the budget opened afresh): the same answer.
+                QUERY.with(|q| q.set((0, 0)));
+                let a = listed.intersect(&r, 0.0, f32::INFINITY);
+                assert_eq!(a, plain.intersect(&r, 0.0, f32::INFINITY));
+            }
+        }
+        QUERY.with(|q| q.set((0, 0)));
+        assert!(compared > 5000);
     }
 
     #[test]

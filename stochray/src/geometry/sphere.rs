@@ -12,6 +12,18 @@ use super::{
 use super::{HitGeometry, ShapeHit};
 use crate::math::{Aabb, Ray, RayPacket, Vec2, Vec3, F4, PACKET_LANES};
 
+/// The nearer of two roots (`near <= far`) beyond `t_min`, if either is.
+#[inline(always)]
+fn first_beyond(near: f32, far: f32, t_min: f32) -> Option<f32> {
+    if near > t_min {
+        Some(near)
+    } else if far > t_min {
+        Some(far)
+    } else {
+        None
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct Sphere {
     center: Vec3,
@@ -45,6 +57,28 @@ impl Sphere {
     /// exactly zero) touches the sphere at one point and counts as a hit there.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<ShapeHit> {
+        let (near, far) = self.roots(ray)?;
+        let t = first_beyond(near, far, t_min)?;
+        (t < t_max).then_some(ShapeHit::new(t, Vec2::default()))
+    }
+
+    /// Both crossings beyond `t_min` from one solve, nearest first: what
+    /// [`Self::intersect`] finds from `t_min` and then from that first hit's
+    /// `t` on (a CSG operand's list of its crossings).
+    #[inline]
+    pub fn crossings(&self, ray: &Ray, t_min: f32) -> [Option<ShapeHit>; 2] {
+        let Some((near, far)) = self.roots(ray) else {
+            return [None, None];
+        };
+        let beyond = |after: f32| first_beyond(near, far, after).filter(|t| *t < f32::INFINITY);
+        let first = beyond(t_min);
+        let second = first.and_then(beyond);
+        [first, second].map(|t| t.map(|t| ShapeHit::new(t, Vec2::default())))
+    }
+
+    /// The two roots along the ray, smaller first (whatever their sign).
+    #[inline(always)]
+    fn roots(&self, ray: &Ray) -> Option<(f32, f32)> {
         // Roots of |o + t d - c|² = r² with |d| = 1. The discriminant is taken as
         // r² - |perpendicular offset|², not b² - c, and the smaller-magnitude root
         // from c / q: both avoid cancellation for distant or small spheres
@@ -59,7 +93,7 @@ impl Sphere {
         }
         let c = to_center.length_squared() - self.radius_sq;
         let q = b + discriminant.sqrt().copysign(b);
-        let (near, far) = if q == 0.0 {
+        Some(if q == 0.0 {
             // Tangent at the origin itself: a double root at 0.
             (0.0, 0.0)
         } else {
@@ -69,15 +103,7 @@ impl Sphere {
             } else {
                 (r1, r0)
             }
-        };
-        let t = if near > t_min {
-            near
-        } else if far > t_min {
-            far
-        } else {
-            return None;
-        };
-        (t < t_max).then_some(ShapeHit::new(t, Vec2::default()))
+        })
     }
 
     /// [`Self::intersect`] for each ray of a packet, the lane `i` bounded by
@@ -362,6 +388,44 @@ mod tests {
             GeometryError::ZeroRadius,
             "radius² underflows"
         );
+    }
+
+    #[test]
+    fn both_crossings_from_one_solve_are_two_queries() {
+        // `crossings` (one solve) against `intersect` asked twice, the second
+        // time from the first hit, bit for bit, on rays from outside, from
+        // inside, from the surface and grazing it; and each pair lies on the
+        // sphere, its midpoint inside (a membership test).
+        let s = Sphere::new(v(0.5, -1.0, 2.0), 1.5).unwrap();
+        let mut rng = crate::sampling::rng::SplitMix64::new(3);
+        let mut unit = || (rng.next() >> 40) as f32 / (1u64 << 24) as f32;
+        let mut pairs = 0;
+        for case in 0..100_000 {
+            let spread = [6.0, 1.0, 3.0][case % 3];
+            let origin = s.center + v(unit() - 0.5, unit() - 0.5, unit() - 0.5) * (2.0 * spread);
+            let target = match case % 4 {
+                // Grazing: aimed at a point 1.5 from the centre.
+                0 => s.center + v(unit() - 0.5, unit() - 0.5, unit() - 0.5).normalize() * 1.5,
+                _ => s.center + v(unit() - 0.5, unit() - 0.5, unit() - 0.5) * 2.0,
+            };
+            let Some(dir) = (target - origin).try_normalize() else {
+                continue;
+            };
+            let r = Ray::new(origin, dir);
+            let from = [0.0, 1e-4, unit() * 4.0][case % 3];
+            let first = s.intersect(&r, from, f32::INFINITY);
+            let second = first.and_then(|hit| s.intersect(&r, hit.t, f32::INFINITY));
+            assert_eq!(s.crossings(&r, from), [first, second], "case {case}");
+            if let (Some(a), Some(b)) = (first, second) {
+                pairs += 1;
+                for t in [a.t, b.t] {
+                    assert_close((r.at(t) - s.center).length(), 1.5, 1e-4);
+                }
+                // (Within rounding of the surface for a grazing ray.)
+                assert!((r.at((a.t + b.t) / 2.0) - s.center).length() < 1.5 + 1e-4);
+            }
+        }
+        assert!(pairs > 20_000, "only {pairs} pairs of crossings");
     }
 
     #[test]
