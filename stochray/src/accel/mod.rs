@@ -11,9 +11,11 @@
 //! by side in memory. No allocation and no dynamic dispatch per ray.
 
 mod bvh;
+mod flat;
 mod tie;
 mod wide;
 
+use flat::Flat;
 pub(crate) use wide::advise_huge_pages;
 use wide::{WideNode, WideRay, STACK_SIZE, WIDTH};
 
@@ -37,6 +39,8 @@ pub struct Accelerator {
     /// Indices in `shapes` of the unbounded shapes.
     unbounded: Vec<u32>,
     bounds: Aabb,
+    /// A tree of one leaf of plain primitives is walked without its nodes.
+    flat: Option<Flat>,
 }
 
 impl Accelerator {
@@ -62,10 +66,12 @@ impl Accelerator {
             .fold(Aabb::EMPTY, |acc, (_, b)| acc.union(*b));
         let (tree, order) = Hierarchy::build(bounded.len(), |k| bounded[k].1);
         let ordered_ids: Vec<u32> = order.iter().map(|&k| bounded[k as usize].0).collect();
-        let ordered = ordered_ids
+        let ordered: Vec<Shape> = ordered_ids
             .iter()
             .map(|&i| shapes[i as usize].clone())
             .collect();
+        let boxes: Vec<Aabb> = order.iter().map(|&k| bounded[k as usize].1).collect();
+        let flat = Flat::of(&ordered, &boxes);
         Accelerator {
             shapes,
             ordered,
@@ -73,7 +79,22 @@ impl Accelerator {
             tree,
             unbounded,
             bounds,
+            flat,
         }
+    }
+
+    /// The same shapes walked through their tree even where the flat walk
+    /// would be taken, for tests that compare the two.
+    #[cfg(test)]
+    fn through_the_tree(mut self) -> Accelerator {
+        self.flat = None;
+        self
+    }
+
+    /// Whether queries take the flat walk ([`flat`]).
+    #[cfg(test)]
+    fn is_flat(&self) -> bool {
+        self.flat.is_some()
     }
 
     /// The shapes in the order given to [`Accelerator::new`].
@@ -98,6 +119,24 @@ impl Accelerator {
                 let offered = tie::offer(&self.shapes, &mut best, &mut floor, t_max, id, hit);
                 bound = offered.unwrap_or(bound);
             }
+        }
+        if let Some(flat) = &self.flat {
+            // The leaf's shapes in its order, each if the ray enters its box
+            // before the bound so far.
+            let (mut inside, entry) = flat.enter(ray, t_min, bound);
+            while inside != 0 {
+                let k = inside.trailing_zeros() as usize;
+                inside &= inside - 1;
+                if entry.0[k] > bound {
+                    continue;
+                }
+                if let Some(hit) = self.ordered[k].intersect(ray, t_min, bound) {
+                    let id = self.ordered_ids[k];
+                    let offered = tie::offer(&self.shapes, &mut best, &mut floor, t_max, id, hit);
+                    bound = offered.unwrap_or(bound);
+                }
+            }
+            return best;
         }
         // The walk culls by the distance the leaves hand back: the bound of
         // the tie zone, while the hit itself is kept in `best`.
@@ -143,6 +182,18 @@ impl Accelerator {
             let hits =
                 self.shapes[id as usize].intersect_packet(rays, &packet, 0.0, &closest, active);
             record(id, hits, &mut closest);
+        }
+        if let Some(flat) = &self.flat {
+            let inv = flat::packet_inverses(rays);
+            for k in 0..flat.count() {
+                let lanes = flat.enter_packet(&packet, &inv, k, &closest, active);
+                if lanes != 0 {
+                    let shape = &self.ordered[k];
+                    let hits = shape.intersect_packet(rays, &packet, 0.0, &closest, lanes);
+                    record(self.ordered_ids[k], hits, &mut closest);
+                }
+            }
+            return best;
         }
         self.tree
             .closest_hit_packet(rays, active, &mut closest, |leaf, lanes, closest| {
@@ -191,6 +242,19 @@ impl Accelerator {
                 return true;
             }
         }
+        if let Some(flat) = &self.flat {
+            let (mut inside, _) = flat.enter(ray, t_min, t_max);
+            while inside != 0 {
+                let k = inside.trailing_zeros() as usize;
+                inside &= inside - 1;
+                if self.ordered[k].intersect(ray, t_min, t_max).is_some()
+                    && accept(self.ordered_ids[k])
+                {
+                    return true;
+                }
+            }
+            return false;
+        }
         self.tree.any_hit(ray, t_min, t_max, |leaf| {
             leaf.into_iter().any(|k| {
                 self.ordered[k].intersect(ray, t_min, t_max).is_some()
@@ -226,13 +290,37 @@ impl Accelerator {
         if open == 0 {
             return blocked;
         }
+        if let Some(flat) = &self.flat {
+            let inv = flat::packet_inverses(rays);
+            for (k, shape) in self.ordered.iter().enumerate() {
+                let open = active & !blocked;
+                if open == 0 {
+                    break;
+                }
+                let lanes = flat.enter_packet(&packet, &inv, k, t_max, open);
+                if lanes != 0 {
+                    blocked |= shape.intersect_packet(rays, &packet, 0.0, t_max, lanes).0;
+                }
+            }
+            return blocked;
+        }
         blocked
             | self.tree.any_hit_packet(rays, t_max, open, |leaf, lanes| {
                 let mut hit = 0;
                 for k in leaf {
                     let shape = &self.ordered[k];
                     let open = lanes & !hit;
-                    if matches!(shape, Shape::Sphere(_) | Shape::Plane(_) | Shape::Box(_)) {
+                    // Those with a four-lane test (a cone's for two or more
+                    // lanes, as `intersect_packet` picks it).
+                    let four_lane = matches!(
+                        shape,
+                        Shape::Sphere(_)
+                            | Shape::Plane(_)
+                            | Shape::Box(_)
+                            | Shape::Disc(_)
+                            | Shape::Cone(_)
+                    );
+                    if four_lane {
                         hit |= shape.intersect_packet(rays, &packet, 0.0, t_max, open).0;
                     } else {
                         // No four-lane test: each lane alone, with no hit

@@ -333,3 +333,109 @@ fn cones_test_four_lanes_as_four_single_rays() {
     }
     assert!(hits > 5_000, "only {hits} hits");
 }
+
+/// A scene of up to four plain primitives (and planes) is walked without its
+/// tree (`flat.rs`): every query must answer what the tree's walk answers,
+/// to the bit — single rays and packets, closest and any hit, with `t_min`
+/// above 0 and finite `t_max`, grazing rays from integer points included.
+/// Shapes of every kind the flat walk takes: spheres, boxes, cylinders,
+/// discs, triangles and polygons.
+#[test]
+fn the_flat_walk_answers_what_the_tree_answers() {
+    use crate::geometry::{Polygon, Triangle};
+    let mut rng = SplitMix64::new(23);
+    let (mut hits, mut blocked) = (0, 0);
+    for round in 0..40 {
+        let count = 1 + round % 4;
+        let mut shapes = scene(&mut rng, count);
+        // Flat shapes on integer planes beside the quadrics, every other round.
+        if round % 2 == 1 && count < 4 {
+            let c = floor(point(&mut rng, -4.0, 4.0));
+            shapes.push(if round % 4 == 1 {
+                Shape::Triangle(
+                    Triangle::new([c, c + Vec3::X * 2.0, c + Vec3::Y * 2.0], None, None).unwrap(),
+                )
+            } else {
+                let square = [c, c + Vec3::X, c + Vec3::X + Vec3::Z, c + Vec3::Z];
+                Shape::Polygon(Polygon::new(&square).unwrap())
+            });
+        }
+        let flat = Accelerator::new(shapes.clone());
+        assert!(flat.is_flat(), "round {round}: {shapes:?}");
+        let tree = Accelerator::new(shapes).through_the_tree();
+        for k in 0..1_000 {
+            let rays = packet(&mut rng, k % 2 == 0);
+            let active = [0b1111, 0b0101, 0b1000][k % 3];
+            let (a, b) = (
+                flat.closest_hit_packet(&rays, active),
+                tree.closest_hit_packet(&rays, active),
+            );
+            for lane in 0..PACKET_LANES {
+                let bits =
+                    |h: Option<(u32, ShapeHit)>| h.map(|(id, h)| (id, h.t.to_bits(), h.param));
+                assert_eq!(bits(a[lane]), bits(b[lane]), "round {round}, packet {k}");
+                hits += usize::from(a[lane].is_some());
+                let ray = &rays[lane];
+                let t_min = [0.0, 0.5, 3.0][k % 3];
+                let t_max = match k % 4 {
+                    0 => f32::INFINITY,
+                    // At the hit itself: `t < t_max` fails there.
+                    1 => a[lane].map_or(7.0, |(_, h)| h.t),
+                    _ => uniform(&mut rng, 0.0, 25.0),
+                };
+                assert_eq!(
+                    bits(flat.closest_hit(ray, t_min, t_max)),
+                    bits(tree.closest_hit(ray, t_min, t_max)),
+                    "round {round}, packet {k}, lane {lane}"
+                );
+                let any = flat.any_hit(ray, t_min, t_max, |id| id % 2 == 1);
+                assert_eq!(any, tree.any_hit(ray, t_min, t_max, |id| id % 2 == 1));
+            }
+            let t_max = [0; PACKET_LANES].map(|_| uniform(&mut rng, 0.0, 25.0));
+            let shadowed = flat.any_hit_packet(&rays, &t_max, active);
+            assert_eq!(shadowed, tree.any_hit_packet(&rays, &t_max, active));
+            blocked += shadowed.count_ones();
+        }
+    }
+    assert!(
+        hits > 10_000 && blocked > 5_000,
+        "{hits} hits, {blocked} blocked: the test sees too little"
+    );
+    // Five bounded shapes, or a kind whose hits may leave its box, take the tree.
+    assert!(!Accelerator::new(scene(&mut rng, 5)).is_flat());
+}
+
+/// An untextured hit skips (u, v) and dP/du, dP/dv, but its point and normals
+/// are the full hit geometry's, to the bit, for every kind that skips them
+/// (spheres, planes, cylinders, cones, discs) and the others.
+#[test]
+fn untextured_hits_keep_the_full_point_and_normals() {
+    let mut rng = SplitMix64::new(29);
+    let mut cones = 0;
+    for _ in 0..20 {
+        let mut shapes = scene(&mut rng, 8);
+        let c = point(&mut rng, -5.0, 5.0);
+        let tip = c + point(&mut rng, -2.0, 2.0);
+        shapes.push(Shape::Cone(Box::new(Cone::new(0.8, c, -0.3, tip).unwrap())));
+        for k in 0..500 {
+            for ray in packet(&mut rng, k % 2 == 0) {
+                for shape in &shapes {
+                    let Some(hit) = shape.intersect(&ray, 0.0, f32::INFINITY) else {
+                        continue;
+                    };
+                    let (full, _) = shape.hit_surface(&ray, &hit);
+                    let (bare, _) = shape.hit_surface_untextured(&ray, &hit);
+                    let bits = |v: Vec3| [v.x, v.y, v.z].map(f32::to_bits);
+                    assert_eq!(bits(full.point), bits(bare.point), "{shape:?} {ray:?}");
+                    assert_eq!(bits(full.geometric_normal), bits(bare.geometric_normal));
+                    assert_eq!(bits(full.shading_normal), bits(bare.shading_normal));
+                    cones += usize::from(matches!(shape, Shape::Cone(_)));
+                }
+            }
+        }
+    }
+    assert!(
+        cones > 1_000,
+        "only {cones} cone hits: the test sees too little"
+    );
+}

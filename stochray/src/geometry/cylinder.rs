@@ -282,6 +282,25 @@ impl Cone {
         }
     }
 
+    /// [`Self::hit_geometry`] without (u, v) and its derivatives (left zero):
+    /// the same point and normal, without the angle around the axis.
+    #[inline]
+    pub fn hit_point_normal(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
+        let (z, radial) = self.height_and_radial(ray, hit);
+        let radius = self.base_radius + self.slope * z;
+        let signed_radial = Self::signed_radial(radial, radius);
+        let point = self.base + self.axis * z + signed_radial * radius;
+        let normal = self.normal_from_radial(signed_radial);
+        HitGeometry {
+            point,
+            geometric_normal: normal,
+            shading_normal: normal,
+            uv: Vec2::default(),
+            dpdu: Vec3::ZERO,
+            dpdv: Vec3::ZERO,
+        }
+    }
+
     /// The outward normal at a hit, as [`Self::hit_geometry`] gives it.
     #[inline]
     pub fn normal(&self, ray: &Ray, hit: &ShapeHit) -> Vec3 {

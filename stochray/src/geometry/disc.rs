@@ -131,6 +131,21 @@ impl Disc {
         self.normal
     }
 
+    /// [`Self::hit_geometry`] without (u, v) and its derivatives (left zero):
+    /// the same point, on the disc's plane, without the polar angle.
+    #[inline]
+    pub fn hit_point_normal(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
+        let plane_d = plane_offset(self.normal, self.center);
+        HitGeometry {
+            point: project_onto_plane(ray.at(hit.t), self.normal, plane_d),
+            geometric_normal: self.normal,
+            shading_normal: self.normal,
+            uv: Vec2::default(),
+            dpdu: Vec3::ZERO,
+            dpdv: Vec3::ZERO,
+        }
+    }
+
     pub fn hit_geometry(&self, ray: &Ray, hit: &ShapeHit) -> HitGeometry {
         let plane_d = plane_offset(self.normal, self.center);
         let point = project_onto_plane(ray.at(hit.t), self.normal, plane_d);

@@ -479,14 +479,16 @@ impl Shape {
     }
 
     /// [`Shape::hit_surface`] for an untextured hit: the point and normals are
-    /// the same, but spheres and planes skip their (u, v) and dP/du, dP/dv
-    /// (trigonometry the shading of an untextured surface never reads), which are
-    /// then zero. Other shapes answer in full.
+    /// the same, but spheres, planes, cones and discs skip their (u, v) and
+    /// dP/du, dP/dv (trigonometry the shading of an untextured surface never
+    /// reads), which are then zero. Other shapes answer in full.
     #[inline]
     pub fn hit_surface_untextured(&self, ray: &Ray, hit: &ShapeHit) -> (HitGeometry, Option<u32>) {
         match self {
             Shape::Sphere(s) => (s.hit_point_normal(ray, hit), None),
             Shape::Plane(s) => (s.hit_point_normal(ray, hit), None),
+            Shape::Cone(s) => (s.hit_point_normal(ray, hit), None),
+            Shape::Disc(s) => (s.hit_point_normal(ray, hit), None),
             _ => self.hit_surface(ray, hit),
         }
     }

@@ -103,8 +103,22 @@ impl Light {
     }
 
     /// How the light reaches `point`; `None` where it does not (outside a spot's cone).
-    #[inline]
+    /// Inlined for point and directional lights (a few instructions each);
+    /// the other kinds are called.
+    #[inline(always)]
     pub fn sample(&self, point: Vec3, u: Vec2) -> Option<LightSample> {
+        let mut s = match &self.shape {
+            LightShape::Point(l) => l.sample(point),
+            LightShape::Directional(l) => l.sample(),
+            _ => return self.sample_other(point, u),
+        };
+        s.intensity *= self.intensity;
+        Some(s)
+    }
+
+    /// [`Self::sample`] for the kinds it does not inline.
+    #[inline(never)]
+    fn sample_other(&self, point: Vec3, u: Vec2) -> Option<LightSample> {
         let mut s = match &self.shape {
             LightShape::Point(l) => l.sample(point),
             LightShape::Directional(l) => l.sample(),
