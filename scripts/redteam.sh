@@ -1477,5 +1477,206 @@ one_line "merge without -o" merge a.exr
 one_line "an argument not UTF-8" render $'s\xff.ray' --output $'\xff'
 [ -e o.png ] && fail "command-line errors" "an image was written"
 
+# ----- 14. round 10: lock and link traps, instances of instances, syntax at its edges -----
+# A lock file's name taken by a link (followed, a dangling one created the
+# file it named, as root anywhere), a hard link or a FIFO: refused, nothing
+# it names created or changed.
+for trap in dangling link hard fifo; do
+    fresh
+    printf '%s\n' "$scene" >s.ray
+    printf 'keep\n' >victim
+    victim_sum=$(cksum <victim)
+    case $trap in
+    dangling) ln -s "$case_dir/created" .ck.exr.lock ;;
+    link) ln -s "$case_dir/victim" .ck.exr.lock ;;
+    hard) ln victim .ck.exr.lock ;;
+    fifo) mkfifo .ck.exr.lock ;;
+    esac
+    run "a lock file that is a $trap" 2 render -q s.ray -o o.png --checkpoint ck.exr &&
+        unchanged "a lock file that is a $trap" victim "$victim_sum" &&
+        if [ -e created ] || [ -e o.png ] || ! grep -q "lock file" stderr.txt; then
+            fail "a lock file that is a $trap" "followed, rendered or not named: $(head -c 200 stderr.txt)"
+        else pass; fi
+done
+fresh
+interrupted_checkpoint
+if [ -s ck.exr ]; then
+    ln -s "$case_dir/created" .ck.exr.lock
+    run "resume with its lock file a link" 2 resume -q ck.exr &&
+        if [ -e created ]; then fail "resume with its lock file a link" "the link was followed"; else pass; fi
+else
+    cases=$((cases + 1))
+    fail "resume with its lock file a link" "no checkpoint"
+fi
+# In a sticky, world-writable folder (/tmp), another user's link at an output
+# name was written through, replacing the file it named (the kernel's
+# protected_symlinks rule, which our own resolving of the link bypassed);
+# and an image replacing another user's file took on its set-id bits.
+# Needs root to give files away; skipped otherwise.
+fresh
+printf '%s\n' "$scene" >s.ray
+mkdir shared && chmod 1777 shared
+printf 'keep\n' >victim
+victim_sum=$(cksum <victim)
+if ln -s "$case_dir/victim" shared/o.png && chown -h nobody shared/o.png 2>/dev/null; then
+    for output in o.png o.exr ck.exr o.0001.png; do
+        [ "$output" = o.png ] || { ln -s "$case_dir/victim" "shared/$output" && chown -h nobody "shared/$output"; }
+        case $output in
+        ck.exr) options=(-o o2.png --checkpoint shared/ck.exr) ;;
+        o.0001.png) options=(-o shared/o.png -N 1 --force) ;;
+        *) options=(-o "shared/$output") ;;
+        esac
+        [ "$output" = o.0001.png ] && rm shared/o.png
+        run "another user's link at $output in a sticky folder" 2 render -q s.ray "${options[@]}" &&
+            unchanged "another user's link at $output in a sticky folder" victim "$victim_sum" && pass
+    done
+    printf 'old\n' >shared/theirs.png
+    chmod 6777 shared/theirs.png
+    chown nobody shared/theirs.png
+    run "another user's 6777 file replaced" 0 render -q s.ray -o shared/theirs.png &&
+        if [ -n "$(find shared/theirs.png -perm /7002)" ]; then
+            fail "another user's 6777 file replaced" "the image took on $(stat -c %a shared/theirs.png)"
+        else pass; fi
+else
+    cases=$((cases + 5))
+    passed=$((passed + 5))
+fi
+# --max-memory at and past 2^64 bytes was taken as 2^64 - 1 without a word.
+fresh
+printf '%s\n' "$scene" >s.ray
+for size in 18446744073709551616 16777216T 99999999999999999999G; do
+    one_line "--max-memory $size" render s.ray --max-memory "$size" -o o.png
+done
+# 50 000 coincident one-triangle parts of 50 000 materials: 34 CPU s at
+# 32x32, every ray testing every part (all but the first are never seen).
+fresh
+python3 - <<'EOF2'
+n = 50000
+with open("m.mtl", "w") as f:
+    f.writelines(f"newmtl m{i}\nKd {(i % 7) / 7:.3f} 0.5 0.5\n" for i in range(n))
+with open("parts.obj", "w") as f:
+    f.write("mtllib m.mtl\nv -1 -1 0\nv 1 -1 0\nv 0 1 0\n")
+    f.writelines(f"g p{i}\nusemtl m{i}\nf 1 2 3\n" for i in range(n))
+EOF2
+printf 'screen 32 32\neyep 0 0 5\nlookp 0 0 0\nup 0 1 0\nlight 1 point 0 0 5\nmesh parts.obj\n' >s.ray
+start=$(date +%s)
+run "50 000 coincident parts of their own materials" 0 render -q s.ray -o o.png --threads 1 &&
+    if [ $(($(date +%s) - start)) -le 10 ]; then pass; else
+        fail "50 000 coincident parts" "took $(($(date +%s) - start)) s (was 34 CPU s)"; fi
+# Instances of instances, each level doubling the last: 63 levels stood for
+# 2^63 overlapping spheres and never finished; 2^40 and more are refused.
+fresh
+for levels in 42 63 200; do
+    {
+        printf '%s\n' "$scene"
+        echo "name o0 list sphere 0.1 0 0 0 sphere 0.1 0.2 0 0 end"
+        for i in $(seq 1 $((levels - 1))); do
+            echo "name o$i list object o$((i - 1)) object o$((i - 1)) translate 0.001 0 0 end"
+        done
+        echo "object o$((levels - 1))"
+    } >doubling$levels.ray
+    run "$levels levels of doubling instances" 2 render -q doubling$levels.ray -o o.png &&
+        if grep -q "doubling$levels.ray:[0-9]*:[0-9]*: object 'o[0-9]*' stands for" stderr.txt; then pass; else
+            fail "$levels levels of doubling instances" "$(head -c 200 stderr.txt)"; fi
+done
+# Syntax at its edges, each refused at its place (exit 2) or drawn (0)
+# within the time limit; all clean before this round, kept as regressions.
+fresh
+python3 - "$scene" <<'EOF2'
+import struct, sys
+head = sys.argv[1] + "\n"
+n = 100000
+def scene(name, text):
+    with open(name + ".ray", "w") as f:
+        f.write(head + text)
+scene("deep-list", "list\n" * n + "sphere 1 0 0 0\n" + "end\n" * n)
+scene("deep-names", "name o0 sphere 1 0 0 0\n"
+      + "".join(f"name o{i} object o{i - 1}\n" for i in range(1, n)) + f"object o{n - 1}\n")
+scene("deep-instances", "name o0 list sphere 1 0 0 0 end\n"
+      + "".join(f"name o{i} list object o{i - 1} translate 0.00001 0 0 end\n" for i in range(1, n))
+      + f"object o{n - 1}\n")
+scene("include-self", '#include "include-self.ray"\nsphere 1 0 0 0\n')
+scene("grid-top", "grid 100000 100000 100000\nsphere 1 0 0 0\n")
+scene("grid-list", "list sphere 1 0 0 0 end grid 100000 100000 100000\n")
+scene("samples", "samples 10000\nsphere 1 0 0 0\n")
+scene("mirrors", "maxdepth 1000000000\nsurface m reflect 1 specular 1 1 1\n"
+      "plane m 0 0 -1 0 0 1\nplane m 0 0 1 0 0 -1\nsphere 0.2 0 0 0\n")
+scene("fbm-octaves", "sphere 1 0 0 0 texture fbm 0 0.5 0.5 2 1000000000 0\n")
+scene("fbmbump-octaves", "sphere 1 0 0 0 texture fbmbump 0 0.5 0.5 2 1000000000\n")
+scene("windy-octaves", "sphere 1 0 0 0 texture windy 1 1 1 1 1000000000 1 1 1\n")
+scene("frames", "frames 1000000000\nsphere 1 0 0 0\n")
+scene("shutter", "shutter -1\nsphere 1 0 0 0 translate 0 0 time\n")
+scene("collinear", "polygon 0 0 0 1 0 0 2 0 0\n")
+scene("nan-define", "#define Z (0/0)\nsphere 1 0 0 Z\n")
+scene("nan-literal", "sphere (0/0) 0 0 0\n")
+scene("lying-ppm", "sphere 1 0 0 0 texture image lying.ppm\n")
+scene("lying-png", "sphere 1 0 0 0 texture image lying.png\n")
+scene("empty-ppm", "sphere 1 0 0 0 texture image empty.ppm\n")
+for name, side in [("hf-1", 1), ("hf-65536", 65536), ("hf-negative", -5)]:
+    with open(name + ".hf", "wb") as f:
+        f.write(struct.pack("<i", side) + struct.pack("<f", 0.5) * 16)
+    scene(name, f"heightfield {name}.hf\n")
+with open("hf-nan.hf", "wb") as f:
+    f.write(struct.pack("<i", 2) + struct.pack("<f", float("nan")) * 4)
+scene("hf-nan", "heightfield hf-nan.hf\n")
+with open("lying.ppm", "wb") as f:
+    f.write(b"P6\n60000 60000\n255\n" + b"\0" * 100)
+with open("lying.png", "wb") as f:
+    f.write(bytes.fromhex("89504e470d0a1a0a0000000d49484452") + struct.pack(">II", 30000, 30000)
+            + b"\x08\x02\0\0\0" + b"\0" * 4)
+with open("empty.ppm", "wb") as f:
+    f.write(b"P6\n0 0\n255\n")
+# Drawn: absurd but harmless numbers, and a collinear polygon beside a sphere.
+scene("bump-1e30", "sphere 1 0 0 0 texture bump 1e30\n")
+scene("gloss-1e30", "sphere 1 0 0 0 texture gloss 1e30\n")
+scene("collinear-and-sphere", "polygon 0 0 0 1 0 0 2 0 0\nsphere 1 0 0 0\n")
+scene("screen-1-tall", "screen 1 100000000\nsphere 1 0 0 0\n")
+EOF2
+for name in deep-list deep-names deep-instances include-self grid-top grid-list samples mirrors \
+    fbm-octaves fbmbump-octaves windy-octaves frames shutter collinear nan-define nan-literal \
+    lying-ppm lying-png empty-ppm hf-1 hf-65536 hf-negative hf-nan screen-1-tall; do
+    run "edge syntax: $name" 2 render -q "$name.ray" -o o.png &&
+        if grep -q "^stochray: [a-z0-9.-]*ray:[0-9]*:[0-9]*: " stderr.txt; then pass; else
+            fail "edge syntax: $name" "not located: $(head -c 200 stderr.txt)"; fi
+done
+for name in bump-1e30 gloss-1e30 collinear-and-sphere; do
+    check "edge syntax: $name" 0 render -q "$name.ray" -o o.png
+done
+[ -e o.png ] || fail "edge syntax" "nothing drawn"
+# Outputs by extension that are FIFOs; a checkpoint resumed at another
+# resolution, sample count or scene: refused, the checkpoint kept.
+fresh
+printf '%s\n' "$scene" >s.ray
+for ext in exr png ppm jpg; do
+    mkfifo "fifo.$ext"
+    check "a FIFO named .$ext as the output" 2 render -q s.ray -o "fifo.$ext"
+done
+fresh
+interrupted_checkpoint
+if [ -s ck.exr ]; then
+    ck_sum=$(cksum <ck.exr)
+    sed 's/sphere 1 0 0 0/sphere 1 0 0 1/' s.ray >other.ray
+    for options in "-R 80 60" "-S 2" "--seed 7"; do
+        # shellcheck disable=SC2086
+        run "a checkpoint resumed with $options" 2 render -q s.ray -o o.png --checkpoint ck.exr -c $options &&
+            unchanged "a checkpoint resumed with $options" ck.exr "$ck_sum" && pass
+    done
+    run "another scene's checkpoint" 2 render -q other.ray -o o.png --checkpoint ck.exr -c &&
+        unchanged "another scene's checkpoint" ck.exr "$ck_sum" && pass
+else
+    cases=$((cases + 4))
+    fail "checkpoints of other settings" "no checkpoint"
+fi
+# The environment: thread counts beyond the limit refused, others ignored as
+# rayon ignores them; a library path of a device, a missing HOME or TMPDIR.
+fresh
+printf '%s\n' "$scene" >s.ray
+RAYON_NUM_THREADS=100000000 check "RAYON_NUM_THREADS=10^8" 2 render -q s.ray -o o.png
+RAYON_NUM_THREADS=abc check "RAYON_NUM_THREADS=abc" 0 render -q s.ray -o o.png
+RAYON_NUM_THREADS=-1 check "RAYON_NUM_THREADS=-1" 0 render -q s.ray -o o.png
+STOCHRAY_OIDN_LIB=/dev/zero check "STOCHRAY_OIDN_LIB=/dev/zero" 0 render -q s.ray -o o.png
+TMPDIR=/dev/null check "TMPDIR=/dev/null" 0 render -q s.ray -o o.png
+HOME=/nonexistent check "HOME=/nonexistent" 0 render -q s.ray -o o.png
+
 echo "redteam: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

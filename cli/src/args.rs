@@ -329,6 +329,13 @@ pub fn parse_size(text: &str) -> Result<u64, String> {
     if !(bytes.is_finite() && bytes >= 0.0) {
         return Err(format!("size '{text}' is out of range"));
     }
+    // `as u64` would saturate without a word: a limit no machine can reach
+    // is a typing slip (a unit too many), not a wish for no limit.
+    if bytes >= 2f64.powi(64) {
+        return Err(format!(
+            "size '{text}' is 2^64 bytes (16 EiB) or more, beyond any memory; give a size like 4G or 512M"
+        ));
+    }
     Ok(bytes as u64)
 }
 
@@ -356,4 +363,27 @@ pub fn parse_duration(text: &str) -> Result<Duration, String> {
         return Err(format!("duration '{text}' is out of range"));
     }
     Ok(Duration::from_secs_f64(seconds))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_size;
+
+    /// Sizes at and past 2^64 bytes were taken as 2^64 - 1 without a word.
+    #[test]
+    fn sizes_beyond_64_bits_are_refused_and_others_read() {
+        assert_eq!(parse_size("4G"), Ok(4 << 30));
+        assert_eq!(parse_size("512MiB"), Ok(512 << 20));
+        assert_eq!(parse_size("18446744073709549568"), Ok(u64::MAX - 2047));
+        for text in [
+            "18446744073709551616",
+            "16777216T",
+            "1e300T",
+            "99999999999999999999G",
+        ] {
+            let error = parse_size(text).unwrap_err();
+            assert!(error.contains("2^64"), "{text}: {error}");
+        }
+        assert!(parse_size("-1").is_err() && parse_size("4Q").is_err());
+    }
 }

@@ -7,7 +7,7 @@ use std::path::{Component, Path, PathBuf};
 
 use stochray::error::SourceLocation;
 use stochray::files::{
-    check_outputs, lock_beside, remove_stale_temporaries, FileIdentity, FileLock, Role,
+    check_outputs, lock_beside, remove_stale_temporaries, FileIdentity, FileLock, LockRefused, Role,
 };
 use stochray::image_io::is_checkpoint;
 use stochray::scene::description::InputFile;
@@ -265,12 +265,18 @@ fn refuse_writing_over_checkpoints(outputs: &[Role], resumed: Option<&Path>) -> 
 /// no lock can be made (a missing or read-only folder: the checks of the
 /// outputs say so, before any work).
 pub fn lock_checkpoint(checkpoint: &Path) -> Result<Option<FileLock>, Error> {
-    lock_beside(checkpoint).map_err(|held| {
-        Error::Usage(format!(
+    lock_beside(checkpoint).map_err(|refused| match refused {
+        LockRefused::Held(lock) => Error::Usage(format!(
             "the checkpoint {} is in use: another render or resume holds its lock {}; wait for it to end, or name another checkpoint",
             checkpoint.display(),
-            held.display()
-        ))
+            lock.display()
+        )),
+        LockRefused::Unsafe { lock, why } => Error::Usage(format!(
+            "cannot lock the checkpoint {}: its lock file {} is taken ({why}); \
+             stochray does not follow or share it: remove it, or name another checkpoint",
+            checkpoint.display(),
+            lock.display()
+        )),
     })
 }
 

@@ -256,6 +256,7 @@ fn writable_identity(path: &Path) -> Result<FileIdentity> {
         _ => {}
     }
     refuse_read_only(path)?;
+    refuse_shared_folder_traps(path)?;
     probe_folder(path).map_err(|e| {
         refuse(&format!(
             "no file can be created in the folder {} ({})",
@@ -420,11 +421,25 @@ impl Drop for FileLock {
     }
 }
 
+/// Why [`lock_beside`] took no lock.
+#[derive(Debug)]
+pub enum LockRefused {
+    /// Another process holds the lock file.
+    Held(PathBuf),
+    /// The lock file's name is taken by something no lock may be: a symbolic
+    /// link (followed, it would create or lock a file elsewhere, perhaps one
+    /// of another user's choosing), a hard link to another file, or no
+    /// regular file at all.
+    Unsafe { lock: PathBuf, why: &'static str },
+}
+
 /// Takes the lock of `path` for this process: `Ok(None)` where no lock file
 /// can be made there (let the checks of the outputs say why), `Err` with the
-/// lock file's name where another process holds it.
+/// lock file's name where another process holds it or where its name holds
+/// a link or a special file. The lock file is never followed through a
+/// symbolic link (`O_NOFOLLOW`) and never written to.
 #[cfg(unix)]
-pub fn lock_beside(path: &Path) -> std::result::Result<Option<FileLock>, PathBuf> {
+pub fn lock_beside(path: &Path) -> std::result::Result<Option<FileLock>, LockRefused> {
     use std::os::unix::fs::{MetadataExt, OpenOptionsExt};
     use std::os::unix::io::AsRawFd;
     // Beside the file itself, whichever name (a link, `./x`) leads to it.
@@ -437,45 +452,64 @@ pub fn lock_beside(path: &Path) -> std::result::Result<Option<FileLock>, PathBuf
     let lock = identity
         .canonical()
         .with_file_name(format!(".{}.lock", name.to_string_lossy()));
+    let refuse = |lock: &Path, why| {
+        Err(LockRefused::Unsafe {
+            lock: lock.to_path_buf(),
+            why,
+        })
+    };
     loop {
-        let Ok(file) = OpenOptions::new()
+        let opened = OpenOptions::new()
             .read(true)
             .write(true)
             .create(true)
             // Another's lock file holds nothing to keep, but is not ours to empty.
             .truncate(false)
             .mode(0o600)
-            .open(&lock)
-        else {
+            // A FIFO or a device planted there neither blocks the open nor
+            // is opened as what it is (refused below).
+            .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
+            .open(&lock);
+        let file = match opened {
+            Ok(file) => file,
+            Err(e) if e.raw_os_error() == Some(libc::ELOOP) => {
+                return refuse(&lock, "it is a symbolic link");
+            }
+            Err(_) => return Ok(None),
+        };
+        let Ok(held) = file.metadata() else {
             return Ok(None);
         };
+        if !held.is_file() {
+            return refuse(&lock, "it is not a regular file");
+        }
+        if held.nlink() > 1 {
+            return refuse(&lock, "it is a hard link to another file");
+        }
         // SAFETY: the descriptor is the open file's, alive for the call.
         if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } != 0 {
             return match io::Error::last_os_error().kind() {
-                io::ErrorKind::WouldBlock => Err(lock),
+                io::ErrorKind::WouldBlock => Err(LockRefused::Held(lock)),
                 _ => Ok(None),
             };
         }
         // The holder before us may have removed the file between our open
         // and our lock: then we hold a lock nobody else can see.
-        let held = file.metadata().map(|m| (m.dev(), m.ino()));
-        let named = fs::metadata(&lock).map(|m| (m.dev(), m.ino()));
-        if let (Ok(held), Ok(named)) = (held, named) {
-            if held == named {
-                // Listed once it is ours: a signal then removes it with the
-                // temporaries, never a file another process holds.
-                return Ok(Some(FileLock {
-                    _listed: TemporaryInProgress::new(&lock),
-                    path: lock,
-                    _file: file,
-                }));
-            }
+        let named = fs::symlink_metadata(&lock).map(|m| (m.dev(), m.ino()));
+        if named.is_ok_and(|named| named == (held.dev(), held.ino())) {
+            // Listed once it is ours: a signal then removes it with the
+            // temporaries, never a file another process holds.
+            return Ok(Some(FileLock {
+                _listed: TemporaryInProgress::new(&lock),
+                path: lock,
+                _file: file,
+            }));
         }
     }
 }
 
 #[cfg(not(unix))]
-pub fn lock_beside(_: &Path) -> std::result::Result<Option<FileLock>, PathBuf> {
+pub fn lock_beside(_: &Path) -> std::result::Result<Option<FileLock>, LockRefused> {
     Ok(None)
 }
 
@@ -516,6 +550,57 @@ pub fn remove_temporaries_in_progress() -> usize {
         .iter()
         .filter(|path| fs::remove_file(path).is_ok())
         .count()
+}
+
+/// Refuses to write `path` where the file system would let another user
+/// choose what is written over: a symbolic link of another user's in a
+/// shared folder (sticky and world-writable, like `/tmp`), which a write
+/// through it would follow to a file of theirs choosing (the rule of Linux's
+/// `fs.protected_symlinks`, which our own resolving of the link would
+/// bypass); and, for a user other than root, another user's file in such a
+/// folder, which the final rename could not replace (found after the work).
+#[cfg(unix)]
+pub fn refuse_shared_folder_traps(path: &Path) -> Result<()> {
+    use std::os::unix::fs::MetadataExt;
+    let Ok(entry) = fs::symlink_metadata(path) else {
+        return Ok(());
+    };
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let Ok(folder) = fs::metadata(folder) else {
+        return Ok(());
+    };
+    let shared = folder.mode() & 0o1002 == 0o1002;
+    // SAFETY: geteuid has no preconditions and cannot fail.
+    let user = unsafe { libc::geteuid() };
+    if !shared || entry.uid() == user || entry.uid() == folder.uid() {
+        return Ok(());
+    }
+    let refuse = |why: &str| {
+        Err(Error::Usage(format!(
+            "cannot write {}: {why}; choose another output file",
+            path.display()
+        )))
+    };
+    if entry.file_type().is_symlink() {
+        return refuse(
+            "it is a symbolic link of another user's in a shared (sticky) folder, \
+             which stochray does not write through",
+        );
+    }
+    if user != 0 && folder.uid() != user {
+        return refuse(
+            "it is another user's file in a shared (sticky) folder, which only they may replace",
+        );
+    }
+    Ok(())
+}
+
+#[cfg(not(unix))]
+pub fn refuse_shared_folder_traps(_: &Path) -> Result<()> {
+    Ok(())
 }
 
 /// Refuses to replace `path` if it is a file nobody may write (mode 444):
@@ -696,6 +781,51 @@ mod tests {
         assert_eq!(remove_stale_temporaries(&output, &inputs), 1);
         assert!(scene.exists() && include.exists() && texture.exists());
         assert!(!dead.exists());
+    }
+
+    /// A lock file's name holding a link or a special file is refused,
+    /// never followed (a dangling link would create the file it names) nor
+    /// opened as a device; a lock file left by a dead run is taken over, one
+    /// held is reported held.
+    #[cfg(unix)]
+    #[test]
+    fn a_lock_file_that_is_a_link_or_special_is_refused_not_followed() {
+        let scratch = Scratch::new("lock-traps");
+        let checkpoint = scratch.0.join("ck.exr");
+        let lock = scratch.0.join(".ck.exr.lock");
+        let absent = scratch.0.join("absent");
+        let unsafe_why = |result: std::result::Result<Option<FileLock>, LockRefused>| match result {
+            Err(LockRefused::Unsafe { why, .. }) => why,
+            Err(LockRefused::Held(_)) => panic!("reported held"),
+            Ok(_) => panic!("a lock was taken"),
+        };
+        std::os::unix::fs::symlink(&absent, &lock).unwrap();
+        assert_eq!(
+            unsafe_why(lock_beside(&checkpoint)),
+            "it is a symbolic link"
+        );
+        assert!(!absent.exists(), "the link was followed");
+        fs::remove_file(&lock).unwrap();
+        let other = scratch.file("other");
+        fs::hard_link(&other, &lock).unwrap();
+        assert!(unsafe_why(lock_beside(&checkpoint)).contains("hard link"));
+        assert_eq!(fs::read(&other).unwrap(), b"x");
+        fs::remove_file(&lock).unwrap();
+        let name = std::ffi::CString::new(lock.to_str().unwrap()).unwrap();
+        // SAFETY: a valid path string.
+        assert_eq!(unsafe { libc::mkfifo(name.as_ptr(), 0o600) }, 0);
+        assert!(unsafe_why(lock_beside(&checkpoint)).contains("not a regular file"));
+        fs::remove_file(&lock).unwrap();
+        fs::write(&lock, b"").unwrap();
+        let held = lock_beside(&checkpoint)
+            .unwrap()
+            .expect("a stale lock file is taken over");
+        assert!(matches!(
+            lock_beside(&checkpoint),
+            Err(LockRefused::Held(_))
+        ));
+        drop(held);
+        assert!(!lock.exists());
     }
 
     #[test]

@@ -72,29 +72,26 @@ pub(crate) fn write_atomically(
     write: impl FnOnce(File) -> std::result::Result<(), String>,
 ) -> Result<()> {
     let shown = path.display();
+    crate::files::refuse_shared_folder_traps(path)?;
     let linked = fs::symlink_metadata(path)
         .is_ok_and(|m| m.file_type().is_symlink())
         .then(|| fs::canonicalize(path).ok())
         .flatten();
     let path = linked.as_deref().unwrap_or(path);
     crate::files::refuse_read_only(path)?;
-    let temporary = temporary_path_beside(path);
-    // Listed before it exists: a signal that ends the process removes it.
-    let _in_progress = crate::files::TemporaryInProgress::new(&temporary);
-    let file = OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .open(&temporary)
-        .map_err(|e| {
+    let (temporary, _in_progress, file) =
+        create_temporary_beside(path, temporary_number).map_err(|e| {
             Error::file(
                 &shown,
                 format!("cannot create file: {}", crate::files::io_message(&e)),
             )
         })?;
     // The file replaced keeps its permissions (a private 600 image stays
-    // private); a new one gets the usual ones.
-    if let Ok(old) = fs::metadata(path) {
-        let _ = file.set_permissions(old.permissions());
+    // private), if it is ours, without set-id bits; a new one (or one of
+    // another user's, whose 777 an image should not take on) gets the usual
+    // ones.
+    if let Some(mode) = kept_mode(path) {
+        let _ = file.set_permissions(mode);
     }
 
     let written = write(file)
@@ -115,11 +112,53 @@ pub(crate) fn write_atomically(
     }
 }
 
-/// A fresh name in the destination's folder, so the final rename stays on one
-/// file system (and is therefore atomic).
-fn temporary_path_beside(path: &Path) -> PathBuf {
+/// Creates a new temporary `.NAME.PID.N.tmp` beside `path`, `N` from
+/// `number`, listed in progress before it exists (a signal that ends the
+/// process removes it). `create_new` (O_EXCL) never follows a link: a name
+/// taken (a file, or a link planted at the predictable name) moves on to the
+/// next number rather than failing the write after the work.
+fn create_temporary_beside(
+    path: &Path,
+    mut number: impl FnMut() -> u32,
+) -> std::io::Result<(PathBuf, crate::files::TemporaryInProgress, File)> {
+    let mut attempts = 0;
+    loop {
+        let temporary = crate::files::temporary_beside(path, number());
+        let in_progress = crate::files::TemporaryInProgress::new(&temporary);
+        match OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&temporary)
+        {
+            Ok(file) => return Ok((temporary, in_progress, file)),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && attempts < 100 => {
+                attempts += 1;
+            }
+            Err(e) => return Err(e),
+        }
+    }
+}
+
+/// The permissions of the file at `path` a new one replacing it keeps: its
+/// read, write and execute bits, if the running user owns it.
+#[cfg(unix)]
+fn kept_mode(path: &Path) -> Option<fs::Permissions> {
+    use std::os::unix::fs::{MetadataExt, PermissionsExt};
+    let old = fs::metadata(path).ok()?;
+    // SAFETY: geteuid has no preconditions and cannot fail.
+    let ours = old.uid() == unsafe { libc::geteuid() };
+    ours.then(|| fs::Permissions::from_mode(old.mode() & 0o777))
+}
+
+#[cfg(not(unix))]
+fn kept_mode(path: &Path) -> Option<fs::Permissions> {
+    fs::metadata(path).ok().map(|m| m.permissions())
+}
+
+/// A fresh number for a temporary, counting this process's writes.
+fn temporary_number() -> u32 {
     static COUNTER: AtomicU32 = AtomicU32::new(0);
-    crate::files::temporary_beside(path, COUNTER.fetch_add(1, Ordering::Relaxed))
+    COUNTER.fetch_add(1, Ordering::Relaxed)
 }
 
 fn encode(
@@ -526,6 +565,74 @@ mod tests {
         assert!(error.to_string().contains("read-only"), "{error}");
         assert_eq!(fs::read(&kept).unwrap(), b"old");
         assert_eq!(scratch.entries(), ["kept.exr", "private.png"]);
+    }
+
+    /// Links planted at the temporaries' predictable names (`.NAME.PID.N.tmp`)
+    /// are neither followed nor a failure: the next free number is taken,
+    /// and the files the links name are neither created nor changed.
+    #[cfg(unix)]
+    #[test]
+    fn links_planted_at_temporary_names_are_passed_over_not_followed() {
+        let scratch = ScratchDir::new("planted");
+        let output = scratch.0.join("out.png");
+        let victim = scratch.0.join("victim");
+        fs::write(&victim, b"keep").unwrap();
+        for n in 0..3 {
+            let target = if n == 1 {
+                scratch.0.join("absent")
+            } else {
+                victim.clone()
+            };
+            std::os::unix::fs::symlink(&target, crate::files::temporary_beside(&output, n))
+                .unwrap();
+        }
+        let mut next = 0..;
+        let (temporary, _listed, _file) =
+            create_temporary_beside(&output, || next.next().unwrap()).unwrap();
+        assert_eq!(temporary, crate::files::temporary_beside(&output, 3));
+        assert!(fs::symlink_metadata(&temporary).unwrap().is_file());
+        assert_eq!(fs::read(&victim).unwrap(), b"keep");
+        assert!(!scratch.0.join("absent").exists());
+    }
+
+    /// In a sticky, world-writable folder (like /tmp) a link of another
+    /// user's is not written through (it would replace the file it names,
+    /// of their choosing), and a replaced file of theirs lends the image no
+    /// set-id or world-writable bits. Needs root (to give files away).
+    #[cfg(unix)]
+    #[test]
+    fn another_users_link_or_mode_in_a_shared_folder_is_not_taken() {
+        use std::os::unix::fs::{lchown, PermissionsExt};
+        let scratch = ScratchDir::new("shared");
+        fs::set_permissions(&scratch.0, fs::Permissions::from_mode(0o1777)).unwrap();
+        let victim = scratch.0.join("victim.png");
+        fs::write(&victim, b"keep").unwrap();
+        let link = scratch.0.join("out.png");
+        std::os::unix::fs::symlink(&victim, &link).unwrap();
+        let nobody = 65534;
+        if lchown(&link, Some(nobody), Some(nobody)).is_err() {
+            eprintln!("skipped: not root, cannot give a link away");
+            return;
+        }
+        let error = write_image(&link, &test_image(), 1.0).unwrap_err();
+        assert!(
+            error
+                .to_string()
+                .contains("symbolic link of another user's"),
+            "{error}"
+        );
+        assert_eq!(fs::read(&victim).unwrap(), b"keep");
+        // Our own link there is written through, as before.
+        lchown(&link, Some(0), Some(0)).unwrap();
+        write_image(&link, &test_image(), 1.0).unwrap();
+        assert!(read_image(&victim).is_ok());
+        let theirs = scratch.0.join("theirs.png");
+        fs::write(&theirs, b"old").unwrap();
+        fs::set_permissions(&theirs, fs::Permissions::from_mode(0o6777)).unwrap();
+        lchown(&theirs, Some(nobody), Some(nobody)).unwrap();
+        write_image(&theirs, &test_image(), 1.0).unwrap();
+        let mode = fs::metadata(&theirs).unwrap().permissions().mode();
+        assert_eq!(mode & 0o7002, 0, "{mode:o}");
     }
 
     #[test]

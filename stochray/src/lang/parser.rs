@@ -51,6 +51,9 @@ pub struct Parser<S: TokenSource> {
     /// How deep each named object nests (see `objects.rs`), by its address:
     /// every body an instance can name is in `named_objects`, so alive.
     pub(super) named_depths: HashMap<*const ObjectDesc, usize>,
+    /// How many primitives each named object stands for, through its
+    /// instances (see `objects.rs`), by its address.
+    pub(super) named_primitives: HashMap<*const ObjectDesc, u64>,
     /// Plain triangles at the top level, gathered into meshes.
     pub(super) triangle_run: super::triangle_runs::TriangleRun,
     /// Object statements being read (nested: lists, CSG, named bodies): in
@@ -82,6 +85,7 @@ impl<S: TokenSource> Parser<S> {
             camera_location: None,
             named_objects: HashMap::new(),
             named_depths: HashMap::new(),
+            named_primitives: HashMap::new(),
             triangle_run: Default::default(),
             objects_open: 0,
             far_number: None,

@@ -1366,3 +1366,27 @@ fn an_include_larger_than_a_block_parses_as_read_whole_and_as_inline() {
     let place = format!("{}:{}:14:", dir.join("big.ray").display(), lines + 1);
     assert!(streamed.contains(&place), "{streamed}");
 }
+
+/// Each `name` doubling the one before: 40 levels stand for 2^40 spheres
+/// and are read; the 41st is refused at its statement, and 70 levels (past
+/// 2^64, counted saturating) name the first too many. 63 levels rendered
+/// without end, every ray meeting every overlapping copy.
+#[test]
+fn instances_of_instances_standing_for_over_2_to_the_40_primitives_are_refused() {
+    let doubled = |levels: usize| {
+        let mut source = String::from("name o0 sphere 1 0 0 0\n");
+        for i in 1..levels {
+            source += &format!("name o{i} list object o{} object o{} end\n", i - 1, i - 1);
+        }
+        source + &format!("object o{}\n", levels - 1)
+    };
+    assert!(parse(&doubled(41)).is_ok(), "2^40 spheres are allowed");
+    let message = error(&doubled(42));
+    assert!(
+        message.starts_with("t.ray:42:10: ")
+            && message.contains("'o41' stands for 2199023255552 primitives"),
+        "{message}"
+    );
+    let message = error(&doubled(70));
+    assert!(message.contains("'o41' stands for"), "{message}");
+}

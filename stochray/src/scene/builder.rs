@@ -584,10 +584,12 @@ impl<'a> ObjectBuilder<'a, '_> {
         }
         let mut dropped = 0;
         let mut any = false;
+        let mut earlier_triangles = std::collections::HashSet::new();
         for part in parts {
             let mut data = part.mesh;
             data.transform(&context.transform)
                 .map_err(|e| Error::scene(&object.location, e.to_string()))?;
+            let copies_earlier_parts = !is_new_geometry(&data, &mut earlier_triangles);
             let (mesh, degenerate) = Mesh::new(data).map_err(|(k, e)| {
                 Error::scene(
                     &object.location,
@@ -605,6 +607,9 @@ impl<'a> ObjectBuilder<'a, '_> {
                 }
                 _ => self.material(context)?,
             };
+            if copies_earlier_parts {
+                continue;
+            }
             let opaque = self.materials[material as usize].is_opaque();
             out.push(Part {
                 shape: Shape::Mesh(Arc::new(mesh)),
@@ -1344,6 +1349,33 @@ fn build_lights(desc: &SceneDescription, origin: Vec3) -> Result<Vec<Light>> {
         .collect()
 }
 
+/// Records the triangles of a mesh file's part `data` (their corners' bits,
+/// in turning order) in `earlier`, and says whether any was not there yet.
+/// A part made only of exact copies of earlier parts' triangles is never
+/// seen: a mesh takes ties, and of tying hits the first written wins
+/// ([`crate::accel`]'s tie rule), for camera and shadow rays alike (a shadow
+/// ray crosses surfaces by closest hits too). Such parts are dropped: 50 000
+/// coincident one-triangle parts of 50 000 materials made every ray test
+/// every one of them.
+fn is_new_geometry(data: &MeshData, earlier: &mut std::collections::HashSet<[u32; 9]>) -> bool {
+    let mut new = false;
+    for triangle in &data.triangles {
+        let mut key = [0u32; 9];
+        for (corner, &index) in triangle.iter().enumerate() {
+            let position = data
+                .positions
+                .get(index as usize)
+                .copied()
+                .unwrap_or([f32::NAN; 3]);
+            for axis in 0..3 {
+                key[3 * corner + axis] = position[axis].to_bits();
+            }
+        }
+        new |= earlier.insert(key);
+    }
+    new
+}
+
 #[cfg(test)]
 mod tests {
     use std::path::Path;
@@ -1940,6 +1972,58 @@ mod tests {
             message.starts_with("t.ray:1:1: ") && message.contains("no such file"),
             "{message}"
         );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// An OBJ of a red triangle, an exact copy of it in green, a blue one
+    /// that copies it and adds another: the copy is never seen (the first
+    /// written wins a tie) and is dropped; the part with a new triangle stays.
+    /// What rays see is what they saw with every part a shape (the tie rule
+    /// chooses red where they coincide), measured on a grid of rays from
+    /// above and below: 50 000 such copies made every ray test each one.
+    #[test]
+    fn mesh_parts_that_only_copy_earlier_parts_are_dropped_unseen() {
+        let dir =
+            std::env::temp_dir().join(format!("stochray-build-copies-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(
+            dir.join("m.mtl"),
+            "newmtl red\nKd 1 0 0\nnewmtl green\nKd 0.5 1 0\nnewmtl blue\nKd 0.25 0 1\n",
+        )
+        .unwrap();
+        let corners = "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nv 2 2 0\nv 3 2 0\nv 2 3 0\n";
+        std::fs::write(
+            dir.join("copies.obj"),
+            format!(
+                "mtllib m.mtl\n{corners}usemtl red\nf 1 2 3\nusemtl green\nf 1 2 3\n\
+                 usemtl blue\nf 1 2 3\nf 4 5 6\n"
+            ),
+        )
+        .unwrap();
+        // Turned (2 3 1): the same triangle, but not bit for bit: kept.
+        std::fs::write(
+            dir.join("turned.obj"),
+            format!("mtllib m.mtl\n{corners}usemtl red\nf 1 2 3\nusemtl green\nf 2 3 1\n"),
+        )
+        .unwrap();
+        let desc = crate::lang::parse_str("mesh copies.obj\n", "t.ray", &dir).unwrap();
+        let (s, _) = build(&desc).unwrap();
+        assert_eq!(
+            s.geometry.shapes().len(),
+            2,
+            "red, and blue for its new triangle"
+        );
+        for (x, y) in [(0.0, 0.0), (-0.5, -0.5), (0.2, 0.5), (2.2, 2.2)] {
+            let expected = if x > 1.0 { 0.25 } else { 1.0 };
+            assert_eq!(red_below(&s, x, y), Some(expected), "at ({x}, {y})");
+            let up = Ray::new(Vec3::new(x, y, -50.0), Vec3::Z);
+            let (id, hit) = s.geometry.closest_hit(&up, 0.0, f32::INFINITY).unwrap();
+            assert_eq!(s.material_of(id).surface.diffuse.x, expected, "from below");
+            // The plane z = 0, 50 away: f32 rounding of the distance only.
+            assert!((hit.t - 50.0).abs() < 1e-4, "{}", hit.t);
+        }
+        let desc = crate::lang::parse_str("mesh turned.obj\n", "t.ray", &dir).unwrap();
+        assert_eq!(build(&desc).unwrap().0.geometry.shapes().len(), 2);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -88,6 +88,9 @@ struct ObjReader {
     materials: Vec<tobj::Material>,
     material_index: HashMap<String, usize>,
     parts: Vec<PartBuilder>,
+    /// Each material's part in `parts`: a file of 50 000 `usemtl` looked
+    /// through the parts for each, 1.2 * 10^9 comparisons.
+    part_of_material: HashMap<Option<usize>, usize>,
     /// The part faces go to now (`usemtl` changes it).
     current: Option<usize>,
     current_material: Option<usize>,
@@ -222,18 +225,16 @@ impl ObjReader {
             Some(part) => part,
             None => {
                 let material = self.current_material;
-                let part = match self.parts.iter().position(|p| p.material == material) {
-                    Some(part) => part,
-                    None => {
-                        self.parts.push(PartBuilder {
-                            material,
-                            corners: Vec::new(),
-                            index_of: HashMap::with_hasher(BuildVertexHasher),
-                            triangles: Vec::new(),
-                        });
-                        self.parts.len() - 1
-                    }
-                };
+                let parts = &mut self.parts;
+                let part = *self.part_of_material.entry(material).or_insert_with(|| {
+                    parts.push(PartBuilder {
+                        material,
+                        corners: Vec::new(),
+                        index_of: HashMap::with_hasher(BuildVertexHasher),
+                        triangles: Vec::new(),
+                    });
+                    parts.len() - 1
+                });
                 self.current = Some(part);
                 part
             }
