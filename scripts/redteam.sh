@@ -1523,7 +1523,7 @@ if ln -s "$case_dir/victim" shared/o.png && chown -h nobody shared/o.png 2>/dev/
         [ "$output" = o.png ] || { ln -s "$case_dir/victim" "shared/$output" && chown -h nobody "shared/$output"; }
         case $output in
         ck.exr) options=(-o o2.png --checkpoint shared/ck.exr) ;;
-        o.0001.png) options=(-o shared/o.png -N 1 --force) ;;
+        o.0001.png) options=(-o shared/o.png -N 2 --force) ;;
         *) options=(-o "shared/$output") ;;
         esac
         [ "$output" = o.0001.png ] && rm shared/o.png
@@ -1564,7 +1564,8 @@ run "50 000 coincident parts of their own materials" 0 render -q s.ray -o o.png 
     if [ $(($(date +%s) - start)) -le 10 ]; then pass; else
         fail "50 000 coincident parts" "took $(($(date +%s) - start)) s (was 34 CPU s)"; fi
 # Instances of instances, each level doubling the last: 63 levels stood for
-# 2^63 overlapping spheres and never finished; 2^40 and more are refused.
+# 2^64 overlapping spheres and never finished; more than 2^40 are refused
+# (o0 holds two spheres: o40 stands for 2^41).
 fresh
 for levels in 42 63 200; do
     {
@@ -1576,7 +1577,7 @@ for levels in 42 63 200; do
         echo "object o$((levels - 1))"
     } >doubling$levels.ray
     run "$levels levels of doubling instances" 2 render -q doubling$levels.ray -o o.png &&
-        if grep -q "doubling$levels.ray:[0-9]*:[0-9]*: object 'o[0-9]*' stands for" stderr.txt; then pass; else
+        if grep -q "doubling$levels.ray:[0-9]*:[0-9]*: object 'o40' stands for" stderr.txt; then pass; else
             fail "$levels levels of doubling instances" "$(head -c 200 stderr.txt)"; fi
 done
 # Syntax at its edges, each refused at its place (exit 2) or drawn (0)
@@ -1626,21 +1627,26 @@ with open("lying.png", "wb") as f:
             + b"\x08\x02\0\0\0" + b"\0" * 4)
 with open("empty.ppm", "wb") as f:
     f.write(b"P6\n0 0\n255\n")
-# Drawn: absurd but harmless numbers, and a collinear polygon beside a sphere.
+# Drawn: absurd but harmless numbers.
 scene("bump-1e30", "sphere 1 0 0 0 texture bump 1e30\n")
 scene("gloss-1e30", "sphere 1 0 0 0 texture gloss 1e30\n")
-scene("collinear-and-sphere", "polygon 0 0 0 1 0 0 2 0 0\nsphere 1 0 0 0\n")
 scene("screen-1-tall", "screen 1 100000000\nsphere 1 0 0 0\n")
 EOF2
 for name in deep-list deep-names deep-instances include-self grid-top grid-list samples mirrors \
-    fbm-octaves fbmbump-octaves windy-octaves frames shutter collinear nan-define nan-literal \
+    fbm-octaves fbmbump-octaves windy-octaves frames shutter \
     lying-ppm lying-png empty-ppm hf-1 hf-65536 hf-negative hf-nan screen-1-tall; do
     run "edge syntax: $name" 2 render -q "$name.ray" -o o.png &&
         if grep -q "^stochray: [a-z0-9.-]*ray:[0-9]*:[0-9]*: " stderr.txt; then pass; else
             fail "edge syntax: $name" "not located: $(head -c 200 stderr.txt)"; fi
 done
-for name in bump-1e30 gloss-1e30 collinear-and-sphere; do
+for name in bump-1e30 gloss-1e30; do
     check "edge syntax: $name" 0 render -q "$name.ray" -o o.png
+done
+# Drawn without the object, with a warning at its place.
+for name in collinear nan-define nan-literal; do
+    run "edge syntax: $name" 0 render -q "$name.ray" -o o.png &&
+        if grep -q "^stochray: $name.ray:[0-9]*:[0-9]*: warning: " stderr.txt; then pass; else
+            fail "edge syntax: $name" "no located warning: $(head -c 200 stderr.txt)"; fi
 done
 [ -e o.png ] || fail "edge syntax" "nothing drawn"
 # Outputs by extension that are FIFOs; a checkpoint resumed at another
