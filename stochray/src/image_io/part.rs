@@ -550,6 +550,17 @@ pub fn merge_films(parts: &[(Film, PartInfo, String)]) -> Result<(Film, PartInfo
     let Some((first_film, first, first_name)) = parts.first() else {
         return Err(Error::Usage("merge needs at least one part".into()));
     };
+    // Films of other sizes first: their areas would not fit the merged film's
+    // frame (a panic, where the Python package merged a 32x24 and a 16x12 film).
+    for (part, info, name) in parts {
+        if (part.width, part.height) != (first_film.width, first_film.height) {
+            return Err(Error::Usage(format!(
+                "{name} is a part of another render than {first_name}: its image is {}x{}, \
+                 that of {first_name} {}x{}",
+                info.width, info.height, first.width, first.height
+            )));
+        }
+    }
     // The merged film covers every part's area (the frame, once they tile it).
     let area = parts
         .iter()

@@ -708,3 +708,32 @@ fn nojitter_takes_rayshade_lookups_unless_a_texture_filter_is_asked_for() {
     };
     assert_eq!(filter_of(&nojitter, &asked), TextureFilter::Ewa);
 }
+
+/// Films of two sizes: refused as parts of another render. The union of
+/// their areas fell outside the first film's frame, a panic (an assertion
+/// in debug builds, the Python package's) before the sizes were compared.
+#[test]
+fn films_of_other_sizes_are_refused_not_merged() {
+    let small = load(&text(BALL), &[]).unwrap();
+    let options = RenderOptions {
+        threads: 1,
+        ..RenderOptions::default()
+    };
+    let a = small.render(&options, &JobHooks::default()).unwrap();
+    let larger = RenderOptions {
+        size: Some((a.film.width * 2, a.film.height * 2)),
+        ..options
+    };
+    let b = small.render(&larger, &JobHooks::default()).unwrap();
+    let parts = vec![
+        (a.film, a.part, "small".to_string()),
+        (b.film, b.part, "large".to_string()),
+    ];
+    let error = crate::image_io::merge_films(&parts)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("large is a part of another render than small: its image is"),
+        "{error}"
+    );
+}
