@@ -33,10 +33,10 @@ pub(crate) struct Flat {
 }
 
 impl Flat {
-    /// The flat walk for `shapes` with bounds `boxes` (leaf order), if there
+    /// The flat walk for `shapes` with bounds `box_of(k)` (leaf order), if there
     /// are at most [`FLAT_SHAPES`] and each is a primitive whose hits lie in
     /// its box.
-    pub(crate) fn of(shapes: &[Shape], boxes: &[Aabb]) -> Option<Flat> {
+    pub(crate) fn of(shapes: &[Shape], box_of: impl Fn(usize) -> Aabb) -> Option<Flat> {
         if shapes.is_empty() || shapes.len() > FLAT_SHAPES {
             return None;
         }
@@ -56,7 +56,8 @@ impl Flat {
         }
         let mut min = [F4::splat(f32::INFINITY); 3];
         let mut max = [F4::splat(f32::NEG_INFINITY); 3];
-        for (k, b) in boxes.iter().enumerate() {
+        for k in 0..shapes.len() {
+            let b = box_of(k);
             // A grazing sphere's f32 hit may stray from the true surface by
             // ~√ε of its radius (3e-4), and the slab test's distances round
             // too: a margin of 2^-10 of the box's size and of its distance

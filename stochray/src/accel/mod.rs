@@ -70,8 +70,7 @@ impl Accelerator {
             .iter()
             .map(|&i| shapes[i as usize].clone())
             .collect();
-        let boxes: Vec<Aabb> = order.iter().map(|&k| bounded[k as usize].1).collect();
-        let flat = Flat::of(&ordered, &boxes);
+        let flat = Flat::of(&ordered, |k| bounded[order[k] as usize].1);
         Accelerator {
             shapes,
             ordered,
