@@ -309,6 +309,17 @@ mod tests {
         o
     }
 
+    /// The plane z = 0, untransformed.
+    fn floor() -> ObjectDesc {
+        object(
+            ShapeDesc::Plane {
+                point: Vec3::ZERO,
+                normal: Vec3::Z,
+            },
+            Transform::IDENTITY,
+        )
+    }
+
     fn bounded(b: RayshadeBox) -> Aabb {
         match b {
             RayshadeBox::Bounded(b) => b,
@@ -332,13 +343,7 @@ mod tests {
                         },
                         Transform::IDENTITY,
                     ),
-                    object(
-                        ShapeDesc::Plane {
-                            point: Vec3::ZERO,
-                            normal: Vec3::Z,
-                        },
-                        Transform::IDENTITY,
-                    ),
+                    floor(),
                 ],
                 grid: None,
             },
@@ -368,13 +373,7 @@ mod tests {
 
     #[test]
     fn planes_alone_are_unbounded_and_csg_intersections_of_disjoint_boxes_too() {
-        let plane = object(
-            ShapeDesc::Plane {
-                point: Vec3::ZERO,
-                normal: Vec3::Z,
-            },
-            Transform::IDENTITY,
-        );
+        let plane = floor();
         let list = object(
             ShapeDesc::List {
                 children: vec![plane.clone()],
@@ -444,15 +443,6 @@ mod tests {
     fn csg_boxes_combine_the_operands_boxes_marks_and_all() {
         // bounds.c: a plane's box runs in x from 1 down to -1 (unbounded)
         // and CsgSetBounds combines it like any other box.
-        let floor = || {
-            object(
-                ShapeDesc::Plane {
-                    point: Vec3::ZERO,
-                    normal: Vec3::Z,
-                },
-                Transform::IDENTITY,
-            )
-        };
         let ball = || {
             object(
                 ShapeDesc::Sphere {
@@ -528,13 +518,7 @@ mod tests {
 
     #[test]
     fn unbounded_objects_are_found_through_lists_and_instances_not_in_csg() {
-        let plane = object(
-            ShapeDesc::Plane {
-                point: Vec3::ZERO,
-                normal: Vec3::Z,
-            },
-            Transform::IDENTITY,
-        );
+        let plane = floor();
         let sphere = object(
             ShapeDesc::Sphere {
                 center: Vec3::ZERO,
