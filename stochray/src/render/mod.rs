@@ -42,6 +42,24 @@ use film::{add_aov, AovSample as Aovs, FilmUpdate, SplatTile};
 /// hundred threads, large enough that per-tile overhead vanishes.
 const TILE_SIZE: u32 = 16;
 
+/// The side of a region's tiles: [`TILE_SIZE`], or half of it for a region of
+/// fewer than 256 such tiles (under about 256² pixels), where one costly tile
+/// left to the end keeps a thread busy while the others wait: a 96² CSG scene
+/// (`csg-goblets` at 8×8 samples) took 1.78 s on two threads with 36 tiles and
+/// 1.39 s with 144, for the same CPU time and the same image. It depends on the
+/// region alone, never on the thread count; the image never depends on it, and
+/// a film resumed from whole tiles of one side is made of whole tiles of the
+/// other (8 divides 16, both counted from the region's corner).
+fn tile_side(region: Region) -> u32 {
+    let tiles =
+        region.width().div_ceil(TILE_SIZE) as u64 * region.height().div_ceil(TILE_SIZE) as u64;
+    if tiles < 256 {
+        TILE_SIZE / 2
+    } else {
+        TILE_SIZE
+    }
+}
+
 /// The camera sample dimension of the ray's time (0 is the pixel position, 1
 /// the lens; the integrator's own dimensions start after it).
 const TIME_DIMENSION: u32 = 2;
@@ -284,15 +302,16 @@ fn render_in_pool(
     let finished = |t: &Tile| {
         (t.y0..t.y1).all(|y| (t.x0..t.x1).all(|x| start.pixel(x, y).count == end - first))
     };
+    let side = tile_side(region);
     let mut tiles = Vec::new();
     let mut pixels_already = 0u64;
-    for y0 in (region.y0..region.y1).step_by(TILE_SIZE as usize) {
-        for x0 in (region.x0..region.x1).step_by(TILE_SIZE as usize) {
+    for y0 in (region.y0..region.y1).step_by(side as usize) {
+        for x0 in (region.x0..region.x1).step_by(side as usize) {
             let tile = Tile {
                 x0,
                 y0,
-                x1: (x0 + TILE_SIZE).min(region.x1),
-                y1: (y0 + TILE_SIZE).min(region.y1),
+                x1: (x0 + side).min(region.x1),
+                y1: (y0 + side).min(region.y1),
             };
             if finished(&tile) {
                 pixels_already += ((tile.x1 - tile.x0) * (tile.y1 - tile.y0)) as u64;
@@ -304,7 +323,7 @@ fn render_in_pool(
     // Rows of tiles in bit-reversed order (0, ½, ¼, ¾, ...), so that cheap
     // rows (sky) and costly ones (the scene) alternate and the progress and
     // its ETA follow the work from the start; the image does not depend on it.
-    tiles.sort_by_key(|t| ((t.y0 / TILE_SIZE).reverse_bits(), t.x0));
+    tiles.sort_by_key(|t| ((t.y0 / side).reverse_bits(), t.x0));
     let done = AtomicU64::new(pixels_already);
     let rays = AtomicU64::new(0);
     let pixels_total = region.width() as u64 * region.height() as u64;
@@ -922,6 +941,38 @@ mod tests {
         }
     }
 
+    /// A 256² frame is 256 tiles of 16 and is tiled by 16; a 96² crop of it
+    /// is tiled by 8, from its own corner: every pixel of the crop is the
+    /// frame's, bit for bit, so the tiles' side never shows in an image.
+    #[test]
+    fn tiles_of_either_side_make_the_same_pixels() {
+        let crop = Region {
+            x0: 40,
+            x1: 136,
+            y0: 52,
+            y1: 148,
+        };
+        assert_eq!(tile_side(Region::full(256, 256)), 16);
+        assert_eq!(tile_side(crop), 8);
+        let s = scene(&BUSY.replace("screen 37 29\nsamples 3", "screen 256 256\nsamples 1"));
+        let full = render(&s, &config(PixelFilter::BOX), &|_| {}).unwrap().film;
+        let part = RenderConfig {
+            region: Some(crop),
+            ..config(PixelFilter::BOX)
+        };
+        let part = render(&s, &part, &|_| {}).unwrap().film;
+        let mut lit = 0;
+        for y in crop.y0..crop.y1 {
+            for x in crop.x0..crop.x1 {
+                let (a, b) = (part.pixel(x, y), full.pixel(x, y));
+                assert!(a == b, "({x}, {y}): {a:?} against {b:?}");
+                assert_eq!(a.count, 1);
+                lit += (a.sum[0] > 0) as u32;
+            }
+        }
+        assert!(lit > 1000, "the crop must see the scene: {lit} pixels lit");
+    }
+
     #[test]
     fn four_crops_and_two_sample_passes_sum_to_the_full_filtered_render() {
         let s = scene(BUSY);
@@ -1036,12 +1087,15 @@ mod tests {
 
     #[test]
     fn workers_go_on_while_a_slow_checkpoint_is_written() {
-        // 16x8 = 128 small tiles on two threads; the first checkpoint takes
-        // 400 ms, during which the other worker must keep finishing tiles.
+        // 32x16 = 512 small tiles (of 8 pixels: 256x128 is under 256 tiles
+        // of 16) on two threads; the first checkpoint takes 400 ms, during
+        // which the other worker must keep finishing tiles.
         let s = scene(
             "screen 256 128\nsamples 1\neyep 0 -10 0\nlookp 0 0 0\n\
              light 1 point 0 -10 10\nsurface s diffuse 0.8 0.8 0.8\nsphere s 3 0 0 0\n",
         );
+        let side = tile_side(Region::full(256, 128));
+        assert_eq!(side, 8);
         let tiles_done = AtomicU64::new(0);
         let during = Mutex::new(None);
         let progress = |_: Progress| {
@@ -1055,7 +1109,7 @@ mod tests {
             let before = tiles_done.load(Ordering::SeqCst);
             // The snapshot has whole tiles only.
             let counted = film.pixels.iter().filter(|p| p.count == 1).count();
-            assert_eq!(counted % (TILE_SIZE * TILE_SIZE) as usize, 0);
+            assert_eq!(counted % (side * side) as usize, 0);
             std::thread::sleep(Duration::from_millis(400));
             *during = Some(tiles_done.load(Ordering::SeqCst) - before);
         };
