@@ -1317,15 +1317,22 @@ else
     cases=$((cases + 1))
     fail "resume --preview-http" "no checkpoint"
 fi
+# start_checkpointing OUT: in a fresh folder, starts a slow render to OUT with
+# the checkpoint ck.exr in the background (its pid in $started_pid) and waits
+# (up to 10 s) until the checkpoint has been written once.
+start_checkpointing() {
+    fresh
+    printf 'screen 320 240\nsamples 16\neyep 0 -5 0\nlookp 0 0 0\nlight 1 extended 1 0 -5 5\nsphere 1 0 0 0\n' >s.ray
+    "$binary" render -q s.ray -o "$1" --checkpoint ck.exr --checkpoint-every 20ms --threads 1 >/dev/null 2>&1 &
+    started_pid=$!
+    for _ in $(seq 200); do
+        [ -s ck.exr ] && break
+        sleep 0.05
+    done
+}
 # Two renders of one checkpoint at once wrote over each other's film.
-fresh
-printf 'screen 320 240\nsamples 16\neyep 0 -5 0\nlookp 0 0 0\nlight 1 extended 1 0 -5 5\nsphere 1 0 0 0\n' >s.ray
-"$binary" render -q s.ray -o first.png --checkpoint ck.exr --checkpoint-every 20ms --threads 1 >/dev/null 2>&1 &
-first_pid=$!
-for _ in $(seq 200); do
-    [ -s ck.exr ] && break
-    sleep 0.05
-done
+start_checkpointing first.png
+first_pid=$started_pid
 check "a second render of a checkpoint in use" 2 render -q s.ray -o second.png --checkpoint ck.exr -c
 check "a resume of a checkpoint in use" 2 resume -q ck.exr
 [ -e second.png ] && fail "a checkpoint in use" "the second render ran"
@@ -1427,14 +1434,8 @@ for mesh in face.obj copies.ply parts.obj; do
 done
 # A render killed by SIGKILL leaves its lock file; the next run takes the
 # lock (flock: the kernel let go of it), finishes, and removes it.
-fresh
-printf 'screen 320 240\nsamples 16\neyep 0 -5 0\nlookp 0 0 0\nlight 1 extended 1 0 -5 5\nsphere 1 0 0 0\n' >s.ray
-"$binary" render -q s.ray -o o.png --checkpoint ck.exr --checkpoint-every 20ms --threads 1 >/dev/null 2>&1 &
-killed_pid=$!
-for _ in $(seq 200); do
-    [ -s ck.exr ] && break
-    sleep 0.05
-done
+start_checkpointing o.png
+killed_pid=$started_pid
 kill -KILL "$killed_pid" 2>/dev/null
 wait "$killed_pid" 2>/dev/null
 if [ -e .ck.exr.lock ] && [ -s ck.exr ]; then

@@ -252,6 +252,22 @@ mod tests {
     use super::super::test_util::*;
     use super::*;
 
+    /// A random unit direction whose components are +0 or -0 a tenth of the
+    /// time each (rays parallel to the faces, the slab test's hard case), from
+    /// `unit`'s uniform draws; `None` if all three came out zero.
+    fn edge_direction(unit: &mut impl FnMut() -> f32) -> Option<Vec3> {
+        let mut dir = [0.0f32; 3];
+        for c in &mut dir {
+            let u = unit();
+            *c = match (u * 10.0) as u32 {
+                0 => 0.0,
+                1 => -0.0,
+                _ => u - 0.5,
+            };
+        }
+        Vec3::new(dir[0], dir[1], dir[2]).try_normalize()
+    }
+
     fn cube() -> AxisBox {
         AxisBox::new(v(1.0, 1.0, 1.0), v(-1.0, -1.0, -1.0)).unwrap()
     }
@@ -403,16 +419,7 @@ mod tests {
                 pick(unit(), 1, &b),
                 pick(unit(), 2, &b),
             );
-            let mut dir = [0.0f32; 3];
-            for c in &mut dir {
-                let u = unit();
-                *c = match (u * 10.0) as u32 {
-                    0 => 0.0,
-                    1 => -0.0,
-                    _ => u - 0.5,
-                };
-            }
-            let Some(dir) = Vec3::new(dir[0], dir[1], dir[2]).try_normalize() else {
+            let Some(dir) = edge_direction(&mut unit) else {
                 continue;
             };
             let r = Ray::new(origin, dir);
@@ -448,16 +455,7 @@ mod tests {
         let mut pairs = 0;
         for _ in 0..100_000 {
             let origin = Vec3::new(pick(unit(), 0), pick(unit(), 1), pick(unit(), 2));
-            let mut dir = [0.0f32; 3];
-            for c in &mut dir {
-                let u = unit();
-                *c = match (u * 10.0) as u32 {
-                    0 => 0.0,
-                    1 => -0.0,
-                    _ => u - 0.5,
-                };
-            }
-            let Some(dir) = Vec3::new(dir[0], dir[1], dir[2]).try_normalize() else {
+            let Some(dir) = edge_direction(&mut unit) else {
                 continue;
             };
             let r = Ray::new(origin, dir);
