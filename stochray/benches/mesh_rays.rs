@@ -22,7 +22,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use stochray::accel::Hierarchy;
+use stochray::accel::{Hierarchy, Leaves};
 use stochray::geometry::{Mesh, MeshData};
 use stochray::math::{Aabb, Ray, Vec3};
 use stochray::sampling::rng::SplitMix64;
@@ -373,7 +373,9 @@ fn main() -> std::io::Result<()> {
                 .map(|_| {
                     let ((tree, _), cpu, wall) = timed_on(PROCESS, || {
                         pool.install(|| {
-                            Hierarchy::build(triangles, |k| bounds_of(data.triangles[k]))
+                            Hierarchy::build(triangles, Leaves::Packets, |k| {
+                                bounds_of(data.triangles[k])
+                            })
                         })
                     });
                     bytes = tree.memory() as f64 / triangles as f64;

@@ -4,7 +4,8 @@
 //! [`BIN_COUNT`] bins along each axis and the split between bins with the lowest
 //! surface area heuristic cost is taken (Wald, "On fast Construction of SAH-based
 //! Bounding Volume Hierarchies", 2007). A node with at most [`MAX_LEAF_SIZE`]
-//! primitives becomes a leaf when splitting would not be cheaper. Where the SAH
+//! primitives becomes a leaf when splitting would not be cheaper, or always
+//! for a mesh's triangles ([`Leaves::Packets`], without binning it). Where the SAH
 //! cannot split (all centroids equal) or the tree is already [`SAH_DEPTH_LIMIT`]
 //! deep, the primitives are halved at their median, so no tree is deeper than
 //! [`MAX_DEPTH`] whatever the input, and traversal can use a fixed-size stack.
@@ -36,6 +37,47 @@ const TRAVERSAL_COST: f32 = 2.0;
 /// Nodes with at least this many primitives build their children in
 /// parallel: below it, a subtree takes less time than handing it over.
 const PARALLEL_PRIMITIVES: usize = 8192;
+/// How a tree's leaves are chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Leaves {
+    /// A node of at most [`MAX_LEAF_SIZE`] primitives becomes a leaf where
+    /// the SAH finds no cheaper split: for a scene's shapes, each tested on
+    /// its own, so that four in a leaf cost four tests.
+    BySah,
+    /// Every node of at most [`MAX_LEAF_SIZE`] primitives becomes a leaf,
+    /// without binning it, and each leaf lies within one aligned group of
+    /// [`PACKET`] positions of the leaf order, gaps ([`GAP`]) left where a
+    /// leaf would straddle two: for a mesh's triangles, four to a packet
+    /// tested at once, so that a leaf of up to four costs one packet's
+    /// load and test, as a leaf of one does (BENCHMARKS.md, "Round 7").
+    Packets,
+}
+
+/// The positions a packet of [`Leaves::Packets`] holds.
+pub const PACKET: usize = 4;
+const _: () = assert!(MAX_LEAF_SIZE <= PACKET);
+
+/// A position of a [`Leaves::Packets`] order that no primitive takes.
+pub const GAP: u32 = u32::MAX;
+
+/// What a build follows: its leaf rule, and how deep SAH splits go (median
+/// splits below).
+#[derive(Clone, Copy)]
+struct Rules {
+    leaves: Leaves,
+    sah_depth_limit: usize,
+}
+
+impl Rules {
+    #[cfg(test)]
+    fn sah(sah_depth_limit: usize) -> Rules {
+        Rules {
+            leaves: Leaves::BySah,
+            sah_depth_limit,
+        }
+    }
+}
+
 /// Nodes with at least this many primitives bin them into two sets of bins
 /// (see [`best_sah_split`]); below it, merging the sets costs more.
 const TWO_BIN_SETS: usize = 256;
@@ -94,7 +136,7 @@ const INDEX_BITS_OFFSET: u32 = 1 << 24;
 /// Builds the 8-wide tree over primitives `0..count` with bounds
 /// `bounds_of(i)` (finite and non-empty); returns its nodes (the root first,
 /// none for no primitives) and the leaf order: `order[k]` is the primitive
-/// that goes `k`-th.
+/// that goes `k`-th ([`GAP`] where none does, for [`Leaves::Packets`]).
 ///
 /// The binary SAH tree is never stored: a wide node takes the two children
 /// of its binary node and opens the interior child of largest area (the
@@ -104,6 +146,7 @@ const INDEX_BITS_OFFSET: u32 = 1 << 24;
 /// binary build and its collapse make, node for node, in their layout.
 pub fn build_wide(
     count: usize,
+    leaves: Leaves,
     bounds_of: impl Fn(usize) -> Aabb + Sync,
 ) -> (Vec<WideNode>, Vec<u32>) {
     use rayon::prelude::*;
@@ -111,26 +154,38 @@ pub fn build_wide(
         .into_par_iter()
         .map(|i| BuildPrimitive::new(i as u32, bounds_of(i)))
         .collect();
-    let nodes = build_wide_primitives(&mut prims, SAH_DEPTH_LIMIT);
+    let rules = Rules {
+        leaves,
+        sah_depth_limit: SAH_DEPTH_LIMIT,
+    };
+    let mut nodes = build_wide_primitives(&mut prims, rules);
     wide::advise_huge_pages(&nodes);
-    let order = prims.iter().map(|p| p.index()).collect();
-    (nodes, order)
+    let order: Vec<u32> = prims.iter().map(|p| p.index()).collect();
+    drop(prims);
+    if leaves == Leaves::BySah {
+        return (nodes, order);
+    }
+    let mut padded = wide::pad_leaves(&mut nodes, count, PACKET);
+    for k in padded.iter_mut().filter(|k| **k != GAP) {
+        *k = order[*k as usize];
+    }
+    (nodes, padded)
 }
 
-/// [`build_wide`] with SAH splits only down to `sah_depth_limit`, median
-/// splits below; `prims` end in leaf order.
-fn build_wide_primitives(prims: &mut [BuildPrimitive], sah_depth_limit: usize) -> Vec<WideNode> {
+/// [`build_wide`] by `rules`, before any gaps are made; `prims` end in leaf
+/// order.
+fn build_wide_primitives(prims: &mut [BuildPrimitive], rules: Rules) -> Vec<WideNode> {
     if prims.is_empty() {
         return Vec::new();
     }
     let extent = extent_of(prims);
-    let Some(split) = split_node(prims, &extent, 0, sah_depth_limit) else {
+    let Some(split) = split_node(prims, &extent, 0, rules) else {
         let leaf = wide::leaf_reference(0..prims.len());
         return vec![WideNode::new(&[(extent.bounds.aabb(), leaf)])];
     };
     let mut nodes = Vec::with_capacity(wide_capacity(prims.len()));
     if prims.len() < PARALLEL_PRIMITIVES {
-        wide_node(prims, 0, split, 0, sah_depth_limit, &mut nodes);
+        wide_node(prims, 0, split, 0, rules, &mut nodes);
         trim(&mut nodes);
         return nodes;
     }
@@ -138,7 +193,7 @@ fn build_wide_primitives(prims: &mut [BuildPrimitive], sah_depth_limit: usize) -
     // parallel as runs and copied here before the next: memory freed by one
     // child's runs serves the next one's, so the build holds the nodes once
     // and a child's subtree twice (a whole second copy at 10M triangles).
-    let (children, count) = wide_children(prims, split, 0, sah_depth_limit);
+    let (children, count) = wide_children(prims, split, 0, rules);
     let children = &children[..count];
     let mut slots = leaf_slots(children, 0);
     nodes.push(WideNode::PLACEHOLDER);
@@ -148,17 +203,10 @@ fn build_wide_primitives(prims: &mut [BuildPrimitive], sah_depth_limit: usize) -
         let start = nodes.len() as u32;
         slot.1 = start;
         if part.len() < PARALLEL_PRIMITIVES {
-            wide_node(
-                part,
-                child.start,
-                split,
-                child.depth,
-                sah_depth_limit,
-                &mut nodes,
-            );
+            wide_node(part, child.start, split, child.depth, rules, &mut nodes);
             continue;
         }
-        for run in wide_runs(part, child.start, split, child.depth, sah_depth_limit) {
+        for run in wide_runs(part, child.start, split, child.depth, rules) {
             nodes.extend(run.nodes.into_iter().map(|mut node| {
                 node.shift_interior_children(start + run.shift);
                 node
@@ -207,10 +255,10 @@ fn wide_runs(
     first: usize,
     split: Split,
     depth: usize,
-    sah_depth_limit: usize,
+    rules: Rules,
 ) -> Vec<Run> {
     use rayon::prelude::*;
-    let (children, count) = wide_children(prims, split, depth, sah_depth_limit);
+    let (children, count) = wide_children(prims, split, depth, rules);
     let children = &children[..count];
     let mut parts = Vec::with_capacity(count);
     let mut rest = prims;
@@ -226,11 +274,11 @@ fn wide_runs(
             match child.split {
                 None => Vec::new(),
                 Some(split) if part.len() >= PARALLEL_PRIMITIVES => {
-                    wide_runs(part, start, split, child.depth, sah_depth_limit)
+                    wide_runs(part, start, split, child.depth, rules)
                 }
                 Some(split) => {
                     let mut nodes = Vec::with_capacity(wide_capacity(part.len()));
-                    wide_node(part, start, split, child.depth, sah_depth_limit, &mut nodes);
+                    wide_node(part, start, split, child.depth, rules, &mut nodes);
                     vec![Run { nodes, shift: 0 }]
                 }
             }
@@ -288,10 +336,10 @@ fn wide_node(
     first: usize,
     split: Split,
     depth: usize,
-    sah_depth_limit: usize,
+    rules: Rules,
     nodes: &mut Vec<WideNode>,
 ) -> u32 {
-    let (children, count) = wide_children(prims, split, depth, sah_depth_limit);
+    let (children, count) = wide_children(prims, split, depth, rules);
     let position = nodes.len();
     nodes.push(WideNode::PLACEHOLDER);
     let children = &children[..count];
@@ -300,7 +348,7 @@ fn wide_node(
         if let Some(split) = child.split {
             let part = &mut prims[child.start..child.start + child.len];
             let start = first + child.start;
-            slot.1 = wide_node(part, start, split, child.depth, sah_depth_limit, nodes);
+            slot.1 = wide_node(part, start, split, child.depth, rules, nodes);
         }
     }
     nodes[position] = WideNode::by_octant(&slots[..count]);
@@ -315,7 +363,7 @@ fn wide_children(
     prims: &mut [BuildPrimitive],
     split: Split,
     depth: usize,
-    sah_depth_limit: usize,
+    rules: Rules,
 ) -> ([Child; WIDTH], usize) {
     let mut children = [Child::NONE; WIDTH];
     let whole = Child {
@@ -325,7 +373,7 @@ fn wide_children(
         depth,
         split: Some(split),
     };
-    children[..2].copy_from_slice(&open(prims, &whole, sah_depth_limit));
+    children[..2].copy_from_slice(&open(prims, &whole, rules));
     let mut count = 2;
     while count < WIDTH {
         let mut widest = None;
@@ -338,7 +386,7 @@ fn wide_children(
             }
         }
         let Some(slot) = widest else { break };
-        let halves = open(prims, &children[slot], sah_depth_limit);
+        let halves = open(prims, &children[slot], rules);
         children.copy_within(slot + 1..count, slot + 2);
         children[slot..slot + 2].copy_from_slice(&halves);
         count += 1;
@@ -362,14 +410,13 @@ fn leaf_slots(children: &[Child], first: usize) -> [(Aabb, u32); WIDTH] {
 
 /// The two children of an interior `child` (by its split), each with its
 /// own split chosen: at once for a node of [`PARALLEL_PRIMITIVES`] or more.
-fn open(prims: &mut [BuildPrimitive], child: &Child, sah_depth_limit: usize) -> [Child; 2] {
+fn open(prims: &mut [BuildPrimitive], child: &Child, rules: Rules) -> [Child; 2] {
     let split = child.split.expect("an interior child");
     let depth = child.depth + 1;
     let run = &mut prims[child.start..child.start + child.len];
     let (first, second) = run.split_at_mut(split.mid);
-    let split_of = |part: &mut [BuildPrimitive], extent: &Extent| {
-        split_node(part, extent, depth, sah_depth_limit)
-    };
+    let split_of =
+        |part: &mut [BuildPrimitive], extent: &Extent| split_node(part, extent, depth, rules);
     let (first_split, second_split) = if child.len >= PARALLEL_PRIMITIVES {
         rayon::join(
             || split_of(first, &split.first),
@@ -508,13 +555,13 @@ fn split_node(
     prims: &mut [BuildPrimitive],
     extent: &Extent,
     depth: usize,
-    sah_depth_limit: usize,
+    rules: Rules,
 ) -> Option<Split> {
-    if prims.len() == 1 {
+    if prims.len() == 1 || (rules.leaves == Leaves::Packets && prims.len() <= MAX_LEAF_SIZE) {
         return None;
     }
     let bounds = extent.bounds.aabb();
-    let sah = if depth < sah_depth_limit {
+    let sah = if depth < rules.sah_depth_limit {
         best_sah_split(prims, &extent.centroids.aabb())
     } else {
         None
@@ -796,6 +843,11 @@ pub mod binary {
 
     /// [`build`] with SAH splits only down to `sah_depth_limit`, median splits below.
     pub fn build_limited(items: &[(u32, Aabb)], sah_depth_limit: usize) -> Bvh {
+        build_by(items, Rules::sah(sah_depth_limit))
+    }
+
+    /// [`build`] by `rules`.
+    pub(super) fn build_by(items: &[(u32, Aabb)], rules: Rules) -> Bvh {
         let mut prims: Vec<BuildPrimitive> = items
             .iter()
             .map(|&(index, b)| BuildPrimitive::new(index, b))
@@ -803,7 +855,7 @@ pub mod binary {
         let mut nodes = Vec::new();
         if !prims.is_empty() {
             let extent = extent_of(&prims);
-            build_node(&mut prims, extent, 0, 0, sah_depth_limit, &mut nodes);
+            build_node(&mut prims, extent, 0, 0, rules, &mut nodes);
         }
         Bvh {
             nodes,
@@ -819,24 +871,17 @@ pub mod binary {
         extent: Extent,
         first: usize,
         depth: usize,
-        sah_depth_limit: usize,
+        rules: Rules,
         nodes: &mut Vec<BvhNode>,
     ) {
         let node_index = nodes.len();
         let bounds = extent.bounds.aabb();
         nodes.push(BvhNode::new(bounds, first as u32, prims.len() as u16, 0));
-        let Some(split) = split_node(prims, &extent, depth, sah_depth_limit) else {
+        let Some(split) = split_node(prims, &extent, depth, rules) else {
             return;
         };
         let (first_prims, second_prims) = prims.split_at_mut(split.mid);
-        build_node(
-            first_prims,
-            split.first,
-            first,
-            depth + 1,
-            sah_depth_limit,
-            nodes,
-        );
+        build_node(first_prims, split.first, first, depth + 1, rules, nodes);
         let second_child = nodes.len();
         let second_first = first + split.mid;
         build_node(
@@ -844,7 +889,7 @@ pub mod binary {
             split.second,
             second_first,
             depth + 1,
-            sah_depth_limit,
+            rules,
             nodes,
         );
         nodes[node_index] = BvhNode::new(bounds, second_child as u32, 0, split.axis as u16);
@@ -853,7 +898,7 @@ pub mod binary {
 
 #[cfg(test)]
 mod tests {
-    use super::binary::{build, build_limited, BvhNode};
+    use super::binary::{build, build_by, build_limited, BvhNode};
     use super::*;
 
     fn unit_box_at(x: f32, y: f32, z: f32) -> Aabb {
@@ -883,9 +928,9 @@ mod tests {
         assert_eq!(order, (0..8).collect::<Vec<_>>());
     }
 
-    /// The wide build over `items` (numbered `0..`) with this SAH depth
-    /// limit, on a pool of `threads`.
-    fn wide_on(threads: usize, items: &[(u32, Aabb)], limit: usize) -> (Vec<WideNode>, Vec<u32>) {
+    /// The wide build over `items` (numbered `0..`) by `rules`, before
+    /// gaps, on a pool of `threads`.
+    fn wide_on(threads: usize, items: &[(u32, Aabb)], rules: Rules) -> (Vec<WideNode>, Vec<u32>) {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
@@ -895,7 +940,7 @@ mod tests {
                     .iter()
                     .map(|&(index, b)| BuildPrimitive::new(index, b))
                     .collect();
-                let nodes = build_wide_primitives(&mut prims, limit);
+                let nodes = build_wide_primitives(&mut prims, rules);
                 (nodes, prims.iter().map(|p| p.index()).collect())
             })
     }
@@ -916,8 +961,8 @@ mod tests {
     #[test]
     fn one_thread_and_two_build_the_same_tree() {
         let items = clustered_boxes(8 * PARALLEL_PRIMITIVES as u32);
-        let (one, one_order) = wide_on(1, &items, SAH_DEPTH_LIMIT);
-        let (two, two_order) = wide_on(2, &items, SAH_DEPTH_LIMIT);
+        let (one, one_order) = wide_on(1, &items, Rules::sah(SAH_DEPTH_LIMIT));
+        let (two, two_order) = wide_on(2, &items, Rules::sah(SAH_DEPTH_LIMIT));
         assert!(one == two);
         assert_eq!(one_order, two_order);
         let mut order = one_order.clone();
@@ -954,14 +999,103 @@ mod tests {
             (Vec::new(), SAH_DEPTH_LIMIT),
         ];
         for (case, (items, limit)) in cases.iter().enumerate() {
-            let binary = build_limited(items, *limit);
-            let collapsed = wide::collapse(&binary.nodes);
-            for threads in [1, 2] {
-                let (nodes, order) = wide_on(threads, items, *limit);
-                assert!(nodes == collapsed, "case {case}, {threads} thread(s)");
-                assert_eq!(order, binary.order, "case {case}");
+            for leaves in [Leaves::BySah, Leaves::Packets] {
+                let rules = Rules {
+                    leaves,
+                    sah_depth_limit: *limit,
+                };
+                let binary = build_by(items, rules);
+                let collapsed = wide::collapse(&binary.nodes);
+                for threads in [1, 2] {
+                    let (nodes, order) = wide_on(threads, items, rules);
+                    assert!(
+                        nodes == collapsed,
+                        "case {case}, {leaves:?}, {threads} thread(s)"
+                    );
+                    assert_eq!(order, binary.order, "case {case}, {leaves:?}");
+                }
             }
         }
+    }
+
+    #[test]
+    fn packet_leaves_take_every_node_of_four_and_lie_in_one_packet() {
+        // Random boxes: the SAH would split some nodes of two to four
+        // (`by_sah` below shows it does), the packet rule never does.
+        let mut state = crate::sampling::rng::SplitMix64::new(23);
+        let mut next = || (state.next() >> 40) as f32 / (1 << 24) as f32 * 100.0;
+        let items: Vec<_> = (0..20_000)
+            .map(|i| (i, unit_box_at(next(), next(), next())))
+            .collect();
+        let interior_of_few = |bvh: &binary::Bvh| {
+            let mut sizes = vec![0usize; bvh.nodes.len()];
+            for index in (0..bvh.nodes.len()).rev() {
+                let node = bvh.nodes[index];
+                sizes[index] = if node.count > 0 {
+                    node.count as usize
+                } else {
+                    sizes[index + 1] + sizes[node.offset as usize]
+                };
+            }
+            (0..bvh.nodes.len())
+                .filter(|&i| bvh.nodes[i].count == 0 && sizes[i] <= MAX_LEAF_SIZE)
+                .count()
+        };
+        let by_sah = build(&items);
+        assert!(interior_of_few(&by_sah) > 0);
+        let packets = build_by(
+            &items,
+            Rules {
+                leaves: Leaves::Packets,
+                sah_depth_limit: SAH_DEPTH_LIMIT,
+            },
+        );
+        assert_eq!(interior_of_few(&packets), 0);
+        assert!(packets
+            .nodes
+            .iter()
+            .all(|n| n.count as usize <= MAX_LEAF_SIZE));
+        // With its gaps: each leaf within one packet, every box once, and
+        // the leaves' positions name the boxes they held before the gaps.
+        let (nodes, order) = build_wide(items.len(), Leaves::Packets, |i| items[i].1);
+        let mut seen = vec![false; items.len()];
+        let mut leaves = Vec::new();
+        let mut stack = vec![0usize];
+        while let Some(index) = stack.pop() {
+            for (bounds, child) in nodes[index].used_slots() {
+                let Some(range) = wide::leaf_range(child) else {
+                    stack.push(child as usize);
+                    continue;
+                };
+                leaves.push(range.clone());
+                assert!(range.len() <= MAX_LEAF_SIZE);
+                assert_eq!(range.start / PACKET, (range.end - 1) / PACKET, "{range:?}");
+                for k in range {
+                    let item = order[k];
+                    assert_ne!(item, GAP);
+                    assert!(!seen[item as usize], "box {item} twice");
+                    seen[item as usize] = true;
+                    let b = items[item as usize].1;
+                    assert!(bounds.min.x <= b.min.x && b.max.x <= bounds.max.x);
+                }
+            }
+        }
+        assert!(seen.iter().all(|&s| s));
+        // Gaps only where the next leaf would straddle: each leaf right
+        // after the one before, or at the next packet if it would not fit.
+        leaves.sort_by_key(|r| r.start);
+        let mut end = 0;
+        for leaf in &leaves {
+            if end % PACKET + leaf.len() <= PACKET {
+                assert_eq!(leaf.start, end);
+            } else {
+                assert_eq!(leaf.start, end.next_multiple_of(PACKET));
+            }
+            end = leaf.end;
+        }
+        assert_eq!(order.len(), end);
+        let gaps = order.iter().filter(|&&k| k == GAP).count();
+        assert_eq!(order.len(), items.len() + gaps);
     }
 
     #[test]

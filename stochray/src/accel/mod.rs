@@ -15,8 +15,10 @@ mod flat;
 mod tie;
 mod wide;
 
+pub use bvh::{Leaves, GAP, PACKET};
 use flat::Flat;
 pub(crate) use wide::advise_huge_pages;
+pub use wide::MAX_PRIMITIVES;
 use wide::{WideNode, WideRay, STACK_SIZE, WIDTH};
 
 use std::mem::MaybeUninit;
@@ -64,7 +66,7 @@ impl Accelerator {
         let bounds = bounded
             .iter()
             .fold(Aabb::EMPTY, |acc, (_, b)| acc.union(*b));
-        let (tree, order) = Hierarchy::build(bounded.len(), |k| bounded[k].1);
+        let (tree, order) = Hierarchy::build(bounded.len(), Leaves::BySah, |k| bounded[k].1);
         let ordered_ids: Vec<u32> = order.iter().map(|&k| bounded[k as usize].0).collect();
         let ordered: Vec<Shape> = ordered_ids
             .iter()
@@ -355,16 +357,30 @@ pub struct Hierarchy {
 
 impl Hierarchy {
     /// The tree over `count` primitives with (finite, non-empty) bounds
-    /// `bounds_of(i)`, and the leaf order: `order[k]` is the primitive that
-    /// goes `k`-th.
+    /// `bounds_of(i)`, its leaves chosen by `leaves`, and the leaf order:
+    /// `order[k]` is the primitive that goes `k`-th, or [`GAP`] (only for
+    /// [`Leaves::Packets`], at most 0.6 of `count` more positions).
     /// Built on the current rayon pool's threads; the same tree on any number.
-    pub fn build(count: usize, bounds_of: impl Fn(usize) -> Aabb + Sync) -> (Hierarchy, Vec<u32>) {
+    pub fn build(
+        count: usize,
+        leaves: Leaves,
+        bounds_of: impl Fn(usize) -> Aabb + Sync,
+    ) -> (Hierarchy, Vec<u32>) {
         assert!(
             count <= wide::MAX_PRIMITIVES,
             "more primitives than a BVH leaf can name"
         );
-        let (nodes, order) = bvh::build_wide(count, bounds_of);
+        let (nodes, order) = bvh::build_wide(count, leaves, bounds_of);
         (Hierarchy { nodes }, order)
+    }
+
+    /// Every leaf's range, for tests.
+    #[cfg(test)]
+    pub(crate) fn leaves(&self) -> Vec<Range<usize>> {
+        let slots = self.nodes.iter().flat_map(|node| node.used_slots());
+        slots
+            .filter_map(|(_, child)| wide::leaf_range(child))
+            .collect()
     }
 
     /// The surface area heuristic's figure for the tree ([`wide::sah_cost`]).

@@ -321,6 +321,55 @@ pub(super) fn leaf_reference(range: std::ops::Range<usize>) -> u32 {
     LEAF_BIT | ((range.len() as u32 - 1) << COUNT_SHIFT) | range.start as u32
 }
 
+/// Moves the leaves of `nodes` (over positions `0..count`) apart so that
+/// none straddles two aligned groups of `lanes` positions: a leaf that would
+/// goes to the start of the next group, leaving a gap. Returns the new
+/// positions' old ones, [`super::bvh::GAP`] in the gaps.
+///
+/// The leaves' ranges partition `0..count`, so one pass in position order
+/// places them: at each leaf's first position, `placed` first holds its
+/// length, then its new start.
+pub(super) fn pad_leaves(nodes: &mut [WideNode], count: usize, lanes: usize) -> Vec<u32> {
+    let mut placed = vec![0u32; count];
+    for node in nodes.iter() {
+        for slot in 0..WIDTH {
+            if node.used >> slot & 1 == 1 {
+                if let Some(leaf) = leaf_range(node.children[slot]) {
+                    placed[leaf.start] = leaf.len() as u32;
+                }
+            }
+        }
+    }
+    let mut positions = Vec::with_capacity(count + count / 4);
+    let mut k = 0;
+    while k < count {
+        let len = placed[k] as usize;
+        assert!(len > 0, "position {k} starts no leaf");
+        if positions.len() % lanes + len > lanes {
+            let start = positions.len().next_multiple_of(lanes);
+            positions.resize(start, super::bvh::GAP);
+        }
+        placed[k] = positions.len() as u32;
+        positions.extend(k as u32..(k + len) as u32);
+        k += len;
+    }
+    assert!(
+        positions.len() <= MAX_PRIMITIVES,
+        "more primitives and gaps than a BVH leaf can name"
+    );
+    for node in nodes.iter_mut() {
+        for slot in 0..WIDTH {
+            if node.used >> slot & 1 == 1 {
+                if let Some(leaf) = leaf_range(node.children[slot]) {
+                    let start = placed[leaf.start] as usize;
+                    node.children[slot] = leaf_reference(start..start + leaf.len());
+                }
+            }
+        }
+    }
+    positions
+}
+
 impl WideNode {
     /// A node whose children are filled in later.
     pub(super) const PLACEHOLDER: WideNode = WideNode {

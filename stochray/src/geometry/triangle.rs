@@ -350,9 +350,10 @@ pub(super) fn intersect_vertices(
 }
 
 /// Triangles' vertices four to a packet, lane by lane, in the order the caller
-/// gives them (a mesh: its BVH's leaf order). A leaf's triangles then sit in
-/// one or two packets of 144 bytes, read without going through vertex indices,
-/// and the watertight test's 2D part runs on four triangles at once.
+/// gives them (a mesh: its BVH's leaf order, with gaps so that no leaf
+/// straddles two packets, see [`crate::accel::Leaves::Packets`]). A leaf's
+/// triangles then sit in one packet of 144 bytes, read without going through
+/// vertex indices, and the watertight test's 2D part runs on them at once.
 ///
 /// The four-lane test is a filter in front of [`intersect_vertices`]: it drops
 /// a triangle only where the scalar test returns at its first exit (three
@@ -363,7 +364,6 @@ pub(super) fn intersect_vertices(
 #[derive(Debug, Default)]
 pub(super) struct TrianglePackets {
     packets: Vec<Packet>,
-    len: usize,
 }
 
 /// `rows[3 * vertex + axis][lane]`.
@@ -374,10 +374,15 @@ struct Packet {
 }
 
 impl TrianglePackets {
-    pub(super) fn new(triangles: impl ExactSizeIterator<Item = [[f32; 3]; 3]>) -> TrianglePackets {
+    /// The packets of these triangles' vertices; `None`, a lane no range
+    /// will name (left zero).
+    pub(super) fn new(
+        triangles: impl ExactSizeIterator<Item = Option<[[f32; 3]; 3]>>,
+    ) -> TrianglePackets {
         let len = triangles.len();
         let mut packets = vec![Packet::default(); len.div_ceil(4)];
         for (k, vertices) in triangles.enumerate() {
+            let Some(vertices) = vertices else { continue };
             let packet = &mut packets[k / 4];
             for (vertex, position) in vertices.iter().enumerate() {
                 for (axis, &coordinate) in position.iter().enumerate() {
@@ -386,11 +391,7 @@ impl TrianglePackets {
             }
         }
         crate::accel::advise_huge_pages(&packets);
-        TrianglePackets { packets, len }
-    }
-
-    pub(super) fn len(&self) -> usize {
-        self.len
+        TrianglePackets { packets }
     }
 
     /// The bytes the packets take.
@@ -406,15 +407,24 @@ impl TrianglePackets {
         std::array::from_fn(|vertex| std::array::from_fn(|axis| rows[3 * vertex + axis][lane]))
     }
 
-    /// Asks the CPU to start loading the packets of triangles `range` (a
-    /// leaf of up to four: one packet, or two where it straddles).
+    /// The packet that holds triangles `range` (one to four that lie in one
+    /// packet, a mesh's leaf), and their lanes in it.
+    #[inline(always)]
+    fn packet_of(&self, range: std::ops::Range<usize>) -> (&Packet, u32) {
+        debug_assert!((1..=4).contains(&range.len()) && range.start / 4 == (range.end - 1) / 4);
+        let lanes = ((1u32 << range.len()) - 1) << (range.start % 4);
+        (&self.packets[range.start / 4], lanes & 0b1111)
+    }
+
+    /// Asks the CPU to start loading the packet of triangles `range` (as
+    /// for [`TrianglePackets::closest`]).
     #[inline(always)]
     pub(super) fn prefetch(&self, range: std::ops::Range<usize>) {
         #[cfg(target_arch = "x86_64")]
-        if let Some(last) = self.packets.get(range.end.saturating_sub(1) / 4) {
-            let start = self.packets.as_ptr().wrapping_add(range.start / 4) as usize;
-            let end = last as *const Packet as usize + std::mem::size_of::<Packet>();
-            // The cache lines from the first packet's to the last's.
+        if let Some(packet) = self.packets.get(range.start / 4) {
+            let start = packet as *const Packet as usize;
+            let end = start + std::mem::size_of::<Packet>();
+            // The packet's cache lines (two or three).
             let mut line = start & !63;
             while line < end {
                 // SAFETY: a prefetch is a hint; it reads nothing the program
@@ -430,8 +440,9 @@ impl TrianglePackets {
         let _ = range;
     }
 
-    /// The nearest hit with `t_min < t < closest` among triangles `range`, and
-    /// which: the first of equals, as testing them one by one in order.
+    /// The nearest hit with `t_min < t < closest` among triangles `range` (one
+    /// to four in one packet: a mesh's leaf), and which: the first of
+    /// equals, as testing them one by one in order.
     #[inline(always)]
     pub(super) fn closest(
         &self,
@@ -453,7 +464,8 @@ impl TrianglePackets {
         best
     }
 
-    /// Whether some triangle of `range` is hit with `t_min < t < t_max`.
+    /// Whether some triangle of `range` (as for [`TrianglePackets::closest`])
+    /// is hit with `t_min < t < t_max`.
     #[inline(always)]
     pub(super) fn any(
         &self,
@@ -468,8 +480,11 @@ impl TrianglePackets {
         })
     }
 
-    /// Calls `visit(k)` in order for each triangle `k` of `range` that the
-    /// four-lane filter keeps, until `visit` returns true; returns whether it did.
+    /// Calls `visit(k)` in order for each triangle `k` of `range` (as for
+    /// [`TrianglePackets::closest`]) that the four-lane filter keeps, until
+    /// `visit` returns true; returns whether it did. One packet is loaded
+    /// and filtered, and the lanes outside `range` (other leaves' triangles,
+    /// gaps) are dropped with those the filter drops.
     #[inline(always)]
     fn for_each_candidate(
         &self,
@@ -477,21 +492,15 @@ impl TrianglePackets {
         shear: &RayShear,
         mut visit: impl FnMut(usize) -> bool,
     ) -> bool {
-        let (mut k, end) = (range.start, range.end.min(self.len));
-        while k < end {
-            let packet = k / 4;
-            let first_lane = k % 4;
-            let lanes = (end - 4 * packet).min(4);
-            let in_range = (0b1111 >> (4 - lanes)) & (0b1111 << first_lane);
-            let mut kept = shear.not_separated(&self.packets[packet]) & in_range;
-            while kept != 0 {
-                let lane = kept.trailing_zeros() as usize;
-                kept &= kept - 1;
-                if visit(4 * packet + lane) {
-                    return true;
-                }
+        let first = range.start & !3;
+        let (packet, lanes) = self.packet_of(range);
+        let mut kept = shear.not_separated(packet) & lanes;
+        while kept != 0 {
+            let lane = kept.trailing_zeros() as usize;
+            kept &= kept - 1;
+            if visit(first + lane) {
+                return true;
             }
-            k = 4 * (packet + 1);
         }
         false
     }
@@ -1226,7 +1235,7 @@ mod tests {
             if count > 2 {
                 triangles[1] = [triangles[0][0], triangles[0][2], triangles[1][2]];
             }
-            let packets = TrianglePackets::new(triangles.iter().copied());
+            let packets = TrianglePackets::new(triangles.iter().map(|&t| Some(t)));
             for &(origin, dir) in &rays {
                 let r = Ray::new(array_to_vec3(origin), array_to_vec3(dir));
                 let shear = RayShear::new(&r);
@@ -1237,8 +1246,9 @@ mod tests {
                         shear.not_separated_portable(packet)
                     );
                 }
+                // Every range within one packet, as a mesh's leaves are.
                 for start in 0..count {
-                    for end in start + 1..=count.min(start + 5) {
+                    for end in start + 1..=count.min(start / 4 * 4 + 4) {
                         let (t_min, t_max) = (0.0, if end % 2 == 0 { f32::INFINITY } else { 1e3 });
                         let mut expected = None;
                         let mut closest = t_max;

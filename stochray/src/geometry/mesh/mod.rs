@@ -26,7 +26,7 @@ use std::path::Path;
 
 use super::triangle::{vertices_hit_geometry, RayShear, TriangleAttributes, TrianglePackets};
 use super::{GeometryError, HitGeometry, ShapeHit, Transform};
-use crate::accel::Hierarchy;
+use crate::accel::{Hierarchy, Leaves, GAP};
 use crate::math::{Aabb, Color, Ray, Vec2, Vec3};
 
 /// A mesh as a file describes it: vertex arrays and triangles as indices
@@ -248,13 +248,17 @@ fn malformed(shown: &str, described: &str) -> MeshFileError {
 #[derive(Debug)]
 pub struct Mesh {
     /// The triangles' vertices in the BVH's leaf order, so a leaf's
-    /// triangles are side by side (and no index is followed to test them).
+    /// triangles are side by side in one packet (and no index is followed
+    /// to test them); the order's gaps ([`Leaves::Packets`]) are lanes no
+    /// leaf names.
     vertices: TrianglePackets,
     normals: Vec<[f32; 3]>,
     uvs: Vec<[f32; 2]>,
-    /// The vertex indices, in the same order, for the normals and (u, v)s;
-    /// empty if there are neither.
+    /// The vertex indices, in the same order, for the normals and (u, v)s
+    /// ([`NO_TRIANGLE`] in the gaps); empty if there are neither.
     triangles: Vec<[u32; 3]>,
+    /// Triangles, gaps not counted.
+    triangle_count: usize,
     tree: Hierarchy,
     bounds: Aabb,
     /// Bits a triangle number takes in a [`HitPath`].
@@ -299,6 +303,7 @@ impl Mesh {
             tree: Hierarchy::default(),
             bounds: Aabb::EMPTY,
             triangle_bits: 0,
+            triangle_count: 0,
         };
         let vertices_of = |t: [u32; 3]| t.map(|i| positions[i as usize]);
         let mut kept = triangles;
@@ -325,17 +330,21 @@ impl Mesh {
         if kept.is_empty() {
             return Ok((None, dropped));
         }
-        if kept.len() > u32::MAX as usize {
+        // The tree's gaps add at most 0.6 of the triangles' positions.
+        if kept.len() > crate::accel::MAX_PRIMITIVES / 2 {
             return Err((
                 0,
-                GeometryError::Degenerate("more triangles than a u32 can name"),
+                GeometryError::Degenerate("more triangles than a mesh's tree can name"),
             ));
         }
         let bounds_of = |t: [u32; 3]| {
             let [a, b, c] = vertices_of(t).map(vec3);
             Aabb::new(a, b).grow(c)
         };
-        let (mut tree, mut order) = Hierarchy::build(kept.len(), |k| bounds_of(kept[k]));
+        let build = |kept: &[[u32; 3]]| {
+            Hierarchy::build(kept.len(), Leaves::Packets, |k| bounds_of(kept[k]))
+        };
+        let (mut tree, mut order) = build(&kept);
         let corner_key = |i: u32| {
             let i = i as usize;
             let n = mesh.normals.get(i).copied().unwrap_or_default();
@@ -347,18 +356,24 @@ impl Mesh {
             // Copies stand in runs of equal boxes no split can part, each
             // ray testing them all; the tree is built again without them.
             kept = unique;
-            (tree, order) = Hierarchy::build(kept.len(), |k| bounds_of(kept[k]));
+            (tree, order) = build(&kept);
         }
+        mesh.bounds = kept.iter().fold(Aabb::EMPTY, |b, &t| b.union(bounds_of(t)));
+        mesh.triangle_count = kept.len();
         // Reordered in place of a copy: the largest array is not held twice.
-        let mut ordered = Vec::with_capacity(kept.len());
-        ordered.extend(order.iter().map(|&k| kept[k as usize]));
+        let mut ordered = Vec::with_capacity(order.len());
+        ordered.extend(order.iter().map(|&k| match k {
+            GAP => NO_TRIANGLE,
+            k => kept[k as usize],
+        }));
         drop(order);
         drop(kept);
-        mesh.bounds = ordered
-            .iter()
-            .fold(Aabb::EMPTY, |b, &t| b.union(bounds_of(t)));
         mesh.triangle_bits = super::part_bits(ordered.len());
-        mesh.vertices = TrianglePackets::new(ordered.iter().map(|&t| vertices_of(t)));
+        mesh.vertices = TrianglePackets::new(
+            ordered
+                .iter()
+                .map(|&t| (t != NO_TRIANGLE).then(|| vertices_of(t))),
+        );
         if mesh.normals.is_empty() && mesh.uvs.is_empty() {
             drop(ordered);
         } else {
@@ -369,7 +384,7 @@ impl Mesh {
     }
 
     pub fn triangle_count(&self) -> usize {
-        self.vertices.len()
+        self.triangle_count
     }
 
     /// The bytes the mesh holds: vertex arrays, triangles and BVH.
@@ -459,6 +474,9 @@ impl Mesh {
     }
 }
 
+/// The vertex indices in a gap of the leaf order: no triangle.
+const NO_TRIANGLE: [u32; 3] = [u32::MAX; 3];
+
 /// Runs of more triangles than this with one box, side by side in a tree's
 /// leaf order, are looked through for copies: more than two full leaves
 /// (of four) of triangles no split can tell apart.
@@ -467,7 +485,7 @@ const COPY_RUN: usize = 8;
 /// `triangles` without the copies of others (the same corners, positions,
 /// normals and (u, v)s bit for bit by `corner_key`, in the same turning
 /// order; the first in `triangles` stays), if `order`, the leaf order of a
-/// tree over them, shows any: copies have one box, so they end side by side
+/// tree over them (its gaps passed over), shows any: copies have one box, so they end side by side
 /// in runs of equal boxes, and only runs longer than [`COPY_RUN`] are looked
 /// through. `None` if none is found, the usual case, after one pass over the
 /// boxes.
@@ -490,6 +508,7 @@ fn without_copies(
         let first = (0..3).min_by_key(|&k| corners[k]).unwrap_or(0);
         [0, 1, 2].map(|k| corners[(first + k) % 3])
     };
+    let order: Vec<u32> = order.iter().copied().filter(|&k| k != GAP).collect();
     let mut copy: Vec<bool> = Vec::new();
     let mut start = 0;
     while start < order.len() {

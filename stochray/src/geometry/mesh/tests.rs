@@ -260,3 +260,78 @@ fn copies_of_a_triangle_are_kept_once() {
     few.triangles.extend([[0, 1, 2]; 3]);
     assert_eq!(Mesh::new(few).unwrap().0.unwrap().triangle_count(), 5);
 }
+
+#[test]
+fn packet_leaves_hold_every_triangle_once_and_the_walk_finds_what_brute_force_finds() {
+    // Clusters of small random triangles with vertex normals (so the mesh
+    // keeps its index array, gaps and all): each leaf of the tree holds at
+    // most four triangles within one packet, every triangle once and no gap,
+    // and each ray's nearest hit and whether anything is hit are those of
+    // testing every triangle alone.
+    let mut state = crate::sampling::rng::SplitMix64::new(29);
+    let mut unit = move || (state.next() >> 40) as f32 / (1u64 << 24) as f32;
+    let mut data = MeshData::default();
+    for k in 0..3000 {
+        let centre = [(k % 5) as f32 * 3.0 + unit(), 2.0 * unit(), 2.0 * unit()];
+        let first = data.positions.len() as u32;
+        for _ in 0..3 {
+            data.positions.push(centre.map(|c| c + 0.3 * unit()));
+            data.normals.push([0.0, 0.0, 1.0]);
+        }
+        data.triangles.push([first, first + 1, first + 2]);
+    }
+    let lone: Vec<Triangle> = data
+        .triangles
+        .iter()
+        .filter_map(|t| Triangle::new(t.map(|i| vec3(data.positions[i as usize])), None, None).ok())
+        .collect();
+    let (mesh, dropped) = Mesh::new(data).unwrap();
+    let mesh = mesh.unwrap();
+    assert_eq!(mesh.triangle_count() + dropped.len(), 3000);
+    assert_eq!(mesh.triangle_count(), lone.len());
+    let mut seen = vec![0; mesh.triangles.len()];
+    for leaf in mesh.tree.leaves() {
+        assert!(
+            leaf.len() <= 4 && leaf.start / 4 == (leaf.end - 1) / 4,
+            "{leaf:?}"
+        );
+        for k in leaf {
+            seen[k] += 1;
+        }
+    }
+    for (k, t) in mesh.triangles.iter().enumerate() {
+        let want = if *t == NO_TRIANGLE { 0 } else { 1 };
+        assert_eq!(seen[k], want, "position {k}");
+    }
+    assert_eq!(seen.iter().sum::<usize>(), lone.len());
+    let mut hits = 0;
+    for case in 0..3000 {
+        let origin = [17.0 * unit() - 1.0, 4.0 * unit() - 1.0, 4.0 * unit() - 1.0];
+        let dir = [unit() - 0.5, unit() - 0.5, unit() - 0.5];
+        let r = ray(origin, dir);
+        let t_max = if case % 2 == 0 {
+            f32::INFINITY
+        } else {
+            4.0 * unit()
+        };
+        let expected = lone
+            .iter()
+            .filter_map(|t| t.intersect(&r, 0.0, t_max))
+            .map(|h| h.t)
+            .min_by(f32::total_cmp);
+        let got = mesh.intersect(&r, 0.0, t_max).map(|h| h.t);
+        assert_eq!(
+            got.map(f32::to_bits),
+            expected.map(f32::to_bits),
+            "ray {case}"
+        );
+        assert_eq!(
+            mesh.occludes(&r, 0.0, t_max),
+            expected.is_some(),
+            "ray {case}"
+        );
+        hits += expected.is_some() as usize;
+    }
+    // Enough of both answers that the comparison says something.
+    assert!((300..2700).contains(&hits), "{hits}");
+}
