@@ -46,8 +46,9 @@ pub enum Leaves {
     BySah,
     /// Every node of at most [`MAX_LEAF_SIZE`] primitives becomes a leaf,
     /// without binning it, and each leaf lies within one aligned group of
-    /// [`PACKET`] positions of the leaf order, gaps ([`GAP`]) left where a
-    /// leaf would straddle two: for a mesh's triangles, four to a packet
+    /// [`PACKET`] positions of the leaf order, groups filled best fit and
+    /// gaps ([`GAP`]) left where no leaf fits (`wide::pad_leaves`): for
+    /// a mesh's triangles, four to a packet
     /// tested at once, so that a leaf of up to four costs one packet's
     /// load and test, as a leaf of one does (BENCHMARKS.md, "Round 7").
     Packets,
@@ -1081,21 +1082,25 @@ mod tests {
             }
         }
         assert!(seen.iter().all(|&s| s));
-        // Gaps only where the next leaf would straddle: each leaf right
-        // after the one before, or at the next packet if it would not fit.
-        leaves.sort_by_key(|r| r.start);
-        let mut end = 0;
-        for leaf in &leaves {
-            if end % PACKET + leaf.len() <= PACKET {
-                assert_eq!(leaf.start, end);
-            } else {
-                assert_eq!(leaf.start, end.next_multiple_of(PACKET));
-            }
-            end = leaf.end;
-        }
-        assert_eq!(order.len(), end);
+        assert_eq!(
+            leaves.len(),
+            packets.nodes.iter().filter(|n| n.count > 0).count()
+        );
+        // No more gaps than a third of the boxes (and a few at the end),
+        // and fewer than leaving a gap wherever the next leaf in the build's
+        // order would straddle two packets.
         let gaps = order.iter().filter(|&&k| k == GAP).count();
         assert_eq!(order.len(), items.len() + gaps);
+        assert!(gaps <= items.len() / 3 + 6, "{gaps}");
+        let mut end = 0;
+        for leaf in packets.nodes.iter().filter(|n| n.count > 0) {
+            if end % PACKET + leaf.count as usize > PACKET {
+                end = end.next_multiple_of(PACKET);
+            }
+            end += leaf.count as usize;
+        }
+        let straddling_gaps = end - items.len();
+        assert!(gaps < straddling_gaps, "{gaps} against {straddling_gaps}");
     }
 
     #[test]

@@ -359,7 +359,8 @@ impl Hierarchy {
     /// The tree over `count` primitives with (finite, non-empty) bounds
     /// `bounds_of(i)`, its leaves chosen by `leaves`, and the leaf order:
     /// `order[k]` is the primitive that goes `k`-th, or [`GAP`] (only for
-    /// [`Leaves::Packets`], at most 0.6 of `count` more positions).
+    /// [`Leaves::Packets`], at most a third of `count` more positions and a
+    /// few).
     /// Built on the current rayon pool's threads; the same tree on any number.
     pub fn build(
         count: usize,

@@ -321,15 +321,20 @@ pub(super) fn leaf_reference(range: std::ops::Range<usize>) -> u32 {
     LEAF_BIT | ((range.len() as u32 - 1) << COUNT_SHIFT) | range.start as u32
 }
 
-/// Moves the leaves of `nodes` (over positions `0..count`) apart so that
-/// none straddles two aligned groups of `lanes` positions: a leaf that would
-/// goes to the start of the next group, leaving a gap. Returns the new
-/// positions' old ones, [`super::bvh::GAP`] in the gaps.
+/// Places the leaves of `nodes` (over positions `0..count`) in aligned
+/// groups of `lanes` positions, each leaf within one group, and rewrites
+/// their references; returns the new positions' old ones,
+/// [`super::bvh::GAP`] in the gaps.
 ///
-/// The leaves' ranges partition `0..count`, so one pass in position order
-/// places them: at each leaf's first position, `placed` first holds its
-/// length, then its new start.
+/// The leaves are taken in their order and each goes to the group with the
+/// least room that holds it among the latest group left with one, two, ...
+/// `lanes - 1` free positions (best fit, so a leaf of three and one of one
+/// share a group), else to a new group. A group is given up only when a
+/// newer one has as much room left, which happens only to groups with one
+/// free position (a leaf that found no room is longer than every room
+/// open): so at most `count / 3` gaps, and a few at the end.
 pub(super) fn pad_leaves(nodes: &mut [WideNode], count: usize, lanes: usize) -> Vec<u32> {
+    // At each leaf's first position, its length, then its new start.
     let mut placed = vec![0u32; count];
     for node in nodes.iter() {
         for slot in 0..WIDTH {
@@ -340,18 +345,41 @@ pub(super) fn pad_leaves(nodes: &mut [WideNode], count: usize, lanes: usize) -> 
             }
         }
     }
-    let mut positions = Vec::with_capacity(count + count / 4);
+    let mut positions = Vec::with_capacity(count + count / 4 + lanes);
+    // `open[room]`: the latest group with `room` free positions at its end.
+    let mut open = [None::<usize>; WIDTH];
+    debug_assert!(lanes <= WIDTH);
     let mut k = 0;
     while k < count {
         let len = placed[k] as usize;
-        assert!(len > 0, "position {k} starts no leaf");
-        if positions.len() % lanes + len > lanes {
-            let start = positions.len().next_multiple_of(lanes);
-            positions.resize(start, super::bvh::GAP);
+        assert!((1..=lanes).contains(&len), "position {k} starts no leaf");
+        let fit = (len..lanes).find(|&room| open[room].is_some());
+        let start = match fit {
+            Some(room) => {
+                let group = open[room].take().expect("an open group");
+                if room > len {
+                    open[room - len] = Some(group);
+                }
+                group * lanes + lanes - room
+            }
+            None => {
+                let group = positions.len() / lanes;
+                positions.resize(positions.len() + lanes, super::bvh::GAP);
+                if len < lanes {
+                    open[lanes - len] = Some(group);
+                }
+                group * lanes
+            }
+        };
+        placed[k] = start as u32;
+        for (i, position) in positions[start..start + len].iter_mut().enumerate() {
+            *position = (k + i) as u32;
         }
-        placed[k] = positions.len() as u32;
-        positions.extend(k as u32..(k + len) as u32);
         k += len;
+    }
+    // No gaps past the last leaf.
+    while positions.last() == Some(&super::bvh::GAP) {
+        positions.pop();
     }
     assert!(
         positions.len() <= MAX_PRIMITIVES,

@@ -350,8 +350,8 @@ pub(super) fn intersect_vertices(
 }
 
 /// Triangles' vertices four to a packet, lane by lane, in the order the caller
-/// gives them (a mesh: its BVH's leaf order, with gaps so that no leaf
-/// straddles two packets, see [`crate::accel::Leaves::Packets`]). A leaf's
+/// gives them (a mesh: its BVH's leaf order, with gaps so that each leaf
+/// lies in one packet, see [`crate::accel::Leaves::Packets`]). A leaf's
 /// triangles then sit in one packet of 144 bytes, read without going through
 /// vertex indices, and the watertight test's 2D part runs on them at once.
 ///

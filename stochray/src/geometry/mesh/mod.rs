@@ -330,7 +330,7 @@ impl Mesh {
         if kept.is_empty() {
             return Ok((None, dropped));
         }
-        // The tree's gaps add at most 0.6 of the triangles' positions.
+        // The tree's gaps add at most a third of the triangles' positions.
         if kept.len() > crate::accel::MAX_PRIMITIVES / 2 {
             return Err((
                 0,
