@@ -600,11 +600,27 @@ impl<'a> ObjectBuilder<'a, '_> {
         let mut dropped = 0;
         let mut any = false;
         let mut earlier_triangles = std::collections::HashSet::new();
-        for part in parts {
+        let count = parts.len();
+        for (number, part) in parts.into_iter().enumerate() {
             let mut data = part.mesh;
             data.transform(&context.transform)
                 .map_err(|e| Error::scene(&object.location, e.to_string()))?;
-            let copies_earlier_parts = !is_new_geometry(&data, &mut earlier_triangles);
+            // The first part copies nothing, and the last one's triangles
+            // are looked up, not recorded, and the set freed before its mesh
+            // is built: a file of one part (any PLY file) makes no set, which
+            // for a million triangles took some 77 MB beside the build.
+            let last = number + 1 == count;
+            let copies_earlier_parts = if number == 0 {
+                if !last {
+                    is_new_geometry(&data, &mut earlier_triangles, true);
+                }
+                false
+            } else {
+                !is_new_geometry(&data, &mut earlier_triangles, !last)
+            };
+            if last {
+                earlier_triangles = std::collections::HashSet::new();
+            }
             let (mesh, degenerate) = Mesh::new(data).map_err(|(k, e)| {
                 Error::scene(
                     &object.location,
@@ -1368,14 +1384,19 @@ fn build_lights(desc: &SceneDescription, origin: Vec3) -> Result<Vec<Light>> {
 }
 
 /// Records the triangles of a mesh file's part `data` (their corners' bits,
-/// in turning order) in `earlier`, and says whether any was not there yet.
+/// in turning order) in `earlier` (only looks them up unless `record`), and
+/// says whether any was not there yet.
 /// A part made only of exact copies of earlier parts' triangles is never
 /// seen: a mesh takes ties, and of tying hits the first written wins
 /// ([`crate::accel`]'s tie rule), for camera and shadow rays alike (a shadow
 /// ray crosses surfaces by closest hits too). Such parts are dropped: 50 000
 /// coincident one-triangle parts of 50 000 materials made every ray test
 /// every one of them.
-fn is_new_geometry(data: &MeshData, earlier: &mut std::collections::HashSet<[u32; 9]>) -> bool {
+fn is_new_geometry(
+    data: &MeshData,
+    earlier: &mut std::collections::HashSet<[u32; 9]>,
+    record: bool,
+) -> bool {
     let mut new = false;
     for triangle in &data.triangles {
         let mut key = [0u32; 9];
@@ -1389,7 +1410,11 @@ fn is_new_geometry(data: &MeshData, earlier: &mut std::collections::HashSet<[u32
                 key[3 * corner + axis] = position[axis].to_bits();
             }
         }
-        new |= earlier.insert(key);
+        new |= if record {
+            earlier.insert(key)
+        } else {
+            !earlier.contains(&key)
+        };
     }
     new
 }
@@ -2042,6 +2067,14 @@ mod tests {
         }
         let desc = crate::lang::parse_str("mesh turned.obj\n", "t.ray", &dir).unwrap();
         assert_eq!(build(&desc).unwrap().0.geometry.shapes().len(), 2);
+        // A copy as the last part (looked up, not recorded) is dropped too.
+        std::fs::write(
+            dir.join("last.obj"),
+            format!("mtllib m.mtl\n{corners}usemtl red\nf 1 2 3\nusemtl green\nf 1 2 3\n"),
+        )
+        .unwrap();
+        let desc = crate::lang::parse_str("mesh last.obj\n", "t.ray", &dir).unwrap();
+        assert_eq!(build(&desc).unwrap().0.geometry.shapes().len(), 1);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
