@@ -476,8 +476,28 @@ impl Shape {
             Shape::Plane(s) => (s.hit_point_normal(ray, hit), None),
             Shape::Cone(s) => (s.hit_point_normal(ray, hit), None),
             Shape::Disc(s) => (s.hit_point_normal(ray, hit), None),
+            // A box's (u, v) are constant already: its full geometry is cheap.
+            Shape::Box(s) => (s.hit_geometry(ray, hit), None),
             _ => self.hit_surface(ray, hit),
         }
+    }
+
+    /// The point and the normal (geometric and shading alike) of a hit on a
+    /// plain primitive — sphere, plane, box, cylinder or cone, disc — as
+    /// [`Shape::hit_surface_untextured`] gives them; `None` for every other
+    /// shape. Always inlined, so that an untextured hit's few values stay in
+    /// registers.
+    #[inline(always)]
+    pub fn plain_point_normal(&self, ray: &Ray, hit: &ShapeHit) -> Option<(Vec3, Vec3)> {
+        let geom = match self {
+            Shape::Sphere(s) => s.hit_point_normal(ray, hit),
+            Shape::Plane(s) => s.hit_point_normal(ray, hit),
+            Shape::Cone(s) => s.hit_point_normal(ray, hit),
+            Shape::Disc(s) => s.hit_point_normal(ray, hit),
+            Shape::Box(s) => s.hit_geometry(ray, hit),
+            _ => return None,
+        };
+        Some((geom.point, geom.geometric_normal))
     }
 
     /// The geometric normal and the part's material of [`Shape::hit_surface`],

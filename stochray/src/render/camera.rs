@@ -159,7 +159,8 @@ impl Camera {
     /// (x to the right, y down from the top-left corner), through lens point
     /// `lens`: [0,1)² spans the square lens, left to right and bottom to top
     /// (values beyond it reach past the lens's edge, as Rayshade's do).
-    #[inline]
+    /// Always inlined: as a call it returned its ray through memory.
+    #[inline(always)]
     pub fn generate_ray(&self, x: f32, y: f32, lens: Vec2) -> Ray {
         let (x, y) = (x as f64, y as f64);
         let d: [f64; 3] =

@@ -475,11 +475,10 @@ impl PatternCache {
         self.stride_2d = n * n + 2 * n;
         self.stride_1d = n * n;
         self.tables_2d.resize(self.stride_2d, 0);
-        self.fine_2d
-            .resize(self.stride_1d * CACHED_DIMS as usize, [0; 2]);
         self.jitter_prefix_2d.resize(CACHED_DIMS as usize, 0);
-        self.tables_1d
-            .resize(self.stride_1d * CACHED_DIMS as usize, 0);
+        // The per-dimension tables grow as dimensions are first used (most
+        // renders use one or two): zeroing room for all of them cost more
+        // than a tile's worth of lookups.
     }
 
     /// The Sobol seeds of the 2-D pattern of `dim` (`dim < CACHED_DIMS`).
@@ -539,7 +538,11 @@ impl PatternCache {
         // sub-column chosen by the row and the sub-row chosen by the column.
         // One pass in sample order; for the usual power-of-two n the cell's
         // row and column are a shift and a mask.
-        let fine = &mut self.fine_2d[dim as usize * n * n..(dim as usize + 1) * n * n];
+        let end = (dim as usize + 1) * n * n;
+        if self.fine_2d.len() < end {
+            self.fine_2d.resize(end, [0; 2]);
+        }
+        let fine = &mut self.fine_2d[dim as usize * n * n..end];
         let compose = |column: usize, row: usize| {
             [
                 (column * n) as u16 + sub_columns[row],
@@ -585,7 +588,11 @@ impl PatternCache {
     #[inline(never)]
     fn one_sample_1d(&mut self, sampler: &PixelSampler, index: u32, dim: u32) -> f32 {
         self.follow(sampler);
-        let table = &mut self.tables_1d[..sampler.strata as usize];
+        let strata = sampler.strata as usize;
+        if self.tables_1d.len() < strata {
+            self.tables_1d.resize(strata, 0);
+        }
+        let table = &mut self.tables_1d[..strata];
         sampler.fill_order_1d(0, dim, table);
         sampler.place_1d(u32::from(table[index as usize]), index, dim)
     }
@@ -595,6 +602,9 @@ impl PatternCache {
         self.follow(sampler);
         let range = dim as usize * self.stride_1d..(dim as usize + 1) * self.stride_1d;
         if self.valid_1d & (1 << dim) == 0 {
+            if self.tables_1d.len() < range.end {
+                self.tables_1d.resize(range.end, 0);
+            }
             sampler.fill_order_1d(0, dim, &mut self.tables_1d[range.clone()]);
             self.valid_1d |= 1 << dim;
         }
@@ -615,7 +625,13 @@ fn point_in_stratum(stratum: u32, offset: f32, count: u32) -> f32 {
     } else {
         x / count as f32
     };
-    q.min(ONE_MINUS_EPSILON)
+    // `q.min(ONE_MINUS_EPSILON)` without its NaN case (a NaN `q` gives the
+    // bound either way): one instruction.
+    if q < ONE_MINUS_EPSILON {
+        q
+    } else {
+        ONE_MINUS_EPSILON
+    }
 }
 
 /// Rounds of the Feistel network in [`permute_square`]. Four make a

@@ -13,14 +13,14 @@
 //! reflected and refracted subtrees of one hit share the patterns of their
 //! depth; each is still stratified, only the two estimates are correlated.)
 
-use crate::geometry::{Shape, ShapeHit};
+use crate::geometry::{HitGeometry, Shape, ShapeHit};
 use crate::light::select::{
     draw_lights_in_blocks, LightSelectionTable, SelectionLobe, SelectionPoint,
 };
 use crate::light::{selection_weight, Light, LightSample, LightSamples};
 use crate::math::{ray_epsilon_parts, Color, Ray, Vec2, Vec3, PACKET_LANES};
 use crate::sampling::{sample_lobe_about, PatternCache, PixelSampler};
-use crate::scene::{Scene, TRANSPARENCY_EPSILON};
+use crate::scene::{Material, Scene, TRANSPARENCY_EPSILON};
 use crate::shading::{MediumStack, Surface, FAR_AWAY};
 use crate::texture::{MotionFrame, SampleStratum, TextureContext};
 
@@ -217,10 +217,10 @@ impl<'s> LaneHit<'s> {
     }
 }
 
-/// What a hit's first lights add, for those whose shadow rays were traced
-/// with a packet's (bit `slot` of `traced`): `light[slot]` if bit `slot` of
-/// `lit` is set (the ray got through and the light shades the point), else
-/// nothing.
+/// What a hit's first lights add, for those a packet has answered (bit
+/// `slot` of `traced`: the shadow ray traced with the packet's, or no ray
+/// needed — the light behind the point, or unshadowed): `light[slot]` if bit
+/// `slot` of `lit` is set (the light shades the point), else nothing.
 #[derive(Clone, Copy, Debug)]
 struct KnownShadows {
     traced: u8,
@@ -270,7 +270,7 @@ impl<'s> ShadingFrame<'s> {
     }
 
     /// The colour light `lcolor` from unit `dir` adds to the point.
-    #[inline]
+    #[inline(always)]
     fn shade(&self, facing: Facing, dir: Vec3, lcolor: Color) -> Color {
         let surf = self.surf;
         match facing {
@@ -443,12 +443,17 @@ impl<'a> Integrator<'a> {
             let ray = &rays[i];
             let (color, t) = match (&lanes[i], hits[i]) {
                 (Some(lane), Some((_, hit))) => {
-                    let mut s = SampleRef {
-                        sampler,
-                        cache,
-                        index: first + i as u32,
+                    let c = match self.known_shading(&lane.frame, state.depth, &known[i]) {
+                        Some(c) => c,
+                        None => {
+                            let mut s = SampleRef {
+                                sampler,
+                                cache,
+                                index: first + i as u32,
+                            };
+                            self.shade_point(ray, lane, &state, &mut s, stats, &known[i])
+                        }
                     };
-                    let c = self.shade_point(ray, lane, &state, &mut s, stats, &known[i]);
                     (c, hit.t)
                 }
                 _ => (self.scene.settings.background, f32::INFINITY),
@@ -459,11 +464,47 @@ impl<'a> Integrator<'a> {
         colors
     }
 
+    /// [`Integrator::shade_point`]'s colour where it is known already: every
+    /// light's share is in `known` and the surface starts no reflected or
+    /// transmitted ray. The same sums in the same order (the ambient term,
+    /// then each light that gets through, by slot); `None` otherwise.
+    #[inline(always)]
+    fn known_shading(
+        &self,
+        frame: &ShadingFrame,
+        depth: u32,
+        known: &KnownShadows,
+    ) -> Option<Color> {
+        let scene = self.scene;
+        let lights = scene.lights.len();
+        if self.light_draws.is_some()
+            || lights > KnownShadows::LIGHTS
+            || u32::from(known.traced) != (1 << lights) - 1
+        {
+            return None;
+        }
+        let surf = frame.surf;
+        let spawns_rays = surf.transp > TRANSPARENCY_EPSILON
+            || (surf.specular * surf.reflect).max_component() > EPSILON;
+        if spawns_rays && depth < scene.settings.max_depth {
+            return None;
+        }
+        let mut color = surf.ambient * scene.ambient;
+        for (slot, c) in known.light.iter().enumerate().take(lights) {
+            if known.lit >> slot & 1 == 1 {
+                color += *c;
+            }
+        }
+        Some(color)
+    }
+
     /// The shadow rays that [`Integrator::light_reaching`] would trace, one
     /// by one, for the packet's surfaces `points` to each hard light among
     /// the first [`KnownShadows::LIGHTS`], traced together a light at a
     /// time, and what each light adds where its ray gets through (as
-    /// [`Integrator::one_light`] finds it). Soft lights, lights drawn by
+    /// [`Integrator::one_light`] finds it); where `one_light` would trace no
+    /// ray (the light behind the point, `noshadow`, a light casting no
+    /// shadows), its answer is recorded as well. Soft lights, lights drawn by
     /// contribution and scenes with transparent surfaces (whose shadow rays
     /// walk through them) are left to each lane's shading.
     fn packet_shadows(
@@ -479,26 +520,38 @@ impl<'a> Integrator<'a> {
         }
         let lights = scene.lights.iter().take(KnownShadows::LIGHTS);
         for (slot, light) in lights.enumerate() {
-            if light.is_soft() || !light.casts_shadows {
+            if light.is_soft() {
                 continue;
             }
             let mut shadow_rays = [Ray::new(Vec3::ZERO, Vec3::ZERO); PACKET_LANES];
             let mut t_max = [0.0f32; PACKET_LANES];
+            // Lanes whose ray is traced below (`active`), and lanes whose
+            // answer is known without one (`decided`: lit where `unshadowed`).
             let mut active = 0u32;
+            let mut decided = 0u32;
+            let mut unshadowed = 0u32;
             for (i, lane) in lanes.iter().enumerate() {
                 // What `one_light` and `light_reaching` check before the ray.
                 let Some(LaneHit { frame, .. }) = lane else {
                     continue;
                 };
-                if frame.surf.noshadow {
-                    continue;
-                }
+                // A light behind the point (or outside its reach) adds
+                // nothing: `one_light` returns before any ray.
                 let Some(ls) = light.sample(frame.p, Vec2::default()) else {
+                    decided |= 1 << i;
                     continue;
                 };
                 let Some(facing) = frame.facing(ls.direction) else {
+                    decided |= 1 << i;
                     continue;
                 };
+                if !light.casts_shadows || frame.surf.noshadow {
+                    // `light_reaching` gives the light unshadowed.
+                    known[i].light[slot] = frame.shade(facing, ls.direction, ls.intensity);
+                    decided |= 1 << i;
+                    unshadowed |= 1 << i;
+                    continue;
+                }
                 let dir = ls.shadow_direction;
                 shadow_rays[i] = Ray {
                     origin: offset_origin(frame.p, frame.gn, dir),
@@ -510,11 +563,9 @@ impl<'a> Integrator<'a> {
                 known[i].light[slot] = frame.shade(facing, ls.direction, ls.intensity);
                 active |= 1 << i;
             }
-            if active == 0 {
-                continue;
-            }
-            stats.shadow += u64::from(active.count_ones());
-            let blocked = if active.is_power_of_two() {
+            let blocked = if active == 0 {
+                0
+            } else if active.is_power_of_two() {
                 // A lone ray is cheaper alone.
                 let lane = active.trailing_zeros() as usize;
                 let ray = &shadow_rays[lane];
@@ -526,10 +577,12 @@ impl<'a> Integrator<'a> {
             } else {
                 scene.geometry.any_hit_packet(&shadow_rays, &t_max, active)
             };
+            stats.shadow += u64::from(active.count_ones());
+            let lit = (active & !blocked) | unshadowed;
             for (i, known) in known.iter_mut().enumerate() {
                 let bit = |lanes: u32| (((lanes >> i) & 1) as u8) << slot;
-                known.traced |= bit(active);
-                known.lit |= bit(active & !blocked);
+                known.traced |= bit(active | decided);
+                known.lit |= bit(lit);
             }
         }
     }
@@ -614,8 +667,49 @@ impl<'a> Integrator<'a> {
 
     /// The surface at `hit` as textured there, with its normals facing the
     /// incoming ray; `width` is the ray cone's width at the hit.
-    /// A textured surface is made in `scratch`.
+    /// A textured surface is made in `scratch`. An untextured plain primitive
+    /// is answered inline (a few vector operations; as a call it returned its
+    /// point through memory), everything else by [`Self::surface_in_full`].
+    #[inline(always)]
     fn surface_at<'s>(
+        &self,
+        ray: &Ray,
+        shape_index: u32,
+        hit: &crate::geometry::ShapeHit,
+        width: f32,
+        sample: Option<&mut SampleRef>,
+        scratch: &'s mut Option<Surface>,
+    ) -> SurfacePoint<'s>
+    where
+        'a: 's,
+    {
+        let scene = self.scene;
+        let shape_material = scene.material_of(shape_index);
+        if shape_material.textures.is_empty() {
+            let shape = &scene.geometry.shapes()[shape_index as usize];
+            if let Some((point, normal)) = shape.plain_point_normal(ray, hit) {
+                // As `surface_in_full` does with equal normals (`smooth` is
+                // false unless the normal is NaN).
+                #[allow(clippy::eq_op)]
+                let smooth = normal != normal;
+                let enter = ray.dir.dot(normal) <= 0.0;
+                let normal = if enter { normal } else { -normal };
+                return SurfacePoint {
+                    surf: &shape_material.surface,
+                    n: normal,
+                    gn: normal,
+                    smooth,
+                    enter,
+                    point,
+                };
+            }
+        }
+        self.surface_in_full(ray, shape_index, hit, width, sample, scratch)
+    }
+
+    /// [`Self::surface_at`] for every shape and material.
+    #[inline(never)]
+    fn surface_in_full<'s>(
         &self,
         ray: &Ray,
         shape_index: u32,
@@ -641,8 +735,6 @@ impl<'a> Integrator<'a> {
             Some(m) => &scene.materials[m as usize],
             None => shape_material,
         };
-        // Textures vary a copy of the surface; an untextured one is used as it is.
-        let mut surf = &material.surface;
 
         // Normals face the incoming ray; `enter` says whether the ray enters the
         // body (only transparent surfaces care which way their normal points).
@@ -657,47 +749,14 @@ impl<'a> Integrator<'a> {
             gn = -gn;
             n = -n;
         }
-        if !material.textures.is_empty() {
-            // The footprint stretches by 1/cos on a tilted surface; clamp the
-            // stretch so a grazing hit does not blur to the whole texture.
-            let cos = ray.dir.dot(gn).abs().max(0.05);
-            let ctx = TextureContext {
-                point: geom.point,
-                normal: n,
-                uv: geom.uv,
-                dpdu: geom.dpdu,
-                dpdv: geom.dpdv,
-                footprint: width / cos,
-                // The anisotropic footprint: textures stretch it along the ray only.
-                ray_dir: ray.dir,
-                cone_width: width,
-                ray_origin: ray.origin,
-                footprint_axes: None,
-                time: ray.time,
-                stratum: match sample {
-                    Some(s) if material.textures.iter().any(|t| t.reads_stratum()) => {
-                        Some(SampleStratum {
-                            point: s.get_2d(SAMPLE_STRATUM_DIM),
-                            per_axis: scene.settings.samples,
-                        })
-                    }
-                    _ => None,
-                },
-            };
-            // Textures inside a moving object follow it; a still shape pays
-            // for nothing but this match.
-            let motion = match shape {
-                Shape::Moving(moving) => moving
-                    .rest_placement(ray.time)
-                    .map(|(to_rest, from_rest)| MotionFrame::new(to_rest, from_rest)),
-                _ => None,
-            };
-            let textured = scratch.insert(material.surface.clone());
-            for texture in &material.textures {
-                texture.apply_moving(&ctx, motion.as_ref(), textured, &mut n);
-            }
-            surf = textured;
-        }
+        // Textures vary a copy of the surface; an untextured one is used as it is.
+        let surf = if material.textures.is_empty() {
+            &material.surface
+        } else {
+            self.textured_surface(
+                ray, shape, &geom, material, gn, &mut n, width, sample, scratch,
+            )
+        };
         SurfacePoint {
             surf,
             n,
@@ -706,6 +765,64 @@ impl<'a> Integrator<'a> {
             enter,
             point: geom.point,
         }
+    }
+
+    /// [`Integrator::surface_at`]'s textured surface, made in `scratch`, and
+    /// its shading normal `n` as the textures bend it.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn textured_surface<'s>(
+        &self,
+        ray: &Ray,
+        shape: &Shape,
+        geom: &HitGeometry,
+        material: &'s Material,
+        gn: Vec3,
+        n: &mut Vec3,
+        width: f32,
+        sample: Option<&mut SampleRef>,
+        scratch: &'s mut Option<Surface>,
+    ) -> &'s Surface {
+        let scene = self.scene;
+        // The footprint stretches by 1/cos on a tilted surface; clamp the
+        // stretch so a grazing hit does not blur to the whole texture.
+        let cos = ray.dir.dot(gn).abs().max(0.05);
+        let ctx = TextureContext {
+            point: geom.point,
+            normal: *n,
+            uv: geom.uv,
+            dpdu: geom.dpdu,
+            dpdv: geom.dpdv,
+            footprint: width / cos,
+            // The anisotropic footprint: textures stretch it along the ray only.
+            ray_dir: ray.dir,
+            cone_width: width,
+            ray_origin: ray.origin,
+            footprint_axes: None,
+            time: ray.time,
+            stratum: match sample {
+                Some(s) if material.textures.iter().any(|t| t.reads_stratum()) => {
+                    Some(SampleStratum {
+                        point: s.get_2d(SAMPLE_STRATUM_DIM),
+                        per_axis: scene.settings.samples,
+                    })
+                }
+                _ => None,
+            },
+        };
+        // Textures inside a moving object follow it; a still shape pays
+        // for nothing but this match.
+        let motion = match shape {
+            Shape::Moving(moving) => moving
+                .rest_placement(ray.time)
+                .map(|(to_rest, from_rest)| MotionFrame::new(to_rest, from_rest)),
+            _ => None,
+        };
+        let textured = scratch.insert(material.surface.clone());
+        for texture in &material.textures {
+            texture.apply_moving(&ctx, motion.as_ref(), textured, n);
+        }
+        textured
     }
 
     /// The guides' albedo and normal at a hit (Open Image Denoise's
