@@ -407,11 +407,14 @@ fn the_flat_walk_answers_what_the_tree_answers() {
 
 /// An untextured hit skips (u, v) and dP/du, dP/dv, but its point and normals
 /// are the full hit geometry's, to the bit, for every kind that skips them
-/// (spheres, planes, cylinders, cones, discs) and the others.
+/// (spheres, planes, cylinders, cones, discs) and the others; so are the
+/// point and normal `plain_point_normal` answers for the plain kinds (and
+/// boxes), which have one normal.
 #[test]
 fn untextured_hits_keep_the_full_point_and_normals() {
     let mut rng = SplitMix64::new(29);
     let mut cones = 0;
+    let mut plain = 0;
     for _ in 0..20 {
         let mut shapes = scene(&mut rng, 8);
         let c = point(&mut rng, -5.0, 5.0);
@@ -430,12 +433,28 @@ fn untextured_hits_keep_the_full_point_and_normals() {
                     assert_eq!(bits(full.geometric_normal), bits(bare.geometric_normal));
                     assert_eq!(bits(full.shading_normal), bits(bare.shading_normal));
                     cones += usize::from(matches!(shape, Shape::Cone(_)));
+                    let is_plain = matches!(
+                        shape,
+                        Shape::Sphere(_)
+                            | Shape::Plane(_)
+                            | Shape::Box(_)
+                            | Shape::Cone(_)
+                            | Shape::Disc(_)
+                    );
+                    let answer = shape.plain_point_normal(&ray, &hit);
+                    assert_eq!(answer.is_some(), is_plain, "{shape:?}");
+                    if let Some((p, normal)) = answer {
+                        assert_eq!(bits(full.point), bits(p), "{shape:?} {ray:?}");
+                        assert_eq!(bits(full.geometric_normal), bits(normal));
+                        assert_eq!(bits(full.shading_normal), bits(normal));
+                        plain += 1;
+                    }
                 }
             }
         }
     }
     assert!(
-        cones > 1_000,
-        "only {cones} cone hits: the test sees too little"
+        cones > 1_000 && plain > 10_000,
+        "only {cones} cone hits, {plain} plain hits: the test sees too little"
     );
 }

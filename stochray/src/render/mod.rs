@@ -899,6 +899,50 @@ mod tests {
         );
     }
 
+    /// The packets' inline shading (every light answered by the packet, no
+    /// reflected or transmitted ray) gives the single-ray image bit for bit:
+    /// three hard lights, one casting no shadows, one below the floor (behind
+    /// most points), a `noshadow` surface, blockers, a mirror (shaded in
+    /// full), a textured sphere and background.
+    #[test]
+    fn packets_shade_plain_lanes_inline_as_a_single_ray() {
+        let scene = scene(
+            "screen 24 20\nsamples 4\neyep 0 -8 3\nlookp 0 0 0.5\nfov 50\n\
+            light 0.5 point 3 -4 6\nlight 0.4 directional -1 -2 3 noshadow\n\
+            light 0.3 point 1 -1 -2\n\
+            surface floor ambient 0.1 0.1 0.1 diffuse 0.7 0.7 0.7 specular 0.3 0.3 0.3 specpow 12\n\
+            surface red ambient 0.1 0 0 diffuse 0.8 0.1 0.1 specular 0.5 0.5 0.5 specpow 30\n\
+            surface pale ambient 0.1 0.1 0.1 diffuse 0.5 0.5 0.6 noshadow\n\
+            surface mirror diffuse 0.1 0.1 0.1 specular 0.8 0.8 0.8 specpow 40 reflect 0.9\n\
+            sphere red 0.8 -1 0 0.8\nsphere mirror 0.5 1.4 -0.5 0.5\n\
+            sphere red 0.4 -1.8 -1.5 0.4 texture checker floor scale 0.3 0.3 0.3\n\
+            box pale 0.5 -0.5 0 1.5 0.5 1\ncylinder floor 0.3 0 1 0 0 1 1.6\n\
+            disc pale 0.9 -2.2 1.5 1.2 0 1 -0.3\nplane floor 0 0 0 0 0 1\n",
+        );
+        let render_with = |aovs: bool| {
+            let config = RenderConfig {
+                threads: 1,
+                aovs,
+                ..RenderConfig::default()
+            };
+            render(&scene, &config, &|_| {}).unwrap().image
+        };
+        let (packets, singly) = (render_with(false), render_with(true));
+        let bits = |image: &RgbImage| {
+            image
+                .pixels
+                .iter()
+                .flat_map(|c| [c.x.to_bits(), c.y.to_bits(), c.z.to_bits()])
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&packets), bits(&singly));
+        let first = packets.pixels[0];
+        assert!(
+            packets.pixels.iter().any(|&c| c != first),
+            "a flat image tests nothing"
+        );
+    }
+
     #[test]
     fn nojitter_times_start_their_intervals_and_lens_points_stay_jittered() {
         // Rayshade's `nojitter` (raytrace.c's SampleTime): sample k of the N²
