@@ -74,6 +74,9 @@ pub struct PixelSampler {
     kind: SamplerKind,
     strata_per_axis: u32,
     strata: u32,
+    /// 1 / `strata` where that is exact (a power of two), else 0: what
+    /// [`point_in_stratum`] divides by, found once.
+    strata_reciprocal: f32,
     pixel_key: u32,
     /// (px, py, seed): what a [`PatternCache`] checks to know whose tables it holds.
     pixel: (u32, u32, u32),
@@ -110,10 +113,16 @@ impl PixelSampler {
         jitter: bool,
     ) -> PixelSampler {
         let strata_per_axis = n.clamp(1, MAX_STRATA_PER_AXIS);
+        let strata = strata_per_axis * strata_per_axis;
         PixelSampler {
             kind,
             strata_per_axis,
-            strata: strata_per_axis * strata_per_axis,
+            strata,
+            strata_reciprocal: if strata.is_power_of_two() {
+                1.0 / strata as f32
+            } else {
+                0.0
+            },
             pixel_key: hash3(px, py, seed),
             pixel: (px, py, seed),
             jitter,
@@ -241,9 +250,21 @@ impl PixelSampler {
         // `place_fine_2d` with the (pixel, dim) half of its hash cached: same bits.
         let (jx, jy) = unit_pair(hash4_64_from_prefix(jitter_prefix, index, TAG_JITTER_2D));
         Vec2::new(
-            point_in_stratum(fine_x, jx, self.strata),
-            point_in_stratum(fine_y, jy, self.strata),
+            self.point_in_fine_stratum(fine_x, jx),
+            self.point_in_fine_stratum(fine_y, jy),
         )
+    }
+
+    /// [`point_in_stratum`] of the n² fine strata, its reciprocal found once.
+    #[inline(always)]
+    fn point_in_fine_stratum(&self, stratum: u32, offset: f32) -> f32 {
+        let x = stratum as f32 + offset;
+        let q = if self.strata_reciprocal > 0.0 {
+            x * self.strata_reciprocal
+        } else {
+            x / self.strata as f32
+        };
+        below_one(q)
     }
 
     /// The rare case of [`Self::sample_2d_cached`], kept out of line so that the
@@ -290,7 +311,7 @@ impl PixelSampler {
         } else {
             0.5
         };
-        point_in_stratum(stratum, offset, self.strata)
+        self.point_in_fine_stratum(stratum, offset)
     }
 
     /// The order of the n² 1-D strata for `round` of `dim`: a Fisher–Yates shuffle.
@@ -378,8 +399,8 @@ impl PixelSampler {
     fn place_fine_2d(&self, fine_x: u32, fine_y: u32, index: u32, dim: u32) -> Vec2 {
         let (jx, jy) = unit_pair(hash4_64(self.pixel_key, dim, index, TAG_JITTER_2D));
         Vec2::new(
-            point_in_stratum(fine_x, jx, self.strata),
-            point_in_stratum(fine_y, jy, self.strata),
+            self.point_in_fine_stratum(fine_x, jx),
+            self.point_in_fine_stratum(fine_y, jy),
         )
     }
 }
@@ -625,8 +646,13 @@ fn point_in_stratum(stratum: u32, offset: f32, count: u32) -> f32 {
     } else {
         x / count as f32
     };
-    // `q.min(ONE_MINUS_EPSILON)` without its NaN case (a NaN `q` gives the
-    // bound either way): one instruction.
+    below_one(q)
+}
+
+/// `q.min(ONE_MINUS_EPSILON)` without its NaN case (a NaN `q` gives the
+/// bound either way): one instruction.
+#[inline(always)]
+fn below_one(q: f32) -> f32 {
     if q < ONE_MINUS_EPSILON {
         q
     } else {

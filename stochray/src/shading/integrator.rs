@@ -484,8 +484,8 @@ impl<'a> Integrator<'a> {
             return None;
         }
         let surf = frame.surf;
-        let spawns_rays = surf.transp > TRANSPARENCY_EPSILON
-            || (surf.specular * surf.reflect).max_component() > EPSILON;
+        let spawns_rays =
+            surf.transp > TRANSPARENCY_EPSILON || any_above(surf.specular * surf.reflect, EPSILON);
         if spawns_rays && depth < scene.settings.max_depth {
             return None;
         }
@@ -988,7 +988,7 @@ impl<'a> Integrator<'a> {
             }
         }
 
-        if reflectivity.max_component() > EPSILON {
+        if any_above(reflectivity, EPSILON) {
             let contrib = reflectivity * state.contrib;
             if exceeds(contrib, cutoff) {
                 let dir = match surf.gloss_exponent() {
@@ -1305,6 +1305,13 @@ fn phong(
         c += specular * light * cos_alpha.powf(exponent);
     }
     c
+}
+
+/// `c.max_component() > bound` (a NaN channel is passed over either way),
+/// without `max`'s NaN handling.
+#[inline(always)]
+fn any_above(c: Color, bound: f32) -> bool {
+    c.x > bound || c.y > bound || c.z > bound
 }
 
 /// Whether a ray of this weight is worth tracing (any channel above the cutoff).
