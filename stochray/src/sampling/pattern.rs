@@ -74,6 +74,9 @@ pub struct PixelSampler {
     kind: SamplerKind,
     strata_per_axis: u32,
     strata: u32,
+    /// 1 / `strata` where that is exact (a power of two), else 0: what
+    /// [`point_in_stratum`] divides by, found once.
+    strata_reciprocal: f32,
     pixel_key: u32,
     /// (px, py, seed): what a [`PatternCache`] checks to know whose tables it holds.
     pixel: (u32, u32, u32),
@@ -110,10 +113,16 @@ impl PixelSampler {
         jitter: bool,
     ) -> PixelSampler {
         let strata_per_axis = n.clamp(1, MAX_STRATA_PER_AXIS);
+        let strata = strata_per_axis * strata_per_axis;
         PixelSampler {
             kind,
             strata_per_axis,
-            strata: strata_per_axis * strata_per_axis,
+            strata,
+            strata_reciprocal: if strata.is_power_of_two() {
+                1.0 / strata as f32
+            } else {
+                0.0
+            },
             pixel_key: hash3(px, py, seed),
             pixel: (px, py, seed),
             jitter,
@@ -241,9 +250,21 @@ impl PixelSampler {
         // `place_fine_2d` with the (pixel, dim) half of its hash cached: same bits.
         let (jx, jy) = unit_pair(hash4_64_from_prefix(jitter_prefix, index, TAG_JITTER_2D));
         Vec2::new(
-            point_in_stratum(fine_x, jx, self.strata),
-            point_in_stratum(fine_y, jy, self.strata),
+            self.point_in_fine_stratum(fine_x, jx),
+            self.point_in_fine_stratum(fine_y, jy),
         )
+    }
+
+    /// [`point_in_stratum`] of the n² fine strata, its reciprocal found once.
+    #[inline(always)]
+    fn point_in_fine_stratum(&self, stratum: u32, offset: f32) -> f32 {
+        let x = stratum as f32 + offset;
+        let q = if self.strata_reciprocal > 0.0 {
+            x * self.strata_reciprocal
+        } else {
+            x / self.strata as f32
+        };
+        below_one(q)
     }
 
     /// The rare case of [`Self::sample_2d_cached`], kept out of line so that the
@@ -290,7 +311,7 @@ impl PixelSampler {
         } else {
             0.5
         };
-        point_in_stratum(stratum, offset, self.strata)
+        self.point_in_fine_stratum(stratum, offset)
     }
 
     /// The order of the n² 1-D strata for `round` of `dim`: a Fisher–Yates shuffle.
@@ -378,8 +399,8 @@ impl PixelSampler {
     fn place_fine_2d(&self, fine_x: u32, fine_y: u32, index: u32, dim: u32) -> Vec2 {
         let (jx, jy) = unit_pair(hash4_64(self.pixel_key, dim, index, TAG_JITTER_2D));
         Vec2::new(
-            point_in_stratum(fine_x, jx, self.strata),
-            point_in_stratum(fine_y, jy, self.strata),
+            self.point_in_fine_stratum(fine_x, jx),
+            self.point_in_fine_stratum(fine_y, jy),
         )
     }
 }
@@ -475,11 +496,10 @@ impl PatternCache {
         self.stride_2d = n * n + 2 * n;
         self.stride_1d = n * n;
         self.tables_2d.resize(self.stride_2d, 0);
-        self.fine_2d
-            .resize(self.stride_1d * CACHED_DIMS as usize, [0; 2]);
         self.jitter_prefix_2d.resize(CACHED_DIMS as usize, 0);
-        self.tables_1d
-            .resize(self.stride_1d * CACHED_DIMS as usize, 0);
+        // The per-dimension tables grow as dimensions are first used (most
+        // renders use one or two): zeroing room for all of them cost more
+        // than a tile's worth of lookups.
     }
 
     /// The Sobol seeds of the 2-D pattern of `dim` (`dim < CACHED_DIMS`).
@@ -539,7 +559,11 @@ impl PatternCache {
         // sub-column chosen by the row and the sub-row chosen by the column.
         // One pass in sample order; for the usual power-of-two n the cell's
         // row and column are a shift and a mask.
-        let fine = &mut self.fine_2d[dim as usize * n * n..(dim as usize + 1) * n * n];
+        let end = (dim as usize + 1) * n * n;
+        if self.fine_2d.len() < end {
+            self.fine_2d.resize(end, [0; 2]);
+        }
+        let fine = &mut self.fine_2d[dim as usize * n * n..end];
         let compose = |column: usize, row: usize| {
             [
                 (column * n) as u16 + sub_columns[row],
@@ -585,7 +609,11 @@ impl PatternCache {
     #[inline(never)]
     fn one_sample_1d(&mut self, sampler: &PixelSampler, index: u32, dim: u32) -> f32 {
         self.follow(sampler);
-        let table = &mut self.tables_1d[..sampler.strata as usize];
+        let strata = sampler.strata as usize;
+        if self.tables_1d.len() < strata {
+            self.tables_1d.resize(strata, 0);
+        }
+        let table = &mut self.tables_1d[..strata];
         sampler.fill_order_1d(0, dim, table);
         sampler.place_1d(u32::from(table[index as usize]), index, dim)
     }
@@ -595,6 +623,9 @@ impl PatternCache {
         self.follow(sampler);
         let range = dim as usize * self.stride_1d..(dim as usize + 1) * self.stride_1d;
         if self.valid_1d & (1 << dim) == 0 {
+            if self.tables_1d.len() < range.end {
+                self.tables_1d.resize(range.end, 0);
+            }
             sampler.fill_order_1d(0, dim, &mut self.tables_1d[range.clone()]);
             self.valid_1d |= 1 << dim;
         }
@@ -615,7 +646,18 @@ fn point_in_stratum(stratum: u32, offset: f32, count: u32) -> f32 {
     } else {
         x / count as f32
     };
-    q.min(ONE_MINUS_EPSILON)
+    below_one(q)
+}
+
+/// `q.min(ONE_MINUS_EPSILON)` without its NaN case (a NaN `q` gives the
+/// bound either way): one instruction.
+#[inline(always)]
+fn below_one(q: f32) -> f32 {
+    if q < ONE_MINUS_EPSILON {
+        q
+    } else {
+        ONE_MINUS_EPSILON
+    }
 }
 
 /// Rounds of the Feistel network in [`permute_square`]. Four make a
