@@ -48,9 +48,7 @@ pub fn render_frames(
             ..options.clone()
         };
         let (scene, warnings) = loaded.scene(&options)?;
-        for w in &warnings {
-            say!("stochray: {w}");
-        }
+        crate::render::say_warnings(&warnings, args.verbose);
         let (width, height) = (scene.settings.width, scene.settings.height);
         let bar = progress_bar(args.quiet, width as u64 * height as u64);
         let report = |p: &Progress| bar.set_position(p.pixels_done);

@@ -259,6 +259,23 @@ fn refuse_writing_over_checkpoints(outputs: &[Role], resumed: Option<&Path>) -> 
     Ok(())
 }
 
+/// " of user N" where another user than this one owns the lock file.
+fn another_users(lock: &Path) -> String {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        // SAFETY: geteuid has no preconditions and cannot fail.
+        let user = unsafe { libc::geteuid() };
+        if let Ok(owner) = std::fs::symlink_metadata(lock).map(|m| m.uid()) {
+            if owner != user {
+                return format!(" of user {owner}");
+            }
+        }
+    }
+    let _ = lock;
+    String::new()
+}
+
 /// A checkpoint held by one render or resume, for as long as it runs: two
 /// renders of one checkpoint wrote their films over each other's, and the
 /// first to end removed the file the other would resume from. `None` where
@@ -267,7 +284,15 @@ fn refuse_writing_over_checkpoints(outputs: &[Role], resumed: Option<&Path>) -> 
 pub fn lock_checkpoint(checkpoint: &Path) -> Result<Option<FileLock>, Error> {
     lock_beside(checkpoint).map_err(|refused| match refused {
         LockRefused::Held(lock) => Error::Usage(format!(
-            "the checkpoint {} is in use: another render or resume holds its lock {}; wait for it to end, or name another checkpoint",
+            "the checkpoint {} is in use: another render or resume{} holds its lock {}; wait for it to end, or name another checkpoint",
+            checkpoint.display(),
+            another_users(&lock),
+            lock.display()
+        )),
+        LockRefused::Foreign { lock, owner } => Error::Usage(format!(
+            "the checkpoint {} may be in use: its lock file {} is user {owner}'s, who may be \
+             rendering it, and this user cannot open it; if their render has ended, they \
+             (or root) may remove it, or name another checkpoint",
             checkpoint.display(),
             lock.display()
         )),

@@ -252,9 +252,7 @@ fn run_render(
     let desc = loaded.description();
     let quiet = args.quiet || desc.image.quiet;
     let verbose = args.verbose || desc.image.verbose;
-    for w in &desc.warnings {
-        say!("stochray: {w}");
-    }
+    say_warnings(&desc.warnings, verbose);
     let output = match args.output.clone().or(args.rayshade_output.clone()) {
         Some(path) => path,
         None => match &desc.render.outfile {
@@ -331,9 +329,7 @@ fn run_render(
     let build_start = Instant::now();
     let (scene, warnings) = loaded.scene(&options)?;
     let build_secs = build_start.elapsed().as_secs_f64();
-    for w in &warnings {
-        say!("stochray: {w}");
-    }
+    say_warnings(&warnings, verbose);
     if verbose {
         say!("{}", scene_statistics(&loaded.description(), &scene));
         say!(
@@ -628,6 +624,31 @@ fn run_render(
 /// What the summary line says of the samples: "16 spp" when every pixel of
 /// the region has the same count (`nominal` when it has none), else the mean
 /// (an adaptive `contrast` render, a `--samples-from` pass is its own count).
+/// Warnings printed before the rest are summed up in one line (all with
+/// `-v`): 100 000 `mtllib` lines naming missing files, or as many malformed
+/// `#define`s, printed one line each.
+const SHOWN_WARNINGS: usize = 100;
+
+/// Prints `warnings`, the first [`SHOWN_WARNINGS`] of them unless `all`,
+/// then how many more there were and where the last was.
+pub(crate) fn say_warnings(warnings: &[stochray::Warning], all: bool) {
+    let shown = if all {
+        warnings.len()
+    } else {
+        warnings.len().min(SHOWN_WARNINGS)
+    };
+    for w in &warnings[..shown] {
+        say!("stochray: {w}");
+    }
+    if let Some(last) = warnings.last().filter(|_| shown < warnings.len()) {
+        say!(
+            "stochray: {}: warning: and {} more warnings, the last here (-v shows all)",
+            last.location,
+            warnings.len() - shown
+        );
+    }
+}
+
 fn samples_per_pixel_text(film: &Film, region: &Region, nominal: u32) -> String {
     let mut total = 0u64;
     let (mut least, mut most) = (u32::MAX, 0u32);

@@ -433,7 +433,10 @@ fn seconds(value: f64) -> PyResult<Duration> {
         .ok()
         .filter(|d| !d.is_zero())
         .ok_or_else(|| {
-            PyValueError::new_err(format!("time {value} must be a positive number of seconds"))
+            // `{:?}`: 1e-300, where `{}` wrote its 300 zeros out.
+            PyValueError::new_err(format!(
+                "time {value:?} must be a positive number of seconds (at least 1 ns)"
+            ))
         })
 }
 

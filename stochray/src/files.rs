@@ -431,6 +431,10 @@ pub enum LockRefused {
     /// of another user's choosing), a hard link to another file, or no
     /// regular file at all.
     Unsafe { lock: PathBuf, why: &'static str },
+    /// The lock file is another user's, and this user may not even read it,
+    /// so cannot tell whether their render holds it (a lock file of an
+    /// older stochray, made for its owner alone).
+    Foreign { lock: PathBuf, owner: u32 },
 }
 
 /// Takes the lock of `path` for this process: `Ok(None)` where no lock file
@@ -458,6 +462,9 @@ pub fn lock_beside(path: &Path) -> std::result::Result<Option<FileLock>, LockRef
             why,
         })
     };
+    // A FIFO or a device planted there neither blocks the open nor is
+    // opened as what it is (refused below).
+    let flags = libc::O_NOFOLLOW | libc::O_NONBLOCK;
     loop {
         let opened = OpenOptions::new()
             .read(true)
@@ -465,15 +472,34 @@ pub fn lock_beside(path: &Path) -> std::result::Result<Option<FileLock>, LockRef
             .create(true)
             // Another's lock file holds nothing to keep, but is not ours to empty.
             .truncate(false)
-            .mode(0o600)
-            // A FIFO or a device planted there neither blocks the open nor
-            // is opened as what it is (refused below).
-            .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
-            .open(&lock);
+            // Readable by all: another user's render of the same checkpoint
+            // in a shared folder locks it through a read-only descriptor
+            // (flock needs no more), where one it cannot open went unlocked.
+            .mode(0o644)
+            .custom_flags(flags)
+            .open(&lock)
+            .or_else(|e| match e.kind() {
+                io::ErrorKind::PermissionDenied => OpenOptions::new()
+                    .read(true)
+                    .custom_flags(flags)
+                    .open(&lock),
+                _ => Err(e),
+            });
         let file = match opened {
             Ok(file) => file,
             Err(e) if e.raw_os_error() == Some(libc::ELOOP) => {
                 return refuse(&lock, "it is a symbolic link");
+            }
+            Err(e) if e.kind() == io::ErrorKind::PermissionDenied => {
+                return match fs::symlink_metadata(&lock) {
+                    Ok(there) => Err(LockRefused::Foreign {
+                        lock,
+                        owner: there.uid(),
+                    }),
+                    // Not there: the folder takes no new file (the checks
+                    // of the outputs say so).
+                    Err(_) => Ok(None),
+                };
             }
             Err(_) => return Ok(None),
         };
@@ -796,7 +822,7 @@ mod tests {
         let absent = scratch.0.join("absent");
         let unsafe_why = |result: std::result::Result<Option<FileLock>, LockRefused>| match result {
             Err(LockRefused::Unsafe { why, .. }) => why,
-            Err(LockRefused::Held(_)) => panic!("reported held"),
+            Err(LockRefused::Held(_) | LockRefused::Foreign { .. }) => panic!("reported held"),
             Ok(_) => panic!("a lock was taken"),
         };
         std::os::unix::fs::symlink(&absent, &lock).unwrap();

@@ -565,12 +565,16 @@ impl LoadedScene {
                 if (saved.scene_hash, saved.region, saved.sample_range)
                     != (part.scene_hash, part.region, part.sample_range)
                 {
-                    let what = print
-                        .what_changed_since(&saved.inputs)
-                        .unwrap_or_else(|| "the scene or its options changed".into());
-                    return Err(Error::Usage(format!(
-                        "{what} since the checkpoint was written; it cannot be resumed"
-                    )));
+                    let message = match changed_option(&saved, &part) {
+                        Some(option) => format!("{option}; it cannot be resumed"),
+                        None => format!(
+                            "{} since the checkpoint was written; it cannot be resumed",
+                            print
+                                .what_changed_since(&saved.inputs)
+                                .unwrap_or_else(|| "the scene or its options changed".into())
+                        ),
+                    };
+                    return Err(Error::Usage(message));
                 }
                 part.command = saved.command;
                 Some(film)
@@ -639,6 +643,51 @@ impl LoadedScene {
 
 /// A converging render's N (its samples' footprint) is at least
 /// [`CONVERGE_MIN_FOOTPRINT_N`] unless the options set it.
+/// The option a resume changed, for its one-line refusal: "the checkpoint
+/// was rendered at 160x120, this render asks for 80x60". `None` where those
+/// the film records are the same (the scene, its files or the sampler
+/// changed: the fingerprint's parts say which).
+fn changed_option(saved: &PartInfo, now: &PartInfo) -> Option<String> {
+    let region = |r: &Region| format!("x {}..{}, y {}..{}", r.x0, r.x1, r.y0, r.y1);
+    let range = |(from, to): (u32, u32)| format!("{from}..{to}");
+    let (was, is, option) = if (saved.width, saved.height) != (now.width, now.height) {
+        (
+            format!("{}x{}", saved.width, saved.height),
+            format!("{}x{}", now.width, now.height),
+            "the resolution (-R or the scene's screen)",
+        )
+    } else if saved.samples_per_axis != now.samples_per_axis {
+        (
+            format!("{}", saved.samples_per_axis),
+            format!("{}", now.samples_per_axis),
+            "the samples per axis (-S or the scene's samples)",
+        )
+    } else if saved.seed.is_some_and(|seed| Some(seed) != now.seed) {
+        (
+            format!("{}", saved.seed.unwrap_or_default()),
+            format!("{}", now.seed.unwrap_or_default()),
+            "the seed (--seed)",
+        )
+    } else if saved.region != now.region {
+        (
+            region(&saved.region),
+            region(&now.region),
+            "the region (--crop, -W, -X or the scene's window or crop)",
+        )
+    } else if saved.sample_range != now.sample_range {
+        (
+            range(saved.sample_range),
+            range(now.sample_range),
+            "the sample range (--samples-from/--samples-to)",
+        )
+    } else {
+        return None;
+    };
+    Some(format!(
+        "{option} changed: the checkpoint has {was}, this render asks for {is}"
+    ))
+}
+
 fn raise_footprint(settings: &mut SceneSettings, o: &RenderOptions) {
     if o.samples.is_none() {
         settings.render.samples = settings.render.samples.max(CONVERGE_MIN_FOOTPRINT_N);

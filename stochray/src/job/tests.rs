@@ -354,6 +354,69 @@ fn a_checkpoint_of_one_frame_does_not_resume_as_another() {
     assert!(error.to_string().contains("cannot be resumed"), "{error}");
 }
 
+/// A resume with other options names the option and both values, where
+/// it said "the scene changed" (the options are in the fingerprint too).
+#[test]
+fn a_resume_with_other_options_names_the_option() {
+    let loaded = load(&text("screen 8 6\nsamples 2\nsphere 1 0 0 0\n"), &[]).unwrap();
+    let first = loaded.render(&two_threads(), &JobHooks::default()).unwrap();
+    let cases = [
+        (
+            RenderOptions {
+                size: Some((4, 3)),
+                ..two_threads()
+            },
+            "the resolution (-R or the scene's screen) changed: the checkpoint has 8x6, \
+             this render asks for 4x3; it cannot be resumed",
+        ),
+        (
+            RenderOptions {
+                samples: Some(3),
+                ..two_threads()
+            },
+            "the samples per axis (-S or the scene's samples) changed: the checkpoint has 2, \
+             this render asks for 3",
+        ),
+        (
+            RenderOptions {
+                seed: first.part.seed.unwrap() + 1,
+                ..two_threads()
+            },
+            "the seed (--seed) changed",
+        ),
+        (
+            RenderOptions {
+                crop: Some(Region {
+                    x0: 0,
+                    x1: 4,
+                    y0: 0,
+                    y1: 6,
+                }),
+                ..two_threads()
+            },
+            "the region (--crop, -W, -X or the scene's window or crop) changed: \
+             the checkpoint has x 0..8, y 0..6, this render asks for x 0..4, y 0..6",
+        ),
+        (
+            RenderOptions {
+                samples_from: Some(1),
+                ..two_threads()
+            },
+            "the sample range (--samples-from/--samples-to) changed: the checkpoint has 0..4",
+        ),
+    ];
+    for (options, expected) in cases {
+        let resume = Resume {
+            film: first.film.clone(),
+            part: first.part.clone(),
+        };
+        let Err(error) = loaded.render_from(&options, Some(resume), &JobHooks::default()) else {
+            panic!("resumed with {options:?}");
+        };
+        assert!(error.to_string().contains(expected), "{error}");
+    }
+}
+
 #[test]
 fn the_memory_guard_counts_the_film_of_the_crop_not_of_the_frame() {
     // A 4096² frame's film takes about 0.8 GB; a 16×16 crop's (with the

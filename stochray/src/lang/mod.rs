@@ -37,6 +37,8 @@ mod tests;
 
 use std::path::{Path, PathBuf};
 
+pub(crate) use objects::MAX_INSTANCED_PRIMITIVES;
+
 use crate::error::{Error, Result};
 use crate::scene::description::SceneDescription;
 

@@ -82,7 +82,9 @@ pub const MAX_OBJECT_DEPTH: usize = 256;
 /// b list object a object a end` doubles the count in a line; 63 of them
 /// stood for 2^63 spheres, and where the copies overlap every ray meets each
 /// one (2^20 took 6 s at 32x32): the render never ended. Instanced scenes of
-/// spread-out copies (forests, crowds) stay far below.
+/// spread-out copies (forests, crowds) stay far below. The parser counts a
+/// mesh file as one primitive (it is read later); the scene builder counts
+/// its triangles against the same limit.
 pub const MAX_INSTANCED_PRIMITIVES: u64 = 1 << 40;
 
 /// Words that start an object statement (or, for transforms, misplace one).

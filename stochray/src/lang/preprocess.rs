@@ -745,25 +745,22 @@ impl TextStream {
     fn read_block(&mut self, text: &mut String) -> bool {
         let mut bytes = std::mem::take(&mut self.carry);
         let kept = bytes.len();
-        bytes.resize(kept + self.block_bytes.max(1), 0);
-        let mut filled = kept;
-        let finished = loop {
-            match self.reader.read(&mut bytes[filled..]) {
-                Ok(0) => break true,
-                Ok(n) => {
-                    filled += n;
-                    if filled == bytes.len() {
-                        break false;
-                    }
-                }
-                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-                Err(e) => {
-                    self.error = Some(e);
-                    break true;
-                }
+        let block = self.block_bytes.max(1);
+        // Read into spare capacity, never zeroed first: a buffer of a whole
+        // block zeroed for each of 100 000 one-line included files was
+        // 200 GB of memset (6 CPU-s before the include limit refused them).
+        // `read_to_end` retries reads that were interrupted and keeps what
+        // it read before an error.
+        let finished = match (&mut self.reader)
+            .take(block as u64)
+            .read_to_end(&mut bytes)
+        {
+            Ok(_) => bytes.len() - kept < block,
+            Err(e) => {
+                self.error = Some(e);
+                true
             }
         };
-        bytes.truncate(filled);
         if !finished {
             // Hold back what the next block may complete.
             let mut cut = match std::str::from_utf8(&bytes) {

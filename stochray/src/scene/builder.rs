@@ -22,6 +22,7 @@ use crate::geometry::{
     place, place_untextured, wrap, Csg, Gate, GatedShape, GeometryError, GridMember, Group,
     Heightfield, Mesh, MeshData, MovingShape, PlacedGate, Shape, Transform, MOTION_SEGMENTS,
 };
+use crate::lang::MAX_INSTANCED_PRIMITIVES;
 use crate::light::Light;
 use crate::math::{Aabb, Color, Vec3};
 use crate::render::{rayshade_stratum_offset, Camera};
@@ -116,6 +117,7 @@ pub fn build_frame(desc: &SceneDescription, frame: FrameTime) -> Result<(Scene, 
         frame,
         small_left_out: 0,
         small_last: None,
+        primitives: 0,
     };
     // Everything is placed relative to `origin`; textures are carried back to
     // the description's own coordinates through `frame`.
@@ -285,7 +287,9 @@ struct ObjectBuilder<'a, 'w> {
     /// Those materials by their surface's fields: equal surfaces written
     /// apart (a program's `surface s17 ...` per object) share one.
     untextured_by_key: HashMap<SurfaceKey, u32>,
-    groups: HashMap<GroupKey, (Arc<Group>, bool)>,
+    /// Each shared body's group, whether it is opaque, and the primitives it
+    /// stands for (see `primitives`).
+    groups: HashMap<GroupKey, (Arc<Group>, bool, u64)>,
     /// Whether a named object has textures anywhere inside (memoised: bodies
     /// may instance each other deeply).
     textured: HashMap<*const ObjectDesc, bool>,
@@ -299,6 +303,11 @@ struct ObjectBuilder<'a, 'w> {
     small_left_out: usize,
     /// Where the last one not warned about was.
     small_last: Option<SourceLocation>,
+    /// The primitives placed so far, a mesh's triangles one by one and a
+    /// shared group's each time it is placed: at most
+    /// [`MAX_INSTANCED_PRIMITIVES`]. The parser's own count takes a mesh
+    /// file (not read yet) as one primitive.
+    primitives: u64,
 }
 
 /// How many primitives left out for their size are warned about one by one
@@ -526,7 +535,7 @@ impl<'a> ObjectBuilder<'a, '_> {
                     .map_err(|message| Error::scene(&object.location, message))?;
                 let shape = wrap(Shape::Heightfield(Arc::new(field)), &context.transform)
                     .map_err(|e| Error::scene(&object.location, e.to_string()))?;
-                self.push_part(shape, context, out)
+                self.push_part(shape, &object.location, context, out)
             }
             primitive => {
                 let placed = if context.textures.is_empty() {
@@ -564,7 +573,7 @@ impl<'a> ObjectBuilder<'a, '_> {
                     self.leave_out_small(&object.location, why);
                     return Ok(());
                 }
-                self.push_part(shape, context, out)
+                self.push_part(shape, &object.location, context, out)
             }
         }
     }
@@ -604,7 +613,7 @@ impl<'a> ObjectBuilder<'a, '_> {
             let mut data = part.mesh;
             data.transform(&context.transform)
                 .map_err(|e| Error::scene(&object.location, e.to_string()))?;
-            let copies_earlier_parts = !is_new_geometry(&data, &mut earlier_triangles);
+            let copies_earlier_parts = !keep_new_triangles(&mut data, &mut earlier_triangles);
             let (mesh, degenerate) = Mesh::new(data).map_err(|(k, e)| {
                 Error::scene(
                     &object.location,
@@ -625,6 +634,7 @@ impl<'a> ObjectBuilder<'a, '_> {
             if copies_earlier_parts {
                 continue;
             }
+            self.count_primitives(mesh.triangle_count() as u64, &object.location)?;
             let opaque = self.materials[material as usize].is_opaque();
             out.push(Part {
                 shape: Shape::Mesh(Arc::new(mesh)),
@@ -800,18 +810,25 @@ impl<'a> ObjectBuilder<'a, '_> {
             });
         }
         if let Some(mesh) = mesh {
-            self.push_part(Shape::Mesh(Arc::new(mesh)), context, out)?;
+            self.push_part(Shape::Mesh(Arc::new(mesh)), &location(0), context, out)?;
         }
         Ok(())
     }
 
-    /// A placed primitive joins `out` with the context's material.
+    /// A placed primitive (written at `location`) joins `out` with the
+    /// context's material.
     fn push_part(
         &mut self,
         shape: Shape,
+        location: &SourceLocation,
         context: &Context<'a>,
         out: &mut Vec<Part>,
     ) -> Result<()> {
+        let primitives = match &shape {
+            Shape::Mesh(mesh) => mesh.triangle_count() as u64,
+            _ => 1,
+        };
+        self.count_primitives(primitives, location)?;
         let material = self.material(context)?;
         let opaque = self.materials[material as usize].is_opaque();
         out.push(Part {
@@ -819,6 +836,22 @@ impl<'a> ObjectBuilder<'a, '_> {
             material,
             opaque,
         });
+        Ok(())
+    }
+
+    /// Counts `primitives` more placed (see `ObjectBuilder::primitives`); past
+    /// [`MAX_INSTANCED_PRIMITIVES`], refused at `location`, the object that
+    /// went past it.
+    fn count_primitives(&mut self, primitives: u64, location: &SourceLocation) -> Result<()> {
+        self.primitives = self.primitives.saturating_add(primitives);
+        if self.primitives > MAX_INSTANCED_PRIMITIVES {
+            return Err(Error::scene(
+                location,
+                "with this object the scene stands for more than 2^40 primitives \
+                 (a mesh's triangles counted one by one) through instances of named \
+                 objects: a render of it would never end",
+            ));
+        }
         Ok(())
     }
 
@@ -848,8 +881,13 @@ impl<'a> ObjectBuilder<'a, '_> {
             .then(|| transform_bits(&context.frame));
         let key: GroupKey = (Arc::as_ptr(body), self.material_key(context), frame);
         let (group, opaque) = match self.groups.get(&key) {
-            Some(found) => found.clone(),
+            Some((group, opaque, primitives)) => {
+                let (group, opaque, primitives) = (group.clone(), *opaque, *primitives);
+                self.count_primitives(primitives, &instance.location)?;
+                (group, opaque)
+            }
             None => {
+                let before = self.primitives;
                 let local = Context {
                     transform: Transform::IDENTITY,
                     ..context.clone()
@@ -861,9 +899,10 @@ impl<'a> ObjectBuilder<'a, '_> {
                 }
                 let opaque = parts.iter().all(|p| p.opaque);
                 let (shapes, materials) = parts.into_iter().map(|p| (p.shape, p.material)).unzip();
-                let group = (Arc::new(Group::new(shapes, materials)), opaque);
-                self.groups.insert(key, group.clone());
-                group
+                let group = Arc::new(Group::new(shapes, materials));
+                let primitives = self.primitives - before;
+                self.groups.insert(key, (group.clone(), opaque, primitives));
+                (group, opaque)
             }
         };
         let shape = wrap(Shape::Group(group), &context.transform)
@@ -1367,17 +1406,22 @@ fn build_lights(desc: &SceneDescription, origin: Vec3) -> Result<Vec<Light>> {
         .collect()
 }
 
-/// Records the triangles of a mesh file's part `data` (their corners' bits,
-/// in turning order) in `earlier`, and says whether any was not there yet.
-/// A part made only of exact copies of earlier parts' triangles is never
-/// seen: a mesh takes ties, and of tying hits the first written wins
-/// ([`crate::accel`]'s tie rule), for camera and shadow rays alike (a shadow
-/// ray crosses surfaces by closest hits too). Such parts are dropped: 50 000
-/// coincident one-triangle parts of 50 000 materials made every ray test
-/// every one of them.
-fn is_new_geometry(data: &MeshData, earlier: &mut std::collections::HashSet<[u32; 9]>) -> bool {
-    let mut new = false;
-    for triangle in &data.triangles {
+/// Leaves out of a mesh file's part `data` the triangles that are exact
+/// copies of earlier parts' ones (their corners' bits, in turning order,
+/// recorded in `earlier`), records the rest, and says whether any was new.
+/// A copy of an earlier part's triangle is never seen: a mesh takes ties,
+/// and of tying hits the first written wins ([`crate::accel`]'s tie rule),
+/// for camera and shadow rays alike (a shadow ray crosses surfaces by
+/// closest hits too). 50 000 coincident parts of 50 000 materials, each one
+/// triangle or each a copy of the first part's triangle beside one of its
+/// own, made every ray test every part. A part of copies only is left
+/// whole (the caller drops it); copies within one part are kept, as its
+/// own tie rule decides between them.
+fn keep_new_triangles(
+    data: &mut MeshData,
+    earlier: &mut std::collections::HashSet<[u32; 9]>,
+) -> bool {
+    let key_of = |triangle: &[u32; 3]| {
         let mut key = [0u32; 9];
         for (corner, &index) in triangle.iter().enumerate() {
             let position = data
@@ -1389,9 +1433,22 @@ fn is_new_geometry(data: &MeshData, earlier: &mut std::collections::HashSet<[u32
                 key[3 * corner + axis] = position[axis].to_bits();
             }
         }
-        new |= earlier.insert(key);
+        key
+    };
+    let keys: Vec<[u32; 9]> = data.triangles.iter().map(key_of).collect();
+    let copies = keys.iter().filter(|key| earlier.contains(*key)).count();
+    if copies == keys.len() {
+        return false;
     }
-    new
+    if copies > 0 {
+        let mut k = 0;
+        data.triangles.retain(|_| {
+            k += 1;
+            !earlier.contains(&keys[k - 1])
+        });
+    }
+    earlier.extend(keys);
+    true
 }
 
 #[cfg(test)]
@@ -1995,8 +2052,9 @@ mod tests {
 
     /// An OBJ of a red triangle, an exact copy of it in green, a blue one
     /// that copies it and adds another: the copy is never seen (the first
-    /// written wins a tie) and is dropped; the part with a new triangle stays.
-    /// What rays see is what they saw with every part a shape (the tie rule
+    /// written wins a tie) and is dropped; the part with a new triangle stays,
+    /// without its copy (50 000 parts of a copy and a triangle of their own
+    /// were as slow as 50 000 copies). What rays see is what they saw with every part a shape (the tie rule
     /// chooses red where they coincide), measured on a grid of rays from
     /// above and below: 50 000 such copies made every ray test each one.
     #[test]
@@ -2031,6 +2089,16 @@ mod tests {
             2,
             "red, and blue for its new triangle"
         );
+        let triangles: usize = s
+            .geometry
+            .shapes()
+            .iter()
+            .map(|shape| match shape {
+                Shape::Mesh(mesh) => mesh.triangle_count(),
+                other => panic!("not a mesh: {other:?}"),
+            })
+            .sum();
+        assert_eq!(triangles, 2, "blue's copy of red's triangle left out");
         for (x, y) in [(0.0, 0.0), (-0.5, -0.5), (0.2, 0.5), (2.2, 2.2)] {
             let expected = if x > 1.0 { 0.25 } else { 1.0 };
             assert_eq!(red_below(&s, x, y), Some(expected), "at ({x}, {y})");
@@ -2043,6 +2111,47 @@ mod tests {
         let desc = crate::lang::parse_str("mesh turned.obj\n", "t.ray", &dir).unwrap();
         assert_eq!(build(&desc).unwrap().0.geometry.shapes().len(), 2);
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// The parser counts a mesh file as one primitive; the builder counts
+    /// its triangles against the same 2^40. A two-triangle mesh doubled 39
+    /// times stands for 2^40 triangles and is built (each level one shared
+    /// group); doubled 40 times, 2^41, it is refused at the instance that
+    /// went past (the parser let both through: 2^39 and 2^40 "primitives").
+    #[test]
+    fn instanced_meshes_count_their_triangles_against_the_limit() {
+        let dir =
+            std::env::temp_dir().join(format!("stochray-build-triangles-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(
+            dir.join("two.obj"),
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n",
+        )
+        .unwrap();
+        let doubled = |levels: usize| {
+            let mut source = String::from("name o0 mesh two.obj\n");
+            for i in 1..=levels {
+                source += &format!(
+                    "name o{i} list object o{} object o{} translate 0.5 0 0 end\n",
+                    i - 1,
+                    i - 1
+                );
+            }
+            source + &format!("object o{levels}\n")
+        };
+        let built = |levels| {
+            let desc = crate::lang::parse_str(&doubled(levels), "t.ray", &dir).unwrap();
+            build(&desc).map(|_| ())
+        };
+        assert!(built(39).is_ok(), "2^40 triangles are allowed");
+        let message = built(40).unwrap_err().to_string();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert!(
+            message.contains("more than 2^40 primitives (a mesh's triangles counted one by one)"),
+            "{message}"
+        );
+        // Located at an instance statement, one of the `object` lines.
+        assert!(message.starts_with("t.ray:"), "{message}");
     }
 
     /// The diffuse red of what a ray down -z at (x, y) at `time` hits.

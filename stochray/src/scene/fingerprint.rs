@@ -115,7 +115,15 @@ pub fn fingerprint_with(
     }
     for input in &inputs {
         let name = format!("{} {}", input.kind.role(), input.path.display());
-        parts.push((name, digests.get(&input.path)?));
+        // A file gone since the scene was read (a Python `Scene` renders
+        // again later): named where the scene names it, as the build would.
+        let digest = digests.get(&input.path).map_err(|e| match e {
+            Error::File { message, .. } => {
+                Error::scene(&input.location, format!("cannot read {name}: {message}"))
+            }
+            other => other,
+        })?;
+        parts.push((name, digest));
     }
     let (description, _) = encode_description(desc, &inputs);
     parts.push(("the scene".to_string(), description));
@@ -145,11 +153,10 @@ fn digest_of(hash: blake3::Hash) -> u64 {
 
 /// A file's contents hashed as they are read, never held whole.
 fn file_digest(path: &Path) -> Result<u64> {
-    let file = std::fs::File::open(path).map_err(|e| Error::file(path.display(), e))?;
+    let failed = |e: std::io::Error| Error::file(path.display(), crate::files::io_message(&e));
+    let file = std::fs::File::open(path).map_err(failed)?;
     let mut hasher = blake3::Hasher::new();
-    hasher
-        .update_reader(file)
-        .map_err(|e| Error::file(path.display(), e))?;
+    hasher.update_reader(file).map_err(failed)?;
     Ok(digest_of(hasher.finalize()))
 }
 
