@@ -1685,5 +1685,316 @@ STOCHRAY_OIDN_LIB=/dev/zero check "STOCHRAY_OIDN_LIB=/dev/zero" 0 render -q s.ra
 TMPDIR=/dev/null check "TMPDIR=/dev/null" 0 render -q s.ray -o o.png
 HOME=/nonexistent check "HOME=/nonexistent" 0 render -q s.ray -o o.png
 
+# ----- 15. round 11: copies beside new triangles, meshes under instances,
+# another user's lock, resumes that name the option, include and warning
+# floods, UTF-16, standard input and output; edges kept as regressions -----
+# 50 000 coincident parts, each a copy of the first part's triangle beside
+# one of its own: every part was kept whole (round 10 dropped only parts of
+# copies alone), so every ray tested every part (over 33 CPU s at 32x32).
+fresh
+python3 - <<'EOF2'
+n = 50000
+with open("m.mtl", "w") as f:
+    f.writelines(f"newmtl m{i}\nKd {(i % 7) / 7:.3f} 0.5 0.5\n" for i in range(n))
+with open("parts.obj", "w") as f:
+    f.write("mtllib m.mtl\nv -1 -1 0\nv 1 -1 0\nv 0 1 0\n")
+    for i in range(n):
+        x, y = 10 + (i % 250) * 0.1, 10 + (i // 250) * 0.1
+        f.write(f"v {x} {y} 0\nv {x + 0.05} {y} 0\nv {x} {y + 0.05} 0\n")
+    f.writelines(f"g p{i}\nusemtl m{i}\nf 1 2 3\nf {4 + 3 * i} {5 + 3 * i} {6 + 3 * i}\n" for i in range(n))
+EOF2
+printf 'screen 32 32\neyep 0 0 5\nlookp 0 0 0\nup 0 1 0\nlight 1 point 0 0 5\nmesh parts.obj\n' >s.ray
+start=$(date +%s)
+run "50 000 parts of a copy and a triangle of their own" 0 render -q s.ray -o o.png --threads 1 &&
+    if [ $(($(date +%s) - start)) -le 10 ]; then pass; else
+        fail "50 000 parts of a copy and a triangle" "took $(($(date +%s) - start)) s (was over 33 CPU s)"; fi
+# A two-triangle mesh doubled 40 times through named instances: 2^41
+# triangles, which the parser's count (a mesh as one primitive) let
+# through as 2^40; refused at an instance.
+fresh
+printf 'v 0 0 0\nv 1 0 0\nv 0 0 1\nv 1 0 1\nf 1 2 3\nf 2 4 3\n' >two.obj
+{
+    printf '%s\n' "$scene"
+    echo "name o0 mesh two.obj"
+    for i in $(seq 1 40); do
+        echo "name o$i list object o$((i - 1)) object o$((i - 1)) translate 0.001 0 0 end"
+    done
+    echo "object o40"
+} >s.ray
+run "a mesh doubled 40 times by instances" 2 render -q s.ray -o o.png &&
+    if grep -q "^stochray: s.ray:[0-9]*:[0-9]*: .*more than 2^40 primitives (a mesh's triangles" stderr.txt; then
+        pass; else fail "a mesh doubled 40 times" "$(head -c 200 stderr.txt)"; fi
+# Another user's render holding a checkpoint's lock in a shared folder (not
+# sticky): the lock file was theirs and mode 600, the second user could not
+# open it and rendered unlocked, both writing the checkpoint. Now the lock
+# is readable and taken through a read-only descriptor; an unreadable one
+# (an older version's) is refused. Needs root to run as two users.
+fresh
+if [ "$(id -u)" -eq 0 ] && command -v setpriv >/dev/null; then
+    chmod 755 "$work"
+    chmod 777 "$case_dir"
+    printf 'screen 320 240\nsamples 16\neyep 0 -5 0\nlookp 0 0 0\nlight 1 extended 1 0 -5 5\nsphere 1 0 0 0\n' >s.ray
+    # setpriv execs the render: the process signalled below is the render.
+    setpriv --reuid=4242 --regid=4242 --clear-groups \
+        "$binary" render -q s.ray -o first.png --checkpoint ck.exr --threads 1 >/dev/null 2>&1 &
+    first_pid=$!
+    for _ in $(seq 100); do
+        [ -e .ck.exr.lock ] && break
+        sleep 0.05
+    done
+    (
+        ulimit -v "$limit_kb"
+        exec timeout -k 2 "$limit_seconds" setpriv --reuid=4243 --regid=4243 --clear-groups \
+            "$binary" render -q s.ray -o second.png --checkpoint ck.exr
+    ) </dev/null >stdout.txt 2>stderr.txt
+    code=$?
+    if [ "$code" -eq 2 ] && grep -q "in use: another render or resume of user 4242" stderr.txt &&
+        [ ! -e second.png ]; then pass; else
+        fail "another user's render holding the lock" "exit $code: $(head -c 200 stderr.txt)"; fi
+    kill -INT "$first_pid" 2>/dev/null
+    wait "$first_pid" 2>/dev/null
+    rm -f ck.exr ck.preview.png .ck.exr.lock
+    touch .ck.exr.lock
+    chown 4242 .ck.exr.lock
+    chmod 600 .ck.exr.lock
+    (
+        ulimit -v "$limit_kb"
+        exec timeout -k 2 "$limit_seconds" setpriv --reuid=4243 --regid=4243 --clear-groups \
+            "$binary" render -q s.ray -o second.png --checkpoint ck.exr
+    ) </dev/null >stdout.txt 2>stderr.txt
+    code=$?
+    if [ "$code" -eq 2 ] && grep -q "may be in use: its lock file .* is user 4242's" stderr.txt &&
+        [ ! -e second.png ]; then pass; else
+        fail "another user's unreadable lock file" "exit $code: $(head -c 200 stderr.txt)"; fi
+    chmod 700 "$work"
+else
+    cases=$((cases + 1))
+    passed=$((passed + 2))
+fi
+# A resume with other options said "the scene changed": it names the option.
+fresh
+interrupted_checkpoint
+if [ -s ck.exr ]; then
+    for pair in "-R 80 60|the resolution" "-S 2|the samples per axis" "--seed 7|the seed" \
+        "--crop 0 10 0 10|the region" "--samples-from 3|the sample range"; do
+        options=${pair%%|*}
+        # shellcheck disable=SC2086
+        run "a resume with $options" 2 render -q s.ray -o o.png --checkpoint ck.exr -c $options &&
+            if grep -q "^stochray: ${pair#*|} (.*) changed: the checkpoint has" stderr.txt; then pass; else
+                fail "a resume with $options" "$(head -c 200 stderr.txt)"; fi
+    done
+else
+    cases=$((cases + 4))
+    fail "resumes with other options" "no checkpoint"
+fi
+# 99 999 includes of a one-line file (the limit is 100 000): each zeroed a
+# block of 1 MiB twice, 6.5 CPU s, over 10 s on a loaded machine.
+fresh
+echo "/* nothing */" >leaf.ray
+python3 - "$scene" <<'EOF2'
+import sys
+with open("s.ray", "w") as f:
+    f.write('#include "leaf.ray"\n' * 99999 + sys.argv[1] + "\n")
+EOF2
+start=$(date +%s)
+run "99 999 includes of a small file" 0 render -q s.ray -o o.png &&
+    if [ $(($(date +%s) - start)) -le 10 ]; then pass; else
+        fail "99 999 includes" "took $(($(date +%s) - start)) s (was 6.5 CPU s)"; fi
+# Floods of warnings: 100 000 missing material libraries, 200 000 malformed
+# #defines, each printed on a line of its own; now the first 100, then one
+# line of how many more and where the last was (-v shows all).
+fresh
+python3 - "$scene" <<'EOF2'
+import sys
+with open("libs.obj", "w") as f:
+    f.write("".join(f"mtllib m{i}.mtl\n" for i in range(100000)) + "v 0 0 0\nv 1 0 0\nv 0 0 1\nf 1 2 3\n")
+with open("libs.ray", "w") as f:
+    f.write(sys.argv[1] + "\nmesh libs.obj\n")
+with open("defines.ray", "w") as f:
+    f.write("#define\n" * 200000 + sys.argv[1] + "\n")
+EOF2
+for name in libs defines; do
+    run "a flood of warnings ($name)" 0 render -q "$name.ray" -o o.png &&
+        if [ "$(wc -l <stderr.txt)" -le 101 ] && tail -n1 stderr.txt | grep -q "warning: and [0-9]* more warnings"; then
+            pass; else fail "a flood of warnings ($name)" "$(wc -l <stderr.txt) lines: $(tail -c 200 stderr.txt)"; fi
+done
+run "a flood of warnings with -v" 0 render -q -v libs.ray -o o.png &&
+    if [ "$(grep -c "warning: material library" stderr.txt)" -eq 100000 ]; then pass; else
+        fail "a flood of warnings with -v" "$(grep -c warning stderr.txt) warnings shown"; fi
+# A scene saved as UTF-16: "expected a statement, found '?'" at 1:1; now
+# said to be UTF-16. Standard input and output, asked for with '-', are
+# refused saying so (they read as a missing file and a missing extension).
+fresh
+python3 - "$scene" <<'EOF2'
+import sys
+open("le.ray", "wb").write((sys.argv[1] + "\n").encode("utf-16"))
+open("be.ray", "wb").write(b"\xfe\xff" + (sys.argv[1] + "\n").encode("utf-16-be"))
+EOF2
+for name in le be; do
+    run "a UTF-16 scene ($name)" 2 render -q "$name.ray" -o o.png &&
+        if grep -q "^stochray: $name.ray:1:1: cannot read the file: it is UTF-16 text" stderr.txt; then
+            pass; else fail "a UTF-16 scene ($name)" "$(head -c 200 stderr.txt)"; fi
+done
+printf '%s\n' "$scene" >s.ray
+run "a scene from standard input" 2 render -q - -o o.png &&
+    if grep -q "standard input" stderr.txt; then pass; else
+        fail "a scene from standard input" "$(head -c 200 stderr.txt)"; fi
+run "an image to standard output" 2 render -q s.ray -o - &&
+    if grep -q "standard output" stderr.txt; then pass; else
+        fail "an image to standard output" "$(head -c 200 stderr.txt)"; fi
+[ -e o.png ] && fail "standard input and output" "an image was written"
+# The command line at its edges: each refused in one line, nothing written.
+fresh
+printf '%s\n' "$scene" >s.ray
+mkdir folder
+one_line "-R 0 0" render s.ray -R 0 0 -o o.png
+one_line "-R 1 100000000" render s.ray -R 1 100000000 -o o.png
+one_line "-S 0" render s.ray -S 0 -o o.png
+one_line "--crop outside the frame" render s.ray --crop 100 200 100 200 -o o.png
+one_line "--crop inverted" render s.ray --crop 5 2 0 8 -o o.png
+one_line "-W outside the frame" render s.ray -W 0 100 0 100 -o o.png
+one_line "-X nan" render s.ray -X nan 1 0 1 -o o.png
+one_line "--samples-from past the samples" render s.ray --samples-from 100 -o o.png
+one_line "--samples-from after --samples-to" render s.ray --samples-from 3 --samples-to 2 -o o.png
+one_line "--filter-width nan" render s.ray --filter gaussian --filter-width nan -o o.png
+one_line "--filter-width 0" render s.ray --filter gaussian --filter-width 0 -o o.png
+one_line "--filter-width 1e30" render s.ray --filter gaussian --filter-width 1e30 -o o.png
+one_line "--max-memory 0" render s.ray --max-memory 0 -o o.png
+one_line "-o a folder" render s.ray -o folder
+one_line "-o /dev/full" render s.ray -o /dev/full
+one_line "-o without an extension" render s.ray -o image
+one_line "-o .bmp" render s.ray -o o.bmp
+one_line "-o the scene itself" render s.ray -o s.ray
+one_line "-N 0" render s.ray -N 0 -o o.png
+one_line "-A 4294967295" render s.ray -A 4294967295 -o o.png
+one_line "-T nan 0 0" render s.ray -T nan 0 0 -o o.png
+one_line "-G nan" render s.ray -G nan -o o.png
+one_line "-G inf" render s.ray -G inf -o o.png
+one_line "-l -E nan" render s.ray -l -E nan -o o.png
+one_line "--time 0s" render s.ray --time 0s -o o.png
+one_line "--max-spp 1" render s.ray --max-spp 1 --target-error 0.1 -o o.png
+one_line "--display-server port 99999" render s.ray --display-server localhost:99999 -o o.png
+one_line "--define 1=2" render s.ray --define 1=2 -o o.png
+one_line "--define =5" render s.ray --define =5 -o o.png
+one_line "-P --bogus" render s.ray -P --bogus -o o.png
+one_line "--preview-http 70000" render s.ray --preview-http 70000 -o o.png
+[ -e o.png ] && fail "the command line at its edges" "an image was written"
+# Scene text, meshes, textures and height fields at their edges: refused at
+# their place, or drawn (with a located warning where one is due). All clean
+# before this round; kept as regressions.
+fresh
+mkdir folder
+mkfifo fifo
+python3 - "$scene" <<'EOF2'
+import struct, sys, zlib
+head = sys.argv[1] + "\n"
+def w(name, data):
+    with open(name, "wb" if isinstance(data, bytes) else "w") as f:
+        f.write(data)
+def png(width, height, raw):
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
+refused = {
+    "bomb": "#define A0 1\n" + "".join(f"#define A{i} (A{i - 1}+A{i - 1})\n" for i in range(1, 60)) + head + "sphere 1 0 0 A59\n",
+    "bomb-words": "#define A0 x\n" + "".join(f"#define A{i} A{i - 1} A{i - 1}\n" for i in range(1, 40)) + head + "A39\n",
+    "self-macro": "#define A A\n" + head + "sphere 1 0 0 A\n",
+    "mutual-macros": "#define A B\n#define B A\n" + head + "sphere 1 0 0 A\n",
+    "include-folder": '#include "folder"\n' + head,
+    "include-fifo": '#include "fifo"\n' + head,
+    "include-dev-zero": '#include "/dev/zero"\n' + head,
+    "include-dev-stdin": '#include "/dev/stdin"\n' + head,
+    "include-empty": '#include ""\n' + head,
+    "parentheses": head + "sphere 1 0 0 " + "(" * 100000 + "1" + ")" * 100000 + "\n",
+    "remainder-by-zero": head + "sphere 1 0 0 (1%0)\n",
+}
+tri = "v -1 0 -1\nv 1 0 -1\nv 0 0 1\n"
+meshes = {
+    "obj-before-the-start.obj": tri + "f -1 -2 -4\n",
+    "obj-index-0.obj": tri + "f 0 1 2\n",
+    "obj-index-past-u32.obj": tri + "f 1 2 4294967297\n",
+    "obj-uv-past.obj": tri + "vt 0 0\nf 1/5 2/1 3/1\n",
+    "obj-normal-past.obj": tri + "vn 0 1 0\nf 1//9 2//1 3//1\n",
+    "obj-nan.obj": "v nan 0 0\nv 1 0 -1\nv 0 0 1\nf 1 2 3\n",
+}
+def ply(vertices, faces, body, count="uchar", index="int"):
+    return (f"ply\nformat ascii 1.0\nelement vertex {vertices}\nproperty float x\nproperty float y\n"
+            f"property float z\nelement face {faces}\nproperty list {count} {index} vertex_indices\n"
+            f"end_header\n" + body)
+body = "-1 0 -1\n1 0 -1\n0 0 1\n3 0 1 2\n"
+meshes.update({
+    "ply-10^9-vertices.ply": ply(10**9, 1, body),
+    "ply-4e9-faces.ply": ply(3, 4 * 10**9, body),
+    "ply-negative-count.ply": ply(-3, 1, body),
+    "ply-count-past-u64.ply": ply(10**20, 1, body),
+    "ply-list-of-255.ply": ply(3, 1, "-1 0 -1\n1 0 -1\n0 0 1\n255 0 1 2\n"),
+    "ply-list-of-minus-3.ply": ply(3, 1, "-1 0 -1\n1 0 -1\n0 0 1\n-3 0 1 2\n"),
+    "ply-list-float.ply": ply(3, 1, body, count="float"),
+})
+def binary(vertices, faces, count="uchar", index="int"):
+    return (f"ply\nformat binary_little_endian 1.0\nelement vertex {vertices}\nproperty float x\n"
+            f"property float y\nproperty float z\nelement face {faces}\n"
+            f"property list {count} {index} vertex_indices\nend_header\n").encode()
+corners = struct.pack("<9f", -1, 0, -1, 1, 0, -1, 0, 0, 1)
+meshes.update({
+    "plyb-faces-cut.ply": binary(3, 10**6) + corners + struct.pack("<B3i", 3, 0, 1, 2),
+    "plyb-list-of-4e9.ply": binary(3, 1, "uint") + corners + struct.pack("<I3i", 4 * 10**9, 0, 1, 2),
+    "plyb-fractional-index.ply": binary(3, 1, "uchar", "float") + corners + struct.pack("<B3f", 3, 0, 1, 2.5),
+    "plyb-nan-index.ply": binary(3, 1, "uchar", "float") + corners + struct.pack("<B3f", 3, 0, 1, float("nan")),
+})
+for name, data in meshes.items():
+    w(name, data)
+    refused[name.replace(".", "-")] = head + f"mesh {name}\n"
+images = {
+    "bomb.png": png(20000, 20000, b"\0" * ((20000 * 3 + 1) * 20000)),
+    "cut.png": png(64, 64, b"\x80" * (193 * 64))[:80],
+    "text.png": b"hello\n",
+    "maxval-0.ppm": b"P6\n2 2\n0\n" + b"\0" * 12,
+    "lying.hdr": b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 100000 +X 100000\n" + b"\0" * 10,
+}
+for name, data in images.items():
+    w(name, data)
+    refused["image-" + name.replace(".", "-")] = head + f"sphere 1 0 0 0 texture image {name}\n"
+fields = {
+    "cut.hf": struct.pack("<i", 1000) + b"\0" * 100,
+    "side-2^31.hf": struct.pack("<i", 2**31 - 1),
+    "empty.hf": b"",
+}
+for name, data in fields.items():
+    w(name, data)
+    refused["heightfield-" + name.replace(".", "-")] = head + f"heightfield {name}\n"
+drawn = {
+    "bom": "\ufeff" + head + "sphere 1 0 0 0\n",
+    "crlf": (head + "sphere 1 0 0 0\n").replace("\n", "\r\n"),
+    "cr": (head + "sphere 1 0 0 0\n").replace("\n", "\r"),
+    "10^6-defines": "".join(f"#define D{i} {i}\n" for i in range(10**6)) + head + "sphere 1 0 0 0\n",
+    "100-MB-line": head + "sphere 1 0 0 0 " + " " * (100 * 2**20) + "\n",
+    "deep-ifdef": "#ifdef X\n" * 100000 + "#endif\n" * 100000 + head + "sphere 1 0 0 0\n",
+}
+warned = {
+    "nul": head + "sphere 1 0\0 0 0\n",
+    "open-comment": head + "sphere 1 0 0 0 /* never closed\n",
+}
+for group, scenes in (("refused", refused), ("drawn", drawn), ("warned", warned)):
+    with open(group + ".txt", "w") as f:
+        f.writelines(name + "\n" for name in scenes)
+    for name, text in scenes.items():
+        w(name + ".ray", text)
+EOF2
+while read -r name; do
+    run "edge: $name" 2 render -q "$name.ray" -o o.png &&
+        if grep -Eq "^stochray: [^ :]+:([0-9]+(:[0-9]+)?|( byte [0-9]+)): " stderr.txt; then pass; else
+            fail "edge: $name" "not located: $(head -c 200 stderr.txt)"; fi
+done <refused.txt
+while read -r name; do
+    check "edge: $name" 0 render -q "$name.ray" -o o.png
+done <drawn.txt
+while read -r name; do
+    run "edge: $name" 0 render -q "$name.ray" -o o.png &&
+        if grep -q "^stochray: $name.ray:[0-9]*:[0-9]*: warning: " stderr.txt; then pass; else
+            fail "edge: $name" "no located warning: $(head -c 200 stderr.txt)"; fi
+done <warned.txt
+
 echo "redteam: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -234,6 +234,13 @@ fn run_render(
     confined: Option<&Path>,
 ) -> Result<ExitCode, Error> {
     limits::check_render_options(&args)?;
+    if args.scene == Path::new("-") && !args.scene.exists() {
+        return Err(Error::Usage(
+            "-: scenes are not read from standard input; give the scene's file \
+             (its #includes are found beside it)"
+                .into(),
+        ));
+    }
     let resumed = resume.is_some();
     if !(args.gamma > 0.0 && args.gamma.is_finite()) {
         return Err(Error::Usage(format!(

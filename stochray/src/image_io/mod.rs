@@ -87,6 +87,10 @@ impl OutputFormat {
                 "{}: unknown output format '.{other}' (known: {KNOWN_OUTPUT_EXTENSIONS})",
                 path.display()
             ))),
+            // The shell's and many tools' name for standard output.
+            None if path == Path::new("-") => Err(Error::Usage(format!(
+                "-: images are not written to standard output; name a file ({KNOWN_OUTPUT_EXTENSIONS})"
+            ))),
             None => Err(Error::Usage(format!(
                 "{}: the output file needs an extension that names its format ({KNOWN_OUTPUT_EXTENSIONS})",
                 path.display()
@@ -126,6 +130,14 @@ mod tests {
                 other => panic!("expected a usage error for {name}, got {other:?}"),
             }
         }
+        // `-o -`, asked of standard output, is told so.
+        let message = OutputFormat::from_path(Path::new("-"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.contains("not written to standard output"),
+            "{message}"
+        );
     }
 
     #[test]

@@ -326,9 +326,14 @@ impl Scanner {
             self.stream = None;
             if let Some(error) = error {
                 let message = crate::files::io_message(&error);
+                let what = if self.pos == 0 && self.text.is_empty() {
+                    "the file"
+                } else {
+                    "the rest of the file"
+                };
                 self.read_failure = Some(Error::scene(
                     &self.location(),
-                    format!("cannot read the rest of the file: {message}"),
+                    format!("cannot read {what}: {message}"),
                 ));
             }
         }
@@ -772,6 +777,17 @@ impl TextStream {
                 cut -= 1;
             }
             self.carry = bytes.split_off(cut);
+        }
+        if self.at_start && (bytes.starts_with(&[0xff, 0xfe]) || bytes.starts_with(&[0xfe, 0xff])) {
+            // Read as bytes, every other one a NUL: "expected a statement,
+            // found '�'" at 1:1 said nothing of why.
+            self.error = Some(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                "it is UTF-16 text (it starts with a UTF-16 byte order mark); \
+                 scenes are ASCII or UTF-8: save it as UTF-8",
+            ));
+            self.carry.clear();
+            return false;
         }
         if bytes.is_empty() && finished {
             return false;
@@ -2765,6 +2781,38 @@ mod tests {
                 );
                 assert_eq!(run(streamed.unwrap()), expected, "block {block}: {scene:?}");
             }
+        }
+    }
+
+    /// A scene saved as UTF-16 (Windows Notepad's "Unicode") is refused at
+    /// 1:1 saying so, in either byte order; read as bytes it was "expected a
+    /// statement, found '\u{fffd}'".
+    #[test]
+    fn a_utf16_scene_is_refused_as_utf16() {
+        for mark in [[0xffu8, 0xfe], [0xfe, 0xff]] {
+            let mut bytes = mark.to_vec();
+            for b in "sphere 1 0 0 0\n".bytes() {
+                bytes.extend(if mark[0] == 0xff { [b, 0] } else { [0, b] });
+            }
+            let scanner = Scanner::streaming(
+                Box::new(std::io::Cursor::new(bytes)),
+                Arc::from("s.ray"),
+                STREAM_BLOCK_BYTES,
+            );
+            let mut p = Preprocessor::with_scanner(
+                scanner,
+                "s.ray",
+                Path::new(""),
+                &[],
+                &[],
+                memory_files(&[]),
+            )
+            .unwrap();
+            let error = p.next_token().unwrap_err().to_string();
+            assert!(
+                error.starts_with("s.ray:1:1: cannot read the file: it is UTF-16 text"),
+                "{error}"
+            );
         }
     }
 
