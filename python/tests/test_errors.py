@@ -90,3 +90,24 @@ def test_rayon_num_threads_beyond_the_thread_limit_is_refused(scene_text):
         timeout=60,
     )
     assert "RAYON_NUM_THREADS=100000 is out of range" in done.stdout, done.stderr
+
+
+def test_a_data_file_removed_after_load_is_named_where_the_scene_names_it(tmp_path):
+    # A Scene renders again later; its mesh gone meanwhile was "mesh.obj: No
+    # such file or directory (os error 2)", an OSError naming no statement.
+    (tmp_path / "mesh.obj").write_text("v -1 0 -1\nv 1 0 -1\nv 0 0 1\nf 1 2 3\n")
+    scene = tmp_path / "m.ray"
+    scene.write_text("screen 8 8\neyep 0 -5 0\nlookp 0 0 0\nlight 1 point 0 -5 5\nmesh mesh.obj\n")
+    loaded = stochray.load(scene)
+    (tmp_path / "mesh.obj").unlink()
+    with pytest.raises(stochray.SceneError) as caught:
+        loaded.render()
+    assert caught.value.line == 5, str(caught.value)
+    assert "mesh.obj" in str(caught.value) and "os error" not in str(caught.value)
+
+
+def test_a_time_too_small_to_time_is_refused_in_a_short_line(scene_text):
+    # `{}` of 1e-300 wrote out its 300 zeros.
+    with pytest.raises(ValueError) as caught:
+        stochray.render(scene_text, time=1e-300)
+    assert "1e-300" in str(caught.value) and len(str(caught.value)) < 100, str(caught.value)
