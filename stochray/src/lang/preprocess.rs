@@ -326,9 +326,14 @@ impl Scanner {
             self.stream = None;
             if let Some(error) = error {
                 let message = crate::files::io_message(&error);
+                let what = if self.pos == 0 && self.text.is_empty() {
+                    "the file"
+                } else {
+                    "the rest of the file"
+                };
                 self.read_failure = Some(Error::scene(
                     &self.location(),
-                    format!("cannot read the rest of the file: {message}"),
+                    format!("cannot read {what}: {message}"),
                 ));
             }
         }
@@ -745,25 +750,22 @@ impl TextStream {
     fn read_block(&mut self, text: &mut String) -> bool {
         let mut bytes = std::mem::take(&mut self.carry);
         let kept = bytes.len();
-        bytes.resize(kept + self.block_bytes.max(1), 0);
-        let mut filled = kept;
-        let finished = loop {
-            match self.reader.read(&mut bytes[filled..]) {
-                Ok(0) => break true,
-                Ok(n) => {
-                    filled += n;
-                    if filled == bytes.len() {
-                        break false;
-                    }
-                }
-                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-                Err(e) => {
-                    self.error = Some(e);
-                    break true;
-                }
+        let block = self.block_bytes.max(1);
+        // Read into spare capacity, never zeroed first: a buffer of a whole
+        // block zeroed for each of 100 000 one-line included files was
+        // 200 GB of memset (6 CPU-s before the include limit refused them).
+        // `read_to_end` retries reads that were interrupted and keeps what
+        // it read before an error.
+        let finished = match (&mut self.reader)
+            .take(block as u64)
+            .read_to_end(&mut bytes)
+        {
+            Ok(_) => bytes.len() - kept < block,
+            Err(e) => {
+                self.error = Some(e);
+                true
             }
         };
-        bytes.truncate(filled);
         if !finished {
             // Hold back what the next block may complete.
             let mut cut = match std::str::from_utf8(&bytes) {
@@ -775,6 +777,17 @@ impl TextStream {
                 cut -= 1;
             }
             self.carry = bytes.split_off(cut);
+        }
+        if self.at_start && (bytes.starts_with(&[0xff, 0xfe]) || bytes.starts_with(&[0xfe, 0xff])) {
+            // Read as bytes, every other one a NUL: "expected a statement,
+            // found '�'" at 1:1 said nothing of why.
+            self.error = Some(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                "it is UTF-16 text (it starts with a UTF-16 byte order mark); \
+                 scenes are ASCII or UTF-8: save it as UTF-8",
+            ));
+            self.carry.clear();
+            return false;
         }
         if bytes.is_empty() && finished {
             return false;
@@ -2768,6 +2781,38 @@ mod tests {
                 );
                 assert_eq!(run(streamed.unwrap()), expected, "block {block}: {scene:?}");
             }
+        }
+    }
+
+    /// A scene saved as UTF-16 (Windows Notepad's "Unicode") is refused at
+    /// 1:1 saying so, in either byte order; read as bytes it was "expected a
+    /// statement, found '\u{fffd}'".
+    #[test]
+    fn a_utf16_scene_is_refused_as_utf16() {
+        for mark in [[0xffu8, 0xfe], [0xfe, 0xff]] {
+            let mut bytes = mark.to_vec();
+            for b in "sphere 1 0 0 0\n".bytes() {
+                bytes.extend(if mark[0] == 0xff { [b, 0] } else { [0, b] });
+            }
+            let scanner = Scanner::streaming(
+                Box::new(std::io::Cursor::new(bytes)),
+                Arc::from("s.ray"),
+                STREAM_BLOCK_BYTES,
+            );
+            let mut p = Preprocessor::with_scanner(
+                scanner,
+                "s.ray",
+                Path::new(""),
+                &[],
+                &[],
+                memory_files(&[]),
+            )
+            .unwrap();
+            let error = p.next_token().unwrap_err().to_string();
+            assert!(
+                error.starts_with("s.ray:1:1: cannot read the file: it is UTF-16 text"),
+                "{error}"
+            );
         }
     }
 
