@@ -920,6 +920,10 @@ impl<'a> Integrator<'a> {
         color: &mut Color,
     ) {
         let lights = &self.scene.lights;
+        if frame.surf.translucency >= EPSILON {
+            self.direct_light_through_translucency(frame, time, depth, s, stats, color);
+            return;
+        }
         let Some(draws) = self.light_draws else {
             for (slot, light) in lights.iter().enumerate() {
                 if let Some(seen) = known.get(slot) {
@@ -1000,6 +1004,65 @@ impl<'a> Integrator<'a> {
             };
             if let Some(c) = self.one_light(frame, time, light, u, stats) {
                 *color += c * pick.weight;
+            }
+        }
+    }
+
+    /// [`Integrator::direct_light`] on a translucent surface, as Rayshade's
+    /// `LightRay` shades it: every light in turn, last written first (its
+    /// list of lights is built by prepending), and a light that reaches the
+    /// point from behind adds its translucent term and then scales the
+    /// **whole colour so far** by the translucency — the ambient term and the
+    /// lights already added too, not its own term alone (`shade.c`:
+    /// `ColorScale(surf->translucency, *color, color)`). A light wholly in
+    /// shadow scales nothing. (Rayshade's `area` light is usamp × vsamp lights,
+    /// each scaling; stochray's is one, which scales once.)
+    fn direct_light_through_translucency(
+        &self,
+        frame: &ShadingFrame,
+        time: f32,
+        depth: u32,
+        s: &mut SampleRef,
+        stats: &mut RayStats,
+        color: &mut Color,
+    ) {
+        let surf = frame.surf;
+        for (slot, light) in self.scene.lights.iter().enumerate().rev() {
+            // The dimensions `direct_light` gives the light (shared by the
+            // draws' when lights are drawn).
+            let dim = match self.light_draws {
+                Some(draws) => 1 + slot as u32 % draws,
+                None => slot as u32,
+            };
+            let u = if light.is_soft() {
+                s.get_2d(self.dim(depth, dim))
+            } else {
+                Default::default()
+            };
+            let Some(ls) = light.sample(frame.p, u) else {
+                continue;
+            };
+            let Some(facing) = frame.facing(ls.direction) else {
+                continue;
+            };
+            let Some(lcolor) =
+                self.light_reaching(frame.p, frame.gn, time, &ls, light, surf, stats)
+            else {
+                continue;
+            };
+            match facing {
+                Facing::Front(_) => *color += frame.shade(facing, ls.direction, lcolor),
+                Facing::Behind(cos_theta) => {
+                    let through = phong(
+                        -cos_theta,
+                        -frame.mirror.dot(ls.direction),
+                        lcolor,
+                        surf.translu_color,
+                        surf.body,
+                        surf.translu_exponent,
+                    );
+                    *color = (*color + through) * surf.translucency;
+                }
             }
         }
     }
