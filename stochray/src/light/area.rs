@@ -11,6 +11,11 @@ pub struct AreaLight {
     pub corner: Vec3,
     pub u_edge: Vec3,
     pub v_edge: Vec3,
+    /// How many lights Rayshade makes of it (usamp × vsamp jittered point
+    /// lights, each of that share of the intensity); only a translucent
+    /// surface lit from behind tells them apart from one light
+    /// (`shading::integrator`).
+    pub rayshade_lights: u32,
 }
 
 impl AreaLight {
@@ -25,7 +30,16 @@ impl AreaLight {
             corner,
             u_edge,
             v_edge,
+            rayshade_lights: 1,
         })
+    }
+
+    /// The light Rayshade makes `count` point lights of (at least one).
+    pub fn as_rayshade_lights(self, count: u32) -> AreaLight {
+        AreaLight {
+            rayshade_lights: count.max(1),
+            ..self
+        }
     }
 
     #[inline]

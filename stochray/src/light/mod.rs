@@ -73,9 +73,13 @@ impl Light {
             LightKind::Area {
                 corner,
                 u_edge,
+                u_samples,
                 v_edge,
-                ..
-            } => LightShape::Area(AreaLight::new(corner, u_edge, v_edge)?),
+                v_samples,
+            } => LightShape::Area(
+                AreaLight::new(corner, u_edge, v_edge)?
+                    .as_rayshade_lights(u_samples.saturating_mul(v_samples)),
+            ),
         };
         // A negative intensity is allowed: Rayshade adds every light's term
         // as it is, so a negative light darkens what it reaches.
@@ -87,6 +91,15 @@ impl Light {
             intensity: desc.color,
             casts_shadows: desc.casts_shadows,
         })
+    }
+
+    /// How many lights Rayshade makes of this one: usamp × vsamp for an
+    /// `area` light, else 1.
+    pub fn rayshade_lights(&self) -> u32 {
+        match &self.shape {
+            LightShape::Area(a) => a.rayshade_lights,
+            _ => 1,
+        }
     }
 
     /// Whether this light's answer depends on the sample `u` (if not, one shadow

@@ -1015,8 +1015,9 @@ impl<'a> Integrator<'a> {
     /// **whole colour so far** by the translucency — the ambient term and the
     /// lights already added too, not its own term alone (`shade.c`:
     /// `ColorScale(surf->translucency, *color, color)`). A light wholly in
-    /// shadow scales nothing. (Rayshade's `area` light is usamp × vsamp lights,
-    /// each scaling; stochray's is one, which scales once.)
+    /// shadow scales nothing. Rayshade's `area` light is usamp × vsamp lights,
+    /// each scaling in turn; stochray's one sample of it stands for all of
+    /// them (so all are lit or shadowed together).
     fn direct_light_through_translucency(
         &self,
         frame: &ShadingFrame,
@@ -1061,7 +1062,23 @@ impl<'a> Integrator<'a> {
                         surf.body,
                         surf.translu_exponent,
                     );
-                    *color = (*color + through) * surf.translucency;
+                    // An area light is Rayshade's n lights of 1/n of it, each
+                    // scaling in turn: C·tᵏ … after n, C·tⁿ + (T/n)·(t + … + tⁿ),
+                    // all taken as seen from the one point sampled here.
+                    let t = surf.translucency;
+                    let n = light.rayshade_lights();
+                    if n == 1 {
+                        *color = (*color + through) * t;
+                    } else {
+                        let n_t = t.powi(n.min(i32::MAX as u32) as i32);
+                        // t + t² + … + tⁿ
+                        let sum = if t == 1.0 {
+                            n as f32
+                        } else {
+                            t * (1.0 - n_t) / (1.0 - t)
+                        };
+                        *color = *color * n_t + through * (sum / n as f32);
+                    }
                 }
             }
         }
