@@ -52,7 +52,7 @@ use super::surfaces::Following;
 use super::token::{TokenKind, TokenSource};
 use super::triangle_runs::TriangleRun;
 use crate::error::{Error, Result, SourceLocation, Warning};
-use crate::math::Transform;
+use crate::math::{RayshadeTrans, Transform};
 use crate::math::{Vec2, Vec3};
 use crate::scene::animation::{AnimatedTransform, TimeExpr, TransformStep};
 use crate::scene::description::{CsgOperation, Metaball, ObjectDesc, ShapeDesc};
@@ -324,10 +324,14 @@ impl<S: TokenSource> Parser<S> {
             object.textures.extend(textures);
             // The transforms follow the last texture read.
             let last = object.textures.len() - 1;
-            let (transform, motion) = self.parse_transforms()?;
+            let (transform, motion, exact) = self.parse_transforms_exact()?;
             if !transform.is_identity() || motion.is_some() {
                 object.texture_transforms.resize(last, Transform::IDENTITY);
                 object.texture_transforms.push(transform);
+            }
+            if let Some(exact) = exact {
+                object.texture_turns.resize(last, None);
+                object.texture_turns.push(Some(Box::new(exact)));
             }
             if let Some(motion) = motion {
                 object.texture_motions.resize(last, None);
@@ -342,8 +346,21 @@ impl<S: TokenSource> Parser<S> {
     /// with time the chain is also returned whole (see `scene::animation`), and
     /// the transform is its value at time 0, frame 0.
     pub(super) fn parse_transforms(&mut self) -> Result<(Transform, Option<AnimatedTransform>)> {
+        self.parse_transforms_exact()
+            .map(|(transform, motion, _)| (transform, motion))
+    }
+
+    /// [`Parser::parse_transforms`], and for a constant chain that turns
+    /// (`rotate` or `transform` among its statements) the chain as Rayshade
+    /// composes it in double precision ([`RayshadeTrans`]).
+    pub(super) fn parse_transforms_exact(
+        &mut self,
+    ) -> Result<(Transform, Option<AnimatedTransform>, Option<RayshadeTrans>)> {
         let mut fixed = Transform::IDENTITY;
         let mut steps = Vec::new();
+        // `None` once some statement has no exact form (animated, degenerate).
+        let mut exact = Some(RayshadeTrans::IDENTITY);
+        let mut turns = false;
         // Checked on the token before its word is copied: most objects have
         // no transform at all.
         while self.peek()?.word().is_some_and(|w| TRANSFORMS.contains(&w)) {
@@ -352,6 +369,10 @@ impl<S: TokenSource> Parser<S> {
             let next = match word {
                 "translate" => {
                     let (offset, _) = self.animated_vector("the translation")?;
+                    let wide = constant_wide(&offset);
+                    exact = exact
+                        .zip(wide)
+                        .map(|(e, v)| e.then(&RayshadeTrans::translate(v)));
                     match constant_vector(&offset) {
                         Some(offset) => Ok(Transform::translate(offset)),
                         None => Err(TransformStep::Translate(offset)),
@@ -359,6 +380,10 @@ impl<S: TokenSource> Parser<S> {
                 }
                 "scale" => {
                     let (factors, at) = self.animated_vector("the scale factors")?;
+                    let wide = constant_wide(&factors);
+                    exact = exact
+                        .zip(wide)
+                        .map(|(e, f)| e.then(&RayshadeTrans::scale(f)));
                     match constant_vector(&factors) {
                         // Rayshade's `ScalePropagate` stops ("Degenerate
                         // scale") at a factor within its EPSILON of zero.
@@ -387,6 +412,12 @@ impl<S: TokenSource> Parser<S> {
                 "rotate" => {
                     let (axis, at) = self.animated_vector("the rotation axis")?;
                     let (degrees, _) = self.animated_number("the rotation angle in degrees")?;
+                    turns = true;
+                    let turn = constant_wide(&axis)
+                        .zip(degrees.constant())
+                        .filter(|(a, _)| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt() >= 1e-5)
+                        .and_then(|(a, d)| RayshadeTrans::rotate(a, d));
+                    exact = exact.zip(turn).map(|(e, r)| e.then(&r));
                     match (constant_vector(&axis), degrees.constant()) {
                         // The object is dropped (a number past f32's range).
                         _ if self.far_number.is_some() => Ok(Transform::IDENTITY),
@@ -425,6 +456,15 @@ impl<S: TokenSource> Parser<S> {
                     } else {
                         [0.0; 3].map(TimeExpr::Constant)
                     };
+                    turns = true;
+                    let rows = [&x, &y, &z].map(constant_wide);
+                    let matrix = match (rows, constant_wide(&translation)) {
+                        ([Some(x), Some(y), Some(z)], Some(t)) => {
+                            RayshadeTrans::matrix([x, y, z], t)
+                        }
+                        _ => None,
+                    };
+                    exact = exact.zip(matrix).map(|(e, m)| e.then(&m));
                     match (
                         constant_vector(&x),
                         constant_vector(&y),
@@ -469,7 +509,8 @@ impl<S: TokenSource> Parser<S> {
             }
         }
         if steps.is_empty() {
-            return Ok((fixed, None));
+            let exact = exact.filter(|_| turns && self.far_number.is_none());
+            return Ok((fixed, None, exact));
         }
         if !fixed.is_identity() {
             steps.push(TransformStep::Fixed(fixed));
@@ -478,7 +519,7 @@ impl<S: TokenSource> Parser<S> {
         // Singular at time 0 is allowed (a scale growing from zero); the
         // builder checks the times it renders.
         let at_zero = motion.at(0.0, 0.0).unwrap_or(Transform::IDENTITY);
-        Ok((at_zero, Some(motion)))
+        Ok((at_zero, Some(motion), None))
     }
 
     /// Three animated numbers.
@@ -865,6 +906,11 @@ impl<S: TokenSource> Parser<S> {
 }
 
 /// The vector if all three numbers are constant.
+/// The three constants of `v` as read (in double precision).
+fn constant_wide(v: &[TimeExpr; 3]) -> Option<[f64; 3]> {
+    Some([v[0].constant()?, v[1].constant()?, v[2].constant()?])
+}
+
 fn constant_vector(v: &[TimeExpr; 3]) -> Option<Vec3> {
     Some(Vec3::new(
         v[0].constant()? as f32,
@@ -889,6 +935,31 @@ mod tests {
         parse_str(source, "t.ray", Path::new(""))
             .unwrap_err()
             .to_string()
+    }
+
+    #[test]
+    fn turned_texture_transforms_are_kept_as_rayshade_composes_them() {
+        let scene = parse(
+            "surface m diffuse 1 0 0\n\
+             plane 0 0 0 0 0 1 texture checker m scale 2 2 2 rotate 1 1 0 180\n\
+             plane 0 0 0 0 0 1 texture checker m scale 2 2 2 translate 0 0 1\n\
+             plane 0 0 0 0 0 1 texture checker m rotate 0 0 1 (time)\n",
+        );
+        let turned = scene.objects[0].texture_turns[0].as_deref().unwrap();
+        // scale 2, then the half turn: the inverse halves after turning back,
+        // and keeps the turn's double-precision terms (cos 180° is exactly
+        // -1, n1² = 0.4999999999999999, so the (0, 0) term is -2.2e-16, not 0).
+        let n = 1.0 / 2f64.sqrt();
+        let n_sq = n * n;
+        assert_eq!(turned.trans.m[0][0], 2.0 * (n_sq - (1.0 - n_sq)));
+        assert!(turned.trans.m[0][0] != 0.0);
+        let p = turned
+            .itrans
+            .apply_point(turned.trans.apply_point([0.3, -0.7, 1.1]));
+        assert!((p[0] - 0.3).abs() < 1e-15 && (p[2] - 1.1).abs() < 1e-15);
+        // Nothing kept without a turn, or for an animated chain.
+        assert!(scene.objects[1].texture_turns.is_empty());
+        assert!(scene.objects[2].texture_turns.is_empty());
     }
 
     #[test]

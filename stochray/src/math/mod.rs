@@ -2,11 +2,13 @@
 
 mod lanes;
 mod ray;
+mod rayshade_matrix;
 mod transform;
 mod vec3;
 
 pub use lanes::{F4, M4};
 pub use ray::{Aabb, Ray, RayPacket, PACKET_LANES};
+pub use rayshade_matrix::{RayshadeMatrix, RayshadeTrans};
 pub use transform::Transform;
 pub use vec3::{Color, Vec2, Vec3};
 

@@ -217,6 +217,9 @@ struct PlacedTexture<'a> {
     motion: Option<Arc<AnimatedTransform>>,
     /// Placed inside a moving object, where it is at the opening.
     follows_motion: bool,
+    /// Constant transforms after the texture that turn, as Rayshade composes
+    /// them in double precision.
+    turn: Option<&'a crate::math::RayshadeTrans>,
 }
 
 impl PlacedTexture<'_> {
@@ -333,6 +336,10 @@ impl<'a> ObjectBuilder<'a, '_> {
                 desc,
                 model_to_world: parent.frame,
                 transform,
+                turn: match motion {
+                    Some(_) => None,
+                    None => object.texture_turns.get(i).and_then(|t| t.as_deref()),
+                },
                 motion,
                 follows_motion: parent.in_motion,
             });
@@ -1005,7 +1012,8 @@ impl<'a> ObjectBuilder<'a, '_> {
                     .loader
                     .load(t.desc, &surface_of)?
                     .placed(&t.model_to_world, &t.transform)
-                    .map_err(|message| Error::scene(at, message))?;
+                    .map_err(|message| Error::scene(at, message))?
+                    .with_rayshade_turn(t.turn.map(|turn| &turn.itrans));
                 if let Some(motion) = &t.motion {
                     if self.frame.shutter > 0.0 && motion.varies_within_frame() {
                         let keys = self.shutter_keys(at, motion)?;

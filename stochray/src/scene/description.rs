@@ -11,7 +11,7 @@ use std::sync::Arc;
 use crate::error::SourceLocation;
 use crate::geometry::mesh::MeshData;
 pub use crate::math::Transform;
-use crate::math::{Color, Vec2, Vec3};
+use crate::math::{Color, RayshadeTrans, Vec2, Vec3};
 pub use crate::scene::animation::{AnimatedTransform, AnimationSettings};
 
 #[derive(Clone, Debug)]
@@ -580,6 +580,12 @@ pub struct ObjectDesc {
     /// unless some texture is animated. The builder takes them at each ray's
     /// time, in Rayshade's order (`scene::builder`).
     pub texture_motions: Vec<Option<Arc<AnimatedTransform>>>,
+    /// `texture_turns[i]`: the constant transforms written after
+    /// `textures[i]` as Rayshade composes them in double precision, when
+    /// they turn (`rotate`, `transform`); empty unless some texture is
+    /// turned. A checker reads them on faces lying on its cell boundaries
+    /// (`texture::checker`).
+    pub texture_turns: Vec<Option<Box<RayshadeTrans>>>,
     pub location: SourceLocation,
 }
 
@@ -598,6 +604,7 @@ impl ObjectDesc {
             motion: None,
             texture_transforms: Vec::new(),
             texture_motions: Vec::new(),
+            texture_turns: Vec::new(),
             location,
         }
     }

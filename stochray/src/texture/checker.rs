@@ -39,7 +39,7 @@
 //! point-sampled in z, and takes Rayshade's cell there.
 
 use super::{blend_surfaces, footprint_ellipse, TextureContext, TextureFilter};
-use crate::math::{Transform, Vec3};
+use crate::math::{RayshadeMatrix, Transform, Vec3};
 use crate::shading::Surface;
 
 #[derive(Clone, Debug)]
@@ -73,13 +73,33 @@ impl CheckerTexture {
     /// space (a floor under a turned board) the side of a cell boundary is
     /// the one Rayshade's double-precision point lands on
     /// ([`rayshade_texture_coordinate`]).
+    ///
+    /// With Rayshade's own double-precision matrix (`rayshade_turn`, for
+    /// texture transforms that turn), its point is followed through that
+    /// matrix rather than stochray's f32 one, whose terms of 10⁻⁸ stand
+    /// where Rayshade's are 10⁻¹⁶.
     pub(super) fn apply_placed(
         &self,
         ctx: &TextureContext,
         model: &TextureContext,
         to_texture: &Transform,
+        rayshade_turn: Option<&RayshadeMatrix>,
         surface: &mut Surface,
     ) {
+        if let Some(turn) = rayshade_turn {
+            self.apply_with_exact(ctx, surface, |axis, k| {
+                // Only on k = 0, as below: on other integers this sum puts
+                // a band of a box top z = 2 under `rotate 0 1 0 180` (x >
+                // 0.9, where x·sin 180° passes half an ulp of 2) in the
+                // other cell, which Rayshade's image does not show (round
+                // 11; not understood).
+                let turned = (k == 0.0)
+                    .then(|| rayshade_turned_coordinate(model, to_texture, turn, axis, k))
+                    .flatten();
+                turned.unwrap_or_else(|| exact_in_texture_space(ctx, axis, k))
+            });
+            return;
+        }
         self.apply_with_exact(ctx, surface, |axis, k| {
             // On k = 0 the tiny terms of a turn decide the sign; on other
             // integers they are mostly absorbed by the rounding at k's
@@ -219,6 +239,33 @@ fn rayshade_texture_coordinate(
         q[face_axis] = rayshade_face_coordinate(model.ray_origin, model.ray_dir, face_axis, face);
     }
     Some(q[0] * f64::from(row.x) + q[1] * f64::from(row.y) + q[2] * f64::from(row.z) + offset)
+}
+
+/// [`rayshade_texture_coordinate`] through Rayshade's own double-precision
+/// model → texture matrix `turn` (stochray's `to_texture` only finds the face
+/// that maps to k): the model-space point, with its coordinate across the
+/// face where Rayshade's o + t·d lands, carried by `PointTransform`. `None`
+/// off faces perpendicular to a model axis.
+fn rayshade_turned_coordinate(
+    model: &TextureContext,
+    to_texture: &Transform,
+    turn: &RayshadeMatrix,
+    axis: usize,
+    k: f32,
+) -> Option<f64> {
+    let (n, p) = (model.normal, model.point);
+    let face_axis = (0..3).find(|&b| n[b].abs() > FACE_NORMAL_COS)?;
+    let mut q = [f64::from(p.x), f64::from(p.y), f64::from(p.z)];
+    let along = turn.m[face_axis][axis];
+    let row = to_texture.rows[axis];
+    if along.abs() > 1e-3 * f64::from(row.length()) {
+        // The face's plane as written: our point's coordinate, which lies
+        // within a few f32 ulps of it, rounded to the f32 nearest the plane
+        // k maps back to.
+        let face = ((f64::from(k) - turn.t[axis]) / along) as f32;
+        q[face_axis] = rayshade_face_coordinate(model.ray_origin, model.ray_dir, face_axis, face);
+    }
+    Some(turn.apply_point_axis(q, axis))
 }
 
 /// A surface whose normal is within about 0.8° of an axis counts as a face

@@ -258,6 +258,23 @@ impl Texture {
         })
     }
 
+    /// The texture with Rayshade's double-precision inverse of its own
+    /// (turning) transforms, `model_to_texture`, beside stochray's: a checker
+    /// reads it on faces lying on a cell boundary. Nothing changes for a
+    /// texture without transforms.
+    pub fn with_rayshade_turn(
+        self,
+        model_to_texture: Option<&crate::math::RayshadeMatrix>,
+    ) -> Texture {
+        match (model_to_texture, self.space) {
+            (Some(m), Some(space)) => Texture {
+                space: Some(space.with_rayshade_turn(*m)),
+                ..self
+            },
+            _ => self,
+        }
+    }
+
     /// The texture whose own transforms move while the shutter is open,
     /// evaluated in `space` taken at each hit's time.
     pub fn animated(self, space: AnimatedTextureSpace) -> Texture {
@@ -346,9 +363,13 @@ impl Texture {
             None => {
                 let solid = space.solid(&model);
                 match (&self.pattern, space.model_to_texture()) {
-                    (Pattern::Checker(checker), Some(to_texture)) => {
-                        checker.apply_placed(&solid, &model, to_texture, surface)
-                    }
+                    (Pattern::Checker(checker), Some(to_texture)) => checker.apply_placed(
+                        &solid,
+                        &model,
+                        to_texture,
+                        space.rayshade_turn(),
+                        surface,
+                    ),
                     _ => self.pattern.apply_solid(&solid, surface, &mut model_normal),
                 }
             }

@@ -14,7 +14,7 @@
 //! transforms as the point (u, v, 0).
 
 use crate::geometry::Transform;
-use crate::math::Vec3;
+use crate::math::{RayshadeMatrix, Vec3};
 
 use super::{footprint_ellipse, TextureContext};
 
@@ -186,6 +186,9 @@ pub struct TextureSpace {
     /// Model → texture (the inverse of the texture's own transforms); `None`
     /// for a texture without transforms.
     texture: Option<Frame>,
+    /// The same map as Rayshade computes it in double precision, for a
+    /// texture whose own transforms turn ([`TextureSpace::with_rayshade_turn`]).
+    rayshade_turn: Option<RayshadeMatrix>,
 }
 
 impl TextureSpace {
@@ -201,7 +204,28 @@ impl TextureSpace {
             .map_err(|()| "the enclosing object's transforms are not invertible".to_owned())?;
         let texture = Frame::new(texture_transform)
             .map_err(|()| "the texture's transforms are not invertible".to_owned())?;
-        Ok((model.is_some() || texture.is_some()).then_some(TextureSpace { model, texture }))
+        Ok(
+            (model.is_some() || texture.is_some()).then_some(TextureSpace {
+                model,
+                texture,
+                rayshade_turn: None,
+            }),
+        )
+    }
+
+    /// The space with Rayshade's own double-precision model → texture matrix
+    /// (the inverse it builds of the texture's transforms) beside stochray's.
+    pub fn with_rayshade_turn(self, model_to_texture: RayshadeMatrix) -> TextureSpace {
+        TextureSpace {
+            rayshade_turn: Some(model_to_texture),
+            ..self
+        }
+    }
+
+    /// [`TextureSpace::with_rayshade_turn`]'s matrix, if any.
+    #[inline]
+    pub(super) fn rayshade_turn(&self) -> Option<&RayshadeMatrix> {
+        self.rayshade_turn.as_ref()
     }
 
     /// The context in model space, and the shading normal there.
@@ -319,7 +343,11 @@ impl AnimatedTextureSpace {
             open,
             segments_per_time: (keys.len() - 1) as f32 / shutter,
             keys: keys.into_boxed_slice(),
-            at_open: TextureSpace { model, texture },
+            at_open: TextureSpace {
+                model,
+                texture,
+                rayshade_turn: None,
+            },
         }))
     }
 
@@ -335,6 +363,7 @@ impl AnimatedTextureSpace {
             Ok(texture) => TextureSpace {
                 model: self.model,
                 texture,
+                rayshade_turn: None,
             },
             Err(()) => self.at_open,
         }
