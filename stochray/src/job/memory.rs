@@ -11,10 +11,12 @@ use crate::scene::description::{InputFile, InputKind, ObjectDesc, SceneDescripti
 /// described and as built: 729-988 bytes allocated at the peak of the parse
 /// and the build (spheres to cylinders; a list of one sphere 1 948 for the
 /// two), 534-846 resident over 200 000 of a kind; cylinders 1 040 after the
-/// merges of session 13 (measured by tests/memory_estimate.rs). (1.25 KiB refused 2.5 million spheres under a
-/// 4 GB address-space cap as 3.0 GiB; they took 1.2 GB resident, 1.9 GiB of
-/// address space.)
-const BYTES_PER_OBJECT: u64 = 1088;
+/// merges of session 13, 1 093 (a list of one sphere 2 208 for the two) after
+/// round 11's texture turns, one pointer more in every object's description
+/// (measured by tests/memory_estimate.rs). (1.25 KiB refused 2.5 million
+/// spheres under a 4 GB address-space cap as 3.0 GiB; they took 1.2 GB
+/// resident, 1.9 GiB of address space.)
+const BYTES_PER_OBJECT: u64 = 1120;
 /// A triangle of a run of triangles, or a ball of a blob: 150 bytes
 /// allocated a triangle; 184 and 147 resident (a million-triangle mesh:
 /// 114 MiB resident, 115 MiB of address space beyond an empty scene's).

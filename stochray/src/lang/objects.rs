@@ -330,8 +330,9 @@ impl<S: TokenSource> Parser<S> {
                 object.texture_transforms.push(transform);
             }
             if let Some(exact) = exact {
-                object.texture_turns.resize(last, None);
-                object.texture_turns.push(Some(Box::new(exact)));
+                let turns = object.texture_turns.get_or_insert_with(Default::default);
+                turns.resize(last, None);
+                turns.push(Some(exact));
             }
             if let Some(motion) = motion {
                 object.texture_motions.resize(last, None);
@@ -945,7 +946,7 @@ mod tests {
              plane 0 0 0 0 0 1 texture checker m scale 2 2 2 translate 0 0 1\n\
              plane 0 0 0 0 0 1 texture checker m rotate 0 0 1 (time)\n",
         );
-        let turned = scene.objects[0].texture_turns[0].as_deref().unwrap();
+        let turned = scene.objects[0].texture_turn(0).unwrap();
         // scale 2, then the half turn: the inverse halves after turning back,
         // and keeps the turn's double-precision terms (cos 180° is exactly
         // -1, n1² = 0.4999999999999999, so the (0, 0) term is -2.2e-16, not 0).
@@ -958,8 +959,8 @@ mod tests {
             .apply_point(turned.trans.apply_point([0.3, -0.7, 1.1]));
         assert!((p[0] - 0.3).abs() < 1e-15 && (p[2] - 1.1).abs() < 1e-15);
         // Nothing kept without a turn, or for an animated chain.
-        assert!(scene.objects[1].texture_turns.is_empty());
-        assert!(scene.objects[2].texture_turns.is_empty());
+        assert!(scene.objects[1].texture_turns.is_none());
+        assert!(scene.objects[2].texture_turns.is_none());
     }
 
     #[test]

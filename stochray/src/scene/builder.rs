@@ -338,7 +338,7 @@ impl<'a> ObjectBuilder<'a, '_> {
                 transform,
                 turn: match motion {
                     Some(_) => None,
-                    None => object.texture_turns.get(i).and_then(|t| t.as_deref()),
+                    None => object.texture_turn(i),
                 },
                 motion,
                 follows_motion: parent.in_motion,

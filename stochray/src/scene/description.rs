@@ -583,13 +583,19 @@ pub struct ObjectDesc {
     /// `texture_turns[i]`: the constant transforms written after
     /// `textures[i]` as Rayshade composes them in double precision, when
     /// they turn (`rotate`, `transform`); empty unless some texture is
-    /// turned. A checker reads them on faces lying on its cell boundaries
-    /// (`texture::checker`).
-    pub texture_turns: Vec<Option<Box<RayshadeTrans>>>,
+    /// turned (boxed, so that an object without them grows by one pointer:
+    /// the memory guard counts every object). A checker reads them on faces
+    /// lying on its cell boundaries (`texture::checker`).
+    pub texture_turns: Option<Box<Vec<Option<RayshadeTrans>>>>,
     pub location: SourceLocation,
 }
 
 impl ObjectDesc {
+    /// `texture_turns[i]`, if texture i has one.
+    pub fn texture_turn(&self, i: usize) -> Option<&RayshadeTrans> {
+        self.texture_turns.as_ref()?.get(i)?.as_ref()
+    }
+
     /// An untransformed object without textures.
     pub fn new(
         shape: ShapeDesc,
@@ -604,7 +610,7 @@ impl ObjectDesc {
             motion: None,
             texture_transforms: Vec::new(),
             texture_motions: Vec::new(),
-            texture_turns: Vec::new(),
+            texture_turns: None,
             location,
         }
     }
