@@ -1037,6 +1037,10 @@ impl<'a> Integrator<'a> {
         color: &mut Color,
     ) {
         let lights = &self.scene.lights;
+        if frame.surf.translucency >= EPSILON {
+            self.direct_light_through_translucency(frame, time, depth, s, stats, color);
+            return;
+        }
         let Some(draws) = self.light_draws else {
             for (slot, light) in lights.iter().enumerate() {
                 if let Some(seen) = known.get(slot) {
@@ -1117,6 +1121,82 @@ impl<'a> Integrator<'a> {
             };
             if let Some(c) = self.one_light(frame, time, light, u, stats) {
                 *color += c * pick.weight;
+            }
+        }
+    }
+
+    /// [`Integrator::direct_light`] on a translucent surface, as Rayshade's
+    /// `LightRay` shades it: every light in turn, last written first (its
+    /// list of lights is built by prepending), and a light that reaches the
+    /// point from behind adds its translucent term and then scales the
+    /// **whole colour so far** by the translucency — the ambient term and the
+    /// lights already added too, not its own term alone (`shade.c`:
+    /// `ColorScale(surf->translucency, *color, color)`). A light wholly in
+    /// shadow scales nothing. Rayshade's `area` light is usamp × vsamp lights,
+    /// each scaling in turn; stochray's one sample of it stands for all of
+    /// them (so all are lit or shadowed together).
+    fn direct_light_through_translucency(
+        &self,
+        frame: &ShadingFrame,
+        time: f32,
+        depth: u32,
+        s: &mut SampleRef,
+        stats: &mut RayStats,
+        color: &mut Color,
+    ) {
+        let surf = frame.surf;
+        for (slot, light) in self.scene.lights.iter().enumerate().rev() {
+            // The dimensions `direct_light` gives the light (shared by the
+            // draws' when lights are drawn).
+            let dim = match self.light_draws {
+                Some(draws) => 1 + slot as u32 % draws,
+                None => slot as u32,
+            };
+            let u = if light.is_soft() {
+                s.get_2d(self.dim(depth, dim))
+            } else {
+                Default::default()
+            };
+            let Some(ls) = light.sample(frame.p, u) else {
+                continue;
+            };
+            let Some(facing) = frame.facing(ls.direction) else {
+                continue;
+            };
+            let Some(lcolor) =
+                self.light_reaching(frame.p, frame.gn, time, &ls, light, surf, stats)
+            else {
+                continue;
+            };
+            match facing {
+                Facing::Front(_) => *color += frame.shade(facing, ls.direction, lcolor),
+                Facing::Behind(cos_theta) => {
+                    let through = phong(
+                        -cos_theta,
+                        -frame.mirror.dot(ls.direction),
+                        lcolor,
+                        surf.translu_color,
+                        surf.body,
+                        surf.translu_exponent,
+                    );
+                    // An area light is Rayshade's n lights of 1/n of it, each
+                    // scaling in turn: C·tᵏ … after n, C·tⁿ + (T/n)·(t + … + tⁿ),
+                    // all taken as seen from the one point sampled here.
+                    let t = surf.translucency;
+                    let n = light.rayshade_lights();
+                    if n == 1 {
+                        *color = (*color + through) * t;
+                    } else {
+                        let n_t = t.powi(n.min(i32::MAX as u32) as i32);
+                        // t + t² + … + tⁿ
+                        let sum = if t == 1.0 {
+                            n as f32
+                        } else {
+                            t * (1.0 - n_t) / (1.0 - t)
+                        };
+                        *color = *color * n_t + through * (sum / n as f32);
+                    }
+                }
             }
         }
     }
