@@ -1320,6 +1320,10 @@ fn count_primitives_up_to(object: &ObjectDesc, limit: usize) -> usize {
         }
         ShapeDesc::Instance { object, .. } => count_primitives_up_to(object, limit),
         ShapeDesc::TriangleList(list) => list.mesh.triangles.len(),
+        // A mesh file's triangles are not known before it is read: counted
+        // as many, so a body holding one is shared, never copied (each copy
+        // read the file again and built its own mesh and tree).
+        ShapeDesc::Mesh { .. } => limit,
         _ => 1,
     }
 }
@@ -2148,6 +2152,37 @@ mod tests {
     /// times stands for 2^40 triangles and is built (each level one shared
     /// group); doubled 40 times, 2^41, it is refused at the instance that
     /// went past (the parser let both through: 2^39 and 2^40 "primitives").
+    /// Three instances of a body holding a mesh file share one built mesh:
+    /// none is a copy of its own (which read the file once an instance).
+    #[test]
+    fn instances_of_a_mesh_file_share_one_mesh() {
+        let dir =
+            std::env::temp_dir().join(format!("stochray-build-shared-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("one.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+        let source = "name o0 mesh one.obj\nobject o0 translate 2 0 0\n\
+            object o0 translate 4 0 0\nobject o0 scale 2 2 2 translate 8 0 0\n";
+        let desc = crate::lang::parse_str(source, "t.ray", &dir).unwrap();
+        let (s, _) = build(&desc).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        let shapes = s.geometry.shapes();
+        assert_eq!(shapes.len(), 3);
+        assert!(
+            shapes.iter().all(|shape| !matches!(shape, Shape::Mesh(_))),
+            "every instance is a placed shared group, not a mesh of its own"
+        );
+        // The shared body still draws at each place: the triangle's corner
+        // (0.25, 0.25) moved by each instance's transform.
+        let hit_at = |x: f32| {
+            let ray = Ray::new(Vec3::new(x, 0.25, 5.0), -Vec3::Z);
+            s.geometry.closest_hit(&ray, 0.0, f32::INFINITY).is_some()
+        };
+        for x in [2.25, 4.25, 8.5] {
+            assert!(hit_at(x), "x = {x}");
+        }
+        assert!(!hit_at(6.5), "nothing between the second and third");
+    }
+
     #[test]
     fn instanced_meshes_count_their_triangles_against_the_limit() {
         let dir =
