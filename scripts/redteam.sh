@@ -94,6 +94,18 @@ check() {
     run "$@" && pass
 }
 
+# check_within SECONDS NAME BEFORE ARGS...: run expecting exit 0, and count a
+# pass only if it took at most SECONDS of wall time (BEFORE: what it took
+# before the fix, for the message).
+check_within() {
+    local seconds=$1 name=$2 before=$3 start
+    shift 3
+    start=$(date +%s)
+    run "$name" 0 "$@" || return 1
+    if [ $(($(date +%s) - start)) -le "$seconds" ]; then pass; else
+        fail "$name" "took $(($(date +%s) - start)) s (was $before)"; fi
+}
+
 # interrupted_checkpoint [OPTIONS...]: s.ray (a render of some seconds) and
 # ck.exr, the checkpoint it wrote with OPTIONS before a SIGINT stopped it
 # (none if it wrote none).
@@ -1427,10 +1439,7 @@ with open("parts.obj", "w") as f:
 EOF2
 for mesh in face.obj copies.ply parts.obj; do
     printf 'screen 32 32\neyep 0 0 5\nlookp 0 0 0\nup 0 1 0\nlight 1 point 0 0 5\nmesh %s\n' "$mesh" >"$mesh.ray"
-    start=$(date +%s)
-    run "slow geometry: $mesh" 0 render -q "$mesh.ray" -o "$mesh.png" --threads 1 &&
-        if [ $(($(date +%s) - start)) -le 10 ]; then pass; else
-            fail "slow geometry: $mesh" "took $(($(date +%s) - start)) s (was 10-25 s)"; fi
+    check_within 10 "slow geometry: $mesh" "10-25 s" render -q "$mesh.ray" -o "$mesh.png" --threads 1
 done
 # A render killed by SIGKILL leaves its lock file; the next run takes the
 # lock (flock: the kernel let go of it), finishes, and removes it.
@@ -1560,10 +1569,8 @@ with open("parts.obj", "w") as f:
     f.writelines(f"g p{i}\nusemtl m{i}\nf 1 2 3\n" for i in range(n))
 EOF2
 printf 'screen 32 32\neyep 0 0 5\nlookp 0 0 0\nup 0 1 0\nlight 1 point 0 0 5\nmesh parts.obj\n' >s.ray
-start=$(date +%s)
-run "50 000 coincident parts of their own materials" 0 render -q s.ray -o o.png --threads 1 &&
-    if [ $(($(date +%s) - start)) -le 10 ]; then pass; else
-        fail "50 000 coincident parts" "took $(($(date +%s) - start)) s (was 34 CPU s)"; fi
+check_within 10 "50 000 coincident parts of their own materials" "34 CPU s" \
+    render -q s.ray -o o.png --threads 1
 # Instances of instances, each level doubling the last: 63 levels stood for
 # 2^64 overlapping spheres and never finished; more than 2^40 are refused
 # (o0 holds two spheres: o40 stands for 2^41).
@@ -1704,10 +1711,8 @@ with open("parts.obj", "w") as f:
     f.writelines(f"g p{i}\nusemtl m{i}\nf 1 2 3\nf {4 + 3 * i} {5 + 3 * i} {6 + 3 * i}\n" for i in range(n))
 EOF2
 printf 'screen 32 32\neyep 0 0 5\nlookp 0 0 0\nup 0 1 0\nlight 1 point 0 0 5\nmesh parts.obj\n' >s.ray
-start=$(date +%s)
-run "50 000 parts of a copy and a triangle of their own" 0 render -q s.ray -o o.png --threads 1 &&
-    if [ $(($(date +%s) - start)) -le 10 ]; then pass; else
-        fail "50 000 parts of a copy and a triangle" "took $(($(date +%s) - start)) s (was over 33 CPU s)"; fi
+check_within 10 "50 000 parts of a copy and a triangle of their own" "over 33 CPU s" \
+    render -q s.ray -o o.png --threads 1
 # A two-triangle mesh doubled 40 times through named instances: 2^41
 # triangles, which the parser's count (a mesh as one primitive) let
 # through as 2^40; refused at an instance.
@@ -1796,10 +1801,7 @@ import sys
 with open("s.ray", "w") as f:
     f.write('#include "leaf.ray"\n' * 99999 + sys.argv[1] + "\n")
 EOF2
-start=$(date +%s)
-run "99 999 includes of a small file" 0 render -q s.ray -o o.png &&
-    if [ $(($(date +%s) - start)) -le 10 ]; then pass; else
-        fail "99 999 includes" "took $(($(date +%s) - start)) s (was 6.5 CPU s)"; fi
+check_within 10 "99 999 includes of a small file" "6.5 CPU s" render -q s.ray -o o.png
 # Floods of warnings: 100 000 missing material libraries, 200 000 malformed
 # #defines, each printed on a line of its own; now the first 100, then one
 # line of how many more and where the last was (-v shows all).

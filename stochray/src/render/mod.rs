@@ -855,6 +855,33 @@ mod tests {
         surface floor ambient 0.1 0.1 0.1 diffuse 0.7 0.7 0.7\n\
         sphere red 1 -1.5 0 1\nsphere chrome 0.8 1.2 0.5 0.8\nplane floor 0 0 0 0 0 1\n";
 
+    /// The scene's image traced in camera packets equals the one traced a
+    /// ray at a time (the AOV path), bit for bit, and is not flat.
+    fn assert_packets_trace_as_single_rays(scene: &Scene) {
+        let render_with = |aovs: bool| {
+            let config = RenderConfig {
+                threads: 1,
+                aovs,
+                ..RenderConfig::default()
+            };
+            render(scene, &config, &|_| {}).unwrap().image
+        };
+        let (packets, singly) = (render_with(false), render_with(true));
+        let bits = |image: &RgbImage| {
+            image
+                .pixels
+                .iter()
+                .flat_map(|c| [c.x.to_bits(), c.y.to_bits(), c.z.to_bits()])
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&packets), bits(&singly));
+        let first = packets.pixels[0];
+        assert!(
+            packets.pixels.iter().any(|&c| c != first),
+            "a flat image tests nothing"
+        );
+    }
+
     /// Camera packets (and their shadow rays traced four at a time) shade
     /// every lane as a single ray: the image equals the one traced a ray at
     /// a time (the AOV path), bit for bit. Five lights (one past the
@@ -875,28 +902,7 @@ mod tests {
             box red 0.5 -0.5 0 1.5 0.5 1\ncylinder floor 0.3 0 1 0 0 1 1.6\n\
             disc sheet 0.9 -2.2 1.5 1.2 0 1 -0.3\nplane floor 0 0 0 0 0 1\n",
         );
-        let render_with = |aovs: bool| {
-            let config = RenderConfig {
-                threads: 1,
-                aovs,
-                ..RenderConfig::default()
-            };
-            render(&scene, &config, &|_| {}).unwrap().image
-        };
-        let (packets, singly) = (render_with(false), render_with(true));
-        let bits = |image: &RgbImage| {
-            image
-                .pixels
-                .iter()
-                .flat_map(|c| [c.x.to_bits(), c.y.to_bits(), c.z.to_bits()])
-                .collect::<Vec<_>>()
-        };
-        assert_eq!(bits(&packets), bits(&singly));
-        let first = packets.pixels[0];
-        assert!(
-            packets.pixels.iter().any(|&c| c != first),
-            "a flat image tests nothing"
-        );
+        assert_packets_trace_as_single_rays(&scene);
     }
 
     /// The packets' inline shading (every light answered by the packet, no
@@ -919,28 +925,7 @@ mod tests {
             box pale 0.5 -0.5 0 1.5 0.5 1\ncylinder floor 0.3 0 1 0 0 1 1.6\n\
             disc pale 0.9 -2.2 1.5 1.2 0 1 -0.3\nplane floor 0 0 0 0 0 1\n",
         );
-        let render_with = |aovs: bool| {
-            let config = RenderConfig {
-                threads: 1,
-                aovs,
-                ..RenderConfig::default()
-            };
-            render(&scene, &config, &|_| {}).unwrap().image
-        };
-        let (packets, singly) = (render_with(false), render_with(true));
-        let bits = |image: &RgbImage| {
-            image
-                .pixels
-                .iter()
-                .flat_map(|c| [c.x.to_bits(), c.y.to_bits(), c.z.to_bits()])
-                .collect::<Vec<_>>()
-        };
-        assert_eq!(bits(&packets), bits(&singly));
-        let first = packets.pixels[0];
-        assert!(
-            packets.pixels.iter().any(|&c| c != first),
-            "a flat image tests nothing"
-        );
+        assert_packets_trace_as_single_rays(&scene);
     }
 
     #[test]
