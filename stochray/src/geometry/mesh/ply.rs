@@ -286,9 +286,19 @@ fn read_header(bytes: &[u8]) -> Result<(Format, Vec<Element>, usize, usize), Ply
                         ["list", count, item, name] => Property {
                             name: name.to_string(),
                             kind: PropertyKind::List {
-                                count: Scalar::parse(count)
-                                    .filter(|s| s.is_integer())
-                                    .ok_or_else(|| bad_type(count))?,
+                                count: match Scalar::parse(count) {
+                                    Some(scalar) if scalar.is_integer() => scalar,
+                                    Some(_) => {
+                                        return Err(header_error(
+                                            line_number,
+                                            format!(
+                                                "a list's count must be of an integer type, \
+                                                 not '{count}'"
+                                            ),
+                                        ))
+                                    }
+                                    None => return Err(bad_type(count)),
+                                },
                                 item: Scalar::parse(item).ok_or_else(|| bad_type(item))?,
                             },
                         },
@@ -772,6 +782,14 @@ mod tests {
         assert!(e.message.contains("vertex 9"), "{e:?}");
         let bad_type = ASCII_SQUARE.replace("property float y", "property real y");
         assert_eq!(read(bad_type.as_bytes()).unwrap_err().place, Place::Line(6));
+        // A list counted by a float: a type PLY has, but not for a count.
+        let float_count = ASCII_SQUARE.replace("property list uchar", "property list float");
+        let e = read(float_count.as_bytes()).unwrap_err();
+        assert!(
+            e.message
+                .contains("must be of an integer type, not 'float'"),
+            "{e:?}"
+        );
         let not_ply = read(b"solid cube\n").unwrap_err();
         assert_eq!(not_ply.place, Place::Line(1));
         let bytes = binary_square(false);
