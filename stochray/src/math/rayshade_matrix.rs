@@ -22,6 +22,16 @@ impl RayshadeMatrix {
         t: [0.0; 3],
     };
 
+    /// stochray's f32 transform carried in double (its rows are this
+    /// matrix's columns), for the same sums where Rayshade's own was not kept.
+    pub fn of(transform: &crate::math::Transform) -> RayshadeMatrix {
+        let rows = &transform.rows;
+        RayshadeMatrix {
+            m: std::array::from_fn(|i| std::array::from_fn(|j| f64::from(rows[j][i]))),
+            t: std::array::from_fn(|j| f64::from(transform.translation[j])),
+        }
+    }
+
     /// `PointTransform`, in its order of operations.
     #[inline]
     pub fn apply_point(&self, p: [f64; 3]) -> [f64; 3] {

@@ -282,17 +282,23 @@ impl<'s> ShadingFrame<'s> {
                 surf.specular,
                 surf.specpow,
             ),
-            Facing::Behind(cos_theta) => {
-                phong(
-                    -cos_theta,
-                    -self.mirror.dot(dir),
-                    lcolor,
-                    surf.translu_color,
-                    surf.body,
-                    surf.translu_exponent,
-                ) * surf.translucency
-            }
+            Facing::Behind(cos_theta) => self.through(cos_theta, dir, lcolor) * surf.translucency,
         }
+    }
+
+    /// The translucent lobe of a light reaching the point from behind
+    /// (`cos_theta` of [`Facing::Behind`]), before the translucency scales it.
+    #[inline(always)]
+    fn through(&self, cos_theta: f32, dir: Vec3, lcolor: Color) -> Color {
+        let surf = self.surf;
+        phong(
+            -cos_theta,
+            -self.mirror.dot(dir),
+            lcolor,
+            surf.translu_color,
+            surf.body,
+            surf.translu_exponent,
+        )
     }
 }
 
@@ -1171,14 +1177,7 @@ impl<'a> Integrator<'a> {
             match facing {
                 Facing::Front(_) => *color += frame.shade(facing, ls.direction, lcolor),
                 Facing::Behind(cos_theta) => {
-                    let through = phong(
-                        -cos_theta,
-                        -frame.mirror.dot(ls.direction),
-                        lcolor,
-                        surf.translu_color,
-                        surf.body,
-                        surf.translu_exponent,
-                    );
+                    let through = frame.through(cos_theta, ls.direction, lcolor);
                     // An area light is Rayshade's n lights of 1/n of it, each
                     // scaling in turn: C·tᵏ … after n, C·tⁿ + (T/n)·(t + … + tⁿ),
                     // all taken as seen from the one point sampled here.

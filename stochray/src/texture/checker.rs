@@ -86,28 +86,22 @@ impl CheckerTexture {
         rayshade_turn: Option<&RayshadeMatrix>,
         surface: &mut Surface,
     ) {
-        if let Some(turn) = rayshade_turn {
-            self.apply_with_exact(ctx, surface, |axis, k| {
-                // Only on k = 0, as below: on other integers this sum puts
-                // a band of a box top z = 2 under `rotate 0 1 0 180` (x >
-                // 0.9, where x·sin 180° passes half an ulp of 2) in the
-                // other cell, which Rayshade's image does not show (round
-                // 11; not understood).
-                let turned = (k == 0.0)
-                    .then(|| rayshade_turned_coordinate(model, to_texture, turn, axis, k))
-                    .flatten();
-                turned.unwrap_or_else(|| exact_in_texture_space(ctx, axis, k))
-            });
-            return;
-        }
         self.apply_with_exact(ctx, surface, |axis, k| {
             // On k = 0 the tiny terms of a turn decide the sign; on other
             // integers they are mostly absorbed by the rounding at k's
             // magnitude, and the texture-space rule matches the oracle
             // better (a box top z = 2 under `rotate 0 1 0 180`: 52 dB with
-            // it, 20 dB with the double-precision sum; not understood yet).
+            // it, 20 dB with the double-precision sum, through either
+            // matrix: x·sin 180° passes half an ulp of 2 for x > 0.9; not
+            // understood yet). Off boundary 0 and off faces perpendicular to
+            // a model axis, Rayshade's point in texture space.
             let turned = (k == 0.0)
-                .then(|| rayshade_texture_coordinate(model, to_texture, axis, k))
+                .then(|| {
+                    let matrix = rayshade_turn
+                        .copied()
+                        .unwrap_or_else(|| RayshadeMatrix::of(to_texture));
+                    rayshade_texture_coordinate(model, &matrix, to_texture, axis, k)
+                })
                 .flatten();
             turned.unwrap_or_else(|| exact_in_texture_space(ctx, axis, k))
         });
@@ -211,9 +205,11 @@ fn exact_in_texture_space(ctx: &TextureContext, axis: usize, k: f32) -> f64 {
 /// Coordinate `axis` of the texture-space point as Rayshade computes it, in
 /// double precision, when ours lies on the integer k, at a hit on a face
 /// perpendicular to an axis b of model space: the model-space point carried
-/// by the model-to-texture transform (`PointTransform`: x·m₀ + y·m₁ + z·m₂ +
+/// by the model-to-texture `matrix` (`PointTransform`: x·m₀ + y·m₁ + z·m₂ +
 /// t, in that order), with coordinate b where Rayshade's o + t·d lands on
-/// the face ([`rayshade_face_coordinate`]). The face is the one this
+/// the face ([`rayshade_face_coordinate`]). `matrix` is Rayshade's own
+/// where the texture's transforms turn (kept from the parser), else
+/// stochray's `to_texture` carried in double. The face is the one this
 /// coordinate maps to k (its plane b = (k − t)/m_b, the number written in
 /// the file, rounded to it); our own hit point is a few ulps off it. Under a
 /// turn the coordinate is then a sum of that roundoff and terms as small as
@@ -222,50 +218,25 @@ fn exact_in_texture_space(ctx: &TextureContext, axis: usize, k: f32) -> f64 {
 /// and the other where y < 0). `None` off such faces.
 fn rayshade_texture_coordinate(
     model: &TextureContext,
+    matrix: &RayshadeMatrix,
     to_texture: &Transform,
     axis: usize,
     k: f32,
 ) -> Option<f64> {
     let (n, p) = (model.normal, model.point);
     let face_axis = (0..3).find(|&b| n[b].abs() > FACE_NORMAL_COS)?;
-    let row = to_texture.rows[axis];
-    let offset = f64::from(to_texture.translation[axis]);
     let mut q = [f64::from(p.x), f64::from(p.y), f64::from(p.z)];
-    let along = f64::from(row[face_axis]);
+    let along = matrix.m[face_axis][axis];
     // Only where the face itself brings the coordinate to k: otherwise it
     // lies on k along a line of the face, and our point is as good as any.
-    if along.abs() > 1e-3 * f64::from(row.length()) {
-        let face = ((f64::from(k) - offset) / along) as f32;
-        q[face_axis] = rayshade_face_coordinate(model.ray_origin, model.ray_dir, face_axis, face);
-    }
-    Some(q[0] * f64::from(row.x) + q[1] * f64::from(row.y) + q[2] * f64::from(row.z) + offset)
-}
-
-/// [`rayshade_texture_coordinate`] through Rayshade's own double-precision
-/// model → texture matrix `turn` (stochray's `to_texture` only finds the face
-/// that maps to k): the model-space point, with its coordinate across the
-/// face where Rayshade's o + t·d lands, carried by `PointTransform`. `None`
-/// off faces perpendicular to a model axis.
-fn rayshade_turned_coordinate(
-    model: &TextureContext,
-    to_texture: &Transform,
-    turn: &RayshadeMatrix,
-    axis: usize,
-    k: f32,
-) -> Option<f64> {
-    let (n, p) = (model.normal, model.point);
-    let face_axis = (0..3).find(|&b| n[b].abs() > FACE_NORMAL_COS)?;
-    let mut q = [f64::from(p.x), f64::from(p.y), f64::from(p.z)];
-    let along = turn.m[face_axis][axis];
-    let row = to_texture.rows[axis];
-    if along.abs() > 1e-3 * f64::from(row.length()) {
+    if along.abs() > 1e-3 * f64::from(to_texture.rows[axis].length()) {
         // The face's plane as written: our point's coordinate, which lies
         // within a few f32 ulps of it, rounded to the f32 nearest the plane
         // k maps back to.
-        let face = ((f64::from(k) - turn.t[axis]) / along) as f32;
+        let face = ((f64::from(k) - matrix.t[axis]) / along) as f32;
         q[face_axis] = rayshade_face_coordinate(model.ray_origin, model.ray_dir, face_axis, face);
     }
-    Some(turn.apply_point_axis(q, axis))
+    Some(matrix.apply_point_axis(q, axis))
 }
 
 /// A surface whose normal is within about 0.8° of an axis counts as a face
@@ -542,8 +513,14 @@ mod tests {
                 ..model
             };
             let point = rayshade_side_of_boundaries_along(texture.point, |axis, k| {
-                rayshade_texture_coordinate(&model, &to_texture, axis, k)
-                    .unwrap_or_else(|| exact_in_texture_space(&texture, axis, k))
+                rayshade_texture_coordinate(
+                    &model,
+                    &RayshadeMatrix::of(&to_texture),
+                    &to_texture,
+                    axis,
+                    k,
+                )
+                .unwrap_or_else(|| exact_in_texture_space(&texture, axis, k))
             });
             assert_eq!(is_other(point), rayshade_is_other(rayshade), "{target:?}");
             if rayshade[1] > 0.0 {
