@@ -275,3 +275,62 @@ fn hits_past_rayshades_far_away_are_misses() {
         assert_eq!(lit, 0, "sky of radius {radius:e}: {lit} pixels lit");
     }
 }
+
+/// Three overlapping balls (a space-filling molecule's atoms) lit from the
+/// side so that each shadows its neighbour near where they meet, written in
+/// units of `unit`, seen from straight above.
+fn atoms_image(unit: f64) -> stochray::image_io::RgbImage {
+    let s = |v: f64| v * unit;
+    let source = format!(
+        "screen 32 32\nsamples 2\neyep 0 0 {}\nlookp 0 0 0\nup 0 1 0\nfov 40\n\
+         light 1 directional 1 0.3 0.6\n\
+         surface white ambient 0.2 0.2 0.2 diffuse 0.8 0.8 0.8\n\
+         sphere white {} {} 0 0\nsphere white {} {} {} {}\nsphere white {} {} {} {}\n",
+        s(12.0),
+        s(1.6),
+        s(-1.2),
+        s(1.6),
+        s(1.2),
+        s(0.3),
+        s(0.2),
+        s(1.2),
+        s(0.2),
+        s(1.8),
+        s(-0.5),
+    );
+    let desc = stochray::lang::parse_str(&source, "atoms.ray", Path::new("")).unwrap();
+    let (scene, _) = build_frame(&desc, desc.animation.first()).unwrap();
+    render(&scene, &RenderConfig::default(), &|_| {})
+        .unwrap()
+        .image
+}
+
+/// A scene in units of 10⁻² or 10⁻⁴ is the scene in units of 1, scaled: every
+/// pixel must shade alike (Rayshade 4.0.6 draws such a molecule in 10⁻⁴ as in
+/// 1: 59.9 dB between its two images). Before, secondary rays started at least
+/// 10⁻⁴ off the surface, more than half an atom's radius at 10⁻⁴, and the
+/// shadows near the atoms' contacts were lost (18 of these 1024 pixels).
+/// 0.05 is about 13 of 255 levels: far above the few ulps by which the same
+/// rays round differently at another scale, far below a lost shadow (0.8).
+#[test]
+fn a_molecule_in_small_units_shades_as_in_units_of_one() {
+    let reference = atoms_image(1.0);
+    for unit in [1e-2, 1e-4] {
+        let image = atoms_image(unit);
+        let mut off = Vec::new();
+        for y in 0..32 {
+            for x in 0..32 {
+                let (a, b) = (reference.pixel(x, y).y, image.pixel(x, y).y);
+                if (a - b).abs() > 0.05 {
+                    off.push((x, y, a, b));
+                }
+            }
+        }
+        assert!(
+            off.is_empty(),
+            "units of {unit:e}: {} pixels differ, e.g. {:?}",
+            off.len(),
+            &off[..off.len().min(4)]
+        );
+    }
+}

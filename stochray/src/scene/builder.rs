@@ -164,17 +164,22 @@ pub fn build_frame(desc: &SceneDescription, frame: FrameTime) -> Result<(Scene, 
     // With `shadowtransp` turned off, transparent shapes cast opaque shadows.
     let has_transparency = desc.image.shadow_transparency && parts.iter().any(|p| !p.opaque);
     let shapes: Vec<Shape> = parts.into_iter().map(|p| p.shape).collect();
+    let geometry = Accelerator::new(shapes);
+    let bounds = geometry.bounds();
+    let extent = bounds.min.abs().max(bounds.max.abs()).max_component();
+    let offset_scale = crate::math::offset_scale(extent, view.eye.abs().max_component());
     let scene = Scene {
         camera,
         settings,
         ambient: desc.ambient,
         lights,
-        geometry: Accelerator::new(shapes),
+        geometry,
         materials,
         shape_material,
         has_transparency,
         atmosphere: crate::shading::Atmosphere::new(&desc.atmosphere),
         origin,
+        offset_scale,
     };
     Ok((scene, warnings))
 }

@@ -54,6 +54,10 @@ pub struct Scene {
     /// a scene position `p` is the description's `p + origin` (see the
     /// builder's `world_origin`).
     pub origin: Vec3,
+    /// The least scale of secondary rays' offsets (`math::offset_scale`): 1,
+    /// or the scene's own size when everything in it, the eye too, lies within
+    /// a unit of the origin.
+    pub offset_scale: f32,
 }
 
 impl Scene {

@@ -560,11 +560,11 @@ impl<'a> Integrator<'a> {
                 }
                 let dir = ls.shadow_direction;
                 shadow_rays[i] = Ray {
-                    origin: offset_origin(frame.p, frame.gn, dir),
+                    origin: offset_origin(frame.p, frame.gn, dir, scene.offset_scale),
                     dir,
                     time: rays[i].time,
                 };
-                t_max[i] = shadow_reach(frame.p, ls.shadow_distance);
+                t_max[i] = shadow_reach(frame.p, ls.shadow_distance, scene.offset_scale);
                 // Shaded ahead: most shadow rays get through.
                 known[i].light[slot] = frame.shade(facing, ls.direction, ls.intensity);
                 active |= 1 << i;
@@ -888,7 +888,7 @@ impl<'a> Integrator<'a> {
             }
             *budget -= 1;
             let r = Ray {
-                origin: offset_origin(point.point, point.gn, dir),
+                origin: offset_origin(point.point, point.gn, dir, self.scene.offset_scale),
                 dir,
                 time: ray.time,
             };
@@ -1019,7 +1019,7 @@ impl<'a> Integrator<'a> {
                     },
                 };
                 let r = Ray {
-                    origin: offset_origin(p, gn, dir),
+                    origin: offset_origin(p, gn, dir, self.scene.offset_scale),
                     dir,
                     time: ray.time,
                 };
@@ -1319,7 +1319,7 @@ impl<'a> Integrator<'a> {
         child.media = media;
         stats.refracted += 1;
         let r = Ray {
-            origin: offset_origin(p, gn, dir),
+            origin: offset_origin(p, gn, dir, self.scene.offset_scale),
             dir,
             time: ray.time,
         };
@@ -1356,11 +1356,11 @@ impl<'a> Integrator<'a> {
         let scene = self.scene;
         let dir = ls.shadow_direction;
         let ray = Ray {
-            origin: offset_origin(p, gn, dir),
+            origin: offset_origin(p, gn, dir, self.scene.offset_scale),
             dir,
             time,
         };
-        let t_max = shadow_reach(p, ls.shadow_distance);
+        let t_max = shadow_reach(p, ls.shadow_distance, scene.offset_scale);
         if !scene.has_transparency {
             return (!scene.geometry.any_hit(&ray, 0.0, t_max, |_| true)).then_some(ls.intensity);
         }
@@ -1421,8 +1421,8 @@ pub fn refract(dir: Vec3, n: Vec3, cos_i: f32, eta: f32) -> Option<Vec3> {
 
 /// Start a secondary ray just off the surface, on the side it travels to.
 #[inline]
-fn offset_origin(p: Vec3, gn: Vec3, dir: Vec3) -> Vec3 {
-    let (eps, far_eps) = ray_epsilon_parts(p);
+fn offset_origin(p: Vec3, gn: Vec3, dir: Vec3, small_scale: f32) -> Vec3 {
+    let (eps, far_eps) = ray_epsilon_parts(p, small_scale);
     let off_surface = if dir.dot(gn) >= 0.0 {
         p + gn * eps
     } else {
@@ -1442,8 +1442,8 @@ fn offset_origin(p: Vec3, gn: Vec3, dir: Vec3) -> Vec3 {
 /// rounding (64 units there) of what stands behind it, such as a floor 10
 /// units below it (the whole sky was in shadow). Near the origin: `distance`.
 #[inline]
-fn shadow_reach(p: Vec3, distance: f32) -> f32 {
-    let (_, far_eps) = ray_epsilon_parts(p);
+fn shadow_reach(p: Vec3, distance: f32, small_scale: f32) -> f32 {
+    let (_, far_eps) = ray_epsilon_parts(p, small_scale);
     if far_eps > 0.0 {
         (distance - 2.0 * far_eps).max(0.0)
     } else {

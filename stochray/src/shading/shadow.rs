@@ -79,7 +79,7 @@ impl Filter {
         if self.light.max_component() < EPSILON {
             return None;
         }
-        self.t_min = hit.t + ray_epsilon(ray.at(hit.t));
+        self.t_min = hit.t + ray_epsilon(ray.at(hit.t), scene.offset_scale);
         Some(())
     }
 }
