@@ -58,7 +58,7 @@ def small_glass(path, u):
         return " ".join("%g" % (c * u) for c in v)
     with open(path, "w") as f:
         f.write("/* a modeller's export in metres of a scene measured in millimetres */\n")
-        f.write("screen 96 72\neyep %s\nlookp %s\nup 0 0 1\nfov 40\n" % (s(0, -8, 3), s(0, 0, 1)))
+        f.write("screen 80 60\neyep %s\nlookp %s\nup 0 0 1\nfov 40\n" % (s(0, -8, 3), s(0, 0, 1)))
         f.write("light 0.8 point %s\nlight 0.4 point %s\nlight 0.2 ambient\n" % (s(4, -5, 7), s(-4, -3, 6)))
         f.write("surface glass ambient 0 0 0 diffuse 0.05 0.05 0.05 specular 0.8 0.8 0.8 specpow 80 "
                 "reflect 0.1 transp 0.85 index 1.5\n")
