@@ -1,10 +1,10 @@
 """Writes the wild12- scenes: files as programs write them in small units.
 
 - wild12-molecule-micrometres.ray: a molecule viewer's space-filling (CPK)
-  output of a chain of 60 atoms in units of 10^-4 (a length unit of
-  micrometres for a model of ångström-sized atoms scaled up 10^4 times is the
-  same picture): `sphere` per atom in %g, one surface per element, a
-  directional and a point light, a `grid`. Rayshade draws it as it draws the
+  output of a chain of 60 atoms written in units 10^4 times too large (atoms
+  of radius 1.6e-4, the whole molecule about 10^-3 across): a `sphere` per
+  atom in %g, one surface per element, a directional and a point light, a
+  `grid`. Rayshade draws it as it draws the
   same file in units of 1 (its ray offsets are 10^-5 along the ray in double
   precision).
 - wild12-small-glass.ray: a glass ball, a mirror-like box and a translucent
