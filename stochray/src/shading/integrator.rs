@@ -560,7 +560,13 @@ impl<'a> Integrator<'a> {
                 }
                 let dir = ls.shadow_direction;
                 shadow_rays[i] = Ray {
-                    origin: offset_origin(frame.p, frame.gn, dir, scene.offset_scale),
+                    origin: offset_origin(
+                        frame.p,
+                        frame.gn,
+                        dir,
+                        scene.offset_scale,
+                        RAYSHADE_SHADOW_MIN_DIST,
+                    ),
                     dir,
                     time: rays[i].time,
                 };
@@ -888,7 +894,13 @@ impl<'a> Integrator<'a> {
             }
             *budget -= 1;
             let r = Ray {
-                origin: offset_origin(point.point, point.gn, dir, self.scene.offset_scale),
+                origin: offset_origin(
+                    point.point,
+                    point.gn,
+                    dir,
+                    self.scene.offset_scale,
+                    RAYSHADE_MIN_DIST,
+                ),
                 dir,
                 time: ray.time,
             };
@@ -1019,7 +1031,7 @@ impl<'a> Integrator<'a> {
                     },
                 };
                 let r = Ray {
-                    origin: offset_origin(p, gn, dir, self.scene.offset_scale),
+                    origin: offset_origin(p, gn, dir, self.scene.offset_scale, RAYSHADE_MIN_DIST),
                     dir,
                     time: ray.time,
                 };
@@ -1319,7 +1331,7 @@ impl<'a> Integrator<'a> {
         child.media = media;
         stats.refracted += 1;
         let r = Ray {
-            origin: offset_origin(p, gn, dir, self.scene.offset_scale),
+            origin: offset_origin(p, gn, dir, self.scene.offset_scale, RAYSHADE_MIN_DIST),
             dir,
             time: ray.time,
         };
@@ -1356,7 +1368,13 @@ impl<'a> Integrator<'a> {
         let scene = self.scene;
         let dir = ls.shadow_direction;
         let ray = Ray {
-            origin: offset_origin(p, gn, dir, self.scene.offset_scale),
+            origin: offset_origin(
+                p,
+                gn,
+                dir,
+                self.scene.offset_scale,
+                RAYSHADE_SHADOW_MIN_DIST,
+            ),
             dir,
             time,
         };
@@ -1419,17 +1437,36 @@ pub fn refract(dir: Vec3, n: Vec3, cos_i: f32, eta: f32) -> Option<Vec3> {
     (dir * eta + n * (eta * cos_i - cos_t)).try_normalize()
 }
 
+/// Rayshade's least distances along a secondary ray from the point it leaves
+/// (`TraceRay`'s `mindist`): `EPSILON` for reflected and refracted rays,
+/// `SHADOW_EPSILON` (4 `EPSILON`, liblight/light.h) for shadow rays. Hits
+/// nearer are passed over, whatever the scene's scale.
+const RAYSHADE_MIN_DIST: f32 = 1e-5;
+const RAYSHADE_SHADOW_MIN_DIST: f32 = 4e-5;
+
+/// How much farther along itself a ray starts so that it passes over what
+/// Rayshade's `min_dist` passes over: only where stochray's own offset
+/// `eps` is the shorter, in a scene drawn in units of 10⁻⁴ or less (in
+/// units of 10⁻⁵ Rayshade's shadow rays pass over the neighbouring atoms
+/// that shadow them, and it draws the molecule so). Zero in any scene
+/// reaching a unit from the origin, where `eps` is 10⁻⁴ or more.
+#[inline]
+fn rayshade_min_dist_left(eps: f32, min_dist: f32) -> f32 {
+    (min_dist - eps).max(0.0)
+}
+
 /// Start a secondary ray just off the surface, on the side it travels to.
 #[inline]
-fn offset_origin(p: Vec3, gn: Vec3, dir: Vec3, small_scale: f32) -> Vec3 {
+fn offset_origin(p: Vec3, gn: Vec3, dir: Vec3, small_scale: f32, min_dist: f32) -> Vec3 {
     let (eps, far_eps) = ray_epsilon_parts(p, small_scale);
     let off_surface = if dir.dot(gn) >= 0.0 {
         p + gn * eps
     } else {
         p - gn * eps
     };
-    if far_eps > 0.0 {
-        off_surface + dir * far_eps
+    let along = far_eps + rayshade_min_dist_left(eps, min_dist);
+    if along > 0.0 {
+        off_surface + dir * along
     } else {
         off_surface
     }
@@ -1440,12 +1477,15 @@ fn offset_origin(p: Vec3, gn: Vec3, dir: Vec3, small_scale: f32) -> Vec3 {
 /// ray epsilon along the ray, and the far end keeps as much short of the
 /// light: a light a billion units across a sky sphere lies within f32's
 /// rounding (64 units there) of what stands behind it, such as a floor 10
-/// units below it (the whole sky was in shadow). Near the origin: `distance`.
+/// units below it (the whole sky was in shadow). A start moved along the ray
+/// to Rayshade's least distance ends as much sooner. Near the origin of a
+/// scene of unit size: `distance`.
 #[inline]
 fn shadow_reach(p: Vec3, distance: f32, small_scale: f32) -> f32 {
-    let (_, far_eps) = ray_epsilon_parts(p, small_scale);
-    if far_eps > 0.0 {
-        (distance - 2.0 * far_eps).max(0.0)
+    let (eps, far_eps) = ray_epsilon_parts(p, small_scale);
+    let left = rayshade_min_dist_left(eps, RAYSHADE_SHADOW_MIN_DIST);
+    if far_eps > 0.0 || left > 0.0 {
+        (distance - 2.0 * far_eps - left).max(0.0)
     } else {
         distance
     }
@@ -1463,6 +1503,38 @@ fn within_far_away(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Rayshade passes over hits nearer than 4·10⁻⁵ to a shadow ray's start
+    /// (10⁻⁵ for reflected and refracted rays) at every scale. In a scene in
+    /// units of 10⁻⁵ (scale 3·10⁻⁵) stochray's own offset is far shorter, and
+    /// the ray starts that far along itself instead, reaching the light as
+    /// before; in a unit scene the offset (10⁻⁴ or more) already covers it and
+    /// nothing moves.
+    #[test]
+    fn secondary_rays_pass_over_what_rayshade_passes_over() {
+        let (gn, dir) = (Vec3::Z, Vec3::new(0.6, 0.0, 0.8));
+        let tiny = Vec3::new(1e-5, -2e-5, 0.0);
+        let small_scale = 3e-5;
+        let start = offset_origin(tiny, gn, dir, small_scale, RAYSHADE_SHADOW_MIN_DIST);
+        let along = (start - tiny).dot(dir);
+        assert!(along >= RAYSHADE_SHADOW_MIN_DIST * 0.999, "{along}");
+        assert!(along < RAYSHADE_SHADOW_MIN_DIST * 1.01, "{along}");
+        let light = 1e-3;
+        let reach = shadow_reach(tiny, light, small_scale);
+        assert!((along + reach - light).abs() < 1e-7, "{along} + {reach}");
+        let reflected = offset_origin(tiny, gn, dir, small_scale, RAYSHADE_MIN_DIST);
+        let along = (reflected - tiny).dot(dir);
+        assert!(
+            (RAYSHADE_MIN_DIST * 0.999..RAYSHADE_MIN_DIST * 1.01).contains(&along),
+            "{along}"
+        );
+
+        let unit = Vec3::new(0.3, -0.2, 0.0);
+        let (eps, _) = ray_epsilon_parts(unit, 1.0);
+        let start = offset_origin(unit, gn, dir, 1.0, RAYSHADE_SHADOW_MIN_DIST);
+        assert_eq!(start, unit + gn * eps);
+        assert_eq!(shadow_reach(unit, 7.5, 1.0), 7.5);
+    }
 
     /// A floor z = 0 with `stripe` (width 0.1, bump 1, u = x, v = y) seen
     /// straight down around (0.15, 0.5), inside the tile's left bevel (u between

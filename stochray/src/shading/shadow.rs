@@ -79,7 +79,8 @@ impl Filter {
         if self.light.max_component() < EPSILON {
             return None;
         }
-        self.t_min = hit.t + ray_epsilon(ray.at(hit.t), scene.offset_scale);
+        // Rayshade goes on from `EPSILON` past the surface crossed (shadow.c).
+        self.t_min = hit.t + ray_epsilon(ray.at(hit.t), scene.offset_scale).max(EPSILON);
         Some(())
     }
 }
