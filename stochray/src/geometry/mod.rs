@@ -465,10 +465,11 @@ impl Shape {
         }
     }
 
-    /// [`Shape::hit_surface`] for an untextured hit: the point and normals are
-    /// the same, but spheres, planes, cones and discs skip their (u, v) and
-    /// dP/du, dP/dv (trigonometry the shading of an untextured surface never
-    /// reads), which are then zero. Other shapes answer in full.
+    /// [`Shape::hit_surface`] for a hit untextured or textured by solid
+    /// textures only: the point and normals are the same, but spheres,
+    /// planes, cones and discs skip their (u, v) and dP/du, dP/dv
+    /// (trigonometry that neither such textures nor the shading read), which
+    /// are then zero. Other shapes answer in full.
     #[inline]
     pub fn hit_surface_untextured(&self, ray: &Ray, hit: &ShapeHit) -> (HitGeometry, Option<u32>) {
         match self {

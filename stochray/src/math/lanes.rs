@@ -162,6 +162,79 @@ impl F4 {
         self.0.map(|x| x as i32)
     }
 
+    /// Lane by lane `self.floor()`, exactly (also -0.0, infinities and NaN).
+    /// Below 2²³ in magnitude a lane is truncated through `i32`, one less
+    /// where that rounded up, and given back its sign (so −0.0 stays −0.0);
+    /// from 2²³ up every `f32` is an integer already (or ±∞, NaN) and is its
+    /// own floor. Without SSE4.1's `roundps`, `f32::floor` is a libm call.
+    #[inline(always)]
+    pub fn floor(self) -> F4 {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: SSE2 is part of x86-64.
+        return unsafe {
+            let x = self.m();
+            let truncated = _mm_cvtepi32_ps(_mm_cvttps_epi32(x));
+            let rounded_up = _mm_cmpgt_ps(truncated, x);
+            let down = _mm_sub_ps(truncated, _mm_and_ps(rounded_up, _mm_set1_ps(1.0)));
+            let sign = _mm_set1_ps(-0.0);
+            let floored = _mm_or_ps(_mm_andnot_ps(sign, down), _mm_and_ps(sign, x));
+            let small = _mm_cmplt_ps(_mm_andnot_ps(sign, x), _mm_set1_ps(8_388_608.0));
+            F4::from_m(_mm_or_ps(
+                _mm_and_ps(small, floored),
+                _mm_andnot_ps(small, x),
+            ))
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        F4(self.0.map(f32::floor))
+    }
+
+    /// Lane by lane `self as i32`, Rust's saturating conversion: NaN gives 0,
+    /// values beyond the range `i32::MIN` or `i32::MAX`.
+    #[inline(always)]
+    pub fn to_i32_saturating(self) -> [i32; 4] {
+        #[cfg(target_arch = "x86_64")]
+        {
+            let mut out = [0i32; 4];
+            // SAFETY: SSE2 is part of x86-64; `out` has room for 16 bytes.
+            unsafe {
+                let x = self.m();
+                // SSE gives i32::MIN for NaN and beyond the range either way;
+                // flip it to i32::MAX at and above 2³¹, clear it for NaN.
+                let converted = _mm_cvttps_epi32(x);
+                let above = _mm_castps_si128(_mm_cmpge_ps(x, _mm_set1_ps(2_147_483_648.0)));
+                let ordered = _mm_castps_si128(_mm_cmpord_ps(x, x));
+                let saturated = _mm_and_si128(_mm_xor_si128(converted, above), ordered);
+                _mm_storeu_si128(out.as_mut_ptr() as *mut __m128i, saturated);
+            }
+            out
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        self.0.map(|x| x as i32)
+    }
+
+    /// The 4×4 transpose: lane `j` of result `i` is lane `i` of row `j`.
+    #[inline(always)]
+    pub fn transpose(rows: [F4; 4]) -> [F4; 4] {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: SSE is part of x86-64.
+        return unsafe {
+            let [a, b, c, d] = rows.map(F4::m);
+            let ab_low = _mm_unpacklo_ps(a, b);
+            let cd_low = _mm_unpacklo_ps(c, d);
+            let ab_high = _mm_unpackhi_ps(a, b);
+            let cd_high = _mm_unpackhi_ps(c, d);
+            [
+                _mm_movelh_ps(ab_low, cd_low),
+                _mm_movehl_ps(cd_low, ab_low),
+                _mm_movelh_ps(ab_high, cd_high),
+                _mm_movehl_ps(cd_high, ab_high),
+            ]
+            .map(F4::from_m)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        [0, 1, 2, 3].map(|i| F4(rows.map(|row| row.0[i])))
+    }
+
     /// `if m { a } else { b }` lane by lane (bit by bit, for any mask).
     #[inline(always)]
     pub fn select(m: M4, a: F4, b: F4) -> F4 {
@@ -265,10 +338,30 @@ mod tests {
             f32::INFINITY,
             f32::NEG_INFINITY,
             f32::NAN,
+            // Where floor and the conversion to i32 change their rule.
+            0.5,
+            -0.5,
+            -1.0,
+            -1e-30,
+            2.5,
+            -2.5,
+            8_388_607.5,
+            -8_388_607.5,
+            8_388_608.0,
+            -8_388_609.0,
+            2_147_483_520.0,
+            2_147_483_648.0,
+            -2_147_483_648.0,
+            -2_147_483_904.0,
         ];
         let mut rng = crate::sampling::rng::SplitMix64::new(11);
         for _ in 0..400 {
             values.push(f32::from_bits((rng.next() >> 32) as u32));
+        }
+        // And ordinary magnitudes, of either sign, where floor rounds.
+        for _ in 0..400 {
+            let unit = (rng.next() >> 40) as f32 / (1u32 << 24) as f32;
+            values.push((unit - 0.5) * 200.0);
         }
         let same = |a: f32, b: f32| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
         for w in values.windows(8) {
@@ -287,8 +380,21 @@ mod tests {
                 assert_eq!(mask(a.le(b))[i], x <= y);
                 assert_eq!(mask(a.gt(b))[i], x > y);
                 assert_eq!(mask(a.eq(b))[i], x == y);
+                assert!(same(a.floor().0[i], x.floor()), "floor({x:e})");
+                assert_eq!(a.to_i32_saturating()[i], x as i32, "{x:e} as i32");
                 let pick = F4::select(a.lt(b), a, b).0[i];
                 assert_eq!(pick.to_bits(), if x < y { x } else { y }.to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn transpose_swaps_rows_and_lanes() {
+        let rows = [0, 1, 2, 3].map(|j| F4([0, 1, 2, 3].map(|i| (10 * j + i) as f32)));
+        let columns = F4::transpose(rows);
+        for (i, column) in columns.iter().enumerate() {
+            for (j, row) in rows.iter().enumerate() {
+                assert_eq!(column.0[j], row.0[i]);
             }
         }
     }

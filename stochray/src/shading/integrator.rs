@@ -22,7 +22,7 @@ use crate::math::{ray_epsilon_parts, Color, Ray, Vec2, Vec3, PACKET_LANES};
 use crate::sampling::{sample_lobe_about, PatternCache, PixelSampler};
 use crate::scene::{Material, Scene, TRANSPARENCY_EPSILON};
 use crate::shading::{MediumStack, Surface, FAR_AWAY};
-use crate::texture::{MotionFrame, SampleStratum, TextureContext};
+use crate::texture::{MotionFrame, SampleStratum, Texture, TextureContext};
 
 /// First sample dimension used by ray-tree vertices (0–2: pixel, lens, time).
 pub const PATH_DIMS_START: u32 = 3;
@@ -729,10 +729,11 @@ impl<'a> Integrator<'a> {
     {
         let scene = self.scene;
         let shape = &scene.geometry.shapes()[shape_index as usize];
-        // Aggregates (instances, CSG) report the material of the part hit.
-        // Untextured primitives need no texture coordinates.
+        // Aggregates (instances, CSG) report the material of the part hit
+        // (and answer in full either way). Primitives untextured or textured
+        // by solid textures alone need no texture coordinates.
         let shape_material = scene.material_of(shape_index);
-        let (geom, part_material) = if shape_material.textures.is_empty() {
+        let (geom, part_material) = if !shape_material.textures.iter().any(Texture::reads_uv) {
             shape.hit_surface_untextured(ray, hit)
         } else {
             shape.hit_surface(ray, hit)

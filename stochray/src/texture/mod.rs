@@ -223,6 +223,15 @@ pub struct Texture {
 }
 
 impl Texture {
+    /// Whether it reads the hit's (u, v) or dP/du, dP/dv (the mapped
+    /// textures: image, brick, stripe); solid textures read the point, the
+    /// normal and the ray alone, so a hit textured only by them can skip its
+    /// texture coordinates.
+    #[inline]
+    pub fn reads_uv(&self) -> bool {
+        self.pattern.mapping().is_some()
+    }
+
     /// Whether it reads the hit's [`TextureContext::stratum`] (only `gloss`
     /// does), so that shading draws one only where it is read.
     pub fn reads_stratum(&self) -> bool {
@@ -1494,5 +1503,99 @@ mod tests {
         let mut replaced = a.clone();
         blend_surfaces(&mut replaced, &b, 1.0);
         assert_eq!(replaced, b);
+    }
+
+    /// Shading skips (u, v) and dP/du, dP/dv for a hit whose textures all
+    /// say they do not read them: every solid pattern must then give the
+    /// same bits whatever those hold, and the mapped ones must say they read.
+    #[test]
+    fn solid_textures_read_no_texture_coordinates() {
+        let other = Surface {
+            diffuse: Color::new(0.1, 0.7, 0.3),
+            specular: Color::splat(0.4),
+            ..Surface::default()
+        };
+        let map = Arc::new(
+            ColorMap::parse(
+                &(0..256)
+                    .map(|i| format!("{i} {} 40\n", 255 - i))
+                    .collect::<String>(),
+                "ramp.map",
+            )
+            .unwrap(),
+        );
+        let solid = [
+            Pattern::Checker(CheckerTexture::new(other.clone())),
+            Pattern::Checker(CheckerTexture::new(other.clone()).with_filter(TextureFilter::Ewa)),
+            Pattern::Blotch(BlotchTexture::new(0.3, other.clone())),
+            Pattern::Bump(BumpTexture::new(0.8)),
+            Pattern::Marble(MarbleTexture::new(Some(map.clone()))),
+            Pattern::Fbm(FbmTexture::new(0.1, 0.9, 0.5, 2.0, 6, -0.5, None)),
+            Pattern::FbmBump(FbmBumpTexture::new(0.0, 0.4, 0.5, 2.0, 5)),
+            Pattern::Wood(WoodTexture),
+            Pattern::Gloss(GlossTexture::new(0.7)),
+            Pattern::Cloud(CloudTexture::new(1.0, 0.5, 2.0, 6, 0.4, 0.6, 1.0)),
+            Pattern::Sky(SkyTexture::new(1.0, 0.5, 2.0, 6, 0.3, 0.7)),
+            Pattern::Mount(MountTexture::new(map, 0.3, 0.5)),
+            Pattern::Windy(WindyTexture {
+                scale: 1.0,
+                wind_scale: 0.5,
+                chaos_scale: 1.0,
+                bump_scale: 0.3,
+                octaves: 5,
+                t_scale: 2.0,
+                h_scale: 0.5,
+                offset: 0.2,
+            }),
+        ];
+        let bits = |s: &Surface, n: Vec3| {
+            let c = |c: Color| [c.x, c.y, c.z].map(f32::to_bits);
+            (
+                c(s.ambient),
+                c(s.diffuse),
+                c(s.specular),
+                s.glossy,
+                [n.x, n.y, n.z].map(f32::to_bits),
+            )
+        };
+        for pattern in solid {
+            let texture = Texture::new(pattern);
+            assert!(!texture.reads_uv(), "{texture:?}");
+            for i in 0..200 {
+                let f = i as f32;
+                let bare = TextureContext {
+                    point: Vec3::new(0.37 * f - 20.0, (0.61 * f).sin() * 5.0, 0.013 * f),
+                    normal: Vec3::new(0.1, -0.2, 1.0).normalize(),
+                    footprint: 0.01 * (1.0 + (f * 0.3).cos()),
+                    cone_width: 0.004,
+                    ray_dir: Vec3::new(0.3, 0.9, -0.4).normalize(),
+                    ray_origin: Vec3::new(0.0, -8.0, 3.0),
+                    ..TextureContext::default()
+                };
+                let full = TextureContext {
+                    uv: Vec2::new(f * 0.7, -f),
+                    dpdu: Vec3::new(2.0, 0.5, 0.0),
+                    dpdv: Vec3::new(0.0, -1.0, 3.0),
+                    ..bare
+                };
+                let start = Surface {
+                    ambient: Color::splat(0.2),
+                    diffuse: Color::new(0.8, 0.6, 0.4),
+                    ..Surface::default()
+                };
+                let (mut a, mut b) = (start.clone(), start);
+                let (mut na, mut nb) = (bare.normal, bare.normal);
+                texture.apply(&bare, &mut a, &mut na);
+                texture.apply(&full, &mut b, &mut nb);
+                assert_eq!(bits(&a, na), bits(&b, nb), "{texture:?} at {i}");
+            }
+        }
+        let mapped = [
+            Pattern::Brick(BrickTexture::new(other.clone(), 2.0, 1.0, 0.2)),
+            Pattern::Stripe(StripeTexture::new(other, 0.1, 0.5, TextureMapping::Uv)),
+        ];
+        for pattern in mapped {
+            assert!(Texture::new(pattern).reads_uv());
+        }
     }
 }

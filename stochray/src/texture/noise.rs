@@ -28,9 +28,7 @@
 //! The arithmetic is in f32 (Rayshade's is in f64); the difference is far
 //! below what an 8-bit image shows.
 
-use std::sync::OnceLock;
-
-use crate::math::Vec3;
+use crate::math::{Vec3, F4};
 
 /// Rayshade's shift that makes lattice coordinates positive.
 const LATTICE_SHIFT: i32 = 1_000_000;
@@ -42,11 +40,21 @@ const VALUE_COUNT: usize = 267;
 /// The permutation, built by the compiler.
 static PERMUTATION: [u16; HASH_SIZE] = shuffled_permutation();
 
-/// The values, built at the first use (their doubles need a `const` float
-/// arithmetic newer than the crate's minimum Rust).
-fn values() -> &'static [f32; VALUE_COUNT] {
-    static VALUES: OnceLock<[f32; VALUE_COUNT]> = OnceLock::new();
-    VALUES.get_or_init(crc_values)
+/// The values, built by the compiler.
+static VALUES: [f32; VALUE_COUNT] = crc_values();
+
+/// A corner's linear function from the table at m, as one aligned load:
+/// row m is (V[m]/2, V[m + 1], V[m + 2], V[m + 3]) (halving is exact).
+static ROWS: [F4; VALUE_COUNT - 3] = value_rows();
+
+const fn value_rows() -> [F4; VALUE_COUNT - 3] {
+    let mut rows = [F4([0.0; 4]); VALUE_COUNT - 3];
+    let mut m = 0;
+    while m < rows.len() {
+        rows[m] = F4([0.5 * VALUES[m], VALUES[m + 1], VALUES[m + 2], VALUES[m + 3]]);
+        m += 1;
+    }
+    rows
 }
 
 /// The POSIX 48-bit linear congruential generator behind `srand48`/`drand48`:
@@ -123,7 +131,7 @@ const fn crc16(bytes: &[u8]) -> u16 {
 
 /// V[i]: the CRC of the point (i·0.12345)(1, 1, 1) as three doubles,
 /// brought to [−1, 1). k/32768 − 1 is exact in f32.
-fn crc_values() -> [f32; VALUE_COUNT] {
+const fn crc_values() -> [f32; VALUE_COUNT] {
     let mut values = [0f32; VALUE_COUNT];
     let mut i = 0;
     while i < VALUE_COUNT {
@@ -141,7 +149,8 @@ fn crc_values() -> [f32; VALUE_COUNT] {
 }
 
 /// Rayshade's `Hash3d` of a lattice point, reduced to a value-table index.
-#[inline]
+/// (The tests' reference for [`Corners`]' hashing.)
+#[cfg(test)]
 fn lattice_index(ix: i32, iy: i32, iz: i32) -> usize {
     let wrap = |c: i32| (c.wrapping_add(LATTICE_SHIFT) & 0xFFF) as usize;
     let p = &PERMUTATION;
@@ -149,40 +158,88 @@ fn lattice_index(ix: i32, iy: i32, iz: i32) -> usize {
     (h & 0xFF) as usize
 }
 
-/// V[m]/2 + (V[m+1], V[m+2], V[m+3]) · d: one corner's linear function.
-#[inline]
-fn corner_linear(values: &[f32; VALUE_COUNT], m: usize, d: [f32; 3]) -> f32 {
-    let v = &values[m..m + 4];
-    0.5 * v[0] + v[1] * d[0] + v[2] * d[1] + v[3] * d[2]
+/// The eight corners of p's lattice cell, in the order x fastest, then y,
+/// then z (corner c has bit 0, 1, 2 set for the upper x, y, z): for each the
+/// value-table index m and, in lanes — the lower z half's four corners in
+/// `[0]`, the upper's in `[1]` — the smoothstep weight and p minus the
+/// corner. Each lane holds the very bits of the one-corner-at-a-time
+/// arithmetic: weight (s_x·s_y)·s_z with s = t²(3 − 2t) or 1 − that, the
+/// offset t or t − 1.
+struct Corners {
+    index: [u8; 8],
+    weight: [F4; 2],
+    offset: [[F4; 3]; 2],
 }
 
-/// Calls `visit(m, weight, offset)` for the eight corners of p's cell: the
-/// corner's table index, its smoothstep weight and p minus the corner.
-#[inline]
-fn for_each_corner(p: Vec3, mut visit: impl FnMut(usize, f32, [f32; 3])) {
-    let cell = [p.x.floor(), p.y.floor(), p.z.floor()];
-    let frac = [p.x - cell[0], p.y - cell[1], p.z - cell[2]];
-    let upper = frac.map(|t| t * t * (3.0 - 2.0 * t));
-    let base = cell.map(|c| c as i32);
-    for corner in 0..8u32 {
-        let mut weight = 1.0;
-        let mut offset = [0.0f32; 3];
-        let mut lattice = base;
+impl Corners {
+    #[inline(always)]
+    fn of(p: Vec3) -> Corners {
+        let point = F4([p.x, p.y, p.z, 0.0]);
+        let cell = point.floor();
+        let frac = point - cell;
+        let upper = frac * frac * (F4::splat(3.0) - F4::splat(2.0) * frac);
+        let lower = F4::splat(1.0) - upper;
+        let frac_up = frac - F4::splat(1.0);
+        let [lower, upper, frac, frac_up] = [lower.0, upper.0, frac.0, frac_up.0];
+
+        // Rayshade's lattice point (c + 10⁶) mod 4096 on each axis; the upper
+        // corner's is the next one, mod 4096. Permutation values are below
+        // 4096, so the masks in the chain change nothing.
+        let base = cell.to_i32_saturating();
+        let wrap = |c: i32| (c.wrapping_add(LATTICE_SHIFT) & 0xFFF) as usize;
+        let mut lattice = [[0usize; 2]; 3];
         for axis in 0..3 {
-            if corner & (1 << axis) != 0 {
-                weight *= upper[axis];
-                offset[axis] = frac[axis] - 1.0;
-                lattice[axis] = lattice[axis].wrapping_add(1);
-            } else {
-                weight *= 1.0 - upper[axis];
-                offset[axis] = frac[axis];
+            lattice[axis] = [wrap(base[axis]), wrap(base[axis].wrapping_add(1))];
+        }
+        let [xs, ys, zs] = lattice;
+        let p = &PERMUTATION;
+        let hx = [p[xs[0]] as usize, p[xs[1]] as usize];
+        let mut hxy = [0usize; 4];
+        for c in 0..4 {
+            hxy[c] = p[(hx[c & 1] ^ ys[c >> 1]) & 0xFFF] as usize;
+        }
+        // m = the hash mod 256, so m + 11 is within the table.
+        let mut index = [0u8; 8];
+        for c in 0..8 {
+            index[c] = p[(hxy[c & 3] ^ zs[c >> 2]) & 0xFFF] as u8;
+        }
+
+        let weight_xy = F4([lower[0], upper[0], lower[0], upper[0]])
+            * F4([lower[1], lower[1], upper[1], upper[1]]);
+        let offset_x = F4([frac[0], frac_up[0], frac[0], frac_up[0]]);
+        let offset_y = F4([frac[1], frac[1], frac_up[1], frac_up[1]]);
+        Corners {
+            index,
+            weight: [
+                weight_xy * F4::splat(lower[2]),
+                weight_xy * F4::splat(upper[2]),
+            ],
+            offset: [
+                [offset_x, offset_y, F4::splat(frac[2])],
+                [offset_x, offset_y, F4::splat(frac_up[2])],
+            ],
+        }
+    }
+
+    /// Σ weight · (V[m + k]/2 + (V[m + k + 1], V[m + k + 2], V[m + k + 3]) ·
+    /// offset) over the corners in order, from 0: one noise of the corners'
+    /// linear functions, from the table at m + `k`.
+    #[inline(always)]
+    fn blend(&self, k: usize) -> f32 {
+        let mut sum = 0.0;
+        for half in 0..2 {
+            let mut rows = [F4::splat(0.0); 4];
+            for (c, row) in rows.iter_mut().enumerate() {
+                *row = ROWS[usize::from(self.index[4 * half + c]) + k];
+            }
+            let [half_v0, v1, v2, v3] = F4::transpose(rows);
+            let [dx, dy, dz] = self.offset[half];
+            let linear = half_v0 + v1 * dx + v2 * dy + v3 * dz;
+            for term in (self.weight[half] * linear).0 {
+                sum += term;
             }
         }
-        visit(
-            lattice_index(lattice[0], lattice[1], lattice[2]),
-            weight,
-            offset,
-        );
+        sum
     }
 }
 
@@ -190,28 +247,15 @@ fn for_each_corner(p: Vec3, mut visit: impl FnMut(usize, f32, [f32; 3])) {
 /// zero-mean and mostly within ±0.7.
 #[inline]
 pub fn noise3(p: Vec3) -> f32 {
-    let values = values();
-    let mut sum = 0.0;
-    for_each_corner(p, |m, weight, d| {
-        sum += weight * corner_linear(values, m, d)
-    });
-    sum
+    Corners::of(p).blend(0)
 }
 
 /// Rayshade's `DNoise3`: three noises from the tables at m, m + 4 and m + 8;
 /// the x component equals [`noise3`].
 #[inline]
 pub fn dnoise3(p: Vec3) -> Vec3 {
-    let values = values();
-    let mut sum = Vec3::ZERO;
-    for_each_corner(p, |m, weight, d| {
-        sum += Vec3::new(
-            corner_linear(values, m, d),
-            corner_linear(values, m + 4, d),
-            corner_linear(values, m + 8, d),
-        ) * weight;
-    });
-    sum
+    let corners = Corners::of(p);
+    Vec3::new(corners.blend(0), corners.blend(4), corners.blend(8))
 }
 
 /// Rayshade's `Chaos`: Σ noise3(2ⁱp) / 2ⁱ over `octaves` octaves.
@@ -364,12 +408,95 @@ mod tests {
             seen[v as usize] = true;
         }
         // V[0] is the CRC of sixteen zero bytes and eight more: 0, so −1.
-        let v = values();
+        let v = &VALUES;
         assert_eq!(v[0], -1.0);
         // V[i] = crc/32768 − 1, the CRCs as a C program computed them.
         for (index, crc) in [(1, 25938), (2, 21871), (3, 60927), (4, 50535), (266, 7960)] {
             assert_eq!(v[index], crc as f32 / 32768.0 - 1.0, "V[{index}]");
         }
+    }
+
+    /// The corner-by-corner noise the lanes of [`Corners`] replaced: for each
+    /// corner in order its weight and offsets axis by axis, then its linear
+    /// function from the table at m + `k`.
+    fn reference_blend(p: Vec3, k: usize) -> f32 {
+        let cell = [p.x.floor(), p.y.floor(), p.z.floor()];
+        let frac = [p.x - cell[0], p.y - cell[1], p.z - cell[2]];
+        let upper = frac.map(|t| t * t * (3.0 - 2.0 * t));
+        let base = cell.map(|c| c as i32);
+        let mut sum = 0.0;
+        for corner in 0..8u32 {
+            let mut weight = 1.0;
+            let mut d = [0.0f32; 3];
+            let mut lattice = base;
+            for axis in 0..3 {
+                if corner & (1 << axis) != 0 {
+                    weight *= upper[axis];
+                    d[axis] = frac[axis] - 1.0;
+                    lattice[axis] = lattice[axis].wrapping_add(1);
+                } else {
+                    weight *= 1.0 - upper[axis];
+                    d[axis] = frac[axis];
+                }
+            }
+            let m = lattice_index(lattice[0], lattice[1], lattice[2]) + k;
+            let v = &VALUES[m..m + 4];
+            sum += weight * (0.5 * v[0] + v[1] * d[0] + v[2] * d[1] + v[3] * d[2]);
+        }
+        sum
+    }
+
+    #[test]
+    fn noise_in_lanes_gives_the_corner_by_corner_bits() {
+        let same = |a: f32, b: f32| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        let mut coordinates = vec![
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            -0.25,
+            1e-30,
+            -1e-30,
+            4095.5,
+            -4096.5,
+            8_388_607.5,
+            -8_388_608.0,
+            1e9,
+            3e9,
+            -3e9,
+            f32::MAX,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ];
+        for p in points(300, 2.0) {
+            coordinates.push(p.x);
+        }
+        let mut checked = 0;
+        for (i, &x) in coordinates.iter().enumerate() {
+            for &y in coordinates.iter().skip(i % 5).step_by(5) {
+                let z = coordinates[(i * 7 + 3) % coordinates.len()];
+                let p = Vec3::new(x, y, z);
+                assert!(same(noise3(p), reference_blend(p, 0)), "noise3{p:?}");
+                let d = dnoise3(p);
+                for (got, k) in [(d.x, 0), (d.y, 4), (d.z, 8)] {
+                    assert!(
+                        same(got, reference_blend(p, k)),
+                        "dnoise3{p:?}, table at m + {k}"
+                    );
+                }
+                checked += 1;
+            }
+        }
+        // Points at every scale the textures use, fBm's octaves included.
+        for scale in [0.01, 1.0, 37.0, 5000.0, 3e6] {
+            for p in points(4000, scale) {
+                assert!(same(noise3(p), reference_blend(p, 0)), "noise3{p:?}");
+                assert!(same(dnoise3(p).z, reference_blend(p, 8)), "dnoise3{p:?}");
+                checked += 1;
+            }
+        }
+        assert!(checked > 20_000);
     }
 
     #[test]
@@ -390,10 +517,10 @@ mod tests {
         for p in points(200, 400.0) {
             let c = Vec3::new(p.x.round(), p.y.round(), p.z.round());
             let m = lattice_index(c.x as i32, c.y as i32, c.z as i32);
-            assert_eq!(noise3(c), 0.5 * values()[m]);
+            assert_eq!(noise3(c), 0.5 * VALUES[m]);
             let d = dnoise3(c);
-            assert_eq!(d.y, 0.5 * values()[m + 4]);
-            assert_eq!(d.z, 0.5 * values()[m + 8]);
+            assert_eq!(d.y, 0.5 * VALUES[m + 4]);
+            assert_eq!(d.z, 0.5 * VALUES[m + 8]);
         }
     }
 
