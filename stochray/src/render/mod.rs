@@ -257,7 +257,18 @@ pub fn render_resumable(
         })?,
         None => Film::covering(width, height, region, config.filter).keeping_aovs(config.aovs),
     };
-    Ok(thread_pool(config.threads)?.install(|| render_in_pool(scene, config, region, film, hooks)))
+    let job = || render_in_pool(scene, config, region, film, hooks);
+    // The shared pool (the scene build's, started with rayon's default
+    // size) serves a render that asks for its size: a pool of its own would
+    // start as many threads again, a sizeable share of a tiny render. The
+    // tiles fall to the pool's workers either way, and the image never
+    // depends on which thread traces a tile.
+    let shared_fits = rayon::current_thread_index().is_none()
+        && (config.threads == 0 || config.threads == rayon::current_num_threads());
+    if shared_fits {
+        return Ok(job());
+    }
+    Ok(thread_pool(config.threads)?.install(job))
 }
 
 /// The configured region (the whole frame by default), if it is inside the image.
@@ -1000,6 +1011,63 @@ mod tests {
             }
         }
         assert!(lit > 1000, "the crop must see the scene: {lit} pixels lit");
+    }
+
+    #[test]
+    fn the_shared_pool_and_a_pool_of_its_own_make_the_same_pixels() {
+        // From outside any pool a render at the shared pool's size runs on
+        // it; inside another pool (or at another size) it starts its own.
+        let s = scene(BUSY);
+        let shared = rayon::current_num_threads();
+        let on_shared = render(
+            &s,
+            &RenderConfig {
+                threads: shared,
+                ..config(PixelFilter::BOX)
+            },
+            &|_| {},
+        )
+        .unwrap()
+        .film;
+        let other = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        let on_own = other
+            .install(|| {
+                render(
+                    &s,
+                    &RenderConfig {
+                        threads: shared,
+                        ..config(PixelFilter::BOX)
+                    },
+                    &|_| {},
+                )
+            })
+            .unwrap()
+            .film;
+        let single = render(
+            &s,
+            &RenderConfig {
+                threads: 1,
+                ..config(PixelFilter::BOX)
+            },
+            &|_| {},
+        )
+        .unwrap()
+        .film;
+        let mut lit = 0;
+        for y in 0..29 {
+            for x in 0..37 {
+                let a = on_shared.pixel(x, y);
+                assert!(
+                    a == on_own.pixel(x, y) && a == single.pixel(x, y),
+                    "({x}, {y})"
+                );
+                lit += (a.sum[0] > 0) as u32;
+            }
+        }
+        assert!(lit > 500, "the render must see the scene: {lit} pixels lit");
     }
 
     #[test]
