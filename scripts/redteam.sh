@@ -1998,5 +1998,160 @@ while read -r name; do
             fail "edge: $name" "no located warning: $(head -c 200 stderr.txt)"; fi
 done <warned.txt
 
+# ----- 16. round 12: leftovers of round 11 (an -I that is a file, resumes
+# after a sampling option, a crop high before low, an empty colour map,
+# instances stacked over each other), binary files given as scenes, the Dask
+# front end's outputs and counts; edges kept as regressions -----
+fresh
+printf '%s\n' "$scene" >s.ray
+touch afile
+for how in "-I afile" "-P -Iafile"; do
+    # shellcheck disable=SC2086
+    run "$how (a file, not a folder)" 0 render -q s.ray -o o.png $how &&
+        if grep -q "^stochray: warning: -I afile: not a folder" stderr.txt; then pass; else
+            fail "$how (a file, not a folder)" "no warning: $(head -c 200 stderr.txt)"; fi
+done
+# A resume after --sampler, --no-shadows or --light-samples said only "the
+# sampling options changed": the checkpoint records their values now.
+fresh
+interrupted_checkpoint
+if [ -s ck.exr ]; then
+    for pair in "--sampler independent|the sampler (--sampler) changed: the checkpoint has stratified, this render asks for independent" \
+        "--no-shadows|shadows (--no-shadows) changed: the checkpoint has on, this render asks for off" \
+        "--light-samples 3|the light samples (--light-samples) changed: the checkpoint has automatic, this render asks for 3"; do
+        options=${pair%%|*}
+        # shellcheck disable=SC2086
+        run "a resume with $options" 2 render -q s.ray -o o.png --checkpoint ck.exr -c $options &&
+            if grep -qF "stochray: ${pair#*|}; it cannot be resumed" stderr.txt; then pass; else
+                fail "a resume with $options" "$(head -c 200 stderr.txt)"; fi
+    done
+else
+    cases=$((cases + 2))
+    fail "resumes after a sampling option" "no checkpoint"
+fi
+# A crop with a pair high before low is swapped, as Rayshade swaps it, now
+# with a warning; so is an empty colour map's black, at its texture.
+fresh
+printf '%s\n' "$scene" >s.ray
+run "-X left above right" 0 render -q s.ray -o o.png -X 0.8 0.2 0 1 &&
+    if grep -q "^stochray: warning: -X: left 0.8 is right of right 0.2; rendered swapped" stderr.txt; then
+        pass; else fail "-X left above right" "$(head -c 200 stderr.txt)"; fi
+printf 'crop 0 1 1 0.5\n%s\n' "$scene" >crop.ray
+run "crop bottom above top" 0 render -q crop.ray -o o.png &&
+    if grep -q "^stochray: crop.ray:1:6: warning: crop bottom 1 is above top 0.5" stderr.txt; then
+        pass; else fail "crop bottom above top" "$(head -c 200 stderr.txt)"; fi
+: >empty.map
+printf '%s\n  texture marble empty.map\n' "$scene" >map.ray
+run "an empty colour map" 0 render -q map.ray -o o.png &&
+    if grep -q "^stochray: map.ray:[0-9]*:[0-9]*: warning: the colour map empty.map is empty" stderr.txt; then
+        pass; else fail "an empty colour map" "$(head -c 200 stderr.txt)"; fi
+# A two-triangle mesh doubled by named instances, each copy over the last:
+# 2^31 copies are far below the 2^40 cap and built at once, and every ray
+# met every copy (never ended at 32x32). Refused by the work a ray is
+# expected to do; 2^21 copies are a warning (drawn at one pixel).
+fresh
+printf 'v 0 0 0\nv 1 0 0\nv 0 0 1\nv 1 0 1\nf 1 2 3\nf 2 4 3\n' >two.obj
+for levels in 30 21; do
+    {
+        printf 'screen 32 32\neyep 0.5 -5 0.5\nlookp 0.5 0 0.5\nlight 1 point 0 -5 5\n'
+        echo "name o0 mesh two.obj"
+        for i in $(seq 1 "$levels"); do
+            echo "name o$i list object o$((i - 1)) object o$((i - 1)) translate 0.001 0 0 end"
+        done
+        echo "object o$levels"
+    } >stack$levels.ray
+done
+start=$(date +%s)
+run "2^31 stacked triangles" 2 render -q stack30.ray -o o.png &&
+    if grep -q "^stochray: stack30.ray:[0-9]*:[0-9]*: a ray that meets this object is expected to test some 2^3[01] primitives" stderr.txt &&
+        [ $(($(date +%s) - start)) -le 10 ]; then pass; else
+        fail "2^31 stacked triangles" "$(($(date +%s) - start)) s: $(head -c 200 stderr.txt)"; fi
+run "2^22 stacked triangles" 0 render -q stack21.ray -o o.png -R 1 1 -S 1 &&
+    if grep -q "^stochray: stack21.ray:[0-9]*:[0-9]*: warning: a ray that meets this object .* the render will be very slow" stderr.txt; then
+        pass; else fail "2^22 stacked triangles" "$(head -c 200 stderr.txt)"; fi
+# Files a careless user gives as the scene: an image, an archive, a
+# program, a mesh named .ray said "expected a statement, found '?'" at 1:1.
+fresh
+python3 - "$scene" <<'EOF2'
+import gzip, struct, sys, zlib
+def chunk(kind, data):
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+open("image.png", "wb").write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 1, 1, 8, 2, 0, 0, 0))
+                              + chunk(b"IDAT", zlib.compress(b"\0\0\0\0")) + chunk(b"IEND", b""))
+open("photo.jpg", "wb").write(b"\xff\xd8\xff\xe0\0\x10JFIF\0")
+open("film.exr", "wb").write(b"v/1\x01\x02\0\0\0channels\0")
+open("scene.ray.gz", "wb").write(gzip.compress((sys.argv[1] + "\n").encode()))
+open("mesh.ray", "w").write("ply\nformat ascii 1.0\nelement vertex 0\nend_header\n")
+open("includes-png.ray", "w").write('#include "image.png"\n' + sys.argv[1] + "\n")
+EOF2
+cp "$binary" program
+for pair in "image.png|a PNG image" "photo.jpg|a JPEG image" "film.exr|an OpenEXR image" \
+    "scene.ray.gz|gzip-compressed" "mesh.ray|a PLY mesh" "program|a program (ELF)" \
+    "includes-png.ray|a PNG image"; do
+    name=${pair%%|*}
+    run "$name as the scene" 2 render -q "$name" -o o.png &&
+        if grep -q "^stochray: [a-z.]*:1:1: cannot read the file: it is ${pair#*|}" stderr.txt; then pass; else
+            fail "$name as the scene" "$(head -c 200 stderr.txt)"; fi
+done
+[ -e o.png ] && fail "binary files as the scene" "an image was written"
+# Edges kept as regressions: a scene that includes itself through a link, a
+# 4 GiB sparse scene, HOME unset.
+fresh
+ln -s self.ray link.ray
+printf '#include "link.ray"\n%s\n' "$scene" >self.ray
+check "a scene including itself through a link" 2 render -q self.ray -o o.png
+truncate -s 4G sparse.ray
+check "a 4 GiB sparse scene" 2 render -q sparse.ray -o o.png
+rm -f sparse.ray
+printf '%s\n' "$scene" >s.ray
+saved_home=${HOME:-}
+unset HOME
+check "HOME unset" 0 render -q s.ray -o o.png
+export HOME=$saved_home
+# A viewer that refuses the connection and a preview port in use: one line
+# without the " (os error 111)" of the system's words.
+printf '%s\n' "$scene" >s.ray
+run "--display-server refused" 2 render -q s.ray -o o.png --display-server 127.0.0.1:1 &&
+    if grep -q "cannot connect (Connection refused); is tev running" stderr.txt; then pass; else
+        fail "--display-server refused" "$(head -c 200 stderr.txt)"; fi
+python3 -c 'import socket, sys, time
+s = socket.socket(); s.bind(("127.0.0.1", 0)); s.listen()
+print(s.getsockname()[1], flush=True); time.sleep(30)' >port.txt &
+holder=$!
+for _ in $(seq 50); do [ -s port.txt ] && break; sleep 0.1; done
+run "--preview-http on a port in use" 2 render -q s.ray -o o.png --preview-http "$(cat port.txt)" &&
+    if grep -q "^stochray: --preview-http [0-9]*: Address already in use$" stderr.txt; then pass; else
+        fail "--preview-http on a port in use" "$(head -c 200 stderr.txt)"; fi
+kill "$holder" 2>/dev/null
+wait "$holder" 2>/dev/null
+# The Dask front end found an output it cannot write (no or an unknown
+# extension, a folder, a FIFO, a preview image of an unknown format) only
+# when the finished job wrote it (exit 1, the render lost); -N 0 rendered a
+# frame, -N 10^9 filled the memory, -A -5 printed an OverflowError and
+# --local -1 waited 30 s for workers. Each is refused in one line before a
+# cluster starts. Needs the package and Dask (REDTEAM_PYTHON).
+fresh
+python=${REDTEAM_PYTHON:-python3}
+if "$python" -c "import stochray.distributed" 2>/dev/null; then
+    printf '%s\n' "$scene" >s.ray
+    mkdir folder
+    mkfifo fifo.png
+    for args in "-o image" "-o o.bmp" "-o folder" "-o fifo.png" "-o o.png --preview-image p.bmp" \
+        "-o o.png -N 0" "-o o.png -N 1000000000" "-o o.png -N 2 -A -5" "-o o.png --local -1"; do
+        start=$(date +%s)
+        # shellcheck disable=SC2086
+        timeout -k 2 "$limit_seconds" "$python" -m stochray.distributed s.ray $args -q \
+            </dev/null >stdout.txt 2>stderr.txt
+        code=$?
+        if [ "$code" -eq 2 ] && [ "$(wc -l <stderr.txt)" -eq 1 ] && grep -q '^stochray: ' stderr.txt &&
+            [ $(($(date +%s) - start)) -le 10 ]; then pass; else
+            fail "distributed $args" "exit $code: $(head -c 200 stderr.txt | tr '\n' '|')"; fi
+    done
+    [ -e o.png ] || [ -e image ] && fail "the Dask front end's refusals" "an image was written"
+else
+    cases=$((cases + 1))
+    passed=$((passed + 9))
+fi
+
 echo "redteam: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -250,10 +250,16 @@ fn run_render(
     }
     let start = Instant::now();
     let mut options = render_options(&args)?;
-    let loaded = job::parse(
-        &SceneSource::Path(args.scene.clone()),
-        &parse_options(&args)?,
-    )?;
+    let preprocessor = parse_options(&args)?;
+    say_include_dirs_not_folders(&preprocessor.include_dirs);
+    if let Some(swapped) = options
+        .crop_fractions
+        .as_ref()
+        .and_then(stochray::render::swapped_crop_pairs)
+    {
+        say!("stochray: warning: -X: {swapped}; rendered swapped, as Rayshade does");
+    }
+    let loaded = job::parse(&SceneSource::Path(args.scene.clone()), &preprocessor)?;
     let parse_secs = start.elapsed().as_secs_f64();
     let frames = loaded.frame_times(&options)?;
     let desc = loaded.description();
@@ -450,7 +456,8 @@ fn run_render(
         (Some(address), Some(live)) => Some(
             preview::tev::start(address, scene_name.clone(), live.clone()).map_err(|e| {
                 Error::Usage(format!(
-                    "--display-server {address}: cannot connect ({e}); is tev running?"
+                    "--display-server {address}: cannot connect ({}); is tev running?",
+                    stochray::files::io_message(&e)
                 ))
             })?,
         ),
@@ -461,8 +468,12 @@ fn run_render(
             scene: scene_name,
             gamma: args.gamma,
         };
-        let address = preview::http::start(port, info, live.clone())
-            .map_err(|e| Error::Usage(format!("--preview-http {port}: {e}")))?;
+        let address = preview::http::start(port, info, live.clone()).map_err(|e| {
+            Error::Usage(format!(
+                "--preview-http {port}: {}",
+                stochray::files::io_message(&e)
+            ))
+        })?;
         say!("stochray: preview at http://{address}/");
     }
 
@@ -626,6 +637,21 @@ fn run_render(
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// An `-I` (or `-P "-I..."`) naming a file, not a folder, is searched for
+/// nothing: cpp warns "not a directory" and goes on, and so does this. One
+/// that does not exist is passed over without a word, as cpp does (a missing
+/// include then names the folders searched).
+fn say_include_dirs_not_folders(dirs: &[PathBuf]) {
+    for dir in dirs {
+        if std::fs::metadata(dir).is_ok_and(|m| !m.is_dir()) {
+            say!(
+                "stochray: warning: -I {}: not a folder; no #include is searched for in it",
+                dir.display()
+            );
+        }
+    }
 }
 
 /// What the summary line says of the samples: "16 spp" when every pixel of

@@ -48,6 +48,7 @@ import stochray
 try:
     import dask
     import distributed as dask_distributed
+    from distributed.comm.core import CommClosedError
 except ImportError as error:  # pragma: no cover - the message is the point
     raise ImportError(
         "stochray.distributed needs Dask: pip install 'dask[distributed]' "
@@ -73,6 +74,14 @@ _UNSPLITTABLE = ("time", "target_error", "mean_spp", "max_spp", "window")
 
 DEFAULT_TILE = 64
 """Tile edge in pixels when `tile` is not given."""
+
+# The command line's limits on -N and -A (`stochray render`'s: a day of film
+# at 24 frames a second); more frames is a typing slip, and a list of 10^9
+# frames filled the memory before anything was sent.
+_MAX_FRAMES = 24 * 3600 * 24
+# A local cluster of more worker processes than this is a typing slip too
+# (--local -1 waited 30 s for workers and printed Dask's traceback).
+_MAX_LOCAL_WORKERS = 4096
 
 
 class PartFailed(RuntimeError):
@@ -583,7 +592,8 @@ def _client(client, workers: Optional[int], retries: int):
             n_workers=workers or os.cpu_count() or 1,
             threads_per_worker=1,
             processes=True,
-            dashboard_address=None,
+            # Any free port: two jobs at once each warned that 8787 was taken.
+            dashboard_address=":0",
         )
     try:
         with dask_distributed.Client(cluster) as local:
@@ -720,6 +730,9 @@ def render_frames(
     frames = list(frames)
     if not frames:
         raise ValueError("no frames to render")
+    why = _unwritable_image(numbered_output(output, frames[0]))
+    if why is not None:
+        raise ValueError(why)
     written: Dict[int, pathlib.Path] = {}
 
     def write(frame: _Frame, film) -> None:
@@ -740,6 +753,11 @@ def _render_frames_films(
 ):
     if retries < 0:
         raise ValueError(f"retries {retries} must be 0 or more")
+    if workers is not None and workers < 1:
+        raise ValueError(f"workers {workers} must be 1 or more")
+    why = _unwritable_image(preview_image) if preview_image else None
+    if why is not None:
+        raise ValueError(why)
     first = {**options, "frame": frames[0]} if frames[0] is not None else options
     loaded, probe = _check(scene, defines, first)
     if frames[0] is not None and tile is None:
@@ -864,17 +882,32 @@ def _output_over_an_input(scene, defines, output, frames, preview) -> Optional[s
     return None
 
 
-def _takes_new_files(folder: pathlib.Path) -> bool:
-    """Whether a file can be created in `folder`, found by creating one (the
-    command line's check): `os.access` tells root yes for /proc and /sys,
-    where the image then could not be written after the whole render."""
+def _unwritable_image(output: os.PathLike) -> Optional[str]:
+    """Why an image cannot be written at `output`, as a message, or None:
+    found before the work by writing a 1x1 image of the same extension
+    beside it (the writer's own check of the format and the folder), since
+    the job's images are written only when its parts are in (a name without
+    an extension, a folder or a FIFO failed after the whole render)."""
+    path = pathlib.Path(output)
+    if path.is_dir() or (path.exists() and not path.is_file()):
+        return f"cannot write {output}: it is not a regular file"
+    folder = path.resolve().parent
+    if not folder.is_dir():
+        return f"cannot write into {folder}: no such folder"
     try:
-        handle, probe = tempfile.mkstemp(prefix=".stochray-probe.", dir=folder)
+        handle, probe = tempfile.mkstemp(prefix=".stochray-probe-", suffix=path.suffix, dir=folder)
     except OSError:
-        return False
+        return f"cannot write into {folder}"
     os.close(handle)
-    os.unlink(probe)
-    return True
+    try:
+        stochray.write_image(probe, np.zeros((1, 1, 3), dtype=np.float32))
+    except (ValueError, OSError) as error:
+        # The writer names the probe; the user's name is the output's.
+        return str(error).replace(probe, str(output))
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(probe)
+    return None
 
 
 def _existing_frame(output: os.PathLike, frames: Iterable[int]) -> Optional[pathlib.Path]:
@@ -913,11 +946,18 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         preview_image=args.preview_image,
         preview_every=args.preview_every,
     )
-    folder = pathlib.Path(args.output).resolve().parent
-    if not folder.is_dir() or not _takes_new_files(folder):
-        # Checked before the work, not found after it.
-        print(f"stochray: cannot write into {folder}", file=sys.stderr)
-        return 2
+    # Checked before the work, not found after it.
+    for name, value, low, high in (("-N (frames)", args.frames, 1, _MAX_FRAMES),
+                                   ("-A (first frame)", args.first_frame, 0, _MAX_FRAMES),
+                                   ("--local (workers)", args.local, 1, _MAX_LOCAL_WORKERS)):
+        if value is not None and not low <= value <= high:
+            print(f"stochray: {name} {value} is out of range ({low} to {high})", file=sys.stderr)
+            return 2
+    for image in [args.output] + ([args.preview_image] if args.preview_image else []):
+        why = _unwritable_image(image)
+        if why is not None:
+            print(f"stochray: {why}", file=sys.stderr)
+            return 2
     frames = range(args.first_frame, args.first_frame + args.frames) if args.frames else None
     clash = _output_over_an_input(args.scene, args.define, args.output, frames, args.preview_image)
     if clash:
@@ -940,6 +980,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             film = render_film(args.scene, **common, **options)
             film.save(args.output, gamma=args.gamma)
             written = args.output
+    except CommClosedError as error:
+        # Dask's words name a connection pool and its ports.
+        print(f"stochray: the connection to the scheduler was lost ({error}); the job stopped "
+              "(did the scheduler end?)", file=sys.stderr)
+        return 1
     except (ValueError, OSError, PartFailed, TypeError) as error:
         print(f"stochray: {error}", file=sys.stderr)
         return 1

@@ -128,3 +128,49 @@ def test_the_command_line_writes_over_no_frame_it_was_not_told_to(tmp_path, monk
     if os.path.isdir("/proc"):
         assert distributed.main(["s.ray", "-o", "/proc/x.png", "--local", "1", "-q"]) == 2
         assert "cannot write into" in capsys.readouterr().err
+
+
+def test_the_command_line_refuses_what_it_cannot_write_or_count_before_any_work(
+    tmp_path, monkeypatch, capsys
+):
+    # Round 12: an output with no or an unknown extension, a folder, a FIFO
+    # and a preview image of an unknown format were found only when the
+    # finished job wrote them (exit 1, the render lost); -N 0 rendered one
+    # frame, -N 10^9 filled the memory, -A -5 raised Dask's OverflowError
+    # and --local -1 waited 30 s for workers. Each is refused (exit 2) before
+    # a cluster starts.
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "s.ray").write_bytes(SCENE)
+    (tmp_path / "folder").mkdir()
+    if hasattr(os, "mkfifo"):
+        os.mkfifo(tmp_path / "fifo.png")
+
+    def no_cluster(*args, **kwargs):
+        raise AssertionError("a cluster was started for a command refused")
+
+    monkeypatch.setattr(distributed, "_client", no_cluster)
+    cases = [
+        (["-o", "image"], "image: the output file needs an extension"),
+        (["-o", "o.bmp"], "o.bmp: unknown output format '.bmp'"),
+        (["-o", "folder"], "cannot write folder: it is not a regular file"),
+        (["-o", "o.png", "--preview-image", "p.bmp"], "p.bmp: unknown output format"),
+        (["-o", "o.png", "-N", "0"], "-N (frames) 0 is out of range (1 to 2073600)"),
+        (["-o", "o.png", "-N", "1000000000"], "-N (frames) 1000000000 is out of range"),
+        (["-o", "o.png", "-N", "2", "-A", "-5"], "-A (first frame) -5 is out of range"),
+        (["-o", "o.png", "--local", "-1"], "--local (workers) -1 is out of range"),
+    ]
+    if hasattr(os, "mkfifo"):
+        cases.append((["-o", "fifo.png"], "cannot write fifo.png: it is not a regular file"))
+    for extra, needle in cases:
+        assert distributed.main(["s.ray", *extra, "-q"]) == 2, extra
+        err = capsys.readouterr().err
+        assert needle in err, (extra, err)
+        assert err.count("\n") == 1, err
+    assert sorted(os.listdir(tmp_path)) == sorted(
+        ["s.ray", "folder"] + (["fifo.png"] if hasattr(os, "mkfifo") else [])
+    ), "nothing written, no probe left"
+    # The library's calls refuse them too, before their cluster.
+    with pytest.raises(ValueError, match="unknown output format '.bmp'"):
+        distributed.render_frames("s.ray", [0, 1], "f.bmp", progress=False)
+    with pytest.raises(ValueError, match="workers 0 must be 1 or more"):
+        distributed.render_film("s.ray", workers=0, progress=False)

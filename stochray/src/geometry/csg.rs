@@ -639,6 +639,11 @@ impl Csg {
     pub fn operands_closed(&self) -> bool {
         self.operands_closed
     }
+
+    /// The two operands, left then right.
+    pub fn operands(&self) -> [&Shape; 2] {
+        [&self.operands[0].0, &self.operands[1].0]
+    }
 }
 
 #[cfg(test)]

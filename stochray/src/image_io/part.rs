@@ -54,6 +54,11 @@ pub struct PartInfo {
     /// [`crate::scene::Fingerprint`]): what lets a refused resume say what
     /// changed. Empty in films of older versions.
     pub inputs: Vec<(String, u64)>,
+    /// The sampling options the fingerprint holds only as a digest, each by
+    /// name with its value (`sampler` `stratified`, `shadows` `on`,
+    /// `light-samples` `automatic`): what lets a refused resume name the one
+    /// that changed. Empty in films of older versions.
+    pub sampling: Vec<(String, String)>,
 }
 
 /// Separates the arguments of [`PartInfo::command`] in the attribute (a
@@ -72,6 +77,7 @@ const ROUND_WANT: &str = "stochray.round.want";
 const ROUND_RANK: &str = "stochray.round.rank";
 const SEED_FIELD: &str = "stochray.seed";
 const INPUTS_FIELD: &str = "stochray.inputs";
+const SAMPLING_FIELD: &str = "stochray.sampling";
 const PART_ATTRIBUTE: &str = "stochray.part";
 const CHANNELS: [&str; 3] = ["R", "G", "B"];
 
@@ -225,6 +231,17 @@ fn write_film_to(
         fields.push(format!(
             "{INPUTS_FIELD}={}",
             inputs.join(&ARGUMENT_SEPARATOR.to_string())
+        ));
+    }
+    if !info.sampling.is_empty() {
+        let options: Vec<String> = info
+            .sampling
+            .iter()
+            .map(|(name, value)| format!("{name} {value}"))
+            .collect();
+        fields.push(format!(
+            "{SAMPLING_FIELD}={}",
+            options.join(&ARGUMENT_SEPARATOR.to_string())
         ));
     }
     if let Some(c) = &film.convergence {
@@ -401,6 +418,15 @@ fn read_film_from(mut input: impl Read + Seek, name: &str) -> Result<(Film, Part
                     .filter_map(|(digest, name)| {
                         Some((name.to_string(), u64::from_str_radix(digest, 16).ok()?))
                     })
+                    .collect()
+            })
+            .unwrap_or_default(),
+        sampling: text
+            .get(SAMPLING_FIELD)
+            .map(|list| {
+                list.split(ARGUMENT_SEPARATOR)
+                    .filter_map(|entry| entry.split_once(' '))
+                    .map(|(name, value)| (name.to_string(), value.to_string()))
                     .collect()
             })
             .unwrap_or_default(),
@@ -668,6 +694,10 @@ mod tests {
             command: Vec::new(),
             seed: Some(7),
             inputs: vec![("the image texture a b.png".into(), 0xfedc_ba98_7654_3210)],
+            sampling: vec![
+                ("sampler".into(), "sobol".into()),
+                ("light-samples".into(), "4".into()),
+            ],
         };
         (film, info)
     }

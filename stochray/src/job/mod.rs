@@ -553,6 +553,21 @@ impl LoadedScene {
             command: Vec::new(),
             seed: Some(config.seed),
             inputs: print.parts.clone(),
+            sampling: vec![
+                (
+                    "sampler".into(),
+                    format!("{:?}", config.sampler).to_lowercase(),
+                ),
+                (
+                    "shadows".into(),
+                    if config.shadows { "on" } else { "off" }.into(),
+                ),
+                (
+                    "light-samples".into(),
+                    o.light_samples
+                        .map_or("automatic".into(), |k| k.to_string()),
+                ),
+            ],
         };
         let start = match resume {
             Some(Resume { film, part: saved }) => {
@@ -645,8 +660,9 @@ impl LoadedScene {
 /// [`CONVERGE_MIN_FOOTPRINT_N`] unless the options set it.
 /// The option a resume changed, for its one-line refusal: "the checkpoint
 /// was rendered at 160x120, this render asks for 80x60". `None` where those
-/// the film records are the same (the scene, its files or the sampler
-/// changed: the fingerprint's parts say which).
+/// the film records are the same (the scene or its files changed, or a film
+/// of an older version records no sampling options: the fingerprint's parts
+/// say which).
 fn changed_option(saved: &PartInfo, now: &PartInfo) -> Option<String> {
     let region = |r: &Region| format!("x {}..{}, y {}..{}", r.x0, r.x1, r.y0, r.y1);
     let range = |(from, to): (u32, u32)| format!("{from}..{to}");
@@ -680,6 +696,19 @@ fn changed_option(saved: &PartInfo, now: &PartInfo) -> Option<String> {
             range(now.sample_range),
             "the sample range (--samples-from/--samples-to)",
         )
+    } else if let Some(((name, was), (_, is))) = saved
+        .sampling
+        .iter()
+        .zip(&now.sampling)
+        .find(|((a, was), (b, is))| a == b && was != is)
+    {
+        let option = match name.as_str() {
+            "sampler" => "the sampler (--sampler)",
+            "shadows" => "shadows (--no-shadows)",
+            "light-samples" => "the light samples (--light-samples)",
+            _ => "a sampling option",
+        };
+        (was.clone(), is.clone(), option)
     } else {
         return None;
     };

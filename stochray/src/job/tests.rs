@@ -404,6 +404,31 @@ fn a_resume_with_other_options_names_the_option() {
             },
             "the sample range (--samples-from/--samples-to) changed: the checkpoint has 0..4",
         ),
+        // These said only "the sampling options changed" (the film held
+        // them as a digest); it records their values now.
+        (
+            RenderOptions {
+                sampler: SamplerKind::Independent,
+                ..two_threads()
+            },
+            "the sampler (--sampler) changed: the checkpoint has stratified, \
+             this render asks for independent; it cannot be resumed",
+        ),
+        (
+            RenderOptions {
+                shadows: false,
+                ..two_threads()
+            },
+            "shadows (--no-shadows) changed: the checkpoint has on, this render asks for off",
+        ),
+        (
+            RenderOptions {
+                light_samples: Some(4),
+                ..two_threads()
+            },
+            "the light samples (--light-samples) changed: the checkpoint has automatic, \
+             this render asks for 4",
+        ),
     ];
     for (options, expected) in cases {
         let resume = Resume {
@@ -415,6 +440,46 @@ fn a_resume_with_other_options_names_the_option() {
         };
         assert!(error.to_string().contains(expected), "{error}");
     }
+    // A checkpoint of an older version records no sampling options: with
+    // the same options it resumes (they are not in the fingerprint), with
+    // another sampler it is refused as before, in general words.
+    let old = Resume {
+        film: first.film.clone(),
+        part: PartInfo {
+            sampling: Vec::new(),
+            ..first.part.clone()
+        },
+    };
+    let (film, part) = crate::image_io::film_from_bytes(
+        &crate::image_io::film_bytes(&old.film, &old.part).unwrap(),
+        "old.exr",
+    )
+    .unwrap();
+    assert!(part.sampling.is_empty());
+    let resumed = loaded
+        .render_from(
+            &two_threads(),
+            Some(Resume { film, part }),
+            &JobHooks::default(),
+        )
+        .unwrap();
+    assert_eq!(resumed.film, first.film, "nothing was left to render");
+    let Err(error) = loaded.render_from(
+        &RenderOptions {
+            sampler: SamplerKind::Sobol,
+            ..two_threads()
+        },
+        Some(old),
+        &JobHooks::default(),
+    ) else {
+        panic!("an old checkpoint resumed with another sampler");
+    };
+    assert!(
+        error
+            .to_string()
+            .contains("the sampling options changed since the checkpoint was written"),
+        "{error}"
+    );
 }
 
 #[test]

@@ -789,6 +789,16 @@ impl TextStream {
             self.carry.clear();
             return false;
         }
+        if let Some(kind) = self.at_start.then(|| binary_kind(&bytes)).flatten() {
+            // A PNG given as the scene read as "expected a statement,
+            // found '�'" at 1:1.
+            self.error = Some(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("it is {kind}, not a scene (scenes are Rayshade's text)"),
+            ));
+            self.carry.clear();
+            return false;
+        }
         if bytes.is_empty() && finished {
             return false;
         }
@@ -811,6 +821,31 @@ impl TextStream {
         }
         true
     }
+}
+
+/// What a file that starts with `bytes` is, where its first bytes say it
+/// is no text: an image, an archive, a program, a PLY mesh.
+fn binary_kind(bytes: &[u8]) -> Option<&'static str> {
+    const SIGNATURES: [(&[u8], &str); 14] = [
+        (b"\x89PNG\r\n\x1a\n", "a PNG image"),
+        (b"\xff\xd8\xff", "a JPEG image"),
+        (b"v/1\x01", "an OpenEXR image"),
+        (b"#?RADIANCE", "a Radiance HDR image"),
+        (b"#?RGBE", "a Radiance HDR image"),
+        (b"\x52\xcc", "a Utah RLE image"),
+        (b"GIF8", "a GIF image"),
+        (b"II*\0", "a TIFF image"),
+        (b"MM\0*", "a TIFF image"),
+        (b"\x1f\x8b", "gzip-compressed (uncompress it first)"),
+        (b"PK\x03\x04", "a ZIP archive"),
+        (b"\x7fELF", "a program (ELF)"),
+        (b"%PDF", "a PDF document"),
+        (b"ply\n", "a PLY mesh (a scene names it: mesh FILE)"),
+    ];
+    SIGNATURES
+        .iter()
+        .find(|(signature, _)| bytes.starts_with(signature))
+        .map(|(_, kind)| *kind)
 }
 
 /// Where the bytes stop that the next block cannot change the decoding of:
@@ -2811,6 +2846,44 @@ mod tests {
             let error = p.next_token().unwrap_err().to_string();
             assert!(
                 error.starts_with("s.ray:1:1: cannot read the file: it is UTF-16 text"),
+                "{error}"
+            );
+        }
+    }
+
+    /// A PNG, an EXR or a PLY mesh given as the scene (or included) said
+    /// "expected a statement, found '?'" at 1:1; it is named now.
+    #[test]
+    fn a_binary_file_is_named_for_what_it_is() {
+        for (bytes, kind) in [
+            (
+                &b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR"[..],
+                "it is a PNG image, not a scene",
+            ),
+            (&b"v/1\x01\x02\0\0\0"[..], "it is an OpenEXR image"),
+            (
+                &b"ply\nformat ascii 1.0\n"[..],
+                "it is a PLY mesh (a scene names it: mesh FILE)",
+            ),
+            (&b"\x1f\x8b\x08\0"[..], "it is gzip-compressed"),
+        ] {
+            let scanner = Scanner::streaming(
+                Box::new(std::io::Cursor::new(bytes.to_vec())),
+                Arc::from("s.ray"),
+                STREAM_BLOCK_BYTES,
+            );
+            let mut p = Preprocessor::with_scanner(
+                scanner,
+                "s.ray",
+                Path::new(""),
+                &[],
+                &[],
+                memory_files(&[]),
+            )
+            .unwrap();
+            let error = p.next_token().unwrap_err().to_string();
+            assert!(
+                error.starts_with(&format!("s.ray:1:1: cannot read the file: {kind}")),
                 "{error}"
             );
         }

@@ -1390,3 +1390,30 @@ fn instances_of_instances_standing_for_over_2_to_the_40_primitives_are_refused()
     let message = error(&doubled(70));
     assert!(message.contains("'o41' stands for"), "{message}");
 }
+
+/// `crop` with a pair written high before low: Rayshade swaps the pair
+/// without a word (viewing.c); it is swapped here too, with a warning at
+/// the crop's numbers.
+#[test]
+fn a_crop_written_high_before_low_is_swapped_with_a_warning() {
+    assert_eq!(
+        warnings("crop 0.8 0.2 0 1\nsphere 1 0 0 0\n"),
+        ["t.ray:1:6: warning: crop left 0.8 is right of right 0.2; rendered swapped, as Rayshade does"]
+    );
+    assert_eq!(
+        warnings("crop 0.8 0.2 1 0.5\nsphere 1 0 0 0\n"),
+        ["t.ray:1:6: warning: crop left 0.8 is right of right 0.2 and bottom 1 is above top 0.5; \
+          rendered swapped, as Rayshade does"]
+    );
+    assert_eq!(
+        warnings("crop 0.2 0.8 0 1\nsphere 1 0 0 0\n"),
+        Vec::<String>::new()
+    );
+    assert_eq!(
+        parse("crop 0.8 0.2 0 1\nsphere 1 0 0 0\n")
+            .unwrap()
+            .image
+            .crop,
+        Some([0.8, 0.2, 0.0, 1.0])
+    );
+}

@@ -188,10 +188,19 @@ impl<S: TokenSource> Parser<S> {
 
     /// `crop LEFT RIGHT BOTTOM TOP`: fractions of the window (Rayshade orders
     /// and clamps them).
+    /// `crop LEFT RIGHT BOTTOM TOP`: a pair written high before low is
+    /// swapped, as Rayshade swaps it without a word; here with a warning.
     pub(super) fn parse_crop(&mut self) -> Result<()> {
+        let at = self.peek()?.location.clone();
         let mut fractions = [0f32; 4];
         for (fraction, what) in fractions.iter_mut().zip(["left", "right", "bottom", "top"]) {
             *fraction = self.expect_number(&format!("the crop's {what} fraction"))?;
+        }
+        if let Some(swapped) = crate::render::swapped_crop_pairs(&fractions) {
+            self.scene.warnings.push(Warning {
+                location: at,
+                message: format!("crop {swapped}; rendered swapped, as Rayshade does"),
+            });
         }
         self.scene.image.crop = Some(fractions);
         Ok(())

@@ -1346,6 +1346,7 @@ mod tests {
             command: Vec::new(),
             seed: Some(5),
             inputs: Vec::new(),
+            sampling: Vec::new(),
         };
         let bytes = crate::image_io::film_bytes(&partial.render.film, &info).unwrap();
         let (film, _) = crate::image_io::film_from_bytes(&bytes, "checkpoint").unwrap();

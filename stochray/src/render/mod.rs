@@ -22,7 +22,7 @@ pub use film::{
     MAX_SAMPLE_VALUE,
 };
 pub use filter::{FilterKind, PixelFilter, MAX_FILTER_WIDTH};
-pub use window::{stereo_camera, window_region, Eye};
+pub use window::{stereo_camera, swapped_crop_pairs, window_region, Eye};
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;

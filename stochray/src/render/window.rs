@@ -54,6 +54,21 @@ pub fn window_region(
     })
 }
 
+/// What a crop written with a pair high before low says, for a warning
+/// ("left 0.8 is right of right 0.2"), or `None` if both pairs are in order.
+/// [`window_region`] swaps such a pair, as Rayshade does.
+pub fn swapped_crop_pairs(crop: &[f32; 4]) -> Option<String> {
+    let [left, right, bottom, top] = *crop;
+    let mut said = Vec::new();
+    if left > right {
+        said.push(format!("left {left} is right of right {right}"));
+    }
+    if bottom > top {
+        said.push(format!("bottom {bottom} is above top {top}"));
+    }
+    (!said.is_empty()).then(|| said.join(" and "))
+}
+
 /// Which eye of a stereo pair (`-l`, `-r`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Eye {

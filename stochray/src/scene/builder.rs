@@ -9,11 +9,12 @@ use std::sync::Arc;
 
 use super::animation::{AnimatedTransform, FrameTime};
 use super::description::{
-    AtmosphereEffect, CameraDesc, CsgOperation, LightKind, ObjectDesc, SceneDescription, ShapeDesc,
-    SurfaceId, SurfaceKey, TextureDesc, MIN_TRIANGLE_RUN,
+    AtmosphereEffect, CameraDesc, CsgOperation, InputKind, LightKind, ObjectDesc, SceneDescription,
+    ShapeDesc, SurfaceId, SurfaceKey, TextureDesc, MIN_TRIANGLE_RUN,
 };
 use super::rayshade_boxes::{holds_unbounded, rayshade_box, RayshadeBox};
 use super::rayshade_sizes::{small_shape, small_triangles};
+use super::work;
 use super::{Material, Scene};
 use crate::accel::Accelerator;
 use crate::error::{Error, Result, SourceLocation, Warning};
@@ -154,6 +155,8 @@ pub fn build_frame(desc: &SceneDescription, frame: FrameTime) -> Result<(Scene, 
     );
     builder.finish_small_left_out();
     let materials = builder.materials;
+    check_work(&parts, &members, &mut warnings)?;
+    warn_of_empty_colormaps(desc, &mut warnings);
     if parts.is_empty() {
         return Err(Error::scene(
             &first_location(),
@@ -177,6 +180,77 @@ pub fn build_frame(desc: &SceneDescription, frame: FrameTime) -> Result<(Scene, 
         origin,
     };
     Ok((scene, warnings))
+}
+
+/// Refuses a scene where a ray that meets one of the world's members is
+/// expected to test more than [`work::MAX_TESTS_PER_RAY`] primitives
+/// (instances over each other: see [`work`]), at that member; warns above
+/// [`work::WARN_TESTS_PER_RAY`].
+fn check_work(parts: &[Part], members: &[Member], warnings: &mut Vec<Warning>) -> Result<()> {
+    let mut estimate = work::WorkEstimate::default();
+    let mut costliest: Option<(f64, &Member)> = None;
+    for member in members {
+        // A member's parts (a list's, placed in the world) are weighed as
+        // a group's are: each by its share of the member's box.
+        let parts = &parts[member.parts.clone()];
+        let bounds = parts
+            .iter()
+            .map(|part| part.shape.bounds())
+            .reduce(|a, b| a.zip(b).map(|(a, b)| a.union(b)))
+            .flatten();
+        let tests = parts
+            .iter()
+            .map(|part| work::met_inside(part.shape.bounds(), bounds) * estimate.tests(&part.shape))
+            .sum::<f64>();
+        if costliest.is_none_or(|(most, _)| tests > most) {
+            costliest = Some((tests, member));
+        }
+    }
+    let Some((tests, member)) = costliest else {
+        return Ok(());
+    };
+    let Some(location) = member.objects.first().map(|o| o.location.clone()) else {
+        return Ok(());
+    };
+    let what = format!(
+        "a ray that meets this object is expected to test some 2^{:.0} primitives \
+         (copies placed over each other through instances of named objects, each met by every ray)",
+        tests.log2()
+    );
+    if tests > work::MAX_TESTS_PER_RAY {
+        return Err(Error::scene(
+            &location,
+            format!(
+                "{what}: more than 2^{:.0}, a render of it would never end",
+                work::MAX_TESTS_PER_RAY.log2()
+            ),
+        ));
+    }
+    if tests > work::WARN_TESTS_PER_RAY {
+        warnings.push(Warning {
+            location,
+            message: format!("{what}: the render will be very slow"),
+        });
+    }
+    Ok(())
+}
+
+/// An empty colour map file gives black for every value, as Rayshade's
+/// `ColormapRead` leaves its zeroed table; said, since it is surely not what
+/// was meant (a line that is blank or short is an error, as in Rayshade).
+fn warn_of_empty_colormaps(desc: &SceneDescription, warnings: &mut Vec<Warning>) {
+    for file in desc.input_files() {
+        let empty = std::fs::metadata(&file.path).is_ok_and(|m| m.is_file() && m.len() == 0);
+        if file.kind == InputKind::ColorMap && empty {
+            warnings.push(Warning {
+                location: file.location,
+                message: format!(
+                    "the colour map {} is empty: every colour it gives is black, as in Rayshade",
+                    file.path.display()
+                ),
+            });
+        }
+    }
 }
 
 /// A shape ready for a BVH, with its material and whether it blocks shadow
@@ -2002,6 +2076,35 @@ mod tests {
         assert!(s.geometry.closest_hit(&ray, 0.0, 1.0).is_none());
     }
 
+    /// An empty colour map gives black everywhere (Rayshade's zeroed
+    /// table: it reads no line and says nothing); said now, at the texture.
+    /// A map with a line is not.
+    #[test]
+    fn an_empty_colour_map_is_a_warning_at_its_texture() {
+        let dir = std::env::temp_dir().join(format!("stochray-build-map-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("empty.map"), "").unwrap();
+        std::fs::write(dir.join("red.map"), "255 0 0\n").unwrap();
+        let warnings = |map: &str| {
+            let source = format!("sphere 1 0 0 0\n  texture marble {map}\n");
+            let desc = crate::lang::parse_str(&source, "t.ray", &dir).unwrap();
+            let (_, warnings) = build(&desc).unwrap();
+            warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>()
+        };
+        let empty = warnings("empty.map");
+        let red = warnings("red.map");
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(empty.len(), 1, "{empty:?}");
+        assert!(
+            empty[0].starts_with("t.ray:2:3: warning: the colour map ")
+                && empty[0].ends_with(
+                    "empty.map is empty: every colour it gives is black, as in Rayshade"
+                ),
+            "{empty:?}"
+        );
+        assert_eq!(red, Vec::<String>::new());
+    }
+
     #[test]
     fn height_field_files_are_read_and_bad_ones_are_located_errors() {
         let dir = std::env::temp_dir().join(format!("stochray-build-hf-{}", std::process::id()));
@@ -2183,6 +2286,78 @@ mod tests {
         assert!(!hit_at(6.5), "nothing between the second and third");
     }
 
+    /// A two-triangle mesh doubled through named objects, each copy over
+    /// the last (moved by 0.001): 2^27 copies passed the count (2^40) and
+    /// built at once, and every ray met every copy: a 32x32 render never
+    /// ended. The estimate a ray's work gives 2^levels (each level's two
+    /// copies share nearly all their box): past 2^27 it is refused, at the
+    /// instance, past 2^20 a warning. The same copies side by side (moved
+    /// by 2^i) are each met by few rays and are built without a word.
+    #[test]
+    fn instances_stacked_over_each_other_are_refused_for_their_work() {
+        let dir =
+            std::env::temp_dir().join(format!("stochray-build-stacked-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(
+            dir.join("two.obj"),
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n",
+        )
+        .unwrap();
+        let doubled = |levels: usize, step: &dyn Fn(usize) -> f64| {
+            let mut source = String::from("name o0 mesh two.obj\n");
+            for i in 1..=levels {
+                source += &format!(
+                    "name o{i} list object o{} object o{} translate {} 0 0 end\n",
+                    i - 1,
+                    i - 1,
+                    step(i)
+                );
+            }
+            source + &format!("sphere 1 0 0 -5\nobject o{levels}\n")
+        };
+        let built = |source: String| {
+            let desc = crate::lang::parse_str(&source, "t.ray", &dir).unwrap();
+            build(&desc).map(|(_, warnings)| warnings)
+        };
+        let over = |_: usize| 0.001;
+        let beside = |i: usize| (1u64 << i) as f64;
+        let message = built(doubled(28, &over)).unwrap_err().to_string();
+        assert!(
+            message.starts_with(
+                "t.ray:31:1: a ray that meets this object is expected to test some 2^28 primitives"
+            ) && message.ends_with("more than 2^27, a render of it would never end"),
+            "{message}"
+        );
+        let warnings = built(doubled(24, &over)).unwrap();
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        assert!(
+            warnings[0].to_string().starts_with(
+                "t.ray:27:1: warning: a ray that meets this object is expected to test some 2^24"
+            ) && warnings[0]
+                .message
+                .ends_with("the render will be very slow"),
+            "{}",
+            warnings[0]
+        );
+        assert_eq!(built(doubled(19, &over)).unwrap(), []);
+        assert_eq!(built(doubled(30, &beside)).unwrap(), []);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// The share of a ray's box the rule gives: the lines that meet a unit
+    /// cube inside a cube of side 2 are 6 / 24 of those meeting the larger
+    /// (Cauchy's surface-area formula for convex bodies); unbounded, all.
+    #[test]
+    fn a_part_is_met_by_its_share_of_the_surface_area() {
+        let cube = |side: f32| Aabb {
+            min: Vec3::ZERO,
+            max: Vec3::splat(side),
+        };
+        assert_eq!(work::met_inside(Some(cube(1.0)), Some(cube(2.0))), 0.25);
+        assert_eq!(work::met_inside(None, Some(cube(2.0))), 1.0);
+        assert_eq!(work::met_inside(Some(cube(3.0)), Some(cube(2.0))), 1.0);
+    }
+
     #[test]
     fn instanced_meshes_count_their_triangles_against_the_limit() {
         let dir =
@@ -2193,13 +2368,16 @@ mod tests {
             "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n",
         )
         .unwrap();
+        // Each copy beside the last (moved by 2^i at level i): copies over
+        // each other are refused for their work (see the next test).
         let doubled = |levels: usize| {
             let mut source = String::from("name o0 mesh two.obj\n");
             for i in 1..=levels {
                 source += &format!(
-                    "name o{i} list object o{} object o{} translate 0.5 0 0 end\n",
+                    "name o{i} list object o{} object o{} translate {} 0 0 end\n",
                     i - 1,
-                    i - 1
+                    i - 1,
+                    1u64 << i
                 );
             }
             source + &format!("object o{levels}\n")

@@ -7,6 +7,7 @@ mod fingerprint;
 pub mod model;
 mod rayshade_boxes;
 mod rayshade_sizes;
+mod work;
 
 pub use builder::{build, build_frame};
 pub use fingerprint::{fingerprint, fingerprint_with, FileDigests, Fingerprint, ENCODING_VERSION};
