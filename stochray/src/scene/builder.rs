@@ -190,17 +190,26 @@ fn check_work(parts: &[Part], members: &[Member], warnings: &mut Vec<Warning>) -
     let mut estimate = work::WorkEstimate::default();
     let mut costliest: Option<(f64, &Member)> = None;
     for member in members {
+        let parts = &parts[member.parts.clone()];
+        // A member of primitives alone costs at most its parts, which it
+        // holds in memory: only instances (and what holds them) multiply.
+        if !parts.iter().any(|part| work::holds_instances(&part.shape)) {
+            continue;
+        }
         // A member's parts (a list's, placed in the world) are weighed as
         // a group's are: each by its share of the member's box.
-        let parts = &parts[member.parts.clone()];
-        let bounds = parts
+        let boxes: Vec<Option<Aabb>> = parts.iter().map(|part| part.shape.bounds()).collect();
+        let bounds = boxes
             .iter()
-            .map(|part| part.shape.bounds())
+            .copied()
             .reduce(|a, b| a.zip(b).map(|(a, b)| a.union(b)))
             .flatten();
         let tests = parts
             .iter()
-            .map(|part| work::met_inside(part.shape.bounds(), bounds) * estimate.tests(&part.shape))
+            .zip(&boxes)
+            .map(|(part, &part_box)| {
+                work::met_inside(part_box, bounds) * estimate.tests(&part.shape)
+            })
             .sum::<f64>();
         if costliest.is_none_or(|(most, _)| tests > most) {
             costliest = Some((tests, member));

@@ -68,6 +68,19 @@ impl WorkEstimate {
     }
 }
 
+/// Whether `shape` may stand for more than one test: a shared group, or a
+/// shape that wraps one (placed, moving, gated, or a CSG operand).
+pub fn holds_instances(shape: &Shape) -> bool {
+    matches!(
+        shape,
+        Shape::Group(_)
+            | Shape::Transformed(_)
+            | Shape::Moving(_)
+            | Shape::Gated(_)
+            | Shape::Csg(_)
+    )
+}
+
 /// The share of the lines meeting `outer` that meet `inner` inside it (1
 /// where either is unbounded or `outer` is flat: no share is known).
 pub(super) fn met_inside(inner: Option<Aabb>, outer: Option<Aabb>) -> f64 {
