@@ -315,7 +315,7 @@ impl<S: TokenSource> Parser<S> {
             "object" => self.parse_instance(location)?,
             _ => self.parse_primitive(keyword, location)?,
         };
-        let (transform, motion) = self.parse_transforms()?;
+        let (transform, motion, own_turn) = self.parse_transforms_exact()?;
         object.transform = transform;
         object.motion = motion.map(Arc::new);
         loop {
@@ -332,7 +332,7 @@ impl<S: TokenSource> Parser<S> {
                 object.texture_transforms.push(transform);
             }
             if let Some(exact) = exact {
-                let turns = object.texture_turns.get_or_insert_with(Default::default);
+                let turns = &mut object.turns.get_or_insert_with(Default::default).textures;
                 turns.resize(last, None);
                 turns.push(Some(exact));
             }
@@ -340,6 +340,11 @@ impl<S: TokenSource> Parser<S> {
                 object.texture_motions.resize(last, None);
                 object.texture_motions.push(Some(Arc::new(motion)));
             }
+        }
+        // The object's own turn is read only by its textures (a checker on
+        // faces lying on cell boundaries): kept only for a textured object.
+        if let Some(own) = own_turn.filter(|_| !object.textures.is_empty()) {
+            object.turns.get_or_insert_with(Default::default).own = Some(own);
         }
         Ok(object)
     }
@@ -961,8 +966,8 @@ mod tests {
             .apply_point(turned.trans.apply_point([0.3, -0.7, 1.1]));
         assert!((p[0] - 0.3).abs() < 1e-15 && (p[2] - 1.1).abs() < 1e-15);
         // Nothing kept without a turn, or for an animated chain.
-        assert!(scene.objects[1].texture_turns.is_none());
-        assert!(scene.objects[2].texture_turns.is_none());
+        assert!(scene.objects[1].turns.is_none());
+        assert!(scene.objects[2].turns.is_none());
     }
 
     #[test]

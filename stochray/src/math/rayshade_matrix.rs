@@ -46,6 +46,22 @@ impl RayshadeMatrix {
         p[0] * m[0][axis] + p[1] * m[1][axis] + p[2] * m[2][axis] + self.t[axis]
     }
 
+    /// `VecTransform`: the 3 × 3 part alone, in `PointTransform`'s order.
+    #[inline]
+    pub fn apply_vector(&self, v: [f64; 3]) -> [f64; 3] {
+        let m = &self.m;
+        std::array::from_fn(|j| v[0] * m[0][j] + v[1] * m[1][j] + v[2] * m[2][j])
+    }
+
+    /// A normal of the space this matrix maps to, carried back to the space
+    /// it maps from (up to length): with points as row vectors p·M, a normal
+    /// there is M·n (`NormalTransform` by the transpose of the inverse).
+    #[inline]
+    pub fn carry_normal_back(&self, n: [f64; 3]) -> [f64; 3] {
+        let m = &self.m;
+        std::array::from_fn(|i| m[i][0] * n[0] + m[i][1] * n[1] + m[i][2] * n[2])
+    }
+
     /// `MatrixMult(self, next)`: `self` first, then `next`.
     pub fn then(&self, next: &RayshadeMatrix) -> RayshadeMatrix {
         let (a, b) = (&self.m, &next.m);

@@ -222,15 +222,26 @@ struct PlacedTexture<'a> {
     /// Constant transforms after the texture that turn, as Rayshade composes
     /// them in double precision.
     turn: Option<&'a crate::math::RayshadeTrans>,
+    /// The textured object's own transforms, when they turn, in Rayshade's
+    /// double precision: primitive space to model space, for the parts
+    /// placed directly under them (none for parts with transforms of their
+    /// own in between).
+    own_turn: Option<&'a crate::math::RayshadeTrans>,
 }
 
 impl PlacedTexture<'_> {
     /// Identity and placement, as bits, for sharing materials.
-    fn key(&self) -> (*const TextureDesc, [u32; 24], bool) {
+    fn key(&self) -> (*const TextureDesc, [u32; 24], bool, bool) {
         let mut bits = [0u32; 24];
         bits[..12].copy_from_slice(&transform_bits(&self.model_to_world));
         bits[12..].copy_from_slice(&transform_bits(&self.transform));
-        (self.desc as *const TextureDesc, bits, self.follows_motion)
+        let own_turn = self.own_turn.is_some();
+        (
+            self.desc as *const TextureDesc,
+            bits,
+            self.follows_motion,
+            own_turn,
+        )
     }
 }
 
@@ -238,7 +249,7 @@ impl PlacedTexture<'_> {
 /// placed alike.
 type MaterialKey = (
     Option<SurfaceId>,
-    Vec<(*const TextureDesc, [u32; 24], bool)>,
+    Vec<(*const TextureDesc, [u32; 24], bool, bool)>,
 );
 
 /// Instances of one named object in one material context share one group
@@ -349,11 +360,18 @@ impl<'a> ObjectBuilder<'a, '_> {
                     Some(_) => None,
                     None => object.texture_turn(i),
                 },
+                own_turn: object.own_turn().filter(|_| object.motion.is_none()),
                 motion,
                 follows_motion: parent.in_motion,
             });
         }
-        textures.extend(parent.textures.iter().cloned());
+        // An enclosing object's own turn reaches a primitive's hit only
+        // when nothing in between moves it.
+        let moved = !object.transform.is_identity() || object.motion.is_some();
+        textures.extend(parent.textures.iter().map(|t| PlacedTexture {
+            own_turn: t.own_turn.filter(|_| !moved),
+            ..t.clone()
+        }));
         let surface = object.surface.or(parent.surface);
         let shutter_open = self.frame.shutter > 0.0;
         let own = match &object.motion {
@@ -1062,7 +1080,8 @@ impl<'a> ObjectBuilder<'a, '_> {
                     .load(t.desc, &surface_of)?
                     .placed(&t.model_to_world, &t.transform)
                     .map_err(|message| Error::scene(at, message))?
-                    .with_rayshade_turn(t.turn.map(|turn| &turn.itrans));
+                    .with_rayshade_turn(t.turn.map(|turn| &turn.itrans))
+                    .with_rayshade_own_turn(t.own_turn);
                 if let Some(motion) = &t.motion {
                     if self.frame.shutter > 0.0 && motion.varies_within_frame() {
                         let keys = self.shutter_keys(at, motion)?;

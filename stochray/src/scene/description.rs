@@ -580,20 +580,37 @@ pub struct ObjectDesc {
     /// unless some texture is animated. The builder takes them at each ray's
     /// time, in Rayshade's order (`scene::builder`).
     pub texture_motions: Vec<Option<Arc<AnimatedTransform>>>,
-    /// `texture_turns[i]`: the constant transforms written after
-    /// `textures[i]` as Rayshade composes them in double precision, when
-    /// they turn (`rotate`, `transform`); empty unless some texture is
-    /// turned (boxed, so that an object without them grows by one pointer:
-    /// the memory guard counts every object). A checker reads them on faces
-    /// lying on its cell boundaries (`texture::checker`).
-    pub texture_turns: Option<Box<Vec<Option<RayshadeTrans>>>>,
+    /// Constant transforms that turn (`rotate`, `transform`) as Rayshade
+    /// composes them in double precision: the object's own (kept only for
+    /// an object with textures) and those written after each texture;
+    /// `None` unless something is turned (boxed, so that an object without
+    /// them grows by one pointer: the memory guard counts every object). A
+    /// checker reads them on faces lying on its cell boundaries
+    /// (`texture::checker`).
+    pub turns: Option<Box<RayshadeTurns>>,
     pub location: SourceLocation,
 }
 
+/// [`ObjectDesc::turns`]: transforms that turn, as Rayshade composes them.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RayshadeTurns {
+    /// The object's own transforms (primitive space to the space it is
+    /// placed in), when they turn and the object has textures.
+    pub own: Option<RayshadeTrans>,
+    /// `textures[i]`: those written after texture i, when they turn.
+    pub textures: Vec<Option<RayshadeTrans>>,
+}
+
 impl ObjectDesc {
-    /// `texture_turns[i]`, if texture i has one.
+    /// The turn written after texture i, if it has one.
     pub fn texture_turn(&self, i: usize) -> Option<&RayshadeTrans> {
-        self.texture_turns.as_ref()?.get(i)?.as_ref()
+        self.turns.as_ref()?.textures.get(i)?.as_ref()
+    }
+
+    /// The object's own transforms in Rayshade's double precision, if they
+    /// turn and the object has textures.
+    pub fn own_turn(&self) -> Option<&RayshadeTrans> {
+        self.turns.as_ref()?.own.as_ref()
     }
 
     /// An untransformed object without textures.
@@ -610,7 +627,7 @@ impl ObjectDesc {
             motion: None,
             texture_transforms: Vec::new(),
             texture_motions: Vec::new(),
-            texture_turns: None,
+            turns: None,
             location,
         }
     }

@@ -384,9 +384,9 @@ impl<'a> Encoder<'a> {
                 motion,
                 texture_transforms,
                 texture_motions,
-                // Rayshade's double-precision form of `texture_transforms`,
-                // read from the same numbers.
-                texture_turns: _,
+                // Rayshade's double-precision form of `transform` and
+                // `texture_transforms`, read from the same numbers.
+                turns: _,
                 location: _,
             } = object;
             self.option(surface, |e, id| e.u32(id.0));

@@ -39,7 +39,7 @@
 //! point-sampled in z, and takes Rayshade's cell there.
 
 use super::{blend_surfaces, footprint_ellipse, TextureContext, TextureFilter};
-use crate::math::{RayshadeMatrix, Transform, Vec3};
+use crate::math::{RayshadeMatrix, RayshadeTrans, Transform, Vec3};
 use crate::shading::Surface;
 
 #[derive(Clone, Debug)]
@@ -67,43 +67,44 @@ impl CheckerTexture {
         self.apply_with_exact(ctx, surface, |axis, k| exact_in_texture_space(ctx, axis, k));
     }
 
-    /// [`CheckerTexture::apply`] for a texture with its own transforms: `ctx`
-    /// in texture space, `model` the same hit in model space, `to_texture`
-    /// the map between them. On a face perpendicular to an axis of model
-    /// space (a floor under a turned board) the side of a cell boundary is
-    /// the one Rayshade's double-precision point lands on
-    /// ([`rayshade_texture_coordinate`]).
+    /// [`CheckerTexture::apply`] for a texture with its own transforms or
+    /// on an object whose own transforms turn: `ctx` in texture space,
+    /// `model` the same hit in model space (the space the object is placed
+    /// in), `to_texture` the map between them (`None`: the same space).
+    /// On a face perpendicular to an axis of the primitive's space (a floor
+    /// under a turned board, a box's side under its own turn) the side of a
+    /// cell boundary is the one Rayshade's double-precision point lands on
+    /// ([`rayshade_chain_coordinate`]).
     ///
-    /// With Rayshade's own double-precision matrix (`rayshade_turn`, for
-    /// texture transforms that turn), its point is followed through that
-    /// matrix rather than stochray's f32 one, whose terms of 10⁻⁸ stand
-    /// where Rayshade's are 10⁻¹⁶.
+    /// `rayshade_turn` is Rayshade's own double-precision model-to-texture
+    /// matrix (for texture transforms that turn), followed rather than
+    /// stochray's f32 one, whose terms of 10⁻⁸ stand where Rayshade's are
+    /// 10⁻¹⁶; `own_turn` the object's own transforms as Rayshade composes
+    /// them (primitive space to model space).
     pub(super) fn apply_placed(
         &self,
         ctx: &TextureContext,
         model: &TextureContext,
-        to_texture: &Transform,
+        to_texture: Option<&Transform>,
         rayshade_turn: Option<&RayshadeMatrix>,
+        own_turn: Option<&RayshadeTrans>,
         surface: &mut Surface,
     ) {
+        // Where Rayshade's own matrices are at hand the chain decides on
+        // every integer; with stochray's f32 texture matrix only on 0, where
+        // the sign of the sum does not depend on the f32 rounding of a
+        // factor like 1/3 (on 1 it would: 3·f32(1/3) is 1 + 3·10⁻⁸, above 1
+        // on every ray, where Rayshade's 3·(1/3) is 1).
+        let exact_chain = own_turn.is_some() || rayshade_turn.is_some();
         self.apply_with_exact(ctx, surface, |axis, k| {
-            // On k = 0 the tiny terms of a turn decide the sign; on other
-            // integers they are mostly absorbed by the rounding at k's
-            // magnitude, and the texture-space rule matches the oracle
-            // better (a box top z = 2 under `rotate 0 1 0 180`: 52 dB with
-            // it, 20 dB with the double-precision sum, through either
-            // matrix: x·sin 180° passes half an ulp of 2 for x > 0.9; not
-            // understood yet). Off boundary 0 and off faces perpendicular to
-            // a model axis, Rayshade's point in texture space.
-            let turned = (k == 0.0)
+            let chain = (exact_chain || k == 0.0)
                 .then(|| {
-                    let matrix = rayshade_turn
-                        .copied()
-                        .unwrap_or_else(|| RayshadeMatrix::of(to_texture));
-                    rayshade_texture_coordinate(model, &matrix, to_texture, axis, k)
+                    let of_f32 = to_texture.map(RayshadeMatrix::of);
+                    let matrix = rayshade_turn.or(of_f32.as_ref());
+                    rayshade_chain_coordinate(model, own_turn, matrix, axis, k)
                 })
                 .flatten();
-            turned.unwrap_or_else(|| exact_in_texture_space(ctx, axis, k))
+            chain.unwrap_or_else(|| exact_in_texture_space(ctx, axis, k))
         });
     }
 
@@ -165,8 +166,8 @@ pub fn rayshade_side_of_boundaries(p: Vec3) -> Vec3 {
 
 /// [`rayshade_side_of_boundaries`] where `exact(a, k)` gives the coordinate
 /// Rayshade's double-precision point has along axis a when ours lies on the
-/// integer k (within roundoff): its side of k decides, and exactly k follows
-/// the rule above.
+/// integer k (within roundoff): the cell Rayshade's index of it names
+/// ([`rayshade_takes_cell_above`]) decides.
 fn rayshade_side_of_boundaries_along(p: Vec3, exact: impl Fn(usize, f32) -> f64) -> Vec3 {
     let mut q = [p.x, p.y, p.z];
     for (axis, coordinate) in q.iter_mut().enumerate() {
@@ -176,12 +177,7 @@ fn rayshade_side_of_boundaries_along(p: Vec3, exact: impl Fn(usize, f32) -> f64)
         if (t - k).abs() > tolerance {
             continue;
         }
-        let exact = exact(axis, k);
-        let above = if exact == f64::from(k) {
-            k > 0.0
-        } else {
-            exact > f64::from(k)
-        };
+        let above = rayshade_takes_cell_above(exact(axis, k), k);
         *coordinate = if above {
             k + 2.0 * tolerance
         } else {
@@ -189,6 +185,24 @@ fn rayshade_side_of_boundaries_along(p: Vec3, exact: impl Fn(usize, f32) -> f64)
         };
     }
     Vec3::new(q[0], q[1], q[2])
+}
+
+/// Whether `checker.c`'s index of the double-precision coordinate `e`, a
+/// hair from the integer k, names the cell [k, k + 1) (else [k − 1, k)):
+/// `(int)(e > 0 ? e : 1 − e)`, computed as Rayshade computes it. Above 0
+/// that is e's side of k; at or below 0 the index of e = k is that of the
+/// cell below, and `1 − e` rounds: on k = −2, e = −1.9999999999999998
+/// (−2 + 2⁻⁵², one ulp above −2) gives 1 − e = 3 − 2⁻⁵², which rounds to 3,
+/// the index of −2 itself (a box top z = 2 under a texture's `rotate 0 1 0
+/// 180` has such coordinates wherever x·sin 180° passes half an ulp of 2,
+/// and Rayshade shows one cell there).
+fn rayshade_takes_cell_above(e: f64, k: f32) -> bool {
+    let index = if e > 0.0 {
+        floor_by_cast(e)
+    } else {
+        -floor_by_cast(1.0 - e)
+    };
+    index == f64::from(k)
 }
 
 /// Rayshade's coordinate along `axis` for a point of `ctx` (in texture space)
@@ -204,39 +218,93 @@ fn exact_in_texture_space(ctx: &TextureContext, axis: usize, k: f32) -> f64 {
 
 /// Coordinate `axis` of the texture-space point as Rayshade computes it, in
 /// double precision, when ours lies on the integer k, at a hit on a face
-/// perpendicular to an axis b of model space: the model-space point carried
-/// by the model-to-texture `matrix` (`PointTransform`: x·m₀ + y·m₁ + z·m₂ +
-/// t, in that order), with coordinate b where Rayshade's o + t·d lands on
-/// the face ([`rayshade_face_coordinate`]). `matrix` is Rayshade's own
-/// where the texture's transforms turn (kept from the parser), else
-/// stochray's `to_texture` carried in double. The face is the one this
-/// coordinate maps to k (its plane b = (k − t)/m_b, the number written in
-/// the file, rounded to it); our own hit point is a few ulps off it. Under a
-/// turn the coordinate is then a sum of that roundoff and terms as small as
-/// cos 90° = 6·10⁻¹⁷ times the other coordinates, and its sign decides the
-/// cell (a floor z = 0 under `rotate 1 0 0 90` takes one cell where y > 0
-/// and the other where y < 0). `None` off such faces.
-fn rayshade_texture_coordinate(
+/// perpendicular to an axis b of the primitive's space (`surfshade.c`,
+/// `texture.c`):
+///
+/// 1. the model-space ray carried into primitive space by the object's own
+///    inverse (`RayTransform`: `PointTransform`, `VecTransform`, then
+///    `VecNormalize`), when the object's transforms turn (`own`);
+/// 2. the hit there at t = (f − o_b)/d_b on the face b = f, and the point
+///    o + t·d (`BoundsIntersect`, `PlaneIntersect`, then `VecAddScaled`);
+/// 3. that point carried to model space by the object's forward matrix,
+///    then to texture space by `to_texture` (`PointTransform`, in its
+///    order: x·m₀ + y·m₁ + z·m₂ + t): Rayshade's own for a texture whose
+///    transforms turn, else stochray's carried in double.
+///
+/// The face is the one the chain maps onto the plane `axis = k`: its
+/// plane f = (k − t)/m_b, the number written in the file, rounded to it
+/// (our own hit point is a few f32 ulps off it). Under a turn the
+/// coordinate is then the face's roundoff plus terms as small as
+/// cos 90° = 6·10⁻¹⁷ times the other coordinates, and its sign (or, on
+/// k ≠ 0, its rounding at k's magnitude) decides the cell: a floor z = 0
+/// under `rotate 1 0 0 90` takes one cell where y > 0 and the other where
+/// y < 0. `None` off such faces, and where the chain maps the face onto a
+/// plane other than `axis = k` (it then meets k along a line only).
+fn rayshade_chain_coordinate(
     model: &TextureContext,
-    matrix: &RayshadeMatrix,
-    to_texture: &Transform,
+    own: Option<&RayshadeTrans>,
+    to_texture: Option<&RayshadeMatrix>,
     axis: usize,
     k: f32,
 ) -> Option<f64> {
-    let (n, p) = (model.normal, model.point);
-    let face_axis = (0..3).find(|&b| n[b].abs() > FACE_NORMAL_COS)?;
-    let mut q = [f64::from(p.x), f64::from(p.y), f64::from(p.z)];
-    let along = matrix.m[face_axis][axis];
-    // Only where the face itself brings the coordinate to k: otherwise it
-    // lies on k along a line of the face, and our point is as good as any.
-    if along.abs() > 1e-3 * f64::from(to_texture.rows[axis].length()) {
-        // The face's plane as written: our point's coordinate, which lies
-        // within a few f32 ulps of it, rounded to the f32 nearest the plane
-        // k maps back to.
-        let face = ((f64::from(k) - matrix.t[axis]) / along) as f32;
-        q[face_axis] = rayshade_face_coordinate(model.ray_origin, model.ray_dir, face_axis, face);
+    let wide = |v: Vec3| [f64::from(v.x), f64::from(v.y), f64::from(v.z)];
+    let (n, o, d) = (
+        wide(model.normal),
+        wide(model.ray_origin),
+        wide(model.ray_dir),
+    );
+    // Primitive → texture, for the face and its plane only.
+    let chain = match (own, to_texture) {
+        (Some(own), Some(m)) => own.trans.then(m),
+        (Some(own), None) => own.trans,
+        (None, Some(m)) => *m,
+        (None, None) => RayshadeMatrix::IDENTITY,
+    };
+    // The normal in primitive space (the forward matrix carries normals
+    // back), and the face it is perpendicular to.
+    let n = match own {
+        Some(own) => own.trans.carry_normal_back(n),
+        None => n,
+    };
+    let length = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    let face_axis = (0..3).find(|&b| n[b].abs() > f64::from(FACE_NORMAL_COS) * length)?;
+    let along = chain.m[face_axis][axis];
+    let across: f64 = (0..3)
+        .filter(|&j| j != face_axis)
+        .map(|j| chain.m[j][axis].abs())
+        .sum();
+    if !(along.abs() > 1e-9 && across <= 1e-9 * along.abs()) {
+        return None;
     }
-    Some(matrix.apply_point_axis(q, axis))
+    let face = f64::from(((f64::from(k) - chain.t[axis]) / along) as f32);
+    let (o, d) = match own {
+        Some(own) => {
+            let d = own.itrans.apply_vector(d);
+            (own.itrans.apply_point(o), normalize_as_rayshade(d)?)
+        }
+        None => (o, d),
+    };
+    let (ob, db) = (o[face_axis], d[face_axis]);
+    if db == 0.0 || !db.is_finite() || !ob.is_finite() {
+        return None;
+    }
+    let t = (face - ob) / db;
+    let hit: [f64; 3] = std::array::from_fn(|j| o[j] + t * d[j]);
+    let placed = match own {
+        Some(own) => own.trans.apply_point(hit),
+        None => hit,
+    };
+    Some(match to_texture {
+        Some(m) => m.apply_point_axis(placed, axis),
+        None => placed[axis],
+    })
+}
+
+/// `VecNormalize`: each component divided by the length (`None` for a zero
+/// or non-finite vector).
+fn normalize_as_rayshade(v: [f64; 3]) -> Option<[f64; 3]> {
+    let length = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    (length > 0.0 && length.is_finite()).then(|| v.map(|c| c / length))
 }
 
 /// A surface whose normal is within about 0.8° of an axis counts as a face
@@ -513,14 +581,9 @@ mod tests {
                 ..model
             };
             let point = rayshade_side_of_boundaries_along(texture.point, |axis, k| {
-                rayshade_texture_coordinate(
-                    &model,
-                    &RayshadeMatrix::of(&to_texture),
-                    &to_texture,
-                    axis,
-                    k,
-                )
-                .unwrap_or_else(|| exact_in_texture_space(&texture, axis, k))
+                let matrix = RayshadeMatrix::of(&to_texture);
+                rayshade_chain_coordinate(&model, None, Some(&matrix), axis, k)
+                    .unwrap_or_else(|| exact_in_texture_space(&texture, axis, k))
             });
             assert_eq!(is_other(point), rayshade_is_other(rayshade), "{target:?}");
             if rayshade[1] > 0.0 {

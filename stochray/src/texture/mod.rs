@@ -220,6 +220,10 @@ pub struct Texture {
     /// Placed inside an object that moves during the shutter, where it is at
     /// the opening: it follows the object through a [`MotionFrame`].
     follows_motion: bool,
+    /// The textured object's own transforms, when they turn, as Rayshade
+    /// composes them in double precision (a checker reads them on faces
+    /// lying on its cell boundaries); `None` for most textures.
+    own_turn: Option<Box<crate::math::RayshadeTrans>>,
 }
 
 impl Texture {
@@ -236,6 +240,7 @@ impl Texture {
             space: None,
             animated: None,
             follows_motion: false,
+            own_turn: None,
         }
     }
 
@@ -269,6 +274,20 @@ impl Texture {
         match (model_to_texture, self.space) {
             (Some(m), Some(space)) => Texture {
                 space: Some(space.with_rayshade_turn(*m)),
+                ..self
+            },
+            _ => self,
+        }
+    }
+
+    /// The texture of an object whose own transforms turn, with those
+    /// transforms as Rayshade composes them (`own_turn`: primitive space to
+    /// the space the object is placed in): a checker reads them on faces
+    /// lying on a cell boundary. Only a checker keeps them.
+    pub fn with_rayshade_own_turn(self, own_turn: Option<&crate::math::RayshadeTrans>) -> Texture {
+        match (own_turn, &self.pattern) {
+            (Some(turn), Pattern::Checker(_)) => Texture {
+                own_turn: Some(Box::new(*turn)),
                 ..self
             },
             _ => self,
@@ -343,7 +362,12 @@ impl Texture {
         surface: &mut Surface,
         normal: &mut Vec3,
     ) {
+        let own_turn = self.own_turn.as_deref();
         let Some(space) = space else {
+            if let (Pattern::Checker(checker), Some(_)) = (&self.pattern, own_turn) {
+                checker.apply_placed(ctx, ctx, None, None, own_turn, surface);
+                return;
+            }
             match self.pattern.mapping() {
                 Some(mapping) => self
                     .pattern
@@ -363,13 +387,18 @@ impl Texture {
             None => {
                 let solid = space.solid(&model);
                 match (&self.pattern, space.model_to_texture()) {
-                    (Pattern::Checker(checker), Some(to_texture)) => checker.apply_placed(
-                        &solid,
-                        &model,
-                        to_texture,
-                        space.rayshade_turn(),
-                        surface,
-                    ),
+                    (Pattern::Checker(checker), to_texture)
+                        if to_texture.is_some() || own_turn.is_some() =>
+                    {
+                        checker.apply_placed(
+                            &solid,
+                            &model,
+                            to_texture,
+                            space.rayshade_turn(),
+                            own_turn,
+                            surface,
+                        )
+                    }
                     _ => self.pattern.apply_solid(&solid, surface, &mut model_normal),
                 }
             }
