@@ -17,7 +17,7 @@
 //! time. Everything else is folded to a constant as it is read.
 
 use super::keywords::{did_you_mean, is_rayshade_keyword, suggestion_suffix};
-use super::parser::Parser;
+use super::parser::{Parser, FAR_CLAMP};
 use super::token::{Token, TokenKind, TokenSource};
 use crate::error::{Error, Result, SourceLocation, Warning};
 use crate::scene::animation::{BinaryOp, Function, TimeExpr};
@@ -78,8 +78,28 @@ impl<S: TokenSource> Parser<S> {
     /// with time (Rayshade's `Expr`: "Illegal expression use").
     fn number_value(&mut self, expected: &str, what: &str) -> Result<(f64, SourceLocation)> {
         let (value, location) = self.constant_value(expected, what)?;
+        if self.clamping_far && value.is_finite() && value.abs() > FAR_CLAMP {
+            return Ok((self.clamp_far(value, what, &location), location));
+        }
         self.check_finite(value, what, &location)?;
         Ok((value, location))
+    }
+
+    /// A finite `value` past [`FAR_CLAMP`] read where [`Parser::with_far_clamped`]
+    /// is set: ±[`FAR_CLAMP`], with a warning at the first in the statement.
+    pub(super) fn clamp_far(&mut self, value: f64, what: &str, location: &SourceLocation) -> f64 {
+        if std::mem::replace(&mut self.clamped_far, true) {
+            return FAR_CLAMP.copysign(value);
+        }
+        self.scene.warnings.push(Warning {
+            location: location.clone(),
+            message: format!(
+                "{what}: {value:e} is past the range stochray computes in (f32); taken as \
+                 {:e}, which renders as Rayshade's doubles render the number written",
+                FAR_CLAMP.copysign(value)
+            ),
+        });
+        FAR_CLAMP.copysign(value)
     }
 
     /// A number is usable where it is read if it is finite and within f32's

@@ -39,7 +39,8 @@ const MAX_AREA_SAMPLES: u32 = 256;
 
 impl<S: TokenSource> Parser<S> {
     pub(super) fn parse_light(&mut self, location: SourceLocation) -> Result<()> {
-        let color = self.expect_intensity("the light's intensity")?;
+        // Rayshade whitens every point a light of 1e39 reaches.
+        let color = self.with_far_clamped(|p| p.expect_intensity("the light's intensity"))?;
         let type_token = self.advance()?;
         let light_type = type_token.word().unwrap_or_default().to_string();
         let kind = match light_type.as_str() {

@@ -753,7 +753,7 @@ impl<S: TokenSource> Parser<S> {
                 let center = self.expect_vector("the sphere's center")?;
                 ShapeDesc::Sphere { center, radius }
             }
-            "triangle" => self.parse_triangle()?,
+            "triangle" => self.with_far_clamped(|p| p.parse_triangle())?,
             "triangleuv" => self.parse_triangle_uv()?,
             "poly" | "polygon" => self.parse_polygon()?,
             "plane" => ShapeDesc::Plane {
@@ -770,10 +770,14 @@ impl<S: TokenSource> Parser<S> {
                     radius,
                 }
             }
-            "box" => ShapeDesc::Box {
-                corner_a: self.expect_vector("the box's first corner")?,
-                corner_b: self.expect_vector("the box's second corner")?,
-            },
+            // Rayshade draws a box or triangle with corners at ±1e39 (a wall,
+            // a floor): clamped to a size that draws the same.
+            "box" => self.with_far_clamped(|p| {
+                Ok(ShapeDesc::Box {
+                    corner_a: p.expect_vector("the box's first corner")?,
+                    corner_b: p.expect_vector("the box's second corner")?,
+                })
+            })?,
             "cylinder" => {
                 let radius = self.expect_number("the cylinder's radius")?;
                 let bottom = self.expect_vector("the cylinder's bottom")?;

@@ -66,7 +66,21 @@ pub struct Parser<S: TokenSource> {
     /// warned about (see `objects.rs`).
     pub(super) far_objects_dropped: usize,
     pub(super) far_objects_last: Option<SourceLocation>,
+    /// While set, a finite number larger than [`FAR_CLAMP`] is taken as
+    /// ±[`FAR_CLAMP`] with a warning instead (a box's or triangle's corners,
+    /// a light's intensity, the lens): what Rayshade's doubles draw of such
+    /// numbers, stochray draws from that one (`expr.rs`).
+    pub(super) clamping_far: bool,
+    /// Whether the statement being read has warned of a clamp already.
+    pub(super) clamped_far: bool,
 }
+
+/// The magnitude numbers past f32's range are clamped to where that gives
+/// Rayshade's image: a box or triangle 10³⁰ wide is a wall or floor as one
+/// 10³⁹ wide is, a light of 10³⁰ whitens every point it reaches, as one of
+/// 10³⁹ does, and products of it with the scene's other numbers stay
+/// within f32 (10³⁰ × 10⁸ < 3.4·10³⁸).
+pub(super) const FAR_CLAMP: f64 = 1e30;
 
 impl<S: TokenSource> Parser<S> {
     pub fn new(source: S, base_dir: &Path) -> Parser<S> {
@@ -91,7 +105,19 @@ impl<S: TokenSource> Parser<S> {
             far_number: None,
             far_objects_dropped: 0,
             far_objects_last: None,
+            clamping_far: false,
+            clamped_far: false,
         }
+    }
+
+    /// `read` with numbers past [`FAR_CLAMP`] clamped to it (with a warning).
+    pub(super) fn with_far_clamped<T>(&mut self, read: impl FnOnce(&mut Self) -> Result<T>) -> Result<T> {
+        let outer = std::mem::replace(&mut self.clamping_far, true);
+        let warned = std::mem::replace(&mut self.clamped_far, false);
+        let result = read(self);
+        self.clamping_far = outer;
+        self.clamped_far = warned;
+        result
     }
 
     /// Rayshade's `Items`: statements up to the end of the input.
@@ -376,6 +402,10 @@ impl<S: TokenSource> Parser<S> {
     /// [`Parser::number_or_error`]'s number without its place: a literal
     /// within f32's range by the fast path.
     pub(super) fn expect_plain_number(&mut self, expected: &str, what: &str) -> Result<f32> {
+        if self.clamping_far {
+            // The checked path, which clamps and says where.
+            return Ok(self.number_or_error(expected, what)?.0);
+        }
         match self.plain_number() {
             Some(value) => Ok(value as f32),
             None => Ok(self.number_or_error(expected, what)?.0),

@@ -94,7 +94,7 @@ impl<S: TokenSource> Parser<S> {
     }
 
     pub(super) fn parse_aperture(&mut self) -> Result<()> {
-        self.scene.camera.aperture = self.expect_non_negative("the aperture")?;
+        self.scene.camera.aperture = self.with_far_clamped(|p| p.expect_non_negative("the aperture"))?;
         Ok(())
     }
 
@@ -102,7 +102,8 @@ impl<S: TokenSource> Parser<S> {
     /// used (a program's `focaldist 0` renders), and with one a distance of
     /// zero or less aims the lens rays as Rayshade's formula does.
     pub(super) fn parse_focaldist(&mut self) -> Result<()> {
-        self.scene.camera.focal_dist = Some(self.expect_number("the focal distance")?);
+        let focal = self.with_far_clamped(|p| p.expect_number("the focal distance"))?;
+        self.scene.camera.focal_dist = Some(focal);
         Ok(())
     }
 
@@ -121,8 +122,26 @@ impl<S: TokenSource> Parser<S> {
         Ok(())
     }
 
+    /// Rayshade takes any depth, and its cutoff (0.002 by default) ends a
+    /// ray tree long before 1000 levels unless a surface reflects or
+    /// transmits fully; there its own recursion overflows its stack
+    /// (measured: two facing mirrors of `reflect 1` at `maxdepth 1000`). So
+    /// a larger depth is clamped to [`MAX_DEPTH`] with a warning: the same
+    /// image wherever Rayshade renders one, and a bounded stack here.
     pub(super) fn parse_maxdepth(&mut self) -> Result<()> {
-        self.scene.render.max_depth = self.expect_count("the maximum depth", 0, MAX_DEPTH)?;
+        let at = self.peek()?.location.clone();
+        let depth = self.expect_count("the maximum depth", 0, u32::MAX)?;
+        if depth > MAX_DEPTH {
+            self.scene.warnings.push(Warning {
+                location: at,
+                message: format!(
+                    "maxdepth {depth} taken as {MAX_DEPTH}: Rayshade's cutoff ends its ray \
+                     trees before that (where a surface reflects fully, Rayshade itself \
+                     overflows its stack)"
+                ),
+            });
+        }
+        self.scene.render.max_depth = depth.min(MAX_DEPTH);
         Ok(())
     }
 
@@ -199,7 +218,8 @@ impl<S: TokenSource> Parser<S> {
 
     pub(super) fn parse_eyesep(&mut self) -> Result<()> {
         // A negative separation swaps the eyes; Rayshade takes it as written.
-        self.scene.image.eyesep = Some(self.expect_number("the eye separation")?);
+        let eyesep = self.with_far_clamped(|p| p.expect_number("the eye separation"))?;
+        self.scene.image.eyesep = Some(eyesep);
         Ok(())
     }
 

@@ -277,9 +277,17 @@ fn checked_region(scene: &Scene, config: &RenderConfig) -> Result<Region> {
 fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
+        .stack_size(RAY_TREE_STACK)
         .build()
         .map_err(|e| Error::Usage(format!("cannot start {threads} threads: {e}")))
 }
+
+/// The workers' stack: a ray tree recurses once per level, a few KiB a
+/// level, up to `maxdepth` (at most [`crate::lang::MAX_DEPTH`], 1000)
+/// levels where every surface reflects or transmits fully (two facing
+/// `reflect 1` mirrors). The default 2 MiB overflowed at about 500 levels;
+/// this leaves four times what 1000 levels took there.
+const RAY_TREE_STACK: usize = 16 << 20;
 
 struct Tile {
     x0: u32,
