@@ -253,6 +253,11 @@ pub(super) fn decode_with_alpha(data: &[u8]) -> Result<(RgbImage, Option<RgbImag
                     map(1, planes[1][i]),
                     map(2, planes[2][i]),
                 )
+            } else if planes.len() == 2 {
+                // Rayshade's image texture reads channels 0, 1 and 2 of the
+                // picture (`ImageTextApply`): red and green here, and a blue
+                // from past the two it holds, an undefined value: 0.
+                Color::new(map(0, planes[0][i]), map(1, planes[1][i]), 0.0)
             } else if colormap.len() >= 3 {
                 // A grey index into a colour map: pseudo-colour.
                 let v = planes[0][i];
@@ -576,7 +581,11 @@ mod tests {
         let grey_and_more = encode(2, 1, &[vec![51, 102], vec![255, 255]], false);
         let (image, alpha, channels) = decode_with_alpha(&grey_and_more).unwrap();
         assert_eq!((channels, alpha.is_none()), (2, true));
-        assert_eq!(image.pixels, vec![Color::splat(0.2), Color::splat(0.4)]);
+        // Two channels are red and green (Rayshade's channels 0 and 1), blue 0.
+        assert_eq!(
+            image.pixels,
+            vec![Color::new(0.2, 1.0, 0.0), Color::new(0.4, 1.0, 0.0)]
+        );
         let four = encode(1, 1, &[vec![51], vec![102], vec![153], vec![204]], false);
         let (image, _, channels) = decode_with_alpha(&four).unwrap();
         assert_eq!(channels, 4);

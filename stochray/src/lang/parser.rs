@@ -111,7 +111,10 @@ impl<S: TokenSource> Parser<S> {
     }
 
     /// `read` with numbers past [`FAR_CLAMP`] clamped to it (with a warning).
-    pub(super) fn with_far_clamped<T>(&mut self, read: impl FnOnce(&mut Self) -> Result<T>) -> Result<T> {
+    pub(super) fn with_far_clamped<T>(
+        &mut self,
+        read: impl FnOnce(&mut Self) -> Result<T>,
+    ) -> Result<T> {
         let outer = std::mem::replace(&mut self.clamping_far, true);
         let warned = std::mem::replace(&mut self.clamped_far, false);
         let result = read(self);

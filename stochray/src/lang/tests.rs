@@ -606,10 +606,50 @@ fn numbers_past_f32_outside_objects_are_refused() {
         "t.ray:1:8: the eye position is past the range of numbers stochray computes with \
          (-1e39; at most about 3.4e38)"
     );
-    assert!(error("light 1e39 point 0 0 10\nsphere 1 0 0 0").starts_with("t.ray:1:7: "));
     // Tiny numbers are only tiny: a sphere of radius 1e-320 is Rayshade's
     // "Degenerate sphere", left to the builder.
     assert!(parse("sphere 1e-320 0 0 0").is_ok());
+}
+
+/// Where Rayshade's doubles render a number past f32 (measured with Rayshade
+/// 4.0.6: a box or triangle with corners at ±1e39 is a floor, a light of
+/// 1e39 whitens what it lights, `aperture 1e39` renders black as `1e30`
+/// does, `focaldist` and `eyesep` of 1e39 render), stochray takes 1e30, with
+/// one warning per statement; `maxdepth` past 1000 is 1000.
+#[test]
+fn numbers_past_f32_that_rayshade_renders_are_clamped() {
+    let d = parse(
+        "box -1e39 -1e39 -1 1e39 1e39 0\ntriangle -1e39 -1e39 0 1e39 -1e39 0 0 1e39 0\n\
+         light 1e39 point 0 0 10\naperture 1e39\nfocaldist -1e300\neyesep 1e39\n\
+         maxdepth 100000\n",
+    )
+    .unwrap();
+    match &d.objects[0].shape {
+        ShapeDesc::Box { corner_a, corner_b } => {
+            assert_eq!(*corner_a, Vec3::new(-1e30, -1e30, -1.0));
+            assert_eq!(*corner_b, Vec3::new(1e30, 1e30, 0.0));
+        }
+        other => panic!("{other:?}"),
+    }
+    match &d.objects[1].shape {
+        ShapeDesc::Triangle { vertices, .. } => assert_eq!(vertices[2].y, 1e30),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(d.lights[0].color, Color::splat(1e30));
+    assert_eq!(d.camera.aperture, 1e30);
+    assert_eq!(d.camera.focal_dist, Some(-1e30));
+    assert_eq!(d.image.eyesep, Some(1e30));
+    assert_eq!(d.render.max_depth, 1000);
+    let lines: Vec<u32> = d.warnings.iter().map(|w| w.location.line).collect();
+    assert_eq!(lines, [1, 2, 3, 4, 5, 6, 7], "{:?}", d.warnings);
+    assert!(
+        d.warnings[0].message.contains("-1e39"),
+        "{}",
+        d.warnings[0].message
+    );
+    // Within 1e30 nothing changes; past double's range it is still an error.
+    assert_eq!(parse("box -1e29 0 0 1 1 1\n").unwrap().warnings.len(), 0);
+    assert!(error("light 1e400 point 0 0 10\nsphere 1 0 0 0").starts_with("t.ray:1:7: "));
 }
 
 /// Rayshade's `ScalePropagate` stops at a factor within 1e-5 of zero
@@ -766,7 +806,7 @@ fn invalid_values_are_located() {
     let cases = [
         ("samples 0\nsphere 1 0 0 0", "t.ray:1:9: the number of samples must be between 1 and 256 (got 0)"),
         ("screen 0 10", "t.ray:1:8: the image width must be between 1 and 32768 (got 0)"),
-        ("maxdepth -1", "t.ray:1:10: the maximum depth must be between 0 and 1000 (got -1)"),
+        ("maxdepth -1", "t.ray:1:10: the maximum depth must not be negative (got -1)"),
         ("fov 180", "t.ray:1:5: the horizontal field of view must be between 0 and 180 degrees (got 180)"),
         ("aperture -1", "t.ray:1:10: the aperture must not be negative (got -1)"),
         ("light 1 directional 0 0 0", "t.ray:1:21: a directional light needs a nonzero direction"),

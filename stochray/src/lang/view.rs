@@ -94,7 +94,8 @@ impl<S: TokenSource> Parser<S> {
     }
 
     pub(super) fn parse_aperture(&mut self) -> Result<()> {
-        self.scene.camera.aperture = self.with_far_clamped(|p| p.expect_non_negative("the aperture"))?;
+        self.scene.camera.aperture =
+            self.with_far_clamped(|p| p.expect_non_negative("the aperture"))?;
         Ok(())
     }
 
@@ -129,8 +130,14 @@ impl<S: TokenSource> Parser<S> {
     /// a larger depth is clamped to [`MAX_DEPTH`] with a warning: the same
     /// image wherever Rayshade renders one, and a bounded stack here.
     pub(super) fn parse_maxdepth(&mut self) -> Result<()> {
-        let at = self.peek()?.location.clone();
-        let depth = self.expect_count("the maximum depth", 0, u32::MAX)?;
+        let (value, at) = self.expect_number_at("the maximum depth")?;
+        if value.is_nan() || value.trunc() < 0.0 {
+            return Err(Error::scene(
+                &at,
+                format!("the maximum depth must not be negative (got {value})"),
+            ));
+        }
+        let depth = value.trunc().min(u32::MAX as f32) as u32;
         if depth > MAX_DEPTH {
             self.scene.warnings.push(Warning {
                 location: at,

@@ -1101,6 +1101,7 @@ impl<'a> ObjectBuilder<'a, '_> {
                 })
             })
             .collect::<Result<Vec<_>>>()?;
+        self.warnings.extend(self.loader.take_warnings());
         self.materials.push(Material { surface, textures });
         Ok(self.materials.len() as u32 - 1)
     }

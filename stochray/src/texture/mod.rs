@@ -606,6 +606,8 @@ pub struct TextureLoader {
     images: HashMap<PathBuf, CachedImage>,
     colormaps: HashMap<PathBuf, Arc<ColorMap>>,
     filter: TextureFilter,
+    /// What the textures loaded so far warn of ([`TextureLoader::take_warnings`]).
+    warnings: Vec<crate::error::Warning>,
 }
 
 impl TextureLoader {
@@ -615,6 +617,19 @@ impl TextureLoader {
             filter,
             ..TextureLoader::default()
         }
+    }
+
+    /// `warning`, unless the same was given already (a texture loaded for
+    /// many materials).
+    fn warn_once(&mut self, warning: crate::error::Warning) {
+        if !self.warnings.contains(&warning) {
+            self.warnings.push(warning);
+        }
+    }
+
+    /// The warnings of the textures loaded since the last call.
+    pub fn take_warnings(&mut self) -> Vec<crate::error::Warning> {
+        std::mem::take(&mut self.warnings)
     }
 
     /// Build a texture from its description; `surface_of` resolves SurfaceIds
@@ -669,6 +684,17 @@ impl TextureLoader {
                     )
                 })?;
                 let (image, alpha, channels) = image;
+                if channels == Some(2) && image_desc.component.is_none() {
+                    self.warn_once(crate::error::Warning {
+                        location: location.clone(),
+                        message: format!(
+                            "texture '{}' has 2 colour channels: red is the first and green \
+                             the second, as in Rayshade, and blue is 0 (Rayshade reads its \
+                             blue from memory past the pixel, an undefined value)",
+                            image_desc.file.display()
+                        ),
+                    });
+                }
                 if let Some(reason) =
                     channels.and_then(|channels| refused_channels(channels, image_desc.component))
                 {
@@ -925,19 +951,12 @@ impl TextureLoader {
 /// channels", "must have 1 channel") for a named component: the colours
 /// take 1 or 3, the scalars and `bump` exactly 1. Without a component it
 /// checks nothing and reads channels 0, 1 and 2 (a grey image's channel 0
-/// three times): 4 or more colour channels give the first three, while a
-/// 2-channel image has no channel 2 and its blue comes from outside the
-/// picture, which is refused here.
+/// three times): 4 or more colour channels give the first three, and a
+/// 2-channel image its two as red and green, with a blue read from past
+/// the pixel's values (taken as 0 here, with a warning).
 fn refused_channels(channels: u8, component: Option<SurfaceComponent>) -> Option<String> {
     use SurfaceComponent::*;
     let rayshade = match component {
-        None if channels == 2 => {
-            return Some(
-                "a 2-channel image has no blue channel (Rayshade reads it from outside the \
-                 image); write 1 or 3 colour channels, or grey with an alpha channel"
-                    .to_owned(),
-            )
-        }
         None => return None,
         Some(Ambient | Diffuse | Specular | Body) if channels == 1 || channels == 3 => return None,
         Some(Ambient | Diffuse | Specular | Body) => "must have 1 or 3 channels",
@@ -1078,7 +1097,7 @@ mod tests {
             .unwrap()
             .contains("1 channel"));
         assert!(refused_channels(4, None).is_none());
-        assert!(refused_channels(2, None).unwrap().contains("2-channel"));
+        assert!(refused_channels(2, None).is_none());
     }
 
     #[test]
