@@ -937,6 +937,7 @@ mod tests {
 
     use crate::geometry::test_util::{assert_vec_close, v};
     use crate::lang::parse_str;
+    use crate::math::RayshadeTrans;
     use crate::scene::description::{CsgOperation, SceneDescription, ShapeDesc};
 
     fn parse(source: &str) -> SceneDescription {
@@ -972,6 +973,30 @@ mod tests {
         // Nothing kept without a turn, or for an animated chain.
         assert!(scene.objects[1].turns.is_none());
         assert!(scene.objects[2].turns.is_none());
+    }
+
+    #[test]
+    fn an_objects_own_turn_is_kept_only_with_textures() {
+        let scene = parse(
+            "surface red diffuse 1 0 0\n\
+             box 0 0 0 1 1 1 rotate 1 1 0 180 texture checker red\n\
+             box 0 0 0 2 1 1 rotate 1 1 0 180\n\
+             box 0 0 0 3 1 1 translate 1 0 0 texture checker red\n",
+        );
+        let own = scene.objects[0].own_turn().unwrap();
+        // Rayshade's half turn about (1, 1, 0): x and y swap up to the
+        // terms of its doubles (n1² − (1 − n1²) = −2.2e-16 on the diagonal).
+        assert_eq!(
+            own.trans.m[0][0],
+            RayshadeTrans::rotate([1.0, 1.0, 0.0], 180.0)
+                .unwrap()
+                .trans
+                .m[0][0]
+        );
+        assert!(own.trans.m[0][0] != 0.0 && own.trans.m[0][0].abs() < 1e-15);
+        assert!(scene.objects[0].texture_turn(0).is_none());
+        assert!(scene.objects[1].turns.is_none(), "untextured: nothing kept");
+        assert!(scene.objects[2].turns.is_none(), "no turn: nothing kept");
     }
 
     #[test]

@@ -253,6 +253,20 @@ fn rayshade_chain_coordinate(
         wide(model.ray_origin),
         wide(model.ray_dir),
     );
+    rayshade_chain_coordinate_of_ray(n, o, d, own, to_texture, axis, k)
+}
+
+/// [`rayshade_chain_coordinate`] for the model-space normal `n` and ray
+/// (`o`, `d`) in double precision.
+fn rayshade_chain_coordinate_of_ray(
+    n: [f64; 3],
+    o: [f64; 3],
+    d: [f64; 3],
+    own: Option<&RayshadeTrans>,
+    to_texture: Option<&RayshadeMatrix>,
+    axis: usize,
+    k: f32,
+) -> Option<f64> {
     // Primitive → texture, for the face and its plane only.
     let chain = match (own, to_texture) {
         (Some(own), Some(m)) => own.trans.then(m),
@@ -412,7 +426,7 @@ fn round_by_cast(t: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::{Color, Vec2};
+    use crate::math::{Color, RayshadeTrans, Vec2};
     use crate::sampling::rng::{mix32, unit_f32};
 
     #[test]
@@ -593,6 +607,92 @@ mod tests {
             }
         }
         assert!(positive > 500 && negative > 500, "{positive} / {negative}");
+    }
+
+    /// A texture matrix, a face's axis, a ray's direction, a texture axis on
+    /// a boundary, its integer, and Rayshade's coordinate there.
+    type Measured<'a> = (&'a RayshadeMatrix, usize, [f64; 3], usize, f32, f64);
+
+    #[test]
+    fn faces_on_boundaries_other_than_0_take_the_cell_rayshade_computed() {
+        // Measured on Rayshade 4.0.6 (its CheckerApply's point and ray, read
+        // with a debugger at one sample a pixel from the eye (3, -8, 6)):
+        // boxes -1 -1 -1 1 1 1 under `texture checker ... rotate 1 1 1 120`
+        // and -1 -1 0 1 1 2 under `rotate 0 1 0 180`. Each row: the texture
+        // matrix, the face's axis in model space, the ray's direction, the
+        // texture axis on a boundary, its integer, and Rayshade's coordinate.
+        let eye = [3.0, -8.0, 6.0];
+        let turned =
+            |axis: [f64; 3], degrees: f64| RayshadeTrans::rotate(axis, degrees).unwrap().itrans;
+        let tilted = turned([1.0, 1.0, 1.0], 120.0);
+        let half = turned([0.0, 1.0, 0.0], 180.0);
+        #[rustfmt::skip]
+        let cases: [Measured; 5] = [
+            (&tilted, 1, [-0.34105137062185775, 0.7551940037038378, -0.5597910140103359], 0, -1.0, -1.0000000000000009),
+            (&tilted, 2, [-0.3286286269187886, 0.8178359834634699, -0.47238493807678766], 1, 1.0, 0.9999999999999999),
+            (&tilted, 2, [-0.3367969776869254, 0.799163503079946, -0.4979010857248073], 1, 1.0, 0.9999999999999999),
+            (&tilted, 2, [-0.37327571013666044, 0.8009152811047894, -0.46818795020248877], 1, 1.0, 1.0),
+            // x·sin 180° passes half an ulp of 2 on the top z = 2: the
+            // coordinate is −2 + 2⁻⁵², and checker.c's 1 − t rounds it back
+            // to 3, the index of −2 itself.
+            (&half, 2, [-0.2043326034060659, 0.8940825625617022, -0.39857817113886124], 2, -2.0, -1.9999999999999998),
+        ];
+        for (matrix, face, dir, axis, k, rayshade) in cases {
+            let mut normal = [0.0; 3];
+            normal[face] = 1.0;
+            let ours =
+                rayshade_chain_coordinate_of_ray(normal, eye, dir, None, Some(matrix), axis, k);
+            assert_eq!(ours, Some(rayshade), "{dir:?}");
+            // checker.c's index of Rayshade's coordinate names our cell.
+            let index = rayshade_index(rayshade);
+            let floor_equivalent = if rayshade > 0.0 { index } else { -index };
+            assert_eq!(
+                rayshade_takes_cell_above(rayshade, k),
+                floor_equivalent == k as i64,
+                "{rayshade}"
+            );
+        }
+        assert!(!rayshade_takes_cell_above(-1.9999999999999998, -2.0));
+        assert!(rayshade_takes_cell_above(-1.9999999999999996, -2.0));
+        assert!(!rayshade_takes_cell_above(0.9999999999999999, 1.0));
+        assert!(rayshade_takes_cell_above(1.0, 1.0) && !rayshade_takes_cell_above(0.0, 0.0));
+    }
+
+    #[test]
+    fn an_objects_own_turn_is_followed_through_its_primitive_space() {
+        // `box 0 0 0 1 1 1 rotate 1 1 0 180`: the face x' = 0 of the box is
+        // the model plane y = 0 (the turn swaps x and y and flips z). The
+        // coordinate there is Rayshade's sum, worked here step by step from
+        // surfshade.c and intersect.c: the ray carried into the box's space
+        // and normalised, t = (0 − o'x)/d'x, o' + t·d', then the forward
+        // matrix (terms −2.2e-16 and ±8.7e-17 beside 1).
+        let own = RayshadeTrans::rotate([1.0, 1.0, 0.0], 180.0).unwrap();
+        let o = [3.0, -8.0, 6.0];
+        let towards = |target: [f64; 3]| {
+            normalize_as_rayshade(std::array::from_fn(|i| target[i] - o[i])).unwrap()
+        };
+        let d = towards([0.3, 0.0, -0.6]);
+        let o_prim = own.itrans.apply_point(o);
+        let d_prim = normalize_as_rayshade(own.itrans.apply_vector(d)).unwrap();
+        let t = (0.0 - o_prim[0]) / d_prim[0];
+        let hit: [f64; 3] = std::array::from_fn(|j| o_prim[j] + t * d_prim[j]);
+        let m = &own.trans.m;
+        let rayshade = hit[0] * m[0][1] + hit[1] * m[1][1] + hit[2] * m[2][1] + own.trans.t[1];
+        let y = [0.0, 1.0, 0.0];
+        let ours = rayshade_chain_coordinate_of_ray(y, o, d, Some(&own), None, 1, 0.0);
+        assert_eq!(ours, Some(rayshade));
+        // Its sign is the tiny terms' (the turn's −2.2e-16·x and
+        // −8.7e-17·z beside the face's own roundoff), where stochray's f32
+        // point has 0 to within an f32 ulp.
+        assert!(rayshade != 0.0 && rayshade.abs() < 1e-15, "{rayshade}");
+        // A face the chain maps onto a plane other than x = k meets it along
+        // a line only: not for this rule.
+        let slanted = RayshadeTrans::rotate([0.0, 0.0, 1.0], 30.0).unwrap();
+        let x = [1.0, 0.0, 0.0];
+        assert_eq!(
+            rayshade_chain_coordinate_of_ray(x, o, d, Some(&slanted), None, 0, 0.0),
+            None
+        );
     }
 
     #[test]
