@@ -301,7 +301,7 @@ fn table() -> Vec<Row> {
             "negative maxdepth",
             "maxdepth -1\nsphere 1 0 0 0\n",
             "scene.ray:1:10",
-            "maximum depth must be between 0 and",
+            "maximum depth must not be negative",
         ),
         row(
             "eye at the look point",
