@@ -315,7 +315,7 @@ impl<S: TokenSource> Parser<S> {
             "object" => self.parse_instance(location)?,
             _ => self.parse_primitive(keyword, location)?,
         };
-        let (transform, motion) = self.parse_transforms()?;
+        let (transform, motion, own_turn) = self.parse_transforms_exact()?;
         object.transform = transform;
         object.motion = motion.map(Arc::new);
         loop {
@@ -332,7 +332,7 @@ impl<S: TokenSource> Parser<S> {
                 object.texture_transforms.push(transform);
             }
             if let Some(exact) = exact {
-                let turns = object.texture_turns.get_or_insert_with(Default::default);
+                let turns = &mut object.turns.get_or_insert_with(Default::default).textures;
                 turns.resize(last, None);
                 turns.push(Some(exact));
             }
@@ -340,6 +340,11 @@ impl<S: TokenSource> Parser<S> {
                 object.texture_motions.resize(last, None);
                 object.texture_motions.push(Some(Arc::new(motion)));
             }
+        }
+        // The object's own turn is read only by its textures (a checker on
+        // faces lying on cell boundaries): kept only for a textured object.
+        if let Some(own) = own_turn.filter(|_| !object.textures.is_empty()) {
+            object.turns.get_or_insert_with(Default::default).own = Some(own);
         }
         Ok(object)
     }
@@ -748,7 +753,7 @@ impl<S: TokenSource> Parser<S> {
                 let center = self.expect_vector("the sphere's center")?;
                 ShapeDesc::Sphere { center, radius }
             }
-            "triangle" => self.parse_triangle()?,
+            "triangle" => self.with_far_clamped(|p| p.parse_triangle())?,
             "triangleuv" => self.parse_triangle_uv()?,
             "poly" | "polygon" => self.parse_polygon()?,
             "plane" => ShapeDesc::Plane {
@@ -765,10 +770,14 @@ impl<S: TokenSource> Parser<S> {
                     radius,
                 }
             }
-            "box" => ShapeDesc::Box {
-                corner_a: self.expect_vector("the box's first corner")?,
-                corner_b: self.expect_vector("the box's second corner")?,
-            },
+            // Rayshade draws a box or triangle with corners at ±1e39 (a wall,
+            // a floor): clamped to a size that draws the same.
+            "box" => self.with_far_clamped(|p| {
+                Ok(ShapeDesc::Box {
+                    corner_a: p.expect_vector("the box's first corner")?,
+                    corner_b: p.expect_vector("the box's second corner")?,
+                })
+            })?,
             "cylinder" => {
                 let radius = self.expect_number("the cylinder's radius")?;
                 let bottom = self.expect_vector("the cylinder's bottom")?;
@@ -928,6 +937,7 @@ mod tests {
 
     use crate::geometry::test_util::{assert_vec_close, v};
     use crate::lang::parse_str;
+    use crate::math::RayshadeTrans;
     use crate::scene::description::{CsgOperation, SceneDescription, ShapeDesc};
 
     fn parse(source: &str) -> SceneDescription {
@@ -961,8 +971,32 @@ mod tests {
             .apply_point(turned.trans.apply_point([0.3, -0.7, 1.1]));
         assert!((p[0] - 0.3).abs() < 1e-15 && (p[2] - 1.1).abs() < 1e-15);
         // Nothing kept without a turn, or for an animated chain.
-        assert!(scene.objects[1].texture_turns.is_none());
-        assert!(scene.objects[2].texture_turns.is_none());
+        assert!(scene.objects[1].turns.is_none());
+        assert!(scene.objects[2].turns.is_none());
+    }
+
+    #[test]
+    fn an_objects_own_turn_is_kept_only_with_textures() {
+        let scene = parse(
+            "surface red diffuse 1 0 0\n\
+             box 0 0 0 1 1 1 rotate 1 1 0 180 texture checker red\n\
+             box 0 0 0 2 1 1 rotate 1 1 0 180\n\
+             box 0 0 0 3 1 1 translate 1 0 0 texture checker red\n",
+        );
+        let own = scene.objects[0].own_turn().unwrap();
+        // Rayshade's half turn about (1, 1, 0): x and y swap up to the
+        // terms of its doubles (n1² − (1 − n1²) = −2.2e-16 on the diagonal).
+        assert_eq!(
+            own.trans.m[0][0],
+            RayshadeTrans::rotate([1.0, 1.0, 0.0], 180.0)
+                .unwrap()
+                .trans
+                .m[0][0]
+        );
+        assert!(own.trans.m[0][0] != 0.0 && own.trans.m[0][0].abs() < 1e-15);
+        assert!(scene.objects[0].texture_turn(0).is_none());
+        assert!(scene.objects[1].turns.is_none(), "untextured: nothing kept");
+        assert!(scene.objects[2].turns.is_none(), "no turn: nothing kept");
     }
 
     #[test]

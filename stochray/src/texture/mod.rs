@@ -220,6 +220,10 @@ pub struct Texture {
     /// Placed inside an object that moves during the shutter, where it is at
     /// the opening: it follows the object through a [`MotionFrame`].
     follows_motion: bool,
+    /// The textured object's own transforms, when they turn, as Rayshade
+    /// composes them in double precision (a checker reads them on faces
+    /// lying on its cell boundaries); `None` for most textures.
+    own_turn: Option<Box<crate::math::RayshadeTrans>>,
 }
 
 impl Texture {
@@ -245,6 +249,7 @@ impl Texture {
             space: None,
             animated: None,
             follows_motion: false,
+            own_turn: None,
         }
     }
 
@@ -278,6 +283,20 @@ impl Texture {
         match (model_to_texture, self.space) {
             (Some(m), Some(space)) => Texture {
                 space: Some(space.with_rayshade_turn(*m)),
+                ..self
+            },
+            _ => self,
+        }
+    }
+
+    /// The texture of an object whose own transforms turn, with those
+    /// transforms as Rayshade composes them (`own_turn`: primitive space to
+    /// the space the object is placed in): a checker reads them on faces
+    /// lying on a cell boundary. Only a checker keeps them.
+    pub fn with_rayshade_own_turn(self, own_turn: Option<&crate::math::RayshadeTrans>) -> Texture {
+        match (own_turn, &self.pattern) {
+            (Some(turn), Pattern::Checker(_)) => Texture {
+                own_turn: Some(Box::new(*turn)),
                 ..self
             },
             _ => self,
@@ -352,7 +371,12 @@ impl Texture {
         surface: &mut Surface,
         normal: &mut Vec3,
     ) {
+        let own_turn = self.own_turn.as_deref();
         let Some(space) = space else {
+            if let (Pattern::Checker(checker), Some(_)) = (&self.pattern, own_turn) {
+                checker.apply_placed(ctx, ctx, None, None, own_turn, surface);
+                return;
+            }
             match self.pattern.mapping() {
                 Some(mapping) => self
                     .pattern
@@ -372,13 +396,18 @@ impl Texture {
             None => {
                 let solid = space.solid(&model);
                 match (&self.pattern, space.model_to_texture()) {
-                    (Pattern::Checker(checker), Some(to_texture)) => checker.apply_placed(
-                        &solid,
-                        &model,
-                        to_texture,
-                        space.rayshade_turn(),
-                        surface,
-                    ),
+                    (Pattern::Checker(checker), to_texture)
+                        if to_texture.is_some() || own_turn.is_some() =>
+                    {
+                        checker.apply_placed(
+                            &solid,
+                            &model,
+                            to_texture,
+                            space.rayshade_turn(),
+                            own_turn,
+                            surface,
+                        )
+                    }
                     _ => self.pattern.apply_solid(&solid, surface, &mut model_normal),
                 }
             }
@@ -586,6 +615,8 @@ pub struct TextureLoader {
     images: HashMap<PathBuf, CachedImage>,
     colormaps: HashMap<PathBuf, Arc<ColorMap>>,
     filter: TextureFilter,
+    /// What the textures loaded so far warn of ([`TextureLoader::take_warnings`]).
+    warnings: Vec<crate::error::Warning>,
 }
 
 impl TextureLoader {
@@ -595,6 +626,19 @@ impl TextureLoader {
             filter,
             ..TextureLoader::default()
         }
+    }
+
+    /// `warning`, unless the same was given already (a texture loaded for
+    /// many materials).
+    fn warn_once(&mut self, warning: crate::error::Warning) {
+        if !self.warnings.contains(&warning) {
+            self.warnings.push(warning);
+        }
+    }
+
+    /// The warnings of the textures loaded since the last call.
+    pub fn take_warnings(&mut self) -> Vec<crate::error::Warning> {
+        std::mem::take(&mut self.warnings)
     }
 
     /// Build a texture from its description; `surface_of` resolves SurfaceIds
@@ -649,6 +693,17 @@ impl TextureLoader {
                     )
                 })?;
                 let (image, alpha, channels) = image;
+                if channels == Some(2) && image_desc.component.is_none() {
+                    self.warn_once(crate::error::Warning {
+                        location: location.clone(),
+                        message: format!(
+                            "texture '{}' has 2 colour channels: red is the first and green \
+                             the second, as in Rayshade, and blue is 0 (Rayshade reads its \
+                             blue from memory past the pixel, an undefined value)",
+                            image_desc.file.display()
+                        ),
+                    });
+                }
                 if let Some(reason) =
                     channels.and_then(|channels| refused_channels(channels, image_desc.component))
                 {
@@ -905,19 +960,12 @@ impl TextureLoader {
 /// channels", "must have 1 channel") for a named component: the colours
 /// take 1 or 3, the scalars and `bump` exactly 1. Without a component it
 /// checks nothing and reads channels 0, 1 and 2 (a grey image's channel 0
-/// three times): 4 or more colour channels give the first three, while a
-/// 2-channel image has no channel 2 and its blue comes from outside the
-/// picture, which is refused here.
+/// three times): 4 or more colour channels give the first three, and a
+/// 2-channel image its two as red and green, with a blue read from past
+/// the pixel's values (taken as 0 here, with a warning).
 fn refused_channels(channels: u8, component: Option<SurfaceComponent>) -> Option<String> {
     use SurfaceComponent::*;
     let rayshade = match component {
-        None if channels == 2 => {
-            return Some(
-                "a 2-channel image has no blue channel (Rayshade reads it from outside the \
-                 image); write 1 or 3 colour channels, or grey with an alpha channel"
-                    .to_owned(),
-            )
-        }
         None => return None,
         Some(Ambient | Diffuse | Specular | Body) if channels == 1 || channels == 3 => return None,
         Some(Ambient | Diffuse | Specular | Body) => "must have 1 or 3 channels",
@@ -1058,7 +1106,7 @@ mod tests {
             .unwrap()
             .contains("1 channel"));
         assert!(refused_channels(4, None).is_none());
-        assert!(refused_channels(2, None).unwrap().contains("2-channel"));
+        assert!(refused_channels(2, None).is_none());
     }
 
     #[test]
