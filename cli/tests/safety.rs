@@ -1181,3 +1181,32 @@ fn continuing_a_finished_film_is_refused_and_the_film_kept() {
         "not a checkpoint",
     );
 }
+
+#[test]
+fn ray_trees_of_a_thousand_levels_render_on_every_thread_count() {
+    // Two facing full mirrors, each also specular under a light: every
+    // camera ray is reflected `maxdepth` (1000) times, one recursion a
+    // level. The render workers' stacks must hold that, whether the render
+    // runs on the shared pool (the default thread count) or a pool of its
+    // own: the shared pool once kept rayon's 2 MiB and aborted with a stack
+    // overflow at about 500 levels.
+    let dir = scratch("deep-mirrors");
+    std::fs::write(
+        dir.join("m.ray"),
+        "screen 16 16\ncutoff 0\nmaxdepth 1000\neyep 0 0 0\nlookp 0 1 0\nfov 10\n\
+         light 1 point 0 0 1\n\
+         surface m reflect 1 specular 1 1 1 diffuse .2 .2 .2\n\
+         plane m 0 -1 0 0 5 0\nplane m 0 1 0 0 -5 0\n",
+    )
+    .unwrap();
+    for threads in [None, Some("1"), Some("3")] {
+        let mut args = vec!["render", "-q", "m.ray", "-o", "o.png", "-S", "1"];
+        if let Some(n) = threads {
+            args.extend(["--threads", n]);
+        }
+        let o = run_in(&dir, &args);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        assert!(dir.join("o.png").exists());
+        std::fs::remove_file(dir.join("o.png")).unwrap();
+    }
+}

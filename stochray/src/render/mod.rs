@@ -263,7 +263,8 @@ pub fn render_resumable(
     // start as many threads again, a sizeable share of a tiny render. The
     // tiles fall to the pool's workers either way, and the image never
     // depends on which thread traces a tile.
-    let shared_fits = rayon::current_thread_index().is_none()
+    let shared_fits = SHARED_POOL_HOLDS_RAY_TREES.load(std::sync::atomic::Ordering::Acquire)
+        && rayon::current_thread_index().is_none()
         && (config.threads == 0 || config.threads == rayon::current_num_threads());
     if shared_fits {
         return Ok(job());
@@ -298,7 +299,14 @@ fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
 /// levels where every surface reflects or transmits fully (two facing
 /// `reflect 1` mirrors). The default 2 MiB overflowed at about 500 levels;
 /// this leaves four times what 1000 levels took there.
-const RAY_TREE_STACK: usize = 16 << 20;
+pub(crate) const RAY_TREE_STACK: usize = 16 << 20;
+
+/// Whether the shared pool was started with [`RAY_TREE_STACK`] stacks (by
+/// [`crate::job::start_worker_threads`]); a pool rayon started on its own
+/// has the default 2 MiB, too little for a deep ray tree, and never serves
+/// a render.
+pub(crate) static SHARED_POOL_HOLDS_RAY_TREES: std::sync::atomic::AtomicBool =
+    std::sync::atomic::AtomicBool::new(false);
 
 struct Tile {
     x0: u32,
