@@ -151,7 +151,7 @@ pub fn check_thread_environment() -> crate::Result<()> {
 pub fn start_worker_threads() -> crate::Result<()> {
     check_thread_environment()?;
     rayon::ThreadPoolBuilder::new()
-        .stack_size(crate::render::RAY_TREE_STACK)
+        .stack_size(crate::render::ray_tree_stack())
         .build_global()
         .map_err(|e| crate::Error::Usage(format!("cannot start the worker threads: {e}")))?;
     crate::render::SHARED_POOL_HOLDS_RAY_TREES.store(true, std::sync::atomic::Ordering::Release);

@@ -289,7 +289,7 @@ fn checked_region(scene: &Scene, config: &RenderConfig) -> Result<Region> {
 fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
-        .stack_size(RAY_TREE_STACK)
+        .stack_size(ray_tree_stack())
         .build()
         .map_err(|e| Error::Usage(format!("cannot start {threads} threads: {e}")))
 }
@@ -299,9 +299,19 @@ fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
 /// levels where every surface reflects or transmits fully (two facing
 /// `reflect 1` mirrors). The default 2 MiB overflowed at about 500 levels;
 /// this leaves four times what 1000 levels took there.
-pub(crate) const RAY_TREE_STACK: usize = 16 << 20;
+const RAY_TREE_STACK: usize = 16 << 20;
 
-/// Whether the shared pool was started with [`RAY_TREE_STACK`] stacks (by
+/// The workers' stack size: [`RAY_TREE_STACK`], or `RUST_MIN_STACK` where
+/// that asks for more (a size no thread can have is then an error when the
+/// pool starts, as rayon's own default would be).
+pub(crate) fn ray_tree_stack() -> usize {
+    std::env::var("RUST_MIN_STACK")
+        .ok()
+        .and_then(|v| v.trim().parse::<usize>().ok())
+        .map_or(RAY_TREE_STACK, |asked| asked.max(RAY_TREE_STACK))
+}
+
+/// Whether the shared pool was started with [`ray_tree_stack`] stacks (by
 /// [`crate::job::start_worker_threads`]); a pool rayon started on its own
 /// has the default 2 MiB, too little for a deep ray tree, and never serves
 /// a render.
