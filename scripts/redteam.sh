@@ -671,13 +671,17 @@ for signal in TERM INT HUP; do
     done
 done
 # Huge settings in the scene and on the command line.
-for statement in "screen 1 100000000" "screen 100000000 1" "samples 100000" "maxdepth 99999999" \
+for statement in "screen 1 100000000" "screen 100000000 1" "samples 100000" \
     "frames -3" "frames 0" "frames 3 framelength -1" "frames 3 shutter -1" "frames 3 starttime nan"; do
     fresh
     printf '%s\n%s\n' "$statement" "$scene" >s.ray
     run "setting: $statement" 2 render -q s.ray -o o.png &&
         if grep -q "s.ray:1:" stderr.txt; then pass; else fail "setting: $statement" "no place"; fi
 done
+fresh
+printf '%s\n%s\n' "maxdepth 99999999" "$scene" >s.ray
+run "setting: maxdepth 99999999 taken as 1000" 0 render -q s.ray -o o.png &&
+    if grep -q "s.ray:1:.*warning: maxdepth" stderr.txt; then pass; else fail "setting: maxdepth 99999999" "no located warning"; fi
 for option in "-R 1 100000000" "-R 100000000 1" "-R 65536 65536"; do
     fresh
     printf '%s\n' "$scene" >s.ray
@@ -1640,7 +1644,7 @@ scene("bump-1e30", "sphere 1 0 0 0 texture bump 1e30\n")
 scene("gloss-1e30", "sphere 1 0 0 0 texture gloss 1e30\n")
 scene("screen-1-tall", "screen 1 100000000\nsphere 1 0 0 0\n")
 EOF2
-for name in deep-list deep-names deep-instances include-self grid-top grid-list samples mirrors \
+for name in deep-list deep-names deep-instances include-self grid-top grid-list samples \
     fbm-octaves fbmbump-octaves windy-octaves frames shutter \
     lying-ppm lying-png empty-ppm hf-1 hf-65536 hf-negative hf-nan screen-1-tall; do
     run "edge syntax: $name" 2 render -q "$name.ray" -o o.png &&
@@ -1650,8 +1654,9 @@ done
 for name in bump-1e30 gloss-1e30; do
     check "edge syntax: $name" 0 render -q "$name.ray" -o o.png
 done
-# Drawn without the object, with a warning at its place.
-for name in collinear nan-define nan-literal; do
+# Drawn without the object (or the depth taken as 1000, as Rayshade's
+# cutoff ends its trees first), with a warning at its place.
+for name in collinear nan-define nan-literal mirrors; do
     run "edge syntax: $name" 0 render -q "$name.ray" -o o.png &&
         if grep -q "^stochray: $name.ray:[0-9]*:[0-9]*: warning: " stderr.txt; then pass; else
             fail "edge syntax: $name" "no located warning: $(head -c 200 stderr.txt)"; fi
