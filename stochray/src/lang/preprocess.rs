@@ -2829,26 +2829,31 @@ mod tests {
             for b in "sphere 1 0 0 0\n".bytes() {
                 bytes.extend(if mark[0] == 0xff { [b, 0] } else { [0, b] });
             }
-            let scanner = Scanner::streaming(
-                Box::new(std::io::Cursor::new(bytes)),
-                Arc::from("s.ray"),
-                STREAM_BLOCK_BYTES,
-            );
-            let mut p = Preprocessor::with_scanner(
-                scanner,
-                "s.ray",
-                Path::new(""),
-                &[],
-                &[],
-                memory_files(&[]),
-            )
-            .unwrap();
-            let error = p.next_token().unwrap_err().to_string();
+            let error = first_error_of_stream(bytes);
             assert!(
                 error.starts_with("s.ray:1:1: cannot read the file: it is UTF-16 text"),
                 "{error}"
             );
         }
+    }
+
+    /// The error of the first token of `bytes` streamed as the scene `s.ray`.
+    fn first_error_of_stream(bytes: Vec<u8>) -> String {
+        let scanner = Scanner::streaming(
+            Box::new(std::io::Cursor::new(bytes)),
+            Arc::from("s.ray"),
+            STREAM_BLOCK_BYTES,
+        );
+        let mut p = Preprocessor::with_scanner(
+            scanner,
+            "s.ray",
+            Path::new(""),
+            &[],
+            &[],
+            memory_files(&[]),
+        )
+        .unwrap();
+        p.next_token().unwrap_err().to_string()
     }
 
     /// A PNG, an EXR or a PLY mesh given as the scene (or included) said
@@ -2867,21 +2872,7 @@ mod tests {
             ),
             (&b"\x1f\x8b\x08\0"[..], "it is gzip-compressed"),
         ] {
-            let scanner = Scanner::streaming(
-                Box::new(std::io::Cursor::new(bytes.to_vec())),
-                Arc::from("s.ray"),
-                STREAM_BLOCK_BYTES,
-            );
-            let mut p = Preprocessor::with_scanner(
-                scanner,
-                "s.ray",
-                Path::new(""),
-                &[],
-                &[],
-                memory_files(&[]),
-            )
-            .unwrap();
-            let error = p.next_token().unwrap_err().to_string();
+            let error = first_error_of_stream(bytes.to_vec());
             assert!(
                 error.starts_with(&format!("s.ray:1:1: cannot read the file: {kind}")),
                 "{error}"

@@ -1042,7 +1042,11 @@ mod tests {
     #[test]
     fn the_shared_pool_and_a_pool_of_its_own_make_the_same_pixels() {
         // From outside any pool a render at the shared pool's size runs on
-        // it; inside another pool (or at another size) it starts its own.
+        // it when `job::start_worker_threads` started that pool with the
+        // ray-tree stacks; here rayon started it, so a pool of its own is
+        // started, as inside another pool or at another size. Whichever
+        // pool, the pixels are the same (the command line, which starts the
+        // shared pool, is checked by the CLI's safety and conformance tests).
         let s = scene(BUSY);
         let shared = rayon::current_num_threads();
         let on_shared = render(
