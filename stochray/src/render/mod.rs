@@ -1049,43 +1049,25 @@ mod tests {
         // shared pool, is checked by the CLI's safety and conformance tests).
         let s = scene(BUSY);
         let shared = rayon::current_num_threads();
-        let on_shared = render(
-            &s,
-            &RenderConfig {
-                threads: shared,
-                ..config(PixelFilter::BOX)
-            },
-            &|_| {},
-        )
-        .unwrap()
-        .film;
+        let at = |threads| {
+            render(
+                &s,
+                &RenderConfig {
+                    threads,
+                    ..config(PixelFilter::BOX)
+                },
+                &|_| {},
+            )
+            .unwrap()
+            .film
+        };
+        let on_shared = at(shared);
         let other = rayon::ThreadPoolBuilder::new()
             .num_threads(3)
             .build()
             .unwrap();
-        let on_own = other
-            .install(|| {
-                render(
-                    &s,
-                    &RenderConfig {
-                        threads: shared,
-                        ..config(PixelFilter::BOX)
-                    },
-                    &|_| {},
-                )
-            })
-            .unwrap()
-            .film;
-        let single = render(
-            &s,
-            &RenderConfig {
-                threads: 1,
-                ..config(PixelFilter::BOX)
-            },
-            &|_| {},
-        )
-        .unwrap()
-        .film;
+        let on_own = other.install(|| at(shared));
+        let single = at(1);
         let mut lit = 0;
         for y in 0..29 {
             for x in 0..37 {

@@ -1593,6 +1593,14 @@ mod tests {
     use crate::light::LightShape;
     use crate::math::Ray;
 
+    /// A fresh folder of this test process for a test's files, named `what`.
+    fn test_folder(what: &str) -> std::path::PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("stochray-build-{what}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
     fn scene(source: &str) -> Scene {
         let desc = crate::lang::parse_str(source, "t.ray", Path::new("")).unwrap();
         build(&desc).unwrap().0
@@ -2115,8 +2123,7 @@ mod tests {
     /// A map with a line is not.
     #[test]
     fn an_empty_colour_map_is_a_warning_at_its_texture() {
-        let dir = std::env::temp_dir().join(format!("stochray-build-map-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = test_folder("map");
         std::fs::write(dir.join("empty.map"), "").unwrap();
         std::fs::write(dir.join("red.map"), "255 0 0\n").unwrap();
         let warnings = |map: &str| {
@@ -2141,8 +2148,7 @@ mod tests {
 
     #[test]
     fn height_field_files_are_read_and_bad_ones_are_located_errors() {
-        let dir = std::env::temp_dir().join(format!("stochray-build-hf-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = test_folder("hf");
         let mut bytes = 3i32.to_le_bytes().to_vec();
         for _ in 0..9 {
             bytes.extend(0.5f32.to_le_bytes());
@@ -2175,8 +2181,7 @@ mod tests {
 
     #[test]
     fn mesh_files_build_with_their_colours_and_bad_ones_name_their_line() {
-        let dir = std::env::temp_dir().join(format!("stochray-build-mesh-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = test_folder("mesh");
         let ply = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n\
             property float y\nproperty float z\nproperty uchar red\nproperty uchar green\n\
             property uchar blue\nelement face 1\nproperty list uchar int vertex_indices\n\
@@ -2222,9 +2227,7 @@ mod tests {
     /// above and below: 50 000 such copies made every ray test each one.
     #[test]
     fn mesh_parts_that_only_copy_earlier_parts_are_dropped_unseen() {
-        let dir =
-            std::env::temp_dir().join(format!("stochray-build-copies-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = test_folder("copies");
         std::fs::write(
             dir.join("m.mtl"),
             "newmtl red\nKd 1 0 0\nnewmtl green\nKd 0.5 1 0\nnewmtl blue\nKd 0.25 0 1\n",
@@ -2284,18 +2287,11 @@ mod tests {
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
-    /// The parser counts a mesh file as one primitive; the builder counts
-    /// its triangles against the same 2^40. A two-triangle mesh doubled 39
-    /// times stands for 2^40 triangles and is built (each level one shared
-    /// group); doubled 40 times, 2^41, it is refused at the instance that
-    /// went past (the parser let both through: 2^39 and 2^40 "primitives").
     /// Three instances of a body holding a mesh file share one built mesh:
     /// none is a copy of its own (which read the file once an instance).
     #[test]
     fn instances_of_a_mesh_file_share_one_mesh() {
-        let dir =
-            std::env::temp_dir().join(format!("stochray-build-shared-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = test_folder("shared");
         std::fs::write(dir.join("one.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
         let source = "name o0 mesh one.obj\nobject o0 translate 2 0 0\n\
             object o0 translate 4 0 0\nobject o0 scale 2 2 2 translate 8 0 0\n";
@@ -2329,9 +2325,7 @@ mod tests {
     /// by 2^i) are each met by few rays and are built without a word.
     #[test]
     fn instances_stacked_over_each_other_are_refused_for_their_work() {
-        let dir =
-            std::env::temp_dir().join(format!("stochray-build-stacked-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = test_folder("stacked");
         std::fs::write(
             dir.join("two.obj"),
             "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n",
@@ -2392,11 +2386,14 @@ mod tests {
         assert_eq!(work::met_inside(Some(cube(3.0)), Some(cube(2.0))), 1.0);
     }
 
+    /// The parser counts a mesh file as one primitive; the builder counts
+    /// its triangles against the same 2^40. A two-triangle mesh doubled 39
+    /// times stands for 2^40 triangles and is built (each level one shared
+    /// group); doubled 40 times, 2^41, it is refused at the instance that
+    /// went past (the parser let both through: 2^39 and 2^40 "primitives").
     #[test]
     fn instanced_meshes_count_their_triangles_against_the_limit() {
-        let dir =
-            std::env::temp_dir().join(format!("stochray-build-triangles-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = test_folder("triangles");
         std::fs::write(
             dir.join("two.obj"),
             "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n",
